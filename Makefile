@@ -1,0 +1,52 @@
+# Two commands for a fresh machine: `make demo` and `make test`.
+# Both go through `make build` (venv + colcon install); a second run only redoes what changed.
+
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+PYTHON ?= python3
+VENV := .venv
+WS := ros_ws
+STAMP_VENV := $(VENV)/.requirements.stamp
+STAMP_BUILD := $(WS)/install/.build.stamp
+# What colcon has to re-run for: package manifests, entry points and installed data files.
+# Python sources are symlinked (--symlink-install), so editing them needs no rebuild.
+PKG_INPUTS := $(wildcard $(WS)/src/*/package.xml $(WS)/src/*/setup.py $(WS)/src/*/setup.cfg) \
+              $(shell find $(WS)/src/*/config $(WS)/src/*/worlds $(WS)/src/*/scenarios -type f 2>/dev/null)
+PYTEST_ARGS ?=
+
+.PHONY: build venv test test-fast demo bench clean distclean
+
+build: $(STAMP_BUILD)
+
+venv: $(STAMP_VENV)
+
+$(STAMP_VENV): requirements.txt
+	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements.txt 2>&1 | { grep -v '^WARNING: Location' || true; }
+	$(VENV)/bin/python -c "import rclpy, mcap, control, scipy, rosbags" # fail loudly if the install did not work
+	@touch $@
+
+$(STAMP_BUILD): $(STAMP_VENV) $(PKG_INPUTS)
+	source $(VENV)/bin/activate && cd $(WS) && flock /tmp/adaptive_nav_colcon.lock \
+	  colcon --log-base log build --symlink-install --merge-install --event-handlers console_cohesion- summary+ 2>&1 | tail -n 5
+	@touch $@
+
+# The whole suite: core unit tests, node tests in the launch harness, graph tests.
+test: build
+	./tools/with_env $(VENV)/bin/python -m pytest $(PYTEST_ARGS)
+
+# Without the slow end-to-end tests.
+test-fast: build
+	./tools/with_env $(VENV)/bin/python -m pytest -m "not slow" $(PYTEST_ARGS)
+
+demo: build
+	./tools/with_env $(VENV)/bin/python tools/demo.py
+
+bench: build
+	@for b in benchmarks/*.py; do echo "== $$b"; ./tools/with_env $(VENV)/bin/python $$b || exit 1; done
+
+clean:
+	rm -rf $(WS)/build $(WS)/install $(WS)/log
+
+distclean: clean
+	rm -rf $(VENV)

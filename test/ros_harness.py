@@ -1,0 +1,391 @@
+"""A launch_testing-style harness for plain pytest (DESIGN.md §5, reference/ros2_conventions.md §4).
+
+It does what ``launch_testing`` does without the launch packages, which are not on PyPI:
+
+* every test gets its own ``ROS_DOMAIN_ID`` (allocated with a file lock, so it is unique across
+  tests, pytest-xdist workers and concurrent pytest runs on the machine) and
+  ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``;
+* :class:`Launcher` starts node executables as subprocesses (like ``ExecuteProcess``), drains
+  their output in threads (``proc_output``) and offers a readiness gate with a deadline
+  (``wait_for_output``, like ``ReadyToTest``);
+* :class:`Probe` is an rclpy node in the test process on the test's domain with
+  ``wait_for_topic`` / ``collect`` helpers (like ``launch_testing_ros.WaitForTopics``);
+* teardown sends SIGINT, then SIGTERM, then SIGKILL, 5 s apart (launch's policy), and the
+  post-shutdown check asserts that every process exited 0 (``assertExitCodes``); the captured
+  output of every process is printed when a test fails.
+
+Fixtures: ``ros_domain`` (int), ``ros_env`` (dict), ``launcher``, ``probe``.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Callable, Iterable
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+INSTALL = ROOT / 'ros_ws' / 'install'
+SIGNAL_ESCALATION_S = 5.0
+DOMAIN_RANGE = range(1, 101)
+_LOCK_DIR = Path(tempfile.gettempdir()) / 'ros_harness_domains'
+
+
+class DomainLease:
+    """An exclusive ROS domain id, held by an flock until released."""
+
+    def __init__(self):
+        _LOCK_DIR.mkdir(exist_ok=True)
+        start = (os.getpid() * 7) % len(DOMAIN_RANGE)
+        ids = list(DOMAIN_RANGE)
+        for domain in ids[start:] + ids[:start]:
+            handle = open(_LOCK_DIR / f'{domain}.lock', 'w')
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            self.domain_id = domain
+            self._handle = handle
+            return
+        raise RuntimeError('no free ROS_DOMAIN_ID: more than 100 harness tests running at once')
+
+    def release(self):
+        fcntl.flock(self._handle, fcntl.LOCK_UN)
+        self._handle.close()
+
+
+def executable(package: str, name: str) -> str:
+    """Path of an installed executable, as ``ros2 run`` would find it."""
+    path = INSTALL / 'lib' / package / name
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f'no executable {name!r} in package {package!r} ({path}); run make build')
+    return str(path)
+
+
+class Process:
+    """A started executable with its output captured line by line."""
+
+    def __init__(self, name: str, argv: list[str], env: dict, cwd: str | None = None):
+        self.name = name
+        self.argv = argv
+        self.lines: list[str] = []
+        self._cond = threading.Condition()
+        self.popen = subprocess.Popen(
+            argv, env=env, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL, text=True, errors='replace', start_new_session=True)
+        self._reader = threading.Thread(target=self._drain, daemon=True)
+        self._reader.start()
+        self.allowed_exit_codes = {0}
+        self.signals_sent: list[str] = []
+
+    def _drain(self):
+        for line in self.popen.stdout:
+            with self._cond:
+                self.lines.append(line.rstrip('\n'))
+                self._cond.notify_all()
+        with self._cond:
+            self._cond.notify_all()
+
+    @property
+    def output(self) -> str:
+        with self._cond:
+            return '\n'.join(self.lines)
+
+    @property
+    def returncode(self):
+        return self.popen.poll()
+
+    def wait_for_output(self, pattern: str, timeout: float = 20.0) -> re.Match:
+        """Readiness gate: wait until a line matches ``pattern`` (regex), or fail at the deadline."""
+        regex = re.compile(pattern)
+        deadline = time.monotonic() + timeout
+        seen = 0
+        with self._cond:
+            while True:
+                for line in self.lines[seen:]:
+                    match = regex.search(line)
+                    if match:
+                        return match
+                seen = len(self.lines)
+                remaining = deadline - time.monotonic()
+                if self.popen.poll() is not None and not self._reader.is_alive():
+                    raise AssertionError(
+                        f'{self.name} exited with {self.popen.returncode} before printing /{pattern}/')
+                if remaining <= 0:
+                    raise AssertionError(f'{self.name}: no line matching /{pattern}/ within {timeout} s')
+                self._cond.wait(min(remaining, 0.2))
+
+    def wait_for_exit(self, timeout: float = 20.0) -> int:
+        try:
+            code = self.popen.wait(timeout)
+        except subprocess.TimeoutExpired as exc:
+            raise AssertionError(f'{self.name} still running after {timeout} s') from exc
+        self._reader.join(2.0)
+        return code
+
+    def send_signal(self, sig: int):
+        if self.popen.poll() is None:
+            self.signals_sent.append(signal.Signals(sig).name)
+            self.popen.send_signal(sig)
+
+    def shutdown(self) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL, 5 s apart; returns the exit code."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if self.popen.poll() is not None:
+                break
+            self.send_signal(sig)
+            try:
+                self.popen.wait(SIGNAL_ESCALATION_S)
+            except subprocess.TimeoutExpired:
+                continue
+        code = self.popen.wait()
+        self._reader.join(2.0)
+        return code
+
+
+class Launcher:
+    """Starts processes for one test and shuts them all down after it."""
+
+    def __init__(self, env: dict):
+        self.env = env
+        self.processes: list[Process] = []
+
+    def run(self, package: str, name: str, *args: str, params: dict | None = None,
+            ros_args: Iterable[str] = (), env: dict | None = None, label: str | None = None,
+            cwd: str | None = None) -> Process:
+        """Start ``package``'s executable ``name`` like ``ros2 run``; ``params`` become ``-p k:=v``."""
+        argv = [executable(package, name), *args]
+        extra = list(ros_args)
+        for key, value in (params or {}).items():
+            extra += ['-p', f'{key}:={format_param(value)}']
+        if extra:
+            argv += ['--ros-args', *extra]
+        return self.spawn(argv, env=env, label=label or f'{package}/{name}', cwd=cwd)
+
+    def spawn(self, argv: list[str], env: dict | None = None, label: str | None = None,
+              cwd: str | None = None) -> Process:
+        """Start any command (for example a standalone emulator) under the test's environment."""
+        merged = dict(self.env)
+        merged.update(env or {})
+        proc = Process(label or os.path.basename(argv[0]), argv, merged, cwd)
+        self.processes.append(proc)
+        return proc
+
+    def shutdown_all(self) -> dict[str, int]:
+        codes = {}
+        for proc in reversed(self.processes):
+            codes[f'{proc.name}#{id(proc) % 10000}'] = proc.shutdown()
+        return codes
+
+    def report(self) -> str:
+        parts = []
+        for proc in self.processes:
+            parts.append(f'----- {proc.name} (exit {proc.returncode}, signals {proc.signals_sent}) '
+                         f'argv: {" ".join(proc.argv)}\n{proc.output}')
+        return '\n'.join(parts)
+
+
+def format_param(value) -> str:
+    """Format a Python value for ``-p name:=value`` (YAML syntax, as ros2 run expects)."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ','.join(format_param(v) for v in value) + ']'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+class Probe:
+    """An rclpy node in the test process, on the test's own domain, spun in a background thread."""
+
+    def __init__(self, domain_id: int, name: str = 'harness_probe', use_sim_time: bool = False):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter import Parameter
+
+        self._rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(
+            name, context=self.context,
+            parameter_overrides=[Parameter('use_sim_time', value=use_sim_time)])
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._lock = threading.Lock()
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        while not self._stop and self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # context shut down under us
+                if self._stop:
+                    return
+                raise
+
+    def publisher(self, msg_type, topic: str, qos=10):
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def subscribe(self, msg_type, topic: str, qos=None, raw: bool = False) -> 'Collector':
+        return Collector(self, msg_type, topic, qos, raw)
+
+    def wait_for_topic(self, msg_type, topic: str, count: int = 1, timeout: float = 20.0,
+                       qos=None, predicate: Callable | None = None) -> list:
+        """Wait for ``count`` messages (matching ``predicate``) on ``topic``; fail at the deadline."""
+        collector = self.subscribe(msg_type, topic, qos)
+        try:
+            return collector.wait(count, timeout, predicate)
+        finally:
+            collector.close()
+
+    def wait_until(self, condition: Callable[[], bool], timeout: float, what: str):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if condition():
+                return
+            time.sleep(0.02)
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def wait_for_subscribers(self, publisher, count: int = 1, timeout: float = 20.0):
+        self.wait_until(lambda: publisher.get_subscription_count() >= count, timeout,
+                        f'{count} subscriber(s) on {publisher.topic_name}')
+
+    def topic_names(self) -> dict[str, list[str]]:
+        return dict(self.node.get_topic_names_and_types())
+
+    def close(self):
+        self._stop = True
+        self._thread.join(2.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
+
+
+class Collector:
+    """Messages received on one topic, with a timestamp of receipt."""
+
+    def __init__(self, probe: Probe, msg_type, topic: str, qos, raw: bool):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        self.probe = probe
+        self.topic = topic
+        self.messages: list = []
+        self.times: list[float] = []
+        self._cond = threading.Condition()
+        if qos is None:
+            qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        with probe._lock:
+            self.subscription = probe.node.create_subscription(msg_type, topic, self._on_msg, qos, raw=raw)
+
+    def _on_msg(self, msg):
+        with self._cond:
+            self.messages.append(msg)
+            self.times.append(time.monotonic())
+            self._cond.notify_all()
+
+    def wait(self, count: int = 1, timeout: float = 20.0, predicate: Callable | None = None) -> list:
+        deadline = time.monotonic() + timeout
+        with self._cond:
+            while True:
+                matching = [m for m in self.messages if predicate is None or predicate(m)]
+                if len(matching) >= count:
+                    return matching
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise AssertionError(
+                        f'{self.topic}: {len(matching)} of {count} messages within {timeout} s '
+                        f'({len(self.messages)} received in all)')
+                self._cond.wait(min(remaining, 0.1))
+
+    def snapshot(self) -> list:
+        with self._cond:
+            return list(self.messages)
+
+    def clear(self):
+        with self._cond:
+            self.messages.clear()
+            self.times.clear()
+
+    def close(self):
+        with self.probe._lock:
+            self.probe.node.destroy_subscription(self.subscription)
+
+
+# ----------------------------------------------------------------------------- fixtures
+
+@pytest.fixture
+def ros_domain():
+    lease = DomainLease()
+    try:
+        yield lease.domain_id
+    finally:
+        lease.release()
+
+
+@pytest.fixture
+def ros_env(ros_domain):
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(ros_domain)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.pop('ROS_STATIC_PEERS', None)
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env['PYTHONUNBUFFERED'] = '1'
+    # Test processes share the test process's stdout pipe otherwise; keep colour codes out.
+    env['RCUTILS_COLORIZED_OUTPUT'] = '0'
+    return env
+
+
+@pytest.fixture
+def launcher(request, ros_env):
+    """Start processes; afterwards shut them down and assert they all exited cleanly."""
+    launch = Launcher(ros_env)
+    yield launch
+    codes = launch.shutdown_all()
+    failed_call = getattr(request.node, 'rep_call', None)
+    if failed_call is not None and failed_call.failed:
+        sys.stdout.write('\n===== captured process output (test failed) =====\n' + launch.report() + '\n')
+        return
+    bad = {name: code for name, code, proc in zip(codes.keys(), codes.values(), reversed(launch.processes))
+           if code not in proc.allowed_exit_codes}
+    if bad:
+        sys.stdout.write('\n===== captured process output =====\n' + launch.report() + '\n')
+        pytest.fail(f'post-shutdown: processes did not exit cleanly: {bad}', pytrace=False)
+
+
+@pytest.fixture
+def probe(ros_domain, ros_env):
+    # The probe lives in this process: the middleware reads these from the environment.
+    saved = {k: os.environ.get(k) for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')}
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ['ROS_DOMAIN_ID'] = str(ros_domain)
+    node = Probe(ros_domain)
+    try:
+        yield node
+    finally:
+        node.close()
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+@pytest.hookimpl(tryfirst=True, hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    setattr(item, 'rep_' + report.when, report)
+
