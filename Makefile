@@ -42,8 +42,9 @@ test-fast: build
 demo: build
 	./tools/with_env $(VENV)/bin/python tools/demo.py
 
+# Benchmarks print figures and ratios against a baseline measured in the same run.
 bench: build
-	@for b in benchmarks/*.py; do echo "== $$b"; ./tools/with_env $(VENV)/bin/python $$b || exit 1; done
+	@for b in ros_ws/src/*/benchmarks/bench_*.py; do echo "== $$b"; ./tools/with_env $(VENV)/bin/python $$b || exit 1; done
 
 clean:
 	rm -rf $(WS)/build $(WS)/install $(WS)/log
