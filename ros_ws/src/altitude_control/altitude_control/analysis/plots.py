@@ -1,0 +1,71 @@
+"""Figures for the analysis CLI (matplotlib, Agg backend, written to PNG files)."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def spectrum(roots, path, title='', asymptotes=(), highlight=()):
+    """Characteristic roots in the complex plane, like Figure 7.21."""
+    fig, ax = plt.subplots(figsize=(6, 5))
+    r = np.asarray(roots)
+    ax.plot(r.real, r.imag, 'o', ms=4, label='characteristic roots')
+    for h in highlight:
+        ax.plot(h.real, h.imag, 'r*', ms=12)
+    for a in asymptotes:
+        ax.axvline(a, ls='--', color='gray', lw=1, label=f'neutral chain Re s → {a:.3f}')
+    ax.axvline(0, color='k', lw=0.8)
+    ax.set_xlabel('Re s')
+    ax.set_ylabel('Im s')
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best', fontsize=8)
+    return _save(fig, path)
+
+
+def lambert_curve(delays, roots, measured, path, title=''):
+    fig, ax = plt.subplots(figsize=(6, 5))
+    r = np.asarray(roots)
+    sc = ax.scatter(r.real, r.imag, c=delays, s=6, cmap='viridis')
+    fig.colorbar(sc, ax=ax, label='T_d [s]')
+    ax.plot(measured.real, measured.imag, 'r*', ms=14, label='dominant root from M_o, t_p')
+    ax.set_xlabel('Re s')
+    ax.set_ylabel('Im s')
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return _save(fig, path)
+
+
+def radius_sweep(omegas, mus, w_star, path, title=''):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.semilogx(np.maximum(omegas, 1e-3), mus)
+    ax.axvline(max(w_star, 1e-3), color='r', ls='--', label=f'ω* = {w_star:.4g} rad/s')
+    ax.set_xlabel('ω [rad/s]')
+    ax.set_ylabel('μ_R(G(jω))')
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return _save(fig, path)
+
+
+def time_series(t, series: dict, path, title='', ylabel='altitude [m]'):
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, y in series.items():
+        ax.plot(t, y, label=label)
+    ax.set_xlabel('t [s]')
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return _save(fig, path)

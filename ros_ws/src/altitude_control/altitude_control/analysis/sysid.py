@@ -1,0 +1,187 @@
+"""System identification of the altitude channel (§3.2.6): vertical-speed command → altitude.
+
+(a) ``fit_arx``: second-order ARX  y_k + a1 y_{k-1} + a2 y_{k-2} = b1 u_{k-1} + b2 u_{k-2} + e_k,
+    numpy least squares, converted to a continuous transfer function like (3.112) by inverting
+    the zero-order hold (matrix logarithm). Quality figures as MATLAB reports them:
+    fit % = 100 (1 - ‖y - ŷ‖/‖y - ȳ‖) (one-step prediction and free simulation), MSE = mean e²,
+    FPE = MSE (1 + d/N)/(1 - d/N) with d parameters.
+(b) ``fit_reduced``: K_g/(τ s² + s) (3.116) per record by output-error least squares on the exact
+    ZOH discretisation, started from a structured linear fit.
+(c) ``summarize_flights``: mean, sample standard deviation and the Student-t 95 % interval
+    m ± t_{N-1,0.975} s/√N of (2.23), (3.117)–(3.118).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.linalg
+from scipy import signal, stats
+from scipy.optimize import least_squares
+
+
+def _check(u, y):
+    u = np.asarray(u, float).ravel()
+    y = np.asarray(y, float).ravel()
+    if u.shape != y.shape or len(u) < 10:
+        raise ValueError('u and y must have the same length (at least 10 samples)')
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
+        raise ValueError('u and y must be finite (resample or drop invalid samples first)')
+    return u, y
+
+
+def _fit_percent(y, yhat):
+    return float(100.0 * (1.0 - np.linalg.norm(y - yhat) / max(np.linalg.norm(y - y.mean()), 1e-15)))
+
+
+@dataclass
+class ArxModel:
+    a: tuple                  # (a1, a2)
+    b: tuple                  # (b1, b2)
+    dt: float
+    continuous_num: list      # like (3.112): (b1' s + b0') / (s² + a1' s + a0')
+    continuous_den: list
+    continuous_poles: list
+    fit_percent: float        # one-step prediction (MATLAB's default focus for ARX)
+    simulation_fit_percent: float
+    mse: float
+    fpe: float
+    n_samples: int
+
+    def discrete_tf(self) -> control.TransferFunction:
+        return control.tf([0.0, self.b[0], self.b[1]], [1.0, self.a[0], self.a[1]], self.dt)
+
+
+def fit_arx(u, y, dt: float) -> ArxModel:
+    """Second-order ARX [na nb nk] = [2 2 1] by least squares."""
+    u, y = _check(u, y)
+    Phi = np.column_stack([-y[1:-1], -y[:-2], u[1:-1], u[:-2]])
+    target = y[2:]
+    theta, *_ = np.linalg.lstsq(Phi, target, rcond=None)
+    a1, a2, b1, b2 = (float(v) for v in theta)
+    e = target - Phi @ theta
+    N, d = len(e), 4
+    mse = float(np.mean(e ** 2))
+    fpe = mse * (1 + d / N) / (1 - d / N)
+    yhat = np.concatenate([y[:2], Phi @ theta])
+    # free simulation from the first two measured samples
+    zi = signal.lfiltic([0.0, b1, b2], [1.0, a1, a2], y[1::-1], u[1::-1])
+    ysim = np.concatenate([y[:2], signal.lfilter([0.0, b1, b2], [1.0, a1, a2], u[2:], zi=zi)[0]])
+    num, den, poles = _d2c(a1, a2, b1, b2, dt)
+    return ArxModel(a=(a1, a2), b=(b1, b2), dt=dt, continuous_num=num, continuous_den=den,
+                    continuous_poles=poles, fit_percent=_fit_percent(y, yhat),
+                    simulation_fit_percent=_fit_percent(y, ysim), mse=mse, fpe=fpe, n_samples=N)
+
+
+def _d2c(a1, a2, b1, b2, dt):
+    """Continuous equivalent under zero-order hold: logm of the augmented [[Ad, Bd], [0, 1]]."""
+    Ad = np.array([[-a1, -a2], [1.0, 0.0]])
+    Bd = np.array([[1.0], [0.0]])
+    Cd = np.array([[b1, b2]])
+    aug = np.block([[Ad, Bd], [np.zeros((1, 2)), np.eye(1)]])
+    L = scipy.linalg.logm(aug) / dt
+    if np.max(np.abs(L.imag)) > 1e-8:
+        return None, None, None      # a discrete pole on the negative real axis: no ZOH equivalent
+    L = L.real
+    sysc = control.ss(L[:2, :2], L[:2, 2:], Cd, 0)
+    tf = control.tf(sysc)
+    num = np.atleast_1d(np.squeeze(tf.num[0][0]))
+    den = np.atleast_1d(np.squeeze(tf.den[0][0]))
+    num, den = num / den[0], den / den[0]
+    return [float(v) for v in num], [float(v) for v in den], [complex(p) for p in np.roots(den)]
+
+
+@dataclass
+class ReducedModel:
+    Kg: float
+    tau: float
+    fit_percent: float        # free simulation
+    mse: float
+    fpe: float
+    n_samples: int
+    success: bool
+
+
+def _reduced_coeffs(Kg, tau, dt):
+    a = np.exp(-dt / tau)
+    b1 = Kg * (dt - tau * (1 - a))
+    b2 = Kg * (tau * (1 - a) - a * dt)
+    return [0.0, b1, b2], np.convolve([1.0, -1.0], [1.0, -a])
+
+
+def simulate_reduced(u, Kg, tau, dt, y0=0.0, input_delay_samples: int = 0):
+    """Exact ZOH response of K_g/(τ s² + s) to the held input samples u (starting at rest at y0)."""
+    u = np.asarray(u, float)
+    if input_delay_samples:
+        u = np.concatenate([np.zeros(input_delay_samples), u[:-input_delay_samples]])
+    b, a = _reduced_coeffs(Kg, tau, dt)
+    return y0 + signal.lfilter(b, a, u)
+
+
+def fit_reduced(u, y, dt: float, input_delay_samples: int = 0) -> ReducedModel:
+    """K_g/(τ s² + s) (3.116) by output-error least squares."""
+    u, y = _check(u, y)
+    y0 = float(y[0])
+    ud = u if not input_delay_samples else np.concatenate([np.zeros(input_delay_samples),
+                                                           u[:-input_delay_samples]])
+    # structured linear start: Δy_k = a Δy_{k-1} + b1 u_{k-1} + b2 u_{k-2}
+    dy = np.diff(y)
+    Phi = np.column_stack([dy[1:-1], ud[2:-1], ud[1:-2]])
+    th, *_ = np.linalg.lstsq(Phi, dy[2:], rcond=None)
+    a = float(np.clip(th[0], 1e-3, 0.999))
+    tau0 = -dt / np.log(a)
+    kg0 = max(float((th[1] + th[2]) / (1 - a)), 1e-3)
+
+    def res(p):
+        return simulate_reduced(ud, p[0], p[1], dt, y0) - y
+
+    sol = least_squares(res, [kg0, max(tau0, dt / 10)], bounds=([1e-6, 1e-4], [1e3, 1e2]),
+                        x_scale='jac')
+    e = sol.fun
+    N, d = len(e), 2
+    mse = float(np.mean(e ** 2))
+    return ReducedModel(Kg=float(sol.x[0]), tau=float(sol.x[1]), fit_percent=_fit_percent(y, y + -e),
+                        mse=mse, fpe=mse * (1 + d / N) / (1 - d / N), n_samples=N,
+                        success=bool(sol.success))
+
+
+def t_interval(values, confidence: float = 0.95) -> dict:
+    """Mean, sample standard deviation and Student-t interval m ± t_{ν,P} s/√N (2.23)."""
+    v = np.asarray(values, float)
+    if len(v) < 2:
+        raise ValueError('need at least two flights for a sample standard deviation')
+    N = len(v)
+    m, s = float(v.mean()), float(v.std(ddof=1))
+    t = float(stats.t.ppf(0.5 + confidence / 2, N - 1))
+    half = t * s / np.sqrt(N)
+    return {'mean': m, 'std': s, 'n': N, 'dof': N - 1, 't': t, 'half_width': float(half),
+            'interval': (m - half, m + half), 'confidence': confidence}
+
+
+def summarize_flights(models: list[ReducedModel], confidence: float = 0.95) -> dict:
+    kg = [m.Kg for m in models]
+    tau = [m.tau for m in models]
+    out = {'Kg': t_interval(kg, confidence), 'tau': t_interval(tau, confidence),
+           'mean_fit_percent': float(np.mean([m.fit_percent for m in models])),
+           'mean_fpe': float(np.mean([m.fpe for m in models])),
+           'mean_mse': float(np.mean([m.mse for m in models]))}
+    kgn, taun = out['Kg']['mean'], out['tau']['mean']
+    # the nominal model in the state-space form printed under (3.119)
+    out['nominal_state_space'] = {'A': [[-1 / taun, 0.0], [1.0, 0.0]], 'B': [[1.0], [0.0]],
+                                  'C': [[0.0, kgn / taun]], 'D': [[0.0]]}
+    return out
+
+
+def resample(t_u, u, t_y, y, dt: float):
+    """Uniform grid at ``dt`` over the common span: u held (zero-order), y linearly interpolated."""
+    t_u, u, t_y, y = (np.asarray(a, float) for a in (t_u, u, t_y, y))
+    if len(t_u) < 2 or len(t_y) < 2:
+        raise ValueError('need at least two samples of each signal')
+    t0, t1 = max(t_u[0], t_y[0]), min(t_u[-1], t_y[-1])
+    if t1 - t0 < 10 * dt:
+        raise ValueError('command and altitude overlap for less than 10 samples')
+    grid = np.arange(t0, t1, dt)
+    iu = np.clip(np.searchsorted(t_u, grid, side='right') - 1, 0, len(u) - 1)
+    ok = np.isfinite(y)
+    return grid - t0, u[iu], np.interp(grid, t_y[ok], y[ok])

@@ -1,0 +1,39 @@
+# altitude_controller parameters: the defaults (dissertation tuning for the AR.Drone 2.0, Td = 0.37 s).
+# ./run altitude_control altitude_controller --ros-args --params-file <this file> [-p controller:=pv_mrac]
+# Names, ranges and the reasons for each default: altitude_control/node_defaults.py.
+altitude_controller:
+  ros__parameters:
+    controller: pv  # control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac
+    sample_time: 0.065  # controller sample time Ts [s] (AR.Drone 2.0: 0.065) [0.005, 1]
+    output_limit: 1.0  # saturation of the vertical-speed command |linear.z| [m/s] (§3.2.3.5.4) [0.05, 5]
+    filter.natural_frequency: 38.0  # HPF natural frequency ω_f [rad/s] of the velocity estimate [1, 1000]
+    filter.damping: 1.0  # HPF damping ξ_f [0.1, 5]
+    reference_model.natural_frequency: 3.64  # MRAC reference model ω_n [rad/s] (3.98) [0.1, 50]
+    reference_model.damping: 0.93  # MRAC reference model damping ξ (3.98) [0.05, 5]
+    p.kp: 1.31  # P: proportional gain K_p [1/s] [0, 100]
+    pd.kp: 2.0  # PD: proportional gain K_p [1/s] [0, 100]
+    pd.kd: 0.3  # PD: derivative gain K_d [0, 10]
+    pv.kp: 2.0  # PV: proportional gain K_p [1/s] (§7.4.1) [0, 100]
+    pv.kv: 0.3  # PV: velocity gain K_v (§7.4.1) [0, 10]
+    lqr.q_altitude: 4.0  # LQR: weight on the altitude error, Q[0,0] [0, 1e+06]
+    lqr.q_velocity: 1.0  # LQR: weight on the vertical speed, Q[1,1] [0, 1e+06]
+    lqr.r: 1.0  # LQR: weight on the control effort R [1e-06, 1e+06]
+    lqr.design_model: reduced  # LQR design model: reduced (3.116) or black_box (3.112)
+    mrac.gamma: 0.1  # MRAC: adaptation gain γ (3.105) [0, 10000]
+    mrac.theta1_initial: 1.31  # MRAC: θ1(0) [-100, 100]
+    mrac.theta2_initial: 1.31  # MRAC: θ2(0) [-100, 100]
+    pd_mrac.kp: 2.0  # PD-MRAC: K_p [0, 100]
+    pd_mrac.kd: 0.3  # PD-MRAC: K_d [0, 10]
+    pd_mrac.gamma: 0.01  # PD-MRAC: γ [0, 10000]
+    pv_mrac.kp: 2.0  # PV-MRAC: K_p (the conclusion prints 40, which oscillates here) [0, 100]
+    pv_mrac.kv: 0.3  # PV-MRAC: K_v (the conclusion prints 1.0) [0, 10]
+    pv_mrac.gamma: 0.01  # PV-MRAC: γ (conclusion) [0, 10000]
+    stale_timeout: 0.5  # no altitude for this long [s] → zero vertical speed, diagnostics WARN [0.05, 10]
+    non_hover_flag: 0.01  # angular.x sent with every command so that it is never the auto-hover [1e-05, 0.1]
+    mission_tolerance: 0.1  # a waypoint is reached within this altitude error [m] [0.01, 1]
+    mission_approach_timeout: 30.0  # a waypoint not reached within this time [s] fails the mission [1, 600]
+    diagnostics_period: 1.0  # period of /diagnostics [s] [0.1, 10]
+    altitude_source: sonar_height  # or odom (read-only)
+    velocity_source: hpf  # or odom, with altitude_source odom (read-only)
+    mission: [1.0, 5.0, 2.0, 5.0, 1.0, 5.0, 1.5, 12.5]  # [altitude, dwell, ...] §5.6.1
+    land_at_end: true

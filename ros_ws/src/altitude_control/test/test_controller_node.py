@@ -1,0 +1,132 @@
+"""altitude_controller over ROS: flies quad_sim_node through a shortened waypoint mission with
+PV and PV-MRAC, with and without the 0.37 s delay; stale altitude; run-time controller switch."""
+
+import math
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import Range
+from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+
+pytestmark = [pytest.mark.ros]
+
+#: Shortened §5.6.1 mission: 1.5 m then 0.8 m, 1.5 s dwell each, then land.
+MISSION = [1.5, 1.5, 0.8, 1.5]
+#: Tracking tolerance while dwelling at a waypoint [m], and the allowed overshoot [m].
+DWELL_TOLERANCE = 0.06
+OVERSHOOT = 0.15
+REAL_TIME_FACTOR = 4.0
+FIELDS = None
+
+
+def _field(msg, name):
+    labels = msg.layout.dim[0].label.split(',')
+    return msg.data[labels.index(name)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('controller', ['pv', 'pv_mrac'])
+@pytest.mark.parametrize('delay', [0.0, 0.37])
+def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, delay):
+    sim = launcher.run('quad_sim', 'quad_sim_node',
+                       params={'model': 'arx2', 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR})
+    ctl = launcher.run('altitude_control', 'altitude_controller',
+                       params={'use_sim_time': True, 'controller': controller, 'mission': MISSION,
+                               'mission_tolerance': 0.05, 'land_at_end': True})
+    sim.wait_for_output('ready', timeout=20)
+    ctl.wait_for_output('ready', timeout=20)
+    states = probe.subscribe(String, 'state')
+    signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
+    progress = probe.subscribe(String, 'altitude_controller/mission')
+    commands = probe.subscribe(Twist, 'cmd_vel')
+    takeoff = probe.publisher(Empty, 'takeoff')
+    probe.wait_for_subscribers(takeoff)
+    takeoff.publish(Empty())
+    states.wait(1, 15.0, lambda m: m.data == 'hovering')
+
+    start = probe.publisher(Empty, 'start_mission')
+    probe.wait_for_subscribers(start)
+    start.publish(Empty())
+    progress.wait(1, 30.0, lambda m: m.data.startswith('done'))
+    states.wait(1, 10.0, lambda m: m.data == 'landing')
+
+    msgs = signals.snapshot()
+    assert len(msgs) > 50
+    # never the all-zero auto-hover while controlling; within the ±1 m/s saturation
+    for cmd in commands.snapshot():
+        assert cmd.angular.x == pytest.approx(0.01) and abs(cmd.linear.z) <= 1.0 + 1e-9
+    t = [_field(m, 'time') for m in msgs]
+    sp = [_field(m, 'setpoint') for m in msgs]
+    z = [_field(m, 'altitude') for m in msgs]
+    assert max(z) < 1.5 + OVERSHOOT
+    for target in (1.5, 0.8):
+        idx = [i for i, s in enumerate(sp) if s == target]
+        assert idx, target
+        t_end = t[idx[-1]]
+        dwell = [abs(z[i] - target) for i in idx if t[i] >= t_end - 1.0]  # the last second at the waypoint
+        assert dwell and max(dwell) <= DWELL_TOLERANCE, (target, max(dwell))
+        if controller == 'pv_mrac':
+            assert all(math.isfinite(_field(msgs[i], 'theta1')) for i in idx)
+    assert sum(1 for m in progress.snapshot() if m.data.startswith('dwelling')) == 2
+
+
+def _set_parameter(probe, node, name, value: str):
+    client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    p = ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
+    future = client.call_async(SetParameters.Request(parameters=[p]))
+    probe.wait_until(future.done, 10.0, 'set_parameters response')
+    return future.result().results[0]
+
+
+@pytest.mark.slow
+def test_stale_altitude_commands_zero_vertical_speed_and_switching_is_bumpless(launcher, probe):
+    ctl = launcher.run('altitude_control', 'altitude_controller',
+                       params={'controller': 'pv', 'stale_timeout': 0.3})
+    ctl.wait_for_output('ready', timeout=20)
+    sonar = probe.publisher(Range, 'sonar_height')
+    setpoint = probe.publisher(Float64, 'altitude_setpoint')
+    commands = probe.subscribe(Twist, 'cmd_vel')
+    signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+    probe.wait_for_subscribers(sonar)
+    probe.wait_for_subscribers(setpoint)
+
+    def send(z, n=10):
+        for _ in range(n):
+            sonar.publish(Range(range=z, radiation_type=Range.ULTRASOUND, min_range=0.0, max_range=6.0))
+            time.sleep(0.05)
+
+    send(0.5, 4)
+    setpoint.publish(Float64(data=1.0))
+    send(0.5)
+    climbing = commands.wait(3, 5.0, lambda m: m.linear.z > 0.5)[-1]
+    assert climbing.angular.x == pytest.approx(0.01)
+    assert climbing.linear.z == pytest.approx(1.0)  # K_p · 0.5 m = 1.0, at the ±1 m/s limit
+
+    send(math.inf, 2)  # REP 117 "no return": dropped, counted
+    commands.clear()
+    time.sleep(0.6)  # no valid altitude for longer than stale_timeout
+    stale = commands.wait(3, 5.0, lambda m: m.linear.z == 0.0)[-1]
+    assert stale.angular.x == pytest.approx(0.01)  # zero vertical speed, still not the auto-hover
+    diag = diagnostics.wait(1, 5.0, lambda m: any(s.level == DiagnosticStatus.WARN for s in m.status))[-1]
+    values = {kv.key: kv.value for kv in diag.status[0].values}
+    assert values['stale'] == 'True' and int(values['dropped']) >= 2
+
+    send(0.9, 4)  # back: controlling again
+    assert commands.wait(1, 5.0, lambda m: m.linear.z > 0.1)
+    result = _set_parameter(probe, 'altitude_controller', 'controller', 'pv_mrac')
+    assert result.successful, result.reason
+    signals.clear()
+    send(0.9, 6)
+    after = signals.wait(3, 5.0)
+    assert all(math.isfinite(_field(m, 'theta1')) for m in after[-2:])  # the MRAC is running
+    # bumpless: the first MRAC command equals the PV law at that instant (θ = 0, no kick)
+    assert abs(_field(after[-1], 'control') - 2.0 * 0.1) < 0.1
+    bad = _set_parameter(probe, 'altitude_controller', 'controller', 'pid')
+    assert not bad.successful and 'unknown controller' in bad.reason

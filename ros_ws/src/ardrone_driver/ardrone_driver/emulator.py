@@ -1,0 +1,376 @@
+"""``ardrone_emulator``: a standalone program (no ROS) that behaves like an AR.Drone 2.0 on the network.
+
+It binds UDP 5556 (AT commands) and 5554 (navdata), and listens on TCP 5555 (video, accepted but
+silent) and 5559 (control: configuration dump after ``AT*CTRL=n,4,0``) on a loopback address,
+implements the drone's side of the handshake (:mod:`ardrone_driver.drone_protocol`) on quad_sim's
+``DroneSimulator`` (preset ardrone2), and can degrade the link: one-way delays on commands and
+navdata, packet loss, reordering, and payload steps for the altitude experiments.
+
+``--preset dissertation`` sets the round-trip delay the dissertation identified on the real drone,
+0.37 s (§7: 0.374 s analytically, 0.368 s experimentally), split evenly: 0.185 s on commands and
+0.185 s on navdata (only the loop total was measured).
+
+Prints one ``ready`` line with the bound ports; exits 0 on SIGINT/SIGTERM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import itertools
+import random
+import selectors
+import signal
+import socket
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+from .drone_protocol import DroneProtocol, ProtocolTimings
+
+PRESETS = {
+    'none': dict(command_delay=0.0, navdata_delay=0.0),
+    'dissertation': dict(command_delay=0.185, navdata_delay=0.185),
+}
+
+
+@dataclass
+class LinkImpairment:
+    """One direction of the link: fixed delay, loss probability, reordering."""
+
+    delay: float = 0.0
+    loss: float = 0.0
+    reorder: float = 0.0          # probability that a packet is held back ``reorder_delay`` longer
+    reorder_delay: float = 0.05
+
+    def validate(self, name: str) -> None:
+        if not (0.0 <= self.delay <= 10.0):
+            raise ValueError(f'{name} delay must lie in [0, 10] s, got {self.delay}')
+        for label, p in (('loss', self.loss), ('reorder', self.reorder)):
+            if not (0.0 <= p <= 1.0):
+                raise ValueError(f'{name} {label} probability must lie in [0, 1], got {p}')
+        if not (0.0 <= self.reorder_delay <= 5.0):
+            raise ValueError(f'{name} reorder delay must lie in [0, 5] s')
+
+
+class DelayLine:
+    """Packets released at ``enqueue time + delay`` (plus the reordering hold); loss drops them."""
+
+    def __init__(self, impairment: LinkImpairment, rng: random.Random):
+        self.impairment = impairment
+        self.rng = rng
+        self._heap: list = []
+        self._counter = itertools.count()
+        self.lost = 0
+        self.reordered = 0
+
+    def push(self, now: float, item) -> None:
+        imp = self.impairment
+        if imp.loss > 0.0 and self.rng.random() < imp.loss:
+            self.lost += 1
+            return
+        release = now + imp.delay
+        if imp.reorder > 0.0 and self.rng.random() < imp.reorder:
+            release += imp.reorder_delay
+            self.reordered += 1
+        heapq.heappush(self._heap, (release, next(self._counter), item))
+
+    def pop_due(self, now: float) -> list:
+        out = []
+        while self._heap and self._heap[0][0] <= now:
+            out.append(heapq.heappop(self._heap)[2])
+        return out
+
+    def next_release(self) -> float | None:
+        return self._heap[0][0] if self._heap else None
+
+    def __len__(self) -> int:
+        return len(self._heap)
+
+
+@dataclass
+class EmulatorConfig:
+    host: str = '127.0.0.1'
+    at_port: int = 5556
+    navdata_port: int = 5554
+    video_port: int = 5555
+    control_port: int = 5559
+    commands: LinkImpairment = field(default_factory=LinkImpairment)
+    navdata: LinkImpairment = field(default_factory=LinkImpairment)
+    payload_steps: tuple = ()      # ((seconds after first take-off, kg added), ...)
+    timings: ProtocolTimings = field(default_factory=ProtocolTimings)
+    model: str = 'nonlinear'
+    noise_std: float = 0.0
+    seed: int = 0
+    gps_block_216: bool = False
+    verbose: bool = True
+
+    def validate(self) -> None:
+        if not self.host.startswith('127.'):
+            raise ValueError(f'the emulator binds loopback addresses only (127.0.0.0/8), got {self.host}')
+        self.commands.validate('command')
+        self.navdata.validate('navdata')
+        for t, kg in self.payload_steps:
+            if not (t >= 0.0) or kg != kg:
+                raise ValueError(f'bad payload step {t}:{kg}')
+
+
+class DroneEmulator:
+    """Sockets + event loop around :class:`DroneProtocol`. ``run()`` blocks until ``stop()``."""
+
+    def __init__(self, config: EmulatorConfig, protocol: DroneProtocol | None = None):
+        config.validate()
+        self.config = config
+        self.rng = random.Random(config.seed)
+        if protocol is None:
+            from quad_sim.drone_sim import DroneSimulator
+
+            from .drone_protocol import SIM_EULER_MAX, SIM_VZ_MAX, SIM_YAW_MAX
+            sim = DroneSimulator(preset='ardrone2', model=config.model, noise_std=config.noise_std,
+                                 seed=config.seed, euler_angle_max=SIM_EULER_MAX, control_vz_max=SIM_VZ_MAX,
+                                 control_yaw=SIM_YAW_MAX)
+            protocol = DroneProtocol(sim, config.timings, gps_block_216=config.gps_block_216)
+        self.protocol = protocol
+        self.command_line = DelayLine(config.commands, self.rng)
+        self.navdata_line = DelayLine(config.navdata, self.rng)
+        self._payload_steps = sorted(config.payload_steps)
+        self._stop = threading.Event()
+        self.selector = selectors.DefaultSelector()
+        self.navdata_client = None
+        self.control_clients: list[socket.socket] = []
+        self.video_clients: list[socket.socket] = []
+        self.foreign_datagrams = 0
+        self._bind()
+
+    # --- sockets -------------------------------------------------------------------------------
+
+    def _bind(self) -> None:
+        host = self.config.host
+        self.at_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.at_sock.bind((host, self.config.at_port))
+        self.nav_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.nav_sock.bind((host, self.config.navdata_port))
+        self.video_listener = self._tcp_listener(host, self.config.video_port)
+        self.control_listener = self._tcp_listener(host, self.config.control_port)
+        for sock in (self.at_sock, self.nav_sock):
+            sock.setblocking(False)
+        self.selector.register(self.at_sock, selectors.EVENT_READ, self._on_at)
+        self.selector.register(self.nav_sock, selectors.EVENT_READ, self._on_navdata_port)
+        self.selector.register(self.video_listener, selectors.EVENT_READ, self._on_accept_video)
+        self.selector.register(self.control_listener, selectors.EVENT_READ, self._on_accept_control)
+
+    @staticmethod
+    def _tcp_listener(host: str, port: int) -> socket.socket:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((host, port))
+        sock.listen(4)
+        sock.setblocking(False)
+        return sock
+
+    @property
+    def ports(self) -> dict:
+        return {'at': self.at_sock.getsockname()[1], 'navdata': self.nav_sock.getsockname()[1],
+                'video': self.video_listener.getsockname()[1], 'control': self.control_listener.getsockname()[1]}
+
+    def close(self) -> None:
+        for sock in [self.at_sock, self.nav_sock, self.video_listener, self.control_listener,
+                     *self.control_clients, *self.video_clients]:
+            try:
+                self.selector.unregister(sock)
+            except (KeyError, ValueError):
+                pass
+            sock.close()
+        self.selector.close()
+
+    def _on_at(self, sock, now):
+        while True:
+            try:
+                data, _addr = sock.recvfrom(4096)
+            except (BlockingIOError, InterruptedError):
+                return
+            except ConnectionRefusedError:
+                continue
+            self.command_line.push(now, data)
+
+    def _on_navdata_port(self, sock, now):
+        while True:
+            try:
+                _data, addr = sock.recvfrom(4096)
+            except (BlockingIOError, InterruptedError):
+                return
+            except ConnectionRefusedError:
+                continue
+            self.navdata_client = addr  # reply to the source of the latest trigger (§1)
+            self.protocol.navdata_trigger(now)
+
+    def _on_accept_video(self, sock, now):
+        self._accept(sock, self.video_clients)
+
+    def _on_accept_control(self, sock, now):
+        self._accept(sock, self.control_clients)
+
+    def _accept(self, listener, clients):
+        try:
+            conn, _ = listener.accept()
+        except (BlockingIOError, InterruptedError):
+            return
+        conn.setblocking(False)
+        clients.append(conn)
+        self.selector.register(conn, selectors.EVENT_READ, lambda s, now, c=clients: self._on_tcp_data(s, c))
+
+    def _on_tcp_data(self, sock, clients):
+        try:
+            data = sock.recv(4096)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            data = b''
+        if not data:
+            self.selector.unregister(sock)
+            clients.remove(sock)
+            sock.close()
+
+    # --- loop ----------------------------------------------------------------------------------
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def log(self, text: str) -> None:
+        if self.config.verbose:
+            print(f'[ardrone_emulator] {text}', flush=True)
+
+    def run(self) -> None:
+        proto = self.protocol
+        last = time.monotonic()
+        next_navdata = last
+        takeoff_time = None
+        while not self._stop.is_set():
+            now = time.monotonic()
+            wake = [next_navdata, now + 0.005]
+            for line in (self.command_line, self.navdata_line):
+                release = line.next_release()
+                if release is not None:
+                    wake.append(release)
+            timeout = max(0.0, min(wake) - now)
+            for key, _mask in self.selector.select(timeout):
+                key.data(key.fileobj, time.monotonic())
+            now = time.monotonic()
+            for data in self.command_line.pop_due(now):
+                proto.handle_datagram(data, now)
+            if takeoff_time is None and proto.stats.takeoffs:
+                takeoff_time = now
+            if takeoff_time is not None:
+                while self._payload_steps and now - takeoff_time >= self._payload_steps[0][0]:
+                    _t, kg = self._payload_steps.pop(0)
+                    proto.sim.add_payload(kg)
+                    self.log(f'payload step {kg:+.3f} kg (total {proto.sim.payload_mass:.3f} kg)')
+            proto.advance(min(0.1, now - last), now)
+            last = now
+            if now >= next_navdata:
+                if proto.streaming and self.navdata_client is not None:
+                    self.navdata_line.push(now, (self.navdata_client, proto.build_navdata()))
+                next_navdata = max(next_navdata + 1.0 / proto.navdata_rate, now - 0.05)
+            for addr, packet in self.navdata_line.pop_due(now):
+                try:
+                    self.nav_sock.sendto(packet, addr)
+                except OSError:
+                    pass
+            if proto.ctrl4_requests:
+                proto.ctrl4_requests = 0
+                self._send_configuration()
+            for event in proto.events:
+                self.log(event)
+            proto.events.clear()
+
+    def _send_configuration(self) -> None:
+        text = self.protocol.configuration_text()
+        for conn in list(self.control_clients):
+            try:
+                conn.sendall(text)
+            except OSError:
+                pass
+
+    def start_thread(self) -> threading.Thread:
+        thread = threading.Thread(target=self.run, name='ardrone_emulator', daemon=True)
+        thread.start()
+        return thread
+
+
+def _payload_step(text: str) -> tuple[float, float]:
+    try:
+        t, kg = text.split(':')
+        return float(t), float(kg)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f'payload step must be SECONDS:KG, got {text!r}') from exc
+
+
+def parse_args(argv=None) -> EmulatorConfig:
+    p = argparse.ArgumentParser(prog='ardrone_emulator', description=__doc__.split('\n\n')[0])
+    p.add_argument('--host', default='127.0.0.1', help='loopback address to bind (127.0.0.0/8)')
+    p.add_argument('--at-port', type=int, default=5556)
+    p.add_argument('--navdata-port', type=int, default=5554)
+    p.add_argument('--video-port', type=int, default=5555)
+    p.add_argument('--control-port', type=int, default=5559)
+    p.add_argument('--preset', choices=sorted(PRESETS), default='none',
+                   help='dissertation = 0.185 s each way, 0.37 s round trip')
+    p.add_argument('--command-delay', type=float, default=None, help='one-way delay of AT commands [s]')
+    p.add_argument('--navdata-delay', type=float, default=None, help='one-way delay of navdata [s]')
+    p.add_argument('--command-loss', type=float, default=0.0, help='probability an AT datagram is lost')
+    p.add_argument('--navdata-loss', type=float, default=0.0, help='probability a navdata datagram is lost')
+    p.add_argument('--reorder', type=float, default=0.0, help='probability a datagram is held back (both ways)')
+    p.add_argument('--reorder-delay', type=float, default=0.05, help='extra hold of a reordered datagram [s]')
+    p.add_argument('--payload-step', type=_payload_step, action='append', default=[],
+                   metavar='SECONDS:KG', help='add KG of payload SECONDS after the first take-off (repeatable)')
+    p.add_argument('--model', default='nonlinear', help='quad_sim DroneSimulator model')
+    p.add_argument('--noise-std', type=float, default=0.0, help='sonar noise standard deviation [m]')
+    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--watchdog-bit', type=float, default=0.05, help='idle time before state bit 30 [s]')
+    p.add_argument('--watchdog-hover', type=float, default=0.25, help='idle time before hovering [s]')
+    p.add_argument('--com-lost', type=float, default=2.0, help='idle time before com lost + landing [s]')
+    p.add_argument('--demo-rate', type=float, default=15.0)
+    p.add_argument('--full-rate', type=float, default=200.0)
+    p.add_argument('--gps-block-216', action='store_true',
+                   help='send tag 27 as the 216-byte GPS block of firmware 2.4 instead of the SDK struct')
+    p.add_argument('--quiet', action='store_true')
+    a = p.parse_args(argv)
+    preset = PRESETS[a.preset]
+    cmd_delay = preset['command_delay'] if a.command_delay is None else a.command_delay
+    nav_delay = preset['navdata_delay'] if a.navdata_delay is None else a.navdata_delay
+    for name, rate in (('demo', a.demo_rate), ('full', a.full_rate)):
+        if not (0.5 <= rate <= 1000.0):
+            p.error(f'--{name}-rate must lie in [0.5, 1000] Hz')
+    return EmulatorConfig(
+        host=a.host, at_port=a.at_port, navdata_port=a.navdata_port, video_port=a.video_port,
+        control_port=a.control_port,
+        commands=LinkImpairment(cmd_delay, a.command_loss, a.reorder, a.reorder_delay),
+        navdata=LinkImpairment(nav_delay, a.navdata_loss, a.reorder, a.reorder_delay),
+        payload_steps=tuple(a.payload_step),
+        timings=ProtocolTimings(a.watchdog_bit, a.watchdog_hover, a.com_lost, a.demo_rate, a.full_rate),
+        model=a.model, noise_std=a.noise_std, seed=a.seed, gps_block_216=a.gps_block_216, verbose=not a.quiet)
+
+
+def main(argv=None) -> int:
+    try:
+        config = parse_args(argv)
+        emulator = DroneEmulator(config)
+    except (ValueError, OSError) as exc:
+        print(f'ardrone_emulator: error: {exc}', file=sys.stderr)
+        return 1
+    signal.signal(signal.SIGINT, lambda *_: emulator.stop())
+    signal.signal(signal.SIGTERM, lambda *_: emulator.stop())
+    ports = emulator.ports
+    print(f'ardrone_emulator ready on {config.host}: at={ports["at"]} navdata={ports["navdata"]} '
+          f'video={ports["video"]} control={ports["control"]} command_delay={config.commands.delay} '
+          f'navdata_delay={config.navdata.delay}', flush=True)
+    try:
+        emulator.run()
+    finally:
+        emulator.close()
+    print('ardrone_emulator stopped', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,27 @@
+# ardrone_driver_node parameters (ardrone_autonomy's launch values: 0.21 rad, 700 mm/s, 1.75 rad/s).
+# Run: ./run ardrone_driver ardrone_driver_node --ros-args --params-file <this file>
+# Against the emulator: add -p drone_ip:=127.0.0.1 (and the emulator's ports if not the standard ones).
+ardrone_driver:
+  ros__parameters:
+    drone_ip: 192.168.1.1
+    at_port: 5556
+    navdata_port: 5554
+    navdata_demo: true          # 15 Hz demo navdata; false = full navdata at 200 Hz
+    navdata_options: 0          # full-mode option mask, 0 = drone default
+    command_period: 0.03        # s between AT datagrams (SDK: 20-30 ms)
+    navdata_timeout: 0.5        # s without navdata = link lost (hover, re-trigger)
+    cmd_vel_timeout: 0.5        # s: stale cmd_vel -> hover
+    control_vz_max: 0.7         # m/s   (control:control_vz_max = 700 mm/s)
+    euler_angle_max: 0.21       # rad   (control:euler_angle_max)
+    control_yaw: 1.75           # rad/s (control:control_yaw)
+    altitude_max: 3.0           # m     (control:altitude_max = 3000 mm)
+    altitude_min: 0.05          # m     (control:altitude_min = 50 mm)
+    outdoor: false
+    config_ids: ""              # "session,profile,application" for multi-configuration
+    land_on_shutdown: true
+    frame_id: ardrone_base_link
+    odom_frame: odom
+    sonar_frame: ardrone_base_sonar
+    sonar_min_range: 0.0
+    sonar_max_range: 6.0
+    sonar_field_of_view: 0.7

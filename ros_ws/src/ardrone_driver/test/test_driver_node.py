@@ -1,0 +1,138 @@
+"""Driver node ⇄ emulator process in the launch harness (loopback, per-test ports)."""
+
+import socket
+import time
+from pathlib import Path
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+from sensor_msgs.msg import Range
+from std_msgs.msg import Empty, String
+
+pytestmark = [pytest.mark.ros]
+
+
+def free_ports(n=4):
+    socks, ports = [], []
+    for _ in range(n):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(('127.0.0.1', 0))
+        t = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        try:
+            t.bind(('127.0.0.1', s.getsockname()[1]))  # free for UDP and TCP alike
+        except OSError:
+            s.close()
+            t.close()
+            continue
+        socks += [s, t]
+        ports.append(s.getsockname()[1])
+    for s in socks:
+        s.close()
+    return ports
+
+
+def start_emulator(launcher, ports, *extra):
+    at, nav, video, control = ports
+    proc = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', str(at), '--navdata-port', str(nav),
+                        '--video-port', str(video), '--control-port', str(control), *extra)
+    proc.wait_for_output('ready', timeout=20)
+    return proc
+
+
+CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'ardrone_driver.yaml'
+
+
+def start_driver(launcher, ports, params_file=False, **params):
+    base = {'drone_ip': '127.0.0.1', 'at_port': ports[0], 'navdata_port': ports[1], 'cmd_vel_timeout': 0.4}
+    base.update(params)
+    ros_args = ['--params-file', str(CONFIG)] if params_file else []
+    proc = launcher.run('ardrone_driver', 'ardrone_driver_node', params=base, ros_args=ros_args)
+    proc.wait_for_output('ready', timeout=30)
+    return proc
+
+
+def last_state(states):
+    snap = states.snapshot()
+    return snap[-1].data if snap else None
+
+
+@pytest.mark.slow
+def test_flight_hover_on_stale_command_emergency_and_land_on_shutdown(launcher, probe):
+    ports = free_ports()
+    emulator = start_emulator(launcher, ports)
+    states = probe.subscribe(String, 'state')
+    sonar = probe.subscribe(Range, 'sonar_height')
+    driver = start_driver(launcher, ports)
+    states.wait(1, timeout=20, predicate=lambda m: m.data == 'landed')
+    takeoff = probe.publisher(Empty, 'takeoff')
+    land = probe.publisher(Empty, 'land')
+    reset = probe.publisher(Empty, 'reset')
+    cmd = probe.publisher(Twist, 'cmd_vel')
+    probe.wait_for_subscribers(takeoff)
+    probe.wait_for_subscribers(cmd)
+    takeoff.publish(Empty())
+    states.wait(1, timeout=10, predicate=lambda m: m.data == 'taking_off')
+    states.wait(1, timeout=15, predicate=lambda m: m.data == 'hovering')
+    hover_alt = sonar.snapshot()[-1].range
+    assert hover_alt == pytest.approx(1.0, abs=0.15)
+
+    climb = Twist()
+    climb.linear.z = 0.35  # m/s = 0.5 of control_vz_max 0.7
+    end = time.monotonic() + 2.0
+    while time.monotonic() < end:
+        cmd.publish(climb)
+        time.sleep(0.05)
+    last_cmd = time.monotonic()
+    assert sonar.snapshot()[-1].range > hover_alt + 0.4   # ≈ 0.35 m/s for 2 s
+    assert 'flying' in [m.data for m in states.snapshot()]
+    # No more cmd_vel: the driver's timeout (0.4 s) turns the stale climb into hover.
+    states.clear()
+    states.wait(1, timeout=5, predicate=lambda m: m.data == 'hovering')
+    assert time.monotonic() - last_cmd < 2.0
+    held = sonar.snapshot()[-1].range
+    time.sleep(1.0)
+    assert abs(sonar.snapshot()[-1].range - held) < 0.1
+
+    land.publish(Empty())
+    states.wait(1, timeout=10, predicate=lambda m: m.data == 'landing')
+    states.wait(1, timeout=15, predicate=lambda m: m.data == 'landed')
+    assert sonar.snapshot()[-1].range < 0.05
+
+    takeoff.publish(Empty())
+    states.wait(1, timeout=10, predicate=lambda m: m.data == 'taking_off')
+    reset.publish(Empty())
+    states.wait(1, timeout=5, predicate=lambda m: m.data == 'emergency')
+    states.clear()
+    reset.publish(Empty())
+    states.wait(1, timeout=5, predicate=lambda m: m.data == 'landed')
+
+    takeoff.publish(Empty())
+    states.wait(1, timeout=10, predicate=lambda m: m.data in ('taking_off', 'hovering'))
+    assert driver.shutdown() == 0
+    emulator.wait_for_output('landing', timeout=5)  # on_shutdown lands a flying drone
+
+
+def test_navdata_loss_is_reported_and_recovered(launcher, probe):
+    ports = free_ports()
+    emulator = start_emulator(launcher, ports)
+    diags = probe.subscribe(DiagnosticArray, '/diagnostics')
+    start_driver(launcher, ports, params_file=True, navdata_timeout=0.3)
+
+    def level(expected):
+        def check(msg):
+            return any(s.name == 'ardrone_driver: link' and s.level == expected for s in msg.status)
+        return check
+
+    diags.wait(1, timeout=20, predicate=level(DiagnosticStatus.OK))
+    assert emulator.shutdown() == 0
+    diags.clear()
+    lost = diags.wait(1, timeout=10, predicate=level(DiagnosticStatus.ERROR))[-1]
+    values = {kv.key: kv.value for kv in lost.status[0].values}
+    assert lost.status[0].message == 'navdata lost' and values['link'] == 'lost'
+    assert int(values['link_losses']) == 1
+    start_emulator(launcher, ports)
+    diags.clear()
+    back = diags.wait(1, timeout=20, predicate=level(DiagnosticStatus.OK))[-1]
+    values = {kv.key: kv.value for kv in back.status[0].values}
+    assert values['link'] == 'up' and values['phase'] == 'running' and int(values['retriggers']) >= 1

@@ -1,0 +1,67 @@
+"""The standalone emulator program: arguments, presets, ready line, clean exit on SIGINT/SIGTERM."""
+
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ardrone_driver import navdata as nd
+from ardrone_driver.emulator import parse_args
+
+
+def test_presets_and_argument_validation():
+    cfg = parse_args(['--preset', 'dissertation'])
+    assert cfg.commands.delay + cfg.navdata.delay == pytest.approx(0.37)
+    cfg = parse_args(['--preset', 'dissertation', '--navdata-delay', '0.3'])
+    assert (cfg.commands.delay, cfg.navdata.delay) == (0.185, 0.3)
+    cfg = parse_args(['--payload-step', '5:0.1', '--payload-step', '10:-0.05', '--command-loss', '0.1'])
+    assert cfg.payload_steps == ((5.0, 0.1), (10.0, -0.05)) and cfg.commands.loss == 0.1
+    assert (cfg.at_port, cfg.navdata_port, cfg.video_port, cfg.control_port) == (5556, 5554, 5555, 5559)
+    with pytest.raises(SystemExit):
+        parse_args(['--payload-step', 'soon'])
+    with pytest.raises(ValueError):
+        parse_args(['--host', '0.0.0.0']).validate()
+    with pytest.raises(ValueError):
+        parse_args(['--navdata-loss', '1.5']).validate()
+
+
+def spawn(*args):
+    return subprocess.Popen([sys.executable, '-m', 'ardrone_driver.emulator', '--at-port', '0', '--navdata-port', '0',
+                             '--video-port', '0', '--control-port', '0', *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def test_ready_line_streams_navdata_and_exits_zero_on_sigterm():
+    sig = signal.SIGTERM  # SIGINT: the launch-harness teardown of the node tests
+    proc = spawn('--preset', 'dissertation')
+    try:
+        line = proc.stdout.readline()
+        match = re.search(r'ready on 127\.0\.0\.1: at=(\d+) navdata=(\d+) video=(\d+) control=(\d+) '
+                          r'command_delay=0\.185 navdata_delay=0\.185', line)
+        assert match, line
+        nav_port = int(match.group(2))
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.settimeout(3.0)
+        sock.sendto(b'\x01\x00\x00\x00', ('127.0.0.1', nav_port))
+        start = time.monotonic()
+        data, addr = sock.recvfrom(4096)
+        assert time.monotonic() - start >= 0.15  # the navdata delay applies to the first packet too
+        assert addr == ('127.0.0.1', nav_port) and nd.decode(data).bootstrap
+        sock.close()
+        tcp = socket.create_connection(('127.0.0.1', int(match.group(3))), timeout=2.0)  # video accepts
+        tcp.close()
+    finally:
+        proc.send_signal(sig)
+        out, _ = proc.communicate(timeout=10)
+    assert proc.returncode == 0, out
+    assert 'stopped' in out
+
+
+def test_bad_arguments_exit_with_a_clear_error():
+    proc = subprocess.run([sys.executable, '-m', 'ardrone_driver.emulator', '--host', '10.0.0.1'],
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 1 and 'loopback addresses only' in proc.stderr

@@ -1,0 +1,128 @@
+"""The ``record`` node: discovers topics, subscribes raw, hands serialized CDR to BagWriter.
+
+Per message the Python work is one ``take`` and one ``BagWriter.write``: the subscription
+callback drains everything its queue holds in a loop (``take_message`` on the handle), so a
+burst costs one executor wake-up, not one per message. Nothing is deserialized.
+
+QoS per topic follows ``ros2 bag``: reliable only if every publisher offers reliable,
+transient_local only if every publisher offers it; history KEEP_LAST with a deep queue
+(``queue_depth``) so bursts are not dropped. Timers run on steady time (they must keep running
+under ``use_sim_time``): the graph poll picks up topics that appear later, the flush timer closes
+the open chunk and refreshes metadata.yaml every ``flush_interval`` seconds, which bounds what a
+SIGKILL can lose.
+"""
+
+from __future__ import annotations
+
+import time
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from . import msg_definitions
+from .bag_writer import BagWriter
+from .errors import BagError
+from .qos_yaml import adapt_to_offers
+from .ros_runtime import message_class, profile_to_qos, qos_to_profile
+from .topic_filter import TopicSelection
+
+
+class Recorder(Node):
+    def __init__(self, writer: BagWriter, selection: TopicSelection, *, poll_interval: float = 0.2,
+                 flush_interval: float = 0.5, queue_depth: int = 10000):
+        super().__init__('mcap_bag_recorder')
+        if not 0.0 < flush_interval <= 10.0:
+            raise BagError(f'flush interval must be in (0, 10] s, got {flush_interval}')
+        if not 0.0 < poll_interval <= 10.0:
+            raise BagError(f'poll interval must be in (0, 10] s, got {poll_interval}')
+        self.writer = writer
+        self.selection = selection
+        self.queue_depth = int(queue_depth)
+        self._recorded: dict[str, object] = {}
+        self._ignored: set[str] = set()
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._poll()
+        self.create_timer(poll_interval, self._poll, clock=steady)
+        self.create_timer(flush_interval, self._flush, clock=steady)
+        self.get_logger().info(
+            f'recording to {writer.bag_dir} ({len(self._recorded)} topics so far); ready')
+
+    # ------------------------------------------------------------------ discovery
+
+    def _poll(self):
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._recorded or topic in self._ignored:
+                continue
+            if not self.selection.matches(topic):
+                self._ignored.add(topic)
+                continue
+            if len(types) != 1:
+                self.get_logger().warning(f'{topic}: several types {types}; not recorded')
+                self._ignored.add(topic)
+                continue
+            self._subscribe(topic, types[0])
+
+    def _subscribe(self, topic: str, type_name: str):
+        publishers = self.get_publishers_info_by_topic(topic)
+        if not publishers:
+            return  # only subscribers so far: wait until someone publishes (its QoS decides ours)
+        try:
+            msg_type = message_class(type_name)
+            profiles = [qos_to_profile(p.qos_profile) for p in publishers]
+            type_hash = str(publishers[0].topic_type_hash)
+            if not type_hash.startswith('RIHS'):
+                type_hash = msg_definitions.type_hash(type_name)
+            index = self.writer.add_topic(topic, type_name, profiles, type_hash)
+        except BagError as exc:
+            self.get_logger().error(f'{topic}: {exc}; not recorded')
+            self._ignored.add(topic)
+            return
+        reliability, durability = adapt_to_offers(profiles)
+        qos = profile_to_qos(reliability, durability, self.queue_depth)
+        write = self.writer.write
+        time_ns = time.time_ns
+
+        holder = []
+
+        def on_message(data, info):
+            write(index, data, info['received_timestamp'] or time_ns(), info['source_timestamp'])
+            handle = holder[0].handle
+            take = handle.take_message
+            while True:  # drain the queue: one executor wake-up per burst
+                taken = take(msg_type, True)
+                if taken is None:
+                    return
+                data, info = taken
+                write(index, data, info['received_timestamp'] or time_ns(),
+                      info['source_timestamp'])
+
+        subscription = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
+        holder.append(subscription)
+        self._recorded[topic] = (subscription, msg_type, index)
+        self.get_logger().info(f'subscribed to {topic} [{type_name}] ({reliability}, {durability})')
+
+    # ------------------------------------------------------------------ durability
+
+    def _flush(self):
+        self.writer.flush()
+
+    def drain(self):
+        """Take whatever is still queued (called at shutdown, before the file is closed)."""
+        time_ns = time.time_ns
+        for subscription, msg_type, index in self._recorded.values():
+            while True:
+                taken = subscription.handle.take_message(msg_type, True)
+                if taken is None:
+                    break
+                data, info = taken
+                self.writer.write(index, data, info['received_timestamp'] or time_ns(),
+                                  info['source_timestamp'])
+
+    def on_shutdown(self):
+        try:
+            self.drain()
+        finally:
+            self.writer.close()
+        self.get_logger().info(
+            f'wrote {self.writer.message_count} messages on {len(self.writer.topics)} topics '
+            f'to {self.writer.bag_dir}')

@@ -1,0 +1,101 @@
+"""The Jazzy shutdown idiom for this package's nodes (mcap_bag depends on no other package).
+
+:func:`run` inits rclpy without its signal handlers, treats SIGINT and SIGTERM as "stop", spins
+until then (or until the node says it is done), calls ``node.on_shutdown()`` while the context
+is still valid, and returns the exit code: 0 on a clean stop, 1 with one error line on stderr
+for a :class:`BagError` or any other failure.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from typing import Callable
+
+from .errors import BagError
+
+
+def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag') -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop and rclpy.ok() and not getattr(node, 'done', False):
+            executor.spin_once(timeout_sec=0.05)
+        code = getattr(node, 'exit_code', 0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except BagError as exc:
+        print(f'[{name}] error: {exc}', file=sys.stderr)
+        code = 1
+    except Exception as exc:  # one line, not a traceback
+        print(f'[{name}] error: {type(exc).__name__}: {exc}', file=sys.stderr)
+        code = 1
+    finally:
+        if node is not None:
+            hook = getattr(node, 'on_shutdown', None)
+            if hook is not None:
+                try:
+                    hook()
+                except Exception as exc:
+                    print(f'[{name}] error while shutting down: {exc}', file=sys.stderr)
+                    code = code or 1
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return code
+
+
+def message_class(type_name: str):
+    """The rclpy message class of ``pkg/msg/Type``; BagError if it is not installed."""
+    import importlib
+
+    from .msg_definitions import split_type
+
+    package, name = split_type(type_name)
+    try:
+        module = importlib.import_module(f'{package}.msg')
+        return getattr(module, name)
+    except (ImportError, AttributeError):
+        raise BagError(f'unknown message type {type_name!r} (package {package} not installed)') from None
+
+
+def qos_to_profile(qos) -> dict:
+    """An rclpy QoSProfile (e.g. from get_publishers_info_by_topic) as a rosbag2 profile dict."""
+    from .qos_yaml import make_profile
+
+    def policy(value, default):
+        name = getattr(value, 'name', None)
+        return name.lower() if name else default
+
+    return make_profile(
+        history=policy(qos.history, 'unknown'), depth=qos.depth,
+        reliability=policy(qos.reliability, 'unknown'),
+        durability=policy(qos.durability, 'unknown'),
+        deadline_ns=qos.deadline.nanoseconds, lifespan_ns=qos.lifespan.nanoseconds,
+        liveliness=policy(qos.liveliness, 'unknown'),
+        lease_ns=qos.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
+
+
+def profile_to_qos(reliability: str, durability: str, depth: int, keep_all: bool = False):
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
+        depth=max(1, int(depth)),
+        reliability=(ReliabilityPolicy.RELIABLE if reliability == 'reliable'
+                     else ReliabilityPolicy.BEST_EFFORT),
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == 'transient_local'
+                    else DurabilityPolicy.VOLATILE))

@@ -1,0 +1,175 @@
+"""The navigator: range readings and odometry in, (v, ω) and the mode out (§3.1.2.2, Figure 3.12).
+
+One :meth:`Navigator.update` per control period: obstacle points from the readings
+(:mod:`.obstacles`), the behaviour vectors on the point-mass model (:mod:`.planning`), the guards and
+the switch (:mod:`.automaton`), the active mode's u_m, and its tracking by the unicycle
+(:mod:`.tracking`) within the robot's speed limits. No ROS, no simulator: the node and the
+scenario runner both drive this class.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+
+from .automaton import FOLLOW_WALL, Events, Mode, NavigationAutomaton
+from .geometry import rotate, saturate, wrap_angle
+from .obstacles import ObstacleMemory, RangeGeometry, ReadingCounts
+from .params import NavParams
+from .planning import (CLOCKWISE, COUNTER_CLOCKWISE, avoid_obstacles, blend, clear_shot,
+                       enough_progress, follow_wall_direction, go_to_goal, nearest_boundary,
+                       wall_following_vector)
+from .tracking import approach_speed_limit, limit_twist, make_tracker
+
+
+@dataclass
+class NavOutput:
+    v: float
+    omega: float
+    mode: Mode
+    switched: bool
+    u: np.ndarray            # the planning input u_m of the active mode (zeros when not moving)
+    clearance: float         # smallest footprint clearance to a known obstacle point [m]
+    points: np.ndarray       # obstacle points used (world frame)
+    counts: ReadingCounts    # kinds of readings in this update
+
+
+class Navigator:
+    """Go-to-goal / avoid-obstacle / follow-wall supervisor for one differential-drive robot."""
+
+    def __init__(self, config, params: NavParams | None = None):
+        self.config = config
+        self.params = params if params is not None else NavParams()
+        p = self.params
+        self.geometry = RangeGeometry(config.sensors, p.sonar_trust_range or math.inf)
+        self.memory = ObstacleMemory(self.geometry, p.obstacle_memory)
+        self.tracker = make_tracker(p.tracking, kp=p.heading_kp, ki=p.heading_ki, kd=p.heading_kd,
+                                    integral_limit=p.heading_integral_limit,
+                                    slow_when_turning=p.slow_when_turning, look_ahead=p.look_ahead)
+        self.automaton = NavigationAutomaton(p.min_dwell)
+        self.max_linear_speed = min(p.max_linear_speed or math.inf, config.max_linear_speed)
+        self.max_angular_speed = min(p.max_angular_speed or math.inf, config.max_angular_speed)
+        self.goal = None
+        self.distance_at_switch = math.inf
+        self.time_in_mode: dict[str, float] = defaultdict(float)
+        self._last_time = None
+        self._last_seen = None
+        self._switch_position = (math.inf, math.inf)
+        self._excursion = 0.0
+
+    # ------------------------------------------------------------------ goal handling
+    @property
+    def mode(self) -> Mode:
+        return self.automaton.mode
+
+    def set_goal(self, goal, t: float):
+        """A new goal (x, y, yaw) pre-empts the current one: restart in go-to-goal."""
+        x, y, yaw = (float(v) for v in goal)
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            raise ValueError(f'goal must be finite, got {goal!r}')
+        self.goal = (x, y, yaw)
+        self.tracker.reset()
+        self.automaton.force(Mode.GO_TO_GOAL, t, 'new goal')
+        self._last_seen = t
+        self.distance_at_switch = math.inf
+
+    def cancel(self, t: float):
+        self.goal = None
+        self.automaton.force(Mode.IDLE, t, 'goal cancelled')
+
+    def stop(self, t: float, reason: str):
+        """Stop (data timeout, fault); :meth:`resume` or a new goal leaves this mode."""
+        self.automaton.force(Mode.STOPPED, t, reason)
+        self.tracker.reset()
+
+    def resume(self, t: float):
+        if self.mode == Mode.STOPPED:
+            self.automaton.force(Mode.GO_TO_GOAL if self.goal is not None else Mode.IDLE, t, 'data back')
+
+    @property
+    def reached(self) -> bool:
+        return self.mode == Mode.AT_GOAL
+
+    # ------------------------------------------------------------------ the control step
+    def update(self, t: float, pose, readings) -> NavOutput:
+        """One control step at time ``t`` with odometry ``pose`` = (x, y, φ) and the range readings
+        (array in sensor order or mapping frame_id → range)."""
+        p = self.params
+        t = float(t)
+        dt = 0.0 if self._last_time is None else max(t - self._last_time, 0.0)
+        self._last_time = t
+        self.time_in_mode[self.mode.value] += dt
+
+        counts = self.memory.update(t, pose, readings)
+        points = self.memory.points
+        zero = np.zeros(2)
+        if self.goal is None or self.mode in (Mode.IDLE, Mode.STOPPED):
+            return NavOutput(0.0, 0.0, self.mode, False, zero, math.inf, points, counts)
+
+        centre = (float(pose[0]), float(pose[1]))
+        point = self.tracker.control_point(pose)
+        goal_xy = self.goal[:2]
+        distance = math.hypot(goal_xy[0] - point[0], goal_xy[1] - point[1])
+        u_gtg = go_to_goal(point, goal_xy, p.cruise_speed, p.gtg_shape)
+        u_ao, clearance = avoid_obstacles(centre, points, p.ao_gain, p.ao_epsilon,
+                                          self.config.footprint_radius, p.ao_influence)
+        sees_obstacle = bool(np.any(u_ao))
+        if clearance <= p.wall_influence or self._last_seen is None:
+            self._last_seen = t
+        heading_error = wrap_angle(self.goal[2] - pose[2])
+        events = Events(
+            at_goal_position=distance < p.position_tolerance,
+            left_goal=distance > 2.0 * p.position_tolerance,
+            heading_aligned=abs(heading_error) < p.heading_tolerance,
+            unsafe=clearance < p.unsafe_distance,
+            safe=clearance > p.unsafe_distance + p.safe_hysteresis,
+            at_obstacle=clearance < p.wall_distance,
+            clear_shot=(not sees_obstacle) or clear_shot(u_ao, u_gtg),
+            progress=enough_progress(point, goal_xy, self.distance_at_switch, p.progress_margin),
+            prefer_ccw=follow_wall_direction(u_gtg, u_ao) == COUNTER_CLOCKWISE,
+            wall_lost=t - self._last_seen > p.wall_lost_time,
+            loop_closed=self._excursion > p.loop_excursion and math.hypot(
+                centre[0] - self._switch_position[0], centre[1] - self._switch_position[1]) < p.loop_radius,
+        )
+        switched = self.automaton.step(t, events)
+        mode = self.mode
+        if switched:
+            self.tracker.reset()
+            if mode in FOLLOW_WALL:
+                self.distance_at_switch = distance          # d_τs (3.31)
+                self._switch_position = centre              # x(τ_s)
+                self._excursion = 0.0
+        elif mode in FOLLOW_WALL:
+            self._excursion = max(self._excursion, math.hypot(centre[0] - self._switch_position[0],
+                                                              centre[1] - self._switch_position[1]))
+
+        if mode == Mode.ALIGN_HEADING:
+            omega = saturate(p.align_gain * heading_error, self.max_angular_speed)
+            return NavOutput(0.0, omega, mode, switched, zero, clearance, points, counts)
+        if mode not in (Mode.GO_TO_GOAL, Mode.AVOID_OBSTACLE) and mode not in FOLLOW_WALL:
+            return NavOutput(0.0, 0.0, mode, switched, zero, clearance, points, counts)
+
+        if mode == Mode.GO_TO_GOAL:
+            u = u_gtg
+        elif mode == Mode.AVOID_OBSTACLE:
+            u = blend(u_gtg, u_ao, clearance, p.blend_beta)           # (3.23)–(3.24)
+        else:
+            direction = COUNTER_CLOCKWISE if mode == Mode.FOLLOW_WALL_CCW else CLOCKWISE
+            near = points[np.hypot(points[:, 0] - centre[0], points[:, 1] - centre[1])
+                          <= self.config.footprint_radius + p.wall_influence] if len(points) else points
+            if len(near):
+                normal, nearest = nearest_boundary(centre, near, self.config.footprint_radius, p.wall_band)
+                u = wall_following_vector(normal, nearest, direction, p.wall_speed, p.wall_distance,
+                                          p.wall_distance_gain)
+            else:
+                # the boundary went out of sight (past a corner): arc towards the side it was on
+                turn = math.pi / 3 if direction == COUNTER_CLOCKWISE else -math.pi / 3
+                u = rotate((p.wall_speed * math.cos(pose[2]), p.wall_speed * math.sin(pose[2])), turn)
+        v, omega = self.tracker.track(u, pose, dt)
+        v = approach_speed_limit(pose, v, points, self.config.footprint_radius, p.stop_clearance, p.approach_gain)
+        v, omega = limit_twist(v, omega, self.max_linear_speed, self.max_angular_speed,
+                               self.config.max_wheel_speed, self.config.wheel_separation)
+        return NavOutput(v, omega, mode, switched, np.asarray(u, dtype=float), clearance, points, counts)

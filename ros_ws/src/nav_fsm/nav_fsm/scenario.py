@@ -1,0 +1,163 @@
+"""Scenario runs: the navigator against quad_sim's GroundRobotSim, without ROS (deterministic,
+faster than real time), and the metrics of a run (DESIGN.md §3 "World and scenario files").
+
+A scenario file is a quad_sim world file plus ``start: [x, y, yaw]``, ``goal: [x, y, yaw]`` and the
+optional ``gains: {}`` (NavParams overrides) and ``time_limit`` [s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+from quad_sim.ground_sim import GroundRobotSim
+from quad_sim.robot_config import load_robot_config
+from quad_sim.world import World
+
+from .geometry import wrap_angle
+from .navigator import Navigator
+from .params import NavParams
+
+SCENARIO_KEYS = ('start', 'goal', 'gains', 'time_limit')
+DEFAULT_TIME_LIMIT = 120.0
+
+
+@dataclass
+class Scenario:
+    world: World
+    start: tuple
+    goal: tuple
+    gains: dict = field(default_factory=dict)
+    time_limit: float = DEFAULT_TIME_LIMIT
+    name: str = 'scenario'
+
+    @classmethod
+    def from_dict(cls, data, source: str = 'scenario') -> 'Scenario':
+        world = World.from_dict(data, extra_keys=SCENARIO_KEYS, source=source)
+        start = _pose(data.get('start'), 'start', source)
+        goal = _pose(data.get('goal'), 'goal', source)
+        gains = data.get('gains') or {}
+        if not isinstance(gains, dict):
+            raise ValueError(f'{source}: gains must be a mapping, got {gains!r}')
+        NavParams.from_dict(gains, source=f'{source}: gains')   # validate now, not mid-run
+        time_limit = data.get('time_limit', DEFAULT_TIME_LIMIT)
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) \
+                or not (math.isfinite(time_limit) and time_limit > 0):
+            raise ValueError(f'{source}: time_limit must be a positive number of seconds, got {time_limit!r}')
+        return cls(world, start, goal, dict(gains), float(time_limit), Path(source).stem)
+
+    @classmethod
+    def load(cls, path) -> 'Scenario':
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f'scenario file not found: {path}')
+        with open(path) as handle:
+            try:
+                data = yaml.safe_load(handle)
+            except yaml.YAMLError as exc:
+                raise ValueError(f'{path}: not valid YAML: {exc}') from None
+        if not isinstance(data, dict):
+            raise ValueError(f'{path}: a scenario file must be a mapping')
+        return cls.from_dict(data, source=str(path))
+
+
+def _pose(value, what, source):
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f'{source}: {what} must be [x, y, yaw], got {value!r}')
+    try:
+        pose = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{source}: {what} must be numbers, got {value!r}') from None
+    if not all(math.isfinite(v) for v in pose):
+        raise ValueError(f'{source}: {what} must be finite, got {value!r}')
+    return pose
+
+
+@dataclass
+class RunResult:
+    reached: bool
+    final_pose: tuple
+    position_error: float
+    heading_error: float
+    time_to_goal: float | None
+    path_length: float
+    min_clearance: float
+    collisions: int
+    mode_switches: int
+    time_in_mode: dict
+    # traces for plots and tests (not in the JSON summary)
+    times: np.ndarray = field(repr=False, default=None)
+    poses: np.ndarray = field(repr=False, default=None)
+    modes: list = field(repr=False, default=None)
+    hits: np.ndarray = field(repr=False, default=None)
+
+    def summary(self) -> dict:
+        return {
+            'reached': self.reached,
+            'final_pose': [round(v, 6) for v in self.final_pose],
+            'position_error': self.position_error,
+            'heading_error': self.heading_error,
+            'time_to_goal': self.time_to_goal,
+            'path_length': self.path_length,
+            'min_clearance': self.min_clearance,
+            'collisions': self.collisions,
+            'mode_switches': self.mode_switches,
+            'time_in_mode': {k: round(v, 6) for k, v in sorted(self.time_in_mode.items()) if v > 0},
+        }
+
+
+def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, sim_step: float = 0.005,
+                 actuator_delay: float = 0.0, sensor_delay: float = 0.0, noise_std: float = 0.0,
+                 sensor_noise: bool = False, seed: int = 0, record: bool = True,
+                 settle_time: float = 0.0) -> RunResult:
+    """Run the navigator at ``control_period`` on the simulated robot until the goal is reached (mode
+    at_goal, plus ``settle_time``) or ``time_limit`` passes. Odometry is the simulator's sensed pose."""
+    config = config if config is not None else load_robot_config()
+    params = NavParams.from_dict(scenario.gains)
+    sim = GroundRobotSim(scenario.world, config, start=scenario.start, actuator_delay=actuator_delay,
+                         sensor_delay=sensor_delay, noise_std=noise_std, seed=seed, step=sim_step,
+                         sensor_noise=sensor_noise)
+    navigator = Navigator(config, params)
+    navigator.set_goal(scenario.goal, sim.time)
+    times, poses, modes, hits = [], [], [], []
+    min_clearance = sim.clearance
+    time_to_goal = None
+    path_length = 0.0
+    previous = sim.pose
+    steps = int(math.ceil(scenario.time_limit / control_period - 1e-9))
+    for _ in range(steps + 1):
+        observation = sim.sensed_state()
+        readings = sim.range_readings()
+        output = navigator.update(sim.time, observation.pose, readings)
+        if record:
+            times.append(sim.time)
+            poses.append(sim.pose)
+            modes.append(output.mode.value)
+            hits.append(navigator.geometry.world_points(observation.pose, readings)[0])
+        if navigator.reached and time_to_goal is None:
+            time_to_goal = sim.time
+        if time_to_goal is not None and sim.time >= time_to_goal + settle_time - 1e-9:
+            break
+        sim.set_command(output.v, output.omega)
+        sim.advance(control_period)
+        min_clearance = min(min_clearance, sim.clearance)
+        pose = sim.pose
+        path_length += math.hypot(pose[0] - previous[0], pose[1] - previous[1])
+        previous = pose
+    x, y, yaw = sim.pose
+    return RunResult(
+        reached=time_to_goal is not None,
+        final_pose=(float(x), float(y), float(yaw)),
+        position_error=math.hypot(x - scenario.goal[0], y - scenario.goal[1]),
+        heading_error=abs(wrap_angle(yaw - scenario.goal[2])),
+        time_to_goal=time_to_goal,
+        path_length=path_length,
+        min_clearance=float(min_clearance),
+        collisions=sim.collision_count,
+        mode_switches=navigator.automaton.switches - 1,   # the first entry into go_to_goal is not a switch
+        time_in_mode=dict(navigator.time_in_mode),
+        times=np.asarray(times) if record else None, poses=np.asarray(poses) if record else None,
+        modes=modes if record else None, hits=np.concatenate(hits) if record and hits else np.zeros((0, 2)))

@@ -1,0 +1,26 @@
+# quad_sim_node parameters (the simulated AR.Drone 2.0). Every value here is the node's default;
+# see quad_sim/nodes/quad_sim_node.py for the topic interface.
+quad_sim:
+  ros__parameters:
+    model: nonlinear            # nonlinear | double_integrator | first_order | arx2 | reduced2
+    preset: ardrone2            # ardrone2 | dissertation_sim
+    actuator_delay: 0.0         # s, changeable at run time (ros2 param set)
+    sensor_delay: 0.0           # s, changeable at run time
+    rate: 15.384615384615385    # Hz = 1 / 0.065 s, the drone's navdata sample time
+    noise_std: 0.0              # m, sonar altitude noise
+    seed: 0
+    # payload_schedule: [5.0, 0.1, 20.0, 0.0]   # flat [t0, kg0, t1, kg1, ...] (total kg at sim time t)
+    # hanging_payload: [0.1, 0.45]              # [kg, rope length m], nonlinear model only
+    real_time_factor: 1.0
+    cmd_vel_timeout: 0.5        # s without cmd_vel → hover
+    step: 0.001                 # s, RK4 step
+    sim_tick: 0.01              # s of simulated time per timer callback
+    euler_angle_max: 0.21       # rad
+    control_vz_max: 1.0         # m/s
+    control_yaw: 1.75           # rad/s
+    takeoff_altitude: 1.0       # m
+    sonar_max_range: 6.0        # m
+    sonar_field_of_view: 0.7    # rad
+    odom_frame: odom
+    base_frame: base_link
+    sonar_frame: sonar_link

@@ -1,0 +1,183 @@
+"""quad_sim_node over ROS: interface (topics, types, units, frames), take-off/land, actuator delay
+measured through the graph, and sim-time mode with a second node on use_sim_time."""
+
+import time
+from pathlib import Path
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import BatteryState, Imu, Range
+from std_msgs.msg import Empty, Float64, String
+
+from ros_harness import Probe
+
+pytestmark = [pytest.mark.ros]
+
+
+def _twist(x=0.0, y=0.0, z=0.0, yaw=0.0):
+    t = Twist()
+    t.linear.x, t.linear.y, t.linear.z, t.angular.z = x, y, z, yaw
+    return t
+
+
+def _takeoff_and_hover(probe, states, timeout=15.0):
+    takeoff = probe.publisher(Empty, 'takeoff')
+    probe.wait_for_subscribers(takeoff)
+    takeoff.publish(Empty())
+    states.wait(1, timeout, lambda m: m.data == 'hovering')
+
+
+@pytest.mark.slow
+def test_interface_takeoff_hover_land(launcher, probe):
+    proc = launcher.run('quad_sim', 'quad_sim_node', params={'rate': 20.0})
+    proc.wait_for_output('ready', timeout=20)
+    states = probe.subscribe(String, 'state')
+    sonar = probe.subscribe(Range, 'sonar_height')
+    odom = probe.subscribe(Odometry, 'odom')
+    imu = probe.wait_for_topic(Imu, 'imu', count=2)[-1]
+    battery = probe.wait_for_topic(BatteryState, 'battery')[-1]
+    first = sonar.wait(2)[-1]
+    assert first.radiation_type == Range.ULTRASOUND and first.header.frame_id == 'sonar_link'
+    assert first.range == 0.0 and first.max_range > 3.0
+    o = odom.wait(1)[-1]
+    assert (o.header.frame_id, o.child_frame_id) == ('odom', 'base_link')
+    assert imu.header.frame_id == 'base_link'
+    assert imu.linear_acceleration.z == pytest.approx(9.81, abs=0.01)   # specific force at rest
+    assert imu.orientation.w == pytest.approx(1.0)
+    assert 0.99 < battery.percentage <= 1.0 and battery.present
+
+    _takeoff_and_hover(probe, states)
+    seen = [m.data for m in states.snapshot()]
+    assert 'taking_off' in seen
+    probe.wait_until(lambda: abs(sonar.snapshot()[-1].range - 1.0) < 0.05, 5.0, 'hover at 1 m')
+    last = odom.snapshot()[-1]
+    assert last.pose.pose.position.z == pytest.approx(1.0, abs=0.05)
+
+    cmd = probe.publisher(Twist, 'cmd_vel')
+    probe.wait_for_subscribers(cmd)
+    for _ in range(10):                       # climb at 0.5 m/s for ~1 s
+        cmd.publish(_twist(z=0.5))
+        time.sleep(0.1)
+    states.wait(1, 5.0, lambda m: m.data == 'flying')
+    assert odom.snapshot()[-1].pose.pose.position.z > 1.2
+    cmd.publish(_twist())                     # all-zero → hover
+    states.wait(2, 5.0, lambda m: m.data == 'hovering')
+
+    payload = probe.publisher(Float64, 'payload')
+    probe.wait_for_subscribers(payload)
+    payload.publish(Float64(data=0.05))
+    proc.wait_for_output('payload now 0.050 kg', timeout=5)
+
+    land = probe.publisher(Empty, 'land')
+    probe.wait_for_subscribers(land)
+    land.publish(Empty())
+    states.wait(1, 10.0, lambda m: m.data == 'landed')
+    probe.wait_until(lambda: sonar.snapshot()[-1].range == 0.0, 3.0, 'sonar on the ground')
+
+    reset = probe.publisher(Empty, 'reset')          # reset toggles the emergency state
+    probe.wait_for_subscribers(reset)
+    reset.publish(Empty())
+    states.wait(1, 5.0, lambda m: m.data == 'emergency')
+    reset.publish(Empty())
+    states.wait(2, 5.0, lambda m: m.data == 'landed')
+
+
+def _set_parameter(probe, name, value):
+    client = probe.node.create_client(SetParameters, '/quad_sim/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    request = SetParameters.Request(parameters=[ParameterMsg(
+        name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
+    future = client.call_async(request)
+    probe.wait_until(future.done, 10.0, f'set {name}')
+    assert future.result().results[0].successful
+    probe.node.destroy_client(client)
+
+
+def _onset_after_command(probe, cmd, sonar, settle=1.5):
+    """Time from publishing a vz step to the altitude rising 5 mm above its level.
+
+    Measured on the simulator's stamps (the crossing interpolated between two samples), with the
+    command instant mapped onto them by the median receipt latency, so the sample-period grid
+    and the transport latency drop out of the comparison.
+    """
+    time.sleep(settle)
+    level = sonar.snapshot()[-1].range
+    sonar.clear()
+    start = time.monotonic()
+    cmd.publish(_twist(z=0.5))
+    stamp = lambda m: m.header.stamp.sec + m.header.stamp.nanosec * 1e-9  # noqa: E731
+    deadline = start + 5.0
+    while time.monotonic() < deadline:
+        with sonar._cond:
+            msgs, times = list(sonar.messages), list(sonar.times)
+        above = [i for i, m in enumerate(msgs) if m.range > level + 0.005]
+        if above and above[0] > 0:
+            i = above[0]
+            offset = sorted(t - stamp(m) for t, m in zip(times, msgs))[len(msgs) // 2]
+            r0, r1 = msgs[i - 1].range, msgs[i].range
+            s0, s1 = stamp(msgs[i - 1]), stamp(msgs[i])
+            crossing = s0 + (level + 0.005 - r0) / (r1 - r0) * (s1 - s0)
+            return crossing - (start - offset)
+        time.sleep(0.05)
+    raise AssertionError('no altitude response')
+
+
+@pytest.mark.slow
+def test_actuator_delay_is_measurable_through_ros(launcher, probe):
+    """Same node, two vz steps: without delay, then with actuator_delay = 0.4 s set at run time.
+    The response onset moves by Td within one sample period (1/rate = 65 ms)."""
+    proc = launcher.run('quad_sim', 'quad_sim_node')   # default rate: 1/0.065 s
+    proc.wait_for_output('ready', timeout=20)
+    states = probe.subscribe(String, 'state')
+    sonar = probe.subscribe(Range, 'sonar_height')
+    cmd = probe.publisher(Twist, 'cmd_vel')
+    _takeoff_and_hover(probe, states)
+    probe.wait_for_subscribers(cmd)
+    base = _onset_after_command(probe, cmd, sonar)
+    cmd.publish(_twist())          # hover (holds the new altitude)
+    _set_parameter(probe, 'actuator_delay', 0.4)
+    proc.wait_for_output('actuator_delay set to 0.4', timeout=5)
+    delayed = _onset_after_command(probe, cmd, sonar, settle=2.0)
+    cmd.publish(_twist())
+    print(f'response onset: {base:.3f} s without delay, {delayed:.3f} s with actuator_delay 0.4 s')
+    assert delayed - base == pytest.approx(0.4, abs=0.065), (base, delayed)
+
+
+@pytest.mark.slow
+def test_sim_time_mode_drives_a_use_sim_time_node(launcher, ros_domain):
+    """At real_time_factor 3 the simulator publishes /clock; a node on use_sim_time follows it and
+    the sensor stamps advance three times faster than the wall clock."""
+    sim_probe = Probe(ros_domain, name='sim_time_probe', use_sim_time=True)
+    try:
+        config = Path(__file__).resolve().parents[1] / 'config' / 'quad_sim.yaml'
+        proc = launcher.run('quad_sim', 'quad_sim_node', ros_args=['--params-file', str(config)],
+                            params={'real_time_factor': 3.0, 'use_sim_time': True,
+                                    'payload_schedule': [1.0, 0.05], 'hanging_payload': [0.1, 0.45]})
+        proc.wait_for_output('ready', timeout=20)
+        diagnostics = sim_probe.subscribe(DiagnosticArray, '/diagnostics')
+        clock = sim_probe.subscribe(Clock, '/clock', qos=10)
+        sonar = sim_probe.subscribe(Range, 'sonar_height')
+        clock.wait(10, 10.0)
+        first = sonar.wait(1, 10.0)[-1]
+        w0 = time.monotonic()
+        time.sleep(2.0)
+        last = sonar.snapshot()[-1]
+        wall = time.monotonic() - w0
+        stamp = lambda m: m.header.stamp.sec + m.header.stamp.nanosec * 1e-9  # noqa: E731
+        ratio = (stamp(last) - stamp(first)) / wall
+        assert 2.0 < ratio < 3.5
+        now = sim_probe.node.get_clock().now().nanoseconds * 1e-9
+        assert abs(now - stamp(sonar.snapshot()[-1])) < 0.5   # the use_sim_time node sees /clock time
+        assert now - time.time() > 2.0   # sim time runs ahead of the wall clock at 3x
+        values = {kv.key: kv.value for kv in diagnostics.wait(
+            1, 5.0, lambda m: any(kv.key == 'payload_kg' and kv.value == '0.05' for kv in m.status[0].values)
+        )[-1].status[0].values}
+        assert float(values['sim_time']) > 1.0   # the scheduled payload step happened at t = 1 s
+    finally:
+        sim_probe.close()

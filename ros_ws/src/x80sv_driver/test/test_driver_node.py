@@ -1,0 +1,188 @@
+"""x80sv_driver_node ⇄ x80sv_emulator over loopback UDP in the launch harness (DESIGN.md §5)."""
+
+import math
+import re
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import BatteryState, JointState, Range
+
+from quad_sim.robot_config import load_robot_config
+from quad_sim.unicycle import integrate_unicycle
+
+WORLD = str(Path(__file__).resolve().parents[1] / 'worlds' / 'box_arena.yaml')
+CONFIG = load_robot_config()
+
+
+def start_emulator(launcher, *args, port=0):
+    proc = launcher.run('x80sv_driver', 'x80sv_emulator', '--port', str(port), *args)
+    match = proc.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=20)
+    return proc, int(match.group(1))
+
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+
+
+def start_driver(launcher, port, **params):
+    proc = launcher.run('x80sv_driver', 'x80sv_driver_node',
+                        params={'robot_ip': '127.0.0.1', 'robot_port': port, **params})
+    proc.wait_for_output('ready', timeout=20)
+    return proc
+
+
+def yaw_of(msg):
+    q = msg.pose.pose.orientation
+    return 2.0 * math.atan2(q.z, q.w)
+
+
+def publish_for(pub, msg, duration, period=0.1):
+    """Publish ``msg`` every ``period`` for ``duration`` s; returns (first, last) publish times."""
+    first = time.monotonic()
+    last = first
+    while time.monotonic() - first < duration:
+        pub.publish(msg)
+        last = time.monotonic()
+        time.sleep(period)
+    return first, last
+
+
+@pytest.mark.ros
+def test_twist_drives_the_emulated_robot_with_20_percent_loss(launcher, probe):
+    # start at (0.3, 0) facing the obstacle face at x = 1.0; 20 % of robot→host datagrams lost
+    emulator, port = start_emulator(launcher, '--world', WORLD, '--start', '0.3,0,0', '--loss', '0.2',
+                                    '--seed', '3', '--no-sensor-noise')
+    driver = start_driver(launcher, port)
+    odom = probe.subscribe(Odometry, 'odom')
+    joints = probe.subscribe(JointState, 'joint_states')
+    sonar = probe.subscribe(Range, 'sonar_1')
+    ir_front = probe.subscribe(Range, 'ir_1')
+    ir_rear = probe.subscribe(Range, 'ir_5')
+    battery = probe.subscribe(BatteryState, 'battery')
+    odom.wait(3, timeout=10)
+
+    # range topics reflect the world before moving: sonar_1 sits 0.1915 m ahead of the centre
+    sonar_msg = sonar.wait(1, timeout=5)[-1]
+    assert sonar_msg.radiation_type == Range.ULTRASOUND and sonar_msg.header.frame_id == 'sonar_1_link'
+    assert sonar_msg.range == pytest.approx(1.0 - 0.3 - 0.1915, abs=0.006)
+    assert 0.5 < ir_front.wait(1, timeout=5)[-1].range < 0.55
+    assert ir_rear.wait(1, timeout=5)[-1].range == math.inf          # REP 117: nothing within 0.8 m
+    assert battery.wait(1, timeout=5)[-1].voltage == pytest.approx(20.0, abs=0.01)
+
+    pub = probe.publisher(Twist, 'cmd_vel')
+    probe.wait_for_subscribers(pub)
+    v, omega = 0.2, 0.5
+    cmd = Twist()
+    cmd.linear.x, cmd.angular.z = v, omega
+    odom.clear()
+    first, last = publish_for(pub, cmd, 2.0)
+    # cmd_vel stops: the watchdog stops the wheels cmd_vel_timeout after the last command
+    odom.wait(1, timeout=3, predicate=lambda m: time.monotonic() - last > 0.9)
+    msgs = odom.snapshot()
+    times = odom.times[:len(msgs)]
+    moving = [m for m, t in zip(msgs, times) if first + 0.4 < t < last]
+    assert moving and all(m.twist.twist.linear.x == pytest.approx(v, abs=0.01) for m in moving)
+    assert all(m.twist.twist.angular.z == pytest.approx(omega, abs=0.03) for m in moving)
+    stopped = [t for m, t in zip(msgs, times) if t > last and abs(m.twist.twist.linear.x) < 1e-6]
+    assert stopped and stopped[0] - last < 0.5 + 0.15 + 0.3     # timeout + braking + scheduling
+    # no jumps under packet loss: each step at most v_max·Δt
+    for (a, ta), (b, tb) in zip(zip(msgs, times), list(zip(msgs, times))[1:]):
+        step = math.hypot(b.pose.pose.position.x - a.pose.pose.position.x,
+                          b.pose.pose.position.y - a.pose.pose.position.y)
+        assert step <= 0.5 * (tb - ta) + 0.02
+    # the unicycle model over the time the wheels were driven (accelerating and braking
+    # transients cancel for a symmetric acceleration limit)
+    # odometry starts at the origin of odom (not at the emulator's world pose)
+    assert msgs[0].pose.pose.position.x == pytest.approx(0.0, abs=0.01)
+    end = msgs[-1]
+    ideal = integrate_unicycle((0.0, 0.0, 0.0), v, omega, (last - first) + 0.5)
+    assert end.pose.pose.position.x == pytest.approx(ideal[0], abs=0.04)
+    assert end.pose.pose.position.y == pytest.approx(ideal[1], abs=0.04)
+    assert yaw_of(end) == pytest.approx(ideal[2], abs=0.1)
+    # wheel motion: (3.3)
+    wheel = [j for j, t in zip(joints.snapshot(), joints.times) if first + 0.4 < t < last]
+    assert wheel and wheel[-1].name == ['left_wheel_joint', 'right_wheel_joint']
+    r, L = CONFIG.wheel_radius, CONFIG.wheel_separation
+    assert wheel[-1].velocity[0] == pytest.approx((v - omega * L / 2) / r, rel=0.05)
+    assert wheel[-1].velocity[1] == pytest.approx((v + omega * L / 2) / r, rel=0.05)
+
+    # shutdown while driving: the on_shutdown hook stops the wheels, suspends them, stops streams
+    pub.publish(cmd)
+    time.sleep(0.2)
+    driver.send_signal(2)
+    assert driver.wait_for_exit(10) == 0
+    emulator.wait_for_output('wheels commanded to stop', timeout=3)
+    emulator.wait_for_output('motor channel 1 suspended', timeout=3)
+    emulator.wait_for_output('stream motor_sensor: stopped', timeout=3)
+
+
+def _values(status):
+    return {kv.key: kv.value for kv in status.values}
+
+
+def _link_status(probe, level, timeout, condition=lambda values: True):
+    def match(msg):
+        return any(s.name == 'x80sv_driver: link' and s.level == level and condition(_values(s))
+                   for s in msg.status)
+    msgs = probe.wait_for_topic(DiagnosticArray, '/diagnostics', timeout=timeout, predicate=match)
+    return _values(msgs[-1].status[0])
+
+
+@pytest.mark.ros
+def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_path):
+    emulator, port = start_emulator(launcher)
+    # the shipped parameter files; node-specific keys beat -p (a '/**' rule), so the test's
+    # address and options go into a copy of x80sv_driver.yaml
+    driver_params = yaml.safe_load((CONFIG_DIR / 'x80sv_driver.yaml').read_text())
+    driver_params['x80sv_driver']['ros__parameters'].update(
+        robot_ip='127.0.0.1', robot_port=port, stamped=True, diagnostics_period=0.2)
+    params_file = tmp_path / 'x80sv_driver.yaml'
+    params_file.write_text(yaml.safe_dump(driver_params))
+    proc = launcher.run('x80sv_driver', 'x80sv_driver_node', ros_args=[
+        '--params-file', str(CONFIG_DIR / 'x80sv.yaml'), '--params-file', str(params_file)])
+    proc.wait_for_output(f'ready: robot 127.0.0.1:{port}, cmd_vel TwistStamped', timeout=20)
+    driver = proc
+    # hardware constants are read-only; protocol settings are not
+    client = probe.node.create_client(SetParameters, '/x80sv_driver/set_parameters')
+    assert client.wait_for_service(timeout_sec=10)
+    request = SetParameters.Request(parameters=[
+        Parameter('robot.wheel_radius', value=0.1).to_parameter_msg(),
+        Parameter('robot_port', value=1).to_parameter_msg(),
+        Parameter('cmd_vel_timeout', value=0.6).to_parameter_msg()])
+    future = client.call_async(request)
+    probe.wait_until(future.done, 10, 'set_parameters reply')
+    assert [r.successful for r in future.result().results] == [False, False, True]
+
+    ok = _link_status(probe, DiagnosticStatus.OK, timeout=10, condition=lambda v: float(v['motor_rate_hz']) > 0)
+    assert ok['link_state'] == 'up' and 15 < float(ok['motor_rate_hz']) < 25      # the robot's 20 Hz
+    assert ok['crc_errors'] == '0' and ok['watchdog_trips'] == '0'
+    assert ok['cmd_vel_timeout_s'] == '0.6'                      # applied at run time
+
+    # TwistStamped input (stamped:=true) reaches the wheels
+    odom = probe.subscribe(Odometry, 'odom')
+    pub = probe.publisher(TwistStamped, 'cmd_vel')
+    probe.wait_for_subscribers(pub)
+    cmd = TwistStamped()
+    cmd.twist.linear.x = 0.1
+    publish_for(pub, cmd, 0.6)
+    assert odom.wait(1, timeout=3, predicate=lambda m: m.twist.twist.linear.x > 0.09)
+
+    emulator.send_signal(2)
+    assert emulator.wait_for_exit(10) == 0
+    killed = time.monotonic()
+    driver.wait_for_output('link to 127.0.0.1 lost', timeout=4)
+    assert time.monotonic() - killed < 2.0 + 0.5
+    down = _link_status(probe, DiagnosticStatus.ERROR, timeout=3)
+    assert down['link_state'] == 'down' and int(down['link_losses']) == 1
+
+    start_emulator(launcher, port=port)
+    back = _link_status(probe, DiagnosticStatus.OK, timeout=5)
+    assert back['link_state'] == 'up' and int(back['watchdog_trips']) == 1
+    assert int(back['handshakes']) >= 2                          # reconnection attempts were made
+    assert re.search(r'link to the robot is up', driver.output)

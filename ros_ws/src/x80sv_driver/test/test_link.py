@@ -1,0 +1,66 @@
+"""RobotLink against a bare UDP socket playing the robot: handshake, ACK policy, address filter."""
+
+import socket
+
+import pytest
+
+from x80sv_driver import protocol as p
+from x80sv_driver.framing import StreamDecoder
+from x80sv_driver.link import LinkState, RobotLink
+
+
+@pytest.fixture
+def robot():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(('127.0.0.1', 0))
+    sock.settimeout(2.0)
+    yield sock
+    sock.close()
+
+
+def received(sock):
+    """Every frame waiting on ``sock`` (non-blocking drain)."""
+    sock.setblocking(False)
+    frames, dec = [], StreamDecoder(accept_rids={p.RID_PMS5005})
+    try:
+        while True:
+            frames += [pk.encode() for pk in dec.feed(sock.recvfrom(4096)[0])]
+    except BlockingIOError:
+        pass
+    sock.settimeout(2.0)
+    return frames
+
+
+def test_handshake_ack_policy_and_address_filter(robot):
+    port = robot.getsockname()[1]
+    setup = [p.set_control_mode(0, p.ControlMode.VELOCITY)]
+    link = RobotLink('localhost', port, keepalive_period=100.0, setup_frames=setup, clock=lambda: 0.0)
+    link.open(0.0)
+    data, host = robot.recvfrom(4096)
+    frames = [data] + received(robot)
+    assert frames == [p.ack(), *setup, p.stream_request(123), p.stream_request(125), p.stream_request(124)]
+    assert link.state == LinkState.CONNECTING
+
+    robot.sendto(p.system_packet(p.SystemCode.URGENT_DATA, rid=p.RID_HOST), host)
+    robot.sendto(p.system_packet(p.SystemCode.ACK, rid=p.RID_HOST), host)
+    packets = link.poll(0.01)
+    assert [pk.data for pk in packets] == [b'\x02', b'\x01']
+    assert link.state == LinkState.UP
+    after_up = received(robot)
+    # one ACK for the urgent packet (none for the robot's ACK), then the setup is repeated at link-up
+    assert after_up.count(p.ack()) == 1 and setup[0] in after_up
+
+    stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    stranger.sendto(p.system_packet(p.SystemCode.PING, rid=p.RID_HOST), host)
+    stranger.close()
+    assert link.poll(0.02) == [] and link.stats['foreign_datagrams'] == 1
+    assert received(robot) == []
+    link.close([p.stream_request(123, 0)])
+    assert robot.recvfrom(4096)[0] == p.stream_request(123, 0)
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ValueError):
+        RobotLink('127.0.0.1', 0)
+    with pytest.raises(ValueError):
+        RobotLink('127.0.0.1', 10001, link_timeout=0.0)

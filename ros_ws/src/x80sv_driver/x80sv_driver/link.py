@@ -1,0 +1,168 @@
+"""UDP session with the robot's WiFi module (spec §1, §7, §8), polled from a timer; never blocks.
+
+* The host sends first: the opening handshake is ``FF [01]`` followed by the caller's setup frames
+  (sensor usage, control mode, PID, resume) and the stream requests 123/125/124 with LEN 0.
+* A heartbeat ``FF [01]`` goes out every ``keepalive_period`` (DrRobotSDK: 100 ms).
+* Robot system packets with codes in ``ack_codes`` (default 0, 2, 3 — Dr Robot's and DrRobotSDK's
+  union minus ACK itself, so no ping-pong) are answered with ``FF [01]``.
+* The link is *up* while verified packets arrive; no packet for ``link_timeout`` (Dr Robot's
+  ``COMM_LOST_TH``: 2 s) → *down*; then the socket is reopened and the handshake repeated with
+  exponential back-off (``backoff_initial`` doubling to ``backoff_max``). Before the first packet
+  the state is *connecting* and the handshake is retried on the same schedule. Heartbeats keep
+  going between attempts, so a robot that comes back is noticed within one heartbeat; the setup
+  frames are repeated whenever the link comes up (the robot may have rebooted).
+* Only datagrams from the configured ``robot_ip:robot_port`` are accepted; others are counted.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections import Counter
+from enum import Enum
+
+from . import protocol as p
+from .framing import StreamDecoder
+
+MAX_DATAGRAMS_PER_POLL = 256
+DEFAULT_STREAMS = (p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR, p.DID.CUSTOM_SENSOR)
+
+
+class LinkState(str, Enum):
+    CONNECTING = 'connecting'
+    UP = 'up'
+    DOWN = 'down'
+
+
+class RobotLink:
+    def __init__(self, robot_ip: str = '192.168.0.201', robot_port: int = 10001, *,
+                 link_timeout: float = 2.0, keepalive_period: float = 0.1, backoff_initial: float = 0.5,
+                 backoff_max: float = 5.0, setup_frames=(), streams=DEFAULT_STREAMS,
+                 ack_codes=(p.SystemCode.PING, p.SystemCode.URGENT_DATA, p.SystemCode.SKIP_PACKET),
+                 clock=time.monotonic):
+        if not 0 < int(robot_port) < 65536:
+            raise ValueError(f'robot_port {robot_port} outside 1…65535')
+        for name, value in (('link_timeout', link_timeout), ('keepalive_period', keepalive_period),
+                            ('backoff_initial', backoff_initial), ('backoff_max', backoff_max)):
+            if not value > 0:
+                raise ValueError(f'{name} must be positive, got {value}')
+        self.robot_ip = socket.gethostbyname(robot_ip)
+        self.robot_port = int(robot_port)
+        self.address = (self.robot_ip, self.robot_port)
+        self.link_timeout = float(link_timeout)
+        self.keepalive_period = float(keepalive_period)
+        self.backoff_initial = float(backoff_initial)
+        self.backoff_max = max(float(backoff_max), self.backoff_initial)
+        self.setup_frames = list(setup_frames)
+        self.streams = tuple(streams)
+        self.ack_codes = frozenset(int(c) for c in ack_codes)
+        self.clock = clock
+        self.decoder = StreamDecoder(accept_rids={p.RID_HOST})
+        self.state = LinkState.CONNECTING
+        self.stats: Counter = Counter()
+        self.events: list[tuple[float, str]] = []
+        self.sock: socket.socket | None = None
+        self.last_rx: float | None = None
+        self.last_tx = -float('inf')
+        self._backoff = self.backoff_initial
+        self._next_attempt = 0.0
+
+    # ------------------------------------------------------------------ session
+    def open(self, now: float | None = None):
+        """Open the socket and send the handshake (also the reconnection step)."""
+        now = self.clock() if now is None else now
+        self._close_socket()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setblocking(False)
+        self.decoder.reset()
+        self.stats['handshakes'] += 1
+        for frame in self.handshake_frames():
+            self.send(frame, now)
+        self._next_attempt = now + self._backoff
+        self._backoff = min(self._backoff * 2.0, self.backoff_max)
+
+    def handshake_frames(self) -> list[bytes]:
+        return [p.ack()] + self.setup_frames + [p.stream_request(did) for did in self.streams]
+
+    def close(self, farewell=()):
+        """Send ``farewell`` frames (stop, suspend, stream stops) and close the socket."""
+        for frame in farewell:
+            self.send(frame)
+        self._close_socket()
+
+    def _close_socket(self):
+        if self.sock is not None:
+            self.sock.close()
+            self.sock = None
+
+    @property
+    def up(self) -> bool:
+        return self.state == LinkState.UP
+
+    # ------------------------------------------------------------------ I/O
+    def send(self, frame: bytes, now: float | None = None) -> bool:
+        if self.sock is None:
+            self.stats['send_skipped'] += 1
+            return False
+        try:
+            self.sock.sendto(frame, self.address)
+        except OSError:
+            self.stats['send_errors'] += 1
+            return False
+        self.stats['datagrams_out'] += 1
+        self.last_tx = self.clock() if now is None else now
+        return True
+
+    def poll(self, now: float | None = None) -> list[p.Packet]:
+        """Read what is waiting, run keep-alive and link supervision; returns verified packets."""
+        now = self.clock() if now is None else now
+        if self.sock is None:
+            self.open(now)
+        packets = self._read(now)
+        if packets:
+            self.last_rx = now
+            if self.state != LinkState.UP:
+                self.state = LinkState.UP
+                self._backoff = self.backoff_initial
+                self.events.append((now, 'up'))
+                self.stats['link_up'] += 1
+                # the robot may have rebooted while the link was down: repeat the (idempotent) setup
+                for frame in self.handshake_frames()[1:]:
+                    self.send(frame, now)
+            for pk in packets:
+                self.stats[f'rx_did_{pk.did}'] += 1
+                if pk.did == p.DID.SYSTEM and pk.data and pk.data[0] in self.ack_codes:
+                    self.send(p.ack(), now)
+        elif self.state == LinkState.UP and now - self.last_rx > self.link_timeout:
+            self.state = LinkState.DOWN
+            self.events.append((now, 'down'))
+            self.stats['link_lost'] += 1
+            self._backoff = self.backoff_initial
+            self._next_attempt = now
+        if self.state != LinkState.UP and now >= self._next_attempt:
+            self.open(now)
+        elif now - self.last_tx >= self.keepalive_period:
+            self.send(p.ack(), now)
+            self.stats['keepalives'] += 1
+        return packets
+
+    def _read(self, now: float) -> list[p.Packet]:
+        packets = []
+        for _ in range(MAX_DATAGRAMS_PER_POLL):
+            try:
+                data, addr = self.sock.recvfrom(65536)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:                  # ICMP port unreachable etc.: the robot is not there
+                self.stats['receive_errors'] += 1
+                break
+            if addr[:2] != self.address:
+                self.stats['foreign_datagrams'] += 1
+                continue
+            self.stats['datagrams_in'] += 1
+            packets += self.decoder.feed(data)
+        return packets
+
+    def pop_events(self) -> list[tuple[float, str]]:
+        events, self.events = self.events, []
+        return events

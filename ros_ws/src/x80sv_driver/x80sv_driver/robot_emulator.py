@@ -1,0 +1,326 @@
+"""The PMS5005 behind the WiFi module, as a state machine over the quad_sim ground robot (spec §8).
+
+No sockets here: :meth:`EmulatedPMS5005.receive` takes host bytes and returns reply frames,
+:meth:`step` advances the physics (``quad_sim.ground_sim.GroundRobotSim``) and
+:meth:`stream_packets` returns the sensor frames due at the robot's streaming rate.
+
+Behaviour (spec §4, §5, §7; *emulator choices* in italics):
+
+* channel state {enabled, mode, sensor usage, PID, polarity, target}; motion commands enable
+  their channel (§4.3). ``strict_modes``: a motion command whose kind differs from the channel's
+  control mode is ignored and counted (the manual's boot default is PWM mode); *default off*:
+  the command switches the mode, as Dr Robot's own X80 node evidently relies on.
+* velocity targets are encoder pulses/s in the motor's sense; the left/right channel and sign come
+  from the robot config; *timed commands ramp linearly to the target over the time given*;
+  *position mode drives the wheel towards the absolute count at the speed that reaches it in
+  the time given (or with a proportional law untimed)*; *PWM maps (value − 16383)/16384 to the
+  wheel speed limit open loop*; a suspended channel stops.
+* the physics applies the wheel speed and acceleration limits; encoders are the sim's counts in
+  the motor's sense modulo ``encoder_wrap``, |speed| and direction bits (§5.1).
+* streams 123/124/125 run continuously from boot (§4.2); LEN 0 → continuous, 0 → stop,
+  n → n packets, 255 → continuous; 127 applies to all three.
+* a host ``FF [00]`` ping is answered with ``FF [01]``; a host ACK is not answered (§8.6).
+* ``command_timeout`` (*off by default*; none is documented, §7): stop the wheels after that
+  long without host traffic.
+* protocol errors (decoder rejections, malformed commands) are counted by reason.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+from . import conversions as conv
+from . import protocol as p
+from .framing import StreamDecoder
+from .sensor_layout import IR_CUSTOM_CHANNELS, split_ir_ad
+from .sensor_packets import CustomSensorData, MotorSensorData, RobotSystemPacket, StandardSensorData
+
+PWM_NEUTRAL = 16383
+POSITION_GAIN = 4.0          # 1/s, untimed position mode: speed = gain · error (pulses/s)
+CONTINUOUS = None
+
+
+@dataclass
+class Channel:
+    enabled: bool = False
+    mode: p.ControlMode = p.ControlMode.PWM
+    usage: p.SensorUsage = p.SensorUsage.SINGLE_POT
+    polarity: int = 1
+    pid: dict = field(default_factory=lambda: {'position': {1: 50, 2: 5, 3: 0},
+                                               'velocity': {1: 50, 2: 5, 3: 0}})
+    target: int = 0                      # pulses/s (velocity), count (position) or PWM value
+    ramp_from: float = 0.0               # timed velocity: linear ramp from here …
+    ramp_start: float = 0.0
+    ramp_time: float = 0.0               # … over this many seconds (0: step)
+    position_deadline: float | None = None
+
+
+@dataclass
+class Stream:
+    remaining: int | None = CONTINUOUS   # None = continuous, 0 = stopped
+
+
+@dataclass
+class SupplyState:
+    """Fixed readings of the supply monitors and thermometers (spec vector N)."""
+    board_volts: float = 8.0
+    motor_volts: float = 20.0
+    servo_volts: float = 7.9
+    reference_ad: int = 2730
+    pot_supply_ad: int = 2730
+    ambient_celsius: float = 21.4
+    driver_celsius: float = 55.0
+
+
+class EmulatedPMS5005:
+    """Robot-side protocol state machine driving a :class:`quad_sim.ground_sim.GroundRobotSim`."""
+
+    def __init__(self, sim, strict_modes: bool = False, command_timeout: float | None = None,
+                 set_bit_is_positive: bool = True, supplies: SupplyState | None = None):
+        self.sim = sim
+        self.config = sim.config
+        self.strict_modes = strict_modes
+        self.command_timeout = command_timeout
+        self.set_bit_is_positive = set_bit_is_positive
+        self.supplies = supplies or SupplyState()
+        self.channels = [Channel() for _ in range(p.CHANNELS)]
+        self.servos = [0] * p.CHANNELS
+        self.servo_enabled = [False] * p.CHANNELS
+        self.digital_outputs = 0
+        self.streams = {did: Stream() for did in (p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR,
+                                                  p.DID.CUSTOM_SENSOR)}
+        self.decoder = StreamDecoder(accept_rids={p.RID_PMS5005})
+        self.errors: Counter = Counter()
+        self.commands: Counter = Counter()
+        self.last_host_time: float | None = None
+        self.watchdog_stops = 0
+        self.events: list[str] = []      # human-readable state changes, for the emulator's log
+        self.last_error = ''             # text of the latest malformed command
+        self._now = sim.time
+        self._counts_per_rev = self.config.encoder_counts_per_rev
+        self._wrap = self.config.encoder_wrap
+        self._wheel_channels = (self.config.left_motor_channel, self.config.right_motor_channel)
+        self._wheel_signs = (self.config.left_motor_sign, self.config.right_motor_sign)
+        self._max_pulses = self.config.max_wheel_angular_speed * self._counts_per_rev / (2 * math.pi)
+
+    # ------------------------------------------------------------------ host → robot
+    @property
+    def protocol_errors(self) -> dict:
+        """Every rejection so far: decoder reasons (garbage, bad CRC, ...) and malformed commands."""
+        out = {k: v for k, v in self.decoder.counters.items() if v}
+        out.update(self.errors)
+        return out
+
+    def receive(self, data: bytes) -> list[bytes]:
+        """Bytes of one host datagram, at the emulator's own time; returns the immediate replies."""
+        now = self._now
+        self.last_host_time = now
+        replies = []
+        for packet in self.decoder.feed(data):
+            try:
+                cmd = p.parse_command(packet)
+            except p.ProtocolError as exc:
+                self.errors[f'malformed_did_{packet.did}'] += 1
+                self.last_error = str(exc)
+                continue
+            self.commands[type(cmd).__name__] += 1
+            replies += self._execute(cmd, now)
+        return replies
+
+    def _execute(self, cmd, now: float) -> list[bytes]:
+        if isinstance(cmd, p.SystemCommand):
+            if cmd.code == p.SystemCode.PING:
+                return [RobotSystemPacket(p.SystemCode.ACK).encode()]
+            return []
+        if isinstance(cmd, p.StreamRequest):
+            dids = list(self.streams) if cmd.did == p.DID.ALL_SENSOR else [cmd.did]
+            count = CONTINUOUS if cmd.count in (None, 255) else cmd.count
+            for did in dids:
+                if self.streams[did].remaining != count:
+                    state = {None: 'continuous', 0: 'stopped'}.get(count, f'{count} packets')
+                    self.events.append(f'stream {p.DID(did).name.lower()}: {state}')
+                self.streams[did].remaining = count
+            return []
+        if isinstance(cmd, p.EnableCommand):
+            if cmd.is_servo:
+                self.servo_enabled[cmd.channel - p.SERVO_ENABLE_OFFSET] = cmd.enable
+            else:
+                ch = self.channels[cmd.channel]
+                if ch.enabled != cmd.enable:
+                    self.events.append(f'motor channel {cmd.channel} {"resumed" if cmd.enable else "suspended"}')
+                ch.enabled = cmd.enable
+                if not cmd.enable:
+                    ch.target, ch.ramp_time = 0, 0.0
+            return []
+        if isinstance(cmd, p.PolarityCommand):
+            self.channels[cmd.channel].polarity = cmd.polarity
+        elif isinstance(cmd, p.PidCommand):
+            self.channels[cmd.channel].pid[cmd.loop].update(dict(cmd.gains))
+        elif isinstance(cmd, p.SensorUsageCommand):
+            if cmd.usage == p.SensorUsage.ENCODER and cmd.channel not in (0, 1):
+                self.errors['encoder_usage_on_channel_without_encoder'] += 1
+            else:
+                self.channels[cmd.channel].usage = cmd.usage
+        elif isinstance(cmd, p.ControlModeCommand):
+            self.channels[cmd.channel].mode = cmd.mode
+        elif isinstance(cmd, p.MotionCommand):
+            self._motion(cmd.kind, cmd.channel, cmd.value, cmd.time_ms, now)
+        elif isinstance(cmd, p.MotionCommandAll):
+            before = [self.channels[c].target for c in self._wheel_channels]
+            for channel, value in enumerate(cmd.values):
+                if value is not None:
+                    self._motion(cmd.kind, channel, value, cmd.time_ms, now)
+            after = [self.channels[c].target for c in self._wheel_channels]
+            if any(before) and not any(after):
+                self.events.append(f'wheels commanded to stop ({cmd.kind} 0)')
+        elif isinstance(cmd, p.CustomIOCommand):
+            self.digital_outputs = cmd.bits
+        # bumper protection, friction compensation and LCD frames have no effect on an X80SV
+        return []
+
+    def _motion(self, kind: str, channel: int, value: int, time_ms, now: float):
+        if kind == 'servo':
+            self.servos[channel] = value
+            return
+        ch = self.channels[channel]
+        mode = {'pwm': p.ControlMode.PWM, 'position': p.ControlMode.POSITION,
+                'velocity': p.ControlMode.VELOCITY}[kind]
+        if ch.mode != mode:
+            if self.strict_modes:
+                self.errors[f'{kind}_command_in_{ch.mode.name.lower()}_mode'] += 1
+                return
+            ch.mode = mode
+        if mode != p.ControlMode.PWM and ch.usage != p.SensorUsage.ENCODER and self.strict_modes:
+            self.errors[f'{kind}_command_without_encoder'] += 1
+            return
+        ch.enabled = True
+        if mode == p.ControlMode.VELOCITY:
+            ch.ramp_from = self._current_velocity_target(ch, now)
+            ch.ramp_start = now
+            ch.ramp_time = (time_ms or 0) / 1000.0
+        elif mode == p.ControlMode.POSITION:
+            ch.position_deadline = now + time_ms / 1000.0 if time_ms else None
+        ch.target = value
+
+    # ------------------------------------------------------------------ physics
+    def _current_velocity_target(self, ch: Channel, now: float) -> float:
+        if ch.mode != p.ControlMode.VELOCITY or not ch.enabled:
+            return 0.0
+        if ch.ramp_time <= 0.0 or now >= ch.ramp_start + ch.ramp_time:
+            return float(ch.target)
+        frac = (now - ch.ramp_start) / ch.ramp_time
+        return ch.ramp_from + frac * (ch.target - ch.ramp_from)
+
+    def _motor_pulses_per_second(self, channel: int, now: float) -> float:
+        """Commanded speed of a wheel channel in the motor's sense [pulses/s]."""
+        ch = self.channels[channel]
+        if not ch.enabled:
+            return 0.0
+        if ch.mode == p.ControlMode.VELOCITY:
+            speed = self._current_velocity_target(ch, now)
+        elif ch.mode == p.ControlMode.PWM:
+            speed = (ch.target - PWM_NEUTRAL) / (PWM_NEUTRAL + 1) * self._max_pulses
+        else:
+            index = self._wheel_channels.index(channel)
+            error = conv.encoder_delta(ch.target, self.encoder_registers()[index], self._wrap)
+            if ch.position_deadline is not None and ch.position_deadline > now:
+                speed = error / (ch.position_deadline - now)
+            else:
+                speed = POSITION_GAIN * error
+        return ch.polarity * max(-self._max_pulses, min(self._max_pulses, speed))
+
+    def _apply_targets(self, now: float):
+        stale = (self.command_timeout is not None and self.last_host_time is not None
+                 and now - self.last_host_time > self.command_timeout)
+        if stale and any(self.channels[c].enabled and self.channels[c].target for c in self._wheel_channels):
+            self.watchdog_stops += 1
+            for c in self._wheel_channels:
+                self.channels[c].target, self.channels[c].ramp_time = 0, 0.0
+        wheel = [sign * conv.counts_to_radians(self._motor_pulses_per_second(c, now), self._counts_per_rev)
+                 for c, sign in zip(self._wheel_channels, self._wheel_signs)]
+        self.sim.set_wheel_speed_targets(wheel[0], wheel[1])
+
+    def step(self, dt: float, substep: float = 0.01):
+        """Advance the physics by ``dt`` s, re-evaluating the channel laws every ``substep``."""
+        remaining = dt
+        while remaining > 1e-12:
+            h = min(substep, remaining)
+            self._apply_targets(self._now)
+            self.sim.advance(h)
+            self._now += h
+            remaining -= h
+
+    @property
+    def now(self) -> float:
+        return self._now
+
+    # ------------------------------------------------------------------ robot → host
+    def encoder_registers(self) -> tuple:
+        """Position registers of the left and right encoders (motor sense, modulo the wrap)."""
+        counts = self.sim.encoder_counts
+        return tuple((sign * count) % self._wrap for sign, count in zip(self._wheel_signs, counts))
+
+    def motor_packet(self) -> bytes:
+        registers = [0, 0]
+        speeds = [0, 0]
+        n = self._counts_per_rev
+        for index, (channel, sign) in enumerate(zip(self._wheel_channels, self._wheel_signs)):
+            if channel in (0, 1):
+                registers[channel] = self.encoder_registers()[index]
+                speeds[channel] = sign * conv.radians_to_counts(self.sim.wheel_speeds[index], n)
+        currents = [0] * 6
+        for index, channel in enumerate(self._wheel_channels):
+            # emulator approximation: 0.1 A idle plus 0.25 A per rad/s of wheel speed
+            currents[channel] = conv.amps_to_current_ad(0.1 + 0.25 * abs(self.sim.wheel_speeds[index]))
+        return MotorSensorData(
+            potentiometer=(2048,) * 6, current=tuple(currents), encoder_position=tuple(registers),
+            encoder_speed=tuple(min(0xFFFF, int(round(abs(s)))) for s in speeds),
+            direction=conv.direction_bits(speeds, self.set_bit_is_positive)).encode()
+
+    def _ranges(self):
+        readings = self.sim.range_readings()
+        ir = [readings[s.frame_id] for s in self.config.ir_sensors]
+        sonar = [readings[s.frame_id] for s in self.config.sonar_sensors]
+        return ir, sonar
+
+    def sensor_frames(self, ir=None, sonar=None) -> tuple:
+        """(standard packet, custom packet) from the current range readings."""
+        if ir is None or sonar is None:
+            ir, sonar = self._ranges()
+        std_ir, custom_ir = split_ir_ad([conv.ir_range_to_ad(d) for d in ir])
+        sonar_cm = [conv.sonar_range_to_cm(d) for d in sonar][:6]
+        sonar_cm += [0] * (6 - len(sonar_cm))            # channels without a sonar read 0
+        s = self.supplies
+        standard = StandardSensorData(
+            sonar=tuple(sonar_cm), human=(2047, 2047, 2047, 2047), tilt=(2048, 2048),
+            overheat=(conv.celsius_to_overheat_ad(s.driver_celsius),) * 2,
+            temperature=conv.celsius_to_ambient_ad(s.ambient_celsius), ir_range=std_ir,
+            ir_code=(0, 0, 0, 0), board_battery=conv.voltage_to_ad(s.board_volts, conv.BOARD_VOLTAGE_SCALE),
+            motor_battery=conv.voltage_to_ad(s.motor_volts, conv.MOTOR_VOLTAGE_SCALE),
+            servo_battery=conv.voltage_to_ad(s.servo_volts, conv.SERVO_VOLTAGE_SCALE),
+            reference_voltage=s.reference_ad, potentiometer_voltage=s.pot_supply_ad)
+        ad = [3640, 3412] + [0] * 6                      # AD1/AD2 battery monitors (vector O)
+        for channel in IR_CUSTOM_CHANNELS:
+            ad[channel] = custom_ir.get(channel, 0)
+        custom = CustomSensorData(ad=tuple(ad), digital_inputs=0xFF)
+        return standard.encode(), custom.encode()
+
+    def stream_packets(self) -> list[bytes]:
+        """The frames of one streaming period, for every stream still running."""
+        due = [did for did, stream in self.streams.items() if stream.remaining != 0]
+        frames = []
+        if p.DID.MOTOR_SENSOR in due:
+            frames.append(self.motor_packet())
+        if p.DID.STANDARD_SENSOR in due or p.DID.CUSTOM_SENSOR in due:
+            standard, custom = self.sensor_frames()
+            if p.DID.STANDARD_SENSOR in due:
+                frames.append(standard)
+            if p.DID.CUSTOM_SENSOR in due:
+                frames.append(custom)
+        for did in due:
+            stream = self.streams[did]
+            if stream.remaining is not None:
+                stream.remaining -= 1
+        return frames
