@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 import numpy as np
@@ -431,6 +432,9 @@ def main(argv=None) -> int:
     except ValueError as exc:
         print(f'altitude_design: error: {exc}', file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into head & co.: stop quietly
+        sys.stderr = open(os.devnull, 'w')
+        return 0
 
 
 if __name__ == '__main__':

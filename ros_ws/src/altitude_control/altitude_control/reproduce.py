@@ -18,9 +18,9 @@ import functools
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from . import closed_loop, controllers, design
+from .metrics import DISSERTATION_WINDOW
 
 METRIC_KEYS = ('overshoot_percent', 'settling_time', 'peak_time', 'steady_state_error', 'control_rms')
 METRIC_LABELS = {'overshoot_percent': 'Mo%', 'settling_time': 'ts', 'peak_time': 'tp',
@@ -63,6 +63,16 @@ TABLE_7_6 = [
 TABLE_7_5_NV = 7.0
 TABLE_7_6_MU = 200.0
 
+# Table 7.7 (PD-MRAC on the white-box model, varying γ): Mo %, ts, tp, Ess, RMS
+TABLE_7_7 = {100: (4.66, 3.47, 2.54, -0.0022, 7.24), 1250: (1.99, 1.70, 2.28, 8.73e-4, 10.87),
+             3000: (1.10, 1.76, 2.34, -6.66e-4, 11.67), 4210: (1.17, 1.78, 2.28, 9.85e-4, 11.86),
+             15000: (3.31, 3.89, 2.60, 0.0040, 15.41)}
+#: The PD-MRAC set-up used here for Table 7.7: the PD gains of Table 7.3 row 1, the reference model
+#: with the same poles −1.5 ± 1.2j, HPF ξ_f = 1, ω_f = 100 rad/s (§5.2.1.4), Δω within ±50 rad/s.
+PD_MRAC_WHITE_BOX = dict(kp=30.14, kd=24.51, natural_frequency=math.hypot(1.5, 1.2),
+                         damping=1.5 / math.hypot(1.5, 1.2), filter_frequency=100.0, filter_damping=1.0,
+                         output_limit=50.0, use_measured_velocity=False)
+
 # Table 7.12 (K_p = 2, K_v = 0.3, vary ω_f) and 7.13 (ω_f = 38, vary K_v): (Mo %, tp, ts)
 TABLE_7_12 = {5: (3.19, 3.32, 4.24), 20: (0.64, 2.93, 2.43), 38: (0.32, 1.69, 1.52),
               50: (0.38, 1.76, 1.52), 70: (15.09, 2.54, math.nan)}
@@ -88,6 +98,10 @@ NOTES = {
     'hpf_mo': 'Tables 7.12–7.13 are reproduced to about ±0.2 % overshoot, ±0.07 s peak and ±0.05 s '
               'settling time; the residual differences come from the dissertation\'s continuous filter '
               'integrated by Simulink versus the sampled (Tustin) filter here.',
+    'pd_mrac_gamma': 'PD-MRAC (PD of Table 7.3 row 1 + MIT-rule MRAC (3.99), (3.105), reference model with the '
+                     'PD poles, HPF ω_f = 100, ±50 rad/s): stable here only for γ ≲ 30; at the γ of Table 7.7 '
+                     'θ grows to hundreds and the loop oscillates, so the table is not reproduced (pinned in '
+                     'test_closed_loop_claims.py).',
     'pv_mrac_pv_gains': 'PV-MRAC with the PV gains of §7.4.1 (K_p = 2, K_v = 0.3) and the conclusion\'s MRAC '
                         '(γ = 0.01, ω_n = 3.64, ξ = 0.93, HPF ω_f = 38): settles with and without the delay, '
                         'with the late, tiny overshoot of Table 7.15 (the slow adaptation creeping onto the '
@@ -162,6 +176,18 @@ def table_7_6(plant=None):
     return rows
 
 
+def table_7_7():
+    rows = []
+    keys = ('overshoot_percent', 'settling_time', 'peak_time', 'steady_state_error', 'control_rms')
+    for gamma, vals in TABLE_7_7.items():
+        ctl = controllers.PDMRACController(gamma=gamma, **PD_MRAC_WHITE_BOX)
+        res = closed_loop.simulate(ctl, design.plant_model('white_box'), duration=DISSERTATION_WINDOW)
+        m = res.metrics()
+        rows.append(Row(label=f'gamma={gamma}', K_paper=(), K=(), paper=dict(zip(keys, vals)),
+                        ours={k: m[k] for k in keys}, notes=['pd_mrac_gamma'] if gamma == 1250 else []))
+    return rows
+
+
 def pv_hpf_response(kp=2.0, kv=0.3, filter_frequency=38.0, delay=0.37, duration=10.0):
     """PV with the HPF on the first-order model K/s (K = 1), ±1 m/s, Td = 0.37 s (Figs 7.23, 7.25)."""
     ctl = controllers.PVController(kp=kp, kv=kv, filter_frequency=filter_frequency, filter_damping=1.0,
@@ -225,13 +251,14 @@ def _cached(fn):
 
 
 TABLES = {key: _cached(fn) for key, fn in (('7.3', table_7_3), ('7.4', table_7_4), ('7.5', table_7_5),
-                                            ('7.6', table_7_6), ('7.12', table_7_12), ('7.13', table_7_13),
+                                            ('7.6', table_7_6), ('7.7', table_7_7), ('7.12', table_7_12), ('7.13', table_7_13),
                                             ('7.15', table_7_15))}
 TABLE_TITLES = {
     '7.3': 'Table 7.3  Pole placement, white-box model: varying the real part β1',
     '7.4': 'Table 7.4  Pole placement, white-box model: varying the imaginary part β2',
     '7.5': f'Table 7.5  LQR, Q = diag({TABLE_7_5_NV:g}μ, μ) (3.97), R = 1: varying μ',
     '7.6': f'Table 7.6  LQR, Q = diag({TABLE_7_5_NV * TABLE_7_6_MU:g}, {TABLE_7_6_MU:g}): varying R',
+    '7.7': 'Table 7.7  PD-MRAC on the white-box model, ±50 rad/s, Ts=0.065 s: varying γ',
     '7.12': 'Table 7.12 PV (Kp=2, Kv=0.3) + HPF on K/s, Td=0.37 s, ±1 m/s, Ts=0.065 s: varying ω_f',
     '7.13': 'Table 7.13 PV (Kp=2) + HPF ω_f=38 on K/s, Td=0.37 s, ±1 m/s, Ts=0.065 s: varying Kv',
     '7.15': 'Table 7.15 PV-MRAC (conclusion tuning) on the black-box model (3.112), ±1 m/s, Ts=0.065 s',

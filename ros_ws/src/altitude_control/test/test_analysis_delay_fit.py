@@ -28,6 +28,17 @@ def test_table_7_8_saturation_effect():
     assert sat['peak_time'] == pytest.approx(1.56, abs=0.01)
 
 
+def test_simulation_matches_exact_method_of_steps():
+    from altitude_control.analysis.delay_fit import p_loop_step_exact
+    t = np.arange(0, 7.0 + 1e-9, 0.005)
+    for kp, td in ((1.31, 5 * TS), (3.0, 4 * TS)):
+        exact = p_loop_step_exact(t, kp, td)
+        assert np.max(np.abs(exact - simulate_p_loop(t, np.ones_like(t), kp, td, 1.0, None, step=0.001))) < 2e-6
+    # Table 7.8, K_P = 1.31, T_d = 5 T_s, no saturation: 0.52 %, not the listed 0.44 %
+    m = step_metrics(t, p_loop_step_exact(t, 1.31, 5 * TS), 1.0, sample_time=TS)
+    assert m['overshoot_percent'] == pytest.approx(0.519, abs=0.002)
+
+
 def test_simulation_converges():
     t = np.arange(0, 4.0 + 1e-9, 0.005)
     z = [simulate_p_loop(t, np.ones_like(t), 1.31, 0.37, 1.0, None, step=h) for h in (0.005, 0.0025, 0.00125, 0.0001)]

@@ -119,3 +119,12 @@ def test_every_node_default_flies_the_drone_models_with_the_delay(kind):
         res = closed_loop.simulate(ctl, design.plant_model(plant), duration=15.0, delay=0.37,
                                    velocity_feedback=False)
         assert res.is_stable(tolerance=0.02), (kind, plant)
+
+
+def test_table_7_7_recomputed_shows_the_contradiction():
+    rows = {r.label: r for r in reproduce.table_7_7()}
+    assert set(rows) == {f'gamma={g}' for g in reproduce.TABLE_7_7}
+    for g in (1250, 3000, 4210, 15000):
+        ours = rows[f'gamma={g}'].ours
+        assert math.isnan(ours['settling_time']) and ours['overshoot_percent'] > 50  # paper: settles, Mo < 3.4 %
+    assert 'pd_mrac_gamma' in rows['gamma=1250'].notes

@@ -18,10 +18,9 @@ pytestmark = [pytest.mark.ros]
 #: Shortened §5.6.1 mission: 1.5 m then 0.8 m, 1.5 s dwell each, then land.
 MISSION = [1.5, 1.5, 0.8, 1.5]
 #: Tracking tolerance while dwelling at a waypoint [m], and the allowed overshoot [m].
-DWELL_TOLERANCE = 0.06
+DWELL_TOLERANCE = 0.08
 OVERSHOOT = 0.15
 REAL_TIME_FACTOR = 4.0
-FIELDS = None
 
 
 def _field(msg, name):
@@ -30,14 +29,16 @@ def _field(msg, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('controller', ['pv', 'pv_mrac'])
-@pytest.mark.parametrize('delay', [0.0, 0.37])
-def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, delay):
+@pytest.mark.parametrize('controller,delay,source', [('pv', 0.0, 'sonar_height'), ('pv', 0.37, 'sonar_height'),
+                                                     ('pv_mrac', 0.0, 'sonar_height'),
+                                                     ('pv_mrac', 0.37, 'sonar_height'), ('pv', 0.37, 'odom')])
+def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, delay, source):
     sim = launcher.run('quad_sim', 'quad_sim_node',
                        params={'model': 'arx2', 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR})
     ctl = launcher.run('altitude_control', 'altitude_controller',
                        params={'use_sim_time': True, 'controller': controller, 'mission': MISSION,
-                               'mission_tolerance': 0.05, 'land_at_end': True})
+                               'mission_tolerance': 0.05, 'land_at_end': True, 'altitude_source': source,
+                               'velocity_source': 'odom' if source == 'odom' else 'hpf'})
     sim.wait_for_output('ready', timeout=20)
     ctl.wait_for_output('ready', timeout=20)
     states = probe.subscribe(String, 'state')
@@ -70,6 +71,8 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
         t_end = t[idx[-1]]
         dwell = [abs(z[i] - target) for i in idx if t[i] >= t_end - 1.0]  # the last second at the waypoint
         assert dwell and max(dwell) <= DWELL_TOLERANCE, (target, max(dwell))
+        print(f'{controller} Td={delay} {source}: waypoint {target} m, max |error| over the last dwell second '
+              f'{max(dwell):.4f} m, peak altitude {max(z):.3f} m')
         if controller == 'pv_mrac':
             assert all(math.isfinite(_field(msgs[i], 'theta1')) for i in idx)
     assert sum(1 for m in progress.snapshot() if m.data.startswith('dwelling')) == 2

@@ -5,6 +5,14 @@ watchdog, and navdata packet construction from quad_sim's AR.Drone model
 The physics and the onboard controller (take-off to ≈1 m, hover on the all-zero command, landing,
 emergency) are :class:`quad_sim.drone_sim.DroneSimulator`; this module only translates the wire
 protocol to its calls and its observation back to navdata.
+
+Navdata content: bootstrap = header + checksum; demo mode = the default option mask 65537
+(demo + vision_detect, 500 bytes); full mode = every option 0..27 (1916 bytes, 2120 with the
+firmware-2.4 GPS block) unless the client configured another ``general:navdata_options`` mask.
+Sign conventions follow ardrone_autonomy's conversion (see :mod:`ardrone_driver.conversions`).
+Behaviour the sources only imply is marked *(inferred)* in the protocol reference §4: REF bit 9
+take-off needs the bit to have been low since the last landing/emergency, bit 8 toggles on its
+rising edge, PCMD_MAG's heading is ignored.
 """
 
 from __future__ import annotations
@@ -238,16 +246,19 @@ class DroneProtocol:
     def _on_ftrim(self, cmd, now):
         if self.sim.flight_state == 'landed':
             self.stats.ftrims += 1
+            self.events.append('flat trim')
 
     def _on_calib(self, cmd, now):
         if self.sim.flight_state in ('hovering', 'flying'):
             self.stats.calibrations += 1
+            self.events.append('magnetometer calibration')
 
     def _on_config(self, cmd, now):
         key, value = cmd.args
         self.stats.configs += 1
         self.config[key] = value
         self.ack = True
+        self.events.append(f'config {key} = {value}')
         if key == 'general:navdata_demo':
             self.bootstrap = False
             self.demo_mode = value.upper() == 'TRUE'

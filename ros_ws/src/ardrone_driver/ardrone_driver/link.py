@@ -313,6 +313,7 @@ class ArdroneLink:
                 self._select_raised = False
 
     def _queue_bringup(self) -> None:
+        """Queue the bring-up configuration, keeping user requests that were not sent yet."""
         existing = [(s.key, s.value) for s in self._config if s.sent_at is None]
         self._config.clear()
         self._ctrl_ack_pending = False
@@ -320,7 +321,6 @@ class ArdroneLink:
         keys = {k for k, _ in bringup}
         self._config.extend(_ConfigStep(k, v) for k, v in bringup)
         self._config.extend(_ConfigStep(k, v) for k, v in existing if k not in keys)
-        self.phase = 'configuring' if self.phase != 'bootstrap' else 'bootstrap'
 
     def _start_session(self, now: float) -> None:
         """(Re-)trigger navdata and restart AT numbering at 1 (§1.1, §2.2, §2.6)."""

@@ -19,6 +19,7 @@ ardrone_driver:
     outdoor: false
     config_ids: ""              # "session,profile,application" for multi-configuration
     land_on_shutdown: true
+    diagnostics_period: 1.0     # s
     frame_id: ardrone_base_link
     odom_frame: odom
     sonar_frame: ardrone_base_sonar

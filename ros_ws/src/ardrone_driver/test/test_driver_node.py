@@ -9,6 +9,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, String
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from std_srvs.srv import Trigger
 
 pytestmark = [pytest.mark.ros]
 
@@ -113,11 +116,12 @@ def test_flight_hover_on_stale_command_emergency_and_land_on_shutdown(launcher, 
     emulator.wait_for_output('landing', timeout=5)  # on_shutdown lands a flying drone
 
 
+@pytest.mark.slow
 def test_navdata_loss_is_reported_and_recovered(launcher, probe):
     ports = free_ports()
     emulator = start_emulator(launcher, ports)
     diags = probe.subscribe(DiagnosticArray, '/diagnostics')
-    start_driver(launcher, ports, params_file=True, navdata_timeout=0.3)
+    start_driver(launcher, ports, params_file=True, navdata_timeout=0.3, diagnostics_period=0.25)
 
     def level(expected):
         def check(msg):
@@ -125,6 +129,21 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
         return check
 
     diags.wait(1, timeout=20, predicate=level(DiagnosticStatus.OK))
+    client = probe.node.create_client(Trigger, 'flattrim')
+    assert client.wait_for_service(timeout_sec=10)
+    future = client.call_async(Trigger.Request())
+    probe.wait_until(future.done, timeout=10, what='flattrim response')
+    assert future.result().success
+    emulator.wait_for_output('flat trim', timeout=5)
+    params = AsyncParameterClient(probe.node, 'ardrone_driver')
+    assert params.wait_for_services(timeout_sec=10)
+    future = params.set_parameters([Parameter('control_vz_max', value=1.2)])
+    probe.wait_until(future.done, timeout=10, what='set_parameters response')
+    assert future.result().results[0].successful
+    emulator.wait_for_output(r'config control:control_vz_max = 1200', timeout=5)  # sent as mm/s
+    future = params.set_parameters([Parameter('altitude_min', value=5.0)])  # above altitude_max 3.0
+    probe.wait_until(future.done, timeout=10, what='set_parameters response')
+    assert not future.result().results[0].successful
     assert emulator.shutdown() == 0
     diags.clear()
     lost = diags.wait(1, timeout=10, predicate=level(DiagnosticStatus.ERROR))[-1]

@@ -30,6 +30,14 @@ def test_bringup_configures_the_drone():
             assert link.last_navdata.has(nd.DroneState.NAVDATA_DEMO) and not link.last_navdata.bootstrap
             assert emu.protocol.stats.by_name['CTRL'] >= 7  # every CONFIG acknowledged with CTRL 5
             assert emu.protocol.stats.sequence_dropped == 0 and emu.protocol.stats.malformed == 0
+            # The emulator starts with the com-watchdog bit set; the link answers with AT*COMWDG.
+            assert link.stats.comwdg_sent >= 1 and emu.protocol.stats.by_name['COMWDG'] >= 1
+            assert not link.last_navdata.has(nd.DroneState.COM_WATCHDOG)
+            # A configuration change at run time goes through the same ACK handshake.
+            link.configure('control:control_vz_max', 1500)
+            assert pump(link, 3.0, lambda: cfg['control:control_vz_max'] == '1500' and not link.pending_configuration)
+            link.flat_trim()
+            assert pump(link, 1.0, lambda: emu.protocol.stats.ftrims == 1)
         finally:
             link.close()
 

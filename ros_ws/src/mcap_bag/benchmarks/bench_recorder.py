@@ -28,12 +28,16 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, '..', '..', '..', '..'))
 
 
-def _payload(size: int) -> bytes:
-    """CDR of a std_msgs/String of ``size`` bytes in all: seeded random letters, so zstd has
-    real work to do (header + length + text + NUL)."""
-    letters = random.Random(size)
-    text = bytes(letters.choice(b'abcdefghijklmnopqrstuvwxyz0123456789') for _ in range(size - 9))
-    return b'\x00\x01\x00\x00' + (len(text) + 1).to_bytes(4, 'little') + text + b'\x00'
+_LETTERS = bytes(b'abcdefghijklmnopqrstuvwxyz0123456789' * 8)[:256]
+
+
+def _payloads(size: int, distinct: int = 2048) -> list[bytes]:
+    """CDR of std_msgs/String messages of ``size`` bytes in all (header + length + text + NUL),
+    ``distinct`` different seeded random texts, so that zstd chunks (1 MiB) do real work."""
+    rng = random.Random(size)
+    table = bytes.maketrans(bytes(range(256)), _LETTERS)
+    prefix = b'\x00\x01\x00\x00' + (size - 8).to_bytes(4, 'little')
+    return [prefix + rng.randbytes(size - 9).translate(table) + b'\x00' for _ in range(distinct)]
 
 
 def _node(name):
@@ -55,14 +59,14 @@ def role_publisher(count: int, rate: float, size: int):
     while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
         time.sleep(0.01)
     time.sleep(0.5)
-    data = _payload(size)
+    payloads = _payloads(size)
     burst_period = 0.005
     per_burst = max(1, int(rate * burst_period)) if rate > 0 else count
     start = time.monotonic()
     sent = 0
     while sent < count:
         for _ in range(min(per_burst, count - sent)):
-            pub.publish(data)
+            pub.publish(payloads[sent % len(payloads)])
             sent += 1
         if rate > 0:
             wait = start + sent / rate - time.monotonic()
@@ -99,7 +103,7 @@ def role_ping(seconds: float, size: int):
     node.create_subscription(String, '/pong', lambda m: got.append(1), _reliable(100), raw=True)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    data = _payload(size)
+    data = _payloads(size, 1)[0]
     deadline = time.monotonic() + 20
     while (pub.get_subscription_count() < 1 or node.count_publishers('/pong') < 1) and \
             time.monotonic() < deadline:
@@ -209,11 +213,11 @@ def writer_only_rate(workdir, count, size):
     from mcap_bag.qos_yaml import make_profile
     writer = BagWriter(os.path.join(workdir, 'core'))
     index = writer.add_topic('/bench', 'std_msgs/msg/String', [make_profile()])
-    data = _payload(size)
+    payloads = _payloads(size)
     start = time.perf_counter()
     now = time.time_ns()
     for k in range(count):
-        writer.write(index, data, now + k, now + k)
+        writer.write(index, payloads[k % len(payloads)], now + k, now + k)
         if k % 5000 == 4999:
             writer.flush()
     writer.close()

@@ -97,3 +97,19 @@ def test_info_prints_like_ros2_bag(ros_env, tmp_path):
     assert lines[-1] == ('Topic information: Topic: /chatter | Type: std_msgs/msg/String | '
                          'Count: 3 | Serialization Format: cdr')
     assert run(ros_env, 'info', str(bag / 'bag_0.mcap')).stdout.splitlines()[1:] == lines[1:]
+
+
+def test_play_and_info_recover_a_killed_recording(ros_env, tmp_path):
+    bag = tmp_path / 'killed'
+    writer = BagWriter(str(bag))
+    index = writer.add_topic('/chatter', 'std_msgs/msg/String', [make_profile()])
+    for k in range(15):
+        writer.write(index, b'\x00\x01\x00\x00\x02\x00\x00\x00a\x00', 1_000_000_000 + k * 1000)
+        if k == 9:
+            writer.flush()  # what the recorder's flush timer does; then the process dies
+    assert_one_line_error(run(ros_env, 'play', str(bag)), 'truncated')
+    info = run(ros_env, 'info', str(bag), '--recover')
+    assert info.returncode == 0 and 'Messages:          10' in info.stdout
+    played = run(ros_env, 'play', str(bag), '--recover', '--wait-for-subscribers', '0')
+    assert played.returncode == 0, played.stderr
+    assert 'published 10 messages' in played.stdout + played.stderr

@@ -149,14 +149,14 @@ def test_sigkilled_recorder_keeps_everything_older_than_the_loss_window(launcher
     assert f'Topic: /chatter | Type: std_msgs/msg/String | Count: {len(chatter)} |' in info.stdout
 
 
-def write_string_bag(path, stamps_s, topic='/chatter'):
+def write_string_bag(path, stamps_s, topic='/chatter', profile=None):
     from rclpy.serialization import serialize_message
     from std_msgs.msg import String
 
     from mcap_bag.bag_writer import BagWriter
     from mcap_bag.qos_yaml import make_profile
     writer = BagWriter(str(path))
-    index = writer.add_topic(topic, 'std_msgs/msg/String', [make_profile()])
+    index = writer.add_topic(topic, 'std_msgs/msg/String', [profile or make_profile()])
     t0 = 1_700_000_000_000_000_000
     for k, stamp in enumerate(stamps_s):
         writer.write(index, serialize_message(String(data=f'hello {k}')), t0 + int(stamp * 1e9))
@@ -187,12 +187,18 @@ def test_play_remap_rate_offset_clock(launcher, probe, tmp_path):
 def test_play_loop_repeats_until_stopped(launcher, probe, tmp_path):
     from std_msgs.msg import String
     bag = tmp_path / 'loop'
-    write_string_bag(bag, [0.0, 0.05, 0.1])
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    from mcap_bag.qos_yaml import make_profile
+    write_string_bag(bag, [0.0, 0.05, 0.1], profile=make_profile(durability='transient_local'))
     chatter = probe.subscribe(String, 'chatter')
     player = launcher.run('mcap_bag', 'play', str(bag / 'loop_0.mcap'), '--loop', '--rate', '2',
                           '--wait-for-subscribers', '10', label='play')
     messages = chatter.wait(9, timeout=20)
     assert [m.data for m in messages[:9]] == ['hello 0', 'hello 1', 'hello 2'] * 3
+    offered = probe.node.get_publishers_info_by_topic('/chatter')[0].qos_profile
+    assert offered.durability == DurabilityPolicy.TRANSIENT_LOCAL  # the recorded QoS
+    assert offered.reliability == ReliabilityPolicy.RELIABLE
     assert player.returncode is None  # still looping; teardown's SIGINT must give exit 0
 
 

@@ -7,6 +7,9 @@
    simulated seconds per wall-clock second; baseline: the same loop, one run, through
    python-control's input_output_response.
 
+Figures are given per wall-clock second and per CPU second of this process (the machine is
+shared; the CPU figure is the code's own speed, the wall figure what a run saw).
+
 Run: ./tools/with_env .venv/bin/python ros_ws/src/quad_sim/benchmarks/bench_quad.py
 """
 
@@ -19,6 +22,22 @@ from quad_sim.batch import simulate_altitude_batch
 from quad_sim.drone_sim import DroneSimulator
 from quad_sim.quadrotor import PRESETS, QuadrotorModel, hover_state, rotation_matrix, \
     euler_rate_matrix
+
+
+class Timer:
+    """Wall and CPU seconds of a block."""
+
+    def __enter__(self):
+        self.w, self.c = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc):
+        self.wall = time.perf_counter() - self.w
+        self.cpu = time.process_time() - self.c
+
+
+def fmt(sim_seconds, timer, unit='x real time'):
+    return f'{sim_seconds / timer.wall:9.1f} {unit} (wall), {sim_seconds / timer.cpu:9.1f} (CPU)'
 
 
 def numpy_derivative(params):
@@ -51,33 +70,29 @@ def bench_single():
     sim_seconds = 10.0
     n = int(sim_seconds / 0.001)
     s = hover_state(1.0)
-    t0 = time.perf_counter()
-    for _ in range(n):
-        s = model.step_rk4(s, p.weight, (1e-5, -1e-5, 1e-6), 0.001)
-    floats = sim_seconds / (time.perf_counter() - t0)
+    with Timer() as floats:
+        for _ in range(n):
+            s = model.step_rk4(s, p.weight, (1e-5, -1e-5, 1e-6), 0.001)
 
     f = numpy_derivative(p)
     s = np.array(hover_state(1.0))
-    m = n // 10
-    t0 = time.perf_counter()
-    for _ in range(m):
-        s = rk4_numpy(f, s, p.weight, (1e-5, -1e-5, 1e-6), 0.001)
-    arrays = (sim_seconds / 10) / (time.perf_counter() - t0)
+    with Timer() as arrays:
+        for _ in range(n // 10):
+            s = rk4_numpy(f, s, p.weight, (1e-5, -1e-5, 1e-6), 0.001)
 
     sim = DroneSimulator(model='nonlinear', actuator_delay=0.1, sensor_delay=0.05, noise_std=0.005)
     sim.takeoff()
-    t0 = time.perf_counter()
-    sim.advance(5.0)
-    sim.set_command(0.3, -0.2, 0.4, 0.5)
-    sim.advance(5.0)
-    sim.hover()
-    sim.advance(10.0)
-    drone = 20.0 / (time.perf_counter() - t0)
+    with Timer() as drone:
+        sim.advance(5.0)
+        sim.set_command(0.3, -0.2, 0.4, 0.5)
+        sim.advance(5.0)
+        sim.hover()
+        sim.advance(10.0)
     print('single nonlinear run, RK4 step 1 ms')
-    print(f'  12-state model, plain-float derivative : {floats:8.1f} x real time')
-    print(f'  12-state model, numpy-array derivative : {arrays:8.1f} x real time (baseline)')
-    print(f'  ratio float / numpy                    : {floats / arrays:8.1f}')
-    print(f'  DroneSimulator (controller+delays)     : {drone:8.1f} x real time  (target >= 50)')
+    print(f'  12-state model, plain-float derivative : {fmt(sim_seconds, floats)}')
+    print(f'  12-state model, numpy-array derivative : {fmt(sim_seconds / 10, arrays)}  (baseline)')
+    print(f'  ratio float / numpy (CPU)              : {(sim_seconds / floats.cpu) / (sim_seconds / 10 / arrays.cpu):9.1f}')
+    print(f'  DroneSimulator (controller+delays)     : {fmt(20.0, drone)}  (target >= 50)')
 
 
 def bench_batch():
@@ -90,12 +105,12 @@ def bench_batch():
         return kp * (r - y)
     results = {}
     for plant in ('reduced2', 'nonlinear'):
-        t0 = time.perf_counter()
-        simulate_altitude_batch(ctrl, 1.0, duration, plant=plant, actuator_delay=delays, payload=payloads,
-                                payload_time=5.0)
-        results[plant] = n * duration / (time.perf_counter() - t0)
+        with Timer() as timer:
+            simulate_altitude_batch(ctrl, 1.0, duration, plant=plant, actuator_delay=delays, payload=payloads,
+                                    payload_time=5.0)
+        results[plant] = timer
 
-    # baseline: the same loop (Kg/(τs²+s), P control at T_s with saturation, no delay) as one
+    # baseline: the same loop (Kg/(τs²+s), P control with saturation, no delay) as one
     # python-control interconnection, evaluated on the same 1 ms grid
     plant = control.nlsys(lambda t, x, u, params: [x[1], (0.9451 * u[0] - x[1]) / 0.1304],
                           lambda t, x, u, params: [x[0]], inputs=1, outputs=1, states=2, name='plant')
@@ -105,14 +120,15 @@ def bench_batch():
                                                                   ['controller.u[0]', 'plant.y[0]']],
                                 inplist=[], outlist=['plant.y[0]'])
     t = np.arange(0.0, duration, 0.001)
-    t0 = time.perf_counter()
-    control.input_output_response(loop, t, 0.0, [0.0, 0.0])
-    baseline = duration / (time.perf_counter() - t0)
+    with Timer() as baseline:
+        control.input_output_response(loop, t, 0.0, [0.0, 0.0])
+    unit = 'sim s per s'
     print(f'batch of {n} altitude loops, {duration:.0f} s each, T_s = 0.065 s, RK4 1 ms, per-run delay/payload')
-    for plant, rate in results.items():
-        print(f'  {plant:10s}: {rate:10.0f} simulated s per wall s  (target >= 1000)')
-    print(f'  python-control input_output_response, one run: {baseline:8.1f} simulated s per wall s (baseline)')
-    print(f'  ratio batch(reduced2) / input_output_response : {results["reduced2"] / baseline:8.0f}')
+    for plant, timer in results.items():
+        print(f'  {plant:10s}: {fmt(n * duration, timer, unit)}  (target >= 1000)')
+    print(f'  python-control input_output_response, one run: {fmt(duration, baseline, unit)}  (baseline)')
+    ratio = (n * duration / results['reduced2'].cpu) / (duration / baseline.cpu)
+    print(f'  ratio batch(reduced2) / input_output_response (CPU): {ratio:9.0f}')
 
 
 if __name__ == '__main__':

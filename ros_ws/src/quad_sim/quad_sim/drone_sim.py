@@ -105,6 +105,8 @@ class DroneSimulator:
         self._actuator = TransportDelay(actuator_delay, np.array([0.0, 0.0, 0.0, 0.0, 1.0]), max_delay)
         self._sensor = TransportDelay(sensor_delay, None, max_delay)
         self._command = np.array([0.0, 0.0, 0.0, 0.0, 1.0])
+        self._actuator.push(0.0, self._command)
+        self._last_push = 0.0
         self._k = 0
         self._target = 0.0
         self.flight_state = 'landed'
@@ -144,11 +146,23 @@ class DroneSimulator:
         values = [float(tilt_forward), float(tilt_left), float(vertical_speed), float(yaw_rate)]
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f'non-finite command {values}')
-        self._command = np.array(values + [0.0])
+        self._set_command(np.array(values + [0.0]))
 
     def hover(self):
         """The all-zero command: hover holding position."""
-        self._command = np.array([0.0, 0.0, 0.0, 0.0, 1.0])
+        self._set_command(np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+
+    def _set_command(self, command):
+        # The command is piecewise constant: feeding the delay line only at changes, as
+        # (t - step, old) and (t, new), gives exactly what pushing it at every step would.
+        if np.array_equal(command, self._command):
+            return
+        t = self.time
+        if t - self.step > self._last_push:
+            self._actuator.push(t - self.step, self._command)
+        self._actuator.push(t, command)
+        self._last_push = t
+        self._command = command
 
     def set_delays(self, actuator=None, sensor=None):
         if actuator is not None:
@@ -201,7 +215,6 @@ class DroneSimulator:
 
     def _step_once(self):
         t = self.time
-        self._actuator.push(t, self._command)
         if self._k % self.control_steps == 0:
             for _, kg in self.schedule.due(t):
                 self.set_payload(kg)

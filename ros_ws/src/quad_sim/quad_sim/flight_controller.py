@@ -22,6 +22,9 @@ from .altitude_plants import NOMINAL_KG, NOMINAL_TAU
 from .quadrotor import QuadrotorParams, clamp
 
 
+YAW_LEAD = 0.5  # rad, largest yaw reference lead over the actual yaw
+
+
 def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -148,7 +151,10 @@ class OnboardFlightController:
             yaw_rate_ref = clamp(command.yaw_rate, -self.control_yaw, self.control_yaw)
         if vz_override is not None:
             vz_ref = vz_override
-        self.yaw_ref = wrap_angle(self.yaw_ref + yaw_rate_ref * dt)
+        # integrate the yaw-rate reference; keep it within YAW_LEAD of the actual yaw so that a
+        # torque-limited yaw (small drag coefficient b) does not wind the reference up
+        lead = clamp(wrap_angle(self.yaw_ref + yaw_rate_ref * dt - yaw), -YAW_LEAD, YAW_LEAD)
+        self.yaw_ref = wrap_angle(yaw + lead)
         kp, kd = self.gains.attitude_kp, self.gains.attitude_kd
         tx = attitude_pd_torque(kp[0], kd[0], roll_ref, roll, p)
         ty = attitude_pd_torque(kp[1], kd[1], pitch_ref, pitch, q)

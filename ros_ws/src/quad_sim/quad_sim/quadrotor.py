@@ -206,6 +206,7 @@ class QuadrotorModel:
     def params(self, params: QuadrotorParams):
         self._params = params
         self._m = params.mass
+        self._inv_m = 1.0 / params.mass
         self._g = params.gravity
         self._j = tuple(float(j) for j in params.inertia)
 
@@ -218,7 +219,7 @@ class QuadrotorModel:
     def derivatives_wrench(self, s, thrust, torque, force=(0.0, 0.0, 0.0)):
         """ẋ for a body thrust [N], FLU body torque [N m] and a world-frame external force [N]."""
         _, _, _, roll, pitch, yaw, u, v, w, p, q, r = s
-        m, g = self._m, self._g
+        m, g, inv_m = self._m, self._g, self._inv_m
         jx, jy, jz = self._j
         sf, cf = math.sin(roll), math.cos(roll)
         st, ct = math.sin(pitch), math.cos(pitch)
@@ -229,13 +230,13 @@ class QuadrotorModel:
         fx, fy, fz = force
         if fx == 0.0 and fy == 0.0 and fz == 0.0:
             # gravity only, (0, 0, -g) rotated into the body: -g (r20, r21, r22)
-            fbx, fby, fbz = -g * r20, -g * r21, thrust / m - g * r22
+            fbx, fby, fbz = -g * r20, -g * r21, thrust * inv_m - g * r22
         else:
             # world force → body: R^T f, plus gravity (0, 0, -m g) in the world
             fz -= m * g
-            fbx = (r00 * fx + r10 * fy + r20 * fz) / m
-            fby = (r01 * fx + r11 * fy + r21 * fz) / m
-            fbz = (r02 * fx + r12 * fy + r22 * fz) / m + thrust / m
+            fbx = (r00 * fx + r10 * fy + r20 * fz) * inv_m
+            fby = (r01 * fx + r11 * fy + r21 * fz) * inv_m
+            fbz = (r02 * fx + r12 * fy + r22 * fz + thrust) * inv_m
         tt = st / ct
         tx, ty, tz = torque
         return [

@@ -133,7 +133,7 @@ class World:
         # p + t·u = a + s·d  →  t = (w × d)/(u × d), s = (w × u)/(u × d), w = a − p
         wx, wy = ax - px, ay - py
         denom = ux * dy - uy * dx
-        with np.errstate(divide='ignore', invalid='ignore'):
+        with np.errstate(all='ignore'):  # (near-)parallel rays: masked out below
             t = (wx * dy - wy * dx) / denom
             s = (wx * uy - wy * ux) / denom
         hit = (np.abs(denom) > _EPS) & (t >= 0.0) & (s >= -1e-12) & (s <= 1.0 + 1e-12)

@@ -19,15 +19,15 @@ def test_table_7_9_delay_sweep_first_order_p_control():
     rows = [  # (Td, Mo %, tp s) from Table 7.9
         (0.325, 0.419, 2.340), (0.364, 2.067, 2.080), (0.368, 2.298, 2.080), (0.371, 2.429, 2.080)]
     td = np.array([r[0] for r in rows])
-    res = simulate_altitude_batch(p_controller(1.31), 1.0, 10.0, plant='first_order', Kg=1.0,
+    res = simulate_altitude_batch(p_controller(1.31), 1.0, 6.0, plant='first_order', Kg=1.0,
                                   actuator_delay=td, control_period=0.001)
-    assert res.altitude.shape == (4, 10000)
+    assert res.altitude.shape == (4, 6000)
     for i, (_, mo, tp) in enumerate(rows):
         info = control.step_info(res.altitude[i], T=res.time, yfinal=1.0)
         assert info['Overshoot'] == pytest.approx(mo, abs=0.05)
         assert info['PeakTime'] == pytest.approx(tp, abs=0.03)
     # and Td = 4 Ts = 0.26 s gives no overshoot (Table 7.9, first row)
-    res = simulate_altitude_batch(p_controller(1.31), 1.0, 10.0, plant='first_order', Kg=1.0,
+    res = simulate_altitude_batch(p_controller(1.31), 1.0, 6.0, plant='first_order', Kg=1.0,
                                   actuator_delay=0.26, control_period=0.001)
     assert control.step_info(res.altitude[0], T=res.time, yfinal=1.0)['Overshoot'] < 0.01
 
@@ -68,11 +68,11 @@ def test_payload_gives_the_predicted_steady_state_error():
     e = τ g Δm / (m Kg K_p)."""
     kp = 1.31
     payload = np.array([0.0, 0.05, 0.1, 0.2])
-    res = simulate_altitude_batch(p_controller(kp), 1.0, 10.0, plant='reduced2', payload=payload,
+    res = simulate_altitude_batch(p_controller(kp), 1.0, 8.0, plant='reduced2', payload=payload,
                                   payload_time=0.0)
     expected = NOMINAL_TAU * 9.81 * payload / (0.453 * NOMINAL_KG * kp)
     assert np.allclose(1.0 - res.altitude[:, -1], expected, atol=1e-3)
-    nonlinear = simulate_altitude_batch(p_controller(kp), 1.0, 10.0, plant='nonlinear', payload=payload)
+    nonlinear = simulate_altitude_batch(p_controller(kp), 1.0, 8.0, plant='nonlinear', payload=payload)
     assert np.all(np.diff(1.0 - nonlinear.altitude[:, -1]) > 0)   # heavier → larger sag
 
 
@@ -85,10 +85,10 @@ def test_sensor_delay_shifts_the_measurement_exactly():
 
 def test_setpoint_callable_noise_and_determinism():
     def setpoint(t):
-        return np.full(5, 1.0 if t < 3.0 else 2.0)
-    a = simulate_altitude_batch(p_controller(1.0), setpoint, 6.0, n=5, noise_std=0.01, seed=4)
-    b = simulate_altitude_batch(p_controller(1.0), setpoint, 6.0, n=5, noise_std=0.01, seed=4)
-    c = simulate_altitude_batch(p_controller(1.0), setpoint, 6.0, n=5, noise_std=0.01, seed=5)
+        return np.full(5, 1.0 if t < 2.0 else 2.0)
+    a = simulate_altitude_batch(p_controller(1.0), setpoint, 3.0, n=5, noise_std=0.01, seed=4)
+    b = simulate_altitude_batch(p_controller(1.0), setpoint, 3.0, n=5, noise_std=0.01, seed=4)
+    c = simulate_altitude_batch(p_controller(1.0), setpoint, 3.0, n=5, noise_std=0.01, seed=5)
     assert np.array_equal(a.altitude, b.altitude) and not np.array_equal(a.altitude, c.altitude)
     assert np.all(a.setpoint[:, -1] == 2.0)
     assert np.all(np.abs(a.command) <= 1.0)

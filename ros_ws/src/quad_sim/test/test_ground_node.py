@@ -8,7 +8,7 @@ import yaml
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState, Range
+from sensor_msgs.msg import BatteryState, JointState, Range
 from std_msgs.msg import Bool
 
 from quad_sim.node_runtime import from_time_msg
@@ -59,8 +59,12 @@ def test_sensor_topics_frames_units_and_collision(launcher, probe, tmp_path):
     joints = probe.subscribe(JointState, 'joint_states')
     odom = probe.subscribe(Odometry, 'odom')
     collision = probe.subscribe(Bool, 'collision')
+    battery = probe.subscribe(BatteryState, 'battery')
     for collector in (*ranges.values(), joints, odom, collision):
         collector.wait(2, timeout=15)
+    b = battery.wait(1, timeout=5)[0]
+    assert b.voltage == 12.0 and b.design_capacity == pytest.approx(3.7)
+    assert 0.99 < b.percentage <= 1.0 and b.current == pytest.approx(-3.7 / 3)
     for topic, collector in ranges.items():
         msg = collector.snapshot()[-1]
         assert msg.header.frame_id == f'{topic}_link'

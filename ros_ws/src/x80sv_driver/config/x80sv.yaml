@@ -11,7 +11,7 @@
       wheel_separation: 0.283        # m, centre of left tyre to centre of right tyre
       encoder_counts_per_rev: 756    # quadrature counts per wheel revolution
       encoder_wrap: 32768            # 15-bit encoder position counter
-      footprint_radius: 0.19         # m, circle used for collision checks
+      footprint_radius: 0.195        # m, circle used for collision checks (sonars sit 0.1915-0.194 m out)
       max_wheel_speed: 1.0           # m/s at the tyre (X80 manual: about 1 m/s)
       max_wheel_acceleration: 2.0    # m/s^2 at the tyre
       max_linear_speed: 0.5          # m/s, limit for commanded linear.x

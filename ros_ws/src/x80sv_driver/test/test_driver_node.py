@@ -87,17 +87,18 @@ def test_twist_drives_the_emulated_robot_with_20_percent_loss(launcher, probe):
     msgs = odom.snapshot()
     times = odom.times[:len(msgs)]
     moving = [m for m, t in zip(msgs, times) if first + 0.4 < t < last]
-    assert moving and all(m.twist.twist.linear.x == pytest.approx(v, abs=0.01) for m in moving)
+    assert moving and all(m.twist.twist.linear.x == pytest.approx(v, abs=0.01) for m in moving), \
+        [m.twist.twist.linear.x for m in moving]
     assert all(m.twist.twist.angular.z == pytest.approx(omega, abs=0.03) for m in moving)
     stopped = [t for m, t in zip(msgs, times) if t > last and abs(m.twist.twist.linear.x) < 1e-6]
-    assert stopped and stopped[0] - last < 0.5 + 0.15 + 0.3     # timeout + braking + scheduling
-    # no jumps under packet loss: each step at most v_max·Δt
-    for (a, ta), (b, tb) in zip(zip(msgs, times), list(zip(msgs, times))[1:]):
+    assert stopped and stopped[0] - last < 0.5 + 0.15 + 0.3, stopped[:1]     # timeout + braking + scheduling
+    # no jumps under packet loss: each step at most v_max·Δt, Δt between the driver's stamps
+    # (receipt times in this process can bunch up on a loaded machine)
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in msgs]
+    for a, b, ta, tb in zip(msgs, msgs[1:], stamps, stamps[1:]):
         step = math.hypot(b.pose.pose.position.x - a.pose.pose.position.x,
                           b.pose.pose.position.y - a.pose.pose.position.y)
-        assert step <= 0.5 * (tb - ta) + 0.02
-    # the unicycle model over the time the wheels were driven (accelerating and braking
-    # transients cancel for a symmetric acceleration limit)
+        assert step <= 0.5 * (tb - ta) + 0.01, (step, tb - ta)
     # odometry starts at the origin of odom (not at the emulator's world pose)
     assert msgs[0].pose.pose.position.x == pytest.approx(0.0, abs=0.01)
     end = msgs[-1]

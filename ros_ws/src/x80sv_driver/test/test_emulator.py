@@ -1,11 +1,14 @@
 """The emulated PMS5005 (channel modes, timed commands, encoders, watchdog option) and its CLI."""
 
 import math
+import queue
 import re
 import signal
 import socket
 import subprocess
 import sys
+import threading
+import time
 
 import pytest
 
@@ -100,12 +103,25 @@ def test_optional_command_timeout_stops_the_wheels():
     assert robot.watchdog_stops == 1 and robot.sim.wheel_speeds == (0.0, 0.0)
 
 
+def read_until(lines: queue.Queue, text, timeout=5.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            line = lines.get(timeout=max(0.01, deadline - time.monotonic()))
+        except queue.Empty:
+            break
+        if text in line:
+            return line
+    raise AssertionError(f'no output line with {text!r} within {timeout} s')
+
+
 def test_cli_serves_udp_and_exits_0_on_sigterm():
     proc = subprocess.Popen([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--rate', '50'],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        line = proc.stdout.readline()
-        port = int(re.search(r'ready on 127\.0\.0\.1:(\d+)', line).group(1))
+        lines = queue.Queue()
+        threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
+        port = int(re.search(r'ready on 127\.0\.0\.1:(\d+)', read_until(lines, 'ready')).group(1))
         host = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         host.settimeout(5.0)
         host.sendto(p.ping(), ('127.0.0.1', port))
@@ -116,6 +132,9 @@ def test_cli_serves_udp_and_exits_0_on_sigterm():
             packets = decoder.feed(data)
             assert len(packets) == 1                     # one whole packet per datagram
             seen.add(packets[0].did)
+        # protocol errors it receives are logged
+        host.sendto(b'junk' + p.encode_frame(p.DID.MOTOR_VELOCITY_ALL, bytes(5)), ('127.0.0.1', port))
+        assert 'malformed_did_27' in read_until(lines, 'protocol errors received')
         host.close()
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(10) == 0

@@ -64,6 +64,25 @@ def simulate_p_loop(t, setpoint, kp: float, delay: float, gain: float = 1.0,
     return np.interp(t, tf, z)
 
 
+def p_loop_step_exact(t, loop_gain: float, delay: float) -> np.ndarray:
+    """Exact unit-step response of the unsaturated loop (3.106), K e^{-sT}/(s + K e^{-sT}).
+
+    Expanding Z(s) = Σ_{n≥1} (-1)^{n+1} K^n e^{-nsT}/s^{n+1} (method of steps) gives the finite sum
+    z(t) = Σ_{n=1}^{⌊t/T⌋} (-1)^{n+1} (K (t - nT))^n / n!, an independent check of the simulation.
+    """
+    from scipy.special import gammaln
+    t = np.asarray(t, dtype=float)
+    if not delay > 0:
+        raise ValueError('delay must be positive')
+    z = np.zeros_like(t)
+    for n in range(1, int(np.floor(t.max() / delay)) + 1):
+        x = np.clip(loop_gain * (t - n * delay), 0.0, None)
+        with np.errstate(divide='ignore'):
+            term = np.where(x > 0, np.exp(n * np.log(np.where(x > 0, x, 1.0)) - gammaln(n + 1)), 0.0)
+        z += (-1) ** (n + 1) * term
+    return z
+
+
 @dataclass
 class DelayFit:
     delay: float

@@ -153,7 +153,7 @@ def estimate_delay(overshoot_percent: float, peak_time: float, kp: float, b0: fl
     return LambertDelayEstimate(
         zeta=zeta, omega_n=wn, dominant_roots=dominant_roots(zeta, wn), kp=kp, delay=t_ls,
         exact=bool(exact), residual=resid,
-        branch={'k': 0, 'case': 'two complex conjugate dominant roots',
+        branch={'k': 0, 'case': branch_case(b0, b1, t_ls),
                 'argument_at_delay': float(t_ls * b1 * np.exp(-b0 * t_ls)), 'threshold': -INV_E,
                 'min_delay_for_complex_pair': float(t_lo)},
         partial_matches=partial, joint_delay=tj, joint_gain=kj, joint_plant_gain=kj / kp,

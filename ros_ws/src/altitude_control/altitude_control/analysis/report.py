@@ -62,12 +62,18 @@ def _simulation(V, out_dir, plots):
         z = delay_fit.simulate_p_loop(t, one, kp, k * TS, 1.0, sat, step=0.001)
         m = step_metrics(t, z, 1.0, sample_time=TS)
         ok = abs(m['overshoot_percent'] - mo) < max(0.1 * mo, 0.15) and (mo == 0 or abs(m['peak_time'] - tp) < 0.1)
+        check = 'continuous P loop (3.106), 1 ms trapezoidal steps (converged), sampled at T_s = 0.065 s'
+        if sat is None:
+            exact = delay_fit.p_loop_step_exact(t, kp, k * TS)
+            me = step_metrics(t, exact, 1.0, sample_time=TS)
+            check += (f'; exact method-of-steps series gives M_o = {me["overshoot_percent"]:.3f} %, '
+                      f't_p = {me["peak_time"]:.3f} s (max |Δz| vs simulation '
+                      f'{np.max(np.abs(exact - z)):.1e} m)')
+        if not ok:
+            check += '; the dissertation\'s unsaturated value is not reproduced by either method'
         V.append(_v('Table 7.8', f'K_P = {kp}, T_d = {k}T_s, {"with" if sat else "without"} saturation: M_o, t_p',
                     f'{mo:.2f} %, {tp:.2f} s', f'{m["overshoot_percent"]:.2f} %, {m["peak_time"]:.2f} s',
-                    'reproduced' if ok else 'discrepancy',
-                    'continuous P loop (3.106), 1 ms trapezoidal steps (converged), sampled at T_s = 0.065 s'
-                    + ('' if ok else '; the overshoot differs by more than 10 % — the dissertation '
-                       'does not state its solver step; the saturated rows agree')))
+                    'reproduced' if ok else 'discrepancy', check))
     rows79 = [(4.0, 0.000, 6.955), (5.0, 0.419, 2.340), (5.6, 2.067, 2.080), (5.664, 2.298, 2.080),
               (5.6646, 2.300, 2.080), (5.7, 2.429, 2.080)]
     for k, mo, tp in rows79:
@@ -163,12 +169,13 @@ def _radius(V, out_dir, plots):
                     'reproduced' if abs(n - nref) < 6e-4 else 'discrepancy',
                     'Δ_A, Δ_B from (3.131)-(3.132), spectral norm; stability from the roots of (3.127)'
                     + (' — Case 3 is not guaranteed by r_R but is stable' if case == 'Case 3' else '')))
-    r_bad = dde_roots.rightmost_roots(dde_roots.second_order_p_loop(1.31, 1.9451, 0.6304, 0.37),
-                                      verify=False, origins=False).roots[0]
+    bad = dde_roots.rightmost_roots(dde_roots.second_order_p_loop(1.31, 1.9451, 0.6304, 0.37),
+                                    origins=False)
+    r_bad = bad.roots[0]
     V.append(_v('Figure 7.37', '(Δ_Kg, Δ_τ) = (1.0, 0.5)', 'unstable response',
                 f'linear loop stable, rightmost root {_fmt(r_bad)} (ζ = {-r_bad.real / abs(r_bad):.3f})',
-                'discrepancy', 'roots of (3.127), argument-principle verified; the figure\'s '
-                'divergence is not reproduced by the linear model'))
+                'discrepancy', f'roots of (3.127), rightmost proved by the argument principle: '
+                f'{bad.verified}; the figure\'s divergence is not reproduced by the linear model'))
 
 
 def _uncertainty(V, out_dir, plots):

@@ -141,7 +141,7 @@ def fit_reduced(u, y, dt: float, input_delay_samples: int = 0) -> ReducedModel:
     e = sol.fun
     N, d = len(e), 2
     mse = float(np.mean(e ** 2))
-    return ReducedModel(Kg=float(sol.x[0]), tau=float(sol.x[1]), fit_percent=_fit_percent(y, y + -e),
+    return ReducedModel(Kg=float(sol.x[0]), tau=float(sol.x[1]), fit_percent=_fit_percent(y, y + e),
                         mse=mse, fpe=mse * (1 + d / N) / (1 - d / N), n_samples=N,
                         success=bool(sol.success))
 

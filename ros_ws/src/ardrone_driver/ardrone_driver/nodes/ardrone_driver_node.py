@@ -77,6 +77,8 @@ class ArdroneDriverNode(Node):
         ids = declare(self, 'config_ids', '',
                       'session,profile,application ids (8 hex digits each) sent before each CONFIG; empty = none',
                       read_only=True)
+        diag_period = declare(self, 'diagnostics_period', 1.0, '/diagnostics publication period [s]',
+                              low=0.05, high=60.0, read_only=True)
         self.land_on_shutdown = declare(self, 'land_on_shutdown', True, 'send land at shutdown when flying')
         self.base_frame = declare(self, 'frame_id', 'ardrone_base_link', 'body frame (imu, odom child)',
                                   read_only=True)
@@ -130,7 +132,7 @@ class ArdroneDriverNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(POLL_PERIOD, self._poll, clock=steady)
         self.create_timer(self.link_config.command_period, self._tick, clock=steady)
-        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.create_timer(diag_period, self._publish_diagnostics, clock=steady)
         self.get_logger().info(
             f'ardrone_driver ready: drone {p["drone_ip"]} at={p["at_port"]} navdata={p["navdata_port"]} '
             f'({"demo" if p["navdata_demo"] else "full"} navdata)')
@@ -205,16 +207,17 @@ class ArdroneDriverNode(Node):
         return resp
 
     def _on_parameters(self, params):
+        limits = {p.name: float(p.value) for p in params if p.name in LIMITS}
+        low = limits.get('altitude_min', self.link_config.altitude_min)
+        high = limits.get('altitude_max', self.link_config.altitude_max)
+        if low >= high:
+            return SetParametersResult(successful=False, reason='altitude_min must be below altitude_max')
+        for name, value in limits.items():
+            setattr(self.link_config, name, value)  # also used by a later re-bring-up
+            key, scale, kind = LIMITS[name]
+            self.link.configure(key, round(value * scale, 4) if kind is float else int(round(value * scale)))
         for param in params:
-            if param.name in LIMITS:
-                value = float(param.value)
-                setattr(self.link_config, param.name, value)
-                if self.link_config.altitude_min >= self.link_config.altitude_max:
-                    return SetParametersResult(successful=False, reason='altitude_min must be below altitude_max')
-                key, scale, kind = LIMITS[param.name]
-                self.link.configure(key, kind(round(value * scale, 4)) if kind is float else
-                                    int(round(value * scale)))
-            elif param.name == 'cmd_vel_timeout':
+            if param.name == 'cmd_vel_timeout':
                 self.cmd_vel_timeout = float(param.value)
             elif param.name == 'land_on_shutdown':
                 self.land_on_shutdown = bool(param.value)

@@ -11,6 +11,8 @@ for ``cmd_vel_timeout`` s → stop). Publishes
   at ``odom_rate``.
 * ``collision`` (std_msgs/Bool): True while the footprint touches a wall or obstacle; published
   at once on every change (the event) and at ``sensor_rate`` (the flag).
+* ``battery`` (sensor_msgs/BatteryState) at 1 Hz: the X80SV's 12 V, 3700 mAh pack discharging
+  linearly over its 3 h nominal operation time (dissertation §4.2.2), i.e. at 1.23 A.
 * ``/diagnostics`` at 1 Hz: collisions, watchdog trips, dropped commands.
 
 Every output is ``sensor_delay`` late; commands take effect ``actuator_delay`` late (both can be
@@ -31,13 +33,17 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState, Range
+from sensor_msgs.msg import BatteryState, JointState, Range
 from std_msgs.msg import Bool
 
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.node_runtime import SimClock, declare, run_node, to_time_msg
 from quad_sim.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
 from quad_sim.world import World, world_file
+
+BATTERY_VOLTAGE = 12.0        # V, X80SV pack (dissertation §4.2.2)
+BATTERY_CAPACITY = 3.7        # Ah
+BATTERY_ENDURANCE = 3 * 3600  # s of nominal operation per charge
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # best effort matches both reliable and best-effort cmd_vel publishers
@@ -88,6 +94,7 @@ class UnicycleSimNode(Node):
         self.joint_pub = self.create_publisher(JointState, 'joint_states', RELIABLE)
         self.collision_pub = self.create_publisher(Bool, 'collision', RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+        self.battery_pub = self.create_publisher(BatteryState, 'battery', RELIABLE)
         self.range_pubs = []
         for index, spec in enumerate(self.config.ir_sensors):
             self.range_pubs.append((spec, Range.INFRARED, self.create_publisher(Range, f'ir_{index}', RELIABLE)))
@@ -158,6 +165,7 @@ class UnicycleSimNode(Node):
         if now >= self.next_diagnostics - 1e-9:
             self.next_diagnostics = now + 1.0
             self._publish_diagnostics()
+            self._publish_battery()
 
     def _stamp(self, sim_time: float):
         return to_time_msg(self.time_offset + sim_time)
@@ -210,6 +218,23 @@ class UnicycleSimNode(Node):
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._stamp(self.sim.time)
         self.diag_pub.publish(array)
+
+    def _publish_battery(self):
+        msg = BatteryState()
+        msg.header.stamp = self._stamp(self.sim.time)
+        fraction = max(0.0, 1.0 - self.sim.time / BATTERY_ENDURANCE)
+        msg.voltage = BATTERY_VOLTAGE
+        msg.current = -BATTERY_CAPACITY * 3600 / BATTERY_ENDURANCE if fraction > 0 else 0.0  # REP 145 sign
+        msg.temperature = math.nan
+        msg.design_capacity = msg.capacity = BATTERY_CAPACITY
+        msg.charge = BATTERY_CAPACITY * fraction
+        msg.percentage = fraction
+        msg.power_supply_status = BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
+        msg.power_supply_health = BatteryState.POWER_SUPPLY_HEALTH_GOOD
+        msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN
+        msg.present = True
+        msg.location = 'simulated'
+        self.battery_pub.publish(msg)
 
     def on_shutdown(self):
         self.sim.set_command(0.0, 0.0)

@@ -1,0 +1,111 @@
+"""nav_fsm_node drives quad_sim's unicycle_sim_node to a goal over ROS (launch-style harness)."""
+
+import math
+import signal
+import time
+
+import pytest
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from quad_sim.robot_config import default_config_path
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+# the office case of §6.2.2: a box on the way from (0, 0) to (2, 0)
+WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5],
+         'obstacles': [[[0.85, -0.10], [1.20, -0.10], [1.20, 0.35], [0.85, 0.35]]]}
+GOAL = (2.0, 0.0, 0.0)
+LATCHED = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def goal_message(x, y, yaw):
+    msg = PoseStamped()
+    msg.header.frame_id = 'odom'
+    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return msg
+
+
+def start_graph(launcher, tmp_path, actuator_delay=0.0):
+    world = tmp_path / 'office.yaml'
+    world.write_text(yaml.safe_dump(WORLD))
+    robot = ['--params-file', str(default_config_path())]
+    sim = launcher.run('quad_sim', 'unicycle_sim_node', ros_args=robot, params={
+        'world': str(world), 'real_time_factor': 3.0, 'sensor_rate': 20.0, 'sensor_noise': False,
+        'actuator_delay': actuator_delay, 'use_sim_time': True})
+    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={
+        'use_sim_time': True, 'cruise_speed': 0.4, 'wall_speed': 0.25})
+    sim.wait_for_output('ready', timeout=20)
+    nav.wait_for_output('ready', timeout=20)
+    return sim, nav
+
+
+def drive_to_goal(probe, modes, odom, timeout):
+    goal_pub = probe.publisher(PoseStamped, 'goal_pose')
+    probe.wait_for_subscribers(goal_pub)
+    odom.wait(1, timeout=20)
+    goal_pub.publish(goal_message(*GOAL))
+    modes.wait(1, timeout=timeout, predicate=lambda m: m.data == 'at_goal')
+    return goal_pub
+
+
+@pytest.mark.parametrize('actuator_delay', [0.0, 0.2])
+def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, actuator_delay):
+    sim, nav = start_graph(launcher, tmp_path, actuator_delay)
+    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
+    odom = probe.subscribe(Odometry, 'odom')
+    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    cmd = probe.subscribe(Twist, 'cmd_vel')
+    drive_to_goal(probe, modes, odom, timeout=40)
+
+    seen = [m.data for m in modes.snapshot()]
+    sequence = [m for i, m in enumerate(seen) if i == 0 or m != seen[i - 1]]
+    assert sequence[0] == 'idle'
+    assert 'go_to_goal' in sequence
+    assert {'follow_wall_cw', 'follow_wall_ccw', 'avoid_obstacle'} & set(sequence)   # the box was avoided
+    assert sequence[-2:] == ['align_heading', 'at_goal']
+    last = odom.wait(1, timeout=5)[-1].pose.pose
+    assert math.hypot(last.position.x - GOAL[0], last.position.y - GOAL[1]) < 0.07
+    yaw = 2 * math.atan2(last.orientation.z, last.orientation.w)
+    assert abs(yaw) < 0.07
+    report = status.wait(1, timeout=5, predicate=lambda a: a.status[0].message == 'at_goal')[-1].status[0]
+    values = {kv.key: kv.value for kv in report.values}
+    assert report.level == DiagnosticStatus.OK and int(values['mode_switches']) >= 3
+    assert int(values['range_returns']) > 0
+    assert cmd.snapshot()[-1].linear.x == 0.0 and cmd.snapshot()[-1].angular.z == 0.0
+    assert 'collision at' not in sim.output
+
+
+def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher, probe, tmp_path):
+    sim, nav = start_graph(launcher, tmp_path)
+    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
+    odom = probe.subscribe(Odometry, 'odom')
+    cmd = probe.subscribe(Twist, 'cmd_vel')
+    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    goal_pub = probe.publisher(PoseStamped, 'goal_pose')
+    probe.wait_for_subscribers(goal_pub)
+    odom.wait(1, timeout=20)
+    goal_pub.publish(goal_message(-0.5, 1.0, 0.0))                 # far and to the left
+    cmd.wait(5, timeout=10, predicate=lambda m: m.angular.z > 0.1)
+    goal_pub.publish(goal_message(0.0, -1.0, 0.0))                 # pre-empted: now turn right
+    nav.wait_for_output('pre-empts', timeout=5)
+    cmd.clear()
+    cmd.wait(3, timeout=10, predicate=lambda m: m.angular.z < -0.1)
+
+    sim.send_signal(signal.SIGINT)                                 # the robot goes silent
+    assert sim.wait_for_exit(10) == 0
+    modes.wait(1, timeout=10, predicate=lambda m: m.data == 'stopped')
+    stopped = status.wait(1, timeout=5, predicate=lambda a: a.status[0].level == DiagnosticStatus.ERROR)
+    assert 'no odometry' in stopped[-1].status[0].message
+    assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x == 0.0 and m.angular.z == 0.0)
+
+    cmd.clear()
+    nav.send_signal(signal.SIGINT)
+    assert nav.wait_for_exit(10) == 0
+    time.sleep(0.2)
+    assert 'zero velocity sent' in nav.output

@@ -1,0 +1,138 @@
+"""Navigation on the scenario worlds (§6.2) with quad_sim's GroundRobotSim: the goal is reached
+within the tolerances and the time limit, without a collision; both follow-wall directions occur."""
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from nav_fsm.random_worlds import free_path_exists, random_scenario
+from nav_fsm.scenario import Scenario, run_scenario
+from nav_fsm.scenario_cli import main as scenario_main
+
+SCENARIOS = Path(__file__).resolve().parent.parent / 'scenarios'
+ALL = sorted(p.stem for p in SCENARIOS.glob('*.yaml'))
+
+
+def run(name, **kwargs):
+    scenario = Scenario.load(SCENARIOS / f'{name}.yaml')
+    return scenario, run_scenario(scenario, **kwargs)
+
+
+def check_success(scenario, result):
+    gains = scenario.gains
+    assert result.reached, result.summary()
+    assert result.collisions == 0
+    assert result.min_clearance > 0.0
+    assert result.time_to_goal < scenario.time_limit
+    assert result.position_error < gains.get('position_tolerance', 0.05) + 0.01
+    assert result.heading_error < gains.get('heading_tolerance', 0.05) + 0.01
+
+
+@pytest.mark.parametrize('name', ALL)
+def test_scenario_reaches_the_goal(name):
+    check_success(*run(name, record=False))
+
+
+def test_dissertation_simulation_case():
+    """§6.2.1: (0, 0, 0) → (1, 1, π/2) at 0.1 m/s, heading PID 5 / 0.01 / 0.1; dissertation final
+    (1.0077, 0.9677, 1.6051) after about 35 s. Here, with one block across the straight line, the
+    robot slides round it clockwise and stops inside the 0.05 m / 0.05 rad tolerances after 24 s
+    (the dissertation's world, which the text does not give, sets its 35 s)."""
+    scenario, result = run('dissertation_sim')
+    x, y, yaw = result.final_pose
+    assert (x, y) == pytest.approx((0.955, 1.010), abs=0.005)
+    assert yaw == pytest.approx(1.5235, abs=0.005)
+    assert math.hypot(x - 1.0077, y - 0.9677) < 0.08          # near the dissertation's end point
+    assert 15.0 < result.time_to_goal < 35.0
+    assert 'follow_wall_cw' in result.modes
+    assert max(result.poses[:, 0].max(), result.poses[:, 1].max()) < 1.2   # no wandering
+    speeds = result.path_length / result.time_to_goal
+    assert speeds < 0.1                                       # v = 0.1 m/s is the cruise limit
+
+
+def test_office_case():
+    """§6.2.2: (0, 0, 0) → (2, 0, 0) at 0.5 m/s round a box (dissertation experiment:
+    (2.0197, 0.0266, −0.0096) after about 44 s)."""
+    scenario, result = run('office')
+    check_success(scenario, result)
+    assert result.time_to_goal < 20.0
+    assert result.path_length < 3.0
+    assert math.hypot(result.final_pose[0] - 2.0197, result.final_pose[1] - 0.0266) < 0.08
+
+
+def test_both_follow_wall_directions_and_mirror_symmetry():
+    _, cw = run('wall_cw')
+    _, ccw = run('wall_ccw')
+    assert 'follow_wall_cw' in cw.modes and 'follow_wall_ccw' not in cw.modes
+    assert 'follow_wall_ccw' in ccw.modes and 'follow_wall_cw' not in ccw.modes
+    # the worlds are mirror images about y = 0, and so are the runs (deterministic simulation)
+    assert ccw.final_pose[0] == pytest.approx(cw.final_pose[0], abs=1e-6)
+    assert ccw.final_pose[1] == pytest.approx(-cw.final_pose[1], abs=1e-6)
+    assert ccw.time_to_goal == pytest.approx(cw.time_to_goal)
+    assert cw.time_in_mode['follow_wall_cw'] == pytest.approx(ccw.time_in_mode['follow_wall_ccw'])
+
+
+def test_look_ahead_tracking_and_an_actuator_delay():
+    scenario = Scenario.load(SCENARIOS / 'wall_ccw.yaml')
+    scenario.gains = {'tracking': 'look_ahead', 'look_ahead': 0.05}
+    result = run_scenario(scenario, record=False)
+    assert result.reached and result.collisions == 0
+    # the look-ahead point, not the axle centre, is brought to the goal (3.36)
+    assert result.position_error < 0.05 + 0.05 + 1e-3
+    delayed = run_scenario(Scenario.load(SCENARIOS / 'office.yaml'), actuator_delay=0.2, record=False)
+    assert delayed.reached and delayed.collisions == 0
+
+
+def test_randomised_worlds_success_rate():
+    """Seeded random worlds of 6 convex obstacles, each with a free path at least 2(r + 0.25 m) wide
+    (the clearance the wall-following distance needs). Reported and asserted: success ≥ 80 %."""
+    outcomes = []
+    for seed in range(12):
+        scenario = random_scenario(seed)
+        result = run_scenario(scenario, record=False)
+        outcomes.append(result.reached and result.collisions == 0)
+    rate = sum(outcomes) / len(outcomes)
+    print(f'random worlds: {sum(outcomes)}/{len(outcomes)} reached without collision ({rate:.0%})')
+    assert rate >= 0.8
+
+
+def test_random_world_generator_guarantees_a_free_path():
+    scenario = random_scenario(3)
+    assert free_path_exists(scenario.world, scenario.start, scenario.goal, 0.19 + 0.25)
+    assert random_scenario(3).world.to_dict() == scenario.world.to_dict()      # seeded
+    # a wall with no gap: no path
+    from quad_sim.world import World
+    blocked = World(bounds=[0, 0, 4, 2], obstacles=[[[1.9, -0.1], [2.1, -0.1], [2.1, 2.1], [1.9, 2.1]]])
+    assert not free_path_exists(blocked, (0.5, 1.0), (3.5, 1.0), 0.3)
+
+
+def test_scenario_file_errors(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('start: [0, 0, 0]\ngoal: [1, 0, 0]\ncolour: red\n')
+    with pytest.raises(ValueError, match='unknown'):
+        Scenario.load(bad)
+    bad.write_text('start: [0, 0]\ngoal: [1, 0, 0]\n')
+    with pytest.raises(ValueError, match='start'):
+        Scenario.load(bad)
+    bad.write_text('start: [0, 0, 0]\ngoal: [1, 0, 0]\ngains: {kp: 1}\n')
+    with pytest.raises(ValueError, match='unknown navigator parameter'):
+        Scenario.load(bad)
+    bad.write_text('start: [0, 0, 0]\ngoal: [1, 0, 0]\ntime_limit: -3\n')
+    with pytest.raises(ValueError, match='time_limit'):
+        Scenario.load(bad)
+    with pytest.raises(FileNotFoundError):
+        Scenario.load(tmp_path / 'missing.yaml')
+
+
+def test_cli_json_and_plot(tmp_path, capsys):
+    plot = tmp_path / 'office.png'
+    assert scenario_main([str(SCENARIOS / 'office.yaml'), '--json', '--plot', str(plot)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary) == {'reached', 'final_pose', 'position_error', 'heading_error', 'time_to_goal',
+                            'path_length', 'min_clearance', 'collisions', 'mode_switches', 'time_in_mode'}
+    assert summary['reached'] is True and summary['collisions'] == 0
+    assert plot.stat().st_size > 10_000 and plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert scenario_main([str(tmp_path / 'nope.yaml'), '--json']) == 2
+    assert 'not found' in capsys.readouterr().err
