@@ -47,7 +47,7 @@ class PublisherScene(Scene):
     description = 'a publisher of seven message types, recorded with mcap_bag record'
 
     def run(self, launch):
-        pub = launch.run('mcap_bag', 'demo_publisher', params={'rate': 20.0, 'count': 60})
+        pub = launch.run('mcap_bag', 'demo_publisher', params={'rate': 20.0, 'count': 60, 'wait_for_subscribers': 1})
         pub.wait_for_output('ready', timeout=30)
         code = pub.wait_for_exit(timeout=60)
         if code != 0:

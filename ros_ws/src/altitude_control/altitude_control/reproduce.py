@@ -4,7 +4,8 @@ Tables 7.3–7.6 (white-box double integrator (3.89), no saturation, no delay) a
 from the linear closed loop u = −K x + k1 r with K from ``acker`` / ``lqr``; the metrics follow
 :mod:`altitude_control.metrics` (samples every 0.065 s over the dissertation's 5 s runs, i.e.
 up to 4.94 s, interpolated 2 % settling time, continuous control RMS), which reproduce every
-printed number. Tables 7.12–7.13 (PV with the high-pass filter on the first-order model with
+printed number. Table 7.7 (PD-MRAC, white-box model) is recomputed with the sampled-data
+simulation and does not agree (see NOTES['pd_mrac_gamma']). Tables 7.12–7.13 (PV with the high-pass filter on the first-order model with
 Td = 0.37 s and ±1 m/s saturation) are recomputed with the sampled-data simulation of
 :mod:`altitude_control.closed_loop` at the AR.Drone's Ts = 0.065 s, and Table 7.15 (PV-MRAC on
 the black-box model) likewise.

@@ -85,10 +85,12 @@ def test_comwdg_answers_the_watchdog_bit_and_hover_while_lost():
     ls = Lockstep(navdata_timeout=0.2)
     ls.run(2.0)
     ls.drone.watchdog_bit = True
-    ls.step()
-    assert 'COMWDG' in [c.name for c in ls.link._commands(ls.now)]
+    ls.step()                      # the link sees bit 30 ...
+    sent = ls.link.stats.comwdg_sent
+    ls.step()                      # ... and answers with AT*COMWDG, which clears it
+    assert ls.link.stats.comwdg_sent == sent + 1
+    assert not ls.drone.state_word() & nd.DroneState.COM_WATCHDOG
     ls.link.set_motion(0.1, 0.2, 0.3, 0.4)
     assert ls.link._commands(ls.now)[1].args[0] == at.PCMD_PROGRESSIVE
     ls.link.link_up = False       # as tick() does after navdata_timeout
     assert ls.link._commands(ls.now)[1].args == (0, 0, 0, 0, 0)
-    assert nd.DroneState.COM_WATCHDOG & ls.drone.state_word() == 0

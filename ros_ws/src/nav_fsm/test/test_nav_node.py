@@ -49,6 +49,7 @@ def drive_to_goal(probe, modes, odom, timeout):
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
     probe.wait_for_subscribers(goal_pub)
     odom.wait(1, timeout=20)
+    modes.wait(1, timeout=20, predicate=lambda m: m.data == 'idle')   # latched: the mode before the goal
     goal_pub.publish(goal_message(*GOAL))
     modes.wait(1, timeout=timeout, predicate=lambda m: m.data == 'at_goal')
     return goal_pub

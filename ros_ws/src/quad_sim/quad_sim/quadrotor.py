@@ -151,13 +151,38 @@ def clamp(value: float, low: float, high: float) -> float:
     return low if value < low else high if value > high else value
 
 
-def rotor_speeds_for_wrench(params: QuadrotorParams, thrust: float, torque_flu) -> tuple:
-    """Rotor speeds realising thrust T and FLU body torque via (3.54), saturated per rotor."""
+def _torque_scale(base, part, low, high):
+    """Largest k in [0, 1] with low <= base_i + k part_i <= high for every rotor (when feasible)."""
+    k = 1.0
+    for b, p in zip(base, part):
+        if p > 0.0 and b + k * p > high:
+            k = max(0.0, (high - b) / p) if b < high else 0.0
+        elif p < 0.0 and b + k * p < low:
+            k = max(0.0, (low - b) / p) if b > low else 0.0
+    return k
+
+
+def rotor_speeds_for_wrench(params: QuadrotorParams, thrust: float, torque_flu, desaturate: bool = True) -> tuple:
+    """Rotor speeds realising thrust T and FLU body torque via (3.54), saturated per rotor.
+
+    With ``desaturate`` (the usual mixer priority) a torque demand the rotors cannot meet is
+    scaled down — yaw first, then roll/pitch — before the per-rotor limits clip, so that the
+    thrust (and with it the altitude) is kept; without it the ω² of (3.54) are simply clipped.
+    """
     a, b, d = params.thrust_coefficient, params.drag_coefficient, params.arm_length
     tx, ty, tz = frd_to_flu_torque(*torque_flu)
     t, r, y = thrust / (4.0 * a), 1.0 / (2.0 * a * d), 1.0 / (4.0 * b)
-    squares = (t + r * ty - y * tz, t - r * tx + y * tz, t - r * ty - y * tz, t + r * tx + y * tz)
+    rp = (r * ty, -r * tx, -r * ty, r * tx)
+    yaw = (-y * tz, y * tz, -y * tz, y * tz)
     low, high = params.rotor_speed_min, params.rotor_speed_max
+    if desaturate:
+        lo2, hi2 = low * low, high * high
+        collective = (t, t, t, t)
+        k_rp = _torque_scale(collective, rp, lo2, hi2)
+        rp = tuple(k_rp * v for v in rp)
+        k_yaw = _torque_scale(tuple(t + v for v in rp), yaw, lo2, hi2)
+        yaw = tuple(k_yaw * v for v in yaw)
+    squares = tuple(t + p + q for p, q in zip(rp, yaw))
     return tuple(clamp(math.sqrt(s) if s > 0.0 else 0.0, low, high) for s in squares)
 
 

@@ -171,3 +171,16 @@ def test_payload_updates_mass_and_inertia_consistently():
         p.with_payload(-1.0)
     with pytest.raises(ValueError):
         QuadrotorParams(mass=float('nan'))
+
+
+def test_mixer_desaturation_keeps_thrust_over_yaw():
+    p = PRESETS['dissertation_sim']
+    T = p.weight * 1.6
+    speeds = rotor_speeds_for_wrench(p, T, (0.0, 0.0, 0.5))        # far beyond the yaw authority
+    thrust, tx, ty, tz = wrench_from_rotor_speeds(p, speeds)
+    assert thrust == pytest.approx(T, rel=1e-9) and tz > 0 and abs(tx) < 1e-12 and abs(ty) < 1e-12
+    clipped = wrench_from_rotor_speeds(p, rotor_speeds_for_wrench(p, T, (0.0, 0.0, 0.5), desaturate=False))
+    assert clipped[0] != pytest.approx(T, rel=0.05)                # plain clipping loses the thrust
+    # within the limits desaturation changes nothing
+    small = rotor_speeds_for_wrench(p, T, (0.01, -0.02, 0.001))
+    assert small == pytest.approx(rotor_speeds_for_wrench(p, T, (0.01, -0.02, 0.001), desaturate=False))
