@@ -37,6 +37,14 @@ class Scene(abc.ABC):
     def run(self, launch: ros_harness.Launcher) -> None:
         """Start the scene's processes and return when the scene is complete."""
 
+    def wait_recorded(self, *topics: str, timeout: float = 30.0) -> None:
+        """Block until the recorder subscribes to every topic, so a scene's start is in its bag."""
+        node = self.probe.node
+
+        def recorded(topic):
+            return any(info.node_name == 'mcap_bag_recorder' for info in node.get_subscriptions_info_by_topic(topic))
+        self.probe.wait_until(lambda: all(recorded(t) for t in topics), timeout, f'the recorder on {topics}')
+
     def after(self) -> list[str]:
         """Extra lines to print after the bag's info (plots written, figures measured)."""
         return []
@@ -54,10 +62,206 @@ class PublisherScene(Scene):
             raise RuntimeError(f'demo_publisher exited {code}')
 
 
-SCENES = [PublisherScene]
+def share(package: str, *parts: str) -> str:
+    """A file a package installed under share/ (like $(ros2 pkg prefix)/share/...)."""
+    path = ROOT / 'ros_ws' / 'install' / 'share' / package
+    return str(path.joinpath(*parts))
 
 
-def run_scene(scene: Scene, env: dict) -> bool:
+X80SV_PARAMS = ['--params-file', share('x80sv_driver', 'config', 'x80sv.yaml')]
+
+
+def read_bag(bag: Path, topics: list[str]) -> dict[str, list[tuple[float, object]]]:
+    """(log time [s], message) per topic, decoded with the independent rosbags library."""
+    from rosbags.highlevel import AnyReader
+    series: dict[str, list] = {t: [] for t in topics}
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections if c.topic in series]
+        for connection, stamp, raw in reader.messages(connections=connections):
+            series[connection.topic].append((stamp * 1e-9, reader.deserialize(raw, connection.msgtype)))
+    return series
+
+
+def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | None = None,
+              mode_topic: str | None = None) -> str:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    topics = [odom_topic] + ([mode_topic] if mode_topic else [])
+    data = read_bag(bag, topics)
+    odom = data[odom_topic]
+    if not odom:
+        raise RuntimeError(f'no {odom_topic} messages in {bag}')
+    fig, ax = plt.subplots(figsize=(6, 6))
+    if world:
+        from quad_sim.world import World
+        w = World.load(world)
+        for polygon in w.obstacles:
+            xs, ys = zip(*(list(polygon) + [polygon[0]]))
+            ax.fill(xs, ys, color='0.7')
+        if w.bounds is not None:
+            x0, y0, x1, y1 = w.bounds
+            ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], 'k-')
+    times = [t for t, _ in odom]
+    xs = [m.pose.pose.position.x for _, m in odom]
+    ys = [m.pose.pose.position.y for _, m in odom]
+    if mode_topic and data[mode_topic]:
+        modes = data[mode_topic]
+        colours = {}
+        for i in range(len(xs) - 1):
+            current = [m.data for t, m in modes if t <= times[i]]
+            mode = current[-1] if current else modes[0][1].data
+            colour = colours.setdefault(mode, f'C{len(colours)}')
+            ax.plot(xs[i:i + 2], ys[i:i + 2], color=colour, lw=2)
+        for mode, colour in colours.items():
+            ax.plot([], [], color=colour, lw=2, label=mode)
+        ax.legend(loc='best')
+    else:
+        ax.plot(xs, ys, 'C0-', lw=2)
+    ax.plot(xs[0], ys[0], 'go')
+    ax.plot(xs[-1], ys[-1], 'rs')
+    ax.set_aspect('equal')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return f'plot: {png}  (final pose x={xs[-1]:.3f} m, y={ys[-1]:.3f} m)'
+
+
+def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: str,
+                  setpoint_topic: str | None = None) -> str:
+    """Altitude over time of each (label, sonar_height topic), with the setpoint if recorded."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    topics = [t for _, t in series] + ([setpoint_topic] if setpoint_topic else [])
+    data = read_bag(bag, topics)
+    t0 = min((d[0][0] for d in data.values() if d), default=0.0)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    lines = []
+    for label, topic in series:
+        points = [(t - t0, m.range) for t, m in data[topic] if abs(m.range) != float('inf')]
+        if not points:
+            raise RuntimeError(f'no {topic} messages in {bag}')
+        ax.plot(*zip(*points), label=label)
+        lines.append(f'{label}: max altitude {max(p[1] for p in points):.3f} m, final {points[-1][1]:.3f} m')
+    if setpoint_topic and data[setpoint_topic]:
+        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.data for _, m in data[setpoint_topic]],
+                'k--', where='post', label='setpoint')
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('altitude [m]')
+    ax.set_title(title)
+    ax.grid(True)
+    ax.legend(loc='best')
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return '\n'.join([f'plot: {png}'] + lines)
+
+
+class FlightScene(Scene):
+    name = 'flight'
+    description = 'quad_sim_node (AR.Drone 2.0 preset): take-off, climb with cmd_vel.linear.z, hover, land'
+
+    def run(self, launch):
+        from geometry_msgs.msg import Twist
+        from std_msgs.msg import Empty, String
+        sim = launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
+                         params={'actuator_delay': 0.1, 'noise_std': 0.005})
+        sim.wait_for_output('ready', timeout=30)
+        probe = self.probe
+        state = probe.subscribe(String, '/ardrone/state')
+        takeoff = probe.publisher(Empty, '/ardrone/takeoff')
+        land = probe.publisher(Empty, '/ardrone/land')
+        cmd = probe.publisher(Twist, '/ardrone/cmd_vel')
+        probe.wait_for_subscribers(takeoff)
+        self.wait_recorded('/ardrone/sonar_height', '/ardrone/state', '/ardrone/takeoff', '/ardrone/cmd_vel')
+        takeoff.publish(Empty())
+        state.wait(1, timeout=20, predicate=lambda m: m.data == 'hovering')
+        climb = Twist()
+        climb.linear.z = 0.5
+        for _ in range(20):  # 2 s at 0.5 m/s
+            cmd.publish(climb)
+            time.sleep(0.1)
+        cmd.publish(Twist())  # all-zero: hover
+        time.sleep(3.0)
+        land.publish(Empty())
+        state.wait(1, timeout=30, predicate=lambda m: m.data == 'landed')
+
+    def after(self):
+        return [plot_altitude(self.bag, [('sonar_height', '/ardrone/sonar_height')],
+                              self.out_dir / 'flight.png', 'quad_sim: take-off, climb, hover, land')]
+
+
+class DriveScene(Scene):
+    name = 'drive'
+    description = 'unicycle_sim_node (X80SV) in office_room: a scripted cmd_vel sequence'
+
+    def run(self, launch):
+        from geometry_msgs.msg import Twist
+        sim = launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
+                         params={'world': share('quad_sim', 'worlds', 'empty_arena.yaml')})
+        sim.wait_for_output('ready', timeout=30)
+        cmd = self.probe.publisher(Twist, '/x80sv/cmd_vel')
+        self.probe.wait_for_subscribers(cmd)
+        self.wait_recorded('/x80sv/odom', '/x80sv/cmd_vel')
+        for v, w, duration in [(0.3, 0.0, 2.0), (0.0, 1.0, 1.5), (0.25, 0.5, 3.0), (0.0, 0.0, 0.5)]:
+            msg = Twist()
+            msg.linear.x, msg.angular.z = v, w
+            end = time.monotonic() + duration
+            while time.monotonic() < end:
+                cmd.publish(msg)
+                time.sleep(0.05)
+
+    def after(self):
+        return [plot_path(self.bag, '/x80sv/odom', self.out_dir / 'drive.png', 'unicycle_sim: scripted drive',
+                          world=share('quad_sim', 'worlds', 'empty_arena.yaml'))]
+
+
+class NavigationScene(Scene):
+    name = 'navigation'
+    description = 'nav_fsm_node drives unicycle_sim_node around an obstacle to a goal (office_room)'
+    world = 'office_room.yaml'
+    goal = (1.0, 1.0, 1.5708)
+
+    def run(self, launch):
+        import math
+        from geometry_msgs.msg import PoseStamped
+        from std_msgs.msg import String
+        world = share('quad_sim', 'worlds', self.world)
+        sim = launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
+                         params={'world': world, 'start': [0.0, 0.0, 0.0]})
+        nav = launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])
+        sim.wait_for_output('ready', timeout=30)
+        nav.wait_for_output('ready', timeout=30)
+        modes = self.probe.subscribe(String, '/x80sv/nav_fsm/mode')
+        goal_pub = self.probe.publisher(PoseStamped, '/x80sv/goal_pose')
+        self.probe.wait_for_subscribers(goal_pub)
+        self.wait_recorded('/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/goal_pose', '/x80sv/cmd_vel')
+        goal = PoseStamped()
+        goal.header.frame_id = 'odom'
+        goal.pose.position.x, goal.pose.position.y = self.goal[:2]
+        goal.pose.orientation.z = math.sin(self.goal[2] / 2)
+        goal.pose.orientation.w = math.cos(self.goal[2] / 2)
+        goal_pub.publish(goal)
+        modes.wait(1, timeout=120, predicate=lambda m: m.data == 'at_goal')
+        self.modes_seen = list(dict.fromkeys(m.data for m in modes.snapshot()))
+
+    def after(self):
+        return [f'modes: {" -> ".join(self.modes_seen)}',
+                plot_path(self.bag, '/x80sv/odom', self.out_dir / 'navigation.png',
+                          'nav_fsm_node + unicycle_sim_node', world=share('quad_sim', 'worlds', self.world),
+                          mode_topic='/x80sv/nav_fsm/mode')]
+
+
+SCENES = [PublisherScene, FlightScene, DriveScene, NavigationScene]
+
+
+def run_scene(scene: Scene, env: dict, domain_id: int) -> bool:
+    # A probe of the scene's own, so that its publishers do not show up in later scenes' bags.
+    scene.probe = ros_harness.Probe(domain_id, name=f'demo_{scene.name}')
     launch = ros_harness.Launcher(env)
     recorder = launch.run('mcap_bag', 'record', '-a', '-o', str(scene.bag), label='recorder')
     ok = True
@@ -69,6 +273,7 @@ def run_scene(scene: Scene, env: dict) -> bool:
         print(f'scene {scene.name} FAILED: {exc}\n{launch.report()}', file=sys.stderr)
         ok = False
     codes = launch.shutdown_all()
+    scene.probe.close()
     if ok and any(code != 0 for code in codes.values()):
         print(f'scene {scene.name}: unclean exits {codes}\n{launch.report()}', file=sys.stderr)
         ok = False
@@ -84,8 +289,8 @@ def main(argv=None) -> int:
     out_dir = Path(args.out) if args.out else ROOT / 'bags' / f'demo_{stamp}'
     out_dir.mkdir(parents=True, exist_ok=False)
     lease = ros_harness.DomainLease()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               RCUTILS_COLORIZED_OUTPUT='0')
+    os.environ.update(ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ, RCUTILS_COLORIZED_OUTPUT='0')
     failures = []
     try:
         for scene_cls in SCENES:
@@ -94,14 +299,18 @@ def main(argv=None) -> int:
             scene = scene_cls(out_dir)
             print(f'\n=== {scene.name}: {scene.description}', flush=True)
             started = time.monotonic()
-            if not run_scene(scene, env):
+            if not run_scene(scene, env, lease.domain_id):
                 failures.append(scene.name)
                 continue
             print(f'--- recorded {scene.bag.relative_to(ROOT) if scene.bag.is_relative_to(ROOT) else scene.bag} '
                   f'in {time.monotonic() - started:.1f} s', flush=True)
             subprocess.run([RUN, 'mcap_bag', 'info', str(scene.bag)], check=True, env=env)
-            for line in scene.after():
-                print(line)
+            try:
+                for line in scene.after():
+                    print(line)
+            except Exception as exc:  # a plot that cannot be drawn means the run was wrong
+                print(f'scene {scene.name}: {exc}', file=sys.stderr)
+                failures.append(scene.name)
     finally:
         lease.release()
     if failures:

@@ -7,6 +7,9 @@
   <maintainer email="maintainers@adaptive-nav.invalid">Adaptive navigation maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- quad_sim core (robot_config, node_runtime, unicycle, world, ground_sim): the node reads the
+       robot configuration through it and the scenario runner drives its GroundRobotSim -->
+  <exec_depend>quad_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -17,7 +20,6 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
-  <test_depend>quad_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

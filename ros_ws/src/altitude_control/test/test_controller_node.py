@@ -15,11 +15,14 @@ from std_msgs.msg import Empty, Float64, Float64MultiArray, String
 
 pytestmark = [pytest.mark.ros]
 
-#: Shortened §5.6.1 mission: 1.5 m then 0.8 m, 1.5 s dwell each, then land.
-MISSION = [1.5, 1.5, 0.8, 1.5]
-#: Tracking tolerance while dwelling at a waypoint [m], and the allowed overshoot [m].
+#: Shortened §5.6.1 mission: 1.5 m then 0.8 m, 1.5 s dwell each (3 s on the nonlinear model,
+#: which settles more slowly, see OVERSHOOT), then land.
+MISSION = {'arx2': [1.5, 1.5, 0.8, 1.5], 'nonlinear': [1.5, 3.0, 0.8, 3.0]}
+#: Tracking tolerance while dwelling at a waypoint [m], and the allowed overshoot [m] per plant:
+#: the nonlinear model has the motor/vertical-speed lag of (3.116) (τ ≈ 0.13 s) on top of the
+#: delay, where K_p = 2, K_v = 0.3 (designed on K/s) overshoot a 0.5 m step by 25–40 %.
 DWELL_TOLERANCE = 0.08
-OVERSHOOT = 0.15
+OVERSHOOT = {'arx2': 0.15, 'nonlinear': 0.25}
 REAL_TIME_FACTOR = 4.0
 
 
@@ -29,14 +32,15 @@ def _field(msg, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('controller,delay,source', [('pv', 0.0, 'sonar_height'), ('pv', 0.37, 'sonar_height'),
-                                                     ('pv_mrac', 0.0, 'sonar_height'),
-                                                     ('pv_mrac', 0.37, 'sonar_height'), ('pv', 0.37, 'odom')])
-def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, delay, source):
+@pytest.mark.parametrize('controller,delay,source,model', [
+    ('pv', 0.0, 'sonar_height', 'arx2'), ('pv', 0.37, 'sonar_height', 'arx2'),
+    ('pv_mrac', 0.0, 'sonar_height', 'arx2'), ('pv_mrac', 0.37, 'sonar_height', 'arx2'),
+    ('pv', 0.37, 'odom', 'arx2'), ('pv_mrac', 0.37, 'sonar_height', 'nonlinear')])
+def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, delay, source, model):
     sim = launcher.run('quad_sim', 'quad_sim_node',
-                       params={'model': 'arx2', 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR})
+                       params={'model': model, 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR})
     ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'use_sim_time': True, 'controller': controller, 'mission': MISSION,
+                       params={'use_sim_time': True, 'controller': controller, 'mission': MISSION[model],
                                'mission_tolerance': 0.05, 'land_at_end': True, 'altitude_source': source,
                                'velocity_source': 'odom' if source == 'odom' else 'hpf'})
     sim.wait_for_output('ready', timeout=20)
@@ -64,14 +68,14 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
     t = [_field(m, 'time') for m in msgs]
     sp = [_field(m, 'setpoint') for m in msgs]
     z = [_field(m, 'altitude') for m in msgs]
-    assert max(z) < 1.5 + OVERSHOOT
+    assert max(z) < 1.5 + OVERSHOOT[model]
     for target in (1.5, 0.8):
         idx = [i for i, s in enumerate(sp) if s == target]
         assert idx, target
         t_end = t[idx[-1]]
         dwell = [abs(z[i] - target) for i in idx if t[i] >= t_end - 1.0]  # the last second at the waypoint
         assert dwell and max(dwell) <= DWELL_TOLERANCE, (target, max(dwell))
-        print(f'{controller} Td={delay} {source}: waypoint {target} m, max |error| over the last dwell second '
+        print(f'{controller} Td={delay} {source} {model}: waypoint {target} m, max |error| over the last dwell second '
               f'{max(dwell):.4f} m, peak altitude {max(z):.3f} m')
         if controller == 'pv_mrac':
             assert all(math.isfinite(_field(msgs[i], 'theta1')) for i in idx)

@@ -12,7 +12,7 @@ import enum
 import math
 import struct
 from dataclasses import dataclass
-from typing import Iterable, Sequence, Union
+from typing import Iterable, Sequence
 
 MAX_DATAGRAM = 1024
 TERMINATOR = b'\r'
@@ -76,9 +76,6 @@ class Float(float):
 
 class Text(str):
     """Marks an argument to be sent as a double-quoted string."""
-
-
-Arg = Union[int, Float, Text]
 
 
 @dataclass(frozen=True)

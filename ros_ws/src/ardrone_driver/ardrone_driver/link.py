@@ -21,7 +21,7 @@ import math
 import socket
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 from . import at_commands as at
@@ -52,6 +52,13 @@ class LinkConfig:
     config_ids: tuple = ()            # (session, profile, application) → CONFIG_IDS before each CONFIG
 
     def validate(self) -> None:
+        try:
+            socket.inet_aton(self.drone_ip)
+            dotted = self.drone_ip.count('.') == 3
+        except OSError:
+            dotted = False
+        if not dotted:  # replies are matched against the numeric source address
+            raise ValueError(f'drone_ip must be a dotted IPv4 address, got {self.drone_ip!r}')
         checks = [
             (0.2 <= self.control_vz_max <= 2.0, 'control_vz_max must lie in [0.2, 2.0] m/s'),
             (0.0 < self.euler_angle_max <= 0.52, 'euler_angle_max must lie in (0, 0.52] rad'),

@@ -122,6 +122,26 @@ def bench_link_latency(n=200):
     return lat
 
 
+def bench_loop_delay(n=10):
+    """CONFIG → ACK bit seen in navdata, with the emulator's dissertation preset (0.185 s each way)."""
+    from ardrone_driver.emulator import PRESETS, EmulatorConfig, LinkImpairment
+    preset = PRESETS['dissertation']
+    config = EmulatorConfig(verbose=False, commands=LinkImpairment(preset['command_delay']),
+                            navdata=LinkImpairment(preset['navdata_delay']))
+    with LoopbackEmulator(config) as emu:
+        link = link_for(emu, navdata_demo=False)
+        pump(link, 20.0, lambda: link.phase == 'running' and not link.pending_configuration)
+        rtts = []
+        for k in range(n):
+            link.configure('control:control_yaw', 1.75 + 0.01 * k)
+            t0 = time.monotonic()
+            pump(link, 3.0, lambda: bool(link.drone_state & nd.DroneState.COMMAND), period=0.001)
+            rtts.append(time.monotonic() - t0)
+            pump(link, 3.0, lambda: not link.pending_configuration, period=0.001)
+        link.close()
+    return rtts
+
+
 def bench_driver_latency(n=150):
     import rclpy
     from geometry_msgs.msg import Twist
@@ -177,6 +197,10 @@ def main(argv=None):
     link = bench_link_latency()
     print(f'link only (no ROS), forced send:   {len(link)} samples  %.2f / %.2f / %.2f' % percentiles(link))
     print('timer-only sending at 30 ms (analytic): mean 15.00, worst 30.00 + the link time above')
+    loop = bench_loop_delay()
+    print(f'loop delay, --preset dissertation (CONFIG → ACK bit in navdata, full mode): {len(loop)} samples  '
+          '%.1f / %.1f / %.1f  (preset total 370 ms + ≤ 5 ms navdata period + ≤ 30 ms command period)'
+          % percentiles(loop))
     if not args.no_ros:
         drv = bench_driver_latency()
         print(f'cmd_vel → driver node → emulator:  {len(drv)} samples  %.2f / %.2f / %.2f' % percentiles(drv))

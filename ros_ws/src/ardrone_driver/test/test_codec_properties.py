@@ -11,7 +11,7 @@ from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.navdata_options import LAYOUTS
 
-SETTINGS = settings(max_examples=200, derandomize=True, deadline=None,
+SETTINGS = settings(max_examples=200, derandomize=True, deadline=None, database=None,
                     suppress_health_check=[HealthCheck.too_slow])
 VECTORS = Path(__file__).parent / 'vectors'
 SEEDS = [p.read_bytes() for p in sorted(VECTORS.glob('*.bin'))]

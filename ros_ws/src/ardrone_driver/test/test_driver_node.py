@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
-from sensor_msgs.msg import Range
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty, String
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -58,6 +59,28 @@ def start_driver(launcher, ports, params_file=False, **params):
 def last_state(states):
     snap = states.snapshot()
     return snap[-1].data if snap else None
+
+
+def test_driver_publishes_the_drone_topics(launcher, probe):
+    ports = free_ports()
+    start_emulator(launcher, ports, '--full-rate', '50')
+    state = probe.subscribe(String, 'state')
+    sonar = probe.subscribe(Range, 'sonar_height')
+    imu = probe.subscribe(Imu, 'imu')
+    odom = probe.subscribe(Odometry, 'odom')
+    battery = probe.subscribe(BatteryState, 'battery')
+    start_driver(launcher, ports, navdata_demo=False)
+    state.wait(1, timeout=20, predicate=lambda m: m.data == 'landed')  # after 'unknown' (bootstrap)
+    rng = sonar.wait(1, timeout=10)[-1]
+    assert rng.radiation_type == Range.ULTRASOUND and rng.range == 0.0 and rng.max_range == 6.0
+    assert rng.header.frame_id == 'ardrone_base_sonar'
+    m = imu.wait(1, timeout=10, predicate=lambda m: m.linear_acceleration.z > 9.0)[-1]
+    assert m.orientation.w == pytest.approx(1.0) and m.header.frame_id == 'ardrone_base_link'
+    assert m.linear_acceleration.z == pytest.approx(9.81, abs=0.2)   # full navdata: phys_measures
+    o = odom.wait(1, timeout=10)[-1]
+    assert (o.header.frame_id, o.child_frame_id) == ('odom', 'ardrone_base_link') and o.pose.pose.position.z == 0.0
+    b = battery.wait(1, timeout=10)[-1]
+    assert b.percentage == pytest.approx(1.0) and b.present and b.voltage > 10.0
 
 
 @pytest.mark.slow

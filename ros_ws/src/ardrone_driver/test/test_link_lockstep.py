@@ -1,5 +1,7 @@
 """ArdroneLink against DroneProtocol in lock-step, without sockets or wall time (deterministic)."""
 
+import pytest
+
 from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.drone_protocol import DroneProtocol
@@ -94,3 +96,15 @@ def test_comwdg_answers_the_watchdog_bit_and_hover_while_lost():
     assert ls.link._commands(ls.now)[1].args[0] == at.PCMD_PROGRESSIVE
     ls.link.link_up = False       # as tick() does after navdata_timeout
     assert ls.link._commands(ls.now)[1].args == (0, 0, 0, 0, 0)
+
+
+def test_link_configuration_is_validated():
+    for bad in (dict(drone_ip='drone.local'), dict(control_vz_max=5.0), dict(euler_angle_max=0.0),
+                dict(altitude_min=3.0, altitude_max=2.0), dict(at_port=0), dict(command_period=0.0)):
+        with pytest.raises(ValueError):
+            ArdroneLink(LinkConfig(**bad))
+    items = dict(LinkConfig(control_vz_max=1.0, altitude_max=2.5).configuration())
+    assert items['general:navdata_demo'] is True and items['control:control_vz_max'] == 1000
+    assert items['control:altitude_max'] == 2500 and 'general:navdata_options' not in items
+    full = dict(LinkConfig(navdata_demo=False, navdata_options=(1 << 0) | (1 << 3)).configuration())
+    assert full['general:navdata_options'] == 9

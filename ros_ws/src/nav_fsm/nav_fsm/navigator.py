@@ -19,7 +19,7 @@ from .automaton import FOLLOW_WALL, Events, Mode, NavigationAutomaton
 from .geometry import rotate, saturate, wrap_angle
 from .obstacles import ObstacleMemory, RangeGeometry, ReadingCounts
 from .params import NavParams
-from .planning import (CLOCKWISE, COUNTER_CLOCKWISE, avoid_obstacles, blend, clear_shot,
+from .planning import (CLOCKWISE, COUNTER_CLOCKWISE, avoid_obstacles, blend, clear_shot, path_clear,
                        enough_progress, follow_wall_direction, go_to_goal, nearest_boundary,
                        wall_following_vector)
 from .tracking import approach_speed_limit, limit_twist, make_tracker
@@ -59,6 +59,8 @@ class Navigator:
         self._last_seen = None
         self._switch_position = (math.inf, math.inf)
         self._excursion = 0.0
+        self._last_direction = None
+        self._left_wall_time = -math.inf
 
     # ------------------------------------------------------------------ goal handling
     @property
@@ -74,6 +76,7 @@ class Navigator:
         self.tracker.reset()
         self.automaton.force(Mode.GO_TO_GOAL, t, 'new goal')
         self._last_seen = t
+        self._last_direction = None
         self.distance_at_switch = math.inf
 
     def cancel(self, t: float):
@@ -120,6 +123,11 @@ class Navigator:
         if clearance <= p.wall_influence or self._last_seen is None:
             self._last_seen = t
         heading_error = wrap_angle(self.goal[2] - pose[2])
+        prefer_ccw = follow_wall_direction(u_gtg, u_ao) == COUNTER_CLOCKWISE       # (3.28)–(3.29)
+        if self._last_direction is not None and t - self._left_wall_time < p.direction_memory:
+            # back at a boundary soon after leaving one: keep sliding the same way, or the robot
+            # turns back at the end of a wall where (3.28) and (3.29) change sign
+            prefer_ccw = self._last_direction == COUNTER_CLOCKWISE
         events = Events(
             at_goal_position=distance < p.position_tolerance,
             left_goal=distance > 2.0 * p.position_tolerance,
@@ -127,17 +135,22 @@ class Navigator:
             unsafe=clearance < p.unsafe_distance,
             safe=clearance > p.unsafe_distance + p.safe_hysteresis,
             at_obstacle=clearance < p.wall_distance,
-            clear_shot=(not sees_obstacle) or clear_shot(u_ao, u_gtg),
+            clear_shot=((not sees_obstacle) or clear_shot(u_ao, u_gtg)) and path_clear(
+                centre, goal_xy, points, self.config.footprint_radius + p.unsafe_distance, p.clear_shot_look),
             progress=enough_progress(point, goal_xy, self.distance_at_switch, p.progress_margin),
-            prefer_ccw=follow_wall_direction(u_gtg, u_ao) == COUNTER_CLOCKWISE,
+            prefer_ccw=prefer_ccw,
             wall_lost=t - self._last_seen > p.wall_lost_time,
             loop_closed=self._excursion > p.loop_excursion and math.hypot(
                 centre[0] - self._switch_position[0], centre[1] - self._switch_position[1]) < p.loop_radius,
         )
+        previous = self.mode
         switched = self.automaton.step(t, events)
         mode = self.mode
         if switched:
             self.tracker.reset()
+            if previous in FOLLOW_WALL and mode not in FOLLOW_WALL:
+                self._left_wall_time = t
+                self._last_direction = COUNTER_CLOCKWISE if previous == Mode.FOLLOW_WALL_CCW else CLOCKWISE
             if mode in FOLLOW_WALL:
                 self.distance_at_switch = distance          # d_τs (3.31)
                 self._switch_position = centre              # x(τ_s)

@@ -26,6 +26,8 @@ PARAMETER_INFO = {
     'wall_influence': ('follow-wall: only obstacle points within this of the footprint form the boundary [m]', 0.0, 5.0),
     'wall_speed': ('δ-scaled speed along the boundary in follow-wall [m/s]', 0.0, 5.0),
     'wall_distance_gain': ('gain of the distance-holding term of follow-wall [1/m]', 0.0, 100.0),
+    'clear_shot_look': ('clear shot also needs the straight line to the goal free over this length [m]', 0.0, 10.0),
+    'direction_memory': ('entering follow-wall within this time of leaving it keeps the old direction [s]', 0.0, 60.0),
     'progress_margin': ('"enough progress" (3.30) demands ‖x − x_g‖ < d_τs − this [m]', 0.0, 10.0),
     'min_dwell': ('Zeno guard: minimum time in a mode before a guarded switch [s]', 0.0, 10.0),
     'position_tolerance': ('goal position tolerance ε [m]', 1e-4, 10.0),
@@ -66,6 +68,8 @@ class NavParams:
     loop_radius: float = 0.3
     wall_distance_gain: float = 5.0
     progress_margin: float = 0.05
+    clear_shot_look: float = 0.6
+    direction_memory: float = 5.0
     min_dwell: float = 0.3
     position_tolerance: float = 0.05
     heading_tolerance: float = 0.05

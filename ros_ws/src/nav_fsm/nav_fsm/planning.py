@@ -148,6 +148,22 @@ def enough_progress(position, goal, distance_at_switch: float, margin: float = 0
     return math.hypot(position[0] - goal[0], position[1] - goal[1]) < distance_at_switch - margin
 
 
+def path_clear(position, goal, points, half_width: float, look: float) -> bool:
+    """No obstacle point in the strip of ``half_width`` either side of the straight line to the goal,
+    over the first ``look`` metres of it: the "clear shot" taken literally, a line of sight wide
+    enough for the footprint."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    direction = np.asarray(goal, dtype=float) - np.asarray(position, dtype=float)
+    length = math.hypot(direction[0], direction[1])
+    if len(points) == 0 or length < 1e-9:
+        return True
+    direction /= length
+    e = points - np.asarray(position, dtype=float)
+    along = e @ direction
+    across = np.abs(e[:, 0] * direction[1] - e[:, 1] * direction[0])
+    return not bool(np.any((along > 0.0) & (along < min(look, length)) & (across < half_width)))
+
+
 def clear_shot(u_ao, u_gtg) -> bool:
     """⟨u_AO, u_GTG⟩ > 0 (3.32): the goal lies away from the obstacle."""
     return float(np.dot(u_ao, u_gtg)) > 0.0

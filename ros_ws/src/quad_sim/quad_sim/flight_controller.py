@@ -22,7 +22,7 @@ from .altitude_plants import NOMINAL_KG, NOMINAL_TAU
 from .quadrotor import QuadrotorParams, clamp
 
 
-YAW_LEAD = 0.5  # rad, largest yaw reference lead over the actual yaw
+YAW_LEAD = 0.03  # rad, largest yaw reference lead over the actual yaw (anti-windup)
 
 
 def wrap_angle(a: float) -> float:

@@ -135,12 +135,12 @@ def test_tilt_fractions_yaw_rate_and_hover_hold_rep103():
     assert np.hypot(held.position[0] - sim.observation().position[0],
                     held.position[1] - sim.observation().position[1]) < 0.05
     yaw0 = sim.observation().euler[2]
-    sim.set_command(0, 0, 0, 0.5)             # counter-clockwise yaw rate
-    sim.advance(1.0)
+    sim.set_command(0, 0, 0, 0.5)             # counter-clockwise yaw rate (torque-limited build-up)
+    sim.advance(2.0)
     obs = sim.observation()
     assert sim.flight_state == 'flying'
-    assert obs.angular_velocity[2] == pytest.approx(0.5, abs=0.05)
-    assert obs.euler[2] - yaw0 == pytest.approx(0.5, abs=0.08)
+    assert obs.angular_velocity[2] == pytest.approx(0.5, abs=0.02)
+    assert 0.8 < obs.euler[2] - yaw0 < 1.0
 
 
 def test_commands_are_clamped_and_nan_rejected():

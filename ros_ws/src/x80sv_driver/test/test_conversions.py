@@ -22,13 +22,14 @@ def test_ir_curve_and_rep117_clamping():
     assert c.ir_ad_to_range(1200, full_scale=4028) == pytest.approx(0.216 / (1200 * 3 / 4028 - 0.17))
 
 
-@settings(database=None)
+@settings(database=None, derandomize=True)
 @given(st.floats(0.10, 0.80))
 def test_ir_inverse_round_trips_within_one_count(distance):
     ad = c.ir_range_to_ad(distance)
     back = c.ir_ad_to_range(ad, min_range=0.0, max_range=10.0)
-    slope = abs(c.ir_ad_to_range(ad + 1, 0.0, 10.0) - c.ir_ad_to_range(ad - 1, 0.0, 10.0)) / 2
-    assert abs(back - distance) <= slope * 0.5 + 1e-9
+    # rounding to the nearest count: the error is at most half a count at the local (convex) slope
+    step = max(abs(c.ir_ad_to_range(ad + 1, 0.0, 10.0) - back), abs(back - c.ir_ad_to_range(ad - 1, 0.0, 10.0)))
+    assert abs(back - distance) <= step * 0.5 + 1e-9
 
 
 def test_ir_inverse_special_values():
@@ -71,7 +72,7 @@ def test_encoder_wraparound():
     assert counts == [0, 700, 968, 1968, 868, 500]
 
 
-@settings(database=None)
+@settings(database=None, derandomize=True)
 @given(st.integers(-10**6, 10**6), st.lists(st.integers(-16000, 16000), max_size=40))
 def test_unwrapper_recovers_true_count_for_steps_below_half_range(origin, steps):
     unwrap = c.EncoderUnwrapper()

@@ -1,0 +1,231 @@
+"""delay_estimator: the online loop-delay estimate of the altitude P loop as a ROS 2 node.
+
+The node only translates messages and parameters for :mod:`altitude_control.online_delay`
+(step detection, per-step fit of (3.106), combined estimate with a 95 % interval).
+
+Subscribes
+  ``sonar_height`` (sensor_msgs/Range, sensor-data QoS): the altitude; non-finite ranges
+  (REP 117 ±inf, NaN) are dropped and counted. Timed by ``header.stamp`` (``stamp_source:=header``,
+  default; a zero stamp or one more than ``max_stamp_skew`` s from the node clock falls back to
+  the receipt time, counted) or by the receipt time (``stamp_source:=receipt``).
+  ``altitude_setpoint`` (std_msgs/Float64): the setpoint of the observed loop, timed on receipt.
+  ``cmd_vel`` (geometry_msgs/Twist, optional): linear.z, the loop's vertical-speed command, gives
+  the observed K_P (``use_observed_kp`` fits with it); all-zero Twists (auto-hover) are ignored.
+Publishes
+  ``delay_estimator/delay`` (std_msgs/Float64, s): the combined loop delay, on every new estimate
+  (reliable, transient local: a late subscriber gets the latest).
+  ``delay_estimator/estimate`` (diagnostic_msgs/DiagnosticArray, one status): delay, its standard
+  error and 95 % interval, delay in samples, loop gain K_g and its interval, windows used, the
+  last window's result, rejection and drop counters; on every fitted window (transient local).
+  ``/diagnostics``: the same status every ``diagnostics_period`` s.
+Fits run in one worker thread so the executor keeps receiving samples; their results are taken
+up by a timer on the executor thread. Time: the ROS clock (``use_sim_time`` follows /clock; with
+header stamps the node must run on the clock the stamps come from).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import Range
+from std_msgs.msg import Float64
+
+from quad_sim.node_runtime import declare, from_time_msg, run_node
+
+from altitude_control.online_delay import EstimatorConfig, OnlineDelayEstimator
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+#: name → (default, description, low, high): the estimator's settings (EstimatorConfig fields).
+PARAMETERS = {
+    'kp': (1.31, 'K_P of the observed P loop [1/s] (§3.2.6)', 0.01, 100.0),
+    'sample_time': (0.065, 'sample time T_s of the observed loop [s]', 0.001, 1.0),
+    'saturation': (1.0, 'vertical-speed saturation of the observed loop [m/s]; 0 = none', 0.0, 10.0),
+    'window_length': (4.0, 'step response collected after each setpoint step [s]', 0.5, 60.0),
+    'min_step': (0.1, 'a setpoint change of at least this is a step [m]', 0.001, 10.0),
+    'min_window_length': (2.0, 'a window cut short by the next step must be this long [s]', 0.1, 60.0),
+    'settle_tolerance': (0.1, 'the altitude must be this close to the old setpoint at a step [m]', 0.001, 10.0),
+    'settle_time': (0.5, 'for this long before the step [s]', 0.0, 10.0),
+    'max_windows': (10, 'the estimate combines the last N accepted windows', 1, 1000),
+    'min_fit_percent': (90.0, 'NRMSE fit [%] a window needs to be accepted', 0.0, 100.0),
+    'fit_gain': (True, 'fit the plant gain K_g too (else it is gain0)', None, None),
+    'gain0': (1.0, 'plant gain K_g: initial guess, or the fixed value with fit_gain false', 0.001, 20.0),
+    'delay0': (0.3, 'initial guess of the delay [s]', 0.0, 5.0),
+    'max_gap_samples': (5.0, 'a window with an altitude gap of more samples than this is rejected', 1.0, 1000.0),
+    'use_observed_kp': (False, 'fit with K_P regressed from cmd_vel instead of kp', None, None),
+    'fit_step': (0.005, 'integration step of the fitted model [s]', 0.0005, 0.05),
+}
+NODE_PARAMETERS = {
+    'stamp_source': ('header', 'altitude time: header (Range stamp) or receipt (node clock)', None, None),
+    'max_stamp_skew': (1.0, 'a stamp further than this from the node clock is not used [s]', 0.01, 1.0e6),
+    'diagnostics_period': (1.0, '/diagnostics period [s]', 0.1, 60.0),
+}
+STAMP_SOURCES = ('header', 'receipt')
+
+
+def config_from_parameters(values: dict) -> EstimatorConfig:
+    values = dict(values)
+    values['saturation'] = values['saturation'] if values['saturation'] > 0.0 else None
+    return EstimatorConfig.from_mapping(values)
+
+
+class DelayEstimatorNode(Node):
+    def __init__(self):
+        super().__init__('delay_estimator')
+        self.params = {}
+        for name, (default, description, low, high) in {**PARAMETERS, **NODE_PARAMETERS}.items():
+            self.params[name] = declare(self, name, default, description, low=low, high=high,
+                                        read_only=name == 'stamp_source',
+                                        additional_constraints=f'one of {STAMP_SOURCES}'
+                                        if name == 'stamp_source' else '')
+        if self.params['stamp_source'] not in STAMP_SOURCES:
+            raise ValueError(f'parameter stamp_source must be one of {STAMP_SOURCES}, '
+                             f'got {self.params["stamp_source"]!r}')
+        self.estimator = OnlineDelayEstimator(config_from_parameters(self.params))
+        self.stamp_fallbacks = 0
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='delay_fit')
+        self.pending = []
+
+        self.delay_pub = self.create_publisher(Float64, 'delay_estimator/delay', LATCHED)
+        self.estimate_pub = self.create_publisher(DiagnosticArray, 'delay_estimator/estimate', LATCHED)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
+        self.create_subscription(Range, 'sonar_height', self._on_range, qos_profile_sensor_data)
+        self.create_subscription(Float64, 'altitude_setpoint', self._on_setpoint, RELIABLE)
+        self.create_subscription(Twist, 'cmd_vel', self._on_command, qos_profile_sensor_data)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.results_timer = self.create_timer(0.05, self._collect_results)
+        self.diag_timer = self.create_timer(self.params['diagnostics_period'], self._publish_diagnostics)
+        cfg = self.estimator.config
+        self.get_logger().info(
+            f'delay_estimator ready: K_P {cfg.kp}, T_s {cfg.sample_time} s, saturation {cfg.saturation}, '
+            f'window {cfg.window_length} s, min step {cfg.min_step} m, altitude time from '
+            f'{self.params["stamp_source"]}')
+
+    # -- inputs -------------------------------------------------------------------------------
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _submit(self, windows):
+        for w in windows:
+            self.get_logger().info(f'step {w.index}: {w.setpoint_before:.3f} → {w.setpoint_after:.3f} m, '
+                                   f'{len(w.t)} samples over {w.duration:.2f} s: fitting')
+            self.pending.append(self.pool.submit(self.estimator.fit, w))
+
+    def _on_range(self, msg: Range):
+        now = self._now()
+        t = now
+        if self.params['stamp_source'] == 'header':
+            stamp = from_time_msg(msg.header.stamp)
+            if stamp > 0.0 and abs(stamp - now) <= self.params['max_stamp_skew']:
+                t = stamp
+            else:
+                self.stamp_fallbacks += 1
+        before = self.estimator.dropped['altitude']
+        self._submit(self.estimator.add_altitude(t, msg.range))
+        if self.estimator.dropped['altitude'] != before:
+            self.get_logger().warn(f'dropped altitude {msg.range} ({self.estimator.dropped["altitude"]} so far)',
+                                   throttle_duration_sec=5.0)
+
+    def _on_setpoint(self, msg: Float64):
+        before = self.estimator.dropped['setpoint']
+        self._submit(self.estimator.add_setpoint(self._now(), msg.data))
+        if self.estimator.dropped['setpoint'] != before:
+            self.get_logger().warn(f'dropped altitude setpoint {msg.data}')
+
+    def _on_command(self, msg: Twist):
+        values = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
+        if all(v == 0.0 for v in values):
+            return  # the auto-hover, not a command of the observed loop
+        self.estimator.add_command(self._now(), msg.linear.z)
+
+    # -- parameters ---------------------------------------------------------------------------
+    def _on_set_parameters(self, parameters):
+        merged = dict(self.params)
+        merged.update({p.name: p.value for p in parameters})
+        try:
+            config = config_from_parameters(merged)
+        except (ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.params = merged
+        if any(p.name in PARAMETERS for p in parameters):
+            # a changed loop model invalidates the windows seen: start a new estimate, keep the counters
+            old = self.estimator
+            self.estimator = OnlineDelayEstimator(config)
+            self.estimator.dropped, self.estimator.rejected = old.dropped, old.rejected
+            self.estimator.steps_detected, self.estimator.windows_fitted = old.steps_detected, old.windows_fitted
+            self.pending.clear()
+            self.get_logger().info('estimator settings changed: estimate restarted')
+        if any(p.name == 'diagnostics_period' for p in parameters):
+            self.diag_timer.cancel()
+            self.destroy_timer(self.diag_timer)
+            self.diag_timer = self.create_timer(self.params['diagnostics_period'], self._publish_diagnostics)
+        return SetParametersResult(successful=True)
+
+    # -- results ------------------------------------------------------------------------------
+    def _collect_results(self):
+        done = [f for f in self.pending if f.done()]
+        if not done:
+            return
+        self.pending = [f for f in self.pending if not f.done()]
+        for future in done:
+            result = future.result()
+            estimate = self.estimator.incorporate(result)
+            fit = result.fit
+            detail = (f'T_d {fit.delay:.4f} s, K_g {fit.gain:.3f}, fit {fit.fit_percent:.1f} %'
+                      if fit is not None and math.isfinite(fit.delay) else 'no fit')
+            self.get_logger().info(f'step {result.index}: {result.reason} ({detail})')
+            if result.accepted and estimate is not None:
+                self.delay_pub.publish(Float64(data=float(estimate.delay)))
+                lo, hi = estimate.delay_ci95
+                self.get_logger().info(f'estimate: T_d = {estimate.delay:.4f} s (95 % [{lo:.4f}, {hi:.4f}]), '
+                                       f'K_g = {estimate.gain:.3f}, {estimate.windows_used} window(s)')
+            self.estimate_pub.publish(self._array())
+
+    def _status(self) -> DiagnosticStatus:
+        summary = self.estimator.summary()
+        summary['stamp_fallbacks'] = self.stamp_fallbacks
+        summary['kp'] = self.estimator.config.kp
+        e = self.estimator.estimate
+        if e is None:
+            level, message = DiagnosticStatus.WARN, 'no estimate yet: waiting for a setpoint step'
+            if self.estimator.collecting:
+                message = 'collecting a step response'
+        else:
+            level = DiagnosticStatus.OK
+            message = (f'T_d = {e.delay:.3f} s (95 % [{e.delay_ci95[0]:.3f}, {e.delay_ci95[1]:.3f}]), '
+                       f'{e.windows_used} window(s)')
+        status = DiagnosticStatus(level=level, name=f'{self.get_name()}: loop delay estimate',
+                                  hardware_id='altitude_loop', message=message)
+        status.values = [KeyValue(key=k, value=(f'{v:.6g}' if isinstance(v, float) else str(v)))
+                         for k, v in summary.items()]
+        return status
+
+    def _array(self) -> DiagnosticArray:
+        array = DiagnosticArray(status=[self._status()])
+        array.header.stamp = self.get_clock().now().to_msg()
+        return array
+
+    def _publish_diagnostics(self):
+        self.diag_pub.publish(self._array())
+
+    def on_shutdown(self):
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        e = self.estimator.estimate
+        self.get_logger().info('delay_estimator stopped: ' + (
+            f'T_d = {e.delay:.4f} s over {e.windows_used} window(s)' if e is not None else 'no estimate'))
+
+
+def main(args=None):
+    sys.exit(run_node(DelayEstimatorNode, args=args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,61 @@
+"""Graph-level tests: every scene of `make demo` runs under the harness, records its bag, and the
+bag (read back with the independent rosbags library) shows what the scene is meant to show."""
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
+import demo  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def run(scene_cls, tmp_path, ros_env, ros_domain, monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_domain))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    scene = scene_cls(tmp_path)
+    assert demo.run_scene(scene, ros_env, ros_domain), f'scene {scene.name} failed (output above)'
+    assert (scene.bag / 'metadata.yaml').is_file()
+    return scene
+
+
+def test_message_types_scene(tmp_path, ros_env, ros_domain, monkeypatch):
+    scene = run(demo.PublisherScene, tmp_path, ros_env, ros_domain, monkeypatch)
+    data = demo.read_bag(scene.bag, ['/odom', '/range', '/cmd_vel', '/imu', '/chatter', '/altitude', '/diagnostics'])
+    assert {topic: len(msgs) for topic, msgs in data.items()} == {topic: 60 for topic in data}
+
+
+def test_flight_scene(tmp_path, ros_env, ros_domain, monkeypatch):
+    scene = run(demo.FlightScene, tmp_path, ros_env, ros_domain, monkeypatch)
+    data = demo.read_bag(scene.bag, ['/ardrone/sonar_height', '/ardrone/state'])
+    heights = [m.range for _, m in data['/ardrone/sonar_height']]
+    states = list(dict.fromkeys(m.data for _, m in data['/ardrone/state']))
+    # take-off to about 1 m, then 2 s at 0.5 m/s: close to 2 m before landing.
+    assert 1.7 < max(heights) < 2.2
+    assert heights[-1] < 0.05
+    assert states[-1] == 'landed'
+    assert {'taking_off', 'hovering', 'landing'} <= set(states)
+    lines = scene.after()
+    assert (tmp_path / 'flight.png').stat().st_size > 10_000 and 'max altitude' in lines[0]
+
+
+def test_drive_scene(tmp_path, ros_env, ros_domain, monkeypatch):
+    scene = run(demo.DriveScene, tmp_path, ros_env, ros_domain, monkeypatch)
+    odom = demo.read_bag(scene.bag, ['/x80sv/odom'])['/x80sv/odom']
+    first, last = odom[0][1].pose.pose.position, odom[-1][1].pose.pose.position
+    assert math.isclose(first.x, 0.0, abs_tol=1e-3) and math.isclose(first.y, 0.0, abs_tol=1e-3)
+    # 0.6 m straight, a 1.5 rad turn in place, then an arc: the robot ends up left of its start.
+    assert 0.3 < math.hypot(last.x, last.y) < 1.5 and last.y > 0.3
+
+
+def test_navigation_scene(tmp_path, ros_env, ros_domain, monkeypatch):
+    scene = run(demo.NavigationScene, tmp_path, ros_env, ros_domain, monkeypatch)
+    data = demo.read_bag(scene.bag, ['/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/collision'])
+    modes = [m.data for _, m in data['/x80sv/nav_fsm/mode']]
+    assert modes[-1] == 'at_goal' and 'go_to_goal' in modes
+    assert any(m.startswith('follow_wall') or m == 'avoid_obstacle' for m in modes)
+    assert not any(m.data for _, m in data['/x80sv/collision'])
+    final = data['/x80sv/odom'][-1][1].pose.pose.position
+    assert math.hypot(final.x - scene.goal[0], final.y - scene.goal[1]) < 0.1
