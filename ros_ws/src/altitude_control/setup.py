@@ -35,6 +35,7 @@ setup(
             'altitude_controller = altitude_control.nodes.altitude_controller:main',
             'altitude_design = altitude_control.design_cli:main',
             'altitude_analyze = altitude_control.analyze_cli:main',
+            'delay_estimator = altitude_control.nodes.delay_estimator:main',
         ],
     },
 )

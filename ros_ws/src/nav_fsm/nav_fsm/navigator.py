@@ -168,7 +168,13 @@ class Navigator:
         if mode == Mode.GO_TO_GOAL:
             u = u_gtg
         elif mode == Mode.AVOID_OBSTACLE:
-            u = blend(u_gtg, u_ao, clearance, p.blend_beta)           # (3.23)–(3.24)
+            # (3.23)–(3.24), with the part of u_GTG that points into the obstacle removed: otherwise
+            # the blend has a zero where α u_GTG = −(1 − α) u_AO, and the unicycle turns back and forth
+            # through 180° about it instead of sliding off along the boundary
+            norm = math.hypot(u_ao[0], u_ao[1])
+            away = u_ao / norm if norm > 0 else zero
+            towards = min(float(np.dot(u_gtg, away)), 0.0)
+            u = blend(u_gtg - towards * away, u_ao, clearance, p.blend_beta)
         else:
             direction = COUNTER_CLOCKWISE if mode == Mode.FOLLOW_WALL_CCW else CLOCKWISE
             near = points[np.hypot(points[:, 0] - centre[0], points[:, 1] - centre[1])

@@ -20,10 +20,12 @@ def go_to_goal_gain(distance, a: float, b: float):
     ``a``: the robot does not go faster further away from the goal, and near it ė = −K e converges
     exponentially with rate a·b. Works on scalars and arrays.
     """
+    if np.ndim(distance) == 0:
+        distance = float(distance)
+        return a * -math.expm1(-b * distance) / distance if distance > 1e-9 else a * b
     distance = np.asarray(distance, dtype=float)
     with np.errstate(divide='ignore', invalid='ignore'):
-        gain = np.where(distance > 1e-9, a * -np.expm1(-b * distance) / distance, a * b)
-    return gain if gain.ndim else float(gain)
+        return np.where(distance > 1e-9, a * -np.expm1(-b * distance) / distance, a * b)
 
 
 def go_to_goal(position, goal, a: float, b: float) -> np.ndarray:

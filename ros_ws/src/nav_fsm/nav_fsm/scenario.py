@@ -109,7 +109,7 @@ class RunResult:
         }
 
 
-def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, sim_step: float = 0.005,
+def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, sim_step: float = 0.01,
                  actuator_delay: float = 0.0, sensor_delay: float = 0.0, noise_std: float = 0.0,
                  sensor_noise: bool = False, seed: int = 0, record: bool = True,
                  settle_time: float = 0.0) -> RunResult:

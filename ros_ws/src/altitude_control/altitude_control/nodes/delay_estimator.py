@@ -26,7 +26,9 @@ header stamps the node must run on the clock the stamps come from).
 from __future__ import annotations
 
 import math
+import statistics
 import sys
+from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -91,6 +93,7 @@ class DelayEstimatorNode(Node):
                              f'got {self.params["stamp_source"]!r}')
         self.estimator = OnlineDelayEstimator(config_from_parameters(self.params))
         self.stamp_fallbacks = 0
+        self.latencies = deque(maxlen=50)   # receipt time - stamp of the altitude [s]
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='delay_fit')
         self.pending = []
 
@@ -126,6 +129,7 @@ class DelayEstimatorNode(Node):
             stamp = from_time_msg(msg.header.stamp)
             if stamp > 0.0 and abs(stamp - now) <= self.params['max_stamp_skew']:
                 t = stamp
+                self.latencies.append(now - stamp)
             else:
                 self.stamp_fallbacks += 1
         before = self.estimator.dropped['altitude']
@@ -135,10 +139,14 @@ class DelayEstimatorNode(Node):
                                    throttle_duration_sec=5.0)
 
     def _on_setpoint(self, msg: Float64):
-        before = self.estimator.dropped['setpoint']
-        self._submit(self.estimator.add_setpoint(self._now(), msg.data))
-        if self.estimator.dropped['setpoint'] != before:
+        est = self.estimator
+        dropped, unsettled = est.dropped['setpoint'], est.rejected['unsettled']
+        self._submit(est.add_setpoint(self._now(), msg.data))
+        if est.dropped['setpoint'] != dropped:
             self.get_logger().warn(f'dropped altitude setpoint {msg.data}')
+        if est.rejected['unsettled'] != unsettled:
+            self.get_logger().warn(f'step {est.steps_detected} to {msg.data:.3f} m ignored: the loop had not '
+                                   f'settled within {est.config.settle_tolerance} m of the old setpoint')
 
     def _on_command(self, msg: Twist):
         values = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
@@ -192,6 +200,8 @@ class DelayEstimatorNode(Node):
     def _status(self) -> DiagnosticStatus:
         summary = self.estimator.summary()
         summary['stamp_fallbacks'] = self.stamp_fallbacks
+        if self.latencies:
+            summary['altitude_latency'] = statistics.median(self.latencies)
         summary['kp'] = self.estimator.config.kp
         e = self.estimator.estimate
         if e is None:

@@ -1,0 +1,88 @@
+"""delay_estimator over ROS: quad_sim's first-order drone with a known actuator delay, closed by
+altitude_controller's P loop (K_P = 1.31, T_s = 65 ms), setpoint steps from the test; the published
+estimate must be the injected delay plus the loop's inherent sample delay."""
+
+import math
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from sensor_msgs.msg import Range
+from std_msgs.msg import Empty, Float64, String
+
+from quad_sim.node_runtime import from_time_msg
+
+pytestmark = [pytest.mark.ros]
+
+ACTUATOR_DELAY = 0.3
+TS = 0.065
+REAL_TIME_FACTOR = 2.0
+#: the estimate may exceed the injected delay by the loop's inherent sample delay: the age of the
+#: sonar sample at the controller's (unsynchronised) tick, < T_s, the hold, and message latency
+#: (a few ms of wall time, ×4 in simulated time); measured 0.32–0.35 s.
+LOW, HIGH = ACTUATOR_DELAY - 0.02, ACTUATOR_DELAY + TS + 0.04
+
+
+def _values(msg: DiagnosticArray) -> dict:
+    return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+@pytest.mark.slow
+def test_published_estimate_matches_the_injected_delay(launcher, probe):
+    sim = launcher.run('quad_sim', 'quad_sim_node',
+                       params={'model': 'first_order', 'actuator_delay': ACTUATOR_DELAY,
+                               'real_time_factor': REAL_TIME_FACTOR})
+    ctl = launcher.run('altitude_control', 'altitude_controller',
+                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS})
+    est = launcher.run('altitude_control', 'delay_estimator',
+                       params={'use_sim_time': True, 'kp': 1.31, 'sample_time': TS, 'window_length': 4.0})
+    for proc in (sim, ctl, est):
+        proc.wait_for_output('ready', timeout=20)
+    sonar = probe.subscribe(Range, 'sonar_height')
+    states = probe.subscribe(String, 'state')
+    estimates = probe.subscribe(DiagnosticArray, 'delay_estimator/estimate')
+    delays = probe.subscribe(Float64, 'delay_estimator/delay')
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+    takeoff = probe.publisher(Empty, 'takeoff')
+    setpoint = probe.publisher(Float64, 'altitude_setpoint')
+    bad_range = probe.publisher(Range, 'sonar_height')
+    probe.wait_for_subscribers(takeoff)
+    probe.wait_for_subscribers(setpoint, count=2)
+    probe.wait_for_subscribers(bad_range, count=2)
+
+    def sim_time():
+        msgs = sonar.snapshot()
+        return from_time_msg(msgs[-1].header.stamp) if msgs else -math.inf
+
+    def hold(seconds):
+        target = sim_time() + seconds
+        probe.wait_until(lambda: sim_time() >= target, 10.0 + seconds, f'{seconds} s of simulated time')
+
+    takeoff.publish(Empty())
+    states.wait(1, 15.0, lambda m: m.data == 'hovering')
+    bad_range.publish(Range(range=math.inf, radiation_type=Range.ULTRASOUND, max_range=6.0))  # REP 117
+    setpoint.publish(Float64(data=math.nan))
+    setpoint.publish(Float64(data=1.0))    # the controller takes over at the take-off altitude
+    hold(1.5)
+    for level in (1.8, 1.0, 1.8):
+        setpoint.publish(Float64(data=level))
+        hold(4.5)
+
+    final = estimates.wait(1, 15.0, lambda m: _values(m).get('windows_used') == '3')[-1]
+    v = _values(final)
+    status = final.status[0]
+    delay = float(v['delay'])
+    low, high = float(v['delay_ci95_low']), float(v['delay_ci95_high'])
+    print(f'injected actuator delay {ACTUATOR_DELAY} s: estimate {delay:.4f} s, 95 % [{low:.4f}, {high:.4f}], '
+          f'K_g {float(v["gain"]):.3f}, observed K_P {v.get("observed_kp")}, windows {v["windows_used"]}, '
+          f'latency {v.get("altitude_latency")}')
+    assert status.level == DiagnosticStatus.OK
+    assert LOW <= delay <= HIGH
+    assert low < delay < high and high - low < 0.06
+    assert float(v['gain']) == pytest.approx(1.0, abs=0.15)           # (3.122): K = 1
+    assert float(v['observed_kp']) == pytest.approx(1.31, abs=0.1)     # from cmd_vel
+    assert v['rejected_unsettled'] == '0' and v['steps_detected'] == '3'
+    assert int(v['dropped_altitude']) >= 1 and v['dropped_setpoint'] == '1'
+    assert delays.wait(3, 5.0)[-1].data == pytest.approx(delay)
+    diag = diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == 0
+                                                  for s in m.status))
+    assert diag
