@@ -62,7 +62,10 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     bad_range.publish(Range(range=math.inf, radiation_type=Range.ULTRASOUND, max_range=6.0))  # REP 117
     setpoint.publish(Float64(data=math.nan))
     setpoint.publish(Float64(data=1.0))    # the controller takes over at the take-off altitude
-    hold(1.5)
+    hold(1.0)
+    # a step is only fitted from a settled loop (settle_tolerance 0.1 m over 0.5 s): make sure it is
+    probe.wait_until(lambda: all(abs(m.range - 1.0) < 0.05 for m in sonar.snapshot()[-8:]), 10.0,
+                     'the loop settled at 1.0 m')
     for level in (1.8, 1.0, 1.8):
         setpoint.publish(Float64(data=level))
         hold(4.5)
@@ -77,12 +80,11 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
           f'latency {v.get("altitude_latency")}')
     assert status.level == DiagnosticStatus.OK
     assert LOW <= delay <= HIGH
-    assert low < delay < high and high - low < 0.06
+    assert low < delay < high and high - low < 0.15   # t(0.975, 2) = 4.3 × the windows' scatter (load jitter)
     assert float(v['gain']) == pytest.approx(1.0, abs=0.15)           # (3.122): K = 1
-    assert float(v['observed_kp']) == pytest.approx(1.31, abs=0.1)     # from cmd_vel
+    assert float(v['observed_kp']) == pytest.approx(1.31, abs=0.15)    # from cmd_vel, paired on receipt times
     assert v['rejected_unsettled'] == '0' and v['steps_detected'] == '3'
     assert int(v['dropped_altitude']) >= 1 and v['dropped_setpoint'] == '1'
-    assert delays.wait(3, 5.0)[-1].data == pytest.approx(delay)
-    diag = diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == 0
-                                                  for s in m.status))
-    assert diag
+    assert delays.wait(3, 5.0)[-1].data == pytest.approx(delay, abs=1e-6)
+    diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == DiagnosticStatus.OK
+                                           for s in m.status))

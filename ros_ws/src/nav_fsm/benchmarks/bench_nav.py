@@ -50,27 +50,34 @@ def bench_update(config, n=2000):
     return best_of(run), result
 
 
-def bench_scenarios(config, names):
+def bench_scenarios(config, names, repeat=3):
+    """Best of ``repeat`` wall times per scenario (the machine is shared: the best is the least disturbed)."""
     rows = []
     for name in names:
         scenario = Scenario.load(SCENARIOS / f'{name}.yaml') if isinstance(name, str) else name
-        t0 = time.perf_counter()
-        result = run_scenario(scenario, config, record=False)
-        wall = time.perf_counter() - t0
+        walls = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            result = run_scenario(scenario, config, record=False)
+            walls.append(time.perf_counter() - t0)
         simulated = result.time_to_goal if result.reached else scenario.time_limit
-        rows.append((scenario.name, simulated, wall, result.reached))
+        rows.append((scenario.name, simulated, min(walls), result.reached))
     return rows
 
 
-def bench_sim_only(config, scenario, commands, period=0.05):
-    sim = GroundRobotSim(scenario.world, config, start=scenario.start, step=0.005, sensor_noise=False)
-    t0 = time.perf_counter()
-    for v, omega in commands:
-        sim.sensed_state()
-        sim.range_readings()
-        sim.set_command(v, omega)
-        sim.advance(period)
-    return time.perf_counter() - t0
+def bench_sim_only(config, scenario, commands, period=0.05, step=0.01):
+    """The simulator stepped and read exactly as run_scenario does, with canned commands."""
+    def run():
+        sim = GroundRobotSim(scenario.world, config, start=scenario.start, step=step, sensor_noise=False)
+        t0 = time.perf_counter()
+        for v, omega in commands:
+            sim.sensed_state()
+            sim.range_readings()
+            sim.set_command(v, omega)
+            sim.advance(period)
+            sim.clearance
+        return time.perf_counter() - t0
+    return best_of(run, 3)
 
 
 def main():

@@ -5,6 +5,22 @@ One :meth:`Navigator.update` per control period: obstacle points from the readin
 the switch (:mod:`.automaton`), the active mode's u_m, and its tracking by the unicycle
 (:mod:`.tracking`) within the robot's speed limits. No ROS, no simulator: the node and the
 scenario runner both drive this class.
+
+Where the dissertation leaves a choice open, or its plain rule fails on a unicycle with ten
+narrow-beam sensors, this implementation adds (each a parameter, each exercised by the tests):
+
+* obstacle points are remembered for ``obstacle_memory`` s (odometry frame), so a corner stays
+  known after the sensor that saw it has turned away;
+* follow-wall rotates the u_AO of the *nearest* boundary and holds the distance Δ with a radial
+  term (:func:`.planning.wall_following_vector`);
+* "clear shot" (3.32) also asks for a free strip along the straight line to the goal
+  (:func:`.planning.path_clear`);
+* re-entering follow-wall within ``direction_memory`` s keeps the previous direction, a loop round
+  a boundary without progress reverses it, and a boundary out of sight for ``wall_lost_time``
+  ends follow-wall — the Bug-algorithm safeguards against circling;
+* in avoid-obstacle the part of u_GTG pointing into the obstacle is dropped before blending;
+* a safety layer limits the closing speed on every known obstacle point
+  (:func:`.tracking.approach_speed_limit`).
 """
 
 from __future__ import annotations

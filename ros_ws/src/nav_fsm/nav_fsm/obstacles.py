@@ -55,46 +55,60 @@ class RangeGeometry:
         # may be r·tan(fov/2) off, so far sonar echoes are not turned into points
         self.trust_range = np.array([sonar_trust_range if s.radiation_type == 'ultrasound' else math.inf
                                      for s in self.specs], dtype=float)
+        # plain-float copies for the per-reading loop
+        self._x, self._y = self.x.tolist(), self.y.tolist()
+        self._cos, self._sin = self.cos.tolist(), self.sin.tolist()
+        self._min, self._max = self.min_range.tolist(), self.max_range.tolist()
+        self._trust = self.trust_range.tolist()
 
-    def as_array(self, readings) -> np.ndarray:
-        """Readings as an array in spec order; a mapping frame_id → range may omit sensors (NaN)."""
-        if isinstance(readings, dict):
-            values = np.full(len(self.specs), np.nan)
-            for frame, value in readings.items():
-                i = self.index.get(frame)
-                if i is not None:
-                    values[i] = value
-            return values
-        values = np.asarray(readings, dtype=float)
-        if values.shape != (len(self.specs),):
-            raise ValueError(f'expected {len(self.specs)} readings, got shape {values.shape}')
-        return values
+    def _classify(self, readings):
+        """(sensor index, distance along the axis) of each usable reading, and the counts.
+
+        Ten sensors: a plain loop is several times faster than numpy's per-call overhead here.
+        """
+        values = readings if isinstance(readings, dict) else None
+        if values is None:
+            array = np.asarray(readings, dtype=float)
+            if array.shape != (len(self.specs),):
+                raise ValueError(f'expected {len(self.specs)} readings, got shape {array.shape}')
+            sequence = array.tolist()
+        else:
+            sequence = [values.get(frame, math.nan) for frame in self.frame_ids]
+        used = []
+        counts = ReadingCounts()
+        for i, r in enumerate(sequence):
+            r = float(r)
+            if r == math.inf:
+                counts.no_return += 1
+            elif r == -math.inf:
+                counts.too_close += 1
+                used.append((i, self._min[i]))
+            elif self._min[i] <= r <= self._max[i]:      # False for NaN
+                counts.returns += 1
+                if r <= self._trust[i]:
+                    used.append((i, r))
+            else:
+                counts.invalid += 1
+        return used, counts
 
     def body_points(self, readings):
         """Obstacle points in ``base_link`` (M, 2), the sensor index of each, and the counts."""
-        r = self.as_array(readings)
-        no_return = r == np.inf
-        too_close = r == -np.inf
-        finite = np.isfinite(r)
-        in_range = finite & (r >= self.min_range) & (r <= self.max_range)
-        invalid = ~(no_return | too_close | in_range)
-        use = (in_range & (r <= self.trust_range)) | too_close
-        distance = np.where(too_close, self.min_range, r)[use]
-        index = np.flatnonzero(use)
-        points = np.column_stack((self.x[index] + distance * self.cos[index],
-                                  self.y[index] + distance * self.sin[index]))
-        counts = ReadingCounts(returns=int(in_range.sum()), no_return=int(no_return.sum()),
-                               too_close=int(too_close.sum()), invalid=int(invalid.sum()))
-        return points, index, counts
+        used, counts = self._classify(readings)
+        points = np.array([(self._x[i] + d * self._cos[i], self._y[i] + d * self._sin[i]) for i, d in used],
+                          dtype=float).reshape(-1, 2)
+        return points, np.array([i for i, _ in used], dtype=int), counts
 
     def world_points(self, pose, readings):
         """Obstacle points in the world frame for the robot at ``pose`` = (x, y, φ)."""
-        points, index, counts = self.body_points(readings)
+        used, counts = self._classify(readings)
         x, y, phi = (float(v) for v in pose)
         c, s = math.cos(phi), math.sin(phi)
-        world = np.column_stack((x + c * points[:, 0] - s * points[:, 1],
-                                 y + s * points[:, 0] + c * points[:, 1]))
-        return world, index, counts
+        rows = []
+        for i, d in used:
+            bx = self._x[i] + d * self._cos[i]
+            by = self._y[i] + d * self._sin[i]
+            rows.append((x + c * bx - s * by, y + s * bx + c * by))
+        return np.array(rows, dtype=float).reshape(-1, 2), np.array([i for i, _ in used], dtype=int), counts
 
 
 @dataclass
@@ -116,7 +130,10 @@ class ObstacleMemory:
         """Add the points of one set of readings taken at time ``t`` from ``pose``; forget old ones."""
         new, _, counts = self.geometry.world_points(pose, readings)
         self.totals.add(counts)
-        keep = self.stamps > t - self.memory_time if self.memory_time > 0 else np.zeros(len(self.stamps), bool)
-        self.points = np.concatenate((self.points[keep], new))[-self.capacity:]
-        self.stamps = np.concatenate((self.stamps[keep], np.full(len(new), float(t))))[-self.capacity:]
+        if self.memory_time <= 0:
+            self.points, self.stamps = new, np.full(len(new), float(t))
+            return counts
+        first = int(np.searchsorted(self.stamps, t - self.memory_time, side='right'))  # stamps ascend
+        self.points = np.concatenate((self.points[first:], new))[-self.capacity:]
+        self.stamps = np.concatenate((self.stamps[first:], np.full(len(new), float(t))))[-self.capacity:]
         return counts

@@ -13,6 +13,11 @@ import numpy as np
 from .geometry import rotate
 
 
+def integrate_point_mass(x, u, dt: float) -> np.ndarray:
+    """The planning model ẋ = 0·x + I·u_m (3.22), exactly integrated over ``dt`` for a held u_m."""
+    return np.asarray(x, dtype=float) + dt * np.asarray(u, dtype=float)
+
+
 def go_to_goal_gain(distance, a: float, b: float):
     """K(‖e‖) of Figure 3.9a: K = a(1 − e^{−b‖e‖})/‖e‖, K(0) = a·b.
 

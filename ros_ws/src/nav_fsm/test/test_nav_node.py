@@ -2,7 +2,6 @@
 
 import math
 import signal
-import time
 
 import pytest
 import yaml
@@ -43,6 +42,22 @@ def start_graph(launcher, tmp_path, actuator_delay=0.0):
     sim.wait_for_output('ready', timeout=20)
     nav.wait_for_output('ready', timeout=20)
     return sim, nav
+
+
+def set_parameters(probe, node_name, **values):
+    """Call the node's set_parameters service; returns the list of SetParametersResult."""
+    from rcl_interfaces.msg import Parameter, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter as RclpyParameter
+    with probe._lock:
+        client = probe.node.create_client(SetParameters, f'/{node_name}/set_parameters')
+    assert client.wait_for_service(timeout_sec=10)
+    request = SetParameters.Request(parameters=[
+        Parameter(name=k, value=RclpyParameter(k, value=v).get_parameter_value()) for k, v in values.items()])
+    future = client.call_async(request)
+    probe.wait_until(future.done, 10, 'set_parameters reply')
+    assert isinstance(request.parameters[0].value, ParameterValue)
+    return future.result().results
 
 
 def drive_to_goal(probe, modes, odom, timeout):
@@ -88,6 +103,15 @@ def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher,
     odom = probe.subscribe(Odometry, 'odom')
     cmd = probe.subscribe(Twist, 'cmd_vel')
     status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    # gains are parameters with descriptors: out of range is refused, a valid change is applied
+    refused, = set_parameters(probe, 'nav_fsm', cruise_speed=-1.0)
+    assert not refused.successful
+    accepted = set_parameters(probe, 'nav_fsm', tracking='look_ahead', look_ahead=0.08)
+    assert [r.successful for r in accepted] == [True, True]
+    nav.wait_for_output('navigator parameters updated', timeout=5)
+    wrong, = set_parameters(probe, 'nav_fsm', tracking='teleport')
+    assert not wrong.successful and 'tracking' in wrong.reason
+
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
     probe.wait_for_subscribers(goal_pub)
     odom.wait(1, timeout=20)
@@ -108,5 +132,6 @@ def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher,
     cmd.clear()
     nav.send_signal(signal.SIGINT)
     assert nav.wait_for_exit(10) == 0
-    time.sleep(0.2)
     assert 'zero velocity sent' in nav.output
+    last = cmd.wait(1, timeout=5)[-1]                               # the on_shutdown hook's message
+    assert (last.linear.x, last.angular.z) == (0.0, 0.0)

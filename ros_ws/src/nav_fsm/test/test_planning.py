@@ -8,7 +8,8 @@ import pytest
 from nav_fsm.geometry import rotation, wrap_angle
 from nav_fsm.planning import (avoid_obstacle_gain, avoid_obstacles, blend, blending_weight, clear_shot,
                               enough_progress, follow_wall, follow_wall_direction, go_to_goal,
-                              go_to_goal_gain, nearest_boundary, wall_following_vector)
+                              go_to_goal_gain, integrate_point_mass, nearest_boundary, path_clear,
+                              wall_following_vector)
 from nav_fsm.tracking import (HeadingPidTracker, LookAheadTracker, approach_speed_limit, limit_twist,
                               make_tracker)
 
@@ -29,7 +30,7 @@ def test_go_to_goal_gain_never_faster_far_from_the_goal():
     # ė = −K(‖e‖)e is asymptotically stable: the error of the point mass (3.22) decays
     x = np.zeros(2)
     for _ in range(2000):
-        x = x + 0.01 * go_to_goal(x, (2.0, -1.0), a, b)
+        x = integrate_point_mass(x, go_to_goal(x, (2.0, -1.0), a, b), 0.01)      # (3.22)
     assert x == pytest.approx(np.array([2.0, -1.0]), abs=1e-6)
 
 
@@ -79,6 +80,11 @@ def test_leaving_follow_wall_3_30_to_3_32():
     assert not enough_progress((1.0, 0.0), (3.0, 0.0), distance_at_switch=2.04, margin=0.05)
     assert clear_shot([-1.0, 0.0], [-0.5, 1.0])
     assert not clear_shot([-1.0, 0.0], [1.0, 1.0])
+    # the line of sight to the goal, footprint-wide: a point 0.2 m off the line blocks a 0.27 m strip
+    assert not path_clear((0, 0), (3, 0), [[0.4, 0.2]], half_width=0.27, look=0.6)
+    assert path_clear((0, 0), (3, 0), [[0.4, 0.3]], half_width=0.27, look=0.6)
+    assert path_clear((0, 0), (3, 0), [[0.8, 0.0]], half_width=0.27, look=0.6)     # beyond the look
+    assert path_clear((0, 0), (3, 0), [[-0.3, 0.0]], half_width=0.27, look=0.6)    # behind
 
 
 def test_wall_following_vector_holds_the_distance():

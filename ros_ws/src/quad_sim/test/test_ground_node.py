@@ -99,7 +99,7 @@ def test_sensor_topics_frames_units_and_collision(launcher, probe, tmp_path):
     assert any(m.data for m in collision.snapshot()), 'no collision reported'
     time.sleep(0.3)
     o = odom.snapshot()[-1]
-    assert o.pose.pose.position.x == pytest.approx(1.0 - 0.19, abs=1e-4)
+    assert o.pose.pose.position.x == pytest.approx(1.0 - 0.195, abs=1e-4)  # footprint_radius
     assert o.twist.twist.linear.x == 0.0
     assert ranges['sonar_1'].wait(1, timeout=3, predicate=lambda m: m.range == -math.inf)  # pressed on the wall
 

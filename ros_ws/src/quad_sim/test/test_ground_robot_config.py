@@ -16,7 +16,7 @@ def test_default_file_is_the_x80sv_config():
     assert config.wheel_separation == 0.283
     assert config.encoder_counts_per_rev == 756
     assert config.encoder_wrap == 32768
-    assert config.footprint_radius == 0.19
+    assert config.footprint_radius == 0.195
     assert (config.left_motor_sign, config.right_motor_sign) == (1, -1)
     assert [s.frame_id for s in config.ir_sensors] == [f'ir_{i}_link' for i in range(7)]
     assert [s.frame_id for s in config.sonar_sensors] == [f'sonar_{i}_link' for i in range(3)]

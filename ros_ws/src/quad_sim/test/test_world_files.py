@@ -6,7 +6,7 @@ import pytest
 
 from quad_sim.world import World, world_file, worlds_directory
 
-RADIUS = 0.19  # X80SV footprint
+RADIUS = 0.195  # X80SV footprint (x80sv.yaml)
 
 
 def polygon_gap(p, q):

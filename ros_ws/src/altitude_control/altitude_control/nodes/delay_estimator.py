@@ -8,7 +8,8 @@ Subscribes
   (REP 117 ±inf, NaN) are dropped and counted. Timed by ``header.stamp`` (``stamp_source:=header``,
   default; a zero stamp or one more than ``max_stamp_skew`` s from the node clock falls back to
   the receipt time, counted) or by the receipt time (``stamp_source:=receipt``).
-  ``altitude_setpoint`` (std_msgs/Float64): the setpoint of the observed loop, timed on receipt.
+  ``altitude_setpoint`` (std_msgs/Float64): the setpoint of the observed loop, timed on receipt
+  (plus the ``clock_correction`` in /diagnostics when the node clock runs behind the stamps).
   ``cmd_vel`` (geometry_msgs/Twist, optional): linear.z, the loop's vertical-speed command, gives
   the observed K_P (``use_observed_kp`` fits with it); all-zero Twists (auto-hover) are ignored.
 Publishes
@@ -116,6 +117,18 @@ class DelayEstimatorNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _clock_correction(self) -> float:
+        """How far the node clock runs behind the altitude stamps [s]: a message cannot arrive before
+        it was stamped, so a negative receipt-minus-stamp latency is clock offset (e.g. a simulator
+        that stamps a tick before it publishes that tick's /clock). Receipt times of setpoints and
+        commands are shifted by it so that all three streams share the stamps' time line."""
+        if self.params['stamp_source'] != 'header' or not self.latencies:
+            return 0.0
+        return max(0.0, -min(self.latencies))
+
+    def _receipt_time(self) -> float:
+        return self._now() + self._clock_correction()
+
     def _submit(self, windows):
         for w in windows:
             self.get_logger().info(f'step {w.index}: {w.setpoint_before:.3f} → {w.setpoint_after:.3f} m, '
@@ -132,6 +145,7 @@ class DelayEstimatorNode(Node):
                 self.latencies.append(now - stamp)
             else:
                 self.stamp_fallbacks += 1
+                t = now + self._clock_correction()
         before = self.estimator.dropped['altitude']
         self._submit(self.estimator.add_altitude(t, msg.range))
         if self.estimator.dropped['altitude'] != before:
@@ -141,7 +155,7 @@ class DelayEstimatorNode(Node):
     def _on_setpoint(self, msg: Float64):
         est = self.estimator
         dropped, unsettled = est.dropped['setpoint'], est.rejected['unsettled']
-        self._submit(est.add_setpoint(self._now(), msg.data))
+        self._submit(est.add_setpoint(self._receipt_time(), msg.data))
         if est.dropped['setpoint'] != dropped:
             self.get_logger().warn(f'dropped altitude setpoint {msg.data}')
         if est.rejected['unsettled'] != unsettled:
@@ -152,7 +166,7 @@ class DelayEstimatorNode(Node):
         values = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
         if all(v == 0.0 for v in values):
             return  # the auto-hover, not a command of the observed loop
-        self.estimator.add_command(self._now(), msg.linear.z)
+        self.estimator.add_command(self._receipt_time(), msg.linear.z)
 
     # -- parameters ---------------------------------------------------------------------------
     def _on_set_parameters(self, parameters):
@@ -202,6 +216,7 @@ class DelayEstimatorNode(Node):
         summary['stamp_fallbacks'] = self.stamp_fallbacks
         if self.latencies:
             summary['altitude_latency'] = statistics.median(self.latencies)
+            summary['clock_correction'] = self._clock_correction()
         summary['kp'] = self.estimator.config.kp
         e = self.estimator.estimate
         if e is None:
@@ -214,7 +229,7 @@ class DelayEstimatorNode(Node):
                        f'{e.windows_used} window(s)')
         status = DiagnosticStatus(level=level, name=f'{self.get_name()}: loop delay estimate',
                                   hardware_id='altitude_loop', message=message)
-        status.values = [KeyValue(key=k, value=(f'{v:.6g}' if isinstance(v, float) else str(v)))
+        status.values = [KeyValue(key=k, value=(f'{v:.9g}' if isinstance(v, float) else str(v)))
                          for k, v in summary.items()]
         return status
 

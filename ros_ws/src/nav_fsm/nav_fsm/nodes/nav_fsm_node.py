@@ -69,7 +69,8 @@ class NavFsmNode(Node):
                 gains[f.name] = declare(self, f.name, float(f.default), description, low=low, high=high)
         self.params = NavParams(**gains)
         rate = declare(self, 'control_rate', 20.0, 'navigator update rate [Hz]', low=1.0, high=200.0)
-        self.odom_timeout = declare(self, 'odom_timeout', 0.5, 'stop when no odom for this long [s]', low=0.01, high=60.0)
+        self.odom_timeout = declare(self, 'odom_timeout', 0.5, 'stop when no odom for this long [s]',
+                                    low=0.01, high=60.0)
         self.sensor_timeout = declare(self, 'sensor_timeout', 1.0,
                                       'stop when no range reading for this long [s]; a single sensor '
                                       'older than this counts as invalid', low=0.01, high=60.0)
@@ -240,7 +241,8 @@ class NavFsmNode(Node):
                   'last_transition': navigator.automaton.last_transition,
                   'goals_received': self.goals_received, 'goals_rejected': self.goals_rejected}
         if self.pose is not None and navigator.goal is not None:
-            values['distance_to_goal'] = f'{math.hypot(navigator.goal[0] - self.pose[0], navigator.goal[1] - self.pose[1]):.3f}'
+            distance = math.hypot(navigator.goal[0] - self.pose[0], navigator.goal[1] - self.pose[1])
+            values['distance_to_goal'] = f'{distance:.3f}'
         if self.last_output is not None:
             values['clearance'] = f'{self.last_output.clearance:.3f}'
             values['cmd_v'] = f'{self.last_output.v:.3f}'
