@@ -74,3 +74,46 @@ def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     steps = [math.dist(a, b) for a, b in zip(positions, positions[1:])]
     assert max(steps) < 0.05
     assert data['/x80sv/sonar_1'] and data['/diagnostics']
+
+
+def dwell_errors(state_msgs, settle=2.0):
+    """|setpoint − altitude| over each waypoint's dwell, after ``settle`` s, from the controller state."""
+    errors, start, current = [], None, None
+    for t, m in state_msgs:
+        setpoint, altitude = m.data[1], m.data[2]
+        if math.isnan(setpoint):
+            continue
+        if setpoint != current:
+            current, start = setpoint, t
+        elif t - start > settle:
+            errors.append(abs(setpoint - altitude))
+    return errors
+
+
+def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
+    """PV and PV-MRAC fly the dissertation's mission with the 0.37 s delay and a 100 g payload step."""
+    scene = run(demo.AltitudeMissionScene, tmp_path, ros_env, ros_domain, monkeypatch)
+    assert all(outcome.startswith('done') for outcome in scene.outcomes.values()), scene.outcomes
+    for name in scene.controllers:
+        data = demo.read_bag(scene.bag, [f'/{name}/altitude_controller/state', f'/{name}/cmd_vel',
+                                         f'/{name}/sonar_height'])
+        setpoints = {round(m.data[1], 3) for _, m in data[f'/{name}/altitude_controller/state']
+                     if not math.isnan(m.data[1])}
+        assert {1.0, 2.0, 1.5} <= setpoints
+        # A payload step leaves PV with a steady offset (0.149 m per 100 g in this model); the mission
+        # still completes within its 0.25 m tolerance band on every dwell.
+        assert max(dwell_errors(data[f'/{name}/altitude_controller/state'])) < 0.25
+        commands = [m for _, m in data[f'/{name}/cmd_vel']]
+        controlled = [m for m in commands if m.angular.x != 0.0]
+        assert controlled and all(abs(m.linear.z) <= 1.0 + 1e-9 for m in controlled)
+        assert data[f'/{name}/sonar_height'][-1][1].range < 0.05  # landed at the end
+
+
+def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
+    """altitude_controller → ardrone_driver_node → AT/navdata over UDP → ardrone_emulator (0.37 s)."""
+    scene = run(demo.ArdroneEmulatedScene, tmp_path, ros_env, ros_domain, monkeypatch)
+    assert scene.outcome.startswith('done'), scene.outcome
+    data = demo.read_bag(scene.bag, ['/ardrone/altitude_controller/state', '/ardrone/sonar_height', '/ardrone/state'])
+    assert max(dwell_errors(data['/ardrone/altitude_controller/state'])) < 0.15
+    states = list(dict.fromkeys(m.data for _, m in data['/ardrone/state']))
+    assert states[-1] == 'landed' and 'hovering' in states

@@ -45,6 +45,16 @@ class Scene(abc.ABC):
             return any(info.node_name == 'mcap_bag_recorder' for info in node.get_subscriptions_info_by_topic(topic))
         self.probe.wait_until(lambda: all(recorded(t) for t in topics), timeout, f'the recorder on {topics}')
 
+    @staticmethod
+    def mark(collector) -> int:
+        """A position in a collector's messages, for :meth:`wait_after`."""
+        return len(collector.snapshot())
+
+    def wait_after(self, collector, mark: int, predicate, timeout: float, what: str):
+        """Wait for a message received after ``mark`` that satisfies ``predicate``."""
+        self.probe.wait_until(lambda: any(predicate(m) for m in collector.snapshot()[mark:]), timeout, what)
+        return next(m for m in collector.snapshot()[mark:] if predicate(m))
+
     def after(self) -> list[str]:
         """Extra lines to print after the bag's info (plots written, figures measured)."""
         return []
@@ -132,7 +142,8 @@ def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | No
 
 def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: str,
                   setpoint_topic: str | None = None) -> str:
-    """Altitude over time of each (label, sonar_height topic), with the setpoint if recorded."""
+    """Altitude over time of each (label, sonar_height topic), with the setpoint if recorded
+    (``setpoint_topic``: an altitude_controller/state topic, Float64MultiArray, field 1)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -148,8 +159,8 @@ def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: st
         ax.plot(*zip(*points), label=label)
         lines.append(f'{label}: max altitude {max(p[1] for p in points):.3f} m, final {points[-1][1]:.3f} m')
     if setpoint_topic and data[setpoint_topic]:
-        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.data for _, m in data[setpoint_topic]],
-                'k--', where='post', label='setpoint')
+        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.data[1] for _, m in data[setpoint_topic]],
+                'k--', where='post', label='setpoint', lw=1)
     ax.set_xlabel('time [s]')
     ax.set_ylabel('altitude [m]')
     ax.set_title(title)
@@ -178,8 +189,9 @@ class FlightScene(Scene):
         cmd = probe.publisher(Twist, '/ardrone/cmd_vel')
         probe.wait_for_subscribers(takeoff)
         self.wait_recorded('/ardrone/sonar_height', '/ardrone/state', '/ardrone/takeoff', '/ardrone/cmd_vel')
+        mark = self.mark(state)
         takeoff.publish(Empty())
-        state.wait(1, timeout=20, predicate=lambda m: m.data == 'hovering')
+        self.wait_after(state, mark, lambda m: m.data == 'hovering', 20, 'hovering after take-off')
         climb = Twist()
         climb.linear.z = 0.5
         for _ in range(20):  # 2 s at 0.5 m/s
@@ -187,8 +199,9 @@ class FlightScene(Scene):
             time.sleep(0.1)
         cmd.publish(Twist())  # all-zero: hover
         time.sleep(3.0)
+        mark = self.mark(state)
         land.publish(Empty())
-        state.wait(1, timeout=30, predicate=lambda m: m.data == 'landed')
+        self.wait_after(state, mark, lambda m: m.data == 'landed', 30, 'landed after land')
 
     def after(self):
         return [plot_altitude(self.bag, [('sonar_height', '/ardrone/sonar_height')],
@@ -294,7 +307,118 @@ class X80svEmulatedScene(NavigationScene):
                           world=share('quad_sim', 'worlds', self.world), mode_topic='/x80sv/nav_fsm/mode')]
 
 
-SCENES = [PublisherScene, FlightScene, DriveScene, NavigationScene, X80svEmulatedScene]
+def mission_done(msg) -> bool:
+    return msg.data.split()[0] in ('done', 'failed')
+
+
+class AltitudeMissionScene(Scene):
+    name = 'altitude_mission'
+    description = ('altitude_controller flies the dissertation\'s waypoint mission (1 m, 2 m, 1 m, 1.5 m, land) '
+                   'with PV and with PV-MRAC, two simulated AR.Drones with the 0.37 s loop delay, '
+                   'and a 100 g payload step at the third waypoint')
+    controllers = ('pv', 'pv_mrac')
+    payload_kg = 0.1
+
+    def run(self, launch):
+        import re
+        from std_msgs.msg import Empty, Float64, String
+        probe = self.probe
+        procs, states, missions, takeoffs, starts, payloads = [], {}, {}, {}, {}, {}
+        for name in self.controllers:
+            ns = f'/{name}'
+            procs.append(launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
+                                    params={'actuator_delay': 0.37, 'noise_std': 0.002, 'seed': 1}))
+            procs.append(launch.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
+                                    params={'controller': name}))
+            states[name] = probe.subscribe(String, f'{ns}/state')
+            missions[name] = probe.subscribe(String, f'{ns}/altitude_controller/mission')
+            takeoffs[name] = probe.publisher(Empty, f'{ns}/takeoff')
+            starts[name] = probe.publisher(Empty, f'{ns}/start_mission')
+            payloads[name] = probe.publisher(Float64, f'{ns}/payload')
+        for proc in procs:
+            proc.wait_for_output('ready', timeout=30)
+        for name in self.controllers:
+            probe.wait_for_subscribers(takeoffs[name])
+            probe.wait_for_subscribers(starts[name])
+            self.wait_recorded(f'/{name}/sonar_height', f'/{name}/cmd_vel', f'/{name}/altitude_controller/state')
+        marks = {name: self.mark(states[name]) for name in self.controllers}
+        for name in self.controllers:
+            takeoffs[name].publish(Empty())
+        for name in self.controllers:
+            self.wait_after(states[name], marks[name], lambda m: m.data == 'hovering', 30, f'{name} hovering')
+            marks[name] = self.mark(states[name])
+            starts[name].publish(Empty())
+        pending = set(self.controllers)
+        deadline = time.monotonic() + 150
+        while pending and time.monotonic() < deadline:
+            for name in list(pending):
+                progress = [m.data for m in missions[name].snapshot()]
+                if progress and re.match(r'\w+ 3/', progress[-1]):
+                    payloads[name].publish(Float64(data=self.payload_kg))
+                    pending.discard(name)
+            time.sleep(0.05)
+        for name in self.controllers:
+            missions[name].wait(1, timeout=150, predicate=mission_done)
+            self.wait_after(states[name], marks[name], lambda m: m.data == 'landed', 30, f'{name} landed')
+        self.outcomes = {name: missions[name].snapshot()[-1].data for name in self.controllers}
+
+    def after(self):
+        lines = [f'{name}: mission {outcome}' for name, outcome in self.outcomes.items()]
+        png = self.out_dir / f'{self.name}.png'
+        lines.append(plot_altitude(self.bag, [(name, f'/{name}/sonar_height') for name in self.controllers], png,
+                                   'waypoint mission, 0.37 s delay, 100 g payload step at waypoint 3',
+                                   setpoint_topic=f'/{self.controllers[0]}/altitude_controller/state'))
+        return lines
+
+
+class ArdroneEmulatedScene(Scene):
+    name = 'ardrone_emulated'
+    description = ('altitude_controller (PV) flies the emulated AR.Drone 2.0 through ardrone_driver_node over '
+                   'AT commands and navdata, with the dissertation\'s 0.37 s loop delay (ardrone_emulator)')
+    mission = [1.0, 4.0, 1.6, 4.0, 1.0, 4.0]
+
+    def run(self, launch):
+        from std_msgs.msg import Empty, String
+        emulator = launch.run('ardrone_driver', 'ardrone_emulator', '--preset', 'dissertation', '--at-port', '0',
+                              '--navdata-port', '0', '--video-port', '0', '--control-port', '0', '--quiet',
+                              label='ardrone_emulator')
+        match = emulator.wait_for_output(r'ready on 127\.0\.0\.1: at=(\d+) navdata=(\d+)', timeout=30)
+        at_port, navdata_port = int(match.group(1)), int(match.group(2))
+        driver = launch.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/ardrone'],
+                            params={'drone_ip': '127.0.0.1', 'at_port': at_port, 'navdata_port': navdata_port,
+                                    'control_vz_max': 1.0})
+        controller = launch.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
+                                params={'controller': 'pv', 'mission': self.mission})
+        driver.wait_for_output('ready', timeout=30)
+        controller.wait_for_output('ready', timeout=30)
+        probe = self.probe
+        state = probe.subscribe(String, '/ardrone/state')
+        mission = probe.subscribe(String, '/ardrone/altitude_controller/mission')
+        takeoff = probe.publisher(Empty, '/ardrone/takeoff')
+        start = probe.publisher(Empty, '/ardrone/start_mission')
+        probe.wait_for_subscribers(takeoff)
+        probe.wait_for_subscribers(start)
+        self.wait_recorded('/ardrone/sonar_height', '/ardrone/cmd_vel', '/ardrone/altitude_controller/state')
+        state.wait(1, timeout=30, predicate=lambda m: m.data == 'landed')
+        mark = self.mark(state)
+        takeoff.publish(Empty())
+        self.wait_after(state, mark, lambda m: m.data == 'hovering', 30, 'hovering after take-off')
+        mark = self.mark(state)
+        start.publish(Empty())
+        mission.wait(1, timeout=120, predicate=mission_done)
+        self.wait_after(state, mark, lambda m: m.data == 'landed', 30, 'landed after the mission')
+        self.outcome = mission.snapshot()[-1].data
+
+    def after(self):
+        return [f'pv: mission {self.outcome}',
+                plot_altitude(self.bag, [('pv through driver + emulator', '/ardrone/sonar_height')],
+                              self.out_dir / f'{self.name}.png',
+                              'altitude_controller → ardrone_driver_node → ardrone_emulator (0.37 s)',
+                              setpoint_topic='/ardrone/altitude_controller/state')]
+
+
+SCENES = [PublisherScene, FlightScene, DriveScene, NavigationScene, X80svEmulatedScene, AltitudeMissionScene,
+          ArdroneEmulatedScene]
 
 
 def run_scene(scene: Scene, env: dict, domain_id: int) -> bool:

@@ -180,22 +180,31 @@ def combine_estimates(values, stds, level: float = 0.95):
 
 
 def observed_gain(window: StepWindow, saturation: float | None, min_error: float = 0.02) -> float | None:
-    """K_P of the observed controller, regressed through the origin from the unsaturated commands
-    u_k against the error r - z of the latest altitude at or before each command; None if fewer
-    than five usable commands."""
+    """K_P of the observed controller: the median of u_k / (r - z) over the unsaturated commands,
+    with the error of an altitude sample near each command; None if fewer than five usable
+    commands. Commands and altitudes come from unsynchronised streams, so the sample the
+    controller used may be the latest one at the command's time or a neighbour: the lag (-1 … 2
+    samples) at which the ratios scatter least is taken. The median ignores the odd command
+    computed before the controller saw the new setpoint."""
     if len(window.command_t) == 0 or len(window.t) == 0:
         return None
-    idx = np.searchsorted(window.t, window.command_t, side='right') - 1
-    ok = idx >= 0
-    idx = np.clip(idx, 0, len(window.t) - 1)
-    err = window.setpoint[idx] - window.altitude[idx]
-    u = window.command
+    latest = np.searchsorted(window.t, window.command_t, side='right') - 1
     lim = np.inf if saturation is None else 0.95 * saturation
-    ok &= (np.abs(u) < lim) & (np.abs(err) >= min_error) & (u != 0.0)
-    if np.count_nonzero(ok) < 5:
-        return None
-    e, u = err[ok], u[ok]
-    return float(np.dot(u, e) / np.dot(e, e))
+    best = None
+    for lag in (0, 1, -1, 2):
+        idx = latest - lag
+        ok = (idx >= 0) & (idx < len(window.t))
+        idx = np.clip(idx, 0, len(window.t) - 1)
+        err = window.setpoint[idx] - window.altitude[idx]
+        ok &= (np.abs(window.command) < lim) & (np.abs(err) >= min_error) & (window.command != 0.0)
+        if np.count_nonzero(ok) < 5:
+            continue
+        ratio = window.command[ok] / err[ok]
+        kp = float(np.median(ratio))
+        spread = float(np.median(np.abs(ratio - kp)))
+        if best is None or spread < best[0] - 1e-12:
+            best = (spread, kp)
+    return None if best is None else best[1]
 
 
 def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:

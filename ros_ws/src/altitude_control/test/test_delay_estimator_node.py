@@ -6,6 +6,9 @@ import math
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
@@ -18,12 +21,21 @@ TS = 0.065
 REAL_TIME_FACTOR = 2.0
 #: the estimate may exceed the injected delay by the loop's inherent sample delay: the age of the
 #: sonar sample at the controller's (unsynchronised) tick, < T_s, the hold, and message latency
-#: (a few ms of wall time, ×4 in simulated time); measured 0.32–0.35 s.
+#: (a few ms of wall time, ×2 in simulated time); measured 0.33–0.36 s.
 LOW, HIGH = ACTUATOR_DELAY - 0.02, ACTUATOR_DELAY + TS + 0.04
 
 
 def _values(msg: DiagnosticArray) -> dict:
     return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+def _set_double(probe, name, value):
+    client = probe.node.create_client(SetParameters, '/delay_estimator/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    p = ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+    future = client.call_async(SetParameters.Request(parameters=[p]))
+    probe.wait_until(future.done, 10.0, 'set_parameters response')
+    return future.result().results[0]
 
 
 @pytest.mark.slow
@@ -88,3 +100,13 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     assert delays.wait(3, 5.0)[-1].data == pytest.approx(delay, abs=1e-6)
     diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == DiagnosticStatus.OK
                                            for s in m.status))
+
+    # settings: an inconsistent window is refused; a new loop gain restarts the estimate
+    refused = _set_double(probe, 'window_length', 1.0)       # < min_window_length (2 s)
+    assert not refused.successful and 'min_window_length' in refused.reason
+    assert _set_double(probe, 'kp', 2.0).successful
+    diagnostics.clear()
+    restarted = diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') for s in m.status))[-1]
+    values = {kv.key: kv.value for kv in restarted.status[0].values}
+    assert restarted.status[0].level == DiagnosticStatus.WARN and 'delay' not in values
+    assert float(values['kp']) == 2.0 and values['windows_fitted'] == '3'

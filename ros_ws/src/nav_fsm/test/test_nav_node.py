@@ -35,10 +35,10 @@ def start_graph(launcher, tmp_path, actuator_delay=0.0):
     world.write_text(yaml.safe_dump(WORLD))
     robot = ['--params-file', str(default_config_path())]
     sim = launcher.run('quad_sim', 'unicycle_sim_node', ros_args=robot, params={
-        'world': str(world), 'real_time_factor': 4.0, 'sensor_rate': 20.0, 'sensor_noise': False,
+        'world': str(world), 'real_time_factor': 2.5, 'sensor_rate': 20.0, 'sensor_noise': False,
         'actuator_delay': actuator_delay, 'use_sim_time': True})
     nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={
-        'use_sim_time': True, 'cruise_speed': 0.4, 'wall_speed': 0.25})
+        'use_sim_time': True})
     sim.wait_for_output('ready', timeout=20)
     nav.wait_for_output('ready', timeout=20)
     return sim, nav

@@ -85,3 +85,15 @@ def test_parameters_are_validated():
     with pytest.raises(ValueError):
         NavParams.from_dict({'slow_when_turning': 1})
     assert NavParams.from_dict({'cruise_speed': 1}).cruise_speed == 1.0
+
+
+def test_the_shipped_parameter_file_matches_the_defaults():
+    import yaml
+    from pathlib import Path
+    path = Path(__file__).resolve().parent.parent / 'config' / 'nav_fsm.yaml'
+    values = yaml.safe_load(path.read_text())['nav_fsm']['ros__parameters']
+    node_only = {'control_rate': 20.0, 'odom_timeout': 0.5, 'sensor_timeout': 1.0}
+    defaults = NavParams().to_dict()
+    for name, value in values.items():
+        assert name in defaults or name in node_only, name
+        assert value == defaults.get(name, node_only.get(name)), name
