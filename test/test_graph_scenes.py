@@ -100,8 +100,8 @@ def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
         setpoints = {round(m.data[1], 3) for _, m in data[f'/{name}/altitude_controller/state']
                      if not math.isnan(m.data[1])}
         assert {1.0, 2.0, 1.5} <= setpoints
-        # A payload step leaves PV with a steady offset (0.149 m per 100 g in this model); the mission
-        # still completes within its 0.25 m tolerance band on every dwell.
+        # The 100 g step leaves PV with a steady offset of about 0.15 m (0.149 m per 100 g in this
+        # model), which the conclusion's slow adaptation (gamma = 0.01) does not remove in one dwell.
         assert max(dwell_errors(data[f'/{name}/altitude_controller/state'])) < 0.25
         commands = [m for _, m in data[f'/{name}/cmd_vel']]
         controlled = [m for m in commands if m.angular.x != 0.0]

@@ -266,6 +266,7 @@ class OnlineDelayEstimator:
     def __init__(self, config: EstimatorConfig | None = None):
         self.config = config or EstimatorConfig()
         self.dropped = Counter({k: 0 for k in SAMPLE_KINDS})
+        self.received = Counter({k: 0 for k in SAMPLE_KINDS})     # valid samples taken
         self.rejected = Counter({k: 0 for k in REJECTION_REASONS})
         self.steps_detected = 0
         self.windows_fitted = 0
@@ -288,6 +289,7 @@ class OnlineDelayEstimator:
             self.dropped[kind] += 1
             return False
         self._last_time[kind] = t
+        self.received[kind] += 1
         return True
 
     def add_setpoint(self, t: float, r: float) -> list[StepWindow]:
@@ -315,11 +317,18 @@ class OnlineDelayEstimator:
         self._open.z.append(z_last)
         return done
 
+    def settling(self, setpoint: float, t: float) -> tuple[float, float]:
+        """(max |z - setpoint| over the last settle_time before t, age of the latest altitude at t);
+        (inf, inf) without altitude samples."""
+        if not self._recent:
+            return math.inf, math.inf
+        recent = [z for tz, z in self._recent if tz >= t - self.config.settle_time] or [self._recent[-1][1]]
+        return max(abs(z - setpoint) for z in recent), t - self._recent[-1][0]
+
     def _settled_at(self, old: float, t: float) -> bool:
         cfg = self.config
-        if not self._recent or t - self._recent[-1][0] > cfg.max_gap_samples * cfg.sample_time:
-            return False
-        return all(abs(z - old) <= cfg.settle_tolerance for tz, z in self._recent if tz >= t - cfg.settle_time)
+        error, age = self.settling(old, t)
+        return error <= cfg.settle_tolerance and age <= cfg.max_gap_samples * cfg.sample_time
 
     def add_altitude(self, t: float, z: float) -> list[StepWindow]:
         """An altitude measurement (e.g. a sonar Range); returns the window it completes, if any."""
@@ -412,6 +421,7 @@ class OnlineDelayEstimator:
         """Counters and the estimate, flat (for diagnostics)."""
         out = {'steps_detected': self.steps_detected, 'windows_fitted': self.windows_fitted,
                'collecting': self.collecting}
+        out.update({f'received_{k}': v for k, v in self.received.items()})
         out.update({f'dropped_{k}': v for k, v in self.dropped.items()})
         out.update({f'rejected_{k}': v for k, v in self.rejected.items()})
         if self.estimate is not None:

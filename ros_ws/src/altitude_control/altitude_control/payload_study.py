@@ -1,103 +1,406 @@
-"""Payload disturbance study (§5.6.2, §7.7.2): PV versus PV-MRAC with a step payload.
+"""Payload study (§5.6.2, §7.7.2): the largest payload PV and PV-MRAC still hold at 1 m.
 
-Each run flies from the ground to the setpoint (1 m), and at ``payload_time`` (after it has
-settled, as in Case 3, §5.6.2.3) a mass is attached instantaneously. All masses and controllers
-are simulated at once with :func:`quad_sim.batch.simulate_altitude_batch` (default plant: the
-vertical rigid body with the onboard vertical-speed loop and rotor saturation, ``nonlinear``;
-0.37 s actuator delay; ±1 m/s command). Per run: the sag (lowest altitude after the payload),
-the final error (mean over the last ``tail`` s), whether it is *stable* (airborne, peak-to-peak
-altitude over the tail ≤ ``tolerance``) and *on target* (also |final error| ≤ ``tolerance``),
-and the recovery time back onto the target. The *bounds* of a controller are the largest masses
-of the contiguous ranges, from the smallest, whose runs are stable / on target.
+The dissertation flew the AR.Drone 2.0 (0.37 s loop delay, ±1 m/s vertical-speed command) with
+masses taped on top and found the *stability bounds* (§7.7.2.1, §7.7.2.3, Chapter 8):
 
-With the models here the payload is a constant input disturbance: the fixed-gain PV keeps a
-steady offset proportional to the mass (no integral action) instead of losing stability as the
-real drone did above 120–125 g, and the MRAC's θ1 ≠ θ2 acts as the missing integral action and
-removes the offset at a rate set by γ.
+==============  =====================  ==========================
+controller      Case 1: attached        Case 3: instantaneous step
+==============  =====================  ==========================
+PV              120 g                   125 g
+PV-MRAC         130 g                   135 g
+==============  =====================  ==========================
+
+and Case 2, a 100 g mass on a ≈ 45 cm rope, which both controllers held (PV-MRAC with the
+smaller oscillation, Figure 7.44). "Holding 1 m" there meant: rising to / staying at the 1 m
+setpoint with bounded oscillation; beyond the bound the oscillations grew and the drone crashed.
+
+Cases simulated here (quad_sim's ``ardrone2`` preset, 0.453 kg, rotor limit 250 rad/s):
+
+* ``attached`` (Case 1) — the mass is on board from t = 0; the run starts on the ground and the
+  controller takes the drone up to the setpoint (:func:`quad_sim.batch.simulate_altitude_batch`
+  with ``payload_time = 0``, ``z0 = 0``; the ground carries the vehicle until the thrust lifts it);
+* ``instantaneous`` (Case 3) — the drone takes off without payload, settles at 1 m and at
+  ``payload_time`` the mass is added as a step;
+* ``hanging`` (Case 2) — :class:`quad_sim.drone_sim.DroneSimulator` (full 12-state model)
+  takes off to ``lift_off_altitude`` (0.5 m > the 0.45 m rope: the mass has left the floor),
+  then the rope goes taut (:meth:`DroneSimulator.attach_hanging_payload`, deflected by
+  ``deflection`` rad to start the swing) and the altitude controller takes over for 1 m.
+
+Plant of the sweeps: ``nonlinear`` — vertical rigid body, the onboard vertical-speed loop tuned
+for the nominal mass, rotor-speed saturation at ω_max (max thrust 4 a ω_max² = 10.8 N), the true
+mass, the ground; 0.37 s actuator delay; the controllers of :mod:`node_defaults` with their ±1 m/s
+command limit, sampled at 0.065 s. Every saturation of the real loop is in it: the command limit,
+the rotor limit, the ground.
+
+**Hold criterion** (:class:`HoldCriterion`, all thresholds stated in the output). A run *holds
+1 m* if, over the evaluation window (the last ``window`` s of the run):
+
+1. *airborne* — the drone took off (Case 1: climbed above 2 × ``floor``) and, after that /
+   after the payload step (Case 3), its altitude never went below ``floor`` (ground contact);
+2. *not saturated* — the command sat at its ±limit for at most ``saturation`` of the window
+   (a drone that sinks with the command pinned at +1 m/s has lost the fight);
+3. *bounded oscillation* — peak-to-peak altitude ≤ ``oscillation``;
+4. *not growing* — peak-to-peak over the second half of the window ≤ ``growth`` × that over the
+   first half + 1 cm;
+5. *at 1 m* — |mean altitude − setpoint| ≤ ``band``.
+
+A run is *stable* if it passes 1–4 (the dissertation's sense of "stability bound"). The limit of
+a controller and case is the largest mass m such that every mass ≤ m holds (contiguous from 0),
+found by a vectorised search: a coarse grid in one batch, then refinement grids inside the
+bracketing interval until it is narrower than ``resolution``. The coarse grid must bracket the
+limit (a held largest mass is reported as censored, never as the limit).
+
+**What the model predicts** (:func:`analytic_limits`). With the identified vertical-speed loop
+z̈ = (m/(m+Δm)) (g + (Kg u − ż)/τ) − g a payload is a constant input disturbance: hovering needs
+u = τ g Δm / (m Kg) = 0.299 m/s per 100 g. The loop's stability hardly depends on Δm (only τ
+scales by (m+Δm)/m), so the drone stays stable until the ±1 m/s command cannot supply that u:
+Δm = u_max m Kg/(τ g) ≈ 335 g (the rotors would saturate only at 4 a ω_max²/g − m ≈ 650 g).
+The PV has no integral action and keeps the offset u/K_p (0.149 m per 100 g), so with the band it
+holds to band·K_p·m Kg/(τ g); PV-MRAC's θ1 ≠ θ2 acts as slow integral action (rate γ). The model
+therefore does not reproduce the drone's 120–135 g loss of stability: the real drone ran out of
+thrust/command authority at about 30 % of its mass, the preset has 2.4× its weight in thrust and
+a command authority worth 74 % of its mass (see :func:`thrust_for_limit`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+from quad_sim.altitude_plants import ARDRONE_LOOP_DELAY, NOMINAL_KG, NOMINAL_TAU
 from quad_sim.batch import simulate_altitude_batch
+from quad_sim.quadrotor import resolve_params
 
 from .metrics import step_metrics
 from .node_defaults import DEFAULTS, controller_from_parameters
 
+CASES = ('attached', 'instantaneous')
+#: §7.7.2.1 (Case 1), §7.7.2.3 (Case 3) and Chapter 8: the dissertation's stability bounds [kg].
+DISSERTATION_LIMITS = {
+    'pv': {'attached': 0.120, 'instantaneous': 0.125},
+    'pv_mrac': {'attached': 0.130, 'instantaneous': 0.135},
+}
+#: Case 2 (§7.7.2.2): both controllers rose to and held 1 m with the 100 g hanging mass.
+DISSERTATION_HANGING = {'pv': True, 'pv_mrac': True}
+
+REDUCED_COARSE = (0.0, 0.1, 0.2, 0.3, 0.4)
+FULL_COARSE = tuple(np.round(np.arange(0.0, 1.0001, 0.025), 3))
+
 
 class ControllerBank:
-    """N independent scalar controllers as the vectorised callable quad_sim.batch expects."""
+    """N independent scalar controllers as the vectorised callable quad_sim.batch expects.
 
-    def __init__(self, controllers):
+    ``progress``: an object with ``update(n)`` (a tqdm bar) advanced once per control instant.
+    """
+
+    def __init__(self, controllers, progress=None):
         self.controllers = list(controllers)
+        self.progress = progress
 
     def __call__(self, t, y, r):
+        if self.progress is not None:
+            self.progress.update(1)
         return np.array([c.update(float(yi), float(ri)) for c, yi, ri in zip(self.controllers, y, r)])
 
 
+@dataclass(frozen=True)
+class HoldCriterion:
+    """When a run "holds 1 m" (see the module docstring)."""
+    band: float = 0.2          # m, |mean altitude − setpoint| over the window
+    oscillation: float = 0.2   # m, peak-to-peak altitude over the window
+    growth: float = 1.5        # ptp(2nd half) ≤ growth·ptp(1st half) + 0.01 m
+    floor: float = 0.1         # m, lowest altitude allowed once airborne (ground contact below)
+    saturation: float = 0.5    # largest fraction of the window with the command at its limit
+    window: float = 10.0       # s, evaluation window at the end of the run
+
+    def __post_init__(self):
+        for name in ('band', 'oscillation', 'floor', 'window'):
+            if not getattr(self, name) > 0:
+                raise ValueError(f'hold criterion: {name} must be positive')
+        if not self.growth >= 1.0 or not 0.0 <= self.saturation <= 1.0:
+            raise ValueError('hold criterion: need growth >= 1 and 0 <= saturation <= 1')
+
+    def describe(self, setpoint: float = 1.0) -> str:
+        return (f'held = over the last {self.window:g} s: mean altitude within {setpoint:g} ± {self.band:g} m, '
+                f'peak-to-peak ≤ {self.oscillation:g} m and not growing (2nd half ≤ {self.growth:g}× 1st half '
+                f'+ 0.01 m), never below {self.floor:g} m once airborne (above {2 * self.floor:g} m) / after the payload, command at its '
+                f'limit ≤ {100 * self.saturation:g} % of the time; stable = the same without the band')
+
+
 @dataclass
-class PayloadRun:
+class RunVerdict:
+    controller: str
+    mass: float            # kg
+    held: bool
+    stable: bool           # held, ignoring the band
+    reason: str            # first failed check ('' if held): ground, saturated, oscillation, growing, offset
+    mean_error: float      # mean altitude − setpoint over the window [m]
+    peak_to_peak: float    # over the window [m]
+    lowest: float          # lowest altitude once airborne / after the payload [m]
+    saturated_fraction: float
+
+
+def judge(time, altitude, command, *, setpoint=1.0, start_time=0.0, criterion=HoldCriterion(),
+          u_limit=1.0, from_ground=False):
+    """Apply the hold criterion to one run; returns (held, stable, reason, mean_error, ptp, lowest, sat)."""
+    z = np.asarray(altitude, float)
+    c = criterion
+    win = time >= time[-1] - c.window + 1e-9
+    if not np.all(np.isfinite(z)):
+        return False, False, 'diverged', math.nan, math.nan, math.nan, math.nan
+    zw = z[win]
+    mean_error = float(zw.mean() - setpoint)
+    ptp = float(np.ptp(zw))
+    sat = float(np.mean(np.abs(np.asarray(command, float)[win]) >= u_limit - 1e-9))
+    after = time >= start_time
+    if from_ground:
+        reached = np.nonzero(after & (z >= 2 * c.floor))[0]
+        if reached.size == 0:
+            return False, False, 'no take-off', mean_error, ptp, float(z.max()), sat
+        after = np.arange(z.size) >= reached[0]
+    lowest = float(z[after].min())
+    half = zw.size // 2
+    growing = np.ptp(zw[half:]) > c.growth * np.ptp(zw[:half]) + 0.01
+    reason = ('ground' if lowest < c.floor else 'saturated' if sat > c.saturation
+              else 'oscillation' if ptp > c.oscillation else 'growing' if growing
+              else 'offset' if abs(mean_error) > c.band else '')
+    return reason == '', reason in ('', 'offset'), reason, mean_error, ptp, lowest, sat
+
+
+@dataclass
+class CaseSetup:
+    """Timing of the sweeps (defaults: the full study; :meth:`reduced` for CI)."""
+    attached_duration: float = 40.0
+    instantaneous_duration: float = 50.0
+    payload_time: float = 10.0
+    step: float = 0.005
+
+    @classmethod
+    def reduced(cls) -> 'CaseSetup':
+        return cls(attached_duration=20.0, instantaneous_duration=24.0, payload_time=6.0, step=0.005)
+
+    def duration(self, case):
+        return self.attached_duration if case == 'attached' else self.instantaneous_duration
+
+    def start(self, case):
+        return 0.0 if case == 'attached' else self.payload_time
+
+
+@dataclass
+class StudyConfig:
+    setpoint: float = 1.0
+    delay: float = ARDRONE_LOOP_DELAY
+    criterion: HoldCriterion = field(default_factory=HoldCriterion)
+    setup: CaseSetup = field(default_factory=CaseSetup)
+    overrides: dict = field(default_factory=dict)   # kind → {parameter: value}
+    rotor_speed_max: float | None = None            # rad/s; None: the preset's 250 rad/s
+    preset: str = 'ardrone2'
+    vz_max: float = 1.0      # m/s, the drone's own vertical-speed command limit (control_vz_max)
+    progress: bool = False
+
+    def params(self):
+        p = resolve_params(self.preset)
+        if self.rotor_speed_max is not None:
+            if not self.rotor_speed_max > 0:
+                raise ValueError('rotor_speed_max must be positive')
+            p = dataclasses.replace(p, rotor_speed_max=float(self.rotor_speed_max))
+        return p
+
+    def controller(self, kind):
+        params = dict(DEFAULTS, controller=kind, **self.overrides.get(kind, {}))
+        return controller_from_parameters(params)
+
+    def u_limit(self, kind):
+        """The effective command limit: the controller's output limit or the drone's, whichever is smaller."""
+        return min(float(dict(DEFAULTS, **self.overrides.get(kind, {}))['output_limit']), self.vz_max)
+
+
+def simulate_case(pairs, case, config: StudyConfig, label=''):
+    """One batch: run every (controller kind, mass [kg]) pair of ``pairs`` in ``case``.
+
+    Returns (BatchResult, [RunVerdict] in the order of ``pairs``).
+    """
+    if case not in CASES:
+        raise ValueError(f'unknown case {case!r}; choose one of {CASES}')
+    pairs = [(k, float(m)) for k, m in pairs]
+    masses = np.array([m for _, m in pairs])
+    if masses.size == 0 or np.any(masses < 0) or not np.all(np.isfinite(masses)):
+        raise ValueError('masses must be a non-empty list of non-negative numbers [kg]')
+    s = config.setup
+    duration, start = s.duration(case), s.start(case)
+    if case == 'instantaneous' and not (0 < start < duration - config.criterion.window):
+        raise ValueError('need 0 < payload_time < duration - window')
+    if case == 'attached' and not duration > config.criterion.window:
+        raise ValueError('need duration > window')
+    bar = None
+    if config.progress:
+        from tqdm import tqdm
+        bar = tqdm(total=int(math.ceil(duration / 0.065 - 1e-9)), desc=f'{case} {label}'.strip(),
+                   unit='sample', leave=False)
+    bank = ControllerBank((config.controller(k) for k, _ in pairs), progress=bar)
+    for c in bank.controllers:
+        c.reset(0.0, config.setpoint)
+    try:
+        res = simulate_altitude_batch(bank, config.setpoint, duration, plant='nonlinear', payload=masses,
+                                      payload_time=start, actuator_delay=config.delay, z0=0.0, step=s.step,
+                                      preset=config.params(), u_limit=(-config.vz_max, config.vz_max))
+    finally:
+        if bar is not None:
+            bar.close()
+    verdicts = []
+    for i, (k, m) in enumerate(pairs):
+        v = judge(res.time, res.altitude[i], res.command[i], setpoint=config.setpoint, start_time=start,
+                  criterion=config.criterion, u_limit=config.u_limit(k), from_ground=case == 'attached')
+        verdicts.append(RunVerdict(k, m, *v))
+    return res, verdicts
+
+
+@dataclass
+class Limit:
+    """Largest mass [kg] that holds (``held``) / stays stable (``stable``), bracketed to ``resolution``."""
+    controller: str
+    case: str
+    held: float              # NaN: not even the smallest mass tried held
+    held_bracket: tuple      # (largest held, smallest failed) [kg]; failed = inf if censored
+    held_reason: str         # why the smallest failed mass failed
+    stable: float
+    stable_bracket: tuple
+    stable_reason: str
+    runs: int = 0            # simulated runs spent on this controller and case
+
+    @property
+    def censored(self) -> bool:
+        return math.isinf(self.held_bracket[1]) or math.isinf(self.stable_bracket[1])
+
+
+def _bracket(points):
+    """points: sorted [(mass, ok, reason)] → (largest contiguous ok mass or NaN, first failing mass, reason)."""
+    lo, hi, why = math.nan, math.inf, ''
+    for m, ok, reason in points:
+        if not ok:
+            hi, why = m, reason
+            break
+        lo = m
+    return lo, hi, why
+
+
+def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolution=0.001,
+                refine_points=9):
+    """Vectorised search of the held and stable limits of every controller in ``case``.
+
+    Round 0 runs the coarse grid for all controllers in one batch; every further round runs, in one
+    batch, ``refine_points`` masses inside each bracket wider than ``resolution``.
+    Returns {kind: Limit}.
+    """
+    coarse = sorted({float(m) for m in coarse})
+    if not coarse or coarse[0] < 0:
+        raise ValueError('coarse grid must hold non-negative masses')
+    if not (resolution > 0 and refine_points >= 1):
+        raise ValueError('need resolution > 0 and refine_points >= 1')
+    seen = {k: {} for k in kinds}        # kind → mass → RunVerdict
+    grid = [(k, m) for k in kinds for m in coarse]
+    rnd = 0
+    while grid:
+        _, verdicts = simulate_case(grid, case, config, label=f'{",".join(kinds)} round {rnd}')
+        for v in verdicts:
+            seen[v.controller][v.mass] = v
+        grid = []
+        for k in kinds:
+            for key in ('held', 'stable'):
+                lo, hi, _ = _bracket([(m, getattr(v, key), v.reason) for m, v in sorted(seen[k].items())])
+                if math.isnan(lo) or math.isinf(hi) or hi - lo <= resolution:
+                    continue
+                inner = np.linspace(lo, hi, refine_points + 2)[1:-1]
+                grid += [(k, round(float(m), 6)) for m in inner if round(float(m), 6) not in seen[k]]
+        grid = sorted(set(grid))
+        rnd += 1
+    out = {}
+    for k in kinds:
+        pts = sorted(seen[k].items())
+        h = _bracket([(m, v.held, v.reason) for m, v in pts])
+        s = _bracket([(m, v.stable, v.reason) for m, v in pts])
+        out[k] = Limit(k, case, h[0], (h[0], h[1]), h[2], s[0], (s[0], s[1]), s[2], runs=len(pts))
+    return out
+
+
+def analytic_limits(config: StudyConfig, kind='pv'):
+    """The limits the model implies, from its steady state (module docstring) [kg]."""
+    p = config.params()
+    m, g = p.mass, p.gravity
+    per_command = m * NOMINAL_KG / (NOMINAL_TAU * g)     # kg of payload per m/s of hover command
+    u_max = config.u_limit(kind)
+    ctl = config.controller(kind)
+    kp = getattr(ctl, 'kp', math.nan)
+    return {
+        'hover_command_per_100g': 0.1 / per_command,     # m/s
+        'pv_offset_per_100g': 0.1 / per_command / kp,    # m
+        'command_authority': u_max * per_command,        # ±u_max m/s supplies this much
+        'thrust': 4 * p.thrust_coefficient * p.rotor_speed_max ** 2 / g - m,
+        'max_thrust_newton': 4 * p.thrust_coefficient * p.rotor_speed_max ** 2,
+        'pv_band': config.criterion.band * kp * per_command,
+    }
+
+
+def thrust_for_limit(limit_kg, config: StudyConfig):
+    """Rotor limit ω_max [rad/s] and thrust [N] at which a payload ``limit_kg`` exactly needs all of it."""
+    p = config.params()
+    thrust = (p.mass + limit_kg) * p.gravity
+    return math.sqrt(thrust / (4 * p.thrust_coefficient)), thrust
+
+
+@dataclass
+class HangingRun:
     controller: str
     mass: float
-    sag: float             # lowest altitude after the payload [m]
-    final_error: float     # mean altitude − setpoint over the tail [m]
-    stable: bool           # airborne and peak-to-peak ≤ tolerance over the tail
-    on_target: bool        # stable and |final error| ≤ tolerance
-    recovery_time: float   # s after the payload until back within tolerance for good (NaN: never)
+    length: float
+    held: bool
+    stable: bool
+    reason: str
+    mean_error: float
+    peak_to_peak: float
+    lowest: float
+    saturated_fraction: float
+    max_swing_deg: float
+    time: np.ndarray = field(repr=False, default=None)
+    altitude: np.ndarray = field(repr=False, default=None)
+    command: np.ndarray = field(repr=False, default=None)
+    swing_deg: np.ndarray = field(repr=False, default=None)
 
 
-def payload_study(controllers=('pv', 'pv_mrac'), masses=(0.0, 0.05, 0.1, 0.125, 0.135, 0.15, 0.2),
-                  plant='nonlinear', delay=0.37, setpoint=1.0, payload_time=10.0, duration=40.0,
-                  tolerance=0.05, tail=5.0, overrides=None, step=0.005):
-    """(runs: kind → [PayloadRun], bounds: kind → {'stable', 'on_target'} kg, results: kind → BatchResult)."""
-    masses = np.asarray(masses, float)
-    if masses.ndim != 1 or masses.size == 0 or np.any(masses < 0) or not np.all(np.isfinite(masses)):
-        raise ValueError('masses must be a non-empty list of non-negative numbers [kg]')
-    if not (0 < payload_time < duration - tail):
-        raise ValueError('need 0 < payload_time < duration - tail')
-    overrides = overrides or {}
-    runs, bounds, results = {}, {}, {}
-    for kind in controllers:
-        params = dict(DEFAULTS, controller=kind, **overrides.get(kind, {}))
-        bank = ControllerBank(controller_from_parameters(params) for _ in masses)
-        for c in bank.controllers:
-            c.reset(0.0, setpoint)
-        res = simulate_altitude_batch(bank, setpoint, duration, plant=plant, payload=masses,
-                                      payload_time=payload_time, actuator_delay=delay, z0=0.0, step=step)
-        results[kind] = res
-        after = res.time >= payload_time
-        in_tail = res.time >= duration - tail
-        rows = []
-        for i, m in enumerate(masses):
-            z = res.altitude[i]
-            err = np.abs(z - setpoint)
-            final = float(np.mean(z[in_tail]) - setpoint)
-            stable = bool(np.all(np.isfinite(z)) and z[after].min() > 0.05 and np.ptp(z[in_tail]) <= tolerance)
-            on_target = stable and abs(final) <= tolerance
-            outside = np.nonzero(after & (err > tolerance))[0]
-            if not on_target:
-                recovery = math.nan
-            elif outside.size == 0:
-                recovery = 0.0
-            else:
-                recovery = float(res.time[min(outside[-1] + 1, len(res.time) - 1)] - payload_time)
-            rows.append(PayloadRun(kind, float(m), float(z[after].min()), final, stable, on_target, recovery))
-        runs[kind] = rows
-        bounds[kind] = {'stable': _bound(masses, [r.stable for r in rows]),
-                        'on_target': _bound(masses, [r.on_target for r in rows])}
-    return runs, bounds, results
+def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, duration=30.0, deflection=0.15,
+                        lift_off_altitude=0.5, step=0.002):
+    """Case 2 on the full 12-state model with the rope pendulum (see the module docstring)."""
+    from quad_sim.drone_sim import DroneSimulator
 
-
-def _bound(masses, ok):
-    bound = math.nan
-    for i in np.argsort(masses):
-        if not ok[i]:
-            break
-        bound = float(masses[i])
-    return bound
+    if not lift_off_altitude > length:
+        raise ValueError('lift_off_altitude must exceed the rope length (the mass must be off the floor)')
+    if not duration > config.criterion.window:
+        raise ValueError('need duration > window')
+    sim = DroneSimulator(preset=config.params(), actuator_delay=config.delay, step=step,
+                         takeoff_altitude=lift_off_altitude, control_vz_max=config.vz_max)
+    sim.takeoff()
+    while sim.flight_state != 'hovering':
+        sim.advance(0.065)
+        if sim.time > 20.0:
+            raise RuntimeError('the take-off to the lift-off altitude did not finish')
+    rope = sim.attach_hanging_payload(mass=mass, length=length)
+    rope.deflect(deflection, 0.0)
+    ctl = config.controller(kind)
+    ctl.reset(sim.observation().sonar_altitude, config.setpoint)
+    t0 = sim.time
+    n = int(math.ceil(duration / ctl.sample_time))
+    t, z, u, swing = (np.empty(n) for _ in range(4))
+    for i in range(n):
+        obs = sim.observation()
+        cmd = ctl.update(obs.sonar_altitude, config.setpoint)
+        sim.set_command(0.0, 0.0, cmd, 0.0)
+        t[i], z[i], u[i], swing[i] = obs.time - t0, obs.position[2], cmd, math.degrees(rope.swing_angle)
+        sim.advance(ctl.sample_time)
+    v = judge(t, z, u, setpoint=config.setpoint, criterion=config.criterion, u_limit=config.u_limit(kind))
+    return HangingRun(kind, mass, length, *v, max_swing_deg=float(swing.max()), time=t, altitude=z,
+                      command=u, swing_deg=swing)
 
 
 def nominal_step_metrics(result, index=0, setpoint=1.0, payload_time=10.0):

@@ -1,6 +1,7 @@
 """delay_estimator over ROS: quad_sim's first-order drone with a known actuator delay, closed by
 altitude_controller's P loop (K_P = 1.31, T_s = 65 ms), setpoint steps from the test; the published
-estimate must be the injected delay plus the loop's inherent sample delay."""
+estimate must be the injected delay plus the loop's inherent sample delay, and follow a change of
+the delay at run time."""
 
 import math
 
@@ -23,14 +24,19 @@ REAL_TIME_FACTOR = 2.0
 #: sonar sample at the controller's (unsynchronised) tick, < T_s, the hold, and message latency
 #: (a few ms of wall time, ×2 in simulated time); measured 0.33–0.36 s.
 LOW, HIGH = ACTUATOR_DELAY - 0.02, ACTUATOR_DELAY + TS + 0.04
+CHANGED_DELAY = 0.5
+
+
+def _status_values(status: DiagnosticStatus) -> dict:
+    return {kv.key: kv.value for kv in status.values}
 
 
 def _values(msg: DiagnosticArray) -> dict:
-    return {kv.key: kv.value for kv in msg.status[0].values}
+    return _status_values(msg.status[0])
 
 
-def _set_double(probe, name, value):
-    client = probe.node.create_client(SetParameters, '/delay_estimator/set_parameters')
+def _set_double(probe, name, value, node='delay_estimator'):
+    client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
     assert client.wait_for_service(timeout_sec=10.0)
     p = ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
     future = client.call_async(SetParameters.Request(parameters=[p]))
@@ -46,7 +52,8 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     ctl = launcher.run('altitude_control', 'altitude_controller',
                        params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS})
     est = launcher.run('altitude_control', 'delay_estimator',
-                       params={'use_sim_time': True, 'kp': 1.31, 'sample_time': TS, 'window_length': 4.0})
+                       params={'use_sim_time': True, 'kp': 1.31, 'sample_time': TS, 'window_length': 4.0,
+                               'max_windows': 3})
     for proc in (sim, ctl, est):
         proc.wait_for_output('ready', timeout=20)
     sonar = probe.subscribe(Range, 'sonar_height')
@@ -69,6 +76,10 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
         target = sim_time() + seconds
         probe.wait_until(lambda: sim_time() >= target, 10.0 + seconds, f'{seconds} s of simulated time')
 
+    # the estimator hears the simulator (DDS discovery can take a while on a loaded machine)
+    diagnostics.wait(1, 15.0, lambda m: any(s.name.startswith('delay_estimator')
+                                            and int(_status_values(s).get('received_altitude', 0)) > 5
+                                            for s in m.status))
     takeoff.publish(Empty())
     states.wait(1, 15.0, lambda m: m.data == 'hovering')
     bad_range.publish(Range(range=math.inf, radiation_type=Range.ULTRASOUND, max_range=6.0))  # REP 117
@@ -101,6 +112,18 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == DiagnosticStatus.OK
                                            for s in m.status))
 
+    # online: the simulated delay grows to 0.5 s; three more steps replace the three windows
+    assert _set_double(probe, 'actuator_delay', CHANGED_DELAY, node='quad_sim').successful
+    for level in (1.0, 1.8, 1.0):
+        setpoint.publish(Float64(data=level))
+        hold(4.5)
+    changed = _values(estimates.wait(1, 15.0, lambda m: _values(m).get('windows_fitted') == '6')[-1])
+    print(f'after the change to {CHANGED_DELAY} s: estimate {float(changed["delay"]):.4f} s, 95 % '
+          f'[{float(changed["delay_ci95_low"]):.4f}, {float(changed["delay_ci95_high"]):.4f}], '
+          f'windows {changed["windows_used"]}')
+    assert changed['windows_used'] == '3' and changed['rejected_unsettled'] == '0'
+    assert CHANGED_DELAY + LOW - ACTUATOR_DELAY <= float(changed['delay']) <= CHANGED_DELAY + HIGH - ACTUATOR_DELAY
+
     # settings: an inconsistent window is refused; a new loop gain restarts the estimate
     refused = _set_double(probe, 'window_length', 1.0)       # < min_window_length (2 s)
     assert not refused.successful and 'min_window_length' in refused.reason
@@ -109,4 +132,4 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     restarted = diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') for s in m.status))[-1]
     values = {kv.key: kv.value for kv in restarted.status[0].values}
     assert restarted.status[0].level == DiagnosticStatus.WARN and 'delay' not in values
-    assert float(values['kp']) == 2.0 and values['windows_fitted'] == '3'
+    assert float(values['kp']) == 2.0 and values['windows_fitted'] == '6'

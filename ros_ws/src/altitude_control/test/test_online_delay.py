@@ -129,6 +129,7 @@ def test_bad_samples_are_dropped_and_counted_and_do_not_change_the_estimate():
             est.add_altitude(row[0], 'junk')
         est.update(*row)
     assert est.dropped == {'altitude': 5, 'setpoint': 1, 'command': 1}
+    assert est.received['altitude'] == len(t) and est.received['command'] == 0
     assert est.estimate.windows_used == 1
     assert est.estimate.delay == pytest.approx(clean.estimate.delay, abs=1e-12)
     assert est.estimate.delay == pytest.approx(0.3, abs=0.01)

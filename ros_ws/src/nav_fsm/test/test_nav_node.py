@@ -2,6 +2,7 @@
 
 import math
 import signal
+import time
 
 import pytest
 import yaml
@@ -135,3 +136,50 @@ def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher,
     assert 'zero velocity sent' in nav.output
     last = cmd.wait(1, timeout=5)[-1]                               # the on_shutdown hook's message
     assert (last.linear.x, last.angular.z) == (0.0, 0.0)
+
+
+def test_range_data_timeout_and_goal_frame_check(launcher, probe):
+    """Odometry alone (no range topics): a goal is accepted but the navigator stops with
+    'no range data'; a goal in another frame than odom is rejected (no TF in this node)."""
+    from sensor_msgs.msg import Range
+    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=['--params-file', str(default_config_path())],
+                       params={'sensor_timeout': 0.5})
+    nav.wait_for_output('ready', timeout=20)
+    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
+    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    cmd = probe.subscribe(Twist, 'cmd_vel')
+    odom_pub = probe.publisher(Odometry, 'odom')
+    range_pub = probe.publisher(Range, 'ir_1')
+    goal_pub = probe.publisher(PoseStamped, 'goal_pose')
+    probe.wait_for_subscribers(goal_pub)
+    probe.wait_for_subscribers(odom_pub)
+    probe.wait_for_subscribers(range_pub)
+
+    def feed(seconds, with_ranges):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            odom = Odometry()
+            odom.header.frame_id = 'odom'
+            odom.pose.pose.orientation.w = 1.0
+            odom_pub.publish(odom)
+            if with_ranges:
+                range_pub.publish(Range(range=math.inf, min_range=0.1, max_range=0.8))
+            time.sleep(0.05)
+
+    wrong = goal_message(1.0, 0.0, 0.0)
+    wrong.header.frame_id = 'map'
+    goal_pub.publish(wrong)
+    nav.wait_for_output('rejected goal', timeout=5)
+    feed(0.5, with_ranges=True)
+    goal_pub.publish(goal_message(1.0, 0.0, 0.0))
+    feed(0.5, with_ranges=True)
+    assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x > 0.0)          # driving
+    feed(1.5, with_ranges=False)                                                 # the rangers go silent
+    modes.wait(1, timeout=5, predicate=lambda m: m.data == 'stopped')
+    report = status.wait(1, timeout=5, predicate=lambda a: a.status[0].level == DiagnosticStatus.ERROR)
+    assert 'no range data' in report[-1].status[0].message
+    assert {kv.key: kv.value for kv in report[-1].status[0].values}['goals_rejected'] == '1'
+    assert cmd.snapshot()[-1].linear.x == 0.0
+    feed(0.5, with_ranges=True)                                                  # data back: resumes
+    modes.wait(2, timeout=5, predicate=lambda m: m.data == 'go_to_goal')       # the second entry
+    nav.wait_for_output('data back: resuming', timeout=5)

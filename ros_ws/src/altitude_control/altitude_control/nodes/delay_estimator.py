@@ -154,13 +154,17 @@ class DelayEstimatorNode(Node):
 
     def _on_setpoint(self, msg: Float64):
         est = self.estimator
-        dropped, unsettled = est.dropped['setpoint'], est.rejected['unsettled']
-        self._submit(est.add_setpoint(self._receipt_time(), msg.data))
+        dropped, unsettled, old = est.dropped['setpoint'], est.rejected['unsettled'], est.setpoint
+        t = self._receipt_time()
+        self._submit(est.add_setpoint(t, msg.data))
         if est.dropped['setpoint'] != dropped:
             self.get_logger().warn(f'dropped altitude setpoint {msg.data}')
         if est.rejected['unsettled'] != unsettled:
-            self.get_logger().warn(f'step {est.steps_detected} to {msg.data:.3f} m ignored: the loop had not '
-                                   f'settled within {est.config.settle_tolerance} m of the old setpoint')
+            error, age = est.settling(old, t)
+            self.get_logger().warn(
+                f'step {est.steps_detected} to {msg.data:.3f} m ignored: the loop had not settled within '
+                f'{est.config.settle_tolerance} m of {old:.3f} m (max error {error:.3f} m over '
+                f'{est.config.settle_time} s, latest altitude {age:.3f} s old)')
 
     def _on_command(self, msg: Twist):
         values = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
@@ -182,6 +186,7 @@ class DelayEstimatorNode(Node):
             old = self.estimator
             self.estimator = OnlineDelayEstimator(config)
             self.estimator.dropped, self.estimator.rejected = old.dropped, old.rejected
+            self.estimator.received = old.received
             self.estimator.steps_detected, self.estimator.windows_fitted = old.steps_detected, old.windows_fitted
             self.pending.clear()
             self.get_logger().info('estimator settings changed: estimate restarted')
