@@ -238,16 +238,20 @@ class NavigationScene(Scene):
     description = 'nav_fsm_node drives unicycle_sim_node around an obstacle to a goal (office_room)'
     world = 'office_room.yaml'
     goal = (1.0, 1.0, 1.5708)
+    plot_title = 'nav_fsm_node + unicycle_sim_node'
+
+    def start_robot(self, launch, world: str):
+        """The robot side of the scene: here the simulator; a subclass puts a driver there."""
+        sim = launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
+                         params={'world': world, 'start': [0.0, 0.0, 0.0]})
+        sim.wait_for_output('ready', timeout=30)
 
     def run(self, launch):
         import math
         from geometry_msgs.msg import PoseStamped
         from std_msgs.msg import String
-        world = share('quad_sim', 'worlds', self.world)
-        sim = launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
-                         params={'world': world, 'start': [0.0, 0.0, 0.0]})
+        self.start_robot(launch, share('quad_sim', 'worlds', self.world))
         nav = launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])
-        sim.wait_for_output('ready', timeout=30)
         nav.wait_for_output('ready', timeout=30)
         modes = self.probe.subscribe(String, '/x80sv/nav_fsm/mode')
         goal_pub = self.probe.publisher(PoseStamped, '/x80sv/goal_pose')
@@ -264,47 +268,23 @@ class NavigationScene(Scene):
 
     def after(self):
         return [f'modes: {" -> ".join(self.modes_seen)}',
-                plot_path(self.bag, '/x80sv/odom', self.out_dir / 'navigation.png',
-                          'nav_fsm_node + unicycle_sim_node', world=share('quad_sim', 'worlds', self.world),
-                          mode_topic='/x80sv/nav_fsm/mode')]
+                plot_path(self.bag, '/x80sv/odom', self.out_dir / f'{self.name}.png', self.plot_title,
+                          world=share('quad_sim', 'worlds', self.world), mode_topic='/x80sv/nav_fsm/mode')]
 
 
 class X80svEmulatedScene(NavigationScene):
     name = 'x80sv_emulated'
     description = ('nav_fsm_node drives the emulated X80SV through x80sv_driver_node over the PMS5005 '
                    'UDP protocol (x80sv_emulator, 5 % datagram loss)')
+    plot_title = 'nav_fsm_node + x80sv_driver_node + x80sv_emulator'
 
-    def run(self, launch):
-        import math
-        from geometry_msgs.msg import PoseStamped
-        from std_msgs.msg import String
-        world = share('quad_sim', 'worlds', self.world)
+    def start_robot(self, launch, world: str):
         robot = launch.run('x80sv_driver', 'x80sv_emulator', '--port', '0', '--world', world,
                            '--start', '0,0,0', '--loss', '0.05', label='x80sv_emulator')
         port = int(robot.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))
         driver = launch.run('x80sv_driver', 'x80sv_driver_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
                             params={'robot_ip': '127.0.0.1', 'robot_port': port})
-        nav = launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])
         driver.wait_for_output('ready', timeout=30)
-        nav.wait_for_output('ready', timeout=30)
-        modes = self.probe.subscribe(String, '/x80sv/nav_fsm/mode')
-        goal_pub = self.probe.publisher(PoseStamped, '/x80sv/goal_pose')
-        self.probe.wait_for_subscribers(goal_pub)
-        self.wait_recorded('/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/goal_pose', '/x80sv/cmd_vel')
-        goal = PoseStamped()
-        goal.header.frame_id = 'odom'
-        goal.pose.position.x, goal.pose.position.y = self.goal[:2]
-        goal.pose.orientation.z = math.sin(self.goal[2] / 2)
-        goal.pose.orientation.w = math.cos(self.goal[2] / 2)
-        goal_pub.publish(goal)
-        modes.wait(1, timeout=120, predicate=lambda m: m.data == 'at_goal')
-        self.modes_seen = list(dict.fromkeys(m.data for m in modes.snapshot()))
-
-    def after(self):
-        return [f'modes: {" -> ".join(self.modes_seen)}',
-                plot_path(self.bag, '/x80sv/odom', self.out_dir / 'x80sv_emulated.png',
-                          'nav_fsm_node + x80sv_driver_node + x80sv_emulator',
-                          world=share('quad_sim', 'worlds', self.world), mode_topic='/x80sv/nav_fsm/mode')]
 
 
 def mission_done(msg) -> bool:

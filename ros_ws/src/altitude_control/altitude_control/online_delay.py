@@ -92,6 +92,35 @@ class EstimatorConfig:
         return cls(**{k: v for k, v in values.items() if k in names})
 
 
+#: The node's parameters for the EstimatorConfig fields: name → (default, description, low, high).
+PARAMETERS = {
+    'kp': (1.31, 'K_P of the observed P loop [1/s] (§3.2.6)', 0.01, 100.0),
+    'sample_time': (0.065, 'sample time T_s of the observed loop [s]', 0.001, 1.0),
+    'saturation': (1.0, 'vertical-speed saturation of the observed loop [m/s]; 0 = none', 0.0, 10.0),
+    'window_length': (4.0, 'step response collected after each setpoint step [s]', 0.5, 60.0),
+    'min_step': (0.1, 'a setpoint change of at least this is a step [m]', 0.001, 10.0),
+    'min_window_length': (2.0, 'a window cut short by the next step must be this long [s]', 0.1, 60.0),
+    'settle_tolerance': (0.1, 'the altitude must be this close to the old setpoint at a step [m]', 0.001, 10.0),
+    'settle_time': (0.5, 'the settling is checked over this long before the step [s]', 0.0, 10.0),
+    'max_windows': (10, 'the estimate combines the last N accepted windows', 1, 1000),
+    'min_fit_percent': (90.0, 'NRMSE fit [%] a window needs to be accepted', 0.0, 100.0),
+    'fit_gain': (True, 'fit the plant gain K_g too (else it is gain0)', None, None),
+    'gain0': (1.0, 'plant gain K_g: initial guess, or the fixed value with fit_gain false', 0.001, 20.0),
+    'delay0': (0.3, 'initial guess of the delay [s]', 0.0, 5.0),
+    'max_gap_samples': (5.0, 'a window with an altitude gap of more samples than this is rejected', 1.0, 1000.0),
+    'use_observed_kp': (False, 'fit with the K_P observed in cmd_vel (median u/(r - z)) instead of kp', None, None),
+    'fit_step': (0.005, 'integration step of the fitted model [s]', 0.0005, 0.05),
+}
+
+
+def config_from_parameters(values: dict) -> EstimatorConfig:
+    """EstimatorConfig from parameter values (saturation 0 = none; other keys ignored)."""
+    values = dict(values)
+    if 'saturation' in values:
+        values['saturation'] = values['saturation'] if values['saturation'] > 0.0 else None
+    return EstimatorConfig.from_mapping(values)
+
+
 @dataclass
 class StepWindow:
     """The response to one setpoint step, time re-based to the step (t[0] = 0 holds the last

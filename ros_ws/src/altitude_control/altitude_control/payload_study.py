@@ -408,3 +408,201 @@ def nominal_step_metrics(result, index=0, setpoint=1.0, payload_time=10.0):
     before = result.time < payload_time
     return step_metrics(result.time[before], result.altitude[index, before], setpoint,
                         result.command[index, before], initial_value=0.0)
+
+
+@dataclass
+class StudyPlan:
+    """How much to search: the reduced form (CI) or the full study (``--full``)."""
+    coarse: tuple = REDUCED_COARSE
+    resolution: float = 0.01
+    refine_points: int = 4
+    hanging_duration: float = 15.0
+    sensitivity: bool = False     # also search with the rotor limit that puts the thrust limit at 135 g
+
+    @classmethod
+    def full(cls) -> 'StudyPlan':
+        return cls(coarse=FULL_COARSE, resolution=0.0005, refine_points=9, hanging_duration=30.0,
+                   sensitivity=True)
+
+
+def display_masses(limits, kind, case):
+    """Masses for the response plots: 0, 100 g, the dissertation's bounds, ours and 5 g above them."""
+    ms = {0.0, 0.1, *DISSERTATION_LIMITS.get(kind, {}).values()}
+    lim = limits[kind]
+    for v in (lim.held, lim.stable):
+        if math.isfinite(v):
+            ms |= {v, v + 0.005}
+    return sorted(round(m, 6) for m in ms)
+
+
+def run_study(kinds=('pv', 'pv_mrac'), config: StudyConfig | None = None, plan: StudyPlan | None = None,
+              hanging=True):
+    """The whole study: limits per case, the hanging mass, display runs for the plots, the model's
+    analytic limits and (``plan.sensitivity``) the limits with a rotor limit matched to 135 g."""
+    import time as _time
+    config = config or StudyConfig()
+    plan = plan or StudyPlan()
+    t_start = _time.perf_counter()
+    limits, display, runs = {}, {}, 0
+    for case in CASES:
+        limits[case] = find_limits(kinds, case, config, plan.coarse, plan.resolution, plan.refine_points)
+        runs += sum(lim.runs for lim in limits[case].values())
+        pairs = [(k, m) for k in kinds for m in display_masses(limits[case], k, case)]
+        res, verdicts = simulate_case(pairs, case, config, label='display')
+        runs += len(pairs)
+        display[case] = {'result': res, 'verdicts': verdicts, 'pairs': pairs}
+    hanging_runs = {}
+    if hanging:
+        for k in kinds:
+            hanging_runs[k] = hanging_payload_run(k, config, duration=plan.hanging_duration)
+            runs += 1
+    sensitivity = None
+    if plan.sensitivity:
+        w, thrust = thrust_for_limit(0.135, config)
+        sens_config = dataclasses.replace(config, rotor_speed_max=w)
+        sensitivity = {'rotor_speed_max': w, 'max_thrust_newton': thrust, 'limits': {}}
+        for case in CASES:
+            lims = find_limits(kinds, case, sens_config, plan.coarse, plan.resolution, plan.refine_points)
+            sensitivity['limits'][case] = lims
+            runs += sum(lim.runs for lim in lims.values())
+    return {'kinds': tuple(kinds), 'config': config, 'plan': plan, 'limits': limits, 'display': display,
+            'hanging': hanging_runs, 'analytic': {k: analytic_limits(config, k) for k in kinds},
+            'sensitivity': sensitivity, 'runs': runs, 'runtime': _time.perf_counter() - t_start}
+
+
+def _g(kg):
+    return math.nan if kg is None or not math.isfinite(kg) else 1000.0 * kg
+
+
+def verdict_note(study) -> str:
+    """Whether the model reproduces the dissertation's bounds, and the physical reason."""
+    a = study['analytic'][study['kinds'][0]]
+    lims = study['limits']
+    stable = [lims[c][k].stable for c in CASES for k in study['kinds'] if math.isfinite(lims[c][k].stable)]
+    w, thrust = thrust_for_limit(0.135, study['config'])
+    lo = _g(min(stable)) if stable else math.nan
+    hi = _g(max(stable)) if stable else math.nan
+    return (f'NOT REPRODUCED: in this model the drone stays stable up to {lo:.0f}-{hi:.0f} g (dissertation: '
+            f'loss of stability at 120-135 g). The payload is a constant input disturbance of the onboard '
+            f'vertical-speed loop; hovering needs u = tau g dm/(m Kg) = {a["hover_command_per_100g"]:.3f} m/s per '
+            f'100 g, so the limit is the +-1 m/s command authority, {_g(a["command_authority"]):.0f} g '
+            f'(the rotors, {a["max_thrust_newton"]:.1f} N at w_max, would only saturate at {_g(a["thrust"]):.0f} g); '
+            f'the delayed loop is not destabilised by the mass. The "held" limits are set by the band: PV keeps '
+            f'the offset {a["pv_offset_per_100g"]:.3f} m per 100 g (no integral action) and leaves the band at '
+            f'{_g(a["pv_band"]):.0f} g, PV-MRAC adapts part of it away (gamma sets how fast). The real drone ran '
+            f'out of authority at about 30 % of its mass: a rotor limit of {w:.0f} rad/s ({thrust:.2f} N, '
+            f'{thrust / (study["config"].params().mass * 9.81):.2f} x its weight) would put the hover limit at 135 g.')
+
+
+def limits_table(study) -> list[str]:
+    """The table of our limits next to the dissertation's, as text lines."""
+    lines = [f'{"case":<14}{"controller":<10}{"held [g]":>10}{"stable [g]":>12}{"dissertation [g]":>18}'
+             f'   fails above because']
+    for case in CASES:
+        for k in study['kinds']:
+            lim = study['limits'][case][k]
+            ref = DISSERTATION_LIMITS.get(k, {}).get(case)
+            held = f'{_g(lim.held):.1f}' + ('+' if math.isinf(lim.held_bracket[1]) else '')
+            stable = f'{_g(lim.stable):.1f}' + ('+' if math.isinf(lim.stable_bracket[1]) else '')
+            lines.append(f'{case:<14}{k:<10}{held:>10}{stable:>12}{("-" if ref is None else f"{_g(ref):.0f}"):>18}'
+                         f'   held: {lim.held_reason or "-"}, stable: {lim.stable_reason or "-"}')
+    for k, h in study['hanging'].items():
+        ref = DISSERTATION_HANGING.get(k)
+        lines.append(f'{"hanging 100 g":<14}{k:<10}{("yes" if h.held else "no"):>10}{("yes" if h.stable else "no"):>12}'
+                     f'{("-" if ref is None else "held"):>18}   mean error {h.mean_error:+.3f} m, oscillation '
+                     f'±{h.peak_to_peak / 2 * 1000:.1f} mm, swing ≤ {h.max_swing_deg:.1f}°')
+    return lines
+
+
+def study_json(study) -> dict:
+    """JSON-ready summary (masses in grams)."""
+    cfg = study['config']
+
+    def lim_dict(lim, ref=None):
+        return {'held_g': _g(lim.held), 'held_bracket_g': [_g(x) if math.isfinite(x) else None
+                                                           for x in lim.held_bracket],
+                'held_reason': lim.held_reason, 'stable_g': _g(lim.stable),
+                'stable_bracket_g': [_g(x) if math.isfinite(x) else None for x in lim.stable_bracket],
+                'stable_reason': lim.stable_reason, 'censored': lim.censored, 'runs': lim.runs,
+                'dissertation_g': None if ref is None else _g(ref)}
+
+    out = {
+        'criterion': dict(dataclasses.asdict(cfg.criterion), text=cfg.criterion.describe(cfg.setpoint)),
+        'model': {'plant': 'quad_sim.batch nonlinear (vertical rigid body, onboard vz loop, rotor saturation)',
+                  'preset': cfg.preset, 'mass_kg': cfg.params().mass, 'delay_s': cfg.delay,
+                  'rotor_speed_max': cfg.params().rotor_speed_max, 'vz_max': cfg.vz_max,
+                  'setpoint': cfg.setpoint, 'setup': dataclasses.asdict(cfg.setup),
+                  'overrides': cfg.overrides},
+        'plan': dataclasses.asdict(study['plan']),
+        'analytic_g': {k: {n: (_g(v) if n in ('command_authority', 'thrust', 'pv_band') else v)
+                           for n, v in a.items()} for k, a in study['analytic'].items()},
+        'limits': {case: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(case))
+                          for k, lim in study['limits'][case].items()} for case in CASES},
+        'hanging': {k: {'held': h.held, 'stable': h.stable, 'reason': h.reason, 'mean_error': h.mean_error,
+                        'peak_to_peak': h.peak_to_peak, 'lowest': h.lowest, 'max_swing_deg': h.max_swing_deg,
+                        'mass_kg': h.mass, 'rope_m': h.length, 'dissertation_held': DISSERTATION_HANGING.get(k)}
+                    for k, h in study['hanging'].items()},
+        'reproduced': False,
+        'note': verdict_note(study),
+        'runs': study['runs'], 'runtime_s': study['runtime'],
+    }
+    if study['sensitivity']:
+        s = study['sensitivity']
+        out['sensitivity'] = {'rotor_speed_max': s['rotor_speed_max'], 'max_thrust_newton': s['max_thrust_newton'],
+                              'limits': {c: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(c))
+                                             for k, lim in s['limits'][c].items()} for c in CASES}}
+    return out
+
+
+def plot_study(study, path):
+    """Altitude responses like Figures 7.41-7.48 (two rows of four panels)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 4, figsize=(18, 8), sharey=True)
+    kinds = study['kinds']
+    sp = study['config'].setpoint
+
+    def runs_of(case, kind=None, mass=None):
+        d = study['display'][case]
+        for i, (k, m) in enumerate(d['pairs']):
+            if (kind is None or k == kind) and (mass is None or abs(m - mass) < 1e-9):
+                yield i, k, m, d['verdicts'][i]
+
+    def panel(ax, case, title, kind=None, mass=None):
+        res = study['display'][case]['result']
+        for i, k, m, v in runs_of(case, kind, mass):
+            label = f'{k} ' if kind is None else ''
+            ax.plot(res.time, res.altitude[i], lw=1,
+                    label=f'{label}{1000 * m:.1f} g ({"held" if v.held else "stable" if v.stable else v.reason})')
+        if case == 'instantaneous':
+            ax.axvline(study['config'].setup.payload_time, color='k', lw=0.5)
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=6)
+
+    ordered = [k for k in ('pv_mrac', 'pv') if k in kinds] or list(kinds)
+    top = [(ax, k) for ax, k in zip(axes[0][:2], ordered)]
+    for ax, k in top:
+        panel(ax, 'attached', f'{k}: varying attached mass (cf. Fig. {7.41 if k == "pv_mrac" else 7.42})', kind=k)
+    panel(axes[0][2], 'attached', '130 g attached (cf. Fig. 7.43)', mass=0.13)
+    ax = axes[0][3]
+    for k, h in study['hanging'].items():
+        ax.plot(h.time, h.altitude, lw=1, label=f'{k} (±{h.peak_to_peak / 2 * 1000:.1f} mm)')
+    ax.set_title('100 g hanging on 0.45 m (cf. Fig. 7.44)', fontsize=9)
+    ax.legend(fontsize=6)
+    panel(axes[1][0], 'instantaneous', '100 g instantaneous (cf. Fig. 7.45)', mass=0.1)
+    panel(axes[1][1], 'instantaneous', '135 g instantaneous (cf. Fig. 7.46)', mass=0.135)
+    for ax, k in zip(axes[1][2:], [k for k in ('pv', 'pv_mrac') if k in kinds] or list(kinds)):
+        panel(ax, 'instantaneous', f'{k}: varying instantaneous mass (cf. Fig. {7.47 if k == "pv" else 7.48})',
+              kind=k)
+    for ax in axes.flat:
+        ax.axhline(sp, color='k', lw=0.5, ls=':')
+        ax.grid(True)
+        ax.set_xlabel('t [s]')
+    for row in axes:
+        row[0].set_ylabel('altitude [m]')
+    fig.suptitle(study['config'].criterion.describe(sp), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

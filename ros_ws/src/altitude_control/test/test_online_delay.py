@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from altitude_control.analysis.delay_fit import simulate_p_loop
-from altitude_control.online_delay import (EstimatorConfig, OnlineDelayEstimator, combine_estimates,
-                                           fit_window)
+from altitude_control.online_delay import (PARAMETERS, EstimatorConfig, OnlineDelayEstimator,
+                                           combine_estimates, config_from_parameters, fit_window)
 from quad_sim.drone_sim import DroneSimulator
 
 TS = 0.065
@@ -219,6 +219,21 @@ def test_poor_fit_is_rejected():
 def test_invalid_configuration_is_a_clear_error(bad):
     with pytest.raises(ValueError):
         EstimatorConfig(**bad)
+
+
+def test_parameter_defaults_are_the_config_defaults_and_the_yaml_file():
+    from pathlib import Path
+
+    import yaml
+    defaults = {name: spec[0] for name, spec in PARAMETERS.items()}
+    assert config_from_parameters(defaults) == EstimatorConfig()
+    assert config_from_parameters(dict(defaults, saturation=0.0)).saturation is None
+    for name, (default, _desc, low, high) in PARAMETERS.items():
+        assert low is None or low <= default <= high, name
+    from altitude_control.nodes.delay_estimator import NODE_PARAMETERS
+    path = Path(__file__).resolve().parent.parent / 'config' / 'delay_estimator.yaml'
+    values = yaml.safe_load(path.read_text())['delay_estimator']['ros__parameters']
+    assert values == {name: spec[0] for name, spec in {**PARAMETERS, **NODE_PARAMETERS}.items()}
 
 
 def test_config_from_node_parameters_ignores_other_keys():

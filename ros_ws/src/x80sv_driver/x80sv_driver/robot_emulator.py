@@ -10,13 +10,21 @@ Behaviour (spec §4, §5, §7; *emulator choices* in italics):
   their channel (§4.3). ``strict_modes``: a motion command whose kind differs from the channel's
   control mode is ignored and counted (the manual's boot default is PWM mode); *default off*:
   the command switches the mode, as Dr Robot's own X80 node evidently relies on.
+* each wheel channel runs the board's closed loop of :mod:`x80sv_driver.wheel_servo` every
+  ``BOARD_PERIOD`` (2 ms) on its encoder count: velocity mode = velocity PID on the encoder speed
+  (pulses/s) with the host-set velocity gains, position mode = position PID with the position
+  gains, PWM mode = open loop; the PWM output drives a first-order DC-motor model whose speed
+  is the wheel-speed target of the simulator (one simulator step at a time, the motor state
+  being the simulator's wheel speed, so acceleration limit and wall contact act on the motor).
 * velocity targets are encoder pulses/s in the motor's sense; the left/right channel and sign come
-  from the robot config; *timed commands ramp linearly to the target over the time given*;
-  *position mode drives the wheel towards the absolute count at the speed that reaches it in
-  the time given (or with a proportional law untimed)*; *PWM maps (value − 16383)/16384 to the
-  wheel speed limit open loop*; a suspended channel stops.
-* the physics applies the wheel speed and acceleration limits; encoders are the sim's counts in
-  the motor's sense modulo ``encoder_wrap``, |speed| and direction bits (§5.1).
+  from the robot config; *timed commands ramp the velocity reference linearly to the target over
+  the time given*; position targets are absolute register counts, *a timed one moves the
+  reference linearly to it in the time given*; polarity −1 inverts velocity and PWM commands;
+  a suspended channel drives 0 % (PWM all low, §4.3) and coasts to rest.
+* encoders are the sim's counts in the motor's sense modulo ``encoder_wrap``, |speed| and
+  direction bits (§5.1).
+* boot PID gains: velocity = what x80sv_driver sends at connect (15, 0, 0), position = the
+  manual's factory (50, 5, 0) (spec §4.4); the host's DID 7 gains replace them per channel.
 * streams 123/124/125 run continuously from boot (§4.2); LEN 0 → continuous, 0 → stop,
   n → n packets, 255 → continuous; 127 applies to all three.
 * a host ``FF [00]`` ping is answered with ``FF [01]``; a host ACK is not answered (§8.6).
@@ -36,10 +44,14 @@ from . import protocol as p
 from .framing import StreamDecoder
 from .sensor_layout import IR_CUSTOM_CHANNELS, split_ir_ad
 from .sensor_packets import CustomSensorData, MotorSensorData, RobotSystemPacket, StandardSensorData
+from .wheel_servo import (BOARD_PERIOD, DEFAULT_POSITION_PID, DEFAULT_VELOCITY_PID, PWM_NEUTRAL, Gains,
+                          MotorModel, WheelServo, duty_from_pwm)
 
-PWM_NEUTRAL = 16383
-POSITION_GAIN = 4.0          # 1/s, untimed position mode: speed = gain · error (pulses/s)
 CONTINUOUS = None
+
+
+def _terms(gains) -> dict:
+    return {1: gains[0], 2: gains[1], 3: gains[2]}
 
 
 @dataclass
@@ -48,13 +60,23 @@ class Channel:
     mode: p.ControlMode = p.ControlMode.PWM
     usage: p.SensorUsage = p.SensorUsage.SINGLE_POT
     polarity: int = 1
-    pid: dict = field(default_factory=lambda: {'position': {1: 50, 2: 5, 3: 0},
-                                               'velocity': {1: 50, 2: 5, 3: 0}})
+    pid: dict = field(default_factory=lambda: {'position': _terms(DEFAULT_POSITION_PID),
+                                               'velocity': _terms(DEFAULT_VELOCITY_PID)})
     target: int = 0                      # pulses/s (velocity), count (position) or PWM value
     ramp_from: float = 0.0               # timed velocity: linear ramp from here …
     ramp_start: float = 0.0
     ramp_time: float = 0.0               # … over this many seconds (0: step)
     position_deadline: float | None = None
+    position_start: float = 0.0          # time the position command arrived …
+    position_start_count: int = 0        # … and the unwrapped count (motor sense) then
+    position_travel: int = 0             # signed pulses from there to the target (shortest way)
+
+    def gains(self, loop: str) -> Gains:
+        return Gains.from_terms(self.pid[loop])
+
+    def stop_value(self) -> int:
+        """The target that stops this channel in its mode."""
+        return PWM_NEUTRAL if self.mode == p.ControlMode.PWM else 0
 
 
 @dataclass
@@ -104,6 +126,10 @@ class EmulatedPMS5005:
         self._wheel_channels = (self.config.left_motor_channel, self.config.right_motor_channel)
         self._wheel_signs = (self.config.left_motor_sign, self.config.right_motor_sign)
         self._max_pulses = self.config.max_wheel_angular_speed * self._counts_per_rev / (2 * math.pi)
+        self.motor = MotorModel(no_load_speed=self.config.max_wheel_angular_speed)
+        self.wheel_loops = [WheelServo(BOARD_PERIOD) for _ in self._wheel_channels]
+        self._gains = [None, None]           # cached (velocity, position) Gains per wheel
+        self._next_tick = self._now
 
     # ------------------------------------------------------------------ host → robot
     @property
@@ -152,19 +178,22 @@ class EmulatedPMS5005:
                     self.events.append(f'motor channel {cmd.channel} {"resumed" if cmd.enable else "suspended"}')
                 ch.enabled = cmd.enable
                 if not cmd.enable:
-                    ch.target, ch.ramp_time = 0, 0.0
+                    self._hold(cmd.channel)
             return []
         if isinstance(cmd, p.PolarityCommand):
             self.channels[cmd.channel].polarity = cmd.polarity
         elif isinstance(cmd, p.PidCommand):
             self.channels[cmd.channel].pid[cmd.loop].update(dict(cmd.gains))
+            self._gains = [None, None]
         elif isinstance(cmd, p.SensorUsageCommand):
             if cmd.usage == p.SensorUsage.ENCODER and cmd.channel not in (0, 1):
                 self.errors['encoder_usage_on_channel_without_encoder'] += 1
             else:
                 self.channels[cmd.channel].usage = cmd.usage
         elif isinstance(cmd, p.ControlModeCommand):
-            self.channels[cmd.channel].mode = cmd.mode
+            if self.channels[cmd.channel].mode != cmd.mode:
+                self.channels[cmd.channel].mode = cmd.mode
+                self._hold(cmd.channel)
         elif isinstance(cmd, p.MotionCommand):
             self._motion(cmd.kind, cmd.channel, cmd.value, cmd.time_ms, now)
         elif isinstance(cmd, p.MotionCommandAll):
@@ -192,6 +221,7 @@ class EmulatedPMS5005:
                 self.errors[f'{kind}_command_in_{ch.mode.name.lower()}_mode'] += 1
                 return
             ch.mode = mode
+            self._hold(channel)
         if mode != p.ControlMode.PWM and ch.usage != p.SensorUsage.ENCODER and self.strict_modes:
             self.errors[f'{kind}_command_without_encoder'] += 1
             return
@@ -202,7 +232,24 @@ class EmulatedPMS5005:
             ch.ramp_time = (time_ms or 0) / 1000.0
         elif mode == p.ControlMode.POSITION:
             ch.position_deadline = now + time_ms / 1000.0 if time_ms else None
+            ch.position_start = now
+            if channel in self._wheel_channels:
+                index = self._wheel_channels.index(channel)
+                register = self.encoder_registers()[index]
+                ch.position_start_count = self._motor_counts()[index]
+                ch.position_travel = conv.encoder_delta(value, register, self._wrap)
         ch.target = value
+
+    def _hold(self, channel: int):
+        """Drop the channel's target (suspend, mode change, watchdog) and clear its loop."""
+        ch = self.channels[channel]
+        ch.target, ch.ramp_time = ch.stop_value(), 0.0
+        if ch.mode == p.ControlMode.POSITION and channel in self._wheel_channels:
+            index = self._wheel_channels.index(channel)     # hold where the wheel is
+            ch.target = self.encoder_registers()[index]
+            ch.position_start_count, ch.position_travel, ch.position_deadline = self._motor_counts()[index], 0, None
+        if channel in self._wheel_channels:
+            self.wheel_loops[self._wheel_channels.index(channel)].reset()
 
     # ------------------------------------------------------------------ physics
     def _current_velocity_target(self, ch: Channel, now: float) -> float:
@@ -213,44 +260,86 @@ class EmulatedPMS5005:
         frac = (now - ch.ramp_start) / ch.ramp_time
         return ch.ramp_from + frac * (ch.target - ch.ramp_from)
 
+    def _position_reference(self, ch: Channel, now: float) -> float:
+        """Unwrapped count (motor sense) the position loop aims at now: the target, or for a timed
+        command the point of the linear trajectory to it (§4.5)."""
+        if ch.position_deadline is None or now >= ch.position_deadline:
+            frac = 1.0
+        else:
+            frac = (now - ch.position_start) / (ch.position_deadline - ch.position_start)
+        return ch.position_start_count + frac * ch.position_travel
+
     def _motor_pulses_per_second(self, channel: int, now: float) -> float:
-        """Commanded speed of a wheel channel in the motor's sense [pulses/s]."""
+        """Speed the channel's setpoint asks for, in the motor's sense [pulses/s]: the (ramped)
+        velocity reference, the slope of a timed position trajectory (0 once it ends or untimed),
+        or the steady speed of the PWM duty. The wheel follows it through the loop and motor."""
         ch = self.channels[channel]
         if not ch.enabled:
             return 0.0
         if ch.mode == p.ControlMode.VELOCITY:
-            speed = self._current_velocity_target(ch, now)
-        elif ch.mode == p.ControlMode.PWM:
-            speed = (ch.target - PWM_NEUTRAL) / (PWM_NEUTRAL + 1) * self._max_pulses
-        else:
-            index = self._wheel_channels.index(channel)
-            error = conv.encoder_delta(ch.target, self.encoder_registers()[index], self._wrap)
-            if ch.position_deadline is not None and ch.position_deadline > now:
-                speed = error / (ch.position_deadline - now)
-            else:
-                speed = POSITION_GAIN * error
-        return ch.polarity * max(-self._max_pulses, min(self._max_pulses, speed))
+            return ch.polarity * self._current_velocity_target(ch, now)
+        if ch.mode == p.ControlMode.PWM:
+            return ch.polarity * duty_from_pwm(ch.target) * self._max_pulses
+        if ch.position_deadline is not None and now < ch.position_deadline:
+            return ch.position_travel / (ch.position_deadline - ch.position_start)
+        return 0.0
 
-    def _apply_targets(self, now: float):
+    def _motor_counts(self) -> tuple:
+        """Unwrapped encoder counts of the left and right wheels in the motor's sense."""
+        return tuple(sign * count for sign, count in zip(self._wheel_signs, self.sim.encoder_counts))
+
+    def _watchdog(self, now: float):
         stale = (self.command_timeout is not None and self.last_host_time is not None
                  and now - self.last_host_time > self.command_timeout)
-        if stale and any(self.channels[c].enabled and self.channels[c].target for c in self._wheel_channels):
+        if stale and any(self.channels[c].enabled and self.channels[c].target != self.channels[c].stop_value()
+                         and self.channels[c].mode != p.ControlMode.POSITION for c in self._wheel_channels):
             self.watchdog_stops += 1
             for c in self._wheel_channels:
-                self.channels[c].target, self.channels[c].ramp_time = 0, 0.0
-        wheel = [sign * conv.counts_to_radians(self._motor_pulses_per_second(c, now), self._counts_per_rev)
-                 for c, sign in zip(self._wheel_channels, self._wheel_signs)]
-        self.sim.set_wheel_speed_targets(wheel[0], wheel[1])
+                self._hold(c)
 
-    def step(self, dt: float, substep: float = 0.01):
-        """Advance the physics by ``dt`` s, re-evaluating the channel laws every ``substep``."""
+    def _board_tick(self, now: float):
+        """One PID period of the board: every wheel channel's loop computes its PWM output."""
+        counts = self._motor_counts()
+        for index, (channel, loop) in enumerate(zip(self._wheel_channels, self.wheel_loops)):
+            ch = self.channels[channel]
+            if self._gains[index] is None:
+                self._gains[index] = (ch.gains('velocity'), ch.gains('position'))
+            if not ch.enabled:
+                loop.idle(counts[index])
+            elif ch.mode == p.ControlMode.VELOCITY:
+                reference = ch.polarity * self._current_velocity_target(ch, now)
+                loop.velocity(self._gains[index][0], reference, counts[index])
+            elif ch.mode == p.ControlMode.POSITION:
+                error = self._position_reference(ch, now) - counts[index]
+                loop.position(self._gains[index][1], error, counts[index])
+            else:
+                loop.pwm(PWM_NEUTRAL + ch.polarity * (ch.target - PWM_NEUTRAL), counts[index])
+
+    def _drive_motors(self, h: float):
+        """The motors under the held PWM outputs for ``h`` s → the simulator's wheel-speed targets."""
+        speeds = self.sim.wheel_speeds
+        target = [sign * self.motor.next_speed(sign * speed, duty_from_pwm(loop.output), h)
+                  for sign, speed, loop in zip(self._wheel_signs, speeds, self.wheel_loops)]
+        self.sim.set_wheel_speed_targets(target[0], target[1])
+
+    def step(self, dt: float):
+        """Advance the board and the physics by ``dt`` s: a board tick every ``BOARD_PERIOD``, the
+        motors and the simulator one simulator step at a time (a shorter last step if needed)."""
         remaining = dt
         while remaining > 1e-12:
-            h = min(substep, remaining)
-            self._apply_targets(self._now)
+            if self._now >= self._next_tick - 1e-9:
+                self._watchdog(self._now)
+                self._board_tick(self._now)
+                self._next_tick = max(self._next_tick + BOARD_PERIOD, self._now + 0.5 * BOARD_PERIOD)
+            h = min(self.sim.step, remaining, max(self._next_tick - self._now, 1e-9))
+            self._drive_motors(h)
             self.sim.advance(h)
             self._now += h
             remaining -= h
+
+    def pwm_outputs(self) -> tuple:
+        """PWM outputs (0…32767) the board currently applies to the left and right motors."""
+        return tuple(loop.output for loop in self.wheel_loops)
 
     @property
     def now(self) -> float:

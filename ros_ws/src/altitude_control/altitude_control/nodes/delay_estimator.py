@@ -42,42 +42,17 @@ from std_msgs.msg import Float64
 
 from quad_sim.node_runtime import declare, from_time_msg, run_node
 
-from altitude_control.online_delay import EstimatorConfig, OnlineDelayEstimator
+from altitude_control.online_delay import PARAMETERS, OnlineDelayEstimator, config_from_parameters
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
-#: name → (default, description, low, high): the estimator's settings (EstimatorConfig fields).
-PARAMETERS = {
-    'kp': (1.31, 'K_P of the observed P loop [1/s] (§3.2.6)', 0.01, 100.0),
-    'sample_time': (0.065, 'sample time T_s of the observed loop [s]', 0.001, 1.0),
-    'saturation': (1.0, 'vertical-speed saturation of the observed loop [m/s]; 0 = none', 0.0, 10.0),
-    'window_length': (4.0, 'step response collected after each setpoint step [s]', 0.5, 60.0),
-    'min_step': (0.1, 'a setpoint change of at least this is a step [m]', 0.001, 10.0),
-    'min_window_length': (2.0, 'a window cut short by the next step must be this long [s]', 0.1, 60.0),
-    'settle_tolerance': (0.1, 'the altitude must be this close to the old setpoint at a step [m]', 0.001, 10.0),
-    'settle_time': (0.5, 'for this long before the step [s]', 0.0, 10.0),
-    'max_windows': (10, 'the estimate combines the last N accepted windows', 1, 1000),
-    'min_fit_percent': (90.0, 'NRMSE fit [%] a window needs to be accepted', 0.0, 100.0),
-    'fit_gain': (True, 'fit the plant gain K_g too (else it is gain0)', None, None),
-    'gain0': (1.0, 'plant gain K_g: initial guess, or the fixed value with fit_gain false', 0.001, 20.0),
-    'delay0': (0.3, 'initial guess of the delay [s]', 0.0, 5.0),
-    'max_gap_samples': (5.0, 'a window with an altitude gap of more samples than this is rejected', 1.0, 1000.0),
-    'use_observed_kp': (False, 'fit with K_P regressed from cmd_vel instead of kp', None, None),
-    'fit_step': (0.005, 'integration step of the fitted model [s]', 0.0005, 0.05),
-}
 NODE_PARAMETERS = {
     'stamp_source': ('header', 'altitude time: header (Range stamp) or receipt (node clock)', None, None),
     'max_stamp_skew': (1.0, 'a stamp further than this from the node clock is not used [s]', 0.01, 1.0e6),
     'diagnostics_period': (1.0, '/diagnostics period [s]', 0.1, 60.0),
 }
 STAMP_SOURCES = ('header', 'receipt')
-
-
-def config_from_parameters(values: dict) -> EstimatorConfig:
-    values = dict(values)
-    values['saturation'] = values['saturation'] if values['saturation'] > 0.0 else None
-    return EstimatorConfig.from_mapping(values)
 
 
 class DelayEstimatorNode(Node):
