@@ -7,7 +7,7 @@ Subcommands::
     altitude_design lqr --mu 50 --form 3.97 --nv 7  (the weight forms (3.94)-(3.97))
     altitude_design simulate --controller pv --kp 2 --kv 0.3 --plant first_order --delay 0.37 --saturation 1
     altitude_design reproduce [--tables 7.3,7.4,7.5,7.6 | all]
-    altitude_design payload-study [--controllers pv,pv_mrac] [--masses 0,0.1,0.2] [--gamma 0.5]
+    altitude_design payload-study [--full] [--controllers pv,pv_mrac] [--band 0.2] [--json] [--plot f.png]
 
 Every subcommand takes ``--json`` (one JSON object on stdout; keys ``K``, ``closed_loop_poles``
 ([re, im] pairs), ``overshoot_percent``, ``peak_time``, ``rise_time``, ``settling_time``,
@@ -19,6 +19,7 @@ and vertical speed, like Figures 7.5–7.8). Metrics: samples every 0.065 s over
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -281,7 +282,7 @@ def cmd_reproduce(args):
 
 
 def cmd_payload_study(args):
-    from .payload_study import nominal_step_metrics, payload_study
+    from . import payload_study as ps
 
     kinds = [k.strip() for k in args.controllers.split(',') if k.strip()]
     bad = [k for k in kinds if k not in controllers.CONTROLLER_TYPES]
@@ -292,54 +293,58 @@ def cmd_payload_study(args):
         for k in kinds:
             if k.endswith('mrac'):
                 overrides[k] = {f'{k}.gamma': args.gamma}
-    runs, bounds, results = payload_study(kinds, args.masses, plant=args.plant, delay=args.delay,
-                                          setpoint=args.setpoint, payload_time=args.payload_time,
-                                          duration=args.duration, tolerance=args.tolerance, overrides=overrides)
-    first = kinds[0]
-    order = int(np.argmin(args.masses))
-    metrics = nominal_step_metrics(results[first], order, args.setpoint, args.payload_time)
-    from .node_defaults import DEFAULTS, controller_from_parameters
-    ctl = controller_from_parameters(dict(DEFAULTS, controller=first, **overrides.get(first, {})))
+    criterion = ps.HoldCriterion(band=args.band, oscillation=args.oscillation, floor=args.floor,
+                                 window=args.window if args.window is not None else (10.0 if args.full else 6.0))
+    plan = ps.StudyPlan.full() if args.full else ps.StudyPlan()
+    if args.masses is not None:
+        plan = dataclasses.replace(plan, coarse=tuple(args.masses))
+    if args.resolution is not None:
+        plan = dataclasses.replace(plan, resolution=args.resolution / 1000.0)
+    config = ps.StudyConfig(setpoint=args.setpoint, delay=args.delay, criterion=criterion,
+                            setup=ps.CaseSetup() if args.full else ps.CaseSetup.reduced(),
+                            overrides=overrides, rotor_speed_max=args.rotor_speed_max,
+                            progress=not args.no_progress)
+    if any(m < 0 or not math.isfinite(m) for m in plan.coarse) or not plan.coarse:
+        raise ValueError('--masses must be non-negative numbers [kg]')
+    study = ps.run_study(kinds, config, plan, hanging=not args.no_hanging)
+    out = ps.study_json(study)
+    # nominal take-off of the first controller without payload (the 0 g instantaneous run before the step)
+    disp = study['display']['instantaneous']
+    idx = next(i for i, (k, m) in enumerate(disp['pairs']) if k == kinds[0] and m == 0.0)
+    metrics = ps.nominal_step_metrics(disp['result'], idx, args.setpoint, config.setup.payload_time)
+    ctl = config.controller(kinds[0])
     kp, kv = _feedback_gains(ctl)
     poles = design.closed_loop_poles(design.plant_model('reduced'), [kp, kv])
-    out = {'K': [float(g) for g in ctl.gains], 'closed_loop_poles': _poles_json(poles),
-           **{k: metrics[k] for k in METRIC_KEYS}, 'nominal_run': f'{first}, {args.masses[order]} kg, before the payload',
-           'plant': args.plant, 'delay': args.delay, 'payload_time': args.payload_time, 'tolerance': args.tolerance,
-           'bounds': bounds, 'runs': {k: [vars(r) for r in rows] for k, rows in runs.items()}}
+    out.update({'K': [float(g) for g in ctl.gains], 'closed_loop_poles': _poles_json(poles),
+                **{k: metrics[k] for k in METRIC_KEYS}, 'nominal_run': f'{kinds[0]}, 0 g, take-off before the payload',
+                'mode': 'full' if args.full else 'reduced'})
     if args.plot:
-        import matplotlib
-        matplotlib.use('Agg')
-        import matplotlib.pyplot as plt
-        fig, axes = plt.subplots(len(kinds), 3, figsize=(12, 3.2 * len(kinds)), squeeze=False)
-        for row, k in zip(axes, kinds):
-            res = results[k]
-            for i, m in enumerate(args.masses):
-                row[0].plot(res.time, res.altitude[i], label=f'{1000 * m:.0f} g')
-                row[1].plot(res.time, res.command[i])
-                row[2].plot(res.time, res.vertical_speed[i])
-            row[0].set_ylabel(f'{k}: z [m]')
-            row[1].set_ylabel('command [m/s]')
-            row[2].set_ylabel('vertical speed [m/s]')
-            row[0].legend(fontsize=7)
-            for ax in row:
-                ax.grid(True)
-                ax.axvline(args.payload_time, color='k', lw=0.5)
-        for ax in axes[-1]:
-            ax.set_xlabel('t [s]')
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=90)
-        plt.close(fig)
+        ps.plot_study(study, args.plot)
         out['plot'] = args.plot
     if args.json:
         print(json.dumps(_jsonable(out)))
-    else:
-        print(f'payload study on {args.plant}, Td = {args.delay} s, payload at {args.payload_time} s, '
-              f'tolerance ±{args.tolerance} m')
-        for k, rows in runs.items():
-            print(f'  {k}: stable up to {bounds[k]["stable"]:.3f} kg, on target up to {bounds[k]["on_target"]:.3f} kg')
-            for r in rows:
-                print(f'    {1000 * r.mass:6.1f} g  sag to {r.sag:.3f} m  final error {r.final_error:+.3f} m  '
-                      f'stable {r.stable!s:<5}  on target {r.on_target!s:<5}  recovery {r.recovery_time:.2f} s')
+        return 0
+    cfg = study['config']
+    print(f'payload study ({out["mode"]}): quad_sim.batch nonlinear plant, preset {cfg.preset} '
+          f'({cfg.params().mass:.3f} kg, w_max {cfg.params().rotor_speed_max:g} rad/s = '
+          f'{out["analytic_g"][kinds[0]]["max_thrust_newton"]:.1f} N), Td = {cfg.delay} s, '
+          f'command limit ±{cfg.vz_max:g} m/s, setpoint {cfg.setpoint:g} m')
+    print(f'criterion: {cfg.criterion.describe(cfg.setpoint)}')
+    print(f'search: coarse grid {len(plan.coarse)} masses {1000 * min(plan.coarse):.0f}-{1000 * max(plan.coarse):.0f} g, '
+          f'refined to <= {1000 * plan.resolution:g} g; {study["runs"]} runs in {study["runtime"]:.1f} s')
+    for line in ps.limits_table(study):
+        print('  ' + line)
+    if study['sensitivity']:
+        s = study['sensitivity']
+        print(f'sensitivity: rotor limit {s["rotor_speed_max"]:.1f} rad/s ({s["max_thrust_newton"]:.2f} N, '
+              f'hover limit 135 g):')
+        for case in ps.CASES:
+            for k, lim in s['limits'][case].items():
+                print(f'  {case:<14}{k:<10} held {1000 * lim.held:6.1f} g  stable {1000 * lim.stable:6.1f} g '
+                      f'({lim.stable_reason or "-"} above)')
+    print(f'note: {out["note"]}')
+    if args.plot:
+        print(f'plot: {args.plot}')
     return 0
 
 
@@ -396,20 +401,26 @@ def make_parser():
     _common(si, plant_default='first_order')
     si.set_defaults(func=cmd_simulate, duration=10.0)
 
-    ps = sub.add_parser('payload-study', help='PV vs PV-MRAC with a step payload (§5.6.2, §7.7.2), quad_sim.batch')
+    ps = sub.add_parser('payload-study', help='largest payload PV / PV-MRAC hold at 1 m (§5.6.2, §7.7.2), quad_sim.batch')
     ps.add_argument('--controllers', default='pv,pv_mrac', help='comma-separated controller types')
-    ps.add_argument('--masses', type=parse_float_list, default=[0.0, 0.05, 0.1, 0.125, 0.135, 0.15, 0.2],
-                    help='payload masses [kg]')
-    ps.add_argument('--plant', choices=('nonlinear', 'reduced2', 'first_order'), default='nonlinear',
-                    help='quad_sim.batch plant')
-    ps.add_argument('--delay', type=float, default=0.37)
+    ps.add_argument('--full', action='store_true',
+                    help='the full study (0-1000 g in 25 g, refined to 0.5 g, 40-50 s runs, rotor-limit sensitivity); '
+                         'default: the reduced CI form (0-400 g in 100 g, refined to 10 g, 20-24 s runs)')
+    ps.add_argument('--masses', type=parse_float_list, help='coarse search grid [kg] (overrides the mode\'s)')
+    ps.add_argument('--resolution', type=float, help='refine until the bracket is below this [g]')
+    ps.add_argument('--delay', type=float, default=0.37, help='loop (actuator) delay Td [s]')
     ps.add_argument('--gamma', type=float, help='γ of the MRAC controllers (default: the node default)')
-    ps.add_argument('--payload-time', dest='payload_time', type=float, default=10.0)
-    ps.add_argument('--tolerance', type=float, default=0.05, help='[m]')
-    ps.add_argument('--duration', type=float, default=40.0)
+    ps.add_argument('--band', type=float, default=0.2, help='hold band around the setpoint [m]')
+    ps.add_argument('--oscillation', type=float, default=0.2, help='largest peak-to-peak altitude [m]')
+    ps.add_argument('--floor', type=float, default=0.1, help='lowest altitude once airborne [m]')
+    ps.add_argument('--window', type=float, default=None, help='evaluation window at the end of each run [s]')
+    ps.add_argument('--rotor-speed-max', dest='rotor_speed_max', type=float,
+                    help='override the preset rotor limit [rad/s] (thrust-margin sensitivity)')
+    ps.add_argument('--no-hanging', dest='no_hanging', action='store_true', help='skip Case 2 (hanging mass)')
+    ps.add_argument('--no-progress', dest='no_progress', action='store_true', help='no tqdm bars on stderr')
     ps.add_argument('--setpoint', type=float, default=1.0)
     ps.add_argument('--json', action='store_true')
-    ps.add_argument('--plot', metavar='FILE.png')
+    ps.add_argument('--plot', metavar='FILE.png', help='altitude responses like Figures 7.41-7.48')
     ps.set_defaults(func=cmd_payload_study)
 
     rp = sub.add_parser('reproduce', help='recompute Tables 7.3-7.6 (and 7.12, 7.13, 7.15) beside the printed values')

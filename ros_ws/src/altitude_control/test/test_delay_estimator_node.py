@@ -22,7 +22,7 @@ TS = 0.065
 REAL_TIME_FACTOR = 2.0
 #: the estimate may exceed the injected delay by the loop's inherent sample delay: the age of the
 #: sonar sample at the controller's (unsynchronised) tick, < T_s, the hold, and message latency
-#: (a few ms of wall time, ×2 in simulated time); measured 0.33–0.36 s.
+#: (a few ms of wall time, ×2 in simulated time); measured 0.33–0.36 s at 0.3 s, 0.55–0.56 s at 0.5 s.
 LOW, HIGH = ACTUATOR_DELAY - 0.02, ACTUATOR_DELAY + TS + 0.04
 CHANGED_DELAY = 0.5
 
