@@ -4,7 +4,7 @@ Prints the time of one update of all 10 X80SV range sensors (the navigator reads
 cycle) by the vectorised ray caster, against a scalar pure-Python caster measured in the same
 process (the baseline), and the cost of one 1 ms integration step (real-time factor it allows).
 
-    ./tools/with_env .venv/bin/python ros_ws/src/quad_sim/benchmarks/ground_sensors.py
+    ./tools/with_env .venv/bin/python ros_ws/src/quad_sim/benchmarks/bench_ground_sensors.py
 """
 
 from __future__ import annotations
