@@ -426,8 +426,9 @@ class StudyPlan:
 
 
 def display_masses(limits, kind, case):
-    """Masses for the response plots: 0, 100 g, the dissertation's bounds, ours and 5 g above them."""
-    ms = {0.0, 0.1, *DISSERTATION_LIMITS.get(kind, {}).values()}
+    """Masses for the response plots: 0, 100 g, the dissertation's bounds (of every controller, so
+    that the panels comparing PV and PV-MRAC at 130 g / 135 g exist), ours and 5 g above them."""
+    ms = {0.0, 0.1, *(m for bounds in DISSERTATION_LIMITS.values() for m in bounds.values())}
     lim = limits[kind]
     for v in (lim.held, lim.stable):
         if math.isfinite(v):

@@ -1,47 +1,130 @@
-"""Payload study (§5.6.2 / §7.7.2), reduced form: PV keeps an offset, PV-MRAC removes it."""
+"""Payload study (§5.6.2 / §7.7.2), reduced form: the hold criterion, the vectorised limit search,
+the hanging mass, and the pinned finding that quad_sim's AR.Drone model does not reproduce the
+dissertation's 120–135 g bounds (command authority ≈ 335 g, not a delay instability)."""
 
 import json
 import math
+import os
+import re
 
+import numpy as np
 import pytest
 
 from altitude_control import design_cli
-from altitude_control.payload_study import nominal_step_metrics, payload_study
-from quad_sim.altitude_plants import NOMINAL_KG, NOMINAL_TAU
+from altitude_control.payload_study import (CASES, DISSERTATION_LIMITS, CaseSetup, HoldCriterion, StudyConfig,
+                                            analytic_limits, find_limits, hanging_payload_run, judge,
+                                            thrust_for_limit)
+
+CRITERION = HoldCriterion(window=6.0)
+CONFIG = StudyConfig(setup=CaseSetup.reduced(), criterion=CRITERION)
+KG, TAU, M, G = 0.9451, 0.1304, 0.453, 9.81
+SEED = '/work/shared/seed/000_02b383c8707bc453.txt'
+
+
+def test_dissertation_bounds_are_the_printed_ones():
+    assert DISSERTATION_LIMITS == {'pv': {'attached': 0.120, 'instantaneous': 0.125},
+                                   'pv_mrac': {'attached': 0.130, 'instantaneous': 0.135}}
+    if os.path.exists(SEED):  # the dissertation text (Chapter 8 states all four), where available
+        text = open(SEED, encoding='utf-8').read()
+        assert 'bounds reached at 120g and 130g for added attached mass' in text
+        assert re.search(r'instantaneous introduction of the mass-inertia, the drone.s stability bounds reached '
+                         r'at 125g and 135g', text)
+
+
+@pytest.mark.parametrize('z, u, reason', [
+    (lambda t: np.ones_like(t), 0.3, ''),
+    (lambda t: np.full_like(t, 0.75), 0.3, 'offset'),
+    (lambda t: 1 + 0.15 * np.sin(3 * t), 0.3, 'oscillation'),
+    (lambda t: 1 + 0.002 * np.exp(0.4 * (t - 10)) * np.sin(3 * t), 0.3, 'growing'),
+    (lambda t: np.where((t > 12) & (t < 13), 0.05, 1.0), 0.3, 'ground'),
+    (lambda t: np.full_like(t, 0.9), 1.0, 'saturated'),
+    (lambda t: np.full_like(t, 0.1), 1.0, 'no take-off'),
+])
+def test_hold_criterion_names_the_first_failed_check(z, u, reason):
+    t = np.arange(0, 20, 0.065)
+    held, stable, why, *_ = judge(t, z(t), np.full_like(t, u), start_time=0.0, criterion=CRITERION,
+                                  from_ground=reason == 'no take-off')
+    assert why == reason
+    assert held == (reason == '') and stable == (reason in ('', 'offset'))
+
+
+def test_analytic_limits_of_the_model():
+    a = analytic_limits(CONFIG, 'pv')
+    per_command = M * KG / (TAU * G)
+    assert a['command_authority'] == pytest.approx(per_command, rel=1e-3) == pytest.approx(0.3347, abs=1e-3)
+    assert a['max_thrust_newton'] == pytest.approx(10.81, abs=0.01)
+    assert a['thrust'] == pytest.approx(10.812 / G - M, rel=1e-6)           # ≈ 649 g
+    assert a['pv_offset_per_100g'] == pytest.approx(0.1494, abs=1e-3)       # u / K_p, K_p = 2
+    assert a['pv_band'] == pytest.approx(0.2 * 2.0 * per_command, rel=1e-6)  # ≈ 134 g
 
 
 @pytest.fixture(scope='module')
-def study():
-    return payload_study(masses=(0.0, 0.1), plant='reduced2', duration=20.0, payload_time=6.0,
-                         overrides={'pv_mrac': {'pv_mrac.gamma': 0.5}})
+def limits():
+    return {case: find_limits(('pv', 'pv_mrac'), case, CONFIG, resolution=0.01) for case in CASES}
 
 
-def test_pv_keeps_the_offset_of_a_fixed_gain_loop(study):
-    runs, bounds, _ = study
-    pv = runs['pv'][1]
-    # steady state of Kg (u + d) = 0 with d = −τ g Δm/(m Kg): u = −d, e = u / K_p
-    expected = NOMINAL_TAU * 9.81 * 0.1 / (0.453 * NOMINAL_KG) / 2.0
-    assert pv.final_error == pytest.approx(-expected, rel=0.01)
-    assert pv.stable and not pv.on_target and math.isnan(pv.recovery_time)
-    assert bounds['pv'] == {'stable': 0.1, 'on_target': 0.0}
+def test_search_brackets_real_limits_not_the_largest_mass_tried(limits):
+    a = analytic_limits(CONFIG, 'pv')
+    for case in CASES:
+        for kind, lim in limits[case].items():
+            assert not lim.censored, (case, kind)
+            lo, hi = lim.stable_bracket
+            assert hi - lo <= 0.01 and hi < 0.4            # the coarse grid went to 400 g
+            # stability is lost at the ±1 m/s command authority (335 g), with the command pinned
+            assert a['command_authority'] - 0.02 <= lim.stable <= a['command_authority'], (case, kind, lim)
+            assert lim.stable_reason in ('saturated', 'ground')
+            assert lim.held_reason == 'offset'
+        pv, mrac = limits[case]['pv'], limits[case]['pv_mrac']
+        # PV leaves the ±0.2 m band where its steady offset u/K_p reaches it
+        assert a['pv_band'] - 0.01 <= pv.held <= a['pv_band'], case
+        assert mrac.held >= pv.held                         # the adaptation removes part of the offset
 
 
-def test_pv_mrac_adapts_the_offset_away(study):
-    runs, bounds, results = study
-    mrac = runs['pv_mrac'][1]
-    assert mrac.on_target and abs(mrac.final_error) < 1e-3 and 0 < mrac.recovery_time < 6.0
-    assert mrac.sag == pytest.approx(runs['pv'][1].sag, abs=0.02)  # same first reaction
-    assert bounds['pv_mrac']['on_target'] == 0.1
-    m = nominal_step_metrics(results['pv_mrac'], 0, 1.0, 6.0)
-    assert m['settling_time'] < 4.0
+def test_model_does_not_reproduce_the_dissertation_bounds(limits):
+    """Pinned: the model stays stable to ≈ 2.4–2.7× the drone's bounds (the physical reason: thrust/command
+    authority, not the delayed loop) — see payload_study's docstring and verdict_note."""
+    for case in CASES:
+        for kind, lim in limits[case].items():
+            assert lim.stable > 2.3 * DISSERTATION_LIMITS[kind][case]
 
 
-def test_payload_study_cli_json(capsys):
-    argv = ['payload-study', '--masses', '0,0.1', '--plant', 'reduced2', '--duration', '16', '--payload-time', '5',
-            '--gamma', '0.5', '--json']
+def test_a_drone_with_the_thrust_margin_the_bounds_imply_loses_it_near_135_g():
+    w, thrust = thrust_for_limit(0.135, CONFIG)
+    assert w == pytest.approx(182.9, abs=0.5) and thrust / (M * G) == pytest.approx(1.30, abs=0.01)
+    weak = StudyConfig(setup=CaseSetup.reduced(), criterion=CRITERION, rotor_speed_max=w)
+    lim = find_limits(('pv',), 'instantaneous', weak, coarse=(0.0, 0.1, 0.2), resolution=0.01)['pv']
+    assert 0.1 <= lim.stable <= 0.135 and lim.stable_reason in ('ground', 'saturated')
+
+
+def test_hanging_100_g_mass_is_held_by_both():
+    runs = {k: hanging_payload_run(k, CONFIG, duration=12.0) for k in ('pv', 'pv_mrac')}
+    for k, r in runs.items():
+        assert r.held and r.peak_to_peak < 0.02, r
+        assert 5.0 < r.max_swing_deg < 10.0
+    # the rope's tension is the 100 g on average: PV keeps its 0.149 m offset
+    assert runs['pv'].mean_error == pytest.approx(-0.1494, abs=0.01)
+    assert runs['pv_mrac'].mean_error > runs['pv'].mean_error
+
+
+def test_payload_study_cli(tmp_path, capsys):
+    plot = tmp_path / 'payload.png'
+    argv = ['payload-study', '--masses', '0,0.2,0.4', '--resolution', '50', '--json', '--plot', str(plot)]
     assert design_cli.main(argv) == 0
-    d = json.loads(capsys.readouterr().out)
-    for key in ('K', 'closed_loop_poles', 'overshoot_percent', 'settling_time', 'control_rms', 'bounds', 'runs'):
+    captured = capsys.readouterr()
+    d = json.loads(captured.out)
+    assert 'round 0' in captured.err                      # tqdm progress on stderr
+    for key in ('K', 'closed_loop_poles', 'overshoot_percent', 'settling_time', 'criterion', 'limits',
+                'hanging', 'note', 'analytic_g', 'runtime_s'):
         assert key in d
-    assert d['bounds']['pv_mrac']['on_target'] == 0.1 and d['bounds']['pv']['on_target'] == 0.0
+    assert d['mode'] == 'reduced' and d['reproduced'] is False and 'NOT REPRODUCED' in d['note']
+    lim = d['limits']['instantaneous']['pv']
+    assert lim['dissertation_g'] == 125.0 and lim['held_bracket_g'][1] - lim['held_bracket_g'][0] <= 50
+    assert d['hanging']['pv']['held'] and plot.stat().st_size > 10_000
+    assert d['criterion']['band'] == 0.2 and '± 0.2 m' in d['criterion']['text']
+
+    assert design_cli.main(['payload-study', '--masses', '0,0.2,0.4', '--resolution', '100', '--no-hanging',
+                            '--no-progress']) == 0
+    out = capsys.readouterr()
+    assert 'criterion: held =' in out.out and 'dissertation [g]' in out.out and out.err == ''
     assert design_cli.main(['payload-study', '--masses', '-1']) == 2
+    assert math.isfinite(d['runtime_s'])

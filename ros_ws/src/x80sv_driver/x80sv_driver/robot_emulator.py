@@ -126,7 +126,8 @@ class EmulatedPMS5005:
         self._wheel_channels = (self.config.left_motor_channel, self.config.right_motor_channel)
         self._wheel_signs = (self.config.left_motor_sign, self.config.right_motor_sign)
         self._max_pulses = self.config.max_wheel_angular_speed * self._counts_per_rev / (2 * math.pi)
-        self.motor = MotorModel(no_load_speed=self.config.max_wheel_angular_speed)
+        self.motor = MotorModel(no_load_speed=self.config.max_wheel_angular_speed,
+                                max_acceleration=self.config.max_wheel_angular_acceleration)
         self.wheel_loops = [WheelServo(BOARD_PERIOD) for _ in self._wheel_channels]
         self._gains = [None, None]           # cached (velocity, position) Gains per wheel
         self._next_tick = self._now
@@ -297,21 +298,30 @@ class EmulatedPMS5005:
             for c in self._wheel_channels:
                 self._hold(c)
 
+    def _encoder_positions(self) -> tuple:
+        """Encoder positions the loop sees [pulses, motor sense, unwrapped]: edge-timed, i.e.
+        interpolated between counts (*emulator choice*, see :mod:`x80sv_driver.wheel_servo`)."""
+        scale = self._counts_per_rev / (2 * math.pi)
+        return tuple(sign * angle * scale for sign, angle in zip(self._wheel_signs, self.sim.wheel_angles))
+
     def _board_tick(self, now: float):
         """One PID period of the board: every wheel channel's loop computes its PWM output."""
-        counts = self._motor_counts()
+        counts = self._encoder_positions()
+        speeds = self.sim.wheel_speeds
         for index, (channel, loop) in enumerate(zip(self._wheel_channels, self.wheel_loops)):
             ch = self.channels[channel]
+            low, high = self.motor.duty_limits(self._wheel_signs[index] * speeds[index])
+            limits = (low * (PWM_NEUTRAL + 1), high * (PWM_NEUTRAL + 1))
             if self._gains[index] is None:
                 self._gains[index] = (ch.gains('velocity'), ch.gains('position'))
             if not ch.enabled:
                 loop.idle(counts[index])
             elif ch.mode == p.ControlMode.VELOCITY:
                 reference = ch.polarity * self._current_velocity_target(ch, now)
-                loop.velocity(self._gains[index][0], reference, counts[index])
+                loop.velocity(self._gains[index][0], reference, counts[index], limits)
             elif ch.mode == p.ControlMode.POSITION:
                 error = self._position_reference(ch, now) - counts[index]
-                loop.position(self._gains[index][1], error, counts[index])
+                loop.position(self._gains[index][1], error, counts[index], limits)
             else:
                 loop.pwm(PWM_NEUTRAL + ch.polarity * (ch.target - PWM_NEUTRAL), counts[index])
 

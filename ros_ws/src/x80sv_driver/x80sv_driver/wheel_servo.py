@@ -50,14 +50,15 @@ from dataclasses import dataclass
 
 PWM_NEUTRAL = 16383
 PWM_MAX = 32767
-OUTPUT_LIMIT = PWM_NEUTRAL          # |u − neutral| ≤ 16383: 0 … 32766 (32767 is 100 % + 1 count)
+OUTPUT_LIMIT = PWM_NEUTRAL          # |u − neutral| ≤ 16383 (PWM 0 … 32766)
+FULL_RANGE = (-OUTPUT_LIMIT, OUTPUT_LIMIT)
 
 BOARD_PERIOD = 0.002                # s, PID update period (500 Hz; the PMS5005's rate is not published)
 SPEED_WINDOW = 0.02                 # s, encoder speed = count difference over this window
-PWM_PER_COUNT = 8.0                 # S: PWM units per pulse of error per unit gain
+PWM_PER_COUNT = 20.0                # S: PWM units per pulse of error per unit gain
 KI_DIVISOR = 100.0                  # Ki = Ki_x100 / 100 (API manual, spec §4.4)
 MAX_FOLLOWING_ERROR = 16384.0       # pulses, half the 15-bit register range
-MOTOR_TIME_CONSTANT = 0.05          # s
+MOTOR_TIME_CONSTANT = 0.02          # s
 BREAKAWAY_DUTY = 0.01               # |d| below this does not start a wheel at rest
 STICK_SPEED = 0.02                  # rad/s, below this a wheel counts as at rest
 
@@ -75,12 +76,13 @@ class MotorModel:
     """Geared DC motor of one wheel: first-order speed response to the duty, plus stiction."""
 
     no_load_speed: float                          # rad/s at the wheel, duty 1
+    max_acceleration: float = math.inf            # rad/s², the drive's current (torque) limit
     time_constant: float = MOTOR_TIME_CONSTANT    # s
     breakaway_duty: float = BREAKAWAY_DUTY
     stick_speed: float = STICK_SPEED              # rad/s
 
     def __post_init__(self):
-        for name in ('no_load_speed', 'time_constant'):
+        for name in ('no_load_speed', 'time_constant', 'max_acceleration'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be positive, got {value}')
@@ -88,11 +90,20 @@ class MotorModel:
     def steady_speed(self, duty: float) -> float:
         return self.no_load_speed * duty
 
+    def duty_limits(self, speed: float) -> tuple:
+        """Duty range the current limit lets through at ``speed``: the armature current ∝ d·ω₀ − ω
+        is bounded so that |ω̇| ≤ ``max_acceleration``."""
+        band = self.max_acceleration * self.time_constant / self.no_load_speed
+        centre = speed / self.no_load_speed
+        return max(-1.0, centre - band), min(1.0, centre + band)
+
     def next_speed(self, speed: float, duty: float, h: float) -> float:
-        """Wheel speed after ``h`` s at constant ``duty`` (exact solution of the first-order ODE)."""
+        """Wheel speed after ``h`` s at constant ``duty`` (exact solution of the first-order ODE),
+        the effective duty being clipped by the current limit at the start of the step."""
         if abs(speed) < self.stick_speed and abs(duty) < self.breakaway_duty:
             return 0.0
-        target = self.steady_speed(duty)
+        low, high = self.duty_limits(speed)
+        target = self.steady_speed(max(low, min(high, duty)))
         return target + (speed - target) * math.exp(-h / self.time_constant)
 
 
@@ -145,56 +156,67 @@ class WheelServo:
             return 0.0
         return (self._counts[-1] - self._counts[0]) / ((len(self._counts) - 1) * self.period)
 
-    def _sample(self, count: int) -> int:
+    def _sample(self, count: float) -> int:
         previous = self._counts[-1] if self._counts else count
         self._counts.append(count)
         return count - previous
 
-    def _pid(self, gains: Gains, error: float, error_rate: float, hold_error=None) -> float:
-        """u = S·(Kp·E + Kd·Ė + Ki·∫E) with conditional integration; ``hold_error`` undoes the
-        latest increment of E (velocity mode) while saturated."""
+    def _error_change(self) -> float:
+        """ΔE over the speed window [pulses per window] — the D term's input."""
+        return self._errors[-1] - self._errors[0] if len(self._errors) >= 2 else 0.0
+
+    def _pid(self, gains: Gains, error: float, change: float, limits, hold_error=None) -> float:
+        """u = S·(Kp·E + Kd·ΔE + Ki·∫E) clipped to ``limits`` (PWM offsets from neutral, within
+        ±:data:`OUTPUT_LIMIT`), with anti-windup: while clipped, ∫E does not grow in the clipped
+        direction (conditional integration) and — velocity mode, ``hold_error`` = the latest
+        increment of E — E grows only up to the value that just reaches the limit."""
+        low, high = max(-OUTPUT_LIMIT, limits[0]), min(OUTPUT_LIMIT, limits[1])
         integral = self.integral + error * self.period
-        raw = self.scale * (gains.kp * error + gains.kd * error_rate + gains.ki * integral)
-        u = max(-OUTPUT_LIMIT, min(OUTPUT_LIMIT, raw))
-        self.saturated = u != raw
-        if self.saturated and hold_error is not None and hold_error * raw > 0:
-            self.following_error -= hold_error
-            error = self.following_error
-            raw = self.scale * (gains.kp * error + gains.kd * error_rate + gains.ki * self.integral)
-            u = max(-OUTPUT_LIMIT, min(OUTPUT_LIMIT, raw))
-        if not (self.saturated and error * raw > 0):
-            self.integral = integral
-        self.output = PWM_NEUTRAL + u
+        raw = self.scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
+        direction = 1 if raw > high else -1 if raw < low else 0
+        if direction and error * direction > 0:
+            integral = self.integral
+        if direction and hold_error is not None and hold_error * direction > 0 and gains.kp > 0:
+            limit = high if direction > 0 else low
+            before = error - hold_error
+            reach = (limit / self.scale - gains.kd * (change - hold_error) - gains.ki * integral) / gains.kp
+            kept = min(max(reach, before), error) if direction > 0 else max(min(reach, before), error)
+            change -= error - kept
+            error = self.following_error = kept
+        self.integral = integral
+        raw = self.scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
+        self.saturated = bool(direction)
+        self.output = PWM_NEUTRAL + max(low, min(high, raw))
         return self.output
 
-    def velocity(self, gains: Gains, reference_speed: float, count: int) -> float:
-        """Velocity mode: ``reference_speed`` [pulses/s, motor sense], ``count`` unwrapped [pulses]."""
+    def velocity(self, gains: Gains, reference_speed: float, count: float, limits=FULL_RANGE) -> float:
+        """Velocity mode: ``reference_speed`` [pulses/s, motor sense], ``count`` unwrapped [pulses];
+        ``limits``: the output range the drive passes now (PWM offsets, see :meth:`_pid`)."""
         moved = self._sample(count)
         increment = reference_speed * self.period - moved
         before = self.following_error
         self.following_error = max(-MAX_FOLLOWING_ERROR, min(MAX_FOLLOWING_ERROR, before + increment))
-        rate = reference_speed - self.encoder_speed()
-        return self._pid(gains, self.following_error, rate, hold_error=self.following_error - before)
+        self._errors.append(self.following_error)
+        increment = self.following_error - before
+        value = self._pid(gains, self.following_error, self._error_change(), limits, hold_error=increment)
+        self._errors[-1] = self.following_error
+        return value
 
-    def position(self, gains: Gains, error: float, count: int) -> float:
+    def position(self, gains: Gains, error: float, count: float, limits=FULL_RANGE) -> float:
         """Position mode: ``error`` = reference − count [pulses]."""
         self._sample(count)
-        self._errors.append(float(error))
-        if len(self._errors) >= 2:
-            rate = (self._errors[-1] - self._errors[0]) / ((len(self._errors) - 1) * self.period)
-        else:
-            rate = 0.0
         self.following_error = float(error)
-        return self._pid(gains, self.following_error, rate)
+        self._errors.append(self.following_error)
+        return self._pid(gains, self.following_error, self._error_change(), limits)
 
-    def pwm(self, value: float, count: int) -> float:
+    def pwm(self, value: float, count: float) -> float:
         """PWM mode: the host's value, open loop."""
         self._sample(count)
         self.reset()
         self.output = float(max(0, min(PWM_MAX, value)))
         return self.output
 
-    def idle(self, count: int) -> float:
+    def idle(self, count: float) -> float:
         """Suspended channel: 0 % drive, loop cleared."""
         self._sample(count)
         self.reset()
