@@ -363,6 +363,8 @@ class HangingRun:
     lowest: float
     saturated_fraction: float
     max_swing_deg: float
+    oscillation_amplitude: float = math.nan   # half peak-to-peak over the window, linear drift removed [m]
+    drift: float = math.nan                   # slope of the altitude over the window [m/s] (MRAC adapting)
     time: np.ndarray = field(repr=False, default=None)
     altitude: np.ndarray = field(repr=False, default=None)
     command: np.ndarray = field(repr=False, default=None)
@@ -399,8 +401,17 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
         t[i], z[i], u[i], swing[i] = obs.time - t0, obs.position[2], cmd, math.degrees(rope.swing_angle)
         sim.advance(ctl.sample_time)
     v = judge(t, z, u, setpoint=config.setpoint, criterion=config.criterion, u_limit=config.u_limit(kind))
-    return HangingRun(kind, mass, length, *v, max_swing_deg=float(swing.max()), time=t, altitude=z,
-                      command=u, swing_deg=swing)
+    amplitude, drift = detrended_amplitude(t, z, config.criterion.window)
+    return HangingRun(kind, mass, length, *v, max_swing_deg=float(swing.max()), oscillation_amplitude=amplitude,
+                      drift=drift, time=t, altitude=z, command=u, swing_deg=swing)
+
+
+def detrended_amplitude(time, altitude, window):
+    """(half peak-to-peak of the altitude minus its least-squares line, slope) over the last ``window`` s."""
+    time, altitude = np.asarray(time, float), np.asarray(altitude, float)
+    w = time >= time[-1] - window + 1e-9
+    slope, offset = np.polyfit(time[w], altitude[w], 1)
+    return float(np.ptp(altitude[w] - (slope * time[w] + offset)) / 2), float(slope)
 
 
 def nominal_step_metrics(result, index=0, setpoint=1.0, payload_time=10.0):
@@ -511,7 +522,8 @@ def limits_table(study) -> list[str]:
         ref = DISSERTATION_HANGING.get(k)
         lines.append(f'{"hanging 100 g":<14}{k:<10}{("yes" if h.held else "no"):>10}{("yes" if h.stable else "no"):>12}'
                      f'{("-" if ref is None else "held"):>18}   mean error {h.mean_error:+.3f} m, oscillation '
-                     f'±{h.peak_to_peak / 2 * 1000:.1f} mm, swing ≤ {h.max_swing_deg:.1f}°')
+                     f'±{h.oscillation_amplitude * 1000:.2f} mm (drift {h.drift * 1000:+.2f} mm/s), '
+                     f'swing ≤ {h.max_swing_deg:.1f}°')
     return lines
 
 
@@ -540,7 +552,8 @@ def study_json(study) -> dict:
         'limits': {case: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(case))
                           for k, lim in study['limits'][case].items()} for case in CASES},
         'hanging': {k: {'held': h.held, 'stable': h.stable, 'reason': h.reason, 'mean_error': h.mean_error,
-                        'peak_to_peak': h.peak_to_peak, 'lowest': h.lowest, 'max_swing_deg': h.max_swing_deg,
+                        'peak_to_peak': h.peak_to_peak, 'oscillation_amplitude': h.oscillation_amplitude,
+                        'drift': h.drift, 'lowest': h.lowest, 'max_swing_deg': h.max_swing_deg,
                         'mass_kg': h.mass, 'rope_m': h.length, 'dissertation_held': DISSERTATION_HANGING.get(k)}
                     for k, h in study['hanging'].items()},
         'reproduced': False,
@@ -589,7 +602,7 @@ def plot_study(study, path):
     panel(axes[0][2], 'attached', '130 g attached (cf. Fig. 7.43)', mass=0.13)
     ax = axes[0][3]
     for k, h in study['hanging'].items():
-        ax.plot(h.time, h.altitude, lw=1, label=f'{k} (±{h.peak_to_peak / 2 * 1000:.1f} mm)')
+        ax.plot(h.time, h.altitude, lw=1, label=f'{k} (oscillation ±{h.oscillation_amplitude * 1000:.2f} mm)')
     ax.set_title('100 g hanging on 0.45 m (cf. Fig. 7.44)', fontsize=9)
     ax.legend(fontsize=6)
     panel(axes[1][0], 'instantaneous', '100 g instantaneous (cf. Fig. 7.45)', mass=0.1)

@@ -101,6 +101,9 @@ def test_hanging_100_g_mass_is_held_by_both():
     for k, r in runs.items():
         assert r.held and r.peak_to_peak < 0.02, r
         assert 5.0 < r.max_swing_deg < 10.0
+        # the swing modulates the rope tension at twice the pendulum frequency: sub-millimetre altitude ripple
+        assert r.oscillation_amplitude < 1e-3
+    assert abs(runs['pv'].drift) < 1e-4 and runs['pv_mrac'].drift > 0  # PV-MRAC is still adapting the offset away
     # the rope's tension is the 100 g on average: PV keeps its 0.149 m offset
     assert runs['pv'].mean_error == pytest.approx(-0.1494, abs=0.01)
     assert runs['pv_mrac'].mean_error > runs['pv'].mean_error
