@@ -10,36 +10,48 @@ Motor (*emulator assumptions*; the X80SV motor data sheet is not public):
 
 * first-order speed response to the PWM duty d ∈ [−1, 1] (armature voltage = d · supply):
   ω̇ = (ω₀ · d − ω) / τ, with the no-load speed ω₀ at full duty = ``max_wheel_speed / r`` of
-  ``x80sv.yaml`` (the X80 manual's "about 1 m/s" top speed) and τ = :data:`MOTOR_TIME_CONSTANT`;
-  the simulator's ``max_wheel_acceleration`` acts on top as the drive's current (torque) limit;
+  ``x80sv.yaml`` (the X80 manual's "about 1 m/s" top speed: 11.8 rad/s, 1415 pulses/s) and the
+  electromechanical time constant τ = :data:`MOTOR_TIME_CONSTANT` (20 ms, typical of a small
+  geared drive carrying a 4 kg robot);
+* the drive's current limit: the armature current ∝ d·ω₀ − ω is bounded so that
+  |ω̇| ≤ ``max_wheel_acceleration / r`` of ``x80sv.yaml`` (2 m/s² at the tyre); the effective
+  duty is clipped to ω/ω₀ ± (that acceleration)·τ/ω₀, so the simulator's own acceleration limit
+  never has to cut in;
 * static friction (Karnopp stick-slip): a wheel at rest (|ω| below :data:`STICK_SPEED`) stays at
   rest while |d| < :data:`BREAKAWAY_DUTY`; kinetic friction is neglected (it would bend the
   linear PWM → speed map).
 
 Control law (*emulator's reading*; the firmware source and its fixed-point scales are not public):
-the board runs one PID per channel every :data:`BOARD_PERIOD` on the encoder count n [pulses]
-and writes the PWM output u = 16383 + S·(Kp·E + Kd·Ė + Ki·∫E dt), saturated to 0…32767, with
-S = :data:`PWM_PER_COUNT` PWM units per pulse and Ki = Ki_x100 / 100 (the API manual's scale;
-the ROS header's "÷ 10" reading is the other option, :data:`KI_DIVISOR`).
+every :data:`BOARD_PERIOD` the board's PID of each channel writes the PWM output
+u = 16383 + S·(Kp·E + Kd·ΔE + Ki·∫E dt), saturated to the PWM range and the current limit, with
+S = :data:`PWM_PER_COUNT` PWM units per pulse, ΔE the change of E over :data:`SPEED_WINDOW` and
+Ki = Ki_x100 / :data:`KI_DIVISOR` (the API manual's ×100 scale, the driver's ``velocity_pid``
+convention; the ROS header's "÷ 10" reading is the other option).
 
-* position mode: E = reference − n, the reference being the target count or, for a timed
-  command, the linear trajectory to it (spec §4.5);
-* velocity mode: E is the accumulated speed error E = ∫(v_ref − v) dt with v the encoder speed in
-  pulses/s, i.e. the lag behind a reference that moves at the commanded pulses/s; Ė = v_ref − v.
-  The P term therefore has integral action on the speed: with the X80SV gains (15, 0, 0) the
-  wheel settles on the commanded speed with no steady error (a textbook P loop on the speed
-  error with that Kp would settle at about 57 % of it — the gains users run on real X80SVs rule
-  that reading out), and with zero gains the output stays neutral (no motion);
-* Ė uses the encoder speed measured over :data:`SPEED_WINDOW` (count difference / window);
-* anti-windup by conditional integration: while the output is saturated, neither E (velocity
-  mode) nor ∫E grows further in the saturating direction; |E| is also bounded by
+* position mode: E = reference − n [pulses], the reference being the target count or, for a
+  timed command, the linear trajectory to it (spec §4.5);
+* velocity mode: E = ∫(v_ref − v) dt, the accumulated error of the encoder speed v [pulses/s]
+  against the commanded pulses/s — the lag behind a reference moving at the commanded speed.
+  With Kd = Ki = 0 this is the incremental ("velocity-form") law u_k = u_{k−1} + S·Kp·T·(v_ref − v),
+  which settles on the commanded speed without a steady error. The X80SV gains (15, 0, 0) that
+  users run (and x80sv_driver sends) rule out a textbook P law on the speed error: with any
+  scale giving comparable speed it would settle at 1/(1 + S'·Kp·ω₀/16384) of the command
+  (57 % for S' = 1). Zero gains leave the output neutral: no motion;
+* encoder position: the loop sees the edge-timed (interpolated) position, *emulator choice*: with
+  whole counts the P action limit-cycles by one count (±1.5 % speed ripple at 378 pulses/s),
+  which a board that timestamps encoder edges does not show; the reported registers are whole
+  counts;
+* anti-windup: while the output is clipped, ∫E does not grow in the clipped direction
+  (conditional integration) and, in velocity mode, E grows only up to the value that just
+  reaches the limit (the reference slips instead of storing a catch-up); |E| ≤
   :data:`MAX_FOLLOWING_ERROR`;
-* PWM mode: u is the host's value, no loop; a suspended channel drives 0 % (PWM all low, §4.3)
-  and its loop state is cleared.
+* PWM mode: the output is the host's value, no loop; a suspended channel drives 0 % (PWM all low,
+  §4.3), which brakes the wheel to rest within the current limit; its loop state is cleared.
 
-With τ = 50 ms and S = 8 the loop with (15, 0, 0) is a second-order system of ωn ≈ 14 rad/s,
-ζ ≈ 0.7 (small-signal, acceleration limit not binding); with the manual's factory gains
-(50, 5, 0) ζ ≈ 1.7. Measured figures: test/test_wheel_servo.py and README.
+Small-signal (current limit not reached) the velocity loop with (Kp, Kd, 0) is
+τ·s² + (1 + a·S·Kd·W)·s + a·S·Kp = 0 with a = ω₀[pulses/s]/16384 and W = :data:`SPEED_WINDOW`:
+(15, 0, 0) → ωn = 36 rad/s, ζ = 0.69. Ki adds a slow pole near −Ki/Kp. Measured step figures:
+README and benchmarks/wheel_step_response.py.
 """
 
 from __future__ import annotations
@@ -156,7 +168,7 @@ class WheelServo:
             return 0.0
         return (self._counts[-1] - self._counts[0]) / ((len(self._counts) - 1) * self.period)
 
-    def _sample(self, count: float) -> int:
+    def _sample(self, count: float) -> float:
         previous = self._counts[-1] if self._counts else count
         self._counts.append(count)
         return count - previous
@@ -176,10 +188,11 @@ class WheelServo:
         direction = 1 if raw > high else -1 if raw < low else 0
         if direction and error * direction > 0:
             integral = self.integral
-        if direction and hold_error is not None and hold_error * direction > 0 and gains.kp > 0:
+        if direction and hold_error is not None and hold_error * direction > 0 and gains.kp + gains.kd > 0:
+            # the E' in [E − increment, E] for which S·(Kp·E' + Kd·(ΔE − E + E') + Ki·∫E) = limit
             limit = high if direction > 0 else low
             before = error - hold_error
-            reach = (limit / self.scale - gains.kd * (change - hold_error) - gains.ki * integral) / gains.kp
+            reach = (limit / self.scale - gains.kd * (change - error) - gains.ki * integral) / (gains.kp + gains.kd)
             kept = min(max(reach, before), error) if direction > 0 else max(min(reach, before), error)
             change -= error - kept
             error = self.following_error = kept

@@ -1,0 +1,82 @@
+"""DESIGN.md §1: a simulator node is a drop-in replacement for the matching driver node — same
+topics, types and QoS-compatible publishers. Each pair is started side by side in its own
+namespace and the graph is compared."""
+import re
+import sys
+from pathlib import Path
+
+import pytest
+from rclpy.qos import ReliabilityPolicy
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
+from demo import X80SV_PARAMS  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def interface(probe, namespace):
+    """{relative topic: (types, reliability of every publisher)} under a namespace, plus the
+    subscriptions, as the graph reports them."""
+    node = probe.node
+    pubs, subs = {}, {}
+    for name, types in node.get_topic_names_and_types():
+        if not name.startswith(namespace + '/'):
+            continue
+        relative = name[len(namespace) + 1:]
+        publishers = [i for i in node.get_publishers_info_by_topic(name) if i.node_namespace == namespace]
+        subscribers = [i for i in node.get_subscriptions_info_by_topic(name) if i.node_namespace == namespace]
+        if publishers:
+            pubs[relative] = (tuple(types), {i.qos_profile.reliability for i in publishers})
+        if subscribers:
+            subs[relative] = tuple(types)
+    return pubs, subs
+
+
+def wait_interfaces(probe, namespaces, expected_topic):
+    probe.wait_until(lambda: all(expected_topic in interface(probe, ns)[0] for ns in namespaces), 30,
+                     f'{expected_topic} in {namespaces}')
+
+
+def compare(probe, sim_ns, driver_ns, ignore=()):
+    sim_pubs, sim_subs = interface(probe, sim_ns)
+    drv_pubs, drv_subs = interface(probe, driver_ns)
+    skip = re.compile('|'.join(ignore)) if ignore else None
+    keep = (lambda d: {k: v for k, v in d.items() if not (skip and skip.fullmatch(k))})
+    drv_pubs, sim_pubs = keep(drv_pubs), keep(sim_pubs)
+    # Everything the driver offers, the simulator offers with the same type, reliably.
+    for topic, (types, reliability) in drv_pubs.items():
+        assert topic in sim_pubs, f'{sim_ns} lacks {topic}'
+        assert sim_pubs[topic][0] == types, f'{topic}: {sim_pubs[topic][0]} != {types}'
+        assert sim_pubs[topic][1] == {ReliabilityPolicy.RELIABLE} == reliability, topic
+    for topic, types in keep(drv_subs).items():
+        assert keep(sim_subs).get(topic) == types, f'{sim_ns} does not subscribe {topic} as {types}'
+    return sim_pubs, drv_pubs
+
+
+def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
+    emulator = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', '0', '--navdata-port', '0',
+                            '--video-port', '0', '--control-port', '0', '--quiet')
+    match = emulator.wait_for_output(r'at=(\d+) navdata=(\d+)', timeout=30)
+    launcher.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/real'],
+                 params={'drone_ip': '127.0.0.1', 'at_port': int(match.group(1)),
+                         'navdata_port': int(match.group(2))}).wait_for_output('ready', timeout=30)
+    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim']).wait_for_output('ready', timeout=30)
+    wait_interfaces(probe, ['/real', '/sim'], 'sonar_height')
+    _, drv_pubs = compare(probe, '/sim', '/real')
+    assert {'sonar_height', 'odom', 'imu', 'battery', 'state'} <= set(drv_pubs)
+    for topic in ('cmd_vel', 'takeoff', 'land', 'reset'):
+        assert topic in interface(probe, '/real')[1] and topic in interface(probe, '/sim')[1]
+
+
+def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
+    emulator = launcher.run('x80sv_driver', 'x80sv_emulator', '--port', '0')
+    port = int(emulator.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))
+    launcher.run('x80sv_driver', 'x80sv_driver_node', ros_args=['-r', '__ns:=/real', *X80SV_PARAMS],
+                 params={'robot_ip': '127.0.0.1', 'robot_port': port}).wait_for_output('ready', timeout=30)
+    launcher.run('quad_sim', 'unicycle_sim_node',
+                 ros_args=['-r', '__ns:=/sim', *X80SV_PARAMS]).wait_for_output('ready', timeout=30)
+    wait_interfaces(probe, ['/real', '/sim'], 'odom')
+    _, drv_pubs = compare(probe, '/sim', '/real')
+    expected = {'odom', 'joint_states', 'battery'} | {f'ir_{i}' for i in range(7)} | {f'sonar_{i}' for i in range(3)}
+    assert expected <= set(drv_pubs)
+    assert 'cmd_vel' in interface(probe, '/real')[1] and 'cmd_vel' in interface(probe, '/sim')[1]
