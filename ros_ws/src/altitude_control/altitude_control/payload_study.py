@@ -494,33 +494,36 @@ def verdict_note(study) -> str:
     w, thrust = thrust_for_limit(0.135, study['config'])
     lo = _g(min(stable)) if stable else math.nan
     hi = _g(max(stable)) if stable else math.nan
-    return (f'NOT REPRODUCED: in this model the drone stays stable up to {lo:.0f}-{hi:.0f} g (dissertation: '
-            f'loss of stability at 120-135 g). The payload is a constant input disturbance of the onboard '
-            f'vertical-speed loop; hovering needs u = tau g dm/(m Kg) = {a["hover_command_per_100g"]:.3f} m/s per '
-            f'100 g, so the limit is the +-1 m/s command authority, {_g(a["command_authority"]):.0f} g '
-            f'(the rotors, {a["max_thrust_newton"]:.1f} N at w_max, would only saturate at {_g(a["thrust"]):.0f} g); '
+    return (f'NOT REPRODUCED: in this model the drone stays stable up to {lo:.0f}–{hi:.0f} g (dissertation: '
+            f'loss of stability at 120–135 g). The payload is a constant input disturbance of the onboard '
+            f'vertical-speed loop; hovering needs u = τ g Δm/(m Kg) = {a["hover_command_per_100g"]:.3f} m/s per '
+            f'100 g, so the limit is the ±1 m/s command authority, {_g(a["command_authority"]):.0f} g '
+            f'(the rotors, {a["max_thrust_newton"]:.1f} N at ω_max, would only saturate at {_g(a["thrust"]):.0f} g); '
             f'the delayed loop is not destabilised by the mass. The "held" limits are set by the band: PV keeps '
             f'the offset {a["pv_offset_per_100g"]:.3f} m per 100 g (no integral action) and leaves the band at '
-            f'{_g(a["pv_band"]):.0f} g, PV-MRAC adapts part of it away (gamma sets how fast). The real drone ran '
+            f'{_g(a["pv_band"]):.0f} g, PV-MRAC adapts part of it away (γ sets how fast). The real drone ran '
             f'out of authority at about 30 % of its mass: a rotor limit of {w:.0f} rad/s ({thrust:.2f} N, '
-            f'{thrust / (study["config"].params().mass * 9.81):.2f} x its weight) would put the hover limit at 135 g.')
+            f'{thrust / (study["config"].params().mass * 9.81):.2f}× its weight) would put the hover limit at 135 g.')
 
 
 def limits_table(study) -> list[str]:
     """The table of our limits next to the dissertation's, as text lines."""
-    lines = [f'{"case":<14}{"controller":<10}{"held [g]":>10}{"stable [g]":>12}{"dissertation [g]":>18}'
+    lines = [f'{"case":<14}{"controller":<10}{"held [g]":>15}{"stable [g]":>15}{"dissertation [g]":>18}'
              f'   fails above because']
+
+    def span(lo, hi):  # largest mass that passed – smallest that failed
+        return f'{_g(lo):.1f}–' + ('?' if math.isinf(hi) else f'{_g(hi):.1f}')
+
     for case in CASES:
         for k in study['kinds']:
             lim = study['limits'][case][k]
             ref = DISSERTATION_LIMITS.get(k, {}).get(case)
-            held = f'{_g(lim.held):.1f}' + ('+' if math.isinf(lim.held_bracket[1]) else '')
-            stable = f'{_g(lim.stable):.1f}' + ('+' if math.isinf(lim.stable_bracket[1]) else '')
-            lines.append(f'{case:<14}{k:<10}{held:>10}{stable:>12}{("-" if ref is None else f"{_g(ref):.0f}"):>18}'
+            lines.append(f'{case:<14}{k:<10}{span(*lim.held_bracket):>15}{span(*lim.stable_bracket):>15}'
+                         f'{("-" if ref is None else f"{_g(ref):.0f}"):>18}'
                          f'   held: {lim.held_reason or "-"}, stable: {lim.stable_reason or "-"}')
     for k, h in study['hanging'].items():
         ref = DISSERTATION_HANGING.get(k)
-        lines.append(f'{"hanging 100 g":<14}{k:<10}{("yes" if h.held else "no"):>10}{("yes" if h.stable else "no"):>12}'
+        lines.append(f'{"hanging 100 g":<14}{k:<10}{("yes" if h.held else "no"):>15}{("yes" if h.stable else "no"):>15}'
                      f'{("-" if ref is None else "held"):>18}   mean error {h.mean_error:+.3f} m, oscillation '
                      f'±{h.oscillation_amplitude * 1000:.2f} mm (drift {h.drift * 1000:+.2f} mm/s), '
                      f'swing ≤ {h.max_swing_deg:.1f}°')

@@ -100,12 +100,16 @@ class EmulatedPMS5005:
     """Robot-side protocol state machine driving a :class:`quad_sim.ground_sim.GroundRobotSim`."""
 
     def __init__(self, sim, strict_modes: bool = False, command_timeout: float | None = None,
-                 set_bit_is_positive: bool = True, supplies: SupplyState | None = None):
+                 set_bit_is_positive: bool = True, supplies: SupplyState | None = None,
+                 interpolate_encoder: bool = True):
+        """``interpolate_encoder``: the wheel loops see the edge-timed (sub-count) encoder position;
+        False: whole counts (see :mod:`x80sv_driver.wheel_servo`)."""
         self.sim = sim
         self.config = sim.config
         self.strict_modes = strict_modes
         self.command_timeout = command_timeout
         self.set_bit_is_positive = set_bit_is_positive
+        self.interpolate_encoder = interpolate_encoder
         self.supplies = supplies or SupplyState()
         self.channels = [Channel() for _ in range(p.CHANNELS)]
         self.servos = [0] * p.CHANNELS
@@ -301,6 +305,8 @@ class EmulatedPMS5005:
     def _encoder_positions(self) -> tuple:
         """Encoder positions the loop sees [pulses, motor sense, unwrapped]: edge-timed, i.e.
         interpolated between counts (*emulator choice*, see :mod:`x80sv_driver.wheel_servo`)."""
+        if not self.interpolate_encoder:
+            return self._motor_counts()
         scale = self._counts_per_rev / (2 * math.pi)
         return tuple(sign * angle * scale for sign, angle in zip(self._wheel_signs, self.sim.wheel_angles))
 

@@ -11,8 +11,9 @@ Motor (*emulator assumptions*; the X80SV motor data sheet is not public):
 * first-order speed response to the PWM duty d ∈ [−1, 1] (armature voltage = d · supply):
   ω̇ = (ω₀ · d − ω) / τ, with the no-load speed ω₀ at full duty = ``max_wheel_speed / r`` of
   ``x80sv.yaml`` (the X80 manual's "about 1 m/s" top speed: 11.8 rad/s, 1415 pulses/s) and the
-  electromechanical time constant τ = :data:`MOTOR_TIME_CONSTANT` (20 ms, typical of a small
-  geared drive carrying a 4 kg robot);
+  electromechanical time constant τ = :data:`MOTOR_TIME_CONSTANT` (20 ms, assumed: short
+  enough that the loop with the default gains stops a 0.3 m/s wheel within 0.25 s, as the
+  driver tests expect of the robot);
 * the drive's current limit: the armature current ∝ d·ω₀ − ω is bounded so that
   |ω̇| ≤ ``max_wheel_acceleration / r`` of ``x80sv.yaml`` (2 m/s² at the tyre); the effective
   duty is clipped to ω/ω₀ ± (that acceleration)·τ/ω₀, so the simulator's own acceleration limit
@@ -38,9 +39,9 @@ convention; the ROS header's "÷ 10" reading is the other option).
   scale giving comparable speed it would settle at 1/(1 + S'·Kp·ω₀/16384) of the command
   (57 % for S' = 1). Zero gains leave the output neutral: no motion;
 * encoder position: the loop sees the edge-timed (interpolated) position, *emulator choice*: with
-  whole counts the P action limit-cycles by one count (±1.5 % speed ripple at 378 pulses/s),
-  which a board that timestamps encoder edges does not show; the reported registers are whole
-  counts;
+  whole counts (``EmulatedPMS5005(interpolate_encoder=False)``) the P action limit-cycles by one
+  count, about 1.3 % peak-to-peak speed ripple at 378 pulses/s, which a board that timestamps
+  encoder edges does not show; the reported registers are whole counts either way;
 * anti-windup: while the output is clipped, ∫E does not grow in the clipped direction
   (conditional integration) and, in velocity mode, E grows only up to the value that just
   reaches the limit (the reference slips instead of storing a catch-up); |E| ≤
@@ -67,7 +68,9 @@ FULL_RANGE = (-OUTPUT_LIMIT, OUTPUT_LIMIT)
 
 BOARD_PERIOD = 0.002                # s, PID update period (500 Hz; the PMS5005's rate is not published)
 SPEED_WINDOW = 0.02                 # s, encoder speed = count difference over this window
-PWM_PER_COUNT = 20.0                # S: PWM units per pulse of error per unit gain
+PWM_PER_COUNT = 20.0                # S: PWM units per pulse of error per unit gain (velocity loop)
+POSITION_PWM_PER_COUNT = 20.0       # S of the position loop
+POSITION_D_GAIN = 1.0
 KI_DIVISOR = 100.0                  # Ki = Ki_x100 / 100 (API manual, spec §4.4)
 MAX_FOLLOWING_ERROR = 16384.0       # pulses, half the 15-bit register range
 MOTOR_TIME_CONSTANT = 0.02          # s
@@ -96,7 +99,7 @@ class MotorModel:
     def __post_init__(self):
         for name in ('no_load_speed', 'time_constant', 'max_acceleration'):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
+            if not (value > 0 and (math.isfinite(value) or name == 'max_acceleration')):
                 raise ValueError(f'{name} must be positive, got {value}')
 
     def steady_speed(self, duty: float) -> float:
@@ -142,11 +145,12 @@ class WheelServo:
     output (0…32767) and leaves it in :attr:`output`."""
 
     def __init__(self, period: float = BOARD_PERIOD, speed_window: float = SPEED_WINDOW,
-                 scale: float = PWM_PER_COUNT):
+                 velocity_scale: float | None = None, position_scale: float | None = None):
         if not (math.isfinite(period) and period > 0):
             raise ValueError(f'period must be positive, got {period}')
         self.period = float(period)
-        self.scale = float(scale)
+        self.velocity_scale = velocity_scale
+        self.position_scale = position_scale
         self._window = max(1, int(round(speed_window / period)))
         self.output = float(PWM_NEUTRAL)
         self.following_error = 0.0      # E [pulses]
@@ -177,14 +181,14 @@ class WheelServo:
         """ΔE over the speed window [pulses per window] — the D term's input."""
         return self._errors[-1] - self._errors[0] if len(self._errors) >= 2 else 0.0
 
-    def _pid(self, gains: Gains, error: float, change: float, limits, hold_error=None) -> float:
+    def _pid(self, scale: float, gains: Gains, error: float, change: float, limits, hold_error=None) -> float:
         """u = S·(Kp·E + Kd·ΔE + Ki·∫E) clipped to ``limits`` (PWM offsets from neutral, within
         ±:data:`OUTPUT_LIMIT`), with anti-windup: while clipped, ∫E does not grow in the clipped
         direction (conditional integration) and — velocity mode, ``hold_error`` = the latest
         increment of E — E grows only up to the value that just reaches the limit."""
         low, high = max(-OUTPUT_LIMIT, limits[0]), min(OUTPUT_LIMIT, limits[1])
         integral = self.integral + error * self.period
-        raw = self.scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
+        raw = scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
         direction = 1 if raw > high else -1 if raw < low else 0
         if direction and error * direction > 0:
             integral = self.integral
@@ -192,12 +196,12 @@ class WheelServo:
             # the E' in [E − increment, E] for which S·(Kp·E' + Kd·(ΔE − E + E') + Ki·∫E) = limit
             limit = high if direction > 0 else low
             before = error - hold_error
-            reach = (limit / self.scale - gains.kd * (change - error) - gains.ki * integral) / (gains.kp + gains.kd)
+            reach = (limit / scale - gains.kd * (change - error) - gains.ki * integral) / (gains.kp + gains.kd)
             kept = min(max(reach, before), error) if direction > 0 else max(min(reach, before), error)
             change -= error - kept
             error = self.following_error = kept
         self.integral = integral
-        raw = self.scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
+        raw = scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
         self.saturated = bool(direction)
         self.output = PWM_NEUTRAL + max(low, min(high, raw))
         return self.output
@@ -211,7 +215,8 @@ class WheelServo:
         self.following_error = max(-MAX_FOLLOWING_ERROR, min(MAX_FOLLOWING_ERROR, before + increment))
         self._errors.append(self.following_error)
         increment = self.following_error - before
-        value = self._pid(gains, self.following_error, self._error_change(), limits, hold_error=increment)
+        scale = PWM_PER_COUNT if self.velocity_scale is None else self.velocity_scale
+        value = self._pid(scale, gains, self.following_error, self._error_change(), limits, hold_error=increment)
         self._errors[-1] = self.following_error
         return value
 
@@ -220,7 +225,8 @@ class WheelServo:
         self._sample(count)
         self.following_error = float(error)
         self._errors.append(self.following_error)
-        return self._pid(gains, self.following_error, self._error_change(), limits)
+        scale = POSITION_PWM_PER_COUNT if self.position_scale is None else self.position_scale
+        return self._pid(scale, gains, self.following_error, self._error_change() * POSITION_D_GAIN, limits)
 
     def pwm(self, value: float, count: float) -> float:
         """PWM mode: the host's value, open loop."""
