@@ -2,7 +2,9 @@
 
 * Attitude PD (3.60)-(3.62): τ = K_P (angle* - angle) - K_D rate (desired rates ignored, as the
   dissertation does, except the yaw-rate reference in the AR.Drone mode).
-* Altitude PD with gravity feed-forward (3.63)/(3.64): T = K_Pz (z* - z) - K_Dz ż + m g.
+* Altitude PD with gravity feed-forward (3.63)/(3.64): T = K_Pz (z* - z) - K_Dz ż + m g, or in
+  the rotor-speed domain ω = ω_o + K_Pz (z* - z) - K_Dz ż, the wiring of the Simulink model
+  behind Tables 7.1/7.2 (:func:`table_7_altitude_response` reproduces both tables).
 * Position PD (3.71)-(3.74): desired tilt from the yaw-rotated position error and velocity.
 * AR.Drone mode: tilt fractions of ``euler_angle_max``, vertical-speed reference [m/s], yaw rate
   [rad/s]; all-zero = hover holding position. The inner vertical-speed loop
@@ -167,49 +169,133 @@ def altitude_pd_rotor_speed(kp: float, kd: float, z_ref: float, z: float, vz: fl
     """(3.63) in the rotor-speed domain of the linearised model (3.85)-(3.87), z up.
 
     The feed-forward T_o = 4 a ω_o² (3.64) becomes the hover speed ω_o and the PD acts on the
-    average rotor speed: ω = ω_o + K_P (z* - z) - K_D ż. With the gains of Tables 7.1/7.2
-    (|K_P| = 80..200) this is the interpretation under which those responses are underdamped at
-    all: as a thrust in newtons on a 1.5 kg vehicle the same gains would give ζ > 4.
+    average rotor speed: ω = ω_o + K_P (z* - z) - K_D ż. This is how the Simulink altitude loop
+    of [39] that the dissertation's models were built on (§5.1, Fig. 5.2) is wired: the constant
+    ``w0 = sqrt(M g / 4 / b)`` plus P_z·((z* - z) - D_z ż) enters the control mixer's "T" port,
+    and the mixer adds the torque terms to it as rotor speeds. Read instead as a thrust in
+    newtons, the gains of Tables 7.1/7.2 would give ζ = 2.0-5.8 on a 1.5 kg vehicle.
     """
     return hover_speed + kp * (z_ref - z) - kd * vz
 
 
+# The quadrotor of the Robotics Toolbox that reference [39] (Corke, "Robotics, Vision and
+# Control", 2011) ships with its Simulink quadrotor models (mdl_quadrotor.m): the dissertation
+# built its Simulink blocks on these models (§5.1, §7.1.2), and sl_quadrotor's InitFcn reloads
+# this parameter set on every run. Thrust constant b = C_T ρ π r⁴ (T = b ω²), drag k = C_Q ρ π r⁵
+# with C_Q = C_T sqrt(C_T / 2).
+RVC_ROTOR_RADIUS = 0.165      # m
+RVC_AIR_DENSITY = 1.184       # kg/m³
+RVC_THRUST_COEFF_CT = 0.0048  # non-dimensional
+RVC_QUADROTOR = QuadrotorParams(
+    mass=4.0, inertia=(0.082, 0.082, 0.149), arm_length=0.315,
+    thrust_coefficient=RVC_THRUST_COEFF_CT * RVC_AIR_DENSITY * math.pi * RVC_ROTOR_RADIUS ** 4,
+    drag_coefficient=(RVC_THRUST_COEFF_CT * math.sqrt(RVC_THRUST_COEFF_CT / 2.0)
+                      * RVC_AIR_DENSITY * math.pi * RVC_ROTOR_RADIUS ** 5),
+    rotor_speed_min=0.0, rotor_speed_max=1000.0)
+# Saturation blocks of that toolbox's "Control Mixer": every rotor speed in [700, 1000] rad/s
+# (ω_o = 861 rad/s for RVC_QUADROTOR).
+RVC_MIXER_LIMITS = (700.0, 1000.0)
+# Tables 7.1/7.2: z* = 4 m, "8-second simulations" (§7.1.1), the altitude logged at 20 Hz (every
+# peak time of the tables is a multiple of 0.05 s).
+TABLE_7_SETPOINT = 4.0
+TABLE_7_DURATION = 8.0
+TABLE_7_OUTPUT_PERIOD = 0.05
+
+
 def altitude_pd_step_response(params: QuadrotorParams, kp: float, kd_over_kp: float,
                               z_ref: float = 4.0, duration: float = 8.0, step: float = 0.001,
-                              control_period: float = 0.001, domain: str = 'rotor_speed'):
+                              control_period: float = 0.001, domain: str = 'rotor_speed',
+                              mixer_limits: tuple | None = None, output_period: float | None = None):
     """Altitude step from the ground under the PD law (3.63), torques zero (Fig. 5.2 setup).
 
-    Nonlinear 12-state model, RK4 at ``step``, controller sample-and-hold at
-    ``control_period``, per-rotor saturation. ``domain`` 'rotor_speed' uses
-    :func:`altitude_pd_rotor_speed`, 'thrust' uses :func:`altitude_pd_thrust`.
-    Returns (t, z) numpy arrays (z up).
+    Nonlinear 12-state model, RK4 at ``step``, per-rotor saturation of ``params``. The controller
+    is sampled and held at ``control_period``; ``control_period=0`` evaluates it continuously
+    (inside every RK4 stage, as Simulink's continuous blocks do). ``domain`` 'rotor_speed' uses
+    :func:`altitude_pd_rotor_speed`, 'thrust' uses :func:`altitude_pd_thrust` and the mixer
+    (3.54). ``mixer_limits`` = (low, high) clamps every commanded rotor speed (the control mixer's
+    saturation, e.g. :data:`RVC_MIXER_LIMITS`). Gains are for this z-up interface
+    (K_P = -K_P of the dissertation's z-down model).
+
+    Returns (t, z) numpy arrays (z up): every ``step`` from ``step`` to ``duration`` or, with
+    ``output_period``, every ``output_period`` from t = 0 (initial sample included).
     """
     import numpy as np
     from .quadrotor import (QuadrotorModel, hover_rotor_speed, hover_state, rotor_speeds_for_wrench,
                             wrench_from_rotor_speeds)
     if domain not in ('rotor_speed', 'thrust'):
         raise ValueError(f"domain must be 'rotor_speed' or 'thrust', got {domain!r}")
+    if not (step > 0.0 and duration > 0.0 and control_period >= 0.0):
+        raise ValueError('need step > 0, duration > 0 and control_period >= 0')
+    if mixer_limits is not None and not (0.0 <= mixer_limits[0] < mixer_limits[1]):
+        raise ValueError(f'mixer_limits must be (low, high) with 0 <= low < high, got {mixer_limits}')
+    decimate = 1
+    if output_period is not None:
+        decimate = int(round(output_period / step))
+        if decimate < 1 or abs(decimate * step - output_period) > 1e-9 * output_period:
+            raise ValueError(f'output_period {output_period} must be a multiple of step {step}')
     model = QuadrotorModel(params)
-    s = hover_state(0.0)
     kd = kp * kd_over_kp
     w0 = hover_rotor_speed(params)
+
+    def mixer(w):
+        return w if mixer_limits is None else clamp(w, mixer_limits[0], mixer_limits[1])
+
+    def wrench(s):
+        vz = s[8]  # level flight: body w is the vertical speed
+        if domain == 'rotor_speed':
+            w = mixer(altitude_pd_rotor_speed(kp, kd, z_ref, s[2], vz, w0))
+            rotors = (w, w, w, w)
+        else:
+            T = altitude_pd_thrust(kp, kd, z_ref, s[2], vz, params.mass, params.gravity)
+            rotors = tuple(mixer(w) for w in rotor_speeds_for_wrench(params, T, (0.0, 0.0, 0.0)))
+        thrust, *tq = wrench_from_rotor_speeds(params, rotors)
+        return thrust, tuple(tq)
+
+    def continuous_rk4(s, dt):
+        def f(x):
+            return model.derivatives_wrench(x, *wrench(x))
+        k1 = f(s)
+        k2 = f([x + 0.5 * dt * k for x, k in zip(s, k1)])
+        k3 = f([x + 0.5 * dt * k for x, k in zip(s, k2)])
+        k4 = f([x + dt * k for x, k in zip(s, k3)])
+        return [x + dt / 6.0 * (a + 2.0 * b + 2.0 * c + d) for x, a, b, c, d in zip(s, k1, k2, k3, k4)]
+
+    s = hover_state(0.0)
     hold = max(1, int(round(control_period / step)))
     n = int(round(duration / step))
     t = np.arange(1, n + 1) * step
     z = np.empty(n)
     thrust, torque = 0.0, (0.0, 0.0, 0.0)
     for k in range(n):
-        if k % hold == 0:
-            vz = s[8]  # level flight: body w is the vertical speed
-            if domain == 'rotor_speed':
-                w = altitude_pd_rotor_speed(kp, kd, z_ref, s[2], vz, w0)
-                thrust, *tq = wrench_from_rotor_speeds(params, (w, w, w, w))
-            else:
-                T = altitude_pd_thrust(kp, kd, z_ref, s[2], vz, params.mass, params.gravity)
-                thrust, *tq = wrench_from_rotor_speeds(params, rotor_speeds_for_wrench(params, T, (0, 0, 0)))
-            torque = tuple(tq)
-        s = model.step_rk4(s, thrust, torque, step)
+        if control_period == 0.0:
+            s = continuous_rk4(s, step)
+        else:
+            if k % hold == 0:
+                thrust, torque = wrench(s)
+            s = model.step_rk4(s, thrust, torque, step)
         if s[2] < 0.0:
             s = hover_state(0.0)
         z[k] = s[2]
+    if output_period is None:
+        return t, z
+    t = np.concatenate(([0.0], t))[::decimate]
+    z = np.concatenate(([0.0], z))[::decimate]
     return t, z
+
+
+def table_7_altitude_response(kp_dissertation: float, kd_over_kp: float):
+    """The altitude step of Tables 7.1/7.2 as the dissertation's Simulink run produced it.
+
+    Reconstruction (it reproduces every printed figure of both tables, see
+    test_quadrotor_pd_tables.py and README "Tables 7.1 and 7.2"): the PD (3.63) with the gains
+    as printed (z down, K_P < 0) acts on the average rotor speed around ω_o (3.64)
+    (:func:`altitude_pd_rotor_speed`); the vehicle is :data:`RVC_QUADROTOR` (4 kg, the
+    parameters that [39]'s sl_quadrotor loads in its InitFcn, not the 1.5 kg constants printed
+    in the dissertation); the mixer clamps the rotor speeds to :data:`RVC_MIXER_LIMITS`; the
+    controller is continuous; z* = 4 m from the ground, 8 s, logged every 0.05 s.
+    Returns (t, z) numpy arrays, z up, t = 0, 0.05, ..., 8 s.
+    """
+    return altitude_pd_step_response(
+        RVC_QUADROTOR, -kp_dissertation, kd_over_kp, z_ref=TABLE_7_SETPOINT,
+        duration=TABLE_7_DURATION, step=0.001, control_period=0.0, domain='rotor_speed',
+        mixer_limits=RVC_MIXER_LIMITS, output_period=TABLE_7_OUTPUT_PERIOD)
