@@ -78,3 +78,30 @@ def test_bad_input():
         fit_arx([1, 2, 3], [1, 2, 3], DT)
     with pytest.raises(ValueError):
         fit_reduced(np.ones(20), np.r_[np.ones(19), np.nan], DT)
+
+
+def test_resample_of_irregular_commands_does_not_bias_the_lag():
+    """Commands sent every 66 ms (not on the 65 ms grid) switch between grid points. Sampling the
+    held command at the grid delays each switch by dt/2 on average, which the fit reads as a
+    smaller τ; the interval mean used by `resample` keeps the estimate unbiased."""
+    from quad_sim.altitude_plants import NOMINAL_KG, NOMINAL_TAU
+
+    from altitude_control.analysis import sysid
+
+    fine = 0.001
+    t = np.arange(0.0, 10.0, fine)
+    t_cmd = np.arange(0.0, 10.0, 0.066)
+    u_cmd = np.where((np.arange(len(t_cmd)) // 14) % 2 == 0, 0.4, -0.4)
+    held = u_cmd[np.clip(np.searchsorted(t_cmd, t, side='right') - 1, 0, None)]
+    y = sysid.simulate_reduced(held, NOMINAL_KG, NOMINAL_TAU, fine, y0=1.0)
+    t_y = np.arange(0.0, 10.0, 0.065) + 0.013           # the sonar's own schedule
+    y_s = np.interp(t_y, t, y)
+    _, u, yy = sysid.resample(t_cmd, u_cmd, t_y, y_s, 0.065)
+    model = sysid.fit_reduced(u, yy, 0.065)
+    assert model.Kg == pytest.approx(NOMINAL_KG, rel=0.02)
+    assert model.tau == pytest.approx(NOMINAL_TAU, rel=0.05)
+    # the naive alternative: the command in force at each grid point
+    grid = t_y[0] + 0.065 * np.arange(len(u))
+    naive = u_cmd[np.clip(np.searchsorted(t_cmd, grid, side='right') - 1, 0, None)]
+    biased = sysid.fit_reduced(naive, yy, 0.065)
+    assert biased.tau < 0.85 * NOMINAL_TAU

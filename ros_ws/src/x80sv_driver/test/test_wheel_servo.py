@@ -8,10 +8,14 @@ import numpy as np
 import pytest
 import yaml
 
+from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.robot_config import load_robot_config
+from quad_sim.world import World
 from x80sv_driver import protocol as p
 from x80sv_driver import wheel_servo as ws
 from x80sv_driver.driver import DriverSettings
+from x80sv_driver.loopback import LockstepRig
+from x80sv_driver.robot_emulator import EmulatedPMS5005
 from x80sv_driver.servo_response import make_robot, record, velocity_step
 
 CONFIG = load_robot_config()
@@ -133,29 +137,43 @@ def test_integral_does_not_wind_up_while_saturated():
     step = velocity_step(3000, gains=(15, 0, 1000), duration=2.0)
     saturated_integral = step.robot.wheel_loops[0].integral
     assert step.robot.wheel_loops[0].saturated
-    unclipped = step.following_error[step.pwm < ws.PWM_NEUTRAL + ws.OUTPUT_LIMIT]
-    # the integral only grew while the output was not clipped
-    assert saturated_integral <= np.sum(np.abs(unclipped)) * 0.002 + 1e-9
+    # clipped from the first tick (current limit, then full PWM): ∫E never grew, where an
+    # unprotected integrator would hold ∫E dt ≈ 96 pulse·s and drive the wheel past 300 for seconds
+    unprotected = np.sum(step.following_error) * 0.002
+    assert unprotected > 50 and saturated_integral == 0.0
     robot = step.robot
     robot.receive(p.motor_command_all('velocity', [300, -300]))
     assert record(robot, 1.0, 300).speed.min() > 300 * 0.9
 
 
-def test_stalled_wheel_does_not_store_a_catch_up():
-    robot = make_robot()
-    robot.receive(p.motor_command_all('velocity', [378, -378]))
+def test_wheels_stalled_at_a_wall_do_not_store_a_catch_up():
+    world = World.load(Path(__file__).resolve().parents[1] / 'worlds' / 'box_arena.yaml')
+    robot = EmulatedPMS5005(GroundRobotSim(world, CONFIG, start=(0.3, 0.0, 0.0), sensor_noise=False, step=0.002))
+    robot.receive(p.motor_command_all('velocity', [378, -378]))       # 0.27 m/s towards the obstacle face
+    robot.step(3.0)                                                    # contact after ~1.9 s
+    assert robot.sim.collided and robot.sim.wheel_speeds == (0.0, 0.0)
+    # the loop output is clipped at the current limit; E stays at the running lag it had at the
+    # contact, 378 / (S·Kp·ω₀/16384) pulses, instead of growing by 378 pulses/s · 1.1 s = 416
+    assert robot.wheel_loops[0].saturated
+    running_lag = 378 / (ws.PWM_PER_COUNT * 15 * NO_LOAD_PULSES / 16384)
+    assert robot.wheel_loops[0].following_error == pytest.approx(running_lag, abs=1.0)
+    robot.receive(p.motor_command_all('velocity', [-378, 378]))       # back off
+    back = record(robot, 1.0, -378)
+    assert back.speed.max() <= 0.0                                     # no forward lurch
+    assert back.settled_within(0.02) < 0.3 and back.speed.min() > -378 * 1.05
+
+
+def test_resume_at_boot_and_watchdog_in_pwm_mode_mean_neutral():
+    robot = make_robot(command_timeout=0.3)
+    robot.receive(p.enable_channel(0, True))                          # boot: PWM mode, no command yet
     robot.step(0.5)
-    # hold the wheels (a wall): the loop saturates at the current limit, the reference slips
-    for _ in range(250):
-        robot._board_tick(robot.now)
-        robot.sim.set_wheel_speed_targets(0.0, 0.0)
-        robot.sim.advance(0.002)
-        robot._now += 0.002
-        robot._next_tick = robot._now
-    stalled_error = robot.wheel_loops[0].following_error
-    assert stalled_error < 30                               # pulses, not 378 pulses/s · 0.5 s = 189
-    released = record(robot, 1.0, 378)
-    assert released.info()['Overshoot'] < 5.0
+    assert robot.pwm_outputs()[0] == ws.PWM_NEUTRAL and robot.sim.wheel_speeds[0] == 0.0
+    robot.receive(p.motor_command_all('pwm', [ws.PWM_NEUTRAL + 8192, None]))
+    robot.step(0.2)
+    assert robot.sim.wheel_speeds[0] > 0
+    robot.step(1.0)                                                    # stale: the watchdog stops it
+    assert robot.watchdog_stops == 1 and robot.pwm_outputs()[0] == ws.PWM_NEUTRAL
+    assert robot.sim.wheel_speeds[0] == 0.0
 
 
 # ---------------------------------------------------------------- PWM mode, suspend, board rate
@@ -229,3 +247,23 @@ def test_whole_count_encoder_option_limit_cycles_by_about_one_count():
     tail = step.speed[step.time > 1.0]
     assert tail.mean() == pytest.approx(378, rel=0.005)
     assert 0.003 * 378 < tail.max() - tail.min() < 0.03 * 378
+
+
+def test_driver_velocity_pid_setting_reaches_the_emulated_loop():
+    """Driver core ⇄ emulator over loopback UDP: the gains of ``DriverSettings.velocity_pid`` are
+    sent at connect (§8) and shape the wheel response."""
+    speeds = {}
+    for gains in ((15, 0, 0), (5, 0, 0)):
+        rig = LockstepRig(('--no-sensor-noise',), settings=DriverSettings(velocity_pid=gains))
+        try:
+            rig.run(0.3)
+            assert rig.robot.channels[0].pid['velocity'] == {1: gains[0], 2: gains[1], 3: gains[2]}
+            for k in range(10):                       # cmd_vel at 10 Hz for 1 s
+                rig.driver.handle_twist(0.2, 0.0, rig.t)
+                rig.run(0.1)
+                if k == 0:
+                    speeds[gains] = rig.robot.sim.wheel_speeds[0] * CONFIG.wheel_radius
+            assert rig.robot.sim.wheel_speeds[0] * CONFIG.wheel_radius == pytest.approx(0.2, rel=0.01)
+        finally:
+            rig.close()
+    assert speeds[(5, 0, 0)] < 0.8 * speeds[(15, 0, 0)]

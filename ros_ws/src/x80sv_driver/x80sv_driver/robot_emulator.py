@@ -13,14 +13,16 @@ Behaviour (spec §4, §5, §7; *emulator choices* in italics):
 * each wheel channel runs the board's closed loop of :mod:`x80sv_driver.wheel_servo` every
   ``BOARD_PERIOD`` (2 ms) on its encoder count: velocity mode = velocity PID on the encoder speed
   (pulses/s) with the host-set velocity gains, position mode = position PID with the position
-  gains, PWM mode = open loop; the PWM output drives a first-order DC-motor model whose speed
-  is the wheel-speed target of the simulator (one simulator step at a time, the motor state
-  being the simulator's wheel speed, so acceleration limit and wall contact act on the motor).
+  gains, PWM mode = open loop; the PWM output drives a first-order DC-motor model (current
+  limit = the robot's acceleration limit) whose speed is the wheel-speed target of the
+  simulator, one simulator step at a time; the motor state is read back from the simulator, so
+  wall contact stalls the motor.
 * velocity targets are encoder pulses/s in the motor's sense; the left/right channel and sign come
   from the robot config; *timed commands ramp the velocity reference linearly to the target over
   the time given*; position targets are absolute register counts, *a timed one moves the
   reference linearly to it in the time given*; polarity −1 inverts velocity and PWM commands;
-  a suspended channel drives 0 % (PWM all low, §4.3) and coasts to rest.
+  a suspended channel drives 0 % (PWM all low, §4.3) and brakes to rest; suspend, a mode change
+  and the watchdog drop the target to the mode's stop value (position mode: hold the count).
 * encoders are the sim's counts in the motor's sense modulo ``encoder_wrap``, |speed| and
   direction bits (§5.1).
 * boot PID gains: velocity = what x80sv_driver sends at connect (15, 0, 0), position = the
@@ -62,7 +64,7 @@ class Channel:
     polarity: int = 1
     pid: dict = field(default_factory=lambda: {'position': _terms(DEFAULT_POSITION_PID),
                                                'velocity': _terms(DEFAULT_VELOCITY_PID)})
-    target: int = 0                      # pulses/s (velocity), count (position) or PWM value
+    target: int = PWM_NEUTRAL            # pulses/s (velocity), count (position) or PWM value (boot: PWM stop)
     ramp_from: float = 0.0               # timed velocity: linear ramp from here …
     ramp_start: float = 0.0
     ramp_time: float = 0.0               # … over this many seconds (0: step)
@@ -202,12 +204,11 @@ class EmulatedPMS5005:
         elif isinstance(cmd, p.MotionCommand):
             self._motion(cmd.kind, cmd.channel, cmd.value, cmd.time_ms, now)
         elif isinstance(cmd, p.MotionCommandAll):
-            before = [self.channels[c].target for c in self._wheel_channels]
+            before = self._wheels_commanded()
             for channel, value in enumerate(cmd.values):
                 if value is not None:
                     self._motion(cmd.kind, channel, value, cmd.time_ms, now)
-            after = [self.channels[c].target for c in self._wheel_channels]
-            if any(before) and not any(after):
+            if before and not self._wheels_commanded():
                 self.events.append(f'wheels commanded to stop ({cmd.kind} 0)')
         elif isinstance(cmd, p.CustomIOCommand):
             self.digital_outputs = cmd.bits
@@ -244,6 +245,10 @@ class EmulatedPMS5005:
                 ch.position_start_count = self._motor_counts()[index]
                 ch.position_travel = conv.encoder_delta(value, register, self._wrap)
         ch.target = value
+
+    def _wheels_commanded(self) -> bool:
+        """Whether a wheel channel has a target other than its mode's stop value."""
+        return any(self.channels[c].target != self.channels[c].stop_value() for c in self._wheel_channels)
 
     def _hold(self, channel: int):
         """Drop the channel's target (suspend, mode change, watchdog) and clear its loop."""

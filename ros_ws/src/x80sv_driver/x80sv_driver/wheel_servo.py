@@ -25,9 +25,15 @@ Motor (*emulator assumptions*; the X80SV motor data sheet is not public):
 Control law (*emulator's reading*; the firmware source and its fixed-point scales are not public):
 every :data:`BOARD_PERIOD` the board's PID of each channel writes the PWM output
 u = 16383 + S·(Kp·E + Kd·ΔE + Ki·∫E dt), saturated to the PWM range and the current limit, with
-S = :data:`PWM_PER_COUNT` PWM units per pulse, ΔE the change of E over :data:`SPEED_WINDOW` and
-Ki = Ki_x100 / :data:`KI_DIVISOR` (the API manual's ×100 scale, the driver's ``velocity_pid``
-convention; the ROS header's "÷ 10" reading is the other option).
+ΔE the change of E over :data:`SPEED_WINDOW` [pulses], ∫E in pulse·s, Ki = Ki_x100 /
+:data:`KI_DIVISOR` (the API manual's ×100 scale, the driver's ``velocity_pid`` convention; the
+ROS header's "÷ 10" reading is the other option) and S in PWM units per pulse:
+:data:`PWM_PER_COUNT` = 20 for the velocity loop, :data:`POSITION_PWM_PER_COUNT` = 2.5 for the
+position loop. Both scales are calibrated, not known: 20 makes the X80SV velocity gains (15, 0, 0)
+a well-damped loop (below); an eighth of it lets the manual's factory position gains (50, 5, 0)
+settle an untimed step on the count (with S = 20 they limit-cycle under the current limit) —
+the position gains X80SV users quote, (500, 5, 10000), then follow timed trajectories but
+overshoot untimed steps by ~70 %, so the firmware's position scale may be smaller still.
 
 * position mode: E = reference − n [pulses], the reference being the target count or, for a
   timed command, the linear trajectory to it (spec §4.5);
@@ -35,9 +41,9 @@ convention; the ROS header's "÷ 10" reading is the other option).
   against the commanded pulses/s — the lag behind a reference moving at the commanded speed.
   With Kd = Ki = 0 this is the incremental ("velocity-form") law u_k = u_{k−1} + S·Kp·T·(v_ref − v),
   which settles on the commanded speed without a steady error. The X80SV gains (15, 0, 0) that
-  users run (and x80sv_driver sends) rule out a textbook P law on the speed error: with any
-  scale giving comparable speed it would settle at 1/(1 + S'·Kp·ω₀/16384) of the command
-  (57 % for S' = 1). Zero gains leave the output neutral: no motion;
+  users run (and x80sv_driver sends) rule out a textbook P law on the speed error: it would
+  settle at K/(1 + K) of the command, K = S'·Kp·ω₀/16384 (57 % for S' = 1 PWM unit per
+  pulse/s). Zero gains leave the output neutral: no motion;
 * encoder position: the loop sees the edge-timed (interpolated) position, *emulator choice*: with
   whole counts (``EmulatedPMS5005(interpolate_encoder=False)``) the P action limit-cycles by one
   count, about 1.3 % peak-to-peak speed ripple at 378 pulses/s, which a board that timestamps
@@ -67,10 +73,9 @@ OUTPUT_LIMIT = PWM_NEUTRAL          # |u − neutral| ≤ 16383 (PWM 0 … 32766
 FULL_RANGE = (-OUTPUT_LIMIT, OUTPUT_LIMIT)
 
 BOARD_PERIOD = 0.002                # s, PID update period (500 Hz; the PMS5005's rate is not published)
-SPEED_WINDOW = 0.02                 # s, encoder speed = count difference over this window
+SPEED_WINDOW = 0.02                 # s, the D term acts on the change of E over this window
 PWM_PER_COUNT = 20.0                # S: PWM units per pulse of error per unit gain (velocity loop)
-POSITION_PWM_PER_COUNT = 20.0       # S of the position loop
-POSITION_D_GAIN = 1.0
+POSITION_PWM_PER_COUNT = 2.5        # S of the position loop
 KI_DIVISOR = 100.0                  # Ki = Ki_x100 / 100 (API manual, spec §4.4)
 MAX_FOLLOWING_ERROR = 16384.0       # pulses, half the 15-bit register range
 MOTOR_TIME_CONSTANT = 0.02          # s
@@ -145,18 +150,18 @@ class WheelServo:
     output (0…32767) and leaves it in :attr:`output`."""
 
     def __init__(self, period: float = BOARD_PERIOD, speed_window: float = SPEED_WINDOW,
-                 velocity_scale: float | None = None, position_scale: float | None = None):
+                 velocity_scale: float = PWM_PER_COUNT, position_scale: float = POSITION_PWM_PER_COUNT):
         if not (math.isfinite(period) and period > 0):
             raise ValueError(f'period must be positive, got {period}')
         self.period = float(period)
-        self.velocity_scale = velocity_scale
-        self.position_scale = position_scale
+        self.velocity_scale = float(velocity_scale)      # S of velocity mode [PWM per pulse]
+        self.position_scale = float(position_scale)      # S of position mode
         self._window = max(1, int(round(speed_window / period)))
         self.output = float(PWM_NEUTRAL)
         self.following_error = 0.0      # E [pulses]
         self.integral = 0.0             # ∫E dt [pulse·s]
         self.saturated = False
-        self._counts: deque = deque(maxlen=self._window + 1)
+        self._last_count: float | None = None
         self._errors: deque = deque(maxlen=self._window + 1)
 
     def reset(self):
@@ -166,42 +171,44 @@ class WheelServo:
         self.saturated = False
         self._errors.clear()
 
-    def encoder_speed(self) -> float:
-        """Encoder speed over the measurement window [pulses/s] (0 until two samples exist)."""
-        if len(self._counts) < 2:
-            return 0.0
-        return (self._counts[-1] - self._counts[0]) / ((len(self._counts) - 1) * self.period)
-
     def _sample(self, count: float) -> float:
-        previous = self._counts[-1] if self._counts else count
-        self._counts.append(count)
+        """Pulses moved since the previous tick."""
+        previous = count if self._last_count is None else self._last_count
+        self._last_count = count
         return count - previous
 
-    def _error_change(self) -> float:
-        """ΔE over the speed window [pulses per window] — the D term's input."""
-        return self._errors[-1] - self._errors[0] if len(self._errors) >= 2 else 0.0
+    def _error_change(self) -> tuple:
+        """(ΔE, ∂ΔE/∂E): the change of E over the speed window [pulses] — the D term's input,
+        Ė·:data:`SPEED_WINDOW` once the window is full."""
+        if len(self._errors) < 2:
+            return 0.0, 0.0
+        return self._errors[-1] - self._errors[0], 1.0
 
-    def _pid(self, scale: float, gains: Gains, error: float, change: float, limits, hold_error=None) -> float:
-        """u = S·(Kp·E + Kd·ΔE + Ki·∫E) clipped to ``limits`` (PWM offsets from neutral, within
+    def _pid(self, scale: float, gains: Gains, limits, hold_error=None) -> float:
+        """u = S·(Kp·E + Kd·ΔE + Ki·∫E dt) clipped to ``limits`` (PWM offsets from neutral, within
         ±:data:`OUTPUT_LIMIT`), with anti-windup: while clipped, ∫E does not grow in the clipped
         direction (conditional integration) and — velocity mode, ``hold_error`` = the latest
         increment of E — E grows only up to the value that just reaches the limit."""
         low, high = max(-OUTPUT_LIMIT, limits[0]), min(OUTPUT_LIMIT, limits[1])
+        error = self.following_error
+        rate, sensitivity = self._error_change()
         integral = self.integral + error * self.period
-        raw = scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
+        raw = scale * (gains.kp * error + gains.kd * rate + gains.ki * integral)
         direction = 1 if raw > high else -1 if raw < low else 0
         if direction and error * direction > 0:
             integral = self.integral
-        if direction and hold_error is not None and hold_error * direction > 0 and gains.kp + gains.kd > 0:
-            # the E' in [E − increment, E] for which S·(Kp·E' + Kd·(ΔE − E + E') + Ki·∫E) = limit
+        stiffness = gains.kp + gains.kd * sensitivity          # ∂(u/S)/∂E
+        if direction and hold_error is not None and hold_error * direction > 0 and stiffness > 0:
+            # the E' in [E − increment, E] whose output just reaches the limit
             limit = high if direction > 0 else low
+            reach = error + (limit / scale - gains.kp * error - gains.kd * rate - gains.ki * integral) / stiffness
             before = error - hold_error
-            reach = (limit / scale - gains.kd * (change - error) - gains.ki * integral) / (gains.kp + gains.kd)
             kept = min(max(reach, before), error) if direction > 0 else max(min(reach, before), error)
-            change -= error - kept
+            rate += (kept - error) * sensitivity
             error = self.following_error = kept
+            self._errors[-1] = kept
         self.integral = integral
-        raw = scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
+        raw = scale * (gains.kp * error + gains.kd * rate + gains.ki * integral)
         self.saturated = bool(direction)
         self.output = PWM_NEUTRAL + max(low, min(high, raw))
         return self.output
@@ -210,23 +217,18 @@ class WheelServo:
         """Velocity mode: ``reference_speed`` [pulses/s, motor sense], ``count`` unwrapped [pulses];
         ``limits``: the output range the drive passes now (PWM offsets, see :meth:`_pid`)."""
         moved = self._sample(count)
-        increment = reference_speed * self.period - moved
         before = self.following_error
-        self.following_error = max(-MAX_FOLLOWING_ERROR, min(MAX_FOLLOWING_ERROR, before + increment))
+        self.following_error = max(-MAX_FOLLOWING_ERROR,
+                                   min(MAX_FOLLOWING_ERROR, before + reference_speed * self.period - moved))
         self._errors.append(self.following_error)
-        increment = self.following_error - before
-        scale = PWM_PER_COUNT if self.velocity_scale is None else self.velocity_scale
-        value = self._pid(scale, gains, self.following_error, self._error_change(), limits, hold_error=increment)
-        self._errors[-1] = self.following_error
-        return value
+        return self._pid(self.velocity_scale, gains, limits, hold_error=self.following_error - before)
 
     def position(self, gains: Gains, error: float, count: float, limits=FULL_RANGE) -> float:
         """Position mode: ``error`` = reference − count [pulses]."""
         self._sample(count)
         self.following_error = float(error)
         self._errors.append(self.following_error)
-        scale = POSITION_PWM_PER_COUNT if self.position_scale is None else self.position_scale
-        return self._pid(scale, gains, self.following_error, self._error_change() * POSITION_D_GAIN, limits)
+        return self._pid(self.position_scale, gains, limits)
 
     def pwm(self, value: float, count: float) -> float:
         """PWM mode: the host's value, open loop."""

@@ -110,17 +110,23 @@ def _reduced_coeffs(Kg, tau, dt):
     return [0.0, b1, b2], np.convolve([1.0, -1.0], [1.0, -a])
 
 
-def simulate_reduced(u, Kg, tau, dt, y0=0.0, input_delay_samples: int = 0):
-    """Exact ZOH response of K_g/(τ s² + s) to the held input samples u (starting at rest at y0)."""
+def simulate_reduced(u, Kg, tau, dt, y0=0.0, input_delay_samples: int = 0, v0=0.0):
+    """Exact ZOH response of K_g/(τ s² + s) to the held input samples u, from altitude y0 and
+    vertical speed v0 (the free response of the lag is y0 + v0 τ (1 − e^{−t/τ}))."""
     u = np.asarray(u, float)
     if input_delay_samples:
         u = np.concatenate([np.zeros(input_delay_samples), u[:-input_delay_samples]])
     b, a = _reduced_coeffs(Kg, tau, dt)
-    return y0 + signal.lfilter(b, a, u)
+    free = v0 * tau * (1.0 - np.exp(-dt * np.arange(len(u)) / tau)) if v0 else 0.0
+    return y0 + free + signal.lfilter(b, a, u)
 
 
 def fit_reduced(u, y, dt: float, input_delay_samples: int = 0) -> ReducedModel:
-    """K_g/(τ s² + s) (3.116) by output-error least squares."""
+    """K_g/(τ s² + s) (3.116) by output-error least squares.
+
+    A record cut from a flight does not start at rest: the initial altitude and vertical speed
+    are estimated with K_g and τ (as MATLAB's output-error estimators do with initial states);
+    FPE counts all four estimated parameters."""
     u, y = _check(u, y)
     y0 = float(y[0])
     ud = u if not input_delay_samples else np.concatenate([np.zeros(input_delay_samples),
@@ -134,12 +140,13 @@ def fit_reduced(u, y, dt: float, input_delay_samples: int = 0) -> ReducedModel:
     kg0 = max(float((th[1] + th[2]) / (1 - a)), 1e-3)
 
     def res(p):
-        return simulate_reduced(ud, p[0], p[1], dt, y0) - y
+        return simulate_reduced(ud, p[0], p[1], dt, p[2], v0=p[3]) - y
 
-    sol = least_squares(res, [kg0, max(tau0, dt / 10)], bounds=([1e-6, 1e-4], [1e3, 1e2]),
-                        x_scale='jac')
+    v0 = float((y[1] - y[0]) / dt)
+    sol = least_squares(res, [kg0, max(tau0, dt / 10), y0, v0],
+                        bounds=([1e-6, 1e-4, -np.inf, -np.inf], [1e3, 1e2, np.inf, np.inf]), x_scale='jac')
     e = sol.fun
-    N, d = len(e), 2
+    N, d = len(e), 4
     mse = float(np.mean(e ** 2))
     return ReducedModel(Kg=float(sol.x[0]), tau=float(sol.x[1]), fit_percent=_fit_percent(y, y + e),
                         mse=mse, fpe=mse * (1 + d / N) / (1 - d / N), n_samples=N,
@@ -174,14 +181,28 @@ def summarize_flights(models: list[ReducedModel], confidence: float = 0.95) -> d
 
 
 def resample(t_u, u, t_y, y, dt: float):
-    """Uniform grid at ``dt`` over the common span: u held (zero-order), y linearly interpolated."""
+    """Uniform grid at ``dt`` over the common span for the zero-order-hold models.
+
+    The commands are held from their own (irregular) times. Sampling that signal at the grid
+    points would delay every switch by dt/2 on average, which an identification reads as less
+    lag (a τ too small by about dt/2); instead each u_k is the mean of the held command over
+    [t_k, t_k + dt), the piecewise-constant input with the same effect over the interval. y is
+    linearly interpolated at the grid points.
+    """
     t_u, u, t_y, y = (np.asarray(a, float) for a in (t_u, u, t_y, y))
     if len(t_u) < 2 or len(t_y) < 2:
         raise ValueError('need at least two samples of each signal')
     t0, t1 = max(t_u[0], t_y[0]), min(t_u[-1], t_y[-1])
     if t1 - t0 < 10 * dt:
         raise ValueError('command and altitude overlap for less than 10 samples')
-    grid = np.arange(t0, t1, dt)
-    iu = np.clip(np.searchsorted(t_u, grid, side='right') - 1, 0, len(u) - 1)
+    grid = t0 + dt * np.arange(int(np.floor((t1 - t0) / dt)))
+    # running integral of the held command, evaluated at the interval ends
+    area = np.concatenate([[0.0], np.cumsum(u[:-1] * np.diff(t_u))])
+
+    def integral(t):
+        i = np.clip(np.searchsorted(t_u, t, side='right') - 1, 0, len(u) - 1)
+        return area[i] + u[i] * (t - t_u[i])
+
+    u_mean = (integral(grid + dt) - integral(grid)) / dt
     ok = np.isfinite(y)
-    return grid - t0, u[iu], np.interp(grid, t_y[ok], y[ok])
+    return grid - t0, u_mean, np.interp(grid, t_y[ok], y[ok])
