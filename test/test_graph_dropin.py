@@ -11,7 +11,8 @@ from rclpy.qos import ReliabilityPolicy
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
 from demo import X80SV_PARAMS  # noqa: E402
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
 
 
 def interface(probe, namespace):

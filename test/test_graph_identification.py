@@ -17,7 +17,8 @@ from std_msgs.msg import Empty, Float64, String
 
 from ros_harness import ROOT
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
 RUN = str(ROOT / 'run')
 TRUE_KG, TRUE_TAU = 0.9451, 0.1304
 

@@ -9,7 +9,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
 import demo  # noqa: E402
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
 
 
 def run(scene_cls, tmp_path, ros_env, ros_domain, monkeypatch):

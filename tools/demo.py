@@ -353,9 +353,9 @@ class AltitudeMissionScene(Scene):
 
 class ArdroneEmulatedScene(Scene):
     name = 'ardrone_emulated'
-    description = ('altitude_controller (PV) flies the emulated AR.Drone 2.0 through ardrone_driver_node over '
-                   'AT commands and navdata, with the dissertation\'s 0.37 s loop delay (ardrone_emulator)')
-    mission = [1.0, 4.0, 1.6, 4.0, 1.0, 4.0]
+    description = ('altitude_controller (PV) flies the dissertation\'s waypoint mission on the emulated AR.Drone 2.0 '
+                   'through ardrone_driver_node over AT commands and navdata, with the 0.37 s loop delay '
+                   '(ardrone_emulator --preset dissertation)')
 
     def run(self, launch):
         from std_msgs.msg import Empty, String
@@ -368,7 +368,7 @@ class ArdroneEmulatedScene(Scene):
                             params={'drone_ip': '127.0.0.1', 'at_port': at_port, 'navdata_port': navdata_port,
                                     'control_vz_max': 1.0})
         controller = launch.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
-                                params={'controller': 'pv', 'mission': self.mission})
+                                params={'controller': 'pv'})
         driver.wait_for_output('ready', timeout=30)
         controller.wait_for_output('ready', timeout=30)
         probe = self.probe
@@ -385,7 +385,7 @@ class ArdroneEmulatedScene(Scene):
         self.wait_after(state, mark, lambda m: m.data == 'hovering', 30, 'hovering after take-off')
         mark = self.mark(state)
         start.publish(Empty())
-        mission.wait(1, timeout=120, predicate=mission_done)
+        mission.wait(1, timeout=150, predicate=mission_done)
         self.wait_after(state, mark, lambda m: m.data == 'landed', 30, 'landed after the mission')
         self.outcome = mission.snapshot()[-1].data
 

@@ -191,9 +191,9 @@ class WheelServo:
         increment of E — E grows only up to the value that just reaches the limit."""
         low, high = max(-OUTPUT_LIMIT, limits[0]), min(OUTPUT_LIMIT, limits[1])
         error = self.following_error
-        rate, sensitivity = self._error_change()
+        change, sensitivity = self._error_change()
         integral = self.integral + error * self.period
-        raw = scale * (gains.kp * error + gains.kd * rate + gains.ki * integral)
+        raw = scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
         direction = 1 if raw > high else -1 if raw < low else 0
         if direction and error * direction > 0:
             integral = self.integral
@@ -201,14 +201,14 @@ class WheelServo:
         if direction and hold_error is not None and hold_error * direction > 0 and stiffness > 0:
             # the E' in [E − increment, E] whose output just reaches the limit
             limit = high if direction > 0 else low
-            reach = error + (limit / scale - gains.kp * error - gains.kd * rate - gains.ki * integral) / stiffness
+            reach = error + (limit / scale - gains.kp * error - gains.kd * change - gains.ki * integral) / stiffness
             before = error - hold_error
             kept = min(max(reach, before), error) if direction > 0 else max(min(reach, before), error)
-            rate += (kept - error) * sensitivity
+            change += (kept - error) * sensitivity
             error = self.following_error = kept
             self._errors[-1] = kept
         self.integral = integral
-        raw = scale * (gains.kp * error + gains.kd * rate + gains.ki * integral)
+        raw = scale * (gains.kp * error + gains.kd * change + gains.ki * integral)
         self.saturated = bool(direction)
         self.output = PWM_NEUTRAL + max(low, min(high, raw))
         return self.output
