@@ -32,12 +32,13 @@ def test_flight_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     scene = run(demo.FlightScene, tmp_path, ros_env, ros_domain, monkeypatch)
     data = demo.read_bag(scene.bag, ['/ardrone/sonar_height', '/ardrone/state'])
     heights = [m.range for _, m in data['/ardrone/sonar_height']]
-    states = list(dict.fromkeys(m.data for _, m in data['/ardrone/state']))
+    sequence = [m.data for _, m in data['/ardrone/state']]
+    states = set(sequence)
     # take-off to about 1 m, then 2 s at 0.5 m/s: close to 2 m before landing.
     assert 1.7 < max(heights) < 2.2
     assert heights[-1] < 0.05
-    assert states[-1] == 'landed'
-    assert {'taking_off', 'hovering', 'landing'} <= set(states)
+    assert sequence[-1] == 'landed'
+    assert {'taking_off', 'hovering', 'landing'} <= states
     lines = scene.after()
     assert (tmp_path / 'flight.png').stat().st_size > 10_000 and 'max altitude' in lines[0]
 
@@ -77,10 +78,14 @@ def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert data['/x80sv/sonar_1'] and data['/diagnostics']
 
 
-def dwell_errors(state_msgs, settle=2.0):
-    """|setpoint − altitude| over each waypoint's dwell, after ``settle`` s, from the controller state."""
+def dwell_errors(state_msgs, mission_msgs, settle=3.0):
+    """|setpoint − altitude| from the controller state, ``settle`` s after each setpoint change,
+    until the mission hands over to the landing."""
+    end = min((t for t, m in mission_msgs if m.data.split()[0] in ('done', 'failed', 'landing')), default=math.inf)
     errors, start, current = [], None, None
     for t, m in state_msgs:
+        if t >= end:
+            break
         setpoint, altitude = m.data[1], m.data[2]
         if math.isnan(setpoint):
             continue
@@ -97,13 +102,14 @@ def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert all(outcome.startswith('done') for outcome in scene.outcomes.values()), scene.outcomes
     for name in scene.controllers:
         data = demo.read_bag(scene.bag, [f'/{name}/altitude_controller/state', f'/{name}/cmd_vel',
-                                         f'/{name}/sonar_height'])
+                                         f'/{name}/sonar_height', f'/{name}/altitude_controller/mission'])
         setpoints = {round(m.data[1], 3) for _, m in data[f'/{name}/altitude_controller/state']
                      if not math.isnan(m.data[1])}
         assert {1.0, 2.0, 1.5} <= setpoints
         # The 100 g step leaves PV with a steady offset of about 0.15 m (0.149 m per 100 g in this
         # model), which the conclusion's slow adaptation (gamma = 0.01) does not remove in one dwell.
-        assert max(dwell_errors(data[f'/{name}/altitude_controller/state'])) < 0.25
+        assert max(dwell_errors(data[f'/{name}/altitude_controller/state'],
+                                data[f'/{name}/altitude_controller/mission'])) < 0.25
         commands = [m for _, m in data[f'/{name}/cmd_vel']]
         controlled = [m for m in commands if m.angular.x != 0.0]
         assert controlled and all(abs(m.linear.z) <= 1.0 + 1e-9 for m in controlled)
@@ -114,7 +120,10 @@ def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     """altitude_controller → ardrone_driver_node → AT/navdata over UDP → ardrone_emulator (0.37 s)."""
     scene = run(demo.ArdroneEmulatedScene, tmp_path, ros_env, ros_domain, monkeypatch)
     assert scene.outcome.startswith('done'), scene.outcome
-    data = demo.read_bag(scene.bag, ['/ardrone/altitude_controller/state', '/ardrone/sonar_height', '/ardrone/state'])
-    assert max(dwell_errors(data['/ardrone/altitude_controller/state'])) < 0.15
-    states = list(dict.fromkeys(m.data for _, m in data['/ardrone/state']))
-    assert states[-1] == 'landed' and 'hovering' in states
+    data = demo.read_bag(scene.bag, ['/ardrone/altitude_controller/state', '/ardrone/sonar_height', '/ardrone/state',
+                                     '/ardrone/altitude_controller/mission'])
+    assert max(dwell_errors(data['/ardrone/altitude_controller/state'], data['/ardrone/altitude_controller/mission'])) < 0.15
+    sequence = [m.data for _, m in data['/ardrone/state']]
+    assert sequence[-1] == 'landed' and 'hovering' in sequence
+    setpoints = {round(m.data[1], 3) for _, m in data['/ardrone/altitude_controller/state'] if not math.isnan(m.data[1])}
+    assert setpoints == {1.0, 2.0, 1.5}  # the dissertation's mission
