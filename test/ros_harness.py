@@ -263,6 +263,13 @@ class Probe:
         self.wait_until(lambda: publisher.get_subscription_count() >= count, timeout,
                         f'{count} subscriber(s) on {publisher.topic_name}')
 
+    def wait_for_subscriber_node(self, topic: str, node_name: str, timeout: float = 20.0):
+        """Wait until the node named ``node_name`` subscribes ``topic`` (a subscriber count can be
+        satisfied by a recorder or another tool before the node that matters has matched)."""
+        def subscribed():
+            return any(info.node_name == node_name for info in self.node.get_subscriptions_info_by_topic(topic))
+        self.wait_until(subscribed, timeout, f'{node_name} subscribing {topic}')
+
     def topic_names(self) -> dict[str, list[str]]:
         return dict(self.node.get_topic_names_and_types())
 

@@ -39,11 +39,21 @@ class Scene(abc.ABC):
 
     def wait_recorded(self, *topics: str, timeout: float = 30.0) -> None:
         """Block until the recorder subscribes to every topic, so a scene's start is in its bag."""
-        node = self.probe.node
+        for topic in topics:
+            self.probe.wait_for_subscriber_node(topic, 'mcap_bag_recorder', timeout)
 
-        def recorded(topic):
-            return any(info.node_name == 'mcap_bag_recorder' for info in node.get_subscriptions_info_by_topic(topic))
-        self.probe.wait_until(lambda: all(recorded(t) for t in topics), timeout, f'the recorder on {topics}')
+    def command(self, msg_type, topic: str, node_name: str):
+        """A publisher to ``topic``, returned once the node that acts on it has subscribed."""
+        publisher = self.probe.publisher(msg_type, topic)
+        self.probe.wait_for_subscriber_node(topic, node_name, 30.0)
+        return publisher
+
+    def latched(self, msg_type, topic: str):
+        """A subscription that also receives the last message of a transient-local publisher
+        (only for those: a transient-local subscription does not match a volatile publisher)."""
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        return self.probe.subscribe(msg_type, topic, qos=QoSProfile(
+            depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
 
     @staticmethod
     def mark(collector) -> int:
@@ -184,10 +194,9 @@ class FlightScene(Scene):
         sim.wait_for_output('ready', timeout=30)
         probe = self.probe
         state = probe.subscribe(String, '/ardrone/state')
-        takeoff = probe.publisher(Empty, '/ardrone/takeoff')
-        land = probe.publisher(Empty, '/ardrone/land')
-        cmd = probe.publisher(Twist, '/ardrone/cmd_vel')
-        probe.wait_for_subscribers(takeoff)
+        takeoff = self.command(Empty, '/ardrone/takeoff', 'quad_sim')
+        land = self.command(Empty, '/ardrone/land', 'quad_sim')
+        cmd = self.command(Twist, '/ardrone/cmd_vel', 'quad_sim')
         self.wait_recorded('/ardrone/sonar_height', '/ardrone/state', '/ardrone/takeoff', '/ardrone/cmd_vel')
         mark = self.mark(state)
         takeoff.publish(Empty())
@@ -217,8 +226,7 @@ class DriveScene(Scene):
         sim = launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
                          params={'world': share('quad_sim', 'worlds', 'empty_arena.yaml')})
         sim.wait_for_output('ready', timeout=30)
-        cmd = self.probe.publisher(Twist, '/x80sv/cmd_vel')
-        self.probe.wait_for_subscribers(cmd)
+        cmd = self.command(Twist, '/x80sv/cmd_vel', 'unicycle_sim')
         self.wait_recorded('/x80sv/odom', '/x80sv/cmd_vel')
         for v, w, duration in [(0.3, 0.0, 2.0), (0.0, 1.0, 1.5), (0.25, 0.5, 3.0), (0.0, 0.0, 0.5)]:
             msg = Twist()
@@ -253,9 +261,8 @@ class NavigationScene(Scene):
         self.start_robot(launch, share('quad_sim', 'worlds', self.world))
         nav = launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])
         nav.wait_for_output('ready', timeout=30)
-        modes = self.probe.subscribe(String, '/x80sv/nav_fsm/mode')
-        goal_pub = self.probe.publisher(PoseStamped, '/x80sv/goal_pose')
-        self.probe.wait_for_subscribers(goal_pub)
+        modes = self.latched(String, '/x80sv/nav_fsm/mode')
+        goal_pub = self.command(PoseStamped, '/x80sv/goal_pose', 'nav_fsm')
         self.wait_recorded('/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/goal_pose', '/x80sv/cmd_vel')
         goal = PoseStamped()
         goal.header.frame_id = 'odom'
@@ -312,14 +319,13 @@ class AltitudeMissionScene(Scene):
                                     params={'controller': name}))
             states[name] = probe.subscribe(String, f'{ns}/state')
             missions[name] = probe.subscribe(String, f'{ns}/altitude_controller/mission')
-            takeoffs[name] = probe.publisher(Empty, f'{ns}/takeoff')
-            starts[name] = probe.publisher(Empty, f'{ns}/start_mission')
-            payloads[name] = probe.publisher(Float64, f'{ns}/payload')
         for proc in procs:
             proc.wait_for_output('ready', timeout=30)
         for name in self.controllers:
-            probe.wait_for_subscribers(takeoffs[name])
-            probe.wait_for_subscribers(starts[name])
+            ns = f'/{name}'
+            takeoffs[name] = self.command(Empty, f'{ns}/takeoff', 'quad_sim')
+            starts[name] = self.command(Empty, f'{ns}/start_mission', 'altitude_controller')
+            payloads[name] = self.command(Float64, f'{ns}/payload', 'quad_sim')
             self.wait_recorded(f'/{name}/sonar_height', f'/{name}/cmd_vel', f'/{name}/altitude_controller/state')
         marks = {name: self.mark(states[name]) for name in self.controllers}
         for name in self.controllers:
@@ -374,10 +380,8 @@ class ArdroneEmulatedScene(Scene):
         probe = self.probe
         state = probe.subscribe(String, '/ardrone/state')
         mission = probe.subscribe(String, '/ardrone/altitude_controller/mission')
-        takeoff = probe.publisher(Empty, '/ardrone/takeoff')
-        start = probe.publisher(Empty, '/ardrone/start_mission')
-        probe.wait_for_subscribers(takeoff)
-        probe.wait_for_subscribers(start)
+        takeoff = self.command(Empty, '/ardrone/takeoff', 'ardrone_driver')
+        start = self.command(Empty, '/ardrone/start_mission', 'altitude_controller')
         self.wait_recorded('/ardrone/sonar_height', '/ardrone/cmd_vel', '/ardrone/altitude_controller/state')
         state.wait(1, timeout=30, predicate=lambda m: m.data == 'landed')
         mark = self.mark(state)
