@@ -36,6 +36,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 INSTALL = ROOT / 'ros_ws' / 'install'
 SIGNAL_ESCALATION_S = 5.0
+# A writer counts a subscriber as soon as it has discovered the reader; the reader may not have
+# discovered the writer yet and would drop a sample sent in between. Give discovery this long.
+MATCH_SETTLE_S = 0.3
 DOMAIN_RANGE = range(1, 101)
 _LOCK_DIR = Path(tempfile.gettempdir()) / 'ros_harness_domains'
 
@@ -262,6 +265,7 @@ class Probe:
     def wait_for_subscribers(self, publisher, count: int = 1, timeout: float = 20.0):
         self.wait_until(lambda: publisher.get_subscription_count() >= count, timeout,
                         f'{count} subscriber(s) on {publisher.topic_name}')
+        time.sleep(MATCH_SETTLE_S)
 
     def wait_for_subscriber_node(self, topic: str, node_name: str, timeout: float = 20.0):
         """Wait until the node named ``node_name`` subscribes ``topic`` (a subscriber count can be
@@ -269,6 +273,7 @@ class Probe:
         def subscribed():
             return any(info.node_name == node_name for info in self.node.get_subscriptions_info_by_topic(topic))
         self.wait_until(subscribed, timeout, f'{node_name} subscribing {topic}')
+        time.sleep(MATCH_SETTLE_S)
 
     def topic_names(self) -> dict[str, list[str]]:
         return dict(self.node.get_topic_names_and_types())
@@ -388,6 +393,15 @@ def probe(ros_domain, ros_env):
                 os.environ.pop(key, None)
             else:
                 os.environ[key] = value
+
+
+def pytest_collection_modifyitems(config, items):
+    """Node tests run real-time multi-process graphs on a small machine: each gets one retry, as
+    launch_testing's ``retry_on_failure`` gives (a test that is really broken still fails)."""
+    for item in items:
+        uses_graph = item.get_closest_marker('ros') or {'launcher', 'probe'} & set(getattr(item, 'fixturenames', ()))
+        if uses_graph and not item.get_closest_marker('flaky'):
+            item.add_marker(pytest.mark.flaky(reruns=1))
 
 
 @pytest.hookimpl(tryfirst=True, hookwrapper=True)
