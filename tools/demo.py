@@ -219,7 +219,7 @@ class FlightScene(Scene):
 
 class DriveScene(Scene):
     name = 'drive'
-    description = 'unicycle_sim_node (X80SV) in office_room: a scripted cmd_vel sequence'
+    description = 'unicycle_sim_node (X80SV) in an empty arena: a scripted cmd_vel sequence'
 
     def run(self, launch):
         from geometry_msgs.msg import Twist
