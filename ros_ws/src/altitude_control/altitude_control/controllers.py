@@ -35,6 +35,7 @@ would drive the output further into saturation is suspended (conditional integra
 
 from __future__ import annotations
 
+import abc
 import math
 from dataclasses import dataclass
 
@@ -72,7 +73,7 @@ def _positive(name, value):
     return value
 
 
-class AltitudeController:
+class AltitudeController(abc.ABC):
     """Common part: sample time, saturation, velocity estimate, signals."""
 
     kind = ''
@@ -126,8 +127,9 @@ class AltitudeController:
         return []
 
     # -- to be provided by the control laws -----------------------------------------------------
+    @abc.abstractmethod
     def _law(self, y, r, v) -> float:
-        raise NotImplementedError
+        """The control law: unsaturated output from measurement y, setpoint r, velocity v."""
 
     def _after(self, y, r, raw, u):
         pass
