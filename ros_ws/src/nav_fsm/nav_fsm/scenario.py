@@ -12,10 +12,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.robot_config import load_robot_config
-from quad_sim.world import World
+from quad_sim.world import World, read_yaml_file
 
 from .geometry import wrap_angle
 from .navigator import Navigator
@@ -51,14 +50,7 @@ class Scenario:
 
     @classmethod
     def load(cls, path) -> 'Scenario':
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f'scenario file not found: {path}')
-        with open(path) as handle:
-            try:
-                data = yaml.safe_load(handle)
-            except yaml.YAMLError as exc:
-                raise ValueError(f'{path}: not valid YAML: {exc}') from None
+        data = read_yaml_file(path, 'scenario')
         if not isinstance(data, dict):
             raise ValueError(f'{path}: a scenario file must be a mapping')
         return cls.from_dict(data, source=str(path))

@@ -95,15 +95,7 @@ class World:
 
     @classmethod
     def load(cls, path, extra_keys=()) -> 'World':
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f'world file not found: {path}')
-        with open(path) as handle:
-            try:
-                data = yaml.safe_load(handle)
-            except yaml.YAMLError as exc:
-                raise ValueError(f'{path}: not valid YAML: {exc}') from None
-        return cls.from_dict(data, extra_keys=extra_keys, source=str(path))
+        return cls.from_dict(read_yaml_file(path, 'world'), extra_keys=extra_keys, source=str(path))
 
     def to_dict(self) -> dict:
         data = {}
@@ -252,3 +244,16 @@ def world_file(name: str) -> Path:
             return directory / stem
     available = sorted(p.stem for p in worlds_directory().glob('*.yaml'))
     raise FileNotFoundError(f'world file not found: {name} (shipped worlds: {available})')
+
+
+def read_yaml_file(path, kind: str):
+    """The parsed content of a world or scenario file, with one clear error for a missing file
+    (FileNotFoundError) or invalid YAML (ValueError)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f'{kind} file not found: {path}')
+    with open(path) as handle:
+        try:
+            return yaml.safe_load(handle)
+        except yaml.YAMLError as exc:
+            raise ValueError(f'{path}: not valid YAML: {exc}') from None
