@@ -1,4 +1,4 @@
-"""A launch_testing-style harness for plain pytest (DESIGN.md §5, reference/ros2_conventions.md §4).
+"""A launch_testing-style harness for plain pytest (docs/architecture.md §5).
 
 It does what ``launch_testing`` does without the launch packages, which are not on PyPI:
 

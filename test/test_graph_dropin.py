@@ -1,4 +1,4 @@
-"""DESIGN.md §1: a simulator node is a drop-in replacement for the matching driver node — same
+"""docs/architecture.md §1: a simulator node is a drop-in replacement for the matching driver node — same
 topics, types and QoS-compatible publishers. Each pair is started side by side in its own
 namespace and the graph is compared."""
 import re

@@ -309,9 +309,9 @@ def cmd_payload_study(args):
     study = ps.run_study(kinds, config, plan, hanging=not args.no_hanging)
     out = ps.study_json(study)
     # nominal take-off of the first controller without payload (the 0 g instantaneous run before the step)
-    disp = study['display']['instantaneous']
-    idx = next(i for i, (k, m) in enumerate(disp['pairs']) if k == kinds[0] and m == 0.0)
-    metrics = ps.nominal_step_metrics(disp['result'], idx, args.setpoint, config.setup.payload_time)
+    disp = study.display['instantaneous']
+    metrics = ps.nominal_step_metrics(disp.result, disp.index(kinds[0], 0.0), args.setpoint,
+                                      config.setup.payload_time)
     ctl = config.controller(kinds[0])
     kp, kv = _feedback_gains(ctl)
     poles = design.closed_loop_poles(design.plant_model('reduced'), [kp, kv])
@@ -324,22 +324,24 @@ def cmd_payload_study(args):
     if args.json:
         print(json.dumps(_jsonable(out)))
         return 0
-    cfg = study['config']
+    cfg = study.config
+    for line in out['headline']:
+        print(line)
     print(f'payload study ({out["mode"]}): quad_sim.batch nonlinear plant, preset {cfg.preset} '
           f'({cfg.params().mass:.3f} kg, w_max {cfg.params().rotor_speed_max:g} rad/s = '
           f'{out["analytic_g"][kinds[0]]["max_thrust_newton"]:.1f} N), Td = {cfg.delay} s, '
           f'command limit ±{cfg.vz_max:g} m/s, setpoint {cfg.setpoint:g} m')
     print(f'criterion: {cfg.criterion.describe(cfg.setpoint)}')
     print(f'search: coarse grid {len(plan.coarse)} masses {1000 * min(plan.coarse):.0f}-{1000 * max(plan.coarse):.0f} g, '
-          f'refined to <= {1000 * plan.resolution:g} g; {study["runs"]} runs in {study["runtime"]:.1f} s')
+          f'refined to <= {1000 * plan.resolution:g} g; {study.runs} runs in {study.runtime:.1f} s')
     for line in ps.limits_table(study):
         print('  ' + line)
-    if study['sensitivity']:
-        s = study['sensitivity']
-        print(f'sensitivity: rotor limit {s["rotor_speed_max"]:.1f} rad/s ({s["max_thrust_newton"]:.2f} N, '
+    if study.sensitivity:
+        s = study.sensitivity
+        print(f'sensitivity: rotor limit {s.rotor_speed_max:.1f} rad/s ({s.max_thrust_newton:.2f} N, '
               f'hover limit 135 g):')
         for case in ps.CASES:
-            for k, lim in s['limits'][case].items():
+            for k, lim in s.limits[case].items():
                 print(f'  {case:<14}{k:<10} held {1000 * lim.held:6.1f} g  stable {1000 * lim.stable:6.1f} g '
                       f'({lim.stable_reason or "-"} above)')
     print(f'note: {out["note"]}')

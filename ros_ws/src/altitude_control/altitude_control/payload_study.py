@@ -66,6 +66,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import textwrap
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -129,6 +130,19 @@ class HoldCriterion:
                 f'limit ≤ {100 * self.saturation:g} % of the time; stable = the same without the band')
 
 
+@dataclass(frozen=True)
+class Judgement:
+    """The hold criterion applied to one run (:func:`judge`)."""
+    held: bool
+    stable: bool           # held, ignoring the band
+    reason: str            # first failed check ('' if held): diverged, no take-off, ground, saturated,
+                           # oscillation, growing, offset
+    mean_error: float      # mean altitude − setpoint over the window [m]
+    peak_to_peak: float    # over the window [m]
+    lowest: float          # lowest altitude once airborne / after the payload [m]
+    saturated_fraction: float
+
+
 @dataclass
 class RunVerdict:
     controller: str
@@ -144,12 +158,16 @@ class RunVerdict:
 
 def judge(time, altitude, command, *, setpoint=1.0, start_time=0.0, criterion=HoldCriterion(),
           u_limit=1.0, from_ground=False):
-    """Apply the hold criterion to one run; returns (held, stable, reason, mean_error, ptp, lowest, sat)."""
+    """Apply the hold criterion to one run.
+
+    Returns a :class:`Judgement`; a non-finite altitude gives reason ``'diverged'`` (never raises on
+    the data).
+    """
     z = np.asarray(altitude, float)
     c = criterion
     win = time >= time[-1] - c.window + 1e-9
     if not np.all(np.isfinite(z)):
-        return False, False, 'diverged', math.nan, math.nan, math.nan, math.nan
+        return Judgement(False, False, 'diverged', math.nan, math.nan, math.nan, math.nan)
     zw = z[win]
     mean_error = float(zw.mean() - setpoint)
     ptp = float(np.ptp(zw))
@@ -158,7 +176,7 @@ def judge(time, altitude, command, *, setpoint=1.0, start_time=0.0, criterion=Ho
     if from_ground:
         reached = np.nonzero(after & (z >= 2 * c.floor))[0]
         if reached.size == 0:
-            return False, False, 'no take-off', mean_error, ptp, float(z.max()), sat
+            return Judgement(False, False, 'no take-off', mean_error, ptp, float(z.max()), sat)
         after = np.arange(z.size) >= reached[0]
     lowest = float(z[after].min())
     half = zw.size // 2
@@ -166,7 +184,7 @@ def judge(time, altitude, command, *, setpoint=1.0, start_time=0.0, criterion=Ho
     reason = ('ground' if lowest < c.floor else 'saturated' if sat > c.saturation
               else 'oscillation' if ptp > c.oscillation else 'growing' if growing
               else 'offset' if abs(mean_error) > c.band else '')
-    return reason == '', reason in ('', 'offset'), reason, mean_error, ptp, lowest, sat
+    return Judgement(reason == '', reason in ('', 'offset'), reason, mean_error, ptp, lowest, sat)
 
 
 @dataclass
@@ -253,7 +271,7 @@ def simulate_case(pairs, case, config: StudyConfig, label=''):
     for i, (k, m) in enumerate(pairs):
         v = judge(res.time, res.altitude[i], res.command[i], setpoint=config.setpoint, start_time=start,
                   criterion=config.criterion, u_limit=config.u_limit(k), from_ground=case == 'attached')
-        verdicts.append(RunVerdict(k, m, *v))
+        verdicts.append(RunVerdict(k, m, **dataclasses.asdict(v)))
     return res, verdicts
 
 
@@ -325,22 +343,42 @@ def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolut
     return out
 
 
-def analytic_limits(config: StudyConfig, kind='pv'):
-    """The limits the model implies, from its steady state (module docstring) [kg]."""
+@dataclass(frozen=True)
+class AnalyticLimits:
+    """What the model implies from its steady state (module docstring); masses in kg."""
+    hover_command_per_100g: float   # vertical-speed command that hovers 100 g more [m/s]
+    pv_offset_per_100g: float       # PV's steady altitude offset per 100 g (u / K_p) [m]
+    command_authority: float        # payload the ±u_max command can carry with an onboard vz loop sized
+                                    # for the unloaded drone, without integral action
+    thrust: float                   # payload the rotors can carry at ω_max: the limit of an onboard loop
+                                    # with integral action (or sized for the true mass)
+    max_thrust_newton: float        # 4 a ω_max²
+    pv_band: float                  # payload at which PV's offset reaches the hold band
+
+    def grams(self) -> dict:
+        """The fields as a dict, masses in grams."""
+        d = dataclasses.asdict(self)
+        return {n: (1000.0 * v if n in ('command_authority', 'thrust', 'pv_band') else v) for n, v in d.items()}
+
+
+def analytic_limits(config: StudyConfig, kind='pv') -> AnalyticLimits:
+    """The limits the model implies, from its steady state (module docstring) [kg].
+
+    Raises ValueError from the controller configuration (unknown ``kind``).
+    """
     p = config.params()
     m, g = p.mass, p.gravity
     per_command = m * NOMINAL_KG / (NOMINAL_TAU * g)     # kg of payload per m/s of hover command
     u_max = config.u_limit(kind)
     ctl = config.controller(kind)
     kp = getattr(ctl, 'kp', math.nan)
-    return {
-        'hover_command_per_100g': 0.1 / per_command,     # m/s
-        'pv_offset_per_100g': 0.1 / per_command / kp,    # m
-        'command_authority': u_max * per_command,        # ±u_max m/s supplies this much
-        'thrust': 4 * p.thrust_coefficient * p.rotor_speed_max ** 2 / g - m,
-        'max_thrust_newton': 4 * p.thrust_coefficient * p.rotor_speed_max ** 2,
-        'pv_band': config.criterion.band * kp * per_command,
-    }
+    return AnalyticLimits(
+        hover_command_per_100g=0.1 / per_command,
+        pv_offset_per_100g=0.1 / per_command / kp,
+        command_authority=u_max * per_command,
+        thrust=4 * p.thrust_coefficient * p.rotor_speed_max ** 2 / g - m,
+        max_thrust_newton=4 * p.thrust_coefficient * p.rotor_speed_max ** 2,
+        pv_band=config.criterion.band * kp * per_command)
 
 
 def thrust_for_limit(limit_kg, config: StudyConfig):
@@ -402,7 +440,7 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
         sim.advance(ctl.sample_time)
     v = judge(t, z, u, setpoint=config.setpoint, criterion=config.criterion, u_limit=config.u_limit(kind))
     amplitude, drift = detrended_amplitude(t, z, config.criterion.window)
-    return HangingRun(kind, mass, length, *v, max_swing_deg=float(swing.max()), oscillation_amplitude=amplitude,
+    return HangingRun(kind, mass, length, **dataclasses.asdict(v), max_swing_deg=float(swing.max()), oscillation_amplitude=amplitude,
                       drift=drift, time=t, altitude=z, command=u, swing_deg=swing)
 
 
@@ -447,10 +485,47 @@ def display_masses(limits, kind, case):
     return sorted(round(m, 6) for m in ms)
 
 
+@dataclass
+class DisplayRuns:
+    """The runs shown in the response plots of one case, in the order of ``pairs``."""
+    result: object              # quad_sim.batch.BatchResult
+    verdicts: list              # [RunVerdict]
+    pairs: list                 # [(controller kind, mass [kg])]
+
+    def index(self, kind: str, mass: float) -> int:
+        """Row of (kind, mass) in ``result``; raises StopIteration if that run is not displayed."""
+        return next(i for i, (k, m) in enumerate(self.pairs) if k == kind and abs(m - mass) < 1e-9)
+
+
+@dataclass
+class Sensitivity:
+    """The limits again with the rotor limit that puts the thrust limit at 135 g."""
+    rotor_speed_max: float      # rad/s
+    max_thrust_newton: float
+    limits: dict                # case → {kind: Limit}
+
+
+@dataclass
+class Study:
+    """Everything :func:`run_study` computed."""
+    kinds: tuple
+    config: StudyConfig
+    plan: StudyPlan
+    limits: dict                # case → {kind: Limit}
+    display: dict               # case → DisplayRuns
+    hanging: dict               # kind → HangingRun
+    analytic: dict              # kind → AnalyticLimits
+    sensitivity: Sensitivity | None
+    runs: int                   # simulated runs in total
+    runtime: float              # wall seconds
+
+
 def run_study(kinds=('pv', 'pv_mrac'), config: StudyConfig | None = None, plan: StudyPlan | None = None,
-              hanging=True):
+              hanging=True) -> Study:
     """The whole study: limits per case, the hanging mass, display runs for the plots, the model's
-    analytic limits and (``plan.sensitivity``) the limits with a rotor limit matched to 135 g."""
+    analytic limits and (``plan.sensitivity``) the limits with a rotor limit matched to 135 g.
+
+    Raises ValueError on an invalid configuration or search plan."""
     import time as _time
     config = config or StudyConfig()
     plan = plan or StudyPlan()
@@ -462,7 +537,7 @@ def run_study(kinds=('pv', 'pv_mrac'), config: StudyConfig | None = None, plan: 
         pairs = [(k, m) for k in kinds for m in display_masses(limits[case], k, case)]
         res, verdicts = simulate_case(pairs, case, config, label='display')
         runs += len(pairs)
-        display[case] = {'result': res, 'verdicts': verdicts, 'pairs': pairs}
+        display[case] = DisplayRuns(res, verdicts, pairs)
     hanging_runs = {}
     if hanging:
         for k in kinds:
@@ -472,41 +547,73 @@ def run_study(kinds=('pv', 'pv_mrac'), config: StudyConfig | None = None, plan: 
     if plan.sensitivity:
         w, thrust = thrust_for_limit(0.135, config)
         sens_config = dataclasses.replace(config, rotor_speed_max=w)
-        sensitivity = {'rotor_speed_max': w, 'max_thrust_newton': thrust, 'limits': {}}
+        sensitivity = Sensitivity(w, thrust, {})
         for case in CASES:
             lims = find_limits(kinds, case, sens_config, plan.coarse, plan.resolution, plan.refine_points)
-            sensitivity['limits'][case] = lims
+            sensitivity.limits[case] = lims
             runs += sum(lim.runs for lim in lims.values())
-    return {'kinds': tuple(kinds), 'config': config, 'plan': plan, 'limits': limits, 'display': display,
-            'hanging': hanging_runs, 'analytic': {k: analytic_limits(config, k) for k in kinds},
-            'sensitivity': sensitivity, 'runs': runs, 'runtime': _time.perf_counter() - t_start}
+    return Study(tuple(kinds), config, plan, limits, display, hanging_runs,
+                 {k: analytic_limits(config, k) for k in kinds}, sensitivity, runs, _time.perf_counter() - t_start)
 
 
 def _g(kg):
     return math.nan if kg is None or not math.isfinite(kg) else 1000.0 * kg
 
 
-def verdict_note(study) -> str:
+def verdict_note(study: Study) -> str:
     """Whether the model reproduces the dissertation's bounds, and the physical reason."""
-    a = study['analytic'][study['kinds'][0]]
-    lims = study['limits']
-    stable = [lims[c][k].stable for c in CASES for k in study['kinds'] if math.isfinite(lims[c][k].stable)]
-    w, thrust = thrust_for_limit(0.135, study['config'])
+    a = study.analytic[study.kinds[0]]
+    lims = study.limits
+    stable = [lims[c][k].stable for c in CASES for k in study.kinds if math.isfinite(lims[c][k].stable)]
+    w, thrust = thrust_for_limit(0.135, study.config)
     lo = _g(min(stable)) if stable else math.nan
     hi = _g(max(stable)) if stable else math.nan
     return (f'NOT REPRODUCED: in this model the drone stays stable up to {lo:.0f}–{hi:.0f} g (dissertation: '
             f'loss of stability at 120–135 g). The payload is a constant input disturbance of the onboard '
-            f'vertical-speed loop; hovering needs u = τ g Δm/(m Kg) = {a["hover_command_per_100g"]:.3f} m/s per '
-            f'100 g, so the limit is the ±1 m/s command authority, {_g(a["command_authority"]):.0f} g '
-            f'(the rotors, {a["max_thrust_newton"]:.1f} N at ω_max, would only saturate at {_g(a["thrust"]):.0f} g); '
+            f'vertical-speed loop; hovering needs u = τ g Δm/(m Kg) = {a.hover_command_per_100g:.3f} m/s per '
+            f'100 g, so the limit is the ±1 m/s command authority, {_g(a.command_authority):.0f} g '
+            f'(the rotors, {a.max_thrust_newton:.1f} N at ω_max, would only saturate at {_g(a.thrust):.0f} g); '
             f'the delayed loop is not destabilised by the mass. The "held" limits are set by the band: PV keeps '
-            f'the offset {a["pv_offset_per_100g"]:.3f} m per 100 g (no integral action) and leaves the band at '
-            f'{_g(a["pv_band"]):.0f} g, PV-MRAC adapts part of it away (γ sets how fast). The real drone ran '
+            f'the offset {a.pv_offset_per_100g:.3f} m per 100 g (no integral action) and leaves the band at '
+            f'{_g(a.pv_band):.0f} g, PV-MRAC adapts part of it away (γ sets how fast). The real drone ran '
             f'out of authority at about 30 % of its mass: a rotor limit of {w:.0f} rad/s ({thrust:.2f} N, '
-            f'{thrust / (study["config"].params().mass * 9.81):.2f}× its weight) would put the hover limit at 135 g.')
+            f'{thrust / (study.config.params().mass * 9.81):.2f}× its weight) would put the hover limit at 135 g.')
 
 
-def limits_table(study) -> list[str]:
+def headline(study: Study) -> list[str]:
+    """The study's answer in three lines, like compared with like.
+
+    1. The dissertation's 120–135 g were a "held" judgement (oscillation about 1 m became obvious,
+       §7.7.2.1, §7.7.2.3): the study's own "held" limits (± band) beside them.
+    2. The "stable" limit (the same criterion without the band) and the assumption it rests on.
+    3. The limit under the other assumption about the onboard vertical-speed loop, computed from
+       the model's thrust balance.
+    """
+    cfg = study.config
+    band = cfg.criterion.band
+    held = []
+    for k in study.kinds:
+        for case in CASES:
+            ref = DISSERTATION_LIMITS.get(k, {}).get(case)
+            ours = study.limits[case][k].held
+            held.append(f'{k} {case} {_g(ours):.0f} g' + ('' if ref is None else f' (dissertation {_g(ref):.0f} g)'))
+    stable = [study.limits[c][k].stable for c in CASES for k in study.kinds if math.isfinite(study.limits[c][k].stable)]
+    a = study.analytic[study.kinds[0]]
+    p = cfg.params()
+    lo, hi = (_g(min(stable)), _g(max(stable))) if stable else (math.nan, math.nan)
+    return [
+        f'held (mean altitude within {cfg.setpoint:g} ± {band:g} m, bounded oscillation; the dissertation\'s '
+        f'bounds are this kind of judgement): ' + '; '.join(held),
+        f'stable (the same without the band): {lo:.0f}–{hi:.0f} g; this assumes an onboard vertical-speed '
+        f'loop sized for the unloaded drone, without integral action: the payload is then a constant input '
+        f'disturbance and the ±{cfg.vz_max:g} m/s command carries at most {_g(a.command_authority):.0f} g',
+        f'with integral action in the onboard loop (or a loop sized for the loaded drone) the onboard loop '
+        f'compensates the weight and the limit is the rotors\' thrust: {_g(a.thrust):.0f} g '
+        f'(4 a ω_max² = {a.max_thrust_newton:.2f} N at ω_max = {p.rotor_speed_max:g} rad/s, drone {p.mass:.3f} kg)',
+    ]
+
+
+def limits_table(study: Study) -> list[str]:
     """The table of our limits next to the dissertation's, as text lines."""
     lines = [f'{"case":<14}{"controller":<10}{"held [g]":>15}{"stable [g]":>15}{"dissertation [g]":>18}'
              f'   fails above because']
@@ -515,13 +622,13 @@ def limits_table(study) -> list[str]:
         return f'{_g(lo):.1f}–' + ('?' if math.isinf(hi) else f'{_g(hi):.1f}')
 
     for case in CASES:
-        for k in study['kinds']:
-            lim = study['limits'][case][k]
+        for k in study.kinds:
+            lim = study.limits[case][k]
             ref = DISSERTATION_LIMITS.get(k, {}).get(case)
             lines.append(f'{case:<14}{k:<10}{span(*lim.held_bracket):>15}{span(*lim.stable_bracket):>15}'
                          f'{("-" if ref is None else f"{_g(ref):.0f}"):>18}'
                          f'   held: {lim.held_reason or "-"}, stable: {lim.stable_reason or "-"}')
-    for k, h in study['hanging'].items():
+    for k, h in study.hanging.items():
         ref = DISSERTATION_HANGING.get(k)
         lines.append(f'{"hanging 100 g":<14}{k:<10}{("yes" if h.held else "no"):>15}{("yes" if h.stable else "no"):>15}'
                      f'{("-" if ref is None else "held"):>18}   mean error {h.mean_error:+.3f} m, oscillation '
@@ -530,9 +637,9 @@ def limits_table(study) -> list[str]:
     return lines
 
 
-def study_json(study) -> dict:
+def study_json(study: Study) -> dict:
     """JSON-ready summary (masses in grams)."""
-    cfg = study['config']
+    cfg = study.config
 
     def lim_dict(lim, ref=None):
         return {'held_g': _g(lim.held), 'held_bracket_g': [_g(x) if math.isfinite(x) else None
@@ -549,25 +656,25 @@ def study_json(study) -> dict:
                   'rotor_speed_max': cfg.params().rotor_speed_max, 'vz_max': cfg.vz_max,
                   'setpoint': cfg.setpoint, 'setup': dataclasses.asdict(cfg.setup),
                   'overrides': cfg.overrides},
-        'plan': dataclasses.asdict(study['plan']),
-        'analytic_g': {k: {n: (_g(v) if n in ('command_authority', 'thrust', 'pv_band') else v)
-                           for n, v in a.items()} for k, a in study['analytic'].items()},
+        'plan': dataclasses.asdict(study.plan),
+        'analytic_g': {k: a.grams() for k, a in study.analytic.items()},
+        'headline': headline(study),
         'limits': {case: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(case))
-                          for k, lim in study['limits'][case].items()} for case in CASES},
+                          for k, lim in study.limits[case].items()} for case in CASES},
         'hanging': {k: {'held': h.held, 'stable': h.stable, 'reason': h.reason, 'mean_error': h.mean_error,
                         'peak_to_peak': h.peak_to_peak, 'oscillation_amplitude': h.oscillation_amplitude,
                         'drift': h.drift, 'lowest': h.lowest, 'max_swing_deg': h.max_swing_deg,
                         'mass_kg': h.mass, 'rope_m': h.length, 'dissertation_held': DISSERTATION_HANGING.get(k)}
-                    for k, h in study['hanging'].items()},
+                    for k, h in study.hanging.items()},
         'reproduced': False,
         'note': verdict_note(study),
-        'runs': study['runs'], 'runtime_s': study['runtime'],
+        'runs': study.runs, 'runtime_s': study.runtime,
     }
-    if study['sensitivity']:
-        s = study['sensitivity']
-        out['sensitivity'] = {'rotor_speed_max': s['rotor_speed_max'], 'max_thrust_newton': s['max_thrust_newton'],
+    if study.sensitivity:
+        s = study.sensitivity
+        out['sensitivity'] = {'rotor_speed_max': s.rotor_speed_max, 'max_thrust_newton': s.max_thrust_newton,
                               'limits': {c: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(c))
-                                             for k, lim in s['limits'][c].items()} for c in CASES}}
+                                             for k, lim in s.limits[c].items()} for c in CASES}}
     return out
 
 
@@ -578,23 +685,23 @@ def plot_study(study, path):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 4, figsize=(18, 8), sharey=True)
-    kinds = study['kinds']
-    sp = study['config'].setpoint
+    kinds = study.kinds
+    sp = study.config.setpoint
 
     def runs_of(case, kind=None, mass=None):
-        d = study['display'][case]
-        for i, (k, m) in enumerate(d['pairs']):
+        d = study.display[case]
+        for i, (k, m) in enumerate(d.pairs):
             if (kind is None or k == kind) and (mass is None or abs(m - mass) < 1e-9):
-                yield i, k, m, d['verdicts'][i]
+                yield i, k, m, d.verdicts[i]
 
     def panel(ax, case, title, kind=None, mass=None):
-        res = study['display'][case]['result']
+        res = study.display[case].result
         for i, k, m, v in runs_of(case, kind, mass):
             label = f'{k} ' if kind is None else ''
             ax.plot(res.time, res.altitude[i], lw=1,
                     label=f'{label}{1000 * m:.1f} g ({"held" if v.held else "stable" if v.stable else v.reason})')
         if case == 'instantaneous':
-            ax.axvline(study['config'].setup.payload_time, color='k', lw=0.5)
+            ax.axvline(study.config.setup.payload_time, color='k', lw=0.8, ls='--', label='payload step')
         ax.set_title(title, fontsize=9)
         ax.legend(fontsize=6)
 
@@ -604,7 +711,7 @@ def plot_study(study, path):
         panel(ax, 'attached', f'{k}: varying attached mass (cf. Fig. {7.41 if k == "pv_mrac" else 7.42})', kind=k)
     panel(axes[0][2], 'attached', '130 g attached (cf. Fig. 7.43)', mass=0.13)
     ax = axes[0][3]
-    for k, h in study['hanging'].items():
+    for k, h in study.hanging.items():
         ax.plot(h.time, h.altitude, lw=1, label=f'{k} (oscillation ±{h.oscillation_amplitude * 1000:.2f} mm)')
     ax.set_title('100 g hanging on 0.45 m (cf. Fig. 7.44)', fontsize=9)
     ax.legend(fontsize=6)
@@ -619,7 +726,7 @@ def plot_study(study, path):
         ax.set_xlabel('t [s]')
     for row in axes:
         row[0].set_ylabel('altitude [m]')
-    fig.suptitle(study['config'].criterion.describe(sp), fontsize=8)
+    fig.suptitle(textwrap.fill(study.config.criterion.describe(sp), 200), fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

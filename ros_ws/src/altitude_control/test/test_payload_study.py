@@ -4,31 +4,26 @@ dissertation's 120–135 g bounds (command authority ≈ 335 g, not a delay inst
 
 import json
 import math
-import os
-import re
 
 import numpy as np
 import pytest
 
 from altitude_control import design_cli
-from altitude_control.payload_study import (CASES, DISSERTATION_LIMITS, CaseSetup, HoldCriterion, StudyConfig,
-                                            analytic_limits, find_limits, hanging_payload_run, judge,
-                                            thrust_for_limit)
+from altitude_control.payload_study import (CASES, DISSERTATION_LIMITS, AnalyticLimits, CaseSetup, HoldCriterion,
+                                            Judgement, Study, StudyConfig, StudyPlan, analytic_limits, find_limits,
+                                            hanging_payload_run, headline, judge, run_study, thrust_for_limit)
 
 CRITERION = HoldCriterion(window=6.0)
 CONFIG = StudyConfig(setup=CaseSetup.reduced(), criterion=CRITERION)
 KG, TAU, M, G = 0.9451, 0.1304, 0.453, 9.81
-SEED = '/work/shared/seed/000_02b383c8707bc453.txt'
 
 
 def test_dissertation_bounds_are_the_printed_ones():
+    """The dissertation states its bounds in the text, not in a table: §7.7.2.1 (Case 1, attached: PV
+    120 g, Fig. 7.42; PV-MRAC 130 g, Fig. 7.41), §7.7.2.3 (Case 3, instantaneous: PV 125 g, PV-MRAC
+    135 g, Figs. 7.47, 7.48), all four again in Chapter 8."""
     assert DISSERTATION_LIMITS == {'pv': {'attached': 0.120, 'instantaneous': 0.125},
                                    'pv_mrac': {'attached': 0.130, 'instantaneous': 0.135}}
-    if os.path.exists(SEED):  # the dissertation text (Chapter 8 states all four), where available
-        text = open(SEED, encoding='utf-8').read()
-        assert 'bounds reached at 120g and 130g for added attached mass' in text
-        assert re.search(r'instantaneous introduction of the mass-inertia, the drone.s stability bounds reached '
-                         r'at 125g and 135g', text)
 
 
 @pytest.mark.parametrize('z, u, reason', [
@@ -42,20 +37,21 @@ def test_dissertation_bounds_are_the_printed_ones():
 ])
 def test_hold_criterion_names_the_first_failed_check(z, u, reason):
     t = np.arange(0, 20, 0.065)
-    held, stable, why, *_ = judge(t, z(t), np.full_like(t, u), start_time=0.0, criterion=CRITERION,
-                                  from_ground=reason == 'no take-off')
-    assert why == reason
-    assert held == (reason == '') and stable == (reason in ('', 'offset'))
+    j = judge(t, z(t), np.full_like(t, u), start_time=0.0, criterion=CRITERION, from_ground=reason == 'no take-off')
+    assert isinstance(j, Judgement) and j.reason == reason
+    assert j.held == (reason == '') and j.stable == (reason in ('', 'offset'))
 
 
 def test_analytic_limits_of_the_model():
     a = analytic_limits(CONFIG, 'pv')
+    assert isinstance(a, AnalyticLimits)
     per_command = M * KG / (TAU * G)
-    assert a['command_authority'] == pytest.approx(per_command, rel=1e-3) == pytest.approx(0.3347, abs=1e-3)
-    assert a['max_thrust_newton'] == pytest.approx(10.81, abs=0.01)
-    assert a['thrust'] == pytest.approx(10.812 / G - M, rel=1e-6)           # ≈ 649 g
-    assert a['pv_offset_per_100g'] == pytest.approx(0.1494, abs=1e-3)       # u / K_p, K_p = 2
-    assert a['pv_band'] == pytest.approx(0.2 * 2.0 * per_command, rel=1e-6)  # ≈ 134 g
+    assert a.command_authority == pytest.approx(per_command, rel=1e-3) == pytest.approx(0.3347, abs=1e-3)
+    assert a.max_thrust_newton == pytest.approx(10.81, abs=0.01)
+    assert a.thrust == pytest.approx(10.812 / G - M, rel=1e-6)           # ≈ 649 g
+    assert a.pv_offset_per_100g == pytest.approx(0.1494, abs=1e-3)       # u / K_p, K_p = 2
+    assert a.pv_band == pytest.approx(0.2 * 2.0 * per_command, rel=1e-6)  # ≈ 134 g
+    assert a.grams()['thrust'] == pytest.approx(1000 * a.thrust)
 
 
 @pytest.fixture(scope='module')
@@ -71,12 +67,12 @@ def test_search_brackets_real_limits_not_the_largest_mass_tried(limits):
             lo, hi = lim.stable_bracket
             assert hi - lo <= 0.01 and hi < 0.4            # the coarse grid went to 400 g
             # stability is lost at the ±1 m/s command authority (335 g), with the command pinned
-            assert a['command_authority'] - 0.02 <= lim.stable <= a['command_authority'], (case, kind, lim)
+            assert a.command_authority - 0.02 <= lim.stable <= a.command_authority, (case, kind, lim)
             assert lim.stable_reason in ('saturated', 'ground')
             assert lim.held_reason == 'offset'
         pv, mrac = limits[case]['pv'], limits[case]['pv_mrac']
         # PV leaves the ±0.2 m band where its steady offset u/K_p reaches it
-        assert a['pv_band'] - 0.01 <= pv.held <= a['pv_band'], case
+        assert a.pv_band - 0.01 <= pv.held <= a.pv_band, case
         assert mrac.held >= pv.held                         # the adaptation removes part of the offset
 
 
@@ -131,3 +127,22 @@ def test_payload_study_cli(tmp_path, capsys):
     assert 'criterion: held =' in out.out and 'dissertation [g]' in out.out and out.err == ''
     assert design_cli.main(['payload-study', '--masses', '-1']) == 2
     assert math.isfinite(d['runtime_s'])
+
+
+def test_headline_compares_held_with_held_first_then_stable_with_its_assumption():
+    plan = StudyPlan(coarse=(0.0, 0.1, 0.2, 0.3, 0.4), resolution=0.01, refine_points=4)
+    study = run_study(('pv',), CONFIG, plan, hanging=False)
+    assert isinstance(study, Study) and study.display['instantaneous'].index('pv', 0.0) >= 0
+    first, second, third = headline(study)
+    # 1: the study's ±0.2 m "held" limit for PV (≈ 133 g, the band over the offset per gram) beside the
+    # dissertation's 120 g / 125 g
+    assert first.startswith('held (mean altitude within 1 ± 0.2 m')
+    held_pv = [round(1000 * study.limits[c]['pv'].held) for c in CASES]
+    assert all(125 <= g <= 135 for g in held_pv), held_pv
+    assert f'pv attached {held_pv[0]} g (dissertation 120 g)' in first
+    assert f'pv instantaneous {held_pv[1]} g (dissertation 125 g)' in first
+    # 2: the ≈ 330 g stable limit and the assumption it rests on
+    assert 'stable' in second and 'sized for the unloaded drone, without integral action' in second
+    assert 'carries at most 335 g' in second
+    # 3: the other assumption, computed from the rotor limit: 4 a ω_max² / g − m ≈ 649 g
+    assert 'with integral action' in third and '649 g' in third and '10.81 N' in third

@@ -1,4 +1,4 @@
-"""AT command layer of the AR.Drone 2.0 (reference/ardrone_protocol.md §2).
+"""AT command layer of the AR.Drone 2.0 (docs/protocols/ardrone2.md §2).
 
 Commands are ASCII ``AT*NAME=seq,arg,...\\r``; floats travel as the decimal text of their IEEE-754
 single-precision bit pattern read as a signed int32 (§2.1); one sequence counter numbers every

@@ -2,11 +2,11 @@
 
 Drone frame: x forward, y right, z down; navdata angles in millidegrees (theta = pitch, nose up
 positive; phi = roll; psi = yaw, clockwise positive), altitude in mm, velocities in mm/s
-(reference/ardrone_protocol.md §3.5). ROS: x forward, y left, z up, yaw counter-clockwise.
+(docs/protocols/ardrone2.md §3.5). ROS: x forward, y left, z up, yaw counter-clockwise.
 ardrone_autonomy's mapping is reproduced: rotX = phi, rotY = -theta, rotZ = -psi, vy and vz negated,
-IMU y/z axes negated (reference/ros2_conventions.md §2.1).
+IMU y/z axes negated (docs/architecture.md §3.3).
 
-cmd_vel (ardrone_autonomy semantics, DESIGN.md §3): linear.x/y are fractions of the maximum tilt,
+cmd_vel (ardrone_autonomy semantics, docs/architecture.md §3): linear.x/y are fractions of the maximum tilt,
 linear.z is a vertical speed in m/s (a fraction of ``control_vz_max``), angular.z a yaw rate in
 rad/s (a fraction of ``control_yaw``); roll = -linear.y, pitch = -linear.x, gaz = +linear.z,
 yaw = -angular.z, each clamped to [-1, 1]; all six components zero ⇒ auto-hover (PCMD flag 0);

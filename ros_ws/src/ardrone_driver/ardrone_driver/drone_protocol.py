@@ -1,6 +1,6 @@
 """The drone's side of the protocol, without sockets: AT command interpretation, handshake state,
 watchdog, and navdata packet construction from quad_sim's AR.Drone model
-(reference/ardrone_protocol.md §4, "minimal drone-side state machine").
+(docs/protocols/ardrone2.md §4, "minimal drone-side state machine").
 
 The physics and the onboard controller (take-off to ≈1 m, hover on the all-zero command, landing,
 emergency) are :class:`quad_sim.drone_sim.DroneSimulator`; this module only translates the wire
@@ -10,7 +10,7 @@ Navdata content: bootstrap = header + checksum; demo mode = the default option m
 (demo + vision_detect, 500 bytes); full mode = every option 0..27 (1916 bytes, 2120 with the
 firmware-2.4 GPS block) unless the client configured another ``general:navdata_options`` mask.
 Sign conventions follow ardrone_autonomy's conversion (see :mod:`ardrone_driver.conversions`).
-Behaviour the sources only imply is marked *(inferred)* in the protocol reference §4: REF bit 9
+Behaviour the sources only imply is marked *(inferred)* in docs/protocols/ardrone2.md §4: REF bit 9
 take-off needs the bit to have been low since the last landing/emergency, bit 8 toggles on its
 rising edge, PCMD_MAG's heading is ignored.
 """

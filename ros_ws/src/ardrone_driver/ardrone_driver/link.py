@@ -1,5 +1,5 @@
 """Host side of the AR.Drone UDP link: bring-up, periodic commands, watchdog, navdata supervision
-(reference/ardrone_protocol.md §1.1, §2.6, §3.2).
+(docs/protocols/ardrone2.md §1.1, §2.6, §3.2).
 
 :class:`ArdroneLink` owns two non-blocking UDP sockets and no thread. The owner calls
 :meth:`ArdroneLink.poll` (drain navdata) and :meth:`ArdroneLink.tick` (send the periodic command

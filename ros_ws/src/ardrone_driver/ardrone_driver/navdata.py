@@ -1,4 +1,4 @@
-"""Navdata datagrams: decoder, encoder, state bits, sequence filter (reference/ardrone_protocol.md §3).
+"""Navdata datagrams: decoder, encoder, state bits, sequence filter (docs/protocols/ardrone2.md §3).
 
 A datagram is a 16-byte little-endian header (magic, state mask, sequence, vision flag) followed by
 TLV options (u16 tag, u16 size incl. header) ending with the checksum option (tag 0xFFFF, size 8,

@@ -1,4 +1,4 @@
-"""Navdata option layouts: tag → name and packed little-endian fields (reference/ardrone_protocol.md
+"""Navdata option layouts: tag → name and packed little-endian fields (docs/protocols/ardrone2.md
 §3.4–3.6, from the SDK's ``navdata_common.h``; sizes checked against a real full-mode packet).
 
 Each field is ``(name, code, count)`` with a :mod:`struct` code; ``count > 1`` is an array (a tuple

@@ -1,4 +1,4 @@
-"""AT encoder against the spec's vectors (reference/ardrone_protocol.md §6.1, §6.2) and the
+"""AT encoder against the spec's vectors (docs/protocols/ardrone2.md §6.1, §6.2) and the
 drone-side parser."""
 
 import math

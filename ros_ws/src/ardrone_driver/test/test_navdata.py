@@ -1,4 +1,4 @@
-"""Navdata decoder/encoder against the spec's vectors (reference/ardrone_protocol.md §6.3), a real
+"""Navdata decoder/encoder against the spec's vectors (docs/protocols/ardrone2.md §6.3), a real
 2120-byte full-mode AR.Drone 2.0 capture (node-ar-drone's test fixture, expected values from its
 unit test) and round trips of every option block."""
 

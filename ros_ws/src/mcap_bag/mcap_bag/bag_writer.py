@@ -1,7 +1,7 @@
 """Writing a rosbag2 bag directory: ``metadata.yaml`` (version 9) + ``<bag>_N.mcap``.
 
 ROS-free: the caller hands over (topic, type, QoS profiles, serialized CDR bytes, times) and this
-module produces the layout of reference/ros2_conventions.md §3: MCAP profile ``ros2``, one
+module produces the layout of docs/architecture.md §4: MCAP profile ``ros2``, one
 ``ros2msg`` schema per type with the full recursive definition, channels carrying
 ``offered_qos_profiles`` and ``topic_type_hash``, zstd-compressed chunks with message indexes and
 a summary (written by the ``mcap`` library's Writer), a ``rosbag2`` metadata record, and a

@@ -1,6 +1,6 @@
 """Full ``ros2msg`` schema text for a message type, as rosbag2 embeds it in MCAP.
 
-Implements rosbag2's ``LocalMessageDefinitionSource`` (reference/ros2_conventions.md §3.3): the
+Implements rosbag2's ``LocalMessageDefinitionSource`` (docs/architecture.md §4.3): the
 root ``.msg`` file verbatim, then every dependency once, depth-first, the dependencies of one
 file in sorted order, each preceded by ``\\n`` + 80 ``=`` + ``\\nMSG: pkg/Type\\n``. Files are
 found through the ament index (``share/<pkg>/msg/<Type>.msg``) so the text is the installed one

@@ -1,4 +1,4 @@
-"""``offered_qos_profiles`` as rosbag2 writes and reads it (reference/ros2_conventions.md §3.4).
+"""``offered_qos_profiles`` as rosbag2 writes and reads it (docs/architecture.md §4.4).
 
 A profile is a plain dict with the rosbag2 keys: ``history``, ``depth``, ``reliability``,
 ``durability``, ``deadline``/``lifespan``/``liveliness_lease_duration`` (``{sec, nsec}``),

@@ -1,5 +1,5 @@
 """Scenario runs: the navigator against quad_sim's GroundRobotSim, without ROS (deterministic,
-faster than real time), and the metrics of a run (DESIGN.md §3 "World and scenario files").
+faster than real time), and the metrics of a run (docs/architecture.md §3.5).
 
 A scenario file is a quad_sim world file plus ``start: [x, y, yaw]``, ``goal: [x, y, yaw]`` and the
 optional ``gains: {}`` (NavParams overrides) and ``time_limit`` [s].

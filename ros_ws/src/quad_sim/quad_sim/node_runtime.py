@@ -6,7 +6,7 @@ Every package above ``quad_sim`` depends on it, so the Jazzy-specific convention
   SIGINT/SIGTERM (``KeyboardInterrupt`` / ``ExternalShutdownException``), call the node's
   ``on_shutdown()`` first (drivers send zero / hover there), then ``rclpy.try_shutdown()``.
 * :class:`SimClock` — a simulator that owns time: steps the simulation on a steady-time timer,
-  scaled by ``real_time_factor``, and publishes ``/clock`` (DESIGN.md §3 Time).
+  scaled by ``real_time_factor``, and publishes ``/clock`` (docs/architecture.md §3.9).
 * :func:`declare` — parameter declaration with a descriptor (description, range, read-only).
 """
 

@@ -1,6 +1,6 @@
 """Quadrotor rigid-body model, 12 states, dissertation eqs. (3.39)-(3.58).
 
-Frames at the interface (DESIGN.md §3, REP 103): world ENU-like with **z up** (z = altitude),
+Frames at the interface (docs/architecture.md §3, REP 103): world ENU-like with **z up** (z = altitude),
 body FLU (x forward, y left, z up). The dissertation writes the body equations with z down
 (FRD body, gravity +mg on z in (3.43)); its mixer matrix C (3.55) and torque equations
 (3.49)-(3.53) are therefore given here exactly as printed, in that FRD body frame, and converted

@@ -1,7 +1,7 @@
 """Dr Robot X80SV geometry, read from the one parameter file ``x80sv_driver/config/x80sv.yaml``.
 
 The file is a ROS 2 parameter file (``/**: ros__parameters: {robot: {...}, sensors: {...}}``),
-shared by the driver, the simulator and the navigator (DESIGN.md §3). The same values reach a
+shared by the driver, the simulator and the navigator (docs/architecture.md §3). The same values reach a
 node as dotted parameter names (``robot.wheel_radius``, ``sensors.ir_0_link.pose``, ...), so this
 module converts between the file, the flat dotted dictionary and a typed :class:`RobotConfig`.
 """

@@ -1,4 +1,4 @@
-"""A 2-D world of straight walls and polygon obstacles (world file format: DESIGN.md §3).
+"""A 2-D world of straight walls and polygon obstacles (world file format: docs/architecture.md §3.5).
 
 ```yaml
 bounds: [xmin, ymin, xmax, ymax]   # outer walls, metres (optional)
@@ -79,7 +79,7 @@ class World:
     @classmethod
     def from_dict(cls, data, extra_keys=(), source: str = 'world') -> 'World':
         """Build from a parsed world (or scenario) mapping; keys other than ``bounds``,
-        ``obstacles`` and ``extra_keys`` are an error (DESIGN.md §3)."""
+        ``obstacles`` and ``extra_keys`` are an error (docs/architecture.md §3)."""
         if data is None:
             data = {}
         if not isinstance(data, dict):

@@ -1,4 +1,4 @@
-# x80sv_driver_node link and protocol settings (reference/x80sv_protocol.md). Load together with
+# x80sv_driver_node link and protocol settings (docs/protocols/x80sv_pms5005.md). Load together with
 # x80sv.yaml (the robot geometry, read-only hardware constants):
 #   ./run x80sv_driver x80sv_driver_node --ros-args --params-file .../x80sv.yaml --params-file .../x80sv_driver.yaml
 # Values marked "uncertain" are facts the public sources disagree on; the default is the spec's

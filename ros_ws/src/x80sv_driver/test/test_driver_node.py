@@ -1,4 +1,4 @@
-"""x80sv_driver_node ⇄ x80sv_emulator over loopback UDP in the launch harness (DESIGN.md §5)."""
+"""x80sv_driver_node ⇄ x80sv_emulator over loopback UDP in the launch harness (docs/architecture.md §5)."""
 
 import math
 import re

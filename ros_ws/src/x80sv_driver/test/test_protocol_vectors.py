@@ -1,4 +1,4 @@
-"""Byte-level test vectors of reference/x80sv_protocol.md §9 and round-trips of every packet type."""
+"""Byte-level test vectors of docs/protocols/x80sv_pms5005.md §9 and round-trips of every packet type."""
 
 import math
 import random

@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='x80sv_emulator', description=__doc__.split('\n\n')[0])
     ap.add_argument('--host', default='127.0.0.1', help='address to bind (default 127.0.0.1)')
     ap.add_argument('--port', type=int, default=10001, help='UDP port (default 10001, the PMS5005 port)')
-    ap.add_argument('--world', help='world file (DESIGN.md §3); default: an empty world')
+    ap.add_argument('--world', help='world file (docs/architecture.md §3.5); default: an empty world')
     ap.add_argument('--start', type=parse_start, default=(0.0, 0.0, 0.0), help='start pose x,y,yaw')
     ap.add_argument('--config', help='robot parameter file (default: x80sv_driver config/x80sv.yaml)')
     ap.add_argument('--rate', type=float, default=20.0, help='sensor streaming rate [Hz] (default 20)')

@@ -1,4 +1,4 @@
-"""PMS5005 frame format, CRC and every host→robot command (reference/x80sv_protocol.md §2–§4).
+"""PMS5005 frame format, CRC and every host→robot command (docs/protocols/x80sv_pms5005.md §2–§4).
 
 A frame is ``5E 02 | RID | reserved | DID | LEN | DATA[LEN] | CRC | 5E 0D`` (§2.1); the CRC is
 CRC-8/MAXIM over RID … DATA (§2.3). All integers are little-endian. This module builds every

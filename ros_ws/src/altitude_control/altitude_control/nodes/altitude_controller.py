@@ -1,4 +1,4 @@
-"""altitude_controller: the dissertation's altitude controllers as a ROS 2 node (DESIGN.md §3).
+"""altitude_controller: the dissertation's altitude controllers as a ROS 2 node (docs/architecture.md §3).
 
 Subscribes
   ``sonar_height`` (sensor_msgs/Range; ``altitude_source:=sonar_height``, default) or ``odom``

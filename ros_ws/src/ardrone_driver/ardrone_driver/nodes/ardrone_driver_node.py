@@ -1,4 +1,4 @@
-"""``ardrone_driver_node``: the AR.Drone 2.0 as ROS topics, ardrone_autonomy-compatible (DESIGN.md §3).
+"""``ardrone_driver_node``: the AR.Drone 2.0 as ROS topics, ardrone_autonomy-compatible (docs/architecture.md §3).
 
 Thin adapter over :class:`ardrone_driver.link.ArdroneLink`: cmd_vel/takeoff/land/reset become AT
 commands (mapping in :mod:`ardrone_driver.conversions`), navdata becomes sonar_height, odom, imu,

@@ -1,4 +1,4 @@
-"""nav_fsm_node: go-to-goal / avoid-obstacle / follow-wall navigation of the X80SV (DESIGN.md §3).
+"""nav_fsm_node: go-to-goal / avoid-obstacle / follow-wall navigation of the X80SV (docs/architecture.md §3).
 
 Subscribes ``odom`` (nav_msgs/Odometry), ``ir_0`` … ``ir_6`` and ``sonar_0`` … ``sonar_2``
 (sensor_msgs/Range, REP 117) with the sensor-data QoS, and ``goal_pose``

@@ -1,4 +1,4 @@
-"""quad_sim_node: the simulated AR.Drone 2.0, a drop-in for ardrone_driver (DESIGN.md §3).
+"""quad_sim_node: the simulated AR.Drone 2.0, a drop-in for ardrone_driver (docs/architecture.md §3).
 
 Inputs
   ``cmd_vel`` (geometry_msgs/Twist): linear.x / linear.y fractions of ``euler_angle_max``

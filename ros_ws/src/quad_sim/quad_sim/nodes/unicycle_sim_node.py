@@ -1,4 +1,4 @@
-"""unicycle_sim_node: the simulated X80SV, a drop-in replacement for x80sv_driver (DESIGN.md §3).
+"""unicycle_sim_node: the simulated X80SV, a drop-in replacement for x80sv_driver (docs/architecture.md §3).
 
 Subscribes ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped with ``stamped:=true``; no command
 for ``cmd_vel_timeout`` s → stop). Publishes

@@ -1,4 +1,4 @@
-"""ROS 2 node for the Dr Robot X80SV (DESIGN.md §3, ground robot): messages ↔ :class:`X80Driver`.
+"""ROS 2 node for the Dr Robot X80SV (docs/architecture.md §3.1): messages ↔ :class:`X80Driver`.
 
 Subscribes ``cmd_vel`` (Twist, or TwistStamped with ``stamped:=true``); publishes ``odom``,
 ``joint_states``, ``ir_0`` … ``ir_6``, ``sonar_0`` … ``sonar_2``, ``battery`` and ``/diagnostics``.
