@@ -13,6 +13,7 @@ import datetime
 import os
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -103,10 +104,14 @@ def read_bag(bag: Path, topics: list[str]) -> dict[str, list[tuple[float, object
 
 
 def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | None = None,
-              mode_topic: str | None = None) -> str:
+              mode_topic: str | None = None, goal: tuple | None = None, zoom: bool = False) -> str:
+    """The recorded path over the world, coloured by navigation mode (the colours of
+    ``nav_fsm.plotting.MODE_COLOURS``, as in every plot), with start, end and goal marked.
+    ``zoom``: limit the axes to the path (and goal) instead of the whole arena."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    from nav_fsm.plotting import MODE_COLOURS
     topics = [odom_topic] + ([mode_topic] if mode_topic else [])
     data = read_bag(bag, topics)
     odom = data[odom_topic]
@@ -127,37 +132,47 @@ def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | No
     ys = [m.pose.pose.position.y for _, m in odom]
     if mode_topic and data[mode_topic]:
         modes = data[mode_topic]
-        colours = {}
+        seen = set()
         for i in range(len(xs) - 1):
             current = [m.data for t, m in modes if t <= times[i]]
             mode = current[-1] if current else modes[0][1].data
-            colour = colours.setdefault(mode, f'C{len(colours)}')
-            ax.plot(xs[i:i + 2], ys[i:i + 2], color=colour, lw=2)
-        for mode, colour in colours.items():
-            ax.plot([], [], color=colour, lw=2, label=mode)
-        ax.legend(loc='best')
+            ax.plot(xs[i:i + 2], ys[i:i + 2], color=MODE_COLOURS.get(mode, 'k'), lw=2,
+                    label=None if mode in seen else mode)
+            seen.add(mode)
     else:
-        ax.plot(xs, ys, 'C0-', lw=2)
-    ax.plot(xs[0], ys[0], 'go')
-    ax.plot(xs[-1], ys[-1], 'rs')
+        ax.plot(xs, ys, 'C0-', lw=2, label='path')
+    if goal is not None:
+        ax.plot(goal[0], goal[1], '*', color='gold', mec='k', ms=18, label='goal', zorder=4)
+    ax.plot(xs[0], ys[0], 'o', color='tab:green', ms=8, label='start', zorder=5)
+    ax.plot(xs[-1], ys[-1], 's', color='tab:red', ms=6, label='end', zorder=5)
     ax.set_aspect('equal')
+    if zoom:
+        px = xs + ([goal[0]] if goal is not None else [])
+        py = ys + ([goal[1]] if goal is not None else [])
+        margin = 0.1 * max(max(px) - min(px), max(py) - min(py), 0.5)
+        ax.set_xlim(min(px) - margin, max(px) + margin)
+        ax.set_ylim(min(py) - margin, max(py) + margin)
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
-    ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(png, dpi=100)
+    ax.set_title(title, wrap=True)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
+    fig.savefig(png, dpi=100, bbox_inches='tight')
     plt.close(fig)
     return f'plot: {png}  (final pose x={xs[-1]:.3f} m, y={ys[-1]:.3f} m)'
 
 
 def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: str,
-                  setpoint_topic: str | None = None) -> str:
+                  setpoint_topic: str | None = None, event_topics: list[tuple[str, str]] = (),
+                  event_name: str = 'event') -> str:
     """Altitude over time of each (label, sonar_height topic), with the setpoint if recorded
-    (``setpoint_topic``: an altitude_controller/state topic, Float64MultiArray, field 1)."""
+    (``setpoint_topic``: an altitude_controller/state topic, Float64MultiArray, field 1) and a
+    vertical line, named ``event_name`` and the labels, at every message of each (label, topic) of
+    ``event_topics`` (a payload step)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    topics = [t for _, t in series] + ([setpoint_topic] if setpoint_topic else [])
+    topics = [t for _, t in series] + ([setpoint_topic] if setpoint_topic else []) + [t for _, t in event_topics]
     data = read_bag(bag, topics)
     t0 = min((d[0][0] for d in data.values() if d), default=0.0)
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -171,13 +186,23 @@ def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: st
     if setpoint_topic and data[setpoint_topic]:
         ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.data[1] for _, m in data[setpoint_topic]],
                 'k--', where='post', label='setpoint', lw=1)
+    events: list[tuple[float, str]] = sorted((t - t0, label) for label, topic in event_topics for t, _ in data[topic])
+    merged: list[tuple[float, list[str]]] = []   # events within 0.2 s of each other share one line
+    for t, label in events:
+        if merged and t - merged[-1][0] < 0.2:
+            merged[-1][1].append(label)
+        else:
+            merged.append((t, [label]))
+    for k, (t, labels) in enumerate(merged):
+        text = f'{event_name} ({", ".join(labels)}) at t = {t:.2f} s'
+        ax.axvline(t, color=f'C{len(series) + k}', ls=':', lw=1.5, label=text)
+        lines.append(text)
     ax.set_xlabel('time [s]')
     ax.set_ylabel('altitude [m]')
-    ax.set_title(title)
+    ax.set_title(title, wrap=True)
     ax.grid(True)
-    ax.legend(loc='best')
-    fig.tight_layout()
-    fig.savefig(png, dpi=100)
+    ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
+    fig.savefig(png, dpi=100, bbox_inches='tight')
     plt.close(fig)
     return '\n'.join([f'plot: {png}'] + lines)
 
@@ -214,7 +239,9 @@ class FlightScene(Scene):
 
     def after(self):
         return [plot_altitude(self.bag, [('sonar_height', '/ardrone/sonar_height')],
-                              self.out_dir / 'flight.png', 'quad_sim: take-off, climb, hover, land')]
+                              self.out_dir / 'flight.png', 'quad_sim: take-off, climb, hover, land',
+                              event_topics=[('takeoff', '/ardrone/takeoff'), ('land', '/ardrone/land')],
+                              event_name='command')]
 
 
 class DriveScene(Scene):
@@ -238,7 +265,7 @@ class DriveScene(Scene):
 
     def after(self):
         return [plot_path(self.bag, '/x80sv/odom', self.out_dir / 'drive.png', 'unicycle_sim: scripted drive',
-                          world=share('quad_sim', 'worlds', 'empty_arena.yaml'))]
+                          world=share('quad_sim', 'worlds', 'empty_arena.yaml'), zoom=True)]
 
 
 class NavigationScene(Scene):
@@ -276,7 +303,8 @@ class NavigationScene(Scene):
     def after(self):
         return [f'modes: {" -> ".join(self.modes_seen)}',
                 plot_path(self.bag, '/x80sv/odom', self.out_dir / f'{self.name}.png', self.plot_title,
-                          world=share('quad_sim', 'worlds', self.world), mode_topic='/x80sv/nav_fsm/mode')]
+                          world=share('quad_sim', 'worlds', self.world), mode_topic='/x80sv/nav_fsm/mode',
+                          goal=self.goal)]
 
 
 class X80svEmulatedScene(NavigationScene):
@@ -353,7 +381,9 @@ class AltitudeMissionScene(Scene):
         png = self.out_dir / f'{self.name}.png'
         lines.append(plot_altitude(self.bag, [(name, f'/{name}/sonar_height') for name in self.controllers], png,
                                    'waypoint mission, 0.37 s delay, 100 g payload step at waypoint 3',
-                                   setpoint_topic=f'/{self.controllers[0]}/altitude_controller/state'))
+                                   setpoint_topic=f'/{self.controllers[0]}/altitude_controller/state',
+                                   event_topics=[(name, f'/{name}/payload') for name in self.controllers],
+                                   event_name=f'{1000 * self.payload_kg:.0f} g payload step'))
         return lines
 
 
@@ -405,6 +435,29 @@ SCENES = [PublisherScene, FlightScene, DriveScene, NavigationScene, X80svEmulate
           ArdroneEmulatedScene]
 
 
+class Heartbeat:
+    """Prints ``  ... <scene>: <n> s`` every ``period`` s while a scene runs, so that a long scene
+    shows it is alive (in a log as in a terminal)."""
+
+    def __init__(self, name: str, period: float = 10.0):
+        self.name, self.period = name, period
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, daemon=True)
+        self._started = time.monotonic()
+
+    def _beat(self) -> None:
+        while not self._stop.wait(self.period):
+            print(f'  ... {self.name}: {time.monotonic() - self._started:.0f} s', flush=True)
+
+    def __enter__(self) -> 'Heartbeat':
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
 def run_scene(scene: Scene, env: dict, domain_id: int) -> bool:
     # A probe of the scene's own, so that its publishers do not show up in later scenes' bags.
     scene.probe = ros_harness.Probe(domain_id, name=f'demo_{scene.name}')
@@ -412,9 +465,10 @@ def run_scene(scene: Scene, env: dict, domain_id: int) -> bool:
     recorder = launch.run('mcap_bag', 'record', '-a', '-o', str(scene.bag), label='recorder')
     ok = True
     try:
-        recorder.wait_for_output('ready|Recording', timeout=30)
-        scene.run(launch)
-        time.sleep(0.5)  # let the last messages reach the recorder
+        with Heartbeat(scene.name):
+            recorder.wait_for_output('ready|Recording', timeout=30)
+            scene.run(launch)
+            time.sleep(0.5)  # let the last messages reach the recorder
     except Exception as exc:  # report the scene's failure with everything its processes printed
         print(f'scene {scene.name} FAILED: {exc}\n{launch.report()}', file=sys.stderr)
         ok = False
@@ -431,6 +485,11 @@ def main(argv=None) -> int:
     parser.add_argument('--out', default=None, help='output folder (default bags/demo_<timestamp>)')
     parser.add_argument('--only', nargs='*', default=None, help='scene names to run')
     args = parser.parse_args(argv)
+    names = [scene_cls.name for scene_cls in SCENES]
+    unknown = [name for name in args.only or () if name not in names]
+    if unknown:
+        print(f'demo: unknown scene(s) {", ".join(unknown)}; valid scenes: {", ".join(names)}', file=sys.stderr)
+        return 2
     stamp = datetime.datetime.now().strftime('%Y_%m_%d-%H_%M_%S')
     out_dir = Path(args.out) if args.out else ROOT / 'bags' / f'demo_{stamp}'
     out_dir.mkdir(parents=True, exist_ok=False)

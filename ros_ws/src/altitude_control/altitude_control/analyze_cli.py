@@ -98,7 +98,7 @@ def cmd_delay_experimental(args):
 
 def cmd_delay_fit(args):
     from .analysis import bags, delay_fit
-    rec = bags.read_altitude_bag(args.bag)
+    rec = bags.read_altitude_bag(args.bag, getattr(args, 'namespace', None))
     rec.require('setpoint', 'altitude')
     ts, r = rec.series['setpoint']
     ty, y = rec.series['altitude']
@@ -284,7 +284,7 @@ def cmd_sysid(args):
     models = []
     series = []
     for path in args.bags:
-        rec = bags.read_altitude_bag(path)
+        rec = bags.read_altitude_bag(path, args.namespace)
         rec.require('command', 'altitude')
         t, u, y = sysid.resample(*rec.series['command'], *rec.series['altitude'], args.dt)
         arx = sysid.fit_arx(u, y, args.dt)
@@ -294,7 +294,7 @@ def cmd_sysid(args):
                                                     args.input_delay_samples), str(path)))
         flights.append({'bag': str(path), 'topics': rec.topics, 'dropped': rec.dropped,
                         'samples': len(t), 'arx': jsonio.to_jsonable(arx),
-                        'reduced': jsonio.to_jsonable(red)})
+                        'reduced': jsonio.to_jsonable(red), 'record': sysid.record_diagnostics(u, y, args.dt)})
     out = {'flights': flights, 'dt': args.dt}
     if len(models) >= 2:
         out['summary'] = sysid.summarize_flights(models)
@@ -306,10 +306,7 @@ def cmd_sysid(args):
                                         args.plot, f'reduced model (3.116), {name}')
     lines = []
     for f in flights:
-        a, r = f['arx'], f['reduced']
-        lines.append(f"{f['bag']}: ARX num {a['continuous_num']} den {a['continuous_den']} "
-                     f"fit {a['fit_percent']:.2f} % FPE {a['fpe']:.4g} MSE {a['mse']:.4g}; "
-                     f"reduced Kg {r['Kg']:.4f} tau {r['tau']:.4f} fit {r['fit_percent']:.2f} %")
+        lines += sysid.describe_flight(f['bag'], f['arx'], f['reduced'], f['samples'], args.dt, f['record'])
     if 'summary' in out:
         s = out['summary']
         for k in ('Kg', 'tau'):
@@ -360,6 +357,7 @@ def build_parser():
     exp.set_defaults(func=cmd_delay_experimental)
     fit = dsub.add_parser('fit', help='fit the saturated, delayed P loop (3.106) to a bag')
     fit.add_argument('bag')
+    fit.add_argument('--namespace', help='the drone to read when a bag holds several (e.g. /pv)')
     fit.add_argument('--kp', type=float, default=1.31)
     fit.add_argument('--fixed-gain', action='store_true', help='fit the delay only (K_g = 1)')
     fit.add_argument('--saturation', type=float, default=1.0, help='±limit [m/s], 0 = none')
@@ -399,6 +397,7 @@ def build_parser():
     y.add_argument('bags', nargs='+')
     y.add_argument('--dt', type=float, default=0.065, help='resampling period [s]')
     y.add_argument('--input-delay-samples', type=int, default=0)
+    y.add_argument('--namespace', help='the drone to read when a bag holds several (e.g. /pv)')
     common(y)
     y.set_defaults(func=cmd_sysid)
 

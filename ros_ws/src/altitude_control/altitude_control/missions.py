@@ -120,5 +120,8 @@ class MissionRunner:
             self.state = DONE
 
     def progress(self) -> dict:
-        return {'state': self.state, 'waypoint': self.index + 1, 'waypoints': len(self.waypoints),
+        """State, 1-based waypoint number (the last one once the mission is complete: never n+1 of n),
+        waypoint count, setpoint and message."""
+        return {'state': self.state, 'waypoint': min(self.index + 1, len(self.waypoints)),
+                'waypoints': len(self.waypoints),
                 'setpoint': self.setpoint, 'message': self.message}

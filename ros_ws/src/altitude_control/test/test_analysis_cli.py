@@ -111,3 +111,68 @@ def test_delay_lambert_real_root_branch(capsys):
     assert out['branch']['case'] == 'one real dominant root'
     T = out['delay']
     assert -2.0 * np.exp(-2.0 * T) == pytest.approx(-1.31)
+
+
+@pytest.mark.slow
+def test_report_markdown_is_deterministic_and_matches_the_tracked_file(tmp_path, capsys):
+    """Two runs of `altitude_analyze report --markdown` give the same bytes (no signed zeros or
+    float noise in the text), and those are the tracked docs/analysis_verdicts.md: regenerating it
+    changes nothing."""
+    from pathlib import Path
+    tracked = Path(__file__).resolve().parents[4] / 'docs' / 'analysis_verdicts.md'
+    texts = []
+    for k in range(2):
+        md = tmp_path / f'verdicts_{k}.md'
+        assert main(['report', '--out-dir', str(tmp_path / f'fig_{k}'), '--markdown', str(md)]) == 0
+        texts.append(md.read_bytes())
+    capsys.readouterr()
+    assert texts[0] == texts[1]
+    assert b'-0.0000' not in texts[0]
+    assert texts[0] == tracked.read_bytes(), 'docs/analysis_verdicts.md is stale: regenerate it with the report command'
+
+
+def _flight(seed=0, offset_from=None):
+    """A simulated flight record of (3.116): (t, u, y); from ``offset_from`` s on, the altitude is
+    held by a +0.3 m/s command (a payload's input disturbance, which (3.116) has no term for)."""
+    import control
+    from quad_sim.altitude_plants import reduced_second_order
+    rng = np.random.default_rng(seed)
+    t = np.arange(0, 20, 0.065)
+    u = np.clip(np.sin(0.8 * t + seed), -1, 1)
+    y = 1.0 + control.forced_response(control.sample_system(reduced_second_order(0.9451, 0.1304), 0.065),
+                                      t, u).outputs + rng.normal(0, 1e-3, len(t))
+    if offset_from is not None:
+        late = t >= offset_from
+        u[late], y[late] = 0.3, y[late][0]
+    return t, u, y
+
+
+def test_sysid_on_a_bag_of_two_drones_asks_for_the_namespace(capsys, tmp_path):
+    from altitude_control.analysis.bags import write_altitude_bag
+    t, u, y = _flight()
+    bag = str(write_altitude_bag(tmp_path / 'two', t, altitude=y, command=u, namespace=['/pv', '/pv_mrac']))
+    assert main(['sysid', bag]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'holds 2 drones (namespaces /pv, /pv_mrac)' in err[0] and '--namespace' in err[0]
+    out = run_json(capsys, 'sysid', bag, '--namespace', 'pv_mrac')
+    assert out['flights'][0]['topics'] == {'altitude': '/pv_mrac/sonar_height', 'command': '/pv_mrac/cmd_vel'}
+    assert out['flights'][0]['reduced']['fit_percent'] > 90
+    assert main(['sysid', bag, '--namespace', '/nope']) == 2
+    assert 'under /pv, /pv_mrac' in capsys.readouterr().err
+
+
+def test_sysid_text_never_prints_none_and_explains_a_poor_fit(capsys, tmp_path):
+    from altitude_control.analysis import sysid
+    from altitude_control.analysis.bags import write_altitude_bag
+    t, u, y = _flight(offset_from=10.0)
+    bag = str(write_altitude_bag(tmp_path / 'payload', t, altitude=y, command=u, namespace='/ardrone'))
+    assert main(['sysid', bag]) == 0
+    text = capsys.readouterr().out
+    assert 'None' not in text and 'poor fit' in text
+    assert 'the altitude holds with a command of +0.30 m/s' in text and 'input disturbance' in text
+    # an ARX model with a discrete pole on the negative real axis has no ZOH equivalent: said so, with the poles
+    arx = {'continuous_num': None, 'continuous_den': None, 'a': (0.5, -0.24), 'fit_percent': 99.0,
+           'simulation_fit_percent': 80.0, 'fpe': 1e-5, 'mse': 1e-5}
+    lines = sysid.describe_flight('b', arx, {'Kg': 0.9, 'tau': 0.13, 'fit_percent': 95.0}, 100, 0.065)
+    assert len(lines) == 1 and 'None' not in lines[0]
+    assert 'no continuous-time equivalent (discrete poles -0.800, +0.300' in lines[0]

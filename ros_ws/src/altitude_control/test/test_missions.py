@@ -29,7 +29,8 @@ def test_runner_sequence_dwell_counts_from_arrival_and_lands():
     run.update(7.0, 2.05)
     assert run.update(8.0, 2.0) is None and run.state == LANDING
     run.finish_landing()
-    assert run.state == DONE and run.progress()['waypoint'] == 3
+    # the mission log reads 'done 2/2', never 'done 3/2'
+    assert run.state == DONE and run.progress()['waypoint'] == 2 == run.progress()['waypoints']
 
 
 def test_runner_times_out_on_an_unreachable_waypoint():

@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
 
+#: One colour per navigation mode, used by every path plot (this one and tools/demo.py's).
 MODE_COLOURS = {
     'go_to_goal': 'tab:green', 'avoid_obstacle': 'tab:red', 'follow_wall_cw': 'tab:blue',
     'follow_wall_ccw': 'tab:purple', 'align_heading': 'tab:orange', 'at_goal': 'black',
@@ -37,20 +38,19 @@ def plot_run(scenario, result, path, footprint_radius: float = 0.19):
                     label=None if mode in seen else mode)
             seen.add(mode)
             start = k
-    for pose, style in ((scenario.start, 'g'), (scenario.goal, 'r')):
-        ax.add_patch(Circle(pose[:2], footprint_radius, fill=False, ls='--', color=style))
+    for pose, style, label in ((scenario.start, 'tab:green', 'start'), (scenario.goal, 'tab:red', 'goal')):
+        ax.add_patch(Circle(pose[:2], footprint_radius, fill=False, ls='--', color=style, label=f'{label} pose'))
         ax.arrow(pose[0], pose[1], 0.25 * np.cos(pose[2]), 0.25 * np.sin(pose[2]), width=0.01, color=style)
     final = result.final_pose
-    ax.add_patch(Circle(final[:2], footprint_radius, fill=False, color='k'))
+    ax.add_patch(Circle(final[:2], footprint_radius, fill=False, color='k', label='final pose'))
     ax.set_aspect('equal')
     ax.autoscale_view()
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     verdict = 'reached' if result.reached else 'NOT reached'
-    ax.set_title(f'{scenario.name}: {verdict}, {result.mode_switches} switches, '
+    ax.set_title(f'{scenario.name}: {verdict}, {result.mode_switches} switches,\n'
                  f'min clearance {result.min_clearance:.3f} m')
-    ax.legend(loc='best', fontsize=8)
+    ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches='tight')
     plt.close(fig)

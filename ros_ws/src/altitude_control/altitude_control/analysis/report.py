@@ -7,6 +7,7 @@ our value.
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 
@@ -20,8 +21,20 @@ def _v(ref, what, dissertation, ours, verdict, check, figure=None):
             'verdict': verdict, 'independent_check': check, 'figure': figure}
 
 
-def _fmt(z):
-    return f'{z.real:.4f} {"+" if z.imag >= 0 else "-"} {abs(z.imag):.4f}j'
+def _fmt(z, digits: int = 4) -> str:
+    """``a ± bj`` with ``digits`` decimals. Each part is rounded first, so a part that rounds to
+    zero prints as ``0.0000`` with a ``+`` whatever the sign of its float noise: the report is the
+    same on every run (a root found at −1e−17 one time and +1e−17 the next)."""
+    re_part, im_part = (round(float(x), digits) + 0.0 for x in (z.real, z.imag))  # + 0.0: −0.0 → 0.0
+    return f'{re_part:.{digits}f} {"+" if im_part >= 0 else "-"} {abs(im_part):.{digits}f}j'
+
+
+_SIGNED_ZERO = re.compile(r'-(0(?:\.0+)?)(?![\d.])')
+
+
+def _no_signed_zero(text: str) -> str:
+    """``-0.0000`` → ``0.0000`` (a formatted float noise around zero), elsewhere in the report."""
+    return _SIGNED_ZERO.sub(r'\1', text)
 
 
 def _lambert(V, out_dir, plots):
@@ -295,4 +308,4 @@ def markdown(verdicts: list[dict]) -> str:
     figs = [v['figure'] for v in verdicts if v.get('figure')]
     if figs:
         lines += ['', '## Figures', ''] + [f'- `{os.path.basename(f)}`' for f in figs]
-    return '\n'.join(lines) + '\n'
+    return _no_signed_zero('\n'.join(lines) + '\n')

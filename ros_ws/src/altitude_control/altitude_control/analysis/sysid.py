@@ -12,6 +12,7 @@
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import control
@@ -206,3 +207,75 @@ def resample(t_u, u, t_y, y, dt: float):
     u_mean = (integral(grid + dt) - integral(grid)) / dt
     ok = np.isfinite(y)
     return grid - t0, u_mean, np.interp(grid, t_y[ok], y[ok])
+
+
+#: Below this fit [%] a model explains too little of the record to be read; the tool says why.
+POOR_FIT_PERCENT = 50.0
+
+
+def record_diagnostics(u, y, dt: float = 0.065, ground: float = 0.05, active: float = 0.01,
+                       steady_speed: float = 0.02) -> dict:
+    """What a record offers an identification (u, y on the uniform grid of :func:`resample`).
+
+    Returns the fraction of samples with a command (|u| > ``active`` m/s), the fraction on the
+    ground (altitude < ``ground`` m, where (3.116) does not hold), the command's standard deviation,
+    the altitude's range, and the hover offset: the largest median command over the samples of a
+    quarter of the record in which the altitude holds (|ẏ| < ``steady_speed``), with the time that
+    quarter starts. (3.116) integrates every non-zero command, so an altitude held with a non-zero
+    command is an input disturbance (a payload, a trim) the model cannot follow."""
+    u, y = np.asarray(u, float), np.asarray(y, float)
+    out = {'active_fraction': float(np.mean(np.abs(u) > active)), 'ground_fraction': float(np.mean(y < ground)),
+           'command_std': float(np.std(u)), 'altitude_range': float(np.ptp(y)) if y.size else 0.0,
+           'hover_offset': 0.0, 'hover_offset_from': math.nan}
+    if y.size >= 8:
+        steady = np.abs(np.gradient(y, dt)) < steady_speed
+        for k, part in enumerate(np.array_split(np.arange(y.size), 4)):
+            held = part[steady[part]]
+            if held.size >= 5 and abs(float(np.median(u[held]))) > abs(out['hover_offset']):
+                out['hover_offset'], out['hover_offset_from'] = float(np.median(u[held])), float(part[0] * dt)
+    return out
+
+
+def discrete_poles(a: tuple) -> list[complex]:
+    """Roots of z² + a1 z + a2 of an ARX model."""
+    return [complex(p) for p in np.roots([1.0, a[0], a[1]])]
+
+
+def describe_flight(bag: str, arx: dict, reduced: dict, samples: int, dt: float,
+                    diagnostics: dict | None = None) -> list[str]:
+    """Text lines for one identified record: both models, and, where a number cannot be read,
+    why (no continuous equivalent of the ARX model; a poor fit and what in the record causes it)."""
+    if arx['continuous_num'] is None:
+        poles = ', '.join(f'{p.real:+.3f}{p.imag:+.3f}j' if abs(p.imag) > 1e-12 else f'{p.real:+.3f}'
+                          for p in discrete_poles(arx['a']))
+        arx_text = (f'ARX (3.112): no continuous-time equivalent (discrete poles {poles}: a pole on the negative '
+                    f'real axis has no zero-order-hold equivalent)')
+    else:
+        num = ', '.join(f'{v:.4g}' for v in arx['continuous_num'])
+        den = ', '.join(f'{v:.4g}' for v in arx['continuous_den'])
+        arx_text = f'ARX (3.112): num [{num}] den [{den}]'
+    lines = [f"{bag}: {arx_text}, one-step fit {arx['fit_percent']:.2f} %, simulation fit "
+             f"{arx['simulation_fit_percent']:.2f} %, FPE {arx['fpe']:.4g}, MSE {arx['mse']:.4g}; "
+             f"reduced (3.116) Kg {reduced['Kg']:.4f} tau {reduced['tau']:.4f} fit {reduced['fit_percent']:.2f} % "
+             f"({samples} samples at {dt:g} s)"]
+    poor = [name for name, fit in (('ARX simulation', arx['simulation_fit_percent']),
+                                   ('reduced model', reduced['fit_percent'])) if not fit >= POOR_FIT_PERCENT]
+    if poor:
+        why = []
+        d = diagnostics or {}
+        if d.get('active_fraction', 1.0) < 0.5:
+            why.append(f"a command in only {100 * d['active_fraction']:.0f} % of the samples (too little excitation)")
+        if d.get('ground_fraction', 0.0) > 0.05:
+            why.append(f"{100 * d['ground_fraction']:.0f} % of the samples on the ground, where the model does not hold "
+                       f"(cut the record to the flight)")
+        if abs(d.get('hover_offset', 0.0)) > 0.05:
+            why.append(f"the altitude holds with a command of {d['hover_offset']:+.2f} m/s from t ≈ "
+                       f"{d['hover_offset_from']:.0f} s: an input disturbance (a payload, a trim) that (3.116) "
+                       f"has no term for; identify on the record before it")
+        if d.get('altitude_range', 1.0) < 0.1:
+            why.append(f"an altitude range of only {d['altitude_range']:.3f} m")
+        if not why:
+            why.append('the record does not follow a second-order model from the vertical-speed command '
+                       '(closed-loop flight, saturation or a delay: try --input-delay-samples)')
+        lines.append(f"{bag}: poor fit (< {POOR_FIT_PERCENT:g} %) of the {' and the '.join(poor)}: " + '; '.join(why))
+    return lines
