@@ -66,6 +66,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import textwrap
 from dataclasses import dataclass, field
 
@@ -235,6 +236,14 @@ class StudyConfig:
         return min(float(dict(DEFAULTS, **self.overrides.get(kind, {}))['output_limit']), self.vz_max)
 
 
+def _stderr_is_terminal() -> bool:
+    """Whether progress bars make sense: stderr is an interactive terminal, not a log or a pipe."""
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def simulate_case(pairs, case, config: StudyConfig, label=''):
     """One batch: run every (controller kind, mass [kg]) pair of ``pairs`` in ``case``.
 
@@ -254,9 +263,12 @@ def simulate_case(pairs, case, config: StudyConfig, label=''):
         raise ValueError('need duration > window')
     bar = None
     if config.progress:
-        from tqdm import tqdm
-        bar = tqdm(total=int(math.ceil(duration / 0.065 - 1e-9)), desc=f'{case} {label}'.strip(),
-                   unit='sample', leave=False)
+        desc = f'{case} {label}'.strip()
+        if _stderr_is_terminal():
+            from tqdm import tqdm
+            bar = tqdm(total=int(math.ceil(duration / 0.065 - 1e-9)), desc=desc, unit='sample', leave=False)
+        else:  # a log: one line per batch, no carriage-return redraws
+            print(f'payload study: {desc}: {len(pairs)} runs', file=sys.stderr, flush=True)
     bank = ControllerBank((config.controller(k) for k, _ in pairs), progress=bar)
     for c in bank.controllers:
         c.reset(0.0, config.setpoint)

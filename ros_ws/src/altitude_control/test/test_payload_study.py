@@ -105,13 +105,25 @@ def test_hanging_100_g_mass_is_held_by_both():
     assert runs['pv_mrac'].mean_error > runs['pv'].mean_error
 
 
+def test_progress_bars_only_on_a_terminal(monkeypatch, capsys):
+    from altitude_control import payload_study
+    config = StudyConfig(setup=CaseSetup.reduced(), criterion=CRITERION, progress=True)
+    monkeypatch.setattr(payload_study, '_stderr_is_terminal', lambda: True)
+    payload_study.simulate_case([('pv', 0.0)], 'attached', config, label='tty')
+    assert '\r' in capsys.readouterr().err              # tqdm redraws its bar on a terminal
+    monkeypatch.setattr(payload_study, '_stderr_is_terminal', lambda: False)
+    payload_study.simulate_case([('pv', 0.0)], 'attached', config, label='log')
+    assert capsys.readouterr().err == 'payload study: attached log: 1 runs\n'
+
+
 def test_payload_study_cli(tmp_path, capsys):
     plot = tmp_path / 'payload.png'
     argv = ['payload-study', '--masses', '0,0.2,0.4', '--resolution', '50', '--json', '--plot', str(plot)]
     assert design_cli.main(argv) == 0
     captured = capsys.readouterr()
     d = json.loads(captured.out)
-    assert 'round 0' in captured.err                      # tqdm progress on stderr
+    # progress on stderr: not a terminal here, so one line per batch and no tqdm carriage returns
+    assert 'payload study: attached pv,pv_mrac round 0: 6 runs' in captured.err and '\r' not in captured.err
     for key in ('K', 'closed_loop_poles', 'overshoot_percent', 'settling_time', 'criterion', 'limits',
                 'hanging', 'note', 'analytic_g', 'runtime_s'):
         assert key in d
