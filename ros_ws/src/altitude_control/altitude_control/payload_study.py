@@ -690,13 +690,18 @@ def study_json(study: Study) -> dict:
     return out
 
 
+def _legend_below(ax) -> None:
+    """The panel's legend under its axes, where it covers no data."""
+    ax.legend(fontsize=6, loc='upper center', bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
+
+
 def plot_study(study, path):
     """Altitude responses like Figures 7.41-7.48 (two rows of four panels)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 4, figsize=(18, 8), sharey=True)
+    fig, axes = plt.subplots(2, 4, figsize=(18, 11), sharey=True, layout='constrained')
     kinds = study.kinds
     sp = study.config.setpoint
 
@@ -715,7 +720,7 @@ def plot_study(study, path):
         if case == 'instantaneous':
             ax.axvline(study.config.setup.payload_time, color='k', lw=0.8, ls='--', label='payload step')
         ax.set_title(title, fontsize=9)
-        ax.legend(fontsize=6)
+        _legend_below(ax)
 
     ordered = [k for k in ('pv_mrac', 'pv') if k in kinds] or list(kinds)
     top = [(ax, k) for ax, k in zip(axes[0][:2], ordered)]
@@ -726,19 +731,20 @@ def plot_study(study, path):
     for k, h in study.hanging.items():
         ax.plot(h.time, h.altitude, lw=1, label=f'{k} (oscillation ±{h.oscillation_amplitude * 1000:.2f} mm)')
     ax.set_title('100 g hanging on 0.45 m (cf. Fig. 7.44)', fontsize=9)
-    ax.legend(fontsize=6)
     panel(axes[1][0], 'instantaneous', '100 g instantaneous (cf. Fig. 7.45)', mass=0.1)
     panel(axes[1][1], 'instantaneous', '135 g instantaneous (cf. Fig. 7.46)', mass=0.135)
     for ax, k in zip(axes[1][2:], [k for k in ('pv', 'pv_mrac') if k in kinds] or list(kinds)):
         panel(ax, 'instantaneous', f'{k}: varying instantaneous mass (cf. Fig. {7.47 if k == "pv" else 7.48})',
               kind=k)
     for ax in axes.flat:
-        ax.axhline(sp, color='k', lw=0.5, ls=':')
+        ax.axhline(sp, color='k', lw=0.5, ls=':', label='setpoint')
+        ax.axhspan(sp - study.config.criterion.band, sp + study.config.criterion.band, color='0.9', zorder=0,
+                   label=f'held band ±{study.config.criterion.band:g} m')
         ax.grid(True)
         ax.set_xlabel('t [s]')
+    _legend_below(axes[0][3])
     for row in axes:
         row[0].set_ylabel('altitude [m]')
     fig.suptitle(textwrap.fill(study.config.criterion.describe(sp), 200), fontsize=8)
-    fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
