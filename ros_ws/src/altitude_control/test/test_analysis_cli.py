@@ -115,20 +115,21 @@ def test_delay_lambert_real_root_branch(capsys):
 
 @pytest.mark.slow
 def test_report_markdown_is_deterministic_and_matches_the_tracked_file(tmp_path, capsys):
-    """Two runs of `altitude_analyze report --markdown` give the same bytes (no signed zeros or
-    float noise in the text), and those are the tracked docs/analysis_verdicts.md: regenerating it
-    changes nothing."""
+    """`altitude_analyze report --markdown` writes the tracked docs/analysis_verdicts.md byte for byte
+    (regenerating it changes nothing: no signed zeros or float noise in the text), and a second run
+    (without figures, to save time) gives the same text up to the list of figures."""
     from pathlib import Path
+    from altitude_control.analysis import report
     tracked = Path(__file__).resolve().parents[4] / 'docs' / 'analysis_verdicts.md'
-    texts = []
-    for k in range(2):
-        md = tmp_path / f'verdicts_{k}.md'
-        assert main(['report', '--out-dir', str(tmp_path / f'fig_{k}'), '--markdown', str(md)]) == 0
-        texts.append(md.read_bytes())
+    md = tmp_path / 'verdicts.md'
+    assert main(['report', '--out-dir', str(tmp_path / 'fig'), '--markdown', str(md)]) == 0
     capsys.readouterr()
-    assert texts[0] == texts[1]
-    assert b'-0.0000' not in texts[0]
-    assert texts[0] == tracked.read_bytes(), 'docs/analysis_verdicts.md is stale: regenerate it with the report command'
+    first = md.read_text(encoding='utf-8')
+    assert '-0.0000' not in first
+    assert first == tracked.read_text(encoding='utf-8'), \
+        'docs/analysis_verdicts.md is stale: regenerate it with the report command'
+    second = report.markdown(report.run(None))
+    assert second == first.split('\n## Figures\n')[0]
 
 
 def _flight(seed=0, offset_from=None):
