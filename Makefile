@@ -10,8 +10,13 @@ STAMP_VENV := $(VENV)/.requirements.stamp
 STAMP_BUILD := $(WS)/install/.build.stamp
 # What colcon has to re-run for: package manifests, entry points and installed data files.
 # Python sources are symlinked (--symlink-install), so editing them needs no rebuild.
-PKG_INPUTS := $(wildcard $(WS)/src/*/package.xml $(WS)/src/*/setup.py $(WS)/src/*/setup.cfg) \
-              $(shell find $(WS)/src/*/config $(WS)/src/*/worlds $(WS)/src/*/scenarios -type f 2>/dev/null)
+# Interface packages (ament_cmake) rebuild when a definition or their CMakeLists changes.
+OVERLAY := pypi_overlay
+PKG_INPUTS := $(wildcard $(WS)/src/*/package.xml $(WS)/src/*/setup.py $(WS)/src/*/setup.cfg $(WS)/src/*/CMakeLists.txt) \
+              $(wildcard $(OVERLAY)/*/package.xml $(OVERLAY)/*/CMakeLists.txt) \
+              $(shell find $(WS)/src/*/config $(WS)/src/*/worlds $(WS)/src/*/scenarios \
+                           $(WS)/src/*/msg $(WS)/src/*/srv $(WS)/src/*/action \
+                           $(OVERLAY)/*/msg $(OVERLAY)/*/srv $(OVERLAY)/*/action -type f 2>/dev/null)
 PYTEST_ARGS ?=
 
 .PHONY: build venv test test-fast demo bench clean distclean
@@ -24,11 +29,17 @@ $(STAMP_VENV): requirements.txt
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements.txt 2>&1 | { grep -v '^WARNING: Location' || true; }
 	$(VENV)/bin/python -c "import rclpy, mcap, control, scipy, rosbags" # fail loudly if the install did not work
+	$(VENV)/bin/python tools/fix_wheel_cmake_paths.py $(VENV)
 	@touch $@
 
+# Standard interfaces that the PyPI wheels lack (tf2_msgs) are built from pypi_overlay/ only when
+# the environment does not already provide them; a stock ROS 2 system never sees that folder.
 $(STAMP_BUILD): $(STAMP_VENV) $(PKG_INPUTS)
-	source $(VENV)/bin/activate && cd $(WS) && flock /tmp/adaptive_nav_colcon.lock \
-	  colcon --log-base log build --symlink-install --merge-install --event-handlers console_cohesion- summary+ 2>&1 | tail -n 5
+	source $(VENV)/bin/activate && export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)" CMAKE_PREFIX_PATH="$(CURDIR)/$(VENV)" && \
+	  overlay=$$($(VENV)/bin/python -c "import tf2_msgs" 2>/dev/null || echo ../$(OVERLAY)) && \
+	  cd $(WS) && flock /tmp/adaptive_nav_colcon.lock \
+	  colcon --log-base log build --symlink-install --merge-install --base-paths src $$overlay \
+	    --event-handlers console_cohesion- summary+ 2>&1 | tail -n 5
 	@touch $@
 
 # The whole suite: core unit tests, node tests in the launch harness, graph tests.
