@@ -13,6 +13,10 @@ Plants (``plant``), all z up, ground at z = 0:
 * ``reduced2`` — the AR.Drone's vertical-speed loop: z̈ = (Kg (u + d) - ż) / τ, i.e.
   Kg / (τ s² + s) (3.116) from the vz command u [m/s];
 * ``first_order`` — ż = Kg (u + d), (3.122) without the delay;
+* ``black_box`` — the identified ARX model (3.112), (b1 s + b0)/(s² + a1 s + a0) from u + d, its
+  input scaled by Kg / NOMINAL_KG (``Kg`` is the gain relative to the nominal plant; ``tau`` is
+  not used), observable canonical states (z, w): ż = −a1 z + w + b1 u', ẇ = −a0 z + b0 u'. It is
+  an identified linear model: no ground contact;
 * ``double_integrator`` — z̈ = 8 a ω_o Δω / (m + Δm) - g Δm / (m + Δm), (3.85)-(3.87), u = Δω
   [rad/s] (the dissertation saturates it at ±50 rad/s: pass ``u_limit=(-50, 50)``);
 * ``nonlinear`` — vertical rigid-body motion with the onboard vertical-speed loop of
@@ -36,10 +40,10 @@ from typing import Callable
 
 import numpy as np
 
-from .altitude_plants import ARDRONE_SAMPLE_TIME, NOMINAL_KG, NOMINAL_TAU
+from .altitude_plants import ARDRONE_SAMPLE_TIME, ARX2_DENOMINATOR, ARX2_NUMERATOR, NOMINAL_KG, NOMINAL_TAU
 from .quadrotor import hover_rotor_speed, resolve_params
 
-PLANTS = ('reduced2', 'first_order', 'double_integrator', 'nonlinear')
+PLANTS = ('reduced2', 'first_order', 'double_integrator', 'nonlinear', 'black_box')
 
 
 @dataclass
@@ -128,6 +132,8 @@ def simulate_altitude_batch(controller: Callable, setpoint, duration: float, *, 
         return 4 * a * w * w / (m + dm_on * payload) - g
 
     dist = -NOMINAL_TAU * g * payload / (m * Kg)
+    (xb1, xb0), (_, xa1, xa0) = ARX2_NUMERATOR, ARX2_DENOMINATOR
+    w = np.zeros(n)  # second observable-canonical state of black_box
 
     out_t = np.arange(n_ctrl) * control_period
     out_z = np.empty((n, n_ctrl))
@@ -160,6 +166,16 @@ def simulate_altitude_batch(controller: Callable, setpoint, duration: float, *, 
             if plant == 'first_order':
                 z = z + step * Kg * (ua + on * dist)
                 v = Kg * (ua + on * dist)
+            elif plant == 'black_box':
+                ub = Kg / NOMINAL_KG * (ua + on * dist)
+                h2 = 0.5 * step
+                dz1, dw1 = -xa1 * z + w + xb1 * ub, -xa0 * z + xb0 * ub
+                dz2, dw2 = -xa1 * (z + h2 * dz1) + w + h2 * dw1 + xb1 * ub, -xa0 * (z + h2 * dz1) + xb0 * ub
+                dz3, dw3 = -xa1 * (z + h2 * dz2) + w + h2 * dw2 + xb1 * ub, -xa0 * (z + h2 * dz2) + xb0 * ub
+                dz4, dw4 = -xa1 * (z + step * dz3) + w + step * dw3 + xb1 * ub, -xa0 * (z + step * dz3) + xb0 * ub
+                z = z + step / 6 * (dz1 + 2 * dz2 + 2 * dz3 + dz4)
+                w = w + step / 6 * (dw1 + 2 * dw2 + 2 * dw3 + dw4)
+                v = -xa1 * z + w + xb1 * ub
             else:
                 h2 = 0.5 * step
                 a1 = accel(z, v, ua, on)
@@ -172,7 +188,7 @@ def simulate_altitude_batch(controller: Callable, setpoint, duration: float, *, 
                 z = z + step / 6 * (v + 2 * v2 + 2 * v3 + v4)
                 v = v + step / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
             below = z < 0.0
-            if below.any():
+            if plant != 'black_box' and below.any():
                 z = np.where(below, 0.0, z)
                 v = np.where(below, np.maximum(v, 0.0), v)
             ring_pos = (ring_pos + 1) % ring_len
