@@ -11,6 +11,8 @@
     altitude_analyze stability-radius --A '[[..]]' --B '[[..]]' --E .. --FA .. --FB .. --td 0.37
     altitude_analyze sysid BAG... [--dt 0.065] [--json]
     altitude_analyze report --out-dir DIR [--markdown FILE] [--json]
+    altitude_analyze robustness --controller pv --plant reduced --vary delay=0:1 --vary plant_gain=0.3:3 --grid 30
+        [--samples N --seed S] [--out F.parquet|F.csv [--resume]] [--scheduler tcp://H:P] [--json] [--plot F.png]
 
 Every subcommand with --json prints one JSON object (complex numbers as [re, im]).
 """
@@ -408,6 +410,17 @@ def build_parser():
     rep.add_argument('--sections', help='comma-separated subset of lambert,simulation,roots,radius,uncertainty,sysid')
     common(rep, plot=False)
     rep.set_defaults(func=cmd_report)
+
+    # -- robustness: Monte-Carlo / grid studies on Dask (altitude_control.robustness) --------------
+    from .robustness import cli as robustness_cli
+    rob = sub.add_parser('robustness', help='stability / specification maps over delay and model uncertainty (Dask)')
+    robustness_cli.add_arguments(rob)
+
+    def cmd_robustness(args):
+        summary = robustness_cli.run(args)
+        _emit(args, jsonio.to_jsonable(summary), robustness_cli.text_lines(summary))
+
+    rob.set_defaults(func=cmd_robustness)
     return p
 
 
