@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import math
 
 import numpy as np
@@ -27,10 +28,17 @@ from ..analysis import dde_roots, stability_radius
 from ..node_defaults import controller_from_parameters
 from .study import StudySpec
 
+MIN_DDE_DELAY = 1e-3   # s: a delay-free point is evaluated as the DDE with 1 ms of delay
+
 
 def feedback_gains(spec: StudySpec):
     """(K_p, K_v) of the loop's fixed-gain part, or None if the controller has no such form."""
-    ctl = controller_from_parameters(spec.base_parameters())
+    return _feedback_gains(json.dumps(spec.to_dict(), sort_keys=True))
+
+
+@functools.lru_cache(maxsize=64)
+def _feedback_gains(spec_json: str):
+    ctl = controller_from_parameters(StudySpec.from_dict(json.loads(spec_json)).base_parameters())
     kind = ctl.kind
     if kind in ('p',):
         return float(ctl.kp), 0.0
@@ -125,19 +133,29 @@ def dde_system(spec: StudySpec, values: dict, i=None):
     if feedback_gains(spec) is None or spec.plant not in ('first_order', 'reduced'):
         return None
     delay, kg, tau, kp, kv = _point(spec, values, i)
-    if delay <= 0:
-        return None
+    delay = max(delay, MIN_DDE_DELAY)
     if spec.plant == 'first_order':
         return dde_roots.pv_loop(kg * kp, kg * kv, delay)
     return dde_roots.DelaySystem(A0=[[0.0, 1.0], [0.0, -1.0 / tau]],
                                  A1=[[0.0, 0.0], [-kg * kp / tau, -kg * kv / tau]], T=delay)
 
 
-def spectral_abscissa(system) -> float:
-    """Re of the rightmost characteristic root (+inf for a neutral chain at or right of jR)."""
+def spectral_abscissa(system, N: int = 24) -> float:
+    """Re of the rightmost characteristic root (+inf for a neutral chain at or right of jR): the
+    collocation estimates of dde_roots, the four rightmost refined by Newton's method."""
     if system.chain_asymptotes() and system.chain_asymptotes()[0] >= 0:
         return math.inf
-    return float(dde_roots.rightmost_roots(system, count=1, N=24, verify=False, origins=False).roots[0].real)
+    im_max = 0.45 * N / system.T
+    est = dde_roots.spectral_eigenvalues(system, N)
+    est = est[np.isfinite(est) & (np.abs(est.imag) < im_max)]
+    best = -math.inf
+    for e in sorted(est, key=lambda z: -z.real)[:4]:
+        r, ok, _ = dde_roots.newton_refine(system, e)
+        if ok and abs(r - e) < 0.5 + 0.1 * abs(e):
+            best = max(best, float(r.real))
+    if best == -math.inf:
+        return float(dde_roots.rightmost_roots(system, count=1, N=N, verify=False, origins=False).roots[0].real)
+    return best
 
 
 def dde_predicted_stable(spec: StudySpec, values: dict):
@@ -162,7 +180,7 @@ def radius_ball(spec: StudySpec):
     nominal = _point(spec, {})
     td0 = nominal[0]
     if td0 <= 0:
-        return None
+        return None   # the radius (2.29) is defined for a delay system
     A0, B0 = _matrices(spec, *nominal)
     n = A0.shape[0]
     system = stability_radius.PerturbedDelaySystem(A=A0, B=B0, E=np.eye(n), FA=None if n == 1 else np.eye(n),

@@ -108,9 +108,14 @@ def analytic_summary(spec: StudySpec, table) -> dict | None:
                 'samples_outside_band': int(outside.sum()),
                 'agreement_outside_band': float(agree.mean()) if outside.any() else math.nan,
                 'disagreeing_samples': [int(s) for s in np.asarray(table.column('sample').to_pylist())[outside][~agree]][:20]}
-    if boundaries.dde_system(spec, {}) is not None and len(stable) <= 20000:
+    if boundaries.dde_system(spec, {}) is not None:
+        # at most 2000 samples, evenly spaced (a root computation each)
+        pick = np.unique(np.linspace(0, len(stable) - 1, min(len(stable), 2000)).astype(int))
+        values = {k: v[pick] for k, v in values.items()}
+        stable = stable[pick]
         predicted = boundaries.dde_predicted_stable(spec, values)
-        return {'boundary': boundaries.boundary_text(spec), 'dde_stable': int(predicted.sum()),
+        return {'boundary': boundaries.boundary_text(spec), 'checked_samples': int(len(pick)),
+                'dde_stable': int(predicted.sum()),
                 'agreement_with_dde': float((predicted == stable).mean()),
                 'empirically_stable_where_dde_unstable': int((stable & ~predicted).sum()),
                 'empirically_unstable_where_dde_stable': int((~stable & predicted).sum())}

@@ -206,6 +206,17 @@ def is_stable(error: np.ndarray, setpoint: float, noise_std: float, diverged: bo
     return bool(e3 <= max(DECAY * e2, BAND * abs(setpoint) + 3.0 * noise_std))
 
 
+def _step_metrics(t, z, setpoint) -> dict:
+    """step_metrics, or for a response that never reaches 90 % of the step (where python-control's
+    step_info has no rise time): no rise / settling time, overshoot 0, peak time of the largest sample."""
+    try:
+        return step_metrics(t, z, setpoint, initial_value=0.0)
+    except IndexError:
+        sign = math.copysign(1.0, setpoint)
+        return {'overshoot_percent': 0.0, 'rise_time': math.nan, 'settling_time': math.nan,
+                'peak_time': float(t[int(np.argmax(sign * z))] - t[0])}
+
+
 def criterion_text(spec: StudySpec) -> str:
     return (f'stable = finite and E3 <= max({DECAY} E2, {BAND:g}|r| + 3 noise_std), E2/E3 = max |z - r| over the '
             f'3rd/4th quarter of the {spec.duration:g} s run; meets_spec = stable, overshoot <= '
@@ -240,7 +251,7 @@ def evaluate_task(spec_dict: dict, task: int) -> dict:
         e = z - spec.setpoint
         stable = is_stable(e, spec.setpoint, par['noise_std'][i], bool(loop.diverged[i]))
         finite = np.all(np.isfinite(z))
-        m = step_metrics(t_m, z[::stride], spec.setpoint, initial_value=0.0) if finite else {}
+        m = _step_metrics(t_m, z[::stride], spec.setpoint) if finite else {}
         overshoot = m.get('overshoot_percent', math.nan)
         settling = m.get('settling_time', math.nan)
         meets = bool(stable and overshoot <= spec.spec_overshoot and settling <= spec.spec_settling)

@@ -111,7 +111,7 @@ class ResultStore:
         tasks = table.column('task').to_pylist()
         counts = {t: tasks.count(t) for t in set(tasks)}
         self.done = {t for t, c in counts.items() if c == self.task_sizes.get(t)}
-        if len(self.done) != len(counts) or sum(counts.values()) != table.num_rows:
+        if len(self.done) != len(counts) or not self.path.read_bytes().endswith(b'\n'):
             keep = pc.is_in(table.column('task'), value_set=pa.array(sorted(self.done), pa.int64()))
             _write_csv_atomic(table.filter(keep), self.path)
 
