@@ -8,6 +8,10 @@ import sys
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if '--batch' in argv:   # the delay study over random worlds (nav_fsm.delay_study, on Dask)
+        from .delay_study import main as batch_main
+        return batch_main(argv)
     parser = argparse.ArgumentParser(prog='nav_scenario', description=__doc__.split(':', 1)[1].strip())
     parser.add_argument('scenario', help='scenario file (a quad_sim world file plus start, goal, gains, time_limit)')
     parser.add_argument('--json', action='store_true', help='print one JSON object with the metrics')

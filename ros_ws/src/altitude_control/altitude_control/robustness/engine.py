@@ -29,11 +29,15 @@ from .study import StudySpec
 
 
 def code_fingerprint() -> str:
-    """SHA-256 over the Python sources of altitude_control and quad_sim (what a task runs)."""
-    import altitude_control
-    import quad_sim
+    """SHA-256 over the Python sources of altitude_control, quad_sim and nav_fsm (what a task runs)."""
+    import importlib
     h = hashlib.sha256()
-    for package in (altitude_control, quad_sim):
+    for name in ('altitude_control', 'quad_sim', 'nav_fsm'):
+        try:
+            package = importlib.import_module(name)
+        except ImportError:
+            h.update(f'{name} missing'.encode())
+            continue
         root = Path(package.__file__).resolve().parent
         for f in sorted(root.rglob('*.py')):
             h.update(str(f.relative_to(root)).encode())
@@ -98,8 +102,12 @@ class MemoryStore:
 
 
 def run_study(spec: StudySpec, store=None, client=None, scheduler: str | None = None, workers: int | None = None,
-              progress: bool | None = None, on_task=None) -> dict:
+              progress: bool | None = None, on_task=None, task_function=evaluate_task) -> dict:
     """Run every task of ``spec`` not yet in ``store`` (a :class:`ResultStore` or MemoryStore).
+
+    ``spec``: anything with ``n_tasks``, ``task_range(task)``, ``fingerprint()`` and ``to_dict()``
+    (a StudySpec, or nav_fsm's delay study); ``task_function(spec_dict, task)`` returns
+    {'columns': {name: list}, 'compute_s': float} (default: :func:`evaluate_task`).
 
     ``client``: an existing Client (else one from :func:`dask_client`); ``progress``: a bar on
     stderr (default: only on a terminal); ``on_task(task, done_count)``: called after each task is
@@ -125,9 +133,9 @@ def run_study(spec: StudySpec, store=None, client=None, scheduler: str | None = 
         t_submit = time.perf_counter()
         if todo:
             from distributed import as_completed
-            prefix = f'robustness-{spec.fingerprint()[:16]}'
+            prefix = f'{getattr(spec, "key_prefix", "robustness")}-{spec.fingerprint()[:16]}'
             spec_dict = spec.to_dict()
-            futures = c.map(evaluate_task, [spec_dict] * len(todo), todo, key=[f'{prefix}-{t}' for t in todo],
+            futures = c.map(task_function, [spec_dict] * len(todo), todo, key=[f'{prefix}-{t}' for t in todo],
                             retries=3, pure=False)
             task_of = {f.key: t for f, t in zip(futures, todo)}
             for future in as_completed(futures):
@@ -135,7 +143,7 @@ def run_study(spec: StudySpec, store=None, client=None, scheduler: str | None = 
                 task = task_of[future.key]
                 store.add(task, out['columns'])
                 compute += out['compute_s']
-                vectorised.add(bool(out['vectorised']))
+                vectorised.add(bool(out.get('vectorised', False)))
                 computed += 1
                 future.release()
                 if bar is not None:
