@@ -401,8 +401,35 @@ class ArdroneEmulatedScene(Scene):
                               setpoint_topic='/ardrone/altitude_controller/state')]
 
 
+class RobustnessScene(Scene):
+    name = 'robustness'
+    description = ('altitude_analyze robustness: the continuous first-order P loop (3.106) over delay × K_p, '
+                   '200 samples on a local Dask cluster, mapped against K·T_d < π/2')
+
+    def run(self, launch):
+        import json
+        self.png = self.out_dir / f'{self.name}.png'
+        study = launch.run('altitude_control', 'altitude_analyze', 'robustness', '--controller', 'p', '--plant',
+                           'first_order', '--sampling', 'continuous', '--step', '0.002', '--saturation', '0',
+                           '--vary', 'delay=0.1:1.0', '--vary', 'kp=0.5:8', '--samples', '200', '--seed', '1',
+                           '--out', str(self.out_dir / f'{self.name}.parquet'), '--plot', str(self.png), '--json',
+                           label='robustness')
+        if study.wait_for_exit(timeout=240) != 0:
+            raise RuntimeError('the study failed')
+        self.summary = json.loads([line for line in study.output.splitlines() if line.startswith('{')][-1])
+        agreement = self.summary['analytic']['agreement_outside_band']
+        if agreement < 0.995:
+            raise RuntimeError(f'only {100 * agreement:.2f} % of the samples agree with K·T_d < π/2')
+
+    def after(self):
+        s, a = self.summary, self.summary['analytic']
+        return [f'robustness: {s["samples"]} samples on {s["workers"]} workers, {100 * s["stable_fraction"]:.1f} % '
+                f'stable; {100 * a["agreement_outside_band"]:.2f} % of the {a["samples_outside_band"]} samples '
+                f'outside ±2 % agree with {a["boundary"]}', f'plot: {self.png}']
+
+
 SCENES = [PublisherScene, FlightScene, DriveScene, NavigationScene, X80svEmulatedScene, AltitudeMissionScene,
-          ArdroneEmulatedScene]
+          ArdroneEmulatedScene, RobustnessScene]
 
 
 def run_scene(scene: Scene, env: dict, domain_id: int) -> bool:

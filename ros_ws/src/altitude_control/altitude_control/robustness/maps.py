@@ -1,0 +1,95 @@
+"""The README's maps: the P loop against its analytic bounds, the stability-radius ball, and PV vs
+PV-MRAC over delay × plant gain and delay × payload on the reduced and black-box models.
+
+    ./tools/with_env .venv/bin/python -m altitude_control.robustness.maps --out-dir docs/robustness [--grid 20]
+
+Writes one PNG per study and ``summary.json`` (every study's summary and the PV / PV-MRAC
+comparison) into ``--out-dir``; all studies share one local Dask cluster.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis import jsonio
+from . import boundaries, engine, plotting
+from .cli import analytic_summary
+from .study import StudySpec, parse_axis
+
+
+def studies(grid: int, samples: int) -> dict:
+    ax = parse_axis
+    out = {
+        'p_first_order_continuous': StudySpec(controller='p', plant='first_order', sampling='continuous', step=0.002,
+                                              saturation=0.0, axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
+                                              samples=samples, seed=1),
+        'p_first_order_sampled': StudySpec(controller='p', plant='first_order', sampling='sampled', step=0.001,
+                                           saturation=0.0, axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
+                                           samples=samples, seed=2),
+        'p_reduced_radius': StudySpec(controller='p', plant='reduced', axes=[ax('plant_gain=0.2:3.0'),
+                                      ax('time_constant=0.02:0.6')], grid=grid, nominal={'delay': 0.37}),
+    }
+    for plant in ('reduced', 'black_box'):
+        for name, second in (('gain', 'plant_gain=0.3:3.0'), ('payload', 'payload=0:0.4')):
+            for kind in ('pv', 'pv_mrac'):
+                out[f'{kind}_{plant}_delay_{name}'] = StudySpec(controller=kind, plant=plant,
+                                                                axes=[ax('delay=0:1.0'), ax(second)], grid=grid)
+    return out
+
+
+def compare(a, b) -> dict:
+    """PV (a) vs PV-MRAC (b) on the same grid: fractions and the points where they differ."""
+    sa, sb = (np.asarray(t.column('stable').to_pylist(), bool) for t in (a, b))
+    ma, mb = (np.asarray(t.column('meets_spec').to_pylist(), bool) for t in (a, b))
+    n = len(sa)
+
+    def verdict(x, y):
+        return 'equal' if x == y else ('PV-MRAC larger' if y > x else 'PV-MRAC smaller')
+
+    return {'samples': n, 'pv_stable': int(sa.sum()), 'pv_mrac_stable': int(sb.sum()),
+            'stable_only_pv': int((sa & ~sb).sum()), 'stable_only_pv_mrac': int((sb & ~sa).sum()),
+            'stable_region': verdict(sa.sum(), sb.sum()),
+            'pv_meets_spec': int(ma.sum()), 'pv_mrac_meets_spec': int(mb.sum()),
+            'spec_only_pv': int((ma & ~mb).sum()), 'spec_only_pv_mrac': int((mb & ~ma).sum()),
+            'spec_region': verdict(ma.sum(), mb.sum())}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--out-dir', required=True)
+    p.add_argument('--grid', type=int, default=20)
+    p.add_argument('--samples', type=int, default=400)
+    p.add_argument('--workers', type=int)
+    args = p.parse_args(argv)
+    out_dir = Path(args.out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary, tables = {}, {}
+    with engine.dask_client(workers=args.workers) as client:
+        for name, spec in studies(args.grid, args.samples).items():
+            store = engine.MemoryStore()
+            t0 = time.perf_counter()
+            fig = engine.run_study(spec, store, client=client, progress=False)
+            table = tables[name] = store.table()
+            values = {a.name: np.asarray(table.column(a.name).to_numpy(), float) for a in spec.axes}
+            s = {**plotting.region_fractions(table), 'samples_per_s': fig['samples_per_s'], 'workers': fig['workers'],
+                 'wall_s': time.perf_counter() - t0, 'analytic': analytic_summary(spec, table),
+                 'stability_radius': boundaries.radius_check(spec, values, table.column('stable').to_pylist())}
+            s.update(plotting.plot_map(spec, table, out_dir / f'{name}.png', title=name.replace('_', ' ')))
+            summary[name] = s
+            print(name, json.dumps(jsonio.to_jsonable({k: s[k] for k in ('samples', 'stable_fraction', 'spec_fraction',
+                                                                         'analytic', 'stability_radius')})), flush=True)
+    summary['pv_vs_pv_mrac'] = {f'{plant}_delay_{axis}': compare(tables[f'pv_{plant}_delay_{axis}'],
+                                                                 tables[f'pv_mrac_{plant}_delay_{axis}'])
+                                for plant in ('reduced', 'black_box') for axis in ('gain', 'payload')}
+    print(json.dumps(summary['pv_vs_pv_mrac'], indent=1))
+    (out_dir / 'summary.json').write_text(jsonio.dumps(summary))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
