@@ -60,7 +60,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     if n < 1:
         raise ValueError('--workers must be positive')
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host='127.0.0.1',
-                           dashboard_address='127.0.0.1:0', silence_logs=logging.ERROR)
+                           dashboard_address='127.0.0.1:0', silence_logs=logging.CRITICAL)
     client = Client(cluster)
     try:
         yield client
