@@ -12,13 +12,13 @@ runs as N scalar controllers instead — slower, same numbers, and new controlle
 without any change here.
 
 **Stability criterion** (per sample, on its own trajectory, so it cannot depend on the chunk):
-let e = z − r be the true altitude error at the control instants, E₂ = max |e| over the third
-quarter of the run and E₃ = max |e| over the last quarter. The sample is *stable* iff its
-trajectory stayed finite and bounded (|e| < 10⁶ |r|) and E₃ ≤ max(0.98 E₂, 0.02 |r| + 3 σ_n),
-i.e. the error envelope still decays, or it has settled into the ±2 % band (widened by three
-noise standard deviations σ_n). A limit cycle (saturation, ground contact) is unstable unless it
-stays inside that band. It *meets the spec* iff stable, overshoot ≤ the spec and 2 % settling
-time ≤ the spec.
+let e = z − r be the true altitude error at the control instants and P₂, P₃ its peak-to-peak
+over the third and the last quarter of the run. The sample is *stable* iff its trajectory stayed
+finite and bounded (|e| < 10⁶ |r|), it is not on the ground at the end (z > 1 % of r over the
+last quarter, for r > 0), and P₃ ≤ max(0.98 P₂, 0.02 |r| + 6 σ_n): the error still decays or
+has settled (to any offset) within the ±2 % band, widened by the noise σ_n. A growing motion or a
+limit cycle (saturation, ground contact) is unstable unless its swing stays inside that band. It
+*meets the spec* iff stable, overshoot ≤ the spec and 2 % settling time ≤ the spec.
 
 **Metrics** (:func:`altitude_control.metrics.step_metrics` on the response at T_s = 0.065 s):
 overshoot [%], 10–90 % rise time, 2 % settling time, peak time; RMS error and RMS / peak
@@ -44,6 +44,7 @@ from .study import GAIN_AXES, PLANTS, StudySpec
 DIVERGED = 1e6          # |e| / |r| beyond which a sample counts as diverged (and is frozen)
 DECAY = 0.98            # E₃ ≤ DECAY · E₂: the envelope still decays
 BAND = 0.02             # the settling band (fraction of the step)
+GROUND = 0.01           # z <= 1 % of the setpoint over the last quarter: on the ground
 
 RECORD_COLUMNS = ('sample', 'task', 'stable', 'meets_spec', 'overshoot', 'rise_time', 'settling_time',
                   'peak_time', 'rms_error', 'rms_control', 'peak_control', 'saturation_fraction')
@@ -197,13 +198,16 @@ def make_bank(spec: StudySpec, values: dict, count: int):
 
 
 def is_stable(error: np.ndarray, setpoint: float, noise_std: float, diverged: bool) -> bool:
-    """The stability criterion of the module docstring for one sample's error e[k]."""
+    """The stability criterion of the module docstring for one sample's error e[k] = z − r."""
     if diverged or not np.all(np.isfinite(error)):
         return False
     n = error.size
-    e2 = np.max(np.abs(error[n // 2:(3 * n) // 4]))
-    e3 = np.max(np.abs(error[(3 * n) // 4:]))
-    return bool(e3 <= max(DECAY * e2, BAND * abs(setpoint) + 3.0 * noise_std))
+    last = error[(3 * n) // 4:]
+    if setpoint > 0 and np.all(last + setpoint <= GROUND * setpoint):
+        return False   # on the ground: the altitude was lost
+    p2 = np.ptp(error[n // 2:(3 * n) // 4])
+    p3 = np.ptp(last)
+    return bool(p3 <= max(DECAY * p2, BAND * abs(setpoint) + 6.0 * noise_std))
 
 
 def _step_metrics(t, z, setpoint) -> dict:
@@ -218,8 +222,9 @@ def _step_metrics(t, z, setpoint) -> dict:
 
 
 def criterion_text(spec: StudySpec) -> str:
-    return (f'stable = finite and E3 <= max({DECAY} E2, {BAND:g}|r| + 3 noise_std), E2/E3 = max |z - r| over the '
-            f'3rd/4th quarter of the {spec.duration:g} s run; meets_spec = stable, overshoot <= '
+    return (f'stable = finite, off the ground at the end, and P3 <= max({DECAY} P2, {BAND:g}|r| + 6 noise_std), '
+            f'P2/P3 = peak-to-peak of z - r over the 3rd/4th quarter of the {spec.duration:g} s run; '
+            f'meets_spec = stable, overshoot <= '
             f'{spec.spec_overshoot:g} % and 2 % settling <= {spec.spec_settling:g} s')
 
 

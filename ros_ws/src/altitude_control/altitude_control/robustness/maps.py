@@ -33,6 +33,9 @@ def studies(grid: int, samples: int) -> dict:
                                            samples=samples, seed=2),
         'p_reduced_radius': StudySpec(controller='p', plant='reduced', axes=[ax('plant_gain=0.2:3.0'),
                                       ax('time_constant=0.02:0.6')], grid=grid, nominal={'delay': 0.37}),
+        # a close-up of the nominal point, so that many samples lie inside the radius ball
+        'p_reduced_ball': StudySpec(controller='p', plant='reduced', axes=[ax('plant_gain=0.85:1.05'),
+                                    ax('time_constant=0.118:0.143')], grid=grid, nominal={'delay': 0.37}),
     }
     for plant in ('reduced', 'black_box'):
         for name, second in (('gain', 'plant_gain=0.3:3.0'), ('payload', 'payload=0:0.4')):
@@ -65,12 +68,17 @@ def main(argv=None) -> int:
     p.add_argument('--grid', type=int, default=20)
     p.add_argument('--samples', type=int, default=400)
     p.add_argument('--workers', type=int)
+    p.add_argument('--only', nargs='*', help='study names (default: all); summary.json is updated, not replaced')
     args = p.parse_args(argv)
     out_dir = Path(args.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    summary, tables = {}, {}
+    summary_file = out_dir / 'summary.json'
+    summary = json.loads(summary_file.read_text()) if args.only and summary_file.exists() else {}
+    tables = {}
     with engine.dask_client(workers=args.workers) as client:
         for name, spec in studies(args.grid, args.samples).items():
+            if args.only and name not in args.only:
+                continue
             store = engine.MemoryStore()
             t0 = time.perf_counter()
             fig = engine.run_study(spec, store, client=client, progress=False)
@@ -83,11 +91,12 @@ def main(argv=None) -> int:
             summary[name] = s
             print(name, json.dumps(jsonio.to_jsonable({k: s[k] for k in ('samples', 'stable_fraction', 'spec_fraction',
                                                                          'analytic', 'stability_radius')})), flush=True)
-    summary['pv_vs_pv_mrac'] = {f'{plant}_delay_{axis}': compare(tables[f'pv_{plant}_delay_{axis}'],
-                                                                 tables[f'pv_mrac_{plant}_delay_{axis}'])
-                                for plant in ('reduced', 'black_box') for axis in ('gain', 'payload')}
-    print(json.dumps(summary['pv_vs_pv_mrac'], indent=1))
-    (out_dir / 'summary.json').write_text(jsonio.dumps(summary))
+    pairs = {f'{plant}_delay_{axis}': (f'pv_{plant}_delay_{axis}', f'pv_mrac_{plant}_delay_{axis}')
+             for plant in ('reduced', 'black_box') for axis in ('gain', 'payload')}
+    comparison = summary.setdefault('pv_vs_pv_mrac', {})
+    comparison.update({k: compare(tables[a], tables[b]) for k, (a, b) in pairs.items() if a in tables and b in tables})
+    print(json.dumps(comparison, indent=1))
+    summary_file.write_text(jsonio.dumps(summary))
     return 0
 
 
