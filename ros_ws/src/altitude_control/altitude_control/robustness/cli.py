@@ -36,7 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--ts', type=float, default=controllers.DEFAULT_SAMPLE_TIME, help='controller sample time [s]')
     p.add_argument('--plant', choices=tuple(PLANTS), default='reduced')
     p.add_argument('--vary', action='append', default=[], metavar='NAME=LO:HI',
-                   help='varied axis (repeatable): delay, plant_gain, time_constant, payload, noise_std, kp, kv, kd, gamma')
+                   help='varied axis (repeatable): delay, plant_gain, time_constant, payload, noise_std, '
+                        'kp, kv, kd, gamma')
     how = p.add_mutually_exclusive_group(required=True)
     how.add_argument('--grid', type=int, help='N points per varied axis')
     how.add_argument('--samples', type=int, help='N Monte-Carlo samples')
@@ -107,7 +108,8 @@ def analytic_summary(spec: StudySpec, table) -> dict | None:
         return {'boundary': boundaries.boundary_text(spec), 'band': '±2 % of the critical gain',
                 'samples_outside_band': int(outside.sum()),
                 'agreement_outside_band': float(agree.mean()) if outside.any() else math.nan,
-                'disagreeing_samples': [int(s) for s in np.asarray(table.column('sample').to_pylist())[outside][~agree]][:20]}
+                'disagreeing_samples': [int(s) for s in
+                                        np.asarray(table.column('sample').to_pylist())[outside][~agree]][:20]}
     if boundaries.dde_system(spec, {}) is not None:
         # at most 2000 samples, evenly spaced (a root computation each)
         pick = np.unique(np.linspace(0, len(stable) - 1, min(len(stable), 2000)).astype(int))

@@ -68,7 +68,8 @@ def plot_map(spec: StudySpec, table, path, title: str = '') -> dict:
             inside = np.array([norm({other.name: v})[0] < r for v in vals])
             if inside.any():
                 seg = vals[inside]
-                xy = ([td0, td0], [seg.min(), seg.max()]) if ax_x.name == 'delay' else ([seg.min(), seg.max()], [td0, td0])
+                span = [seg.min(), seg.max()]
+                xy = ([td0, td0], span) if ax_x.name == 'delay' else (span, [td0, td0])
                 ax.plot(*xy, color='b', lw=3, label=f'stability-radius ball (r = {r:.3g}) at T_d = {td0:g} s')
                 overlaid.append('stability radius (segment at the nominal delay)')
         else:
