@@ -55,7 +55,7 @@ def every_sample_once(table: pa.Table, n: int):
 @pytest.mark.parametrize('kind', controllers.CONTROLLER_TYPES)
 def test_stacked_bank_equals_scalar_controllers(kind):
     from altitude_control.node_defaults import PARAMETERS
-    gains = ('kp', 'kv', 'kd', 'gamma')
+    gains = ('kp', 'kv', 'kd', 'ki', 'gamma')
     axes = [parse_axis('delay=0:0.5')] + [parse_axis(f'{g}=0.5:3' if g != 'gamma' else 'gamma=0.001:0.5')
                                           for g in gains if f'{kind}.{g}' in PARAMETERS]
     spec = StudySpec(controller=kind, plant='reduced', axes=axes, samples=12, seed=5, saturation=0.8)

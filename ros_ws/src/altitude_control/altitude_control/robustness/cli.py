@@ -18,7 +18,7 @@ from . import boundaries
 from .study import DESIGNS, PLANTS, SAMPLINGS, StudySpec, parse_axis, parse_spec_text
 
 #: simulate-style gain options → node parameter suffix (``<controller>.<suffix>``) or full name
-GAIN_OPTIONS = {'kp': 'kp', 'kv': 'kv', 'kd': 'kd', 'gamma': 'gamma'}
+GAIN_OPTIONS = {'kp': 'kp', 'kv': 'kv', 'kd': 'kd', 'ki': 'ki', 'gamma': 'gamma'}
 FILTER_OPTIONS = {'wn': 'reference_model.natural_frequency', 'zeta': 'reference_model.damping',
                   'wf': 'filter.natural_frequency', 'xi_f': 'filter.damping'}
 
@@ -36,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--ts', type=float, default=controllers.DEFAULT_SAMPLE_TIME, help='controller sample time [s]')
     p.add_argument('--plant', choices=tuple(PLANTS), default='reduced')
     p.add_argument('--vary', action='append', default=[], metavar='NAME=LO:HI',
-                   help='varied axis (repeatable): delay, plant_gain, time_constant, payload, noise_std, '
+                   help='varied axis (repeatable): delay, plant_gain, time_constant, payload, noise_std, ki, '
                         'kp, kv, kd, gamma')
     how = p.add_mutually_exclusive_group(required=True)
     how.add_argument('--grid', type=int, help='N points per varied axis')

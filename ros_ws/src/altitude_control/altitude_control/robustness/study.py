@@ -36,7 +36,7 @@ PLANTS = {'first_order': 'first_order', 'reduced': 'reduced2', 'black_box': 'bla
 PLANT_AXES = {'delay': ARDRONE_LOOP_DELAY, 'plant_gain': NOMINAL_KG, 'time_constant': NOMINAL_TAU,
               'payload': 0.0, 'noise_std': 0.0}
 #: Controller gains that can be varied (each maps to the node parameter ``<controller>.<name>``).
-GAIN_AXES = ('kp', 'kv', 'kd', 'gamma')
+GAIN_AXES = ('kp', 'kv', 'kd', 'ki', 'gamma')
 SAMPLINGS = ('continuous', 'sampled')
 DESIGNS = ('lhs', 'uniform')
 #: Memory bound of one task's trajectories (six [samples × instants] arrays of float64).
