@@ -10,6 +10,7 @@
   <!-- quad_sim core (robot_config, node_runtime, unicycle, world, ground_sim): the node reads the
        robot configuration through it and the scenario runner drives its GroundRobotSim -->
   <exec_depend>quad_sim</exec_depend>
+  <exec_depend>altitude_control</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -19,6 +20,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-dask</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
+  <exec_depend>python3-pyarrow</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
