@@ -15,6 +15,7 @@ angular.x/y non-zero only prevents auto-hover.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -23,11 +24,29 @@ from .navdata import ControlState, DroneState, Navdata
 G = 9.80665
 HOVER_EPSILON = 1e-6
 
+
+
+class FlightState(enum.StrEnum):
+    """The drone's reported flight state, as published on ``state`` (ardrone_autonomy names)."""
+
+    UNKNOWN = 'unknown'
+    INIT = 'init'
+    LANDED = 'landed'
+    TAKING_OFF = 'taking_off'
+    HOVERING = 'hovering'
+    FLYING = 'flying'
+    LANDING = 'landing'
+    LOOPING = 'looping'
+    TEST = 'test'
+    EMERGENCY = 'emergency'
+
+
 FLIGHT_STATES = {
-    ControlState.DEFAULT: 'unknown', ControlState.INIT: 'init', ControlState.LANDED: 'landed',
-    ControlState.FLYING: 'flying', ControlState.HOVERING: 'hovering', ControlState.TEST: 'test',
-    ControlState.TRANS_TAKEOFF: 'taking_off', ControlState.TRANS_GOTOFIX: 'flying',
-    ControlState.TRANS_LANDING: 'landing', ControlState.TRANS_LOOPING: 'looping',
+    ControlState.DEFAULT: FlightState.UNKNOWN, ControlState.INIT: FlightState.INIT,
+    ControlState.LANDED: FlightState.LANDED, ControlState.FLYING: FlightState.FLYING,
+    ControlState.HOVERING: FlightState.HOVERING, ControlState.TEST: FlightState.TEST,
+    ControlState.TRANS_TAKEOFF: FlightState.TAKING_OFF, ControlState.TRANS_GOTOFIX: FlightState.FLYING,
+    ControlState.TRANS_LANDING: FlightState.LANDING, ControlState.TRANS_LOOPING: FlightState.LOOPING,
 }
 # The reverse, for the emulator (quad_sim's DroneSimulator.flight_state names).
 CONTROL_STATES = {
@@ -74,26 +93,28 @@ def pcmd_to_physical(roll: float, pitch: float, gaz: float, yaw: float, euler_an
             -yaw * control_yaw)
 
 
-def flight_state(navdata: Navdata | None) -> str:
-    """ardrone_autonomy-like state name: emergency bit first, then the demo control state."""
+def flight_state(navdata: Navdata | None) -> FlightState:
+    """ardrone_autonomy-like state: emergency bit first, then the demo control state."""
     if navdata is None:
-        return 'unknown'
+        return FlightState.UNKNOWN
     if navdata.state & DroneState.EMERGENCY:
-        return 'emergency'
+        return FlightState.EMERGENCY
     major = navdata.control_state
     if major is None:
-        return 'flying' if navdata.state & DroneState.FLY else 'landed' if not navdata.bootstrap else 'unknown'
+        if navdata.state & DroneState.FLY:
+            return FlightState.FLYING
+        return FlightState.LANDED if not navdata.bootstrap else FlightState.UNKNOWN
     try:
         return FLIGHT_STATES[ControlState(major)]
     except ValueError:
-        return 'unknown'
+        return FlightState.UNKNOWN
 
 
 @dataclass
 class Telemetry:
     """One navdata packet in SI units and ROS frames; None = not in this packet."""
 
-    flight_state: str
+    flight_state: FlightState
     roll: float | None = None              # rad
     pitch: float | None = None             # rad, positive nose down (REP 103)
     yaw: float | None = None               # rad, counter-clockwise
@@ -109,6 +130,8 @@ class Telemetry:
 
 
 def telemetry(navdata: Navdata) -> Telemetry:
+    """Convert a packet's measurements to SI / REP 103, unchecked (non-finite values pass
+    through: :func:`ardrone_driver.driver.validate_telemetry` decides what may be used)."""
     out = Telemetry(flight_state=flight_state(navdata))
     demo = navdata.demo
     if demo is not None:

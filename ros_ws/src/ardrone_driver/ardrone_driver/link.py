@@ -16,6 +16,7 @@ reset the navdata sequence filter, redo the configuration when bootstrap navdata
 
 from __future__ import annotations
 
+import enum
 import errno
 import math
 import socket
@@ -29,6 +30,16 @@ from . import navdata as nd
 from .navdata import DroneState
 
 NAVDATA_WAKEUP = b'\x01\x00\x00\x00'
+
+
+class LinkPhase(enum.StrEnum):
+    """Bring-up phase of :class:`ArdroneLink` (module docstring)."""
+
+    CLOSED = 'closed'            # no sockets
+    WAITING = 'waiting'          # wake-up sent, no navdata yet
+    BOOTSTRAP = 'bootstrap'      # navdata seen, configuration queued
+    CONFIGURING = 'configuring'  # CONFIG / ACK handshake in progress
+    RUNNING = 'running'          # configured, streaming
 
 
 @dataclass
@@ -52,6 +63,7 @@ class LinkConfig:
     config_ids: tuple = ()            # (session, profile, application) → CONFIG_IDS before each CONFIG
 
     def validate(self) -> None:
+        """Raise ValueError (one line) for any value the drone or the link cannot use."""
         try:
             socket.inet_aton(self.drone_ip)
             dotted = self.drone_ip.count('.') == 3
@@ -71,6 +83,13 @@ class LinkConfig:
         for ok, message in checks:
             if not ok:
                 raise ValueError(message)
+        if self.config_ids:
+            if len(self.config_ids) != 3:
+                raise ValueError('config_ids must be three ids "session,profile,application"')
+            try:
+                at.config_ids(*self.config_ids)
+            except at.ATError as exc:
+                raise ValueError(f'config_ids: {exc}') from None
 
     def configuration(self) -> list[tuple[str, object]]:
         """The CONFIG keys sent at bring-up, in order (navdata mode first)."""
@@ -125,7 +144,7 @@ class ArdroneLink:
         self.stats = LinkStats()
         self.at_sock: socket.socket | None = None
         self.nav_sock: socket.socket | None = None
-        self.phase = 'closed'   # closed, waiting, bootstrap, configuring, running
+        self.phase = LinkPhase.CLOSED
         self.link_up = False
         self.last_navdata: nd.Navdata | None = None
         self.last_navdata_time: float | None = None
@@ -142,6 +161,7 @@ class ArdroneLink:
         self._config: deque[_ConfigStep] = deque()
         self._ctrl_ack_pending = False
         self._last_send: float | None = None
+        self._ref_low_sent = False           # a REF without bit 9 went out since fly was last cleared
         self._last_trigger: float | None = None
         self._comwdg_due = False
         self.listeners: list[Callable[[nd.Navdata], None]] = []
@@ -149,16 +169,19 @@ class ArdroneLink:
     # --- sockets -----------------------------------------------------------------------------
 
     def open(self) -> None:
-        self.at_sock = self._udp_socket()
-        self.nav_sock = self._udp_socket()
+        """Open both sockets, connected to the drone's ports, and send the first wake-up."""
+        self.at_sock = self._udp_socket(self.config.at_port)
+        self.nav_sock = self._udp_socket(self.config.navdata_port)
         now = self.clock()
         self._start_session(now)
 
-    @staticmethod
-    def _udp_socket() -> socket.socket:
+    def _udp_socket(self, port: int) -> socket.socket:
+        """A non-blocking UDP socket connected to ``drone_ip:port``: the kernel then discards
+        datagrams from any other source, so a foreign flood cannot fill the receive queue."""
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.setblocking(False)
-        sock.bind(('', 0))
+        sock.bind((self.config.local_ip, 0))
+        sock.connect((self.config.drone_ip, port))
         return sock
 
     def close(self) -> None:
@@ -166,7 +189,7 @@ class ArdroneLink:
             if sock is not None:
                 sock.close()
         self.at_sock = self.nav_sock = None
-        self.phase = 'closed'
+        self.phase = LinkPhase.CLOSED
         self.link_up = False
 
     @property
@@ -175,7 +198,7 @@ class ArdroneLink:
 
     def _sendto(self, sock, data: bytes, port: int) -> bool:
         try:
-            sock.sendto(data, (self.config.drone_ip, port))
+            sock.send(data)  # connected to (drone_ip, port)
             return True
         except OSError as exc:
             if exc.errno not in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED, errno.ENETUNREACH,
@@ -187,17 +210,25 @@ class ArdroneLink:
     # --- user commands -------------------------------------------------------------------------
 
     def takeoff(self) -> None:
+        """Command flight (REF bit 9). The bit rises only after one REF with it low has gone out
+        since the last land, because the drone takes off on a rising edge."""
         self.fly = True
 
     def land(self) -> None:
         self.fly = False
+        self._ref_low_sent = False
+
+    @property
+    def last_send(self) -> float | None:
+        """Time of the last command datagram (``None`` before the first)."""
+        return self._last_send
 
     def toggle_emergency(self) -> None:
         """Raise REF bit 8 until the drone's emergency bit changes (SDK behaviour, §2.4)."""
         self._emergency_request_at = self.clock()
         self._emergency_state_at_request = bool(self.drone_state & DroneState.EMERGENCY)
         self._select_raised = False
-        self.fly = False
+        self.land()
 
     def set_motion(self, roll: float, pitch: float, gaz: float, yaw: float) -> None:
         """Progressive command, fractions in [-1, 1] (clamped; NaN rejected)."""
@@ -295,14 +326,14 @@ class ArdroneLink:
             if not state & DroneState.NAVDATA_BOOTSTRAP:
                 self._comwdg_due = True
         if state & DroneState.NAVDATA_BOOTSTRAP:
-            if self.phase in ('waiting', 'running'):
-                if self.phase == 'running':
+            if self.phase in (LinkPhase.WAITING, LinkPhase.RUNNING):
+                if self.phase == LinkPhase.RUNNING:
                     self.stats.bootstrap_restarts += 1
-                self.phase = 'bootstrap'
+                self.phase = LinkPhase.BOOTSTRAP
                 self._queue_bringup()
-        elif self.phase == 'waiting':
+        elif self.phase == LinkPhase.WAITING:
             # The drone already left bootstrap (e.g. the driver restarted): configure anyway.
-            self.phase = 'bootstrap'
+            self.phase = LinkPhase.BOOTSTRAP
             self._queue_bringup()
         step = self._config[0] if self._config else None
         if step is not None and step.sent_at is not None and not step.acked and state & DroneState.COMMAND:
@@ -312,8 +343,9 @@ class ArdroneLink:
             self._ctrl_ack_pending = False
             if step is not None and step.acked:
                 self._config.popleft()
-        if self.phase in ('bootstrap', 'configuring') and not self._config and not self._ctrl_ack_pending:
-            self.phase = 'running'
+        if (self.phase in (LinkPhase.BOOTSTRAP, LinkPhase.CONFIGURING) and not self._config
+                and not self._ctrl_ack_pending):
+            self.phase = LinkPhase.RUNNING
         if self._emergency_request_at is not None:
             if bool(state & DroneState.EMERGENCY) != self._emergency_state_at_request:
                 self._emergency_request_at = None
@@ -333,7 +365,7 @@ class ArdroneLink:
         """(Re-)trigger navdata and restart AT numbering at 1 (§1.1, §2.2, §2.6)."""
         self.encoder.reset()
         self.sequence.reset()
-        self.phase = 'waiting'
+        self.phase = LinkPhase.WAITING
         self._ctrl_ack_pending = False
         for step in self._config:
             step.sent_at = None
@@ -384,7 +416,14 @@ class ArdroneLink:
                 emergency_bit = True
         self._select_raised = emergency_bit
         self._select_clear_refs = 0 if emergency_bit else self._select_clear_refs + 1
-        cmds.append(at.ref(takeoff=self.fly and not emergency_bit, emergency=emergency_bit))
+        if self.link_up or emergency_bit:
+            # No REF while navdata is lost: a drone that rebooted meanwhile would take off on
+            # the first REF with bit 9 before the driver could see it landed; one that still
+            # flies keeps its state (the drone latches REF), and PCMD below holds it in hover.
+            takeoff = self.fly and self._ref_low_sent and not emergency_bit
+            cmds.append(at.ref(takeoff=takeoff, emergency=emergency_bit))
+            if not takeoff:
+                self._ref_low_sent = True
         if self.link_up and self.progressive:
             cmds.append(at.pcmd(*self.motion))
         else:
@@ -416,7 +455,7 @@ class ArdroneLink:
             if self.config.config_ids:
                 out.append(at.config_ids(*self.config.config_ids))
             out.append(at.config(step.key, step.value))
-            if self.phase == 'bootstrap':
-                self.phase = 'configuring'
+            if self.phase == LinkPhase.BOOTSTRAP:
+                self.phase = LinkPhase.CONFIGURING
             return out
         return []

@@ -95,7 +95,9 @@ def test_comwdg_answers_the_watchdog_bit_and_hover_while_lost():
     ls.link.set_motion(0.1, 0.2, 0.3, 0.4)
     assert ls.link._commands(ls.now)[1].args[0] == at.PCMD_PROGRESSIVE
     ls.link.link_up = False       # as tick() does after navdata_timeout
-    assert ls.link._commands(ls.now)[1].args == (0, 0, 0, 0, 0)
+    lost = {c.name: c for c in ls.link._commands(ls.now)}
+    assert lost['PCMD'].args == (0, 0, 0, 0, 0)
+    assert 'REF' not in lost      # no REF while lost: a rebooted drone must not see bit 9 first
 
 
 def test_link_configuration_is_validated():

@@ -69,6 +69,10 @@ def test_only_the_configured_drone_address_is_accepted():
             intruder.sendto(fake, ('127.0.0.1', link.nav_sock.getsockname()[1]))
             intruder.close()
             pump(link, 0.3)
+            # The socket is connected to the drone: the kernel discards the datagram (issue 16 §4).
+            assert link.stats.foreign_dropped == 0 and not link.emergency
+            # What still reaches the filter (an unconnected path) is counted, never used.
+            assert link.handle_navdata(fake, ('127.0.0.9', emu.ports['navdata']), time.monotonic()) is None
             assert link.stats.foreign_dropped == 1 and not link.emergency
         finally:
             link.close()

@@ -1,16 +1,21 @@
 """``ardrone_driver_node``: the AR.Drone 2.0 as ROS topics, ardrone_autonomy-compatible (DESIGN.md §3).
 
-Thin adapter over :class:`ardrone_driver.link.ArdroneLink`: cmd_vel/takeoff/land/reset become AT
-commands (mapping in :mod:`ardrone_driver.conversions`), navdata becomes sonar_height, odom, imu,
-battery, state and /diagnostics. The sockets are non-blocking and polled from steady-clock timers
-(protocol timing is wall time even when the node runs on sim time; stamps use the node clock).
+Thin adapter over :class:`ardrone_driver.driver.ArdroneDriver` (protocol → link → driver → node):
+cmd_vel/takeoff/land/reset go to the driver, its validated samples become sonar_height, odom, imu,
+battery and state, its diagnostics /diagnostics, its events log lines. The sockets are
+non-blocking and polled from steady-clock timers (protocol timing is wall time even when the node
+runs on sim time; stamps use the node clock). An exception in a callback is logged and counted
+(``callback_errors`` in /diagnostics) and never ends the node: the drone must not lose its driver
+over one bad packet.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 import time
+import traceback
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
@@ -25,15 +30,15 @@ from std_srvs.srv import Trigger
 
 from quad_sim.node_runtime import declare, run_node
 
-from ..conversions import quaternion_from_euler, telemetry, twist_to_pcmd
+from ..driver import ArdroneDriver, DriverSettings, TelemetryLimits
 from ..link import ArdroneLink, LinkConfig
-from ..navdata import DroneState, state_names
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 EVENTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 POLL_PERIOD = 0.005
-MIN_FORCED_GAP = 0.005
+LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
+THROTTLE = {'rejected': 1.0, 'invalid_cmd_vel': 1.0, 'cmd_vel_timeout': 2.0}  # s, per event key
 # Runtime-changeable drone limits: parameter → (CONFIG key, scale to the drone's unit).
 LIMITS = {
     'control_vz_max': ('control:control_vz_max', 1000.0, int),
@@ -44,9 +49,26 @@ LIMITS = {
 }
 
 
+def guarded(method):
+    """Run a callback so that an exception is logged and counted instead of ending the node."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except Exception as exc:  # noqa: BLE001 - the driver must outlive any single callback
+            self.callback_errors += 1
+            where = traceback.extract_tb(exc.__traceback__)[-1]
+            self.get_logger().error(
+                f'{method.__name__}: {type(exc).__name__}: {exc} ({where.filename}:{where.lineno}); '
+                'callback skipped', throttle_duration_sec=1.0)
+            return None
+    return wrapper
+
+
 class ArdroneDriverNode(Node):
     def __init__(self):
         super().__init__('ardrone_driver')
+        self.callback_errors = 0
         p = {}
         p['drone_ip'] = declare(self, 'drone_ip', '192.168.1.1', 'IPv4 address of the drone', read_only=True)
         p['at_port'] = declare(self, 'at_port', 5556, 'drone UDP port for AT commands', low=1, high=65535,
@@ -63,8 +85,11 @@ class ArdroneDriverNode(Node):
         p['navdata_timeout'] = declare(self, 'navdata_timeout', 0.5,
                                        'no navdata for this long = link lost: hover, re-trigger [s]',
                                        low=0.05, high=10.0, read_only=True)
-        self.cmd_vel_timeout = declare(self, 'cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this [s]',
-                                       low=0.05, high=10.0)
+        cmd_vel_timeout = declare(self, 'cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this [s]',
+                                  low=0.05, high=10.0)
+        takeoff_timeout = declare(self, 'takeoff_timeout', 5.0,
+                                  'a take-off the drone does not report airborne within this is withdrawn [s]',
+                                  low=0.5, high=60.0, read_only=True)
         p['control_vz_max'] = declare(self, 'control_vz_max', 0.7,
                                       'maximum vertical speed [m/s]; cmd_vel.linear.z is scaled by it',
                                       low=0.2, high=2.0)
@@ -90,9 +115,7 @@ class ArdroneDriverNode(Node):
                                  read_only=True)
         self.sonar_fov = declare(self, 'sonar_field_of_view', 0.7, 'sonar cone [rad]', low=0.01, high=3.0,
                                  read_only=True)
-        config_ids = tuple(i.strip() for i in ids.split(',')) if ids else ()
-        if config_ids and len(config_ids) != 3:
-            raise ValueError('config_ids must be "session,profile,application"')
+        config_ids = tuple(i.strip() for i in ids.split(',')) if ids.strip() else ()
         self.link_config = LinkConfig(
             drone_ip=p['drone_ip'], at_port=p['at_port'], navdata_port=p['navdata_port'],
             navdata_demo=p['navdata_demo'], navdata_options=p['navdata_options'],
@@ -100,7 +123,10 @@ class ArdroneDriverNode(Node):
             control_vz_max=p['control_vz_max'], euler_angle_max=p['euler_angle_max'],
             control_yaw=p['control_yaw'], altitude_max=p['altitude_max'], altitude_min=p['altitude_min'],
             outdoor=p['outdoor'], config_ids=config_ids)
-        self.link = ArdroneLink(self.link_config)
+        self.link = ArdroneLink(self.link_config)  # validates (one-line ValueError)
+        self.driver = ArdroneDriver(
+            self.link, DriverSettings(cmd_vel_timeout=cmd_vel_timeout, takeoff_timeout=takeoff_timeout),
+            self._limits())
 
         self.sonar_pub = self.create_publisher(Range, 'sonar_height', RELIABLE)
         self.odom_pub = self.create_publisher(Odometry, 'odom', RELIABLE)
@@ -117,16 +143,9 @@ class ArdroneDriverNode(Node):
         self.create_service(Trigger, 'emergency', self._srv_emergency)
         self.add_on_set_parameters_callback(self._on_parameters)
 
-        self.last_cmd_vel: float | None = None
-        self.cmd_vel_timeouts = 0
-        self.invalid_cmd_vel = 0
         self.last_state = None
         self.last_state_publish = 0.0
-        self.odom_xy = [0.0, 0.0]
-        self.odom_last_time: float | None = None
-        self._diag_count = 0
-        self._diag_time = time.monotonic()
-        self._was_up = False
+        self._logged_at: dict[str, float] = {}
 
         self.link.open()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -137,51 +156,35 @@ class ArdroneDriverNode(Node):
             f'ardrone_driver ready: drone {p["drone_ip"]} at={p["at_port"]} navdata={p["navdata_port"]} '
             f'({"demo" if p["navdata_demo"] else "full"} navdata)')
 
+    def _limits(self) -> TelemetryLimits:
+        return TelemetryLimits(max_altitude=max(float(self.sonar_max), self.link_config.altitude_max + 1.0))
+
     # --- inputs --------------------------------------------------------------------------------
 
+    @guarded
     def _on_cmd_vel(self, msg: Twist):
-        self.last_cmd_vel = time.monotonic()
-        try:
-            cmd = twist_to_pcmd(msg.linear, msg.angular, self.link_config.control_vz_max,
-                                self.link_config.control_yaw)
-        except ValueError as exc:
-            self.invalid_cmd_vel += 1
-            self.get_logger().warn(f'{exc}; hovering', throttle_duration_sec=1.0)
-            self.link.hover()
-            return
-        if cmd.hover:
-            self.link.hover()
-        else:
-            self.link.set_motion(cmd.roll, cmd.pitch, cmd.gaz, cmd.yaw)
-        self._send_now()
+        self.driver.handle_cmd_vel(msg.linear, msg.angular, time.monotonic())
+        self._log(self.driver.pop_events())
 
-    def _send_now(self):
-        last = self.link._last_send
-        now = time.monotonic()
-        if last is None or now - last >= MIN_FORCED_GAP:
-            self.link.tick(now, force=True)
-
+    @guarded
     def _on_takeoff(self, _msg):
-        if not self.link.link_up:
-            self.get_logger().warn('takeoff ignored: no navdata from the drone')
-            return
-        if self.link.emergency:
-            self.get_logger().warn('takeoff ignored: drone in emergency (send reset first)')
-            return
-        self.get_logger().info('takeoff')
-        self.link.takeoff()
-        self._send_now()
+        refused = self.driver.request_takeoff(time.monotonic())
+        if refused:
+            self.get_logger().warn(f'takeoff ignored: {refused}')
+        else:
+            self.get_logger().info('takeoff')
 
+    @guarded
     def _on_land(self, _msg):
         self.get_logger().info('land')
-        self.link.land()
-        self._send_now()
+        self.driver.request_land(time.monotonic())
 
+    @guarded
     def _on_reset(self, _msg):
         self.get_logger().info('reset: toggling emergency')
-        self.link.toggle_emergency()
-        self._send_now()
+        self.driver.request_reset(time.monotonic())
 
+    @guarded
     def _srv_flattrim(self, _req, resp):
         if self.link.flying or not self.link.link_up:
             resp.success, resp.message = False, 'flat trim only on the ground with a live link'
@@ -190,6 +193,7 @@ class ArdroneDriverNode(Node):
             resp.success, resp.message = True, 'flat trim sent'
         return resp
 
+    @guarded
     def _srv_calibrate(self, _req, resp):
         if not self.link.flying:
             resp.success, resp.message = False, 'magnetometer calibration only while flying'
@@ -198,11 +202,12 @@ class ArdroneDriverNode(Node):
             resp.success, resp.message = True, 'calibration started'
         return resp
 
+    @guarded
     def _srv_emergency(self, _req, resp):
         if self.link.emergency:
             resp.success, resp.message = False, 'already in emergency; publish on reset to recover'
         else:
-            self.link.toggle_emergency()
+            self.driver.request_reset(time.monotonic())
             resp.success, resp.message = True, 'emergency: motors cut'
         return resp
 
@@ -216,45 +221,48 @@ class ArdroneDriverNode(Node):
             setattr(self.link_config, name, value)  # also used by a later re-bring-up
             key, scale, kind = LIMITS[name]
             self.link.configure(key, round(value * scale, 4) if kind is float else int(round(value * scale)))
+        self.driver.limits = self._limits()
         for param in params:
             if param.name == 'cmd_vel_timeout':
-                self.cmd_vel_timeout = float(param.value)
+                self.driver.settings = DriverSettings(cmd_vel_timeout=float(param.value),
+                                                      takeoff_timeout=self.driver.settings.takeoff_timeout)
             elif param.name == 'land_on_shutdown':
                 self.land_on_shutdown = bool(param.value)
         return SetParametersResult(successful=True)
 
     # --- periodic ------------------------------------------------------------------------------
 
-    def _tick(self):
+    def _log(self, events):
+        """Log the driver's events; repetitive kinds at most once per ``THROTTLE[key]`` seconds."""
+        logger = self.get_logger()
         now = time.monotonic()
-        if (self.last_cmd_vel is not None and self.link.progressive
-                and now - self.last_cmd_vel > self.cmd_vel_timeout):
-            self.cmd_vel_timeouts += 1
-            self.get_logger().warn(f'cmd_vel older than {self.cmd_vel_timeout:.2f} s: hovering',
-                                   throttle_duration_sec=2.0)
-            self.link.hover()
-        self.link.tick(now)
-        if self._was_up and not self.link.link_up:
-            self.get_logger().error('navdata lost: hovering and re-triggering the drone')
-        elif not self._was_up and self.link.link_up:
-            self.get_logger().info('navdata link up')
-        self._was_up = self.link.link_up
+        for event in events:
+            throttle = THROTTLE.get(event.key)
+            if throttle is not None:
+                if now - self._logged_at.get(event.key, -math.inf) < throttle:
+                    continue
+                self._logged_at[event.key] = now
+            {'info': logger.info, 'warn': logger.warn, 'error': logger.error}[event.level](event.text)
 
+    @guarded
+    def _tick(self):
+        self._log(self.driver.tick(time.monotonic()))
+
+    @guarded
     def _poll(self):
-        for packet in self.link.poll():
-            self._diag_count += 1
-            self._publish(packet)
+        update = self.driver.update(time.monotonic())
+        self._log(update.events)
+        for sample in update.samples:
+            self._publish(sample)
 
-    def _publish(self, packet):
-        tel = telemetry(packet)
+    def _publish(self, sample):
+        tel = sample.telemetry
         stamp = self.get_clock().now().to_msg()
         now = time.monotonic()
         if tel.flight_state != self.last_state or now - self.last_state_publish > 1.0:
-            if tel.flight_state != self.last_state:
-                self.get_logger().info(f'drone state: {tel.flight_state}')
             self.last_state = tel.flight_state
             self.last_state_publish = now
-            self.state_pub.publish(String(data=tel.flight_state))
+            self.state_pub.publish(String(data=str(tel.flight_state)))
         if tel.sonar_altitude is not None:
             rng = Range()
             rng.header.stamp, rng.header.frame_id = stamp, self.sonar_frame
@@ -263,16 +271,16 @@ class ArdroneDriverNode(Node):
             rng.min_range, rng.max_range = float(self.sonar_min), float(self.sonar_max)
             rng.range = float(min(self.sonar_max, max(self.sonar_min, tel.sonar_altitude)))
             self.sonar_pub.publish(rng)
-        if tel.roll is not None:
-            q = quaternion_from_euler(tel.roll, tel.pitch, tel.yaw)
-            self._publish_imu(stamp, q, tel)
-            self._publish_odom(stamp, q, tel, now)
+        if sample.orientation is not None:
+            self._publish_imu(stamp, sample.orientation, tel)
+        if sample.odometry_xy is not None:
+            self._publish_odom(stamp, sample.orientation, sample.odometry_xy, tel)
         if tel.battery_percent is not None:
             bat = BatteryState()
             bat.header.stamp = stamp
             bat.percentage = float(tel.battery_percent) / 100.0
             bat.voltage = float(tel.battery_voltage) if tel.battery_voltage is not None else math.nan
-            bat.current = bat.charge = bat.capacity = bat.design_capacity = math.nan
+            bat.current = bat.charge = bat.capacity = bat.design_capacity = math.nan  # unknown (REP)
             bat.power_supply_status = BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
             bat.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_LIPO
             bat.present = True
@@ -293,18 +301,12 @@ class ArdroneDriverNode(Node):
             imu.linear_acceleration_covariance[0] = -1.0
         self.imu_pub.publish(imu)
 
-    def _publish_odom(self, stamp, q, tel, now):
+    def _publish_odom(self, stamp, q, xy, tel):
         vx, vy, vz = tel.body_velocity
-        if self.odom_last_time is not None:
-            dt = min(0.5, now - self.odom_last_time)
-            c, s = math.cos(tel.yaw), math.sin(tel.yaw)
-            self.odom_xy[0] += (c * vx - s * vy) * dt
-            self.odom_xy[1] += (s * vx + c * vy) * dt
-        self.odom_last_time = now
         odom = Odometry()
         odom.header.stamp, odom.header.frame_id = stamp, self.odom_frame
         odom.child_frame_id = self.base_frame
-        odom.pose.pose.position.x, odom.pose.pose.position.y = self.odom_xy
+        odom.pose.pose.position.x, odom.pose.pose.position.y = xy
         odom.pose.pose.position.z = float(tel.altitude)
         o = odom.pose.pose.orientation
         o.x, o.y, o.z, o.w = q
@@ -314,35 +316,12 @@ class ArdroneDriverNode(Node):
             w.x, w.y, w.z = tel.angular_velocity
         self.odom_pub.publish(odom)
 
+    @guarded
     def _publish_diagnostics(self):
-        now = time.monotonic()
-        rate = self._diag_count / max(1e-6, now - self._diag_time)
-        self._diag_count, self._diag_time = 0, now
-        link, stats = self.link, self.link.stats
-        status = DiagnosticStatus(name='ardrone_driver: link', hardware_id=self.link_config.drone_ip)
-        state = link.last_navdata.state if link.last_navdata is not None else 0
-        if not link.link_up:
-            status.level, status.message = DiagnosticStatus.ERROR, 'navdata lost'
-        elif link.phase != 'running':
-            status.level, status.message = DiagnosticStatus.WARN, f'bring-up: {link.phase}'
-        elif state & (DroneState.COM_WATCHDOG | DroneState.VBAT_LOW | DroneState.EMERGENCY):
-            status.level = DiagnosticStatus.WARN
-            status.message = 'drone reports ' + ', '.join(
-                n for n in state_names(state) if n in ('COM_WATCHDOG', 'VBAT_LOW', 'EMERGENCY'))
-        else:
-            status.level, status.message = DiagnosticStatus.OK, 'navdata streaming'
-        values = {
-            'link': 'up' if link.link_up else 'lost', 'phase': link.phase,
-            'navdata_rate_hz': f'{rate:.1f}', 'navdata_age_s': f'{link.navdata_age(now):.3f}',
-            'flight_state': self.last_state or 'unknown',
-            'link_losses': stats.link_losses, 'retriggers': stats.retriggers,
-            'checksum_errors': stats.checksum_errors, 'decode_errors': stats.decode_errors,
-            'stale_dropped': stats.stale_dropped, 'foreign_dropped': stats.foreign_dropped,
-            'watchdog_reports': stats.watchdog_reports, 'comwdg_sent': stats.comwdg_sent,
-            'config_retries': stats.config_retries, 'bootstrap_restarts': stats.bootstrap_restarts,
-            'cmd_vel_timeouts': self.cmd_vel_timeouts, 'invalid_cmd_vel': self.invalid_cmd_vel,
-            'drone_state': ' '.join(state_names(state)),
-        }
+        level, message, values = self.driver.diagnostics(time.monotonic())
+        values['callback_errors'] = self.callback_errors
+        status = DiagnosticStatus(name='ardrone_driver: link', hardware_id=self.link_config.drone_ip,
+                                  level=LEVELS[level], message=message)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -353,7 +332,7 @@ class ArdroneDriverNode(Node):
     def on_shutdown(self):
         """Land if flying (parameter ``land_on_shutdown``), then close the sockets."""
         try:
-            if self.land_on_shutdown and self.link.flying and self.link.link_up:
+            if self.land_on_shutdown and self.driver.landing_needed():
                 self.get_logger().info('shutdown: landing')
                 self.link.land()
                 self.link.hover()
