@@ -256,6 +256,12 @@ class ArdroneDriver:
         out.events = self.pop_events()
         return out
 
+    def receive(self, data: bytes, addr, now: float) -> Sample | None:
+        """One navdata datagram from ``addr`` without the socket (lock-step tests, fuzzing):
+        the validated sample, or None when the link dropped the datagram."""
+        packet = self.link.handle_navdata(data, addr, now)
+        return None if packet is None else self._sample(packet, now)
+
     def pop_events(self) -> list[DriverEvent]:
         events, self._events = self._events, []
         return events

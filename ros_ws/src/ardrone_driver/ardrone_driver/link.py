@@ -135,8 +135,12 @@ class _ConfigStep:
 class ArdroneLink:
     """Non-blocking AT/navdata client. ``clock`` is injectable for tests (monotonic seconds)."""
 
-    def __init__(self, config: LinkConfig, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, config: LinkConfig, clock: Callable[[], float] = time.monotonic,
+                 transport: Callable[[str, bytes], None] | None = None):
+        """``transport(port, data)`` (``port`` 'at' or 'navdata') replaces the sockets when given:
+        the session then runs without a network (lock-step tests, fuzzing)."""
         config.validate()
+        self.transport = transport
         self.config = config
         self.clock = clock
         self.encoder = at.ATEncoder()
@@ -170,8 +174,9 @@ class ArdroneLink:
 
     def open(self) -> None:
         """Open both sockets, connected to the drone's ports, and send the first wake-up."""
-        self.at_sock = self._udp_socket(self.config.at_port)
-        self.nav_sock = self._udp_socket(self.config.navdata_port)
+        if self.transport is None:
+            self.at_sock = self._udp_socket(self.config.at_port)
+            self.nav_sock = self._udp_socket(self.config.navdata_port)
         now = self.clock()
         self._start_session(now)
 
@@ -197,6 +202,9 @@ class ArdroneLink:
         return (self.config.drone_ip, self.config.navdata_port)
 
     def _sendto(self, sock, data: bytes, port: int) -> bool:
+        if self.transport is not None:
+            self.transport('navdata' if data == NAVDATA_WAKEUP else 'at', data)
+            return True
         try:
             sock.send(data)  # connected to (drone_ip, port)
             return True
@@ -371,7 +379,7 @@ class ArdroneLink:
             step.sent_at = None
             step.acked = False
         self._last_trigger = now
-        if self.nav_sock is not None:
+        if self.nav_sock is not None or self.transport is not None:
             self._sendto(self.nav_sock, NAVDATA_WAKEUP, self.config.navdata_port)
 
     # --- periodic ------------------------------------------------------------------------------
@@ -386,7 +394,7 @@ class ArdroneLink:
         Returns the datagram sent, if any.
         """
         now = self.clock() if now is None else now
-        if self.at_sock is None:
+        if self.at_sock is None and (self.transport is None or self.phase == LinkPhase.CLOSED):
             return None
         reference = self.last_navdata_time if self.last_navdata_time is not None else self._last_trigger
         if reference is not None and now - reference > self.config.navdata_timeout:

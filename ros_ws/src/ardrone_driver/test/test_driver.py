@@ -1,0 +1,238 @@
+"""ArdroneDriver without ROS or sockets: telemetry validation, odometry, cmd_vel watchdog, and the
+take-off flag reconciled with the drone's reported state (issue 16, safety items 1 and 2)."""
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from ardrone_driver import at_commands as at
+from ardrone_driver import navdata as nd
+from ardrone_driver.conversions import telemetry
+from ardrone_driver.driver import ArdroneDriver, DriverSettings, TelemetryLimits, validate_telemetry
+from ardrone_driver.drone_protocol import DroneProtocol
+from ardrone_driver.link import ArdroneLink, LinkConfig, LinkPhase
+
+DRONE = ('192.168.1.1', 5554)
+FLYING_STATE = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
+
+
+def demo_packet(sequence, state=FLYING_STATE, **fields):
+    values = dict(ctrl_state=int(nd.ControlState.FLYING) << 16, vbat_flying_percentage=80, theta=0.0, phi=0.0,
+                  psi=0.0, altitude=1000, vx=0.0, vy=0.0, vz=0.0)
+    values.update(fields)
+    return nd.encode(state, sequence, [(0, values)])
+
+
+def offline_driver(**settings):
+    link = ArdroneLink(LinkConfig(), transport=lambda port, data: None)
+    link.open()
+    return ArdroneDriver(link, DriverSettings(**settings))
+
+
+# --- safety item 1: non-finite / impossible telemetry ------------------------------------------
+
+def test_infinite_theta_is_dropped_counted_and_never_reaches_the_quaternion():
+    packet = demo_packet(1, theta=math.inf)
+    raw = telemetry(nd.decode(packet))
+    assert raw.pitch == -math.inf  # the checksum passes: this is what used to reach quaternion_from_euler
+    driver = offline_driver()
+    sample = driver.receive(packet, DRONE, 0.0)   # raised 'math domain error' in the node's poll timer
+    assert sample.orientation is None and sample.odometry_xy is None and 'attitude' in sample.rejected
+    assert driver.stats['rejected_packets'] == 1 and driver.stats['rejected_attitude'] == 1
+    _, _, values = driver.diagnostics(1.0)
+    assert values['rejected_packets'] == 1 and values['rejected_attitude'] == 1
+    good = driver.receive(demo_packet(2, psi=90000.0), DRONE, 0.1)
+    assert good.orientation is not None and all(math.isfinite(q) for q in good.orientation)
+
+
+def test_one_nan_velocity_does_not_poison_the_odometry():
+    driver = offline_driver()
+    xs = []
+    for i in range(1, 41):
+        vx = math.nan if i == 10 else 1000.0   # 1 m/s forward, one NaN packet
+        sample = driver.receive(demo_packet(i, vx=vx), DRONE, i * 0.05)
+        if sample.odometry_xy is not None:
+            xs.append(sample.odometry_xy[0])
+        else:
+            assert i == 10 and sample.rejected == ('velocity',)
+    assert len(xs) == 39 and all(math.isfinite(x) for x in xs)
+    # 39 integrated packets: 38 steps of 0.05 s, the one around the NaN spans 0.1 s.
+    assert xs[-1] == pytest.approx(1.0 * 0.05 * 39, abs=1e-9)
+    assert driver.stats['rejected_velocity'] == 1
+
+
+@pytest.mark.parametrize('fields,group', [
+    (dict(phi=181000.0), 'attitude'), (dict(psi=-math.inf), 'attitude'), (dict(theta=math.nan), 'attitude'),
+    (dict(vx=20000.0), 'velocity'), (dict(vz=math.inf), 'velocity'), (dict(vy=3.4e38), 'velocity'),
+    (dict(altitude=-5), 'altitude'), (dict(altitude=2**31 - 1), 'altitude'),
+    (dict(vbat_flying_percentage=2**32 - 1), 'battery'),
+])
+def test_each_implausible_value_removes_its_group(fields, group):
+    tel, rejected = validate_telemetry(telemetry(nd.decode(demo_packet(1, **fields))), TelemetryLimits())
+    assert rejected == [group]
+    kept = [v for v in (tel.roll, tel.pitch, tel.yaw, tel.altitude, tel.battery_percent, *(tel.body_velocity or ()))
+            if v is not None]
+    assert kept and all(math.isfinite(v) for v in kept)
+
+
+def test_full_mode_imu_limits():
+    phys = dict(accs_temp=45.0, phys_accs=(0.0, 0.0, math.nan), phys_gyros=(0.0, 0.0, 0.0))
+    packet = nd.encode(FLYING_STATE, 1, [(3, phys)])
+    tel, rejected = validate_telemetry(telemetry(nd.decode(packet)), TelemetryLimits())
+    assert rejected == ['imu'] and tel.linear_acceleration is None and tel.angular_velocity is None
+
+
+# --- cmd_vel watchdog ---------------------------------------------------------------------------
+
+def test_stale_cmd_vel_becomes_hover_and_nan_cmd_vel_hovers():
+    driver = offline_driver(cmd_vel_timeout=0.4)
+    driver.receive(demo_packet(1), DRONE, 0.0)
+    v = SimpleNamespace(x=0.5, y=0.0, z=0.0)
+    w = SimpleNamespace(x=0.0, y=0.0, z=0.0)
+    assert driver.handle_cmd_vel(v, w, 0.0) and driver.link.progressive
+    driver.tick(0.3)
+    assert driver.link.progressive
+    events = driver.tick(0.5)
+    assert not driver.link.progressive and driver.stats['cmd_vel_timeouts'] == 1
+    assert [e.key for e in events] == ['cmd_vel_timeout']
+    assert not driver.handle_cmd_vel(SimpleNamespace(x=math.nan, y=0.0, z=0.0), w, 0.6)
+    assert not driver.link.progressive and driver.stats['invalid_cmd_vel'] == 1
+
+
+# --- safety item 2: the take-off flag follows the drone ----------------------------------------
+
+class Flight:
+    """Driver ⇄ DroneProtocol in lock-step (no sockets, no wall time). ``commands_reach_drone`` and
+    ``navdata_reaches_driver`` cut either direction; :meth:`reboot` replaces the drone."""
+
+    def __init__(self, **settings):
+        self.now = 0.0
+        self.drone = DroneProtocol()
+        self.commands_reach_drone = True
+        self.navdata_reaches_driver = True
+        self.drone_off = False
+        self.link = ArdroneLink(LinkConfig(navdata_timeout=0.3), clock=lambda: self.now, transport=self._transport)
+        self.driver = ArdroneDriver(self.link, DriverSettings(**settings))
+        self.link.open()
+        self.takeoffs_seen = 0
+
+    def _transport(self, port, data):
+        if self.drone_off:
+            return
+        if port == 'navdata':
+            self.drone.navdata_trigger(self.now)
+        elif self.commands_reach_drone:
+            self.drone.handle_datagram(data, self.now)
+
+    def step(self, dt=0.03):
+        self.now += dt
+        self.driver.tick(self.now)
+        if self.drone_off:
+            return
+        self.drone.advance(dt, self.now)
+        if self.drone.streaming and self.navdata_reaches_driver:
+            self.driver.receive(self.drone.build_navdata(), DRONE, self.now)
+
+    def run(self, seconds, until=None):
+        for _ in range(int(round(seconds / 0.03))):
+            self.step()
+            if until is not None and until():
+                return True
+        return until is None
+
+    def reboot(self, off_time=3.0):
+        """Power the drone off for ``off_time`` s (it hears and sends nothing), then a fresh one
+        (landed, bootstrap navdata, AT numbering from 1) answers."""
+        self.drone_off = True
+        self.run(off_time)
+        self.drone = DroneProtocol()
+        self.drone_off = False
+
+    @property
+    def state(self):
+        return self.drone.sim.flight_state
+
+    def takeoff_and_hover(self):
+        assert self.run(3.0, lambda: self.link.phase == LinkPhase.RUNNING)
+        assert self.driver.request_takeoff(self.now) is None
+        assert self.run(10.0, lambda: self.state == 'hovering')
+
+
+def test_a_rebooted_drone_does_not_take_off_by_itself():
+    f = Flight()
+    f.takeoff_and_hover()
+    f.reboot()                                        # battery swap / crash: the drone restarts
+    f.run(6.0)
+    assert f.drone.stats.takeoffs == 0 and f.state == 'landed' and not f.link.fly
+    assert f.driver.stats['flight_reconciliations'] == 1
+    assert f.link.phase == LinkPhase.RUNNING        # reconnected and reconfigured
+    assert f.driver.request_takeoff(f.now) is None  # a new request after the reboot flies
+    assert f.run(5.0, lambda: f.state == 'hovering') and f.drone.stats.takeoffs == 1
+
+
+def test_a_reboot_during_a_navdata_outage_is_caught_before_any_take_off_command():
+    f = Flight()
+    f.takeoff_and_hover()
+    f.navdata_reaches_driver = False
+    f.run(1.0)                                        # link lost: no REF goes out any more
+    f.reboot(off_time=0.0)                            # the drone restarts meanwhile and hears us
+    f.run(1.0)
+    assert f.drone.stats.takeoffs == 0
+    f.navdata_reaches_driver = True
+    f.run(4.0)
+    assert f.drone.stats.takeoffs == 0 and f.state == 'landed' and not f.link.fly
+    assert 'rebooted' in f.driver.last_reconciliation or 'navdata loss' in f.driver.last_reconciliation
+
+
+def test_after_a_com_watchdog_landing_takeoff_works_without_a_prior_land():
+    f = Flight()
+    f.takeoff_and_hover()
+    f.commands_reach_drone = False                    # the drone hears nothing for > 2 s: com lost
+    assert f.run(6.0, lambda: f.drone.stats.com_lost_events == 1)
+    f.commands_reach_drone = True
+    assert f.run(10.0, lambda: f.state == 'landed')
+    f.run(4.0)                                        # reconnected: the drone stays down
+    assert f.state == 'landed' and f.drone.stats.takeoffs == 1 and not f.link.fly
+    assert f.driver.stats['flight_reconciliations'] == 1
+    events = f.driver.diagnostics(f.now)[2]
+    assert events['flight_reconciliations'] == 1 and events['last_reconciliation'] != '-'
+    assert f.driver.request_takeoff(f.now) is None    # no land needed first
+    assert f.run(5.0, lambda: f.state == 'hovering') and f.drone.stats.takeoffs == 2
+
+
+def test_after_a_low_battery_landing_the_request_is_withdrawn():
+    f = Flight()
+    f.takeoff_and_hover()
+    f.drone.sim.land()                                # the drone lands by itself, link up
+    assert f.run(10.0, lambda: f.state == 'landed')
+    f.run(1.0)
+    assert not f.link.fly and f.driver.stats['flight_reconciliations'] == 1
+    assert 'uncommanded landing' in f.driver.last_reconciliation
+    f.run(3.0)
+    assert f.state == 'landed' and f.drone.stats.takeoffs == 1
+    assert f.driver.request_takeoff(f.now) is None
+    assert f.run(5.0, lambda: f.state == 'hovering')
+
+
+def test_a_take_off_the_drone_never_confirms_is_withdrawn():
+    f = Flight(takeoff_timeout=1.0)
+    assert f.run(3.0, lambda: f.link.phase == LinkPhase.RUNNING)
+    f.commands_reach_drone = False                   # the request never arrives (radio fade)
+    assert f.driver.request_takeoff(f.now) is None
+    f.run(1.5)
+    assert not f.link.fly and f.driver.stats['flight_reconciliations'] == 1
+    assert 'not confirmed' in f.driver.last_reconciliation
+    f.commands_reach_drone = True                    # the link heals: no late, unrequested take-off
+    f.run(3.0)
+    assert f.drone.stats.takeoffs == 0 and f.state == 'landed'
+
+
+def test_no_ref_is_sent_while_navdata_is_lost():
+    f = Flight()
+    f.takeoff_and_hover()
+    f.navdata_reaches_driver = False
+    f.run(1.0)
+    assert not f.link.link_up
+    sent, _ = at.parse_datagram(f.link.tick(f.now, force=True))
+    assert 'REF' not in {c.name for c in sent} and any(c.name == 'PCMD' for c in sent)
