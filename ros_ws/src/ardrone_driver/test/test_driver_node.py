@@ -1,5 +1,7 @@
 """Driver node ⇄ emulator process in the launch harness (loopback, per-test ports)."""
 
+import math
+import signal
 import socket
 import time
 from pathlib import Path
@@ -178,3 +180,93 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
     back = diags.wait(1, timeout=20, predicate=level(DiagnosticStatus.OK))[-1]
     values = {kv.key: kv.value for kv in back.status[0].values}
     assert values['link'] == 'up' and values['phase'] == 'running' and int(values['retriggers']) >= 1
+
+
+def values_of(msg):
+    return {kv.key: kv.value for s in msg.status if s.name == 'ardrone_driver: link' for kv in s.values}
+
+
+def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, probe):
+    """Issue 16 §1: a θ = +Inf demo packet ended the node (math domain error in the poll timer); one
+    vx = NaN made every later odometry x, y NaN. A scripted drone sends both between good packets."""
+    from ardrone_driver import navdata as nd
+
+    ports = free_ports(2)
+    nav = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    nav.bind(('127.0.0.1', ports[1]))
+    at_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    at_sock.bind(('127.0.0.1', ports[0]))
+    odom = probe.subscribe(Odometry, 'odom')
+    diags = probe.subscribe(DiagnosticArray, '/diagnostics')
+    driver = start_driver(launcher, ports, diagnostics_period=0.2)
+    try:
+        nav.settimeout(10.0)
+        _, client = nav.recvfrom(64)                  # the driver's wake-up
+        state = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
+
+        def packet(seq, **fields):
+            values = dict(ctrl_state=int(nd.ControlState.FLYING) << 16, vbat_flying_percentage=80, theta=0.0,
+                          phi=0.0, psi=0.0, altitude=1000, vx=1000.0, vy=0.0, vz=0.0)
+            values.update(fields)
+            return nd.encode(state, seq, [(0, values)])
+
+        seq = 0
+        deadline = time.monotonic() + 20
+        while not odom.snapshot():                    # good packets until the probe hears odometry
+            assert time.monotonic() < deadline, 'no odometry from good navdata'
+            seq += 1
+            nav.sendto(packet(seq), client)
+            time.sleep(0.03)
+        odom.clear()
+        hostile = [dict(theta=float('inf')), dict(vx=float('nan')), dict(vy=float('-inf')), dict(psi=float('nan'))]
+        sequence = [packet(seq + 1 + i, **fields) for i, fields in enumerate(hostile)]
+        sequence += [packet(seq + 5 + i) for i in range(40)]
+        for data in sequence:
+            nav.sendto(data, client)
+            time.sleep(0.03)
+        diag = diags.wait(1, timeout=10, predicate=lambda m: int(values_of(m).get('rejected_packets', 0)) >= 4)[-1]
+        values = values_of(diag)
+        assert int(values['rejected_attitude']) == 2 and int(values['rejected_velocity']) == 2
+        assert values['callback_errors'] == '0'
+        assert driver.returncode is None               # still running
+        msgs = odom.wait(30, timeout=10)
+        for m in msgs:
+            p, q = m.pose.pose.position, m.pose.pose.orientation
+            assert all(math.isfinite(v) for v in (p.x, p.y, p.z, q.x, q.y, q.z, q.w, m.twist.twist.linear.x))
+        assert msgs[-1].pose.pose.position.x > 0.5       # 1 m/s for > 0.5 s of good packets
+    finally:
+        nav.close()
+        at_sock.close()
+    assert driver.shutdown() == 0
+
+
+@pytest.mark.slow
+def test_emulator_restart_mid_flight_never_takes_off_without_a_new_request(launcher, probe):
+    """Issue 16 §2 (a): the drone reboots mid-flight (emulator killed and restarted on the same
+    ports). Before: the driver's take-off flag survived and the fresh drone took off by itself."""
+    ports = free_ports()
+    emulator = start_emulator(launcher, ports)
+    states = probe.subscribe(String, 'state')
+    diags = probe.subscribe(DiagnosticArray, '/diagnostics')
+    start_driver(launcher, ports, navdata_timeout=0.3, diagnostics_period=0.25)
+    states.wait(1, timeout=20, predicate=lambda m: m.data == 'landed')
+    takeoff = probe.publisher(Empty, 'takeoff')
+    probe.wait_for_subscribers(takeoff)
+    takeoff.publish(Empty())
+    states.wait(1, timeout=15, predicate=lambda m: m.data == 'hovering')
+    emulator.allowed_exit_codes = (-signal.SIGKILL,)   # killed on purpose
+    emulator.send_signal(signal.SIGKILL)
+    emulator.wait_for_exit(timeout=10)
+    diags.clear()
+    diags.wait(1, timeout=10, predicate=lambda m: values_of(m).get('link') == 'lost')
+    reborn = start_emulator(launcher, ports)
+    diags.clear()
+    diag = diags.wait(1, timeout=20, predicate=lambda m: values_of(m).get('phase') == 'running'
+                      and int(values_of(m).get('flight_reconciliations', 0)) >= 1)[-1]
+    assert values_of(diag)['takeoff_commanded'] == 'False'
+    time.sleep(3.0)                                   # time for an unrequested take-off to show
+    assert 'taking off' not in reborn.output
+    states.clear()
+    takeoff.publish(Empty())                          # a new request after the reboot flies
+    states.wait(1, timeout=15, predicate=lambda m: m.data in ('taking_off', 'hovering'))
+    reborn.wait_for_output('taking off', timeout=5)

@@ -242,7 +242,13 @@ class ArdroneDriverNode(Node):
                 if now - self._logged_at.get(event.key, -math.inf) < throttle:
                     continue
                 self._logged_at[event.key] = now
-            {'info': logger.info, 'warn': logger.warn, 'error': logger.error}[event.level](event.text)
+            # rclpy keys its severity check on the call site: one call per level.
+            if event.level == 'error':
+                logger.error(event.text)
+            elif event.level == 'warn':
+                logger.warn(event.text)
+            else:
+                logger.info(event.text)
 
     @guarded
     def _tick(self):
