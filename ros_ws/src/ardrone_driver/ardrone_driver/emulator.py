@@ -10,7 +10,15 @@ navdata, packet loss, reordering, and payload steps for the altitude experiments
 0.37 s (§7: 0.374 s analytically, 0.368 s experimentally), split evenly: 0.185 s on commands and
 0.185 s on navdata (only the loop total was measured).
 
-Prints one ``ready`` line with the bound ports; exits 0 on SIGINT/SIGTERM.
+Like the drone it stands for, it serves one session: the first sender (or the host fixed by
+``--peer``) until it has been silent for ``--com-lost`` seconds. Datagrams from anyone else are
+counted and ignored (no AT sequence number, no navdata redirection from a stranger), and once the
+session's ports are known both UDP sockets are ``connect()``-ed to them so that the kernel discards
+a foreign flood before it can crowd the session's datagrams out of the receive queue. Each wake-up
+reads a bounded number of datagrams, so a flood cannot starve the navdata loop.
+
+Prints one ``ready`` line with the bound ports; exits 0 on SIGINT/SIGTERM, 2 on a bad argument
+(one line), 1 when a port cannot be bound.
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ from __future__ import annotations
 import argparse
 import heapq
 import itertools
+import math
 import random
 import selectors
 import signal
@@ -25,9 +34,12 @@ import socket
 import sys
 import threading
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 
 from .drone_protocol import DroneProtocol, ProtocolTimings
+
+MAX_DATAGRAMS_PER_WAKE = 64   # per socket and loop turn: bounded work whatever arrives
 
 PRESETS = {
     'none': dict(command_delay=0.0, navdata_delay=0.0),
@@ -52,6 +64,52 @@ class LinkImpairment:
                 raise ValueError(f'{name} {label} probability must lie in [0, 1], got {p}')
         if not (0.0 <= self.reorder_delay <= 5.0):
             raise ValueError(f'{name} reorder delay must lie in [0, 5] s')
+
+
+class SessionGate:
+    """Which sender the emulated drone serves (socket-free; the emulator asks it per datagram).
+
+    The session is a host plus one source port per drone port ('at', 'navdata'), learnt from the
+    first datagram of each; ``peer_host`` fixes the host. A session silent for ``timeout`` seconds
+    ends (the drone drops a client it no longer hears) and the next sender starts a new one.
+    Everything else is counted in ``foreign`` by port and ignored.
+    """
+
+    def __init__(self, timeout: float, peer_host: str | None = None):
+        if not (math.isfinite(timeout) and timeout > 0):
+            raise ValueError(f'session timeout must be positive, got {timeout}')
+        self.timeout = timeout
+        self.peer_host = peer_host
+        self.host: str | None = None
+        self.peers: dict[str, tuple] = {}
+        self.last_seen: float | None = None
+        self.foreign: Counter = Counter()
+        self.sessions = 0
+
+    def admit(self, port: str, addr: tuple, now: float) -> bool:
+        """True when the datagram from ``addr`` on drone port ``port`` belongs to the session."""
+        self.expire(now)
+        host = (addr[0], addr[1])
+        if self.host is None:
+            if self.peer_host is not None and addr[0] != self.peer_host:
+                self.foreign[port] += 1
+                return False
+            self.host = addr[0]
+            self.sessions += 1
+        known = self.peers.get(port)
+        if addr[0] != self.host or (known is not None and known != host):
+            self.foreign[port] += 1
+            return False
+        self.peers[port] = host
+        self.last_seen = now
+        return True
+
+    def expire(self, now: float) -> bool:
+        """End a session silent for longer than ``timeout``; returns True when one ended."""
+        if self.host is not None and self.last_seen is not None and now - self.last_seen > self.timeout:
+            self.host, self.peers, self.last_seen = None, {}, None
+            return True
+        return False
 
 
 class DelayLine:
@@ -105,15 +163,46 @@ class EmulatorConfig:
     seed: int = 0
     gps_block_216: bool = False
     verbose: bool = True
+    peer: str | None = None        # serve only this host (default: the first sender)
 
     def validate(self) -> None:
-        if not self.host.startswith('127.'):
-            raise ValueError(f'the emulator binds loopback addresses only (127.0.0.0/8), got {self.host}')
+        """Raise ValueError (one line) for anything the emulator cannot run with."""
+        for name, host in (('--host', self.host), ('--peer', self.peer)):
+            if host is None:
+                continue
+            try:
+                octets = socket.inet_aton(host)
+            except OSError:
+                octets = b''
+            if host.count('.') != 3 or octets[:1] != b'\x7f':
+                raise ValueError(f'{name} must be a loopback address (127.0.0.0/8), got {host}: '
+                                 'the emulator binds loopback addresses only')
+        for name in ('at_port', 'navdata_port', 'video_port', 'control_port'):
+            port = getattr(self, name)
+            if not 0 <= port <= 65535:
+                raise ValueError(f'--{name.replace("_", "-")} must lie in 0..65535, got {port}')
         self.commands.validate('command')
         self.navdata.validate('navdata')
-        for t, kg in self.payload_steps:
-            if not (t >= 0.0) or kg != kg:
-                raise ValueError(f'bad payload step {t}:{kg}')
+        total = 0.0
+        for t, kg in sorted(self.payload_steps):
+            if not (math.isfinite(t) and t >= 0.0 and math.isfinite(kg)):
+                raise ValueError(f'bad payload step {t}:{kg}: time >= 0 and mass must be finite')
+            total += kg
+            if total < 0.0:
+                raise ValueError(f'payload step {t}:{kg} leaves a negative payload ({total:g} kg)')
+        tm = self.timings
+        for name in ('watchdog_bit', 'watchdog_hover', 'com_lost'):
+            value = getattr(tm, name)
+            if not (math.isfinite(value) and 0.0 < value <= 60.0):
+                raise ValueError(f'--{name.replace("_", "-")} must lie in (0, 60] s, got {value}')
+        if not tm.watchdog_bit <= tm.watchdog_hover <= tm.com_lost:
+            raise ValueError('the watchdog times must satisfy --watchdog-bit <= --watchdog-hover <= --com-lost')
+        for name in ('demo_rate', 'full_rate'):
+            value = getattr(tm, name)
+            if not (math.isfinite(value) and 0.5 <= value <= 1000.0):
+                raise ValueError(f'--{name.replace("_", "-")} must lie in [0.5, 1000] Hz, got {value}')
+        if not (math.isfinite(self.noise_std) and self.noise_std >= 0.0):
+            raise ValueError(f'--noise-std must be finite and >= 0, got {self.noise_std}')
 
 
 class DroneEmulator:
@@ -140,25 +229,53 @@ class DroneEmulator:
         self.navdata_client = None
         self.control_clients: list[socket.socket] = []
         self.video_clients: list[socket.socket] = []
-        self.foreign_datagrams = 0
+        self.session = SessionGate(config.timings.com_lost, config.peer)
+        self._connected: dict[str, tuple] = {}
         self._bind()
+
+    @property
+    def foreign_datagrams(self) -> int:
+        """Datagrams from senders outside the session that reached the emulator (and were ignored)."""
+        return sum(self.session.foreign.values())
 
     # --- sockets -------------------------------------------------------------------------------
 
     def _bind(self) -> None:
         host = self.config.host
-        self.at_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.at_sock.bind((host, self.config.at_port))
-        self.nav_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.nav_sock.bind((host, self.config.navdata_port))
+        self.at_sock = self._udp(self.config.at_port)
+        self.nav_sock = self._udp(self.config.navdata_port)
         self.video_listener = self._tcp_listener(host, self.config.video_port)
         self.control_listener = self._tcp_listener(host, self.config.control_port)
-        for sock in (self.at_sock, self.nav_sock):
-            sock.setblocking(False)
         self.selector.register(self.at_sock, selectors.EVENT_READ, self._on_at)
         self.selector.register(self.nav_sock, selectors.EVENT_READ, self._on_navdata_port)
         self.selector.register(self.video_listener, selectors.EVENT_READ, self._on_accept_video)
         self.selector.register(self.control_listener, selectors.EVENT_READ, self._on_accept_control)
+
+    def _udp(self, port: int) -> socket.socket:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.bind((self.config.host, port))
+        sock.setblocking(False)
+        return sock
+
+    def _follow_session(self) -> None:
+        """connect() each UDP socket to its session peer once known; a fresh unconnected socket on
+        the same port when the session ends (the only way to undo a UDP connect portably)."""
+        for name, attr, handler in (('at', 'at_sock', self._on_at), ('navdata', 'nav_sock', self._on_navdata_port)):
+            peer = self.session.peers.get(name)
+            if peer == self._connected.get(name):
+                continue
+            old = getattr(self, attr)
+            if peer is None:
+                port = old.getsockname()[1]
+                self.selector.unregister(old)
+                old.close()
+                new = self._udp(port)
+                setattr(self, attr, new)
+                self.selector.register(new, selectors.EVENT_READ, handler)
+                self._connected.pop(name, None)
+            else:
+                old.connect(peer)
+                self._connected[name] = peer
 
     @staticmethod
     def _tcp_listener(host: str, port: int) -> socket.socket:
@@ -185,25 +302,27 @@ class DroneEmulator:
         self.selector.close()
 
     def _on_at(self, sock, now):
-        while True:
+        for _ in range(MAX_DATAGRAMS_PER_WAKE):
             try:
-                data, _addr = sock.recvfrom(4096)
+                data, addr = sock.recvfrom(4096)
             except (BlockingIOError, InterruptedError):
                 return
             except ConnectionRefusedError:
                 continue
-            self.command_line.push(now, data)
+            if self.session.admit('at', addr, now):
+                self.command_line.push(now, data)
 
     def _on_navdata_port(self, sock, now):
-        while True:
+        for _ in range(MAX_DATAGRAMS_PER_WAKE):
             try:
                 _data, addr = sock.recvfrom(4096)
             except (BlockingIOError, InterruptedError):
                 return
             except ConnectionRefusedError:
                 continue
-            self.navdata_client = addr  # reply to the source of the latest trigger (§1)
-            self.protocol.navdata_trigger(now)
+            if self.session.admit('navdata', addr, now):
+                self.navdata_client = addr  # the session's navdata socket (§1)
+                self.protocol.navdata_trigger(now)
 
     def _on_accept_video(self, sock, now):
         self._accept(sock, self.video_clients)
@@ -257,6 +376,11 @@ class DroneEmulator:
             for key, _mask in self.selector.select(timeout):
                 key.data(key.fileobj, time.monotonic())
             now = time.monotonic()
+            if self.session.expire(now):
+                self.navdata_client = None
+                self.log('session ended: no datagram from the client for '
+                         f'{self.session.timeout:g} s; the next sender starts a new one')
+            self._follow_session()
             for data in self.command_line.pop_due(now):
                 proto.handle_datagram(data, now)
             if takeoff_time is None and proto.stats.takeoffs:
@@ -273,6 +397,8 @@ class DroneEmulator:
                     self.navdata_line.push(now, (self.navdata_client, proto.build_navdata()))
                 next_navdata = max(next_navdata + 1.0 / proto.navdata_rate, now - 0.05)
             for addr, packet in self.navdata_line.pop_due(now):
+                if addr != self.session.peers.get('navdata'):
+                    continue  # queued for a session that has ended
                 try:
                     self.nav_sock.sendto(packet, addr)
                 except OSError:
@@ -306,13 +432,42 @@ def _payload_step(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(f'payload step must be SECONDS:KG, got {text!r}') from exc
 
 
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f'a port is 0..65535 (0 = any free port), got {text!r}')
+    return port
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f'a positive number of seconds, got {text!r}')
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        """One line and exit 2 (no usage block): the line names the program and the problem."""
+        self.exit(2, f'{self.prog}: error: {message}\n')
+
+
 def parse_args(argv=None) -> EmulatorConfig:
-    p = argparse.ArgumentParser(prog='ardrone_emulator', description=__doc__.split('\n\n')[0])
+    """Parse the command line; exits 2 with one line on a bad argument (argparse's convention)."""
+    p = _Parser(prog='ardrone_emulator', description=__doc__.split('\n\n')[0])
     p.add_argument('--host', default='127.0.0.1', help='loopback address to bind (127.0.0.0/8)')
-    p.add_argument('--at-port', type=int, default=5556)
-    p.add_argument('--navdata-port', type=int, default=5554)
-    p.add_argument('--video-port', type=int, default=5555)
-    p.add_argument('--control-port', type=int, default=5559)
+    p.add_argument('--peer', default=None,
+                   help='serve only this host (127.0.0.0/8); default: the first sender, until silent for --com-lost')
+    p.add_argument('--at-port', type=_port, default=5556)
+    p.add_argument('--navdata-port', type=_port, default=5554)
+    p.add_argument('--video-port', type=_port, default=5555)
+    p.add_argument('--control-port', type=_port, default=5559)
     p.add_argument('--preset', choices=sorted(PRESETS), default='none',
                    help='dissertation = 0.185 s each way, 0.37 s round trip')
     p.add_argument('--command-delay', type=float, default=None, help='one-way delay of AT commands [s]')
@@ -326,9 +481,10 @@ def parse_args(argv=None) -> EmulatorConfig:
     p.add_argument('--model', default='nonlinear', help='quad_sim DroneSimulator model')
     p.add_argument('--noise-std', type=float, default=0.0, help='sonar noise standard deviation [m]')
     p.add_argument('--seed', type=int, default=0)
-    p.add_argument('--watchdog-bit', type=float, default=0.05, help='idle time before state bit 30 [s]')
-    p.add_argument('--watchdog-hover', type=float, default=0.25, help='idle time before hovering [s]')
-    p.add_argument('--com-lost', type=float, default=2.0, help='idle time before com lost + landing [s]')
+    p.add_argument('--watchdog-bit', type=_seconds, default=0.05, help='idle time before state bit 30 [s]')
+    p.add_argument('--watchdog-hover', type=_seconds, default=0.25, help='idle time before hovering [s]')
+    p.add_argument('--com-lost', type=_seconds, default=2.0,
+                   help='idle time before com lost + landing, also the session timeout [s]')
     p.add_argument('--demo-rate', type=float, default=15.0)
     p.add_argument('--full-rate', type=float, default=200.0)
     p.add_argument('--gps-block-216', action='store_true',
@@ -338,22 +494,25 @@ def parse_args(argv=None) -> EmulatorConfig:
     preset = PRESETS[a.preset]
     cmd_delay = preset['command_delay'] if a.command_delay is None else a.command_delay
     nav_delay = preset['navdata_delay'] if a.navdata_delay is None else a.navdata_delay
-    for name, rate in (('demo', a.demo_rate), ('full', a.full_rate)):
-        if not (0.5 <= rate <= 1000.0):
-            p.error(f'--{name}-rate must lie in [0.5, 1000] Hz')
-    return EmulatorConfig(
+    config = EmulatorConfig(
         host=a.host, at_port=a.at_port, navdata_port=a.navdata_port, video_port=a.video_port,
         control_port=a.control_port,
         commands=LinkImpairment(cmd_delay, a.command_loss, a.reorder, a.reorder_delay),
         navdata=LinkImpairment(nav_delay, a.navdata_loss, a.reorder, a.reorder_delay),
         payload_steps=tuple(a.payload_step),
         timings=ProtocolTimings(a.watchdog_bit, a.watchdog_hover, a.com_lost, a.demo_rate, a.full_rate),
-        model=a.model, noise_std=a.noise_std, seed=a.seed, gps_block_216=a.gps_block_216, verbose=not a.quiet)
+        model=a.model, noise_std=a.noise_std, seed=a.seed, gps_block_216=a.gps_block_216, verbose=not a.quiet,
+        peer=a.peer)
+    try:
+        config.validate()
+    except ValueError as exc:
+        p.error(str(exc))
+    return config
 
 
 def main(argv=None) -> int:
+    config = parse_args(argv)   # exits 2 with one line on a bad argument
     try:
-        config = parse_args(argv)
         emulator = DroneEmulator(config)
     except (ValueError, OSError) as exc:
         print(f'ardrone_emulator: error: {exc}', file=sys.stderr)

@@ -23,10 +23,10 @@ def test_presets_and_argument_validation():
     assert (cfg.at_port, cfg.navdata_port, cfg.video_port, cfg.control_port) == (5556, 5554, 5555, 5559)
     with pytest.raises(SystemExit):
         parse_args(['--payload-step', 'soon'])
-    with pytest.raises(ValueError):
-        parse_args(['--host', '0.0.0.0']).validate()
-    with pytest.raises(ValueError):
-        parse_args(['--navdata-loss', '1.5']).validate()
+    with pytest.raises(SystemExit):
+        parse_args(['--host', '0.0.0.0'])
+    with pytest.raises(SystemExit):
+        parse_args(['--navdata-loss', '1.5'])
 
 
 def spawn(*args):
@@ -64,4 +64,27 @@ def test_ready_line_streams_navdata_and_exits_zero_on_sigterm():
 def test_bad_arguments_exit_with_a_clear_error():
     proc = subprocess.run([sys.executable, '-m', 'ardrone_driver.emulator', '--host', '10.0.0.1'],
                           capture_output=True, text=True, timeout=30)
-    assert proc.returncode == 1 and 'loopback addresses only' in proc.stderr
+    assert proc.returncode == 2 and 'loopback addresses only' in proc.stderr   # usage error
+
+
+@pytest.mark.parametrize('args,message', [
+    (['--payload-step', '1:-100'], 'negative payload'),
+    (['--payload-step', 'nan:0.1'], 'bad payload step'),
+    (['--watchdog-hover', '-1'], '--watchdog-hover'),
+    (['--com-lost', 'nan'], '--com-lost'),
+    (['--watchdog-hover', '5'], 'watchdog times'),
+    (['--at-port', '70000'], '--at-port'),
+    (['--navdata-port', 'x'], '--navdata-port'),
+    (['--peer', '10.1.1.1'], 'loopback'),
+    (['--noise-std', 'nan'], '--noise-std'),
+    (['--command-delay', 'nan'], 'delay'),
+])
+def test_bad_values_give_one_line_and_exit_2(args, message):
+    """Issue 16 §9/§10: these started and crashed mid-flight (payload), silently disabled the
+    watchdog (nan) or ended in a traceback (port 70000)."""
+    proc = subprocess.run([sys.executable, '-m', 'ardrone_driver.emulator', *args],
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('ardrone_emulator: error:') and message in lines[0], proc.stderr
+    assert 'Traceback' not in proc.stderr and 'ready' not in proc.stdout
