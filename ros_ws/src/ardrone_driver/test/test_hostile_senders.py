@@ -1,0 +1,187 @@
+"""Hostile senders on loopback (issue 16 §3, §4): a stranger at 127.0.0.9 neither drives nor
+redirects the emulated drone, a foreign AT sequence number does not lock the driver out, and a
+flood of foreign datagrams does not starve the drone's own navdata at the driver."""
+
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from ardrone_driver import at_commands as at
+from ardrone_driver import navdata as nd
+from ardrone_driver.conversions import telemetry
+from ardrone_driver.emulator import EmulatorConfig, SessionGate
+from ardrone_driver.loopback import LoopbackEmulator, link_for, pump
+
+STRANGER = '127.0.0.9'
+FOREIGN_TAKEOFF = at.ref(takeoff=True).encode(2_000_000_000)
+FOREIGN_EMERGENCY = at.ref(emergency=True).encode(2_000_000_001)
+FOREIGN_CONFIG = at.config('control:altitude_max', 500).encode(2_000_000_002)
+FOREIGN_NAVDATA = nd.encode(nd.DroneState.EMERGENCY | nd.DroneState.NAVDATA_BOOTSTRAP, 10**9)
+
+
+def running(link):
+    return lambda: link.phase == 'running' and link.link_up
+
+
+def stranger_socket():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind((STRANGER, 0))
+    return sock
+
+
+# --- the session gate ---------------------------------------------------------------------------
+
+def test_session_gate_serves_the_first_peer_until_it_falls_silent():
+    gate = SessionGate(timeout=2.0)
+    assert gate.admit('navdata', ('127.0.0.1', 4000), 0.0) and gate.admit('at', ('127.0.0.1', 4001), 0.0)
+    assert not gate.admit('at', (STRANGER, 4001), 0.5)            # another host
+    assert not gate.admit('navdata', ('127.0.0.1', 4999), 0.5)    # same host, another socket
+    assert gate.foreign == {'at': 1, 'navdata': 1}
+    assert gate.admit('at', ('127.0.0.1', 4001), 1.9)             # the peer keeps its session alive
+    assert not gate.admit('at', (STRANGER, 4001), 3.8)
+    assert gate.admit('at', (STRANGER, 4001), 4.0) and gate.sessions == 2   # silent > 2 s: new session
+    fixed = SessionGate(timeout=2.0, peer_host='127.0.0.1')
+    assert not fixed.admit('at', (STRANGER, 1), 0.0) and fixed.host is None
+    assert fixed.admit('at', ('127.0.0.1', 1), 0.1)
+    with pytest.raises(ValueError):
+        SessionGate(timeout=float('nan'))
+
+
+def test_a_foreign_sequence_number_and_navdata_trigger_have_no_effect():
+    """Before: AT*REF with seq 2e9 from anyone was obeyed and locked the real driver out (every
+    later sequence number was smaller), and any datagram on 5554 redirected navdata."""
+    config = EmulatorConfig(verbose=False, peer='127.0.0.1')
+    with LoopbackEmulator(config) as emu:
+        stranger = stranger_socket()
+        try:
+            for data in (FOREIGN_TAKEOFF, FOREIGN_CONFIG):        # before the driver: not a session
+                stranger.sendto(data, ('127.0.0.1', emu.ports['at']))
+            stranger.sendto(b'\x01\x00\x00\x00', ('127.0.0.1', emu.ports['navdata']))
+            link = link_for(emu)
+            try:
+                assert pump(link, 5.0, running(link))
+                assert emu.foreign_datagrams == 3 and emu.protocol.stats.takeoffs == 0
+                for data in (FOREIGN_TAKEOFF, FOREIGN_EMERGENCY, FOREIGN_CONFIG):
+                    stranger.sendto(data, ('127.0.0.1', emu.ports['at']))
+                stranger.sendto(b'\x01\x00\x00\x00', ('127.0.0.1', emu.ports['navdata']))
+                stranger.settimeout(0.5)
+                with pytest.raises(TimeoutError):
+                    stranger.recvfrom(4096)                       # no navdata for the stranger
+                assert emu.navdata_client == link.nav_sock.getsockname()
+                assert emu.protocol.stats.takeoffs == 0 and emu.protocol.stats.emergency_toggles == 0
+                assert emu.protocol.config['control:altitude_max'] == '3000'
+                link.takeoff()                                    # the driver is not locked out
+                assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == 'hovering')
+                assert emu.protocol.stats.sequence_dropped == 0
+            finally:
+                link.close()
+        finally:
+            stranger.close()
+
+
+# --- floods ---------------------------------------------------------------------------------------
+
+FLOODER = textwrap.dedent('''
+    import os, socket, sys, time
+    os.nice(19)   # the test's own generator must not take the CPU from what is measured
+    source, rate, duration = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+    targets = [(sys.argv[i], int(sys.argv[i + 1])) for i in range(4, len(sys.argv), 2)]
+    payloads = [bytes.fromhex(h) for h in sys.stdin.read().split()]
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind((source, 0))
+    sent, batch, start = 0, 100, time.monotonic()
+    limit = int(rate * duration)
+    while sent < limit and time.monotonic() - start < duration:
+        for i in range(batch):
+            try:
+                sock.sendto(payloads[(sent + i) % len(payloads)], targets[(sent + i) % len(targets)])
+            except OSError:
+                pass
+        sent += batch
+        ahead = sent / rate - (time.monotonic() - start)
+        if ahead > 0:
+            time.sleep(ahead)
+    print(sent, time.monotonic() - start, flush=True)
+''')
+
+
+def flood(targets, payloads, rate=1e5, duration=5.0):
+    """Start a bounded flood from 127.0.0.9 (``rate`` datagrams/s for at most ``duration`` s)."""
+    argv = [sys.executable, '-c', FLOODER, STRANGER, str(rate), str(duration)]
+    for host, port in targets:
+        argv += [host, str(port)]
+    proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    proc.stdin.write(' '.join(p.hex() for p in payloads))
+    proc.stdin.close()
+    return proc
+
+
+def navdata_count(link, seconds):
+    start = link.stats.navdata_received
+    pump(link, seconds, period=0.002)
+    return link.stats.navdata_received - start
+
+
+def measure_under_flood(link, targets, payloads, seconds=5.0):
+    """(undisturbed count, count during the flood, datagrams the flooder sent, its duration)."""
+    quiet = navdata_count(link, seconds)
+    proc = flood(targets, payloads, duration=seconds)
+    try:
+        loud = navdata_count(link, seconds)
+        proc.wait(timeout=seconds + 30)
+        sent, elapsed = proc.stdout.read().split()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return quiet, loud, int(sent), float(elapsed)
+
+
+@pytest.mark.slow
+def test_driver_keeps_its_navdata_rate_under_a_foreign_flood():
+    """Before: unconnected sockets let ~10^5 foreign datagrams/s fill the kernel queue and the
+    drone's own navdata was dropped (navdata-lost hovers)."""
+    config = EmulatorConfig(verbose=False)
+    with LoopbackEmulator(config) as emu:
+        link = link_for(emu, navdata_demo=False)               # full navdata, 200 Hz
+        try:
+            assert pump(link, 5.0, running(link))
+            targets = [('127.0.0.1', link.nav_sock.getsockname()[1]), ('127.0.0.1', link.at_sock.getsockname()[1])]
+            quiet, loud, sent, elapsed = measure_under_flood(link, targets, [FOREIGN_NAVDATA, FOREIGN_TAKEOFF])
+            print(f'driver flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
+                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f}')
+            assert sent > 0 and quiet > 500
+            assert loud >= 0.9 * quiet
+            assert link.stats.link_losses == 0 and not link.emergency and not link.last_navdata.bootstrap
+        finally:
+            link.close()
+
+
+@pytest.mark.slow
+def test_emulator_serves_its_session_under_a_foreign_flood():
+    """Before: the emulator obeyed any sender and re-targeted navdata to the latest trigger."""
+    with LoopbackEmulator(EmulatorConfig(verbose=False)) as emu:
+        link = link_for(emu, navdata_demo=False)
+        try:
+            assert pump(link, 5.0, running(link))
+            own_client = emu.navdata_client
+            targets = [('127.0.0.1', emu.ports['at']), ('127.0.0.1', emu.ports['navdata'])]
+            payloads = [FOREIGN_TAKEOFF, b'\x01\x00\x00\x00', FOREIGN_EMERGENCY, FOREIGN_CONFIG]
+            quiet, loud, sent, elapsed = measure_under_flood(link, targets, payloads)
+            print(f'emulator flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
+                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f}; '
+                  f'{emu.foreign_datagrams} reached the emulator and were ignored')
+            assert sent > 0 and quiet > 500
+            assert loud >= 0.9 * quiet
+            stats = emu.protocol.stats
+            assert stats.takeoffs == 0 and stats.emergency_toggles == 0 and stats.sequence_dropped == 0
+            assert emu.protocol.config['control:altitude_max'] == '3000' and emu.navdata_client == own_client
+            assert link.stats.link_losses == 0
+            link.takeoff()
+            assert pump(link, 8.0, lambda: emu.protocol.stats.takeoffs == 1)
+        finally:
+            link.close()
