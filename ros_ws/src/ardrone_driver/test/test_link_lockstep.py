@@ -102,7 +102,8 @@ def test_comwdg_answers_the_watchdog_bit_and_hover_while_lost():
 
 def test_link_configuration_is_validated():
     for bad in (dict(drone_ip='drone.local'), dict(control_vz_max=5.0), dict(euler_angle_max=0.0),
-                dict(altitude_min=3.0, altitude_max=2.0), dict(at_port=0), dict(command_period=0.0)):
+                dict(altitude_min=3.0, altitude_max=2.0), dict(at_port=0), dict(command_period=0.0),
+                dict(config_ids=('zz000000', '00000000', '00000000')), dict(config_ids=('00000000',))):
         with pytest.raises(ValueError):
             ArdroneLink(LinkConfig(**bad))
     items = dict(LinkConfig(control_vz_max=1.0, altitude_max=2.5).configuration())
