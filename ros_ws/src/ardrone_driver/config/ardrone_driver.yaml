@@ -11,6 +11,7 @@ ardrone_driver:
     command_period: 0.03        # s between AT datagrams (SDK: 20-30 ms)
     navdata_timeout: 0.5        # s without navdata = link lost (hover, re-trigger)
     cmd_vel_timeout: 0.5        # s: stale cmd_vel -> hover
+    takeoff_timeout: 5.0        # s: a take-off the drone does not report airborne is withdrawn
     control_vz_max: 0.7         # m/s   (control:control_vz_max = 700 mm/s)
     euler_angle_max: 0.21       # rad   (control:euler_angle_max)
     control_yaw: 1.75           # rad/s (control:control_yaw)

@@ -3,10 +3,6 @@ redirects the emulated drone, a foreign AT sequence number does not lock the dri
 flood of foreign datagrams does not starve the drone's own navdata at the driver."""
 
 import socket
-import subprocess
-import sys
-import textwrap
-import time
 
 import pytest
 
@@ -14,7 +10,7 @@ from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.conversions import telemetry
 from ardrone_driver.emulator import EmulatorConfig, SessionGate
-from ardrone_driver.loopback import LoopbackEmulator, link_for, pump
+from ardrone_driver.loopback import LoopbackEmulator, finish_flood, link_for, pump, start_flood
 
 STRANGER = '127.0.0.9'
 FOREIGN_TAKEOFF = at.ref(takeoff=True).encode(2_000_000_000)
@@ -85,41 +81,6 @@ def test_a_foreign_sequence_number_and_navdata_trigger_have_no_effect():
 
 # --- floods ---------------------------------------------------------------------------------------
 
-FLOODER = textwrap.dedent('''
-    import os, socket, sys, time
-    os.nice(19)   # the test's own generator must not take the CPU from what is measured
-    source, rate, duration = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-    targets = [(sys.argv[i], int(sys.argv[i + 1])) for i in range(4, len(sys.argv), 2)]
-    payloads = [bytes.fromhex(h) for h in sys.stdin.read().split()]
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind((source, 0))
-    sent, batch, start = 0, 100, time.monotonic()
-    limit = int(rate * duration)
-    while sent < limit and time.monotonic() - start < duration:
-        for i in range(batch):
-            try:
-                sock.sendto(payloads[(sent + i) % len(payloads)], targets[(sent + i) % len(targets)])
-            except OSError:
-                pass
-        sent += batch
-        ahead = sent / rate - (time.monotonic() - start)
-        if ahead > 0:
-            time.sleep(ahead)
-    print(sent, time.monotonic() - start, flush=True)
-''')
-
-
-def flood(targets, payloads, rate=1e5, duration=5.0):
-    """Start a bounded flood from 127.0.0.9 (``rate`` datagrams/s for at most ``duration`` s)."""
-    argv = [sys.executable, '-c', FLOODER, STRANGER, str(rate), str(duration)]
-    for host, port in targets:
-        argv += [host, str(port)]
-    proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    proc.stdin.write(' '.join(p.hex() for p in payloads))
-    proc.stdin.close()
-    return proc
-
-
 def navdata_count(link, seconds):
     start = link.stats.navdata_received
     pump(link, seconds, period=0.002)
@@ -129,16 +90,12 @@ def navdata_count(link, seconds):
 def measure_under_flood(link, targets, payloads, seconds=5.0):
     """(undisturbed count, count during the flood, datagrams the flooder sent, its duration)."""
     quiet = navdata_count(link, seconds)
-    proc = flood(targets, payloads, duration=seconds)
+    proc = start_flood(STRANGER, targets, payloads, duration=seconds)
     try:
         loud = navdata_count(link, seconds)
-        proc.wait(timeout=seconds + 30)
-        sent, elapsed = proc.stdout.read().split()
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    return quiet, loud, int(sent), float(elapsed)
+        sent, elapsed = finish_flood(proc, timeout=seconds + 30)
+    return quiet, loud, sent, elapsed
 
 
 @pytest.mark.slow
