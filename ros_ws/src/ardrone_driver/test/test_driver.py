@@ -236,3 +236,45 @@ def test_no_ref_is_sent_while_navdata_is_lost():
     assert not f.link.link_up
     sent, _ = at.parse_datagram(f.link.tick(f.now, force=True))
     assert 'REF' not in {c.name for c in sent} and any(c.name == 'PCMD' for c in sent)
+
+
+def test_com_watchdog_landing_over_udp_needs_a_new_request():
+    """The same fault against the emulator over loopback UDP: AT commands lost for longer than the
+    com-watchdog (the emulator lands), then the link heals."""
+    import time as wall
+
+    from ardrone_driver.emulator import EmulatorConfig
+    from ardrone_driver.drone_protocol import ProtocolTimings
+    from ardrone_driver.loopback import LoopbackEmulator, link_for
+
+    config = EmulatorConfig(verbose=False, timings=ProtocolTimings(com_lost=1.0))
+    with LoopbackEmulator(config) as emu:
+        link = link_for(emu, navdata_timeout=0.3)
+        driver = ArdroneDriver(link)
+        try:
+            def pump(seconds, until):
+                end = wall.monotonic() + seconds
+                while wall.monotonic() < end:
+                    now = wall.monotonic()
+                    driver.update(now)
+                    driver.tick(now)
+                    if until():
+                        return True
+                    wall.sleep(0.005)
+                return False
+
+            state = lambda: emu.protocol.sim.flight_state  # noqa: E731
+            assert pump(10.0, lambda: link.phase == LinkPhase.RUNNING)
+            assert driver.request_takeoff(wall.monotonic()) is None
+            assert pump(15.0, lambda: state() == 'hovering')
+            emu.command_line.impairment.loss = 1.0          # every AT datagram lost
+            assert pump(10.0, lambda: emu.protocol.stats.com_lost_events == 1)
+            emu.command_line.impairment.loss = 0.0
+            assert pump(15.0, lambda: state() == 'landed' and link.link_up and not link.fly)
+            assert driver.stats['flight_reconciliations'] == 1
+            pump(3.0, lambda: False)
+            assert emu.protocol.stats.takeoffs == 1 and state() == 'landed'
+            assert driver.request_takeoff(wall.monotonic()) is None
+            assert pump(10.0, lambda: emu.protocol.stats.takeoffs == 2)
+        finally:
+            link.close()

@@ -282,3 +282,29 @@ def test_bad_config_ids_are_rejected_at_start_up_with_one_line(launcher, ids):
     errors = [line for line in proc.output.splitlines() if 'error' in line.lower()]
     assert len(errors) == 1 and 'config_ids' in errors[0], proc.output
     assert 'ready' not in proc.output and 'Traceback' not in proc.output
+
+
+def test_an_exception_in_a_callback_is_counted_not_fatal():
+    from ardrone_driver.nodes.ardrone_driver_node import guarded
+
+    class Logger:
+        def __init__(self):
+            self.lines = []
+
+        def error(self, text, **_):
+            self.lines.append(text)
+
+    class Host:
+        callback_errors = 0
+        logger = Logger()
+
+        def get_logger(self):
+            return self.logger
+
+        @guarded
+        def _poll(self):
+            raise ValueError('math domain error')
+
+    host = Host()
+    assert host._poll() is None and host._poll() is None
+    assert host.callback_errors == 2 and 'ValueError: math domain error' in host.logger.lines[0]
