@@ -28,7 +28,7 @@ import math
 from collections import Counter
 from dataclasses import dataclass, field, replace
 
-from .conversions import FlightState, Telemetry, flight_state, quaternion_from_euler, telemetry, twist_to_pcmd
+from .conversions import FlightState, Telemetry, quaternion_from_euler, telemetry, twist_to_pcmd
 from .link import ArdroneLink, LinkPhase
 from .navdata import DroneState, Navdata, state_names
 

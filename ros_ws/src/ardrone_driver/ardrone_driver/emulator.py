@@ -89,7 +89,7 @@ class SessionGate:
     def admit(self, port: str, addr: tuple, now: float) -> bool:
         """True when the datagram from ``addr`` on drone port ``port`` belongs to the session."""
         self.expire(now)
-        host = (addr[0], addr[1])
+        source = (addr[0], addr[1])
         if self.host is None:
             if self.peer_host is not None and addr[0] != self.peer_host:
                 self.foreign[port] += 1
@@ -97,10 +97,10 @@ class SessionGate:
             self.host = addr[0]
             self.sessions += 1
         known = self.peers.get(port)
-        if addr[0] != self.host or (known is not None and known != host):
+        if addr[0] != self.host or (known is not None and known != source):
             self.foreign[port] += 1
             return False
-        self.peers[port] = host
+        self.peers[port] = source
         self.last_seen = now
         return True
 

@@ -142,3 +142,27 @@ def test_emulator_serves_its_session_under_a_foreign_flood():
             assert pump(link, 8.0, lambda: emu.protocol.stats.takeoffs == 1)
         finally:
             link.close()
+
+
+def test_a_new_client_is_served_once_the_session_has_timed_out():
+    from ardrone_driver.drone_protocol import ProtocolTimings
+
+    config = EmulatorConfig(verbose=False, timings=ProtocolTimings(com_lost=0.5))
+    with LoopbackEmulator(config) as emu:
+        first = link_for(emu)
+        try:
+            assert pump(first, 5.0, running(first))
+            second = link_for(emu)               # another client while the first is active: ignored
+            try:
+                pump(second, 0.3)
+                assert not second.link_up and emu.navdata_client == first.nav_sock.getsockname()
+            finally:
+                second.close()
+        finally:
+            first.close()
+        third = link_for(emu)                    # the first has gone quiet: a new session
+        try:
+            assert pump(third, 5.0, running(third))
+            assert emu.session.sessions == 2 and emu.navdata_client == third.nav_sock.getsockname()
+        finally:
+            third.close()
