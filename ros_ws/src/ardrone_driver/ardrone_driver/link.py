@@ -166,6 +166,7 @@ class ArdroneLink:
         self._ctrl_ack_pending = False
         self._last_send: float | None = None
         self._ref_low_sent = False           # a REF without bit 9 went out since fly was last cleared
+        self._unconnected: set[int] = set()  # socket fds not (yet) connected to the drone
         self._last_trigger: float | None = None
         self._comwdg_due = False
         self.listeners: list[Callable[[nd.Navdata], None]] = []
@@ -181,19 +182,32 @@ class ArdroneLink:
         self._start_session(now)
 
     def _udp_socket(self, port: int) -> socket.socket:
-        """A non-blocking UDP socket connected to ``drone_ip:port``: the kernel then discards
-        datagrams from any other source, so a foreign flood cannot fill the receive queue."""
+        """A non-blocking UDP socket, connected to ``drone_ip:port`` when a route exists."""
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.setblocking(False)
         sock.bind((self.config.local_ip, 0))
-        sock.connect((self.config.drone_ip, port))
+        self._connect(sock, port)
         return sock
+
+    def _connect(self, sock: socket.socket, port: int) -> bool:
+        """connect() ``sock`` to the drone: the kernel then discards datagrams from any other
+        source, so a foreign flood cannot crowd the drone's datagrams out of the receive queue.
+        Without a route yet (not on the drone's Wi-Fi) the socket stays unconnected, the address
+        filter in :meth:`handle_navdata` applies, and the next re-trigger tries again."""
+        try:
+            sock.connect((self.config.drone_ip, port))
+        except OSError:
+            self._unconnected.add(sock.fileno())
+            return False
+        self._unconnected.discard(sock.fileno())
+        return True
 
     def close(self) -> None:
         for sock in (self.at_sock, self.nav_sock):
             if sock is not None:
                 sock.close()
         self.at_sock = self.nav_sock = None
+        self._unconnected.clear()
         self.phase = LinkPhase.CLOSED
         self.link_up = False
 
@@ -206,7 +220,10 @@ class ArdroneLink:
             self.transport('navdata' if data == NAVDATA_WAKEUP else 'at', data)
             return True
         try:
-            sock.send(data)  # connected to (drone_ip, port)
+            if sock.fileno() in self._unconnected:
+                sock.sendto(data, (self.config.drone_ip, port))
+            else:
+                sock.send(data)  # connected to (drone_ip, port)
             return True
         except OSError as exc:
             if exc.errno not in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED, errno.ENETUNREACH,
@@ -379,6 +396,9 @@ class ArdroneLink:
             step.sent_at = None
             step.acked = False
         self._last_trigger = now
+        for sock, port in ((self.at_sock, self.config.at_port), (self.nav_sock, self.config.navdata_port)):
+            if sock is not None and sock.fileno() in self._unconnected:
+                self._connect(sock, port)
         if self.nav_sock is not None or self.transport is not None:
             self._sendto(self.nav_sock, NAVDATA_WAKEUP, self.config.navdata_port)
 

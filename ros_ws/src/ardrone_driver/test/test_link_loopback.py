@@ -191,3 +191,31 @@ def test_payload_step_after_takeoff():
             assert pump(link, 3.0, lambda: emu.protocol.sim.payload_mass == pytest.approx(0.1))
         finally:
             link.close()
+
+
+def test_link_works_unconnected_until_a_route_exists(monkeypatch):
+    """No route to the drone yet (connect() fails): the link sends with sendto, filters by address,
+    and connects on the next re-trigger."""
+    from ardrone_driver.link import ArdroneLink
+
+    real = ArdroneLink._connect
+    failures = {'left': 4}   # the two sockets, at creation and at the first wake-up
+
+    def flaky(self, sock, port):
+        if failures['left'] > 0:
+            failures['left'] -= 1
+            self._unconnected.add(sock.fileno())
+            return False
+        return real(self, sock, port)
+
+    monkeypatch.setattr(ArdroneLink, '_connect', flaky)
+    with LoopbackEmulator() as emu:
+        link = link_for(emu, navdata_timeout=0.3)
+        try:
+            assert len(link._unconnected) == 2
+            assert pump(link, 5.0, running(link))          # sendto + the address filter
+            link._start_session(link.clock())              # a re-trigger connects them
+            assert not link._unconnected
+            assert pump(link, 5.0, running(link))
+        finally:
+            link.close()
