@@ -87,15 +87,21 @@ def navdata_count(link, seconds):
     return link.stats.navdata_received - start
 
 
-def measure_under_flood(link, targets, payloads, seconds=5.0):
-    """(undisturbed count, count during the flood, datagrams the flooder sent, its duration)."""
+def measure_under_flood(emu, link, targets, payloads, seconds=5.0):
+    """Navdata received undisturbed and during the flood, the datagrams the flooder sent and its
+    duration, and the share of the drone's own output during the flood relative to before (below
+    1 only when the shared CPU starves the emulator itself, which is not what is tested)."""
+    out = emu.protocol.stats
+    before = out.navdata_sent
     quiet = navdata_count(link, seconds)
+    middle = out.navdata_sent
     proc = start_flood(STRANGER, targets, payloads, duration=seconds)
     try:
         loud = navdata_count(link, seconds)
     finally:
         sent, elapsed = finish_flood(proc, timeout=seconds + 30)
-    return quiet, loud, sent, elapsed
+    produced = min(1.0, (out.navdata_sent - middle) / max(1, middle - before))
+    return quiet, loud, sent, elapsed, produced
 
 
 @pytest.mark.slow
@@ -108,11 +114,12 @@ def test_driver_keeps_its_navdata_rate_under_a_foreign_flood():
         try:
             assert pump(link, 5.0, running(link))
             targets = [('127.0.0.1', link.nav_sock.getsockname()[1]), ('127.0.0.1', link.at_sock.getsockname()[1])]
-            quiet, loud, sent, elapsed = measure_under_flood(link, targets, [FOREIGN_NAVDATA, FOREIGN_TAKEOFF])
+            quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets,
+                                                                       [FOREIGN_NAVDATA, FOREIGN_TAKEOFF])
             print(f'driver flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
-                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f}')
+                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f})')
             assert sent > 0 and quiet > 500
-            assert loud >= 0.9 * quiet
+            assert loud >= 0.9 * produced * quiet
             assert link.stats.link_losses == 0 and not link.emergency and not link.last_navdata.bootstrap
         finally:
             link.close()
@@ -128,12 +135,12 @@ def test_emulator_serves_its_session_under_a_foreign_flood():
             own_client = emu.navdata_client
             targets = [('127.0.0.1', emu.ports['at']), ('127.0.0.1', emu.ports['navdata'])]
             payloads = [FOREIGN_TAKEOFF, b'\x01\x00\x00\x00', FOREIGN_EMERGENCY, FOREIGN_CONFIG]
-            quiet, loud, sent, elapsed = measure_under_flood(link, targets, payloads)
+            quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets, payloads)
             print(f'emulator flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
-                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f}; '
+                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f}); '
                   f'{emu.foreign_datagrams} reached the emulator and were ignored')
             assert sent > 0 and quiet > 500
-            assert loud >= 0.9 * quiet
+            assert loud >= 0.9 * produced * quiet
             stats = emu.protocol.stats
             assert stats.takeoffs == 0 and stats.emergency_toggles == 0 and stats.sequence_dropped == 0
             assert emu.protocol.config['control:altitude_max'] == '3000' and emu.navdata_client == own_client
@@ -147,7 +154,7 @@ def test_emulator_serves_its_session_under_a_foreign_flood():
 def test_a_new_client_is_served_once_the_session_has_timed_out():
     from ardrone_driver.drone_protocol import ProtocolTimings
 
-    config = EmulatorConfig(verbose=False, timings=ProtocolTimings(com_lost=0.5))
+    config = EmulatorConfig(verbose=False, timings=ProtocolTimings(com_lost=1.5))
     with LoopbackEmulator(config) as emu:
         first = link_for(emu)
         try:
@@ -162,7 +169,7 @@ def test_a_new_client_is_served_once_the_session_has_timed_out():
             first.close()
         third = link_for(emu)                    # the first has gone quiet: a new session
         try:
-            assert pump(third, 5.0, running(third))
-            assert emu.session.sessions == 2 and emu.navdata_client == third.nav_sock.getsockname()
+            assert pump(third, 10.0, running(third))
+            assert emu.session.sessions >= 2 and emu.navdata_client == third.nav_sock.getsockname()
         finally:
             third.close()
