@@ -50,11 +50,18 @@ def test_handshake_ack_policy_and_address_filter(robot):
     # one ACK for the urgent packet (none for the robot's ACK), then the setup is repeated at link-up
     assert after_up.count(p.ack()) == 1 and setup[0] in after_up
 
-    stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    stranger.sendto(p.system_packet(p.SystemCode.PING, rid=p.RID_HOST), host)
-    stranger.close()
-    assert link.poll(0.02) == [] and link.stats['foreign_datagrams'] == 1
-    assert received(robot) == []
+    # the socket is connected to the robot: the kernel discards a stranger's datagrams (issue 16
+    # item 4), whether from another loopback address or from the robot's address on another port
+    assert link.sock.getpeername() == ('127.0.0.1', port)
+    for address in ('127.0.0.9', '127.0.0.1'):
+        stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        stranger.bind((address, 0))
+        stranger.sendto(p.system_packet(p.SystemCode.PING, rid=p.RID_HOST), host)
+        stranger.close()
+    robot.sendto(p.system_packet(p.SystemCode.ACK, rid=p.RID_HOST), host)
+    assert [pk.data for pk in link.poll(0.02)] == [b'\x01']       # only the robot's packet arrives
+    assert link.stats['foreign_datagrams'] == 0 and link.stats['datagrams_in'] == 3
+    assert received(robot) == []                                   # no ACK for the stranger's ping
     link.close([p.stream_request(123, 0)])
     assert robot.recvfrom(4096)[0] == p.stream_request(123, 0)
 

@@ -7,6 +7,18 @@ one packet per datagram, and executes motor commands on the quad_sim ground robo
 ``--world``. Impairments of the robot→host datagrams (loss, duplication, reordering, delay,
 corruption) are seeded. Protocol errors received are logged (at most once a second). Prints a
 ``ready`` line once bound; exits 0 on SIGINT/SIGTERM. No ROS needed.
+
+One session at a time, like test equipment that stands for one robot: the first host to send
+(or the one fixed by ``--peer``) is the peer; the socket is then ``connect()``-ed to it, so the
+kernel discards datagrams from anyone else before they cost any work. Datagrams from other
+senders that still arrive (before the session starts, or while it is open to a new host) are
+counted and ignored: they never reach the board, never move the wheels and never redirect the
+stream. Without ``--peer`` a session ends after ``--session-timeout`` s without a datagram from its
+peer (a host that reconnects comes from a new port); the socket is then re-bound unconnected and
+the next sender becomes the peer.
+
+Exit codes: 2 for a bad argument (one usage line), 1 for a start-up failure (missing or invalid
+world or config file, port in use), 0 after SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -20,6 +32,7 @@ import socket
 import sys
 import time
 
+import yaml
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.robot_config import load_robot_config
 from quad_sim.world import World
@@ -39,32 +52,92 @@ def parse_start(text: str):
 
 
 def probability(text: str) -> float:
-    value = float(text)
+    value = _number(text)
     if not 0.0 <= value <= 1.0:
         raise argparse.ArgumentTypeError(f'{value} is not a probability in [0, 1]')
     return value
 
 
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+
+
+def port_number(text: str) -> int:
+    """A UDP port 0…65535 (0: any free port)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a port number') from None
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f'port {value} outside 0…65535')
+    return value
+
+
+def positive_seconds(text: str) -> float:
+    """A finite duration > 0 [s] (rejects nan, inf, 0 and negatives)."""
+    value = _number(text)
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f'{text!r} is not a positive, finite number of seconds')
+    return value
+
+
+def non_negative_seconds(text: str) -> float:
+    value = _number(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f'{text!r} is not a finite number of seconds >= 0')
+    return value
+
+
+def stream_rate(text: str) -> float:
+    value = _number(text)
+    if not (math.isfinite(value) and 0.0 < value <= 200.0):
+        raise argparse.ArgumentTypeError(f'rate must be in (0, 200] Hz, got {text!r}')
+    return value
+
+
+def peer_address(text: str) -> tuple:
+    """``HOST:PORT`` of the only host the emulator serves."""
+    host, sep, port = text.rpartition(':')
+    if not sep or not host:
+        raise argparse.ArgumentTypeError(f'--peer must be HOST:PORT, got {text!r}')
+    port = port_number(port)
+    if port == 0:
+        raise argparse.ArgumentTypeError('--peer needs the port the host sends from, not 0')
+    try:
+        return socket.gethostbyname(host), port
+    except OSError:
+        raise argparse.ArgumentTypeError(f'--peer: cannot resolve host {host!r}') from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='x80sv_emulator', description=__doc__.split('\n\n')[0])
     ap.add_argument('--host', default='127.0.0.1', help='address to bind (default 127.0.0.1)')
-    ap.add_argument('--port', type=int, default=10001, help='UDP port (default 10001, the PMS5005 port)')
+    ap.add_argument('--port', type=port_number, default=10001, help='UDP port (default 10001, the PMS5005 port)')
     ap.add_argument('--world', help='world file (DESIGN.md §3); default: an empty world')
     ap.add_argument('--start', type=parse_start, default=(0.0, 0.0, 0.0), help='start pose x,y,yaw')
     ap.add_argument('--config', help='robot parameter file (default: x80sv_driver config/x80sv.yaml)')
-    ap.add_argument('--rate', type=float, default=20.0, help='sensor streaming rate [Hz] (default 20)')
+    ap.add_argument('--rate', type=stream_rate, default=20.0, help='sensor streaming rate [Hz] (default 20)')
     ap.add_argument('--seed', type=int, default=0, help='seed of sensor noise and impairments')
     ap.add_argument('--loss', type=probability, default=0.0, help='robot→host datagram loss probability')
     ap.add_argument('--duplicate', type=probability, default=0.0, help='duplication probability')
     ap.add_argument('--reorder', type=probability, default=0.0, help='reordering probability')
-    ap.add_argument('--delay', type=float, default=0.0, help='one-way delay of robot→host datagrams [s]')
-    ap.add_argument('--jitter', type=float, default=0.0, help='extra uniform delay [0, jitter] s')
+    ap.add_argument('--delay', type=non_negative_seconds, default=0.0,
+                    help='one-way delay of robot→host datagrams [s]')
+    ap.add_argument('--jitter', type=non_negative_seconds, default=0.0, help='extra uniform delay [0, jitter] s')
     ap.add_argument('--corrupt', type=probability, default=0.0, help='probability a datagram gets corrupted bytes')
     ap.add_argument('--rx-loss', type=probability, default=0.0, help='host→robot datagram loss probability')
     ap.add_argument('--strict-modes', action='store_true',
                     help='ignore motion commands that do not match the channel control mode (manual boot default PWM)')
-    ap.add_argument('--command-timeout', type=float, default=None,
+    ap.add_argument('--command-timeout', type=positive_seconds, default=None,
                     help='stop the wheels after this many seconds without host traffic (default: never)')
+    ap.add_argument('--peer', type=peer_address, default=None, metavar='HOST:PORT',
+                    help='serve only this host address (default: the first host to send)')
+    ap.add_argument('--session-timeout', type=positive_seconds, default=2.0,
+                    help='without --peer: a session ends after this many seconds without a datagram '
+                         'from its host, and the next sender becomes the peer (default 2, COMM_LOST_TH)')
     ap.add_argument('--no-sensor-noise', action='store_true', help='noise-free range readings')
     return ap
 
@@ -75,7 +148,7 @@ class EmulatorServer:
     def __init__(self, args):
         if not (math.isfinite(args.rate) and 0.0 < args.rate <= 200.0):
             raise ValueError(f'--rate must be in (0, 200] Hz, got {args.rate}')
-        config = load_robot_config(args.config) if args.config else load_robot_config()
+        config = load_config(args.config)
         world = World.load(args.world) if args.world else World()
         sim = GroundRobotSim(world, config, start=args.start, seed=args.seed, step=0.002,
                              sensor_noise=not args.no_sensor_noise)
@@ -85,15 +158,51 @@ class EmulatorServer:
         self.rx_rng = random.Random(args.seed + 1)
         self.rx_loss = args.rx_loss
         self.period = 1.0 / args.rate
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind((args.host, args.port))
-        self.sock.setblocking(False)
+        self.fixed_peer = getattr(args, 'peer', None)
+        self.session_timeout = getattr(args, 'session_timeout', 2.0)
+        self.sock = self._open_socket((args.host, args.port))
         self.address = self.sock.getsockname()
-        self.peer = None
+        self.peer = None                 # the session's host: streams go there
+        self.peer_last_rx = -math.inf    # emulator time of its last datagram
+        self.connected = False           # socket connect()-ed to the peer
+        self.foreign_datagrams = 0       # datagrams from other senders, ignored
+        self.last_foreign = None
+        self.socket_errors = 0
         self.stop = False
         self._logged_errors: dict = {}
         self._next_log = 0.0
+        self._logged_foreign = 0
+        self._next_io_log = 0.0
         self.start_clock(0.0)
+
+    @staticmethod
+    def _open_socket(address) -> socket.socket:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            sock.bind(address)
+        except OSError:
+            sock.close()
+            raise
+        sock.setblocking(False)
+        return sock
+
+    def _connect(self, peer):
+        try:
+            self.sock.connect(peer)
+            self.connected = True
+        except OSError as exc:
+            self._io_error(f'cannot connect to {peer[0]}:{peer[1]}: {exc}')
+
+    def _expire_session(self, now: float):
+        """Without --peer: a silent peer's session ends; listen for any host again (re-bind
+        unconnected). Streams keep going to the old peer until another host takes over."""
+        if self.fixed_peer is not None or not self.connected or now - self.peer_last_rx <= self.session_timeout:
+            return
+        self.sock.close()       # a connected UDP socket cannot be disconnected portably: re-bind
+        self.sock = self._open_socket(self.address)
+        self.connected = False
+        print(f'x80sv_emulator: session of {self.peer[0]}:{self.peer[1]} timed out after '
+              f'{self.session_timeout} s of silence; waiting for a host', flush=True)
 
     def run(self):
         """Serve in real time until :attr:`stop` is set (by SIGINT/SIGTERM in :func:`main`)."""
@@ -116,6 +225,7 @@ class EmulatorServer:
         """Everything due at ``now``: physics, host datagrams, sensor streaming, delayed sends."""
         self.robot.step(max(0.0, now - self._last))
         self._last = now
+        self._expire_session(now)
         self._receive(now)
         if self.peer is not None and now >= self._next_stream:
             for frame in self.robot.stream_packets():
@@ -133,22 +243,53 @@ class EmulatorServer:
                 data, addr = self.sock.recvfrom(65536)
             except (BlockingIOError, InterruptedError):
                 return
-            except OSError as exc:         # e.g. ICMP errors reported on the socket
-                print(f'x80sv_emulator: receive error: {exc}', file=sys.stderr, flush=True)
+            except OSError as exc:         # e.g. ICMP port unreachable from a closed host socket
+                self._io_error(f'receive error: {exc}')
                 return
             if self.rx_loss and self.rx_rng.random() < self.rx_loss:
+                continue                   # lost on the radio: never arrived
+            if not self._accept(addr, now):
+                self.foreign_datagrams += 1
+                self.last_foreign = addr
                 continue
-            if addr != self.peer:
-                print(f'x80sv_emulator: host {addr[0]}:{addr[1]} connected', flush=True)
-                self.peer = addr
             for reply in self.robot.receive(data):
                 self.out.submit(reply, now)
 
+    def _accept(self, addr, now: float) -> bool:
+        """Whether a datagram from ``addr`` belongs to the session (starting one if none is open)."""
+        addr = addr[:2]
+        if addr == self.peer:
+            self.peer_last_rx = now
+            if not self.connected:
+                self._connect(addr)
+            return True
+        if self.fixed_peer is not None and addr != self.fixed_peer:
+            return False
+        if self.peer is not None and self.fixed_peer is None and now - self.peer_last_rx <= self.session_timeout:
+            return False
+        print(f'x80sv_emulator: host {addr[0]}:{addr[1]} connected', flush=True)
+        self.peer = addr
+        self.peer_last_rx = now
+        self._connect(addr)
+        return True
+
     def _send(self, datagram: bytes):
         try:
-            self.sock.sendto(datagram, self.peer)
+            if self.connected:
+                self.sock.send(datagram)
+            else:
+                self.sock.sendto(datagram, self.peer)
         except OSError as exc:
-            print(f'x80sv_emulator: send error: {exc}', file=sys.stderr, flush=True)
+            self._io_error(f'send error: {exc}')
+
+    def _io_error(self, text: str):
+        """Socket errors are counted and printed at most once a second (a closed host socket makes
+        every send fail with ICMP port unreachable)."""
+        self.socket_errors += 1
+        now = time.monotonic()
+        if now >= self._next_io_log:
+            print(f'x80sv_emulator: {text} ({self.socket_errors} socket errors so far)', file=sys.stderr, flush=True)
+            self._next_io_log = now + 1.0
 
     def _log_errors(self, now: float):
         for event in self.robot.events:
@@ -156,6 +297,12 @@ class EmulatorServer:
         self.robot.events.clear()
         if now < self._next_log:
             return
+        if self.foreign_datagrams != self._logged_foreign:
+            host, port = self.last_foreign
+            print(f'x80sv_emulator: ignored {self.foreign_datagrams - self._logged_foreign} datagram(s) from '
+                  f'other senders (last {host}:{port}; total {self.foreign_datagrams})', flush=True)
+            self._logged_foreign = self.foreign_datagrams
+            self._next_log = now + 1.0
         errors = self.robot.protocol_errors
         if errors != self._logged_errors:
             new = {k: v - self._logged_errors.get(k, 0) for k, v in errors.items()
@@ -164,6 +311,21 @@ class EmulatorServer:
             print(f'x80sv_emulator: protocol errors received: {new} (totals {errors}){detail}', flush=True)
             self._logged_errors = dict(errors)
             self._next_log = now + 1.0
+
+
+def load_config(path):
+    """The robot parameter file (default: x80sv_driver's config/x80sv.yaml); raises ValueError with
+    one line naming the file for anything that is not a valid robot description."""
+    try:
+        return load_robot_config(path) if path else load_robot_config()
+    except FileNotFoundError:
+        raise
+    except yaml.YAMLError as exc:
+        raise ValueError(f'--config {path}: not valid YAML ({str(exc).splitlines()[0]})') from None
+    except UnicodeDecodeError:
+        raise ValueError(f'--config {path}: not a text (UTF-8) file') from None
+    except (ValueError, TypeError, AttributeError, KeyError, IndexError) as exc:
+        raise ValueError(f'--config {path}: not a robot parameter file: {exc}') from None
 
 
 def main(argv=None) -> int:
@@ -182,7 +344,11 @@ def main(argv=None) -> int:
     host, port = server.address
     print(f'x80sv_emulator ready on {host}:{port} (world {args.world or "empty"}, start {args.start}, '
           f'rate {args.rate} Hz, loss {args.loss})', flush=True)
-    server.run()
+    try:
+        server.run()
+    except OSError as exc:             # e.g. the port was taken while re-binding after a session
+        print(f'x80sv_emulator: error: {exc}', file=sys.stderr, flush=True)
+        return 1
     print('x80sv_emulator: stopped', flush=True)
     return 0
 

@@ -10,6 +10,14 @@ A candidate whose LENGTH reaches past the buffered bytes normally means "wait fo
 But a corrupted LENGTH (or a false ``5E 02`` in junk) would then hold back the frames behind it
 until up to 264 bytes arrived; so when a complete, valid frame already starts later inside the
 incomplete candidate, the candidate is judged bogus (``bad_length``) and skipped at once.
+
+The work per datagram is linear in its size. A crafted datagram can hold a candidate with a
+matching ETX every few bytes; checking each CRC byte by byte would cost up to 259 table steps per
+candidate (181 ms for 64 KB). CRC-8 with init 0 is linear over GF(2), so the CRC of any slice
+follows in O(1) from running CRC states at its ends: crc(b[i:j]) = S[j] ^ Z[j − i][S[i]], with S
+the prefix states (each buffered byte stepped once per feed) and Z[k] the state map of k zero
+bytes. The look-ahead for a complete frame inside an incomplete candidate remembers its answer,
+so it scans the tail once per feed, not once per candidate.
 """
 
 from __future__ import annotations
@@ -19,6 +27,41 @@ from collections import Counter
 from .protocol import CRC_TABLE, ETX, HEADER_SIZE, OVERHEAD, STX, Packet
 
 REASONS = ('garbage_bytes', 'bad_crc', 'bad_etx', 'bad_rid', 'bad_length')
+MAX_CRC_SPAN = HEADER_SIZE - 2 + 255     # RID … last DATA byte of the longest frame
+
+
+def _zero_maps() -> list[bytes]:
+    """``Z[k][s]``: the CRC state after k zero bytes fed from state s (k = 0 … MAX_CRC_SPAN)."""
+    maps = [bytes(range(256))]
+    for _ in range(MAX_CRC_SPAN):
+        maps.append(bytes(CRC_TABLE[s] for s in maps[-1]))
+    return maps
+
+
+ZERO_MAPS = _zero_maps()
+
+
+class _PrefixCRC:
+    """Running CRC-8 states over a buffer, extended on demand; ``crc(i, j)`` of ``buf[i:j]`` in O(1)."""
+
+    __slots__ = ('buf', 'states', 'steps')
+
+    def __init__(self, buf: bytearray):
+        self.buf = buf
+        self.states = [0]
+        self.steps = 0
+
+    def crc(self, i: int, j: int) -> int:
+        states = self.states
+        if len(states) <= j:
+            state = states[-1]
+            table = CRC_TABLE
+            start = len(states) - 1
+            for byte in self.buf[start:j]:
+                state = table[state ^ byte]
+                states.append(state)
+            self.steps += j - start
+        return states[j] ^ ZERO_MAPS[j - i][states[i]]
 
 
 class StreamDecoder:
@@ -36,6 +79,8 @@ class StreamDecoder:
         self.packets = 0
         self.bytes_in = 0
         self.bytes_delivered = 0
+        self.crc_steps = 0           # bytes stepped through the CRC table (work done, for tests)
+        self._lookahead = None
 
     @property
     def rejected_bytes(self) -> int:
@@ -57,7 +102,8 @@ class StreamDecoder:
         buf += data
         out: list[Packet] = []
         counters = self.counters
-        table = CRC_TABLE
+        prefix = _PrefixCRC(buf)
+        self._lookahead = None
         pos = 0
         end = len(buf)
         while True:
@@ -75,7 +121,7 @@ class StreamDecoder:
             length = buf[pos + 5]
             total = length + OVERHEAD
             if end - pos < total:
-                if self._complete_frame_after(pos + 1, end):
+                if self._complete_frame_after(pos + 1, end, prefix):
                     counters['bad_length'] += 1
                     pos += 1
                     continue
@@ -85,10 +131,7 @@ class StreamDecoder:
                 counters['bad_etx'] += 1
                 pos += 1
                 continue
-            crc = 0
-            for i in range(pos + 2, crc_at):
-                crc = table[crc ^ buf[i]]
-            if crc != buf[crc_at]:
+            if prefix.crc(pos + 2, crc_at) != buf[crc_at]:
                 counters['bad_crc'] += 1
                 pos += 1
                 continue
@@ -101,21 +144,31 @@ class StreamDecoder:
                 self.packets += 1
                 self.bytes_delivered += total
             pos += total
+        self.crc_steps += prefix.steps
         del buf[:pos]
         return out
 
-    def _complete_frame_after(self, pos: int, end: int) -> bool:
+    def _complete_frame_after(self, pos: int, end: int, prefix: _PrefixCRC) -> bool:
+        """Whether a complete, valid frame starts at or after ``pos`` (before ``end``).
+
+        The first such start found is remembered for the rest of the feed: candidates are tried
+        at increasing positions, so later calls answer from it without scanning again."""
+        found = self._lookahead
+        if found is not None:
+            searched_from, start = found
+            if start is not None and start >= pos:
+                return True
+            if start is None and searched_from <= pos:
+                return False
         buf = self._buf
-        table = CRC_TABLE
+        first = pos
         while True:
             pos = buf.find(STX, pos, end)
             if pos < 0 or end - pos < OVERHEAD:
+                self._lookahead = (first, None)
                 return False
             crc_at = pos + HEADER_SIZE + buf[pos + 5]
-            if crc_at + 3 <= end and buf[crc_at + 1:crc_at + 3] == ETX:
-                crc = 0
-                for i in range(pos + 2, crc_at):
-                    crc = table[crc ^ buf[i]]
-                if crc == buf[crc_at]:
-                    return True
+            if crc_at + 3 <= end and buf[crc_at + 1:crc_at + 3] == ETX and prefix.crc(pos + 2, crc_at) == buf[crc_at]:
+                self._lookahead = (first, pos)
+                return True
             pos += 1

@@ -11,7 +11,11 @@
   the state is *connecting* and the handshake is retried on the same schedule. Heartbeats keep
   going between attempts, so a robot that comes back is noticed within one heartbeat; the setup
   frames are repeated whenever the link comes up (the robot may have rebooted).
-* Only datagrams from the configured ``robot_ip:robot_port`` are accepted; others are counted.
+* The socket is ``connect()``-ed to ``robot_ip:robot_port``: the kernel then discards datagrams
+  from any other address before they reach the receive queue, so a foreign flood cannot crowd
+  the robot's packets out of it. What still arrives from another address (nothing, on Linux) is
+  counted as ``foreign_datagrams`` and dropped. A connected socket also reports ICMP "port
+  unreachable" as a receive error (counted in ``receive_errors``).
 """
 
 from __future__ import annotations
@@ -62,6 +66,7 @@ class RobotLink:
         self.stats: Counter = Counter()
         self.events: list[tuple[float, str]] = []
         self.sock: socket.socket | None = None
+        self._connected = False
         self.last_rx: float | None = None
         self.last_tx = -float('inf')
         self._backoff = self.backoff_initial
@@ -74,6 +79,12 @@ class RobotLink:
         self._close_socket()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
+        try:
+            self.sock.connect(self.address)      # UDP: no packet sent, only the kernel's filter set
+            self._connected = True
+        except OSError:
+            self._connected = False
+            self.stats['connect_errors'] += 1    # e.g. no route yet: sendto/recvfrom still work
         self.decoder.reset()
         self.stats['handshakes'] += 1
         for frame in self.handshake_frames():
@@ -105,7 +116,10 @@ class RobotLink:
             self.stats['send_skipped'] += 1
             return False
         try:
-            self.sock.sendto(frame, self.address)
+            if self._connected:
+                self.sock.send(frame)
+            else:
+                self.sock.sendto(frame, self.address)
         except OSError:
             self.stats['send_errors'] += 1
             return False
