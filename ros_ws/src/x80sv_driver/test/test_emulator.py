@@ -151,3 +151,117 @@ def test_cli_rejects_bad_arguments():
     missing = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--world',
                               '/nonexistent.yaml'], capture_output=True, text=True, timeout=30)
     assert missing.returncode == 1 and 'world file not found' in missing.stderr
+
+
+# ---------------------------------------------------------------- one session (issue 16, item 3)
+def _server(*argv):
+    from x80sv_driver.emulator import EmulatorServer, build_parser
+    return EmulatorServer(build_parser().parse_args(['--port', '0', '--rate', '50', *argv]))
+
+
+def _udp(address='127.0.0.1'):
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind((address, 0))
+    sock.setblocking(False)
+    return sock
+
+
+def _drain(sock) -> int:
+    n = 0
+    while True:
+        try:
+            sock.recvfrom(4096)
+        except BlockingIOError:
+            return n
+        n += 1
+
+
+def _run(server, start, duration, dt=0.01):
+    t = start
+    while t < start + duration - 1e-9:
+        t += dt
+        server.service(t)
+    return t
+
+
+def test_a_stranger_can_neither_drive_the_robot_nor_steal_its_stream():
+    server = _server()
+    host, stranger = _udp(), _udp('127.0.0.9')
+    try:
+        server.start_clock(0.0)
+        host.sendto(p.motor_command_all('velocity', [0, 0]), server.address)
+        t = _run(server, 0.0, 0.2)
+        assert server.peer == host.getsockname() and _drain(host) > 0
+        for _ in range(50):        # a stranger commands full speed and pings, interleaved with the host
+            stranger.sendto(p.motor_command_all('velocity', [300, -300]), server.address)
+            stranger.sendto(p.ping(), server.address)
+            host.sendto(p.ack(), server.address)
+            t = _run(server, t, 0.02)
+        t = _run(server, t, 0.5)
+        assert server.robot.sim.wheel_speeds == (0.0, 0.0) and server.robot.sim.pose[:2] == (0.0, 0.0)
+        assert server.peer == host.getsockname()
+        assert _drain(stranger) == 0 and _drain(host) > 0
+        assert server.robot.commands['MotionCommandAll'] == 1 and 'SystemCommand' in server.robot.commands
+    finally:
+        host.close(), stranger.close(), server.sock.close()
+
+
+def test_with_peer_only_that_host_is_served_and_other_senders_are_counted():
+    host = _udp()
+    server = _server('--peer', '%s:%d' % host.getsockname())
+    stranger = _udp('127.0.0.9')
+    try:
+        server.start_clock(0.0)
+        stranger.sendto(p.motor_command_all('velocity', [300, -300]), server.address)
+        t = _run(server, 0.0, 0.3)
+        assert server.peer is None and server.foreign_datagrams == 1 and _drain(stranger) == 0
+        assert server.robot.commands == {}
+        host.sendto(p.ping(), server.address)
+        _run(server, t, 0.3)
+        assert server.peer == host.getsockname() and _drain(host) > 0
+        assert server.sock.getpeername() == host.getsockname()       # the kernel filters from now on
+    finally:
+        host.close(), stranger.close(), server.sock.close()
+
+
+def test_a_silent_session_times_out_and_the_next_host_takes_over():
+    server = _server('--session-timeout', '1.0')
+    first, second = _udp(), _udp('127.0.0.2')
+    try:
+        server.start_clock(0.0)
+        first.sendto(p.ack(), server.address)
+        t = _run(server, 0.0, 0.1)
+        second.sendto(p.motor_command_all('velocity', [300, -300]), server.address)
+        t = _run(server, t, 0.5)                         # within the timeout: ignored
+        assert server.peer == first.getsockname() and server.robot.commands['MotionCommandAll'] == 0
+        t = _run(server, t, 0.6)                         # first silent for 1.1 s: session over
+        second.sendto(p.ping(), server.address)
+        _run(server, t, 0.2)
+        assert server.peer == second.getsockname() and _drain(second) > 0
+    finally:
+        first.close(), second.close(), server.sock.close()
+
+
+@pytest.mark.parametrize('argv, code, text', [
+    (['--port', '70000'], 2, 'outside 0…65535'),
+    (['--command-timeout', '-1'], 2, 'positive, finite'),
+    (['--command-timeout', 'nan'], 2, 'positive, finite'),
+    (['--peer', 'nohostport'], 2, 'HOST:PORT'),
+    (['--config', '/nonexistent/x80sv.yaml'], 1, 'not found'),
+    (['--config', 'NOT_YAML'], 1, 'not valid YAML'),
+    (['--config', 'LIST'], 1, 'not a robot parameter file'),
+    (['--config', 'SHAPE'], 1, 'not a robot parameter file'),
+    (['--config', 'BINARY'], 1, 'not a text'),
+])
+def test_cli_bad_arguments_and_config_files_give_one_line(tmp_path, argv, code, text):
+    files = {'NOT_YAML': 'robot: [1,\n', 'LIST': '- 1\n- 2\n', 'SHAPE': 'x:\n  ros__parameters: [1]\n'}
+    argv = list(argv)
+    if argv[-1] in files or argv[-1] == 'BINARY':
+        path = tmp_path / 'config.yaml'
+        path.write_bytes(b'\xff\xfe\x00robot' if argv[-1] == 'BINARY' else files[argv[-1]].encode())
+        argv[-1] = str(path)
+    run = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', *argv],
+                         capture_output=True, text=True, timeout=30)
+    assert run.returncode == code, run.stderr
+    errors = [line for line in run.stderr.splitlines() if 'error' in line]
+    assert len(errors) == 1 and text in errors[0] and 'Traceback' not in run.stderr

@@ -152,3 +152,29 @@ def test_unmutated_streams_decode_exactly_whatever_the_split(packet_list, sizes)
         pos += n
         i += 1
     assert [pk.encode() for pk in out] == packet_list
+
+
+def crafted_datagram(size=65507, length=255) -> bytes:
+    """The most candidate frames with a matching ETX (and a wrong CRC) that fit in ``size`` bytes:
+    a frame-by-frame CRC check costs up to 259 table steps per candidate."""
+    buf = bytearray(size)
+    fixed = bytearray(size)
+    HEADER = 6
+    for i in range(0, size - length - 9):
+        need = ((i, 0x5E), (i + 1, 0x02), (i + 2, 0x01), (i + 5, length),
+                (i + HEADER + length + 1, 0x5E), (i + HEADER + length + 2, 0x0D))
+        if all(not fixed[k] or buf[k] == v for k, v in need):
+            for k, v in need:
+                buf[k], fixed[k] = v, 1
+    return bytes(buf)
+
+
+def test_crafted_datagram_costs_linear_work():
+    """Issue 16 item 3: 10,833 false candidates in 64 KB cost 2.7 M CRC steps (181 ms) before."""
+    data = crafted_datagram()
+    dec = StreamDecoder(accept_rids={p.RID_PMS5005})
+    out = dec.feed(data)
+    assert dec.counters['bad_crc'] > 10_000
+    assert dec.crc_steps <= len(data)                 # each byte stepped through the CRC at most once
+    assert all(pk.encode() in data for pk in out)
+    assert dec.pending < 264 and [pk.encode() for pk in dec.feed(p.ack())] == [p.ack()]   # and resynchronises
