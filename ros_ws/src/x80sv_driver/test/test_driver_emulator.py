@@ -259,3 +259,75 @@ def test_shutdown_stops_wheels_suspends_channels_and_streams(rig_factory):
     assert not robot.channels[0].enabled and not robot.channels[1].enabled
     assert all(s.remaining == 0 for s in robot.streams.values())
     assert robot.protocol_errors == {}
+
+
+# ---------------------------------------------------------------- data integrity (issue 16, items 5 and 6)
+def _inject(rig, frame: bytes):
+    """A datagram from the robot's address (the emulator's own, connected socket)."""
+    rig.server.sock.send(frame)
+
+
+def _motor_frame_like(rig, jump=(0, 0), speeds=None):
+    """The robot's current motor packet with ``jump`` counts added to the left/right registers."""
+    from x80sv_driver.sensor_packets import MotorSensorData
+    from x80sv_driver.framing import StreamDecoder
+    packet = MotorSensorData.parse(StreamDecoder().feed(rig.robot.motor_packet())[0].data)
+    registers = list(packet.encoder_position)
+    for channel, d in zip((rig.config.left_motor_channel, rig.config.right_motor_channel), jump):
+        registers[channel] = (registers[channel] + d) % rig.config.encoder_wrap
+    fields = dict(potentiometer=packet.potentiometer, current=packet.current,
+                  encoder_position=tuple(registers), encoder_speed=speeds or packet.encoder_speed,
+                  direction=packet.direction)
+    return MotorSensorData(**fields).encode()
+
+
+def test_a_crc_valid_encoder_jump_is_rejected_and_odometry_resynchronises(rig_factory):
+    """Before: one +16,000-count packet (11 m in 50 ms) moved the pose for ever."""
+    rig = rig_factory('--no-sensor-noise')
+    rig.run(0.3)
+    drive(rig, 0.3, 0.0, 1.0)
+    _inject(rig, _motor_frame_like(rig, jump=(16000, -16000)))
+    _inject(rig, _motor_frame_like(rig, speeds=(60000, 60000)))   # impossible speed
+    updates = drive(rig, 0.3, 0.0, 1.0)
+    poses = [u.odometry for _, u in updates if u.odometry is not None]
+    for a, b in zip(poses, poses[1:]):
+        assert math.hypot(b.x - a.x, b.y - a.y) < 0.05 and abs(b.v) < 1.0
+    x, y, yaw = rig.robot.sim.pose
+    assert (poses[-1].x, poses[-1].y) == pytest.approx((x, y), abs=0.02)     # < one stream period of travel
+    diag = rig.driver.diagnostics()[2]
+    assert diag['encoder_jumps_rejected'] == 2 and diag['odometry_resyncs'] == 0
+
+
+def test_registers_that_really_moved_are_re_anchored_without_moving_the_pose():
+    from quad_sim.robot_config import load_robot_config
+    from x80sv_driver.odometry import WheelOdometry
+    from x80sv_driver.sensor_packets import MotorSensorData
+    config = load_robot_config()
+    odom = WheelOdometry(config)
+
+    def at(left, right):
+        return MotorSensorData(encoder_position=(left % 32768, right % 32768))
+    assert odom.update(at(0, 0), 0.0) is not None
+    assert odom.update(at(50, -50), 0.05).x > 0                    # 50 counts in 50 ms: plausible
+    x = odom.pose[0]
+    assert odom.update(at(9000, -9000), 0.10) is None              # the board reset to another count
+    state = odom.update(at(9040, -9040), 0.15)                     # consistent with the new count
+    assert state is not None and odom.resyncs == 1 and odom.rejected == 1
+    assert state.x == pytest.approx(x + 40 * 2 * math.pi / config.encoder_counts_per_rev * config.wheel_radius)
+    # a long gap allows proportionally more travel: 1400 counts in 1 s at 1415 counts/s top speed
+    assert odom.update(at(10440, -10440), 1.15) is not None and odom.rejected == 1
+
+
+def test_crc_valid_undecodable_packets_have_their_own_counter(rig_factory):
+    """Before: a motor-DID frame of the wrong length was in no counter and inflated motor_packets."""
+    rig = rig_factory()
+    rig.run(0.5)
+    before = rig.driver.diagnostics()[2]
+    for _ in range(5):
+        _inject(rig, p.encode_frame(p.DID.MOTOR_SENSOR, bytes(7), rid=p.RID_HOST))
+        _inject(rig, p.encode_frame(0x99, bytes(3), rid=p.RID_HOST))
+    rig.run(0.01)
+    after = rig.driver.diagnostics()[2]
+    assert after['undecodable_packets'] - before['undecodable_packets'] == 10
+    assert after['motor_packets'] - before['motor_packets'] <= 1      # only the robot's own, if one was due
+    assert rig.link.up

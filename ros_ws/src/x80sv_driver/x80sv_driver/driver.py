@@ -164,16 +164,23 @@ class X80Driver:
             try:
                 record = parse_robot_packet(packet)
             except p.ProtocolError:
+                # CRC-valid but not a packet of its DID (wrong length, unknown DID): counted, not used
+                self.stats['undecodable_packets'] += 1
                 self.stats[f'undecodable_did_{packet.did}'] += 1
                 continue
             if isinstance(record, MotorSensorData):
-                self._latest_motor = record
-                out.odometry = self.odometry.update(record)
+                self.stats['motor_packets'] += 1
+                state = self.odometry.update(record, now)
+                if state is not None:
+                    self._latest_motor = record
+                    out.odometry = state
             elif isinstance(record, StandardSensorData):
+                self.stats['standard_packets'] += 1
                 self._standard = record
                 out.ranges = self._merge(out.ranges, self._standard_ranges(record))
                 out.power = self.power = self._power(record)
             elif isinstance(record, CustomSensorData):
+                self.stats['custom_packets'] += 1
                 self._custom = record
                 out.ranges = self._merge(out.ranges, self._custom_ranges(record))
             elif isinstance(record, RobotSystemPacket):
@@ -226,9 +233,9 @@ class X80Driver:
 
     # ------------------------------------------------------------------ diagnostics
     def packet_rates(self, now: float) -> dict:
-        """Received packets per second by stream since the previous call."""
-        names = {'motor': p.DID.MOTOR_SENSOR, 'standard': p.DID.STANDARD_SENSOR, 'custom': p.DID.CUSTOM_SENSOR}
-        counts = {name: self.link.stats[f'rx_did_{int(did)}'] for name, did in names.items()}
+        """Decoded packets per second by stream since the previous call."""
+        names = ('motor', 'standard', 'custom')
+        counts = {name: self.stats[f'{name}_packets'] for name in names}
         previous, then = getattr(self, '_rate_base', (None, None))
         self._rate_base = (counts, now)
         if previous is None or now <= then:
@@ -252,9 +259,12 @@ class X80Driver:
             'foreign_datagrams': link.stats['foreign_datagrams'],
             'link_losses': link.stats['link_lost'],
             'handshakes': link.stats['handshakes'],
-            'motor_packets': link.stats[f'rx_did_{int(p.DID.MOTOR_SENSOR)}'],
-            'standard_packets': link.stats[f'rx_did_{int(p.DID.STANDARD_SENSOR)}'],
-            'custom_packets': link.stats[f'rx_did_{int(p.DID.CUSTOM_SENSOR)}'],
+            'motor_packets': self.stats['motor_packets'],
+            'standard_packets': self.stats['standard_packets'],
+            'custom_packets': self.stats['custom_packets'],
+            'undecodable_packets': self.stats['undecodable_packets'],
+            'encoder_jumps_rejected': self.odometry.rejected,
+            'odometry_resyncs': self.odometry.resyncs,
             'watchdog_trips': self.stats['watchdog_trips'],
             'invalid_commands': self.stats['invalid_commands'],
             'velocity_target_pulses': f'{self.target[0]},{self.target[1]}',
