@@ -216,7 +216,71 @@ def _polygon(vertices, index) -> np.ndarray:
     area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
     if abs(area) < 1e-12:
         raise ValueError(f'obstacle {index}: polygon has zero area')
+    crossing = self_intersection(poly)
+    if crossing is not None:
+        i, j = crossing
+        raise ValueError(f'obstacle {index}: polygon is self-intersecting (edge {i} from vertex {i} '
+                         f'meets edge {j} from vertex {j}); list the vertices in order around the boundary')
     return poly
+
+
+def _cross(ux, uy, vx, vy):
+    return ux * vy - uy * vx
+
+
+def self_intersection(poly: np.ndarray) -> tuple[int, int] | None:
+    """The first pair of edges (i, j), i < j, of a closed polygon that touch anywhere other than
+    at the vertex two neighbouring edges share, or None for a simple polygon.
+
+    Edge k runs from vertex k to vertex k + 1 (mod n). Non-neighbouring edges p1p2, q1q2 meet when
+    the orientation tests o(q1, q2, p1)·o(q1, q2, p2) ≤ 0 and o(p1, p2, q1)·o(p1, p2, q2) ≤ 0, and,
+    for collinear edges, their extents along the line overlap. Neighbouring edges meet elsewhere
+    only when they are collinear and fold back over each other; a repeated vertex (an edge of zero
+    length) also counts. Orientation values within a tolerance relative to the polygon's size
+    count as zero, so touching counts as meeting. Raises nothing; O(n²) vectorised."""
+    poly = np.asarray(poly, dtype=float)
+    n = len(poly)
+    a = poly
+    d = np.roll(poly, -1, axis=0) - poly
+    scale = float(np.max(np.abs(poly - poly.mean(axis=0)))) or 1.0
+    eps = 1e-9 * scale * scale
+    length2 = np.einsum('ij,ij->i', d, d)
+    short = np.flatnonzero(length2 <= (1e-9 * scale) ** 2)
+    if len(short):
+        k = int(short[0])
+        return (k, (k + 1) % n) if k + 1 < n else (0, k)
+    # neighbours k, k + 1: collinear and pointing back
+    nxt = np.roll(d, -1, axis=0)
+    fold = (np.abs(_cross(d[:, 0], d[:, 1], nxt[:, 0], nxt[:, 1])) <= eps) & (np.einsum('ij,ij->i', d, nxt) < 0)
+    if fold.any():
+        k = int(np.flatnonzero(fold)[0])
+        return (k, k + 1) if k + 1 < n else (0, k)
+    i, j = np.triu_indices(n, k=2)
+    keep = ~((i == 0) & (j == n - 1))
+    i, j = i[keep], j[keep]
+    if len(i) == 0:
+        return None
+    p1, r = a[i], d[i]
+    q1, s = a[j], d[j]
+
+    def orient(origin, direction, point):
+        value = _cross(direction[:, 0], direction[:, 1], point[:, 0] - origin[:, 0], point[:, 1] - origin[:, 1])
+        return np.where(np.abs(value) <= eps, 0.0, np.sign(value))
+    o1, o2 = orient(q1, s, p1), orient(q1, s, p1 + r)
+    o3, o4 = orient(p1, r, q1), orient(p1, r, q1 + s)
+    meet = (o1 * o2 <= 0) & (o3 * o4 <= 0)
+    collinear = (o1 == 0) & (o2 == 0)
+    if collinear.any():
+        # project both edges on edge i's direction: the extents must overlap
+        rr = np.einsum('ij,ij->i', r, r)
+        t0 = np.einsum('ij,ij->i', q1 - p1, r) / rr
+        t1 = np.einsum('ij,ij->i', q1 + s - p1, r) / rr
+        overlap = (np.maximum(t0, t1) >= -1e-9) & (np.minimum(t0, t1) <= 1.0 + 1e-9)
+        meet = np.where(collinear, overlap, meet)
+    hits = np.flatnonzero(meet)
+    if len(hits) == 0:
+        return None
+    return int(i[hits[0]]), int(j[hits[0]])
 
 
 def worlds_directory() -> Path:
@@ -247,13 +311,15 @@ def world_file(name: str) -> Path:
 
 
 def read_yaml_file(path, kind: str):
-    """The parsed content of a world or scenario file, with one clear error for a missing file
-    (FileNotFoundError) or invalid YAML (ValueError)."""
+    """The parsed content of a world or scenario file, with one clear error naming the file for a
+    missing file (FileNotFoundError), a file that is not UTF-8 text or not valid YAML (ValueError)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f'{kind} file not found: {path}')
-    with open(path) as handle:
+    with open(path, encoding='utf-8') as handle:
         try:
             return yaml.safe_load(handle)
+        except UnicodeDecodeError as exc:
+            raise ValueError(f'{path}: not a UTF-8 text {kind} file (byte {exc.start}: {exc.reason})') from None
         except yaml.YAMLError as exc:
             raise ValueError(f'{path}: not valid YAML: {exc}') from None

@@ -57,3 +57,42 @@ def test_world_file_lookup_errors():
     with pytest.raises(FileNotFoundError, match='shipped worlds'):
         world_file('no_such_world')
     assert world_file('office_room.yaml') == world_file('office_room')
+
+
+# ---------------------------------------------------------------- issue 16, items 9 and 10
+@pytest.mark.parametrize('vertices, edges', [
+    ([[0, 0], [2, 0], [0, 2], [2, 2]], (1, 3)),                 # symmetric bow-tie (zero area: was rejected)
+    ([[0, 0], [2, 0], [2, 2], [1, -1], [0, 2]], (0, 2)),        # asymmetric: non-zero area, was accepted
+    ([[0, 0], [3, 0], [3, 3], [1, 3], [1, -1], [0, -1]], (0, 3)),
+    ([[0, 0], [4, 0], [4, 4], [2, 0], [0, 4]], (0, 2)),         # a vertex touching another edge
+    ([[0, 0], [4, 0], [4, 4], [0, 4], [2, 0]], (0, 4)),         # an edge folding back over its neighbour
+    ([[0, 0], [1, 0], [1, 0], [0, 1]], (1, 2)),                 # a repeated vertex
+])
+def test_self_intersecting_polygons_are_rejected(vertices, edges):
+    from quad_sim.world import self_intersection
+    import numpy as np
+    assert self_intersection(np.array(vertices, dtype=float)) == edges
+    with pytest.raises(ValueError, match=r'obstacle 0: polygon (is self-intersecting|has zero area)'):
+        World(obstacles=[vertices])
+
+
+@pytest.mark.parametrize('vertices', [
+    [[0, 0], [1, 0], [0, 1]],
+    [[0, 0], [4, 0], [4, 4], [2, 1], [0, 4]],                  # concave
+    [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [2, 2], [2, 3], [0, 3]],   # C shape
+    [[0, 0], [1, 0], [2, 0], [2, 2], [0, 2]],                   # collinear neighbours, same direction
+])
+def test_simple_polygons_are_accepted(vertices):
+    from quad_sim.world import self_intersection
+    import numpy as np
+    assert self_intersection(np.array(vertices, dtype=float)) is None
+    assert len(World(obstacles=[vertices]).obstacles) == 1
+
+
+def test_a_non_utf8_world_file_error_names_the_file(tmp_path):
+    path = tmp_path / 'latin1_world.yaml'
+    path.write_bytes('# Größe\nbounds: [0, 0, 1, 1]\n'.encode('latin-1'))
+    with pytest.raises(ValueError) as error:
+        World.load(path)
+    assert str(path) in str(error.value) and 'UTF-8' in str(error.value)
+    assert '\n' not in str(error.value)
