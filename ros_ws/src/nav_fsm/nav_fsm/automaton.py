@@ -26,6 +26,7 @@ class Mode(str, Enum):
     ALIGN_HEADING = 'align_heading'    # at the goal position, final turn to the goal heading
     AT_GOAL = 'at_goal'
     STOPPED = 'stopped'                # data timeout or fault (set by the node, not by a guard)
+    UNREACHABLE = 'unreachable'        # diagnosed by the navigator; only a new goal leaves it
 
     def __str__(self):
         return self.value

@@ -20,7 +20,12 @@ narrow-beam sensors, this implementation adds (each a parameter, each exercised 
   ends follow-wall — the Bug-algorithm safeguards against circling;
 * in avoid-obstacle the part of u_GTG pointing into the obstacle is dropped before blending;
 * a safety layer limits the closing speed on every known obstacle point
-  (:func:`.tracking.approach_speed_limit`).
+  (:func:`.tracking.approach_speed_limit`);
+* a goal that cannot be reached is diagnosed, not circled for ever: when the loop round the
+  blocking boundary has closed ``UNREACHABLE_AFTER_LOOPS`` times (once each way, as the loop
+  closure reverses the direction) without the best distance to the goal improving by
+  ``progress_margin`` in between, the navigator stops in mode ``unreachable`` with a reason
+  (:attr:`Navigator.unreachable_reason`). A new goal leaves that mode.
 """
 
 from __future__ import annotations
@@ -39,6 +44,8 @@ from .planning import (CLOCKWISE, COUNTER_CLOCKWISE, avoid_obstacles, blend, cle
                        enough_progress, follow_wall_direction, go_to_goal, nearest_boundary,
                        wall_following_vector)
 from .tracking import approach_speed_limit, limit_twist, make_tracker
+
+UNREACHABLE_AFTER_LOOPS = 2
 
 
 @dataclass
@@ -77,6 +84,10 @@ class Navigator:
         self._excursion = 0.0
         self._last_direction = None
         self._left_wall_time = -math.inf
+        self.unreachable_reason = ''
+        self.loops_without_progress = 0
+        self._best_distance = math.inf
+        self._best_at_last_loop = math.inf
 
     # ------------------------------------------------------------------ goal handling
     @property
@@ -94,6 +105,16 @@ class Navigator:
         self._last_seen = t
         self._last_direction = None
         self.distance_at_switch = math.inf
+        self.unreachable_reason = ''
+        self.loops_without_progress = 0
+        self._best_distance = math.inf
+        self._best_at_last_loop = math.inf
+
+    def declare_unreachable(self, t: float, reason: str):
+        """Give up on the current goal: mode ``unreachable`` with ``reason`` (kept until a new goal)."""
+        self.unreachable_reason = reason
+        self.automaton.force(Mode.UNREACHABLE, t, reason)
+        self.tracker.reset()
 
     def cancel(self, t: float):
         self.goal = None
@@ -125,13 +146,14 @@ class Navigator:
         counts = self.memory.update(t, pose, readings)
         points = self.memory.points
         zero = np.zeros(2)
-        if self.goal is None or self.mode in (Mode.IDLE, Mode.STOPPED):
+        if self.goal is None or self.mode in (Mode.IDLE, Mode.STOPPED, Mode.UNREACHABLE):
             return NavOutput(0.0, 0.0, self.mode, False, zero, math.inf, points, counts)
 
         centre = (float(pose[0]), float(pose[1]))
         point = self.tracker.control_point(pose)
         goal_xy = self.goal[:2]
         distance = math.hypot(goal_xy[0] - point[0], goal_xy[1] - point[1])
+        self._best_distance = min(self._best_distance, distance)
         u_gtg = go_to_goal(point, goal_xy, p.cruise_speed, p.gtg_shape)
         u_ao, clearance = avoid_obstacles(centre, points, p.ao_gain, p.ao_epsilon,
                                           self.config.footprint_radius, p.ao_influence)
@@ -162,6 +184,17 @@ class Navigator:
         previous = self.mode
         switched = self.automaton.step(t, events)
         mode = self.mode
+        if switched and previous in FOLLOW_WALL and mode in FOLLOW_WALL:       # a loop closed
+            if self._best_distance < self._best_at_last_loop - p.progress_margin:
+                self.loops_without_progress = 1
+            else:
+                self.loops_without_progress += 1
+            self._best_at_last_loop = self._best_distance
+            if self.loops_without_progress >= UNREACHABLE_AFTER_LOOPS:
+                self.declare_unreachable(t, f'goal unreachable: {self.loops_without_progress} loops round the '
+                                            f'blocking boundary, one each way, came no closer than '
+                                            f'{self._best_distance:.2f} m')
+                return NavOutput(0.0, 0.0, self.mode, True, zero, clearance, points, counts)
         if switched:
             self.tracker.reset()
             if previous in FOLLOW_WALL and mode not in FOLLOW_WALL:

@@ -3,6 +3,11 @@ faster than real time), and the metrics of a run (DESIGN.md §3 "World and scena
 
 A scenario file is a quad_sim world file plus ``start: [x, y, yaw]``, ``goal: [x, y, yaw]`` and the
 optional ``gains: {}`` (NavParams overrides) and ``time_limit`` [s].
+
+Every result carries a ``reason``: ``reached``, or why not — ``start in collision`` and ``goal
+inside an obstacle`` (found up front from the world, before any step: the robot's footprint
+would overlap a wall or obstacle there), ``goal unreachable: ...`` (the navigator's diagnosis
+after looping round the blocking boundary) or ``time limit``.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from quad_sim.robot_config import load_robot_config
 from quad_sim.world import World, read_yaml_file
 
 from .geometry import wrap_angle
+from .automaton import Mode
 from .navigator import Navigator
 from .params import NavParams
 
@@ -80,6 +86,7 @@ class RunResult:
     collisions: int
     mode_switches: int
     time_in_mode: dict
+    reason: str = 'reached'
     # traces for plots and tests (not in the JSON summary)
     times: np.ndarray = field(repr=False, default=None)
     poses: np.ndarray = field(repr=False, default=None)
@@ -98,6 +105,7 @@ class RunResult:
             'collisions': self.collisions,
             'mode_switches': self.mode_switches,
             'time_in_mode': {k: round(v, 6) for k, v in sorted(self.time_in_mode.items()) if v > 0},
+            'reason': self.reason,
         }
 
 
@@ -107,8 +115,16 @@ def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, 
                  settle_time: float = 0.0) -> RunResult:
     """Run the navigator at ``control_period`` on the simulated robot until the goal is reached (mode
     at_goal, plus ``settle_time``) or ``time_limit`` passes. Odometry is the simulator's sensed pose."""
+    for name, value, low, high in (('control_period', control_period, 1e-3, 1.0), ('sim_step', sim_step, 1e-4, 0.1),
+                                   ('actuator_delay', actuator_delay, 0.0, 10.0),
+                                   ('sensor_delay', sensor_delay, 0.0, 10.0), ('settle_time', settle_time, 0.0, 600.0)):
+        if not (math.isfinite(value) and low <= value <= high):
+            raise ValueError(f'{name} must be a finite number of seconds in [{low:g}, {high:g}], got {value}')
     config = config if config is not None else load_robot_config()
     params = NavParams.from_dict(scenario.gains)
+    refusal = infeasibility(scenario, config.footprint_radius)
+    if refusal:
+        return _refused(scenario, refusal)
     sim = GroundRobotSim(scenario.world, config, start=scenario.start, actuator_delay=actuator_delay,
                          sensor_delay=sensor_delay, noise_std=noise_std, seed=seed, step=sim_step,
                          sensor_noise=sensor_noise)
@@ -131,6 +147,8 @@ def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, 
             hits.append(navigator.geometry.world_points(observation.pose, readings)[0])
         if navigator.reached and time_to_goal is None:
             time_to_goal = sim.time
+        if navigator.mode == Mode.UNREACHABLE:
+            break
         if time_to_goal is not None and sim.time >= time_to_goal + settle_time - 1e-9:
             break
         sim.set_command(output.v, output.omega)
@@ -140,7 +158,14 @@ def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, 
         path_length += math.hypot(pose[0] - previous[0], pose[1] - previous[1])
         previous = pose
     x, y, yaw = sim.pose
+    if time_to_goal is not None:
+        reason = 'reached'
+    elif navigator.mode == Mode.UNREACHABLE:
+        reason = navigator.unreachable_reason
+    else:
+        reason = 'time limit'
     return RunResult(
+        reason=reason,
         reached=time_to_goal is not None,
         final_pose=(float(x), float(y), float(yaw)),
         position_error=math.hypot(x - scenario.goal[0], y - scenario.goal[1]),
@@ -153,3 +178,32 @@ def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, 
         time_in_mode=dict(navigator.time_in_mode),
         times=np.asarray(times) if record else None, poses=np.asarray(poses) if record else None,
         modes=modes if record else None, hits=np.concatenate(hits) if record and hits else np.zeros((0, 2)))
+
+
+def infeasibility(scenario: Scenario, footprint_radius: float) -> str:
+    """Why the scenario cannot succeed, seen from the world alone ('' if nothing is wrong): the
+    robot's circular footprint at the start or at the goal touches a wall or an obstacle, or the
+    point itself lies inside an obstacle or outside the bounds."""
+    world = scenario.world
+    for what, pose in (('start', scenario.start), ('goal', scenario.goal)):
+        x, y = pose[0], pose[1]
+        label = 'start in collision' if what == 'start' else 'goal inside an obstacle'
+        if world.inside_obstacle(x, y):
+            return f'{label}: ({x:g}, {y:g}) is inside an obstacle'
+        if not world.inside_bounds(x, y):
+            return f'{what} outside the bounds: ({x:g}, {y:g})'
+        if world.collides(x, y, footprint_radius):
+            return (f'{label}: the footprint (radius {footprint_radius:g} m) at ({x:g}, {y:g}) overlaps a '
+                    f'wall or obstacle {world.clearance(x, y):.3f} m away')
+    return ''
+
+
+def _refused(scenario: Scenario, reason: str) -> RunResult:
+    """The result of a scenario that is not run: not reached, with the reason."""
+    x, y, yaw = scenario.start
+    return RunResult(
+        reached=False, final_pose=(float(x), float(y), float(yaw)),
+        position_error=math.hypot(x - scenario.goal[0], y - scenario.goal[1]),
+        heading_error=abs(wrap_angle(yaw - scenario.goal[2])), time_to_goal=None, path_length=0.0,
+        min_clearance=float(scenario.world.signed_clearance(x, y)), collisions=0, mode_switches=0,
+        time_in_mode={}, reason=reason, times=np.zeros(0), poses=np.zeros((0, 3)), modes=[], hits=np.zeros((0, 2)))

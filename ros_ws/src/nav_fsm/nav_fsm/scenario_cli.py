@@ -4,7 +4,30 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+
+# Bounds of the timing options: the runner advances the simulator by one control period per
+# navigator step, so a period of 1e6 s would be one 10⁸-step simulator call (a hang) and one of
+# 1e-9 s 10¹¹ navigator steps; a delay of hours would fill the transport buffers. The X80SV
+# navigator runs at 20 Hz (0.05 s); delays of the dissertation's experiments are below a second.
+CONTROL_PERIOD_RANGE = (0.001, 1.0)      # s
+DELAY_RANGE = (0.0, 10.0)                # s
+
+
+def bounded_seconds(name: str, low: float, high: float):
+    """An argparse type: a finite number of seconds in [low, high] (one clear line otherwise)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r} is not a number of seconds') from None
+        if not (math.isfinite(value) and low <= value <= high):
+            raise argparse.ArgumentTypeError(f'{name} must be a finite number of seconds in '
+                                             f'[{low:g}, {high:g}], got {text}')
+        return value
+    parse.__name__ = name
+    return parse
 
 
 def main(argv=None) -> int:
@@ -13,9 +36,12 @@ def main(argv=None) -> int:
     parser.add_argument('--json', action='store_true', help='print one JSON object with the metrics')
     parser.add_argument('--plot', metavar='FILE.png', help='save a plot of the world, path and sensor hits')
     parser.add_argument('--robot-config', metavar='YAML', help='robot parameter file (default: x80sv.yaml)')
-    parser.add_argument('--actuator-delay', type=float, default=0.0, help='actuator transport delay [s]')
-    parser.add_argument('--sensor-delay', type=float, default=0.0, help='sensor transport delay [s]')
-    parser.add_argument('--control-period', type=float, default=0.05, help='navigator period [s]')
+    parser.add_argument('--actuator-delay', type=bounded_seconds('--actuator-delay', *DELAY_RANGE), default=0.0,
+                        help='actuator transport delay [s], 0…10')
+    parser.add_argument('--sensor-delay', type=bounded_seconds('--sensor-delay', *DELAY_RANGE), default=0.0,
+                        help='sensor transport delay [s], 0…10')
+    parser.add_argument('--control-period', type=bounded_seconds('--control-period', *CONTROL_PERIOD_RANGE),
+                        default=0.05, help='navigator period [s], 0.001…1')
     args = parser.parse_args(argv)
 
     from quad_sim.robot_config import load_robot_config
@@ -24,8 +50,6 @@ def main(argv=None) -> int:
     try:
         scenario = Scenario.load(args.scenario)
         config = load_robot_config(args.robot_config)
-        if not args.control_period > 0:
-            raise ValueError('--control-period must be positive')
         result = run_scenario(scenario, config, control_period=args.control_period,
                               actuator_delay=args.actuator_delay, sensor_delay=args.sensor_delay,
                               record=bool(args.plot))

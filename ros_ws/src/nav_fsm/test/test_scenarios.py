@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 
 from nav_fsm.random_worlds import free_path_exists, random_scenario
 from nav_fsm.scenario import Scenario, run_scenario
@@ -139,8 +140,70 @@ def test_cli_json_and_plot(tmp_path, capsys):
     assert scenario_main([str(SCENARIOS / 'office.yaml'), '--json', '--plot', str(plot)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert set(summary) == {'reached', 'final_pose', 'position_error', 'heading_error', 'time_to_goal',
-                            'path_length', 'min_clearance', 'collisions', 'mode_switches', 'time_in_mode'}
-    assert summary['reached'] is True and summary['collisions'] == 0
+                            'path_length', 'min_clearance', 'collisions', 'mode_switches', 'time_in_mode',
+                            'reason'}
+    assert summary['reached'] is True and summary['collisions'] == 0 and summary['reason'] == 'reached'
     assert plot.stat().st_size > 10_000 and plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     assert scenario_main([str(tmp_path / 'nope.yaml'), '--json']) == 2
     assert 'not found' in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- issue 16, items 10 and 11
+BOX_WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5], 'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]]}
+# the goal is free (the footprint fits) but fenced in: four bars with gaps narrower than the robot
+FENCE_WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5], 'obstacles': [
+    [[0.9, -0.6], [2.0, -0.6], [2.0, -0.5], [0.9, -0.5]], [[0.9, 0.5], [2.0, 0.5], [2.0, 0.6], [0.9, 0.6]],
+    [[0.9, -0.4], [1.0, -0.4], [1.0, 0.4], [0.9, 0.4]], [[1.9, -0.4], [2.0, -0.4], [2.0, 0.4], [1.9, 0.4]]]}
+
+
+def test_a_goal_inside_an_obstacle_is_refused_up_front(capsys, tmp_path):
+    """Before: the navigator circled the box for the whole time limit."""
+    scenario = Scenario.from_dict(dict(BOX_WORLD, start=[0, 0, 0], goal=[1.175, 0, 0]), 'goal_in_box')
+    result = run_scenario(scenario)
+    assert not result.reached and result.reason.startswith('goal inside an obstacle')
+    assert result.path_length == 0.0 and len(result.times) == 0
+    path = tmp_path / 'goal_in_box.yaml'
+    path.write_text(yaml.safe_dump(dict(BOX_WORLD, start=[0, 0, 0], goal=[1.175, 0, 0])))
+    assert scenario_main([str(path), '--json']) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary['reached'] is False and summary['reason'].startswith('goal inside an obstacle')
+
+
+@pytest.mark.parametrize('start, why', [([1.175, 0, 0], 'inside an obstacle'), ([0.9, 0, 0], 'overlaps'),
+                                        ([-1.1, 0, 0], 'outside the bounds')])
+def test_a_scenario_starting_in_collision_is_not_reached(start, why):
+    """Before: a start inside the box reported reached: true."""
+    result = run_scenario(Scenario.from_dict(dict(BOX_WORLD, start=start, goal=[2.5, 0, 0]), 'bad_start'))
+    assert not result.reached and result.reason.startswith('start') and why in result.reason
+
+
+def test_a_fenced_in_goal_is_diagnosed_after_a_loop_each_way():
+    scenario = Scenario.from_dict(dict(FENCE_WORLD, start=[0, 0, 0], goal=[1.45, 0, 0], time_limit=300), 'fenced')
+    result = run_scenario(scenario)
+    assert not result.reached and result.reason.startswith('goal unreachable: 2 loops')
+    assert result.collisions == 0
+    assert result.modes[-1] == 'unreachable' and result.times[-1] < 150     # not the whole time limit
+    assert result.time_in_mode['follow_wall_cw'] > 20 and result.time_in_mode['follow_wall_ccw'] > 20
+
+
+def test_a_reachable_goal_behind_the_box_still_reaches():
+    result = run_scenario(Scenario.from_dict(dict(BOX_WORLD, start=[0, 0, 0], goal=[2.2, 0.0, 0.0]), 'box'))
+    assert result.reached and result.reason == 'reached'
+
+
+@pytest.mark.parametrize('option', [['--control-period', '1e6'], ['--control-period', '0'],
+                                    ['--control-period', 'nan'], ['--sensor-delay', '-1'],
+                                    ['--actuator-delay', '1e9']])
+def test_cli_timing_options_are_bounded(option, capsys):
+    """Before: --control-period 1e6 hung in one 10⁸-step simulator call."""
+    with pytest.raises(SystemExit) as exit_:
+        scenario_main([str(SCENARIOS / 'office.yaml'), *option])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert option[0] in err and 'finite number of seconds in' in err
+
+
+def test_run_scenario_bounds_its_periods():
+    scenario = Scenario.load(SCENARIOS / 'office.yaml')
+    with pytest.raises(ValueError, match='control_period'):
+        run_scenario(scenario, control_period=1e6)

@@ -7,7 +7,10 @@ Publishes ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped with ``stamped:=true
 ``control_rate``, ``nav_fsm/mode`` (std_msgs/String, latched, on every change) and
 ``nav_fsm/status`` (diagnostic_msgs/DiagnosticArray, 1 Hz). Without odometry for ``odom_timeout``
 or range data for ``sensor_timeout`` it stops (mode ``stopped``, status ERROR) and resumes when
-data returns. On shutdown it sends zero velocity.
+data returns. A goal the navigator diagnoses as unreachable (loops round the blocking boundary
+without progress) ends in mode ``unreachable``: zero velocity, status ERROR with the reason (also
+the ``unreachable_reason`` value), logged at ERROR; a new goal leaves it. On shutdown it sends zero
+velocity.
 
 All mathematics is in :class:`nav_fsm.navigator.Navigator`; this node converts messages and
 parameters. The navigator's gains (``nav_fsm.params.NavParams``) are parameters with descriptors
@@ -132,7 +135,8 @@ class NavFsmNode(Node):
             self.last_mode = mode
             self.mode_pub.publish(String(data=mode.value))
             reason = self.navigator.automaton.last_transition
-            self.get_logger().info(f'mode {mode.value}' + (f' ({reason})' if reason else ''))
+            log = self.get_logger().error if mode == Mode.UNREACHABLE else self.get_logger().info
+            log(f'mode {mode.value}' + (f' ({reason})' if reason else ''))
 
     # ------------------------------------------------------------------ inputs
     def _on_odom(self, msg: Odometry):
@@ -176,7 +180,7 @@ class NavFsmNode(Node):
         goal, mode = self.navigator.goal, self.navigator.mode
         self.params = params
         self.navigator = Navigator(self.config, params)
-        if goal is not None and mode not in (Mode.AT_GOAL, Mode.IDLE):
+        if goal is not None and mode not in (Mode.AT_GOAL, Mode.IDLE, Mode.UNREACHABLE):
             self.navigator.set_goal(goal, self._now())
         self.get_logger().info(f'navigator parameters updated: {updates}')
         return SetParametersResult(successful=True)
@@ -193,7 +197,7 @@ class NavFsmNode(Node):
     def _watchdog(self):
         reason = self._data_fault(time.monotonic())
         navigator = self.navigator
-        if reason and navigator.goal is not None and navigator.mode != Mode.STOPPED:
+        if reason and navigator.goal is not None and navigator.mode not in (Mode.STOPPED, Mode.UNREACHABLE):
             navigator.stop(self._now(), reason)
             self.stop_reason = reason
             self._publish_cmd(0.0, 0.0)
@@ -231,6 +235,8 @@ class NavFsmNode(Node):
         message = mode.value
         if mode == Mode.STOPPED:
             level, message = DiagnosticStatus.ERROR, f'stopped: {self.stop_reason}'
+        elif mode == Mode.UNREACHABLE:
+            level, message = DiagnosticStatus.ERROR, navigator.unreachable_reason
         elif mode == Mode.AVOID_OBSTACLE:
             level = DiagnosticStatus.WARN
         status = DiagnosticStatus(level=level, name=f'{self.get_name()}: navigation', hardware_id='nav_fsm',
@@ -239,7 +245,9 @@ class NavFsmNode(Node):
                   ', '.join(f'{v:.3f}' for v in navigator.goal),
                   'mode_switches': navigator.automaton.switches,
                   'last_transition': navigator.automaton.last_transition,
-                  'goals_received': self.goals_received, 'goals_rejected': self.goals_rejected}
+                  'goals_received': self.goals_received, 'goals_rejected': self.goals_rejected,
+                  'unreachable_reason': navigator.unreachable_reason,
+                  'loops_without_progress': navigator.loops_without_progress}
         if self.pose is not None and navigator.goal is not None:
             distance = math.hypot(navigator.goal[0] - self.pose[0], navigator.goal[1] - self.pose[1])
             values['distance_to_goal'] = f'{distance:.3f}'
