@@ -21,11 +21,12 @@ narrow-beam sensors, this implementation adds (each a parameter, each exercised 
 * in avoid-obstacle the part of u_GTG pointing into the obstacle is dropped before blending;
 * a safety layer limits the closing speed on every known obstacle point
   (:func:`.tracking.approach_speed_limit`);
-* a goal that cannot be reached is diagnosed, not circled for ever: when the loop round the
-  blocking boundary has closed ``UNREACHABLE_AFTER_LOOPS`` times (once each way, as the loop
-  closure reverses the direction) without the best distance to the goal improving by
-  ``progress_margin`` in between, the navigator stops in mode ``unreachable`` with a reason
-  (:attr:`Navigator.unreachable_reason`). A new goal leaves that mode.
+* a goal that cannot be reached is diagnosed, not circled for ever: after
+  ``UNREACHABLE_AFTER_LOOPS`` circuits of the blocking boundary (back at the hit point, from
+  farther than ``loop_excursion``; the loop closure reverses the direction in between, so one
+  each way) without the best distance to the goal improving by ``progress_margin``, the
+  navigator stops in mode ``unreachable`` with a reason (:attr:`Navigator.unreachable_reason`).
+  A new goal leaves that mode.
 """
 
 from __future__ import annotations
@@ -87,7 +88,9 @@ class Navigator:
         self.unreachable_reason = ''
         self.loops_without_progress = 0
         self._best_distance = math.inf
-        self._best_at_last_loop = math.inf
+        self._hit_point = None
+        self._hit_best = math.inf
+        self._hit_excursion = 0.0
 
     # ------------------------------------------------------------------ goal handling
     @property
@@ -108,7 +111,31 @@ class Navigator:
         self.unreachable_reason = ''
         self.loops_without_progress = 0
         self._best_distance = math.inf
-        self._best_at_last_loop = math.inf
+        self._hit_point = None
+        self._hit_best = math.inf
+        self._hit_excursion = 0.0
+
+    def _circuits(self, t: float, centre, p) -> bool:
+        """Count circuits of the blocking boundary without progress; True once the goal is declared
+        unreachable. The hit point H is where follow-wall began after the last progress; it is kept
+        when follow-wall is interrupted (boundary lost at a corner, avoid-obstacle), so a circuit is
+        a return to H from farther than ``loop_excursion``, whatever the modes on the way."""
+        here = (centre[0], centre[1])
+        if self._hit_point is None or self._best_distance < self._hit_best - p.progress_margin:
+            self._hit_point, self._hit_best, self._hit_excursion = here, self._best_distance, 0.0
+            self.loops_without_progress = 0
+            return False
+        away = math.hypot(here[0] - self._hit_point[0], here[1] - self._hit_point[1])
+        self._hit_excursion = max(self._hit_excursion, away)
+        if self._hit_excursion > p.loop_excursion and away < p.loop_radius:
+            self.loops_without_progress += 1
+            self._hit_excursion = 0.0
+            if self.loops_without_progress >= UNREACHABLE_AFTER_LOOPS:
+                self.declare_unreachable(t, f'goal unreachable: {self.loops_without_progress} circuits of the '
+                                            f'blocking boundary without getting closer than '
+                                            f'{self._best_distance:.2f} m')
+                return True
+        return False
 
     def declare_unreachable(self, t: float, reason: str):
         """Give up on the current goal: mode ``unreachable`` with ``reason`` (kept until a new goal)."""
@@ -184,17 +211,8 @@ class Navigator:
         previous = self.mode
         switched = self.automaton.step(t, events)
         mode = self.mode
-        if switched and previous in FOLLOW_WALL and mode in FOLLOW_WALL:       # a loop closed
-            if self._best_distance < self._best_at_last_loop - p.progress_margin:
-                self.loops_without_progress = 1
-            else:
-                self.loops_without_progress += 1
-            self._best_at_last_loop = self._best_distance
-            if self.loops_without_progress >= UNREACHABLE_AFTER_LOOPS:
-                self.declare_unreachable(t, f'goal unreachable: {self.loops_without_progress} loops round the '
-                                            f'blocking boundary, one each way, came no closer than '
-                                            f'{self._best_distance:.2f} m')
-                return NavOutput(0.0, 0.0, self.mode, True, zero, clearance, points, counts)
+        if mode in FOLLOW_WALL and self._circuits(t, centre, p):
+            return NavOutput(0.0, 0.0, self.mode, True, zero, clearance, points, counts)
         if switched:
             self.tracker.reset()
             if previous in FOLLOW_WALL and mode not in FOLLOW_WALL:

@@ -183,3 +183,34 @@ def test_range_data_timeout_and_goal_frame_check(launcher, probe):
     feed(0.5, with_ranges=True)                                                  # data back: resumes
     modes.wait(2, timeout=5, predicate=lambda m: m.data == 'go_to_goal')       # the second entry
     nav.wait_for_output('data back: resuming', timeout=5)
+
+
+def test_a_goal_inside_an_obstacle_ends_in_unreachable_with_the_reason(launcher, probe, tmp_path):
+    """Issue 16 item 11: before, the node circled the box for ever. The node has no map, so the
+    navigator's loop diagnosis (a loop each way round the box without progress) must find it."""
+    world = tmp_path / 'box.yaml'
+    world.write_text(yaml.safe_dump({'bounds': [-1.0, -1.5, 3.5, 1.5],
+                                     'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]]}))
+    robot = ['--params-file', str(default_config_path())]
+    sim = launcher.run('quad_sim', 'unicycle_sim_node', ros_args=robot, params={
+        'world': str(world), 'real_time_factor': 2.5, 'sensor_rate': 20.0, 'sensor_noise': False,
+        'use_sim_time': True})
+    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True})
+    sim.wait_for_output('ready', timeout=20)
+    nav.wait_for_output('ready', timeout=20)
+    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
+    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    cmd = probe.subscribe(Twist, 'cmd_vel')
+    odom = probe.subscribe(Odometry, 'odom')
+    goal_pub = probe.publisher(PoseStamped, 'goal_pose')
+    probe.wait_for_subscribers(goal_pub)
+    odom.wait(1, timeout=20)
+    modes.wait(1, timeout=20, predicate=lambda m: m.data == 'idle')
+    goal_pub.publish(goal_message(1.175, 0.0, 0.0))
+    modes.wait(1, timeout=150, predicate=lambda m: m.data == 'unreachable')   # 40-80 s simulated
+    report = status.wait(1, timeout=10, predicate=lambda a: a.status[0].message.startswith('goal unreachable'))
+    values = {kv.key: kv.value for kv in report[-1].status[0].values}
+    assert report[-1].status[0].level == DiagnosticStatus.ERROR
+    assert values['mode'] == 'unreachable' and values['unreachable_reason'].startswith('goal unreachable: 2 circuits')
+    assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x == 0.0 and m.angular.z == 0.0)
+    assert 'mode unreachable (goal unreachable' in nav.output

@@ -180,7 +180,7 @@ def test_a_scenario_starting_in_collision_is_not_reached(start, why):
 def test_a_fenced_in_goal_is_diagnosed_after_a_loop_each_way():
     scenario = Scenario.from_dict(dict(FENCE_WORLD, start=[0, 0, 0], goal=[1.45, 0, 0], time_limit=300), 'fenced')
     result = run_scenario(scenario)
-    assert not result.reached and result.reason.startswith('goal unreachable: 2 loops')
+    assert not result.reached and result.reason.startswith('goal unreachable: 2 circuits')
     assert result.collisions == 0
     assert result.modes[-1] == 'unreachable' and result.times[-1] < 150     # not the whole time limit
     assert result.time_in_mode['follow_wall_cw'] > 20 and result.time_in_mode['follow_wall_ccw'] > 20

@@ -135,8 +135,11 @@ class NavFsmNode(Node):
             self.last_mode = mode
             self.mode_pub.publish(String(data=mode.value))
             reason = self.navigator.automaton.last_transition
-            log = self.get_logger().error if mode == Mode.UNREACHABLE else self.get_logger().info
-            log(f'mode {mode.value}' + (f' ({reason})' if reason else ''))
+            text = f'mode {mode.value}' + (f' ({reason})' if reason else '')
+            if mode == Mode.UNREACHABLE:     # one call site per severity (rclpy refuses a change)
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
 
     # ------------------------------------------------------------------ inputs
     def _on_odom(self, msg: Odometry):
