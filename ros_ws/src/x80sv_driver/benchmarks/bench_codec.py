@@ -1,5 +1,8 @@
 """Codec and command-path figures: ``python bench_codec.py [--packets N] [--samples N] [--no-ros]``.
 
+0. A crafted 64 KB datagram (a false candidate frame with a matching ETX every ~6 bytes, issue 16
+   item 3): time to frame it, against the previous framer (a table CRC per candidate) in the
+   same process.
 1. Decoding throughput (packets/s) of :class:`StreamDecoder` on the robot's stream (motor,
    standard, custom packets, one per datagram as the emulator sends them, and the same bytes in
    arbitrary 100-byte chunks), framing only and framing + typed decoding; baseline in the same
@@ -104,6 +107,58 @@ def bench_decoding(n: int):
           f'table CRC speed-up x{framing / base:.2f}')
     # the robot sends 3 packets at 20 Hz = 60 packets/s
     print(f'  headroom of framing+typed over the robot stream (60 packets/s): x{typed / 60:,.0f}')
+
+
+def crafted_datagram(size: int = 65507, length: int = 255) -> bytes:
+    """The most candidate frames with a matching ETX (wrong CRC) that fit in ``size`` bytes."""
+    buf, fixed = bytearray(size), bytearray(size)
+    for i in range(size - length - 9):
+        need = ((i, 0x5E), (i + 1, 0x02), (i + 2, 0x01), (i + 5, length), (i + 7 + length, 0x5E), (i + 8 + length, 0x0D))
+        if all(not fixed[k] or buf[k] == v for k, v in need):
+            for k, v in need:
+                buf[k], fixed[k] = v, 1
+    return bytes(buf)
+
+
+def per_candidate_crc_feed(data: bytes) -> int:
+    """Baseline: the previous framer's loop, one table CRC over each candidate's bytes."""
+    buf, table, pos, end, found = bytearray(data), p.CRC_TABLE, 0, len(data), 0
+    while True:
+        start = buf.find(p.STX, pos)
+        if start < 0 or end - start < 6:
+            return found
+        pos = start
+        length = buf[pos + 5]
+        crc_at = pos + 6 + length
+        if end - pos < length + 9 or buf[crc_at + 1:crc_at + 3] != p.ETX:
+            pos += 1
+            continue
+        crc = 0
+        for i in range(pos + 2, crc_at):
+            crc = table[crc ^ buf[i]]
+        if crc != buf[crc_at]:
+            pos += 1
+            continue
+        found += 1
+        pos += length + 9
+
+
+def bench_crafted():
+    data = crafted_datagram()
+    def best(fn):
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return min(times)
+    decoder = StreamDecoder(accept_rids={p.RID_PMS5005})
+    new = best(lambda: StreamDecoder(accept_rids={p.RID_PMS5005}).feed(data))
+    decoder.feed(data)
+    old = best(lambda: per_candidate_crc_feed(data))
+    print(f'crafted {len(data)}-byte datagram ({decoder.counters["bad_crc"]} false candidates with a matching ETX):')
+    print(f'  framer {new * 1e3:7.1f} ms   baseline (CRC per candidate) {old * 1e3:7.1f} ms   x{old / new:.1f} faster; '
+          f'CRC steps {decoder.crc_steps} for {len(data)} bytes')
 
 
 def percentile(values, q):
@@ -225,6 +280,7 @@ def main(argv=None) -> int:
     ap.add_argument('--samples', type=int, default=500)
     ap.add_argument('--no-ros', action='store_true', help='skip the latency through the ROS node')
     args = ap.parse_args(argv)
+    bench_crafted()
     bench_decoding(args.packets)
     raw = bench_latency_core(args.samples)
     if not args.no_ros:
