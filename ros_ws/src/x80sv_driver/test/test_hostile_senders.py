@@ -111,6 +111,9 @@ def flood_and_measure(driver, target_port: int, payloads, poses) -> tuple:
     sent, elapsed, received = int(match.group(1)), float(match.group(2)), int(match.group(3))
     print(f'motor packets: undisturbed {baseline:.1f}/s, during a flood of {sent / elapsed:.0f} datagrams/s '
           f'{during:.1f}/s ({during / baseline:.1%})')
+    # meaningful only if the flood dwarfs the robot's 60 datagrams/s; the floor is far below what
+    # even a loaded machine sends (37,000-65,000/s measured on 2 busy cores), not a speed test
+    assert sent >= 50_000, f'the flood sent only {sent} datagrams'
     return baseline, during, sent / elapsed, received
 
 
@@ -134,7 +137,6 @@ def test_a_flood_at_the_driver_neither_starves_nor_moves_it(robot_and_driver):
     driver.link.poll(time.monotonic())                 # open the link socket: its port is the target
     target = driver.link.sock.getsockname()[1]
     baseline, during, rate, _ = flood_and_measure(driver, target, fake_robot_packets(), poses)
-    assert rate > 2e4, f'the flood reached only {rate:.0f} datagrams/s'
     assert baseline > 10
     assert during >= 0.9 * baseline
     assert_never_moved(poses)
@@ -151,7 +153,6 @@ def test_a_flood_at_the_emulator_neither_drives_it_nor_steals_its_stream(robot_a
     hostile = [p.motor_command_all('velocity', [300, -300]), p.ping(), p.stream_request(127, 0),
                p.enable_channel(0, True), p.motor_command_all('pwm', [32767, 0]), b'\x5e\x02\x01' * 300]
     baseline, during, rate, received = flood_and_measure(driver, port, hostile, poses)
-    assert rate > 2e4, f'the flood reached only {rate:.0f} datagrams/s'
     assert during >= 0.9 * baseline
     assert received == 0                                            # no stream went to the stranger
     assert_never_moved(poses)                                       # the wheels never turned

@@ -142,6 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+CATCH_UP = 0.5      # s: stream periods missed by less than this are made up
+
+
 class EmulatorServer:
     """The UDP side: one socket, the emulated board, the impairment queue and the clock."""
 
@@ -231,7 +234,10 @@ class EmulatorServer:
             for frame in self.robot.stream_packets():
                 self.out.submit(frame, now)
             self._next_stream += self.period
-            if self._next_stream < now:            # fell behind (suspended process): resynchronise
+            # a robot streams at a fixed rate: after a short stall of this process (a busy host)
+            # the missed periods are sent at once; only after a long one (a suspended process)
+            # the schedule restarts from now
+            if self._next_stream < now - CATCH_UP:
                 self._next_stream = now + self.period
         for datagram in self.out.due(now):
             self._send(datagram)
