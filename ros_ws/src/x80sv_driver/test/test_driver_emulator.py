@@ -331,3 +331,19 @@ def test_crc_valid_undecodable_packets_have_their_own_counter(rig_factory):
     assert after['undecodable_packets'] - before['undecodable_packets'] == 10
     assert after['motor_packets'] - before['motor_packets'] <= 1      # only the robot's own, if one was due
     assert rig.link.up
+
+
+def test_a_driver_reconnecting_from_a_new_port_is_served_once_the_old_session_is_silent(rig_factory):
+    """One session at a time: the emulator ignores the driver's new socket until the old one has
+    been silent for --session-timeout, then serves it (the link recovers by itself)."""
+    rig = rig_factory('--session-timeout', '1.0')
+    rig.run(0.5)
+    old = rig.link.sock.getsockname()
+    rig.link.state = rig.link.state.__class__.DOWN
+    rig.link.open(rig.t)                                   # what the link does after a link loss
+    assert rig.link.sock.getsockname() != old
+    rig.run(0.8)
+    assert rig.server.peer == old                          # still the old session
+    rig.run(2.0)
+    assert rig.server.peer == rig.link.sock.getsockname() and rig.link.up
+    assert rig.link.stats['link_up'] >= 2
