@@ -20,7 +20,13 @@ narrow-beam sensors, this implementation adds (each a parameter, each exercised 
   ends follow-wall — the Bug-algorithm safeguards against circling;
 * in avoid-obstacle the part of u_GTG pointing into the obstacle is dropped before blending;
 * a safety layer limits the closing speed on every known obstacle point
-  (:func:`.tracking.approach_speed_limit`).
+  (:func:`.tracking.approach_speed_limit`);
+* a goal that cannot be reached is diagnosed, not circled for ever: after
+  ``UNREACHABLE_AFTER_LOOPS`` circuits of the blocking boundary (back at the hit point, from
+  farther than ``loop_excursion``; the loop closure reverses the direction in between, so one
+  each way) without the best distance to the goal improving by ``progress_margin``, the
+  navigator stops in mode ``unreachable`` with a reason (:attr:`Navigator.unreachable_reason`).
+  A new goal leaves that mode.
 """
 
 from __future__ import annotations
@@ -39,6 +45,8 @@ from .planning import (CLOCKWISE, COUNTER_CLOCKWISE, avoid_obstacles, blend, cle
                        enough_progress, follow_wall_direction, go_to_goal, nearest_boundary,
                        wall_following_vector)
 from .tracking import approach_speed_limit, limit_twist, make_tracker
+
+UNREACHABLE_AFTER_LOOPS = 2
 
 
 @dataclass
@@ -77,6 +85,12 @@ class Navigator:
         self._excursion = 0.0
         self._last_direction = None
         self._left_wall_time = -math.inf
+        self.unreachable_reason = ''
+        self.loops_without_progress = 0
+        self._best_distance = math.inf
+        self._hit_point = None
+        self._hit_best = math.inf
+        self._hit_excursion = 0.0
 
     # ------------------------------------------------------------------ goal handling
     @property
@@ -94,6 +108,40 @@ class Navigator:
         self._last_seen = t
         self._last_direction = None
         self.distance_at_switch = math.inf
+        self.unreachable_reason = ''
+        self.loops_without_progress = 0
+        self._best_distance = math.inf
+        self._hit_point = None
+        self._hit_best = math.inf
+        self._hit_excursion = 0.0
+
+    def _circuits(self, t: float, centre, p) -> bool:
+        """Count circuits of the blocking boundary without progress; True once the goal is declared
+        unreachable. The hit point H is where follow-wall began after the last progress; it is kept
+        when follow-wall is interrupted (boundary lost at a corner, avoid-obstacle), so a circuit is
+        a return to H from farther than ``loop_excursion``, whatever the modes on the way."""
+        here = (centre[0], centre[1])
+        if self._hit_point is None or self._best_distance < self._hit_best - p.progress_margin:
+            self._hit_point, self._hit_best, self._hit_excursion = here, self._best_distance, 0.0
+            self.loops_without_progress = 0
+            return False
+        away = math.hypot(here[0] - self._hit_point[0], here[1] - self._hit_point[1])
+        self._hit_excursion = max(self._hit_excursion, away)
+        if self._hit_excursion > p.loop_excursion and away < p.loop_radius:
+            self.loops_without_progress += 1
+            self._hit_excursion = 0.0
+            if self.loops_without_progress >= UNREACHABLE_AFTER_LOOPS:
+                self.declare_unreachable(t, f'goal unreachable: {self.loops_without_progress} circuits of the '
+                                            f'blocking boundary without getting closer than '
+                                            f'{self._best_distance:.2f} m')
+                return True
+        return False
+
+    def declare_unreachable(self, t: float, reason: str):
+        """Give up on the current goal: mode ``unreachable`` with ``reason`` (kept until a new goal)."""
+        self.unreachable_reason = reason
+        self.automaton.force(Mode.UNREACHABLE, t, reason)
+        self.tracker.reset()
 
     def cancel(self, t: float):
         self.goal = None
@@ -125,13 +173,14 @@ class Navigator:
         counts = self.memory.update(t, pose, readings)
         points = self.memory.points
         zero = np.zeros(2)
-        if self.goal is None or self.mode in (Mode.IDLE, Mode.STOPPED):
+        if self.goal is None or self.mode in (Mode.IDLE, Mode.STOPPED, Mode.UNREACHABLE):
             return NavOutput(0.0, 0.0, self.mode, False, zero, math.inf, points, counts)
 
         centre = (float(pose[0]), float(pose[1]))
         point = self.tracker.control_point(pose)
         goal_xy = self.goal[:2]
         distance = math.hypot(goal_xy[0] - point[0], goal_xy[1] - point[1])
+        self._best_distance = min(self._best_distance, distance)
         u_gtg = go_to_goal(point, goal_xy, p.cruise_speed, p.gtg_shape)
         u_ao, clearance = avoid_obstacles(centre, points, p.ao_gain, p.ao_epsilon,
                                           self.config.footprint_radius, p.ao_influence)
@@ -162,6 +211,8 @@ class Navigator:
         previous = self.mode
         switched = self.automaton.step(t, events)
         mode = self.mode
+        if mode in FOLLOW_WALL and self._circuits(t, centre, p):
+            return NavOutput(0.0, 0.0, self.mode, True, zero, clearance, points, counts)
         if switched:
             self.tracker.reset()
             if previous in FOLLOW_WALL and mode not in FOLLOW_WALL:
