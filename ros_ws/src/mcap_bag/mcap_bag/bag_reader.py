@@ -5,7 +5,14 @@ YAML string or a list, integer or string policies, files without a summary (line
 scan, like rosbag2's ``AllowFallbackScan``). Files cut short by a killed recorder (no footer) are
 refused with a clear :class:`BagError` unless ``recover=True``, which yields every message of the
 complete chunks before the cut. Any other damage (bad magic, bad record, CRC or decompression
-failure) is a :class:`BagError` naming the file.
+failure, an I/O error) is a :class:`BagError` naming the file.
+
+Integrity: opening a complete file checks its summary CRC (the footer's CRC over the summary
+section and footer, which protects the chunk index), so a damaged index is refused before any
+message is read. Every chunk's CRC (over its uncompressed records) is checked before any of its
+messages is handed out. :meth:`BagReader.verify` reads every chunk twice (a linear scan that also
+checks the data-section CRC, and the indexed path ``play`` uses) and compares the counts with the
+summary's statistics.
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ from mcap.reader import SeekingReader
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from .bag_writer import METADATA_FILE
+from .bag_writer import METADATA_FILE, STOP_REASON_KEY
 from .errors import BagError
 from .qos_yaml import parse_profiles
 
@@ -33,7 +40,10 @@ try:
 except ImportError:  # the mcap library then cannot read zstd chunks either
     ZstdError = McapError
 _DECODE_ERRORS = (McapError, ZstdError, struct.error, zlib.error, EOFError, ValueError, KeyError,
-                  IndexError, MemoryError, UnicodeDecodeError, OverflowError)
+                  IndexError, MemoryError, UnicodeDecodeError, OverflowError, OSError, TypeError,
+                  AttributeError)
+VERIFY_DEFAULT_MAX_BYTES = 64 * 1024 * 1024
+"""Bags up to this size are verified chunk by chunk by ``info`` and ``play`` unless told not to."""
 
 
 @dataclass
@@ -61,13 +71,46 @@ class FileSummary:
 
 
 def _file_has_footer(path: str, size: int) -> bool:
+    """Whether the file ends in magic; BagError if it does but the footer record before it is bad."""
     if size < len(MAGIC) * 2 + _FOOTER_TAIL - len(MAGIC):
         return False
-    with open(path, 'rb') as handle:
-        handle.seek(size - _FOOTER_TAIL)
-        tail = handle.read(_FOOTER_TAIL)
+    try:
+        with open(path, 'rb') as handle:
+            handle.seek(size - _FOOTER_TAIL)
+            tail = handle.read(_FOOTER_TAIL)
+    except OSError as exc:
+        raise BagError(f'cannot read {path}: {exc.strerror}') from None
+    if tail[-len(MAGIC):] != MAGIC:
+        return False
     opcode, length = struct.unpack_from('<BQ', tail, 0)
-    return tail[-len(MAGIC):] == MAGIC and opcode == 0x02 and length == 20
+    if opcode != 0x02 or length != 20:
+        raise BagError(f'{path}: corrupt MCAP footer (bad footer record before the end magic)')
+    return True
+
+
+def _check_summary_crc(path: str, size: int) -> None:
+    """Check the footer's summary CRC (summary section + footer fields); BagError on a mismatch.
+
+    The CRC protects the chunk index, statistics and channel records the indexed reader relies
+    on; a writer that left it 0 is not checked (MCAP makes it optional).
+    """
+    footer_start = size - _FOOTER_TAIL
+    try:
+        with open(path, 'rb') as handle:
+            handle.seek(footer_start + 1 + 8)
+            summary_start, _offset_start, crc = struct.unpack('<QQI', handle.read(20))
+            if crc == 0:
+                return
+            begin = summary_start or footer_start
+            if not len(MAGIC) <= begin <= footer_start:
+                raise BagError(f'{path}: corrupt MCAP footer (summary offset {summary_start} '
+                               f'outside the file)')
+            handle.seek(begin)
+            covered = handle.read(footer_start + 1 + 8 + 16 - begin)
+    except OSError as exc:
+        raise BagError(f'cannot read {path}: {exc.strerror}') from None
+    if zlib.crc32(covered) != crc:
+        raise BagError(f'{path}: corrupt MCAP summary or footer (summary CRC mismatch)')
 
 
 def _check_magic(path: str):
@@ -128,7 +171,11 @@ class BagReader:
 
     def _file_messages(self, summary: FileSummary, wanted, start_ns):
         path = summary.path
-        with open(path, 'rb') as handle:
+        try:
+            handle = open(path, 'rb')
+        except OSError as exc:
+            raise BagError(f'cannot read {path}: {exc.strerror}') from None
+        with handle:
             if summary.complete and summary.indexed:
                 reader = SeekingReader(handle, validate_crcs=True)
                 iterator = reader.iter_messages(topics=wanted, starting_at=start_ns,
@@ -170,6 +217,48 @@ class BagReader:
             elif isinstance(record, Footer):
                 return
 
+    # ------------------------------------------------------------------ integrity
+
+    def verify(self) -> int:
+        """Read every chunk of every file, checking CRCs and the summary's counts.
+
+        Returns the number of messages verified; raises :class:`BagError` naming the file and
+        what is wrong (CRC mismatch, undecodable record, counts that disagree with the index).
+        """
+        verified = 0
+        for summary in self.files:
+            verified += self._verify_file(summary)
+        return verified
+
+    def _verify_file(self, summary: FileSummary) -> int:
+        path = summary.path
+        counts: dict[str, int] = {}
+        start = end = None
+        try:
+            handle = open(path, 'rb')
+        except OSError as exc:
+            raise BagError(f'cannot read {path}: {exc.strerror}') from None
+        with handle:
+            for channel, message in self._scan(handle, path, summary.complete):
+                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+                start = message.log_time if start is None else min(start, message.log_time)
+                end = message.log_time if end is None else max(end, message.log_time)
+        total = sum(counts.values())
+        if total != summary.message_count:
+            raise BagError(f'{path}: corrupt MCAP data ({total} messages in the chunks, '
+                           f'{summary.message_count} in the summary)')
+        if total and (start, end) != (summary.start_ns, summary.end_ns):
+            raise BagError(f'{path}: corrupt MCAP data (message times {start}..{end} disagree '
+                           f'with the summary {summary.start_ns}..{summary.end_ns})')
+        if summary.complete and summary.indexed:
+            indexed: dict[str, int] = {}
+            for topic, *_rest in self._file_messages(summary, None, None):
+                indexed[topic] = indexed.get(topic, 0) + 1
+            if indexed != counts:
+                raise BagError(f'{path}: corrupt MCAP chunk index (the index reaches '
+                               f'{sum(indexed.values())} messages, the file holds {total})')
+        return total
+
     # ------------------------------------------------------------------ opening
 
     def _resolve(self, path: str) -> list[str]:
@@ -183,7 +272,7 @@ class BagReader:
             self.metadata = self._load_metadata(meta_path)
             files = []
             for rel in self.metadata.get('relative_file_paths') or []:
-                candidate = os.path.join(path, os.path.basename(str(rel)))
+                candidate = os.path.join(path, os.path.basename(rel))
                 if not os.path.isfile(candidate):
                     raise BagError(f'{meta_path} lists {rel}, which does not exist')
                 files.append(candidate)
@@ -206,8 +295,9 @@ class BagReader:
         if not isinstance(info, dict):
             raise BagError(f'{meta_path} has no rosbag2_bagfile_information map')
         version = info.get('version')
-        if not isinstance(version, int) or version > 9:
+        if not isinstance(version, int) or isinstance(version, bool) or version > 9:
             raise BagError(f'{meta_path}: unsupported bag version {version!r} (1..9 are read)')
+        _check_metadata_types(meta_path, info)
         storage = info.get('storage_identifier', 'mcap')
         if storage != 'mcap':
             raise BagError(f'{meta_path}: storage {storage!r} is not supported (only mcap)')
@@ -222,10 +312,11 @@ class BagReader:
         size = os.path.getsize(path)
         complete = _file_has_footer(path, size)
         if not complete and not self.recover:
-            raise BagError(f'{path} is truncated (no MCAP footer: was the recorder killed?); '
+            raise BagError(f'{path} is truncated (no MCAP footer: {self.truncation_cause}); '
                            'use --recover to read the complete chunks it holds')
         summary = None
         if complete:
+            _check_summary_crc(path, size)
             try:
                 with open(path, 'rb') as handle:
                     reader = SeekingReader(handle)
@@ -276,6 +367,19 @@ class BagReader:
                 result.truncated_note = _describe(exc)
         return result
 
+    @property
+    def stop_reason(self) -> str:
+        """Why the recorder stopped early, as it noted in metadata.yaml ('' if it did not)."""
+        custom = self.metadata.get('custom_data') or {}
+        return str(custom.get(STOP_REASON_KEY) or '')
+
+    @property
+    def truncation_cause(self) -> str:
+        reason = self.stop_reason
+        if reason:
+            return f'the recorder stopped: {reason}'
+        return 'the recorder was killed, or its end is damaged'
+
     def _note_metadata_record(self, record):
         """ROS distro from the ``rosbag2`` metadata record when there is no metadata.yaml."""
         if record.name != 'rosbag2' or self.ros_distro:
@@ -319,6 +423,37 @@ class BagReader:
                 topic.offered_qos_profiles = parse_profiles(meta.get('offered_qos_profiles'))
             if not topic.type_description_hash:
                 topic.type_description_hash = str(meta.get('type_description_hash') or '')
+
+
+_STRING_FIELDS = ('storage_identifier', 'compression_format', 'compression_mode', 'ros_distro')
+_LIST_FIELDS = ('relative_file_paths', 'topics_with_message_count', 'files')
+
+
+def _check_metadata_types(meta_path: str, info: dict) -> None:
+    """BagError naming the field if a metadata.yaml field has the wrong YAML type."""
+    def wrong(name, expected, value):
+        return BagError(f'{meta_path}: {name} must be {expected}, got {type(value).__name__} '
+                        f'{value!r}'[:300])
+
+    for name in _STRING_FIELDS:
+        value = info.get(name)
+        if value is not None and not isinstance(value, str):
+            raise wrong(name, 'a string', value)
+    for name in _LIST_FIELDS:
+        value = info.get(name)
+        if value is not None and not isinstance(value, list):
+            raise wrong(name, 'a list', value)
+    for rel in info.get('relative_file_paths') or []:
+        if not isinstance(rel, str) or not rel:
+            raise wrong('each of relative_file_paths', 'a file name', rel)
+    custom = info.get('custom_data')
+    if custom is not None and not isinstance(custom, dict):
+        raise wrong('custom_data', 'a map', custom)
+    for entry in info.get('topics_with_message_count') or []:
+        meta = entry.get('topic_metadata') if isinstance(entry, dict) else None
+        if not isinstance(meta, dict) or not isinstance(meta.get('name'), str):
+            raise wrong('each of topics_with_message_count', 'a map with a topic_metadata map '
+                        'naming the topic', entry)
 
 
 def _describe(exc: BaseException) -> str:

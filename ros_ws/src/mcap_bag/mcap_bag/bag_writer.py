@@ -8,10 +8,17 @@ a summary (written by the ``mcap`` library's Writer), a ``rosbag2`` metadata rec
 ``metadata.yaml`` that is written when the bag opens, refreshed on every :meth:`BagWriter.flush`
 and finalised on :meth:`BagWriter.close` — so a killed recorder leaves a readable directory whose
 loss is bounded by the flush interval.
+
+Storage failures (disk full, file-size limit, I/O error) raise :class:`StorageError` once and stop
+the bag: the open file is cut back to the end of the last flushed chunk (freeing what the failed
+write took), metadata.yaml records what is kept and, under ``custom_data``, why it stopped, so
+``info`` names the reason. A bag that kept no message is removed entirely, so a rerun with the
+same ``-o`` is not blocked by a half-made directory.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import time
 from dataclasses import dataclass, field
@@ -21,7 +28,7 @@ import yaml
 from mcap.writer import CompressionType, Writer
 
 from . import __version__
-from .errors import BagError
+from .errors import BagError, StorageError
 from .msg_definitions import cached_full_text, split_type
 from .qos_yaml import dump_profiles, normalise_profile
 
@@ -89,6 +96,18 @@ def metadata_dict(topics: list[TopicInfo], files: list[FileInfo], ros_distro: st
     }}
 
 
+STOP_REASON_KEY = 'mcap_bag_stop_reason'  # custom_data key read back by bag_reader
+_FULL = {errno.ENOSPC: 'disk full', errno.EFBIG: 'file size limit reached',
+         errno.EDQUOT: 'disk quota exceeded'}
+
+
+def describe_os_error(exc: OSError) -> str:
+    """``No space left on device (disk full)`` and the like: the OS text and what it means."""
+    text = exc.strerror or str(exc)
+    meaning = _FULL.get(exc.errno)
+    return f'{text} ({meaning})' if meaning else text
+
+
 def dump_metadata(meta: dict) -> str:
     return yaml.safe_dump(meta, sort_keys=False, default_flow_style=False, width=1000)
 
@@ -123,6 +142,8 @@ class BagWriter:
         except OSError as exc:
             raise BagError(f'cannot create {bag_dir}: {exc.strerror}') from None
         self.bag_dir = bag_dir
+        self.failure = ''  # why the bag stopped early ('' while healthy)
+        self.custom_data: dict[str, str] = {}
         self.name = os.path.basename(bag_dir)
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration_ns = int(max_bag_duration_ns)
@@ -137,8 +158,13 @@ class BagWriter:
         self._stream = None
         self._schemas: dict[str, int] = {}
         self._closed = False
-        self._open_file()
-        self._write_metadata_yaml()
+        self._created: list[str] = []  # files this writer made, removed if nothing is kept
+        self._durable = None  # (file index, offset, file snapshot, topic counts) at the last flush
+        try:
+            self._open_file()
+            self._write_metadata_yaml()
+        except OSError as exc:
+            self._fail(exc, self._current_path())
 
     # ------------------------------------------------------------------ topics and messages
 
@@ -166,13 +192,22 @@ class BagWriter:
         return self._topic_index.get(name)
 
     def write(self, topic: int, data: bytes, log_time_ns: int, publish_time_ns: int = 0):
-        """Append one serialized message of topic index ``topic``."""
+        """Append one serialized message of topic index ``topic``.
+
+        Raises :class:`StorageError` if the bag cannot be written (it is then stopped) or was
+        stopped by an earlier failure.
+        """
+        if self._closed:
+            raise StorageError(self.failure or f'{self.bag_dir} is closed')
         current = self.files[-1]
-        if current.message_count and self._should_split(current, log_time_ns):
-            self._split()
-            current = self.files[-1]
-        channel = current.channels[topic]
-        self._writer.add_message(channel, log_time_ns, data, publish_time_ns or log_time_ns)
+        try:
+            if current.message_count and self._should_split(current, log_time_ns):
+                self._split()
+                current = self.files[-1]
+            channel = current.channels[topic]
+            self._writer.add_message(channel, log_time_ns, data, publish_time_ns or log_time_ns)
+        except OSError as exc:
+            self._fail(exc, self._current_path())
         if current.message_count == 0:
             current.start_ns = current.end_ns = log_time_ns
         elif log_time_ns > current.end_ns:
@@ -200,19 +235,150 @@ class BagWriter:
         """
         if self._closed:
             return
-        self._writer.flush()
-        self._write_metadata_yaml()
+        try:
+            self._writer.flush()
+            self._mark_durable()
+            self._write_metadata_yaml()
+        except OSError as exc:
+            self._fail(exc, self._current_path())
 
     def close(self):
-        """Finish the MCAP file (summary, footer) and write the final metadata.yaml."""
+        """Finish the MCAP file (summary, footer) and write the final metadata.yaml.
+
+        A no-op on a bag stopped by a storage failure; raises :class:`StorageError` if
+        finishing fails.
+        """
         if self._closed:
             return
-        self._closed = True
-        self._finish_file()
-        self._write_metadata_yaml()
+        try:
+            self._finish_file()
+            self._closed = True
+            self._write_metadata_yaml()
+        except OSError as exc:
+            self._fail(exc, self._current_path())
+
+    @property
+    def failed(self) -> bool:
+        return bool(self.failure)
 
     def metadata(self) -> dict:
-        return metadata_dict(self.topics, self.files, self.ros_distro)
+        meta = metadata_dict(self.topics, self.files, self.ros_distro)
+        if self.custom_data:
+            meta['rosbag2_bagfile_information']['custom_data'] = dict(self.custom_data)
+        return meta
+
+    # ------------------------------------------------------------------ storage failures
+
+    def _current_path(self) -> str:
+        name = self.files[-1].path if self.files else METADATA_FILE
+        return os.path.join(self.bag_dir, name)
+
+    def _mark_durable(self):
+        """Remember what is on disk now: the open file's length and the counts it holds."""
+        current = self.files[-1]
+        self._durable = (len(self.files) - 1, self._stream.tell(),
+                         (current.message_count, current.start_ns, current.end_ns),
+                         [t.message_count for t in self.topics])
+
+    def _fail(self, exc: OSError, path: str):
+        """Stop the bag after a failed write: keep what is complete, raise StorageError."""
+        self._closed = True
+        cause = describe_os_error(exc)
+        path = exc.filename if isinstance(exc.filename, str) else path
+        try:
+            if self._stream is not None:
+                self._stream.close()
+        except OSError:
+            pass  # the buffered bytes that failed are dropped with it
+        kept = self._cut_back_to_durable()
+        if kept == 0:
+            self._remove_everything()
+            self.failure = f'cannot write {path}: {cause}; nothing was recorded, removed {self.bag_dir}'
+            raise StorageError(self.failure) from None
+        self.failure = (f'cannot write {path}: {cause}; recording stopped, {kept} messages kept '
+                        f'in {self.bag_dir} (read them with --recover)')
+        self.custom_data[STOP_REASON_KEY] = f'cannot write {os.path.basename(path)}: {cause}'
+        try:
+            self._write_metadata_yaml()
+        except OSError:
+            self._overwrite_metadata_yaml_in_place()
+        raise StorageError(self.failure) from None
+
+    def _overwrite_metadata_yaml_in_place(self):
+        """On a disk too full for a new file: rewrite metadata.yaml in its own blocks.
+
+        Overwriting bytes a file already holds needs no free space, so the listing is made
+        true (a dropped file unlisted, counts cut back) if the new text is not longer than the
+        old one; without the stop reason if only that fits.
+        """
+        path = os.path.join(self.bag_dir, METADATA_FILE)
+        try:
+            old_size = os.path.getsize(path)
+            text = dump_metadata(self.metadata()).encode('utf-8')
+            if len(text) > old_size:
+                reason = self.custom_data.pop(STOP_REASON_KEY, None)
+                text = dump_metadata(self.metadata()).encode('utf-8')
+                if reason is not None:
+                    self.custom_data[STOP_REASON_KEY] = reason
+            if len(text) > old_size:
+                return
+            with open(path, 'r+b') as handle:
+                handle.write(text)
+                handle.truncate()
+        except OSError:
+            pass  # metadata.yaml from the last flush stays
+
+    def _cut_back_to_durable(self) -> int:
+        """Truncate the open file to its last flush; returns the messages kept in the bag."""
+        if self._durable is None or self._durable[0] != len(self.files) - 1:
+            current_count, offset = (0, 0, 0), 0
+            counts = None
+        else:
+            _index, offset, current_count, counts = self._durable
+        current = self.files[-1] if self.files else None
+        if current is not None:
+            lost = current.message_count - current_count[0]
+            current.message_count, current.start_ns, current.end_ns = current_count
+            if counts is not None:
+                for topic, count in zip(self.topics, counts):
+                    topic.message_count = count
+            elif lost:
+                # No flush in this file yet: nothing of it is kept; count back per topic is
+                # unknown, so recount from the files that are complete.
+                for topic in self.topics:
+                    topic.message_count = 0
+                self._recount_topics_from_complete_files()
+            path = os.path.join(self.bag_dir, current.path)
+            if current.message_count == 0:
+                self._unlink(path)
+                self.files.pop()
+            else:
+                try:
+                    os.truncate(path, offset)
+                except OSError:
+                    pass
+        return sum(f.message_count for f in self.files)
+
+    def _recount_topics_from_complete_files(self):
+        for topic, count in zip(self.topics, self._topic_counts_at_split):
+            topic.message_count = count
+
+    def _remove_everything(self):
+        for name in self._created:
+            self._unlink(os.path.join(self.bag_dir, name))
+        for name in (METADATA_FILE, METADATA_FILE + '.tmp'):
+            self._unlink(os.path.join(self.bag_dir, name))
+        try:
+            os.rmdir(self.bag_dir)
+        except OSError:
+            pass  # not empty: someone else put a file there; leave it
+
+    @staticmethod
+    def _unlink(path: str):
+        try:
+            os.unlink(path)
+        except OSError:
+            pass
 
     # ------------------------------------------------------------------ internals
 
@@ -223,12 +389,15 @@ class BagWriter:
 
     def _open_file(self):
         path = f'{self.name}_{len(self.files)}.mcap'
+        self._topic_counts_at_split = [t.message_count for t in self.topics]
+        self._stream = None
+        self.files.append(FileInfo(path))
+        self._created.append(path)
         self._stream = open(os.path.join(self.bag_dir, path), 'wb')
         self._writer = Writer(self._stream, chunk_size=self.chunk_size,
-                              compression=self._compression)
+                              compression=self._compression, enable_data_crcs=True)
         self._writer.start(profile='ros2', library=LIBRARY)
         self._schemas = {}
-        self.files.append(FileInfo(path))
         self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_metadata(self.metadata())})
         for index in range(len(self.topics)):
             self._register_channel(index)
@@ -259,9 +428,14 @@ class BagWriter:
     def _write_metadata_yaml(self):
         path = os.path.join(self.bag_dir, METADATA_FILE)
         tmp = path + '.tmp'
-        with open(tmp, 'w', encoding='utf-8') as handle:
-            handle.write(dump_metadata(self.metadata()))
-        os.replace(tmp, path)
+        try:
+            with open(tmp, 'w', encoding='utf-8') as handle:
+                handle.write(dump_metadata(self.metadata()))
+            os.replace(tmp, path)
+        except OSError as exc:
+            self._unlink(tmp)
+            exc.filename = path  # name the file the user knows, not the temporary one
+            raise
 
     def __enter__(self):
         return self

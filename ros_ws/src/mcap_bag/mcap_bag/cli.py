@@ -1,16 +1,29 @@
 """Command lines of ``record``, ``play`` and ``info``, mirroring ``ros2 bag``.
 
-Every failure the user can cause (bad path, corrupt or truncated file, unknown type, existing
-output) ends in one ``error: …`` line on stderr and exit code 1 — never a traceback.
+Every failure the user can cause ends in one ``<tool>: error: …`` line on stderr, never a
+traceback, and an exit code that says whose fault it is:
+
+* 2 — usage: an unknown option, a bad option value (non-finite, negative, out of range), an invalid
+  regex or remap, a topic that is not in the bag;
+* 1 — run time: a missing, corrupt or truncated bag, an existing output, a full disk.
+
+``info`` and ``play`` verify every chunk (CRCs and counts) of bags up to
+:data:`~mcap_bag.bag_reader.VERIFY_DEFAULT_MAX_BYTES` before printing or publishing anything;
+larger bags are checked as they are read (each chunk's CRC before its messages are used) unless
+``--verify`` asks for the full check first.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 
-from .errors import BagError
+from .errors import BagError, UsageError
+
+USAGE_EXIT = 2
+RUNTIME_EXIT = 1
 
 
 def _split_ros_args(argv):
@@ -38,11 +51,52 @@ def _split_ros_args(argv):
 
 def _fail(prog: str, exc: BaseException) -> int:
     print(f'{prog}: error: {exc}', file=sys.stderr)
-    return 1
+    return USAGE_EXIT if isinstance(exc, UsageError) else RUNTIME_EXIT
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line (``prog: error: …``) and exit code 2."""
+
+    def error(self, message: str):
+        print(f'{self.prog}: error: {message} (see --help)', file=sys.stderr)
+        sys.exit(USAGE_EXIT)
+
+
+def number(kind=float, low: float | None = None, high: float | None = None,
+           low_open: bool = False):
+    """An argparse ``type`` accepting finite numbers in [low, high] (or (low, high] if low_open).
+
+    Returns the converter; it raises ``argparse.ArgumentTypeError`` (a one-line usage error) for
+    text that is not a number, NaN, an infinity, or a value out of range.
+    """
+    if low is None:
+        bounds = '' if high is None else f' <= {high}'
+    elif high is None:
+        bounds = f' > {low}' if low_open else f' >= {low}'
+    else:
+        bounds = f' in {"(" if low_open else "["}{low}, {high}]'
+
+    def convert(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected a finite number{bounds}, got {text!r}') from None
+        ok = math.isfinite(value)
+        if ok and low is not None:
+            ok = value > low if low_open else value >= low
+        if ok and high is not None:
+            ok = value <= high
+        if not ok:
+            raise argparse.ArgumentTypeError(f'expected a finite number{bounds}, got {text!r}')
+        return value
+    convert.__name__ = kind.__name__  # argparse names the type in its messages
+    return convert
 
 
 def record_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog='record', description='Record topics to a rosbag2 MCAP bag.')
+    p = OneLineParser(prog='record', description='Record topics to a rosbag2 MCAP bag. Exit '
+                      'codes: 0 stopped cleanly, 1 run-time failure (existing output, disk full), '
+                      '2 usage error.')
     p.add_argument('-o', '--output', help='bag directory (default rosbag2_YYYY_MM_DD-HH_MM_SS); '
                    'must not exist')
     p.add_argument('-a', '--all', action='store_true', help='record all topics (the default)')
@@ -50,18 +104,20 @@ def record_parser() -> argparse.ArgumentParser:
     p.add_argument('--regex', '-e', default='', help='record topics matching this regex')
     p.add_argument('--exclude', '-x', default='', help='do not record topics matching this regex')
     p.add_argument('--include-hidden-topics', action='store_true')
-    p.add_argument('--max-bag-size', type=int, default=0, metavar='BYTES',
+    p.add_argument('--max-bag-size', type=number(int, 0), default=0, metavar='BYTES',
                    help='split the bag when a file reaches this size (0: never)')
-    p.add_argument('--max-bag-duration', type=float, default=0.0, metavar='S',
+    p.add_argument('--max-bag-duration', type=number(float, 0.0), default=0.0, metavar='S',
                    help='split the bag after this many seconds per file (0: never)')
-    p.add_argument('--flush-interval', type=float, default=0.5, metavar='S',
+    p.add_argument('--flush-interval', type=number(float, 0.0, 10.0, low_open=True), default=0.5,
+                   metavar='S',
                    help='close the open chunk this often; bounds what a SIGKILL loses (0.5)')
-    p.add_argument('--poll-interval', type=float, default=0.2, metavar='S',
-                   help='how often to look for new topics (0.2)')
-    p.add_argument('--queue-depth', type=int, default=10000, help='subscription queue depth')
+    p.add_argument('--poll-interval', type=number(float, 0.0, 10.0, low_open=True), default=0.2,
+                   metavar='S', help='how often to look for new topics (0.2)')
+    p.add_argument('--queue-depth', type=number(int, 1), default=10000,
+                   help='subscription queue depth')
     p.add_argument('--compression', choices=('zstd', 'none'), default='zstd',
                    help='MCAP chunk compression (zstd)')
-    p.add_argument('--chunk-size', type=int, default=1024 * 1024, metavar='BYTES')
+    p.add_argument('--chunk-size', type=number(int, 1), default=1024 * 1024, metavar='BYTES')
     return p
 
 
@@ -71,12 +127,11 @@ def record_main(argv=None) -> int:
     try:
         from .bag_writer import BagWriter, default_bag_name
         from .topic_filter import TopicSelection
-        if args.max_bag_duration < 0 or args.max_bag_size < 0:
-            raise BagError('--max-bag-size and --max-bag-duration must be >= 0')
-        if args.queue_depth < 1 or args.chunk_size < 1:
-            raise BagError('--queue-depth and --chunk-size must be >= 1')
-        selection = TopicSelection(args.topics, args.regex, args.exclude, args.all,
-                                   args.include_hidden_topics)
+        try:
+            selection = TopicSelection(args.topics, args.regex, args.exclude, args.all,
+                                       args.include_hidden_topics)
+        except BagError as exc:
+            raise UsageError(str(exc)) from None
         output = args.output or default_bag_name()
         writer = BagWriter(output, max_bag_size=args.max_bag_size,
                            max_bag_duration_ns=int(args.max_bag_duration * 1e9),
@@ -97,24 +152,46 @@ def record_main(argv=None) -> int:
 
 
 def play_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog='play', description='Replay a rosbag2 MCAP bag.')
+    p = OneLineParser(prog='play', description='Replay a rosbag2 MCAP bag. Bags up to '
+                      f'{_verify_limit_text()} are verified (every chunk\'s CRC and the index '
+                      'counts) before anything is published; larger ones chunk by chunk as they '
+                      'are played. Exit codes: 0 played, 1 unreadable or damaged bag, 2 usage '
+                      'error.')
     p.add_argument('bag', help='bag directory or .mcap file')
-    p.add_argument('--rate', '-r', type=float, default=1.0, help='playback speed factor')
+    p.add_argument('--rate', '-r', type=number(float, 0.0, low_open=True), default=1.0,
+                   help='playback speed factor')
     p.add_argument('--clock', action='store_true', help='publish /clock with the bag time')
     p.add_argument('--topics', nargs='+', default=None, metavar='T', help='topics to play')
     p.add_argument('--remap', '-m', nargs='+', default=[], metavar='OLD:=NEW',
                    help='publish topic OLD as NEW')
-    p.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+    p.add_argument('--start-offset', type=number(float, 0.0), default=0.0, metavar='S',
                    help='skip the first S seconds of the bag')
     p.add_argument('--loop', '-l', action='store_true', help='play in a loop until stopped')
-    p.add_argument('--wait-for-subscribers', type=float, default=1.0, metavar='S',
+    p.add_argument('--wait-for-subscribers', type=number(float, 0.0), default=1.0, metavar='S',
                    help='wait up to S s until every topic has a subscriber (1.0)')
-    p.add_argument('--delay', '-d', type=float, default=0.0, metavar='S',
+    p.add_argument('--delay', '-d', type=number(float, 0.0), default=0.0, metavar='S',
                    help='sleep S s before playing')
     p.add_argument('--recover', action='store_true',
                    help='read a truncated file (recorder killed) up to its last complete chunk')
-    p.add_argument('--queue-depth', type=int, default=1000, help='publisher queue depth')
+    p.add_argument('--queue-depth', type=number(int, 1), default=1000,
+                   help='publisher queue depth')
+    p.add_argument('--verify', action='store_true',
+                   help='verify every chunk before playing, whatever the bag size')
+    p.add_argument('--no-verify', action='store_true',
+                   help='skip the up-front check (chunks are still CRC-checked as they are read)')
     return p
+
+
+def _verify_limit_text() -> str:
+    from .bag_reader import VERIFY_DEFAULT_MAX_BYTES
+    return f'{VERIFY_DEFAULT_MAX_BYTES // (1024 * 1024)} MiB'
+
+
+def _should_verify(reader, args) -> bool:
+    from .bag_reader import VERIFY_DEFAULT_MAX_BYTES
+    if args.verify:
+        return True
+    return not args.no_verify and reader.size <= VERIFY_DEFAULT_MAX_BYTES
 
 
 def play_main(argv=None) -> int:
@@ -123,18 +200,23 @@ def play_main(argv=None) -> int:
     try:
         from .bag_reader import BagReader
         from .topic_filter import absolute, parse_remaps
-        reader = BagReader(args.bag, recover=args.recover)
+        if args.verify and args.no_verify:
+            raise UsageError('--verify and --no-verify exclude each other')
         topics = None if args.topics is None else [absolute(t) for t in args.topics]
-        remaps = parse_remaps(args.remap)
-        if args.queue_depth < 1:
-            raise BagError('--queue-depth must be >= 1')
+        try:
+            remaps = parse_remaps(args.remap)
+        except BagError as exc:
+            raise UsageError(str(exc)) from None
+        reader = BagReader(args.bag, recover=args.recover)
         # Check the whole bag is readable before publishing anything.
         from .ros_runtime import message_class
         missing = [t for t in topics or () if t not in reader.topics]
         if missing:
-            raise BagError(f'topics not in the bag: {", ".join(missing)}')
+            raise UsageError(f'topics not in the bag: {", ".join(missing)}')
         for name in topics or reader.topics:
             message_class(reader.topics[name].type)
+        if _should_verify(reader, args):
+            reader.verify()
     except BagError as exc:
         return _fail('play', exc)
     from .player import Player
@@ -146,20 +228,54 @@ def play_main(argv=None) -> int:
                args=full, name='play')
 
 
-def info_main(argv=None) -> int:
-    _full, args_only = _split_ros_args(argv)
-    p = argparse.ArgumentParser(prog='info', description='Print a summary of a bag.')
+def info_parser() -> argparse.ArgumentParser:
+    p = OneLineParser(prog='info', description='Print a summary of a bag. Bags up to '
+                      f'{_verify_limit_text()} are verified first (every chunk read, CRCs and '
+                      'counts checked); larger ones only with --verify (their summary CRC is '
+                      'always checked). Exit codes: 0 readable, 1 unreadable or damaged, '
+                      '2 usage error.')
     p.add_argument('bag', help='bag directory or .mcap file')
     p.add_argument('--recover', action='store_true',
                    help='summarise a truncated file up to its last complete chunk')
-    args = p.parse_args(args_only)
+    p.add_argument('--verify', action='store_true',
+                   help='read and check every chunk, whatever the bag size')
+    p.add_argument('--no-verify', action='store_true',
+                   help='print the summary without reading the chunks')
+    return p
+
+
+def info_main(argv=None) -> int:
+    _full, args_only = _split_ros_args(argv)
+    args = info_parser().parse_args(args_only)
     try:
         from .bag_reader import BagReader
         from .info_text import format_info
+        if args.verify and args.no_verify:
+            raise UsageError('--verify and --no-verify exclude each other')
         if not os.path.exists(args.bag):
             raise BagError(f'{args.bag}: no such bag (not a directory or file)')
-        print(format_info(BagReader(args.bag, recover=args.recover)))
+        reader = BagReader(args.bag, recover=args.recover)
+        verified = _should_verify(reader, args)
+        if verified:
+            reader.verify()
+        text = format_info(reader)
     except BagError as exc:
         return _fail('info', exc)
+    if not verified:
+        print('info: note: chunk data not verified (use --verify to read every chunk)',
+              file=sys.stderr)
+    return _print_to_pipe(text)
+
+
+def _print_to_pipe(text: str) -> int:
+    """Print to stdout; a reader that goes away (``| head``) ends the output quietly, exit 0."""
+    try:
+        print(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # Python flushes stdout again at exit; point it at /dev/null so that cannot fail.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
     return 0
 

@@ -15,12 +15,13 @@ from __future__ import annotations
 import math
 import threading
 import time
+import traceback
 
 from rclpy.duration import Duration
 from rclpy.node import Node
 
 from .bag_reader import BagReader
-from .errors import BagError
+from .errors import BagError, UsageError
 from .qos_yaml import adapt_to_offers
 from .ros_runtime import message_class, profile_to_qos
 
@@ -33,11 +34,12 @@ class Player(Node):
                  wait_for_subscribers: float = 1.0, delay: float = 0.0, queue_depth: int = 1000):
         super().__init__('mcap_bag_player')
         if not (math.isfinite(rate) and rate > 0.0):
-            raise BagError(f'--rate must be a positive number, got {rate}')
+            raise UsageError(f'--rate must be a positive number, got {rate}')
         if not (math.isfinite(start_offset) and start_offset >= 0.0):
-            raise BagError(f'--start-offset must be >= 0 s, got {start_offset}')
-        if wait_for_subscribers < 0.0 or delay < 0.0:
-            raise BagError('--wait-for-subscribers and --delay must be >= 0 s')
+            raise UsageError(f'--start-offset must be >= 0 s, got {start_offset}')
+        for option, value in (('--wait-for-subscribers', wait_for_subscribers), ('--delay', delay)):
+            if not (math.isfinite(value) and value >= 0.0):
+                raise UsageError(f'{option} must be a finite number >= 0 s, got {value}')
         self.reader = reader
         self.rate = rate
         self.loop = loop
@@ -45,12 +47,13 @@ class Player(Node):
         self.delay = delay
         self.done = False
         self.exit_code = 0
+        self.error: BagError | None = None  # why playback stopped early; run() prints it
         self.published = 0
         remaps = remaps or {}
         selected = list(reader.topics) if topics is None else list(topics)
         missing = [t for t in selected if t not in reader.topics]
         if missing:
-            raise BagError(f'topics not in the bag: {", ".join(missing)}')
+            raise UsageError(f'topics not in the bag: {", ".join(missing)}')
         self._outputs = {}
         for name in selected:
             topic = reader.topics[name]
@@ -70,7 +73,6 @@ class Player(Node):
                 ClockMsg, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self._start_ns = reader.start_ns + int(start_offset * 1e9)
         self._stop = threading.Event()
-        self._error = None
         self._thread = threading.Thread(target=self._play, daemon=True)
         self.get_logger().info(
             f'playing {reader.path}: {reader.message_count} messages on {len(selected)} topics, '
@@ -87,9 +89,11 @@ class Player(Node):
                 if not self.loop or not played:
                     break  # an empty selection would loop without ever sleeping
             self._wait_for_acks()
-        except BagError as exc:
-            self._error = exc
-            self.get_logger().error(str(exc))
+        except BagError as exc:  # a damaged chunk, an I/O error: one line, exit 1
+            self.error = exc
+            self.exit_code = 1
+        except Exception:  # a bug: keep the traceback, still exit non-zero
+            traceback.print_exc()
             self.exit_code = 1
         finally:
             self.done = True

@@ -21,7 +21,7 @@ from rclpy.node import Node
 
 from . import msg_definitions
 from .bag_writer import BagWriter
-from .errors import BagError
+from .errors import BagError, UsageError
 from .qos_yaml import adapt_to_offers
 from .ros_runtime import message_class, profile_to_qos, qos_to_profile
 from .topic_filter import TopicSelection
@@ -32,9 +32,9 @@ class Recorder(Node):
                  flush_interval: float = 0.5, queue_depth: int = 10000):
         super().__init__('mcap_bag_recorder')
         if not 0.0 < flush_interval <= 10.0:
-            raise BagError(f'flush interval must be in (0, 10] s, got {flush_interval}')
+            raise UsageError(f'flush interval must be in (0, 10] s, got {flush_interval}')
         if not 0.0 < poll_interval <= 10.0:
-            raise BagError(f'poll interval must be in (0, 10] s, got {poll_interval}')
+            raise UsageError(f'poll interval must be in (0, 10] s, got {poll_interval}')
         self.writer = writer
         self.selection = selection
         self.queue_depth = int(queue_depth)
@@ -119,6 +119,8 @@ class Recorder(Node):
                                   info['source_timestamp'])
 
     def on_shutdown(self):
+        if self.writer.failed:  # stopped by a storage failure, already reported by run()
+            return
         try:
             self.drain()
         finally:

@@ -2,25 +2,44 @@
 
 :func:`run` inits rclpy without its signal handlers, treats SIGINT and SIGTERM as "stop", spins
 until then (or until the node says it is done), calls ``node.on_shutdown()`` while the context
-is still valid, and returns the exit code: 0 on a clean stop, 1 with one error line on stderr
-for a :class:`BagError` or any other failure.
+is still valid, and returns the exit code:
+
+* 0 on a clean stop;
+* 2 with one ``<tool>: error: …`` line for a usage error (:class:`UsageError`, bad ROS arguments
+  such as a missing ``--params-file``);
+* 1 with one such line for a run-time failure (:class:`BagError`, an ``OSError``), or with the
+  full traceback for anything unexpected (a bug must stay diagnosable).
+
+A node reports a failure of its own thread through ``node.error`` (a :class:`BagError`) or
+``node.exit_code``.
 """
 
 from __future__ import annotations
 
 import signal
 import sys
+import traceback
 from typing import Callable
 
-from .errors import BagError
+from .errors import BagError, UsageError
+
+
+def _first_line(exc: BaseException) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return lines[0] if lines else type(exc).__name__
 
 
 def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag') -> int:
+    """Run the node made by ``factory`` until stopped or done; returns the exit code (above)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rcl refuses the ROS arguments (params file, remap, log level)
+        print(f'{name}: error: invalid ROS arguments: {_first_line(exc)}', file=sys.stderr)
+        return 2
     stop: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -33,13 +52,23 @@ def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag') -> int
         while not stop and rclpy.ok() and not getattr(node, 'done', False):
             executor.spin_once(timeout_sec=0.05)
         code = getattr(node, 'exit_code', 0)
+        error = getattr(node, 'error', None)
+        if error is not None:
+            print(f'{name}: error: {error}', file=sys.stderr)
+            code = code or 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except UsageError as exc:
+        print(f'{name}: error: {exc}', file=sys.stderr)
+        code = 2
     except BagError as exc:
-        print(f'[{name}] error: {exc}', file=sys.stderr)
+        print(f'{name}: error: {exc}', file=sys.stderr)
         code = 1
-    except Exception as exc:  # one line, not a traceback
-        print(f'[{name}] error: {type(exc).__name__}: {exc}', file=sys.stderr)
+    except OSError as exc:
+        print(f'{name}: error: {exc}', file=sys.stderr)
+        code = 1
+    except Exception:  # a bug: keep the traceback
+        traceback.print_exc()
         code = 1
     finally:
         if node is not None:
@@ -47,8 +76,11 @@ def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag') -> int
             if hook is not None:
                 try:
                     hook()
-                except Exception as exc:
-                    print(f'[{name}] error while shutting down: {exc}', file=sys.stderr)
+                except BagError as exc:
+                    print(f'{name}: error while shutting down: {exc}', file=sys.stderr)
+                    code = code or 1
+                except Exception:
+                    traceback.print_exc()
                     code = code or 1
             node.destroy_node()
         rclpy.try_shutdown()
