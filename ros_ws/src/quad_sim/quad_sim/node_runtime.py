@@ -8,19 +8,41 @@ Every package above ``quad_sim`` depends on it, so the Jazzy-specific convention
 * :class:`SimClock` — a simulator that owns time: steps the simulation on a steady-time timer,
   scaled by ``real_time_factor``, and publishes ``/clock`` (DESIGN.md §3 Time).
 * :func:`declare` — parameter declaration with a descriptor (description, range, read-only).
+
+Errors and exit codes of every node (:func:`run_node`). Error lines go to stderr and start with
+the executable's name (``x80sv_driver_node: error: …``, the basename of ``argv[0]``):
+
+* exit 0 — stopped by SIGINT/SIGTERM or by the node itself;
+* exit 2 — usage / configuration: a missing, unreadable or malformed ``--params-file``, ROS
+  arguments rcl refuses, or a ``ValueError``/``TypeError``/rclpy parameter exception raised while
+  the node is constructed (a bad parameter value, a bad world or config file). One line each;
+* exit 1 — run time: an ``OSError`` while constructing (a socket, a device: one line), or any
+  other exception (the full traceback is kept: it is a bug to diagnose, not a user error).
+
+After construction every parameter override the node did not declare (a key in the node's own
+section of a params file, or ``-p name:=value``) is reported once at WARN, naming the close match
+(``cmd_vel_timout`` → ``cmd_vel_timeout``). Keys in wildcard sections (``/**``) are not reported:
+those files are shared by several nodes on purpose.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
+import os
 import signal
 import sys
 import time
-from typing import Callable
+import traceback
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import yaml
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -50,41 +72,234 @@ def declare(node: Node, name: str, default, description: str, *, low=None, high=
     return node.declare_parameter(name, default, descriptor).value
 
 
+EXIT_RUNTIME = 1
+EXIT_USAGE = 2
+CONFIGURATION_ERRORS = (ValueError, TypeError, ParameterException, NameValidationException)
+"""Exceptions that, raised while a node is constructed, mean bad parameters or files (exit 2)."""
+
+
+class ParamsFileError(ValueError):
+    """A ``--params-file`` that is missing, unreadable, not YAML or not a ROS parameter file."""
+
+
+@dataclass
+class ParameterSources:
+    """The parameter overrides on a command line: per params file, its sections; and ``-p``."""
+
+    files: list[tuple[str, dict[str, dict]]] = field(default_factory=list)
+    cli: dict[str, str] = field(default_factory=dict)  # name -> 'node:' prefix ('' for all)
+
+
+def program_name(args: Sequence[str] | None = None) -> str:
+    """The executable's name for error lines: basename of ``args[0]`` (``sys.argv[0]``)."""
+    argv = sys.argv if args is None else args
+    return os.path.basename(argv[0]) if argv and argv[0] else 'node'
+
+
+def ros_arguments(args: Sequence[str]) -> list[str]:
+    """The tokens inside ``--ros-args … [--]`` sections of a command line."""
+    tokens, inside = [], False
+    for token in args:
+        if token == '--ros-args':
+            inside = True
+        elif token == '--' and inside:
+            inside = False
+        elif inside:
+            tokens.append(token)
+    return tokens
+
+
+def read_parameter_sources(args: Sequence[str]) -> ParameterSources:
+    """Parse and check every ``--params-file`` and ``-p`` of ``args``.
+
+    Returns the overrides by source; raises :class:`ParamsFileError` with a one-line reason for a
+    file that does not exist, is not YAML, or is not shaped ``node: {ros__parameters: {...}}``.
+    """
+    sources = ParameterSources()
+    tokens = ros_arguments(args)
+    i = 0
+    while i < len(tokens):
+        token = tokens[i]
+        if token == '--params-file':
+            if i + 1 >= len(tokens):
+                raise ParamsFileError('--params-file needs a file name')
+            path = tokens[i + 1]
+            sources.files.append((path, _load_params_file(path)))
+            i += 2
+            continue
+        if token in ('-p', '--param'):
+            if i + 1 >= len(tokens) or ':=' not in tokens[i + 1]:
+                raise ParamsFileError(f'{token} needs NAME:=VALUE')
+            target, _sep, _value = tokens[i + 1].partition(':=')
+            node, colon, name = target.rpartition(':')
+            sources.cli[name] = node if colon else ''
+            i += 2
+            continue
+        i += 1
+    return sources
+
+
+def _load_params_file(path: str) -> dict[str, dict]:
+    """{section name (node path): {dotted parameter name: value}} of one params file."""
+    if not os.path.exists(path):
+        raise ParamsFileError(f'--params-file {path}: no such file')
+    if not os.path.isfile(path):
+        raise ParamsFileError(f'--params-file {path}: not a file')
+    try:
+        with open(path, encoding='utf-8') as handle:
+            document = yaml.safe_load(handle)
+    except OSError as exc:
+        raise ParamsFileError(f'--params-file {path}: cannot read it ({exc.strerror})') from None
+    except UnicodeDecodeError:
+        raise ParamsFileError(f'--params-file {path}: not UTF-8 text') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' at line {mark.line + 1}' if mark is not None else ''
+        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+        raise ParamsFileError(f'--params-file {path}: not valid YAML ({problem}{where})') from None
+    if document is None:
+        return {}
+    shape = 'node_name: {ros__parameters: {name: value}}'
+    if not isinstance(document, dict):
+        raise ParamsFileError(f'--params-file {path}: expected a map of {shape}, '
+                              f'got a {type(document).__name__}')
+    sections: dict[str, dict] = {}
+
+    def walk(node_path: str, value):
+        if not isinstance(value, dict):
+            raise ParamsFileError(f'--params-file {path}: {node_path or "top level"} must be a map '
+                                  f'({shape})')
+        if 'ros__parameters' in value:
+            params = value['ros__parameters']
+            if not isinstance(params, dict):
+                raise ParamsFileError(f'--params-file {path}: {node_path}.ros__parameters must be '
+                                      f'a map of parameter names to values')
+            flat: dict[str, object] = {}
+            _flatten(path, node_path, '', params, flat)
+            sections[node_path] = flat
+        for key, child in value.items():
+            if key == 'ros__parameters':
+                continue
+            walk(f'{node_path}/{key}'.replace('//', '/') if node_path else str(key), child)
+
+    for key, value in document.items():
+        walk(str(key), value)
+    if not sections:
+        raise ParamsFileError(f'--params-file {path}: no ros__parameters section ({shape})')
+    return sections
+
+
+def _flatten(path: str, node_path: str, prefix: str, params: dict, out: dict):
+    for key, value in params.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            _flatten(path, node_path, name + '.', value, out)
+            continue
+        if value is None:
+            raise ParamsFileError(f'--params-file {path}: {node_path}: parameter {name} has no value')
+        if isinstance(value, list):
+            kinds = {bool if isinstance(v, bool) else type(v) for v in value}
+            if not value or len(kinds) != 1 or not kinds <= {bool, int, float, str}:
+                raise ParamsFileError(f'--params-file {path}: {node_path}: parameter {name} must '
+                                      'be a non-empty list of values of one type (bool, int, '
+                                      f'float or string), got {value!r}'[:300])
+        elif not isinstance(value, (bool, int, float, str)):
+            raise ParamsFileError(f'--params-file {path}: {node_path}: parameter {name} has an '
+                                  f'unsupported value {value!r}'[:300])
+        out[name] = value
+
+
+def _section_applies(section: str, node: Node) -> bool | None:
+    """True if a params-file section names ``node``; None for a wildcard section."""
+    if '*' in section:
+        return None
+    wanted = section if section.startswith('/') else '/' + section
+    full = node.get_fully_qualified_name()
+    return wanted in (full, '/' + node.get_name())
+
+
+def undeclared_overrides(node: Node, sources: ParameterSources) -> list[str]:
+    """Warnings for overrides aimed at ``node`` that it did not declare (one per name)."""
+    declared = sorted(node.get_parameters_by_prefix('').keys())
+    candidates: dict[str, str] = {}
+    for path, sections in sources.files:
+        for section, params in sections.items():
+            if _section_applies(section, node):
+                for name in params:
+                    candidates.setdefault(name, f'--params-file {path} [{section}]')
+    for name, target in sources.cli.items():
+        if not target or target in (node.get_name(), node.get_fully_qualified_name()):
+            candidates.setdefault(name, '-p')
+    warnings = []
+    for name, source in candidates.items():
+        if node.has_parameter(name) or name.startswith('qos_overrides.'):
+            continue
+        close = difflib.get_close_matches(name, declared, n=1, cutoff=0.75)
+        hint = f" (did you mean '{close[0]}'?)" if close else ''
+        warnings.append(f"parameter '{name}' from {source} is not a parameter of this node; "
+                        f'ignored{hint}')
+    return warnings
+
+
 def run_node(factory: Callable[[], Node], args=None) -> int:
     """Create the node, spin it, and shut down cleanly; returns the process exit code.
 
-    SIGTERM is treated like SIGINT so that a supervisor's escalation still exits 0. A node may
-    define ``on_shutdown()`` (send zero velocity, land, flush a file); it runs while the context
-    is still valid so that its last messages can go out.
+    Exit codes and error lines as in the module docstring (0 stop, 2 configuration, 1 run
+    time). SIGTERM is treated like SIGINT so that a supervisor's escalation still exits 0. A node
+    may define ``on_shutdown()`` (send zero velocity, land, flush a file); it runs while the
+    context is still valid so that its last messages can go out.
     """
+    argv = list(sys.argv if args is None else args)
+    prog = program_name(argv)
+    try:
+        sources = read_parameter_sources(argv)
+    except ParamsFileError as exc:
+        print(f'{prog}: error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
     # rclpy's own handlers would shut the context down before on_shutdown() could publish;
     # take SIGINT/SIGTERM ourselves and leave the spin loop between short waits instead.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rcl refuses the ROS arguments
+        lines = [line for line in str(exc).splitlines() if line.strip()]
+        print(f'{prog}: error: invalid ROS arguments: {lines[0] if lines else exc!r}',
+              file=sys.stderr)
+        return EXIT_USAGE
     stop = []
     previous = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     code = 0
     try:
-        node = factory()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
+        try:
+            node = factory()
+        except CONFIGURATION_ERRORS as exc:  # bad parameter values or files: one line
+            print(f'{prog}: error: {exc}', file=sys.stderr)
+            code = EXIT_USAGE
+        except OSError as exc:  # a socket, a device, a file the OS refused: one line
+            print(f'{prog}: error: {exc}', file=sys.stderr)
+            code = EXIT_RUNTIME
+        if node is not None:
+            for warning in undeclared_overrides(node, sources):
+                node.get_logger().warning(warning)
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            while not stop and rclpy.ok():
+                executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception as exc:  # a clear one-line error, not a traceback, for bad parameters/files
-        name = node.get_name() if node is not None else 'node'
-        print(f'[{name}] error: {exc}', file=sys.stderr)
-        code = 1
+    except Exception:  # unexpected: keep the whole traceback for the bug report
+        traceback.print_exc()
+        code = EXIT_RUNTIME
     finally:
         if node is not None:
             hook = getattr(node, 'on_shutdown', None)
             if hook is not None:
                 try:
                     hook()
-                except Exception as exc:  # shutdown must not turn a clean stop into a crash
-                    print(f'[{node.get_name()}] shutdown hook failed: {exc}', file=sys.stderr)
+                except Exception:  # shutdown must not turn a clean stop into a crash
+                    print(f'{prog}: error: shutdown hook failed:', file=sys.stderr)
+                    traceback.print_exc()
             node.destroy_node()
         rclpy.try_shutdown()
         for sig, handler in previous.items():

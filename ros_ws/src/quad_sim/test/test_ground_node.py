@@ -234,6 +234,7 @@ def test_bad_world_file_is_a_clear_startup_error(launcher, tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('bounds: [0, 0, 4, 4]\nwalls: []\n')
     proc = launcher.run('quad_sim', 'unicycle_sim_node', params={'world': str(bad)})
-    proc.allowed_exit_codes = {1}
-    assert proc.wait_for_exit(timeout=20) == 1
+    proc.allowed_exit_codes = {2}  # a configuration error (node_runtime's exit-code convention)
+    assert proc.wait_for_exit(timeout=20) == 2
     assert "unknown key(s) ['walls']" in proc.output
+    assert 'unicycle_sim_node: error: ' in proc.output and 'Traceback' not in proc.output
