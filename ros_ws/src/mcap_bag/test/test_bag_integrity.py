@@ -70,7 +70,7 @@ def test_damaged_chunk_index_is_an_error_not_an_oserror_or_a_partial_play(tmp_pa
     path = chatter_bag(tmp_path / 'bag')[0]
     data = bytearray(open(path, 'rb').read())
     field = chunk_index_offset_field(bytes(data))
-    struct.pack_into('<Q', data, field, 2**63 + 12345)  # seek target beyond any file
+    struct.pack_into('<Q', data, field, 2**62)  # beyond any file: lseek fails with EINVAL
     open(path, 'wb').write(bytes(data))
     for verify in (False, True):
         with pytest.raises(BagError, match='summary CRC'):

@@ -176,7 +176,7 @@ def test_damaged_bags_are_one_line_errors_from_info_and_play(ros_env, tmp_path):
     # exit 0; info said nothing).
     bag = tmp_path / 'index'
     path = Path(chatter_bag(bag)[0])
-    damaged(path, lambda d: struct.pack_into('<Q', d, chunk_index_offset_field(bytes(d)), 2**63))
+    damaged(path, lambda d: struct.pack_into('<Q', d, chunk_index_offset_field(bytes(d)), 2**62))
     for argv in (('info', str(bag)), ('info', str(bag), '--verify'),
                  ('play', str(bag), '--wait-for-subscribers', '0', '--no-verify')):
         result = run(ros_env, *argv)
