@@ -116,14 +116,16 @@ class BagWriter:
     """Writes one bag directory; not thread-safe (the recorder calls it from one thread).
 
     ``max_bag_size`` (bytes) and ``max_bag_duration_ns`` split the bag into ``<bag>_1.mcap``, …
-    (0 = no split). ``definition_source(type)`` returns the schema text (installed ``.msg`` files
+    (0 = no split). ``data_crc`` writes the data-section CRC (default), so that
+    :meth:`BagReader.verify` detects damage in any byte, including message indexes. ``definition_source(type)`` returns the schema text (installed ``.msg`` files
     by default).
     """
 
     def __init__(self, bag_dir: str, *, max_bag_size: int = 0, max_bag_duration_ns: int = 0,
                  chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = 'zstd',
                  ros_distro: str | None = None,
-                 definition_source: Callable[[str], str] = cached_full_text):
+                 definition_source: Callable[[str], str] = cached_full_text,
+                 data_crc: bool = True):
         bag_dir = os.path.abspath(bag_dir)
         if os.path.exists(bag_dir):
             raise BagError(f'output {bag_dir} already exists; refusing to overwrite a bag')
@@ -150,6 +152,7 @@ class BagWriter:
         self.chunk_size = int(chunk_size)
         self.ros_distro = ros_distro if ros_distro is not None else os.environ.get('ROS_DISTRO', '')
         self._definition_source = definition_source
+        self._data_crc = bool(data_crc)  # DataEnd CRC over the data section: verify covers every byte
         self.topics: list[TopicInfo] = []
         self._topic_index: dict[str, int] = {}
         self._schema_text: dict[str, str] = {}
@@ -256,6 +259,17 @@ class BagWriter:
             self._write_metadata_yaml()
         except OSError as exc:
             self._fail(exc, self._current_path())
+
+    def discard(self):
+        """Remove the bag before anything was recorded (the recorder could not start)."""
+        if self._closed or self.message_count:
+            return
+        self._closed = True
+        try:
+            self._stream.close()
+        except OSError:
+            pass
+        self._remove_everything()
 
     @property
     def failed(self) -> bool:
@@ -395,7 +409,8 @@ class BagWriter:
         self._created.append(path)
         self._stream = open(os.path.join(self.bag_dir, path), 'wb')
         self._writer = Writer(self._stream, chunk_size=self.chunk_size,
-                              compression=self._compression, enable_data_crcs=True)
+                              compression=self._compression,
+                              enable_data_crcs=self._data_crc)
         self._writer.start(profile='ros2', library=LIBRARY)
         self._schemas = {}
         self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_metadata(self.metadata())})

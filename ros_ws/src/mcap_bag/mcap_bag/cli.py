@@ -126,7 +126,9 @@ def record_main(argv=None) -> int:
     args = record_parser().parse_args(args_only)
     try:
         from .bag_writer import BagWriter, default_bag_name
+        from .ros_runtime import check_params_files
         from .topic_filter import TopicSelection
+        check_params_files(full)
         try:
             selection = TopicSelection(args.topics, args.regex, args.exclude, args.all,
                                        args.include_hidden_topics)
@@ -140,15 +142,21 @@ def record_main(argv=None) -> int:
         return _fail('record', exc)
     from .recorder import Recorder
     from .ros_runtime import run
+    started = []
 
     def factory():
+        started.append(True)
         try:
             return Recorder(writer, selection, poll_interval=args.poll_interval,
                             flush_interval=args.flush_interval, queue_depth=args.queue_depth)
         except BaseException:
-            writer.close()
+            writer.discard()  # nothing recorded: leave no directory to block a rerun
             raise
-    return run(factory, args=full, name='record')
+    try:
+        return run(factory, args=full, name='record')
+    finally:
+        if not started:  # rclpy refused the ROS arguments
+            writer.discard()
 
 
 def play_parser() -> argparse.ArgumentParser:

@@ -29,12 +29,39 @@ def _first_line(exc: BaseException) -> str:
     return lines[0] if lines else type(exc).__name__
 
 
+def check_params_files(args) -> None:
+    """UsageError for a ``--params-file`` that is missing or not a YAML map (rcl would raise)."""
+    import yaml
+
+    tokens = list(args or ())
+    for i, token in enumerate(tokens[:-1]):
+        if token != '--params-file':
+            continue
+        path = tokens[i + 1]
+        try:
+            with open(path, encoding='utf-8') as handle:
+                document = yaml.safe_load(handle)
+        except OSError as exc:
+            raise UsageError(f'--params-file {path}: {exc.strerror}') from None
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise UsageError(f'--params-file {path}: not valid YAML ({first})') from None
+        if not isinstance(document, dict):
+            raise UsageError(f'--params-file {path}: expected a map of node names to '
+                             '{ros__parameters: {...}}')
+
+
 def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag') -> int:
     """Run the node made by ``factory`` until stopped or done; returns the exit code (above)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    try:
+        check_params_files(args if args is not None else sys.argv)
+    except UsageError as exc:
+        print(f'{name}: error: {exc}', file=sys.stderr)
+        return 2
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl refuses the ROS arguments (params file, remap, log level)

@@ -136,7 +136,9 @@ def test_usage_errors_are_one_line_and_exit_2(ros_env, tmp_path):
         ('record', '-o', str(tmp_path / 'r'), '--max-bag-size', '-1'),
         ('record', '-o', str(tmp_path / 'r'), '--flush-interval', '0'),
         ('record', '-o', str(tmp_path / 'r'), '--regex', '('),
+        ('record', '-o', str(tmp_path / 'r'), '--ros-args', '--params-file', str(bag)),
         ('info',),
+        ('play', str(bag), '--ros-args', '--params-file', str(tmp_path / 'none.yaml')),
     ]
     for argv in cases:
         result = run(ros_env, *argv)
