@@ -3,7 +3,7 @@
     ./tools/with_env .venv/bin/python ros_ws/src/mcap_bag/benchmarks/bench_integrity.py \
         [--flip-messages 200] [--messages 200000]
 
-1. Every bit of every byte of a small bag (zstd chunks) is flipped in turn. Each damaged file is
+1. Every bit of every byte (``--one-bit-per-byte``: one bit of each byte) of a small bag (zstd chunks) is flipped in turn. Each damaged file is
    read the way ``info --verify`` does (``BagReader.verify``) and the way ``play`` does on a bag
    above the verify limit (``BagReader.messages`` without the up-front check). Reported: how many
    flips each path refused with a BagError, how many gave exactly the original messages, and the
@@ -47,7 +47,7 @@ def read(path: str, verify: bool):
     return list(reader.messages(start_ns=reader.start_ns))
 
 
-def exhaustive_flips(workdir: str, count: int):
+def exhaustive_flips(workdir: str, count: int, all_bits: bool = True):
     original_path = write_bag(os.path.join(workdir, 'flip'), count)
     original = open(original_path, 'rb').read()
     expected = read(original_path, verify=True)
@@ -57,7 +57,7 @@ def exhaustive_flips(workdir: str, count: int):
     escapes = []
     started = time.monotonic()
     for position in range(len(original)):
-        for bit in range(8):
+        for bit in (range(8) if all_bits else (position % 8,)):
             data = bytearray(original)
             data[position] ^= 1 << bit
             with open(target, 'wb') as handle:
@@ -77,7 +77,7 @@ def exhaustive_flips(workdir: str, count: int):
                 if outcome == 'escape':
                     escapes.append((path_name, position, bit, 'different messages'))
     seconds = time.monotonic() - started
-    flips = len(original) * 8
+    flips = len(original) * (8 if all_bits else 1)
     print(f'exhaustive single-bit flips: {len(original)} B bag, {count} messages, {flips} flips '
           f'in {seconds:.0f} s')
     for path_name, counts in tally.items():
@@ -107,18 +107,21 @@ def throughput(workdir: str, count: int):
     verified = reader.verify()
     check = time.perf_counter() - started
     assert n == verified == count
-    print(f'read {size / 1e6:.1f} MB: messages() {size / plain / 1e6:.0f} MB/s (baseline), '
-          f'verify() {size / check / 1e6:.0f} MB/s (ratio {plain / check:.3f})')
+    print(f'read {size / 1e6:.1f} MB, {count} messages: messages() {count / plain:.0f} msg/s '
+          f'(baseline), verify() {count / check:.0f} msg/s (ratio {plain / check:.3f}; verify '
+          'reads every chunk twice)')
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--flip-messages', type=int, default=200)
+    parser.add_argument('--flip-messages', type=int, default=20)
     parser.add_argument('--messages', type=int, default=200_000)
+    parser.add_argument('--one-bit-per-byte', action='store_true',
+                        help='flip bit (position mod 8) of every byte instead of all 8 bits')
     args = parser.parse_args(argv)
     workdir = tempfile.mkdtemp(prefix='bench_integrity_')
     try:
-        ok = exhaustive_flips(workdir, args.flip_messages)
+        ok = exhaustive_flips(workdir, args.flip_messages, not args.one_bit_per_byte)
         throughput(workdir, args.messages)
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
