@@ -1,11 +1,11 @@
 """Bag integrity: exhaustive single-bit flips, verify throughput, cost of the data-section CRC.
 
     ./tools/with_env .venv/bin/python ros_ws/src/mcap_bag/benchmarks/bench_integrity.py \
-        [--flip-messages 200] [--messages 200000]
+        [--flip-messages 20] [--one-bit-per-byte] [--messages 200000]
 
-1. Every bit of every byte (``--one-bit-per-byte``: one bit of each byte) of a small bag (zstd chunks) is flipped in turn. Each damaged file is
-   read the way ``info --verify`` does (``BagReader.verify``) and the way ``play`` does on a bag
-   above the verify limit (``BagReader.messages`` without the up-front check). Reported: how many
+1. Every bit of every byte (``--one-bit-per-byte``: one bit of each byte) of a small bag (zstd
+   chunks) is flipped in turn. Each damaged file is read the way ``info --verify`` does
+   (``BagReader.verify``) and the way ``play`` does on a bag above the verify limit (``BagReader.messages`` without the up-front check). Reported: how many
    flips each path refused with a BagError, how many gave exactly the original messages, and the
    escapes (anything else: another exception, or different messages). The CI test samples a few
    hundred positions; this is the full run.

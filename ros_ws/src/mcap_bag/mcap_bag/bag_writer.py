@@ -117,7 +117,8 @@ class BagWriter:
 
     ``max_bag_size`` (bytes) and ``max_bag_duration_ns`` split the bag into ``<bag>_1.mcap``, …
     (0 = no split). ``data_crc`` writes the data-section CRC (default), so that
-    :meth:`BagReader.verify` detects damage in any byte, including message indexes. ``definition_source(type)`` returns the schema text (installed ``.msg`` files
+    :meth:`BagReader.verify` detects damage in any byte, including message indexes.
+    ``definition_source(type)`` returns the schema text (installed ``.msg`` files
     by default).
     """
 

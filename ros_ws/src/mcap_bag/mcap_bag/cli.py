@@ -180,7 +180,8 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument('--delay', '-d', type=number(float, 0.0), default=0.0, metavar='S',
                    help='sleep S s before playing')
     p.add_argument('--recover', action='store_true',
-                   help='read a truncated file (recorder killed) up to its last complete chunk')
+                   help='read a truncated file (recorder killed, or stopped by a full disk) '
+                   'up to its last complete chunk')
     p.add_argument('--queue-depth', type=number(int, 1), default=1000,
                    help='publisher queue depth')
     p.add_argument('--verify', action='store_true',
