@@ -408,6 +408,10 @@ def build_parser():
     rep.add_argument('--sections', help='comma-separated subset of lambert,simulation,roots,radius,uncertainty,sysid')
     common(rep, plot=False)
     rep.set_defaults(func=cmd_report)
+
+    # margins: delay margin (DDE roots) and gain margin over K_g of the controllers (margins_cli)
+    from . import margins_cli
+    margins_cli.add_parser(sub, common)
     return p
 
 

@@ -39,11 +39,17 @@ import abc
 import math
 from dataclasses import dataclass
 
+import numpy as np
+import scipy.linalg
+
 from .filters import Biquad, high_pass_filter, reference_model, sensitivity_filter
 
 DEFAULT_SAMPLE_TIME = 0.065  # s, AR.Drone 2.0 flight management system (§3.2.3.4)
+#: nominal vertical-speed loop of the reduced model (3.116)–(3.118): the L1 design model
+NOMINAL_KG = 0.9451
+NOMINAL_TAU = 0.1304
 
-CONTROLLER_TYPES = ('p', 'pd', 'pv', 'lqr', 'mrac', 'pd_mrac', 'pv_mrac')
+CONTROLLER_TYPES = ('p', 'pd', 'pv', 'lqr', 'mrac', 'pd_mrac', 'pv_mrac', 'piv', 'l1')
 
 
 @dataclass
@@ -57,6 +63,10 @@ class ControllerSignals:
     unsaturated: float = 0.0      # u before saturation
     velocity: float = 0.0         # the velocity used in the feedback
     saturated: bool = False
+    integrator: float = math.nan  # PIV: ∫(r − y) dt [m s]
+    sigma_hat: float = math.nan   # L1: matched-disturbance estimate σ̂ [input units]
+    omega_hat: float = math.nan   # L1: input-gain estimate ω̂
+    prediction_error: float = math.nan  # L1: altitude prediction error ẑ − z [m]
 
 
 def _finite(name, value):
@@ -71,6 +81,18 @@ def _positive(name, value):
     if value <= 0:
         raise ValueError(f'{name} must be positive, got {value}')
     return value
+
+
+def _node_default(name: str) -> float:
+    """The node's default of parameter ``name`` (:data:`altitude_control.node_defaults.PARAMETERS`),
+    the single source of every controller's default gains (imported late: node_defaults builds on
+    this module)."""
+    from .node_defaults import DEFAULTS
+    return DEFAULTS[name]
+
+
+def _or_default(value, name: str) -> float:
+    return _node_default(name) if value is None else value
 
 
 class AltitudeController(abc.ABC):
@@ -150,9 +172,9 @@ class AltitudeController(abc.ABC):
 class PController(AltitudeController):
     kind = 'p'
 
-    def __init__(self, kp: float = 1.31, **kwargs):
+    def __init__(self, kp: float | None = None, **kwargs):
         super().__init__(**kwargs)
-        self.kp = _finite('kp', kp)
+        self.kp = _finite('kp', _or_default(kp, 'p.kp'))
 
     def _law(self, y, r, v):
         return self.kp * (r - y)
@@ -167,10 +189,10 @@ class PVController(AltitudeController):
 
     kind = 'pv'
 
-    def __init__(self, kp: float = 2.0, kv: float = 0.3, **kwargs):
+    def __init__(self, kp: float | None = None, kv: float | None = None, **kwargs):
         super().__init__(**kwargs)
-        self.kp = _finite('kp', kp)
-        self.kv = _finite('kv', kv)
+        self.kp = _finite('kp', _or_default(kp, 'pv.kp'))
+        self.kv = _finite('kv', _or_default(kv, 'pv.kv'))
 
     @classmethod
     def from_state_feedback(cls, gains, **kwargs):
@@ -204,10 +226,10 @@ class PDController(AltitudeController):
 
     kind = 'pd'
 
-    def __init__(self, kp: float = 2.0, kd: float = 0.3, **kwargs):
+    def __init__(self, kp: float | None = None, kd: float | None = None, **kwargs):
         super().__init__(**kwargs)
-        self.kp = _finite('kp', kp)
-        self.kd = _finite('kd', kd)
+        self.kp = _finite('kp', _or_default(kp, 'pd.kp'))
+        self.kd = _finite('kd', _or_default(kd, 'pd.kd'))
         self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping,
                                                  self.sample_time)
 
@@ -273,10 +295,14 @@ class MRACController(AltitudeController):
 
     kind = 'mrac'
 
-    def __init__(self, gamma: float = 0.01, natural_frequency: float = 3.64, damping: float = 0.93,
-                 theta_initial=(0.0, 0.0), **kwargs):
+    def __init__(self, gamma: float | None = None, natural_frequency: float | None = None,
+                 damping: float | None = None, theta_initial=None, **kwargs):
         super().__init__(**kwargs)
-        self.mit = _MITRule(gamma, natural_frequency, damping, self.sample_time, theta_initial)
+        if theta_initial is None:
+            theta_initial = (_node_default('mrac.theta1_initial'), _node_default('mrac.theta2_initial'))
+        self.mit = _MITRule(_or_default(gamma, 'mrac.gamma'),
+                            _or_default(natural_frequency, 'reference_model.natural_frequency'),
+                            _or_default(damping, 'reference_model.damping'), self.sample_time, theta_initial)
 
     def _feedback(self, y, r, v):
         return 0.0
@@ -308,11 +334,13 @@ class PVMRACController(MRACController):
 
     kind = 'pv_mrac'
 
-    def __init__(self, kp: float = 40.0, kv: float = 1.0, gamma: float = 0.01,
-                 natural_frequency: float = 3.64, damping: float = 0.93, **kwargs):
-        super().__init__(gamma=gamma, natural_frequency=natural_frequency, damping=damping, **kwargs)
-        self.kp = _finite('kp', kp)
-        self.kv = _finite('kv', kv)
+    def __init__(self, kp: float | None = None, kv: float | None = None, gamma: float | None = None,
+                 natural_frequency: float | None = None, damping: float | None = None, **kwargs):
+        kwargs.setdefault('theta_initial', (0.0, 0.0))
+        super().__init__(gamma=_or_default(gamma, 'pv_mrac.gamma'), natural_frequency=natural_frequency,
+                         damping=damping, **kwargs)
+        self.kp = _finite('kp', _or_default(kp, 'pv_mrac.kp'))
+        self.kv = _finite('kv', _or_default(kv, 'pv_mrac.kv'))
 
     def _feedback(self, y, r, v):
         return self.kp * (r - y) - self.kv * v
@@ -327,11 +355,13 @@ class PDMRACController(MRACController):
 
     kind = 'pd_mrac'
 
-    def __init__(self, kp: float = 2.0, kd: float = 0.3, gamma: float = 0.01,
-                 natural_frequency: float = 3.64, damping: float = 0.93, **kwargs):
-        super().__init__(gamma=gamma, natural_frequency=natural_frequency, damping=damping, **kwargs)
-        self.kp = _finite('kp', kp)
-        self.kd = _finite('kd', kd)
+    def __init__(self, kp: float | None = None, kd: float | None = None, gamma: float | None = None,
+                 natural_frequency: float | None = None, damping: float | None = None, **kwargs):
+        kwargs.setdefault('theta_initial', (0.0, 0.0))
+        super().__init__(gamma=_or_default(gamma, 'pd_mrac.gamma'), natural_frequency=natural_frequency,
+                         damping=damping, **kwargs)
+        self.kp = _finite('kp', _or_default(kp, 'pd_mrac.kp'))
+        self.kd = _finite('kd', _or_default(kd, 'pd_mrac.kd'))
         self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping,
                                                  self.sample_time)
 
@@ -347,16 +377,182 @@ class PDMRACController(MRACController):
         return [self.kp, self.kd, self.mit.gamma]
 
 
+class PIVController(AltitudeController):
+    """u = K_p e + K_i ∫e dt − K_v v, e = r − y: PV with integral action on the altitude error.
+
+    The integral removes the steady-state error of a constant input disturbance (a payload makes
+    the vertical-speed loop sink at −τ g Δm/(m K_g), which PV only balances by a standing error
+    e = d/(K_g K_p)). Anti-windup by conditional integration: while the output is saturated the
+    integrator does not move in the direction that drives it further into saturation, and
+    |K_i ∫e| never exceeds the output limit. Forward Euler at ``sample_time``.
+    """
+
+    kind = 'piv'
+
+    def __init__(self, kp: float | None = None, ki: float | None = None, kv: float | None = None,
+                 **kwargs):
+        super().__init__(**kwargs)
+        self.kp = _finite('kp', _or_default(kp, 'piv.kp'))
+        self.ki = _finite('ki', _or_default(ki, 'piv.ki'))
+        self.kv = _finite('kv', _or_default(kv, 'piv.kv'))
+        if self.ki < 0:
+            raise ValueError(f'ki must be >= 0, got {self.ki}')
+        self.integral = 0.0
+
+    def _law(self, y, r, v):
+        return self.kp * (r - y) + self.ki * self.integral - self.kv * v
+
+    def _after(self, y, r, raw, u):
+        e = r - y
+        if not ((raw > u and e > 0) or (raw < u and e < 0)):  # conditional integration
+            self.integral += self.sample_time * e
+            lim = self.output_limit
+            if lim is not None and self.ki > 0:
+                bound = lim / self.ki
+                self.integral = min(max(self.integral, -bound), bound)
+        self.signals.integrator = self.integral
+
+    def _reset(self, y, r):
+        # starts as the PV law: no bump when switching from PV (or any law holding u ≈ PV's)
+        self.integral = 0.0
+        self.signals.integrator = 0.0
+
+    @property
+    def gains(self):
+        return [self.kp, self.ki, self.kv]
+
+
+def projection(theta: float, direction: float, low: float, high: float, boundary: float = 0.1) -> float:
+    """Scalar projection operator Proj(θ, y) onto [low, high] (Pomet & Praly; Hovakimyan & Cao, §B).
+
+    With the convex f(θ) = ((θ − c)² − h²(1 − ε)²)... written for an interval: inside the inner
+    interval (shrunk by ``boundary`` of its half-width) the direction passes unchanged; in the
+    boundary layer its outward part is scaled down linearly to zero at the bound. Returns the
+    projected rate dθ/dt.
+    """
+    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    inner = half * (1.0 - boundary)
+    excess = abs(theta - centre) - inner
+    if excess <= 0.0:
+        return direction
+    outward = direction * (theta - centre) > 0.0
+    if not outward:
+        return direction
+    return direction * max(0.0, 1.0 - excess / (half - inner))
+
+
+class L1Controller(AltitudeController):
+    """L1 adaptive altitude controller (Hovakimyan & Cao, L1 Adaptive Control Theory, SIAM 2010,
+    §2.2: unknown input gain ω and matched uncertainty σ) augmenting the PV baseline.
+
+    Design model (reduced (3.116), state x = (z, ż)): ẋ = A x + b (ω u + σ), b = (0, 1/τ), the
+    input gain ω ≈ K_g unknown in [ω_min, ω_max], σ the matched disturbance (a payload:
+    σ = −τ g Δm/m, in input units) bounded by σ_max. The PV baseline u_b = K_p (r − z) − K_v ż
+    with the nominal gain ω_0 = K_g0 gives the desired dynamics A_m = A − b ω_0 [K_p K_v]. The three
+    parts of the architecture:
+
+    * state predictor  x̂' = A_m x̂ + b (ω_0 [K_p K_v] x + ω̂ u + σ̂), so that the prediction error
+      x̃ = x̂ − x obeys x̃' = A_m x̃ + b (ω̃ u + σ̃);
+    * adaptation       ω̂' = Γ Proj(ω̂, −x̃ᵀ P b u),  σ̂' = Γ Proj(σ̂, −x̃ᵀ P b), P = Pᵀ > 0 from
+      A_mᵀ P + P A_m = −I, projection onto [ω_min, ω_max] and [−σ_max, σ_max];
+    * control law      u = u_b + u_a with u_a = −k D(s) η̂, D(s) = 1/s, η̂ = ω̂ u_a + (ω̂ − ω_0) u_b + σ̂
+      (the part of ω̂ u + σ̂ that the nominal loop does not expect): for a constant ω̂ the
+      low-pass filter C(s) = ω̂ k/(s + ω̂ k) of bandwidth ``bandwidth`` = ω_0 k [rad/s] on
+      −(σ̂ + (ω̂ − ω_0) u_b)/ω̂.
+
+    Discretised at ``sample_time``: the predictor and the σ̂ law, linear in (x̂, σ̂) for a held
+    measurement, command and ω̂, by their exact zero-order-hold equivalent (so the adaptation rate
+    is not capped by forward Euler's stability bound at T_s: with Γ = 50 Euler's σ̂ loop would be
+    unstable at 0.065 s), then σ̂ projected onto its bounds; ω̂ by forward Euler with Proj; the
+    filter exactly for the held ω̂. Under saturation the predictor is driven by the command actually
+    sent and the filter does not move in the direction of the saturation (anti-windup). On reset
+    (ω̂, σ̂, u_a) = (ω_0, 0, 0) and x̂ = (y, 0): the output starts as the PV baseline's.
+    """
+
+    kind = 'l1'
+
+    def __init__(self, kp: float | None = None, kv: float | None = None, bandwidth: float | None = None,
+                 adaptation_gain: float | None = None, omega_bounds=None, sigma_max: float | None = None,
+                 nominal_gain: float = NOMINAL_KG, nominal_tau: float = NOMINAL_TAU, **kwargs):
+        super().__init__(**kwargs)
+        self.kp = _positive('kp', _or_default(kp, 'l1.kp'))
+        self.kv = _finite('kv', _or_default(kv, 'l1.kv'))
+        self.bandwidth = _positive('bandwidth', _or_default(bandwidth, 'l1.bandwidth'))
+        self.adaptation_gain = _positive('adaptation_gain', _or_default(adaptation_gain, 'l1.adaptation_gain'))
+        if omega_bounds is None:
+            omega_bounds = (_node_default('l1.omega_min'), _node_default('l1.omega_max'))
+        lo, hi = (_positive('omega bound', w) for w in omega_bounds)
+        self.nominal_gain = _positive('nominal_gain', nominal_gain)
+        self.nominal_tau = _positive('nominal_tau', nominal_tau)
+        if not lo < self.nominal_gain < hi:
+            raise ValueError(f'omega bounds [{lo}, {hi}] must enclose the nominal gain {self.nominal_gain}')
+        self.omega_bounds = (lo, hi)
+        self.sigma_max = _positive('sigma_max', _or_default(sigma_max, 'l1.sigma_max'))
+        self.am, self.b = self.design_matrices()
+        self.k = self.bandwidth / self.nominal_gain
+        P = scipy.linalg.solve_continuous_lyapunov(self.am.T, -np.eye(2))
+        self.pb = P @ self.b                       # x̃ᵀ P b = x̃ · pb
+        # z = (x̂, σ̂):  z' = F z + G q,  q = (z, ż, u) held over the sample
+        F = np.zeros((3, 3))
+        F[:2, :2], F[:2, 2], F[2, :2] = self.am, self.b, -self.adaptation_gain * self.pb
+        M = np.zeros((6, 6))
+        M[:3, :3], M[:3, 3:] = F * self.sample_time, np.eye(3) * self.sample_time
+        E = scipy.linalg.expm(M)
+        self._fd, self._phi = E[:3, :3], E[:3, 3:]   # e^{F T_s}, ∫_0^{T_s} e^{F t} dt
+        self.x_hat = np.zeros(2)
+        self.omega_hat, self.sigma_hat, self.u_a = self.nominal_gain, 0.0, 0.0
+        self._u_last = 0.0
+
+    def design_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A_m, b) of the predictor: A_m = A − b ω_0 [K_p K_v] on the reduced model (3.116)."""
+        b = np.array([0.0, 1.0 / self.nominal_tau])
+        a = np.array([[0.0, 1.0], [0.0, -1.0 / self.nominal_tau]])
+        return a - np.outer(b, self.nominal_gain * np.array([self.kp, self.kv])), b
+
+    def _law(self, y, r, v):
+        x_err = self.x_hat - np.array([y, v])
+        s = float(x_err @ self.pb)
+        lo, hi = self.omega_bounds
+        w = self.omega_hat + self.sample_time * self.adaptation_gain * projection(
+            self.omega_hat, -s * self._u_last, lo, hi)
+        self.omega_hat = min(max(w, lo), hi)
+        self.signals.prediction_error = float(x_err[0])
+        self._y, self._v = y, v
+        u_b = self.kp * (r - y) - self.kv * v
+        # C(s) exactly for the held ω̂: pole −k ω̂, DC value −(σ̂ + (ω̂ − ω_0) u_b)/ω̂
+        a = math.exp(-self.k * self.omega_hat * self.sample_time)
+        target = -(self.sigma_hat + (self.omega_hat - self.nominal_gain) * u_b) / self.omega_hat
+        self._u_a_next = a * self.u_a + (1.0 - a) * target
+        return u_b + self.u_a
+
+    def _after(self, y, r, raw, u):
+        step = self._u_a_next - self.u_a
+        if not ((raw > u and step > 0) or (raw < u and step < 0)):
+            self.u_a = self._u_a_next
+        self._u_last = u
+        g, w0 = self.adaptation_gain, self.nominal_gain
+        drive = np.array([self.b[0], self.b[1], 0.0]) * (w0 * (self.kp * self._y + self.kv * self._v)
+                                                         + self.omega_hat * u)
+        drive[2] = g * (self.pb[0] * self._y + self.pb[1] * self._v)
+        z = self._fd @ np.array([self.x_hat[0], self.x_hat[1], self.sigma_hat]) + self._phi @ drive
+        self.x_hat = z[:2]
+        self.sigma_hat = min(max(float(z[2]), -self.sigma_max), self.sigma_max)
+        s = self.signals
+        s.sigma_hat, s.omega_hat = self.sigma_hat, self.omega_hat
+
+    def _reset(self, y, r):
+        self.x_hat = np.array([y, 0.0])
+        self.omega_hat, self.sigma_hat, self.u_a, self._u_last = self.nominal_gain, 0.0, 0.0, 0.0
+        s = self.signals
+        s.sigma_hat, s.omega_hat, s.prediction_error = 0.0, self.omega_hat, 0.0
+
+    @property
+    def gains(self):
+        return [self.kp, self.kv, self.bandwidth, self.adaptation_gain]
+
 CONTROLLER_CLASSES = {
     'p': PController, 'pd': PDController, 'pv': PVController, 'lqr': LQRController,
     'mrac': MRACController, 'pd_mrac': PDMRACController, 'pv_mrac': PVMRACController,
+    'piv': PIVController, 'l1': L1Controller,
 }
 
-
-def make_controller(kind: str, **parameters) -> AltitudeController:
-    """Controller of type ``kind`` (one of :data:`CONTROLLER_TYPES`) with the given parameters."""
-    try:
-        cls = CONTROLLER_CLASSES[kind]
-    except KeyError:
-        raise ValueError(f'unknown controller {kind!r}; expected one of {", ".join(CONTROLLER_TYPES)}') from None
-    return cls(**parameters)

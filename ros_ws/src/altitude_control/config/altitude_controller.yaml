@@ -3,7 +3,7 @@
 # Names, ranges and the reasons for each default: altitude_control/node_defaults.py.
 altitude_controller:
   ros__parameters:
-    controller: pv  # control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac
+    controller: pv  # control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac, piv, l1
     sample_time: 0.065  # controller sample time Ts [s] (AR.Drone 2.0: 0.065) [0.005, 1]
     output_limit: 1.0  # saturation of the vertical-speed command |linear.z| [m/s] (§3.2.3.5.4) [0.05, 5]
     filter.natural_frequency: 38.0  # HPF natural frequency ω_f [rad/s] of the velocity estimate [1, 1000]
@@ -28,6 +28,16 @@ altitude_controller:
     pv_mrac.kp: 2.0  # PV-MRAC: K_p (the conclusion prints 40, which oscillates here) [0, 100]
     pv_mrac.kv: 0.3  # PV-MRAC: K_v (the conclusion prints 1.0) [0, 10]
     pv_mrac.gamma: 0.01  # PV-MRAC: γ (conclusion) [0, 10000]
+    piv.kp: 2.0  # PIV: proportional gain K_p [1/s] [0, 100]
+    piv.ki: 1.0  # PIV: integral gain K_i [1/s²] on ∫(r − y) [0, 100]
+    piv.kv: 0.5  # PIV: velocity gain K_v [0, 10]
+    l1.kp: 1.5  # L1: baseline K_p of the desired dynamics A_m [1/s] [0.01, 100]
+    l1.kv: 0.5  # L1: baseline K_v of A_m [0, 10]
+    l1.bandwidth: 1.0  # L1: low-pass filter bandwidth K_g0 k [rad/s] of the control law [0.01, 100]
+    l1.adaptation_gain: 50.0  # L1: adaptation rate Γ [0.01, 100000]
+    l1.omega_min: 0.3  # L1: lower bound of the input-gain estimate ω̂ [0.01, 10]
+    l1.omega_max: 2.0  # L1: upper bound of the input-gain estimate ω̂ [0.01, 10]
+    l1.sigma_max: 2.0  # L1: bound |σ̂| of the matched-disturbance estimate [m/s] [0.01, 100]
     stale_timeout: 0.5  # no altitude for this long [s] → zero vertical speed, diagnostics WARN [0.05, 10]
     non_hover_flag: 0.01  # angular.x sent with every command so that it is never the auto-hover [1e-05, 0.1]
     mission_tolerance: 0.1  # a waypoint is reached within this altitude error [m] [0.01, 1]

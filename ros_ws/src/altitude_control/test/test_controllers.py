@@ -7,6 +7,7 @@ import pytest
 from scipy import signal
 
 from altitude_control import closed_loop, controllers as c, design
+from altitude_control import node_defaults as nd
 from altitude_control.filters import high_pass_filter, reference_model, sensitivity_filter
 
 
@@ -107,7 +108,7 @@ def test_bad_input_is_rejected_with_a_clear_error():
     with pytest.raises(ValueError):
         c.MRACController(gamma=-1.0)
     with pytest.raises(ValueError, match='unknown controller'):
-        c.make_controller('pid')
+        nd.controller_from_parameters({'controller': 'pid'})
     assert set(c.CONTROLLER_TYPES) == set(c.CONTROLLER_CLASSES)
 
 

@@ -14,7 +14,9 @@ Publishes
   ``altitude_controller/state`` (std_msgs/Float64MultiArray), one per sample, layout
   :data:`STATE_FIELDS` (also in ``layout.dim[0].label``): time, setpoint, altitude, error r − y,
   reference-model output y_m, θ1, θ2, control u, u before saturation, velocity used,
-  saturated (0/1), stale (0/1). MRAC-only fields are NaN for the fixed-gain controllers.
+  saturated (0/1), stale (0/1), then the integrator state ∫(r − y) dt (``piv``) and the L1
+  estimates σ̂, ω̂ and the altitude prediction error ẑ − z (``l1``). Fields a controller does not
+  have are NaN (the MRAC ones for the fixed-gain controllers, and so on).
   ``altitude_controller/mission`` (std_msgs/String): mission progress on every change.
   ``land`` (std_msgs/Empty): sent once at the end of a mission when ``land_at_end``.
   ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) at 1 Hz: altitude stale (WARN), dropped
@@ -52,7 +54,8 @@ from altitude_control.node_defaults import PARAMETERS, controller_from_parameter
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 STATE_FIELDS = ('time', 'setpoint', 'altitude', 'error', 'model_output', 'theta1', 'theta2', 'control',
-                'control_unsaturated', 'velocity', 'saturated', 'stale')
+                'control_unsaturated', 'velocity', 'saturated', 'stale', 'integrator', 'sigma_hat',
+                'omega_hat', 'prediction_error')
 NODE_PARAMETERS = {
     'stale_timeout': (0.5, 'no altitude for this long [s] → zero vertical speed, diagnostics WARN', 0.05, 10.0),
     'non_hover_flag': (0.01, 'angular.x sent with every command so that it is never the auto-hover', 1e-5, 0.1),
@@ -250,7 +253,8 @@ class AltitudeControllerNode(Node):
                                               stride=len(STATE_FIELDS))]
         msg.data = [float(v) for v in (now, self.setpoint, self.altitude, s.error, s.model_output, s.theta1,
                                        s.theta2, u, s.unsaturated if not self.stale else 0.0, s.velocity,
-                                       1.0 if s.saturated and not self.stale else 0.0, 1.0 if self.stale else 0.0)]
+                                       1.0 if s.saturated and not self.stale else 0.0, 1.0 if self.stale else 0.0,
+                                       s.integrator, s.sigma_hat, s.omega_hat, s.prediction_error)]
         self.state_pub.publish(msg)
 
     def _publish_mission(self):

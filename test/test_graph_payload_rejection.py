@@ -1,0 +1,88 @@
+"""Payload rejection under the AR.Drone's 0.37 s loop delay, over ROS: quad_sim_node (AR.Drone
+preset, nonlinear model, actuator_delay 0.37 s) flown by altitude_controller at 1.0 m; a 100 g
+payload step on ``payload``; L1 and PIV hold the altitude (mean error 8–10 s after the step
+< 3 cm, its standard deviation < 2 cm) and sag less than PV, flown in the same test.
+
+Time: both nodes run on the simulator's /clock (``use_sim_time``, real-time factor 1); every
+figure is computed from the controller's state messages, stamped in simulated time, and every
+wait is on a simulated-time stamp with a generous wall deadline, so a slow machine only makes
+the test take longer. The three flights run one after another (one /clock per domain).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+PAYLOAD_KG = 0.1
+SETPOINT = 1.0
+SETTLE_S = 6.0          # simulated seconds at 1.0 m before the step
+WINDOW = (8.0, 10.0)    # simulated seconds after the step
+WALL_TIMEOUT = 120.0    # per wait; simulated time normally needs a fraction of it
+
+
+def _field(msg, name):
+    labels = msg.layout.dim[0].label.split(',')
+    return msg.data[labels.index(name)]
+
+
+def _fly(launcher, probe, controller: str) -> dict:
+    """One flight; returns the sag and the error statistics after the payload step [m]."""
+    ns = f'/{controller}'
+    sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
+                       params={'use_sim_time': True, 'preset': 'ardrone2', 'model': 'nonlinear',
+                               'actuator_delay': 0.37, 'real_time_factor': 1.0})
+    ctl = launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
+                       params={'use_sim_time': True, 'controller': controller})
+    sim.wait_for_output('ready', timeout=30)
+    ctl.wait_for_output('ready', timeout=30)
+    states = probe.subscribe(String, f'{ns}/state')
+    signals = probe.subscribe(Float64MultiArray, f'{ns}/altitude_controller/state')
+    takeoff = probe.publisher(Empty, f'{ns}/takeoff')
+    setpoint = probe.publisher(Float64, f'{ns}/altitude_setpoint')
+    payload = probe.publisher(Float64, f'{ns}/payload')
+    probe.wait_for_subscriber_node(f'{ns}/takeoff', 'quad_sim')
+    probe.wait_for_subscriber_node(f'{ns}/payload', 'quad_sim')
+    probe.wait_for_subscriber_node(f'{ns}/altitude_setpoint', 'altitude_controller')
+    takeoff.publish(Empty())
+    states.wait(1, WALL_TIMEOUT, lambda m: m.data == 'hovering')
+    setpoint.publish(Float64(data=SETPOINT))
+    first = signals.wait(1, WALL_TIMEOUT)[0]
+    t_start = _field(first, 'time')
+    signals.wait(1, WALL_TIMEOUT, lambda m: _field(m, 'time') >= t_start + SETTLE_S)
+    t_step = _field(signals.snapshot()[-1], 'time')
+    payload.publish(Float64(data=PAYLOAD_KG))
+    signals.wait(1, WALL_TIMEOUT, lambda m: _field(m, 'time') >= t_step + WINDOW[1] + 0.2)
+    msgs = signals.snapshot()
+    for proc in (ctl, sim):
+        proc.shutdown()
+    t = np.array([_field(m, 'time') for m in msgs])
+    error = SETPOINT - np.array([_field(m, 'altitude') for m in msgs])
+    before = (t >= t_step - 2.0) & (t < t_step)
+    after = t >= t_step
+    window = (t >= t_step + WINDOW[0]) & (t <= t_step + WINDOW[1])
+    assert window.sum() >= 20, f'{controller}: only {window.sum()} samples in the window'
+    internal = {name: _field(msgs[-1], name) for name in ('integrator', 'sigma_hat', 'omega_hat')}
+    return {'sag': float(error[after].max()), 'mean': float(error[window].mean()),
+            'std': float(error[window].std()), 'before': float(np.abs(error[before]).max()), **internal}
+
+
+def test_l1_and_piv_reject_a_payload_step_that_pv_does_not(launcher, probe):
+    results = {name: _fly(launcher, probe, name) for name in ('pv', 'piv', 'l1')}
+    for name, r in results.items():
+        print(f'{name}: 100 g step at 1.0 m, 0.37 s delay: largest sag {r["sag"]:.3f} m, error 8-10 s after '
+              f'mean {r["mean"]:.4f} m std {r["std"]:.4f} m (settled before: {r["before"]:.4f} m); '
+              f'integrator {r["integrator"]:.3f}, sigma_hat {r["sigma_hat"]:.3f}, omega_hat {r["omega_hat"]:.3f}')
+    for name in ('piv', 'l1'):
+        r = results[name]
+        assert abs(r['mean']) < 0.03 and r['std'] < 0.02, (name, r)
+        assert r['sag'] < results['pv']['sag'], (name, r['sag'], results['pv']['sag'])
+    assert results['pv']['mean'] > 0.1  # PV's standing offset: what the other two remove
+    # the internal signals are on the state message: PIV's integrator and L1's estimates moved
+    assert results['piv']['integrator'] > 0.1 and math.isnan(results['pv']['integrator'])
+    assert results['l1']['sigma_hat'] < -0.1 and math.isfinite(results['l1']['omega_hat'])
