@@ -301,9 +301,9 @@ def mission_done(msg) -> bool:
 class AltitudeMissionScene(Scene):
     name = 'altitude_mission'
     description = ('altitude_controller flies the dissertation\'s waypoint mission (1 m, 2 m, 1 m, 1.5 m, land) '
-                   'with PV and with PV-MRAC, two simulated AR.Drones with the 0.37 s loop delay, '
+                   'with PV, PV-MRAC, PIV and L1, four simulated AR.Drones with the 0.37 s loop delay, '
                    'and a 100 g payload step at the third waypoint')
-    controllers = ('pv', 'pv_mrac')
+    controllers = ('pv', 'pv_mrac', 'piv', 'l1')
     payload_kg = 0.1
 
     def run(self, launch):
@@ -348,8 +348,34 @@ class AltitudeMissionScene(Scene):
             self.wait_after(states[name], marks[name], lambda m: m.data == 'landed', 30, f'{name} landed')
         self.outcomes = {name: missions[name].snapshot()[-1].data for name in self.controllers}
 
+    def payload_errors(self) -> dict[str, list[tuple[float, float]]]:
+        """Per controller, (setpoint, mean altitude error r − z over the last 2 s of the dwell) for
+        every waypoint from the payload step (waypoint 3) on [m]."""
+        import math
+        errors = {}
+        for name in self.controllers:
+            topic = f'/{name}/altitude_controller/state'
+            rows = [(m.data[0], m.data[1], m.data[2]) for _, m in read_bag(self.bag, [topic])[topic]]
+            segments, current = [], []
+            for row in rows:
+                if current and row[1] != current[-1][1]:
+                    segments.append(current)
+                    current = []
+                current.append(row)
+            segments.append(current)
+            errors[name] = []
+            for seg in segments[2:]:  # waypoints 3, 4: after the step
+                t_end = seg[-1][0]
+                tail = [r - z for t, r, z in seg if t >= t_end - 2.0 and not math.isnan(r)]
+                if tail:
+                    errors[name].append((seg[0][1], sum(tail) / len(tail)))
+        return errors
+
     def after(self):
         lines = [f'{name}: mission {outcome}' for name, outcome in self.outcomes.items()]
+        for name, errs in self.payload_errors().items():
+            lines.append(f'{name}: after the 100 g step, mean error over the last 2 s of each dwell: '
+                         + ', '.join(f'{e * 100:+.1f} cm at {r:g} m' for r, e in errs))
         png = self.out_dir / f'{self.name}.png'
         lines.append(plot_altitude(self.bag, [(name, f'/{name}/sonar_height') for name in self.controllers], png,
                                    'waypoint mission, 0.37 s delay, 100 g payload step at waypoint 3',
