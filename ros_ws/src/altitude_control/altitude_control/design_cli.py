@@ -180,8 +180,7 @@ def build_controller(args):
         p['reference_model.natural_frequency'] = args.wn
     if args.zeta is not None:
         p['reference_model.damping'] = args.zeta
-    prefix = {'p': 'p', 'pd': 'pd', 'pv': 'pv', 'lqr': 'lqr', 'mrac': 'mrac', 'pd_mrac': 'pd_mrac',
-              'pv_mrac': 'pv_mrac'}[kind]
+    prefix = kind  # node parameters are named <controller>.<gain>
     for opt, name in (('kp', 'kp'), ('kv', 'kv'), ('kd', 'kd'), ('gamma', 'gamma')):
         value = getattr(args, opt)
         if value is None:
@@ -210,7 +209,7 @@ def _feedback_gains(ctl):
     kind = ctl.kind
     if kind == 'p':
         return ctl.kp, 0.0
-    if kind in ('pv', 'lqr', 'pv_mrac'):
+    if kind in ('pv', 'lqr', 'pv_mrac', 'piv', 'l1'):
         return ctl.kp, ctl.kv
     if kind in ('pd', 'pd_mrac'):
         return ctl.kp, ctl.kd
@@ -229,6 +228,10 @@ def cmd_simulate(args):
     # delay-free, unsaturated poles with the final θ: u = −(K_p + θ2) z − K_v ż + …
     K_eff = [kp + theta[1], kv][:plant.nstates]
     poles = design.closed_loop_poles(plant, K_eff)
+    if ctl.kind in ('piv', 'l1'):  # controllers with states: the whole linearised loop (HPF velocity)
+        from .analysis.margins import loop_delay_system
+        loop = loop_delay_system(ctl, args.plant, 1.0)
+        poles = np.linalg.eigvals(loop.A0 + loop.A1)
     result = {'controller': ctl.kind, 'plant': args.plant, 'K': [float(g) for g in ctl.gains],
               'closed_loop_poles': _poles_json(poles),
               'closed_loop_poles_note': 'delay-free, unsaturated; MRAC types with the final θ2',

@@ -147,3 +147,13 @@ def test_margins_subcommand_rejects_unknown_names(capsys):
     with pytest.raises(SystemExit) as exc:
         analyze_cli.main(['margins', '-p', 'nonsense=1'])
     assert exc.value.code == 2 and 'node parameter' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('kind', ['piv', 'l1'])
+def test_altitude_design_simulates_piv_and_l1_like_the_others(capsys, kind):
+    from altitude_control import design_cli
+    assert design_cli.main(['simulate', '--controller', kind, '--plant', 'black_box', '--delay', '0.37',
+                            '--duration', '30', '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['controller'] == kind and out['settled'] and abs(out['steady_state_error']) < 0.01
+    assert all(p[0] < 0 for p in out['closed_loop_poles'])  # the delay-free linearised loop
