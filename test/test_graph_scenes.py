@@ -97,7 +97,7 @@ def dwell_errors(state_msgs, mission_msgs, settle=3.0):
 
 
 def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
-    """PV and PV-MRAC fly the dissertation's mission with the 0.37 s delay and a 100 g payload step."""
+    """PV, PV-MRAC, PIV and L1 fly the dissertation's mission with the 0.37 s delay and a 100 g payload step."""
     scene = run(demo.AltitudeMissionScene, tmp_path, ros_env, ros_domain, monkeypatch)
     assert all(outcome.startswith('done') for outcome in scene.outcomes.values()), scene.outcomes
     for name in scene.controllers:
@@ -114,6 +114,12 @@ def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
         controlled = [m for m in commands if m.angular.x != 0.0]
         assert controlled and all(abs(m.linear.z) <= 1.0 + 1e-9 for m in controlled)
         assert data[f'/{name}/sonar_height'][-1][1].range < 0.05  # landed at the end
+    # after the 100 g step (waypoints 3 and 4): PIV and L1 hold the altitude, PV keeps its offset
+    errors = scene.payload_errors()
+    print(errors)
+    for name in ('piv', 'l1'):
+        assert len(errors[name]) == 2 and all(abs(e) < 0.03 for _, e in errors[name]), (name, errors[name])
+    assert all(e > 0.1 for _, e in errors['pv']), errors['pv']
 
 
 def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):

@@ -36,6 +36,7 @@ would drive the output further into saturation is suspended (conditional integra
 from __future__ import annotations
 
 import abc
+import collections
 import math
 from dataclasses import dataclass
 
@@ -451,8 +452,13 @@ class L1Controller(AltitudeController):
     with the nominal gain ω_0 = K_g0 gives the desired dynamics A_m = A − b ω_0 [K_p K_v]. The three
     parts of the architecture:
 
-    * state predictor  x̂' = A_m x̂ + b (ω_0 [K_p K_v] x + ω̂ u + σ̂), so that the prediction error
-      x̃ = x̂ − x obeys x̃' = A_m x̃ + b (ω̃ u + σ̃);
+    * state predictor  x̂' = A_m x̂ + b (ω_0 [K_p K_v] x + ω̂ u(t − T_p) + σ̂), so that the prediction
+      error x̃ = x̂ − x obeys x̃' = A_m x̃ + b (ω̃ u(t − T_p) + σ̃) when the loop delay is T_p. The
+      predictor is driven by the command delayed by the known loop delay T_p
+      (``predictor_delay``, the AR.Drone's 0.37 s, rounded to whole samples): without it the
+      delay's effect during every large manoeuvre reads as a disturbance, σ̂ winds up during the
+      saturated climb and the drone sags by ~0.2 m after arriving. T_p = 0 is the textbook
+      predictor;
     * adaptation       ω̂' = Γ Proj(ω̂, −x̃ᵀ P b u),  σ̂' = Γ Proj(σ̂, −x̃ᵀ P b), P = Pᵀ > 0 from
       A_mᵀ P + P A_m = −I, projection onto [ω_min, ω_max] and [−σ_max, σ_max];
     * control law      u = u_b + u_a with u_a = −k D(s) η̂, D(s) = 1/s, η̂ = ω̂ u_a + (ω̂ − ω_0) u_b + σ̂
@@ -473,9 +479,15 @@ class L1Controller(AltitudeController):
 
     def __init__(self, kp: float | None = None, kv: float | None = None, bandwidth: float | None = None,
                  adaptation_gain: float | None = None, omega_bounds=None, sigma_max: float | None = None,
-                 nominal_gain: float = NOMINAL_KG, nominal_tau: float = NOMINAL_TAU, **kwargs):
+                 predictor_delay: float | None = None, nominal_gain: float = NOMINAL_KG,
+                 nominal_tau: float = NOMINAL_TAU, **kwargs):
         super().__init__(**kwargs)
         self.kp = _positive('kp', _or_default(kp, 'l1.kp'))
+        delay = _finite('predictor_delay', _or_default(predictor_delay, 'l1.predictor_delay'))
+        if delay < 0:
+            raise ValueError(f'predictor_delay must be >= 0, got {delay}')
+        self.delay_samples = int(round(delay / self.sample_time))
+        self.predictor_delay = self.delay_samples * self.sample_time
         self.kv = _finite('kv', _or_default(kv, 'l1.kv'))
         self.bandwidth = _positive('bandwidth', _or_default(bandwidth, 'l1.bandwidth'))
         self.adaptation_gain = _positive('adaptation_gain', _or_default(adaptation_gain, 'l1.adaptation_gain'))
@@ -501,7 +513,7 @@ class L1Controller(AltitudeController):
         self._fd, self._phi = E[:3, :3], E[:3, 3:]   # e^{F T_s}, ∫_0^{T_s} e^{F t} dt
         self.x_hat = np.zeros(2)
         self.omega_hat, self.sigma_hat, self.u_a = self.nominal_gain, 0.0, 0.0
-        self._u_last = 0.0
+        self._u_history = collections.deque([0.0] * (self.delay_samples + 1), maxlen=self.delay_samples + 1)
 
     def design_matrices(self) -> tuple[np.ndarray, np.ndarray]:
         """(A_m, b) of the predictor: A_m = A − b ω_0 [K_p K_v] on the reduced model (3.116)."""
@@ -514,7 +526,7 @@ class L1Controller(AltitudeController):
         s = float(x_err @ self.pb)
         lo, hi = self.omega_bounds
         w = self.omega_hat + self.sample_time * self.adaptation_gain * projection(
-            self.omega_hat, -s * self._u_last, lo, hi)
+            self.omega_hat, -s * self._u_history[0], lo, hi)
         self.omega_hat = min(max(w, lo), hi)
         self.signals.prediction_error = float(x_err[0])
         self._y, self._v = y, v
@@ -529,10 +541,10 @@ class L1Controller(AltitudeController):
         step = self._u_a_next - self.u_a
         if not ((raw > u and step > 0) or (raw < u and step < 0)):
             self.u_a = self._u_a_next
-        self._u_last = u
+        self._u_history.append(u)           # [0] is now the command of T_p ago (u itself if T_p = 0)
         g, w0 = self.adaptation_gain, self.nominal_gain
         drive = np.array([self.b[0], self.b[1], 0.0]) * (w0 * (self.kp * self._y + self.kv * self._v)
-                                                         + self.omega_hat * u)
+                                                         + self.omega_hat * self._u_history[0])
         drive[2] = g * (self.pb[0] * self._y + self.pb[1] * self._v)
         z = self._fd @ np.array([self.x_hat[0], self.x_hat[1], self.sigma_hat]) + self._phi @ drive
         self.x_hat = z[:2]
@@ -542,7 +554,8 @@ class L1Controller(AltitudeController):
 
     def _reset(self, y, r):
         self.x_hat = np.array([y, 0.0])
-        self.omega_hat, self.sigma_hat, self.u_a, self._u_last = self.nominal_gain, 0.0, 0.0, 0.0
+        self.omega_hat, self.sigma_hat, self.u_a = self.nominal_gain, 0.0, 0.0
+        self._u_history.extend([0.0] * self._u_history.maxlen)  # at rest: no command in flight
         s = self.signals
         s.sigma_hat, s.omega_hat, s.prediction_error = 0.0, self.omega_hat, 0.0
 

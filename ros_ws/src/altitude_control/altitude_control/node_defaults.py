@@ -56,13 +56,15 @@ PARAMETERS = {
     'pv_mrac.gamma': (0.01, 'PV-MRAC: γ (conclusion)', 0.0, 1.0e4),
     'piv.kp': (2.0, 'PIV: proportional gain K_p [1/s]', 0.0, 100.0),
     'piv.ki': (1.0, 'PIV: integral gain K_i [1/s²] on ∫(r − y)', 0.0, 100.0),
-    'piv.kv': (0.5, 'PIV: velocity gain K_v', 0.0, 10.0),
+    'piv.kv': (0.7, 'PIV: velocity gain K_v', 0.0, 10.0),
     'l1.kp': (1.5, 'L1: baseline K_p of the desired dynamics A_m [1/s]', 0.01, 100.0),
-    'l1.kv': (0.5, 'L1: baseline K_v of A_m', 0.0, 10.0),
+    'l1.kv': (0.7, 'L1: baseline K_v of A_m', 0.0, 10.0),
     'l1.bandwidth': (1.0, 'L1: low-pass filter bandwidth K_g0 k [rad/s] of the control law', 0.01, 100.0),
     'l1.adaptation_gain': (50.0, 'L1: adaptation rate Γ', 0.01, 1.0e5),
-    'l1.omega_min': (0.3, 'L1: lower bound of the input-gain estimate ω̂', 0.01, 10.0),
-    'l1.omega_max': (2.0, 'L1: upper bound of the input-gain estimate ω̂', 0.01, 10.0),
+    'l1.predictor_delay': (0.37, 'L1: loop delay T_p [s] of the command driving the state predictor '
+                          '(rounded to samples; 0 = the textbook predictor)', 0.0, 2.0),
+    'l1.omega_min': (0.5, 'L1: lower bound of the input-gain estimate ω̂', 0.01, 10.0),
+    'l1.omega_max': (1.5, 'L1: upper bound of the input-gain estimate ω̂', 0.01, 10.0),
     'l1.sigma_max': (2.0, 'L1: bound |σ̂| of the matched-disturbance estimate [m/s]', 0.01, 100.0),
 }
 
@@ -111,5 +113,6 @@ def controller_from_parameters(p: dict) -> controllers.AltitudeController:
         return controllers.L1Controller(kp=p['l1.kp'], kv=p['l1.kv'], bandwidth=p['l1.bandwidth'],
                                         adaptation_gain=p['l1.adaptation_gain'],
                                         omega_bounds=(p['l1.omega_min'], p['l1.omega_max']),
-                                        sigma_max=p['l1.sigma_max'], **common)
+                                        sigma_max=p['l1.sigma_max'], predictor_delay=p['l1.predictor_delay'],
+                                        **common)
     raise ValueError(f'unknown controller {kind!r}; expected one of {", ".join(controllers.CONTROLLER_TYPES)}')

@@ -20,7 +20,8 @@ T = T_d + T_s/2 for an actuator delay T_d.
 
 Linearisations: MRAC types with θ frozen at θ(0) (γ → 0: with γ = 0.01 θ moves < 10⁻² in 20 s);
 PIV exactly (anti-windup inactive); L1 at the unloaded hover (u = 0), where the ω̂ law
-decouples (ω̂' ∝ x̃ u) and the loop is linear in (x̂, σ̂, u_a) with ω̂ = ω_0. With a payload
+decouples (ω̂' ∝ x̃ u) and the loop is linear in (x̂, σ̂, u_a) with ω̂ = ω_0 (the predictor's
+delayed command by a Padé approximant: the DDE tool takes one delay, the plant's). With a payload
 the estimates trade off along ω̂ u + σ̂ = const (a line of equilibria, one root at s = 0 that
 the delay does not move).
 """
@@ -35,7 +36,7 @@ import numpy as np
 
 from .. import controllers as ctl_mod
 from .. import design
-from .dde_roots import DelaySystem, rightmost_roots
+from .dde_roots import DelaySystem, newton_refine, rightmost_roots, spectral_eigenvalues
 
 MARGIN_PLANTS = ('reduced', 'black_box')
 
@@ -92,26 +93,49 @@ def linear_controller(ctl: ctl_mod.AltitudeController) -> LinearController:
     raise ValueError(f'no linear model for controller {kind!r}')
 
 
-def _l1_linear(ctl) -> LinearController:
-    """L1 at the unloaded hover: states (x̂1, x̂2, σ̂, u_a), ω̂ = ω_0, r = 0."""
+def _l1_linear(ctl, pade_order: int = 4) -> LinearController:
+    """L1 at the unloaded hover: states (x̂1, x̂2, σ̂, u_a, Padé states), ω̂ = ω_0, r = 0.
+
+    The predictor's delayed command u(t − T_p) is a Padé approximant of order ``pade_order``
+    (accurate to well beyond the loop's crossover for T_p = 0.39 s)."""
     am, b, w0, gam, k = ctl.am, ctl.b, ctl.nominal_gain, ctl.adaptation_gain, ctl.k
     km = np.array([ctl.kp, ctl.kv])
     pb = ctl.pb
-    # u = u_a − K_p y − K_v v = u_a − km·x
-    A = np.zeros((4, 4))
-    B = np.zeros((4, 2))
-    # x̂' = A_m x̂ + b (ω_0 km·x + ω_0 u + σ̂) = A_m x̂ + b (ω_0 u_a + σ̂)
-    A[:2, :2] = am
-    A[:2, 2] = b
-    A[:2, 3] = b * w0
+    if ctl.predictor_delay > 0:
+        num, den = control.pade(ctl.predictor_delay, pade_order)
+        pd = control.ss(control.tf(num, den))
+        ap, bp, cp, dp = (np.asarray(m, float) for m in (pd.A, pd.B, pd.C, pd.D))
+    else:
+        ap, bp, cp, dp = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+    nd = ap.shape[0]
+    n = 4 + nd
+    A = np.zeros((n, n))
+    B = np.zeros((n, 2))
+    # u = u_a − km·x;  u_d = C_p p + D_p u  (u(t − T_p));  p' = A_p p + B_p u
+    cu = np.zeros(n)
+    cu[3] = 1.0
+    du = -km
+    cud = np.zeros(n)
+    cud[4:] = cp[0]
+    cud += dp[0, 0] * cu
+    dud = dp[0, 0] * du
+    # x̂' = A_m x̂ + b (ω_0 km·x + ω_0 u_d + σ̂)
+    A[:2, :2] += am
+    A[:2, 2] += b
+    A[:2, :] += np.outer(b * w0, cud)
+    B[:2, :] += np.outer(b * w0, km + dud)
     # σ̂' = −Γ pb·(x̂ − x)
     A[2, :2] = -gam * pb
     B[2, :] = gam * pb
     # u_a' = −k (ω_0 u_a + σ̂)   (u_b's gain-error term vanishes at ω̂ = ω_0)
     A[3, 2] = -k
     A[3, 3] = -k * w0
-    C = np.array([[0.0, 0.0, 0.0, 1.0]])
-    D = -km[None, :]
+    if nd:
+        A[4:, 4:] = ap
+        A[4:, :] += np.outer(bp[:, 0], cu)
+        B[4:, :] += np.outer(bp[:, 0], du)
+    C = cu[None, :]
+    D = du[None, :]
     return LinearController(A, B, C, D)
 
 
@@ -158,16 +182,28 @@ def loop_delay_system(ctl: ctl_mod.AltitudeController, plant: str, delay: float,
     return DelaySystem(A0=a0, A1=a1, T=delay, name=f'{ctl.kind} on {plant}, T={delay:.4g} s, g={gain:.4g}')
 
 
-def spectral_abscissa(ctl, plant: str, delay: float, gain: float = 1.0, N: int = 24) -> tuple[float, float]:
+def spectral_abscissa(ctl, plant: str, delay: float, gain: float = 1.0, N: int = 24,
+                      candidates: int = 8) -> tuple[float, float]:
     """(rightmost Re s, its |Im s|) of the loop's DDE (delay > 0) or of A0 + A1 (delay 0)."""
     if delay <= 0.0:
         sys = loop_delay_system(ctl, plant, 1.0, gain)
         w = np.linalg.eigvals(sys.A0 + sys.A1)
         i = int(np.argmax(w.real))
         return float(w[i].real), float(abs(w[i].imag))
-    res = rightmost_roots(loop_delay_system(ctl, plant, delay, gain), count=1, N=N, verify=False, origins=False)
-    root = res.roots[0]
-    return float(root.real), float(abs(root.imag))
+    sys = loop_delay_system(ctl, plant, delay, gain)
+    # as dde_roots.rightmost_roots, but Newton-refining only the rightmost collocation estimates
+    # (the margin scans need one root per delay, not the whole strip)
+    im_max = 0.45 * N / sys.T
+    est = spectral_eigenvalues(sys, N)
+    est = est[np.abs(est.imag) < im_max]
+    best = None
+    for e in est[np.argsort(-est.real)][:candidates]:
+        r, ok, _ = newton_refine(sys, e)
+        if ok and abs(r.imag) <= im_max and abs(r - e) < 0.5 + 0.1 * abs(e) and (best is None or r.real > best.real):
+            best = r
+    if best is None:  # fall back on the full refinement
+        best = rightmost_roots(sys, count=1, N=N, verify=False, origins=False).roots[0]
+    return float(best.real), float(abs(best.imag))
 
 
 def dde_delay_margin(ctl, plant: str, gain: float = 1.0, t_max: float = 3.0, step: float = 0.05,
