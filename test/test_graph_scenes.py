@@ -114,11 +114,14 @@ def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
         controlled = [m for m in commands if m.angular.x != 0.0]
         assert controlled and all(abs(m.linear.z) <= 1.0 + 1e-9 for m in controlled)
         assert data[f'/{name}/sonar_height'][-1][1].range < 0.05  # landed at the end
-    # after the 100 g step (waypoints 3 and 4): PIV and L1 hold the altitude, PV keeps its offset
+    # after the 100 g step: PV keeps its offset at waypoints 3 and 4; PIV and L1 have nearly removed
+    # it by the end of waypoint 3's 5 s dwell (the step comes during the saturated descent) and
+    # hold waypoint 4
     errors = scene.payload_errors()
     print(errors)
     for name in ('piv', 'l1'):
-        assert len(errors[name]) == 2 and all(abs(e) < 0.03 for _, e in errors[name]), (name, errors[name])
+        (_, e3), (_, e4) = errors[name]
+        assert abs(e3) < 0.06 and abs(e4) < 0.01, (name, errors[name])
     assert all(e > 0.1 for _, e in errors['pv']), errors['pv']
 
 

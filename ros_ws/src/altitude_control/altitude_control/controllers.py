@@ -22,6 +22,13 @@ Control laws (y = measured altitude, r = setpoint, v = vertical velocity):
   stabilise the plant). θ starts at ``theta_initial`` (0, 0) so the combination starts as the
   fixed-gain controller and adapts from there.
 
+* :class:`PIVController`   u = K_p e + K_i ∫e dt − K_v v (integral action, conditional anti-windup).
+* :class:`L1Controller`    L1 adaptive (Hovakimyan & Cao): state predictor, projection-based fast
+  adaptation of ω̂ (input gain) and σ̂ (matched disturbance), low-pass-filtered control law,
+  augmenting a PV baseline.
+
+Default gains are the node's (:data:`altitude_control.node_defaults.PARAMETERS`).
+
 Velocity: when ``velocity`` is passed to ``update`` and ``use_measured_velocity`` is set, it is
 used (full-state feedback, as in the design simulations of Tables 7.3–7.6); otherwise the
 velocity is estimated from the measured altitude by the high-pass filter
@@ -29,7 +36,7 @@ H(s) = ω_f² s/(s² + 2ξ_f ω_f s + ω_f²) (:func:`altitude_control.filters.h
 The PD's ė is the same filter applied to the error.
 
 Discretisation: every filter is Tustin at ``sample_time``; θ is integrated by forward Euler.
-Anti-windup (the only integrators are θ1, θ2): while the output is saturated, adaptation that
+Anti-windup (θ1, θ2; the PIV integrator and the L1 filter likewise): while the output is saturated, adaptation that
 would drive the output further into saturation is suspended (conditional integration).
 """
 

@@ -20,7 +20,12 @@ interface cannot use, §7.2.4):
   the setpoint through the HPF);
 * ``lqr``: K from ``lqr`` on the reduced model (3.116) with Q = diag(4, 1), R = 1 (K ≈ [2.0, 0.58]);
 * ``mrac``: θ(0) = (1.31, 1.31) (starts as the P controller above), γ = 0.1;
-* ``pd_mrac``: the ``pd`` gains with γ = 0.01.
+* ``pd_mrac``: the ``pd`` gains with γ = 0.01;
+* ``piv``: K_p = 2.0, K_i = 1.0, K_v = 0.7 and ``l1``: PV baseline K_p = 1.5, K_v = 0.7, filter
+  bandwidth 1.0 rad/s, Γ = 50, predictor delay 0.37 s (beyond the dissertation: tuned for the
+  0.37 s loop and a payload; margins and design rule in doc/controllers_and_design.md).
+
+The controller classes take their default gains from :data:`PARAMETERS` (one set of defaults).
 """
 
 from __future__ import annotations
