@@ -126,7 +126,8 @@ def test_l1_delay_margin_on_the_black_box_model_by_dde_and_by_simulation():
     ctl = controller_from_parameters({'controller': 'l1'})
     m = margins.controller_margins(ctl, 'black_box')
     assert m.delay_margin >= 0.48
-    assert m.gain_margin_low < 0.5 and m.gain_margin_high > 1.2
+    # stable down to a vanishing plant gain; up only to +16 % (the small-signal loop, ω̂ = ω_0)
+    assert m.gain_margin_low == 0.0 and 1.1 < m.gain_margin_high < 1.3
     below, above = margins.confirm_delay_margin({'controller': 'l1'}, 'black_box', m.delay_margin)
     assert below < 0.5 and above > 1.5, (m.delay_margin, below, above)
 
