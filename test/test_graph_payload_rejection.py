@@ -86,3 +86,63 @@ def test_l1_and_piv_reject_a_payload_step_that_pv_does_not(launcher, probe):
     # the internal signals are on the state message: PIV's integrator and L1's estimates moved
     assert results['piv']['integrator'] > 0.1 and math.isnan(results['pv']['integrator'])
     assert results['l1']['sigma_hat'] < -0.1 and math.isfinite(results['l1']['omega_hat'])
+
+
+def _set_controller(probe, value: str):
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    client = probe.node.create_client(SetParameters, '/altitude_controller/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    p = ParameterMsg(name='controller', value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
+    future = client.call_async(SetParameters.Request(parameters=[p]))
+    probe.wait_until(future.done, 10.0, 'set_parameters response')
+    return future.result().results[0]
+
+
+def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
+    """Run-time switch pv → piv → l1 (each starts at the PV-like law: no kick), their internal
+    signals on altitude_controller/state, zero command on stale altitude, the ±1 m/s limit."""
+    import time
+
+    from geometry_msgs.msg import Twist
+    from sensor_msgs.msg import Range
+
+    ctl = launcher.run('altitude_control', 'altitude_controller', params={'controller': 'pv', 'stale_timeout': 0.3})
+    ctl.wait_for_output('ready', timeout=30)
+    sonar = probe.publisher(Range, 'sonar_height')
+    setpoint = probe.publisher(Float64, 'altitude_setpoint')
+    commands = probe.subscribe(Twist, 'cmd_vel')
+    signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
+    probe.wait_for_subscriber_node('sonar_height', 'altitude_controller')
+    probe.wait_for_subscriber_node('altitude_setpoint', 'altitude_controller')
+
+    def send(z, n):
+        for _ in range(n):
+            sonar.publish(Range(range=z, radiation_type=Range.ULTRASOUND, min_range=0.0, max_range=6.0))
+            time.sleep(0.05)
+
+    send(0.9, 4)
+    setpoint.publish(Float64(data=1.0))
+    send(0.9, 6)
+    commands.wait(3, WALL_TIMEOUT)
+    for kind, law, internal in (('piv', 2.0 * 0.1, 'integrator'), ('l1', 1.5 * 0.1, 'sigma_hat')):
+        result = _set_controller(probe, kind)
+        assert result.successful, result.reason
+        signals.clear()
+        send(0.9, 6)
+        after = signals.wait(3, WALL_TIMEOUT, lambda m: math.isfinite(_field(m, internal)))
+        assert abs(_field(after[0], 'control') - law) < 0.1, (kind, _field(after[0], 'control'))
+        if kind == 'l1':
+            assert _field(after[-1], 'omega_hat') == pytest.approx(0.9451, abs=0.05)
+            assert math.isfinite(_field(after[-1], 'prediction_error'))
+            assert math.isnan(_field(after[-1], 'integrator'))
+    signals.clear()
+    time.sleep(0.6)  # no altitude for longer than stale_timeout: zero vertical speed
+    stale = signals.wait(2, WALL_TIMEOUT, lambda m: _field(m, 'stale') == 1.0)[-1]
+    assert _field(stale, 'control') == 0.0
+    signals.clear()
+    send(0.0, 8)      # back, 1 m below the setpoint: K_p · 1 m = 1.5 m/s, held at the limit
+    saturated = signals.wait(1, WALL_TIMEOUT, lambda m: _field(m, 'saturated') == 1.0)[-1]
+    assert _field(saturated, 'control') == pytest.approx(1.0)
+    assert all(abs(m.linear.z) <= 1.0 + 1e-9 for m in commands.snapshot())
