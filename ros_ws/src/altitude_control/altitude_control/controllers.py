@@ -431,12 +431,11 @@ class PIVController(AltitudeController):
 
 
 def projection(theta: float, direction: float, low: float, high: float, boundary: float = 0.1) -> float:
-    """Scalar projection operator Proj(θ, y) onto [low, high] (Pomet & Praly; Hovakimyan & Cao, §B).
+    """Scalar projection operator Proj(θ, y) onto [low, high] (Pomet & Praly; Hovakimyan & Cao, App. B).
 
-    With the convex f(θ) = ((θ − c)² − h²(1 − ε)²)... written for an interval: inside the inner
-    interval (shrunk by ``boundary`` of its half-width) the direction passes unchanged; in the
-    boundary layer its outward part is scaled down linearly to zero at the bound. Returns the
-    projected rate dθ/dt.
+    Inside the inner interval (shrunk by the fraction ``boundary`` of its half-width) the
+    direction y passes unchanged; in the boundary layer an outward y is scaled down linearly to
+    zero at the bound, an inward one passes. Returns the projected rate dθ/dt.
     """
     centre, half = 0.5 * (low + high), 0.5 * (high - low)
     inner = half * (1.0 - boundary)
@@ -455,7 +454,7 @@ class L1Controller(AltitudeController):
 
     Design model (reduced (3.116), state x = (z, ż)): ẋ = A x + b (ω u + σ), b = (0, 1/τ), the
     input gain ω ≈ K_g unknown in [ω_min, ω_max], σ the matched disturbance (a payload:
-    σ = −τ g Δm/m, in input units) bounded by σ_max. The PV baseline u_b = K_p (r − z) − K_v ż
+    σ = −τ g Δm/m in these coordinates) bounded by σ_max. The PV baseline u_b = K_p (r − z) − K_v ż
     with the nominal gain ω_0 = K_g0 gives the desired dynamics A_m = A − b ω_0 [K_p K_v]. The three
     parts of the architecture:
 
@@ -466,7 +465,7 @@ class L1Controller(AltitudeController):
       delay's effect during every large manoeuvre reads as a disturbance, σ̂ winds up during the
       saturated climb and the drone sags by ~0.2 m after arriving. T_p = 0 is the textbook
       predictor;
-    * adaptation       ω̂' = Γ Proj(ω̂, −x̃ᵀ P b u),  σ̂' = Γ Proj(σ̂, −x̃ᵀ P b), P = Pᵀ > 0 from
+    * adaptation       ω̂' = Γ Proj(ω̂, −x̃ᵀ P b u(t − T_p)),  σ̂' = Γ Proj(σ̂, −x̃ᵀ P b), P = Pᵀ > 0 from
       A_mᵀ P + P A_m = −I, projection onto [ω_min, ω_max] and [−σ_max, σ_max];
     * control law      u = u_b + u_a with u_a = −k D(s) η̂, D(s) = 1/s, η̂ = ω̂ u_a + (ω̂ − ω_0) u_b + σ̂
       (the part of ω̂ u + σ̂ that the nominal loop does not expect): for a constant ω̂ the
@@ -479,7 +478,8 @@ class L1Controller(AltitudeController):
     unstable at 0.065 s), then σ̂ projected onto its bounds; ω̂ by forward Euler with Proj; the
     filter exactly for the held ω̂. Under saturation the predictor is driven by the command actually
     sent and the filter does not move in the direction of the saturation (anti-windup). On reset
-    (ω̂, σ̂, u_a) = (ω_0, 0, 0) and x̂ = (y, 0): the output starts as the PV baseline's.
+    (ω̂, σ̂, u_a) = (ω_0, 0, 0), x̂ = (y, 0) and no command in flight: the output starts as the PV
+    baseline's. Non-finite inputs never reach the estimates (the base class rejects them).
     """
 
     kind = 'l1'
