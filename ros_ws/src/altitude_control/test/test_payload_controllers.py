@@ -118,6 +118,7 @@ def test_dde_delay_margin_of_pv_is_its_phase_margin_over_the_crossover():
     assert omega == pytest.approx(w[i], rel=1e-2)
 
 
+@pytest.mark.slow  # ~30 s: the margin scans and the gain-margin bisections
 def test_l1_delay_margin_on_the_black_box_model_by_dde_and_by_simulation():
     """The issue's bar: L1 with its defaults tolerates >= 0.48 s (30 % above the AR.Drone's
     0.37 s) on the black-box model (3.112); the sampled loop decays at 0.9 times the margin and grows
