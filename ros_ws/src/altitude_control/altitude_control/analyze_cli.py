@@ -420,6 +420,10 @@ def build_parser():
         _emit(args, jsonio.to_jsonable(summary), robustness_cli.text_lines(summary))
 
     rob.set_defaults(func=cmd_robustness)
+
+    # margins: delay margin (DDE roots) and gain margin over K_g of the controllers (margins_cli)
+    from . import margins_cli
+    margins_cli.add_parser(sub, common)
     return p
 
 
