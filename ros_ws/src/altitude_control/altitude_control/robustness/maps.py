@@ -1,5 +1,6 @@
-"""The README's maps: the P loop against its analytic bounds, the stability-radius ball, and PV vs
-PV-MRAC over delay × plant gain and delay × payload on the reduced and black-box models.
+"""The README's maps: the P loop against its analytic bounds, the stability-radius ball, PV vs
+PV-MRAC over delay × plant gain and delay × payload on the reduced and black-box models, and PIV and
+L1 over delay × payload beside them.
 
     ./tools/with_env .venv/bin/python -m altitude_control.robustness.maps --out-dir docs/robustness [--grid 20]
 
@@ -39,7 +40,9 @@ def studies(grid: int, samples: int) -> dict:
     }
     for plant in ('reduced', 'black_box'):
         for name, second in (('gain', 'plant_gain=0.3:3.0'), ('payload', 'payload=0:0.4')):
-            for kind in ('pv', 'pv_mrac'):
+            # The payload maps also show the two controllers that reject a payload (PIV, L1).
+            kinds = ('pv', 'pv_mrac', 'piv', 'l1') if name == 'payload' else ('pv', 'pv_mrac')
+            for kind in kinds:
                 out[f'{kind}_{plant}_delay_{name}'] = StudySpec(controller=kind, plant=plant,
                                                                 axes=[ax('delay=0:1.0'), ax(second)], grid=grid)
     return out
