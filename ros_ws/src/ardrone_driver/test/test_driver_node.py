@@ -277,8 +277,8 @@ def test_bad_config_ids_are_rejected_at_start_up_with_one_line(launcher, ids):
     """Issue 16 §9: non-hex config_ids printed 'ready' and killed the node when the drone answered."""
     proc = launcher.run('ardrone_driver', 'ardrone_driver_node',
                         params={'drone_ip': '127.0.0.1', 'at_port': 9, 'navdata_port': 9, 'config_ids': ids})
-    proc.allowed_exit_codes = {1}
-    assert proc.wait_for_exit(timeout=30) == 1
+    proc.allowed_exit_codes = {2}
+    assert proc.wait_for_exit(timeout=30) == 2        # a configuration error (node_runtime's convention)
     errors = [line for line in proc.output.splitlines() if 'error' in line.lower()]
     assert len(errors) == 1 and 'config_ids' in errors[0], proc.output
     assert 'ready' not in proc.output and 'Traceback' not in proc.output
