@@ -410,3 +410,14 @@ def pytest_runtest_makereport(item, call):
     report = outcome.get_result()
     setattr(item, 'rep_' + report.when, report)
 
+
+
+def pytest_terminal_summary(terminalreporter):
+    """No silent reruns: name every graph test that needed its retry (a flake to fix, not to hide)."""
+    reruns = terminalreporter.stats.get('rerun', [])
+    if not reruns:
+        return
+    terminalreporter.section('graph tests that needed their retry (flakes to fix)', sep='-', yellow=True)
+    for report in reruns:
+        reason = report.longrepr.reprcrash.message.splitlines()[0] if hasattr(report.longrepr, 'reprcrash') else ''
+        terminalreporter.write_line(f'RERUN {report.nodeid}: {reason[:160]}')

@@ -1,5 +1,6 @@
 """The launch-style harness itself: readiness gate, topic helpers, domain isolation, the
 SIGINT → SIGTERM → SIGKILL escalation and the post-shutdown exit-code check."""
+import os
 import signal
 import sys
 import time
@@ -77,3 +78,20 @@ def test_param_formatting():
     assert ros_harness.format_param([1.0, 2.5]) == '[1.0,2.5]'
     assert ros_harness.format_param(0.1) == '0.1'
     assert ros_harness.format_param('pv') == 'pv'
+
+
+def test_a_rerun_is_named_in_the_report(tmp_path):
+    """No silent reruns: a test that passed only on its retry is listed with the first failure."""
+    import subprocess
+    import sys
+    (tmp_path / 'test_flaky.py').write_text(
+        'import pytest\nSEEN = []\n\n\n@pytest.mark.flaky(reruns=1)\ndef test_once():\n'
+        '    SEEN.append(1)\n    assert len(SEEN) > 1, "first try fails"\n', encoding='utf-8')
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parent),
+                                                       os.environ.get('PYTHONPATH', '')]))
+    out = subprocess.run([sys.executable, '-m', 'pytest', '-p', 'ros_harness', '-q', '-p', 'no:cacheprovider',
+                          str(tmp_path / 'test_flaky.py')], capture_output=True, text=True, env=env,
+                         cwd=tmp_path, timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert 'needed their retry' in out.stdout
+    assert 'RERUN ' in out.stdout and 'test_once: AssertionError: first try fails' in out.stdout
