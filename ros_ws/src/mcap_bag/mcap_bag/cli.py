@@ -93,21 +93,67 @@ def number(kind=float, low: float | None = None, high: float | None = None,
     return convert
 
 
+STORAGE_IDS = ('mcap',)
+
+
+def _storage_id(text: str) -> str:
+    """argparse ``type`` of ``-s/--storage``: only ``mcap`` (ros2 bag also knows sqlite3)."""
+    if text not in STORAGE_IDS:
+        raise argparse.ArgumentTypeError(f'storage {text!r} is not supported: this tool reads and '
+                                         'writes only mcap')
+    return text
+
+
 def record_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog='record', description='Record topics to a rosbag2 MCAP bag. Exit '
-                      'codes: 0 stopped cleanly, 1 run-time failure (existing output, disk full), '
-                      '2 usage error.')
+    """The options of ``ros2 bag record`` (Jazzy) that apply to MCAP, plus this tool's own."""
+    p = OneLineParser(prog='record', description='Record topics to a rosbag2 MCAP bag, with '
+                      "ros2 bag record's command line. Without a topic selection every topic is "
+                      'recorded. On a terminal SPACE pauses/resumes. Exit codes: 0 stopped '
+                      'cleanly, 1 run-time failure (existing output, disk full), 2 usage error.')
     p.add_argument('-o', '--output', help='bag directory (default rosbag2_YYYY_MM_DD-HH_MM_SS); '
                    'must not exist')
-    p.add_argument('-a', '--all', action='store_true', help='record all topics (the default)')
-    p.add_argument('--topics', nargs='+', default=[], metavar='T', help='topics to record')
-    p.add_argument('--regex', '-e', default='', help='record topics matching this regex')
-    p.add_argument('--exclude', '-x', default='', help='do not record topics matching this regex')
-    p.add_argument('--include-hidden-topics', action='store_true')
-    p.add_argument('--max-bag-size', type=number(int, 0), default=0, metavar='BYTES',
+    p.add_argument('-s', '--storage', type=_storage_id, default='mcap',
+                   help='storage id; only mcap (the default)')
+    group = p.add_mutually_exclusive_group()
+    group.add_argument('topics_positional', nargs='*', default=[], metavar='TOPIC',
+                       help='topics to record (as --topics)')
+    group.add_argument('--topics', nargs='+', default=[], metavar='T', help='topics to record')
+    p.add_argument('--topic-types', nargs='+', default=[], metavar='TYPE',
+                   help='record topics of these types (pkg/msg/Type)')
+    p.add_argument('-a', '--all', action='store_true',
+                   help='record all topics (except hidden ones); overrides --topics, --regex')
+    p.add_argument('--all-topics', action='store_true', help='the same as --all')
+    p.add_argument('-e', '--regex', default='', help='record topics matching this regex')
+    p.add_argument('--exclude-regex', '--exclude', '-x', dest='exclude_regex', default='',
+                   help='do not record topics matching this regex (on top of every selection)')
+    p.add_argument('--exclude-topics', nargs='+', default=[], metavar='T',
+                   help='do not record these topics')
+    p.add_argument('--exclude-topic-types', nargs='+', default=[], metavar='TYPE',
+                   help='do not record topics of these types')
+    p.add_argument('--include-hidden-topics', action='store_true',
+                   help='also record hidden topics (a name part starting with _)')
+    p.add_argument('--qos-profile-overrides-path', metavar='YAML',
+                   help='QoS profiles of the subscriptions, per topic (ros2 bag format)')
+    p.add_argument('-b', '--max-bag-size', type=number(int, 0), default=0, metavar='BYTES',
                    help='split the bag when a file reaches this size (0: never)')
-    p.add_argument('--max-bag-duration', type=number(float, 0.0), default=0.0, metavar='S',
+    p.add_argument('-d', '--max-bag-duration', type=number(float, 0.0), default=0.0, metavar='S',
                    help='split the bag after this many seconds per file (0: never)')
+    p.add_argument('--start-paused', action='store_true',
+                   help='start paused: nothing is written until SPACE is pressed')
+    p.add_argument('--disable-keyboard-controls', action='store_true',
+                   help='do not read keys from the terminal')
+    p.add_argument('--use-sim-time', action='store_true',
+                   help='stamp messages with /clock time; nothing is written before the first '
+                   '/clock message')
+    p.add_argument('--node-name', default='mcap_bag_recorder', help='recorder node name')
+    p.add_argument('--compression-mode', choices=('none', 'file', 'message'), default='none',
+                   help='rosbag2 file/message compression: only none (MCAP chunks are '
+                   'compressed, see --compression)')
+    p.add_argument('--compression-format', choices=('zstd',), default='',
+                   help='with --compression-mode; not supported (see --compression)')
+    p.add_argument('-p', '--polling-interval', type=number(int, 0, 10000, low_open=True),
+                   default=None, metavar='MS', help='how often to look for new topics, in ms '
+                   '(as --poll-interval)')
     p.add_argument('--flush-interval', type=number(float, 0.0, 10.0, low_open=True), default=0.5,
                    metavar='S',
                    help='close the open chunk this often; bounds what a SIGKILL loses (0.5)')
@@ -121,19 +167,34 @@ def record_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_record_args(args) -> None:
+    """UsageError for combinations ros2 bag record refuses (or this recorder cannot honour)."""
+    if args.compression_format and args.compression_mode == 'none':
+        raise UsageError('cannot specify --compression-format without a --compression-mode')
+    if args.compression_mode != 'none':
+        raise UsageError(f'--compression-mode {args.compression_mode} is not supported: MCAP '
+                         'chunks are compressed (--compression zstd, the default)')
+
+
 def record_main(argv=None) -> int:
     full, args_only = _split_ros_args(argv)
     args = record_parser().parse_args(args_only)
+    topics = args.topics_positional or args.topics
     try:
         from .bag_writer import BagWriter, default_bag_name
-        from .ros_runtime import check_params_files
+        from .ros_runtime import check_params_files, load_qos_overrides
         from .topic_filter import TopicSelection
         check_params_files(full)
+        _check_record_args(args)
         try:
-            selection = TopicSelection(args.topics, args.regex, args.exclude, args.all,
-                                       args.include_hidden_topics)
+            selection = TopicSelection(topics, args.regex, args.exclude_regex,
+                                       args.all or args.all_topics, args.include_hidden_topics,
+                                       exclude_topics=args.exclude_topics,
+                                       topic_types=args.topic_types,
+                                       exclude_topic_types=args.exclude_topic_types)
         except BagError as exc:
             raise UsageError(str(exc)) from None
+        qos_overrides = load_qos_overrides(args.qos_profile_overrides_path)
         output = args.output or default_bag_name()
         writer = BagWriter(output, max_bag_size=args.max_bag_size,
                            max_bag_duration_ns=int(args.max_bag_duration * 1e9),
@@ -142,13 +203,18 @@ def record_main(argv=None) -> int:
         return _fail('record', exc)
     from .recorder import Recorder
     from .ros_runtime import run
+    poll = args.poll_interval if args.polling_interval is None else args.polling_interval / 1000
     started = []
 
     def factory():
         started.append(True)
         try:
-            return Recorder(writer, selection, poll_interval=args.poll_interval,
-                            flush_interval=args.flush_interval, queue_depth=args.queue_depth)
+            return Recorder(writer, selection, poll_interval=poll,
+                            flush_interval=args.flush_interval, queue_depth=args.queue_depth,
+                            start_paused=args.start_paused, use_sim_time=args.use_sim_time,
+                            qos_overrides=qos_overrides,
+                            keyboard_controls=not args.disable_keyboard_controls,
+                            node_name=args.node_name)
         except BaseException:
             writer.discard()  # nothing recorded: leave no directory to block a rerun
             raise
@@ -159,26 +225,51 @@ def record_main(argv=None) -> int:
             writer.discard()
 
 
+def _clock_rate(text: str) -> float:
+    """argparse ``type`` of ``--clock [HZ]``: a finite rate > 0."""
+    return number(float, 0.0, low_open=True)(text)
+
+
 def play_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog='play', description='Replay a rosbag2 MCAP bag. Bags up to '
+    """The options of ``ros2 bag play`` (Jazzy) for topics, plus this tool's own."""
+    p = OneLineParser(prog='play', description="Replay a rosbag2 MCAP bag, with ros2 bag play's "
+                      'command line. On a terminal: SPACE pauses/resumes, the right arrow plays '
+                      'the next message while paused, up/down change the rate by 0.1. Bags up to '
                       f'{_verify_limit_text()} are verified (every chunk\'s CRC and the index '
                       'counts) before anything is published; larger ones chunk by chunk as they '
                       'are played. Exit codes: 0 played, 1 unreadable or damaged bag, 2 usage '
                       'error.')
     p.add_argument('bag', help='bag directory or .mcap file')
+    p.add_argument('-s', '--storage', type=_storage_id, default='mcap',
+                   help='storage id; only mcap')
     p.add_argument('--rate', '-r', type=number(float, 0.0, low_open=True), default=1.0,
                    help='playback speed factor')
-    p.add_argument('--clock', action='store_true', help='publish /clock with the bag time')
+    p.add_argument('--clock', type=_clock_rate, nargs='?', const=40.0, default=0.0, metavar='HZ',
+                   help='publish /clock with the bag time at HZ (40 without a value); the '
+                   "bag's own /clock is then not played")
     p.add_argument('--topics', nargs='+', default=None, metavar='T', help='topics to play')
+    p.add_argument('-e', '--regex', default='', help='play only topics matching this regex')
+    p.add_argument('-x', '--exclude-regex', default='', help='do not play topics matching this '
+                   'regex')
+    p.add_argument('--exclude-topics', nargs='+', default=[], metavar='T',
+                   help='do not play these topics')
+    p.add_argument('--qos-profile-overrides-path', metavar='YAML',
+                   help='QoS profiles of the publishers, per topic (ros2 bag format)')
     p.add_argument('--remap', '-m', nargs='+', default=[], metavar='OLD:=NEW',
                    help='publish topic OLD as NEW')
     p.add_argument('--start-offset', type=number(float, 0.0), default=0.0, metavar='S',
                    help='skip the first S seconds of the bag')
+    p.add_argument('--playback-duration', type=number(float), default=-1.0, metavar='S',
+                   help='play S seconds of bag time (from the start offset); negative: all')
+    p.add_argument('-p', '--start-paused', action='store_true',
+                   help='start paused (SPACE resumes, the right arrow plays one message)')
+    p.add_argument('--disable-keyboard-controls', action='store_true',
+                   help='do not read keys from the terminal')
     p.add_argument('--loop', '-l', action='store_true', help='play in a loop until stopped')
     p.add_argument('--wait-for-subscribers', type=number(float, 0.0), default=1.0, metavar='S',
                    help='wait up to S s until every topic has a subscriber (1.0)')
     p.add_argument('--delay', '-d', type=number(float, 0.0), default=0.0, metavar='S',
-                   help='sleep S s before playing')
+                   help='sleep S s before playing (each loop)')
     p.add_argument('--recover', action='store_true',
                    help='read a truncated file (recorder killed, or stopped by a full disk) '
                    'up to its last complete chunk')
@@ -203,47 +294,79 @@ def _should_verify(reader, args) -> bool:
     return not args.no_verify and reader.size <= VERIFY_DEFAULT_MAX_BYTES
 
 
+def _planned_count(reader, topics, start_ns: int, until_ns, args) -> str:
+    """How many messages play will publish (one pass), as the banner prints it."""
+    from .bag_reader import VERIFY_DEFAULT_MAX_BYTES
+    total = sum(reader.topics[t].message_count for t in topics)
+    if start_ns <= reader.start_ns and until_ns is None:
+        return str(total)
+    if reader.size > VERIFY_DEFAULT_MAX_BYTES:
+        return f'up to {total}'  # counting would read the whole bag once more
+    return str(sum(1 for _t, log_ns, _p, _d in reader.messages(topics, start_ns)
+                   if until_ns is None or log_ns <= until_ns))
+
+
 def play_main(argv=None) -> int:
     full, args_only = _split_ros_args(argv)
     args = play_parser().parse_args(args_only)
     try:
         from .bag_reader import BagReader
-        from .topic_filter import absolute, parse_remaps
+        from .ros_runtime import load_qos_overrides
+        from .topic_filter import absolute, parse_remaps, playback_topics
         if args.verify and args.no_verify:
             raise UsageError('--verify and --no-verify exclude each other')
-        topics = None if args.topics is None else [absolute(t) for t in args.topics]
+        listed = None if args.topics is None else [absolute(t) for t in args.topics]
         try:
             remaps = parse_remaps(args.remap)
+            playback_topics({}, regex=args.regex, exclude_regex=args.exclude_regex)
         except BagError as exc:
             raise UsageError(str(exc)) from None
+        qos_overrides = load_qos_overrides(args.qos_profile_overrides_path)
         reader = BagReader(args.bag, recover=args.recover)
         # Check the whole bag is readable before publishing anything.
         from .ros_runtime import message_class
-        missing = [t for t in topics or () if t not in reader.topics]
+        missing = [t for t in listed or () if t not in reader.topics]
         if missing:
             raise UsageError(f'topics not in the bag: {", ".join(missing)}')
-        for name in topics or reader.topics:
+        exclude = list(args.exclude_topics) + (['/clock'] if args.clock else [])
+        topics = playback_topics({name: t.type for name, t in reader.topics.items()}, listed,
+                                 args.regex, args.exclude_regex, exclude)
+        for name in topics:
             message_class(reader.topics[name].type)
         if _should_verify(reader, args):
             reader.verify()
+        start_ns = reader.start_ns + int(args.start_offset * 1e9)
+        from .playback_clock import play_until_ns
+        until_ns = play_until_ns(start_ns, args.playback_duration)
+        planned = _planned_count(reader, topics, start_ns, until_ns, args)
     except BagError as exc:
         return _fail('play', exc)
     from .player import Player
     from .ros_runtime import run
     return run(lambda: Player(reader, rate=args.rate, topics=topics, remaps=remaps,
-                              start_offset=args.start_offset, loop=args.loop, clock=args.clock,
+                              start_offset=args.start_offset, loop=args.loop, clock_hz=args.clock,
                               wait_for_subscribers=args.wait_for_subscribers, delay=args.delay,
-                              queue_depth=args.queue_depth),
+                              queue_depth=args.queue_depth, start_paused=args.start_paused,
+                              playback_duration=args.playback_duration,
+                              qos_overrides=qos_overrides,
+                              keyboard_controls=not args.disable_keyboard_controls,
+                              planned_count=planned),
                args=full, name='play')
 
 
 def info_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog='info', description='Print a summary of a bag. Bags up to '
+    p = OneLineParser(prog='info', description="Print a summary of a bag, as ros2 bag info "
+                      'does. Bags up to '
                       f'{_verify_limit_text()} are verified first (every chunk read, CRCs and '
                       'counts checked); larger ones only with --verify (their summary CRC is '
                       'always checked). Exit codes: 0 readable, 1 unreadable or damaged, '
                       '2 usage error.')
     p.add_argument('bag', help='bag directory or .mcap file')
+    p.add_argument('-s', '--storage', type=_storage_id, default='mcap',
+                   help='storage id; only mcap')
+    p.add_argument('-t', '--topic-name', action='store_true', help='only print topic names')
+    p.add_argument('-v', '--verbose', action='store_true',
+                   help='print request/response counts of recorded services')
     p.add_argument('--recover', action='store_true',
                    help='summarise a truncated file up to its last complete chunk')
     p.add_argument('--verify', action='store_true',
@@ -258,7 +381,7 @@ def info_main(argv=None) -> int:
     args = info_parser().parse_args(args_only)
     try:
         from .bag_reader import BagReader
-        from .info_text import format_info
+        from .info_text import format_info, topic_names
         if args.verify and args.no_verify:
             raise UsageError('--verify and --no-verify exclude each other')
         if not os.path.exists(args.bag):
@@ -267,7 +390,13 @@ def info_main(argv=None) -> int:
         verified = _should_verify(reader, args)
         if verified:
             reader.verify()
-        text = format_info(reader)
+        if args.topic_name and args.verbose:
+            print("Warning! You have set both the '-t' and '-v' parameters. The '-t' parameter "
+                  'will be ignored.')
+        if args.topic_name and not args.verbose:
+            text = topic_names(reader)
+        else:
+            text = format_info(reader, verbose=args.verbose)
     except BagError as exc:
         return _fail('info', exc)
     if not verified:

@@ -119,3 +119,58 @@ def adapt_to_offers(profiles: list[dict]) -> tuple[str, str]:
     transient = all(p['durability'] == 'transient_local' for p in profiles)
     return ('reliable' if reliable else 'best_effort',
             'transient_local' if transient else 'volatile')
+
+
+_OVERRIDE_POLICIES = {
+    'history': ('system_default', 'keep_last', 'keep_all'),
+    'reliability': ('system_default', 'reliable', 'best_effort', 'best_available'),
+    'durability': ('system_default', 'transient_local', 'volatile', 'best_available'),
+    'liveliness': ('system_default', 'automatic', 'manual_by_topic', 'best_available'),
+}
+_OVERRIDE_VALUES = ('depth', 'avoid_ros_namespace_conventions')
+
+
+def parse_qos_overrides(document, source: str = '--qos-profile-overrides-path') -> dict[str, dict]:
+    """``{topic: {policy: value}}`` of a ``--qos-profile-overrides-path`` YAML document.
+
+    The format is ros2 bag's: a map from topic name to a QoS profile whose keys are ``history``,
+    ``depth``, ``reliability``, ``durability``, ``deadline``, ``lifespan``, ``liveliness``,
+    ``liveliness_lease_duration`` (``{sec, nsec}``) and ``avoid_ros_namespace_conventions``.
+    Returns the validated profiles (policy names lower-case, durations in ns); raises BagError
+    naming the topic and key for anything else.
+    """
+    if not isinstance(document, dict):
+        raise BagError(f'{source}: expected a map of topic names to QoS profiles')
+    result = {}
+    for topic, profile in document.items():
+        if not isinstance(profile, dict):
+            raise BagError(f'{source}: {topic}: expected a map of QoS policies')
+        clean = {}
+        for key, value in profile.items():
+            if key in _OVERRIDE_POLICIES:
+                text = str(value).strip().lower()
+                if text not in _OVERRIDE_POLICIES[key]:
+                    raise BagError(f'{source}: {topic}: unknown {key} {value!r} (one of '
+                                   f'{", ".join(_OVERRIDE_POLICIES[key])})')
+                clean[key] = text
+            elif key in _DURATIONS:
+                if not isinstance(value, dict) or not {'sec', 'nsec'} <= set(value):
+                    raise BagError(f'{source}: {topic}: {key} must include both seconds (sec) '
+                                   'and nanoseconds (nsec)')
+                try:
+                    nanoseconds = duration_to_ns(value)
+                except (TypeError, ValueError):
+                    raise BagError(f'{source}: {topic}: {key} must be integers') from None
+                if nanoseconds < 0:
+                    raise BagError(f'{source}: {topic}: {key} may not be negative')
+                clean[key] = nanoseconds
+            elif key in _OVERRIDE_VALUES:
+                if key == 'depth' and (isinstance(value, bool) or not isinstance(value, int)
+                                       or value < 0):
+                    raise BagError(f'{source}: {topic}: depth must be an integer >= 0')
+                clean[key] = value if key == 'depth' else bool(value)
+            else:
+                raise BagError(f'{source}: {topic}: unexpected key {key!r} for a QoS profile')
+        name = str(topic).strip()
+        result[name if name.startswith('/') else '/' + name] = clean
+    return result

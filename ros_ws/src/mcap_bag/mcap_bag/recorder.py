@@ -10,6 +10,11 @@ transient_local only if every publisher offers it; history KEEP_LAST with a deep
 under ``use_sim_time``): the graph poll picks up topics that appear later, the flush timer closes
 the open chunk and refreshes metadata.yaml every ``flush_interval`` seconds, which bounds what a
 SIGKILL can lose.
+
+As ``ros2 bag record``: ``start_paused`` subscribes but writes nothing until resumed (space on a
+terminal toggles pause); ``use_sim_time`` stamps each message with the latest ``/clock`` time and
+writes nothing before the first ``/clock`` message; ``qos_overrides`` replaces the adapted
+subscription QoS of the topics it names.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from . import msg_definitions
+from . import keyboard, msg_definitions
 from .bag_writer import BagWriter
 from .errors import BagError, UsageError
 from .qos_yaml import adapt_to_offers
@@ -29,8 +34,11 @@ from .topic_filter import TopicSelection
 
 class Recorder(Node):
     def __init__(self, writer: BagWriter, selection: TopicSelection, *, poll_interval: float = 0.2,
-                 flush_interval: float = 0.5, queue_depth: int = 10000):
-        super().__init__('mcap_bag_recorder')
+                 flush_interval: float = 0.5, queue_depth: int = 10000,
+                 start_paused: bool = False, use_sim_time: bool = False,
+                 qos_overrides: dict | None = None, keyboard_controls: bool = True,
+                 node_name: str = 'mcap_bag_recorder'):
+        super().__init__(node_name)
         if not 0.0 < flush_interval <= 10.0:
             raise UsageError(f'flush interval must be in (0, 10] s, got {flush_interval}')
         if not 0.0 < poll_interval <= 10.0:
@@ -40,12 +48,52 @@ class Recorder(Node):
         self.queue_depth = int(queue_depth)
         self._recorded: dict[str, object] = {}
         self._ignored: set[str] = set()
+        self.paused = bool(start_paused)
+        self.skipped_while_paused = 0
+        self.qos_overrides = qos_overrides or {}
+        self._sim_ns: int | None = None
+        self.use_sim_time = use_sim_time
+        if use_sim_time:
+            from rclpy.qos import QoSProfile, ReliabilityPolicy
+            from rosgraph_msgs.msg import Clock as ClockMsg
+            self.create_subscription(ClockMsg, '/clock', self._on_clock, QoSProfile(
+                depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._poll()
         self.create_timer(poll_interval, self._poll, clock=steady)
         self.create_timer(flush_interval, self._flush, clock=steady)
+        self._keys = None
+        if keyboard_controls:
+            self._keys = keyboard.KeyboardControls({keyboard.SPACE: self.toggle_paused})
+            if self._keys.start():
+                self.get_logger().info('Press SPACE for pausing/resuming')
         self.get_logger().info(
-            f'recording to {writer.bag_dir} ({len(self._recorded)} topics so far); ready')
+            f'recording to {writer.bag_dir} ({len(self._recorded)} topics so far)'
+            f'{", paused" if self.paused else ""}; ready')
+
+    # ------------------------------------------------------------------ controls
+
+    def toggle_paused(self):
+        self.paused = not self.paused
+        if self.paused:
+            self.get_logger().info('Pausing recording.')
+        else:
+            self.get_logger().info(f'Resuming recording. ({self.skipped_while_paused} messages '
+                                   'not written while paused so far)')
+
+    def _on_clock(self, msg):
+        if self._sim_ns is None:
+            self.get_logger().info('Sim time /clock found, starting recording.')
+        self._sim_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+
+    def _stamp(self, received_ns: int) -> int | None:
+        """Log time of a message received now; None: do not write it (paused, no /clock yet)."""
+        if self.paused:
+            self.skipped_while_paused += 1
+            return None
+        if self.use_sim_time:
+            return self._sim_ns
+        return received_ns or time.time_ns()
 
     # ------------------------------------------------------------------ discovery
 
@@ -53,7 +101,8 @@ class Recorder(Node):
         for topic, types in self.get_topic_names_and_types():
             if topic in self._recorded or topic in self._ignored:
                 continue
-            if not self.selection.matches(topic):
+            if not self.selection.matches(topic, types[0] if len(types) == 1 else None):
+                self.get_logger().info(f'not recording {topic} (not selected)')
                 self._ignored.add(topic)
                 continue
             if len(types) != 1:
@@ -78,14 +127,21 @@ class Recorder(Node):
             self._ignored.add(topic)
             return
         reliability, durability = adapt_to_offers(profiles)
-        qos = profile_to_qos(reliability, durability, self.queue_depth)
+        qos = self.qos_overrides.get(topic)
+        if qos is None:
+            qos = profile_to_qos(reliability, durability, self.queue_depth)
+        else:
+            reliability = qos.reliability.name.lower()
+            durability = qos.durability.name.lower()
         write = self.writer.write
-        time_ns = time.time_ns
+        stamp = self._stamp
 
         holder = []
 
         def on_message(data, info):
-            write(index, data, info['received_timestamp'] or time_ns(), info['source_timestamp'])
+            log_ns = stamp(info['received_timestamp'])
+            if log_ns is not None:
+                write(index, data, log_ns, info['source_timestamp'])
             handle = holder[0].handle
             take = handle.take_message
             while True:  # drain the queue: one executor wake-up per burst
@@ -93,8 +149,9 @@ class Recorder(Node):
                 if taken is None:
                     return
                 data, info = taken
-                write(index, data, info['received_timestamp'] or time_ns(),
-                      info['source_timestamp'])
+                log_ns = stamp(info['received_timestamp'])
+                if log_ns is not None:
+                    write(index, data, log_ns, info['source_timestamp'])
 
         subscription = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
         holder.append(subscription)
@@ -108,17 +165,19 @@ class Recorder(Node):
 
     def drain(self):
         """Take whatever is still queued (called at shutdown, before the file is closed)."""
-        time_ns = time.time_ns
         for subscription, msg_type, index in self._recorded.values():
             while True:
                 taken = subscription.handle.take_message(msg_type, True)
                 if taken is None:
                     break
                 data, info = taken
-                self.writer.write(index, data, info['received_timestamp'] or time_ns(),
-                                  info['source_timestamp'])
+                log_ns = self._stamp(info['received_timestamp'])
+                if log_ns is not None:
+                    self.writer.write(index, data, log_ns, info['source_timestamp'])
 
     def on_shutdown(self):
+        if self._keys is not None:
+            self._keys.stop()
         if self.writer.failed:  # stopped by a storage failure, already reported by run()
             return
         try:

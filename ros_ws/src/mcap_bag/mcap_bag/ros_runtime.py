@@ -158,3 +158,47 @@ def profile_to_qos(reliability: str, durability: str, depth: int, keep_all: bool
                      else ReliabilityPolicy.BEST_EFFORT),
         durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == 'transient_local'
                     else DurabilityPolicy.VOLATILE))
+
+
+def load_qos_overrides(path: str | None) -> dict:
+    """``{topic: rclpy QoSProfile}`` from a ``--qos-profile-overrides-path`` file ({} if None).
+
+    Raises UsageError (one line) for a missing file, invalid YAML or an invalid profile.
+    """
+    if not path:
+        return {}
+    import yaml
+    from rclpy.duration import Duration
+    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
+                           ReliabilityPolicy)
+
+    from .qos_yaml import parse_qos_overrides
+    option = '--qos-profile-overrides-path'
+    try:
+        with open(path, encoding='utf-8') as handle:
+            document = yaml.safe_load(handle)
+    except OSError as exc:
+        raise UsageError(f'{option} {path}: {exc.strerror}') from None
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UsageError(f'{option} {path}: not valid YAML ({first})') from None
+    try:
+        overrides = parse_qos_overrides(document, f'{option} {path}')
+    except BagError as exc:
+        raise UsageError(str(exc)) from None
+    enums = {'history': HistoryPolicy, 'reliability': ReliabilityPolicy,
+             'durability': DurabilityPolicy, 'liveliness': LivelinessPolicy}
+    result = {}
+    for topic, profile in overrides.items():
+        kwargs = {'history': HistoryPolicy.KEEP_LAST, 'depth': 10}
+        for key, value in profile.items():
+            if key in enums:
+                kwargs[key] = enums[key][value.upper()]
+            elif key in ('deadline', 'lifespan', 'liveliness_lease_duration'):
+                kwargs[key] = Duration(nanoseconds=value)
+            else:
+                kwargs[key] = value
+        if kwargs['history'] == HistoryPolicy.KEEP_LAST and kwargs['depth'] == 0:
+            kwargs['depth'] = 1
+        result[topic] = QoSProfile(**kwargs)
+    return result

@@ -96,12 +96,13 @@ def test_info_prints_like_ros2_bag(ros_env, tmp_path):
     result = run(ros_env, 'info', str(bag))
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
-    assert lines[0] == 'Files:             bag_0.mcap'
+    assert lines[:2] == ['', 'Files:             bag_0.mcap']  # Jazzy starts with a newline
     assert 'Messages:          3' in lines
     assert 'Duration:          0.000000002s' in lines
-    assert lines[-1] == ('Topic information: Topic: /chatter | Type: std_msgs/msg/String | '
-                         'Count: 3 | Serialization Format: cdr')
-    assert run(ros_env, 'info', str(bag / 'bag_0.mcap')).stdout.splitlines()[1:] == lines[1:]
+    assert lines[-3:] == ['Topic information: Topic: /chatter | Type: std_msgs/msg/String | '
+                          'Count: 3 | Serialization Format: cdr',
+                          'Service:           0', 'Service information: ']
+    assert run(ros_env, 'info', str(bag / 'bag_0.mcap')).stdout.splitlines()[2:] == lines[2:]
 
 
 def test_play_and_info_recover_a_killed_recording(ros_env, tmp_path):
