@@ -387,6 +387,7 @@ def test_play_clock_rate(launcher, probe, tmp_path):
     writer.write(recorded_clock, serialize_message(Clock()), t0 + 1)  # stamp 0: must not appear
     writer.close()
     clock = probe.subscribe(Clock, '/clock')
+    played = probe.subscribe(String, 'chatter')
     player = launcher.run('mcap_bag', 'play', str(bag), '--clock', '100', '--topics', '/chatter',
                           '/clock', '--wait-for-subscribers', '10', label='play')
     assert player.wait_for_exit(30) == 0
@@ -394,14 +395,17 @@ def test_play_clock_rate(launcher, probe, tmp_path):
     assert stamps and min(stamps) >= t0 and stamps == sorted(stamps)
     in_bag = [s for s in stamps if s <= t0 + 1_000_000_000]
     assert len(in_bag) >= 60, len(in_bag)  # 100 Hz over 1 s; 40 Hz could give at most 42
+    assert len(played.wait(6, timeout=5)) == 6
     assert 'published 6 messages' in player.output
 
 
 def test_play_clock_without_a_value_is_40_hz(launcher, probe, tmp_path):
     from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
     bag = tmp_path / 'strings'
     t0 = write_string_bag(bag, [0.0, 0.5, 1.0])
     clock = probe.subscribe(Clock, '/clock')
+    probe.subscribe(String, 'chatter')
     player = launcher.run('mcap_bag', 'play', str(bag), '--clock', '--wait-for-subscribers',
                           '10', label='play')
     assert player.wait_for_exit(30) == 0
@@ -449,3 +453,40 @@ def test_keyboard_is_not_read_without_a_terminal(launcher, probe, tmp_path):
     assert chatter.snapshot() == [] and 'Press SPACE' not in player.output
     player.send_signal(signal.SIGINT)
     assert player.wait_for_exit(10) == 0
+
+
+def test_record_topic_types_use_sim_time_and_qos_overrides(launcher, probe, tmp_path):
+    """--topic-types picks topics by type, --use-sim-time stamps with /clock, and
+    --qos-profile-overrides-path sets the recorder's subscription QoS."""
+    from rclpy.qos import ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Float64, String
+    overrides = tmp_path / 'qos.yaml'
+    overrides.write_text('/rec/a:\n  reliability: best_effort\n  depth: 7\n')
+    bag = tmp_path / 'typed'
+    clock = probe.publisher(Clock, '/clock', 10)
+    strings = probe.publisher(String, '/rec/a', 10)
+    numbers = probe.publisher(Float64, '/rec/n', 10)
+    recorder = launcher.run('mcap_bag', 'record', '-o', str(bag), '--topic-types',
+                            'std_msgs/msg/String', '--use-sim-time',
+                            '--qos-profile-overrides-path', str(overrides), label='record')
+    recorder.wait_for_output(r'subscribed to /rec/a \[std_msgs/msg/String\] \(best_effort', 20)
+    recorder.wait_for_output('not recording /rec/n ', 20)
+    probe.wait_for_subscriber_node('/rec/a', 'mcap_bag_recorder')
+    subscription = [i for i in probe.node.get_subscriptions_info_by_topic('/rec/a')
+                    if i.node_name == 'mcap_bag_recorder']
+    assert subscription[0].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    probe.wait_for_subscribers(clock)
+    probe.wait_for_subscribers(strings)
+    message = Clock()
+    message.clock.sec = 42
+    clock.publish(message)
+    recorder.wait_for_output('Sim time /clock found', 20)
+    for k in range(3):
+        strings.publish(String(data=str(k)))
+        numbers.publish(Float64(data=float(k)))
+    wait_for_bag_count(bag, 3)
+    stop(recorder)
+    with AnyReader([bag]) as reader:
+        stamps = [(c.topic, t) for c, t, _raw in reader.messages()]
+    assert stamps == [('/rec/a', 42_000_000_000)] * 3
