@@ -94,6 +94,12 @@ def number(kind=float, low: float | None = None, high: float | None = None,
 
 
 STORAGE_IDS = ('mcap',)
+LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
+
+
+def _with_log_level(ros_argv: list, level: str | None) -> list:
+    """rclpy's arguments plus ``--ros-args --log-level LEVEL`` for ros2 bag's ``--log-level``."""
+    return ros_argv if level is None else ros_argv + ['--ros-args', '--log-level', level]
 
 
 def _storage_id(text: str) -> str:
@@ -146,6 +152,7 @@ def record_parser() -> argparse.ArgumentParser:
                    help='stamp messages with /clock time; nothing is written before the first '
                    '/clock message')
     p.add_argument('--node-name', default='mcap_bag_recorder', help='recorder node name')
+    p.add_argument('--log-level', choices=LOG_LEVELS, default=None, help='logging level')
     p.add_argument('--compression-mode', choices=('none', 'file', 'message'), default='none',
                    help='rosbag2 file/message compression: only none (MCAP chunks are '
                    'compressed, see --compression)')
@@ -219,7 +226,7 @@ def record_main(argv=None) -> int:
             writer.discard()  # nothing recorded: leave no directory to block a rerun
             raise
     try:
-        return run(factory, args=full, name='record')
+        return run(factory, args=_with_log_level(full, args.log_level), name='record')
     finally:
         if not started:  # rclpy refused the ROS arguments
             writer.discard()
@@ -261,6 +268,12 @@ def play_parser() -> argparse.ArgumentParser:
                    help='skip the first S seconds of the bag')
     p.add_argument('--playback-duration', type=number(float), default=-1.0, metavar='S',
                    help='play S seconds of bag time (from the start offset); negative: all')
+    until = p.add_mutually_exclusive_group()
+    until.add_argument('--playback-until-sec', type=number(float), default=-1.0, metavar='S',
+                       help='stop at this bag time (s since the epoch); negative: no limit')
+    until.add_argument('--playback-until-nsec', type=number(int), default=-1, metavar='NS',
+                       help='stop at this bag time (ns since the epoch); negative: no limit')
+    p.add_argument('--log-level', choices=LOG_LEVELS, default=None, help='logging level')
     p.add_argument('-p', '--start-paused', action='store_true',
                    help='start paused (SPACE resumes, the right arrow plays one message)')
     p.add_argument('--disable-keyboard-controls', action='store_true',
@@ -337,7 +350,9 @@ def play_main(argv=None) -> int:
             reader.verify()
         start_ns = reader.start_ns + int(args.start_offset * 1e9)
         from .playback_clock import play_until_ns
-        until_ns = play_until_ns(start_ns, args.playback_duration)
+        until_absolute = (int(args.playback_until_sec * 1e9) if args.playback_until_sec >= 0
+                          else args.playback_until_nsec)
+        until_ns = play_until_ns(start_ns, args.playback_duration, until_absolute)
         planned = _planned_count(reader, topics, start_ns, until_ns, args)
     except BagError as exc:
         return _fail('play', exc)
@@ -347,11 +362,11 @@ def play_main(argv=None) -> int:
                               start_offset=args.start_offset, loop=args.loop, clock_hz=args.clock,
                               wait_for_subscribers=args.wait_for_subscribers, delay=args.delay,
                               queue_depth=args.queue_depth, start_paused=args.start_paused,
-                              playback_duration=args.playback_duration,
+                              until_ns=until_ns,
                               qos_overrides=qos_overrides,
                               keyboard_controls=not args.disable_keyboard_controls,
                               planned_count=planned),
-               args=full, name='play')
+               args=_with_log_level(full, args.log_level), name='play')
 
 
 def info_parser() -> argparse.ArgumentParser:

@@ -18,17 +18,23 @@ STOPPED = 'stopped'
 TIMEOUT = 'timeout'
 
 
-def play_until_ns(start_ns: int, playback_duration: float) -> int | None:
-    """Last bag time ``play --playback-duration`` plays (None: no limit, for a negative duration).
+def play_until_ns(start_ns: int, playback_duration: float, until_ns: int = -1) -> int | None:
+    """Last bag time ``play`` plays: None for no limit.
 
-    As in ros2 bag, the duration counts from the start (bag start plus start offset) and a
-    duration of 0 plays nothing (the result is then before the start).
+    As in ros2 bag: ``--playback-duration`` counts from the start (bag start plus start offset),
+    negative means no limit and 0 plays nothing (the result is then before the start);
+    ``--playback-until-sec/-nsec`` (``until_ns``, negative: none) is an absolute bag time; with
+    both, the later of the two applies.
     """
-    if playback_duration < 0.0:
+    if playback_duration < 0.0 and until_ns < 0:
         return None
-    if playback_duration == 0.0:
-        return start_ns - 1
-    return start_ns + int(playback_duration * 1e9)
+    if playback_duration < 0.0:
+        from_duration = -1
+    elif playback_duration == 0.0:
+        from_duration = start_ns - 1
+    else:
+        from_duration = start_ns + int(playback_duration * 1e9)
+    return max(from_duration, until_ns)
 
 
 class PlaybackClock:

@@ -6,8 +6,9 @@ A playback thread walks the bag in log-time order and publishes each message's r
 ``rate`` from ``bag start + start_offset``, stands still while paused (``--start-paused``, space
 on a terminal) and jumps to the next message on a play-next (right arrow while paused). With
 ``clock_hz > 0`` it publishes that bag time on ``/clock`` at ``clock_hz`` (also while paused), as
-``ros2 bag play --clock`` does. ``playback_duration`` (s, negative: no limit) ends playback at
-bag time ``start + start_offset + duration``. Publishers use the recorded QoS (reliable /
+``ros2 bag play --clock`` does. ``until_ns`` (from ``--playback-duration`` and
+``--playback-until-*``, see :func:`~mcap_bag.playback_clock.play_until_ns`) ends playback at that
+bag time. Publishers use the recorded QoS (reliable /
 transient_local only if every recorded publisher offered it) unless overridden, with a deep
 queue. Before the first message it waits up to ``wait_for_subscribers`` seconds until every
 publisher has a subscriber, sleeps ``delay`` s before each pass, and before exiting waits until
@@ -27,7 +28,7 @@ from rclpy.node import Node
 from . import keyboard
 from .bag_reader import BagReader
 from .errors import BagError, UsageError
-from .playback_clock import NEXT, STOPPED, TIMEOUT, PlaybackClock, play_until_ns
+from .playback_clock import NEXT, STOPPED, TIMEOUT, PlaybackClock
 from .qos_yaml import adapt_to_offers
 from .ros_runtime import message_class, profile_to_qos
 
@@ -39,7 +40,7 @@ class Player(Node):
     def __init__(self, reader: BagReader, *, rate: float = 1.0, topics=None, remaps=None,
                  start_offset: float = 0.0, loop: bool = False, clock_hz: float = 0.0,
                  wait_for_subscribers: float = 1.0, delay: float = 0.0, queue_depth: int = 1000,
-                 start_paused: bool = False, playback_duration: float = -1.0,
+                 start_paused: bool = False, until_ns: int | None = None,
                  qos_overrides: dict | None = None, keyboard_controls: bool = True,
                  planned_count: str | None = None):
         super().__init__('mcap_bag_player')
@@ -49,8 +50,6 @@ class Player(Node):
             raise UsageError(f'--start-offset must be >= 0 s, got {start_offset}')
         if not (math.isfinite(clock_hz) and clock_hz >= 0.0):
             raise UsageError(f'--clock must be a rate > 0 Hz, got {clock_hz}')
-        if not math.isfinite(playback_duration):
-            raise UsageError(f'--playback-duration must be a finite number, got {playback_duration}')
         for option, value in (('--wait-for-subscribers', wait_for_subscribers), ('--delay', delay)):
             if not (math.isfinite(value) and value >= 0.0):
                 raise UsageError(f'{option} must be a finite number >= 0 s, got {value}')
@@ -89,7 +88,7 @@ class Player(Node):
             self._clock_pub = self.create_publisher(
                 ClockMsg, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self._start_ns = reader.start_ns + int(start_offset * 1e9)
-        self._until_ns = play_until_ns(self._start_ns, playback_duration)
+        self._until_ns = until_ns  # last bag time to play (None: the whole bag), play_until_ns
         self.clock = PlaybackClock(self._start_ns, rate, paused=start_paused)
         self._thread = threading.Thread(target=self._play, daemon=True)
         count = planned_count if planned_count is not None else str(

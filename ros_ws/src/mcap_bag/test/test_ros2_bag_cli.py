@@ -70,6 +70,8 @@ def test_playback_clock_pauses_steps_and_changes_rate():
     assert play_until_ns(100, -1.0) is None
     assert play_until_ns(100, 0.0) < 100  # ros2 bag: a duration of 0 plays nothing
     assert play_until_ns(100, 1.5) == 100 + 1_500_000_000
+    assert play_until_ns(100, -1.0, 5_000) == 5_000  # --playback-until-nsec alone
+    assert play_until_ns(100, 1.0, 5_000) == 100 + 1_000_000_000  # the later of the two
 
 
 def test_topic_selection_follows_ros2_bag_rules():
@@ -338,12 +340,16 @@ def test_play_banner_counts_what_it_plays(ros_env, tmp_path):
     bag = tmp_path / 'two'
     two_topic_bag(bag)
     for argv, count in ((('--topics', '/chatter'), 6), (('--start-offset', '0.3'), 6),
-                        (('--topics', '/other', '--playback-duration', '0.55'), 2), ((), 9)):
+                        (('--topics', '/other', '--playback-duration', '0.55'), 2),
+                        (('--playback-until-sec', '1700000000.45'), 4),
+                        (('--playback-until-nsec', '1700000000100000000'), 2), ((), 9)):
         result = run(ros_env, 'play', str(bag), '--wait-for-subscribers', '0', *argv)
         assert result.returncode == 0, result.stderr
         output = result.stdout + result.stderr
         assert f': {count} messages on ' in output, (argv, output)
         assert f'published {count} messages' in output, (argv, output)
+    quiet = run(ros_env, 'play', str(bag), '--wait-for-subscribers', '0', '--log-level', 'warn')
+    assert quiet.returncode == 0 and 'published' not in quiet.stdout + quiet.stderr
 
 
 def test_play_exclude_regex(launcher, probe, tmp_path):
