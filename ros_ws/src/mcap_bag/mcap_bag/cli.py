@@ -1,4 +1,10 @@
-"""Command lines of ``record``, ``play`` and ``info``, mirroring ``ros2 bag``.
+"""Command lines of ``record``, ``play`` and ``info``: those of ``ros2 bag`` (Jazzy).
+
+The options of ``ros2 bag record|play|info`` that apply to topics in MCAP bags are accepted with
+their ros2 bag meanings (positional topics, ``-s mcap``, ``--all-topics``, ``--exclude-regex``,
+``--exclude-topics``, ``--start-paused``, ``--clock [HZ]``, ``--playback-duration``, ``info -t``
+and ``-v``, …), besides this tool's own (``--flush-interval``, ``--recover``, ``--verify``, …);
+the package README lists them and the few ros2 bag options not provided.
 
 Every failure the user can cause ends in one ``<tool>: error: …`` line on stderr, never a
 traceback, and an exit code that says whose fault it is:

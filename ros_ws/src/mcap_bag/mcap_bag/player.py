@@ -108,6 +108,10 @@ class Player(Node):
                 self.get_logger().info(
                     'Press SPACE for Pause/Resume, CURSOR_RIGHT for Play Next Message, '
                     'CURSOR_UP for Increase Rate 10%, CURSOR_DOWN for Decrease Rate 10%')
+        if start_paused and not (self._keys and self._keys.active):
+            self.get_logger().warning('started paused without a terminal to resume from: '
+                                      'nothing will be played until stopped (the pause/resume '
+                                      'services of ros2 bag are not provided)')
         self._thread.start()
 
     # ------------------------------------------------------------------ controls

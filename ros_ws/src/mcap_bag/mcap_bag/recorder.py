@@ -67,6 +67,10 @@ class Recorder(Node):
             self._keys = keyboard.KeyboardControls({keyboard.SPACE: self.toggle_paused})
             if self._keys.start():
                 self.get_logger().info('Press SPACE for pausing/resuming')
+        if self.paused and not (self._keys and self._keys.active):
+            self.get_logger().warning('started paused without a terminal to resume from: '
+                                      'nothing will be written (the pause/resume services of '
+                                      'ros2 bag are not provided)')
         self.get_logger().info(
             f'recording to {writer.bag_dir} ({len(self._recorded)} topics so far)'
             f'{", paused" if self.paused else ""}; ready')
