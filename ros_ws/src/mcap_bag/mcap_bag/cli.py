@@ -313,7 +313,7 @@ def _should_verify(reader, args) -> bool:
     return not args.no_verify and reader.size <= VERIFY_DEFAULT_MAX_BYTES
 
 
-def _planned_count(reader, topics, start_ns: int, until_ns, args) -> str:
+def _planned_count(reader, topics, start_ns: int, until_ns: int | None) -> str:
     """How many messages play will publish (one pass), as the banner prints it."""
     from .bag_reader import VERIFY_DEFAULT_MAX_BYTES
     total = sum(reader.topics[t].message_count for t in topics)
@@ -359,7 +359,7 @@ def play_main(argv=None) -> int:
         until_absolute = (int(args.playback_until_sec * 1e9) if args.playback_until_sec >= 0
                           else args.playback_until_nsec)
         until_ns = play_until_ns(start_ns, args.playback_duration, until_absolute)
-        planned = _planned_count(reader, topics, start_ns, until_ns, args)
+        planned = _planned_count(reader, topics, start_ns, until_ns)
     except BagError as exc:
         return _fail('play', exc)
     from .player import Player

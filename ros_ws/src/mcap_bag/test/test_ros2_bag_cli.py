@@ -162,7 +162,7 @@ def test_info_verbose_topic_name_and_storage(ros_env, tmp_path):
     assert_one_line_error(result, 'sqlite3', 'only mcap')
 
 
-def test_bad_values_of_the_ros2_bag_options_are_one_line(ros_env, tmp_path):
+def test_bad_values_of_the_ros2_bag_options_are_one_line(ros_env, tmp_path, capsys):
     bag = tmp_path / 'bag'
     small_bag(bag)
     overrides = tmp_path / 'qos.yaml'
@@ -186,12 +186,19 @@ def test_bad_values_of_the_ros2_bag_options_are_one_line(ros_env, tmp_path):
         (('play', str(bag), '-s', 'sqlite3'), 'sqlite3'),
         (('play', str(bag), '--qos-profile-overrides-path', str(overrides)), 'sometimes'),
     ]
-    for argv, needle in cases:
-        result = run(ros_env, *argv)
+    from mcap_bag import cli
+    for argv, needle in cases:  # in-process: the checks all come before rclpy starts
+        capsys.readouterr()
+        try:
+            code = getattr(cli, f'{argv[0]}_main')(list(argv))
+        except SystemExit as exc:
+            code = exc.code
+        result = subprocess.CompletedProcess(argv, code, '', capsys.readouterr().err)
         line = assert_one_line_error(result, needle)
         assert result.returncode == 2, (argv, result.stderr)
         assert line.startswith(f'{argv[0]}: error: '), line
     assert not (tmp_path / 'r').exists()
+    assert run(ros_env, 'record', '-o', out, '-s', 'sqlite3').returncode == 2  # the executable
 
 
 # ----------------------------------------------------------------------------- record
@@ -339,10 +346,16 @@ def two_topic_bag(path):
 def test_play_banner_counts_what_it_plays(ros_env, tmp_path):
     bag = tmp_path / 'two'
     two_topic_bag(bag)
-    for argv, count in ((('--topics', '/chatter'), 6), (('--start-offset', '0.3'), 6),
-                        (('--topics', '/other', '--playback-duration', '0.55'), 2),
-                        (('--playback-until-sec', '1700000000.45'), 4),
-                        (('--playback-until-nsec', '1700000000100000000'), 2), ((), 9)):
+    from mcap_bag.bag_reader import BagReader
+    from mcap_bag.cli import _planned_count
+    reader = BagReader(str(bag))
+    t0 = reader.start_ns
+    for topics, start, until, count in (
+            (['/chatter'], t0, None, 6), (['/chatter', '/other'], t0 + 300_000_000, None, 6),
+            (['/other'], t0, t0 + 550_000_000, 2), (['/chatter', '/other'], t0, t0, 1)):
+        assert _planned_count(reader, topics, start, until) == str(count)
+    for argv, count in ((('--topics', '/chatter'), 6),
+                        (('--playback-until-nsec', '1700000000100000000'), 2)):
         result = run(ros_env, 'play', str(bag), '--wait-for-subscribers', '0', *argv)
         assert result.returncode == 0, result.stderr
         output = result.stdout + result.stderr
