@@ -423,6 +423,8 @@ def info_main(argv=None) -> int:
     if not verified:
         print('info: note: chunk data not verified (use --verify to read every chunk)',
               file=sys.stderr)
+    if not text:  # info -t of a bag without topics prints nothing, as ros2 bag
+        return 0
     return _print_to_pipe(text)
 
 
