@@ -1,0 +1,1 @@
+"""Bring-up of the project's graphs: launch files only (share/adaptive_nav_bringup/launch/)."""
