@@ -14,7 +14,7 @@ STAMP_BUILD := $(WS)/install/.build.stamp
 OVERLAY := pypi_overlay
 PKG_INPUTS := $(wildcard $(WS)/src/*/package.xml $(WS)/src/*/setup.py $(WS)/src/*/setup.cfg $(WS)/src/*/CMakeLists.txt) \
               $(wildcard $(OVERLAY)/*/package.xml $(OVERLAY)/*/CMakeLists.txt) \
-              $(shell find $(WS)/src/*/config $(WS)/src/*/worlds $(WS)/src/*/scenarios \
+              $(shell find $(WS)/src/*/config $(WS)/src/*/launch $(WS)/src/*/worlds $(WS)/src/*/scenarios \
                            $(WS)/src/*/msg $(WS)/src/*/srv $(WS)/src/*/action \
                            $(OVERLAY)/*/msg $(OVERLAY)/*/srv $(OVERLAY)/*/action -type f 2>/dev/null)
 PYTEST_ARGS ?=

@@ -104,14 +104,32 @@ def test_parameter_values_are_typed_as_stock_launch_types_them():
     assert _typed('$(var x)', configuration='on') is True
     assert _typed('$(var x)', configuration='1e3') == '1e3'  # PyYAML 1.1: a string
     assert _typed('$(var x)', configuration='127.0.0.1') == '127.0.0.1'
+    assert _typed('$(var x)', configuration='') == ''
     assert _typed('[0.0, $(var x)]', configuration='0.1') == [0.0, 0.1]
+    for refused in ('1', ):
+        with pytest.raises(ValueError, match='one type'):
+            _typed('[0.0, $(var x)]', configuration=refused)
+    for refused in ('{a: 1}', 'null', '[1, [2]]'):
+        with pytest.raises(ValueError):
+            _typed('$(var x)', configuration=refused)
     with pytest.raises(ValueError, match='one type'):
-        _typed('[0.0, $(var x)]', configuration='1')
-    assert _typed('$(var x)', 'float', configuration='0') == 0.0 and isinstance(_typed('$(var x)', 'float', '0'), float)
+        _typed([1, 2.5])
+
+
+def test_a_parameter_type_coerces_substitutions_but_not_literals():
+    assert _typed('$(var x)', 'float', configuration='0') == 0.0
+    assert isinstance(_typed('$(var x)', 'float', configuration='0'), float)
     assert _typed('$(var x)', 'str', configuration='10') == '10'
     assert _typed('$(var x)', 'int', configuration='5556') == 5556
-    with pytest.raises(ValueError):
-        _typed('$(var x)', 'int', configuration='0.5')
+    assert _typed('$(var x)', 'bool', configuration='1') is True
+    assert _typed('$(var x)', 'bool', configuration='yes') is True
+    assert _typed('$(var x)', 'yaml', configuration='2') == 2
+    assert _typed('[0.0, $(var x)]', 'list_of_float', configuration='0.1') == [0.0, 0.1]
+    for value, value_type, configuration in (('$(var x)', 'int', '0.5'), ('$(var x)', 'bool', 'maybe'),
+                                             ('[0.0, $(var x)]', 'list_of_float', '1'),
+                                             ('0.37', 'float', ''), (5, 'float', ''), ([1, 2], 'float', '')):
+        with pytest.raises(ValueError):
+            _typed(value, value_type, configuration)
 
 
 # --- command line ---------------------------------------------------------------------------------
@@ -210,11 +228,12 @@ STARTUP_S: dict[str, float] = {}
 
 
 def run_launch_file(launcher, probe, tmp_path, file_name: str, args: list[str], nodes: dict,
-                    outputs: tuple = (), subscribers: dict | None = None):
+                    outputs: tuple = (), subscribers: dict | None = None, peer_later=None):
     """Start ``./launch adaptive_nav_bringup file_name args``, wait until exactly ``nodes``
     ({'/ns/name': {param: (type, value)}}) are in the graph with those parameters, the emulator
     ``outputs`` (regexes) have been printed and ``subscribers`` ({topic: node name}) subscribe;
-    then SIGINT it and require exit 0 with every process finished cleanly. Returns its output."""
+    then SIGINT it and require exit 0 with every process finished cleanly. ``peer_later()`` runs
+    once the nodes are up (an emulator started after its driver). Returns the launch output."""
     for arg in args:
         assert not PRIVATE.search(arg), f'a test never sends to a private-range address: {arg}'
     start = time.monotonic()
@@ -230,6 +249,8 @@ def run_launch_file(launcher, probe, tmp_path, file_name: str, args: list[str], 
     assert proc.returncode is None, f'./launch exited early:\n{proc.output}'
     for node, expected in nodes.items():
         assert get_parameters(probe, node, list(expected)) == expected, node
+    if peer_later is not None:
+        peer_later()
     for pattern in outputs:
         proc.wait_for_output(pattern, timeout=60)
     for topic, node_name in (subscribers or {}).items():
@@ -282,18 +303,23 @@ def test_drone_emulated(launcher, probe, tmp_path):
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_drone_real_against_an_emulator(launcher, probe, tmp_path):
-    emulator = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', '0', '--navdata-port', '0',
-                            '--video-port', '0', '--control-port', '0', '--quiet', label='ardrone_emulator')
-    match = emulator.wait_for_output(r'ready on 127\.0\.0\.1: at=(\d+) navdata=(\d+)', timeout=30)
-    at_port, navdata_port = int(match.group(1)), int(match.group(2))
+def test_drone_real_against_an_emulator_started_after_it(launcher, probe, tmp_path):
+    """drone_real on loopback ports, and the emulator behind them only once the driver is up: the
+    driver copes with a drone that appears later (stock launch starts everything at once)."""
+    ports = {name: free_port() for name in ('at', 'navdata', 'video', 'control')}
+
+    def start_emulator():
+        launcher.run('ardrone_driver', 'ardrone_emulator', *[a for name, port in ports.items()
+                                                             for a in (f'--{name}-port', str(port))],
+                     '--quiet', label='ardrone_emulator').wait_for_output('ready on 127.0.0.1', timeout=30)
+
     run_launch_file(launcher, probe, tmp_path, 'drone_real.launch.yaml',
-                    ['drone_ip:=127.0.0.1', f'at_port:={at_port}', f'navdata_port:={navdata_port}'],
-                    {'/ardrone/ardrone_driver': {'drone_ip': (STRING, '127.0.0.1'), 'at_port': (INTEGER, at_port),
-                                                 'navdata_port': (INTEGER, navdata_port),
+                    ['drone_ip:=127.0.0.1', f'at_port:={ports["at"]}', f'navdata_port:={ports["navdata"]}'],
+                    {'/ardrone/ardrone_driver': {'drone_ip': (STRING, '127.0.0.1'), 'at_port': (INTEGER, ports['at']),
+                                                 'navdata_port': (INTEGER, ports['navdata']),
                                                  'control_vz_max': (DOUBLE, 0.7)},
                      CONTROLLER: {'controller': (STRING, 'pv')}},
-                    outputs=(r'ardrone_driver_node-1\] .*navdata link up',))
+                    outputs=(r'ardrone_driver_node-1\] .*navdata link up',), peer_later=start_emulator)
 
 
 GOAL_REMAP = {'/goal_pose': 'nav_fsm'}
@@ -326,14 +352,20 @@ def test_x80sv_emulated(launcher, probe, tmp_path):
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_x80sv_real_against_an_emulator(launcher, probe, tmp_path):
-    emulator = launcher.run('x80sv_driver', 'x80sv_emulator', '--port', '0', label='x80sv_emulator')
-    port = int(emulator.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))
+def test_x80sv_real_against_an_emulator_started_after_it(launcher, probe, tmp_path):
+    """x80sv_real on a loopback port, the emulator behind it started once the driver is up."""
+    port = free_port()
+
+    def start_emulator():
+        launcher.run('x80sv_driver', 'x80sv_emulator', '--port', str(port),
+                     label='x80sv_emulator').wait_for_output(r'ready on 127\.0\.0\.1', timeout=30)
+
     run_launch_file(launcher, probe, tmp_path, 'x80sv_real.launch.yaml',
                     ['robot_ip:=127.0.0.1', f'robot_port:={port}', 'goal_topic:=/goal_pose'],
                     {'/x80sv/x80sv_driver': {'robot_ip': (STRING, '127.0.0.1'), 'robot_port': (INTEGER, port)},
                      '/x80sv/nav_fsm': {'robot.wheel_radius': (DOUBLE, 0.085)}},
-                    outputs=(r'x80sv_driver_node-1\] .*link to the robot is up',), subscribers=GOAL_REMAP)
+                    outputs=(r'x80sv_driver_node-1\] .*link to the robot is up',), subscribers=GOAL_REMAP,
+                    peer_later=start_emulator)
 
 
 @pytest.mark.ros

@@ -19,7 +19,7 @@ from . import schema, substitutions
 from .document import Entity, LaunchError, read_file
 
 #: The actions ./launch runs; the rest of Jazzy's (schema.ACTIONS) are refused with one line.
-SUPPORTED = ('arg', 'let', 'node', 'include', 'group', 'push-ros-namespace', 'push_ros_namespace',
+SUPPORTED = ('arg', 'let', 'node', 'executable', 'include', 'group', 'push-ros-namespace', 'push_ros_namespace',
              'set_env', 'unset_env', 'log')
 #: node / executable attributes ./launch does not implement (the schema accepts them).
 UNSUPPORTED_NODE_ATTRS = ('respawn', 'respawn_delay', 'respawn_max_retries', 'launch-prefix', 'cwd', 'shell',
@@ -244,7 +244,7 @@ class Interpreter:
                 raise entity.error(f"executable '{executable}' not found on PATH", 'exec')
             path = Path(found)
         argv = [str(path)] + self._command_line(entity, 'args', context)
-        ros_args = []
+        ros_args: list[str] = []
         node_name = self._text(entity, 'name', context) if 'name' in entity.attrs else None
         if node_name:
             ros_args += ['-r', f'__node:={node_name}']
@@ -266,21 +266,40 @@ class Interpreter:
                 ros_args += ['--params-file', str(self._params_file(self._params(param, context, '')))]
         for remap in entity.subs.get('remap', []):
             ros_args += ['-r', f"{self._text(remap, 'from', context)}:={self._text(remap, 'to', context)}"]
-        if ros_args:
-            argv += ['--ros-args', *ros_args]
+        argv += ['--ros-args', *ros_args]  # launch_ros appends --ros-args to every node, even bare
+        label = self._text(entity, 'exec_name', context) if 'exec_name' in entity.attrs else Path(executable).name
+        self._add_process(entity, context, label, argv, node_name, namespace or '/')
+
+    def _executable(self, entity: Entity, context: _Context, depth: int) -> None:
+        for attr in UNSUPPORTED_NODE_ATTRS:
+            if attr in entity.attrs:
+                raise entity.error(f"attribute '{attr}' is valid in ROS 2 Jazzy but not supported by ./launch", attr)
+        argv = self._command_line(entity, 'cmd', context)
+        if not argv:
+            raise entity.error("'cmd' is empty", 'cmd')
+        if '/' not in argv[0]:
+            found = shutil.which(argv[0], path=context.environment.get('PATH'))
+            if found is None:
+                raise entity.error(f"executable '{argv[0]}' not found on PATH", 'cmd')
+            argv[0] = found
+        elif not os.access(argv[0], os.X_OK):
+            raise entity.error(f"'{argv[0]}' is not an executable file", 'cmd')
+        label = self._text(entity, 'name', context) if 'name' in entity.attrs else Path(argv[0]).name
+        self._add_process(entity, context, label, argv, None, None)
+
+    def _add_process(self, entity: Entity, context: _Context, label: str, argv: list, node_name, namespace) -> None:
         env = dict(context.environment)
         for item in entity.subs.get('env', []):
             env[self._text(item, 'name', context)] = self._text(item, 'value', context)
         output = self._text(entity, 'output', context) if 'output' in entity.attrs else 'log'
         if output not in schema.OUTPUTS:
             raise entity.error(f"output must be one of {', '.join(schema.OUTPUTS)}, got {output!r}", 'output')
-        base = self._text(entity, 'exec_name', context) if 'exec_name' in entity.attrs else Path(executable).name
-        self._counts[base] = self._counts.get(base, 0) + 1
+        self._counts[label] = self._counts.get(label, 0) + 1
         self.processes.append(ProcessSpec(
-            f'{base}-{self._counts[base]}', argv, env, output,
+            f'{label}-{self._counts[label]}', argv, env, output,
             self._float(entity, 'sigterm_timeout', context, DEFAULT_SIGTERM_TIMEOUT),
             self._float(entity, 'sigkill_timeout', context, DEFAULT_SIGKILL_TIMEOUT),
-            node_name, namespace or '/'))
+            node_name, namespace))
 
     def _command_line(self, entity: Entity, attr: str, context: _Context) -> list[str]:
         """``args`` split as launch splits it: at whitespace in the literal text, a substitution's
@@ -341,73 +360,78 @@ def join_namespace(base: str, namespace: str) -> str:
     return '/' + joined.strip('/') if joined.strip('/') else '/'
 
 
-def param_value(value, value_type: str | None, substitute):
-    """A node parameter's value, typed as launch_ros types it; raises ValueError.
+_PARAM_TYPES = {'str': (str, False), 'bool': (bool, False), 'float': (float, False), 'int': (int, False),
+                'list_of_str': (str, True), 'list_of_bool': (bool, True), 'list_of_float': (float, True),
+                'list_of_int': (int, True), 'yaml': (None, False)}
 
-    * A YAML number, bool or list keeps its YAML type (a list must have items of one type).
+
+def param_value(value, value_type: str | None, substitute):
+    """A node parameter's value, typed as launch_ros types it (``ParameterValue`` with launch's
+    ``perform_typed_substitution``); raises ValueError with the reason.
+
+    * A YAML number, bool or list keeps its YAML type; a list must have items of one type.
     * A string without substitutions stays a string: ``value: "0.37"`` is the string '0.37',
-      which a double parameter refuses.
+      which a double parameter refuses (and which ``type: float`` does not convert either).
     * A string with substitutions is re-read as YAML after substitution ('10' an int, '10.0' a
-      float, 'true'/'on' a bool; PyYAML keeps '1e3' a string); a re-read list must be uniform.
-    * ``type`` (str, bool, float, int, yaml, list_of_*) coerces the substituted string instead.
+      float, 'true'/'on' a bool; PyYAML keeps '1e3' a string); a mapping, null or mixed list is
+      refused.
+    * ``type`` coerces the substituted string instead: int()/float(), a YAML bool ('1'/'0' too),
+      the string as is, a YAML list of that item type; ``yaml`` is the same as no type.
     ``substitute(text)`` performs a string's substitutions.
     """
-    if value_type is not None:
-        if isinstance(value, list):
-            if not value_type.startswith('list_of_'):
-                raise ValueError(f"a list value needs a list type, not '{value_type}'")
-            return [_coerce(substitute(v) if isinstance(v, str) else v, value_type[len('list_of_'):]) for v in value]
-        if value_type.startswith('list_of_'):
-            raise ValueError(f"type '{value_type}' needs a YAML list value (./launch does not split strings)")
-        return _coerce(substitute(value) if isinstance(value, str) else value, value_type)
+    scalar, is_list = _PARAM_TYPES[value_type] if value_type else (None, False)
     if isinstance(value, list):
         if any(isinstance(v, str) and substitutions.has_substitutions(v) for v in value):
             raise ValueError('substitutions inside a list value are not supported by ./launch')
-        return _uniform(value)
-    if not isinstance(value, str) or not substitutions.has_substitutions(value):
+        if scalar is not None and not is_list:
+            raise ValueError(f"a list value cannot have the scalar type '{value_type}'")
+        if len({type(v) for v in value}) > 1 or any(isinstance(v, (list, dict)) or v is None for v in value):
+            raise ValueError(f'expected a list with items of one type (bool, int, float or str), got {value!r}')
+        if scalar is not None and not all(isinstance(v, scalar) for v in value):
+            raise ValueError(f'{value!r} is not a {value_type}')
         return value
-    text = substitute(value)
-    loaded = yaml.safe_load(text) if text.strip() else ''
-    if loaded is None:
-        return ''
-    if isinstance(loaded, (bool, int, float, str)):
-        return loaded
-    if isinstance(loaded, list):
-        return _uniform(loaded)
-    return text
+    if not isinstance(value, str) or not substitutions.has_substitutions(value):
+        if scalar is not None and (is_list or not isinstance(value, scalar)):
+            raise ValueError(f'the literal {value!r} is not a {value_type} (write it unquoted, or build it '
+                             f'from a substitution)')
+        return value
+    return coerce(substitute(value), scalar, is_list)
 
 
-def _uniform(items: list) -> list:
-    if not items:
-        raise ValueError('expected a non-empty list')
-    if any(isinstance(v, (list, dict)) or v is None for v in items) or len({type(v) for v in items}) != 1:
-        raise ValueError(f'expected a list with items of one type, got {items!r}')
-    return items
-
-
-def _coerce(value, value_type: str):
-    if value_type == 'str':
-        return value if isinstance(value, str) else str(value)
-    if value_type == 'yaml':
-        return yaml.safe_load(value) if isinstance(value, str) else value
-    if not isinstance(value, str):
-        if value_type == 'float' and isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
-        if value_type == 'int' and isinstance(value, int) and not isinstance(value, bool):
-            return value
-        if value_type == 'bool' and isinstance(value, bool):
-            return value
-        raise ValueError(f'{value!r} is not a {value_type}')
+def _as_yaml(text: str):
+    if not text:
+        return text
     try:
-        if value_type == 'int':
-            return int(value)
-        if value_type == 'float':
-            return float(value)
-    except ValueError:
-        raise ValueError(f'{value!r} is not a {value_type}') from None
-    lowered = value.strip().lower()
-    if lowered in ('true', '1'):
-        return True
-    if lowered in ('false', '0'):
-        return False
-    raise ValueError(f'{value!r} is not a bool')
+        loaded = yaml.safe_load(text)
+    except yaml.YAMLError:
+        raise ValueError(f'{text!r} is not valid YAML') from None
+    if isinstance(loaded, list):
+        member = next((type(v) for v in loaded if type(v) is not str), str)
+        if member not in (bool, int, float, str) or not all(isinstance(v, member) for v in loaded):
+            raise ValueError(f'{text!r} is not a list with items of one type (bool, int, float or str)')
+    elif not isinstance(loaded, (bool, int, float, str)):
+        raise ValueError(f'{text!r} gives a {type(loaded).__name__}, not a bool, int, float, str or list')
+    return loaded
+
+
+def coerce(text: str, scalar: type | None, is_list: bool):
+    """A substituted string coerced as launch's ``coerce_to_type`` does; raises ValueError."""
+    if scalar is None:
+        return _as_yaml(text)
+    name = f'list of {scalar.__name__}' if is_list else scalar.__name__
+    if is_list:
+        loaded = _as_yaml(text)
+        if not isinstance(loaded, list) or not all(isinstance(v, scalar) for v in loaded):
+            raise ValueError(f'{text!r} is not a {name}')
+        return loaded
+    if scalar is str:
+        return text
+    if scalar in (int, float):
+        try:
+            return scalar(text)
+        except ValueError:
+            raise ValueError(f'{text!r} is not a {name}') from None
+    loaded = _as_yaml({'1': 'true', '0': 'false'}.get(text, text))
+    if not isinstance(loaded, bool):
+        raise ValueError(f'{text!r} is not a bool')
+    return loaded

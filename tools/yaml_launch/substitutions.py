@@ -104,7 +104,7 @@ def _parse_sub(text: str, pos: int) -> tuple[Sub, int]:
 
 
 #: Jazzy substitutions this interpreter evaluates; the others are known but refused with a clear line.
-SUPPORTED = ('var', 'env', 'find-pkg-share', 'find-pkg-prefix', 'anon', 'dirname', 'filename')
+SUPPORTED = ('var', 'env', 'find-pkg-share', 'find-pkg-prefix', 'exec-in-pkg', 'anon', 'dirname', 'filename')
 
 
 @dataclass
@@ -150,6 +150,12 @@ def _one(sub: Sub, scope: Scope) -> str:
         return str(scope.find_prefix(args[0]) / 'share' / args[0])
     if sub.name == 'find-pkg-prefix':
         return str(scope.find_prefix(args[0]))
+    if sub.name == 'exec-in-pkg':
+        executable, package = args
+        path = scope.find_prefix(package) / 'lib' / package / executable
+        if not os.access(path, os.X_OK):
+            raise ValueError(f"no executable '{executable}' in package '{package}'")
+        return str(path)
     if sub.name == 'anon':
         if args[0] not in scope.anon_names:  # one unique name per base name and launch run
             host = re.sub(r'\W', '_', socket.gethostname())
@@ -163,7 +169,7 @@ def _one(sub: Sub, scope: Scope) -> str:
 def describe(parts: list[Part]) -> str:
     """How ``ros2 launch -s`` shows a default value: its substitutions joined with `` + ``."""
     names = {'var': 'LaunchConfig', 'env': 'EnvVar', 'find-pkg-share': 'FindPackageShare',
-             'find-pkg-prefix': 'FindPackagePrefix', 'anon': 'AnonName', 'dirname': 'ThisLaunchFileDir',
+             'find-pkg-prefix': 'FindPackagePrefix', 'exec-in-pkg': 'ExecutableInPackage', 'anon': 'AnonName', 'dirname': 'ThisLaunchFileDir',
              'filename': 'ThisLaunchFile'}
     shown = []
     for part in parts:

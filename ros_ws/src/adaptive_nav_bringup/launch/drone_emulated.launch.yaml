@@ -12,14 +12,14 @@ launch:
 - arg: {name: control_port, default: "5559", description: "emulator TCP control port (127.0.0.1)"}
 - arg: {name: record, default: "false", description: "true: record every topic with mcap_bag record"}
 - arg: {name: bag, default: "$(anon rosbag2_drone_emulated)", description: "bag directory of the recorder (must not exist)"}
-- node:
-    pkg: ardrone_driver
-    exec: ardrone_emulator
-    output: screen
-    args: >-
-      --host 127.0.0.1 --at-port $(var at_port) --navdata-port $(var navdata_port)
+# The emulator is not a ROS node: an `executable` (a `node` would get --ros-args appended).
+- executable:
+    cmd: >-
+      $(exec-in-pkg ardrone_emulator ardrone_driver) --host 127.0.0.1
+      --at-port $(var at_port) --navdata-port $(var navdata_port)
       --video-port $(var video_port) --control-port $(var control_port)
       --command-delay $(var delay) --payload-step 0:$(var payload)
+    output: screen
 - group:
   - push-ros-namespace: {namespace: "$(var namespace)"}
   - node:

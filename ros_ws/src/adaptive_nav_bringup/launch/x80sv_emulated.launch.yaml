@@ -11,11 +11,12 @@ launch:
 - arg: {name: record, default: "false", description: "true: record every topic with mcap_bag record"}
 - arg: {name: bag, default: "$(anon rosbag2_x80sv_emulated)", description: "bag directory of the recorder (must not exist)"}
 - let: {name: robot_config, value: "$(find-pkg-share x80sv_driver)/config/x80sv.yaml"}
-- node:
-    pkg: x80sv_driver
-    exec: x80sv_emulator
+# The emulator is not a ROS node: an `executable` (a `node` would get --ros-args appended).
+- executable:
+    cmd: >-
+      $(exec-in-pkg x80sv_emulator x80sv_driver) --host 127.0.0.1 --port $(var robot_port)
+      --world $(var world) --delay $(var delay) --loss $(var loss)
     output: screen
-    args: "--host 127.0.0.1 --port $(var robot_port) --world $(var world) --delay $(var delay) --loss $(var loss)"
 - group:
   - push-ros-namespace: {namespace: "$(var namespace)"}
   - node:
