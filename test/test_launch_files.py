@@ -150,7 +150,14 @@ def test_show_args_lists_the_arguments_as_ros2_launch_does():
     assert names == ['namespace', 'controller', 'delay', 'payload', 'noise', 'record', 'bag']
     assert _launch('-s', str(SOURCE_DIR / 'drone_sim.launch.yaml')).stdout == text
     # substitutions in a default are shown, not evaluated
-    assert 'FindPackageShare' in show_args(SOURCE_DIR / 'x80sv_emulated.launch.yaml')
+    assert "(default: FindPackageShare(pkg='x80sv_driver') + '/worlds/box_arena.yaml')" in \
+        show_args(SOURCE_DIR / 'x80sv_emulated.launch.yaml')
+
+
+def test_show_args_of_a_file_without_arguments(tmp_path):
+    path = tmp_path / 'plain.launch.yaml'
+    path.write_text('launch:\n- log: {message: hi}\n')
+    assert show_args(path) == "Arguments (pass arguments as '<name>:=<value>'):\n\n  No arguments.\n"
 
 
 @pytest.mark.parametrize('body, args, line, words', [

@@ -52,21 +52,20 @@ def parse_arguments(items: list[str]) -> dict[str, str]:
 
 
 def show_args(path: Path) -> str:
-    """The file's arguments in the layout of ``ros2 launch -s``."""
+    """The file's arguments in the layout of ``ros2 launch -s`` (ros2launch ``api.py``)."""
     args = declared_args(path)
-    if not args:
-        return 'No arguments.\n'
-    lines = ["Arguments (pass arguments as '<name>:=<value>'):"]
+    out = ["Arguments (pass arguments as '<name>:=<value>'):"]
     for arg in args:
-        lines.append('')
-        lines.append(f"    '{arg.name}':")
         description = arg.description or 'no description given'
-        lines.extend(f'        {line}' for line in description.splitlines())
         if arg.choices:
-            lines.append(f"        Valid choices are: {arg.choices}")
+            description += f' Valid choices are: {arg.choices}'
+        msg = f"\n    '{arg.name}':\n        {description}"
         if arg.default is not None:
-            lines.append(f'        (default: {substitutions.describe(arg.default)})')
-    return '\n'.join(lines) + '\n'
+            msg += f'\n        (default: {substitutions.describe(arg.default)})'
+        out.append(msg)
+    if not args:
+        out.append('\n  No arguments.')
+    return '\n'.join(out) + '\n'
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -167,16 +167,26 @@ def _one(sub: Sub, scope: Scope) -> str:
 
 
 def describe(parts: list[Part]) -> str:
-    """How ``ros2 launch -s`` shows a default value: its substitutions joined with `` + ``."""
-    names = {'var': 'LaunchConfig', 'env': 'EnvVar', 'find-pkg-share': 'FindPackageShare',
-             'find-pkg-prefix': 'FindPackagePrefix', 'exec-in-pkg': 'ExecutableInPackage', 'anon': 'AnonName', 'dirname': 'ThisLaunchFileDir',
-             'filename': 'ThisLaunchFile'}
+    """How ``ros2 launch -s`` shows a default value: each substitution's ``describe()`` joined
+    with `` + `` (``'text'``, ``LaunchConfig('x')``, ``FindPackageShare(pkg='p')``, ...)."""
+    def arg(parts_of_arg: list[Part]) -> str:
+        return describe(parts_of_arg)
+
     shown = []
     for part in parts:
         if isinstance(part, str):
-            shown.append(repr(part))
+            shown.append(f"'{part}'")
+        elif part.name in ('var', 'env', 'anon'):
+            shown.append(f"{_DESCRIBED[part.name]}({arg(part.args[0])})")
+        elif part.name in ('find-pkg-share', 'find-pkg-prefix'):
+            shown.append(f"{_DESCRIBED[part.name]}(pkg={arg(part.args[0])})")
+        elif part.name in ('dirname', 'filename'):
+            shown.append(f'{_DESCRIBED[part.name]}()')
         else:
-            args = ', '.join(repr(''.join(a if isinstance(a, str) else describe([a]) for a in arg))
-                             for arg in part.args)
-            shown.append(f"{names.get(part.name, part.name)}({args})")
+            shown.append(f"{_DESCRIBED.get(part.name, part.name)}({', '.join(arg(a) for a in part.args)})")
     return ' + '.join(shown) if shown else "''"
+
+
+_DESCRIBED = {'var': 'LaunchConfig', 'env': 'EnvVar', 'find-pkg-share': 'FindPackageShare',
+              'find-pkg-prefix': 'FindPackagePrefix', 'exec-in-pkg': 'ExecutableInPackage', 'anon': 'AnonName',
+              'dirname': 'ThisLaunchFileDir', 'filename': 'ThisLaunchFile'}
