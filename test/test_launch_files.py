@@ -384,3 +384,35 @@ def test_mission_demo(launcher, probe, tmp_path):
         nodes[f'/{name}/altitude_controller'] = {'controller': (STRING, name)}
     out = run_launch_file(launcher, probe, tmp_path, 'mission_demo.launch.yaml', [], nodes)
     assert '[quad_sim_node-2] ' in out and '[altitude_controller-2] ' in out
+
+
+def test_ctrl_c_escalates_sigint_sigterm_sigkill_on_launch_timeouts(tmp_path):
+    """A process that ignores SIGINT gets SIGTERM after its sigterm_timeout; one that also ignores
+    SIGTERM gets SIGKILL after its sigkill_timeout; ./launch then exits 1 (processes failed)."""
+    stubborn = tmp_path / 'stubborn.py'
+    stubborn.write_text('import signal, sys, time\n'
+                        'for name in sys.argv[1:]:\n'
+                        '    signal.signal(getattr(signal, name), signal.SIG_IGN)\n'
+                        'print("ignoring", *sys.argv[1:], flush=True)\n'
+                        'time.sleep(60)\n')
+    path = tmp_path / 'stubborn.launch.yaml'
+    path.write_text(f'launch:\n'
+                    f'- executable: {{cmd: "{sys.executable} {stubborn} SIGINT", name: term, output: screen,'
+                    f' sigterm_timeout: "0.5"}}\n'
+                    f'- executable: {{cmd: "{sys.executable} {stubborn} SIGINT SIGTERM", name: kill,'
+                    f' output: screen, sigterm_timeout: "0.5", sigkill_timeout: 0.5}}\n')
+    proc = subprocess.Popen([LAUNCH, str(path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    seen = []
+    for line in proc.stdout:
+        seen.append(line)
+        if sum('ignoring' in s for s in seen) == 2:
+            break
+    start = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    out = ''.join(seen) + proc.communicate(timeout=30)[0]
+    assert proc.returncode == 1, out
+    assert time.monotonic() - start < 20
+    for label, signals in (('term-1', ('SIGINT', 'SIGTERM')), ('kill-1', ('SIGINT', 'SIGTERM', 'SIGKILL'))):
+        sent = re.findall(rf"\[INFO\] \[{label}\]: sending signal '(\w+)'", out)
+        assert tuple(sent) == signals, out
+    assert "[ERROR] [term-1]: process has died" in out and 'exit code -15' in out and 'exit code -9' in out
