@@ -86,10 +86,12 @@ def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, ac
     assert 'go_to_goal' in sequence
     assert {'follow_wall_cw', 'follow_wall_ccw', 'avoid_obstacle'} & set(sequence)   # the box was avoided
     assert sequence[-2:] == ['align_heading', 'at_goal']
-    last = odom.wait(1, timeout=5)[-1].pose.pose
-    assert math.hypot(last.position.x - GOAL[0], last.position.y - GOAL[1]) < 0.07
-    yaw = 2 * math.atan2(last.orientation.z, last.orientation.w)
-    assert abs(yaw) < 0.07
+    # at_goal has stopped the robot; the probe may still be working through older odometry
+    def settled_at_goal(m):
+        pose = m.pose.pose
+        yaw = 2 * math.atan2(pose.orientation.z, pose.orientation.w)
+        return math.hypot(pose.position.x - GOAL[0], pose.position.y - GOAL[1]) < 0.07 and abs(yaw) < 0.07
+    odom.wait(1, timeout=10, predicate=settled_at_goal)
     report = status.wait(1, timeout=5, predicate=lambda a: a.status[0].message == 'at_goal')[-1].status[0]
     values = {kv.key: kv.value for kv in report.values}
     assert report.level == DiagnosticStatus.OK and int(values['mode_switches']) >= 3

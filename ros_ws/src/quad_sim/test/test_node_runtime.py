@@ -65,10 +65,12 @@ def test_sim_clock_runs_faster_than_real_time(node):
     wall = time.monotonic()
     while time.monotonic() - wall < 0.5:
         executor.spin_once(timeout_sec=0.01)
+    elapsed = time.monotonic() - wall          # a loaded machine may overrun the 0.5 s
     executor.shutdown()
     simulated = clock.time - 100.0
-    # 0.5 s of wall time at 4x: about 2 s of sim time (scheduling jitter on a loaded machine).
-    assert 1.4 <= simulated <= 2.1
+    # Never ahead of wall time x 4 (one tick of rounding), and not far behind it.
+    assert simulated <= 4.0 * elapsed + 0.011
+    assert simulated >= 0.7 * 4.0 * 0.5
     assert ticks == pytest.approx([100.0 + 0.01 * (i + 1) for i in range(len(ticks))])
 
 

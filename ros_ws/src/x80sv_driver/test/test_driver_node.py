@@ -161,7 +161,8 @@ def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_pa
     assert [r.successful for r in future.result().results] == [False, False, True]
 
     ok = _link_status(probe, DiagnosticStatus.OK, timeout=10, condition=lambda v: float(v['motor_rate_hz']) > 0)
-    assert ok['link_state'] == 'up' and 15 < float(ok['motor_rate_hz']) < 25      # the robot's 20 Hz
+    # the robot's 20 Hz; the emulator sends missed periods after a stall, so a short window can read high
+    assert ok['link_state'] == 'up' and 15 < float(ok['motor_rate_hz']) < 30
     assert ok['crc_errors'] == '0' and ok['watchdog_trips'] == '0'
     assert ok['cmd_vel_timeout_s'] == '0.6'                      # applied at run time
 
