@@ -511,12 +511,20 @@ def parse_args(argv=None) -> EmulatorConfig:
 
 
 def main(argv=None) -> int:
+    # A stop requested while the emulator is still being built is a clean stop, not a traceback.
+    early_stop: list[int] = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: early_stop.append(signum))
     config = parse_args(argv)   # exits 2 with one line on a bad argument
     try:
         emulator = DroneEmulator(config)
     except (ValueError, OSError) as exc:
         print(f'ardrone_emulator: error: {exc}', file=sys.stderr)
         return 1
+    if early_stop:
+        emulator.close()
+        print('ardrone_emulator stopped', flush=True)
+        return 0
     signal.signal(signal.SIGINT, lambda *_: emulator.stop())
     signal.signal(signal.SIGTERM, lambda *_: emulator.stop())
     ports = emulator.ports

@@ -335,12 +335,18 @@ def load_config(path):
 
 
 def main(argv=None) -> int:
+    # A stop requested while the emulator is still being built is a clean stop, not a traceback.
+    early_stop: list[int] = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: early_stop.append(signum))
     args = build_parser().parse_args(argv)
     try:
         server = EmulatorServer(args)
     except (OSError, ValueError) as exc:
         print(f'x80sv_emulator: error: {exc}', file=sys.stderr, flush=True)
         return 1
+    if early_stop:
+        server.stop = True
 
     def request_stop(_signum, _frame):
         server.stop = True
