@@ -1,0 +1,1 @@
+"""HTML report of a recorded run (see README: "The run report")."""
