@@ -119,11 +119,11 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
         rows = []
         for w in waypoints:
             m = w.metrics or {}
-            rows.append([w.index, _fmt(w.setpoint, 2), _fmt(w.start, 1), _fmt(w.end - w.start, 1),
+            rows.append([w.index, _fmt(w.initial, 2), _fmt(w.setpoint, 2), _fmt(w.start, 1), _fmt(w.end - w.start, 1),
                          _fmt(m.get('overshoot_percent'), 1), _fmt(m.get('rise_time'), 2),
                          _fmt(m.get('settling_time'), 2), _fmt(m.get('steady_state_error'), 3),
                          _fmt(w.rms_error, 3), _fmt(m.get('control_rms'), 3), w.note])
-        page.table(['waypoint', 'set-point [m]', 'start [s]', 'held [s]', 'overshoot [%]', 'rise [s]',
+        page.table(['waypoint', 'from [m]', 'set-point [m]', 'start [s]', 'held [s]', 'overshoot [%]', 'rise [s]',
                     'settling [s]', 'ss error [m]', 'RMS error [m]', 'control RMS [m/s]', 'note'], rows)
         fig = _figure(9.0, 4.2)
         ax1, ax2 = fig.subplots(2, 1, sharex=True)

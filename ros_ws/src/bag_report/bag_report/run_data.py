@@ -145,6 +145,7 @@ class Waypoint:
     end: float
     metrics: dict | None     # altitude_control.metrics.step_metrics, or None (no step to measure)
     rms_error: float
+    initial: float = math.nan  # altitude at the set-point change [m]
     note: str = ''
 
 
@@ -177,6 +178,7 @@ def waypoint_metrics(t: np.ndarray, state: np.ndarray) -> list[Waypoint]:
         else:
             y0 = float(state[i - 1, STATE['altitude']]) if i > 0 and math.isfinite(state[i - 1, STATE['altitude']]) \
                 else float(y[0])
+            wp.initial = y0
             try:
                 wp.metrics = step_metrics(seg_t, y, setpoint, u, initial_value=y0)
             except ValueError as exc:
