@@ -549,7 +549,7 @@ def main(argv=None) -> int:
     lease = ros_harness.DomainLease()
     os.environ.update(ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     env = dict(os.environ, RCUTILS_COLORIZED_OUTPUT='0')
-    failures = []
+    failures, recorded = [], []
     try:
         for scene_cls in SCENES:
             if args.only and scene_cls.name not in args.only:
@@ -563,12 +563,17 @@ def main(argv=None) -> int:
             print(f'--- recorded {scene.bag.relative_to(ROOT) if scene.bag.is_relative_to(ROOT) else scene.bag} '
                   f'in {time.monotonic() - started:.1f} s', flush=True)
             subprocess.run([RUN, 'mcap_bag', 'info', str(scene.bag)], check=True, env=env)
+            recorded.append(str(scene.bag))
             try:
                 for line in scene.after():
                     print(line)
             except Exception as exc:  # a plot that cannot be drawn means the run was wrong
                 print(f'scene {scene.name}: {exc}', file=sys.stderr)
                 failures.append(scene.name)
+        if recorded:  # the run report: one page per scene bag and an index (prints their paths)
+            print('\n=== report', flush=True)
+            if subprocess.run([RUN, 'bag_report', 'report', *recorded, '-o', str(out_dir / 'report')], env=env).returncode:
+                failures.append('report')
     finally:
         lease.release()
     if failures:

@@ -123,8 +123,9 @@ def chromium() -> str:
     """The chromium executable; installed with apt-get when missing and the test runs as root."""
     path = shutil.which('chromium')
     if path is None and os.geteuid() == 0 and shutil.which('apt-get'):
-        subprocess.run(['apt-get', 'install', '-y', '-qq', 'chromium'], check=False, capture_output=True,
-                       env=dict(os.environ, DEBIAN_FRONTEND='noninteractive'), timeout=600)
+        for step in (['apt-get', 'update', '-qq'], ['apt-get', 'install', '-y', '-qq', 'chromium']):
+            subprocess.run(step, check=False, capture_output=True, timeout=600,
+                           env=dict(os.environ, DEBIAN_FRONTEND='noninteractive'))
         path = shutil.which('chromium')
     if path is None:
         pytest.fail('chromium is not installed (Debian: apt-get install -y chromium; .ci/run installs it)')
