@@ -183,6 +183,8 @@ def waypoint_metrics(t: np.ndarray, state: np.ndarray) -> list[Waypoint]:
                 wp.metrics = step_metrics(seg_t, y, setpoint, u, initial_value=y0)
             except ValueError as exc:
                 wp.note = str(exc)
+            except IndexError:  # python-control's step_info when the response never reaches 90 % of the step
+                wp.note = 'left before the response reached 90 % of the step: no step metrics'
         out.append(wp)
     return out
 

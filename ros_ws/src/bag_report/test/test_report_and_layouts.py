@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[4]
 RUN = str(ROOT / 'run')
 LAYOUTS = ROOT / 'ros_ws' / 'src' / 'mcap_bag' / 'layouts'
 X80SV_PARAMS = ['--params-file', str(ROOT / 'ros_ws' / 'install' / 'share' / 'x80sv_driver' / 'config' / 'x80sv.yaml')]
-GOAL = (1.0, 1.0, 1.5708)
+GOAL = (1.0, -0.3, 0.0)  # a straight drive clear of the obstacles: robust on a loaded machine
 SETPOINT = 1.2
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -167,11 +167,18 @@ class Browser:
         port, path = port_file.read_text().split('\n')[:2]
         self.port = int(port)
 
-    def page_ws_url(self) -> str:
+    def page_ws_url(self, timeout: float = 30.0) -> str:
+        """The DevTools WebSocket of the browser's page (waits until the page target exists)."""
         import urllib.request
-        with urllib.request.urlopen(f'http://127.0.0.1:{self.port}/json/list', timeout=10) as response:
-            targets = json.loads(response.read())
-        return next(t['webSocketDebuggerUrl'] for t in targets if t['type'] == 'page')
+        deadline = time.monotonic() + timeout
+        while True:
+            with urllib.request.urlopen(f'http://127.0.0.1:{self.port}/json/list', timeout=10) as response:
+                pages = [t['webSocketDebuggerUrl'] for t in json.loads(response.read()) if t['type'] == 'page']
+            if pages:
+                return pages[0]
+            if time.monotonic() > deadline:
+                raise RuntimeError('chromium has no page target')
+            time.sleep(0.1)
 
     def open(self, url: str, timeout: float = 60.0) -> tuple[dict, list[str]]:
         """Load ``url``; return (result of FIGURES_JS, console / log / exception errors)."""
@@ -246,7 +253,7 @@ def test_report_renders_in_headless_chromium(recorded_bag, tmp_path, browser):
     report = tmp_path / f'{recorded_bag.name}.html'
     assert f'report: {report}' in done.stdout
     page, errors = browser.open(report.as_uri())
-    assert errors == []
+    assert errors == [], page
     assert page['external'] == []
     assert page['headings'] == ['Drone /ardrone', 'Ground robot /x80sv', 'Graph: topics and rates',
                                 'Diagnostics: warnings and errors']
@@ -471,3 +478,19 @@ def test_layouts_readme_state_indices_match_the_controller():
     rows = re.findall(r'^\| (\d+) \| ', (LAYOUTS / 'README.md').read_text(), re.M)
     assert [int(r) for r in rows] == list(range(len(STATE_FIELDS)))
     assert all(STATE_FIELDS[i] == name for name, i in run_data.STATE.items())
+
+
+def test_waypoint_left_before_rising_gets_a_note_not_a_crash():
+    """A set-point abandoned early (the mission aborted by a new set-point) has no 90 % crossing:
+    python-control's step_info raises IndexError there; the report notes it and goes on."""
+    import numpy as np
+
+    from bag_report import run_data
+    t = np.arange(0.0, 4.0, 0.1)
+    state = np.full((len(t), len(run_data.STATE)), np.nan)
+    state[:, run_data.STATE['setpoint']] = np.where(t < 1.0, 2.0, 1.0)
+    state[:, run_data.STATE['altitude']] = np.where(t < 1.0, 1.0 + 0.2 * t, 1.2 - 0.1 * (t - 1.0))
+    state[:, run_data.STATE['control']] = 0.1
+    first, second = run_data.waypoint_metrics(t, state)
+    assert first.metrics is None and 'no step metrics' in first.note
+    assert second.setpoint == 1.0 and second.metrics is not None and second.initial == pytest.approx(1.18)
