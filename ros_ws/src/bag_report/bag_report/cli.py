@@ -32,7 +32,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f'report: {exc}', file=sys.stderr)
             failed += 1
             continue
-        page, figures = render.render(run, args.world)
+        try:
+            page, figures = render.render(run, args.world)
+        except Exception as exc:  # a recording the report does not understand: one line, not a traceback
+            print(f'report: {bag}: cannot render the report: {type(exc).__name__}: {exc}', file=sys.stderr)
+            failed += 1
+            continue
         name = f'{Path(bag).name.removesuffix(".mcap") or "bag"}.html'
         (out / name).write_text(page, encoding='utf-8')
         robots = len(run.drones) + len(run.ground_robots)
