@@ -21,9 +21,8 @@ ardrone_driver:
     config_ids: ""              # "session,profile,application" for multi-configuration
     land_on_shutdown: true
     diagnostics_period: 1.0     # s
-    frame_id: ardrone_base_link
-    odom_frame: odom
-    sonar_frame: ardrone_base_sonar
+    publish_tf: true           # odom -> base_link on /tf (false: a localisation node owns it)
+    frame_prefix: ""           # prepended verbatim to every frame id, e.g. "ardrone_a/"
     sonar_min_range: 0.0
     sonar_max_range: 6.0
     sonar_field_of_view: 0.7

@@ -21,6 +21,5 @@ quad_sim:
     takeoff_altitude: 1.0       # m
     sonar_max_range: 6.0        # m
     sonar_field_of_view: 0.7    # rad
-    odom_frame: odom
-    base_frame: base_link
-    sonar_frame: sonar_link
+    publish_tf: true           # odom -> base_link on /tf (false: a localisation node owns it)
+    frame_prefix: ""           # prepended verbatim to every frame id, e.g. "ardrone_a/"

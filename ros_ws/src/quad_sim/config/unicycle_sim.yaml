@@ -20,5 +20,5 @@ unicycle_sim:
     odom_rate: 50.0            # Hz, odom / joint_states
     stamped: false             # cmd_vel as geometry_msgs/TwistStamped
     cmd_vel_timeout: 0.5       # s without cmd_vel → stop (0 = never)
-    odom_frame: odom
-    base_frame: base_link
+    publish_tf: true           # odom -> base_link on /tf (false: a localisation node owns it)
+    frame_prefix: ""           # prepended verbatim to every frame id, e.g. "ardrone_a/"

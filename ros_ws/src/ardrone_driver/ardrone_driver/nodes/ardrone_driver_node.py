@@ -2,7 +2,9 @@
 
 Thin adapter over :class:`ardrone_driver.driver.ArdroneDriver` (protocol → link → driver → node):
 cmd_vel/takeoff/land/reset go to the driver, its validated samples become sonar_height, odom, imu,
-battery and state, its diagnostics /diagnostics, its events log lines. The sockets are
+battery and state, its diagnostics /diagnostics, its events log lines. With each odom it
+broadcasts odom → base_link on /tf, and it publishes /tf_static (sonar, cameras) and
+robot_description, exactly as quad_sim_node (``quad_sim.tf_publishing``). The sockets are
 non-blocking and polled from steady-clock timers (protocol timing is wall time even when the node
 runs on sim time; stamps use the node clock). An exception in a callback is logged and counted
 (``callback_errors`` in /diagnostics) and never ends the node: the drone must not lose its driver
@@ -29,6 +31,8 @@ from std_msgs.msg import Empty, String
 from std_srvs.srv import Trigger
 
 from quad_sim.node_runtime import declare, run_node
+from quad_sim.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
+from quad_sim.tf_publishing import FramePublisher
 
 from ..driver import ArdroneDriver, DriverSettings, TelemetryLimits
 from ..link import ArdroneLink, LinkConfig
@@ -105,10 +109,11 @@ class ArdroneDriverNode(Node):
         diag_period = declare(self, 'diagnostics_period', 1.0, '/diagnostics publication period [s]',
                               low=0.05, high=60.0, read_only=True)
         self.land_on_shutdown = declare(self, 'land_on_shutdown', True, 'send land at shutdown when flying')
-        self.base_frame = declare(self, 'frame_id', 'ardrone_base_link', 'body frame (imu, odom child)',
-                                  read_only=True)
-        self.odom_frame = declare(self, 'odom_frame', 'odom', 'odometry frame', read_only=True)
-        self.sonar_frame = declare(self, 'sonar_frame', 'ardrone_base_sonar', 'sonar frame', read_only=True)
+        # odom -> base_link on /tf, sonar and camera frames on /tf_static, the URDF: quad_sim_node's
+        self.frames = FramePublisher(self, ardrone_static_transforms(), ardrone_urdf())
+        self.base_frame = self.frames.base_frame  # body frame: imu, odom child
+        self.odom_frame = self.frames.odom_frame
+        self.sonar_frame = self.frames.frame(ARDRONE_SONAR_FRAME)
         self.sonar_min = declare(self, 'sonar_min_range', 0.0, 'sonar minimum range [m]', low=0.0, high=1.0,
                                  read_only=True)
         self.sonar_max = declare(self, 'sonar_max_range', 6.0, 'sonar maximum range [m]', low=0.5, high=20.0,
@@ -321,6 +326,7 @@ class ArdroneDriverNode(Node):
             w = odom.twist.twist.angular
             w.x, w.y, w.z = tel.angular_velocity
         self.odom_pub.publish(odom)
+        self.frames.publish_odometry(odom)
 
     @guarded
     def _publish_diagnostics(self):

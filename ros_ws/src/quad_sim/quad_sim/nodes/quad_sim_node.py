@@ -14,7 +14,11 @@ Outputs (published at ``rate`` in simulated time, default 1/0.065 s = the drone'
   ``sonar_height`` (sensor_msgs/Range, ULTRASOUND, frame ``sonar_link``: the downward sonar at
   the body origin; range = altitude, 0 … ``sonar_max_range``, +inf above it, REP 117).
   ``odom`` (nav_msgs/Odometry, ``odom`` → ``base_link``): pose z = altitude, orientation from the
-  Euler angles, twist in the child (body) frame.
+  Euler angles, twist in the child (body) frame; the same pose and stamp on ``/tf`` (unless
+  ``publish_tf`` is false).
+  ``/tf_static`` (``base_link`` → ``sonar_link``, ``front_camera_optical_frame``,
+  ``bottom_camera_optical_frame``) and ``robot_description`` (URDF), as the driver
+  (``quad_sim.robot_description``); ``frame_prefix`` prefixes every frame id.
   ``imu`` (sensor_msgs/Imu, frame ``base_link``): orientation, body rates, specific force (+g on z
   at rest).
   ``battery`` (sensor_msgs/BatteryState, 3-cell LiPo 1000 mAh), ``state`` (std_msgs/String:
@@ -50,6 +54,8 @@ from quad_sim.drone_sim import MODELS, DroneSimulator
 from quad_sim.node_runtime import SimClock, declare, run_node, to_time_msg
 from quad_sim.payload import PayloadSchedule
 from quad_sim.quadrotor import PRESETS
+from quad_sim.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
+from quad_sim.tf_publishing import FramePublisher
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -108,10 +114,10 @@ class QuadSimNode(Node):
                                  read_only=True)
         self.sonar_fov = declare(self, 'sonar_field_of_view', 0.7, 'sonar cone [rad]', low=0.01, high=3.0,
                                  read_only=True)
-        self.odom_frame = declare(self, 'odom_frame', 'odom', 'odometry frame id', read_only=True)
-        self.base_frame = declare(self, 'base_frame', 'base_link', 'body frame id (also the imu frame)',
-                                  read_only=True)
-        self.sonar_frame = declare(self, 'sonar_frame', 'sonar_link', 'sonar frame id', read_only=True)
+        # odom -> base_link on /tf, sonar and camera frames on /tf_static, the URDF (the driver's)
+        self.frames = FramePublisher(self, ardrone_static_transforms(), ardrone_urdf())
+        self.base_frame = self.frames.base_frame  # also the imu frame
+        self.sonar_frame = self.frames.frame(ARDRONE_SONAR_FRAME)
         if model not in MODELS:
             raise ValueError(f'parameter model must be one of {MODELS}, got {model!r}')
         if preset not in PRESETS:
@@ -250,7 +256,7 @@ class QuadSimNode(Node):
         q = quaternion_from_euler(*obs.euler)
         odom = Odometry()
         odom.header.stamp = stamp
-        odom.header.frame_id = self.odom_frame
+        odom.header.frame_id = self.frames.odom_frame
         odom.child_frame_id = self.base_frame
         pose = odom.pose.pose
         pose.position.x, pose.position.y, pose.position.z = obs.position
@@ -259,6 +265,7 @@ class QuadSimNode(Node):
         tw.linear.x, tw.linear.y, tw.linear.z = obs.body_velocity
         tw.angular.x, tw.angular.y, tw.angular.z = obs.angular_velocity
         self.odom_pub.publish(odom)
+        self.frames.publish_odometry(odom)
 
         imu = Imu()
         imu.header.stamp = stamp

@@ -5,6 +5,9 @@ for ``cmd_vel_timeout`` s → stop). Publishes
 
 * ``odom`` (nav_msgs/Odometry, ``odom`` → ``base_link``) at ``odom_rate``, from the integrated
   pose. The odom frame coincides with the world file's frame: the robot starts at ``start``.
+* ``/tf`` (``odom`` → ``base_link`` with each odom, unless ``publish_tf`` is false), ``/tf_static``
+  (``base_link`` → every range sensor frame) and ``robot_description`` (URDF), all from the
+  robot parameters (``quad_sim.tf_publishing``); ``frame_prefix`` prefixes every frame id.
 * ``ir_0`` … ``ir_6``, ``sonar_0`` … ``sonar_2`` (sensor_msgs/Range, frame ids from the robot
   parameters, REP 117 ±inf) at ``sensor_rate``; ``variance`` = noise_std² of the sensor.
 * ``joint_states`` (``left_wheel_joint``, ``right_wheel_joint``: wheel angle [rad], speed [rad/s])
@@ -39,6 +42,8 @@ from std_msgs.msg import Bool
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.node_runtime import SimClock, declare, run_node, to_time_msg
 from quad_sim.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
+from quad_sim.robot_description import x80sv_static_transforms, x80sv_urdf
+from quad_sim.tf_publishing import FramePublisher
 from quad_sim.world import World, world_file
 
 BATTERY_VOLTAGE = 12.0        # V, X80SV pack (dissertation §4.2.2)
@@ -75,8 +80,8 @@ class UnicycleSimNode(Node):
         self.stamped = declare(self, 'stamped', False, 'cmd_vel is geometry_msgs/TwistStamped')
         self.timeout = declare(self, 'cmd_vel_timeout', 0.5, 'stop when no cmd_vel for this long [s]; 0 = never',
                                low=0.0, high=60.0)
-        self.odom_frame = declare(self, 'odom_frame', 'odom', 'odometry frame id')
-        self.base_frame = declare(self, 'base_frame', 'base_link', 'robot body frame id')
+        # frames and description from the robot parameters (quad_sim.robot_description)
+        self.frames = FramePublisher(self, x80sv_static_transforms(self.config), x80sv_urdf(self.config))
 
         world = World.load(world_file(world_name)) if world_name else World()
         if len(start) != 3:
@@ -175,8 +180,8 @@ class UnicycleSimNode(Node):
         stamp = self._stamp(seen.time)
         odom = Odometry()
         odom.header.stamp = stamp
-        odom.header.frame_id = self.odom_frame
-        odom.child_frame_id = self.base_frame
+        odom.header.frame_id = self.frames.odom_frame
+        odom.child_frame_id = self.frames.base_frame
         x, y, yaw = seen.pose
         odom.pose.pose.position.x = x
         odom.pose.pose.position.y = y
@@ -184,6 +189,7 @@ class UnicycleSimNode(Node):
         odom.pose.pose.orientation.w = math.cos(yaw / 2.0)
         odom.twist.twist.linear.x, odom.twist.twist.angular.z = seen.velocity
         self.odom_pub.publish(odom)
+        self.frames.publish_odometry(odom)
         joints = JointState()
         joints.header.stamp = stamp
         joints.name = ['left_wheel_joint', 'right_wheel_joint']
@@ -198,7 +204,7 @@ class UnicycleSimNode(Node):
         for spec, radiation, publisher in self.range_pubs:
             msg = Range()
             msg.header.stamp = stamp
-            msg.header.frame_id = spec.frame_id
+            msg.header.frame_id = self.frames.frame(spec.frame_id)
             msg.radiation_type = radiation
             msg.field_of_view = spec.field_of_view
             msg.min_range = spec.min_range

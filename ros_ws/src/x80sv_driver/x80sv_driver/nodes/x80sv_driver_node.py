@@ -1,7 +1,10 @@
 """ROS 2 node for the Dr Robot X80SV (docs/architecture.md §3.1): messages ↔ :class:`X80Driver`.
 
 Subscribes ``cmd_vel`` (Twist, or TwistStamped with ``stamped:=true``); publishes ``odom``,
-``joint_states``, ``ir_0`` … ``ir_6``, ``sonar_0`` … ``sonar_2``, ``battery`` and ``/diagnostics``.
+``joint_states``, ``ir_0`` … ``ir_6``, ``sonar_0`` … ``sonar_2``, ``battery`` and ``/diagnostics``,
+and, like the simulator (``quad_sim.tf_publishing``), ``/tf`` (odom → base_link with each odom),
+``/tf_static`` (base_link → every range sensor) and ``robot_description``; ``frame_prefix``
+prefixes every frame id, ``publish_tf:=false`` leaves odom → base_link to a localisation node.
 The UDP link is polled from a steady-clock timer (non-blocking socket); message stamps follow the
 node clock (``use_sim_time``). Hardware constants (``robot.*``, ``sensors.*``) are read-only
 parameters with the values of ``config/x80sv.yaml``.
@@ -24,6 +27,8 @@ from sensor_msgs.msg import BatteryState, JointState, Range
 
 from quad_sim.node_runtime import declare, run_node
 from quad_sim.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
+from quad_sim.robot_description import x80sv_static_transforms, x80sv_urdf
+from quad_sim.tf_publishing import FramePublisher
 
 from ..driver import DriverSettings, X80Driver
 from ..link import RobotLink
@@ -67,8 +72,6 @@ class X80svDriverNode(Node):
         ir_full_scale = fixed('ir_adc_full_scale', 4096.0,
                               'A/D full scale in the Sharp IR formula (Dr Robot Java demo: 4028)',
                               low=3000.0, high=5000.0)
-        self.odom_frame = fixed('odom_frame', 'odom', 'odometry frame')
-        self.base_frame = fixed('base_frame', 'base_link', 'robot body frame')
         if len(pid) != 3 or any(not 0 <= int(g) <= 65535 for g in pid):
             raise ValueError(f'velocity_pid must be three gains in 0…65535, got {list(pid)}')
 
@@ -77,6 +80,8 @@ class X80svDriverNode(Node):
                 for name, value in robot_parameters(load_robot_config()).items()}
         # (a params file listing other sensor frames than x80sv.yaml fails here with a clear error)
         self.config = robot_config_from_parameters(flat)
+        # odom -> base_link on /tf, sensor frames on /tf_static, the URDF: the simulator's, from the same data
+        self.frames = FramePublisher(self, x80sv_static_transforms(self.config), x80sv_urdf(self.config))
 
         settings = DriverSettings(cmd_vel_timeout=timeout, command_period=command_period,
                                   velocity_pid=tuple(int(g) for g in pid), send_setup=send_setup,
@@ -136,8 +141,8 @@ class X80svDriverNode(Node):
     def _publish_odometry(self, state, stamp):
         msg = Odometry()
         msg.header.stamp = stamp
-        msg.header.frame_id = self.odom_frame
-        msg.child_frame_id = self.base_frame
+        msg.header.frame_id = self.frames.odom_frame
+        msg.child_frame_id = self.frames.base_frame
         msg.pose.pose.position.x = state.x
         msg.pose.pose.position.y = state.y
         q = yaw_to_quaternion(state.yaw)
@@ -149,6 +154,7 @@ class X80svDriverNode(Node):
         msg.twist.covariance = _diagonal((1e-3, UNKNOWN_COVARIANCE, UNKNOWN_COVARIANCE, UNKNOWN_COVARIANCE,
                                           UNKNOWN_COVARIANCE, 1e-2))
         self.odom_pub.publish(msg)
+        self.frames.publish_odometry(msg)
         joints = JointState()
         joints.header.stamp = stamp
         joints.name = ['left_wheel_joint', 'right_wheel_joint']
@@ -162,7 +168,7 @@ class X80svDriverNode(Node):
             return
         msg = Range()
         msg.header.stamp = stamp
-        msg.header.frame_id = reading.frame_id
+        msg.header.frame_id = self.frames.frame(reading.frame_id)
         msg.radiation_type = Range.INFRARED if reading.radiation_type == 'infrared' else Range.ULTRASOUND
         msg.field_of_view = float(reading.field_of_view)
         msg.min_range = float(reading.min_range)
