@@ -75,14 +75,50 @@ def test_driver_publishes_the_drone_topics(launcher, probe):
     state.wait(1, timeout=20, predicate=lambda m: m.data == 'landed')  # after 'unknown' (bootstrap)
     rng = sonar.wait(1, timeout=10)[-1]
     assert rng.radiation_type == Range.ULTRASOUND and rng.range == 0.0 and rng.max_range == 6.0
-    assert rng.header.frame_id == 'ardrone_base_sonar'
+    assert rng.header.frame_id == 'sonar_link'
     m = imu.wait(1, timeout=10, predicate=lambda m: m.linear_acceleration.z > 9.0)[-1]
-    assert m.orientation.w == pytest.approx(1.0) and m.header.frame_id == 'ardrone_base_link'
+    assert m.orientation.w == pytest.approx(1.0) and m.header.frame_id == 'base_link'
     assert m.linear_acceleration.z == pytest.approx(9.81, abs=0.2)   # full navdata: phys_measures
     o = odom.wait(1, timeout=10)[-1]
-    assert (o.header.frame_id, o.child_frame_id) == ('odom', 'ardrone_base_link') and o.pose.pose.position.z == 0.0
+    assert (o.header.frame_id, o.child_frame_id) == ('odom', 'base_link') and o.pose.pose.position.z == 0.0
     b = battery.wait(1, timeout=10)[-1]
     assert b.percentage == pytest.approx(1.0) and b.present and b.voltage > 10.0
+
+
+def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_prefix(launcher, probe):
+    import xml.etree.ElementTree as ET
+    from tf_probe import TfProbe, is_unit
+
+    ports = free_ports()
+    start_emulator(launcher, ports)
+    frames = TfProbe(probe)
+    odom = probe.subscribe(Odometry, 'odom')
+    sonar = probe.subscribe(Range, 'sonar_height')
+    imu = probe.subscribe(Imu, 'imu')
+    start_driver(launcher, ports, frame_prefix='ardrone_a/')
+    dynamic = frames.wait_dynamic('ardrone_a/odom', 'ardrone_a/base_link', count=3)
+    o = odom.wait(3, timeout=10)
+    # stamped with the odometry's stamp: every odom stamp has its transform, same pose
+    stamps = {(t.header.stamp.sec, t.header.stamp.nanosec): t for t in frames.tf.snapshot() for t in t.transforms}
+    for msg in o:
+        assert (msg.header.frame_id, msg.child_frame_id) == ('ardrone_a/odom', 'ardrone_a/base_link')
+        t = stamps[(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+        assert t.transform.translation.z == msg.pose.pose.position.z
+        assert t.transform.rotation.w == msg.pose.pose.orientation.w
+    assert all(is_unit(t) for t in dynamic)
+    assert sonar.wait(1, timeout=10)[-1].header.frame_id == 'ardrone_a/sonar_link'
+    assert imu.wait(1, timeout=10)[-1].header.frame_id == 'ardrone_a/base_link'
+    static = frames.wait_static({'ardrone_a/sonar_link', 'ardrone_a/front_camera_optical_frame',
+                                 'ardrone_a/bottom_camera_optical_frame'})
+    assert {t.header.frame_id for t in static.values()} == {'ardrone_a/base_link'}
+    front = static['ardrone_a/front_camera_optical_frame'].transform
+    assert (front.translation.x, front.translation.y, front.translation.z) == (0.21, 0.0, 0.0)
+    assert (front.rotation.x, front.rotation.y, front.rotation.z, front.rotation.w) == pytest.approx((0.5, -0.5, 0.5, -0.5)) \
+        or (front.rotation.x, front.rotation.y, front.rotation.z, front.rotation.w) == pytest.approx((-0.5, 0.5, -0.5, 0.5))
+    urdf = ET.fromstring(frames.wait_description())
+    # the URDF's links are unprefixed (robot_state_publisher prefixes them), the same tree
+    assert {l.get('name') for l in urdf.findall('link')} == {
+        'base_link', 'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'}
 
 
 @pytest.mark.slow

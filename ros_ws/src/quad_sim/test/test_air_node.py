@@ -182,3 +182,48 @@ def test_sim_time_mode_drives_a_use_sim_time_node(launcher, ros_domain):
         assert float(values['sim_time']) > 1.0   # the scheduled payload step happened at t = 1 s
     finally:
         sim_probe.close()
+
+
+def test_two_drones_broadcast_distinct_prefixed_frame_trees(launcher, probe):
+    """quad_sim_node publishes odom → base_link on /tf with the odometry's stamp, its sonar and
+    camera frames on /tf_static and its URDF; a second drone with frame_prefix has its own tree."""
+    import xml.etree.ElementTree as ET
+    from tf_probe import TfProbe, static_fields
+
+    from quad_sim.robot_description import ardrone_static_transforms
+
+    frames = TfProbe(probe, '/b')
+    odom_b = probe.subscribe(Odometry, '/b/odom')
+    sonar_b = probe.subscribe(Range, '/b/sonar_height')
+    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/a']).wait_for_output('ready', timeout=20)
+    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/b'],
+                 params={'frame_prefix': 'ardrone_b/'}).wait_for_output('ready', timeout=20)
+    frames.wait_dynamic('odom', 'base_link')
+    frames.wait_dynamic('ardrone_b/odom', 'ardrone_b/base_link', count=2)
+    odom = odom_b.wait(2, timeout=20)
+    sent = {(t.header.stamp.sec, t.header.stamp.nanosec) for m in frames.tf.snapshot() for t in m.transforms
+            if t.child_frame_id == 'ardrone_b/base_link'}
+    assert all((m.header.stamp.sec, m.header.stamp.nanosec) in sent for m in odom)
+    assert odom[-1].child_frame_id == 'ardrone_b/base_link'
+    assert sonar_b.wait(1, timeout=20)[-1].header.frame_id == 'ardrone_b/sonar_link'
+    expected = {t.child for t in ardrone_static_transforms()}
+    unprefixed = frames.wait_static(expected)
+    prefixed = frames.wait_static({f'ardrone_b/{c}' for c in expected})
+    for child in expected:
+        a, b = static_fields(unprefixed[child]), static_fields(prefixed[f'ardrone_b/{child}'])
+        assert (a[0], a[1]) == ('base_link', child) and (b[0], b[1]) == ('ardrone_b/base_link', f'ardrone_b/{child}')
+        assert a[2:] == b[2:]
+    hull = ET.fromstring(frames.wait_description()).find("link[@name='base_link']/visual/geometry/box")
+    assert hull.get('size') == '0.515 0.515 0.12'
+
+
+def test_publish_tf_false_leaves_odom_to_base_link_to_a_localisation_node(launcher, probe):
+    from tf_probe import TfProbe
+
+    frames = TfProbe(probe)
+    odom = probe.subscribe(Odometry, 'odom')
+    launcher.run('quad_sim', 'quad_sim_node', params={'publish_tf': False}).wait_for_output('ready', timeout=20)
+    frames.wait_static({'sonar_link'})
+    odom.wait(10, timeout=20)  # 10 odometry samples, and not one transform on /tf
+    assert frames.tf.snapshot() == []
+    assert probe.node.count_publishers('/tf') == 0

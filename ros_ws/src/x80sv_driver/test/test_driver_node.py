@@ -187,3 +187,38 @@ def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_pa
     assert back['link_state'] == 'up' and int(back['watchdog_trips']) == 1
     assert int(back['handshakes']) >= 2                          # reconnection attempts were made
     assert re.search(r'link to the robot is up', driver.output)
+
+
+@pytest.mark.ros
+def test_driver_broadcasts_odom_tf_every_sensor_frame_and_the_urdf(launcher, probe):
+    """An independent tf2-style listener sees odom → base_link stamped like odom, every IR and sonar
+    frame of x80sv.yaml on /tf_static at its pose, and a URDF whose wheel joints are joint_states'."""
+    import xml.etree.ElementTree as ET
+    from tf_probe import TfProbe
+
+    _emulator, port = start_emulator(launcher, '--world', WORLD, '--no-sensor-noise')
+    frames = TfProbe(probe)
+    odom = probe.subscribe(Odometry, 'odom')
+    joints = probe.subscribe(JointState, 'joint_states')
+    ranges = probe.subscribe(Range, 'ir_4')
+    start_driver(launcher, port, frame_prefix='x80sv/')
+    frames.wait_dynamic('x80sv/odom', 'x80sv/base_link', count=3)
+    by_stamp = {(t.header.stamp.sec, t.header.stamp.nanosec): t
+                for m in frames.tf.snapshot() for t in m.transforms}
+    for msg in odom.wait(3, timeout=10):
+        assert (msg.header.frame_id, msg.child_frame_id) == ('x80sv/odom', 'x80sv/base_link')
+        t = by_stamp[(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+        assert (t.transform.translation.x, t.transform.rotation.z) == (msg.pose.pose.position.x,
+                                                                      msg.pose.pose.orientation.z)
+    assert ranges.wait(1, timeout=10)[-1].header.frame_id == 'x80sv/ir_4_link'
+    static = frames.wait_static({f'x80sv/{s.frame_id}' for s in CONFIG.sensors})
+    assert len(static) == 10
+    for spec in CONFIG.sensors:
+        t = static[f'x80sv/{spec.frame_id}']
+        assert t.header.frame_id == 'x80sv/base_link'
+        tr, q = t.transform.translation, t.transform.rotation
+        assert (tr.x, tr.y, tr.z) == pytest.approx((spec.x, spec.y, 0.0))
+        assert 2.0 * math.atan2(q.z, q.w) == pytest.approx(spec.yaw)
+    urdf = ET.fromstring(frames.wait_description())
+    wheel_joints = {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'}
+    assert wheel_joints == set(joints.wait(1, timeout=10)[-1].name) == {'left_wheel_joint', 'right_wheel_joint'}
