@@ -54,30 +54,76 @@ def compare(probe, sim_ns, driver_ns, ignore=()):
     return sim_pubs, drv_pubs
 
 
+def compare_frames(probe, frames, sim_ns, driver_ns, static_children):
+    """TF and robot_description, driver against simulator: each runs with frame_prefix
+    '<namespace>/'; with the prefixes removed, odom -> base_link, every static transform (field
+    by field) and the URDF are identical, and both offer /tf and /tf_static with tf2's QoS."""
+    from rclpy.qos import DurabilityPolicy
+    from std_msgs.msg import String
+    from tf_probe import LATCHED, static_fields
+
+    sim, real = sim_ns.strip('/') + '/', driver_ns.strip('/') + '/'
+    for prefix in (sim, real):
+        frames.wait_dynamic(f'{prefix}odom', f'{prefix}base_link')
+    tables = []
+    for prefix in (sim, real):
+        static = frames.wait_static({prefix + c for c in static_children})
+        tables.append({child[len(prefix):]: (f[0][len(prefix):], f[1][len(prefix):], *f[2:])
+                       for child, f in ((c, static_fields(t)) for c, t in static.items())})
+        assert all(t.header.frame_id.startswith(prefix) for t in static.values())
+    assert tables[0] == tables[1]
+    assert set(tables[0]) == set(static_children)
+    descriptions = {}
+    for ns in (sim_ns, driver_ns):
+        descriptions[ns] = probe.wait_for_topic(String, f'{ns}/robot_description', qos=LATCHED)[-1].data
+    assert descriptions[sim_ns] == descriptions[driver_ns]
+    # (the graph reports durability and reliability; history depth is not discoverable)
+    for topic, durability in (('/tf', DurabilityPolicy.VOLATILE), ('/tf_static', DurabilityPolicy.TRANSIENT_LOCAL),
+                              (f'{driver_ns}/robot_description', DurabilityPolicy.TRANSIENT_LOCAL)):
+        offered = {i.node_namespace: (i.qos_profile.durability, i.qos_profile.reliability)
+                   for i in probe.node.get_publishers_info_by_topic(topic)}
+        expected = (durability, ReliabilityPolicy.RELIABLE)
+        assert offered[driver_ns] == expected, topic
+        sim_topic = topic if topic.startswith('/tf') else f'{sim_ns}/robot_description'
+        assert {(i.qos_profile.durability, i.qos_profile.reliability) for i in
+                probe.node.get_publishers_info_by_topic(sim_topic) if i.node_namespace == sim_ns} == {expected}
+
+
 def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
+    from tf_probe import TfProbe
+    frames = TfProbe(probe, '/real')
     emulator = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', '0', '--navdata-port', '0',
                             '--video-port', '0', '--control-port', '0', '--quiet')
     match = emulator.wait_for_output(r'at=(\d+) navdata=(\d+)', timeout=30)
     launcher.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/real'],
                  params={'drone_ip': '127.0.0.1', 'at_port': int(match.group(1)),
-                         'navdata_port': int(match.group(2))}).wait_for_output('ready', timeout=30)
-    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim']).wait_for_output('ready', timeout=30)
+                         'navdata_port': int(match.group(2)), 'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
+    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim'],
+                 params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
     wait_interfaces(probe, ['/real', '/sim'], 'sonar_height')
     _, drv_pubs = compare(probe, '/sim', '/real')
-    assert {'sonar_height', 'odom', 'imu', 'battery', 'state'} <= set(drv_pubs)
+    assert {'sonar_height', 'odom', 'imu', 'battery', 'state', 'robot_description'} <= set(drv_pubs)
     for topic in ('cmd_vel', 'takeoff', 'land', 'reset'):
         assert topic in interface(probe, '/real')[1] and topic in interface(probe, '/sim')[1]
+    compare_frames(probe, frames, '/sim', '/real',
+                   {'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'})
 
 
 def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
+    from tf_probe import TfProbe
+    from quad_sim.robot_config import load_robot_config
+    frames = TfProbe(probe, '/real')
     emulator = launcher.run('x80sv_driver', 'x80sv_emulator', '--port', '0')
     port = int(emulator.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))
     launcher.run('x80sv_driver', 'x80sv_driver_node', ros_args=['-r', '__ns:=/real', *X80SV_PARAMS],
-                 params={'robot_ip': '127.0.0.1', 'robot_port': port}).wait_for_output('ready', timeout=30)
-    launcher.run('quad_sim', 'unicycle_sim_node',
-                 ros_args=['-r', '__ns:=/sim', *X80SV_PARAMS]).wait_for_output('ready', timeout=30)
+                 params={'robot_ip': '127.0.0.1', 'robot_port': port,
+                         'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
+    launcher.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/sim', *X80SV_PARAMS],
+                 params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
     wait_interfaces(probe, ['/real', '/sim'], 'odom')
     _, drv_pubs = compare(probe, '/sim', '/real')
-    expected = {'odom', 'joint_states', 'battery'} | {f'ir_{i}' for i in range(7)} | {f'sonar_{i}' for i in range(3)}
+    expected = ({'odom', 'joint_states', 'battery', 'robot_description'} | {f'ir_{i}' for i in range(7)}
+                | {f'sonar_{i}' for i in range(3)})
     assert expected <= set(drv_pubs)
     assert 'cmd_vel' in interface(probe, '/real')[1] and 'cmd_vel' in interface(probe, '/sim')[1]
+    compare_frames(probe, frames, '/sim', '/real', {s.frame_id for s in load_robot_config().sensors})

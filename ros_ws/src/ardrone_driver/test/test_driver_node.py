@@ -99,6 +99,7 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
     dynamic = frames.wait_dynamic('ardrone_a/odom', 'ardrone_a/base_link', count=3)
     o = odom.wait(3, timeout=10)
     # stamped with the odometry's stamp: every odom stamp has its transform, same pose
+    frames.tf.wait(1, 10, lambda m: any(t.header.stamp == o[-1].header.stamp for t in m.transforms))
     stamps = {(t.header.stamp.sec, t.header.stamp.nanosec): t for t in frames.tf.snapshot() for t in t.transforms}
     for msg in o:
         assert (msg.header.frame_id, msg.child_frame_id) == ('ardrone_a/odom', 'ardrone_a/base_link')

@@ -201,6 +201,7 @@ def test_two_drones_broadcast_distinct_prefixed_frame_trees(launcher, probe):
     frames.wait_dynamic('odom', 'base_link')
     frames.wait_dynamic('ardrone_b/odom', 'ardrone_b/base_link', count=2)
     odom = odom_b.wait(2, timeout=20)
+    frames.tf.wait(1, 10, lambda m: any(t.header.stamp == odom[-1].header.stamp for t in m.transforms))
     sent = {(t.header.stamp.sec, t.header.stamp.nanosec) for m in frames.tf.snapshot() for t in m.transforms
             if t.child_frame_id == 'ardrone_b/base_link'}
     assert all((m.header.stamp.sec, m.header.stamp.nanosec) in sent for m in odom)

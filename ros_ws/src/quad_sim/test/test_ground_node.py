@@ -238,3 +238,34 @@ def test_bad_world_file_is_a_clear_startup_error(launcher, tmp_path):
     assert proc.wait_for_exit(timeout=20) == 2
     assert "unknown key(s) ['walls']" in proc.output
     assert 'unicycle_sim_node: error: ' in proc.output and 'Traceback' not in proc.output
+
+
+def test_tf_frames_of_every_sensor_and_the_urdf_with_a_frame_prefix(launcher, probe, tmp_path):
+    """unicycle_sim_node: odom → base_link on /tf with the odometry's stamp; /tf_static carries
+    every range sensor of x80sv.yaml at its pose; Range frame ids are the TF frames; the URDF's
+    wheel joints are joint_states' names."""
+    import xml.etree.ElementTree as ET
+    from tf_probe import TfProbe
+
+    from quad_sim.robot_config import load_robot_config
+
+    config = load_robot_config()
+    frames = TfProbe(probe)
+    odom = probe.subscribe(Odometry, 'odom')
+    joints = probe.subscribe(JointState, 'joint_states')
+    ranges = probe.subscribe(Range, 'sonar_2')
+    start_sim(launcher, tmp_path, BOX, frame_prefix='x80sv/')
+    frames.wait_dynamic('x80sv/odom', 'x80sv/base_link', count=5)
+    received = odom.wait(5)
+    frames.tf.wait(1, 10, lambda m: any(t.header.stamp == received[-1].header.stamp for t in m.transforms))
+    sent = {(t.header.stamp.sec, t.header.stamp.nanosec): t for m in frames.tf.snapshot() for t in m.transforms}
+    for m in received:
+        t = sent[(m.header.stamp.sec, m.header.stamp.nanosec)]
+        assert t.transform.translation.x == m.pose.pose.position.x
+    assert ranges.wait(1)[-1].header.frame_id == 'x80sv/sonar_2_link'
+    static = frames.wait_static({f'x80sv/{s.frame_id}' for s in config.sensors})
+    for spec in config.sensors:
+        tr = static[f'x80sv/{spec.frame_id}'].transform.translation
+        assert (tr.x, tr.y, tr.z) == pytest.approx((spec.x, spec.y, 0.0))
+    urdf = ET.fromstring(frames.wait_description())
+    assert {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'} == set(joints.wait(1)[-1].name)

@@ -203,9 +203,11 @@ def test_driver_broadcasts_odom_tf_every_sensor_frame_and_the_urdf(launcher, pro
     ranges = probe.subscribe(Range, 'ir_4')
     start_driver(launcher, port, frame_prefix='x80sv/')
     frames.wait_dynamic('x80sv/odom', 'x80sv/base_link', count=3)
+    received = odom.wait(3, timeout=10)
+    frames.tf.wait(1, 10, lambda m: any(t.header.stamp == received[-1].header.stamp for t in m.transforms))
     by_stamp = {(t.header.stamp.sec, t.header.stamp.nanosec): t
                 for m in frames.tf.snapshot() for t in m.transforms}
-    for msg in odom.wait(3, timeout=10):
+    for msg in received:
         assert (msg.header.frame_id, msg.child_frame_id) == ('x80sv/odom', 'x80sv/base_link')
         t = by_stamp[(msg.header.stamp.sec, msg.header.stamp.nanosec)]
         assert (t.transform.translation.x, t.transform.rotation.z) == (msg.pose.pose.position.x,
