@@ -22,6 +22,23 @@ def run(scene_cls, tmp_path, ros_env, ros_domain, monkeypatch):
     return scene
 
 
+def assert_frames_recorded(bag, robots):
+    """/tf (odom -> base_link), /tf_static and <ns>/robot_description of every robot are in the bag
+    and read back with rosbags; ``robots`` = {namespace: (frame prefix, static child frames)}."""
+    topics = ['/tf', '/tf_static', *(f'{ns}/robot_description' for ns in robots)]
+    data = demo.read_bag(bag, topics)
+    dynamic = {(t.header.frame_id, t.child_frame_id) for _, m in data['/tf'] for t in m.transforms}
+    static = {(t.header.frame_id, t.child_frame_id) for _, m in data['/tf_static'] for t in m.transforms}
+    for ns, (prefix, children) in robots.items():
+        assert (f'{prefix}odom', f'{prefix}base_link') in dynamic, (ns, dynamic)
+        assert {(f'{prefix}base_link', prefix + c) for c in children} <= static, (ns, static)
+        assert data[f'{ns}/robot_description'] and '<robot' in data[f'{ns}/robot_description'][-1][1].data
+
+
+DRONE_FRAMES = ('sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame')
+X80SV_FRAMES = tuple(f'ir_{i}_link' for i in range(7)) + tuple(f'sonar_{i}_link' for i in range(3))
+
+
 def test_message_types_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     scene = run(demo.PublisherScene, tmp_path, ros_env, ros_domain, monkeypatch)
     data = demo.read_bag(scene.bag, ['/odom', '/range', '/cmd_vel', '/imu', '/chatter', '/altitude', '/diagnostics'])
@@ -39,6 +56,7 @@ def test_flight_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert heights[-1] < 0.05
     assert sequence[-1] == 'landed'
     assert {'taking_off', 'hovering', 'landing'} <= states
+    assert_frames_recorded(scene.bag, {'/ardrone': ('', DRONE_FRAMES)})
     lines = scene.after()
     assert (tmp_path / 'flight.png').stat().st_size > 10_000 and 'max altitude' in lines[0]
 
@@ -50,6 +68,7 @@ def test_drive_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert math.isclose(first.x, 0.0, abs_tol=1e-3) and math.isclose(first.y, 0.0, abs_tol=1e-3)
     # 0.6 m straight, a 1.5 rad turn in place, then an arc: the robot ends up left of its start.
     assert 0.3 < math.hypot(last.x, last.y) < 1.5 and last.y > 0.3
+    assert_frames_recorded(scene.bag, {'/x80sv': ('', X80SV_FRAMES)})
 
 
 def test_navigation_scene(tmp_path, ros_env, ros_domain, monkeypatch):
@@ -61,6 +80,7 @@ def test_navigation_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert not any(m.data for _, m in data['/x80sv/collision'])
     final = data['/x80sv/odom'][-1][1].pose.pose.position
     assert math.hypot(final.x - scene.goal[0], final.y - scene.goal[1]) < 0.1
+    assert_frames_recorded(scene.bag, {'/x80sv': ('', X80SV_FRAMES)})
 
 
 def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
@@ -76,6 +96,7 @@ def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     steps = [math.dist(a, b) for a, b in zip(positions, positions[1:])]
     assert max(steps) < 0.05
     assert data['/x80sv/sonar_1'] and data['/diagnostics']
+    assert_frames_recorded(scene.bag, {'/x80sv': ('', X80SV_FRAMES)})
 
 
 def dwell_errors(state_msgs, mission_msgs, settle=3.0):
@@ -123,6 +144,8 @@ def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
         (_, e3), (_, e4) = errors[name]
         assert abs(e3) < 0.06 and abs(e4) < 0.01, (name, errors[name])
     assert all(e > 0.1 for _, e in errors['pv']), errors['pv']
+    # four drones in one graph, one frame tree each (frame_prefix '<controller>/')
+    assert_frames_recorded(scene.bag, {f'/{name}': (f'{name}/', DRONE_FRAMES) for name in scene.controllers})
 
 
 def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
@@ -136,3 +159,4 @@ def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert sequence[-1] == 'landed' and 'hovering' in sequence
     setpoints = {round(m.data[1], 3) for _, m in data['/ardrone/altitude_controller/state'] if not math.isnan(m.data[1])}
     assert setpoints == {1.0, 2.0, 1.5}  # the dissertation's mission
+    assert_frames_recorded(scene.bag, {'/ardrone': ('', DRONE_FRAMES)})

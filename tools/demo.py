@@ -342,7 +342,8 @@ class AltitudeMissionScene(Scene):
         for name in self.controllers:
             ns = f'/{name}'
             procs.append(launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
-                                    params={'actuator_delay': 0.37, 'noise_std': 0.002, 'seed': 1}))
+                                    params={'actuator_delay': 0.37, 'noise_std': 0.002, 'seed': 1,
+                                            'frame_prefix': f'{name}/'}))
             procs.append(launch.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
                                     params={'controller': name}))
             states[name] = probe.subscribe(String, f'{ns}/state')
