@@ -114,8 +114,9 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
     assert {t.header.frame_id for t in static.values()} == {'ardrone_a/base_link'}
     front = static['ardrone_a/front_camera_optical_frame'].transform
     assert (front.translation.x, front.translation.y, front.translation.z) == (0.21, 0.0, 0.0)
-    assert (front.rotation.x, front.rotation.y, front.rotation.z, front.rotation.w) == pytest.approx((0.5, -0.5, 0.5, -0.5)) \
-        or (front.rotation.x, front.rotation.y, front.rotation.z, front.rotation.w) == pytest.approx((-0.5, 0.5, -0.5, 0.5))
+    # ardrone_autonomy's RPY (-90°, 0, -90°) as a quaternion (x, y, z, w)
+    q = front.rotation
+    assert (q.x, q.y, q.z, q.w) == pytest.approx((-0.5, 0.5, -0.5, 0.5))
     urdf = ET.fromstring(frames.wait_description())
     # the URDF's links are unprefixed (robot_state_publisher prefixes them), the same tree
     assert {l.get('name') for l in urdf.findall('link')} == {
