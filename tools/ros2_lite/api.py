@@ -28,7 +28,7 @@ def full_name(name: str) -> str:
 @contextmanager
 def cli_node(spin_time: float = 0.5, name: str = 'ros2cli') -> Iterator:
     """A hidden rclpy node on the environment's domain; the graph has been spun for ``spin_time``
-    seconds and until it stopped changing for 0.3 s (at most 3 s), so lists are complete."""
+    seconds and until it stopped changing for 0.5 s (at most 3 s), so lists are complete."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -49,12 +49,14 @@ def cli_node(spin_time: float = 0.5, name: str = 'ros2cli') -> Iterator:
 
 
 def _graph_signature(node) -> tuple:
+    # Endpoints are discovered after their participant: count them per topic, not just the names.
+    topics = sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types())
     return (tuple(sorted(node.get_node_names_and_namespaces())),
-            tuple(sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types())),
+            tuple((n, t, node.count_publishers(n), node.count_subscribers(n)) for n, t in topics),
             tuple(sorted(n for n, _ in node.get_service_names_and_types())))
 
 
-def settle_graph(node, executor, spin_time: float, quiet_s: float = 0.3, limit_s: float = 3.0) -> None:
+def settle_graph(node, executor, spin_time: float, quiet_s: float = 0.5, limit_s: float = 3.0) -> None:
     start = time.monotonic()
     signature = None
     changed = start
