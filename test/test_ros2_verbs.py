@@ -26,6 +26,11 @@ from ros2_lite import message_yaml  # noqa: E402
 from ros2_lite.__main__ import COMMANDS, main as ros2_main  # noqa: E402
 
 
+#: Endpoint discovery lags behind a participant's on a loaded machine (as it does for ros2cli
+#: without its daemon): the count-sensitive verbs spin this long before they answer.
+SETTLE = ('--spin-time', '2')
+
+
 def ros2(env: dict, *args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
     return subprocess.run([ROS2, *args], env=env, capture_output=True, text=True, timeout=timeout)
 
@@ -168,19 +173,19 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     probe.wait_for_topic(Range, '/ardrone/sonar_height', timeout=30)
     probe.wait_until(lambda: '/ardrone/altitude_setpoint' in probe.topic_names(), 30, 'controller up')
 
-    topics = ros2(ros_env, 'topic', 'list', '-t').stdout.splitlines()
+    topics = ros2(ros_env, 'topic', 'list', '-t', *SETTLE).stdout.splitlines()
     assert '/ardrone/sonar_height [sensor_msgs/msg/Range]' in topics
     assert '/ardrone/cmd_vel [geometry_msgs/msg/Twist]' in topics
     assert topics == sorted(topics)
 
-    info = ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel', '-v').stdout
+    info = ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel', '-v', *SETTLE).stdout
     assert info.startswith('Type: geometry_msgs/msg/Twist\n\nPublisher count: 1\n\nNode name: altitude_controller\n'
                            'Node namespace: /ardrone\nTopic type: geometry_msgs/msg/Twist\n')
     assert 'Endpoint type: SUBSCRIPTION' in info and '  Reliability: BEST_EFFORT' in info  # the simulator's
-    assert ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel').stdout == \
+    assert ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel', *SETTLE).stdout == \
         'Type: geometry_msgs/msg/Twist\nPublisher count: 1\nSubscription count: 1\n'
 
-    node_info = ros2(ros_env, 'node', 'info', '/ardrone/altitude_controller').stdout
+    node_info = ros2(ros_env, 'node', 'info', '/ardrone/altitude_controller', *SETTLE).stdout
     assert node_info.startswith('/ardrone/altitude_controller\n  Subscribers:\n    /ardrone/altitude_setpoint: std_msgs/msg/Float64\n')
     assert '  Publishers:\n' in node_info and '    /ardrone/cmd_vel: geometry_msgs/msg/Twist\n' in node_info
     assert '    /ardrone/altitude_controller/set_parameters: rcl_interfaces/srv/SetParameters\n' in node_info
@@ -202,6 +207,7 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     assert dumped['pv']['kp'] == 2.5 and dumped['controller'] == 'pv'
 
     services = ros2(ros_env, 'service', 'list', '-t').stdout.splitlines()
+    assert services == sorted(services) and not [s for s in services if '/_' in s]
     service = '/ardrone/altitude_controller/get_parameters'
     assert f'{service} [rcl_interfaces/srv/GetParameters]' in services
     call = ros2(ros_env, 'service', 'call', service, 'rcl_interfaces/srv/GetParameters', '{names: [controller]}')

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 COMMANDS = {
@@ -81,6 +82,9 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f'{getattr(args, "verb_prog", "ros2")}: {exc}\n')
         return 1
     except KeyboardInterrupt:
+        return 0
+    except BrokenPipeError:  # `./ros2 topic list | head`: the reader left
+        sys.stdout = open(os.devnull, 'w')
         return 0
 
 

@@ -56,17 +56,25 @@ def _graph_signature(node) -> tuple:
             tuple(sorted(n for n, _ in node.get_service_names_and_types())))
 
 
-def settle_graph(node, executor, spin_time: float, quiet_s: float = 0.5, limit_s: float = 3.0) -> None:
+def settle_graph(node, executor, spin_time: float, quiet_s: float = 0.5, empty_s: float = 2.0,
+                 limit_s: float = 4.0) -> None:
+    """Spin at least ``spin_time``, then until the graph has not changed for ``quiet_s``; while no
+    other node is known, wait up to ``empty_s`` (discovery takes longer on a loaded machine)."""
     start = time.monotonic()
     signature = None
     changed = start
+    own = (node.get_name(), node.get_namespace())
     while True:
         executor.spin_once(timeout_sec=0.05)
         now = time.monotonic()
         current = _graph_signature(node)
         if current != signature:
             signature, changed = current, now
-        if now - start >= spin_time and (now - changed >= quiet_s or now - start >= max(limit_s, spin_time)):
+        elapsed = now - start
+        others = any(entry != own for entry in current[0])
+        if elapsed >= max(limit_s, spin_time):
+            return
+        if elapsed >= spin_time and now - changed >= quiet_s and (others or elapsed >= empty_s):
             return
 
 
