@@ -172,6 +172,8 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'])
     probe.wait_for_topic(Range, '/ardrone/sonar_height', timeout=30)
     probe.wait_until(lambda: '/ardrone/altitude_setpoint' in probe.topic_names(), 30, 'controller up')
+    probe.wait_until(lambda: [e.node_name for e in probe.node.get_subscriptions_info_by_topic('/ardrone/cmd_vel')]
+                     == ['quad_sim'], 30, 'the simulator subscribing cmd_vel')
 
     topics = ros2(ros_env, 'topic', 'list', '-t', *SETTLE).stdout.splitlines()
     assert '/ardrone/sonar_height [sensor_msgs/msg/Range]' in topics
@@ -274,7 +276,7 @@ def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(
     forced = ros2(ros_env, 'topic', 'echo', '/best_effort', '--once', '--qos-reliability', 'reliable', '--timeout', '2')
     assert forced.returncode == 1 and 'no message' in forced.stderr
 
-    assert ros2(ros_env, 'action', 'list', '-t').stdout.splitlines() == ['/fibonacci [test_msgs/action/Fibonacci]']
+    assert ros2(ros_env, 'action', 'list', '-t', *SETTLE).stdout.splitlines() == ['/fibonacci [test_msgs/action/Fibonacci]']
     goal = ros2(ros_env, 'action', 'send_goal', '/fibonacci', 'test_msgs/action/Fibonacci', '{order: 5}', '--feedback')
     assert goal.returncode == 0, goal.stderr
     out = goal.stdout

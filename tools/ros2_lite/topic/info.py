@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ros2_lite.api import VerbError, add_spin_time, cli_node, full_name, topic_types
+from ros2_lite.api import VerbError, add_spin_time, cli_node, full_name, topic_types, wait_for
 
 DESCRIPTION = 'Print information about a topic'
 
@@ -21,6 +21,10 @@ def main(args) -> int:
         types = topic_types(node, topic)
         if not types:
             raise VerbError(f"Unknown topic '{topic}'")
+        # An endpoint can be discovered before its node's name (then _NODE_NAME_UNKNOWN_).
+        wait_for(node, lambda: not [e for e in node.get_publishers_info_by_topic(topic) +
+                                    node.get_subscriptions_info_by_topic(topic)
+                                    if e.node_name == '_NODE_NAME_UNKNOWN_'])
         publishers = node.get_publishers_info_by_topic(topic)
         subscriptions = node.get_subscriptions_info_by_topic(topic)
     subscriptions = [s for s in subscriptions if not s.node_name.startswith('_ros2cli')]
