@@ -244,13 +244,39 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
             len(result.stderr.strip().splitlines()) == 1, (args, result.stderr)
 
 
+#: An action server in its own process: test_msgs' Fibonacci, one feedback per new term.
+FIBONACCI_SERVER = """
+import time
+import rclpy
+from rclpy.action import ActionServer
+from rclpy.executors import ExternalShutdownException
+from test_msgs.action import Fibonacci
+
+def execute(goal_handle):
+    sequence = [0, 1]
+    for _ in range(goal_handle.request.order - 1):
+        sequence.append(sequence[-1] + sequence[-2])
+        goal_handle.publish_feedback(Fibonacci.Feedback(sequence=sequence))
+        time.sleep(0.3)  # a server that takes time per term, as the tutorial's does
+    goal_handle.succeed()
+    return Fibonacci.Result(sequence=sequence)
+
+rclpy.init()
+node = rclpy.create_node('fibonacci_server')
+server = ActionServer(node, Fibonacci, '/fibonacci', execute)
+print('fibonacci server ready', flush=True)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+"""
+
+
 @pytest.mark.ros
 @pytest.mark.timeout(120)
-def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(probe, ros_env):
-    from rclpy.action import ActionServer
+def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(launcher, probe, ros_env):
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
-    from test_msgs.action import Fibonacci
     from test_msgs.msg import Arrays
 
     latched = probe.publisher(String, '/latched', QoSProfile(
@@ -259,14 +285,8 @@ def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(
     best_effort = probe.publisher(Arrays, '/best_effort', QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
     probe.node.create_timer(0.1, lambda: best_effort.publish(Arrays(uint8_values=[1, 2, 3])))
 
-    def execute(goal_handle):
-        sequence = [0, 1]
-        for _ in range(goal_handle.request.order - 1):
-            sequence.append(sequence[-1] + sequence[-2])
-            goal_handle.publish_feedback(Fibonacci.Feedback(sequence=sequence))
-        goal_handle.succeed()
-        return Fibonacci.Result(sequence=sequence)
-    server = ActionServer(probe.node, Fibonacci, '/fibonacci', execute)
+    server = launcher.spawn([sys.executable, '-c', FIBONACCI_SERVER], label='fibonacci_server')
+    server.wait_for_output('fibonacci server ready', timeout=30)
 
     echoed = ros2(ros_env, 'topic', 'echo', '/latched', '--once', '--timeout', '20')
     assert echoed.returncode == 0 and echoed.stdout == 'data: published before anyone listened\n---\n', echoed
@@ -282,7 +302,10 @@ def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(
     out = goal.stdout
     assert 'Sending goal:\n     order: 5\n' in out
     assert re.search(r'Goal accepted with ID: [0-9a-f]{32}\n', out)
-    assert out.count('Feedback:\n    sequence:\n') == 4
+    # Feedback is a volatile topic: one sent before the client's subscription matched is lost,
+    # as with ros2cli; the later ones (0.3 s apart) arrive, the last one with every term.
+    feedback = re.findall(r'Feedback:\n    sequence:\n((?:- \d+\n)+)', out)
+    assert len(feedback) >= 2, out
+    assert feedback[-1] == '- 0\n- 1\n- 1\n- 2\n- 3\n- 5\n'
     assert 'Result:\n    sequence:\n- 0\n- 1\n- 1\n- 2\n- 3\n- 5\n' in out
     assert out.rstrip().endswith('Goal finished with status: SUCCEEDED')
-    server.destroy()
