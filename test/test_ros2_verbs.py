@@ -28,7 +28,7 @@ from ros2_lite.__main__ import COMMANDS, main as ros2_main  # noqa: E402
 
 #: Endpoint discovery lags behind a participant's on a loaded machine (as it does for ros2cli
 #: without its daemon): the count-sensitive verbs spin this long before they answer.
-SETTLE = ('--spin-time', '2')
+SETTLE = ('--spin-time', '3')
 
 
 def ros2(env: dict, *args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
@@ -115,6 +115,17 @@ def test_interface_show_msg_srv_action():
         ['int32 order', '---', 'int32[] sequence', '---', 'int32[] sequence']
     missing = subprocess.run([ROS2, 'interface', 'show', 'std_msgs/msg/Nope'], capture_output=True, text=True, timeout=60)
     assert missing.returncode == 1 and missing.stderr.strip() == "ros2 interface show: Unknown interface 'std_msgs/msg/Nope'"
+
+
+def test_run_and_bag_hand_over_to_run_and_mcap_bag():
+    for ros2_args, run_args in [(['bag', 'info', '--help'], ['mcap_bag', 'info', '--help']),
+                                (['run', 'mcap_bag', 'record', '--help'], ['mcap_bag', 'record', '--help'])]:
+        ours = subprocess.run([ROS2, *ros2_args], capture_output=True, text=True, timeout=60)
+        theirs = subprocess.run([str(ROOT / 'run'), *run_args], capture_output=True, text=True, timeout=60)
+        assert ours.returncode == theirs.returncode == 0
+        assert ours.stdout == theirs.stdout and 'usage:' in ours.stdout
+    bad = subprocess.run([ROS2, 'bag', 'convert'], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and bad.stderr.startswith("ros2 bag: error: unknown or missing verb 'convert'")
 
 
 # ----------------------------------------------------------------------------- graph

@@ -28,7 +28,8 @@ def full_name(name: str) -> str:
 @contextmanager
 def cli_node(spin_time: float = 0.5, name: str = 'ros2cli') -> Iterator:
     """A hidden rclpy node on the environment's domain; the graph has been spun for ``spin_time``
-    seconds and until it stopped changing for 0.5 s (at most 3 s), so lists are complete."""
+    seconds and until it stopped changing for 1 s (at most 4 s), so lists are complete. With
+    ``spin_time`` 0 there is no settling: the verb waits for the one name it needs."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -40,7 +41,8 @@ def cli_node(spin_time: float = 0.5, name: str = 'ros2cli') -> Iterator:
     executor.add_node(node)
     node.executor_for_cli = executor
     try:
-        settle_graph(node, executor, spin_time)
+        if spin_time > 0:
+            settle_graph(node, executor, spin_time)
         yield node
     finally:
         executor.shutdown(timeout_sec=0.5)
@@ -56,7 +58,7 @@ def _graph_signature(node) -> tuple:
             tuple(sorted(n for n, _ in node.get_service_names_and_types())))
 
 
-def settle_graph(node, executor, spin_time: float, quiet_s: float = 0.5, empty_s: float = 2.0,
+def settle_graph(node, executor, spin_time: float, quiet_s: float = 1.0, empty_s: float = 2.0,
                  limit_s: float = 4.0) -> None:
     """Spin at least ``spin_time``, then until the graph has not changed for ``quiet_s``; while no
     other node is known, wait up to ``empty_s`` (discovery takes longer on a loaded machine)."""

@@ -38,7 +38,7 @@ def main(args) -> int:
     from rcl_interfaces.srv import DescribeParameters, ListParameters
 
     target = full_name(args.node_name)
-    with cli_node() as node:
+    with cli_node(0.0) as node:
         declared = set(call(node, target, 'list_parameters', ListParameters,
                             ListParameters.Request(depth=ListParameters.Request.DEPTH_RECURSIVE)).result.names)
         unknown = [n for n in args.parameter_names if n not in declared]

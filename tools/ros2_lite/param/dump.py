@@ -19,7 +19,7 @@ def main(args) -> int:
     from rcl_interfaces.srv import GetParameters, ListParameters
 
     target = full_name(args.node_name)
-    with cli_node() as node:
+    with cli_node(0.0) as node:
         names = sorted(call(node, target, 'list_parameters', ListParameters,
                             ListParameters.Request(depth=ListParameters.Request.DEPTH_RECURSIVE)).result.names)
         values = call(node, target, 'get_parameters', GetParameters, GetParameters.Request(names=names)).values

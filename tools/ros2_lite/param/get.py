@@ -23,7 +23,7 @@ def main(args) -> int:
     from rcl_interfaces.srv import GetParameters
 
     target = full_name(args.node_name)
-    with cli_node() as node:
+    with cli_node(0.0) as node:
         response = call(node, target, 'get_parameters', GetParameters, GetParameters.Request(names=[args.parameter_name]))
     if not response.values or response.values[0].type not in LABELS:
         raise VerbError(f"Parameter not set: '{args.parameter_name}' is not declared by '{target}'")

@@ -16,7 +16,7 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     from rcl_interfaces.srv import ListParameters
 
-    with cli_node() as node:
+    with cli_node(0.0) as node:
         targets = [full_name(args.node_name)] if args.node_name else node_names(node)
         results = {}
         for target in targets:

@@ -21,7 +21,7 @@ def main(args) -> int:
 
     target = full_name(args.node_name)
     parameter = Parameter(name=args.parameter_name, value=value_from_text(args.value))
-    with cli_node() as node:
+    with cli_node(0.0) as node:
         response = call(node, target, 'set_parameters', SetParameters, SetParameters.Request(parameters=[parameter]))
     result = response.results[0]
     if not result.successful:
