@@ -1,0 +1,230 @@
+"""Live view acceptance: quad_sim_node + altitude_controller in /ardrone and live_view's
+foxglove_bridge, driven by an independent Foxglove WebSocket client (npm @foxglove/ws-protocol's
+FoxgloveClient over ``ws``, subprotocol ``foxglove.sdk.v1``, in test/ws_client).
+
+The client subscribes to /ardrone/sonar_height and the test decodes the forwarded CDR bytes with
+the rosbags library from nothing but the advertised ``ros2msg`` schema; it takes off and sends a
+set-point through client publish (JSON and CDR) and sees the drone climb; it switches the
+controller through the parameters capability; it calls a ROS service, reads the connection graph,
+follows sim time and fetches a package:// asset (and is refused one outside the share dir).
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import queue
+import shutil
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Float64
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+CLIENT_DIR = Path(__file__).resolve().parent / 'ws_client'
+REAL_TIME_FACTOR = 2.0
+
+
+def ensure_client() -> str:
+    """The node executable, with the client's npm packages installed (``npm ci``)."""
+    node, npm = shutil.which('node'), shutil.which('npm')
+    if node is None or npm is None:
+        pytest.skip('node/npm not installed: the independent Foxglove client (npm @foxglove/ws-protocol) '
+                    'cannot run')
+    if not (CLIENT_DIR / 'node_modules' / '@foxglove' / 'ws-protocol').is_dir():
+        subprocess.run([npm, 'ci', '--no-audit', '--no-fund', '--loglevel=error'], cwd=CLIENT_DIR,
+                       check=True, timeout=300)
+    return node
+
+
+class WsClient:
+    """The Node client as a subprocess: JSON commands in, JSON events out (see client.js)."""
+
+    def __init__(self, node: str, url: str):
+        self.proc = subprocess.Popen([node, str(CLIENT_DIR / 'client.js'), url], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
+        self.events: queue.Queue = queue.Queue()
+        self.seen: list[dict] = []
+        self.stderr: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+        threading.Thread(target=lambda: self.stderr.extend(self.proc.stderr), daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.events.put(json.loads(line))
+
+    def send(self, **cmd):
+        self.proc.stdin.write(json.dumps(cmd) + '\n')
+        self.proc.stdin.flush()
+
+    def wait(self, predicate, timeout: float, what: str) -> dict:
+        """The first event (seen before or arriving within ``timeout``) that ``predicate`` accepts."""
+        for event in self.seen:
+            if predicate(event):
+                return event
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise AssertionError(f'no {what} within {timeout} s; client stderr: {"".join(self.stderr)[-2000:]}')
+            try:
+                event = self.events.get(timeout=left)
+            except queue.Empty:
+                continue
+            if event['event'] != 'message':  # data messages are many: keep only control events
+                self.seen.append(event)
+            if predicate(event):
+                return event
+
+    def close(self):
+        try:
+            self.send(cmd='close')
+            self.proc.stdin.close()
+            self.proc.wait(timeout=5)
+        except Exception:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def decoder(channel: dict):
+    """A function bytes → message built from the channel's advertised schema alone (rosbags)."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(channel['schema'], channel['schemaName']))
+    return lambda data: store.deserialize_cdr(data, channel['schemaName'])
+
+
+def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher):
+    node = ensure_client()
+    sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
+                       params={'real_time_factor': REAL_TIME_FACTOR, 'noise_std': 0.002, 'seed': 1})
+    ctl = launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
+                       params={'use_sim_time': True, 'controller': 'pv'})
+    bridge = launcher.run('live_view', 'foxglove_bridge',
+                          params={'port': 0, 'address': '127.0.0.1', 'use_sim_time': True,
+                                  'graph_poll_period': 0.5})
+    sim.wait_for_output('ready', timeout=30)
+    ctl.wait_for_output('ready', timeout=30)
+    port = int(bridge.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
+    client = WsClient(node, f'ws://127.0.0.1:{port}')
+    try:
+        info = client.wait(lambda e: e['event'] == 'serverInfo', 20, 'serverInfo')['info']
+        assert {'clientPublish', 'parameters', 'services', 'connectionGraph', 'assets', 'time'} <= \
+            set(info['capabilities'])
+        assert info['supportedEncodings'][0] == 'json' and 'cdr' in info['supportedEncodings']
+
+        channels = {}
+
+        def advertised(topic):
+            def check(event):
+                if event['event'] == 'advertise':
+                    channels.update({c['topic']: c for c in event['channels']})
+                return topic in channels
+            client.wait(check, 30, f'advertise of {topic}')
+            return channels[topic]
+
+        sonar = advertised('/ardrone/sonar_height')
+        assert (sonar['encoding'], sonar['schemaEncoding'], sonar['schemaName']) == \
+            ('cdr', 'ros2msg', 'sensor_msgs/msg/Range')
+        assert '\n' + '=' * 80 + '\nMSG: std_msgs/Header\n' in sonar['schema']
+        state_channel = advertised('/ardrone/state')
+        decode_range, decode_state = decoder(sonar), decoder(state_channel)
+        client.send(cmd='subscribe', topic='/ardrone/sonar_height')
+        client.send(cmd='subscribe', topic='/ardrone/state')
+
+        heights, states = [], []
+
+        def data(predicate):
+            def check(event):
+                if event['event'] != 'message':
+                    return False
+                raw = base64.b64decode(event['base64'])
+                assert raw[:4] == b'\x00\x01\x00\x00'  # little-endian CDR, forwarded as it was
+                if event['topic'] == '/ardrone/sonar_height':
+                    heights.append(decode_range(raw).range)
+                elif event['topic'] == '/ardrone/state':
+                    states.append(decode_state(raw).data)
+                return predicate()
+            return check
+
+        client.wait(data(lambda: len(heights) >= 3), 20, 'three sonar_height messages')
+        assert all(h < 0.1 for h in heights)  # on the ground
+
+        # client publish, JSON: take off
+        client.send(cmd='advertise', topic='/ardrone/takeoff', encoding='json', schemaName='std_msgs/msg/Empty')
+        takeoff = client.wait(lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/takeoff',
+                              10, 'client channel')['channelId']
+        time.sleep(0.5)  # discovery of the bridge's new publisher by quad_sim_node
+        client.send(cmd='send', channelId=takeoff, json={})
+        client.wait(data(lambda: 'hovering' in states), 60, 'hovering after the client took off')
+
+        # parameters capability: choose PV-MRAC from Foxglove
+        name = '/ardrone/altitude_controller.controller'
+        client.send(cmd='getParameters', names=[], id='all')
+        listed = client.wait(lambda e: e['event'] == 'parameterValues' and e.get('id') == 'all', 20, 'parameter list')
+        values = {p['name']: p['value'] for p in listed['parameters']}
+        assert values[name] == 'pv' and any(n.startswith('/ardrone/quad_sim.') for n in values)
+        assert isinstance(values['/ardrone/altitude_controller.sample_time'], float)
+        client.send(cmd='setParameters', parameters=[{'name': name, 'value': 'pv_mrac'}], id='set')
+        answer = client.wait(lambda e: e['event'] == 'parameterValues' and e.get('id') == 'set', 20, 'set answer')
+        assert {p['name']: p['value'] for p in answer['parameters']} == {name: 'pv_mrac'}
+        ctl.wait_for_output('controller pv → pv_mrac', timeout=10)
+
+        # client publish, CDR: a set-point of 1.8 m; the drone climbs from its ~1 m hover
+        start = max(heights[-5:])
+        client.send(cmd='advertise', topic='/ardrone/altitude_setpoint', encoding='cdr',
+                    schemaName='std_msgs/msg/Float64', schemaEncoding='ros2msg', schema='float64 data\n')
+        setpoint = client.wait(lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/altitude_setpoint',
+                               10, 'client channel')['channelId']
+        time.sleep(0.5)
+        client.send(cmd='send', channelId=setpoint,
+                    base64=base64.b64encode(serialize_message(Float64(data=1.8))).decode())
+        client.wait(data(lambda: heights[-1] > 1.7), 60, 'the climb to the 1.8 m set-point')
+        assert start < 1.3
+
+        # a NaN set-point in JSON is rejected by the bridge, never published
+        client.send(cmd='advertise', topic='/ardrone/altitude_setpoint', encoding='json',
+                    schemaName='std_msgs/msg/Float64')
+        json_setpoint = client.wait(lambda e: e['event'] == 'advertised' and e['channelId'] != setpoint
+                                    and e['topic'] == '/ardrone/altitude_setpoint', 10, 'json channel')['channelId']
+        client.send(cmd='send', channelId=json_setpoint, json={'data': 'high'})
+        bridge.wait_for_output(r'client message for /ardrone/altitude_setpoint rejected: .*expected a number',
+                               timeout=10)
+
+        # services capability: read the controller back through its get_parameters service
+        client.wait(lambda e: e['event'] == 'advertiseServices' and any(
+            s['name'] == '/ardrone/altitude_controller/get_parameters' for s in e['services']), 20, 'services')
+        client.send(cmd='callService', service='/ardrone/altitude_controller/get_parameters', callId=7,
+                    json={'names': ['controller']})
+        response = client.wait(lambda e: e['event'] in ('serviceCallResponse', 'serviceCallFailure')
+                               and e.get('callId') == 7, 20, 'service response')
+        assert response['event'] == 'serviceCallResponse', response
+        assert json.loads(response['text'])['values'][0]['string_value'] == 'pv_mrac'
+
+        # connection graph
+        client.send(cmd='subscribeConnectionGraph')
+        graph = client.wait(lambda e: e['event'] == 'connectionGraphUpdate' and any(
+            t['name'] == '/ardrone/sonar_height' for t in e['graph'].get('publishedTopics', [])), 20, 'graph')
+        publishers = {t['name']: t['publisherIds'] for t in graph['graph']['publishedTopics']}
+        assert publishers['/ardrone/sonar_height'] == ['/ardrone/quad_sim']
+
+        # time: /clock (sim time, running at REAL_TIME_FACTOR) as server time
+        first = client.wait(lambda e: e['event'] == 'time', 10, 'server time')
+        later = client.wait(lambda e: e['event'] == 'time' and int(e['timestamp']) > int(first['timestamp']) + 10**9,
+                            10, 'server time one sim second later')
+        assert int(later['timestamp']) > int(first['timestamp'])
+
+        # assets: a file under share/live_view, and a refusal of traversal
+        client.send(cmd='fetchAsset', uri='package://live_view/package.xml', requestId=1)
+        ok = client.wait(lambda e: e['event'] == 'fetchAssetResponse' and e['requestId'] == 1, 10, 'asset')
+        assert ok['status'] == 0 and b'<name>live_view</name>' in base64.b64decode(ok['base64'])
+        client.send(cmd='fetchAsset', uri='package://live_view/../quad_sim/package.xml', requestId=2)
+        refused = client.wait(lambda e: e['event'] == 'fetchAssetResponse' and e['requestId'] == 2, 10, 'refusal')
+        assert refused['status'] == 1
+    finally:
+        client.close()
