@@ -20,6 +20,10 @@ PKG_INPUTS := $(wildcard $(WS)/src/*/package.xml $(WS)/src/*/setup.py $(WS)/src/
 PYTEST_ARGS ?=
 
 .PHONY: build venv test test-fast demo bench clean distclean
+# The independent Foxglove WebSocket client of the live-view test and benchmark (npm, pinned by
+# its package-lock.json); without npm those two say so and skip.
+WS_CLIENT := test/ws_client
+WS_CLIENT_STAMP := $(WS_CLIENT)/node_modules/.package-lock.json
 
 build: $(STAMP_BUILD)
 
@@ -42,19 +46,23 @@ $(STAMP_BUILD): $(STAMP_VENV) $(PKG_INPUTS)
 	    --event-handlers console_cohesion- summary+ 2>&1 | tail -n 5
 	@touch $@
 
+$(WS_CLIENT_STAMP): $(WS_CLIENT)/package-lock.json
+	@if command -v npm >/dev/null; then cd $(WS_CLIENT) && npm ci --no-audit --no-fund --loglevel=error; \
+	  else echo "npm not found: the live-view client test will be skipped"; fi
+
 # The whole suite: core unit tests, node tests in the launch harness, graph tests.
-test: build
+test: build $(WS_CLIENT_STAMP)
 	./tools/with_env $(VENV)/bin/python -m pytest $(PYTEST_ARGS)
 
 # Without the slow end-to-end tests.
-test-fast: build
+test-fast: build $(WS_CLIENT_STAMP)
 	./tools/with_env $(VENV)/bin/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
 demo: build
 	./tools/with_env $(VENV)/bin/python tools/demo.py
 
 # Benchmarks print figures and ratios against a baseline measured in the same run.
-bench: build
+bench: build $(WS_CLIENT_STAMP)
 	@for b in ros_ws/src/*/benchmarks/bench_*.py; do echo "== $$b"; ./tools/with_env $(VENV)/bin/python $$b || exit 1; done
 
 clean:

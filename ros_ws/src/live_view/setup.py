@@ -19,7 +19,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'foxglove_bridge = live_view.bridge_node:main',
+            'foxglove_bridge = live_view.nodes.foxglove_bridge:main',
         ],
     },
 )

@@ -314,17 +314,26 @@ def _concatenated(root: str, package: str, share_dir) -> str:
 class DropCounts:
     """What the bridge could not deliver, by cause."""
 
-    backlog: int = 0      # oldest messages the SDK dropped from a slow client's buffer
+    slow_client: int = 0  # times the SDK reported a client's outbox full (it then drops the oldest)
     oversize: int = 0     # messages larger than send_buffer_limit (never queued)
     rejected: int = 0     # client messages that were not valid for their channel
 
 
+_OUTBOX_FULL_RE = re.compile(r'outbox for client (\S+) full')
+
+
 class DropCounter:
-    """Thread-safe drop counters, fed from the ROS callbacks and the SDK's log records."""
+    """Thread-safe drop counters, fed from the ROS callbacks and the SDK's log records.
+
+    The SDK (foxglove-sdk 0.30.3) keeps ``message_backlog_size`` messages per client, drops the
+    oldest when a client's outbox is full and logs ``outbox for client <addr> full`` when that
+    happens; it reports the event, not a message count, so that is what is counted.
+    """
 
     def __init__(self):
         self._lock = threading.Lock()
         self.counts = DropCounts()
+        self.slow_clients: dict[str, int] = {}
 
     def add(self, cause: str, n: int = 1):
         with self._lock:
@@ -334,12 +343,12 @@ class DropCounter:
         with self._lock:
             return DropCounts(**vars(self.counts))
 
-    def sdk_record(self, message: str) -> int:
-        """Count one SDK log line that reports dropped messages; returns how many it counted."""
-        match = re.search(r'(?i)dropp', message)
+    def sdk_record(self, message: str) -> bool:
+        """Count one SDK log line if it reports a full client outbox; True if it did."""
+        match = _OUTBOX_FULL_RE.search(message)
         if not match:
-            return 0
-        numbers = re.findall(r'(\d+) (?:messages?|dropped)', message)
-        n = int(numbers[0]) if numbers else 1
-        self.add('backlog', n)
-        return n
+            return False
+        with self._lock:
+            self.counts.slow_client += 1
+            self.slow_clients[match.group(1)] = self.slow_clients.get(match.group(1), 0) + 1
+        return True

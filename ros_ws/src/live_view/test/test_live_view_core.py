@@ -139,9 +139,10 @@ def test_service_definitions_split_and_concatenate():
 
 def test_drop_counter_counts_sdk_reports():
     counter = core.DropCounter()
-    assert counter.sdk_record('client 3 subscribed') == 0
-    assert counter.sdk_record('Dropped 17 messages for slow client 3') == 17
-    assert counter.sdk_record('dropping message for client 4') == 1
+    assert not counter.sdk_record('Registered client 127.0.0.1:5000')
+    assert counter.sdk_record('outbox for client 127.0.0.1:5000 full')
+    assert counter.sdk_record('outbox for client 127.0.0.1:5000 full')
     counter.add('oversize')
     snap = counter.snapshot()
-    assert (snap.backlog, snap.oversize, snap.rejected) == (18, 1, 0)
+    assert (snap.slow_client, snap.oversize, snap.rejected) == (2, 1, 0)
+    assert counter.slow_clients == {'127.0.0.1:5000': 2}

@@ -38,7 +38,7 @@ from mcap_bag.errors import BagError
 from mcap_bag.msg_definitions import ament_share_directory, cached_full_text
 from quad_sim.node_runtime import declare, run_node
 
-from . import core
+from live_view import core
 
 SERVICE_TIMEOUT_S = 2.0
 
@@ -56,16 +56,23 @@ def qos_for(publishers, max_depth: int, min_depth: int = 1) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
-class _SdkDropLog(logging.Handler):
-    """Counts the SDK's own reports of messages dropped for a slow client."""
+class _SdkLog(logging.Handler):
+    """The SDK's log records: full client outboxes are counted; warnings go to the ROS log."""
 
-    def __init__(self, counter: core.DropCounter):
-        super().__init__(logging.WARNING)
+    def __init__(self, counter: core.DropCounter, ros_logger):
+        super().__init__(logging.INFO)
         self.counter = counter
+        self.ros_logger = ros_logger
 
     def emit(self, record):
         try:
-            self.counter.sdk_record(record.getMessage())
+            text = record.getMessage()
+            if self.counter.sdk_record(text):
+                return
+            if record.levelno >= logging.WARNING:
+                self.ros_logger.warning(f'foxglove-sdk: {text}'[:300])
+            elif text.startswith(('Registered client', 'Unregistered client')):
+                self.ros_logger.info(f'foxglove-sdk: {text}'[:300])
         except Exception:  # a log handler must never raise into the SDK
             pass
 
@@ -109,8 +116,11 @@ class FoxgloveBridge(Node, ServerListener):
             read_only=True), use_sim_time)
 
         self.drops = core.DropCounter()
-        self._sdk_log = _SdkDropLog(self.drops)
-        logging.getLogger('foxglove').addHandler(self._sdk_log)
+        self._sdk_log = _SdkLog(self.drops, self.get_logger())
+        sdk_logger = logging.getLogger('foxglove')
+        sdk_logger.addHandler(self._sdk_log)
+        sdk_logger.propagate = False  # counted and summarised on /diagnostics, not printed per event
+        foxglove.set_log_level('INFO')
         self.forwarded = 0
         self.client_messages = 0
         self._lock = threading.Lock()
@@ -497,14 +507,20 @@ class FoxgloveBridge(Node, ServerListener):
         drops = self.drops.snapshot()
         previous = getattr(self, '_last_drops', core.DropCounts())
         self._last_drops = drops
-        fresh = (drops.backlog - previous.backlog) + (drops.oversize - previous.oversize)
+        slow = drops.slow_client - previous.slow_client
+        oversize = drops.oversize - previous.oversize
+        problems = []
+        if slow:
+            problems.append(f'a client outbox filled {slow} times (oldest messages dropped)')
+        if oversize:
+            problems.append(f'{oversize} messages larger than send_buffer_limit dropped')
         status = DiagnosticStatus(
             name='foxglove_bridge: clients', hardware_id=f'ws://{self.address}:{self.bound_port}',
-            level=DiagnosticStatus.WARN if fresh else DiagnosticStatus.OK,
-            message=f'dropped {fresh} messages for slow clients in the last second' if fresh else 'ok')
+            level=DiagnosticStatus.WARN if problems else DiagnosticStatus.OK,
+            message='; '.join(problems) if problems else 'ok')
         values = {'channels': len(self.channels), 'subscribed topics': len(self.ros_subs),
                   'forwarded messages': self.forwarded, 'client messages published': self.client_messages,
-                  'dropped (slow client, oldest first)': drops.backlog,
+                  'slow client outbox full (oldest dropped)': drops.slow_client,
                   'dropped (larger than send_buffer_limit)': drops.oversize,
                   'rejected client messages': drops.rejected, 'services offered': len(self.offered_services)}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]

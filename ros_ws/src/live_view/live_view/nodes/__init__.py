@@ -1,0 +1,1 @@
+"""The live_view nodes (thin rclpy wrappers around live_view.core)."""
