@@ -24,7 +24,6 @@ import hashlib
 import os
 import random
 import shutil
-import statistics
 import subprocess
 import sys
 import threading

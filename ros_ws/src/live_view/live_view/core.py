@@ -74,8 +74,10 @@ _PACKAGE_RE = re.compile(r'^package://([A-Za-z0-9_]+)/(.+)$')
 def resolve_asset(uri: str, share_dir: Callable[[str], str]) -> str:
     """The file ``package://pkg/rel/path`` names under ``share_dir(pkg)``.
 
-    Only ``package://`` URIs are served; ``..`` segments, absolute parts and symlinks leaving the
-    package's share directory are refused. Raises AssetError with a one-line reason.
+    Only ``package://`` URIs are served; ``..``/``.``/empty segments and backslashes are refused,
+    so the path stays lexically under the share directory. Symlinks the package installed there
+    are followed (a ``--symlink-install`` share directory is made of them). Raises AssetError
+    with a one-line reason.
     """
     match = _PACKAGE_RE.match(uri)
     if not match:
@@ -85,10 +87,10 @@ def resolve_asset(uri: str, share_dir: Callable[[str], str]) -> str:
     if any(part in ('', '.', '..') for part in parts) or '\\' in relative or '\x00' in relative:
         raise AssetError(f'{uri!r}: refused (empty, "." or ".." path segment)')
     try:
-        root = os.path.realpath(share_dir(package))
+        root = os.path.abspath(share_dir(package))
     except Exception as exc:  # PackageNotFoundError and friends
         raise AssetError(f'{uri!r}: unknown package {package!r}') from exc
-    path = os.path.realpath(os.path.join(root, *parts))
+    path = os.path.normpath(os.path.join(root, *parts))
     if os.path.commonpath([root, path]) != root:
         raise AssetError(f'{uri!r}: refused (outside the share directory of {package})')
     if not os.path.isfile(path):

@@ -41,7 +41,9 @@ def share(tmp_path):
     (root / 'urdf').mkdir(parents=True)
     (root / 'urdf' / 'drone.urdf').write_text('<robot name="drone"/>')
     (tmp_path / 'secret.txt').write_text('not an asset')
-    os.symlink(tmp_path / 'secret.txt', root / 'urdf' / 'escape.urdf')
+    # a --symlink-install share directory links its files to the source tree
+    (tmp_path / 'src.urdf').write_text('<robot name="linked"/>')
+    os.symlink(tmp_path / 'src.urdf', root / 'urdf' / 'linked.urdf')
 
     def share_dir(package):
         if package != 'demo_pkg':
@@ -53,13 +55,17 @@ def share(tmp_path):
 def test_asset_resolves_under_the_share_directory(share):
     share_dir, root = share
     assert core.resolve_asset('package://demo_pkg/urdf/drone.urdf', share_dir) == str(root / 'urdf' / 'drone.urdf')
+    linked = core.resolve_asset('package://demo_pkg/urdf/linked.urdf', share_dir)
+    assert open(linked).read() == '<robot name="linked"/>'
 
 
 @pytest.mark.parametrize('uri,reason', [
     ('package://demo_pkg/../secret.txt', r'"\.\."'),
     ('package://demo_pkg/urdf/../../secret.txt', r'"\.\."'),
     ('package://demo_pkg//etc/passwd', 'empty'),
-    ('package://demo_pkg/urdf/escape.urdf', 'outside the share directory'),
+    ('package://demo_pkg/%2e%2e/secret.txt', 'no such file'),
+    ('package://demo_pkg/urdf\\..\\..\\secret.txt', 'refused'),
+    ('package://demo_pkg/./urdf/drone.urdf', 'refused'),
     ('file:///etc/passwd', 'only package://'),
     ('package://other_pkg/x.urdf', 'unknown package'),
     ('package://demo_pkg/urdf/missing.urdf', 'no such file'),

@@ -314,7 +314,7 @@ class FoxgloveBridge(Node, ServerListener):
         client = cache.get(key)
         if client is None:
             client = cache[key] = self.create_client(srv_type, service)
-        if not client.service_is_ready():
+        if not client.wait_for_service(timeout_sec=SERVICE_TIMEOUT_S):
             raise TimeoutError(f'{service} is not available')
         future = client.call_async(request)
         done = threading.Event()
@@ -339,10 +339,21 @@ class FoxgloveBridge(Node, ServerListener):
         names = [n for n in names if self.param_filter(f'{node}{core.PARAM_SEP}{n}')]
         if not names:
             return []
-        got = self._call(GetParameters, f'{node}/get_parameters', GetParameters.Request(names=names),
-                         self._param_clients, (node, 'get'))
+        values = self._call(GetParameters, f'{node}/get_parameters', GetParameters.Request(names=names),
+                            self._param_clients, (node, 'get')).values
+        if len(values) != len(names):
+            # rclpy answers nothing at all when one name has no value (declared without a
+            # default): ask one by one and leave those out
+            pairs = []
+            for name in names:
+                one = self._call(GetParameters, f'{node}/get_parameters', GetParameters.Request(names=[name]),
+                                 self._param_clients, (node, 'get')).values
+                if one:
+                    pairs.append((name, one[0]))
+        else:
+            pairs = list(zip(names, values))
         result = []
-        for name, value in zip(names, got.values):
+        for name, value in pairs:
             native = core.ros_value_to_native(value)
             if native is None:
                 continue
@@ -373,7 +384,7 @@ class FoxgloveBridge(Node, ServerListener):
             try:
                 result.extend(self._node_parameters(node, names))
             except (TimeoutError, RuntimeError) as exc:  # an unresponsive node is skipped
-                self.get_logger().debug(f'parameters of {node}: {exc}')
+                self.get_logger().warning(f'parameters of {node} skipped: {exc}')
         return result
 
     def on_set_parameters(self, client, parameters, request_id=None):
