@@ -109,23 +109,54 @@ def rate(times):
     return (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 and times[-1] > times[0] else float('nan')
 
 
-def synthetic(node, executor_lock, port, kind: str, seconds: float, hz: float | None):
+BENCH_QOS_DEPTH = 100
+
+
+def message_for(kind: str):
+    from sensor_msgs.msg import Image, Range
+    if kind == 'sonar_height':
+        msg = Range(radiation_type=Range.ULTRASOUND, field_of_view=0.5, min_range=0.0, max_range=6.0)
+        msg.header.frame_id = 'ardrone/sonar'
+        return Range, msg
+    msg = Image(height=100, width=1000, encoding='mono8', step=1000, data=bytes(100_000))
+    msg.header.frame_id = 'camera'
+    return Image, msg
+
+
+def role_direct(kind: str):
+    """The baseline: a plain rclpy subscriber in its own process (like the bridge), printing
+    arrival and stamp of every message when stdin closes."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    cls, _ = message_for(kind)
+    rclpy.init()
+    node = rclpy.create_node('bench_direct')
+    got = []
+    node.create_subscription(cls, f'/bench/{kind}', lambda m: got.append(
+        (time.time(), m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
+        QoSProfile(depth=BENCH_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
+    done = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), done.set()), daemon=True).start()
+    print('ready', flush=True)
+    while not done.is_set():
+        rclpy.spin_once(node, timeout_sec=0.05)
+    for arrival, stamp in got:
+        print(f'{arrival:.6f} {stamp:.6f}')
+    sys.stdout.flush()
+
+
+def synthetic(node, env, port, kind: str, seconds: float, hz: float | None):
     """Publish ``kind`` messages at ``hz`` (None = as fast as possible) for ``seconds``; returns
     figures for the direct subscriber and the client."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import Image, Range
     topic = f'/bench/{kind}'
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    if kind == 'sonar_height':
-        cls, msg = Range, Range(radiation_type=Range.ULTRASOUND, field_of_view=0.5, min_range=0.0, max_range=6.0)
-        msg.header.frame_id = 'ardrone/sonar'
-    else:
-        cls, msg = Image, Image(height=100, width=1000, encoding='mono8', step=1000, data=bytes(100_000))
-        msg.header.frame_id = 'camera'
+    qos = QoSProfile(depth=BENCH_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+    cls, msg = message_for(kind)
     pub = node.create_publisher(cls, topic, qos)
-    direct = []
-    sub = node.create_subscription(cls, topic, lambda m: direct.append(
-        (time.time(), m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)), qos)
+    baseline = subprocess.Popen([sys.executable, __file__, '--role', 'direct', '--kind', kind], env=env,
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    if baseline.stdout.readline().strip() != 'ready':
+        raise SystemExit('bench_bridge: the direct subscriber did not start')
     client = Client(port, [topic])
     client.wait_subscribed(1)
     deadline = time.monotonic() + 20
@@ -133,10 +164,13 @@ def synthetic(node, executor_lock, port, kind: str, seconds: float, hz: float | 
         time.sleep(0.05)
     time.sleep(0.5)
     sent = 0
-    t_end = time.monotonic() + seconds
+    stamps = []
+    first_stamp = time.time()
+    t_end = time.monotonic() + seconds + 1.0
     next_t = time.monotonic()
     while time.monotonic() < t_end:
         now = time.time()
+        stamps.append(now)
         msg.header.stamp.sec = int(now)
         msg.header.stamp.nanosec = int((now - int(now)) * 1e9)
         if kind == 'sonar_height':
@@ -149,8 +183,13 @@ def synthetic(node, executor_lock, port, kind: str, seconds: float, hz: float | 
             if delay > 0:
                 time.sleep(delay)
     time.sleep(1.5)
-    arrivals = [(a, s) for t, a, s, _ in client.finish() if t == topic]
-    node.destroy_subscription(sub)
+    # the first second is left out on both sides: the subscriptions are matching then
+    counted_from = first_stamp + 1.0
+    arrivals = [(a, s) for t, a, s, _ in client.finish() if t == topic and s >= counted_from]
+    out, _ = baseline.communicate('', timeout=60)
+    direct = [(a, s) for a, s in (tuple(map(float, line.split())) for line in out.splitlines() if line.strip())
+              if s >= counted_from]
+    sent = sum(1 for s in stamps if s >= counted_from)
     node.destroy_publisher(pub)
     return {
         'sent': sent,
@@ -199,11 +238,17 @@ def demo_graph(node, env, port, seconds: float):
         topics = {t: types[0] for t, types in node.get_topic_names_and_types() if not is_hidden(t)}
         direct = collections.defaultdict(list)
         subs = []
+        def own_status(data: bytes) -> bool:
+            # the bridge's own status reaches the bridge in-process, where its bytes differ from
+            # the copy other processes get, so it cannot be matched by content: left out
+            return b'foxglove_bridge: clients' in data
+
         for topic, type_name in topics.items():
-            qos = qos_for(node.get_publishers_info_by_topic(topic), 25)
+            qos = qos_for(node.get_publishers_info_by_topic(topic), 25, 10)
             subs.append(node.create_subscription(
                 message_class(type_name), topic,
-                lambda data, topic=topic: direct[topic].append((time.time(), hashlib.md5(data).hexdigest())),
+                lambda data, topic=topic: direct[topic].append(
+                    (time.time(), hashlib.md5(data).hexdigest(), topic == '/diagnostics' and own_status(data))),
                 qos, raw=True))
         bridge_diag = []
         subs.append(node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: bridge_diag.extend(
@@ -237,11 +282,11 @@ def demo_graph(node, env, port, seconds: float):
         print(f'  {"topic":44s} {"direct msg/s":>12s} {"bridge msg/s":>12s} {"missing":>8s}')
         total_missing = total = 0
         for topic in sorted(direct):
-            window = collections.Counter(d for t, d in direct[topic] if t0 + 1.0 <= t <= t1 - 1.0)
+            window = collections.Counter(d for t, d, own in direct[topic] if t0 + 1.0 <= t <= t1 - 1.0 and not own)
             missing = sum(max(0, n - received[topic][d]) for d, n in window.items())
             total_missing += missing
             total += sum(window.values())
-            in_window = [t for t, _ in direct[topic] if t0 <= t <= t1]
+            in_window = [t for t, _, _ in direct[topic] if t0 <= t <= t1]
             c_window = [t for t in client_times[topic] if t0 <= t <= t1]
             print(f'  {topic:44s} {len(in_window) / (t1 - t0):12.1f} {len(c_window) / (t1 - t0):12.1f} {missing:8d}')
         outbox_full = max((int(v.value) for s in bridge_diag for v in s.values
@@ -260,7 +305,12 @@ def demo_graph(node, env, port, seconds: float):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seconds', type=float, default=5.0, help='length of each phase [s]')
+    parser.add_argument('--role', choices=['direct'], help=argparse.SUPPRESS)
+    parser.add_argument('--kind', help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.role == 'direct':
+        role_direct(args.kind)
+        return 0
     if shutil.which('node') is None or shutil.which('npm') is None:
         print('bench_bridge: skipped: node/npm not installed (the client is npm @foxglove/ws-protocol)')
         return 0
@@ -271,7 +321,7 @@ def main():
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     bridge = start([executable('live_view', 'foxglove_bridge'), '--ros-args', '-p', 'port:=0',
-                    '-p', 'address:=127.0.0.1', '-p', 'graph_poll_period:=0.2'], env, 'foxglove_bridge')
+                    '-p', 'address:=127.0.0.1'], env, 'foxglove_bridge')
     rclpy.init()
     node = rclpy.create_node('bench_bridge')
     executor = SingleThreadedExecutor()
@@ -283,12 +333,14 @@ def main():
         line = wait_line(bridge, 'ready on ws://')
         port = int(line.split('ready on ws://127.0.0.1:')[1].split()[0])
         print(f'bench_bridge: foxglove_bridge on port {port}, domain {env["ROS_DOMAIN_ID"]}, {args.seconds:.0f} s phases')
-        for kind, hz in (('sonar_height', 200.0), ('sonar_height', None), ('image_100kB', 30.0), ('image_100kB', None)):
-            r = synthetic(node, None, port, kind, args.seconds, hz)
+        for kind, hz in (('sonar_height', 200.0), ('sonar_height', 1000.0), ('sonar_height', None), ('image_100kB', 30.0),
+                         ('image_100kB', 200.0), ('image_100kB', None)):
+            r = synthetic(node, env, port, kind, args.seconds, hz)
             report_synthetic(f'{kind} at {hz:.0f} Hz' if hz else f'{kind} as fast as possible', r)
         ok = demo_graph(node, env, port, max(10.0, 2 * args.seconds))
     finally:
-        executor.shutdown()
+        executor.shutdown(timeout_sec=5)
+        spinner.join(timeout=5)
         node.destroy_node()
         rclpy.try_shutdown()
         stop(bridge)

@@ -35,4 +35,8 @@ client.on("message", ({ subscriptionId, data }) => {
 });
 client.on("error", (e) => process.stderr.write(`error ${e && e.message}\n`));
 process.stdin.on("data", () => {});
-process.stdin.on("end", () => { process.stdout.write(out.splice(0).join("")); client.close(); process.exit(0); });
+// stdout to a pipe is asynchronous: exit only once the last lines are written
+process.stdin.on("end", () => {
+  client.close();
+  process.stdout.write(out.splice(0).join(""), () => process.exit(0));
+});

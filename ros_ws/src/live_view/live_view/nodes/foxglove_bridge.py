@@ -104,6 +104,11 @@ class FoxgloveBridge(Node, ServerListener):
             'the oldest first (counted on /diagnostics)', low=1, high=1_000_000, read_only=True)
         self.max_qos_depth = declare(self, 'max_qos_depth', 25, 'largest depth of a bridge subscription',
                                      low=1, high=10_000, read_only=True)
+        # deeper than the stock bridge's 1: a Python executor starved by a loaded machine must not
+        # lose a best-effort sample to a full reader history
+        self.min_qos_depth = declare(self, 'min_qos_depth', 10, 'smallest depth of a bridge subscription '
+                                     '(the depth is the sum of the publishers\' depths, clamped)',
+                                     low=1, high=10_000, read_only=True)
         self.include_hidden = declare(self, 'include_hidden', False,
                                       'advertise hidden topics and services (a segment starting with _)',
                                       read_only=True)
@@ -232,7 +237,8 @@ class FoxgloveBridge(Node, ServerListener):
         if topic in self.ros_subs or topic not in self.channels:
             return
         type_name, channel = self.channels[topic]
-        qos = qos_for(self.get_publishers_info_by_topic(topic), self.max_qos_depth)
+        qos = qos_for(self.get_publishers_info_by_topic(topic), self.max_qos_depth,
+                      min(self.min_qos_depth, self.max_qos_depth))
         limit = self.send_buffer_limit
 
         def forward(data: bytes, channel=channel):
