@@ -6,14 +6,16 @@ Everything runs on a private ROS_DOMAIN_ID, localhost only; the bridge listens o
 free port. The Foxglove client is the npm @foxglove/ws-protocol FoxgloveClient (test/ws_client,
 installed with ``npm ci`` if missing); it time-stamps every message on arrival.
 
-1. ``sonar_height``-sized messages (sensor_msgs/Range, 60 B of CDR) and 100 kB messages
+1. ``sonar_height``-sized messages (sensor_msgs/Range, 52 B of CDR) and 100 kB messages
    (sensor_msgs/Image) published at a fixed rate, then as fast as the publisher can: messages/s
    and latency (publish stamp → arrival) at the direct rclpy subscriber and at the WebSocket
-   client; the added latency is the difference of the medians.
+   client; the added latency is the difference of the medians (at saturation the latencies are
+   queueing, only the rates mean something).
 2. The demo graph (quad_sim_node + altitude_controller flying the mission in /ardrone,
    unicycle_sim_node + nav_fsm_node driving to a goal in /x80sv): the client subscribes to every
-   channel; per topic the direct subscriber's messages (by content) must all reach the client:
-   zero drops, and the bridge's /diagnostics must report no full outbox.
+   channel; per topic the direct subscriber's messages (by content: the CDR after its header,
+   trailing padding stripped, which a same-process copy lacks) must all reach the client: zero
+   drops, and the bridge's /diagnostics must report no full outbox. Exit 1 otherwise.
 """
 
 from __future__ import annotations
@@ -238,17 +240,16 @@ def demo_graph(node, env, port, seconds: float):
         topics = {t: types[0] for t, types in node.get_topic_names_and_types() if not is_hidden(t)}
         direct = collections.defaultdict(list)
         subs = []
-        def own_status(data: bytes) -> bool:
-            # the bridge's own status reaches the bridge in-process, where its bytes differ from
-            # the copy other processes get, so it cannot be matched by content: left out
-            return b'foxglove_bridge: clients' in data
+        def content(data: bytes) -> str:
+            # as bench_client.js: after the encapsulation header, without trailing zero bytes (the
+            # alignment padding is in the copy other processes get, not in a same-process one)
+            return hashlib.md5(bytes(data[4:]).rstrip(b'\x00')).hexdigest()
 
         for topic, type_name in topics.items():
-            qos = qos_for(node.get_publishers_info_by_topic(topic), 25, 10)
+            qos = qos_for(node.get_publishers_info_by_topic(topic), 25, 25)
             subs.append(node.create_subscription(
                 message_class(type_name), topic,
-                lambda data, topic=topic: direct[topic].append(
-                    (time.time(), hashlib.md5(data).hexdigest(), topic == '/diagnostics' and own_status(data))),
+                lambda data, topic=topic: direct[topic].append((time.time(), content(data))),
                 qos, raw=True))
         bridge_diag = []
         subs.append(node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: bridge_diag.extend(
@@ -282,11 +283,11 @@ def demo_graph(node, env, port, seconds: float):
         print(f'  {"topic":44s} {"direct msg/s":>12s} {"bridge msg/s":>12s} {"missing":>8s}')
         total_missing = total = 0
         for topic in sorted(direct):
-            window = collections.Counter(d for t, d, own in direct[topic] if t0 + 1.0 <= t <= t1 - 1.0 and not own)
+            window = collections.Counter(d for t, d in direct[topic] if t0 + 1.0 <= t <= t1 - 1.0)
             missing = sum(max(0, n - received[topic][d]) for d, n in window.items())
             total_missing += missing
             total += sum(window.values())
-            in_window = [t for t, _, _ in direct[topic] if t0 <= t <= t1]
+            in_window = [t for t, _ in direct[topic] if t0 <= t <= t1]
             c_window = [t for t in client_times[topic] if t0 <= t <= t1]
             print(f'  {topic:44s} {len(in_window) / (t1 - t0):12.1f} {len(c_window) / (t1 - t0):12.1f} {missing:8d}')
         outbox_full = max((int(v.value) for s in bridge_diag for v in s.values

@@ -1,6 +1,6 @@
 // Benchmark client for bench_bridge.py: subscribes to the given topics (or every channel with
 // "*") on a Foxglove WebSocket server and writes one line per message to stdout:
-//   topic <TAB> receive wall time [ms] <TAB> header stamp [ms] (bytes 4..12 of the CDR) <TAB> md5
+//   topic <TAB> receive wall time [ms] <TAB> header stamp [ms] (bytes 4..12 of the CDR) <TAB> md5 of the content
 // Usage: node bench_client.js CLIENT_NODE_MODULES URL TOPIC... ; stops on stdin close.
 "use strict";
 const path = require("path");
@@ -29,7 +29,11 @@ client.on("message", ({ subscriptionId, data }) => {
   const now = performance.timeOrigin + performance.now();
   const buf = Buffer.from(data.buffer, data.byteOffset, data.byteLength);
   const stamp = buf.length >= 12 ? buf.readInt32LE(4) * 1e3 + buf.readUInt32LE(8) / 1e6 : 0;
-  const hash = crypto.createHash("md5").update(buf).digest("hex");
+  // the content after the encapsulation header, without trailing zero bytes: the alignment
+  // padding is present in the copy sent to other processes and absent in a same-process one
+  let end = buf.length;
+  while (end > 4 && buf[end - 1] === 0) end--;
+  const hash = crypto.createHash("md5").update(buf.subarray(4, end)).digest("hex");
   out.push(`${topics.get(subscriptionId)}\t${now.toFixed(3)}\t${stamp.toFixed(3)}\t${hash}\n`);
   if (out.length >= 256) process.stdout.write(out.splice(0).join(""));
 });

@@ -106,7 +106,7 @@ class FoxgloveBridge(Node, ServerListener):
                                      low=1, high=10_000, read_only=True)
         # deeper than the stock bridge's 1: a Python executor starved by a loaded machine must not
         # lose a best-effort sample to a full reader history
-        self.min_qos_depth = declare(self, 'min_qos_depth', 10, 'smallest depth of a bridge subscription '
+        self.min_qos_depth = declare(self, 'min_qos_depth', 25, 'smallest depth of a bridge subscription '
                                      '(the depth is the sum of the publishers\' depths, clamped)',
                                      low=1, high=10_000, read_only=True)
         self.include_hidden = declare(self, 'include_hidden', False,
