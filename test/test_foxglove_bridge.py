@@ -228,3 +228,26 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher):
         assert refused['status'] == 1
     finally:
         client.close()
+
+
+@pytest.mark.parametrize('params,code,needle', [
+    ({'capabilities': ['clientPublish', 'bogus']}, 2, "unknown capability 'bogus'"),
+    ({'topic_whitelist': ['/ardrone/(']}, 2, 'topic_whitelist: invalid regular expression'),
+])
+def test_bad_configuration_is_one_line_at_start_up(launcher, params, code, needle):
+    proc = launcher.run('live_view', 'foxglove_bridge', params={'port': 0, **params})
+    proc.allowed_exit_codes = {code}
+    assert proc.wait_for_exit(timeout=30) == code
+    errors = [line for line in proc.output.splitlines() if 'error' in line.lower()]
+    assert len(errors) == 1 and needle in errors[0], proc.output
+    assert 'ready' not in proc.output and 'Traceback' not in proc.output
+
+
+def test_a_port_in_use_is_one_line(launcher):
+    first = launcher.run('live_view', 'foxglove_bridge', params={'port': 0})
+    port = int(first.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
+    second = launcher.run('live_view', 'foxglove_bridge', ros_args=['-r', '__node:=foxglove_bridge_2'],
+                          params={'port': port})
+    second.allowed_exit_codes = {1}
+    assert second.wait_for_exit(timeout=30) == 1
+    assert f'cannot serve ws://127.0.0.1:{port}' in second.output and 'Traceback' not in second.output

@@ -154,11 +154,15 @@ class FoxgloveBridge(Node, ServerListener):
         if 'time' in self.capabilities:
             caps.append(Capability.Time)
         self.fg_context = foxglove.Context()
-        self.server = foxglove.start_server(
-            name='foxglove_bridge (adaptive-nav live_view)', host=self.address, port=self.port,
-            capabilities=caps, server_listener=self, supported_encodings=list(core.CLIENT_ENCODINGS),
-            asset_handler=self._fetch_asset if 'assets' in self.capabilities else None,
-            context=self.fg_context, message_backlog_size=self.backlog)
+        try:
+            self.server = foxglove.start_server(
+                name='foxglove_bridge (adaptive-nav live_view)', host=self.address, port=self.port,
+                capabilities=caps, server_listener=self, supported_encodings=list(core.CLIENT_ENCODINGS),
+                asset_handler=self._fetch_asset if 'assets' in self.capabilities else None,
+                context=self.fg_context, message_backlog_size=self.backlog)
+        except RuntimeError as exc:  # the SDK's FoxgloveError: port in use, bad address
+            logging.getLogger('foxglove').removeHandler(self._sdk_log)
+            raise OSError(f'cannot serve ws://{self.address}:{self.port}: {exc}') from None
         self.bound_port = self.server.port
 
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
