@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import pytest
+from ros_harness import MATCH_SETTLE_S
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
 
@@ -99,7 +100,7 @@ def decoder(channel: dict):
     return lambda data: store.deserialize_cdr(data, channel['schemaName'])
 
 
-def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher):
+def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, probe):
     node = ensure_client()
     sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
                        params={'real_time_factor': REAL_TIME_FACTOR, 'noise_std': 0.002, 'seed': 1})
@@ -119,6 +120,13 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher):
         assert info['supportedEncodings'][0] == 'json' and 'cdr' in info['supportedEncodings']
 
         channels = {}
+
+        def bridge_publishes(topic):
+            """Wait until the bridge's publisher for a client channel is in the graph."""
+            probe.wait_until(lambda: any(i.node_name == 'foxglove_bridge'
+                                         for i in probe.node.get_publishers_info_by_topic(topic)),
+                             10, f'the bridge publishing {topic}')
+            time.sleep(MATCH_SETTLE_S)  # the subscriber's side of the match (see ros_harness)
 
         def advertised(topic):
             def check(event):
@@ -159,7 +167,7 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher):
         client.send(cmd='advertise', topic='/ardrone/takeoff', encoding='json', schemaName='std_msgs/msg/Empty')
         takeoff = client.wait(lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/takeoff',
                               10, 'client channel')['channelId']
-        time.sleep(0.5)  # discovery of the bridge's new publisher by quad_sim_node
+        bridge_publishes('/ardrone/takeoff')
         client.send(cmd='send', channelId=takeoff, json={})
         client.wait(data(lambda: 'hovering' in states), 60, 'hovering after the client took off')
 
@@ -181,7 +189,7 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher):
                     schemaName='std_msgs/msg/Float64', schemaEncoding='ros2msg', schema='float64 data\n')
         setpoint = client.wait(lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/altitude_setpoint',
                                10, 'client channel')['channelId']
-        time.sleep(0.5)
+        bridge_publishes('/ardrone/altitude_setpoint')
         client.send(cmd='send', channelId=setpoint,
                     base64=base64.b64encode(serialize_message(Float64(data=1.8))).decode())
         client.wait(data(lambda: heights[-1] > 1.7), 60, 'the climb to the 1.8 m set-point')
