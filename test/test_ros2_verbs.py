@@ -28,7 +28,7 @@ from ros2_lite.__main__ import COMMANDS, main as ros2_main  # noqa: E402
 
 #: Endpoint discovery lags behind a participant's on a loaded machine (as it does for ros2cli
 #: without its daemon): the count-sensitive verbs spin this long before they answer.
-SETTLE = ('--spin-time', '3')
+SETTLE = ('--spin-time', '6')
 
 
 def ros2(env: dict, *args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
