@@ -35,6 +35,22 @@ def ros2(env: dict, *args: str, timeout: float = 60.0) -> subprocess.CompletedPr
     return subprocess.run([ROS2, *args], env=env, capture_output=True, text=True, timeout=timeout)
 
 
+def ros2_until(env: dict, expected, *args: str, attempts: int = 4) -> subprocess.CompletedProcess:
+    """Run a graph-listing verb until its output satisfies ``expected`` (at most ``attempts`` runs).
+
+    Without a ros2 daemon every call is a fresh DDS participant, and on a busy domain its endpoint
+    discovery can lag behind its settle time (ros2cli without its daemon behaves the same); what
+    is asserted is the answer once discovery has caught up, and the number of runs is reported.
+    """
+    for attempt in range(1, attempts + 1):
+        result = ros2(env, *args)
+        if expected(result.stdout):
+            if attempt > 1:
+                print(f'ros2 {" ".join(args)}: complete after {attempt} runs (discovery lag)')
+            return result
+    return result
+
+
 # ----------------------------------------------------------------------------- no graph
 
 def test_echo_layout_is_ros2clis_block_yaml():
@@ -191,14 +207,17 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     assert '/ardrone/cmd_vel [geometry_msgs/msg/Twist]' in topics
     assert topics == sorted(topics)
 
-    info = ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel', '-v', *SETTLE).stdout
+    info = ros2_until(ros_env, lambda out: 'Publisher count: 1\n' in out and 'Subscription count: 1\n' in out,
+                      'topic', 'info', '/ardrone/cmd_vel', '-v', *SETTLE).stdout
     assert info.startswith('Type: geometry_msgs/msg/Twist\n\nPublisher count: 1\n\nNode name: altitude_controller\n'
                            'Node namespace: /ardrone\nTopic type: geometry_msgs/msg/Twist\n')
     assert 'Endpoint type: SUBSCRIPTION' in info and '  Reliability: BEST_EFFORT' in info  # the simulator's
-    assert ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel', *SETTLE).stdout == \
-        'Type: geometry_msgs/msg/Twist\nPublisher count: 1\nSubscription count: 1\n'
+    expected_info = 'Type: geometry_msgs/msg/Twist\nPublisher count: 1\nSubscription count: 1\n'
+    assert ros2_until(ros_env, lambda out: out == expected_info, 'topic', 'info', '/ardrone/cmd_vel',
+                      *SETTLE).stdout == expected_info
 
-    node_info = ros2(ros_env, 'node', 'info', '/ardrone/altitude_controller', *SETTLE).stdout
+    node_info = ros2_until(ros_env, lambda out: '/ardrone/altitude_controller/set_parameters' in out,
+                           'node', 'info', '/ardrone/altitude_controller', *SETTLE).stdout
     assert node_info.startswith('/ardrone/altitude_controller\n  Subscribers:\n    /ardrone/altitude_setpoint: std_msgs/msg/Float64\n')
     assert '  Publishers:\n' in node_info and '    /ardrone/cmd_vel: geometry_msgs/msg/Twist\n' in node_info
     assert '    /ardrone/altitude_controller/set_parameters: rcl_interfaces/srv/SetParameters\n' in node_info
@@ -219,9 +238,9 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     dumped = yaml.safe_load(dump)['/ardrone/altitude_controller']['ros__parameters']
     assert dumped['pv']['kp'] == 2.5 and dumped['controller'] == 'pv'
 
-    services = ros2(ros_env, 'service', 'list', '-t').stdout.splitlines()
-    assert services == sorted(services) and not [s for s in services if '/_' in s]
     service = '/ardrone/altitude_controller/get_parameters'
+    services = ros2_until(ros_env, lambda out: f'{service} [' in out, 'service', 'list', '-t').stdout.splitlines()
+    assert services == sorted(services) and not [s for s in services if '/_' in s]
     assert f'{service} [rcl_interfaces/srv/GetParameters]' in services
     call = ros2(ros_env, 'service', 'call', service, 'rcl_interfaces/srv/GetParameters', '{names: [controller]}')
     assert call.returncode == 0, call.stderr
