@@ -239,7 +239,8 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     assert dumped['pv']['kp'] == 2.5 and dumped['controller'] == 'pv'
 
     service = '/ardrone/altitude_controller/get_parameters'
-    services = ros2_until(ros_env, lambda out: f'{service} [' in out, 'service', 'list', '-t').stdout.splitlines()
+    services = ros2_until(ros_env, lambda out: f'{service} [' in out, 'service', 'list', '-t',
+                          *SETTLE).stdout.splitlines()
     assert services == sorted(services) and not [s for s in services if '/_' in s]
     assert f'{service} [rcl_interfaces/srv/GetParameters]' in services
     call = ros2(ros_env, 'service', 'call', service, 'rcl_interfaces/srv/GetParameters', '{names: [controller]}')
