@@ -111,7 +111,7 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
 
 def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
     from tf_probe import TfProbe
-    from quad_sim.robot_config import load_robot_config
+    from robot_common.robot_config import load_robot_config
     frames = TfProbe(probe, '/real')
     emulator = launcher.run('x80sv_driver', 'x80sv_emulator', '--port', '0')
     port = int(emulator.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FRAME_PUBLISHER = ROOT / 'ros_ws' / 'src' / 'quad_sim' / 'quad_sim' / 'tf_publishing.py'
+FRAME_PUBLISHER = ROOT / 'ros_ws' / 'src' / 'robot_common' / 'robot_common' / 'tf_publishing.py'
 NODE_MODULES = sorted(p for p in ROOT.glob('ros_ws/src/*/*/nodes/*.py') if p.stem != '__init__')
 CREATE = re.compile(r"create_(?:publisher|subscription|service)\(\s*[\w.]+(?:\s+if\s+[^,]+?\s+else\s+[\w.]+)?,"
                     r"\s*'([^'{}]+)'")
@@ -36,7 +36,7 @@ def test_readme_names_every_topic_of_the_node(module):
     readme = (ROOT / 'README.md').read_text(encoding='utf-8')
     source = module.read_text(encoding='utf-8')
     topics = topics_of(source)
-    if 'FramePublisher(' in source:  # /tf, /tf_static, robot_description come from quad_sim.tf_publishing
+    if 'FramePublisher(' in source:  # /tf, /tf_static, robot_description come from robot_common.tf_publishing
         topics += topics_of(FRAME_PUBLISHER.read_text(encoding='utf-8'))
     assert topics, f'{module.name}: no create_* call found (has the code moved?)'
     missing = sorted({t for t in topics if f'`{t}`' not in readme})

@@ -161,7 +161,7 @@ def test_the_check_catches_each_kind_of_violation(line, kind):
     '`ros_ws/src/<pkg>/README.md`, `ros_ws/src/*/benchmarks/bench_*.py`, `docs/...`',
     'test id `tools/demo.py::main` and `ros_ws/src/nav_fsm/README.md:12`',
     'outputs under `ros_ws/install/` and `bags/demo_2026/`',
-    'package-relative `x80sv_driver/config/x80sv.yaml`, module `quad_sim.world`',
+    'package-relative `robot_common/config/x80sv.yaml`, module `quad_sim.world`',
     '~/work/notes and C:/work/x are not this machine; a/home/b is a relative path',
 ])
 def test_the_check_leaves_legitimate_text_alone(line):

@@ -89,7 +89,7 @@ def share(package: str, *parts: str) -> str:
     return str(path.joinpath(*parts))
 
 
-X80SV_PARAMS = ['--params-file', share('x80sv_driver', 'config', 'x80sv.yaml')]
+X80SV_PARAMS = ['--params-file', share('robot_common', 'config', 'x80sv.yaml')]
 
 
 def read_bag(bag: Path, topics: list[str]) -> dict[str, list[tuple[float, object]]]:

@@ -7,6 +7,7 @@
   <maintainer email="maintainers@adaptive-nav.invalid">Adaptive navigation maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>robot_common</exec_depend>
   <exec_depend>ros2launch</exec_depend>
   <exec_depend>quad_sim</exec_depend>
   <exec_depend>altitude_control</exec_depend>

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <!-- The top of the dependency graph: it reads what the other packages record. -->
+  <exec_depend>robot_common</exec_depend>
   <exec_depend>altitude_control</exec_depend>
   <exec_depend>nav_fsm</exec_depend>
   <exec_depend>quad_sim</exec_depend>

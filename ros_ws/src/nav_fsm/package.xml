@@ -9,6 +9,7 @@
 
   <!-- quad_sim core (robot_config, node_runtime, unicycle, world, ground_sim): the node reads the
        robot configuration through it and the scenario runner drives its GroundRobotSim -->
+  <exec_depend>robot_common</exec_depend>
   <exec_depend>quad_sim</exec_depend>
   <exec_depend>altitude_control</exec_depend>
   <exec_depend>rclpy</exec_depend>

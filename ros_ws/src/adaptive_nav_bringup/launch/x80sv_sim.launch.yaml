@@ -8,7 +8,7 @@ launch:
 - arg: {name: goal_topic, default: goal_pose, description: "topic nav_fsm_node takes goals from (/goal_pose: RViz's goal tool)"}
 - arg: {name: record, default: "false", description: "true: record every topic with mcap_bag record"}
 - arg: {name: bag, default: "$(anon rosbag2_x80sv_sim)", description: "bag directory of the recorder (must not exist)"}
-- let: {name: robot_config, value: "$(find-pkg-share x80sv_driver)/config/x80sv.yaml"}
+- let: {name: robot_config, value: "$(find-pkg-share robot_common)/config/x80sv.yaml"}
 - group:
   - push-ros-namespace: {namespace: "$(var namespace)"}
   - node:

@@ -13,7 +13,7 @@ from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
-from quad_sim.node_runtime import from_time_msg
+from robot_common.node_runtime import from_time_msg
 
 pytestmark = [pytest.mark.ros]
 

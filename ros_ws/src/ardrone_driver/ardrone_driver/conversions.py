@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 from .navdata import ControlState, DroneState, Navdata
+from robot_common.angles import quaternion_from_euler
 
 G = 9.80665
 HOVER_EPSILON = 1e-6
@@ -161,15 +162,6 @@ def telemetry(navdata: Navdata) -> Telemetry:
     if pwm is not None:
         out.motors = tuple(pwm['motor'])
     return out
-
-
-def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) for intrinsic Z-Y-X (yaw, pitch, roll), REP 103."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
 
 
 def navdata_time(seconds: float) -> int:

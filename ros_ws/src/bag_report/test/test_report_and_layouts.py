@@ -29,7 +29,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[4]
 RUN = str(ROOT / 'run')
 LAYOUTS = ROOT / 'ros_ws' / 'src' / 'mcap_bag' / 'layouts'
-X80SV_PARAMS = ['--params-file', str(ROOT / 'ros_ws' / 'install' / 'share' / 'x80sv_driver' / 'config' / 'x80sv.yaml')]
+X80SV_PARAMS = ['--params-file', str(ROOT / 'ros_ws' / 'install' / 'share' / 'robot_common' / 'config' / 'x80sv.yaml')]
 GOAL = (1.0, -0.3, 0.0)  # a straight drive clear of the obstacles: robust on a loaded machine
 SETPOINT = 1.2
 

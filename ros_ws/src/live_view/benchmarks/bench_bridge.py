@@ -221,7 +221,7 @@ def demo_graph(node, env, port, seconds: float):
     from live_view.nodes.foxglove_bridge import qos_for
     from live_view.core import is_hidden, message_class
 
-    params = os.path.join(INSTALL, 'share', 'x80sv_driver', 'config', 'x80sv.yaml')
+    params = os.path.join(INSTALL, 'share', 'robot_common', 'config', 'x80sv.yaml')
     world = os.path.join(INSTALL, 'share', 'quad_sim', 'worlds', 'office_room.yaml')
     procs = [
         start([executable('quad_sim', 'quad_sim_node'), '--ros-args', '-r', '__ns:=/ardrone',

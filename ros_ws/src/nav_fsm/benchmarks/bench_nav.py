@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.range_sensors import RangeSensorArray
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 
 from nav_fsm.navigator import Navigator
 from nav_fsm.params import NavParams

@@ -1,5 +1,5 @@
 # nav_fsm_node: the navigator's parameters (defaults shown). Load with the robot geometry:
-#   --ros-args --params-file $(share x80sv_driver)/config/x80sv.yaml \
+#   --ros-args --params-file $(share robot_common)/config/x80sv.yaml \
 #              --params-file $(share nav_fsm)/config/nav_fsm.yaml
 nav_fsm:
   ros__parameters:

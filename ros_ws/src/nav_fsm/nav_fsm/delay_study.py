@@ -94,7 +94,7 @@ class NavDelayStudy:
 
 def evaluate_nav_task(spec_dict: dict, task: int) -> dict:
     """Run task ``task``'s samples; returns {'columns', 'compute_s'} like the altitude tasks."""
-    from quad_sim.robot_config import load_robot_config
+    from robot_common.robot_config import load_robot_config
 
     from .random_worlds import random_scenario
     from .scenario import run_scenario

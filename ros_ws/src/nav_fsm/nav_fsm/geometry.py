@@ -5,11 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from robot_common.angles import wrap_angle
 
-
-def wrap_angle(angle: float) -> float:
-    """The corrected error e' = atan2(sin e, cos e) in [-pi, pi] (3.7)."""
-    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def rotation(phi: float) -> np.ndarray:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from quad_sim.world import World, read_yaml_file
 
 from .geometry import wrap_angle

@@ -48,7 +48,7 @@ def main(argv=None) -> int:
                         default=0.05, help='navigator period [s], 0.001…1')
     args = parser.parse_args(argv)
 
-    from quad_sim.robot_config import load_robot_config
+    from robot_common.robot_config import load_robot_config
 
     from .scenario import Scenario, run_scenario
     try:

@@ -12,7 +12,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from quad_sim.robot_config import default_config_path
+from robot_common.robot_config import default_config_path
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 
 from nav_fsm.automaton import Mode
 from nav_fsm.navigator import Navigator

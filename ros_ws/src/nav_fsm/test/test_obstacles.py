@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 from quad_sim.range_sensors import RangeSensorArray
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from quad_sim.world import World
 
 from nav_fsm.obstacles import ObstacleMemory, RangeGeometry

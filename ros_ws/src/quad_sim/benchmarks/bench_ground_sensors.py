@@ -14,7 +14,7 @@ import time
 
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.range_sensors import RangeSensorArray
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from quad_sim.world import World, world_file
 
 

@@ -1,6 +1,6 @@
 # unicycle_sim_node: the simulated X80SV (drop-in for x80sv_driver_node). Load together with the
 # robot geometry:
-#   --ros-args --params-file $(share x80sv_driver)/config/x80sv.yaml \
+#   --ros-args --params-file $(share robot_common)/config/x80sv.yaml \
 #              --params-file $(share quad_sim)/config/unicycle_sim.yaml
 # The values below are the node's defaults.
 unicycle_sim:

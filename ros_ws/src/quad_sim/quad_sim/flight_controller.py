@@ -22,13 +22,11 @@ from dataclasses import dataclass
 
 from .altitude_plants import NOMINAL_KG, NOMINAL_TAU
 from .quadrotor import QuadrotorParams, clamp
+from robot_common.angles import wrap_angle
 
 
 YAW_LEAD = 0.03  # rad, largest yaw reference lead over the actual yaw (anti-windup)
 
-
-def wrap_angle(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def attitude_pd_torque(kp: float, kd: float, angle_ref: float, angle: float, rate: float,

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .range_sensors import RangeSensorArray
-from .robot_config import RobotConfig, load_robot_config
+from robot_common.robot_config import RobotConfig, load_robot_config
 from .transport_delay import TransportDelay
 from .unicycle import (encoder_count, integrate_unicycle, saturate_wheel_speeds, twist_from_wheel_speeds,
                        wheel_speeds_from_twist, wrap_angle, wrap_encoder)

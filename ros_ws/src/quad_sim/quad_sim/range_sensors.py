@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .robot_config import RangeSensorSpec
+from robot_common.robot_config import RangeSensorSpec
 from .world import World
 
 RAY_SPACING = math.radians(3.0)

@@ -8,6 +8,7 @@ wheel speeds are in rad/s, positive forward.
 from __future__ import annotations
 
 import math
+from robot_common.angles import wrap_angle
 
 
 def wheel_speeds_from_twist(v: float, omega: float, wheel_radius: float, wheel_separation: float):
@@ -47,10 +48,6 @@ def integrate_differential_drive(pose, left: float, right: float, wheel_radius: 
     v, omega = twist_from_wheel_speeds(left, right, wheel_radius, wheel_separation)
     return integrate_unicycle(pose, v, omega, dt)
 
-
-def wrap_angle(angle: float) -> float:
-    """Angle wrapped to [-π, π)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def saturate_wheel_speeds(left: float, right: float, max_speed: float):

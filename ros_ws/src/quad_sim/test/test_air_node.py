@@ -190,7 +190,7 @@ def test_two_drones_broadcast_distinct_prefixed_frame_trees(launcher, probe):
     import xml.etree.ElementTree as ET
     from tf_probe import TfProbe, static_fields
 
-    from quad_sim.robot_description import ardrone_static_transforms
+    from robot_common.robot_description import ardrone_static_transforms
 
     frames = TfProbe(probe, '/b')
     odom_b = probe.subscribe(Odometry, '/b/odom')

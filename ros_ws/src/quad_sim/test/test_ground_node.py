@@ -11,8 +11,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, JointState, Range
 from std_msgs.msg import Bool
 
-from quad_sim.node_runtime import from_time_msg
-from quad_sim.robot_config import default_config_path
+from robot_common.node_runtime import from_time_msg
+from robot_common.robot_config import default_config_path
 
 pytestmark = pytest.mark.ros
 
@@ -247,7 +247,7 @@ def test_tf_frames_of_every_sensor_and_the_urdf_with_a_frame_prefix(launcher, pr
     import xml.etree.ElementTree as ET
     from tf_probe import TfProbe
 
-    from quad_sim.robot_config import load_robot_config
+    from robot_common.robot_config import load_robot_config
 
     config = load_robot_config()
     frames = TfProbe(probe)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from quad_sim.range_sensors import RangeSensorArray, rays_for
-from quad_sim.robot_config import RangeSensorSpec, load_robot_config
+from robot_common.robot_config import RangeSensorSpec, load_robot_config
 from quad_sim.world import World
 
 

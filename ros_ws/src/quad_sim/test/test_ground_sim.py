@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from quad_sim.unicycle import integrate_unicycle, wrap_angle
 from quad_sim.world import World
 

@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from x80sv_driver import protocol as p
 from x80sv_driver.driver import X80Driver
 from x80sv_driver.framing import StreamDecoder

@@ -19,7 +19,7 @@ import control
 import numpy as np
 
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from x80sv_driver.servo_response import make_robot, velocity_step
 
 CONFIG = load_robot_config()

@@ -299,7 +299,7 @@ def test_a_crc_valid_encoder_jump_is_rejected_and_odometry_resynchronises(rig_fa
 
 
 def test_registers_that_really_moved_are_re_anchored_without_moving_the_pose():
-    from quad_sim.robot_config import load_robot_config
+    from robot_common.robot_config import load_robot_config
     from x80sv_driver.odometry import WheelOdometry
     from x80sv_driver.sensor_packets import MotorSensorData
     config = load_robot_config()

@@ -14,7 +14,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import BatteryState, JointState, Range
 
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import default_config_path, load_robot_config
 from quad_sim.unicycle import integrate_unicycle
 
 WORLD = str(Path(__file__).resolve().parents[1] / 'worlds' / 'box_arena.yaml')
@@ -146,7 +146,7 @@ def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_pa
     params_file = tmp_path / 'x80sv_driver.yaml'
     params_file.write_text(yaml.safe_dump(driver_params))
     proc = launcher.run('x80sv_driver', 'x80sv_driver_node', ros_args=[
-        '--params-file', str(CONFIG_DIR / 'x80sv.yaml'), '--params-file', str(params_file)])
+        '--params-file', str(default_config_path()), '--params-file', str(params_file)])
     proc.wait_for_output(f'ready: robot 127.0.0.1:{port}, cmd_vel TwistStamped', timeout=20)
     driver = proc
     # hardware constants are read-only; protocol settings are not

@@ -13,7 +13,7 @@ import time
 import pytest
 
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from x80sv_driver import protocol as p
 from x80sv_driver.conversions import signed_encoder_speed
 from x80sv_driver.framing import StreamDecoder

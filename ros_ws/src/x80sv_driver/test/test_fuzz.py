@@ -14,7 +14,7 @@ import random
 import time
 from pathlib import Path
 
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from x80sv_driver import protocol as p
 from x80sv_driver.driver import DriverSettings, X80Driver
 from x80sv_driver.link import RobotLink

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from quad_sim.world import World
 from x80sv_driver import protocol as p
 from x80sv_driver import wheel_servo as ws

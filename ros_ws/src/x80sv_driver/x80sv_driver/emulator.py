@@ -34,7 +34,7 @@ import time
 
 import yaml
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 from quad_sim.world import World
 
 from .impairment import ImpairedChannel, ImpairmentSpec
@@ -118,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--port', type=port_number, default=10001, help='UDP port (default 10001, the PMS5005 port)')
     ap.add_argument('--world', help='world file (docs/architecture.md §3.5); default: an empty world')
     ap.add_argument('--start', type=parse_start, default=(0.0, 0.0, 0.0), help='start pose x,y,yaw')
-    ap.add_argument('--config', help='robot parameter file (default: x80sv_driver config/x80sv.yaml)')
+    ap.add_argument('--config', help='robot parameter file (default: robot_common config/x80sv.yaml)')
     ap.add_argument('--rate', type=stream_rate, default=20.0, help='sensor streaming rate [Hz] (default 20)')
     ap.add_argument('--seed', type=int, default=0, help='seed of sensor noise and impairments')
     ap.add_argument('--loss', type=probability, default=0.0, help='robot→host datagram loss probability')
@@ -320,7 +320,7 @@ class EmulatorServer:
 
 
 def load_config(path):
-    """The robot parameter file (default: x80sv_driver's config/x80sv.yaml); raises ValueError with
+    """The robot parameter file (default: robot_common's config/x80sv.yaml); raises ValueError with
     one line naming the file for anything that is not a valid robot description."""
     try:
         return load_robot_config(path) if path else load_robot_config()

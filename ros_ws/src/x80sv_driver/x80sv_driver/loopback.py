@@ -8,7 +8,7 @@ datagram sent in one step is readable in the same step.
 
 from __future__ import annotations
 
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 
 from .driver import DriverSettings, X80Driver
 from .emulator import EmulatorServer, build_parser

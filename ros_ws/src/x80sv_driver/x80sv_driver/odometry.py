@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from quad_sim.unicycle import integrate_differential_drive, twist_from_wheel_speeds, wrap_angle
 
 from .conversions import counts_to_radians, encoder_delta, signed_encoder_speed
+from robot_common.angles import yaw_to_quaternion
 
 
 @dataclass(frozen=True)
@@ -117,8 +118,3 @@ class WheelOdometry:
                                            self.config.wheel_separation)
         x, y, yaw = self.pose
         return OdometryState(x, y, wrap_angle(yaw), v, omega, tuple(self.wheel_angles), speeds)
-
-
-def yaw_to_quaternion(yaw: float) -> tuple:
-    """(x, y, z, w) of a rotation about z."""
-    return 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)

@@ -16,7 +16,7 @@ import control
 import numpy as np
 
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.robot_config import load_robot_config
+from robot_common.robot_config import load_robot_config
 
 from . import protocol as p
 from .robot_emulator import EmulatedPMS5005

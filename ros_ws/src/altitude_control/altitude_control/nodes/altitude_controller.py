@@ -46,7 +46,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, Float64MultiArray, MultiArrayDimension, String
 
-from quad_sim.node_runtime import declare, run_node
+from robot_common.node_runtime import declare, run_node
 
 from altitude_control.missions import (DISSERTATION_MISSION, LANDING, MissionRunner, flatten_mission,
                                        parse_mission)

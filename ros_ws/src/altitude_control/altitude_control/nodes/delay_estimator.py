@@ -40,7 +40,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profi
 from sensor_msgs.msg import Range
 from std_msgs.msg import Float64
 
-from quad_sim.node_runtime import declare, from_time_msg, run_node
+from robot_common.node_runtime import declare, from_time_msg, run_node
 
 from altitude_control.online_delay import PARAMETERS, OnlineDelayEstimator, config_from_parameters
 

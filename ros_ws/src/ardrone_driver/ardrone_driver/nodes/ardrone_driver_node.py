@@ -4,7 +4,7 @@ Thin adapter over :class:`ardrone_driver.driver.ArdroneDriver` (protocol → lin
 cmd_vel/takeoff/land/reset go to the driver, its validated samples become sonar_height, odom, imu,
 battery and state, its diagnostics /diagnostics, its events log lines. With each odom it
 broadcasts odom → base_link on /tf, and it publishes /tf_static (sonar, cameras) and
-robot_description, exactly as quad_sim_node (``quad_sim.tf_publishing``). The sockets are
+robot_description, exactly as quad_sim_node (``robot_common.tf_publishing``). The sockets are
 non-blocking and polled from steady-clock timers (protocol timing is wall time even when the node
 runs on sim time; stamps use the node clock). An exception in a callback is logged and counted
 (``callback_errors`` in /diagnostics) and never ends the node: the drone must not lose its driver
@@ -30,9 +30,9 @@ from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty, String
 from std_srvs.srv import Trigger
 
-from quad_sim.node_runtime import declare, run_node
-from quad_sim.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
-from quad_sim.tf_publishing import FramePublisher
+from robot_common.node_runtime import declare, run_node
+from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
+from robot_common.tf_publishing import FramePublisher
 
 from ..driver import ArdroneDriver, DriverSettings, TelemetryLimits
 from ..link import ArdroneLink, LinkConfig

@@ -36,7 +36,7 @@ from rosgraph_msgs.msg import Clock
 
 from mcap_bag.errors import BagError
 from mcap_bag.msg_definitions import ament_share_directory, cached_full_text
-from quad_sim.node_runtime import declare, run_node
+from robot_common.node_runtime import declare, run_node
 
 from live_view import core
 

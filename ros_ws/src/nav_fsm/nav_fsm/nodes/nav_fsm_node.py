@@ -35,8 +35,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profi
 from sensor_msgs.msg import Range
 from std_msgs.msg import String
 
-from quad_sim.node_runtime import declare, run_node
-from quad_sim.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
+from robot_common.node_runtime import declare, run_node
+from robot_common.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
 
 from nav_fsm.automaton import FOLLOW_WALL, Mode
 from nav_fsm.navigator import Navigator

@@ -18,7 +18,7 @@ Outputs (published at ``rate`` in simulated time, default 1/0.065 s = the drone'
   ``publish_tf`` is false).
   ``/tf_static`` (``base_link`` → ``sonar_link``, ``front_camera_optical_frame``,
   ``bottom_camera_optical_frame``) and ``robot_description`` (URDF), as the driver
-  (``quad_sim.robot_description``); ``frame_prefix`` prefixes every frame id.
+  (``robot_common.robot_description``); ``frame_prefix`` prefixes every frame id.
   ``imu`` (sensor_msgs/Imu, frame ``base_link``): orientation, body rates, specific force (+g on z
   at rest).
   ``battery`` (sensor_msgs/BatteryState, 3-cell LiPo 1000 mAh), ``state`` (std_msgs/String:
@@ -27,7 +27,7 @@ Outputs (published at ``rate`` in simulated time, default 1/0.065 s = the drone'
   Stamps are the (simulated) publication time, as the real driver stamps navdata on receipt:
   the sensor delay is not visible in the stamps.
 
-Time: the simulator owns time (``quad_sim.node_runtime.SimClock``); at ``real_time_factor`` ≠ 1
+Time: the simulator owns time (``robot_common.node_runtime.SimClock``); at ``real_time_factor`` ≠ 1
 or with ``use_sim_time`` it publishes ``/clock``. ``actuator_delay`` / ``sensor_delay`` can be
 changed at run time (``ros2 param set``). ``payload_schedule`` is a flat list
 [t0, kg0, t1, kg1, ...] of (simulated seconds since start, total payload kg) — flat because ROS
@@ -51,11 +51,12 @@ from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty, Float64, String
 
 from quad_sim.drone_sim import MODELS, DroneSimulator
-from quad_sim.node_runtime import SimClock, declare, run_node, to_time_msg
+from robot_common.node_runtime import SimClock, declare, run_node, to_time_msg
 from quad_sim.payload import PayloadSchedule
 from quad_sim.quadrotor import PRESETS
-from quad_sim.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
-from quad_sim.tf_publishing import FramePublisher
+from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
+from robot_common.tf_publishing import FramePublisher
+from robot_common.angles import quaternion_from_euler
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -63,15 +64,6 @@ EVENTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 ARDRONE_SAMPLE_TIME = 0.065
 BATTERY_VOLTAGE_FULL = 12.6
 BATTERY_VOLTAGE_EMPTY = 9.9
-
-
-def quaternion_from_euler(roll: float, pitch: float, yaw: float):
-    """(x, y, z, w) of the ZYX rotation (3.57)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
 class QuadSimNode(Node):

@@ -7,7 +7,7 @@ for ``cmd_vel_timeout`` s → stop). Publishes
   pose. The odom frame coincides with the world file's frame: the robot starts at ``start``.
 * ``/tf`` (``odom`` → ``base_link`` with each odom, unless ``publish_tf`` is false), ``/tf_static``
   (``base_link`` → every range sensor frame) and ``robot_description`` (URDF), all from the
-  robot parameters (``quad_sim.tf_publishing``); ``frame_prefix`` prefixes every frame id.
+  robot parameters (``robot_common.tf_publishing``); ``frame_prefix`` prefixes every frame id.
 * ``ir_0`` … ``ir_6``, ``sonar_0`` … ``sonar_2`` (sensor_msgs/Range, frame ids from the robot
   parameters, REP 117 ±inf) at ``sensor_rate``; ``variance`` = noise_std² of the sensor.
 * ``joint_states`` (``left_wheel_joint``, ``right_wheel_joint``: wheel angle [rad], speed [rad/s])
@@ -20,7 +20,7 @@ for ``cmd_vel_timeout`` s → stop). Publishes
 
 Every output is ``sensor_delay`` late; commands take effect ``actuator_delay`` late (both can be
 changed at run time with ``ros2 param set``; the history of 10 s is kept). The
-simulation owns time (``quad_sim.node_runtime.SimClock``): it runs at ``real_time_factor`` and
+simulation owns time (``robot_common.node_runtime.SimClock``): it runs at ``real_time_factor`` and
 publishes ``/clock`` when that is not 1 or when ``use_sim_time`` is set. Robot geometry comes
 from the read-only ``robot.*`` / ``sensors.*`` parameters (x80sv.yaml values as defaults).
 """
@@ -40,10 +40,10 @@ from sensor_msgs.msg import BatteryState, JointState, Range
 from std_msgs.msg import Bool
 
 from quad_sim.ground_sim import GroundRobotSim
-from quad_sim.node_runtime import SimClock, declare, run_node, to_time_msg
-from quad_sim.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
-from quad_sim.robot_description import x80sv_static_transforms, x80sv_urdf
-from quad_sim.tf_publishing import FramePublisher
+from robot_common.node_runtime import SimClock, declare, run_node, to_time_msg
+from robot_common.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
+from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
+from robot_common.tf_publishing import FramePublisher
 from quad_sim.world import World, world_file
 
 BATTERY_VOLTAGE = 12.0        # V, X80SV pack (dissertation §4.2.2)
@@ -80,7 +80,7 @@ class UnicycleSimNode(Node):
         self.stamped = declare(self, 'stamped', False, 'cmd_vel is geometry_msgs/TwistStamped')
         self.timeout = declare(self, 'cmd_vel_timeout', 0.5, 'stop when no cmd_vel for this long [s]; 0 = never',
                                low=0.0, high=60.0)
-        # frames and description from the robot parameters (quad_sim.robot_description)
+        # frames and description from the robot parameters (robot_common.robot_description)
         self.frames = FramePublisher(self, x80sv_static_transforms(self.config), x80sv_urdf(self.config))
 
         world = World.load(world_file(world_name)) if world_name else World()

@@ -2,7 +2,7 @@
 
 Subscribes ``cmd_vel`` (Twist, or TwistStamped with ``stamped:=true``); publishes ``odom``,
 ``joint_states``, ``ir_0`` … ``ir_6``, ``sonar_0`` … ``sonar_2``, ``battery`` and ``/diagnostics``,
-and, like the simulator (``quad_sim.tf_publishing``), ``/tf`` (odom → base_link with each odom),
+and, like the simulator (``robot_common.tf_publishing``), ``/tf`` (odom → base_link with each odom),
 ``/tf_static`` (base_link → every range sensor) and ``robot_description``; ``frame_prefix``
 prefixes every frame id, ``publish_tf:=false`` leaves odom → base_link to a localisation node.
 The UDP link is polled from a steady-clock timer (non-blocking socket); message stamps follow the
@@ -25,10 +25,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState, JointState, Range
 
-from quad_sim.node_runtime import declare, run_node
-from quad_sim.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
-from quad_sim.robot_description import x80sv_static_transforms, x80sv_urdf
-from quad_sim.tf_publishing import FramePublisher
+from robot_common.node_runtime import declare, run_node
+from robot_common.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
+from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
+from robot_common.tf_publishing import FramePublisher
 
 from ..driver import DriverSettings, X80Driver
 from ..link import RobotLink

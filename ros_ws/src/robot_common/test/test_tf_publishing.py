@@ -1,8 +1,8 @@
-"""quad_sim.tf_publishing: tf2's QoS and the frame_prefix rule (no ROS graph needed)."""
+"""robot_common.tf_publishing: tf2's QoS and the frame_prefix rule (no ROS graph needed)."""
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
-from quad_sim.tf_publishing import TF_QOS, TF_STATIC_QOS, check_frame_prefix
+from robot_common.tf_publishing import TF_QOS, TF_STATIC_QOS, check_frame_prefix
 
 
 def test_the_profiles_are_tf2_ros_broadcasters():

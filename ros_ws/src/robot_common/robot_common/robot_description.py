@@ -4,7 +4,7 @@ ROS-free: every node (drivers and simulators) builds its ``/tf_static`` transfor
 ``robot_description`` string from here, so a driver and its simulator cannot disagree.
 
 * X80SV: wheel radius / separation, footprint and every IR and sonar pose come from the robot
-  parameters (``x80sv_driver/config/x80sv.yaml`` through :mod:`quad_sim.robot_config`). The
+  parameters (``robot_common/config/x80sv.yaml`` through :mod:`robot_common.robot_config`). The
   sensor frames are exactly the ``frame_id`` values the ``Range`` messages carry.
 * AR.Drone 2.0: the camera transforms are ardrone_autonomy's (front camera 0.21 m ahead, RPY
   (−90°, 0, −90°); bottom camera 0.02 m to the right, RPY (180°, 0, 90°)), under this project's
@@ -20,7 +20,8 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
-from quad_sim.robot_config import RobotConfig
+from robot_common.robot_config import RobotConfig
+from robot_common.angles import quaternion_from_euler as quaternion_from_rpy
 
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
@@ -51,15 +52,6 @@ class FixedTransform:
     translation: tuple[float, float, float]
     rotation: tuple[float, float, float, float]
     rpy: tuple[float, float, float]  # the same rotation as URDF roll, pitch, yaw [rad]
-
-
-def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of the fixed-axis roll-pitch-yaw rotation R = Rz(yaw) Ry(pitch) Rx(roll) (URDF)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
 def _fixed(parent: str, child: str, xyz, rpy) -> FixedTransform:

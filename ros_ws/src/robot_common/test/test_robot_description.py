@@ -1,12 +1,12 @@
-"""quad_sim.robot_description: the frame trees and URDFs agree with the robots' description data."""
+"""robot_common.robot_description: the frame trees and URDFs agree with the robots' description data."""
 import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 
-from quad_sim.robot_config import load_robot_config
-from quad_sim.robot_description import (
+from robot_common.robot_config import load_robot_config
+from robot_common.robot_description import (
     ARDRONE_HULL, BASE_FRAME, LEFT_WHEEL_JOINT, RIGHT_WHEEL_JOINT, ardrone_static_transforms, ardrone_urdf,
     quaternion_from_rpy, x80sv_static_transforms, x80sv_urdf)
 
@@ -117,6 +117,6 @@ def test_ardrone_urdf_parses_with_the_hull_and_every_frame():
 
 
 def test_a_non_finite_sensor_pose_is_refused_with_its_frame_name():
-    from quad_sim.robot_description import _fixed
+    from robot_common.robot_description import _fixed
     with pytest.raises(ValueError, match='base_link -> ir_9_link'):
         _fixed('base_link', 'ir_9_link', (0.0, math.nan, 0.0), (0.0, 0.0, 0.0))

@@ -1,4 +1,4 @@
-"""Dr Robot X80SV geometry, read from the one parameter file ``x80sv_driver/config/x80sv.yaml``.
+"""Dr Robot X80SV geometry, read from the one parameter file ``robot_common/config/x80sv.yaml``.
 
 The file is a ROS 2 parameter file (``/**: ros__parameters: {robot: {...}, sensors: {...}}``),
 shared by the driver, the simulator and the navigator (docs/architecture.md §3). The same values reach a
@@ -132,15 +132,15 @@ class RobotConfig:
 
 
 def default_config_path() -> Path:
-    """``x80sv.yaml`` from the installed x80sv_driver share directory, else from the source tree."""
+    """``x80sv.yaml`` from this package's installed share directory, else from the source tree."""
     try:
         from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory('x80sv_driver')) / 'config' / 'x80sv.yaml'
+        path = Path(get_package_share_directory('robot_common')) / 'config' / 'x80sv.yaml'
         if path.is_file():
             return path
     except Exception:  # not installed / no ament index: use the source tree
         pass
-    return Path(__file__).resolve().parents[2] / 'x80sv_driver' / 'config' / 'x80sv.yaml'
+    return Path(__file__).resolve().parents[1] / 'config' / 'x80sv.yaml'
 
 
 def load_robot_parameters(path=None) -> dict:
@@ -177,7 +177,7 @@ def flatten_parameters(tree: dict, prefix: str = '') -> dict:
 
 
 def load_robot_config(path=None) -> RobotConfig:
-    """Read the robot parameter file (default: x80sv_driver's ``config/x80sv.yaml``)."""
+    """Read the robot parameter file (default: this package's ``config/x80sv.yaml``)."""
     return robot_config_from_parameters(load_robot_parameters(path))
 
 

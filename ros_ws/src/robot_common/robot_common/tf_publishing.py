@@ -27,8 +27,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
-from quad_sim.node_runtime import declare
-from quad_sim.robot_description import BASE_FRAME, ODOM_FRAME, FixedTransform
+from robot_common.node_runtime import declare
+from robot_common.robot_description import BASE_FRAME, ODOM_FRAME, FixedTransform
 
 TF_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)

@@ -1,6 +1,6 @@
 # Dr Robot X80SV geometry: the one source of truth for the driver (x80sv_driver_node), the
 # simulator (quad_sim unicycle_sim_node) and the navigator (nav_fsm_node). Load it with
-#   --ros-args --params-file $(share x80sv_driver)/config/x80sv.yaml
+#   --ros-args --params-file $(share robot_common)/config/x80sv.yaml
 # `/**` applies it to every node that loads the file. Units SI, frames REP 103 (x forward, y left).
 # Sources and the spread between them: docs/protocols/x80sv_pms5005.md §6 (recommendation: 756 counts/rev,
 # r = 0.085 m, separation 0.283 m, SaxionLED measurement).

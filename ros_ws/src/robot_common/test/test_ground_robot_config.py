@@ -4,13 +4,13 @@ import math
 import pytest
 import yaml
 
-from quad_sim.robot_config import (RangeSensorSpec, RobotConfig, default_config_path, load_robot_config,
+from robot_common.robot_config import (RangeSensorSpec, RobotConfig, default_config_path, load_robot_config,
                                    load_robot_parameters, robot_config_from_parameters, robot_parameters)
 
 
 def test_default_file_is_the_x80sv_config():
     path = default_config_path()
-    assert path.name == 'x80sv.yaml' and path.parent.parent.name == 'x80sv_driver'
+    assert path.name == 'x80sv.yaml' and path.parent.parent.name == 'robot_common'
     config = load_robot_config()
     assert config.wheel_radius == 0.085
     assert config.wheel_separation == 0.283

@@ -1,4 +1,4 @@
-"""quad_sim.node_runtime: parameter descriptors, the simulator-owned clock, and run_node's
+"""robot_common.node_runtime: parameter descriptors, the simulator-owned clock, and run_node's
 errors, exit codes and undeclared-parameter warnings."""
 import math
 import subprocess
@@ -10,7 +10,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from quad_sim.node_runtime import (ParamsFileError, SimClock, declare, from_time_msg,
+from robot_common.node_runtime import (ParamsFileError, SimClock, declare, from_time_msg,
                                    read_parameter_sources, run_node, to_time_msg,
                                    undeclared_overrides)
 

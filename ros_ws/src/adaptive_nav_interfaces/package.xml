@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>adaptive_nav_interfaces</name>
+  <version>0.1.0</version>
+  <description>The workspace's own messages (ControllerState, FlightState, NavMode, Navdata), services (LedAnim, FlightAnim, CamSelect, RecordEnable, with ardrone_autonomy's fields) and actions (NavigateToPose with Nav2's field names, AltitudeMission).</description>
+  <maintainer email="maintainers@adaptive-nav.invalid">Adaptive navigation maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+  <depend>builtin_interfaces</depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>action_msgs</depend>
+  <exec_depend>rosidl_default_runtime</exec_depend>
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>

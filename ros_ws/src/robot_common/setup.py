@@ -1,0 +1,24 @@
+import os
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'robot_common'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', sorted(glob(os.path.join('config', '*.yaml')))),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Adaptive navigation maintainers',
+    maintainer_email='maintainers@adaptive-nav.invalid',
+    description=open('package.xml').read().split('<description>')[1].split('</description>')[0],
+    license='Apache-2.0',
+    tests_require=['pytest'],
+)
