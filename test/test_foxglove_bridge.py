@@ -259,3 +259,152 @@ def test_a_port_in_use_is_one_line(launcher):
     second.allowed_exit_codes = {1}
     assert second.wait_for_exit(timeout=30) == 1
     assert f'cannot serve ws://127.0.0.1:{port}' in second.output and 'Traceback' not in second.output
+
+
+class RawWsClient:
+    """A minimal Foxglove WebSocket client on a plain socket (RFC 6455 framing, subprotocol
+    ``foxglove.sdk.v1``): it reads only when told to, so it can be a client that stops reading.
+    ``rcvbuf`` shrinks its socket's receive buffer, so that the bridge's side fills quickly."""
+
+    def __init__(self, port: int, rcvbuf: int | None = None):
+        import os
+        import socket
+        self.sock = socket.socket()
+        if rcvbuf:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        self.sock.settimeout(20.0)
+        self.sock.connect(('127.0.0.1', port))
+        self.address = '%s:%d' % self.sock.getsockname()
+        key = base64.b64encode(os.urandom(16)).decode()
+        self.sock.sendall((f'GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
+                           f'Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n'
+                           f'Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n').encode())
+        self.buffer = b''
+        while b'\r\n\r\n' not in self.buffer:
+            self.buffer += self._recv()
+        head, self.buffer = self.buffer.split(b'\r\n\r\n', 1)
+        assert b' 101 ' in head.split(b'\r\n')[0], head
+        self.channels: dict[str, int] = {}
+
+    def _recv(self) -> bytes:
+        data = self.sock.recv(1 << 16)
+        if not data:
+            raise ConnectionError('the bridge closed the connection')
+        return data
+
+    def frame(self) -> tuple[int, bytes]:
+        """(opcode, payload) of the next frame from the server (unmasked, unfragmented)."""
+        import struct
+        while True:
+            if len(self.buffer) >= 2:
+                n, offset = self.buffer[1] & 0x7F, 2
+                if n == 126 and len(self.buffer) >= 4:
+                    n, offset = struct.unpack('>H', self.buffer[2:4])[0], 4
+                elif n == 127 and len(self.buffer) >= 10:
+                    n, offset = struct.unpack('>Q', self.buffer[2:10])[0], 10
+                if n < 126 or offset > 2:
+                    if len(self.buffer) >= offset + n:
+                        opcode, payload = self.buffer[0] & 0x0F, self.buffer[offset:offset + n]
+                        self.buffer = self.buffer[offset + n:]
+                        return opcode, payload
+            self.buffer += self._recv()
+
+    def send_json(self, message: dict) -> None:
+        import os
+        import struct
+        payload, mask = json.dumps(message).encode(), os.urandom(4)
+        n = len(payload)
+        head = bytes([0x81]) + (bytes([0x80 | n]) if n < 126 else bytes([0x80 | 126]) + struct.pack('>H', n))
+        self.sock.sendall(head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload)))
+
+    def subscribe(self, topic: str, subscription_id: int) -> None:
+        """Read until ``topic`` is advertised, then subscribe to it."""
+        while topic not in self.channels:
+            opcode, payload = self.frame()
+            if opcode == 1:
+                message = json.loads(payload)
+                if message.get('op') == 'advertise':
+                    self.channels.update({c['topic']: c['id'] for c in message['channels']})
+        self.send_json({'op': 'subscribe',
+                        'subscriptions': [{'id': subscription_id, 'channelId': self.channels[topic]}]})
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def level_of(status) -> int:
+    """A DiagnosticStatus level as an int (rclpy gives the byte field as bytes)."""
+    return int.from_bytes(status.level, 'little') if isinstance(status.level, bytes) else int(status.level)
+
+
+def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody(launcher, probe):
+    """A client that stops reading (tiny receive buffer) fills its outbox: the bridge's
+    /diagnostics turn WARN for that client, with its drops counted against it and the topic it
+    subscribes, while a reading client keeps receiving to the last message and counts none."""
+    import struct
+
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import String
+
+    topic, count, size = '/viz_test/big', 300, 100_000
+    publisher = probe.publisher(String, topic)
+    bridge = launcher.run('live_view', 'foxglove_bridge',
+                          params={'port': 0, 'address': '127.0.0.1', 'graph_poll_period': 0.2,
+                                  'message_backlog_size': 64})
+    port = int(bridge.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+    slow, healthy = RawWsClient(port, rcvbuf=4096), RawWsClient(port)
+    received: list[int] = []
+    done = threading.Event()
+
+    def read_healthy():
+        try:
+            while not done.is_set():
+                opcode, payload = healthy.frame()
+                if opcode == 2 and payload[0] == 0x01:  # MessageData: u32 subscription, u64 time, CDR
+                    cdr = payload[13:]
+                    (length,) = struct.unpack('<I', cdr[4:8])
+                    received.append(int(cdr[8:8 + length - 1].split(b' ', 1)[0]))
+                    if received[-1] == count - 1:
+                        done.set()
+        except (OSError, ConnectionError):
+            pass
+
+    try:
+        slow.subscribe(topic, 1)
+        healthy.subscribe(topic, 1)
+        probe.wait_for_subscriber_node(topic, 'foxglove_bridge', 20.0)
+        reader = threading.Thread(target=read_healthy, daemon=True)
+        reader.start()
+        filler = 'x' * size
+        for k in range(count):  # the slow client never reads again
+            publisher.publish(String(data=f'{k} {filler}'))
+            time.sleep(0.02)  # paces the publisher (about 5 MB/s); nothing is asserted on time
+        assert done.wait(60), f'the reading client got {len(received)} messages, last {received[-1:]}'
+
+        def client_status(array, address):
+            for status in array.status:
+                if status.name == f'foxglove_bridge: client {address}':
+                    return status, {kv.key: kv.value for kv in status.values}
+            return None, {}
+
+        def slow_warned(array):
+            status, _values = client_status(array, slow.address)
+            return status is not None and level_of(status) == 1
+
+        warned = diagnostics.wait(1, timeout=30, predicate=slow_warned)[-1]
+        _, values = client_status(warned, slow.address)
+        assert int(values['outbox full (oldest dropped)']) >= 1
+        assert int(values[f'outbox full while subscribed to {topic}']) >= 1
+        assert values['subscribed topics'] == topic and values['connected'] == 'True'
+        # the reading client: in order to the last message, nothing dropped from its outbox
+        last = diagnostics.wait(1, timeout=10, predicate=lambda a: client_status(a, healthy.address)[0] is not None)[-1]
+        status, values = client_status(last, healthy.address)
+        assert level_of(status) == 0 and values['outbox full (oldest dropped)'] == '0', values
+        assert received == sorted(set(received)) and received[-1] == count - 1
+        summary = next(s for s in warned.status if s.name == 'foxglove_bridge: clients')
+        assert int({kv.key: kv.value for kv in summary.values}['slow client outbox full (oldest dropped)']) >= 1
+    finally:
+        done.set()
+        slow.close()
+        healthy.close()

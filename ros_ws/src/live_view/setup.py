@@ -1,3 +1,6 @@
+import os
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = 'live_view'
@@ -9,6 +12,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        (os.path.join('share', package_name, 'launch'), sorted(glob(os.path.join('launch', '*launch.yaml')))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
 from . import run_data as rd
 
@@ -159,7 +160,7 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
             ax.grid(True, alpha=0.3)
             page.figure(fig, f'{ns or "/"}: vertical-speed command')
 
-    states = [(t, m.data) for t, m in run.get(ns, 'state')]
+    states = rd.flight_states(run, ns)
     battery = [(t, m.percentage) for t, m in run.get(ns, 'battery') if math.isfinite(m.percentage)]
     if states or battery:
         fig = _figure(9.0, 2.6)
@@ -182,33 +183,36 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
 
 
 def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> None:
-    from nav_fsm.plotting import MODE_COLOURS
+    from nav_fsm.palette import plot_by_mode
     page.h2(f'Ground robot {ns or "/"}')
     odom = run.get(ns, 'odom')
     world, world_note = rd.load_world(world_name or rd.world_from_log(run))
     t = np.array([s for s, _ in odom])
     xy = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m in odom]).reshape(-1, 2)
-    modes = [(s, m.data) for s, m in run.get(ns, 'nav_fsm/mode')]
+    modes = rd.modes(run, ns)
+    shapes = rd.world_shapes(run, ns)
     fig = _figure(7.0, 6.0)
     ax = fig.add_subplot()
-    if world is not None:
+    if shapes:  # the world as the simulator published it (world_markers)
+        world_note = f'obstacles from {ns}/world_markers; {world_note}'
+        for shape in shapes:
+            if shape.kind == 'polygon':
+                ax.fill(*np.vstack([shape.points, shape.points[:1]]).T, color=shape.colour, alpha=0.6)
+            elif shape.kind == 'line':
+                ax.plot(*shape.points.T, '-', color=shape.colour, lw=1.5)
+            else:
+                ax.add_patch(Circle(tuple(shape.points[0]), shape.radius, color=shape.colour, alpha=0.6))
+    elif world is not None:
         for polygon in world.obstacles:
             ax.fill(*np.vstack([polygon, polygon[:1]]).T, color='0.7')
         if world.bounds is not None:
             x0, y0, x1, y1 = world.bounds
             ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], 'k-')
-    at = rd.mode_at(t, modes)
-    seen = set()
-    start = 0
-    for k in range(1, len(at) + 1):
-        if k == len(at) or at[k] != at[start]:
-            seg = xy[start:min(k + 1, len(xy))]
-            mode = at[start]
-            ax.plot(seg[:, 0], seg[:, 1], lw=2, color=MODE_COLOURS.get(mode, 'tab:blue'),
-                    label=None if mode in seen else mode)
-            seen.add(mode)
-            start = k
-    goals = run.get(ns, 'goal_pose')
+    plot_by_mode(ax, xy, rd.mode_at(t, modes))
+    planned = rd.planned_path(run, ns)
+    if len(planned):
+        ax.plot(planned[:, 0], planned[:, 1], ':', color='0.3', lw=1, label='nav_fsm/path (last)')
+    goals = rd.goals(run, ns)
     for k, (_, g) in enumerate(goals):
         ax.plot(g.pose.position.x, g.pose.position.y, '*', color='gold', mec='k', ms=16,
                 label='goal' if k == 0 else None, zorder=4)
@@ -247,9 +251,9 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
     if len(geometric):
         ax1.plot(t, geometric, lw=1, label='robot centre to nearest obstacle (map)')
     if len(clear_v):
-        ax1.plot(clear_t, clear_v, lw=1, label='sensed clearance (nav_fsm/status)')
+        ax1.plot(clear_t, clear_v, lw=1, label='sensed clearance (navigator status)')
     if not len(geometric) and not len(clear_v):
-        ax1.text(0.5, 0.5, 'no world map and no nav_fsm/status: no clearance', ha='center', va='center',
+        ax1.text(0.5, 0.5, 'no world map and no navigator status: no clearance', ha='center', va='center',
                  transform=ax1.transAxes)
     else:
         ax1.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8)
@@ -297,21 +301,18 @@ def findings_section(page: Page, run: rd.Run) -> None:
     page.h2('Diagnostics: warnings and errors')
     counts = rd.diagnostics_counts(run)
     page.p('/diagnostics statuses by level: ' + ', '.join(f'{k} {v}' for k, v in counts.items()))
-    findings = rd.diagnostics_findings(run)
+    _findings(page, 'status', rd.diagnostics_findings(run), 'no WARN, ERROR or STALE status in /diagnostics')
+    page.h3('Log warnings and errors (/rosout)')
+    _findings(page, 'node', rd.log_findings(run), 'no /rosout line from WARN on')
+
+
+def _findings(page: Page, source: str, findings: list[rd.Finding], empty: str) -> None:
     if findings:
-        page.table(['status', 'level', 'message', 'count', 'first [s]', 'last [s]'],
+        page.table([source, 'level', 'message', 'count', 'first [s]', 'last [s]'],
                    [[f.source, f.level, f.message, f.count, _fmt(f.first, 2), _fmt(f.last, 2)] for f in findings],
                    left=3, row_class=[f.level for f in findings])
     else:
-        page.p('no WARN, ERROR or STALE status in /diagnostics', 'note')
-    page.h3('Log warnings and errors (/rosout)')
-    logs = rd.log_findings(run)
-    if logs:
-        page.table(['node', 'level', 'message', 'count', 'first [s]', 'last [s]'],
-                   [[f.source, f.level, f.message, f.count, _fmt(f.first, 2), _fmt(f.last, 2)] for f in logs],
-                   left=3, row_class=[f.level for f in logs])
-    else:
-        page.p('no /rosout line from WARN on', 'note')
+        page.p(empty, 'note')
 
 
 def render(run: rd.Run, world: str | None = None) -> tuple[str, int]:

@@ -17,12 +17,18 @@ import numpy as np
 #: Topics (relative to a robot's namespace) whose messages the report decodes.
 DRONE_TOPICS = ('sonar_height', 'altitude_controller/state', 'altitude_controller/mission', 'cmd_vel', 'state',
                 'battery', 'takeoff', 'land', 'payload')
-GROUND_TOPICS = ('odom', 'nav_fsm/mode', 'nav_fsm/status', 'goal_pose', 'cmd_vel', 'collision', 'battery')
+GROUND_TOPICS = ('odom', 'nav_fsm/mode', 'nav_fsm/status', 'nav_fsm/path', 'nav_fsm/goal', 'goal_pose', 'cmd_vel',
+                 'collision', 'battery', 'world_markers')
 GROUND_RANGE = re.compile(r'(ir|sonar)_\d+$')
-#: Index of each field of ``altitude_controller/state`` (std_msgs/Float64MultiArray ``data``), as
-#: ``altitude_control.nodes.altitude_controller.STATE_FIELDS``.
+#: Column of each field in the rows of ``state_array``: the index in the old
+#: std_msgs/Float64MultiArray ``data`` of ``altitude_controller/state`` (old bags).
 STATE = {'time': 0, 'setpoint': 1, 'altitude': 2, 'error': 3, 'model_output': 4, 'theta1': 5, 'theta2': 6,
          'control': 7, 'control_unsaturated': 8, 'velocity': 9, 'saturated': 10, 'stale': 11}
+#: The adaptive_nav_interfaces/msg/ControllerState field behind each column (new bags).
+CONTROLLER_STATE_FIELDS = {'setpoint': 'setpoint', 'altitude': 'altitude', 'error': 'error',
+                           'model_output': 'reference_model_output', 'theta1': 'theta1', 'theta2': 'theta2',
+                           'control': 'control', 'control_unsaturated': 'control_unsaturated',
+                           'velocity': 'velocity', 'saturated': 'saturated', 'stale': 'stale'}
 #: diagnostic_msgs/DiagnosticStatus levels; rcl_interfaces/Log levels from WARN on.
 DIAG_LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
 LOG_LEVELS = {30: 'WARN', 40: 'ERROR', 50: 'FATAL'}
@@ -126,15 +132,34 @@ def _read(p: Path) -> Run:
 # --- drone -------------------------------------------------------------------------------------
 
 def state_array(run: Run, ns: str) -> tuple[np.ndarray, np.ndarray]:
-    """(log times, rows of ``altitude_controller/state``), rows padded with NaN to 12 fields."""
+    """(log times, rows of ``altitude_controller/state`` in the columns of STATE), from
+    ControllerState messages (column ``time`` = the header stamp) or, in an old bag, from the
+    Float64MultiArray rows padded with NaN to 12 fields."""
     rows = run.get(ns, 'altitude_controller/state')
     if not rows:
         return np.empty(0), np.empty((0, len(STATE)))
+    if hasattr(rows[0][1], 'reference_model_output'):
+        data = np.full((len(rows), len(STATE)), np.nan)
+        for k, (_, m) in enumerate(rows):
+            data[k, STATE['time']] = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+            for column, name in CONTROLLER_STATE_FIELDS.items():
+                data[k, STATE[column]] = float(getattr(m, name))
+        return np.array([t for t, _ in rows]), data
     width = max(len(STATE), max(len(m.data) for _, m in rows))
     data = np.full((len(rows), width), np.nan)
     for k, (_, m) in enumerate(rows):
         data[k, :len(m.data)] = m.data
     return np.array([t for t, _ in rows]), data
+
+
+def label_of(msg) -> str:
+    """The state or mode name of a FlightState / NavMode (``label``) or of an old std_msgs/String."""
+    return msg.label if hasattr(msg, 'label') else msg.data
+
+
+def flight_states(run: Run, ns: str) -> list[tuple[float, str]]:
+    """(log time, flight state name) of the drone's ``state`` topic."""
+    return [(t, label_of(m)) for t, m in run.get(ns, 'state')]
 
 
 @dataclass
@@ -214,6 +239,81 @@ def load_world(name: str | None):
     return None, f'world {name} not found: the map shows the path only'
 
 
+def modes(run: Run, ns: str) -> list[tuple[float, str]]:
+    """(log time, navigation mode name) of ``nav_fsm/mode`` (NavMode or, in old bags, String)."""
+    return [(t, label_of(m)) for t, m in run.get(ns, 'nav_fsm/mode')]
+
+
+def goals(run: Run, ns: str) -> list:
+    """(log time, PoseStamped) of the goals sent: ``goal_pose``, else the navigator's ``nav_fsm/goal``."""
+    return run.get(ns, 'goal_pose') or run.get(ns, 'nav_fsm/goal')
+
+
+def planned_path(run: Run, ns: str) -> np.ndarray:
+    """The x, y points (N x 2) of the last ``nav_fsm/path`` (nav_msgs/Path) recorded."""
+    paths = run.get(ns, 'nav_fsm/path')
+    if not paths:
+        return np.empty((0, 2))
+    return np.array([[p.pose.position.x, p.pose.position.y] for p in paths[-1][1].poses]).reshape(-1, 2)
+
+
+@dataclass
+class MarkerShape:
+    kind: str                    # 'polygon' (filled), 'line' or 'circle'
+    points: np.ndarray           # N x 2 in the marker frame's x, y; a circle: its centre (1 x 2)
+    radius: float = 0.0
+    colour: tuple = (0.6, 0.6, 0.6)
+
+
+# visualization_msgs/Marker types and actions
+_CUBE, _SPHERE, _CYLINDER, _LINE_STRIP, _LINE_LIST, _CUBE_LIST, _TRIANGLE_LIST = 1, 2, 3, 4, 5, 6, 11
+_DELETE, _DELETEALL = 2, 3
+
+
+def world_shapes(run: Run, ns: str) -> list[MarkerShape]:
+    """The world of the last ``world_markers`` (visualization_msgs/MarkerArray) as 2D shapes:
+    cubes and triangle lists as filled polygons, line strips and lists as lines, cylinders and
+    spheres as circles; poses applied with their yaw. Markers of other types are left out."""
+    arrays = run.get(ns, 'world_markers')
+    if not arrays:
+        return []
+    shapes: dict[tuple, MarkerShape] = {}
+    for marker in arrays[-1][1].markers:
+        key = (marker.ns, marker.id)
+        if marker.action == _DELETEALL:
+            shapes.clear()
+            continue
+        if marker.action == _DELETE:
+            shapes.pop(key, None)
+            continue
+        q = marker.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        c, s = math.cos(yaw), math.sin(yaw)
+        origin = np.array([marker.pose.position.x, marker.pose.position.y])
+
+        def place(local: np.ndarray, c=c, s=s, origin=origin) -> np.ndarray:
+            return local @ np.array([[c, s], [-s, c]]) + origin
+
+        colour = (marker.color.r, marker.color.g, marker.color.b)
+        local = np.array([[p.x, p.y] for p in marker.points]).reshape(-1, 2)
+        hx, hy = marker.scale.x / 2.0, marker.scale.y / 2.0
+        if marker.type == _CUBE:
+            box = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+            shapes[key] = MarkerShape('polygon', place(box), colour=colour)
+        elif marker.type in (_CYLINDER, _SPHERE):
+            shapes[key] = MarkerShape('circle', origin.reshape(1, 2), radius=max(hx, hy), colour=colour)
+        elif marker.type in (_LINE_STRIP, _LINE_LIST) and len(local):
+            shapes[key] = MarkerShape('line', place(local), colour=colour)
+        elif marker.type == _TRIANGLE_LIST and len(local) >= 3:
+            for k in range(0, len(local) - 2, 3):
+                shapes[(*key, k)] = MarkerShape('polygon', place(local[k:k + 3]), colour=colour)
+        elif marker.type == _CUBE_LIST and len(local):
+            for k, centre in enumerate(place(local)):
+                box = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]) + centre
+                shapes[(*key, k)] = MarkerShape('polygon', box, colour=colour)
+    return list(shapes.values())
+
+
 def mode_at(times: np.ndarray, modes: list[tuple[float, str]]) -> list[str]:
     """The navigation mode in force at each time (the first recorded mode before it starts)."""
     if not modes:
@@ -225,30 +325,48 @@ def mode_at(times: np.ndarray, modes: list[tuple[float, str]]) -> list[str]:
 
 def time_to_goal(run: Run, ns: str) -> tuple[float | None, str]:
     """Seconds from the first goal to the first ``at_goal`` mode after it, and a one-line note."""
-    goals = run.get(ns, 'goal_pose')
-    modes = [(t, m.data) for t, m in run.get(ns, 'nav_fsm/mode')]
-    if not goals:
+    sent = goals(run, ns)
+    recorded = modes(run, ns)
+    if not sent:
         return None, 'no goal recorded'
-    t_goal = goals[0][0]
-    reached = [t for t, mode in modes if mode == 'at_goal' and t >= t_goal]
+    t_goal = sent[0][0]
+    reached = [t for t, mode in recorded if mode == 'at_goal' and t >= t_goal]
     if not reached:
-        last = modes[-1][1] if modes else 'no mode recorded'
+        last = recorded[-1][1] if recorded else 'no mode recorded'
         return None, f'goal not reached (last mode: {last})'
     return reached[0] - t_goal, f'goal reached {reached[0] - t_goal:.2f} s after it was sent'
 
 
-def status_values(run: Run, ns: str, key: str) -> tuple[np.ndarray, np.ndarray]:
-    """A numeric key of the navigator's status (``nav_fsm/status`` values) over time."""
-    ts, vs = [], []
-    for t, arr in run.get(ns, 'nav_fsm/status'):
+def _navigator_statuses(run: Run, ns: str):
+    """(log time, DiagnosticStatus) of the navigator: ``nav_fsm/status`` in old bags, else the
+    ``/diagnostics`` statuses named after nav_fsm whose name or hardware id is in ``ns`` (any
+    of them when the bag holds one ground robot)."""
+    old = run.get(ns, 'nav_fsm/status')
+    if old:
+        return [(t, status) for t, arr in old for status in arr.status]
+    alone = len(run.ground_robots) <= 1
+    out = []
+    for t, arr in run.series.get('/diagnostics', []):
         for status in arr.status:
-            for kv in status.values:
-                if kv.key == key:
-                    try:
-                        ts.append(t)
-                        vs.append(float(kv.value))
-                    except ValueError:
-                        ts.pop()
+            if 'nav_fsm' not in status.name and 'nav_fsm' not in status.hardware_id:
+                continue
+            if alone or ns in status.name or ns in status.hardware_id:
+                out.append((t, status))
+    return out
+
+
+def status_values(run: Run, ns: str, key: str) -> tuple[np.ndarray, np.ndarray]:
+    """A numeric key of the navigator's status values over time (see _navigator_statuses)."""
+    ts, vs = [], []
+    for t, status in _navigator_statuses(run, ns):
+        for kv in status.values:
+            if kv.key == key:
+                try:
+                    value = float(kv.value)
+                except ValueError:
+                    continue
+                ts.append(t)
+                vs.append(value)
     return np.array(ts), np.array(vs)
 
 
@@ -264,33 +382,32 @@ class Finding:
     last: float
 
 
+def _level(value) -> int:
+    """A level field as an int (rosbags gives a ``byte`` field as bytes)."""
+    return int.from_bytes(value, 'little') if isinstance(value, bytes) else int(value)
+
+
+def _grouped(entries, names: dict[int, str]) -> list[Finding]:
+    """Findings of (time, source, level, text) entries, grouped by (source, level, text), first first."""
+    groups: dict[tuple, Finding] = {}
+    for t, source, level, text in entries:
+        f = groups.setdefault((source, level, text), Finding(source, names.get(level, str(level)), text, 0, t, t))
+        f.count += 1
+        f.last = t
+    return sorted(groups.values(), key=lambda f: (f.first, f.source))
+
+
 def diagnostics_findings(run: Run) -> list[Finding]:
     """Every WARN / ERROR / STALE status of /diagnostics, grouped by (name, level, message)."""
-    groups: dict[tuple, Finding] = {}
-    for t, arr in run.series.get('/diagnostics', []):
-        for status in arr.status:
-            level = int.from_bytes(status.level, 'little') if isinstance(status.level, bytes) else int(status.level)
-            if level == 0:
-                continue
-            key = (status.name, level, status.message)
-            f = groups.setdefault(key, Finding(status.name, DIAG_LEVELS.get(level, str(level)), status.message, 0, t, t))
-            f.count += 1
-            f.last = t
-    return sorted(groups.values(), key=lambda f: (f.first, f.source))
+    return _grouped(((t, status.name, _level(status.level), status.message)
+                     for t, arr in run.series.get('/diagnostics', []) for status in arr.status
+                     if _level(status.level) != 0), DIAG_LEVELS)
 
 
 def log_findings(run: Run) -> list[Finding]:
     """Every /rosout line from WARN on, grouped by (node, level, text)."""
-    groups: dict[tuple, Finding] = {}
-    for t, m in run.series.get('/rosout', []):
-        level = int.from_bytes(m.level, 'little') if isinstance(m.level, bytes) else int(m.level)
-        if level < 30:
-            continue
-        key = (m.name, level, m.msg)
-        f = groups.setdefault(key, Finding(m.name, LOG_LEVELS.get(level, str(level)), m.msg, 0, t, t))
-        f.count += 1
-        f.last = t
-    return sorted(groups.values(), key=lambda f: (f.first, f.source))
+    return _grouped(((t, m.name, _level(m.level), m.msg) for t, m in run.series.get('/rosout', [])
+                     if _level(m.level) >= 30), LOG_LEVELS)
 
 
 def diagnostics_counts(run: Run) -> dict[str, int]:
@@ -298,6 +415,6 @@ def diagnostics_counts(run: Run) -> dict[str, int]:
     counts = {name: 0 for name in DIAG_LEVELS.values()}
     for _, arr in run.series.get('/diagnostics', []):
         for status in arr.status:
-            level = int.from_bytes(status.level, 'little') if isinstance(status.level, bytes) else int(status.level)
-            counts[DIAG_LEVELS.get(level, str(level))] = counts.get(DIAG_LEVELS.get(level, str(level)), 0) + 1
+            name = DIAG_LEVELS.get(_level(status.level), str(_level(status.level)))
+            counts[name] = counts.get(name, 0) + 1
     return counts

@@ -41,7 +41,7 @@ def recorded_bag(tmp_path_factory):
     """Path of the bag of the two-robot run described in the module docstring."""
     import ros_harness
     from geometry_msgs.msg import PoseStamped
-    from std_msgs.msg import Empty, Float64, String
+    from std_msgs.msg import Empty, Float64
 
     lease = ros_harness.DomainLease()
     saved = {k: os.environ.get(k) for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')}
@@ -63,10 +63,9 @@ def recorded_bag(tmp_path_factory):
                  launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])]
         for proc in procs:
             proc.wait_for_output('ready', timeout=60)
-        state = probe.subscribe(String, '/ardrone/state')
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        modes = probe.subscribe(String, '/x80sv/nav_fsm/mode', qos=QoSProfile(
-            depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        # FlightState / NavMode (label) or, before the typed messages, std_msgs/String (data)
+        state = probe.subscribe(*graph_type(probe, '/ardrone/state'))
+        modes = probe.subscribe(*graph_type(probe, '/x80sv/nav_fsm/mode'))
 
         def command(msg_type, topic, node):
             pub = probe.publisher(msg_type, topic)
@@ -86,7 +85,7 @@ def recorded_bag(tmp_path_factory):
         goal.pose.orientation.z, goal.pose.orientation.w = math.sin(GOAL[2] / 2), math.cos(GOAL[2] / 2)
         goal_pub.publish(goal)
         takeoff.publish(Empty())
-        state.wait(1, timeout=30, predicate=lambda m: m.data == 'hovering')
+        state.wait(1, timeout=30, predicate=lambda m: label(m) == 'hovering')
         start.publish(Empty())
         time.sleep(1.0)
         setpoint.publish(Float64(data=SETPOINT))
@@ -94,7 +93,7 @@ def recorded_bag(tmp_path_factory):
         sonar = probe.subscribe(Range, '/ardrone/sonar_height')
         sonar.wait(1, timeout=60, predicate=lambda m: abs(m.range - SETPOINT) < 0.03)
         time.sleep(3.0)  # a settled stretch for the waypoint's metrics
-        modes.wait(1, timeout=120, predicate=lambda m: m.data == 'at_goal')
+        modes.wait(1, timeout=120, predicate=lambda m: label(m) == 'at_goal')
         time.sleep(0.5)  # let the last messages reach the recorder
     except Exception:
         print(launch.report())
@@ -110,6 +109,25 @@ def recorded_bag(tmp_path_factory):
                 os.environ[key] = value
     assert all(code == 0 for code in codes.values()), codes
     return bag
+
+
+def graph_type(probe, topic: str, timeout: float = 30.0):
+    """(message class, topic, QoS) to subscribe to ``topic`` as its publisher offers it: the type
+    it advertises in the graph, reliable, with the publisher's durability (a latched mode)."""
+    import importlib
+
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    found = {}
+    probe.wait_until(lambda: bool(found.update(probe.node.get_topic_names_and_types()) or topic in found)
+                     and bool(probe.node.get_publishers_info_by_topic(topic)), timeout, f'{topic} in the graph')
+    package, _, name = found[topic][0].split('/')
+    durability = probe.node.get_publishers_info_by_topic(topic)[0].qos_profile.durability
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+    return getattr(importlib.import_module(f'{package}.msg'), name), topic, qos
+
+
+def label(msg) -> str:
+    return msg.label if hasattr(msg, 'label') else msg.data
 
 
 def make_report(bag: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
@@ -419,6 +437,8 @@ def layout_references(config_by_id: dict) -> list[tuple[str, str, str | None]]:
             refs.append(('topic', cfg['topicPath'], None))
         elif kind == '3D':
             refs += [('topic', t, None) for t in cfg.get('topics', {})]
+            refs += [('topic', layer['topic'], 'std_msgs/msg/String') for layer in cfg.get('layers', {}).values()
+                     if layer.get('layerId') == 'foxglove.Urdf' and layer.get('sourceType') == 'topic']
             if 'publish' in cfg:
                 refs.append(('topic', cfg['publish']['poseTopic'], 'geometry_msgs/msg/PoseStamped'))
         elif kind == 'Publish':
@@ -463,21 +483,77 @@ def test_layout_references_only_recorded_topics_and_fields(name, schemas):
 def test_path_check_rejects_wrong_paths(schemas):
     """The checker above can fail: a wrong field, index on a scalar, a missing topic."""
     assert check_path('/ardrone/sonar_height.range', schemas) is None
-    assert check_path('/ardrone/altitude_controller/state.data[3]', schemas) is None
+    assert check_path('/ardrone/cmd_vel.linear.z', schemas) is None
     assert check_path('/diagnostics.status[:]{name=="x"}.level', schemas) is None
     assert 'no field' in check_path('/ardrone/sonar_height.rnage', schemas)
     assert 'non-array' in check_path('/ardrone/sonar_height.range[0]', schemas)
     assert 'not in the bag' in check_path('/ardrone/altitude_setpoint_typo.data', schemas)
-    assert 'not a plottable' in check_path('/ardrone/altitude_controller/state.data', schemas)
+    assert 'not a plottable' in check_path('/ardrone/sonar_height.header', schemas)
+    assert 'not a plottable' in check_path('/diagnostics.status', schemas)
 
 
-def test_layouts_readme_state_indices_match_the_controller():
-    from altitude_control.nodes.altitude_controller import STATE_FIELDS
+#: The type of every topic the layouts name, as the interface contract defines it
+#: (adaptive_nav_interfaces and the nodes' documented topics).
+CONTRACT = {
+    '/ardrone/sonar_height': 'sensor_msgs/msg/Range',
+    '/ardrone/altitude_controller/state': 'adaptive_nav_interfaces/msg/ControllerState',
+    '/ardrone/altitude_controller/mission': 'std_msgs/msg/String',
+    '/ardrone/state': 'adaptive_nav_interfaces/msg/FlightState',
+    '/ardrone/cmd_vel': 'geometry_msgs/msg/Twist',
+    '/ardrone/battery': 'sensor_msgs/msg/BatteryState',
+    '/ardrone/odom': 'nav_msgs/msg/Odometry',
+    '/ardrone/robot_description': 'std_msgs/msg/String',
+    '/ardrone/altitude_setpoint': 'std_msgs/msg/Float64',
+    '/ardrone/start_mission': 'std_msgs/msg/Empty',
+    '/x80sv/odom': 'nav_msgs/msg/Odometry',
+    '/x80sv/world_markers': 'visualization_msgs/msg/MarkerArray',
+    '/x80sv/nav_fsm/path': 'nav_msgs/msg/Path',
+    '/x80sv/nav_fsm/goal': 'geometry_msgs/msg/PoseStamped',
+    '/x80sv/nav_fsm/mode': 'adaptive_nav_interfaces/msg/NavMode',
+    '/x80sv/goal_pose': 'geometry_msgs/msg/PoseStamped',
+    '/x80sv/collision': 'std_msgs/msg/Bool',
+    '/x80sv/cmd_vel': 'geometry_msgs/msg/Twist',
+    '/x80sv/robot_description': 'std_msgs/msg/String',
+    '/tf': 'tf2_msgs/msg/TFMessage',
+    '/tf_static': 'tf2_msgs/msg/TFMessage',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/rosout': 'rcl_interfaces/msg/Log',
+    **{f'/x80sv/ir_{k}': 'sensor_msgs/msg/Range' for k in range(7)},
+    **{f'/x80sv/sonar_{k}': 'sensor_msgs/msg/Range' for k in range(3)},
+}
+
+
+@pytest.mark.parametrize('name', ['drone_altitude_mission', 'ground_navigation', 'bag_analysis'])
+def test_layout_paths_resolve_in_the_interface_definitions(name):
+    """Without a graph: every topic a layout names has a contract type, and every message path
+    resolves in that type's installed definition (the typed messages' fields, not array indices)."""
+    from mcap_bag.msg_definitions import cached_full_text
+    schemas = {topic: (type_name, parse_ros2msg(type_name.replace('/msg/', '/'), cached_full_text(type_name)))
+               for topic, type_name in CONTRACT.items()}
+    layout = json.loads((LAYOUTS / f'{name}.json').read_text())
+    problems = []
+    for kind, ref, expected in layout_references(layout['configById']):
+        if kind == 'value':
+            problems.append(check_path(ref, schemas))
+        elif ref not in schemas:
+            problems.append(f'{ref}: no contract type')
+        elif expected and schemas[ref][0] != expected:
+            problems.append(f'{ref}: {schemas[ref][0]} by contract, the layout says {expected}')
+    assert [p for p in problems if p] == []
+    assert '.data[' not in (LAYOUTS / f'{name}.json').read_text()  # no index into an untyped array
+
+
+def test_layouts_readme_lists_the_controller_state_fields():
+    """The README's field table is ControllerState's fields, in order; the report reads only fields
+    that exist."""
+    from mcap_bag.msg_definitions import cached_full_text
 
     from bag_report import run_data
-    rows = re.findall(r'^\| (\d+) \| ', (LAYOUTS / 'README.md').read_text(), re.M)
-    assert [int(r) for r in rows] == list(range(len(STATE_FIELDS)))
-    assert all(STATE_FIELDS[i] == name for name, i in run_data.STATE.items())
+    fields = [f for f, _, _ in parse_ros2msg('adaptive_nav_interfaces/ControllerState', cached_full_text(
+        'adaptive_nav_interfaces/msg/ControllerState'))['adaptive_nav_interfaces/ControllerState']]
+    rows = re.findall(r'^\| `(\w+)` \| ', (LAYOUTS / 'README.md').read_text(), re.M)
+    assert rows == fields
+    assert set(run_data.CONTROLLER_STATE_FIELDS.values()) <= set(fields)
 
 
 def test_waypoint_left_before_rising_gets_a_note_not_a_crash():

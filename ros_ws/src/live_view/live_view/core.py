@@ -12,7 +12,7 @@ import math
 import os
 import re
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Iterable, Sequence
 
 from mcap_bag.msg_definitions import DELIMITER, dependencies, msg_path, split_type
@@ -316,41 +316,107 @@ def _concatenated(root: str, package: str, share_dir) -> str:
 class DropCounts:
     """What the bridge could not deliver, by cause."""
 
-    slow_client: int = 0  # times the SDK reported a client's outbox full (it then drops the oldest)
+    slow_client: int = 0  # SDK notices of a full client outbox (each: one or more oldest messages dropped)
     oversize: int = 0     # messages larger than send_buffer_limit (never queued)
     rejected: int = 0     # client messages that were not valid for their channel
 
 
-_OUTBOX_FULL_RE = re.compile(r'outbox for client (\S+) full')
+@dataclass
+class ClientStats:
+    """One WebSocket client as the SDK's log records describe it, by its address."""
+
+    address: str
+    connected: bool = True
+    channels: set[int] = field(default_factory=set)   # channel ids it subscribes to now
+    outbox_full: int = 0          # notices of its outbox full (the oldest messages dropped)
+    dropped: int = 0              # messages the notices counted (the SDK names a count in some notices)
+    outbox_full_by_channel: dict[int, int] = field(default_factory=dict)  # notices while subscribed, per channel
+
+
+_OUTBOX_FULL_RE = re.compile(r'outbox for client (\S+) full(?:, dropped (\d+) messages)?')
+_REGISTERED_RE = re.compile(r'^(Registered|Unregistered) client (\S+)')
+_SUBSCRIBED_RE = re.compile(r'^Client (\S+) (subscribed to|unsubscribed from) channel (\d+)')
 
 
 class DropCounter:
     """Thread-safe drop counters, fed from the ROS callbacks and the SDK's log records.
 
-    The SDK (foxglove-sdk 0.30.3) keeps ``message_backlog_size`` messages per client, drops the
-    oldest when a client's outbox is full and logs ``outbox for client <addr> full`` when that
-    happens; it reports the event, not a message count, so that is what is counted.
+    Each client has a bounded outbox in the SDK (foxglove-sdk 0.30.3: ``message_backlog_size``
+    messages); when a slow client's outbox is full the SDK drops its oldest message and logs
+    ``outbox for client <addr> full`` (rate-limited: one notice stands for one or more drops, so
+    notices are counted, and messages where the notice gives their number). The SDK's records of
+    clients registering and subscribing give, per client, the channels it held at each notice:
+    the outbox is shared by the client's channels and the SDK does not say whose message it
+    dropped, so per channel the count is of notices while subscribed, not of messages.
     """
 
     def __init__(self):
         self._lock = threading.Lock()
         self.counts = DropCounts()
-        self.slow_clients: dict[str, int] = {}
+        self.clients: dict[str, ClientStats] = {}
+        self.oversize_by_topic: dict[str, int] = {}
 
-    def add(self, cause: str, n: int = 1):
+    @property
+    def slow_clients(self) -> dict[str, int]:
+        """Outbox-full notices per client address."""
+        with self._lock:
+            return {a: c.outbox_full for a, c in self.clients.items() if c.outbox_full}
+
+    def add(self, cause: str, n: int = 1, topic: str | None = None):
         with self._lock:
             setattr(self.counts, cause, getattr(self.counts, cause) + n)
+            if cause == 'oversize' and topic is not None:
+                self.oversize_by_topic[topic] = self.oversize_by_topic.get(topic, 0) + n
 
     def snapshot(self) -> DropCounts:
         with self._lock:
             return DropCounts(**vars(self.counts))
 
-    def sdk_record(self, message: str) -> bool:
-        """Count one SDK log line if it reports a full client outbox; True if it did."""
-        match = _OUTBOX_FULL_RE.search(message)
-        if not match:
-            return False
+    def oversize_topics(self) -> dict[str, int]:
+        """Messages dropped as larger than send_buffer_limit, per topic."""
         with self._lock:
-            self.counts.slow_client += 1
-            self.slow_clients[match.group(1)] = self.slow_clients.get(match.group(1), 0) + 1
-        return True
+            return dict(self.oversize_by_topic)
+
+    def client_snapshot(self) -> list[ClientStats]:
+        """A copy of every client's statistics (disconnected ones until forget_disconnected)."""
+        with self._lock:
+            return [ClientStats(c.address, c.connected, set(c.channels), c.outbox_full, c.dropped,
+                                dict(c.outbox_full_by_channel)) for c in self.clients.values()]
+
+    def forget_disconnected(self) -> None:
+        """Drop the clients that have left (after their last statistics were published)."""
+        with self._lock:
+            for address in [a for a, c in self.clients.items() if not c.connected]:
+                del self.clients[address]
+
+    def _client(self, address: str) -> ClientStats:
+        return self.clients.setdefault(address, ClientStats(address))
+
+    def sdk_record(self, message: str) -> bool:
+        """Account one SDK log line about clients (connect, subscribe, outbox full); True if it
+        was one (the caller need not log it)."""
+        match = _OUTBOX_FULL_RE.search(message)
+        if match:
+            with self._lock:
+                self.counts.slow_client += 1
+                client = self._client(match.group(1))
+                client.outbox_full += 1
+                client.dropped += int(match.group(2) or 0)
+                for channel in client.channels:
+                    client.outbox_full_by_channel[channel] = client.outbox_full_by_channel.get(channel, 0) + 1
+            return True
+        match = _REGISTERED_RE.match(message)
+        if match:
+            with self._lock:
+                self._client(match.group(2)).connected = match.group(1) == 'Registered'
+            return False  # still worth an info line
+        match = _SUBSCRIBED_RE.match(message)
+        if match:
+            with self._lock:
+                channels = self._client(match.group(1)).channels
+                if match.group(2) == 'subscribed to':
+                    channels.add(int(match.group(3)))
+                else:
+                    channels.discard(int(match.group(3)))
+            return True
+        return False

@@ -152,3 +152,29 @@ def test_drop_counter_counts_sdk_reports():
     snap = counter.snapshot()
     assert (snap.slow_client, snap.oversize, snap.rejected) == (2, 1, 0)
     assert counter.slow_clients == {'127.0.0.1:5000': 2}
+
+
+def test_drop_counter_per_client_and_per_channel():
+    """Two clients: only the slow one's notices count against it and against the channels it held
+    at each notice; a count the SDK names is added; a client that left is forgotten once reported."""
+    counter = core.DropCounter()
+    for line in ('Registered client 127.0.0.1:5000', 'Registered client 127.0.0.1:6000',
+                 'Client 127.0.0.1:5000 subscribed to channel 1 with subscription id 1',
+                 'Client 127.0.0.1:5000 subscribed to channel 2 with subscription id 2',
+                 'Client 127.0.0.1:6000 subscribed to channel 1 with subscription id 1'):
+        counter.sdk_record(line)
+    assert counter.sdk_record('outbox for client 127.0.0.1:5000 full')
+    assert counter.sdk_record('Client 127.0.0.1:5000 unsubscribed from channel 2')
+    assert counter.sdk_record('outbox for client 127.0.0.1:5000 full, dropped 7 messages')
+    counter.add('oversize', topic='/big')
+    counter.add('oversize', topic='/big')
+    clients = {c.address: c for c in counter.client_snapshot()}
+    slow, fine = clients['127.0.0.1:5000'], clients['127.0.0.1:6000']
+    assert (slow.outbox_full, slow.dropped, slow.channels) == (2, 7, {1})
+    assert slow.outbox_full_by_channel == {1: 2, 2: 1}
+    assert (fine.outbox_full, fine.dropped, fine.outbox_full_by_channel, fine.channels) == (0, 0, {}, {1})
+    assert counter.oversize_topics() == {'/big': 2} and counter.snapshot().oversize == 2
+    assert not counter.sdk_record('Unregistered client 127.0.0.1:5000')
+    assert [c.connected for c in counter.client_snapshot()] == [False, True]
+    counter.forget_disconnected()
+    assert [c.address for c in counter.client_snapshot()] == ['127.0.0.1:6000']

@@ -9,12 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
 
-#: One colour per navigation mode, used by every path plot (this one and tools/demo.py's).
-MODE_COLOURS = {
-    'go_to_goal': 'tab:green', 'avoid_obstacle': 'tab:red', 'follow_wall_cw': 'tab:blue',
-    'follow_wall_ccw': 'tab:purple', 'align_heading': 'tab:orange', 'at_goal': 'black',
-    'idle': 'grey', 'stopped': 'grey',
-}
+from nav_fsm.palette import MODE_COLOURS, plot_by_mode  # noqa: E402,F401  (MODE_COLOURS: re-exported)
 
 
 def plot_run(scenario, result, path, footprint_radius: float = 0.19):
@@ -28,16 +23,7 @@ def plot_run(scenario, result, path, footprint_radius: float = 0.19):
     if len(result.hits):
         ax.plot(result.hits[:, 0], result.hits[:, 1], '.', ms=1.5, color='tab:cyan', label='sensor hits')
     poses, modes = result.poses, result.modes
-    seen = set()
-    start = 0
-    for k in range(1, len(modes) + 1):
-        if k == len(modes) or modes[k] != modes[start]:
-            segment = poses[start:min(k + 1, len(poses))]
-            mode = modes[start]
-            ax.plot(segment[:, 0], segment[:, 1], '-', lw=2, color=MODE_COLOURS.get(mode, 'k'),
-                    label=None if mode in seen else mode)
-            seen.add(mode)
-            start = k
+    plot_by_mode(ax, poses, modes)
     for pose, style, label in ((scenario.start, 'tab:green', 'start'), (scenario.goal, 'tab:red', 'goal')):
         ax.add_patch(Circle(pose[:2], footprint_radius, fill=False, ls='--', color=style, label=f'{label} pose'))
         ax.arrow(pose[0], pose[1], 0.25 * np.cos(pose[2]), 0.25 * np.sin(pose[2]), width=0.01, color=style)

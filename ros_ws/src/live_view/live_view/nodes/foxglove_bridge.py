@@ -60,7 +60,7 @@ class _SdkLog(logging.Handler):
     """The SDK's log records: full client outboxes are counted; warnings go to the ROS log."""
 
     def __init__(self, counter: core.DropCounter, ros_logger):
-        super().__init__(logging.INFO)
+        super().__init__(logging.DEBUG)  # the SDK's debug records say which client subscribes to what
         self.counter = counter
         self.ros_logger = ros_logger
 
@@ -125,7 +125,9 @@ class FoxgloveBridge(Node, ServerListener):
         sdk_logger = logging.getLogger('foxglove')
         sdk_logger.addHandler(self._sdk_log)
         sdk_logger.propagate = False  # counted and summarised on /diagnostics, not printed per event
-        foxglove.set_log_level('INFO')
+        sdk_logger.setLevel(logging.DEBUG)
+        foxglove.set_log_level('DEBUG')
+        self._last_client_notices: dict[str, int] = {}
         self.forwarded = 0
         self.client_messages = 0
         self._lock = threading.Lock()
@@ -245,9 +247,9 @@ class FoxgloveBridge(Node, ServerListener):
                       min(self.min_qos_depth, self.max_qos_depth))
         limit = self.send_buffer_limit
 
-        def forward(data: bytes, channel=channel):
+        def forward(data: bytes, channel=channel, topic=topic):
             if len(data) > limit:
-                self.drops.add('oversize')
+                self.drops.add('oversize', topic=topic)
                 return
             channel.log(data, log_time=time.time_ns())
             self.forwarded += 1
@@ -544,10 +546,40 @@ class FoxgloveBridge(Node, ServerListener):
                   'slow client outbox full (oldest dropped)': drops.slow_client,
                   'dropped (larger than send_buffer_limit)': drops.oversize,
                   'rejected client messages': drops.rejected, 'services offered': len(self.offered_services)}
+        for topic, n in sorted(self.drops.oversize_topics().items()):
+            values[f'dropped (larger than send_buffer_limit) on {topic}'] = n
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
+        array = DiagnosticArray(status=[status, *self._client_statuses()])
+        self.drops.forget_disconnected()
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
+
+    def _client_statuses(self) -> list[DiagnosticStatus]:
+        """One status per WebSocket client: WARN while its outbox overflows (the SDK dropped its
+        oldest messages since the last report), with its counts and the topics it subscribes."""
+        statuses = []
+        with self._lock:
+            topics = dict(self.topic_of_channel)
+        for client in self.drops.client_snapshot():
+            new = client.outbox_full - self._last_client_notices.get(client.address, 0)
+            self._last_client_notices[client.address] = client.outbox_full
+            if not client.connected:
+                self._last_client_notices.pop(client.address, None)
+            level = DiagnosticStatus.WARN if new and client.connected else DiagnosticStatus.OK
+            message = (f'slow client: outbox full {new} times since the last report (oldest messages dropped)'
+                       if new else ('connected' if client.connected else 'disconnected'))
+            values = {'connected': client.connected,
+                      'subscribed topics': ' '.join(sorted(topics.get(c, f'channel {c}') for c in client.channels)),
+                      'outbox full (oldest dropped)': client.outbox_full,
+                      'dropped messages reported by the SDK': client.dropped}
+            for channel, n in sorted(client.outbox_full_by_channel.items()):
+                values[f'outbox full while subscribed to {topics.get(channel, f"channel {channel}")}'] = n
+            status = DiagnosticStatus(name=f'foxglove_bridge: client {client.address}',
+                                      hardware_id=f'ws://{self.address}:{self.bound_port}', level=level,
+                                      message=message)
+            status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+            statuses.append(status)
+        return statuses
 
     def on_shutdown(self):
         logging.getLogger('foxglove').removeHandler(self._sdk_log)
