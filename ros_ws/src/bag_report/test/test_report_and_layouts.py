@@ -477,7 +477,8 @@ def test_layout_references_only_recorded_topics_and_fields(name, schemas):
             problems.append(f'{ref}: topic not in the bag')
         elif expected and schemas[ref][0] != expected:
             problems.append(f'{ref}: {schemas[ref][0]} in the bag, the layout says {expected}')
-    assert [p for p in problems if p] == []
+    problems = [p for p in problems if p]
+    assert problems == [], '\n'.join(problems)
 
 
 def test_path_check_rejects_wrong_paths(schemas):
@@ -539,7 +540,8 @@ def test_layout_paths_resolve_in_the_interface_definitions(name):
             problems.append(f'{ref}: no contract type')
         elif expected and schemas[ref][0] != expected:
             problems.append(f'{ref}: {schemas[ref][0]} by contract, the layout says {expected}')
-    assert [p for p in problems if p] == []
+    problems = [p for p in problems if p]
+    assert problems == [], '\n'.join(problems)
     assert '.data[' not in (LAYOUTS / f'{name}.json').read_text()  # no index into an untyped array
 
 
