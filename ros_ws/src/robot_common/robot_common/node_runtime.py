@@ -1,13 +1,15 @@
 """Shared rclpy plumbing for the workspace's nodes (the only non-node module that imports rclpy).
 
-Every package above ``quad_sim`` depends on it, so the Jazzy-specific conventions live here once:
+Every node of the workspace uses it, so the Jazzy-specific conventions live here once:
 
 * :func:`run_node` — the ros2/demos shutdown idiom for Jazzy (no ``with rclpy.init()``): exit 0 on
   SIGINT/SIGTERM (``KeyboardInterrupt`` / ``ExternalShutdownException``), call the node's
   ``on_shutdown()`` first (drivers send zero / hover there), then ``rclpy.try_shutdown()``.
 * :class:`SimClock` — a simulator that owns time: steps the simulation on a steady-time timer,
   scaled by ``real_time_factor``, and publishes ``/clock`` (docs/architecture.md §3.9).
-* :func:`declare` — parameter declaration with a descriptor (description, range, read-only).
+* :func:`declare` — one parameter with a descriptor (description, range, read-only); nodes
+  declare their whole table with :class:`robot_common.parameters.NodeSpec` instead, which also
+  gives ``--help`` (:func:`run_node` ``spec=``).
 
 Errors and exit codes of every node (:func:`run_node`). Error lines go to stderr and start with
 the executable's name (``x80sv_driver_node: error: …``, the basename of ``argv[0]``):
@@ -48,6 +50,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
+
+from robot_common.parameters import NodeSpec, wants_help
 
 
 def declare(node: Node, name: str, default, description: str, *, low=None, high=None,
@@ -241,8 +245,12 @@ def undeclared_overrides(node: Node, sources: ParameterSources) -> list[str]:
     return warnings
 
 
-def run_node(factory: Callable[[], Node], args=None) -> int:
+def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None, spec: NodeSpec | None = None) -> int:
     """Create the node, spin it, and shut down cleanly; returns the process exit code.
+
+    With ``spec`` (the node's :class:`~robot_common.parameters.NodeSpec`), ``-h``/``--help``
+    prints the node's parameters and endpoints and returns 0 before ``rclpy.init``: no node is
+    created, no socket is opened.
 
     Exit codes and error lines as in the module docstring (0 stop, 2 configuration, 1 run
     time). SIGTERM is treated like SIGINT so that a supervisor's escalation still exits 0. A node
@@ -251,6 +259,12 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     """
     argv = list(sys.argv if args is None else args)
     prog = program_name(argv)
+    if wants_help(argv):
+        if spec is None:
+            print(f'{prog}: a ROS 2 node; its parameters: ros2 param describe once it runs', file=sys.stdout)
+        else:
+            sys.stdout.write(spec.help_text(prog))
+        return 0
     try:
         sources = read_parameter_sources(argv)
     except ParamsFileError as exc:
