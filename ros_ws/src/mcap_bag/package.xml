@@ -7,6 +7,7 @@
   <maintainer email="maintainers@adaptive-nav.invalid">Adaptive navigation maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>robot_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -15,14 +15,31 @@ import importlib
 import sys
 import time
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+
 from .demo_content import TOPICS, content
 from .ros_runtime import message_class, run
+
+SPEC = NodeSpec(
+    executable='demo_publisher', node_name='demo_publisher',
+    description='Publishes the demo topics with deterministic contents (message k of each topic has '
+                'the fields of mcap_bag.demo_content.content(type, k)); exits 0 after count messages per topic.',
+    parameters=(
+        ParamSpec('rate', 20.0, 'messages per topic per second', low=0.1, high=10000.0, unit='Hz', read_only=True),
+        ParamSpec('count', 0, 'messages per topic; 0 = until stopped', low=0, high=10**9, read_only=True),
+        ParamSpec('wait_for_subscribers', 0, 'subscribers every topic needs before publishing starts',
+                  low=0, high=100, read_only=True),
+        ParamSpec('wait_timeout', 20.0, 'give up waiting for subscribers after this long', low=0.0, high=3600.0,
+                  unit='s', read_only=True),
+        ParamSpec('depth', 1000, 'publisher queue depth (reliable publishers)', low=1, high=100000, read_only=True),
+    ),
+    topics=tuple(TopicSpec(topic, type_name, 'pub', 'reliable', 'reliable, queue depth = the depth parameter')
+                 for topic, type_name in TOPICS))
 
 
 def fill(msg, fields: dict):
@@ -49,30 +66,15 @@ def fill(msg, fields: dict):
     return msg
 
 
-def _descriptor(description, low=None, high=None, integer=False):
-    descriptor = ParameterDescriptor(description=description)
-    if integer:
-        descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=0)]
-    else:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=float(low),
-                                                              to_value=float(high), step=0.0)]
-    return descriptor
-
-
 class DemoPublisher(Node):
     def __init__(self):
         super().__init__('demo_publisher')
-        self.rate = self.declare_parameter(
-            'rate', 20.0, _descriptor('messages per topic per second', 0.1, 10000.0)).value
-        self.count = self.declare_parameter(
-            'count', 0, _descriptor('messages per topic; 0 = until stopped', 0, 10**9, True)).value
-        self.wait_for_subscribers = self.declare_parameter(
-            'wait_for_subscribers', 0,
-            _descriptor('subscribers every topic needs before publishing starts', 0, 100, True)).value
-        self.wait_timeout = self.declare_parameter(
-            'wait_timeout', 20.0, _descriptor('give up waiting for subscribers after (s)', 0.0, 3600.0)).value
-        depth = self.declare_parameter(
-            'depth', 1000, _descriptor('publisher queue depth', 1, 100000, True)).value
+        values = SPEC.declare(self)
+        self.rate = values['rate']
+        self.count = values['count']
+        self.wait_for_subscribers = values['wait_for_subscribers']
+        self.wait_timeout = values['wait_timeout']
+        depth = values['depth']
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
         self._demo_topics = [(type_name, message_class(type_name), self.create_publisher(
             message_class(type_name), topic, qos)) for topic, type_name in TOPICS]
@@ -109,4 +111,4 @@ class DemoPublisher(Node):
 
 
 def main(args=None):
-    sys.exit(run(DemoPublisher, args=args, name='demo_publisher'))
+    sys.exit(run(DemoPublisher, args=args, name='demo_publisher', spec=SPEC))

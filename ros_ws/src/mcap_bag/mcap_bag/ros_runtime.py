@@ -1,4 +1,4 @@
-"""The Jazzy shutdown idiom for this package's nodes (mcap_bag depends on no other package).
+"""The Jazzy shutdown idiom for this package's nodes (bag errors map to exit codes here).
 
 :func:`run` inits rclpy without its signal handlers, treats SIGINT and SIGTERM as "stop", spins
 until then (or until the node says it is done), calls ``node.on_shutdown()`` while the context
@@ -51,8 +51,17 @@ def check_params_files(args) -> None:
                              '{ros__parameters: {...}}')
 
 
-def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag') -> int:
-    """Run the node made by ``factory`` until stopped or done; returns the exit code (above)."""
+def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag', spec=None) -> int:
+    """Run the node made by ``factory`` until stopped or done; returns the exit code (above).
+
+    With ``spec`` (a :class:`robot_common.parameters.NodeSpec`), ``-h``/``--help`` prints the
+    node's parameters and topics and returns 0 without initialising rclpy.
+    """
+    if spec is not None:
+        from robot_common.parameters import wants_help
+        if wants_help(list(sys.argv if args is None else args)):
+            sys.stdout.write(spec.help_text(name))
+            return 0
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions

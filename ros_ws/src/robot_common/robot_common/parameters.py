@@ -104,8 +104,8 @@ class ParamSpec:
         """The range and choices in words, for the descriptor and ``--help`` ('' if none)."""
         parts = []
         if self.low is not None or self.high is not None:
-            low = '-inf' if self.low is None else f'{self.low:g}'
-            high = 'inf' if self.high is None else f'{self.high:g}'
+            low = '-inf' if self.low is None else _format_value(self.low)
+            high = 'inf' if self.high is None else _format_value(self.high)
             parts.append(f'[{low}, {high}]')
         if self.choices:
             parts.append('one of ' + ', '.join(str(c) for c in self.choices))
@@ -356,7 +356,9 @@ def _format_value(value: Any) -> str:
         return 'true' if value else 'false'
     if isinstance(value, list):
         return '[' + ', '.join(_format_value(v) for v in value) + ']'
-    return f'{value:g}' if isinstance(value, float) else str(value)
+    if isinstance(value, float):
+        return f'{value:g}' if abs(value) < 1e6 or not value.is_integer() else str(int(value))
+    return str(value)
 
 
 def wants_help(args: Sequence[str]) -> bool:
