@@ -70,8 +70,9 @@ def test_every_node_executable_is_found():
 @pytest.mark.parametrize('executable', sorted(NODES))
 def test_help_prints_the_parameters_without_starting_a_node(executable):
     _package, module, function = NODES[executable]
-    spec = importlib.import_module(module).SPEC
-    assert isinstance(spec, NodeSpec) and spec.executable == executable
+    spec = getattr(importlib.import_module(module), 'SPEC', None)
+    assert isinstance(spec, NodeSpec), f'{module} declares no NodeSpec SPEC'
+    assert spec.executable == executable
     code = TRIPWIRES.format(what='rclpy.init or a socket', exe=executable, module=module, function=function)
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=10)
     assert done.returncode == 0, done.stderr[-2000:]
@@ -101,8 +102,8 @@ def _sections(document, path=''):
         yield from _sections({k: v for k, v in value.items() if k != 'ros__parameters'}, here)
 
 
-SPECS = {importlib.import_module(module).SPEC.node_name: importlib.import_module(module).SPEC
-         for _pkg, module, _fn in NODES.values()}
+SPECS = {spec.node_name: spec for spec in (getattr(importlib.import_module(module), 'SPEC', None)
+                                           for _pkg, module, _fn in NODES.values()) if isinstance(spec, NodeSpec)}
 PARAM_FILES = sorted(p for p in SRC.glob('*/config/*.yaml'))
 
 
