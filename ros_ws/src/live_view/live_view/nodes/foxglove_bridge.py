@@ -36,11 +36,53 @@ from rosgraph_msgs.msg import Clock
 
 from mcap_bag.errors import BagError
 from mcap_bag.msg_definitions import ament_share_directory, cached_full_text
-from robot_common.node_runtime import declare, run_node
+from robot_common import qos
+from robot_common.node_runtime import run_node
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
 
 from live_view import core
 
 SERVICE_TIMEOUT_S = 2.0
+
+SPEC = NodeSpec(
+    executable='foxglove_bridge', node_name='foxglove_bridge',
+    description='The ROS graph over the Foxglove WebSocket protocol (foxglove-sdk): every topic as raw CDR with '
+                'its ros2msg schema, client publish, parameters, services, connection graph, time, assets.',
+    parameters=(
+        ParamSpec('port', 8765, 'TCP port of the WebSocket server (0 = any free port)', low=0, high=65535,
+                  read_only=True),
+        ParamSpec('address', '127.0.0.1', 'address to bind (0.0.0.0 = every interface)', read_only=True),
+        ParamSpec('topic_whitelist', ['.*'], 'regular expressions; topics that match one entirely are advertised',
+                  read_only=True),
+        ParamSpec('client_topic_whitelist', ['.*'], 'regular expressions; topics clients may publish to',
+                  read_only=True),
+        ParamSpec('param_whitelist', ['.*'], 'regular expressions on <node>.<param>; parameters exposed',
+                  read_only=True),
+        ParamSpec('service_whitelist', ['.*'], 'regular expressions; services clients may call', read_only=True),
+        ParamSpec('send_buffer_limit', 10_000_000, 'a message larger than a client\'s send buffer [bytes] is '
+                  'dropped (counted per topic on /diagnostics)', low=1, high=2**31 - 1, unit='bytes', read_only=True),
+        ParamSpec('message_backlog_size', 1024, 'each client\'s send buffer [messages]; a slow client loses the '
+                  'oldest first (counted per client on /diagnostics)', low=1, high=1_000_000, read_only=True),
+        ParamSpec('max_qos_depth', 25, 'largest depth of a bridge subscription', low=1, high=10_000, read_only=True),
+        # deeper than the stock bridge's 1: a Python executor starved by a loaded machine must not
+        # lose a best-effort sample to a full reader history
+        ParamSpec('min_qos_depth', 25, 'smallest depth of a bridge subscription (the depth is the sum of the '
+                  'publishers\' depths, clamped)', low=1, high=10_000, read_only=True),
+        ParamSpec('include_hidden', False, 'advertise hidden topics and services (a segment starting with _)',
+                  read_only=True),
+        ParamSpec('graph_poll_period', 1.0, 'period of the graph scan for new topics and services', low=0.05,
+                  high=60.0, unit='s', read_only=True),
+        ParamSpec('capabilities', list(core.DEFAULT_CAPABILITIES),
+                  f'capabilities offered to clients ({", ".join(core.CAPABILITIES)}); time is added with '
+                  'use_sim_time', read_only=True),
+    ),
+    topics=(
+        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable',
+                  'foxglove_bridge: clients (totals) and one status per WebSocket client (slow-client drops)'),
+        TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'sub', 'sensor', 'with use_sim_time: sent to clients as time'),
+    ),
+    notes='Every other topic of the graph is advertised to clients and, while one subscribes, forwarded as raw CDR; '
+          'topics that clients advertise are published into ROS.')
 
 
 def qos_for(publishers, max_depth: int, min_depth: int = 1) -> QoSProfile:
@@ -80,45 +122,20 @@ class _SdkLog(logging.Handler):
 class FoxgloveBridge(Node, ServerListener):
     def __init__(self):
         Node.__init__(self, 'foxglove_bridge')
-        self.port = declare(self, 'port', 8765, 'TCP port of the WebSocket server (0 = any free port)',
-                            low=0, high=65535, read_only=True)
-        self.address = declare(self, 'address', '127.0.0.1', 'address to bind (0.0.0.0 = every interface)',
-                               read_only=True)
-        self.topic_filter = core.NameFilter('topic_whitelist', declare(
-            self, 'topic_whitelist', ['.*'], 'regular expressions; topics that match one entirely are advertised',
-            read_only=True))
-        self.client_topic_filter = core.NameFilter('client_topic_whitelist', declare(
-            self, 'client_topic_whitelist', ['.*'], 'regular expressions; topics clients may publish to',
-            read_only=True))
-        self.param_filter = core.NameFilter('param_whitelist', declare(
-            self, 'param_whitelist', ['.*'], 'regular expressions on <node>.<param>; parameters exposed',
-            read_only=True))
-        self.service_filter = core.NameFilter('service_whitelist', declare(
-            self, 'service_whitelist', ['.*'], 'regular expressions; services clients may call',
-            read_only=True))
-        self.send_buffer_limit = declare(
-            self, 'send_buffer_limit', 10_000_000, 'largest message [bytes] queued for a client; '
-            'larger ones are dropped and counted', low=1, read_only=True)
-        self.backlog = declare(
-            self, 'message_backlog_size', 1024, 'messages buffered per client; a slow client loses '
-            'the oldest first (counted on /diagnostics)', low=1, high=1_000_000, read_only=True)
-        self.max_qos_depth = declare(self, 'max_qos_depth', 25, 'largest depth of a bridge subscription',
-                                     low=1, high=10_000, read_only=True)
-        # deeper than the stock bridge's 1: a Python executor starved by a loaded machine must not
-        # lose a best-effort sample to a full reader history
-        self.min_qos_depth = declare(self, 'min_qos_depth', 25, 'smallest depth of a bridge subscription '
-                                     '(the depth is the sum of the publishers\' depths, clamped)',
-                                     low=1, high=10_000, read_only=True)
-        self.include_hidden = declare(self, 'include_hidden', False,
-                                      'advertise hidden topics and services (a segment starting with _)',
-                                      read_only=True)
-        self.graph_period = declare(self, 'graph_poll_period', 1.0, 'period of the graph scan for new '
-                                    'topics and services [s]', low=0.05, high=60.0, read_only=True)
+        values = SPEC.declare(self)
+        self.port, self.address = values['port'], values['address']
+        self.topic_filter = core.NameFilter('topic_whitelist', values['topic_whitelist'])
+        self.client_topic_filter = core.NameFilter('client_topic_whitelist', values['client_topic_whitelist'])
+        self.param_filter = core.NameFilter('param_whitelist', values['param_whitelist'])
+        self.service_filter = core.NameFilter('service_whitelist', values['service_whitelist'])
+        self.send_buffer_limit = values['send_buffer_limit']
+        self.backlog = values['message_backlog_size']
+        self.max_qos_depth = values['max_qos_depth']
+        self.min_qos_depth = values['min_qos_depth']
+        self.include_hidden = values['include_hidden']
+        self.graph_period = values['graph_poll_period']
         use_sim_time = self.get_parameter('use_sim_time').value
-        self.capabilities = core.check_capabilities(declare(
-            self, 'capabilities', list(core.DEFAULT_CAPABILITIES),
-            f'capabilities offered to clients ({", ".join(core.CAPABILITIES)}); time is added with use_sim_time',
-            read_only=True), use_sim_time)
+        self.capabilities = core.check_capabilities(values['capabilities'], use_sim_time)
 
         self.drops = core.DropCounter()
         self._sdk_log = _SdkLog(self.drops, self.get_logger())
@@ -167,10 +184,9 @@ class FoxgloveBridge(Node, ServerListener):
             raise OSError(f'cannot serve ws://{self.address}:{self.port}: {exc}') from None
         self.bound_port = self.server.port
 
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.RELIABLE)
         if 'time' in self.capabilities:
-            self.create_subscription(Clock, '/clock', self._on_clock,
-                                     QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+            self.create_subscription(Clock, '/clock', self._on_clock, qos.SENSOR)  # best effort: matches any /clock
         self.create_timer(self.graph_period, self._scan_graph)
         self.create_timer(1.0, self._publish_diagnostics)
         self._scan_graph()
@@ -587,7 +603,7 @@ class FoxgloveBridge(Node, ServerListener):
 
 
 def main(args=None):
-    sys.exit(run_node(FoxgloveBridge, args=args))
+    sys.exit(run_node(FoxgloveBridge, args=args, spec=SPEC))
 
 
 if __name__ == '__main__':
