@@ -467,18 +467,22 @@ def test_layout_references_only_recorded_topics_and_fields(name, schemas):
     assert isinstance(layout['playbackConfig']['speed'], (int, float)) and layout.get('version', 1) <= 1
     assert sorted(tree_leaves(layout['layout'])) == sorted(layout['configById'])
     assert {p.split('!')[0] for p in layout['configById']} <= PANEL_TYPES
-    refs = layout_references(layout['configById'])
-    assert refs
+    assert layout_references(layout['configById'])
+    problems = layout_problems(layout, schemas, 'in the bag')
+    assert problems == [], '\n'.join(problems)
+
+
+def layout_problems(layout: dict, schemas: dict, source: str) -> list[str]:
+    """Why each reference of the layout does not resolve in ``schemas`` (``source`` names them)."""
     problems = []
-    for kind, ref, expected in refs:
+    for kind, ref, expected in layout_references(layout['configById']):
         if kind == 'value':
             problems.append(check_path(ref, schemas))
         elif ref not in schemas:
-            problems.append(f'{ref}: topic not in the bag')
+            problems.append(f'{ref}: topic not {source}')
         elif expected and schemas[ref][0] != expected:
-            problems.append(f'{ref}: {schemas[ref][0]} in the bag, the layout says {expected}')
-    problems = [p for p in problems if p]
-    assert problems == [], '\n'.join(problems)
+            problems.append(f'{ref}: {schemas[ref][0]} {source}, the layout says {expected}')
+    return [p for p in problems if p]
 
 
 def test_path_check_rejects_wrong_paths(schemas):
@@ -532,15 +536,7 @@ def test_layout_paths_resolve_in_the_interface_definitions(name):
     schemas = {topic: (type_name, parse_ros2msg(type_name.replace('/msg/', '/'), cached_full_text(type_name)))
                for topic, type_name in CONTRACT.items()}
     layout = json.loads((LAYOUTS / f'{name}.json').read_text())
-    problems = []
-    for kind, ref, expected in layout_references(layout['configById']):
-        if kind == 'value':
-            problems.append(check_path(ref, schemas))
-        elif ref not in schemas:
-            problems.append(f'{ref}: no contract type')
-        elif expected and schemas[ref][0] != expected:
-            problems.append(f'{ref}: {schemas[ref][0]} by contract, the layout says {expected}')
-    problems = [p for p in problems if p]
+    problems = layout_problems(layout, schemas, 'in the contract')
     assert problems == [], '\n'.join(problems)
     assert '.data[' not in (LAYOUTS / f'{name}.json').read_text()  # no index into an untyped array
 
