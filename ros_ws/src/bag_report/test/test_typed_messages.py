@@ -64,7 +64,7 @@ def ground_run(run: run_data.Run, typed: bool) -> None:
                                         for t, name in labels]
     statuses = []
     for k in range(5):
-        status = DiagnosticStatus(name='nav_fsm: navigator' if typed else 'nav_fsm', message='ok',
+        status = DiagnosticStatus(name='/x80sv/nav_fsm: navigation' if typed else 'nav_fsm', message='ok',
                                   values=[KeyValue(key='clearance', value=str(0.8 - 0.1 * k))])
         statuses.append((float(k), DiagnosticArray(status=[status])))
     run.series['/diagnostics' if typed else f'{ns}/nav_fsm/status'] = statuses
