@@ -266,13 +266,13 @@ class RawWsClient:
     ``foxglove.sdk.v1``): it reads only when told to, so it can be a client that stops reading.
     ``rcvbuf`` shrinks its socket's receive buffer, so that the bridge's side fills quickly."""
 
-    def __init__(self, port: int, rcvbuf: int | None = None):
+    def __init__(self, port: int, rcvbuf: int | None = None, timeout: float = 20.0):
         import os
         import socket
         self.sock = socket.socket()
         if rcvbuf:
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
-        self.sock.settimeout(20.0)
+        self.sock.settimeout(timeout)
         self.sock.connect(('127.0.0.1', port))
         self.address = '%s:%d' % self.sock.getsockname()
         key = base64.b64encode(os.urandom(16)).decode()
@@ -408,3 +408,31 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
         done.set()
         slow.close()
         healthy.close()
+
+
+def test_the_live_view_launch_file_serves_the_simulated_drone(launcher, tmp_path):
+    """``./launch live_view live_view.launch.yaml drone:=true``: one command starts the bridge and
+    the simulated drone; a client receives /ardrone/sonar_height; Ctrl-C stops everything cleanly."""
+    import re
+    import signal
+    root = Path(__file__).resolve().parents[1]
+    proc = launcher.spawn([str(root / 'launch'), 'live_view', 'live_view.launch.yaml', 'drone:=true', 'port:=0'],
+                          label='live_view.launch', env={'ROS_LOG_DIR': str(tmp_path / 'log')}, cwd=str(tmp_path))
+    port = int(proc.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=60).group(1))
+    proc.wait_for_output(r'altitude_controller.*ready', timeout=60)
+    proc.wait_for_output(r'quad_sim.*ready', timeout=60)
+    client = RawWsClient(port, timeout=60.0)  # the first sample waits for discovery on a loaded machine
+    try:
+        client.subscribe('/ardrone/sonar_height', 5)
+        while True:
+            opcode, payload = client.frame()
+            if opcode == 2 and payload[0] == 0x01:
+                assert int.from_bytes(payload[1:5], 'little') == 5 and payload[13:17] == b'\x00\x01\x00\x00'
+                break
+    finally:
+        client.close()
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait_for_exit(timeout=40) == 0, proc.output
+    started = re.findall(r'^\[INFO\] \[([\w.-]+)\]: process started', proc.output, re.M)
+    finished = re.findall(r'^\[INFO\] \[([\w.-]+)\]: process has finished cleanly', proc.output, re.M)
+    assert len(started) == 3 and sorted(started) == sorted(finished), proc.output
