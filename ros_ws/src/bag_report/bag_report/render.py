@@ -112,11 +112,12 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
 
     if len(t_state):
         waypoints = rd.waypoint_metrics(t_state, state)
+        units = rd.control_units(run, ns)
         page.h3('Metrics per waypoint')
         page.p('Each waypoint is one set-point held by the controller. Step metrics are measured from the '
                'set-point change, from the altitude at that moment: overshoot, rise time 10–90 %, settling '
                'time ±2 %, steady-state error y(end) − r; RMS error is over the whole waypoint; control '
-               'effort is the RMS of the command u [m/s].')
+               f'effort is the RMS of the command u [{units}].')
         rows = []
         for w in waypoints:
             m = w.metrics or {}
@@ -125,12 +126,12 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
                          _fmt(m.get('settling_time'), 2), _fmt(m.get('steady_state_error'), 3),
                          _fmt(w.rms_error, 3), _fmt(m.get('control_rms'), 3), w.note])
         page.table(['waypoint', 'from [m]', 'set-point [m]', 'start [s]', 'held [s]', 'overshoot [%]', 'rise [s]',
-                    'settling [s]', 'ss error [m]', 'RMS error [m]', 'control RMS [m/s]', 'note'], rows)
+                    'settling [s]', 'ss error [m]', 'RMS error [m]', f'control RMS [{units}]', 'note'], rows)
         fig = _figure(9.0, 4.2)
         ax1, ax2 = fig.subplots(2, 1, sharex=True)
         ax1.plot(t_state, state[:, rd.STATE['control_unsaturated']], lw=1, label='u before saturation')
         ax1.plot(t_state, state[:, rd.STATE['control']], lw=1, label='u (sent)')
-        ax1.set_ylabel('command [m/s]')
+        ax1.set_ylabel(f'command [{units}]')
         ax1.grid(True, alpha=0.3)
         ax1.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8)
         thetas = state[:, [rd.STATE['theta1'], rd.STATE['theta2']]]

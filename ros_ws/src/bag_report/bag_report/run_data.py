@@ -152,6 +152,13 @@ def state_array(run: Run, ns: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array([t for t, _ in rows]), data
 
 
+def control_units(run: Run, ns: str) -> str:
+    """Units of the controller's command: ControllerState's ``output_units`` ("m/s" or "fraction"
+    of control_vz_max), "m/s" for an old bag (its controller commanded SI vertical speed)."""
+    rows = run.get(ns, 'altitude_controller/state')
+    return (getattr(rows[-1][1], 'output_units', '') or 'm/s') if rows else 'm/s'
+
+
 def label_of(msg) -> str:
     """The state or mode name of a FlightState / NavMode (``label``) or of an old std_msgs/String."""
     return msg.label if hasattr(msg, 'label') else msg.data

@@ -38,7 +38,7 @@ def controller_rows(typed: bool) -> list:
                       control=u, control_unsaturated=2.0 * (r - y), velocity=0.0, saturated=u != 2.0 * (r - y),
                       stale=False)
         if typed:
-            msg = ControllerState(controller_name='pv_mrac', output_units='m/s', **fields)
+            msg = ControllerState(controller_name='pv_mrac', output_units='fraction', **fields)
             msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
         else:
             msg = Float64MultiArray(data=[t, r, y, r - y, y, 0.1 * t, -0.1, u, 2.0 * (r - y), 0.0,
@@ -135,6 +135,7 @@ def test_report_renders_both_forms_with_every_figure(typed):
     assert figures == 5  # altitude, control and θ, flight state and battery; map, clearance and cmd (no ranges)
     assert 'time to goal' in html and '4.10 s' in html
     assert ('obstacles from /x80sv/world_markers' in html) == typed
+    assert ('control RMS [fraction]' in html) == typed and ('control RMS [m/s]' in html) != typed
     assert 'go_to_goal → avoid_obstacle → go_to_goal → at_goal' in html
 
 
