@@ -28,6 +28,8 @@ from std_msgs.msg import Float64
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 CLIENT_DIR = Path(__file__).resolve().parent / 'ws_client'
+#: foxglove_bridge's default asset_uri_allowlist (live_view.core.DEFAULT_ASSET_URI_ALLOWLIST)
+ASSETS = [r'^package://(?:[-\w%]+/)*[-\w%.]+\.(?:dae|fbx|glb|gltf|jpeg|jpg|mtl|obj|png|stl|tif|tiff|urdf|webp|xacro)$']
 REAL_TIME_FACTOR = 2.0
 
 
@@ -100,13 +102,16 @@ def decoder(channel: dict):
     return lambda data: store.deserialize_cdr(data, channel['schemaName'])
 
 
-def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, probe):
+def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, probe, tmp_path):
     node = ensure_client()
     sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
                        params={'real_time_factor': REAL_TIME_FACTOR, 'noise_std': 0.002, 'seed': 1})
     ctl = launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
                        params={'use_sim_time': True, 'controller': 'pv'})
-    bridge = launcher.run('live_view', 'foxglove_bridge',
+    allowlist = tmp_path / 'assets.yaml'  # regular expressions do not survive -p: a parameter file
+    allowlist.write_text(json.dumps({'foxglove_bridge': {'ros__parameters': {
+        'asset_uri_allowlist': [*ASSETS, r'^package://live_view/package\.xml$']}}}))
+    bridge = launcher.run('live_view', 'foxglove_bridge', ros_args=['--params-file', str(allowlist)],
                           params={'port': 0, 'address': '127.0.0.1', 'use_sim_time': True,
                                   'graph_poll_period': 0.5})
     sim.wait_for_output('ready', timeout=30)
@@ -234,6 +239,11 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
         client.send(cmd='fetchAsset', uri='package://live_view/../quad_sim/package.xml', requestId=2)
         refused = client.wait(lambda e: e['event'] == 'fetchAssetResponse' and e['requestId'] == 2, 10, 'refusal')
         assert refused['status'] == 1
+        # a file of the package that the allowlist does not name (the stock default: meshes, URDF, …)
+        client.send(cmd='fetchAsset', uri='package://live_view/launch/live_view.launch.yaml', requestId=3)
+        listed = client.wait(lambda e: e['event'] == 'fetchAssetResponse' and e['requestId'] == 3, 10, 'refusal')
+        assert listed['status'] == 1
+        bridge.wait_for_output(r'live_view\.launch\.yaml.*refused by asset_uri_allowlist', timeout=10)
     finally:
         client.close()
 

@@ -26,6 +26,9 @@ DEFAULT_CAPABILITIES = ['clientPublish', 'parameters', 'parametersSubscribe', 's
 #: supported encoding (Lichtblick) needs no message definition of its own.
 CLIENT_ENCODINGS = ['json', 'cdr']
 PARAM_SEP = '.'
+#: foxglove_bridge's default ``asset_uri_allowlist``: meshes, textures, URDF and xacro files under package://.
+DEFAULT_ASSET_URI_ALLOWLIST = [r'^package://(?:[-\w%]+/)*[-\w%.]+\.(?:dae|fbx|glb|gltf|jpeg|jpg|mtl|obj|png|stl|tif|tiff'
+                               r'|urdf|webp|xacro)$']
 
 
 class NameFilter:
@@ -71,14 +74,16 @@ class AssetError(Exception):
 _PACKAGE_RE = re.compile(r'^package://([A-Za-z0-9_]+)/(.+)$')
 
 
-def resolve_asset(uri: str, share_dir: Callable[[str], str]) -> str:
+def resolve_asset(uri: str, share_dir: Callable[[str], str], allowed: Callable[[str], bool] | None = None) -> str:
     """The file ``package://pkg/rel/path`` names under ``share_dir(pkg)``.
 
     Only ``package://`` URIs are served; ``..``/``.``/empty segments and backslashes are refused,
     so the path stays lexically under the share directory. Symlinks the package installed there
-    are followed (a ``--symlink-install`` share directory is made of them). Raises AssetError
-    with a one-line reason.
+    are followed (a ``--symlink-install`` share directory is made of them). ``allowed`` (the
+    ``asset_uri_allowlist`` filter) must accept the URI. Raises AssetError with a one-line reason.
     """
+    if allowed is not None and not allowed(uri):
+        raise AssetError(f'{uri!r}: refused by asset_uri_allowlist')
     match = _PACKAGE_RE.match(uri)
     if not match:
         raise AssetError(f'{uri!r}: only package://<package>/<path> URIs are served')

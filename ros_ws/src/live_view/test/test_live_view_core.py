@@ -76,6 +76,20 @@ def test_asset_refusals(share, uri, reason):
         core.resolve_asset(uri, share_dir)
 
 
+def test_asset_uri_allowlist_is_the_stock_default(share):
+    """foxglove_bridge's default allowlist: meshes and URDFs pass, other files of the package do not."""
+    share_dir, root = share
+    (root / 'config.yaml').write_text('secret: 1')
+    (root / 'meshes').mkdir()
+    (root / 'meshes' / 'body.stl').write_bytes(b'solid body')
+    allowed = core.NameFilter('asset_uri_allowlist', core.DEFAULT_ASSET_URI_ALLOWLIST)
+    assert core.resolve_asset('package://demo_pkg/urdf/drone.urdf', share_dir, allowed).endswith('drone.urdf')
+    assert core.resolve_asset('package://demo_pkg/meshes/body.stl', share_dir, allowed).endswith('body.stl')
+    with pytest.raises(core.AssetError, match='refused by asset_uri_allowlist'):
+        core.resolve_asset('package://demo_pkg/config.yaml', share_dir, allowed)
+    assert core.resolve_asset('package://demo_pkg/config.yaml', share_dir).endswith('config.yaml')
+
+
 def test_parameter_names_split_at_the_first_dot():
     assert core.split_parameter_name('/ardrone/altitude_controller.controller') == \
         ('/ardrone/altitude_controller', 'controller')

@@ -59,6 +59,9 @@ SPEC = NodeSpec(
         ParamSpec('param_whitelist', ['.*'], 'regular expressions on <node>.<param>; parameters exposed',
                   read_only=True),
         ParamSpec('service_whitelist', ['.*'], 'regular expressions; services clients may call', read_only=True),
+        ParamSpec('asset_uri_allowlist', list(core.DEFAULT_ASSET_URI_ALLOWLIST),
+                  'regular expressions; package:// URIs clients may fetch (default: meshes, textures, URDF, xacro)',
+                  read_only=True),
         ParamSpec('send_buffer_limit', 10_000_000, 'a message larger than a client\'s send buffer [bytes] is '
                   'dropped (counted per topic on /diagnostics)', low=1, high=2**31 - 1, unit='bytes', read_only=True),
         ParamSpec('message_backlog_size', 1024, 'each client\'s send buffer [messages]; a slow client loses the '
@@ -128,6 +131,7 @@ class FoxgloveBridge(Node, ServerListener):
         self.client_topic_filter = core.NameFilter('client_topic_whitelist', values['client_topic_whitelist'])
         self.param_filter = core.NameFilter('param_whitelist', values['param_whitelist'])
         self.service_filter = core.NameFilter('service_whitelist', values['service_whitelist'])
+        self.asset_filter = core.NameFilter('asset_uri_allowlist', values['asset_uri_allowlist'])
         self.send_buffer_limit = values['send_buffer_limit']
         self.backlog = values['message_backlog_size']
         self.max_qos_depth = values['max_qos_depth']
@@ -535,7 +539,7 @@ class FoxgloveBridge(Node, ServerListener):
 
     def _fetch_asset(self, uri: str):
         try:
-            path = core.resolve_asset(uri, ament_share_directory)
+            path = core.resolve_asset(uri, ament_share_directory, self.asset_filter)
             with open(path, 'rb') as handle:
                 return handle.read()
         except (core.AssetError, OSError) as exc:
