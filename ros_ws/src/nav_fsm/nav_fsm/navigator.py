@@ -143,9 +143,16 @@ class Navigator:
         self.automaton.force(Mode.UNREACHABLE, t, reason)
         self.tracker.reset()
 
-    def cancel(self, t: float):
+    def cancel(self, t: float, reason: str = 'goal cancelled'):
+        """Forget the goal and stop: mode ``idle``."""
         self.goal = None
-        self.automaton.force(Mode.IDLE, t, 'goal cancelled')
+        self.automaton.force(Mode.IDLE, t, reason)
+        self.tracker.reset()
+
+    def drop_goal(self):
+        """Forget the goal but keep the mode (``stopped`` stays ``stopped``): :meth:`resume` then
+        leads to ``idle``, so the robot does not drive on to a goal its requester has given up."""
+        self.goal = None
 
     def stop(self, t: float, reason: str):
         """Stop (data timeout, fault); :meth:`resume` or a new goal leaves this mode."""

@@ -10,7 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import String
+from adaptive_nav_interfaces.msg import NavMode
 
 from robot_common.robot_config import default_config_path
 
@@ -21,6 +21,17 @@ WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5],
          'obstacles': [[[0.85, -0.10], [1.20, -0.10], [1.20, 0.35], [0.85, 0.35]]]}
 GOAL = (2.0, 0.0, 0.0)
 LATCHED = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def nav_status(array, name='/nav_fsm: navigation'):
+    """The navigator's status in a /diagnostics array (other nodes publish there too), or None."""
+    return next((s for s in array.status if s.name == name), None)
+
+
+def navigation(array, message_start=None, level=None):
+    status = nav_status(array)
+    return status is not None and (message_start is None or status.message.startswith(message_start)) and (
+        level is None or status.level == level)
 
 
 def goal_message(x, y, yaw):
@@ -65,22 +76,22 @@ def drive_to_goal(probe, modes, odom, timeout):
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
     probe.wait_for_subscribers(goal_pub)
     odom.wait(1, timeout=20)
-    modes.wait(1, timeout=20, predicate=lambda m: m.data == 'idle')   # latched: the mode before the goal
+    modes.wait(1, timeout=20, predicate=lambda m: m.label == 'idle')   # latched: the mode before the goal
     goal_pub.publish(goal_message(*GOAL))
-    modes.wait(1, timeout=timeout, predicate=lambda m: m.data == 'at_goal')
+    modes.wait(1, timeout=timeout, predicate=lambda m: m.label == 'at_goal')
     return goal_pub
 
 
 @pytest.mark.parametrize('actuator_delay', [0.0, 0.2])
 def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, actuator_delay):
     sim, nav = start_graph(launcher, tmp_path, actuator_delay)
-    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
+    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
     odom = probe.subscribe(Odometry, 'odom')
-    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    status = probe.subscribe(DiagnosticArray, '/diagnostics')
     cmd = probe.subscribe(Twist, 'cmd_vel')
     drive_to_goal(probe, modes, odom, timeout=40)
 
-    seen = [m.data for m in modes.snapshot()]
+    seen = [m.label for m in modes.snapshot()]
     sequence = [m for i, m in enumerate(seen) if i == 0 or m != seen[i - 1]]
     assert sequence[0] == 'idle'
     assert 'go_to_goal' in sequence
@@ -92,7 +103,7 @@ def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, ac
         yaw = 2 * math.atan2(pose.orientation.z, pose.orientation.w)
         return math.hypot(pose.position.x - GOAL[0], pose.position.y - GOAL[1]) < 0.07 and abs(yaw) < 0.07
     odom.wait(1, timeout=10, predicate=settled_at_goal)
-    report = status.wait(1, timeout=5, predicate=lambda a: a.status[0].message == 'at_goal')[-1].status[0]
+    report = nav_status(status.wait(1, timeout=5, predicate=lambda a: navigation(a, 'at_goal'))[-1])
     values = {kv.key: kv.value for kv in report.values}
     assert report.level == DiagnosticStatus.OK and int(values['mode_switches']) >= 3
     assert int(values['range_returns']) > 0
@@ -102,10 +113,10 @@ def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, ac
 
 def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher, probe, tmp_path):
     sim, nav = start_graph(launcher, tmp_path)
-    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
+    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
     odom = probe.subscribe(Odometry, 'odom')
     cmd = probe.subscribe(Twist, 'cmd_vel')
-    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    status = probe.subscribe(DiagnosticArray, '/diagnostics')
     # gains are parameters with descriptors: out of range is refused, a valid change is applied
     refused, = set_parameters(probe, 'nav_fsm', cruise_speed=-1.0)
     assert not refused.successful
@@ -127,9 +138,9 @@ def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher,
 
     sim.send_signal(signal.SIGINT)                                 # the robot goes silent
     assert sim.wait_for_exit(10) == 0
-    modes.wait(1, timeout=10, predicate=lambda m: m.data == 'stopped')
-    stopped = status.wait(1, timeout=5, predicate=lambda a: a.status[0].level == DiagnosticStatus.ERROR)
-    assert 'no odometry' in stopped[-1].status[0].message
+    modes.wait(1, timeout=10, predicate=lambda m: m.label == 'stopped')
+    stopped = status.wait(1, timeout=5, predicate=lambda a: navigation(a, level=DiagnosticStatus.ERROR))
+    assert 'no odometry' in nav_status(stopped[-1]).message
     assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x == 0.0 and m.angular.z == 0.0)
 
     cmd.clear()
@@ -147,8 +158,8 @@ def test_range_data_timeout_and_goal_frame_check(launcher, probe):
     nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=['--params-file', str(default_config_path())],
                        params={'sensor_timeout': 0.5})
     nav.wait_for_output('ready', timeout=20)
-    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
-    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
+    status = probe.subscribe(DiagnosticArray, '/diagnostics')
     cmd = probe.subscribe(Twist, 'cmd_vel')
     odom_pub = probe.publisher(Odometry, 'odom')
     range_pub = probe.publisher(Range, 'ir_1')
@@ -177,13 +188,13 @@ def test_range_data_timeout_and_goal_frame_check(launcher, probe):
     feed(0.5, with_ranges=True)
     assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x > 0.0)          # driving
     feed(1.5, with_ranges=False)                                                 # the rangers go silent
-    modes.wait(1, timeout=5, predicate=lambda m: m.data == 'stopped')
-    report = status.wait(1, timeout=5, predicate=lambda a: a.status[0].level == DiagnosticStatus.ERROR)
-    assert 'no range data' in report[-1].status[0].message
-    assert {kv.key: kv.value for kv in report[-1].status[0].values}['goals_rejected'] == '1'
+    modes.wait(1, timeout=5, predicate=lambda m: m.label == 'stopped')
+    report = status.wait(1, timeout=5, predicate=lambda a: navigation(a, level=DiagnosticStatus.ERROR))
+    assert 'no range data' in nav_status(report[-1]).message
+    assert {kv.key: kv.value for kv in nav_status(report[-1]).values}['goals_rejected'] == '1'
     assert cmd.snapshot()[-1].linear.x == 0.0
     feed(0.5, with_ranges=True)                                                  # data back: resumes
-    modes.wait(2, timeout=5, predicate=lambda m: m.data == 'go_to_goal')       # the second entry
+    modes.wait(2, timeout=5, predicate=lambda m: m.label == 'go_to_goal')       # the second entry
     nav.wait_for_output('data back: resuming', timeout=5)
 
 
@@ -200,19 +211,19 @@ def test_a_goal_inside_an_obstacle_ends_in_unreachable_with_the_reason(launcher,
     nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True})
     sim.wait_for_output('ready', timeout=20)
     nav.wait_for_output('ready', timeout=20)
-    modes = probe.subscribe(String, 'nav_fsm/mode', qos=LATCHED)
-    status = probe.subscribe(DiagnosticArray, 'nav_fsm/status')
+    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
+    status = probe.subscribe(DiagnosticArray, '/diagnostics')
     cmd = probe.subscribe(Twist, 'cmd_vel')
     odom = probe.subscribe(Odometry, 'odom')
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
     probe.wait_for_subscribers(goal_pub)
     odom.wait(1, timeout=20)
-    modes.wait(1, timeout=20, predicate=lambda m: m.data == 'idle')
+    modes.wait(1, timeout=20, predicate=lambda m: m.label == 'idle')
     goal_pub.publish(goal_message(1.175, 0.0, 0.0))
-    modes.wait(1, timeout=150, predicate=lambda m: m.data == 'unreachable')   # 40-80 s simulated
-    report = status.wait(1, timeout=10, predicate=lambda a: a.status[0].message.startswith('goal unreachable'))
-    values = {kv.key: kv.value for kv in report[-1].status[0].values}
-    assert report[-1].status[0].level == DiagnosticStatus.ERROR
+    modes.wait(1, timeout=150, predicate=lambda m: m.label == 'unreachable')   # 40-80 s simulated
+    report = status.wait(1, timeout=10, predicate=lambda a: navigation(a, 'goal unreachable'))
+    values = {kv.key: kv.value for kv in nav_status(report[-1]).values}
+    assert nav_status(report[-1]).level == DiagnosticStatus.ERROR
     assert values['mode'] == 'unreachable' and values['unreachable_reason'].startswith('goal unreachable: 2 circuits')
     assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x == 0.0 and m.angular.z == 0.0)
     assert 'mode unreachable (goal unreachable' in nav.output
