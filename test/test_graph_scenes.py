@@ -74,7 +74,7 @@ def test_drive_scene(tmp_path, ros_env, ros_domain, monkeypatch):
 def test_navigation_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     scene = run(demo.NavigationScene, tmp_path, ros_env, ros_domain, monkeypatch)
     data = demo.read_bag(scene.bag, ['/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/collision'])
-    modes = [m.data for _, m in data['/x80sv/nav_fsm/mode']]
+    modes = [m.label for _, m in data['/x80sv/nav_fsm/mode']]
     assert modes[-1] == 'at_goal' and 'go_to_goal' in modes
     assert any(m.startswith('follow_wall') or m == 'avoid_obstacle' for m in modes)
     assert not any(m.data for _, m in data['/x80sv/collision'])
@@ -87,7 +87,7 @@ def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     """nav_fsm → x80sv_driver_node → PMS5005 over UDP → x80sv_emulator, with 5 % datagram loss."""
     scene = run(demo.X80svEmulatedScene, tmp_path, ros_env, ros_domain, monkeypatch)
     data = demo.read_bag(scene.bag, ['/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/sonar_1', '/diagnostics'])
-    modes = [m.data for _, m in data['/x80sv/nav_fsm/mode']]
+    modes = [m.label for _, m in data['/x80sv/nav_fsm/mode']]
     assert modes[-1] == 'at_goal' and 'go_to_goal' in modes
     final = data['/x80sv/odom'][-1][1].pose.pose.position
     assert math.hypot(final.x - scene.goal[0], final.y - scene.goal[1]) < 0.1

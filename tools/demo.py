@@ -134,8 +134,8 @@ def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | No
         modes = data[mode_topic]
         seen = set()
         for i in range(len(xs) - 1):
-            current = [m.data for t, m in modes if t <= times[i]]
-            mode = current[-1] if current else modes[0][1].data
+            current = [m.label for t, m in modes if t <= times[i]]
+            mode = current[-1] if current else modes[0][1].label
             ax.plot(xs[i:i + 2], ys[i:i + 2], color=MODE_COLOURS.get(mode, 'k'), lw=2,
                     label=None if mode in seen else mode)
             seen.add(mode)
@@ -283,12 +283,12 @@ class NavigationScene(Scene):
 
     def run(self, launch):
         import math
+        from adaptive_nav_interfaces.msg import NavMode
         from geometry_msgs.msg import PoseStamped
-        from std_msgs.msg import String
         self.start_robot(launch, share('quad_sim', 'worlds', self.world))
         nav = launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])
         nav.wait_for_output('ready', timeout=30)
-        modes = self.latched(String, '/x80sv/nav_fsm/mode')
+        modes = self.latched(NavMode, '/x80sv/nav_fsm/mode')
         goal_pub = self.command(PoseStamped, '/x80sv/goal_pose', 'nav_fsm')
         self.wait_recorded('/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/goal_pose', '/x80sv/cmd_vel')
         goal = PoseStamped()
@@ -297,8 +297,8 @@ class NavigationScene(Scene):
         goal.pose.orientation.z = math.sin(self.goal[2] / 2)
         goal.pose.orientation.w = math.cos(self.goal[2] / 2)
         goal_pub.publish(goal)
-        modes.wait(1, timeout=120, predicate=lambda m: m.data == 'at_goal')
-        self.modes_seen = list(dict.fromkeys(m.data for m in modes.snapshot()))
+        modes.wait(1, timeout=120, predicate=lambda m: m.label == 'at_goal')
+        self.modes_seen = list(dict.fromkeys(m.label for m in modes.snapshot()))
 
     def after(self):
         return [f'modes: {" -> ".join(self.modes_seen)}',
