@@ -48,7 +48,7 @@ def test_path_plot_marks_start_end_goal_and_colours_modes_as_nav_fsm(tmp_path, m
         return NS(pose=NS(pose=NS(position=NS(x=x, y=y))))
 
     odom = [(0.1 * k, pose(0.1 * k, 0.0)) for k in range(10)]
-    modes = [(0.0, NS(data='go_to_goal')), (0.45, NS(data='follow_wall_cw'))]
+    modes = [(0.0, NS(label='go_to_goal')), (0.45, NS(label='follow_wall_cw'))]
     monkeypatch.setattr(demo, 'read_bag', lambda bag, topics: {'/odom': odom, '/mode': modes})
     saved = {}
     original = matplotlib.figure.Figure.savefig
