@@ -90,7 +90,8 @@ def test_mode_enum_maps_one_to_one_onto_the_navmode_constants():
 
 def test_shipped_yaml_matches_the_parameter_declarations():
     from nav_fsm.nodes.nav_fsm_node import SPEC
-    shipped = yaml.safe_load((ROOT / 'ros_ws/src/nav_fsm/config/nav_fsm.yaml').read_text())['nav_fsm']['ros__parameters']
+    shipped_file = ROOT / 'ros_ws/src/nav_fsm/config/nav_fsm.yaml'
+    shipped = yaml.safe_load(shipped_file.read_text())['nav_fsm']['ros__parameters']
     assert set(shipped) <= set(SPEC.names)
     for name, value in shipped.items():
         assert SPEC[name].default == value, name
@@ -111,6 +112,9 @@ def test_action_drives_to_the_goal_with_feedback_and_publishes_goal_and_path(lau
 
     feedback = client.feedback
     assert len(feedback) >= 3
+    span = feedback[-1].navigation_time.sec + feedback[-1].navigation_time.nanosec * 1e-9
+    print(f'navigate_to_pose: {len(feedback)} feedback messages over {span:.1f} s simulated '
+          f'({len(feedback) / span:.1f} Hz)')
     distances = [f.distance_remaining for f in feedback]
     assert distances[0] > 1.0 and distances[-1] < 0.3 and distances[-1] < distances[0]
     times = [f.navigation_time.sec + f.navigation_time.nanosec * 1e-9 for f in feedback]
@@ -138,19 +142,24 @@ def test_action_drives_to_the_goal_with_feedback_and_publishes_goal_and_path(lau
 
 def test_a_goal_is_pre_empted_then_cancelled_and_the_robot_stops_within_the_cmd_vel_timeout(
         launcher, probe, tmp_path):
-    # real time: the stop is timed against the simulator's cmd_vel_timeout (0.5 s simulated)
-    start_graph(launcher, tmp_path, real_time_factor=1.0)
+    # real time: the stop is timed against the simulator's cmd_vel_timeout (0.5 s simulated); generous
+    # data timeouts, so that a stall of the loaded machine does not end the goal (NO_VALID_CONTROL)
+    start_graph(launcher, tmp_path, real_time_factor=1.0, nav_params={'odom_timeout': 2.0, 'sensor_timeout': 2.0})
     odom = probe.subscribe(Odometry, 'odom')
     modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
     odom.wait(1, timeout=30)
     client = GoalClient(probe)
-    first = client.send(pose_stamped(3.5, 1.5))
-    second = client.send(pose_stamped(-1.5, 1.5))
+    first = client.send(pose_stamped(-1.5, -1.0))
+    second = client.send(pose_stamped(3.2, 0.5))
     pre_empted = client.result(first, timeout=20)
     assert pre_empted.status == GoalStatus.STATUS_ABORTED
     assert pre_empted.result.error_code == Result.PREEMPTED and 'pre-empted' in pre_empted.result.error_msg
 
-    odom.wait(5, timeout=40, predicate=lambda m: m.twist.twist.linear.x > 0.1)      # driving mid-way
+    outcome = second.get_result_async()
+    def driving() -> bool:
+        return sum(m.twist.twist.linear.x > 0.1 for m in odom.snapshot()) >= 5
+    probe.wait_until(lambda: outcome.done() or driving(), 40, 'the robot driving to the second goal')
+    assert not outcome.done(), f'the second goal ended before the cancel: {outcome.result()}'
     cancel_from = odom.snapshot()[-1].header.stamp
     cancel = second.cancel_goal_async()
     probe.wait_until(cancel.done, 20, 'the cancel response')
@@ -166,6 +175,7 @@ def test_a_goal_is_pre_empted_then_cancelled_and_the_robot_stops_within_the_cmd_
     stopped = odom.wait(1, timeout=10, predicate=lambda m: stamp(m) > t0 and abs(m.twist.twist.linear.x) < 1e-3
                         and abs(m.twist.twist.angular.z) < 1e-3)[0]
     assert stamp(stopped) - t0 < 0.5, f'stopped {stamp(stopped) - t0:.3f} s after the cancel'
+    print(f'cancel: odometry twist zero {stamp(stopped) - t0:.3f} s (simulated) after the cancel request')
     later = [m for m in odom.snapshot() if stamp(m) > stamp(stopped)]
     assert all(abs(m.twist.twist.linear.x) < 1e-3 for m in later)                     # and stays stopped
 
@@ -230,3 +240,20 @@ def test_ros2_action_list_and_send_goal_with_feedback(launcher, probe, tmp_path,
     assert re.search(r'Goal accepted with ID: [0-9a-f]{32}\n', out)
     assert out.count('Feedback:') >= 2 and 'distance_remaining:' in out and 'label: go_to_goal' in out
     assert 'success: true' in out and out.rstrip().endswith('Goal finished with status: SUCCEEDED')
+
+
+def test_two_namespaced_navigators_report_distinct_diagnostics(launcher, probe):
+    """Issue 12 §6: the status name carries the node's fully qualified name, hardware_id the robot."""
+    for name in ('robot_a', 'robot_b'):
+        launcher.run('nav_fsm', 'nav_fsm_node',
+                     ros_args=['--params-file', str(default_config_path()), '-r', f'__ns:=/{name}'],
+                     params={'frame_prefix': f'{name}/'}).wait_for_output('ready', timeout=30)
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+    wanted = {'/robot_a/nav_fsm: navigation': 'robot_a/base_link', '/robot_b/nav_fsm: navigation': 'robot_b/base_link'}
+
+    def seen():
+        return {s.name: s.hardware_id for a in diagnostics.snapshot() for s in a.status}
+
+    probe.wait_until(lambda: set(wanted) <= set(seen()), 20, 'both navigators on /diagnostics')
+    assert {k: v for k, v in seen().items() if k in wanted} == wanted
+    assert not any(name == 'nav_fsm: navigation' or name == '/nav_fsm: navigation' for name in seen())
