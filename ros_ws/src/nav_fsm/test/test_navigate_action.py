@@ -179,6 +179,15 @@ def test_a_goal_is_pre_empted_then_cancelled_and_the_robot_stops_within_the_cmd_
     later = [m for m in odom.snapshot() if stamp(m) > stamp(stopped)]
     assert all(abs(m.twist.twist.linear.x) < 1e-3 for m in later)                     # and stays stopped
 
+    # a goal on the goal_pose topic pre-empts a running action goal too
+    third = client.send(pose_stamped(1.0, -1.0))
+    topic = probe.publisher(PoseStamped, 'goal_pose')
+    probe.wait_for_subscribers(topic)
+    topic.publish(pose_stamped(0.5, 0.5))
+    replaced = client.result(third, timeout=20)
+    assert replaced.status == GoalStatus.STATUS_ABORTED and replaced.result.error_code == Result.PREEMPTED
+    assert 'goal_pose' in replaced.result.error_msg
+
 
 def test_goal_frames_unknown_is_tf_error_known_is_transformed(launcher, probe):
     """nav_fsm_node alone (no odometry): goal frames are resolved on acceptance; the goal that is
