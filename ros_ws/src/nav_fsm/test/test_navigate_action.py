@@ -106,6 +106,9 @@ def test_action_drives_to_the_goal_with_feedback_and_publishes_goal_and_path(lau
     odom.wait(1, timeout=30)
     client = GoalClient(probe)
     handle = client.send(pose_stamped(1.2, 0.6, math.pi / 2))
+    # EXECUTING while driven (the goal is driven by the node's timer, not by an execute callback)
+    probe.wait_until(lambda: client.feedback and handle.status == GoalStatus.STATUS_EXECUTING, 30,
+                     'feedback of an executing goal')
     answer = client.result(handle, timeout=90)
     assert answer.status == GoalStatus.STATUS_SUCCEEDED
     assert answer.result.success and answer.result.error_code == Result.NONE and answer.result.error_msg == ''
