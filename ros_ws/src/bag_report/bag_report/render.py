@@ -212,7 +212,7 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
     plot_by_mode(ax, xy, rd.mode_at(t, modes))
     planned = rd.planned_path(run, ns)
     if len(planned):
-        ax.plot(planned[:, 0], planned[:, 1], ':', color='0.3', lw=1, label='nav_fsm/path (last)')
+        ax.plot(planned[:, 0], planned[:, 1], ':', color='0.3', lw=1, label='nav_fsm/path (navigator)')
     goals = rd.goals(run, ns)
     for k, (_, g) in enumerate(goals):
         ax.plot(g.pose.position.x, g.pose.position.y, '*', color='gold', mec='k', ms=16,
