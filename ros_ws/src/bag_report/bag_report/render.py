@@ -74,7 +74,8 @@ class Page:
         body = []
         for n, row in enumerate(rows):
             cls = f' class="{row_class[n]}"' if row_class else ''
-            cells = ''.join(f'<td class="l">{html.escape(str(c))}</td>' if k < left else f'<td>{html.escape(str(c))}</td>'
+            cells = ''.join(f'<td class="l">{html.escape(str(c))}</td>' if k < left
+                            else f'<td>{html.escape(str(c))}</td>'
                             for k, c in enumerate(row))
             body.append(f'<tr{cls}>{cells}</tr>')
         self.parts.append(f'<table><tr>{head}</tr>{"".join(body)}</table>')
@@ -99,7 +100,7 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
     fig = _figure()
     ax = fig.add_subplot()
     if sonar:
-        ax.plot(*zip(*sonar), lw=1.2, label='altitude (sonar_height)')
+        ax.plot(*zip(*sonar, strict=True), lw=1.2, label='altitude (sonar_height)')
     if len(t_state):
         ax.step(t_state, state[:, rd.STATE['setpoint']], 'k--', where='post', lw=1, label='set-point')
         ax.plot(t_state, state[:, rd.STATE['model_output']], color='tab:orange', lw=1, label='reference model y_m')
@@ -155,7 +156,7 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
         if cmd:
             fig = _figure(9.0, 2.4)
             ax = fig.add_subplot()
-            ax.step(*zip(*cmd), where='post', lw=1)
+            ax.step(*zip(*cmd, strict=True), where='post', lw=1)
             ax.set_xlabel('time [s]')
             ax.set_ylabel('cmd_vel.linear.z [m/s]')
             ax.grid(True, alpha=0.3)
@@ -229,7 +230,7 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
 
     duration, goal_note = rd.time_to_goal(run, ns)
     length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
-    rows = [['time to goal', _fmt(duration, 2, ' s') if duration is not None else goal_note],
+    rows: list[list[object]] = [['time to goal', _fmt(duration, 2, ' s') if duration is not None else goal_note],
             ['path length', _fmt(length, 2, ' m')]]
     if goals and len(xy):
         g = goals[-1][1].pose.position
@@ -281,7 +282,7 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
         for topic in ranges:
             pts = [(s, m.range) for s, m in run.series[topic] if math.isfinite(m.range)]
             if pts:
-                ax.plot(*zip(*pts), lw=0.8, label=topic.rsplit('/', 1)[-1])
+                ax.plot(*zip(*pts, strict=True), lw=0.8, label=topic.rsplit('/', 1)[-1])
         ax.set_xlabel('time [s]')
         ax.set_ylabel('range [m]')
         ax.grid(True, alpha=0.3)

@@ -88,7 +88,8 @@ def ground_run(run: run_data.Run, typed: bool) -> None:
 
 def make_run(typed: bool) -> run_data.Run:
     run = run_data.Run(path='/tmp/synthetic', duration=10.0)
-    for topic, msgtype in (('/ardrone/sonar_height', 'sensor_msgs/msg/Range'), ('/x80sv/odom', 'nav_msgs/msg/Odometry')):
+    for topic, msgtype in (('/ardrone/sonar_height', 'sensor_msgs/msg/Range'),
+                           ('/x80sv/odom', 'nav_msgs/msg/Odometry')):
         run.topics[topic] = run_data.TopicStats(topic, msgtype, 0)
     run.drones, run.ground_robots = ['/ardrone'], ['/x80sv']
     run.series['/ardrone/altitude_controller/state'] = controller_rows(typed)

@@ -13,7 +13,7 @@ import os
 import re
 import threading
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 from mcap_bag.msg_definitions import DELIMITER, dependencies, msg_path, split_type
 
@@ -123,7 +123,7 @@ _VALUE_FIELD = {P_BOOL: 'bool_value', P_INTEGER: 'integer_value', P_DOUBLE: 'dou
                 P_DOUBLE_ARRAY: 'double_array_value', P_STRING_ARRAY: 'string_array_value'}
 
 
-def ros_value_to_native(value) -> object:
+def ros_value_to_native(value) -> Any:
     """The Python value of an ``rcl_interfaces/ParameterValue`` (None when not set)."""
     field_name = _VALUE_FIELD.get(value.type)
     if field_name is None:
@@ -216,7 +216,8 @@ def _convert(current, type_name: str, value, where: str):
             return [_scalar(element, v, where) for v in value]
         factory = type(current[0]) if len(current) else _message_class(element)
         return [fill_message(factory(), v) for v in value]
-    if base in _INT_TYPES or base in _FLOAT_TYPES or base in ('boolean', 'bool') or base.startswith(('string', 'wstring')):
+    if base in _INT_TYPES or base in _FLOAT_TYPES or base in ('boolean', 'bool') \
+            or base.startswith(('string', 'wstring')):
         return _scalar(base, value, where)
     if isinstance(value, dict):
         return fill_message(current, value)

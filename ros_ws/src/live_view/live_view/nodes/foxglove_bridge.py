@@ -30,6 +30,7 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, HistoryPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
@@ -157,7 +158,7 @@ class FoxgloveBridge(Node, ServerListener):
         self.channels: dict[str, tuple[str, foxglove.Channel]] = {}   # topic -> (type, channel)
         self.topic_of_channel: dict[int, str] = {}
         self.subscribers: dict[str, set[int]] = {}                  # topic -> client ids
-        self.ros_subs: dict[str, object] = {}
+        self.ros_subs: dict[str, Subscription] = {}
         self.client_channels: dict[tuple[int, int], dict] = {}      # (client, channel id) -> info
         self.client_publishers: dict[tuple[str, str], object] = {}
         self.offered_services: dict[str, str] = {}                          # name -> type
@@ -383,7 +384,7 @@ class FoxgloveBridge(Node, ServerListener):
                 if one:
                     pairs.append((name, one[0]))
         else:
-            pairs = list(zip(names, values))
+            pairs = list(zip(names, values, strict=True))
         result = []
         for name, value in pairs:
             native = core.ros_value_to_native(value)
@@ -438,12 +439,12 @@ class FoxgloveBridge(Node, ServerListener):
                                      GetParameters.Request(names=[n for n, _ in items]),
                                      self._param_clients, (node, 'get'))
                 request = SetParameters.Request()
-                for (name, native), old in zip(items, current.values):
+                for (name, native), old in zip(items, current.values, strict=False):
                     request.parameters.append(ParameterMsg(
                         name=name, value=core.native_to_ros_value(native, old.type, ParameterValue)))
                 answer = self._call(SetParameters, f'{node}/set_parameters', request,
                                     self._param_clients, (node, 'set'))
-                for (name, _), outcome in zip(items, answer.results):
+                for (name, _), outcome in zip(items, answer.results, strict=False):
                     if not outcome.successful:
                         self._refuse(f'{node}.{name}: {outcome.reason or "rejected"}')
                 result.extend(self._node_parameters(node, [n for n, _ in items]))
