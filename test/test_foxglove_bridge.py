@@ -405,6 +405,7 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
 
         warned = diagnostics.wait(1, timeout=30, predicate=slow_warned)[-1]
         _, values = client_status(warned, slow.address)
+        slow_values = values
         assert int(values['outbox full (oldest dropped)']) >= 1
         assert int(values[f'outbox full while subscribed to {topic}']) >= 1
         assert values['subscribed topics'] == topic and values['connected'] == 'True'
@@ -413,6 +414,8 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
         status, values = client_status(last, healthy.address)
         assert level_of(status) == 0 and values['outbox full (oldest dropped)'] == '0', values
         assert received == sorted(set(received)) and received[-1] == count - 1
+        print(f'\nslow client: outbox full {slow_values["outbox full (oldest dropped)"]} events; reading client: '
+              f'{len(received)} of {count} messages of {size} bytes, none dropped from its outbox')
         summary = next(s for s in warned.status if s.name == 'foxglove_bridge: clients')
         assert int({kv.key: kv.value for kv in summary.values}['slow client outbox full (oldest dropped)']) >= 1
     finally:
