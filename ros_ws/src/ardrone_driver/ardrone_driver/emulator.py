@@ -3,8 +3,10 @@
 It binds UDP 5556 (AT commands) and 5554 (navdata), and listens on TCP 5555 (video, accepted but
 silent) and 5559 (control: configuration dump after ``AT*CTRL=n,4,0``) on a loopback address,
 implements the drone's side of the handshake (:mod:`ardrone_driver.drone_protocol`) on quad_sim's
-``DroneSimulator`` (preset ardrone2), and can degrade the link: one-way delays on commands and
-navdata, packet loss, reordering, and payload steps for the altitude experiments.
+``DroneSimulator`` (preset ardrone2), and can degrade the link and the airframe: each direction
+goes through a seeded :class:`robot_common.impairment.ImpairmentQueue` (delay, jitter, loss,
+duplication, reordering, corruption; the same options as ``x80sv_emulator``: unprefixed for
+navdata, ``--command-`` for AT commands), and payload steps serve the altitude experiments.
 
 ``--preset dissertation`` sets the round-trip delay the dissertation identified on the real drone,
 0.37 s (§7: 0.374 s analytically, 0.368 s experimentally), split evenly: 0.185 s on commands and
@@ -24,10 +26,7 @@ Prints one ``ready`` line with the bound ports; exits 0 on SIGINT/SIGTERM, 2 on 
 from __future__ import annotations
 
 import argparse
-import heapq
-import itertools
 import math
-import random
 import selectors
 import signal
 import socket
@@ -37,6 +36,8 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 
+from robot_common.impairment import Impairment, ImpairmentQueue, add_impairment_arguments, impairments_from_args
+
 from .drone_protocol import DroneProtocol, ProtocolTimings
 
 MAX_DATAGRAMS_PER_WAKE = 64   # per socket and loop turn: bounded work whatever arrives
@@ -45,25 +46,6 @@ PRESETS = {
     'none': dict(command_delay=0.0, navdata_delay=0.0),
     'dissertation': dict(command_delay=0.185, navdata_delay=0.185),
 }
-
-
-@dataclass
-class LinkImpairment:
-    """One direction of the link: fixed delay, loss probability, reordering."""
-
-    delay: float = 0.0
-    loss: float = 0.0
-    reorder: float = 0.0          # probability that a packet is held back ``reorder_delay`` longer
-    reorder_delay: float = 0.05
-
-    def validate(self, name: str) -> None:
-        if not (0.0 <= self.delay <= 10.0):
-            raise ValueError(f'{name} delay must lie in [0, 10] s, got {self.delay}')
-        for label, p in (('loss', self.loss), ('reorder', self.reorder)):
-            if not (0.0 <= p <= 1.0):
-                raise ValueError(f'{name} {label} probability must lie in [0, 1], got {p}')
-        if not (0.0 <= self.reorder_delay <= 5.0):
-            raise ValueError(f'{name} reorder delay must lie in [0, 5] s')
 
 
 class SessionGate:
@@ -112,41 +94,6 @@ class SessionGate:
         return False
 
 
-class DelayLine:
-    """Packets released at ``enqueue time + delay`` (plus the reordering hold); loss drops them."""
-
-    def __init__(self, impairment: LinkImpairment, rng: random.Random):
-        self.impairment = impairment
-        self.rng = rng
-        self._heap: list = []
-        self._counter = itertools.count()
-        self.lost = 0
-        self.reordered = 0
-
-    def push(self, now: float, item) -> None:
-        imp = self.impairment
-        if imp.loss > 0.0 and self.rng.random() < imp.loss:
-            self.lost += 1
-            return
-        release = now + imp.delay
-        if imp.reorder > 0.0 and self.rng.random() < imp.reorder:
-            release += imp.reorder_delay
-            self.reordered += 1
-        heapq.heappush(self._heap, (release, next(self._counter), item))
-
-    def pop_due(self, now: float) -> list:
-        out = []
-        while self._heap and self._heap[0][0] <= now:
-            out.append(heapq.heappop(self._heap)[2])
-        return out
-
-    def next_release(self) -> float | None:
-        return self._heap[0][0] if self._heap else None
-
-    def __len__(self) -> int:
-        return len(self._heap)
-
-
 @dataclass
 class EmulatorConfig:
     host: str = '127.0.0.1'
@@ -154,8 +101,8 @@ class EmulatorConfig:
     navdata_port: int = 5554
     video_port: int = 5555
     control_port: int = 5559
-    commands: LinkImpairment = field(default_factory=LinkImpairment)
-    navdata: LinkImpairment = field(default_factory=LinkImpairment)
+    commands: Impairment = field(default_factory=Impairment)   # host → drone (AT datagrams)
+    navdata: Impairment = field(default_factory=Impairment)    # drone → host (navdata)
     payload_steps: tuple = ()      # ((seconds after first take-off, kg added), ...)
     timings: ProtocolTimings = field(default_factory=ProtocolTimings)
     model: str = 'nonlinear'
@@ -181,8 +128,9 @@ class EmulatorConfig:
             port = getattr(self, name)
             if not 0 <= port <= 65535:
                 raise ValueError(f'--{name.replace("_", "-")} must lie in 0..65535, got {port}')
-        self.commands.validate('command')
-        self.navdata.validate('navdata')
+        for name, impairment in (('commands', self.commands), ('navdata', self.navdata)):
+            if not isinstance(impairment, Impairment):
+                raise ValueError(f'{name} must be an Impairment, got {type(impairment).__name__}')
         total = 0.0
         for t, kg in sorted(self.payload_steps):
             if not (math.isfinite(t) and t >= 0.0 and math.isfinite(kg)):
@@ -211,7 +159,6 @@ class DroneEmulator:
     def __init__(self, config: EmulatorConfig, protocol: DroneProtocol | None = None):
         config.validate()
         self.config = config
-        self.rng = random.Random(config.seed)
         if protocol is None:
             from quad_sim.drone_sim import DroneSimulator
 
@@ -221,8 +168,8 @@ class DroneEmulator:
                                  control_yaw=SIM_YAW_MAX)
             protocol = DroneProtocol(sim, config.timings, gps_block_216=config.gps_block_216)
         self.protocol = protocol
-        self.command_line = DelayLine(config.commands, self.rng)
-        self.navdata_line = DelayLine(config.navdata, self.rng)
+        self.command_line = ImpairmentQueue(config.commands, seed=f'{config.seed}:commands')
+        self.navdata_line = ImpairmentQueue(config.navdata, seed=f'{config.seed}:navdata')
         self._payload_steps = sorted(config.payload_steps)
         self._stop = threading.Event()
         self.selector = selectors.DefaultSelector()
@@ -302,27 +249,28 @@ class DroneEmulator:
         self.selector.close()
 
     def _on_at(self, sock, now):
+        for data, _addr in self._receive_session(sock, 'at', now):
+            self.command_line.push(now, data)
+
+    def _on_navdata_port(self, sock, now):
+        for _data, addr in self._receive_session(sock, 'navdata', now):
+            self.navdata_client = addr  # the session's navdata socket (§1)
+            self.protocol.navdata_trigger(now)
+
+    def _receive_session(self, sock: socket.socket, port: str, now: float) -> list[tuple[bytes, tuple]]:
+        """The session's datagrams waiting on ``sock`` (at most MAX_DATAGRAMS_PER_WAKE read);
+        the others are counted by the session gate and dropped."""
+        admitted = []
         for _ in range(MAX_DATAGRAMS_PER_WAKE):
             try:
                 data, addr = sock.recvfrom(4096)
             except (BlockingIOError, InterruptedError):
-                return
+                break
             except ConnectionRefusedError:
                 continue
-            if self.session.admit('at', addr, now):
-                self.command_line.push(now, data)
-
-    def _on_navdata_port(self, sock, now):
-        for _ in range(MAX_DATAGRAMS_PER_WAKE):
-            try:
-                _data, addr = sock.recvfrom(4096)
-            except (BlockingIOError, InterruptedError):
-                return
-            except ConnectionRefusedError:
-                continue
-            if self.session.admit('navdata', addr, now):
-                self.navdata_client = addr  # the session's navdata socket (§1)
-                self.protocol.navdata_trigger(now)
+            if self.session.admit(port, addr, now):
+                admitted.append((data, addr))
+        return admitted
 
     def _on_accept_video(self, sock, now):
         self._accept(sock, self.video_clients)
@@ -381,7 +329,7 @@ class DroneEmulator:
                 self.log('session ended: no datagram from the client for '
                          f'{self.session.timeout:g} s; the next sender starts a new one')
             self._follow_session()
-            for data in self.command_line.pop_due(now):
+            for data, _meta in self.command_line.pop_due(now):
                 proto.handle_datagram(data, now)
             if takeoff_time is None and proto.stats.takeoffs:
                 takeoff_time = now
@@ -394,9 +342,9 @@ class DroneEmulator:
             last = now
             if now >= next_navdata:
                 if proto.streaming and self.navdata_client is not None:
-                    self.navdata_line.push(now, (self.navdata_client, proto.build_navdata()))
+                    self.navdata_line.push(now, proto.build_navdata(), self.navdata_client)
                 next_navdata = max(next_navdata + 1.0 / proto.navdata_rate, now - 0.05)
-            for addr, packet in self.navdata_line.pop_due(now):
+            for packet, addr in self.navdata_line.pop_due(now):
                 if addr != self.session.peers.get('navdata'):
                     continue  # queued for a session that has ended
                 try:
@@ -470,12 +418,6 @@ def parse_args(argv=None) -> EmulatorConfig:
     p.add_argument('--control-port', type=_port, default=5559)
     p.add_argument('--preset', choices=sorted(PRESETS), default='none',
                    help='dissertation = 0.185 s each way, 0.37 s round trip')
-    p.add_argument('--command-delay', type=float, default=None, help='one-way delay of AT commands [s]')
-    p.add_argument('--navdata-delay', type=float, default=None, help='one-way delay of navdata [s]')
-    p.add_argument('--command-loss', type=float, default=0.0, help='probability an AT datagram is lost')
-    p.add_argument('--navdata-loss', type=float, default=0.0, help='probability a navdata datagram is lost')
-    p.add_argument('--reorder', type=float, default=0.0, help='probability a datagram is held back (both ways)')
-    p.add_argument('--reorder-delay', type=float, default=0.05, help='extra hold of a reordered datagram [s]')
     p.add_argument('--payload-step', type=_payload_step, action='append', default=[],
                    metavar='SECONDS:KG', help='add KG of payload SECONDS after the first take-off (repeatable)')
     p.add_argument('--model', default='nonlinear', help='quad_sim DroneSimulator model')
@@ -490,15 +432,14 @@ def parse_args(argv=None) -> EmulatorConfig:
     p.add_argument('--gps-block-216', action='store_true',
                    help='send tag 27 as the 216-byte GPS block of firmware 2.4 instead of the SDK struct')
     p.add_argument('--quiet', action='store_true')
+    add_impairment_arguments(p, 'navdata', aliases={'--navdata-delay': 'delay', '--navdata-loss': 'loss'})
     a = p.parse_args(argv)
     preset = PRESETS[a.preset]
-    cmd_delay = preset['command_delay'] if a.command_delay is None else a.command_delay
-    nav_delay = preset['navdata_delay'] if a.navdata_delay is None else a.navdata_delay
+    commands, navdata = impairments_from_args(a, preset['command_delay'], preset['navdata_delay'])
     config = EmulatorConfig(
         host=a.host, at_port=a.at_port, navdata_port=a.navdata_port, video_port=a.video_port,
         control_port=a.control_port,
-        commands=LinkImpairment(cmd_delay, a.command_loss, a.reorder, a.reorder_delay),
-        navdata=LinkImpairment(nav_delay, a.navdata_loss, a.reorder, a.reorder_delay),
+        commands=commands, navdata=navdata,
         payload_steps=tuple(a.payload_step),
         timings=ProtocolTimings(a.watchdog_bit, a.watchdog_hover, a.com_lost, a.demo_rate, a.full_rate),
         model=a.model, noise_std=a.noise_std, seed=a.seed, gps_block_216=a.gps_block_216, verbose=not a.quiet,

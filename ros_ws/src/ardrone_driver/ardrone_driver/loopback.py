@@ -14,7 +14,7 @@ import time
 from dataclasses import replace
 from typing import Callable
 
-from .emulator import DroneEmulator, EmulatorConfig, LinkImpairment
+from .emulator import DroneEmulator, EmulatorConfig
 from .link import ArdroneLink, LinkConfig
 
 
@@ -63,10 +63,6 @@ def pump(link: ArdroneLink, timeout: float, until: Callable[[], bool] | None = N
             return True
         time.sleep(period)
     return until is None
-
-
-def impairment(delay=0.0, loss=0.0, reorder=0.0, reorder_delay=0.05) -> LinkImpairment:
-    return LinkImpairment(delay, loss, reorder, reorder_delay)
 
 
 _FLOODER = textwrap.dedent('''

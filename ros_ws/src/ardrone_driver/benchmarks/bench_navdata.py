@@ -124,10 +124,11 @@ def bench_link_latency(n=200):
 
 def bench_loop_delay(n=10):
     """CONFIG → ACK bit seen in navdata, with the emulator's dissertation preset (0.185 s each way)."""
-    from ardrone_driver.emulator import PRESETS, EmulatorConfig, LinkImpairment
+    from ardrone_driver.emulator import PRESETS, EmulatorConfig
+    from robot_common.impairment import Impairment
     preset = PRESETS['dissertation']
-    config = EmulatorConfig(verbose=False, commands=LinkImpairment(preset['command_delay']),
-                            navdata=LinkImpairment(preset['navdata_delay']))
+    config = EmulatorConfig(verbose=False, commands=Impairment(delay=preset['command_delay']),
+                            navdata=Impairment(delay=preset['navdata_delay']))
     with LoopbackEmulator(config) as emu:
         link = link_for(emu, navdata_demo=False)
         pump(link, 20.0, lambda: link.phase == 'running' and not link.pending_configuration)

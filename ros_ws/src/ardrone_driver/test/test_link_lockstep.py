@@ -1,11 +1,12 @@
-"""ArdroneLink against DroneProtocol in lock-step, without sockets or wall time (deterministic)."""
+"""ArdroneSession against DroneProtocol in lock-step, without sockets or wall time (deterministic)."""
 
 import pytest
 
 from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.drone_protocol import DroneProtocol
-from ardrone_driver.link import ArdroneLink, LinkConfig
+from ardrone_driver.link import ArdroneLink
+from ardrone_driver.session import ArdroneSession, Datagram, LinkConfig, LinkPhase, LinkPort
 
 DRONE = ('192.168.1.1', 5554)
 
@@ -13,8 +14,8 @@ DRONE = ('192.168.1.1', 5554)
 class Lockstep:
     def __init__(self, **config):
         self.now = 0.0
-        self.link = ArdroneLink(LinkConfig(**config), clock=lambda: self.now)
-        self.link._start_session(0.0)  # what open() does, minus the sockets
+        self.link = ArdroneSession(LinkConfig(**config))
+        assert self.link.start(0.0) == Datagram(LinkPort.NAVDATA, b'\x01\x00\x00\x00')  # the wake-up
         self.drone = DroneProtocol()
         self.drone.navdata_trigger(0.0)
         self.drop_next_config = False
@@ -22,7 +23,7 @@ class Lockstep:
     def step(self, dt=0.03):
         """One command period: link → drone commands, drone physics, drone → link navdata."""
         self.now += dt
-        commands = self.link._commands(self.now)
+        commands = self.link.next_commands(self.now)
         for command in commands:
             if command.name == 'CONFIG' and self.drop_next_config:
                 self.drop_next_config = False
@@ -40,7 +41,7 @@ class Lockstep:
 def test_bringup_sequence_one_config_in_flight_at_a_time():
     ls = Lockstep()
     ls.step()
-    assert ls.link.phase in ('bootstrap', 'configuring') and ls.link.link_up
+    assert ls.link.phase in (LinkPhase.BOOTSTRAP, LinkPhase.CONFIGURING) and ls.link.link_up
     seen = []
     for _ in range(60):
         before = ls.drone.stats.configs
@@ -48,7 +49,7 @@ def test_bringup_sequence_one_config_in_flight_at_a_time():
         if ls.drone.stats.configs > before:
             seen.append(ls.drone.stats.configs)
         assert ls.drone.stats.configs - len(seen) == 0
-    assert ls.link.phase == 'running' and ls.drone.stats.configs == 7
+    assert ls.link.phase == LinkPhase.RUNNING and ls.drone.stats.configs == 7
     assert not ls.drone.ack and not ls.drone.bootstrap and ls.drone.demo_mode
 
 
@@ -56,7 +57,7 @@ def test_lost_config_is_resent_after_the_ack_timeout():
     ls = Lockstep(ack_timeout=0.3)
     ls.drop_next_config = True
     ls.run(3.0)
-    assert ls.link.stats.config_retries == 1 and ls.link.phase == 'running'
+    assert ls.link.stats.config_retries == 1 and ls.link.phase == LinkPhase.RUNNING
     assert ls.drone.config['general:navdata_demo'] == 'TRUE'
 
 
@@ -65,10 +66,10 @@ def test_stale_ack_is_cleared_before_the_first_config():
     ls.drone.ack = True           # left over from an earlier client
     ls.drone.bootstrap = False
     ls.step()
-    sent = [c.name for c in ls.link._commands(ls.now)]
+    sent = [c.name for c in ls.link.next_commands(ls.now)]
     assert 'CTRL' in sent and 'CONFIG' not in sent
     ls.run(2.0)
-    assert ls.link.phase == 'running'
+    assert ls.link.phase == LinkPhase.RUNNING
 
 
 def test_emergency_bit_is_held_until_the_state_changes_then_released():
@@ -77,7 +78,7 @@ def test_emergency_bit_is_held_until_the_state_changes_then_released():
     ls.link.toggle_emergency()
     refs = []
     for _ in range(10):
-        refs.append(ls.link._commands(ls.now)[0].args[0] & at.REF_SELECT)
+        refs.append(ls.link.next_commands(ls.now)[0].args[0] & at.REF_SELECT)
         ls.step()
     assert ls.link.emergency and refs[0] and not refs[-1]
     assert ls.drone.stats.emergency_toggles == 1
@@ -93,9 +94,9 @@ def test_comwdg_answers_the_watchdog_bit_and_hover_while_lost():
     assert ls.link.stats.comwdg_sent == sent + 1
     assert not ls.drone.state_word() & nd.DroneState.COM_WATCHDOG
     ls.link.set_motion(0.1, 0.2, 0.3, 0.4)
-    assert ls.link._commands(ls.now)[1].args[0] == at.PCMD_PROGRESSIVE
-    ls.link.link_up = False       # as tick() does after navdata_timeout
-    lost = {c.name: c for c in ls.link._commands(ls.now)}
+    assert ls.link.next_commands(ls.now)[1].args[0] == at.PCMD_PROGRESSIVE
+    ls.link.link_up = False       # as outgoing() does after navdata_timeout
+    lost = {c.name: c for c in ls.link.next_commands(ls.now)}
     assert lost['PCMD'].args == (0, 0, 0, 0, 0)
     assert 'REF' not in lost      # no REF while lost: a rebooted drone must not see bit 9 first
 

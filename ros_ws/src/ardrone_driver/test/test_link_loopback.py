@@ -7,13 +7,15 @@ import pytest
 
 from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
-from ardrone_driver.conversions import telemetry
+from ardrone_driver.conversions import FlightState, telemetry
 from ardrone_driver.emulator import EmulatorConfig
-from ardrone_driver.loopback import LoopbackEmulator, impairment, link_for, pump
+from robot_common.impairment import Impairment
+from ardrone_driver.link import LinkPhase, LinkPort
+from ardrone_driver.loopback import LoopbackEmulator, link_for, pump
 
 
 def running(link):
-    return lambda: link.phase == 'running' and link.link_up
+    return lambda: link.phase == LinkPhase.RUNNING and link.link_up
 
 
 def test_bringup_configures_the_drone():
@@ -84,16 +86,16 @@ def test_flight_through_the_link():
         try:
             assert pump(link, 5.0, running(link))
             link.takeoff()
-            assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == 'hovering')
+            assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
             link.set_motion(0.0, 0.0, 1.0, 0.0)  # climb at control_vz_max = 0.7 m/s
             assert pump(link, 4.0, lambda: telemetry(link.last_navdata).altitude > 1.6)
             link.hover()
-            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == 'hovering')
+            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
             link.toggle_emergency()
-            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == 'emergency')
-            assert pump(link, 1.5, lambda: link._emergency_request_at is None)  # bit 8 dropped on change
+            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.EMERGENCY)
+            assert pump(link, 1.5, lambda: not link.emergency_pending)  # bit 8 dropped on change
             link.toggle_emergency()
-            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == 'landed')
+            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.LANDED)
             assert emu.protocol.stats.emergency_toggles == 2
         finally:
             link.close()
@@ -139,20 +141,21 @@ def test_delays_shift_the_response():
             pump(link, 0.2)
             start = time.monotonic()
             link.takeoff()
-            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == 'taking_off')
+            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.TAKING_OFF)
             assert time.monotonic() - start >= 0.2  # command delay + navdata delay
         finally:
             link.close()
 
 
 def test_reordered_navdata_is_dropped_and_loss_counted():
-    config = EmulatorConfig(verbose=False, navdata=impairment(loss=0.2, reorder=0.3, reorder_delay=0.02))
+    config = EmulatorConfig(verbose=False, navdata=Impairment(loss=0.2, reorder=0.3, reorder_delay=0.02))
     with LoopbackEmulator(config) as emu:
         link = link_for(emu, navdata_demo=False)
         try:
             assert pump(link, 6.0, running(link))
             pump(link, 0.5)
-            assert link.stats.stale_dropped > 0 and emu.navdata_line.lost > 0 and emu.navdata_line.reordered > 0
+            assert link.stats.stale_dropped > 0
+            assert emu.navdata_line.stats.lost > 0 and emu.navdata_line.stats.reordered > 0
             assert link.link_up
         finally:
             link.close()
@@ -204,7 +207,7 @@ def test_link_works_unconnected_until_a_route_exists(monkeypatch):
     def flaky(self, sock, port):
         if failures['left'] > 0:
             failures['left'] -= 1
-            self._unconnected.add(sock.fileno())
+            self._unconnected.add(port)
             return False
         return real(self, sock, port)
 
@@ -212,10 +215,10 @@ def test_link_works_unconnected_until_a_route_exists(monkeypatch):
     with LoopbackEmulator() as emu:
         link = link_for(emu, navdata_timeout=0.3)
         try:
-            assert len(link._unconnected) == 2
+            assert link.unconnected == {LinkPort.AT, LinkPort.NAVDATA}
             assert pump(link, 5.0, running(link))          # sendto + the address filter
-            link._start_session(link.clock())              # a re-trigger connects them
-            assert not link._unconnected
+            link.retrigger()                               # a re-trigger connects them
+            assert not link.unconnected
             assert pump(link, 5.0, running(link))
         finally:
             link.close()
