@@ -88,3 +88,18 @@ def test_bad_values_give_one_line_and_exit_2(args, message):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('ardrone_emulator: error:') and message in lines[0], proc.stderr
     assert 'Traceback' not in proc.stderr and 'ready' not in proc.stdout
+
+
+def test_impairment_options_are_the_shared_ones():
+    """The same option names and meanings as x80sv_emulator (robot_common.impairment): unprefixed
+    for navdata (``--navdata-delay``/``--navdata-loss`` kept as aliases), ``--command-`` for AT."""
+    from robot_common.impairment import OPTION_NAMES, Impairment
+    for option in OPTION_NAMES:
+        value = '0.01' if 'delay' in option or 'jitter' in option else '0.5'
+        parse_args([option, value])
+    cfg = parse_args(['--reorder', '0.2', '--command-reorder', '0.1', '--navdata-loss', '0.3', '--jitter', '0.02',
+                      '--command-duplicate', '0.05', '--corrupt', '0.01', '--seed', '4'])
+    assert cfg.navdata == Impairment(loss=0.3, jitter=0.02, reorder=0.2, corrupt=0.01)
+    assert cfg.commands == Impairment(reorder=0.1, duplicate=0.05)
+    with pytest.raises(SystemExit):
+        parse_args(['--command-corrupt', '2'])

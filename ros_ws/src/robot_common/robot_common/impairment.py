@@ -205,6 +205,9 @@ _OPTIONS = (
     ('corrupt', probability, 'probability 1-3 bytes of a datagram are replaced'),
 )
 COMMAND_PREFIX = 'command_'
+OPTION_NAMES = tuple(f'--{prefix}{name}' for prefix in ('', 'command-') for name, _kind, _text in _OPTIONS) + (
+    '--reorder-delay',)
+"""Every option :func:`add_impairment_arguments` adds (both emulators offer exactly these)."""
 
 
 def add_impairment_arguments(parser: argparse.ArgumentParser, stream: str,

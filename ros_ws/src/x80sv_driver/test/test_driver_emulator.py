@@ -202,8 +202,8 @@ def test_twenty_percent_loss_keeps_odometry_consistent(rig_factory):
     updates = drive(rig, 0.45, 0.4, 6.0, truth=truth)
     poses = [(t, u.odometry) for t, u in updates if u.odometry is not None]
     true_at = dict(truth)
-    lost = rig.server.out.stats['lost']
-    assert lost > 0.15 * rig.server.out.stats['submitted']
+    lost = rig.server.out.stats.lost
+    assert lost > 0.15 * rig.server.out.stats.submitted
     # no jumps: between received motor packets the pose moves at most v_max · Δt (+ quantisation)
     for (t0, a), (t1, b) in zip(poses, poses[1:]):
         assert math.hypot(b.x - a.x, b.y - a.y) <= 0.5 * (t1 - t0) + 0.005
@@ -347,3 +347,22 @@ def test_a_driver_reconnecting_from_a_new_port_is_served_once_the_old_session_is
     rig.run(2.0)
     assert rig.server.peer == rig.link.sock.getsockname() and rig.link.up
     assert rig.link.stats['link_up'] >= 2
+
+
+@pytest.mark.parametrize('argv,lag', [((), 0.0), (('--command-delay', '0.25'), 0.25), (('--rx-loss', '1'), None)])
+def test_the_command_direction_has_its_own_impairment(rig_factory, argv, lag):
+    """The host→robot datagrams go through the emulator's command queue (the same options as
+    ardrone_emulator): a 0.25 s command delay makes the wheel target arrive 0.25 s after the
+    twist; with total command loss (``--rx-loss``, the old name of ``--command-loss``) no
+    command reaches the wheels."""
+    rig = rig_factory(*argv)
+    rig.run(1.0)
+    t0 = rig.t
+    rig.driver.handle_twist(0.2, 0.0, rig.t)
+    while rig.robot.channels[0].target != 283 * rig.config.left_motor_sign and rig.t < t0 + 1.0:
+        rig.run(0.01)
+    if lag is None:
+        assert rig.t >= t0 + 1.0 and rig.robot.sim.pose == (0.0, 0.0, 0.0)
+        assert rig.server.inbound.stats.lost == rig.server.inbound.stats.submitted > 10
+        return
+    assert rig.link.up and rig.t - t0 == pytest.approx(lag + 0.01, abs=0.011)

@@ -265,3 +265,15 @@ def test_cli_bad_arguments_and_config_files_give_one_line(tmp_path, argv, code, 
     assert run.returncode == code, run.stderr
     errors = [line for line in run.stderr.splitlines() if 'error' in line]
     assert len(errors) == 1 and text in errors[0] and 'Traceback' not in run.stderr
+
+
+def test_impairment_options_are_the_shared_ones():
+    """The same option names and meanings as ardrone_emulator (robot_common.impairment)."""
+    from robot_common.impairment import OPTION_NAMES, Impairment, impairments_from_args
+    from x80sv_driver.emulator import build_parser
+    parser = build_parser()
+    for option in OPTION_NAMES:
+        parser.parse_args([option, '0.01' if 'delay' in option or 'jitter' in option else '0.5'])
+    commands, stream = impairments_from_args(parser.parse_args(
+        ['--loss', '0.2', '--delay', '0.02', '--rx-loss', '0.1', '--command-delay', '0.05']))
+    assert stream == Impairment(loss=0.2, delay=0.02) and commands == Impairment(loss=0.1, delay=0.05)

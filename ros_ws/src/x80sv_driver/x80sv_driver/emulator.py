@@ -4,8 +4,10 @@ It binds ``--host:--port`` (default 127.0.0.1:10001), waits for the host's first
 WiFi module's UDP mode learns its peer that way, spec §1), then streams motor, standard and
 custom sensor packets at ``--rate`` Hz to the source address of the most recent host datagram,
 one packet per datagram, and executes motor commands on the quad_sim ground robot in
-``--world``. Impairments of the robot→host datagrams (loss, duplication, reordering, delay,
-corruption) are seeded. Protocol errors received are logged (at most once a second). Prints a
+``--world``. Each direction of the session goes through a seeded
+:class:`robot_common.impairment.ImpairmentQueue` (delay, jitter, loss, duplication, reordering,
+corruption; the same options as ``ardrone_emulator``: unprefixed for the robot→host packets,
+``--command-`` for the host→robot commands). Protocol errors received are logged (at most once a second). Prints a
 ``ready`` line once bound; exits 0 on SIGINT/SIGTERM. No ROS needed.
 
 One session at a time, like test equipment that stands for one robot: the first host to send
@@ -25,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import random
 import select
 import signal
 import socket
@@ -34,10 +35,10 @@ import time
 
 import yaml
 from quad_sim.ground_sim import GroundRobotSim
-from robot_common.robot_config import load_robot_config
 from quad_sim.world import World
+from robot_common.impairment import ImpairmentQueue, add_impairment_arguments, impairments_from_args
+from robot_common.robot_config import load_robot_config
 
-from .impairment import ImpairedChannel, ImpairmentSpec
 from .robot_emulator import EmulatedPMS5005
 
 
@@ -49,13 +50,6 @@ def parse_start(text: str):
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
         raise argparse.ArgumentTypeError(f'--start must be three finite numbers x,y,yaw, got {text!r}')
     return tuple(values)
-
-
-def probability(text: str) -> float:
-    value = _number(text)
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f'{value} is not a probability in [0, 1]')
-    return value
 
 
 def _number(text: str) -> float:
@@ -121,14 +115,6 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--config', help='robot parameter file (default: robot_common config/x80sv.yaml)')
     ap.add_argument('--rate', type=stream_rate, default=20.0, help='sensor streaming rate [Hz] (default 20)')
     ap.add_argument('--seed', type=int, default=0, help='seed of sensor noise and impairments')
-    ap.add_argument('--loss', type=probability, default=0.0, help='robot→host datagram loss probability')
-    ap.add_argument('--duplicate', type=probability, default=0.0, help='duplication probability')
-    ap.add_argument('--reorder', type=probability, default=0.0, help='reordering probability')
-    ap.add_argument('--delay', type=non_negative_seconds, default=0.0,
-                    help='one-way delay of robot→host datagrams [s]')
-    ap.add_argument('--jitter', type=non_negative_seconds, default=0.0, help='extra uniform delay [0, jitter] s')
-    ap.add_argument('--corrupt', type=probability, default=0.0, help='probability a datagram gets corrupted bytes')
-    ap.add_argument('--rx-loss', type=probability, default=0.0, help='host→robot datagram loss probability')
     ap.add_argument('--strict-modes', action='store_true',
                     help='ignore motion commands that do not match the channel control mode (manual boot default PWM)')
     ap.add_argument('--command-timeout', type=positive_seconds, default=None,
@@ -139,6 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='without --peer: a session ends after this many seconds without a datagram '
                          'from its host, and the next sender becomes the peer (default 2, COMM_LOST_TH)')
     ap.add_argument('--no-sensor-noise', action='store_true', help='noise-free range readings')
+    add_impairment_arguments(ap, 'sensor packets', aliases={'--rx-loss': 'command_loss'})
     return ap
 
 
@@ -146,7 +133,7 @@ CATCH_UP = 0.5      # s: stream periods missed by less than this are made up
 
 
 class EmulatorServer:
-    """The UDP side: one socket, the emulated board, the impairment queue and the clock."""
+    """The UDP side: one socket, the emulated board, the two impairment queues and the clock."""
 
     def __init__(self, args):
         if not (math.isfinite(args.rate) and 0.0 < args.rate <= 200.0):
@@ -156,10 +143,9 @@ class EmulatorServer:
         sim = GroundRobotSim(world, config, start=args.start, seed=args.seed, step=0.002,
                              sensor_noise=not args.no_sensor_noise)
         self.robot = EmulatedPMS5005(sim, strict_modes=args.strict_modes, command_timeout=args.command_timeout)
-        self.out = ImpairedChannel(ImpairmentSpec(args.loss, args.duplicate, args.reorder, args.delay,
-                                                  args.jitter, args.corrupt), seed=args.seed)
-        self.rx_rng = random.Random(args.seed + 1)
-        self.rx_loss = args.rx_loss
+        commands, stream = impairments_from_args(args)
+        self.inbound = ImpairmentQueue(commands, seed=f'{args.seed}:commands')   # host → robot
+        self.out = ImpairmentQueue(stream, seed=f'{args.seed}:sensors')          # robot → host
         self.period = 1.0 / args.rate
         self.fixed_peer = getattr(args, 'peer', None)
         self.session_timeout = getattr(args, 'session_timeout', 2.0)
@@ -212,7 +198,8 @@ class EmulatorServer:
         self.start_clock(time.monotonic())
         while not self.stop:
             now = time.monotonic()
-            wake = min(self._next_stream, self.out.next_release() or math.inf, now + 0.01)
+            wake = min(self._next_stream, self.out.next_release() or math.inf,
+                       self.inbound.next_release() or math.inf, now + 0.01)
             try:
                 select.select([self.sock], [], [], max(0.0, wake - now))
             except InterruptedError:
@@ -230,16 +217,19 @@ class EmulatorServer:
         self._last = now
         self._expire_session(now)
         self._receive(now)
+        for data, _meta in self.inbound.pop_due(now):
+            for reply in self.robot.receive(data):
+                self.out.push(now, reply)
         if self.peer is not None and now >= self._next_stream:
             for frame in self.robot.stream_packets():
-                self.out.submit(frame, now)
+                self.out.push(now, frame)
             self._next_stream += self.period
             # a robot streams at a fixed rate: after a short stall of this process (a busy host)
             # the missed periods are sent at once; only after a long one (a suspended process)
             # the schedule restarts from now
             if self._next_stream < now - CATCH_UP:
                 self._next_stream = now + self.period
-        for datagram in self.out.due(now):
+        for datagram, _meta in self.out.pop_due(now):
             self._send(datagram)
         self._log_errors(now)
 
@@ -252,14 +242,11 @@ class EmulatorServer:
             except OSError as exc:         # e.g. ICMP port unreachable from a closed host socket
                 self._io_error(f'receive error: {exc}')
                 return
-            if self.rx_loss and self.rx_rng.random() < self.rx_loss:
-                continue                   # lost on the radio: never arrived
             if not self._accept(addr, now):
                 self.foreign_datagrams += 1
                 self.last_foreign = addr
                 continue
-            for reply in self.robot.receive(data):
-                self.out.submit(reply, now)
+            self.inbound.push(now, data)   # the session's commands cross the impaired radio
 
     def _accept(self, addr, now: float) -> bool:
         """Whether a datagram from ``addr`` belongs to the session (starting one if none is open)."""
