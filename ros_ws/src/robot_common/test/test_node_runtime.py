@@ -160,6 +160,23 @@ def test_an_exception_in_a_callback_keeps_its_traceback(isolated, capsys):
     assert code == 1 and 'IndexError' in err and 'Traceback' in err and '[runtime' not in err
 
 
+@pytest.mark.parametrize('error', [ValueError('gain must be positive'), OSError(5, 'I/O error')])
+def test_a_configuration_kind_of_error_in_a_callback_is_still_a_bug_with_its_traceback(isolated, capsys, error):
+    """ValueError and OSError are one line only while the node is constructed (bad parameters, a
+    port in use); raised later, from a callback, they are bugs and keep the whole traceback."""
+    def fail():
+        raise error
+
+    def node_with_a_bug():
+        node = Node('runtime_callback_value_error')
+        node.create_timer(0.01, fail)
+        return node
+
+    code, err = run_in_process(node_with_a_bug, ['my_node'], capsys)
+    assert code == 1 and 'Traceback (most recent call last)' in err and 'in fail' in err, err
+    assert f'{type(error).__name__}: ' in err and 'my_node: error:' not in err
+
+
 def test_undeclared_overrides_are_named_with_the_close_match(isolated, tmp_path):
     context = rclpy.Context()
     params = write(tmp_path / 'p.yaml', 'sim_node:\n  ros__parameters:\n    cmd_vel_timout: 0.5\n'
