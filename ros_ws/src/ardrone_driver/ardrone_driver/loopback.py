@@ -1,7 +1,8 @@
 """In-process emulator + link on loopback with ephemeral ports (tests and benchmarks).
 
 ``with LoopbackEmulator(...) as emu:`` runs a :class:`DroneEmulator` in a thread on free ports;
-:func:`pump` drives an :class:`ArdroneLink` like the node's timers do until a condition holds;
+``with running_link(...) as (emu, link):`` adds a link brought up to RUNNING; :func:`pump` drives
+an :class:`ArdroneLink` like the node's timers do until a condition holds;
 :func:`start_flood` sends a bounded flood of foreign datagrams from another loopback address.
 """
 
@@ -10,22 +11,24 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import replace
-from typing import Callable
+from typing import Callable, Iterator
 
 from .emulator import DroneEmulator, EmulatorConfig
-from .link import ArdroneLink, LinkConfig
+from .link import ArdroneLink, LinkConfig, LinkPhase
 
 
 class LoopbackEmulator:
-    def __init__(self, config: EmulatorConfig | None = None, **ports):
+    def __init__(self, config: EmulatorConfig | None = None, **ports: int):
         base = config or EmulatorConfig(verbose=False)
         defaults = dict(at_port=0, navdata_port=0, video_port=0, control_port=0)
         defaults.update(ports)
-        self.config = replace(base, **defaults)
+        self.config = replace(base, **defaults)  # type: ignore[arg-type]  # ports only
         self.emulator: DroneEmulator | None = None
-        self._thread = None
+        self._thread: threading.Thread | None = None
 
     def __enter__(self) -> DroneEmulator:
         self.emulator = DroneEmulator(self.config)
@@ -38,7 +41,8 @@ class LoopbackEmulator:
     def stop(self) -> None:
         if self.emulator is not None:
             self.emulator.stop()
-            self._thread.join(5.0)
+            if self._thread is not None:
+                self._thread.join(5.0)
             self.emulator.close()
             self.emulator = None
 
@@ -50,6 +54,22 @@ def link_for(emulator: DroneEmulator, **overrides) -> ArdroneLink:
     link = ArdroneLink(config)
     link.open()
     return link
+
+
+@contextmanager
+def running_link(config: EmulatorConfig | None = None, timeout: float = 5.0,
+                 **overrides) -> Iterator[tuple[DroneEmulator, ArdroneLink]]:
+    """An emulator (``config``) and a link to it (``overrides`` of :class:`LinkConfig`), pumped
+    until the link is RUNNING with navdata; both closed on exit. Raises TimeoutError when the link
+    is not running within ``timeout`` s."""
+    with LoopbackEmulator(config) as emulator:
+        link = link_for(emulator, **overrides)
+        try:
+            if not pump(link, timeout, lambda: link.phase == LinkPhase.RUNNING and link.link_up):
+                raise TimeoutError(f'link not running within {timeout} s (phase {link.phase})')
+            yield emulator, link
+        finally:
+            link.close()
 
 
 def pump(link: ArdroneLink, timeout: float, until: Callable[[], bool] | None = None,
@@ -106,6 +126,7 @@ def start_flood(source: str, targets: list[tuple[str, int]], payloads: list[byte
     for host, port in targets:
         argv += [host, str(port)]
     proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert proc.stdin is not None  # PIPE
     proc.stdin.write(' '.join(p.hex() for p in payloads))
     proc.stdin.close()
     return proc
@@ -118,6 +139,8 @@ def finish_flood(proc: subprocess.Popen, timeout: float = 90.0) -> tuple[int, fl
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
+        return 0, 0.0
+    if proc.stdout is None:
         return 0, 0.0
     out = proc.stdout.read().split()
     proc.stdout.close()

@@ -19,6 +19,7 @@ import sys
 from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.emulator import EmulatorConfig
+from ardrone_driver.link import LinkPhase
 from ardrone_driver.loopback import LoopbackEmulator, finish_flood, link_for, pump, start_flood
 
 STRANGER = '127.0.0.9'
@@ -37,7 +38,7 @@ def run(target: str, rate: float, seconds: float, nice: int) -> bool:
     with LoopbackEmulator(EmulatorConfig(verbose=False)) as emu:
         link = link_for(emu, navdata_demo=False)
         try:
-            if not pump(link, 10.0, lambda: link.phase == 'running' and link.link_up):
+            if not pump(link, 10.0, lambda: link.phase == LinkPhase.RUNNING and link.link_up):
                 print(f'{target}: link did not come up', file=sys.stderr)
                 return False
             client = emu.navdata_client

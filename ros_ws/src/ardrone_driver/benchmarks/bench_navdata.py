@@ -25,6 +25,7 @@ from pathlib import Path
 from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.drone_protocol import DroneProtocol
+from ardrone_driver.link import LinkPhase
 from ardrone_driver.loopback import LoopbackEmulator, link_for, pump
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -105,7 +106,7 @@ def bench_link_latency(n=200):
     with LoopbackEmulator() as emu:
         clock = PcmdClock(emu)
         link = link_for(emu)
-        pump(link, 5.0, lambda: link.phase == 'running')
+        pump(link, 5.0, lambda: link.phase == LinkPhase.RUNNING)
         lat = []
         for k in range(1, n + 1):
             value = round(k / 1000.0, 4)
@@ -131,7 +132,7 @@ def bench_loop_delay(n=10):
                             navdata=Impairment(delay=preset['navdata_delay']))
     with LoopbackEmulator(config) as emu:
         link = link_for(emu, navdata_demo=False)
-        pump(link, 20.0, lambda: link.phase == 'running' and not link.pending_configuration)
+        pump(link, 20.0, lambda: link.phase == LinkPhase.RUNNING and not link.pending_configuration)
         rtts = []
         for k in range(n):
             link.configure('control:control_yaw', 1.75 + 0.01 * k)

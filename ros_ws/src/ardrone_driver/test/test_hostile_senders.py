@@ -8,9 +8,10 @@ import pytest
 
 from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
-from ardrone_driver.conversions import telemetry
+from ardrone_driver.conversions import FlightState, telemetry
 from ardrone_driver.emulator import EmulatorConfig, SessionGate
-from ardrone_driver.loopback import LoopbackEmulator, finish_flood, link_for, pump, start_flood
+from ardrone_driver.link import LinkPhase
+from ardrone_driver.loopback import LoopbackEmulator, finish_flood, link_for, pump, running_link, start_flood
 
 STRANGER = '127.0.0.9'
 FOREIGN_TAKEOFF = at.ref(takeoff=True).encode(2_000_000_000)
@@ -20,7 +21,7 @@ FOREIGN_NAVDATA = nd.encode(nd.DroneState.EMERGENCY | nd.DroneState.NAVDATA_BOOT
 
 
 def running(link):
-    return lambda: link.phase == 'running' and link.link_up
+    return lambda: link.phase == LinkPhase.RUNNING and link.link_up
 
 
 def stranger_socket():
@@ -71,7 +72,7 @@ def test_a_foreign_sequence_number_and_navdata_trigger_have_no_effect():
                 assert emu.protocol.stats.takeoffs == 0 and emu.protocol.stats.emergency_toggles == 0
                 assert emu.protocol.config['control:altitude_max'] == '3000'
                 link.takeoff()                                    # the driver is not locked out
-                assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == 'hovering')
+                assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
                 assert emu.protocol.stats.sequence_dropped == 0
             finally:
                 link.close()
@@ -109,46 +110,36 @@ def test_driver_keeps_its_navdata_rate_under_a_foreign_flood():
     """Before: unconnected sockets let ~10^5 foreign datagrams/s fill the kernel queue and the
     drone's own navdata was dropped (navdata-lost hovers)."""
     config = EmulatorConfig(verbose=False)
-    with LoopbackEmulator(config) as emu:
-        link = link_for(emu, navdata_demo=False)               # full navdata, 200 Hz
-        try:
-            assert pump(link, 5.0, running(link))
-            targets = [('127.0.0.1', link.nav_sock.getsockname()[1]), ('127.0.0.1', link.at_sock.getsockname()[1])]
-            quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets,
-                                                                       [FOREIGN_NAVDATA, FOREIGN_TAKEOFF])
-            print(f'driver flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
-                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f})')
-            assert sent > 0 and quiet > 500
-            assert loud >= 0.9 * produced * quiet
-            assert link.stats.link_losses == 0 and not link.emergency and not link.last_navdata.bootstrap
-        finally:
-            link.close()
+    with running_link(config, navdata_demo=False) as (emu, link):   # full navdata, 200 Hz
+        targets = [('127.0.0.1', link.nav_sock.getsockname()[1]), ('127.0.0.1', link.at_sock.getsockname()[1])]
+        quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets,
+                                                                   [FOREIGN_NAVDATA, FOREIGN_TAKEOFF])
+        print(f'driver flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
+              f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f})')
+        assert sent > 0 and quiet > 500
+        assert loud >= 0.9 * produced * quiet
+        assert link.stats.link_losses == 0 and not link.emergency and not link.last_navdata.bootstrap
 
 
 @pytest.mark.slow
 def test_emulator_serves_its_session_under_a_foreign_flood():
     """Before: the emulator obeyed any sender and re-targeted navdata to the latest trigger."""
-    with LoopbackEmulator(EmulatorConfig(verbose=False)) as emu:
-        link = link_for(emu, navdata_demo=False)
-        try:
-            assert pump(link, 5.0, running(link))
-            own_client = emu.navdata_client
-            targets = [('127.0.0.1', emu.ports['at']), ('127.0.0.1', emu.ports['navdata'])]
-            payloads = [FOREIGN_TAKEOFF, b'\x01\x00\x00\x00', FOREIGN_EMERGENCY, FOREIGN_CONFIG]
-            quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets, payloads)
-            print(f'emulator flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
-                  f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f}); '
-                  f'{emu.foreign_datagrams} reached the emulator and were ignored')
-            assert sent > 0 and quiet > 500
-            assert loud >= 0.9 * produced * quiet
-            stats = emu.protocol.stats
-            assert stats.takeoffs == 0 and stats.emergency_toggles == 0 and stats.sequence_dropped == 0
-            assert emu.protocol.config['control:altitude_max'] == '3000' and emu.navdata_client == own_client
-            assert link.stats.link_losses == 0
-            link.takeoff()
-            assert pump(link, 8.0, lambda: emu.protocol.stats.takeoffs == 1)
-        finally:
-            link.close()
+    with running_link(EmulatorConfig(verbose=False), navdata_demo=False) as (emu, link):
+        own_client = emu.navdata_client
+        targets = [('127.0.0.1', emu.ports['at']), ('127.0.0.1', emu.ports['navdata'])]
+        payloads = [FOREIGN_TAKEOFF, b'\x01\x00\x00\x00', FOREIGN_EMERGENCY, FOREIGN_CONFIG]
+        quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets, payloads)
+        print(f'emulator flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
+              f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f}); '
+              f'{emu.foreign_datagrams} reached the emulator and were ignored')
+        assert sent > 0 and quiet > 500
+        assert loud >= 0.9 * produced * quiet
+        stats = emu.protocol.stats
+        assert stats.takeoffs == 0 and stats.emergency_toggles == 0 and stats.sequence_dropped == 0
+        assert emu.protocol.config['control:altitude_max'] == '3000' and emu.navdata_client == own_client
+        assert link.stats.link_losses == 0
+        link.takeoff()
+        assert pump(link, 8.0, lambda: emu.protocol.stats.takeoffs == 1)
 
 
 def test_a_new_client_is_served_once_the_session_has_timed_out():

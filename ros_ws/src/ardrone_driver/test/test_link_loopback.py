@@ -11,7 +11,7 @@ from ardrone_driver.conversions import FlightState, telemetry
 from ardrone_driver.emulator import EmulatorConfig
 from robot_common.impairment import Impairment
 from ardrone_driver.link import LinkPhase, LinkPort
-from ardrone_driver.loopback import LoopbackEmulator, link_for, pump
+from ardrone_driver.loopback import LoopbackEmulator, link_for, pump, running_link
 
 
 def running(link):
@@ -19,86 +19,66 @@ def running(link):
 
 
 def test_bringup_configures_the_drone():
-    with LoopbackEmulator() as emu:
-        link = link_for(emu, control_vz_max=1.0, euler_angle_max=0.3, control_yaw=2.0, altitude_max=2.5)
-        try:
-            assert pump(link, 5.0, running(link))
-            cfg = emu.protocol.config
-            assert cfg['general:navdata_demo'] == 'TRUE'
-            assert (cfg['control:control_vz_max'], cfg['control:euler_angle_max'], cfg['control:control_yaw'],
-                    cfg['control:altitude_max'], cfg['control:altitude_min']) == ('1000', '0.3', '2.0', '2500', '50')
-            assert emu.protocol.stats.configs == 7 and link.stats.config_retries == 0
-            assert pump(link, 1.0, lambda: not link.drone_state & nd.DroneState.COMMAND)
-            assert link.last_navdata.has(nd.DroneState.NAVDATA_DEMO) and not link.last_navdata.bootstrap
-            assert emu.protocol.stats.by_name['CTRL'] >= 7  # every CONFIG acknowledged with CTRL 5
-            assert emu.protocol.stats.sequence_dropped == 0 and emu.protocol.stats.malformed == 0
-            # The emulator starts with the com-watchdog bit set; the link answers with AT*COMWDG.
-            assert link.stats.comwdg_sent >= 1 and emu.protocol.stats.by_name['COMWDG'] >= 1
-            assert not link.last_navdata.has(nd.DroneState.COM_WATCHDOG)
-            # A configuration change at run time goes through the same ACK handshake.
-            link.configure('control:control_vz_max', 1500)
-            assert pump(link, 3.0, lambda: cfg['control:control_vz_max'] == '1500' and not link.pending_configuration)
-            link.flat_trim()
-            assert pump(link, 1.0, lambda: emu.protocol.stats.ftrims == 1)
-        finally:
-            link.close()
+    with running_link(control_vz_max=1.0, euler_angle_max=0.3, control_yaw=2.0, altitude_max=2.5) as (emu, link):
+        cfg = emu.protocol.config
+        assert cfg['general:navdata_demo'] == 'TRUE'
+        assert (cfg['control:control_vz_max'], cfg['control:euler_angle_max'], cfg['control:control_yaw'],
+                cfg['control:altitude_max'], cfg['control:altitude_min']) == ('1000', '0.3', '2.0', '2500', '50')
+        assert emu.protocol.stats.configs == 7 and link.stats.config_retries == 0
+        assert pump(link, 1.0, lambda: not link.drone_state & nd.DroneState.COMMAND)
+        assert link.last_navdata.has(nd.DroneState.NAVDATA_DEMO) and not link.last_navdata.bootstrap
+        assert emu.protocol.stats.by_name['CTRL'] >= 7  # every CONFIG acknowledged with CTRL 5
+        assert emu.protocol.stats.sequence_dropped == 0 and emu.protocol.stats.malformed == 0
+        # The emulator starts with the com-watchdog bit set; the link answers with AT*COMWDG.
+        assert link.stats.comwdg_sent >= 1 and emu.protocol.stats.by_name['COMWDG'] >= 1
+        assert not link.last_navdata.has(nd.DroneState.COM_WATCHDOG)
+        # A configuration change at run time goes through the same ACK handshake.
+        link.configure('control:control_vz_max', 1500)
+        assert pump(link, 3.0, lambda: cfg['control:control_vz_max'] == '1500' and not link.pending_configuration)
+        link.flat_trim()
+        assert pump(link, 1.0, lambda: emu.protocol.stats.ftrims == 1)
 
 
 def test_full_mode_streams_every_option_faster_than_demo():
-    with LoopbackEmulator() as emu:
-        link = link_for(emu, navdata_demo=False)
-        try:
-            assert pump(link, 5.0, running(link))
-            start = link.stats.navdata_received
-            pump(link, 0.5)
-            assert link.stats.navdata_received - start > 15  # demo mode would give 7.5
-            nav = link.last_navdata
-            assert len(nav.options) == 28 and not nav.has(nd.DroneState.NAVDATA_DEMO)
-            tel = telemetry(nav)
-            assert tel.linear_acceleration[2] == pytest.approx(9.81, abs=0.2)  # at rest: +g specific force
-            assert tel.battery_voltage is not None
-        finally:
-            link.close()
+    with running_link(navdata_demo=False) as (emu, link):
+        start = link.stats.navdata_received
+        pump(link, 0.5)
+        assert link.stats.navdata_received - start > 15  # demo mode would give 7.5
+        nav = link.last_navdata
+        assert len(nav.options) == 28 and not nav.has(nd.DroneState.NAVDATA_DEMO)
+        tel = telemetry(nav)
+        assert tel.linear_acceleration[2] == pytest.approx(9.81, abs=0.2)  # at rest: +g specific force
+        assert tel.battery_voltage is not None
 
 
 def test_only_the_configured_drone_address_is_accepted():
-    with LoopbackEmulator() as emu:
-        link = link_for(emu, navdata_demo=False)
-        try:
-            assert pump(link, 5.0, running(link))
-            intruder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            fake = nd.encode(nd.DroneState.EMERGENCY, 10**9)
-            intruder.sendto(fake, ('127.0.0.1', link.nav_sock.getsockname()[1]))
-            intruder.close()
-            pump(link, 0.3)
-            # The socket is connected to the drone: the kernel discards the datagram (issue 16 §4).
-            assert link.stats.foreign_dropped == 0 and not link.emergency
-            # What still reaches the filter (an unconnected path) is counted, never used.
-            assert link.handle_navdata(fake, ('127.0.0.9', emu.ports['navdata']), time.monotonic()) is None
-            assert link.stats.foreign_dropped == 1 and not link.emergency
-        finally:
-            link.close()
+    with running_link(navdata_demo=False) as (emu, link):
+        intruder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        fake = nd.encode(nd.DroneState.EMERGENCY, 10**9)
+        intruder.sendto(fake, ('127.0.0.1', link.nav_sock.getsockname()[1]))
+        intruder.close()
+        pump(link, 0.3)
+        # The socket is connected to the drone: the kernel discards the datagram (issue 16 §4).
+        assert link.stats.foreign_dropped == 0 and not link.emergency
+        # What still reaches the filter (an unconnected path) is counted, never used.
+        assert link.handle_navdata(fake, ('127.0.0.9', emu.ports['navdata']), time.monotonic()) is None
+        assert link.stats.foreign_dropped == 1 and not link.emergency
 
 
 def test_flight_through_the_link():
-    with LoopbackEmulator() as emu:
-        link = link_for(emu, navdata_demo=False)
-        try:
-            assert pump(link, 5.0, running(link))
-            link.takeoff()
-            assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
-            link.set_motion(0.0, 0.0, 1.0, 0.0)  # climb at control_vz_max = 0.7 m/s
-            assert pump(link, 4.0, lambda: telemetry(link.last_navdata).altitude > 1.6)
-            link.hover()
-            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
-            link.toggle_emergency()
-            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.EMERGENCY)
-            assert pump(link, 1.5, lambda: not link.emergency_pending)  # bit 8 dropped on change
-            link.toggle_emergency()
-            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.LANDED)
-            assert emu.protocol.stats.emergency_toggles == 2
-        finally:
-            link.close()
+    with running_link(navdata_demo=False) as (emu, link):
+        link.takeoff()
+        assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
+        link.set_motion(0.0, 0.0, 1.0, 0.0)  # climb at control_vz_max = 0.7 m/s
+        assert pump(link, 4.0, lambda: telemetry(link.last_navdata).altitude > 1.6)
+        link.hover()
+        assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
+        link.toggle_emergency()
+        assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.EMERGENCY)
+        assert pump(link, 1.5, lambda: not link.emergency_pending)  # bit 8 dropped on change
+        link.toggle_emergency()
+        assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.LANDED)
+        assert emu.protocol.stats.emergency_toggles == 2
 
 
 def test_navdata_loss_is_detected_and_recovered():
@@ -132,33 +112,23 @@ def test_navdata_loss_is_detected_and_recovered():
 
 
 def test_delays_shift_the_response():
-    with LoopbackEmulator() as emu:
-        link = link_for(emu, navdata_demo=False)
-        try:
-            assert pump(link, 6.0, running(link))
-            emu.command_line.impairment.delay = 0.1   # the delay lines read their impairment per packet
-            emu.navdata_line.impairment.delay = 0.1
-            pump(link, 0.2)
-            start = time.monotonic()
-            link.takeoff()
-            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.TAKING_OFF)
-            assert time.monotonic() - start >= 0.2  # command delay + navdata delay
-        finally:
-            link.close()
+    with running_link(timeout=6.0, navdata_demo=False) as (emu, link):
+        emu.command_line.impairment.delay = 0.1   # the queues read their impairment per datagram
+        emu.navdata_line.impairment.delay = 0.1
+        pump(link, 0.2)
+        start = time.monotonic()
+        link.takeoff()
+        assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.TAKING_OFF)
+        assert time.monotonic() - start >= 0.2  # command delay + navdata delay
 
 
 def test_reordered_navdata_is_dropped_and_loss_counted():
     config = EmulatorConfig(verbose=False, navdata=Impairment(loss=0.2, reorder=0.3, reorder_delay=0.02))
-    with LoopbackEmulator(config) as emu:
-        link = link_for(emu, navdata_demo=False)
-        try:
-            assert pump(link, 6.0, running(link))
-            pump(link, 0.5)
-            assert link.stats.stale_dropped > 0
-            assert emu.navdata_line.stats.lost > 0 and emu.navdata_line.stats.reordered > 0
-            assert link.link_up
-        finally:
-            link.close()
+    with running_link(config, timeout=6.0, navdata_demo=False) as (emu, link):
+        pump(link, 0.5)
+        assert link.stats.stale_dropped > 0
+        assert emu.navdata_line.stats.lost > 0 and emu.navdata_line.stats.reordered > 0
+        assert link.link_up
 
 
 def test_config_dump_on_control_port():
@@ -185,15 +155,10 @@ def test_config_dump_on_control_port():
 
 def test_payload_step_after_takeoff():
     config = EmulatorConfig(verbose=False, payload_steps=((0.5, 0.1),))
-    with LoopbackEmulator(config) as emu:
-        link = link_for(emu, navdata_demo=False)
-        try:
-            assert pump(link, 5.0, running(link))
-            assert emu.protocol.sim.payload_mass == 0.0
-            link.takeoff()
-            assert pump(link, 3.0, lambda: emu.protocol.sim.payload_mass == pytest.approx(0.1))
-        finally:
-            link.close()
+    with running_link(config, navdata_demo=False) as (emu, link):
+        assert emu.protocol.sim.payload_mass == 0.0
+        link.takeoff()
+        assert pump(link, 3.0, lambda: emu.protocol.sim.payload_mass == pytest.approx(0.1))
 
 
 def test_link_works_unconnected_until_a_route_exists(monkeypatch):

@@ -72,7 +72,7 @@ def test_corruption_replaces_one_to_three_bytes_and_keeps_the_length():
         q.push(0.0, original)
     q.push(0.0, b'')                # nothing to corrupt
     out = [r.datagram for r in q.pop_due(0.0)]
-    changed = [sum(a != b for a, b in zip(d, original)) for d in out[:-1]]
+    changed = [sum(a != b for a, b in zip(d, original, strict=True)) for d in out[:-1]]
     assert all(len(d) == 64 for d in out[:-1]) and out[-1] == b''
     assert all(0 <= c <= 3 for c in changed) and sum(c > 0 for c in changed) >= 45
     assert q.stats.corrupted == 50

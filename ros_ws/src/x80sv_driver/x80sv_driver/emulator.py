@@ -94,10 +94,10 @@ def stream_rate(text: str) -> float:
 
 def peer_address(text: str) -> tuple:
     """``HOST:PORT`` of the only host the emulator serves."""
-    host, sep, port = text.rpartition(':')
+    host, sep, port_text = text.rpartition(':')
     if not sep or not host:
         raise argparse.ArgumentTypeError(f'--peer must be HOST:PORT, got {text!r}')
-    port = port_number(port)
+    port = port_number(port_text)
     if port == 0:
         raise argparse.ArgumentTypeError('--peer needs the port the host sends from, not 0')
     try:
@@ -135,7 +135,7 @@ CATCH_UP = 0.5      # s: stream periods missed by less than this are made up
 class EmulatorServer:
     """The UDP side: one socket, the emulated board, the two impairment queues and the clock."""
 
-    def __init__(self, args):
+    def __init__(self, args: argparse.Namespace):
         if not (math.isfinite(args.rate) and 0.0 < args.rate <= 200.0):
             raise ValueError(f'--rate must be in (0, 200] Hz, got {args.rate}')
         config = load_config(args.config)
@@ -151,11 +151,11 @@ class EmulatorServer:
         self.session_timeout = getattr(args, 'session_timeout', 2.0)
         self.sock = self._open_socket((args.host, args.port))
         self.address = self.sock.getsockname()
-        self.peer = None                 # the session's host: streams go there
+        self.peer: tuple | None = None   # the session's host: streams go there
         self.peer_last_rx = -math.inf    # emulator time of its last datagram
         self.connected = False           # socket connect()-ed to the peer
         self.foreign_datagrams = 0       # datagrams from other senders, ignored
-        self.last_foreign = None
+        self.last_foreign: tuple | None = None
         self.socket_errors = 0
         self.stop = False
         self._logged_errors: dict = {}
@@ -185,7 +185,8 @@ class EmulatorServer:
     def _expire_session(self, now: float):
         """Without --peer: a silent peer's session ends; listen for any host again (re-bind
         unconnected). Streams keep going to the old peer until another host takes over."""
-        if self.fixed_peer is not None or not self.connected or now - self.peer_last_rx <= self.session_timeout:
+        if (self.fixed_peer is not None or not self.connected or self.peer is None
+                or now - self.peer_last_rx <= self.session_timeout):
             return
         self.sock.close()       # a connected UDP socket cannot be disconnected portably: re-bind
         self.sock = self._open_socket(self.address)
@@ -270,7 +271,7 @@ class EmulatorServer:
         try:
             if self.connected:
                 self.sock.send(datagram)
-            else:
+            elif self.peer is not None:
                 self.sock.sendto(datagram, self.peer)
         except OSError as exc:
             self._io_error(f'send error: {exc}')
@@ -291,7 +292,7 @@ class EmulatorServer:
         if now < self._next_log:
             return
         if self.foreign_datagrams != self._logged_foreign:
-            host, port = self.last_foreign
+            host, port = self.last_foreign or ('?', 0)
             print(f'x80sv_emulator: ignored {self.foreign_datagrams - self._logged_foreign} datagram(s) from '
                   f'other senders (last {host}:{port}; total {self.foreign_datagrams})', flush=True)
             self._logged_foreign = self.foreign_datagrams
