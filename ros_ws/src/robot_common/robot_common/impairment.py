@@ -93,12 +93,12 @@ class Impairment:
 class ImpairmentStats:
     """Counts of an :class:`ImpairmentQueue`, by what happened to the datagrams."""
 
-    submitted: int = 0
-    lost: int = 0
-    corrupted: int = 0
-    duplicated: int = 0
-    reordered: int = 0
-    released: int = 0
+    submitted: int = 0      # datagrams pushed
+    lost: int = 0           # ... dropped (never released)
+    corrupted: int = 0      # ... with replaced bytes
+    duplicated: int = 0     # ... released twice
+    reordered: int = 0      # ... held back reorder_delay
+    released: int = 0       # copies popped (submitted - lost + duplicated once all are due)
 
 
 class Release(NamedTuple):
