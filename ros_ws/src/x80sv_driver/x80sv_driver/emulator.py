@@ -199,8 +199,8 @@ class EmulatorServer:
         self.start_clock(time.monotonic())
         while not self.stop:
             now = time.monotonic()
-            wake = min(self._next_stream, self.out.next_release() or math.inf,
-                       self.inbound.next_release() or math.inf, now + 0.01)
+            releases = [t for t in (self.out.next_release(), self.inbound.next_release()) if t is not None]
+            wake = min(self._next_stream, now + 0.01, *releases)
             try:
                 select.select([self.sock], [], [], max(0.0, wake - now))
             except InterruptedError:
