@@ -459,7 +459,10 @@ def main(argv=None) -> int:
     config = parse_args(argv)   # exits 2 with one line on a bad argument
     try:
         emulator = DroneEmulator(config)
-    except (ValueError, OSError) as exc:
+    except ValueError as exc:  # a bad option value or configuration file: usage error
+        print(f'ardrone_emulator: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:  # the OS refused a socket or a file: run-time error
         print(f'ardrone_emulator: error: {exc}', file=sys.stderr)
         return 1
     if early_stop:

@@ -144,13 +144,19 @@ def test_cli_serves_udp_and_exits_0_on_sigterm():
             proc.wait()
 
 
-def test_cli_rejects_bad_arguments():
+def test_cli_rejects_bad_arguments(tmp_path):
     bad = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--loss', '1.5'],
                          capture_output=True, text=True, timeout=30)
     assert bad.returncode == 2 and 'probability' in bad.stderr
     missing = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--world',
                               '/nonexistent.yaml'], capture_output=True, text=True, timeout=30)
-    assert missing.returncode == 1 and 'world file not found' in missing.stderr
+    assert missing.returncode == 2 and 'world file not found' in missing.stderr  # a usage error, as run_node's
+    corrupt = tmp_path / 'corrupt.yaml'
+    corrupt.write_text('robot: [\n')
+    broken = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--config', str(corrupt)],
+                            capture_output=True, text=True, timeout=30)
+    assert broken.returncode == 2 and broken.stderr.startswith('x80sv_emulator: error:') and 'not valid YAML' in broken.stderr
+    assert 'Traceback' not in broken.stderr
 
 
 # ---------------------------------------------------------------- one session (issue 16, item 3)

@@ -330,7 +330,10 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         server = EmulatorServer(args)
-    except (OSError, ValueError) as exc:
+    except ValueError as exc:  # a bad option value or configuration file: usage error
+        print(f'x80sv_emulator: error: {exc}', file=sys.stderr, flush=True)
+        return 2
+    except OSError as exc:  # the OS refused a socket or a file: run-time error
         print(f'x80sv_emulator: error: {exc}', file=sys.stderr, flush=True)
         return 1
     if early_stop:
