@@ -459,7 +459,7 @@ def main(argv=None) -> int:
     config = parse_args(argv)   # exits 2 with one line on a bad argument
     try:
         emulator = DroneEmulator(config)
-    except ValueError as exc:  # a bad option value or configuration file: usage error
+    except (ValueError, FileNotFoundError) as exc:  # a bad option value, a missing or bad file: usage error
         print(f'ardrone_emulator: error: {exc}', file=sys.stderr)
         return 2
     except OSError as exc:  # the OS refused a socket or a file: run-time error

@@ -16,8 +16,9 @@ the executable's name (``x80sv_driver_node: error: …``, the basename of ``argv
 
 * exit 0 — stopped by SIGINT/SIGTERM or by the node itself;
 * exit 2 — usage / configuration: a missing, unreadable or malformed ``--params-file``, ROS
-  arguments rcl refuses, or a ``ValueError``/``TypeError``/rclpy parameter exception raised while
-  the node is constructed (a bad parameter value, a bad world or config file). One line each;
+  arguments rcl refuses, or a ``ValueError``/``TypeError``/``FileNotFoundError``/rclpy parameter
+  exception raised while the node is constructed (a bad parameter value, a missing or bad world or
+  config file). One line each;
 * exit 1 — run time: an ``OSError`` while constructing (a socket, a device: one line), or any
   other exception (the full traceback is kept: it is a bug to diagnose, not a user error).
 
@@ -78,8 +79,9 @@ def declare(node: Node, name: str, default, description: str, *, low=None, high=
 
 EXIT_RUNTIME = 1
 EXIT_USAGE = 2
-CONFIGURATION_ERRORS = (ValueError, TypeError, ParameterException, NameValidationException)
-"""Exceptions that, raised while a node is constructed, mean bad parameters or files (exit 2)."""
+CONFIGURATION_ERRORS = (ValueError, TypeError, ParameterException, NameValidationException, FileNotFoundError)
+"""Exceptions that, raised while a node is constructed, mean bad parameters or files (exit 2):
+also a file the user named that does not exist (a world, a config)."""
 
 
 class ParamsFileError(ValueError):

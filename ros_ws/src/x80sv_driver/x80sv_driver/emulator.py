@@ -330,7 +330,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         server = EmulatorServer(args)
-    except ValueError as exc:  # a bad option value or configuration file: usage error
+    except (ValueError, FileNotFoundError) as exc:  # a bad option value, a missing or bad file: usage error
         print(f'x80sv_emulator: error: {exc}', file=sys.stderr, flush=True)
         return 2
     except OSError as exc:  # the OS refused a socket or a file: run-time error
