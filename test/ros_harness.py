@@ -3,18 +3,24 @@
 It does what ``launch_testing`` does without the launch packages, which are not on PyPI:
 
 * every test gets its own ``ROS_DOMAIN_ID`` (allocated with a file lock, so it is unique across
-  tests, pytest-xdist workers and concurrent pytest runs on the machine) and
-  ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``;
+  tests, pytest-xdist workers and concurrent pytest runs on the machine) and localhost-only
+  discovery (:func:`discovery_env`: with Fast DDS the profile ``fastdds_loopback.xml``, which sees
+  every participant of a busy domain at once; ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` otherwise);
 * :class:`Launcher` starts node executables as subprocesses (like ``ExecuteProcess``), drains
   their output in threads (``proc_output``) and offers a readiness gate with a deadline
   (``wait_for_output``, like ``ReadyToTest``);
 * :class:`Probe` is an rclpy node in the test process on the test's domain with
-  ``wait_for_topic`` / ``collect`` helpers (like ``launch_testing_ros.WaitForTopics``);
+  ``wait_for_topic`` / ``collect`` helpers (like ``launch_testing_ros.WaitForTopics``), parameter
+  calls (``set_parameter``, ``get_parameters``, ``describe_parameters``) and deadlines in simulated
+  time (``wait_sim_time``, ``Collector.wait(..., sim_timeout=)``), read from ``/clock``;
+* :meth:`Launcher.launch` starts a shipped launch file with ``./launch`` (tools/yaml_launch);
 * teardown sends SIGINT, then SIGTERM, then SIGKILL, 5 s apart (launch's policy), and the
   post-shutdown check asserts that every process exited 0 (``assertExitCodes``); the captured
   output of every process is printed when a test fails.
 
-Fixtures: ``ros_domain`` (int), ``ros_env`` (dict), ``launcher``, ``probe``.
+Fixtures: ``ros_domain`` (int), ``ros_env`` (dict), ``launcher``, ``probe``. The module is on the
+import path of pytest (pytest.ini ``pythonpath``) and of ``tools/with_env`` (tools/demo.py,
+benchmarks): ``import ros_harness``.
 """
 
 from __future__ import annotations
@@ -35,6 +41,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 INSTALL = ROOT / 'ros_ws' / 'install'
+LAUNCH = ROOT / 'launch'
+#: Fast DDS participant profile for localhost-only discovery (see the comment in the file).
+LOOPBACK_PROFILE = Path(__file__).resolve().with_name('fastdds_loopback.xml')
 SIGNAL_ESCALATION_S = 5.0
 # A writer counts a subscriber as soon as it has discovered the reader; the reader may not have
 # discovered the writer yet and would drop a sample sent in between. Give discovery this long.
@@ -65,6 +74,55 @@ class DomainLease:
     def release(self):
         fcntl.flock(self._handle, fcntl.LOCK_UN)
         self._handle.close()
+
+
+def discovery_env(domain_id: int, rmw: str | None = None) -> dict[str, str]:
+    """The environment variables that put a process on ``domain_id`` with localhost-only discovery.
+
+    With rmw_fastrtps_cpp (the workspace's middleware) discovery is configured by
+    :data:`LOOPBACK_PROFILE` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` (which tells the
+    rmw to use the profile unchanged): the LOCALHOST range reaches only participant ids 0..31 and
+    learns existing participants from their 3 s announcements, so a fresh participant (a ``./ros2``
+    call) saw a partial graph for seconds on a busy domain. Other middlewares get LOCALHOST.
+    Returns the variables to set; :data:`UNSET_VARIABLES` are to be removed.
+    """
+    rmw = rmw or os.environ.get('RMW_IMPLEMENTATION') or 'rmw_fastrtps_cpp'
+    env = {'ROS_DOMAIN_ID': str(domain_id), 'RMW_IMPLEMENTATION': rmw}
+    if rmw == 'rmw_fastrtps_cpp':
+        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='SYSTEM_DEFAULT', FASTRTPS_DEFAULT_PROFILES_FILE=str(LOOPBACK_PROFILE))
+    else:
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    return env
+
+
+#: Variables that would widen discovery beyond this host or override the profile.
+UNSET_VARIABLES = ('ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY', 'RMW_FASTRTPS_USE_QOS_FROM_XML', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def apply_discovery_env(environ, domain_id: int) -> dict:
+    """Put :func:`discovery_env` into the mapping ``environ`` (``os.environ`` or a copy); returns the
+    previous values of every variable touched (for :func:`restore_env`)."""
+    wanted = discovery_env(domain_id)
+    saved = {key: environ.get(key) for key in (*wanted, *UNSET_VARIABLES)}
+    for key in UNSET_VARIABLES:
+        environ.pop(key, None)
+    environ.update(wanted)
+    return saved
+
+
+def restore_env(environ, saved: dict) -> None:
+    """Undo :func:`apply_discovery_env`."""
+    for key, value in saved.items():
+        if value is None:
+            environ.pop(key, None)
+        else:
+            environ[key] = value
+
+
+# Fast DDS reads its XML profiles once per process, at the first participant: this process's first
+# participant (whichever test creates it) must already see the profile.
+if (os.environ.get('RMW_IMPLEMENTATION') or 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp':
+    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(LOOPBACK_PROFILE)
 
 
 def executable(package: str, name: str) -> str:
@@ -175,6 +233,12 @@ class Launcher:
             argv += ['--ros-args', *extra]
         return self.spawn(argv, env=env, label=label or f'{package}/{name}', cwd=cwd)
 
+    def launch(self, package: str, file_name: str, *arguments: str, env: dict | None = None,
+               label: str | None = None) -> Process:
+        """Start a shipped launch file as ``./launch package file_name name:=value ...`` would
+        (tools/yaml_launch: every process's lines prefixed with its name; SIGINT stops them all)."""
+        return self.spawn([str(LAUNCH), package, file_name, *arguments], env=env, label=label or file_name)
+
     def spawn(self, argv: list[str], env: dict | None = None, label: str | None = None,
               cwd: str | None = None) -> Process:
         """Start any command (for example a standalone emulator) under the test's environment."""
@@ -226,6 +290,9 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._lock = threading.Lock()
+        self._clock_cond = threading.Condition()
+        self._clock_sub = None
+        self._sim_now: float | None = None
         self._stop = False
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
@@ -278,12 +345,131 @@ class Probe:
     def topic_names(self) -> dict[str, list[str]]:
         return dict(self.node.get_topic_names_and_types())
 
+    # ------------------------------------------------------------------ parameters
+
+    def _call(self, srv_type, service: str, request, timeout: float):
+        """Call ``service`` once the server is discovered; returns the response, fails at the deadline."""
+        with self._lock:
+            client = self.node.create_client(srv_type, service)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise AssertionError(f'no service {service} within {timeout} s')
+            future = client.call_async(request)
+            self.wait_until(future.done, timeout, f'the reply of {service}')
+            return future.result()
+        finally:
+            with self._lock:
+                self.node.destroy_client(client)
+
+    @staticmethod
+    def _node_path(node: str) -> str:
+        return node if node.startswith('/') else '/' + node
+
+    def set_parameters(self, node: str, values: dict, timeout: float = 20.0) -> list:
+        """Set ``values`` ({name: Python value}) on ``node`` (full name, leading ``/`` optional) in one
+        ``set_parameters`` call; the type follows the value (float → double, int → integer, str,
+        bool, lists). Returns the list of ``rcl_interfaces/msg/SetParametersResult`` in order."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()
+                                                    for name, value in values.items()])
+        return list(self._call(SetParameters, f'{self._node_path(node)}/set_parameters', request, timeout).results)
+
+    def set_parameter(self, node: str, name: str, value, timeout: float = 20.0):
+        """Set one parameter; returns its ``SetParametersResult`` (``successful``, ``reason``)."""
+        return self.set_parameters(node, {name: value}, timeout)[0]
+
+    def get_parameters(self, node: str, names: list[str], timeout: float = 20.0) -> dict:
+        """{name: (ParameterType int, Python value)} read through ``node``'s ``get_parameters``."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        response = self._call(GetParameters, f'{self._node_path(node)}/get_parameters',
+                              GetParameters.Request(names=list(names)), timeout)
+        return {n: (v.type, parameter_value_to_python(v)) for n, v in zip(names, response.values)}
+
+    def describe_parameters(self, node: str, names: list[str], timeout: float = 20.0) -> dict:
+        """{name: rcl_interfaces/msg/ParameterDescriptor} through ``node``'s ``describe_parameters``."""
+        from rcl_interfaces.srv import DescribeParameters
+        response = self._call(DescribeParameters, f'{self._node_path(node)}/describe_parameters',
+                              DescribeParameters.Request(names=list(names)), timeout)
+        return dict(zip(names, response.descriptors))
+
+    # ------------------------------------------------------------------ simulated time
+
+    def _ensure_clock(self) -> None:
+        if self._clock_sub is not None:
+            return
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+
+        def on_clock(msg) -> None:
+            with self._clock_cond:
+                self._sim_now = msg.clock.sec + msg.clock.nanosec * 1e-9
+                self._clock_cond.notify_all()
+        with self._lock:
+            # best effort matches a /clock publisher of either reliability
+            self._clock_sub = self.node.create_subscription(
+                Clock, '/clock', on_clock, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+    def sim_time(self, timeout: float = 30.0) -> float:
+        """The latest ``/clock`` time [s]; waits (wall ``timeout``) for the first one."""
+        self._ensure_clock()
+        with self._clock_cond:
+            if not self._clock_cond.wait_for(lambda: self._sim_now is not None, timeout):
+                raise AssertionError(f'no /clock message within {timeout} s of wall time')
+            return self._sim_now
+
+    def wait_sim_time(self, t: float, wall_timeout: float | None = None) -> float:
+        """Block until ``/clock`` reaches ``t`` [s of simulated time]; returns the clock reached.
+
+        The wall-time guard (default: 60 s + 20 × the simulated time still to go) only catches a
+        simulator that stopped publishing; a slow machine makes the wait longer, never failing it."""
+        now = self.sim_time()
+        guard = wall_timeout if wall_timeout is not None else 60.0 + 20.0 * max(0.0, t - now)
+        with self._clock_cond:
+            if not self._clock_cond.wait_for(lambda: self._sim_now >= t, guard):
+                raise AssertionError(f'/clock stuck at {self._sim_now:.3f} s: {t:.3f} s not reached '
+                                     f'within {guard:.0f} s of wall time')
+            return self._sim_now
+
+    def sim_deadline(self, sim_timeout: float) -> 'SimDeadline':
+        """A deadline ``sim_timeout`` simulated seconds from now (see :class:`SimDeadline`)."""
+        return SimDeadline(self, self.sim_time() + sim_timeout, sim_timeout)
+
+    def wait_until_sim(self, condition: Callable[[], bool], sim_timeout: float, what: str) -> None:
+        """Poll ``condition`` until it holds; fail once ``sim_timeout`` s of simulated time passed."""
+        deadline = self.sim_deadline(sim_timeout)
+        while not condition():
+            deadline.check(what)
+            time.sleep(0.02)
+
     def close(self):
         self._stop = True
         self._thread.join(2.0)
         self.executor.shutdown()
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
+
+
+class SimDeadline:
+    """A deadline on ``/clock``: :meth:`expired` once the simulated time passed ``at``; a wall-time
+    guard (60 s + 20 × the simulated span) fails only when the clock stops advancing."""
+
+    def __init__(self, probe: Probe, at: float, span: float):
+        self.probe, self.at, self.span = probe, at, span
+        self.wall_guard = time.monotonic() + 60.0 + 20.0 * span
+
+    def expired(self) -> bool:
+        return self.probe.sim_time() >= self.at
+
+    def check(self, what: str) -> None:
+        """Raise AssertionError naming ``what`` if the deadline (or its wall guard) passed."""
+        if self.expired():
+            raise AssertionError(f'{what}: not within {self.span:g} s of simulated time '
+                                 f'(/clock {self.probe.sim_time():.2f} s)')
+        if time.monotonic() > self.wall_guard:
+            raise AssertionError(f'{what}: /clock stuck at {self.probe.sim_time():.2f} s '
+                                 f'(deadline {self.at:.2f} s of simulated time)')
 
 
 class Collector:
@@ -308,7 +494,24 @@ class Collector:
             self.times.append(time.monotonic())
             self._cond.notify_all()
 
-    def wait(self, count: int = 1, timeout: float = 20.0, predicate: Callable | None = None) -> list:
+    def wait(self, count: int = 1, timeout: float = 20.0, predicate: Callable | None = None,
+             sim_timeout: float | None = None) -> list:
+        """The first ``count`` received messages matching ``predicate``, once there are that many.
+
+        ``timeout`` is wall time; with ``sim_timeout`` the deadline is that many seconds of
+        simulated time (``/clock``, see :meth:`Probe.wait_sim_time`) instead. Raises AssertionError."""
+        if sim_timeout is not None:
+            deadline = self.probe.sim_deadline(sim_timeout)
+            while True:
+                matching = [m for m in self.snapshot() if predicate is None or predicate(m)]
+                if len(matching) >= count:
+                    return matching
+                try:
+                    deadline.check(f'{self.topic}: {len(matching)} of {count} messages')
+                except AssertionError as exc:
+                    raise AssertionError(f'{exc} ({len(self.snapshot())} received in all)') from None
+                with self._cond:
+                    self._cond.wait(0.1)
         deadline = time.monotonic() + timeout
         with self._cond:
             while True:
@@ -350,10 +553,7 @@ def ros_domain():
 @pytest.fixture
 def ros_env(ros_domain):
     env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(ros_domain)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.pop('ROS_STATIC_PEERS', None)
-    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    apply_discovery_env(env, ros_domain)
     env['PYTHONUNBUFFERED'] = '1'
     # Test processes share the test process's stdout pipe otherwise; keep colour codes out.
     env['RCUTILS_COLORIZED_OUTPUT'] = '0'
@@ -380,19 +580,13 @@ def launcher(request, ros_env):
 @pytest.fixture
 def probe(ros_domain, ros_env):
     # The probe lives in this process: the middleware reads these from the environment.
-    saved = {k: os.environ.get(k) for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')}
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ['ROS_DOMAIN_ID'] = str(ros_domain)
+    saved = apply_discovery_env(os.environ, ros_domain)
     node = Probe(ros_domain)
     try:
         yield node
     finally:
         node.close()
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+        restore_env(os.environ, saved)
 
 
 def pytest_collection_modifyitems(config, items):

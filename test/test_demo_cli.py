@@ -5,12 +5,10 @@ import io
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
-import demo  # noqa: E402
+import demo
 
 
 def test_unknown_scene_is_a_usage_error_naming_the_valid_scenes(tmp_path, capsys):

@@ -2,14 +2,11 @@
 topics, types and QoS-compatible publishers. Each pair is started side by side in its own
 namespace and the graph is compared."""
 import re
-import sys
-from pathlib import Path
 
 import pytest
 from rclpy.qos import ReliabilityPolicy
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
-from demo import X80SV_PARAMS  # noqa: E402
+from demo import X80SV_PARAMS
 
 # Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]

@@ -1,13 +1,10 @@
 """Graph-level tests: every scene of `make demo` runs under the harness, records its bag, and the
 bag (read back with the independent rosbags library) shows what the scene is meant to show."""
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
-import demo  # noqa: E402
+import demo
 
 # Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]

@@ -1,7 +1,9 @@
 """The launch-style harness itself: readiness gate, topic helpers, domain isolation, the
 SIGINT → SIGTERM → SIGKILL escalation and the post-shutdown exit-code check."""
 import os
+import re
 import signal
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -95,3 +97,81 @@ def test_a_rerun_is_named_in_the_report(tmp_path):
     assert out.returncode == 0, out.stdout + out.stderr
     assert 'needed their retry' in out.stdout
     assert 'RERUN ' in out.stdout and 'test_once: AssertionError: first try fails' in out.stdout
+
+
+CROWD = str(Path(__file__).parent / 'fixtures' / 'discovery_crowd.py')
+#: More participants than the LOCALHOST range's initial peers reach (participant ids 0..31).
+CROWD_SIZE = 40
+
+
+def _fresh_count(env: dict, limit: float) -> tuple[int, float]:
+    out = subprocess.run([sys.executable, CROWD, 'count', str(CROWD_SIZE), str(limit)], env=env,
+                         capture_output=True, text=True, timeout=limit + 60)
+    match = re.search(r'discovered (\d+) of \d+ in (\d+\.\d+) s', out.stdout)
+    assert match, out.stdout + out.stderr
+    return int(match.group(1)), float(match.group(2))
+
+
+def _crowd(env: dict) -> 'ros_harness.Process':
+    launch = ros_harness.Launcher(env)
+    crowd = launch.spawn([sys.executable, CROWD, 'crowd', str(CROWD_SIZE)])
+    crowd.wait_for_output(f'crowd of {CROWD_SIZE} ready', timeout=120)
+    return crowd
+
+
+def test_a_fresh_participant_discovers_a_crowded_domain(ros_env):
+    """The ./ros2 flake's cause: with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST a fresh participant
+    never sees participants with an id above 31, and learns others from their 3 s announcements;
+    with the harness's discovery environment it sees all 40 (generous limit; the time is printed)."""
+    stock = dict(ros_env, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    stock.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
+    crowd = _crowd(stock)
+    try:
+        seen, _ = _fresh_count(stock, limit=8.0)
+    finally:
+        assert crowd.shutdown() == 0, crowd.output
+    assert seen < CROWD_SIZE, 'the LOCALHOST range reached every participant: the harness profile may be moot'
+
+    crowd = _crowd(ros_env)
+    try:
+        seen, elapsed = _fresh_count(ros_env, limit=30.0)
+    finally:
+        assert crowd.shutdown() == 0, crowd.output
+    print(f'harness discovery: a fresh participant saw {seen} of {CROWD_SIZE} in {elapsed:.2f} s')
+    assert seen == CROWD_SIZE
+
+
+def test_discovery_env_is_loopback_only(ros_env):
+    assert ros_env['ROS_DOMAIN_ID'] and 'ROS_STATIC_PEERS' not in ros_env
+    if ros_env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp':
+        assert ros_env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SYSTEM_DEFAULT'
+        profile = Path(ros_env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text(encoding='utf-8')
+        addresses = set(re.findall(r'<address>([^<]+)</address>', profile))
+        assert addresses == {'127.0.0.1'}             # whitelist, discovery locator, initial peer
+        assert '<useBuiltinTransports>false</useBuiltinTransports>' in profile  # no default multicast
+    else:
+        assert ros_env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert ros_harness.discovery_env(7, rmw='rmw_cyclonedds_cpp')['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+
+
+def test_set_get_describe_parameters_and_sim_time_deadlines(launcher, probe):
+    """One Probe.set_parameter for every node test; deadlines on /clock: a simulator at 4x real
+    time reaches 6 s of simulated time; a sim-time deadline fails with its simulated span."""
+    sim = launcher.run('quad_sim', 'quad_sim_node', params={'use_sim_time': True, 'real_time_factor': 4.0})
+    sim.wait_for_output('ready', timeout=30)
+    assert probe.set_parameter('quad_sim', 'actuator_delay', 0.25).successful
+    assert probe.get_parameters('/quad_sim', ['actuator_delay']) == {'actuator_delay': (3, 0.25)}
+    refused = probe.set_parameter('quad_sim', 'actuator_delay', 99.0)
+    assert not refused.successful and refused.reason
+    descriptor = probe.describe_parameters('quad_sim', ['actuator_delay'])['actuator_delay']
+    assert descriptor.name == 'actuator_delay' and descriptor.type == 3
+    start = probe.sim_time()
+    wall = time.monotonic()
+    reached = probe.wait_sim_time(start + 6.0)
+    assert reached >= start + 6.0
+    print(f'6 s of simulated time took {time.monotonic() - wall:.2f} s of wall time at real_time_factor 4')
+    never = probe.subscribe(String, '/nobody_publishes_this')
+    with pytest.raises(AssertionError, match=r'not within 0.5 s of simulated time'):
+        never.wait(1, sim_timeout=0.5)
+    with pytest.raises(AssertionError, match=r'never: not within 0.5 s of simulated time'):
+        probe.wait_until_sim(lambda: False, 0.5, 'never')

@@ -22,10 +22,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from tools.yaml_launch import document, schema  # noqa: E402
-from tools.yaml_launch.cli import show_args  # noqa: E402
-from tools.yaml_launch.interpreter import param_value  # noqa: E402
+from tools.yaml_launch import document, schema
+from tools.yaml_launch.cli import show_args
+from tools.yaml_launch.interpreter import param_value
 
 LAUNCH = str(ROOT / 'launch')
 SOURCE_DIR = ROOT / 'ros_ws' / 'src' / 'adaptive_nav_bringup' / 'launch'

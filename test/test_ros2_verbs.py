@@ -20,10 +20,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 ROS2 = str(ROOT / 'ros2')
-sys.path.insert(0, str(ROOT / 'tools'))
 
-from ros2_lite import message_yaml  # noqa: E402
-from ros2_lite.__main__ import COMMANDS, main as ros2_main  # noqa: E402
+from ros2_lite import message_yaml
+from ros2_lite.__main__ import COMMANDS, main as ros2_main
 
 
 #: Endpoint discovery lags behind a participant's on a loaded machine (as it does for ros2cli

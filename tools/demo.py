@@ -17,9 +17,9 @@ import threading
 import time
 from pathlib import Path
 
+import ros_harness  # the launch-style process runner shared with the tests (on with_env's PYTHONPATH)
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / 'test'))
-import ros_harness  # noqa: E402  (the launch-style process runner shared with the tests)
 
 RUN = str(ROOT / 'run')
 
@@ -548,7 +548,7 @@ def main(argv=None) -> int:
     out_dir = Path(args.out) if args.out else ROOT / 'bags' / f'demo_{stamp}'
     out_dir.mkdir(parents=True, exist_ok=False)
     lease = ros_harness.DomainLease()
-    os.environ.update(ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    ros_harness.apply_discovery_env(os.environ, lease.domain_id)
     env = dict(os.environ, RCUTILS_COLORIZED_OUTPUT='0')
     failures, recorded = [], []
     try:

@@ -20,12 +20,11 @@ import tempfile
 import time
 from pathlib import Path
 
+import ros_harness  # tools/with_env puts test/ and the repository root on PYTHONPATH
+from tools.yaml_launch.cli import locate
+from tools.yaml_launch.interpreter import Interpreter
+
 ROOT = Path(__file__).resolve().parents[4]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / 'test'))
-import ros_harness  # noqa: E402
-from tools.yaml_launch.cli import locate  # noqa: E402
-from tools.yaml_launch.interpreter import Interpreter  # noqa: E402
 
 
 def free_port() -> int:
@@ -108,8 +107,7 @@ def main() -> int:
     parser.add_argument('--repeat', type=int, default=1, help='runs per file and mode (median reported)')
     options = parser.parse_args()
     lease = ros_harness.DomainLease()
-    os.environ['ROS_DOMAIN_ID'] = str(lease.domain_id)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    ros_harness.apply_discovery_env(os.environ, lease.domain_id)
     env = dict(os.environ, PYTHONUNBUFFERED='1')
     probe = ros_harness.Probe(lease.domain_id, name='bench_probe')
     print(f'{"launch file":28} {"./launch ready":>15} {"direct ready":>13} {"ratio":>6} {"stop":>6}')
