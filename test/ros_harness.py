@@ -262,6 +262,28 @@ class Launcher:
         return '\n'.join(parts)
 
 
+def free_port() -> int:
+    """A port free for both UDP and TCP on 127.0.0.1 (for an emulator started by a launch file)."""
+    import socket
+    for _ in range(100):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as udp:
+            udp.bind(('127.0.0.1', 0))
+            port = udp.getsockname()[1]
+            with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as tcp:
+                try:
+                    tcp.bind(('127.0.0.1', port))
+                except OSError:
+                    continue
+                return port
+    raise RuntimeError('no free port on 127.0.0.1')
+
+
+def ready_line(label: str, pattern: str = r'\bready\b') -> str:
+    """The regex of ``pattern`` in the output of the launch-file process labelled ``label``
+    (``./launch`` prefixes each line with ``[label]``, e.g. ``quad_sim_node-1``)."""
+    return rf'^\[{re.escape(label)}\] .*{pattern}'
+
+
 def format_param(value) -> str:
     """Format a Python value for ``-p name:=value`` (YAML syntax, as ros2 run expects)."""
     if isinstance(value, bool):

@@ -89,15 +89,7 @@ def test_l1_and_piv_reject_a_payload_step_that_pv_does_not(launcher, probe):
 
 
 def _set_controller(probe, value: str):
-    from rcl_interfaces.msg import Parameter as ParameterMsg
-    from rcl_interfaces.msg import ParameterType, ParameterValue
-    from rcl_interfaces.srv import SetParameters
-    client = probe.node.create_client(SetParameters, '/altitude_controller/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-    p = ParameterMsg(name='controller', value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
-    future = client.call_async(SetParameters.Request(parameters=[p]))
-    probe.wait_until(future.done, 10.0, 'set_parameters response')
-    return future.result().results[0]
+    return probe.set_parameter('altitude_controller', 'controller', value)
 
 
 def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):

@@ -5,14 +5,15 @@ import math
 import pytest
 
 import demo
+import ros_harness
 
 # Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
 
 
 def run(scene_cls, tmp_path, ros_env, ros_domain, monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_domain))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    for key, value in ros_harness.discovery_env(ros_domain).items():  # the scene's probe is in this process
+        monkeypatch.setenv(key, value)
     scene = scene_cls(tmp_path)
     assert demo.run_scene(scene, ros_env, ros_domain), f'scene {scene.name} failed (output above)'
     assert (scene.bag / 'metadata.yaml').is_file()

@@ -13,18 +13,19 @@ from __future__ import annotations
 
 import re
 import signal
-import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from ros_harness import free_port
 
-ROOT = Path(__file__).resolve().parents[1]
 from tools.yaml_launch import document, schema
 from tools.yaml_launch.cli import show_args
 from tools.yaml_launch.interpreter import param_value
+
+ROOT = Path(__file__).resolve().parents[1]
 
 LAUNCH = str(ROOT / 'launch')
 SOURCE_DIR = ROOT / 'ros_ws' / 'src' / 'adaptive_nav_bringup' / 'launch'
@@ -146,7 +147,7 @@ def test_show_args_lists_the_arguments_as_ros2_launch_does():
            "        (default: 'pv')\n" in text
     assert "        (default: AnonName('rosbag2_drone_sim'))" in text
     names = re.findall(r"^    '(\w+)':$", text, re.M)
-    assert names == ['namespace', 'controller', 'delay', 'payload', 'noise', 'record', 'bag']
+    assert names == ['namespace', 'controller', 'delay', 'payload', 'noise', 'seed', 'frame_prefix', 'record', 'bag']
     assert _launch('-s', str(SOURCE_DIR / 'drone_sim.launch.yaml')).stdout == text
     # substitutions in a default are shown, not evaluated
     assert "(default: FindPackageShare(pkg='x80sv_driver') + '/worlds/box_arena.yaml')" in \
@@ -200,35 +201,6 @@ def test_a_failing_process_makes_launch_exit_non_zero(tmp_path):
 
 # --- the graphs -----------------------------------------------------------------------------------
 
-def free_port() -> int:
-    """A port free for both UDP and TCP on 127.0.0.1 (the AR.Drone emulator uses both)."""
-    for _ in range(50):
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as udp:
-            udp.bind(('127.0.0.1', 0))
-            port = udp.getsockname()[1]
-            with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as tcp:
-                try:
-                    tcp.bind(('127.0.0.1', port))
-                except OSError:
-                    continue
-                return port
-    raise RuntimeError('no free port on 127.0.0.1')
-
-
-def get_parameters(probe, node: str, names: list[str], timeout: float = 30.0) -> dict:
-    """{name: (ParameterType, value)} read through the node's get_parameters service."""
-    from rcl_interfaces.srv import GetParameters
-    from rclpy.parameter import parameter_value_to_python
-    client = probe.node.create_client(GetParameters, f'{node}/get_parameters')
-    try:
-        assert client.wait_for_service(timeout_sec=timeout), f'no parameter service of {node}'
-        future = client.call_async(GetParameters.Request(names=names))
-        probe.wait_until(future.done, timeout, f'{node}/get_parameters')
-        return {n: (v.type, parameter_value_to_python(v)) for n, v in zip(names, future.result().values)}
-    finally:
-        probe.node.destroy_client(client)
-
-
 DOUBLE, INTEGER, STRING, DOUBLE_ARRAY = 3, 2, 4, 8
 STARTUP_S: dict[str, float] = {}
 
@@ -254,7 +226,7 @@ def run_launch_file(launcher, probe, tmp_path, file_name: str, args: list[str], 
                      f'nodes {sorted(nodes)} (graph: {sorted(graph())})')
     assert proc.returncode is None, f'./launch exited early:\n{proc.output}'
     for node, expected in nodes.items():
-        assert get_parameters(probe, node, list(expected)) == expected, node
+        assert probe.get_parameters(node, list(expected), timeout=30.0) == expected, node
     if peer_later is not None:
         peer_later()
     for pattern in outputs:
@@ -379,7 +351,8 @@ def test_x80sv_real_against_an_emulator_started_after_it(launcher, probe, tmp_pa
 def test_mission_demo(launcher, probe, tmp_path):
     nodes = {}
     for name in ('pv', 'pv_mrac'):
-        nodes[f'/{name}/quad_sim'] = {'actuator_delay': (DOUBLE, 0.37), 'noise_std': (DOUBLE, 0.002)}
+        nodes[f'/{name}/quad_sim'] = {'actuator_delay': (DOUBLE, 0.37), 'noise_std': (DOUBLE, 0.002),
+                                      'frame_prefix': (STRING, f'{name}/')}
         nodes[f'/{name}/altitude_controller'] = {'controller': (STRING, name)}
     out = run_launch_file(launcher, probe, tmp_path, 'mission_demo.launch.yaml', [], nodes)
     assert '[quad_sim_node-2] ' in out and '[altitude_controller-2] ' in out

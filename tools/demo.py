@@ -275,19 +275,18 @@ class NavigationScene(Scene):
     goal = (1.0, 1.0, 1.5708)
     plot_title = 'nav_fsm_node + unicycle_sim_node'
 
-    def start_robot(self, launch, world: str):
-        """The robot side of the scene: here the simulator; a subclass puts a driver there."""
-        sim = launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
-                         params={'world': world, 'start': [0.0, 0.0, 0.0]})
-        sim.wait_for_output('ready', timeout=30)
+    def start_graph(self, launch, world: str):
+        """The shipped launch file of the scene's graph: simulator and navigator (a subclass puts a
+        driver and an emulator there); returns once every node said it is ready."""
+        graph = launch.launch('adaptive_nav_bringup', 'x80sv_sim.launch.yaml', f'world:={world}')
+        for label in ('unicycle_sim_node-1', 'nav_fsm_node-1'):
+            graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
 
     def run(self, launch):
         import math
         from geometry_msgs.msg import PoseStamped
         from std_msgs.msg import String
-        self.start_robot(launch, share('quad_sim', 'worlds', self.world))
-        nav = launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])
-        nav.wait_for_output('ready', timeout=30)
+        self.start_graph(launch, share('quad_sim', 'worlds', self.world))
         modes = self.latched(String, '/x80sv/nav_fsm/mode')
         goal_pub = self.command(PoseStamped, '/x80sv/goal_pose', 'nav_fsm')
         self.wait_recorded('/x80sv/odom', '/x80sv/nav_fsm/mode', '/x80sv/goal_pose', '/x80sv/cmd_vel')
@@ -313,13 +312,13 @@ class X80svEmulatedScene(NavigationScene):
                    'UDP protocol (x80sv_emulator, 5 % datagram loss)')
     plot_title = 'nav_fsm_node + x80sv_driver_node + x80sv_emulator'
 
-    def start_robot(self, launch, world: str):
-        robot = launch.run('x80sv_driver', 'x80sv_emulator', '--port', '0', '--world', world,
-                           '--start', '0,0,0', '--loss', '0.05', label='x80sv_emulator')
-        port = int(robot.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))
-        driver = launch.run('x80sv_driver', 'x80sv_driver_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
-                            params={'robot_ip': '127.0.0.1', 'robot_port': port})
-        driver.wait_for_output('ready', timeout=30)
+    def start_graph(self, launch, world: str):
+        port = ros_harness.free_port()
+        graph = launch.launch('adaptive_nav_bringup', 'x80sv_emulated.launch.yaml', f'world:={world}',
+                              f'robot_port:={port}', 'loss:=0.05')
+        graph.wait_for_output(ros_harness.ready_line('x80sv_emulator-1', rf'ready on 127\.0\.0\.1:{port}'), timeout=60)
+        for label in ('x80sv_driver_node-1', 'nav_fsm_node-1'):
+            graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
 
 
 def mission_done(msg) -> bool:
@@ -338,18 +337,17 @@ class AltitudeMissionScene(Scene):
         import re
         from std_msgs.msg import Empty, Float64, String
         probe = self.probe
-        procs, states, missions, takeoffs, starts, payloads = [], {}, {}, {}, {}, {}
-        for name in self.controllers:
+        graphs, states, missions, takeoffs, starts, payloads = [], {}, {}, {}, {}, {}
+        for name in self.controllers:  # one drone_sim.launch.yaml per drone, each in its namespace
             ns = f'/{name}'
-            procs.append(launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
-                                    params={'actuator_delay': 0.37, 'noise_std': 0.002, 'seed': 1,
-                                            'frame_prefix': f'{name}/'}))
-            procs.append(launch.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
-                                    params={'controller': name}))
+            graphs.append(launch.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml', f'namespace:={name}',
+                                        f'controller:={name}', 'delay:=0.37', 'noise:=0.002', 'seed:=1',
+                                        f'frame_prefix:={name}/', label=f'drone_sim {name}'))
             states[name] = probe.subscribe(String, f'{ns}/state')
             missions[name] = probe.subscribe(String, f'{ns}/altitude_controller/mission')
-        for proc in procs:
-            proc.wait_for_output('ready', timeout=30)
+        for graph in graphs:
+            for label in ('quad_sim_node-1', 'altitude_controller-1'):
+                graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
         for name in self.controllers:
             ns = f'/{name}'
             takeoffs[name] = self.command(Empty, f'{ns}/takeoff', 'quad_sim')
@@ -422,18 +420,15 @@ class ArdroneEmulatedScene(Scene):
 
     def run(self, launch):
         from std_msgs.msg import Empty, String
-        emulator = launch.run('ardrone_driver', 'ardrone_emulator', '--preset', 'dissertation', '--at-port', '0',
-                              '--navdata-port', '0', '--video-port', '0', '--control-port', '0', '--quiet',
-                              label='ardrone_emulator')
-        match = emulator.wait_for_output(r'ready on 127\.0\.0\.1: at=(\d+) navdata=(\d+)', timeout=30)
-        at_port, navdata_port = int(match.group(1)), int(match.group(2))
-        driver = launch.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/ardrone'],
-                            params={'drone_ip': '127.0.0.1', 'at_port': at_port, 'navdata_port': navdata_port,
-                                    'control_vz_max': 1.0})
-        controller = launch.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
-                                params={'controller': 'pv'})
-        driver.wait_for_output('ready', timeout=30)
-        controller.wait_for_output('ready', timeout=30)
+        ports = {name: ros_harness.free_port() for name in ('at_port', 'navdata_port', 'video_port', 'control_port')}
+        # the dissertation's 0.37 s loop delay: 0.185 s each way (ardrone_emulator --preset dissertation)
+        graph = launch.launch('adaptive_nav_bringup', 'drone_emulated.launch.yaml', 'controller:=pv',
+                              'delay:=0.185', 'navdata_delay:=0.185', *(f'{k}:={v}' for k, v in ports.items()))
+        graph.wait_for_output(ros_harness.ready_line(
+            'ardrone_emulator-1', rf'ready on 127\.0\.0\.1: at={ports["at_port"]} navdata={ports["navdata_port"]}'),
+            timeout=60)
+        for label in ('ardrone_driver_node-1', 'altitude_controller-1'):
+            graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
         probe = self.probe
         state = probe.subscribe(String, '/ardrone/state')
         mission = probe.subscribe(String, '/ardrone/altitude_controller/mission')

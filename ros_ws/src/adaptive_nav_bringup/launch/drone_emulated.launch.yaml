@@ -5,6 +5,7 @@ launch:
 - arg: {name: namespace, default: ardrone, description: "namespace of the driver and controller"}
 - arg: {name: controller, default: pv, description: "altitude control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac, piv, l1"}
 - arg: {name: delay, default: "0.0", description: "one-way delay of the emulated drone's AT commands [s]"}
+- arg: {name: navdata_delay, default: "0.0", description: "one-way delay of the emulated drone's navdata [s]"}
 - arg: {name: payload, default: "0.0", description: "payload added at the first take-off [kg]"}
 - arg: {name: at_port, default: "5556", description: "emulator UDP port for AT commands (127.0.0.1)"}
 - arg: {name: navdata_port, default: "5554", description: "emulator UDP port for navdata (127.0.0.1)"}
@@ -18,7 +19,7 @@ launch:
       $(exec-in-pkg ardrone_emulator ardrone_driver) --host 127.0.0.1
       --at-port $(var at_port) --navdata-port $(var navdata_port)
       --video-port $(var video_port) --control-port $(var control_port)
-      --command-delay $(var delay) --payload-step 0:$(var payload)
+      --command-delay $(var delay) --navdata-delay $(var navdata_delay) --payload-step 0:$(var payload)
     output: screen
 - group:
   - push-ros-namespace: {namespace: "$(var namespace)"}

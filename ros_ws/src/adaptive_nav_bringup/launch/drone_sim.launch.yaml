@@ -8,6 +8,8 @@ launch:
 - arg: {name: delay, default: "0.0", description: "actuator transport delay of the simulated drone [s]"}
 - arg: {name: payload, default: "0.0", description: "payload attached from the start [kg], written as a float"}
 - arg: {name: noise, default: "0.0", description: "sonar altitude noise standard deviation [m]"}
+- arg: {name: seed, default: "0", description: "seed of the simulated sonar noise (runs are deterministic per seed)"}
+- arg: {name: frame_prefix, default: "", description: "prefix of the drone's TF frame ids (e.g. pv/), to tell drones apart"}
 - arg: {name: record, default: "false", description: "true: record every topic with mcap_bag record"}
 - arg: {name: bag, default: "$(anon rosbag2_drone_sim)", description: "bag directory of the recorder (must not exist)"}
 - group:
@@ -21,6 +23,8 @@ launch:
       - {name: actuator_delay, value: "$(var delay)", type: float}
       - {name: noise_std, value: "$(var noise)", type: float}
       - {name: payload_schedule, value: "[0.0, $(var payload)]"}
+      - {name: seed, value: "$(var seed)", type: int}
+      - {name: frame_prefix, value: "$(var frame_prefix)", type: str}
   - node:
       pkg: altitude_control
       exec: altitude_controller

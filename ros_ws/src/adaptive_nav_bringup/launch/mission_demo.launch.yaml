@@ -13,6 +13,7 @@ launch:
       file: "$(dirname)/drone_sim.launch.yaml"
       arg:
       - {name: namespace, value: pv}
+      - {name: frame_prefix, value: pv/}
       - {name: controller, value: pv}
       - {name: delay, value: "$(var delay)"}
       - {name: payload, value: "$(var payload)"}
@@ -23,6 +24,7 @@ launch:
       file: "$(dirname)/drone_sim.launch.yaml"
       arg:
       - {name: namespace, value: pv_mrac}
+      - {name: frame_prefix, value: pv_mrac/}
       - {name: controller, value: pv_mrac}
       - {name: delay, value: "$(var delay)"}
       - {name: payload, value: "$(var payload)"}

@@ -7,9 +7,6 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, Float64MultiArray, String
 
@@ -52,13 +49,14 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
     takeoff = probe.publisher(Empty, 'takeoff')
     probe.wait_for_subscribers(takeoff)
     takeoff.publish(Empty())
-    states.wait(1, 15.0, lambda m: m.data == 'hovering')
+    # deadlines in simulated time (/clock): the simulator runs at 4x only if the machine keeps up
+    states.wait(1, predicate=lambda m: m.data == 'hovering', sim_timeout=30.0)
 
     start = probe.publisher(Empty, 'start_mission')
     probe.wait_for_subscribers(start)
     start.publish(Empty())
-    progress.wait(1, 30.0, lambda m: m.data.startswith('done'))
-    states.wait(1, 10.0, lambda m: m.data == 'landing')
+    progress.wait(1, predicate=lambda m: m.data.startswith('done'), sim_timeout=60.0)
+    states.wait(1, predicate=lambda m: m.data == 'landing', sim_timeout=20.0)
 
     msgs = signals.snapshot()
     assert len(msgs) > 50
@@ -83,12 +81,7 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
 
 
 def _set_parameter(probe, node, name, value: str):
-    client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-    p = ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
-    future = client.call_async(SetParameters.Request(parameters=[p]))
-    probe.wait_until(future.done, 10.0, 'set_parameters response')
-    return future.result().results[0]
+    return probe.set_parameter(node, name, str(value))
 
 
 @pytest.mark.slow

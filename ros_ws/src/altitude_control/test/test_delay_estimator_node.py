@@ -7,9 +7,6 @@ import math
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
@@ -36,12 +33,7 @@ def _values(msg: DiagnosticArray) -> dict:
 
 
 def _set_double(probe, name, value, node='delay_estimator'):
-    client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-    p = ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
-    future = client.call_async(SetParameters.Request(parameters=[p]))
-    probe.wait_until(future.done, 10.0, 'set_parameters response')
-    return future.result().results[0]
+    return probe.set_parameter(node, name, float(value))
 
 
 @pytest.mark.slow

@@ -12,8 +12,6 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty, String
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import Trigger
 
 pytestmark = [pytest.mark.ros]
@@ -198,15 +196,9 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
     probe.wait_until(future.done, timeout=10, what='flattrim response')
     assert future.result().success
     emulator.wait_for_output('flat trim', timeout=5)
-    params = AsyncParameterClient(probe.node, 'ardrone_driver')
-    assert params.wait_for_services(timeout_sec=10)
-    future = params.set_parameters([Parameter('control_vz_max', value=1.2)])
-    probe.wait_until(future.done, timeout=10, what='set_parameters response')
-    assert future.result().results[0].successful
+    assert probe.set_parameter('ardrone_driver', 'control_vz_max', 1.2).successful
     emulator.wait_for_output(r'config control:control_vz_max = 1200', timeout=5)  # sent as mm/s
-    future = params.set_parameters([Parameter('altitude_min', value=5.0)])  # above altitude_max 3.0
-    probe.wait_until(future.done, timeout=10, what='set_parameters response')
-    assert not future.result().results[0].successful
+    assert not probe.set_parameter('ardrone_driver', 'altitude_min', 5.0).successful  # above altitude_max 3.0
     assert emulator.shutdown() == 0
     diags.clear()
     lost = diags.wait(1, timeout=10, predicate=level(DiagnosticStatus.ERROR))[-1]

@@ -47,18 +47,7 @@ def start_graph(launcher, tmp_path, actuator_delay=0.0):
 
 def set_parameters(probe, node_name, **values):
     """Call the node's set_parameters service; returns the list of SetParametersResult."""
-    from rcl_interfaces.msg import Parameter, ParameterValue
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter as RclpyParameter
-    with probe._lock:
-        client = probe.node.create_client(SetParameters, f'/{node_name}/set_parameters')
-    assert client.wait_for_service(timeout_sec=10)
-    request = SetParameters.Request(parameters=[
-        Parameter(name=k, value=RclpyParameter(k, value=v).get_parameter_value()) for k, v in values.items()])
-    future = client.call_async(request)
-    probe.wait_until(future.done, 10, 'set_parameters reply')
-    assert isinstance(request.parameters[0].value, ParameterValue)
-    return future.result().results
+    return probe.set_parameters(node_name, values)
 
 
 def drive_to_goal(probe, modes, odom, timeout):

@@ -8,9 +8,6 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty, Float64, String
@@ -90,14 +87,7 @@ def test_interface_takeoff_hover_land(launcher, probe):
 
 
 def _set_parameter(probe, name, value):
-    client = probe.node.create_client(SetParameters, '/quad_sim/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-    request = SetParameters.Request(parameters=[ParameterMsg(
-        name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
-    future = client.call_async(request)
-    probe.wait_until(future.done, 10.0, f'set {name}')
-    assert future.result().results[0].successful
-    probe.node.destroy_client(client)
+    assert probe.set_parameter('quad_sim', name, float(value)).successful
 
 
 def _onset_after_command(probe, cmd, sonar, settle=1.5):

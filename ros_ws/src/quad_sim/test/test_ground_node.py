@@ -195,8 +195,6 @@ def test_sim_time_real_time_factor_2_publishes_clock(launcher, probe, tmp_path, 
 def test_actuator_delay_over_ros(launcher, probe, tmp_path):
     """With actuator_delay Td the odom response to a cmd_vel step starts Td later than without.
     The delayed simulator starts with 0.1 s and is set to Td at run time (ros2 param set)."""
-    from rclpy.parameter import Parameter
-    from rclpy.parameter_client import AsyncParameterClient
     delay, odom_rate = 0.3, 50.0
     for ns, td in (('direct', 0.0), ('delayed', 0.1)):
         proc = launcher.run('quad_sim', 'unicycle_sim_node', params={
@@ -209,11 +207,7 @@ def test_actuator_delay_over_ros(launcher, probe, tmp_path):
     for ns in pubs:
         probe.wait_for_subscribers(pubs[ns])
         odoms[ns].wait(5, timeout=10)
-    client = AsyncParameterClient(probe.node, '/delayed/unicycle_sim')
-    assert client.wait_for_services(timeout_sec=10.0)
-    future = client.set_parameters([Parameter('actuator_delay', value=delay)])
-    probe.wait_until(future.done, 10.0, 'set_parameters response')
-    assert all(r.successful for r in future.result().results)
+    assert probe.set_parameter('/delayed/unicycle_sim', 'actuator_delay', delay).successful
     launcher.processes[1].wait_for_output('delays now: actuator 0.3 s', timeout=5)
     t_step = time.monotonic()
     sim_at_step = {ns: sim_time_at(collector, t_step) for ns, collector in odoms.items()}

@@ -10,8 +10,6 @@ import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.srv import SetParameters
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import BatteryState, JointState, Range
 
 from robot_common.robot_config import default_config_path, load_robot_config
@@ -150,15 +148,8 @@ def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_pa
     proc.wait_for_output(f'ready: robot 127.0.0.1:{port}, cmd_vel TwistStamped', timeout=20)
     driver = proc
     # hardware constants are read-only; protocol settings are not
-    client = probe.node.create_client(SetParameters, '/x80sv_driver/set_parameters')
-    assert client.wait_for_service(timeout_sec=10)
-    request = SetParameters.Request(parameters=[
-        Parameter('robot.wheel_radius', value=0.1).to_parameter_msg(),
-        Parameter('robot_port', value=1).to_parameter_msg(),
-        Parameter('cmd_vel_timeout', value=0.6).to_parameter_msg()])
-    future = client.call_async(request)
-    probe.wait_until(future.done, 10, 'set_parameters reply')
-    assert [r.successful for r in future.result().results] == [False, False, True]
+    results = probe.set_parameters('x80sv_driver', {'robot.wheel_radius': 0.1, 'robot_port': 1, 'cmd_vel_timeout': 0.6})
+    assert [r.successful for r in results] == [False, False, True]
 
     ok = _link_status(probe, DiagnosticStatus.OK, timeout=10, condition=lambda v: float(v['motor_rate_hz']) > 0)
     # the robot's 20 Hz; the emulator sends missed periods after a stall, so a short window can read high
