@@ -89,10 +89,14 @@ def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert modes[-1] == 'at_goal' and 'go_to_goal' in modes
     final = data['/x80sv/odom'][-1][1].pose.pose.position
     assert math.hypot(final.x - scene.goal[0], final.y - scene.goal[1]) < 0.1
-    # Odometry from encoders never jumps, whatever datagrams were lost.
-    positions = [(m.pose.pose.position.x, m.pose.pose.position.y) for _, m in data['/x80sv/odom']]
-    steps = [math.dist(a, b) for a, b in zip(positions, positions[1:])]
-    assert max(steps) < 0.05
+    # Odometry from encoders never jumps, whatever datagrams were lost: between two messages the
+    # robot moves at most what 1 m/s allows in the time between their stamps, plus 2 cm (a loaded
+    # machine may publish late, which spaces the messages but makes no jump).
+    odom = [m for _, m in data['/x80sv/odom']]
+    for a, b in zip(odom, odom[1:]):
+        dt = (b.header.stamp.sec - a.header.stamp.sec) + (b.header.stamp.nanosec - a.header.stamp.nanosec) * 1e-9
+        step = math.dist((a.pose.pose.position.x, a.pose.pose.position.y), (b.pose.pose.position.x, b.pose.pose.position.y))
+        assert step < 0.02 + 1.0 * max(dt, 0.0), (step, dt)
     assert data['/x80sv/sonar_1'] and data['/diagnostics']
     assert_frames_recorded(scene.bag, {'/x80sv': ('', X80SV_FRAMES)})
 

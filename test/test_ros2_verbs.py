@@ -18,36 +18,15 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-ROS2 = str(ROOT / 'ros2')
-
 from ros2_lite import message_yaml
 from ros2_lite.__main__ import COMMANDS, main as ros2_main
 
-
-#: Endpoint discovery lags behind a participant's on a loaded machine (as it does for ros2cli
-#: without its daemon): the count-sensitive verbs spin this long before they answer.
-SETTLE = ('--spin-time', '6')
+ROOT = Path(__file__).resolve().parents[1]
+ROS2 = str(ROOT / 'ros2')
 
 
 def ros2(env: dict, *args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
     return subprocess.run([ROS2, *args], env=env, capture_output=True, text=True, timeout=timeout)
-
-
-def ros2_until(env: dict, expected, *args: str, attempts: int = 4) -> subprocess.CompletedProcess:
-    """Run a graph-listing verb until its output satisfies ``expected`` (at most ``attempts`` runs).
-
-    Without a ros2 daemon every call is a fresh DDS participant, and on a busy domain its endpoint
-    discovery can lag behind its settle time (ros2cli without its daemon behaves the same); what
-    is asserted is the answer once discovery has caught up, and the number of runs is reported.
-    """
-    for attempt in range(1, attempts + 1):
-        result = ros2(env, *args)
-        if expected(result.stdout):
-            if attempt > 1:
-                print(f'ros2 {" ".join(args)}: complete after {attempt} runs (discovery lag)')
-            return result
-    return result
 
 
 # ----------------------------------------------------------------------------- no graph
@@ -194,29 +173,27 @@ def test_readme_flight_with_ros2_commands_as_written(launcher, probe, ros_env):
 def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     import yaml
     from sensor_msgs.msg import Range
-    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'])
-    launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'])
+    launcher.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml')   # the drone under /ardrone
     probe.wait_for_topic(Range, '/ardrone/sonar_height', timeout=30)
     probe.wait_until(lambda: '/ardrone/altitude_setpoint' in probe.topic_names(), 30, 'controller up')
     probe.wait_until(lambda: [e.node_name for e in probe.node.get_subscriptions_info_by_topic('/ardrone/cmd_vel')]
                      == ['quad_sim'], 30, 'the simulator subscribing cmd_vel')
 
-    topics = ros2(ros_env, 'topic', 'list', '-t', *SETTLE).stdout.splitlines()
+    # A fresh ./ros2 participant sees the whole graph at once (the harness's discovery profile):
+    # no settle time beyond the verbs' default and no re-runs.
+    topics = ros2(ros_env, 'topic', 'list', '-t').stdout.splitlines()
     assert '/ardrone/sonar_height [sensor_msgs/msg/Range]' in topics
     assert '/ardrone/cmd_vel [geometry_msgs/msg/Twist]' in topics
     assert topics == sorted(topics)
 
-    info = ros2_until(ros_env, lambda out: 'Publisher count: 1\n' in out and 'Subscription count: 1\n' in out,
-                      'topic', 'info', '/ardrone/cmd_vel', '-v', *SETTLE).stdout
+    info = ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel', '-v').stdout
     assert info.startswith('Type: geometry_msgs/msg/Twist\n\nPublisher count: 1\n\nNode name: altitude_controller\n'
                            'Node namespace: /ardrone\nTopic type: geometry_msgs/msg/Twist\n')
     assert 'Endpoint type: SUBSCRIPTION' in info and '  Reliability: BEST_EFFORT' in info  # the simulator's
     expected_info = 'Type: geometry_msgs/msg/Twist\nPublisher count: 1\nSubscription count: 1\n'
-    assert ros2_until(ros_env, lambda out: out == expected_info, 'topic', 'info', '/ardrone/cmd_vel',
-                      *SETTLE).stdout == expected_info
+    assert ros2(ros_env, 'topic', 'info', '/ardrone/cmd_vel').stdout == expected_info
 
-    node_info = ros2_until(ros_env, lambda out: '/ardrone/altitude_controller/set_parameters' in out,
-                           'node', 'info', '/ardrone/altitude_controller', *SETTLE).stdout
+    node_info = ros2(ros_env, 'node', 'info', '/ardrone/altitude_controller').stdout
     assert node_info.startswith('/ardrone/altitude_controller\n  Subscribers:\n    /ardrone/altitude_setpoint: std_msgs/msg/Float64\n')
     assert '  Publishers:\n' in node_info and '    /ardrone/cmd_vel: geometry_msgs/msg/Twist\n' in node_info
     assert '    /ardrone/altitude_controller/set_parameters: rcl_interfaces/srv/SetParameters\n' in node_info
@@ -238,8 +215,7 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     assert dumped['pv']['kp'] == 2.5 and dumped['controller'] == 'pv'
 
     service = '/ardrone/altitude_controller/get_parameters'
-    services = ros2_until(ros_env, lambda out: f'{service} [' in out, 'service', 'list', '-t',
-                          *SETTLE).stdout.splitlines()
+    services = ros2(ros_env, 'service', 'list', '-t').stdout.splitlines()
     assert services == sorted(services) and not [s for s in services if '/_' in s]
     assert f'{service} [rcl_interfaces/srv/GetParameters]' in services
     call = ros2(ros_env, 'service', 'call', service, 'rcl_interfaces/srv/GetParameters', '{names: [controller]}')
@@ -326,7 +302,7 @@ def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(
     forced = ros2(ros_env, 'topic', 'echo', '/best_effort', '--once', '--qos-reliability', 'reliable', '--timeout', '2')
     assert forced.returncode == 1 and 'no message' in forced.stderr
 
-    assert ros2(ros_env, 'action', 'list', '-t', *SETTLE).stdout.splitlines() == ['/fibonacci [test_msgs/action/Fibonacci]']
+    assert ros2(ros_env, 'action', 'list', '-t').stdout.splitlines() == ['/fibonacci [test_msgs/action/Fibonacci]']
     goal = ros2(ros_env, 'action', 'send_goal', '/fibonacci', 'test_msgs/action/Fibonacci', '{order: 5}', '--feedback')
     assert goal.returncode == 0, goal.stderr
     out = goal.stdout

@@ -198,7 +198,8 @@ def test_a_goal_inside_an_obstacle_ends_in_unreachable_with_the_reason(launcher,
     odom.wait(1, timeout=20)
     modes.wait(1, timeout=20, predicate=lambda m: m.data == 'idle')
     goal_pub.publish(goal_message(1.175, 0.0, 0.0))
-    modes.wait(1, timeout=150, predicate=lambda m: m.data == 'unreachable')   # 40-80 s simulated
+    # 40-80 s simulated; the deadline is on /clock, so a loaded machine only makes the wait longer
+    modes.wait(1, predicate=lambda m: m.data == 'unreachable', sim_timeout=150.0)
     report = status.wait(1, timeout=10, predicate=lambda a: a.status[0].message.startswith('goal unreachable'))
     values = {kv.key: kv.value for kv in report[-1].status[0].values}
     assert report[-1].status[0].level == DiagnosticStatus.ERROR
