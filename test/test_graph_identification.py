@@ -15,7 +15,7 @@ import pytest
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Empty, Float64, String
 
-from ros_harness import ROOT
+from ros_harness import ROOT, ready_line
 
 # Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
@@ -92,11 +92,10 @@ def test_sysid_identifies_the_reduced_model_from_recorded_flights(launcher, prob
 
 def test_delay_fit_recovers_the_injected_delay(launcher, probe, tmp_path, ros_env):
     injected = 0.3
-    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/p'],
-                 params={'model': 'first_order', 'actuator_delay': injected,
-                         'noise_std': 0.002}).wait_for_output('ready', 30)
-    launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/p'],
-                 params={'controller': 'p'}).wait_for_output('ready', 30)
+    graph = launcher.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml', 'namespace:=p', 'controller:=p',
+                            'model:=first_order', f'delay:={injected}', 'noise:=0.002')
+    for label in ('quad_sim_node-1', 'altitude_controller-1'):
+        graph.wait_for_output(ready_line(label), timeout=60)
     hover(probe, '/p')
     bag = tmp_path / 'p_loop'
     recorder = record(launcher, bag, '/p')

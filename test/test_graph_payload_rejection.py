@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+import ros_harness
 from std_msgs.msg import Empty, Float64, Float64MultiArray, String
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -34,13 +35,12 @@ def _field(msg, name):
 def _fly(launcher, probe, controller: str) -> dict:
     """One flight; returns the sag and the error statistics after the payload step [m]."""
     ns = f'/{controller}'
-    sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
-                       params={'use_sim_time': True, 'preset': 'ardrone2', 'model': 'nonlinear',
-                               'actuator_delay': 0.37, 'real_time_factor': 1.0})
-    ctl = launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
-                       params={'use_sim_time': True, 'controller': controller})
-    sim.wait_for_output('ready', timeout=30)
-    ctl.wait_for_output('ready', timeout=30)
+    # the shipped launch file: the AR.Drone 2.0 preset, nonlinear model, real time, on /clock
+    graph = launcher.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml', f'namespace:={controller}',
+                            f'controller:={controller}', 'model:=nonlinear', 'delay:=0.37', 'use_sim_time:=true',
+                            label=f'drone_sim {controller}')
+    for label in ('quad_sim_node-1', 'altitude_controller-1'):
+        graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
     states = probe.subscribe(String, f'{ns}/state')
     signals = probe.subscribe(Float64MultiArray, f'{ns}/altitude_controller/state')
     takeoff = probe.publisher(Empty, f'{ns}/takeoff')
@@ -59,8 +59,7 @@ def _fly(launcher, probe, controller: str) -> dict:
     payload.publish(Float64(data=PAYLOAD_KG))
     signals.wait(1, WALL_TIMEOUT, lambda m: _field(m, 'time') >= t_step + WINDOW[1] + 0.2)
     msgs = signals.snapshot()
-    for proc in (ctl, sim):
-        proc.shutdown()
+    graph.shutdown()  # SIGINT to ./launch stops both nodes (its exit code is checked after the test)
     t = np.array([_field(m, 'time') for m in msgs])
     error = SETPOINT - np.array([_field(m, 'altitude') for m in msgs])
     before = (t >= t_step - 2.0) & (t < t_step)

@@ -175,3 +175,26 @@ def test_set_get_describe_parameters_and_sim_time_deadlines(launcher, probe):
         never.wait(1, sim_timeout=0.5)
     with pytest.raises(AssertionError, match=r'never: not within 0.5 s of simulated time'):
         probe.wait_until_sim(lambda: False, 0.5, 'never')
+
+
+def test_ready_line_matches_only_the_labelled_process_and_free_port_binds():
+    pattern = re.compile(ros_harness.ready_line('nav_fsm_node-1'))
+    assert pattern.search('[nav_fsm_node-1] [INFO] [1.5] [x80sv.nav_fsm]: ready: goals on goal_pose')
+    assert not pattern.search('[unicycle_sim_node-1] [INFO] [1.5] [x80sv.unicycle_sim]: ready')
+    assert not pattern.search('[nav_fsm_node-1] [INFO] [1.5] [x80sv.nav_fsm]: already moving')
+    import socket
+    port = ros_harness.free_port()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as udp, socket.socket() as tcp:
+        udp.bind(('127.0.0.1', port))
+        tcp.bind(('127.0.0.1', port))
+
+
+def test_launcher_launch_runs_a_shipped_file_and_sigint_stops_it(launcher, probe):
+    """Launcher.launch = ./launch: the shipped x80sv_sim file brings up both nodes, each ready line
+    prefixed with its process label; SIGINT stops all of them with exit 0."""
+    graph = launcher.launch('adaptive_nav_bringup', 'x80sv_sim.launch.yaml', 'namespace:=harness_bot', 'world:=')
+    for label in ('unicycle_sim_node-1', 'nav_fsm_node-1'):
+        graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
+    probe.wait_until(lambda: '/harness_bot/odom' in probe.topic_names(), 30, '/harness_bot/odom')
+    assert graph.shutdown() == 0
+    assert graph.signals_sent == ['SIGINT']

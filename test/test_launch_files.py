@@ -147,7 +147,8 @@ def test_show_args_lists_the_arguments_as_ros2_launch_does():
            "        (default: 'pv')\n" in text
     assert "        (default: AnonName('rosbag2_drone_sim'))" in text
     names = re.findall(r"^    '(\w+)':$", text, re.M)
-    assert names == ['namespace', 'controller', 'delay', 'payload', 'noise', 'seed', 'frame_prefix', 'record', 'bag']
+    assert names == ['namespace', 'controller', 'model', 'use_sim_time', 'delay', 'payload', 'noise', 'seed',
+                     'frame_prefix', 'record', 'bag']
     assert _launch('-s', str(SOURCE_DIR / 'drone_sim.launch.yaml')).stdout == text
     # substitutions in a default are shown, not evaluated
     assert "(default: FindPackageShare(pkg='x80sv_driver') + '/worlds/box_arena.yaml')" in \

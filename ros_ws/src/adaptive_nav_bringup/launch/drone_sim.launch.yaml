@@ -5,6 +5,8 @@
 launch:
 - arg: {name: namespace, default: ardrone, description: "namespace of the drone's nodes and topics"}
 - arg: {name: controller, default: pv, description: "altitude control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac, piv, l1"}
+- arg: {name: model, default: nonlinear, description: "plant model of the simulator: nonlinear, double_integrator, first_order, arx2, reduced2"}
+- arg: {name: use_sim_time, default: "false", description: "true: the simulator publishes /clock and both nodes follow it"}
 - arg: {name: delay, default: "0.0", description: "actuator transport delay of the simulated drone [s]"}
 - arg: {name: payload, default: "0.0", description: "payload attached from the start [kg], written as a float"}
 - arg: {name: noise, default: "0.0", description: "sonar altitude noise standard deviation [m]"}
@@ -20,6 +22,8 @@ launch:
       name: quad_sim
       output: screen
       param:
+      - {name: model, value: "$(var model)", type: str}
+      - {name: use_sim_time, value: "$(var use_sim_time)", type: bool}
       - {name: actuator_delay, value: "$(var delay)", type: float}
       - {name: noise_std, value: "$(var noise)", type: float}
       - {name: payload_schedule, value: "[0.0, $(var payload)]"}
@@ -33,4 +37,5 @@ launch:
       param:
       - {from: "$(find-pkg-share altitude_control)/config/altitude_controller.yaml"}
       - {name: controller, value: "$(var controller)", type: str}
+      - {name: use_sim_time, value: "$(var use_sim_time)", type: bool}
 - node: {pkg: mcap_bag, exec: record, args: "-a -o $(var bag)", output: screen, if: "$(var record)"}
