@@ -1,21 +1,19 @@
 """Graph-level tests: every scene of `make demo` runs under the harness, records its bag, and the
 bag (read back with the independent rosbags library) shows what the scene is meant to show."""
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tools'))
-import demo  # noqa: E402
+import demo
+import ros_harness
 
 # Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
 
 
 def run(scene_cls, tmp_path, ros_env, ros_domain, monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_domain))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    for key, value in ros_harness.discovery_env(ros_domain).items():  # the scene's probe is in this process
+        monkeypatch.setenv(key, value)
     scene = scene_cls(tmp_path)
     assert demo.run_scene(scene, ros_env, ros_domain), f'scene {scene.name} failed (output above)'
     assert (scene.bag / 'metadata.yaml').is_file()
@@ -91,10 +89,14 @@ def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert modes[-1] == 'at_goal' and 'go_to_goal' in modes
     final = data['/x80sv/odom'][-1][1].pose.pose.position
     assert math.hypot(final.x - scene.goal[0], final.y - scene.goal[1]) < 0.1
-    # Odometry from encoders never jumps, whatever datagrams were lost.
-    positions = [(m.pose.pose.position.x, m.pose.pose.position.y) for _, m in data['/x80sv/odom']]
-    steps = [math.dist(a, b) for a, b in zip(positions, positions[1:])]
-    assert max(steps) < 0.05
+    # Odometry from encoders never jumps, whatever datagrams were lost: between two messages the
+    # robot moves at most what 1 m/s allows in the time between their stamps, plus 2 cm (a loaded
+    # machine may publish late, which spaces the messages but makes no jump).
+    odom = [m for _, m in data['/x80sv/odom']]
+    for a, b in zip(odom, odom[1:]):
+        dt = (b.header.stamp.sec - a.header.stamp.sec) + (b.header.stamp.nanosec - a.header.stamp.nanosec) * 1e-9
+        step = math.dist((a.pose.pose.position.x, a.pose.pose.position.y), (b.pose.pose.position.x, b.pose.pose.position.y))
+        assert step < 0.02 + 1.0 * max(dt, 0.0), (step, dt)
     assert data['/x80sv/sonar_1'] and data['/diagnostics']
     assert_frames_recorded(scene.bag, {'/x80sv': ('', X80SV_FRAMES)})
 
