@@ -425,12 +425,14 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
 
 
 def test_the_live_view_launch_file_serves_the_simulated_drone(launcher, tmp_path):
-    """``./launch live_view live_view.launch.yaml drone:=true``: one command starts the bridge and
-    the simulated drone; a client receives /ardrone/sonar_height; Ctrl-C stops everything cleanly."""
+    """``./launch live_view live_view.launch.yaml drone:=true use_sim_time:=true``: one command
+    starts the bridge and the simulated drone on sim time; a client receives /ardrone/sonar_height
+    and the server time; Ctrl-C stops everything cleanly."""
     import re
     import signal
     root = Path(__file__).resolve().parents[1]
-    proc = launcher.spawn([str(root / 'launch'), 'live_view', 'live_view.launch.yaml', 'drone:=true', 'port:=0'],
+    proc = launcher.spawn([str(root / 'launch'), 'live_view', 'live_view.launch.yaml', 'drone:=true', 'port:=0',
+                           'use_sim_time:=true'],
                           label='live_view.launch', env={'ROS_LOG_DIR': str(tmp_path / 'log')}, cwd=str(tmp_path))
     port = int(proc.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=60).group(1))
     proc.wait_for_output(r'altitude_controller.*ready', timeout=60)
@@ -438,11 +440,14 @@ def test_the_live_view_launch_file_serves_the_simulated_drone(launcher, tmp_path
     client = RawWsClient(port, timeout=60.0)  # the first sample waits for discovery on a loaded machine
     try:
         client.subscribe('/ardrone/sonar_height', 5)
-        while True:
+        seen = set()
+        while seen != {'message', 'time'}:  # a sonar sample, and the simulator's /clock as server time
             opcode, payload = client.frame()
             if opcode == 2 and payload[0] == 0x01:
                 assert int.from_bytes(payload[1:5], 'little') == 5 and payload[13:17] == b'\x00\x01\x00\x00'
-                break
+                seen.add('message')
+            elif opcode == 2 and payload[0] == 0x02:
+                seen.add('time')
     finally:
         client.close()
     proc.send_signal(signal.SIGINT)

@@ -6,7 +6,7 @@
 launch:
 - arg: {name: port, default: "8765", description: "TCP port of the WebSocket server (0: any free port)"}
 - arg: {name: address, default: 127.0.0.1, description: "address to bind (0.0.0.0: every interface)"}
-- arg: {name: use_sim_time, default: "false", description: "true: follow /clock and send it to clients as server time"}
+- arg: {name: use_sim_time, default: "false", description: "true: the simulated drone publishes /clock; the bridge follows it and sends it to clients as server time"}
 - arg: {name: drone, default: "false", description: "true: also start drone_sim.launch.yaml (/ardrone)"}
 - arg: {name: x80sv, default: "false", description: "true: also start x80sv_sim.launch.yaml (/x80sv)"}
 - arg: {name: world, default: office_room, description: "world of the simulated ground robot"}
@@ -25,6 +25,7 @@ launch:
     if: "$(var drone)"
     arg:
     - {name: controller, value: "$(var controller)"}
+    - {name: use_sim_time, value: "$(var use_sim_time)"}
 - include:
     file: "$(find-pkg-share adaptive_nav_bringup)/launch/x80sv_sim.launch.yaml"
     if: "$(var x80sv)"
