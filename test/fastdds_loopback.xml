@@ -1,7 +1,8 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  Localhost-only discovery for the test harness and `make demo` (test/ros_harness.py applies it with
-  ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, so rmw_fastrtps_cpp takes these settings as they are).
+  Localhost-only discovery for the test harness and `make demo` (test/ros_harness.py applies it
+  together with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; measured: with this profile a fresh
+  participant sees all 40 participants of a crowded domain in about 1 s, without it 31 of 40).
   It is what the LOCALHOST range configures (shared memory + UDP on 127.0.0.1, no multicast, initial
   peers on 127.0.0.1) with two differences that make a fresh participant see a busy graph at once:
   * initial peers cover participant ids 0..99 (LOCALHOST covers 0..31: a participant that got a

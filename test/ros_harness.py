@@ -79,19 +79,18 @@ class DomainLease:
 def discovery_env(domain_id: int, rmw: str | None = None) -> dict[str, str]:
     """The environment variables that put a process on ``domain_id`` with localhost-only discovery.
 
-    With rmw_fastrtps_cpp (the workspace's middleware) discovery is configured by
-    :data:`LOOPBACK_PROFILE` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` (which tells the
-    rmw to use the profile unchanged): the LOCALHOST range reaches only participant ids 0..31 and
-    learns existing participants from their 3 s announcements, so a fresh participant (a ``./ros2``
-    call) saw a partial graph for seconds on a busy domain. Other middlewares get LOCALHOST.
+    Always ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``. With rmw_fastrtps_cpp (the workspace's
+    middleware) :data:`LOOPBACK_PROFILE` is loaded as well: the range alone reaches only participant
+    ids 0..31 and learns existing participants from their 3 s announcements, so a fresh participant
+    (a ``./ros2`` call) saw a partial graph for seconds on a busy domain; the profile's initial-peer
+    range (ids 0..99) and 0.5 s announcements fix that, on 127.0.0.1 only.
     Returns the variables to set; :data:`UNSET_VARIABLES` are to be removed.
     """
     rmw = rmw or os.environ.get('RMW_IMPLEMENTATION') or 'rmw_fastrtps_cpp'
     env = {'ROS_DOMAIN_ID': str(domain_id), 'RMW_IMPLEMENTATION': rmw}
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     if rmw == 'rmw_fastrtps_cpp':
-        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='SYSTEM_DEFAULT', FASTRTPS_DEFAULT_PROFILES_FILE=str(LOOPBACK_PROFILE))
-    else:
-        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(LOOPBACK_PROFILE)
     return env
 
 

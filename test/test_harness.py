@@ -144,7 +144,7 @@ def test_a_fresh_participant_discovers_a_crowded_domain(ros_env):
 def test_discovery_env_is_loopback_only(ros_env):
     assert ros_env['ROS_DOMAIN_ID'] and 'ROS_STATIC_PEERS' not in ros_env
     if ros_env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp':
-        assert ros_env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SYSTEM_DEFAULT'
+        assert ros_env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
         profile = Path(ros_env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text(encoding='utf-8')
         addresses = set(re.findall(r'<address>([^<]+)</address>', profile))
         assert addresses == {'127.0.0.1'}             # whitelist, discovery locator, initial peer
