@@ -44,10 +44,8 @@ def recorded_bag(tmp_path_factory):
     from std_msgs.msg import Empty, Float64
 
     lease = ros_harness.DomainLease()
-    saved = {k: os.environ.get(k) for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')}
-    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(lease.domain_id))
+    saved = ros_harness.apply_discovery_env(os.environ, lease.domain_id)
     env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0')
-    env.pop('ROS_STATIC_PEERS', None)
     bag = tmp_path_factory.mktemp('run') / 'two_robots'
     launch = ros_harness.Launcher(env)
     probe = ros_harness.Probe(lease.domain_id, name='report_test_probe')
@@ -103,11 +101,7 @@ def recorded_bag(tmp_path_factory):
         codes = launch.shutdown_all()
         probe.close()
         lease.release()
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+        ros_harness.restore_env(os.environ, saved)
     assert all(code == 0 for code in codes.values()), codes
     return bag
 
