@@ -2,7 +2,8 @@
 # robot geometry:
 #   --ros-args --params-file $(share robot_common)/config/x80sv.yaml \
 #              --params-file $(share quad_sim)/config/unicycle_sim.yaml
-# The values below are the node's defaults.
+# The values below are the node's defaults (checked against unicycle_sim_node's SPEC by a test;
+# the parameters shared with x80sv_driver_node come from robot_common.x80sv_interface).
 unicycle_sim:
   ros__parameters:
     world: ""                  # world file path or shipped world name (empty_arena, office_room, corridor, cluttered); "" = no obstacles
@@ -19,6 +20,7 @@ unicycle_sim:
     sensor_rate: 10.0          # Hz, ir_* / sonar_* / collision
     odom_rate: 50.0            # Hz, odom / joint_states
     stamped: false             # cmd_vel as geometry_msgs/TwistStamped
-    cmd_vel_timeout: 0.5       # s without cmd_vel → stop (0 = never)
+    cmd_vel_timeout: 0.5       # s without cmd_vel → stop (0.05 … 10; the driver's watchdog, same range)
     publish_tf: true           # odom -> base_link on /tf (false: a localisation node owns it)
-    frame_prefix: ""           # prepended verbatim to every frame id, e.g. "ardrone_a/"
+    frame_prefix: ""           # prepended verbatim to every frame id, e.g. "robot_a/"
+    diagnostics_period: 1.0    # s, /diagnostics

@@ -10,8 +10,9 @@
 * ``robot_description`` (std_msgs/String, relative to the node's namespace): depth 1, transient
   local, as robot_state_publisher.
 
-Parameters (declared here): ``publish_tf`` (bool, true; false when a localisation node owns
-odom → base_link: the static frames and the description are still published) and
+Parameters (declared here unless the node's NodeSpec declares them first): ``publish_tf``
+(bool, true; false when a localisation node owns odom → base_link: the static frames and the
+description are still published) and
 ``frame_prefix`` (string, ""), prepended verbatim to every frame id, robot_state_publisher's
 rule (give the trailing ``/`` yourself: ``ardrone_a/``). Frame ids never start with ``/``.
 """
@@ -47,17 +48,24 @@ def check_frame_prefix(prefix: str) -> str:
     return prefix
 
 
+def _declared_or(node: Node, name: str, default, description: str):
+    """The value of ``name`` if the node declared it already (in its NodeSpec), else declare it read-only."""
+    if node.has_parameter(name):
+        return node.get_parameter(name).value
+    return declare(node, name, default, description, read_only=True)
+
+
 class FramePublisher:
     """``/tf``, ``/tf_static`` and ``robot_description`` of one robot node."""
 
     def __init__(self, node: Node, static_transforms: Sequence[FixedTransform], urdf: str):
         self.node = node
-        self.publish_tf = bool(declare(
+        self.publish_tf = bool(_declared_or(
             node, 'publish_tf', True, 'broadcast odom -> base_link on /tf at the odometry rate (false when '
-            'a localisation node owns that transform)', read_only=True))
-        self.prefix = check_frame_prefix(declare(
+            'a localisation node owns that transform)'))
+        self.prefix = check_frame_prefix(_declared_or(
             node, 'frame_prefix', '', 'prepended verbatim to every frame id (robot_state_publisher rule), '
-            'e.g. "ardrone_a/"', read_only=True))
+            'e.g. "ardrone_a/"'))
         self.odom_frame = self.frame(ODOM_FRAME)
         self.base_frame = self.frame(BASE_FRAME)
         self.static_transforms = list(static_transforms)

@@ -21,5 +21,5 @@ x80sv_driver:
     encoder_direction_set_is_positive: true   # uncertain (§5.1, §12.10): Dr Robot's reading
     motor_voltage_scale: 24.0        # V at A/D 4095 (Jaguar boards 34.498)
     ir_adc_full_scale: 4096.0        # Sharp formula constant; Dr Robot Java demo uses 4028 (§6.2)
-    publish_tf: true           # odom -> base_link on /tf (false: a localisation node owns it)
-    frame_prefix: ""           # prepended verbatim to every frame id, e.g. "ardrone_a/"
+    publish_tf: true                 # odom -> base_link on /tf (false: a localisation node owns it)
+    frame_prefix: ""                 # prepended verbatim to every frame id, e.g. "robot_a/"
