@@ -269,3 +269,39 @@ def test_tf_frames_of_every_sensor_and_the_urdf_with_a_frame_prefix(launcher, pr
         assert (tr.x, tr.y, tr.z) == pytest.approx((spec.x, spec.y, 0.0))
     urdf = ET.fromstring(frames.wait_description())
     assert {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'} == set(joints.wait(1)[-1].name)
+
+
+def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_covariance(launcher, probe, tmp_path):
+    """#14 §2: the world drawn for rviz/Foxglove: bounds and every obstacle as a MarkerArray on
+    ``world_markers`` (transient local: a subscriber that joins after start-up still gets it), in
+    the prefixed odom frame. #11 §2: odometry carries the driver's covariance, not zeros."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from robot_common.qos import STATE
+    from robot_common.x80sv_interface import ODOM_POSE_VARIANCES, ODOM_TWIST_VARIANCES
+
+    concave = [[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.5, 1.2], [1.0, 2.0]]   # a "V" notch: one reflex corner
+    world = {'bounds': [-1.0, -0.8, 3.0, 2.5], 'obstacles': [concave, [[-0.5, 1.5], [0.0, 1.5], [0.0, 2.0]]]}
+    start_sim(launcher, tmp_path, world, frame_prefix='x80sv/')
+    odom = probe.subscribe(Odometry, 'odom').wait(1)[-1]
+    assert [odom.pose.covariance[i * 7] for i in range(6)] == list(ODOM_POSE_VARIANCES)
+    assert [odom.twist.covariance[i * 7] for i in range(6)] == list(ODOM_TWIST_VARIANCES)
+    assert sum(odom.pose.covariance) == pytest.approx(sum(ODOM_POSE_VARIANCES))  # off-diagonal zero
+
+    array = probe.wait_for_topic(MarkerArray, 'world_markers', qos=STATE, timeout=20)[-1]  # joined late
+    by_key = {(m.ns, m.id): m for m in array.markers}
+    assert set(by_key) == {('bounds', 0), ('obstacles', 0), ('obstacles', 1), ('obstacle_fill', 0),
+                           ('obstacle_fill', 1)}
+    assert {m.header.frame_id for m in array.markers} == {'x80sv/odom'}
+    bounds = by_key['bounds', 0]
+    assert bounds.type == Marker.LINE_STRIP and bounds.scale.x > 0 and bounds.color.a > 0
+    assert [(p.x, p.y) for p in bounds.points] == [(-1.0, -0.8), (3.0, -0.8), (3.0, 2.5), (-1.0, 2.5), (-1.0, -0.8)]
+    outline = by_key['obstacles', 0]
+    assert outline.type == Marker.LINE_STRIP
+    assert [[p.x, p.y] for p in outline.points] == concave + concave[:1]
+    fill = by_key['obstacle_fill', 0]
+    assert fill.type == Marker.TRIANGLE_LIST and len(fill.points) == 3 * (len(concave) - 2)
+    triangles = [fill.points[i:i + 3] for i in range(0, len(fill.points), 3)]
+    area = sum(abs((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)) / 2 for a, b, c in triangles)
+    assert area == pytest.approx(1.0 - 0.5 * 1.0 * 0.8)  # unit square less the notch triangle
+    assert len(by_key['obstacle_fill', 1].points) == 3

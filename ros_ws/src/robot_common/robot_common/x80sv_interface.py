@@ -232,6 +232,8 @@ def triangulate(polygon: Sequence[Sequence[float]]) -> list[tuple[int, int, int]
     if len(points) < 3:
         raise ValueError(f'a polygon needs three vertices, got {len(points)}')
     area2 = sum(points[i][0] * points[i - 1][1] - points[i - 1][0] * points[i][1] for i in range(len(points)))
+    if abs(area2) < 1e-12:
+        raise ValueError('polygon has no ear: its area is zero (degenerate)')
     order = list(range(len(points)))
     if area2 > 0:  # clockwise (the sum above is minus twice the signed area): make it counter-clockwise
         order.reverse()
