@@ -109,9 +109,93 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
                    {'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'})
 
 
+# ---------------------------------------------------------------------------- X80SV pair (#11 §2)
+
+X80SV_SHARED = ('cmd_vel_timeout', 'stamped', 'publish_tf', 'frame_prefix', 'diagnostics_period', 'use_sim_time')
+
+
+def x80sv_endpoints(probe, namespace):
+    """{(topic, 'pub'|'sub'): (types, {(reliability, durability)})} of the nodes in ``namespace``, as
+    the graph reports them (topics under the namespace relative, others absolute)."""
+    node = probe.node
+    out = {}
+    for name, types in node.get_topic_names_and_types():
+        key = name[len(namespace) + 1:] if name.startswith(namespace + '/') else name
+        for kind, infos in (('pub', node.get_publishers_info_by_topic(name)),
+                            ('sub', node.get_subscriptions_info_by_topic(name))):
+            mine = {(i.qos_profile.reliability, i.qos_profile.durability) for i in infos
+                    if i.node_namespace == namespace}
+            if mine:
+                out[key, kind] = (tuple(types), mine)
+    return out
+
+
+def x80sv_help_endpoints(package, executable):
+    """{(topic, 'pub'|'sub'): 'type  [reliability, durability, depth N]'} from ``--help``: the
+    node's declared table, which also gives the depth (the graph does not report history/depth)."""
+    import subprocess
+    from ros_harness import executable as installed
+    text = subprocess.run([installed(package, executable), '--help'], capture_output=True, text=True,
+                          timeout=30, check=True).stdout
+    out, kind = {}, None
+    for line in text.splitlines():
+        if line in ('publishes:', 'subscribes:'):
+            kind = 'pub' if line == 'publishes:' else 'sub'
+        elif not line.startswith('  '):
+            kind = None if line.strip() else kind
+        elif kind and not line.startswith('      '):
+            name, rest = line.strip().split(None, 1)
+            out[name, kind] = rest
+    return out
+
+
+def x80sv_call(probe, srv_type, service, request, timeout=20.0):
+    import threading
+    client = probe.node.create_client(srv_type, service)
+    try:
+        assert client.wait_for_service(timeout_sec=timeout), f'{service} not offered'
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _f: done.set())
+        assert done.wait(timeout), f'{service}: no answer in {timeout} s'
+        return future.result()
+    finally:
+        probe.node.destroy_client(client)
+
+
+def x80sv_parameters(probe, node_name):
+    """{name: (value, type, description, read_only, constraints, ranges)} of a running node."""
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
+    from rclpy.parameter import parameter_value_to_python
+    names = list(x80sv_call(probe, ListParameters, f'{node_name}/list_parameters',
+                            ListParameters.Request()).result.names)
+    described = x80sv_call(probe, DescribeParameters, f'{node_name}/describe_parameters',
+                           DescribeParameters.Request(names=names)).descriptors
+    values = x80sv_call(probe, GetParameters, f'{node_name}/get_parameters', GetParameters.Request(names=names)).values
+    out = {}
+    for name, d, v in zip(names, described, values, strict=True):
+        value = parameter_value_to_python(v)
+        ranges = ([(r.from_value, r.to_value) for r in d.floating_point_range],
+                  [(r.from_value, r.to_value) for r in d.integer_range])
+        out[name] = (list(value) if isinstance(value, (list, tuple)) else value, d.type, d.description,
+                     d.read_only, d.additional_constraints, ranges)
+    return out
+
+
 def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
+    """Driver + emulator against the simulator, each in its own namespace with its own frame_prefix:
+    every endpoint of the driver (publishers AND subscriptions) exists in the simulator with the same
+    type, reliability, durability and (declared) depth; a best-effort teleop drives both; the shared
+    parameters have the same names, values and descriptors; odom, Range and TF carry the same frame
+    ids (prefix aside), field of view, radiation type and odometry covariance."""
+    import math
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from sensor_msgs.msg import Range
     from tf_probe import TfProbe
-    from robot_common.robot_config import load_robot_config
+    from robot_common.robot_config import default_config_path, load_robot_config, load_robot_parameters
+    config = load_robot_config()
     frames = TfProbe(probe, '/real')
     emulator = launcher.run('x80sv_driver', 'x80sv_emulator', '--port', '0')
     port = int(emulator.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))
@@ -121,9 +205,71 @@ def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
     launcher.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/sim', *X80SV_PARAMS],
                  params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
     wait_interfaces(probe, ['/real', '/sim'], 'odom')
-    _, drv_pubs = compare(probe, '/sim', '/real')
-    expected = ({'odom', 'joint_states', 'battery', 'robot_description'} | {f'ir_{i}' for i in range(7)}
-                | {f'sonar_{i}' for i in range(3)})
-    assert expected <= set(drv_pubs)
-    assert 'cmd_vel' in interface(probe, '/real')[1] and 'cmd_vel' in interface(probe, '/sim')[1]
-    compare_frames(probe, frames, '/sim', '/real', {s.frame_id for s in load_robot_config().sensors})
+    ranges = {range_topic: {ns: probe.subscribe(Range, f'{ns}/{range_topic}') for ns in ('/real', '/sim')}
+              for range_topic in (s.frame_id[:-len('_link')] for s in config.sensors)}
+    odoms = {ns: probe.subscribe(Odometry, f'{ns}/odom') for ns in ('/real', '/sim')}
+
+    # 1. the graph: every endpoint of the driver is the simulator's, QoS as discovered
+    probe.wait_until(lambda: ('cmd_vel', 'sub') in x80sv_endpoints(probe, '/real')
+                     and ('cmd_vel', 'sub') in x80sv_endpoints(probe, '/sim'), 30, 'cmd_vel subscriptions')
+    real, sim = x80sv_endpoints(probe, '/real'), x80sv_endpoints(probe, '/sim')
+    for key, offered in real.items():
+        assert key in sim, f'the simulator lacks {key}'
+        assert sim[key] == offered, f'{key}: simulator {sim[key]} != driver {offered}'
+    expected = ({'odom', 'joint_states', 'battery', 'robot_description', '/tf', '/tf_static', '/diagnostics'}
+                | set(ranges))
+    assert expected <= {topic for topic, kind in real if kind == 'pub'}
+    assert real['cmd_vel', 'sub'] == (('geometry_msgs/msg/Twist',), {(ReliabilityPolicy.BEST_EFFORT,
+                                                                      DurabilityPolicy.VOLATILE)})
+    # the declared tables (with depth), and that they are what the graph shows
+    declared = {'/real': x80sv_help_endpoints('x80sv_driver', 'x80sv_driver_node'),
+                '/sim': x80sv_help_endpoints('quad_sim', 'unicycle_sim_node')}
+    for key, line in declared['/real'].items():
+        assert declared['/sim'].get(key) == line, f'{key}: declared {declared["/sim"].get(key)} != {line}'
+        types, qos = real[key]
+        reliability = {ReliabilityPolicy.RELIABLE: 'reliable', ReliabilityPolicy.BEST_EFFORT: 'best effort'}
+        durability = {DurabilityPolicy.VOLATILE: 'volatile', DurabilityPolicy.TRANSIENT_LOCAL: 'transient local'}
+        assert {f'{types[0]}  [{reliability[r]}, {durability[d]}, ' for r, d in qos} == {
+            line[:line.index('depth')]}, key
+
+    # 2. a best-effort teleop (what a reliable subscription would silently ignore) drives both
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    teleop = probe.publisher(Twist, '/real/cmd_vel', best_effort)
+    teleop_sim = probe.publisher(Twist, '/sim/cmd_vel', best_effort)
+    for pub in (teleop, teleop_sim):
+        probe.wait_for_subscribers(pub)
+    forward = Twist()
+    forward.linear.x = 0.2
+
+    def both_moved():
+        for pub in (teleop, teleop_sim):
+            pub.publish(forward)
+        return all(c.snapshot() and c.snapshot()[-1].pose.pose.position.x > 0.05 for c in odoms.values())
+    probe.wait_until(both_moved, 20, 'a best-effort cmd_vel to move the emulated robot and the simulated one')
+
+    # 3. parameters: names, values and descriptors of everything both declare
+    params = {ns: x80sv_parameters(probe, f'{ns}/{name}') for ns, name in (('/real', 'x80sv_driver'),
+                                                                           ('/sim', 'unicycle_sim'))}
+    common = set(params['/real']) & set(params['/sim'])
+    assert set(X80SV_SHARED) | set(load_robot_parameters(default_config_path())) <= common
+    for name in common:
+        drv, sim_param = params['/real'][name], params['/sim'][name]
+        if name == 'frame_prefix':
+            assert (drv[0], sim_param[0]) == ('real/', 'sim/') and drv[1:] == sim_param[1:]
+        else:
+            assert drv == sim_param, name
+
+    # 4. frame ids and message contents
+    odom = {ns: c.wait(1)[-1] for ns, c in odoms.items()}
+    for ns, prefix in (('/real', 'real/'), ('/sim', 'sim/')):
+        assert (odom[ns].header.frame_id, odom[ns].child_frame_id) == (f'{prefix}odom', f'{prefix}base_link')
+    assert list(odom['/real'].pose.covariance) == list(odom['/sim'].pose.covariance)
+    assert list(odom['/real'].twist.covariance) == list(odom['/sim'].twist.covariance)
+    assert min(odom['/sim'].pose.covariance[i * 7] for i in range(6)) > 0
+    for topic, pair in ranges.items():
+        got = {ns: c.wait(1, timeout=20)[-1] for ns, c in pair.items()}
+        fields = {ns: (m.header.frame_id.split('/', 1)[1], m.radiation_type, m.field_of_view, m.min_range, m.max_range)
+                  for ns, m in got.items()}
+        assert fields['/real'] == fields['/sim'], topic
+        assert got['/real'].header.frame_id == f'real/{topic}_link' and math.isfinite(got['/sim'].field_of_view)
+    compare_frames(probe, frames, '/sim', '/real', {s.frame_id for s in config.sensors})
