@@ -28,9 +28,10 @@ import importlib
 import math
 from typing import Any, Iterable, Sequence
 
-from robot_common.parameters import ParamSpec, TopicSpec
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
 from robot_common.qos import profile
-from robot_common.robot_config import RangeSensorSpec, RobotConfig, load_robot_config, robot_parameters
+from robot_common.robot_config import (RangeSensorSpec, RobotConfig, load_robot_config, robot_config_from_parameters,
+                                       robot_parameters)
 from robot_common.robot_description import BASE_FRAME, LEFT_WHEEL_JOINT, ODOM_FRAME, RIGHT_WHEEL_JOINT
 
 # Odometry covariance (row-major 6×6 diagonals: x, y, z, roll, pitch, yaw). Planar wheel odometry
@@ -106,6 +107,26 @@ SIMULATOR_TOPICS: tuple[TopicSpec, ...] = (
     TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'pub', 'clock', 'when real_time_factor != 1 or use_sim_time'),
 )
 """What only the simulator publishes."""
+
+
+def node_spec(executable: str, node_name: str, description: str, parameters: Iterable[ParamSpec],
+              extra_topics: Iterable[TopicSpec] = ()) -> NodeSpec:
+    """The NodeSpec of one node of the pair: its own ``parameters``, then :data:`SHARED_PARAMETERS`
+    and the hardware constants; the shared endpoints, then ``extra_topics``."""
+    return NodeSpec(
+        executable=executable, node_name=node_name, description=description,
+        parameters=(*parameters, *SHARED_PARAMETERS, *robot_parameter_specs()),
+        topics=shared_topics() + tuple(extra_topics),
+        notes='Load the robot description with --params-file <robot_common share>/config/x80sv.yaml; '
+              'the defaults above are its values.')
+
+
+def robot_config_of(values: dict[str, Any]) -> RobotConfig:
+    """The :class:`RobotConfig` from a node's declared values (its ``robot.*`` / ``sensors.*``).
+
+    Raises ValueError (one line) for a params file that lists sensor frames it does not describe.
+    """
+    return robot_config_from_parameters({k: v for k, v in values.items() if k.startswith(('robot.', 'sensors.'))})
 
 
 def topic_qos(name: str, topics: Iterable[TopicSpec] | None = None):

@@ -48,8 +48,7 @@ from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.world import World, world_file
 from robot_common import x80sv_interface as x80sv
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
-from robot_common.parameters import NodeSpec, ParamSpec
-from robot_common.robot_config import robot_config_from_parameters
+from robot_common.parameters import ParamSpec
 from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
 from robot_common.tf_publishing import FramePublisher
 
@@ -58,11 +57,11 @@ BATTERY_CAPACITY = 3.7        # Ah
 BATTERY_ENDURANCE = 3 * 3600  # s of nominal operation per charge
 BATTERY_PERIOD = 1.0          # s between battery messages
 
-SPEC = NodeSpec(
-    executable='unicycle_sim_node', node_name='unicycle_sim',
-    description='Simulated Dr Robot X80SV (unicycle kinematics, ray-cast IR/sonar in a 2-D world), a drop-in '
-                'for x80sv_driver_node.',
-    parameters=(
+SPEC = x80sv.node_spec(
+    'unicycle_sim_node', 'unicycle_sim',
+    'Simulated Dr Robot X80SV (unicycle kinematics, ray-cast IR/sonar in a 2-D world), a drop-in '
+    'for x80sv_driver_node.',
+    (
         ParamSpec('world', '', 'world file path or shipped world name; empty = no obstacles', read_only=True),
         ParamSpec('start', [0.0, 0.0, 0.0], 'initial pose [x, y, yaw] in the world/odom frame', read_only=True),
         ParamSpec('actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0,
@@ -82,20 +81,15 @@ SPEC = NodeSpec(
                   read_only=True),
         ParamSpec('sensor_rate', 10.0, 'range sensor rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
         ParamSpec('odom_rate', 50.0, 'odom / joint_states rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
-        *x80sv.SHARED_PARAMETERS,
-        *x80sv.robot_parameter_specs(),
     ),
-    topics=x80sv.shared_topics() + x80sv.SIMULATOR_TOPICS,
-    notes='Load the robot description with --params-file <robot_common share>/config/x80sv.yaml; '
-          'the defaults above are its values.')
+    x80sv.SIMULATOR_TOPICS)
 
 
 class UnicycleSimNode(Node):
     def __init__(self):
         super().__init__('unicycle_sim')
         values = SPEC.declare(self, on_change=self._on_parameters)
-        self.config = robot_config_from_parameters(
-            {name: values[name] for name in values if name.startswith(('robot.', 'sensors.'))})
+        self.config = x80sv.robot_config_of(values)
         world_name, start, tick = values['world'], values['start'], values['sim_tick']
         rtf = values['real_time_factor']
         self.sensor_period = 1.0 / values['sensor_rate']

@@ -27,8 +27,7 @@ from sensor_msgs.msg import BatteryState, JointState, Range
 
 from robot_common import x80sv_interface as x80sv
 from robot_common.node_runtime import run_node
-from robot_common.parameters import NodeSpec, ParamSpec
-from robot_common.robot_config import robot_config_from_parameters
+from robot_common.parameters import ParamSpec
 from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
 from robot_common.tf_publishing import FramePublisher
 
@@ -37,10 +36,10 @@ from ..link import RobotLink
 
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
 
-SPEC = NodeSpec(
-    executable='x80sv_driver_node', node_name='x80sv_driver',
-    description='Dr Robot X80SV driver: PMS5005 over UDP <-> cmd_vel, odom, range sensors, battery, TF.',
-    parameters=(
+SPEC = x80sv.node_spec(
+    'x80sv_driver_node', 'x80sv_driver',
+    'Dr Robot X80SV driver: PMS5005 over UDP <-> cmd_vel, odom, range sensors, battery, TF.',
+    (
         ParamSpec('robot_ip', '192.168.0.201', 'IP address (or host name) of the robot WiFi module', read_only=True),
         ParamSpec('robot_port', 10001, 'UDP port of the PMS5005 channel', low=1, high=65535, read_only=True),
         ParamSpec('link_timeout', 2.0, 'no robot data for this long = link lost', low=0.2, high=30.0, unit='s',
@@ -63,12 +62,7 @@ SPEC = NodeSpec(
                   low=1.0, high=100.0, unit='V', read_only=True),
         ParamSpec('ir_adc_full_scale', 4096.0, 'A/D full scale in the Sharp IR formula (Dr Robot Java demo: 4028)',
                   low=3000.0, high=5000.0, read_only=True),
-        *x80sv.SHARED_PARAMETERS,
-        *x80sv.robot_parameter_specs(),
-    ),
-    topics=x80sv.shared_topics(),
-    notes='Load the robot description with --params-file <robot_common share>/config/x80sv.yaml; '
-          'the defaults above are its values.')
+    ))
 
 
 class X80svDriverNode(Node):
@@ -81,8 +75,7 @@ class X80svDriverNode(Node):
         self.stamped = values['stamped']
         # hardware constants: read-only, defaults from x80sv.yaml, overridable by a params file
         # (a params file listing other sensor frames than x80sv.yaml fails here with a clear error)
-        self.config = robot_config_from_parameters(
-            {name: values[name] for name in values if name.startswith(('robot.', 'sensors.'))})
+        self.config = x80sv.robot_config_of(values)
         # odom -> base_link on /tf, sensor frames on /tf_static, the URDF: the simulator's, from the same data
         self.frames = FramePublisher(self, x80sv_static_transforms(self.config), x80sv_urdf(self.config))
 
