@@ -150,17 +150,16 @@ def x80sv_help_endpoints(package, executable):
 
 
 def x80sv_call(probe, srv_type, service, request, timeout=20.0):
+    """One service call from the probe. The client is left to the probe's node: destroying it while
+    the probe's executor thread waits on it kills that thread (rclpy InvalidHandle)."""
     import threading
     client = probe.node.create_client(srv_type, service)
-    try:
-        assert client.wait_for_service(timeout_sec=timeout), f'{service} not offered'
-        done = threading.Event()
-        future = client.call_async(request)
-        future.add_done_callback(lambda _f: done.set())
-        assert done.wait(timeout), f'{service}: no answer in {timeout} s'
-        return future.result()
-    finally:
-        probe.node.destroy_client(client)
+    assert client.wait_for_service(timeout_sec=timeout), f'{service} not offered'
+    done = threading.Event()
+    future = client.call_async(request)
+    future.add_done_callback(lambda _f: done.set())
+    assert done.wait(timeout), f'{service}: no answer in {timeout} s'
+    return future.result()
 
 
 def x80sv_parameters(probe, node_name):
