@@ -35,7 +35,8 @@ def sim_time_at(collector, t_mono):
     received before it, advanced by the wall time since. A loaded simulator's clock may lag the
     wall clock; measuring against its own stamps cancels that."""
     with collector._cond:
-        received = [(m, t) for m, t in zip(collector.messages, collector.times) if t <= t_mono]
+        received = [(m, t) for m, t in zip(collector.messages, collector.times, strict=True)
+                    if t <= t_mono]
     msg, t_rx = received[-1]
     return from_time_msg(msg.header.stamp) + (t_mono - t_rx)
 
@@ -130,7 +131,8 @@ def test_cmd_vel_moves_the_robot_and_the_watchdog_stops_it(launcher, probe, tmp_
     steady = [m for m in odom.snapshot() if m.twist.twist.linear.x == pytest.approx(0.2)]
     assert len(steady) > 10
     a, b = steady[0], steady[-1]
-    speed = (b.pose.pose.position.x - a.pose.pose.position.x) / (from_time_msg(b.header.stamp) - from_time_msg(a.header.stamp))
+    elapsed = from_time_msg(b.header.stamp) - from_time_msg(a.header.stamp)
+    speed = (b.pose.pose.position.x - a.pose.pose.position.x) / elapsed
     assert speed == pytest.approx(0.2, rel=0.02)
     assert abs(b.pose.pose.position.y) < 1e-6
     wheel = joints.snapshot()[-1]
@@ -268,7 +270,8 @@ def test_tf_frames_of_every_sensor_and_the_urdf_with_a_frame_prefix(launcher, pr
         tr = static[f'x80sv/{spec.frame_id}'].transform.translation
         assert (tr.x, tr.y, tr.z) == pytest.approx((spec.x, spec.y, 0.0))
     urdf = ET.fromstring(frames.wait_description())
-    assert {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'} == set(joints.wait(1)[-1].name)
+    wheels = {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'}
+    assert wheels == set(joints.wait(1)[-1].name)
 
 
 def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_covariance(launcher, probe, tmp_path):
@@ -305,3 +308,28 @@ def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_cova
     area = sum(abs((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)) / 2 for a, b, c in triangles)
     assert area == pytest.approx(1.0 - 0.5 * 1.0 * 0.8)  # unit square less the notch triangle
     assert len(by_key['obstacle_fill', 1].points) == 3
+
+
+def test_run_time_parameter_changes_apply_or_are_refused_with_a_reason(launcher, probe, tmp_path):
+    """cmd_vel_timeout applies at run time (as in the driver); a read-only parameter, whose change
+    would silently not apply, and an out-of-range watchdog are refused with the reason."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    proc = start_sim(launcher, tmp_path)
+    client = probe.node.create_client(SetParameters, '/unicycle_sim/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+
+    def set_parameter(name, value):
+        future = client.call_async(SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()]))
+        probe.wait_until(future.done, 10.0, f'set_parameters {name}')
+        return future.result().results[0]
+
+    assert set_parameter('cmd_vel_timeout', 1.5).successful
+    refused = set_parameter('sensor_rate', 20.0)
+    assert not refused.successful and 'read-only' in refused.reason
+    refused = set_parameter('cmd_vel_timeout', 0.0)
+    assert not refused.successful and '0.05' in refused.reason   # the range is named
+    pub = probe.publisher(Twist, 'cmd_vel')
+    probe.wait_for_subscribers(pub)
+    pub.publish(twist(0.1, 0.0))
+    proc.wait_for_output(r'no cmd_vel for 1\.5 s: stopping', timeout=20)
