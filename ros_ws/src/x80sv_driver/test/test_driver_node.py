@@ -65,7 +65,7 @@ def test_twist_drives_the_emulated_robot_with_20_percent_loss(launcher, probe):
     ir_front = probe.subscribe(Range, 'ir_1')
     ir_rear = probe.subscribe(Range, 'ir_5')
     battery = probe.subscribe(BatteryState, 'battery')
-    odom.wait(3, timeout=10)
+    at_rest = odom.wait(3, timeout=10)
 
     # range topics reflect the world before moving: sonar_1 sits 0.1915 m ahead of the centre
     sonar_msg = sonar.wait(1, timeout=5)[-1]
@@ -86,28 +86,29 @@ def test_twist_drives_the_emulated_robot_with_20_percent_loss(launcher, probe):
     odom.wait(1, timeout=3, predicate=lambda m: time.monotonic() - last > 0.9)
     msgs = odom.snapshot()
     times = odom.times[:len(msgs)]
-    moving = [m for m, t in zip(msgs, times) if first + 0.4 < t < last]
+    moving = [m for m, t in zip(msgs, times, strict=True) if first + 0.4 < t < last]
     assert moving and all(m.twist.twist.linear.x == pytest.approx(v, abs=0.01) for m in moving), \
         [m.twist.twist.linear.x for m in moving]
     assert all(m.twist.twist.angular.z == pytest.approx(omega, abs=0.03) for m in moving)
-    stopped = [t for m, t in zip(msgs, times) if t > last and abs(m.twist.twist.linear.x) < 1e-6]
+    stopped = [t for m, t in zip(msgs, times, strict=True) if t > last and abs(m.twist.twist.linear.x) < 1e-6]
     assert stopped and stopped[0] - last < 0.5 + 0.15 + 0.3, stopped[:1]     # timeout + braking + scheduling
     # no jumps under packet loss: each step at most v_max·Δt, Δt between the driver's stamps
     # (receipt times in this process can bunch up on a loaded machine)
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in msgs]
-    for a, b, ta, tb in zip(msgs, msgs[1:], stamps, stamps[1:]):
+    for a, b, ta, tb in zip(msgs, msgs[1:], stamps, stamps[1:], strict=False):
         step = math.hypot(b.pose.pose.position.x - a.pose.pose.position.x,
                           b.pose.pose.position.y - a.pose.pose.position.y)
         assert step <= 0.5 * (tb - ta) + 0.01, (step, tb - ta)
-    # odometry starts at the origin of odom (not at the emulator's world pose)
-    assert msgs[0].pose.pose.position.x == pytest.approx(0.0, abs=0.01)
+    # odometry starts at the origin of odom (not at the emulator's world pose): a sample before the
+    # first command (the first one after clear() may already be under way on a loaded machine)
+    assert at_rest[-1].pose.pose.position.x == pytest.approx(0.0, abs=0.01)
     end = msgs[-1]
     ideal = integrate_unicycle((0.0, 0.0, 0.0), v, omega, (last - first) + 0.5)
     assert end.pose.pose.position.x == pytest.approx(ideal[0], abs=0.04)
     assert end.pose.pose.position.y == pytest.approx(ideal[1], abs=0.04)
     assert yaw_of(end) == pytest.approx(ideal[2], abs=0.1)
     # wheel motion: (3.3)
-    wheel = [j for j, t in zip(joints.snapshot(), joints.times) if first + 0.4 < t < last]
+    wheel = [j for j, t in zip(joints.snapshot(), joints.times, strict=False) if first + 0.4 < t < last]
     assert wheel and wheel[-1].name == ['left_wheel_joint', 'right_wheel_joint']
     r, L = CONFIG.wheel_radius, CONFIG.wheel_separation
     assert wheel[-1].velocity[0] == pytest.approx((v - omega * L / 2) / r, rel=0.05)
