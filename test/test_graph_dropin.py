@@ -161,16 +161,14 @@ def x80sv_call(probe, srv_type, service, request, timeout=20.0):
 
 def x80sv_parameters(probe, node_name):
     """{name: (value, type, description, read_only, constraints, ranges)} of a running node."""
-    from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
-    from rclpy.parameter import parameter_value_to_python
+    from rcl_interfaces.srv import ListParameters
     names = list(x80sv_call(probe, ListParameters, f'{node_name}/list_parameters',
                             ListParameters.Request()).result.names)
-    described = x80sv_call(probe, DescribeParameters, f'{node_name}/describe_parameters',
-                           DescribeParameters.Request(names=names)).descriptors
-    values = x80sv_call(probe, GetParameters, f'{node_name}/get_parameters', GetParameters.Request(names=names)).values
+    described = probe.describe_parameters(node_name, names)
+    values = probe.get_parameters(node_name, names)
     out = {}
-    for name, d, v in zip(names, described, values, strict=True):
-        value = parameter_value_to_python(v)
+    for name in names:
+        d, (_kind, value) = described[name], values[name]
         ranges = ([(r.from_value, r.to_value) for r in d.floating_point_range],
                   [(r.from_value, r.to_value) for r in d.integer_range])
         out[name] = (list(value) if isinstance(value, (list, tuple)) else value, d.type, d.description,

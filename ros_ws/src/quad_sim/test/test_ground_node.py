@@ -30,15 +30,17 @@ def twist(v, omega):
     return msg
 
 
-def sim_time_at(collector, t_mono):
-    """A simulator's own time at the probe's monotonic time ``t_mono``: the last odom stamp
-    received before it, advanced by the wall time since. A loaded simulator's clock may lag the
-    wall clock; measuring against its own stamps cancels that."""
+def sim_time_at(collector, t_mono, window=1.0):
+    """A simulator's own time at the probe's monotonic time ``t_mono``, from its odom stamps received
+    in the ``window`` s before: stamp + (t_mono − receipt) of the least-delayed message (the lower
+    envelope of receipt − stamp), so one late delivery on a loaded machine does not shift it. A
+    loaded simulator's clock may lag the wall clock; measuring against its own stamps cancels that."""
     with collector._cond:
         received = [(m, t) for m, t in zip(collector.messages, collector.times, strict=True)
-                    if t <= t_mono]
-    msg, t_rx = received[-1]
-    return from_time_msg(msg.header.stamp) + (t_mono - t_rx)
+                    if t_mono - window <= t <= t_mono]
+    assert received, f'no {collector.topic} received in the {window} s before the instant asked for'
+    offset = min(t - from_time_msg(m.header.stamp) for m, t in received)
+    return t_mono - offset
 
 
 def start_sim(launcher, tmp_path, world=None, params_file=None, **params):
@@ -307,16 +309,10 @@ def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_cova
 def test_run_time_parameter_changes_apply_or_are_refused_with_a_reason(launcher, probe, tmp_path):
     """cmd_vel_timeout applies at run time (as in the driver); a read-only parameter, whose change
     would silently not apply, and an out-of-range watchdog are refused with the reason."""
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
     proc = start_sim(launcher, tmp_path)
-    client = probe.node.create_client(SetParameters, '/unicycle_sim/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
 
     def set_parameter(name, value):
-        future = client.call_async(SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()]))
-        probe.wait_until(future.done, 10.0, f'set_parameters {name}')
-        return future.result().results[0]
+        return probe.set_parameter('/unicycle_sim', name, value)
 
     assert set_parameter('cmd_vel_timeout', 1.5).successful
     refused = set_parameter('sensor_rate', 20.0)
