@@ -253,11 +253,11 @@ def test_a_silent_session_times_out_and_the_next_host_takes_over():
     (['--command-timeout', '-1'], 2, 'positive, finite'),
     (['--command-timeout', 'nan'], 2, 'positive, finite'),
     (['--peer', 'nohostport'], 2, 'HOST:PORT'),
-    (['--config', '/nonexistent/x80sv.yaml'], 1, 'not found'),
-    (['--config', 'NOT_YAML'], 1, 'not valid YAML'),
-    (['--config', 'LIST'], 1, 'not a robot parameter file'),
-    (['--config', 'SHAPE'], 1, 'not a robot parameter file'),
-    (['--config', 'BINARY'], 1, 'not a text'),
+    (['--config', '/nonexistent/x80sv.yaml'], 2, 'not found'),
+    (['--config', 'NOT_YAML'], 2, 'not valid YAML'),
+    (['--config', 'LIST'], 2, 'not a robot parameter file'),
+    (['--config', 'SHAPE'], 2, 'not a robot parameter file'),
+    (['--config', 'BINARY'], 2, 'not a text'),
 ])
 def test_cli_bad_arguments_and_config_files_give_one_line(tmp_path, argv, code, text):
     files = {'NOT_YAML': 'robot: [1,\n', 'LIST': '- 1\n- 2\n', 'SHAPE': 'x:\n  ros__parameters: [1]\n'}
