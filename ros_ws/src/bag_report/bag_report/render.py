@@ -199,7 +199,7 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
         world_note = f'obstacles from {ns}/world_markers; {world_note}'
         for shape in shapes:
             if shape.kind == 'polygon':
-                ax.fill(*np.vstack([shape.points, shape.points[:1]]).T, color=shape.colour, alpha=0.6)
+                ax.fill(*np.vstack([shape.points, shape.points[:1]]).T, color=shape.colour, alpha=0.45, lw=0)
             elif shape.kind == 'line':
                 ax.plot(*shape.points.T, '-', color=shape.colour, lw=1.5)
             else:
