@@ -176,7 +176,8 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
         client.send(cmd='getParameters', names=[], id='all')
         listed = client.wait(lambda e: e['event'] == 'parameterValues' and e.get('id') == 'all', 20, 'parameter list')
         values = {p['name']: p['value'] for p in listed['parameters']}
-        assert values[name] == 'pv' and any(n.startswith('/ardrone/quad_sim.') for n in values), sorted({n.split('.')[0] for n in values})
+        assert values[name] == 'pv' and any(n.startswith('/ardrone/quad_sim.') for n in values), \
+            sorted({n.split('.')[0] for n in values})
         assert isinstance(values['/ardrone/altitude_controller.sample_time'], float)
         client.send(cmd='setParameters', parameters=[{'name': name, 'value': 'pv_mrac'}], id='set')
         answer = client.wait(lambda e: e['event'] == 'parameterValues' and e.get('id') == 'set', 20, 'set answer')

@@ -42,7 +42,9 @@ def compare(probe, sim_ns, driver_ns, ignore=()):
     sim_pubs, sim_subs = interface(probe, sim_ns)
     drv_pubs, drv_subs = interface(probe, driver_ns)
     skip = re.compile('|'.join(ignore)) if ignore else None
-    keep = (lambda d: {k: v for k, v in d.items() if not (skip and skip.fullmatch(k))})
+    def keep(d):
+        return {k: v for k, v in d.items() if not (skip and skip.fullmatch(k))}
+
     drv_pubs, sim_pubs = keep(drv_pubs), keep(sim_pubs)
     # Everything the driver offers, the simulator offers with the same type, reliably.
     for topic, (types, reliability) in drv_pubs.items():
@@ -95,9 +97,10 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
     emulator = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', '0', '--navdata-port', '0',
                             '--video-port', '0', '--control-port', '0', '--quiet')
     match = emulator.wait_for_output(r'at=(\d+) navdata=(\d+)', timeout=30)
-    launcher.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/real'],
-                 params={'drone_ip': '127.0.0.1', 'at_port': int(match.group(1)),
-                         'navdata_port': int(match.group(2)), 'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
+    driver = launcher.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/real'],
+                          params={'drone_ip': '127.0.0.1', 'at_port': int(match.group(1)),
+                                  'navdata_port': int(match.group(2)), 'frame_prefix': 'real/'})
+    driver.wait_for_output('ready', timeout=30)
     launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim'],
                  params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
     wait_interfaces(probe, ['/real', '/sim'], 'sonar_height')

@@ -131,7 +131,7 @@ def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
         assert result.successful, result.reason
         signals.clear()
         send(0.9, 6)
-        after = signals.wait(3, WALL_TIMEOUT, lambda m: math.isfinite(_field(m, internal)))
+        after = signals.wait(3, WALL_TIMEOUT, lambda m, internal=internal: math.isfinite(_field(m, internal)))
         assert abs(_field(after[0], 'control') - law) < 0.1, (kind, _field(after[0], 'control'))
         if kind == 'l1':
             assert _field(after[-1], 'omega_hat') == pytest.approx(0.9451, abs=0.05)

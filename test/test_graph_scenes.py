@@ -154,9 +154,10 @@ def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert scene.outcome.startswith('done'), scene.outcome
     data = demo.read_bag(scene.bag, ['/ardrone/altitude_controller/state', '/ardrone/sonar_height', '/ardrone/state',
                                      '/ardrone/altitude_controller/mission'])
-    assert max(dwell_errors(data['/ardrone/altitude_controller/state'], data['/ardrone/altitude_controller/mission'])) < 0.15
+    state = data['/ardrone/altitude_controller/state']
+    assert max(dwell_errors(state, data['/ardrone/altitude_controller/mission'])) < 0.15
     sequence = [m.data for _, m in data['/ardrone/state']]
     assert sequence[-1] == 'landed' and 'hovering' in sequence
-    setpoints = {round(m.data[1], 3) for _, m in data['/ardrone/altitude_controller/state'] if not math.isnan(m.data[1])}
+    setpoints = {round(m.data[1], 3) for _, m in state if not math.isnan(m.data[1])}
     assert setpoints == {1.0, 2.0, 1.5}  # the dissertation's mission
     assert_frames_recorded(scene.bag, {'/ardrone': ('', DRONE_FRAMES)})

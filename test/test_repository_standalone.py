@@ -97,7 +97,8 @@ def violations(path: str, text: str, exists: Callable[[str], bool], top_dirs: se
             if target.startswith(UNTRACKED_OUTPUTS):
                 continue
             # from the root, or from the file's folder or package (a package README's `test/...`)
-            bases = ['', folder.as_posix()] + (['/'.join(path.split('/')[:3])] if path.startswith('ros_ws/src/') else [])
+            package = ['/'.join(path.split('/')[:3])] if path.startswith('ros_ws/src/') else []
+            bases = ['', folder.as_posix()] + package
             if any(exists(f'{b}/{target}'.lstrip('/').rstrip('/')) for b in bases):
                 continue
             found.append(f'{where}: names a repository path that does not exist: {target}')

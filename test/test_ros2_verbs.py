@@ -123,14 +123,17 @@ def test_interface_show_msg_srv_action():
                           capture_output=True, text=True, timeout=60)
     assert show.returncode == 0
     assert 'Vector3  linear\n\tfloat64 x\n\tfloat64 y\n\tfloat64 z\nVector3  angular\n' in show.stdout
-    srv = subprocess.run([ROS2, 'interface', 'show', 'std_srvs/srv/Trigger'], capture_output=True, text=True, timeout=60)
+    srv = subprocess.run([ROS2, 'interface', 'show', 'std_srvs/srv/Trigger'], capture_output=True, text=True,
+                         timeout=60)
     assert srv.stdout.splitlines()[0] == '---' and 'bool success' in srv.stdout
     action = subprocess.run([ROS2, 'interface', 'show', 'test_msgs/action/Fibonacci'],
                             capture_output=True, text=True, timeout=60)
     assert [line for line in action.stdout.splitlines() if not line.startswith('#')] == \
         ['int32 order', '---', 'int32[] sequence', '---', 'int32[] sequence']
-    missing = subprocess.run([ROS2, 'interface', 'show', 'std_msgs/msg/Nope'], capture_output=True, text=True, timeout=60)
-    assert missing.returncode == 1 and missing.stderr.strip() == "ros2 interface show: Unknown interface 'std_msgs/msg/Nope'"
+    missing = subprocess.run([ROS2, 'interface', 'show', 'std_msgs/msg/Nope'], capture_output=True, text=True,
+                             timeout=60)
+    assert missing.returncode == 1
+    assert missing.stderr.strip() == "ros2 interface show: Unknown interface 'std_msgs/msg/Nope'"
 
 
 def test_run_and_bag_hand_over_to_run_and_mcap_bag():
@@ -218,7 +221,8 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
 
     node_info = ros2_until(ros_env, lambda out: '/ardrone/altitude_controller/set_parameters' in out,
                            'node', 'info', '/ardrone/altitude_controller', *SETTLE).stdout
-    assert node_info.startswith('/ardrone/altitude_controller\n  Subscribers:\n    /ardrone/altitude_setpoint: std_msgs/msg/Float64\n')
+    assert node_info.startswith('/ardrone/altitude_controller\n  Subscribers:\n'
+                                '    /ardrone/altitude_setpoint: std_msgs/msg/Float64\n')
     assert '  Publishers:\n' in node_info and '    /ardrone/cmd_vel: geometry_msgs/msg/Twist\n' in node_info
     assert '    /ardrone/altitude_controller/set_parameters: rcl_interfaces/srv/SetParameters\n' in node_info
 
@@ -231,7 +235,8 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     # param set changes the running controller: a gain outside its range is refused by the node.
     assert ros2(ros_env, 'param', 'set', '/ardrone/altitude_controller', 'pv.kp', '2.5').stdout.strip() == \
         'Set parameter successful'
-    assert ros2(ros_env, 'param', 'get', '/ardrone/altitude_controller', 'pv.kp').stdout.strip() == 'Double value is: 2.5'
+    got = ros2(ros_env, 'param', 'get', '/ardrone/altitude_controller', 'pv.kp')
+    assert got.stdout.strip() == 'Double value is: 2.5'
     refused = ros2(ros_env, 'param', 'set', '/ardrone/altitude_controller', 'controller', 'bogus')
     assert refused.returncode == 1 and refused.stderr.startswith('ros2 param set: Set parameter failed: ')
     dump = ros2(ros_env, 'param', 'dump', '/ardrone/altitude_controller').stdout
@@ -245,7 +250,8 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     assert f'{service} [rcl_interfaces/srv/GetParameters]' in services
     call = ros2(ros_env, 'service', 'call', service, 'rcl_interfaces/srv/GetParameters', '{names: [controller]}')
     assert call.returncode == 0, call.stderr
-    assert "requester: making request: rcl_interfaces.srv.GetParameters_Request(names=['controller'])\n\nresponse:\n" in call.stdout
+    assert ("requester: making request: rcl_interfaces.srv.GetParameters_Request(names=['controller'])"
+            "\n\nresponse:\n") in call.stdout
     assert "string_value='pv'" in call.stdout
 
     # topic pub --times N: the simulator takes off (one Empty); echo --once then sees it hovering.
@@ -262,7 +268,8 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
 
     # Bad input: one line starting with the verb, exit 1.
     for args, message in [
-            (('topic', 'echo', '/nope', '--timeout', '1'), "ros2 topic echo: topic '/nope' does not appear to be published yet"),
+            (('topic', 'echo', '/nope', '--timeout', '1'),
+             "ros2 topic echo: topic '/nope' does not appear to be published yet"),
             (('topic', 'info', '/nope'), "ros2 topic info: Unknown topic '/nope'"),
             (('node', 'info', '/nope'), "ros2 node info: Unable to find node '/nope'"),
             (('topic', 'echo', '/ardrone/sonar_height', '--field', 'rng'), "ros2 topic echo: Invalid field 'rng'"),
@@ -313,7 +320,8 @@ def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(
     latched = probe.publisher(String, '/latched', QoSProfile(
         depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     latched.publish(String(data='published before anyone listened'))
-    best_effort = probe.publisher(Arrays, '/best_effort', QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
+    best_effort = probe.publisher(Arrays, '/best_effort',
+                                  QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
     probe.node.create_timer(0.1, lambda: best_effort.publish(Arrays(uint8_values=[1, 2, 3])))
 
     server = launcher.spawn([sys.executable, '-c', FIBONACCI_SERVER], label='fibonacci_server')
@@ -327,7 +335,8 @@ def test_echo_matches_best_effort_and_latched_publishers_and_send_goal_feedback(
     forced = ros2(ros_env, 'topic', 'echo', '/best_effort', '--once', '--qos-reliability', 'reliable', '--timeout', '2')
     assert forced.returncode == 1 and 'no message' in forced.stderr
 
-    assert ros2(ros_env, 'action', 'list', '-t', *SETTLE).stdout.splitlines() == ['/fibonacci [test_msgs/action/Fibonacci]']
+    listed = ros2(ros_env, 'action', 'list', '-t', *SETTLE).stdout.splitlines()
+    assert listed == ['/fibonacci [test_msgs/action/Fibonacci]']
     goal = ros2(ros_env, 'action', 'send_goal', '/fibonacci', 'test_msgs/action/Fibonacci', '{order: 5}', '--feedback')
     assert goal.returncode == 0, goal.stderr
     out = goal.stdout

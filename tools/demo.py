@@ -573,7 +573,8 @@ def main(argv=None) -> int:
                 failures.append(scene.name)
         if recorded:  # the run report: one page per scene bag and an index (prints their paths)
             print('\n=== report', flush=True)
-            if subprocess.run([RUN, 'bag_report', 'report', *recorded, '-o', str(out_dir / 'report')], env=env).returncode:
+            report = subprocess.run([RUN, 'bag_report', 'report', *recorded, '-o', str(out_dir / 'report')], env=env)
+            if report.returncode:
                 failures.append('report')
     finally:
         lease.release()

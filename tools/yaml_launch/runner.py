@@ -55,7 +55,8 @@ class _Running:
     def signal(self, sig: signal.Signals) -> None:
         if self.popen.poll() is None:
             with self.lock:
-                self.out.write(f"[INFO] [{self.spec.label}]: sending signal '{sig.name}' to process[{self.spec.label}]\n")
+                label = self.spec.label
+                self.out.write(f"[INFO] [{label}]: sending signal '{sig.name}' to process[{label}]\n")
                 self.out.flush()
             try:
                 self.popen.send_signal(sig)

@@ -132,7 +132,8 @@ def _one(sub: Sub, scope: Scope) -> str:
         raise ValueError(f"'$({sub.name})' takes {low}" + (f'-{high}' if high != low else '')
                          + f' argument(s), got {len(sub.args)}')
     if sub.name not in SUPPORTED:
-        raise ValueError(f"substitution '$({sub.name})' is not supported by ./launch (supported: {', '.join(SUPPORTED)})")
+        raise ValueError(f"substitution '$({sub.name})' is not supported by ./launch "
+                         f"(supported: {', '.join(SUPPORTED)})")
     args = [evaluate(arg, scope) for arg in sub.args]
     if sub.name == 'var':
         if args[0] in scope.configurations:

@@ -19,7 +19,8 @@ FIELD = re.compile(r'^\s*([A-Za-z][\w/]*)(?:<=\d+)?(\[[^\]]*\])?\s+\w+')
 def add_arguments(parser) -> None:
     parser.add_argument('type', help="Show an interface definition (e.g. 'example_interfaces/msg/String')")
     group = parser.add_mutually_exclusive_group()
-    group.add_argument('--all-comments', action='store_true', help='Show all comments, including for nested interface definitions')
+    group.add_argument('--all-comments', action='store_true',
+                       help='Show all comments, including for nested interface definitions')
     group.add_argument('--no-comments', action='store_true', help='Show no comments or whitespace')
 
 

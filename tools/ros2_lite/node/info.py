@@ -11,7 +11,8 @@ DESCRIPTION = 'Output information about a node'
 def add_arguments(parser) -> None:
     parser.add_argument('node_name', help='Fully qualified node name to request information with Subscribers, '
                                           'Publishers, Services and Actions')
-    parser.add_argument('--include-hidden', action='store_true', help='Display hidden topics, services, and actions as well')
+    parser.add_argument('--include-hidden', action='store_true',
+                        help='Display hidden topics, services, and actions as well')
     add_spin_time(parser)
 
 

@@ -24,7 +24,8 @@ def main(args) -> int:
 
     target = full_name(args.node_name)
     with cli_node(0.0) as node:
-        response = call(node, target, 'get_parameters', GetParameters, GetParameters.Request(names=[args.parameter_name]))
+        response = call(node, target, 'get_parameters', GetParameters,
+                        GetParameters.Request(names=[args.parameter_name]))
     if not response.values or response.values[0].type not in LABELS:
         raise VerbError(f"Parameter not set: '{args.parameter_name}' is not declared by '{target}'")
     value = response.values[0]

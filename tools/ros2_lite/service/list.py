@@ -9,7 +9,8 @@ DESCRIPTION = 'Output a list of available services'
 
 def add_arguments(parser) -> None:
     parser.add_argument('-t', '--show-types', action='store_true', help='Additionally show the service type')
-    parser.add_argument('-c', '--count-services', action='store_true', help='Only display the number of services discovered')
+    parser.add_argument('-c', '--count-services', action='store_true',
+                        help='Only display the number of services discovered')
     parser.add_argument('--include-hidden-services', action='store_true', help='Consider hidden services as well')
     add_spin_time(parser)
 

@@ -9,7 +9,8 @@ DESCRIPTION = 'Output a list of available topics'
 
 def add_arguments(parser) -> None:
     parser.add_argument('-t', '--show-types', action='store_true', help='Additionally show the topic type')
-    parser.add_argument('-c', '--count-topics', action='store_true', help='Only display the number of topics discovered')
+    parser.add_argument('-c', '--count-topics', action='store_true',
+                        help='Only display the number of topics discovered')
     parser.add_argument('--include-hidden-topics', action='store_true', help='Consider hidden topics as well')
     add_spin_time(parser)
 

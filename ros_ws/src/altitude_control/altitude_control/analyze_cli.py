@@ -31,7 +31,7 @@ def _matrix(text):
     try:
         m = np.atleast_2d(np.asarray(json.loads(text), dtype=float))
     except (ValueError, TypeError) as exc:
-        raise argparse.ArgumentTypeError(f'not a JSON matrix: {text!r} ({exc})')
+        raise argparse.ArgumentTypeError(f'not a JSON matrix: {text!r} ({exc})') from exc
     return m
 
 

@@ -88,7 +88,9 @@ def simulate(controller, plant, duration: float = DISSERTATION_WINDOW, setpoint=
         raise ValueError('plants of at most second order are supported')
     # scalar state update (much faster than numpy for n <= 2); a first-order plant is padded
     n_x = sys.nstates
-    pad = lambda m, shape: np.pad(m, [(0, shape[0] - m.shape[0]), (0, shape[1] - m.shape[1])])
+    def pad(m, shape):
+        return np.pad(m, [(0, shape[0] - m.shape[0]), (0, shape[1] - m.shape[1])])
+
     (a00, a01), (a10, a11) = pad(Ad, (2, 2))
     b0, b1 = pad(Bd[:, None], (2, 1))[:, 0]
     c0, c1 = pad(c[None, :], (1, 2))[0]

@@ -161,10 +161,10 @@ class AltitudeController(abc.ABC):
     def _law(self, y, r, v) -> float:
         """The control law: unsaturated output from measurement y, setpoint r, velocity v."""
 
-    def _after(self, y, r, raw, u):
+    def _after(self, y, r, raw, u):  # noqa: B027 (optional hook, empty on purpose)
         pass
 
-    def _reset(self, y, r):
+    def _reset(self, y, r):  # noqa: B027 (optional hook, empty on purpose)
         pass
 
     def _saturate(self, u):

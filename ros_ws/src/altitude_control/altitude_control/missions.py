@@ -97,7 +97,8 @@ class MissionRunner:
         if self.state == APPROACHING:
             if math.isfinite(altitude) and abs(altitude - wp.altitude) <= self.tolerance:
                 self.state, self._phase_start = DWELLING, t
-                self.message = f'waypoint {self.index + 1}/{len(self.waypoints)}: at {wp.altitude:.2f} m, dwell {wp.dwell:g} s'
+                self.message = (f'waypoint {self.index + 1}/{len(self.waypoints)}: at {wp.altitude:.2f} m, '
+                                f'dwell {wp.dwell:g} s')
             elif t - self._phase_start > self.approach_timeout:
                 self.state = FAILED
                 self.message = (f'waypoint {self.index + 1}/{len(self.waypoints)} ({wp.altitude:.2f} m) '

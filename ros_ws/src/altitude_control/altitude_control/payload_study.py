@@ -127,7 +127,8 @@ class HoldCriterion:
     def describe(self, setpoint: float = 1.0) -> str:
         return (f'held = over the last {self.window:g} s: mean altitude within {setpoint:g} ± {self.band:g} m, '
                 f'peak-to-peak ≤ {self.oscillation:g} m and not growing (2nd half ≤ {self.growth:g}× 1st half '
-                f'+ 0.01 m), never below {self.floor:g} m once airborne (above {2 * self.floor:g} m) / after the payload, command at its '
+                f'+ 0.01 m), never below {self.floor:g} m once airborne (above {2 * self.floor:g} m) / after the '
+                f'payload, command at its '
                 f'limit ≤ {100 * self.saturation:g} % of the time; stable = the same without the band')
 
 
@@ -452,8 +453,8 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
         sim.advance(ctl.sample_time)
     v = judge(t, z, u, setpoint=config.setpoint, criterion=config.criterion, u_limit=config.u_limit(kind))
     amplitude, drift = detrended_amplitude(t, z, config.criterion.window)
-    return HangingRun(kind, mass, length, **dataclasses.asdict(v), max_swing_deg=float(swing.max()), oscillation_amplitude=amplitude,
-                      drift=drift, time=t, altitude=z, command=u, swing_deg=swing)
+    return HangingRun(kind, mass, length, **dataclasses.asdict(v), max_swing_deg=float(swing.max()),
+                      oscillation_amplitude=amplitude, drift=drift, time=t, altitude=z, command=u, swing_deg=swing)
 
 
 def detrended_amplitude(time, altitude, window):

@@ -5,10 +5,10 @@ from the linear closed loop u = −K x + k1 r with K from ``acker`` / ``lqr``; t
 :mod:`altitude_control.metrics` (samples every 0.065 s over the dissertation's 5 s runs, i.e.
 up to 4.94 s, interpolated 2 % settling time, continuous control RMS), which reproduce every
 printed number. Table 7.7 (PD-MRAC, white-box model) is recomputed with the sampled-data
-simulation and does not agree (see NOTES['pd_mrac_gamma']). Tables 7.12–7.13 (PV with the high-pass filter on the first-order model with
-Td = 0.37 s and ±1 m/s saturation) are recomputed with the sampled-data simulation of
-:mod:`altitude_control.closed_loop` at the AR.Drone's Ts = 0.065 s, and Table 7.15 (PV-MRAC on
-the black-box model) likewise.
+simulation and does not agree (see NOTES['pd_mrac_gamma']). Tables 7.12–7.13 (PV with the high-pass
+filter on the first-order model with Td = 0.37 s and ±1 m/s saturation) are recomputed with the
+sampled-data simulation of :mod:`altitude_control.closed_loop` at the AR.Drone's Ts = 0.065 s, and
+Table 7.15 (PV-MRAC on the black-box model) likewise.
 
 Where the recomputation and the dissertation differ, :data:`NOTES` says why.
 """
@@ -198,7 +198,8 @@ def pv_hpf_response(kp=2.0, kv=0.3, filter_frequency=38.0, delay=0.37, duration=
 
 def _hpf_row(label, res, paper):
     m = res.metrics()
-    return Row(label=label, K_paper=(), K=(), paper=dict(zip(('overshoot_percent', 'peak_time', 'settling_time'), paper)),
+    return Row(label=label, K_paper=(), K=(),
+               paper=dict(zip(('overshoot_percent', 'peak_time', 'settling_time'), paper)),
                ours={k: m[k] for k in ('overshoot_percent', 'peak_time', 'settling_time')})
 
 
@@ -252,8 +253,8 @@ def _cached(fn):
 
 
 TABLES = {key: _cached(fn) for key, fn in (('7.3', table_7_3), ('7.4', table_7_4), ('7.5', table_7_5),
-                                            ('7.6', table_7_6), ('7.7', table_7_7), ('7.12', table_7_12), ('7.13', table_7_13),
-                                            ('7.15', table_7_15))}
+                                            ('7.6', table_7_6), ('7.7', table_7_7), ('7.12', table_7_12),
+                                            ('7.13', table_7_13), ('7.15', table_7_15))}
 TABLE_TITLES = {
     '7.3': 'Table 7.3  Pole placement, white-box model: varying the real part β1',
     '7.4': 'Table 7.4  Pole placement, white-box model: varying the imaginary part β2',
@@ -287,7 +288,8 @@ def format_table(key, rows) -> str:
         for k in row.paper:
             p, o = row.paper[k], row.ours[k]
             diff = o - p if (math.isfinite(p) and math.isfinite(o)) else math.nan
-            lines.append(f'      {METRIC_LABELS[k]:<4} paper {_fmt(p):>10}   ours {_fmt(o):>10}   diff {_fmt(diff):>10}')
+            lines.append(f'      {METRIC_LABELS[k]:<4} paper {_fmt(p):>10}   ours {_fmt(o):>10}   '
+                         f'diff {_fmt(diff):>10}')
         for n in row.notes:
             lines.append(f'      note: {NOTES[n]}')
     return '\n'.join(lines)

@@ -40,10 +40,10 @@ def main():
     for kv in (0.0, 0.3, 0.7):
         sys_ = dde_roots.pv_loop(2.0, kv, 0.37)
         row(f'rightmost roots PV K_v={kv} (collocation+Newton)',
-            best_of(lambda: dde_roots.rightmost_roots(sys_, verify=False, origins=False), number=10),
+            best_of(lambda sys_=sys_: dde_roots.rightmost_roots(sys_, verify=False, origins=False), number=10),
             0.1, base, '41x41 generalised eig')
-        row(f'  + argument-principle proof, chain labels',
-            best_of(lambda: dde_roots.rightmost_roots(sys_), number=2), 0.1, base,
+        row('  + argument-principle proof, chain labels',
+            best_of(lambda sys_=sys_: dde_roots.rightmost_roots(sys_), number=2), 0.1, base,
             '41x41 generalised eig')
     sys2 = dde_roots.second_order_p_loop(1.31, 0.9451, 0.1304, 0.37)
     row('rightmost roots second-order loop (3.127), verified',
@@ -52,9 +52,9 @@ def main():
         s = (stability_radius.first_order_preset(pert) if preset == 'first-order'
              else stability_radius.second_order_preset(pert))
         M = s.G(1j * 2.0)
-        base = best_of(lambda: stability_radius.mu_real(M), number=20)
+        base = best_of(lambda M=M: stability_radius.mu_real(M), number=20)
         row(f'stability radius {preset} {pert} (with 0.99/1.01 check)',
-            best_of(lambda: stability_radius.real_stability_radius(s), repeat=3), 1.0, base,
+            best_of(lambda s=s: stability_radius.real_stability_radius(s), repeat=3), 1.0, base,
             'one mu_R(G(jw)) evaluation')
 
 

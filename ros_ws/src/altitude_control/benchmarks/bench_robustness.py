@@ -48,7 +48,8 @@ def python_control_per_sample(spec: StudySpec, count: int) -> float:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--samples', type=int, default=32768)  # 64 tasks: 8192 left the 2-worker tail above 5 % overhead
+    # 64 tasks: 8192 left the 2-worker tail above 5 % overhead
+    parser.add_argument('--samples', type=int, default=32768)
     args = parser.parse_args(argv)
     spec = study(args.samples)
     print(f'study: {spec.controller} on {spec.plant}, {spec.n_samples} samples in {spec.n_tasks} tasks of '

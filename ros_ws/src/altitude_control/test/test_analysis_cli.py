@@ -66,7 +66,8 @@ def test_sysid_bags(capsys, tmp_path):
         t = np.arange(0, 15, 0.065)
         u = np.clip(np.sin(0.8 * t + k), -1, 1)
         y = control.forced_response(control.sample_system(reduced_second_order(0.9451, 0.1304), 0.065), t, u).outputs
-        bags.append(str(write_altitude_bag(tmp_path / f'f{k}', t, altitude=1.0 + y + rng.normal(0, 1e-3, len(t)), command=u)))
+        altitude = 1.0 + y + rng.normal(0, 1e-3, len(t))
+        bags.append(str(write_altitude_bag(tmp_path / f'f{k}', t, altitude=altitude, command=u)))
     out = run_json(capsys, 'sysid', *bags)
     assert len(out['flights']) == 3
     lo, hi = out['summary']['Kg']['interval']

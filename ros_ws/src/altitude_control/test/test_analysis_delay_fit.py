@@ -81,7 +81,8 @@ def test_bag_round_trip_with_namespace(tmp_path):
     assert rec.topics['altitude'] == '/ardrone/sonar_height'
     assert np.allclose(rec.series['altitude'][1], z)
     from altitude_control.analyze_cli import main
-    import contextlib, io
+    import contextlib
+    import io
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         assert main(['delay', 'fit', str(bag), '--kp', '1.31', '--json']) == 0

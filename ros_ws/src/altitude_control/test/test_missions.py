@@ -49,14 +49,14 @@ def test_pv_and_pv_mrac_defaults_fly_the_dissertation_mission_in_simulation():
         run.start(0.0)
         state = {'y': 0.0}
 
-        def setpoint(t):
+        def setpoint(t, run=run, state=state):
             sp = run.update(t, state['y'])
             return sp if sp is not None else 1.5
 
         # the runner needs the altitude: wrap the controller to observe it
         update = ctl.update
 
-        def observing_update(y, r, v=None):
+        def observing_update(y, r, v=None, state=state, update=update):
             state['y'] = y
             return update(y, r, v)
 

@@ -94,7 +94,7 @@ def test_a_drone_with_the_thrust_margin_the_bounds_imply_loses_it_near_135_g():
 
 def test_hanging_100_g_mass_is_held_by_both():
     runs = {k: hanging_payload_run(k, CONFIG, duration=12.0) for k in ('pv', 'pv_mrac')}
-    for k, r in runs.items():
+    for r in runs.values():
         assert r.held and r.peak_to_peak < 0.02, r
         assert 5.0 < r.max_swing_deg < 10.0
         # the swing modulates the rope tension at twice the pendulum frequency: sub-millimetre altitude ripple

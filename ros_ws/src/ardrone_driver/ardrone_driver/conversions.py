@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 from .navdata import ControlState, DroneState, Navdata
-from robot_common.angles import quaternion_from_euler
+from robot_common.angles import quaternion_from_euler  # noqa: F401 (re-exported)
 
 G = 9.80665
 HOVER_EPSILON = 1e-6

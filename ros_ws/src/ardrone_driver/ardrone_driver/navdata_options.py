@@ -164,7 +164,7 @@ def unpack_fields(layout: OptionLayout, payload: bytes | memoryview, offset: int
 def pack_fields(layout: OptionLayout, fields: dict) -> bytes:
     """Encode a field dict (missing fields = 0) into the option payload (without TLV header)."""
     flat = []
-    for name, code, count in layout.fields:
+    for name, _code, count in layout.fields:
         value = fields.get(name)
         if value is None:
             value = (0,) * count if count > 1 else 0

@@ -167,9 +167,10 @@ def fuzz_pipeline(rng: random.Random, count: int) -> int:
                 print(f'PIPELINE IMPLAUSIBLE #{i}: {problems}', file=sys.stderr)
     elapsed = max(1e-9, time.perf_counter() - start)
     stats = driver.stats
+    groups = ", ".join(f"{k[9:]} {v}" for k, v in sorted(stats.items())
+                       if k.startswith("rejected_") and k != "rejected_packets")
     print(f'driver pipeline: {count} structured inputs in {elapsed:.1f} s ({count / elapsed:,.0f}/s), '
-          f'{samples} samples, {stats["rejected_packets"]} with rejected groups '
-          f'({", ".join(f"{k[9:]} {v}" for k, v in sorted(stats.items()) if k.startswith("rejected_") and k != "rejected_packets")}), '
+          f'{samples} samples, {stats["rejected_packets"]} with rejected groups ({groups}), '
           f'{failures} failures; odometry ({driver.odometry.x:.1f}, {driver.odometry.y:.1f}) m')
     return failures
 

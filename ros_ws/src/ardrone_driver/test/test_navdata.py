@@ -151,7 +151,7 @@ def _random_fields(tag, rng):
     layout = LAYOUTS[tag]
     out = {}
     for name, code, count in layout.fields:
-        def one():
+        def one(code=code):
             if code == 'f':
                 return struct.unpack('<f', struct.pack('<f', rng.uniform(-1e6, 1e6)))[0]
             bits = struct.calcsize(code) * 8

@@ -54,7 +54,7 @@ def _random_option(tag, rng):
     layout = LAYOUTS[tag]
     fields = {}
     for name, code, count in layout.fields:
-        def one():
+        def one(code=code):
             if code == 'f':
                 return struct.unpack('<f', struct.pack('<f', rng.uniform(-1e5, 1e5)))[0]
             bits = struct.calcsize(code) * 8

@@ -73,8 +73,8 @@ class Page:
         body = []
         for n, row in enumerate(rows):
             cls = f' class="{row_class[n]}"' if row_class else ''
-            cells = ''.join(f'<td class="l">{html.escape(str(c))}</td>' if k < left else f'<td>{html.escape(str(c))}</td>'
-                            for k, c in enumerate(row))
+            cells = ''.join(f'<td class="l">{html.escape(str(c))}</td>' if k < left
+                            else f'<td>{html.escape(str(c))}</td>' for k, c in enumerate(row))
             body.append(f'<tr{cls}>{cells}</tr>')
         self.parts.append(f'<table><tr>{head}</tr>{"".join(body)}</table>')
 

@@ -84,7 +84,8 @@ def read_run(path: str | Path) -> Run:
     except BagError:
         raise
     except Exception as exc:  # rosbags raises its own error types for a corrupt or truncated bag
-        raise BagError(f'{p}: cannot read bag: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ""}')
+        first_line = str(exc).splitlines()[0] if str(exc) else ""
+        raise BagError(f'{p}: cannot read bag: {type(exc).__name__}: {first_line}') from exc
 
 
 def _read(p: Path) -> Run:
@@ -103,7 +104,8 @@ def _read(p: Path) -> Run:
             wanted.update(join(ns, name) for name in DRONE_TOPICS)
         for ns in run.ground_robots:
             wanted.update(join(ns, name) for name in GROUND_TOPICS)
-            wanted.update(t for t in run.topics if t.startswith(join(ns, '')) and GROUND_RANGE.match(t.rsplit('/', 1)[-1]))
+            wanted.update(t for t in run.topics
+                          if t.startswith(join(ns, '')) and GROUND_RANGE.match(t.rsplit('/', 1)[-1]))
         start = reader.start_time if reader.message_count else 0
         run.start_ns = start
         for connection, stamp, raw in reader.messages():
@@ -273,7 +275,8 @@ def diagnostics_findings(run: Run) -> list[Finding]:
             if level == 0:
                 continue
             key = (status.name, level, status.message)
-            f = groups.setdefault(key, Finding(status.name, DIAG_LEVELS.get(level, str(level)), status.message, 0, t, t))
+            f = groups.setdefault(key, Finding(status.name, DIAG_LEVELS.get(level, str(level)), status.message,
+                                               0, t, t))
             f.count += 1
             f.last = t
     return sorted(groups.values(), key=lambda f: (f.first, f.source))

@@ -78,7 +78,8 @@ def recorded_bag(tmp_path_factory):
         start = command(Empty, '/ardrone/start_mission', 'altitude_controller')
         setpoint = command(Float64, '/ardrone/altitude_setpoint', 'altitude_controller')
         goal_pub = command(PoseStamped, '/x80sv/goal_pose', 'nav_fsm')
-        for topic in ('/ardrone/sonar_height', '/ardrone/altitude_controller/state', '/x80sv/odom', '/x80sv/nav_fsm/mode'):
+        for topic in ('/ardrone/sonar_height', '/ardrone/altitude_controller/state', '/x80sv/odom',
+                      '/x80sv/nav_fsm/mode'):
             probe.wait_for_subscriber_node(topic, 'mcap_bag_recorder', 30.0)
         goal = PoseStamped()
         goal.header.frame_id = 'odom'
@@ -139,7 +140,8 @@ FIGURES_JS = """(() => {
       && i.getBoundingClientRect().width > 0, alt: i.alt}));
   const svgs = [...document.querySelectorAll('svg')].map(s => { const r = s.getBoundingClientRect();
       return {ok: r.width > 0 && r.height > 0, alt: 'svg'}; });
-  const external = [...document.querySelectorAll('[src],[href]')].map(e => e.getAttribute('src') || e.getAttribute('href'))
+  const external = [...document.querySelectorAll('[src],[href]')]
+      .map(e => e.getAttribute('src') || e.getAttribute('href'))
       .filter(u => !u.startsWith('data:') && !u.startsWith('#'));
   return JSON.stringify({figures: imgs.concat(svgs), external: external,
       headings: [...document.querySelectorAll('h2')].map(h => h.textContent),

@@ -333,9 +333,10 @@ def main():
     try:
         line = wait_line(bridge, 'ready on ws://')
         port = int(line.split('ready on ws://127.0.0.1:')[1].split()[0])
-        print(f'bench_bridge: foxglove_bridge on port {port}, domain {env["ROS_DOMAIN_ID"]}, {args.seconds:.0f} s phases')
-        for kind, hz in (('sonar_height', 200.0), ('sonar_height', 1000.0), ('sonar_height', None), ('image_100kB', 30.0),
-                         ('image_100kB', 200.0), ('image_100kB', None)):
+        print(f'bench_bridge: foxglove_bridge on port {port}, domain {env["ROS_DOMAIN_ID"]}, '
+              f'{args.seconds:.0f} s phases')
+        for kind, hz in (('sonar_height', 200.0), ('sonar_height', 1000.0), ('sonar_height', None),
+                         ('image_100kB', 30.0), ('image_100kB', 200.0), ('image_100kB', None)):
             r = synthetic(node, env, port, kind, args.seconds, hz)
             report_synthetic(f'{kind} at {hz:.0f} Hz' if hz else f'{kind} as fast as possible', r)
         ok = demo_graph(node, env, port, max(10.0, 2 * args.seconds))

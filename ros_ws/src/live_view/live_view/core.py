@@ -211,7 +211,8 @@ def _convert(current, type_name: str, value, where: str):
             return [_scalar(element, v, where) for v in value]
         factory = type(current[0]) if len(current) else _message_class(element)
         return [fill_message(factory(), v) for v in value]
-    if base in _INT_TYPES or base in _FLOAT_TYPES or base in ('boolean', 'bool') or base.startswith(('string', 'wstring')):
+    if (base in _INT_TYPES or base in _FLOAT_TYPES or base in ('boolean', 'bool')
+            or base.startswith(('string', 'wstring'))):
         return _scalar(base, value, where)
     if isinstance(value, dict):
         return fill_message(current, value)

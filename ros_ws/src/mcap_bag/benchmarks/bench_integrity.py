@@ -5,10 +5,11 @@
 
 1. Every bit of every byte (``--one-bit-per-byte``: one bit of each byte) of a small bag (zstd
    chunks) is flipped in turn. Each damaged file is read the way ``info --verify`` does
-   (``BagReader.verify``) and the way ``play`` does on a bag above the verify limit (``BagReader.messages`` without the up-front check). Reported: how many
-   flips each path refused with a BagError, how many gave exactly the original messages, and the
-   escapes (anything else: another exception, or different messages). The CI test samples a few
-   hundred positions; this is the full run.
+   (``BagReader.verify``) and the way ``play`` does on a bag above the verify limit
+   (``BagReader.messages`` without the up-front check). Reported: how many flips each path refused
+   with a BagError, how many gave exactly the original messages, and the escapes (anything else:
+   another exception, or different messages). The CI test samples a few hundred positions; this is
+   the full run.
 2. Writing ``--messages`` 100-byte messages with and without the data-section CRC (baseline,
    same process), and reading them back with ``verify`` versus a plain ``messages`` pass.
 """

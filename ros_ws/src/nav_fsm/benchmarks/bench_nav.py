@@ -75,7 +75,7 @@ def bench_sim_only(config, scenario, commands, period=0.05, step=0.01):
             sim.range_readings()
             sim.set_command(v, omega)
             sim.advance(period)
-            sim.clearance
+            _ = sim.clearance
         return time.perf_counter() - t0
     return best_of(run, 3)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from robot_common.angles import wrap_angle
+from robot_common.angles import wrap_angle  # noqa: F401 (re-exported)
 
 
 

@@ -149,7 +149,8 @@ def test_cli_json_and_plot(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- issue 16, items 10 and 11
-BOX_WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5], 'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]]}
+BOX_WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5],
+             'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]]}
 # the goal is free (the footprint fits) but fenced in: four bars with gaps narrower than the robot
 FENCE_WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5], 'obstacles': [
     [[0.9, -0.6], [2.0, -0.6], [2.0, -0.5], [0.9, -0.5]], [[0.9, 0.5], [2.0, 0.5], [2.0, 0.6], [0.9, 0.6]],

@@ -61,8 +61,8 @@ def main():
         pose = (0.1, 0.05, 0.3)
         assert all(a == b or abs(a - b) < 1e-9 for a, b in
                    zip(sensors.true_distances(pose), scalar_read(sensors, segments, pose)))
-        fast = timed(lambda: sensors.read(pose), 2000)
-        slow = timed(lambda: scalar_read(sensors, segments, pose), 200)
+        fast = timed(lambda sensors=sensors, pose=pose: sensors.read(pose), 2000)
+        slow = timed(lambda sensors=sensors, segments=segments, pose=pose: scalar_read(sensors, segments, pose), 200)
         print(f'{name:<14}{len(segments):>9}{sensors.ray_count:>6}{fast * 1e6:>17.1f}{slow * 1e6:>13.1f}'
               f'{slow / fast:>9.1f}x')
     sim = GroundRobotSim(World.load(world_file('cluttered')), config, noise_std=0.02)

@@ -91,7 +91,8 @@ def bench_single():
     print('single nonlinear run, RK4 step 1 ms')
     print(f'  12-state model, plain-float derivative : {fmt(sim_seconds, floats)}')
     print(f'  12-state model, numpy-array derivative : {fmt(sim_seconds / 10, arrays)}  (baseline)')
-    print(f'  ratio float / numpy (CPU)              : {(sim_seconds / floats.cpu) / (sim_seconds / 10 / arrays.cpu):9.1f}')
+    ratio = (sim_seconds / floats.cpu) / (sim_seconds / 10 / arrays.cpu)
+    print(f'  ratio float / numpy (CPU)              : {ratio:9.1f}')
     print(f'  DroneSimulator (controller+delays)     : {fmt(20.0, drone)}  (target >= 50)')
 
 

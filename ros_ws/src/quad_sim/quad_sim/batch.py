@@ -157,7 +157,7 @@ def simulate_altitude_batch(controller: Callable, setpoint, duration: float, *, 
             u = np.broadcast_to(u, (n,)).copy()
         history[k] = u
         out_t[k], out_z[:, k], out_v[:, k], out_y[:, k], out_r[:, k], out_u[:, k] = t, z, v, measured, sp, u
-        for j in range(hold):
+        for _ in range(hold):
             ts = k_step * step
             # index of the controller instant whose output is applied now (per run)
             src = np.floor((ts - actuator_delay) / control_period + 1e-9).astype(int)

@@ -8,7 +8,7 @@ wheel speeds are in rad/s, positive forward.
 from __future__ import annotations
 
 import math
-from robot_common.angles import wrap_angle
+from robot_common.angles import wrap_angle  # noqa: F401 (re-exported)
 
 
 def wheel_speeds_from_twist(v: float, omega: float, wheel_radius: float, wheel_separation: float):

@@ -130,7 +130,8 @@ def test_cmd_vel_moves_the_robot_and_the_watchdog_stops_it(launcher, probe, tmp_
     steady = [m for m in odom.snapshot() if m.twist.twist.linear.x == pytest.approx(0.2)]
     assert len(steady) > 10
     a, b = steady[0], steady[-1]
-    speed = (b.pose.pose.position.x - a.pose.pose.position.x) / (from_time_msg(b.header.stamp) - from_time_msg(a.header.stamp))
+    elapsed = from_time_msg(b.header.stamp) - from_time_msg(a.header.stamp)
+    speed = (b.pose.pose.position.x - a.pose.pose.position.x) / elapsed
     assert speed == pytest.approx(0.2, rel=0.02)
     assert abs(b.pose.pose.position.y) < 1e-6
     wheel = joints.snapshot()[-1]
@@ -268,4 +269,5 @@ def test_tf_frames_of_every_sensor_and_the_urdf_with_a_frame_prefix(launcher, pr
         tr = static[f'x80sv/{spec.frame_id}'].transform.translation
         assert (tr.x, tr.y, tr.z) == pytest.approx((spec.x, spec.y, 0.0))
     urdf = ET.fromstring(frames.wait_description())
-    assert {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'} == set(joints.wait(1)[-1].name)
+    wheels = {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'}
+    assert wheels == set(joints.wait(1)[-1].name)

@@ -64,7 +64,9 @@ def test_rep117_no_return_and_too_close():
 
 def test_noise_is_seeded_and_sized():
     world = World(bounds=[-1.0, -1.0, 1.0, 1.0])
-    make = lambda: RangeSensorArray([spec(noise=0.01)], world, rng=np.random.default_rng(7))
+    def make():
+        return RangeSensorArray([spec(noise=0.01)], world, rng=np.random.default_rng(7))
+
     a, b = make(), make()
     first = [a.read((0.0, 0.0, 0.0))[0] for _ in range(2000)]
     assert first == [b.read((0.0, 0.0, 0.0))[0] for _ in range(2000)]

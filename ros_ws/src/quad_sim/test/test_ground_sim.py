@@ -128,7 +128,8 @@ def test_collision_stops_at_contact_and_is_counted():
     assert sim.collided and sim.collision_count == 2
     sim.set_command(0.0, 2.0)                                 # turning in place at the wall is possible
     sim.advance(0.5)
-    assert sim.velocity[1] == pytest.approx(2.0) and sim.pose[2] == pytest.approx(1.0 - 0.1415, abs=0.005)  # after a 0.14 s ramp
+    # after a 0.14 s ramp
+    assert sim.velocity[1] == pytest.approx(2.0) and sim.pose[2] == pytest.approx(1.0 - 0.1415, abs=0.005)
 
 
 def test_collision_with_polygon_and_start_inside():

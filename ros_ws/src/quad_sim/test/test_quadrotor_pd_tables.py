@@ -114,7 +114,7 @@ def test_independent_integration_of_the_vertical_axis(responses):
     for (kp_d, ratio), (t, z) in responses.items():
         kp = -kp_d
 
-        def rhs(_, x):
+        def rhs(_, x, kp=kp, ratio=ratio):
             w = min(max(w0 + kp * ((4.0 - x[0]) - ratio * x[1]), low), high)
             return [x[1], 4.0 * p.thrust_coefficient * w * w / p.mass - p.gravity]
 

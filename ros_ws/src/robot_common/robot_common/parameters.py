@@ -113,7 +113,8 @@ class ParamSpec:
 
     def descriptor(self) -> ParameterDescriptor:
         """The ``ParameterDescriptor`` ROS tools show (``ros2 param describe``)."""
-        description = self.description + (f' [{self.unit}]' if self.unit and f'[{self.unit}]' not in self.description else '')
+        with_unit = self.unit and f'[{self.unit}]' not in self.description
+        description = self.description + (f' [{self.unit}]' if with_unit else '')
         descriptor = ParameterDescriptor(description=description, read_only=self.read_only,
                                          additional_constraints=self.constraints())
         if self.low is not None or self.high is not None:
@@ -281,7 +282,8 @@ class NodeSpec:
             default = spec.default
             declared = node.declare_parameter(spec.name, default, spec.descriptor())
             value = declared.value
-            values[spec.name] = list(value) if isinstance(value, (list, tuple)) or type(value).__name__ == 'array' else value
+            is_sequence = isinstance(value, (list, tuple)) or type(value).__name__ == 'array'
+            values[spec.name] = list(value) if is_sequence else value
         self.check_values(values)
 
         def coerce(parameters: list) -> list:

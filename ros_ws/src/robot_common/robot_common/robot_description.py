@@ -134,7 +134,8 @@ def x80sv_urdf(config: RobotConfig) -> str:
     r, half = config.wheel_radius, config.wheel_separation / 2
     robot = ET.Element('robot', name='x80sv')
     _materials(robot, {'body': (0.15, 0.15, 0.15, 1.0), 'tyre': (0.05, 0.05, 0.05, 1.0)})
-    _link(robot, BASE_FRAME, ('cylinder', {'radius': f'{config.footprint_radius:.6g}', 'length': f'{X80SV_HEIGHT:.6g}'}),
+    _link(robot, BASE_FRAME,
+          ('cylinder', {'radius': f'{config.footprint_radius:.6g}', 'length': f'{X80SV_HEIGHT:.6g}'}),
           origin=((0.0, 0.0, X80SV_HEIGHT / 2 - r), (0.0, 0.0, 0.0)), colour='body')
     for side, joint, y in (('left', LEFT_WHEEL_JOINT, half), ('right', RIGHT_WHEEL_JOINT, -half)):
         _link(robot, f'{side}_wheel_link',

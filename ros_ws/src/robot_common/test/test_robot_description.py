@@ -74,7 +74,7 @@ def joints_by_name(root):
 def test_x80sv_urdf_parses_with_the_wheel_joints_and_every_sensor(config):
     root = ET.fromstring(x80sv_urdf(config))
     assert root.tag == 'robot'
-    links = {l.get('name') for l in root.findall('link')}
+    links = {link.get('name') for link in root.findall('link')}
     assert links == {BASE_FRAME, 'left_wheel_link', 'right_wheel_link', *(s.frame_id for s in config.sensors)}
     joints = joints_by_name(root)
     for name, y in ((LEFT_WHEEL_JOINT, config.wheel_separation / 2), (RIGHT_WHEEL_JOINT, -config.wheel_separation / 2)):
@@ -106,14 +106,15 @@ def test_x80sv_urdf_follows_the_parameters_not_constants(config):
 
 def test_ardrone_urdf_parses_with_the_hull_and_every_frame():
     root = ET.fromstring(ardrone_urdf())
-    links = {l.get('name') for l in root.findall('link')}
+    links = {link.get('name') for link in root.findall('link')}
     assert links == {BASE_FRAME, *(t.child for t in ardrone_static_transforms())}
     assert numbers(root.find(f"link[@name='{BASE_FRAME}']/visual/geometry/box").get('size')) == list(ARDRONE_HULL)
     for transform in ardrone_static_transforms():
         joint = next(j for j in root.findall('joint') if j.find('child').get('link') == transform.child)
         assert joint.get('type') == 'fixed'
         rpy = numbers(joint.find('origin').get('rpy'))
-        assert rotation_matrix(quaternion_from_rpy(*rpy)) == pytest.approx(rotation_matrix(transform.rotation), abs=1e-5)
+        expected = rotation_matrix(transform.rotation)
+        assert rotation_matrix(quaternion_from_rpy(*rpy)) == pytest.approx(expected, abs=1e-5)
 
 
 def test_a_non_finite_sensor_pose_is_refused_with_its_frame_name():

@@ -113,7 +113,8 @@ def crafted_datagram(size: int = 65507, length: int = 255) -> bytes:
     """The most candidate frames with a matching ETX (wrong CRC) that fit in ``size`` bytes."""
     buf, fixed = bytearray(size), bytearray(size)
     for i in range(size - length - 9):
-        need = ((i, 0x5E), (i + 1, 0x02), (i + 2, 0x01), (i + 5, length), (i + 7 + length, 0x5E), (i + 8 + length, 0x0D))
+        need = ((i, 0x5E), (i + 1, 0x02), (i + 2, 0x01), (i + 5, length), (i + 7 + length, 0x5E),
+                (i + 8 + length, 0x0D))
         if all(not fixed[k] or buf[k] == v for k, v in need):
             for k, v in need:
                 buf[k], fixed[k] = v, 1

@@ -100,7 +100,8 @@ def _valid(pk) -> bool:
     return pk.encode()[-3] == p.crc8_bitwise(body) and len(pk.data) <= 255
 
 
-@settings(max_examples=300, deadline=None, database=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, database=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.binary(max_size=80), max_size=8))
 def test_random_bytes_never_raise_and_never_yield_bad_packets(chunks):
     dec = StreamDecoder()
@@ -114,7 +115,8 @@ frames = st.sampled_from([ACK, TRICKY, p.ack(), p.motor_command_all('velocity', 
                           p.set_pid('velocity', 0, 15, 0, 0), p.stream_request(124, 10)])
 
 
-@settings(max_examples=300, deadline=None, database=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, database=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(frames, min_size=1, max_size=6), st.data())
 def test_mutated_streams_never_yield_bad_packets(packet_list, data):
     stream = bytearray(b''.join(packet_list))

@@ -185,7 +185,7 @@ class X80Driver:
                 out.ranges = self._merge(out.ranges, self._custom_ranges(record))
             elif isinstance(record, RobotSystemPacket):
                 self.stats[f'robot_system_{record.code}'] += 1
-        for t, event in self.link.pop_events():
+        for _t, event in self.link.pop_events():
             out.events.append(event)
             if event == 'down':
                 self.odometry.reset_encoders()   # the robot may come back with fresh registers

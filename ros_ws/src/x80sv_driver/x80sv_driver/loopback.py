@@ -16,7 +16,7 @@ from .link import RobotLink
 
 
 class LockstepRig:
-    def __init__(self, emulator_args=(), settings: DriverSettings = DriverSettings(), config=None,
+    def __init__(self, emulator_args=(), settings: DriverSettings = DriverSettings(), config=None,  # noqa: B008 (frozen)
                  link_kwargs=None):
         self.config = config or load_robot_config()
         self.emulator_argv = ['--port', '0', *emulator_args]

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from quad_sim.unicycle import integrate_differential_drive, twist_from_wheel_speeds, wrap_angle
 
 from .conversions import counts_to_radians, encoder_delta, signed_encoder_speed
-from robot_common.angles import yaw_to_quaternion
+from robot_common.angles import yaw_to_quaternion  # noqa: F401 (re-exported)
 
 
 @dataclass(frozen=True)

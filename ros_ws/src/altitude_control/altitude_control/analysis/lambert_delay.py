@@ -106,7 +106,9 @@ def estimate_delay(overshoot_percent: float, peak_time: float, kp: float, b0: fl
     if b0 == 0.0:
         t_lo = 1.0 / (np.e * kp)
     else:
-        arg_f = lambda T: T * b1 * np.exp(-b0 * T) + INV_E
+        def arg_f(T):
+            return T * b1 * np.exp(-b0 * T) + INV_E
+
         grid = np.linspace(1e-6, t_max, 600)
         t_lo = _first_crossing(arg_f, grid, arg_f(grid)) or 1e-6
     t_lo = min(t_lo * (1 + 1e-9), t_max)

@@ -29,6 +29,11 @@ def _fmt(z, digits: int = 4) -> str:
     return f'{re_part:.{digits}f} {"+" if im_part >= 0 else "-"} {abs(im_part):.{digits}f}j'
 
 
+def _pv_rightmost(loop_gain: float) -> complex:
+    """Rightmost root of the P loop s + K e^{-0.37 s} = 0 with K = ``loop_gain`` (no verification)."""
+    return dde_roots.rightmost_roots(dde_roots.pv_loop(loop_gain, 0, 0.37), verify=False, origins=False).roots[0]
+
+
 _SIGNED_ZERO = re.compile(r'-(0(?:\.0+)?)(?![\d.])')
 
 
@@ -169,9 +174,8 @@ def _radius(V, out_dir, plots):
     V.append(_v('§5.5.1.1 / §7.6.1.1', 'first-order: Δ_Kg bound', '±0.6683 (instability beyond)',
                 f'stable for -0.9451 < Δ_Kg < {(np.pi / (2 * 0.37) + K) / 1.31:.4f}', 'discrepancy',
                 'exact: s + K e^{-sT} = 0 is stable iff 0 < K T < π/2 (K = K_P K_g); e.g. Δ_Kg = '
-                f'±0.70 gives rightmost roots '
-                f'{_fmt(dde_roots.rightmost_roots(dde_roots.pv_loop(1.31 * (0.9451 + 0.70), 0, 0.37), verify=False, origins=False).roots[0])}, '
-                f'{_fmt(dde_roots.rightmost_roots(dde_roots.pv_loop(1.31 * (0.9451 - 0.70), 0, 0.37), verify=False, origins=False).roots[0])}'))
+                f'±0.70 gives rightmost roots {_fmt(_pv_rightmost(1.31 * (0.9451 + 0.70)))}, '
+                f'{_fmt(_pv_rightmost(1.31 * (0.9451 - 0.70)))}'))
     for (dk, dt_, nref), case in zip([(0.01, 0.0, 0.1010), (0.01, -0.001, 0.1847), (-0.2, -0.01, 1.5272)],
                                      ('Case 1', 'Case 2', 'Case 3')):
         n = stability_radius.perturbation_norm_from_parameters(dk, dt_)['norm']
@@ -196,11 +200,13 @@ def _uncertainty(V, out_dir, plots):
     from scipy import stats
     tq = stats.t.ppf(0.975, 9)
     V.append(_v('(3.117)-(3.118)', 'Student-t 95 % half widths from s_Kg = 0.6895, s_τ = 0.0955, N = 10',
-                '±0.4932, ±0.0683, t = 2.262', f'±{tq * 0.6895 / np.sqrt(10):.4f}, ±{tq * 0.0955 / np.sqrt(10):.4f}, t = {tq:.3f}',
+                '±0.4932, ±0.0683, t = 2.262',
+                f'±{tq * 0.6895 / np.sqrt(10):.4f}, ±{tq * 0.0955 / np.sqrt(10):.4f}, t = {tq:.3f}',
                 'reproduced', 'scipy.stats.t; coverage of the procedure checked on simulated flights in the tests'))
-    V.append(_v('(3.119)', 'state-space of K_g/(τs²+s) at the nominal values', 'A = [[-7.6687, 0], [1, 0]], C = [0, 7.2477]',
-                _ss_text(sysid.summarize_flights([sysid.ReducedModel(0.9451, 0.1304, 0, 0, 0, 1, True),
-                                                  sysid.ReducedModel(0.9451, 0.1304, 0, 0, 0, 1, True)])['nominal_state_space']),
+    nominal = sysid.ReducedModel(0.9451, 0.1304, 0, 0, 0, 1, True)
+    V.append(_v('(3.119)', 'state-space of K_g/(τs²+s) at the nominal values',
+                'A = [[-7.6687, 0], [1, 0]], C = [0, 7.2477]',
+                _ss_text(sysid.summarize_flights([nominal, nominal])['nominal_state_space']),
                 'reproduced', '1/τ = 7.6687, K_g/τ = 7.2477'))
 
 

@@ -115,9 +115,9 @@ def _with_perturbation(A, B, E, perturb, td, name):
     perturb = perturb.upper()
     if perturb not in ('A', 'B', 'AB'):
         raise ValueError("perturb must be 'A', 'B' or 'AB'")
-    I = np.eye(A.shape[0])
-    return PerturbedDelaySystem(A=A, B=B, E=E, FA=I if 'A' in perturb else None,
-                                FB=I if 'B' in perturb else None, T=td, name=name)
+    eye = np.eye(A.shape[0])
+    return PerturbedDelaySystem(A=A, B=B, E=E, FA=eye if 'A' in perturb else None,
+                                FB=eye if 'B' in perturb else None, T=td, name=name)
 
 
 def _P(M: np.ndarray, gamma: float) -> np.ndarray:
@@ -245,7 +245,7 @@ def verify_radius(sys: PerturbedDelaySystem, res: StabilityRadiusResult) -> dict
                                     res.critical_s + 1e-3 * (1 + 1j))
     out['crossing_root_at_1.00'] = complex(crossing)
     out['crossing_matches_s_star'] = bool(ok and abs(crossing - res.critical_s) < 1e-5 * max(1, abs(res.critical_s)))
-    out['passed'] = bool(out[f'rightmost_root_at_0.99'].real < 0 < out[f'rightmost_root_at_1.01'].real
+    out['passed'] = bool(out['rightmost_root_at_0.99'].real < 0 < out['rightmost_root_at_1.01'].real
                          and out['crossing_matches_s_star']
                          and abs(out['norm_worst_perturbation'] - res.radius) < 1e-6 * res.radius)
     return out

@@ -229,7 +229,7 @@ def record_diagnostics(u, y, dt: float = 0.065, ground: float = 0.05, active: fl
            'hover_offset': 0.0, 'hover_offset_from': math.nan}
     if y.size >= 8:
         steady = np.abs(np.gradient(y, dt)) < steady_speed
-        for k, part in enumerate(np.array_split(np.arange(y.size), 4)):
+        for part in np.array_split(np.arange(y.size), 4):
             held = part[steady[part]]
             if held.size >= 5 and abs(float(np.median(u[held]))) > abs(out['hover_offset']):
                 out['hover_offset'], out['hover_offset_from'] = float(np.median(u[held])), float(part[0] * dt)
@@ -266,8 +266,8 @@ def describe_flight(bag: str, arx: dict, reduced: dict, samples: int, dt: float,
         if d.get('active_fraction', 1.0) < 0.5:
             why.append(f"a command in only {100 * d['active_fraction']:.0f} % of the samples (too little excitation)")
         if d.get('ground_fraction', 0.0) > 0.05:
-            why.append(f"{100 * d['ground_fraction']:.0f} % of the samples on the ground, where the model does not hold "
-                       f"(cut the record to the flight)")
+            why.append(f"{100 * d['ground_fraction']:.0f} % of the samples on the ground, "
+                       f"where the model does not hold (cut the record to the flight)")
         if abs(d.get('hover_offset', 0.0)) > 0.05:
             why.append(f"the altitude holds with a command of {d['hover_offset']:+.2f} m/s from t ≈ "
                        f"{d['hover_offset_from']:.0f} s: an input disturbance (a payload, a trim) that (3.116) "

@@ -94,8 +94,9 @@ class QuadSimNode(Node):
         step = declare(self, 'step', 0.001, 'RK4 integration step [s]', low=1e-5, high=0.01, read_only=True)
         tick = declare(self, 'sim_tick', 0.01, 'simulated time advanced per timer callback [s]', low=0.001, high=0.1,
                        read_only=True)
-        euler_angle_max = declare(self, 'euler_angle_max', 0.21, 'maximum tilt angle [rad] (SDK control:euler_angle_max)',
-                                  low=0.0, high=0.52, read_only=True)
+        euler_angle_max = declare(self, 'euler_angle_max', 0.21,
+                                  'maximum tilt angle [rad] (SDK control:euler_angle_max)', low=0.0, high=0.52,
+                                  read_only=True)
         control_vz_max = declare(self, 'control_vz_max', 1.0, 'maximum vertical speed [m/s]', low=0.2, high=2.0,
                                  read_only=True)
         control_yaw = declare(self, 'control_yaw', 1.75, 'maximum yaw rate [rad/s]', low=0.7, high=6.11,

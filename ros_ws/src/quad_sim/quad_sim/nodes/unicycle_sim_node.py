@@ -127,7 +127,8 @@ class UnicycleSimNode(Node):
         changes = {p.name: p.value for p in parameters if p.name in ('actuator_delay', 'sensor_delay')}
         if changes:
             self.sim.set_delays(actuator=changes.get('actuator_delay'), sensor=changes.get('sensor_delay'))
-            self.get_logger().info(f'delays now: actuator {self.sim.actuator_delay} s, sensor {self.sim.sensor_delay} s')
+            self.get_logger().info(f'delays now: actuator {self.sim.actuator_delay} s, '
+                                   f'sensor {self.sim.sensor_delay} s')
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ input
