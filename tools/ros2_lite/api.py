@@ -39,7 +39,7 @@ def cli_node(spin_time: float = 0.5, name: str = 'ros2cli') -> Iterator:
                              start_parameter_services=False, enable_rosout=False)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    node.executor_for_cli = executor
+    node.executor_for_cli = executor  # type: ignore[attr-defined]  # as ros2cli's DirectNode offers it
     try:
         if spin_time > 0:
             settle_graph(node, executor, spin_time)

@@ -67,9 +67,9 @@ def _convert(loader: yaml.SafeLoader, node: yaml.Node, path: Path):
             out.key_lines[key] = key_node.start_mark.line + 1
         return out
     if isinstance(node, yaml.SequenceNode):
-        out = _Sequence(_convert(loader, item, path) for item in node.value)
-        out.line, out.item_lines = line, [item.start_mark.line + 1 for item in node.value]
-        return out
+        seq = _Sequence(_convert(loader, item, path) for item in node.value)
+        seq.line, seq.item_lines = line, [item.start_mark.line + 1 for item in node.value]
+        return seq
     return loader.construct_object(node)
 
 

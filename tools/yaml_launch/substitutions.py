@@ -46,7 +46,7 @@ def has_substitutions(text: str) -> bool:
 def _parse_text(text: str, pos: int, stop: str) -> tuple[list[Part], int]:
     """Literal text and substitutions up to the ``stop`` character (or the end when empty)."""
     parts: list[Part] = []
-    buf = []
+    buf: list[str] = []
     while pos < len(text):
         if stop and text[pos] == stop:
             break
@@ -72,7 +72,7 @@ def _parse_sub(text: str, pos: int) -> tuple[Sub, int]:
     if not match:
         raise SubstitutionSyntaxError(f'expected a substitution name after "$(" in {text!r}')
     name, pos = match.group(0), match.end()
-    args = []
+    args: list[list[Part]] = []
     while True:
         while pos < len(text) and text[pos] in ' \t':
             pos += 1
@@ -86,8 +86,8 @@ def _parse_sub(text: str, pos: int) -> tuple[Sub, int]:
             args.append(arg)
             pos += 1
             continue
-        arg: list[Part] = []
-        buf = []
+        arg = []
+        buf: list[str] = []
         while pos < len(text) and text[pos] not in ' \t)':
             if text.startswith('$(', pos):
                 if buf:

@@ -57,7 +57,7 @@ def main(args) -> int:
         except AttributeError:
             raise VerbError(f"Invalid field '{args.field}': {type_name} has no such field") from None
         qos = choose_qos(node, topic, args.qos_reliability, args.qos_durability, args.qos_depth or 10)
-        received = []
+        received: list = []
 
         def on_message(msg):
             if args.once and received:

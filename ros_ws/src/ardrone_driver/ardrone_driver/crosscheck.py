@@ -51,7 +51,7 @@ def ours_options(data: bytes) -> dict:
     from .navdata import decode
 
     nav = decode(data)
-    out = {'_header': [nav.state, nav.sequence, nav.vision_flag]}
+    out: dict = {'_header': [nav.state, nav.sequence, nav.vision_flag]}
     for option in nav.options.values():
         if option.tag == 0xFFFF or not option.fields:
             continue

@@ -311,7 +311,7 @@ class ArdroneDriver:
                 self.stats[f'rejected_{group}'] += 1
             self._event('warn', 'rejected', f'navdata #{packet.sequence}: implausible {", ".join(rejected)} dropped')
         orientation = xy = None
-        if tel.roll is not None:
+        if tel.roll is not None and tel.pitch is not None and tel.yaw is not None:
             orientation = quaternion_from_euler(tel.roll, tel.pitch, tel.yaw)
             if tel.body_velocity is not None and tel.altitude is not None:
                 xy = self.odometry.update(tel.yaw, tel.body_velocity[0], tel.body_velocity[1], now)

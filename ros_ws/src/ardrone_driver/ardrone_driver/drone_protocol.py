@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from . import at_commands as at
 from . import navdata as nd
@@ -115,7 +116,7 @@ class DroneProtocol:
         self.start_bit = False
         self._select_prev = False
         self._start_armed = True
-        self._pcmd = None            # (flag, roll, pitch, gaz, yaw) of the last PCMD
+        self._pcmd: tuple | None = None   # (flag, roll, pitch, gaz, yaw) of the last PCMD
         self._watchdog_hover = False
         self.navdata_sequence = 0
         self.last_ref_seq = 0
@@ -236,9 +237,9 @@ class DroneProtocol:
         if not flag & at.PCMD_PROGRESSIVE:
             self.sim.hover()
             return
-        values = [min(1.0, max(-1.0, v)) for v in values]
-        forward, left, climb, yaw_rate = pcmd_to_physical(*values, self.euler_angle_max, self.control_vz_max,
-                                                          self.control_yaw)
+        roll, pitch, gaz, yaw = (min(1.0, max(-1.0, v)) for v in values)
+        forward, left, climb, yaw_rate = pcmd_to_physical(roll, pitch, gaz, yaw, self.euler_angle_max,
+                                                          self.control_vz_max, self.control_yaw)
         if climb > 0 and self.sim.observation().position[2] >= self.altitude_max:
             climb = 0.0
         self.sim.set_command(forward / SIM_EULER_MAX, left / SIM_EULER_MAX, climb, yaw_rate)
@@ -373,7 +374,7 @@ class DroneProtocol:
         minor = HOVER_LOST_COM_MINOR if (self._watchdog_hover and fs == 'hovering') else 0
         major = CONTROL_STATES.get(fs, ControlState.DEFAULT)
         battery = float(obs.battery_percent)
-        values = {
+        values: dict[int, dict] = {
             0: dict(ctrl_state=(int(major) << 16) | minor, vbat_flying_percentage=int(round(battery)),
                     theta=theta, phi=phi, psi=psi, altitude=sonar_mm,
                     vx=bvx * 1000.0, vy=-bvy * 1000.0, vz=-vz_world * 1000.0, detection_camera_type=3),
@@ -392,7 +393,7 @@ class DroneProtocol:
             24: dict(est_z=z, est_zdot=vz_world),
             26: dict(link_quality=1),
         }
-        options = []
+        options: list[tuple[int, Any]] = []
         for tag in sorted(LAYOUTS):
             if tag == 0xFFFF or not mask & (1 << tag):
                 continue

@@ -263,7 +263,7 @@ class ArdroneLink:
             if not math.isfinite(v):
                 raise ValueError(f'{name} must be finite, got {v!r}')
             values.append(min(1.0, max(-1.0, v)))
-        self.motion = tuple(values)
+        self.motion = (values[0], values[1], values[2], values[3])
         self.progressive = True
 
     def hover(self) -> None:
@@ -421,7 +421,7 @@ class ArdroneLink:
             if self.link_up:
                 self.link_up = False
                 self.stats.link_losses += 1
-            if now - self._last_trigger >= self.config.navdata_timeout:
+            if self._last_trigger is None or now - self._last_trigger >= self.config.navdata_timeout:
                 self.stats.retriggers += 1
                 self._start_session(now)
         if not force and self._last_send is not None and now - self._last_send < self.config.command_period:

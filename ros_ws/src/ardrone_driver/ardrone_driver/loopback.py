@@ -10,9 +10,10 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from dataclasses import replace
-from typing import Callable
+from typing import Any, Callable
 
 from .emulator import DroneEmulator, EmulatorConfig, LinkImpairment
 from .link import ArdroneLink, LinkConfig
@@ -21,11 +22,11 @@ from .link import ArdroneLink, LinkConfig
 class LoopbackEmulator:
     def __init__(self, config: EmulatorConfig | None = None, **ports):
         base = config or EmulatorConfig(verbose=False)
-        defaults = dict(at_port=0, navdata_port=0, video_port=0, control_port=0)
+        defaults: dict[str, Any] = dict(at_port=0, navdata_port=0, video_port=0, control_port=0)
         defaults.update(ports)
         self.config = replace(base, **defaults)
         self.emulator: DroneEmulator | None = None
-        self._thread = None
+        self._thread: threading.Thread | None = None
 
     def __enter__(self) -> DroneEmulator:
         self.emulator = DroneEmulator(self.config)
@@ -38,7 +39,8 @@ class LoopbackEmulator:
     def stop(self) -> None:
         if self.emulator is not None:
             self.emulator.stop()
-            self._thread.join(5.0)
+            if self._thread is not None:
+                self._thread.join(5.0)
             self.emulator.close()
             self.emulator = None
 
@@ -110,6 +112,7 @@ def start_flood(source: str, targets: list[tuple[str, int]], payloads: list[byte
     for host, port in targets:
         argv += [host, str(port)]
     proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert proc.stdin is not None   # stdin=PIPE
     proc.stdin.write(' '.join(p.hex() for p in payloads))
     proc.stdin.close()
     return proc
@@ -123,6 +126,7 @@ def finish_flood(proc: subprocess.Popen, timeout: float = 90.0) -> tuple[int, fl
         proc.kill()
         proc.wait()
         return 0, 0.0
+    assert proc.stdout is not None   # stdout=PIPE
     out = proc.stdout.read().split()
     proc.stdout.close()
     return (int(out[0]), float(out[1])) if len(out) == 2 else (0, 0.0)

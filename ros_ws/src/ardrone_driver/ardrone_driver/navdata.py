@@ -309,4 +309,4 @@ class SequenceFilter:
 
 def state_names(state: int) -> list[str]:
     """Names of the set state bits (for logs and diagnostics)."""
-    return [bit.name for bit in DroneState if state & bit]
+    return [str(bit.name) for bit in DroneState if state & bit]

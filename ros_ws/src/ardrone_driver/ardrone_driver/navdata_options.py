@@ -8,7 +8,9 @@ in decoded form). ``size`` includes the 4-byte TLV header, as on the wire.
 from __future__ import annotations
 
 import struct
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 CHECKSUM_TAG = 0xFFFF
 
@@ -19,6 +21,8 @@ class OptionLayout:
     name: str
     fields: tuple
     struct: struct.Struct = field(init=False, repr=False, compare=False)
+    _names: tuple | None = field(init=False, repr=False, compare=False, default=None)
+    _plan: tuple = field(init=False, repr=False, compare=False, default=())
 
     def __post_init__(self):
         fmt = '<' + ''.join(f'{count}{code}' if count > 1 else code for _, code, count in self.fields)
@@ -161,11 +165,11 @@ def unpack_fields(layout: OptionLayout, payload: bytes | memoryview, offset: int
     return {name: values[start] if stop is None else values[start:stop] for name, start, stop in layout._plan}
 
 
-def pack_fields(layout: OptionLayout, fields: dict) -> bytes:
+def pack_fields(layout: OptionLayout, fields: Mapping) -> bytes:
     """Encode a field dict (missing fields = 0) into the option payload (without TLV header)."""
-    flat = []
+    flat: list = []
     for name, _code, count in layout.fields:
-        value = fields.get(name)
+        value: Any = fields.get(name)
         if value is None:
             value = (0,) * count if count > 1 else 0
         if count > 1:

@@ -83,7 +83,7 @@ class MoveToPose:
         self.goal = (float(goal[0]), float(goal[1]), float(goal[2]))
         self.k_rho, self.k_alpha, self.k_beta = float(k_rho), float(k_alpha), float(k_beta)
         self.max_linear_speed, self.max_angular_speed = max_linear_speed, max_angular_speed
-        self.direction = None
+        self.direction: int | None = None
 
     def reset(self):
         self.direction = None

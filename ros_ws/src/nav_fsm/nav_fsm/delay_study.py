@@ -21,6 +21,7 @@ import hashlib
 import json
 import math
 import time
+from typing import Any
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -101,7 +102,7 @@ def evaluate_nav_task(spec_dict: dict, task: int) -> dict:
     t0 = time.perf_counter()
     spec = NavDelayStudy(**spec_dict)
     config = load_robot_config()
-    cols = {name: [] for name in RECORD_COLUMNS}
+    cols: dict[str, list] = {name: [] for name in RECORD_COLUMNS}
     scenarios = {}
     for k in range(*spec.task_range(task)):
         world, delay, noise = spec.sample(k)
@@ -194,12 +195,14 @@ def run_batch(args) -> dict:
                          control_period=args.control_period, task_size=args.task_size)
     if args.resume and not args.out:
         raise ValueError('--resume needs --out')
+    store: Any
     if args.out:
         sizes = {t: spec.task_range(t)[1] - spec.task_range(t)[0] for t in range(spec.n_tasks)}
         store = results.ResultStore(args.out, spec.to_dict(), spec.fingerprint(), sizes, resume=args.resume)
     else:
         store = engine.MemoryStore()
-    figures = engine.run_study(spec, store, scheduler=args.scheduler, workers=args.workers,
+    # NavDelayStudy offers the StudySpec interface the engine uses (tasks, fingerprint, to_dict)
+    figures = engine.run_study(spec, store, scheduler=args.scheduler, workers=args.workers,  # type: ignore[arg-type]
                                task_function=evaluate_nav_task)
     table = results.read_records(args.out) if args.out else store.table()
     curve = delay_curve(table, spec)

@@ -76,19 +76,19 @@ class Navigator:
         self.automaton = NavigationAutomaton(p.min_dwell)
         self.max_linear_speed = min(p.max_linear_speed or math.inf, config.max_linear_speed)
         self.max_angular_speed = min(p.max_angular_speed or math.inf, config.max_angular_speed)
-        self.goal = None
+        self.goal: tuple[float, float, float] | None = None
         self.distance_at_switch = math.inf
         self.time_in_mode: dict[str, float] = defaultdict(float)
-        self._last_time = None
-        self._last_seen = None
+        self._last_time: float | None = None
+        self._last_seen: float | None = None
         self._switch_position = (math.inf, math.inf)
         self._excursion = 0.0
-        self._last_direction = None
+        self._last_direction: str | None = None
         self._left_wall_time = -math.inf
         self.unreachable_reason = ''
         self.loops_without_progress = 0
         self._best_distance = math.inf
-        self._hit_point = None
+        self._hit_point: tuple | None = None
         self._hit_best = math.inf
         self._hit_excursion = 0.0
 

@@ -27,6 +27,8 @@ def random_convex_polygon(rng: np.random.Generator, center, radius_range=(0.15, 
 def free_path_exists(world: World, start, goal, clearance: float, cell: float = 0.05) -> bool:
     """Breadth-first search on a grid over the bounds; a cell is free when its centre has
     ``world.clearance >= clearance`` and lies outside every obstacle."""
+    if world.bounds is None:
+        raise ValueError('free_path_exists needs a world with bounds')
     xmin, ymin, xmax, ymax = world.bounds
     xs = np.arange(xmin + cell / 2, xmax, cell)
     ys = np.arange(ymin + cell / 2, ymax, cell)
@@ -73,7 +75,7 @@ def random_scenario(seed: int, obstacles: int = 6, size=(5.0, 4.0), footprint_ra
     for _ in range(200):
         start = (0.5, float(rng.uniform(0.6, height - 0.6)), float(rng.uniform(-math.pi, math.pi)))
         goal = (width - 0.5, float(rng.uniform(0.6, height - 0.6)), float(rng.uniform(-math.pi, math.pi)))
-        polygons = []
+        polygons: list = []
         while len(polygons) < obstacles:
             centre = (float(rng.uniform(1.1, width - 1.1)), float(rng.uniform(0.4, height - 0.4)))
             poly = random_convex_polygon(rng, centre)

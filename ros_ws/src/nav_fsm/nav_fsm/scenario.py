@@ -88,10 +88,10 @@ class RunResult:
     time_in_mode: dict
     reason: str = 'reached'
     # traces for plots and tests (not in the JSON summary)
-    times: np.ndarray = field(repr=False, default=None)
-    poses: np.ndarray = field(repr=False, default=None)
-    modes: list = field(repr=False, default=None)
-    hits: np.ndarray = field(repr=False, default=None)
+    times: np.ndarray | None = field(repr=False, default=None)
+    poses: np.ndarray | None = field(repr=False, default=None)
+    modes: list | None = field(repr=False, default=None)
+    hits: np.ndarray | None = field(repr=False, default=None)
 
     def summary(self) -> dict:
         return {

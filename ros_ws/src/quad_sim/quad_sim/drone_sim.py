@@ -75,6 +75,8 @@ def world_velocity(s):
 
 
 class DroneSimulator:
+    _x: np.ndarray   # state of the linear plant models, made by _setup_linear
+
     def __init__(self, preset='ardrone2', model='nonlinear', actuator_delay=0.0, sensor_delay=0.0,
                  noise_std=0.0, seed=0, step=0.001, control_vz_max=1.0, euler_angle_max=0.21,
                  control_yaw=1.75, control_period=0.005, takeoff_altitude=1.0, landing_speed=0.5,

@@ -90,8 +90,8 @@ class OnboardFlightController:
         self.euler_angle_max = euler_angle_max
         self.control_vz_max = control_vz_max
         self.control_yaw = control_yaw
-        self.hold = None  # (x, y, z) captured when hover starts
-        self.yaw_ref = None
+        self.hold: tuple[float, float, float] | None = None  # (x, y, z) captured when hover starts
+        self.yaw_ref: float | None = None
 
     def reset(self):
         self.hold = None
@@ -114,6 +114,7 @@ class OnboardFlightController:
         """(pitch*, roll*, vz*) holding the captured position, (3.73)/(3.74)."""
         if self.hold is None:
             self.capture_hold(state)
+        assert self.hold is not None
         x, y, z, roll, pitch, yaw, u, v, w = state[:9]
         hx, hy, hz = self.hold
         g = self.gains

@@ -95,7 +95,7 @@ class GroundRobotSim:
         self._radius = self.config.footprint_radius
         self._free = self.world.signed_clearance(self._x, self._y) - self._radius
         self._travel = 0.0
-        self._known_clearance = self._free + self._radius  # signed clearance of the current pose
+        self._known_clearance: float | None = self._free + self._radius  # signed clearance of the current pose
         self._collided = self._free < _CONTACT_TOLERANCE
         self.collision_count = 1 if self._collided else 0
         self.refused_commands = 0

@@ -40,7 +40,11 @@ class RangeSensorArray:
         self.specs: tuple[RangeSensorSpec, ...] = tuple(specs)
         self.world = world
         self.rng = rng
-        ray_x, ray_y, ray_yaw, ray_max, starts = [], [], [], [], []
+        ray_x: list[float] = []
+        ray_y: list[float] = []
+        ray_yaw: list[float] = []
+        ray_max: list[float] = []
+        starts: list[int] = []
         for spec in self.specs:
             n = rays_for(spec.field_of_view, ray_spacing)
             offsets = np.linspace(-spec.field_of_view / 2, spec.field_of_view / 2, n) if n > 1 else np.zeros(1)

@@ -273,7 +273,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None, spe
     # rclpy's own handlers would shut the context down before on_shutdown() could publish;
     # take SIGINT/SIGTERM ourselves and leave the spin loop between short waits instead.
     try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(args=None if args is None else list(args), signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl refuses the ROS arguments
         lines = [line for line in str(exc).splitlines() if line.strip()]
         print(f'{prog}: error: invalid ROS arguments: {lines[0] if lines else exc!r}',

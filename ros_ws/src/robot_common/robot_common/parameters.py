@@ -84,7 +84,7 @@ class ParamSpec:
         if isinstance(self.default, tuple):
             object.__setattr__(self, 'default', list(self.default))
         if kind == 'double[]':
-            object.__setattr__(self, 'default', [float(v) for v in self.default])
+            object.__setattr__(self, 'default', [float(v) for v in self.default])  # type: ignore[union-attr]
         if (self.low is not None or self.high is not None) and kind in ('bool', 'string', 'bool[]', 'string[]'):
             raise TypeError(f'{self.name}: a {kind} parameter has no range')
         problem = self.problem(self.default)

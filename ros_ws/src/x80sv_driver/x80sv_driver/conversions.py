@@ -38,7 +38,7 @@ CUSTOM_AD_VREF = 3.0
 
 # ----------------------------------------------------------------------------- range sensors
 
-def ir_ad_to_range(ad: int, min_range: float = 0.10, max_range: float = 0.80, *,
+def ir_ad_to_range(ad: float, min_range: float = 0.10, max_range: float = 0.80, *,
                    numerator_cm: float = IR_NUMERATOR_CM, vref: float = IR_VREF,
                    full_scale: float = IR_FULL_SCALE, offset_v: float = IR_OFFSET_V) -> float:
     """IR A/D → metres (§6.2), clamped to REP 117 values instead of Dr Robot's fake 0.09/0.81 m.
@@ -81,7 +81,7 @@ def ir_range_to_ad(distance: float, *, numerator_cm: float = IR_NUMERATOR_CM, vr
     return int(min(ADC_MAX, max(1, round(volts * full_scale / vref))))
 
 
-def sonar_cm_to_range(cm: int, min_range: float = 0.04, max_range: float = 2.55) -> float:
+def sonar_cm_to_range(cm: float, min_range: float = 0.04, max_range: float = 2.55) -> float:
     """Sonar byte → metres (§5.2, §6.1): 255 = no echo (+inf), ≤ 4 = too close (-inf)."""
     try:
         cm = float(cm)
@@ -180,7 +180,7 @@ class EncoderUnwrapper:
         if wrap < 2:
             raise ValueError(f'encoder wrap must be ≥ 2, got {wrap}')
         self.wrap = int(wrap)
-        self._last = None
+        self._last: int | None = None
         self.count = 0
 
     @property

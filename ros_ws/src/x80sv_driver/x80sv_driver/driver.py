@@ -137,7 +137,8 @@ class X80Driver:
         self.stats['velocity_frames'] += 1
 
     def _run_watchdog(self, now: float):
-        if not self.watchdog_active and now - self.last_command_time > self.settings.cmd_vel_timeout:
+        if (not self.watchdog_active and self.last_command_time is not None
+                and now - self.last_command_time > self.settings.cmd_vel_timeout):
             self.watchdog_active = True
             self.stats['watchdog_trips'] += 1
             self.target = (0, 0)
@@ -219,7 +220,7 @@ class X80Driver:
         return [self._ir(i, values[i]) for i in range(1, min(len(values), len(self._ir_specs)))]
 
     def _power(self, std: StandardSensorData) -> PowerReading:
-        currents = (0.0, 0.0)
+        currents: tuple[float, ...] = (0.0, 0.0)
         if self._latest_motor is not None:
             currents = tuple(conv.current_ad_to_amps(self._latest_motor.current[ch])
                              for ch in (self.config.left_motor_channel, self.config.right_motor_channel))
@@ -238,7 +239,7 @@ class X80Driver:
         counts = {name: self.stats[f'{name}_packets'] for name in names}
         previous, then = getattr(self, '_rate_base', (None, None))
         self._rate_base = (counts, now)
-        if previous is None or now <= then:
+        if previous is None or then is None or now <= then:
             return {name: 0.0 for name in names}
         return {name: (counts[name] - previous[name]) / (now - then) for name in names}
 

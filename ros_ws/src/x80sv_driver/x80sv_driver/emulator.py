@@ -103,11 +103,11 @@ def peer_address(text: str) -> tuple:
     host, sep, port = text.rpartition(':')
     if not sep or not host:
         raise argparse.ArgumentTypeError(f'--peer must be HOST:PORT, got {text!r}')
-    port = port_number(port)
-    if port == 0:
+    number = port_number(port)
+    if number == 0:
         raise argparse.ArgumentTypeError('--peer needs the port the host sends from, not 0')
     try:
-        return socket.gethostbyname(host), port
+        return socket.gethostbyname(host), number
     except OSError:
         raise argparse.ArgumentTypeError(f'--peer: cannot resolve host {host!r}') from None
 
@@ -165,11 +165,11 @@ class EmulatorServer:
         self.session_timeout = getattr(args, 'session_timeout', 2.0)
         self.sock = self._open_socket((args.host, args.port))
         self.address = self.sock.getsockname()
-        self.peer = None                 # the session's host: streams go there
+        self.peer: tuple[str, int] | None = None   # the session's host: streams go there
         self.peer_last_rx = -math.inf    # emulator time of its last datagram
         self.connected = False           # socket connect()-ed to the peer
         self.foreign_datagrams = 0       # datagrams from other senders, ignored
-        self.last_foreign = None
+        self.last_foreign: tuple[str, int] | None = None
         self.socket_errors = 0
         self.stop = False
         self._logged_errors: dict = {}
@@ -204,6 +204,7 @@ class EmulatorServer:
         self.sock.close()       # a connected UDP socket cannot be disconnected portably: re-bind
         self.sock = self._open_socket(self.address)
         self.connected = False
+        assert self.peer is not None   # connected implies a peer
         print(f'x80sv_emulator: session of {self.peer[0]}:{self.peer[1]} timed out after '
               f'{self.session_timeout} s of silence; waiting for a host', flush=True)
 
@@ -283,7 +284,7 @@ class EmulatorServer:
         try:
             if self.connected:
                 self.sock.send(datagram)
-            else:
+            elif self.peer is not None:
                 self.sock.sendto(datagram, self.peer)
         except OSError as exc:
             self._io_error(f'send error: {exc}')
@@ -304,6 +305,7 @@ class EmulatorServer:
         if now < self._next_log:
             return
         if self.foreign_datagrams != self._logged_foreign:
+            assert self.last_foreign is not None   # set with every foreign datagram
             host, port = self.last_foreign
             print(f'x80sv_emulator: ignored {self.foreign_datagrams - self._logged_foreign} datagram(s) from '
                   f'other senders (last {host}:{port}; total {self.foreign_datagrams})', flush=True)

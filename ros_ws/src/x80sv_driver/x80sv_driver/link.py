@@ -147,7 +147,7 @@ class RobotLink:
                 self.stats[f'rx_did_{pk.did}'] += 1
                 if pk.did == p.DID.SYSTEM and pk.data and pk.data[0] in self.ack_codes:
                     self.send(p.ack(), now)
-        elif self.state == LinkState.UP and now - self.last_rx > self.link_timeout:
+        elif self.state == LinkState.UP and self.last_rx is not None and now - self.last_rx > self.link_timeout:
             self.state = LinkState.DOWN
             self.events.append((now, 'down'))
             self.stats['link_lost'] += 1
@@ -161,7 +161,9 @@ class RobotLink:
         return packets
 
     def _read(self, now: float) -> list[p.Packet]:
-        packets = []
+        packets: list[p.Packet] = []
+        if self.sock is None:   # closed
+            return packets
         for _ in range(MAX_DATAGRAMS_PER_POLL):
             try:
                 data, addr = self.sock.recvfrom(65536)

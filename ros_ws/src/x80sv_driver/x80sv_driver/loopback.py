@@ -25,7 +25,7 @@ class LockstepRig:
         port = self.server.address[1]
         self.link = RobotLink('127.0.0.1', port, clock=lambda: self.t, **(link_kwargs or {}))
         self.driver = X80Driver(self.config, self.link, settings)
-        self.updates = []
+        self.updates: list = []
 
     def _start_emulator(self, port: int = 0):
         argv = list(self.emulator_argv)

@@ -63,8 +63,8 @@ class WheelOdometry:
         self.max_counts_per_second = config.max_wheel_angular_speed * n / (2 * math.pi)
         self.pose = tuple(float(v) for v in start)
         self.wheel_angles = [0.0, 0.0]       # accumulated since start, across re-anchoring
-        self._anchor = None                  # (registers, time) of the last accepted packet
-        self._suspect = None                 # (registers, time) of the last rejected one
+        self._anchor: tuple[tuple, float] | None = None   # (registers, time) of the last accepted packet
+        self._suspect: tuple[tuple, float] | None = None  # (registers, time) of the last rejected one
         self.samples = 0
         self.resets = 0
         self.rejected = 0

@@ -86,9 +86,9 @@ class PidTerm(IntEnum):
 
 
 STREAM_DIDS = (DID.MOTOR_SENSOR, DID.CUSTOM_SENSOR, DID.STANDARD_SENSOR, DID.ALL_SENSOR)
-SINGLE_MOTION = {DID.MOTOR_POSITION: 'position', DID.MOTOR_PWM: 'pwm',
+SINGLE_MOTION: dict[int, str] = {DID.MOTOR_POSITION: 'position', DID.MOTOR_PWM: 'pwm',
                  DID.MOTOR_VELOCITY: 'velocity', DID.SERVO: 'servo'}
-ALL_MOTION = {DID.MOTOR_POSITION_ALL: 'position', DID.MOTOR_PWM_ALL: 'pwm',
+ALL_MOTION: dict[int, str] = {DID.MOTOR_POSITION_ALL: 'position', DID.MOTOR_PWM_ALL: 'pwm',
               DID.MOTOR_VELOCITY_ALL: 'velocity', DID.SERVO_ALL: 'servo'}
 _SINGLE_DID = {kind: did for did, kind in SINGLE_MOTION.items()}
 _ALL_DID = {kind: did for did, kind in ALL_MOTION.items()}

@@ -117,7 +117,7 @@ class EmulatedPMS5005:
         self.servos = [0] * p.CHANNELS
         self.servo_enabled = [False] * p.CHANNELS
         self.digital_outputs = 0
-        self.streams = {did: Stream() for did in (p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR,
+        self.streams: dict[int, Stream] = {did: Stream() for did in (p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR,
                                                   p.DID.CUSTOM_SENSOR)}
         self.decoder = StreamDecoder(accept_rids={p.RID_PMS5005})
         self.errors: Counter = Counter()
@@ -135,7 +135,7 @@ class EmulatedPMS5005:
         self.motor = MotorModel(no_load_speed=self.config.max_wheel_angular_speed,
                                 max_acceleration=self.config.max_wheel_angular_acceleration)
         self.wheel_loops = [WheelServo(BOARD_PERIOD) for _ in self._wheel_channels]
-        self._gains = [None, None]           # cached (velocity, position) Gains per wheel
+        self._gains: list[tuple | None] = [None, None]   # cached (velocity, position) Gains per wheel
         self._next_tick = self._now
 
     # ------------------------------------------------------------------ host → robot
@@ -323,16 +323,17 @@ class EmulatedPMS5005:
             ch = self.channels[channel]
             low, high = self.motor.duty_limits(self._wheel_signs[index] * speeds[index])
             limits = (low * (PWM_NEUTRAL + 1), high * (PWM_NEUTRAL + 1))
-            if self._gains[index] is None:
-                self._gains[index] = (ch.gains('velocity'), ch.gains('position'))
+            gains = self._gains[index]
+            if gains is None:
+                gains = self._gains[index] = (ch.gains('velocity'), ch.gains('position'))
             if not ch.enabled:
                 loop.idle(counts[index])
             elif ch.mode == p.ControlMode.VELOCITY:
                 reference = ch.polarity * self._current_velocity_target(ch, now)
-                loop.velocity(self._gains[index][0], reference, counts[index], limits)
+                loop.velocity(gains[0], reference, counts[index], limits)
             elif ch.mode == p.ControlMode.POSITION:
                 error = self._position_reference(ch, now) - counts[index]
-                loop.position(self._gains[index][1], error, counts[index], limits)
+                loop.position(gains[1], error, counts[index], limits)
             else:
                 loop.pwm(PWM_NEUTRAL + ch.polarity * (ch.target - PWM_NEUTRAL), counts[index])
 

@@ -8,6 +8,7 @@ encoding (the emulator's side) writes exactly the documented lengths.
 from __future__ import annotations
 
 import struct
+from typing import Any
 from dataclasses import dataclass
 
 from .protocol import DID, RID_HOST, Packet, ProtocolError, encode_frame
@@ -129,7 +130,7 @@ class RobotSystemPacket:
         return cls(data[0])
 
 
-ROBOT_PACKETS = {DID.MOTOR_SENSOR: MotorSensorData, DID.STANDARD_SENSOR: StandardSensorData,
+ROBOT_PACKETS: dict[int, Any] = {DID.MOTOR_SENSOR: MotorSensorData, DID.STANDARD_SENSOR: StandardSensorData,
                  DID.CUSTOM_SENSOR: CustomSensorData, DID.SYSTEM: RobotSystemPacket}
 
 

@@ -77,7 +77,7 @@ def velocity_step(target: int = 378, gains=None, duration: float = 1.5, robot=No
     if gains is not None:
         for channel in (left, right):
             robot.receive(p.set_pid('velocity', channel, *gains))
-    values = [None] * p.CHANNELS
+    values: list[int | None] = [None] * p.CHANNELS
     values[left], values[right] = target, -target
     robot.receive(p.motor_command_all('velocity', values))
     return record(robot, duration, target, dt)

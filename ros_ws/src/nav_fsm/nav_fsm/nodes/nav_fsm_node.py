@@ -69,7 +69,7 @@ class NavFsmNode(Node):
             elif isinstance(f.default, bool):
                 gains[f.name] = declare(self, f.name, f.default, description)
             else:
-                gains[f.name] = declare(self, f.name, float(f.default), description, low=low, high=high)
+                gains[f.name] = declare(self, f.name, float(f.default), description, low=low, high=high)  # type: ignore[arg-type]
         self.params = NavParams(**gains)
         rate = declare(self, 'control_rate', 20.0, 'navigator update rate [Hz]', low=1.0, high=200.0)
         self.odom_timeout = declare(self, 'odom_timeout', 0.5, 'stop when no odom for this long [s]',
@@ -84,7 +84,8 @@ class NavFsmNode(Node):
         self.navigator = Navigator(self.config, self.params)
         self.pose = None
         self.odom_time = None
-        self.ranges = {spec.frame_id: (math.nan, None) for spec in self.config.sensors}
+        self.ranges: dict[str, tuple[float, float | None]] = {
+            spec.frame_id: (math.nan, None) for spec in self.config.sensors}
         self.last_range_time = None
         self.goals_received = 0
         self.goals_rejected = 0
@@ -99,7 +100,7 @@ class NavFsmNode(Node):
         for group, specs in (('ir', self.config.ir_sensors), ('sonar', self.config.sonar_sensors)):
             for index, spec in enumerate(specs):
                 self.create_subscription(Range, f'{group}_{index}',
-                                         lambda msg, frame=spec.frame_id: self._on_range(frame, msg),
+                                         lambda msg, frame=spec.frame_id: self._on_range(frame, msg),  # type: ignore[misc]
                                          qos_profile_sensor_data)
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, RELIABLE)
         self.add_on_set_parameters_callback(self._on_parameters)

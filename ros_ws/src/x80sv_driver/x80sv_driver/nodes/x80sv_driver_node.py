@@ -98,7 +98,7 @@ class X80svDriverNode(Node):
         self.range_pubs = {s.frame_id: self.create_publisher(Range, topic_for(s.frame_id), 10)
                            for s in self.config.sensors}
         if self.stamped:
-            self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self._on_twist(m.twist), 10)
+            self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self._on_twist(m.twist), 10)  # type: ignore[attr-defined]
         else:
             self.create_subscription(Twist, 'cmd_vel', self._on_twist, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
