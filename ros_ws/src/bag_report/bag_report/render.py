@@ -224,7 +224,7 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
 
     duration, goal_note = rd.time_to_goal(run, ns)
     length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
-    rows = [['time to goal', _fmt(duration, 2, ' s') if duration is not None else goal_note],
+    rows: list[list] = [['time to goal', _fmt(duration, 2, ' s') if duration is not None else goal_note],
             ['path length', _fmt(length, 2, ' m')]]
     if goals and len(xy):
         g = goals[-1][1].pose.position

@@ -21,7 +21,7 @@ import os
 import struct
 import zlib
 from dataclasses import dataclass, field
-from typing import Iterable, Iterator
+from typing import Any, Iterable, Iterator
 
 import yaml
 from mcap.exceptions import McapError
@@ -38,7 +38,7 @@ _FOOTER_TAIL = 1 + 8 + 20 + len(MAGIC)  # opcode, length, footer body, magic
 try:
     from zstandard import ZstdError
 except ImportError:  # the mcap library then cannot read zstd chunks either
-    ZstdError = McapError
+    ZstdError = McapError  # type: ignore[misc,assignment]
 _DECODE_ERRORS = (McapError, ZstdError, struct.error, zlib.error, EOFError, ValueError, KeyError,
                   IndexError, MemoryError, UnicodeDecodeError, OverflowError, OSError, TypeError,
                   AttributeError)
@@ -322,13 +322,14 @@ class BagReader:
                     reader = SeekingReader(handle)
                     summary = reader.get_summary()
                     if summary is not None and not self.ros_distro:
-                        for record in reader.iter_metadata():
-                            self._note_metadata_record(record)
+                        for metadata in reader.iter_metadata():
+                            self._note_metadata_record(metadata)
             except _DECODE_ERRORS as exc:
                 raise BagError(f'{path}: corrupt MCAP summary ({_describe(exc)})') from None
         indexed = bool(summary and summary.chunk_indexes and summary.statistics)
         result = FileSummary(path, complete, indexed, size)
         if indexed:
+            assert summary is not None and summary.statistics is not None   # indexed says so
             self._add_channels(summary.schemas, summary.channels.values())
             stats = summary.statistics
             for channel_id, count in stats.channel_message_counts.items():
@@ -340,9 +341,9 @@ class BagReader:
         schemas: dict[int, Schema] = {}
         channels: dict[int, Channel] = {}
         with open(path, 'rb') as handle:
-            reader = StreamReader(handle, validate_crcs=True)
+            scan = StreamReader(handle, validate_crcs=True)
             try:
-                for record in reader.records:
+                for record in scan.records:
                     if isinstance(record, Schema):
                         schemas[record.id] = record
                     elif isinstance(record, Metadata):
@@ -385,7 +386,7 @@ class BagReader:
         if record.name != 'rosbag2' or self.ros_distro:
             return
         try:
-            info = yaml.safe_load(record.metadata.get('serialized_metadata', '')) or {}
+            info: Any = yaml.safe_load(record.metadata.get('serialized_metadata', '')) or {}
             info = info.get('rosbag2_bagfile_information', info)
             self.ros_distro = str(info.get('ros_distro') or record.metadata.get('ROS_DISTRO', ''))
         except (yaml.YAMLError, AttributeError):
@@ -416,7 +417,7 @@ class BagReader:
         """QoS and hashes from metadata.yaml where the MCAP channel did not carry them."""
         for entry in self.metadata.get('topics_with_message_count') or []:
             meta = (entry or {}).get('topic_metadata') or {}
-            topic = self.topics.get(meta.get('name'))
+            topic = self.topics.get(str(meta.get('name')))
             if topic is None:
                 continue
             if not topic.offered_qos_profiles:

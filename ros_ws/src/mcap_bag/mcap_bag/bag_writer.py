@@ -22,7 +22,7 @@ import errno
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import BinaryIO, Callable
 
 import yaml
 from mcap.writer import CompressionType, Writer
@@ -104,7 +104,7 @@ _FULL = {errno.ENOSPC: 'disk full', errno.EFBIG: 'file size limit reached',
 def describe_os_error(exc: OSError) -> str:
     """``No space left on device (disk full)`` and the like: the OS text and what it means."""
     text = exc.strerror or str(exc)
-    meaning = _FULL.get(exc.errno)
+    meaning = _FULL.get(exc.errno) if exc.errno is not None else None
     return f'{text} ({meaning})' if meaning else text
 
 
@@ -159,11 +159,11 @@ class BagWriter:
         self._schema_text: dict[str, str] = {}
         self.files: list[FileInfo] = []
         self._writer: Writer | None = None
-        self._stream = None
+        self._stream: BinaryIO | None = None
         self._schemas: dict[str, int] = {}
         self._closed = False
         self._created: list[str] = []  # files this writer made, removed if nothing is kept
-        self._durable = None  # (file index, offset, file snapshot, topic counts) at the last flush
+        self._durable: tuple | None = None  # (file index, offset, file snapshot, topic counts) at the last flush
         try:
             self._open_file()
             self._write_metadata_yaml()
@@ -209,6 +209,7 @@ class BagWriter:
                 self._split()
                 current = self.files[-1]
             channel = current.channels[topic]
+            assert self._writer is not None and self._stream is not None   # a file is open until close()
             self._writer.add_message(channel, log_time_ns, data, publish_time_ns or log_time_ns)
         except OSError as exc:
             self._fail(exc, self._current_path())
@@ -240,6 +241,7 @@ class BagWriter:
         if self._closed:
             return
         try:
+            assert self._writer is not None and self._stream is not None   # a file is open until close()
             self._writer.flush()
             self._mark_durable()
             self._write_metadata_yaml()
@@ -267,7 +269,8 @@ class BagWriter:
             return
         self._closed = True
         try:
-            self._stream.close()
+            if self._stream is not None:
+                self._stream.close()
         except OSError:
             pass
         self._remove_everything()
@@ -291,6 +294,7 @@ class BagWriter:
     def _mark_durable(self):
         """Remember what is on disk now: the open file's length and the counts it holds."""
         current = self.files[-1]
+        assert self._writer is not None and self._stream is not None   # a file is open until close()
         self._durable = (len(self.files) - 1, self._stream.tell(),
                          (current.message_count, current.start_ns, current.end_ns),
                          [t.message_count for t in self.topics])
@@ -400,6 +404,7 @@ class BagWriter:
     def _should_split(self, current: FileInfo, log_time_ns: int) -> bool:
         if self.max_bag_duration_ns and log_time_ns - current.start_ns >= self.max_bag_duration_ns:
             return True
+        assert self._writer is not None and self._stream is not None   # a file is open until close()
         return bool(self.max_bag_size) and self._stream.tell() >= self.max_bag_size
 
     def _open_file(self):
@@ -420,6 +425,7 @@ class BagWriter:
 
     def _register_channel(self, index: int):
         topic = self.topics[index]
+        assert self._writer is not None and self._stream is not None   # a file is open until close()
         schema = self._schemas.get(topic.type)
         if schema is None:
             schema = self._writer.register_schema(
@@ -431,6 +437,7 @@ class BagWriter:
              'topic_type_hash': topic.type_description_hash})
 
     def _finish_file(self):
+        assert self._writer is not None and self._stream is not None   # a file is open until close()
         self._writer.flush()
         self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_metadata(self.metadata())})
         self._writer.finish()

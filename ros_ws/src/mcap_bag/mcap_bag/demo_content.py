@@ -9,6 +9,7 @@ fractions so they round-trip exactly.
 from __future__ import annotations
 
 import math
+from typing import Any, Callable
 
 # (relative topic name, type): the set the acceptance criteria require.
 TOPICS = (
@@ -105,8 +106,8 @@ def mismatches(obj, expected: dict, path: str = '') -> list[str]:
 
 def counter_of(type_name: str, fields_or_obj) -> int:
     """Recover ``k`` from a message, so tests can match received to published messages."""
-    get = (fields_or_obj.get if isinstance(fields_or_obj, dict)
-           else lambda name: getattr(fields_or_obj, name))
+    get: Callable[[str], Any] = (fields_or_obj.get if isinstance(fields_or_obj, dict)
+                                 else lambda name: getattr(fields_or_obj, name))
     if type_name == 'std_msgs/msg/String':
         return int(get('data').split()[-1])
     if type_name == 'std_msgs/msg/Float64':

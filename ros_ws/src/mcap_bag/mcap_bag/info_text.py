@@ -130,8 +130,8 @@ def format_info(reader: BagReader, verbose: bool = False) -> str:
 
 
 def _request_response_counts(reader: BagReader, services) -> dict[str, tuple[int, int]]:
-    requests = {t.name: set() for t in services}
-    responses = {t.name: set() for t in services}
+    requests: dict[str, set] = {t.name: set() for t in services}
+    responses: dict[str, set] = {t.name: set() for t in services}
     if services:
         for topic, _log, _pub, data in reader.messages([t.name for t in services]):
             key = service_event_key(data)

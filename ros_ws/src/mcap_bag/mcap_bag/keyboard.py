@@ -12,7 +12,7 @@ import os
 import select
 import sys
 import threading
-from typing import Callable
+from typing import Any, Callable
 
 SPACE = 'SPACE'
 CURSOR_UP = 'CURSOR_UP'
@@ -69,8 +69,9 @@ class KeyboardControls:
         self.bindings = dict(bindings)
         self.fd = sys.stdin.fileno() if fd is None else fd
         self.active = False
-        self._saved = None
-        self._stop_read, self._stop_write = None, None
+        self._saved: Any = None      # termios attributes to restore
+        self._stop_read: Any = None  # pipe that wakes the listener thread
+        self._stop_write: Any = None
         self._thread: threading.Thread | None = None
 
     def start(self) -> bool:

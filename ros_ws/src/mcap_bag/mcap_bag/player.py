@@ -192,7 +192,8 @@ class Player(Node):
     def _publish_clock(self, bag_ns: int):
         msg = self._clock_msg()
         msg.clock.sec, msg.clock.nanosec = divmod(bag_ns, 1_000_000_000)
-        self._clock_pub.publish(msg)
+        if self._clock_pub is not None:
+            self._clock_pub.publish(msg)
 
     def _wait_for_acks(self):
         for publisher in self._outputs.values():

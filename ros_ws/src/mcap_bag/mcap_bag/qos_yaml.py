@@ -9,6 +9,8 @@ already-parsed list, and normalises to the string form.
 
 from __future__ import annotations
 
+from typing import Any
+
 import yaml
 
 from .errors import BagError
@@ -145,7 +147,7 @@ def parse_qos_overrides(document, source: str = '--qos-profile-overrides-path') 
     for topic, profile in document.items():
         if not isinstance(profile, dict):
             raise BagError(f'{source}: {topic}: expected a map of QoS policies')
-        clean = {}
+        clean: dict[str, Any] = {}
         for key, value in profile.items():
             if key in _OVERRIDE_POLICIES:
                 text = str(value).strip().lower()

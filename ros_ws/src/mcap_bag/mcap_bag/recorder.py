@@ -20,6 +20,7 @@ subscription QoS of the topics it names.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -46,7 +47,7 @@ class Recorder(Node):
         self.writer = writer
         self.selection = selection
         self.queue_depth = int(queue_depth)
-        self._recorded: dict[str, object] = {}
+        self._recorded: dict[str, tuple[Any, Any, int]] = {}   # topic -> (subscription, type, index)
         self._ignored: set[str] = set()
         self.paused = bool(start_paused)
         self.skipped_while_paused = 0
@@ -140,7 +141,7 @@ class Recorder(Node):
         write = self.writer.write
         stamp = self._stamp
 
-        holder = []
+        holder: list = []
 
         def on_message(data, info):
             log_ns = stamp(info['received_timestamp'])
@@ -157,7 +158,8 @@ class Recorder(Node):
                 if log_ns is not None:
                     write(index, data, log_ns, info['source_timestamp'])
 
-        subscription = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
+        # rclpy passes the message info as a second argument to a callback that takes two
+        subscription = self.create_subscription(msg_type, topic, on_message, qos, raw=True)  # type: ignore[arg-type]
         holder.append(subscription)
         self._recorded[topic] = (subscription, msg_type, index)
         self.get_logger().info(f'subscribed to {topic} [{type_name}] ({reliability}, {durability})')

@@ -19,7 +19,10 @@ from __future__ import annotations
 import signal
 import sys
 import traceback
-from typing import Callable
+from typing import TYPE_CHECKING, Any, Callable
+
+if TYPE_CHECKING:   # rclpy is imported when a node starts, not for --help
+    from rclpy.node import Node
 
 from .errors import BagError, UsageError
 
@@ -51,7 +54,7 @@ def check_params_files(args) -> None:
                              '{ros__parameters: {...}}')
 
 
-def run(factory: Callable[[], object], args=None, name: str = 'mcap_bag', spec=None) -> int:
+def run(factory: Callable[[], Node], args=None, name: str = 'mcap_bag', spec=None) -> int:
     """Run the node made by ``factory`` until stopped or done; returns the exit code (above).
 
     With ``spec`` (a :class:`robot_common.parameters.NodeSpec`), ``-h``/``--help`` prints the
@@ -199,7 +202,7 @@ def load_qos_overrides(path: str | None) -> dict:
              'durability': DurabilityPolicy, 'liveliness': LivelinessPolicy}
     result = {}
     for topic, profile in overrides.items():
-        kwargs = {'history': HistoryPolicy.KEEP_LAST, 'depth': 10}
+        kwargs: dict[str, Any] = {'history': HistoryPolicy.KEEP_LAST, 'depth': 10}
         for key, value in profile.items():
             if key in enums:
                 kwargs[key] = enums[key][value.upper()]

@@ -21,6 +21,7 @@ import queue
 import sys
 import threading
 import time
+from typing import Any
 
 import foxglove
 from foxglove.websocket import Capability, ServerListener
@@ -134,7 +135,7 @@ class FoxgloveBridge(Node, ServerListener):
         self.channels: dict[str, tuple[str, foxglove.Channel]] = {}   # topic -> (type, channel)
         self.topic_of_channel: dict[int, str] = {}
         self.subscribers: dict[str, set[int]] = {}                  # topic -> client ids
-        self.ros_subs: dict[str, object] = {}
+        self.ros_subs: dict[str, Any] = {}
         self.client_channels: dict[tuple[int, int], dict] = {}      # (client, channel id) -> info
         self.client_publishers: dict[tuple[str, str], object] = {}
         self.offered_services: dict[str, str] = {}                          # name -> type
@@ -364,7 +365,7 @@ class FoxgloveBridge(Node, ServerListener):
             pairs = list(zip(names, values))
         result = []
         for name, value in pairs:
-            native = core.ros_value_to_native(value)
+            native: Any = core.ros_value_to_native(value)
             if native is None:
                 continue
             wire = f'{node}{core.PARAM_SEP}{name}'
@@ -388,7 +389,7 @@ class FoxgloveBridge(Node, ServerListener):
                 node, name = core.split_parameter_name(wire)
             except ValueError:
                 continue
-            by_node.setdefault(node, []).append(name)
+            by_node.setdefault(node, []).append(name)  # type: ignore[union-attr]  # None only without names
         result = []
         for node, names in by_node.items():
             try:
