@@ -71,10 +71,10 @@ def cmd_delay_lambert(args):
             f'`altitude_analyze delay experimental` matches M_o alone at 0.368 s and needs a '
             f'lower loop gain to match t_p as well')
     if args.plot:
-        T = np.linspace(e.branch['min_delay_for_complex_pair'] * 1.0001, 1.5, 400)
-        roots = [lambert_delay.lambert_root(0.0, -args.kp, x) for x in T]
+        delays = np.linspace(e.branch['min_delay_for_complex_pair'] * 1.0001, 1.5, 400)
+        roots = [lambert_delay.lambert_root(0.0, -args.kp, x) for x in delays]
         from .analysis import plots
-        out['plot'] = plots.lambert_curve(T, roots, e.dominant_roots[0], args.plot,
+        out['plot'] = plots.lambert_curve(delays, roots, e.dominant_roots[0], args.plot,
                                           f'principal-branch root s(T_d), K_P = {args.kp}')
     lines = [f'zeta = {e.zeta:.4f}, omega_n = {e.omega_n:.4f} rad/s',
              f'dominant roots: {e.dominant_roots[0]:.4f}, {e.dominant_roots[1]:.4f}',
@@ -265,7 +265,8 @@ def cmd_stability_radius(args):
         out['parameter_case'] = case
     if args.plot:
         from .analysis import plots
-        out['plot'] = plots.radius_sweep(*res.sweep, res.critical_s.imag, args.plot, sys_.name)
+        omegas, mus = res.sweep
+        out['plot'] = plots.radius_sweep(omegas, mus, res.critical_s.imag, args.plot, sys_.name)
     lines = [sys_.name, f'r_R = {res.radius:.6f}, s* = {res.critical_s:.6g}, gamma* = {res.gamma:.4g}',
              f'worst perturbation [Δ_A, Δ_B] = {np.array2string(res.worst_perturbation, precision=4)}',
              f'check: 0.99x -> {res.verification["rightmost_root_at_0.99"]:.4g}, 1.01x -> '
@@ -288,7 +289,8 @@ def cmd_sysid(args):
     for path in args.bags:
         rec = bags.read_altitude_bag(path, args.namespace)
         rec.require('command', 'altitude')
-        t, u, y = sysid.resample(*rec.series['command'], *rec.series['altitude'], args.dt)
+        (t_u, u_raw), (t_y, y_raw) = rec.series['command'], rec.series['altitude']
+        t, u, y = sysid.resample(t_u, u_raw, t_y, y_raw, args.dt)
         arx = sysid.fit_arx(u, y, args.dt)
         red = sysid.fit_reduced(u, y, args.dt, input_delay_samples=args.input_delay_samples)
         models.append(red)

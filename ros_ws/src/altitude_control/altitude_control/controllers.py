@@ -96,7 +96,7 @@ def _node_default(name: str) -> float:
     the single source of every controller's default gains (imported late: node_defaults builds on
     this module)."""
     from .node_defaults import DEFAULTS
-    return DEFAULTS[name]
+    return float(DEFAULTS[name])  # type: ignore[arg-type]  # gains are numbers
 
 
 def _or_default(value, name: str) -> float:
@@ -562,7 +562,7 @@ class L1Controller(AltitudeController):
     def _reset(self, y, r):
         self.x_hat = np.array([y, 0.0])
         self.omega_hat, self.sigma_hat, self.u_a = self.nominal_gain, 0.0, 0.0
-        self._u_history.extend([0.0] * self._u_history.maxlen)  # at rest: no command in flight
+        self._u_history.extend([0.0] * (self._u_history.maxlen or 0))  # at rest: no command in flight
         s = self.signals
         s.sigma_hat, s.omega_hat, s.prediction_error = 0.0, self.omega_hat, 0.0
 

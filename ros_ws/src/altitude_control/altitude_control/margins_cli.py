@@ -31,7 +31,7 @@ def _names(text: str, allowed, what: str) -> list[str]:
     return names
 
 
-def _override(text: str) -> tuple[str, float]:
+def _override(text: str) -> tuple[str, float | str]:
     name, sep, value = text.partition('=')
     if not sep or name not in PARAMETERS or name == 'controller':
         raise argparse.ArgumentTypeError(f'-p expects NAME=VALUE with a node parameter name, got {text!r}')

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections import Counter, deque
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 from scipy import stats
@@ -238,8 +239,8 @@ def observed_gain(window: StepWindow, saturation: float | None, min_error: float
 
 def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
     """Fit (3.106) to one window (pure: safe to run in a worker thread)."""
-    base = dict(index=window.index, step_time=window.step_time, step_size=window.step_size,
-                n_samples=len(window.t))
+    base: dict[str, Any] = dict(index=window.index, step_time=window.step_time, step_size=window.step_size,
+                                n_samples=len(window.t))
     if window.interrupted and window.duration < config.min_window_length:
         return WindowResult(accepted=False, reason='interrupted', **base)
     if len(window.t) < 10 or np.max(np.diff(window.t), initial=0.0) > config.max_gap_samples * config.sample_time:
@@ -422,7 +423,7 @@ class OnlineDelayEstimator:
         return out
 
     def _combine(self) -> DelayEstimate:
-        fits = [r.fit for r in self.results]
+        fits = [r.fit for r in self.results if r.fit is not None]   # every kept result has its fit
         d_std = [max(f.delay_std, DELAY_STD_FLOOR) if math.isfinite(f.delay_std) else DELAY_STD_FLOOR for f in fits]
         d, ds, dci, birge = combine_estimates([f.delay for f in fits], d_std)
         if self.config.fit_gain:
@@ -448,7 +449,7 @@ class OnlineDelayEstimator:
 
     def summary(self) -> dict:
         """Counters and the estimate, flat (for diagnostics)."""
-        out = {'steps_detected': self.steps_detected, 'windows_fitted': self.windows_fitted,
+        out: dict[str, Any] = {'steps_detected': self.steps_detected, 'windows_fitted': self.windows_fitted,
                'collecting': self.collecting}
         out.update({f'received_{k}': v for k, v in self.received.items()})
         out.update({f'dropped_{k}': v for k, v in self.dropped.items()})

@@ -330,7 +330,7 @@ def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolut
         raise ValueError('coarse grid must hold non-negative masses')
     if not (resolution > 0 and refine_points >= 1):
         raise ValueError('need resolution > 0 and refine_points >= 1')
-    seen = {k: {} for k in kinds}        # kind → mass → RunVerdict
+    seen: dict[str, dict] = {k: {} for k in kinds}        # kind → mass → RunVerdict
     grid = [(k, m) for k in kinds for m in coarse]
     rnd = 0
     while grid:
@@ -416,10 +416,10 @@ class HangingRun:
     max_swing_deg: float
     oscillation_amplitude: float = math.nan   # half peak-to-peak over the window, linear drift removed [m]
     drift: float = math.nan                   # slope of the altitude over the window [m/s] (MRAC adapting)
-    time: np.ndarray = field(repr=False, default=None)
-    altitude: np.ndarray = field(repr=False, default=None)
-    command: np.ndarray = field(repr=False, default=None)
-    swing_deg: np.ndarray = field(repr=False, default=None)
+    time: np.ndarray | None = field(repr=False, default=None)
+    altitude: np.ndarray | None = field(repr=False, default=None)
+    command: np.ndarray | None = field(repr=False, default=None)
+    swing_deg: np.ndarray | None = field(repr=False, default=None)
 
 
 def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, duration=30.0, deflection=0.15,

@@ -221,6 +221,7 @@ def pv_mrac_black_box(delay=0.0, duration=10.0, adaptive=True, plant='black_box'
     params = dict(CONCLUSION_PV_MRAC, **overrides)
     common = dict(filter_frequency=params.pop('filter_frequency'), filter_damping=params.pop('filter_damping'),
                   use_measured_velocity=False, output_limit=1.0)
+    ctl: controllers.AltitudeController
     if adaptive:
         ctl = controllers.PVMRACController(**params, **common)
     else:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,7 +54,7 @@ def choose_namespace(topics, namespace: str | None = None, needed=('altitude', '
     Raises ValueError naming the namespaces present when there are several (or when the requested
     one is not among them).
     """
-    holding = {}
+    holding: dict[str, set] = {}
     for topic in topics:
         for name in SUFFIXES:
             if _match(topic, SUFFIXES[name]):
@@ -93,7 +94,7 @@ def _read(p: Path, namespace: str | None = None) -> AltitudeRecord:
     from rosbags.typesys import Stores, get_typestore
 
     rec = AltitudeRecord(path=str(p))
-    raw = {k: ([], []) for k in SUFFIXES}
+    raw: dict[str, tuple[list, list]] = {k: ([], []) for k in SUFFIXES}
     with AnyReader([p], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         conns = {}
         topics = [c.topic for c in reader.connections]
@@ -110,7 +111,7 @@ def _read(p: Path, namespace: str | None = None) -> AltitudeRecord:
         by_id = {c.id: n for n, c in conns.items()}
         for conn, stamp, data in reader.messages(connections=list(conns.values())):
             name = by_id[conn.id]
-            msg = reader.deserialize(data, conn.msgtype)
+            msg: Any = reader.deserialize(data, conn.msgtype)
             if name == 'setpoint':
                 v = float(msg.data)
             elif name == 'altitude':
@@ -123,11 +124,11 @@ def _read(p: Path, namespace: str | None = None) -> AltitudeRecord:
     t0 = min((ts[0] for ts, _ in raw.values() if ts), default=0.0)
     for name, (ts, vs) in raw.items():
         t = np.asarray(ts) - t0
-        v = np.asarray(vs)
-        ok = np.isfinite(v)
+        values = np.asarray(vs)
+        ok = np.isfinite(values)
         rec.dropped[name] = int(np.sum(~ok))
         order = np.argsort(t[ok], kind='stable')
-        rec.series[name] = (t[ok][order], v[ok][order])
+        rec.series[name] = (t[ok][order], values[ok][order])
     return rec
 
 

@@ -24,6 +24,7 @@ so an argument-principle count over that bounded rectangle proves which root is 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -33,10 +34,10 @@ import scipy.linalg
 class DelaySystem:
     """x' - C x'(t-T) = A0 x + A1 x(t-T); matrices n×n (scalars accepted)."""
 
-    A0: np.ndarray
-    A1: np.ndarray
+    A0: Any               # array_like; stored as an n×n float array
+    A1: Any
     T: float
-    C: np.ndarray | None = None
+    C: Any = None
     name: str = ''
 
     def __post_init__(self):
@@ -218,7 +219,7 @@ def prove_rightmost(sys: DelaySystem, roots: np.ndarray, omega_cap: float = 2000
     lower = re[re < re[0] - 1e-6]
     x_cut = float(0.5 * (re[0] + lower[0])) if len(lower) else float(re[0] - 0.5)
     omega = modulus_bound(sys, x_cut)
-    out = {'x_cut': x_cut, 'omega': omega if np.isfinite(omega) else None,
+    out: dict[str, Any] = {'x_cut': x_cut, 'omega': omega if np.isfinite(omega) else None,
            'expected': int(np.sum(roots.real > x_cut)), 'counted': None, 'proved': False}
     if not np.isfinite(omega) or omega > omega_cap:
         out['reason'] = 'modulus bound too large to close the contour'
@@ -294,12 +295,13 @@ def rightmost_roots(sys: DelaySystem, count: int = 6, N: int = 40, im_max: float
     if not refined:
         raise RuntimeError('no characteristic root converged; increase N')
     pairs = sorted(zip(refined, start), key=lambda p: (-round(p[0].real, 8), -p[0].imag))
-    roots, starts = [], []
+    kept: list[complex] = []
+    starts = []
     for r, e in pairs:
-        if all(abs(r - u) > 1e-7 * max(1.0, abs(r)) for u in roots):
-            roots.append(r)
+        if all(abs(r - u) > 1e-7 * max(1.0, abs(r)) for u in kept):
+            kept.append(r)
             starts.append(e)
-    roots = np.array(roots, dtype=complex)
+    roots = np.array(kept, dtype=complex)
     result = RootsResult(roots=roots[:count], spectral_estimates=np.array(starts[:count]),
                          residuals=np.array([abs(np.linalg.det(sys.characteristic_matrix(r)))
                                              for r in roots[:count]]),

@@ -140,7 +140,7 @@ def fit_delay(t, setpoint, altitude, kp: float, fit_gain: bool = True, saturatio
     d, sd = float(sol.x[0]), float(std[0])
     g = float(sol.x[1]) if fit_gain else gain0
     sg = float(std[1]) if fit_gain else 0.0
-    fit = 100.0 * (1.0 - np.linalg.norm(res) / max(np.linalg.norm(y - y.mean()), 1e-12))
+    fit = 100.0 * (1.0 - np.linalg.norm(res) / max(float(np.linalg.norm(y - y.mean())), 1e-12))
     return DelayFit(delay=d, gain=g, delay_std=sd, gain_std=sg,
                     delay_ci95=(d - tq * sd, d + tq * sd), gain_ci95=(g - tq * sg, g + tq * sg),
                     rmse=float(np.sqrt(np.mean(res ** 2))), fit_percent=float(fit), n_samples=N,
@@ -154,7 +154,7 @@ def step_segment(t, setpoint, altitude, min_step: float = 0.05):
     if len(jumps) == 0:
         return t, r, z
     edges = list(jumps) + [len(r)]
-    lengths = [edges[i + 1] - edges[i] for i in range(len(jumps))]
+    lengths = [int(edges[i + 1] - edges[i]) for i in range(len(jumps))]
     i = int(np.argmax(lengths))
     a, b = edges[i], edges[i + 1]
     a0 = max(a - 1, 0)

@@ -29,6 +29,7 @@ the delay does not move).
 from __future__ import annotations
 
 import math
+from typing import Any
 from dataclasses import dataclass
 
 import control
@@ -72,22 +73,23 @@ def linear_controller(ctl: ctl_mod.AltitudeController) -> LinearController:
     Raises ValueError for a controller type without a linear form here.
     """
     kind = ctl.kind
+    gains: Any = ctl   # the gain attributes depend on the kind
     z = np.zeros
     if kind == 'p':
-        return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-ctl.kp, 0.0]]))
+        return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-gains.kp, 0.0]]))
     if kind in ('pv', 'lqr'):
-        return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-ctl.kp, -ctl.kv]]))
+        return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-gains.kp, -gains.kv]]))
     if kind == 'pd':
-        return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-ctl.kp, -ctl.kd]]))
+        return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-gains.kp, -gains.kd]]))
     if kind in ('mrac', 'pv_mrac', 'pd_mrac'):
         kp = getattr(ctl, 'kp', 0.0)
         kv = getattr(ctl, 'kv', getattr(ctl, 'kd', 0.0))
-        theta2 = ctl.mit.theta_initial[1]
+        theta2 = gains.mit.theta_initial[1]
         return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-kp - theta2, -kv]]))
     if kind == 'piv':
         # ι' = e = −y;  u = K_i ι − K_p y − K_v v
-        return LinearController(z((1, 1)), np.array([[-1.0, 0.0]]), np.array([[ctl.ki]]),
-                                np.array([[-ctl.kp, -ctl.kv]]))
+        return LinearController(z((1, 1)), np.array([[-1.0, 0.0]]), np.array([[gains.ki]]),
+                                np.array([[-gains.kp, -gains.kv]]))
     if kind == 'l1':
         return _l1_linear(ctl)
     raise ValueError(f'no linear model for controller {kind!r}')

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+from typing import Any
 
 import numpy as np
 
@@ -76,6 +77,7 @@ def _simulation(V, out_dir, plots):
     rows78 = [((1.0, 5, None), (0.00, 6.96)), ((1.0, 5, 1.0), (0.00, 6.96)),
               ((3.0, 4, None), (27.78, 0.91)), ((3.0, 4, 1.0), (9.42, 1.56)),
               ((1.31, 5, None), (0.44, 2.29)), ((1.31, 5, 1.0), (0.42, 2.33))]
+    k: float
     for (kp, k, sat), (mo, tp) in rows78:
         z = delay_fit.simulate_p_loop(t, one, kp, k * TS, 1.0, sat, step=0.001)
         m = step_metrics(t, z, 1.0, sample_time=TS)
@@ -107,6 +109,7 @@ def _simulation(V, out_dir, plots):
     V.append(_v('§7.3.1 / Tables 7.9–7.10', 'T_d from the flight overshoot M_o = 2.300 %',
                 '5.6646 T_s = 0.368 s', f'{mt.delay_from_overshoot:.4f} s', 'reproduced',
                 'brentq on the simulated overshoot of the saturated loop (3.106)'))
+    assert mt.joint_gain is not None
     V.append(_v('Table 7.10 vs Table 7.9', 'peak time at that delay', 'flight t_p = 3.055 s; '
                 'simulated 2.080 s', f'{mt.peak_time_at_that_delay:.3f} s', 'discrepancy',
                 'M_o and t_p of the flights cannot both be matched with loop gain 1.31: matching '
@@ -132,6 +135,7 @@ def _roots(V, out_dir, plots):
             fig = plots.spectrum(allr, os.path.join(out_dir, f'spectrum_kv_{kv:.1f}.png'),
                                  sys_.name, res.chain_asymptotes, highlight=res.roots[:2])
         origin = res.origins[0] if res.origins else ''
+        assert res.verification is not None   # rightmost_roots verifies by default
         chk = (f'Chebyshev collocation (N = 40) + Newton (|Δ(s)| < 1e-12) + argument principle '
                f'on the disc bounding every root right of Re s = {res.verification["x_cut"]:.3f}: '
                f'{res.verification["counted"]} roots counted, proved = {res.verification["proved"]}; '
@@ -276,11 +280,11 @@ def run(out_dir: str | None = None, sections=SECTIONS) -> list[dict]:
     unknown = set(sections) - set(SECTIONS)
     if unknown:
         raise ValueError(f"unknown report sections {sorted(unknown)}; choose from {SECTIONS}")
-    plots = None
+    plots: Any = None
     if out_dir:
         os.makedirs(out_dir, exist_ok=True)
         from . import plots
-    V = []
+    V: list = []
     for name, section in _SECTIONS.items():
         if name in sections:
             section(V, out_dir, plots)

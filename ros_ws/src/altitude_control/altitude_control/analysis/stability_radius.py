@@ -15,6 +15,7 @@ evaluated exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -137,7 +138,7 @@ def mu_real(M: np.ndarray, tol: float = 1e-10) -> tuple[float, float]:
     Returns (μ_R, γ*). σ_2(P(γ)) is unimodal in γ, so a bounded scalar search over log γ suffices.
     """
     M = np.atleast_2d(np.asarray(M, dtype=complex))
-    if np.linalg.norm(M.imag) <= tol * max(1.0, np.linalg.norm(M.real)):
+    if np.linalg.norm(M.imag) <= tol * max(1.0, float(np.linalg.norm(M.real))):
         return float(np.linalg.norm(M.real, 2)), 1.0
     if min(M.shape) == 1 and np.linalg.matrix_rank(np.vstack([M.real.ravel(), M.imag.ravel()]),
                                                    tol=tol * np.abs(M).max()) < 2:
@@ -156,7 +157,7 @@ def worst_perturbation(M: np.ndarray, mu: float, gamma: float) -> np.ndarray:
     """Minimum-norm real Δ with det(I - Δ M) = 0 (2.31): Δ = μ^{-1} [v1 v2][u1 u2]^+."""
     M = np.atleast_2d(np.asarray(M, dtype=complex))
     p, m = M.shape
-    if gamma == 1.0 and np.linalg.norm(M.imag) <= 1e-10 * max(1.0, np.linalg.norm(M.real)):
+    if gamma == 1.0 and np.linalg.norm(M.imag) <= 1e-10 * max(1.0, float(np.linalg.norm(M.real))):
         U, S, Vt = np.linalg.svd(M.real)
         return np.outer(Vt[0], U[:, 0]) / S[0]
     U, S, Vt = np.linalg.svd(_P(M, gamma))
@@ -202,7 +203,7 @@ def real_stability_radius(sys: PerturbedDelaySystem, omega_max: float | None = N
         raise ValueError(f'the nominal system is not stable (rightmost root {nom_roots.roots[0]:.4g})')
     if omega_max is None:
         scale = np.linalg.norm(sys.A, 2) + np.linalg.norm(sys.B, 2) + 1.0
-        omega_max = 50.0 * scale
+        omega_max = float(50.0 * scale)
     omegas = np.unique(np.concatenate([[0.0], np.geomspace(1e-3, omega_max, n_grid)]))
     mus = np.array([mu_real(sys.G(1j * w))[0] for w in omegas])
     candidates = [(mus[k], omegas[k]) for k in range(len(omegas))]
@@ -235,7 +236,7 @@ def verify_radius(sys: PerturbedDelaySystem, res: StabilityRadiusResult) -> dict
     """Independent check: 0.99 Δ* keeps every root in the LHP, 1.01 Δ* puts one in the RHP, and at
     1.00 Δ* a root sits on the imaginary axis at s*."""
     M = sys.G(res.critical_s)
-    out = {'norm_worst_perturbation': float(np.linalg.norm(res.worst_perturbation, 2)),
+    out: dict[str, Any] = {'norm_worst_perturbation': float(np.linalg.norm(res.worst_perturbation, 2)),
            'det_I_minus_delta_G': float(abs(np.linalg.det(np.eye(M.shape[1]) - res.worst_perturbation @ M)))}
     for scale in (0.99, 1.01):
         r = rightmost_roots(sys.perturbed(res.worst_perturbation, scale), count=2, verify=False,

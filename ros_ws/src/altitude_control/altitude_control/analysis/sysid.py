@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import control
 import numpy as np
@@ -33,7 +34,7 @@ def _check(u, y):
 
 
 def _fit_percent(y, yhat):
-    return float(100.0 * (1.0 - np.linalg.norm(y - yhat) / max(np.linalg.norm(y - y.mean()), 1e-15)))
+    return float(100.0 * (1.0 - np.linalg.norm(y - yhat) / max(float(np.linalg.norm(y - y.mean())), 1e-15)))
 
 
 @dataclass
@@ -170,7 +171,7 @@ def t_interval(values, confidence: float = 0.95) -> dict:
 def summarize_flights(models: list[ReducedModel], confidence: float = 0.95) -> dict:
     kg = [m.Kg for m in models]
     tau = [m.tau for m in models]
-    out = {'Kg': t_interval(kg, confidence), 'tau': t_interval(tau, confidence),
+    out: dict[str, Any] = {'Kg': t_interval(kg, confidence), 'tau': t_interval(tau, confidence),
            'mean_fit_percent': float(np.mean([m.fit_percent for m in models])),
            'mean_fpe': float(np.mean([m.fpe for m in models])),
            'mean_mse': float(np.mean([m.mse for m in models]))}

@@ -251,13 +251,15 @@ class AltitudeControllerNode(Node):
         msg = Float64MultiArray()
         msg.layout.dim = [MultiArrayDimension(label=','.join(STATE_FIELDS), size=len(STATE_FIELDS),
                                               stride=len(STATE_FIELDS))]
-        msg.data = [float(v) for v in (now, self.setpoint, self.altitude, s.error, s.model_output, s.theta1,
+        msg.data = [float(v) for v in (now, self.setpoint, self.altitude,  # type: ignore[arg-type]  # setpoint set s.error, s.model_output, s.theta1,
                                        s.theta2, u, s.unsaturated if not self.stale else 0.0, s.velocity,
                                        1.0 if s.saturated and not self.stale else 0.0, 1.0 if self.stale else 0.0,
                                        s.integrator, s.sigma_hat, s.omega_hat, s.prediction_error)]
         self.state_pub.publish(msg)
 
     def _publish_mission(self):
+        if self.mission is None:
+            return
         p = self.mission.progress()
         sp = 'none' if p['setpoint'] is None else f'{p["setpoint"]:.2f}'
         self.mission_pub.publish(String(data=f'{p["state"]} {p["waypoint"]}/{p["waypoints"]} setpoint {sp}: '

@@ -69,7 +69,7 @@ class DelayEstimatorNode(Node):
                              f'got {self.params["stamp_source"]!r}')
         self.estimator = OnlineDelayEstimator(config_from_parameters(self.params))
         self.stamp_fallbacks = 0
-        self.latencies = deque(maxlen=50)   # receipt time - stamp of the altitude [s]
+        self.latencies: deque[float] = deque(maxlen=50)   # receipt time - stamp of the altitude [s]
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='delay_fit')
         self.pending = []
 
@@ -135,6 +135,7 @@ class DelayEstimatorNode(Node):
         if est.dropped['setpoint'] != dropped:
             self.get_logger().warn(f'dropped altitude setpoint {msg.data}')
         if est.rejected['unsettled'] != unsettled:
+            assert old is not None   # a setpoint step is only judged unsettled against a previous setpoint
             error, age = est.settling(old, t)
             self.get_logger().warn(
                 f'step {est.steps_detected} to {msg.data:.3f} m ignored: the loop had not settled within '

@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +39,7 @@ def feedback_gains(spec: StudySpec):
 
 @functools.lru_cache(maxsize=64)
 def _feedback_gains(spec_json: str):
-    ctl = controller_from_parameters(StudySpec.from_dict(json.loads(spec_json)).base_parameters())
+    ctl: Any = controller_from_parameters(StudySpec.from_dict(json.loads(spec_json)).base_parameters())
     kind = ctl.kind
     if kind in ('p',):
         return float(ctl.kp), 0.0
@@ -206,11 +207,11 @@ def radius_check(spec: StudySpec, values: dict, stable) -> dict | None:
         return None
     r, norm, td0 = ball
     n = len(stable)
-    inside = []
+    flags = []
     for i in range(n):
         dn, td = norm(values, i)
-        inside.append(dn < r and abs(td - td0) <= 1e-9)
-    inside = np.array(inside, bool)
+        flags.append(dn < r and abs(td - td0) <= 1e-9)
+    inside = np.array(flags, bool)
     stable = np.asarray(stable, bool)
     return {'radius': r, 'nominal_delay': td0, 'samples_inside': int(inside.sum()),
             'stable_inside': int((inside & stable).sum()),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import Any
 
 import numpy as np
 
@@ -133,7 +134,7 @@ def run(args) -> dict:
         raise ValueError('--resume needs --out (the partial file to complete)')
     if args.workers is not None and args.workers < 1:
         raise ValueError('--workers must be positive')
-    store = None
+    store: Any
     if args.out:
         sizes = {t: spec.task_range(t)[1] - spec.task_range(t)[0] for t in range(spec.n_tasks)}
         store = results.ResultStore(args.out, spec.to_dict(), spec.fingerprint(), sizes, resume=args.resume)

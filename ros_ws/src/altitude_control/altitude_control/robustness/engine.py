@@ -38,7 +38,7 @@ def code_fingerprint() -> str:
         except ImportError:
             h.update(f'{name} missing'.encode())
             continue
-        root = Path(package.__file__).resolve().parent
+        root = Path(str(package.__file__)).resolve().parent
         for f in sorted(root.rglob('*.py')):
             h.update(str(f.relative_to(root)).encode())
             h.update(f.read_bytes())

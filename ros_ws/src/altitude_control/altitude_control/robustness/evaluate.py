@@ -89,7 +89,7 @@ class StackedController:
         _stack_into(self.controller, scalars)
         for obj in _walk(self.controller):
             if isinstance(obj, controllers._MITRule):
-                obj.adapt = types.MethodType(_adapt_array, obj)
+                obj.adapt = types.MethodType(_adapt_array, obj)  # type: ignore[method-assign]  # vectorised
 
     def update(self, y: np.ndarray, r: np.ndarray) -> np.ndarray:
         """One sample of every law (AltitudeController.update on arrays, HPF velocity)."""
@@ -247,7 +247,7 @@ def evaluate_task(spec_dict: dict, task: int) -> dict:
                                       Kg=par['plant_gain'], tau=par['time_constant'], payload=par['payload'],
                                       actuator_delay=par['delay'], z0=0.0, control_period=spec.control_period,
                                       step=spec.integration_step, u_limit=(-limit, limit))
-    cols = {name: [] for name in RECORD_COLUMNS}
+    cols: dict[str, list] = {name: [] for name in RECORD_COLUMNS}
     cols.update({a.name: values[a.name].tolist() for a in spec.axes})
     stride = max(1, int(round(ARDRONE_SAMPLE_TIME / spec.control_period)))
     t_m = res.time[::stride]

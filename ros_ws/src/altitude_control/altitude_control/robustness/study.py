@@ -178,7 +178,10 @@ class StudySpec:
 
     @property
     def n_samples(self) -> int:
-        return self.grid ** len(self.axes) if self.grid is not None else self.samples
+        if self.grid is not None:
+            return self.grid ** len(self.axes)
+        assert self.samples is not None   # a study has a grid or a sample count
+        return self.samples
 
     @property
     def n_control(self) -> int:
