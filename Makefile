@@ -19,7 +19,7 @@ PKG_INPUTS := $(wildcard $(WS)/src/*/package.xml $(WS)/src/*/setup.py $(WS)/src/
                            $(OVERLAY)/*/msg $(OVERLAY)/*/srv $(OVERLAY)/*/action -type f 2>/dev/null)
 PYTEST_ARGS ?=
 
-.PHONY: build venv test test-fast demo bench clean distclean
+.PHONY: build venv test test-fast lint demo bench clean distclean
 # The independent Foxglove WebSocket client of the live-view test and benchmark (npm, pinned by
 # its package-lock.json); without npm those two say so and skip.
 WS_CLIENT := test/ws_client
@@ -50,8 +50,17 @@ $(WS_CLIENT_STAMP): $(WS_CLIENT)/package-lock.json
 	@if command -v npm >/dev/null; then cd $(WS_CLIENT) && npm ci --no-audit --no-fund --loglevel=error; \
 	  else echo "npm not found: the live-view client test will be skipped"; fi
 
-# The whole suite: core unit tests, node tests in the launch harness, graph tests.
-test: build $(WS_CLIENT_STAMP)
+# Lint (ruff: E, W, F, B), format check (ruff format) and types (mypy, from the venv so rclpy's
+# own types are seen); configuration in ruff.toml and mypy.ini. All three run, then it fails if any did.
+lint: build
+	@status=0; \
+	  $(VENV)/bin/ruff check . || status=1; \
+	  $(VENV)/bin/ruff format --check --output-format concise . || { echo "ruff format: run $(VENV)/bin/ruff format ."; status=1; }; \
+	  ./tools/with_env $(VENV)/bin/mypy || status=1; \
+	  exit $$status
+
+# The whole suite: lint first, then core unit tests, node tests in the launch harness, graph tests.
+test: lint build $(WS_CLIENT_STAMP)
 	./tools/with_env $(VENV)/bin/python -m pytest $(PYTEST_ARGS)
 
 # Without the slow end-to-end tests.
