@@ -96,7 +96,7 @@ def _node_default(name: str) -> float:
     the single source of every controller's default gains (imported late: node_defaults builds on
     this module)."""
     from .node_defaults import DEFAULTS
-    return float(DEFAULTS[name])  # type: ignore[arg-type]  # gains are numbers
+    return DEFAULTS[name]  # type: ignore[return-value]  # every gain default is a float
 
 
 def _or_default(value, name: str) -> float:

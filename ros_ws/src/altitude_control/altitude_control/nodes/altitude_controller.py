@@ -251,7 +251,8 @@ class AltitudeControllerNode(Node):
         msg = Float64MultiArray()
         msg.layout.dim = [MultiArrayDimension(label=','.join(STATE_FIELDS), size=len(STATE_FIELDS),
                                               stride=len(STATE_FIELDS))]
-        msg.data = [float(v) for v in (now, self.setpoint, self.altitude,  # type: ignore[arg-type]  # setpoint set s.error, s.model_output, s.theta1,
+        # the state is published only while a setpoint is set
+        msg.data = [float(v) for v in (now, self.setpoint, self.altitude, s.error, s.model_output, s.theta1,  # type: ignore[arg-type]
                                        s.theta2, u, s.unsaturated if not self.stale else 0.0, s.velocity,
                                        1.0 if s.saturated and not self.stale else 0.0, 1.0 if self.stale else 0.0,
                                        s.integrator, s.sigma_hat, s.omega_hat, s.prediction_error)]
