@@ -156,7 +156,7 @@ def ftrim() -> ATCommand:
     return ATCommand('FTRIM')
 
 
-def config_value_text(value) -> str:
+def config_value_text(value: object) -> str:
     """CONFIG values: booleans TRUE/FALSE, numbers as ordinary decimal text (§2.3)."""
     if isinstance(value, bool):
         return 'TRUE' if value else 'FALSE'
@@ -169,7 +169,7 @@ def config_value_text(value) -> str:
     return str(value)
 
 
-def config(key: str, value) -> ATCommand:
+def config(key: str, value: object) -> ATCommand:
     """``AT*CONFIG=seq,"section:key","value"``."""
     if ':' not in key:
         raise ATError(f'configuration key must be "section:key", got {key!r}')

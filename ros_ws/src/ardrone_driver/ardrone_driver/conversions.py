@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import enum
 import math
+from typing import Any
 from dataclasses import dataclass
 
 from .navdata import ControlState, DroneState, Navdata
@@ -70,7 +71,7 @@ def _clamp(value: float) -> float:
     return min(1.0, max(-1.0, value))
 
 
-def twist_to_pcmd(linear, angular, control_vz_max: float, control_yaw: float) -> MotionCommand:
+def twist_to_pcmd(linear: Any, angular: Any, control_vz_max: float, control_yaw: float) -> MotionCommand:
     """Map a Twist (any object with x, y, z) to a PCMD; raises ValueError on NaN/Inf."""
     components = (linear.x, linear.y, linear.z, angular.x, angular.y, angular.z)
     if not all(math.isfinite(c) for c in components):

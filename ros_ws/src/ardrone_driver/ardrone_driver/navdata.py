@@ -235,7 +235,7 @@ def with_checksum(data: bytes | bytearray) -> bytes:
     return bytes(packet)
 
 
-def try_decode(data, verify_checksum: bool = True) -> tuple[Navdata | None, str | None]:
+def try_decode(data: bytes, verify_checksum: bool = True) -> tuple[Navdata | None, str | None]:
     """Like :func:`decode` but never raises: returns ``(navdata, None)`` or ``(None, error_kind)``."""
     try:
         return decode(data, verify_checksum=verify_checksum), None

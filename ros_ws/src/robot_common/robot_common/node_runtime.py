@@ -37,7 +37,7 @@ import sys
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import yaml
 
@@ -54,11 +54,12 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from robot_common.parameters import NodeSpec, wants_help
 
 
-def declare(node: Node, name: str, default, description: str, *, low=None, high=None,
-            read_only: bool = False, additional_constraints: str = ''):
+def declare(node: Node, name: str, default: Any, description: str, *, low: float | None = None,
+            high: float | None = None, read_only: bool = False, additional_constraints: str = '') -> Any:
     """Declare a parameter with a descriptor and return its value.
 
     ``low``/``high`` give an inclusive floating-point or integer range, by the default's type.
+    Returns the value given on the command line or in a params file, else ``default``.
     """
     descriptor = ParameterDescriptor(description=description, read_only=read_only,
                                      additional_constraints=additional_constraints)
@@ -371,12 +372,13 @@ class SimClock:
             msg.clock = to_time_msg(self.time)
             self._clock_pub.publish(msg)
 
-    def stamp(self):
+    def stamp(self) -> Any:
         """The current simulated time as a builtin_interfaces/Time."""
         return to_time_msg(self.time)
 
 
-def to_time_msg(seconds: float):
+def to_time_msg(seconds: float) -> Any:
+    """A builtin_interfaces/Time for ``seconds`` (nanoseconds rounded, carried into sec at 1e9)."""
     from builtin_interfaces.msg import Time
     sec = int(math.floor(seconds))
     nanosec = int(round((seconds - sec) * 1e9))
@@ -385,5 +387,6 @@ def to_time_msg(seconds: float):
     return Time(sec=sec, nanosec=nanosec)
 
 
-def from_time_msg(stamp) -> float:
+def from_time_msg(stamp: Any) -> float:
+    """Seconds of a builtin_interfaces/Time (or anything with ``sec`` and ``nanosec``)."""
     return stamp.sec + stamp.nanosec * 1e-9

@@ -181,6 +181,7 @@ class TopicSpec:
 
     @property
     def qos_name(self) -> str:
+        """The QoS profile's name in :mod:`robot_common.qos` (``'reliable'`` when none is given)."""
         return self.qos or 'reliable'
 
 
@@ -216,6 +217,7 @@ class NodeSpec:
 
     @property
     def names(self) -> list[str]:
+        """The parameter names, in declaration order."""
         return [spec.name for spec in self.parameters]
 
     def defaults(self) -> dict[str, Any]:

@@ -9,6 +9,7 @@ module converts between the file, the flat dotted dictionary and a typed :class:
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -108,10 +109,12 @@ class RobotConfig:
 
     @property
     def ir_sensors(self) -> tuple[RangeSensorSpec, ...]:
+        """The infrared range sensors, in configuration order."""
         return tuple(s for s in self.sensors if s.radiation_type == 'infrared')
 
     @property
     def sonar_sensors(self) -> tuple[RangeSensorSpec, ...]:
+        """The ultrasonic range sensors, in configuration order."""
         return tuple(s for s in self.sensors if s.radiation_type == 'ultrasound')
 
     @property
@@ -125,6 +128,7 @@ class RobotConfig:
         return self.max_wheel_acceleration / self.wheel_radius
 
     def sensor(self, frame_id: str) -> RangeSensorSpec:
+        """The sensor whose frame is ``frame_id`` (None when there is none)."""
         for spec in self.sensors:
             if spec.frame_id == frame_id:
                 return spec
@@ -143,8 +147,12 @@ def default_config_path() -> Path:
     return Path(__file__).resolve().parents[1] / 'config' / 'x80sv.yaml'
 
 
-def load_robot_parameters(path=None) -> dict:
-    """The flat dotted-name parameter dictionary of a parameter file (default: x80sv.yaml)."""
+def load_robot_parameters(path: str | os.PathLike | None = None) -> dict:
+    """The flat dotted-name parameter dictionary of a parameter file (default: x80sv.yaml).
+
+    Raises FileNotFoundError for a missing file and ValueError for one that is not a ROS 2
+    parameter file.
+    """
     path = Path(path) if path is not None else default_config_path()
     if not path.is_file():
         raise FileNotFoundError(f'robot parameter file not found: {path}')
@@ -176,8 +184,11 @@ def flatten_parameters(tree: dict, prefix: str = '') -> dict:
     return flat
 
 
-def load_robot_config(path=None) -> RobotConfig:
-    """Read the robot parameter file (default: this package's ``config/x80sv.yaml``)."""
+def load_robot_config(path: str | os.PathLike | None = None) -> RobotConfig:
+    """Read the robot parameter file (default: this package's ``config/x80sv.yaml``).
+
+    Raises as :func:`load_robot_parameters`.
+    """
     return robot_config_from_parameters(load_robot_parameters(path))
 
 

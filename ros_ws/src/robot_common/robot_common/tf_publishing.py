@@ -19,7 +19,7 @@ rule (give the trailing ``/`` yourself: ``ardrone_a/``). Frame ids never start w
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 from geometry_msgs.msg import TransformStamped
 from rclpy.node import Node
@@ -72,7 +72,7 @@ class FramePublisher:
         """The frame id ``name`` as this node publishes it (with ``frame_prefix``)."""
         return self.prefix + name
 
-    def static_message(self, stamp) -> TFMessage:
+    def static_message(self, stamp: Any) -> TFMessage:
         """Every fixed transform of the robot in one TFMessage (frame ids prefixed)."""
         return TFMessage(transforms=[self._stamped(stamp, t.parent, t.child, t.translation, t.rotation)
                                      for t in self.static_transforms])
@@ -89,7 +89,7 @@ class FramePublisher:
         q.x, q.y, q.z, q.w = (float(v) for v in rotation)
         return msg
 
-    def publish_odometry(self, odometry) -> bool:
+    def publish_odometry(self, odometry: Any) -> bool:
         """Broadcast ``odom`` → ``base_link`` from a nav_msgs/Odometry (its stamp and pose).
 
         Returns False (nothing sent) when ``publish_tf`` is off or the pose is not finite: tf2

@@ -13,6 +13,7 @@ are the spec's recommendations:
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 ADC_MAX = 4095
 
@@ -207,7 +208,7 @@ def signed_encoder_speed(speed: int, direction_bits: int, encoder: int,
     return speed if positive else -speed
 
 
-def direction_bits(speeds, set_bit_is_positive: bool = True) -> int:
+def direction_bits(speeds: Iterable[float], set_bit_is_positive: bool = True) -> int:
     """Inverse of :func:`signed_encoder_speed` for both encoders (zero speed → 'positive')."""
     bits = 0
     for i, s in enumerate(speeds):

@@ -9,6 +9,7 @@ executes), so that ``parse_command(build(x))`` round-trips.
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -273,7 +274,7 @@ def motor_command(kind: str, channel: int, value: int, time_ms: int | None = Non
     return encode_frame(_SINGLE_DID[kind], data)
 
 
-def motor_command_all(kind: str, values, time_ms: int | None = None) -> bytes:
+def motor_command_all(kind: str, values: Sequence[int | None], time_ms: int | None = None) -> bytes:
     """All-channel command (LEN 12, or 14 timed); ``None`` entries become NO_CONTROL (§4.5)."""
     if kind not in _ALL_DID:
         raise ProtocolError(f'unknown motion kind {kind!r}')
@@ -294,7 +295,8 @@ def custom_io(bits: int) -> bytes:
     return encode_frame(DID.CUSTOM_IO, bytes((int(bits),)))
 
 
-def friction_compensation(values) -> bytes:
+def friction_compensation(values: Iterable[int]) -> bytes:
+    """Friction-compensation frame: one value per channel; ProtocolError otherwise."""
     values = list(values)
     if len(values) != CHANNELS:
         raise ProtocolError(f'friction compensation needs {CHANNELS} values, got {len(values)}')
@@ -489,7 +491,7 @@ def _parse_parameter(data: bytes):
     raise ProtocolError(f'unknown parameter sub-command 0x{sub:02X}')
 
 
-def encode_command(cmd) -> bytes:
+def encode_command(cmd: object) -> bytes:
     """Inverse of :func:`parse_command` (the round-trip oracle of the tests)."""
     if isinstance(cmd, SystemCommand):
         return system_packet(cmd.code)
