@@ -95,7 +95,8 @@ def discovery_env(domain_id: int, rmw: str | None = None) -> dict[str, str]:
 
 
 #: Variables that would widen discovery beyond this host or override the profile.
-UNSET_VARIABLES = ('ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY', 'RMW_FASTRTPS_USE_QOS_FROM_XML', 'FASTDDS_DEFAULT_PROFILES_FILE')
+UNSET_VARIABLES = ('ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY', 'RMW_FASTRTPS_USE_QOS_FROM_XML',
+                   'FASTDDS_DEFAULT_PROFILES_FILE')
 
 
 def apply_discovery_env(environ, domain_id: int) -> dict:

@@ -173,7 +173,7 @@ class DroneEmulator:
         self._payload_steps = sorted(config.payload_steps)
         self._stop = threading.Event()
         self.selector = selectors.DefaultSelector()
-        self.navdata_client = None
+        self.navdata_client: tuple | None = None
         self.control_clients: list[socket.socket] = []
         self.video_clients: list[socket.socket] = []
         self.session = SessionGate(config.timings.com_lost, config.peer)

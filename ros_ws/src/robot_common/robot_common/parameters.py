@@ -84,7 +84,7 @@ class ParamSpec:
         if isinstance(self.default, tuple):
             object.__setattr__(self, 'default', list(self.default))
         if kind == 'double[]':
-            object.__setattr__(self, 'default', [float(v) for v in self.default])
+            object.__setattr__(self, 'default', [float(v) for v in self.default])  # type: ignore[union-attr]
         if (self.low is not None or self.high is not None) and kind in ('bool', 'string', 'bool[]', 'string[]'):
             raise TypeError(f'{self.name}: a {kind} parameter has no range')
         problem = self.problem(self.default)
@@ -113,7 +113,8 @@ class ParamSpec:
 
     def descriptor(self) -> ParameterDescriptor:
         """The ``ParameterDescriptor`` ROS tools show (``ros2 param describe``)."""
-        description = self.description + (f' [{self.unit}]' if self.unit and f'[{self.unit}]' not in self.description else '')
+        with_unit = self.unit and f'[{self.unit}]' not in self.description
+        description = self.description + (f' [{self.unit}]' if with_unit else '')
         descriptor = ParameterDescriptor(description=description, read_only=self.read_only,
                                          additional_constraints=self.constraints())
         if self.low is not None or self.high is not None:
@@ -180,6 +181,7 @@ class TopicSpec:
 
     @property
     def qos_name(self) -> str:
+        """The QoS profile's name in :mod:`robot_common.qos` (``'reliable'`` when none is given)."""
         return self.qos or 'reliable'
 
 
@@ -215,6 +217,7 @@ class NodeSpec:
 
     @property
     def names(self) -> list[str]:
+        """The parameter names, in declaration order."""
         return [spec.name for spec in self.parameters]
 
     def defaults(self) -> dict[str, Any]:
@@ -281,7 +284,8 @@ class NodeSpec:
             default = spec.default
             declared = node.declare_parameter(spec.name, default, spec.descriptor())
             value = declared.value
-            values[spec.name] = list(value) if isinstance(value, (list, tuple)) or type(value).__name__ == 'array' else value
+            is_sequence = isinstance(value, (list, tuple)) or type(value).__name__ == 'array'
+            values[spec.name] = list(value) if is_sequence else value
         self.check_values(values)
 
         def coerce(parameters: list) -> list:

@@ -191,6 +191,7 @@ class EmulatorServer:
         self.sock.close()       # a connected UDP socket cannot be disconnected portably: re-bind
         self.sock = self._open_socket(self.address)
         self.connected = False
+        assert self.peer is not None   # connected implies a peer
         print(f'x80sv_emulator: session of {self.peer[0]}:{self.peer[1]} timed out after '
               f'{self.session_timeout} s of silence; waiting for a host', flush=True)
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from quad_sim.unicycle import integrate_differential_drive, twist_from_wheel_speeds, wrap_angle
 
 from .conversions import counts_to_radians, encoder_delta, signed_encoder_speed
-from robot_common.angles import yaw_to_quaternion
+from robot_common.angles import yaw_to_quaternion  # noqa: F401 (re-exported)
 
 
 @dataclass(frozen=True)
@@ -63,8 +63,8 @@ class WheelOdometry:
         self.max_counts_per_second = config.max_wheel_angular_speed * n / (2 * math.pi)
         self.pose = tuple(float(v) for v in start)
         self.wheel_angles = [0.0, 0.0]       # accumulated since start, across re-anchoring
-        self._anchor = None                  # (registers, time) of the last accepted packet
-        self._suspect = None                 # (registers, time) of the last rejected one
+        self._anchor: tuple[tuple, float] | None = None   # (registers, time) of the last accepted packet
+        self._suspect: tuple[tuple, float] | None = None  # (registers, time) of the last rejected one
         self.samples = 0
         self.resets = 0
         self.rejected = 0

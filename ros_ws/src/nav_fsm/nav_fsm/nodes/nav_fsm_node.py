@@ -170,7 +170,8 @@ class NavFsmNode(Node):
         self.navigator = Navigator(self.config, self.params)
         self.pose = None
         self.odom_time = None
-        self.ranges = {spec.frame_id: (math.nan, None) for spec in self.config.sensors}
+        self.ranges: dict[str, tuple[float, float | None]] = {
+            spec.frame_id: (math.nan, None) for spec in self.config.sensors}
         self.last_range_time = None
         self.goals_received = 0
         self.goals_rejected = 0
@@ -197,7 +198,7 @@ class NavFsmNode(Node):
         for group, specs in (('ir', self.config.ir_sensors), ('sonar', self.config.sonar_sensors)):
             for index, spec in enumerate(specs):
                 self.create_subscription(Range, f'{group}_{index}',
-                                         lambda msg, frame=spec.frame_id: self._on_range(frame, msg),
+                                         lambda msg, frame=spec.frame_id: self._on_range(frame, msg),  # type: ignore[misc]
                                          profile('sensor'))
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, profile('reliable'))
         self.action_server = ActionServer(
