@@ -283,12 +283,13 @@ def triangulate(polygon: Sequence[Sequence[float]]) -> list[tuple[int, int, int]
 
 
 def world_markers(frame_id: str, bounds: Sequence[float] | None,
-                  obstacles: Iterable[Sequence[Sequence[float]]], stamp: Any = None) -> Any:
+                  obstacles: Iterable[Any], stamp: Any = None) -> Any:
     """visualization_msgs/MarkerArray of a 2-D world, for rviz and Foxglove.
 
     ``bounds`` ([xmin, ymin, xmax, ymax] or None) becomes a closed LINE_STRIP (namespace
     ``bounds``); each obstacle polygon a closed LINE_STRIP outline (``obstacles``, id = its index)
-    and a TRIANGLE_LIST fill (``obstacle_fill``, same id). All in ``frame_id`` at z = 0.
+    and a TRIANGLE_LIST fill (``obstacle_fill``, same id). All in ``frame_id`` at z = 0. Each obstacle
+    is a sequence of (x, y) vertices (tuples or numpy rows).
     Returns the array; a polygon that cannot be triangulated gets its outline only.
     """
     from geometry_msgs.msg import Point
