@@ -128,12 +128,12 @@ def test_run_and_bag_hand_over_to_run_and_mcap_bag():
 # ----------------------------------------------------------------------------- graph
 
 def readme_flight() -> tuple[list[list[str]], list[list[str]]]:
-    """The `./run` and `./ros2` command lines of README's "The flight with ./ros2" subsection."""
+    """The `./launch` and `./ros2` command lines of README's "The flight with ./ros2" subsection."""
     readme = (ROOT / 'README.md').read_text(encoding='utf-8')
     section = readme.split('### The flight with `./ros2`', 1)[1].split('\n## ', 1)[0]
     blocks = re.findall(r'```bash\n(.*?)```', section, re.S)
     lines = [shlex.split(line) for block in blocks for line in block.splitlines() if line.strip()]
-    return [c for c in lines if c[0] == './run'], [c for c in lines if c[0] == './ros2']
+    return [c for c in lines if c[0] == './launch'], [c for c in lines if c[0] == './ros2']
 
 
 @pytest.mark.ros
@@ -141,11 +141,11 @@ def readme_flight() -> tuple[list[list[str]], list[list[str]]]:
 def test_readme_flight_with_ros2_commands_as_written(launcher, probe, ros_env):
     from sensor_msgs.msg import Range
     starts, commands = readme_flight()
-    assert [c[1:3] for c in starts] == [['quad_sim', 'quad_sim_node'], ['altitude_control', 'altitude_controller']]
+    assert [c[1:] for c in starts] == [['adaptive_nav_bringup', 'drone_sim.launch.yaml']]
     assert [c[1:3] for c in commands] == [['topic', 'pub'], ['topic', 'pub'], ['topic', 'echo'],
                                           ['param', 'set'], ['param', 'get'], ['topic', 'pub']]
     for start in starts:
-        launcher.spawn([str(ROOT / 'run'), *start[1:]], label=start[2])
+        launcher.spawn([str(ROOT / 'launch'), *start[1:]], label='launch')
     heights = probe.subscribe(Range, '/ardrone/sonar_height')
     heights.wait(1, timeout=30)
     probe.wait_until(lambda: '/ardrone/altitude_controller' in ros2(ros_env, 'node', 'list').stdout,
