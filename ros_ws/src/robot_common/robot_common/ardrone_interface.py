@@ -1,0 +1,329 @@
+"""The AR.Drone pair's one interface: ``ardrone_driver_node`` and ``quad_sim_node`` are built from it.
+
+A user's code must not notice which of the two runs, so everything a client sees is defined here
+once, without ROS imports:
+
+* :data:`TOPICS` and :data:`SERVICES` — names (relative to the node's namespace), types, direction,
+  the QoS profile by name (``robot_common.qos``) and the frame id each message carries;
+* :data:`SHARED_PARAMETERS` — the parameters both nodes declare, with the same names, defaults,
+  ranges and meanings (ardrone_autonomy's names);
+* :class:`FlightState` — the flight state, one enum whose values are the constants of
+  ``adaptive_nav_interfaces/msg/FlightState`` (the AR.Drone 2.0 major control states);
+* the ``cmd_vel`` semantics (:func:`command_from_twist`): ardrone_autonomy's by default, SI on request.
+
+**cmd_vel** (ardrone_autonomy ``teleop_twist.cpp``; the drone's PCMD, docs/protocols/ardrone2.md §2.5):
+
+========================  ====================================  ========================================
+component                 ``cmd_vel_units: normalized`` (default)  ``cmd_vel_units: si``
+========================  ====================================  ========================================
+linear.x (forward)        fraction of ``euler_angle_max``         forward tilt (nose down) [rad]
+linear.y (left)           fraction of ``euler_angle_max``         left tilt (roll left) [rad]
+linear.z (up)             fraction of ``control_vz_max``          vertical speed [m/s]
+angular.z (CCW)           fraction of ``control_yaw``             yaw rate [rad/s]
+angular.x, angular.y      non-zero: no auto-hover                 the same
+========================  ====================================  ========================================
+
+Both modes map onto the same fractions f ∈ [-1, 1] of the drone's limits (SI: f = value / limit);
+a component beyond its limit (|f| > 1) is clipped to ±1 and the message is counted
+(``cmd_vel_clipped`` in /diagnostics) — never silently. All six components zero ⇒ auto-hover
+(PCMD flag bit 0 clear); a non-finite component is rejected (the drone hovers).
+The drone's tilt is an attitude command, so linear.x/y are not velocities in either mode.
+
+**Limits in ardrone_autonomy's units.** ardrone_autonomy's launch files give ``control_vz_max`` in
+mm/s and ``altitude_max``/``altitude_min`` in mm (the SDK's units); this project's parameters are
+SI (m/s, m). :func:`limit_in_si` accepts both: the two ranges do not overlap, so a copied
+ardrone_autonomy value (``control_vz_max: 700``) is read in mm/s, converted and reported; a value in
+neither range is refused with a line that names both units.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+# ---------------------------------------------------------------------------------------- states
+
+
+class FlightState(enum.IntEnum):
+    """Flight state = ``adaptive_nav_interfaces/msg/FlightState`` constants (0-9: the AR.Drone 2.0
+    major control states, navdata ``ctrl_state >> 16``, as ardrone_autonomy's ``Navdata.state``;
+    10: the emergency bit of the drone state word)."""
+
+    UNKNOWN = 0
+    INITED = 1
+    LANDED = 2
+    FLYING = 3
+    HOVERING = 4
+    TEST = 5
+    TAKING_OFF = 6
+    GOTO_FIX_POINT = 7
+    LANDING = 8
+    LOOPING = 9
+    EMERGENCY = 10
+
+    @property
+    def label(self) -> str:
+        """The message's ``label``: the name in lower case (``taking_off``)."""
+        return self.name.lower()
+
+    @property
+    def airborne(self) -> bool:
+        """True for the states in which the motors lift the drone."""
+        return self in AIRBORNE
+
+    def navdata_code(self) -> int:
+        """ardrone_autonomy's ``Navdata.state`` (0-9) for this state: emergency is not a control
+        state; an emulated drone in emergency reports landed (motors off)."""
+        return int(FlightState.LANDED if self is FlightState.EMERGENCY else self)
+
+
+AIRBORNE = frozenset({FlightState.FLYING, FlightState.HOVERING, FlightState.TAKING_OFF,
+                      FlightState.GOTO_FIX_POINT, FlightState.LANDING, FlightState.LOOPING})
+
+
+class FlightCommand(enum.Enum):
+    """Commands whose receipt is reported in ``FlightState.last_command`` / ``commands_received``."""
+
+    TAKEOFF = 'takeoff'
+    LAND = 'land'
+    RESET = 'reset'
+
+
+# ---------------------------------------------------------------------------------------- cmd_vel
+
+CMD_VEL_UNITS = ('normalized', 'si')
+HOVER_EPSILON = 1e-6
+
+
+@dataclass(frozen=True)
+class DroneLimits:
+    """The drone's command limits in SI units (the SDK's ``control:`` keys)."""
+
+    euler_angle_max: float = 0.21   # rad
+    control_vz_max: float = 0.7     # m/s
+    control_yaw: float = 1.75       # rad/s
+
+
+@dataclass(frozen=True)
+class MotionCommand:
+    """A drone motion command as fractions of the limits, REP 103 signs (forward, left, up, CCW).
+
+    ``hover`` = auto-hover (the fractions are then zero); ``clipped`` names the components that were
+    beyond their limit and were clipped to ±1.
+    """
+
+    hover: bool
+    forward: float = 0.0
+    left: float = 0.0
+    up: float = 0.0
+    yaw: float = 0.0
+    clipped: tuple[str, ...] = ()
+
+    def physical(self, limits: DroneLimits) -> tuple[float, float, float, float]:
+        """(forward tilt rad, left tilt rad, climb m/s, CCW yaw rate rad/s) under ``limits``."""
+        return (self.forward * limits.euler_angle_max, self.left * limits.euler_angle_max,
+                self.up * limits.control_vz_max, self.yaw * limits.control_yaw)
+
+
+def command_from_twist(linear: Any, angular: Any, units: str, limits: DroneLimits) -> MotionCommand:
+    """The motion command of one ``cmd_vel`` (any objects with x, y, z) in ``units``.
+
+    Returns a :class:`MotionCommand` (module docstring table). Raises ValueError for a non-finite
+    component or unknown ``units``.
+    """
+    components = (linear.x, linear.y, linear.z, angular.x, angular.y, angular.z)
+    if not all(math.isfinite(c) for c in components):
+        raise ValueError(f'cmd_vel has a non-finite component: {components}')
+    if units not in CMD_VEL_UNITS:
+        raise ValueError(f'cmd_vel_units must be one of {CMD_VEL_UNITS}, got {units!r}')
+    if all(abs(c) < HOVER_EPSILON for c in components):
+        return MotionCommand(hover=True)
+    if units == 'si':
+        scale = (limits.euler_angle_max, limits.euler_angle_max, limits.control_vz_max, limits.control_yaw)
+    else:
+        scale = (1.0, 1.0, 1.0, 1.0)
+    names = ('linear.x', 'linear.y', 'linear.z', 'angular.z')
+    fractions, clipped = [], []
+    for name, value, limit in zip(names, (linear.x, linear.y, linear.z, angular.z), scale):
+        fraction = value / limit
+        if abs(fraction) > 1.0 + 1e-9:
+            clipped.append(name)
+            fraction = math.copysign(1.0, fraction)
+        fractions.append(fraction)
+    return MotionCommand(False, *fractions, clipped=tuple(clipped))
+
+
+# ------------------------------------------------------------------ limits in ardrone_autonomy units
+
+class LimitUnit(NamedTuple):
+    si_unit: str
+    si_range: tuple[float, float]
+    sdk_unit: str
+    sdk_scale: float            # SDK value = SI value * sdk_scale
+
+
+ARDRONE_UNIT_LIMITS: dict[str, LimitUnit] = {
+    'control_vz_max': LimitUnit('m/s', (0.2, 2.0), 'mm/s', 1000.0),
+    'altitude_max': LimitUnit('m', (0.5, 100.0), 'mm', 1000.0),
+    'altitude_min': LimitUnit('m', (0.05, 10.0), 'mm', 1000.0),
+}
+
+
+def limit_in_si(name: str, value: float) -> tuple[float, str]:
+    """``value`` of the limit parameter ``name`` in SI units, and a note ('' if it was SI).
+
+    A value inside the SI range is SI; one inside the SDK range (ardrone_autonomy's launch files:
+    ``control_vz_max`` in mm/s, ``altitude_max``/``altitude_min`` in mm) is converted and the note
+    says so. Raises ValueError naming both units for a value in neither range.
+    """
+    spec = ARDRONE_UNIT_LIMITS[name]
+    low, high = spec.si_range
+    value = float(value)
+    if math.isfinite(value) and low <= value <= high:
+        return value, ''
+    if math.isfinite(value) and low * spec.sdk_scale <= value <= high * spec.sdk_scale:
+        si = value / spec.sdk_scale
+        return si, f'{name} {value:g} read as ardrone_autonomy\'s {spec.sdk_unit} = {si:g} {spec.si_unit}'
+    raise ValueError(f'{name} {value:g} is out of range: give {spec.si_unit} in [{low:g}, {high:g}] or, as '
+                     f'ardrone_autonomy does, {spec.sdk_unit} in [{low * spec.sdk_scale:g}, '
+                     f'{high * spec.sdk_scale:g}]')
+
+
+def navdata_demo_flag(value: Any) -> bool:
+    """ardrone_autonomy's ``navdata_demo`` (numeric 1 = 15 Hz demo, 0 = 200 Hz full) or a bool;
+    raises ValueError for anything else."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)) and value in (0, 1):
+        return bool(value)
+    if isinstance(value, str) and value.strip().lower() in ('0', '1', 'true', 'false'):
+        return value.strip().lower() in ('1', 'true')
+    raise ValueError(f'navdata_demo must be 1 (demo navdata, 15 Hz) or 0 (full navdata, 200 Hz) '
+                     f'as in ardrone_autonomy, or true/false; got {value!r}')
+
+
+# ---------------------------------------------------------------------------------------- the table
+
+class Topic(NamedTuple):
+    """One topic of the pair: relative name, type, 'pub' or 'sub', QoS profile name
+    (``robot_common.qos``), frame id the messages carry ('' = none), description."""
+
+    name: str
+    type: str
+    direction: str
+    qos: str
+    frame: str
+    description: str
+
+
+class Service(NamedTuple):
+    name: str
+    type: str
+    description: str
+
+
+class SharedParameter(NamedTuple):
+    """A parameter both nodes declare: name, default, description, range (None = none),
+    choices, read-only."""
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple = ()
+    read_only: bool = False
+
+
+BASE_FRAME = 'base_link'
+ODOM_FRAME = 'odom'
+SONAR_FRAME = 'sonar_link'
+
+TOPICS: tuple[Topic, ...] = (
+    Topic('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'command', '',
+          'motion command, ardrone_autonomy semantics (cmd_vel_units)'),
+    Topic('takeoff', 'std_msgs/msg/Empty', 'sub', 'reliable', '', 'take off (hover at about 1 m)'),
+    Topic('land', 'std_msgs/msg/Empty', 'sub', 'reliable', '', 'land'),
+    Topic('reset', 'std_msgs/msg/Empty', 'sub', 'reliable', '', 'toggle the emergency state'),
+    Topic('sonar_height', 'sensor_msgs/msg/Range', 'pub', 'reliable', SONAR_FRAME,
+          'ultrasound altitude [m] (REP 117)'),
+    Topic('odom', 'nav_msgs/msg/Odometry', 'pub', 'reliable', ODOM_FRAME,
+          'pose (z = altitude) and body twist; child frame base_link'),
+    Topic('imu', 'sensor_msgs/msg/Imu', 'pub', 'reliable', BASE_FRAME, 'attitude, body rates, specific force'),
+    Topic('battery', 'sensor_msgs/msg/BatteryState', 'pub', 'reliable', BASE_FRAME, '3-cell LiPo'),
+    Topic('navdata', 'adaptive_nav_interfaces/msg/Navdata', 'pub', 'reliable', BASE_FRAME,
+          "ardrone_autonomy's Navdata fields and units"),
+    Topic('state', 'adaptive_nav_interfaces/msg/FlightState', 'pub', 'state', BASE_FRAME,
+          'flight state, on change and on every take-off/land/reset received (latched)'),
+    Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', '',
+          'link/simulator status, cmd_vel clipping, animations, camera'),
+)
+
+SERVICES: tuple[Service, ...] = (
+    Service('flattrim', 'std_srvs/srv/Empty', 'flat trim (AT*FTRIM); refused while flying (logged)'),
+    Service('flattrim_trigger', 'std_srvs/srv/Trigger', 'flat trim with a success flag and reason'),
+    Service('setledanimation', 'adaptive_nav_interfaces/srv/LedAnim', 'LED animation (leds:leds_anim)'),
+    Service('setflightanimation', 'adaptive_nav_interfaces/srv/FlightAnim',
+            'flight animation (control:flight_anim); refused on the ground'),
+    Service('togglecam', 'std_srvs/srv/Empty', 'switch front/bottom camera (video:video_channel)'),
+    Service('setcamchannel', 'adaptive_nav_interfaces/srv/CamSelect', 'select the camera (video:video_channel)'),
+    Service('setrecord', 'adaptive_nav_interfaces/srv/RecordEnable',
+            'USB video recording (video:video_codec + userbox:userbox_cmd)'),
+)
+
+SHARED_PARAMETERS: tuple[SharedParameter, ...] = (
+    SharedParameter('cmd_vel_units', 'normalized',
+                    'normalized: cmd_vel components are fractions of the limits (ardrone_autonomy); '
+                    'si: linear.x/y tilt [rad], linear.z [m/s], angular.z [rad/s]', choices=CMD_VEL_UNITS),
+    SharedParameter('euler_angle_max', 0.21, 'maximum tilt [rad] (control:euler_angle_max)', 0.01, 0.52),
+    SharedParameter('control_vz_max', 0.7, 'maximum vertical speed [m/s]; ardrone_autonomy mm/s '
+                    '(200-2000) accepted', 0.2, 2000.0),
+    SharedParameter('control_yaw', 1.75, 'maximum yaw rate [rad/s] (control:control_yaw)', 0.7, 6.11),
+    SharedParameter('altitude_max', 3.0, 'altitude ceiling [m]; ardrone_autonomy mm (500-100000) accepted',
+                    0.5, 100000.0),
+    SharedParameter('altitude_min', 0.05, 'minimum altitude [m]; ardrone_autonomy mm (50-10000) accepted',
+                    0.05, 10000.0),
+    SharedParameter('cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this [s]', 0.05, 10.0),
+    SharedParameter('sonar_max_range', 6.0, 'sonar maximum range [m]', 0.5, 20.0, read_only=True),
+    SharedParameter('sonar_field_of_view', 0.7, 'sonar cone [rad]', 0.01, 3.0, read_only=True),
+)
+# publish_tf and frame_prefix are declared by robot_common.tf_publishing.FramePublisher in both nodes.
+
+SHARED_PARAMETER_NAMES = tuple(p.name for p in SHARED_PARAMETERS)
+
+
+def shared_default(name: str) -> Any:
+    """The shared default of parameter ``name``; raises KeyError for a name not in the table."""
+    for parameter in SHARED_PARAMETERS:
+        if parameter.name == name:
+            return parameter.default
+    raise KeyError(name)
+
+
+def topic(name: str) -> Topic:
+    """The table's entry for topic ``name``; raises KeyError."""
+    for entry in TOPICS:
+        if entry.name == name:
+            return entry
+    raise KeyError(name)
+
+
+def limits_from_parameters(values: dict[str, Any]) -> tuple[DroneLimits, list[str]]:
+    """The :class:`DroneLimits` of a node's parameter values (``limit_in_si`` applied) and the
+    unit notes to log. Raises ValueError (one line) for a value in neither unit's range."""
+    vz, note = limit_in_si('control_vz_max', values['control_vz_max'])
+    notes = [note] if note else []
+    return DroneLimits(euler_angle_max=float(values['euler_angle_max']), control_vz_max=vz,
+                       control_yaw=float(values['control_yaw'])), notes
+
+
+def altitude_limits(values: dict[str, Any]) -> tuple[float, float, list[str]]:
+    """(altitude_min m, altitude_max m, notes) from the parameters; raises ValueError when either is
+    out of range or min >= max."""
+    low, note_low = limit_in_si('altitude_min', values['altitude_min'])
+    high, note_high = limit_in_si('altitude_max', values['altitude_max'])
+    if low >= high:
+        raise ValueError(f'altitude_min ({low:g} m) must be below altitude_max ({high:g} m)')
+    return low, high, [n for n in (note_low, note_high) if n]
