@@ -425,6 +425,7 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
                         lift_off_altitude=0.5, step=0.002):
     """Case 2 on the full 12-state model with the rope pendulum (see the module docstring)."""
     from quad_sim.drone_sim import DroneSimulator
+    from robot_common.ardrone_interface import FlightState
 
     if not lift_off_altitude > length:
         raise ValueError('lift_off_altitude must exceed the rope length (the mass must be off the floor)')
@@ -433,7 +434,7 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
     sim = DroneSimulator(preset=config.params(), actuator_delay=config.delay, step=step,
                          takeoff_altitude=lift_off_altitude, control_vz_max=config.vz_max)
     sim.takeoff()
-    while sim.flight_state != 'hovering':
+    while sim.flight_state != FlightState.HOVERING:
         sim.advance(0.065)
         if sim.time > 20.0:
             raise RuntimeError('the take-off to the lift-off altitude did not finish')

@@ -9,6 +9,7 @@ from altitude_control.analysis.delay_fit import simulate_p_loop
 from altitude_control.online_delay import (PARAMETERS, EstimatorConfig, OnlineDelayEstimator,
                                            combine_estimates, config_from_parameters, fit_window)
 from quad_sim.drone_sim import DroneSimulator
+from robot_common.ardrone_interface import FlightState
 
 TS = 0.065
 KP = 1.31
@@ -28,7 +29,7 @@ def sampled_loop_on_quad_sim(actuator_delay, levels, dwell=4.5, noise=0.005, see
     controller sampled at T_s (sample, command, hold): rows (t, r, z, u)."""
     sim = DroneSimulator(model='first_order', actuator_delay=actuator_delay, noise_std=noise, seed=seed)
     sim.takeoff()
-    while sim.flight_state != 'hovering':
+    while sim.flight_state != FlightState.HOVERING:
         sim.advance(TS)
     t0, rows = sim.time, []
     for level in levels:

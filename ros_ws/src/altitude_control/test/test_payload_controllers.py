@@ -13,6 +13,7 @@ from quad_sim.drone_sim import DroneSimulator
 from altitude_control import analyze_cli, controllers as c
 from altitude_control.analysis import margins
 from altitude_control.node_defaults import DEFAULTS, PARAMETERS, controller_from_parameters
+from robot_common.ardrone_interface import FlightState
 
 
 def test_one_registry_builds_every_controller_from_the_node_parameters():
@@ -72,7 +73,7 @@ def _payload_flight(kind: str, payload: float = 0.1, t_step: float = 12.0, t_end
     """quad_sim's nonlinear AR.Drone, 0.37 s actuator delay, hover at 1 m, payload step at t_step."""
     sim = DroneSimulator(preset='ardrone2', model='nonlinear', actuator_delay=0.37)
     sim.takeoff()
-    while sim.flight_state != 'hovering':
+    while sim.flight_state != FlightState.HOVERING:
         sim.advance(0.01)
         assert sim.time < 10.0
     ctl = controller_from_parameters({'controller': kind})

@@ -198,6 +198,56 @@ def ctrl(mode: int) -> ATCommand:
     return ATCommand('CTRL', (int(mode), 0))
 
 
+# --- animations, camera, recording: CONFIG keys (AR.Drone 2.0; ardrone_autonomy's services) ------
+
+# ardrone_autonomy's LedAnim.type 0-13 → the SDK's LED animation ids (led_animation.h order, where
+# ids 11-17 are the missile / per-arm patterns ardrone_autonomy does not offer).
+LED_ANIMATION_IDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 18, 19, 20)
+# The SDK's default duration [ms] of each flight animation (MAYDAY_TIMEOUT), used for duration 0.
+FLIGHT_ANIMATION_DEFAULT_MS = (1000, 1000, 1000, 1000, 1000, 1000, 5000, 5000, 2000, 5000, 5000, 5000,
+                               5000, 5000, 5000, 5000, 15, 15, 15, 15)
+VIDEO_CHANNELS = (0, 1)               # AR.Drone 2.0: 0 front (horizontal), 1 bottom (vertical) camera
+H264_360P_CODEC = 0x81                # the live stream's codec
+MP4_360P_H264_720P_CODEC = 0x82       # live 360p + 720p recorded on the USB key
+USERBOX_CMD_STOP = 0
+USERBOX_CMD_START = 1
+
+
+def led_animation_config(kind: int, frequency: float, duration: int) -> tuple[str, str]:
+    """``leds:leds_anim`` = ``"id,frequency as float bits,duration s"`` for ardrone_autonomy's
+    LedAnim request (type 0-13, frequency [Hz], duration [s]); raises ATError for a type outside
+    0-13 or a non-finite frequency."""
+    if not 0 <= int(kind) < len(LED_ANIMATION_IDS):
+        raise ATError(f'LED animation type must be 0..{len(LED_ANIMATION_IDS) - 1}, got {kind}')
+    value = f'{LED_ANIMATION_IDS[int(kind)]},{float_to_int(abs(float(frequency)))},{abs(int(duration))}'
+    return 'leds:leds_anim', value
+
+
+def flight_animation_config(kind: int, duration_ms: int = 0) -> tuple[str, str]:
+    """``control:flight_anim`` = ``"id,duration ms"``; duration 0 = the SDK's default for the
+    animation. Raises ATError for a type outside 0-19."""
+    if not 0 <= int(kind) < len(FLIGHT_ANIMATION_DEFAULT_MS):
+        raise ATError(f'flight animation type must be 0..{len(FLIGHT_ANIMATION_DEFAULT_MS) - 1}, got {kind}')
+    duration = int(duration_ms) if int(duration_ms) > 0 else FLIGHT_ANIMATION_DEFAULT_MS[int(kind)]
+    return 'control:flight_anim', f'{int(kind)},{duration}'
+
+
+def video_channel_config(channel: int) -> tuple[str, str]:
+    """``video:video_channel`` (0 front, 1 bottom); raises ATError for another channel."""
+    if int(channel) not in VIDEO_CHANNELS:
+        raise ATError(f'camera channel must be 0 (front) or 1 (bottom) on the AR.Drone 2.0, got {channel}')
+    return 'video:video_channel', str(int(channel))
+
+
+def record_configs(enable: bool, date: str) -> list[tuple[str, str]]:
+    """The two CONFIGs of ardrone_autonomy's setrecord: the codec (720p recording or the live-only
+    stream), then ``userbox:userbox_cmd`` start with the date (``%Y%m%d_%H%M%S``) or stop."""
+    if enable:
+        return [('video:video_codec', str(MP4_360P_H264_720P_CODEC)),
+                ('userbox:userbox_cmd', f'{USERBOX_CMD_START},{date}')]
+    return [('video:video_codec', str(H264_360P_CODEC)), ('userbox:userbox_cmd', str(USERBOX_CMD_STOP))]
+
+
 # --- sequencing and batching -------------------------------------------------------------------
 
 class ATEncoder:

@@ -6,84 +6,58 @@ positive; phi = roll; psi = yaw, clockwise positive), altitude in mm, velocities
 ardrone_autonomy's mapping is reproduced: rotX = phi, rotY = -theta, rotZ = -psi, vy and vz negated,
 IMU y/z axes negated (docs/architecture.md §3.3).
 
-cmd_vel (ardrone_autonomy semantics, docs/architecture.md §3): linear.x/y are fractions of the maximum tilt,
-linear.z is a vertical speed in m/s (a fraction of ``control_vz_max``), angular.z a yaw rate in
-rad/s (a fraction of ``control_yaw``); roll = -linear.y, pitch = -linear.x, gaz = +linear.z,
-yaw = -angular.z, each clamped to [-1, 1]; all six components zero ⇒ auto-hover (PCMD flag 0);
-angular.x/y non-zero only prevents auto-hover.
+cmd_vel (``robot_common.ardrone_interface``, the one definition shared with quad_sim_node): the
+Twist becomes fractions of the drone's limits (normalized or SI units, clipped and reported), then
+the PCMD roll = -left, pitch = -forward, gaz = +up, yaw = -CCW; all six components zero ⇒
+auto-hover (PCMD flag 0); angular.x/y non-zero only prevents auto-hover.
 """
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass
 
 from .navdata import ControlState, DroneState, Navdata
 from robot_common.angles import quaternion_from_euler
+from robot_common.ardrone_interface import DroneLimits, FlightState, command_from_twist
+
+__all__ = ['FLIGHT_STATES', 'FlightState', 'PcmdCommand', 'Telemetry', 'flight_state', 'navdata_message_fields',
+           'navdata_time', 'pcmd_to_physical', 'quaternion_from_euler', 'telemetry', 'twist_to_pcmd']
 
 G = 9.80665
-HOVER_EPSILON = 1e-6
 
-
-
-class FlightState(enum.StrEnum):
-    """The drone's reported flight state, as published on ``state`` (ardrone_autonomy names)."""
-
-    UNKNOWN = 'unknown'
-    INIT = 'init'
-    LANDED = 'landed'
-    TAKING_OFF = 'taking_off'
-    HOVERING = 'hovering'
-    FLYING = 'flying'
-    LANDING = 'landing'
-    LOOPING = 'looping'
-    TEST = 'test'
-    EMERGENCY = 'emergency'
-
-
-FLIGHT_STATES = {
-    ControlState.DEFAULT: FlightState.UNKNOWN, ControlState.INIT: FlightState.INIT,
-    ControlState.LANDED: FlightState.LANDED, ControlState.FLYING: FlightState.FLYING,
-    ControlState.HOVERING: FlightState.HOVERING, ControlState.TEST: FlightState.TEST,
-    ControlState.TRANS_TAKEOFF: FlightState.TAKING_OFF, ControlState.TRANS_GOTOFIX: FlightState.FLYING,
-    ControlState.TRANS_LANDING: FlightState.LANDING, ControlState.TRANS_LOOPING: FlightState.LOOPING,
-}
-# The reverse, for the emulator (quad_sim's DroneSimulator.flight_state names).
-CONTROL_STATES = {
-    'landed': ControlState.LANDED, 'taking_off': ControlState.TRANS_TAKEOFF,
-    'hovering': ControlState.HOVERING, 'flying': ControlState.FLYING,
-    'landing': ControlState.TRANS_LANDING, 'emergency': ControlState.LANDED,
-}
+# One mapping: the drone's major control state (navdata ctrl_state >> 16) has the FlightState value
+# of the same number (the message constants are ardrone_autonomy's Navdata.state codes).
+FLIGHT_STATES = {control: FlightState(int(control)) for control in ControlState}
 
 
 @dataclass(frozen=True)
-class MotionCommand:
+class PcmdCommand:
+    """One PCMD: ``hover`` = flag bit 0 clear; values are fractions in [-1, 1] (drone signs);
+    ``clipped`` names the cmd_vel components that were beyond their limit."""
+
     hover: bool
     roll: float = 0.0
     pitch: float = 0.0
     gaz: float = 0.0
     yaw: float = 0.0
+    clipped: tuple[str, ...] = ()
 
 
-def _clamp(value: float) -> float:
-    return min(1.0, max(-1.0, value))
+def twist_to_pcmd(linear, angular, units: str = 'normalized', limits: DroneLimits = DroneLimits()) -> PcmdCommand:
+    """Map a Twist (any object with x, y, z) to a PCMD under ``cmd_vel_units`` ``units``.
+
+    Returns the :class:`PcmdCommand`; raises ValueError on NaN/Inf (or unknown units).
+    """
+    motion = command_from_twist(linear, angular, units, limits)
+    if motion.hover:
+        return PcmdCommand(hover=True)
+    return PcmdCommand(hover=False, roll=_zero(-motion.left), pitch=_zero(-motion.forward), gaz=motion.up,
+                       yaw=_zero(-motion.yaw), clipped=motion.clipped)
 
 
-def twist_to_pcmd(linear, angular, control_vz_max: float, control_yaw: float) -> MotionCommand:
-    """Map a Twist (any object with x, y, z) to a PCMD; raises ValueError on NaN/Inf."""
-    components = (linear.x, linear.y, linear.z, angular.x, angular.y, angular.z)
-    if not all(math.isfinite(c) for c in components):
-        raise ValueError(f'cmd_vel has a non-finite component: {components}')
-    if all(abs(c) < HOVER_EPSILON for c in components):
-        return MotionCommand(hover=True)
-    return MotionCommand(
-        hover=False,
-        roll=_clamp(-linear.y),
-        pitch=_clamp(-linear.x),
-        gaz=_clamp(linear.z / control_vz_max),
-        yaw=_clamp(-angular.z / control_yaw),
-    )
+def _zero(value: float) -> float:
+    return value + 0.0  # -0.0 → 0.0
 
 
 def pcmd_to_physical(roll: float, pitch: float, gaz: float, yaw: float, euler_angle_max: float,
@@ -109,6 +83,11 @@ def flight_state(navdata: Navdata | None) -> FlightState:
         return FLIGHT_STATES[ControlState(major)]
     except ValueError:
         return FlightState.UNKNOWN
+
+
+def control_state_of(state: FlightState) -> ControlState:
+    """The major control state an emulated drone reports in ``state`` (emergency: landed, motors off)."""
+    return ControlState(state.navdata_code())
 
 
 @dataclass
@@ -169,3 +148,51 @@ def navdata_time(seconds: float) -> int:
     whole = int(seconds) & 0x7FF
     micros = int((seconds - int(seconds)) * 1e6) & 0x1FFFFF
     return (whole << 21) | micros
+
+
+def navdata_message_fields(navdata: Navdata) -> dict:
+    """The fields of ``adaptive_nav_interfaces/msg/Navdata`` (ardrone_autonomy's Navdata, snake case)
+    of one packet, in ardrone_autonomy's units (``src/ardrone_driver.cpp``'s conversion):
+
+    battery_percent [%]; state = ctrl_state >> 16; rot_x = phi, rot_y = -theta, rot_z = -psi [deg];
+    altd [mm]; vx, vy, vz [mm/s] with vy, vz negated (REP 103); ax, ay, az [g] from phys_accs / 1000
+    with ay, az negated; mag_x/y/z raw (magneto mx/my/mz); pressure [Pa] and temp (pressure_raw);
+    wind_* (wind_speed option); motor1-4 PWM; tags_* from vision_detect; tm [us] since boot.
+    Options the packet lacks leave their fields 0 / empty. Non-finite floats are returned as they
+    came (the node checks them before publishing). Never raises for a decoded packet.
+    """
+    out: dict = {'state': 0, 'battery_percent': 0.0}
+    demo = navdata.demo
+    if demo is not None:
+        out.update(state=int(demo['ctrl_state']) >> 16, battery_percent=float(demo['vbat_flying_percentage']),
+                   rot_x=demo['phi'] / 1000.0, rot_y=-demo['theta'] / 1000.0, rot_z=-demo['psi'] / 1000.0,
+                   altd=int(demo['altitude']), vx=float(demo['vx']), vy=-float(demo['vy']), vz=-float(demo['vz']))
+    phys = navdata.fields('phys_measures')
+    if phys is not None:
+        ax, ay, az = phys['phys_accs']
+        out.update(ax=ax / 1000.0, ay=-ay / 1000.0, az=-az / 1000.0)
+    mag = navdata.fields('magneto')
+    if mag is not None:
+        out.update(mag_x=int(mag['mx']), mag_y=int(mag['my']), mag_z=int(mag['mz']))
+    pressure = navdata.fields('pressure_raw')
+    if pressure is not None:
+        out.update(pressure=int(pressure['pression_meas']), temp=int(pressure['temperature_meas']))
+    wind = navdata.fields('wind_speed')
+    if wind is not None:
+        out.update(wind_speed=float(wind['wind_speed']), wind_angle=float(wind['wind_angle']),
+                   wind_comp_angle=float(wind['wind_compensation_phi']))
+    pwm = navdata.fields('pwm')
+    if pwm is not None:
+        out.update({f'motor{i + 1}': int(m) & 0xFF for i, m in enumerate(pwm['motor'])})
+    tags = navdata.fields('vision_detect')
+    if tags is not None:
+        n = max(0, min(4, int(tags['nb_detected'])))
+        out.update(tags_count=n, tags_type=list(tags['type'][:n]), tags_xc=list(tags['xc'][:n]),
+                   tags_yc=list(tags['yc'][:n]), tags_width=list(tags['width'][:n]),
+                   tags_height=list(tags['height'][:n]),
+                   tags_orientation=[float(a) for a in tags['orientation_angle'][:n]],
+                   tags_distance=[float(d) for d in tags['dist'][:n]])
+    t = navdata.fields('time')
+    if t is not None:
+        out['tm'] = float((t['time'] >> 21) * 1_000_000 + (t['time'] & 0x1FFFFF))
+    return out

@@ -28,9 +28,11 @@ import math
 from collections import Counter
 from dataclasses import dataclass, field, replace
 
-from .conversions import FlightState, Telemetry, quaternion_from_euler, telemetry, twist_to_pcmd
+from . import at_commands as at
+from .conversions import FlightState, Telemetry, navdata_message_fields, quaternion_from_euler, telemetry, twist_to_pcmd
 from .link import ArdroneLink, LinkPhase
 from .navdata import DroneState, Navdata, state_names
+from robot_common.ardrone_interface import CMD_VEL_UNITS, DroneLimits, FlightCommand
 
 # AR.Drone 2.0: top speed about 5 m/s (Parrot), a free fall from the 3 m default ceiling ends at
 # about 7.7 m/s; 10 m/s leaves room for estimator transients and is still far from float garbage.
@@ -109,6 +111,7 @@ class Sample:
     orientation: tuple | None = None
     odometry_xy: tuple | None = None
     rejected: tuple = ()
+    navdata: dict = field(default_factory=dict)  # adaptive_nav_interfaces/msg/Navdata fields
 
 
 @dataclass(frozen=True)
@@ -129,9 +132,12 @@ class DriverSettings:
     cmd_vel_timeout: float = 0.5      # s: older progressive command → hover
     takeoff_timeout: float = 5.0      # s: a take-off the drone never reports airborne is withdrawn
     min_forced_gap: float = 0.005     # s: a command-triggered send waits this long after the last
+    cmd_vel_units: str = 'normalized'  # robot_common.ardrone_interface: 'normalized' | 'si'
 
     def validate(self) -> None:
         """Raise ValueError for a setting the driver cannot use."""
+        if self.cmd_vel_units not in CMD_VEL_UNITS:
+            raise ValueError(f'cmd_vel_units must be one of {", ".join(CMD_VEL_UNITS)}, got {self.cmd_vel_units!r}')
         for name in ('cmd_vel_timeout', 'takeoff_timeout'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -178,11 +184,20 @@ class ArdroneDriver:
         self._events: list[DriverEvent] = []
         self._rate_count = 0
         self._rate_since: float | None = None
+        self.commands_received = 0
+        self.last_command: FlightCommand | None = None
+        self.camera_channel = 0
         link.listeners.append(self._on_navdata)
+
+    def _received(self, command: FlightCommand) -> None:
+        self.commands_received += 1
+        self.last_command = command
 
     # ------------------------------------------------------------------ requests
     def request_takeoff(self, now: float) -> str | None:
-        """A take-off request; returns None when accepted, else the reason it was refused."""
+        """A take-off request; returns None when accepted, else the reason it was refused.
+        Counted as received either way (``commands_received``)."""
+        self._received(FlightCommand.TAKEOFF)
         if not self.link.link_up:
             return 'no navdata from the drone'
         if self.link.emergency:
@@ -195,33 +210,96 @@ class ArdroneDriver:
         return None
 
     def request_land(self, now: float) -> None:
+        self._received(FlightCommand.LAND)
         self._takeoff_requested_at = None
         self.link.land()
         self.send_now(now)
 
     def request_reset(self, now: float) -> None:
         """Toggle the drone's emergency state (REF bit 8); withdraws any take-off request."""
+        self._received(FlightCommand.RESET)
         self._takeoff_requested_at = None
         self.link.toggle_emergency()
         self.send_now(now)
 
     def handle_cmd_vel(self, linear, angular, now: float) -> bool:
-        """A new ``cmd_vel`` (objects with x, y, z). A non-finite one is counted and makes the drone
-        hover; returns whether it was accepted."""
+        """A new ``cmd_vel`` (objects with x, y, z) in ``settings.cmd_vel_units``. A non-finite one is
+        counted and makes the drone hover; a component beyond its limit is clipped and counted
+        (``cmd_vel_clipped``). Returns whether it was accepted."""
         self.last_cmd_vel = now
+        config = self.link.config
+        limits = DroneLimits(config.euler_angle_max, config.control_vz_max, config.control_yaw)
         try:
-            cmd = twist_to_pcmd(linear, angular, self.link.config.control_vz_max, self.link.config.control_yaw)
+            cmd = twist_to_pcmd(linear, angular, self.settings.cmd_vel_units, limits)
         except ValueError as exc:
             self.stats['invalid_cmd_vel'] += 1
             self._event('warn', 'invalid_cmd_vel', f'{exc}; hovering')
             self.link.hover()
             return False
+        if cmd.clipped:
+            self.stats['cmd_vel_clipped'] += 1
+            self._event('warn', 'cmd_vel_clipped',
+                        f'cmd_vel {", ".join(cmd.clipped)} beyond the limit in {self.settings.cmd_vel_units} units: '
+                        'clipped (cmd_vel_clipped in /diagnostics)')
         if cmd.hover:
             self.link.hover()
         else:
             self.link.set_motion(cmd.roll, cmd.pitch, cmd.gaz, cmd.yaw)
         self.send_now(now)
         return True
+
+    # ------------------------------------------------------------------ services (ardrone_autonomy's)
+    def request_flat_trim(self) -> str | None:
+        """AT*FTRIM; returns None when sent, else why not (flying, or no link)."""
+        if not self.link.link_up:
+            return 'no navdata from the drone'
+        if self.link.flying:
+            return 'flat trim only on the ground (the drone is flying)'
+        self.link.flat_trim()
+        self.stats['flat_trims'] += 1
+        return None
+
+    def _configure(self, items: list[tuple[str, str]], counter: str) -> str | None:
+        if not self.link.link_up:
+            return 'no navdata from the drone'
+        for key, value in items:
+            self.link.configure(key, value)
+        self.stats[counter] += 1
+        return None
+
+    def request_led_animation(self, kind: int, frequency: float, duration: int) -> str | None:
+        """CONFIG leds:leds_anim; returns None when queued, else the reason it was refused."""
+        try:
+            item = at.led_animation_config(kind, frequency, duration)
+        except at.ATError as exc:
+            return str(exc)
+        return self._configure([item], 'led_animations')
+
+    def request_flight_animation(self, kind: int, duration_ms: int) -> str | None:
+        """CONFIG control:flight_anim (only while flying); returns None when queued, else why not."""
+        try:
+            item = at.flight_animation_config(kind, duration_ms)
+        except at.ATError as exc:
+            return str(exc)
+        if not self.link.flying:
+            return 'flight animations only while flying'
+        return self._configure([item], 'flight_animations')
+
+    def request_camera_channel(self, channel: int | None = None) -> str | None:
+        """CONFIG video:video_channel; ``None`` toggles front/bottom. Returns None or the reason."""
+        target = (self.camera_channel + 1) % len(at.VIDEO_CHANNELS) if channel is None else int(channel)
+        try:
+            item = at.video_channel_config(target)
+        except at.ATError as exc:
+            return str(exc)
+        refused = self._configure([item], 'camera_switches')
+        if refused is None:
+            self.camera_channel = target
+        return refused
+
+    def request_record(self, enable: bool, date: str) -> str | None:
+        """setrecord: the codec and userbox CONFIGs; returns None when queued, else the reason."""
+        return self._configure(at.record_configs(enable, date), 'record_requests')
 
     def send_now(self, now: float) -> None:
         """Send the command datagram now unless one left less than ``min_forced_gap`` ago."""
@@ -303,7 +381,7 @@ class ArdroneDriver:
         tel, rejected = validate_telemetry(telemetry(packet), self.limits)
         state = tel.flight_state
         if state != self.last_state:
-            self._event('info', 'state', f'drone state: {state}')
+            self._event('info', 'state', f'drone state: {state.label}')
             self.last_state = state
         if rejected:
             self.stats['rejected_packets'] += 1
@@ -315,7 +393,7 @@ class ArdroneDriver:
             orientation = quaternion_from_euler(tel.roll, tel.pitch, tel.yaw)
             if tel.body_velocity is not None and tel.altitude is not None:
                 xy = self.odometry.update(tel.yaw, tel.body_velocity[0], tel.body_velocity[1], now)
-        return Sample(tel, orientation, xy, tuple(rejected))
+        return Sample(tel, orientation, xy, tuple(rejected), navdata_message_fields(packet))
 
     def _event(self, level: str, key: str, text: str) -> None:
         self._events.append(DriverEvent(level, key, text))
@@ -341,7 +419,7 @@ class ArdroneDriver:
         values = {
             'link': 'up' if link.link_up else 'lost', 'phase': str(link.phase),
             'navdata_rate_hz': f'{rate:.1f}', 'navdata_age_s': f'{link.navdata_age(now):.3f}',
-            'flight_state': str(self.last_state or FlightState.UNKNOWN),
+            'flight_state': (self.last_state or FlightState.UNKNOWN).label,
             'takeoff_commanded': link.fly,
             'link_losses': stats.link_losses, 'retriggers': stats.retriggers,
             'checksum_errors': stats.checksum_errors, 'decode_errors': stats.decode_errors,
@@ -349,6 +427,12 @@ class ArdroneDriver:
             'watchdog_reports': stats.watchdog_reports, 'comwdg_sent': stats.comwdg_sent,
             'config_retries': stats.config_retries, 'bootstrap_restarts': stats.bootstrap_restarts,
             'cmd_vel_timeouts': self.stats['cmd_vel_timeouts'], 'invalid_cmd_vel': self.stats['invalid_cmd_vel'],
+            'cmd_vel_units': self.settings.cmd_vel_units, 'cmd_vel_clipped': self.stats['cmd_vel_clipped'],
+            'commands_received': self.commands_received,
+            'last_command': self.last_command.value if self.last_command else '-',
+            'camera_channel': self.camera_channel,
+            'flat_trims': self.stats['flat_trims'], 'led_animations': self.stats['led_animations'],
+            'flight_animations': self.stats['flight_animations'], 'record_requests': self.stats['record_requests'],
             'rejected_packets': self.stats['rejected_packets'],
             'flight_reconciliations': self.stats['flight_reconciliations'],
             'last_reconciliation': self.last_reconciliation or '-',

@@ -22,9 +22,10 @@ from dataclasses import dataclass, field
 
 from . import at_commands as at
 from . import navdata as nd
-from .conversions import CONTROL_STATES, navdata_time, pcmd_to_physical
+from .conversions import control_state_of, navdata_time, pcmd_to_physical
 from .navdata import ControlState, DroneState
 from .navdata_options import FULL_MODE_TAGS, LAYOUTS, default_fields
+from robot_common.ardrone_interface import FlightState as FS
 
 # The simulator is built with the widest documented limits; configured limits scale into them.
 SIM_EULER_MAX = 0.52
@@ -36,7 +37,9 @@ BASE_STATE = (DroneState.ALTITUDE | DroneState.CAMERA | DroneState.PIC_VERSION |
 HOVER_LOST_COM_MINOR = 8
 DEMO_MASK = (1 << 0) | (1 << 16)   # default general:navdata_options = 65537 (§3.4)
 FULL_MASK = sum(1 << t for t in FULL_MODE_TAGS)
-AIRBORNE = ('taking_off', 'hovering', 'flying', 'landing')
+AIRBORNE = (FS.TAKING_OFF, FS.HOVERING, FS.FLYING, FS.LANDING)
+EFFECT_KEYS = ('leds:leds_anim', 'control:flight_anim', 'video:video_channel', 'video:video_codec',
+               'userbox:userbox_cmd')
 
 
 @dataclass
@@ -61,7 +64,24 @@ class ProtocolStats:
     landings: int = 0
     emergency_toggles: int = 0
     com_lost_events: int = 0
+    bad_values: int = 0
     by_name: dict = field(default_factory=dict)
+
+
+@dataclass
+class DroneEffects:
+    """What the drone's CONFIG commands for LEDs, animations, camera and recording did (the
+    emulator's status line and tests read it)."""
+
+    led_animation: int | None = None    # SDK LED animation id (leds:leds_anim)
+    led_frequency: float = 0.0          # Hz
+    led_duration: int = 0               # s
+    led_animations: int = 0
+    flight_animation: int | None = None  # control:flight_anim id
+    flight_animations: int = 0
+    video_channel: int = 0              # video:video_channel, 0 front / 1 bottom (AR.Drone 2.0)
+    video_codec: int | None = None
+    recording: bool = False             # userbox:userbox_cmd start (1) / stop (0)
 
 
 DEFAULT_CONFIG = {
@@ -74,6 +94,7 @@ DEFAULT_CONFIG = {
     'control:altitude_max': '3000',
     'control:altitude_min': '50',
     'control:outdoor': 'FALSE',
+    'video:video_channel': '0',
     'custom:session_id': '00000000',
     'custom:profile_id': '00000000',
     'custom:application_id': '00000000',
@@ -122,6 +143,8 @@ class DroneProtocol:
         self.events: list[str] = []
         self._sim_start = None
         self.ctrl4_requests = 0
+        self.effects = DroneEffects()
+        self._animation_until: float | None = None
 
     # --- configuration values ------------------------------------------------------------------
 
@@ -200,16 +223,16 @@ class DroneProtocol:
             self.sim.toggle_emergency()
             self.stats.emergency_toggles += 1
             self._start_armed = False
-            self.events.append(f'emergency toggled → {self.sim.flight_state}')
+            self.events.append(f'emergency toggled → {self.sim.flight_state.label}')
         self._select_prev = select
         state = self.sim.flight_state
         if not start:
             self._start_armed = True
-            if state in ('taking_off', 'hovering', 'flying'):
+            if state in (FS.TAKING_OFF, FS.HOVERING, FS.FLYING):
                 self.sim.land()
                 self.stats.landings += 1
                 self.events.append('landing')
-        elif state == 'landed' and self._start_armed and not select:
+        elif state == FS.LANDED and self._start_armed and not select:
             self.sim.takeoff()
             self._start_armed = False
             self._pcmd = None
@@ -229,7 +252,7 @@ class DroneProtocol:
         self._apply_pcmd()
 
     def _apply_pcmd(self):
-        if self._pcmd is None or self._watchdog_hover or self.sim.flight_state not in ('hovering', 'flying'):
+        if self._pcmd is None or self._watchdog_hover or self.sim.flight_state not in (FS.HOVERING, FS.FLYING):
             return
         flag, roll, pitch, gaz, yaw = self._pcmd
         values = [v if math.isfinite(v) else 0.0 for v in (roll, pitch, gaz, yaw)]
@@ -244,12 +267,12 @@ class DroneProtocol:
         self.sim.set_command(forward / SIM_EULER_MAX, left / SIM_EULER_MAX, climb, yaw_rate)
 
     def _on_ftrim(self, cmd, now):
-        if self.sim.flight_state == 'landed':
+        if self.sim.flight_state == FS.LANDED:
             self.stats.ftrims += 1
             self.events.append('flat trim')
 
     def _on_calib(self, cmd, now):
-        if self.sim.flight_state in ('hovering', 'flying'):
+        if self.sim.flight_state in (FS.HOVERING, FS.FLYING):
             self.stats.calibrations += 1
             self.events.append('magnetometer calibration')
 
@@ -263,6 +286,46 @@ class DroneProtocol:
             self.bootstrap = False
             self.demo_mode = value.upper() == 'TRUE'
             self.events.append(f'navdata mode: {"demo" if self.demo_mode else "full"}')
+        elif key in EFFECT_KEYS:
+            try:
+                self._effect(key, value)
+            except (ValueError, IndexError) as exc:
+                self.stats.bad_values += 1
+                self.events.append(f'ignored {key} = {value!r}: {exc}')
+
+    def _effect(self, key: str, value: str) -> None:
+        """LED / flight animations, camera channel and recording, as the drone acts on them."""
+        effects = self.effects
+        if key == 'leds:leds_anim':  # "id,freq as float bits,duration s" (docs/protocols/ardrone2.md §2.3)
+            anim, freq_bits, duration = (int(v) for v in value.split(','))
+            effects.led_animation, effects.led_frequency = anim, at.int_to_float(freq_bits)
+            effects.led_duration, effects.led_animations = duration, effects.led_animations + 1
+            self.events.append(f'led animation {anim} at {effects.led_frequency:g} Hz for {duration} s')
+        elif key == 'control:flight_anim':  # "id,duration ms"
+            anim, duration = (int(v) for v in value.split(','))
+            if self.sim.flight_state not in (FS.HOVERING, FS.FLYING):
+                self.events.append(f'flight animation {anim} ignored: not flying')
+                return
+            effects.flight_animation, effects.flight_animations = anim, effects.flight_animations + 1
+            self._animation_until = self.sim.time + max(0, duration) / 1000.0
+            self.events.append(f'flight animation {anim} for {duration} ms')
+        elif key == 'video:video_channel':
+            effects.video_channel = int(value)
+            self.events.append(f'video channel {effects.video_channel}')
+        elif key == 'video:video_codec':
+            effects.video_codec = int(value)
+        elif key == 'userbox:userbox_cmd':
+            effects.recording = int(value.split(',')[0]) == at.USERBOX_CMD_START
+            self.events.append(f'recording {"started" if effects.recording else "stopped"}')
+
+    def animation_active(self) -> bool:
+        """True while a flight animation plays (the drone reports TRANS_LOOPING)."""
+        if self._animation_until is None:
+            return False
+        if self.sim.time >= self._animation_until or self.sim.flight_state not in (FS.HOVERING, FS.FLYING):
+            self._animation_until = None
+            return False
+        return True
 
     def _on_config_ids(self, cmd, now):
         self.config['custom:session_id'], self.config['custom:profile_id'], \
@@ -301,7 +364,7 @@ class DroneProtocol:
         if idle > self.timings.watchdog_bit:
             self.watchdog_bit = True
         if idle > self.timings.watchdog_hover and not self._watchdog_hover \
-                and self.sim.flight_state in ('hovering', 'flying'):
+                and self.sim.flight_state in (FS.HOVERING, FS.FLYING):
             self._watchdog_hover = True
             self.sim.hover()
             self.events.append('watchdog: hovering')
@@ -312,7 +375,7 @@ class DroneProtocol:
             self.last_seq = 0
             self._await_seq_reset = True
             self._start_armed = False
-            if self.sim.flight_state in ('taking_off', 'hovering', 'flying'):
+            if self.sim.flight_state in (FS.TAKING_OFF, FS.HOVERING, FS.FLYING):
                 self.sim.land()
             self.events.append('communication lost: landing, navdata stopped')
 
@@ -335,7 +398,7 @@ class DroneProtocol:
             state |= DroneState.COM_LOST
         if self.watchdog_bit:
             state |= DroneState.COM_WATCHDOG
-        if fs == 'emergency':
+        if fs == FS.EMERGENCY:
             state |= DroneState.EMERGENCY
         if self.sim.battery_percent < 20.0:
             state |= DroneState.VBAT_LOW
@@ -370,8 +433,8 @@ class DroneProtocol:
         theta = -math.degrees(pitch) * 1000.0
         phi = math.degrees(roll) * 1000.0
         psi = -math.degrees(math.atan2(math.sin(yaw), math.cos(yaw))) * 1000.0
-        minor = HOVER_LOST_COM_MINOR if (self._watchdog_hover and fs == 'hovering') else 0
-        major = CONTROL_STATES.get(fs, ControlState.DEFAULT)
+        minor = HOVER_LOST_COM_MINOR if (self._watchdog_hover and fs == FS.HOVERING) else 0
+        major = ControlState.TRANS_LOOPING if self.animation_active() else control_state_of(fs)
         battery = float(obs.battery_percent)
         values = {
             0: dict(ctrl_state=(int(major) << 16) | minor, vbat_flying_percentage=int(round(battery)),

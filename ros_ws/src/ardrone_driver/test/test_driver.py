@@ -12,6 +12,7 @@ from ardrone_driver.conversions import telemetry
 from ardrone_driver.driver import ArdroneDriver, DriverSettings, TelemetryLimits, validate_telemetry
 from ardrone_driver.drone_protocol import DroneProtocol
 from ardrone_driver.link import ArdroneLink, LinkConfig, LinkPhase
+from robot_common.ardrone_interface import FlightState as FS
 
 DRONE = ('192.168.1.1', 5554)
 FLYING_STATE = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
@@ -156,7 +157,7 @@ class Flight:
     def takeoff_and_hover(self):
         assert self.run(3.0, lambda: self.link.phase == LinkPhase.RUNNING)
         assert self.driver.request_takeoff(self.now) is None
-        assert self.run(10.0, lambda: self.state == 'hovering')
+        assert self.run(10.0, lambda: self.state == FS.HOVERING)
 
 
 def test_a_rebooted_drone_does_not_take_off_by_itself():
@@ -164,11 +165,11 @@ def test_a_rebooted_drone_does_not_take_off_by_itself():
     f.takeoff_and_hover()
     f.reboot()                                        # battery swap / crash: the drone restarts
     f.run(6.0)
-    assert f.drone.stats.takeoffs == 0 and f.state == 'landed' and not f.link.fly
+    assert f.drone.stats.takeoffs == 0 and f.state == FS.LANDED and not f.link.fly
     assert f.driver.stats['flight_reconciliations'] == 1
     assert f.link.phase == LinkPhase.RUNNING        # reconnected and reconfigured
     assert f.driver.request_takeoff(f.now) is None  # a new request after the reboot flies
-    assert f.run(5.0, lambda: f.state == 'hovering') and f.drone.stats.takeoffs == 1
+    assert f.run(5.0, lambda: f.state == FS.HOVERING) and f.drone.stats.takeoffs == 1
 
 
 def test_a_reboot_during_a_navdata_outage_is_caught_before_any_take_off_command():
@@ -181,7 +182,7 @@ def test_a_reboot_during_a_navdata_outage_is_caught_before_any_take_off_command(
     assert f.drone.stats.takeoffs == 0
     f.navdata_reaches_driver = True
     f.run(4.0)
-    assert f.drone.stats.takeoffs == 0 and f.state == 'landed' and not f.link.fly
+    assert f.drone.stats.takeoffs == 0 and f.state == FS.LANDED and not f.link.fly
     assert 'rebooted' in f.driver.last_reconciliation or 'navdata loss' in f.driver.last_reconciliation
 
 
@@ -191,28 +192,28 @@ def test_after_a_com_watchdog_landing_takeoff_works_without_a_prior_land():
     f.commands_reach_drone = False                    # the drone hears nothing for > 2 s: com lost
     assert f.run(6.0, lambda: f.drone.stats.com_lost_events == 1)
     f.commands_reach_drone = True
-    assert f.run(10.0, lambda: f.state == 'landed')
+    assert f.run(10.0, lambda: f.state == FS.LANDED)
     f.run(4.0)                                        # reconnected: the drone stays down
-    assert f.state == 'landed' and f.drone.stats.takeoffs == 1 and not f.link.fly
+    assert f.state == FS.LANDED and f.drone.stats.takeoffs == 1 and not f.link.fly
     assert f.driver.stats['flight_reconciliations'] == 1
     events = f.driver.diagnostics(f.now)[2]
     assert events['flight_reconciliations'] == 1 and events['last_reconciliation'] != '-'
     assert f.driver.request_takeoff(f.now) is None    # no land needed first
-    assert f.run(5.0, lambda: f.state == 'hovering') and f.drone.stats.takeoffs == 2
+    assert f.run(5.0, lambda: f.state == FS.HOVERING) and f.drone.stats.takeoffs == 2
 
 
 def test_after_a_low_battery_landing_the_request_is_withdrawn():
     f = Flight()
     f.takeoff_and_hover()
     f.drone.sim.land()                                # the drone lands by itself, link up
-    assert f.run(10.0, lambda: f.state == 'landed')
+    assert f.run(10.0, lambda: f.state == FS.LANDED)
     f.run(1.0)
     assert not f.link.fly and f.driver.stats['flight_reconciliations'] == 1
     assert 'uncommanded landing' in f.driver.last_reconciliation
     f.run(3.0)
-    assert f.state == 'landed' and f.drone.stats.takeoffs == 1
+    assert f.state == FS.LANDED and f.drone.stats.takeoffs == 1
     assert f.driver.request_takeoff(f.now) is None
-    assert f.run(5.0, lambda: f.state == 'hovering')
+    assert f.run(5.0, lambda: f.state == FS.HOVERING)
 
 
 def test_a_take_off_the_drone_never_confirms_is_withdrawn():
@@ -225,7 +226,7 @@ def test_a_take_off_the_drone_never_confirms_is_withdrawn():
     assert 'not confirmed' in f.driver.last_reconciliation
     f.commands_reach_drone = True                    # the link heals: no late, unrequested take-off
     f.run(3.0)
-    assert f.drone.stats.takeoffs == 0 and f.state == 'landed'
+    assert f.drone.stats.takeoffs == 0 and f.state == FS.LANDED
 
 
 def test_no_ref_is_sent_while_navdata_is_lost():
@@ -266,15 +267,69 @@ def test_com_watchdog_landing_over_udp_needs_a_new_request():
             state = lambda: emu.protocol.sim.flight_state  # noqa: E731
             assert pump(10.0, lambda: link.phase == LinkPhase.RUNNING)
             assert driver.request_takeoff(wall.monotonic()) is None
-            assert pump(15.0, lambda: state() == 'hovering')
+            assert pump(15.0, lambda: state() == FS.HOVERING)
             emu.command_line.impairment.loss = 1.0          # every AT datagram lost
             assert pump(10.0, lambda: emu.protocol.stats.com_lost_events == 1)
             emu.command_line.impairment.loss = 0.0
-            assert pump(15.0, lambda: state() == 'landed' and link.link_up and not link.fly)
+            assert pump(15.0, lambda: state() == FS.LANDED and link.link_up and not link.fly)
             assert driver.stats['flight_reconciliations'] == 1
             pump(3.0, lambda: False)
-            assert emu.protocol.stats.takeoffs == 1 and state() == 'landed'
+            assert emu.protocol.stats.takeoffs == 1 and state() == FS.LANDED
             assert driver.request_takeoff(wall.monotonic()) is None
             assert pump(10.0, lambda: emu.protocol.stats.takeoffs == 2)
         finally:
             link.close()
+
+
+# --- ardrone_autonomy's services and cmd_vel semantics, through the wire to the emulated drone ---
+
+def test_services_send_the_real_config_and_the_drone_acts_on_them():
+    f = Flight()
+    assert f.run(3.0, lambda: f.link.phase == LinkPhase.RUNNING)
+    assert f.driver.request_flat_trim() is None
+    assert f.run(0.3, lambda: f.drone.stats.ftrims == 1)
+    assert f.driver.request_led_animation(1, 4.0, 5) is None          # BLINK_GREEN, 4 Hz, 5 s
+    assert f.run(2.0, lambda: f.drone.effects.led_animations == 1)
+    assert f.drone.config['leds:leds_anim'] == f'1,{at.float_to_int(4.0)},5'
+    assert (f.drone.effects.led_animation, f.drone.effects.led_frequency, f.drone.effects.led_duration) == (1, 4.0, 5)
+    assert f.driver.request_led_animation(11, 2.0, 1) is None         # LEFT_GREEN_RIGHT_RED = SDK id 18
+    assert f.run(2.0, lambda: f.drone.effects.led_animation == 18)
+    assert 'type must be 0..13' in f.driver.request_led_animation(14, 1.0, 1)
+    assert f.driver.request_camera_channel(1) is None
+    assert f.run(2.0, lambda: f.drone.effects.video_channel == 1)
+    assert f.driver.request_camera_channel(None) is None               # togglecam
+    assert f.run(2.0, lambda: f.drone.effects.video_channel == 0)
+    assert 'front' in f.driver.request_camera_channel(2)
+    assert f.driver.request_record(True, '20261217_023000') is None
+    assert f.run(2.0, lambda: f.drone.effects.recording)
+    assert f.drone.config['video:video_codec'] == '130' and f.drone.config['userbox:userbox_cmd'] == '1,20261217_023000'
+    assert f.driver.request_record(False, '') is None
+    assert f.run(2.0, lambda: not f.drone.effects.recording)
+    assert 'only while flying' in f.driver.request_flight_animation(8, 0)
+    f.takeoff_and_hover()
+    assert 'only on the ground' in f.driver.request_flat_trim()
+    assert f.driver.request_flight_animation(8, 0) is None           # YAW_SHAKE, SDK default 2000 ms
+    assert f.run(2.0, lambda: f.drone.effects.flight_animations == 1)
+    assert f.drone.config['control:flight_anim'] == '8,2000'
+    assert f.run(1.0, lambda: f.driver.last_state == FS.LOOPING)     # the drone reports the animation
+    assert f.run(3.0, lambda: f.driver.last_state == FS.HOVERING)
+    assert f.drone.stats.ftrims == 1 and f.drone.stats.bad_values == 0
+
+
+def test_command_receipt_is_counted_and_clipping_is_reported():
+    f = Flight()
+    assert f.run(3.0, lambda: f.link.phase == LinkPhase.RUNNING)
+    f.takeoff_and_hover()
+    assert (f.driver.commands_received, f.driver.last_command.value) == (1, 'takeoff')
+    up = SimpleNamespace(x=0.0, y=0.0, z=0.5)
+    zero = SimpleNamespace(x=0.0, y=0.0, z=0.0)
+    for _ in range(50):                                                # normalized: half of control_vz_max
+        assert f.driver.handle_cmd_vel(up, zero, f.now)
+        f.step()
+    assert f.drone.sim.observation().velocity[2] == pytest.approx(0.35, abs=0.06)
+    assert f.driver.handle_cmd_vel(SimpleNamespace(x=0.0, y=0.0, z=3.0), zero, f.now)
+    assert f.driver.stats['cmd_vel_clipped'] == 1
+    _, _, values = f.driver.diagnostics(f.now)
+    assert values['cmd_vel_clipped'] == 1 and values['commands_received'] == 1
+    f.driver.request_land(f.now)
+    assert (f.driver.commands_received, f.driver.last_command.value) == (2, 'land')

@@ -8,6 +8,7 @@ from ardrone_driver.conversions import telemetry
 from ardrone_driver.crosscheck import ours_options, pyardrone_options
 from ardrone_driver.drone_protocol import DroneProtocol, ProtocolTimings
 from ardrone_driver.navdata import DroneState
+from robot_common.ardrone_interface import FlightState as FS
 
 
 class Driver:
@@ -94,35 +95,35 @@ def test_takeoff_climb_hover_land_emergency_reset():
     d = Driver()
     d.send(at.config('general:navdata_demo', True), at.ctrl(5))
     d.run(0.3, at.ref(), at.hover())
-    assert telemetry(d.navdata()).flight_state == 'landed'
+    assert telemetry(d.navdata()).flight_state == FS.LANDED
     d.run(0.2, at.ref(takeoff=True), at.hover())
-    assert telemetry(d.navdata()).flight_state == 'taking_off'
+    assert telemetry(d.navdata()).flight_state == FS.TAKING_OFF
     assert d.navdata().has(DroneState.FLY) and d.navdata().has(DroneState.USER_FEEDBACK_START)
     d.run(4.0, at.ref(takeoff=True), at.hover())
     tel = telemetry(d.navdata())
-    assert tel.flight_state == 'hovering' and tel.altitude == pytest.approx(1.0, abs=0.1)
+    assert tel.flight_state == FS.HOVERING and tel.altitude == pytest.approx(1.0, abs=0.1)
     d.run(2.0, at.ref(takeoff=True), at.pcmd(gaz=0.5))   # 0.5 × 700 mm/s
     tel = telemetry(d.navdata())
-    assert tel.flight_state == 'flying' and tel.body_velocity[2] == pytest.approx(0.35, abs=0.05)
+    assert tel.flight_state == FS.FLYING and tel.body_velocity[2] == pytest.approx(0.35, abs=0.05)
     assert tel.altitude > 1.5
     high = tel.altitude
     d.run(1.5, at.ref(takeoff=True), at.hover())
     tel = telemetry(d.navdata())
-    assert tel.flight_state == 'hovering' and abs(tel.body_velocity[2]) < 0.05 and tel.altitude > high
+    assert tel.flight_state == FS.HOVERING and abs(tel.body_velocity[2]) < 0.05 and tel.altitude > high
     d.run(6.0, at.ref(), at.hover())
     tel = telemetry(d.navdata())
-    assert tel.flight_state == 'landed' and tel.altitude < 0.05
+    assert tel.flight_state == FS.LANDED and tel.altitude < 0.05
     d.run(3.0, at.ref(takeoff=True), at.hover())
-    assert telemetry(d.navdata()).flight_state == 'hovering'
+    assert telemetry(d.navdata()).flight_state == FS.HOVERING
     d.run(0.1, at.ref(emergency=True), at.hover())
     nav = d.navdata()
-    assert telemetry(nav).flight_state == 'emergency' and nav.has(DroneState.EMERGENCY)
+    assert telemetry(nav).flight_state == FS.EMERGENCY and nav.has(DroneState.EMERGENCY)
     assert not nav.has(DroneState.FLY)
     d.run(1.0, at.ref(), at.hover())    # bit 8 released: no second toggle
-    assert telemetry(d.navdata()).flight_state == 'emergency'
+    assert telemetry(d.navdata()).flight_state == FS.EMERGENCY
     d.run(0.1, at.ref(emergency=True), at.hover())  # reset
     d.run(0.3, at.ref(), at.hover())
-    assert telemetry(d.navdata()).flight_state == 'landed'
+    assert telemetry(d.navdata()).flight_state == FS.LANDED
     assert d.proto.stats.emergency_toggles == 2
 
 
@@ -144,14 +145,14 @@ def test_watchdog_bits_hover_and_com_lost():
     d = Driver(DroneProtocol(timings=ProtocolTimings(watchdog_bit=0.05, watchdog_hover=0.25, com_lost=2.0)))
     d.send(at.config('general:navdata_demo', True), at.ctrl(5), at.comwdg())
     d.run(4.0, at.ref(takeoff=True), at.pcmd(gaz=0.3))
-    assert d.proto.sim.flight_state == 'flying'
+    assert d.proto.sim.flight_state == FS.FLYING
     d.run(0.12)  # silence
     nav = d.navdata()
-    assert nav.has(DroneState.COM_WATCHDOG) and d.proto.sim.flight_state == 'flying'
+    assert nav.has(DroneState.COM_WATCHDOG) and d.proto.sim.flight_state == FS.FLYING
     d.run(0.3)
-    assert d.proto.sim.flight_state == 'hovering' and d.navdata().demo['ctrl_state'] & 0xFFFF == 8
+    assert d.proto.sim.flight_state == FS.HOVERING and d.navdata().demo['ctrl_state'] & 0xFFFF == 8
     d.run(2.0)
-    assert d.proto.com_lost and not d.proto.streaming and d.proto.sim.flight_state in ('landing', 'landed')
+    assert d.proto.com_lost and not d.proto.streaming and d.proto.sim.flight_state in (FS.LANDING, FS.LANDED)
     assert d.proto.stats.com_lost_events == 1
     d.proto.handle_datagram(at.comwdg().encode(500), d.now)  # old numbering is refused...
     assert d.proto.com_lost
@@ -159,10 +160,10 @@ def test_watchdog_bits_hover_and_com_lost():
     d.proto.handle_datagram(at.comwdg().encode(1), d.now)    # ...a restart at 1 is accepted
     assert not d.proto.com_lost and d.proto.streaming
     d.run(5.0, at.ref(takeoff=True), at.hover())  # REF bit 9 must drop once before a new take-off
-    assert d.proto.sim.flight_state == 'landed'
+    assert d.proto.sim.flight_state == FS.LANDED
     d.run(0.1, at.ref(), at.hover())
     d.run(0.3, at.ref(takeoff=True), at.hover())
-    assert d.proto.sim.flight_state == 'taking_off'
+    assert d.proto.sim.flight_state == FS.TAKING_OFF
 
 
 def test_ctrl4_configuration_dump_and_config_ids():

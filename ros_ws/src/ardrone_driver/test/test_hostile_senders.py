@@ -11,6 +11,7 @@ from ardrone_driver import navdata as nd
 from ardrone_driver.conversions import telemetry
 from ardrone_driver.emulator import EmulatorConfig, SessionGate
 from ardrone_driver.loopback import LoopbackEmulator, finish_flood, link_for, pump, start_flood
+from robot_common.ardrone_interface import FlightState as FS
 
 STRANGER = '127.0.0.9'
 FOREIGN_TAKEOFF = at.ref(takeoff=True).encode(2_000_000_000)
@@ -71,7 +72,7 @@ def test_a_foreign_sequence_number_and_navdata_trigger_have_no_effect():
                 assert emu.protocol.stats.takeoffs == 0 and emu.protocol.stats.emergency_toggles == 0
                 assert emu.protocol.config['control:altitude_max'] == '3000'
                 link.takeoff()                                    # the driver is not locked out
-                assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == 'hovering')
+                assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == FS.HOVERING)
                 assert emu.protocol.stats.sequence_dropped == 0
             finally:
                 link.close()

@@ -10,6 +10,7 @@ from ardrone_driver import navdata as nd
 from ardrone_driver.conversions import telemetry
 from ardrone_driver.emulator import EmulatorConfig
 from ardrone_driver.loopback import LoopbackEmulator, impairment, link_for, pump
+from robot_common.ardrone_interface import FlightState as FS
 
 
 def running(link):
@@ -84,16 +85,16 @@ def test_flight_through_the_link():
         try:
             assert pump(link, 5.0, running(link))
             link.takeoff()
-            assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == 'hovering')
+            assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == FS.HOVERING)
             link.set_motion(0.0, 0.0, 1.0, 0.0)  # climb at control_vz_max = 0.7 m/s
             assert pump(link, 4.0, lambda: telemetry(link.last_navdata).altitude > 1.6)
             link.hover()
-            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == 'hovering')
+            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FS.HOVERING)
             link.toggle_emergency()
-            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == 'emergency')
+            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FS.EMERGENCY)
             assert pump(link, 1.5, lambda: link._emergency_request_at is None)  # bit 8 dropped on change
             link.toggle_emergency()
-            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == 'landed')
+            assert pump(link, 2.0, lambda: telemetry(link.last_navdata).flight_state == FS.LANDED)
             assert emu.protocol.stats.emergency_toggles == 2
         finally:
             link.close()
@@ -139,7 +140,7 @@ def test_delays_shift_the_response():
             pump(link, 0.2)
             start = time.monotonic()
             link.takeoff()
-            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == 'taking_off')
+            assert pump(link, 3.0, lambda: telemetry(link.last_navdata).flight_state == FS.TAKING_OFF)
             assert time.monotonic() - start >= 0.2  # command delay + navdata delay
         finally:
             link.close()

@@ -15,6 +15,7 @@ from ardrone_driver import at_commands as at  # noqa: E402
 from ardrone_driver import navdata as nd  # noqa: E402
 from ardrone_driver.crosscheck import ours_options, pyardrone_at, pyardrone_options  # noqa: E402
 from ardrone_driver.navdata_options import LAYOUTS  # noqa: E402
+from robot_common.ardrone_interface import FlightState as FS
 
 VECTORS = Path(__file__).parent / 'vectors'
 
@@ -130,11 +131,11 @@ def test_pyardrone_clients_fly_the_emulator_and_decode_its_navdata():
             cmd.send(CTRL(CTRL.mode.ACK_CONTROL_MODE))
             states = []
             deadline = time.monotonic() + 5
-            while time.monotonic() < deadline and 'taking_off' not in states:
+            while time.monotonic() < deadline and FS.TAKING_OFF not in states:
                 cmd.send(REF(REF.input.start))
                 time.sleep(0.03)
                 states = [flight_state(nd.decode(r)) for r in nav.raw]
-            assert 'taking_off' in states
+            assert FS.TAKING_OFF in states
             for _ in range(15):
                 cmd.send(REF(REF.input.start))
                 time.sleep(0.03)

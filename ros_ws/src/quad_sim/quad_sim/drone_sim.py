@@ -40,9 +40,10 @@ from .payload import HangingPayload, PayloadSchedule
 from .quadrotor import (QuadrotorModel, hover_rotor_speed, hover_state, resolve_params,
                         rotor_speeds_for_wrench, wrench_from_rotor_speeds)
 from .transport_delay import TransportDelay
+from robot_common.ardrone_interface import FlightState as FS
 
 MODELS = ('nonlinear', 'double_integrator', 'first_order', 'arx2', 'reduced2')
-FLIGHT_STATES = ('landed', 'taking_off', 'hovering', 'flying', 'landing', 'emergency')
+FLIGHT_STATES = (FS.LANDED, FS.TAKING_OFF, FS.HOVERING, FS.FLYING, FS.LANDING, FS.EMERGENCY)  # the ones simulated
 BATTERY_FLIGHT_TIME = 900.0   # s of flight on a full battery ("about fifteen minutes", §5.2.2)
 BATTERY_IDLE_TIME = 3 * 3600.0
 _OBS_SIZE = 20  # pos3 vel3 bodyvel3 euler3 rates3 acc3 sonar1 thrust1
@@ -60,7 +61,7 @@ class DroneObservation:
     sonar_altitude: float      # [m], through the sensor delay, with noise
     battery_percent: float
     rotor_speeds: tuple        # [rad/s]
-    flight_state: str = 'landed'
+    flight_state: FS = FS.LANDED
     payload_mass: float = 0.0
 
 
@@ -109,7 +110,7 @@ class DroneSimulator:
         self._last_push = 0.0
         self._k = 0
         self._target = 0.0
-        self.flight_state = 'landed'
+        self.flight_state = FS.LANDED
         self.battery_percent = 100.0
         self.state = hover_state(0.0)
         self.rotor_speeds = (0.0, 0.0, 0.0, 0.0)
@@ -129,17 +130,17 @@ class DroneSimulator:
         return self._k * self.step
 
     def takeoff(self):
-        if self.flight_state == 'landed':
-            self.flight_state = 'taking_off'
+        if self.flight_state == FS.LANDED:
+            self.flight_state = FS.TAKING_OFF
             self.controller.reset()
 
     def land(self):
-        if self.flight_state in ('taking_off', 'hovering', 'flying'):
-            self.flight_state = 'landing'
+        if self.flight_state in (FS.TAKING_OFF, FS.HOVERING, FS.FLYING):
+            self.flight_state = FS.LANDING
 
     def toggle_emergency(self):
         """The AR.Drone's reset: enter emergency (motors off) or leave it (→ landed)."""
-        self.flight_state = 'landed' if self.flight_state == 'emergency' else 'emergency'
+        self.flight_state = FS.LANDED if self.flight_state == FS.EMERGENCY else FS.EMERGENCY
 
     def set_command(self, tilt_forward=0.0, tilt_left=0.0, vertical_speed=0.0, yaw_rate=0.0):
         """A non-hover command (fractions of euler_angle_max, m/s, rad/s); NaN → ValueError."""
@@ -219,7 +220,7 @@ class DroneSimulator:
             for _, kg in self.schedule.due(t):
                 self.set_payload(kg)
             self._control(t)
-            flying = self.flight_state not in ('landed', 'emergency')
+            flying = self.flight_state not in (FS.LANDED, FS.EMERGENCY)
             self.battery_percent = max(0.0, self.battery_percent - 100.0 * self.control_period / (
                 BATTERY_FLIGHT_TIME if flying else BATTERY_IDLE_TIME))
         if self.model == 'nonlinear':
@@ -244,18 +245,18 @@ class DroneSimulator:
         """Flight-state transitions; returns the vertical-speed override (or None)."""
         z = self._altitude()
         fs = self.flight_state
-        if fs == 'taking_off':
+        if fs == FS.TAKING_OFF:
             if abs(z - self.takeoff_altitude) < 0.05 and abs(self._vertical_speed()) < 0.1:
-                self.flight_state = 'hovering'
+                self.flight_state = FS.HOVERING
                 self.controller.capture_hold(self.state, self.takeoff_altitude)
             else:
                 return None
-        if self.flight_state in ('hovering', 'flying'):
-            self.flight_state = 'hovering' if command.hover else 'flying'
+        if self.flight_state in (FS.HOVERING, FS.FLYING):
+            self.flight_state = FS.HOVERING if command.hover else FS.FLYING
             return None
-        if fs == 'landing':
+        if fs == FS.LANDING:
             if z <= 0.0 and self._on_ground:
-                self.flight_state = 'landed'
+                self.flight_state = FS.LANDED
                 return None
             return -self.landing_speed
         return None
@@ -264,16 +265,16 @@ class DroneSimulator:
         command = self._delayed_command(t)
         override = self._flight_logic(command)
         fs = self.flight_state
-        if fs in ('landed', 'emergency'):
+        if fs in (FS.LANDED, FS.EMERGENCY):
             self._thrust, self._torque = 0.0, (0.0, 0.0, 0.0)
             self.rotor_speeds = (0.0, 0.0, 0.0, 0.0)
             self._lin_input = 0.0
             return
-        if fs == 'taking_off':
+        if fs == FS.TAKING_OFF:
             command = Command(hover=True)
             if self.controller.hold is None:
                 self.controller.capture_hold(self.state, self.takeoff_altitude)
-        elif fs == 'landing':
+        elif fs == FS.LANDING:
             command = Command(hover=True)
         if self.model == 'nonlinear':
             thrust, torque = self.controller.update(self.state, command, self.control_period, override)
@@ -369,7 +370,7 @@ class DroneSimulator:
             return self._fall[1]
         if self.model == 'double_integrator':
             return float(self._x[1])
-        if self.flight_state in ('landed', 'emergency') and self._lin_z() <= 1e-9:
+        if self.flight_state in (FS.LANDED, FS.EMERGENCY) and self._lin_z() <= 1e-9:
             return 0.0
         return float(self._lin['Cv'] @ self._x + self._lin['Dv'] * self._lin_input + self._lin_dv_d)
 
@@ -401,7 +402,7 @@ class DroneSimulator:
 
     def _step_linear(self):
         L = self._lin
-        if self.flight_state in ('landed', 'emergency'):
+        if self.flight_state in (FS.LANDED, FS.EMERGENCY):
             # motors off: the linear models do not cover it; fall ballistically to the ground
             if self._fall is None:
                 if self._lin_z() <= 1e-9:
@@ -430,7 +431,7 @@ class DroneSimulator:
             s = self.state
             vel = self._world_velocity()
             m = self.body.params.mass
-            if self._on_ground and self.flight_state in ('landed', 'emergency'):
+            if self._on_ground and self.flight_state in (FS.LANDED, FS.EMERGENCY):
                 sf, cf, st, ct = math.sin(s[3]), math.cos(s[3]), math.sin(s[4]), math.cos(s[4])
                 acc = (-st * -g, sf * ct * g, cf * ct * g)
             else:
@@ -446,7 +447,7 @@ class DroneSimulator:
         else:
             z, vz = self._lin_z(), self._lin_vz()
             hx, hy = 0.0, 0.0
-            on_ground = self._on_ground and self.flight_state in ('landed', 'emergency')
+            on_ground = self._on_ground and self.flight_state in (FS.LANDED, FS.EMERGENCY)
             az = g if on_ground else g + self._lin_accel()
             vec = [hx, hy, z, 0.0, 0.0, vz, 0.0, 0.0, vz, 0.0, 0.0, self._yaw_lin, 0.0, 0.0, 0.0, 0.0, 0.0, az]
         vec.append(vec[2])

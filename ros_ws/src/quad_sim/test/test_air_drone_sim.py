@@ -9,39 +9,40 @@ import scipy.optimize
 
 from quad_sim.altitude_plants import NOMINAL_KG, NOMINAL_TAU, reduced_second_order
 from quad_sim.drone_sim import MODELS, DroneSimulator
+from robot_common.ardrone_interface import FlightState
 
 
 def _hovering(model='nonlinear', **kw):
     sim = DroneSimulator(model=model, **kw)
     sim.takeoff()
     sim.advance(5.0)
-    assert sim.flight_state == 'hovering'
+    assert sim.flight_state == FlightState.HOVERING
     return sim
 
 
 @pytest.mark.parametrize('model', MODELS)
 def test_takeoff_climbs_to_one_metre_and_land_lands(model):
     sim = DroneSimulator(model=model)
-    assert sim.flight_state == 'landed'
+    assert sim.flight_state == FlightState.LANDED
     sim.set_command(0, 0, 1.0, 0)   # ignored on the ground
     sim.advance(1.0)
     assert sim.observation().position[2] == 0.0
     sim.takeoff()
     sim.advance(0.3)
-    assert sim.flight_state == 'taking_off' and sim.observation().position[2] > 0.0
+    assert sim.flight_state == FlightState.TAKING_OFF and sim.observation().position[2] > 0.0
     sim.hover()
     sim.advance(5.0)
     obs = sim.observation()
-    assert sim.flight_state == 'hovering'
+    assert sim.flight_state == FlightState.HOVERING
     assert obs.position[2] == pytest.approx(1.0, abs=0.05)
     assert abs(obs.velocity[2]) < 0.05
     assert obs.linear_acceleration[2] == pytest.approx(9.81, abs=0.1)
     sim.land()
     sim.advance(0.2)
-    assert sim.flight_state == 'landing' and sim.observation().velocity[2] < 0
+    assert sim.flight_state == FlightState.LANDING and sim.observation().velocity[2] < 0
     sim.advance(5.0)
     obs = sim.observation()
-    assert sim.flight_state == 'landed' and obs.position[2] == 0.0 and obs.rotor_speeds == (0.0,) * 4
+    assert sim.flight_state == FlightState.LANDED and obs.position[2] == 0.0 and obs.rotor_speeds == (0.0,) * 4
     assert obs.linear_acceleration[2] == pytest.approx(9.81)
     assert obs.battery_percent < 100.0
 
@@ -129,7 +130,7 @@ def test_tilt_fractions_yaw_rate_and_hover_hold_rep103():
     sim.hover()                               # all-zero: stop and hold position
     sim.advance(6.0)
     held = sim.observation()
-    assert sim.flight_state == 'hovering'
+    assert sim.flight_state == FlightState.HOVERING
     assert np.hypot(*held.velocity[:2]) < 0.05
     sim.advance(2.0)
     assert np.hypot(held.position[0] - sim.observation().position[0],
@@ -138,7 +139,7 @@ def test_tilt_fractions_yaw_rate_and_hover_hold_rep103():
     sim.set_command(0, 0, 0, 0.5)             # counter-clockwise yaw rate (torque-limited build-up)
     sim.advance(2.0)
     obs = sim.observation()
-    assert sim.flight_state == 'flying'
+    assert sim.flight_state == FlightState.FLYING
     assert obs.angular_velocity[2] == pytest.approx(0.5, abs=0.02)
     assert 0.8 < obs.euler[2] - yaw0 < 1.0
 
@@ -159,12 +160,12 @@ def test_emergency_toggles_motors_off_and_back_to_landed():
     sim.toggle_emergency()
     sim.advance(1.0)
     obs = sim.observation()
-    assert sim.flight_state == 'emergency' and obs.rotor_speeds == (0.0,) * 4 and obs.position[2] == 0.0
+    assert sim.flight_state == FlightState.EMERGENCY and obs.rotor_speeds == (0.0,) * 4 and obs.position[2] == 0.0
     sim.toggle_emergency()
-    assert sim.flight_state == 'landed'
+    assert sim.flight_state == FlightState.LANDED
     sim.takeoff()
     sim.advance(5.0)
-    assert sim.flight_state == 'hovering'
+    assert sim.flight_state == FlightState.HOVERING
 
 
 @pytest.mark.parametrize('model', MODELS)

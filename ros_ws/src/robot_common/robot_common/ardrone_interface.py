@@ -327,3 +327,40 @@ def altitude_limits(values: dict[str, Any]) -> tuple[float, float, list[str]]:
     if low >= high:
         raise ValueError(f'altitude_min ({low:g} m) must be below altitude_max ({high:g} m)')
     return low, high, [n for n in (note_low, note_high) if n]
+
+
+# ---------------------------------------------------------------------------------------- navdata
+
+G = 9.80665
+MOTOR_PWM_FULL_SPEED = 1100.0   # rad/s of a rotor at PWM 255 (the emulator's scale)
+
+
+def navdata_fields(battery_percent: float, state: FlightState, euler: Any, altitude: float, body_velocity: Any,
+                   climb_rate: float, specific_force: Any, rotor_speeds: Any, time_s: float) -> dict:
+    """``adaptive_nav_interfaces/msg/Navdata`` fields from SI quantities (REP 103), in
+    ardrone_autonomy's units: battery [%], state (0-9), rot_x/y/z = roll, pitch (nose down +),
+    yaw (CCW +) [deg], altd [mm], vx/vy [mm/s] body (forward, left), vz [mm/s] climb rate,
+    ax/ay/az [g] (specific force, +1 g on z at rest), motor1-4 PWM 0-255, tm [us].
+
+    The same values the emulated drone's navdata gives the driver (ardrone_driver.drone_protocol),
+    so ``navdata`` of quad_sim_node and of the driver agree. Returns a dict; never raises for finite
+    inputs (non-finite values become NaN / 0).
+    """
+    def finite(value: float, default: float = math.nan) -> float:
+        value = float(value)
+        return value if math.isfinite(value) else default
+
+    roll, pitch, yaw = (finite(a) for a in euler)
+    yaw = math.atan2(math.sin(yaw), math.cos(yaw)) if math.isfinite(yaw) else yaw
+    fields: dict = {
+        'battery_percent': finite(battery_percent, 0.0), 'state': state.navdata_code(),
+        'rot_x': math.degrees(roll), 'rot_y': math.degrees(pitch), 'rot_z': math.degrees(yaw),
+        'altd': int(round(max(0.0, finite(altitude, 0.0)) * 1000.0)),
+        'vx': finite(body_velocity[0]) * 1000.0, 'vy': finite(body_velocity[1]) * 1000.0,
+        'vz': finite(climb_rate) * 1000.0,
+        'ax': finite(specific_force[0]) / G, 'ay': finite(specific_force[1]) / G, 'az': finite(specific_force[2]) / G,
+        'tm': float(int(max(0.0, finite(time_s, 0.0)) * 1e6)),
+    }
+    for i, omega in enumerate(rotor_speeds):
+        fields[f'motor{i + 1}'] = int(max(0, min(255, round(finite(omega, 0.0) / MOTOR_PWM_FULL_SPEED * 255))))
+    return fields

@@ -14,22 +14,26 @@ over one bad packet.
 from __future__ import annotations
 
 import functools
+from dataclasses import replace
 import math
 import sys
 import time
 import traceback
 
+from adaptive_nav_interfaces.msg import FlightState as FlightStateMsg, Navdata as NavdataMsg
+from adaptive_nav_interfaces.srv import CamSelect, FlightAnim, LedAnim, RecordEnable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, Imu, Range
-from std_msgs.msg import Empty, String
-from std_srvs.srv import Trigger
+from std_msgs.msg import Empty
+from std_srvs.srv import Empty as EmptySrv, Trigger
 
+from robot_common import ardrone_interface as iface
 from robot_common.node_runtime import declare, run_node
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
 from robot_common.tf_publishing import FramePublisher
@@ -37,13 +41,15 @@ from robot_common.tf_publishing import FramePublisher
 from ..driver import ArdroneDriver, DriverSettings, TelemetryLimits
 from ..link import ArdroneLink, LinkConfig
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
-EVENTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+QOS = {
+    'reliable': QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
+    'command': QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
+    'state': QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+}
 POLL_PERIOD = 0.005
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
-THROTTLE = {'rejected': 1.0, 'invalid_cmd_vel': 1.0, 'cmd_vel_timeout': 2.0}  # s, per event key
-# Runtime-changeable drone limits: parameter → (CONFIG key, scale to the drone's unit).
+THROTTLE = {'rejected': 1.0, 'invalid_cmd_vel': 1.0, 'cmd_vel_timeout': 2.0, 'cmd_vel_clipped': 1.0}  # s, per key
+# Runtime-changeable drone limits: parameter → (CONFIG key, scale from SI to the drone's unit).
 LIMITS = {
     'control_vz_max': ('control:control_vz_max', 1000.0, int),
     'euler_angle_max': ('control:euler_angle_max', 1.0, float),
@@ -51,6 +57,40 @@ LIMITS = {
     'altitude_max': ('control:altitude_max', 1000.0, int),
     'altitude_min': ('control:altitude_min', 1000.0, int),
 }
+FLOAT32_MAX = 3.4e38
+RECORD_DATE_FORMAT = '%Y%m%d_%H%M%S'   # the SDK's ARDRONE_FILE_DATE_FORMAT
+
+
+def declare_shared(node: Node) -> dict:
+    """Declare the pair's shared parameters (robot_common.ardrone_interface) and return their values."""
+    values = {}
+    for spec in iface.SHARED_PARAMETERS:
+        values[spec.name] = declare(node, spec.name, spec.default, spec.description, low=spec.low, high=spec.high,
+                                    read_only=spec.read_only,
+                                    additional_constraints=f'one of {", ".join(spec.choices)}' if spec.choices else '')
+    if values['cmd_vel_units'] not in iface.CMD_VEL_UNITS:
+        raise ValueError(f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}, '
+                         f'got {values["cmd_vel_units"]!r}')
+    return values
+
+
+def state_message(state, commands_received: int, last_command, stamp, frame_id: str) -> FlightStateMsg:
+    """The ``state`` message: the FlightState enum value is the message constant (one mapping)."""
+    msg = FlightStateMsg(state=int(state), label=state.label, commands_received=int(commands_received),
+                         last_command=last_command.value if last_command is not None else '')
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    return msg
+
+
+def navdata_message(fields: dict, stamp, frame_id: str) -> NavdataMsg:
+    """An ``adaptive_nav_interfaces/msg/Navdata`` from its field values (missing fields stay 0)."""
+    msg = NavdataMsg()
+    for name, value in fields.items():
+        if isinstance(value, float) and not (math.isfinite(value) and abs(value) < FLOAT32_MAX):
+            value = math.nan  # a hostile or overflowing float: NaN = unknown, never a crash
+        setattr(msg, name, value)
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    return msg
 
 
 def guarded(method):
@@ -79,8 +119,20 @@ class ArdroneDriverNode(Node):
                                read_only=True)
         p['navdata_port'] = declare(self, 'navdata_port', 5554, 'drone UDP port for navdata', low=1, high=65535,
                                     read_only=True)
-        p['navdata_demo'] = declare(self, 'navdata_demo', True,
-                                    'true: demo navdata at 15 Hz; false: full navdata at 200 Hz', read_only=True)
+        shared = declare_shared(self)
+        cmd_vel_timeout = shared['cmd_vel_timeout']
+        # ardrone_autonomy's navdata_demo is numeric (1/0); this project's launch files give true/false
+        p['navdata_demo'] = iface.navdata_demo_flag(self.declare_parameter('navdata_demo', True, ParameterDescriptor(
+            description='1/true: demo navdata at 15 Hz; 0/false: full navdata at 200 Hz (ardrone_autonomy)',
+            read_only=True, dynamic_typing=True)).value)
+        self.realtime_navdata = declare(self, 'realtime_navdata', True,
+                                        'publish each navdata packet on receipt (false: at looprate)', read_only=True)
+        looprate = declare(self, 'looprate', 50.0, 'publication rate when realtime_navdata is false [Hz] '
+                           '(ardrone_autonomy)', low=1.0, high=500.0, read_only=True)
+        limits, notes = iface.limits_from_parameters(shared)
+        altitude_min, altitude_max, more = iface.altitude_limits(shared)
+        for note in notes + more:
+            self.get_logger().info(note)
         p['navdata_options'] = declare(self, 'navdata_options', 0,
                                        'full-mode option mask (bit n = tag n); 0 = keep the drone default',
                                        low=0, high=2**28 - 1, read_only=True)
@@ -89,19 +141,9 @@ class ArdroneDriverNode(Node):
         p['navdata_timeout'] = declare(self, 'navdata_timeout', 0.5,
                                        'no navdata for this long = link lost: hover, re-trigger [s]',
                                        low=0.05, high=10.0, read_only=True)
-        cmd_vel_timeout = declare(self, 'cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this [s]',
-                                  low=0.05, high=10.0)
         takeoff_timeout = declare(self, 'takeoff_timeout', 5.0,
                                   'a take-off the drone does not report airborne within this is withdrawn [s]',
                                   low=0.5, high=60.0, read_only=True)
-        p['control_vz_max'] = declare(self, 'control_vz_max', 0.7,
-                                      'maximum vertical speed [m/s]; cmd_vel.linear.z is scaled by it',
-                                      low=0.2, high=2.0)
-        p['euler_angle_max'] = declare(self, 'euler_angle_max', 0.21, 'maximum tilt [rad] (linear.x/y = 1)',
-                                       low=0.01, high=0.52)
-        p['control_yaw'] = declare(self, 'control_yaw', 1.75, 'maximum yaw rate [rad/s]', low=0.7, high=6.11)
-        p['altitude_max'] = declare(self, 'altitude_max', 3.0, 'altitude ceiling [m]', low=0.5, high=100.0)
-        p['altitude_min'] = declare(self, 'altitude_min', 0.05, 'minimum altitude [m]', low=0.05, high=10.0)
         p['outdoor'] = declare(self, 'outdoor', False, 'outdoor flight (hull and limits)', read_only=True)
         ids = declare(self, 'config_ids', '',
                       'session,profile,application ids (8 hex digits each) sent before each CONFIG; empty = none',
@@ -114,42 +156,50 @@ class ArdroneDriverNode(Node):
         self.base_frame = self.frames.base_frame  # body frame: imu, odom child
         self.odom_frame = self.frames.odom_frame
         self.sonar_frame = self.frames.frame(ARDRONE_SONAR_FRAME)
-        self.sonar_min = declare(self, 'sonar_min_range', 0.0, 'sonar minimum range [m]', low=0.0, high=1.0,
-                                 read_only=True)
-        self.sonar_max = declare(self, 'sonar_max_range', 6.0, 'sonar maximum range [m]', low=0.5, high=20.0,
-                                 read_only=True)
-        self.sonar_fov = declare(self, 'sonar_field_of_view', 0.7, 'sonar cone [rad]', low=0.01, high=3.0,
-                                 read_only=True)
+        self.sonar_min = 0.0
+        self.sonar_max = shared['sonar_max_range']
+        self.sonar_fov = shared['sonar_field_of_view']
         config_ids = tuple(i.strip() for i in ids.split(',')) if ids.strip() else ()
         self.link_config = LinkConfig(
             drone_ip=p['drone_ip'], at_port=p['at_port'], navdata_port=p['navdata_port'],
             navdata_demo=p['navdata_demo'], navdata_options=p['navdata_options'],
             command_period=p['command_period'], navdata_timeout=p['navdata_timeout'],
-            control_vz_max=p['control_vz_max'], euler_angle_max=p['euler_angle_max'],
-            control_yaw=p['control_yaw'], altitude_max=p['altitude_max'], altitude_min=p['altitude_min'],
+            control_vz_max=limits.control_vz_max, euler_angle_max=limits.euler_angle_max,
+            control_yaw=limits.control_yaw, altitude_max=altitude_max, altitude_min=altitude_min,
             outdoor=p['outdoor'], config_ids=config_ids)
         self.link = ArdroneLink(self.link_config)  # validates (one-line ValueError)
         self.driver = ArdroneDriver(
-            self.link, DriverSettings(cmd_vel_timeout=cmd_vel_timeout, takeoff_timeout=takeoff_timeout),
+            self.link, DriverSettings(cmd_vel_timeout=cmd_vel_timeout, takeoff_timeout=takeoff_timeout,
+                                      cmd_vel_units=shared['cmd_vel_units']),
             self._limits())
 
-        self.sonar_pub = self.create_publisher(Range, 'sonar_height', RELIABLE)
-        self.odom_pub = self.create_publisher(Odometry, 'odom', RELIABLE)
-        self.imu_pub = self.create_publisher(Imu, 'imu', RELIABLE)
-        self.battery_pub = self.create_publisher(BatteryState, 'battery', RELIABLE)
-        self.state_pub = self.create_publisher(String, 'state', RELIABLE)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
-        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, COMMANDS)
-        self.create_subscription(Empty, 'takeoff', self._on_takeoff, EVENTS)
-        self.create_subscription(Empty, 'land', self._on_land, EVENTS)
-        self.create_subscription(Empty, 'reset', self._on_reset, EVENTS)
-        self.create_service(Trigger, 'flattrim', self._srv_flattrim)
+        pubs = {t.name: t for t in iface.TOPICS}
+        self.sonar_pub = self.create_publisher(Range, 'sonar_height', QOS[pubs['sonar_height'].qos])
+        self.odom_pub = self.create_publisher(Odometry, 'odom', QOS[pubs['odom'].qos])
+        self.imu_pub = self.create_publisher(Imu, 'imu', QOS[pubs['imu'].qos])
+        self.battery_pub = self.create_publisher(BatteryState, 'battery', QOS[pubs['battery'].qos])
+        self.navdata_pub = self.create_publisher(NavdataMsg, 'navdata', QOS[pubs['navdata'].qos])
+        self.state_pub = self.create_publisher(FlightStateMsg, 'state', QOS[pubs['state'].qos])
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', QOS[pubs['/diagnostics'].qos])
+        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, QOS[pubs['cmd_vel'].qos])
+        self.create_subscription(Empty, 'takeoff', self._on_takeoff, QOS[pubs['takeoff'].qos])
+        self.create_subscription(Empty, 'land', self._on_land, QOS[pubs['land'].qos])
+        self.create_subscription(Empty, 'reset', self._on_reset, QOS[pubs['reset'].qos])
+        self.create_service(EmptySrv, 'flattrim', self._srv_flattrim)
+        self.create_service(Trigger, 'flattrim_trigger', self._srv_flattrim_trigger)
+        self.create_service(LedAnim, 'setledanimation', self._srv_led)
+        self.create_service(FlightAnim, 'setflightanimation', self._srv_flight_animation)
+        self.create_service(EmptySrv, 'togglecam', self._srv_togglecam)
+        self.create_service(CamSelect, 'setcamchannel', self._srv_camchannel)
+        self.create_service(RecordEnable, 'setrecord', self._srv_record)
         self.create_service(Trigger, 'calibrate_magnetometer', self._srv_calibrate)
         self.create_service(Trigger, 'emergency', self._srv_emergency)
         self.add_on_set_parameters_callback(self._on_parameters)
 
         self.last_state = None
         self.last_state_publish = 0.0
+        self.published_commands = 0
+        self.pending_sample = None
         self._logged_at: dict[str, float] = {}
 
         self.link.open()
@@ -157,6 +207,9 @@ class ArdroneDriverNode(Node):
         self.create_timer(POLL_PERIOD, self._poll, clock=steady)
         self.create_timer(self.link_config.command_period, self._tick, clock=steady)
         self.create_timer(diag_period, self._publish_diagnostics, clock=steady)
+        if not self.realtime_navdata:
+            self.create_timer(1.0 / looprate, self._publish_pending, clock=steady)
+        self._publish_state(iface.FlightState.UNKNOWN)  # latched: a subscriber learns there is no drone yet
         self.get_logger().info(
             f'ardrone_driver ready: drone {p["drone_ip"]} at={p["at_port"]} navdata={p["navdata_port"]} '
             f'({"demo" if p["navdata_demo"] else "full"} navdata)')
@@ -178,24 +231,65 @@ class ArdroneDriverNode(Node):
             self.get_logger().warn(f'takeoff ignored: {refused}')
         else:
             self.get_logger().info('takeoff')
+        self._publish_state()
 
     @guarded
     def _on_land(self, _msg):
         self.get_logger().info('land')
         self.driver.request_land(time.monotonic())
+        self._publish_state()
 
     @guarded
     def _on_reset(self, _msg):
         self.get_logger().info('reset: toggling emergency')
         self.driver.request_reset(time.monotonic())
+        self._publish_state()
+
+    def _refusal(self, service: str, refused: str | None) -> bool:
+        if refused:
+            self.get_logger().warn(f'{service} refused: {refused}')
+        else:
+            self.get_logger().info(f'{service} sent')
+        return refused is None
 
     @guarded
     def _srv_flattrim(self, _req, resp):
-        if self.link.flying or not self.link.link_up:
-            resp.success, resp.message = False, 'flat trim only on the ground with a live link'
-        else:
-            self.link.flat_trim()
-            resp.success, resp.message = True, 'flat trim sent'
+        self._refusal('flattrim', self.driver.request_flat_trim())
+        return resp
+
+    @guarded
+    def _srv_flattrim_trigger(self, _req, resp):
+        refused = self.driver.request_flat_trim()
+        resp.success = self._refusal('flattrim', refused)
+        resp.message = refused or 'flat trim sent'
+        return resp
+
+    @guarded
+    def _srv_led(self, req, resp):
+        resp.result = self._refusal('setledanimation',
+                                    self.driver.request_led_animation(req.type, req.freq, req.duration))
+        return resp
+
+    @guarded
+    def _srv_flight_animation(self, req, resp):
+        resp.result = self._refusal('setflightanimation',
+                                    self.driver.request_flight_animation(req.type, req.duration))
+        return resp
+
+    @guarded
+    def _srv_togglecam(self, _req, resp):
+        self._refusal('togglecam', self.driver.request_camera_channel(None))
+        return resp
+
+    @guarded
+    def _srv_camchannel(self, req, resp):
+        resp.result = self._refusal('setcamchannel', self.driver.request_camera_channel(req.channel))
+        return resp
+
+    @guarded
+    def _srv_record(self, req, resp):
+        date = time.strftime(RECORD_DATE_FORMAT, time.localtime())
+        resp.result = self._refusal('setrecord', self.driver.request_record(bool(req.enable), date))
         return resp
 
     @guarded
@@ -217,7 +311,19 @@ class ArdroneDriverNode(Node):
         return resp
 
     def _on_parameters(self, params):
-        limits = {p.name: float(p.value) for p in params if p.name in LIMITS}
+        limits = {}
+        for param in params:
+            if param.name not in LIMITS:
+                continue
+            value = float(param.value)
+            if param.name in iface.ARDRONE_UNIT_LIMITS:
+                try:
+                    value, note = iface.limit_in_si(param.name, value)
+                except ValueError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+                if note:
+                    self.get_logger().info(note)
+            limits[param.name] = value
         low = limits.get('altitude_min', self.link_config.altitude_min)
         high = limits.get('altitude_max', self.link_config.altitude_max)
         if low >= high:
@@ -229,8 +335,12 @@ class ArdroneDriverNode(Node):
         self.driver.limits = self._limits()
         for param in params:
             if param.name == 'cmd_vel_timeout':
-                self.driver.settings = DriverSettings(cmd_vel_timeout=float(param.value),
-                                                      takeoff_timeout=self.driver.settings.takeoff_timeout)
+                self.driver.settings = replace(self.driver.settings, cmd_vel_timeout=float(param.value))
+            elif param.name == 'cmd_vel_units':
+                if param.value not in iface.CMD_VEL_UNITS:
+                    return SetParametersResult(successful=False,
+                                               reason=f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}')
+                self.driver.settings = replace(self.driver.settings, cmd_vel_units=param.value)
             elif param.name == 'land_on_shutdown':
                 self.land_on_shutdown = bool(param.value)
         return SetParametersResult(successful=True)
@@ -264,16 +374,32 @@ class ArdroneDriverNode(Node):
         update = self.driver.update(time.monotonic())
         self._log(update.events)
         for sample in update.samples:
+            if self.realtime_navdata:
+                self._publish(sample)
+            else:
+                self.pending_sample = sample
+
+    @guarded
+    def _publish_pending(self):
+        sample, self.pending_sample = self.pending_sample, None
+        if sample is not None:
             self._publish(sample)
+
+    def _publish_state(self, state=None):
+        """``state`` (latched): the drone's flight state with the command receipt counters."""
+        state = self.last_state if state is None else state
+        if state is None:
+            state = iface.FlightState.UNKNOWN
+        self.state_pub.publish(state_message(state, self.driver.commands_received, self.driver.last_command,
+                                             self.get_clock().now().to_msg(), self.base_frame))
 
     def _publish(self, sample):
         tel = sample.telemetry
         stamp = self.get_clock().now().to_msg()
-        now = time.monotonic()
-        if tel.flight_state != self.last_state or now - self.last_state_publish > 1.0:
+        if tel.flight_state != self.last_state:
             self.last_state = tel.flight_state
-            self.last_state_publish = now
-            self.state_pub.publish(String(data=str(tel.flight_state)))
+            self._publish_state()
+        self.navdata_pub.publish(navdata_message(sample.navdata, stamp, self.base_frame))
         if tel.sonar_altitude is not None:
             rng = Range()
             rng.header.stamp, rng.header.frame_id = stamp, self.sonar_frame

@@ -1,10 +1,14 @@
 """quad_sim_node: the simulated AR.Drone 2.0, a drop-in for ardrone_driver (docs/architecture.md §3).
 
+The interface (topics, QoS, frames, services, shared parameters) is
+``robot_common.ardrone_interface``'s table, the one the driver is built from.
+
 Inputs
-  ``cmd_vel`` (geometry_msgs/Twist): linear.x / linear.y fractions of ``euler_angle_max``
-  (forward / left, REP 103), linear.z vertical speed [m/s] (limited to ``control_vz_max``),
-  angular.z yaw rate [rad/s] (counter-clockwise, limited to ``control_yaw``); all six
-  components zero → auto-hover holding position (set angular.x/y ≠ 0 for "zero, not hover").
+  ``cmd_vel`` (geometry_msgs/Twist), ardrone_autonomy's semantics (``cmd_vel_units``, see
+  ``robot_common.ardrone_interface``): by default every component is a fraction of
+  ``euler_angle_max`` (linear.x/y), ``control_vz_max`` (linear.z), ``control_yaw`` (angular.z),
+  clipped to [-1, 1] and counted when beyond; ``cmd_vel_units: si`` takes tilt [rad], m/s, rad/s.
+  All six components zero → auto-hover holding position (angular.x/y ≠ 0: "zero, not hover").
   No cmd_vel for ``cmd_vel_timeout`` s → hover, like the drone's com watchdog.
   ``takeoff``, ``land``, ``reset`` (std_msgs/Empty; reset toggles the emergency state).
   ``payload`` (std_msgs/Float64): total rigidly attached payload mass [kg], applied as a step
@@ -21,8 +25,12 @@ Outputs (published at ``rate`` in simulated time, default 1/0.065 s = the drone'
   (``robot_common.robot_description``); ``frame_prefix`` prefixes every frame id.
   ``imu`` (sensor_msgs/Imu, frame ``base_link``): orientation, body rates, specific force (+g on z
   at rest).
-  ``battery`` (sensor_msgs/BatteryState, 3-cell LiPo 1000 mAh), ``state`` (std_msgs/String:
-  landed, taking_off, hovering, flying, landing, emergency; also on every change),
+  ``battery`` (sensor_msgs/BatteryState, 3-cell LiPo 1000 mAh), ``navdata``
+  (adaptive_nav_interfaces/Navdata, ardrone_autonomy's fields and units), ``state``
+  (adaptive_nav_interfaces/FlightState, latched: on every change and on every take-off / land /
+  reset received, with ``last_command`` and ``commands_received``),
+  services ``flattrim`` (refused in flight), ``setledanimation``, ``setflightanimation``,
+  ``togglecam``, ``setcamchannel``, ``setrecord`` (their state in /diagnostics),
   ``/diagnostics`` at 1 Hz.
   Stamps are the (simulated) publication time, as the real driver stamps navdata on receipt:
   the sensor delay is not visible in the stamps.
@@ -40,15 +48,18 @@ from __future__ import annotations
 import math
 import sys
 
+from adaptive_nav_interfaces.msg import FlightState as FlightStateMsg, Navdata as NavdataMsg
+from adaptive_nav_interfaces.srv import CamSelect, FlightAnim, LedAnim, RecordEnable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, Imu, Range
-from std_msgs.msg import Empty, Float64, String
+from std_msgs.msg import Empty, Float64
+from std_srvs.srv import Empty as EmptySrv, Trigger
 
 from quad_sim.drone_sim import MODELS, DroneSimulator
 from robot_common.node_runtime import SimClock, declare, run_node, to_time_msg
@@ -57,10 +68,15 @@ from quad_sim.quadrotor import PRESETS
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
 from robot_common.tf_publishing import FramePublisher
 from robot_common.angles import quaternion_from_euler
+from robot_common import ardrone_interface as iface
+from robot_common.ardrone_interface import FlightCommand, FlightState
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
-EVENTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+QOS = {
+    'reliable': QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
+    'command': QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
+    'state': QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+}
+LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitude_max', 'altitude_min')
 ARDRONE_SAMPLE_TIME = 0.065
 BATTERY_VOLTAGE_FULL = 12.6
 BATTERY_VOLTAGE_EMPTY = 9.9
@@ -89,23 +105,30 @@ class QuadSimNode(Node):
                           'nonlinear model only); unset = none', read_only=True)
         rtf = declare(self, 'real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0,
                       read_only=True)
-        self.timeout = declare(self, 'cmd_vel_timeout', 0.5, 'hover when no cmd_vel for this long [s]; 0 = never',
-                               low=0.0, high=60.0)
+        shared = {spec.name: declare(self, spec.name, spec.default, spec.description, low=spec.low, high=spec.high,
+                                     read_only=spec.read_only,
+                                     additional_constraints=f'one of {", ".join(spec.choices)}' if spec.choices else '')
+                  for spec in iface.SHARED_PARAMETERS}
+        self.timeout = shared['cmd_vel_timeout']
         step = declare(self, 'step', 0.001, 'RK4 integration step [s]', low=1e-5, high=0.01, read_only=True)
         tick = declare(self, 'sim_tick', 0.01, 'simulated time advanced per timer callback [s]', low=0.001, high=0.1,
                        read_only=True)
-        euler_angle_max = declare(self, 'euler_angle_max', 0.21, 'maximum tilt angle [rad] (SDK control:euler_angle_max)',
-                                  low=0.0, high=0.52, read_only=True)
-        control_vz_max = declare(self, 'control_vz_max', 1.0, 'maximum vertical speed [m/s]', low=0.2, high=2.0,
-                                 read_only=True)
-        control_yaw = declare(self, 'control_yaw', 1.75, 'maximum yaw rate [rad/s]', low=0.7, high=6.11,
-                              read_only=True)
+        # accepted as the driver accepts them (ardrone_autonomy launch values), no effect on a simulator
+        self.navdata_demo = iface.navdata_demo_flag(self.declare_parameter('navdata_demo', True, ParameterDescriptor(
+            description='accepted for ardrone_autonomy launch files; the simulator publishes at rate',
+            read_only=True, dynamic_typing=True)).value)
+        if shared['cmd_vel_units'] not in iface.CMD_VEL_UNITS:
+            raise ValueError(f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}, '
+                             f'got {shared["cmd_vel_units"]!r}')
+        self.cmd_vel_units = shared['cmd_vel_units']
+        self.limits, notes = iface.limits_from_parameters(shared)
+        self.altitude_min, self.altitude_max, more = iface.altitude_limits(shared)
+        for note in notes + more:
+            self.get_logger().info(note)
         takeoff_altitude = declare(self, 'takeoff_altitude', 1.0, 'altitude reached by take-off [m]', low=0.2,
                                    high=5.0, read_only=True)
-        self.sonar_max = declare(self, 'sonar_max_range', 6.0, 'sonar maximum range [m]', low=0.5, high=20.0,
-                                 read_only=True)
-        self.sonar_fov = declare(self, 'sonar_field_of_view', 0.7, 'sonar cone [rad]', low=0.01, high=3.0,
-                                 read_only=True)
+        self.sonar_max = shared['sonar_max_range']
+        self.sonar_fov = shared['sonar_field_of_view']
         # odom -> base_link on /tf, sonar and camera frames on /tf_static, the URDF (the driver's)
         self.frames = FramePublisher(self, ardrone_static_transforms(), ardrone_urdf())
         self.base_frame = self.frames.base_frame  # also the imu frame
@@ -117,8 +140,9 @@ class QuadSimNode(Node):
 
         self.sim = DroneSimulator(preset=preset, model=model, actuator_delay=actuator_delay,
                                   sensor_delay=sensor_delay, noise_std=noise_std, seed=seed, step=step,
-                                  euler_angle_max=euler_angle_max, control_vz_max=control_vz_max,
-                                  control_yaw=control_yaw, takeoff_altitude=takeoff_altitude)
+                                  euler_angle_max=self.limits.euler_angle_max,
+                                  control_vz_max=self.limits.control_vz_max,
+                                  control_yaw=self.limits.control_yaw, takeoff_altitude=takeoff_altitude)
         self.sim.schedule_payload(PayloadSchedule.from_flat(schedule or []).events)
         if hanging:
             if len(hanging) != 2:
@@ -129,52 +153,180 @@ class QuadSimNode(Node):
         self.tick = tick
         self.period = 1.0 / self.rate
 
-        self.sonar_pub = self.create_publisher(Range, 'sonar_height', RELIABLE)
-        self.odom_pub = self.create_publisher(Odometry, 'odom', RELIABLE)
-        self.imu_pub = self.create_publisher(Imu, 'imu', RELIABLE)
-        self.battery_pub = self.create_publisher(BatteryState, 'battery', RELIABLE)
-        self.state_pub = self.create_publisher(String, 'state', RELIABLE)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
-        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, COMMANDS)
-        self.create_subscription(Empty, 'takeoff', lambda _m: self._event('takeoff', self.sim.takeoff), EVENTS)
-        self.create_subscription(Empty, 'land', lambda _m: self._event('land', self.sim.land), EVENTS)
-        self.create_subscription(Empty, 'reset', lambda _m: self._event('reset', self.sim.toggle_emergency), EVENTS)
-        self.create_subscription(Float64, 'payload', self._on_payload, EVENTS)
+        pubs = {t.name: t for t in iface.TOPICS}
+        self.sonar_pub = self.create_publisher(Range, 'sonar_height', QOS[pubs['sonar_height'].qos])
+        self.odom_pub = self.create_publisher(Odometry, 'odom', QOS[pubs['odom'].qos])
+        self.imu_pub = self.create_publisher(Imu, 'imu', QOS[pubs['imu'].qos])
+        self.battery_pub = self.create_publisher(BatteryState, 'battery', QOS[pubs['battery'].qos])
+        self.navdata_pub = self.create_publisher(NavdataMsg, 'navdata', QOS[pubs['navdata'].qos])
+        self.state_pub = self.create_publisher(FlightStateMsg, 'state', QOS[pubs['state'].qos])
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', QOS[pubs['/diagnostics'].qos])
+        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, QOS[pubs['cmd_vel'].qos])
+        self.create_subscription(Empty, 'takeoff', lambda _m: self._event(FlightCommand.TAKEOFF, self.sim.takeoff),
+                                 QOS[pubs['takeoff'].qos])
+        self.create_subscription(Empty, 'land', lambda _m: self._event(FlightCommand.LAND, self.sim.land),
+                                 QOS[pubs['land'].qos])
+        self.create_subscription(Empty, 'reset', lambda _m: self._event(FlightCommand.RESET, self.sim.toggle_emergency),
+                                 QOS[pubs['reset'].qos])
+        self.create_subscription(Float64, 'payload', self._on_payload, QOS['reliable'])
+        self.create_service(EmptySrv, 'flattrim', self._srv_flattrim)
+        self.create_service(Trigger, 'flattrim_trigger', self._srv_flattrim_trigger)
+        self.create_service(LedAnim, 'setledanimation', self._srv_led)
+        self.create_service(FlightAnim, 'setflightanimation', self._srv_flight_animation)
+        self.create_service(EmptySrv, 'togglecam', self._srv_togglecam)
+        self.create_service(CamSelect, 'setcamchannel', self._srv_camchannel)
+        self.create_service(RecordEnable, 'setrecord', self._srv_record)
+        self.create_service(Trigger, 'calibrate_magnetometer', self._srv_calibrate)
+        self.create_service(Trigger, 'emergency', self._srv_emergency)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.last_command_time = -math.inf
         self.hovering_command = True
+        self.motion = None
         self.watchdog_trips = 0
         self.dropped = 0
         self.next_publish = 0.0
         self.next_diagnostics = 0.0
         self.last_state = None
+        self.commands_received = 0
+        self.last_command: FlightCommand | None = None
+        self.clipped = 0
+        self.effects = {'camera_channel': 0, 'led_animation': '-', 'flight_animation': '-', 'recording': False,
+                        'flat_trims': 0, 'calibrations': 0}
+        self._animation_until: float | None = None
+        self._publish_state()
         self.get_logger().info(
             f'quad_sim ready: model={model}, preset={preset}, rate={self.rate:.3f} Hz, '
             f'actuator_delay={actuator_delay} s, sensor_delay={sensor_delay} s, real_time_factor={rtf}, '
             f'/clock {"published" if self.clock.publish_clock else "not published"}')
 
     # ------------------------------------------------------------------ inputs
-    def _event(self, name, action):
+    def _event(self, command: FlightCommand, action):
         before = self.sim.flight_state
         action()
-        self.get_logger().info(f'{name}: {before} → {self.sim.flight_state}')
-        self._publish_state()
+        self.commands_received += 1
+        self.last_command = command
+        self.get_logger().info(f'{command.value}: {before.label} → {self.sim.flight_state.label}')
+        self._publish_state()  # command receipt, even when the state did not change
 
     def _on_cmd_vel(self, msg: Twist):
-        values = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
-        if not all(math.isfinite(v) for v in values):
+        try:
+            motion = iface.command_from_twist(msg.linear, msg.angular, self.cmd_vel_units, self.limits)
+        except ValueError as exc:
             self.dropped += 1
-            self.get_logger().warn(f'dropped non-finite cmd_vel ({self.dropped} dropped so far)',
+            self.get_logger().warn(f'dropped cmd_vel: {exc} ({self.dropped} dropped so far)',
                                    throttle_duration_sec=5.0)
             return
-        if all(v == 0.0 for v in values):
+        if motion.clipped:
+            self.clipped += 1
+            self.get_logger().warn(f'cmd_vel {", ".join(motion.clipped)} beyond the limit in {self.cmd_vel_units} '
+                                   f'units: clipped ({self.clipped} so far, cmd_vel_clipped in /diagnostics)',
+                                   throttle_duration_sec=1.0)
+        self.motion = motion
+        self._apply_motion()
+        self.last_command_time = self.sim.time
+
+    def _apply_motion(self):
+        """The last cmd_vel on the onboard controller (the altitude ceiling applies to climbs)."""
+        motion = self.motion
+        if motion is None or motion.hover:
             self.sim.hover()
             self.hovering_command = True
+            return
+        forward, left, climb, yaw_rate = motion.physical(self.limits)
+        if climb > 0 and self.sim.observation().position[2] >= self.altitude_max:
+            climb = 0.0
+        self.sim.set_command(motion.forward, motion.left, climb, yaw_rate)
+        self.hovering_command = False
+
+    # ------------------------------------------------------------------ services (ardrone_autonomy's)
+    def _flat_trim(self) -> str | None:
+        if self.sim.flight_state != FlightState.LANDED:
+            return f'flat trim only on the ground (the drone is {self.sim.flight_state.label})'
+        self.effects['flat_trims'] += 1
+        return None
+
+    def _report(self, service: str, refused: str | None) -> bool:
+        if refused:
+            self.get_logger().warn(f'{service} refused: {refused}')
         else:
-            self.sim.set_command(msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.z)
-            self.hovering_command = False
-        self.last_command_time = self.sim.time
+            self.get_logger().info(f'{service} done')
+        return refused is None
+
+    def _srv_flattrim(self, _req, resp):
+        self._report('flattrim', self._flat_trim())
+        return resp
+
+    def _srv_flattrim_trigger(self, _req, resp):
+        refused = self._flat_trim()
+        resp.success, resp.message = self._report('flattrim', refused), refused or 'flat trim done'
+        return resp
+
+    def _srv_led(self, req, resp):
+        refused = None
+        if not 0 <= req.type <= LedAnim.Request.BLINK_STANDARD:
+            refused = f'LED animation type must be 0..{LedAnim.Request.BLINK_STANDARD}, got {req.type}'
+        else:
+            self.effects['led_animation'] = f'{req.type} at {abs(req.freq):g} Hz for {req.duration} s'
+        resp.result = self._report('setledanimation', refused)
+        return resp
+
+    def _srv_flight_animation(self, req, resp):
+        refused = None
+        if not 0 <= req.type <= FlightAnim.Request.FLIP_RIGHT:
+            refused = f'flight animation type must be 0..{FlightAnim.Request.FLIP_RIGHT}, got {req.type}'
+        elif self.sim.flight_state not in (FlightState.HOVERING, FlightState.FLYING):
+            refused = 'flight animations only while flying'
+        else:  # not flown: the simulator reports the state only (LOOPING for the duration)
+            duration = req.duration / 1000.0 if req.duration > 0 else 1.0
+            self._animation_until = self.sim.time + duration
+            self.effects['flight_animation'] = f'{req.type} for {duration:g} s'
+        resp.result = self._report('setflightanimation', refused)
+        return resp
+
+    def _srv_togglecam(self, _req, resp):
+        self.effects['camera_channel'] = 1 - self.effects['camera_channel']
+        self._report('togglecam', None)
+        return resp
+
+    def _srv_camchannel(self, req, resp):
+        refused = None
+        if req.channel not in (CamSelect.Request.FRONT, CamSelect.Request.BOTTOM):
+            refused = f'camera channel must be 0 (front) or 1 (bottom), got {req.channel}'
+        else:
+            self.effects['camera_channel'] = int(req.channel)
+        resp.result = self._report('setcamchannel', refused)
+        return resp
+
+    def _srv_record(self, req, resp):
+        self.effects['recording'] = bool(req.enable)
+        resp.result = self._report('setrecord', None)
+        return resp
+
+    def _srv_calibrate(self, _req, resp):
+        if self.sim.flight_state not in (FlightState.HOVERING, FlightState.FLYING):
+            resp.success, resp.message = False, 'magnetometer calibration only while flying'
+        else:
+            self.effects['calibrations'] += 1
+            resp.success, resp.message = True, 'calibration started'
+        return resp
+
+    def _srv_emergency(self, _req, resp):
+        if self.sim.flight_state == FlightState.EMERGENCY:
+            resp.success, resp.message = False, 'already in emergency; publish on reset to recover'
+        else:
+            self._event(FlightCommand.RESET, self.sim.toggle_emergency)
+            resp.success, resp.message = True, 'emergency: motors cut'
+        return resp
+
+    def reported_state(self) -> FlightState:
+        """The simulator's flight state as the drone reports it (LOOPING during an animation)."""
+        if self._animation_until is not None:
+            if self.sim.time < self._animation_until and self.sim.flight_state in (FlightState.HOVERING,
+                                                                                   FlightState.FLYING):
+                return FlightState.LOOPING
+            self._animation_until = None
+        return self.sim.flight_state
 
     def _on_payload(self, msg: Float64):
         try:
@@ -186,6 +338,19 @@ class QuadSimNode(Node):
         self.get_logger().info(f'payload now {msg.data:.3f} kg at t={self.sim.time:.3f} s')
 
     def _on_set_parameters(self, params):
+        pending = {p.name: p.value for p in params}
+        for p in params:
+            if p.name == 'cmd_vel_units' and p.value not in iface.CMD_VEL_UNITS:
+                return SetParametersResult(successful=False,
+                                           reason=f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}')
+        if any(name in LIMIT_PARAMETERS for name in pending):
+            values = {name: pending.get(name, self.get_parameter(name).value) for name in LIMIT_PARAMETERS}
+            try:
+                limits, notes = iface.limits_from_parameters(values)
+                low, high, more = iface.altitude_limits(values)
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            self._pending_limits = (limits, low, high, notes + more)
         for p in params:
             if p.name in ('actuator_delay', 'sensor_delay'):
                 value = p.value
@@ -198,10 +363,25 @@ class QuadSimNode(Node):
                 self.sim.set_delays(sensor=p.value)
             elif p.name == 'cmd_vel_timeout':
                 self.timeout = p.value
+            elif p.name == 'cmd_vel_units':
+                self.cmd_vel_units = p.value
+            elif p.name in LIMIT_PARAMETERS:
+                self._set_limits()
             else:
                 continue
             self.get_logger().info(f'{p.name} set to {p.value}')
         return SetParametersResult(successful=True)
+
+    def _set_limits(self):
+        limits, low, high, notes = self._pending_limits
+        for note in notes:
+            self.get_logger().info(note)
+        self.limits, self.altitude_min, self.altitude_max = limits, low, high
+        controller = self.sim.controller
+        controller.euler_angle_max = limits.euler_angle_max
+        controller.control_vz_max = limits.control_vz_max
+        controller.control_yaw = limits.control_yaw
+        self._apply_motion() if self.motion is not None else None
 
     # ------------------------------------------------------------------ simulation tick
     def _on_tick(self, _clock_time: float):
@@ -212,9 +392,11 @@ class QuadSimNode(Node):
             self.hovering_command = True
             self.watchdog_trips += 1
             self.get_logger().warn(f'no cmd_vel for {self.timeout} s: hovering (trip {self.watchdog_trips})')
+        if not self.hovering_command:
+            self._apply_motion()  # re-evaluates the altitude ceiling as the drone climbs
         sim.advance(self.tick)
         now = sim.time
-        if sim.flight_state != self.last_state:
+        if self.reported_state() != self.last_state:
             self._publish_state()
         if now >= self.next_publish - 1e-9:
             self.next_publish = max(self.next_publish + self.period, now)
@@ -227,8 +409,11 @@ class QuadSimNode(Node):
         return to_time_msg(self.time_offset + self.sim.time)
 
     def _publish_state(self):
-        self.last_state = self.sim.flight_state
-        self.state_pub.publish(String(data=self.sim.flight_state))
+        state = self.last_state = self.reported_state()
+        msg = FlightStateMsg(state=int(state), label=state.label, commands_received=self.commands_received,
+                             last_command=self.last_command.value if self.last_command is not None else '')
+        msg.header.stamp, msg.header.frame_id = self._stamp(), self.base_frame
+        self.state_pub.publish(msg)
 
     def _publish_sensors(self):
         obs = self.sim.observation()
@@ -284,22 +469,34 @@ class QuadSimNode(Node):
         battery.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_LIPO
         self.battery_pub.publish(battery)
 
+        navdata = NavdataMsg()
+        navdata.header.stamp, navdata.header.frame_id = stamp, self.base_frame
+        for name, value in iface.navdata_fields(
+                obs.battery_percent, self.reported_state(), obs.euler, altitude, obs.body_velocity, obs.velocity[2],
+                obs.linear_acceleration, obs.rotor_speeds, self.sim.time).items():
+            setattr(navdata, name, value)
+        self.navdata_pub.publish(navdata)
+
     def _publish_diagnostics(self):
         sim = self.sim
         status = DiagnosticStatus(level=DiagnosticStatus.OK, name=f'{self.get_name()}: simulated AR.Drone 2.0',
-                                  hardware_id='quad_sim', message=sim.flight_state)
+                                  hardware_id='quad_sim', message=self.reported_state().label)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ('sim_time', f'{sim.time:.3f}'), ('model', sim.model), ('actuator_delay', sim.actuator_delay),
             ('sensor_delay', sim.sensor_delay), ('payload_kg', sim.payload_mass),
             ('navdata_rate_hz', f'{self.rate:.3f}'), ('watchdog_trips', self.watchdog_trips),
-            ('dropped_messages', self.dropped))]
+            ('dropped_messages', self.dropped), ('cmd_vel_units', self.cmd_vel_units),
+            ('cmd_vel_clipped', self.clipped), ('commands_received', self.commands_received),
+            ('last_command', self.last_command.value if self.last_command else '-'),
+            ('control_vz_max', f'{self.limits.control_vz_max:g}'),
+            *((k, v) for k, v in self.effects.items()))]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._stamp()
         self.diag_pub.publish(array)
 
     def on_shutdown(self):
         self.sim.hover()
-        self.get_logger().info(f'quad_sim stopped at t={self.sim.time:.3f} s in state {self.sim.flight_state}')
+        self.get_logger().info(f'quad_sim stopped at t={self.sim.time:.3f} s in state {self.sim.flight_state.label}')
 
 
 def main(args=None):
