@@ -89,8 +89,48 @@ def compare_frames(probe, frames, sim_ns, driver_ns, static_children):
                 probe.node.get_publishers_info_by_topic(sim_topic) if i.node_namespace == sim_ns} == {expected}
 
 
+def ardrone_endpoints(probe, namespace):
+    """{relative topic: {(types, reliability, durability), ...}} of the publishers and of the
+    subscriptions of the nodes in ``namespace`` (the AR.Drone pair), as the graph reports them."""
+    node = probe.node
+    pubs, subs = {}, {}
+    for name, types in node.get_topic_names_and_types():
+        relative = name[len(namespace) + 1:] if name.startswith(namespace + '/') else name
+        for table, infos in ((pubs, node.get_publishers_info_by_topic(name)),
+                             (subs, node.get_subscriptions_info_by_topic(name))):
+            found = {(tuple(types), i.qos_profile.reliability, i.qos_profile.durability)
+                     for i in infos if i.node_namespace == namespace}
+            if found:
+                table[relative] = found
+    return pubs, subs
+
+
+def ardrone_services(probe, namespace):
+    return {name[len(namespace) + 1:]: tuple(types) for name, types in probe.node.get_service_names_and_types()
+            if name.startswith(namespace + '/') and '/' not in name[len(namespace) + 1:]}
+
+
+def ardrone_parameters(probe, node_name, names):
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+    client = probe.node.create_client(GetParameters, f'{node_name}/get_parameters')
+    assert client.wait_for_service(timeout_sec=10), node_name
+    future = client.call_async(GetParameters.Request(names=list(names)))
+    probe.wait_until(future.done, 10, f'{node_name} parameters')
+    return dict(zip(names, (parameter_value_to_python(v) for v in future.result().values)))
+
+
 def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
+    """Issue 11 §2 / 12 §4: both nodes are built from robot_common.ardrone_interface: same topics,
+    types and QoS (reliability and durability, publishers and subscriptions), frame ids, shared
+    parameter names and defaults, and services."""
+    from adaptive_nav_interfaces.msg import FlightState, Navdata
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import BatteryState, Imu, Range
     from tf_probe import TfProbe
+
+    from robot_common import ardrone_interface as iface
     frames = TfProbe(probe, '/real')
     emulator = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', '0', '--navdata-port', '0',
                             '--video-port', '0', '--control-port', '0', '--quiet')
@@ -100,11 +140,53 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
                          'navdata_port': int(match.group(2)), 'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
     launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim'],
                  params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
-    wait_interfaces(probe, ['/real', '/sim'], 'sonar_height')
-    _, drv_pubs = compare(probe, '/sim', '/real')
-    assert {'sonar_height', 'odom', 'imu', 'battery', 'state', 'robot_description'} <= set(drv_pubs)
-    for topic in ('cmd_vel', 'takeoff', 'land', 'reset'):
-        assert topic in interface(probe, '/real')[1] and topic in interface(probe, '/sim')[1]
+    table = {t.name: t for t in iface.TOPICS}
+    relative = [name for name in table if not name.startswith('/')]
+    probe.wait_until(lambda: all(set(relative) <= set(ardrone_endpoints(probe, ns)[0]) | set(ardrone_endpoints(
+        probe, ns)[1]) for ns in ('/real', '/sim')), 30, 'the pair\'s topics')
+    real_pubs, real_subs = ardrone_endpoints(probe, '/real')
+    sim_pubs, sim_subs = ardrone_endpoints(probe, '/sim')
+    qos = {'reliable': (ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE),
+           'command': (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE),
+           'state': (ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)}
+    for name, entry in table.items():
+        ours = real_pubs if entry.direction == 'pub' else real_subs
+        theirs = sim_pubs if entry.direction == 'pub' else sim_subs
+        expected = {(('/'.join(entry.type.split('/')),), *qos[entry.qos])}
+        assert ours.get(name) == expected, (name, ours.get(name))
+        assert theirs.get(name) == expected, (name, theirs.get(name))
+    # every other endpoint of the driver the simulator has too, identically
+    for topic, found in real_pubs.items():
+        assert sim_pubs.get(topic) == found, topic
+    for topic, found in real_subs.items():
+        assert sim_subs.get(topic) == found, topic
+
+    services = {s.name: (s.type,) for s in iface.SERVICES}
+    real, sim = ardrone_services(probe, '/real'), ardrone_services(probe, '/sim')
+    assert {k: v for k, v in real.items() if k in services} == services
+    assert {k: v for k, v in sim.items() if k in services} == services
+    assert {k for k in real if not k.startswith('ardrone_driver/')} == {k for k in sim if not k.startswith('quad_sim/')}
+
+    shared = iface.SHARED_PARAMETER_NAMES + ('publish_tf', 'navdata_demo')
+    real_params = ardrone_parameters(probe, '/real/ardrone_driver', shared)
+    sim_params = ardrone_parameters(probe, '/sim/quad_sim', shared)
+    assert real_params == sim_params
+    assert {name: real_params[name] for name in iface.SHARED_PARAMETER_NAMES} == {
+        p.name: p.default for p in iface.SHARED_PARAMETERS}
+
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    for msg_type, name, qos_profile in ((Range, 'sonar_height', None), (Imu, 'imu', None), (Odometry, 'odom', None),
+                                        (BatteryState, 'battery', None), (Navdata, 'navdata', None),
+                                        (FlightState, 'state', latched)):
+        ids = []
+        for ns, prefix in (('/real', 'real/'), ('/sim', 'sim/')):
+            msg = probe.wait_for_topic(msg_type, f'{ns}/{name}', qos=qos_profile, timeout=30)[-1]
+            frame = msg.header.frame_id
+            assert frame.startswith(prefix), (ns, name, frame)
+            child = getattr(msg, 'child_frame_id', '')
+            ids.append((frame[len(prefix):], child[len(prefix):] if child else ''))
+        assert ids[0] == ids[1], (name, ids)
+        assert ids[0][0] == table[name].frame, (name, ids[0])
     compare_frames(probe, frames, '/sim', '/real',
                    {'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'})
 

@@ -13,9 +13,10 @@ import time
 
 import pytest
 from geometry_msgs.msg import Twist
-from std_msgs.msg import Empty, Float64, String
+from std_msgs.msg import Empty, Float64
 
 from ros_harness import ROOT
+from adaptive_nav_interfaces.msg import FlightState
 
 # Real-time multi-process runs on a 2-core machine: one retry, like launch_testing's retry_on_failure.
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
@@ -44,17 +45,18 @@ def wait_recorded(probe, topics, timeout=30):
 
 
 def hover(probe, namespace):
-    state = probe.subscribe(String, f'{namespace}/state')
+    state = probe.subscribe(FlightState, f'{namespace}/state')
     takeoff = probe.publisher(Empty, f'{namespace}/takeoff')
     probe.wait_for_subscriber_node(f'{namespace}/takeoff', 'quad_sim')
     takeoff.publish(Empty())
-    state.wait(1, timeout=30, predicate=lambda m: m.data == 'hovering')
+    state.wait(1, timeout=30, predicate=lambda m: m.label == 'hovering')
 
 
 def test_sysid_identifies_the_reduced_model_from_recorded_flights(launcher, probe, tmp_path, ros_env):
     """Three flights in a row (one simulator, one recording each, different excitations)."""
     launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/drone'],
-                 params={'model': 'reduced2', 'noise_std': 0.01}).wait_for_output('ready', 30)  # sonar noise ~1 cm
+                 params={'model': 'reduced2', 'noise_std': 0.01,      # sonar noise ~1 cm
+                         'cmd_vel_units': 'si'}).wait_for_output('ready', 30)  # the flights command m/s
     hover(probe, '/drone')
     command = probe.publisher(Twist, '/drone/cmd_vel')
     probe.wait_for_subscriber_node('/drone/cmd_vel', 'quad_sim')

@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 import pytest
-from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+from std_msgs.msg import Empty, Float64, Float64MultiArray
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -41,7 +42,7 @@ def _fly(launcher, probe, controller: str) -> dict:
                        params={'use_sim_time': True, 'controller': controller})
     sim.wait_for_output('ready', timeout=30)
     ctl.wait_for_output('ready', timeout=30)
-    states = probe.subscribe(String, f'{ns}/state')
+    states = probe.subscribe(FlightState, f'{ns}/state')
     signals = probe.subscribe(Float64MultiArray, f'{ns}/altitude_controller/state')
     takeoff = probe.publisher(Empty, f'{ns}/takeoff')
     setpoint = probe.publisher(Float64, f'{ns}/altitude_setpoint')
@@ -50,7 +51,7 @@ def _fly(launcher, probe, controller: str) -> dict:
     probe.wait_for_subscriber_node(f'{ns}/payload', 'quad_sim')
     probe.wait_for_subscriber_node(f'{ns}/altitude_setpoint', 'altitude_controller')
     takeoff.publish(Empty())
-    states.wait(1, WALL_TIMEOUT, lambda m: m.data == 'hovering')
+    states.wait(1, WALL_TIMEOUT, lambda m: m.label == 'hovering')
     setpoint.publish(Float64(data=SETPOINT))
     first = signals.wait(1, WALL_TIMEOUT)[0]
     t_start = _field(first, 'time')

@@ -49,7 +49,7 @@ def test_flight_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     scene = run(demo.FlightScene, tmp_path, ros_env, ros_domain, monkeypatch)
     data = demo.read_bag(scene.bag, ['/ardrone/sonar_height', '/ardrone/state'])
     heights = [m.range for _, m in data['/ardrone/sonar_height']]
-    sequence = [m.data for _, m in data['/ardrone/state']]
+    sequence = [m.label for _, m in data['/ardrone/state']]
     states = set(sequence)
     # take-off to about 1 m, then 2 s at 0.5 m/s: close to 2 m before landing.
     assert 1.7 < max(heights) < 2.2
@@ -155,7 +155,7 @@ def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     data = demo.read_bag(scene.bag, ['/ardrone/altitude_controller/state', '/ardrone/sonar_height', '/ardrone/state',
                                      '/ardrone/altitude_controller/mission'])
     assert max(dwell_errors(data['/ardrone/altitude_controller/state'], data['/ardrone/altitude_controller/mission'])) < 0.15
-    sequence = [m.data for _, m in data['/ardrone/state']]
+    sequence = [m.label for _, m in data['/ardrone/state']]
     assert sequence[-1] == 'landed' and 'hovering' in sequence
     setpoints = {round(m.data[1], 3) for _, m in data['/ardrone/altitude_controller/state'] if not math.isnan(m.data[1])}
     assert setpoints == {1.0, 2.0, 1.5}  # the dissertation's mission

@@ -213,21 +213,22 @@ class FlightScene(Scene):
 
     def run(self, launch):
         from geometry_msgs.msg import Twist
-        from std_msgs.msg import Empty, String
+        from adaptive_nav_interfaces.msg import FlightState
+        from std_msgs.msg import Empty
         sim = launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
                          params={'actuator_delay': 0.1, 'noise_std': 0.005})
         sim.wait_for_output('ready', timeout=30)
         probe = self.probe
-        state = probe.subscribe(String, '/ardrone/state')
+        state = probe.subscribe(FlightState, '/ardrone/state')
         takeoff = self.command(Empty, '/ardrone/takeoff', 'quad_sim')
         land = self.command(Empty, '/ardrone/land', 'quad_sim')
         cmd = self.command(Twist, '/ardrone/cmd_vel', 'quad_sim')
         self.wait_recorded('/ardrone/sonar_height', '/ardrone/state', '/ardrone/takeoff', '/ardrone/cmd_vel')
         mark = self.mark(state)
         takeoff.publish(Empty())
-        self.wait_after(state, mark, lambda m: m.data == 'hovering', 20, 'hovering after take-off')
+        self.wait_after(state, mark, lambda m: m.label == 'hovering', 20, 'hovering after take-off')
         climb = Twist()
-        climb.linear.z = 0.5
+        climb.linear.z = 0.5 / 0.7  # ardrone_autonomy's cmd_vel: a fraction of control_vz_max (0.7 m/s)
         for _ in range(20):  # 2 s at 0.5 m/s
             cmd.publish(climb)
             time.sleep(0.1)
@@ -235,7 +236,7 @@ class FlightScene(Scene):
         time.sleep(3.0)
         mark = self.mark(state)
         land.publish(Empty())
-        self.wait_after(state, mark, lambda m: m.data == 'landed', 30, 'landed after land')
+        self.wait_after(state, mark, lambda m: m.label == 'landed', 30, 'landed after land')
 
     def after(self):
         return [plot_altitude(self.bag, [('sonar_height', '/ardrone/sonar_height')],
@@ -336,6 +337,7 @@ class AltitudeMissionScene(Scene):
 
     def run(self, launch):
         import re
+        from adaptive_nav_interfaces.msg import FlightState
         from std_msgs.msg import Empty, Float64, String
         probe = self.probe
         procs, states, missions, takeoffs, starts, payloads = [], {}, {}, {}, {}, {}
@@ -346,7 +348,7 @@ class AltitudeMissionScene(Scene):
                                             'frame_prefix': f'{name}/'}))
             procs.append(launch.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
                                     params={'controller': name}))
-            states[name] = probe.subscribe(String, f'{ns}/state')
+            states[name] = probe.subscribe(FlightState, f'{ns}/state')
             missions[name] = probe.subscribe(String, f'{ns}/altitude_controller/mission')
         for proc in procs:
             proc.wait_for_output('ready', timeout=30)
@@ -360,7 +362,7 @@ class AltitudeMissionScene(Scene):
         for name in self.controllers:
             takeoffs[name].publish(Empty())
         for name in self.controllers:
-            self.wait_after(states[name], marks[name], lambda m: m.data == 'hovering', 30, f'{name} hovering')
+            self.wait_after(states[name], marks[name], lambda m: m.label == 'hovering', 30, f'{name} hovering')
             marks[name] = self.mark(states[name])
             starts[name].publish(Empty())
         pending = set(self.controllers)
@@ -374,7 +376,7 @@ class AltitudeMissionScene(Scene):
             time.sleep(0.05)
         for name in self.controllers:
             missions[name].wait(1, timeout=150, predicate=mission_done)
-            self.wait_after(states[name], marks[name], lambda m: m.data == 'landed', 30, f'{name} landed')
+            self.wait_after(states[name], marks[name], lambda m: m.label == 'landed', 30, f'{name} landed')
         self.outcomes = {name: missions[name].snapshot()[-1].data for name in self.controllers}
 
     def payload_errors(self) -> dict[str, list[tuple[float, float]]]:
@@ -421,6 +423,7 @@ class ArdroneEmulatedScene(Scene):
                    '(ardrone_emulator --preset dissertation)')
 
     def run(self, launch):
+        from adaptive_nav_interfaces.msg import FlightState
         from std_msgs.msg import Empty, String
         emulator = launch.run('ardrone_driver', 'ardrone_emulator', '--preset', 'dissertation', '--at-port', '0',
                               '--navdata-port', '0', '--video-port', '0', '--control-port', '0', '--quiet',
@@ -435,19 +438,19 @@ class ArdroneEmulatedScene(Scene):
         driver.wait_for_output('ready', timeout=30)
         controller.wait_for_output('ready', timeout=30)
         probe = self.probe
-        state = probe.subscribe(String, '/ardrone/state')
+        state = probe.subscribe(FlightState, '/ardrone/state')
         mission = probe.subscribe(String, '/ardrone/altitude_controller/mission')
         takeoff = self.command(Empty, '/ardrone/takeoff', 'ardrone_driver')
         start = self.command(Empty, '/ardrone/start_mission', 'altitude_controller')
         self.wait_recorded('/ardrone/sonar_height', '/ardrone/cmd_vel', '/ardrone/altitude_controller/state')
-        state.wait(1, timeout=30, predicate=lambda m: m.data == 'landed')
+        state.wait(1, timeout=30, predicate=lambda m: m.label == 'landed')
         mark = self.mark(state)
         takeoff.publish(Empty())
-        self.wait_after(state, mark, lambda m: m.data == 'hovering', 30, 'hovering after take-off')
+        self.wait_after(state, mark, lambda m: m.label == 'hovering', 30, 'hovering after take-off')
         mark = self.mark(state)
         start.publish(Empty())
         mission.wait(1, timeout=150, predicate=mission_done)
-        self.wait_after(state, mark, lambda m: m.data == 'landed', 30, 'landed after the mission')
+        self.wait_after(state, mark, lambda m: m.label == 'landed', 30, 'landed after the mission')
         self.outcome = mission.snapshot()[-1].data
 
     def after(self):

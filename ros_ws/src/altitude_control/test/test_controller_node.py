@@ -12,6 +12,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros]
 
@@ -45,20 +46,20 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
                                'velocity_source': 'odom' if source == 'odom' else 'hpf'})
     sim.wait_for_output('ready', timeout=20)
     ctl.wait_for_output('ready', timeout=20)
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
     progress = probe.subscribe(String, 'altitude_controller/mission')
     commands = probe.subscribe(Twist, 'cmd_vel')
     takeoff = probe.publisher(Empty, 'takeoff')
     probe.wait_for_subscribers(takeoff)
     takeoff.publish(Empty())
-    states.wait(1, 15.0, lambda m: m.data == 'hovering')
+    states.wait(1, 15.0, lambda m: m.label == 'hovering')
 
     start = probe.publisher(Empty, 'start_mission')
     probe.wait_for_subscribers(start)
     start.publish(Empty())
     progress.wait(1, 30.0, lambda m: m.data.startswith('done'))
-    states.wait(1, 10.0, lambda m: m.data == 'landing')
+    states.wait(1, 10.0, lambda m: m.label == 'landing')
 
     msgs = signals.snapshot()
     assert len(msgs) > 50

@@ -11,9 +11,10 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import Range
-from std_msgs.msg import Empty, Float64, String
+from std_msgs.msg import Empty, Float64
 
 from robot_common.node_runtime import from_time_msg
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros]
 
@@ -57,7 +58,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     for proc in (sim, ctl, est):
         proc.wait_for_output('ready', timeout=20)
     sonar = probe.subscribe(Range, 'sonar_height')
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     estimates = probe.subscribe(DiagnosticArray, 'delay_estimator/estimate')
     delays = probe.subscribe(Float64, 'delay_estimator/delay')
     diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
@@ -81,7 +82,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
                                             and int(_status_values(s).get('received_altitude', 0)) > 5
                                             for s in m.status))
     takeoff.publish(Empty())
-    states.wait(1, 15.0, lambda m: m.data == 'hovering')
+    states.wait(1, 15.0, lambda m: m.label == 'hovering')
     bad_range.publish(Range(range=math.inf, radiation_type=Range.ULTRASOUND, max_range=6.0))  # REP 117
     setpoint.publish(Float64(data=math.nan))
     setpoint.publish(Float64(data=1.0))    # the controller takes over at the take-off altitude

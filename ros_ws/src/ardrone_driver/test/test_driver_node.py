@@ -11,10 +11,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import BatteryState, Imu, Range
-from std_msgs.msg import Empty, String
+from std_msgs.msg import Empty
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import Trigger
+
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros]
 
@@ -60,19 +62,19 @@ def start_driver(launcher, ports, params_file=False, **params):
 
 def last_state(states):
     snap = states.snapshot()
-    return snap[-1].data if snap else None
+    return snap[-1].label if snap else None
 
 
 def test_driver_publishes_the_drone_topics(launcher, probe):
     ports = free_ports()
     start_emulator(launcher, ports, '--full-rate', '50')
-    state = probe.subscribe(String, 'state')
+    state = probe.subscribe(FlightState, 'state')
     sonar = probe.subscribe(Range, 'sonar_height')
     imu = probe.subscribe(Imu, 'imu')
     odom = probe.subscribe(Odometry, 'odom')
     battery = probe.subscribe(BatteryState, 'battery')
     start_driver(launcher, ports, navdata_demo=False)
-    state.wait(1, timeout=20, predicate=lambda m: m.data == 'landed')  # after 'unknown' (bootstrap)
+    state.wait(1, timeout=20, predicate=lambda m: m.label == 'landed')  # after 'unknown' (bootstrap)
     rng = sonar.wait(1, timeout=10)[-1]
     assert rng.radiation_type == Range.ULTRASOUND and rng.range == 0.0 and rng.max_range == 6.0
     assert rng.header.frame_id == 'sonar_link'
@@ -127,10 +129,10 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
 def test_flight_hover_on_stale_command_emergency_and_land_on_shutdown(launcher, probe):
     ports = free_ports()
     emulator = start_emulator(launcher, ports)
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     sonar = probe.subscribe(Range, 'sonar_height')
     driver = start_driver(launcher, ports)
-    states.wait(1, timeout=20, predicate=lambda m: m.data == 'landed')
+    states.wait(1, timeout=20, predicate=lambda m: m.label == 'landed')
     takeoff = probe.publisher(Empty, 'takeoff')
     land = probe.publisher(Empty, 'land')
     reset = probe.publisher(Empty, 'reset')
@@ -138,43 +140,43 @@ def test_flight_hover_on_stale_command_emergency_and_land_on_shutdown(launcher, 
     probe.wait_for_subscribers(takeoff)
     probe.wait_for_subscribers(cmd)
     takeoff.publish(Empty())
-    states.wait(1, timeout=10, predicate=lambda m: m.data == 'taking_off')
-    states.wait(1, timeout=15, predicate=lambda m: m.data == 'hovering')
+    states.wait(1, timeout=10, predicate=lambda m: m.label == 'taking_off')
+    states.wait(1, timeout=15, predicate=lambda m: m.label == 'hovering')
     hover_alt = sonar.snapshot()[-1].range
     assert hover_alt == pytest.approx(1.0, abs=0.15)
 
     climb = Twist()
-    climb.linear.z = 0.35  # m/s = 0.5 of control_vz_max 0.7
+    climb.linear.z = 0.5  # ardrone_autonomy: half of control_vz_max 0.7 m/s = 0.35 m/s
     end = time.monotonic() + 2.0
     while time.monotonic() < end:
         cmd.publish(climb)
         time.sleep(0.05)
     last_cmd = time.monotonic()
     assert sonar.snapshot()[-1].range > hover_alt + 0.4   # ≈ 0.35 m/s for 2 s
-    assert 'flying' in [m.data for m in states.snapshot()]
+    assert 'flying' in [m.label for m in states.snapshot()]
     # No more cmd_vel: the driver's timeout (0.4 s) turns the stale climb into hover.
     states.clear()
-    states.wait(1, timeout=5, predicate=lambda m: m.data == 'hovering')
+    states.wait(1, timeout=5, predicate=lambda m: m.label == 'hovering')
     assert time.monotonic() - last_cmd < 2.0
     held = sonar.snapshot()[-1].range
     time.sleep(1.0)
     assert abs(sonar.snapshot()[-1].range - held) < 0.1
 
     land.publish(Empty())
-    states.wait(1, timeout=10, predicate=lambda m: m.data == 'landing')
-    states.wait(1, timeout=15, predicate=lambda m: m.data == 'landed')
+    states.wait(1, timeout=10, predicate=lambda m: m.label == 'landing')
+    states.wait(1, timeout=15, predicate=lambda m: m.label == 'landed')
     assert sonar.snapshot()[-1].range < 0.05
 
     takeoff.publish(Empty())
-    states.wait(1, timeout=10, predicate=lambda m: m.data == 'taking_off')
+    states.wait(1, timeout=10, predicate=lambda m: m.label == 'taking_off')
     reset.publish(Empty())
-    states.wait(1, timeout=5, predicate=lambda m: m.data == 'emergency')
+    states.wait(1, timeout=5, predicate=lambda m: m.label == 'emergency')
     states.clear()
     reset.publish(Empty())
-    states.wait(1, timeout=5, predicate=lambda m: m.data == 'landed')
+    states.wait(1, timeout=5, predicate=lambda m: m.label == 'landed')
 
     takeoff.publish(Empty())
-    states.wait(1, timeout=10, predicate=lambda m: m.data in ('taking_off', 'hovering'))
+    states.wait(1, timeout=10, predicate=lambda m: m.label in ('taking_off', 'hovering'))
     assert driver.shutdown() == 0
     emulator.wait_for_output('landing', timeout=5)  # on_shutdown lands a flying drone
 
@@ -192,7 +194,7 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
         return check
 
     diags.wait(1, timeout=20, predicate=level(DiagnosticStatus.OK))
-    client = probe.node.create_client(Trigger, 'flattrim')
+    client = probe.node.create_client(Trigger, 'flattrim_trigger')
     assert client.wait_for_service(timeout_sec=10)
     future = client.call_async(Trigger.Request())
     probe.wait_until(future.done, timeout=10, what='flattrim response')
@@ -207,6 +209,15 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
     future = params.set_parameters([Parameter('altitude_min', value=5.0)])  # above altitude_max 3.0
     probe.wait_until(future.done, timeout=10, what='set_parameters response')
     assert not future.result().results[0].successful
+    # ardrone_autonomy's unit: 700 mm/s is accepted as 0.7 m/s; a value in neither unit names both
+    future = params.set_parameters([Parameter('control_vz_max', value=700.0)])
+    probe.wait_until(future.done, timeout=10, what='set_parameters response')
+    assert future.result().results[0].successful
+    emulator.wait_for_output(r'config control:control_vz_max = 700\b', timeout=5)
+    future = params.set_parameters([Parameter('control_vz_max', value=50.0)])
+    probe.wait_until(future.done, timeout=10, what='set_parameters response')
+    result = future.result().results[0]
+    assert not result.successful and 'mm/s in [200, 2000]' in result.reason and 'm/s in [0.2, 2]' in result.reason
     assert emulator.shutdown() == 0
     diags.clear()
     lost = diags.wait(1, timeout=10, predicate=level(DiagnosticStatus.ERROR))[-1]
@@ -284,14 +295,14 @@ def test_emulator_restart_mid_flight_never_takes_off_without_a_new_request(launc
     ports). Before: the driver's take-off flag survived and the fresh drone took off by itself."""
     ports = free_ports()
     emulator = start_emulator(launcher, ports)
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     diags = probe.subscribe(DiagnosticArray, '/diagnostics')
     start_driver(launcher, ports, navdata_timeout=0.3, diagnostics_period=0.25)
-    states.wait(1, timeout=20, predicate=lambda m: m.data == 'landed')
+    states.wait(1, timeout=20, predicate=lambda m: m.label == 'landed')
     takeoff = probe.publisher(Empty, 'takeoff')
     probe.wait_for_subscribers(takeoff)
     takeoff.publish(Empty())
-    states.wait(1, timeout=15, predicate=lambda m: m.data == 'hovering')
+    states.wait(1, timeout=15, predicate=lambda m: m.label == 'hovering')
     emulator.allowed_exit_codes = (-signal.SIGKILL,)   # killed on purpose
     emulator.send_signal(signal.SIGKILL)
     emulator.wait_for_exit(timeout=10)
@@ -306,7 +317,7 @@ def test_emulator_restart_mid_flight_never_takes_off_without_a_new_request(launc
     assert 'taking off' not in reborn.output
     states.clear()
     takeoff.publish(Empty())                          # a new request after the reboot flies
-    states.wait(1, timeout=15, predicate=lambda m: m.data in ('taking_off', 'hovering'))
+    states.wait(1, timeout=15, predicate=lambda m: m.label in ('taking_off', 'hovering'))
     reborn.wait_for_output('taking off', timeout=5)
 
 

@@ -13,11 +13,15 @@ quad_sim:
     # hanging_payload: [0.1, 0.45]              # [kg, rope length m], nonlinear model only
     real_time_factor: 1.0
     cmd_vel_timeout: 0.5        # s without cmd_vel → hover
+    cmd_vel_units: normalized   # ardrone_autonomy: fractions of the limits; si: rad, m/s, rad/s
     step: 0.001                 # s, RK4 step
     sim_tick: 0.01              # s of simulated time per timer callback
     euler_angle_max: 0.21       # rad
-    control_vz_max: 1.0         # m/s
+    control_vz_max: 0.7         # m/s (the driver's default; 700 is read as ardrone_autonomy's mm/s)
     control_yaw: 1.75           # rad/s
+    altitude_max: 3.0           # m (3000: mm)
+    altitude_min: 0.05          # m (50: mm)
+    navdata_demo: true          # accepted for ardrone_autonomy launch files (no effect)
     takeoff_altitude: 1.0       # m
     sonar_max_range: 6.0        # m
     sonar_field_of_view: 0.7    # rad

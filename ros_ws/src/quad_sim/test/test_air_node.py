@@ -13,7 +13,9 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, Imu, Range
-from std_msgs.msg import Empty, Float64, String
+from std_msgs.msg import Empty, Float64
+
+from adaptive_nav_interfaces.msg import FlightState
 
 from ros_harness import Probe
 
@@ -30,14 +32,14 @@ def _takeoff_and_hover(probe, states, timeout=15.0):
     takeoff = probe.publisher(Empty, 'takeoff')
     probe.wait_for_subscribers(takeoff)
     takeoff.publish(Empty())
-    states.wait(1, timeout, lambda m: m.data == 'hovering')
+    states.wait(1, timeout, lambda m: m.label == 'hovering')
 
 
 @pytest.mark.slow
 def test_interface_takeoff_hover_land(launcher, probe):
     proc = launcher.run('quad_sim', 'quad_sim_node', params={'rate': 20.0})
     proc.wait_for_output('ready', timeout=20)
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     sonar = probe.subscribe(Range, 'sonar_height')
     odom = probe.subscribe(Odometry, 'odom')
     imu = probe.wait_for_topic(Imu, 'imu', count=2)[-1]
@@ -53,7 +55,7 @@ def test_interface_takeoff_hover_land(launcher, probe):
     assert 0.99 < battery.percentage <= 1.0 and battery.present
 
     _takeoff_and_hover(probe, states)
-    seen = [m.data for m in states.snapshot()]
+    seen = [m.label for m in states.snapshot()]
     assert 'taking_off' in seen
     probe.wait_until(lambda: abs(sonar.snapshot()[-1].range - 1.0) < 0.05, 5.0, 'hover at 1 m')
     last = odom.snapshot()[-1]
@@ -62,13 +64,13 @@ def test_interface_takeoff_hover_land(launcher, probe):
 
     cmd = probe.publisher(Twist, 'cmd_vel')
     probe.wait_for_subscribers(cmd)
-    for _ in range(10):                       # climb at 0.5 m/s for ~1 s
+    for _ in range(10):                       # climb at 0.5 · control_vz_max = 0.35 m/s for ~1 s
         cmd.publish(_twist(z=0.5))
         time.sleep(0.1)
-    states.wait(1, 5.0, lambda m: m.data == 'flying')
+    states.wait(1, 5.0, lambda m: m.label == 'flying')
     assert odom.snapshot()[-1].pose.pose.position.z > 1.2
     cmd.publish(_twist())                     # all-zero → hover
-    states.wait(2, 5.0, lambda m: m.data == 'hovering')
+    states.wait(2, 5.0, lambda m: m.label == 'hovering')
 
     payload = probe.publisher(Float64, 'payload')
     probe.wait_for_subscribers(payload)
@@ -78,15 +80,15 @@ def test_interface_takeoff_hover_land(launcher, probe):
     land = probe.publisher(Empty, 'land')
     probe.wait_for_subscribers(land)
     land.publish(Empty())
-    states.wait(1, 10.0, lambda m: m.data == 'landed')
+    states.wait(1, 10.0, lambda m: m.label == 'landed')
     probe.wait_until(lambda: sonar.snapshot()[-1].range == 0.0, 3.0, 'sonar on the ground')
 
     reset = probe.publisher(Empty, 'reset')          # reset toggles the emergency state
     probe.wait_for_subscribers(reset)
     reset.publish(Empty())
-    states.wait(1, 5.0, lambda m: m.data == 'emergency')
+    states.wait(1, 5.0, lambda m: m.label == 'emergency')
     reset.publish(Empty())
-    states.wait(2, 5.0, lambda m: m.data == 'landed')
+    states.wait(2, 5.0, lambda m: m.label == 'landed')
 
 
 def _set_parameter(probe, name, value):
@@ -135,7 +137,7 @@ def test_actuator_delay_is_measurable_through_ros(launcher, probe):
     The response onset moves by Td within one sample period (1/rate = 65 ms)."""
     proc = launcher.run('quad_sim', 'quad_sim_node')   # default rate: 1/0.065 s
     proc.wait_for_output('ready', timeout=20)
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     sonar = probe.subscribe(Range, 'sonar_height')
     cmd = probe.publisher(Twist, 'cmd_vel')
     _takeoff_and_hover(probe, states)

@@ -414,7 +414,7 @@ class ArdroneDriverNode(Node):
             self._publish_odom(stamp, sample.orientation, sample.odometry_xy, tel)
         if tel.battery_percent is not None:
             bat = BatteryState()
-            bat.header.stamp = stamp
+            bat.header.stamp, bat.header.frame_id = stamp, self.base_frame
             bat.percentage = float(tel.battery_percent) / 100.0
             bat.voltage = float(tel.battery_voltage) if tel.battery_voltage is not None else math.nan
             bat.current = bat.charge = bat.capacity = bat.design_capacity = math.nan  # unknown (REP)
