@@ -219,7 +219,7 @@ class FlightScene(Scene):
                          params={'actuator_delay': 0.1, 'noise_std': 0.005})
         sim.wait_for_output('ready', timeout=30)
         probe = self.probe
-        state = probe.subscribe(FlightState, '/ardrone/state')
+        state = self.latched(FlightState, '/ardrone/state')
         takeoff = self.command(Empty, '/ardrone/takeoff', 'quad_sim')
         land = self.command(Empty, '/ardrone/land', 'quad_sim')
         cmd = self.command(Twist, '/ardrone/cmd_vel', 'quad_sim')
@@ -348,7 +348,7 @@ class AltitudeMissionScene(Scene):
                                             'frame_prefix': f'{name}/'}))
             procs.append(launch.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
                                     params={'controller': name}))
-            states[name] = probe.subscribe(FlightState, f'{ns}/state')
+            states[name] = self.latched(FlightState, f'{ns}/state')
             missions[name] = probe.subscribe(String, f'{ns}/altitude_controller/mission')
         for proc in procs:
             proc.wait_for_output('ready', timeout=30)
@@ -438,7 +438,7 @@ class ArdroneEmulatedScene(Scene):
         driver.wait_for_output('ready', timeout=30)
         controller.wait_for_output('ready', timeout=30)
         probe = self.probe
-        state = probe.subscribe(FlightState, '/ardrone/state')
+        state = self.latched(FlightState, '/ardrone/state')
         mission = probe.subscribe(String, '/ardrone/altitude_controller/mission')
         takeoff = self.command(Empty, '/ardrone/takeoff', 'ardrone_driver')
         start = self.command(Empty, '/ardrone/start_mission', 'altitude_controller')

@@ -17,6 +17,10 @@ from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import Trigger
 
 from adaptive_nav_interfaces.msg import FlightState
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+# state is latched: a subscriber that joins late still receives the current state
+LATCHED = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 pytestmark = [pytest.mark.ros]
 
@@ -68,7 +72,7 @@ def last_state(states):
 def test_driver_publishes_the_drone_topics(launcher, probe):
     ports = free_ports()
     start_emulator(launcher, ports, '--full-rate', '50')
-    state = probe.subscribe(FlightState, 'state')
+    state = probe.subscribe(FlightState, 'state', qos=LATCHED)
     sonar = probe.subscribe(Range, 'sonar_height')
     imu = probe.subscribe(Imu, 'imu')
     odom = probe.subscribe(Odometry, 'odom')
@@ -129,7 +133,7 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
 def test_flight_hover_on_stale_command_emergency_and_land_on_shutdown(launcher, probe):
     ports = free_ports()
     emulator = start_emulator(launcher, ports)
-    states = probe.subscribe(FlightState, 'state')
+    states = probe.subscribe(FlightState, 'state', qos=LATCHED)
     sonar = probe.subscribe(Range, 'sonar_height')
     driver = start_driver(launcher, ports)
     states.wait(1, timeout=20, predicate=lambda m: m.label == 'landed')
@@ -295,7 +299,7 @@ def test_emulator_restart_mid_flight_never_takes_off_without_a_new_request(launc
     ports). Before: the driver's take-off flag survived and the fresh drone took off by itself."""
     ports = free_ports()
     emulator = start_emulator(launcher, ports)
-    states = probe.subscribe(FlightState, 'state')
+    states = probe.subscribe(FlightState, 'state', qos=LATCHED)
     diags = probe.subscribe(DiagnosticArray, '/diagnostics')
     start_driver(launcher, ports, navdata_timeout=0.3, diagnostics_period=0.25)
     states.wait(1, timeout=20, predicate=lambda m: m.label == 'landed')

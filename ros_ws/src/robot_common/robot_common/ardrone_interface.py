@@ -29,6 +29,16 @@ a component beyond its limit (|f| > 1) is clipped to ±1 and the message is coun
 (PCMD flag bit 0 clear); a non-finite component is rejected (the drone hovers).
 The drone's tilt is an attitude command, so linear.x/y are not velocities in either mode.
 
+**A controller on the pair** (altitude_control's) that computes a vertical speed u [m/s] reads the
+same two parameter names, ``cmd_vel_units`` and ``control_vz_max`` (m/s, default 0.7), so that one
+launch argument sets both ends, and publishes
+
+* ``normalized``: ``linear.z = u / control_vz_max``, saturated by the controller itself at ±1;
+* ``si``: ``linear.z = u``, saturated at ±``control_vz_max``;
+
+with ``angular.x`` non-zero (0.01) to keep the drone out of auto-hover at u = 0. Either way the
+drone never clips it (``cmd_vel_clipped`` stays 0) and the controller reports its saturation.
+
 **Limits in ardrone_autonomy's units.** ardrone_autonomy's launch files give ``control_vz_max`` in
 mm/s and ``altitude_max``/``altitude_min`` in mm (the SDK's units); this project's parameters are
 SI (m/s, m). :func:`limit_in_si` accepts both: the two ranges do not overlap, so a copied
