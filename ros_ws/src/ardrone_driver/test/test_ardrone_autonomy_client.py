@@ -98,6 +98,7 @@ def test_an_ardrone_autonomy_client_drives_the_emulated_drone(launcher, probe):
     emulator.wait_for_output('video channel 1', timeout=10)
 
     normalized, si = fly_like_ardrone_autonomy(probe, 'ardrone_driver')
+    print(f'driver + emulator: climb {normalized:.0f} mm/s (normalized 0.5), {si:.0f} mm/s (si 0.35 m/s)')
     assert normalized == pytest.approx(350.0, abs=80.0)                       # mm/s: 0.5 · 700 mm/s
     assert si == pytest.approx(normalized, abs=60.0)                          # the same motion in SI
     call(probe, EmptySrv, f'{NS}/flattrim', EmptySrv.Request())              # refused while flying
@@ -118,6 +119,7 @@ def test_the_same_client_flies_quad_sim_node(launcher, probe):
                                                                          duration=3)).result
     call(probe, EmptySrv, f'{NS}/togglecam', EmptySrv.Request())
     normalized, si = fly_like_ardrone_autonomy(probe, 'quad_sim')
+    print(f'quad_sim_node: climb {normalized:.0f} mm/s (normalized 0.5), {si:.0f} mm/s (si 0.35 m/s)')
     assert normalized == pytest.approx(350.0, abs=80.0)
     assert si == pytest.approx(normalized, abs=60.0)
 
