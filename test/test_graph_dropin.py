@@ -167,12 +167,11 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
     assert {k: v for k, v in sim.items() if k in services} == services
     assert {k for k in real if not k.startswith('ardrone_driver/')} == {k for k in sim if not k.startswith('quad_sim/')}
 
-    shared = iface.SHARED_PARAMETER_NAMES + ('publish_tf', 'navdata_demo')
+    shared = tuple(n for n in iface.SHARED_PARAMETER_NAMES if n != 'frame_prefix')
     real_params = ardrone_parameters(probe, '/real/ardrone_driver', shared)
     sim_params = ardrone_parameters(probe, '/sim/quad_sim', shared)
     assert real_params == sim_params
-    assert {name: real_params[name] for name in iface.SHARED_PARAMETER_NAMES} == {
-        p.name: p.default for p in iface.SHARED_PARAMETERS}
+    assert real_params == {p.name: p.default for p in iface.SHARED_PARAMETERS if p.name in shared}
 
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     for msg_type, name, qos_profile in ((Range, 'sonar_height', None), (Imu, 'imu', None), (Odometry, 'odom', None),
@@ -186,7 +185,7 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
             child = getattr(msg, 'child_frame_id', '')
             ids.append((frame[len(prefix):], child[len(prefix):] if child else ''))
         assert ids[0] == ids[1], (name, ids)
-        assert ids[0][0] == table[name].frame, (name, ids[0])
+        assert ids[0][0] == iface.FRAMES[name], (name, ids[0])
     compare_frames(probe, frames, '/sim', '/real',
                    {'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'})
 

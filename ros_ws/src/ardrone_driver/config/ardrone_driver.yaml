@@ -6,7 +6,7 @@ ardrone_driver:
     drone_ip: 192.168.1.1
     at_port: 5556
     navdata_port: 5554
-    navdata_demo: true          # 15 Hz demo navdata; false = full navdata at 200 Hz
+    navdata_demo: 1             # ardrone_autonomy's: 1 = 15 Hz demo navdata, 0 = full navdata at 200 Hz (true/false too)
     navdata_options: 0          # full-mode option mask, 0 = drone default
     command_period: 0.03        # s between AT datagrams (SDK: 20-30 ms)
     navdata_timeout: 0.5        # s without navdata = link lost (hover, re-trigger)

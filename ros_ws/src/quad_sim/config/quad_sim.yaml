@@ -9,8 +9,8 @@ quad_sim:
     rate: 15.384615384615385    # Hz = 1 / 0.065 s, the drone's navdata sample time
     noise_std: 0.0              # m, sonar altitude noise
     seed: 0
-    # payload_schedule: [5.0, 0.1, 20.0, 0.0]   # flat [t0, kg0, t1, kg1, ...] (total kg at sim time t)
-    # hanging_payload: [0.1, 0.45]              # [kg, rope length m], nonlinear model only
+    payload_schedule: [0.0, 0.0]  # flat [t0, kg0, t1, kg1, ...] (total kg at sim time t), e.g. [5.0, 0.1, 20.0, 0.0]
+    hanging_payload: [0.0, 0.0]   # [kg, rope length m], nonlinear model only, e.g. [0.1, 0.45]; kg 0 = none
     real_time_factor: 1.0
     cmd_vel_timeout: 0.5        # s without cmd_vel → hover
     cmd_vel_units: normalized   # ardrone_autonomy: fractions of the limits; si: rad, m/s, rad/s
@@ -21,7 +21,7 @@ quad_sim:
     control_yaw: 1.75           # rad/s
     altitude_max: 3.0           # m (3000: mm)
     altitude_min: 0.05          # m (50: mm)
-    navdata_demo: true          # accepted for ardrone_autonomy launch files (no effect)
+    navdata_demo: 1             # accepted as the driver does (the simulator publishes at rate)
     takeoff_altitude: 1.0       # m
     sonar_max_range: 6.0        # m
     sonar_field_of_view: 0.7    # rad

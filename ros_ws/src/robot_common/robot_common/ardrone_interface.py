@@ -3,10 +3,12 @@
 A user's code must not notice which of the two runs, so everything a client sees is defined here
 once, without ROS imports:
 
-* :data:`TOPICS` and :data:`SERVICES` — names (relative to the node's namespace), types, direction,
-  the QoS profile by name (``robot_common.qos``) and the frame id each message carries;
-* :data:`SHARED_PARAMETERS` — the parameters both nodes declare, with the same names, defaults,
-  ranges and meanings (ardrone_autonomy's names);
+* :data:`TOPICS` and :data:`SERVICES` (``robot_common.parameters.TopicSpec``) — names (relative to
+  the node's namespace), types, direction, the QoS profile by name (``robot_common.qos``); the
+  frame id each message carries is :data:`FRAMES`;
+* :data:`SHARED_PARAMETERS` (``ParamSpec``) — the parameters both nodes declare, with the same
+  names, defaults, ranges and meanings (ardrone_autonomy's names); each node's ``NodeSpec`` is
+  this table plus its own parameters.
 * :class:`FlightState` — the flight state, one enum whose values are the constants of
   ``adaptive_nav_interfaces/msg/FlightState`` (the AR.Drone 2.0 major control states);
 * the ``cmd_vel`` semantics (:func:`command_from_twist`): ardrone_autonomy's by default, SI on request.
@@ -43,7 +45,8 @@ drone never clips it (``cmd_vel_clipped`` stays 0) and the controller reports it
 mm/s and ``altitude_max``/``altitude_min`` in mm (the SDK's units); this project's parameters are
 SI (m/s, m). :func:`limit_in_si` accepts both: the two ranges do not overlap, so a copied
 ardrone_autonomy value (``control_vz_max: 700``) is read in mm/s, converted and reported; a value in
-neither range is refused with a line that names both units.
+neither range is refused with a line that names both units. ``navdata_demo`` is ardrone_autonomy's
+integer 1/0; :func:`accept_bool_navdata_demo` also lets this project's ``true``/``false`` through.
 """
 
 from __future__ import annotations
@@ -52,6 +55,8 @@ import enum
 import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple
+
+from robot_common.parameters import ParamSpec, TopicSpec
 
 # ---------------------------------------------------------------------------------------- states
 
@@ -201,6 +206,17 @@ def limit_in_si(name: str, value: float) -> tuple[float, str]:
                      f'{high * spec.sdk_scale:g}]')
 
 
+def accept_bool_navdata_demo(node: Any) -> None:
+    """Turn a boolean ``navdata_demo`` override (``-p navdata_demo:=true``, YAML ``true``) into
+    ardrone_autonomy's integer 1/0 before the node's spec declares the integer parameter (rclpy
+    would refuse the type). The spec's own integer-for-double conversion works the same way."""
+    from rclpy.parameter import Parameter
+    overrides = getattr(node, '_parameter_overrides', {})
+    override = overrides.get('navdata_demo')
+    if override is not None and isinstance(override.value, bool):
+        overrides['navdata_demo'] = Parameter('navdata_demo', value=int(override.value))
+
+
 def navdata_demo_flag(value: Any) -> bool:
     """ardrone_autonomy's ``navdata_demo`` (numeric 1 = 15 Hz demo, 0 = 200 Hz full) or a bool;
     raises ValueError for anything else."""
@@ -216,90 +232,71 @@ def navdata_demo_flag(value: Any) -> bool:
 
 # ---------------------------------------------------------------------------------------- the table
 
-class Topic(NamedTuple):
-    """One topic of the pair: relative name, type, 'pub' or 'sub', QoS profile name
-    (``robot_common.qos``), frame id the messages carry ('' = none), description."""
-
-    name: str
-    type: str
-    direction: str
-    qos: str
-    frame: str
-    description: str
-
-
-class Service(NamedTuple):
-    name: str
-    type: str
-    description: str
-
-
-class SharedParameter(NamedTuple):
-    """A parameter both nodes declare: name, default, description, range (None = none),
-    choices, read-only."""
-
-    name: str
-    default: Any
-    description: str
-    low: float | None = None
-    high: float | None = None
-    choices: tuple = ()
-    read_only: bool = False
-
-
 BASE_FRAME = 'base_link'
 ODOM_FRAME = 'odom'
 SONAR_FRAME = 'sonar_link'
 
-TOPICS: tuple[Topic, ...] = (
-    Topic('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'command', '',
-          'motion command, ardrone_autonomy semantics (cmd_vel_units)'),
-    Topic('takeoff', 'std_msgs/msg/Empty', 'sub', 'reliable', '', 'take off (hover at about 1 m)'),
-    Topic('land', 'std_msgs/msg/Empty', 'sub', 'reliable', '', 'land'),
-    Topic('reset', 'std_msgs/msg/Empty', 'sub', 'reliable', '', 'toggle the emergency state'),
-    Topic('sonar_height', 'sensor_msgs/msg/Range', 'pub', 'reliable', SONAR_FRAME,
-          'ultrasound altitude [m] (REP 117)'),
-    Topic('odom', 'nav_msgs/msg/Odometry', 'pub', 'reliable', ODOM_FRAME,
-          'pose (z = altitude) and body twist; child frame base_link'),
-    Topic('imu', 'sensor_msgs/msg/Imu', 'pub', 'reliable', BASE_FRAME, 'attitude, body rates, specific force'),
-    Topic('battery', 'sensor_msgs/msg/BatteryState', 'pub', 'reliable', BASE_FRAME, '3-cell LiPo'),
-    Topic('navdata', 'adaptive_nav_interfaces/msg/Navdata', 'pub', 'reliable', BASE_FRAME,
-          "ardrone_autonomy's Navdata fields and units"),
-    Topic('state', 'adaptive_nav_interfaces/msg/FlightState', 'pub', 'state', BASE_FRAME,
-          'flight state, on change and on every take-off/land/reset received (latched)'),
-    Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', '',
-          'link/simulator status, cmd_vel clipping, animations, camera'),
+TOPICS: tuple[TopicSpec, ...] = (
+    TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'command',
+              'motion command, ardrone_autonomy semantics (cmd_vel_units)'),
+    TopicSpec('takeoff', 'std_msgs/msg/Empty', 'sub', 'reliable', 'take off (hover at about 1 m)'),
+    TopicSpec('land', 'std_msgs/msg/Empty', 'sub', 'reliable', 'land'),
+    TopicSpec('reset', 'std_msgs/msg/Empty', 'sub', 'reliable', 'toggle the emergency state'),
+    TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'pub', 'reliable', 'ultrasound altitude [m] (REP 117)'),
+    TopicSpec('odom', 'nav_msgs/msg/Odometry', 'pub', 'reliable',
+              'pose (z = altitude) and body twist; child frame base_link'),
+    TopicSpec('imu', 'sensor_msgs/msg/Imu', 'pub', 'reliable', 'attitude, body rates, specific force'),
+    TopicSpec('battery', 'sensor_msgs/msg/BatteryState', 'pub', 'reliable', '3-cell LiPo'),
+    TopicSpec('navdata', 'adaptive_nav_interfaces/msg/Navdata', 'pub', 'reliable',
+              "ardrone_autonomy's Navdata fields and units"),
+    TopicSpec('state', 'adaptive_nav_interfaces/msg/FlightState', 'pub', 'state',
+              'flight state, on change and on every take-off/land/reset received (latched)'),
+    TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable',
+              'link/simulator status, cmd_vel clipping, animations, camera'),
+)
+# The frame id each topic's messages carry (before frame_prefix); odom's child is BASE_FRAME.
+FRAMES: dict[str, str] = {'sonar_height': SONAR_FRAME, 'odom': ODOM_FRAME, 'imu': BASE_FRAME,
+                          'battery': BASE_FRAME, 'navdata': BASE_FRAME, 'state': BASE_FRAME}
+
+SERVICES: tuple[TopicSpec, ...] = (
+    TopicSpec('flattrim', 'std_srvs/srv/Empty', 'service', '', 'flat trim (AT*FTRIM); refused while flying (logged)'),
+    TopicSpec('flattrim_trigger', 'std_srvs/srv/Trigger', 'service', '', 'flat trim with a success flag and reason'),
+    TopicSpec('setledanimation', 'adaptive_nav_interfaces/srv/LedAnim', 'service', '',
+              'LED animation (leds:leds_anim)'),
+    TopicSpec('setflightanimation', 'adaptive_nav_interfaces/srv/FlightAnim', 'service', '',
+              'flight animation (control:flight_anim); refused on the ground'),
+    TopicSpec('togglecam', 'std_srvs/srv/Empty', 'service', '', 'switch front/bottom camera (video:video_channel)'),
+    TopicSpec('setcamchannel', 'adaptive_nav_interfaces/srv/CamSelect', 'service', '',
+              'select the camera (video:video_channel)'),
+    TopicSpec('setrecord', 'adaptive_nav_interfaces/srv/RecordEnable', 'service', '',
+              'USB video recording (video:video_codec + userbox:userbox_cmd)'),
+    TopicSpec('calibrate_magnetometer', 'std_srvs/srv/Trigger', 'service', '',
+              'magnetometer calibration (AT*CALIB), only while flying'),
+    TopicSpec('emergency', 'std_srvs/srv/Trigger', 'service', '', 'cut the motors (emergency)'),
 )
 
-SERVICES: tuple[Service, ...] = (
-    Service('flattrim', 'std_srvs/srv/Empty', 'flat trim (AT*FTRIM); refused while flying (logged)'),
-    Service('flattrim_trigger', 'std_srvs/srv/Trigger', 'flat trim with a success flag and reason'),
-    Service('setledanimation', 'adaptive_nav_interfaces/srv/LedAnim', 'LED animation (leds:leds_anim)'),
-    Service('setflightanimation', 'adaptive_nav_interfaces/srv/FlightAnim',
-            'flight animation (control:flight_anim); refused on the ground'),
-    Service('togglecam', 'std_srvs/srv/Empty', 'switch front/bottom camera (video:video_channel)'),
-    Service('setcamchannel', 'adaptive_nav_interfaces/srv/CamSelect', 'select the camera (video:video_channel)'),
-    Service('setrecord', 'adaptive_nav_interfaces/srv/RecordEnable',
-            'USB video recording (video:video_codec + userbox:userbox_cmd)'),
+SHARED_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('cmd_vel_units', 'normalized',
+              'normalized: cmd_vel components are fractions of the limits (ardrone_autonomy); '
+              'si: linear.x/y tilt [rad], linear.z [m/s], angular.z [rad/s]', choices=CMD_VEL_UNITS),
+    ParamSpec('euler_angle_max', 0.21, 'maximum tilt (control:euler_angle_max)', 0.01, 0.52, unit='rad'),
+    ParamSpec('control_vz_max', 0.7, "maximum vertical speed [m/s]; ardrone_autonomy's mm/s (200-2000) "
+              'accepted', 0.2, 2000.0),
+    ParamSpec('control_yaw', 1.75, 'maximum yaw rate (control:control_yaw)', 0.7, 6.11, unit='rad/s'),
+    ParamSpec('altitude_max', 3.0, "altitude ceiling [m]; ardrone_autonomy's mm (500-100000) accepted",
+              0.5, 100000.0),
+    ParamSpec('altitude_min', 0.05, "minimum altitude [m]; ardrone_autonomy's mm (50-10000) accepted",
+              0.05, 10000.0),
+    ParamSpec('cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this', 0.05, 10.0, unit='s'),
+    ParamSpec('navdata_demo', 1, "ardrone_autonomy's navdata_demo: 1 (or true) demo navdata at 15 Hz, "
+              '0 (or false) full navdata at 200 Hz', choices=(0, 1), read_only=True),
+    ParamSpec('sonar_max_range', 6.0, 'sonar maximum range', 0.5, 20.0, unit='m', read_only=True),
+    ParamSpec('sonar_field_of_view', 0.7, 'sonar cone', 0.01, 3.0, unit='rad', read_only=True),
+    ParamSpec('publish_tf', True, 'broadcast odom -> base_link on /tf at the odometry rate (false when a '
+              'localisation node owns that transform)', read_only=True),
+    ParamSpec('frame_prefix', '', 'prepended verbatim to every frame id (robot_state_publisher rule), '
+              'e.g. "ardrone_a/"', read_only=True),
 )
-
-SHARED_PARAMETERS: tuple[SharedParameter, ...] = (
-    SharedParameter('cmd_vel_units', 'normalized',
-                    'normalized: cmd_vel components are fractions of the limits (ardrone_autonomy); '
-                    'si: linear.x/y tilt [rad], linear.z [m/s], angular.z [rad/s]', choices=CMD_VEL_UNITS),
-    SharedParameter('euler_angle_max', 0.21, 'maximum tilt [rad] (control:euler_angle_max)', 0.01, 0.52),
-    SharedParameter('control_vz_max', 0.7, 'maximum vertical speed [m/s]; ardrone_autonomy mm/s '
-                    '(200-2000) accepted', 0.2, 2000.0),
-    SharedParameter('control_yaw', 1.75, 'maximum yaw rate [rad/s] (control:control_yaw)', 0.7, 6.11),
-    SharedParameter('altitude_max', 3.0, 'altitude ceiling [m]; ardrone_autonomy mm (500-100000) accepted',
-                    0.5, 100000.0),
-    SharedParameter('altitude_min', 0.05, 'minimum altitude [m]; ardrone_autonomy mm (50-10000) accepted',
-                    0.05, 10000.0),
-    SharedParameter('cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this [s]', 0.05, 10.0),
-    SharedParameter('sonar_max_range', 6.0, 'sonar maximum range [m]', 0.5, 20.0, read_only=True),
-    SharedParameter('sonar_field_of_view', 0.7, 'sonar cone [rad]', 0.01, 3.0, read_only=True),
-)
-# publish_tf and frame_prefix are declared by robot_common.tf_publishing.FramePublisher in both nodes.
 
 SHARED_PARAMETER_NAMES = tuple(p.name for p in SHARED_PARAMETERS)
 
@@ -312,7 +309,7 @@ def shared_default(name: str) -> Any:
     raise KeyError(name)
 
 
-def topic(name: str) -> Topic:
+def topic(name: str) -> TopicSpec:
     """The table's entry for topic ``name``; raises KeyError."""
     for entry in TOPICS:
         if entry.name == name:

@@ -52,10 +52,12 @@ class FramePublisher:
 
     def __init__(self, node: Node, static_transforms: Sequence[FixedTransform], urdf: str):
         self.node = node
-        self.publish_tf = bool(declare(
+        # A node whose NodeSpec declares publish_tf / frame_prefix (TF_PARAMETERS) has them already.
+        self.publish_tf = bool(node.get_parameter('publish_tf').value if node.has_parameter('publish_tf') else declare(
             node, 'publish_tf', True, 'broadcast odom -> base_link on /tf at the odometry rate (false when '
             'a localisation node owns that transform)', read_only=True))
-        self.prefix = check_frame_prefix(declare(
+        self.prefix = check_frame_prefix(node.get_parameter('frame_prefix').value if node.has_parameter(
+            'frame_prefix') else declare(
             node, 'frame_prefix', '', 'prepended verbatim to every frame id (robot_state_publisher rule), '
             'e.g. "ardrone_a/"', read_only=True))
         self.odom_frame = self.frame(ODOM_FRAME)

@@ -68,13 +68,12 @@ def test_the_table():
     assert len(names) == len(set(names))
     assert {t.name for t in iface.TOPICS if t.direction == 'sub'} == {'cmd_vel', 'takeoff', 'land', 'reset'}
     assert iface.topic('state').qos == 'state' and iface.topic('cmd_vel').qos == 'command'
-    assert iface.topic('sonar_height').frame == 'sonar_link'
+    assert iface.FRAMES['sonar_height'] == 'sonar_link' and set(iface.FRAMES) <= set(names)
     assert {s.name for s in iface.SERVICES} >= {'flattrim', 'setledanimation', 'setflightanimation', 'togglecam',
                                                 'setcamchannel', 'setrecord'}
     assert iface.shared_default('control_vz_max') == 0.7 and iface.shared_default('cmd_vel_units') == 'normalized'
-    for spec in iface.SHARED_PARAMETERS:   # every default lies in its own range
-        if spec.low is not None:
-            assert spec.low <= spec.default <= spec.high, spec.name
+    assert {p.name for p in iface.SHARED_PARAMETERS} >= {'cmd_vel_units', 'euler_angle_max', 'control_vz_max',
+                                                         'control_yaw', 'altitude_max', 'navdata_demo', 'publish_tf'}
 
 
 def test_navdata_fields_from_si():

@@ -25,7 +25,7 @@ from adaptive_nav_interfaces.srv import CamSelect, FlightAnim, LedAnim, RecordEn
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -34,7 +34,8 @@ from std_msgs.msg import Empty
 from std_srvs.srv import Empty as EmptySrv, Trigger
 
 from robot_common import ardrone_interface as iface
-from robot_common.node_runtime import declare, run_node
+from robot_common.node_runtime import run_node
+from robot_common.parameters import NodeSpec, ParamSpec
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
 from robot_common.tf_publishing import FramePublisher
 
@@ -60,18 +61,33 @@ LIMITS = {
 FLOAT32_MAX = 3.4e38
 RECORD_DATE_FORMAT = '%Y%m%d_%H%M%S'   # the SDK's ARDRONE_FILE_DATE_FORMAT
 
-
-def declare_shared(node: Node) -> dict:
-    """Declare the pair's shared parameters (robot_common.ardrone_interface) and return their values."""
-    values = {}
-    for spec in iface.SHARED_PARAMETERS:
-        values[spec.name] = declare(node, spec.name, spec.default, spec.description, low=spec.low, high=spec.high,
-                                    read_only=spec.read_only,
-                                    additional_constraints=f'one of {", ".join(spec.choices)}' if spec.choices else '')
-    if values['cmd_vel_units'] not in iface.CMD_VEL_UNITS:
-        raise ValueError(f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}, '
-                         f'got {values["cmd_vel_units"]!r}')
-    return values
+SPEC = NodeSpec(
+    executable='ardrone_driver_node', node_name='ardrone_driver',
+    description='The Parrot AR.Drone 2.0 over AT commands and navdata (UDP), with ardrone_autonomy\'s topics, '
+                'services and parameters; quad_sim_node is its drop-in (robot_common.ardrone_interface).',
+    parameters=iface.SHARED_PARAMETERS + (
+        ParamSpec('drone_ip', '192.168.1.1', 'IPv4 address of the drone', read_only=True),
+        ParamSpec('at_port', 5556, 'drone UDP port for AT commands', low=1, high=65535, read_only=True),
+        ParamSpec('navdata_port', 5554, 'drone UDP port for navdata', low=1, high=65535, read_only=True),
+        ParamSpec('navdata_options', 0, 'full-mode option mask (bit n = tag n); 0 = keep the drone default',
+                  low=0, high=2**28 - 1, read_only=True),
+        ParamSpec('realtime_navdata', True, 'publish each navdata packet on receipt (false: at looprate)',
+                  read_only=True),
+        ParamSpec('looprate', 50.0, "publication rate when realtime_navdata is false (ardrone_autonomy's)",
+                  low=1.0, high=500.0, unit='Hz', read_only=True),
+        ParamSpec('command_period', 0.03, 'AT command period', low=0.005, high=1.0, unit='s', read_only=True),
+        ParamSpec('navdata_timeout', 0.5, 'no navdata for this long = link lost: hover, re-trigger', low=0.05,
+                  high=10.0, unit='s', read_only=True),
+        ParamSpec('takeoff_timeout', 5.0, 'a take-off the drone does not report airborne within this is withdrawn',
+                  low=0.5, high=60.0, unit='s', read_only=True),
+        ParamSpec('outdoor', False, 'outdoor flight (hull and limits)', read_only=True),
+        ParamSpec('config_ids', '', 'session,profile,application ids (8 hex digits each) sent before each '
+                  'CONFIG; empty = none', read_only=True),
+        ParamSpec('diagnostics_period', 1.0, '/diagnostics publication period', low=0.05, high=60.0, unit='s',
+                  read_only=True),
+        ParamSpec('land_on_shutdown', True, 'send land at shutdown when flying'),
+    ),
+    topics=iface.TOPICS + iface.SERVICES)
 
 
 def state_message(state, commands_received: int, last_command, stamp, frame_id: str) -> FlightStateMsg:
@@ -113,44 +129,17 @@ class ArdroneDriverNode(Node):
     def __init__(self):
         super().__init__('ardrone_driver')
         self.callback_errors = 0
-        p = {}
-        p['drone_ip'] = declare(self, 'drone_ip', '192.168.1.1', 'IPv4 address of the drone', read_only=True)
-        p['at_port'] = declare(self, 'at_port', 5556, 'drone UDP port for AT commands', low=1, high=65535,
-                               read_only=True)
-        p['navdata_port'] = declare(self, 'navdata_port', 5554, 'drone UDP port for navdata', low=1, high=65535,
-                                    read_only=True)
-        shared = declare_shared(self)
-        cmd_vel_timeout = shared['cmd_vel_timeout']
-        # ardrone_autonomy's navdata_demo is numeric (1/0); this project's launch files give true/false
-        p['navdata_demo'] = iface.navdata_demo_flag(self.declare_parameter('navdata_demo', True, ParameterDescriptor(
-            description='1/true: demo navdata at 15 Hz; 0/false: full navdata at 200 Hz (ardrone_autonomy)',
-            read_only=True, dynamic_typing=True)).value)
-        self.realtime_navdata = declare(self, 'realtime_navdata', True,
-                                        'publish each navdata packet on receipt (false: at looprate)', read_only=True)
-        looprate = declare(self, 'looprate', 50.0, 'publication rate when realtime_navdata is false [Hz] '
-                           '(ardrone_autonomy)', low=1.0, high=500.0, read_only=True)
-        limits, notes = iface.limits_from_parameters(shared)
-        altitude_min, altitude_max, more = iface.altitude_limits(shared)
+        iface.accept_bool_navdata_demo(self)
+        p = SPEC.declare(self, on_change=self._on_parameters)
+        shared = p
+        cmd_vel_timeout, takeoff_timeout = p['cmd_vel_timeout'], p['takeoff_timeout']
+        p['navdata_demo'] = bool(p['navdata_demo'])
+        self.realtime_navdata, looprate = p['realtime_navdata'], p['looprate']
+        limits, notes = iface.limits_from_parameters(p)
+        altitude_min, altitude_max, more = iface.altitude_limits(p)
         for note in notes + more:
             self.get_logger().info(note)
-        p['navdata_options'] = declare(self, 'navdata_options', 0,
-                                       'full-mode option mask (bit n = tag n); 0 = keep the drone default',
-                                       low=0, high=2**28 - 1, read_only=True)
-        p['command_period'] = declare(self, 'command_period', 0.03, 'AT command period [s]', low=0.005, high=1.0,
-                                      read_only=True)
-        p['navdata_timeout'] = declare(self, 'navdata_timeout', 0.5,
-                                       'no navdata for this long = link lost: hover, re-trigger [s]',
-                                       low=0.05, high=10.0, read_only=True)
-        takeoff_timeout = declare(self, 'takeoff_timeout', 5.0,
-                                  'a take-off the drone does not report airborne within this is withdrawn [s]',
-                                  low=0.5, high=60.0, read_only=True)
-        p['outdoor'] = declare(self, 'outdoor', False, 'outdoor flight (hull and limits)', read_only=True)
-        ids = declare(self, 'config_ids', '',
-                      'session,profile,application ids (8 hex digits each) sent before each CONFIG; empty = none',
-                      read_only=True)
-        diag_period = declare(self, 'diagnostics_period', 1.0, '/diagnostics publication period [s]',
-                              low=0.05, high=60.0, read_only=True)
-        self.land_on_shutdown = declare(self, 'land_on_shutdown', True, 'send land at shutdown when flying')
+        ids, diag_period, self.land_on_shutdown = p['config_ids'], p['diagnostics_period'], p['land_on_shutdown']
         # odom -> base_link on /tf, sonar and camera frames on /tf_static, the URDF: quad_sim_node's
         self.frames = FramePublisher(self, ardrone_static_transforms(), ardrone_urdf())
         self.base_frame = self.frames.base_frame  # body frame: imu, odom child
@@ -194,7 +183,6 @@ class ArdroneDriverNode(Node):
         self.create_service(RecordEnable, 'setrecord', self._srv_record)
         self.create_service(Trigger, 'calibrate_magnetometer', self._srv_calibrate)
         self.create_service(Trigger, 'emergency', self._srv_emergency)
-        self.add_on_set_parameters_callback(self._on_parameters)
 
         self.last_state = None
         self.last_state_publish = 0.0
@@ -482,7 +470,7 @@ class ArdroneDriverNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(ArdroneDriverNode, args=args))
+    sys.exit(run_node(ArdroneDriverNode, args=args, spec=SPEC))
 
 
 if __name__ == '__main__':

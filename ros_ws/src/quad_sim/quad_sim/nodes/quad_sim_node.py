@@ -53,16 +53,16 @@ from adaptive_nav_interfaces.srv import CamSelect, FlightAnim, LedAnim, RecordEn
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty, Float64
 from std_srvs.srv import Empty as EmptySrv, Trigger
 
 from quad_sim.drone_sim import MODELS, DroneSimulator
-from robot_common.node_runtime import SimClock, declare, run_node, to_time_msg
+from robot_common.node_runtime import SimClock, run_node, to_time_msg
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
 from quad_sim.payload import PayloadSchedule
 from quad_sim.quadrotor import PRESETS
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
@@ -78,6 +78,39 @@ QOS = {
 }
 LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitude_max', 'altitude_min')
 ARDRONE_SAMPLE_TIME = 0.065
+
+SPEC = NodeSpec(
+    executable='quad_sim_node', node_name='quad_sim',
+    description='The simulated AR.Drone 2.0 (12-state quadrotor or a linear altitude plant, onboard controller, '
+                'transport delay, payload), a drop-in for ardrone_driver_node (robot_common.ardrone_interface).',
+    parameters=iface.SHARED_PARAMETERS + (
+        ParamSpec('model', 'nonlinear', 'plant model', choices=MODELS, read_only=True),
+        ParamSpec('preset', 'ardrone2', 'quadrotor parameter set', choices=tuple(sorted(PRESETS)), read_only=True),
+        ParamSpec('actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0,
+                  unit='s'),
+        ParamSpec('sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0,
+                  unit='s'),
+        ParamSpec('rate', 1.0 / ARDRONE_SAMPLE_TIME, 'sensor publication rate in simulated time', low=0.1,
+                  high=1000.0, unit='Hz', read_only=True),
+        ParamSpec('noise_std', 0.0, 'sonar altitude noise standard deviation', low=0.0, high=1.0, unit='m',
+                  read_only=True),
+        ParamSpec('seed', 0, 'seed of the noise (runs are deterministic per seed)', low=0, read_only=True),
+        ParamSpec('payload_schedule', [0.0, 0.0], 'flat list [t0, kg0, t1, kg1, ...]: total payload kg at '
+                  'simulated time t s (write floats); [0, 0] = none', low=0.0, read_only=True),
+        ParamSpec('hanging_payload', [0.0, 0.0], '[kg, rope length m]: a mass hanging on a rope from take-off on '
+                  '(Case 2 of 5.6.2, nonlinear model only); kg 0 = none', low=0.0, read_only=True),
+        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0,
+                  read_only=True),
+        ParamSpec('step', 0.001, 'RK4 integration step', low=1e-5, high=0.01, unit='s', read_only=True),
+        ParamSpec('sim_tick', 0.01, 'simulated time advanced per timer callback', low=0.001, high=0.1, unit='s',
+                  read_only=True),
+        ParamSpec('takeoff_altitude', 1.0, 'altitude reached by take-off', low=0.2, high=5.0, unit='m',
+                  read_only=True),
+    ),
+    topics=iface.TOPICS + iface.SERVICES + (
+        TopicSpec('payload', 'std_msgs/msg/Float64', 'sub', 'reliable', 'total attached payload [kg], a step'),
+        TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'pub', 'clock',
+                  'simulated time, when real_time_factor != 1 or use_sim_time')))
 BATTERY_VOLTAGE_FULL = 12.6
 BATTERY_VOLTAGE_EMPTY = 9.9
 
@@ -85,48 +118,20 @@ BATTERY_VOLTAGE_EMPTY = 9.9
 class QuadSimNode(Node):
     def __init__(self):
         super().__init__('quad_sim')
-        model = declare(self, 'model', 'nonlinear', f'plant model, one of {", ".join(MODELS)}', read_only=True,
-                        additional_constraints=f'one of {MODELS}')
-        preset = declare(self, 'preset', 'ardrone2', f'quadrotor parameter set, one of {sorted(PRESETS)}',
-                         read_only=True)
-        actuator_delay = declare(self, 'actuator_delay', 0.0, 'command transport delay [s] (changeable at run time)',
-                                 low=0.0, high=10.0)
-        sensor_delay = declare(self, 'sensor_delay', 0.0, 'measurement transport delay [s] (changeable at run time)',
-                               low=0.0, high=10.0)
-        self.rate = declare(self, 'rate', 1.0 / ARDRONE_SAMPLE_TIME, 'sensor publication rate [Hz] in simulated time',
-                            low=0.1, high=1000.0, read_only=True)
-        noise_std = declare(self, 'noise_std', 0.0, 'sonar altitude noise standard deviation [m]', low=0.0, high=1.0,
-                            read_only=True)
-        seed = declare(self, 'seed', 0, 'seed of the noise (runs are deterministic per seed)', low=0, read_only=True)
-        schedule = declare(self, 'payload_schedule', Parameter.Type.DOUBLE_ARRAY,
-                           'flat list [t0, kg0, t1, kg1, ...]: total payload kg at simulated time t s', read_only=True)
-        hanging = declare(self, 'hanging_payload', Parameter.Type.DOUBLE_ARRAY,
-                          '[kg, rope length m]: a mass hanging on a rope from take-off on (Case 2 of 5.6.2, '
-                          'nonlinear model only); unset = none', read_only=True)
-        rtf = declare(self, 'real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0,
-                      read_only=True)
-        shared = {spec.name: declare(self, spec.name, spec.default, spec.description, low=spec.low, high=spec.high,
-                                     read_only=spec.read_only,
-                                     additional_constraints=f'one of {", ".join(spec.choices)}' if spec.choices else '')
-                  for spec in iface.SHARED_PARAMETERS}
-        self.timeout = shared['cmd_vel_timeout']
-        step = declare(self, 'step', 0.001, 'RK4 integration step [s]', low=1e-5, high=0.01, read_only=True)
-        tick = declare(self, 'sim_tick', 0.01, 'simulated time advanced per timer callback [s]', low=0.001, high=0.1,
-                       read_only=True)
-        # accepted as the driver accepts them (ardrone_autonomy launch values), no effect on a simulator
-        self.navdata_demo = iface.navdata_demo_flag(self.declare_parameter('navdata_demo', True, ParameterDescriptor(
-            description='accepted for ardrone_autonomy launch files; the simulator publishes at rate',
-            read_only=True, dynamic_typing=True)).value)
-        if shared['cmd_vel_units'] not in iface.CMD_VEL_UNITS:
-            raise ValueError(f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}, '
-                             f'got {shared["cmd_vel_units"]!r}')
-        self.cmd_vel_units = shared['cmd_vel_units']
-        self.limits, notes = iface.limits_from_parameters(shared)
-        self.altitude_min, self.altitude_max, more = iface.altitude_limits(shared)
+        iface.accept_bool_navdata_demo(self)
+        values = SPEC.declare(self, on_change=self._on_set_parameters)
+        shared = values
+        model, preset = values['model'], values['preset']
+        actuator_delay, sensor_delay = values['actuator_delay'], values['sensor_delay']
+        self.rate, noise_std, seed = values['rate'], values['noise_std'], values['seed']
+        schedule, hanging, rtf = values['payload_schedule'], values['hanging_payload'], values['real_time_factor']
+        self.timeout, step, tick = values['cmd_vel_timeout'], values['step'], values['sim_tick']
+        takeoff_altitude = values['takeoff_altitude']
+        self.cmd_vel_units = values['cmd_vel_units']
+        self.limits, notes = iface.limits_from_parameters(values)
+        self.altitude_min, self.altitude_max, more = iface.altitude_limits(values)
         for note in notes + more:
             self.get_logger().info(note)
-        takeoff_altitude = declare(self, 'takeoff_altitude', 1.0, 'altitude reached by take-off [m]', low=0.2,
-                                   high=5.0, read_only=True)
         self.sonar_max = shared['sonar_max_range']
         self.sonar_fov = shared['sonar_field_of_view']
         # odom -> base_link on /tf, sonar and camera frames on /tf_static, the URDF (the driver's)
@@ -143,10 +148,10 @@ class QuadSimNode(Node):
                                   euler_angle_max=self.limits.euler_angle_max,
                                   control_vz_max=self.limits.control_vz_max,
                                   control_yaw=self.limits.control_yaw, takeoff_altitude=takeoff_altitude)
-        self.sim.schedule_payload(PayloadSchedule.from_flat(schedule or []).events)
-        if hanging:
-            if len(hanging) != 2:
-                raise ValueError(f'hanging_payload must be [kg, rope length m], got {list(hanging)}')
+        self.sim.schedule_payload(PayloadSchedule.from_flat(schedule).events)
+        if len(hanging) != 2:
+            raise ValueError(f'hanging_payload must be [kg, rope length m], got {list(hanging)}')
+        if hanging[0] > 0.0:
             self.sim.attach_hanging_payload(mass=hanging[0], length=hanging[1])
         self.clock = SimClock(self, tick=tick, real_time_factor=rtf, on_tick=self._on_tick)
         self.time_offset = self.clock.time
@@ -178,7 +183,6 @@ class QuadSimNode(Node):
         self.create_service(RecordEnable, 'setrecord', self._srv_record)
         self.create_service(Trigger, 'calibrate_magnetometer', self._srv_calibrate)
         self.create_service(Trigger, 'emergency', self._srv_emergency)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.last_command_time = -math.inf
         self.hovering_command = True
@@ -381,7 +385,8 @@ class QuadSimNode(Node):
         controller.euler_angle_max = limits.euler_angle_max
         controller.control_vz_max = limits.control_vz_max
         controller.control_yaw = limits.control_yaw
-        self._apply_motion() if self.motion is not None else None
+        if self.motion is not None:
+            self._apply_motion()
 
     # ------------------------------------------------------------------ simulation tick
     def _on_tick(self, _clock_time: float):
@@ -500,7 +505,7 @@ class QuadSimNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(QuadSimNode, args=args))
+    sys.exit(run_node(QuadSimNode, args=args, spec=SPEC))
 
 
 if __name__ == '__main__':
