@@ -117,7 +117,7 @@ def ardrone_parameters(probe, node_name, names):
     assert client.wait_for_service(timeout_sec=10), node_name
     future = client.call_async(GetParameters.Request(names=list(names)))
     probe.wait_until(future.done, 10, f'{node_name} parameters')
-    return dict(zip(names, (parameter_value_to_python(v) for v in future.result().values)))
+    return dict(zip(names, (parameter_value_to_python(v) for v in future.result().values), strict=True))
 
 
 def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
@@ -136,8 +136,8 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
                             '--video-port', '0', '--control-port', '0', '--quiet')
     match = emulator.wait_for_output(r'at=(\d+) navdata=(\d+)', timeout=30)
     launcher.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/real'],
-                 params={'drone_ip': '127.0.0.1', 'at_port': int(match.group(1)),
-                         'navdata_port': int(match.group(2)), 'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
+                 params={'drone_ip': '127.0.0.1', 'at_port': int(match.group(1)), 'navdata_port': int(match.group(2)),
+                         'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
     launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim'],
                  params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
     table = {t.name: t for t in iface.TOPICS}

@@ -218,7 +218,6 @@ class FlightScene(Scene):
         sim = launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
                          params={'actuator_delay': 0.1, 'noise_std': 0.005})
         sim.wait_for_output('ready', timeout=30)
-        probe = self.probe
         state = self.latched(FlightState, '/ardrone/state')
         takeoff = self.command(Empty, '/ardrone/takeoff', 'quad_sim')
         land = self.command(Empty, '/ardrone/land', 'quad_sim')

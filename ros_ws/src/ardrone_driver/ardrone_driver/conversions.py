@@ -44,7 +44,10 @@ class PcmdCommand:
     clipped: tuple[str, ...] = ()
 
 
-def twist_to_pcmd(linear, angular, units: str = 'normalized', limits: DroneLimits = DroneLimits()) -> PcmdCommand:
+DEFAULT_LIMITS = DroneLimits()
+
+
+def twist_to_pcmd(linear, angular, units: str = 'normalized', limits: DroneLimits = DEFAULT_LIMITS) -> PcmdCommand:
     """Map a Twist (any object with x, y, z) to a PCMD under ``cmd_vel_units`` ``units``.
 
     Returns the :class:`PcmdCommand`; raises ValueError on NaN/Inf (or unknown units).

@@ -125,7 +125,7 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
     assert (q.x, q.y, q.z, q.w) == pytest.approx((-0.5, 0.5, -0.5, 0.5))
     urdf = ET.fromstring(frames.wait_description())
     # the URDF's links are unprefixed (robot_state_publisher prefixes them), the same tree
-    assert {l.get('name') for l in urdf.findall('link')} == {
+    assert {link.get('name') for link in urdf.findall('link')} == {
         'base_link', 'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'}
 
 

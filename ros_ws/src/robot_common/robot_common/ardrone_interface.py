@@ -161,7 +161,7 @@ def command_from_twist(linear: Any, angular: Any, units: str, limits: DroneLimit
         scale = (1.0, 1.0, 1.0, 1.0)
     names = ('linear.x', 'linear.y', 'linear.z', 'angular.z')
     fractions, clipped = [], []
-    for name, value, limit in zip(names, (linear.x, linear.y, linear.z, angular.z), scale):
+    for name, value, limit in zip(names, (linear.x, linear.y, linear.z, angular.z), scale, strict=True):
         fraction = value / limit
         if abs(fraction) > 1.0 + 1e-9:
             clipped.append(name)

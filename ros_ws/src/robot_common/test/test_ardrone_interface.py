@@ -15,7 +15,8 @@ def vec(x=0.0, y=0.0, z=0.0):
 
 def test_flight_state_enum_is_the_message_constants():
     from adaptive_nav_interfaces.msg import FlightState as Msg
-    constants = {name: getattr(Msg, name) for name in dir(Msg) if name.isupper() and isinstance(getattr(Msg, name), int)}
+    constants = {name: getattr(Msg, name) for name in dir(Msg)
+                 if name.isupper() and isinstance(getattr(Msg, name), int)}
     assert constants == {s.name: int(s) for s in FlightState}
     assert FlightState.TAKING_OFF.label == 'taking_off'
     assert FlightState.EMERGENCY.navdata_code() == 2 and FlightState.LOOPING.navdata_code() == 9
