@@ -167,7 +167,8 @@ def command_from_twist(linear: Any, angular: Any, units: str, limits: DroneLimit
             clipped.append(name)
             fraction = math.copysign(1.0, fraction)
         fractions.append(fraction)
-    return MotionCommand(False, *fractions, clipped=tuple(clipped))
+    forward, left, up, yaw = fractions
+    return MotionCommand(False, forward, left, up, yaw, clipped=tuple(clipped))
 
 
 # ------------------------------------------------------------------ limits in ardrone_autonomy units
