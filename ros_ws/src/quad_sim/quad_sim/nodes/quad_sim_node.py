@@ -187,6 +187,7 @@ class QuadSimNode(Node):
         self.last_command_time = -math.inf
         self.hovering_command = True
         self.motion = None
+        self.altitude = 0.0
         self.watchdog_trips = 0
         self.dropped = 0
         self.next_publish = 0.0
@@ -238,7 +239,7 @@ class QuadSimNode(Node):
             self.hovering_command = True
             return
         forward, left, climb, yaw_rate = motion.physical(self.limits)
-        if climb > 0 and self.sim.observation().position[2] >= self.altitude_max:
+        if climb > 0 and self.altitude >= self.altitude_max:  # the last published altitude (cheap per tick)
             climb = 0.0
         self.sim.set_command(motion.forward, motion.left, climb, yaw_rate)
         self.hovering_command = False
@@ -422,6 +423,7 @@ class QuadSimNode(Node):
 
     def _publish_sensors(self):
         obs = self.sim.observation()
+        self.altitude = float(obs.position[2])
         stamp = self._stamp()
         sonar = Range()
         sonar.header.stamp = stamp
