@@ -361,3 +361,20 @@ def test_an_exception_in_a_callback_is_counted_not_fatal():
     host = Host()
     assert host._poll() is None and host._poll() is None
     assert host.callback_errors == 2 and 'ValueError: math domain error' in host.logger.lines[0]
+
+
+def test_looprate_limits_the_publication_when_realtime_navdata_is_off(launcher, probe):
+    """ardrone_autonomy's realtime_navdata: false publishes the latest navdata at looprate (here
+    4 Hz, against the emulator's 15 Hz demo navdata); the count can only be lower on a slow machine."""
+    from adaptive_nav_interfaces.msg import Navdata
+    ports = free_ports()
+    start_emulator(launcher, ports)
+    navdata = probe.subscribe(Navdata, 'navdata')
+    start_driver(launcher, ports, realtime_navdata=False, looprate=4.0)
+    navdata.wait(1, timeout=20)
+    navdata.clear()
+    start = time.monotonic()
+    time.sleep(3.0)
+    count, elapsed = len(navdata.snapshot()), time.monotonic() - start
+    assert 1 <= count <= 4.0 * elapsed + 2, (count, elapsed)   # 15 Hz would give about 45
+    assert navdata.snapshot()[-1].state == FlightState.LANDED and navdata.snapshot()[-1].battery_percent > 90
