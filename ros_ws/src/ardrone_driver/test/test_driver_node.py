@@ -12,8 +12,6 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import Trigger
 
 from adaptive_nav_interfaces.msg import FlightState
@@ -204,23 +202,13 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
     probe.wait_until(future.done, timeout=10, what='flattrim response')
     assert future.result().success
     emulator.wait_for_output('flat trim', timeout=5)
-    params = AsyncParameterClient(probe.node, 'ardrone_driver')
-    assert params.wait_for_services(timeout_sec=10)
-    future = params.set_parameters([Parameter('control_vz_max', value=1.2)])
-    probe.wait_until(future.done, timeout=10, what='set_parameters response')
-    assert future.result().results[0].successful
+    assert probe.set_parameter('ardrone_driver', 'control_vz_max', 1.2).successful
     emulator.wait_for_output(r'config control:control_vz_max = 1200', timeout=5)  # sent as mm/s
-    future = params.set_parameters([Parameter('altitude_min', value=5.0)])  # above altitude_max 3.0
-    probe.wait_until(future.done, timeout=10, what='set_parameters response')
-    assert not future.result().results[0].successful
+    assert not probe.set_parameter('ardrone_driver', 'altitude_min', 5.0).successful  # above altitude_max 3.0
     # ardrone_autonomy's unit: 700 mm/s is accepted as 0.7 m/s; a value in neither unit names both
-    future = params.set_parameters([Parameter('control_vz_max', value=700.0)])
-    probe.wait_until(future.done, timeout=10, what='set_parameters response')
-    assert future.result().results[0].successful
+    assert probe.set_parameter('ardrone_driver', 'control_vz_max', 700.0).successful
     emulator.wait_for_output(r'config control:control_vz_max = 700\b', timeout=5)
-    future = params.set_parameters([Parameter('control_vz_max', value=50.0)])
-    probe.wait_until(future.done, timeout=10, what='set_parameters response')
-    result = future.result().results[0]
+    result = probe.set_parameter('ardrone_driver', 'control_vz_max', 50.0)
     assert not result.successful and 'mm/s in [200, 2000]' in result.reason and 'm/s in [0.2, 2]' in result.reason
     assert emulator.shutdown() == 0
     diags.clear()

@@ -58,18 +58,7 @@ def start_graph(launcher, tmp_path, actuator_delay=0.0):
 
 def set_parameters(probe, node_name, **values):
     """Call the node's set_parameters service; returns the list of SetParametersResult."""
-    from rcl_interfaces.msg import Parameter, ParameterValue
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter as RclpyParameter
-    with probe._lock:
-        client = probe.node.create_client(SetParameters, f'/{node_name}/set_parameters')
-    assert client.wait_for_service(timeout_sec=10)
-    request = SetParameters.Request(parameters=[
-        Parameter(name=k, value=RclpyParameter(k, value=v).get_parameter_value()) for k, v in values.items()])
-    future = client.call_async(request)
-    probe.wait_until(future.done, 10, 'set_parameters reply')
-    assert isinstance(request.parameters[0].value, ParameterValue)
-    return future.result().results
+    return probe.set_parameters(node_name, values)
 
 
 def drive_to_goal(probe, modes, odom, timeout):
@@ -220,7 +209,8 @@ def test_a_goal_inside_an_obstacle_ends_in_unreachable_with_the_reason(launcher,
     odom.wait(1, timeout=20)
     modes.wait(1, timeout=20, predicate=lambda m: m.label == 'idle')
     goal_pub.publish(goal_message(1.175, 0.0, 0.0))
-    modes.wait(1, timeout=150, predicate=lambda m: m.label == 'unreachable')   # 40-80 s simulated
+    # 40-80 s simulated; the deadline is on /clock, so a loaded machine only makes the wait longer
+    modes.wait(1, predicate=lambda m: m.label == 'unreachable', sim_timeout=150.0)
     report = status.wait(1, timeout=10, predicate=lambda a: navigation(a, 'goal unreachable'))
     values = {kv.key: kv.value for kv in nav_status(report[-1]).values}
     assert nav_status(report[-1]).level == DiagnosticStatus.ERROR
