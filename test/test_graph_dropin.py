@@ -107,16 +107,6 @@ def ardrone_services(probe, namespace):
             if name.startswith(namespace + '/') and '/' not in name[len(namespace) + 1:]}
 
 
-def ardrone_parameters(probe, node_name, names):
-    from rcl_interfaces.srv import GetParameters
-    from rclpy.parameter import parameter_value_to_python
-    client = probe.node.create_client(GetParameters, f'{node_name}/get_parameters')
-    assert client.wait_for_service(timeout_sec=10), node_name
-    future = client.call_async(GetParameters.Request(names=list(names)))
-    probe.wait_until(future.done, 10, f'{node_name} parameters')
-    return dict(zip(names, (parameter_value_to_python(v) for v in future.result().values), strict=True))
-
-
 def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
     """Issue 11 §2 / 12 §4: both nodes are built from robot_common.ardrone_interface: same topics,
     types and QoS (reliability and durability, publishers and subscriptions), frame ids, shared
@@ -165,8 +155,8 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
     assert {k for k in real if not k.startswith('ardrone_driver/')} == {k for k in sim if not k.startswith('quad_sim/')}
 
     shared = tuple(n for n in iface.SHARED_PARAMETER_NAMES if n != 'frame_prefix')
-    real_params = ardrone_parameters(probe, '/real/ardrone_driver', shared)
-    sim_params = ardrone_parameters(probe, '/sim/quad_sim', shared)
+    real_params = {n: v for n, (_t, v) in probe.get_parameters('/real/ardrone_driver', list(shared)).items()}
+    sim_params = {n: v for n, (_t, v) in probe.get_parameters('/sim/quad_sim', list(shared)).items()}
     assert real_params == sim_params
     assert real_params == {p.name: p.default for p in iface.SHARED_PARAMETERS if p.name in shared}
 

@@ -9,8 +9,6 @@ import time
 
 import pytest
 from geometry_msgs.msg import Twist
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Empty
 from std_srvs.srv import Empty as EmptySrv
@@ -31,14 +29,6 @@ def call(probe, srv_type, name, request, timeout=10.0):
     future = client.call_async(request)
     probe.wait_until(future.done, timeout=timeout, what=f'{name} response')
     return future.result()
-
-
-def set_parameter(probe, node, name, value):
-    params = AsyncParameterClient(probe.node, node)
-    assert params.wait_for_services(timeout_sec=10)
-    future = params.set_parameters([Parameter(name, value=value)])
-    probe.wait_until(future.done, timeout=10, what='set_parameters response')
-    return future.result().results[0]
 
 
 def climb_rate(probe, navdata, cmd, twist, seconds=2.0):
@@ -70,7 +60,7 @@ def fly_like_ardrone_autonomy(probe, node_name):
     up = Twist()
     up.linear.z = 0.5                     # ardrone_autonomy: half of control_vz_max (0.7 m/s)
     normalized = climb_rate(probe, navdata, cmd, up)
-    assert set_parameter(probe, f'{NS}/{node_name}', 'cmd_vel_units', 'si').successful
+    assert probe.set_parameter(f'{NS}/{node_name}', 'cmd_vel_units', 'si').successful
     up.linear.z = 0.35                    # the same climb in m/s
     si = climb_rate(probe, navdata, cmd, up)
     return normalized, si
