@@ -41,12 +41,13 @@ def _set_double(probe, name, value, node='delay_estimator'):
 def test_published_estimate_matches_the_injected_delay(launcher, probe):
     sim = launcher.run('quad_sim', 'quad_sim_node',
                        params={'model': 'first_order', 'actuator_delay': ACTUATOR_DELAY,
-                               'real_time_factor': REAL_TIME_FACTOR})
+                               'real_time_factor': REAL_TIME_FACTOR, 'cmd_vel_units': 'si', 'control_vz_max': 1.0})
     ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS})
+                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS,
+                               'cmd_vel_units': 'si', 'control_vz_max': 1.0})  # cmd_vel in m/s at every end, ±1 m/s
     est = launcher.run('altitude_control', 'delay_estimator',
                        params={'use_sim_time': True, 'kp': 1.31, 'sample_time': TS, 'window_length': 4.0,
-                               'max_windows': 3})
+                               'max_windows': 3, 'cmd_vel_units': 'si'})
     for proc in (sim, ctl, est):
         proc.wait_for_output('ready', timeout=20)
     sonar = probe.subscribe(Range, 'sonar_height')
