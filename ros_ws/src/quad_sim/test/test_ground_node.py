@@ -30,14 +30,17 @@ def twist(v, omega):
     return msg
 
 
-def sim_time_at(collector, t_mono):
-    """A simulator's own time at the probe's monotonic time ``t_mono``: the last odom stamp
-    received before it, advanced by the wall time since. A loaded simulator's clock may lag the
-    wall clock; measuring against its own stamps cancels that."""
+def sim_time_at(collector, t_mono, window=1.0):
+    """A simulator's own time at the probe's monotonic time ``t_mono``, from its odom stamps received
+    in the ``window`` s before: stamp + (t_mono − receipt) of the least-delayed message (the lower
+    envelope of receipt − stamp), so one late delivery on a loaded machine does not shift it. A
+    loaded simulator's clock may lag the wall clock; measuring against its own stamps cancels that."""
     with collector._cond:
-        received = [(m, t) for m, t in zip(collector.messages, collector.times) if t <= t_mono]
-    msg, t_rx = received[-1]
-    return from_time_msg(msg.header.stamp) + (t_mono - t_rx)
+        received = [(m, t) for m, t in zip(collector.messages, collector.times, strict=True)
+                    if t_mono - window <= t <= t_mono]
+    assert received, f'no {collector.topic} received in the {window} s before the instant asked for'
+    offset = min(t - from_time_msg(m.header.stamp) for m, t in received)
+    return t_mono - offset
 
 
 def start_sim(launcher, tmp_path, world=None, params_file=None, **params):
@@ -130,7 +133,8 @@ def test_cmd_vel_moves_the_robot_and_the_watchdog_stops_it(launcher, probe, tmp_
     steady = [m for m in odom.snapshot() if m.twist.twist.linear.x == pytest.approx(0.2)]
     assert len(steady) > 10
     a, b = steady[0], steady[-1]
-    speed = (b.pose.pose.position.x - a.pose.pose.position.x) / (from_time_msg(b.header.stamp) - from_time_msg(a.header.stamp))
+    elapsed = from_time_msg(b.header.stamp) - from_time_msg(a.header.stamp)
+    speed = (b.pose.pose.position.x - a.pose.pose.position.x) / elapsed
     assert speed == pytest.approx(0.2, rel=0.02)
     assert abs(b.pose.pose.position.y) < 1e-6
     wheel = joints.snapshot()[-1]
@@ -262,4 +266,60 @@ def test_tf_frames_of_every_sensor_and_the_urdf_with_a_frame_prefix(launcher, pr
         tr = static[f'x80sv/{spec.frame_id}'].transform.translation
         assert (tr.x, tr.y, tr.z) == pytest.approx((spec.x, spec.y, 0.0))
     urdf = ET.fromstring(frames.wait_description())
-    assert {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'} == set(joints.wait(1)[-1].name)
+    wheels = {j.get('name') for j in urdf.findall('joint') if j.get('type') == 'continuous'}
+    assert wheels == set(joints.wait(1)[-1].name)
+
+
+def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_covariance(launcher, probe, tmp_path):
+    """#14 §2: the world drawn for rviz/Foxglove: bounds and every obstacle as a MarkerArray on
+    ``world_markers`` (transient local: a subscriber that joins after start-up still gets it), in
+    the prefixed odom frame. #11 §2: odometry carries the driver's covariance, not zeros."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from robot_common.qos import STATE
+    from robot_common.x80sv_interface import ODOM_POSE_VARIANCES, ODOM_TWIST_VARIANCES
+
+    concave = [[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.5, 1.2], [1.0, 2.0]]   # a "V" notch: one reflex corner
+    world = {'bounds': [-1.0, -0.8, 3.0, 2.5], 'obstacles': [concave, [[-0.5, 1.5], [0.0, 1.5], [0.0, 2.0]]]}
+    start_sim(launcher, tmp_path, world, frame_prefix='x80sv/')
+    odom = probe.subscribe(Odometry, 'odom').wait(1)[-1]
+    assert [odom.pose.covariance[i * 7] for i in range(6)] == list(ODOM_POSE_VARIANCES)
+    assert [odom.twist.covariance[i * 7] for i in range(6)] == list(ODOM_TWIST_VARIANCES)
+    assert sum(odom.pose.covariance) == pytest.approx(sum(ODOM_POSE_VARIANCES))  # off-diagonal zero
+
+    array = probe.wait_for_topic(MarkerArray, 'world_markers', qos=STATE, timeout=20)[-1]  # joined late
+    by_key = {(m.ns, m.id): m for m in array.markers}
+    assert set(by_key) == {('bounds', 0), ('obstacles', 0), ('obstacles', 1), ('obstacle_fill', 0),
+                           ('obstacle_fill', 1)}
+    assert {m.header.frame_id for m in array.markers} == {'x80sv/odom'}
+    bounds = by_key['bounds', 0]
+    assert bounds.type == Marker.LINE_STRIP and bounds.scale.x > 0 and bounds.color.a > 0
+    assert [(p.x, p.y) for p in bounds.points] == [(-1.0, -0.8), (3.0, -0.8), (3.0, 2.5), (-1.0, 2.5), (-1.0, -0.8)]
+    outline = by_key['obstacles', 0]
+    assert outline.type == Marker.LINE_STRIP
+    assert [[p.x, p.y] for p in outline.points] == concave + concave[:1]
+    fill = by_key['obstacle_fill', 0]
+    assert fill.type == Marker.TRIANGLE_LIST and len(fill.points) == 3 * (len(concave) - 2)
+    triangles = [fill.points[i:i + 3] for i in range(0, len(fill.points), 3)]
+    area = sum(abs((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)) / 2 for a, b, c in triangles)
+    assert area == pytest.approx(1.0 - 0.5 * 1.0 * 0.8)  # unit square less the notch triangle
+    assert len(by_key['obstacle_fill', 1].points) == 3
+
+
+def test_run_time_parameter_changes_apply_or_are_refused_with_a_reason(launcher, probe, tmp_path):
+    """cmd_vel_timeout applies at run time (as in the driver); a read-only parameter, whose change
+    would silently not apply, and an out-of-range watchdog are refused with the reason."""
+    proc = start_sim(launcher, tmp_path)
+
+    def set_parameter(name, value):
+        return probe.set_parameter('/unicycle_sim', name, value)
+
+    assert set_parameter('cmd_vel_timeout', 1.5).successful
+    refused = set_parameter('sensor_rate', 20.0)
+    assert not refused.successful and 'read-only' in refused.reason
+    refused = set_parameter('cmd_vel_timeout', 0.0)
+    assert not refused.successful and '0.05' in refused.reason   # the range is named
+    pub = probe.publisher(Twist, 'cmd_vel')
+    probe.wait_for_subscribers(pub)
+    pub.publish(twist(0.1, 0.0))
+    proc.wait_for_output(r'no cmd_vel for 1\.5 s: stopping', timeout=20)
