@@ -9,6 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros]
 
@@ -42,7 +43,7 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
                                'velocity_source': 'odom' if source == 'odom' else 'hpf'})
     sim.wait_for_output('ready', timeout=20)
     ctl.wait_for_output('ready', timeout=20)
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
     progress = probe.subscribe(String, 'altitude_controller/mission')
     commands = probe.subscribe(Twist, 'cmd_vel')
@@ -50,13 +51,13 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
     probe.wait_for_subscribers(takeoff)
     takeoff.publish(Empty())
     # deadlines in simulated time (/clock): the simulator runs at 4x only if the machine keeps up
-    states.wait(1, predicate=lambda m: m.data == 'hovering', sim_timeout=30.0)
+    states.wait(1, predicate=lambda m: m.label == 'hovering', sim_timeout=30.0)
 
     start = probe.publisher(Empty, 'start_mission')
     probe.wait_for_subscribers(start)
     start.publish(Empty())
     progress.wait(1, predicate=lambda m: m.data.startswith('done'), sim_timeout=60.0)
-    states.wait(1, predicate=lambda m: m.data == 'landing', sim_timeout=20.0)
+    states.wait(1, predicate=lambda m: m.label == 'landing', sim_timeout=20.0)
 
     msgs = signals.snapshot()
     assert len(msgs) > 50
