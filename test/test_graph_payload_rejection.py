@@ -16,7 +16,8 @@ import math
 import numpy as np
 import pytest
 import ros_harness
-from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+from std_msgs.msg import Empty, Float64, Float64MultiArray
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -41,7 +42,7 @@ def _fly(launcher, probe, controller: str) -> dict:
                             label=f'drone_sim {controller}')
     for label in ('quad_sim_node-1', 'altitude_controller-1'):
         graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
-    states = probe.subscribe(String, f'{ns}/state')
+    states = probe.subscribe(FlightState, f'{ns}/state')
     signals = probe.subscribe(Float64MultiArray, f'{ns}/altitude_controller/state')
     takeoff = probe.publisher(Empty, f'{ns}/takeoff')
     setpoint = probe.publisher(Float64, f'{ns}/altitude_setpoint')
@@ -50,7 +51,7 @@ def _fly(launcher, probe, controller: str) -> dict:
     probe.wait_for_subscriber_node(f'{ns}/payload', 'quad_sim')
     probe.wait_for_subscriber_node(f'{ns}/altitude_setpoint', 'altitude_controller')
     takeoff.publish(Empty())
-    states.wait(1, WALL_TIMEOUT, lambda m: m.data == 'hovering')
+    states.wait(1, WALL_TIMEOUT, lambda m: m.label == 'hovering')
     setpoint.publish(Float64(data=SETPOINT))
     first = signals.wait(1, WALL_TIMEOUT)[0]
     t_start = _field(first, 'time')
@@ -122,7 +123,7 @@ def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
         assert result.successful, result.reason
         signals.clear()
         send(0.9, 6)
-        after = signals.wait(3, WALL_TIMEOUT, lambda m: math.isfinite(_field(m, internal)))
+        after = signals.wait(3, WALL_TIMEOUT, lambda m, internal=internal: math.isfinite(_field(m, internal)))
         assert abs(_field(after[0], 'control') - law) < 0.1, (kind, _field(after[0], 'control'))
         if kind == 'l1':
             assert _field(after[-1], 'omega_hat') == pytest.approx(0.9451, abs=0.05)

@@ -91,10 +91,10 @@ def _sections(document, path=''):
         if 'ros__parameters' in value:
             flat = {}
 
-            def walk(prefix, tree):
+            def walk(prefix, tree, flat=flat):
                 for k, v in tree.items():
                     if isinstance(v, dict):
-                        walk(f'{prefix}{k}.', v)
+                        walk(f'{prefix}{k}.', v, flat)
                     else:
                         flat[f'{prefix}{k}'] = v
             walk('', value['ros__parameters'])

@@ -8,9 +8,10 @@ import math
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import Range
-from std_msgs.msg import Empty, Float64, String
+from std_msgs.msg import Empty, Float64
 
 from robot_common.node_runtime import from_time_msg
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros]
 
@@ -40,16 +41,17 @@ def _set_double(probe, name, value, node='delay_estimator'):
 def test_published_estimate_matches_the_injected_delay(launcher, probe):
     sim = launcher.run('quad_sim', 'quad_sim_node',
                        params={'model': 'first_order', 'actuator_delay': ACTUATOR_DELAY,
-                               'real_time_factor': REAL_TIME_FACTOR})
+                               'real_time_factor': REAL_TIME_FACTOR, 'cmd_vel_units': 'si', 'control_vz_max': 1.0})
     ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS})
+                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS,
+                               'cmd_vel_units': 'si', 'control_vz_max': 1.0})  # cmd_vel in m/s at every end, ±1 m/s
     est = launcher.run('altitude_control', 'delay_estimator',
                        params={'use_sim_time': True, 'kp': 1.31, 'sample_time': TS, 'window_length': 4.0,
-                               'max_windows': 3})
+                               'max_windows': 3, 'cmd_vel_units': 'si'})
     for proc in (sim, ctl, est):
         proc.wait_for_output('ready', timeout=20)
     sonar = probe.subscribe(Range, 'sonar_height')
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     estimates = probe.subscribe(DiagnosticArray, 'delay_estimator/estimate')
     delays = probe.subscribe(Float64, 'delay_estimator/delay')
     diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
@@ -73,7 +75,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
                                             and int(_status_values(s).get('received_altitude', 0)) > 5
                                             for s in m.status))
     takeoff.publish(Empty())
-    states.wait(1, 15.0, lambda m: m.data == 'hovering')
+    states.wait(1, 15.0, lambda m: m.label == 'hovering')
     bad_range.publish(Range(range=math.inf, radiation_type=Range.ULTRASOUND, max_range=6.0))  # REP 117
     setpoint.publish(Float64(data=math.nan))
     setpoint.publish(Float64(data=1.0))    # the controller takes over at the take-off altitude

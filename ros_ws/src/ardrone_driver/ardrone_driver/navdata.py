@@ -235,7 +235,7 @@ def with_checksum(data: bytes | bytearray) -> bytes:
     return bytes(packet)
 
 
-def try_decode(data, verify_checksum: bool = True) -> tuple[Navdata | None, str | None]:
+def try_decode(data: bytes, verify_checksum: bool = True) -> tuple[Navdata | None, str | None]:
     """Like :func:`decode` but never raises: returns ``(navdata, None)`` or ``(None, error_kind)``."""
     try:
         return decode(data, verify_checksum=verify_checksum), None
@@ -309,4 +309,4 @@ class SequenceFilter:
 
 def state_names(state: int) -> list[str]:
     """Names of the set state bits (for logs and diagnostics)."""
-    return [bit.name for bit in DroneState if state & bit]
+    return [str(bit.name) for bit in DroneState if state & bit]

@@ -90,8 +90,8 @@ def read_run(path: str | Path) -> Run:
     except BagError:
         raise
     except Exception as exc:  # rosbags raises its own error types for a corrupt or truncated bag
-        first_line = str(exc).splitlines()[0] if str(exc) else ''
-        raise BagError(f'{p}: cannot read bag: {type(exc).__name__}: {first_line}') from None
+        first_line = str(exc).splitlines()[0] if str(exc) else ""
+        raise BagError(f'{p}: cannot read bag: {type(exc).__name__}: {first_line}') from exc
 
 
 def _read(p: Path) -> Run:

@@ -21,6 +21,7 @@ import queue
 import sys
 import threading
 import time
+from typing import Any
 
 import foxglove
 from foxglove.websocket import Capability, ServerListener
@@ -387,7 +388,7 @@ class FoxgloveBridge(Node, ServerListener):
             pairs = list(zip(names, values, strict=True))
         result = []
         for name, value in pairs:
-            native = core.ros_value_to_native(value)
+            native: Any = core.ros_value_to_native(value)
             if native is None:
                 continue
             wire = f'{node}{core.PARAM_SEP}{name}'
@@ -411,7 +412,7 @@ class FoxgloveBridge(Node, ServerListener):
                 node, name = core.split_parameter_name(wire)
             except ValueError:
                 continue
-            by_node.setdefault(node, []).append(name)
+            by_node.setdefault(node, []).append(name)  # type: ignore[union-attr]  # None only without names
         result = []
         for node, names in by_node.items():
             try:
