@@ -37,11 +37,11 @@ def ensure_client() -> str:
     """The node executable, with the client's npm packages installed (``npm ci``)."""
     node, npm = shutil.which('node'), shutil.which('npm')
     if node is None or npm is None:
-        pytest.skip('node/npm not installed: the independent Foxglove client (npm @foxglove/ws-protocol) '
-                    'cannot run')
+        pytest.skip('node/npm not installed: the independent Foxglove client (npm @foxglove/ws-protocol) cannot run')
     if not (CLIENT_DIR / 'node_modules' / '@foxglove' / 'ws-protocol').is_dir():
-        subprocess.run([npm, 'ci', '--no-audit', '--no-fund', '--loglevel=error'], cwd=CLIENT_DIR,
-                       check=True, timeout=300)
+        subprocess.run(
+            [npm, 'ci', '--no-audit', '--no-fund', '--loglevel=error'], cwd=CLIENT_DIR, check=True, timeout=300
+        )
     return node
 
 
@@ -49,8 +49,14 @@ class WsClient:
     """The Node client as a subprocess: JSON commands in, JSON events out (see client.js)."""
 
     def __init__(self, node: str, url: str):
-        self.proc = subprocess.Popen([node, str(CLIENT_DIR / 'client.js'), url], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
+        self.proc = subprocess.Popen(
+            [node, str(CLIENT_DIR / 'client.js'), url],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            bufsize=1,
+        )
         self.events: queue.Queue = queue.Queue()
         self.seen: list[dict] = []
         self.stderr: list[str] = []
@@ -97,6 +103,7 @@ class WsClient:
 def decoder(channel: dict):
     """A function bytes → message built from the channel's advertised schema alone (rosbags)."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(channel['schema'], channel['schemaName']))
     return lambda data: store.deserialize_cdr(data, channel['schemaName'])
@@ -104,33 +111,54 @@ def decoder(channel: dict):
 
 def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, probe, tmp_path):
     node = ensure_client()
-    sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
-                       params={'real_time_factor': REAL_TIME_FACTOR, 'noise_std': 0.002, 'seed': 1})
-    ctl = launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
-                       params={'use_sim_time': True, 'controller': 'pv'})
+    sim = launcher.run(
+        'quad_sim',
+        'quad_sim_node',
+        ros_args=['-r', '__ns:=/ardrone'],
+        params={'real_time_factor': REAL_TIME_FACTOR, 'noise_std': 0.002, 'seed': 1},
+    )
+    ctl = launcher.run(
+        'altitude_control',
+        'altitude_controller',
+        ros_args=['-r', '__ns:=/ardrone'],
+        params={'use_sim_time': True, 'controller': 'pv'},
+    )
     allowlist = tmp_path / 'assets.yaml'  # regular expressions do not survive -p: a parameter file
-    allowlist.write_text(json.dumps({'foxglove_bridge': {'ros__parameters': {
-        'asset_uri_allowlist': [*ASSETS, r'^package://live_view/package\.xml$']}}}))
-    bridge = launcher.run('live_view', 'foxglove_bridge', ros_args=['--params-file', str(allowlist)],
-                          params={'port': 0, 'address': '127.0.0.1', 'use_sim_time': True,
-                                  'graph_poll_period': 0.5})
+    allowlist.write_text(
+        json.dumps(
+            {
+                'foxglove_bridge': {
+                    'ros__parameters': {'asset_uri_allowlist': [*ASSETS, r'^package://live_view/package\.xml$']}
+                }
+            }
+        )
+    )
+    bridge = launcher.run(
+        'live_view',
+        'foxglove_bridge',
+        ros_args=['--params-file', str(allowlist)],
+        params={'port': 0, 'address': '127.0.0.1', 'use_sim_time': True, 'graph_poll_period': 0.5},
+    )
     sim.wait_for_output('ready', timeout=30)
     ctl.wait_for_output('ready', timeout=30)
     port = int(bridge.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
     client = WsClient(node, f'ws://127.0.0.1:{port}')
     try:
         info = client.wait(lambda e: e['event'] == 'serverInfo', 20, 'serverInfo')['info']
-        assert {'clientPublish', 'parameters', 'services', 'connectionGraph', 'assets', 'time'} <= \
-            set(info['capabilities'])
+        assert {'clientPublish', 'parameters', 'services', 'connectionGraph', 'assets', 'time'} <= set(
+            info['capabilities']
+        )
         assert info['supportedEncodings'][0] == 'json' and 'cdr' in info['supportedEncodings']
 
         channels = {}
 
         def bridge_publishes(topic):
             """Wait until the bridge's publisher for a client channel is in the graph."""
-            probe.wait_until(lambda: any(i.node_name == 'foxglove_bridge'
-                                         for i in probe.node.get_publishers_info_by_topic(topic)),
-                             10, f'the bridge publishing {topic}')
+            probe.wait_until(
+                lambda: any(i.node_name == 'foxglove_bridge' for i in probe.node.get_publishers_info_by_topic(topic)),
+                10,
+                f'the bridge publishing {topic}',
+            )
             time.sleep(MATCH_SETTLE_S)  # the subscriber's side of the match (see ros_harness)
 
         def advertised(topic):
@@ -138,12 +166,16 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
                 if event['event'] == 'advertise':
                     channels.update({c['topic']: c for c in event['channels']})
                 return topic in channels
+
             client.wait(check, 30, f'advertise of {topic}')
             return channels[topic]
 
         sonar = advertised('/ardrone/sonar_height')
-        assert (sonar['encoding'], sonar['schemaEncoding'], sonar['schemaName']) == \
-            ('cdr', 'ros2msg', 'sensor_msgs/msg/Range')
+        assert (sonar['encoding'], sonar['schemaEncoding'], sonar['schemaName']) == (
+            'cdr',
+            'ros2msg',
+            'sensor_msgs/msg/Range',
+        )
         assert '\n' + '=' * 80 + '\nMSG: std_msgs/Header\n' in sonar['schema']
         state_channel = advertised('/ardrone/state')
         decode_range, decode_state = decoder(sonar), decoder(state_channel)
@@ -161,8 +193,10 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
                 if event['topic'] == '/ardrone/sonar_height':
                     heights.append(decode_range(raw).range)
                 elif event['topic'] == '/ardrone/state':
-                    states.append(decode_state(raw).data)
+                    state = decode_state(raw)  # FlightState (label); std_msgs/String (data) before it
+                    states.append(state.label if hasattr(state, 'label') else state.data)
                 return predicate()
+
             return check
 
         client.wait(data(lambda: len(heights) >= 3), 20, 'three sonar_height messages')
@@ -170,8 +204,9 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
 
         # client publish, JSON: take off
         client.send(cmd='advertise', topic='/ardrone/takeoff', encoding='json', schemaName='std_msgs/msg/Empty')
-        takeoff = client.wait(lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/takeoff',
-                              10, 'client channel')['channelId']
+        takeoff = client.wait(
+            lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/takeoff', 10, 'client channel'
+        )['channelId']
         bridge_publishes('/ardrone/takeoff')
         client.send(cmd='send', channelId=takeoff, json={})
         client.wait(data(lambda: 'hovering' in states), 60, 'hovering after the client took off')
@@ -181,8 +216,9 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
         client.send(cmd='getParameters', names=[], id='all')
         listed = client.wait(lambda e: e['event'] == 'parameterValues' and e.get('id') == 'all', 20, 'parameter list')
         values = {p['name']: p['value'] for p in listed['parameters']}
-        assert values[name] == 'pv' and any(n.startswith('/ardrone/quad_sim.') for n in values), \
-            sorted({n.split('.')[0] for n in values})
+        assert values[name] == 'pv' and any(n.startswith('/ardrone/quad_sim.') for n in values), sorted(
+            {n.split('.')[0] for n in values}
+        )
         assert isinstance(values['/ardrone/altitude_controller.sample_time'], float)
         client.send(cmd='setParameters', parameters=[{'name': name, 'value': 'pv_mrac'}], id='set')
         answer = client.wait(lambda e: e['event'] == 'parameterValues' and e.get('id') == 'set', 20, 'set answer')
@@ -191,46 +227,83 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
 
         # client publish, CDR: a set-point of 1.8 m; the drone climbs from its ~1 m hover
         start = max(heights[-5:])
-        client.send(cmd='advertise', topic='/ardrone/altitude_setpoint', encoding='cdr',
-                    schemaName='std_msgs/msg/Float64', schemaEncoding='ros2msg', schema='float64 data\n')
-        setpoint = client.wait(lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/altitude_setpoint',
-                               10, 'client channel')['channelId']
+        client.send(
+            cmd='advertise',
+            topic='/ardrone/altitude_setpoint',
+            encoding='cdr',
+            schemaName='std_msgs/msg/Float64',
+            schemaEncoding='ros2msg',
+            schema='float64 data\n',
+        )
+        setpoint = client.wait(
+            lambda e: e['event'] == 'advertised' and e['topic'] == '/ardrone/altitude_setpoint', 10, 'client channel'
+        )['channelId']
         bridge_publishes('/ardrone/altitude_setpoint')
-        client.send(cmd='send', channelId=setpoint,
-                    base64=base64.b64encode(serialize_message(Float64(data=1.8))).decode())
+        client.send(
+            cmd='send', channelId=setpoint, base64=base64.b64encode(serialize_message(Float64(data=1.8))).decode()
+        )
         client.wait(data(lambda: heights[-1] > 1.7), 60, 'the climb to the 1.8 m set-point')
         assert start < 1.3
 
         # a NaN set-point in JSON is rejected by the bridge, never published
-        client.send(cmd='advertise', topic='/ardrone/altitude_setpoint', encoding='json',
-                    schemaName='std_msgs/msg/Float64')
-        json_setpoint = client.wait(lambda e: e['event'] == 'advertised' and e['channelId'] != setpoint
-                                    and e['topic'] == '/ardrone/altitude_setpoint', 10, 'json channel')['channelId']
+        client.send(
+            cmd='advertise', topic='/ardrone/altitude_setpoint', encoding='json', schemaName='std_msgs/msg/Float64'
+        )
+        json_setpoint = client.wait(
+            lambda e: (
+                e['event'] == 'advertised' and e['channelId'] != setpoint and e['topic'] == '/ardrone/altitude_setpoint'
+            ),
+            10,
+            'json channel',
+        )['channelId']
         client.send(cmd='send', channelId=json_setpoint, json={'data': 'high'})
-        bridge.wait_for_output(r'client message for /ardrone/altitude_setpoint rejected: .*expected a number',
-                               timeout=10)
+        bridge.wait_for_output(
+            r'client message for /ardrone/altitude_setpoint rejected: .*expected a number', timeout=10
+        )
 
         # services capability: read the controller back through its get_parameters service
-        client.wait(lambda e: e['event'] == 'advertiseServices' and any(
-            s['name'] == '/ardrone/altitude_controller/get_parameters' for s in e['services']), 20, 'services')
-        client.send(cmd='callService', service='/ardrone/altitude_controller/get_parameters', callId=7,
-                    json={'names': ['controller']})
-        response = client.wait(lambda e: e['event'] in ('serviceCallResponse', 'serviceCallFailure')
-                               and e.get('callId') == 7, 20, 'service response')
+        client.wait(
+            lambda e: (
+                e['event'] == 'advertiseServices'
+                and any(s['name'] == '/ardrone/altitude_controller/get_parameters' for s in e['services'])
+            ),
+            20,
+            'services',
+        )
+        client.send(
+            cmd='callService',
+            service='/ardrone/altitude_controller/get_parameters',
+            callId=7,
+            json={'names': ['controller']},
+        )
+        response = client.wait(
+            lambda e: e['event'] in ('serviceCallResponse', 'serviceCallFailure') and e.get('callId') == 7,
+            20,
+            'service response',
+        )
         assert response['event'] == 'serviceCallResponse', response
         assert json.loads(response['text'])['values'][0]['string_value'] == 'pv_mrac'
 
         # connection graph
         client.send(cmd='subscribeConnectionGraph')
-        graph = client.wait(lambda e: e['event'] == 'connectionGraphUpdate' and any(
-            t['name'] == '/ardrone/sonar_height' for t in e['graph'].get('publishedTopics', [])), 20, 'graph')
+        graph = client.wait(
+            lambda e: (
+                e['event'] == 'connectionGraphUpdate'
+                and any(t['name'] == '/ardrone/sonar_height' for t in e['graph'].get('publishedTopics', []))
+            ),
+            20,
+            'graph',
+        )
         publishers = {t['name']: t['publisherIds'] for t in graph['graph']['publishedTopics']}
         assert publishers['/ardrone/sonar_height'] == ['/ardrone/quad_sim']
 
         # time: /clock (sim time, running at REAL_TIME_FACTOR) as server time
         first = client.wait(lambda e: e['event'] == 'time', 10, 'server time')
-        later = client.wait(lambda e: e['event'] == 'time' and int(e['timestamp']) > int(first['timestamp']) + 10**9,
-                            10, 'server time one sim second later')
+        later = client.wait(
+            lambda e: e['event'] == 'time' and int(e['timestamp']) > int(first['timestamp']) + 10**9,
+            10,
+            'server time one sim second later',
+        )
         assert int(later['timestamp']) > int(first['timestamp'])
 
         # assets: a file under share/live_view, and a refusal of traversal
@@ -249,10 +322,13 @@ def test_foxglove_client_sees_decodes_commands_and_tunes_the_drone(launcher, pro
         client.close()
 
 
-@pytest.mark.parametrize('params,code,needle', [
-    ({'capabilities': ['clientPublish', 'bogus']}, 2, "unknown capability 'bogus'"),
-    ({'topic_whitelist': ['/ardrone/(']}, 2, 'topic_whitelist: invalid regular expression'),
-])
+@pytest.mark.parametrize(
+    'params,code,needle',
+    [
+        ({'capabilities': ['clientPublish', 'bogus']}, 2, "unknown capability 'bogus'"),
+        ({'topic_whitelist': ['/ardrone/(']}, 2, 'topic_whitelist: invalid regular expression'),
+    ],
+)
 def test_bad_configuration_is_one_line_at_start_up(launcher, params, code, needle):
     proc = launcher.run('live_view', 'foxglove_bridge', params={'port': 0, **params})
     proc.allowed_exit_codes = {code}
@@ -265,8 +341,9 @@ def test_bad_configuration_is_one_line_at_start_up(launcher, params, code, needl
 def test_a_port_in_use_is_one_line(launcher):
     first = launcher.run('live_view', 'foxglove_bridge', params={'port': 0})
     port = int(first.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
-    second = launcher.run('live_view', 'foxglove_bridge', ros_args=['-r', '__node:=foxglove_bridge_2'],
-                          params={'port': port})
+    second = launcher.run(
+        'live_view', 'foxglove_bridge', ros_args=['-r', '__node:=foxglove_bridge_2'], params={'port': port}
+    )
     second.allowed_exit_codes = {1}
     assert second.wait_for_exit(timeout=30) == 1
     assert f'cannot serve ws://127.0.0.1:{port}' in second.output and 'Traceback' not in second.output
@@ -280,6 +357,7 @@ class RawWsClient:
     def __init__(self, port: int, rcvbuf: int | None = None, timeout: float = 20.0):
         import os
         import socket
+
         self.sock = socket.socket()
         if rcvbuf:
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
@@ -287,9 +365,13 @@ class RawWsClient:
         self.sock.connect(('127.0.0.1', port))
         self.address = '%s:%d' % self.sock.getsockname()
         key = base64.b64encode(os.urandom(16)).decode()
-        self.sock.sendall((f'GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
-                           f'Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n'
-                           f'Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n').encode())
+        self.sock.sendall(
+            (
+                f'GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
+                f'Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n'
+                f'Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n'
+            ).encode()
+        )
         self.buffer = b''
         while b'\r\n\r\n' not in self.buffer:
             self.buffer += self._recv()
@@ -306,6 +388,7 @@ class RawWsClient:
     def frame(self) -> tuple[int, bytes]:
         """(opcode, payload) of the next frame from the server (unmasked, unfragmented)."""
         import struct
+
         while True:
             if len(self.buffer) >= 2:
                 n, offset = self.buffer[1] & 0x7F, 2
@@ -315,14 +398,15 @@ class RawWsClient:
                     n, offset = struct.unpack('>Q', self.buffer[2:10])[0], 10
                 if n < 126 or offset > 2:
                     if len(self.buffer) >= offset + n:
-                        opcode, payload = self.buffer[0] & 0x0F, self.buffer[offset:offset + n]
-                        self.buffer = self.buffer[offset + n:]
+                        opcode, payload = self.buffer[0] & 0x0F, self.buffer[offset : offset + n]
+                        self.buffer = self.buffer[offset + n :]
                         return opcode, payload
             self.buffer += self._recv()
 
     def send_json(self, message: dict) -> None:
         import os
         import struct
+
         payload, mask = json.dumps(message).encode(), os.urandom(4)
         n = len(payload)
         head = bytes([0x81]) + (bytes([0x80 | n]) if n < 126 else bytes([0x80 | 126]) + struct.pack('>H', n))
@@ -336,8 +420,9 @@ class RawWsClient:
                 message = json.loads(payload)
                 if message.get('op') == 'advertise':
                     self.channels.update({c['topic']: c['id'] for c in message['channels']})
-        self.send_json({'op': 'subscribe',
-                        'subscriptions': [{'id': subscription_id, 'channelId': self.channels[topic]}]})
+        self.send_json(
+            {'op': 'subscribe', 'subscriptions': [{'id': subscription_id, 'channelId': self.channels[topic]}]}
+        )
 
     def close(self) -> None:
         self.sock.close()
@@ -359,9 +444,11 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
 
     topic, count, size = '/viz_test/big', 300, 100_000
     publisher = probe.publisher(String, topic)
-    bridge = launcher.run('live_view', 'foxglove_bridge',
-                          params={'port': 0, 'address': '127.0.0.1', 'graph_poll_period': 0.2,
-                                  'message_backlog_size': 64})
+    bridge = launcher.run(
+        'live_view',
+        'foxglove_bridge',
+        params={'port': 0, 'address': '127.0.0.1', 'graph_poll_period': 0.2, 'message_backlog_size': 64},
+    )
     port = int(bridge.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
     diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
     slow, healthy = RawWsClient(port, rcvbuf=4096), RawWsClient(port)
@@ -375,7 +462,7 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
                 if opcode == 2 and payload[0] == 0x01:  # MessageData: u32 subscription, u64 time, CDR
                     cdr = payload[13:]
                     (length,) = struct.unpack('<I', cdr[4:8])
-                    received.append(int(cdr[8:8 + length - 1].split(b' ', 1)[0]))
+                    received.append(int(cdr[8 : 8 + length - 1].split(b' ', 1)[0]))
                     if received[-1] == count - 1:
                         done.set()
         except (OSError, ConnectionError):
@@ -414,8 +501,10 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
         status, values = client_status(last, healthy.address)
         assert level_of(status) == 0 and values['outbox full (oldest dropped)'] == '0', values
         assert received == sorted(set(received)) and received[-1] == count - 1
-        print(f'\nslow client: outbox full {slow_values["outbox full (oldest dropped)"]} events; reading client: '
-              f'{len(received)} of {count} messages of {size} bytes, none dropped from its outbox')
+        print(
+            f'\nslow client: outbox full {slow_values["outbox full (oldest dropped)"]} events; reading client: '
+            f'{len(received)} of {count} messages of {size} bytes, none dropped from its outbox'
+        )
         summary = next(s for s in warned.status if s.name == 'foxglove_bridge: clients')
         assert int({kv.key: kv.value for kv in summary.values}['slow client outbox full (oldest dropped)']) >= 1
     finally:
@@ -430,10 +519,14 @@ def test_the_live_view_launch_file_serves_the_simulated_drone(launcher, tmp_path
     and the server time; Ctrl-C stops everything cleanly."""
     import re
     import signal
+
     root = Path(__file__).resolve().parents[1]
-    proc = launcher.spawn([str(root / 'launch'), 'live_view', 'live_view.launch.yaml', 'drone:=true', 'port:=0',
-                           'use_sim_time:=true'],
-                          label='live_view.launch', env={'ROS_LOG_DIR': str(tmp_path / 'log')}, cwd=str(tmp_path))
+    proc = launcher.spawn(
+        [str(root / 'launch'), 'live_view', 'live_view.launch.yaml', 'drone:=true', 'port:=0', 'use_sim_time:=true'],
+        label='live_view.launch',
+        env={'ROS_LOG_DIR': str(tmp_path / 'log')},
+        cwd=str(tmp_path),
+    )
     port = int(proc.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=60).group(1))
     proc.wait_for_output(r'altitude_controller.*ready', timeout=60)
     proc.wait_for_output(r'quad_sim.*ready', timeout=60)

@@ -1,6 +1,7 @@
 """``./run bag_report report BAG [BAG ...] -o DIR``: one self-contained HTML report per bag
 (``DIR/<bag name>.html``) and, for several bags, ``DIR/index.html`` linking them. Prints the path
 of each report (and of the index); exits 1 with one line per bag that cannot be read."""
+
 from __future__ import annotations
 
 import argparse
@@ -14,9 +15,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='report', description=__doc__.split('\n\n')[0])
     parser.add_argument('bags', nargs='+', help='rosbag2 bag directories (or .mcap files)')
     parser.add_argument('-o', '--out', required=True, help='output folder (created if missing)')
-    parser.add_argument('--world', default=None,
-                        help='world file or shipped world name for the ground robots\' map '
-                             '(default: the one the simulator logged in the bag)')
+    parser.add_argument(
+        '--world',
+        default=None,
+        help='world file or shipped world name for the ground robots\' map '
+        '(default: the one the simulator logged in the bag)',
+    )
     args = parser.parse_args(argv)
     out = Path(args.out)
     try:

@@ -1,5 +1,6 @@
 """The report as one self-contained HTML page: figures are base64 PNG data URIs, the style is
 inline, there is no script and no external URL, so the file opens anywhere (mail, CI artefact)."""
+
 from __future__ import annotations
 
 import base64
@@ -65,25 +66,33 @@ class Page:
 
     def figure(self, fig: Figure, caption: str) -> None:
         self.figures += 1
-        self.parts.append(f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{_png(fig)}">'
-                          f'<figcaption>Figure {self.figures}: {html.escape(caption)}</figcaption></figure>')
+        self.parts.append(
+            f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{_png(fig)}">'
+            f'<figcaption>Figure {self.figures}: {html.escape(caption)}</figcaption></figure>'
+        )
 
     def table(self, header: list[str], rows: list[list], left: int = 1, row_class=None) -> None:
-        head = ''.join(f'<th class="l">{html.escape(h)}</th>' if k < left else f'<th>{html.escape(h)}</th>'
-                       for k, h in enumerate(header))
+        head = ''.join(
+            f'<th class="l">{html.escape(h)}</th>' if k < left else f'<th>{html.escape(h)}</th>'
+            for k, h in enumerate(header)
+        )
         body = []
         for n, row in enumerate(rows):
             cls = f' class="{row_class[n]}"' if row_class else ''
-            cells = ''.join(f'<td class="l">{html.escape(str(c))}</td>' if k < left
-                            else f'<td>{html.escape(str(c))}</td>' for k, c in enumerate(row))
+            cells = ''.join(
+                f'<td class="l">{html.escape(str(c))}</td>' if k < left else f'<td>{html.escape(str(c))}</td>'
+                for k, c in enumerate(row)
+            )
             body.append(f'<tr{cls}>{cells}</tr>')
         self.parts.append(f'<table><tr>{head}</tr>{"".join(body)}</table>')
 
     def html(self) -> str:
         toc = ''.join(f'<li><a href="#{a}">{html.escape(t)}</a></li>' for a, t in self.toc)
-        return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(self.title)}'
-                f'</title><style>{STYLE}</style></head><body><h1>{html.escape(self.title)}</h1>'
-                f'<ul>{toc}</ul>{"".join(self.parts)}</body></html>\n')
+        return (
+            f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(self.title)}'
+            f'</title><style>{STYLE}</style></head><body><h1>{html.escape(self.title)}</h1>'
+            f'<ul>{toc}</ul>{"".join(self.parts)}</body></html>\n'
+        )
 
 
 def _events(ax, run: rd.Run, ns: str) -> None:
@@ -114,19 +123,48 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
         waypoints = rd.waypoint_metrics(t_state, state)
         units = rd.control_units(run, ns)
         page.h3('Metrics per waypoint')
-        page.p('Each waypoint is one set-point held by the controller. Step metrics are measured from the '
-               'set-point change, from the altitude at that moment: overshoot, rise time 10–90 %, settling '
-               'time ±2 %, steady-state error y(end) − r; RMS error is over the whole waypoint; control '
-               f'effort is the RMS of the command u [{units}].')
+        page.p(
+            'Each waypoint is one set-point held by the controller. Step metrics are measured from the '
+            'set-point change, from the altitude at that moment: overshoot, rise time 10–90 %, settling '
+            'time ±2 %, steady-state error y(end) − r; RMS error is over the whole waypoint; control '
+            f'effort is the RMS of the command u [{units}].'
+        )
         rows = []
         for w in waypoints:
             m = w.metrics or {}
-            rows.append([w.index, _fmt(w.initial, 2), _fmt(w.setpoint, 2), _fmt(w.start, 1), _fmt(w.end - w.start, 1),
-                         _fmt(m.get('overshoot_percent'), 1), _fmt(m.get('rise_time'), 2),
-                         _fmt(m.get('settling_time'), 2), _fmt(m.get('steady_state_error'), 3),
-                         _fmt(w.rms_error, 3), _fmt(m.get('control_rms'), 3), w.note])
-        page.table(['waypoint', 'from [m]', 'set-point [m]', 'start [s]', 'held [s]', 'overshoot [%]', 'rise [s]',
-                    'settling [s]', 'ss error [m]', 'RMS error [m]', f'control RMS [{units}]', 'note'], rows)
+            rows.append(
+                [
+                    w.index,
+                    _fmt(w.initial, 2),
+                    _fmt(w.setpoint, 2),
+                    _fmt(w.start, 1),
+                    _fmt(w.end - w.start, 1),
+                    _fmt(m.get('overshoot_percent'), 1),
+                    _fmt(m.get('rise_time'), 2),
+                    _fmt(m.get('settling_time'), 2),
+                    _fmt(m.get('steady_state_error'), 3),
+                    _fmt(w.rms_error, 3),
+                    _fmt(m.get('control_rms'), 3),
+                    w.note,
+                ]
+            )
+        page.table(
+            [
+                'waypoint',
+                'from [m]',
+                'set-point [m]',
+                'start [s]',
+                'held [s]',
+                'overshoot [%]',
+                'rise [s]',
+                'settling [s]',
+                'ss error [m]',
+                'RMS error [m]',
+                f'control RMS [{units}]',
+                'note',
+            ],
+            rows,
+        )
         fig = _figure(9.0, 4.2)
         ax1, ax2 = fig.subplots(2, 1, sharex=True)
         ax1.plot(t_state, state[:, rd.STATE['control_unsaturated']], lw=1, label='u before saturation')
@@ -140,8 +178,9 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
             ax2.plot(t_state, thetas[:, 1], lw=1, label='θ2')
             ax2.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8)
         else:
-            ax2.text(0.5, 0.5, 'no adaptive gains (fixed-gain controller)', ha='center', va='center',
-                     transform=ax2.transAxes)
+            ax2.text(
+                0.5, 0.5, 'no adaptive gains (fixed-gain controller)', ha='center', va='center', transform=ax2.transAxes
+            )
         ax2.set_ylabel('adaptive gains')
         ax2.set_xlabel('time [s]')
         ax2.grid(True, alpha=0.3)
@@ -168,8 +207,11 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
         ax1, ax2 = fig.subplots(1, 2)
         if states:
             names = list(dict.fromkeys(s for _, s in states))
-            ax1.step([t for t, _ in states] + [run.duration], [names.index(s) for _, s in states]
-                     + [names.index(states[-1][1])], where='post')
+            ax1.step(
+                [t for t, _ in states] + [run.duration],
+                [names.index(s) for _, s in states] + [names.index(states[-1][1])],
+                where='post',
+            )
             ax1.set_yticks(range(len(names)), names)
         ax1.set_xlabel('time [s]')
         ax1.set_title('flight state', fontsize=9)
@@ -185,6 +227,7 @@ def drone_section(page: Page, run: rd.Run, ns: str) -> None:
 
 def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> None:
     from nav_fsm.palette import plot_by_mode
+
     page.h2(f'Ground robot {ns or "/"}')
     odom = run.get(ns, 'odom')
     world, world_note = rd.load_world(world_name or rd.world_from_log(run))
@@ -215,8 +258,16 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
         ax.plot(planned[:, 0], planned[:, 1], ':', color='0.3', lw=1, label='nav_fsm/path (navigator)')
     goals = rd.goals(run, ns)
     for k, (_, g) in enumerate(goals):
-        ax.plot(g.pose.position.x, g.pose.position.y, '*', color='gold', mec='k', ms=16,
-                label='goal' if k == 0 else None, zorder=4)
+        ax.plot(
+            g.pose.position.x,
+            g.pose.position.y,
+            '*',
+            color='gold',
+            mec='k',
+            ms=16,
+            label='goal' if k == 0 else None,
+            zorder=4,
+        )
     if len(xy):
         ax.plot(*xy[0], 'o', color='tab:green', ms=7, label='start', zorder=5)
         ax.plot(*xy[-1], 's', color='tab:red', ms=6, label='end', zorder=5)
@@ -229,8 +280,10 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
 
     duration, goal_note = rd.time_to_goal(run, ns)
     length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
-    rows: list[list] = [['time to goal', _fmt(duration, 2, ' s') if duration is not None else goal_note],
-            ['path length', _fmt(length, 2, ' m')]]
+    rows: list[list] = [
+        ['time to goal', _fmt(duration, 2, ' s') if duration is not None else goal_note],
+        ['path length', _fmt(length, 2, ' m')],
+    ]
     if goals and len(xy):
         g = goals[-1][1].pose.position
         rows.append(['final distance to goal', _fmt(math.hypot(g.x - xy[-1, 0], g.y - xy[-1, 1]), 3, ' m')])
@@ -254,8 +307,14 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
     if len(clear_v):
         ax1.plot(clear_t, clear_v, lw=1, label='sensed clearance (navigator status)')
     if not len(geometric) and not len(clear_v):
-        ax1.text(0.5, 0.5, 'no world map and no navigator status: no clearance', ha='center', va='center',
-                 transform=ax1.transAxes)
+        ax1.text(
+            0.5,
+            0.5,
+            'no world map and no navigator status: no clearance',
+            ha='center',
+            va='center',
+            transform=ax1.transAxes,
+        )
     else:
         ax1.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax1.set_ylabel('clearance [m]')
@@ -272,8 +331,11 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
     ax2.grid(True, alpha=0.3)
     page.figure(fig, f'{ns or "/"}: clearance and velocity command')
 
-    ranges = sorted(topic for topic in run.series if topic.startswith(rd.join(ns, '')) and
-                    rd.GROUND_RANGE.match(topic.rsplit('/', 1)[-1]))
+    ranges = sorted(
+        topic
+        for topic in run.series
+        if topic.startswith(rd.join(ns, '')) and rd.GROUND_RANGE.match(topic.rsplit('/', 1)[-1])
+    )
     ranges = [topic for topic in ranges if any(math.isfinite(m.range) for _, m in run.series[topic])]
     if ranges:
         fig = _figure(9.0, 3.0)
@@ -291,8 +353,10 @@ def ground_section(page: Page, run: rd.Run, ns: str, world_name: str | None) -> 
 
 def graph_section(page: Page, run: rd.Run) -> None:
     page.h2('Graph: topics and rates')
-    rows = [[s.topic, s.msgtype, s.count, _fmt(s.rate, 2), _fmt(s.first, 2), _fmt(s.last, 2)]
-            for s in sorted(run.topics.values(), key=lambda s: s.topic)]
+    rows = [
+        [s.topic, s.msgtype, s.count, _fmt(s.rate, 2), _fmt(s.first, 2), _fmt(s.last, 2)]
+        for s in sorted(run.topics.values(), key=lambda s: s.topic)
+    ]
     page.table(['topic', 'type', 'messages', 'mean rate [Hz]', 'first [s]', 'last [s]'], rows, left=2)
     if run.undecodable:
         page.p('messages that did not decode: ' + ', '.join(f'{t}: {n}' for t, n in run.undecodable.items()))
@@ -309,9 +373,12 @@ def findings_section(page: Page, run: rd.Run) -> None:
 
 def _findings(page: Page, source: str, findings: list[rd.Finding], empty: str) -> None:
     if findings:
-        page.table([source, 'level', 'message', 'count', 'first [s]', 'last [s]'],
-                   [[f.source, f.level, f.message, f.count, _fmt(f.first, 2), _fmt(f.last, 2)] for f in findings],
-                   left=3, row_class=[f.level for f in findings])
+        page.table(
+            [source, 'level', 'message', 'count', 'first [s]', 'last [s]'],
+            [[f.source, f.level, f.message, f.count, _fmt(f.first, 2), _fmt(f.last, 2)] for f in findings],
+            left=3,
+            row_class=[f.level for f in findings],
+        )
     else:
         page.p(empty, 'note')
 
@@ -321,9 +388,14 @@ def render(run: rd.Run, world: str | None = None) -> tuple[str, int]:
     page = Page(f'Run report: {Path(run.path).name}')
     total = sum(s.count for s in run.topics.values())
     robots = [f'drone {ns or "/"}' for ns in run.drones] + [f'ground robot {ns or "/"}' for ns in run.ground_robots]
-    page.parts.append('<p>' + html.escape(
-        f'bag {run.path}: {run.duration:.1f} s, {total} messages on {len(run.topics)} topics; '
-        f'robots: {", ".join(robots) if robots else "none found (no sonar_height or odom topic)"}') + '</p>')
+    page.parts.append(
+        '<p>'
+        + html.escape(
+            f'bag {run.path}: {run.duration:.1f} s, {total} messages on {len(run.topics)} topics; '
+            f'robots: {", ".join(robots) if robots else "none found (no sonar_height or odom topic)"}'
+        )
+        + '</p>'
+    )
     for ns in run.drones:
         drone_section(page, run, ns)
     for ns in run.ground_robots:
@@ -335,7 +407,11 @@ def render(run: rd.Run, world: str | None = None) -> tuple[str, int]:
 
 def index(entries: list[tuple[str, str]]) -> str:
     """An index page linking each (report file name, one-line summary)."""
-    items = ''.join(f'<li><a href="{html.escape(name)}">{html.escape(name)}</a>: {html.escape(summary)}</li>'
-                    for name, summary in entries)
-    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>Run reports</title>'
-            f'<style>{STYLE}</style></head><body><h1>Run reports</h1><ul>{items}</ul></body></html>\n')
+    items = ''.join(
+        f'<li><a href="{html.escape(name)}">{html.escape(name)}</a>: {html.escape(summary)}</li>'
+        for name, summary in entries
+    )
+    return (
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>Run reports</title>'
+        f'<style>{STYLE}</style></head><body><h1>Run reports</h1><ul>{items}</ul></body></html>\n'
+    )

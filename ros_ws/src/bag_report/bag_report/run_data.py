@@ -5,6 +5,7 @@ A drone is a namespace with ``sonar_height`` (sensor_msgs/Range); a ground robot
 with ``odom`` (nav_msgs/Odometry) and no ``sonar_height``. Times are log (receive) times in
 seconds from the first message of the bag.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,20 +16,60 @@ from pathlib import Path
 import numpy as np
 
 #: Topics (relative to a robot's namespace) whose messages the report decodes.
-DRONE_TOPICS = ('sonar_height', 'altitude_controller/state', 'altitude_controller/mission', 'cmd_vel', 'state',
-                'battery', 'takeoff', 'land', 'payload')
-GROUND_TOPICS = ('odom', 'nav_fsm/mode', 'nav_fsm/status', 'nav_fsm/path', 'nav_fsm/goal', 'goal_pose', 'cmd_vel',
-                 'collision', 'battery', 'world_markers')
+DRONE_TOPICS = (
+    'sonar_height',
+    'altitude_controller/state',
+    'altitude_controller/mission',
+    'cmd_vel',
+    'state',
+    'battery',
+    'takeoff',
+    'land',
+    'payload',
+)
+GROUND_TOPICS = (
+    'odom',
+    'nav_fsm/mode',
+    'nav_fsm/status',
+    'nav_fsm/path',
+    'nav_fsm/goal',
+    'goal_pose',
+    'cmd_vel',
+    'collision',
+    'battery',
+    'world_markers',
+)
 GROUND_RANGE = re.compile(r'(ir|sonar)_\d+$')
 #: Column of each field in the rows of ``state_array``: the index in the old
 #: std_msgs/Float64MultiArray ``data`` of ``altitude_controller/state`` (old bags).
-STATE = {'time': 0, 'setpoint': 1, 'altitude': 2, 'error': 3, 'model_output': 4, 'theta1': 5, 'theta2': 6,
-         'control': 7, 'control_unsaturated': 8, 'velocity': 9, 'saturated': 10, 'stale': 11}
+STATE = {
+    'time': 0,
+    'setpoint': 1,
+    'altitude': 2,
+    'error': 3,
+    'model_output': 4,
+    'theta1': 5,
+    'theta2': 6,
+    'control': 7,
+    'control_unsaturated': 8,
+    'velocity': 9,
+    'saturated': 10,
+    'stale': 11,
+}
 #: The adaptive_nav_interfaces/msg/ControllerState field behind each column (new bags).
-CONTROLLER_STATE_FIELDS = {'setpoint': 'setpoint', 'altitude': 'altitude', 'error': 'error',
-                           'model_output': 'reference_model_output', 'theta1': 'theta1', 'theta2': 'theta2',
-                           'control': 'control', 'control_unsaturated': 'control_unsaturated',
-                           'velocity': 'velocity', 'saturated': 'saturated', 'stale': 'stale'}
+CONTROLLER_STATE_FIELDS = {
+    'setpoint': 'setpoint',
+    'altitude': 'altitude',
+    'error': 'error',
+    'model_output': 'reference_model_output',
+    'theta1': 'theta1',
+    'theta2': 'theta2',
+    'control': 'control',
+    'control_unsaturated': 'control_unsaturated',
+    'velocity': 'velocity',
+    'saturated': 'saturated',
+    'stale': 'stale',
+}
 #: diagnostic_msgs/DiagnosticStatus levels; rcl_interfaces/Log levels from WARN on.
 DIAG_LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
 LOG_LEVELS = {30: 'WARN', 40: 'ERROR', 50: 'FATAL'}
@@ -60,8 +101,8 @@ class Run:
     start_ns: int = 0
     duration: float = 0.0
     topics: dict[str, TopicStats] = field(default_factory=dict)
-    series: dict[str, list] = field(default_factory=dict)   # topic -> [(t [s], message)]
-    drones: list[str] = field(default_factory=list)          # namespaces ('' = root)
+    series: dict[str, list] = field(default_factory=dict)  # topic -> [(t [s], message)]
+    drones: list[str] = field(default_factory=list)  # namespaces ('' = root)
     ground_robots: list[str] = field(default_factory=list)
     undecodable: dict[str, int] = field(default_factory=dict)
 
@@ -74,8 +115,11 @@ def join(namespace: str, name: str) -> str:
 
 
 def _namespaces(topics: dict[str, TopicStats], leaf: str, msgtype: str) -> list[str]:
-    return sorted(t[:-len(leaf) - 1] for t, s in topics.items()
-                  if (t == f'/{leaf}' or t.endswith(f'/{leaf}')) and s.msgtype == msgtype)
+    return sorted(
+        t[: -len(leaf) - 1]
+        for t, s in topics.items()
+        if (t == f'/{leaf}' or t.endswith(f'/{leaf}')) and s.msgtype == msgtype
+    )
 
 
 def read_run(path: str | Path) -> Run:
@@ -103,15 +147,17 @@ def _read(p: Path) -> Run:
         for c in reader.connections:
             run.topics.setdefault(c.topic, TopicStats(c.topic, c.msgtype))
         run.drones = _namespaces(run.topics, 'sonar_height', 'sensor_msgs/msg/Range')
-        run.ground_robots = [ns for ns in _namespaces(run.topics, 'odom', 'nav_msgs/msg/Odometry')
-                             if ns not in run.drones]
+        run.ground_robots = [
+            ns for ns in _namespaces(run.topics, 'odom', 'nav_msgs/msg/Odometry') if ns not in run.drones
+        ]
         wanted = {'/diagnostics', '/rosout'}
         for ns in run.drones:
             wanted.update(join(ns, name) for name in DRONE_TOPICS)
         for ns in run.ground_robots:
             wanted.update(join(ns, name) for name in GROUND_TOPICS)
-            wanted.update(t for t in run.topics
-                          if t.startswith(join(ns, '')) and GROUND_RANGE.match(t.rsplit('/', 1)[-1]))
+            wanted.update(
+                t for t in run.topics if t.startswith(join(ns, '')) and GROUND_RANGE.match(t.rsplit('/', 1)[-1])
+            )
         start = reader.start_time if reader.message_count else 0
         run.start_ns = start
         for connection, stamp, raw in reader.messages():
@@ -133,6 +179,7 @@ def _read(p: Path) -> Run:
 
 # --- drone -------------------------------------------------------------------------------------
 
+
 def state_array(run: Run, ns: str) -> tuple[np.ndarray, np.ndarray]:
     """(log times, rows of ``altitude_controller/state`` in the columns of STATE), from
     ControllerState messages (column ``time`` = the header stamp) or, in an old bag, from the
@@ -150,7 +197,7 @@ def state_array(run: Run, ns: str) -> tuple[np.ndarray, np.ndarray]:
     width = max(len(STATE), max(len(m.data) for _, m in rows))
     data = np.full((len(rows), width), np.nan)
     for k, (_, m) in enumerate(rows):
-        data[k, :len(m.data)] = m.data
+        data[k, : len(m.data)] = m.data
     return np.array([t for t, _ in rows]), data
 
 
@@ -177,7 +224,7 @@ class Waypoint:
     setpoint: float
     start: float
     end: float
-    metrics: dict | None     # altitude_control.metrics.step_metrics, or None (no step to measure)
+    metrics: dict | None  # altitude_control.metrics.step_metrics, or None (no step to measure)
     rms_error: float
     initial: float = math.nan  # altitude at the set-point change [m]
     note: str = ''
@@ -189,6 +236,7 @@ def waypoint_metrics(t: np.ndarray, state: np.ndarray) -> list[Waypoint]:
     ``altitude_control.metrics.step_metrics``, times from the set-point change) and the RMS
     altitude error over the waypoint. Samples with a non-finite altitude are left out."""
     from altitude_control.metrics import step_metrics
+
     if len(t) == 0:
         return []
     r = state[:, STATE['setpoint']]
@@ -203,15 +251,24 @@ def waypoint_metrics(t: np.ndarray, state: np.ndarray) -> list[Waypoint]:
         _, first = np.unique(seg_t, return_index=True)
         seg_t, y, u = seg_t[first], y[first], u[first]
         setpoint = float(r[i])
-        wp = Waypoint(k + 1, setpoint, float(t[i]), float(t[j - 1]), None,
-                      float(np.sqrt(np.mean((setpoint - y) ** 2))) if len(y) else math.nan)
+        wp = Waypoint(
+            k + 1,
+            setpoint,
+            float(t[i]),
+            float(t[j - 1]),
+            None,
+            float(np.sqrt(np.mean((setpoint - y) ** 2))) if len(y) else math.nan,
+        )
         if not math.isfinite(setpoint):
             wp.note = 'no set-point'
         elif len(y) < 2:
             wp.note = 'fewer than 2 finite samples'
         else:
-            y0 = float(state[i - 1, STATE['altitude']]) if i > 0 and math.isfinite(state[i - 1, STATE['altitude']]) \
+            y0 = (
+                float(state[i - 1, STATE['altitude']])
+                if i > 0 and math.isfinite(state[i - 1, STATE['altitude']])
                 else float(y[0])
+            )
             wp.initial = y0
             try:
                 wp.metrics = step_metrics(seg_t, y, setpoint, u, initial_value=y0)
@@ -224,6 +281,7 @@ def waypoint_metrics(t: np.ndarray, state: np.ndarray) -> list[Waypoint]:
 
 
 # --- ground robot ------------------------------------------------------------------------------
+
 
 def world_from_log(run: Run) -> str | None:
     """The world file the unicycle simulator loaded, from its start line in /rosout (None if absent)."""
@@ -238,6 +296,7 @@ def load_world(name: str | None):
     """quad_sim World from a path or shipped world name; a recorded path that does not exist on
     this machine is looked up by its file name among the shipped worlds. Returns (World | None, note)."""
     from quad_sim.world import World, world_file
+
     if not name:
         return None, 'no world recorded (pass --world): the map shows the path only'
     for candidate in (name, Path(name).stem):
@@ -268,8 +327,8 @@ def planned_path(run: Run, ns: str) -> np.ndarray:
 
 @dataclass
 class MarkerShape:
-    kind: str                    # 'polygon' (filled), 'line' or 'circle'
-    points: np.ndarray           # N x 2 in the marker frame's x, y; a circle: its centre (1 x 2)
+    kind: str  # 'polygon' (filled), 'line' or 'circle'
+    points: np.ndarray  # N x 2 in the marker frame's x, y; a circle: its centre (1 x 2)
     radius: float = 0.0
     colour: tuple = (0.6, 0.6, 0.6)
 
@@ -315,7 +374,7 @@ def world_shapes(run: Run, ns: str) -> list[MarkerShape]:
             shapes[key] = MarkerShape('line', place(local), colour=colour)
         elif marker.type == _TRIANGLE_LIST and len(local) >= 3:
             for k in range(0, len(local) - 2, 3):
-                shapes[(*key, k)] = MarkerShape('polygon', place(local[k:k + 3]), colour=colour)
+                shapes[(*key, k)] = MarkerShape('polygon', place(local[k : k + 3]), colour=colour)
         elif marker.type == _CUBE_LIST and len(local):
             for k, centre in enumerate(place(local)):
                 box = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]) + centre
@@ -381,6 +440,7 @@ def status_values(run: Run, ns: str, key: str) -> tuple[np.ndarray, np.ndarray]:
 
 # --- graph-wide --------------------------------------------------------------------------------
 
+
 @dataclass
 class Finding:
     source: str
@@ -408,15 +468,23 @@ def _grouped(entries, names: dict[int, str]) -> list[Finding]:
 
 def diagnostics_findings(run: Run) -> list[Finding]:
     """Every WARN / ERROR / STALE status of /diagnostics, grouped by (name, level, message)."""
-    return _grouped(((t, status.name, _level(status.level), status.message)
-                     for t, arr in run.series.get('/diagnostics', []) for status in arr.status
-                     if _level(status.level) != 0), DIAG_LEVELS)
+    return _grouped(
+        (
+            (t, status.name, _level(status.level), status.message)
+            for t, arr in run.series.get('/diagnostics', [])
+            for status in arr.status
+            if _level(status.level) != 0
+        ),
+        DIAG_LEVELS,
+    )
 
 
 def log_findings(run: Run) -> list[Finding]:
     """Every /rosout line from WARN on, grouped by (node, level, text)."""
-    return _grouped(((t, m.name, _level(m.level), m.msg) for t, m in run.series.get('/rosout', [])
-                     if _level(m.level) >= 30), LOG_LEVELS)
+    return _grouped(
+        ((t, m.name, _level(m.level), m.msg) for t, m in run.series.get('/rosout', []) if _level(m.level) >= 30),
+        LOG_LEVELS,
+    )
 
 
 def diagnostics_counts(run: Run) -> dict[str, int]:

@@ -11,6 +11,7 @@ to a goal in office_room; mcap_bag record -a writes the bag.
   exists in the recorded ``ros2msg`` schemas;
 * a missing or corrupt bag gives one line and exit 1.
 """
+
 from __future__ import annotations
 
 import asyncio
@@ -52,13 +53,27 @@ def recorded_bag(tmp_path_factory):
     try:
         recorder = launch.run('mcap_bag', 'record', '-a', '-o', str(bag), label='recorder')
         recorder.wait_for_output('ready|Recording', timeout=30)
-        procs = [launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
-                            params={'actuator_delay': 0.1, 'noise_std': 0.002, 'seed': 1}),
-                 launch.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
-                            params={'controller': 'pv_mrac'}),
-                 launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
-                            params={'world': 'office_room', 'start': [0.0, 0.0, 0.0]}),
-                 launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS])]
+        procs = [
+            launch.run(
+                'quad_sim',
+                'quad_sim_node',
+                ros_args=['-r', '__ns:=/ardrone'],
+                params={'actuator_delay': 0.1, 'noise_std': 0.002, 'seed': 1},
+            ),
+            launch.run(
+                'altitude_control',
+                'altitude_controller',
+                ros_args=['-r', '__ns:=/ardrone'],
+                params={'controller': 'pv_mrac'},
+            ),
+            launch.run(
+                'quad_sim',
+                'unicycle_sim_node',
+                ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
+                params={'world': 'office_room', 'start': [0.0, 0.0, 0.0]},
+            ),
+            launch.run('nav_fsm', 'nav_fsm_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS]),
+        ]
         for proc in procs:
             proc.wait_for_output('ready', timeout=60)
         # FlightState / NavMode (label) or, before the typed messages, std_msgs/String (data)
@@ -75,8 +90,12 @@ def recorded_bag(tmp_path_factory):
         start = command(Empty, '/ardrone/start_mission', 'altitude_controller')
         setpoint = command(Float64, '/ardrone/altitude_setpoint', 'altitude_controller')
         goal_pub = command(PoseStamped, '/x80sv/goal_pose', 'nav_fsm')
-        for topic in ('/ardrone/sonar_height', '/ardrone/altitude_controller/state', '/x80sv/odom',
-                      '/x80sv/nav_fsm/mode'):
+        for topic in (
+            '/ardrone/sonar_height',
+            '/ardrone/altitude_controller/state',
+            '/x80sv/odom',
+            '/x80sv/nav_fsm/mode',
+        ):
             probe.wait_for_subscriber_node(topic, 'mcap_bag_recorder', 30.0)
         goal = PoseStamped()
         goal.header.frame_id = 'odom'
@@ -89,6 +108,7 @@ def recorded_bag(tmp_path_factory):
         time.sleep(1.0)
         setpoint.publish(Float64(data=SETPOINT))
         from sensor_msgs.msg import Range
+
         sonar = probe.subscribe(Range, '/ardrone/sonar_height')
         sonar.wait(1, timeout=60, predicate=lambda m: abs(m.range - SETPOINT) < 0.03)
         time.sleep(3.0)  # a settled stretch for the waypoint's metrics
@@ -112,9 +132,16 @@ def graph_type(probe, topic: str, timeout: float = 30.0):
     import importlib
 
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+
     found = {}
-    probe.wait_until(lambda: bool(found.update(probe.node.get_topic_names_and_types()) or topic in found)
-                     and bool(probe.node.get_publishers_info_by_topic(topic)), timeout, f'{topic} in the graph')
+    probe.wait_until(
+        lambda: (
+            bool(found.update(probe.node.get_topic_names_and_types()) or topic in found)
+            and bool(probe.node.get_publishers_info_by_topic(topic))
+        ),
+        timeout,
+        f'{topic} in the graph',
+    )
     package, _, name = found[topic][0].split('/')
     durability = probe.node.get_publishers_info_by_topic(topic)[0].qos_profile.durability
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=durability)
@@ -126,19 +153,26 @@ def label(msg) -> str:
 
 
 def make_report(bag: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
-    return subprocess.run([RUN, 'bag_report', 'report', str(bag), '-o', str(out), *extra],
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [RUN, 'bag_report', 'report', str(bag), '-o', str(out), *extra], capture_output=True, text=True, timeout=120
+    )
 
 
 # --- headless Chromium -------------------------------------------------------------------------
+
 
 def chromium() -> str:
     """The chromium executable; installed with apt-get when missing and the test runs as root."""
     path = shutil.which('chromium')
     if path is None and os.geteuid() == 0 and shutil.which('apt-get'):
         for step in (['apt-get', 'update', '-qq'], ['apt-get', 'install', '-y', '-qq', 'chromium']):
-            subprocess.run(step, check=False, capture_output=True, timeout=600,
-                           env=dict(os.environ, DEBIAN_FRONTEND='noninteractive'))
+            subprocess.run(
+                step,
+                check=False,
+                capture_output=True,
+                timeout=600,
+                env=dict(os.environ, DEBIAN_FRONTEND='noninteractive'),
+            )
         path = shutil.which('chromium')
     if path is None:
         pytest.fail('chromium is not installed (Debian: apt-get install -y chromium; .ci/run installs it)')
@@ -167,11 +201,26 @@ class Browser:
     def __init__(self, executable: str):
         self.profile = tempfile.mkdtemp(prefix='report_chromium_')
         self.proc = subprocess.Popen(
-            [executable, '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-             '--disable-background-networking', '--disable-component-update', '--disable-sync',
-             '--disable-dev-shm-usage', f'--user-data-dir={self.profile}', '--remote-debugging-address=127.0.0.1',
-             '--remote-debugging-port=0', 'about:blank'],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            [
+                executable,
+                '--headless',
+                '--no-sandbox',
+                '--disable-gpu',
+                '--disable-quic',
+                '--no-first-run',
+                '--disable-background-networking',
+                '--disable-component-update',
+                '--disable-sync',
+                '--disable-dev-shm-usage',
+                f'--user-data-dir={self.profile}',
+                '--remote-debugging-address=127.0.0.1',
+                '--remote-debugging-port=0',
+                'about:blank',
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         port_file = Path(self.profile) / 'DevToolsActivePort'
         deadline = time.monotonic() + 60
         while not (port_file.exists() and port_file.read_text().count('\n') >= 1):
@@ -184,6 +233,7 @@ class Browser:
     def page_ws_url(self, timeout: float = 30.0) -> str:
         """The DevTools WebSocket of the browser's page (waits until the page target exists)."""
         import urllib.request
+
         deadline = time.monotonic() + timeout
         while True:
             with urllib.request.urlopen(f'http://127.0.0.1:{self.port}/json/list', timeout=10) as response:
@@ -200,6 +250,7 @@ class Browser:
 
     async def _open(self, url: str, timeout: float):
         from tornado.websocket import websocket_connect
+
         ws = await websocket_connect(self.page_ws_url(), max_message_size=64 * 1024 * 1024)
         errors, replies, loaded, ids = [], {}, asyncio.Event(), iter(range(1, 1000))
 
@@ -269,16 +320,22 @@ def test_report_renders_in_headless_chromium(recorded_bag, tmp_path, browser):
     page, errors = browser.open(report.as_uri())
     assert errors == [], page
     assert page['external'] == []
-    assert page['headings'] == ['Drone /ardrone', 'Ground robot /x80sv', 'Graph: topics and rates',
-                                'Diagnostics: warnings and errors']
+    assert page['headings'] == [
+        'Drone /ardrone',
+        'Ground robot /x80sv',
+        'Graph: topics and rates',
+        'Diagnostics: warnings and errors',
+    ]
     # altitude, metrics + control/θ, flight state + battery; map, clearance + cmd, ranges
     assert page['figureElements'] == len(page['figures']) == 6
     assert [f for f in page['figures'] if not f['ok']] == []
 
     # The check itself sees a broken figure and a console error.
     broken = tmp_path / 'broken.html'
-    broken.write_text('<!DOCTYPE html><html><body><img alt="x" src="data:image/png;base64,AAAA">'
-                      '<script>console.error("boom")</script></body></html>')
+    broken.write_text(
+        '<!DOCTYPE html><html><body><img alt="x" src="data:image/png;base64,AAAA">'
+        '<script>console.error("boom")</script></body></html>'
+    )
     page, errors = browser.open(broken.as_uri())
     assert [f['ok'] for f in page['figures']] == [False]
     assert any('boom' in e for e in errors)
@@ -288,6 +345,7 @@ def test_report_numbers_match_the_bag(recorded_bag):
     from mcap.reader import make_reader
 
     from bag_report import run_data
+
     counts = {}
     for mcap_file in recorded_bag.glob('*.mcap'):
         with open(mcap_file, 'rb') as f:
@@ -306,7 +364,7 @@ def test_report_numbers_match_the_bag(recorded_bag):
     assert len(held) == 1 and held[0].metrics is not None
     m = held[0].metrics
     assert 0.0 < m['rise_time'] < 10.0 and math.isfinite(m['overshoot_percent'])
-    assert abs(m['steady_state_error']) < 0.05   # the fixture waited until the drone was within 3 cm
+    assert abs(m['steady_state_error']) < 0.05  # the fixture waited until the drone was within 3 cm
     # The RMS error again, independently, from the sonar readings over the same waypoint.
     sonar = [m.range for s, m in run.series['/ardrone/sonar_height'] if held[0].start <= s <= held[0].end]
     rms = math.sqrt(sum((SETPOINT - y) ** 2 for y in sonar) / len(sonar))
@@ -328,13 +386,29 @@ def test_report_missing_and_corrupt_bag_one_line(tmp_path):
 
 # --- layouts -----------------------------------------------------------------------------------
 
-PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16', 'int32',
-              'uint32', 'int64', 'uint64', 'string', 'wstring'}
+PRIMITIVES = {
+    'bool',
+    'byte',
+    'char',
+    'float32',
+    'float64',
+    'int8',
+    'uint8',
+    'int16',
+    'uint16',
+    'int32',
+    'uint32',
+    'int64',
+    'uint64',
+    'string',
+    'wstring',
+}
 DELIMITER = '=' * 80
 
 
 def parse_ros2msg(root: str, text: str) -> dict[str, list[tuple[str, str, bool]]]:
     """{type 'pkg/Name': [(field, type, is_array)]} from a concatenated ros2msg definition."""
+
     def norm(name: str, package: str) -> str:
         parts = name.split('/')
         if len(parts) == 1:
@@ -370,6 +444,7 @@ def parse_ros2msg(root: str, text: str) -> dict[str, list[tuple[str, str, bool]]
 def schemas(recorded_bag):
     """{topic: (schema name, parsed types)} from the bag's recorded ros2msg schemas."""
     from mcap.reader import make_reader
+
     out = {}
     for mcap_file in recorded_bag.glob('*.mcap'):
         with open(mcap_file, 'rb') as f:
@@ -433,8 +508,11 @@ def layout_references(config_by_id: dict) -> list[tuple[str, str, str | None]]:
             refs.append(('topic', cfg['topicPath'], None))
         elif kind == '3D':
             refs += [('topic', t, None) for t in cfg.get('topics', {})]
-            refs += [('topic', layer['topic'], 'std_msgs/msg/String') for layer in cfg.get('layers', {}).values()
-                     if layer.get('layerId') == 'foxglove.Urdf' and layer.get('sourceType') == 'topic']
+            refs += [
+                ('topic', layer['topic'], 'std_msgs/msg/String')
+                for layer in cfg.get('layers', {}).values()
+                if layer.get('layerId') == 'foxglove.Urdf' and layer.get('sourceType') == 'topic'
+            ]
             if 'publish' in cfg:
                 refs.append(('topic', cfg['publish']['poseTopic'], 'geometry_msgs/msg/PoseStamped'))
         elif kind == 'Publish':
@@ -444,9 +522,27 @@ def layout_references(config_by_id: dict) -> list[tuple[str, str, str | None]]:
     return refs
 
 
-PANEL_TYPES = {'3D', 'Plot', 'RawMessages', 'StateTransitions', 'Indicator', 'Gauge', 'Publish', 'CallService',
-               'Parameters', 'DiagnosticSummary', 'DiagnosticStatusPanel', 'Image', 'Teleop', 'RosOut', 'Table',
-               'TopicGraph', 'SourceInfo', 'Tab', 'map'}
+PANEL_TYPES = {
+    '3D',
+    'Plot',
+    'RawMessages',
+    'StateTransitions',
+    'Indicator',
+    'Gauge',
+    'Publish',
+    'CallService',
+    'Parameters',
+    'DiagnosticSummary',
+    'DiagnosticStatusPanel',
+    'Image',
+    'Teleop',
+    'RosOut',
+    'Table',
+    'TopicGraph',
+    'SourceInfo',
+    'Tab',
+    'map',
+}
 
 
 def tree_leaves(node) -> list[str]:
@@ -529,8 +625,11 @@ def test_layout_paths_resolve_in_the_interface_definitions(name):
     """Without a graph: every topic a layout names has a contract type, and every message path
     resolves in that type's installed definition (the typed messages' fields, not array indices)."""
     from mcap_bag.msg_definitions import cached_full_text
-    schemas = {topic: (type_name, parse_ros2msg(type_name.replace('/msg/', '/'), cached_full_text(type_name)))
-               for topic, type_name in CONTRACT.items()}
+
+    schemas = {
+        topic: (type_name, parse_ros2msg(type_name.replace('/msg/', '/'), cached_full_text(type_name)))
+        for topic, type_name in CONTRACT.items()
+    }
     layout = json.loads((LAYOUTS / f'{name}.json').read_text())
     problems = layout_problems(layout, schemas, 'in the contract')
     assert problems == [], '\n'.join(problems)
@@ -543,8 +642,13 @@ def test_layouts_readme_lists_the_controller_state_fields():
     from mcap_bag.msg_definitions import cached_full_text
 
     from bag_report import run_data
-    fields = [f for f, _, _ in parse_ros2msg('adaptive_nav_interfaces/ControllerState', cached_full_text(
-        'adaptive_nav_interfaces/msg/ControllerState'))['adaptive_nav_interfaces/ControllerState']]
+
+    fields = [
+        f
+        for f, _, _ in parse_ros2msg(
+            'adaptive_nav_interfaces/ControllerState', cached_full_text('adaptive_nav_interfaces/msg/ControllerState')
+        )['adaptive_nav_interfaces/ControllerState']
+    ]
     rows = re.findall(r'^\| `(\w+)` \| ', (LAYOUTS / 'README.md').read_text(), re.M)
     assert rows == fields
     assert set(run_data.CONTROLLER_STATE_FIELDS.values()) <= set(fields)
@@ -556,6 +660,7 @@ def test_waypoint_left_before_rising_gets_a_note_not_a_crash():
     import numpy as np
 
     from bag_report import run_data
+
     t = np.arange(0.0, 4.0, 0.1)
     state = np.full((len(t), len(run_data.STATE)), np.nan)
     state[:, run_data.STATE['setpoint']] = np.where(t < 1.0, 2.0, 1.0)

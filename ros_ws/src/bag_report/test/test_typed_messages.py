@@ -2,6 +2,7 @@
 the world's MarkerArray, the navigator's /diagnostics) and on the old forms (Float64MultiArray,
 String, nav_fsm/status) of older bags: the same series and numbers from both, without a graph.
 Messages are the ROS Python classes, which have the fields rosbags gives the report."""
+
 from __future__ import annotations
 
 import math
@@ -34,15 +35,26 @@ def controller_rows(typed: bool) -> list:
         r = 1.0 if t < 5.0 else 1.5
         y = altitude(t)
         u = max(-0.3, min(0.3, 2.0 * (r - y)))
-        fields = dict(setpoint=r, altitude=y, error=r - y, reference_model_output=y, theta1=0.1 * t, theta2=-0.1,
-                      control=u, control_unsaturated=2.0 * (r - y), velocity=0.0, saturated=u != 2.0 * (r - y),
-                      stale=False)
+        fields = dict(
+            setpoint=r,
+            altitude=y,
+            error=r - y,
+            reference_model_output=y,
+            theta1=0.1 * t,
+            theta2=-0.1,
+            control=u,
+            control_unsaturated=2.0 * (r - y),
+            velocity=0.0,
+            saturated=u != 2.0 * (r - y),
+            stale=False,
+        )
         if typed:
             msg = ControllerState(controller_name='pv_mrac', output_units='fraction', **fields)
             msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
         else:
-            msg = Float64MultiArray(data=[t, r, y, r - y, y, 0.1 * t, -0.1, u, 2.0 * (r - y), 0.0,
-                                          float(fields['saturated']), 0.0])
+            msg = Float64MultiArray(
+                data=[t, r, y, r - y, y, 0.1 * t, -0.1, u, 2.0 * (r - y), 0.0, float(fields['saturated']), 0.0]
+            )
         rows.append((t, msg))
     return rows
 
@@ -60,12 +72,16 @@ def ground_run(run: run_data.Run, typed: bool) -> None:
     run.series[f'{ns}/goal_pose'] = [(0.5, goal)]
     labels = [(0.0, 'idle'), (0.6, 'go_to_goal'), (2.0, 'avoid_obstacle'), (3.5, 'go_to_goal'), (4.6, 'at_goal')]
     codes = {'idle': 0, 'go_to_goal': 1, 'avoid_obstacle': 2, 'at_goal': 6}
-    run.series[f'{ns}/nav_fsm/mode'] = [(t, NavMode(mode=codes[name], label=name) if typed else String(data=name))
-                                        for t, name in labels]
+    run.series[f'{ns}/nav_fsm/mode'] = [
+        (t, NavMode(mode=codes[name], label=name) if typed else String(data=name)) for t, name in labels
+    ]
     statuses = []
     for k in range(5):
-        status = DiagnosticStatus(name='/x80sv/nav_fsm: navigation' if typed else 'nav_fsm', message='ok',
-                                  values=[KeyValue(key='clearance', value=str(0.8 - 0.1 * k))])
+        status = DiagnosticStatus(
+            name='/x80sv/nav_fsm: navigation' if typed else 'nav_fsm',
+            message='ok',
+            values=[KeyValue(key='clearance', value=str(0.8 - 0.1 * k))],
+        )
         statuses.append((float(k), DiagnosticArray(status=[status])))
     run.series['/diagnostics' if typed else f'{ns}/nav_fsm/status'] = statuses
     if typed:
@@ -79,8 +95,13 @@ def ground_run(run: run_data.Run, typed: bool) -> None:
         box.pose.position.x, box.pose.position.y = 1.0, 0.5
         box.pose.orientation.z, box.pose.orientation.w = math.sin(math.pi / 4), math.cos(math.pi / 4)  # 90°
         box.scale.x, box.scale.y, box.scale.z = 0.4, 0.2, 0.3
-        bounds = Marker(type=Marker.LINE_STRIP, action=Marker.ADD, ns='bounds', id=0,
-                        points=[Point(x=-1.0, y=-1.0), Point(x=3.0, y=-1.0), Point(x=3.0, y=2.0)])
+        bounds = Marker(
+            type=Marker.LINE_STRIP,
+            action=Marker.ADD,
+            ns='bounds',
+            id=0,
+            points=[Point(x=-1.0, y=-1.0), Point(x=3.0, y=-1.0), Point(x=3.0, y=2.0)],
+        )
         stale = Marker(type=Marker.CYLINDER, action=Marker.ADD, ns='old', id=9)
         gone = Marker(action=Marker.DELETE, ns='old', id=9)
         run.series[f'{ns}/world_markers'] = [(0.0, MarkerArray(markers=[stale, gone, box, bounds]))]
@@ -88,8 +109,10 @@ def ground_run(run: run_data.Run, typed: bool) -> None:
 
 def make_run(typed: bool) -> run_data.Run:
     run = run_data.Run(path='/tmp/synthetic', duration=10.0)
-    for topic, msgtype in (('/ardrone/sonar_height', 'sensor_msgs/msg/Range'),
-                           ('/x80sv/odom', 'nav_msgs/msg/Odometry')):
+    for topic, msgtype in (
+        ('/ardrone/sonar_height', 'sensor_msgs/msg/Range'),
+        ('/x80sv/odom', 'nav_msgs/msg/Odometry'),
+    ):
         run.topics[topic] = run_data.TopicStats(topic, msgtype, 0)
     run.drones, run.ground_robots = ['/ardrone'], ['/x80sv']
     run.series['/ardrone/altitude_controller/state'] = controller_rows(typed)
@@ -142,6 +165,7 @@ def test_report_renders_both_forms_with_every_figure(typed):
 
 def test_mode_colours_are_shared_with_nav_fsm():
     from nav_fsm import palette, plotting
+
     assert plotting.MODE_COLOURS is palette.MODE_COLOURS
     assert {'unreachable', 'go_to_goal', 'at_goal'} <= set(palette.MODE_COLOURS)
     assert palette.mode_colour('a mode from the future') == palette.OTHER_COLOUR

@@ -76,9 +76,18 @@ class Client:
 
     def __init__(self, port: int, topics: list[str]):
         self.proc = subprocess.Popen(
-            ['node', os.path.join(HERE, 'bench_client.js'), os.path.join(CLIENT_DIR, 'node_modules'),
-             f'ws://127.0.0.1:{port}', *topics],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            [
+                'node',
+                os.path.join(HERE, 'bench_client.js'),
+                os.path.join(CLIENT_DIR, 'node_modules'),
+                f'ws://127.0.0.1:{port}',
+                *topics,
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         self.lines: list[str] = []
         self.err: list[str] = []
         threading.Thread(target=lambda: self.lines.extend(self.proc.stdout), daemon=True).start()
@@ -116,6 +125,7 @@ BENCH_QOS_DEPTH = 100
 
 def message_for(kind: str):
     from sensor_msgs.msg import Image, Range
+
     if kind == 'sonar_height':
         msg = Range(radiation_type=Range.ULTRASOUND, field_of_view=0.5, min_range=0.0, max_range=6.0)
         msg.header.frame_id = 'ardrone/sonar'
@@ -130,13 +140,17 @@ def role_direct(kind: str):
     arrival and stamp of every message when stdin closes."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+
     cls, _ = message_for(kind)
     rclpy.init()
     node = rclpy.create_node('bench_direct')
     got = []
-    node.create_subscription(cls, f'/bench/{kind}', lambda m: got.append(
-        (time.time(), m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
-        QoSProfile(depth=BENCH_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(
+        cls,
+        f'/bench/{kind}',
+        lambda m: got.append((time.time(), m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
+        QoSProfile(depth=BENCH_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE),
+    )
     done = threading.Event()
     threading.Thread(target=lambda: (sys.stdin.read(), done.set()), daemon=True).start()
     print('ready', flush=True)
@@ -151,12 +165,18 @@ def synthetic(node, env, port, kind: str, seconds: float, hz: float | None):
     """Publish ``kind`` messages at ``hz`` (None = as fast as possible) for ``seconds``; returns
     figures for the direct subscriber and the client."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+
     topic = f'/bench/{kind}'
     qos = QoSProfile(depth=BENCH_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
     cls, msg = message_for(kind)
     pub = node.create_publisher(cls, topic, qos)
-    baseline = subprocess.Popen([sys.executable, __file__, '--role', 'direct', '--kind', kind], env=env,
-                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    baseline = subprocess.Popen(
+        [sys.executable, __file__, '--role', 'direct', '--kind', kind],
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     if baseline.stdout.readline().strip() != 'ready':
         raise SystemExit('bench_bridge: the direct subscriber did not start')
     client = Client(port, [topic])
@@ -189,26 +209,36 @@ def synthetic(node, env, port, kind: str, seconds: float, hz: float | None):
     counted_from = first_stamp + 1.0
     arrivals = [(a, s) for t, a, s, _ in client.finish() if t == topic and s >= counted_from]
     out, _ = baseline.communicate('', timeout=60)
-    direct = [(a, s) for a, s in (tuple(map(float, line.split())) for line in out.splitlines() if line.strip())
-              if s >= counted_from]
+    direct = [
+        (a, s)
+        for a, s in (tuple(map(float, line.split())) for line in out.splitlines() if line.strip())
+        if s >= counted_from
+    ]
     sent = sum(1 for s in stamps if s >= counted_from)
     node.destroy_publisher(pub)
     return {
         'sent': sent,
-        'direct': len(direct), 'client': len(arrivals),
-        'direct_rate': rate([a for a, _ in direct]), 'client_rate': rate([a for a, _ in arrivals]),
-        'direct_lat': [a - s for a, s in direct], 'client_lat': [a - s for a, s in arrivals],
+        'direct': len(direct),
+        'client': len(arrivals),
+        'direct_rate': rate([a for a, _ in direct]),
+        'client_rate': rate([a for a, _ in arrivals]),
+        'direct_lat': [a - s for a, s in direct],
+        'client_lat': [a - s for a, s in arrivals],
     }
 
 
 def report_synthetic(label, r):
     dl, cl = r['direct_lat'], r['client_lat']
     d50, c50 = percentile(dl, 0.5) * 1e3, percentile(cl, 0.5) * 1e3
-    print(f'  {label}: sent {r["sent"]}, direct {r["direct"]} ({r["direct_rate"]:.0f} msg/s), '
-          f'bridge client {r["client"]} ({r["client_rate"]:.0f} msg/s, '
-          f'{r["client_rate"] / r["direct_rate"]:.2f} x direct)')
-    print(f'    latency median/p99: direct {d50:.2f}/{percentile(dl, 0.99) * 1e3:.2f} ms, '
-          f'bridge {c50:.2f}/{percentile(cl, 0.99) * 1e3:.2f} ms; added by the bridge {c50 - d50:.2f} ms (median)')
+    print(
+        f'  {label}: sent {r["sent"]}, direct {r["direct"]} ({r["direct_rate"]:.0f} msg/s), '
+        f'bridge client {r["client"]} ({r["client_rate"]:.0f} msg/s, '
+        f'{r["client_rate"] / r["direct_rate"]:.2f} x direct)'
+    )
+    print(
+        f'    latency median/p99: direct {d50:.2f}/{percentile(dl, 0.99) * 1e3:.2f} ms, '
+        f'bridge {c50:.2f}/{percentile(cl, 0.99) * 1e3:.2f} ms; added by the bridge {c50 - d50:.2f} ms (median)'
+    )
 
 
 def demo_graph(node, env, port, seconds: float):
@@ -224,14 +254,42 @@ def demo_graph(node, env, port, seconds: float):
     params = os.path.join(INSTALL, 'share', 'robot_common', 'config', 'x80sv.yaml')
     world = os.path.join(INSTALL, 'share', 'quad_sim', 'worlds', 'office_room.yaml')
     procs = [
-        start([executable('quad_sim', 'quad_sim_node'), '--ros-args', '-r', '__ns:=/ardrone',
-               '-p', 'actuator_delay:=0.37'], env, 'quad_sim_node'),
-        start([executable('altitude_control', 'altitude_controller'), '--ros-args', '-r', '__ns:=/ardrone'],
-              env, 'altitude_controller'),
-        start([executable('quad_sim', 'unicycle_sim_node'), '--ros-args', '-r', '__ns:=/x80sv',
-               '--params-file', params, '-p', f'world:={world}'], env, 'unicycle_sim_node'),
-        start([executable('nav_fsm', 'nav_fsm_node'), '--ros-args', '-r', '__ns:=/x80sv', '--params-file', params],
-              env, 'nav_fsm_node'),
+        start(
+            [
+                executable('quad_sim', 'quad_sim_node'),
+                '--ros-args',
+                '-r',
+                '__ns:=/ardrone',
+                '-p',
+                'actuator_delay:=0.37',
+            ],
+            env,
+            'quad_sim_node',
+        ),
+        start(
+            [executable('altitude_control', 'altitude_controller'), '--ros-args', '-r', '__ns:=/ardrone'],
+            env,
+            'altitude_controller',
+        ),
+        start(
+            [
+                executable('quad_sim', 'unicycle_sim_node'),
+                '--ros-args',
+                '-r',
+                '__ns:=/x80sv',
+                '--params-file',
+                params,
+                '-p',
+                f'world:={world}',
+            ],
+            env,
+            'unicycle_sim_node',
+        ),
+        start(
+            [executable('nav_fsm', 'nav_fsm_node'), '--ros-args', '-r', '__ns:=/x80sv', '--params-file', params],
+            env,
+            'nav_fsm_node',
+        ),
     ]
     try:
         for proc in procs:
@@ -240,6 +298,7 @@ def demo_graph(node, env, port, seconds: float):
         topics = {t: types[0] for t, types in node.get_topic_names_and_types() if not is_hidden(t)}
         direct = collections.defaultdict(list)
         subs = []
+
         def content(data: bytes) -> str:
             # as bench_client.js: after the encapsulation header, without trailing zero bytes (the
             # alignment padding is in the copy other processes get, not in a same-process one)
@@ -247,13 +306,24 @@ def demo_graph(node, env, port, seconds: float):
 
         for topic, type_name in topics.items():
             qos = qos_for(node.get_publishers_info_by_topic(topic), 25, 25)
-            subs.append(node.create_subscription(
-                message_class(type_name), topic,
-                lambda data, topic=topic: direct[topic].append((time.time(), content(data))),
-                qos, raw=True))
+            subs.append(
+                node.create_subscription(
+                    message_class(type_name),
+                    topic,
+                    lambda data, topic=topic: direct[topic].append((time.time(), content(data))),
+                    qos,
+                    raw=True,
+                )
+            )
         bridge_diag = []
-        subs.append(node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: bridge_diag.extend(
-            s for s in m.status if s.name == 'foxglove_bridge: clients'), 50))
+        subs.append(
+            node.create_subscription(
+                DiagnosticArray,
+                '/diagnostics',
+                lambda m: bridge_diag.extend(s for s in m.status if s.name == 'foxglove_bridge: clients'),
+                50,
+            )
+        )
         client = Client(port, ['*'])
         client.wait_subscribed(len(topics) - 1, timeout=60)  # all but those appearing later
         time.sleep(1.0)
@@ -290,13 +360,18 @@ def demo_graph(node, env, port, seconds: float):
             in_window = [t for t, _ in direct[topic] if t0 <= t <= t1]
             c_window = [t for t in client_times[topic] if t0 <= t <= t1]
             print(f'  {topic:44s} {len(in_window) / (t1 - t0):12.1f} {len(c_window) / (t1 - t0):12.1f} {missing:8d}')
-        outbox_full = max((int(v.value) for s in bridge_diag for v in s.values
-                           if v.key.startswith('slow client outbox full')), default=0)
-        oversize = max((int(v.value) for s in bridge_diag for v in s.values
-                        if v.key.startswith('dropped (larger')), default=0)
-        print(f'  demo graph: {len(direct)} topics, {total} messages in the window, {total_missing} missing at '
-              f'the client; bridge diagnostics: outbox full {outbox_full} times, {oversize} oversize drops '
-              f'-> {"keeps up, zero drops" if total_missing == 0 and outbox_full == 0 else "DROPS"}')
+        outbox_full = max(
+            (int(v.value) for s in bridge_diag for v in s.values if v.key.startswith('slow client outbox full')),
+            default=0,
+        )
+        oversize = max(
+            (int(v.value) for s in bridge_diag for v in s.values if v.key.startswith('dropped (larger')), default=0
+        )
+        print(
+            f'  demo graph: {len(direct)} topics, {total} messages in the window, {total_missing} missing at '
+            f'the client; bridge diagnostics: outbox full {outbox_full} times, {oversize} oversize drops '
+            f'-> {"keeps up, zero drops" if total_missing == 0 and outbox_full == 0 else "DROPS"}'
+        )
         return total_missing == 0 and outbox_full == 0
     finally:
         for proc in procs:
@@ -321,8 +396,12 @@ def main():
     os.environ.update(env)
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    bridge = start([executable('live_view', 'foxglove_bridge'), '--ros-args', '-p', 'port:=0',
-                    '-p', 'address:=127.0.0.1'], env, 'foxglove_bridge')
+
+    bridge = start(
+        [executable('live_view', 'foxglove_bridge'), '--ros-args', '-p', 'port:=0', '-p', 'address:=127.0.0.1'],
+        env,
+        'foxglove_bridge',
+    )
     rclpy.init()
     node = rclpy.create_node('bench_bridge')
     executor = SingleThreadedExecutor()
@@ -333,10 +412,17 @@ def main():
     try:
         line = wait_line(bridge, 'ready on ws://')
         port = int(line.split('ready on ws://127.0.0.1:')[1].split()[0])
-        print(f'bench_bridge: foxglove_bridge on port {port}, domain {env["ROS_DOMAIN_ID"]}, '
-              f'{args.seconds:.0f} s phases')
-        for kind, hz in (('sonar_height', 200.0), ('sonar_height', 1000.0), ('sonar_height', None),
-                         ('image_100kB', 30.0), ('image_100kB', 200.0), ('image_100kB', None)):
+        print(
+            f'bench_bridge: foxglove_bridge on port {port}, domain {env["ROS_DOMAIN_ID"]}, {args.seconds:.0f} s phases'
+        )
+        for kind, hz in (
+            ('sonar_height', 200.0),
+            ('sonar_height', 1000.0),
+            ('sonar_height', None),
+            ('image_100kB', 30.0),
+            ('image_100kB', 200.0),
+            ('image_100kB', None),
+        ):
             r = synthetic(node, env, port, kind, args.seconds, hz)
             report_synthetic(f'{kind} at {hz:.0f} Hz' if hz else f'{kind} as fast as possible', r)
         ok = demo_graph(node, env, port, max(10.0, 2 * args.seconds))

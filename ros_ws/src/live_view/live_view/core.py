@@ -18,17 +18,17 @@ from typing import Any, Callable, Iterable, Sequence
 from mcap_bag.msg_definitions import DELIMITER, dependencies, msg_path, split_type
 
 #: Capability strings of the Foxglove WebSocket protocol that this bridge implements.
-CAPABILITIES = ('clientPublish', 'parameters', 'parametersSubscribe', 'services', 'connectionGraph',
-                'assets', 'time')
-DEFAULT_CAPABILITIES = ['clientPublish', 'parameters', 'parametersSubscribe', 'services',
-                        'connectionGraph', 'assets']
+CAPABILITIES = ('clientPublish', 'parameters', 'parametersSubscribe', 'services', 'connectionGraph', 'assets', 'time')
+DEFAULT_CAPABILITIES = ['clientPublish', 'parameters', 'parametersSubscribe', 'services', 'connectionGraph', 'assets']
 #: Message encodings a client may publish with; JSON first so that a client that picks the first
 #: supported encoding (Lichtblick) needs no message definition of its own.
 CLIENT_ENCODINGS = ['json', 'cdr']
 PARAM_SEP = '.'
 #: foxglove_bridge's default ``asset_uri_allowlist``: meshes, textures, URDF and xacro files under package://.
-DEFAULT_ASSET_URI_ALLOWLIST = [r'^package://(?:[-\w%]+/)*[-\w%.]+\.(?:dae|fbx|glb|gltf|jpeg|jpg|mtl|obj|png|stl|tif|tiff'
-                               r'|urdf|webp|xacro)$']
+DEFAULT_ASSET_URI_ALLOWLIST = [
+    r'^package://(?:[-\w%]+/)*[-\w%.]+\.(?:dae|fbx|glb|gltf|jpeg|jpg|mtl|obj|png|stl|tif|tiff'
+    r'|urdf|webp|xacro)$'
+]
 
 
 class NameFilter:
@@ -117,10 +117,17 @@ def split_parameter_name(name: str) -> tuple[str, str]:
 # rcl_interfaces/msg/ParameterType codes
 P_NOT_SET, P_BOOL, P_INTEGER, P_DOUBLE, P_STRING = 0, 1, 2, 3, 4
 P_BYTE_ARRAY, P_BOOL_ARRAY, P_INTEGER_ARRAY, P_DOUBLE_ARRAY, P_STRING_ARRAY = 5, 6, 7, 8, 9
-_VALUE_FIELD = {P_BOOL: 'bool_value', P_INTEGER: 'integer_value', P_DOUBLE: 'double_value',
-                P_STRING: 'string_value', P_BYTE_ARRAY: 'byte_array_value',
-                P_BOOL_ARRAY: 'bool_array_value', P_INTEGER_ARRAY: 'integer_array_value',
-                P_DOUBLE_ARRAY: 'double_array_value', P_STRING_ARRAY: 'string_array_value'}
+_VALUE_FIELD = {
+    P_BOOL: 'bool_value',
+    P_INTEGER: 'integer_value',
+    P_DOUBLE: 'double_value',
+    P_STRING: 'string_value',
+    P_BYTE_ARRAY: 'byte_array_value',
+    P_BOOL_ARRAY: 'bool_array_value',
+    P_INTEGER_ARRAY: 'integer_array_value',
+    P_DOUBLE_ARRAY: 'double_array_value',
+    P_STRING_ARRAY: 'string_array_value',
+}
 
 
 def ros_value_to_native(value) -> Any:
@@ -183,8 +190,7 @@ def native_to_ros_value(native, current_type: int, value_cls):
     return value
 
 
-_INT_TYPES = {'int8', 'uint8', 'int16', 'uint16', 'int32', 'uint32', 'int64', 'uint64', 'byte', 'char',
-              'octet'}
+_INT_TYPES = {'int8', 'uint8', 'int16', 'uint16', 'int32', 'uint32', 'int64', 'uint64', 'byte', 'char', 'octet'}
 _FLOAT_TYPES = {'float', 'double', 'float32', 'float64', 'long double'}
 
 
@@ -210,14 +216,18 @@ def _convert(current, type_name: str, value, where: str):
     if base.startswith('sequence<') or re.search(r'\[\d*\]$', base):
         if not isinstance(value, list):
             raise ValueError(f'{where}: expected a list')
-        element = base[len('sequence<'):-1] if base.startswith('sequence<') else re.sub(r'\[\d*\]$', '', base)
+        element = base[len('sequence<') : -1] if base.startswith('sequence<') else re.sub(r'\[\d*\]$', '', base)
         element = element.split(',')[0].strip()
         if element in _INT_TYPES or element in _FLOAT_TYPES or element in ('boolean', 'bool', 'string'):
             return [_scalar(element, v, where) for v in value]
         factory = type(current[0]) if len(current) else _message_class(element)
         return [fill_message(factory(), v) for v in value]
-    if (base in _INT_TYPES or base in _FLOAT_TYPES or base in ('boolean', 'bool')
-            or base.startswith(('string', 'wstring'))):
+    if (
+        base in _INT_TYPES
+        or base in _FLOAT_TYPES
+        or base in ('boolean', 'bool')
+        or base.startswith(('string', 'wstring'))
+    ):
         return _scalar(base, value, where)
     if isinstance(value, dict):
         return fill_message(current, value)
@@ -246,6 +256,7 @@ def _scalar(kind: str, value, where: str):
 
 def _message_class(type_name: str):
     import importlib
+
     package, _, name = type_name.replace('/msg/', '/').partition('/')
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
@@ -256,6 +267,7 @@ def message_class(type_name: str, kind: str = 'msg'):
     Raises ValueError for an unknown type.
     """
     import importlib
+
     match = re.fullmatch(r'([A-Za-z][A-Za-z0-9_]*)/(?:(?:msg|srv|action)/)?([A-Za-z][A-Za-z0-9_]*)', type_name)
     if not match:
         raise ValueError(f'not a type name: {type_name!r}')
@@ -286,6 +298,7 @@ def service_definitions(type_name: str, share_dir=None) -> tuple[str, str]:
     """
     from mcap_bag.errors import BagError
     from mcap_bag.msg_definitions import ament_share_directory
+
     share_dir = share_dir or ament_share_directory
     package, name = split_type(type_name.replace('/srv/', '/'))
     try:
@@ -323,8 +336,8 @@ class DropCounts:
     """What the bridge could not deliver, by cause."""
 
     slow_client: int = 0  # SDK notices of a full client outbox (each: one or more oldest messages dropped)
-    oversize: int = 0     # messages larger than send_buffer_limit (never queued)
-    rejected: int = 0     # client messages that were not valid for their channel
+    oversize: int = 0  # messages larger than send_buffer_limit (never queued)
+    rejected: int = 0  # client messages that were not valid for their channel
 
 
 @dataclass
@@ -333,9 +346,9 @@ class ClientStats:
 
     address: str
     connected: bool = True
-    channels: set[int] = field(default_factory=set)   # channel ids it subscribes to now
-    outbox_full: int = 0          # notices of its outbox full (the oldest messages dropped)
-    dropped: int = 0              # messages the notices counted (the SDK names a count in some notices)
+    channels: set[int] = field(default_factory=set)  # channel ids it subscribes to now
+    outbox_full: int = 0  # notices of its outbox full (the oldest messages dropped)
+    dropped: int = 0  # messages the notices counted (the SDK names a count in some notices)
     outbox_full_by_channel: dict[int, int] = field(default_factory=dict)  # notices while subscribed, per channel
 
 
@@ -386,8 +399,12 @@ class DropCounter:
     def client_snapshot(self) -> list[ClientStats]:
         """A copy of every client's statistics (disconnected ones until forget_disconnected)."""
         with self._lock:
-            return [ClientStats(c.address, c.connected, set(c.channels), c.outbox_full, c.dropped,
-                                dict(c.outbox_full_by_channel)) for c in self.clients.values()]
+            return [
+                ClientStats(
+                    c.address, c.connected, set(c.channels), c.outbox_full, c.dropped, dict(c.outbox_full_by_channel)
+                )
+                for c in self.clients.values()
+            ]
 
     def forget_disconnected(self) -> None:
         """Drop the clients that have left (after their last statistics were published)."""

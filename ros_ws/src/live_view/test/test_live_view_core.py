@@ -49,6 +49,7 @@ def share(tmp_path):
         if package != 'demo_pkg':
             raise LookupError(package)
         return str(root)
+
     return share_dir, root
 
 
@@ -59,17 +60,20 @@ def test_asset_resolves_under_the_share_directory(share):
     assert open(linked).read() == '<robot name="linked"/>'
 
 
-@pytest.mark.parametrize('uri,reason', [
-    ('package://demo_pkg/../secret.txt', r'"\.\."'),
-    ('package://demo_pkg/urdf/../../secret.txt', r'"\.\."'),
-    ('package://demo_pkg//etc/passwd', 'empty'),
-    ('package://demo_pkg/%2e%2e/secret.txt', 'no such file'),
-    ('package://demo_pkg/urdf\\..\\..\\secret.txt', 'refused'),
-    ('package://demo_pkg/./urdf/drone.urdf', 'refused'),
-    ('file:///etc/passwd', 'only package://'),
-    ('package://other_pkg/x.urdf', 'unknown package'),
-    ('package://demo_pkg/urdf/missing.urdf', 'no such file'),
-])
+@pytest.mark.parametrize(
+    'uri,reason',
+    [
+        ('package://demo_pkg/../secret.txt', r'"\.\."'),
+        ('package://demo_pkg/urdf/../../secret.txt', r'"\.\."'),
+        ('package://demo_pkg//etc/passwd', 'empty'),
+        ('package://demo_pkg/%2e%2e/secret.txt', 'no such file'),
+        ('package://demo_pkg/urdf\\..\\..\\secret.txt', 'refused'),
+        ('package://demo_pkg/./urdf/drone.urdf', 'refused'),
+        ('file:///etc/passwd', 'only package://'),
+        ('package://other_pkg/x.urdf', 'unknown package'),
+        ('package://demo_pkg/urdf/missing.urdf', 'no such file'),
+    ],
+)
 def test_asset_refusals(share, uri, reason):
     share_dir, _ = share
     with pytest.raises(core.AssetError, match=reason):
@@ -91,8 +95,10 @@ def test_asset_uri_allowlist_is_the_stock_default(share):
 
 
 def test_parameter_names_split_at_the_first_dot():
-    assert core.split_parameter_name('/ardrone/altitude_controller.controller') == \
-        ('/ardrone/altitude_controller', 'controller')
+    assert core.split_parameter_name('/ardrone/altitude_controller.controller') == (
+        '/ardrone/altitude_controller',
+        'controller',
+    )
     assert core.split_parameter_name('/n.qos_overrides./clock.depth') == ('/n', 'qos_overrides./clock.depth')
     with pytest.raises(ValueError):
         core.split_parameter_name('controller')
@@ -117,8 +123,9 @@ def test_parameter_values_round_trip_and_keep_the_declared_type():
 
 
 def test_json_fills_nested_messages():
-    msg = core.fill_message(PoseStamped(), {'header': {'frame_id': 'odom', 'stamp': {'sec': 3}},
-                                            'pose': {'position': {'x': 1, 'y': 2.5}}})
+    msg = core.fill_message(
+        PoseStamped(), {'header': {'frame_id': 'odom', 'stamp': {'sec': 3}}, 'pose': {'position': {'x': 1, 'y': 2.5}}}
+    )
     assert msg.header.frame_id == 'odom' and msg.header.stamp.sec == 3
     assert msg.pose.position.x == 1.0 and msg.pose.position.y == 2.5 and msg.pose.orientation.w == 1.0
     twist = core.fill_message(Twist(), {'linear': {'z': 0.5}})
@@ -127,20 +134,26 @@ def test_json_fills_nested_messages():
     assert list(arr.data) == [1.0, 2.0] and arr.layout.dim[0].label == 'a'
 
 
-@pytest.mark.parametrize('data,reason', [
-    ({'dat': 1.0}, "no field 'dat'"),
-    ({'data': 'high'}, 'expected a number'),
-    ({'data': math.nan}, 'not a finite number'),
-    ([1.0], 'expected a JSON object'),
-])
+@pytest.mark.parametrize(
+    'data,reason',
+    [
+        ({'dat': 1.0}, "no field 'dat'"),
+        ({'data': 'high'}, 'expected a number'),
+        ({'data': math.nan}, 'not a finite number'),
+        ([1.0], 'expected a JSON object'),
+    ],
+)
 def test_json_rejects_bad_input(data, reason):
     with pytest.raises(ValueError, match=reason):
         core.fill_message(Float64(), data)
 
 
 def test_message_to_json_and_classes():
-    assert core.message_to_json(core.fill_message(Twist(), {'linear': {'x': 1}}))['linear'] == \
-        {'x': 1.0, 'y': 0.0, 'z': 0.0}
+    assert core.message_to_json(core.fill_message(Twist(), {'linear': {'x': 1}}))['linear'] == {
+        'x': 1.0,
+        'y': 0.0,
+        'z': 0.0,
+    }
     assert core.message_class('std_msgs/msg/Float64') is Float64
     assert core.message_class('std_srvs/srv/Trigger', 'srv').__name__ == 'Trigger'
     with pytest.raises(ValueError, match='unknown type'):
@@ -172,10 +185,13 @@ def test_drop_counter_per_client_and_per_channel():
     """Two clients: only the slow one's notices count against it and against the channels it held
     at each notice; a count the SDK names is added; a client that left is forgotten once reported."""
     counter = core.DropCounter()
-    for line in ('Registered client 127.0.0.1:5000', 'Registered client 127.0.0.1:6000',
-                 'Client 127.0.0.1:5000 subscribed to channel 1 with subscription id 1',
-                 'Client 127.0.0.1:5000 subscribed to channel 2 with subscription id 2',
-                 'Client 127.0.0.1:6000 subscribed to channel 1 with subscription id 1'):
+    for line in (
+        'Registered client 127.0.0.1:5000',
+        'Registered client 127.0.0.1:6000',
+        'Client 127.0.0.1:5000 subscribed to channel 1 with subscription id 1',
+        'Client 127.0.0.1:5000 subscribed to channel 2 with subscription id 2',
+        'Client 127.0.0.1:6000 subscribed to channel 1 with subscription id 1',
+    ):
         counter.sdk_record(line)
     assert counter.sdk_record('outbox for client 127.0.0.1:5000 full')
     assert counter.sdk_record('Client 127.0.0.1:5000 unsubscribed from channel 2')

@@ -47,60 +47,109 @@ from live_view import core
 SERVICE_TIMEOUT_S = 2.0
 
 SPEC = NodeSpec(
-    executable='foxglove_bridge', node_name='foxglove_bridge',
+    executable='foxglove_bridge',
+    node_name='foxglove_bridge',
     description='The ROS graph over the Foxglove WebSocket protocol (foxglove-sdk): every topic as raw CDR with '
-                'its ros2msg schema, client publish, parameters, services, connection graph, time, assets.',
+    'its ros2msg schema, client publish, parameters, services, connection graph, time, assets.',
     parameters=(
-        ParamSpec('port', 8765, 'TCP port of the WebSocket server (0 = any free port)', low=0, high=65535,
-                  read_only=True),
+        ParamSpec(
+            'port', 8765, 'TCP port of the WebSocket server (0 = any free port)', low=0, high=65535, read_only=True
+        ),
         ParamSpec('address', '127.0.0.1', 'address to bind (0.0.0.0 = every interface)', read_only=True),
-        ParamSpec('topic_whitelist', ['.*'], 'regular expressions; topics that match one entirely are advertised',
-                  read_only=True),
-        ParamSpec('client_topic_whitelist', ['.*'], 'regular expressions; topics clients may publish to',
-                  read_only=True),
-        ParamSpec('param_whitelist', ['.*'], 'regular expressions on <node>.<param>; parameters exposed',
-                  read_only=True),
+        ParamSpec(
+            'topic_whitelist',
+            ['.*'],
+            'regular expressions; topics that match one entirely are advertised',
+            read_only=True,
+        ),
+        ParamSpec(
+            'client_topic_whitelist', ['.*'], 'regular expressions; topics clients may publish to', read_only=True
+        ),
+        ParamSpec(
+            'param_whitelist', ['.*'], 'regular expressions on <node>.<param>; parameters exposed', read_only=True
+        ),
         ParamSpec('service_whitelist', ['.*'], 'regular expressions; services clients may call', read_only=True),
-        ParamSpec('asset_uri_allowlist', list(core.DEFAULT_ASSET_URI_ALLOWLIST),
-                  'regular expressions; package:// URIs clients may fetch (default: meshes, textures, URDF, xacro)',
-                  read_only=True),
-        ParamSpec('send_buffer_limit', 10_000_000, 'a message larger than a client\'s send buffer [bytes] is '
-                  'dropped (counted per topic on /diagnostics)', low=1, high=2**31 - 1, unit='bytes', read_only=True),
-        ParamSpec('message_backlog_size', 1024, 'each client\'s send buffer [messages]; a slow client loses the '
-                  'oldest first (counted per client on /diagnostics)', low=1, high=1_000_000, read_only=True),
+        ParamSpec(
+            'asset_uri_allowlist',
+            list(core.DEFAULT_ASSET_URI_ALLOWLIST),
+            'regular expressions; package:// URIs clients may fetch (default: meshes, textures, URDF, xacro)',
+            read_only=True,
+        ),
+        ParamSpec(
+            'send_buffer_limit',
+            10_000_000,
+            'a message larger than a client\'s send buffer [bytes] is dropped (counted per topic on /diagnostics)',
+            low=1,
+            high=2**31 - 1,
+            unit='bytes',
+            read_only=True,
+        ),
+        ParamSpec(
+            'message_backlog_size',
+            1024,
+            'each client\'s send buffer [messages]; a slow client loses the '
+            'oldest first (counted per client on /diagnostics)',
+            low=1,
+            high=1_000_000,
+            read_only=True,
+        ),
         ParamSpec('max_qos_depth', 25, 'largest depth of a bridge subscription', low=1, high=10_000, read_only=True),
         # deeper than the stock bridge's 1: a Python executor starved by a loaded machine must not
         # lose a best-effort sample to a full reader history
-        ParamSpec('min_qos_depth', 25, 'smallest depth of a bridge subscription (the depth is the sum of the '
-                  'publishers\' depths, clamped)', low=1, high=10_000, read_only=True),
-        ParamSpec('include_hidden', False, 'advertise hidden topics and services (a segment starting with _)',
-                  read_only=True),
-        ParamSpec('graph_poll_period', 1.0, 'period of the graph scan for new topics and services', low=0.05,
-                  high=60.0, unit='s', read_only=True),
-        ParamSpec('capabilities', list(core.DEFAULT_CAPABILITIES),
-                  f'capabilities offered to clients ({", ".join(core.CAPABILITIES)}); time is added with '
-                  'use_sim_time', read_only=True),
+        ParamSpec(
+            'min_qos_depth',
+            25,
+            'smallest depth of a bridge subscription (the depth is the sum of the publishers\' depths, clamped)',
+            low=1,
+            high=10_000,
+            read_only=True,
+        ),
+        ParamSpec(
+            'include_hidden', False, 'advertise hidden topics and services (a segment starting with _)', read_only=True
+        ),
+        ParamSpec(
+            'graph_poll_period',
+            1.0,
+            'period of the graph scan for new topics and services',
+            low=0.05,
+            high=60.0,
+            unit='s',
+            read_only=True,
+        ),
+        ParamSpec(
+            'capabilities',
+            list(core.DEFAULT_CAPABILITIES),
+            f'capabilities offered to clients ({", ".join(core.CAPABILITIES)}); time is added with use_sim_time',
+            read_only=True,
+        ),
     ),
     topics=(
-        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable',
-                  'foxglove_bridge: clients (totals) and one status per WebSocket client (slow-client drops)'),
+        TopicSpec(
+            '/diagnostics',
+            'diagnostic_msgs/msg/DiagnosticArray',
+            'pub',
+            'reliable',
+            'foxglove_bridge: clients (totals) and one status per WebSocket client (slow-client drops)',
+        ),
         TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'sub', 'sensor', 'with use_sim_time: sent to clients as time'),
     ),
     notes='Every other topic of the graph is advertised to clients and, while one subscribes, forwarded as raw CDR; '
-          'topics that clients advertise are published into ROS.')
+    'topics that clients advertise are published into ROS.',
+)
 
 
 def qos_for(publishers, max_depth: int, min_depth: int = 1) -> QoSProfile:
     """A subscription QoS every publisher of a topic can serve: best effort if any publisher is
     best effort, transient local only if all are; depth = the sum of their depths, clamped."""
     best_effort = any(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in publishers)
-    latched = bool(publishers) and all(
-        p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
+    latched = bool(publishers) and all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
     depth = sum(max(1, p.qos_profile.depth) for p in publishers) or 1
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=max(min_depth, min(max_depth, depth)),
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max(min_depth, min(max_depth, depth)),
         reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
 
 
 class _SdkLog(logging.Handler):
@@ -156,13 +205,13 @@ class FoxgloveBridge(Node, ServerListener):
         self._lock = threading.Lock()
         self._actions: queue.SimpleQueue = queue.SimpleQueue()
         self._wake = self.create_guard_condition(self._run_actions)
-        self.channels: dict[str, tuple[str, foxglove.Channel]] = {}   # topic -> (type, channel)
+        self.channels: dict[str, tuple[str, foxglove.Channel]] = {}  # topic -> (type, channel)
         self.topic_of_channel: dict[int, str] = {}
-        self.subscribers: dict[str, set[int]] = {}                  # topic -> client ids
+        self.subscribers: dict[str, set[int]] = {}  # topic -> client ids
         self.ros_subs: dict[str, Subscription] = {}
-        self.client_channels: dict[tuple[int, int], dict] = {}      # (client, channel id) -> info
+        self.client_channels: dict[tuple[int, int], dict] = {}  # (client, channel id) -> info
         self.client_publishers: dict[tuple[str, str], object] = {}
-        self.offered_services: dict[str, str] = {}                          # name -> type
+        self.offered_services: dict[str, str] = {}  # name -> type
         self.graph_subscribed = False
         self._param_clients: dict[tuple[str, str], object] = {}
         self._service_clients: dict[str, object] = {}
@@ -181,10 +230,16 @@ class FoxgloveBridge(Node, ServerListener):
         self.fg_context = foxglove.Context()
         try:
             self.server = foxglove.start_server(
-                name='foxglove_bridge (adaptive-nav live_view)', host=self.address, port=self.port,
-                capabilities=caps, server_listener=self, supported_encodings=list(core.CLIENT_ENCODINGS),
+                name='foxglove_bridge (adaptive-nav live_view)',
+                host=self.address,
+                port=self.port,
+                capabilities=caps,
+                server_listener=self,
+                supported_encodings=list(core.CLIENT_ENCODINGS),
                 asset_handler=self._fetch_asset if 'assets' in self.capabilities else None,
-                context=self.fg_context, message_backlog_size=self.backlog)
+                context=self.fg_context,
+                message_backlog_size=self.backlog,
+            )
         except RuntimeError as exc:  # the SDK's FoxgloveError: port in use, bad address
             logging.getLogger('foxglove').removeHandler(self._sdk_log)
             raise OSError(f'cannot serve ws://{self.address}:{self.port}: {exc}') from None
@@ -196,8 +251,10 @@ class FoxgloveBridge(Node, ServerListener):
         self.create_timer(self.graph_period, self._scan_graph)
         self.create_timer(1.0, self._publish_diagnostics)
         self._scan_graph()
-        self.get_logger().info(f'foxglove_bridge ready on ws://{self.address}:{self.bound_port} '
-                               f'(capabilities: {", ".join(sorted(self.capabilities))})')
+        self.get_logger().info(
+            f'foxglove_bridge ready on ws://{self.address}:{self.bound_port} '
+            f'(capabilities: {", ".join(sorted(self.capabilities))})'
+        )
 
     # ---- work handed from the SDK's threads to the ROS thread ------------------------------
 
@@ -235,8 +292,7 @@ class FoxgloveBridge(Node, ServerListener):
 
     def _advertise(self, topic: str, type_name: str):
         try:
-            schema = foxglove.Schema(name=type_name, encoding='ros2msg',
-                                     data=cached_full_text(type_name).encode())
+            schema = foxglove.Schema(name=type_name, encoding='ros2msg', data=cached_full_text(type_name).encode())
         except (BagError, OSError) as exc:
             self.get_logger().warning(f'{topic}: advertised without a schema ({exc})')
             schema = None
@@ -265,8 +321,9 @@ class FoxgloveBridge(Node, ServerListener):
         if topic in self.ros_subs or topic not in self.channels:
             return
         type_name, channel = self.channels[topic]
-        qos = qos_for(self.get_publishers_info_by_topic(topic), self.max_qos_depth,
-                      min(self.min_qos_depth, self.max_qos_depth))
+        qos = qos_for(
+            self.get_publishers_info_by_topic(topic), self.max_qos_depth, min(self.min_qos_depth, self.max_qos_depth)
+        )
         limit = self.send_buffer_limit
 
         def forward(data: bytes, channel=channel, topic=topic):
@@ -276,8 +333,7 @@ class FoxgloveBridge(Node, ServerListener):
             channel.log(data, log_time=time.time_ns())
             self.forwarded += 1
 
-        self.ros_subs[topic] = self.create_subscription(
-            core.message_class(type_name), topic, forward, qos, raw=True)
+        self.ros_subs[topic] = self.create_subscription(core.message_class(type_name), topic, forward, qos, raw=True)
 
     def _unsubscribe(self, client_id: int, topic: str):
         clients = self.subscribers.get(topic, set())
@@ -288,8 +344,7 @@ class FoxgloveBridge(Node, ServerListener):
     # ---- client publish -------------------------------------------------------------------
 
     def on_client_advertise(self, client, channel):
-        self._post(self._client_advertise, client.id, channel.id, channel.topic, channel.encoding,
-                   channel.schema_name)
+        self._post(self._client_advertise, client.id, channel.id, channel.topic, channel.encoding, channel.schema_name)
 
     def on_client_unadvertise(self, client, client_channel_id):
         self._post(self._client_unadvertise, client.id, client_channel_id)
@@ -315,7 +370,11 @@ class FoxgloveBridge(Node, ServerListener):
             qos = qos_for(existing, self.max_qos_depth) if existing else QoSProfile(depth=10)
             self.client_publishers[key] = self.create_publisher(msg_cls, topic, qos)
         self.client_channels[(client_id, channel_id)] = {
-            'topic': topic, 'encoding': encoding, 'cls': msg_cls, 'publisher': self.client_publishers[key]}
+            'topic': topic,
+            'encoding': encoding,
+            'cls': msg_cls,
+            'publisher': self.client_publishers[key],
+        }
 
     def _client_unadvertise(self, client_id, channel_id):
         self.client_channels.pop((client_id, channel_id), None)
@@ -367,21 +426,32 @@ class FoxgloveBridge(Node, ServerListener):
 
     def _node_parameters(self, node: str, names: list[str] | None) -> list[foxglove.Parameter]:
         if names is None:
-            listed = self._call(ListParameters, f'{node}/list_parameters', ListParameters.Request(),
-                                self._param_clients, (node, 'list'))
+            listed = self._call(
+                ListParameters, f'{node}/list_parameters', ListParameters.Request(), self._param_clients, (node, 'list')
+            )
             names = list(listed.result.names)
         names = [n for n in names if self.param_filter(f'{node}{core.PARAM_SEP}{n}')]
         if not names:
             return []
-        values = self._call(GetParameters, f'{node}/get_parameters', GetParameters.Request(names=names),
-                            self._param_clients, (node, 'get')).values
+        values = self._call(
+            GetParameters,
+            f'{node}/get_parameters',
+            GetParameters.Request(names=names),
+            self._param_clients,
+            (node, 'get'),
+        ).values
         if len(values) != len(names):
             # rclpy answers nothing at all when one name has no value (declared without a
             # default): ask one by one and leave those out
             pairs = []
             for name in names:
-                one = self._call(GetParameters, f'{node}/get_parameters', GetParameters.Request(names=[name]),
-                                 self._param_clients, (node, 'get')).values
+                one = self._call(
+                    GetParameters,
+                    f'{node}/get_parameters',
+                    GetParameters.Request(names=[name]),
+                    self._param_clients,
+                    (node, 'get'),
+                ).values
                 if one:
                     pairs.append((name, one[0]))
         else:
@@ -395,8 +465,9 @@ class FoxgloveBridge(Node, ServerListener):
             if value.type == core.P_DOUBLE:
                 result.append(foxglove.Parameter(wire, value=float(native)))
             elif value.type == core.P_DOUBLE_ARRAY:
-                result.append(foxglove.Parameter(wire, value=[float(v) for v in native],
-                                                 type=foxglove.ParameterType.Float64Array))
+                result.append(
+                    foxglove.Parameter(wire, value=[float(v) for v in native], type=foxglove.ParameterType.Float64Array)
+                )
             elif value.type == core.P_BYTE_ARRAY:
                 result.append(foxglove.Parameter(wire, value=native, type=foxglove.ParameterType.ByteArray))
             else:
@@ -436,15 +507,21 @@ class FoxgloveBridge(Node, ServerListener):
         result = []
         for node, items in by_node.items():
             try:
-                current = self._call(GetParameters, f'{node}/get_parameters',
-                                     GetParameters.Request(names=[n for n, _ in items]),
-                                     self._param_clients, (node, 'get'))
+                current = self._call(
+                    GetParameters,
+                    f'{node}/get_parameters',
+                    GetParameters.Request(names=[n for n, _ in items]),
+                    self._param_clients,
+                    (node, 'get'),
+                )
                 request = SetParameters.Request()
                 for (name, native), old in zip(items, current.values, strict=False):
-                    request.parameters.append(ParameterMsg(
-                        name=name, value=core.native_to_ros_value(native, old.type, ParameterValue)))
-                answer = self._call(SetParameters, f'{node}/set_parameters', request,
-                                    self._param_clients, (node, 'set'))
+                    request.parameters.append(
+                        ParameterMsg(name=name, value=core.native_to_ros_value(native, old.type, ParameterValue))
+                    )
+                answer = self._call(
+                    SetParameters, f'{node}/set_parameters', request, self._param_clients, (node, 'set')
+                )
                 for (name, _), outcome in zip(items, answer.results, strict=False):
                     if not outcome.successful:
                         self._refuse(f'{node}.{name}: {outcome.reason or "rejected"}')
@@ -476,17 +553,25 @@ class FoxgloveBridge(Node, ServerListener):
                 request_text, response_text = core.service_definitions(type_name)
                 schema = foxglove.ServiceSchema(
                     name=type_name,
-                    request=foxglove.MessageSchema(encoding='json', schema=foxglove.Schema(
-                        name=type_name + '_Request', encoding='ros2msg', data=request_text.encode())),
-                    response=foxglove.MessageSchema(encoding='json', schema=foxglove.Schema(
-                        name=type_name + '_Response', encoding='ros2msg', data=response_text.encode())))
+                    request=foxglove.MessageSchema(
+                        encoding='json',
+                        schema=foxglove.Schema(
+                            name=type_name + '_Request', encoding='ros2msg', data=request_text.encode()
+                        ),
+                    ),
+                    response=foxglove.MessageSchema(
+                        encoding='json',
+                        schema=foxglove.Schema(
+                            name=type_name + '_Response', encoding='ros2msg', data=response_text.encode()
+                        ),
+                    ),
+                )
                 srv_cls = core.message_class(type_name, 'srv')
             except ValueError as exc:
                 self.get_logger().debug(f'service {name} not offered: {exc}')
                 self.offered_services[name] = type_name  # do not retry every scan
                 continue
-            new.append(foxglove.Service(name=name, schema=schema,
-                                        handler=self._service_handler(name, srv_cls)))
+            new.append(foxglove.Service(name=name, schema=schema, handler=self._service_handler(name, srv_cls)))
             self.offered_services[name] = type_name
         if new:
             self.server.add_services(new)
@@ -504,6 +589,7 @@ class FoxgloveBridge(Node, ServerListener):
             if request.encoding == 'cdr':
                 return serialize_message(response)
             return json.dumps(core.message_to_json(response)).encode()
+
         return handle
 
     # ---- connection graph, time, assets, diagnostics ------------------------------------
@@ -519,10 +605,12 @@ class FoxgloveBridge(Node, ServerListener):
         names_types = names_types if names_types is not None else dict(self.get_topic_names_and_types())
         graph = foxglove.ConnectionGraph()
         for topic in names_types:
-            pubs = sorted({i.node_namespace.rstrip('/') + '/' + i.node_name
-                           for i in self.get_publishers_info_by_topic(topic)})
-            subs = sorted({i.node_namespace.rstrip('/') + '/' + i.node_name
-                           for i in self.get_subscriptions_info_by_topic(topic)})
+            pubs = sorted(
+                {i.node_namespace.rstrip('/') + '/' + i.node_name for i in self.get_publishers_info_by_topic(topic)}
+            )
+            subs = sorted(
+                {i.node_namespace.rstrip('/') + '/' + i.node_name for i in self.get_subscriptions_info_by_topic(topic)}
+            )
             if pubs:
                 graph.set_published_topic(topic, pubs)
             if subs:
@@ -560,14 +648,21 @@ class FoxgloveBridge(Node, ServerListener):
         if oversize:
             problems.append(f'{oversize} messages larger than send_buffer_limit dropped')
         status = DiagnosticStatus(
-            name='foxglove_bridge: clients', hardware_id=f'ws://{self.address}:{self.bound_port}',
+            name='foxglove_bridge: clients',
+            hardware_id=f'ws://{self.address}:{self.bound_port}',
             level=DiagnosticStatus.WARN if problems else DiagnosticStatus.OK,
-            message='; '.join(problems) if problems else 'ok')
-        values = {'channels': len(self.channels), 'subscribed topics': len(self.ros_subs),
-                  'forwarded messages': self.forwarded, 'client messages published': self.client_messages,
-                  'slow client outbox full (oldest dropped)': drops.slow_client,
-                  'dropped (larger than send_buffer_limit)': drops.oversize,
-                  'rejected client messages': drops.rejected, 'services offered': len(self.offered_services)}
+            message='; '.join(problems) if problems else 'ok',
+        )
+        values = {
+            'channels': len(self.channels),
+            'subscribed topics': len(self.ros_subs),
+            'forwarded messages': self.forwarded,
+            'client messages published': self.client_messages,
+            'slow client outbox full (oldest dropped)': drops.slow_client,
+            'dropped (larger than send_buffer_limit)': drops.oversize,
+            'rejected client messages': drops.rejected,
+            'services offered': len(self.offered_services),
+        }
         for topic, n in sorted(self.drops.oversize_topics().items()):
             values[f'dropped (larger than send_buffer_limit) on {topic}'] = n
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
@@ -588,17 +683,25 @@ class FoxgloveBridge(Node, ServerListener):
             if not client.connected:
                 self._last_client_notices.pop(client.address, None)
             level = DiagnosticStatus.WARN if new and client.connected else DiagnosticStatus.OK
-            message = (f'slow client: outbox full {new} times since the last report (oldest messages dropped)'
-                       if new else ('connected' if client.connected else 'disconnected'))
-            values = {'connected': client.connected,
-                      'subscribed topics': ' '.join(sorted(topics.get(c, f'channel {c}') for c in client.channels)),
-                      'outbox full (oldest dropped)': client.outbox_full,
-                      'dropped messages reported by the SDK': client.dropped}
+            message = (
+                f'slow client: outbox full {new} times since the last report (oldest messages dropped)'
+                if new
+                else ('connected' if client.connected else 'disconnected')
+            )
+            values = {
+                'connected': client.connected,
+                'subscribed topics': ' '.join(sorted(topics.get(c, f'channel {c}') for c in client.channels)),
+                'outbox full (oldest dropped)': client.outbox_full,
+                'dropped messages reported by the SDK': client.dropped,
+            }
             for channel, n in sorted(client.outbox_full_by_channel.items()):
                 values[f'outbox full while subscribed to {topics.get(channel, f"channel {channel}")}'] = n
-            status = DiagnosticStatus(name=f'foxglove_bridge: client {client.address}',
-                                      hardware_id=f'ws://{self.address}:{self.bound_port}', level=level,
-                                      message=message)
+            status = DiagnosticStatus(
+                name=f'foxglove_bridge: client {client.address}',
+                hardware_id=f'ws://{self.address}:{self.bound_port}',
+                level=level,
+                message=message,
+            )
             status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
             statuses.append(status)
         return statuses
