@@ -12,7 +12,7 @@ from quad_sim.drone_sim import DroneSimulator
 
 from altitude_control import analyze_cli, controllers as c
 from altitude_control.analysis import margins
-from altitude_control.node_defaults import DEFAULTS, PARAMETERS, controller_from_parameters
+from altitude_control.node_defaults import PARAMETERS, controller_from_parameters
 from robot_common.ardrone_interface import FlightState
 
 

@@ -46,6 +46,7 @@ mass on a rope under the vehicle (a coupled pendulum, nonlinear model only).
 from __future__ import annotations
 
 import math
+from typing import Any
 import sys
 
 from adaptive_nav_interfaces.msg import FlightState as FlightStateMsg, Navdata as NavdataMsg
@@ -196,8 +197,8 @@ class QuadSimNode(Node):
         self.commands_received = 0
         self.last_command: FlightCommand | None = None
         self.clipped = 0
-        self.effects = {'camera_channel': 0, 'led_animation': '-', 'flight_animation': '-', 'recording': False,
-                        'flat_trims': 0, 'calibrations': 0}
+        self.effects: dict[str, Any] = {'camera_channel': 0, 'led_animation': '-', 'flight_animation': '-',
+                                        'recording': False, 'flat_trims': 0, 'calibrations': 0}
         self._animation_until: float | None = None
         self._publish_state()
         self.get_logger().info(
