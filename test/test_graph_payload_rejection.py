@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 import pytest
-from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+from adaptive_nav_interfaces.msg import ControllerState
+from std_msgs.msg import Empty, Float64, String
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -24,11 +25,17 @@ SETPOINT = 1.0
 SETTLE_S = 6.0          # simulated seconds at 1.0 m before the step
 WINDOW = (8.0, 10.0)    # simulated seconds after the step
 WALL_TIMEOUT = 120.0    # per wait; simulated time normally needs a fraction of it
+#: The dissertation's ±1 m/s vertical-speed command in SI on both ends (the controller's
+#: output_units and the simulator's cmd_vel_units agree; the limit is the controller's own).
+SI_DRONE = {'cmd_vel_units': 'si', 'control_vz_max': 1.0}
+SI_CONTROLLER = {'output_units': 'si', 'control_vz_max': 1.0}
 
 
-def _field(msg, name):
-    labels = msg.layout.dim[0].label.split(',')
-    return msg.data[labels.index(name)]
+def _field(msg: ControllerState, name: str) -> float:
+    """A field of the controller's state; ``time`` is the header stamp [s]."""
+    if name == 'time':
+        return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    return getattr(msg, name)
 
 
 def _fly(launcher, probe, controller: str) -> dict:
@@ -36,13 +43,13 @@ def _fly(launcher, probe, controller: str) -> dict:
     ns = f'/{controller}'
     sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
                        params={'use_sim_time': True, 'preset': 'ardrone2', 'model': 'nonlinear',
-                               'actuator_delay': 0.37, 'real_time_factor': 1.0})
+                               'actuator_delay': 0.37, 'real_time_factor': 1.0, **SI_DRONE})
     ctl = launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
-                       params={'use_sim_time': True, 'controller': controller})
+                       params={'use_sim_time': True, 'controller': controller, **SI_CONTROLLER})
     sim.wait_for_output('ready', timeout=30)
     ctl.wait_for_output('ready', timeout=30)
     states = probe.subscribe(String, f'{ns}/state')
-    signals = probe.subscribe(Float64MultiArray, f'{ns}/altitude_controller/state')
+    signals = probe.subscribe(ControllerState, f'{ns}/altitude_controller/state')
     takeoff = probe.publisher(Empty, f'{ns}/takeoff')
     setpoint = probe.publisher(Float64, f'{ns}/altitude_setpoint')
     payload = probe.publisher(Float64, f'{ns}/payload')
@@ -108,12 +115,13 @@ def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
     from geometry_msgs.msg import Twist
     from sensor_msgs.msg import Range
 
-    ctl = launcher.run('altitude_control', 'altitude_controller', params={'controller': 'pv', 'stale_timeout': 0.3})
+    ctl = launcher.run('altitude_control', 'altitude_controller',
+                       params={'controller': 'pv', 'stale_timeout': 0.3, **SI_CONTROLLER})
     ctl.wait_for_output('ready', timeout=30)
     sonar = probe.publisher(Range, 'sonar_height')
     setpoint = probe.publisher(Float64, 'altitude_setpoint')
     commands = probe.subscribe(Twist, 'cmd_vel')
-    signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
+    signals = probe.subscribe(ControllerState, 'altitude_controller/state')
     probe.wait_for_subscriber_node('sonar_height', 'altitude_controller')
     probe.wait_for_subscriber_node('altitude_setpoint', 'altitude_controller')
 
@@ -139,10 +147,12 @@ def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
             assert math.isnan(_field(after[-1], 'integrator'))
     signals.clear()
     time.sleep(0.6)  # no altitude for longer than stale_timeout: zero vertical speed
-    stale = signals.wait(2, WALL_TIMEOUT, lambda m: _field(m, 'stale') == 1.0)[-1]
+    stale = signals.wait(2, WALL_TIMEOUT, lambda m: m.stale)[-1]
     assert _field(stale, 'control') == 0.0
     signals.clear()
     send(0.0, 8)      # back, 1 m below the setpoint: K_p · 1 m = 1.5 m/s, held at the limit
-    saturated = signals.wait(1, WALL_TIMEOUT, lambda m: _field(m, 'saturated') == 1.0)[-1]
+    saturated = signals.wait(1, WALL_TIMEOUT, lambda m: m.saturated)[-1]
     assert _field(saturated, 'control') == pytest.approx(1.0)
+    assert saturated.control_unsaturated > 1.0 and saturated.output_units == ControllerState.UNITS_SI
+    assert saturated.controller_name == 'l1'
     assert all(abs(m.linear.z) <= 1.0 + 1e-9 for m in commands.snapshot())

@@ -107,7 +107,7 @@ def dwell_errors(state_msgs, mission_msgs, settle=3.0):
     for t, m in state_msgs:
         if t >= end:
             break
-        setpoint, altitude = m.data[1], m.data[2]
+        setpoint, altitude = m.setpoint, m.altitude
         if math.isnan(setpoint):
             continue
         if setpoint != current:
@@ -124,8 +124,8 @@ def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     for name in scene.controllers:
         data = demo.read_bag(scene.bag, [f'/{name}/altitude_controller/state', f'/{name}/cmd_vel',
                                          f'/{name}/sonar_height', f'/{name}/altitude_controller/mission'])
-        setpoints = {round(m.data[1], 3) for _, m in data[f'/{name}/altitude_controller/state']
-                     if not math.isnan(m.data[1])}
+        setpoints = {round(m.setpoint, 3) for _, m in data[f'/{name}/altitude_controller/state']
+                     if not math.isnan(m.setpoint)}
         assert {1.0, 2.0, 1.5} <= setpoints
         # The 100 g step leaves PV with a steady offset of about 0.15 m (0.149 m per 100 g in this
         # model), which the conclusion's slow adaptation (gamma = 0.01) does not remove in one dwell.
@@ -157,6 +157,6 @@ def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     assert max(dwell_errors(data['/ardrone/altitude_controller/state'], data['/ardrone/altitude_controller/mission'])) < 0.15
     sequence = [m.data for _, m in data['/ardrone/state']]
     assert sequence[-1] == 'landed' and 'hovering' in sequence
-    setpoints = {round(m.data[1], 3) for _, m in data['/ardrone/altitude_controller/state'] if not math.isnan(m.data[1])}
+    setpoints = {round(m.setpoint, 3) for _, m in data['/ardrone/altitude_controller/state'] if not math.isnan(m.setpoint)}
     assert setpoints == {1.0, 2.0, 1.5}  # the dissertation's mission
     assert_frames_recorded(scene.bag, {'/ardrone': ('', DRONE_FRAMES)})

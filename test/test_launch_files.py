@@ -303,7 +303,7 @@ def test_drone_emulated(launcher, probe, tmp_path):
                                                  'at_port': (INTEGER, ports['at_port']),
                                                  'navdata_port': (INTEGER, ports['navdata_port']),
                                                  'control_vz_max': (DOUBLE, 1.0)},
-                     CONTROLLER: {'controller': (STRING, 'pd')}},
+                     CONTROLLER: {'controller': (STRING, 'pd'), 'control_vz_max': (DOUBLE, 1.0)}},
                     outputs=(rf'ardrone_emulator-1\] ardrone_emulator ready on 127\.0\.0\.1: at={ports["at_port"]} '
                              rf'navdata={ports["navdata_port"]}', r'ardrone_driver_node-1\] .*navdata link up'))
 

@@ -166,7 +166,7 @@ def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: st
                   setpoint_topic: str | None = None, event_topics: list[tuple[str, str]] = (),
                   event_name: str = 'event') -> str:
     """Altitude over time of each (label, sonar_height topic), with the setpoint if recorded
-    (``setpoint_topic``: an altitude_controller/state topic, Float64MultiArray, field 1) and a
+    (``setpoint_topic``: an altitude_controller/state topic, ControllerState ``setpoint``) and a
     vertical line, named ``event_name`` and the labels, at every message of each (label, topic) of
     ``event_topics`` (a payload step)."""
     import matplotlib
@@ -184,7 +184,7 @@ def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: st
         ax.plot(*zip(*points), label=label)
         lines.append(f'{label}: max altitude {max(p[1] for p in points):.3f} m, final {points[-1][1]:.3f} m')
     if setpoint_topic and data[setpoint_topic]:
-        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.data[1] for _, m in data[setpoint_topic]],
+        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.setpoint for _, m in data[setpoint_topic]],
                 'k--', where='post', label='setpoint', lw=1)
     events: list[tuple[float, str]] = sorted((t - t0, label) for label, topic in event_topics for t, _ in data[topic])
     merged: list[tuple[float, list[str]]] = []   # events within 0.2 s of each other share one line
@@ -343,9 +343,10 @@ class AltitudeMissionScene(Scene):
             ns = f'/{name}'
             procs.append(launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
                                     params={'actuator_delay': 0.37, 'noise_std': 0.002, 'seed': 1,
-                                            'frame_prefix': f'{name}/'}))
+                                            'frame_prefix': f'{name}/', 'control_vz_max': 1.0}))
+            # the dissertation's ±1 m/s on both ends (controller and drone share control_vz_max)
             procs.append(launch.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
-                                    params={'controller': name}))
+                                    params={'controller': name, 'control_vz_max': 1.0}))
             states[name] = probe.subscribe(String, f'{ns}/state')
             missions[name] = probe.subscribe(String, f'{ns}/altitude_controller/mission')
         for proc in procs:
@@ -384,7 +385,8 @@ class AltitudeMissionScene(Scene):
         errors = {}
         for name in self.controllers:
             topic = f'/{name}/altitude_controller/state'
-            rows = [(m.data[0], m.data[1], m.data[2]) for _, m in read_bag(self.bag, [topic])[topic]]
+            rows = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.setpoint, m.altitude)
+                    for _, m in read_bag(self.bag, [topic])[topic]]
             segments, current = [], []
             for row in rows:
                 if current and row[1] != current[-1][1]:
@@ -431,7 +433,7 @@ class ArdroneEmulatedScene(Scene):
                             params={'drone_ip': '127.0.0.1', 'at_port': at_port, 'navdata_port': navdata_port,
                                     'control_vz_max': 1.0})
         controller = launch.run('altitude_control', 'altitude_controller', ros_args=['-r', '__ns:=/ardrone'],
-                                params={'controller': 'pv'})
+                                params={'controller': 'pv', 'control_vz_max': 1.0})
         driver.wait_for_output('ready', timeout=30)
         controller.wait_for_output('ready', timeout=30)
         probe = self.probe

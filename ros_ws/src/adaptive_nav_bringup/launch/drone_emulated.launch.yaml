@@ -41,4 +41,5 @@ launch:
       param:
       - {from: "$(find-pkg-share altitude_control)/config/altitude_controller.yaml"}
       - {name: controller, value: "$(var controller)", type: str}
+      - {name: control_vz_max, value: 1.0}
 - node: {pkg: mcap_bag, exec: record, args: "-a -o $(var bag)", output: screen, if: "$(var record)"}

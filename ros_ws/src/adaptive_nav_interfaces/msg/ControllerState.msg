@@ -14,8 +14,11 @@ float64 theta2                    # adaptive parameter theta_2 (MRAC)
 float64 control                   # u after saturation, in output_units
 float64 control_unsaturated       # u before saturation, in output_units
 string output_units               # units of control: "m/s" (SI) or "fraction" of control_vz_max
+string UNITS_SI = "m/s"                 # cmd_vel.linear.z in m/s (output_units:=si)
+string UNITS_NORMALIZED = "fraction"    # ardrone_autonomy's fraction of control_vz_max (output_units:=normalized)
 float64 velocity                  # vertical velocity used by the controller [m/s]
-bool saturated                    # control != control_unsaturated
+bool saturated                    # control != control_unsaturated: the controller's own limit
+                                  # min(output_limit, control_vz_max) was reached (never the drone's)
 bool stale                        # no altitude for stale_timeout: zero vertical speed is commanded
 float64 integrator                # integral of (r - y) dt [m s] (piv)
 float64 sigma_hat                 # L1 estimate of the matched uncertainty

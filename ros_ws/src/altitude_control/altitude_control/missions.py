@@ -18,6 +18,8 @@ from dataclasses import dataclass
 DISSERTATION_MISSION = ((1.0, 5.0), (2.0, 5.0), (1.0, 5.0), (1.5, 12.5))
 
 IDLE, APPROACHING, DWELLING, LANDING, DONE, FAILED = 'idle', 'approaching', 'dwelling', 'landing', 'done', 'failed'
+#: Why a mission failed (:attr:`MissionRunner.failure`): a waypoint not reached in time, or stopped.
+TIMEOUT, ABORTED = 'timeout', 'aborted'
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,22 @@ def parse_mission(flat, max_altitude: float = 10.0) -> tuple[Waypoint, ...]:
 
 
 def flatten_mission(waypoints) -> list[float]:
+    """[alt0, dwell0, alt1, dwell1, ...] of ``waypoints`` (the ``mission`` parameter's form)."""
     return [float(v) for w in waypoints for v in (w.altitude, w.dwell)]
+
+
+def mission_from_goal(altitudes, dwell_times, max_altitude: float = 10.0) -> tuple[Waypoint, ...]:
+    """The waypoints of an ``AltitudeMission`` goal: one altitude [m] and one dwell time [s] each
+    (``dwell_times`` empty = no dwell). Returns the waypoints; raises ValueError with the reason
+    for an empty goal, mismatched lists or a non-finite / out-of-range value."""
+    altitudes, dwell_times = [float(a) for a in altitudes], [float(d) for d in dwell_times]
+    if not altitudes:
+        raise ValueError('the goal has no waypoint')
+    if dwell_times and len(dwell_times) != len(altitudes):
+        raise ValueError(f'{len(altitudes)} altitudes but {len(dwell_times)} dwell times '
+                         '(give one per altitude, or none)')
+    dwell_times = dwell_times or [0.0] * len(altitudes)
+    return parse_mission([v for pair in zip(altitudes, dwell_times) for v in pair], max_altitude)
 
 
 class MissionRunner:
@@ -67,6 +84,8 @@ class MissionRunner:
         self.index = -1
         self._phase_start = 0.0
         self.message = ''
+        self.failure: str | None = None   # TIMEOUT or ABORTED once FAILED
+        self.reached = 0                   # waypoints reached (dwell started)
 
     @property
     def active(self) -> bool:
@@ -87,6 +106,7 @@ class MissionRunner:
     def abort(self, reason: str = 'aborted') -> None:
         if self.active:
             self.state = FAILED
+            self.failure = ABORTED
             self.message = reason
 
     def update(self, t: float, altitude: float) -> float | None:
@@ -97,9 +117,11 @@ class MissionRunner:
         if self.state == APPROACHING:
             if math.isfinite(altitude) and abs(altitude - wp.altitude) <= self.tolerance:
                 self.state, self._phase_start = DWELLING, t
+                self.reached += 1
                 self.message = f'waypoint {self.index + 1}/{len(self.waypoints)}: at {wp.altitude:.2f} m, dwell {wp.dwell:g} s'
             elif t - self._phase_start > self.approach_timeout:
                 self.state = FAILED
+                self.failure = TIMEOUT
                 self.message = (f'waypoint {self.index + 1}/{len(self.waypoints)} ({wp.altitude:.2f} m) '
                                 f'not reached within {self.approach_timeout:g} s')
                 return self.setpoint
@@ -113,6 +135,11 @@ class MissionRunner:
             nxt = self.waypoints[self.index]
             self.message = f'waypoint {self.index + 1}/{len(self.waypoints)}: going to {nxt.altitude:.2f} m'
         return self.setpoint
+
+    @property
+    def finished(self) -> bool:
+        """True once the mission is over: complete (landing or done) or failed."""
+        return self.state in (LANDING, DONE, FAILED)
 
     def finish_landing(self) -> None:
         """The node calls this once it has sent the land command."""

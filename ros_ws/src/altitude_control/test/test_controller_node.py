@@ -11,7 +11,8 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import Range
-from std_msgs.msg import Empty, Float64, Float64MultiArray, String
+from adaptive_nav_interfaces.msg import ControllerState
+from std_msgs.msg import Empty, Float64, String
 
 pytestmark = [pytest.mark.ros]
 
@@ -24,11 +25,16 @@ MISSION = {'arx2': [1.5, 1.5, 0.8, 1.5], 'nonlinear': [1.5, 3.0, 0.8, 3.0]}
 DWELL_TOLERANCE = 0.08
 OVERSHOOT = {'arx2': 0.15, 'nonlinear': 0.25}
 REAL_TIME_FACTOR = 4.0
+#: The dissertation's ±1 m/s in SI on both ends (controller output_units = simulator cmd_vel_units).
+SI_DRONE = {'cmd_vel_units': 'si', 'control_vz_max': 1.0}
+SI_CONTROLLER = {'output_units': 'si', 'control_vz_max': 1.0}
 
 
-def _field(msg, name):
-    labels = msg.layout.dim[0].label.split(',')
-    return msg.data[labels.index(name)]
+def _field(msg: ControllerState, name: str) -> float:
+    """A field of the controller's state; ``time`` is the header stamp [s]."""
+    if name == 'time':
+        return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    return getattr(msg, name)
 
 
 @pytest.mark.slow
@@ -38,15 +44,16 @@ def _field(msg, name):
     ('pv', 0.37, 'odom', 'arx2'), ('pv_mrac', 0.37, 'sonar_height', 'nonlinear')])
 def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, delay, source, model):
     sim = launcher.run('quad_sim', 'quad_sim_node',
-                       params={'model': model, 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR})
+                       params={'model': model, 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR,
+                               **SI_DRONE})
     ctl = launcher.run('altitude_control', 'altitude_controller',
                        params={'use_sim_time': True, 'controller': controller, 'mission': MISSION[model],
                                'mission_tolerance': 0.05, 'land_at_end': True, 'altitude_source': source,
-                               'velocity_source': 'odom' if source == 'odom' else 'hpf'})
+                               'velocity_source': 'odom' if source == 'odom' else 'hpf', **SI_CONTROLLER})
     sim.wait_for_output('ready', timeout=20)
     ctl.wait_for_output('ready', timeout=20)
     states = probe.subscribe(String, 'state')
-    signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
+    signals = probe.subscribe(ControllerState, 'altitude_controller/state')
     progress = probe.subscribe(String, 'altitude_controller/mission')
     commands = probe.subscribe(Twist, 'cmd_vel')
     takeoff = probe.publisher(Empty, 'takeoff')
@@ -99,7 +106,7 @@ def test_stale_altitude_commands_zero_vertical_speed_and_switching_is_bumpless(l
     sonar = probe.publisher(Range, 'sonar_height')
     setpoint = probe.publisher(Float64, 'altitude_setpoint')
     commands = probe.subscribe(Twist, 'cmd_vel')
-    signals = probe.subscribe(Float64MultiArray, 'altitude_controller/state')
+    signals = probe.subscribe(ControllerState, 'altitude_controller/state')
     diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
     probe.wait_for_subscribers(sonar)
     probe.wait_for_subscribers(setpoint)
@@ -114,7 +121,14 @@ def test_stale_altitude_commands_zero_vertical_speed_and_switching_is_bumpless(l
     send(0.5)
     climbing = commands.wait(3, 5.0, lambda m: m.linear.z > 0.5)[-1]
     assert climbing.angular.x == pytest.approx(0.01)
-    assert climbing.linear.z == pytest.approx(1.0)  # K_p · 0.5 m = 1.0, at the ±1 m/s limit
+    # defaults: ardrone_autonomy's normalized cmd_vel, control_vz_max 0.7 m/s. K_p · 0.5 m = 1.0 m/s
+    # is beyond the drone's 0.7 m/s: the controller saturates there itself (fraction 1.0), says so
+    # in its state, and the drone has nothing left to clip.
+    assert climbing.linear.z == pytest.approx(1.0)
+    state = signals.wait(1, 5.0, lambda m: m.saturated)[-1]
+    assert state.output_units == ControllerState.UNITS_NORMALIZED and state.controller_name == 'pv'
+    assert state.control == pytest.approx(1.0) and state.control_unsaturated == pytest.approx(1.0 / 0.7)
+    assert state.header.frame_id == 'base_link' and state.waypoint_index == 0
 
     send(math.inf, 2)  # REP 117 "no return": dropped, counted
     commands.clear()
@@ -134,6 +148,6 @@ def test_stale_altitude_commands_zero_vertical_speed_and_switching_is_bumpless(l
     after = signals.wait(3, 5.0)
     assert all(math.isfinite(_field(m, 'theta1')) for m in after[-2:])  # the MRAC is running
     # bumpless: the first MRAC command equals the PV law at that instant (θ = 0, no kick)
-    assert abs(_field(after[-1], 'control') - 2.0 * 0.1) < 0.1
+    assert abs(_field(after[-1], 'control') - 2.0 * 0.1 / 0.7) < 0.1 / 0.7  # as a fraction of 0.7 m/s
     bad = _set_parameter(probe, 'altitude_controller', 'controller', 'pid')
     assert not bad.successful and 'unknown controller' in bad.reason

@@ -7,17 +7,26 @@ Subscribes
   ``altitude_setpoint`` (std_msgs/Float64, m): fly to this altitude (aborts a running mission).
   ``start_mission`` / ``stop_mission`` (std_msgs/Empty): run / abort the waypoint ``mission``.
 Publishes
-  ``cmd_vel`` (geometry_msgs/Twist): linear.z = vertical-speed command [m/s], every ``sample_time``
-  while controlling, with angular.x = ``non_hover_flag`` (ardrone_autonomy's "not hover" flag,
-  so a zero command is never the all-zero auto-hover). Nothing is published before the first
-  setpoint; on shutdown one all-zero Twist hands the drone back to its auto-hover.
-  ``altitude_controller/state`` (std_msgs/Float64MultiArray), one per sample, layout
-  :data:`STATE_FIELDS` (also in ``layout.dim[0].label``): time, setpoint, altitude, error r − y,
-  reference-model output y_m, θ1, θ2, control u, u before saturation, velocity used,
-  saturated (0/1), stale (0/1), then the integrator state ∫(r − y) dt (``piv``) and the L1
-  estimates σ̂, ω̂ and the altitude prediction error ẑ − z (``l1``). Fields a controller does not
-  have are NaN (the MRAC ones for the fixed-gain controllers, and so on).
+  ``cmd_vel`` (geometry_msgs/Twist): linear.z = the vertical-speed command in ``output_units``
+  (:mod:`altitude_control.output_units`: ``normalized`` = fraction of ``control_vz_max``, as
+  ardrone_autonomy; ``si`` = m/s), every ``sample_time`` while controlling, with angular.x =
+  ``non_hover_flag`` (ardrone_autonomy's "not hover" flag, so a zero command is never the
+  all-zero auto-hover). The controller saturates at min(output_limit, control_vz_max) itself, so
+  the drone never clips its command. Nothing is published before the first setpoint; on shutdown
+  one all-zero Twist hands the drone back to its auto-hover.
+  ``altitude_controller/state`` (adaptive_nav_interfaces/msg/ControllerState), one per sample,
+  stamped with the sample time: setpoint, altitude, error r − y, reference-model output y_m, θ1,
+  θ2, control before and after saturation (in ``output_units``), velocity used, saturated, stale,
+  the PIV integrator, the L1 estimates, and the running mission's waypoint index / count /
+  altitude. Fields a controller does not have are NaN.
   ``altitude_controller/mission`` (std_msgs/String): mission progress on every change.
+Action
+  ``altitude_mission`` (adaptive_nav_interfaces/action/AltitudeMission): fly the goal's
+  waypoints; feedback every sample (waypoint, setpoint, altitude, error, mission time); result
+  reached, or failed with a code and reason (invalid goal, waypoint timeout — also logged at
+  WARN —, aborted by stop_mission / altitude_setpoint / start_mission / a new goal, cancelled).
+  The goal completes from the control timer: the execute callback only awaits a future, so the
+  single-threaded executor is never blocked.
   ``land`` (std_msgs/Empty): sent once at the end of a mission when ``land_at_end``.
   ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) at 1 Hz: altitude stale (WARN), dropped
   measurements, controller, mission state.
@@ -36,33 +45,40 @@ from __future__ import annotations
 import math
 import sys
 
+from adaptive_nav_interfaces.action import AltitudeMission
+from adaptive_nav_interfaces.msg import ControllerState
+from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.task import Future
 from sensor_msgs.msg import Range
-from std_msgs.msg import Empty, Float64, Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Empty, Float64, String
 
 from robot_common.node_runtime import declare, run_node
 
-from altitude_control.missions import (DISSERTATION_MISSION, LANDING, MissionRunner, flatten_mission,
-                                       parse_mission)
+from altitude_control import output_units
+from altitude_control.missions import (DISSERTATION_MISSION, FAILED, LANDING, TIMEOUT, MissionRunner,
+                                       flatten_mission, mission_from_goal, parse_mission)
 from altitude_control.node_defaults import PARAMETERS, controller_from_parameters
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-STATE_FIELDS = ('time', 'setpoint', 'altitude', 'error', 'model_output', 'theta1', 'theta2', 'control',
-                'control_unsaturated', 'velocity', 'saturated', 'stale', 'integrator', 'sigma_hat',
-                'omega_hat', 'prediction_error')
+Result = AltitudeMission.Result
 NODE_PARAMETERS = {
     'stale_timeout': (0.5, 'no altitude for this long [s] → zero vertical speed, diagnostics WARN', 0.05, 10.0),
     'non_hover_flag': (0.01, 'angular.x sent with every command so that it is never the auto-hover', 1e-5, 0.1),
     'mission_tolerance': (0.1, 'a waypoint is reached within this altitude error [m]', 0.01, 1.0),
     'mission_approach_timeout': (30.0, 'a waypoint not reached within this time [s] fails the mission', 1.0, 600.0),
     'diagnostics_period': (1.0, 'period of /diagnostics [s]', 0.1, 10.0),
+    'control_vz_max': (0.7, "the drone's control_vz_max [m/s] (set both alike): the normalized unit, and a "
+                       'bound on the saturation', 0.2, 2.0),
 }
+MAX_MISSION_ALTITUDE = 10.0  # m
 
 
 class AltitudeControllerNode(Node):
@@ -71,24 +87,33 @@ class AltitudeControllerNode(Node):
         self.params = {}
         for name, (default, description, low, high) in {**PARAMETERS, **NODE_PARAMETERS}.items():
             self.params[name] = declare(self, name, default, description, low=low, high=high)
+        self.params['output_units'] = declare(
+            self, 'output_units', 'normalized', 'what cmd_vel.linear.z carries: normalized (fraction of '
+            "control_vz_max, ardrone_autonomy's cmd_vel) or si (m/s); match the drone's cmd_vel_units",
+            additional_constraints='one of: ' + ', '.join(output_units.OUTPUT_UNITS))
         self.altitude_source = declare(self, 'altitude_source', 'sonar_height',
                                        'altitude input: sonar_height (Range) or odom (Odometry pose z)',
                                        read_only=True)
         self.velocity_source = declare(self, 'velocity_source', 'hpf',
                                        'velocity feedback: hpf (estimated from the altitude) or odom '
                                        '(twist.linear.z; needs altitude_source odom)', read_only=True)
+        self.frame_id = declare(self, 'frame_id', 'base_link', 'frame_id of the state messages', read_only=True)
         if self.altitude_source not in ('sonar_height', 'odom'):
             raise ValueError(f'altitude_source must be sonar_height or odom, got {self.altitude_source!r}')
         if self.velocity_source not in ('hpf', 'odom') or (self.velocity_source == 'odom'
                                                              and self.altitude_source != 'odom'):
             raise ValueError('velocity_source must be hpf, or odom together with altitude_source odom')
+        output_units.check_units(self.params['output_units'])
         mission = declare(self, 'mission', flatten_mission(parse_mission(DISSERTATION_MISSION)),
                           'waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)')
         self.params['mission'] = list(mission)
         self.params['land_at_end'] = declare(self, 'land_at_end', True, 'send land at the end of a mission')
         self.waypoints = parse_mission(self.params['mission'])
-        self.controller = controller_from_parameters(self.params)
-        self.mission = None
+        self.controller = controller_from_parameters(self._controller_parameters(self.params))
+        self.mission: MissionRunner | None = None
+        self.goal_handle = None        # the action goal the running mission belongs to
+        self.goal_future: Future | None = None
+        self.mission_start = 0.0
 
         self.altitude = math.nan
         self.velocity = None
@@ -101,7 +126,7 @@ class AltitudeControllerNode(Node):
         self.samples = 0
 
         self.cmd_pub = self.create_publisher(Twist, 'cmd_vel', RELIABLE)
-        self.state_pub = self.create_publisher(Float64MultiArray, 'altitude_controller/state', RELIABLE)
+        self.state_pub = self.create_publisher(ControllerState, 'altitude_controller/state', RELIABLE)
         self.mission_pub = self.create_publisher(String, 'altitude_controller/mission', RELIABLE)
         self.land_pub = self.create_publisher(Empty, 'land', RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
@@ -112,14 +137,31 @@ class AltitudeControllerNode(Node):
         self.create_subscription(Float64, 'altitude_setpoint', self._on_setpoint, RELIABLE)
         self.create_subscription(Empty, 'start_mission', self._on_start_mission, RELIABLE)
         self.create_subscription(Empty, 'stop_mission', self._on_stop_mission, RELIABLE)
+        self.action_server = ActionServer(self, AltitudeMission, 'altitude_mission', self._execute_goal,
+                                          goal_callback=lambda _goal: GoalResponse.ACCEPT,
+                                          cancel_callback=lambda _handle: CancelResponse.ACCEPT)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.timer = self.create_timer(self.params['sample_time'], self._on_sample)
         self.diag_timer = self.create_timer(self.params['diagnostics_period'], self._publish_diagnostics)
+        self._log_limit()
         self.get_logger().info(
             f'altitude controller ready: {self.controller.kind} gains {self.controller.gains}, '
-            f'Ts {self.controller.sample_time} s, limit ±{self.controller.output_limit} m/s, '
-            f'altitude from {self.altitude_source}')
+            f'Ts {self.controller.sample_time} s, limit ±{self.controller.output_limit:g} m/s, '
+            f'cmd_vel in {self.params["output_units"]}, altitude from {self.altitude_source}')
+
+    @staticmethod
+    def _controller_parameters(params: dict) -> dict:
+        """The controller's parameters with the saturation bounded by the drone's control_vz_max."""
+        return dict(params, output_limit=output_units.saturation_limit(params['output_limit'],
+                                                                       params['control_vz_max']))
+
+    def _log_limit(self):
+        if self.params['output_limit'] > self.params['control_vz_max']:
+            self.get_logger().info(
+                f'output_limit {self.params["output_limit"]:g} m/s is above the drone\'s control_vz_max '
+                f'{self.params["control_vz_max"]:g} m/s: the controller saturates at '
+                f'±{self.params["control_vz_max"]:g} m/s (reported in altitude_controller/state.saturated)')
 
     # -- inputs -------------------------------------------------------------------------------
     def _now(self) -> float:
@@ -144,9 +186,7 @@ class AltitudeControllerNode(Node):
             self.dropped += 1
             self.get_logger().warn(f'dropped invalid altitude setpoint {msg.data}')
             return
-        if self.mission is not None and self.mission.active:
-            self.mission.abort('aborted by an altitude_setpoint')
-            self._publish_mission()
+        self._abort_mission('aborted by an altitude_setpoint')
         self._set_setpoint(float(msg.data))
 
     def _set_setpoint(self, value):
@@ -155,18 +195,93 @@ class AltitudeControllerNode(Node):
         self.setpoint = value
 
     def _on_start_mission(self, _msg):
-        self.mission = MissionRunner(self.waypoints, tolerance=self.params['mission_tolerance'],
+        self._abort_mission('aborted by start_mission')
+        self._start_mission(self.waypoints, self.params['land_at_end'])
+
+    def _start_mission(self, waypoints, land_at_end: bool):
+        self.mission = MissionRunner(waypoints, tolerance=self.params['mission_tolerance'],
                                      approach_timeout=self.params['mission_approach_timeout'],
-                                     land_at_end=self.params['land_at_end'])
-        self.mission.start(self._now())
+                                     land_at_end=land_at_end)
+        self.mission_start = self._now()
+        self.mission.start(self.mission_start)
         self._set_setpoint(self.mission.setpoint)
-        self.get_logger().info(f'mission started: {len(self.waypoints)} waypoints')
+        self.get_logger().info(f'mission started: {len(waypoints)} waypoints')
         self._publish_mission()
 
     def _on_stop_mission(self, _msg):
+        self._abort_mission('stopped by stop_mission')
+
+    def _abort_mission(self, reason: str, code: int = Result.ABORTED):
+        """Stop a running mission (the setpoint stays); its action goal, if any, ends with ``code``."""
         if self.mission is not None and self.mission.active:
-            self.mission.abort('stopped by stop_mission')
+            self.mission.abort(reason)
+            self.get_logger().info(f'mission {reason}')
             self._publish_mission()
+            self._finish_goal(code, reason)
+
+    # -- the mission action -------------------------------------------------------------------
+    async def _execute_goal(self, goal_handle):
+        """Start the goal's mission and await its end; the control timer completes the future."""
+        goal = goal_handle.request
+        future = Future()
+        try:
+            waypoints = mission_from_goal(goal.altitudes, goal.dwell_times, MAX_MISSION_ALTITUDE)
+        except ValueError as exc:
+            self.get_logger().warn(f'altitude_mission goal refused: {exc}')
+            goal_handle.abort()
+            return Result(success=False, error_code=Result.INVALID_GOAL, error_msg=str(exc))
+        self._abort_mission('aborted by a new altitude_mission goal')
+        self._start_mission(waypoints, bool(goal.land_at_end))
+        self.goal_handle, self.goal_future = goal_handle, future
+        return await future
+
+    def _finish_goal(self, code: int, reason: str = ''):
+        """End the running action goal (if any) with ``code`` (Result.NONE = reached)."""
+        handle, future = self.goal_handle, self.goal_future
+        if handle is None or future is None:
+            return
+        self.goal_handle = self.goal_future = None
+        reached = self.mission.reached if self.mission is not None else 0
+        result = Result(success=code == Result.NONE, error_code=code, error_msg=reason, waypoints_reached=reached)
+        if code == Result.NONE:
+            handle.succeed()
+        elif code == Result.CANCELED:
+            handle.canceled()
+        else:
+            handle.abort()
+        future.set_result(result)
+
+    def _mission_step(self, now: float):
+        """Advance the running mission one sample: setpoint, land, goal feedback and result."""
+        if self.goal_handle is not None and self.goal_handle.is_cancel_requested:
+            self._abort_mission('cancelled by the action client', Result.CANCELED)
+            return
+        before = self.mission.state, self.mission.index
+        sp = self.mission.update(now, self.altitude)
+        if self.mission.state == LANDING:
+            self.land_pub.publish(Empty())
+            self.mission.finish_landing()
+            self.setpoint = None  # the drone lands by itself: stop commanding
+            self.get_logger().info('mission complete: land sent')
+        elif sp is not None:
+            self.setpoint = sp
+        if (self.mission.state, self.mission.index) != before:
+            self._publish_mission()
+            if self.mission.state == FAILED and self.mission.failure == TIMEOUT:
+                stale = self.altitude_time is None or now - self.altitude_time > self.params['stale_timeout']
+                self.get_logger().warn(f'mission failed: {self.mission.message}'
+                                       + (' (altitude stale)' if stale else ''))
+                self._finish_goal(Result.ALTITUDE_STALE if stale else Result.WAYPOINT_TIMEOUT, self.mission.message)
+            elif self.mission.finished and self.mission.state != FAILED:
+                self._finish_goal(Result.NONE, self.mission.message)
+        if self.goal_handle is not None and self.mission.active:
+            wp = self.mission.waypoints[self.mission.index]
+            error = wp.altitude - self.altitude if math.isfinite(self.altitude) else math.nan
+            elapsed = max(0.0, now - self.mission_start)
+            self.goal_handle.publish_feedback(AltitudeMission.Feedback(
+                current_waypoint=self.mission.index + 1, waypoint_count=len(self.mission.waypoints),
+                setpoint=wp.altitude, altitude=self.altitude, error=error,
+                mission_time=Duration(sec=int(elapsed), nanosec=int((elapsed % 1.0) * 1e9))))
 
     # -- parameters ---------------------------------------------------------------------------
     def _merged(self, parameters):
@@ -178,8 +293,9 @@ class AltitudeControllerNode(Node):
     def _validate_parameters(self, parameters):
         merged = self._merged(parameters)
         try:
-            controller_from_parameters(merged)
+            controller_from_parameters(self._controller_parameters(merged))
             parse_mission(merged['mission'])
+            output_units.check_units(merged['output_units'])
         except (ValueError, TypeError, KeyError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         if any(p.name == 'mission' for p in parameters) and self.mission is not None and self.mission.active:
@@ -191,10 +307,11 @@ class AltitudeControllerNode(Node):
         self.params = self._merged(parameters)
         if 'mission' in names:
             self.waypoints = parse_mission(self.params['mission'])
-        if names & set(PARAMETERS):
+        if names & (set(PARAMETERS) | {'control_vz_max'}):
             old = self.controller.kind
-            self.controller = controller_from_parameters(self.params)
+            self.controller = controller_from_parameters(self._controller_parameters(self.params))
             self._reset_controller()
+            self._log_limit()
             self.get_logger().info(f'controller {old} → {self.controller.kind}, gains {self.controller.gains}')
         if 'sample_time' in names:
             self.timer.cancel()
@@ -213,17 +330,7 @@ class AltitudeControllerNode(Node):
     def _on_sample(self):
         now = self._now()
         if self.mission is not None and self.mission.active:
-            before = self.mission.state, self.mission.index
-            sp = self.mission.update(now, self.altitude)
-            if self.mission.state == LANDING:
-                self.land_pub.publish(Empty())
-                self.mission.finish_landing()
-                self.setpoint = None  # the drone lands by itself: stop commanding
-                self.get_logger().info('mission complete: land sent')
-            elif sp is not None:
-                self.setpoint = sp
-            if (self.mission.state, self.mission.index) != before:
-                self._publish_mission()
+            self._mission_step(now)
         if self.setpoint is None:
             return
         stale = self.altitude_time is None or now - self.altitude_time > self.params['stale_timeout']
@@ -241,20 +348,29 @@ class AltitudeControllerNode(Node):
         self.last_u = u
         self.samples += 1
         cmd = Twist()
-        cmd.linear.z = float(u)
+        cmd.linear.z = output_units.command_value(u, self.params['output_units'], self.params['control_vz_max'])
         cmd.angular.x = float(self.params['non_hover_flag'])
         self.cmd_pub.publish(cmd)
-        self._publish_state(now, u)
+        self._publish_state(u)
 
-    def _publish_state(self, now, u):
+    def _publish_state(self, u: float):
         s = self.controller.signals
-        msg = Float64MultiArray()
-        msg.layout.dim = [MultiArrayDimension(label=','.join(STATE_FIELDS), size=len(STATE_FIELDS),
-                                              stride=len(STATE_FIELDS))]
-        msg.data = [float(v) for v in (now, self.setpoint, self.altitude, s.error, s.model_output, s.theta1,
-                                       s.theta2, u, s.unsaturated if not self.stale else 0.0, s.velocity,
-                                       1.0 if s.saturated and not self.stale else 0.0, 1.0 if self.stale else 0.0,
-                                       s.integrator, s.sigma_hat, s.omega_hat, s.prediction_error)]
+        units, vz_max = self.params['output_units'], self.params['control_vz_max']
+        msg = ControllerState(
+            controller_name=self.controller.kind, setpoint=float(self.setpoint), altitude=float(self.altitude),
+            error=float(s.error), reference_model_output=float(s.model_output), theta1=float(s.theta1),
+            theta2=float(s.theta2), control=output_units.command_value(u, units, vz_max),
+            control_unsaturated=output_units.command_value(s.unsaturated if not self.stale else 0.0, units, vz_max),
+            output_units=output_units.UNIT_LABELS[units], velocity=float(s.velocity),
+            saturated=bool(s.saturated and not self.stale), stale=bool(self.stale), integrator=float(s.integrator),
+            sigma_hat=float(s.sigma_hat), omega_hat=float(s.omega_hat), prediction_error=float(s.prediction_error),
+            waypoint_altitude=math.nan)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = self.frame_id
+        if self.mission is not None and self.mission.active:
+            msg.waypoint_index = self.mission.index + 1
+            msg.waypoint_count = len(self.mission.waypoints)
+            msg.waypoint_altitude = self.mission.waypoints[self.mission.index].altitude
         self.state_pub.publish(msg)
 
     def _publish_mission(self):
@@ -277,6 +393,8 @@ class AltitudeControllerNode(Node):
                   'setpoint': str(self.setpoint), 'altitude': f'{self.altitude:.3f}',
                   'altitude_age': f'{age:.3f}', 'stale': str(self.stale), 'stale_events': str(self.stale_events),
                   'dropped': str(self.dropped), 'samples': str(self.samples),
+                  'output_units': self.params['output_units'],
+                  'saturation': f'{self.controller.output_limit:g} m/s',
                   'mission': self.mission.state if self.mission is not None else 'none'}
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
@@ -284,6 +402,7 @@ class AltitudeControllerNode(Node):
         self.diag_pub.publish(msg)
 
     def on_shutdown(self):
+        self._abort_mission('the controller shut down')
         if self.setpoint is not None:
             self.cmd_pub.publish(Twist())  # all zero: hand over to the drone's auto-hover
 
