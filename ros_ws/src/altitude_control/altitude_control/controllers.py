@@ -51,13 +51,14 @@ import numpy as np
 import scipy.linalg
 
 from .filters import Biquad, high_pass_filter, reference_model, sensitivity_filter
+from .node_defaults import CONTROLLER_TYPES as CONTROLLER_TYPES  # re-exported: the one list
+from .node_defaults import DEFAULTS
 
 DEFAULT_SAMPLE_TIME = 0.065  # s, AR.Drone 2.0 flight management system (§3.2.3.4)
 #: nominal vertical-speed loop of the reduced model (3.116)–(3.118): the L1 design model
 NOMINAL_KG = 0.9451
 NOMINAL_TAU = 0.1304
 
-CONTROLLER_TYPES = ('p', 'pd', 'pv', 'lqr', 'mrac', 'pd_mrac', 'pv_mrac', 'piv', 'l1')
 
 
 @dataclass
@@ -93,9 +94,7 @@ def _positive(name, value):
 
 def _node_default(name: str) -> float:
     """The node's default of parameter ``name`` (:data:`altitude_control.node_defaults.PARAMETERS`),
-    the single source of every controller's default gains (imported late: node_defaults builds on
-    this module)."""
-    from .node_defaults import DEFAULTS
+    the single source of every controller's default gains."""
     return DEFAULTS[name]
 
 

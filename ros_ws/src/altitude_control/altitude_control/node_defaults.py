@@ -30,11 +30,18 @@ The controller classes take their default gains from :data:`PARAMETERS` (one set
 
 from __future__ import annotations
 
-from . import controllers, design
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .controllers import AltitudeController
+
+# This module imports nothing heavy (the control laws and the designs pull in scipy and
+# python-control), so that a node's ``--help`` answers at once; they are imported where used.
+CONTROLLER_TYPES = ('p', 'pd', 'pv', 'lqr', 'mrac', 'pd_mrac', 'pv_mrac', 'piv', 'l1')
 
 #: name → (default, description, low, high); low/high None = no range (strings, arrays).
 PARAMETERS = {
-    'controller': ('pv', 'control law: ' + ', '.join(controllers.CONTROLLER_TYPES), None, None),
+    'controller': ('pv', 'control law: ' + ', '.join(CONTROLLER_TYPES), None, None),
     'sample_time': (0.065, 'controller sample time Ts [s] (AR.Drone 2.0: 0.065)', 0.005, 1.0),
     'output_limit': (1.0, 'saturation of the vertical-speed command |linear.z| [m/s] (§3.2.3.5.4)', 0.05, 5.0),
     'filter.natural_frequency': (38.0, 'HPF natural frequency ω_f [rad/s] of the velocity estimate', 1.0, 1000.0),
@@ -78,6 +85,8 @@ LQR_DESIGN_MODELS = ('reduced', 'black_box')
 
 
 def lqr_gains_from_parameters(p: dict):
+    """The LQR gain K of the ``lqr.*`` parameters; raises ValueError for an unknown design model."""
+    from . import design
     model = p['lqr.design_model']
     if model not in LQR_DESIGN_MODELS:
         raise ValueError(f'lqr.design_model must be one of {LQR_DESIGN_MODELS}, got {model!r}')
@@ -85,8 +94,10 @@ def lqr_gains_from_parameters(p: dict):
     return K
 
 
-def controller_from_parameters(p: dict) -> controllers.AltitudeController:
-    """The controller the parameter set ``p`` (names of :data:`PARAMETERS`) describes."""
+def controller_from_parameters(p: dict) -> AltitudeController:
+    """The controller the parameter set ``p`` (names of :data:`PARAMETERS`) describes; raises
+    ValueError for an unknown controller or an invalid gain."""
+    from . import controllers
     p = dict(DEFAULTS, **p)
     kind = p['controller']
     common = dict(sample_time=p['sample_time'], output_limit=p['output_limit'],
@@ -120,4 +131,4 @@ def controller_from_parameters(p: dict) -> controllers.AltitudeController:
                                         omega_bounds=(p['l1.omega_min'], p['l1.omega_max']),
                                         sigma_max=p['l1.sigma_max'], predictor_delay=p['l1.predictor_delay'],
                                         **common)
-    raise ValueError(f'unknown controller {kind!r}; expected one of {", ".join(controllers.CONTROLLER_TYPES)}')
+    raise ValueError(f'unknown controller {kind!r}; expected one of {", ".join(CONTROLLER_TYPES)}')

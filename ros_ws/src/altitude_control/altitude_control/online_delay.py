@@ -30,10 +30,13 @@ import math
 from collections import Counter, deque
 from dataclasses import dataclass, field, fields
 
-import numpy as np
-from scipy import stats
+from typing import TYPE_CHECKING
 
-from altitude_control.analysis.delay_fit import DelayFit, fit_delay
+import numpy as np
+
+if TYPE_CHECKING:
+    from altitude_control.analysis.delay_fit import DelayFit
+# scipy (stats, the fit) is imported where used, so that delay_estimator --help answers at once.
 
 #: Smallest per-window delay standard error used when combining [s]: a noise-free window fits
 #: exactly and its Jacobian-based standard error is 0 (or NaN at a bound).
@@ -194,6 +197,7 @@ def combine_estimates(values, stds, level: float = 0.95):
         raise ValueError('need equal-length, non-empty value and std arrays')
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(s)) and np.all(s > 0)):
         raise ValueError('values must be finite and stds finite and positive')
+    from scipy import stats
     w = 1.0 / s ** 2
     mean = float(np.sum(w * x) / np.sum(w))
     se = float(1.0 / np.sqrt(np.sum(w)))
@@ -238,6 +242,7 @@ def observed_gain(window: StepWindow, saturation: float | None, min_error: float
 
 def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
     """Fit (3.106) to one window (pure: safe to run in a worker thread)."""
+    from altitude_control.analysis.delay_fit import DelayFit, fit_delay
     base = dict(index=window.index, step_time=window.step_time, step_size=window.step_size,
                 n_samples=len(window.t))
     if window.interrupted and window.duration < config.min_window_length:

@@ -1,6 +1,6 @@
 # altitude_controller parameters: the defaults (dissertation tuning for the AR.Drone 2.0, Td = 0.37 s).
 # ./run altitude_control altitude_controller --ros-args --params-file <this file> [-p controller:=pv_mrac]
-# Names, ranges and the reasons for each default: altitude_control/node_defaults.py.
+# Names, ranges and the reasons for each default: `altitude_controller --help`, altitude_control/node_defaults.py.
 altitude_controller:
   ros__parameters:
     controller: pv  # control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac, piv, l1
@@ -44,7 +44,10 @@ altitude_controller:
     mission_tolerance: 0.1  # a waypoint is reached within this altitude error [m] [0.01, 1]
     mission_approach_timeout: 30.0  # a waypoint not reached within this time [s] fails the mission [1, 600]
     diagnostics_period: 1.0  # period of /diagnostics [s] [0.1, 10]
+    control_vz_max: 0.7  # the drone's control_vz_max [m/s], set both alike [0.2, 2]
+    output_units: normalized  # cmd_vel.linear.z: normalized (fraction of control_vz_max) or si (m/s)
     altitude_source: sonar_height  # or odom (read-only)
     velocity_source: hpf  # or odom, with altitude_source odom (read-only)
+    frame_id: base_link  # frame_id of the state messages (read-only)
     mission: [1.0, 5.0, 2.0, 5.0, 1.0, 5.0, 1.5, 12.5]  # [altitude, dwell, ...] §5.6.1
     land_at_end: true

@@ -22,3 +22,5 @@ delay_estimator:
     stamp_source: header  # altitude time: header (Range stamp) or receipt (node clock)
     max_stamp_skew: 1.0  # a stamp further than this from the node clock is not used [s] [0.01, 1e+06]
     diagnostics_period: 1.0  # /diagnostics period [s] [0.1, 60]
+    command_units: normalized  # cmd_vel.linear.z of the observed loop: normalized (fraction of control_vz_max) or si
+    control_vz_max: 0.7  # the drone's control_vz_max [m/s] [0.2, 2]

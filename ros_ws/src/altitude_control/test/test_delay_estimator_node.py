@@ -48,12 +48,14 @@ def _set_double(probe, name, value, node='delay_estimator'):
 def test_published_estimate_matches_the_injected_delay(launcher, probe):
     sim = launcher.run('quad_sim', 'quad_sim_node',
                        params={'model': 'first_order', 'actuator_delay': ACTUATOR_DELAY,
-                               'real_time_factor': REAL_TIME_FACTOR})
+                               'real_time_factor': REAL_TIME_FACTOR, 'control_vz_max': 1.0})
+    # ardrone_autonomy's normalized cmd_vel (the default) with the dissertation's ±1 m/s on all three
     ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS})
+                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS,
+                               'control_vz_max': 1.0})
     est = launcher.run('altitude_control', 'delay_estimator',
                        params={'use_sim_time': True, 'kp': 1.31, 'sample_time': TS, 'window_length': 4.0,
-                               'max_windows': 3})
+                               'max_windows': 3, 'control_vz_max': 1.0})
     for proc in (sim, ctl, est):
         proc.wait_for_output('ready', timeout=20)
     sonar = probe.subscribe(Range, 'sonar_height')

@@ -9,7 +9,7 @@ import yaml
 
 from altitude_control import design_cli
 from altitude_control.node_defaults import DEFAULTS
-from altitude_control.nodes.altitude_controller import NODE_PARAMETERS
+from altitude_control.nodes.altitude_controller import SPEC
 
 REQUIRED = ('K', 'closed_loop_poles', 'overshoot_percent', 'peak_time', 'rise_time', 'settling_time',
             'steady_state_error', 'control_rms')
@@ -81,6 +81,7 @@ def test_errors_are_reported_not_raised(capsys):
 def test_config_file_holds_the_node_defaults():
     path = Path(__file__).resolve().parent.parent / 'config' / 'altitude_controller.yaml'
     params = yaml.safe_load(path.read_text())['altitude_controller']['ros__parameters']
-    for name, value in {**DEFAULTS, **{k: v[0] for k, v in NODE_PARAMETERS.items()}}.items():
+    assert set(params) == set(SPEC.names)
+    for name, value in {**DEFAULTS, **SPEC.defaults()}.items():
         assert params[name] == value, name
         assert type(params[name]) is type(value), name  # ROS parameters are statically typed

@@ -230,10 +230,11 @@ def test_parameter_defaults_are_the_config_defaults_and_the_yaml_file():
     assert config_from_parameters(dict(defaults, saturation=0.0)).saturation is None
     for name, (default, _desc, low, high) in PARAMETERS.items():
         assert low is None or low <= default <= high, name
-    from altitude_control.nodes.delay_estimator import NODE_PARAMETERS
+    from altitude_control.nodes.delay_estimator import SPEC
     path = Path(__file__).resolve().parent.parent / 'config' / 'delay_estimator.yaml'
     values = yaml.safe_load(path.read_text())['delay_estimator']['ros__parameters']
-    assert values == {name: spec[0] for name, spec in {**PARAMETERS, **NODE_PARAMETERS}.items()}
+    assert values == SPEC.defaults()
+    assert {name: SPEC[name].default for name in PARAMETERS} == {name: spec[0] for name, spec in PARAMETERS.items()}
 
 
 def test_config_from_node_parameters_ignores_other_keys():

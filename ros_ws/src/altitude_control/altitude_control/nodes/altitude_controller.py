@@ -32,9 +32,9 @@ Action
   measurements, controller, mission state.
 Stale altitude (none for ``stale_timeout`` s): the command is zero vertical speed (non-hover)
 until measurements return; reported in /diagnostics and the state message.
-Parameters: see :mod:`altitude_control.node_defaults` (controller, gains, reference model,
-filter, Ts, saturation) plus the node's own below; all but the *_source ones can be changed at
-run time. A change rebuilds the controller and resets it at the current altitude (bumpless:
+Parameters: :data:`SPEC` (``altitude_controller --help``): the control laws' of
+:mod:`altitude_control.node_defaults` (controller, gains, reference model, filter, Ts,
+saturation) plus the node's own; all but the read-only ones can be changed at run time. A change rebuilds the controller and resets it at the current altitude (bumpless:
 no derivative kick, the reference model starts at the plant; θ restart at their initial values).
 Time: the ROS clock (``use_sim_time`` follows quad_sim's /clock).
 The mission assumes the drone is flying; the node never takes off.
@@ -55,59 +55,88 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.task import Future
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
-from robot_common.node_runtime import declare, run_node
+from robot_common import qos
+from robot_common.node_runtime import run_node
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
 
 from altitude_control import output_units
 from altitude_control.missions import (DISSERTATION_MISSION, FAILED, LANDING, TIMEOUT, MissionRunner,
                                        flatten_mission, mission_from_goal, parse_mission)
-from altitude_control.node_defaults import PARAMETERS, controller_from_parameters
+from altitude_control.node_defaults import CONTROLLER_TYPES, LQR_DESIGN_MODELS, PARAMETERS, controller_from_parameters
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = qos.RELIABLE
 Result = AltitudeMission.Result
-NODE_PARAMETERS = {
-    'stale_timeout': (0.5, 'no altitude for this long [s] → zero vertical speed, diagnostics WARN', 0.05, 10.0),
-    'non_hover_flag': (0.01, 'angular.x sent with every command so that it is never the auto-hover', 1e-5, 0.1),
-    'mission_tolerance': (0.1, 'a waypoint is reached within this altitude error [m]', 0.01, 1.0),
-    'mission_approach_timeout': (30.0, 'a waypoint not reached within this time [s] fails the mission', 1.0, 600.0),
-    'diagnostics_period': (1.0, 'period of /diagnostics [s]', 0.1, 10.0),
-    'control_vz_max': (0.7, "the drone's control_vz_max [m/s] (set both alike): the normalized unit, and a "
-                       'bound on the saturation', 0.2, 2.0),
-}
+CHOICES = {'controller': CONTROLLER_TYPES, 'lqr.design_model': LQR_DESIGN_MODELS}
+#: The control laws' parameters (:data:`altitude_control.node_defaults.PARAMETERS`, one table).
+CONTROLLER_PARAMETERS = tuple(ParamSpec(name, default, description, low=low, high=high, choices=CHOICES.get(name, ()))
+                              for name, (default, description, low, high) in PARAMETERS.items())
+NODE_PARAMETERS = (
+    ParamSpec('stale_timeout', 0.5, 'no altitude for this long → zero vertical speed, diagnostics WARN',
+              low=0.05, high=10.0, unit='s'),
+    ParamSpec('non_hover_flag', 0.01, 'angular.x sent with every command so that it is never the auto-hover',
+              low=1e-5, high=0.1),
+    ParamSpec('mission_tolerance', 0.1, 'a waypoint is reached within this altitude error', low=0.01, high=1.0,
+              unit='m'),
+    ParamSpec('mission_approach_timeout', 30.0, 'a waypoint not reached within this time fails the mission',
+              low=1.0, high=600.0, unit='s'),
+    ParamSpec('diagnostics_period', 1.0, 'period of /diagnostics', low=0.1, high=10.0, unit='s'),
+    ParamSpec('control_vz_max', 0.7, "the drone's control_vz_max (set both alike): the unit of the normalized "
+              'output and a bound on the saturation', low=0.2, high=2.0, unit='m/s'),
+    ParamSpec('output_units', 'normalized', 'what cmd_vel.linear.z carries: normalized (fraction of '
+              "control_vz_max, ardrone_autonomy's cmd_vel) or si (m/s); match the drone's cmd_vel_units",
+              choices=output_units.OUTPUT_UNITS),
+    ParamSpec('altitude_source', 'sonar_height', 'altitude input: sonar_height (Range) or odom (Odometry pose z)',
+              choices=('sonar_height', 'odom'), read_only=True),
+    ParamSpec('velocity_source', 'hpf', 'velocity feedback: hpf (estimated from the altitude) or odom '
+              '(twist.linear.z; needs altitude_source odom)', choices=('hpf', 'odom'), read_only=True),
+    ParamSpec('frame_id', 'base_link', 'frame_id of the state messages', read_only=True),
+    ParamSpec('mission', flatten_mission(parse_mission(DISSERTATION_MISSION)),
+              'waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)', low=0.0),
+    ParamSpec('land_at_end', True, 'send land at the end of a mission'),
+)
+SPEC = NodeSpec(
+    executable='altitude_controller', node_name='altitude_controller',
+    description="the dissertation's altitude controllers (P, PD, PV, LQR, MRAC, PD-MRAC, PV-MRAC, PIV, L1) "
+                'for the AR.Drone 2.0, with waypoint missions (topic and action)',
+    parameters=CONTROLLER_PARAMETERS + NODE_PARAMETERS,
+    topics=(
+        TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'sub', 'sensor', 'altitude (altitude_source sonar_height)'),
+        TopicSpec('odom', 'nav_msgs/msg/Odometry', 'sub', 'sensor', 'altitude and climb rate (altitude_source odom)'),
+        TopicSpec('altitude_setpoint', 'std_msgs/msg/Float64', 'sub', 'reliable',
+                  'fly to this altitude [m] (aborts a running mission)'),
+        TopicSpec('start_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'fly the mission parameter'),
+        TopicSpec('stop_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'abort the running mission'),
+        TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'pub', 'reliable',
+                  'linear.z in output_units, angular.x = non_hover_flag'),
+        TopicSpec('altitude_controller/state', 'adaptive_nav_interfaces/msg/ControllerState', 'pub', 'reliable',
+                  'one sample of the controller per control period'),
+        TopicSpec('altitude_controller/mission', 'std_msgs/msg/String', 'pub', 'reliable',
+                  'mission progress on every change'),
+        TopicSpec('land', 'std_msgs/msg/Empty', 'pub', 'reliable', 'sent at the end of a mission with land_at_end'),
+        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'altitude loop status'),
+        TopicSpec('altitude_mission', 'adaptive_nav_interfaces/action/AltitudeMission', 'action',
+                  description='fly waypoints with feedback, a result and cancel'),
+    ))
 MAX_MISSION_ALTITUDE = 10.0  # m
 
 
 class AltitudeControllerNode(Node):
     def __init__(self):
         super().__init__('altitude_controller')
-        self.params = {}
-        for name, (default, description, low, high) in {**PARAMETERS, **NODE_PARAMETERS}.items():
-            self.params[name] = declare(self, name, default, description, low=low, high=high)
-        self.params['output_units'] = declare(
-            self, 'output_units', 'normalized', 'what cmd_vel.linear.z carries: normalized (fraction of '
-            "control_vz_max, ardrone_autonomy's cmd_vel) or si (m/s); match the drone's cmd_vel_units",
-            additional_constraints='one of: ' + ', '.join(output_units.OUTPUT_UNITS))
-        self.altitude_source = declare(self, 'altitude_source', 'sonar_height',
-                                       'altitude input: sonar_height (Range) or odom (Odometry pose z)',
-                                       read_only=True)
-        self.velocity_source = declare(self, 'velocity_source', 'hpf',
-                                       'velocity feedback: hpf (estimated from the altitude) or odom '
-                                       '(twist.linear.z; needs altitude_source odom)', read_only=True)
-        self.frame_id = declare(self, 'frame_id', 'base_link', 'frame_id of the state messages', read_only=True)
-        if self.altitude_source not in ('sonar_height', 'odom'):
-            raise ValueError(f'altitude_source must be sonar_height or odom, got {self.altitude_source!r}')
-        if self.velocity_source not in ('hpf', 'odom') or (self.velocity_source == 'odom'
-                                                             and self.altitude_source != 'odom'):
-            raise ValueError('velocity_source must be hpf, or odom together with altitude_source odom')
-        output_units.check_units(self.params['output_units'])
-        mission = declare(self, 'mission', flatten_mission(parse_mission(DISSERTATION_MISSION)),
-                          'waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)')
-        self.params['mission'] = list(mission)
-        self.params['land_at_end'] = declare(self, 'land_at_end', True, 'send land at the end of a mission')
+        values = SPEC.declare(self, on_change=self._validate_parameters)
+        self.params = {name: values[name] for name in
+                       list(PARAMETERS) + ['stale_timeout', 'non_hover_flag', 'mission_tolerance',
+                                           'mission_approach_timeout', 'diagnostics_period', 'control_vz_max',
+                                           'output_units', 'mission', 'land_at_end']}
+        self.altitude_source = values['altitude_source']
+        self.velocity_source = values['velocity_source']
+        self.frame_id = values['frame_id']
+        if self.velocity_source == 'odom' and self.altitude_source != 'odom':
+            raise ValueError('velocity_source odom needs altitude_source odom')
         self.waypoints = parse_mission(self.params['mission'])
         self.controller = controller_from_parameters(self._controller_parameters(self.params))
         self.mission: MissionRunner | None = None
@@ -131,16 +160,15 @@ class AltitudeControllerNode(Node):
         self.land_pub = self.create_publisher(Empty, 'land', RELIABLE)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
         if self.altitude_source == 'sonar_height':
-            self.create_subscription(Range, 'sonar_height', self._on_range, qos_profile_sensor_data)
+            self.create_subscription(Range, 'sonar_height', self._on_range, qos.SENSOR)
         else:
-            self.create_subscription(Odometry, 'odom', self._on_odom, qos_profile_sensor_data)
+            self.create_subscription(Odometry, 'odom', self._on_odom, qos.SENSOR)
         self.create_subscription(Float64, 'altitude_setpoint', self._on_setpoint, RELIABLE)
         self.create_subscription(Empty, 'start_mission', self._on_start_mission, RELIABLE)
         self.create_subscription(Empty, 'stop_mission', self._on_stop_mission, RELIABLE)
         self.action_server = ActionServer(self, AltitudeMission, 'altitude_mission', self._execute_goal,
                                           goal_callback=lambda _goal: GoalResponse.ACCEPT,
                                           cancel_callback=lambda _handle: CancelResponse.ACCEPT)
-        self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.timer = self.create_timer(self.params['sample_time'], self._on_sample)
         self.diag_timer = self.create_timer(self.params['diagnostics_period'], self._publish_diagnostics)
@@ -408,7 +436,7 @@ class AltitudeControllerNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(AltitudeControllerNode, args=args))
+    sys.exit(run_node(AltitudeControllerNode, args=args, spec=SPEC))
 
 
 if __name__ == '__main__':

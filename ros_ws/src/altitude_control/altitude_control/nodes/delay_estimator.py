@@ -10,7 +10,8 @@ Subscribes
   the receipt time, counted) or by the receipt time (``stamp_source:=receipt``).
   ``altitude_setpoint`` (std_msgs/Float64): the setpoint of the observed loop, timed on receipt
   (plus the ``clock_correction`` in /diagnostics when the node clock runs behind the stamps).
-  ``cmd_vel`` (geometry_msgs/Twist, optional): linear.z, the loop's vertical-speed command, gives
+  ``cmd_vel`` (geometry_msgs/Twist, optional): linear.z, the loop's vertical-speed command (in
+  ``command_units``, the controller's ``output_units``; converted to m/s), gives
   the observed K_P (``use_observed_kp`` fits with it); all-zero Twists (auto-hover) are ignored.
 Publishes
   ``delay_estimator/delay`` (std_msgs/Float64, s): the combined loop delay, on every new estimate
@@ -36,37 +37,54 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Range
 from std_msgs.msg import Float64
 
-from robot_common.node_runtime import declare, from_time_msg, run_node
+from robot_common import qos
+from robot_common.node_runtime import from_time_msg, run_node
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
 
+from altitude_control import output_units
 from altitude_control.online_delay import PARAMETERS, OnlineDelayEstimator, config_from_parameters
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-
-NODE_PARAMETERS = {
-    'stamp_source': ('header', 'altitude time: header (Range stamp) or receipt (node clock)', None, None),
-    'max_stamp_skew': (1.0, 'a stamp further than this from the node clock is not used [s]', 0.01, 1.0e6),
-    'diagnostics_period': (1.0, '/diagnostics period [s]', 0.1, 60.0),
-}
+LATCHED = qos.STATE
+RELIABLE = qos.RELIABLE
 STAMP_SOURCES = ('header', 'receipt')
+
+#: The estimator's parameters (:data:`altitude_control.online_delay.PARAMETERS`, one table) and the node's.
+ESTIMATOR_PARAMETERS = tuple(ParamSpec(name, default, description, low=low, high=high)
+                             for name, (default, description, low, high) in PARAMETERS.items())
+NODE_PARAMETERS = (
+    ParamSpec('stamp_source', 'header', 'altitude time: header (Range stamp) or receipt (node clock)',
+              choices=STAMP_SOURCES, read_only=True),
+    ParamSpec('max_stamp_skew', 1.0, 'a stamp further than this from the node clock is not used', low=0.01,
+              high=1.0e6, unit='s'),
+    ParamSpec('diagnostics_period', 1.0, '/diagnostics period', low=0.1, high=60.0, unit='s'),
+    ParamSpec('command_units', 'normalized', "what the observed cmd_vel.linear.z carries (the controller's "
+              'output_units): normalized (fraction of control_vz_max) or si (m/s)', choices=output_units.OUTPUT_UNITS),
+    ParamSpec('control_vz_max', 0.7, "the drone's control_vz_max, the unit of a normalized command", low=0.2,
+              high=2.0, unit='m/s'),
+)
+SPEC = NodeSpec(
+    executable='delay_estimator', node_name='delay_estimator',
+    description='online estimate of the altitude P loop\'s delay from its setpoint steps (fits of (3.106))',
+    parameters=ESTIMATOR_PARAMETERS + NODE_PARAMETERS,
+    topics=(
+        TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'sub', 'sensor', 'the altitude'),
+        TopicSpec('altitude_setpoint', 'std_msgs/msg/Float64', 'sub', 'reliable', 'setpoint of the observed loop'),
+        TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'sensor',
+                  "the loop's vertical-speed command (command_units)"),
+        TopicSpec('delay_estimator/delay', 'std_msgs/msg/Float64', 'pub', 'state', 'combined loop delay [s]'),
+        TopicSpec('delay_estimator/estimate', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'state',
+                  'the estimate with its intervals, on every fitted window'),
+        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'the same, periodically'),
+    ))
 
 
 class DelayEstimatorNode(Node):
     def __init__(self):
         super().__init__('delay_estimator')
-        self.params = {}
-        for name, (default, description, low, high) in {**PARAMETERS, **NODE_PARAMETERS}.items():
-            self.params[name] = declare(self, name, default, description, low=low, high=high,
-                                        read_only=name == 'stamp_source',
-                                        additional_constraints=f'one of {STAMP_SOURCES}'
-                                        if name == 'stamp_source' else '')
-        if self.params['stamp_source'] not in STAMP_SOURCES:
-            raise ValueError(f'parameter stamp_source must be one of {STAMP_SOURCES}, '
-                             f'got {self.params["stamp_source"]!r}')
+        self.params = SPEC.declare(self, on_change=self._on_set_parameters)
         self.estimator = OnlineDelayEstimator(config_from_parameters(self.params))
         self.stamp_fallbacks = 0
         self.latencies = deque(maxlen=50)   # receipt time - stamp of the altitude [s]
@@ -76,10 +94,9 @@ class DelayEstimatorNode(Node):
         self.delay_pub = self.create_publisher(Float64, 'delay_estimator/delay', LATCHED)
         self.estimate_pub = self.create_publisher(DiagnosticArray, 'delay_estimator/estimate', LATCHED)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
-        self.create_subscription(Range, 'sonar_height', self._on_range, qos_profile_sensor_data)
+        self.create_subscription(Range, 'sonar_height', self._on_range, qos.SENSOR)
         self.create_subscription(Float64, 'altitude_setpoint', self._on_setpoint, RELIABLE)
-        self.create_subscription(Twist, 'cmd_vel', self._on_command, qos_profile_sensor_data)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.create_subscription(Twist, 'cmd_vel', self._on_command, qos.SENSOR)
         self.results_timer = self.create_timer(0.05, self._collect_results)
         self.diag_timer = self.create_timer(self.params['diagnostics_period'], self._publish_diagnostics)
         cfg = self.estimator.config
@@ -145,7 +162,9 @@ class DelayEstimatorNode(Node):
         values = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
         if all(v == 0.0 for v in values):
             return  # the auto-hover, not a command of the observed loop
-        self.estimator.add_command(self._receipt_time(), msg.linear.z)
+        # the estimator works in m/s: a normalized command is a fraction of control_vz_max
+        vz = msg.linear.z * (self.params['control_vz_max'] if self.params['command_units'] == 'normalized' else 1.0)
+        self.estimator.add_command(self._receipt_time(), vz)
 
     # -- parameters ---------------------------------------------------------------------------
     def _on_set_parameters(self, parameters):
@@ -229,7 +248,7 @@ class DelayEstimatorNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(DelayEstimatorNode, args=args))
+    sys.exit(run_node(DelayEstimatorNode, args=args, spec=SPEC))
 
 
 if __name__ == '__main__':
