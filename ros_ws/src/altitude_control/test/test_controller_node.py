@@ -150,4 +150,4 @@ def test_stale_altitude_commands_zero_vertical_speed_and_switching_is_bumpless(l
     # bumpless: the first MRAC command equals the PV law at that instant (θ = 0, no kick)
     assert abs(_field(after[-1], 'control') - 2.0 * 0.1 / 0.7) < 0.1 / 0.7  # as a fraction of 0.7 m/s
     bad = _set_parameter(probe, 'altitude_controller', 'controller', 'pid')
-    assert not bad.successful and 'unknown controller' in bad.reason
+    assert not bad.successful and "'pid' is not one of p, pd, pv" in bad.reason
