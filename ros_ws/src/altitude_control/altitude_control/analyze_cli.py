@@ -24,6 +24,7 @@ import sys
 
 import numpy as np
 
+from . import dissertation
 from .analysis import dde_roots, jsonio, lambert_delay, stability_radius
 
 
@@ -60,8 +61,9 @@ def cmd_delay_lambert(args):
         raise ValueError('give --overshoot and --peak-time (oscillatory response) or --real-root')
     e = lambert_delay.estimate_delay(args.overshoot, args.peak_time, args.kp)
     out = jsonio.to_jsonable(e)
-    out['dissertation'] = {'zeta': 0.7684, 'omega_n': 1.6069, 'dominant_roots': [-1.2347, 1.0284],
-                           'delay': 0.374}
+    out['dissertation'] = {'zeta': dissertation.LAMBERT['zeta'], 'omega_n': dissertation.LAMBERT['omega_n'],
+                           'dominant_roots': list(dissertation.LAMBERT['dominant_roots']),
+                           'delay': dissertation.LAMBERT['delay']}
     chk = e.checked_delays.get('0.374')
     if chk is not None and not e.exact:
         out['dissertation']['note'] = (
@@ -89,7 +91,8 @@ def cmd_delay_experimental(args):
                                   saturation=args.saturation if args.saturation > 0 else None)
     out = jsonio.to_jsonable(m)
     out['delay'] = m.delay_from_overshoot
-    out['dissertation'] = {'delay': 0.368, 'table_7_9_peak_time': 2.080}
+    out['dissertation'] = {'delay': dissertation.EXPERIMENTAL_DELAY['delay'],
+                           'table_7_9_peak_time': dissertation.EXPERIMENTAL_DELAY['table_7_9_peak_time']}
     lines = [f'T_d matching M_o = {args.overshoot} % alone: {m.delay_from_overshoot:.4f} s '
              f'(the loop then peaks at {m.peak_time_at_that_delay:.3f} s, measured {args.peak_time} s)']
     if m.joint_success:
@@ -152,11 +155,10 @@ def cmd_roots(args):
                 f'{res.origins[0]} member')
         out['rightmost_origin'] = res.origins[0]
     out['note'] = note
-    if args.model == 'pv' and args.A0 is None and args.kp == 2.0 and args.td == 0.37:
-        table = {0.0: [-1.42, 3.07], 0.1: [-1.98, 3.25], 0.3: [-3.25, 24.75], 0.5: [-1.84, 6.98],
-                 0.7: [-0.89, 7.47]}
-        if args.kv in table:
-            ref = complex(*table[args.kv])
+    if (args.model == 'pv' and args.A0 is None and args.kp == dissertation.TABLE_7_11_KP
+            and args.td == dissertation.TABLE_7_11_TD):
+        ref = dissertation.table_7_11_root(args.kv)
+        if ref is not None:
             out['table_7_11'] = ref
             out['table_7_11_agrees'] = bool(abs(res.roots[0] - ref) < 0.006)
             if not out['table_7_11_agrees']:
@@ -197,11 +199,7 @@ def _radius_system(args):
     return stability_radius.first_order_preset(args.perturb, args.kp, args.kg, args.td)
 
 
-DISSERTATION_RADII = {('first-order', 'AB'): (0.8755, 2.8535, 0.0001),
-                      ('first-order', 'B'): (0.8755, 2.8535, 0.0001),
-                      ('second-order', 'A'): (0.7769, 17.3099, 0.9304),
-                      ('second-order', 'B'): (0.7769, 17.3099, 0.9415),
-                      ('second-order', 'AB'): (0.5494, 17.3918, 0.9421)}
+DISSERTATION_RADII = dissertation.STABILITY_RADII
 
 
 def radius_report(sys_, preset=None, perturb=None):

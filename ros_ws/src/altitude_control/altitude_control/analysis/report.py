@@ -11,6 +11,7 @@ import re
 
 import numpy as np
 
+from .. import dissertation
 from . import dde_roots, delay_fit, lambert_delay, stability_radius, sysid
 
 TS = 0.065
@@ -39,8 +40,10 @@ def _no_signed_zero(text: str) -> str:
 
 def _lambert(V, out_dir, plots):
     # --- §7.3.2 Lambert W ---------------------------------------------------------------
-    e = lambert_delay.estimate_delay(2.3, 3.055, 1.31)
-    V.append(_v('§7.3.2 (2.15), (3.110)', 'ζ, ω_n, dominant roots', '0.7684, 1.6069, -1.2347 ± 1.0284j',
+    m, ref = dissertation.LAMBERT_MEASUREMENT, dissertation.LAMBERT
+    e = lambert_delay.estimate_delay(m['overshoot_percent'], m['peak_time'], m['kp'])
+    V.append(_v('§7.3.2 (2.15), (3.110)', 'ζ, ω_n, dominant roots',
+                f'{ref["zeta"]}, {ref["omega_n"]}, {ref["dominant_roots"][0]} ± {ref["dominant_roots"][1]}j',
                 f'{e.zeta:.4f}, {e.omega_n:.4f}, {_fmt(e.dominant_roots[0])}', 'reproduced',
                 'closed-form inversion of (2.15)'))
     fig = None
@@ -87,8 +90,7 @@ def _simulation(V, out_dir, plots):
         V.append(_v('Table 7.8', f'K_P = {kp}, T_d = {k}T_s, {"with" if sat else "without"} saturation: M_o, t_p',
                     f'{mo:.2f} %, {tp:.2f} s', f'{m["overshoot_percent"]:.2f} %, {m["peak_time"]:.2f} s',
                     'reproduced' if ok else 'discrepancy', check))
-    rows79 = [(4.0, 0.000, 6.955), (5.0, 0.419, 2.340), (5.6, 2.067, 2.080), (5.664, 2.298, 2.080),
-              (5.6646, 2.300, 2.080), (5.7, 2.429, 2.080)]
+    rows79 = dissertation.TABLE_7_9
     for k, mo, tp in rows79:
         z = delay_fit.simulate_p_loop(t, one, 1.31, k * TS, 1.0, 1.0, step=0.001)
         m = step_metrics(t, z, 1.0, sample_time=TS)
@@ -99,11 +101,12 @@ def _simulation(V, out_dir, plots):
                     'saturated P loop (3.106), converged trapezoidal integration; differences of '
                     '< 0.03 % overshoot are the dissertation\'s fixed-step Simulink solver'))
     mt = delay_fit.match_transient(2.3, 3.055, 1.31)
+    xd = dissertation.EXPERIMENTAL_DELAY
     V.append(_v('§7.3.1 / Tables 7.9–7.10', 'T_d from the flight overshoot M_o = 2.300 %',
-                '5.6646 T_s = 0.368 s', f'{mt.delay_from_overshoot:.4f} s', 'reproduced',
+                f'{xd["delay_samples"]} T_s = {xd["delay"]} s', f'{mt.delay_from_overshoot:.4f} s', 'reproduced',
                 'brentq on the simulated overshoot of the saturated loop (3.106)'))
     V.append(_v('Table 7.10 vs Table 7.9', 'peak time at that delay', 'flight t_p = 3.055 s; '
-                'simulated 2.080 s', f'{mt.peak_time_at_that_delay:.3f} s', 'discrepancy',
+                f'simulated {xd["table_7_9_peak_time"]:.3f} s', f'{mt.peak_time_at_that_delay:.3f} s', 'discrepancy',
                 'M_o and t_p of the flights cannot both be matched with loop gain 1.31: matching '
                 f'both by simulation needs T_d = {mt.joint_delay:.4f} s with plant gain '
                 f'{mt.joint_gain:.4f} (loop gain {1.31 * mt.joint_gain:.3f}); the joint Lambert '
@@ -114,10 +117,9 @@ def _simulation(V, out_dir, plots):
 
 def _roots(V, out_dir, plots):
     # --- Table 7.11 ---------------------------------------------------------------------------
-    table = {0.0: -1.42 + 3.07j, 0.1: -1.98 + 3.25j, 0.3: -3.25 + 24.75j, 0.5: -1.84 + 6.98j,
-             0.7: -0.89 + 7.47j}
-    for kv, ref in table.items():
-        sys_ = dde_roots.pv_loop(2.0, kv, 0.37)
+    for kv in dissertation.TABLE_7_11:
+        ref = dissertation.table_7_11_root(kv)
+        sys_ = dde_roots.pv_loop(dissertation.TABLE_7_11_KP, kv, dissertation.TABLE_7_11_TD)
         res = dde_roots.rightmost_roots(sys_)
         r0 = res.roots[0]
         ok = abs(r0 - ref) < 0.006
@@ -141,9 +143,8 @@ def _roots(V, out_dir, plots):
 
 def _radius(V, out_dir, plots):
     # --- §5.5.1 / §7.6 stability radius -----------------------------------------------------------
-    cases = [('first-order', 'AB', 0.8755, 2.8535), ('first-order', 'B', 0.8755, 2.8535),
-             ('second-order', 'A', 0.7769, 17.3099), ('second-order', 'B', 0.7769, 17.3099),
-             ('second-order', 'AB', 0.5494, 17.3918)]
+    cases = [(preset, pert, r_ref, w_ref)
+             for (preset, pert), (r_ref, w_ref, _gamma) in dissertation.STABILITY_RADII.items()]
     for preset, pert, r_ref, w_ref in cases:
         sys_ = (stability_radius.first_order_preset(pert) if preset == 'first-order'
                 else stability_radius.second_order_preset(pert))
