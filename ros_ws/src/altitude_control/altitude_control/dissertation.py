@@ -35,6 +35,16 @@ STABILITY_RADII = {('first-order', 'AB'): (0.8755, 2.8535, 0.0001),
                    ('second-order', 'B'): (0.7769, 17.3099, 0.9415),
                    ('second-order', 'AB'): (0.5494, 17.3918, 0.9421)}
 
+#: §7.7.2.1 / §7.7.2.3, Case 1: the largest payload [kg] each controller held at 1 m (a "held"
+#: judgement: the oscillation about 1 m became obvious above it), attached before the take-off or
+#: added in flight.
+PAYLOAD_LIMITS = {
+    'pv': {'attached': 0.120, 'instantaneous': 0.125},
+    'pv_mrac': {'attached': 0.130, 'instantaneous': 0.135},
+}
+#: §7.7.2.2, Case 2: both controllers rose to and held 1 m with the 100 g hanging mass.
+PAYLOAD_HANGING = {'pv': True, 'pv_mrac': True}
+
 
 def table_7_11_root(kv: float) -> complex | None:
     """Table 7.11's rightmost root for ``kv`` (None if the table has no such row)."""

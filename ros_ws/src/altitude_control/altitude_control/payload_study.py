@@ -75,17 +75,15 @@ from quad_sim.altitude_plants import ARDRONE_LOOP_DELAY, NOMINAL_KG, NOMINAL_TAU
 from quad_sim.batch import simulate_altitude_batch
 from quad_sim.quadrotor import resolve_params
 
+from . import dissertation
 from .metrics import step_metrics
 from .node_defaults import DEFAULTS, controller_from_parameters
 
 CASES = ('attached', 'instantaneous')
 #: §7.7.2.1 (Case 1), §7.7.2.3 (Case 3) and Chapter 8: the dissertation's stability bounds [kg].
-DISSERTATION_LIMITS = {
-    'pv': {'attached': 0.120, 'instantaneous': 0.125},
-    'pv_mrac': {'attached': 0.130, 'instantaneous': 0.135},
-}
+DISSERTATION_LIMITS = dissertation.PAYLOAD_LIMITS
 #: Case 2 (§7.7.2.2): both controllers rose to and held 1 m with the 100 g hanging mass.
-DISSERTATION_HANGING = {'pv': True, 'pv_mrac': True}
+DISSERTATION_HANGING = dissertation.PAYLOAD_HANGING
 
 REDUCED_COARSE = (0.0, 0.1, 0.2, 0.3, 0.4)
 FULL_COARSE = tuple(np.round(np.arange(0.0, 1.0001, 0.025), 3))
