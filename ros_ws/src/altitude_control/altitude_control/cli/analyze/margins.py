@@ -16,9 +16,9 @@ from __future__ import annotations
 import argparse
 import math
 
-from . import controllers
-from .analysis import jsonio, margins
-from .node_defaults import DEFAULTS, PARAMETERS, controller_from_parameters
+from ... import controllers
+from ...analysis import jsonio, margins
+from ...node_defaults import DEFAULTS, PARAMETERS, controller_from_parameters
 
 DEFAULT_CONTROLLERS = ('pv', 'pv_mrac', 'piv', 'l1')
 

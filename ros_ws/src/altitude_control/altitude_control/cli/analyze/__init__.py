@@ -1,0 +1,1 @@
+"""``altitude_analyze``'s subcommands, one module each (``add_parser(sub)`` registers it)."""

@@ -1,0 +1,53 @@
+"""What every subcommand of the altitude tools shares: option groups, validators, output."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ..analysis import jsonio
+
+
+def json_matrix(text: str) -> np.ndarray:
+    """A matrix given as JSON (``'[[0,1],[0,-7.67]]'``); raises ArgumentTypeError with the reason."""
+    try:
+        m = np.atleast_2d(np.asarray(json.loads(text), dtype=float))
+    except (ValueError, TypeError) as exc:
+        raise argparse.ArgumentTypeError(f'not a JSON matrix: {text!r} ({exc})')
+    return m
+
+
+def add_output_options(sp: argparse.ArgumentParser, plot: bool = True) -> None:
+    """``--json`` (one JSON object on stdout) and, with ``plot``, ``--plot FILE.png``."""
+    sp.add_argument('--json', action='store_true', help='print one JSON object')
+    if plot:
+        sp.add_argument('--plot', metavar='FILE.png', help='write a figure')
+
+
+def emit(args: argparse.Namespace, obj: Any, text_lines: Sequence[str]) -> None:
+    """Print ``obj`` as one JSON line (``--json``, :mod:`jsonio`) or the text lines."""
+    if args.json:
+        print(jsonio.dumps(obj))
+    else:
+        print('\n'.join(text_lines))
+
+
+def run_main(parser: argparse.ArgumentParser, prog: str, argv: Sequence[str] | None,
+             errors: tuple = (ValueError, FileNotFoundError, RuntimeError)) -> int:
+    """Parse ``argv`` and run the chosen subcommand (``args.func``); returns the exit code: 0, or 2
+    with one line ``<prog>: error: ...`` on stderr (and ``{"error": ...}`` with ``--json``) for one
+    of ``errors``. Usage errors exit 2 through argparse."""
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], Any] = args.func
+    try:
+        func(args)
+    except errors as exc:
+        if getattr(args, 'json', False):
+            print(json.dumps({'error': str(exc)}))
+        print(f'{prog}: error: {exc}', file=sys.stderr)
+        return 2
+    return 0
