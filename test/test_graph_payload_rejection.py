@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+import ros_harness
 from adaptive_nav_interfaces.msg import ControllerState
 from std_msgs.msg import Empty, Float64, String
 
@@ -25,9 +26,8 @@ SETPOINT = 1.0
 SETTLE_S = 6.0          # simulated seconds at 1.0 m before the step
 WINDOW = (8.0, 10.0)    # simulated seconds after the step
 WALL_TIMEOUT = 120.0    # per wait; simulated time normally needs a fraction of it
-#: The dissertation's ±1 m/s vertical-speed command in SI on both ends (the controller's
-#: output_units and the simulator's cmd_vel_units agree; the limit is the controller's own).
-SI_DRONE = {'cmd_vel_units': 'si', 'control_vz_max': 1.0}
+#: The node-level test: the dissertation's ±1 m/s command in SI (the flights use the launch file,
+#: which gives the simulator and the controller the same control_vz_max, 1 m/s).
 SI_CONTROLLER = {'output_units': 'si', 'control_vz_max': 1.0}
 
 
@@ -41,13 +41,12 @@ def _field(msg: ControllerState, name: str) -> float:
 def _fly(launcher, probe, controller: str) -> dict:
     """One flight; returns the sag and the error statistics after the payload step [m]."""
     ns = f'/{controller}'
-    sim = launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={ns}'],
-                       params={'use_sim_time': True, 'preset': 'ardrone2', 'model': 'nonlinear',
-                               'actuator_delay': 0.37, 'real_time_factor': 1.0, **SI_DRONE})
-    ctl = launcher.run('altitude_control', 'altitude_controller', ros_args=['-r', f'__ns:={ns}'],
-                       params={'use_sim_time': True, 'controller': controller, **SI_CONTROLLER})
-    sim.wait_for_output('ready', timeout=30)
-    ctl.wait_for_output('ready', timeout=30)
+    # the shipped launch file: the AR.Drone 2.0 preset, nonlinear model, real time, on /clock
+    graph = launcher.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml', f'namespace:={controller}',
+                            f'controller:={controller}', 'model:=nonlinear', 'delay:=0.37', 'use_sim_time:=true',
+                            label=f'drone_sim {controller}')
+    for label in ('quad_sim_node-1', 'altitude_controller-1'):
+        graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
     states = probe.subscribe(String, f'{ns}/state')
     signals = probe.subscribe(ControllerState, f'{ns}/altitude_controller/state')
     takeoff = probe.publisher(Empty, f'{ns}/takeoff')
@@ -66,8 +65,7 @@ def _fly(launcher, probe, controller: str) -> dict:
     payload.publish(Float64(data=PAYLOAD_KG))
     signals.wait(1, WALL_TIMEOUT, lambda m: _field(m, 'time') >= t_step + WINDOW[1] + 0.2)
     msgs = signals.snapshot()
-    for proc in (ctl, sim):
-        proc.shutdown()
+    graph.shutdown()  # SIGINT to ./launch stops both nodes (its exit code is checked after the test)
     t = np.array([_field(m, 'time') for m in msgs])
     error = SETPOINT - np.array([_field(m, 'altitude') for m in msgs])
     before = (t >= t_step - 2.0) & (t < t_step)
@@ -96,15 +94,7 @@ def test_l1_and_piv_reject_a_payload_step_that_pv_does_not(launcher, probe):
 
 
 def _set_controller(probe, value: str):
-    from rcl_interfaces.msg import Parameter as ParameterMsg
-    from rcl_interfaces.msg import ParameterType, ParameterValue
-    from rcl_interfaces.srv import SetParameters
-    client = probe.node.create_client(SetParameters, '/altitude_controller/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-    p = ParameterMsg(name='controller', value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
-    future = client.call_async(SetParameters.Request(parameters=[p]))
-    probe.wait_until(future.done, 10.0, 'set_parameters response')
-    return future.result().results[0]
+    return probe.set_parameter('altitude_controller', 'controller', value)
 
 
 def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
