@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import Any, Callable, Sequence
 
@@ -19,6 +20,28 @@ def json_matrix(text: str) -> np.ndarray:
     except (ValueError, TypeError) as exc:
         raise argparse.ArgumentTypeError(f'not a JSON matrix: {text!r} ({exc})')
     return m
+
+
+def parse_complex_list(text: str) -> list[complex]:
+    """'-1.5+1.2j,-1.5-1.2j' → [(-1.5+1.2j), (-1.5-1.2j)] (Python complex syntax, 'i' accepted)."""
+    try:
+        values = [complex(part.strip().replace('i', 'j').replace(' ', '')) for part in text.split(',') if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a comma-separated list of complex numbers: {text!r}') from None
+    if not values:
+        raise argparse.ArgumentTypeError('at least one pole is required')
+    return values
+
+
+def parse_float_list(text: str) -> list[float]:
+    """'1,2.5' → [1.0, 2.5]; raises ArgumentTypeError for an empty list or a non-finite number."""
+    try:
+        values = [float(part) for part in text.split(',') if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a comma-separated list of numbers: {text!r}') from None
+    if not values or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f'finite numbers required: {text!r}')
+    return values
 
 
 def add_output_options(sp: argparse.ArgumentParser, plot: bool = True) -> None:
