@@ -70,6 +70,11 @@ from altitude_control.node_defaults import CONTROLLER_TYPES, LQR_DESIGN_MODELS, 
 
 RELIABLE = qos.RELIABLE
 Result = AltitudeMission.Result
+#: The column layout of ``altitude_controller/state`` before it became ControllerState (a
+#: std_msgs/Float64MultiArray; labels in ``layout.dim[0].label``), for readers of older bags.
+STATE_FIELDS = ('time', 'setpoint', 'altitude', 'error', 'model_output', 'theta1', 'theta2', 'control',
+                'control_unsaturated', 'velocity', 'saturated', 'stale', 'integrator', 'sigma_hat',
+                'omega_hat', 'prediction_error')
 CHOICES = {'controller': CONTROLLER_TYPES, 'lqr.design_model': LQR_DESIGN_MODELS}
 #: The control laws' parameters (:data:`altitude_control.node_defaults.PARAMETERS`, one table).
 CONTROLLER_PARAMETERS = tuple(ParamSpec(name, default, description, low=low, high=high, choices=CHOICES.get(name, ()))
