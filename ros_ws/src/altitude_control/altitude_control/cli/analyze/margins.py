@@ -68,7 +68,8 @@ def run(args) -> None:
     if not (math.isfinite(args.td) and args.td >= 0):
         raise ValueError(f'--td must be a finite delay >= 0, got {args.td}')
     rows, lines = [], [f'{"controller":>10} {"plant":>10} {"delay margin Td [s]":>20} {"ω [rad/s]":>10} '
-                       f'{"K_g factor stable at Td=" + format(args.td, "g"):>28}' + ('  sim 0.9/1.1' if args.confirm else '')]
+                       f'{"K_g factor stable at Td=" + format(args.td, "g"):>28}'
+                       + ('  sim 0.9/1.1' if args.confirm else '')]
     for kind in args.controllers:
         params = dict(DEFAULTS, controller=kind, **dict(args.overrides))
         ctl = controller_from_parameters(params)

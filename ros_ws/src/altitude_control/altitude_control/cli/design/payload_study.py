@@ -1,4 +1,5 @@
-"""``altitude_design payload-study``: the largest payload each controller holds at 1 m (§5.6.2, §7.7.2), quad_sim.batch."""
+"""``altitude_design payload-study``: the largest payload each controller holds at 1 m (§5.6.2,
+§7.7.2), on quad_sim.batch."""
 
 from __future__ import annotations
 
@@ -62,7 +63,8 @@ def cmd_payload_study(args):
           f'{out["analytic_g"][kinds[0]]["max_thrust_newton"]:.1f} N), Td = {cfg.delay} s, '
           f'command limit ±{cfg.vz_max:g} m/s, setpoint {cfg.setpoint:g} m')
     print(f'criterion: {cfg.criterion.describe(cfg.setpoint)}')
-    print(f'search: coarse grid {len(plan.coarse)} masses {1000 * min(plan.coarse):.0f}-{1000 * max(plan.coarse):.0f} g, '
+    print(f'search: coarse grid {len(plan.coarse)} masses '
+          f'{1000 * min(plan.coarse):.0f}-{1000 * max(plan.coarse):.0f} g, '
           f'refined to <= {1000 * plan.resolution:g} g; {study.runs} runs in {study.runtime:.1f} s')
     for line in ps.limits_table(study):
         print('  ' + line)
@@ -82,7 +84,8 @@ def cmd_payload_study(args):
 
 def add_parser(sub) -> None:
     """Register ``payload-study``."""
-    ps = sub.add_parser('payload-study', help='largest payload PV / PV-MRAC hold at 1 m (§5.6.2, §7.7.2), quad_sim.batch')
+    ps = sub.add_parser('payload-study',
+                        help='largest payload PV / PV-MRAC hold at 1 m (§5.6.2, §7.7.2), quad_sim.batch')
     ps.add_argument('--controllers', default='pv,pv_mrac', help='comma-separated controller types')
     ps.add_argument('--full', action='store_true',
                     help='the full study (0-1000 g in 25 g, refined to 0.5 g, 40-50 s runs, rotor-limit sensitivity); '
