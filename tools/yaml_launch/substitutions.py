@@ -46,7 +46,7 @@ def has_substitutions(text: str) -> bool:
 def _parse_text(text: str, pos: int, stop: str) -> tuple[list[Part], int]:
     """Literal text and substitutions up to the ``stop`` character (or the end when empty)."""
     parts: list[Part] = []
-    buf = []
+    buf: list[str] = []
     while pos < len(text):
         if stop and text[pos] == stop:
             break
@@ -72,7 +72,7 @@ def _parse_sub(text: str, pos: int) -> tuple[Sub, int]:
     if not match:
         raise SubstitutionSyntaxError(f'expected a substitution name after "$(" in {text!r}')
     name, pos = match.group(0), match.end()
-    args = []
+    args: list[list[Part]] = []
     while True:
         while pos < len(text) and text[pos] in ' \t':
             pos += 1
@@ -86,8 +86,8 @@ def _parse_sub(text: str, pos: int) -> tuple[Sub, int]:
             args.append(arg)
             pos += 1
             continue
-        arg: list[Part] = []
-        buf = []
+        arg = []
+        buf: list[str] = []
         while pos < len(text) and text[pos] not in ' \t)':
             if text.startswith('$(', pos):
                 if buf:
@@ -132,7 +132,8 @@ def _one(sub: Sub, scope: Scope) -> str:
         raise ValueError(f"'$({sub.name})' takes {low}" + (f'-{high}' if high != low else '')
                          + f' argument(s), got {len(sub.args)}')
     if sub.name not in SUPPORTED:
-        raise ValueError(f"substitution '$({sub.name})' is not supported by ./launch (supported: {', '.join(SUPPORTED)})")
+        raise ValueError(f"substitution '$({sub.name})' is not supported by ./launch "
+                         f"(supported: {', '.join(SUPPORTED)})")
     args = [evaluate(arg, scope) for arg in sub.args]
     if sub.name == 'var':
         if args[0] in scope.configurations:

@@ -95,7 +95,7 @@ def _positive(name, value):
 def _node_default(name: str) -> float:
     """The node's default of parameter ``name`` (:data:`altitude_control.node_defaults.PARAMETERS`),
     the single source of every controller's default gains."""
-    return DEFAULTS[name]
+    return DEFAULTS[name]  # type: ignore[return-value]  # every gain default is a float
 
 
 def _or_default(value, name: str) -> float:
@@ -160,10 +160,10 @@ class AltitudeController(abc.ABC):
     def _law(self, y, r, v) -> float:
         """The control law: unsaturated output from measurement y, setpoint r, velocity v."""
 
-    def _after(self, y, r, raw, u):
+    def _after(self, y, r, raw, u):  # noqa: B027 (optional hook, empty on purpose)
         pass
 
-    def _reset(self, y, r):
+    def _reset(self, y, r):  # noqa: B027 (optional hook, empty on purpose)
         pass
 
     def _saturate(self, u):
@@ -561,7 +561,7 @@ class L1Controller(AltitudeController):
     def _reset(self, y, r):
         self.x_hat = np.array([y, 0.0])
         self.omega_hat, self.sigma_hat, self.u_a = self.nominal_gain, 0.0, 0.0
-        self._u_history.extend([0.0] * self._u_history.maxlen)  # at rest: no command in flight
+        self._u_history.extend([0.0] * (self._u_history.maxlen or 0))  # at rest: no command in flight
         s = self.signals
         s.sigma_hat, s.omega_hat, s.prediction_error = 0.0, self.omega_hat, 0.0
 

@@ -125,7 +125,8 @@ class HoldCriterion:
     def describe(self, setpoint: float = 1.0) -> str:
         return (f'held = over the last {self.window:g} s: mean altitude within {setpoint:g} ± {self.band:g} m, '
                 f'peak-to-peak ≤ {self.oscillation:g} m and not growing (2nd half ≤ {self.growth:g}× 1st half '
-                f'+ 0.01 m), never below {self.floor:g} m once airborne (above {2 * self.floor:g} m) / after the payload, command at its '
+                f'+ 0.01 m), never below {self.floor:g} m once airborne (above {2 * self.floor:g} m) / after the '
+                f'payload, command at its '
                 f'limit ≤ {100 * self.saturation:g} % of the time; stable = the same without the band')
 
 
@@ -327,7 +328,7 @@ def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolut
         raise ValueError('coarse grid must hold non-negative masses')
     if not (resolution > 0 and refine_points >= 1):
         raise ValueError('need resolution > 0 and refine_points >= 1')
-    seen = {k: {} for k in kinds}        # kind → mass → RunVerdict
+    seen: dict[str, dict] = {k: {} for k in kinds}        # kind → mass → RunVerdict
     grid = [(k, m) for k in kinds for m in coarse]
     rnd = 0
     while grid:
@@ -413,10 +414,10 @@ class HangingRun:
     max_swing_deg: float
     oscillation_amplitude: float = math.nan   # half peak-to-peak over the window, linear drift removed [m]
     drift: float = math.nan                   # slope of the altitude over the window [m/s] (MRAC adapting)
-    time: np.ndarray = field(repr=False, default=None)
-    altitude: np.ndarray = field(repr=False, default=None)
-    command: np.ndarray = field(repr=False, default=None)
-    swing_deg: np.ndarray = field(repr=False, default=None)
+    time: np.ndarray | None = field(repr=False, default=None)
+    altitude: np.ndarray | None = field(repr=False, default=None)
+    command: np.ndarray | None = field(repr=False, default=None)
+    swing_deg: np.ndarray | None = field(repr=False, default=None)
 
 
 def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, duration=30.0, deflection=0.15,
@@ -450,8 +451,8 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
         sim.advance(ctl.sample_time)
     v = judge(t, z, u, setpoint=config.setpoint, criterion=config.criterion, u_limit=config.u_limit(kind))
     amplitude, drift = detrended_amplitude(t, z, config.criterion.window)
-    return HangingRun(kind, mass, length, **dataclasses.asdict(v), max_swing_deg=float(swing.max()), oscillation_amplitude=amplitude,
-                      drift=drift, time=t, altitude=z, command=u, swing_deg=swing)
+    return HangingRun(kind, mass, length, **dataclasses.asdict(v), max_swing_deg=float(swing.max()),
+                      oscillation_amplitude=amplitude, drift=drift, time=t, altitude=z, command=u, swing_deg=swing)
 
 
 def detrended_amplitude(time, altitude, window):

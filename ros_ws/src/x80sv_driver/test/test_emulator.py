@@ -155,7 +155,8 @@ def test_cli_rejects_bad_arguments(tmp_path):
     corrupt.write_text('robot: [\n')
     broken = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--config', str(corrupt)],
                             capture_output=True, text=True, timeout=30)
-    assert broken.returncode == 2 and broken.stderr.startswith('x80sv_emulator: error:') and 'not valid YAML' in broken.stderr
+    assert broken.returncode == 2 and broken.stderr.startswith('x80sv_emulator: error:')
+    assert 'not valid YAML' in broken.stderr
     assert 'Traceback' not in broken.stderr
 
 

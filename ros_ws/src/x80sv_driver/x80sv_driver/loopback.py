@@ -16,7 +16,7 @@ from .link import RobotLink
 
 
 class LockstepRig:
-    def __init__(self, emulator_args=(), settings: DriverSettings = DriverSettings(), config=None,
+    def __init__(self, emulator_args=(), settings: DriverSettings = DriverSettings(), config=None,  # noqa: B008 (frozen)
                  link_kwargs=None):
         self.config = config or load_robot_config()
         self.emulator_argv = ['--port', '0', *emulator_args]
@@ -25,7 +25,7 @@ class LockstepRig:
         port = self.server.address[1]
         self.link = RobotLink('127.0.0.1', port, clock=lambda: self.t, **(link_kwargs or {}))
         self.driver = X80Driver(self.config, self.link, settings)
-        self.updates = []
+        self.updates: list = []
 
     def _start_emulator(self, port: int = 0):
         argv = list(self.emulator_argv)

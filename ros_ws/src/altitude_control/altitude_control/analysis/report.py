@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +29,11 @@ def _fmt(z, digits: int = 4) -> str:
     same on every run (a root found at −1e−17 one time and +1e−17 the next)."""
     re_part, im_part = (round(float(x), digits) + 0.0 for x in (z.real, z.imag))  # + 0.0: −0.0 → 0.0
     return f'{re_part:.{digits}f} {"+" if im_part >= 0 else "-"} {abs(im_part):.{digits}f}j'
+
+
+def _pv_rightmost(loop_gain: float) -> complex:
+    """Rightmost root of the P loop s + K e^{-0.37 s} = 0 with K = ``loop_gain`` (no verification)."""
+    return dde_roots.rightmost_roots(dde_roots.pv_loop(loop_gain, 0, 0.37), verify=False, origins=False).roots[0]
 
 
 _SIGNED_ZERO = re.compile(r'-(0(?:\.0+)?)(?![\d.])')
@@ -74,6 +80,7 @@ def _simulation(V, out_dir, plots):
     rows78 = [((1.0, 5, None), (0.00, 6.96)), ((1.0, 5, 1.0), (0.00, 6.96)),
               ((3.0, 4, None), (27.78, 0.91)), ((3.0, 4, 1.0), (9.42, 1.56)),
               ((1.31, 5, None), (0.44, 2.29)), ((1.31, 5, 1.0), (0.42, 2.33))]
+    k: float
     for (kp, k, sat), (mo, tp) in rows78:
         z = delay_fit.simulate_p_loop(t, one, kp, k * TS, 1.0, sat, step=0.001)
         m = step_metrics(t, z, 1.0, sample_time=TS)
@@ -105,6 +112,7 @@ def _simulation(V, out_dir, plots):
     V.append(_v('§7.3.1 / Tables 7.9–7.10', 'T_d from the flight overshoot M_o = 2.300 %',
                 f'{xd["delay_samples"]} T_s = {xd["delay"]} s', f'{mt.delay_from_overshoot:.4f} s', 'reproduced',
                 'brentq on the simulated overshoot of the saturated loop (3.106)'))
+    assert mt.joint_gain is not None
     V.append(_v('Table 7.10 vs Table 7.9', 'peak time at that delay', 'flight t_p = 3.055 s; '
                 f'simulated {xd["table_7_9_peak_time"]:.3f} s', f'{mt.peak_time_at_that_delay:.3f} s', 'discrepancy',
                 'M_o and t_p of the flights cannot both be matched with loop gain 1.31: matching '
@@ -129,6 +137,7 @@ def _roots(V, out_dir, plots):
             fig = plots.spectrum(allr, os.path.join(out_dir, f'spectrum_kv_{kv:.1f}.png'),
                                  sys_.name, res.chain_asymptotes, highlight=res.roots[:2])
         origin = res.origins[0] if res.origins else ''
+        assert res.verification is not None   # rightmost_roots verifies by default
         chk = (f'Chebyshev collocation (N = 40) + Newton (|Δ(s)| < 1e-12) + argument principle '
                f'on the disc bounding every root right of Re s = {res.verification["x_cut"]:.3f}: '
                f'{res.verification["counted"]} roots counted, proved = {res.verification["proved"]}; '
@@ -170,9 +179,8 @@ def _radius(V, out_dir, plots):
     V.append(_v('§5.5.1.1 / §7.6.1.1', 'first-order: Δ_Kg bound', '±0.6683 (instability beyond)',
                 f'stable for -0.9451 < Δ_Kg < {(np.pi / (2 * 0.37) + K) / 1.31:.4f}', 'discrepancy',
                 'exact: s + K e^{-sT} = 0 is stable iff 0 < K T < π/2 (K = K_P K_g); e.g. Δ_Kg = '
-                f'±0.70 gives rightmost roots '
-                f'{_fmt(dde_roots.rightmost_roots(dde_roots.pv_loop(1.31 * (0.9451 + 0.70), 0, 0.37), verify=False, origins=False).roots[0])}, '
-                f'{_fmt(dde_roots.rightmost_roots(dde_roots.pv_loop(1.31 * (0.9451 - 0.70), 0, 0.37), verify=False, origins=False).roots[0])}'))
+                f'±0.70 gives rightmost roots {_fmt(_pv_rightmost(1.31 * (0.9451 + 0.70)))}, '
+                f'{_fmt(_pv_rightmost(1.31 * (0.9451 - 0.70)))}'))
     for (dk, dt_, nref), case in zip([(0.01, 0.0, 0.1010), (0.01, -0.001, 0.1847), (-0.2, -0.01, 1.5272)],
                                      ('Case 1', 'Case 2', 'Case 3')):
         n = stability_radius.perturbation_norm_from_parameters(dk, dt_)['norm']
@@ -197,11 +205,13 @@ def _uncertainty(V, out_dir, plots):
     from scipy import stats
     tq = stats.t.ppf(0.975, 9)
     V.append(_v('(3.117)-(3.118)', 'Student-t 95 % half widths from s_Kg = 0.6895, s_τ = 0.0955, N = 10',
-                '±0.4932, ±0.0683, t = 2.262', f'±{tq * 0.6895 / np.sqrt(10):.4f}, ±{tq * 0.0955 / np.sqrt(10):.4f}, t = {tq:.3f}',
+                '±0.4932, ±0.0683, t = 2.262',
+                f'±{tq * 0.6895 / np.sqrt(10):.4f}, ±{tq * 0.0955 / np.sqrt(10):.4f}, t = {tq:.3f}',
                 'reproduced', 'scipy.stats.t; coverage of the procedure checked on simulated flights in the tests'))
-    V.append(_v('(3.119)', 'state-space of K_g/(τs²+s) at the nominal values', 'A = [[-7.6687, 0], [1, 0]], C = [0, 7.2477]',
-                _ss_text(sysid.summarize_flights([sysid.ReducedModel(0.9451, 0.1304, 0, 0, 0, 1, True),
-                                                  sysid.ReducedModel(0.9451, 0.1304, 0, 0, 0, 1, True)])['nominal_state_space']),
+    nominal = sysid.ReducedModel(0.9451, 0.1304, 0, 0, 0, 1, True)
+    V.append(_v('(3.119)', 'state-space of K_g/(τs²+s) at the nominal values',
+                'A = [[-7.6687, 0], [1, 0]], C = [0, 7.2477]',
+                _ss_text(sysid.summarize_flights([nominal, nominal])['nominal_state_space']),
                 'reproduced', '1/τ = 7.6687, K_g/τ = 7.2477'))
 
 
@@ -271,11 +281,11 @@ def run(out_dir: str | None = None, sections=SECTIONS) -> list[dict]:
     unknown = set(sections) - set(SECTIONS)
     if unknown:
         raise ValueError(f"unknown report sections {sorted(unknown)}; choose from {SECTIONS}")
-    plots = None
+    plots: Any = None
     if out_dir:
         os.makedirs(out_dir, exist_ok=True)
         from . import plots
-    V = []
+    V: list = []
     for name, section in _SECTIONS.items():
         if name in sections:
             section(V, out_dir, plots)

@@ -388,6 +388,7 @@ class AltitudeControllerNode(Node):
 
     def _publish_state(self, u: float):
         s = self.controller.signals
+        assert self.setpoint is not None  # the state is published only while a setpoint is set
         units, vz_max = self.params['output_units'], self.params['control_vz_max']
         msg = ControllerState(
             controller_name=self.controller.kind, setpoint=float(self.setpoint), altitude=float(self.altitude),
@@ -407,6 +408,8 @@ class AltitudeControllerNode(Node):
         self.state_pub.publish(msg)
 
     def _publish_mission(self):
+        if self.mission is None:
+            return
         p = self.mission.progress()
         sp = 'none' if p['setpoint'] is None else f'{p["setpoint"]:.2f}'
         self.mission_pub.publish(String(data=f'{p["state"]} {p["waypoint"]}/{p["waypoints"]} setpoint {sp}: '

@@ -39,10 +39,10 @@ def cmd_delay_lambert(args):
             f'`altitude_analyze delay experimental` matches M_o alone at 0.368 s and needs a '
             f'lower loop gain to match t_p as well')
     if args.plot:
-        T = np.linspace(e.branch['min_delay_for_complex_pair'] * 1.0001, 1.5, 400)
-        roots = [lambert_delay.lambert_root(0.0, -args.kp, x) for x in T]
+        delays = np.linspace(e.branch['min_delay_for_complex_pair'] * 1.0001, 1.5, 400)
+        roots = [lambert_delay.lambert_root(0.0, -args.kp, x) for x in delays]
         from ...analysis import plots
-        out['plot'] = plots.lambert_curve(T, roots, e.dominant_roots[0], args.plot,
+        out['plot'] = plots.lambert_curve(delays, roots, e.dominant_roots[0], args.plot,
                                           f'principal-branch root s(T_d), K_P = {args.kp}')
     lines = [f'zeta = {e.zeta:.4f}, omega_n = {e.omega_n:.4f} rad/s',
              f'dominant roots: {e.dominant_roots[0]:.4f}, {e.dominant_roots[1]:.4f}',

@@ -86,7 +86,8 @@ def cmd_stability_radius(args):
         out['parameter_case'] = case
     if args.plot:
         from ...analysis import plots
-        out['plot'] = plots.radius_sweep(*res.sweep, res.critical_s.imag, args.plot, sys_.name)
+        omegas, mus = res.sweep
+        out['plot'] = plots.radius_sweep(omegas, mus, res.critical_s.imag, args.plot, sys_.name)
     lines = [sys_.name, f'r_R = {res.radius:.6f}, s* = {res.critical_s:.6g}, gamma* = {res.gamma:.4g}',
              f'worst perturbation [Δ_A, Δ_B] = {np.array2string(res.worst_perturbation, precision=4)}',
              f'check: 0.99x -> {res.verification["rightmost_root_at_0.99"]:.4g}, 1.01x -> '

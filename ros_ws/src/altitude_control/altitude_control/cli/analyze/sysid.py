@@ -14,7 +14,8 @@ def cmd_sysid(args):
     for path in args.bags:
         rec = bags.read_altitude_bag(path, args.namespace)
         rec.require('command', 'altitude')
-        t, u, y = sysid.resample(*rec.series['command'], *rec.series['altitude'], args.dt)
+        (t_u, u_raw), (t_y, y_raw) = rec.series['command'], rec.series['altitude']
+        t, u, y = sysid.resample(t_u, u_raw, t_y, y_raw, args.dt)
         arx = sysid.fit_arx(u, y, args.dt)
         red = sysid.fit_reduced(u, y, args.dt, input_delay_samples=args.input_delay_samples)
         models.append(red)
