@@ -95,7 +95,7 @@ def _positive(name, value):
 def _node_default(name: str) -> float:
     """The node's default of parameter ``name`` (:data:`altitude_control.node_defaults.PARAMETERS`),
     the single source of every controller's default gains."""
-    return DEFAULTS[name]  # type: ignore[return-value]  # every gain default is a float
+    return DEFAULTS[name]  # every gain default is a float (PARAMETERS is typed Any)
 
 
 def _or_default(value, name: str) -> float:

@@ -13,7 +13,8 @@ from __future__ import annotations
 #: K_P = 1.31), its damping, natural frequency, dominant root pair and the delay the
 #: dissertation solved for (fsolve from 0.2 s).
 LAMBERT_MEASUREMENT = {'overshoot_percent': 2.3, 'peak_time': 3.055, 'kp': 1.31}
-LAMBERT = {'zeta': 0.7684, 'omega_n': 1.6069, 'dominant_roots': (-1.2347, 1.0284), 'delay': 0.374}
+LAMBERT = {'zeta': 0.7684, 'omega_n': 1.6069, 'delay': 0.374}
+LAMBERT_DOMINANT_ROOTS = (-1.2347, 1.0284)   # -1.2347 ± 1.0284j
 
 #: Table 7.9: the experimental delay 5.6646 T_s = 0.368 s and the simulated peak time there.
 EXPERIMENTAL_DELAY = {'delay': 0.368, 'delay_samples': 5.6646, 'table_7_9_peak_time': 2.080}

@@ -30,7 +30,7 @@ The controller classes take their default gains from :data:`PARAMETERS` (one set
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from .controllers import AltitudeController
@@ -40,7 +40,7 @@ if TYPE_CHECKING:
 CONTROLLER_TYPES = ('p', 'pd', 'pv', 'lqr', 'mrac', 'pd_mrac', 'pv_mrac', 'piv', 'l1')
 
 #: name → (default, description, low, high); low/high None = no range (strings, arrays).
-PARAMETERS = {
+PARAMETERS: dict[str, tuple[Any, str, float | None, float | None]] = {
     'controller': ('pv', 'control law: ' + ', '.join(CONTROLLER_TYPES), None, None),
     'sample_time': (0.065, 'controller sample time Ts [s] (AR.Drone 2.0: 0.065)', 0.005, 1.0),
     'output_limit': (1.0, 'saturation of the vertical-speed command |linear.z| [m/s] (§3.2.3.5.4)', 0.05, 5.0),

@@ -160,7 +160,8 @@ def test_cancel_stop_mission_and_a_setpoint_end_a_goal_with_their_result(launche
 def test_ros2_action_send_goal_reaches_the_mission_action(launcher, probe, ros_env):
     _controller_with_constant_altitude(launcher, probe, 0.5)
     MissionClient(probe)   # the server is discoverable
-    goal = subprocess.run([ROS2, 'action', 'send_goal', '/altitude_mission', 'adaptive_nav_interfaces/action/AltitudeMission',
+    goal = subprocess.run([ROS2, 'action', 'send_goal', '/altitude_mission',
+                           'adaptive_nav_interfaces/action/AltitudeMission',
                            '{altitudes: [0.5], dwell_times: [1.0], land_at_end: false}', '--feedback'],
                           env=ros_env, capture_output=True, text=True, timeout=90)
     assert goal.returncode == 0, goal.stderr

@@ -49,7 +49,8 @@ def _lambert(V, out_dir, plots):
     m, ref = dissertation.LAMBERT_MEASUREMENT, dissertation.LAMBERT
     e = lambert_delay.estimate_delay(m['overshoot_percent'], m['peak_time'], m['kp'])
     V.append(_v('§7.3.2 (2.15), (3.110)', 'ζ, ω_n, dominant roots',
-                f'{ref["zeta"]}, {ref["omega_n"]}, {ref["dominant_roots"][0]} ± {ref["dominant_roots"][1]}j',
+                f'{ref["zeta"]}, {ref["omega_n"]}, {dissertation.LAMBERT_DOMINANT_ROOTS[0]} ± '
+                f'{dissertation.LAMBERT_DOMINANT_ROOTS[1]}j',
                 f'{e.zeta:.4f}, {e.omega_n:.4f}, {_fmt(e.dominant_roots[0])}', 'reproduced',
                 'closed-form inversion of (2.15)'))
     fig = None

@@ -34,8 +34,9 @@ Stale altitude (none for ``stale_timeout`` s): the command is zero vertical spee
 until measurements return; reported in /diagnostics and the state message.
 Parameters: :data:`SPEC` (``altitude_controller --help``): the control laws' of
 :mod:`altitude_control.node_defaults` (controller, gains, reference model, filter, Ts,
-saturation) plus the node's own; all but the read-only ones can be changed at run time. A change rebuilds the controller and resets it at the current altitude (bumpless:
-no derivative kick, the reference model starts at the plant; θ restart at their initial values).
+saturation) plus the node's own; all but the read-only ones can be changed at run time. A
+change rebuilds the controller and resets it at the current altitude (bumpless: no derivative
+kick, the reference model starts at the plant; θ restart at their initial values).
 Time: the ROS clock (``use_sim_time`` follows quad_sim's /clock).
 The mission assumes the drone is flying; the node never takes off.
 """
@@ -286,33 +287,35 @@ class AltitudeControllerNode(Node):
 
     def _mission_step(self, now: float):
         """Advance the running mission one sample: setpoint, land, goal feedback and result."""
+        mission = self.mission
+        assert mission is not None  # called only while a mission runs
         if self.goal_handle is not None and self.goal_handle.is_cancel_requested:
             self._abort_mission('cancelled by the action client', Result.CANCELED)
             return
-        before = self.mission.state, self.mission.index
-        sp = self.mission.update(now, self.altitude)
-        if self.mission.state == LANDING:
+        before = mission.state, mission.index
+        sp = mission.update(now, self.altitude)
+        if mission.state == LANDING:
             self.land_pub.publish(Empty())
-            self.mission.finish_landing()
+            mission.finish_landing()
             self.setpoint = None  # the drone lands by itself: stop commanding
             self.get_logger().info('mission complete: land sent')
         elif sp is not None:
             self.setpoint = sp
-        if (self.mission.state, self.mission.index) != before:
+        if (mission.state, mission.index) != before:
             self._publish_mission()
-            if self.mission.state == FAILED and self.mission.failure == TIMEOUT:
+            if mission.state == FAILED and mission.failure == TIMEOUT:
                 stale = self.altitude_time is None or now - self.altitude_time > self.params['stale_timeout']
-                self.get_logger().warn(f'mission failed: {self.mission.message}'
+                self.get_logger().warn(f'mission failed: {mission.message}'
                                        + (' (altitude stale)' if stale else ''))
-                self._finish_goal(Result.ALTITUDE_STALE if stale else Result.WAYPOINT_TIMEOUT, self.mission.message)
-            elif self.mission.finished and self.mission.state != FAILED:
-                self._finish_goal(Result.NONE, self.mission.message)
-        if self.goal_handle is not None and self.mission.active:
-            wp = self.mission.waypoints[self.mission.index]
+                self._finish_goal(Result.ALTITUDE_STALE if stale else Result.WAYPOINT_TIMEOUT, mission.message)
+            elif mission.finished and mission.state != FAILED:
+                self._finish_goal(Result.NONE, mission.message)
+        if self.goal_handle is not None and mission.active:
+            wp = mission.waypoints[mission.index]
             error = wp.altitude - self.altitude if math.isfinite(self.altitude) else math.nan
             elapsed = max(0.0, now - self.mission_start)
             self.goal_handle.publish_feedback(AltitudeMission.Feedback(
-                current_waypoint=self.mission.index + 1, waypoint_count=len(self.mission.waypoints),
+                current_waypoint=mission.index + 1, waypoint_count=len(mission.waypoints),
                 setpoint=wp.altitude, altitude=self.altitude, error=error,
                 mission_time=Duration(sec=int(elapsed), nanosec=int((elapsed % 1.0) * 1e9))))
 

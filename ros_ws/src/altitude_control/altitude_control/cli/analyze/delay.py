@@ -28,7 +28,7 @@ def cmd_delay_lambert(args):
     e = lambert_delay.estimate_delay(args.overshoot, args.peak_time, args.kp)
     out = jsonio.to_jsonable(e)
     out['dissertation'] = {'zeta': dissertation.LAMBERT['zeta'], 'omega_n': dissertation.LAMBERT['omega_n'],
-                           'dominant_roots': list(dissertation.LAMBERT['dominant_roots']),
+                           'dominant_roots': list(dissertation.LAMBERT_DOMINANT_ROOTS),
                            'delay': dissertation.LAMBERT['delay']}
     chk = e.checked_delays.get('0.374')
     if chk is not None and not e.exact:
