@@ -16,8 +16,8 @@ import math
 import numpy as np
 import pytest
 import ros_harness
-from adaptive_nav_interfaces.msg import ControllerState
-from std_msgs.msg import Empty, Float64, String
+from adaptive_nav_interfaces.msg import ControllerState, FlightState
+from std_msgs.msg import Empty, Float64
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -47,7 +47,7 @@ def _fly(launcher, probe, controller: str) -> dict:
                             label=f'drone_sim {controller}')
     for label in ('quad_sim_node-1', 'altitude_controller-1'):
         graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
-    states = probe.subscribe(String, f'{ns}/state')
+    states = probe.subscribe(FlightState, f'{ns}/state')
     signals = probe.subscribe(ControllerState, f'{ns}/altitude_controller/state')
     takeoff = probe.publisher(Empty, f'{ns}/takeoff')
     setpoint = probe.publisher(Float64, f'{ns}/altitude_setpoint')
@@ -56,7 +56,7 @@ def _fly(launcher, probe, controller: str) -> dict:
     probe.wait_for_subscriber_node(f'{ns}/payload', 'quad_sim')
     probe.wait_for_subscriber_node(f'{ns}/altitude_setpoint', 'altitude_controller')
     takeoff.publish(Empty())
-    states.wait(1, WALL_TIMEOUT, lambda m: m.data == 'hovering')
+    states.wait(1, WALL_TIMEOUT, lambda m: m.label == 'hovering')
     setpoint.publish(Float64(data=SETPOINT))
     first = signals.wait(1, WALL_TIMEOUT)[0]
     t_start = _field(first, 'time')

@@ -8,9 +8,10 @@ import math
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import Range
-from std_msgs.msg import Empty, Float64, String
+from std_msgs.msg import Empty, Float64
 
 from robot_common.node_runtime import from_time_msg
+from adaptive_nav_interfaces.msg import FlightState
 
 pytestmark = [pytest.mark.ros]
 
@@ -51,7 +52,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     for proc in (sim, ctl, est):
         proc.wait_for_output('ready', timeout=20)
     sonar = probe.subscribe(Range, 'sonar_height')
-    states = probe.subscribe(String, 'state')
+    states = probe.subscribe(FlightState, 'state')
     estimates = probe.subscribe(DiagnosticArray, 'delay_estimator/estimate')
     delays = probe.subscribe(Float64, 'delay_estimator/delay')
     diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
@@ -75,7 +76,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
                                             and int(_status_values(s).get('received_altitude', 0)) > 5
                                             for s in m.status))
     takeoff.publish(Empty())
-    states.wait(1, 15.0, lambda m: m.data == 'hovering')
+    states.wait(1, 15.0, lambda m: m.label == 'hovering')
     bad_range.publish(Range(range=math.inf, radiation_type=Range.ULTRASOUND, max_range=6.0))  # REP 117
     setpoint.publish(Float64(data=math.nan))
     setpoint.publish(Float64(data=1.0))    # the controller takes over at the take-off altitude
