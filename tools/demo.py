@@ -166,7 +166,7 @@ def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: st
                   setpoint_topic: str | None = None, event_topics: list[tuple[str, str]] = (),
                   event_name: str = 'event') -> str:
     """Altitude over time of each (label, sonar_height topic), with the setpoint if recorded
-    (``setpoint_topic``: an altitude_controller/state topic, Float64MultiArray, field 1) and a
+    (``setpoint_topic``: an altitude_controller/state topic, ControllerState ``setpoint``) and a
     vertical line, named ``event_name`` and the labels, at every message of each (label, topic) of
     ``event_topics`` (a payload step)."""
     import matplotlib
@@ -184,7 +184,7 @@ def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: st
         ax.plot(*zip(*points), label=label)
         lines.append(f'{label}: max altitude {max(p[1] for p in points):.3f} m, final {points[-1][1]:.3f} m')
     if setpoint_topic and data[setpoint_topic]:
-        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.data[1] for _, m in data[setpoint_topic]],
+        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.setpoint for _, m in data[setpoint_topic]],
                 'k--', where='post', label='setpoint', lw=1)
     events: list[tuple[float, str]] = sorted((t - t0, label) for label, topic in event_topics for t, _ in data[topic])
     merged: list[tuple[float, list[str]]] = []   # events within 0.2 s of each other share one line
@@ -383,7 +383,8 @@ class AltitudeMissionScene(Scene):
         errors = {}
         for name in self.controllers:
             topic = f'/{name}/altitude_controller/state'
-            rows = [(m.data[0], m.data[1], m.data[2]) for _, m in read_bag(self.bag, [topic])[topic]]
+            rows = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.setpoint, m.altitude)
+                    for _, m in read_bag(self.bag, [topic])[topic]]
             segments, current = [], []
             for row in rows:
                 if current and row[1] != current[-1][1]:

@@ -11,6 +11,7 @@ launch:
 - arg: {name: payload, default: "0.0", description: "payload attached from the start [kg], written as a float"}
 - arg: {name: noise, default: "0.0", description: "sonar altitude noise standard deviation [m]"}
 - arg: {name: seed, default: "0", description: "seed of the simulated sonar noise (runs are deterministic per seed)"}
+- arg: {name: control_vz_max, default: "1.0", description: "the drone's vertical-speed limit [m/s], given to the simulator and the controller alike (the dissertation's 1 m/s)"}
 - arg: {name: frame_prefix, default: "", description: "prefix of the drone's TF frame ids (e.g. pv/), to tell drones apart"}
 - arg: {name: record, default: "false", description: "true: record every topic with mcap_bag record"}
 - arg: {name: bag, default: "$(anon rosbag2_drone_sim)", description: "bag directory of the recorder (must not exist)"}
@@ -29,6 +30,7 @@ launch:
       - {name: payload_schedule, value: "[0.0, $(var payload)]"}
       - {name: seed, value: "$(var seed)", type: int}
       - {name: frame_prefix, value: "$(var frame_prefix)", type: str}
+      - {name: control_vz_max, value: "$(var control_vz_max)", type: float}
   - node:
       pkg: altitude_control
       exec: altitude_controller
@@ -38,4 +40,5 @@ launch:
       - {from: "$(find-pkg-share altitude_control)/config/altitude_controller.yaml"}
       - {name: controller, value: "$(var controller)", type: str}
       - {name: use_sim_time, value: "$(var use_sim_time)", type: bool}
+      - {name: control_vz_max, value: "$(var control_vz_max)", type: float}
 - node: {pkg: mcap_bag, exec: record, args: "-a -o $(var bag)", output: screen, if: "$(var record)"}
