@@ -376,3 +376,48 @@ def wants_help(args: Sequence[str]) -> bool:
         elif not inside and token in ('-h', '--help'):
             return True
     return False
+
+
+def interface_class(type_name: str) -> Any:
+    """The Python class of an interface type name (``sensor_msgs/msg/Range``); raises ValueError."""
+    import importlib
+    parts = type_name.split('/')
+    if len(parts) != 3 or parts[1] not in ('msg', 'srv', 'action'):
+        raise ValueError(f'interface type {type_name!r} is not package/(msg|srv|action)/Name')
+    try:
+        return getattr(importlib.import_module(f'{parts[0]}.{parts[1]}'), parts[2])
+    except (ImportError, AttributeError):
+        raise ValueError(f'unknown interface type {type_name!r}') from None
+
+
+def create_endpoints(node: Any, endpoints: Iterable[TopicSpec],
+                     handlers: dict[str, Callable] | None = None) -> dict[str, Any]:
+    """Create ``endpoints`` (an interface table) on ``node``: publishers, subscriptions, services.
+
+    The callback of a subscription ``name`` is ``handlers[name]``, else the node's method
+    ``_on_<name>``; of a service, ``handlers[name]`` else ``_srv_<name>``. QoS comes from the
+    table's profile names (:mod:`robot_common.qos`). Returns {name: publisher} of the publishers;
+    raises AttributeError naming a missing callback. Action endpoints are left to the node.
+    """
+    handlers = handlers or {}
+
+    def callback(endpoint: TopicSpec, prefix: str) -> Callable:
+        if endpoint.name in handlers:
+            return handlers[endpoint.name]
+        method = prefix + endpoint.name.strip('/').replace('/', '_')
+        if not hasattr(node, method):
+            raise AttributeError(f'{type(node).__name__} has no {method} for the {endpoint.direction} {endpoint.name}')
+        return getattr(node, method)
+
+    from robot_common.qos import profile
+    publishers: dict[str, Any] = {}
+    for endpoint in endpoints:
+        if endpoint.direction == 'pub':
+            publishers[endpoint.name] = node.create_publisher(
+                interface_class(endpoint.type), endpoint.name, profile(endpoint.qos_name))
+        elif endpoint.direction == 'sub':
+            node.create_subscription(interface_class(endpoint.type), endpoint.name, callback(endpoint, '_on_'),
+                                     profile(endpoint.qos_name))
+        elif endpoint.direction == 'service':
+            node.create_service(interface_class(endpoint.type), endpoint.name, callback(endpoint, '_srv_'))
+    return publishers

@@ -21,32 +21,25 @@ import time
 import traceback
 
 from adaptive_nav_interfaces.msg import FlightState as FlightStateMsg, Navdata as NavdataMsg
-from adaptive_nav_interfaces.srv import CamSelect, FlightAnim, LedAnim, RecordEnable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, Imu, Range
-from std_msgs.msg import Empty
-from std_srvs.srv import Empty as EmptySrv, Trigger
 
 from robot_common import ardrone_interface as iface
 from robot_common.node_runtime import run_node
-from robot_common.parameters import NodeSpec, ParamSpec
+from robot_common.qos import PROFILES
+from robot_common.parameters import NodeSpec, ParamSpec, create_endpoints
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
 from robot_common.tf_publishing import FramePublisher
 
 from ..driver import ArdroneDriver, DriverSettings, TelemetryLimits
 from ..link import ArdroneLink, LinkConfig
 
-QOS = {
-    'reliable': QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
-    'command': QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
-    'state': QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
-}
+QOS = PROFILES  # the workspace's named QoS profiles (robot_common.qos)
 POLL_PERIOD = 0.005
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
 THROTTLE = {'rejected': 1.0, 'invalid_cmd_vel': 1.0, 'cmd_vel_timeout': 2.0, 'cmd_vel_clipped': 1.0}  # s, per key
@@ -162,27 +155,11 @@ class ArdroneDriverNode(Node):
                                       cmd_vel_units=shared['cmd_vel_units']),
             self._limits())
 
-        pubs = {t.name: t for t in iface.TOPICS}
-        self.sonar_pub = self.create_publisher(Range, 'sonar_height', QOS[pubs['sonar_height'].qos])
-        self.odom_pub = self.create_publisher(Odometry, 'odom', QOS[pubs['odom'].qos])
-        self.imu_pub = self.create_publisher(Imu, 'imu', QOS[pubs['imu'].qos])
-        self.battery_pub = self.create_publisher(BatteryState, 'battery', QOS[pubs['battery'].qos])
-        self.navdata_pub = self.create_publisher(NavdataMsg, 'navdata', QOS[pubs['navdata'].qos])
-        self.state_pub = self.create_publisher(FlightStateMsg, 'state', QOS[pubs['state'].qos])
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', QOS[pubs['/diagnostics'].qos])
-        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, QOS[pubs['cmd_vel'].qos])
-        self.create_subscription(Empty, 'takeoff', self._on_takeoff, QOS[pubs['takeoff'].qos])
-        self.create_subscription(Empty, 'land', self._on_land, QOS[pubs['land'].qos])
-        self.create_subscription(Empty, 'reset', self._on_reset, QOS[pubs['reset'].qos])
-        self.create_service(EmptySrv, 'flattrim', self._srv_flattrim)
-        self.create_service(Trigger, 'flattrim_trigger', self._srv_flattrim_trigger)
-        self.create_service(LedAnim, 'setledanimation', self._srv_led)
-        self.create_service(FlightAnim, 'setflightanimation', self._srv_flight_animation)
-        self.create_service(EmptySrv, 'togglecam', self._srv_togglecam)
-        self.create_service(CamSelect, 'setcamchannel', self._srv_camchannel)
-        self.create_service(RecordEnable, 'setrecord', self._srv_record)
-        self.create_service(Trigger, 'calibrate_magnetometer', self._srv_calibrate)
-        self.create_service(Trigger, 'emergency', self._srv_emergency)
+        # every topic and service of the pair's one table (robot_common.ardrone_interface)
+        pubs = create_endpoints(self, iface.TOPICS + iface.SERVICES)  # _on_<topic>, _srv_<service>
+        self.sonar_pub, self.odom_pub, self.imu_pub = pubs['sonar_height'], pubs['odom'], pubs['imu']
+        self.battery_pub, self.navdata_pub, self.state_pub = pubs['battery'], pubs['navdata'], pubs['state']
+        self.diag_pub = pubs['/diagnostics']
 
         self.last_state = None
         self.last_state_publish = 0.0
@@ -253,13 +230,13 @@ class ArdroneDriverNode(Node):
         return resp
 
     @guarded
-    def _srv_led(self, req, resp):
+    def _srv_setledanimation(self, req, resp):
         resp.result = self._refusal('setledanimation',
                                     self.driver.request_led_animation(req.type, req.freq, req.duration))
         return resp
 
     @guarded
-    def _srv_flight_animation(self, req, resp):
+    def _srv_setflightanimation(self, req, resp):
         resp.result = self._refusal('setflightanimation',
                                     self.driver.request_flight_animation(req.type, req.duration))
         return resp
@@ -270,18 +247,18 @@ class ArdroneDriverNode(Node):
         return resp
 
     @guarded
-    def _srv_camchannel(self, req, resp):
+    def _srv_setcamchannel(self, req, resp):
         resp.result = self._refusal('setcamchannel', self.driver.request_camera_channel(req.channel))
         return resp
 
     @guarded
-    def _srv_record(self, req, resp):
+    def _srv_setrecord(self, req, resp):
         date = time.strftime(RECORD_DATE_FORMAT, time.localtime())
         resp.result = self._refusal('setrecord', self.driver.request_record(bool(req.enable), date))
         return resp
 
     @guarded
-    def _srv_calibrate(self, _req, resp):
+    def _srv_calibrate_magnetometer(self, _req, resp):
         if not self.link.flying:
             resp.success, resp.message = False, 'magnetometer calibration only while flying'
         else:

@@ -50,20 +50,19 @@ from typing import Any
 import sys
 
 from adaptive_nav_interfaces.msg import FlightState as FlightStateMsg, Navdata as NavdataMsg
-from adaptive_nav_interfaces.srv import CamSelect, FlightAnim, LedAnim, RecordEnable
+from adaptive_nav_interfaces.srv import CamSelect, FlightAnim, LedAnim
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, Imu, Range
-from std_msgs.msg import Empty, Float64
-from std_srvs.srv import Empty as EmptySrv, Trigger
+from std_msgs.msg import Float64
 
 from quad_sim.drone_sim import MODELS, DroneSimulator
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.qos import PROFILES
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec, create_endpoints
 from quad_sim.payload import PayloadSchedule
 from quad_sim.quadrotor import PRESETS
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
@@ -72,11 +71,7 @@ from robot_common.angles import quaternion_from_euler
 from robot_common import ardrone_interface as iface
 from robot_common.ardrone_interface import FlightCommand, FlightState
 
-QOS = {
-    'reliable': QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
-    'command': QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
-    'state': QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
-}
+QOS = PROFILES  # the workspace's named QoS profiles (robot_common.qos)
 LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitude_max', 'altitude_min')
 ARDRONE_SAMPLE_TIME = 0.065
 
@@ -159,31 +154,12 @@ class QuadSimNode(Node):
         self.tick = tick
         self.period = 1.0 / self.rate
 
-        pubs = {t.name: t for t in iface.TOPICS}
-        self.sonar_pub = self.create_publisher(Range, 'sonar_height', QOS[pubs['sonar_height'].qos])
-        self.odom_pub = self.create_publisher(Odometry, 'odom', QOS[pubs['odom'].qos])
-        self.imu_pub = self.create_publisher(Imu, 'imu', QOS[pubs['imu'].qos])
-        self.battery_pub = self.create_publisher(BatteryState, 'battery', QOS[pubs['battery'].qos])
-        self.navdata_pub = self.create_publisher(NavdataMsg, 'navdata', QOS[pubs['navdata'].qos])
-        self.state_pub = self.create_publisher(FlightStateMsg, 'state', QOS[pubs['state'].qos])
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', QOS[pubs['/diagnostics'].qos])
-        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, QOS[pubs['cmd_vel'].qos])
-        self.create_subscription(Empty, 'takeoff', lambda _m: self._event(FlightCommand.TAKEOFF, self.sim.takeoff),
-                                 QOS[pubs['takeoff'].qos])
-        self.create_subscription(Empty, 'land', lambda _m: self._event(FlightCommand.LAND, self.sim.land),
-                                 QOS[pubs['land'].qos])
-        self.create_subscription(Empty, 'reset', lambda _m: self._event(FlightCommand.RESET, self.sim.toggle_emergency),
-                                 QOS[pubs['reset'].qos])
+        # every topic and service of the pair's one table (robot_common.ardrone_interface)
+        pubs = create_endpoints(self, iface.TOPICS + iface.SERVICES)  # _on_<topic>, _srv_<service>
+        self.sonar_pub, self.odom_pub, self.imu_pub = pubs['sonar_height'], pubs['odom'], pubs['imu']
+        self.battery_pub, self.navdata_pub, self.state_pub = pubs['battery'], pubs['navdata'], pubs['state']
+        self.diag_pub = pubs['/diagnostics']
         self.create_subscription(Float64, 'payload', self._on_payload, QOS['reliable'])
-        self.create_service(EmptySrv, 'flattrim', self._srv_flattrim)
-        self.create_service(Trigger, 'flattrim_trigger', self._srv_flattrim_trigger)
-        self.create_service(LedAnim, 'setledanimation', self._srv_led)
-        self.create_service(FlightAnim, 'setflightanimation', self._srv_flight_animation)
-        self.create_service(EmptySrv, 'togglecam', self._srv_togglecam)
-        self.create_service(CamSelect, 'setcamchannel', self._srv_camchannel)
-        self.create_service(RecordEnable, 'setrecord', self._srv_record)
-        self.create_service(Trigger, 'calibrate_magnetometer', self._srv_calibrate)
-        self.create_service(Trigger, 'emergency', self._srv_emergency)
 
         self.last_command_time = -math.inf
         self.hovering_command = True
@@ -259,6 +235,15 @@ class QuadSimNode(Node):
             self.get_logger().info(f'{service} done')
         return refused is None
 
+    def _on_takeoff(self, _msg):
+        self._event(FlightCommand.TAKEOFF, self.sim.takeoff)
+
+    def _on_land(self, _msg):
+        self._event(FlightCommand.LAND, self.sim.land)
+
+    def _on_reset(self, _msg):
+        self._event(FlightCommand.RESET, self.sim.toggle_emergency)
+
     def _srv_flattrim(self, _req, resp):
         self._report('flattrim', self._flat_trim())
         return resp
@@ -268,7 +253,7 @@ class QuadSimNode(Node):
         resp.success, resp.message = self._report('flattrim', refused), refused or 'flat trim done'
         return resp
 
-    def _srv_led(self, req, resp):
+    def _srv_setledanimation(self, req, resp):
         refused = None
         if not 0 <= req.type <= LedAnim.Request.BLINK_STANDARD:
             refused = f'LED animation type must be 0..{LedAnim.Request.BLINK_STANDARD}, got {req.type}'
@@ -277,7 +262,7 @@ class QuadSimNode(Node):
         resp.result = self._report('setledanimation', refused)
         return resp
 
-    def _srv_flight_animation(self, req, resp):
+    def _srv_setflightanimation(self, req, resp):
         refused = None
         if not 0 <= req.type <= FlightAnim.Request.FLIP_RIGHT:
             refused = f'flight animation type must be 0..{FlightAnim.Request.FLIP_RIGHT}, got {req.type}'
@@ -295,7 +280,7 @@ class QuadSimNode(Node):
         self._report('togglecam', None)
         return resp
 
-    def _srv_camchannel(self, req, resp):
+    def _srv_setcamchannel(self, req, resp):
         refused = None
         if req.channel not in (CamSelect.Request.FRONT, CamSelect.Request.BOTTOM):
             refused = f'camera channel must be 0 (front) or 1 (bottom), got {req.channel}'
@@ -304,12 +289,12 @@ class QuadSimNode(Node):
         resp.result = self._report('setcamchannel', refused)
         return resp
 
-    def _srv_record(self, req, resp):
+    def _srv_setrecord(self, req, resp):
         self.effects['recording'] = bool(req.enable)
         resp.result = self._report('setrecord', None)
         return resp
 
-    def _srv_calibrate(self, _req, resp):
+    def _srv_calibrate_magnetometer(self, _req, resp):
         if self.sim.flight_state not in (FlightState.HOVERING, FlightState.FLYING):
             resp.success, resp.message = False, 'magnetometer calibration only while flying'
         else:
