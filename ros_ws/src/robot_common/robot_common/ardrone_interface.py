@@ -372,3 +372,15 @@ def navdata_fields(battery_percent: float, state: FlightState, euler: Any, altit
     for i, omega in enumerate(rotor_speeds):
         fields[f'motor{i + 1}'] = int(max(0, min(255, round(finite(omega, 0.0) / MOTOR_PWM_FULL_SPEED * 255))))
     return fields
+
+
+def log_service_outcome(logger: Any, service: str, refused: str | None, done: str = 'done') -> bool:
+    """Log a service request's outcome (refused at WARN with the reason, else ``done`` at INFO).
+
+    Returns True if it was carried out: the ``result`` / ``success`` of the response.
+    """
+    if refused:
+        logger.warning(f'{service} refused: {refused}')
+    else:
+        logger.info(f'{service} {done}')
+    return refused is None

@@ -211,11 +211,7 @@ class ArdroneDriverNode(Node):
         self._publish_state()
 
     def _refusal(self, service: str, refused: str | None) -> bool:
-        if refused:
-            self.get_logger().warn(f'{service} refused: {refused}')
-        else:
-            self.get_logger().info(f'{service} sent')
-        return refused is None
+        return iface.log_service_outcome(self.get_logger(), service, refused, 'sent')
 
     @guarded
     def _srv_flattrim(self, _req, resp):

@@ -229,11 +229,7 @@ class QuadSimNode(Node):
         return None
 
     def _report(self, service: str, refused: str | None) -> bool:
-        if refused:
-            self.get_logger().warn(f'{service} refused: {refused}')
-        else:
-            self.get_logger().info(f'{service} done')
-        return refused is None
+        return iface.log_service_outcome(self.get_logger(), service, refused, 'done')
 
     def _on_takeoff(self, _msg):
         self._event(FlightCommand.TAKEOFF, self.sim.takeoff)
