@@ -228,6 +228,15 @@ def test_verbs_against_the_simulator_and_controller(launcher, probe, ros_env):
     assert ("requester: making request: rcl_interfaces.srv.GetParameters_Request(names=['controller'])"
             "\n\nresponse:\n") in call.stdout
     assert "string_value='pv'" in call.stdout
+    # the project's services (ardrone_autonomy's names and fields) answer ./ros2 service call
+    led = ros2(ros_env, 'service', 'call', '/ardrone/setledanimation', 'adaptive_nav_interfaces/srv/LedAnim',
+               '{type: 1, freq: 2.0, duration: 3}')
+    assert led.returncode == 0 and 'adaptive_nav_interfaces.srv.LedAnim_Response(result=True)' in led.stdout, led
+    bad_led = ros2(ros_env, 'service', 'call', '/ardrone/setledanimation', 'adaptive_nav_interfaces/srv/LedAnim',
+                   '{type: 42}')
+    assert 'LedAnim_Response(result=False)' in bad_led.stdout, bad_led
+    trim = ros2(ros_env, 'service', 'call', '/ardrone/flattrim', 'std_srvs/srv/Empty')
+    assert trim.returncode == 0 and 'std_srvs.srv.Empty_Response()' in trim.stdout, trim
 
     # topic pub --times N: the simulator takes off (one Empty); echo --once then sees it hovering.
     pub = ros2(ros_env, 'topic', 'pub', '--times', '2', '--rate', '5', '/ardrone/takeoff', 'std_msgs/msg/Empty')
