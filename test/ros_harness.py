@@ -95,8 +95,12 @@ def discovery_env(domain_id: int, rmw: str | None = None) -> dict[str, str]:
 
 
 #: Variables that would widen discovery beyond this host or override the profile.
-UNSET_VARIABLES = ('ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY', 'RMW_FASTRTPS_USE_QOS_FROM_XML',
-                   'FASTDDS_DEFAULT_PROFILES_FILE')
+UNSET_VARIABLES = (
+    'ROS_STATIC_PEERS',
+    'ROS_LOCALHOST_ONLY',
+    'RMW_FASTRTPS_USE_QOS_FROM_XML',
+    'FASTDDS_DEFAULT_PROFILES_FILE',
+)
 
 
 def apply_discovery_env(environ, domain_id: int) -> dict:
@@ -142,8 +146,16 @@ class Process:
         self.lines: list[str] = []
         self._cond = threading.Condition()
         self.popen = subprocess.Popen(
-            argv, env=env, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL, text=True, errors='replace', start_new_session=True)
+            argv,
+            env=env,
+            cwd=cwd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            text=True,
+            errors='replace',
+            start_new_session=True,
+        )
         self._reader = threading.Thread(target=self._drain, daemon=True)
         self._reader.start()
         self.allowed_exit_codes = {0}
@@ -180,8 +192,7 @@ class Process:
                 seen = len(self.lines)
                 remaining = deadline - time.monotonic()
                 if self.popen.poll() is not None and not self._reader.is_alive():
-                    raise AssertionError(
-                        f'{self.name} exited with {self.popen.returncode} before printing /{pattern}/')
+                    raise AssertionError(f'{self.name} exited with {self.popen.returncode} before printing /{pattern}/')
                 if remaining <= 0:
                     raise AssertionError(f'{self.name}: no line matching /{pattern}/ within {timeout} s')
                 self._cond.wait(min(remaining, 0.2))
@@ -221,9 +232,17 @@ class Launcher:
         self.env = env
         self.processes: list[Process] = []
 
-    def run(self, package: str, name: str, *args: str, params: dict | None = None,
-            ros_args: Iterable[str] = (), env: dict | None = None, label: str | None = None,
-            cwd: str | None = None) -> Process:
+    def run(
+        self,
+        package: str,
+        name: str,
+        *args: str,
+        params: dict | None = None,
+        ros_args: Iterable[str] = (),
+        env: dict | None = None,
+        label: str | None = None,
+        cwd: str | None = None,
+    ) -> Process:
         """Start ``package``'s executable ``name`` like ``ros2 run``; ``params`` become ``-p k:=v``."""
         argv = [executable(package, name), *args]
         extra = list(ros_args)
@@ -233,14 +252,16 @@ class Launcher:
             argv += ['--ros-args', *extra]
         return self.spawn(argv, env=env, label=label or f'{package}/{name}', cwd=cwd)
 
-    def launch(self, package: str, file_name: str, *arguments: str, env: dict | None = None,
-               label: str | None = None) -> Process:
+    def launch(
+        self, package: str, file_name: str, *arguments: str, env: dict | None = None, label: str | None = None
+    ) -> Process:
         """Start a shipped launch file as ``./launch package file_name name:=value ...`` would
         (tools/yaml_launch: every process's lines prefixed with its name; SIGINT stops them all)."""
         return self.spawn([str(LAUNCH), package, file_name, *arguments], env=env, label=label or file_name)
 
-    def spawn(self, argv: list[str], env: dict | None = None, label: str | None = None,
-              cwd: str | None = None) -> Process:
+    def spawn(
+        self, argv: list[str], env: dict | None = None, label: str | None = None, cwd: str | None = None
+    ) -> Process:
         """Start any command (for example a standalone emulator) under the test's environment."""
         merged = dict(self.env)
         merged.update(env or {})
@@ -257,14 +278,17 @@ class Launcher:
     def report(self) -> str:
         parts = []
         for proc in self.processes:
-            parts.append(f'----- {proc.name} (exit {proc.returncode}, signals {proc.signals_sent}) '
-                         f'argv: {" ".join(proc.argv)}\n{proc.output}')
+            parts.append(
+                f'----- {proc.name} (exit {proc.returncode}, signals {proc.signals_sent}) '
+                f'argv: {" ".join(proc.argv)}\n{proc.output}'
+            )
         return '\n'.join(parts)
 
 
 def free_port() -> int:
     """A port free for both UDP and TCP on 127.0.0.1 (for an emulator started by a launch file)."""
     import socket
+
     for _ in range(100):
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as udp:
             udp.bind(('127.0.0.1', 0))
@@ -307,8 +331,8 @@ class Probe:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(
-            name, context=self.context,
-            parameter_overrides=[Parameter('use_sim_time', value=use_sim_time)])
+            name, context=self.context, parameter_overrides=[Parameter('use_sim_time', value=use_sim_time)]
+        )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._lock = threading.Lock()
@@ -334,8 +358,9 @@ class Probe:
     def subscribe(self, msg_type, topic: str, qos=None, raw: bool = False) -> 'Collector':
         return Collector(self, msg_type, topic, qos, raw)
 
-    def wait_for_topic(self, msg_type, topic: str, count: int = 1, timeout: float = 20.0,
-                       qos=None, predicate: Callable | None = None) -> list:
+    def wait_for_topic(
+        self, msg_type, topic: str, count: int = 1, timeout: float = 20.0, qos=None, predicate: Callable | None = None
+    ) -> list:
         """Wait for ``count`` messages (matching ``predicate``) on ``topic``; fail at the deadline."""
         collector = self.subscribe(msg_type, topic, qos)
         try:
@@ -352,15 +377,20 @@ class Probe:
         raise AssertionError(f'timed out after {timeout} s waiting for {what}')
 
     def wait_for_subscribers(self, publisher, count: int = 1, timeout: float = 20.0):
-        self.wait_until(lambda: publisher.get_subscription_count() >= count, timeout,
-                        f'{count} subscriber(s) on {publisher.topic_name}')
+        self.wait_until(
+            lambda: publisher.get_subscription_count() >= count,
+            timeout,
+            f'{count} subscriber(s) on {publisher.topic_name}',
+        )
         time.sleep(MATCH_SETTLE_S)
 
     def wait_for_subscriber_node(self, topic: str, node_name: str, timeout: float = 20.0):
         """Wait until the node named ``node_name`` subscribes ``topic`` (a subscriber count can be
         satisfied by a recorder or another tool before the node that matters has matched)."""
+
         def subscribed():
             return any(info.node_name == node_name for info in self.node.get_subscriptions_info_by_topic(topic))
+
         self.wait_until(subscribed, timeout, f'{node_name} subscribing {topic}')
         time.sleep(MATCH_SETTLE_S)
 
@@ -393,8 +423,10 @@ class Probe:
         bool, lists). Returns the list of ``rcl_interfaces/msg/SetParametersResult`` in order."""
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
-        request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()
-                                                    for name, value in values.items()])
+
+        request = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg() for name, value in values.items()]
+        )
         return list(self._call(SetParameters, f'{self._node_path(node)}/set_parameters', request, timeout).results)
 
     def set_parameter(self, node: str, name: str, value, timeout: float = 20.0):
@@ -405,15 +437,22 @@ class Probe:
         """{name: (ParameterType int, Python value)} read through ``node``'s ``get_parameters``."""
         from rcl_interfaces.srv import GetParameters
         from rclpy.parameter import parameter_value_to_python
-        response = self._call(GetParameters, f'{self._node_path(node)}/get_parameters',
-                              GetParameters.Request(names=list(names)), timeout)
+
+        response = self._call(
+            GetParameters, f'{self._node_path(node)}/get_parameters', GetParameters.Request(names=list(names)), timeout
+        )
         return {n: (v.type, parameter_value_to_python(v)) for n, v in zip(names, response.values)}
 
     def describe_parameters(self, node: str, names: list[str], timeout: float = 20.0) -> dict:
         """{name: rcl_interfaces/msg/ParameterDescriptor} through ``node``'s ``describe_parameters``."""
         from rcl_interfaces.srv import DescribeParameters
-        response = self._call(DescribeParameters, f'{self._node_path(node)}/describe_parameters',
-                              DescribeParameters.Request(names=list(names)), timeout)
+
+        response = self._call(
+            DescribeParameters,
+            f'{self._node_path(node)}/describe_parameters',
+            DescribeParameters.Request(names=list(names)),
+            timeout,
+        )
         return dict(zip(names, response.descriptors))
 
     # ------------------------------------------------------------------ simulated time
@@ -428,10 +467,12 @@ class Probe:
             with self._clock_cond:
                 self._sim_now = msg.clock.sec + msg.clock.nanosec * 1e-9
                 self._clock_cond.notify_all()
+
         with self._lock:
             # best effort matches a /clock publisher of either reliability
             self._clock_sub = self.node.create_subscription(
-                Clock, '/clock', on_clock, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+                Clock, '/clock', on_clock, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+            )
 
     def sim_time(self, timeout: float = 30.0) -> float:
         """The latest ``/clock`` time [s]; waits (wall ``timeout``) for the first one."""
@@ -450,8 +491,9 @@ class Probe:
         guard = wall_timeout if wall_timeout is not None else 60.0 + 20.0 * max(0.0, t - now)
         with self._clock_cond:
             if not self._clock_cond.wait_for(lambda: self._sim_now >= t, guard):
-                raise AssertionError(f'/clock stuck at {self._sim_now:.3f} s: {t:.3f} s not reached '
-                                     f'within {guard:.0f} s of wall time')
+                raise AssertionError(
+                    f'/clock stuck at {self._sim_now:.3f} s: {t:.3f} s not reached within {guard:.0f} s of wall time'
+                )
             return self._sim_now
 
     def sim_deadline(self, sim_timeout: float) -> 'SimDeadline':
@@ -487,11 +529,13 @@ class SimDeadline:
     def check(self, what: str) -> None:
         """Raise AssertionError naming ``what`` if the deadline (or its wall guard) passed."""
         if self.expired():
-            raise AssertionError(f'{what}: not within {self.span:g} s of simulated time '
-                                 f'(/clock {self.probe.sim_time():.2f} s)')
+            raise AssertionError(
+                f'{what}: not within {self.span:g} s of simulated time (/clock {self.probe.sim_time():.2f} s)'
+            )
         if time.monotonic() > self.wall_guard:
-            raise AssertionError(f'{what}: /clock stuck at {self.probe.sim_time():.2f} s '
-                                 f'(deadline {self.at:.2f} s of simulated time)')
+            raise AssertionError(
+                f'{what}: /clock stuck at {self.probe.sim_time():.2f} s (deadline {self.at:.2f} s of simulated time)'
+            )
 
 
 class Collector:
@@ -516,8 +560,9 @@ class Collector:
             self.times.append(time.monotonic())
             self._cond.notify_all()
 
-    def wait(self, count: int = 1, timeout: float = 20.0, predicate: Callable | None = None,
-             sim_timeout: float | None = None) -> list:
+    def wait(
+        self, count: int = 1, timeout: float = 20.0, predicate: Callable | None = None, sim_timeout: float | None = None
+    ) -> list:
         """The first ``count`` received messages matching ``predicate``, once there are that many.
 
         ``timeout`` is wall time; with ``sim_timeout`` the deadline is that many seconds of
@@ -544,7 +589,8 @@ class Collector:
                 if remaining <= 0:
                     raise AssertionError(
                         f'{self.topic}: {len(matching)} of {count} messages within {timeout} s '
-                        f'({len(self.messages)} received in all)')
+                        f'({len(self.messages)} received in all)'
+                    )
                 self._cond.wait(min(remaining, 0.1))
 
     def snapshot(self) -> list:
@@ -562,6 +608,7 @@ class Collector:
 
 
 # ----------------------------------------------------------------------------- fixtures
+
 
 @pytest.fixture
 def ros_domain():
@@ -592,8 +639,11 @@ def launcher(request, ros_env):
     if failed_call is not None and failed_call.failed:
         sys.stdout.write('\n===== captured process output (test failed) =====\n' + launch.report() + '\n')
         return
-    bad = {name: code for name, code, proc in zip(codes.keys(), codes.values(), reversed(launch.processes))
-           if code not in proc.allowed_exit_codes}
+    bad = {
+        name: code
+        for name, code, proc in zip(codes.keys(), codes.values(), reversed(launch.processes))
+        if code not in proc.allowed_exit_codes
+    }
     if bad:
         sys.stdout.write('\n===== captured process output =====\n' + launch.report() + '\n')
         pytest.fail(f'post-shutdown: processes did not exit cleanly: {bad}', pytrace=False)
@@ -625,7 +675,6 @@ def pytest_runtest_makereport(item, call):
     outcome = yield
     report = outcome.get_result()
     setattr(item, 'rep_' + report.when, report)
-
 
 
 def pytest_terminal_summary(terminalreporter):

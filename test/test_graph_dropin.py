@@ -1,6 +1,7 @@
 """docs/architecture.md §1: a simulator node is a drop-in replacement for the matching driver node — same
 topics, types and QoS-compatible publishers. Each pair is started side by side in its own
 namespace and the graph is compared."""
+
 import re
 
 import pytest
@@ -20,7 +21,7 @@ def interface(probe, namespace):
     for name, types in node.get_topic_names_and_types():
         if not name.startswith(namespace + '/'):
             continue
-        relative = name[len(namespace) + 1:]
+        relative = name[len(namespace) + 1 :]
         publishers = [i for i in node.get_publishers_info_by_topic(name) if i.node_namespace == namespace]
         subscribers = [i for i in node.get_subscriptions_info_by_topic(name) if i.node_namespace == namespace]
         if publishers:
@@ -31,14 +32,18 @@ def interface(probe, namespace):
 
 
 def wait_interfaces(probe, namespaces, expected_topic):
-    probe.wait_until(lambda: all(expected_topic in interface(probe, ns)[0] for ns in namespaces), 30,
-                     f'{expected_topic} in {namespaces}')
+    probe.wait_until(
+        lambda: all(expected_topic in interface(probe, ns)[0] for ns in namespaces),
+        30,
+        f'{expected_topic} in {namespaces}',
+    )
 
 
 def compare(probe, sim_ns, driver_ns, ignore=()):
     sim_pubs, sim_subs = interface(probe, sim_ns)
     drv_pubs, drv_subs = interface(probe, driver_ns)
     skip = re.compile('|'.join(ignore)) if ignore else None
+
     def keep(d):
         return {k: v for k, v in d.items() if not (skip and skip.fullmatch(k))}
 
@@ -67,8 +72,12 @@ def compare_frames(probe, frames, sim_ns, driver_ns, static_children):
     tables = []
     for prefix in (sim, real):
         static = frames.wait_static({prefix + c for c in static_children})
-        tables.append({child[len(prefix):]: (f[0][len(prefix):], f[1][len(prefix):], *f[2:])
-                       for child, f in ((c, static_fields(t)) for c, t in static.items())})
+        tables.append(
+            {
+                child[len(prefix) :]: (f[0][len(prefix) :], f[1][len(prefix) :], *f[2:])
+                for child, f in ((c, static_fields(t)) for c, t in static.items())
+            }
+        )
         assert all(t.header.frame_id.startswith(prefix) for t in static.values())
     assert tables[0] == tables[1]
     assert set(tables[0]) == set(static_children)
@@ -77,15 +86,23 @@ def compare_frames(probe, frames, sim_ns, driver_ns, static_children):
         descriptions[ns] = probe.wait_for_topic(String, f'{ns}/robot_description', qos=LATCHED)[-1].data
     assert descriptions[sim_ns] == descriptions[driver_ns]
     # (the graph reports durability and reliability; history depth is not discoverable)
-    for topic, durability in (('/tf', DurabilityPolicy.VOLATILE), ('/tf_static', DurabilityPolicy.TRANSIENT_LOCAL),
-                              (f'{driver_ns}/robot_description', DurabilityPolicy.TRANSIENT_LOCAL)):
-        offered = {i.node_namespace: (i.qos_profile.durability, i.qos_profile.reliability)
-                   for i in probe.node.get_publishers_info_by_topic(topic)}
+    for topic, durability in (
+        ('/tf', DurabilityPolicy.VOLATILE),
+        ('/tf_static', DurabilityPolicy.TRANSIENT_LOCAL),
+        (f'{driver_ns}/robot_description', DurabilityPolicy.TRANSIENT_LOCAL),
+    ):
+        offered = {
+            i.node_namespace: (i.qos_profile.durability, i.qos_profile.reliability)
+            for i in probe.node.get_publishers_info_by_topic(topic)
+        }
         expected = (durability, ReliabilityPolicy.RELIABLE)
         assert offered[driver_ns] == expected, topic
         sim_topic = topic if topic.startswith('/tf') else f'{sim_ns}/robot_description'
-        assert {(i.qos_profile.durability, i.qos_profile.reliability) for i in
-                probe.node.get_publishers_info_by_topic(sim_topic) if i.node_namespace == sim_ns} == {expected}
+        assert {
+            (i.qos_profile.durability, i.qos_profile.reliability)
+            for i in probe.node.get_publishers_info_by_topic(sim_topic)
+            if i.node_namespace == sim_ns
+        } == {expected}
 
 
 def ardrone_endpoints(probe, namespace):
@@ -94,19 +111,27 @@ def ardrone_endpoints(probe, namespace):
     node = probe.node
     pubs, subs = {}, {}
     for name, types in node.get_topic_names_and_types():
-        relative = name[len(namespace) + 1:] if name.startswith(namespace + '/') else name
-        for table, infos in ((pubs, node.get_publishers_info_by_topic(name)),
-                             (subs, node.get_subscriptions_info_by_topic(name))):
-            found = {(tuple(types), i.qos_profile.reliability, i.qos_profile.durability)
-                     for i in infos if i.node_namespace == namespace}
+        relative = name[len(namespace) + 1 :] if name.startswith(namespace + '/') else name
+        for table, infos in (
+            (pubs, node.get_publishers_info_by_topic(name)),
+            (subs, node.get_subscriptions_info_by_topic(name)),
+        ):
+            found = {
+                (tuple(types), i.qos_profile.reliability, i.qos_profile.durability)
+                for i in infos
+                if i.node_namespace == namespace
+            }
             if found:
                 table[relative] = found
     return pubs, subs
 
 
 def ardrone_services(probe, namespace):
-    return {name[len(namespace) + 1:]: tuple(types) for name, types in probe.node.get_service_names_and_types()
-            if name.startswith(namespace + '/') and '/' not in name[len(namespace) + 1:]}
+    return {
+        name[len(namespace) + 1 :]: tuple(types)
+        for name, types in probe.node.get_service_names_and_types()
+        if name.startswith(namespace + '/') and '/' not in name[len(namespace) + 1 :]
+    }
 
 
 def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
@@ -120,24 +145,53 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
     from tf_probe import TfProbe
 
     from robot_common import ardrone_interface as iface
+
     frames = TfProbe(probe, '/real')
-    emulator = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', '0', '--navdata-port', '0',
-                            '--video-port', '0', '--control-port', '0', '--quiet')
+    emulator = launcher.run(
+        'ardrone_driver',
+        'ardrone_emulator',
+        '--at-port',
+        '0',
+        '--navdata-port',
+        '0',
+        '--video-port',
+        '0',
+        '--control-port',
+        '0',
+        '--quiet',
+    )
     match = emulator.wait_for_output(r'at=(\d+) navdata=(\d+)', timeout=30)
-    launcher.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', '__ns:=/real'],
-                 params={'drone_ip': '127.0.0.1', 'at_port': int(match.group(1)), 'navdata_port': int(match.group(2)),
-                         'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
-    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim'],
-                 params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
+    launcher.run(
+        'ardrone_driver',
+        'ardrone_driver_node',
+        ros_args=['-r', '__ns:=/real'],
+        params={
+            'drone_ip': '127.0.0.1',
+            'at_port': int(match.group(1)),
+            'navdata_port': int(match.group(2)),
+            'frame_prefix': 'real/',
+        },
+    ).wait_for_output('ready', timeout=30)
+    launcher.run(
+        'quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/sim'], params={'frame_prefix': 'sim/'}
+    ).wait_for_output('ready', timeout=30)
     table = {t.name: t for t in iface.TOPICS}
     relative = [name for name in table if not name.startswith('/')]
-    probe.wait_until(lambda: all(set(relative) <= set(ardrone_endpoints(probe, ns)[0]) | set(ardrone_endpoints(
-        probe, ns)[1]) for ns in ('/real', '/sim')), 30, 'the pair\'s topics')
+    probe.wait_until(
+        lambda: all(
+            set(relative) <= set(ardrone_endpoints(probe, ns)[0]) | set(ardrone_endpoints(probe, ns)[1])
+            for ns in ('/real', '/sim')
+        ),
+        30,
+        'the pair\'s topics',
+    )
     real_pubs, real_subs = ardrone_endpoints(probe, '/real')
     sim_pubs, sim_subs = ardrone_endpoints(probe, '/sim')
-    qos = {'reliable': (ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE),
-           'command': (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE),
-           'state': (ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)}
+    qos = {
+        'reliable': (ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE),
+        'command': (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE),
+        'state': (ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+    }
     for name, entry in table.items():
         ours = real_pubs if entry.direction == 'pub' else real_subs
         theirs = sim_pubs if entry.direction == 'pub' else sim_subs
@@ -163,20 +217,26 @@ def test_quad_sim_node_is_a_drop_in_for_the_ardrone_driver(launcher, probe):
     assert real_params == {p.name: p.default for p in iface.SHARED_PARAMETERS if p.name in shared}
 
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    for msg_type, name, qos_profile in ((Range, 'sonar_height', None), (Imu, 'imu', None), (Odometry, 'odom', None),
-                                        (BatteryState, 'battery', None), (Navdata, 'navdata', None),
-                                        (FlightState, 'state', latched)):
+    for msg_type, name, qos_profile in (
+        (Range, 'sonar_height', None),
+        (Imu, 'imu', None),
+        (Odometry, 'odom', None),
+        (BatteryState, 'battery', None),
+        (Navdata, 'navdata', None),
+        (FlightState, 'state', latched),
+    ):
         ids = []
         for ns, prefix in (('/real', 'real/'), ('/sim', 'sim/')):
             msg = probe.wait_for_topic(msg_type, f'{ns}/{name}', qos=qos_profile, timeout=30)[-1]
             frame = msg.header.frame_id
             assert frame.startswith(prefix), (ns, name, frame)
             child = getattr(msg, 'child_frame_id', '')
-            ids.append((frame[len(prefix):], child[len(prefix):] if child else ''))
+            ids.append((frame[len(prefix) :], child[len(prefix) :] if child else ''))
         assert ids[0] == ids[1], (name, ids)
         assert ids[0][0] == iface.FRAMES[name], (name, ids[0])
-    compare_frames(probe, frames, '/sim', '/real',
-                   {'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'})
+    compare_frames(
+        probe, frames, '/sim', '/real', {'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'}
+    )
 
 
 # ---------------------------------------------------------------------------- X80SV pair (#11 §2)
@@ -190,11 +250,14 @@ def x80sv_endpoints(probe, namespace):
     node = probe.node
     out = {}
     for name, types in node.get_topic_names_and_types():
-        key = name[len(namespace) + 1:] if name.startswith(namespace + '/') else name
-        for kind, infos in (('pub', node.get_publishers_info_by_topic(name)),
-                            ('sub', node.get_subscriptions_info_by_topic(name))):
-            mine = {(i.qos_profile.reliability, i.qos_profile.durability) for i in infos
-                    if i.node_namespace == namespace}
+        key = name[len(namespace) + 1 :] if name.startswith(namespace + '/') else name
+        for kind, infos in (
+            ('pub', node.get_publishers_info_by_topic(name)),
+            ('sub', node.get_subscriptions_info_by_topic(name)),
+        ):
+            mine = {
+                (i.qos_profile.reliability, i.qos_profile.durability) for i in infos if i.node_namespace == namespace
+            }
             if mine:
                 out[key, kind] = (tuple(types), mine)
     return out
@@ -205,8 +268,10 @@ def x80sv_help_endpoints(package, executable):
     node's declared table, which also gives the depth (the graph does not report history/depth)."""
     import subprocess
     from ros_harness import executable as installed
-    text = subprocess.run([installed(package, executable), '--help'], capture_output=True, text=True,
-                          timeout=30, check=True).stdout
+
+    text = subprocess.run(
+        [installed(package, executable), '--help'], capture_output=True, text=True, timeout=30, check=True
+    ).stdout
     out, kind = {}, None
     for line in text.splitlines():
         if line in ('publishes:', 'subscribes:'):
@@ -223,6 +288,7 @@ def x80sv_call(probe, srv_type, service, request, timeout=20.0):
     """One service call from the probe. The client is left to the probe's node: destroying it while
     the probe's executor thread waits on it kills that thread (rclpy InvalidHandle)."""
     import threading
+
     client = probe.node.create_client(srv_type, service)
     assert client.wait_for_service(timeout_sec=timeout), f'{service} not offered'
     done = threading.Event()
@@ -235,17 +301,27 @@ def x80sv_call(probe, srv_type, service, request, timeout=20.0):
 def x80sv_parameters(probe, node_name):
     """{name: (value, type, description, read_only, constraints, ranges)} of a running node."""
     from rcl_interfaces.srv import ListParameters
-    names = list(x80sv_call(probe, ListParameters, f'{node_name}/list_parameters',
-                            ListParameters.Request()).result.names)
+
+    names = list(
+        x80sv_call(probe, ListParameters, f'{node_name}/list_parameters', ListParameters.Request()).result.names
+    )
     described = probe.describe_parameters(node_name, names)
     values = probe.get_parameters(node_name, names)
     out = {}
     for name in names:
         d, (_kind, value) = described[name], values[name]
-        ranges = ([(r.from_value, r.to_value) for r in d.floating_point_range],
-                  [(r.from_value, r.to_value) for r in d.integer_range])
-        out[name] = (list(value) if isinstance(value, (list, tuple)) else value, d.type, d.description,
-                     d.read_only, d.additional_constraints, ranges)
+        ranges = (
+            [(r.from_value, r.to_value) for r in d.floating_point_range],
+            [(r.from_value, r.to_value) for r in d.integer_range],
+        )
+        out[name] = (
+            list(value) if isinstance(value, (list, tuple)) else value,
+            d.type,
+            d.description,
+            d.read_only,
+            d.additional_constraints,
+            ranges,
+        )
     return out
 
 
@@ -262,42 +338,61 @@ def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
     from sensor_msgs.msg import Range
     from tf_probe import TfProbe
     from robot_common.robot_config import default_config_path, load_robot_config, load_robot_parameters
+
     config = load_robot_config()
     frames = TfProbe(probe, '/real')
     emulator = launcher.run('x80sv_driver', 'x80sv_emulator', '--port', '0')
     port = int(emulator.wait_for_output(r'ready on 127\.0\.0\.1:(\d+)', timeout=30).group(1))
-    launcher.run('x80sv_driver', 'x80sv_driver_node', ros_args=['-r', '__ns:=/real', *X80SV_PARAMS],
-                 params={'robot_ip': '127.0.0.1', 'robot_port': port,
-                         'frame_prefix': 'real/'}).wait_for_output('ready', timeout=30)
-    launcher.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/sim', *X80SV_PARAMS],
-                 params={'frame_prefix': 'sim/'}).wait_for_output('ready', timeout=30)
+    launcher.run(
+        'x80sv_driver',
+        'x80sv_driver_node',
+        ros_args=['-r', '__ns:=/real', *X80SV_PARAMS],
+        params={'robot_ip': '127.0.0.1', 'robot_port': port, 'frame_prefix': 'real/'},
+    ).wait_for_output('ready', timeout=30)
+    launcher.run(
+        'quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/sim', *X80SV_PARAMS], params={'frame_prefix': 'sim/'}
+    ).wait_for_output('ready', timeout=30)
     wait_interfaces(probe, ['/real', '/sim'], 'odom')
-    ranges = {range_topic: {ns: probe.subscribe(Range, f'{ns}/{range_topic}') for ns in ('/real', '/sim')}
-              for range_topic in (s.frame_id[:-len('_link')] for s in config.sensors)}
+    ranges = {
+        range_topic: {ns: probe.subscribe(Range, f'{ns}/{range_topic}') for ns in ('/real', '/sim')}
+        for range_topic in (s.frame_id[: -len('_link')] for s in config.sensors)
+    }
     odoms = {ns: probe.subscribe(Odometry, f'{ns}/odom') for ns in ('/real', '/sim')}
 
     # 1. the graph: every endpoint of the driver is the simulator's, QoS as discovered
-    probe.wait_until(lambda: ('cmd_vel', 'sub') in x80sv_endpoints(probe, '/real')
-                     and ('cmd_vel', 'sub') in x80sv_endpoints(probe, '/sim'), 30, 'cmd_vel subscriptions')
+    probe.wait_until(
+        lambda: (
+            ('cmd_vel', 'sub') in x80sv_endpoints(probe, '/real')
+            and ('cmd_vel', 'sub') in x80sv_endpoints(probe, '/sim')
+        ),
+        30,
+        'cmd_vel subscriptions',
+    )
     real, sim = x80sv_endpoints(probe, '/real'), x80sv_endpoints(probe, '/sim')
     for key, offered in real.items():
         assert key in sim, f'the simulator lacks {key}'
         assert sim[key] == offered, f'{key}: simulator {sim[key]} != driver {offered}'
-    expected = ({'odom', 'joint_states', 'battery', 'robot_description', '/tf', '/tf_static', '/diagnostics'}
-                | set(ranges))
+    expected = {'odom', 'joint_states', 'battery', 'robot_description', '/tf', '/tf_static', '/diagnostics'} | set(
+        ranges
+    )
     assert expected <= {topic for topic, kind in real if kind == 'pub'}
-    assert real['cmd_vel', 'sub'] == (('geometry_msgs/msg/Twist',), {(ReliabilityPolicy.BEST_EFFORT,
-                                                                      DurabilityPolicy.VOLATILE)})
+    assert real['cmd_vel', 'sub'] == (
+        ('geometry_msgs/msg/Twist',),
+        {(ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)},
+    )
     # the declared tables (with depth), and that they are what the graph shows
-    declared = {'/real': x80sv_help_endpoints('x80sv_driver', 'x80sv_driver_node'),
-                '/sim': x80sv_help_endpoints('quad_sim', 'unicycle_sim_node')}
+    declared = {
+        '/real': x80sv_help_endpoints('x80sv_driver', 'x80sv_driver_node'),
+        '/sim': x80sv_help_endpoints('quad_sim', 'unicycle_sim_node'),
+    }
     for key, line in declared['/real'].items():
         assert declared['/sim'].get(key) == line, f'{key}: declared {declared["/sim"].get(key)} != {line}'
         types, qos = real[key]
         reliability = {ReliabilityPolicy.RELIABLE: 'reliable', ReliabilityPolicy.BEST_EFFORT: 'best effort'}
         durability = {DurabilityPolicy.VOLATILE: 'volatile', DurabilityPolicy.TRANSIENT_LOCAL: 'transient local'}
-        assert {f'{types[0]}  [{reliability[r]}, {durability[d]}, ' for r, d in qos} == {
-            line[:line.index('depth')]}, key
+        assert {f'{types[0]}  [{reliability[r]}, {durability[d]}, ' for r, d in qos} == {line[: line.index('depth')]}, (
+            key
+        )
 
     # 2. a best-effort teleop (what a reliable subscription would silently ignore) drives both
     best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -312,11 +407,14 @@ def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
         for pub in (teleop, teleop_sim):
             pub.publish(forward)
         return all(c.snapshot() and c.snapshot()[-1].pose.pose.position.x > 0.05 for c in odoms.values())
+
     probe.wait_until(both_moved, 20, 'a best-effort cmd_vel to move the emulated robot and the simulated one')
 
     # 3. parameters: names, values and descriptors of everything both declare
-    params = {ns: x80sv_parameters(probe, f'{ns}/{name}') for ns, name in (('/real', 'x80sv_driver'),
-                                                                           ('/sim', 'unicycle_sim'))}
+    params = {
+        ns: x80sv_parameters(probe, f'{ns}/{name}')
+        for ns, name in (('/real', 'x80sv_driver'), ('/sim', 'unicycle_sim'))
+    }
     common = set(params['/real']) & set(params['/sim'])
     assert set(X80SV_SHARED) | set(load_robot_parameters(default_config_path())) <= common
     for name in common:
@@ -335,8 +433,10 @@ def test_unicycle_sim_node_is_a_drop_in_for_the_x80sv_driver(launcher, probe):
     assert min(odom['/sim'].pose.covariance[i * 7] for i in range(6)) > 0
     for topic, pair in ranges.items():
         got = {ns: c.wait(1, timeout=20)[-1] for ns, c in pair.items()}
-        fields = {ns: (m.header.frame_id.split('/', 1)[1], m.radiation_type, m.field_of_view, m.min_range, m.max_range)
-                  for ns, m in got.items()}
+        fields = {
+            ns: (m.header.frame_id.split('/', 1)[1], m.radiation_type, m.field_of_view, m.min_range, m.max_range)
+            for ns, m in got.items()
+        }
         assert fields['/real'] == fields['/sim'], topic
         assert got['/real'].header.frame_id == f'real/{topic}_link' and math.isfinite(got['/sim'].field_of_view)
     compare_frames(probe, frames, '/sim', '/real', {s.frame_id for s in config.sensors})

@@ -6,6 +6,7 @@ simulated AR.Drone, whose true parameters are known (§3.2.4.2, §3.2.6).
 * a P loop (altitude_controller, K_P = 1.31, ±1 m/s) around the first-order plant with a known
   actuator delay, recorded; `altitude_analyze delay fit` must recover the delay.
 """
+
 import json
 import math
 import subprocess
@@ -25,15 +26,21 @@ TRUE_KG, TRUE_TAU = 0.9451, 0.1304
 
 
 def analyze(env, *args):
-    out = subprocess.run([RUN, 'altitude_control', 'altitude_analyze', *args, '--json'], env=env,
-                         capture_output=True, text=True, timeout=180)
+    out = subprocess.run(
+        [RUN, 'altitude_control', 'altitude_analyze', *args, '--json'],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
 
 
 def record(launcher, bag, namespace):
-    recorder = launcher.run('mcap_bag', 'record', '-o', str(bag), '--regex', f'^{namespace}/',
-                            label=f'recorder{namespace}')
+    recorder = launcher.run(
+        'mcap_bag', 'record', '-o', str(bag), '--regex', f'^{namespace}/', label=f'recorder{namespace}'
+    )
     recorder.wait_for_output('ready|Recording', timeout=30)
     return recorder
 
@@ -41,6 +48,7 @@ def record(launcher, bag, namespace):
 def wait_recorded(probe, topics, timeout=30):
     def recorded(topic):
         return any(i.node_name == 'mcap_bag_recorder' for i in probe.node.get_subscriptions_info_by_topic(topic))
+
     probe.wait_until(lambda: all(recorded(t) for t in topics), timeout, f'the recorder on {topics}')
 
 
@@ -54,9 +62,16 @@ def hover(probe, namespace):
 
 def test_sysid_identifies_the_reduced_model_from_recorded_flights(launcher, probe, tmp_path, ros_env):
     """Three flights in a row (one simulator, one recording each, different excitations)."""
-    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/drone'],
-                 params={'model': 'reduced2', 'noise_std': 0.01,      # sonar noise ~1 cm
-                         'cmd_vel_units': 'si'}).wait_for_output('ready', 30)  # the flights command m/s
+    launcher.run(
+        'quad_sim',
+        'quad_sim_node',
+        ros_args=['-r', '__ns:=/drone'],
+        params={
+            'model': 'reduced2',
+            'noise_std': 0.01,  # sonar noise ~1 cm
+            'cmd_vel_units': 'si',
+        },
+    ).wait_for_output('ready', 30)  # the flights command m/s
     hover(probe, '/drone')
     command = probe.publisher(Twist, '/drone/cmd_vel')
     probe.wait_for_subscriber_node('/drone/cmd_vel', 'quad_sim')
@@ -94,8 +109,15 @@ def test_sysid_identifies_the_reduced_model_from_recorded_flights(launcher, prob
 
 def test_delay_fit_recovers_the_injected_delay(launcher, probe, tmp_path, ros_env):
     injected = 0.3
-    graph = launcher.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml', 'namespace:=p', 'controller:=p',
-                            'model:=first_order', f'delay:={injected}', 'noise:=0.002')
+    graph = launcher.launch(
+        'adaptive_nav_bringup',
+        'drone_sim.launch.yaml',
+        'namespace:=p',
+        'controller:=p',
+        'model:=first_order',
+        f'delay:={injected}',
+        'noise:=0.002',
+    )
     for label in ('quad_sim_node-1', 'altitude_controller-1'):
         graph.wait_for_output(ready_line(label), timeout=60)
     hover(probe, '/p')

@@ -23,9 +23,9 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 PAYLOAD_KG = 0.1
 SETPOINT = 1.0
-SETTLE_S = 6.0          # simulated seconds at 1.0 m before the step
-WINDOW = (8.0, 10.0)    # simulated seconds after the step
-WALL_TIMEOUT = 120.0    # per wait; simulated time normally needs a fraction of it
+SETTLE_S = 6.0  # simulated seconds at 1.0 m before the step
+WINDOW = (8.0, 10.0)  # simulated seconds after the step
+WALL_TIMEOUT = 120.0  # per wait; simulated time normally needs a fraction of it
 #: The node-level test: the dissertation's ±1 m/s command in SI (the flights use the launch file,
 #: which gives the simulator and the controller the same control_vz_max, 1 m/s).
 SI_CONTROLLER = {'output_units': 'si', 'control_vz_max': 1.0}
@@ -42,9 +42,16 @@ def _fly(launcher, probe, controller: str) -> dict:
     """One flight; returns the sag and the error statistics after the payload step [m]."""
     ns = f'/{controller}'
     # the shipped launch file: the AR.Drone 2.0 preset, nonlinear model, real time, on /clock
-    graph = launcher.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml', f'namespace:={controller}',
-                            f'controller:={controller}', 'model:=nonlinear', 'delay:=0.37', 'use_sim_time:=true',
-                            label=f'drone_sim {controller}')
+    graph = launcher.launch(
+        'adaptive_nav_bringup',
+        'drone_sim.launch.yaml',
+        f'namespace:={controller}',
+        f'controller:={controller}',
+        'model:=nonlinear',
+        'delay:=0.37',
+        'use_sim_time:=true',
+        label=f'drone_sim {controller}',
+    )
     for label in ('quad_sim_node-1', 'altitude_controller-1'):
         graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
     states = probe.subscribe(FlightState, f'{ns}/state')
@@ -73,16 +80,23 @@ def _fly(launcher, probe, controller: str) -> dict:
     window = (t >= t_step + WINDOW[0]) & (t <= t_step + WINDOW[1])
     assert window.sum() >= 20, f'{controller}: only {window.sum()} samples in the window'
     internal = {name: _field(msgs[-1], name) for name in ('integrator', 'sigma_hat', 'omega_hat')}
-    return {'sag': float(error[after].max()), 'mean': float(error[window].mean()),
-            'std': float(error[window].std()), 'before': float(np.abs(error[before]).max()), **internal}
+    return {
+        'sag': float(error[after].max()),
+        'mean': float(error[window].mean()),
+        'std': float(error[window].std()),
+        'before': float(np.abs(error[before]).max()),
+        **internal,
+    }
 
 
 def test_l1_and_piv_reject_a_payload_step_that_pv_does_not(launcher, probe):
     results = {name: _fly(launcher, probe, name) for name in ('pv', 'piv', 'l1')}
     for name, r in results.items():
-        print(f'{name}: 100 g step at 1.0 m, 0.37 s delay: largest sag {r["sag"]:.3f} m, error 8-10 s after '
-              f'mean {r["mean"]:.4f} m std {r["std"]:.4f} m (settled before: {r["before"]:.4f} m); '
-              f'integrator {r["integrator"]:.3f}, sigma_hat {r["sigma_hat"]:.3f}, omega_hat {r["omega_hat"]:.3f}')
+        print(
+            f'{name}: 100 g step at 1.0 m, 0.37 s delay: largest sag {r["sag"]:.3f} m, error 8-10 s after '
+            f'mean {r["mean"]:.4f} m std {r["std"]:.4f} m (settled before: {r["before"]:.4f} m); '
+            f'integrator {r["integrator"]:.3f}, sigma_hat {r["sigma_hat"]:.3f}, omega_hat {r["omega_hat"]:.3f}'
+        )
     for name in ('piv', 'l1'):
         r = results[name]
         assert abs(r['mean']) < 0.03 and r['std'] < 0.02, (name, r)
@@ -105,8 +119,9 @@ def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
     from geometry_msgs.msg import Twist
     from sensor_msgs.msg import Range
 
-    ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'controller': 'pv', 'stale_timeout': 0.3, **SI_CONTROLLER})
+    ctl = launcher.run(
+        'altitude_control', 'altitude_controller', params={'controller': 'pv', 'stale_timeout': 0.3, **SI_CONTROLLER}
+    )
     ctl.wait_for_output('ready', timeout=30)
     sonar = probe.publisher(Range, 'sonar_height')
     setpoint = probe.publisher(Float64, 'altitude_setpoint')
@@ -140,7 +155,7 @@ def test_piv_and_l1_in_the_node_bumpless_stale_and_saturated(launcher, probe):
     stale = signals.wait(2, WALL_TIMEOUT, lambda m: m.stale)[-1]
     assert _field(stale, 'control') == 0.0
     signals.clear()
-    send(0.0, 8)      # back, 1 m below the setpoint: K_p · 1 m = 1.5 m/s, held at the limit
+    send(0.0, 8)  # back, 1 m below the setpoint: K_p · 1 m = 1.5 m/s, held at the limit
     saturated = signals.wait(1, WALL_TIMEOUT, lambda m: m.saturated)[-1]
     assert _field(saturated, 'control') == pytest.approx(1.0)
     assert saturated.control_unsaturated > 1.0 and saturated.output_units == ControllerState.UNITS_SI

@@ -1,5 +1,6 @@
 """Graph-level tests: every scene of `make demo` runs under the harness, records its bag, and the
 bag (read back with the independent rosbags library) shows what the scene is meant to show."""
+
 import math
 
 import pytest
@@ -95,8 +96,9 @@ def test_x80sv_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     odom = [m for _, m in data['/x80sv/odom']]
     for a, b in zip(odom, odom[1:]):
         dt = (b.header.stamp.sec - a.header.stamp.sec) + (b.header.stamp.nanosec - a.header.stamp.nanosec) * 1e-9
-        step = math.dist((a.pose.pose.position.x, a.pose.pose.position.y),
-                         (b.pose.pose.position.x, b.pose.pose.position.y))
+        step = math.dist(
+            (a.pose.pose.position.x, a.pose.pose.position.y), (b.pose.pose.position.x, b.pose.pose.position.y)
+        )
         assert step < 0.02 + 1.0 * max(dt, 0.0), (step, dt)
     assert data['/x80sv/sonar_1'] and data['/diagnostics']
     assert_frames_recorded(scene.bag, {'/x80sv': ('', X80SV_FRAMES)})
@@ -125,15 +127,25 @@ def test_altitude_mission_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     scene = run(demo.AltitudeMissionScene, tmp_path, ros_env, ros_domain, monkeypatch)
     assert all(outcome.startswith('done') for outcome in scene.outcomes.values()), scene.outcomes
     for name in scene.controllers:
-        data = demo.read_bag(scene.bag, [f'/{name}/altitude_controller/state', f'/{name}/cmd_vel',
-                                         f'/{name}/sonar_height', f'/{name}/altitude_controller/mission'])
-        setpoints = {round(m.setpoint, 3) for _, m in data[f'/{name}/altitude_controller/state']
-                     if not math.isnan(m.setpoint)}
+        data = demo.read_bag(
+            scene.bag,
+            [
+                f'/{name}/altitude_controller/state',
+                f'/{name}/cmd_vel',
+                f'/{name}/sonar_height',
+                f'/{name}/altitude_controller/mission',
+            ],
+        )
+        setpoints = {
+            round(m.setpoint, 3) for _, m in data[f'/{name}/altitude_controller/state'] if not math.isnan(m.setpoint)
+        }
         assert {1.0, 2.0, 1.5} <= setpoints
         # The 100 g step leaves PV with a steady offset of about 0.15 m (0.149 m per 100 g in this
         # model), which the conclusion's slow adaptation (gamma = 0.01) does not remove in one dwell.
-        assert max(dwell_errors(data[f'/{name}/altitude_controller/state'],
-                                data[f'/{name}/altitude_controller/mission'])) < 0.25
+        assert (
+            max(dwell_errors(data[f'/{name}/altitude_controller/state'], data[f'/{name}/altitude_controller/mission']))
+            < 0.25
+        )
         commands = [m for _, m in data[f'/{name}/cmd_vel']]
         controlled = [m for m in commands if m.angular.x != 0.0]
         assert controlled and all(abs(m.linear.z) <= 1.0 + 1e-9 for m in controlled)
@@ -155,8 +167,15 @@ def test_ardrone_emulated_scene(tmp_path, ros_env, ros_domain, monkeypatch):
     """altitude_controller → ardrone_driver_node → AT/navdata over UDP → ardrone_emulator (0.37 s)."""
     scene = run(demo.ArdroneEmulatedScene, tmp_path, ros_env, ros_domain, monkeypatch)
     assert scene.outcome.startswith('done'), scene.outcome
-    data = demo.read_bag(scene.bag, ['/ardrone/altitude_controller/state', '/ardrone/sonar_height', '/ardrone/state',
-                                     '/ardrone/altitude_controller/mission'])
+    data = demo.read_bag(
+        scene.bag,
+        [
+            '/ardrone/altitude_controller/state',
+            '/ardrone/sonar_height',
+            '/ardrone/state',
+            '/ardrone/altitude_controller/mission',
+        ],
+    )
     state = data['/ardrone/altitude_controller/state']
     assert max(dwell_errors(state, data['/ardrone/altitude_controller/mission'])) < 0.15
     sequence = [m.label for _, m in data['/ardrone/state']]

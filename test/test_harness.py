@@ -1,5 +1,6 @@
 """The launch-style harness itself: readiness gate, topic helpers, domain isolation, the
 SIGINT → SIGTERM → SIGKILL escalation and the post-shutdown exit-code check."""
+
 import os
 import re
 import signal
@@ -27,8 +28,9 @@ def test_node_ready_topic_and_clean_exit(launcher, probe):
     collector.wait(1, timeout=10)
     # SIGINT: the node's on_shutdown() still publishes with a valid context, then exits 0.
     assert talker.shutdown() == 0
-    probe.wait_until(lambda: any(m.data == 'goodbye' for m in collector.snapshot()), 5,
-                     'the goodbye message sent from on_shutdown()')
+    probe.wait_until(
+        lambda: any(m.data == 'goodbye' for m in collector.snapshot()), 5, 'the goodbye message sent from on_shutdown()'
+    )
 
 
 def test_domains_are_isolated(ros_env, probe):
@@ -86,14 +88,33 @@ def test_a_rerun_is_named_in_the_report(tmp_path):
     """No silent reruns: a test that passed only on its retry is listed with the first failure."""
     import subprocess
     import sys
+
     (tmp_path / 'test_flaky.py').write_text(
         'import pytest\nSEEN = []\n\n\n@pytest.mark.flaky(reruns=1)\ndef test_once():\n'
-        '    SEEN.append(1)\n    assert len(SEEN) > 1, "first try fails"\n', encoding='utf-8')
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parent),
-                                                       os.environ.get('PYTHONPATH', '')]))
-    out = subprocess.run([sys.executable, '-m', 'pytest', '-p', 'ros_harness', '-q', '-p', 'no:cacheprovider',
-                          str(tmp_path / 'test_flaky.py')], capture_output=True, text=True, env=env,
-                         cwd=tmp_path, timeout=120)
+        '    SEEN.append(1)\n    assert len(SEEN) > 1, "first try fails"\n',
+        encoding='utf-8',
+    )
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parent), os.environ.get('PYTHONPATH', '')])
+    )
+    out = subprocess.run(
+        [
+            sys.executable,
+            '-m',
+            'pytest',
+            '-p',
+            'ros_harness',
+            '-q',
+            '-p',
+            'no:cacheprovider',
+            str(tmp_path / 'test_flaky.py'),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stdout + out.stderr
     assert 'needed their retry' in out.stdout
     assert 'RERUN ' in out.stdout and 'test_once: AssertionError: first try fails' in out.stdout
@@ -105,8 +126,13 @@ CROWD_SIZE = 40
 
 
 def _fresh_count(env: dict, limit: float) -> tuple[int, float]:
-    out = subprocess.run([sys.executable, CROWD, 'count', str(CROWD_SIZE), str(limit)], env=env,
-                         capture_output=True, text=True, timeout=limit + 60)
+    out = subprocess.run(
+        [sys.executable, CROWD, 'count', str(CROWD_SIZE), str(limit)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=limit + 60,
+    )
     match = re.search(r'discovered (\d+) of \d+ in (\d+\.\d+) s', out.stdout)
     assert match, out.stdout + out.stderr
     return int(match.group(1)), float(match.group(2))
@@ -147,7 +173,7 @@ def test_discovery_env_is_loopback_only(ros_env):
         assert ros_env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
         profile = Path(ros_env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text(encoding='utf-8')
         addresses = set(re.findall(r'<address>([^<]+)</address>', profile))
-        assert addresses == {'127.0.0.1'}             # whitelist, discovery locator, initial peer
+        assert addresses == {'127.0.0.1'}  # whitelist, discovery locator, initial peer
         assert '<useBuiltinTransports>false</useBuiltinTransports>' in profile  # no default multicast
     else:
         assert ros_env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
@@ -183,6 +209,7 @@ def test_ready_line_matches_only_the_labelled_process_and_free_port_binds():
     assert not pattern.search('[unicycle_sim_node-1] [INFO] [1.5] [x80sv.unicycle_sim]: ready')
     assert not pattern.search('[nav_fsm_node-1] [INFO] [1.5] [x80sv.nav_fsm]: already moving')
     import socket
+
     port = ros_harness.free_port()
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as udp, socket.socket() as tcp:
         udp.bind(('127.0.0.1', port))

@@ -35,8 +35,11 @@ def test_tf_message_type_hash_is_the_stock_jazzy_hash(probe):
 
 def test_overlay_is_outside_the_stock_workspace():
     # `cd ros_ws && colcon build` on a stock system must not find a second tf2_msgs.
-    manifests = [p for p in (ROOT / 'ros_ws' / 'src').rglob('package.xml')
-                 if '<name>tf2_msgs</name>' in p.read_text(encoding='utf-8')]
+    manifests = [
+        p
+        for p in (ROOT / 'ros_ws' / 'src').rglob('package.xml')
+        if '<name>tf2_msgs</name>' in p.read_text(encoding='utf-8')
+    ]
     assert manifests == []
     assert (ROOT / 'pypi_overlay' / 'tf2_msgs' / 'package.xml').is_file()
 
@@ -48,8 +51,9 @@ def test_cmake_path_fix_rewrites_baked_prefixes_once(tmp_path):
     os.symlink(sys.executable, venv / 'bin' / 'python')
     export = venv / 'share' / 'geometry_msgs' / 'cmake' / 'export_pyExport.cmake'
     export.parent.mkdir(parents=True)
-    export.write_text(f'INTERFACE_INCLUDE_DIRECTORIES "{fixer.BAKED_PYTHON_INCLUDE};'
-                      f'{fixer.BAKED_NUMPY_INCLUDE}"\n', encoding='utf-8')
+    export.write_text(
+        f'INTERFACE_INCLUDE_DIRECTORIES "{fixer.BAKED_PYTHON_INCLUDE};{fixer.BAKED_NUMPY_INCLUDE}"\n', encoding='utf-8'
+    )
     untouched = venv / 'share' / 'other.cmake'
     untouched.write_text('set(X 1)\n', encoding='utf-8')
 
@@ -58,7 +62,7 @@ def test_cmake_path_fix_rewrites_baked_prefixes_once(tmp_path):
     assert '/opt/python' not in text
     includes = fixer.venv_include_dirs(venv)
     assert includes[fixer.BAKED_PYTHON_INCLUDE] in text and includes[fixer.BAKED_NUMPY_INCLUDE] in text
-    assert fixer.rewrite(venv) == 0            # idempotent
+    assert fixer.rewrite(venv) == 0  # idempotent
     assert untouched.read_text(encoding='utf-8') == 'set(X 1)\n'
 
 

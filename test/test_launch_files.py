@@ -30,15 +30,23 @@ ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = str(ROOT / 'launch')
 SOURCE_DIR = ROOT / 'ros_ws' / 'src' / 'adaptive_nav_bringup' / 'launch'
 SHIPPED = sorted(SOURCE_DIR.glob('*.launch.yaml'))
-EXPECTED_FILES = {'drone_sim', 'drone_emulated', 'drone_real', 'x80sv_sim', 'x80sv_emulated', 'x80sv_real',
-                  'mission_demo'}
+EXPECTED_FILES = {
+    'drone_sim',
+    'drone_emulated',
+    'drone_real',
+    'x80sv_sim',
+    'x80sv_emulated',
+    'x80sv_real',
+    'mission_demo',
+}
 PRIVATE = re.compile(r'\b(10|192\.168|172\.(1[6-9]|2\d|3[01]))\.\d+\.\d+')
 
 
 # --- the strict reader --------------------------------------------------------------------------
 
+
 def test_every_expected_launch_file_is_shipped_and_installed():
-    assert {p.name[:-len('.launch.yaml')] for p in SHIPPED} == EXPECTED_FILES
+    assert {p.name[: -len('.launch.yaml')] for p in SHIPPED} == EXPECTED_FILES
     installed = ROOT / 'ros_ws' / 'install' / 'share' / 'adaptive_nav_bringup' / 'launch'
     assert {p.name for p in installed.glob('*.launch.yaml')} == {p.name for p in SHIPPED}
 
@@ -72,18 +80,25 @@ def _reject(tmp_path, body: str) -> str:
     return str(info.value)
 
 
-@pytest.mark.parametrize('body, line, words', [
-    ('launch:\n- node: {pkg: a, exec: b}\n- nodes: {pkg: a}\n', 3, "unknown tag 'nodes'"),
-    ('launch:\n- node:\n    pkg: a\n    exec: b\n    namespce: x\n', 5, "unknown attribute 'namespce'"),
-    ('launch:\n- arg: {name: n, default: 5}\n', 2, "expects 'str', got int"),  # gotcha 1: no coercion
-    ('launch:\n- arg: {name: n, if: "1", unless: "0"}\n', 2, "'if' and 'unless'"),
-    ('launch:\n- node:\n    exec: b\n    param: [{name: x, from: f}]\n', 4, "either 'from'"),
-    ('launch:\n- node:\n    exec: b\n    param: [{name: x, value: 1, type: double}]\n', 4, "unknown parameter type"),
-    ('launch:\n- remap: {from: a, to: b}\n', 2, "unknown tag 'remap'"),
-    ('launch:\n- node: {exec: b, remap: [{from: a}]}\n', 2, "needs the attribute(s) to"),
-    ('launch:\n- timer: {period: 2}\n', 2, "expects 'float', got int"),
-    ('node: {exec: b}\n', 1, "root key 'launch'"),
-])
+@pytest.mark.parametrize(
+    'body, line, words',
+    [
+        ('launch:\n- node: {pkg: a, exec: b}\n- nodes: {pkg: a}\n', 3, "unknown tag 'nodes'"),
+        ('launch:\n- node:\n    pkg: a\n    exec: b\n    namespce: x\n', 5, "unknown attribute 'namespce'"),
+        ('launch:\n- arg: {name: n, default: 5}\n', 2, "expects 'str', got int"),  # gotcha 1: no coercion
+        ('launch:\n- arg: {name: n, if: "1", unless: "0"}\n', 2, "'if' and 'unless'"),
+        ('launch:\n- node:\n    exec: b\n    param: [{name: x, from: f}]\n', 4, "either 'from'"),
+        (
+            'launch:\n- node:\n    exec: b\n    param: [{name: x, value: 1, type: double}]\n',
+            4,
+            "unknown parameter type",
+        ),
+        ('launch:\n- remap: {from: a, to: b}\n', 2, "unknown tag 'remap'"),
+        ('launch:\n- node: {exec: b, remap: [{from: a}]}\n', 2, "needs the attribute(s) to"),
+        ('launch:\n- timer: {period: 2}\n', 2, "expects 'float', got int"),
+        ('node: {exec: b}\n', 1, "root key 'launch'"),
+    ],
+)
 def test_strict_reader_refuses_what_launch_yaml_refuses(tmp_path, body, line, words):
     message = _reject(tmp_path, body)
     assert message.startswith(f'{tmp_path / "bad.launch.yaml"}:{line}: '), message
@@ -92,21 +107,22 @@ def test_strict_reader_refuses_what_launch_yaml_refuses(tmp_path, body, line, wo
 
 # --- typing of parameter values -------------------------------------------------------------------
 
+
 def _typed(value, value_type=None, configuration='10'):
     return param_value(value, value_type, lambda text: text.replace('$(var x)', configuration))
 
 
 def test_parameter_values_are_typed_as_stock_launch_types_them():
-    assert _typed('0.37') == '0.37'                       # quoted literal: a string
+    assert _typed('0.37') == '0.37'  # quoted literal: a string
     assert _typed(0.37) == 0.37 and _typed(5) == 5 and _typed(True) is True
-    assert _typed('$(var x)', configuration='10') == 10   # substituted: re-read as YAML
+    assert _typed('$(var x)', configuration='10') == 10  # substituted: re-read as YAML
     assert isinstance(_typed('$(var x)', configuration='10.0'), float)
     assert _typed('$(var x)', configuration='on') is True
     assert _typed('$(var x)', configuration='1e3') == '1e3'  # PyYAML 1.1: a string
     assert _typed('$(var x)', configuration='127.0.0.1') == '127.0.0.1'
     assert _typed('$(var x)', configuration='') == ''
     assert _typed('[0.0, $(var x)]', configuration='0.1') == [0.0, 0.1]
-    for refused in ('1', ):
+    for refused in ('1',):
         with pytest.raises(ValueError, match='one type'):
             _typed('[0.0, $(var x)]', configuration=refused)
     for refused in ('{a: 1}', 'null', '[1, [2]]'):
@@ -125,14 +141,20 @@ def test_a_parameter_type_coerces_substitutions_but_not_literals():
     assert _typed('$(var x)', 'bool', configuration='yes') is True
     assert _typed('$(var x)', 'yaml', configuration='2') == 2
     assert _typed('[0.0, $(var x)]', 'list_of_float', configuration='0.1') == [0.0, 0.1]
-    for value, value_type, configuration in (('$(var x)', 'int', '0.5'), ('$(var x)', 'bool', 'maybe'),
-                                             ('[0.0, $(var x)]', 'list_of_float', '1'),
-                                             ('0.37', 'float', ''), (5, 'float', ''), ([1, 2], 'float', '')):
+    for value, value_type, configuration in (
+        ('$(var x)', 'int', '0.5'),
+        ('$(var x)', 'bool', 'maybe'),
+        ('[0.0, $(var x)]', 'list_of_float', '1'),
+        ('0.37', 'float', ''),
+        (5, 'float', ''),
+        ([1, 2], 'float', ''),
+    ):
         with pytest.raises(ValueError):
             _typed(value, value_type, configuration)
 
 
 # --- command line ---------------------------------------------------------------------------------
+
 
 def _launch(*args, cwd=None, timeout=60) -> subprocess.CompletedProcess:
     return subprocess.run([LAUNCH, *args], capture_output=True, text=True, timeout=timeout, cwd=cwd)
@@ -143,16 +165,30 @@ def test_show_args_lists_the_arguments_as_ros2_launch_does():
     assert result.returncode == 0, result.stderr
     text = result.stdout
     assert text.startswith("Arguments (pass arguments as '<name>:=<value>'):\n\n    'namespace':\n")
-    assert "    'controller':\n        altitude control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac, piv, l1\n" \
-           "        (default: 'pv')\n" in text
+    assert (
+        "    'controller':\n        altitude control law: p, pd, pv, lqr, mrac, pd_mrac, pv_mrac, piv, l1\n"
+        "        (default: 'pv')\n" in text
+    )
     assert "        (default: AnonName('rosbag2_drone_sim'))" in text
     names = re.findall(r"^    '(\w+)':$", text, re.M)
-    assert names == ['namespace', 'controller', 'model', 'use_sim_time', 'delay', 'payload', 'noise', 'seed',
-                     'frame_prefix', 'record', 'bag']
+    assert names == [
+        'namespace',
+        'controller',
+        'model',
+        'use_sim_time',
+        'delay',
+        'payload',
+        'noise',
+        'seed',
+        'frame_prefix',
+        'record',
+        'bag',
+    ]
     assert _launch('-s', str(SOURCE_DIR / 'drone_sim.launch.yaml')).stdout == text
     # substitutions in a default are shown, not evaluated
-    assert "(default: FindPackageShare(pkg='x80sv_driver') + '/worlds/box_arena.yaml')" in \
-        show_args(SOURCE_DIR / 'x80sv_emulated.launch.yaml')
+    assert "(default: FindPackageShare(pkg='x80sv_driver') + '/worlds/box_arena.yaml')" in show_args(
+        SOURCE_DIR / 'x80sv_emulated.launch.yaml'
+    )
 
 
 def test_show_args_of_a_file_without_arguments(tmp_path):
@@ -161,18 +197,25 @@ def test_show_args_of_a_file_without_arguments(tmp_path):
     assert show_args(path) == "Arguments (pass arguments as '<name>:=<value>'):\n\n  No arguments.\n"
 
 
-@pytest.mark.parametrize('body, args, line, words', [
-    ('launch:\n- arg: {name: a, default: "1"}\n- let: {name: b, value: "$(vra a)"}\n', [], 3,
-     "unknown substitution '$(vra)'"),
-    ('launch:\n- arg: {name: a, default: "1"}\n', ['b:=2'], None, "unknown argument(s) 'b'"),
-    ('launch:\n- arg: {name: a}\n', [], 2, "required argument 'a' not given"),
-    ('launch:\n- let: {name: b, value: "$(var a)"}\n', [], 2, "launch configuration 'a' is not set"),
-    ('launch:\n- log: {message: hi, if: maybe}\n', [], 2, "condition 'if' must be true/false/1/0"),
-    ('launch:\n- node: {pkg: no_such_pkg, exec: x}\n', [], 2, "package 'no_such_pkg' not found"),
-    ('launch:\n- timer: {period: 1.0, children: []}\n', [], 2, 'not supported by ./launch'),
-    ('launch:\n- let: {name: b, value: "$(eval 1)"}\n', [], 2, "'$(eval)' is not supported by ./launch"),
-    ('launch:\n- node: {pkg: quad_sim, exec: quad_sim_node, nam: x}\n', [], 2, "unknown attribute 'nam'"),
-])
+@pytest.mark.parametrize(
+    'body, args, line, words',
+    [
+        (
+            'launch:\n- arg: {name: a, default: "1"}\n- let: {name: b, value: "$(vra a)"}\n',
+            [],
+            3,
+            "unknown substitution '$(vra)'",
+        ),
+        ('launch:\n- arg: {name: a, default: "1"}\n', ['b:=2'], None, "unknown argument(s) 'b'"),
+        ('launch:\n- arg: {name: a}\n', [], 2, "required argument 'a' not given"),
+        ('launch:\n- let: {name: b, value: "$(var a)"}\n', [], 2, "launch configuration 'a' is not set"),
+        ('launch:\n- log: {message: hi, if: maybe}\n', [], 2, "condition 'if' must be true/false/1/0"),
+        ('launch:\n- node: {pkg: no_such_pkg, exec: x}\n', [], 2, "package 'no_such_pkg' not found"),
+        ('launch:\n- timer: {period: 1.0, children: []}\n', [], 2, 'not supported by ./launch'),
+        ('launch:\n- let: {name: b, value: "$(eval 1)"}\n', [], 2, "'$(eval)' is not supported by ./launch"),
+        ('launch:\n- node: {pkg: quad_sim, exec: quad_sim_node, nam: x}\n', [], 2, "unknown attribute 'nam'"),
+    ],
+)
 def test_bad_input_is_one_line_naming_file_and_line_exit_2(tmp_path, body, args, line, words):
     path = tmp_path / 'bad.launch.yaml'
     path.write_text(body)
@@ -206,8 +249,17 @@ DOUBLE, INTEGER, STRING, DOUBLE_ARRAY = 3, 2, 4, 8
 STARTUP_S: dict[str, float] = {}
 
 
-def run_launch_file(launcher, probe, tmp_path, file_name: str, args: list[str], nodes: dict,
-                    outputs: tuple = (), subscribers: dict | None = None, peer_later=None):
+def run_launch_file(
+    launcher,
+    probe,
+    tmp_path,
+    file_name: str,
+    args: list[str],
+    nodes: dict,
+    outputs: tuple = (),
+    subscribers: dict | None = None,
+    peer_later=None,
+):
     """Start ``./launch adaptive_nav_bringup file_name args``, wait until exactly ``nodes``
     ({'/ns/name': {param: (type, value)}}) are in the graph with those parameters, the emulator
     ``outputs`` (regexes) have been printed and ``subscribers`` ({topic: node name}) subscribe;
@@ -216,15 +268,23 @@ def run_launch_file(launcher, probe, tmp_path, file_name: str, args: list[str], 
     for arg in args:
         assert not PRIVATE.search(arg), f'a test never sends to a private-range address: {arg}'
     start = time.monotonic()
-    proc = launcher.spawn([LAUNCH, 'adaptive_nav_bringup', file_name, *args], label=file_name,
-                          env={'ROS_LOG_DIR': str(tmp_path / 'log')}, cwd=str(tmp_path))
+    proc = launcher.spawn(
+        [LAUNCH, 'adaptive_nav_bringup', file_name, *args],
+        label=file_name,
+        env={'ROS_LOG_DIR': str(tmp_path / 'log')},
+        cwd=str(tmp_path),
+    )
 
     def graph():
-        return {f"{ns.rstrip('/')}/{name}" for name, ns in probe.node.get_node_names_and_namespaces()} - \
-            {'/harness_probe'}
+        return {f"{ns.rstrip('/')}/{name}" for name, ns in probe.node.get_node_names_and_namespaces()} - {
+            '/harness_probe'
+        }
 
-    probe.wait_until(lambda: set(nodes) <= graph() or proc.returncode is not None, 90,
-                     f'nodes {sorted(nodes)} (graph: {sorted(graph())})')
+    probe.wait_until(
+        lambda: set(nodes) <= graph() or proc.returncode is not None,
+        90,
+        f'nodes {sorted(nodes)} (graph: {sorted(graph())})',
+    )
     assert proc.returncode is None, f'./launch exited early:\n{proc.output}'
     for node, expected in nodes.items():
         assert probe.get_parameters(node, list(expected), timeout=30.0) == expected, node
@@ -252,15 +312,23 @@ CONTROLLER = '/ardrone/altitude_controller'
 @pytest.mark.slow
 def test_drone_sim(launcher, probe, tmp_path):
     bag = tmp_path / 'flight_bag'
-    out = run_launch_file(launcher, probe, tmp_path, 'drone_sim.launch.yaml',
-                          ['namespace:=drone1', 'controller:=pv_mrac', 'delay:=0.37', 'payload:=0.1',
-                           'record:=true', f'bag:={bag}'],
-                          {'/drone1/quad_sim': {'actuator_delay': (DOUBLE, 0.37), 'noise_std': (DOUBLE, 0.0),
-                                                'payload_schedule': (DOUBLE_ARRAY, [0.0, 0.1])},
-                           '/drone1/altitude_controller': {'controller': (STRING, 'pv_mrac'),
-                                                           'sample_time': (DOUBLE, 0.065)},
-                           '/mcap_bag_recorder': {}},
-                          subscribers={'/drone1/altitude_setpoint': 'altitude_controller'})
+    out = run_launch_file(
+        launcher,
+        probe,
+        tmp_path,
+        'drone_sim.launch.yaml',
+        ['namespace:=drone1', 'controller:=pv_mrac', 'delay:=0.37', 'payload:=0.1', 'record:=true', f'bag:={bag}'],
+        {
+            '/drone1/quad_sim': {
+                'actuator_delay': (DOUBLE, 0.37),
+                'noise_std': (DOUBLE, 0.0),
+                'payload_schedule': (DOUBLE_ARRAY, [0.0, 0.1]),
+            },
+            '/drone1/altitude_controller': {'controller': (STRING, 'pv_mrac'), 'sample_time': (DOUBLE, 0.065)},
+            '/mcap_bag_recorder': {},
+        },
+        subscribers={'/drone1/altitude_setpoint': 'altitude_controller'},
+    )
     assert '[quad_sim_node-1] ' in out and '[altitude_controller-1] ' in out and '[record-1] ' in out
     assert (bag / 'metadata.yaml').is_file()
 
@@ -269,15 +337,27 @@ def test_drone_sim(launcher, probe, tmp_path):
 @pytest.mark.slow
 def test_drone_emulated(launcher, probe, tmp_path):
     ports = {name: free_port() for name in ('at_port', 'navdata_port', 'video_port', 'control_port')}
-    run_launch_file(launcher, probe, tmp_path, 'drone_emulated.launch.yaml',
-                    [f'{k}:={v}' for k, v in ports.items()] + ['controller:=pd'],
-                    {'/ardrone/ardrone_driver': {'drone_ip': (STRING, '127.0.0.1'),
-                                                 'at_port': (INTEGER, ports['at_port']),
-                                                 'navdata_port': (INTEGER, ports['navdata_port']),
-                                                 'control_vz_max': (DOUBLE, 1.0)},
-                     CONTROLLER: {'controller': (STRING, 'pd'), 'control_vz_max': (DOUBLE, 1.0)}},
-                    outputs=(rf'ardrone_emulator-1\] ardrone_emulator ready on 127\.0\.0\.1: at={ports["at_port"]} '
-                             rf'navdata={ports["navdata_port"]}', r'ardrone_driver_node-1\] .*navdata link up'))
+    run_launch_file(
+        launcher,
+        probe,
+        tmp_path,
+        'drone_emulated.launch.yaml',
+        [f'{k}:={v}' for k, v in ports.items()] + ['controller:=pd'],
+        {
+            '/ardrone/ardrone_driver': {
+                'drone_ip': (STRING, '127.0.0.1'),
+                'at_port': (INTEGER, ports['at_port']),
+                'navdata_port': (INTEGER, ports['navdata_port']),
+                'control_vz_max': (DOUBLE, 1.0),
+            },
+            CONTROLLER: {'controller': (STRING, 'pd'), 'control_vz_max': (DOUBLE, 1.0)},
+        },
+        outputs=(
+            rf'ardrone_emulator-1\] ardrone_emulator ready on 127\.0\.0\.1: at={ports["at_port"]} '
+            rf'navdata={ports["navdata_port"]}',
+            r'ardrone_driver_node-1\] .*navdata link up',
+        ),
+    )
 
 
 @pytest.mark.ros
@@ -288,17 +368,32 @@ def test_drone_real_against_an_emulator_started_after_it(launcher, probe, tmp_pa
     ports = {name: free_port() for name in ('at', 'navdata', 'video', 'control')}
 
     def start_emulator():
-        launcher.run('ardrone_driver', 'ardrone_emulator', *[a for name, port in ports.items()
-                                                             for a in (f'--{name}-port', str(port))],
-                     '--quiet', label='ardrone_emulator').wait_for_output('ready on 127.0.0.1', timeout=30)
+        launcher.run(
+            'ardrone_driver',
+            'ardrone_emulator',
+            *[a for name, port in ports.items() for a in (f'--{name}-port', str(port))],
+            '--quiet',
+            label='ardrone_emulator',
+        ).wait_for_output('ready on 127.0.0.1', timeout=30)
 
-    run_launch_file(launcher, probe, tmp_path, 'drone_real.launch.yaml',
-                    ['drone_ip:=127.0.0.1', f'at_port:={ports["at"]}', f'navdata_port:={ports["navdata"]}'],
-                    {'/ardrone/ardrone_driver': {'drone_ip': (STRING, '127.0.0.1'), 'at_port': (INTEGER, ports['at']),
-                                                 'navdata_port': (INTEGER, ports['navdata']),
-                                                 'control_vz_max': (DOUBLE, 0.7)},
-                     CONTROLLER: {'controller': (STRING, 'pv')}},
-                    outputs=(r'ardrone_driver_node-1\] .*navdata link up',), peer_later=start_emulator)
+    run_launch_file(
+        launcher,
+        probe,
+        tmp_path,
+        'drone_real.launch.yaml',
+        ['drone_ip:=127.0.0.1', f'at_port:={ports["at"]}', f'navdata_port:={ports["navdata"]}'],
+        {
+            '/ardrone/ardrone_driver': {
+                'drone_ip': (STRING, '127.0.0.1'),
+                'at_port': (INTEGER, ports['at']),
+                'navdata_port': (INTEGER, ports['navdata']),
+                'control_vz_max': (DOUBLE, 0.7),
+            },
+            CONTROLLER: {'controller': (STRING, 'pv')},
+        },
+        outputs=(r'ardrone_driver_node-1\] .*navdata link up',),
+        peer_later=start_emulator,
+    )
 
 
 GOAL_REMAP = {'/goal_pose': 'nav_fsm'}
@@ -307,26 +402,48 @@ GOAL_REMAP = {'/goal_pose': 'nav_fsm'}
 @pytest.mark.ros
 @pytest.mark.slow
 def test_x80sv_sim(launcher, probe, tmp_path):
-    run_launch_file(launcher, probe, tmp_path, 'x80sv_sim.launch.yaml',
-                    ['world:=office_room', 'delay:=0.1', 'goal_topic:=/goal_pose'],
-                    {'/x80sv/unicycle_sim': {'world': (STRING, 'office_room'), 'actuator_delay': (DOUBLE, 0.1),
-                                             'robot.wheel_radius': (DOUBLE, 0.085)},
-                     '/x80sv/nav_fsm': {'robot.wheel_separation': (DOUBLE, 0.283)}},
-                    subscribers=GOAL_REMAP)
+    run_launch_file(
+        launcher,
+        probe,
+        tmp_path,
+        'x80sv_sim.launch.yaml',
+        ['world:=office_room', 'delay:=0.1', 'goal_topic:=/goal_pose'],
+        {
+            '/x80sv/unicycle_sim': {
+                'world': (STRING, 'office_room'),
+                'actuator_delay': (DOUBLE, 0.1),
+                'robot.wheel_radius': (DOUBLE, 0.085),
+            },
+            '/x80sv/nav_fsm': {'robot.wheel_separation': (DOUBLE, 0.283)},
+        },
+        subscribers=GOAL_REMAP,
+    )
 
 
 @pytest.mark.ros
 @pytest.mark.slow
 def test_x80sv_emulated(launcher, probe, tmp_path):
     port = free_port()
-    run_launch_file(launcher, probe, tmp_path, 'x80sv_emulated.launch.yaml',
-                    [f'robot_port:={port}', 'namespace:=robot2'],
-                    {'/robot2/x80sv_driver': {'robot_ip': (STRING, '127.0.0.1'), 'robot_port': (INTEGER, port),
-                                              'cmd_vel_timeout': (DOUBLE, 0.5)},
-                     '/robot2/nav_fsm': {'robot.wheel_radius': (DOUBLE, 0.085)}},
-                    outputs=(rf'x80sv_emulator-1\] x80sv_emulator ready on 127\.0\.0\.1:{port}',
-                             r'x80sv_driver_node-1\] .*link to the robot is up'),
-                    subscribers={'/robot2/goal_pose': 'nav_fsm'})
+    run_launch_file(
+        launcher,
+        probe,
+        tmp_path,
+        'x80sv_emulated.launch.yaml',
+        [f'robot_port:={port}', 'namespace:=robot2'],
+        {
+            '/robot2/x80sv_driver': {
+                'robot_ip': (STRING, '127.0.0.1'),
+                'robot_port': (INTEGER, port),
+                'cmd_vel_timeout': (DOUBLE, 0.5),
+            },
+            '/robot2/nav_fsm': {'robot.wheel_radius': (DOUBLE, 0.085)},
+        },
+        outputs=(
+            rf'x80sv_emulator-1\] x80sv_emulator ready on 127\.0\.0\.1:{port}',
+            r'x80sv_driver_node-1\] .*link to the robot is up',
+        ),
+        subscribers={'/robot2/goal_pose': 'nav_fsm'},
+    )
 
 
 @pytest.mark.ros
@@ -336,15 +453,24 @@ def test_x80sv_real_against_an_emulator_started_after_it(launcher, probe, tmp_pa
     port = free_port()
 
     def start_emulator():
-        launcher.run('x80sv_driver', 'x80sv_emulator', '--port', str(port),
-                     label='x80sv_emulator').wait_for_output(r'ready on 127\.0\.0\.1', timeout=30)
+        launcher.run('x80sv_driver', 'x80sv_emulator', '--port', str(port), label='x80sv_emulator').wait_for_output(
+            r'ready on 127\.0\.0\.1', timeout=30
+        )
 
-    run_launch_file(launcher, probe, tmp_path, 'x80sv_real.launch.yaml',
-                    ['robot_ip:=127.0.0.1', f'robot_port:={port}', 'goal_topic:=/goal_pose'],
-                    {'/x80sv/x80sv_driver': {'robot_ip': (STRING, '127.0.0.1'), 'robot_port': (INTEGER, port)},
-                     '/x80sv/nav_fsm': {'robot.wheel_radius': (DOUBLE, 0.085)}},
-                    outputs=(r'x80sv_driver_node-1\] .*link to the robot is up',), subscribers=GOAL_REMAP,
-                    peer_later=start_emulator)
+    run_launch_file(
+        launcher,
+        probe,
+        tmp_path,
+        'x80sv_real.launch.yaml',
+        ['robot_ip:=127.0.0.1', f'robot_port:={port}', 'goal_topic:=/goal_pose'],
+        {
+            '/x80sv/x80sv_driver': {'robot_ip': (STRING, '127.0.0.1'), 'robot_port': (INTEGER, port)},
+            '/x80sv/nav_fsm': {'robot.wheel_radius': (DOUBLE, 0.085)},
+        },
+        outputs=(r'x80sv_driver_node-1\] .*link to the robot is up',),
+        subscribers=GOAL_REMAP,
+        peer_later=start_emulator,
+    )
 
 
 @pytest.mark.ros
@@ -352,8 +478,11 @@ def test_x80sv_real_against_an_emulator_started_after_it(launcher, probe, tmp_pa
 def test_mission_demo(launcher, probe, tmp_path):
     nodes = {}
     for name in ('pv', 'pv_mrac'):
-        nodes[f'/{name}/quad_sim'] = {'actuator_delay': (DOUBLE, 0.37), 'noise_std': (DOUBLE, 0.002),
-                                      'frame_prefix': (STRING, f'{name}/')}
+        nodes[f'/{name}/quad_sim'] = {
+            'actuator_delay': (DOUBLE, 0.37),
+            'noise_std': (DOUBLE, 0.002),
+            'frame_prefix': (STRING, f'{name}/'),
+        }
         nodes[f'/{name}/altitude_controller'] = {'controller': (STRING, name)}
     out = run_launch_file(launcher, probe, tmp_path, 'mission_demo.launch.yaml', [], nodes)
     assert '[quad_sim_node-2] ' in out and '[altitude_controller-2] ' in out
@@ -363,17 +492,21 @@ def test_ctrl_c_escalates_sigint_sigterm_sigkill_on_launch_timeouts(tmp_path):
     """A process that ignores SIGINT gets SIGTERM after its sigterm_timeout; one that also ignores
     SIGTERM gets SIGKILL after its sigkill_timeout; ./launch then exits 1 (processes failed)."""
     stubborn = tmp_path / 'stubborn.py'
-    stubborn.write_text('import signal, sys, time\n'
-                        'for name in sys.argv[1:]:\n'
-                        '    signal.signal(getattr(signal, name), signal.SIG_IGN)\n'
-                        'print("ignoring", *sys.argv[1:], flush=True)\n'
-                        'time.sleep(60)\n')
+    stubborn.write_text(
+        'import signal, sys, time\n'
+        'for name in sys.argv[1:]:\n'
+        '    signal.signal(getattr(signal, name), signal.SIG_IGN)\n'
+        'print("ignoring", *sys.argv[1:], flush=True)\n'
+        'time.sleep(60)\n'
+    )
     path = tmp_path / 'stubborn.launch.yaml'
-    path.write_text(f'launch:\n'
-                    f'- executable: {{cmd: "{sys.executable} {stubborn} SIGINT", name: term, output: screen,'
-                    f' sigterm_timeout: "0.5"}}\n'
-                    f'- executable: {{cmd: "{sys.executable} {stubborn} SIGINT SIGTERM", name: kill,'
-                    f' output: screen, sigterm_timeout: "0.5", sigkill_timeout: 0.5}}\n')
+    path.write_text(
+        f'launch:\n'
+        f'- executable: {{cmd: "{sys.executable} {stubborn} SIGINT", name: term, output: screen,'
+        f' sigterm_timeout: "0.5"}}\n'
+        f'- executable: {{cmd: "{sys.executable} {stubborn} SIGINT SIGTERM", name: kill,'
+        f' output: screen, sigterm_timeout: "0.5", sigkill_timeout: 0.5}}\n'
+    )
     proc = subprocess.Popen([LAUNCH, str(path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     seen = []
     for line in proc.stdout:

@@ -29,8 +29,12 @@ def console_scripts() -> dict[str, tuple[str, str, str]]:
     for setup in sorted(SRC.glob('*/setup.py')):
         tree = ast.parse(setup.read_text())
         for node in ast.walk(tree):
-            if isinstance(node, ast.Constant) and isinstance(node.value, str) and ' = ' in node.value \
-                    and ':' in node.value:
+            if (
+                isinstance(node, ast.Constant)
+                and isinstance(node.value, str)
+                and ' = ' in node.value
+                and ':' in node.value
+            ):
                 name, _, target = node.value.partition(' = ')
                 module, _, function = target.strip().partition(':')
                 scripts[name.strip()] = (setup.parent.name, module, function)
@@ -47,8 +51,17 @@ def node_executables() -> dict[str, tuple[str, str, str]]:
 
 
 NODES = node_executables()
-EXPECTED = {'altitude_controller', 'delay_estimator', 'ardrone_driver_node', 'foxglove_bridge', 'demo_publisher',
-            'nav_fsm_node', 'quad_sim_node', 'unicycle_sim_node', 'x80sv_driver_node'}
+EXPECTED = {
+    'altitude_controller',
+    'delay_estimator',
+    'ardrone_driver_node',
+    'foxglove_bridge',
+    'demo_publisher',
+    'nav_fsm_node',
+    'quad_sim_node',
+    'unicycle_sim_node',
+    'x80sv_driver_node',
+}
 
 TRIPWIRES = '''
 import socket, sys
@@ -97,13 +110,17 @@ def _sections(document, path=''):
                         walk(f'{prefix}{k}.', v, flat)
                     else:
                         flat[f'{prefix}{k}'] = v
+
             walk('', value['ros__parameters'])
             yield here, flat
         yield from _sections({k: v for k, v in value.items() if k != 'ros__parameters'}, here)
 
 
-SPECS = {spec.node_name: spec for spec in (getattr(importlib.import_module(module), 'SPEC', None)
-                                           for _pkg, module, _fn in NODES.values()) if isinstance(spec, NodeSpec)}
+SPECS = {
+    spec.node_name: spec
+    for spec in (getattr(importlib.import_module(module), 'SPEC', None) for _pkg, module, _fn in NODES.values())
+    if isinstance(spec, NodeSpec)
+}
 PARAM_FILES = sorted(p for p in SRC.glob('*/config/*.yaml'))
 
 

@@ -13,8 +13,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 FRAME_PUBLISHER = ROOT / 'ros_ws' / 'src' / 'robot_common' / 'robot_common' / 'tf_publishing.py'
 NODE_MODULES = sorted(p for p in ROOT.glob('ros_ws/src/*/*/nodes/*.py') if p.stem != '__init__')
-CREATE = re.compile(r"create_(?:publisher|subscription|service)\(\s*[\w.]+(?:\s+if\s+[^,]+?\s+else\s+[\w.]+)?,"
-                    r"\s*'([^'{}]+)'")
+CREATE = re.compile(
+    r"create_(?:publisher|subscription|service)\(\s*[\w.]+(?:\s+if\s+[^,]+?\s+else\s+[\w.]+)?,"
+    r"\s*'([^'{}]+)'"
+)
 
 
 def topics_of(source: str) -> list[str]:
@@ -23,10 +25,12 @@ def topics_of(source: str) -> list[str]:
 
 
 def test_the_scan_finds_the_calls():
-    src = ("self.create_publisher(Twist, 'cmd_vel', RELIABLE)\n"
-           "self.create_subscription(TwistStamped if self.stamped else Twist, 'cmd_vel', cb, 10)\n"
-           "self.create_service(Trigger, 'flattrim', self._srv)\n"
-           "self.create_publisher(Range, f'ir_{index}', RELIABLE)\n")
+    src = (
+        "self.create_publisher(Twist, 'cmd_vel', RELIABLE)\n"
+        "self.create_subscription(TwistStamped if self.stamped else Twist, 'cmd_vel', cb, 10)\n"
+        "self.create_service(Trigger, 'flattrim', self._srv)\n"
+        "self.create_publisher(Range, f'ir_{index}', RELIABLE)\n"
+    )
     assert topics_of(src) == ['cmd_vel', 'cmd_vel', 'flattrim']
     assert set(topics_of(FRAME_PUBLISHER.read_text(encoding='utf-8'))) == {'/tf', '/tf_static', 'robot_description'}
 

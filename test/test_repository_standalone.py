@@ -128,43 +128,55 @@ def test_no_tracked_file_points_outside_the_repository_or_to_a_missing_file():
 
 
 # The checker on a fixture: each kind of violation is caught, legitimate text is not.
-FIXTURE_FILES = ['README.md', 'docs/architecture.md', 'docs/protocols/ardrone2.md',
-                 'ros_ws/src/nav_fsm/nav_fsm/navigator.py', 'ros_ws/src/nav_fsm/README.md', 'tools/demo.py']
-SHARED = '..' + '/shared'      # split so that this file does not trip its own check
+FIXTURE_FILES = [
+    'README.md',
+    'docs/architecture.md',
+    'docs/protocols/ardrone2.md',
+    'ros_ws/src/nav_fsm/nav_fsm/navigator.py',
+    'ros_ws/src/nav_fsm/README.md',
+    'tools/demo.py',
+]
+SHARED = '..' + '/shared'  # split so that this file does not trip its own check
 
 
-@pytest.mark.parametrize('line, kind', [
-    (f'see `{SHARED}/DESIGN.md` §3', 'outside the repository'),
-    (f'facts: {SHARED}/reference/x80sv_protocol.md', 'outside the repository'),
-    ("SEED = '/wo" "rk/shared/seed/000.txt'", 'absolute path of a machine'),
-    ('cache in /ro' 'ot/.cache/x', 'absolute path of a machine'),
-    ('open /ho' 'me/alice/notes.txt', 'absolute path of a machine'),
-    ('[the design](docs/missing.md)', 'link to a missing file'),
-    ('[up](../../outside.md)', 'link leaves the repository'),
-    ('the node is `ros_ws/src/nav_fsm/nav_fsm/gone.py`', 'does not exist'),
-    ('see docs/nowhere.md §2', 'does not exist'),
-    ('see ``docs/nowhere_either.md``', 'does not exist'),
-])
+@pytest.mark.parametrize(
+    'line, kind',
+    [
+        (f'see `{SHARED}/DESIGN.md` §3', 'outside the repository'),
+        (f'facts: {SHARED}/reference/x80sv_protocol.md', 'outside the repository'),
+        ("SEED = '/work/shared/seed/000.txt'", 'absolute path of a machine'),
+        ('cache in /root/.cache/x', 'absolute path of a machine'),
+        ('open /home/alice/notes.txt', 'absolute path of a machine'),
+        ('[the design](docs/missing.md)', 'link to a missing file'),
+        ('[up](../../outside.md)', 'link leaves the repository'),
+        ('the node is `ros_ws/src/nav_fsm/nav_fsm/gone.py`', 'does not exist'),
+        ('see docs/nowhere.md §2', 'does not exist'),
+        ('see ``docs/nowhere_either.md``', 'does not exist'),
+    ],
+)
 def test_the_check_catches_each_kind_of_violation(line, kind):
     exists, top = _repo_index(FIXTURE_FILES)
     found = violations('README.md', f'intro\n{line}\n', exists, top)
     assert len(found) == 1 and kind in found[0] and found[0].startswith('README.md:2:'), found
 
 
-@pytest.mark.parametrize('line', [
-    '#!/usr/bin/env python3',
-    'exec 2>/dev/null; flock /tmp/adaptive_nav_colcon.lock make',
-    'read /proc/self/status and /sys/class/net',
-    'see https://github.com/ros2/rosbag2/blob/rolling/home/work/x.md and [site](https://example.org/a.md)',
-    'topics `/ardrone/cmd_vel`, `/x80sv/odom` and `/diagnostics`',
-    '[the design](docs/architecture.md#3-ros-interfaces), [protocols](docs/protocols/)',
-    'the navigator `ros_ws/src/nav_fsm/nav_fsm/navigator.py` (docs/architecture.md §3.2)',
-    '`ros_ws/src/<pkg>/README.md`, `ros_ws/src/*/benchmarks/bench_*.py`, `docs/...`',
-    'test id `tools/demo.py::main` and `ros_ws/src/nav_fsm/README.md:12`',
-    'outputs under `ros_ws/install/` and `bags/demo_2026/`',
-    'package-relative `robot_common/config/x80sv.yaml`, module `quad_sim.world`',
-    '~/work/notes and C:/work/x are not this machine; a/home/b is a relative path',
-])
+@pytest.mark.parametrize(
+    'line',
+    [
+        '#!/usr/bin/env python3',
+        'exec 2>/dev/null; flock /tmp/adaptive_nav_colcon.lock make',
+        'read /proc/self/status and /sys/class/net',
+        'see https://github.com/ros2/rosbag2/blob/rolling/home/work/x.md and [site](https://example.org/a.md)',
+        'topics `/ardrone/cmd_vel`, `/x80sv/odom` and `/diagnostics`',
+        '[the design](docs/architecture.md#3-ros-interfaces), [protocols](docs/protocols/)',
+        'the navigator `ros_ws/src/nav_fsm/nav_fsm/navigator.py` (docs/architecture.md §3.2)',
+        '`ros_ws/src/<pkg>/README.md`, `ros_ws/src/*/benchmarks/bench_*.py`, `docs/...`',
+        'test id `tools/demo.py::main` and `ros_ws/src/nav_fsm/README.md:12`',
+        'outputs under `ros_ws/install/` and `bags/demo_2026/`',
+        'package-relative `robot_common/config/x80sv.yaml`, module `quad_sim.world`',
+        '~/work/notes and C:/work/x are not this machine; a/home/b is a relative path',
+    ],
+)
 def test_the_check_leaves_legitimate_text_alone(line):
     exists, top = _repo_index(FIXTURE_FILES)
     assert violations('README.md', line, exists, top) == []

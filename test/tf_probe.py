@@ -5,6 +5,7 @@ It does not use quad_sim's publisher code, so a test built on it checks what a r
 reliable, volatile), /tf_static with the static listener's (depth 100, reliable, transient
 local), robot_description as robot_state_publisher offers it (depth 1, transient local).
 """
+
 from __future__ import annotations
 
 import math
@@ -14,8 +15,9 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
 TF_LISTENER = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-STATIC_LISTENER = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATIC_LISTENER = QoSProfile(
+    depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -33,14 +35,17 @@ class TfProbe:
 
         def has(msg):
             return any(t.header.frame_id == parent and t.child_frame_id == child for t in msg.transforms)
+
         for msg in self.tf.wait(count, timeout, has):
             found += [t for t in msg.transforms if t.header.frame_id == parent and t.child_frame_id == child]
         return found
 
     def wait_static(self, children: set[str], timeout: float = 30.0) -> dict:
         """{child frame: TransformStamped} from the one /tf_static message that names every child."""
+
         def covers(msg):
             return children <= {t.child_frame_id for t in msg.transforms}
+
         msg = self.static.wait(1, timeout, covers)[-1]
         return {t.child_frame_id: t for t in msg.transforms if t.child_frame_id in children}
 
@@ -51,8 +56,11 @@ class TfProbe:
 def static_fields(transform) -> tuple:
     """A static transform field by field: parent, child, translation, rotation (rounded to 1e-9)."""
     t, q = transform.transform.translation, transform.transform.rotation
-    return (transform.header.frame_id, transform.child_frame_id,
-            *(round(v, 9) for v in (t.x, t.y, t.z, q.x, q.y, q.z, q.w)))
+    return (
+        transform.header.frame_id,
+        transform.child_frame_id,
+        *(round(v, 9) for v in (t.x, t.y, t.z, q.x, q.y, q.z, q.w)),
+    )
 
 
 def is_unit(transform) -> bool:

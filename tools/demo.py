@@ -53,8 +53,14 @@ class Scene(abc.ABC):
         """A subscription that also receives the last message of a transient-local publisher
         (only for those: a transient-local subscription does not match a volatile publisher)."""
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        return self.probe.subscribe(msg_type, topic, qos=QoSProfile(
-            depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+
+        return self.probe.subscribe(
+            msg_type,
+            topic,
+            qos=QoSProfile(
+                depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+            ),
+        )
 
     @staticmethod
     def mark(collector) -> int:
@@ -95,6 +101,7 @@ X80SV_PARAMS = ['--params-file', share('robot_common', 'config', 'x80sv.yaml')]
 def read_bag(bag: Path, topics: list[str]) -> dict[str, list[tuple[float, object]]]:
     """(log time [s], message) per topic, decoded with the independent rosbags library."""
     from rosbags.highlevel import AnyReader
+
     series: dict[str, list] = {t: [] for t in topics}
     with AnyReader([bag]) as reader:
         connections = [c for c in reader.connections if c.topic in series]
@@ -103,15 +110,25 @@ def read_bag(bag: Path, topics: list[str]) -> dict[str, list[tuple[float, object
     return series
 
 
-def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | None = None,
-              mode_topic: str | None = None, goal: tuple | None = None, zoom: bool = False) -> str:
+def plot_path(
+    bag: Path,
+    odom_topic: str,
+    png: Path,
+    title: str,
+    world: str | None = None,
+    mode_topic: str | None = None,
+    goal: tuple | None = None,
+    zoom: bool = False,
+) -> str:
     """The recorded path over the world, coloured by navigation mode (the colours of
     ``nav_fsm.plotting.MODE_COLOURS``, as in every plot), with start, end and goal marked.
     ``zoom``: limit the axes to the path (and goal) instead of the whole arena."""
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     from nav_fsm.plotting import MODE_COLOURS
+
     topics = [odom_topic] + ([mode_topic] if mode_topic else [])
     data = read_bag(bag, topics)
     odom = data[odom_topic]
@@ -120,6 +137,7 @@ def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | No
     fig, ax = plt.subplots(figsize=(6, 6))
     if world:
         from quad_sim.world import World
+
         w = World.load(world)
         for polygon in w.obstacles:
             xs, ys = zip(*(list(polygon) + [polygon[0]]))
@@ -136,8 +154,13 @@ def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | No
         for i in range(len(xs) - 1):
             current = [m.label for t, m in modes if t <= times[i]]
             mode = current[-1] if current else modes[0][1].label
-            ax.plot(xs[i:i + 2], ys[i:i + 2], color=MODE_COLOURS.get(mode, 'k'), lw=2,
-                    label=None if mode in seen else mode)
+            ax.plot(
+                xs[i : i + 2],
+                ys[i : i + 2],
+                color=MODE_COLOURS.get(mode, 'k'),
+                lw=2,
+                label=None if mode in seen else mode,
+            )
             seen.add(mode)
     else:
         ax.plot(xs, ys, 'C0-', lw=2, label='path')
@@ -162,16 +185,24 @@ def plot_path(bag: Path, odom_topic: str, png: Path, title: str, world: str | No
     return f'plot: {png}  (final pose x={xs[-1]:.3f} m, y={ys[-1]:.3f} m)'
 
 
-def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: str,
-                  setpoint_topic: str | None = None, event_topics: list[tuple[str, str]] = (),
-                  event_name: str = 'event') -> str:
+def plot_altitude(
+    bag: Path,
+    series: list[tuple[str, str]],
+    png: Path,
+    title: str,
+    setpoint_topic: str | None = None,
+    event_topics: list[tuple[str, str]] = (),
+    event_name: str = 'event',
+) -> str:
     """Altitude over time of each (label, sonar_height topic), with the setpoint if recorded
     (``setpoint_topic``: an altitude_controller/state topic, ControllerState ``setpoint``) and a
     vertical line, named ``event_name`` and the labels, at every message of each (label, topic) of
     ``event_topics`` (a payload step)."""
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     topics = [t for _, t in series] + ([setpoint_topic] if setpoint_topic else []) + [t for _, t in event_topics]
     data = read_bag(bag, topics)
     t0 = min((d[0][0] for d in data.values() if d), default=0.0)
@@ -184,10 +215,16 @@ def plot_altitude(bag: Path, series: list[tuple[str, str]], png: Path, title: st
         ax.plot(*zip(*points), label=label)
         lines.append(f'{label}: max altitude {max(p[1] for p in points):.3f} m, final {points[-1][1]:.3f} m')
     if setpoint_topic and data[setpoint_topic]:
-        ax.step([t - t0 for t, _ in data[setpoint_topic]], [m.setpoint for _, m in data[setpoint_topic]],
-                'k--', where='post', label='setpoint', lw=1)
+        ax.step(
+            [t - t0 for t, _ in data[setpoint_topic]],
+            [m.setpoint for _, m in data[setpoint_topic]],
+            'k--',
+            where='post',
+            label='setpoint',
+            lw=1,
+        )
     events: list[tuple[float, str]] = sorted((t - t0, label) for label, topic in event_topics for t, _ in data[topic])
-    merged: list[tuple[float, list[str]]] = []   # events within 0.2 s of each other share one line
+    merged: list[tuple[float, list[str]]] = []  # events within 0.2 s of each other share one line
     for t, label in events:
         if merged and t - merged[-1][0] < 0.2:
             merged[-1][1].append(label)
@@ -215,8 +252,13 @@ class FlightScene(Scene):
         from geometry_msgs.msg import Twist
         from adaptive_nav_interfaces.msg import FlightState
         from std_msgs.msg import Empty
-        sim = launch.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/ardrone'],
-                         params={'actuator_delay': 0.1, 'noise_std': 0.005})
+
+        sim = launch.run(
+            'quad_sim',
+            'quad_sim_node',
+            ros_args=['-r', '__ns:=/ardrone'],
+            params={'actuator_delay': 0.1, 'noise_std': 0.005},
+        )
         sim.wait_for_output('ready', timeout=30)
         state = self.latched(FlightState, '/ardrone/state')
         takeoff = self.command(Empty, '/ardrone/takeoff', 'quad_sim')
@@ -238,10 +280,16 @@ class FlightScene(Scene):
         self.wait_after(state, mark, lambda m: m.label == 'landed', 30, 'landed after land')
 
     def after(self):
-        return [plot_altitude(self.bag, [('sonar_height', '/ardrone/sonar_height')],
-                              self.out_dir / 'flight.png', 'quad_sim: take-off, climb, hover, land',
-                              event_topics=[('takeoff', '/ardrone/takeoff'), ('land', '/ardrone/land')],
-                              event_name='command')]
+        return [
+            plot_altitude(
+                self.bag,
+                [('sonar_height', '/ardrone/sonar_height')],
+                self.out_dir / 'flight.png',
+                'quad_sim: take-off, climb, hover, land',
+                event_topics=[('takeoff', '/ardrone/takeoff'), ('land', '/ardrone/land')],
+                event_name='command',
+            )
+        ]
 
 
 class DriveScene(Scene):
@@ -250,8 +298,13 @@ class DriveScene(Scene):
 
     def run(self, launch):
         from geometry_msgs.msg import Twist
-        sim = launch.run('quad_sim', 'unicycle_sim_node', ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
-                         params={'world': share('quad_sim', 'worlds', 'empty_arena.yaml')})
+
+        sim = launch.run(
+            'quad_sim',
+            'unicycle_sim_node',
+            ros_args=['-r', '__ns:=/x80sv', *X80SV_PARAMS],
+            params={'world': share('quad_sim', 'worlds', 'empty_arena.yaml')},
+        )
         sim.wait_for_output('ready', timeout=30)
         cmd = self.command(Twist, '/x80sv/cmd_vel', 'unicycle_sim')
         self.wait_recorded('/x80sv/odom', '/x80sv/cmd_vel')
@@ -264,8 +317,16 @@ class DriveScene(Scene):
                 time.sleep(0.05)
 
     def after(self):
-        return [plot_path(self.bag, '/x80sv/odom', self.out_dir / 'drive.png', 'unicycle_sim: scripted drive',
-                          world=share('quad_sim', 'worlds', 'empty_arena.yaml'), zoom=True)]
+        return [
+            plot_path(
+                self.bag,
+                '/x80sv/odom',
+                self.out_dir / 'drive.png',
+                'unicycle_sim: scripted drive',
+                world=share('quad_sim', 'worlds', 'empty_arena.yaml'),
+                zoom=True,
+            )
+        ]
 
 
 class NavigationScene(Scene):
@@ -286,6 +347,7 @@ class NavigationScene(Scene):
         import math
         from adaptive_nav_interfaces.msg import NavMode
         from geometry_msgs.msg import PoseStamped
+
         self.start_graph(launch, share('quad_sim', 'worlds', self.world))
         modes = self.latched(NavMode, '/x80sv/nav_fsm/mode')
         goal_pub = self.command(PoseStamped, '/x80sv/goal_pose', 'nav_fsm')
@@ -300,22 +362,33 @@ class NavigationScene(Scene):
         self.modes_seen = list(dict.fromkeys(m.label for m in modes.snapshot()))
 
     def after(self):
-        return [f'modes: {" -> ".join(self.modes_seen)}',
-                plot_path(self.bag, '/x80sv/odom', self.out_dir / f'{self.name}.png', self.plot_title,
-                          world=share('quad_sim', 'worlds', self.world), mode_topic='/x80sv/nav_fsm/mode',
-                          goal=self.goal)]
+        return [
+            f'modes: {" -> ".join(self.modes_seen)}',
+            plot_path(
+                self.bag,
+                '/x80sv/odom',
+                self.out_dir / f'{self.name}.png',
+                self.plot_title,
+                world=share('quad_sim', 'worlds', self.world),
+                mode_topic='/x80sv/nav_fsm/mode',
+                goal=self.goal,
+            ),
+        ]
 
 
 class X80svEmulatedScene(NavigationScene):
     name = 'x80sv_emulated'
-    description = ('nav_fsm_node drives the emulated X80SV through x80sv_driver_node over the PMS5005 '
-                   'UDP protocol (x80sv_emulator, 5 % datagram loss)')
+    description = (
+        'nav_fsm_node drives the emulated X80SV through x80sv_driver_node over the PMS5005 '
+        'UDP protocol (x80sv_emulator, 5 % datagram loss)'
+    )
     plot_title = 'nav_fsm_node + x80sv_driver_node + x80sv_emulator'
 
     def start_graph(self, launch, world: str):
         port = ros_harness.free_port()
-        graph = launch.launch('adaptive_nav_bringup', 'x80sv_emulated.launch.yaml', f'world:={world}',
-                              f'robot_port:={port}', 'loss:=0.05')
+        graph = launch.launch(
+            'adaptive_nav_bringup', 'x80sv_emulated.launch.yaml', f'world:={world}', f'robot_port:={port}', 'loss:=0.05'
+        )
         graph.wait_for_output(ros_harness.ready_line('x80sv_emulator-1', rf'ready on 127\.0\.0\.1:{port}'), timeout=60)
         for label in ('x80sv_driver_node-1', 'nav_fsm_node-1'):
             graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
@@ -327,9 +400,11 @@ def mission_done(msg) -> bool:
 
 class AltitudeMissionScene(Scene):
     name = 'altitude_mission'
-    description = ('altitude_controller flies the dissertation\'s waypoint mission (1 m, 2 m, 1 m, 1.5 m, land) '
-                   'with PV, PV-MRAC, PIV and L1, four simulated AR.Drones with the 0.37 s loop delay, '
-                   'and a 100 g payload step at the third waypoint')
+    description = (
+        'altitude_controller flies the dissertation\'s waypoint mission (1 m, 2 m, 1 m, 1.5 m, land) '
+        'with PV, PV-MRAC, PIV and L1, four simulated AR.Drones with the 0.37 s loop delay, '
+        'and a 100 g payload step at the third waypoint'
+    )
     controllers = ('pv', 'pv_mrac', 'piv', 'l1')
     payload_kg = 0.1
 
@@ -337,13 +412,24 @@ class AltitudeMissionScene(Scene):
         import re
         from adaptive_nav_interfaces.msg import FlightState
         from std_msgs.msg import Empty, Float64, String
+
         probe = self.probe
         graphs, states, missions, takeoffs, starts, payloads = [], {}, {}, {}, {}, {}
         for name in self.controllers:  # one drone_sim.launch.yaml per drone, each in its namespace
             ns = f'/{name}'
-            graphs.append(launch.launch('adaptive_nav_bringup', 'drone_sim.launch.yaml', f'namespace:={name}',
-                                        f'controller:={name}', 'delay:=0.37', 'noise:=0.002', 'seed:=1',
-                                        f'frame_prefix:={name}/', label=f'drone_sim {name}'))
+            graphs.append(
+                launch.launch(
+                    'adaptive_nav_bringup',
+                    'drone_sim.launch.yaml',
+                    f'namespace:={name}',
+                    f'controller:={name}',
+                    'delay:=0.37',
+                    'noise:=0.002',
+                    'seed:=1',
+                    f'frame_prefix:={name}/',
+                    label=f'drone_sim {name}',
+                )
+            )
             states[name] = self.latched(FlightState, f'{ns}/state')
             missions[name] = probe.subscribe(String, f'{ns}/altitude_controller/mission')
         for graph in graphs:
@@ -380,11 +466,14 @@ class AltitudeMissionScene(Scene):
         """Per controller, (setpoint, mean altitude error r − z over the last 2 s of the dwell) for
         every waypoint from the payload step (waypoint 3) on [m]."""
         import math
+
         errors = {}
         for name in self.controllers:
             topic = f'/{name}/altitude_controller/state'
-            rows = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.setpoint, m.altitude)
-                    for _, m in read_bag(self.bag, [topic])[topic]]
+            rows = [
+                (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.setpoint, m.altitude)
+                for _, m in read_bag(self.bag, [topic])[topic]
+            ]
             segments, current = [], []
             for row in rows:
                 if current and row[1] != current[-1][1]:
@@ -403,33 +492,53 @@ class AltitudeMissionScene(Scene):
     def after(self):
         lines = [f'{name}: mission {outcome}' for name, outcome in self.outcomes.items()]
         for name, errs in self.payload_errors().items():
-            lines.append(f'{name}: after the 100 g step, mean error over the last 2 s of each dwell: '
-                         + ', '.join(f'{e * 100:+.1f} cm at {r:g} m' for r, e in errs))
+            lines.append(
+                f'{name}: after the 100 g step, mean error over the last 2 s of each dwell: '
+                + ', '.join(f'{e * 100:+.1f} cm at {r:g} m' for r, e in errs)
+            )
         png = self.out_dir / f'{self.name}.png'
-        lines.append(plot_altitude(self.bag, [(name, f'/{name}/sonar_height') for name in self.controllers], png,
-                                   'waypoint mission, 0.37 s delay, 100 g payload step at waypoint 3',
-                                   setpoint_topic=f'/{self.controllers[0]}/altitude_controller/state',
-                                   event_topics=[(name, f'/{name}/payload') for name in self.controllers],
-                                   event_name=f'{1000 * self.payload_kg:.0f} g payload step'))
+        lines.append(
+            plot_altitude(
+                self.bag,
+                [(name, f'/{name}/sonar_height') for name in self.controllers],
+                png,
+                'waypoint mission, 0.37 s delay, 100 g payload step at waypoint 3',
+                setpoint_topic=f'/{self.controllers[0]}/altitude_controller/state',
+                event_topics=[(name, f'/{name}/payload') for name in self.controllers],
+                event_name=f'{1000 * self.payload_kg:.0f} g payload step',
+            )
+        )
         return lines
 
 
 class ArdroneEmulatedScene(Scene):
     name = 'ardrone_emulated'
-    description = ('altitude_controller (PV) flies the dissertation\'s waypoint mission on the emulated AR.Drone 2.0 '
-                   'through ardrone_driver_node over AT commands and navdata, with the 0.37 s loop delay '
-                   '(ardrone_emulator --preset dissertation)')
+    description = (
+        'altitude_controller (PV) flies the dissertation\'s waypoint mission on the emulated AR.Drone 2.0 '
+        'through ardrone_driver_node over AT commands and navdata, with the 0.37 s loop delay '
+        '(ardrone_emulator --preset dissertation)'
+    )
 
     def run(self, launch):
         from adaptive_nav_interfaces.msg import FlightState
         from std_msgs.msg import Empty, String
+
         ports = {name: ros_harness.free_port() for name in ('at_port', 'navdata_port', 'video_port', 'control_port')}
         # the dissertation's 0.37 s loop delay: 0.185 s each way (ardrone_emulator --preset dissertation)
-        graph = launch.launch('adaptive_nav_bringup', 'drone_emulated.launch.yaml', 'controller:=pv',
-                              'delay:=0.185', 'navdata_delay:=0.185', *(f'{k}:={v}' for k, v in ports.items()))
-        graph.wait_for_output(ros_harness.ready_line(
-            'ardrone_emulator-1', rf'ready on 127\.0\.0\.1: at={ports["at_port"]} navdata={ports["navdata_port"]}'),
-            timeout=60)
+        graph = launch.launch(
+            'adaptive_nav_bringup',
+            'drone_emulated.launch.yaml',
+            'controller:=pv',
+            'delay:=0.185',
+            'navdata_delay:=0.185',
+            *(f'{k}:={v}' for k, v in ports.items()),
+        )
+        graph.wait_for_output(
+            ros_harness.ready_line(
+                'ardrone_emulator-1', rf'ready on 127\.0\.0\.1: at={ports["at_port"]} navdata={ports["navdata_port"]}'
+            ),
+            timeout=60,
+        )
         for label in ('ardrone_driver_node-1', 'altitude_controller-1'):
             graph.wait_for_output(ros_harness.ready_line(label), timeout=60)
         probe = self.probe
@@ -449,26 +558,58 @@ class ArdroneEmulatedScene(Scene):
         self.outcome = mission.snapshot()[-1].data
 
     def after(self):
-        return [f'pv: mission {self.outcome}',
-                plot_altitude(self.bag, [('pv through driver + emulator', '/ardrone/sonar_height')],
-                              self.out_dir / f'{self.name}.png',
-                              'altitude_controller → ardrone_driver_node → ardrone_emulator (0.37 s)',
-                              setpoint_topic='/ardrone/altitude_controller/state')]
+        return [
+            f'pv: mission {self.outcome}',
+            plot_altitude(
+                self.bag,
+                [('pv through driver + emulator', '/ardrone/sonar_height')],
+                self.out_dir / f'{self.name}.png',
+                'altitude_controller → ardrone_driver_node → ardrone_emulator (0.37 s)',
+                setpoint_topic='/ardrone/altitude_controller/state',
+            ),
+        ]
 
 
 class RobustnessScene(Scene):
     name = 'robustness'
-    description = ('altitude_analyze robustness: the continuous first-order P loop (3.106) over delay × K_p, '
-                   '200 samples on a local Dask cluster, mapped against K·T_d < π/2')
+    description = (
+        'altitude_analyze robustness: the continuous first-order P loop (3.106) over delay × K_p, '
+        '200 samples on a local Dask cluster, mapped against K·T_d < π/2'
+    )
 
     def run(self, launch):
         import json
+
         self.png = self.out_dir / f'{self.name}.png'
-        study = launch.run('altitude_control', 'altitude_analyze', 'robustness', '--controller', 'p', '--plant',
-                           'first_order', '--sampling', 'continuous', '--step', '0.002', '--saturation', '0',
-                           '--vary', 'delay=0.1:1.0', '--vary', 'kp=0.5:8', '--samples', '200', '--seed', '1',
-                           '--out', str(self.out_dir / f'{self.name}.parquet'), '--plot', str(self.png), '--json',
-                           label='robustness')
+        study = launch.run(
+            'altitude_control',
+            'altitude_analyze',
+            'robustness',
+            '--controller',
+            'p',
+            '--plant',
+            'first_order',
+            '--sampling',
+            'continuous',
+            '--step',
+            '0.002',
+            '--saturation',
+            '0',
+            '--vary',
+            'delay=0.1:1.0',
+            '--vary',
+            'kp=0.5:8',
+            '--samples',
+            '200',
+            '--seed',
+            '1',
+            '--out',
+            str(self.out_dir / f'{self.name}.parquet'),
+            '--plot',
+            str(self.png),
+            '--json',
+            label='robustness',
+        )
         if study.wait_for_exit(timeout=240) != 0:
             raise RuntimeError('the study failed')
         self.summary = json.loads([line for line in study.output.splitlines() if line.startswith('{')][-1])
@@ -478,13 +619,24 @@ class RobustnessScene(Scene):
 
     def after(self):
         s, a = self.summary, self.summary['analytic']
-        return [f'robustness: {s["samples"]} samples on {s["workers"]} workers, {100 * s["stable_fraction"]:.1f} % '
-                f'stable; {100 * a["agreement_outside_band"]:.2f} % of the {a["samples_outside_band"]} samples '
-                f'outside ±2 % agree with {a["boundary"]}', f'plot: {self.png}']
+        return [
+            f'robustness: {s["samples"]} samples on {s["workers"]} workers, {100 * s["stable_fraction"]:.1f} % '
+            f'stable; {100 * a["agreement_outside_band"]:.2f} % of the {a["samples_outside_band"]} samples '
+            f'outside ±2 % agree with {a["boundary"]}',
+            f'plot: {self.png}',
+        ]
 
 
-SCENES = [PublisherScene, FlightScene, DriveScene, NavigationScene, X80svEmulatedScene, AltitudeMissionScene,
-          ArdroneEmulatedScene, RobustnessScene]
+SCENES = [
+    PublisherScene,
+    FlightScene,
+    DriveScene,
+    NavigationScene,
+    X80svEmulatedScene,
+    AltitudeMissionScene,
+    ArdroneEmulatedScene,
+    RobustnessScene,
+]
 
 
 class Heartbeat:
@@ -559,8 +711,11 @@ def main(argv=None) -> int:
             if not run_scene(scene, env, lease.domain_id):
                 failures.append(scene.name)
                 continue
-            print(f'--- recorded {scene.bag.relative_to(ROOT) if scene.bag.is_relative_to(ROOT) else scene.bag} '
-                  f'in {time.monotonic() - started:.1f} s', flush=True)
+            print(
+                f'--- recorded {scene.bag.relative_to(ROOT) if scene.bag.is_relative_to(ROOT) else scene.bag} '
+                f'in {time.monotonic() - started:.1f} s',
+                flush=True,
+            )
             subprocess.run([RUN, 'mcap_bag', 'info', str(scene.bag)], check=True, env=env)
             recorded.append(str(scene.bag))
             try:

@@ -22,10 +22,10 @@ BAKED_NUMPY_INCLUDE = '/opt/python/cp311-cp311/lib/python3.11/site-packages/nump
 
 def venv_include_dirs(venv: Path) -> dict[str, str]:
     """The venv interpreter's own Python and numpy include directories, keyed by the baked path."""
-    probe = ('import sysconfig, numpy; '
-             "print(sysconfig.get_paths()['include']); print(numpy.get_include())")
-    out = subprocess.run([str(venv / 'bin' / 'python'), '-c', probe], check=True,
-                         capture_output=True, text=True).stdout.split('\n')
+    probe = 'import sysconfig, numpy; print(sysconfig.get_paths()[\'include\']); print(numpy.get_include())'
+    out = subprocess.run(
+        [str(venv / 'bin' / 'python'), '-c', probe], check=True, capture_output=True, text=True
+    ).stdout.split('\n')
     return {BAKED_PYTHON_INCLUDE: out[0].strip(), BAKED_NUMPY_INCLUDE: out[1].strip()}
 
 
@@ -49,8 +49,7 @@ def rewrite(venv: Path) -> int:
 
 def main(argv: list[str]) -> int:
     if len(argv) != 1 or not (Path(argv[0]) / 'bin' / 'python').exists():
-        print('fix_wheel_cmake_paths: usage: fix_wheel_cmake_paths.py VENV (a virtual environment)',
-              file=sys.stderr)
+        print('fix_wheel_cmake_paths: usage: fix_wheel_cmake_paths.py VENV (a virtual environment)', file=sys.stderr)
         return 2
     try:
         changed = rewrite(Path(argv[0]).resolve())

@@ -35,8 +35,11 @@ class Parser(argparse.ArgumentParser):
 
 def build_parser(selected: str | None = None) -> Parser:
     """The parser; only ``selected``'s verb modules are imported (fast start, no ROS import)."""
-    parser = Parser(prog='ros2', description='ros2 is an extensible command-line tool for ROS 2 '
-                    '(the everyday verbs, on the PyPI route of this workspace).')
+    parser = Parser(
+        prog='ros2',
+        description='ros2 is an extensible command-line tool for ROS 2 '
+        '(the everyday verbs, on the PyPI route of this workspace).',
+    )
     commands = parser.add_subparsers(dest='command', metavar='Commands', parser_class=Parser)
     for command, (summary, verbs) in COMMANDS.items():
         if verbs is None:

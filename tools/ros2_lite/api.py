@@ -35,8 +35,9 @@ def cli_node(spin_time: float = 0.5, name: str = 'ros2cli') -> Iterator:
 
     context = rclpy.Context()
     rclpy.init(context=context, args=[])
-    node = rclpy.create_node(f'_{name}_{os.getpid()}', context=context,
-                             start_parameter_services=False, enable_rosout=False)
+    node = rclpy.create_node(
+        f'_{name}_{os.getpid()}', context=context, start_parameter_services=False, enable_rosout=False
+    )
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     node.executor_for_cli = executor  # type: ignore[attr-defined]  # as ros2cli's DirectNode offers it
@@ -53,13 +54,16 @@ def cli_node(spin_time: float = 0.5, name: str = 'ros2cli') -> Iterator:
 def _graph_signature(node) -> tuple:
     # Endpoints are discovered after their participant: count them per topic, not just the names.
     topics = sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types())
-    return (tuple(sorted(node.get_node_names_and_namespaces())),
-            tuple((n, t, node.count_publishers(n), node.count_subscribers(n)) for n, t in topics),
-            tuple(sorted(n for n, _ in node.get_service_names_and_types())))
+    return (
+        tuple(sorted(node.get_node_names_and_namespaces())),
+        tuple((n, t, node.count_publishers(n), node.count_subscribers(n)) for n, t in topics),
+        tuple(sorted(n for n, _ in node.get_service_names_and_types())),
+    )
 
 
-def settle_graph(node, executor, spin_time: float, quiet_s: float = 1.0, empty_s: float = 2.0,
-                 limit_s: float = 4.0) -> None:
+def settle_graph(
+    node, executor, spin_time: float, quiet_s: float = 1.0, empty_s: float = 2.0, limit_s: float = 4.0
+) -> None:
     """Spin at least ``spin_time``, then until the graph has not changed for ``quiet_s``; while no
     other node is known, wait up to ``empty_s`` (discovery takes longer on a loaded machine)."""
     start = time.monotonic()
@@ -110,6 +114,7 @@ def find_node(node, wanted: str, timeout: float = DISCOVERY_TIMEOUT_S) -> tuple[
             if namespace.rstrip('/') + '/' + name == wanted:
                 return name, namespace
         return None
+
     found = wait_for(node, lookup, timeout)
     if not found:
         raise VerbError(f"Unable to find node '{wanted}'")
@@ -129,42 +134,56 @@ def choose_qos(node, topic: str, reliability: str | None, durability: str | None
 
     publishers = node.get_publishers_info_by_topic(topic)
     if reliability is None:
-        reliable = publishers and all(
-            p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
+        reliable = publishers and all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
         reliability = 'reliable' if reliable else 'best_effort'
     if durability is None:
-        latched = publishers and all(
-            p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
+        latched = publishers and all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
         durability = 'transient_local' if latched else 'volatile'
-    return QoSProfile(depth=depth, reliability=RELIABILITY[reliability](),
-                      durability=DURABILITY[durability]())
+    return QoSProfile(depth=depth, reliability=RELIABILITY[reliability](), durability=DURABILITY[durability]())
 
 
 def _policy(enum_name: str, member: str):
     def get():
         import rclpy.qos
+
         return getattr(getattr(rclpy.qos, enum_name), member)
+
     return get
 
 
-RELIABILITY = {'reliable': _policy('ReliabilityPolicy', 'RELIABLE'),
-               'best_effort': _policy('ReliabilityPolicy', 'BEST_EFFORT'),
-               'system_default': _policy('ReliabilityPolicy', 'SYSTEM_DEFAULT')}
-DURABILITY = {'volatile': _policy('DurabilityPolicy', 'VOLATILE'),
-              'transient_local': _policy('DurabilityPolicy', 'TRANSIENT_LOCAL'),
-              'system_default': _policy('DurabilityPolicy', 'SYSTEM_DEFAULT')}
+RELIABILITY = {
+    'reliable': _policy('ReliabilityPolicy', 'RELIABLE'),
+    'best_effort': _policy('ReliabilityPolicy', 'BEST_EFFORT'),
+    'system_default': _policy('ReliabilityPolicy', 'SYSTEM_DEFAULT'),
+}
+DURABILITY = {
+    'volatile': _policy('DurabilityPolicy', 'VOLATILE'),
+    'transient_local': _policy('DurabilityPolicy', 'TRANSIENT_LOCAL'),
+    'system_default': _policy('DurabilityPolicy', 'SYSTEM_DEFAULT'),
+}
 
 
 def add_qos_arguments(parser, what: str) -> None:
     parser.add_argument('--qos-depth', type=int, default=None, help=f'queue size of the {what}')
-    parser.add_argument('--qos-reliability', choices=sorted(RELIABILITY), default=None,
-                        help=f'reliability of the {what} (default: chosen to match the publishers)'
-                        if what == 'subscription' else f'reliability of the {what} (default: reliable)')
-    parser.add_argument('--qos-durability', choices=sorted(DURABILITY), default=None,
-                        help=f'durability of the {what} (default: chosen to match the publishers)'
-                        if what == 'subscription' else f'durability of the {what} (default: volatile)')
+    parser.add_argument(
+        '--qos-reliability',
+        choices=sorted(RELIABILITY),
+        default=None,
+        help=f'reliability of the {what} (default: chosen to match the publishers)'
+        if what == 'subscription'
+        else f'reliability of the {what} (default: reliable)',
+    )
+    parser.add_argument(
+        '--qos-durability',
+        choices=sorted(DURABILITY),
+        default=None,
+        help=f'durability of the {what} (default: chosen to match the publishers)'
+        if what == 'subscription'
+        else f'durability of the {what} (default: volatile)',
+    )
 
 
 def add_spin_time(parser) -> None:
-    parser.add_argument('--spin-time', type=float, default=0.5,
-                        help='time to spin while discovering the graph (default: 0.5 s)')
+    parser.add_argument(
+        '--spin-time', type=float, default=0.5, help='time to spin while discovering the graph (default: 0.5 s)'
+    )

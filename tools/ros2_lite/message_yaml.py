@@ -45,13 +45,16 @@ def get_interface(type_name: str, kind: str = 'msg'):
     try:
         module = importlib.import_module(f'{package}.{kind}')
     except ImportError:
-        raise MessageYamlError(f"the passed {kind} type '{type_name}' is invalid "
-                               f"(no interface package '{package}' with {kind} definitions)") from None
+        raise MessageYamlError(
+            f"the passed {kind} type '{type_name}' is invalid "
+            f"(no interface package '{package}' with {kind} definitions)"
+        ) from None
     try:
         return getattr(module, name)
     except AttributeError:
-        raise MessageYamlError(f"the passed {kind} type '{type_name}' is invalid "
-                               f"('{package}' has no {kind} '{name}')") from None
+        raise MessageYamlError(
+            f"the passed {kind} type '{type_name}' is invalid ('{package}' has no {kind} '{name}')"
+        ) from None
 
 
 def type_name_of(msg_or_class) -> str:
@@ -131,8 +134,7 @@ def set_message_fields(msg, values: dict, where: str = '') -> None:
     for key, value in values.items():
         path = f'{where}.{key}' if where else str(key)
         if key not in slots:
-            raise MessageYamlError(f"{type_name_of(msg)} has no field '{path}' "
-                                   f"(fields: {', '.join(slots) or 'none'})")
+            raise MessageYamlError(f"{type_name_of(msg)} has no field '{path}' (fields: {', '.join(slots) or 'none'})")
         converted = _convert(slots[key], value, path)
         try:
             setattr(msg, key, converted)
@@ -176,8 +178,7 @@ def convert_value(value, truncate_length: int | None = None):
 
 def message_to_dict(msg, truncate_length: int | None = None) -> dict:
     """Fields of ``msg`` in declaration order, converted by :func:`convert_value`."""
-    return {name: convert_value(getattr(msg, name), truncate_length)
-            for name in msg.get_fields_and_field_types()}
+    return {name: convert_value(getattr(msg, name), truncate_length) for name in msg.get_fields_and_field_types()}
 
 
 class _Dumper(yaml.SafeDumper):
@@ -191,12 +192,12 @@ def _represent_float(dumper, value):
 _Dumper.add_representer(numpy.floating, _represent_float)
 
 
-def message_to_yaml(msg, truncate_length: int | None = DEFAULT_TRUNCATE_LENGTH,
-                    flow_style: bool = False) -> str:
+def message_to_yaml(msg, truncate_length: int | None = DEFAULT_TRUNCATE_LENGTH, flow_style: bool = False) -> str:
     """``msg`` as ``ros2 topic echo`` prints it (block YAML, trailing newline, no separator)."""
     data = message_to_dict(msg, truncate_length)
-    return yaml.dump(data, Dumper=_Dumper, allow_unicode=True, width=sys.maxsize,
-                     default_flow_style=flow_style, sort_keys=False)
+    return yaml.dump(
+        data, Dumper=_Dumper, allow_unicode=True, width=sys.maxsize, default_flow_style=flow_style, sort_keys=False
+    )
 
 
 def value_to_text(value, truncate_length: int | None = DEFAULT_TRUNCATE_LENGTH) -> str:
@@ -206,6 +207,5 @@ def value_to_text(value, truncate_length: int | None = DEFAULT_TRUNCATE_LENGTH) 
         return message_to_yaml(value, truncate_length)
     converted = convert_value(value, truncate_length)
     if isinstance(converted, list):
-        return yaml.dump(converted, Dumper=_Dumper, allow_unicode=True, width=sys.maxsize,
-                         default_flow_style=False)
+        return yaml.dump(converted, Dumper=_Dumper, allow_unicode=True, width=sys.maxsize, default_flow_style=False)
     return f'{converted}\n'

@@ -1,7 +1,7 @@
 """Command line of ``./launch``, shaped like ``ros2 launch``:
 
-    ./launch [-s] <package> <file> [name:=value ...]
-    ./launch [-s] <path/to/file.launch.yaml> [name:=value ...]
+./launch [-s] <package> <file> [name:=value ...]
+./launch [-s] <path/to/file.launch.yaml> [name:=value ...]
 """
 
 from __future__ import annotations
@@ -31,11 +31,19 @@ def locate(package_or_file: str, file_name: str | None) -> Path:
     matches = sorted(p for p in share.rglob(file_name) if p.is_file())
     if not matches:
         known = sorted(p.name for p in share.rglob('*launch.*') if p.is_file())
-        raise LaunchError(None, None, f"file '{file_name}' was not found in the share directory of package "
-                          f"'{package_or_file}' (launch files: {', '.join(known) or 'none'})")
+        raise LaunchError(
+            None,
+            None,
+            f"file '{file_name}' was not found in the share directory of package "
+            f"'{package_or_file}' (launch files: {', '.join(known) or 'none'})",
+        )
     if len(matches) > 1:
-        raise LaunchError(None, None, f"file '{file_name}' matches several files in package '{package_or_file}': "
-                          + ', '.join(str(m) for m in matches))
+        raise LaunchError(
+            None,
+            None,
+            f"file '{file_name}' matches several files in package '{package_or_file}': "
+            + ', '.join(str(m) for m in matches),
+        )
     return matches[0]
 
 
@@ -69,9 +77,15 @@ def show_args(path: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog='./launch', description='Run a ROS 2 YAML launch file (the subset of the format this project uses).')
-    parser.add_argument('-s', '--show-args', '--show-arguments', action='store_true',
-                        help='show the arguments the launch file declares and exit')
+        prog='./launch', description='Run a ROS 2 YAML launch file (the subset of the format this project uses).'
+    )
+    parser.add_argument(
+        '-s',
+        '--show-args',
+        '--show-arguments',
+        action='store_true',
+        help='show the arguments the launch file declares and exit',
+    )
     parser.add_argument('package_name', help='package name, or the path of a launch file')
     parser.add_argument('rest', nargs='*', help='launch file name, then launch arguments <name>:=<value>')
     options = parser.parse_args(argv)

@@ -32,10 +32,10 @@ class Entity:
     tag: str
     path: Path
     line: int
-    attrs: dict = field(default_factory=dict)        # attribute → YAML value (children excluded)
-    attr_lines: dict = field(default_factory=dict)   # attribute → line
-    subs: dict = field(default_factory=dict)         # child key → [Entity] (param, remap, env, arg, ...)
-    children: list = field(default_factory=list)     # actions (group, timer)
+    attrs: dict = field(default_factory=dict)  # attribute → YAML value (children excluded)
+    attr_lines: dict = field(default_factory=dict)  # attribute → line
+    subs: dict = field(default_factory=dict)  # child key → [Entity] (param, remap, env, arg, ...)
+    children: list = field(default_factory=list)  # actions (group, timer)
 
     def error(self, message: str, attr: str | None = None) -> LaunchError:
         return LaunchError(self.path, self.attr_lines.get(attr, self.line), message)
@@ -114,9 +114,13 @@ def _actions(items: _Sequence, path: Path) -> list[Entity]:
     out = []
     for item, line in zip(items, items.item_lines):
         if not isinstance(item, _Mapping) or len(item) != 1:
-            raise LaunchError(path, line, 'each action must be a mapping with exactly one key, the tag '
-                              '(for example "- node: {pkg: ..., exec: ...}")')
-        (tag, body), = item.items()
+            raise LaunchError(
+                path,
+                line,
+                'each action must be a mapping with exactly one key, the tag '
+                '(for example "- node: {pkg: ..., exec: ...}")',
+            )
+        ((tag, body),) = item.items()
         out.append(_action(tag, body, path, item.key_lines[tag]))
     return out
 
@@ -124,8 +128,9 @@ def _actions(items: _Sequence, path: Path) -> list[Entity]:
 def _action(tag: str, body, path: Path, line: int) -> Entity:
     spec = schema.ACTIONS.get(tag)
     if spec is None:
-        raise LaunchError(path, line, f"unknown tag '{tag}' (Jazzy's YAML launch actions: "
-                          f"{', '.join(sorted(schema.ACTIONS))})")
+        raise LaunchError(
+            path, line, f"unknown tag '{tag}' (Jazzy's YAML launch actions: {', '.join(sorted(schema.ACTIONS))})"
+        )
     if spec.untabulated:
         raise LaunchError(path, line, f"tag '{tag}' is not covered by this schema (nor run by ./launch)")
     entity = Entity(tag, path, line)
@@ -136,8 +141,9 @@ def _action(tag: str, body, path: Path, line: int) -> Entity:
         body = _Mapping()
         body.line, body.key_lines = line, {}
     if not isinstance(body, _Mapping):
-        raise LaunchError(path, line, f"'{tag}' takes a mapping of attributes"
-                          + (' or a list of actions' if spec.has_actions else ''))
+        raise LaunchError(
+            path, line, f"'{tag}' takes a mapping of attributes" + (' or a list of actions' if spec.has_actions else '')
+        )
     _fill(entity, spec, body, {**spec.attributes, **schema.CONDITIONS})
     if 'children' in body:
         entity.children = _actions(body['children'], path)
@@ -151,18 +157,27 @@ def _fill(entity: Entity, spec: schema.Tag, body: _Mapping, allowed: dict) -> No
         line = body.key_lines[key]
         kind = allowed.get(key)
         if kind is None:
-            raise LaunchError(entity.path, line, f"unknown attribute '{key}' of '{entity.tag}' (allowed: "
-                              f"{', '.join(sorted(allowed))})")
+            raise LaunchError(
+                entity.path,
+                line,
+                f"unknown attribute '{key}' of '{entity.tag}' (allowed: {', '.join(sorted(allowed))})",
+            )
         if not schema.kind_ok(kind, value):
             expected = {'children': 'a list'}.get(kind, f"'{kind}'")
-            raise LaunchError(entity.path, line, f"attribute '{key}' of '{entity.tag}' expects {expected}, got "
-                              f"{type(value).__name__} {value!r}" + (' (quote it)' if kind == 'str' else ''))
+            raise LaunchError(
+                entity.path,
+                line,
+                f"attribute '{key}' of '{entity.tag}' expects {expected}, got "
+                f"{type(value).__name__} {value!r}" + (' (quote it)' if kind == 'str' else ''),
+            )
         entity.attr_lines[key] = line
         if kind != schema.CHILDREN:
             entity.attrs[key] = value
         elif key in spec.sub_entities:
-            entity.subs[key] = [_sub(spec.sub_entities[key], item, entity.path, item_line)
-                                for item, item_line in zip(value, value.item_lines)]
+            entity.subs[key] = [
+                _sub(spec.sub_entities[key], item, entity.path, item_line)
+                for item, item_line in zip(value, value.item_lines)
+            ]
     missing = spec.required - set(body)
     if missing:
         raise entity.error(f"'{entity.tag}' needs the attribute(s) {', '.join(sorted(missing))}")
@@ -182,6 +197,7 @@ def _sub(tag: str, body, path: Path, line: int) -> Entity:
         if 'from' not in has and ('name' not in has or len(has & {'value', 'param'}) != 1):
             raise entity.error("a 'param' needs 'name' and exactly one of 'value' or nested 'param'")
         if 'type' in entity.attrs and entity.attrs['type'] not in schema.PARAM_TYPES:
-            raise entity.error(f"unknown parameter type {entity.attrs['type']!r} "
-                               f"(one of {', '.join(schema.PARAM_TYPES)})", 'type')
+            raise entity.error(
+                f"unknown parameter type {entity.attrs['type']!r} (one of {', '.join(schema.PARAM_TYPES)})", 'type'
+            )
     return entity

@@ -19,11 +19,31 @@ from . import schema, substitutions
 from .document import Entity, LaunchError, read_file
 
 #: The actions ./launch runs; the rest of Jazzy's (schema.ACTIONS) are refused with one line.
-SUPPORTED = ('arg', 'let', 'node', 'executable', 'include', 'group', 'push-ros-namespace', 'push_ros_namespace',
-             'set_env', 'unset_env', 'log')
+SUPPORTED = (
+    'arg',
+    'let',
+    'node',
+    'executable',
+    'include',
+    'group',
+    'push-ros-namespace',
+    'push_ros_namespace',
+    'set_env',
+    'unset_env',
+    'log',
+)
 #: node / executable attributes ./launch does not implement (the schema accepts them).
-UNSUPPORTED_NODE_ATTRS = ('respawn', 'respawn_delay', 'respawn_max_retries', 'launch-prefix', 'cwd', 'shell',
-                          'emulate_tty', 'on_exit', 'ros_args')
+UNSUPPORTED_NODE_ATTRS = (
+    'respawn',
+    'respawn_delay',
+    'respawn_max_retries',
+    'launch-prefix',
+    'cwd',
+    'shell',
+    'emulate_tty',
+    'on_exit',
+    'ros_args',
+)
 MAX_INCLUDE_DEPTH = 32
 DEFAULT_SIGTERM_TIMEOUT = 5.0  # launch's defaults: SIGINT, then SIGTERM after 5 s, then SIGKILL after 5 s
 DEFAULT_SIGKILL_TIMEOUT = 5.0
@@ -83,8 +103,14 @@ def _declared(entity: Entity) -> DeclaredArg:
         parts = None if default is None else substitutions.parse(default)
     except substitutions.SubstitutionSyntaxError as exc:
         raise entity.error(str(exc), 'default') from None
-    return DeclaredArg(entity.attrs['name'], entity.path, entity.line, parts, entity.attrs.get('description', ''),
-                       [c.attrs['value'] for c in entity.subs.get('choice', [])])
+    return DeclaredArg(
+        entity.attrs['name'],
+        entity.path,
+        entity.line,
+        parts,
+        entity.attrs.get('description', ''),
+        [c.attrs['value'] for c in entity.subs.get('choice', [])],
+    )
 
 
 class Interpreter:
@@ -107,8 +133,12 @@ class Interpreter:
         self._file(Path(path).absolute(), context, 0)
         unknown = sorted(set(self.arguments) - set(self.declared))
         if unknown:
-            raise LaunchError(path, None, f"unknown argument(s) {', '.join(repr(u) for u in unknown)} "
-                              f"(declared: {', '.join(sorted(self.declared)) or 'none'})")
+            raise LaunchError(
+                path,
+                None,
+                f"unknown argument(s) {', '.join(repr(u) for u in unknown)} "
+                f"(declared: {', '.join(sorted(self.declared)) or 'none'})",
+            )
         return self.processes
 
     # --- evaluation helpers -------------------------------------------------------------------
@@ -143,8 +173,10 @@ class Interpreter:
     def _actions(self, entities: list[Entity], context: _Context, depth: int) -> None:
         for entity in entities:
             if entity.tag not in SUPPORTED:
-                raise entity.error(f"tag '{entity.tag}' is valid in ROS 2 Jazzy but not supported by ./launch "
-                                   f"(supported: {', '.join(SUPPORTED)})")
+                raise entity.error(
+                    f"tag '{entity.tag}' is valid in ROS 2 Jazzy but not supported by ./launch "
+                    f"(supported: {', '.join(SUPPORTED)})"
+                )
             if not self._condition(entity, context):
                 continue
             getattr(self, '_' + entity.tag.replace('-', '_'))(entity, context, depth)
@@ -227,8 +259,9 @@ class Interpreter:
     def _node(self, entity: Entity, context: _Context, depth: int) -> None:
         for attr in UNSUPPORTED_NODE_ATTRS:
             if attr in entity.attrs:
-                raise entity.error(f"node attribute '{attr}' is valid in ROS 2 Jazzy but not supported by ./launch",
-                                   attr)
+                raise entity.error(
+                    f"node attribute '{attr}' is valid in ROS 2 Jazzy but not supported by ./launch", attr
+                )
         executable = self._text(entity, 'exec', context)
         if 'pkg' in entity.attrs:
             package = self._text(entity, 'pkg', context)
@@ -259,8 +292,9 @@ class Interpreter:
                 if not params_file.is_file():
                     raise param.error(f'parameter file {params_file} does not exist', 'from')
                 if 'allow_substs' in param.attrs:
-                    raise param.error("'allow_substs' is valid in ROS 2 Jazzy but not supported by ./launch",
-                                      'allow_substs')
+                    raise param.error(
+                        "'allow_substs' is valid in ROS 2 Jazzy but not supported by ./launch", 'allow_substs'
+                    )
                 ros_args += ['--params-file', str(params_file)]
             else:
                 ros_args += ['--params-file', str(self._params_file(self._params(param, context, '')))]
@@ -295,11 +329,18 @@ class Interpreter:
         if output not in schema.OUTPUTS:
             raise entity.error(f"output must be one of {', '.join(schema.OUTPUTS)}, got {output!r}", 'output')
         self._counts[label] = self._counts.get(label, 0) + 1
-        self.processes.append(ProcessSpec(
-            f'{label}-{self._counts[label]}', argv, env, output,
-            self._float(entity, 'sigterm_timeout', context, DEFAULT_SIGTERM_TIMEOUT),
-            self._float(entity, 'sigkill_timeout', context, DEFAULT_SIGKILL_TIMEOUT),
-            node_name, namespace))
+        self.processes.append(
+            ProcessSpec(
+                f'{label}-{self._counts[label]}',
+                argv,
+                env,
+                output,
+                self._float(entity, 'sigterm_timeout', context, DEFAULT_SIGTERM_TIMEOUT),
+                self._float(entity, 'sigkill_timeout', context, DEFAULT_SIGKILL_TIMEOUT),
+                node_name,
+                namespace,
+            )
+        )
 
     def _command_line(self, entity: Entity, attr: str, context: _Context) -> list[str]:
         """``args`` split as launch splits it: at whitespace in the literal text, a substitution's
@@ -339,8 +380,13 @@ class Interpreter:
                 out.update(self._params(child, context, name + '.'))
             return out
         try:
-            return {name: param_value(param.attrs['value'], param.attrs.get('type'),
-                                      lambda text: self._text(param, 'value', context, text))}
+            return {
+                name: param_value(
+                    param.attrs['value'],
+                    param.attrs.get('type'),
+                    lambda text: self._text(param, 'value', context, text),
+                )
+            }
         except ValueError as exc:
             raise param.error(f"parameter '{name}': {exc}", 'value') from None
 
@@ -360,9 +406,17 @@ def join_namespace(base: str, namespace: str) -> str:
     return '/' + joined.strip('/') if joined.strip('/') else '/'
 
 
-_PARAM_TYPES = {'str': (str, False), 'bool': (bool, False), 'float': (float, False), 'int': (int, False),
-                'list_of_str': (str, True), 'list_of_bool': (bool, True), 'list_of_float': (float, True),
-                'list_of_int': (int, True), 'yaml': (None, False)}
+_PARAM_TYPES = {
+    'str': (str, False),
+    'bool': (bool, False),
+    'float': (float, False),
+    'int': (int, False),
+    'list_of_str': (str, True),
+    'list_of_bool': (bool, True),
+    'list_of_float': (float, True),
+    'list_of_int': (int, True),
+    'yaml': (None, False),
+}
 
 
 def param_value(value, value_type: str | None, substitute):
@@ -392,8 +446,9 @@ def param_value(value, value_type: str | None, substitute):
         return value
     if not isinstance(value, str) or not substitutions.has_substitutions(value):
         if scalar is not None and (is_list or not isinstance(value, scalar)):
-            raise ValueError(f'the literal {value!r} is not a {value_type} (write it unquoted, or build it '
-                             f'from a substitution)')
+            raise ValueError(
+                f'the literal {value!r} is not a {value_type} (write it unquoted, or build it from a substitution)'
+            )
         return value
     return coerce(substitute(value), scalar, is_list)
 

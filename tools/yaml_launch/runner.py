@@ -29,15 +29,22 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
 class _Running:
     def __init__(self, spec: ProcessSpec, log_dir: Path, lock: threading.Lock, out):
         self.spec = spec
-        self.popen = subprocess.Popen(spec.argv, env=spec.env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                      stderr=subprocess.PIPE, start_new_session=True,
-                                      preexec_fn=_die_with_parent)
+        self.popen = subprocess.Popen(
+            spec.argv,
+            env=spec.env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+            preexec_fn=_die_with_parent,
+        )
         self.log = open(log_dir / f'{spec.label}.log', 'w', encoding='utf-8', errors='replace')
         self.lock, self.out = lock, out
         screen_out = spec.output in ('screen', 'both', 'full')
-        self.threads = [threading.Thread(target=self._drain, args=(self.popen.stdout, screen_out), daemon=True),
-                        threading.Thread(target=self._drain, args=(self.popen.stderr, spec.output != 'own_log'),
-                                         daemon=True)]
+        self.threads = [
+            threading.Thread(target=self._drain, args=(self.popen.stdout, screen_out), daemon=True),
+            threading.Thread(target=self._drain, args=(self.popen.stderr, spec.output != 'own_log'), daemon=True),
+        ]
         for thread in self.threads:
             thread.start()
         self.reported = False
@@ -122,12 +129,15 @@ def run(specs: list[ProcessSpec], log_dir: Path | None = None, out=None) -> int:
                         thread.join(timeout=2.0)
                     with lock:
                         if code == 0:
-                            out.write(f'[INFO] [{proc.spec.label}]: process has finished cleanly '
-                                      f'[pid {proc.popen.pid}]\n')
+                            out.write(
+                                f'[INFO] [{proc.spec.label}]: process has finished cleanly [pid {proc.popen.pid}]\n'
+                            )
                         else:
                             failed = True
-                            out.write(f'[ERROR] [{proc.spec.label}]: process has died [pid {proc.popen.pid}, '
-                                      f"exit code {code}, cmd '{' '.join(proc.spec.argv)}'].\n")
+                            out.write(
+                                f'[ERROR] [{proc.spec.label}]: process has died [pid {proc.popen.pid}, '
+                                f"exit code {code}, cmd '{' '.join(proc.spec.argv)}'].\n"
+                            )
                         out.flush()
             if all(proc.reported for proc in running):
                 break

@@ -22,9 +22,19 @@ STR, BOOL, FLOAT, INT, ANY, CHILDREN = 'str', 'bool', 'float', 'int', 'any', 'ch
 CONDITIONS = {'if': STR, 'unless': STR}
 
 _EXECUTE = {  # launch actions/execute_process.py: what both `executable` and `node` accept
-    'cwd': STR, 'name': STR, 'launch-prefix': STR, 'output': STR, 'shell': BOOL, 'emulate_tty': BOOL,
-    'respawn': BOOL, 'respawn_delay': FLOAT, 'respawn_max_retries': INT, 'sigterm_timeout': FLOAT,
-    'sigkill_timeout': FLOAT, 'on_exit': STR, 'env': CHILDREN,
+    'cwd': STR,
+    'name': STR,
+    'launch-prefix': STR,
+    'output': STR,
+    'shell': BOOL,
+    'emulate_tty': BOOL,
+    'respawn': BOOL,
+    'respawn_delay': FLOAT,
+    'respawn_max_retries': INT,
+    'sigterm_timeout': FLOAT,
+    'sigkill_timeout': FLOAT,
+    'on_exit': STR,
+    'env': CHILDREN,
 }
 
 
@@ -44,16 +54,33 @@ class Tag:
 
 
 ACTIONS: dict[str, Tag] = {
-    'arg': Tag({'name': STR, 'default': STR, 'description': STR, 'choice': CHILDREN}, frozenset({'name'}),
-               {'choice': 'choice'}),
+    'arg': Tag(
+        {'name': STR, 'default': STR, 'description': STR, 'choice': CHILDREN}, frozenset({'name'}), {'choice': 'choice'}
+    ),
     'let': Tag({'name': STR, 'value': STR}, frozenset({'name', 'value'})),
-    'node': Tag({**_EXECUTE, 'pkg': STR, 'exec': STR, 'name': STR, 'namespace': STR, 'exec_name': STR,
-                 'args': STR, 'ros_args': STR, 'param': CHILDREN, 'remap': CHILDREN},
-                frozenset({'exec'}), {'param': 'param', 'remap': 'remap', 'env': 'env'}),
+    'node': Tag(
+        {
+            **_EXECUTE,
+            'pkg': STR,
+            'exec': STR,
+            'name': STR,
+            'namespace': STR,
+            'exec_name': STR,
+            'args': STR,
+            'ros_args': STR,
+            'param': CHILDREN,
+            'remap': CHILDREN,
+        },
+        frozenset({'exec'}),
+        {'param': 'param', 'remap': 'remap', 'env': 'env'},
+    ),
     'executable': Tag({**_EXECUTE, 'cmd': STR}, frozenset({'cmd'}), {'env': 'env'}),
     'include': Tag({'file': STR, 'arg': CHILDREN}, frozenset({'file'}), {'arg': 'include_arg'}),
-    'group': Tag({'scoped': BOOL, 'forwarding': BOOL, 'keep': CHILDREN, 'children': CHILDREN},
-                 sub_entities={'keep': 'keep'}, has_actions=True),
+    'group': Tag(
+        {'scoped': BOOL, 'forwarding': BOOL, 'keep': CHILDREN, 'children': CHILDREN},
+        sub_entities={'keep': 'keep'},
+        has_actions=True,
+    ),
     'push-ros-namespace': Tag({'namespace': STR}, frozenset({'namespace'})),
     'push_ros_namespace': Tag({'namespace': STR}, frozenset({'namespace'})),
     'set_remap': Tag({'from': STR, 'to': STR}, frozenset({'from', 'to'})),
@@ -64,18 +91,23 @@ ACTIONS: dict[str, Tag] = {
     'unset_env': Tag({'name': STR}, frozenset({'name'})),
     'append_env': Tag({'name': STR, 'value': STR, 'prepend': BOOL, 'separator': STR}, frozenset({'name', 'value'})),
     'reset_env': Tag({}),
-    'timer': Tag({'period': FLOAT, 'cancel_on_shutdown': BOOL, 'children': CHILDREN}, frozenset({'period'}),
-                 has_actions=True),
+    'timer': Tag(
+        {'period': FLOAT, 'cancel_on_shutdown': BOOL, 'children': CHILDREN}, frozenset({'period'}), has_actions=True
+    ),
     'log': Tag({'message': STR}, frozenset({'message'})),
-    **{name: Tag({}, untabulated=True) for name in (
-        'shutdown', 'reset', 'node_container', 'load_composable_node', 'ros_timer', 'set_ros_log_dir')},
+    **{
+        name: Tag({}, untabulated=True)
+        for name in ('shutdown', 'reset', 'node_container', 'load_composable_node', 'ros_timer', 'set_ros_log_dir')
+    },
 }
 
 SUB_ENTITIES: dict[str, Tag] = {
     'choice': Tag({'value': STR}, frozenset({'value'})),
     # name + value (optional type) | name + nested params | from (+ allow_substs)
-    'param': Tag({'name': STR, 'value': ANY, 'type': STR, 'from': STR, 'allow_substs': BOOL, 'param': CHILDREN},
-                 sub_entities={'param': 'param'}),
+    'param': Tag(
+        {'name': STR, 'value': ANY, 'type': STR, 'from': STR, 'allow_substs': BOOL, 'param': CHILDREN},
+        sub_entities={'param': 'param'},
+    ),
     'remap': Tag({'from': STR, 'to': STR}, frozenset({'from', 'to'})),
     'env': Tag({'name': STR, 'value': STR}, frozenset({'name', 'value'})),
     'include_arg': Tag({'name': STR, 'value': STR}, frozenset({'name', 'value'})),
@@ -87,11 +119,29 @@ PARAM_TYPES = ('str', 'bool', 'float', 'int', 'list_of_str', 'list_of_bool', 'li
 
 #: Every substitution Jazzy's frontend exposes, with its (min, max) argument count.
 SUBSTITUTIONS: dict[str, tuple[int, int]] = {
-    'var': (1, 2), 'env': (1, 2), 'find-pkg-share': (1, 1), 'find-pkg-prefix': (1, 1),
-    'exec-in-pkg': (2, 2), 'eval': (1, 2), 'anon': (1, 1), 'dirname': (0, 0), 'filename': (0, 0),
-    'command': (1, 2), 'file-content': (1, 1), 'find-exec': (1, 1), 'not': (1, 1), 'and': (2, 2),
-    'or': (2, 2), 'any': (1, 99), 'all': (1, 99), 'equals': (2, 2), 'not-equals': (2, 2), 'if': (2, 3),
-    'param': (1, 2), 'log_dir': (0, 0), 'launch_log_dir': (0, 0),
+    'var': (1, 2),
+    'env': (1, 2),
+    'find-pkg-share': (1, 1),
+    'find-pkg-prefix': (1, 1),
+    'exec-in-pkg': (2, 2),
+    'eval': (1, 2),
+    'anon': (1, 1),
+    'dirname': (0, 0),
+    'filename': (0, 0),
+    'command': (1, 2),
+    'file-content': (1, 1),
+    'find-exec': (1, 1),
+    'not': (1, 1),
+    'and': (2, 2),
+    'or': (2, 2),
+    'any': (1, 99),
+    'all': (1, 99),
+    'equals': (2, 2),
+    'not-equals': (2, 2),
+    'if': (2, 3),
+    'param': (1, 2),
+    'log_dir': (0, 0),
+    'launch_log_dir': (0, 0),
 }
 
 #: launch logging: the values of ``output``.

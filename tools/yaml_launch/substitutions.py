@@ -129,11 +129,13 @@ def _one(sub: Sub, scope: Scope) -> str:
         raise ValueError(f"unknown substitution '$({sub.name})' (Jazzy's: {', '.join(sorted(schema.SUBSTITUTIONS))})")
     low, high = schema.SUBSTITUTIONS[sub.name]
     if not low <= len(sub.args) <= high:
-        raise ValueError(f"'$({sub.name})' takes {low}" + (f'-{high}' if high != low else '')
-                         + f' argument(s), got {len(sub.args)}')
+        raise ValueError(
+            f"'$({sub.name})' takes {low}" + (f'-{high}' if high != low else '') + f' argument(s), got {len(sub.args)}'
+        )
     if sub.name not in SUPPORTED:
-        raise ValueError(f"substitution '$({sub.name})' is not supported by ./launch "
-                         f"(supported: {', '.join(SUPPORTED)})")
+        raise ValueError(
+            f"substitution '$({sub.name})' is not supported by ./launch (supported: {', '.join(SUPPORTED)})"
+        )
     args = [evaluate(arg, scope) for arg in sub.args]
     if sub.name == 'var':
         if args[0] in scope.configurations:
@@ -170,6 +172,7 @@ def _one(sub: Sub, scope: Scope) -> str:
 def describe(parts: list[Part]) -> str:
     """How ``ros2 launch -s`` shows a default value: each substitution's ``describe()`` joined
     with `` + `` (``'text'``, ``LaunchConfig('x')``, ``FindPackageShare(pkg='p')``, ...)."""
+
     def arg(parts_of_arg: list[Part]) -> str:
         return describe(parts_of_arg)
 
@@ -188,6 +191,13 @@ def describe(parts: list[Part]) -> str:
     return ' + '.join(shown) if shown else "''"
 
 
-_DESCRIBED = {'var': 'LaunchConfig', 'env': 'EnvVar', 'find-pkg-share': 'FindPackageShare',
-              'find-pkg-prefix': 'FindPackagePrefix', 'exec-in-pkg': 'ExecutableInPackage', 'anon': 'AnonName',
-              'dirname': 'ThisLaunchFileDir', 'filename': 'ThisLaunchFile'}
+_DESCRIBED = {
+    'var': 'LaunchConfig',
+    'env': 'EnvVar',
+    'find-pkg-share': 'FindPackageShare',
+    'find-pkg-prefix': 'FindPackagePrefix',
+    'exec-in-pkg': 'ExecutableInPackage',
+    'anon': 'AnonName',
+    'dirname': 'ThisLaunchFileDir',
+    'filename': 'ThisLaunchFile',
+}

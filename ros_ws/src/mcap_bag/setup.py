@@ -22,7 +22,11 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-    ] + data_dir('config') + data_dir('worlds') + data_dir('scenarios') + data_dir('layouts'),
+    ]
+    + data_dir('config')
+    + data_dir('worlds')
+    + data_dir('scenarios')
+    + data_dir('layouts'),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='Adaptive navigation maintainers',

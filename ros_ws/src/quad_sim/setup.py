@@ -22,7 +22,10 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-    ] + data_dir('config') + data_dir('worlds') + data_dir('scenarios'),
+    ]
+    + data_dir('config')
+    + data_dir('worlds')
+    + data_dir('scenarios'),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='Adaptive navigation maintainers',

@@ -9,8 +9,9 @@ DESCRIPTION = 'Output a list of action names'
 
 def add_arguments(parser) -> None:
     parser.add_argument('-t', '--show-types', action='store_true', help='Additionally show the action type')
-    parser.add_argument('-c', '--count-actions', action='store_true',
-                        help='Only display the number of actions discovered')
+    parser.add_argument(
+        '-c', '--count-actions', action='store_true', help='Only display the number of actions discovered'
+    )
     add_spin_time(parser)
 
 

@@ -15,8 +15,9 @@ def add_arguments(parser) -> None:
     parser.add_argument('action_type', help="Type of the ROS action (e.g. 'example_interfaces/action/Fibonacci')")
     parser.add_argument('goal', help="Goal request values in YAML format (e.g. '{order: 10}')")
     parser.add_argument('-f', '--feedback', action='store_true', help='Echo feedback messages for the goal')
-    parser.add_argument('--timeout', type=float, default=DISCOVERY_TIMEOUT_S,
-                        help='Seconds to wait for the action server (default: 5)')
+    parser.add_argument(
+        '--timeout', type=float, default=DISCOVERY_TIMEOUT_S, help='Seconds to wait for the action server (default: 5)'
+    )
 
 
 def main(args) -> int:

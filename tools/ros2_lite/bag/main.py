@@ -25,8 +25,9 @@ def delegate(args) -> int:
     """Replace this process with ``./run mcap_bag VERB ...``; exit 2 for a missing/unknown verb."""
     if not args.rest or args.rest[0] not in VERBS:
         given = f" '{args.rest[0]}'" if args.rest else ''
-        sys.stderr.write(f"ros2 bag: error: unknown or missing verb{given}: choose from "
-                         f"{', '.join(VERBS)} (see ros2 bag --help)\n")
+        sys.stderr.write(
+            f"ros2 bag: error: unknown or missing verb{given}: choose from {', '.join(VERBS)} (see ros2 bag --help)\n"
+        )
         return 2
     os.execv(str(ROOT / 'run'), [str(ROOT / 'run'), 'mcap_bag', *args.rest])
     return 1

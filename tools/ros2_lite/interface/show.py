@@ -11,16 +11,34 @@ from pathlib import Path
 from ros2_lite.api import VerbError
 
 DESCRIPTION = 'Output the interface definition'
-PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16', 'int32',
-              'uint32', 'int64', 'uint64', 'string', 'wstring', 'time', 'duration'}
+PRIMITIVES = {
+    'bool',
+    'byte',
+    'char',
+    'float32',
+    'float64',
+    'int8',
+    'uint8',
+    'int16',
+    'uint16',
+    'int32',
+    'uint32',
+    'int64',
+    'uint64',
+    'string',
+    'wstring',
+    'time',
+    'duration',
+}
 FIELD = re.compile(r'^\s*([A-Za-z][\w/]*)(?:<=\d+)?(\[[^\]]*\])?\s+\w+')
 
 
 def add_arguments(parser) -> None:
     parser.add_argument('type', help="Show an interface definition (e.g. 'example_interfaces/msg/String')")
     group = parser.add_mutually_exclusive_group()
-    group.add_argument('--all-comments', action='store_true',
-                       help='Show all comments, including for nested interface definitions')
+    group.add_argument(
+        '--all-comments', action='store_true', help='Show all comments, including for nested interface definitions'
+    )
     group.add_argument('--no-comments', action='store_true', help='Show no comments or whitespace')
 
 
@@ -56,8 +74,9 @@ def expand(lines: list[str], package: str, depth: int, keep_comments: bool, all_
         base = match.group(1)
         if base in PRIMITIVES or base.isupper():
             continue
-        nested_pkg, nested_name = (base.split('/', 1) if '/' in base else
-                                   (('std_msgs', 'Header') if base == 'Header' else (package, base)))
+        nested_pkg, nested_name = (
+            base.split('/', 1) if '/' in base else (('std_msgs', 'Header') if base == 'Header' else (package, base))
+        )
         try:
             path = find_definition(f'{nested_pkg}/msg/{nested_name}')
         except VerbError:

@@ -9,17 +9,23 @@ DESCRIPTION = 'Output information about a node'
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument('node_name', help='Fully qualified node name to request information with Subscribers, '
-                                          'Publishers, Services and Actions')
-    parser.add_argument('--include-hidden', action='store_true',
-                        help='Display hidden topics, services, and actions as well')
+    parser.add_argument(
+        'node_name',
+        help='Fully qualified node name to request information with Subscribers, Publishers, Services and Actions',
+    )
+    parser.add_argument(
+        '--include-hidden', action='store_true', help='Display hidden topics, services, and actions as well'
+    )
     add_spin_time(parser)
 
 
 def _print_section(title: str, names_and_types, include_hidden: bool) -> None:
     print(f'  {title}:')
-    lines = [f"    {name}: {', '.join(types)}" for name, types in sorted(names_and_types)
-             if include_hidden or not is_hidden_name(name)]
+    lines = [
+        f"    {name}: {', '.join(types)}"
+        for name, types in sorted(names_and_types)
+        if include_hidden or not is_hidden_name(name)
+    ]
     print(*lines, sep='\n')
 
 

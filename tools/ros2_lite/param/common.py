@@ -6,8 +6,18 @@ import yaml
 
 from ros2_lite.api import DISCOVERY_TIMEOUT_S, VerbError, find_node, wait_for
 
-TYPE_NAMES = {0: 'not set', 1: 'boolean', 2: 'integer', 3: 'double', 4: 'string', 5: 'byte array',
-              6: 'boolean array', 7: 'integer array', 8: 'double array', 9: 'string array'}
+TYPE_NAMES = {
+    0: 'not set',
+    1: 'boolean',
+    2: 'integer',
+    3: 'double',
+    4: 'string',
+    5: 'byte array',
+    6: 'boolean array',
+    7: 'integer array',
+    8: 'double array',
+    9: 'string array',
+}
 
 
 def call(node, node_name: str, service: str, srv_type, request, timeout: float = DISCOVERY_TIMEOUT_S):
@@ -25,9 +35,17 @@ def call(node, node_name: str, service: str, srv_type, request, timeout: float =
 
 def parameter_value(value) -> object:
     """The Python value of an rcl_interfaces/ParameterValue (arrays as lists); None if not set."""
-    attr = {1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
-            5: 'byte_array_value', 6: 'bool_array_value', 7: 'integer_array_value',
-            8: 'double_array_value', 9: 'string_array_value'}.get(value.type)
+    attr = {
+        1: 'bool_value',
+        2: 'integer_value',
+        3: 'double_value',
+        4: 'string_value',
+        5: 'byte_array_value',
+        6: 'bool_array_value',
+        7: 'integer_array_value',
+        8: 'double_array_value',
+        9: 'string_array_value',
+    }.get(value.type)
     if attr is None:
         return None
     result = getattr(value, attr)
@@ -63,6 +81,8 @@ def value_from_text(text: str):
         else:
             raise VerbError(f'parameter arrays must hold one type, got {text!r}')
     else:
-        value.type, value.string_value = ParameterType.PARAMETER_STRING, text if data is None or \
-            isinstance(data, (dict, list)) else str(data)
+        value.type, value.string_value = (
+            ParameterType.PARAMETER_STRING,
+            text if data is None or isinstance(data, (dict, list)) else str(data),
+        )
     return value

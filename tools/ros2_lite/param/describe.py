@@ -17,8 +17,12 @@ def describe(descriptor) -> list[str]:
     lines = [f'Parameter name: {descriptor.name}', f'  Type: {TYPE_NAMES.get(descriptor.type, descriptor.type)}']
     if descriptor.description:
         lines.append(f'  Description: {descriptor.description}')
-    if descriptor.additional_constraints or descriptor.floating_point_range or \
-            descriptor.integer_range or descriptor.read_only:
+    if (
+        descriptor.additional_constraints
+        or descriptor.floating_point_range
+        or descriptor.integer_range
+        or descriptor.read_only
+    ):
         lines.append('  Constraints:')
         if descriptor.read_only:
             lines.append('    Read only: true')
@@ -39,13 +43,25 @@ def main(args) -> int:
 
     target = full_name(args.node_name)
     with cli_node(0.0) as node:
-        declared = set(call(node, target, 'list_parameters', ListParameters,
-                            ListParameters.Request(depth=ListParameters.Request.DEPTH_RECURSIVE)).result.names)
+        declared = set(
+            call(
+                node,
+                target,
+                'list_parameters',
+                ListParameters,
+                ListParameters.Request(depth=ListParameters.Request.DEPTH_RECURSIVE),
+            ).result.names
+        )
         unknown = [n for n in args.parameter_names if n not in declared]
         if unknown:
             raise VerbError(f"'{target}' has no parameter {', '.join(repr(n) for n in unknown)}")
-        response = call(node, target, 'describe_parameters', DescribeParameters,
-                        DescribeParameters.Request(names=args.parameter_names))
+        response = call(
+            node,
+            target,
+            'describe_parameters',
+            DescribeParameters,
+            DescribeParameters.Request(names=args.parameter_names),
+        )
     for descriptor in response.descriptors:
         print('\n'.join(describe(descriptor)))
     return 0

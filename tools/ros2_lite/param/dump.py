@@ -20,8 +20,15 @@ def main(args) -> int:
 
     target = full_name(args.node_name)
     with cli_node(0.0) as node:
-        names = sorted(call(node, target, 'list_parameters', ListParameters,
-                            ListParameters.Request(depth=ListParameters.Request.DEPTH_RECURSIVE)).result.names)
+        names = sorted(
+            call(
+                node,
+                target,
+                'list_parameters',
+                ListParameters,
+                ListParameters.Request(depth=ListParameters.Request.DEPTH_RECURSIVE),
+            ).result.names
+        )
         values = call(node, target, 'get_parameters', GetParameters, GetParameters.Request(names=names)).values
     tree: dict = {}
     for name, value in zip(names, values):

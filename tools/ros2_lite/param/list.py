@@ -10,8 +10,9 @@ DESCRIPTION = 'Output a list of available parameters'
 
 def add_arguments(parser) -> None:
     parser.add_argument('node_name', nargs='?', help='Name of the ROS node (all nodes if omitted)')
-    parser.add_argument('--param-prefixes', nargs='+', default=[],
-                        help='Only list parameters with the provided prefixes')
+    parser.add_argument(
+        '--param-prefixes', nargs='+', default=[], help='Only list parameters with the provided prefixes'
+    )
 
 
 def main(args) -> int:

@@ -15,12 +15,20 @@ DESCRIPTION = 'Call a service'
 def add_arguments(parser) -> None:
     parser.add_argument('service_name', help="Name of the ROS service to call to (e.g. '/add_two_ints')")
     parser.add_argument('service_type', help="Type of the ROS service (e.g. 'std_srvs/srv/Empty')")
-    parser.add_argument('values', nargs='?', default='{}',
-                        help="Values to fill the service request with in YAML format (e.g. '{a: 1, b: 2}'), "
-                             'otherwise the service request will be published with default values')
+    parser.add_argument(
+        'values',
+        nargs='?',
+        default='{}',
+        help="Values to fill the service request with in YAML format (e.g. '{a: 1, b: 2}'), "
+        'otherwise the service request will be published with default values',
+    )
     parser.add_argument('-r', '--rate', type=float, default=None, help='Repeat the call at a specific rate in Hz')
-    parser.add_argument('--timeout', type=float, default=DISCOVERY_TIMEOUT_S,
-                        help='Seconds to wait for the service and for its response (default: 5)')
+    parser.add_argument(
+        '--timeout',
+        type=float,
+        default=DISCOVERY_TIMEOUT_S,
+        help='Seconds to wait for the service and for its response (default: 5)',
+    )
 
 
 def main(args) -> int:
@@ -35,8 +43,11 @@ def main(args) -> int:
             print('waiting for service to become available...', flush=True)
         if not wait_for(node, client.service_is_ready, args.timeout):
             offered = dict(node.get_service_names_and_types()).get(name)
-            if offered and args.service_type not in offered and \
-                    args.service_type.replace('/srv/', '/') not in [t.replace('/srv/', '/') for t in offered]:
+            if (
+                offered
+                and args.service_type not in offered
+                and args.service_type.replace('/srv/', '/') not in [t.replace('/srv/', '/') for t in offered]
+            ):
                 raise VerbError(f"service '{name}' is of type {', '.join(offered)}, not {args.service_type}")
             raise VerbError(f"service '{name}' not available within {args.timeout} s")
         while True:

@@ -6,8 +6,15 @@ from __future__ import annotations
 
 import time
 
-from ros2_lite.api import (DISCOVERY_TIMEOUT_S, VerbError, add_qos_arguments, choose_qos, cli_node,
-                           full_name, topic_types)
+from ros2_lite.api import (
+    DISCOVERY_TIMEOUT_S,
+    VerbError,
+    add_qos_arguments,
+    choose_qos,
+    cli_node,
+    full_name,
+    topic_types,
+)
 from ros2_lite.message_yaml import DEFAULT_TRUNCATE_LENGTH, get_interface, value_to_text
 
 DESCRIPTION = 'Output messages from a topic'
@@ -15,19 +22,33 @@ DESCRIPTION = 'Output messages from a topic'
 
 def add_arguments(parser) -> None:
     parser.add_argument('topic_name', help="Name of the ROS topic to listen to (e.g. '/chatter')")
-    parser.add_argument('message_type', nargs='?',
-                        help="Type of the ROS message (e.g. 'std_msgs/msg/String'); needed if the "
-                             'topic is not published yet')
+    parser.add_argument(
+        'message_type',
+        nargs='?',
+        help="Type of the ROS message (e.g. 'std_msgs/msg/String'); needed if the topic is not published yet",
+    )
     add_qos_arguments(parser, 'subscription')
-    parser.add_argument('--field', default=None,
-                        help='Echo a selected field of a message, e.g. pose.position.x')
+    parser.add_argument('--field', default=None, help='Echo a selected field of a message, e.g. pose.position.x')
     parser.add_argument('--once', action='store_true', help='Print the first message received and then exit')
-    parser.add_argument('--timeout', type=float, default=None,
-                        help='With --once: give up after this many seconds without a message (exit 1)')
-    parser.add_argument('-l', '--truncate-length', type=int, default=DEFAULT_TRUNCATE_LENGTH,
-                        help='The length to truncate arrays, bytes, and strings to (default: 128)')
-    parser.add_argument('-f', '--full-length', action='store_true',
-                        help='Output all elements for arrays, bytes, and strings (ignores --truncate-length)')
+    parser.add_argument(
+        '--timeout',
+        type=float,
+        default=None,
+        help='With --once: give up after this many seconds without a message (exit 1)',
+    )
+    parser.add_argument(
+        '-l',
+        '--truncate-length',
+        type=int,
+        default=DEFAULT_TRUNCATE_LENGTH,
+        help='The length to truncate arrays, bytes, and strings to (default: 128)',
+    )
+    parser.add_argument(
+        '-f',
+        '--full-length',
+        action='store_true',
+        help='Output all elements for arrays, bytes, and strings (ignores --truncate-length)',
+    )
 
 
 def _select(msg, fields: list[str]):
@@ -46,8 +67,9 @@ def main(args) -> int:
         else:
             types = topic_types(node, topic, DISCOVERY_TIMEOUT_S)
             if not types:
-                raise VerbError(f"topic '{topic}' does not appear to be published yet; "
-                                'give its type: ros2 topic echo TOPIC TYPE')
+                raise VerbError(
+                    f"topic '{topic}' does not appear to be published yet; give its type: ros2 topic echo TOPIC TYPE"
+                )
             if len(types) > 1:
                 raise VerbError(f"topic '{topic}' has several types ({', '.join(types)}); give one")
             type_name = types[0]

@@ -15,8 +15,13 @@ DESCRIPTION = 'Print the average publishing rate to screen'
 
 def add_arguments(parser) -> None:
     parser.add_argument('topic_name', help="Name of the ROS topic to listen to (e.g. '/chatter')")
-    parser.add_argument('-w', '--window', type=int, default=10000,
-                        help='window size, in # of messages, for calculating rate (default: 10000)')
+    parser.add_argument(
+        '-w',
+        '--window',
+        type=int,
+        default=10000,
+        help='window size, in # of messages, for calculating rate (default: 10000)',
+    )
     add_qos_arguments(parser, 'subscription')
 
 
@@ -54,5 +59,7 @@ def main(args) -> int:
             if stats is None:
                 continue
             rate, low, high, std, window = stats
-            print(f'average rate: {rate:.3f}\n\tmin: {low:.3f}s max: {high:.3f}s std dev: {std:.5f}s '
-                  f'window: {window}', flush=True)
+            print(
+                f'average rate: {rate:.3f}\n\tmin: {low:.3f}s max: {high:.3f}s std dev: {std:.5f}s window: {window}',
+                flush=True,
+            )

@@ -9,9 +9,13 @@ DESCRIPTION = 'Print information about a topic'
 
 def add_arguments(parser) -> None:
     parser.add_argument('topic_name', help="Name of the ROS topic to get info (e.g. '/chatter')")
-    parser.add_argument('-v', '--verbose', action='store_true',
-                        help='Prints detailed information like the node name, node namespace, topic type, '
-                             'GUID and QoS Profile of the publishers and subscribers to this topic')
+    parser.add_argument(
+        '-v',
+        '--verbose',
+        action='store_true',
+        help='Prints detailed information like the node name, node namespace, topic type, '
+        'GUID and QoS Profile of the publishers and subscribers to this topic',
+    )
     add_spin_time(parser)
 
 
@@ -22,9 +26,16 @@ def main(args) -> int:
         if not types:
             raise VerbError(f"Unknown topic '{topic}'")
         # An endpoint can be discovered before its node's name (then _NODE_NAME_UNKNOWN_).
-        wait_for(node, lambda: not [e for e in node.get_publishers_info_by_topic(topic) +
-                                    node.get_subscriptions_info_by_topic(topic)
-                                    if e.node_name == '_NODE_NAME_UNKNOWN_'])
+        wait_for(
+            node,
+            lambda: (
+                not [
+                    e
+                    for e in node.get_publishers_info_by_topic(topic) + node.get_subscriptions_info_by_topic(topic)
+                    if e.node_name == '_NODE_NAME_UNKNOWN_'
+                ]
+            ),
+        )
         publishers = node.get_publishers_info_by_topic(topic)
         subscriptions = node.get_subscriptions_info_by_topic(topic)
     subscriptions = [s for s in subscriptions if not s.node_name.startswith('_ros2cli')]

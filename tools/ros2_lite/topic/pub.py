@@ -17,22 +17,45 @@ DESCRIPTION = 'Publish a message to a topic'
 def add_arguments(parser) -> None:
     parser.add_argument('topic_name', help="Name of the ROS topic to publish to (e.g. '/chatter')")
     parser.add_argument('message_type', help="Type of the ROS message (e.g. 'std_msgs/msg/String')")
-    parser.add_argument('values', nargs='?', default='{}',
-                        help="Values to fill the message with in YAML format (e.g. 'data: Hello World'), "
-                             'otherwise the message will be published with default values')
+    parser.add_argument(
+        'values',
+        nargs='?',
+        default='{}',
+        help="Values to fill the message with in YAML format (e.g. 'data: Hello World'), "
+        'otherwise the message will be published with default values',
+    )
     parser.add_argument('-r', '--rate', type=float, default=1.0, help='Publishing rate in Hz (default: 1)')
-    parser.add_argument('-p', '--print', type=int, default=1, dest='print_nth',
-                        help='Only print every N-th published message (default: 1)')
+    parser.add_argument(
+        '-p',
+        '--print',
+        type=int,
+        default=1,
+        dest='print_nth',
+        help='Only print every N-th published message (default: 1)',
+    )
     group = parser.add_mutually_exclusive_group()
     group.add_argument('-1', '--once', action='store_true', help='Publish one message and exit')
     group.add_argument('-t', '--times', type=int, default=0, help='Publish this number of times and then exit')
-    parser.add_argument('-w', '--wait-matching-subscriptions', type=int, default=None,
-                        help='Wait until finding the specified number of matching subscriptions. '
-                             'Defaults to 1 when using "-1"/"--once"/"--times", otherwise defaults to 0.')
-    parser.add_argument('--max-wait-time-secs', type=float, default=None,
-                        help='Maximum time to wait for matching subscriptions (default: forever); exit 1 after it')
-    parser.add_argument('--keep-alive', type=float, default=0.1,
-                        help='Keep publishing node alive for N seconds after the last msg (default: 0.1)')
+    parser.add_argument(
+        '-w',
+        '--wait-matching-subscriptions',
+        type=int,
+        default=None,
+        help='Wait until finding the specified number of matching subscriptions. '
+        'Defaults to 1 when using "-1"/"--once"/"--times", otherwise defaults to 0.',
+    )
+    parser.add_argument(
+        '--max-wait-time-secs',
+        type=float,
+        default=None,
+        help='Maximum time to wait for matching subscriptions (default: forever); exit 1 after it',
+    )
+    parser.add_argument(
+        '--keep-alive',
+        type=float,
+        default=0.1,
+        help='Keep publishing node alive for N seconds after the last msg (default: 0.1)',
+    )
     parser.add_argument('-n', '--node-name', default=None, help='Name of the created publishing node')
     add_qos_arguments(parser, 'publisher')
 
@@ -52,17 +75,21 @@ def main(args) -> int:
     wait_count = args.wait_matching_subscriptions
     if wait_count is None:
         wait_count = 1 if times else 0
-    qos = QoSProfile(depth=args.qos_depth or 1,
-                     reliability=RELIABILITY[args.qos_reliability or 'reliable'](),
-                     durability=DURABILITY[args.qos_durability or 'volatile']())
+    qos = QoSProfile(
+        depth=args.qos_depth or 1,
+        reliability=RELIABILITY[args.qos_reliability or 'reliable'](),
+        durability=DURABILITY[args.qos_durability or 'volatile'](),
+    )
     with cli_node(0.0, name=args.node_name or 'ros2cli_pub') as node:
         publisher = node.create_publisher(msg_class, topic, qos)
         if wait_count > 0:
             print(f'Waiting for at least {wait_count} matching subscription(s)...', flush=True)
             timeout = float('inf') if args.max_wait_time_secs is None else args.max_wait_time_secs
             if not wait_for(node, lambda: publisher.get_subscription_count() >= wait_count, timeout):
-                raise VerbError(f"timed out after {args.max_wait_time_secs} s waiting for "
-                                f"{wait_count} matching subscription(s) on '{topic}'")
+                raise VerbError(
+                    f"timed out after {args.max_wait_time_secs} s waiting for "
+                    f"{wait_count} matching subscription(s) on '{topic}'"
+                )
         print('publisher: beginning loop', flush=True)
         count = 0
         period = 1.0 / args.rate

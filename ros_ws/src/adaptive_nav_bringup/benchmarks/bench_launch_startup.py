@@ -54,6 +54,7 @@ def cases() -> dict[str, list[str]]:
 
 def parameters_answer(probe, node: str, timeout: float) -> bool:
     from rcl_interfaces.srv import ListParameters
+
     client = probe.node.create_client(ListParameters, f'{node}/list_parameters')
     try:
         if not client.wait_for_service(timeout_sec=timeout):
@@ -72,17 +73,24 @@ def one_run(argvs: list[list[str]], nodes: set[str], emulators: int, env: dict, 
     SIGINT to every process exited)."""
     start = time.monotonic()
     out = tempfile.TemporaryFile()
-    procs = [subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
-                              start_new_session=True) for argv in argvs]
+    procs = [
+        subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True) for argv in argvs
+    ]
 
     def printed_ready() -> int:
         out.seek(0)
         return out.read().count(b' ready on 127.0.0.1')
+
     try:
+
         def graph():
             return {f"{ns.rstrip('/')}/{name}" for name, ns in probe.node.get_node_names_and_namespaces()}
-        probe.wait_until(lambda: nodes <= graph() and printed_ready() >= emulators, 120,
-                         f'nodes {sorted(nodes)} and {emulators} emulator(s)')
+
+        probe.wait_until(
+            lambda: nodes <= graph() and printed_ready() >= emulators,
+            120,
+            f'nodes {sorted(nodes)} and {emulators} emulator(s)',
+        )
         for node in nodes:
             if not parameters_answer(probe, node, 60):
                 raise RuntimeError(f'{node}: no parameter service')
@@ -115,20 +123,30 @@ def main() -> int:
         for file_name, args in cases().items():
             with tempfile.TemporaryDirectory() as tmp:
                 specs = Interpreter(dict(a.split(':=', 1) for a in args), Path(tmp)).run(
-                    locate('adaptive_nav_bringup', file_name))
+                    locate('adaptive_nav_bringup', file_name)
+                )
                 nodes = {f"{s.namespace.rstrip('/')}/{s.node_name}" for s in specs if s.node_name}
                 emulators = sum(1 for s in specs if s.label.split('-')[0].endswith('_emulator'))
                 launched, direct, stops = [], [], []
                 for _ in range(options.repeat):
-                    ready, stop = one_run([[str(ROOT / 'launch'), 'adaptive_nav_bringup', file_name, *args]],
-                                          nodes, emulators, dict(env, ROS_LOG_DIR=tmp), probe)
+                    ready, stop = one_run(
+                        [[str(ROOT / 'launch'), 'adaptive_nav_bringup', file_name, *args]],
+                        nodes,
+                        emulators,
+                        dict(env, ROS_LOG_DIR=tmp),
+                        probe,
+                    )
                     launched.append(ready)
                     stops.append(stop)
-                    direct.append(one_run([s.argv for s in specs], nodes, emulators, dict(env, **specs[0].env),
-                                          probe)[0])
+                    direct.append(
+                        one_run([s.argv for s in specs], nodes, emulators, dict(env, **specs[0].env), probe)[0]
+                    )
                 med = lambda xs: sorted(xs)[len(xs) // 2]  # noqa: E731
-                print(f'{file_name:28} {med(launched):14.2f}s {med(direct):12.2f}s '
-                      f'{med(launched) / med(direct):6.2f} {med(stops):5.2f}s', flush=True)
+                print(
+                    f'{file_name:28} {med(launched):14.2f}s {med(direct):12.2f}s '
+                    f'{med(launched) / med(direct):6.2f} {med(stops):5.2f}s',
+                    flush=True,
+                )
     finally:
         probe.close()
         lease.release()

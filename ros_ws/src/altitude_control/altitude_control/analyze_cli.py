@@ -16,6 +16,7 @@
 
 Every subcommand with --json prints one JSON object (complex numbers as [re, im]).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,8 +31,9 @@ VERBS = (delay, roots, stability_radius, sysid, report, robustness, margins)
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``altitude_analyze`` parser with every subcommand of :data:`VERBS`."""
-    p = argparse.ArgumentParser(prog='altitude_analyze', description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog='altitude_analyze', description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = p.add_subparsers(dest='command', required=True)
     for verb in VERBS:
         if verb is margins:

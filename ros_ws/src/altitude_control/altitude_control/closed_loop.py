@@ -25,32 +25,33 @@ from .metrics import DISSERTATION_WINDOW, step_metrics
 
 @dataclass
 class ClosedLoopResult:
-    t: np.ndarray            # fine time grid [s]
-    y: np.ndarray            # altitude [m]
-    v: np.ndarray            # vertical speed [m/s]
-    u: np.ndarray            # controller output (held) [plant input units]
-    u_applied: np.ndarray    # plant input after delay and saturation
-    r: np.ndarray            # setpoint
-    sample_t: np.ndarray     # controller sample instants
+    t: np.ndarray  # fine time grid [s]
+    y: np.ndarray  # altitude [m]
+    v: np.ndarray  # vertical speed [m/s]
+    u: np.ndarray  # controller output (held) [plant input units]
+    u_applied: np.ndarray  # plant input after delay and saturation
+    r: np.ndarray  # setpoint
+    sample_t: np.ndarray  # controller sample instants
     theta: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # θ1, θ2 per sample (MRAC)
     model_output: np.ndarray = field(default_factory=lambda: np.empty(0))
     sample_time: float = 0.065
 
-    def metrics(self, setpoint: float | None = None, window: float | None = None,
-                sample_time: float | None = None) -> dict:
+    def metrics(
+        self, setpoint: float | None = None, window: float | None = None, sample_time: float | None = None
+    ) -> dict:
         """Step metrics (see :mod:`altitude_control.metrics`) over [0, window]."""
         setpoint = float(self.r[-1]) if setpoint is None else setpoint
         n = len(self.t) if window is None else int(np.searchsorted(self.t, window + 1e-9))
         ts = self.sample_time if sample_time is None else sample_time
-        return step_metrics(self.t[:n], self.y[:n], setpoint, self.u[:n], sample_time=ts,
-                            initial_value=float(self.y[0]))
+        return step_metrics(
+            self.t[:n], self.y[:n], setpoint, self.u[:n], sample_time=ts, initial_value=float(self.y[0])
+        )
 
     def is_stable(self, setpoint: float | None = None, tail: float = 2.0, tolerance: float = 0.02) -> bool:
         """Settled: over the last ``tail`` seconds the altitude stays within ±tolerance·|r| of r."""
         r = float(self.r[-1]) if setpoint is None else setpoint
         mask = self.t >= self.t[-1] - tail
-        return bool(np.all(np.isfinite(self.y))
-                    and np.max(np.abs(self.y[mask] - r)) <= tolerance * max(abs(r), 1e-9))
+        return bool(np.all(np.isfinite(self.y)) and np.max(np.abs(self.y[mask] - r)) <= tolerance * max(abs(r), 1e-9))
 
     def oscillation_amplitude(self, tail: float = 5.0) -> float:
         """Peak-to-peak altitude over the last ``tail`` seconds."""
@@ -58,9 +59,17 @@ class ClosedLoopResult:
         return float(np.ptp(self.y[mask]))
 
 
-def simulate(controller, plant, duration: float = DISSERTATION_WINDOW, setpoint=1.0,
-             delay: float = 0.0, saturation: float | None = None, substeps: int = 13,
-             initial_altitude: float = 0.0, velocity_feedback: bool = True) -> ClosedLoopResult:
+def simulate(
+    controller,
+    plant,
+    duration: float = DISSERTATION_WINDOW,
+    setpoint=1.0,
+    delay: float = 0.0,
+    saturation: float | None = None,
+    substeps: int = 13,
+    initial_altitude: float = 0.0,
+    velocity_feedback: bool = True,
+) -> ClosedLoopResult:
     """Run ``controller`` against ``plant`` (continuous SISO LTI) for ``duration`` seconds.
 
     ``setpoint``: a number or a callable t → r. ``delay``: actuator transport delay Td [s].
@@ -88,6 +97,7 @@ def simulate(controller, plant, duration: float = DISSERTATION_WINDOW, setpoint=
         raise ValueError('plants of at most second order are supported')
     # scalar state update (much faster than numpy for n <= 2); a first-order plant is padded
     n_x = sys.nstates
+
     def pad(m, shape):
         return np.pad(m, [(0, shape[0] - m.shape[0]), (0, shape[1] - m.shape[1])])
 
@@ -136,11 +146,21 @@ def simulate(controller, plant, duration: float = DISSERTATION_WINDOW, setpoint=
             u_app[i] = ua
             x0, x1 = a00 * x0 + a01 * x1 + b0 * ua, a10 * x0 + a11 * x1 + b1 * ua
             i += 1
-        r_arr[k * substeps:i] = rk
+        r_arr[k * substeps : i] = rk
         if not (abs(x0) < 1e6 and abs(x1) < 1e9):  # diverged (or NaN): stop integrating
             x0 = x1 = math.nan
     y[i] = c0 * x0 + c1 * x1
     v[i] = ca0 * x0 + ca1 * x1 + cB * ua
     u_held[i], u_app[i], r_arr[i] = u_held[i - 1], ua, r_arr[i - 1]
-    return ClosedLoopResult(t=t, y=y, v=v, u=u_held, u_applied=u_app, r=r_arr, sample_t=sample_t,
-                            theta=theta, model_output=model_out, sample_time=Ts)
+    return ClosedLoopResult(
+        t=t,
+        y=y,
+        v=v,
+        u=u_held,
+        u_applied=u_app,
+        r=r_arr,
+        sample_t=sample_t,
+        theta=theta,
+        model_output=model_out,
+        sample_time=Ts,
+    )

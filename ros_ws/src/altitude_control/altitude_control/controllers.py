@@ -60,21 +60,21 @@ NOMINAL_KG = 0.9451
 NOMINAL_TAU = 0.1304
 
 
-
 @dataclass
 class ControllerSignals:
     """Internal signals of the last sample (the node publishes them on altitude_controller/state)."""
-    error: float = 0.0            # r − y
+
+    error: float = 0.0  # r − y
     model_output: float = math.nan  # y_m of the reference model (MRAC types), else NaN
     theta1: float = math.nan
     theta2: float = math.nan
-    control: float = 0.0          # saturated output u
-    unsaturated: float = 0.0      # u before saturation
-    velocity: float = 0.0         # the velocity used in the feedback
+    control: float = 0.0  # saturated output u
+    unsaturated: float = 0.0  # u before saturation
+    velocity: float = 0.0  # the velocity used in the feedback
     saturated: bool = False
     integrator: float = math.nan  # PIV: ∫(r − y) dt [m s]
-    sigma_hat: float = math.nan   # L1: matched-disturbance estimate σ̂ [input units]
-    omega_hat: float = math.nan   # L1: input-gain estimate ω̂
+    sigma_hat: float = math.nan  # L1: matched-disturbance estimate σ̂ [input units]
+    omega_hat: float = math.nan  # L1: input-gain estimate ω̂
     prediction_error: float = math.nan  # L1: altitude prediction error ẑ − z [m]
 
 
@@ -107,9 +107,14 @@ class AltitudeController(abc.ABC):
 
     kind = ''
 
-    def __init__(self, sample_time: float = DEFAULT_SAMPLE_TIME, output_limit: float | None = None,
-                 filter_frequency: float = 38.0, filter_damping: float = 1.0,
-                 use_measured_velocity: bool = True):
+    def __init__(
+        self,
+        sample_time: float = DEFAULT_SAMPLE_TIME,
+        output_limit: float | None = None,
+        filter_frequency: float = 38.0,
+        filter_damping: float = 1.0,
+        use_measured_velocity: bool = True,
+    ):
         self.sample_time = _positive('sample_time', sample_time)
         if output_limit is not None:
             output_limit = _positive('output_limit', output_limit)
@@ -117,8 +122,7 @@ class AltitudeController(abc.ABC):
         self.filter_frequency = _positive('filter_frequency', filter_frequency)
         self.filter_damping = _positive('filter_damping', filter_damping)
         self.use_measured_velocity = bool(use_measured_velocity)
-        self._velocity_filter = high_pass_filter(self.filter_frequency, self.filter_damping,
-                                                 self.sample_time)
+        self._velocity_filter = high_pass_filter(self.filter_frequency, self.filter_damping, self.sample_time)
         self.signals = ControllerSignals()
 
     # -- interface ---------------------------------------------------------------------------
@@ -237,8 +241,7 @@ class PDController(AltitudeController):
         super().__init__(**kwargs)
         self.kp = _finite('kp', _or_default(kp, 'pd.kp'))
         self.kd = _finite('kd', _or_default(kd, 'pd.kd'))
-        self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping,
-                                                 self.sample_time)
+        self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping, self.sample_time)
 
     def _law(self, y, r, v):
         return self.kp * (r - y) + self.kd * (self._setpoint_filter(r) - v)
@@ -302,14 +305,24 @@ class MRACController(AltitudeController):
 
     kind = 'mrac'
 
-    def __init__(self, gamma: float | None = None, natural_frequency: float | None = None,
-                 damping: float | None = None, theta_initial=None, **kwargs):
+    def __init__(
+        self,
+        gamma: float | None = None,
+        natural_frequency: float | None = None,
+        damping: float | None = None,
+        theta_initial=None,
+        **kwargs,
+    ):
         super().__init__(**kwargs)
         if theta_initial is None:
             theta_initial = (_node_default('mrac.theta1_initial'), _node_default('mrac.theta2_initial'))
-        self.mit = _MITRule(_or_default(gamma, 'mrac.gamma'),
-                            _or_default(natural_frequency, 'reference_model.natural_frequency'),
-                            _or_default(damping, 'reference_model.damping'), self.sample_time, theta_initial)
+        self.mit = _MITRule(
+            _or_default(gamma, 'mrac.gamma'),
+            _or_default(natural_frequency, 'reference_model.natural_frequency'),
+            _or_default(damping, 'reference_model.damping'),
+            self.sample_time,
+            theta_initial,
+        )
 
     def _feedback(self, y, r, v):
         return 0.0
@@ -341,11 +354,19 @@ class PVMRACController(MRACController):
 
     kind = 'pv_mrac'
 
-    def __init__(self, kp: float | None = None, kv: float | None = None, gamma: float | None = None,
-                 natural_frequency: float | None = None, damping: float | None = None, **kwargs):
+    def __init__(
+        self,
+        kp: float | None = None,
+        kv: float | None = None,
+        gamma: float | None = None,
+        natural_frequency: float | None = None,
+        damping: float | None = None,
+        **kwargs,
+    ):
         kwargs.setdefault('theta_initial', (0.0, 0.0))
-        super().__init__(gamma=_or_default(gamma, 'pv_mrac.gamma'), natural_frequency=natural_frequency,
-                         damping=damping, **kwargs)
+        super().__init__(
+            gamma=_or_default(gamma, 'pv_mrac.gamma'), natural_frequency=natural_frequency, damping=damping, **kwargs
+        )
         self.kp = _finite('kp', _or_default(kp, 'pv_mrac.kp'))
         self.kv = _finite('kv', _or_default(kv, 'pv_mrac.kv'))
 
@@ -362,15 +383,22 @@ class PDMRACController(MRACController):
 
     kind = 'pd_mrac'
 
-    def __init__(self, kp: float | None = None, kd: float | None = None, gamma: float | None = None,
-                 natural_frequency: float | None = None, damping: float | None = None, **kwargs):
+    def __init__(
+        self,
+        kp: float | None = None,
+        kd: float | None = None,
+        gamma: float | None = None,
+        natural_frequency: float | None = None,
+        damping: float | None = None,
+        **kwargs,
+    ):
         kwargs.setdefault('theta_initial', (0.0, 0.0))
-        super().__init__(gamma=_or_default(gamma, 'pd_mrac.gamma'), natural_frequency=natural_frequency,
-                         damping=damping, **kwargs)
+        super().__init__(
+            gamma=_or_default(gamma, 'pd_mrac.gamma'), natural_frequency=natural_frequency, damping=damping, **kwargs
+        )
         self.kp = _finite('kp', _or_default(kp, 'pd_mrac.kp'))
         self.kd = _finite('kd', _or_default(kd, 'pd_mrac.kd'))
-        self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping,
-                                                 self.sample_time)
+        self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping, self.sample_time)
 
     def _feedback(self, y, r, v):
         return self.kp * (r - y) + self.kd * (self._setpoint_filter(r) - v)
@@ -396,8 +424,7 @@ class PIVController(AltitudeController):
 
     kind = 'piv'
 
-    def __init__(self, kp: float | None = None, ki: float | None = None, kv: float | None = None,
-                 **kwargs):
+    def __init__(self, kp: float | None = None, ki: float | None = None, kv: float | None = None, **kwargs):
         super().__init__(**kwargs)
         self.kp = _finite('kp', _or_default(kp, 'piv.kp'))
         self.ki = _finite('ki', _or_default(ki, 'piv.ki'))
@@ -483,10 +510,19 @@ class L1Controller(AltitudeController):
 
     kind = 'l1'
 
-    def __init__(self, kp: float | None = None, kv: float | None = None, bandwidth: float | None = None,
-                 adaptation_gain: float | None = None, omega_bounds=None, sigma_max: float | None = None,
-                 predictor_delay: float | None = None, nominal_gain: float = NOMINAL_KG,
-                 nominal_tau: float = NOMINAL_TAU, **kwargs):
+    def __init__(
+        self,
+        kp: float | None = None,
+        kv: float | None = None,
+        bandwidth: float | None = None,
+        adaptation_gain: float | None = None,
+        omega_bounds=None,
+        sigma_max: float | None = None,
+        predictor_delay: float | None = None,
+        nominal_gain: float = NOMINAL_KG,
+        nominal_tau: float = NOMINAL_TAU,
+        **kwargs,
+    ):
         super().__init__(**kwargs)
         self.kp = _positive('kp', _or_default(kp, 'l1.kp'))
         delay = _finite('predictor_delay', _or_default(predictor_delay, 'l1.predictor_delay'))
@@ -509,14 +545,14 @@ class L1Controller(AltitudeController):
         self.am, self.b = self.design_matrices()
         self.k = self.bandwidth / self.nominal_gain
         P = scipy.linalg.solve_continuous_lyapunov(self.am.T, -np.eye(2))
-        self.pb = P @ self.b                       # x̃ᵀ P b = x̃ · pb
+        self.pb = P @ self.b  # x̃ᵀ P b = x̃ · pb
         # z = (x̂, σ̂):  z' = F z + G q,  q = (z, ż, u) held over the sample
         F = np.zeros((3, 3))
         F[:2, :2], F[:2, 2], F[2, :2] = self.am, self.b, -self.adaptation_gain * self.pb
         M = np.zeros((6, 6))
         M[:3, :3], M[:3, 3:] = F * self.sample_time, np.eye(3) * self.sample_time
         E = scipy.linalg.expm(M)
-        self._fd, self._phi = E[:3, :3], E[:3, 3:]   # e^{F T_s}, ∫_0^{T_s} e^{F t} dt
+        self._fd, self._phi = E[:3, :3], E[:3, 3:]  # e^{F T_s}, ∫_0^{T_s} e^{F t} dt
         self.x_hat = np.zeros(2)
         self.omega_hat, self.sigma_hat, self.u_a = self.nominal_gain, 0.0, 0.0
         self._u_history = collections.deque([0.0] * (self.delay_samples + 1), maxlen=self.delay_samples + 1)
@@ -532,7 +568,8 @@ class L1Controller(AltitudeController):
         s = float(x_err @ self.pb)
         lo, hi = self.omega_bounds
         w = self.omega_hat + self.sample_time * self.adaptation_gain * projection(
-            self.omega_hat, -s * self._u_history[0], lo, hi)
+            self.omega_hat, -s * self._u_history[0], lo, hi
+        )
         self.omega_hat = min(max(w, lo), hi)
         self.signals.prediction_error = float(x_err[0])
         self._y, self._v = y, v
@@ -547,10 +584,11 @@ class L1Controller(AltitudeController):
         step = self._u_a_next - self.u_a
         if not ((raw > u and step > 0) or (raw < u and step < 0)):
             self.u_a = self._u_a_next
-        self._u_history.append(u)           # [0] is now the command of T_p ago (u itself if T_p = 0)
+        self._u_history.append(u)  # [0] is now the command of T_p ago (u itself if T_p = 0)
         g, w0 = self.adaptation_gain, self.nominal_gain
-        drive = np.array([self.b[0], self.b[1], 0.0]) * (w0 * (self.kp * self._y + self.kv * self._v)
-                                                         + self.omega_hat * self._u_history[0])
+        drive = np.array([self.b[0], self.b[1], 0.0]) * (
+            w0 * (self.kp * self._y + self.kv * self._v) + self.omega_hat * self._u_history[0]
+        )
         drive[2] = g * (self.pb[0] * self._y + self.pb[1] * self._v)
         z = self._fd @ np.array([self.x_hat[0], self.x_hat[1], self.sigma_hat]) + self._phi @ drive
         self.x_hat = z[:2]
@@ -569,9 +607,15 @@ class L1Controller(AltitudeController):
     def gains(self):
         return [self.kp, self.kv, self.bandwidth, self.adaptation_gain]
 
-CONTROLLER_CLASSES = {
-    'p': PController, 'pd': PDController, 'pv': PVController, 'lqr': LQRController,
-    'mrac': MRACController, 'pd_mrac': PDMRACController, 'pv_mrac': PVMRACController,
-    'piv': PIVController, 'l1': L1Controller,
-}
 
+CONTROLLER_CLASSES = {
+    'p': PController,
+    'pd': PDController,
+    'pv': PVController,
+    'lqr': LQRController,
+    'mrac': MRACController,
+    'pd_mrac': PDMRACController,
+    'pv_mrac': PVMRACController,
+    'piv': PIVController,
+    'l1': L1Controller,
+}

@@ -24,8 +24,12 @@ from .metrics import DISSERTATION_SAMPLE_TIME, DISSERTATION_WINDOW, step_metrics
 PLANTS = ('white_box', 'first_order', 'black_box', 'reduced')
 
 #: Output saturation of each plant's control input (§3.2.3.5.4): Δω [rad/s] or vertical speed [m/s].
-PLANT_INPUT_LIMITS = {'white_box': altitude_plants.ROTOR_SPEED_CHANGE_LIMIT, 'first_order': 1.0,
-                      'black_box': 1.0, 'reduced': 1.0}
+PLANT_INPUT_LIMITS = {
+    'white_box': altitude_plants.ROTOR_SPEED_CHANGE_LIMIT,
+    'first_order': 1.0,
+    'black_box': 1.0,
+    'reduced': 1.0,
+}
 
 
 def plant_model(name: str = 'white_box', **kwargs) -> control.StateSpace:
@@ -134,9 +138,14 @@ def closed_loop_poles(plant, K) -> np.ndarray:
     return np.linalg.eigvals(np.asarray(sys.A, float) - np.asarray(sys.B, float) @ np.atleast_2d(K))
 
 
-def design_step_response(plant, K, duration: float = DISSERTATION_WINDOW,
-                         sample_time: float = DISSERTATION_SAMPLE_TIME, setpoint: float = 1.0,
-                         fine_steps: int = 5000):
+def design_step_response(
+    plant,
+    K,
+    duration: float = DISSERTATION_WINDOW,
+    sample_time: float = DISSERTATION_SAMPLE_TIME,
+    setpoint: float = 1.0,
+    fine_steps: int = 5000,
+):
     """Unit-step response of the linear closed loop (no saturation, no delay) and its metrics.
 
     Returns (metrics, t, y, u, v) on a fine grid; the metrics follow :mod:`altitude_control.metrics`

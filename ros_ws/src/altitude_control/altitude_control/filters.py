@@ -79,11 +79,11 @@ def reference_model(natural_frequency: float, damping: float, sample_time: float
     """The MRAC reference model (3.98) ``G_m = a_0m / (s² + a_1m s + a_0m)``, a_0m = ω_n², a_1m = 2ξω_n."""
     if not (natural_frequency > 0 and damping > 0):
         raise ValueError('reference-model natural frequency and damping must be positive')
-    a0, a1 = natural_frequency ** 2, 2.0 * damping * natural_frequency
+    a0, a1 = natural_frequency**2, 2.0 * damping * natural_frequency
     return Biquad([a0], [1.0, a1, a0], sample_time)
 
 
 def sensitivity_filter(natural_frequency: float, damping: float, sample_time: float) -> Biquad:
     """The MIT-rule sensitivity filter of (3.105): ``(a_1m s + a_0m) / (s² + a_1m s + a_0m)``."""
-    a0, a1 = natural_frequency ** 2, 2.0 * damping * natural_frequency
+    a0, a1 = natural_frequency**2, 2.0 * damping * natural_frequency
     return Biquad([a1, a0], [1.0, a1, a0], sample_time)

@@ -63,8 +63,9 @@ def _interpolated_crossing(t, y, level, sign):
     return float(t[i - 1] + (t[i] - t[i - 1]) * (level - y0) / (y1 - y0))
 
 
-def step_metrics(t, y, setpoint, u=None, *, sample_time=None, u_time=None,
-                 initial_value=None, band=SETTLING_BAND) -> dict:
+def step_metrics(
+    t, y, setpoint, u=None, *, sample_time=None, u_time=None, initial_value=None, band=SETTLING_BAND
+) -> dict:
     """Transient metrics of the step from ``initial_value`` (default y[0]) to ``setpoint``.
 
     Returns a dict with ``overshoot_percent``, ``peak_time``, ``rise_time``, ``settling_time``,
@@ -97,8 +98,9 @@ def step_metrics(t, y, setpoint, u=None, *, sample_time=None, u_time=None,
         peak_index = int(np.argmax(sign * rel))
         peak_time = float(tau[peak_index])
         peak_value = float(y[peak_index])
-        rise_time = (_interpolated_crossing(tau, rel, 0.9 * step, sign)
-                     - _interpolated_crossing(tau, rel, 0.1 * step, sign))
+        rise_time = _interpolated_crossing(tau, rel, 0.9 * step, sign) - _interpolated_crossing(
+            tau, rel, 0.1 * step, sign
+        )
         settling_time = _interpolated_settling_time(tau, rel, step, band)
         ess = float(y[-1] - setpoint)
     else:

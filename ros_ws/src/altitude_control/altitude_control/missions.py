@@ -59,8 +59,9 @@ def mission_from_goal(altitudes, dwell_times, max_altitude: float = 10.0) -> tup
     if not altitudes:
         raise ValueError('the goal has no waypoint')
     if dwell_times and len(dwell_times) != len(altitudes):
-        raise ValueError(f'{len(altitudes)} altitudes but {len(dwell_times)} dwell times '
-                         '(give one per altitude, or none)')
+        raise ValueError(
+            f'{len(altitudes)} altitudes but {len(dwell_times)} dwell times (give one per altitude, or none)'
+        )
     dwell_times = dwell_times or [0.0] * len(altitudes)
     return parse_mission([v for pair in zip(altitudes, dwell_times) for v in pair], max_altitude)
 
@@ -68,8 +69,7 @@ def mission_from_goal(altitudes, dwell_times, max_altitude: float = 10.0) -> tup
 class MissionRunner:
     """State machine producing the altitude setpoint of a waypoint mission."""
 
-    def __init__(self, waypoints, tolerance: float = 0.1, approach_timeout: float = 30.0,
-                 land_at_end: bool = True):
+    def __init__(self, waypoints, tolerance: float = 0.1, approach_timeout: float = 30.0, land_at_end: bool = True):
         self.waypoints = tuple(w if isinstance(w, Waypoint) else Waypoint(*map(float, w)) for w in waypoints)
         if not self.waypoints:
             raise ValueError('a mission needs at least one waypoint')
@@ -84,8 +84,8 @@ class MissionRunner:
         self.index = -1
         self._phase_start = 0.0
         self.message = ''
-        self.failure: str | None = None   # TIMEOUT or ABORTED once FAILED
-        self.reached = 0                   # waypoints reached (dwell started)
+        self.failure: str | None = None  # TIMEOUT or ABORTED once FAILED
+        self.reached = 0  # waypoints reached (dwell started)
 
     @property
     def active(self) -> bool:
@@ -118,13 +118,16 @@ class MissionRunner:
             if math.isfinite(altitude) and abs(altitude - wp.altitude) <= self.tolerance:
                 self.state, self._phase_start = DWELLING, t
                 self.reached += 1
-                self.message = (f'waypoint {self.index + 1}/{len(self.waypoints)}: at {wp.altitude:.2f} m, '
-                                f'dwell {wp.dwell:g} s')
+                self.message = (
+                    f'waypoint {self.index + 1}/{len(self.waypoints)}: at {wp.altitude:.2f} m, dwell {wp.dwell:g} s'
+                )
             elif t - self._phase_start > self.approach_timeout:
                 self.state = FAILED
                 self.failure = TIMEOUT
-                self.message = (f'waypoint {self.index + 1}/{len(self.waypoints)} ({wp.altitude:.2f} m) '
-                                f'not reached within {self.approach_timeout:g} s')
+                self.message = (
+                    f'waypoint {self.index + 1}/{len(self.waypoints)} ({wp.altitude:.2f} m) '
+                    f'not reached within {self.approach_timeout:g} s'
+                )
                 return self.setpoint
         if self.state == DWELLING and t - self._phase_start >= wp.dwell:
             self.index += 1
@@ -150,6 +153,10 @@ class MissionRunner:
     def progress(self) -> dict:
         """State, 1-based waypoint number (the last one once the mission is complete: never n+1 of n),
         waypoint count, setpoint and message."""
-        return {'state': self.state, 'waypoint': min(self.index + 1, len(self.waypoints)),
-                'waypoints': len(self.waypoints),
-                'setpoint': self.setpoint, 'message': self.message}
+        return {
+            'state': self.state,
+            'waypoint': min(self.index + 1, len(self.waypoints)),
+            'waypoints': len(self.waypoints),
+            'setpoint': self.setpoint,
+            'message': self.message,
+        }

@@ -73,8 +73,13 @@ PARAMETERS: dict[str, tuple[Any, str, float | None, float | None]] = {
     'l1.kv': (0.7, 'L1: baseline K_v of A_m', 0.0, 10.0),
     'l1.bandwidth': (1.0, 'L1: low-pass filter bandwidth K_g0 k [rad/s] of the control law', 0.01, 100.0),
     'l1.adaptation_gain': (50.0, 'L1: adaptation rate Γ', 0.01, 1.0e5),
-    'l1.predictor_delay': (0.37, 'L1: loop delay T_p [s] of the command driving the state predictor '
-                          '(rounded to samples; 0 = the textbook predictor)', 0.0, 2.0),
+    'l1.predictor_delay': (
+        0.37,
+        'L1: loop delay T_p [s] of the command driving the state predictor '
+        '(rounded to samples; 0 = the textbook predictor)',
+        0.0,
+        2.0,
+    ),
     'l1.omega_min': (0.5, 'L1: lower bound of the input-gain estimate ω̂', 0.01, 10.0),
     'l1.omega_max': (1.5, 'L1: upper bound of the input-gain estimate ω̂', 0.01, 10.0),
     'l1.sigma_max': (2.0, 'L1: bound |σ̂| of the matched-disturbance estimate [m/s]', 0.01, 100.0),
@@ -87,6 +92,7 @@ LQR_DESIGN_MODELS = ('reduced', 'black_box')
 def lqr_gains_from_parameters(p: dict):
     """The LQR gain K of the ``lqr.*`` parameters; raises ValueError for an unknown design model."""
     from . import design
+
     model = p['lqr.design_model']
     if model not in LQR_DESIGN_MODELS:
         raise ValueError(f'lqr.design_model must be one of {LQR_DESIGN_MODELS}, got {model!r}')
@@ -98,13 +104,17 @@ def controller_from_parameters(p: dict) -> AltitudeController:
     """The controller the parameter set ``p`` (names of :data:`PARAMETERS`) describes; raises
     ValueError for an unknown controller or an invalid gain."""
     from . import controllers
+
     p = dict(DEFAULTS, **p)
     kind = p['controller']
-    common = dict(sample_time=p['sample_time'], output_limit=p['output_limit'],
-                  filter_frequency=p['filter.natural_frequency'], filter_damping=p['filter.damping'],
-                  use_measured_velocity=True)
-    reference = dict(natural_frequency=p['reference_model.natural_frequency'],
-                     damping=p['reference_model.damping'])
+    common = dict(
+        sample_time=p['sample_time'],
+        output_limit=p['output_limit'],
+        filter_frequency=p['filter.natural_frequency'],
+        filter_damping=p['filter.damping'],
+        use_measured_velocity=True,
+    )
+    reference = dict(natural_frequency=p['reference_model.natural_frequency'], damping=p['reference_model.damping'])
     if kind == 'p':
         return controllers.PController(kp=p['p.kp'], **common)
     if kind == 'pd':
@@ -114,21 +124,31 @@ def controller_from_parameters(p: dict) -> AltitudeController:
     if kind == 'lqr':
         return controllers.LQRController(gains=lqr_gains_from_parameters(p), **common)
     if kind == 'mrac':
-        return controllers.MRACController(gamma=p['mrac.gamma'], **reference,
-                                          theta_initial=(p['mrac.theta1_initial'], p['mrac.theta2_initial']),
-                                          **common)
+        return controllers.MRACController(
+            gamma=p['mrac.gamma'],
+            **reference,
+            theta_initial=(p['mrac.theta1_initial'], p['mrac.theta2_initial']),
+            **common,
+        )
     if kind == 'pd_mrac':
-        return controllers.PDMRACController(kp=p['pd_mrac.kp'], kd=p['pd_mrac.kd'], gamma=p['pd_mrac.gamma'],
-                                            **reference, **common)
+        return controllers.PDMRACController(
+            kp=p['pd_mrac.kp'], kd=p['pd_mrac.kd'], gamma=p['pd_mrac.gamma'], **reference, **common
+        )
     if kind == 'pv_mrac':
-        return controllers.PVMRACController(kp=p['pv_mrac.kp'], kv=p['pv_mrac.kv'], gamma=p['pv_mrac.gamma'],
-                                            **reference, **common)
+        return controllers.PVMRACController(
+            kp=p['pv_mrac.kp'], kv=p['pv_mrac.kv'], gamma=p['pv_mrac.gamma'], **reference, **common
+        )
     if kind == 'piv':
         return controllers.PIVController(kp=p['piv.kp'], ki=p['piv.ki'], kv=p['piv.kv'], **common)
     if kind == 'l1':
-        return controllers.L1Controller(kp=p['l1.kp'], kv=p['l1.kv'], bandwidth=p['l1.bandwidth'],
-                                        adaptation_gain=p['l1.adaptation_gain'],
-                                        omega_bounds=(p['l1.omega_min'], p['l1.omega_max']),
-                                        sigma_max=p['l1.sigma_max'], predictor_delay=p['l1.predictor_delay'],
-                                        **common)
+        return controllers.L1Controller(
+            kp=p['l1.kp'],
+            kv=p['l1.kv'],
+            bandwidth=p['l1.bandwidth'],
+            adaptation_gain=p['l1.adaptation_gain'],
+            omega_bounds=(p['l1.omega_min'], p['l1.omega_max']),
+            sigma_max=p['l1.sigma_max'],
+            predictor_delay=p['l1.predictor_delay'],
+            **common,
+        )
     raise ValueError(f'unknown controller {kind!r}; expected one of {", ".join(CONTROLLER_TYPES)}')

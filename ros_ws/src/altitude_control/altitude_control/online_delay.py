@@ -24,6 +24,7 @@ loop had not settled at the old setpoint when the step came), ``interrupted`` (t
 before ``min_window_length``), ``gap`` (missing altitude samples), ``fit_failed``, ``poor_fit``
 (fit below ``min_fit_percent``).
 """
+
 from __future__ import annotations
 
 import math
@@ -48,26 +49,36 @@ SAMPLE_KINDS = ('setpoint', 'altitude', 'command')
 @dataclass(frozen=True)
 class EstimatorConfig:
     """Settings of the observed loop and of the estimator (the node's parameters)."""
-    kp: float = 1.31                 # K_P of the observed P loop [1/s] (§3.2.6)
-    sample_time: float = 0.065       # T_s of the observed loop [s] (AR.Drone 2.0)
-    saturation: float | None = 1.0   # |u| limit [m/s] of the loop (§3.2.3.5.4); None: no limit
-    window_length: float = 4.0       # response collected after a step [s]
-    min_step: float = 0.1            # a setpoint change of at least this is a step [m]
-    min_window_length: float = 2.0   # a window cut short by the next step must be this long [s]
-    settle_tolerance: float = 0.1    # |z - r_old| over the last settle_time before a step [m]
-    settle_time: float = 0.5         # [s]
-    max_windows: int = 10            # the running estimate combines the last N accepted windows
-    min_fit_percent: float = 90.0    # NRMSE fit [%] a window needs to be accepted
-    fit_gain: bool = True            # fit K_g too (else K_g = gain0)
-    gain0: float = 1.0               # plant gain K_g (initial guess, or fixed if not fitted)
-    delay0: float = 0.3              # initial guess of T_d [s]
-    max_gap_samples: float = 5.0     # a window with an altitude gap > this many T_s is rejected
-    use_observed_kp: bool = False    # fit with K_P regressed from the commands (if any) instead of kp
-    fit_step: float = 0.005          # integration step of the fitted model [s]
+
+    kp: float = 1.31  # K_P of the observed P loop [1/s] (§3.2.6)
+    sample_time: float = 0.065  # T_s of the observed loop [s] (AR.Drone 2.0)
+    saturation: float | None = 1.0  # |u| limit [m/s] of the loop (§3.2.3.5.4); None: no limit
+    window_length: float = 4.0  # response collected after a step [s]
+    min_step: float = 0.1  # a setpoint change of at least this is a step [m]
+    min_window_length: float = 2.0  # a window cut short by the next step must be this long [s]
+    settle_tolerance: float = 0.1  # |z - r_old| over the last settle_time before a step [m]
+    settle_time: float = 0.5  # [s]
+    max_windows: int = 10  # the running estimate combines the last N accepted windows
+    min_fit_percent: float = 90.0  # NRMSE fit [%] a window needs to be accepted
+    fit_gain: bool = True  # fit K_g too (else K_g = gain0)
+    gain0: float = 1.0  # plant gain K_g (initial guess, or fixed if not fitted)
+    delay0: float = 0.3  # initial guess of T_d [s]
+    max_gap_samples: float = 5.0  # a window with an altitude gap > this many T_s is rejected
+    use_observed_kp: bool = False  # fit with K_P regressed from the commands (if any) instead of kp
+    fit_step: float = 0.005  # integration step of the fitted model [s]
 
     def __post_init__(self):
-        positive = ('kp', 'sample_time', 'window_length', 'min_step', 'min_window_length', 'settle_tolerance',
-                    'gain0', 'max_gap_samples', 'fit_step')
+        positive = (
+            'kp',
+            'sample_time',
+            'window_length',
+            'min_step',
+            'min_window_length',
+            'settle_tolerance',
+            'gain0',
+            'max_gap_samples',
+            'fit_step',
+        )
         for name in positive:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -127,6 +138,7 @@ def config_from_parameters(values: dict) -> EstimatorConfig:
 class StepWindow:
     """The response to one setpoint step, time re-based to the step (t[0] = 0 holds the last
     altitude before the step, measured while the loop was settled)."""
+
     index: int
     step_time: float
     setpoint_before: float
@@ -150,11 +162,12 @@ class StepWindow:
 @dataclass
 class WindowResult:
     """The fit of one window; ``accepted`` windows enter the running estimate."""
+
     index: int
     step_time: float
     step_size: float
     accepted: bool
-    reason: str                       # 'ok' or one of REJECTION_REASONS
+    reason: str  # 'ok' or one of REJECTION_REASONS
     fit: DelayFit | None = None
     observed_kp: float | None = None
     kp_used: float | None = None
@@ -164,6 +177,7 @@ class WindowResult:
 @dataclass
 class DelayEstimate:
     """The running estimate over the accepted windows."""
+
     delay: float
     delay_std: float
     delay_ci95: tuple
@@ -176,10 +190,18 @@ class DelayEstimate:
     observed_kp: float | None = None
 
     def as_dict(self) -> dict:
-        return {'delay': self.delay, 'delay_std': self.delay_std, 'delay_ci95': list(self.delay_ci95),
-                'gain': self.gain, 'gain_std': self.gain_std, 'gain_ci95': list(self.gain_ci95),
-                'windows_used': self.windows_used, 'birge_ratio': self.birge_ratio,
-                'window_delays': list(self.window_delays), 'observed_kp': self.observed_kp}
+        return {
+            'delay': self.delay,
+            'delay_std': self.delay_std,
+            'delay_ci95': list(self.delay_ci95),
+            'gain': self.gain,
+            'gain_std': self.gain_std,
+            'gain_ci95': list(self.gain_ci95),
+            'windows_used': self.windows_used,
+            'birge_ratio': self.birge_ratio,
+            'window_delays': list(self.window_delays),
+            'observed_kp': self.observed_kp,
+        }
 
 
 def combine_estimates(values, stds, level: float = 0.95):
@@ -197,7 +219,8 @@ def combine_estimates(values, stds, level: float = 0.95):
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(s)) and np.all(s > 0)):
         raise ValueError('values must be finite and stds finite and positive')
     from scipy import stats
-    w = 1.0 / s ** 2
+
+    w = 1.0 / s**2
     mean = float(np.sum(w * x) / np.sum(w))
     se = float(1.0 / np.sqrt(np.sum(w)))
     n = len(x)
@@ -242,8 +265,10 @@ def observed_gain(window: StepWindow, saturation: float | None, min_error: float
 def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
     """Fit (3.106) to one window (pure: safe to run in a worker thread)."""
     from altitude_control.analysis.delay_fit import DelayFit, fit_delay
-    base: dict[str, Any] = dict(index=window.index, step_time=window.step_time, step_size=window.step_size,
-                                n_samples=len(window.t))
+
+    base: dict[str, Any] = dict(
+        index=window.index, step_time=window.step_time, step_size=window.step_size, n_samples=len(window.t)
+    )
     if window.interrupted and window.duration < config.min_window_length:
         return WindowResult(accepted=False, reason='interrupted', **base)
     if len(window.t) < 10 or np.max(np.diff(window.t), initial=0.0) > config.max_gap_samples * config.sample_time:
@@ -251,13 +276,40 @@ def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
     kp_obs = observed_gain(window, config.saturation)
     kp = kp_obs if (config.use_observed_kp and kp_obs is not None and kp_obs > 0) else config.kp
     try:
-        fit = fit_delay(window.t, window.setpoint, window.altitude, kp=kp, fit_gain=config.fit_gain,
-                        saturation=config.saturation, delay0=config.delay0, gain0=config.gain0,
-                        step=config.fit_step)
+        fit = fit_delay(
+            window.t,
+            window.setpoint,
+            window.altitude,
+            kp=kp,
+            fit_gain=config.fit_gain,
+            saturation=config.saturation,
+            delay0=config.delay0,
+            gain0=config.gain0,
+            step=config.fit_step,
+        )
     except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
-        return WindowResult(accepted=False, reason='fit_failed', observed_kp=kp_obs, kp_used=kp, **base,
-                            fit=DelayFit(math.nan, math.nan, math.nan, math.nan, (math.nan,) * 2, (math.nan,) * 2,
-                                         math.nan, math.nan, len(window.t), kp, config.fit_gain, False, str(exc)))
+        return WindowResult(
+            accepted=False,
+            reason='fit_failed',
+            observed_kp=kp_obs,
+            kp_used=kp,
+            **base,
+            fit=DelayFit(
+                math.nan,
+                math.nan,
+                math.nan,
+                math.nan,
+                (math.nan,) * 2,
+                (math.nan,) * 2,
+                math.nan,
+                math.nan,
+                len(window.t),
+                kp,
+                config.fit_gain,
+                False,
+                str(exc),
+            ),
+        )
     ok = fit.success and math.isfinite(fit.delay) and math.isfinite(fit.gain)
     if not ok:
         reason = 'fit_failed'
@@ -281,10 +333,18 @@ class _OpenWindow:
     cu: list = field(default_factory=list)
 
     def close(self, interrupted: bool) -> StepWindow:
-        return StepWindow(index=self.index, step_time=self.step_time, setpoint_before=self.before,
-                          setpoint_after=self.after, t=np.array(self.t), setpoint=np.array(self.r),
-                          altitude=np.array(self.z), command_t=np.array(self.ct), command=np.array(self.cu),
-                          interrupted=interrupted)
+        return StepWindow(
+            index=self.index,
+            step_time=self.step_time,
+            setpoint_before=self.before,
+            setpoint_after=self.after,
+            t=np.array(self.t),
+            setpoint=np.array(self.r),
+            altitude=np.array(self.z),
+            command_t=np.array(self.ct),
+            command=np.array(self.cu),
+            interrupted=interrupted,
+        )
 
 
 class OnlineDelayEstimator:
@@ -299,7 +359,7 @@ class OnlineDelayEstimator:
     def __init__(self, config: EstimatorConfig | None = None):
         self.config = config or EstimatorConfig()
         self.dropped = Counter({k: 0 for k in SAMPLE_KINDS})
-        self.received = Counter({k: 0 for k in SAMPLE_KINDS})     # valid samples taken
+        self.received = Counter({k: 0 for k in SAMPLE_KINDS})  # valid samples taken
         self.rejected = Counter({k: 0 for k in REJECTION_REASONS})
         self.steps_detected = 0
         self.windows_fitted = 0
@@ -308,7 +368,7 @@ class OnlineDelayEstimator:
         self.estimate: DelayEstimate | None = None
         self.setpoint: float | None = None
         self._last_time = {k: -math.inf for k in SAMPLE_KINDS}
-        self._recent: deque = deque()          # (t, z) over the last settle_time (+ one sample)
+        self._recent: deque = deque()  # (t, z) over the last settle_time (+ one sample)
         self._open: _OpenWindow | None = None
 
     # ------------------------------------------------------------------ input
@@ -334,7 +394,7 @@ class OnlineDelayEstimator:
         old = self.setpoint
         self.setpoint = r
         if old is None or abs(r - old) < self.config.min_step:
-            return []   # small changes are held in the window's setpoint column at the next sample
+            return []  # small changes are held in the window's setpoint column at the next sample
         self.steps_detected += 1
         done = []
         if self._open is not None:
@@ -376,7 +436,7 @@ class OnlineDelayEstimator:
             return []
         rel = t - w.step_time
         if rel <= w.t[-1]:
-            return []   # the same instant as the step row
+            return []  # the same instant as the step row
         w.t.append(rel)
         w.r.append(self.setpoint)
         w.z.append(z)
@@ -408,8 +468,9 @@ class OnlineDelayEstimator:
         self.estimate = self._combine()
         return self.estimate
 
-    def update(self, t: float, setpoint: float | None, altitude: float | None,
-               command: float | None = None) -> list[WindowResult]:
+    def update(
+        self, t: float, setpoint: float | None, altitude: float | None, command: float | None = None
+    ) -> list[WindowResult]:
         """Synchronous convenience: add one (t, r, z[, u]) sample, fit what it completed."""
         windows = []
         if setpoint is not None:
@@ -426,7 +487,7 @@ class OnlineDelayEstimator:
         return out
 
     def _combine(self) -> DelayEstimate:
-        fits = [r.fit for r in self.results if r.fit is not None]   # every kept result has its fit
+        fits = [r.fit for r in self.results if r.fit is not None]  # every kept result has its fit
         d_std = [max(f.delay_std, DELAY_STD_FLOOR) if math.isfinite(f.delay_std) else DELAY_STD_FLOOR for f in fits]
         d, ds, dci, birge = combine_estimates([f.delay for f in fits], d_std)
         if self.config.fit_gain:
@@ -435,10 +496,18 @@ class OnlineDelayEstimator:
         else:
             g, gs, gci = self.config.gain0, 0.0, (self.config.gain0, self.config.gain0)
         kps = [r.observed_kp for r in self.results if r.observed_kp is not None]
-        return DelayEstimate(delay=d, delay_std=ds, delay_ci95=dci, gain=g, gain_std=gs, gain_ci95=gci,
-                             windows_used=len(fits), birge_ratio=birge,
-                             window_delays=tuple(f.delay for f in fits),
-                             observed_kp=float(np.median(kps)) if kps else None)
+        return DelayEstimate(
+            delay=d,
+            delay_std=ds,
+            delay_ci95=dci,
+            gain=g,
+            gain_std=gs,
+            gain_ci95=gci,
+            windows_used=len(fits),
+            birge_ratio=birge,
+            window_delays=tuple(f.delay for f in fits),
+            observed_kp=float(np.median(kps)) if kps else None,
+        )
 
     def reset_estimate(self):
         """Forget the windows (e.g. after a known change of the loop); counters are kept."""
@@ -452,17 +521,29 @@ class OnlineDelayEstimator:
 
     def summary(self) -> dict:
         """Counters and the estimate, flat (for diagnostics)."""
-        out: dict[str, Any] = {'steps_detected': self.steps_detected, 'windows_fitted': self.windows_fitted,
-               'collecting': self.collecting}
+        out: dict[str, Any] = {
+            'steps_detected': self.steps_detected,
+            'windows_fitted': self.windows_fitted,
+            'collecting': self.collecting,
+        }
         out.update({f'received_{k}': v for k, v in self.received.items()})
         out.update({f'dropped_{k}': v for k, v in self.dropped.items()})
         out.update({f'rejected_{k}': v for k, v in self.rejected.items()})
         if self.estimate is not None:
             e = self.estimate
-            out.update(delay=e.delay, delay_std=e.delay_std, delay_ci95_low=e.delay_ci95[0],
-                       delay_ci95_high=e.delay_ci95[1], delay_samples=e.delay / self.config.sample_time,
-                       gain=e.gain, gain_std=e.gain_std, gain_ci95_low=e.gain_ci95[0],
-                       gain_ci95_high=e.gain_ci95[1], windows_used=e.windows_used, birge_ratio=e.birge_ratio)
+            out.update(
+                delay=e.delay,
+                delay_std=e.delay_std,
+                delay_ci95_low=e.delay_ci95[0],
+                delay_ci95_high=e.delay_ci95[1],
+                delay_samples=e.delay / self.config.sample_time,
+                gain=e.gain,
+                gain_std=e.gain_std,
+                gain_ci95_low=e.gain_ci95[0],
+                gain_ci95_high=e.gain_ci95[1],
+                windows_used=e.windows_used,
+                birge_ratio=e.birge_ratio,
+            )
             if e.observed_kp is not None:
                 out['observed_kp'] = e.observed_kp
         if self.last_result is not None:

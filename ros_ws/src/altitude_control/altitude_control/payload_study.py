@@ -108,12 +108,13 @@ class ControllerBank:
 @dataclass(frozen=True)
 class HoldCriterion:
     """When a run "holds 1 m" (see the module docstring)."""
-    band: float = 0.2          # m, |mean altitude − setpoint| over the window
-    oscillation: float = 0.2   # m, peak-to-peak altitude over the window
-    growth: float = 1.5        # ptp(2nd half) ≤ growth·ptp(1st half) + 0.01 m
-    floor: float = 0.1         # m, lowest altitude allowed once airborne (ground contact below)
-    saturation: float = 0.5    # largest fraction of the window with the command at its limit
-    window: float = 10.0       # s, evaluation window at the end of the run
+
+    band: float = 0.2  # m, |mean altitude − setpoint| over the window
+    oscillation: float = 0.2  # m, peak-to-peak altitude over the window
+    growth: float = 1.5  # ptp(2nd half) ≤ growth·ptp(1st half) + 0.01 m
+    floor: float = 0.1  # m, lowest altitude allowed once airborne (ground contact below)
+    saturation: float = 0.5  # largest fraction of the window with the command at its limit
+    window: float = 10.0  # s, evaluation window at the end of the run
 
     def __post_init__(self):
         for name in ('band', 'oscillation', 'floor', 'window'):
@@ -123,41 +124,45 @@ class HoldCriterion:
             raise ValueError('hold criterion: need growth >= 1 and 0 <= saturation <= 1')
 
     def describe(self, setpoint: float = 1.0) -> str:
-        return (f'held = over the last {self.window:g} s: mean altitude within {setpoint:g} ± {self.band:g} m, '
-                f'peak-to-peak ≤ {self.oscillation:g} m and not growing (2nd half ≤ {self.growth:g}× 1st half '
-                f'+ 0.01 m), never below {self.floor:g} m once airborne (above {2 * self.floor:g} m) / after the '
-                f'payload, command at its '
-                f'limit ≤ {100 * self.saturation:g} % of the time; stable = the same without the band')
+        return (
+            f'held = over the last {self.window:g} s: mean altitude within {setpoint:g} ± {self.band:g} m, '
+            f'peak-to-peak ≤ {self.oscillation:g} m and not growing (2nd half ≤ {self.growth:g}× 1st half '
+            f'+ 0.01 m), never below {self.floor:g} m once airborne (above {2 * self.floor:g} m) / after the '
+            f'payload, command at its '
+            f'limit ≤ {100 * self.saturation:g} % of the time; stable = the same without the band'
+        )
 
 
 @dataclass(frozen=True)
 class Judgement:
     """The hold criterion applied to one run (:func:`judge`)."""
+
     held: bool
-    stable: bool           # held, ignoring the band
-    reason: str            # first failed check ('' if held): diverged, no take-off, ground, saturated,
-                           # oscillation, growing, offset
-    mean_error: float      # mean altitude − setpoint over the window [m]
-    peak_to_peak: float    # over the window [m]
-    lowest: float          # lowest altitude once airborne / after the payload [m]
+    stable: bool  # held, ignoring the band
+    reason: str  # first failed check ('' if held): diverged, no take-off, ground, saturated,
+    # oscillation, growing, offset
+    mean_error: float  # mean altitude − setpoint over the window [m]
+    peak_to_peak: float  # over the window [m]
+    lowest: float  # lowest altitude once airborne / after the payload [m]
     saturated_fraction: float
 
 
 @dataclass
 class RunVerdict:
     controller: str
-    mass: float            # kg
+    mass: float  # kg
     held: bool
-    stable: bool           # held, ignoring the band
-    reason: str            # first failed check ('' if held): ground, saturated, oscillation, growing, offset
-    mean_error: float      # mean altitude − setpoint over the window [m]
-    peak_to_peak: float    # over the window [m]
-    lowest: float          # lowest altitude once airborne / after the payload [m]
+    stable: bool  # held, ignoring the band
+    reason: str  # first failed check ('' if held): ground, saturated, oscillation, growing, offset
+    mean_error: float  # mean altitude − setpoint over the window [m]
+    peak_to_peak: float  # over the window [m]
+    lowest: float  # lowest altitude once airborne / after the payload [m]
     saturated_fraction: float
 
 
-def judge(time, altitude, command, *, setpoint=1.0, start_time=0.0, criterion=HoldCriterion(),
-          u_limit=1.0, from_ground=False):
+def judge(
+    time, altitude, command, *, setpoint=1.0, start_time=0.0, criterion=HoldCriterion(), u_limit=1.0, from_ground=False
+):
     """Apply the hold criterion to one run.
 
     Returns a :class:`Judgement`; a non-finite altitude gives reason ``'diverged'`` (never raises on
@@ -181,15 +186,26 @@ def judge(time, altitude, command, *, setpoint=1.0, start_time=0.0, criterion=Ho
     lowest = float(z[after].min())
     half = zw.size // 2
     growing = np.ptp(zw[half:]) > c.growth * np.ptp(zw[:half]) + 0.01
-    reason = ('ground' if lowest < c.floor else 'saturated' if sat > c.saturation
-              else 'oscillation' if ptp > c.oscillation else 'growing' if growing
-              else 'offset' if abs(mean_error) > c.band else '')
+    reason = (
+        'ground'
+        if lowest < c.floor
+        else 'saturated'
+        if sat > c.saturation
+        else 'oscillation'
+        if ptp > c.oscillation
+        else 'growing'
+        if growing
+        else 'offset'
+        if abs(mean_error) > c.band
+        else ''
+    )
     return Judgement(reason == '', reason in ('', 'offset'), reason, mean_error, ptp, lowest, sat)
 
 
 @dataclass
 class CaseSetup:
     """Timing of the sweeps (defaults: the full study; :meth:`reduced` for CI)."""
+
     attached_duration: float = 40.0
     instantaneous_duration: float = 50.0
     payload_time: float = 10.0
@@ -212,10 +228,10 @@ class StudyConfig:
     delay: float = ARDRONE_LOOP_DELAY
     criterion: HoldCriterion = field(default_factory=HoldCriterion)
     setup: CaseSetup = field(default_factory=CaseSetup)
-    overrides: dict = field(default_factory=dict)   # kind → {parameter: value}
-    rotor_speed_max: float | None = None            # rad/s; None: the preset's 250 rad/s
+    overrides: dict = field(default_factory=dict)  # kind → {parameter: value}
+    rotor_speed_max: float | None = None  # rad/s; None: the preset's 250 rad/s
     preset: str = 'ardrone2'
-    vz_max: float = 1.0      # m/s, the drone's own vertical-speed command limit (control_vz_max)
+    vz_max: float = 1.0  # m/s, the drone's own vertical-speed command limit (control_vz_max)
     progress: bool = False
 
     def params(self):
@@ -265,6 +281,7 @@ def simulate_case(pairs, case, config: StudyConfig, label=''):
         desc = f'{case} {label}'.strip()
         if _stderr_is_terminal():
             from tqdm import tqdm
+
             bar = tqdm(total=int(math.ceil(duration / 0.065 - 1e-9)), desc=desc, unit='sample', leave=False)
         else:  # a log: one line per batch, no carriage-return redraws
             print(f'payload study: {desc}: {len(pairs)} runs', file=sys.stderr, flush=True)
@@ -272,16 +289,34 @@ def simulate_case(pairs, case, config: StudyConfig, label=''):
     for c in bank.controllers:
         c.reset(0.0, config.setpoint)
     try:
-        res = simulate_altitude_batch(bank, config.setpoint, duration, plant='nonlinear', payload=masses,
-                                      payload_time=start, actuator_delay=config.delay, z0=0.0, step=s.step,
-                                      preset=config.params(), u_limit=(-config.vz_max, config.vz_max))
+        res = simulate_altitude_batch(
+            bank,
+            config.setpoint,
+            duration,
+            plant='nonlinear',
+            payload=masses,
+            payload_time=start,
+            actuator_delay=config.delay,
+            z0=0.0,
+            step=s.step,
+            preset=config.params(),
+            u_limit=(-config.vz_max, config.vz_max),
+        )
     finally:
         if bar is not None:
             bar.close()
     verdicts = []
     for i, (k, m) in enumerate(pairs):
-        v = judge(res.time, res.altitude[i], res.command[i], setpoint=config.setpoint, start_time=start,
-                  criterion=config.criterion, u_limit=config.u_limit(k), from_ground=case == 'attached')
+        v = judge(
+            res.time,
+            res.altitude[i],
+            res.command[i],
+            setpoint=config.setpoint,
+            start_time=start,
+            criterion=config.criterion,
+            u_limit=config.u_limit(k),
+            from_ground=case == 'attached',
+        )
         verdicts.append(RunVerdict(k, m, **dataclasses.asdict(v)))
     return res, verdicts
 
@@ -289,15 +324,16 @@ def simulate_case(pairs, case, config: StudyConfig, label=''):
 @dataclass
 class Limit:
     """Largest mass [kg] that holds (``held``) / stays stable (``stable``), bracketed to ``resolution``."""
+
     controller: str
     case: str
-    held: float              # NaN: not even the smallest mass tried held
-    held_bracket: tuple      # (largest held, smallest failed) [kg]; failed = inf if censored
-    held_reason: str         # why the smallest failed mass failed
+    held: float  # NaN: not even the smallest mass tried held
+    held_bracket: tuple  # (largest held, smallest failed) [kg]; failed = inf if censored
+    held_reason: str  # why the smallest failed mass failed
     stable: float
     stable_bracket: tuple
     stable_reason: str
-    runs: int = 0            # simulated runs spent on this controller and case
+    runs: int = 0  # simulated runs spent on this controller and case
 
     @property
     def censored(self) -> bool:
@@ -315,8 +351,7 @@ def _bracket(points):
     return lo, hi, why
 
 
-def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolution=0.001,
-                refine_points=9):
+def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolution=0.001, refine_points=9):
     """Vectorised search of the held and stable limits of every controller in ``case``.
 
     Round 0 runs the coarse grid for all controllers in one batch; every further round runs, in one
@@ -328,7 +363,7 @@ def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolut
         raise ValueError('coarse grid must hold non-negative masses')
     if not (resolution > 0 and refine_points >= 1):
         raise ValueError('need resolution > 0 and refine_points >= 1')
-    seen: dict[str, dict] = {k: {} for k in kinds}        # kind → mass → RunVerdict
+    seen: dict[str, dict] = {k: {} for k in kinds}  # kind → mass → RunVerdict
     grid = [(k, m) for k in kinds for m in coarse]
     rnd = 0
     while grid:
@@ -357,14 +392,15 @@ def find_limits(kinds, case, config: StudyConfig, coarse=REDUCED_COARSE, resolut
 @dataclass(frozen=True)
 class AnalyticLimits:
     """What the model implies from its steady state (module docstring); masses in kg."""
-    hover_command_per_100g: float   # vertical-speed command that hovers 100 g more [m/s]
-    pv_offset_per_100g: float       # PV's steady altitude offset per 100 g (u / K_p) [m]
-    command_authority: float        # payload the ±u_max command can carry with an onboard vz loop sized
-                                    # for the unloaded drone, without integral action
-    thrust: float                   # payload the rotors can carry at ω_max: the limit of an onboard loop
-                                    # with integral action (or sized for the true mass)
-    max_thrust_newton: float        # 4 a ω_max²
-    pv_band: float                  # payload at which PV's offset reaches the hold band
+
+    hover_command_per_100g: float  # vertical-speed command that hovers 100 g more [m/s]
+    pv_offset_per_100g: float  # PV's steady altitude offset per 100 g (u / K_p) [m]
+    command_authority: float  # payload the ±u_max command can carry with an onboard vz loop sized
+    # for the unloaded drone, without integral action
+    thrust: float  # payload the rotors can carry at ω_max: the limit of an onboard loop
+    # with integral action (or sized for the true mass)
+    max_thrust_newton: float  # 4 a ω_max²
+    pv_band: float  # payload at which PV's offset reaches the hold band
 
     def grams(self) -> dict:
         """The fields as a dict, masses in grams."""
@@ -379,7 +415,7 @@ def analytic_limits(config: StudyConfig, kind='pv') -> AnalyticLimits:
     """
     p = config.params()
     m, g = p.mass, p.gravity
-    per_command = m * NOMINAL_KG / (NOMINAL_TAU * g)     # kg of payload per m/s of hover command
+    per_command = m * NOMINAL_KG / (NOMINAL_TAU * g)  # kg of payload per m/s of hover command
     u_max = config.u_limit(kind)
     ctl = config.controller(kind)
     kp = getattr(ctl, 'kp', math.nan)
@@ -387,9 +423,10 @@ def analytic_limits(config: StudyConfig, kind='pv') -> AnalyticLimits:
         hover_command_per_100g=0.1 / per_command,
         pv_offset_per_100g=0.1 / per_command / kp,
         command_authority=u_max * per_command,
-        thrust=4 * p.thrust_coefficient * p.rotor_speed_max ** 2 / g - m,
-        max_thrust_newton=4 * p.thrust_coefficient * p.rotor_speed_max ** 2,
-        pv_band=config.criterion.band * kp * per_command)
+        thrust=4 * p.thrust_coefficient * p.rotor_speed_max**2 / g - m,
+        max_thrust_newton=4 * p.thrust_coefficient * p.rotor_speed_max**2,
+        pv_band=config.criterion.band * kp * per_command,
+    )
 
 
 def thrust_for_limit(limit_kg, config: StudyConfig):
@@ -412,16 +449,17 @@ class HangingRun:
     lowest: float
     saturated_fraction: float
     max_swing_deg: float
-    oscillation_amplitude: float = math.nan   # half peak-to-peak over the window, linear drift removed [m]
-    drift: float = math.nan                   # slope of the altitude over the window [m/s] (MRAC adapting)
+    oscillation_amplitude: float = math.nan  # half peak-to-peak over the window, linear drift removed [m]
+    drift: float = math.nan  # slope of the altitude over the window [m/s] (MRAC adapting)
     time: np.ndarray | None = field(repr=False, default=None)
     altitude: np.ndarray | None = field(repr=False, default=None)
     command: np.ndarray | None = field(repr=False, default=None)
     swing_deg: np.ndarray | None = field(repr=False, default=None)
 
 
-def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, duration=30.0, deflection=0.15,
-                        lift_off_altitude=0.5, step=0.002):
+def hanging_payload_run(
+    kind, config: StudyConfig, mass=0.1, length=0.45, duration=30.0, deflection=0.15, lift_off_altitude=0.5, step=0.002
+):
     """Case 2 on the full 12-state model with the rope pendulum (see the module docstring)."""
     from quad_sim.drone_sim import DroneSimulator
     from robot_common.ardrone_interface import FlightState
@@ -430,8 +468,13 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
         raise ValueError('lift_off_altitude must exceed the rope length (the mass must be off the floor)')
     if not duration > config.criterion.window:
         raise ValueError('need duration > window')
-    sim = DroneSimulator(preset=config.params(), actuator_delay=config.delay, step=step,
-                         takeoff_altitude=lift_off_altitude, control_vz_max=config.vz_max)
+    sim = DroneSimulator(
+        preset=config.params(),
+        actuator_delay=config.delay,
+        step=step,
+        takeoff_altitude=lift_off_altitude,
+        control_vz_max=config.vz_max,
+    )
     sim.takeoff()
     while sim.flight_state != FlightState.HOVERING:
         sim.advance(0.065)
@@ -452,8 +495,19 @@ def hanging_payload_run(kind, config: StudyConfig, mass=0.1, length=0.45, durati
         sim.advance(ctl.sample_time)
     v = judge(t, z, u, setpoint=config.setpoint, criterion=config.criterion, u_limit=config.u_limit(kind))
     amplitude, drift = detrended_amplitude(t, z, config.criterion.window)
-    return HangingRun(kind, mass, length, **dataclasses.asdict(v), max_swing_deg=float(swing.max()),
-                      oscillation_amplitude=amplitude, drift=drift, time=t, altitude=z, command=u, swing_deg=swing)
+    return HangingRun(
+        kind,
+        mass,
+        length,
+        **dataclasses.asdict(v),
+        max_swing_deg=float(swing.max()),
+        oscillation_amplitude=amplitude,
+        drift=drift,
+        time=t,
+        altitude=z,
+        command=u,
+        swing_deg=swing,
+    )
 
 
 def detrended_amplitude(time, altitude, window):
@@ -467,23 +521,24 @@ def detrended_amplitude(time, altitude, window):
 def nominal_step_metrics(result, index=0, setpoint=1.0, payload_time=10.0):
     """Step metrics of run ``index`` before the payload (the take-off to the setpoint)."""
     before = result.time < payload_time
-    return step_metrics(result.time[before], result.altitude[index, before], setpoint,
-                        result.command[index, before], initial_value=0.0)
+    return step_metrics(
+        result.time[before], result.altitude[index, before], setpoint, result.command[index, before], initial_value=0.0
+    )
 
 
 @dataclass
 class StudyPlan:
     """How much to search: the reduced form (CI) or the full study (``--full``)."""
+
     coarse: tuple = REDUCED_COARSE
     resolution: float = 0.01
     refine_points: int = 4
     hanging_duration: float = 15.0
-    sensitivity: bool = False     # also search with the rotor limit that puts the thrust limit at 135 g
+    sensitivity: bool = False  # also search with the rotor limit that puts the thrust limit at 135 g
 
     @classmethod
     def full(cls) -> 'StudyPlan':
-        return cls(coarse=FULL_COARSE, resolution=0.0005, refine_points=9, hanging_duration=30.0,
-                   sensitivity=True)
+        return cls(coarse=FULL_COARSE, resolution=0.0005, refine_points=9, hanging_duration=30.0, sensitivity=True)
 
 
 def display_masses(limits, kind, case):
@@ -500,9 +555,10 @@ def display_masses(limits, kind, case):
 @dataclass
 class DisplayRuns:
     """The runs shown in the response plots of one case, in the order of ``pairs``."""
-    result: object              # quad_sim.batch.BatchResult
-    verdicts: list              # [RunVerdict]
-    pairs: list                 # [(controller kind, mass [kg])]
+
+    result: object  # quad_sim.batch.BatchResult
+    verdicts: list  # [RunVerdict]
+    pairs: list  # [(controller kind, mass [kg])]
 
     def index(self, kind: str, mass: float) -> int:
         """Row of (kind, mass) in ``result``; raises StopIteration if that run is not displayed."""
@@ -512,33 +568,37 @@ class DisplayRuns:
 @dataclass
 class Sensitivity:
     """The limits again with the rotor limit that puts the thrust limit at 135 g."""
-    rotor_speed_max: float      # rad/s
+
+    rotor_speed_max: float  # rad/s
     max_thrust_newton: float
-    limits: dict                # case → {kind: Limit}
+    limits: dict  # case → {kind: Limit}
 
 
 @dataclass
 class Study:
     """Everything :func:`run_study` computed."""
+
     kinds: tuple
     config: StudyConfig
     plan: StudyPlan
-    limits: dict                # case → {kind: Limit}
-    display: dict               # case → DisplayRuns
-    hanging: dict               # kind → HangingRun
-    analytic: dict              # kind → AnalyticLimits
+    limits: dict  # case → {kind: Limit}
+    display: dict  # case → DisplayRuns
+    hanging: dict  # kind → HangingRun
+    analytic: dict  # kind → AnalyticLimits
     sensitivity: Sensitivity | None
-    runs: int                   # simulated runs in total
-    runtime: float              # wall seconds
+    runs: int  # simulated runs in total
+    runtime: float  # wall seconds
 
 
-def run_study(kinds=('pv', 'pv_mrac'), config: StudyConfig | None = None, plan: StudyPlan | None = None,
-              hanging=True) -> Study:
+def run_study(
+    kinds=('pv', 'pv_mrac'), config: StudyConfig | None = None, plan: StudyPlan | None = None, hanging=True
+) -> Study:
     """The whole study: limits per case, the hanging mass, display runs for the plots, the model's
     analytic limits and (``plan.sensitivity``) the limits with a rotor limit matched to 135 g.
 
     Raises ValueError on an invalid configuration or search plan."""
     import time as _time
+
     config = config or StudyConfig()
     plan = plan or StudyPlan()
     t_start = _time.perf_counter()
@@ -564,8 +624,18 @@ def run_study(kinds=('pv', 'pv_mrac'), config: StudyConfig | None = None, plan: 
             lims = find_limits(kinds, case, sens_config, plan.coarse, plan.resolution, plan.refine_points)
             sensitivity.limits[case] = lims
             runs += sum(lim.runs for lim in lims.values())
-    return Study(tuple(kinds), config, plan, limits, display, hanging_runs,
-                 {k: analytic_limits(config, k) for k in kinds}, sensitivity, runs, _time.perf_counter() - t_start)
+    return Study(
+        tuple(kinds),
+        config,
+        plan,
+        limits,
+        display,
+        hanging_runs,
+        {k: analytic_limits(config, k) for k in kinds},
+        sensitivity,
+        runs,
+        _time.perf_counter() - t_start,
+    )
 
 
 def _g(kg):
@@ -580,16 +650,18 @@ def verdict_note(study: Study) -> str:
     w, thrust = thrust_for_limit(0.135, study.config)
     lo = _g(min(stable)) if stable else math.nan
     hi = _g(max(stable)) if stable else math.nan
-    return (f'NOT REPRODUCED: in this model the drone stays stable up to {lo:.0f}–{hi:.0f} g (dissertation: '
-            f'loss of stability at 120–135 g). The payload is a constant input disturbance of the onboard '
-            f'vertical-speed loop; hovering needs u = τ g Δm/(m Kg) = {a.hover_command_per_100g:.3f} m/s per '
-            f'100 g, so the limit is the ±1 m/s command authority, {_g(a.command_authority):.0f} g '
-            f'(the rotors, {a.max_thrust_newton:.1f} N at ω_max, would only saturate at {_g(a.thrust):.0f} g); '
-            f'the delayed loop is not destabilised by the mass. The "held" limits are set by the band: PV keeps '
-            f'the offset {a.pv_offset_per_100g:.3f} m per 100 g (no integral action) and leaves the band at '
-            f'{_g(a.pv_band):.0f} g, PV-MRAC adapts part of it away (γ sets how fast). The real drone ran '
-            f'out of authority at about 30 % of its mass: a rotor limit of {w:.0f} rad/s ({thrust:.2f} N, '
-            f'{thrust / (study.config.params().mass * 9.81):.2f}× its weight) would put the hover limit at 135 g.')
+    return (
+        f'NOT REPRODUCED: in this model the drone stays stable up to {lo:.0f}–{hi:.0f} g (dissertation: '
+        f'loss of stability at 120–135 g). The payload is a constant input disturbance of the onboard '
+        f'vertical-speed loop; hovering needs u = τ g Δm/(m Kg) = {a.hover_command_per_100g:.3f} m/s per '
+        f'100 g, so the limit is the ±1 m/s command authority, {_g(a.command_authority):.0f} g '
+        f'(the rotors, {a.max_thrust_newton:.1f} N at ω_max, would only saturate at {_g(a.thrust):.0f} g); '
+        f'the delayed loop is not destabilised by the mass. The "held" limits are set by the band: PV keeps '
+        f'the offset {a.pv_offset_per_100g:.3f} m per 100 g (no integral action) and leaves the band at '
+        f'{_g(a.pv_band):.0f} g, PV-MRAC adapts part of it away (γ sets how fast). The real drone ran '
+        f'out of authority at about 30 % of its mass: a rotor limit of {w:.0f} rad/s ({thrust:.2f} N, '
+        f'{thrust / (study.config.params().mass * 9.81):.2f}× its weight) would put the hover limit at 135 g.'
+    )
 
 
 def headline(study: Study) -> list[str]:
@@ -627,8 +699,10 @@ def headline(study: Study) -> list[str]:
 
 def limits_table(study: Study) -> list[str]:
     """The table of our limits next to the dissertation's, as text lines."""
-    lines = [f'{"case":<14}{"controller":<10}{"held [g]":>15}{"stable [g]":>15}{"dissertation [g]":>18}'
-             f'   fails above because']
+    lines = [
+        f'{"case":<14}{"controller":<10}{"held [g]":>15}{"stable [g]":>15}{"dissertation [g]":>18}'
+        f'   fails above because'
+    ]
 
     def span(lo, hi):  # largest mass that passed – smallest that failed
         return f'{_g(lo):.1f}–' + ('?' if math.isinf(hi) else f'{_g(hi):.1f}')
@@ -637,15 +711,19 @@ def limits_table(study: Study) -> list[str]:
         for k in study.kinds:
             lim = study.limits[case][k]
             ref = DISSERTATION_LIMITS.get(k, {}).get(case)
-            lines.append(f'{case:<14}{k:<10}{span(*lim.held_bracket):>15}{span(*lim.stable_bracket):>15}'
-                         f'{("-" if ref is None else f"{_g(ref):.0f}"):>18}'
-                         f'   held: {lim.held_reason or "-"}, stable: {lim.stable_reason or "-"}')
+            lines.append(
+                f'{case:<14}{k:<10}{span(*lim.held_bracket):>15}{span(*lim.stable_bracket):>15}'
+                f'{("-" if ref is None else f"{_g(ref):.0f}"):>18}'
+                f'   held: {lim.held_reason or "-"}, stable: {lim.stable_reason or "-"}'
+            )
     for k, h in study.hanging.items():
         ref = DISSERTATION_HANGING.get(k)
-        lines.append(f'{"hanging 100 g":<14}{k:<10}{("yes" if h.held else "no"):>15}{("yes" if h.stable else "no"):>15}'
-                     f'{("-" if ref is None else "held"):>18}   mean error {h.mean_error:+.3f} m, oscillation '
-                     f'±{h.oscillation_amplitude * 1000:.2f} mm (drift {h.drift * 1000:+.2f} mm/s), '
-                     f'swing ≤ {h.max_swing_deg:.1f}°')
+        lines.append(
+            f'{"hanging 100 g":<14}{k:<10}{("yes" if h.held else "no"):>15}{("yes" if h.stable else "no"):>15}'
+            f'{("-" if ref is None else "held"):>18}   mean error {h.mean_error:+.3f} m, oscillation '
+            f'±{h.oscillation_amplitude * 1000:.2f} mm (drift {h.drift * 1000:+.2f} mm/s), '
+            f'swing ≤ {h.max_swing_deg:.1f}°'
+        )
     return lines
 
 
@@ -654,39 +732,70 @@ def study_json(study: Study) -> dict:
     cfg = study.config
 
     def lim_dict(lim, ref=None):
-        return {'held_g': _g(lim.held), 'held_bracket_g': [_g(x) if math.isfinite(x) else None
-                                                           for x in lim.held_bracket],
-                'held_reason': lim.held_reason, 'stable_g': _g(lim.stable),
-                'stable_bracket_g': [_g(x) if math.isfinite(x) else None for x in lim.stable_bracket],
-                'stable_reason': lim.stable_reason, 'censored': lim.censored, 'runs': lim.runs,
-                'dissertation_g': None if ref is None else _g(ref)}
+        return {
+            'held_g': _g(lim.held),
+            'held_bracket_g': [_g(x) if math.isfinite(x) else None for x in lim.held_bracket],
+            'held_reason': lim.held_reason,
+            'stable_g': _g(lim.stable),
+            'stable_bracket_g': [_g(x) if math.isfinite(x) else None for x in lim.stable_bracket],
+            'stable_reason': lim.stable_reason,
+            'censored': lim.censored,
+            'runs': lim.runs,
+            'dissertation_g': None if ref is None else _g(ref),
+        }
 
     out = {
         'criterion': dict(dataclasses.asdict(cfg.criterion), text=cfg.criterion.describe(cfg.setpoint)),
-        'model': {'plant': 'quad_sim.batch nonlinear (vertical rigid body, onboard vz loop, rotor saturation)',
-                  'preset': cfg.preset, 'mass_kg': cfg.params().mass, 'delay_s': cfg.delay,
-                  'rotor_speed_max': cfg.params().rotor_speed_max, 'vz_max': cfg.vz_max,
-                  'setpoint': cfg.setpoint, 'setup': dataclasses.asdict(cfg.setup),
-                  'overrides': cfg.overrides},
+        'model': {
+            'plant': 'quad_sim.batch nonlinear (vertical rigid body, onboard vz loop, rotor saturation)',
+            'preset': cfg.preset,
+            'mass_kg': cfg.params().mass,
+            'delay_s': cfg.delay,
+            'rotor_speed_max': cfg.params().rotor_speed_max,
+            'vz_max': cfg.vz_max,
+            'setpoint': cfg.setpoint,
+            'setup': dataclasses.asdict(cfg.setup),
+            'overrides': cfg.overrides,
+        },
         'plan': dataclasses.asdict(study.plan),
         'analytic_g': {k: a.grams() for k, a in study.analytic.items()},
         'headline': headline(study),
-        'limits': {case: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(case))
-                          for k, lim in study.limits[case].items()} for case in CASES},
-        'hanging': {k: {'held': h.held, 'stable': h.stable, 'reason': h.reason, 'mean_error': h.mean_error,
-                        'peak_to_peak': h.peak_to_peak, 'oscillation_amplitude': h.oscillation_amplitude,
-                        'drift': h.drift, 'lowest': h.lowest, 'max_swing_deg': h.max_swing_deg,
-                        'mass_kg': h.mass, 'rope_m': h.length, 'dissertation_held': DISSERTATION_HANGING.get(k)}
-                    for k, h in study.hanging.items()},
+        'limits': {
+            case: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(case)) for k, lim in study.limits[case].items()}
+            for case in CASES
+        },
+        'hanging': {
+            k: {
+                'held': h.held,
+                'stable': h.stable,
+                'reason': h.reason,
+                'mean_error': h.mean_error,
+                'peak_to_peak': h.peak_to_peak,
+                'oscillation_amplitude': h.oscillation_amplitude,
+                'drift': h.drift,
+                'lowest': h.lowest,
+                'max_swing_deg': h.max_swing_deg,
+                'mass_kg': h.mass,
+                'rope_m': h.length,
+                'dissertation_held': DISSERTATION_HANGING.get(k),
+            }
+            for k, h in study.hanging.items()
+        },
         'reproduced': False,
         'note': verdict_note(study),
-        'runs': study.runs, 'runtime_s': study.runtime,
+        'runs': study.runs,
+        'runtime_s': study.runtime,
     }
     if study.sensitivity:
         s = study.sensitivity
-        out['sensitivity'] = {'rotor_speed_max': s.rotor_speed_max, 'max_thrust_newton': s.max_thrust_newton,
-                              'limits': {c: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(c))
-                                             for k, lim in s.limits[c].items()} for c in CASES}}
+        out['sensitivity'] = {
+            'rotor_speed_max': s.rotor_speed_max,
+            'max_thrust_newton': s.max_thrust_newton,
+            'limits': {
+                c: {k: lim_dict(lim, DISSERTATION_LIMITS.get(k, {}).get(c)) for k, lim in s.limits[c].items()}
+                for c in CASES
+            },
+        }
     return out
 
 
@@ -698,6 +807,7 @@ def _legend_below(ax) -> None:
 def plot_study(study, path):
     """Altitude responses like Figures 7.41-7.48 (two rows of four panels)."""
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
@@ -715,8 +825,12 @@ def plot_study(study, path):
         res = study.display[case].result
         for i, k, m, v in runs_of(case, kind, mass):
             label = f'{k} ' if kind is None else ''
-            ax.plot(res.time, res.altitude[i], lw=1,
-                    label=f'{label}{1000 * m:.1f} g ({"held" if v.held else "stable" if v.stable else v.reason})')
+            ax.plot(
+                res.time,
+                res.altitude[i],
+                lw=1,
+                label=f'{label}{1000 * m:.1f} g ({"held" if v.held else "stable" if v.stable else v.reason})',
+            )
         if case == 'instantaneous':
             ax.axvline(study.config.setup.payload_time, color='k', lw=0.8, ls='--', label='payload step')
         ax.set_title(title, fontsize=9)
@@ -734,12 +848,16 @@ def plot_study(study, path):
     panel(axes[1][0], 'instantaneous', '100 g instantaneous (cf. Fig. 7.45)', mass=0.1)
     panel(axes[1][1], 'instantaneous', '135 g instantaneous (cf. Fig. 7.46)', mass=0.135)
     for ax, k in zip(axes[1][2:], [k for k in ('pv', 'pv_mrac') if k in kinds] or list(kinds)):
-        panel(ax, 'instantaneous', f'{k}: varying instantaneous mass (cf. Fig. {7.47 if k == "pv" else 7.48})',
-              kind=k)
+        panel(ax, 'instantaneous', f'{k}: varying instantaneous mass (cf. Fig. {7.47 if k == "pv" else 7.48})', kind=k)
     for ax in axes.flat:
         ax.axhline(sp, color='k', lw=0.5, ls=':', label='setpoint')
-        ax.axhspan(sp - study.config.criterion.band, sp + study.config.criterion.band, color='0.9', zorder=0,
-                   label=f'held band ±{study.config.criterion.band:g} m')
+        ax.axhspan(
+            sp - study.config.criterion.band,
+            sp + study.config.criterion.band,
+            color='0.9',
+            zorder=0,
+            label=f'held band ±{study.config.criterion.band:g} m',
+        )
         ax.grid(True)
         ax.set_xlabel('t [s]')
     _legend_below(axes[0][3])

@@ -24,8 +24,13 @@ from . import closed_loop, controllers, design
 from .metrics import DISSERTATION_WINDOW
 
 METRIC_KEYS = ('overshoot_percent', 'settling_time', 'peak_time', 'steady_state_error', 'control_rms')
-METRIC_LABELS = {'overshoot_percent': 'Mo%', 'settling_time': 'ts', 'peak_time': 'tp',
-                 'steady_state_error': 'Ess', 'control_rms': 'RMS'}
+METRIC_LABELS = {
+    'overshoot_percent': 'Mo%',
+    'settling_time': 'ts',
+    'peak_time': 'tp',
+    'steady_state_error': 'Ess',
+    'control_rms': 'RMS',
+}
 
 # --- the dissertation's printed values ----------------------------------------------------------
 # (design input, K, Mo %, ts, tp, Ess, RMS)
@@ -65,54 +70,78 @@ TABLE_7_5_NV = 7.0
 TABLE_7_6_MU = 200.0
 
 # Table 7.7 (PD-MRAC on the white-box model, varying γ): Mo %, ts, tp, Ess, RMS
-TABLE_7_7 = {100: (4.66, 3.47, 2.54, -0.0022, 7.24), 1250: (1.99, 1.70, 2.28, 8.73e-4, 10.87),
-             3000: (1.10, 1.76, 2.34, -6.66e-4, 11.67), 4210: (1.17, 1.78, 2.28, 9.85e-4, 11.86),
-             15000: (3.31, 3.89, 2.60, 0.0040, 15.41)}
+TABLE_7_7 = {
+    100: (4.66, 3.47, 2.54, -0.0022, 7.24),
+    1250: (1.99, 1.70, 2.28, 8.73e-4, 10.87),
+    3000: (1.10, 1.76, 2.34, -6.66e-4, 11.67),
+    4210: (1.17, 1.78, 2.28, 9.85e-4, 11.86),
+    15000: (3.31, 3.89, 2.60, 0.0040, 15.41),
+}
 #: The PD-MRAC set-up used here for Table 7.7: the PD gains of Table 7.3 row 1, the reference model
 #: with the same poles −1.5 ± 1.2j, HPF ξ_f = 1, ω_f = 100 rad/s (§5.2.1.4), Δω within ±50 rad/s.
-PD_MRAC_WHITE_BOX = dict(kp=30.14, kd=24.51, natural_frequency=math.hypot(1.5, 1.2),
-                         damping=1.5 / math.hypot(1.5, 1.2), filter_frequency=100.0, filter_damping=1.0,
-                         output_limit=50.0, use_measured_velocity=False)
+PD_MRAC_WHITE_BOX = dict(
+    kp=30.14,
+    kd=24.51,
+    natural_frequency=math.hypot(1.5, 1.2),
+    damping=1.5 / math.hypot(1.5, 1.2),
+    filter_frequency=100.0,
+    filter_damping=1.0,
+    output_limit=50.0,
+    use_measured_velocity=False,
+)
 
 # Table 7.12 (K_p = 2, K_v = 0.3, vary ω_f) and 7.13 (ω_f = 38, vary K_v): (Mo %, tp, ts)
-TABLE_7_12 = {5: (3.19, 3.32, 4.24), 20: (0.64, 2.93, 2.43), 38: (0.32, 1.69, 1.52),
-              50: (0.38, 1.76, 1.52), 70: (15.09, 2.54, math.nan)}
-TABLE_7_13 = {0.0: (15.10, 1.82, 3.28), 0.1: (10.10, 1.76, 2.87), 0.3: (0.32, 1.69, 1.52),
-              0.5: (0.15, 3.64, 2.33), 0.7: (0.70, 4.36, 3.04)}
+TABLE_7_12 = {
+    5: (3.19, 3.32, 4.24),
+    20: (0.64, 2.93, 2.43),
+    38: (0.32, 1.69, 1.52),
+    50: (0.38, 1.76, 1.52),
+    70: (15.09, 2.54, math.nan),
+}
+TABLE_7_13 = {
+    0.0: (15.10, 1.82, 3.28),
+    0.1: (10.10, 1.76, 2.87),
+    0.3: (0.32, 1.69, 1.52),
+    0.5: (0.15, 3.64, 2.33),
+    0.7: (0.70, 4.36, 3.04),
+}
 # Table 7.15 (PV-MRAC, black-box model): Mo %, tp, ts, Ess, RMS per column
-TABLE_7_15 = {'experiment': (0.3000, 3.4650, 2.0475, 0.0003, 0.7306),
-              'simulation_td0': (0.6950, 6.9555, 3.5963, 0.0069, 0.3080),
-              'simulation_td037': (0.5161, 2.6650, 2.3244, 0.0026, 0.3956)}
+TABLE_7_15 = {
+    'experiment': (0.3000, 3.4650, 2.0475, 0.0003, 0.7306),
+    'simulation_td0': (0.6950, 6.9555, 3.5963, 0.0069, 0.3080),
+    'simulation_td037': (0.5161, 2.6650, 2.3244, 0.0026, 0.3956),
+}
 #: The conclusion's PV-MRAC tuning (Chapter 8).
-CONCLUSION_PV_MRAC = dict(gamma=0.01, kv=1.0, kp=40.0, natural_frequency=3.64, damping=0.93,
-                          filter_frequency=38.0, filter_damping=1.0)
+CONCLUSION_PV_MRAC = dict(
+    gamma=0.01, kv=1.0, kp=40.0, natural_frequency=3.64, damping=0.93, filter_frequency=38.0, filter_damping=1.0
+)
 
 NOTES = {
     'peak_time_half_sample': 'tp = 43·0.065 = 2.795 s exactly; the dissertation prints it as 2.80, '
-                             'this table rounds half-to-even in binary floating point to 2.79 (same sample).',
+    'this table rounds half-to-even in binary floating point to 2.79 (same sample).',
     'ess_one_digit': 'the dissertation prints Ess = 0.004 with one significant digit; recomputed 0.0035.',
     'hpf_wf70': 'ω_f = 70 rad/s: the dissertation reports a distorted response (Mo 15.09 %, never settles) '
-                'and attributes it to the solver (§7.4.1.1). The filter poles at −70 rad/s with the fixed '
-                'step 0.065 s give h·λ = −4.55, at the edge of the stability region of an explicit '
-                'fixed-step Runge–Kutta solver; the Tustin-discretised filter used here is stable at any '
-                'ω_f, so the response stays as good as at ω_f = 38–50 rad/s.',
+    'and attributes it to the solver (§7.4.1.1). The filter poles at −70 rad/s with the fixed '
+    'step 0.065 s give h·λ = −4.55, at the edge of the stability region of an explicit '
+    'fixed-step Runge–Kutta solver; the Tustin-discretised filter used here is stable at any '
+    'ω_f, so the response stays as good as at ω_f = 38–50 rad/s.',
     'hpf_mo': 'Tables 7.12–7.13 are reproduced to about ±0.2 % overshoot, ±0.07 s peak and ±0.05 s '
-              'settling time; the residual differences come from the dissertation\'s continuous filter '
-              'integrated by Simulink versus the sampled (Tustin) filter here.',
+    'settling time; the residual differences come from the dissertation\'s continuous filter '
+    'integrated by Simulink versus the sampled (Tustin) filter here.',
     'pd_mrac_gamma': 'PD-MRAC (PD of Table 7.3 row 1 + MIT-rule MRAC (3.99), (3.105), reference model with the '
-                     'PD poles, HPF ω_f = 100, ±50 rad/s): stable here only for γ ≲ 30; at the γ of Table 7.7 '
-                     'θ grows to hundreds and the loop oscillates, so the table is not reproduced (pinned in '
-                     'test_closed_loop_claims.py).',
+    'PD poles, HPF ω_f = 100, ±50 rad/s): stable here only for γ ≲ 30; at the γ of Table 7.7 '
+    'θ grows to hundreds and the loop oscillates, so the table is not reproduced (pinned in '
+    'test_closed_loop_claims.py).',
     'pv_mrac_pv_gains': 'PV-MRAC with the PV gains of §7.4.1 (K_p = 2, K_v = 0.3) and the conclusion\'s MRAC '
-                        '(γ = 0.01, ω_n = 3.64, ξ = 0.93, HPF ω_f = 38): settles with and without the delay, '
-                        'with the late, tiny overshoot of Table 7.15 (the slow adaptation creeping onto the '
-                        'setpoint); 10 s window.',
+    '(γ = 0.01, ω_n = 3.64, ξ = 0.93, HPF ω_f = 38): settles with and without the delay, '
+    'with the late, tiny overshoot of Table 7.15 (the slow adaptation creeping onto the '
+    'setpoint); 10 s window.',
     'pv_mrac_contradiction': 'With the conclusion\'s tuning (γ = 0.01, K_p = 40, K_v = 1, ω_n = 3.64, '
-                             'ξ = 0.93) the MIT rule adapts θ by less than 1e-3 in 20 s, so PV-MRAC and PV '
-                             'are indistinguishable: K_p = 40 with the 0.37 s delay and ±1 m/s saturation '
-                             'gives a sustained limit cycle (no settling), and even without delay the '
-                             'sampled loop gain K_p·K·Ts ≈ 2 leaves a small oscillation. Table 7.15 is '
-                             'therefore not reproduced by this (additive) PV-MRAC; see the test that pins it.',
+    'ξ = 0.93) the MIT rule adapts θ by less than 1e-3 in 20 s, so PV-MRAC and PV '
+    'are indistinguishable: K_p = 40 with the 0.37 s delay and ±1 m/s saturation '
+    'gives a sustained limit cycle (no settling), and even without delay the '
+    'sampled loop gain K_p·K·Ts ≈ 2 leaves a small oscillation. Table 7.15 is '
+    'therefore not reproduced by this (additive) PV-MRAC; see the test that pins it.',
 }
 
 
@@ -133,9 +162,14 @@ def _metrics_dict(values):
 
 def _state_feedback_row(label, K, paper_values, plant):
     metrics, *_ = design.design_step_response(plant, K)
-    row = Row(label=label, K_paper=tuple(paper_values[0]), K=tuple(float(k) for k in K),
-              paper=_metrics_dict(paper_values[1:]), ours={k: metrics[k] for k in METRIC_KEYS},
-              poles=[complex(p) for p in design.closed_loop_poles(plant, K)])
+    row = Row(
+        label=label,
+        K_paper=tuple(paper_values[0]),
+        K=tuple(float(k) for k in K),
+        paper=_metrics_dict(paper_values[1:]),
+        ours={k: metrics[k] for k in METRIC_KEYS},
+        poles=[complex(p) for p in design.closed_loop_poles(plant, K)],
+    )
     tp = metrics['peak_time']
     if abs(round(tp, 2) - row.paper['peak_time']) > 0.005 and abs(tp - row.paper['peak_time']) <= 0.0051:
         row.notes.append('peak_time_half_sample')
@@ -146,16 +180,22 @@ def _state_feedback_row(label, K, paper_values, plant):
 
 def table_7_3(plant=None):
     plant = design.plant_model('white_box') if plant is None else plant
-    return [_state_feedback_row(f'{p.real:.1f}±{p.imag:.1f}j',
-                                design.pole_placement_gains(plant, [p, p.conjugate()]), vals, plant)
-            for p, *vals in TABLE_7_3]
+    return [
+        _state_feedback_row(
+            f'{p.real:.1f}±{p.imag:.1f}j', design.pole_placement_gains(plant, [p, p.conjugate()]), vals, plant
+        )
+        for p, *vals in TABLE_7_3
+    ]
 
 
 def table_7_4(plant=None):
     plant = design.plant_model('white_box') if plant is None else plant
-    return [_state_feedback_row(f'{p.real:.1f}±{p.imag:.1f}j',
-                                design.pole_placement_gains(plant, [p, p.conjugate()]), vals, plant)
-            for p, *vals in TABLE_7_4]
+    return [
+        _state_feedback_row(
+            f'{p.real:.1f}±{p.imag:.1f}j', design.pole_placement_gains(plant, [p, p.conjugate()]), vals, plant
+        )
+        for p, *vals in TABLE_7_4
+    ]
 
 
 def table_7_5(plant=None):
@@ -184,23 +224,41 @@ def table_7_7():
         ctl = controllers.PDMRACController(gamma=gamma, **PD_MRAC_WHITE_BOX)
         res = closed_loop.simulate(ctl, design.plant_model('white_box'), duration=DISSERTATION_WINDOW)
         m = res.metrics()
-        rows.append(Row(label=f'gamma={gamma}', K_paper=(), K=(), paper=dict(zip(keys, vals)),
-                        ours={k: m[k] for k in keys}, notes=['pd_mrac_gamma'] if gamma == 1250 else []))
+        rows.append(
+            Row(
+                label=f'gamma={gamma}',
+                K_paper=(),
+                K=(),
+                paper=dict(zip(keys, vals)),
+                ours={k: m[k] for k in keys},
+                notes=['pd_mrac_gamma'] if gamma == 1250 else [],
+            )
+        )
     return rows
 
 
 def pv_hpf_response(kp=2.0, kv=0.3, filter_frequency=38.0, delay=0.37, duration=10.0):
     """PV with the HPF on the first-order model K/s (K = 1), ±1 m/s, Td = 0.37 s (Figs 7.23, 7.25)."""
-    ctl = controllers.PVController(kp=kp, kv=kv, filter_frequency=filter_frequency, filter_damping=1.0,
-                                   use_measured_velocity=False, output_limit=1.0)
+    ctl = controllers.PVController(
+        kp=kp,
+        kv=kv,
+        filter_frequency=filter_frequency,
+        filter_damping=1.0,
+        use_measured_velocity=False,
+        output_limit=1.0,
+    )
     return closed_loop.simulate(ctl, design.plant_model('first_order'), duration=duration, delay=delay)
 
 
 def _hpf_row(label, res, paper):
     m = res.metrics()
-    return Row(label=label, K_paper=(), K=(),
-               paper=dict(zip(('overshoot_percent', 'peak_time', 'settling_time'), paper)),
-               ours={k: m[k] for k in ('overshoot_percent', 'peak_time', 'settling_time')})
+    return Row(
+        label=label,
+        K_paper=(),
+        K=(),
+        paper=dict(zip(('overshoot_percent', 'peak_time', 'settling_time'), paper)),
+        ours={k: m[k] for k in ('overshoot_percent', 'peak_time', 'settling_time')},
+    )
 
 
 def table_7_12():
@@ -219,8 +277,12 @@ def pv_mrac_black_box(delay=0.0, duration=10.0, adaptive=True, plant='black_box'
     ``overrides`` replace entries of :data:`CONCLUSION_PV_MRAC` (e.g. ``kp=2.0, kv=0.3``).
     """
     params = dict(CONCLUSION_PV_MRAC, **overrides)
-    common = dict(filter_frequency=params.pop('filter_frequency'), filter_damping=params.pop('filter_damping'),
-                  use_measured_velocity=False, output_limit=1.0)
+    common = dict(
+        filter_frequency=params.pop('filter_frequency'),
+        filter_damping=params.pop('filter_damping'),
+        use_measured_velocity=False,
+        output_limit=1.0,
+    )
     ctl: controllers.AltitudeController
     if adaptive:
         ctl = controllers.PVMRACController(**params, **common)
@@ -241,9 +303,14 @@ def table_7_15():
         for key, delay in (('simulation_td0', 0.0), ('simulation_td037', 0.37)):
             res = pv_mrac_black_box(delay, **overrides)
             m = res.metrics()
-            row = Row(label=f'{tuning} Td={delay}', K_paper=(), K=(), paper=dict(zip(keys, TABLE_7_15[key])),
-                      ours={k: m[k] for k in keys},
-                      notes=['pv_mrac_contradiction'] if tuning == 'conclusion' else ['pv_mrac_pv_gains'])
+            row = Row(
+                label=f'{tuning} Td={delay}',
+                K_paper=(),
+                K=(),
+                paper=dict(zip(keys, TABLE_7_15[key])),
+                ours={k: m[k] for k in keys},
+                notes=['pv_mrac_contradiction'] if tuning == 'conclusion' else ['pv_mrac_pv_gains'],
+            )
             rows.append(row)
     return rows
 
@@ -253,9 +320,19 @@ def _cached(fn):
     return functools.lru_cache(maxsize=None)(lambda: fn())
 
 
-TABLES = {key: _cached(fn) for key, fn in (('7.3', table_7_3), ('7.4', table_7_4), ('7.5', table_7_5),
-                                            ('7.6', table_7_6), ('7.7', table_7_7), ('7.12', table_7_12),
-                                            ('7.13', table_7_13), ('7.15', table_7_15))}
+TABLES = {
+    key: _cached(fn)
+    for key, fn in (
+        ('7.3', table_7_3),
+        ('7.4', table_7_4),
+        ('7.5', table_7_5),
+        ('7.6', table_7_6),
+        ('7.7', table_7_7),
+        ('7.12', table_7_12),
+        ('7.13', table_7_13),
+        ('7.15', table_7_15),
+    )
+}
 TABLE_TITLES = {
     '7.3': 'Table 7.3  Pole placement, white-box model: varying the real part β1',
     '7.4': 'Table 7.4  Pole placement, white-box model: varying the imaginary part β2',
@@ -289,14 +366,21 @@ def format_table(key, rows) -> str:
         for k in row.paper:
             p, o = row.paper[k], row.ours[k]
             diff = o - p if (math.isfinite(p) and math.isfinite(o)) else math.nan
-            lines.append(f'      {METRIC_LABELS[k]:<4} paper {_fmt(p):>10}   ours {_fmt(o):>10}   '
-                         f'diff {_fmt(diff):>10}')
+            lines.append(
+                f'      {METRIC_LABELS[k]:<4} paper {_fmt(p):>10}   ours {_fmt(o):>10}   diff {_fmt(diff):>10}'
+            )
         for n in row.notes:
             lines.append(f'      note: {NOTES[n]}')
     return '\n'.join(lines)
 
 
 def row_to_json(row: Row) -> dict:
-    return {'label': row.label, 'K_paper': list(row.K_paper), 'K': list(row.K),
-            'closed_loop_poles': [[p.real, p.imag] for p in row.poles],
-            'paper': row.paper, 'ours': row.ours, 'notes': [NOTES[n] for n in row.notes]}
+    return {
+        'label': row.label,
+        'K_paper': list(row.K_paper),
+        'K': list(row.K),
+        'closed_loop_poles': [[p.real, p.imag] for p in row.poles],
+        'paper': row.paper,
+        'ours': row.ours,
+        'notes': [NOTES[n] for n in row.notes],
+    }

@@ -44,6 +44,7 @@ def _controller_loop(kind):
         update = ctl.update
         for k in range(n):
             update(0.001 * (k % 1000), 1.0)
+
     return run
 
 

@@ -6,6 +6,7 @@ T_s = 65 ms with 3 mm noise. Prints seconds per window, the combined estimate an
 
     ./tools/with_env .venv/bin/python ros_ws/src/altitude_control/benchmarks/bench_online_delay.py
 """
+
 import time
 
 import numpy as np
@@ -42,13 +43,17 @@ def run(fit_step, data, repeats=3):
 def main():
     data = record()
     base, _ = run(0.002, data)
-    print(f'{"fit_step [s]":>12} {"s/window":>9} {"ratio":>6} {"T_d [s]":>8} {"error [ms]":>10} '
-          f'{"95 % half-width [ms]":>20} {"K_g":>6}')
+    print(
+        f'{"fit_step [s]":>12} {"s/window":>9} {"ratio":>6} {"T_d [s]":>8} {"error [ms]":>10} '
+        f'{"95 % half-width [ms]":>20} {"K_g":>6}'
+    )
     for step in (0.002, 0.005, 0.01, 0.0325):
         cost, e = run(step, data)
         half = 0.5 * (e.delay_ci95[1] - e.delay_ci95[0])
-        print(f'{step:12.4f} {cost:9.3f} {cost / base:6.2f} {e.delay:8.4f} {1e3 * (e.delay - DELAY):10.2f} '
-              f'{1e3 * half:20.2f} {e.gain:6.3f}')
+        print(
+            f'{step:12.4f} {cost:9.3f} {cost / base:6.2f} {e.delay:8.4f} {1e3 * (e.delay - DELAY):10.2f} '
+            f'{1e3 * half:20.2f} {e.gain:6.3f}'
+        )
 
 
 if __name__ == '__main__':

@@ -12,6 +12,7 @@ by other work.
 
     ./tools/with_env .venv/bin/python ros_ws/src/altitude_control/benchmarks/bench_robustness.py [--samples N]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,8 +27,15 @@ from altitude_control.robustness.study import StudySpec, parse_axis
 
 
 def study(samples: int) -> StudySpec:
-    return StudySpec(controller='pv', plant='reduced', axes=[parse_axis('delay=0.0:1.0'),
-                     parse_axis('plant_gain=0.3:3.0')], samples=samples, seed=1, duration=20.0, task_size=512)
+    return StudySpec(
+        controller='pv',
+        plant='reduced',
+        axes=[parse_axis('delay=0.0:1.0'), parse_axis('plant_gain=0.3:3.0')],
+        samples=samples,
+        seed=1,
+        duration=20.0,
+        task_size=512,
+    )
 
 
 def python_control_per_sample(spec: StudySpec, count: int) -> float:
@@ -52,17 +60,23 @@ def main(argv=None) -> int:
     parser.add_argument('--samples', type=int, default=32768)
     args = parser.parse_args(argv)
     spec = study(args.samples)
-    print(f'study: {spec.controller} on {spec.plant}, {spec.n_samples} samples in {spec.n_tasks} tasks of '
-          f'{spec.samples_per_task}, {spec.duration:g} s each at T_s = {spec.control_period} s')
-    print(f'load average before: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} '
-          f'({os.cpu_count()} cores)')
+    print(
+        f'study: {spec.controller} on {spec.plant}, {spec.n_samples} samples in {spec.n_tasks} tasks of '
+        f'{spec.samples_per_task}, {spec.duration:g} s each at T_s = {spec.control_period} s'
+    )
+    print(
+        f'load average before: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} '
+        f'({os.cpu_count()} cores)'
+    )
     runs = {}
     for workers in (1, 2):
         fig = engine.run_study(spec, engine.MemoryStore(), workers=workers, progress=False)
         runs[workers] = fig
-        print(f'dask LocalCluster, {workers} worker(s): {fig["samples_per_s"]:8.1f} samples/s  '
-              f'(run {fig["run_time_s"]:.1f} s, cluster start {fig["cluster_start_s"]:.1f} s, '
-              f'task overhead {100 * fig["task_overhead"]:.2f} %)')
+        print(
+            f'dask LocalCluster, {workers} worker(s): {fig["samples_per_s"]:8.1f} samples/s  '
+            f'(run {fig["run_time_s"]:.1f} s, cluster start {fig["cluster_start_s"]:.1f} s, '
+            f'task overhead {100 * fig["task_overhead"]:.2f} %)'
+        )
     tasks = range(min(spec.n_tasks, 4))
     n_loop = sum(spec.task_range(t)[1] - spec.task_range(t)[0] for t in tasks)
     t0 = time.perf_counter()
@@ -73,13 +87,17 @@ def main(argv=None) -> int:
     pc_rate = python_control_per_sample(spec, 12)
     print(f'python-control input_output_response per sample (12 samples): {pc_rate:8.2f} samples/s')
     speedup = runs[2]['samples_per_s'] / runs[1]['samples_per_s']
-    print(f'speed-up 1 -> 2 workers: {speedup:.2f}x (target 1.7x: {"OK" if speedup >= 1.7 else "BELOW"}), '
-          f'parallel efficiency {100 * speedup / 2:.1f} %')
+    print(
+        f'speed-up 1 -> 2 workers: {speedup:.2f}x (target 1.7x: {"OK" if speedup >= 1.7 else "BELOW"}), '
+        f'parallel efficiency {100 * speedup / 2:.1f} %'
+    )
     worst = max(runs[w]['task_overhead'] for w in runs)
     print(f'task overhead: {100 * worst:.2f} % at worst (target 5 %: {"OK" if worst < 0.05 else "ABOVE"})')
-    print(f'ratios: 1 worker / plain loop {runs[1]["samples_per_s"] / loop_rate:.2f}x, 2 workers / plain loop '
-          f'{runs[2]["samples_per_s"] / loop_rate:.2f}x, 2 workers / python-control per sample '
-          f'{runs[2]["samples_per_s"] / pc_rate:.0f}x, batch loop / python-control {loop_rate / pc_rate:.0f}x')
+    print(
+        f'ratios: 1 worker / plain loop {runs[1]["samples_per_s"] / loop_rate:.2f}x, 2 workers / plain loop '
+        f'{runs[2]["samples_per_s"] / loop_rate:.2f}x, 2 workers / python-control per sample '
+        f'{runs[2]["samples_per_s"] / pc_rate:.0f}x, batch loop / python-control {loop_rate / pc_rate:.0f}x'
+    )
     print(f'load average after: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}')
     return 0
 

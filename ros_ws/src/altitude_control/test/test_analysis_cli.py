@@ -1,4 +1,5 @@
 """altitude_analyze subcommands: one JSON object each, keys as specified."""
+
 import json
 
 import numpy as np
@@ -13,10 +14,32 @@ def run_json(capsys, *argv):
 
 
 def test_delay_lambert_json(capsys, tmp_path):
-    out = run_json(capsys, 'delay', 'lambert', '--overshoot', '2.3', '--peak-time', '3.055',
-                   '--kp', '1.31', '--plot', str(tmp_path / 'l.png'))
-    for key in ('zeta', 'omega_n', 'dominant_roots', 'delay', 'exact', 'residual', 'joint_delay',
-                'joint_gain', 'branch', 'partial_matches', 'explanation'):
+    out = run_json(
+        capsys,
+        'delay',
+        'lambert',
+        '--overshoot',
+        '2.3',
+        '--peak-time',
+        '3.055',
+        '--kp',
+        '1.31',
+        '--plot',
+        str(tmp_path / 'l.png'),
+    )
+    for key in (
+        'zeta',
+        'omega_n',
+        'dominant_roots',
+        'delay',
+        'exact',
+        'residual',
+        'joint_delay',
+        'joint_gain',
+        'branch',
+        'partial_matches',
+        'explanation',
+    ):
         assert key in out
     assert out['exact'] is False
     assert out['dominant_roots'][0] == pytest.approx([-1.2348, 1.0283], abs=1e-4)
@@ -34,8 +57,9 @@ def test_roots_json_and_plot(capsys, tmp_path):
 
 
 def test_roots_matrix_form(capsys):
-    out = run_json(capsys, 'roots', '--A0', '[[0,1],[0,-7.6687]]', '--A1', '[[0,0],[-9.4944,0]]',
-                   '--td', '0.37', '--count', '2')
+    out = run_json(
+        capsys, 'roots', '--A0', '[[0,1],[0,-7.6687]]', '--A1', '[[0,0],[-9.4944,0]]', '--td', '0.37', '--count', '2'
+    )
     assert complex(*out['roots'][0]) == pytest.approx(-1.2576 + 1.8814j, abs=2e-4)
     assert out['verification']['proved'] is True
 
@@ -60,6 +84,7 @@ def test_sysid_bags(capsys, tmp_path):
     import control
     from quad_sim.altitude_plants import reduced_second_order
     from altitude_control.analysis.bags import write_altitude_bag
+
     rng = np.random.default_rng(0)
     bags = []
     for k in range(3):
@@ -83,24 +108,46 @@ def test_bad_matrix_and_unstable_nominal(capsys):
 
 
 def test_stability_radius_parameter_case_table_7_16(capsys):
-    out = run_json(capsys, 'stability-radius', '--preset', 'second-order', '--perturb', 'AB',
-                   '--delta-kg', '-0.2', '--delta-tau', '-0.01')
+    out = run_json(
+        capsys,
+        'stability-radius',
+        '--preset',
+        'second-order',
+        '--perturb',
+        'AB',
+        '--delta-kg',
+        '-0.2',
+        '--delta-tau',
+        '-0.01',
+    )
     c = out['parameter_case']
     assert c['norm'] == pytest.approx(1.5272, abs=6e-4)
     assert c['guaranteed_stable'] is False and c['stable'] is True
 
 
 def test_custom_matrices_equal_preset(capsys):
-    out = run_json(capsys, 'stability-radius', '--A', '[[0,1],[0,-7.668711656441719]]',
-                   '--B', '[[0,0],[-9.494486196319018,0]]', '--FA', '[[1,0],[0,1]]', '--FB', '[[1,0],[0,1]]',
-                   '--td', '0.37')
+    out = run_json(
+        capsys,
+        'stability-radius',
+        '--A',
+        '[[0,1],[0,-7.668711656441719]]',
+        '--B',
+        '[[0,0],[-9.494486196319018,0]]',
+        '--FA',
+        '[[1,0],[0,1]]',
+        '--FB',
+        '[[1,0],[0,1]]',
+        '--td',
+        '0.37',
+    )
     assert out['radius'] == pytest.approx(0.5494, abs=6e-5)
 
 
 def test_report_subset_writes_markdown(capsys, tmp_path):
     md = tmp_path / 'v.md'
-    out = run_json(capsys, 'report', '--out-dir', str(tmp_path / 'fig'), '--markdown', str(md),
-                   '--sections', 'uncertainty')
+    out = run_json(
+        capsys, 'report', '--out-dir', str(tmp_path / 'fig'), '--markdown', str(md), '--sections', 'uncertainty'
+    )
     assert all(v['verdict'] in ('reproduced', 'discrepancy') for v in out['verdicts'])
     text = md.read_text()
     assert '| (3.117)-(3.118) |' in text and '±0.4932' in text
@@ -121,14 +168,16 @@ def test_report_markdown_is_deterministic_and_matches_the_tracked_file(tmp_path,
     (without figures, to save time) gives the same text up to the list of figures."""
     from pathlib import Path
     from altitude_control.analysis import report
+
     tracked = Path(__file__).resolve().parents[4] / 'docs' / 'analysis_verdicts.md'
     md = tmp_path / 'verdicts.md'
     assert main(['report', '--out-dir', str(tmp_path / 'fig'), '--markdown', str(md)]) == 0
     capsys.readouterr()
     first = md.read_text(encoding='utf-8')
     assert '-0.0000' not in first
-    assert first == tracked.read_text(encoding='utf-8'), \
+    assert first == tracked.read_text(encoding='utf-8'), (
         'docs/analysis_verdicts.md is stale: regenerate it with the report command'
+    )
     second = report.markdown(report.run(None))
     assert second == first.split('\n## Figures\n')[0]
 
@@ -138,11 +187,15 @@ def _flight(seed=0, offset_from=None):
     held by a +0.3 m/s command (a payload's input disturbance, which (3.116) has no term for)."""
     import control
     from quad_sim.altitude_plants import reduced_second_order
+
     rng = np.random.default_rng(seed)
     t = np.arange(0, 20, 0.065)
     u = np.clip(np.sin(0.8 * t + seed), -1, 1)
-    y = 1.0 + control.forced_response(control.sample_system(reduced_second_order(0.9451, 0.1304), 0.065),
-                                      t, u).outputs + rng.normal(0, 1e-3, len(t))
+    y = (
+        1.0
+        + control.forced_response(control.sample_system(reduced_second_order(0.9451, 0.1304), 0.065), t, u).outputs
+        + rng.normal(0, 1e-3, len(t))
+    )
     if offset_from is not None:
         late = t >= offset_from
         u[late], y[late] = 0.3, y[late][0]
@@ -151,6 +204,7 @@ def _flight(seed=0, offset_from=None):
 
 def test_sysid_on_a_bag_of_two_drones_asks_for_the_namespace(capsys, tmp_path):
     from altitude_control.analysis.bags import write_altitude_bag
+
     t, u, y = _flight()
     bag = str(write_altitude_bag(tmp_path / 'two', t, altitude=y, command=u, namespace=['/pv', '/pv_mrac']))
     assert main(['sysid', bag]) == 2
@@ -166,6 +220,7 @@ def test_sysid_on_a_bag_of_two_drones_asks_for_the_namespace(capsys, tmp_path):
 def test_sysid_text_never_prints_none_and_explains_a_poor_fit(capsys, tmp_path):
     from altitude_control.analysis import sysid
     from altitude_control.analysis.bags import write_altitude_bag
+
     t, u, y = _flight(offset_from=10.0)
     bag = str(write_altitude_bag(tmp_path / 'payload', t, altitude=y, command=u, namespace='/ardrone'))
     assert main(['sysid', bag]) == 0
@@ -173,8 +228,15 @@ def test_sysid_text_never_prints_none_and_explains_a_poor_fit(capsys, tmp_path):
     assert 'None' not in text and 'poor fit' in text
     assert 'the altitude holds with a command of +0.30 m/s' in text and 'input disturbance' in text
     # an ARX model with a discrete pole on the negative real axis has no ZOH equivalent: said so, with the poles
-    arx = {'continuous_num': None, 'continuous_den': None, 'a': (0.5, -0.24), 'fit_percent': 99.0,
-           'simulation_fit_percent': 80.0, 'fpe': 1e-5, 'mse': 1e-5}
+    arx = {
+        'continuous_num': None,
+        'continuous_den': None,
+        'a': (0.5, -0.24),
+        'fit_percent': 99.0,
+        'simulation_fit_percent': 80.0,
+        'fpe': 1e-5,
+        'mse': 1e-5,
+    }
     lines = sysid.describe_flight('b', arx, {'Kg': 0.9, 'tau': 0.13, 'fit_percent': 95.0}, 100, 0.065)
     assert len(lines) == 1 and 'None' not in lines[0]
     assert 'no continuous-time equivalent (discrete poles -0.800, +0.300' in lines[0]

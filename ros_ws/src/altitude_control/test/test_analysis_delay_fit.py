@@ -1,4 +1,5 @@
 """Delay fit of the saturated P loop (3.106): arrays, Tables 7.8–7.9, and a rosbag2 round trip."""
+
 import json
 
 import numpy as np
@@ -30,6 +31,7 @@ def test_table_7_8_saturation_effect():
 
 def test_simulation_matches_exact_method_of_steps():
     from altitude_control.analysis.delay_fit import p_loop_step_exact
+
     t = np.arange(0, 7.0 + 1e-9, 0.005)
     for kp, td in ((1.31, 5 * TS), (3.0, 4 * TS)):
         exact = p_loop_step_exact(t, kp, td)
@@ -43,14 +45,15 @@ def test_simulation_converges():
     t = np.arange(0, 4.0 + 1e-9, 0.005)
     z = [simulate_p_loop(t, np.ones_like(t), 1.31, 0.37, 1.0, None, step=h) for h in (0.005, 0.0025, 0.00125, 0.0001)]
     e = [np.max(np.abs(zi - z[-1])) for zi in z[:-1]]
-    assert e[0] < 1e-5 and e[0] / e[1] > 3.5 and e[1] / e[2] > 3.5    # second order, across the step
+    assert e[0] < 1e-5 and e[0] / e[1] > 3.5 and e[1] / e[2] > 3.5  # second order, across the step
 
 
 def test_experimental_method_reproduces_0_368_and_needs_lower_gain_for_t_p():
     from altitude_control.analysis.delay_fit import match_transient
+
     m = match_transient(2.3, 3.055, 1.31, step=0.004, duration=7.0)
-    assert m.delay_from_overshoot == pytest.approx(0.368, abs=0.002)        # §7.3.1
-    assert m.peak_time_at_that_delay == pytest.approx(2.08, abs=0.03)       # Table 7.9, not 3.055
+    assert m.delay_from_overshoot == pytest.approx(0.368, abs=0.002)  # §7.3.1
+    assert m.peak_time_at_that_delay == pytest.approx(2.08, abs=0.03)  # Table 7.9, not 3.055
     assert m.joint_success and m.joint_gain < 0.75 and m.joint_delay > 0.5
 
 
@@ -75,14 +78,16 @@ def test_fit_recovers_delay_and_gain_with_confidence():
 
 def test_bag_round_trip_with_namespace(tmp_path):
     t, r, z = _record(0.3, 1.0, seed=1)
-    bag = write_altitude_bag(tmp_path / 'p_step', t, setpoint=r, altitude=z, command=1.31 * (r - z),
-                             namespace='/ardrone')
+    bag = write_altitude_bag(
+        tmp_path / 'p_step', t, setpoint=r, altitude=z, command=1.31 * (r - z), namespace='/ardrone'
+    )
     rec = read_altitude_bag(bag)
     assert rec.topics['altitude'] == '/ardrone/sonar_height'
     assert np.allclose(rec.series['altitude'][1], z)
     from altitude_control.analyze_cli import main
     import contextlib
     import io
+
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         assert main(['delay', 'fit', str(bag), '--kp', '1.31', '--json']) == 0
@@ -93,6 +98,7 @@ def test_bag_round_trip_with_namespace(tmp_path):
 
 def test_missing_bag_is_a_clear_error(tmp_path, capsys):
     from altitude_control.analyze_cli import main
+
     assert main(['delay', 'fit', str(tmp_path / 'nope'), '--json']) == 2
     assert 'bag not found' in json.loads(capsys.readouterr().out)['error']
 
@@ -113,7 +119,7 @@ def test_corrupt_bag_and_missing_topics_are_clear_errors(tmp_path):
 def test_invalid_ranges_are_dropped_and_counted(tmp_path):
     t = np.arange(0, 1, 0.065)
     z = np.linspace(0, 1, len(t))
-    z[3], z[5] = np.inf, np.nan          # REP 117: +inf no return, NaN invalid
+    z[3], z[5] = np.inf, np.nan  # REP 117: +inf no return, NaN invalid
     rec = read_altitude_bag(write_altitude_bag(tmp_path / 'r', t, altitude=z))
     assert rec.dropped['altitude'] == 2
     assert len(rec.series['altitude'][1]) == len(t) - 2

@@ -1,9 +1,15 @@
 """Lambert-W delay estimate (§3.2.4.1, §7.3.2)."""
+
 import numpy as np
 import pytest
 
-from altitude_control.analysis.lambert_delay import (damping_from_transient, delay_from_real_root,
-                                                     dominant_roots, estimate_delay, lambert_root)
+from altitude_control.analysis.lambert_delay import (
+    damping_from_transient,
+    delay_from_real_root,
+    dominant_roots,
+    estimate_delay,
+    lambert_root,
+)
 
 
 def test_step_one_two_reproduce_section_7_3_2():
@@ -37,9 +43,9 @@ def test_joint_delay_and_gain_exact():
 
 
 def test_round_trip_exact_when_root_is_consistent():
-    s = lambert_root(0.0, -1.31, 0.37, 0)          # true root of the P loop with Td = 0.37
+    s = lambert_root(0.0, -1.31, 0.37, 0)  # true root of the P loop with Td = 0.37
     zeta = -s.real / abs(s)
-    mo = 100 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta ** 2))
+    mo = 100 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2))
     tp = np.pi / s.imag
     e = estimate_delay(mo, tp, 1.31)
     assert e.exact and e.delay == pytest.approx(0.37, abs=1e-7)
@@ -48,7 +54,7 @@ def test_round_trip_exact_when_root_is_consistent():
 
 def test_real_root_branch_and_bad_input():
     T = 0.1
-    s = lambert_root(0.0, -1.31, T, 0).real       # one real dominant root: T K_P < 1/e
+    s = lambert_root(0.0, -1.31, T, 0).real  # one real dominant root: T K_P < 1/e
     assert delay_from_real_root(s, 1.31) == pytest.approx(T)
     with pytest.raises(ValueError):
         estimate_delay(0.0, 3.0, 1.31)

@@ -1,16 +1,27 @@
 """Real stability radius (§5.5.1, Tables 3.1, 5.1, 7.16)."""
+
 import numpy as np
 import pytest
 
 from altitude_control.analysis.dde_roots import rightmost_roots, second_order_p_loop
-from altitude_control.analysis.stability_radius import (first_order_preset, mu_real,
-                                                        perturbation_norm_from_parameters,
-                                                        real_stability_radius, second_order_preset)
+from altitude_control.analysis.stability_radius import (
+    first_order_preset,
+    mu_real,
+    perturbation_norm_from_parameters,
+    real_stability_radius,
+    second_order_preset,
+)
 
 
-@pytest.mark.parametrize('preset,perturb,expected', [
-    (second_order_preset, 'A', 0.7769), (second_order_preset, 'B', 0.7769),
-    (second_order_preset, 'AB', 0.5494), (first_order_preset, 'AB', 0.8755)])
+@pytest.mark.parametrize(
+    'preset,perturb,expected',
+    [
+        (second_order_preset, 'A', 0.7769),
+        (second_order_preset, 'B', 0.7769),
+        (second_order_preset, 'AB', 0.5494),
+        (first_order_preset, 'AB', 0.8755),
+    ],
+)
 def test_radius_reproduces_section_5_5_1(preset, perturb, expected):
     res = real_stability_radius(preset(perturb))
     assert res.radius == pytest.approx(expected, abs=6e-5)
@@ -24,7 +35,7 @@ def test_radius_reproduces_section_5_5_1(preset, perturb, expected):
 
 def test_first_order_b_only_radius_is_the_gain_itself():
     res = real_stability_radius(first_order_preset('B'))
-    assert res.radius == pytest.approx(1.31 * 0.9451)      # K_g -> 0: root reaches s = 0
+    assert res.radius == pytest.approx(1.31 * 0.9451)  # K_g -> 0: root reaches s = 0
     assert res.verification['passed']
 
 
@@ -35,6 +46,7 @@ def test_mu_real_scalar_and_real_matrix():
     mu, g = mu_real(M)
     # brute force: the minimum-norm real Δ making I - ΔM singular is 1/μ
     from altitude_control.analysis.stability_radius import worst_perturbation
+
     D = worst_perturbation(M, mu, g)
     assert abs(np.linalg.det(np.eye(2) - D @ M)) < 1e-8
     assert np.linalg.norm(D, 2) == pytest.approx(1 / mu, rel=1e-6)

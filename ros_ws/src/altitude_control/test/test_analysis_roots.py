@@ -1,9 +1,16 @@
 """Characteristic roots of the PV loop (3.111) and the second-order P loop (3.127): Table 7.11."""
+
 import numpy as np
 import pytest
 
-from altitude_control.analysis.dde_roots import (DelaySystem, argument_principle_count, modulus_bound,
-                                                 pv_loop, rightmost_roots, second_order_p_loop)
+from altitude_control.analysis.dde_roots import (
+    DelaySystem,
+    argument_principle_count,
+    modulus_bound,
+    pv_loop,
+    rightmost_roots,
+    second_order_p_loop,
+)
 
 # Table 7.11 (K_P = 2, T_d = 0.37); K_v = 0.3 listed as -3.25 ± 24.75j, see test below
 TABLE_7_11 = {0.0: -1.42 + 3.07j, 0.1: -1.98 + 3.25j, 0.5: -1.84 + 6.98j, 0.7: -0.89 + 7.47j}
@@ -14,8 +21,8 @@ def test_table_7_11_rightmost_roots(kv, expected):
     res = rightmost_roots(pv_loop(2.0, kv, 0.37))
     assert abs(res.roots[0] - expected) < 0.006
     assert res.roots[1] == pytest.approx(np.conj(res.roots[0]))
-    assert res.verified                              # argument principle proves nothing is further right
-    assert np.all(np.diff(res.roots.real) <= 1e-9)   # decreasing real part
+    assert res.verified  # argument principle proves nothing is further right
+    assert np.all(np.diff(res.roots.real) <= 1e-9)  # decreasing real part
     assert np.all(res.residuals < 1e-9)
 
 
@@ -44,6 +51,7 @@ def test_brute_force_winding_agrees_with_found_roots():
 
 def test_retarded_p_loop_matches_lambert_w():
     from scipy.special import lambertw
+
     sys = pv_loop(1.31, 0.0, 0.37)
     res = rightmost_roots(sys)
     assert res.roots[0] == pytest.approx(complex(lambertw(-1.31 * 0.37) / 0.37), abs=1e-10)

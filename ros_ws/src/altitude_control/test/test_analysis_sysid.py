@@ -1,4 +1,5 @@
 """System identification (§3.2.6) on data simulated with known parameters."""
+
 import control
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ def _input(t, phase=0.0):
 def test_t_interval_reproduces_3_117_3_118():
     # (3.117)-(3.118): s = 0.6895, 0.0955 with N = 10 → ±0.4932, ±0.0683 (t_{9,95} = 2.262)
     from scipy import stats
+
     t = stats.t.ppf(0.975, 9)
     assert t == pytest.approx(2.262, abs=5e-4)
     assert t * 0.6895 / np.sqrt(10) == pytest.approx(0.4932, abs=1e-4)
@@ -51,8 +53,8 @@ def test_arx_with_small_noise_reports_fit_fpe_mse():
 def test_reduced_model_intervals_cover_true_values():
     """Ten simulated flights with K_g, τ scattered around known means: the 95 % t-intervals of
     (3.117)-(3.118) contain the true means."""
-    rng = np.random.default_rng(7)          # measurement noise
-    pop = np.random.default_rng(2015)       # flight-to-flight parameter scatter
+    rng = np.random.default_rng(7)  # measurement noise
+    pop = np.random.default_rng(2015)  # flight-to-flight parameter scatter
     kg_true, tau_true = 0.9451, 0.1304
     models = []
     for k in range(10):
@@ -94,7 +96,7 @@ def test_resample_of_irregular_commands_does_not_bias_the_lag():
     u_cmd = np.where((np.arange(len(t_cmd)) // 14) % 2 == 0, 0.4, -0.4)
     held = u_cmd[np.clip(np.searchsorted(t_cmd, t, side='right') - 1, 0, None)]
     y = sysid.simulate_reduced(held, NOMINAL_KG, NOMINAL_TAU, fine, y0=1.0)
-    t_y = np.arange(0.0, 10.0, 0.065) + 0.013           # the sonar's own schedule
+    t_y = np.arange(0.0, 10.0, 0.065) + 0.013  # the sonar's own schedule
     y_s = np.interp(t_y, t, y)
     _, u, yy = sysid.resample(t_cmd, u_cmd, t_y, y_s, 0.065)
     model = sysid.fit_reduced(u, yy, 0.065)

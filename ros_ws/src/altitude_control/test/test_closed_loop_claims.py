@@ -25,8 +25,15 @@ def test_mrac_alone_does_not_stabilise_the_double_integrator(gamma):
 
 def test_pd_mrac_stabilises_the_double_integrator():
     """Figures 7.11–7.13: the PD (HPF ω_f = 100 rad/s) + MRAC settles, with the MRAC adapting."""
-    ctl = c.PDMRACController(**WB_PD, gamma=10.0, natural_frequency=WB_WN, damping=WB_ZETA,
-                             output_limit=WHITE_BOX_LIMIT, filter_frequency=100.0, use_measured_velocity=False)
+    ctl = c.PDMRACController(
+        **WB_PD,
+        gamma=10.0,
+        natural_frequency=WB_WN,
+        damping=WB_ZETA,
+        output_limit=WHITE_BOX_LIMIT,
+        filter_frequency=100.0,
+        use_measured_velocity=False,
+    )
     res = closed_loop.simulate(ctl, design.plant_model('white_box'), duration=10.0)
     assert res.is_stable(tolerance=0.01)
     m = res.metrics(window=4.94)
@@ -38,8 +45,15 @@ def test_pd_mrac_at_the_gammas_of_table_7_7_diverges_here():
     """Contradiction pinned: Table 7.7 reports a settled PD-MRAC for 1250 ≲ γ ≲ 4210. With the
     MIT rule (3.105) as printed, the additive PD-MRAC is stable here only for γ ≲ 30 (at
     Ts = 0.065 s); at γ = 1250 θ grows to a few hundred and the loop oscillates."""
-    ctl = c.PDMRACController(**WB_PD, gamma=1250.0, natural_frequency=WB_WN, damping=WB_ZETA,
-                             output_limit=WHITE_BOX_LIMIT, filter_frequency=100.0, use_measured_velocity=False)
+    ctl = c.PDMRACController(
+        **WB_PD,
+        gamma=1250.0,
+        natural_frequency=WB_WN,
+        damping=WB_ZETA,
+        output_limit=WHITE_BOX_LIMIT,
+        filter_frequency=100.0,
+        use_measured_velocity=False,
+    )
     res = closed_loop.simulate(ctl, design.plant_model('white_box'), duration=10.0)
     assert not res.is_stable()
     assert np.nanmax(np.abs(res.theta)) > 100
@@ -114,10 +128,10 @@ def test_table_7_15_settling_time_with_the_pv_gains(delay):
 def test_every_node_default_flies_the_drone_models_with_the_delay(kind):
     """The node's defaults (config) settle every drone model with Td = 0.37 s and ±1 m/s."""
     from altitude_control.node_defaults import controller_from_parameters, DEFAULTS
+
     for plant in ('first_order', 'reduced', 'black_box'):
         ctl = controller_from_parameters(dict(DEFAULTS, controller=kind))
-        res = closed_loop.simulate(ctl, design.plant_model(plant), duration=15.0, delay=0.37,
-                                   velocity_feedback=False)
+        res = closed_loop.simulate(ctl, design.plant_model(plant), duration=15.0, delay=0.37, velocity_feedback=False)
         assert res.is_stable(tolerance=0.02), (kind, plant)
 
 

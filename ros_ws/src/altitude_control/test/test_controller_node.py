@@ -35,18 +35,37 @@ def _field(msg: ControllerState, name: str) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('controller,delay,source,model', [
-    ('pv', 0.0, 'sonar_height', 'arx2'), ('pv', 0.37, 'sonar_height', 'arx2'),
-    ('pv_mrac', 0.0, 'sonar_height', 'arx2'), ('pv_mrac', 0.37, 'sonar_height', 'arx2'),
-    ('pv', 0.37, 'odom', 'arx2'), ('pv_mrac', 0.37, 'sonar_height', 'nonlinear')])
+@pytest.mark.parametrize(
+    'controller,delay,source,model',
+    [
+        ('pv', 0.0, 'sonar_height', 'arx2'),
+        ('pv', 0.37, 'sonar_height', 'arx2'),
+        ('pv_mrac', 0.0, 'sonar_height', 'arx2'),
+        ('pv_mrac', 0.37, 'sonar_height', 'arx2'),
+        ('pv', 0.37, 'odom', 'arx2'),
+        ('pv_mrac', 0.37, 'sonar_height', 'nonlinear'),
+    ],
+)
 def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, delay, source, model):
-    sim = launcher.run('quad_sim', 'quad_sim_node',
-                       params={'model': model, 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR,
-                               **SI_DRONE})
-    ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'use_sim_time': True, 'controller': controller, 'mission': MISSION[model],
-                               'mission_tolerance': 0.05, 'land_at_end': True, 'altitude_source': source,
-                               'velocity_source': 'odom' if source == 'odom' else 'hpf', **SI_CONTROLLER})
+    sim = launcher.run(
+        'quad_sim',
+        'quad_sim_node',
+        params={'model': model, 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR, **SI_DRONE},
+    )
+    ctl = launcher.run(
+        'altitude_control',
+        'altitude_controller',
+        params={
+            'use_sim_time': True,
+            'controller': controller,
+            'mission': MISSION[model],
+            'mission_tolerance': 0.05,
+            'land_at_end': True,
+            'altitude_source': source,
+            'velocity_source': 'odom' if source == 'odom' else 'hpf',
+            **SI_CONTROLLER,
+        },
+    )
     sim.wait_for_output('ready', timeout=20)
     ctl.wait_for_output('ready', timeout=20)
     states = probe.subscribe(FlightState, 'state')
@@ -80,8 +99,10 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
         t_end = t[idx[-1]]
         dwell = [abs(z[i] - target) for i in idx if t[i] >= t_end - 1.0]  # the last second at the waypoint
         assert dwell and max(dwell) <= DWELL_TOLERANCE, (target, max(dwell))
-        print(f'{controller} Td={delay} {source} {model}: waypoint {target} m, max |error| over the last dwell second '
-              f'{max(dwell):.4f} m, peak altitude {max(z):.3f} m')
+        print(
+            f'{controller} Td={delay} {source} {model}: waypoint {target} m, max |error| over the last dwell second '
+            f'{max(dwell):.4f} m, peak altitude {max(z):.3f} m'
+        )
         if controller == 'pv_mrac':
             assert all(math.isfinite(_field(msgs[i], 'theta1')) for i in idx)
     assert sum(1 for m in progress.snapshot() if m.data.startswith('dwelling')) == 2
@@ -93,8 +114,7 @@ def _set_parameter(probe, node, name, value: str):
 
 @pytest.mark.slow
 def test_stale_altitude_commands_zero_vertical_speed_and_switching_is_bumpless(launcher, probe):
-    ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'controller': 'pv', 'stale_timeout': 0.3})
+    ctl = launcher.run('altitude_control', 'altitude_controller', params={'controller': 'pv', 'stale_timeout': 0.3})
     ctl.wait_for_output('ready', timeout=20)
     sonar = probe.publisher(Range, 'sonar_height')
     setpoint = probe.publisher(Float64, 'altitude_setpoint')

@@ -39,16 +39,34 @@ def _set_double(probe, name, value, node='delay_estimator'):
 
 @pytest.mark.slow
 def test_published_estimate_matches_the_injected_delay(launcher, probe):
-    sim = launcher.run('quad_sim', 'quad_sim_node',
-                       params={'model': 'first_order', 'actuator_delay': ACTUATOR_DELAY,
-                               'real_time_factor': REAL_TIME_FACTOR, 'control_vz_max': 1.0})
+    sim = launcher.run(
+        'quad_sim',
+        'quad_sim_node',
+        params={
+            'model': 'first_order',
+            'actuator_delay': ACTUATOR_DELAY,
+            'real_time_factor': REAL_TIME_FACTOR,
+            'control_vz_max': 1.0,
+        },
+    )
     # ardrone_autonomy's normalized cmd_vel (the default) with the dissertation's ±1 m/s on all three
-    ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS,
-                               'control_vz_max': 1.0})
-    est = launcher.run('altitude_control', 'delay_estimator',
-                       params={'use_sim_time': True, 'kp': 1.31, 'sample_time': TS, 'window_length': 4.0,
-                               'max_windows': 3, 'control_vz_max': 1.0})
+    ctl = launcher.run(
+        'altitude_control',
+        'altitude_controller',
+        params={'use_sim_time': True, 'controller': 'p', 'p.kp': 1.31, 'sample_time': TS, 'control_vz_max': 1.0},
+    )
+    est = launcher.run(
+        'altitude_control',
+        'delay_estimator',
+        params={
+            'use_sim_time': True,
+            'kp': 1.31,
+            'sample_time': TS,
+            'window_length': 4.0,
+            'max_windows': 3,
+            'control_vz_max': 1.0,
+        },
+    )
     for proc in (sim, ctl, est):
         proc.wait_for_output('ready', timeout=20)
     sonar = probe.subscribe(Range, 'sonar_height')
@@ -72,18 +90,24 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
         probe.wait_until(lambda: sim_time() >= target, 10.0 + seconds, f'{seconds} s of simulated time')
 
     # the estimator hears the simulator (DDS discovery can take a while on a loaded machine)
-    diagnostics.wait(1, 15.0, lambda m: any(s.name.startswith('delay_estimator')
-                                            and int(_status_values(s).get('received_altitude', 0)) > 5
-                                            for s in m.status))
+    diagnostics.wait(
+        1,
+        15.0,
+        lambda m: any(
+            s.name.startswith('delay_estimator') and int(_status_values(s).get('received_altitude', 0)) > 5
+            for s in m.status
+        ),
+    )
     takeoff.publish(Empty())
     states.wait(1, 15.0, lambda m: m.label == 'hovering')
     bad_range.publish(Range(range=math.inf, radiation_type=Range.ULTRASOUND, max_range=6.0))  # REP 117
     setpoint.publish(Float64(data=math.nan))
-    setpoint.publish(Float64(data=1.0))    # the controller takes over at the take-off altitude
+    setpoint.publish(Float64(data=1.0))  # the controller takes over at the take-off altitude
     hold(1.0)
     # a step is only fitted from a settled loop (settle_tolerance 0.1 m over 0.5 s): make sure it is
-    probe.wait_until(lambda: all(abs(m.range - 1.0) < 0.05 for m in sonar.snapshot()[-8:]), 10.0,
-                     'the loop settled at 1.0 m')
+    probe.wait_until(
+        lambda: all(abs(m.range - 1.0) < 0.05 for m in sonar.snapshot()[-8:]), 10.0, 'the loop settled at 1.0 m'
+    )
     for level in (1.8, 1.0, 1.8):
         setpoint.publish(Float64(data=level))
         hold(4.5)
@@ -93,19 +117,22 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     status = final.status[0]
     delay = float(v['delay'])
     low, high = float(v['delay_ci95_low']), float(v['delay_ci95_high'])
-    print(f'injected actuator delay {ACTUATOR_DELAY} s: estimate {delay:.4f} s, 95 % [{low:.4f}, {high:.4f}], '
-          f'K_g {float(v["gain"]):.3f}, observed K_P {v.get("observed_kp")}, windows {v["windows_used"]}, '
-          f'latency {v.get("altitude_latency")}')
+    print(
+        f'injected actuator delay {ACTUATOR_DELAY} s: estimate {delay:.4f} s, 95 % [{low:.4f}, {high:.4f}], '
+        f'K_g {float(v["gain"]):.3f}, observed K_P {v.get("observed_kp")}, windows {v["windows_used"]}, '
+        f'latency {v.get("altitude_latency")}'
+    )
     assert status.level == DiagnosticStatus.OK
     assert LOW <= delay <= HIGH
-    assert low < delay < high and high - low < 0.15   # t(0.975, 2) = 4.3 × the windows' scatter (load jitter)
-    assert float(v['gain']) == pytest.approx(1.0, abs=0.15)           # (3.122): K = 1
-    assert float(v['observed_kp']) == pytest.approx(1.31, abs=0.15)    # from cmd_vel, paired on receipt times
+    assert low < delay < high and high - low < 0.15  # t(0.975, 2) = 4.3 × the windows' scatter (load jitter)
+    assert float(v['gain']) == pytest.approx(1.0, abs=0.15)  # (3.122): K = 1
+    assert float(v['observed_kp']) == pytest.approx(1.31, abs=0.15)  # from cmd_vel, paired on receipt times
     assert v['rejected_unsettled'] == '0' and v['steps_detected'] == '3'
     assert int(v['dropped_altitude']) >= 1 and v['dropped_setpoint'] == '1'
     assert delays.wait(3, 5.0)[-1].data == pytest.approx(delay, abs=1e-6)
-    diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == DiagnosticStatus.OK
-                                           for s in m.status))
+    diagnostics.wait(
+        1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == DiagnosticStatus.OK for s in m.status)
+    )
 
     # online: the simulated delay grows to 0.5 s; three more steps replace the three windows
     assert _set_double(probe, 'actuator_delay', CHANGED_DELAY, node='quad_sim').successful
@@ -113,14 +140,16 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
         setpoint.publish(Float64(data=level))
         hold(4.5)
     changed = _values(estimates.wait(1, 15.0, lambda m: _values(m).get('windows_fitted') == '6')[-1])
-    print(f'after the change to {CHANGED_DELAY} s: estimate {float(changed["delay"]):.4f} s, 95 % '
-          f'[{float(changed["delay_ci95_low"]):.4f}, {float(changed["delay_ci95_high"]):.4f}], '
-          f'windows {changed["windows_used"]}')
+    print(
+        f'after the change to {CHANGED_DELAY} s: estimate {float(changed["delay"]):.4f} s, 95 % '
+        f'[{float(changed["delay_ci95_low"]):.4f}, {float(changed["delay_ci95_high"]):.4f}], '
+        f'windows {changed["windows_used"]}'
+    )
     assert changed['windows_used'] == '3' and changed['rejected_unsettled'] == '0'
     assert CHANGED_DELAY + LOW - ACTUATOR_DELAY <= float(changed['delay']) <= CHANGED_DELAY + HIGH - ACTUATOR_DELAY
 
     # settings: an inconsistent window is refused; a new loop gain restarts the estimate
-    refused = _set_double(probe, 'window_length', 1.0)       # < min_window_length (2 s)
+    refused = _set_double(probe, 'window_length', 1.0)  # < min_window_length (2 s)
     assert not refused.successful and 'min_window_length' in refused.reason
     assert _set_double(probe, 'kp', 2.0).successful
     diagnostics.clear()

@@ -11,8 +11,16 @@ from altitude_control import design_cli
 from altitude_control.node_defaults import DEFAULTS
 from altitude_control.nodes.altitude_controller import SPEC
 
-REQUIRED = ('K', 'closed_loop_poles', 'overshoot_percent', 'peak_time', 'rise_time', 'settling_time',
-            'steady_state_error', 'control_rms')
+REQUIRED = (
+    'K',
+    'closed_loop_poles',
+    'overshoot_percent',
+    'peak_time',
+    'rise_time',
+    'settling_time',
+    'steady_state_error',
+    'control_rms',
+)
 
 
 def run_json(capsys, argv):
@@ -43,8 +51,26 @@ def test_lqr_q_diagonal_and_weight_forms_agree(capsys):
 
 def test_simulate_with_delay_and_saturation_and_plot(capsys, tmp_path):
     png = tmp_path / 'pv.png'
-    d = run_json(capsys, ['simulate', '--controller', 'pv', '--kp', '2', '--kv', '0.3', '--plant', 'first_order',
-                          '--delay', '0.37', '--saturation', '1', '--plot', str(png)])
+    d = run_json(
+        capsys,
+        [
+            'simulate',
+            '--controller',
+            'pv',
+            '--kp',
+            '2',
+            '--kv',
+            '0.3',
+            '--plant',
+            'first_order',
+            '--delay',
+            '0.37',
+            '--saturation',
+            '1',
+            '--plot',
+            str(png),
+        ],
+    )
     assert d['K'] == [2.0, 0.3] and d['delay'] == 0.37 and d['saturation'] == 1.0
     assert d['settled'] and d['overshoot_percent'] == pytest.approx(0.52, abs=0.05)  # Table 7.13 column K_v = 0.3
     assert png.stat().st_size > 10000 and png.read_bytes()[:4] == b'\x89PNG'
@@ -52,8 +78,23 @@ def test_simulate_with_delay_and_saturation_and_plot(capsys, tmp_path):
     assert m['settled'] and len(m['theta_final']) == 2
     mr = run_json(capsys, ['simulate', '--controller', 'mrac', '--plant', 'white_box', '--gamma', '1250'])
     assert not mr['settled'] and mr['saturation'] == 50.0
-    pp = run_json(capsys, ['simulate', '--controller', 'pv', '--poles=-1.5+1.2j,-1.5-1.2j', '--plant', 'white_box',
-                           '--velocity', 'measured', '--ts', '0.001', '--duration', '4.94'])
+    pp = run_json(
+        capsys,
+        [
+            'simulate',
+            '--controller',
+            'pv',
+            '--poles=-1.5+1.2j,-1.5-1.2j',
+            '--plant',
+            'white_box',
+            '--velocity',
+            'measured',
+            '--ts',
+            '0.001',
+            '--duration',
+            '4.94',
+        ],
+    )
     assert pp['overshoot_percent'] == pytest.approx(1.97, abs=0.01)
 
 

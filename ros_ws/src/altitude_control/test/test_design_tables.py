@@ -7,8 +7,12 @@ import pytest
 
 from altitude_control import design, reproduce
 
-TABLES = {'7.3': reproduce.table_7_3, '7.4': reproduce.table_7_4,
-          '7.5': reproduce.table_7_5, '7.6': reproduce.table_7_6}
+TABLES = {
+    '7.3': reproduce.table_7_3,
+    '7.4': reproduce.table_7_4,
+    '7.5': reproduce.table_7_5,
+    '7.6': reproduce.table_7_6,
+}
 
 
 @pytest.fixture(scope='module')
@@ -56,10 +60,13 @@ def test_pole_placement_places_the_poles_and_acker_equals_place():
     plant = design.plant_model('white_box')
     poles = [-1.5 + 1.2j, -1.5 - 1.2j]
     K = design.pole_placement_gains(plant, poles)
-    np.testing.assert_allclose(sorted(design.closed_loop_poles(plant, K), key=lambda p: p.imag),
-                               sorted(poles, key=lambda p: p.imag), atol=1e-9)
-    np.testing.assert_allclose(design.pole_placement_gains(plant, [-2.0, -3.0], 'place'),
-                               design.pole_placement_gains(plant, [-2.0, -3.0], 'acker'))
+    np.testing.assert_allclose(
+        sorted(design.closed_loop_poles(plant, K), key=lambda p: p.imag), sorted(poles, key=lambda p: p.imag), atol=1e-9
+    )
+    np.testing.assert_allclose(
+        design.pole_placement_gains(plant, [-2.0, -3.0], 'place'),
+        design.pole_placement_gains(plant, [-2.0, -3.0], 'acker'),
+    )
 
 
 def test_lqr_weight_forms():
@@ -97,6 +104,7 @@ def test_bad_design_input_is_rejected():
 
 def test_design_models_come_from_quad_sim():
     from quad_sim import altitude_plants
+
     reduced = design.plant_model('reduced')
     # (z, ż) coordinates of Kg/(τ s² + s): ż' = −ż/τ + Kg/τ u
     assert float(reduced.A[1, 1]) == pytest.approx(-1 / altitude_plants.NOMINAL_TAU)
@@ -108,6 +116,7 @@ def test_design_models_come_from_quad_sim():
 def test_p_and_pv_pole_placement_on_the_drone_models():
     """P on K/s places the single pole −K_p K; PV on Kg/(τs²+s) has no numerator dynamics."""
     import control
+
     K = design.pole_placement_gains(design.plant_model('first_order'), [-1.31])
     assert K == pytest.approx([1.31])
     reduced = design.plant_model('reduced')

@@ -7,9 +7,9 @@ from altitude_control.metrics import sample_grid, step_metrics
 
 
 def second_order(t, zeta=0.5, wn=2.0):
-    wd = wn * math.sqrt(1 - zeta ** 2)
+    wd = wn * math.sqrt(1 - zeta**2)
     phi = math.acos(zeta)
-    return 1 - np.exp(-zeta * wn * t) / math.sqrt(1 - zeta ** 2) * np.sin(wd * t + phi)
+    return 1 - np.exp(-zeta * wn * t) / math.sqrt(1 - zeta**2) * np.sin(wd * t + phi)
 
 
 def test_second_order_textbook_values():
@@ -17,8 +17,8 @@ def test_second_order_textbook_values():
     y = second_order(t)
     m = step_metrics(t, y, 1.0)
     zeta, wn = 0.5, 2.0
-    assert m['overshoot_percent'] == pytest.approx(100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2)), rel=1e-4)
-    assert m['peak_time'] == pytest.approx(math.pi / (wn * math.sqrt(1 - zeta ** 2)), abs=1e-3)
+    assert m['overshoot_percent'] == pytest.approx(100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)), rel=1e-4)
+    assert m['peak_time'] == pytest.approx(math.pi / (wn * math.sqrt(1 - zeta**2)), abs=1e-3)
     assert m['steady_state_error'] == pytest.approx(0.0, abs=1e-6)
     assert 1.5 < m['settling_time'] < 4.0 / (zeta * wn) + 0.5
     assert math.isnan(m['control_rms'])

@@ -33,6 +33,7 @@ class MissionClient:
 
     def __init__(self, probe, name: str = 'altitude_mission'):
         from rclpy.action import ActionClient
+
         self.probe = probe
         with probe._lock:
             self.client = ActionClient(probe.node, AltitudeMission, name)
@@ -40,8 +41,11 @@ class MissionClient:
         self.feedback: list = []
 
     def send(self, altitudes, dwell_times=(), land_at_end: bool = False):
-        goal = AltitudeMission.Goal(altitudes=[float(a) for a in altitudes],
-                                    dwell_times=[float(d) for d in dwell_times], land_at_end=land_at_end)
+        goal = AltitudeMission.Goal(
+            altitudes=[float(a) for a in altitudes],
+            dwell_times=[float(d) for d in dwell_times],
+            land_at_end=land_at_end,
+        )
         future = self.client.send_goal_async(goal, feedback_callback=lambda m: self.feedback.append(m.feedback))
         self.probe.wait_until(future.done, 20, 'the goal response')
         handle = future.result()
@@ -56,10 +60,12 @@ class MissionClient:
 
 @pytest.mark.slow
 def test_an_action_client_flies_the_mission_on_the_simulated_drone(launcher, probe):
-    sim = launcher.run('quad_sim', 'quad_sim_node', params={'actuator_delay': 0.37, 'real_time_factor': 2.0,
-                                                            **VZ_MAX})
-    ctl = launcher.run('altitude_control', 'altitude_controller',
-                       params={'use_sim_time': True, 'controller': 'pv', 'mission_tolerance': 0.05, **VZ_MAX})
+    sim = launcher.run('quad_sim', 'quad_sim_node', params={'actuator_delay': 0.37, 'real_time_factor': 2.0, **VZ_MAX})
+    ctl = launcher.run(
+        'altitude_control',
+        'altitude_controller',
+        params={'use_sim_time': True, 'controller': 'pv', 'mission_tolerance': 0.05, **VZ_MAX},
+    )
     sim.wait_for_output('ready', timeout=30)
     ctl.wait_for_output('ready', timeout=30)
     sonar = probe.subscribe(Range, 'sonar_height')
@@ -68,14 +74,14 @@ def test_an_action_client_flies_the_mission_on_the_simulated_drone(launcher, pro
     takeoff = probe.publisher(Empty, 'takeoff')
     probe.wait_for_subscriber_node('takeoff', 'quad_sim')
     takeoff.publish(Empty())
-    sonar.wait(1, WALL_TIMEOUT, lambda m: m.range > 0.9)   # take-off hovers at about 1 m
+    sonar.wait(1, WALL_TIMEOUT, lambda m: m.range > 0.9)  # take-off hovers at about 1 m
     client = MissionClient(probe)
     handle = client.send([1.5, 0.8], [1.5, 1.5], land_at_end=True)
     outcome = client.result(handle)
     result = outcome.result
     assert outcome.status == GoalStatus.STATUS_SUCCEEDED, result
     assert result.success and result.error_code == Result.NONE and result.waypoints_reached == 2
-    assert lands.wait(1, 20.0)   # land_at_end
+    assert lands.wait(1, 20.0)  # land_at_end
     feedback = client.feedback
     assert {f.current_waypoint for f in feedback} == {1, 2} and all(f.waypoint_count == 2 for f in feedback)
     assert [f.setpoint for f in feedback if f.current_waypoint == 2][-1] == pytest.approx(0.8)
@@ -83,7 +89,7 @@ def test_an_action_client_flies_the_mission_on_the_simulated_drone(launcher, pro
     # reached within mission_tolerance, then held through the dwell (the delay lets it drift a little)
     assert abs(last.error) <= 0.1 and last.error == pytest.approx(last.setpoint - last.altitude)
     times = [f.mission_time.sec + f.mission_time.nanosec * 1e-9 for f in feedback]
-    assert times == sorted(times) and times[-1] > 3.0   # two 1.5 s dwells plus the approaches, in sim time
+    assert times == sorted(times) and times[-1] > 3.0  # two 1.5 s dwells plus the approaches, in sim time
     # the controller state carries the mission for plots: waypoint index / count / altitude
     during = [m for m in states.snapshot() if m.waypoint_index > 0]
     assert {m.waypoint_index for m in during} == {1, 2} and {m.waypoint_count for m in during} == {2}
@@ -98,8 +104,10 @@ def _controller_with_constant_altitude(launcher, probe, altitude: float, **param
     sonar = probe.publisher(Range, 'sonar_height')
     probe.wait_for_subscribers(sonar)
     with probe._lock:
-        probe.node.create_timer(0.05, lambda: sonar.publish(
-            Range(range=altitude, radiation_type=Range.ULTRASOUND, min_range=0.0, max_range=6.0)))
+        probe.node.create_timer(
+            0.05,
+            lambda: sonar.publish(Range(range=altitude, radiation_type=Range.ULTRASOUND, min_range=0.0, max_range=6.0)),
+        )
     return ctl
 
 
@@ -107,7 +115,7 @@ def test_a_waypoint_that_times_out_fails_the_goal_with_the_reason_and_a_warning(
     ctl = _controller_with_constant_altitude(launcher, probe, 0.5, mission_approach_timeout=1.0)
     progress = probe.subscribe(String, 'altitude_controller/mission')
     client = MissionClient(probe)
-    handle = client.send([0.5, 1.5], [0.2, 1.0])   # the first is reached at once, the second never
+    handle = client.send([0.5, 1.5], [0.2, 1.0])  # the first is reached at once, the second never
     outcome = client.result(handle, 30.0)
     result = outcome.result
     assert outcome.status == GoalStatus.STATUS_ABORTED
@@ -136,8 +144,10 @@ def test_cancel_stop_mission_and_a_setpoint_end_a_goal_with_their_result(launche
     outcome = client.result(handle, 20.0)
     assert outcome.status == GoalStatus.STATUS_CANCELED and outcome.result.error_code == Result.CANCELED
 
-    for topic, message, reason in (('stop_mission', Empty(), 'stopped by stop_mission'),
-                                   ('altitude_setpoint', Float64(data=0.7), 'aborted by an altitude_setpoint')):
+    for topic, message, reason in (
+        ('stop_mission', Empty(), 'stopped by stop_mission'),
+        ('altitude_setpoint', Float64(data=0.7), 'aborted by an altitude_setpoint'),
+    ):
         client.feedback.clear()
         handle = client.send([1.5])
         probe.wait_until(feedback_seen, 20, f'feedback before {topic}')
@@ -159,11 +169,22 @@ def test_cancel_stop_mission_and_a_setpoint_end_a_goal_with_their_result(launche
 
 def test_ros2_action_send_goal_reaches_the_mission_action(launcher, probe, ros_env):
     _controller_with_constant_altitude(launcher, probe, 0.5)
-    MissionClient(probe)   # the server is discoverable
-    goal = subprocess.run([ROS2, 'action', 'send_goal', '/altitude_mission',
-                           'adaptive_nav_interfaces/action/AltitudeMission',
-                           '{altitudes: [0.5], dwell_times: [1.0], land_at_end: false}', '--feedback'],
-                          env=ros_env, capture_output=True, text=True, timeout=90)
+    MissionClient(probe)  # the server is discoverable
+    goal = subprocess.run(
+        [
+            ROS2,
+            'action',
+            'send_goal',
+            '/altitude_mission',
+            'adaptive_nav_interfaces/action/AltitudeMission',
+            '{altitudes: [0.5], dwell_times: [1.0], land_at_end: false}',
+            '--feedback',
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=90,
+    )
     assert goal.returncode == 0, goal.stderr
     out = goal.stdout
     assert 'Goal accepted with ID:' in out and 'current_waypoint: 1' in out

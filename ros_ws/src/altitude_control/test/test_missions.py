@@ -3,8 +3,17 @@ import math
 import pytest
 
 from altitude_control import closed_loop, design
-from altitude_control.missions import (DISSERTATION_MISSION, DONE, DWELLING, FAILED, LANDING, MissionRunner,
-                                       Waypoint, flatten_mission, parse_mission)
+from altitude_control.missions import (
+    DISSERTATION_MISSION,
+    DONE,
+    DWELLING,
+    FAILED,
+    LANDING,
+    MissionRunner,
+    Waypoint,
+    flatten_mission,
+    parse_mission,
+)
 from altitude_control.node_defaults import DEFAULTS, controller_from_parameters
 
 
@@ -22,10 +31,10 @@ def test_runner_sequence_dwell_counts_from_arrival_and_lands():
     run = MissionRunner([(1.0, 2.0), (2.0, 1.0)], tolerance=0.1)
     run.start(0.0)
     assert run.update(0.0, 0.0) == 1.0
-    assert run.update(3.0, 0.5) == 1.0           # not there yet: no dwell counted
+    assert run.update(3.0, 0.5) == 1.0  # not there yet: no dwell counted
     assert run.update(4.0, 0.95) == 1.0 and run.state == DWELLING
     assert run.update(5.9, 1.0) == 1.0
-    assert run.update(6.0, 1.0) == 2.0           # dwell of 2 s done
+    assert run.update(6.0, 1.0) == 2.0  # dwell of 2 s done
     run.update(7.0, 2.05)
     assert run.update(8.0, 2.0) is None and run.state == LANDING
     run.finish_landing()
@@ -61,7 +70,14 @@ def test_pv_and_pv_mrac_defaults_fly_the_dissertation_mission_in_simulation():
             return update(y, r, v)
 
         ctl.update = observing_update
-        res = closed_loop.simulate(ctl, design.plant_model('black_box'), duration=60.0, setpoint=setpoint,
-                                   delay=0.37, initial_altitude=0.0, velocity_feedback=False)
+        res = closed_loop.simulate(
+            ctl,
+            design.plant_model('black_box'),
+            duration=60.0,
+            setpoint=setpoint,
+            delay=0.37,
+            initial_altitude=0.0,
+            velocity_feedback=False,
+        )
         assert run.state == LANDING, (kind, run.message)
         assert res.y.max() < 2.0 * 1.05

@@ -1,13 +1,20 @@
 """Online delay estimator (altitude_control.online_delay): step detection, per-window fits of
 (3.106), the combined running estimate with its interval, and dropped-and-counted bad input."""
+
 import math
 
 import numpy as np
 import pytest
 
 from altitude_control.analysis.delay_fit import simulate_p_loop
-from altitude_control.online_delay import (PARAMETERS, EstimatorConfig, OnlineDelayEstimator,
-                                           combine_estimates, config_from_parameters, fit_window)
+from altitude_control.online_delay import (
+    PARAMETERS,
+    EstimatorConfig,
+    OnlineDelayEstimator,
+    combine_estimates,
+    config_from_parameters,
+    fit_window,
+)
 from quad_sim.drone_sim import DroneSimulator
 from robot_common.ardrone_interface import FlightState
 
@@ -56,9 +63,9 @@ def feed(estimator, *columns):
 
 def test_combine_estimates_weighting_birge_ratio_and_interval():
     m, se, ci, birge = combine_estimates([1.0, 2.0], [1.0, 2.0])
-    assert m == pytest.approx((1.0 + 2.0 / 4) / 1.25)        # weights 1 and 1/4
+    assert m == pytest.approx((1.0 + 2.0 / 4) / 1.25)  # weights 1 and 1/4
     assert birge < 1 and se == pytest.approx(1 / math.sqrt(1.25))
-    assert ci[1] - m == pytest.approx(12.706 * se, rel=1e-3)   # t(0.975, 1)
+    assert ci[1] - m == pytest.approx(12.706 * se, rel=1e-3)  # t(0.975, 1)
     # estimates scattering far beyond their errors: the error is scaled by the Birge ratio
     m, se, ci, birge = combine_estimates([0.30, 0.40, 0.35], [0.001] * 3)
     assert m == pytest.approx(0.35) and birge == pytest.approx(50.0)
@@ -99,15 +106,15 @@ def test_sampled_loop_on_the_quad_sim_plant_gives_injected_plus_sample_delay(qua
     assert 0.3 <= e.delay <= 0.3 + TS / 2
     assert e.delay == pytest.approx(0.3125, abs=0.005)
     assert e.delay_ci95[0] <= e.delay <= e.delay_ci95[1] and e.delay_ci95[1] - e.delay_ci95[0] < 0.02
-    assert e.gain == pytest.approx(1.0, abs=0.06)           # (3.122) K = 1; the hold adds a little
-    assert e.observed_kp == pytest.approx(KP, abs=0.01)      # regressed from the commands
+    assert e.gain == pytest.approx(1.0, abs=0.06)  # (3.122) K = 1; the hold adds a little
+    assert e.observed_kp == pytest.approx(KP, abs=0.01)  # regressed from the commands
 
 
 def test_observed_kp_rescues_a_wrong_configured_gain(quad_sim_record):
     t, r, z, u = quad_sim_record.T
     wrong = OnlineDelayEstimator(EstimatorConfig(kp=2.0))
     feed(wrong, t, r, z, u)
-    assert abs(wrong.estimate.delay - 0.3125) > 0.03                 # K_P error biases the delay
+    assert abs(wrong.estimate.delay - 0.3125) > 0.03  # K_P error biases the delay
     fixed = OnlineDelayEstimator(EstimatorConfig(kp=2.0, use_observed_kp=True))
     results = feed(fixed, t, r, z, u)
     assert all(res.kp_used == pytest.approx(KP, abs=0.01) for res in results)
@@ -120,13 +127,13 @@ def test_bad_samples_are_dropped_and_counted_and_do_not_change_the_estimate():
     feed(clean, t, r, z)
     est = OnlineDelayEstimator()
     for k, row in enumerate(zip(t, r, z)):
-        if k == 90:     # inside the step window
-            est.add_altitude(row[0], math.inf)      # REP 117: no return
-            est.add_altitude(row[0], -math.inf)     # REP 117: too close
-            est.add_altitude(row[0], math.nan)      # invalid
+        if k == 90:  # inside the step window
+            est.add_altitude(row[0], math.inf)  # REP 117: no return
+            est.add_altitude(row[0], -math.inf)  # REP 117: too close
+            est.add_altitude(row[0], math.nan)  # invalid
             est.add_setpoint(row[0], math.nan)
             est.add_command(row[0], math.nan)
-            est.add_altitude(row[0] - 1.0, 1.2)     # time going backwards
+            est.add_altitude(row[0] - 1.0, 1.2)  # time going backwards
             est.add_altitude(row[0], 'junk')
         est.update(*row)
     assert est.dropped == {'altitude': 5, 'setpoint': 1, 'command': 1}
@@ -179,7 +186,7 @@ def test_small_setpoint_changes_are_not_steps_and_stay_in_the_window():
     est = OnlineDelayEstimator(EstimatorConfig(min_step=0.1))
     for k in range(20):
         est.update(k * TS, 1.0, 1.0)
-    est.update(20 * TS, 1.05, 1.0)      # below min_step
+    est.update(20 * TS, 1.05, 1.0)  # below min_step
     assert est.steps_detected == 0 and not est.collecting
     est.update(21 * TS, 1.5, 1.0)
     assert est.steps_detected == 1 and est.collecting
@@ -214,9 +221,18 @@ def test_poor_fit_is_rejected():
     assert results[0].fit.fit_percent < 90 and est.estimate is None
 
 
-@pytest.mark.parametrize('bad', [dict(kp=0.0), dict(sample_time=math.nan), dict(saturation=-1.0),
-                                 dict(max_windows=0), dict(min_fit_percent=120.0),
-                                 dict(window_length=1.0, min_window_length=2.0), dict(fit_step=0.1)])
+@pytest.mark.parametrize(
+    'bad',
+    [
+        dict(kp=0.0),
+        dict(sample_time=math.nan),
+        dict(saturation=-1.0),
+        dict(max_windows=0),
+        dict(min_fit_percent=120.0),
+        dict(window_length=1.0, min_window_length=2.0),
+        dict(fit_step=0.1),
+    ],
+)
 def test_invalid_configuration_is_a_clear_error(bad):
     with pytest.raises(ValueError):
         EstimatorConfig(**bad)
@@ -226,12 +242,14 @@ def test_parameter_defaults_are_the_config_defaults_and_the_yaml_file():
     from pathlib import Path
 
     import yaml
+
     defaults = {name: spec[0] for name, spec in PARAMETERS.items()}
     assert config_from_parameters(defaults) == EstimatorConfig()
     assert config_from_parameters(dict(defaults, saturation=0.0)).saturation is None
     for name, (default, _desc, low, high) in PARAMETERS.items():
         assert low is None or low <= default <= high, name
     from altitude_control.nodes.delay_estimator import SPEC
+
     path = Path(__file__).resolve().parent.parent / 'config' / 'delay_estimator.yaml'
     values = yaml.safe_load(path.read_text())['delay_estimator']['ros__parameters']
     assert values == SPEC.defaults()

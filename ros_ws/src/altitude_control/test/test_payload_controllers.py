@@ -26,9 +26,18 @@ def test_one_registry_builds_every_controller_from_the_node_parameters():
         controller_from_parameters({'controller': 'pid'})
 
 
-@pytest.mark.parametrize('cls,prefix', [(c.PVController, 'pv'), (c.PDController, 'pd'), (c.PController, 'p'),
-                                        (c.PVMRACController, 'pv_mrac'), (c.PDMRACController, 'pd_mrac'),
-                                        (c.PIVController, 'piv'), (c.L1Controller, 'l1')])
+@pytest.mark.parametrize(
+    'cls,prefix',
+    [
+        (c.PVController, 'pv'),
+        (c.PDController, 'pd'),
+        (c.PController, 'p'),
+        (c.PVMRACController, 'pv_mrac'),
+        (c.PDMRACController, 'pd_mrac'),
+        (c.PIVController, 'piv'),
+        (c.L1Controller, 'l1'),
+    ],
+)
 def test_class_defaults_are_the_node_defaults(cls, prefix):
     """One set of default gains: a controller built without arguments has the node's gains."""
     built = cls()
@@ -42,11 +51,11 @@ def test_class_defaults_are_the_node_defaults(cls, prefix):
 def test_piv_integrates_and_winds_up_only_within_the_saturation():
     ctl = c.PIVController(kp=2.0, ki=1.0, kv=0.5, output_limit=1.0)
     ctl.reset(0.0, 0.0)
-    for _ in range(200):                       # far below the setpoint: saturated high for 13 s
+    for _ in range(200):  # far below the setpoint: saturated high for 13 s
         assert ctl.update(0.0, 5.0, 0.0) == 1.0
     assert ctl.signals.saturated and ctl.signals.integrator == 0.0  # conditional integration
     ctl.reset(1.0, 1.0)
-    for _ in range(100):                       # small error, unsaturated: integrates e dt
+    for _ in range(100):  # small error, unsaturated: integrates e dt
         ctl.update(0.9, 1.0, 0.0)
     assert ctl.signals.integrator == pytest.approx(100 * 0.065 * 0.1)
     assert not ctl.signals.saturated and math.isnan(ctl.signals.sigma_hat)
@@ -60,7 +69,7 @@ def test_l1_starts_as_its_pv_baseline_and_keeps_its_estimates_in_the_bounds():
     assert l1.update(0.9, 1.2, 0.1) == pytest.approx(pv.update(0.9, 1.2, 0.1))  # bumpless
     lo, hi = l1.omega_bounds
     rng = np.random.default_rng(3)
-    for _ in range(2000):                      # hostile measurements: estimates stay projected
+    for _ in range(2000):  # hostile measurements: estimates stay projected
         l1.update(float(rng.uniform(-50, 50)), 1.0, float(rng.uniform(-100, 100)))
         s = l1.signals
         assert lo <= s.omega_hat <= hi and abs(s.sigma_hat) <= l1.sigma_max
@@ -90,14 +99,13 @@ def _payload_flight(kind: str, payload: float = 0.1, t_step: float = 12.0, t_end
         sim.advance(ctl.sample_time)
     t, err = np.array(t), np.array(err)
     window = (t >= t_step + 8.0) & (t <= t_step + 10.0)
-    return {'sag': float(err[t >= t_step].max()), 'mean': float(err[window].mean()),
-            'std': float(err[window].std())}
+    return {'sag': float(err[t >= t_step].max()), 'mean': float(err[window].mean()), 'std': float(err[window].std())}
 
 
 def test_piv_and_l1_remove_the_payload_offset_that_pv_keeps():
     r = {kind: _payload_flight(kind) for kind in ('pv', 'piv', 'l1')}
     print({k: {n: round(v, 4) for n, v in x.items()} for k, x in r.items()})
-    assert r['pv']['mean'] == pytest.approx(0.149, abs=0.01)   # PV's standing offset per 100 g
+    assert r['pv']['mean'] == pytest.approx(0.149, abs=0.01)  # PV's standing offset per 100 g
     for kind in ('piv', 'l1'):
         assert abs(r[kind]['mean']) < 0.01 and r[kind]['std'] < 0.01, (kind, r[kind])
         assert r[kind]['sag'] < r['pv']['sag'] - 0.01, (kind, r[kind]['sag'], r['pv']['sag'])
@@ -155,8 +163,13 @@ def test_margins_subcommand_rejects_unknown_names(capsys):
 @pytest.mark.parametrize('kind', ['piv', 'l1'])
 def test_altitude_design_simulates_piv_and_l1_like_the_others(capsys, kind):
     from altitude_control import design_cli
-    assert design_cli.main(['simulate', '--controller', kind, '--plant', 'black_box', '--delay', '0.37',
-                            '--duration', '30', '--json']) == 0
+
+    assert (
+        design_cli.main(
+            ['simulate', '--controller', kind, '--plant', 'black_box', '--delay', '0.37', '--duration', '30', '--json']
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out['controller'] == kind and out['settled'] and abs(out['steady_state_error']) < 0.01
     assert all(p[0] < 0 for p in out['closed_loop_poles'])  # the delay-free linearised loop

@@ -9,9 +9,24 @@ import numpy as np
 import pytest
 
 from altitude_control import design_cli
-from altitude_control.payload_study import (CASES, DISSERTATION_LIMITS, AnalyticLimits, CaseSetup, HoldCriterion,
-                                            Judgement, Study, StudyConfig, StudyPlan, analytic_limits, find_limits,
-                                            hanging_payload_run, headline, judge, run_study, thrust_for_limit)
+from altitude_control.payload_study import (
+    CASES,
+    DISSERTATION_LIMITS,
+    AnalyticLimits,
+    CaseSetup,
+    HoldCriterion,
+    Judgement,
+    Study,
+    StudyConfig,
+    StudyPlan,
+    analytic_limits,
+    find_limits,
+    hanging_payload_run,
+    headline,
+    judge,
+    run_study,
+    thrust_for_limit,
+)
 
 CRITERION = HoldCriterion(window=6.0)
 CONFIG = StudyConfig(setup=CaseSetup.reduced(), criterion=CRITERION)
@@ -22,19 +37,24 @@ def test_dissertation_bounds_are_the_printed_ones():
     """The dissertation states its bounds in the text, not in a table: §7.7.2.1 (Case 1, attached: PV
     120 g, Fig. 7.42; PV-MRAC 130 g, Fig. 7.41), §7.7.2.3 (Case 3, instantaneous: PV 125 g, PV-MRAC
     135 g, Figs. 7.47, 7.48), all four again in Chapter 8."""
-    assert DISSERTATION_LIMITS == {'pv': {'attached': 0.120, 'instantaneous': 0.125},
-                                   'pv_mrac': {'attached': 0.130, 'instantaneous': 0.135}}
+    assert DISSERTATION_LIMITS == {
+        'pv': {'attached': 0.120, 'instantaneous': 0.125},
+        'pv_mrac': {'attached': 0.130, 'instantaneous': 0.135},
+    }
 
 
-@pytest.mark.parametrize('z, u, reason', [
-    (lambda t: np.ones_like(t), 0.3, ''),
-    (lambda t: np.full_like(t, 0.75), 0.3, 'offset'),
-    (lambda t: 1 + 0.15 * np.sin(3 * t), 0.3, 'oscillation'),
-    (lambda t: 1 + 0.002 * np.exp(0.4 * (t - 10)) * np.sin(3 * t), 0.3, 'growing'),
-    (lambda t: np.where((t > 12) & (t < 13), 0.05, 1.0), 0.3, 'ground'),
-    (lambda t: np.full_like(t, 0.9), 1.0, 'saturated'),
-    (lambda t: np.full_like(t, 0.1), 1.0, 'no take-off'),
-])
+@pytest.mark.parametrize(
+    'z, u, reason',
+    [
+        (lambda t: np.ones_like(t), 0.3, ''),
+        (lambda t: np.full_like(t, 0.75), 0.3, 'offset'),
+        (lambda t: 1 + 0.15 * np.sin(3 * t), 0.3, 'oscillation'),
+        (lambda t: 1 + 0.002 * np.exp(0.4 * (t - 10)) * np.sin(3 * t), 0.3, 'growing'),
+        (lambda t: np.where((t > 12) & (t < 13), 0.05, 1.0), 0.3, 'ground'),
+        (lambda t: np.full_like(t, 0.9), 1.0, 'saturated'),
+        (lambda t: np.full_like(t, 0.1), 1.0, 'no take-off'),
+    ],
+)
 def test_hold_criterion_names_the_first_failed_check(z, u, reason):
     t = np.arange(0, 20, 0.065)
     j = judge(t, z(t), np.full_like(t, u), start_time=0.0, criterion=CRITERION, from_ground=reason == 'no take-off')
@@ -48,8 +68,8 @@ def test_analytic_limits_of_the_model():
     per_command = M * KG / (TAU * G)
     assert a.command_authority == pytest.approx(per_command, rel=1e-3) == pytest.approx(0.3347, abs=1e-3)
     assert a.max_thrust_newton == pytest.approx(10.81, abs=0.01)
-    assert a.thrust == pytest.approx(10.812 / G - M, rel=1e-6)           # ≈ 649 g
-    assert a.pv_offset_per_100g == pytest.approx(0.1494, abs=1e-3)       # u / K_p, K_p = 2
+    assert a.thrust == pytest.approx(10.812 / G - M, rel=1e-6)  # ≈ 649 g
+    assert a.pv_offset_per_100g == pytest.approx(0.1494, abs=1e-3)  # u / K_p, K_p = 2
     assert a.pv_band == pytest.approx(0.2 * 2.0 * per_command, rel=1e-6)  # ≈ 134 g
     assert a.grams()['thrust'] == pytest.approx(1000 * a.thrust)
 
@@ -65,7 +85,7 @@ def test_search_brackets_real_limits_not_the_largest_mass_tried(limits):
         for kind, lim in limits[case].items():
             assert not lim.censored, (case, kind)
             lo, hi = lim.stable_bracket
-            assert hi - lo <= 0.01 and hi < 0.4            # the coarse grid went to 400 g
+            assert hi - lo <= 0.01 and hi < 0.4  # the coarse grid went to 400 g
             # stability is lost at the ±1 m/s command authority (335 g), with the command pinned
             assert a.command_authority - 0.02 <= lim.stable <= a.command_authority, (case, kind, lim)
             assert lim.stable_reason in ('saturated', 'ground')
@@ -73,7 +93,7 @@ def test_search_brackets_real_limits_not_the_largest_mass_tried(limits):
         pv, mrac = limits[case]['pv'], limits[case]['pv_mrac']
         # PV leaves the ±0.2 m band where its steady offset u/K_p reaches it
         assert a.pv_band - 0.01 <= pv.held <= a.pv_band, case
-        assert mrac.held >= pv.held                         # the adaptation removes part of the offset
+        assert mrac.held >= pv.held  # the adaptation removes part of the offset
 
 
 def test_model_does_not_reproduce_the_dissertation_bounds(limits):
@@ -107,10 +127,11 @@ def test_hanging_100_g_mass_is_held_by_both():
 
 def test_progress_bars_only_on_a_terminal(monkeypatch, capsys):
     from altitude_control import payload_study
+
     config = StudyConfig(setup=CaseSetup.reduced(), criterion=CRITERION, progress=True)
     monkeypatch.setattr(payload_study, '_stderr_is_terminal', lambda: True)
     payload_study.simulate_case([('pv', 0.0)], 'attached', config, label='tty')
-    assert '\r' in capsys.readouterr().err              # tqdm redraws its bar on a terminal
+    assert '\r' in capsys.readouterr().err  # tqdm redraws its bar on a terminal
     monkeypatch.setattr(payload_study, '_stderr_is_terminal', lambda: False)
     payload_study.simulate_case([('pv', 0.0)], 'attached', config, label='log')
     assert capsys.readouterr().err == 'payload study: attached log: 1 runs\n'
@@ -124,8 +145,18 @@ def test_payload_study_cli(tmp_path, capsys):
     d = json.loads(captured.out)
     # progress on stderr: not a terminal here, so one line per batch and no tqdm carriage returns
     assert 'payload study: attached pv,pv_mrac round 0: 6 runs' in captured.err and '\r' not in captured.err
-    for key in ('K', 'closed_loop_poles', 'overshoot_percent', 'settling_time', 'criterion', 'limits',
-                'hanging', 'note', 'analytic_g', 'runtime_s'):
+    for key in (
+        'K',
+        'closed_loop_poles',
+        'overshoot_percent',
+        'settling_time',
+        'criterion',
+        'limits',
+        'hanging',
+        'note',
+        'analytic_g',
+        'runtime_s',
+    ):
         assert key in d
     assert d['mode'] == 'reduced' and d['reproduced'] is False and 'NOT REPRODUCED' in d['note']
     lim = d['limits']['instantaneous']['pv']
@@ -133,8 +164,12 @@ def test_payload_study_cli(tmp_path, capsys):
     assert d['hanging']['pv']['held'] and plot.stat().st_size > 10_000
     assert d['criterion']['band'] == 0.2 and '± 0.2 m' in d['criterion']['text']
 
-    assert design_cli.main(['payload-study', '--masses', '0,0.2,0.4', '--resolution', '100', '--no-hanging',
-                            '--no-progress']) == 0
+    assert (
+        design_cli.main(
+            ['payload-study', '--masses', '0,0.2,0.4', '--resolution', '100', '--no-hanging', '--no-progress']
+        )
+        == 0
+    )
     out = capsys.readouterr()
     assert 'criterion: held =' in out.out and 'dissertation [g]' in out.out and out.err == ''
     assert design_cli.main(['payload-study', '--masses', '-1']) == 2

@@ -20,8 +20,13 @@ import pyarrow.parquet as pq
 import pytest
 from altitude_control import controllers
 from altitude_control.robustness import boundaries, engine, results
-from altitude_control.robustness.evaluate import (ScalarBank, StackedController, build_controllers,
-                                                  evaluate_task, probe_agrees)
+from altitude_control.robustness.evaluate import (
+    ScalarBank,
+    StackedController,
+    build_controllers,
+    evaluate_task,
+    probe_agrees,
+)
 from altitude_control.robustness.study import StudySpec, parse_axis
 
 ORIGINAL_KINDS = ('p', 'pd', 'pv', 'lqr', 'mrac', 'pd_mrac', 'pv_mrac')
@@ -29,9 +34,15 @@ ORIGINAL_KINDS = ('p', 'pd', 'pv', 'lqr', 'mrac', 'pd_mrac', 'pv_mrac')
 
 def small_spec(samples=240, task_size=30, **kw) -> StudySpec:
     """A few hundred PV-MRAC loops on the reduced model with delay, gain and noise varied."""
-    base = dict(controller='pv_mrac', plant='reduced', axes=[parse_axis('delay=0.0:0.7'),
-                parse_axis('plant_gain=0.4:2.5'), parse_axis('noise_std=0:0.02')], samples=samples, seed=3,
-                duration=6.0, task_size=task_size)
+    base = dict(
+        controller='pv_mrac',
+        plant='reduced',
+        axes=[parse_axis('delay=0.0:0.7'), parse_axis('plant_gain=0.4:2.5'), parse_axis('noise_std=0:0.02')],
+        samples=samples,
+        seed=3,
+        duration=6.0,
+        task_size=task_size,
+    )
     base.update(kw)
     return StudySpec(**base)
 
@@ -55,9 +66,11 @@ def every_sample_once(table: pa.Table, n: int):
 @pytest.mark.parametrize('kind', controllers.CONTROLLER_TYPES)
 def test_stacked_bank_equals_scalar_controllers(kind):
     from altitude_control.node_defaults import PARAMETERS
+
     gains = ('kp', 'kv', 'kd', 'ki', 'gamma')
-    axes = [parse_axis('delay=0:0.5')] + [parse_axis(f'{g}=0.5:3' if g != 'gamma' else 'gamma=0.001:0.5')
-                                          for g in gains if f'{kind}.{g}' in PARAMETERS]
+    axes = [parse_axis('delay=0:0.5')] + [
+        parse_axis(f'{g}=0.5:3' if g != 'gamma' else 'gamma=0.001:0.5') for g in gains if f'{kind}.{g}' in PARAMETERS
+    ]
     spec = StudySpec(controller=kind, plant='reduced', axes=axes, samples=12, seed=5, saturation=0.8)
     values = spec.sample_values(0, 12)
     scalars = build_controllers(spec, values, 12, 1.0)
@@ -72,10 +85,10 @@ def test_stacked_bank_equals_scalar_controllers(kind):
     for k in range(400):
         r = np.full(12, 1.0 if k < 250 else -0.5)
         a, b = stacked.update(y, r), ref.update(y, r)
-        assert np.array_equal(a, b), k            # bit for bit
+        assert np.array_equal(a, b), k  # bit for bit
         y = y + 0.065 * a + 0.01 * rng.standard_normal(12)
         peak = max(peak, float(np.abs(a).max()))
-    assert peak == pytest.approx(0.8)    # the saturation (and the MIT rule's frozen adaptation) was exercised
+    assert peak == pytest.approx(0.8)  # the saturation (and the MIT rule's frozen adaptation) was exercised
 
 
 def test_task_records_do_not_depend_on_the_bank_or_the_chunk():
@@ -90,6 +103,7 @@ def test_task_records_do_not_depend_on_the_bank_or_the_chunk():
         assert np.array_equal(np.array(col, float), np.array(joined, float), equal_nan=True), name
     # the same records through the scalar controllers
     import altitude_control.robustness.evaluate as ev
+
     orig = ev.probe_agrees
     ev.probe_agrees = lambda make, steps=120: False
     try:
@@ -98,8 +112,9 @@ def test_task_records_do_not_depend_on_the_bank_or_the_chunk():
         ev.probe_agrees = orig
     assert not scalar['vectorised']
     for name, col in whole['columns'].items():
-        assert np.allclose(np.array(col, float), np.array(scalar['columns'][name], float), rtol=0, atol=1e-9,
-                           equal_nan=True), name
+        assert np.allclose(
+            np.array(col, float), np.array(scalar['columns'][name], float), rtol=0, atol=1e-9, equal_nan=True
+        ), name
 
 
 def test_sample_parameters_and_noise_depend_only_on_the_index():
@@ -123,7 +138,7 @@ def test_csv_store_resume_drops_a_torn_tail(tmp_path):
     for t in (0, 1):
         store.add(t, evaluate_task(spec.to_dict(), t)['columns'])
     with open(out, 'ab') as f:
-        f.write(b'10,2,true,fal')                  # the run was killed mid-line of task 2
+        f.write(b'10,2,true,fal')  # the run was killed mid-line of task 2
     with pytest.raises(ValueError, match='exists'):
         results.ResultStore(out, spec.to_dict(), spec.fingerprint(), sizes)
     other = small_spec(samples=20, task_size=5, duration=2.0, seed=9)
@@ -152,15 +167,32 @@ class ExplicitCluster:
         assert self.dask, 'the dask command is not on PATH (run under ./tools/with_env)'
         self.port = _free_port()
         self.address = f'tcp://127.0.0.1:{self.port}'
-        self.scheduler = subprocess.Popen([self.dask, 'scheduler', '--host', '127.0.0.1', '--port', str(self.port),
-                                           '--no-dashboard'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.scheduler = subprocess.Popen(
+            [self.dask, 'scheduler', '--host', '127.0.0.1', '--port', str(self.port), '--no-dashboard'],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         self.workers = []
         from distributed import Client
+
         self.client = Client(self.address, timeout='60s')
 
     def add_worker(self):
-        p = subprocess.Popen([self.dask, 'worker', self.address, '--nthreads', '1', '--no-nanny', '--no-dashboard',
-                              '--host', '127.0.0.1'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        p = subprocess.Popen(
+            [
+                self.dask,
+                'worker',
+                self.address,
+                '--nthreads',
+                '1',
+                '--no-nanny',
+                '--no-dashboard',
+                '--host',
+                '127.0.0.1',
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         self.workers.append(p)
         self.client.wait_for_workers(len([w for w in self.workers if w.poll() is None]), timeout=120)
         return p
@@ -201,7 +233,7 @@ def reference():
 def test_identical_records_on_1_and_2_local_workers_and_an_explicit_cluster(reference, cluster):
     spec = small_spec()
     every_sample_once(reference, spec.n_samples)
-    assert 0 < sum(reference.column('stable').to_pylist()) < spec.n_samples   # the map has both regions
+    assert 0 < sum(reference.column('stable').to_pylist()) < spec.n_samples  # the map has both regions
     two = engine.MemoryStore()
     assert engine.run_study(spec, two, workers=2, progress=False)['workers'] == 2
     assert_same_records(reference, two.table())
@@ -215,9 +247,17 @@ def test_p_loop_map_matches_the_analytic_bound(cluster):
     """(3.106) continuous, and the sampled loop against its discrete boundary: >= 99.5 % of the
     samples outside ±2 % of the critical gain are classified as the bound says."""
     for sampling, step, n in (('continuous', 0.002, 240), ('sampled', 0.001, 160)):
-        spec = StudySpec(controller='p', plant='first_order', sampling=sampling, step=step, saturation=0.0,
-                         axes=[parse_axis('delay=0.2:1.0'), parse_axis('kp=0.5:7')], samples=n, seed=11,
-                         duration=20.0)
+        spec = StudySpec(
+            controller='p',
+            plant='first_order',
+            sampling=sampling,
+            step=step,
+            saturation=0.0,
+            axes=[parse_axis('delay=0.2:1.0'), parse_axis('kp=0.5:7')],
+            samples=n,
+            seed=11,
+            duration=20.0,
+        )
         store = engine.MemoryStore()
         engine.run_study(spec, store, client=cluster.client, progress=False)
         table = store.table()
@@ -249,17 +289,43 @@ def test_killed_worker_loses_nothing(reference, cluster):
     table = store.table()
     every_sample_once(table, spec.n_samples)
     assert_same_records(reference, table)
-    cluster.add_worker()   # back to two for the next test
+    cluster.add_worker()  # back to two for the next test
 
 
 def test_resume_after_a_kill_recomputes_nothing_finished(tmp_path, cluster):
     spec = small_spec(samples=480)
     out = tmp_path / 'study.parquet'
-    args = ['robustness', '--controller', 'pv_mrac', '--plant', 'reduced', '--vary', 'delay=0.0:0.7',
-            '--vary', 'plant_gain=0.4:2.5', '--vary', 'noise_std=0:0.02', '--samples', '480', '--seed', '3',
-            '--duration', '6', '--task-size', '30', '--out', str(out), '--scheduler', cluster.address, '--json']
-    proc = subprocess.Popen([sys.executable, '-m', 'altitude_control.analyze_cli', *args],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = [
+        'robustness',
+        '--controller',
+        'pv_mrac',
+        '--plant',
+        'reduced',
+        '--vary',
+        'delay=0.0:0.7',
+        '--vary',
+        'plant_gain=0.4:2.5',
+        '--vary',
+        'noise_std=0:0.02',
+        '--samples',
+        '480',
+        '--seed',
+        '3',
+        '--duration',
+        '6',
+        '--task-size',
+        '30',
+        '--out',
+        str(out),
+        '--scheduler',
+        cluster.address,
+        '--json',
+    ]
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'altitude_control.analyze_cli', *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     parts = out.with_name(out.name + '.parts')
     deadline = time.monotonic() + 180
     while len(list(parts.glob('task-*.parquet'))) < 2:
@@ -270,10 +336,14 @@ def test_resume_after_a_kill_recomputes_nothing_finished(tmp_path, cluster):
     finished = sorted(parts.glob('task-*.parquet'))
     assert 2 <= len(finished) < spec.n_tasks, 'killed too late to test --resume'
     before = {f.name: f.read_bytes() for f in finished}
-    partial = results.read_records(out)            # the partial state is readable
+    partial = results.read_records(out)  # the partial state is readable
     assert partial.num_rows == 30 * len(finished)
-    captured = subprocess.run([sys.executable, '-m', 'altitude_control.analyze_cli', *args, '--resume'],
-                              capture_output=True, text=True, timeout=600)
+    captured = subprocess.run(
+        [sys.executable, '-m', 'altitude_control.analyze_cli', *args, '--resume'],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert captured.returncode == 0, captured.stderr
     summary = json.loads(captured.stdout)
     assert summary['tasks_resumed'] == len(finished)
@@ -286,16 +356,20 @@ def test_resume_after_a_kill_recomputes_nothing_finished(tmp_path, cluster):
     assert_same_records(store.table(), table)
     resumed = pa.concat_tables([pq.read_table(pa.BufferReader(b)) for b in before.values()])
     kept = table.filter(pc.is_in(table.column('task'), value_set=resumed.column('task').unique()))
-    assert_same_records(resumed.sort_by('sample'), kept)   # the finished tasks' records were kept as they were
+    assert_same_records(resumed.sort_by('sample'), kept)  # the finished tasks' records were kept as they were
 
 
 def test_cli_rejects_bad_input_with_one_line(tmp_path, capsys):
     from altitude_control import analyze_cli
+
     base = ['robustness', '--controller', 'p', '--plant', 'first_order', '--samples', '10']
-    for extra, message in ((['--vary', 'delay=1:0'], 'LO < HI'), (['--vary', 'kv=0:1'], 'does not apply'),
-                           (['--vary', 'wind=0:1'], 'cannot vary'),
-                           (['--vary', 'delay=0:1', '--out', str(tmp_path / 'x.txt')], '.parquet or .csv'),
-                           (['--vary', 'delay=0:1', '--resume'], 'needs --out')):
+    for extra, message in (
+        (['--vary', 'delay=1:0'], 'LO < HI'),
+        (['--vary', 'kv=0:1'], 'does not apply'),
+        (['--vary', 'wind=0:1'], 'cannot vary'),
+        (['--vary', 'delay=0:1', '--out', str(tmp_path / 'x.txt')], '.parquet or .csv'),
+        (['--vary', 'delay=0:1', '--resume'], 'needs --out'),
+    ):
         assert analyze_cli.main(base + extra) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and message in err[0], err

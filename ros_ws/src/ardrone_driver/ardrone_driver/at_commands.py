@@ -19,8 +19,8 @@ TERMINATOR = b'\r'
 
 # AT*REF bit field (§2.4): base bits 18, 20, 22, 24, 28 are always set by the driver.
 REF_BASE = 0x11540000
-REF_SELECT = 1 << 8   # emergency toggle
-REF_START = 1 << 9    # take off / keep flying (level); 0 = land
+REF_SELECT = 1 << 8  # emergency toggle
+REF_START = 1 << 9  # take off / keep flying (level); 0 = land
 
 # AT*PCMD flag bits (§2.5).
 PCMD_PROGRESSIVE = 1 << 0
@@ -32,8 +32,8 @@ class CtrlMode(enum.IntEnum):
     """``AT*CTRL`` modes (ardrone_api.h ``ARDRONE_CONTROL_MODE``)."""
 
     NO_CONTROL = 0
-    CFG_GET = 4         # dump configuration on TCP 5559
-    ACK = 5             # clear the ACK bit (state bit 6)
+    CFG_GET = 4  # dump configuration on TCP 5559
+    ACK = 5  # clear the ACK bit (state bit 6)
     CUSTOM_CFG_GET = 6  # list custom configuration ids
 
 
@@ -97,12 +97,14 @@ def _encode_arg(arg) -> str:
         return str(float_to_int(arg))
     if isinstance(arg, Text):
         if '"' in arg or '\r' in arg or '\n' in arg or not arg.isascii():
-            raise ATError(f'string argument {arg!r} contains a quote, line break or non-ASCII character '
-                          '(AT strings have no escaping)')
+            raise ATError(
+                f'string argument {arg!r} contains a quote, line break or non-ASCII character '
+                '(AT strings have no escaping)'
+            )
         return f'"{arg}"'
     if isinstance(arg, bool) or not isinstance(arg, int):
         raise ATError(f'unsupported AT argument {arg!r}')
-    if not -2**31 <= arg < 2**32:
+    if not -(2**31) <= arg < 2**32:
         raise ATError(f'integer argument {arg} does not fit 32 bits')
     if arg >= 2**31:  # a bit field with bit 31 set travels as the negative int32
         arg -= 2**32
@@ -120,21 +122,27 @@ def _unit(name: str, value: float) -> Float:
 
 # --- command constructors (argument order of at_msgs.h, §2.3) ----------------------------------
 
+
 def ref(takeoff: bool = False, emergency: bool = False) -> ATCommand:
     """``AT*REF``: bit 9 = fly (level), bit 8 = emergency toggle, base bits always set (§2.4)."""
     value = REF_BASE | (REF_START if takeoff else 0) | (REF_SELECT if emergency else 0)
     return ATCommand('REF', (value,))
 
 
-def pcmd(roll: float = 0.0, pitch: float = 0.0, gaz: float = 0.0, yaw: float = 0.0,
-         progressive: bool = True, combined_yaw: bool = False) -> ATCommand:
+def pcmd(
+    roll: float = 0.0,
+    pitch: float = 0.0,
+    gaz: float = 0.0,
+    yaw: float = 0.0,
+    progressive: bool = True,
+    combined_yaw: bool = False,
+) -> ATCommand:
     """``AT*PCMD``: flag, roll, pitch, gaz, yaw; values are fractions of the configured maxima.
 
     ``progressive=False`` (flag bit 0 clear) asks for auto-hover and the drone ignores the values.
     """
     flag = (PCMD_PROGRESSIVE if progressive else 0) | (PCMD_COMBINED_YAW if combined_yaw else 0)
-    return ATCommand('PCMD', (flag, _unit('roll', roll), _unit('pitch', pitch), _unit('gaz', gaz),
-                              _unit('yaw', yaw)))
+    return ATCommand('PCMD', (flag, _unit('roll', roll), _unit('pitch', pitch), _unit('gaz', gaz), _unit('yaw', yaw)))
 
 
 def hover() -> ATCommand:
@@ -142,14 +150,35 @@ def hover() -> ATCommand:
     return pcmd(progressive=False)
 
 
-def pcmd_mag(roll: float = 0.0, pitch: float = 0.0, gaz: float = 0.0, yaw: float = 0.0,
-             psi: float = 0.0, psi_accuracy: float = 0.0, progressive: bool = True,
-             combined_yaw: bool = False, absolute: bool = False) -> ATCommand:
+def pcmd_mag(
+    roll: float = 0.0,
+    pitch: float = 0.0,
+    gaz: float = 0.0,
+    yaw: float = 0.0,
+    psi: float = 0.0,
+    psi_accuracy: float = 0.0,
+    progressive: bool = True,
+    combined_yaw: bool = False,
+    absolute: bool = False,
+) -> ATCommand:
     """``AT*PCMD_MAG``: PCMD plus the controller's heading ``psi`` and its accuracy (both in [-1, 1])."""
-    flag = ((PCMD_PROGRESSIVE if progressive else 0) | (PCMD_COMBINED_YAW if combined_yaw else 0)
-            | (PCMD_ABSOLUTE if absolute else 0))
-    return ATCommand('PCMD_MAG', (flag, _unit('roll', roll), _unit('pitch', pitch), _unit('gaz', gaz),
-                                  _unit('yaw', yaw), _unit('psi', psi), _unit('psi_accuracy', psi_accuracy)))
+    flag = (
+        (PCMD_PROGRESSIVE if progressive else 0)
+        | (PCMD_COMBINED_YAW if combined_yaw else 0)
+        | (PCMD_ABSOLUTE if absolute else 0)
+    )
+    return ATCommand(
+        'PCMD_MAG',
+        (
+            flag,
+            _unit('roll', roll),
+            _unit('pitch', pitch),
+            _unit('gaz', gaz),
+            _unit('yaw', yaw),
+            _unit('psi', psi),
+            _unit('psi_accuracy', psi_accuracy),
+        ),
+    )
 
 
 def ftrim() -> ATCommand:
@@ -204,11 +233,31 @@ def ctrl(mode: int) -> ATCommand:
 # ids 11-17 are the missile / per-arm patterns ardrone_autonomy does not offer).
 LED_ANIMATION_IDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 18, 19, 20)
 # The SDK's default duration [ms] of each flight animation (MAYDAY_TIMEOUT), used for duration 0.
-FLIGHT_ANIMATION_DEFAULT_MS = (1000, 1000, 1000, 1000, 1000, 1000, 5000, 5000, 2000, 5000, 5000, 5000,
-                               5000, 5000, 5000, 5000, 15, 15, 15, 15)
-VIDEO_CHANNELS = (0, 1)               # AR.Drone 2.0: 0 front (horizontal), 1 bottom (vertical) camera
-H264_360P_CODEC = 0x81                # the live stream's codec
-MP4_360P_H264_720P_CODEC = 0x82       # live 360p + 720p recorded on the USB key
+FLIGHT_ANIMATION_DEFAULT_MS = (
+    1000,
+    1000,
+    1000,
+    1000,
+    1000,
+    1000,
+    5000,
+    5000,
+    2000,
+    5000,
+    5000,
+    5000,
+    5000,
+    5000,
+    5000,
+    5000,
+    15,
+    15,
+    15,
+    15,
+)
+VIDEO_CHANNELS = (0, 1)  # AR.Drone 2.0: 0 front (horizontal), 1 bottom (vertical) camera
+H264_360P_CODEC = 0x81  # the live stream's codec
+MP4_360P_H264_720P_CODEC = 0x82  # live 360p + 720p recorded on the USB key
 USERBOX_CMD_STOP = 0
 USERBOX_CMD_START = 1
 
@@ -243,12 +292,15 @@ def record_configs(enable: bool, date: str) -> list[tuple[str, str]]:
     """The two CONFIGs of ardrone_autonomy's setrecord: the codec (720p recording or the live-only
     stream), then ``userbox:userbox_cmd`` start with the date (``%Y%m%d_%H%M%S``) or stop."""
     if enable:
-        return [('video:video_codec', str(MP4_360P_H264_720P_CODEC)),
-                ('userbox:userbox_cmd', f'{USERBOX_CMD_START},{date}')]
+        return [
+            ('video:video_codec', str(MP4_360P_H264_720P_CODEC)),
+            ('userbox:userbox_cmd', f'{USERBOX_CMD_START},{date}'),
+        ]
     return [('video:video_codec', str(H264_360P_CODEC)), ('userbox:userbox_cmd', str(USERBOX_CMD_STOP))]
 
 
 # --- sequencing and batching -------------------------------------------------------------------
+
 
 class ATEncoder:
     """Numbers commands with one counter (first number 1, §2.2) and packs them into datagrams."""
@@ -295,6 +347,7 @@ class ATEncoder:
 
 # --- the drone's side: parsing -----------------------------------------------------------------
 
+
 @dataclass(frozen=True)
 class ParsedCommand:
     name: str
@@ -314,7 +367,7 @@ def _split_args(text: str) -> list:
             end = text.find('"', i + 1)
             if end < 0:
                 raise ValueError('unterminated string')
-            items.append(text[i + 1:end])
+            items.append(text[i + 1 : end])
             i = end + 1
             if i < n and text[i] != ',':
                 raise ValueError('junk after string')
@@ -327,15 +380,26 @@ def _split_args(text: str) -> list:
             if not token or not (token.isdigit() or (token[0] == '-' and token[1:].isdigit())):
                 raise ValueError(f'bad integer {token!r}')
             value = int(token)
-            if not -2**31 <= value < 2**31:
+            if not -(2**31) <= value < 2**31:
                 raise ValueError('integer out of int32 range')
             items.append(value)
             i = end + 1
     return items
 
 
-ARG_COUNTS = {'REF': 1, 'PCMD': 5, 'PCMD_MAG': 7, 'FTRIM': 0, 'CONFIG': 2, 'CONFIG_IDS': 3,
-              'COMWDG': 0, 'CALIB': 1, 'CTRL': 2, 'LED': 3, 'ANIM': 2}
+ARG_COUNTS = {
+    'REF': 1,
+    'PCMD': 5,
+    'PCMD_MAG': 7,
+    'FTRIM': 0,
+    'CONFIG': 2,
+    'CONFIG_IDS': 3,
+    'COMWDG': 0,
+    'CALIB': 1,
+    'CTRL': 2,
+    'LED': 3,
+    'ANIM': 2,
+}
 
 
 def parse_datagram(data: bytes) -> tuple[list[ParsedCommand], int]:

@@ -21,8 +21,19 @@ from .navdata import ControlState, DroneState, Navdata
 from robot_common.angles import quaternion_from_euler
 from robot_common.ardrone_interface import DroneLimits, FlightState, command_from_twist
 
-__all__ = ['FLIGHT_STATES', 'FlightState', 'PcmdCommand', 'Telemetry', 'flight_state', 'navdata_message_fields',
-           'navdata_time', 'pcmd_to_physical', 'quaternion_from_euler', 'telemetry', 'twist_to_pcmd']
+__all__ = [
+    'FLIGHT_STATES',
+    'FlightState',
+    'PcmdCommand',
+    'Telemetry',
+    'flight_state',
+    'navdata_message_fields',
+    'navdata_time',
+    'pcmd_to_physical',
+    'quaternion_from_euler',
+    'telemetry',
+    'twist_to_pcmd',
+]
 
 G = 9.80665
 
@@ -55,20 +66,32 @@ def twist_to_pcmd(linear, angular, units: str = 'normalized', limits: DroneLimit
     motion = command_from_twist(linear, angular, units, limits)
     if motion.hover:
         return PcmdCommand(hover=True)
-    return PcmdCommand(hover=False, roll=_zero(-motion.left), pitch=_zero(-motion.forward), gaz=motion.up,
-                       yaw=_zero(-motion.yaw), clipped=motion.clipped)
+    return PcmdCommand(
+        hover=False,
+        roll=_zero(-motion.left),
+        pitch=_zero(-motion.forward),
+        gaz=motion.up,
+        yaw=_zero(-motion.yaw),
+        clipped=motion.clipped,
+    )
 
 
 def _zero(value: float) -> float:
     return value + 0.0  # -0.0 → 0.0
 
 
-def pcmd_to_physical(roll: float, pitch: float, gaz: float, yaw: float, euler_angle_max: float,
-                     control_vz_max_mm: float, control_yaw: float) -> tuple[float, float, float, float]:
+def pcmd_to_physical(
+    roll: float,
+    pitch: float,
+    gaz: float,
+    yaw: float,
+    euler_angle_max: float,
+    control_vz_max_mm: float,
+    control_yaw: float,
+) -> tuple[float, float, float, float]:
     """The drone's reading of a PCMD in ROS terms: (forward tilt rad, left tilt rad, climb m/s,
     counter-clockwise yaw rate rad/s)."""
-    return (-pitch * euler_angle_max, -roll * euler_angle_max, gaz * control_vz_max_mm / 1000.0,
-            -yaw * control_yaw)
+    return (-pitch * euler_angle_max, -roll * euler_angle_max, gaz * control_vz_max_mm / 1000.0, -yaw * control_yaw)
 
 
 def flight_state(navdata: Navdata | None) -> FlightState:
@@ -98,17 +121,17 @@ class Telemetry:
     """One navdata packet in SI units and ROS frames; None = not in this packet."""
 
     flight_state: FlightState
-    roll: float | None = None              # rad
-    pitch: float | None = None             # rad, positive nose down (REP 103)
-    yaw: float | None = None               # rad, counter-clockwise
-    altitude: float | None = None          # m (fused estimate, demo)
-    sonar_altitude: float | None = None    # m (raw ultrasound)
-    body_velocity: tuple | None = None     # m/s (x fwd, y left, z up)
+    roll: float | None = None  # rad
+    pitch: float | None = None  # rad, positive nose down (REP 103)
+    yaw: float | None = None  # rad, counter-clockwise
+    altitude: float | None = None  # m (fused estimate, demo)
+    sonar_altitude: float | None = None  # m (raw ultrasound)
+    body_velocity: tuple | None = None  # m/s (x fwd, y left, z up)
     battery_percent: float | None = None
-    battery_voltage: float | None = None   # V
+    battery_voltage: float | None = None  # V
     angular_velocity: tuple | None = None  # rad/s body
     linear_acceleration: tuple | None = None  # m/s² body (specific force)
-    time: float | None = None              # s since drone boot (time option)
+    time: float | None = None  # s since drone boot (time option)
     motors: tuple | None = None
 
 
@@ -167,9 +190,17 @@ def navdata_message_fields(navdata: Navdata) -> dict:
     out: dict = {'state': 0, 'battery_percent': 0.0}
     demo = navdata.demo
     if demo is not None:
-        out.update(state=int(demo['ctrl_state']) >> 16, battery_percent=float(demo['vbat_flying_percentage']),
-                   rot_x=demo['phi'] / 1000.0, rot_y=-demo['theta'] / 1000.0, rot_z=-demo['psi'] / 1000.0,
-                   altd=int(demo['altitude']), vx=float(demo['vx']), vy=-float(demo['vy']), vz=-float(demo['vz']))
+        out.update(
+            state=int(demo['ctrl_state']) >> 16,
+            battery_percent=float(demo['vbat_flying_percentage']),
+            rot_x=demo['phi'] / 1000.0,
+            rot_y=-demo['theta'] / 1000.0,
+            rot_z=-demo['psi'] / 1000.0,
+            altd=int(demo['altitude']),
+            vx=float(demo['vx']),
+            vy=-float(demo['vy']),
+            vz=-float(demo['vz']),
+        )
     phys = navdata.fields('phys_measures')
     if phys is not None:
         ax, ay, az = phys['phys_accs']
@@ -182,19 +213,27 @@ def navdata_message_fields(navdata: Navdata) -> dict:
         out.update(pressure=int(pressure['pression_meas']), temp=int(pressure['temperature_meas']))
     wind = navdata.fields('wind_speed')
     if wind is not None:
-        out.update(wind_speed=float(wind['wind_speed']), wind_angle=float(wind['wind_angle']),
-                   wind_comp_angle=float(wind['wind_compensation_phi']))
+        out.update(
+            wind_speed=float(wind['wind_speed']),
+            wind_angle=float(wind['wind_angle']),
+            wind_comp_angle=float(wind['wind_compensation_phi']),
+        )
     pwm = navdata.fields('pwm')
     if pwm is not None:
         out.update({f'motor{i + 1}': int(m) & 0xFF for i, m in enumerate(pwm['motor'])})
     tags = navdata.fields('vision_detect')
     if tags is not None:
         n = max(0, min(4, int(tags['nb_detected'])))
-        out.update(tags_count=n, tags_type=list(tags['type'][:n]), tags_xc=list(tags['xc'][:n]),
-                   tags_yc=list(tags['yc'][:n]), tags_width=list(tags['width'][:n]),
-                   tags_height=list(tags['height'][:n]),
-                   tags_orientation=[float(a) for a in tags['orientation_angle'][:n]],
-                   tags_distance=[float(d) for d in tags['dist'][:n]])
+        out.update(
+            tags_count=n,
+            tags_type=list(tags['type'][:n]),
+            tags_xc=list(tags['xc'][:n]),
+            tags_yc=list(tags['yc'][:n]),
+            tags_width=list(tags['width'][:n]),
+            tags_height=list(tags['height'][:n]),
+            tags_orientation=[float(a) for a in tags['orientation_angle'][:n]],
+            tags_distance=[float(d) for d in tags['dist'][:n]],
+        )
     t = navdata.fields('time')
     if t is not None:
         out['tm'] = float((t['time'] >> 21) * 1_000_000 + (t['time'] & 0x1FFFFF))

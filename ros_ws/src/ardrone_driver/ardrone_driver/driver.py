@@ -36,19 +36,19 @@ from robot_common.ardrone_interface import CMD_VEL_UNITS, DroneLimits, FlightCom
 
 # AR.Drone 2.0: top speed about 5 m/s (Parrot), a free fall from the 3 m default ceiling ends at
 # about 7.7 m/s; 10 m/s leaves room for estimator transients and is still far from float garbage.
-MAX_SPEED = 10.0                   # m/s, norm of the body velocity
-MAX_ANGLE = math.pi                # rad, the navdata angles are ±180°
+MAX_SPEED = 10.0  # m/s, norm of the body velocity
+MAX_ANGLE = math.pi  # rad, the navdata angles are ±180°
 MAX_ACCELERATION = 20.0 * 9.80665  # m/s², beyond the accelerometer's range
 MAX_ANGULAR_RATE = math.radians(2000.0)  # rad/s, the gyroscope's widest range
-MAX_BATTERY_VOLTAGE = 30.0         # V; the pack is a 3-cell LiPo (12.6 V full)
-ODOMETRY_MAX_DT = 0.5              # s, a longer gap is not integrated as one step
+MAX_BATTERY_VOLTAGE = 30.0  # V; the pack is a 3-cell LiPo (12.6 V full)
+ODOMETRY_MAX_DT = 0.5  # s, a longer gap is not integrated as one step
 
 
 @dataclass(frozen=True)
 class TelemetryLimits:
     """What a real AR.Drone can report (see the module constants)."""
 
-    max_altitude: float = 6.0      # m: the sonar's range, or the configured ceiling if higher
+    max_altitude: float = 6.0  # m: the sonar's range, or the configured ceiling if higher
     max_speed: float = MAX_SPEED
     max_angle: float = MAX_ANGLE
     max_acceleration: float = MAX_ACCELERATION
@@ -87,8 +87,7 @@ def validate_telemetry(tel: Telemetry, limits: TelemetryLimits) -> tuple[Telemet
             break
     if tel.angular_velocity is not None and not _finite_within(tel.angular_velocity, limits.max_angular_rate):
         reject('imu', angular_velocity=None, linear_acceleration=None)
-    elif tel.linear_acceleration is not None and not _finite_within(tel.linear_acceleration,
-                                                                    limits.max_acceleration):
+    elif tel.linear_acceleration is not None and not _finite_within(tel.linear_acceleration, limits.max_acceleration):
         reject('imu', angular_velocity=None, linear_acceleration=None)
     if tel.battery_percent is not None and not (0.0 <= tel.battery_percent <= 100.0):
         reject('battery', battery_percent=None)
@@ -116,8 +115,8 @@ class Sample:
 
 @dataclass(frozen=True)
 class DriverEvent:
-    level: str     # 'info' | 'warn' | 'error'
-    key: str       # a stable name, for throttling and tests
+    level: str  # 'info' | 'warn' | 'error'
+    key: str  # a stable name, for throttling and tests
     text: str
 
 
@@ -129,9 +128,9 @@ class DriverUpdate:
 
 @dataclass(frozen=True)
 class DriverSettings:
-    cmd_vel_timeout: float = 0.5      # s: older progressive command → hover
-    takeoff_timeout: float = 5.0      # s: a take-off the drone never reports airborne is withdrawn
-    min_forced_gap: float = 0.005     # s: a command-triggered send waits this long after the last
+    cmd_vel_timeout: float = 0.5  # s: older progressive command → hover
+    takeoff_timeout: float = 5.0  # s: a take-off the drone never reports airborne is withdrawn
+    min_forced_gap: float = 0.005  # s: a command-triggered send waits this long after the last
     cmd_vel_units: str = 'normalized'  # robot_common.ardrone_interface: 'normalized' | 'si'
 
     def validate(self) -> None:
@@ -166,8 +165,12 @@ class OdometryIntegrator:
 class ArdroneDriver:
     """ROS-free driver core over an :class:`ArdroneLink` (module docstring)."""
 
-    def __init__(self, link: ArdroneLink, settings: DriverSettings = DriverSettings(),
-                 limits: TelemetryLimits = TelemetryLimits()):
+    def __init__(
+        self,
+        link: ArdroneLink,
+        settings: DriverSettings = DriverSettings(),
+        limits: TelemetryLimits = TelemetryLimits(),
+    ):
         settings.validate()
         self.link = link
         self.settings = settings
@@ -238,9 +241,12 @@ class ArdroneDriver:
             return False
         if cmd.clipped:
             self.stats['cmd_vel_clipped'] += 1
-            self._event('warn', 'cmd_vel_clipped',
-                        f'cmd_vel {", ".join(cmd.clipped)} beyond the limit in {self.settings.cmd_vel_units} units: '
-                        'clipped (cmd_vel_clipped in /diagnostics)')
+            self._event(
+                'warn',
+                'cmd_vel_clipped',
+                f'cmd_vel {", ".join(cmd.clipped)} beyond the limit in {self.settings.cmd_vel_units} units: '
+                'clipped (cmd_vel_clipped in /diagnostics)',
+            )
         if cmd.hover:
             self.link.hover()
         else:
@@ -310,14 +316,22 @@ class ArdroneDriver:
     # ------------------------------------------------------------------ periodic
     def tick(self, now: float) -> list[DriverEvent]:
         """cmd_vel watchdog, take-off confirmation timeout, periodic command; returns the events."""
-        if (self.last_cmd_vel is not None and self.link.progressive
-                and now - self.last_cmd_vel > self.settings.cmd_vel_timeout):
+        if (
+            self.last_cmd_vel is not None
+            and self.link.progressive
+            and now - self.last_cmd_vel > self.settings.cmd_vel_timeout
+        ):
             self.stats['cmd_vel_timeouts'] += 1
-            self._event('warn', 'cmd_vel_timeout',
-                        f'cmd_vel older than {self.settings.cmd_vel_timeout:.2f} s: hovering')
+            self._event(
+                'warn', 'cmd_vel_timeout', f'cmd_vel older than {self.settings.cmd_vel_timeout:.2f} s: hovering'
+            )
             self.link.hover()
-        if (self.link.fly and not self._airborne_since_request and self._takeoff_requested_at is not None
-                and now - self._takeoff_requested_at > self.settings.takeoff_timeout):
+        if (
+            self.link.fly
+            and not self._airborne_since_request
+            and self._takeoff_requested_at is not None
+            and now - self._takeoff_requested_at > self.settings.takeoff_timeout
+        ):
             self._reconcile(f'take-off not confirmed by the drone within {self.settings.takeoff_timeout:.1f} s')
         self.link.tick(now)
         if self._was_up and not self.link.link_up:
@@ -363,10 +377,14 @@ class ArdroneDriver:
         elif after_loss:
             self._reconcile('drone reports landed after a navdata loss (rebooted or landed out of contact)')
         elif self._airborne_since_request:
-            causes = [n for n in state_names(packet.state)
-                      if n in ('COM_LOST', 'COM_WATCHDOG', 'VBAT_LOW', 'EMERGENCY', 'CUTOUT', 'ANGLES_OUT_OF_RANGE')]
-            self._reconcile('uncommanded landing: the drone reports landed'
-                            + (f' ({", ".join(causes)})' if causes else ''))
+            causes = [
+                n
+                for n in state_names(packet.state)
+                if n in ('COM_LOST', 'COM_WATCHDOG', 'VBAT_LOW', 'EMERGENCY', 'CUTOUT', 'ANGLES_OUT_OF_RANGE')
+            ]
+            self._reconcile(
+                'uncommanded landing: the drone reports landed' + (f' ({", ".join(causes)})' if causes else '')
+            )
 
     def _reconcile(self, reason: str) -> None:
         self.link.land()
@@ -417,22 +435,33 @@ class ArdroneDriver:
         else:
             level, message = 'OK', 'navdata streaming'
         values = {
-            'link': 'up' if link.link_up else 'lost', 'phase': str(link.phase),
-            'navdata_rate_hz': f'{rate:.1f}', 'navdata_age_s': f'{link.navdata_age(now):.3f}',
+            'link': 'up' if link.link_up else 'lost',
+            'phase': str(link.phase),
+            'navdata_rate_hz': f'{rate:.1f}',
+            'navdata_age_s': f'{link.navdata_age(now):.3f}',
             'flight_state': (self.last_state or FlightState.UNKNOWN).label,
             'takeoff_commanded': link.fly,
-            'link_losses': stats.link_losses, 'retriggers': stats.retriggers,
-            'checksum_errors': stats.checksum_errors, 'decode_errors': stats.decode_errors,
-            'stale_dropped': stats.stale_dropped, 'foreign_dropped': stats.foreign_dropped,
-            'watchdog_reports': stats.watchdog_reports, 'comwdg_sent': stats.comwdg_sent,
-            'config_retries': stats.config_retries, 'bootstrap_restarts': stats.bootstrap_restarts,
-            'cmd_vel_timeouts': self.stats['cmd_vel_timeouts'], 'invalid_cmd_vel': self.stats['invalid_cmd_vel'],
-            'cmd_vel_units': self.settings.cmd_vel_units, 'cmd_vel_clipped': self.stats['cmd_vel_clipped'],
+            'link_losses': stats.link_losses,
+            'retriggers': stats.retriggers,
+            'checksum_errors': stats.checksum_errors,
+            'decode_errors': stats.decode_errors,
+            'stale_dropped': stats.stale_dropped,
+            'foreign_dropped': stats.foreign_dropped,
+            'watchdog_reports': stats.watchdog_reports,
+            'comwdg_sent': stats.comwdg_sent,
+            'config_retries': stats.config_retries,
+            'bootstrap_restarts': stats.bootstrap_restarts,
+            'cmd_vel_timeouts': self.stats['cmd_vel_timeouts'],
+            'invalid_cmd_vel': self.stats['invalid_cmd_vel'],
+            'cmd_vel_units': self.settings.cmd_vel_units,
+            'cmd_vel_clipped': self.stats['cmd_vel_clipped'],
             'commands_received': self.commands_received,
             'last_command': self.last_command.value if self.last_command else '-',
             'camera_channel': self.camera_channel,
-            'flat_trims': self.stats['flat_trims'], 'led_animations': self.stats['led_animations'],
-            'flight_animations': self.stats['flight_animations'], 'record_requests': self.stats['record_requests'],
+            'flat_trims': self.stats['flat_trims'],
+            'led_animations': self.stats['led_animations'],
+            'flight_animations': self.stats['flight_animations'],
+            'record_requests': self.stats['record_requests'],
             'rejected_packets': self.stats['rejected_packets'],
             'flight_reconciliations': self.stats['flight_reconciliations'],
             'last_reconciliation': self.last_reconciliation or '-',

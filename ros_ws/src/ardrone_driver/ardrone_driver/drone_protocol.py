@@ -33,23 +33,35 @@ SIM_EULER_MAX = 0.52
 SIM_VZ_MAX = 2.0
 SIM_YAW_MAX = 6.11
 # State bits a healthy AR.Drone reports (threads running, PIC ok, camera ready, altitude control).
-BASE_STATE = (DroneState.ALTITUDE | DroneState.CAMERA | DroneState.PIC_VERSION | DroneState.ATCODEC_THREAD_ON
-              | DroneState.NAVDATA_THREAD_ON | DroneState.VIDEO_THREAD_ON | DroneState.ACQ_THREAD_ON)
+BASE_STATE = (
+    DroneState.ALTITUDE
+    | DroneState.CAMERA
+    | DroneState.PIC_VERSION
+    | DroneState.ATCODEC_THREAD_ON
+    | DroneState.NAVDATA_THREAD_ON
+    | DroneState.VIDEO_THREAD_ON
+    | DroneState.ACQ_THREAD_ON
+)
 HOVER_LOST_COM_MINOR = 8
-DEMO_MASK = (1 << 0) | (1 << 16)   # default general:navdata_options = 65537 (§3.4)
+DEMO_MASK = (1 << 0) | (1 << 16)  # default general:navdata_options = 65537 (§3.4)
 FULL_MASK = sum(1 << t for t in FULL_MODE_TAGS)
 AIRBORNE = (FS.TAKING_OFF, FS.HOVERING, FS.FLYING, FS.LANDING)
-EFFECT_KEYS = ('leds:leds_anim', 'control:flight_anim', 'video:video_channel', 'video:video_codec',
-               'userbox:userbox_cmd')
+EFFECT_KEYS = (
+    'leds:leds_anim',
+    'control:flight_anim',
+    'video:video_channel',
+    'video:video_codec',
+    'userbox:userbox_cmd',
+)
 
 
 @dataclass
 class ProtocolTimings:
-    watchdog_bit: float = 0.05     # s without commands → state bit 30 (§2.6)
-    watchdog_hover: float = 0.25   # s without commands → hover (general:com_watchdog note)
-    com_lost: float = 2.0          # s without commands → bit 13, land, stop streaming, seq reset
-    demo_rate: float = 15.0        # Hz
-    full_rate: float = 200.0       # Hz
+    watchdog_bit: float = 0.05  # s without commands → state bit 30 (§2.6)
+    watchdog_hover: float = 0.25  # s without commands → hover (general:com_watchdog note)
+    com_lost: float = 2.0  # s without commands → bit 13, land, stop streaming, seq reset
+    demo_rate: float = 15.0  # Hz
+    full_rate: float = 200.0  # Hz
 
 
 @dataclass
@@ -74,15 +86,15 @@ class DroneEffects:
     """What the drone's CONFIG commands for LEDs, animations, camera and recording did (the
     emulator's status line and tests read it)."""
 
-    led_animation: int | None = None    # SDK LED animation id (leds:leds_anim)
-    led_frequency: float = 0.0          # Hz
-    led_duration: int = 0               # s
+    led_animation: int | None = None  # SDK LED animation id (leds:leds_anim)
+    led_frequency: float = 0.0  # Hz
+    led_duration: int = 0  # s
     led_animations: int = 0
     flight_animation: int | None = None  # control:flight_anim id
     flight_animations: int = 0
-    video_channel: int = 0              # video:video_channel, 0 front / 1 bottom (AR.Drone 2.0)
+    video_channel: int = 0  # video:video_channel, 0 front / 1 bottom (AR.Drone 2.0)
     video_codec: int | None = None
-    recording: bool = False             # userbox:userbox_cmd start (1) / stop (0)
+    recording: bool = False  # userbox:userbox_cmd start (1) / stop (0)
 
 
 DEFAULT_CONFIG = {
@@ -112,12 +124,19 @@ RANGES = {  # documented ranges (§2.5); out-of-range values are clamped like th
 class DroneProtocol:
     """State of one emulated drone. Times are seconds on any monotonic clock."""
 
-    def __init__(self, simulator=None, timings: ProtocolTimings | None = None,
-                 gps_block_216: bool = False, full_mode_mask: int = FULL_MASK):
+    def __init__(
+        self,
+        simulator=None,
+        timings: ProtocolTimings | None = None,
+        gps_block_216: bool = False,
+        full_mode_mask: int = FULL_MASK,
+    ):
         if simulator is None:
             from quad_sim.drone_sim import DroneSimulator  # heavy (scipy): only when needed
-            simulator = DroneSimulator(preset='ardrone2', euler_angle_max=SIM_EULER_MAX,
-                                       control_vz_max=SIM_VZ_MAX, control_yaw=SIM_YAW_MAX)
+
+            simulator = DroneSimulator(
+                preset='ardrone2', euler_angle_max=SIM_EULER_MAX, control_vz_max=SIM_VZ_MAX, control_yaw=SIM_YAW_MAX
+            )
         self.sim = simulator
         self.timings = timings or ProtocolTimings()
         self.gps_block_216 = gps_block_216
@@ -127,7 +146,7 @@ class DroneProtocol:
         self.bootstrap = True
         self.demo_mode = True
         self.ack = False
-        self.watchdog_bit = True     # nothing received yet
+        self.watchdog_bit = True  # nothing received yet
         self.com_lost = False
         self.streaming = False
         self.last_seq = 0
@@ -137,7 +156,7 @@ class DroneProtocol:
         self.start_bit = False
         self._select_prev = False
         self._start_armed = True
-        self._pcmd: tuple | None = None   # (flag, roll, pitch, gaz, yaw) of the last PCMD
+        self._pcmd: tuple | None = None  # (flag, roll, pitch, gaz, yaw) of the last PCMD
         self._watchdog_hover = False
         self.navdata_sequence = 0
         self.last_ref_seq = 0
@@ -261,8 +280,9 @@ class DroneProtocol:
             self.sim.hover()
             return
         roll, pitch, gaz, yaw = (min(1.0, max(-1.0, v)) for v in values)
-        forward, left, climb, yaw_rate = pcmd_to_physical(roll, pitch, gaz, yaw, self.euler_angle_max,
-                                                          self.control_vz_max, self.control_yaw)
+        forward, left, climb, yaw_rate = pcmd_to_physical(
+            roll, pitch, gaz, yaw, self.euler_angle_max, self.control_vz_max, self.control_yaw
+        )
         if climb > 0 and self.sim.observation().position[2] >= self.altitude_max:
             climb = 0.0
         self.sim.set_command(forward / SIM_EULER_MAX, left / SIM_EULER_MAX, climb, yaw_rate)
@@ -329,8 +349,9 @@ class DroneProtocol:
         return True
 
     def _on_config_ids(self, cmd, now):
-        self.config['custom:session_id'], self.config['custom:profile_id'], \
-            self.config['custom:application_id'] = cmd.args
+        self.config['custom:session_id'], self.config['custom:profile_id'], self.config['custom:application_id'] = (
+            cmd.args
+        )
 
     def _on_comwdg(self, cmd, now):
         self.watchdog_bit = False
@@ -364,8 +385,11 @@ class DroneProtocol:
         idle = now - ref
         if idle > self.timings.watchdog_bit:
             self.watchdog_bit = True
-        if idle > self.timings.watchdog_hover and not self._watchdog_hover \
-                and self.sim.flight_state in (FS.HOVERING, FS.FLYING):
+        if (
+            idle > self.timings.watchdog_hover
+            and not self._watchdog_hover
+            and self.sim.flight_state in (FS.HOVERING, FS.FLYING)
+        ):
             self._watchdog_hover = True
             self.sim.hover()
             self.events.append('watchdog: hovering')
@@ -438,18 +462,30 @@ class DroneProtocol:
         major = ControlState.TRANS_LOOPING if self.animation_active() else control_state_of(fs)
         battery = float(obs.battery_percent)
         values: dict[int, dict] = {
-            0: dict(ctrl_state=(int(major) << 16) | minor, vbat_flying_percentage=int(round(battery)),
-                    theta=theta, phi=phi, psi=psi, altitude=sonar_mm,
-                    vx=bvx * 1000.0, vy=-bvy * 1000.0, vz=-vz_world * 1000.0, detection_camera_type=3),
+            0: dict(
+                ctrl_state=(int(major) << 16) | minor,
+                vbat_flying_percentage=int(round(battery)),
+                theta=theta,
+                phi=phi,
+                psi=psi,
+                altitude=sonar_mm,
+                vx=bvx * 1000.0,
+                vy=-bvy * 1000.0,
+                vz=-vz_world * 1000.0,
+                detection_camera_type=3,
+            ),
             1: dict(time=navdata_time(self.sim.time)),
             2: dict(vbat_raw=int(10000 + 26 * battery), alt_temp_raw=sonar_mm),
-            3: dict(accs_temp=45.0,
-                    phys_accs=tuple(c * 1000.0 / 9.80665 for c in _frd(obs.linear_acceleration)),
-                    phys_gyros=tuple(math.degrees(c) for c in _frd(obs.angular_velocity))),
+            3: dict(
+                accs_temp=45.0,
+                phys_accs=tuple(c * 1000.0 / 9.80665 for c in _frd(obs.linear_acceleration)),
+                phys_gyros=tuple(math.degrees(c) for c in _frd(obs.angular_velocity)),
+            ),
             5: dict(theta_a=theta, phi_a=phi),
             9: dict(motor=tuple(_motor_pwm(w) for w in obs.rotor_speeds)),
-            10: dict(altitude_vision=int(round(z * 1000.0)), altitude_vz=vz_world * 1000.0,
-                     altitude_raw=sonar_mm, obs_alt=z),
+            10: dict(
+                altitude_vision=int(round(z * 1000.0)), altitude_vz=vz_world * 1000.0, altitude_raw=sonar_mm, obs_alt=z
+            ),
             13: dict(altitude_capture=sonar_mm, body_v=(bvx * 1000.0, -bvy * 1000.0, -bvz * 1000.0)),
             19: dict(atcmd_ref_seq=self.last_ref_seq),
             22: dict(heading_fusion_unwrapped=psi / 1000.0, magneto_calibration_ok=1),

@@ -40,7 +40,7 @@ from robot_common.impairment import Impairment, ImpairmentQueue, add_impairment_
 
 from .drone_protocol import DroneProtocol, ProtocolTimings
 
-MAX_DATAGRAMS_PER_WAKE = 64   # per socket and loop turn: bounded work whatever arrives
+MAX_DATAGRAMS_PER_WAKE = 64  # per socket and loop turn: bounded work whatever arrives
 
 PRESETS = {
     'none': dict(command_delay=0.0, navdata_delay=0.0),
@@ -101,16 +101,16 @@ class EmulatorConfig:
     navdata_port: int = 5554
     video_port: int = 5555
     control_port: int = 5559
-    commands: Impairment = field(default_factory=Impairment)   # host → drone (AT datagrams)
-    navdata: Impairment = field(default_factory=Impairment)    # drone → host (navdata)
-    payload_steps: tuple = ()      # ((seconds after first take-off, kg added), ...)
+    commands: Impairment = field(default_factory=Impairment)  # host → drone (AT datagrams)
+    navdata: Impairment = field(default_factory=Impairment)  # drone → host (navdata)
+    payload_steps: tuple = ()  # ((seconds after first take-off, kg added), ...)
     timings: ProtocolTimings = field(default_factory=ProtocolTimings)
     model: str = 'nonlinear'
     noise_std: float = 0.0
     seed: int = 0
     gps_block_216: bool = False
     verbose: bool = True
-    peer: str | None = None        # serve only this host (default: the first sender)
+    peer: str | None = None  # serve only this host (default: the first sender)
 
     def validate(self) -> None:
         """Raise ValueError (one line) for anything the emulator cannot run with."""
@@ -122,8 +122,10 @@ class EmulatorConfig:
             except OSError:
                 octets = b''
             if host.count('.') != 3 or octets[:1] != b'\x7f':
-                raise ValueError(f'{name} must be a loopback address (127.0.0.0/8), got {host}: '
-                                 'the emulator binds loopback addresses only')
+                raise ValueError(
+                    f'{name} must be a loopback address (127.0.0.0/8), got {host}: '
+                    'the emulator binds loopback addresses only'
+                )
         for name in ('at_port', 'navdata_port', 'video_port', 'control_port'):
             port = getattr(self, name)
             if not 0 <= port <= 65535:
@@ -163,9 +165,16 @@ class DroneEmulator:
             from quad_sim.drone_sim import DroneSimulator
 
             from .drone_protocol import SIM_EULER_MAX, SIM_VZ_MAX, SIM_YAW_MAX
-            sim = DroneSimulator(preset='ardrone2', model=config.model, noise_std=config.noise_std,
-                                 seed=config.seed, euler_angle_max=SIM_EULER_MAX, control_vz_max=SIM_VZ_MAX,
-                                 control_yaw=SIM_YAW_MAX)
+
+            sim = DroneSimulator(
+                preset='ardrone2',
+                model=config.model,
+                noise_std=config.noise_std,
+                seed=config.seed,
+                euler_angle_max=SIM_EULER_MAX,
+                control_vz_max=SIM_VZ_MAX,
+                control_yaw=SIM_YAW_MAX,
+            )
             protocol = DroneProtocol(sim, config.timings, gps_block_216=config.gps_block_216)
         self.protocol = protocol
         self.command_line = ImpairmentQueue(config.commands, seed=f'{config.seed}:commands')
@@ -235,12 +244,22 @@ class DroneEmulator:
 
     @property
     def ports(self) -> dict:
-        return {'at': self.at_sock.getsockname()[1], 'navdata': self.nav_sock.getsockname()[1],
-                'video': self.video_listener.getsockname()[1], 'control': self.control_listener.getsockname()[1]}
+        return {
+            'at': self.at_sock.getsockname()[1],
+            'navdata': self.nav_sock.getsockname()[1],
+            'video': self.video_listener.getsockname()[1],
+            'control': self.control_listener.getsockname()[1],
+        }
 
     def close(self) -> None:
-        for sock in [self.at_sock, self.nav_sock, self.video_listener, self.control_listener,
-                     *self.control_clients, *self.video_clients]:
+        for sock in [
+            self.at_sock,
+            self.nav_sock,
+            self.video_listener,
+            self.control_listener,
+            *self.control_clients,
+            *self.video_clients,
+        ]:
             try:
                 self.selector.unregister(sock)
             except (KeyError, ValueError):
@@ -326,8 +345,10 @@ class DroneEmulator:
             now = time.monotonic()
             if self.session.expire(now):
                 self.navdata_client = None
-                self.log('session ended: no datagram from the client for '
-                         f'{self.session.timeout:g} s; the next sender starts a new one')
+                self.log(
+                    'session ended: no datagram from the client for '
+                    f'{self.session.timeout:g} s; the next sender starts a new one'
+                )
             self._follow_session()
             for data, _meta in self.command_line.pop_due(now):
                 proto.handle_datagram(data, now)
@@ -410,40 +431,66 @@ def parse_args(argv=None) -> EmulatorConfig:
     """Parse the command line; exits 2 with one line on a bad argument (argparse's convention)."""
     p = _Parser(prog='ardrone_emulator', description=__doc__.split('\n\n')[0])
     p.add_argument('--host', default='127.0.0.1', help='loopback address to bind (127.0.0.0/8)')
-    p.add_argument('--peer', default=None,
-                   help='serve only this host (127.0.0.0/8); default: the first sender, until silent for --com-lost')
+    p.add_argument(
+        '--peer',
+        default=None,
+        help='serve only this host (127.0.0.0/8); default: the first sender, until silent for --com-lost',
+    )
     p.add_argument('--at-port', type=_port, default=5556)
     p.add_argument('--navdata-port', type=_port, default=5554)
     p.add_argument('--video-port', type=_port, default=5555)
     p.add_argument('--control-port', type=_port, default=5559)
-    p.add_argument('--preset', choices=sorted(PRESETS), default='none',
-                   help='dissertation = 0.185 s each way, 0.37 s round trip')
-    p.add_argument('--payload-step', type=_payload_step, action='append', default=[],
-                   metavar='SECONDS:KG', help='add KG of payload SECONDS after the first take-off (repeatable)')
+    p.add_argument(
+        '--preset', choices=sorted(PRESETS), default='none', help='dissertation = 0.185 s each way, 0.37 s round trip'
+    )
+    p.add_argument(
+        '--payload-step',
+        type=_payload_step,
+        action='append',
+        default=[],
+        metavar='SECONDS:KG',
+        help='add KG of payload SECONDS after the first take-off (repeatable)',
+    )
     p.add_argument('--model', default='nonlinear', help='quad_sim DroneSimulator model')
     p.add_argument('--noise-std', type=float, default=0.0, help='sonar noise standard deviation [m]')
     p.add_argument('--seed', type=int, default=0)
     p.add_argument('--watchdog-bit', type=_seconds, default=0.05, help='idle time before state bit 30 [s]')
     p.add_argument('--watchdog-hover', type=_seconds, default=0.25, help='idle time before hovering [s]')
-    p.add_argument('--com-lost', type=_seconds, default=2.0,
-                   help='idle time before com lost + landing, also the session timeout [s]')
+    p.add_argument(
+        '--com-lost',
+        type=_seconds,
+        default=2.0,
+        help='idle time before com lost + landing, also the session timeout [s]',
+    )
     p.add_argument('--demo-rate', type=float, default=15.0)
     p.add_argument('--full-rate', type=float, default=200.0)
-    p.add_argument('--gps-block-216', action='store_true',
-                   help='send tag 27 as the 216-byte GPS block of firmware 2.4 instead of the SDK struct')
+    p.add_argument(
+        '--gps-block-216',
+        action='store_true',
+        help='send tag 27 as the 216-byte GPS block of firmware 2.4 instead of the SDK struct',
+    )
     p.add_argument('--quiet', action='store_true')
     add_impairment_arguments(p, 'navdata', aliases={'--navdata-delay': 'delay', '--navdata-loss': 'loss'})
     a = p.parse_args(argv)
     preset = PRESETS[a.preset]
     commands, navdata = impairments_from_args(a, preset['command_delay'], preset['navdata_delay'])
     config = EmulatorConfig(
-        host=a.host, at_port=a.at_port, navdata_port=a.navdata_port, video_port=a.video_port,
+        host=a.host,
+        at_port=a.at_port,
+        navdata_port=a.navdata_port,
+        video_port=a.video_port,
         control_port=a.control_port,
-        commands=commands, navdata=navdata,
+        commands=commands,
+        navdata=navdata,
         payload_steps=tuple(a.payload_step),
         timings=ProtocolTimings(a.watchdog_bit, a.watchdog_hover, a.com_lost, a.demo_rate, a.full_rate),
-        model=a.model, noise_std=a.noise_std, seed=a.seed, gps_block_216=a.gps_block_216, verbose=not a.quiet,
-        peer=a.peer)
+        model=a.model,
+        noise_std=a.noise_std,
+        seed=a.seed,
+        gps_block_216=a.gps_block_216,
+        verbose=not a.quiet,
+        peer=a.peer,
+    )
     try:
         config.validate()
     except ValueError as exc:
@@ -456,7 +503,7 @@ def main(argv=None) -> int:
     early_stop: list[int] = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, _frame: early_stop.append(signum))
-    config = parse_args(argv)   # exits 2 with one line on a bad argument
+    config = parse_args(argv)  # exits 2 with one line on a bad argument
     try:
         emulator = DroneEmulator(config)
     except (ValueError, FileNotFoundError) as exc:  # a bad option value, a missing or bad file: usage error
@@ -472,9 +519,12 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, lambda *_: emulator.stop())
     signal.signal(signal.SIGTERM, lambda *_: emulator.stop())
     ports = emulator.ports
-    print(f'ardrone_emulator ready on {config.host}: at={ports["at"]} navdata={ports["navdata"]} '
-          f'video={ports["video"]} control={ports["control"]} command_delay={config.commands.delay} '
-          f'navdata_delay={config.navdata.delay}', flush=True)
+    print(
+        f'ardrone_emulator ready on {config.host}: at={ports["at"]} navdata={ports["navdata"]} '
+        f'video={ports["video"]} control={ports["control"]} command_delay={config.commands.delay} '
+        f'navdata_delay={config.navdata.delay}',
+        flush=True,
+    )
     try:
         emulator.run()
     finally:

@@ -18,7 +18,7 @@ from .navdata_options import LAYOUTS
 
 FLT_MAX = 3.4028234663852886e38
 SPECIAL_FLOATS = (math.nan, math.inf, -math.inf, FLT_MAX, -FLT_MAX, 1e30, -1e30, 1e-40, 0.0, -0.0)
-FUZZED_TAGS = (0, 2, 3, 1, 10, 13)   # demo, raw_measures, phys_measures, time, altitude, vision_raw
+FUZZED_TAGS = (0, 2, 3, 1, 10, 13)  # demo, raw_measures, phys_measures, time, altitude, vision_raw
 
 
 def _float(rng: random.Random, typical: float) -> float:
@@ -30,8 +30,16 @@ def _float(rng: random.Random, typical: float) -> float:
     return rng.gauss(0.0, typical)
 
 
-INT_RANGES = {'b': (-2**7, 2**7 - 1), 'B': (0, 2**8 - 1), 'h': (-2**15, 2**15 - 1), 'H': (0, 2**16 - 1),
-              'i': (-2**31, 2**31 - 1), 'I': (0, 2**32 - 1), 'q': (-2**63, 2**63 - 1), 'Q': (0, 2**64 - 1)}
+INT_RANGES = {
+    'b': (-(2**7), 2**7 - 1),
+    'B': (0, 2**8 - 1),
+    'h': (-(2**15), 2**15 - 1),
+    'H': (0, 2**16 - 1),
+    'i': (-(2**31), 2**31 - 1),
+    'I': (0, 2**32 - 1),
+    'q': (-(2**63), 2**63 - 1),
+    'Q': (0, 2**64 - 1),
+}
 
 
 def _value(rng: random.Random, name: str, code: str):

@@ -20,28 +20,30 @@ import time
 from typing import Callable
 
 from . import navdata as nd
-from .session import (NAVDATA_WAKEUP, ArdroneSession, Datagram, LinkConfig, LinkPhase, LinkPort,
-                      LinkStats)
+from .session import NAVDATA_WAKEUP, ArdroneSession, Datagram, LinkConfig, LinkPhase, LinkPort, LinkStats
 
 __all__ = ['NAVDATA_WAKEUP', 'ArdroneLink', 'Datagram', 'LinkConfig', 'LinkPhase', 'LinkPort', 'LinkStats']
 
 # Send errors that mean "not now" (no route yet, buffer full, an ICMP from an earlier send): counted.
-TRANSIENT_SEND_ERRORS = (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED, errno.ENETUNREACH,
-                         errno.EHOSTUNREACH)
+TRANSIENT_SEND_ERRORS = (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED, errno.ENETUNREACH, errno.EHOSTUNREACH)
 
 
 class ArdroneLink(ArdroneSession):
     """Non-blocking AT/navdata client over UDP (module docstring). ``clock`` is injectable for
     tests (monotonic seconds)."""
 
-    def __init__(self, config: LinkConfig, clock: Callable[[], float] = time.monotonic,
-                 transport: Callable[[str, bytes], None] | None = None):
+    def __init__(
+        self,
+        config: LinkConfig,
+        clock: Callable[[], float] = time.monotonic,
+        transport: Callable[[str, bytes], None] | None = None,
+    ):
         """Validate ``config`` (one-line ValueError); no socket is opened before :meth:`open`."""
         super().__init__(config)
         self.clock = clock
         self.transport = transport
         self._sockets: dict[LinkPort, socket.socket] = {}
-        self._unconnected: set[LinkPort] = set()   # sockets not (yet) connected to the drone
+        self._unconnected: set[LinkPort] = set()  # sockets not (yet) connected to the drone
 
     # --- sockets -------------------------------------------------------------------------------
 
@@ -119,7 +121,7 @@ class ArdroneLink(ArdroneSession):
         sock = self._sockets.get(datagram.port)
         if sock is None:
             return False
-        if datagram.data == NAVDATA_WAKEUP:              # a (re-)trigger: maybe there is a route now
+        if datagram.data == NAVDATA_WAKEUP:  # a (re-)trigger: maybe there is a route now
             for port in sorted(self._unconnected):
                 self._connect(self._sockets[port], port)
         try:

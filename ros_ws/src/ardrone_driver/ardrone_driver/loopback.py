@@ -49,16 +49,16 @@ class LoopbackEmulator:
 
 def link_for(emulator: DroneEmulator, **overrides) -> ArdroneLink:
     ports = emulator.ports
-    config = LinkConfig(drone_ip=emulator.config.host, at_port=ports['at'], navdata_port=ports['navdata'],
-                        **overrides)
+    config = LinkConfig(drone_ip=emulator.config.host, at_port=ports['at'], navdata_port=ports['navdata'], **overrides)
     link = ArdroneLink(config)
     link.open()
     return link
 
 
 @contextmanager
-def running_link(config: EmulatorConfig | None = None, timeout: float = 5.0,
-                 **overrides) -> Iterator[tuple[DroneEmulator, ArdroneLink]]:
+def running_link(
+    config: EmulatorConfig | None = None, timeout: float = 5.0, **overrides
+) -> Iterator[tuple[DroneEmulator, ArdroneLink]]:
     """An emulator (``config``) and a link to it (``overrides`` of :class:`LinkConfig`), pumped
     until the link is RUNNING with navdata; both closed on exit. Raises TimeoutError when the link
     is not running within ``timeout`` s."""
@@ -72,8 +72,7 @@ def running_link(config: EmulatorConfig | None = None, timeout: float = 5.0,
             link.close()
 
 
-def pump(link: ArdroneLink, timeout: float, until: Callable[[], bool] | None = None,
-         period: float = 0.005) -> bool:
+def pump(link: ArdroneLink, timeout: float, until: Callable[[], bool] | None = None, period: float = 0.005) -> bool:
     """Poll and tick ``link`` for up to ``timeout`` s; returns True as soon as ``until()`` holds."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -110,8 +109,14 @@ _FLOODER = textwrap.dedent('''
 ''')
 
 
-def start_flood(source: str, targets: list[tuple[str, int]], payloads: list[bytes], rate: float = 1e5,
-                duration: float = 5.0, nice: int = 19) -> subprocess.Popen:
+def start_flood(
+    source: str,
+    targets: list[tuple[str, int]],
+    payloads: list[bytes],
+    rate: float = 1e5,
+    duration: float = 5.0,
+    nice: int = 19,
+) -> subprocess.Popen:
     """Send ``payloads`` round-robin to ``targets`` from ``source`` in a child process, at most
     ``rate`` datagrams/s for at most ``duration`` s (both bounded: loopback only).
 

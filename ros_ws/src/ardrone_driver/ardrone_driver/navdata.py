@@ -34,7 +34,7 @@ class DroneState(enum.IntFlag):
     CONTROL = 1 << 3
     ALTITUDE = 1 << 4
     USER_FEEDBACK_START = 1 << 5
-    COMMAND = 1 << 6          # ACK of a configuration command; cleared by AT*CTRL=n,5,0
+    COMMAND = 1 << 6  # ACK of a configuration command; cleared by AT*CTRL=n,5,0
     CAMERA = 1 << 7
     TRAVELLING = 1 << 8
     USB = 1 << 9
@@ -160,8 +160,9 @@ def checksum(data: bytes | bytearray | memoryview) -> int:
     return sum(data) & 0xFFFFFFFF
 
 
-def decode(data: bytes | bytearray | memoryview, verify_checksum: bool = True,
-           decode_tags: Iterable[int] | None = None) -> Navdata:
+def decode(
+    data: bytes | bytearray | memoryview, verify_checksum: bool = True, decode_tags: Iterable[int] | None = None
+) -> Navdata:
     """Decode one navdata datagram; raises :class:`NavdataError` (and nothing else) on bad input.
 
     ``decode_tags`` limits field decoding to those tags (others are kept raw), for speed.
@@ -176,10 +177,10 @@ def decode(data: bytes | bytearray | memoryview, verify_checksum: bool = True,
     if magic not in (NAVDATA_MAGIC, NAVDATA_MAGIC_ALT):
         raise BadMagic(f'bad magic 0x{magic:08x}')
     verified_end = None
-    if verify_checksum and view[length - 8:length - 4] == b'\xff\xff\x08\x00':
+    if verify_checksum and view[length - 8 : length - 4] == b'\xff\xff\x08\x00':
         # The checksum option is last on every drone: reject corrupted packets before parsing.
         claimed = struct.unpack_from('<I', view, length - 4)[0]
-        computed = checksum(view[:length - 8])
+        computed = checksum(view[: length - 8])
         if computed != claimed:
             raise ChecksumMismatch(f'checksum mismatch: computed {computed}, packet says {claimed}')
         verified_end = length - 8
@@ -203,7 +204,7 @@ def decode(data: bytes | bytearray | memoryview, verify_checksum: bool = True,
                 if computed != cks_value:
                     raise ChecksumMismatch(f'checksum mismatch: computed {computed}, packet says {cks_value}')
             break
-        payload = bytes(view[offset + 4:offset + size])
+        payload = bytes(view[offset + 4 : offset + size])
         layout = LAYOUTS.get(tag)
         if layout is None:
             name = f'unknown_{tag}'
@@ -222,9 +223,16 @@ def decode(data: bytes | bytearray | memoryview, verify_checksum: bool = True,
         offset += size
     if cks_value is None:
         raise MissingChecksum('no checksum option (tag 0xFFFF) before the end of the datagram')
-    return Navdata(state=state, sequence=sequence, vision_flag=vision, options=options,
-                   checksum=cks_value, magic=magic, unknown_tags=tuple(unknown),
-                   size_mismatches=tuple(mismatched))
+    return Navdata(
+        state=state,
+        sequence=sequence,
+        vision_flag=vision,
+        options=options,
+        checksum=cks_value,
+        magic=magic,
+        unknown_tags=tuple(unknown),
+        size_mismatches=tuple(mismatched),
+    )
 
 
 def with_checksum(data: bytes | bytearray) -> bytes:
@@ -246,8 +254,9 @@ def try_decode(data: bytes, verify_checksum: bool = True) -> tuple[Navdata | Non
 OptionSpec = tuple  # (tag, fields dict) or (tag, raw bytes)
 
 
-def encode(state: int, sequence: int, options: Iterable[OptionSpec] = (), vision_flag: int = 0,
-           magic: int = NAVDATA_MAGIC) -> bytes:
+def encode(
+    state: int, sequence: int, options: Iterable[OptionSpec] = (), vision_flag: int = 0, magic: int = NAVDATA_MAGIC
+) -> bytes:
     """Build a datagram: header, the given options in order, then the checksum option.
 
     An option is ``(tag, fields)`` for a known tag (missing fields are 0) or ``(tag, raw_bytes)``
@@ -279,8 +288,13 @@ def encode(state: int, sequence: int, options: Iterable[OptionSpec] = (), vision
 
 def reencode(navdata: Navdata) -> bytes:
     """Re-encode a decoded datagram from its raw option payloads (byte-exact round trip)."""
-    return encode(navdata.state, navdata.sequence, [(o.tag, o.raw) for o in navdata.options.values()],
-                  vision_flag=navdata.vision_flag, magic=navdata.magic)
+    return encode(
+        navdata.state,
+        navdata.sequence,
+        [(o.tag, o.raw) for o in navdata.options.values()],
+        vision_flag=navdata.vision_flag,
+        magic=navdata.magic,
+    )
 
 
 class SequenceFilter:

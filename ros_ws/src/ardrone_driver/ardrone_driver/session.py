@@ -36,18 +36,18 @@ NAVDATA_WAKEUP = b'\x01\x00\x00\x00'
 class LinkPhase(enum.StrEnum):
     """Bring-up phase of a session (module docstring)."""
 
-    CLOSED = 'closed'            # not started, or closed
-    WAITING = 'waiting'          # wake-up sent, no navdata yet
-    BOOTSTRAP = 'bootstrap'      # navdata seen, configuration queued
+    CLOSED = 'closed'  # not started, or closed
+    WAITING = 'waiting'  # wake-up sent, no navdata yet
+    BOOTSTRAP = 'bootstrap'  # navdata seen, configuration queued
     CONFIGURING = 'configuring'  # CONFIG / ACK handshake in progress
-    RUNNING = 'running'          # configured, streaming
+    RUNNING = 'running'  # configured, streaming
 
 
 class LinkPort(enum.StrEnum):
     """The drone's UDP port a datagram is for."""
 
-    AT = 'at'                    # 5556: AT commands
-    NAVDATA = 'navdata'          # 5554: the wake-up (navdata comes back from this port)
+    AT = 'at'  # 5556: AT commands
+    NAVDATA = 'navdata'  # 5554: the wake-up (navdata comes back from this port)
 
 
 class Datagram(NamedTuple):
@@ -62,20 +62,20 @@ class LinkConfig:
     drone_ip: str = '192.168.1.1'
     at_port: int = 5556
     navdata_port: int = 5554
-    local_ip: str = ''                # '' = any interface
-    navdata_demo: bool = True         # True: 15 Hz demo navdata; False: full navdata (~200 Hz)
-    navdata_options: int = 0          # full mode option mask (0 = leave the drone's setting)
-    command_period: float = 0.03      # s, §2.6
-    navdata_timeout: float = 0.5      # s without valid navdata → link lost, re-trigger
-    ack_timeout: float = 0.5          # s waiting for bit 6 before re-sending a CONFIG
-    emergency_hold: float = 1.0       # s REF bit 8 is held at most while waiting for bit 31 to change
-    control_vz_max: float = 0.7       # m/s   → control:control_vz_max (mm/s)
-    euler_angle_max: float = 0.21     # rad   → control:euler_angle_max
-    control_yaw: float = 1.75         # rad/s → control:control_yaw
-    altitude_max: float = 3.0         # m     → control:altitude_max (mm)
-    altitude_min: float = 0.05        # m     → control:altitude_min (mm)
+    local_ip: str = ''  # '' = any interface
+    navdata_demo: bool = True  # True: 15 Hz demo navdata; False: full navdata (~200 Hz)
+    navdata_options: int = 0  # full mode option mask (0 = leave the drone's setting)
+    command_period: float = 0.03  # s, §2.6
+    navdata_timeout: float = 0.5  # s without valid navdata → link lost, re-trigger
+    ack_timeout: float = 0.5  # s waiting for bit 6 before re-sending a CONFIG
+    emergency_hold: float = 1.0  # s REF bit 8 is held at most while waiting for bit 31 to change
+    control_vz_max: float = 0.7  # m/s   → control:control_vz_max (mm/s)
+    euler_angle_max: float = 0.21  # rad   → control:euler_angle_max
+    control_yaw: float = 1.75  # rad/s → control:control_yaw
+    altitude_max: float = 3.0  # m     → control:altitude_max (mm)
+    altitude_min: float = 0.05  # m     → control:altitude_min (mm)
     outdoor: bool = False
-    config_ids: tuple = ()            # (session, profile, application) → CONFIG_IDS before each CONFIG
+    config_ids: tuple = ()  # (session, profile, application) → CONFIG_IDS before each CONFIG
 
     def validate(self) -> None:
         """Raise ValueError (one line) for any value the drone or the link cannot use."""
@@ -125,19 +125,19 @@ class LinkConfig:
 class LinkStats:
     """Counters of a session and its socket shell (published in /diagnostics)."""
 
-    navdata_received: int = 0       # navdata packets accepted
-    stale_dropped: int = 0          # ... dropped by the sequence filter (late, duplicated)
-    checksum_errors: int = 0        # ... dropped: bad checksum
-    decode_errors: int = 0          # ... dropped: malformed
-    foreign_dropped: int = 0        # datagrams from an address other than the drone's
-    retriggers: int = 0             # wake-ups re-sent after a navdata timeout
-    link_losses: int = 0            # up → lost transitions
-    watchdog_reports: int = 0       # navdata packets with COM_WATCHDOG set
-    comwdg_sent: int = 0            # AT*COMWDG answers
-    datagrams_sent: int = 0         # command datagrams the socket took (shell)
-    send_errors: int = 0            # ... it refused: no route, buffer full (shell)
-    config_retries: int = 0         # CONFIGs re-sent after ack_timeout
-    bootstrap_restarts: int = 0     # a running drone went back to bootstrap (rebooted)
+    navdata_received: int = 0  # navdata packets accepted
+    stale_dropped: int = 0  # ... dropped by the sequence filter (late, duplicated)
+    checksum_errors: int = 0  # ... dropped: bad checksum
+    decode_errors: int = 0  # ... dropped: malformed
+    foreign_dropped: int = 0  # datagrams from an address other than the drone's
+    retriggers: int = 0  # wake-ups re-sent after a navdata timeout
+    link_losses: int = 0  # up → lost transitions
+    watchdog_reports: int = 0  # navdata packets with COM_WATCHDOG set
+    comwdg_sent: int = 0  # AT*COMWDG answers
+    datagrams_sent: int = 0  # command datagrams the socket took (shell)
+    send_errors: int = 0  # ... it refused: no route, buffer full (shell)
+    config_retries: int = 0  # CONFIGs re-sent after ack_timeout
+    bootstrap_restarts: int = 0  # a running drone went back to bootstrap (rebooted)
 
 
 @dataclass
@@ -166,18 +166,18 @@ class ArdroneSession:
         self.drone_state = 0
         # command state
         self.fly = False
-        self.motion = (0.0, 0.0, 0.0, 0.0)   # roll, pitch, gaz, yaw fractions
-        self.progressive = False             # False = auto-hover
-        self._emergency_requested = False    # toggle asked for, bit 8 not raised yet
+        self.motion = (0.0, 0.0, 0.0, 0.0)  # roll, pitch, gaz, yaw fractions
+        self.progressive = False  # False = auto-hover
+        self._emergency_requested = False  # toggle asked for, bit 8 not raised yet
         self._emergency_request_at: float | None = None
         self._emergency_state_at_request = False
         self._select_clear_refs = 2
         self._select_raised = False
-        self._oneshots: deque[at.ATCommand] = deque()   # ftrim, calib, ctrl 4, ...
+        self._oneshots: deque[at.ATCommand] = deque()  # ftrim, calib, ctrl 4, ...
         self._config: deque[_ConfigStep] = deque()
         self._ctrl_ack_pending = False
         self._last_send: float | None = None
-        self._ref_low_sent = False           # a REF without bit 9 went out since fly was last cleared
+        self._ref_low_sent = False  # a REF without bit 9 went out since fly was last cleared
         self._last_trigger: float | None = None
         self._comwdg_due = False
         self.listeners: list[Callable[[nd.Navdata], None]] = []
@@ -373,8 +373,11 @@ class ArdroneSession:
             self._ctrl_ack_pending = False
             if step is not None and step.acked:
                 self._config.popleft()
-        if (self.phase in (LinkPhase.BOOTSTRAP, LinkPhase.CONFIGURING) and not self._config
-                and not self._ctrl_ack_pending):
+        if (
+            self.phase in (LinkPhase.BOOTSTRAP, LinkPhase.CONFIGURING)
+            and not self._config
+            and not self._ctrl_ack_pending
+        ):
             self.phase = LinkPhase.RUNNING
         if self._emergency_request_at is not None:
             if bool(state & DroneState.EMERGENCY) != self._emergency_state_at_request:

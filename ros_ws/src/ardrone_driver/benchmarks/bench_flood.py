@@ -23,9 +23,13 @@ from ardrone_driver.link import LinkPhase
 from ardrone_driver.loopback import LoopbackEmulator, finish_flood, link_for, pump, start_flood
 
 STRANGER = '127.0.0.9'
-PAYLOADS = [nd.encode(nd.DroneState.EMERGENCY | nd.DroneState.NAVDATA_BOOTSTRAP, 10**9),
-            at.ref(takeoff=True).encode(2_000_000_000), at.ref(emergency=True).encode(2_000_000_001),
-            at.config('control:altitude_max', 500).encode(2_000_000_002), b'\x01\x00\x00\x00']
+PAYLOADS = [
+    nd.encode(nd.DroneState.EMERGENCY | nd.DroneState.NAVDATA_BOOTSTRAP, 10**9),
+    at.ref(takeoff=True).encode(2_000_000_000),
+    at.ref(emergency=True).encode(2_000_000_001),
+    at.config('control:altitude_max', 500).encode(2_000_000_002),
+    b'\x01\x00\x00\x00',
+]
 
 
 def received(link, seconds: float) -> int:
@@ -53,16 +57,22 @@ def run(target: str, rate: float, seconds: float, nice: int) -> bool:
             finally:
                 sent, elapsed = finish_flood(proc, timeout=seconds + 60)
             stats = emu.protocol.stats
-            effects = {'takeoffs': stats.takeoffs, 'emergency_toggles': stats.emergency_toggles,
-                       'altitude_max changed': emu.protocol.config['control:altitude_max'] != '3000',
-                       'navdata redirected': emu.navdata_client != client, 'link losses': link.stats.link_losses,
-                       'driver saw emergency': link.emergency}
+            effects = {
+                'takeoffs': stats.takeoffs,
+                'emergency_toggles': stats.emergency_toggles,
+                'altitude_max changed': emu.protocol.config['control:altitude_max'] != '3000',
+                'navdata redirected': emu.navdata_client != client,
+                'link losses': link.stats.link_losses,
+                'driver saw emergency': link.emergency,
+            }
             bad = {k: v for k, v in effects.items() if v}
             ratio = loud / quiet if quiet else 0.0
-            print(f'flood on the {target}: {sent} datagrams in {elapsed:.1f} s ({sent / max(elapsed, 1e-9):,.0f}/s); '
-                  f'navdata {quiet} undisturbed, {loud} during the flood: ratio {ratio:.3f}; '
-                  f'foreign datagrams that reached the driver {link.stats.foreign_dropped}, the emulator '
-                  f'{emu.foreign_datagrams}; effects: {bad or "none"}')
+            print(
+                f'flood on the {target}: {sent} datagrams in {elapsed:.1f} s ({sent / max(elapsed, 1e-9):,.0f}/s); '
+                f'navdata {quiet} undisturbed, {loud} during the flood: ratio {ratio:.3f}; '
+                f'foreign datagrams that reached the driver {link.stats.foreign_dropped}, the emulator '
+                f'{emu.foreign_datagrams}; effects: {bad or "none"}'
+            )
             return ratio >= 0.9 and not bad
         finally:
             link.close()

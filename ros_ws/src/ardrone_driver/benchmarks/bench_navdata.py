@@ -99,6 +99,7 @@ class PcmdClock:
         def hook(cmd, now, original=original):
             self.arrivals.setdefault(round(at.int_to_float(cmd.args[1]), 4), time.monotonic())
             original(cmd, now)
+
         proto._on_pcmd = hook
 
 
@@ -127,9 +128,13 @@ def bench_loop_delay(n=10):
     """CONFIG → ACK bit seen in navdata, with the emulator's dissertation preset (0.185 s each way)."""
     from ardrone_driver.emulator import PRESETS, EmulatorConfig
     from robot_common.impairment import Impairment
+
     preset = PRESETS['dissertation']
-    config = EmulatorConfig(verbose=False, commands=Impairment(delay=preset['command_delay']),
-                            navdata=Impairment(delay=preset['navdata_delay']))
+    config = EmulatorConfig(
+        verbose=False,
+        commands=Impairment(delay=preset['command_delay']),
+        navdata=Impairment(delay=preset['navdata_delay']),
+    )
     with LoopbackEmulator(config) as emu:
         link = link_for(emu, navdata_demo=False)
         pump(link, 20.0, lambda: link.phase == LinkPhase.RUNNING and not link.pending_configuration)
@@ -155,9 +160,24 @@ def bench_driver_latency(n=150):
         clock = PcmdClock(emu)
         ports = emu.ports
         proc = subprocess.Popen(
-            [str(ROOT / 'run'), 'ardrone_driver', 'ardrone_driver_node', '--ros-args', '-p', 'drone_ip:=127.0.0.1',
-             '-p', f'at_port:={ports["at"]}', '-p', f'navdata_port:={ports["navdata"]}',
-             '-p', 'cmd_vel_timeout:=5.0'], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            [
+                str(ROOT / 'run'),
+                'ardrone_driver',
+                'ardrone_driver_node',
+                '--ros-args',
+                '-p',
+                'drone_ip:=127.0.0.1',
+                '-p',
+                f'at_port:={ports["at"]}',
+                '-p',
+                f'navdata_port:={ports["navdata"]}',
+                '-p',
+                'cmd_vel_timeout:=5.0',
+            ],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         rclpy.init()
         node = rclpy.create_node('bench_cmd_vel')
         pub = node.create_publisher(Twist, 'cmd_vel', 10)
@@ -200,9 +220,10 @@ def main(argv=None):
     print(f'link only (no ROS), forced send:   {len(link)} samples  %.2f / %.2f / %.2f' % percentiles(link))
     print('timer-only sending at 30 ms (analytic): mean 15.00, worst 30.00 + the link time above')
     loop = bench_loop_delay()
-    print(f'loop delay, --preset dissertation (CONFIG → ACK bit in navdata, full mode): {len(loop)} samples  '
-          '%.1f / %.1f / %.1f  (preset total 370 ms + ≤ 5 ms navdata period + ≤ 30 ms command period)'
-          % percentiles(loop))
+    print(
+        f'loop delay, --preset dissertation (CONFIG → ACK bit in navdata, full mode): {len(loop)} samples  '
+        '%.1f / %.1f / %.1f  (preset total 370 ms + ≤ 5 ms navdata period + ≤ 30 ms command period)' % percentiles(loop)
+    )
     if not args.no_ros:
         drv = bench_driver_latency()
         print(f'cmd_vel → driver node → emulator:  {len(drv)} samples  %.2f / %.2f / %.2f' % percentiles(drv))

@@ -38,11 +38,11 @@ def seed_packets() -> list[bytes]:
     seeds = [p.read_bytes() for p in sorted(VECTORS.glob('*.bin'))]
     proto = DroneProtocol(gps_block_216=True)
     proto.navdata_trigger(0.0)
-    seeds.append(proto.build_navdata())                       # bootstrap
+    seeds.append(proto.build_navdata())  # bootstrap
     proto.handle_datagram(at.config('general:navdata_demo', True).encode(1), 0.0)
-    seeds.append(proto.build_navdata())                       # demo + vision_detect
+    seeds.append(proto.build_navdata())  # demo + vision_detect
     proto.handle_datagram(at.config('general:navdata_demo', False).encode(2), 0.0)
-    seeds.append(proto.build_navdata())                       # full mode, 2120 bytes
+    seeds.append(proto.build_navdata())  # full mode, 2120 bytes
     return seeds
 
 
@@ -62,14 +62,14 @@ def mutate(rng: random.Random, base: bytes) -> bytes:
         elif op == 3:
             data[i:i] = rng.randbytes(rng.randint(1, 32))
         elif op == 4:
-            del data[i:i + rng.randint(1, 32)]
+            del data[i : i + rng.randint(1, 32)]
         elif op == 5 and len(data) > 20:
             # rewrite an option size field at a TLV boundary-ish offset
             j = 16 + 2 + 4 * rng.randrange(max(1, (len(data) - 20) // 4))
             if j + 2 <= len(data):
                 struct.pack_into('<H', data, j, rng.choice([0, 1, 3, 4, 5, 8, 0xFFFF, rng.randrange(65536)]))
         else:
-            data[i:i + 4] = rng.randbytes(4)
+            data[i : i + 4] = rng.randbytes(4)
     return bytes(data)
 
 
@@ -111,14 +111,23 @@ def main(argv=None) -> int:
             (args.crash_dir / f'navdata_{i}.bin').write_bytes(data)
             print(f'CRASH #{i}: {type(exc).__name__}: {exc}', file=sys.stderr)
     elapsed = max(1e-9, time.perf_counter() - start)
-    print(f'navdata decoder: {args.count} inputs in {elapsed:.1f} s ({args.count / elapsed:,.0f}/s), '
-          f'{crashes} crashes')
+    print(f'navdata decoder: {args.count} inputs in {elapsed:.1f} s ({args.count / elapsed:,.0f}/s), {crashes} crashes')
     for kind, n in outcomes.most_common():
         print(f'  {kind:18s} {n:9d}  ({100.0 * n / args.count:5.2f} %)')
     failures = fuzz_pipeline(random.Random(args.seed + 1), args.pipeline_count)
 
-    at_seeds = [at.encode_commands([at.ref(True), at.pcmd(0.1, -0.2, 0.3, -0.4),
-                                    at.config('general:navdata_demo', True), at.ctrl(5), at.comwdg()], 1)]
+    at_seeds = [
+        at.encode_commands(
+            [
+                at.ref(True),
+                at.pcmd(0.1, -0.2, 0.3, -0.4),
+                at.config('general:navdata_demo', True),
+                at.ctrl(5),
+                at.comwdg(),
+            ],
+            1,
+        )
+    ]
     at_crashes = 0
     accepted = malformed = 0
     start = time.perf_counter()
@@ -134,8 +143,10 @@ def main(argv=None) -> int:
             (args.crash_dir / f'at_{i}.bin').write_bytes(data)
             print(f'AT CRASH #{i}: {type(exc).__name__}: {exc}', file=sys.stderr)
     elapsed = time.perf_counter() - start
-    print(f'AT parser: {args.at_count} inputs in {elapsed:.1f} s, {accepted} commands accepted, '
-          f'{malformed} malformed dropped, {at_crashes} crashes')
+    print(
+        f'AT parser: {args.at_count} inputs in {elapsed:.1f} s, {accepted} commands accepted, '
+        f'{malformed} malformed dropped, {at_crashes} crashes'
+    )
     return 1 if crashes or at_crashes or failures else 0
 
 
@@ -167,11 +178,14 @@ def fuzz_pipeline(rng: random.Random, count: int) -> int:
                 print(f'PIPELINE IMPLAUSIBLE #{i}: {problems}', file=sys.stderr)
     elapsed = max(1e-9, time.perf_counter() - start)
     stats = driver.stats
-    groups = ", ".join(f"{k[9:]} {v}" for k, v in sorted(stats.items())
-                       if k.startswith("rejected_") and k != "rejected_packets")
-    print(f'driver pipeline: {count} structured inputs in {elapsed:.1f} s ({count / elapsed:,.0f}/s), '
-          f'{samples} samples, {stats["rejected_packets"]} with rejected groups ({groups}), '
-          f'{failures} failures; odometry ({driver.odometry.x:.1f}, {driver.odometry.y:.1f}) m')
+    groups = ", ".join(
+        f"{k[9:]} {v}" for k, v in sorted(stats.items()) if k.startswith("rejected_") and k != "rejected_packets"
+    )
+    print(
+        f'driver pipeline: {count} structured inputs in {elapsed:.1f} s ({count / elapsed:,.0f}/s), '
+        f'{samples} samples, {stats["rejected_packets"]} with rejected groups ({groups}), '
+        f'{failures} failures; odometry ({driver.odometry.x:.1f}, {driver.odometry.y:.1f}) m'
+    )
     return failures
 
 

@@ -41,7 +41,7 @@ def climb_rate(probe, navdata, cmd, twist, seconds=2.0):
         time.sleep(0.05)
     samples = [m.vz for m in navdata.snapshot()]
     assert len(samples) >= 10, 'navdata while climbing'
-    return statistics.median(samples[len(samples) // 2:])
+    return statistics.median(samples[len(samples) // 2 :])
 
 
 def fly_like_ardrone_autonomy(probe, node_name):
@@ -58,44 +58,59 @@ def fly_like_ardrone_autonomy(probe, node_name):
     assert receipt.last_command == 'takeoff'
     states.wait(1, timeout=20, predicate=lambda m: m.state == FlightState.HOVERING)
     up = Twist()
-    up.linear.z = 0.5                     # ardrone_autonomy: half of control_vz_max (0.7 m/s)
+    up.linear.z = 0.5  # ardrone_autonomy: half of control_vz_max (0.7 m/s)
     normalized = climb_rate(probe, navdata, cmd, up)
     assert probe.set_parameter(f'{NS}/{node_name}', 'cmd_vel_units', 'si').successful
-    up.linear.z = 0.35                    # the same climb in m/s
+    up.linear.z = 0.35  # the same climb in m/s
     si = climb_rate(probe, navdata, cmd, up)
     return normalized, si
 
 
 def test_an_ardrone_autonomy_client_drives_the_emulated_drone(launcher, probe):
-    emulator = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', '0', '--navdata-port', '0',
-                            '--video-port', '0', '--control-port', '0')
+    emulator = launcher.run(
+        'ardrone_driver',
+        'ardrone_emulator',
+        '--at-port',
+        '0',
+        '--navdata-port',
+        '0',
+        '--video-port',
+        '0',
+        '--control-port',
+        '0',
+    )
     ports = emulator.wait_for_output(r'at=(\d+) navdata=(\d+)', timeout=30)
-    driver = launcher.run('ardrone_driver', 'ardrone_driver_node', ros_args=['-r', f'__ns:={NS}'],
-                          params={'drone_ip': '127.0.0.1', 'at_port': int(ports.group(1)),
-                                  'navdata_port': int(ports.group(2))})
+    driver = launcher.run(
+        'ardrone_driver',
+        'ardrone_driver_node',
+        ros_args=['-r', f'__ns:={NS}'],
+        params={'drone_ip': '127.0.0.1', 'at_port': int(ports.group(1)), 'navdata_port': int(ports.group(2))},
+    )
     driver.wait_for_output('ready', timeout=30)
     states = probe.subscribe(FlightState, f'{NS}/state', qos=LATCHED)
     states.wait(1, timeout=30, predicate=lambda m: m.state == FlightState.LANDED)
 
-    call(probe, EmptySrv, f'{NS}/flattrim', EmptySrv.Request())          # std_srvs/Empty, as ardrone_autonomy
+    call(probe, EmptySrv, f'{NS}/flattrim', EmptySrv.Request())  # std_srvs/Empty, as ardrone_autonomy
     emulator.wait_for_output('flat trim', timeout=10)
-    response = call(probe, LedAnim, f'{NS}/setledanimation', LedAnim.Request(type=LedAnim.Request.BLINK_GREEN,
-                                                                             freq=4.0, duration=5))
+    response = call(
+        probe, LedAnim, f'{NS}/setledanimation', LedAnim.Request(type=LedAnim.Request.BLINK_GREEN, freq=4.0, duration=5)
+    )
     assert response.result
     emulator.wait_for_output(r'config leds:leds_anim = 1,\d+,5', timeout=10)  # the real CONFIG on the wire
-    emulator.wait_for_output('led animation 1 at 4 Hz for 5 s', timeout=10)   # the drone acted on it
+    emulator.wait_for_output('led animation 1 at 4 Hz for 5 s', timeout=10)  # the drone acted on it
     assert call(probe, CamSelect, f'{NS}/setcamchannel', CamSelect.Request(channel=CamSelect.Request.BOTTOM)).result
     emulator.wait_for_output('video channel 1', timeout=10)
 
     normalized, si = fly_like_ardrone_autonomy(probe, 'ardrone_driver')
     print(f'driver + emulator: climb {normalized:.0f} mm/s (normalized 0.5), {si:.0f} mm/s (si 0.35 m/s)')
-    assert normalized == pytest.approx(350.0, abs=80.0)                       # mm/s: 0.5 · 700 mm/s
-    assert si == pytest.approx(normalized, abs=60.0)                          # the same motion in SI
-    call(probe, EmptySrv, f'{NS}/flattrim', EmptySrv.Request())              # refused while flying
+    assert normalized == pytest.approx(350.0, abs=80.0)  # mm/s: 0.5 · 700 mm/s
+    assert si == pytest.approx(normalized, abs=60.0)  # the same motion in SI
+    call(probe, EmptySrv, f'{NS}/flattrim', EmptySrv.Request())  # refused while flying
     driver.wait_for_output('flattrim refused: flat trim only on the ground', timeout=10)
     assert emulator.output.count('flat trim') == 1
-    response = call(probe, FlightAnim, f'{NS}/setflightanimation', FlightAnim.Request(
-        type=FlightAnim.Request.YAW_SHAKE, duration=0))
+    response = call(
+        probe, FlightAnim, f'{NS}/setflightanimation', FlightAnim.Request(type=FlightAnim.Request.YAW_SHAKE, duration=0)
+    )
     assert response.result
     emulator.wait_for_output(r'flight animation 8 for 2000 ms', timeout=10)  # the SDK's default duration
     states.wait(1, timeout=10, predicate=lambda m: m.state == FlightState.LOOPING)
@@ -105,8 +120,9 @@ def test_the_same_client_flies_quad_sim_node(launcher, probe):
     launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', f'__ns:={NS}']).wait_for_output('ready', timeout=30)
     diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
     call(probe, EmptySrv, f'{NS}/flattrim', EmptySrv.Request())
-    assert call(probe, LedAnim, f'{NS}/setledanimation', LedAnim.Request(type=LedAnim.Request.FIRE, freq=2.0,
-                                                                         duration=3)).result
+    assert call(
+        probe, LedAnim, f'{NS}/setledanimation', LedAnim.Request(type=LedAnim.Request.FIRE, freq=2.0, duration=3)
+    ).result
     call(probe, EmptySrv, f'{NS}/togglecam', EmptySrv.Request())
     normalized, si = fly_like_ardrone_autonomy(probe, 'quad_sim')
     print(f'quad_sim_node: climb {normalized:.0f} mm/s (normalized 0.5), {si:.0f} mm/s (si 0.35 m/s)')
@@ -115,6 +131,7 @@ def test_the_same_client_flies_quad_sim_node(launcher, probe):
 
     def values(msg):
         return {kv.key: kv.value for s in msg.status if s.name.endswith('simulated AR.Drone 2.0') for kv in s.values}
+
     last = diagnostics.wait(1, timeout=10, predicate=lambda m: values(m).get('cmd_vel_units') == 'si')[-1]
     shown = values(last)
     assert shown['flat_trims'] == '1' and shown['camera_channel'] == '1'

@@ -8,9 +8,18 @@ import pytest
 from ardrone_driver import at_commands as at
 
 FLOAT_TABLE = [
-    (0.0, 0), (0.05, 1028443341), (0.1, 1036831949), (-0.1, -1110651699), (0.25, 1048576000),
-    (0.5, 1056964608), (-0.5, -1090519040), (0.75, 1061158912), (-0.75, -1086324736),
-    (-0.8, -1085485875), (1.0, 1065353216), (-1.0, -1082130432),
+    (0.0, 0),
+    (0.05, 1028443341),
+    (0.1, 1036831949),
+    (-0.1, -1110651699),
+    (0.25, 1048576000),
+    (0.5, 1056964608),
+    (-0.5, -1090519040),
+    (0.75, 1061158912),
+    (-0.75, -1086324736),
+    (-0.8, -1085485875),
+    (1.0, 1065353216),
+    (-1.0, -1082130432),
 ]
 
 
@@ -107,8 +116,9 @@ def test_batching_respects_datagram_limit_and_never_splits():
 
 
 def test_parse_datagram_roundtrip_and_malformed():
-    data = at.encode_commands([at.ref(takeoff=True), at.pcmd(gaz=-0.5), at.config('general:navdata_demo', 'TRUE'),
-                               at.ctrl(5)], first_seq=7)
+    data = at.encode_commands(
+        [at.ref(takeoff=True), at.pcmd(gaz=-0.5), at.config('general:navdata_demo', 'TRUE'), at.ctrl(5)], first_seq=7
+    )
     cmds, bad = at.parse_datagram(data)
     assert bad == 0
     assert [c.name for c in cmds] == ['REF', 'PCMD', 'CONFIG', 'CTRL']

@@ -11,8 +11,9 @@ from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.navdata_options import LAYOUTS
 
-SETTINGS = settings(max_examples=200, derandomize=True, deadline=None, database=None,
-                    suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(
+    max_examples=200, derandomize=True, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 VECTORS = Path(__file__).parent / 'vectors'
 SEEDS = [p.read_bytes() for p in sorted(VECTORS.glob('*.bin'))]
 
@@ -58,7 +59,7 @@ def mutated(draw):
         elif op == 'insert':
             base[i:i] = draw(st.binary(min_size=1, max_size=16))
         else:
-            del base[i:i + draw(st.integers(1, 16))]
+            del base[i : i + draw(st.integers(1, 16))]
     return bytes(base)
 
 
@@ -80,8 +81,11 @@ def test_mutated_packets_with_repaired_checksum(data):
 
 
 @SETTINGS
-@given(st.lists(st.tuples(st.integers(0, 0xFFFE), st.binary(max_size=300)), max_size=12),
-       st.integers(0, 2**32 - 1), st.integers(0, 2**32 - 1))
+@given(
+    st.lists(st.tuples(st.integers(0, 0xFFFE), st.binary(max_size=300)), max_size=12),
+    st.integers(0, 2**32 - 1),
+    st.integers(0, 2**32 - 1),
+)
 def test_arbitrary_options_round_trip(options, state, seq):
     packet = nd.encode(state, seq, options)
     nav = nd.decode(packet)
@@ -97,7 +101,9 @@ def _field_values(draw, layout):
             elem = st.floats(width=32, allow_nan=False)
         else:
             bits = struct.calcsize(code) * 8
-            elem = st.integers(0, 2**bits - 1) if code.isupper() else st.integers(-2**(bits - 1), 2**(bits - 1) - 1)
+            elem = (
+                st.integers(0, 2**bits - 1) if code.isupper() else st.integers(-(2 ** (bits - 1)), 2 ** (bits - 1) - 1)
+            )
         fields[name] = tuple(draw(st.lists(elem, min_size=count, max_size=count))) if count > 1 else draw(elem)
     return fields
 
@@ -128,9 +134,22 @@ def test_pcmd_round_trip(values, seq):
 
 
 @SETTINGS
-@given(st.lists(st.sampled_from([at.ref(), at.ref(takeoff=True), at.pcmd(0.1, -0.2, 0.3, 0.4),
-                                 at.config('general:navdata_demo', True), at.comwdg(), at.ctrl(5)]),
-                max_size=200), st.integers(64, 1024))
+@given(
+    st.lists(
+        st.sampled_from(
+            [
+                at.ref(),
+                at.ref(takeoff=True),
+                at.pcmd(0.1, -0.2, 0.3, 0.4),
+                at.config('general:navdata_demo', True),
+                at.comwdg(),
+                at.ctrl(5),
+            ]
+        ),
+        max_size=200,
+    ),
+    st.integers(64, 1024),
+)
 def test_batching_property(commands, limit):
     enc = at.ATEncoder(max_datagram=limit)
     grams = enc.datagrams(commands)

@@ -7,8 +7,17 @@ from types import SimpleNamespace as V
 import pytest
 
 from ardrone_driver import navdata as nd
-from ardrone_driver.conversions import (FLIGHT_STATES, FlightState, flight_state, navdata_message_fields, navdata_time,
-                                        pcmd_to_physical, quaternion_from_euler, telemetry, twist_to_pcmd)
+from ardrone_driver.conversions import (
+    FLIGHT_STATES,
+    FlightState,
+    flight_state,
+    navdata_message_fields,
+    navdata_time,
+    pcmd_to_physical,
+    quaternion_from_euler,
+    telemetry,
+    twist_to_pcmd,
+)
 from robot_common.ardrone_interface import DroneLimits
 
 LIMITS = DroneLimits(euler_angle_max=0.21, control_vz_max=0.7, control_yaw=1.75)
@@ -40,14 +49,19 @@ def test_normalized_is_ardrone_autonomy_fractions_with_clipping_reported():
 
 def test_si_units_divide_by_the_limits_and_clip_beyond_them():
     cmd = twist_to_pcmd(vec(x=0.105, y=0.0525, z=0.35), vec(z=0.875), 'si', LIMITS)
-    assert (cmd.roll, cmd.pitch, cmd.gaz, cmd.yaw) == (pytest.approx(-0.25), pytest.approx(-0.5),
-                                                        pytest.approx(0.5), pytest.approx(-0.5))
+    assert (cmd.roll, cmd.pitch, cmd.gaz, cmd.yaw) == (
+        pytest.approx(-0.25),
+        pytest.approx(-0.5),
+        pytest.approx(0.5),
+        pytest.approx(-0.5),
+    )
     assert cmd.clipped == ()
-    cmd = twist_to_pcmd(vec(z=1.0), vec(), 'si', LIMITS)    # 1 m/s > control_vz_max 0.7 m/s
+    cmd = twist_to_pcmd(vec(z=1.0), vec(), 'si', LIMITS)  # 1 m/s > control_vz_max 0.7 m/s
     assert cmd.gaz == 1.0 and cmd.clipped == ('linear.z',)
     # the same motion in both modes: 0.35 m/s = half of 0.7 m/s
     assert twist_to_pcmd(vec(z=0.35), vec(), 'si', LIMITS).gaz == pytest.approx(
-        twist_to_pcmd(vec(z=0.5), vec(), 'normalized', LIMITS).gaz)
+        twist_to_pcmd(vec(z=0.5), vec(), 'normalized', LIMITS).gaz
+    )
     with pytest.raises(ValueError):
         twist_to_pcmd(vec(z=0.1), vec(), 'mm_per_s', LIMITS)
     # the drone's reading undoes the mapping
@@ -59,10 +73,10 @@ def test_telemetry_of_the_demo_vector():
     tel = telemetry(nd.decode((VECTORS / 'navdata_demo_example.bin').read_bytes()))
     assert tel.flight_state == FlightState.HOVERING
     assert tel.roll == pytest.approx(math.radians(-2.0))
-    assert tel.pitch == pytest.approx(math.radians(-1.0))    # theta +1° = nose up = ROS pitch -1°
-    assert tel.yaw == pytest.approx(math.radians(-90.0))     # psi +90° clockwise = ROS yaw -90°
+    assert tel.pitch == pytest.approx(math.radians(-1.0))  # theta +1° = nose up = ROS pitch -1°
+    assert tel.yaw == pytest.approx(math.radians(-90.0))  # psi +90° clockwise = ROS yaw -90°
     assert tel.altitude == 1.2 and tel.sonar_altitude == 1.2
-    assert tel.body_velocity == (0.01, 0.02, 0.0)           # vy -20 mm/s (right negative) → +0.02 left
+    assert tel.body_velocity == (0.01, 0.02, 0.0)  # vy -20 mm/s (right negative) → +0.02 left
     assert tel.battery_percent == 87.0 and tel.angular_velocity is None
 
 
@@ -78,6 +92,7 @@ def test_flight_states():
     def packet(state, major):
         fields = {'ctrl_state': major << 16}
         return nd.decode(nd.encode(state, 1, [(0, fields)]))
+
     assert flight_state(packet(0, 6)) == FlightState.TAKING_OFF
     assert flight_state(packet(0, 8)) == FlightState.LANDING
     assert flight_state(packet(0, 7)) == FlightState.GOTO_FIX_POINT
@@ -93,12 +108,12 @@ def test_flight_states():
 def test_navdata_message_fields_in_ardrone_autonomy_units():
     fields = navdata_message_fields(nd.decode((VECTORS / 'navdata_demo_example.bin').read_bytes()))
     assert fields['state'] == 4 and fields['battery_percent'] == 87.0
-    assert (fields['rot_x'], fields['rot_y'], fields['rot_z']) == (-2.0, -1.0, -90.0)   # degrees, REP 103 signs
-    assert fields['altd'] == 1200                                                     # mm
-    assert (fields['vx'], fields['vy'], fields['vz']) == (10.0, 20.0, 0.0)            # mm/s, vy/vz negated
+    assert (fields['rot_x'], fields['rot_y'], fields['rot_z']) == (-2.0, -1.0, -90.0)  # degrees, REP 103 signs
+    assert fields['altd'] == 1200  # mm
+    assert (fields['vx'], fields['vy'], fields['vz']) == (10.0, 20.0, 0.0)  # mm/s, vy/vz negated
     full = navdata_message_fields(nd.decode((VECTORS / 'node_ar_drone_full_capture.bin').read_bytes()))
     assert full['state'] == 2 and full['az'] == pytest.approx(942.5283203125 / 1000)  # g, +1 g up at rest
-    assert full['tm'] == 362979125.0 and (full['motor1'], full['motor4']) == (0, 0)    # us since boot
+    assert full['tm'] == 362979125.0 and (full['motor1'], full['motor4']) == (0, 0)  # us since boot
     assert isinstance(full['mag_x'], int) and isinstance(full['pressure'], int)
 
 

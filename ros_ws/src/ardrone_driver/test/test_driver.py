@@ -19,8 +19,17 @@ FLYING_STATE = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
 
 
 def demo_packet(sequence, state=FLYING_STATE, **fields):
-    values = dict(ctrl_state=int(nd.ControlState.FLYING) << 16, vbat_flying_percentage=80, theta=0.0, phi=0.0,
-                  psi=0.0, altitude=1000, vx=0.0, vy=0.0, vz=0.0)
+    values = dict(
+        ctrl_state=int(nd.ControlState.FLYING) << 16,
+        vbat_flying_percentage=80,
+        theta=0.0,
+        phi=0.0,
+        psi=0.0,
+        altitude=1000,
+        vx=0.0,
+        vy=0.0,
+        vz=0.0,
+    )
     values.update(fields)
     return nd.encode(state, sequence, [(0, values)])
 
@@ -33,12 +42,13 @@ def offline_driver(**settings):
 
 # --- safety item 1: non-finite / impossible telemetry ------------------------------------------
 
+
 def test_infinite_theta_is_dropped_counted_and_never_reaches_the_quaternion():
     packet = demo_packet(1, theta=math.inf)
     raw = telemetry(nd.decode(packet))
     assert raw.pitch == -math.inf  # the checksum passes: this is what used to reach quaternion_from_euler
     driver = offline_driver()
-    sample = driver.receive(packet, DRONE, 0.0)   # raised 'math domain error' in the node's poll timer
+    sample = driver.receive(packet, DRONE, 0.0)  # raised 'math domain error' in the node's poll timer
     assert sample.orientation is None and sample.odometry_xy is None and 'attitude' in sample.rejected
     assert driver.stats['rejected_packets'] == 1 and driver.stats['rejected_attitude'] == 1
     _, _, values = driver.diagnostics(1.0)
@@ -51,7 +61,7 @@ def test_one_nan_velocity_does_not_poison_the_odometry():
     driver = offline_driver()
     xs = []
     for i in range(1, 41):
-        vx = math.nan if i == 10 else 1000.0   # 1 m/s forward, one NaN packet
+        vx = math.nan if i == 10 else 1000.0  # 1 m/s forward, one NaN packet
         sample = driver.receive(demo_packet(i, vx=vx), DRONE, i * 0.05)
         if sample.odometry_xy is not None:
             xs.append(sample.odometry_xy[0])
@@ -63,17 +73,28 @@ def test_one_nan_velocity_does_not_poison_the_odometry():
     assert driver.stats['rejected_velocity'] == 1
 
 
-@pytest.mark.parametrize('fields,group', [
-    (dict(phi=181000.0), 'attitude'), (dict(psi=-math.inf), 'attitude'), (dict(theta=math.nan), 'attitude'),
-    (dict(vx=20000.0), 'velocity'), (dict(vz=math.inf), 'velocity'), (dict(vy=3.4e38), 'velocity'),
-    (dict(altitude=-5), 'altitude'), (dict(altitude=2**31 - 1), 'altitude'),
-    (dict(vbat_flying_percentage=2**32 - 1), 'battery'),
-])
+@pytest.mark.parametrize(
+    'fields,group',
+    [
+        (dict(phi=181000.0), 'attitude'),
+        (dict(psi=-math.inf), 'attitude'),
+        (dict(theta=math.nan), 'attitude'),
+        (dict(vx=20000.0), 'velocity'),
+        (dict(vz=math.inf), 'velocity'),
+        (dict(vy=3.4e38), 'velocity'),
+        (dict(altitude=-5), 'altitude'),
+        (dict(altitude=2**31 - 1), 'altitude'),
+        (dict(vbat_flying_percentage=2**32 - 1), 'battery'),
+    ],
+)
 def test_each_implausible_value_removes_its_group(fields, group):
     tel, rejected = validate_telemetry(telemetry(nd.decode(demo_packet(1, **fields))), TelemetryLimits())
     assert rejected == [group]
-    kept = [v for v in (tel.roll, tel.pitch, tel.yaw, tel.altitude, tel.battery_percent, *(tel.body_velocity or ()))
-            if v is not None]
+    kept = [
+        v
+        for v in (tel.roll, tel.pitch, tel.yaw, tel.altitude, tel.battery_percent, *(tel.body_velocity or ()))
+        if v is not None
+    ]
     assert kept and all(math.isfinite(v) for v in kept)
 
 
@@ -85,6 +106,7 @@ def test_full_mode_imu_limits():
 
 
 # --- cmd_vel watchdog ---------------------------------------------------------------------------
+
 
 def test_stale_cmd_vel_becomes_hover_and_nan_cmd_vel_hovers():
     driver = offline_driver(cmd_vel_timeout=0.4)
@@ -102,6 +124,7 @@ def test_stale_cmd_vel_becomes_hover_and_nan_cmd_vel_hovers():
 
 
 # --- safety item 2: the take-off flag follows the drone ----------------------------------------
+
 
 class Flight:
     """Driver ⇄ DroneProtocol in lock-step (no sockets, no wall time). ``commands_reach_drone`` and
@@ -163,11 +186,11 @@ class Flight:
 def test_a_rebooted_drone_does_not_take_off_by_itself():
     f = Flight()
     f.takeoff_and_hover()
-    f.reboot()                                        # battery swap / crash: the drone restarts
+    f.reboot()  # battery swap / crash: the drone restarts
     f.run(6.0)
     assert f.drone.stats.takeoffs == 0 and f.state == FS.LANDED and not f.link.fly
     assert f.driver.stats['flight_reconciliations'] == 1
-    assert f.link.phase == LinkPhase.RUNNING        # reconnected and reconfigured
+    assert f.link.phase == LinkPhase.RUNNING  # reconnected and reconfigured
     assert f.driver.request_takeoff(f.now) is None  # a new request after the reboot flies
     assert f.run(5.0, lambda: f.state == FS.HOVERING) and f.drone.stats.takeoffs == 1
 
@@ -176,8 +199,8 @@ def test_a_reboot_during_a_navdata_outage_is_caught_before_any_take_off_command(
     f = Flight()
     f.takeoff_and_hover()
     f.navdata_reaches_driver = False
-    f.run(1.0)                                        # link lost: no REF goes out any more
-    f.reboot(off_time=0.0)                            # the drone restarts meanwhile and hears us
+    f.run(1.0)  # link lost: no REF goes out any more
+    f.reboot(off_time=0.0)  # the drone restarts meanwhile and hears us
     f.run(1.0)
     assert f.drone.stats.takeoffs == 0
     f.navdata_reaches_driver = True
@@ -189,23 +212,23 @@ def test_a_reboot_during_a_navdata_outage_is_caught_before_any_take_off_command(
 def test_after_a_com_watchdog_landing_takeoff_works_without_a_prior_land():
     f = Flight()
     f.takeoff_and_hover()
-    f.commands_reach_drone = False                    # the drone hears nothing for > 2 s: com lost
+    f.commands_reach_drone = False  # the drone hears nothing for > 2 s: com lost
     assert f.run(6.0, lambda: f.drone.stats.com_lost_events == 1)
     f.commands_reach_drone = True
     assert f.run(10.0, lambda: f.state == FS.LANDED)
-    f.run(4.0)                                        # reconnected: the drone stays down
+    f.run(4.0)  # reconnected: the drone stays down
     assert f.state == FS.LANDED and f.drone.stats.takeoffs == 1 and not f.link.fly
     assert f.driver.stats['flight_reconciliations'] == 1
     events = f.driver.diagnostics(f.now)[2]
     assert events['flight_reconciliations'] == 1 and events['last_reconciliation'] != '-'
-    assert f.driver.request_takeoff(f.now) is None    # no land needed first
+    assert f.driver.request_takeoff(f.now) is None  # no land needed first
     assert f.run(5.0, lambda: f.state == FS.HOVERING) and f.drone.stats.takeoffs == 2
 
 
 def test_after_a_low_battery_landing_the_request_is_withdrawn():
     f = Flight()
     f.takeoff_and_hover()
-    f.drone.sim.land()                                # the drone lands by itself, link up
+    f.drone.sim.land()  # the drone lands by itself, link up
     assert f.run(10.0, lambda: f.state == FS.LANDED)
     f.run(1.0)
     assert not f.link.fly and f.driver.stats['flight_reconciliations'] == 1
@@ -219,12 +242,12 @@ def test_after_a_low_battery_landing_the_request_is_withdrawn():
 def test_a_take_off_the_drone_never_confirms_is_withdrawn():
     f = Flight(takeoff_timeout=1.0)
     assert f.run(3.0, lambda: f.link.phase == LinkPhase.RUNNING)
-    f.commands_reach_drone = False                   # the request never arrives (radio fade)
+    f.commands_reach_drone = False  # the request never arrives (radio fade)
     assert f.driver.request_takeoff(f.now) is None
     f.run(1.5)
     assert not f.link.fly and f.driver.stats['flight_reconciliations'] == 1
     assert 'not confirmed' in f.driver.last_reconciliation
-    f.commands_reach_drone = True                    # the link heals: no late, unrequested take-off
+    f.commands_reach_drone = True  # the link heals: no late, unrequested take-off
     f.run(3.0)
     assert f.drone.stats.takeoffs == 0 and f.state == FS.LANDED
 
@@ -253,6 +276,7 @@ def test_com_watchdog_landing_over_udp_needs_a_new_request():
         link = link_for(emu, navdata_timeout=0.3)
         driver = ArdroneDriver(link)
         try:
+
             def pump(seconds, until):
                 end = wall.monotonic() + seconds
                 while wall.monotonic() < end:
@@ -268,7 +292,7 @@ def test_com_watchdog_landing_over_udp_needs_a_new_request():
             assert pump(10.0, lambda: link.phase == LinkPhase.RUNNING)
             assert driver.request_takeoff(wall.monotonic()) is None
             assert pump(15.0, lambda: state() == FS.HOVERING)
-            emu.command_line.impairment.loss = 1.0          # every AT datagram lost
+            emu.command_line.impairment.loss = 1.0  # every AT datagram lost
             assert pump(10.0, lambda: emu.protocol.stats.com_lost_events == 1)
             emu.command_line.impairment.loss = 0.0
             assert pump(15.0, lambda: state() == FS.LANDED and link.link_up and not link.fly)
@@ -283,21 +307,22 @@ def test_com_watchdog_landing_over_udp_needs_a_new_request():
 
 # --- ardrone_autonomy's services and cmd_vel semantics, through the wire to the emulated drone ---
 
+
 def test_services_send_the_real_config_and_the_drone_acts_on_them():
     f = Flight()
     assert f.run(3.0, lambda: f.link.phase == LinkPhase.RUNNING)
     assert f.driver.request_flat_trim() is None
     assert f.run(0.3, lambda: f.drone.stats.ftrims == 1)
-    assert f.driver.request_led_animation(1, 4.0, 5) is None          # BLINK_GREEN, 4 Hz, 5 s
+    assert f.driver.request_led_animation(1, 4.0, 5) is None  # BLINK_GREEN, 4 Hz, 5 s
     assert f.run(2.0, lambda: f.drone.effects.led_animations == 1)
     assert f.drone.config['leds:leds_anim'] == f'1,{at.float_to_int(4.0)},5'
     assert (f.drone.effects.led_animation, f.drone.effects.led_frequency, f.drone.effects.led_duration) == (1, 4.0, 5)
-    assert f.driver.request_led_animation(11, 2.0, 1) is None         # LEFT_GREEN_RIGHT_RED = SDK id 18
+    assert f.driver.request_led_animation(11, 2.0, 1) is None  # LEFT_GREEN_RIGHT_RED = SDK id 18
     assert f.run(2.0, lambda: f.drone.effects.led_animation == 18)
     assert 'type must be 0..13' in f.driver.request_led_animation(14, 1.0, 1)
     assert f.driver.request_camera_channel(1) is None
     assert f.run(2.0, lambda: f.drone.effects.video_channel == 1)
-    assert f.driver.request_camera_channel(None) is None               # togglecam
+    assert f.driver.request_camera_channel(None) is None  # togglecam
     assert f.run(2.0, lambda: f.drone.effects.video_channel == 0)
     assert 'front' in f.driver.request_camera_channel(2)
     assert f.driver.request_record(True, '20261217_023000') is None
@@ -308,10 +333,10 @@ def test_services_send_the_real_config_and_the_drone_acts_on_them():
     assert 'only while flying' in f.driver.request_flight_animation(8, 0)
     f.takeoff_and_hover()
     assert 'only on the ground' in f.driver.request_flat_trim()
-    assert f.driver.request_flight_animation(8, 0) is None           # YAW_SHAKE, SDK default 2000 ms
+    assert f.driver.request_flight_animation(8, 0) is None  # YAW_SHAKE, SDK default 2000 ms
     assert f.run(2.0, lambda: f.drone.effects.flight_animations == 1)
     assert f.drone.config['control:flight_anim'] == '8,2000'
-    assert f.run(1.0, lambda: f.driver.last_state == FS.LOOPING)     # the drone reports the animation
+    assert f.run(1.0, lambda: f.driver.last_state == FS.LOOPING)  # the drone reports the animation
     assert f.run(3.0, lambda: f.driver.last_state == FS.HOVERING)
     assert f.drone.stats.ftrims == 1 and f.drone.stats.bad_values == 0
 
@@ -323,7 +348,7 @@ def test_command_receipt_is_counted_and_clipping_is_reported():
     assert (f.driver.commands_received, f.driver.last_command.value) == (1, 'takeoff')
     up = SimpleNamespace(x=0.0, y=0.0, z=0.5)
     zero = SimpleNamespace(x=0.0, y=0.0, z=0.0)
-    for _ in range(50):                                                # normalized: half of control_vz_max
+    for _ in range(50):  # normalized: half of control_vz_max
         assert f.driver.handle_cmd_vel(up, zero, f.now)
         f.step()
     assert f.drone.sim.observation().velocity[2] == pytest.approx(0.35, abs=0.06)

@@ -44,8 +44,19 @@ def free_ports(n=4):
 
 def start_emulator(launcher, ports, *extra):
     at, nav, video, control = ports
-    proc = launcher.run('ardrone_driver', 'ardrone_emulator', '--at-port', str(at), '--navdata-port', str(nav),
-                        '--video-port', str(video), '--control-port', str(control), *extra)
+    proc = launcher.run(
+        'ardrone_driver',
+        'ardrone_emulator',
+        '--at-port',
+        str(at),
+        '--navdata-port',
+        str(nav),
+        '--video-port',
+        str(video),
+        '--control-port',
+        str(control),
+        *extra,
+    )
     proc.wait_for_output('ready', timeout=20)
     return proc
 
@@ -82,7 +93,7 @@ def test_driver_publishes_the_drone_topics(launcher, probe):
     assert rng.header.frame_id == 'sonar_link'
     m = imu.wait(1, timeout=10, predicate=lambda m: m.linear_acceleration.z > 9.0)[-1]
     assert m.orientation.w == pytest.approx(1.0) and m.header.frame_id == 'base_link'
-    assert m.linear_acceleration.z == pytest.approx(9.81, abs=0.2)   # full navdata: phys_measures
+    assert m.linear_acceleration.z == pytest.approx(9.81, abs=0.2)  # full navdata: phys_measures
     o = odom.wait(1, timeout=10)[-1]
     assert (o.header.frame_id, o.child_frame_id) == ('odom', 'base_link') and o.pose.pose.position.z == 0.0
     b = battery.wait(1, timeout=10)[-1]
@@ -113,8 +124,9 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
     assert all(is_unit(t) for t in dynamic)
     assert sonar.wait(1, timeout=10)[-1].header.frame_id == 'ardrone_a/sonar_link'
     assert imu.wait(1, timeout=10)[-1].header.frame_id == 'ardrone_a/base_link'
-    static = frames.wait_static({'ardrone_a/sonar_link', 'ardrone_a/front_camera_optical_frame',
-                                 'ardrone_a/bottom_camera_optical_frame'})
+    static = frames.wait_static(
+        {'ardrone_a/sonar_link', 'ardrone_a/front_camera_optical_frame', 'ardrone_a/bottom_camera_optical_frame'}
+    )
     assert {t.header.frame_id for t in static.values()} == {'ardrone_a/base_link'}
     front = static['ardrone_a/front_camera_optical_frame'].transform
     assert (front.translation.x, front.translation.y, front.translation.z) == (0.21, 0.0, 0.0)
@@ -124,7 +136,11 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
     urdf = ET.fromstring(frames.wait_description())
     # the URDF's links are unprefixed (robot_state_publisher prefixes them), the same tree
     assert {link.get('name') for link in urdf.findall('link')} == {
-        'base_link', 'sonar_link', 'front_camera_optical_frame', 'bottom_camera_optical_frame'}
+        'base_link',
+        'sonar_link',
+        'front_camera_optical_frame',
+        'bottom_camera_optical_frame',
+    }
 
 
 @pytest.mark.slow
@@ -154,7 +170,7 @@ def test_flight_hover_on_stale_command_emergency_and_land_on_shutdown(launcher, 
         cmd.publish(climb)
         time.sleep(0.05)
     last_cmd = time.monotonic()
-    assert sonar.snapshot()[-1].range > hover_alt + 0.4   # ≈ 0.35 m/s for 2 s
+    assert sonar.snapshot()[-1].range > hover_alt + 0.4  # ≈ 0.35 m/s for 2 s
     assert 'flying' in [m.label for m in states.snapshot()]
     # No more cmd_vel: the driver's timeout (0.4 s) turns the stale climb into hover.
     states.clear()
@@ -193,6 +209,7 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
     def level(expected):
         def check(msg):
             return any(s.name == 'ardrone_driver: link' and s.level == expected for s in msg.status)
+
         return check
 
     diags.wait(1, timeout=20, predicate=level(DiagnosticStatus.OK))
@@ -242,18 +259,27 @@ def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, p
     driver = start_driver(launcher, ports, diagnostics_period=0.2)
     try:
         nav.settimeout(10.0)
-        _, client = nav.recvfrom(64)                  # the driver's wake-up
+        _, client = nav.recvfrom(64)  # the driver's wake-up
         state = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
 
         def packet(seq, **fields):
-            values = dict(ctrl_state=int(nd.ControlState.FLYING) << 16, vbat_flying_percentage=80, theta=0.0,
-                          phi=0.0, psi=0.0, altitude=1000, vx=1000.0, vy=0.0, vz=0.0)
+            values = dict(
+                ctrl_state=int(nd.ControlState.FLYING) << 16,
+                vbat_flying_percentage=80,
+                theta=0.0,
+                phi=0.0,
+                psi=0.0,
+                altitude=1000,
+                vx=1000.0,
+                vy=0.0,
+                vz=0.0,
+            )
             values.update(fields)
             return nd.encode(state, seq, [(0, values)])
 
         seq = 0
         deadline = time.monotonic() + 20
-        while not odom.snapshot():                    # good packets until the probe hears odometry
+        while not odom.snapshot():  # good packets until the probe hears odometry
             assert time.monotonic() < deadline, 'no odometry from good navdata'
             seq += 1
             nav.sendto(packet(seq), client)
@@ -269,12 +295,12 @@ def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, p
         values = values_of(diag)
         assert int(values['rejected_attitude']) == 2 and int(values['rejected_velocity']) == 2
         assert values['callback_errors'] == '0'
-        assert driver.returncode is None               # still running
+        assert driver.returncode is None  # still running
         msgs = odom.wait(30, timeout=10)
         for m in msgs:
             p, q = m.pose.pose.position, m.pose.pose.orientation
             assert all(math.isfinite(v) for v in (p.x, p.y, p.z, q.x, q.y, q.z, q.w, m.twist.twist.linear.x))
-        assert msgs[-1].pose.pose.position.x > 0.5       # 1 m/s for > 0.5 s of good packets
+        assert msgs[-1].pose.pose.position.x > 0.5  # 1 m/s for > 0.5 s of good packets
     finally:
         nav.close()
         at_sock.close()
@@ -295,20 +321,25 @@ def test_emulator_restart_mid_flight_never_takes_off_without_a_new_request(launc
     probe.wait_for_subscribers(takeoff)
     takeoff.publish(Empty())
     states.wait(1, timeout=15, predicate=lambda m: m.label == 'hovering')
-    emulator.allowed_exit_codes = (-signal.SIGKILL,)   # killed on purpose
+    emulator.allowed_exit_codes = (-signal.SIGKILL,)  # killed on purpose
     emulator.send_signal(signal.SIGKILL)
     emulator.wait_for_exit(timeout=10)
     diags.clear()
     diags.wait(1, timeout=10, predicate=lambda m: values_of(m).get('link') == 'lost')
     reborn = start_emulator(launcher, ports)
     diags.clear()
-    diag = diags.wait(1, timeout=20, predicate=lambda m: values_of(m).get('phase') == 'running'
-                      and int(values_of(m).get('flight_reconciliations', 0)) >= 1)[-1]
+    diag = diags.wait(
+        1,
+        timeout=20,
+        predicate=lambda m: (
+            values_of(m).get('phase') == 'running' and int(values_of(m).get('flight_reconciliations', 0)) >= 1
+        ),
+    )[-1]
     assert values_of(diag)['takeoff_commanded'] == 'False'
-    time.sleep(3.0)                                   # time for an unrequested take-off to show
+    time.sleep(3.0)  # time for an unrequested take-off to show
     assert 'taking off' not in reborn.output
     states.clear()
-    takeoff.publish(Empty())                          # a new request after the reboot flies
+    takeoff.publish(Empty())  # a new request after the reboot flies
     states.wait(1, timeout=15, predicate=lambda m: m.label in ('taking_off', 'hovering'))
     reborn.wait_for_output('taking off', timeout=5)
 
@@ -316,10 +347,13 @@ def test_emulator_restart_mid_flight_never_takes_off_without_a_new_request(launc
 @pytest.mark.parametrize('ids', ['zz000000,00000000,00000000', '0000000,00000000,00000000', 'abcd1234,00000000'])
 def test_bad_config_ids_are_rejected_at_start_up_with_one_line(launcher, ids):
     """Issue 16 §9: non-hex config_ids printed 'ready' and killed the node when the drone answered."""
-    proc = launcher.run('ardrone_driver', 'ardrone_driver_node',
-                        params={'drone_ip': '127.0.0.1', 'at_port': 9, 'navdata_port': 9, 'config_ids': ids})
+    proc = launcher.run(
+        'ardrone_driver',
+        'ardrone_driver_node',
+        params={'drone_ip': '127.0.0.1', 'at_port': 9, 'navdata_port': 9, 'config_ids': ids},
+    )
     proc.allowed_exit_codes = {2}
-    assert proc.wait_for_exit(timeout=30) == 2        # a configuration error (node_runtime's convention)
+    assert proc.wait_for_exit(timeout=30) == 2  # a configuration error (node_runtime's convention)
     errors = [line for line in proc.output.splitlines() if 'error' in line.lower()]
     assert len(errors) == 1 and 'config_ids' in errors[0], proc.output
     assert 'ready' not in proc.output and 'Traceback' not in proc.output
@@ -355,6 +389,7 @@ def test_looprate_limits_the_publication_when_realtime_navdata_is_off(launcher, 
     """ardrone_autonomy's realtime_navdata: false publishes the latest navdata at looprate (here
     4 Hz, against the emulator's 15 Hz demo navdata); the count can only be lower on a slow machine."""
     from adaptive_nav_interfaces.msg import Navdata
+
     ports = free_ports()
     start_emulator(launcher, ports)
     navdata = probe.subscribe(Navdata, 'navdata')
@@ -364,5 +399,5 @@ def test_looprate_limits_the_publication_when_realtime_navdata_is_off(launcher, 
     start = time.monotonic()
     time.sleep(3.0)
     count, elapsed = len(navdata.snapshot()), time.monotonic() - start
-    assert 1 <= count <= 4.0 * elapsed + 2, (count, elapsed)   # 15 Hz would give about 45
+    assert 1 <= count <= 4.0 * elapsed + 2, (count, elapsed)  # 15 Hz would give about 45
     assert navdata.snapshot()[-1].state == FlightState.LANDED and navdata.snapshot()[-1].battery_percent > 90

@@ -102,7 +102,7 @@ def test_takeoff_climb_hover_land_emergency_reset():
     d.run(4.0, at.ref(takeoff=True), at.hover())
     tel = telemetry(d.navdata())
     assert tel.flight_state == FS.HOVERING and tel.altitude == pytest.approx(1.0, abs=0.1)
-    d.run(2.0, at.ref(takeoff=True), at.pcmd(gaz=0.5))   # 0.5 × 700 mm/s
+    d.run(2.0, at.ref(takeoff=True), at.pcmd(gaz=0.5))  # 0.5 × 700 mm/s
     tel = telemetry(d.navdata())
     assert tel.flight_state == FS.FLYING and tel.body_velocity[2] == pytest.approx(0.35, abs=0.05)
     assert tel.altitude > 1.5
@@ -119,7 +119,7 @@ def test_takeoff_climb_hover_land_emergency_reset():
     nav = d.navdata()
     assert telemetry(nav).flight_state == FS.EMERGENCY and nav.has(DroneState.EMERGENCY)
     assert not nav.has(DroneState.FLY)
-    d.run(1.0, at.ref(), at.hover())    # bit 8 released: no second toggle
+    d.run(1.0, at.ref(), at.hover())  # bit 8 released: no second toggle
     assert telemetry(d.navdata()).flight_state == FS.EMERGENCY
     d.run(0.1, at.ref(emergency=True), at.hover())  # reset
     d.run(0.3, at.ref(), at.hover())
@@ -157,7 +157,7 @@ def test_watchdog_bits_hover_and_com_lost():
     d.proto.handle_datagram(at.comwdg().encode(500), d.now)  # old numbering is refused...
     assert d.proto.com_lost
     d.proto.navdata_trigger(d.now)
-    d.proto.handle_datagram(at.comwdg().encode(1), d.now)    # ...a restart at 1 is accepted
+    d.proto.handle_datagram(at.comwdg().encode(1), d.now)  # ...a restart at 1 is accepted
     assert not d.proto.com_lost and d.proto.streaming
     d.run(5.0, at.ref(takeoff=True), at.hover())  # REF bit 9 must drop once before a new take-off
     assert d.proto.sim.flight_state == FS.LANDED

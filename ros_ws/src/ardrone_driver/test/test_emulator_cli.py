@@ -30,9 +30,25 @@ def test_presets_and_argument_validation():
 
 
 def spawn(*args):
-    return subprocess.Popen([sys.executable, '-m', 'ardrone_driver.emulator', '--at-port', '0', '--navdata-port', '0',
-                             '--video-port', '0', '--control-port', '0', *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            '-m',
+            'ardrone_driver.emulator',
+            '--at-port',
+            '0',
+            '--navdata-port',
+            '0',
+            '--video-port',
+            '0',
+            '--control-port',
+            '0',
+            *args,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 def test_ready_line_streams_navdata_and_exits_zero_on_sigterm():
@@ -40,8 +56,11 @@ def test_ready_line_streams_navdata_and_exits_zero_on_sigterm():
     proc = spawn('--preset', 'dissertation')
     try:
         line = proc.stdout.readline()
-        match = re.search(r'ready on 127\.0\.0\.1: at=(\d+) navdata=(\d+) video=(\d+) control=(\d+) '
-                          r'command_delay=0\.185 navdata_delay=0\.185', line)
+        match = re.search(
+            r'ready on 127\.0\.0\.1: at=(\d+) navdata=(\d+) video=(\d+) control=(\d+) '
+            r'command_delay=0\.185 navdata_delay=0\.185',
+            line,
+        )
         assert match, line
         nav_port = int(match.group(2))
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -62,28 +81,36 @@ def test_ready_line_streams_navdata_and_exits_zero_on_sigterm():
 
 
 def test_bad_arguments_exit_with_a_clear_error():
-    proc = subprocess.run([sys.executable, '-m', 'ardrone_driver.emulator', '--host', '10.0.0.1'],
-                          capture_output=True, text=True, timeout=30)
-    assert proc.returncode == 2 and 'loopback addresses only' in proc.stderr   # usage error
+    proc = subprocess.run(
+        [sys.executable, '-m', 'ardrone_driver.emulator', '--host', '10.0.0.1'],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert proc.returncode == 2 and 'loopback addresses only' in proc.stderr  # usage error
 
 
-@pytest.mark.parametrize('args,message', [
-    (['--payload-step', '1:-100'], 'negative payload'),
-    (['--payload-step', 'nan:0.1'], 'bad payload step'),
-    (['--watchdog-hover', '-1'], '--watchdog-hover'),
-    (['--com-lost', 'nan'], '--com-lost'),
-    (['--watchdog-hover', '5'], 'watchdog times'),
-    (['--at-port', '70000'], '--at-port'),
-    (['--navdata-port', 'x'], '--navdata-port'),
-    (['--peer', '10.1.1.1'], 'loopback'),
-    (['--noise-std', 'nan'], '--noise-std'),
-    (['--command-delay', 'nan'], 'delay'),
-])
+@pytest.mark.parametrize(
+    'args,message',
+    [
+        (['--payload-step', '1:-100'], 'negative payload'),
+        (['--payload-step', 'nan:0.1'], 'bad payload step'),
+        (['--watchdog-hover', '-1'], '--watchdog-hover'),
+        (['--com-lost', 'nan'], '--com-lost'),
+        (['--watchdog-hover', '5'], 'watchdog times'),
+        (['--at-port', '70000'], '--at-port'),
+        (['--navdata-port', 'x'], '--navdata-port'),
+        (['--peer', '10.1.1.1'], 'loopback'),
+        (['--noise-std', 'nan'], '--noise-std'),
+        (['--command-delay', 'nan'], 'delay'),
+    ],
+)
 def test_bad_values_give_one_line_and_exit_2(args, message):
     """Issue 16 §9/§10: these started and crashed mid-flight (payload), silently disabled the
     watchdog (nan) or ended in a traceback (port 70000)."""
-    proc = subprocess.run([sys.executable, '-m', 'ardrone_driver.emulator', *args],
-                          capture_output=True, text=True, timeout=30)
+    proc = subprocess.run(
+        [sys.executable, '-m', 'ardrone_driver.emulator', *args], capture_output=True, text=True, timeout=30
+    )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('ardrone_emulator: error:') and message in lines[0], proc.stderr
@@ -94,11 +121,28 @@ def test_impairment_options_are_the_shared_ones():
     """The same option names and meanings as x80sv_emulator (robot_common.impairment): unprefixed
     for navdata (``--navdata-delay``/``--navdata-loss`` kept as aliases), ``--command-`` for AT."""
     from robot_common.impairment import OPTION_NAMES, Impairment
+
     for option in OPTION_NAMES:
         value = '0.01' if 'delay' in option or 'jitter' in option else '0.5'
         parse_args([option, value])
-    cfg = parse_args(['--reorder', '0.2', '--command-reorder', '0.1', '--navdata-loss', '0.3', '--jitter', '0.02',
-                      '--command-duplicate', '0.05', '--corrupt', '0.01', '--seed', '4'])
+    cfg = parse_args(
+        [
+            '--reorder',
+            '0.2',
+            '--command-reorder',
+            '0.1',
+            '--navdata-loss',
+            '0.3',
+            '--jitter',
+            '0.02',
+            '--command-duplicate',
+            '0.05',
+            '--corrupt',
+            '0.01',
+            '--seed',
+            '4',
+        ]
+    )
     assert cfg.navdata == Impairment(loss=0.3, jitter=0.02, reorder=0.2, corrupt=0.01)
     assert cfg.commands == Impairment(reorder=0.1, duplicate=0.05)
     with pytest.raises(SystemExit):

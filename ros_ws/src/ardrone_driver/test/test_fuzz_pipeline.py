@@ -20,6 +20,7 @@ DRONE = ('192.168.1.1', 5554)
 def _mutations():
     import importlib.util
     from pathlib import Path
+
     path = Path(__file__).resolve().parent.parent / 'benchmarks' / 'fuzz_navdata.py'
     spec = importlib.util.spec_from_file_location('fuzz_navdata', path)
     module = importlib.util.module_from_spec(spec)
@@ -30,7 +31,7 @@ def _mutations():
 def test_navdata_decoder_fuzz_is_bounded_and_clean():
     fuzz = _mutations()
     rng = random.Random(16)
-    seeds = [p.read_bytes() for p in sorted(fuzz.VECTORS.glob('*.bin'))]   # real captures and spec vectors
+    seeds = [p.read_bytes() for p in sorted(fuzz.VECTORS.glob('*.bin'))]  # real captures and spec vectors
     end = time.monotonic() + BUDGET_S
     count = 0
     while time.monotonic() < end or count < 2000:
@@ -53,7 +54,7 @@ def test_driver_pipeline_publishes_only_finite_plausible_values():
     end = time.monotonic() + BUDGET_S
     while time.monotonic() < end or count < 2000:
         sequence = next_sequence(rng, sequence)
-        now += rng.choice((0.005, 0.03, 0.07, 0.6))   # also gaps long enough to lose the link
+        now += rng.choice((0.005, 0.03, 0.07, 0.6))  # also gaps long enough to lose the link
         sample = driver.receive(structured_packet(rng, sequence), DRONE, now)
         driver.pop_events()
         if rng.random() < 0.3:

@@ -32,15 +32,16 @@ def stranger_socket():
 
 # --- the session gate ---------------------------------------------------------------------------
 
+
 def test_session_gate_serves_the_first_peer_until_it_falls_silent():
     gate = SessionGate(timeout=2.0)
     assert gate.admit('navdata', ('127.0.0.1', 4000), 0.0) and gate.admit('at', ('127.0.0.1', 4001), 0.0)
-    assert not gate.admit('at', (STRANGER, 4001), 0.5)            # another host
-    assert not gate.admit('navdata', ('127.0.0.1', 4999), 0.5)    # same host, another socket
+    assert not gate.admit('at', (STRANGER, 4001), 0.5)  # another host
+    assert not gate.admit('navdata', ('127.0.0.1', 4999), 0.5)  # same host, another socket
     assert gate.foreign == {'at': 1, 'navdata': 1}
-    assert gate.admit('at', ('127.0.0.1', 4001), 1.9)             # the peer keeps its session alive
+    assert gate.admit('at', ('127.0.0.1', 4001), 1.9)  # the peer keeps its session alive
     assert not gate.admit('at', (STRANGER, 4001), 3.8)
-    assert gate.admit('at', (STRANGER, 4001), 4.0) and gate.sessions == 2   # silent > 2 s: new session
+    assert gate.admit('at', (STRANGER, 4001), 4.0) and gate.sessions == 2  # silent > 2 s: new session
     fixed = SessionGate(timeout=2.0, peer_host='127.0.0.1')
     assert not fixed.admit('at', (STRANGER, 1), 0.0) and fixed.host is None
     assert fixed.admit('at', ('127.0.0.1', 1), 0.1)
@@ -55,7 +56,7 @@ def test_a_foreign_sequence_number_and_navdata_trigger_have_no_effect():
     with LoopbackEmulator(config) as emu:
         stranger = stranger_socket()
         try:
-            for data in (FOREIGN_TAKEOFF, FOREIGN_CONFIG):        # before the driver: not a session
+            for data in (FOREIGN_TAKEOFF, FOREIGN_CONFIG):  # before the driver: not a session
                 stranger.sendto(data, ('127.0.0.1', emu.ports['at']))
             stranger.sendto(b'\x01\x00\x00\x00', ('127.0.0.1', emu.ports['navdata']))
             link = link_for(emu)
@@ -67,11 +68,11 @@ def test_a_foreign_sequence_number_and_navdata_trigger_have_no_effect():
                 stranger.sendto(b'\x01\x00\x00\x00', ('127.0.0.1', emu.ports['navdata']))
                 stranger.settimeout(0.5)
                 with pytest.raises(TimeoutError):
-                    stranger.recvfrom(4096)                       # no navdata for the stranger
+                    stranger.recvfrom(4096)  # no navdata for the stranger
                 assert emu.navdata_client == link.nav_sock.getsockname()
                 assert emu.protocol.stats.takeoffs == 0 and emu.protocol.stats.emergency_toggles == 0
                 assert emu.protocol.config['control:altitude_max'] == '3000'
-                link.takeoff()                                    # the driver is not locked out
+                link.takeoff()  # the driver is not locked out
                 assert pump(link, 8.0, lambda: telemetry(link.last_navdata).flight_state == FlightState.HOVERING)
                 assert emu.protocol.stats.sequence_dropped == 0
             finally:
@@ -81,6 +82,7 @@ def test_a_foreign_sequence_number_and_navdata_trigger_have_no_effect():
 
 
 # --- floods ---------------------------------------------------------------------------------------
+
 
 def navdata_count(link, seconds):
     start = link.stats.navdata_received
@@ -110,12 +112,15 @@ def test_driver_keeps_its_navdata_rate_under_a_foreign_flood():
     """Before: unconnected sockets let ~10^5 foreign datagrams/s fill the kernel queue and the
     drone's own navdata was dropped (navdata-lost hovers)."""
     config = EmulatorConfig(verbose=False)
-    with running_link(config, navdata_demo=False) as (emu, link):   # full navdata, 200 Hz
+    with running_link(config, navdata_demo=False) as (emu, link):  # full navdata, 200 Hz
         targets = [('127.0.0.1', link.nav_sock.getsockname()[1]), ('127.0.0.1', link.at_sock.getsockname()[1])]
-        quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets,
-                                                                   [FOREIGN_NAVDATA, FOREIGN_TAKEOFF])
-        print(f'driver flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
-              f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f})')
+        quiet, loud, sent, elapsed, produced = measure_under_flood(
+            emu, link, targets, [FOREIGN_NAVDATA, FOREIGN_TAKEOFF]
+        )
+        print(
+            f'driver flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
+            f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f})'
+        )
         assert sent > 0 and quiet > 500
         assert loud >= 0.9 * produced * quiet
         assert link.stats.link_losses == 0 and not link.emergency and not link.last_navdata.bootstrap
@@ -129,9 +134,11 @@ def test_emulator_serves_its_session_under_a_foreign_flood():
         targets = [('127.0.0.1', emu.ports['at']), ('127.0.0.1', emu.ports['navdata'])]
         payloads = [FOREIGN_TAKEOFF, b'\x01\x00\x00\x00', FOREIGN_EMERGENCY, FOREIGN_CONFIG]
         quiet, loud, sent, elapsed, produced = measure_under_flood(emu, link, targets, payloads)
-        print(f'emulator flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
-              f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f}); '
-              f'{emu.foreign_datagrams} reached the emulator and were ignored')
+        print(
+            f'emulator flood: {sent} datagrams in {elapsed:.1f} s ({sent / elapsed:,.0f}/s); navdata '
+            f'{quiet} undisturbed vs {loud} under flood = {loud / quiet:.3f} (drone output {produced:.3f}); '
+            f'{emu.foreign_datagrams} reached the emulator and were ignored'
+        )
         assert sent > 0 and quiet > 500
         assert loud >= 0.9 * produced * quiet
         stats = emu.protocol.stats
@@ -150,7 +157,7 @@ def test_a_new_client_is_served_once_the_session_has_timed_out():
         first = link_for(emu)
         try:
             assert pump(first, 5.0, running(first))
-            second = link_for(emu)               # another client while the first is active: ignored
+            second = link_for(emu)  # another client while the first is active: ignored
             try:
                 pump(second, 0.3)
                 assert not second.link_up and emu.navdata_client == first.nav_sock.getsockname()
@@ -158,7 +165,7 @@ def test_a_new_client_is_served_once_the_session_has_timed_out():
                 second.close()
         finally:
             first.close()
-        third = link_for(emu)                    # the first has gone quiet: a new session
+        third = link_for(emu)  # the first has gone quiet: a new session
         try:
             assert pump(third, 10.0, running(third))
             assert emu.session.sessions >= 2 and emu.navdata_client == third.nav_sock.getsockname()

@@ -63,7 +63,7 @@ def test_lost_config_is_resent_after_the_ack_timeout():
 
 def test_stale_ack_is_cleared_before_the_first_config():
     ls = Lockstep()
-    ls.drone.ack = True           # left over from an earlier client
+    ls.drone.ack = True  # left over from an earlier client
     ls.drone.bootstrap = False
     ls.step()
     sent = [c.name for c in ls.link.next_commands(ls.now)]
@@ -88,23 +88,30 @@ def test_comwdg_answers_the_watchdog_bit_and_hover_while_lost():
     ls = Lockstep(navdata_timeout=0.2)
     ls.run(2.0)
     ls.drone.watchdog_bit = True
-    ls.step()                      # the link sees bit 30 ...
+    ls.step()  # the link sees bit 30 ...
     sent = ls.link.stats.comwdg_sent
-    ls.step()                      # ... and answers with AT*COMWDG, which clears it
+    ls.step()  # ... and answers with AT*COMWDG, which clears it
     assert ls.link.stats.comwdg_sent == sent + 1
     assert not ls.drone.state_word() & nd.DroneState.COM_WATCHDOG
     ls.link.set_motion(0.1, 0.2, 0.3, 0.4)
     assert ls.link.next_commands(ls.now)[1].args[0] == at.PCMD_PROGRESSIVE
-    ls.link.link_up = False       # as outgoing() does after navdata_timeout
+    ls.link.link_up = False  # as outgoing() does after navdata_timeout
     lost = {c.name: c for c in ls.link.next_commands(ls.now)}
     assert lost['PCMD'].args == (0, 0, 0, 0, 0)
-    assert 'REF' not in lost      # no REF while lost: a rebooted drone must not see bit 9 first
+    assert 'REF' not in lost  # no REF while lost: a rebooted drone must not see bit 9 first
 
 
 def test_link_configuration_is_validated():
-    for bad in (dict(drone_ip='drone.local'), dict(control_vz_max=5.0), dict(euler_angle_max=0.0),
-                dict(altitude_min=3.0, altitude_max=2.0), dict(at_port=0), dict(command_period=0.0),
-                dict(config_ids=('zz000000', '00000000', '00000000')), dict(config_ids=('00000000',))):
+    for bad in (
+        dict(drone_ip='drone.local'),
+        dict(control_vz_max=5.0),
+        dict(euler_angle_max=0.0),
+        dict(altitude_min=3.0, altitude_max=2.0),
+        dict(at_port=0),
+        dict(command_period=0.0),
+        dict(config_ids=('zz000000', '00000000', '00000000')),
+        dict(config_ids=('00000000',)),
+    ):
         with pytest.raises(ValueError):
             ArdroneLink(LinkConfig(**bad))
     items = dict(LinkConfig(control_vz_max=1.0, altitude_max=2.5).configuration())

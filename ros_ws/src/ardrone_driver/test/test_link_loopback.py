@@ -22,8 +22,13 @@ def test_bringup_configures_the_drone():
     with running_link(control_vz_max=1.0, euler_angle_max=0.3, control_yaw=2.0, altitude_max=2.5) as (emu, link):
         cfg = emu.protocol.config
         assert cfg['general:navdata_demo'] == 'TRUE'
-        assert (cfg['control:control_vz_max'], cfg['control:euler_angle_max'], cfg['control:control_yaw'],
-                cfg['control:altitude_max'], cfg['control:altitude_min']) == ('1000', '0.3', '2.0', '2500', '50')
+        assert (
+            cfg['control:control_vz_max'],
+            cfg['control:euler_angle_max'],
+            cfg['control:control_yaw'],
+            cfg['control:altitude_max'],
+            cfg['control:altitude_min'],
+        ) == ('1000', '0.3', '2.0', '2500', '50')
         assert emu.protocol.stats.configs == 7 and link.stats.config_retries == 0
         assert pump(link, 1.0, lambda: not link.drone_state & nd.DroneState.COMMAND)
         assert link.last_navdata.has(nd.DroneState.NAVDATA_DEMO) and not link.last_navdata.bootstrap
@@ -113,7 +118,7 @@ def test_navdata_loss_is_detected_and_recovered():
 
 def test_delays_shift_the_response():
     with running_link(timeout=6.0, navdata_demo=False) as (emu, link):
-        emu.command_line.impairment.delay = 0.1   # the queues read their impairment per datagram
+        emu.command_line.impairment.delay = 0.1  # the queues read their impairment per datagram
         emu.navdata_line.impairment.delay = 0.1
         pump(link, 0.2)
         start = time.monotonic()
@@ -167,7 +172,7 @@ def test_link_works_unconnected_until_a_route_exists(monkeypatch):
     from ardrone_driver.link import ArdroneLink
 
     real = ArdroneLink._connect
-    failures = {'left': 4}   # the two sockets, at creation and at the first wake-up
+    failures = {'left': 4}  # the two sockets, at creation and at the first wake-up
 
     def flaky(self, sock, port):
         if failures['left'] > 0:
@@ -181,8 +186,8 @@ def test_link_works_unconnected_until_a_route_exists(monkeypatch):
         link = link_for(emu, navdata_timeout=0.3)
         try:
             assert link.unconnected == {LinkPort.AT, LinkPort.NAVDATA}
-            assert pump(link, 5.0, running(link))          # sendto + the address filter
-            link.retrigger()                               # a re-trigger connects them
+            assert pump(link, 5.0, running(link))  # sendto + the address filter
+            link.retrigger()  # a re-trigger connects them
             assert not link.unconnected
             assert pump(link, 5.0, running(link))
         finally:

@@ -42,15 +42,27 @@ def test_demo_example_vector():
 
 def test_demo_example_built_by_encoder_is_byte_identical():
     fields = default_fields(0)
-    fields.update(ctrl_state=4 << 16, vbat_flying_percentage=87, theta=1000.0, phi=-2000.0, psi=90000.0,
-                  altitude=1200, vx=10.0, vy=-20.0, vz=0.0)
+    fields.update(
+        ctrl_state=4 << 16,
+        vbat_flying_percentage=87,
+        theta=1000.0,
+        phi=-2000.0,
+        psi=90000.0,
+        altitude=1200,
+        vx=10.0,
+        vy=-20.0,
+        vz=0.0,
+    )
     assert nd.encode(0x401, 42, [(0, fields)], vision_flag=1) == vector('navdata_demo_example.bin')
 
 
-@pytest.mark.parametrize('name, state, cks', [
-    ('navdata_bootstrap_example.bin', 0x40000800, 515),
-    ('forum_bootstrap_capture.bin', 0x4F800C10, 678),
-])
+@pytest.mark.parametrize(
+    'name, state, cks',
+    [
+        ('navdata_bootstrap_example.bin', 0x40000800, 515),
+        ('forum_bootstrap_capture.bin', 0x4F800C10, 678),
+    ],
+)
 def test_bootstrap_vectors(name, state, cks):
     data = vector(name)
     nav = nd.decode(data)
@@ -65,8 +77,16 @@ def test_real_full_mode_capture():
     nav = nd.decode(data)
     assert nav.state == 0x4F8000D0 and nav.sequence == 300711 and nav.vision_flag == 1
     assert nd.state_names(nav.state) == [
-        'ALTITUDE', 'COMMAND', 'CAMERA', 'PIC_VERSION', 'ATCODEC_THREAD_ON', 'NAVDATA_THREAD_ON',
-        'VIDEO_THREAD_ON', 'ACQ_THREAD_ON', 'COM_WATCHDOG']
+        'ALTITUDE',
+        'COMMAND',
+        'CAMERA',
+        'PIC_VERSION',
+        'ATCODEC_THREAD_ON',
+        'NAVDATA_THREAD_ON',
+        'VIDEO_THREAD_ON',
+        'ACQ_THREAD_ON',
+        'COM_WATCHDOG',
+    ]
     assert list(nav.options)[:3] == ['demo', 'time', 'raw_measures']
     assert len(nav.options) == 28
     # Every SDK-size option matches except tag 27 (216-byte GPS block of firmware 2.4).
@@ -108,8 +128,16 @@ def test_real_full_mode_capture():
 def test_unknown_tags_and_odd_sizes_are_tolerated():
     demo = default_fields(0)
     demo['altitude'] = 777
-    bigger_demo = nd.encode(0, 5, [(0, struct.pack('<II', 0, 0) + b'\0' * 140 + b'EXTRA'),
-                                   (99, b'\x01\x02\x03'), (1, {'time': 5}), (27, b'\0' * 212)])
+    bigger_demo = nd.encode(
+        0,
+        5,
+        [
+            (0, struct.pack('<II', 0, 0) + b'\0' * 140 + b'EXTRA'),
+            (99, b'\x01\x02\x03'),
+            (1, {'time': 5}),
+            (27, b'\0' * 212),
+        ],
+    )
     nav = nd.decode(bigger_demo)
     assert nav.unknown_tags == (99,) and nav.options['unknown_99'].raw == b'\x01\x02\x03'
     assert nav.size_mismatches == (0, 27)
@@ -151,13 +179,15 @@ def _random_fields(tag, rng):
     layout = LAYOUTS[tag]
     out = {}
     for name, code, count in layout.fields:
+
         def one(code=code):
             if code == 'f':
                 return struct.unpack('<f', struct.pack('<f', rng.uniform(-1e6, 1e6)))[0]
             bits = struct.calcsize(code) * 8
             if code.isupper():
                 return rng.randrange(0, 2**bits)
-            return rng.randrange(-2**(bits - 1), 2**(bits - 1))
+            return rng.randrange(-(2 ** (bits - 1)), 2 ** (bits - 1))
+
         out[name] = tuple(one() for _ in range(count)) if count > 1 else one()
     return out
 

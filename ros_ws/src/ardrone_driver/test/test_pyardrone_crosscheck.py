@@ -55,11 +55,13 @@ def _random_option(tag, rng):
     layout = LAYOUTS[tag]
     fields = {}
     for name, code, count in layout.fields:
+
         def one(code=code):
             if code == 'f':
                 return struct.unpack('<f', struct.pack('<f', rng.uniform(-1e5, 1e5)))[0]
             bits = struct.calcsize(code) * 8
-            return rng.randrange(0, 2**bits) if code.isupper() else rng.randrange(-2**(bits - 1), 2**(bits - 1))
+            return rng.randrange(0, 2**bits) if code.isupper() else rng.randrange(-(2 ** (bits - 1)), 2 ** (bits - 1))
+
         fields[name] = tuple(one() for _ in range(count)) if count > 1 else one()
     return fields
 
@@ -75,7 +77,7 @@ def test_same_decoding_of_random_full_mode_packets():
     for seq in range(1, 40):
         tags = list(range(28))
         rng.shuffle(tags)
-        specs = [(t, _random_option(t, rng)) for t in tags[:rng.randint(1, 28)]]
+        specs = [(t, _random_option(t, rng)) for t in tags[: rng.randint(1, 28)]]
         packet = nd.encode(rng.randrange(2**32), seq, specs, vision_flag=rng.randint(0, 1))
         theirs = pyardrone_options(packet)
         ours = ours_options(packet)
@@ -97,8 +99,12 @@ def test_both_reject_bad_checksum_but_only_ours_accepts_firmware_24_gps_block():
     assert len(nd.decode(real).options) == 28
     # Without the 216-byte block both agree on everything else in the real packet.
     nav = nd.decode(real)
-    trimmed = nd.encode(nav.state, nav.sequence, [(o.tag, o.raw) for o in nav.options.values() if o.tag != 27],
-                        vision_flag=nav.vision_flag)
+    trimmed = nd.encode(
+        nav.state,
+        nav.sequence,
+        [(o.tag, o.raw) for o in nav.options.values() if o.tag != 27],
+        vision_flag=nav.vision_flag,
+    )
     assert ours_options(trimmed) == pyardrone_options(trimmed)
 
 

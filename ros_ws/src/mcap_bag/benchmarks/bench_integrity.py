@@ -53,12 +53,11 @@ def exhaustive_flips(workdir: str, count: int, all_bits: bool = True):
     original = open(original_path, 'rb').read()
     expected = read(original_path, verify=True)
     target = os.path.join(workdir, 'flipped.mcap')
-    tally = {'verify': {'error': 0, 'original': 0, 'escape': 0},
-             'play': {'error': 0, 'original': 0, 'escape': 0}}
+    tally = {'verify': {'error': 0, 'original': 0, 'escape': 0}, 'play': {'error': 0, 'original': 0, 'escape': 0}}
     escapes = []
     started = time.monotonic()
     for position in range(len(original)):
-        for bit in (range(8) if all_bits else (position % 8,)):
+        for bit in range(8) if all_bits else (position % 8,):
             data = bytearray(original)
             data[position] ^= 1 << bit
             with open(target, 'wb') as handle:
@@ -79,11 +78,12 @@ def exhaustive_flips(workdir: str, count: int, all_bits: bool = True):
                     escapes.append((path_name, position, bit, 'different messages'))
     seconds = time.monotonic() - started
     flips = len(original) * (8 if all_bits else 1)
-    print(f'exhaustive single-bit flips: {len(original)} B bag, {count} messages, {flips} flips '
-          f'in {seconds:.0f} s')
+    print(f'exhaustive single-bit flips: {len(original)} B bag, {count} messages, {flips} flips in {seconds:.0f} s')
     for path_name, counts in tally.items():
-        print(f'  {path_name:6s}: refused {counts["error"]} ({counts["error"] / flips:.1%}), '
-              f'original {counts["original"]}, escapes {counts["escape"]}')
+        print(
+            f'  {path_name:6s}: refused {counts["error"]} ({counts["error"] / flips:.1%}), '
+            f'original {counts["original"]}, escapes {counts["escape"]}'
+        )
     for escape in escapes[:10]:
         print('  escape:', escape)
     return not escapes and tally['verify']['original'] == 0
@@ -97,9 +97,11 @@ def throughput(workdir: str, count: int):
         file_path = write_bag(path, count, chunk_size=1024 * 1024, data_crc=data_crc)
         timings[data_crc] = time.perf_counter() - started
     size = os.path.getsize(file_path)
-    print(f'write {count} x {len(PAYLOAD)} B: {count / timings[False]:.0f} msg/s without the '
-          f'data CRC (baseline), {count / timings[True]:.0f} msg/s with it '
-          f'(ratio {timings[False] / timings[True]:.3f})')
+    print(
+        f'write {count} x {len(PAYLOAD)} B: {count / timings[False]:.0f} msg/s without the '
+        f'data CRC (baseline), {count / timings[True]:.0f} msg/s with it '
+        f'(ratio {timings[False] / timings[True]:.3f})'
+    )
     reader = BagReader(path)
     started = time.perf_counter()
     n = sum(1 for _ in reader.messages())
@@ -108,17 +110,20 @@ def throughput(workdir: str, count: int):
     verified = reader.verify()
     check = time.perf_counter() - started
     assert n == verified == count
-    print(f'read {size / 1e6:.1f} MB, {count} messages: messages() {count / plain:.0f} msg/s '
-          f'(baseline), verify() {count / check:.0f} msg/s (ratio {plain / check:.3f}; verify '
-          'reads every chunk twice)')
+    print(
+        f'read {size / 1e6:.1f} MB, {count} messages: messages() {count / plain:.0f} msg/s '
+        f'(baseline), verify() {count / check:.0f} msg/s (ratio {plain / check:.3f}; verify '
+        'reads every chunk twice)'
+    )
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--flip-messages', type=int, default=20)
     parser.add_argument('--messages', type=int, default=200_000)
-    parser.add_argument('--one-bit-per-byte', action='store_true',
-                        help='flip bit (position mod 8) of every byte instead of all 8 bits')
+    parser.add_argument(
+        '--one-bit-per-byte', action='store_true', help='flip bit (position mod 8) of every byte instead of all 8 bits'
+    )
     args = parser.parse_args(argv)
     workdir = tempfile.mkdtemp(prefix='bench_integrity_')
     try:

@@ -42,17 +42,20 @@ def _payloads(size: int, distinct: int = 2048) -> list[bytes]:
 
 def _node(name):
     import rclpy
+
     rclpy.init()
     return rclpy, rclpy.create_node(name)
 
 
 def _reliable(depth):
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def role_publisher(count: int, rate: float, size: int):
     from std_msgs.msg import String
+
     rclpy, node = _node('bench_publisher')
     pub = node.create_publisher(String, '/bench', _reliable(10000))
     deadline = time.monotonic() + 20
@@ -74,6 +77,7 @@ def role_publisher(count: int, rate: float, size: int):
                 time.sleep(wait)
     elapsed = time.monotonic() - start
     from rclpy.duration import Duration
+
     pub.wait_for_all_acked(Duration(seconds=10.0))
     print(f'PUBLISHED {sent} {elapsed:.6f}', flush=True)
     node.destroy_node()
@@ -82,6 +86,7 @@ def role_publisher(count: int, rate: float, size: int):
 
 def role_pong():
     from std_msgs.msg import String
+
     rclpy, node = _node('bench_pong')
     pub = node.create_publisher(String, '/pong', _reliable(100))
     node.create_subscription(String, '/ping', lambda m: pub.publish(m), _reliable(100), raw=True)
@@ -97,6 +102,7 @@ def role_pong():
 def role_ping(seconds: float, size: int):
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import String
+
     rclpy, node = _node('bench_ping')
     pub = node.create_publisher(String, '/ping', _reliable(100))
     got = []
@@ -105,8 +111,7 @@ def role_ping(seconds: float, size: int):
     executor.add_node(node)
     data = _payloads(size, 1)[0]
     deadline = time.monotonic() + 20
-    while (pub.get_subscription_count() < 1 or node.count_publishers('/pong') < 1) and \
-            time.monotonic() < deadline:
+    while (pub.get_subscription_count() < 1 or node.count_publishers('/pong') < 1) and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.01)
     time.sleep(0.5)
     trips = 0
@@ -126,10 +131,10 @@ def role_plain_subscriber(expected: int):
     """A plain rclpy subscription callback per message (the executor's per-message ceiling)."""
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import String
+
     rclpy, node = _node('bench_plain_subscriber')
     stamps = []
-    node.create_subscription(String, '/bench', lambda m: stamps.append(time.monotonic()),
-                             _reliable(10000), raw=True)
+    node.create_subscription(String, '/bench', lambda m: stamps.append(time.monotonic()), _reliable(10000), raw=True)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     print('READY', flush=True)
@@ -149,9 +154,11 @@ def role_plain_subscriber(expected: int):
 
 # ---------------------------------------------------------------------------- driver
 
+
 def _spawn(env, *argv):
-    return subprocess.Popen([sys.executable, __file__, *argv], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        [sys.executable, __file__, *argv], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
 
 
 def _result(proc, tag, timeout=120):
@@ -171,6 +178,7 @@ def _wait_line(proc, tag):
 
 def _metadata_count(bag):
     import yaml
+
     try:
         with open(os.path.join(bag, 'metadata.yaml')) as handle:
             return yaml.safe_load(handle)['rosbag2_bagfile_information']['message_count']
@@ -181,11 +189,11 @@ def _metadata_count(bag):
 def run_recorder(env, count, rate, size, workdir, label):
     bag = os.path.join(workdir, f'bench_{label}')
     record = os.path.join(ROOT, 'ros_ws', 'install', 'lib', 'mcap_bag', 'record')
-    recorder = subprocess.Popen([record, '-o', bag, '--topics', '/bench'], env=env,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    recorder = subprocess.Popen(
+        [record, '-o', bag, '--topics', '/bench'], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
     _wait_line(recorder, '[INFO]')  # "recording to ... ready"
-    publisher = _spawn(env, '--role', 'publisher', '--count', str(count), '--rate', str(rate),
-                       '--size', str(size))
+    publisher = _spawn(env, '--role', 'publisher', '--count', str(count), '--rate', str(rate), '--size', str(size))
     sent, pub_elapsed = _result(publisher, 'PUBLISHED')
     sent, pub_elapsed = int(sent), float(pub_elapsed)
     last, stable_since = -2, time.monotonic()
@@ -198,12 +206,19 @@ def run_recorder(env, count, rate, size, workdir, label):
     recorder.communicate(timeout=30)
     sys.path.insert(0, os.path.join(ROOT, 'ros_ws', 'src', 'mcap_bag'))
     from mcap_bag.bag_reader import BagReader
+
     reader = BagReader(bag)
     recorded = reader.topics['/bench'].message_count if '/bench' in reader.topics else 0
     span = reader.duration_ns * 1e-9
-    return {'sent': sent, 'offered_rate': sent / pub_elapsed, 'recorded': recorded,
-            'drops': sent - recorded, 'rate': recorded / span if span > 0 else float('nan'),
-            'exit': recorder.returncode, 'size': reader.size}
+    return {
+        'sent': sent,
+        'offered_rate': sent / pub_elapsed,
+        'recorded': recorded,
+        'drops': sent - recorded,
+        'rate': recorded / span if span > 0 else float('nan'),
+        'exit': recorder.returncode,
+        'size': reader.size,
+    }
 
 
 def writer_only_rate(workdir, count, size):
@@ -211,6 +226,7 @@ def writer_only_rate(workdir, count, size):
     sys.path.insert(0, os.path.join(ROOT, 'ros_ws', 'src', 'mcap_bag'))
     from mcap_bag.bag_writer import BagWriter
     from mcap_bag.qos_yaml import make_profile
+
     writer = BagWriter(os.path.join(workdir, 'core'))
     index = writer.add_topic('/bench', 'std_msgs/msg/String', [make_profile()])
     payloads = _payloads(size)
@@ -244,10 +260,11 @@ def main():
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(random.randint(150, 200))
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['PYTHONPATH'] = os.pathsep.join([os.path.join(ROOT, 'ros_ws', 'src', 'mcap_bag'),
-                                         env.get('PYTHONPATH', '')])
-    print(f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; '
-          f'{args.size} B messages, domain {env["ROS_DOMAIN_ID"]}')
+    env['PYTHONPATH'] = os.pathsep.join([os.path.join(ROOT, 'ros_ws', 'src', 'mcap_bag'), env.get('PYTHONPATH', '')])
+    print(
+        f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; '
+        f'{args.size} B messages, domain {env["ROS_DOMAIN_ID"]}'
+    )
 
     with tempfile.TemporaryDirectory() as workdir:
         core_rate = writer_only_rate(workdir, args.count, args.size)
@@ -255,34 +272,42 @@ def main():
 
     pong = _spawn(env, '--role', 'pong')
     _wait_line(pong, 'READY')
-    trips, elapsed = _result(_spawn(env, '--role', 'ping', '--seconds', str(args.seconds),
-                                    '--size', str(args.size)), 'PINGPONG')
+    trips, elapsed = _result(
+        _spawn(env, '--role', 'ping', '--seconds', str(args.seconds), '--size', str(args.size)), 'PINGPONG'
+    )
     pong.send_signal(signal.SIGINT)
     pong.communicate(timeout=10)
     pingpong = int(trips) / float(elapsed)
-    print(f'baseline rclpy ping-pong:         {pingpong:10.0f} round trips/s '
-          f'({2 * pingpong:.0f} messages/s through two rclpy executors)')
+    print(
+        f'baseline rclpy ping-pong:         {pingpong:10.0f} round trips/s '
+        f'({2 * pingpong:.0f} messages/s through two rclpy executors)'
+    )
 
     plain = _spawn(env, '--role', 'plain', '--count', str(args.count))
     _wait_line(plain, 'READY')
-    publisher = _spawn(env, '--role', 'publisher', '--count', str(args.count), '--rate', '0',
-                       '--size', str(args.size))
+    publisher = _spawn(env, '--role', 'publisher', '--count', str(args.count), '--rate', '0', '--size', str(args.size))
     _result(publisher, 'PUBLISHED')
     got, span = _result(plain, 'PLAIN')
     plain_rate = int(got) / float(span)
-    print(f'baseline rclpy plain subscriber:  {plain_rate:10.0f} messages/s '
-          f'({int(got)} of {args.count} received, callback per message)')
+    print(
+        f'baseline rclpy plain subscriber:  {plain_rate:10.0f} messages/s '
+        f'({int(got)} of {args.count} received, callback per message)'
+    )
 
     with tempfile.TemporaryDirectory() as workdir:
         for label, rate in (('paced', args.rate), ('max', 0.0)):
             r = run_recorder(env, args.count, rate, args.size, workdir, label)
             offered = f'{args.rate:.0f} msg/s offered' if rate else 'publisher flat out'
-            print(f'recorder ({offered:>22}): {r["rate"]:10.0f} messages/s sustained, '
-                  f'{r["recorded"]} of {r["sent"]} recorded, drops {r["drops"]}, '
-                  f'publisher managed {r["offered_rate"]:.0f} msg/s, exit {r["exit"]}, '
-                  f'bag {r["size"] / 1e6:.1f} MB')
-            print(f'    ratio to ping-pong round trips: {r["rate"] / pingpong:.2f}, '
-                  f'to plain subscriber: {r["rate"] / plain_rate:.2f}')
+            print(
+                f'recorder ({offered:>22}): {r["rate"]:10.0f} messages/s sustained, '
+                f'{r["recorded"]} of {r["sent"]} recorded, drops {r["drops"]}, '
+                f'publisher managed {r["offered_rate"]:.0f} msg/s, exit {r["exit"]}, '
+                f'bag {r["size"] / 1e6:.1f} MB'
+            )
+            print(
+                f'    ratio to ping-pong round trips: {r["rate"] / pingpong:.2f}, '
+                f'to plain subscriber: {r["rate"] / plain_rate:.2f}'
+            )
 
 
 if __name__ == '__main__':

@@ -39,9 +39,22 @@ try:
     from zstandard import ZstdError
 except ImportError:  # the mcap library then cannot read zstd chunks either
     ZstdError = McapError  # type: ignore[misc,assignment]
-_DECODE_ERRORS = (McapError, ZstdError, struct.error, zlib.error, EOFError, ValueError, KeyError,
-                  IndexError, MemoryError, UnicodeDecodeError, OverflowError, OSError, TypeError,
-                  AttributeError)
+_DECODE_ERRORS = (
+    McapError,
+    ZstdError,
+    struct.error,
+    zlib.error,
+    EOFError,
+    ValueError,
+    KeyError,
+    IndexError,
+    MemoryError,
+    UnicodeDecodeError,
+    OverflowError,
+    OSError,
+    TypeError,
+    AttributeError,
+)
 VERIFY_DEFAULT_MAX_BYTES = 64 * 1024 * 1024
 """Bags up to this size are verified chunk by chunk by ``info`` and ``play`` unless told not to."""
 
@@ -80,7 +93,7 @@ def _file_has_footer(path: str, size: int) -> bool:
             tail = handle.read(_FOOTER_TAIL)
     except OSError as exc:
         raise BagError(f'cannot read {path}: {exc.strerror}') from None
-    if tail[-len(MAGIC):] != MAGIC:
+    if tail[-len(MAGIC) :] != MAGIC:
         return False
     opcode, length = struct.unpack_from('<BQ', tail, 0)
     if opcode != 0x02 or length != 20:
@@ -103,8 +116,7 @@ def _check_summary_crc(path: str, size: int) -> None:
                 return
             begin = summary_start or footer_start
             if not len(MAGIC) <= begin <= footer_start:
-                raise BagError(f'{path}: corrupt MCAP footer (summary offset {summary_start} '
-                               f'outside the file)')
+                raise BagError(f'{path}: corrupt MCAP footer (summary offset {summary_start} outside the file)')
             handle.seek(begin)
             covered = handle.read(footer_start + 1 + 8 + 16 - begin)
     except OSError as exc:
@@ -162,8 +174,9 @@ class BagReader:
 
     # ------------------------------------------------------------------ messages
 
-    def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None
-                 ) -> Iterator[tuple[str, int, int, bytes]]:
+    def messages(
+        self, topics: Iterable[str] | None = None, start_ns: int | None = None
+    ) -> Iterator[tuple[str, int, int, bytes]]:
         """``(topic, log_time_ns, publish_time_ns, data)`` in log-time order within each file."""
         wanted = set(topics) if topics is not None else None
         for summary in self.files:
@@ -178,8 +191,7 @@ class BagReader:
         with handle:
             if summary.complete and summary.indexed:
                 reader = SeekingReader(handle, validate_crcs=True)
-                iterator = reader.iter_messages(topics=wanted, starting_at=start_ns,
-                                                log_time_order=True)
+                iterator = reader.iter_messages(topics=wanted, starting_at=start_ns, log_time_order=True)
                 try:
                     for _schema, channel, message in iterator:
                         yield channel.topic, message.log_time, message.publish_time, message.data
@@ -245,18 +257,23 @@ class BagReader:
                 end = message.log_time if end is None else max(end, message.log_time)
         total = sum(counts.values())
         if total != summary.message_count:
-            raise BagError(f'{path}: corrupt MCAP data ({total} messages in the chunks, '
-                           f'{summary.message_count} in the summary)')
+            raise BagError(
+                f'{path}: corrupt MCAP data ({total} messages in the chunks, {summary.message_count} in the summary)'
+            )
         if total and (start, end) != (summary.start_ns, summary.end_ns):
-            raise BagError(f'{path}: corrupt MCAP data (message times {start}..{end} disagree '
-                           f'with the summary {summary.start_ns}..{summary.end_ns})')
+            raise BagError(
+                f'{path}: corrupt MCAP data (message times {start}..{end} disagree '
+                f'with the summary {summary.start_ns}..{summary.end_ns})'
+            )
         if summary.complete and summary.indexed:
             indexed: dict[str, int] = {}
             for topic, *_rest in self._file_messages(summary, None, None):
                 indexed[topic] = indexed.get(topic, 0) + 1
             if indexed != counts:
-                raise BagError(f'{path}: corrupt MCAP chunk index (the index reaches '
-                               f'{sum(indexed.values())} messages, the file holds {total})')
+                raise BagError(
+                    f'{path}: corrupt MCAP chunk index (the index reaches '
+                    f'{sum(indexed.values())} messages, the file holds {total})'
+                )
         return total
 
     # ------------------------------------------------------------------ opening
@@ -302,8 +319,10 @@ class BagReader:
         if storage != 'mcap':
             raise BagError(f'{meta_path}: storage {storage!r} is not supported (only mcap)')
         if (info.get('compression_mode') or '').lower() not in ('', 'none'):
-            raise BagError(f'{meta_path}: rosbag2 {info.get("compression_mode")} compression '
-                           'is not supported (MCAP chunk compression is)')
+            raise BagError(
+                f'{meta_path}: rosbag2 {info.get("compression_mode")} compression '
+                'is not supported (MCAP chunk compression is)'
+            )
         self.ros_distro = str(info.get('ros_distro') or '')
         return info
 
@@ -312,8 +331,10 @@ class BagReader:
         size = os.path.getsize(path)
         complete = _file_has_footer(path, size)
         if not complete and not self.recover:
-            raise BagError(f'{path} is truncated (no MCAP footer: {self.truncation_cause}); '
-                           'use --recover to read the complete chunks it holds')
+            raise BagError(
+                f'{path} is truncated (no MCAP footer: {self.truncation_cause}); '
+                'use --recover to read the complete chunks it holds'
+            )
         summary = None
         if complete:
             _check_summary_crc(path, size)
@@ -329,7 +350,7 @@ class BagReader:
         indexed = bool(summary and summary.chunk_indexes and summary.statistics)
         result = FileSummary(path, complete, indexed, size)
         if indexed:
-            assert summary is not None and summary.statistics is not None   # indexed says so
+            assert summary is not None and summary.statistics is not None  # indexed says so
             self._add_channels(summary.schemas, summary.channels.values())
             stats = summary.statistics
             for channel_id, count in stats.channel_message_counts.items():
@@ -354,8 +375,7 @@ class BagReader:
                     elif isinstance(record, Message):
                         channel = channels.get(record.channel_id)
                         if channel is None:
-                            raise BagError(f'{path}: message on undeclared channel '
-                                           f'{record.channel_id}')
+                            raise BagError(f'{path}: message on undeclared channel {record.channel_id}')
                         self.topics[channel.topic].message_count += 1
                         if result.message_count == 0:
                             result.start_ns = result.end_ns = record.log_time
@@ -400,18 +420,20 @@ class BagReader:
             if schema is None:
                 raise BagError(f'{channel.topic}: channel refers to missing schema {channel.schema_id}')
             if channel.message_encoding != 'cdr':
-                raise BagError(f'{channel.topic}: message encoding {channel.message_encoding!r} '
-                               'is not cdr')
+                raise BagError(f'{channel.topic}: message encoding {channel.message_encoding!r} is not cdr')
             try:
                 text = schema.data.decode('utf-8')
             except UnicodeDecodeError:
                 raise BagError(f'{channel.topic}: schema text is not UTF-8') from None
             self.topics[channel.topic] = TopicSummary(
-                name=channel.topic, type=schema.name,
+                name=channel.topic,
+                type=schema.name,
                 serialization_format=channel.message_encoding,
                 offered_qos_profiles=parse_profiles(channel.metadata.get('offered_qos_profiles')),
                 type_description_hash=channel.metadata.get('topic_type_hash', ''),
-                schema_encoding=schema.encoding, schema_text=text)
+                schema_encoding=schema.encoding,
+                schema_text=text,
+            )
 
     def _merge_yaml_topics(self):
         """QoS and hashes from metadata.yaml where the MCAP channel did not carry them."""
@@ -432,9 +454,9 @@ _LIST_FIELDS = ('relative_file_paths', 'topics_with_message_count', 'files')
 
 def _check_metadata_types(meta_path: str, info: dict) -> None:
     """BagError naming the field if a metadata.yaml field has the wrong YAML type."""
+
     def wrong(name, expected, value):
-        return BagError(f'{meta_path}: {name} must be {expected}, got {type(value).__name__} '
-                        f'{value!r}'[:300])
+        return BagError(f'{meta_path}: {name} must be {expected}, got {type(value).__name__} {value!r}'[:300])
 
     for name in _STRING_FIELDS:
         value = info.get(name)
@@ -453,8 +475,7 @@ def _check_metadata_types(meta_path: str, info: dict) -> None:
     for entry in info.get('topics_with_message_count') or []:
         meta = entry.get('topic_metadata') if isinstance(entry, dict) else None
         if not isinstance(meta, dict) or not isinstance(meta.get('name'), str):
-            raise wrong('each of topics_with_message_count', 'a map with a topic_metadata map '
-                        'naming the topic', entry)
+            raise wrong('each of topics_with_message_count', 'a map with a topic_metadata map naming the topic', entry)
 
 
 def _describe(exc: BaseException) -> str:

@@ -67,38 +67,46 @@ def metadata_dict(topics: list[TopicInfo], files: list[FileInfo], ros_distro: st
     counted = [f for f in files if f.message_count]
     start = min((f.start_ns for f in counted), default=0)
     end = max((f.end_ns for f in counted), default=0)
-    return {'rosbag2_bagfile_information': {
-        'version': METADATA_VERSION,
-        'storage_identifier': 'mcap',
-        'duration': {'nanoseconds': end - start},
-        'starting_time': {'nanoseconds_since_epoch': start},
-        'message_count': sum(t.message_count for t in topics),
-        'topics_with_message_count': [{
-            'topic_metadata': {
-                'name': t.name, 'type': t.type,
-                'serialization_format': t.serialization_format,
-                'offered_qos_profiles': [normalise_profile(p) for p in t.offered_qos_profiles],
-                'type_description_hash': t.type_description_hash,
-            },
-            'message_count': t.message_count,
-        } for t in topics],
-        'compression_format': '',
-        'compression_mode': '',
-        'relative_file_paths': [f.path for f in files],
-        'files': [{
-            'path': f.path,
-            'starting_time': {'nanoseconds_since_epoch': f.start_ns if f.message_count else 0},
-            'duration': {'nanoseconds': (f.end_ns - f.start_ns) if f.message_count else 0},
-            'message_count': f.message_count,
-        } for f in files],
-        'custom_data': None,
-        'ros_distro': ros_distro,
-    }}
+    return {
+        'rosbag2_bagfile_information': {
+            'version': METADATA_VERSION,
+            'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': end - start},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': sum(t.message_count for t in topics),
+            'topics_with_message_count': [
+                {
+                    'topic_metadata': {
+                        'name': t.name,
+                        'type': t.type,
+                        'serialization_format': t.serialization_format,
+                        'offered_qos_profiles': [normalise_profile(p) for p in t.offered_qos_profiles],
+                        'type_description_hash': t.type_description_hash,
+                    },
+                    'message_count': t.message_count,
+                }
+                for t in topics
+            ],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [f.path for f in files],
+            'files': [
+                {
+                    'path': f.path,
+                    'starting_time': {'nanoseconds_since_epoch': f.start_ns if f.message_count else 0},
+                    'duration': {'nanoseconds': (f.end_ns - f.start_ns) if f.message_count else 0},
+                    'message_count': f.message_count,
+                }
+                for f in files
+            ],
+            'custom_data': None,
+            'ros_distro': ros_distro,
+        }
+    }
 
 
 STOP_REASON_KEY = 'mcap_bag_stop_reason'  # custom_data key read back by bag_reader
-_FULL = {errno.ENOSPC: 'disk full', errno.EFBIG: 'file size limit reached',
-         errno.EDQUOT: 'disk quota exceeded'}
+_FULL = {errno.ENOSPC: 'disk full', errno.EFBIG: 'file size limit reached', errno.EDQUOT: 'disk quota exceeded'}
 
 
 def describe_os_error(exc: OSError) -> str:
@@ -122,11 +130,18 @@ class BagWriter:
     by default).
     """
 
-    def __init__(self, bag_dir: str, *, max_bag_size: int = 0, max_bag_duration_ns: int = 0,
-                 chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = 'zstd',
-                 ros_distro: str | None = None,
-                 definition_source: Callable[[str], str] = cached_full_text,
-                 data_crc: bool = True):
+    def __init__(
+        self,
+        bag_dir: str,
+        *,
+        max_bag_size: int = 0,
+        max_bag_duration_ns: int = 0,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        compression: str = 'zstd',
+        ros_distro: str | None = None,
+        definition_source: Callable[[str], str] = cached_full_text,
+        data_crc: bool = True,
+    ):
         bag_dir = os.path.abspath(bag_dir)
         if os.path.exists(bag_dir):
             raise BagError(f'output {bag_dir} already exists; refusing to overwrite a bag')
@@ -136,8 +151,9 @@ class BagWriter:
         if max_bag_size < 0 or max_bag_duration_ns < 0:
             raise BagError('max bag size and duration must not be negative')
         try:
-            self._compression = {'zstd': CompressionType.ZSTD, 'none': CompressionType.NONE,
-                                 '': CompressionType.NONE}[compression]
+            self._compression = {'zstd': CompressionType.ZSTD, 'none': CompressionType.NONE, '': CompressionType.NONE}[
+                compression
+            ]
         except KeyError:
             raise BagError(f'unknown chunk compression {compression!r} (zstd or none)') from None
         try:
@@ -172,20 +188,19 @@ class BagWriter:
 
     # ------------------------------------------------------------------ topics and messages
 
-    def add_topic(self, name: str, type_name: str, offered_qos_profiles: list | None = None,
-                  type_hash: str = '') -> int:
+    def add_topic(
+        self, name: str, type_name: str, offered_qos_profiles: list | None = None, type_hash: str = ''
+    ) -> int:
         """Register a topic (idempotent by name); returns the index used by :meth:`write`."""
         if name in self._topic_index:
             index = self._topic_index[name]
             if self.topics[index].type != type_name:
-                raise BagError(f'topic {name} recorded as {self.topics[index].type}, '
-                               f'now offered as {type_name}')
+                raise BagError(f'topic {name} recorded as {self.topics[index].type}, now offered as {type_name}')
             return index
         split_type(type_name)
         if type_name not in self._schema_text:
             self._schema_text[type_name] = self._definition_source(type_name)
-        topic = TopicInfo(name, type_name, [normalise_profile(p) for p in offered_qos_profiles or []],
-                          type_hash or '')
+        topic = TopicInfo(name, type_name, [normalise_profile(p) for p in offered_qos_profiles or []], type_hash or '')
         self.topics.append(topic)
         index = len(self.topics) - 1
         self._topic_index[name] = index
@@ -209,7 +224,7 @@ class BagWriter:
                 self._split()
                 current = self.files[-1]
             channel = current.channels[topic]
-            assert self._writer is not None and self._stream is not None   # a file is open until close()
+            assert self._writer is not None and self._stream is not None  # a file is open until close()
             self._writer.add_message(channel, log_time_ns, data, publish_time_ns or log_time_ns)
         except OSError as exc:
             self._fail(exc, self._current_path())
@@ -241,7 +256,7 @@ class BagWriter:
         if self._closed:
             return
         try:
-            assert self._writer is not None and self._stream is not None   # a file is open until close()
+            assert self._writer is not None and self._stream is not None  # a file is open until close()
             self._writer.flush()
             self._mark_durable()
             self._write_metadata_yaml()
@@ -294,10 +309,13 @@ class BagWriter:
     def _mark_durable(self):
         """Remember what is on disk now: the open file's length and the counts it holds."""
         current = self.files[-1]
-        assert self._writer is not None and self._stream is not None   # a file is open until close()
-        self._durable = (len(self.files) - 1, self._stream.tell(),
-                         (current.message_count, current.start_ns, current.end_ns),
-                         [t.message_count for t in self.topics])
+        assert self._writer is not None and self._stream is not None  # a file is open until close()
+        self._durable = (
+            len(self.files) - 1,
+            self._stream.tell(),
+            (current.message_count, current.start_ns, current.end_ns),
+            [t.message_count for t in self.topics],
+        )
 
     def _fail(self, exc: OSError, path: str):
         """Stop the bag after a failed write: keep what is complete, raise StorageError."""
@@ -314,8 +332,10 @@ class BagWriter:
             self._remove_everything()
             self.failure = f'cannot write {path}: {cause}; nothing was recorded, removed {self.bag_dir}'
             raise StorageError(self.failure) from None
-        self.failure = (f'cannot write {path}: {cause}; recording stopped, {kept} messages kept '
-                        f'in {self.bag_dir} (read them with --recover)')
+        self.failure = (
+            f'cannot write {path}: {cause}; recording stopped, {kept} messages kept '
+            f'in {self.bag_dir} (read them with --recover)'
+        )
         self.custom_data[STOP_REASON_KEY] = f'cannot write {os.path.basename(path)}: {cause}'
         try:
             self._write_metadata_yaml()
@@ -404,7 +424,7 @@ class BagWriter:
     def _should_split(self, current: FileInfo, log_time_ns: int) -> bool:
         if self.max_bag_duration_ns and log_time_ns - current.start_ns >= self.max_bag_duration_ns:
             return True
-        assert self._writer is not None and self._stream is not None   # a file is open until close()
+        assert self._writer is not None and self._stream is not None  # a file is open until close()
         return bool(self.max_bag_size) and self._stream.tell() >= self.max_bag_size
 
     def _open_file(self):
@@ -414,9 +434,9 @@ class BagWriter:
         self.files.append(FileInfo(path))
         self._created.append(path)
         self._stream = open(os.path.join(self.bag_dir, path), 'wb')
-        self._writer = Writer(self._stream, chunk_size=self.chunk_size,
-                              compression=self._compression,
-                              enable_data_crcs=self._data_crc)
+        self._writer = Writer(
+            self._stream, chunk_size=self.chunk_size, compression=self._compression, enable_data_crcs=self._data_crc
+        )
         self._writer.start(profile='ros2', library=LIBRARY)
         self._schemas = {}
         self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_metadata(self.metadata())})
@@ -425,19 +445,23 @@ class BagWriter:
 
     def _register_channel(self, index: int):
         topic = self.topics[index]
-        assert self._writer is not None and self._stream is not None   # a file is open until close()
+        assert self._writer is not None and self._stream is not None  # a file is open until close()
         schema = self._schemas.get(topic.type)
         if schema is None:
-            schema = self._writer.register_schema(
-                topic.type, 'ros2msg', self._schema_text[topic.type].encode('utf-8'))
+            schema = self._writer.register_schema(topic.type, 'ros2msg', self._schema_text[topic.type].encode('utf-8'))
             self._schemas[topic.type] = schema
         self.files[-1].channels[index] = self._writer.register_channel(
-            topic.name, topic.serialization_format, schema,
-            {'offered_qos_profiles': dump_profiles(topic.offered_qos_profiles),
-             'topic_type_hash': topic.type_description_hash})
+            topic.name,
+            topic.serialization_format,
+            schema,
+            {
+                'offered_qos_profiles': dump_profiles(topic.offered_qos_profiles),
+                'topic_type_hash': topic.type_description_hash,
+            },
+        )
 
     def _finish_file(self):
-        assert self._writer is not None and self._stream is not None   # a file is open until close()
+        assert self._writer is not None and self._stream is not None  # a file is open until close()
         self._writer.flush()
         self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_metadata(self.metadata())})
         self._writer.finish()

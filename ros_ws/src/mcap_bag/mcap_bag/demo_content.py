@@ -24,8 +24,7 @@ TOPICS = (
 
 
 def _header(k: int, frame: str) -> dict:
-    return {'stamp': {'sec': 1000 + k, 'nanosec': (k * 1_000_003) % 1_000_000_000},
-            'frame_id': frame}
+    return {'stamp': {'sec': 1000 + k, 'nanosec': (k * 1_000_003) % 1_000_000_000}, 'frame_id': frame}
 
 
 def _vector(k: int, scale: float) -> dict:
@@ -36,38 +35,64 @@ def content(type_name: str, k: int) -> dict:
     """Field values of message ``k`` (0, 1, 2, …) of ``type_name``."""
     if type_name == 'nav_msgs/msg/Odometry':
         half = 0.01 * k
-        return {'header': _header(k, 'odom'), 'child_frame_id': 'base_link',
-                'pose': {'pose': {'position': _vector(k, 0.1),
-                                  'orientation': {'x': 0.0, 'y': 0.0, 'z': math.sin(half),
-                                                  'w': math.cos(half)}},
-                         'covariance': [0.001 * (i + k % 7) for i in range(36)]},
-                'twist': {'twist': {'linear': _vector(k, 0.05), 'angular': _vector(k, 0.02)},
-                          'covariance': [0.002 * (i - k % 5) for i in range(36)]}}
+        return {
+            'header': _header(k, 'odom'),
+            'child_frame_id': 'base_link',
+            'pose': {
+                'pose': {
+                    'position': _vector(k, 0.1),
+                    'orientation': {'x': 0.0, 'y': 0.0, 'z': math.sin(half), 'w': math.cos(half)},
+                },
+                'covariance': [0.001 * (i + k % 7) for i in range(36)],
+            },
+            'twist': {
+                'twist': {'linear': _vector(k, 0.05), 'angular': _vector(k, 0.02)},
+                'covariance': [0.002 * (i - k % 5) for i in range(36)],
+            },
+        }
     if type_name == 'sensor_msgs/msg/Range':
-        return {'header': _header(k, 'sonar'), 'radiation_type': k % 2,
-                'field_of_view': 0.5, 'min_range': 0.03125, 'max_range': 4.0,
-                'range': 0.25 + (k % 16) * 0.125, 'variance': 2.0 ** -10 * (1 + k % 4)}
+        return {
+            'header': _header(k, 'sonar'),
+            'radiation_type': k % 2,
+            'field_of_view': 0.5,
+            'min_range': 0.03125,
+            'max_range': 4.0,
+            'range': 0.25 + (k % 16) * 0.125,
+            'variance': 2.0**-10 * (1 + k % 4),
+        }
     if type_name == 'geometry_msgs/msg/Twist':
         return {'linear': _vector(k, 0.3), 'angular': _vector(k, -0.7)}
     if type_name == 'sensor_msgs/msg/Imu':
-        return {'header': _header(k, 'imu_link'),
-                'orientation': {'x': 0.0, 'y': 0.0, 'z': math.sin(0.02 * k), 'w': math.cos(0.02 * k)},
-                'orientation_covariance': [1e-3 * (i + 1) for i in range(9)],
-                'angular_velocity': _vector(k, 0.004),
-                'angular_velocity_covariance': [1e-4 * (i + k % 3) for i in range(9)],
-                'linear_acceleration': {'x': 0.01 * k, 'y': 0.0, 'z': 9.80665},
-                'linear_acceleration_covariance': [1e-2 * (9 - i) for i in range(9)]}
+        return {
+            'header': _header(k, 'imu_link'),
+            'orientation': {'x': 0.0, 'y': 0.0, 'z': math.sin(0.02 * k), 'w': math.cos(0.02 * k)},
+            'orientation_covariance': [1e-3 * (i + 1) for i in range(9)],
+            'angular_velocity': _vector(k, 0.004),
+            'angular_velocity_covariance': [1e-4 * (i + k % 3) for i in range(9)],
+            'linear_acceleration': {'x': 0.01 * k, 'y': 0.0, 'z': 9.80665},
+            'linear_acceleration_covariance': [1e-2 * (9 - i) for i in range(9)],
+        }
     if type_name == 'std_msgs/msg/String':
         return {'data': f'hello {k}'}
     if type_name == 'std_msgs/msg/Float64':
         return {'data': 1.5 + k / 7.0}
     if type_name == 'diagnostic_msgs/msg/DiagnosticArray':
-        return {'header': _header(k, ''), 'status': [
-            {'level': k % 3, 'name': 'demo: motors', 'message': f'cycle {k}',
-             'hardware_id': 'demo', 'values': [{'key': 'count', 'value': str(k)},
-                                               {'key': 'parity', 'value': 'even' if k % 2 == 0 else 'odd'}]},
-            {'level': 0, 'name': 'demo: battery', 'message': 'ok', 'hardware_id': 'demo',
-             'values': []}]}
+        return {
+            'header': _header(k, ''),
+            'status': [
+                {
+                    'level': k % 3,
+                    'name': 'demo: motors',
+                    'message': f'cycle {k}',
+                    'hardware_id': 'demo',
+                    'values': [
+                        {'key': 'count', 'value': str(k)},
+                        {'key': 'parity', 'value': 'even' if k % 2 == 0 else 'odd'},
+                    ],
+                },
+                {'level': 0, 'name': 'demo: battery', 'message': 'ok', 'hardware_id': 'demo', 'values': []},
+            ],
+        }
     raise KeyError(f'no demo content for {type_name}')
 
 
@@ -106,8 +131,9 @@ def mismatches(obj, expected: dict, path: str = '') -> list[str]:
 
 def counter_of(type_name: str, fields_or_obj) -> int:
     """Recover ``k`` from a message, so tests can match received to published messages."""
-    get: Callable[[str], Any] = (fields_or_obj.get if isinstance(fields_or_obj, dict)
-                                 else lambda name: getattr(fields_or_obj, name))
+    get: Callable[[str], Any] = (
+        fields_or_obj.get if isinstance(fields_or_obj, dict) else lambda name: getattr(fields_or_obj, name)
+    )
     if type_name == 'std_msgs/msg/String':
         return int(get('data').split()[-1])
     if type_name == 'std_msgs/msg/Float64':

@@ -26,20 +26,37 @@ from .demo_content import TOPICS, content
 from .ros_runtime import message_class, run
 
 SPEC = NodeSpec(
-    executable='demo_publisher', node_name='demo_publisher',
+    executable='demo_publisher',
+    node_name='demo_publisher',
     description='Publishes the demo topics with deterministic contents (message k of each topic has '
-                'the fields of mcap_bag.demo_content.content(type, k)); exits 0 after count messages per topic.',
+    'the fields of mcap_bag.demo_content.content(type, k)); exits 0 after count messages per topic.',
     parameters=(
         ParamSpec('rate', 20.0, 'messages per topic per second', low=0.1, high=10000.0, unit='Hz', read_only=True),
         ParamSpec('count', 0, 'messages per topic; 0 = until stopped', low=0, high=10**9, read_only=True),
-        ParamSpec('wait_for_subscribers', 0, 'subscribers every topic needs before publishing starts',
-                  low=0, high=100, read_only=True),
-        ParamSpec('wait_timeout', 20.0, 'give up waiting for subscribers after this long', low=0.0, high=3600.0,
-                  unit='s', read_only=True),
+        ParamSpec(
+            'wait_for_subscribers',
+            0,
+            'subscribers every topic needs before publishing starts',
+            low=0,
+            high=100,
+            read_only=True,
+        ),
+        ParamSpec(
+            'wait_timeout',
+            20.0,
+            'give up waiting for subscribers after this long',
+            low=0.0,
+            high=3600.0,
+            unit='s',
+            read_only=True,
+        ),
         ParamSpec('depth', 1000, 'publisher queue depth (reliable publishers)', low=1, high=100000, read_only=True),
     ),
-    topics=tuple(TopicSpec(topic, type_name, 'pub', 'reliable', 'reliable, queue depth = the depth parameter')
-                 for topic, type_name in TOPICS))
+    topics=tuple(
+        TopicSpec(topic, type_name, 'pub', 'reliable', 'reliable, queue depth = the depth parameter')
+        for topic, type_name in TOPICS
+    ),
+)
 
 
 def fill(msg, fields: dict):
@@ -76,22 +93,25 @@ class DemoPublisher(Node):
         self.wait_timeout = values['wait_timeout']
         depth = values['depth']
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
-        self._demo_topics = [(type_name, message_class(type_name), self.create_publisher(
-            message_class(type_name), topic, qos)) for topic, type_name in TOPICS]
+        self._demo_topics = [
+            (type_name, message_class(type_name), self.create_publisher(message_class(type_name), topic, qos))
+            for topic, type_name in TOPICS
+        ]
         self.k = 0
         self.done = False
         self._waiting_since = time.monotonic()
-        self._timer = self.create_timer(1.0 / self.rate, self._tick,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._timer = self.create_timer(1.0 / self.rate, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
-            f'publishing {len(self._demo_topics)} topics at {self.rate} Hz, count {self.count}; ready')
+            f'publishing {len(self._demo_topics)} topics at {self.rate} Hz, count {self.count}; ready'
+        )
 
     def _tick(self):
         if self.done:
             return
         if self.k == 0 and self.wait_for_subscribers:
-            matched = all(pub.get_subscription_count() >= self.wait_for_subscribers
-                          for _t, _c, pub in self._demo_topics)
+            matched = all(
+                pub.get_subscription_count() >= self.wait_for_subscribers for _t, _c, pub in self._demo_topics
+            )
             if not matched:
                 if time.monotonic() - self._waiting_since < self.wait_timeout:
                     return
@@ -105,8 +125,9 @@ class DemoPublisher(Node):
             started = time.monotonic()
             for _t, _c, pub in self._demo_topics:  # reliable: let the last messages arrive
                 pub.wait_for_all_acked(Duration(seconds=5.0))
-            self.get_logger().info(f'published {self.k} messages per topic '
-                                   f'(acknowledged after {time.monotonic() - started:.2f} s)')
+            self.get_logger().info(
+                f'published {self.k} messages per topic (acknowledged after {time.monotonic() - started:.2f} s)'
+            )
             self.done = True
 
 

@@ -19,8 +19,7 @@ def human_size(size: int) -> str:
 
 def stamp(ns: int) -> str:
     seconds, rest = divmod(ns, 1_000_000_000)
-    return (f'{time.strftime("%b %d %Y %H:%M:%S", time.localtime(seconds))}.{rest:09d} '
-            f'({seconds}.{rest:09d})')
+    return f'{time.strftime("%b %d %Y %H:%M:%S", time.localtime(seconds))}.{rest:09d} ({seconds}.{rest:09d})'
 
 
 SERVICE_EVENT_SUFFIX = '/_service_event'
@@ -30,9 +29,13 @@ RESPONSE_EVENTS = (2, 3)  # RESPONSE_SENT, RESPONSE_RECEIVED
 
 def is_service_event_topic(name: str, type_name: str) -> bool:
     """Whether a topic carries service introspection events (``<service>/_service_event``)."""
-    return (len(name) > len(SERVICE_EVENT_SUFFIX) and name.endswith(SERVICE_EVENT_SUFFIX)
-            and '/srv/' in type_name and type_name.endswith('_Event')
-            and len(type_name) > len('_Event'))
+    return (
+        len(name) > len(SERVICE_EVENT_SUFFIX)
+        and name.endswith(SERVICE_EVENT_SUFFIX)
+        and '/srv/' in type_name
+        and type_name.endswith('_Event')
+        and len(type_name) > len('_Event')
+    )
 
 
 def service_event_key(data: bytes) -> tuple[int, bytes, int] | None:
@@ -46,8 +49,9 @@ def service_event_key(data: bytes) -> tuple[int, bytes, int] | None:
         return None
     order = '<' if data[1] & 1 else '>'
     import struct
+
     event_type = data[4]
-    client_gid = data[4 + 12:4 + 28]
+    client_gid = data[4 + 12 : 4 + 28]
     (sequence,) = struct.unpack_from(order + 'q', data, 4 + 32)
     return event_type, client_gid, sequence
 
@@ -56,14 +60,16 @@ def _topic_lines(topics) -> list[str]:
     lines = []
     for i, topic in enumerate(topics):
         head = 'Topic information: ' if i == 0 else ' ' * 19
-        lines.append(f'{head}Topic: {topic.name} | Type: {topic.type} | '
-                     f'Count: {topic.message_count} | '
-                     f'Serialization Format: {topic.serialization_format}')
+        lines.append(
+            f'{head}Topic: {topic.name} | Type: {topic.type} | '
+            f'Count: {topic.message_count} | '
+            f'Serialization Format: {topic.serialization_format}'
+        )
     return lines or ['Topic information: ']
 
 
 def _service_of(topic) -> tuple[str, str]:
-    return topic.name[:-len(SERVICE_EVENT_SUFFIX)], topic.type[:-len('_Event')]
+    return topic.name[: -len(SERVICE_EVENT_SUFFIX)], topic.type[: -len('_Event')]
 
 
 def ordered_topics(reader: BagReader) -> list:
@@ -72,8 +78,7 @@ def ordered_topics(reader: BagReader) -> list:
 
 def topic_names(reader: BagReader) -> str:
     """``ros2 bag info -t``: one topic name a line, service event topics left out."""
-    return '\n'.join(t.name for t in ordered_topics(reader)
-                     if not is_service_event_topic(t.name, t.type))
+    return '\n'.join(t.name for t in ordered_topics(reader) if not is_service_event_topic(t.name, t.type))
 
 
 def format_info(reader: BagReader, verbose: bool = False) -> str:
@@ -113,19 +118,23 @@ def format_info(reader: BagReader, verbose: bool = False) -> str:
         for i, topic in enumerate(services):
             name, type_name = _service_of(topic)
             requests, responses = counts[topic.name]
-            lines.append(f'{head if i == 0 else " " * len(head)}Service: {name} | '
-                         f'Type: {type_name} | Request Count: {requests} | '
-                         f'Response Count: {responses} | '
-                         f'Serialization Format: {topic.serialization_format}')
+            lines.append(
+                f'{head if i == 0 else " " * len(head)}Service: {name} | '
+                f'Type: {type_name} | Request Count: {requests} | '
+                f'Response Count: {responses} | '
+                f'Serialization Format: {topic.serialization_format}'
+            )
     else:
         head = 'Service information: '
         if not services:
             lines.append(head)
         for i, topic in enumerate(services):
             name, type_name = _service_of(topic)
-            lines.append(f'{head if i == 0 else " " * 21}Service: {name} | Type: {type_name} | '
-                         f'Event Count: {topic.message_count} | '
-                         f'Serialization Format: {topic.serialization_format}')
+            lines.append(
+                f'{head if i == 0 else " " * 21}Service: {name} | Type: {type_name} | '
+                f'Event Count: {topic.message_count} | '
+                f'Serialization Format: {topic.serialization_format}'
+            )
     return '\n'.join(lines)
 
 

@@ -20,9 +20,16 @@ CURSOR_DOWN = 'CURSOR_DOWN'
 CURSOR_RIGHT = 'CURSOR_RIGHT'
 CURSOR_LEFT = 'CURSOR_LEFT'
 
-_ESCAPES = {b'\x1b[A': CURSOR_UP, b'\x1b[B': CURSOR_DOWN, b'\x1b[C': CURSOR_RIGHT,
-            b'\x1b[D': CURSOR_LEFT, b'\x1bOA': CURSOR_UP, b'\x1bOB': CURSOR_DOWN,
-            b'\x1bOC': CURSOR_RIGHT, b'\x1bOD': CURSOR_LEFT}
+_ESCAPES = {
+    b'\x1b[A': CURSOR_UP,
+    b'\x1b[B': CURSOR_DOWN,
+    b'\x1b[C': CURSOR_RIGHT,
+    b'\x1b[D': CURSOR_LEFT,
+    b'\x1bOA': CURSOR_UP,
+    b'\x1bOB': CURSOR_DOWN,
+    b'\x1bOC': CURSOR_RIGHT,
+    b'\x1bOD': CURSOR_LEFT,
+}
 
 
 def parse_keys(buffer: bytes) -> tuple[list[str], bytes]:
@@ -35,9 +42,9 @@ def parse_keys(buffer: bytes) -> tuple[list[str], bytes]:
     keys: list[str] = []
     i = 0
     while i < len(buffer):
-        byte = buffer[i:i + 1]
+        byte = buffer[i : i + 1]
         if byte == b'\x1b':
-            sequence = buffer[i:i + 3]
+            sequence = buffer[i : i + 3]
             if len(sequence) < 3 and any(s.startswith(sequence) for s in _ESCAPES):
                 return keys, buffer[i:]  # cut by the read: completed by the next one
             if sequence in _ESCAPES:
@@ -48,7 +55,7 @@ def parse_keys(buffer: bytes) -> tuple[list[str], bytes]:
             continue
         if byte == b' ':
             keys.append(SPACE)
-        elif 0x21 <= byte[0] < 0x7f:
+        elif 0x21 <= byte[0] < 0x7F:
             keys.append(byte.decode('ascii'))
         i += 1
     return keys, b''
@@ -69,7 +76,7 @@ class KeyboardControls:
         self.bindings = dict(bindings)
         self.fd = sys.stdin.fileno() if fd is None else fd
         self.active = False
-        self._saved: Any = None      # termios attributes to restore
+        self._saved: Any = None  # termios attributes to restore
         self._stop_read: Any = None  # pipe that wakes the listener thread
         self._stop_write: Any = None
         self._thread: threading.Thread | None = None
@@ -80,6 +87,7 @@ class KeyboardControls:
             return False
         import termios
         import tty
+
         try:
             self._saved = termios.tcgetattr(self.fd)
             tty.setcbreak(self.fd, termios.TCSANOW)
@@ -121,6 +129,7 @@ class KeyboardControls:
         if self._thread is not None:
             self._thread.join(2.0)
         import termios
+
         try:
             termios.tcsetattr(self.fd, termios.TCSANOW, self._saved)
         except (termios.error, OSError):

@@ -40,8 +40,9 @@ def play_until_ns(start_ns: int, playback_duration: float, until_ns: int = -1) -
 class PlaybackClock:
     """Bag time of a playback; thread-safe, waits wake up on every state change."""
 
-    def __init__(self, start_ns: int, rate: float = 1.0, paused: bool = False,
-                 now: Callable[[], float] = time.monotonic):
+    def __init__(
+        self, start_ns: int, rate: float = 1.0, paused: bool = False, now: Callable[[], float] = time.monotonic
+    ):
         if not (math.isfinite(rate) and rate > 0.0):
             raise ValueError(f'rate must be a finite number > 0, got {rate}')
         self._now = now

@@ -37,12 +37,25 @@ RATE_STEP = 0.1  # the up/down arrows change the rate by this much, as ros2 bag'
 
 
 class Player(Node):
-    def __init__(self, reader: BagReader, *, rate: float = 1.0, topics=None, remaps=None,
-                 start_offset: float = 0.0, loop: bool = False, clock_hz: float = 0.0,
-                 wait_for_subscribers: float = 1.0, delay: float = 0.0, queue_depth: int = 1000,
-                 start_paused: bool = False, until_ns: int | None = None,
-                 qos_overrides: dict | None = None, keyboard_controls: bool = True,
-                 planned_count: str | None = None):
+    def __init__(
+        self,
+        reader: BagReader,
+        *,
+        rate: float = 1.0,
+        topics=None,
+        remaps=None,
+        start_offset: float = 0.0,
+        loop: bool = False,
+        clock_hz: float = 0.0,
+        wait_for_subscribers: float = 1.0,
+        delay: float = 0.0,
+        queue_depth: int = 1000,
+        start_paused: bool = False,
+        until_ns: int | None = None,
+        qos_overrides: dict | None = None,
+        keyboard_controls: bool = True,
+        planned_count: str | None = None,
+    ):
         super().__init__('mcap_bag_player')
         if not (math.isfinite(rate) and rate > 0.0):
             raise UsageError(f'--rate must be a positive number, got {rate}')
@@ -84,34 +97,43 @@ class Player(Node):
         if clock_hz > 0.0:
             from rclpy.qos import QoSProfile, ReliabilityPolicy
             from rosgraph_msgs.msg import Clock as ClockMsg
+
             self._clock_msg = ClockMsg
             self._clock_pub = self.create_publisher(
-                ClockMsg, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+                ClockMsg, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            )
         self._start_ns = reader.start_ns + int(start_offset * 1e9)
         self._until_ns = until_ns  # last bag time to play (None: the whole bag), play_until_ns
         self.clock = PlaybackClock(self._start_ns, rate, paused=start_paused)
         self._thread = threading.Thread(target=self._play, daemon=True)
-        count = planned_count if planned_count is not None else str(
-            sum(reader.topics[t].message_count for t in selected))
+        count = (
+            planned_count if planned_count is not None else str(sum(reader.topics[t].message_count for t in selected))
+        )
         self.get_logger().info(
             f'playing {reader.path}: {count} messages on {len(selected)} topics, '
-            f'rate {rate}{", paused" if start_paused else ""}; ready')
+            f'rate {rate}{", paused" if start_paused else ""}; ready'
+        )
         self._keys = None
         if keyboard_controls:
-            self._keys = keyboard.KeyboardControls({
-                keyboard.SPACE: self.toggle_paused,
-                keyboard.CURSOR_RIGHT: self.play_next,
-                keyboard.CURSOR_UP: lambda: self.set_rate(self.clock.rate + RATE_STEP),
-                keyboard.CURSOR_DOWN: lambda: self.set_rate(self.clock.rate - RATE_STEP),
-            })
+            self._keys = keyboard.KeyboardControls(
+                {
+                    keyboard.SPACE: self.toggle_paused,
+                    keyboard.CURSOR_RIGHT: self.play_next,
+                    keyboard.CURSOR_UP: lambda: self.set_rate(self.clock.rate + RATE_STEP),
+                    keyboard.CURSOR_DOWN: lambda: self.set_rate(self.clock.rate - RATE_STEP),
+                }
+            )
             if self._keys.start():
                 self.get_logger().info(
                     'Press SPACE for Pause/Resume, CURSOR_RIGHT for Play Next Message, '
-                    'CURSOR_UP for Increase Rate 10%, CURSOR_DOWN for Decrease Rate 10%')
+                    'CURSOR_UP for Increase Rate 10%, CURSOR_DOWN for Decrease Rate 10%'
+                )
         if start_paused and not (self._keys and self._keys.active):
-            self.get_logger().warning('started paused without a terminal to resume from: '
-                                      'nothing will be played until stopped (the pause/resume '
-                                      'services of ros2 bag are not provided)')
+            self.get_logger().warning(
+                'started paused without a terminal to resume from: '
+                'nothing will be played until stopped (the pause/resume '
+                'services of ros2 bag are not provided)'
+            )
         self._thread.start()
 
     # ------------------------------------------------------------------ controls
@@ -163,8 +185,7 @@ class Player(Node):
         clock.jump_to(self._start_ns)
         next_clock = time.monotonic()
         played = 0
-        for topic, log_ns, _publish_ns, data in self.reader.messages(self._play_topics,
-                                                                     self._start_ns):
+        for topic, log_ns, _publish_ns, data in self.reader.messages(self._play_topics, self._start_ns):
             if self._until_ns is not None and log_ns > self._until_ns:
                 break
             while True:

@@ -23,10 +23,8 @@ INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 HISTORY = ('system_default', 'keep_last', 'keep_all', 'unknown')
 RELIABILITY = ('system_default', 'reliable', 'best_effort', 'unknown', 'best_available')
 DURABILITY = ('system_default', 'transient_local', 'volatile', 'unknown', 'best_available')
-LIVELINESS = ('system_default', 'automatic', 'manual_by_node', 'manual_by_topic', 'unknown',
-              'best_available')
-_POLICIES = {'history': HISTORY, 'reliability': RELIABILITY, 'durability': DURABILITY,
-             'liveliness': LIVELINESS}
+LIVELINESS = ('system_default', 'automatic', 'manual_by_node', 'manual_by_topic', 'unknown', 'best_available')
+_POLICIES = {'history': HISTORY, 'reliability': RELIABILITY, 'durability': DURABILITY, 'liveliness': LIVELINESS}
 _DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
 
 
@@ -40,14 +38,26 @@ def duration_to_ns(value: dict) -> int:
     return int(value.get('sec', 0)) * 1_000_000_000 + int(value.get('nsec', 0))
 
 
-def make_profile(history='unknown', depth=0, reliability='reliable', durability='volatile',
-                 deadline_ns=0, lifespan_ns=0, liveliness='automatic', lease_ns=0,
-                 avoid_ros_namespace_conventions=False) -> dict:
+def make_profile(
+    history='unknown',
+    depth=0,
+    reliability='reliable',
+    durability='volatile',
+    deadline_ns=0,
+    lifespan_ns=0,
+    liveliness='automatic',
+    lease_ns=0,
+    avoid_ros_namespace_conventions=False,
+) -> dict:
     """A profile dict in the rosbag2 v9 form."""
     return {
-        'history': history, 'depth': int(depth), 'reliability': reliability,
-        'durability': durability, 'deadline': duration_from_ns(deadline_ns),
-        'lifespan': duration_from_ns(lifespan_ns), 'liveliness': liveliness,
+        'history': history,
+        'depth': int(depth),
+        'reliability': reliability,
+        'durability': durability,
+        'deadline': duration_from_ns(deadline_ns),
+        'lifespan': duration_from_ns(lifespan_ns),
+        'liveliness': liveliness,
         'liveliness_lease_duration': duration_from_ns(lease_ns),
         'avoid_ros_namespace_conventions': bool(avoid_ros_namespace_conventions),
     }
@@ -105,8 +115,7 @@ def dump_profiles(profiles: list[dict]) -> str:
     """The YAML string rosbag2 stores in MCAP channel metadata (v9 form)."""
     if not profiles:
         return ''
-    return yaml.safe_dump([normalise_profile(p) for p in profiles], sort_keys=False,
-                          default_flow_style=False)
+    return yaml.safe_dump([normalise_profile(p) for p in profiles], sort_keys=False, default_flow_style=False)
 
 
 def adapt_to_offers(profiles: list[dict]) -> tuple[str, str]:
@@ -119,8 +128,7 @@ def adapt_to_offers(profiles: list[dict]) -> tuple[str, str]:
         return 'unknown', 'unknown'
     reliable = all(p['reliability'] == 'reliable' for p in profiles)
     transient = all(p['durability'] == 'transient_local' for p in profiles)
-    return ('reliable' if reliable else 'best_effort',
-            'transient_local' if transient else 'volatile')
+    return ('reliable' if reliable else 'best_effort', 'transient_local' if transient else 'volatile')
 
 
 _OVERRIDE_POLICIES = {
@@ -152,13 +160,13 @@ def parse_qos_overrides(document, source: str = '--qos-profile-overrides-path') 
             if key in _OVERRIDE_POLICIES:
                 text = str(value).strip().lower()
                 if text not in _OVERRIDE_POLICIES[key]:
-                    raise BagError(f'{source}: {topic}: unknown {key} {value!r} (one of '
-                                   f'{", ".join(_OVERRIDE_POLICIES[key])})')
+                    raise BagError(
+                        f'{source}: {topic}: unknown {key} {value!r} (one of {", ".join(_OVERRIDE_POLICIES[key])})'
+                    )
                 clean[key] = text
             elif key in _DURATIONS:
                 if not isinstance(value, dict) or not {'sec', 'nsec'} <= set(value):
-                    raise BagError(f'{source}: {topic}: {key} must include both seconds (sec) '
-                                   'and nanoseconds (nsec)')
+                    raise BagError(f'{source}: {topic}: {key} must include both seconds (sec) and nanoseconds (nsec)')
                 try:
                     nanoseconds = duration_to_ns(value)
                 except (TypeError, ValueError):
@@ -167,8 +175,7 @@ def parse_qos_overrides(document, source: str = '--qos-profile-overrides-path') 
                     raise BagError(f'{source}: {topic}: {key} may not be negative')
                 clean[key] = nanoseconds
             elif key in _OVERRIDE_VALUES:
-                if key == 'depth' and (isinstance(value, bool) or not isinstance(value, int)
-                                       or value < 0):
+                if key == 'depth' and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
                     raise BagError(f'{source}: {topic}: depth must be an integer >= 0')
                 clean[key] = value if key == 'depth' else bool(value)
             else:

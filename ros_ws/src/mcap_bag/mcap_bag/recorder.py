@@ -34,11 +34,20 @@ from .topic_filter import TopicSelection
 
 
 class Recorder(Node):
-    def __init__(self, writer: BagWriter, selection: TopicSelection, *, poll_interval: float = 0.2,
-                 flush_interval: float = 0.5, queue_depth: int = 10000,
-                 start_paused: bool = False, use_sim_time: bool = False,
-                 qos_overrides: dict | None = None, keyboard_controls: bool = True,
-                 node_name: str = 'mcap_bag_recorder'):
+    def __init__(
+        self,
+        writer: BagWriter,
+        selection: TopicSelection,
+        *,
+        poll_interval: float = 0.2,
+        flush_interval: float = 0.5,
+        queue_depth: int = 10000,
+        start_paused: bool = False,
+        use_sim_time: bool = False,
+        qos_overrides: dict | None = None,
+        keyboard_controls: bool = True,
+        node_name: str = 'mcap_bag_recorder',
+    ):
         super().__init__(node_name)
         if not 0.0 < flush_interval <= 10.0:
             raise UsageError(f'flush interval must be in (0, 10] s, got {flush_interval}')
@@ -47,7 +56,7 @@ class Recorder(Node):
         self.writer = writer
         self.selection = selection
         self.queue_depth = int(queue_depth)
-        self._recorded: dict[str, tuple[Any, Any, int]] = {}   # topic -> (subscription, type, index)
+        self._recorded: dict[str, tuple[Any, Any, int]] = {}  # topic -> (subscription, type, index)
         self._ignored: set[str] = set()
         self.paused = bool(start_paused)
         self.skipped_while_paused = 0
@@ -57,8 +66,10 @@ class Recorder(Node):
         if use_sim_time:
             from rclpy.qos import QoSProfile, ReliabilityPolicy
             from rosgraph_msgs.msg import Clock as ClockMsg
-            self.create_subscription(ClockMsg, '/clock', self._on_clock, QoSProfile(
-                depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+            self.create_subscription(
+                ClockMsg, '/clock', self._on_clock, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+            )
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._poll()
         self.create_timer(poll_interval, self._poll, clock=steady)
@@ -69,12 +80,15 @@ class Recorder(Node):
             if self._keys.start():
                 self.get_logger().info('Press SPACE for pausing/resuming')
         if self.paused and not (self._keys and self._keys.active):
-            self.get_logger().warning('started paused without a terminal to resume from: '
-                                      'nothing will be written (the pause/resume services of '
-                                      'ros2 bag are not provided)')
+            self.get_logger().warning(
+                'started paused without a terminal to resume from: '
+                'nothing will be written (the pause/resume services of '
+                'ros2 bag are not provided)'
+            )
         self.get_logger().info(
             f'recording to {writer.bag_dir} ({len(self._recorded)} topics so far)'
-            f'{", paused" if self.paused else ""}; ready')
+            f'{", paused" if self.paused else ""}; ready'
+        )
 
     # ------------------------------------------------------------------ controls
 
@@ -83,8 +97,9 @@ class Recorder(Node):
         if self.paused:
             self.get_logger().info('Pausing recording.')
         else:
-            self.get_logger().info(f'Resuming recording. ({self.skipped_while_paused} messages '
-                                   'not written while paused so far)')
+            self.get_logger().info(
+                f'Resuming recording. ({self.skipped_while_paused} messages not written while paused so far)'
+            )
 
     def _on_clock(self, msg):
         if self._sim_ns is None:
@@ -191,5 +206,5 @@ class Recorder(Node):
         finally:
             self.writer.close()
         self.get_logger().info(
-            f'wrote {self.writer.message_count} messages on {len(self.writer.topics)} topics '
-            f'to {self.writer.bag_dir}')
+            f'wrote {self.writer.message_count} messages on {len(self.writer.topics)} topics to {self.writer.bag_dir}'
+        )

@@ -21,7 +21,7 @@ import sys
 import traceback
 from typing import TYPE_CHECKING, Any, Callable
 
-if TYPE_CHECKING:   # rclpy is imported when a node starts, not for --help
+if TYPE_CHECKING:  # rclpy is imported when a node starts, not for --help
     from rclpy.node import Node
 
 from .errors import BagError, UsageError
@@ -50,8 +50,7 @@ def check_params_files(args) -> None:
             first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise UsageError(f'--params-file {path}: not valid YAML ({first})') from None
         if not isinstance(document, dict):
-            raise UsageError(f'--params-file {path}: expected a map of node names to '
-                             '{ros__parameters: {...}}')
+            raise UsageError(f'--params-file {path}: expected a map of node names to {{ros__parameters: {{...}}}}')
 
 
 def run(factory: Callable[[], Node], args=None, name: str = 'mcap_bag', spec=None) -> int:
@@ -62,6 +61,7 @@ def run(factory: Callable[[], Node], args=None, name: str = 'mcap_bag', spec=Non
     """
     if spec is not None:
         from robot_common.parameters import wants_help
+
         if wants_help(list(sys.argv if args is None else args)):
             sys.stdout.write(spec.help_text(name))
             return 0
@@ -80,8 +80,9 @@ def run(factory: Callable[[], Node], args=None, name: str = 'mcap_bag', spec=Non
         print(f'{name}: error: invalid ROS arguments: {_first_line(exc)}', file=sys.stderr)
         return 2
     stop: list[int] = []
-    previous = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum))
-                for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {
+        sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in (signal.SIGINT, signal.SIGTERM)
+    }
     node = None
     code = 0
     try:
@@ -151,13 +152,16 @@ def qos_to_profile(qos) -> dict:
         return name.lower() if name else default
 
     return make_profile(
-        history=policy(qos.history, 'unknown'), depth=qos.depth,
+        history=policy(qos.history, 'unknown'),
+        depth=qos.depth,
         reliability=policy(qos.reliability, 'unknown'),
         durability=policy(qos.durability, 'unknown'),
-        deadline_ns=qos.deadline.nanoseconds, lifespan_ns=qos.lifespan.nanoseconds,
+        deadline_ns=qos.deadline.nanoseconds,
+        lifespan_ns=qos.lifespan.nanoseconds,
         liveliness=policy(qos.liveliness, 'unknown'),
         lease_ns=qos.liveliness_lease_duration.nanoseconds,
-        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions,
+    )
 
 
 def profile_to_qos(reliability: str, durability: str, depth: int, keep_all: bool = False):
@@ -166,10 +170,9 @@ def profile_to_qos(reliability: str, durability: str, depth: int, keep_all: bool
     return QoSProfile(
         history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
         depth=max(1, int(depth)),
-        reliability=(ReliabilityPolicy.RELIABLE if reliability == 'reliable'
-                     else ReliabilityPolicy.BEST_EFFORT),
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == 'transient_local'
-                    else DurabilityPolicy.VOLATILE))
+        reliability=(ReliabilityPolicy.RELIABLE if reliability == 'reliable' else ReliabilityPolicy.BEST_EFFORT),
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == 'transient_local' else DurabilityPolicy.VOLATILE),
+    )
 
 
 def load_qos_overrides(path: str | None) -> dict:
@@ -181,10 +184,10 @@ def load_qos_overrides(path: str | None) -> dict:
         return {}
     import yaml
     from rclpy.duration import Duration
-    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
-                           ReliabilityPolicy)
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
     from .qos_yaml import parse_qos_overrides
+
     option = '--qos-profile-overrides-path'
     try:
         with open(path, encoding='utf-8') as handle:
@@ -198,8 +201,12 @@ def load_qos_overrides(path: str | None) -> dict:
         overrides = parse_qos_overrides(document, f'{option} {path}')
     except BagError as exc:
         raise UsageError(str(exc)) from None
-    enums = {'history': HistoryPolicy, 'reliability': ReliabilityPolicy,
-             'durability': DurabilityPolicy, 'liveliness': LivelinessPolicy}
+    enums = {
+        'history': HistoryPolicy,
+        'reliability': ReliabilityPolicy,
+        'durability': DurabilityPolicy,
+        'liveliness': LivelinessPolicy,
+    }
     result = {}
     for topic, profile in overrides.items():
         kwargs: dict[str, Any] = {'history': HistoryPolicy.KEEP_LAST, 'depth': 10}

@@ -38,18 +38,24 @@ class TopicSelection:
     Raises BagError for an invalid regex.
     """
 
-    def __init__(self, topics: Iterable[str] = (), regex: str = '', exclude: str = '',
-                 all_topics: bool = False, include_hidden: bool = False,
-                 exclude_topics: Iterable[str] = (), topic_types: Iterable[str] = (),
-                 exclude_topic_types: Iterable[str] = ()):
+    def __init__(
+        self,
+        topics: Iterable[str] = (),
+        regex: str = '',
+        exclude: str = '',
+        all_topics: bool = False,
+        include_hidden: bool = False,
+        exclude_topics: Iterable[str] = (),
+        topic_types: Iterable[str] = (),
+        exclude_topic_types: Iterable[str] = (),
+    ):
         self.topics = {absolute(t) for t in topics}
         self.regex = _compile(regex, '--regex')
         self.exclude = _compile(exclude, '--exclude-regex')
         self.exclude_topics = {absolute(t) for t in exclude_topics}
         self.topic_types = set(topic_types)
         self.exclude_topic_types = set(exclude_topic_types)
-        self.all_topics = all_topics or (not self.topics and self.regex is None
-                                         and not self.topic_types)
+        self.all_topics = all_topics or (not self.topics and self.regex is None and not self.topic_types)
         self.include_hidden = include_hidden
 
     def matches(self, topic: str, type_name: str | None = None) -> bool:
@@ -71,9 +77,13 @@ class TopicSelection:
         return self.regex is not None and self.regex.search(topic) is not None
 
 
-def playback_topics(bag_topics: dict[str, str], topics: Iterable[str] | None = None,
-                    regex: str = '', exclude_regex: str = '',
-                    exclude_topics: Iterable[str] = ()) -> list[str]:
+def playback_topics(
+    bag_topics: dict[str, str],
+    topics: Iterable[str] | None = None,
+    regex: str = '',
+    exclude_regex: str = '',
+    exclude_topics: Iterable[str] = (),
+) -> list[str]:
     """The bag's topics that ``play`` replays, in the bag's order.
 
     ``bag_topics`` maps topic name to type. As ``ros2 bag play`` filters: with ``--topics`` and/or
@@ -88,8 +98,7 @@ def playback_topics(bag_topics: dict[str, str], topics: Iterable[str] | None = N
     result = []
     for name in bag_topics:
         if listed is not None or wanted is not None:
-            if not ((listed is not None and name in listed)
-                    or (wanted is not None and wanted.search(name))):
+            if not ((listed is not None and name in listed) or (wanted is not None and wanted.search(name))):
                 continue
         if name in excluded or (unwanted is not None and unwanted.search(name)):
             continue

@@ -22,8 +22,7 @@ from mcap_bag.bag_writer import BagWriter, default_bag_name
 from mcap_bag.errors import BagError
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-QOS = [qos_yaml.make_profile(reliability='reliable', durability='volatile',
-                             deadline_ns=qos_yaml.INFINITE_NS)]
+QOS = [qos_yaml.make_profile(reliability='reliable', durability='volatile', deadline_ns=qos_yaml.INFINITE_NS)]
 
 
 def build(typename, fields):
@@ -52,9 +51,10 @@ def cdr(typename, k):
 
 def write_demo_bag(bag_dir, count=20, **kwargs):
     writer = BagWriter(str(bag_dir), ros_distro='jazzy', **kwargs)
-    ids = {topic: writer.add_topic('/' + topic, typename, QOS,
-                                   msg_definitions.type_hash(typename))
-           for topic, typename in demo_content.TOPICS}
+    ids = {
+        topic: writer.add_topic('/' + topic, typename, QOS, msg_definitions.type_hash(typename))
+        for topic, typename in demo_content.TOPICS
+    }
     t0 = 1_700_000_000_000_000_000
     for k in range(count):
         for i, (topic, typename) in enumerate(demo_content.TOPICS):
@@ -136,11 +136,17 @@ def test_mcap_records_follow_rosbag2(tmp_path):
 def test_schema_text_order_matches_rosbag2():
     text = msg_definitions.full_text('nav_msgs/msg/Odometry')
     headers = [line for line in text.splitlines() if line.startswith('MSG: ')]
-    assert headers == ['MSG: geometry_msgs/PoseWithCovariance', 'MSG: geometry_msgs/Pose',
-                       'MSG: geometry_msgs/Point', 'MSG: geometry_msgs/Quaternion',
-                       'MSG: geometry_msgs/TwistWithCovariance', 'MSG: geometry_msgs/Twist',
-                       'MSG: geometry_msgs/Vector3', 'MSG: std_msgs/Header',
-                       'MSG: builtin_interfaces/Time']
+    assert headers == [
+        'MSG: geometry_msgs/PoseWithCovariance',
+        'MSG: geometry_msgs/Pose',
+        'MSG: geometry_msgs/Point',
+        'MSG: geometry_msgs/Quaternion',
+        'MSG: geometry_msgs/TwistWithCovariance',
+        'MSG: geometry_msgs/Twist',
+        'MSG: geometry_msgs/Vector3',
+        'MSG: std_msgs/Header',
+        'MSG: builtin_interfaces/Time',
+    ]
     with open(msg_definitions.msg_path('nav_msgs/msg/Odometry')) as handle:
         assert text.startswith(handle.read())
     with pytest.raises(BagError, match='unknown message'):
@@ -173,8 +179,7 @@ def test_split_by_duration_and_size(tmp_path):
     assert [f['message_count'] for f in info['files']] == [28] * 5
     bag2 = tmp_path / 'bysize'
     write_demo_bag(bag2, count=60, max_bag_size=20_000, chunk_size=2048)
-    sizes = [os.path.getsize(bag2 / f'bysize_{i}.mcap')
-             for i in range(len(os.listdir(bag2)) - 1)]
+    sizes = [os.path.getsize(bag2 / f'bysize_{i}.mcap') for i in range(len(os.listdir(bag2)) - 1)]
     assert 2 <= len(sizes) <= 15
     assert all(size >= 20_000 for size in sizes[:-1])
     check_with_rosbags(bag2, 60)
@@ -209,7 +214,7 @@ def test_truncated_file_needs_recover_and_keeps_flushed_chunks(tmp_path):
     # a cut in the middle of the last chunk loses that chunk only
     data = path.read_bytes()
     assert len(data) == sizes[1]
-    path.write_bytes(data[:sizes[0] + 20])
+    path.write_bytes(data[: sizes[0] + 20])
     assert BagReader(str(path), recover=True).message_count == 10
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert meta['message_count'] == 20  # refreshed at the last flush
@@ -232,7 +237,7 @@ def test_corrupt_and_foreign_inputs(tmp_path):
     with open(path, 'rb') as handle:
         chunk = make_reader(handle).get_summary().chunk_indexes[0]
     middle = chunk.chunk_start_offset + chunk.chunk_length // 2
-    data[middle:middle + 64] = bytes(64)
+    data[middle : middle + 64] = bytes(64)
     path.write_bytes(bytes(data))
     with pytest.raises(BagError, match='corrupt'):
         list(BagReader(str(bag)).messages())
@@ -244,31 +249,35 @@ def test_corrupt_and_foreign_inputs(tmp_path):
 def test_reads_v8_metadata_with_qos_string_and_unindexed_file(tmp_path):
     """What older ros2 bag / rosbags writers produce: v8, QoS as a YAML string of integers."""
     from rosbags.rosbag2 import StoragePlugin, Writer
+
     bag = tmp_path / 'v8'
     typename = 'sensor_msgs/msg/Range'
     with Writer(bag, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
-        connection = writer.add_connection('/range', typename, typestore=TYPESTORE,
-                                           offered_qos_profiles=[])
+        connection = writer.add_connection('/range', typename, typestore=TYPESTORE, offered_qos_profiles=[])
         for k in range(4):
             writer.write(connection, 10 + k, cdr(typename, k))
     meta_path = bag / 'metadata.yaml'
     meta = yaml.safe_load(meta_path.read_text())
-    qos_v8 = ('- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n'
-              '  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n  liveliness: 1\n')
-    meta['rosbag2_bagfile_information']['topics_with_message_count'][0]['topic_metadata'][
-        'offered_qos_profiles'] = qos_v8
+    qos_v8 = (
+        '- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n'
+        '  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n  liveliness: 1\n'
+    )
+    meta['rosbag2_bagfile_information']['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles'] = (
+        qos_v8
+    )
     meta_path.write_text(yaml.safe_dump(meta))
     reader = BagReader(str(bag))
     assert reader.message_count == 4
     profile = reader.topics['/range'].offered_qos_profiles[0]
-    assert (profile['history'], profile['reliability'], profile['durability']) == (
-        'unknown', 'reliable', 'volatile')
+    assert (profile['history'], profile['reliability'], profile['durability']) == ('unknown', 'reliable', 'volatile')
     assert [m[3] for m in reader.messages()] == [cdr(typename, k) for k in range(4)]
 
 
 def test_qos_yaml_round_trip_and_adaptation():
-    profiles = [qos_yaml.make_profile(reliability='best_effort', durability='transient_local'),
-                qos_yaml.make_profile(reliability='reliable', durability='transient_local')]
+    profiles = [
+        qos_yaml.make_profile(reliability='best_effort', durability='transient_local'),
+        qos_yaml.make_profile(reliability='reliable', durability='transient_local'),
+    ]
     text = qos_yaml.dump_profiles(profiles)
     assert qos_yaml.parse_profiles(text) == profiles
     assert qos_yaml.adapt_to_offers(profiles) == ('best_effort', 'transient_local')
@@ -276,7 +285,7 @@ def test_qos_yaml_round_trip_and_adaptation():
     assert qos_yaml.parse_profiles([{'reliability': 2, 'durability': 1}])[0]['reliability'] == 'best_effort'
     with pytest.raises(BagError):
         qos_yaml.parse_profiles('- reliability: sometimes\n')
-    assert qos_yaml.duration_from_ns(2 ** 63 - 1) == {'sec': 9223372036, 'nsec': 854775807}
+    assert qos_yaml.duration_from_ns(2**63 - 1) == {'sec': 9223372036, 'nsec': 854775807}
 
 
 def test_default_bag_name():
@@ -286,6 +295,7 @@ def test_default_bag_name():
 
 def test_topic_selection_and_remaps():
     from mcap_bag.topic_filter import TopicSelection, parse_remaps
+
     everything = TopicSelection()
     assert everything.matches('/odom') and not everything.matches('/_hidden/x')
     listed = TopicSelection(topics=['odom', '/imu'])
@@ -304,16 +314,24 @@ def test_topic_selection_and_remaps():
 def test_unchunked_file_without_summary_is_scanned(tmp_path):
     """A file with neither chunks nor a summary section (rosbag2 reads it by fallback scan)."""
     from mcap.writer import IndexType, Writer
+
     path = tmp_path / 'plain.mcap'
     typename = 'geometry_msgs/msg/Twist'
     with open(path, 'wb') as handle:
-        writer = Writer(handle, use_chunking=False, use_statistics=False, repeat_channels=False,
-                        repeat_schemas=False, use_summary_offsets=False, index_types=IndexType.NONE)
+        writer = Writer(
+            handle,
+            use_chunking=False,
+            use_statistics=False,
+            repeat_channels=False,
+            repeat_schemas=False,
+            use_summary_offsets=False,
+            index_types=IndexType.NONE,
+        )
         writer.start(profile='ros2', library='test')
-        schema = writer.register_schema(typename, 'ros2msg',
-                                        msg_definitions.full_text(typename).encode())
-        channel = writer.register_channel('/cmd_vel', 'cdr', schema,
-                                          {'offered_qos_profiles': qos_yaml.dump_profiles(QOS)})
+        schema = writer.register_schema(typename, 'ros2msg', msg_definitions.full_text(typename).encode())
+        channel = writer.register_channel(
+            '/cmd_vel', 'cdr', schema, {'offered_qos_profiles': qos_yaml.dump_profiles(QOS)}
+        )
         for k in range(5):
             writer.add_message(channel, 100 + k, cdr(typename, k), 100 + k)
         writer.finish()

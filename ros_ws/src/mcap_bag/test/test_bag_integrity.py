@@ -32,8 +32,7 @@ def chatter_bag(bag_dir, count=3000, chunk_size=2000, compression='zstd'):
     index = writer.add_topic('/chatter', 'std_msgs/msg/String', [make_profile()])
     other = writer.add_topic('/other', 'std_msgs/msg/String', [make_profile()])
     for k in range(count):
-        writer.write(index if k % 3 else other, STRING_CDR % (97 + k % 26),
-                     1_000_000_000 + k * 1000)
+        writer.write(index if k % 3 else other, STRING_CDR % (97 + k % 26), 1_000_000_000 + k * 1000)
     writer.close()
     return [os.path.join(str(bag_dir), f.path) for f in writer.files]
 
@@ -114,8 +113,7 @@ def flip_positions(data: bytes, rng: random.Random, count: int):
 @pytest.mark.parametrize('compression', ['zstd', 'none'])
 def test_every_single_bit_flip_is_the_original_or_an_error(tmp_path, compression):
     """Issue 16 defence: a corrupt-bag test over header, chunks, index and footer."""
-    original_path = chatter_bag(tmp_path / 'bag', count=600, chunk_size=1500,
-                                compression=compression)[0]
+    original_path = chatter_bag(tmp_path / 'bag', count=600, chunk_size=1500, compression=compression)[0]
     original = open(original_path, 'rb').read()
     expected = all_messages(original_path, verify=True)
     assert len(expected) == 600
@@ -151,11 +149,13 @@ def test_metadata_yaml_with_wrongly_typed_fields_is_one_clear_error(tmp_path):
     chatter_bag(tmp_path / 'bag', count=10)
     meta_path = tmp_path / 'bag' / 'metadata.yaml'
     good = yaml.safe_load(meta_path.read_text())
-    for field, value, needle in [('relative_file_paths', 5, 'relative_file_paths must be a list'),
-                                 ('relative_file_paths', [5], 'a file name'),
-                                 ('compression_mode', 5, 'compression_mode must be a string'),
-                                 ('topics_with_message_count', ['x'], 'topic_metadata'),
-                                 ('custom_data', [1], 'custom_data must be a map')]:
+    for field, value, needle in [
+        ('relative_file_paths', 5, 'relative_file_paths must be a list'),
+        ('relative_file_paths', [5], 'a file name'),
+        ('compression_mode', 5, 'compression_mode must be a string'),
+        ('topics_with_message_count', ['x'], 'topic_metadata'),
+        ('custom_data', [1], 'custom_data must be a map'),
+    ]:
         broken = yaml.safe_load(yaml.safe_dump(good))
         broken['rosbag2_bagfile_information'][field] = value
         meta_path.write_text(yaml.safe_dump(broken))
@@ -197,8 +197,7 @@ def full_disk(monkeypatch):
 
 def test_full_disk_at_start_leaves_nothing_behind(tmp_path, full_disk):
     full_disk.budget = 10
-    with pytest.raises(StorageError, match='No space left on device .disk full.; nothing was '
-                       'recorded, removed'):
+    with pytest.raises(StorageError, match='No space left on device .disk full.; nothing was recorded, removed'):
         BagWriter(str(tmp_path / 'bag'))
     assert not (tmp_path / 'bag').exists()  # a rerun with the same -o is not blocked
     full_disk.budget = 10**9

@@ -18,8 +18,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # test_bag_integrity's
 
 def run(ros_env, *argv, timeout=30):
     from ros_harness import executable
-    result = subprocess.run([executable('mcap_bag', argv[0]), *argv[1:]], env=ros_env,
-                            capture_output=True, text=True, timeout=timeout)
+
+    result = subprocess.run(
+        [executable('mcap_bag', argv[0]), *argv[1:]], env=ros_env, capture_output=True, text=True, timeout=timeout
+    )
     return result
 
 
@@ -58,7 +60,7 @@ def test_truncated_and_corrupt_files(ros_env, tmp_path):
     small_bag(bag)
     path = bag / 'bag_0.mcap'
     data = path.read_bytes()
-    path.write_bytes(data[:len(data) // 2])
+    path.write_bytes(data[: len(data) // 2])
     for tool in ('info', 'play'):
         assert_one_line_error(run(ros_env, tool, str(bag)), 'truncated', '--recover')
     bag2 = tmp_path / 'bag2'
@@ -84,8 +86,7 @@ def test_record_never_overwrites(ros_env, tmp_path):
     before = {p.name: p.read_bytes() for p in bag.iterdir()}
     assert_one_line_error(run(ros_env, 'record', '-o', str(bag)), 'already exists')
     assert {p.name: p.read_bytes() for p in bag.iterdir()} == before
-    assert_one_line_error(run(ros_env, 'record', '-o', str(tmp_path / 'x'), '--regex', '('),
-                          'regex')
+    assert_one_line_error(run(ros_env, 'record', '-o', str(tmp_path / 'x'), '--regex', '('), 'regex')
     assert not (tmp_path / 'x').exists()
     assert_one_line_error(run(ros_env, 'play', str(bag), '--rate', '0'), 'rate')
 
@@ -99,9 +100,11 @@ def test_info_prints_like_ros2_bag(ros_env, tmp_path):
     assert lines[:2] == ['', 'Files:             bag_0.mcap']  # Jazzy starts with a newline
     assert 'Messages:          3' in lines
     assert 'Duration:          0.000000002s' in lines
-    assert lines[-3:] == ['Topic information: Topic: /chatter | Type: std_msgs/msg/String | '
-                          'Count: 3 | Serialization Format: cdr',
-                          'Service:           0', 'Service information: ']
+    assert lines[-3:] == [
+        'Topic information: Topic: /chatter | Type: std_msgs/msg/String | Count: 3 | Serialization Format: cdr',
+        'Service:           0',
+        'Service information: ',
+    ]
     assert run(ros_env, 'info', str(bag / 'bag_0.mcap')).stdout.splitlines()[2:] == lines[2:]
 
 
@@ -122,6 +125,7 @@ def test_play_and_info_recover_a_killed_recording(ros_env, tmp_path):
 
 
 # ---------------------------------------------------------------- issue 16 items 7-9, issue 11 §7
+
 
 def test_usage_errors_are_one_line_and_exit_2(ros_env, tmp_path):
     bag = tmp_path / 'bag'
@@ -153,13 +157,20 @@ def test_usage_errors_are_one_line_and_exit_2(ros_env, tmp_path):
 def test_info_into_a_closed_pipe_is_quiet(ros_env, tmp_path):
     """``mcap_bag info BAG | head -1``: the reader leaves early; no BrokenPipe traceback."""
     from ros_harness import executable
+
     bag = tmp_path / 'bag'
     small_bag(bag)
     read_end, write_end = os.pipe()
     os.close(read_end)  # the reader is gone before info writes a byte
     try:
-        result = subprocess.run([executable('mcap_bag', 'info'), str(bag)], env=ros_env,
-                                stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=30)
+        result = subprocess.run(
+            [executable('mcap_bag', 'info'), str(bag)],
+            env=ros_env,
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=30,
+        )
     finally:
         os.close(write_end)
     assert result.returncode == 0 and result.stderr == '', result.stderr
@@ -175,21 +186,24 @@ def test_damaged_bags_are_one_line_errors_from_info_and_play(ros_env, tmp_path):
     import struct
 
     from test_bag_integrity import STRING_CDR, chatter_bag, chunk_index_offset_field
+
     # The chunk index points outside the file (was: OSError traceback, 59 of 3000 published,
     # exit 0; info said nothing).
     bag = tmp_path / 'index'
     path = Path(chatter_bag(bag)[0])
     damaged(path, lambda d: struct.pack_into('<Q', d, chunk_index_offset_field(bytes(d)), 2**62))
-    for argv in (('info', str(bag)), ('info', str(bag), '--verify'),
-                 ('play', str(bag), '--wait-for-subscribers', '0', '--no-verify')):
+    for argv in (
+        ('info', str(bag)),
+        ('info', str(bag), '--verify'),
+        ('play', str(bag), '--wait-for-subscribers', '0', '--no-verify'),
+    ):
         result = run(ros_env, *argv)
         assert result.returncode == 1
         assert assert_one_line_error(result, 'summary CRC').startswith(f'{argv[0]}: error:')
     # A payload byte of an uncompressed chunk (was: info called the bag intact).
     bag = tmp_path / 'data'
     path = Path(chatter_bag(bag, compression='none')[0])
-    damaged(path, lambda d: d.__setitem__(bytes(d).index(STRING_CDR % ord('q'), len(d) // 2) + 8,
-                                          ord('Q')))
+    damaged(path, lambda d: d.__setitem__(bytes(d).index(STRING_CDR % ord('q'), len(d) // 2) + 8, ord('Q')))
     for argv in (('info', str(bag)), ('play', str(bag), '--wait-for-subscribers', '0')):
         result = run(ros_env, *argv)
         assert result.returncode == 1
@@ -209,8 +223,7 @@ def test_wrongly_typed_metadata_is_one_line(ros_env, tmp_path):
     small_bag(bag)
     meta = (bag / 'metadata.yaml').read_text()
     for field, bad in (('relative_file_paths', '5'), ('compression_mode', '5')):
-        lines = [f'  {field}: {bad}' if line.startswith(f'  {field}:') else line
-                 for line in meta.splitlines()]
+        lines = [f'  {field}: {bad}' if line.startswith(f'  {field}:') else line for line in meta.splitlines()]
         if field == 'relative_file_paths':  # drop the list items that followed the key
             lines = [line for line in lines if line != '  - bag_0.mcap']
         (bag / 'metadata.yaml').write_text('\n'.join(lines) + '\n')
@@ -223,8 +236,7 @@ def test_wrongly_typed_metadata_is_one_line(ros_env, tmp_path):
 def error_lines(output):
     """Error lines of the recorder, leaving out Fast DDS's complaint that, under the file size
     limit, it cannot size its shared-memory segment (it falls back to UDP)."""
-    return [line for line in output.splitlines()
-            if 'error' in line.lower() and 'RTPS_' not in line]
+    return [line for line in output.splitlines() if 'error' in line.lower() and 'RTPS_' not in line]
 
 
 def record_under_file_size_limit(ros_env, output, limit_bytes, *extra):
@@ -234,9 +246,14 @@ def record_under_file_size_limit(ros_env, output, limit_bytes, *extra):
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
 
     env = dict(ros_env, RCUTILS_COLORIZED_OUTPUT='0')
-    return subprocess.Popen([executable('mcap_bag', 'record'), '-o', str(output), *extra],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            preexec_fn=limit)
+    return subprocess.Popen(
+        [executable('mcap_bag', 'record'), '-o', str(output), *extra],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        preexec_fn=limit,
+    )
 
 
 def test_record_onto_a_full_disk(ros_env, tmp_path):
@@ -247,17 +264,36 @@ def test_record_onto_a_full_disk(ros_env, tmp_path):
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 1, out
     errors = error_lines(out)
-    assert errors == [f'record: error: cannot write {output}/metadata.yaml: File too large '
-                      f'(file size limit reached); nothing was recorded, removed {output}'], out
+    assert errors == [
+        f'record: error: cannot write {output}/metadata.yaml: File too large '
+        f'(file size limit reached); nothing was recorded, removed {output}'
+    ], out
     assert not output.exists() and 'Traceback' not in out
     # Full after a while: the recorder stops by itself, keeps the flushed chunks, says why.
-    proc = record_under_file_size_limit(ros_env, output, 256 * 1024, '--compression', 'none',
-                                        '--flush-interval', '0.1',
-                                        '--exclude', '^/(rosout|parameter_events)$')
+    proc = record_under_file_size_limit(
+        ros_env,
+        output,
+        256 * 1024,
+        '--compression',
+        'none',
+        '--flush-interval',
+        '0.1',
+        '--exclude',
+        '^/(rosout|parameter_events)$',
+    )
     demo = subprocess.Popen(
-        [__import__('ros_harness').executable('mcap_bag', 'demo_publisher'), '--ros-args',
-         '-p', 'count:=3000', '-p', 'rate:=50.0'], env=ros_env,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        [
+            __import__('ros_harness').executable('mcap_bag', 'demo_publisher'),
+            '--ros-args',
+            '-p',
+            'count:=3000',
+            '-p',
+            'rate:=50.0',
+        ],
+        env=ros_env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         out, _ = proc.communicate(timeout=90)
     finally:
@@ -266,8 +302,9 @@ def test_record_onto_a_full_disk(ros_env, tmp_path):
     assert proc.returncode == 1, out
     errors = error_lines(out)
     assert len(errors) == 1 and 'Traceback' not in out, out
-    assert errors[0].startswith(f'record: error: cannot write {output}/bag_0.mcap: File too large '
-                                '(file size limit reached); recording stopped,'), errors[0]
+    assert errors[0].startswith(
+        f'record: error: cannot write {output}/bag_0.mcap: File too large (file size limit reached); recording stopped,'
+    ), errors[0]
     info = run(ros_env, 'info', str(output))
     line = assert_one_line_error(info, 'the recorder stopped: cannot write bag_0.mcap: File too large')
     assert 'killed' not in line

@@ -41,11 +41,11 @@ def stop(process):
 
 
 def record_demo(launcher, bag, count):
-    recorder = launcher.run('mcap_bag', 'record', '-o', str(bag), '--exclude', NOT_GRAPH,
-                            label='record')
+    recorder = launcher.run('mcap_bag', 'record', '-o', str(bag), '--exclude', NOT_GRAPH, label='record')
     recorder.wait_for_output('ready', timeout=20)
-    demo = launcher.run('mcap_bag', 'demo_publisher', label='demo',
-                        params={'count': count, 'rate': 50.0, 'wait_for_subscribers': 1})
+    demo = launcher.run(
+        'mcap_bag', 'demo_publisher', label='demo', params={'count': count, 'rate': 50.0, 'wait_for_subscribers': 1}
+    )
     demo.wait_for_output('ready', timeout=20)
     wait_for_bag_count(bag, count * len(DEMO_TOPICS))
     stop(recorder)
@@ -98,11 +98,9 @@ def test_record_play_record_is_identical(launcher, tmp_path):
     first, second = tmp_path / 'first', tmp_path / 'second'
     demo = record_demo(launcher, first, 10)
     assert demo.wait_for_exit(20) == 0  # its publishers must be gone before the replay
-    recorder = launcher.run('mcap_bag', 'record', '-o', str(second), '--exclude', NOT_GRAPH,
-                            label='record2')
+    recorder = launcher.run('mcap_bag', 'record', '-o', str(second), '--exclude', NOT_GRAPH, label='record2')
     recorder.wait_for_output('ready', timeout=20)
-    player = launcher.run('mcap_bag', 'play', str(first), '--rate', '4',
-                          '--wait-for-subscribers', '10', label='play')
+    player = launcher.run('mcap_bag', 'play', str(first), '--rate', '4', '--wait-for-subscribers', '10', label='play')
     wait_for_bag_count(second, 10 * len(DEMO_TOPICS))
     stop(recorder)
     assert player.wait_for_exit(20) == 0
@@ -115,35 +113,44 @@ def test_record_play_record_is_identical(launcher, tmp_path):
 
 def test_sigkilled_recorder_keeps_everything_older_than_the_loss_window(launcher, probe, tmp_path):
     from std_msgs.msg import String
+
     bag = tmp_path / 'killed'
-    recorder = launcher.run('mcap_bag', 'record', '-o', str(bag), '--exclude', NOT_GRAPH,
-                            '--flush-interval', '0.5', label='record')
+    recorder = launcher.run(
+        'mcap_bag', 'record', '-o', str(bag), '--exclude', NOT_GRAPH, '--flush-interval', '0.5', label='record'
+    )
     recorder.allowed_exit_codes = {-signal.SIGKILL}
     recorder.wait_for_output('ready', timeout=20)
     seen = probe.subscribe(String, 'chatter')
-    demo = launcher.run('mcap_bag', 'demo_publisher', label='demo',
-                        params={'count': 0, 'rate': 50.0, 'wait_for_subscribers': 1})
+    demo = launcher.run(
+        'mcap_bag', 'demo_publisher', label='demo', params={'count': 0, 'rate': 50.0, 'wait_for_subscribers': 1}
+    )
     seen.wait(100, timeout=30)
     recorder.send_signal(signal.SIGKILL)
     killed_at = time.monotonic()
     assert recorder.wait_for_exit(10) == -signal.SIGKILL
     demo.wait_for_output('ready', timeout=1)
-    old_enough = [int(m.data.split()[-1]) for m, t in zip(seen.snapshot(), list(seen.times))
-                  if t < killed_at - 1.0]
+    old_enough = [int(m.data.split()[-1]) for m, t in zip(seen.snapshot(), list(seen.times)) if t < killed_at - 1.0]
     assert len(old_enough) >= 40
     reader = BagReader(str(bag), recover=True)
     recorded = {}
     for topic, _log, _pub, data in reader.messages():
         recorded.setdefault(topic, []).append(data)
     from rclpy.serialization import deserialize_message
+
     chatter = [int(deserialize_message(d, String).data.split()[-1]) for d in recorded['/chatter']]
     assert chatter == list(range(len(chatter)))  # no gaps, nothing out of order
     assert set(old_enough) <= set(chatter)
     assert len(recorded['/odom']) >= len(old_enough)
     assert (bag / 'metadata.yaml').is_file()  # written at start, refreshed on every flush
     from ros_harness import executable
-    info = subprocess.run([executable('mcap_bag', 'info'), str(bag), '--recover'],
-                          env=launcher.env, capture_output=True, text=True, timeout=30)
+
+    info = subprocess.run(
+        [executable('mcap_bag', 'info'), str(bag), '--recover'],
+        env=launcher.env,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert info.returncode == 0, info.stderr
     assert 'truncated: recovered complete chunks' in info.stdout
     assert f'Topic: /chatter | Type: std_msgs/msg/String | Count: {len(chatter)} |' in info.stdout
@@ -155,6 +162,7 @@ def write_string_bag(path, stamps_s, topic='/chatter', profile=None):
 
     from mcap_bag.bag_writer import BagWriter
     from mcap_bag.qos_yaml import make_profile
+
     writer = BagWriter(str(path))
     index = writer.add_topic(topic, 'std_msgs/msg/String', [profile or make_profile()])
     t0 = 1_700_000_000_000_000_000
@@ -167,13 +175,26 @@ def write_string_bag(path, stamps_s, topic='/chatter', profile=None):
 def test_play_remap_rate_offset_clock(launcher, probe, tmp_path):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
+
     bag = tmp_path / 'strings'
     t0 = write_string_bag(bag, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
     talk = probe.subscribe(String, 'talk')
     clock = probe.subscribe(Clock, '/clock')
-    player = launcher.run('mcap_bag', 'play', str(bag), '--remap', '/chatter:=/talk',
-                          '--rate', '2', '--start-offset', '0.3', '--clock',
-                          '--wait-for-subscribers', '10', label='play')
+    player = launcher.run(
+        'mcap_bag',
+        'play',
+        str(bag),
+        '--remap',
+        '/chatter:=/talk',
+        '--rate',
+        '2',
+        '--start-offset',
+        '0.3',
+        '--clock',
+        '--wait-for-subscribers',
+        '10',
+        label='play',
+    )
     assert player.wait_for_exit(30) == 0
     messages = talk.wait(4, timeout=5)
     assert [m.data for m in messages] == [f'hello {k}' for k in (2, 3, 4, 5)]
@@ -186,14 +207,25 @@ def test_play_remap_rate_offset_clock(launcher, probe, tmp_path):
 
 def test_play_loop_repeats_until_stopped(launcher, probe, tmp_path):
     from std_msgs.msg import String
+
     bag = tmp_path / 'loop'
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
     from mcap_bag.qos_yaml import make_profile
+
     write_string_bag(bag, [0.0, 0.05, 0.1], profile=make_profile(durability='transient_local'))
     chatter = probe.subscribe(String, 'chatter')
-    player = launcher.run('mcap_bag', 'play', str(bag / 'loop_0.mcap'), '--loop', '--rate', '2',
-                          '--wait-for-subscribers', '10', label='play')
+    player = launcher.run(
+        'mcap_bag',
+        'play',
+        str(bag / 'loop_0.mcap'),
+        '--loop',
+        '--rate',
+        '2',
+        '--wait-for-subscribers',
+        '10',
+        label='play',
+    )
     messages = chatter.wait(9, timeout=20)
     assert [m.data for m in messages[:9]] == ['hello 0', 'hello 1', 'hello 2'] * 3
     offered = probe.node.get_publishers_info_by_topic('/chatter')[0].qos_profile
@@ -208,15 +240,30 @@ def test_recorder_adapts_qos_filters_topics_and_finalises_on_sigterm(launcher, p
     and SIGTERM leaves a complete bag that rosbags reads."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64, String
-    latched = probe.publisher(String, 'latched', QoSProfile(
-        depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+
+    latched = probe.publisher(
+        String,
+        'latched',
+        QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+    )
     latched.publish(String(data='before the recorder'))
     lossy = probe.publisher(Float64, 'lossy', QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
     skipped = probe.publisher(String, 'skipped_topic', 10)
     bag = tmp_path / 'qos'
-    recorder = launcher.run('mcap_bag', 'record', '-o', str(bag), '--regex', '^/(latched|lossy|skipped)',
-                            '--exclude', 'skipped', '--max-bag-duration', '0.1', label='record',
-                            ros_args=['-r', '__node:=custom_recorder'])
+    recorder = launcher.run(
+        'mcap_bag',
+        'record',
+        '-o',
+        str(bag),
+        '--regex',
+        '^/(latched|lossy|skipped)',
+        '--exclude',
+        'skipped',
+        '--max-bag-duration',
+        '0.1',
+        label='record',
+        ros_args=['-r', '__node:=custom_recorder'],
+    )
     recorder.wait_for_output(r'\[custom_recorder\].*ready', timeout=20)
     recorder.wait_for_output('subscribed to /lossy', timeout=10)
     recorder.wait_for_output('subscribed to /latched', timeout=10)

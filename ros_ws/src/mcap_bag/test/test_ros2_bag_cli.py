@@ -36,9 +36,12 @@ RIGHT = b'\x1b[C'
 
 # ----------------------------------------------------------------------------- ROS-free cores
 
+
 def test_keys_are_parsed_like_a_terminal_sends_them():
     assert keyboard.parse_keys(b' \x1b[Cq\x1bOA\x1b[B') == (
-        ['SPACE', 'CURSOR_RIGHT', 'q', 'CURSOR_UP', 'CURSOR_DOWN'], b'')
+        ['SPACE', 'CURSOR_RIGHT', 'q', 'CURSOR_UP', 'CURSOR_DOWN'],
+        b'',
+    )
     keys, tail = keyboard.parse_keys(b' \x1b[')  # an arrow cut by the read
     assert keys == ['SPACE'] and tail == b'\x1b['
     assert keyboard.parse_keys(tail + b'C') == (['CURSOR_RIGHT'], b'')
@@ -75,12 +78,12 @@ def test_playback_clock_pauses_steps_and_changes_rate():
 
 
 def test_topic_selection_follows_ros2_bag_rules():
-    every = TopicSelection(all_topics=True, topics=['/a'], regex='^/a$', exclude='/b$',
-                           exclude_topics=['c'])
+    every = TopicSelection(all_topics=True, topics=['/a'], regex='^/a$', exclude='/b$', exclude_topics=['c'])
     assert every.matches('/z') and not every.matches('/x/b') and not every.matches('/c')
     assert not every.matches('/_hidden')
-    by_type = TopicSelection(topic_types=['std_msgs/msg/String'],
-                             exclude_topic_types=['std_msgs/msg/Bool'], regex='^/r')
+    by_type = TopicSelection(
+        topic_types=['std_msgs/msg/String'], exclude_topic_types=['std_msgs/msg/Bool'], regex='^/r'
+    )
     assert by_type.matches('/s', 'std_msgs/msg/String') and not by_type.matches('/s', 'x/msg/Y')
     assert by_type.matches('/r', 'x/msg/Y') and not by_type.matches('/r', 'std_msgs/msg/Bool')
     bag = {'/a': 't', '/b': 't', '/clock': 'rosgraph_msgs/msg/Clock', '/c/x': 't'}
@@ -92,43 +95,47 @@ def test_topic_selection_follows_ros2_bag_rules():
 
 
 def test_qos_override_files_are_validated_like_ros2_bag():
-    assert parse_qos_overrides({'chatter': {'reliability': 'BEST_EFFORT', 'depth': 3,
-                                            'deadline': {'sec': 1, 'nsec': 5}}}) == {
-        '/chatter': {'reliability': 'best_effort', 'depth': 3, 'deadline': 1_000_000_005}}
-    for bad, needle in (({'/t': {'reliabilty': 'reliable'}}, 'reliabilty'),
-                        ({'/t': {'durability': 'sticky'}}, 'sticky'),
-                        ({'/t': {'depth': -1}}, 'depth'),
-                        ({'/t': {'lifespan': {'sec': 1}}}, 'nsec'),
-                        (['/t'], 'map')):
+    assert parse_qos_overrides(
+        {'chatter': {'reliability': 'BEST_EFFORT', 'depth': 3, 'deadline': {'sec': 1, 'nsec': 5}}}
+    ) == {'/chatter': {'reliability': 'best_effort', 'depth': 3, 'deadline': 1_000_000_005}}
+    for bad, needle in (
+        ({'/t': {'reliabilty': 'reliable'}}, 'reliabilty'),
+        ({'/t': {'durability': 'sticky'}}, 'sticky'),
+        ({'/t': {'depth': -1}}, 'depth'),
+        ({'/t': {'lifespan': {'sec': 1}}}, 'nsec'),
+        (['/t'], 'map'),
+    ):
         with pytest.raises(BagError, match=needle):
             parse_qos_overrides(bad)
 
 
 # ----------------------------------------------------------------------------- info
 
+
 def service_bag(path):
     """One MCAP file as ros2 bag writes one with services: /chatter (3 messages) and the event
     topic of the service /add with 2 requests (each seen sent and received) and 1 response."""
     from mcap.writer import Writer
+
     path.mkdir()
     with open(path / 'svc_0.mcap', 'wb') as handle:
         writer = Writer(handle)
         writer.start(profile='ros2', library='test')
         string = writer.register_schema('std_msgs/msg/String', 'ros2msg', b'string data\n')
-        event = writer.register_schema('example_interfaces/srv/AddTwoInts_Event', 'ros2msg',
-                                       b'service_msgs/ServiceEventInfo info\n')
+        event = writer.register_schema(
+            'example_interfaces/srv/AddTwoInts_Event', 'ros2msg', b'service_msgs/ServiceEventInfo info\n'
+        )
         chatter = writer.register_channel('/chatter', 'cdr', string)
         events = writer.register_channel('/add/_service_event', 'cdr', event)
         for k in range(3):
-            writer.add_message(chatter, 1_000_000_000 + k,
-                               b'\x00\x01\x00\x00\x02\x00\x00\x00a\x00', 1_000_000_000 + k)
+            writer.add_message(chatter, 1_000_000_000 + k, b'\x00\x01\x00\x00\x02\x00\x00\x00a\x00', 1_000_000_000 + k)
 
         def cdr_event(kind, sequence):  # ServiceEventInfo: type, stamp, client gid, sequence
             body = bytes([kind]) + bytes(3) + bytes(8) + bytes([7] * 16) + bytes(4)
             return b'\x00\x01\x00\x00' + body + sequence.to_bytes(8, 'little') + bytes(8)
+
         for k, (kind, sequence) in enumerate([(0, 1), (1, 1), (0, 2), (2, 1)]):
-            writer.add_message(events, 1_000_000_010 + k, cdr_event(kind, sequence),
-                               1_000_000_010 + k)
+            writer.add_message(events, 1_000_000_010 + k, cdr_event(kind, sequence), 1_000_000_010 + k)
         writer.finish()
     return path / 'svc_0.mcap'
 
@@ -141,16 +148,17 @@ def test_info_verbose_topic_name_and_storage(ros_env, tmp_path):
     assert lines[0] == '' and lines[1] == 'Files:             svc_0.mcap'
     assert 'Messages:          3' in lines  # service events are not counted as messages
     assert lines[-3:] == [
-        'Topic information: Topic: /chatter | Type: std_msgs/msg/String | Count: 3 | '
-        'Serialization Format: cdr',
+        'Topic information: Topic: /chatter | Type: std_msgs/msg/String | Count: 3 | Serialization Format: cdr',
         'Service:           1',
         'Service information: Service: /add | Type: example_interfaces/srv/AddTwoInts | '
-        'Event Count: 4 | Serialization Format: cdr']
+        'Event Count: 4 | Serialization Format: cdr',
+    ]
     verbose = run(ros_env, 'info', str(bag), '-v')
     assert verbose.returncode == 0, verbose.stderr
     assert verbose.stdout.splitlines()[-1] == (
         'Service information: Service: /add | Type: example_interfaces/srv/AddTwoInts | '
-        'Request Count: 2 | Response Count: 1 | Serialization Format: cdr')
+        'Request Count: 2 | Response Count: 1 | Serialization Format: cdr'
+    )
     assert run(ros_env, 'info', '--verbose', str(bag)).stdout == verbose.stdout
     for flag in ('-t', '--topic-name'):
         names = run(ros_env, 'info', str(bag), flag)
@@ -187,6 +195,7 @@ def test_bad_values_of_the_ros2_bag_options_are_one_line(ros_env, tmp_path, caps
         (('play', str(bag), '--qos-profile-overrides-path', str(overrides)), 'sometimes'),
     ]
     from mcap_bag import cli
+
     for argv, needle in cases:  # in-process: the checks all come before rclpy starts
         capsys.readouterr()
         try:
@@ -211,14 +220,15 @@ def record_with(launcher, probe, bag, *options, expect, count=3, process=None):
     {topic: [data]} read back with rosbags. ``expect`` are the topics that must be recorded."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
-    latched = QoSProfile(depth=count, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+    latched = QoSProfile(
+        depth=count, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+    )
     publishers = {t: probe.publisher(String, t, latched) for t in TOPICS}
     for topic, publisher in publishers.items():
         for k in range(count):
             publisher.publish(String(data=f'{topic} {k}'))
-    recorder = process or launcher.run('mcap_bag', 'record', '-o', str(bag), *options,
-                                       label='record')
+    recorder = process or launcher.run('mcap_bag', 'record', '-o', str(bag), *options, label='record')
     recorder.wait_for_output('ready', timeout=20)
     for topic in TOPICS:  # every topic is decided on before the recording stops
         recorder.wait_for_output(f'(subscribed to|not recording) {topic} ', timeout=20)
@@ -231,8 +241,7 @@ def rosbags_strings(bag):
     result = {}
     with AnyReader([bag]) as reader:
         for connection, _t, raw in reader.messages():
-            result.setdefault(connection.topic, []).append(
-                reader.deserialize(raw, connection.msgtype).data)
+            result.setdefault(connection.topic, []).append(reader.deserialize(raw, connection.msgtype).data)
     return result
 
 
@@ -242,25 +251,41 @@ def only_rec(recorded):
 
 def test_record_positional_topics_with_storage_mcap(launcher, probe, tmp_path):
     bag = tmp_path / 'positional'
-    recorded = record_with(launcher, probe, bag, '-s', 'mcap', '/rec/a', 'rec/c',
-                           expect=('/rec/a', '/rec/c'))
-    assert recorded == {'/rec/a': ['/rec/a 0', '/rec/a 1', '/rec/a 2'],
-                        '/rec/c': ['/rec/c 0', '/rec/c 1', '/rec/c 2']}
+    recorded = record_with(launcher, probe, bag, '-s', 'mcap', '/rec/a', 'rec/c', expect=('/rec/a', '/rec/c'))
+    assert recorded == {'/rec/a': ['/rec/a 0', '/rec/a 1', '/rec/a 2'], '/rec/c': ['/rec/c 0', '/rec/c 1', '/rec/c 2']}
     assert sorted(p.name for p in bag.iterdir()) == ['metadata.yaml', 'positional_0.mcap']
 
 
 def test_record_all_topics_with_exclude_regex(launcher, probe, tmp_path):
     bag = tmp_path / 'all'
-    recorded = record_with(launcher, probe, bag, '--all-topics', '--exclude-regex',
-                           '^/rec/b$|^/(rosout|parameter_events)$', expect=('/rec/a', '/rec/c'))
+    recorded = record_with(
+        launcher,
+        probe,
+        bag,
+        '--all-topics',
+        '--exclude-regex',
+        '^/rec/b$|^/(rosout|parameter_events)$',
+        expect=('/rec/a', '/rec/c'),
+    )
     assert set(recorded) == {'/rec/a', '/rec/c'}  # hidden and excluded topics are not
 
 
 def test_record_all_with_exclude_topics_and_storage_mcap(launcher, probe, tmp_path):
     bag = tmp_path / 'exclude'
-    recorded = record_with(launcher, probe, bag, '-a', '--storage', 'mcap', '--exclude-topics',
-                           '/rec/a', 'rosout', '/parameter_events', '--include-hidden-topics',
-                           expect=('/rec/b', '/rec/c', '/rec/_hidden'))
+    recorded = record_with(
+        launcher,
+        probe,
+        bag,
+        '-a',
+        '--storage',
+        'mcap',
+        '--exclude-topics',
+        '/rec/a',
+        'rosout',
+        '/parameter_events',
+        '--include-hidden-topics',
+        expect=('/rec/b', '/rec/c', '/rec/_hidden'),
+    )
     assert set(recorded) == {'/rec/b', '/rec/c', '/rec/_hidden'}
 
 
@@ -270,6 +295,7 @@ class PtyProcess:
 
     def __init__(self, launcher, argv, label):
         from ros_harness import Process
+
         master, slave = pty.openpty()
         self.master = master
 
@@ -284,13 +310,20 @@ class PtyProcess:
                 inner.lines = []
                 inner._cond = threading.Condition()
                 inner.popen = subprocess.Popen(
-                    argv, env=launcher.env, stdin=slave, stdout=subprocess.PIPE,
-                    stderr=subprocess.STDOUT, text=True, errors='replace',
-                    preexec_fn=become_terminal_job)
+                    argv,
+                    env=launcher.env,
+                    stdin=slave,
+                    stdout=subprocess.PIPE,
+                    stderr=subprocess.STDOUT,
+                    text=True,
+                    errors='replace',
+                    preexec_fn=become_terminal_job,
+                )
                 inner._reader = threading.Thread(target=inner._drain, daemon=True)
                 inner._reader.start()
                 inner.allowed_exit_codes = {0}
                 inner.signals_sent = []
+
         self.process = _Process()
         os.close(slave)
         launcher.processes.append(self.process)
@@ -302,9 +335,11 @@ class PtyProcess:
 def test_record_start_paused_then_space_resumes(launcher, probe, tmp_path):
     from ros_harness import executable
     from std_msgs.msg import String
+
     bag = tmp_path / 'paused'
-    terminal = PtyProcess(launcher, [executable('mcap_bag', 'record'), '-o', str(bag),
-                                     '--start-paused', '/rec/a'], 'record')
+    terminal = PtyProcess(
+        launcher, [executable('mcap_bag', 'record'), '-o', str(bag), '--start-paused', '/rec/a'], 'record'
+    )
     recorder = terminal.process
     recorder.wait_for_output('Press SPACE for pausing/resuming', timeout=20)
     recorder.wait_for_output('paused; ready', timeout=20)
@@ -314,6 +349,7 @@ def test_record_start_paused_then_space_resumes(launcher, probe, tmp_path):
     for k in range(5):
         publisher.publish(String(data=str(k)))
     from rclpy.duration import Duration
+
     assert publisher.wait_for_all_acked(Duration(seconds=10))
     terminal.press(b' ')
     skipped = int(recorder.wait_for_output(r'Resuming recording\. \((\d+) messages', 10).group(1))
@@ -327,10 +363,12 @@ def test_record_start_paused_then_space_resumes(launcher, probe, tmp_path):
 
 # ----------------------------------------------------------------------------- play
 
+
 def two_topic_bag(path):
     """/chatter 'hello k' at 0, 0.2, ... 1.0 s and /other at 0.1, 0.5, 0.9 s."""
     from rclpy.serialization import serialize_message
     from std_msgs.msg import String
+
     writer = BagWriter(str(path))
     chatter = writer.add_topic('/chatter', 'std_msgs/msg/String', [make_profile()])
     other = writer.add_topic('/other', 'std_msgs/msg/String', [make_profile()])
@@ -348,14 +386,17 @@ def test_play_banner_counts_what_it_plays(ros_env, tmp_path):
     two_topic_bag(bag)
     from mcap_bag.bag_reader import BagReader
     from mcap_bag.cli import _planned_count
+
     reader = BagReader(str(bag))
     t0 = reader.start_ns
     for topics, start, until, count in (
-            (['/chatter'], t0, None, 6), (['/chatter', '/other'], t0 + 300_000_000, None, 6),
-            (['/other'], t0, t0 + 550_000_000, 2), (['/chatter', '/other'], t0, t0, 1)):
+        (['/chatter'], t0, None, 6),
+        (['/chatter', '/other'], t0 + 300_000_000, None, 6),
+        (['/other'], t0, t0 + 550_000_000, 2),
+        (['/chatter', '/other'], t0, t0, 1),
+    ):
         assert _planned_count(reader, topics, start, until) == str(count)
-    for argv, count in ((('--topics', '/chatter'), 6),
-                        (('--playback-until-nsec', '1700000000100000000'), 2)):
+    for argv, count in ((('--topics', '/chatter'), 6), (('--playback-until-nsec', '1700000000100000000'), 2)):
         result = run(ros_env, 'play', str(bag), '--wait-for-subscribers', '0', *argv)
         assert result.returncode == 0, result.stderr
         output = result.stdout + result.stderr
@@ -367,11 +408,13 @@ def test_play_banner_counts_what_it_plays(ros_env, tmp_path):
 
 def test_play_exclude_regex(launcher, probe, tmp_path):
     from std_msgs.msg import String
+
     bag = tmp_path / 'two'
     two_topic_bag(bag)
     chatter = probe.subscribe(String, 'chatter')
-    player = launcher.run('mcap_bag', 'play', str(bag), '-x', 'oth', '--rate', '4',
-                          '--wait-for-subscribers', '10', label='play')
+    player = launcher.run(
+        'mcap_bag', 'play', str(bag), '-x', 'oth', '--rate', '4', '--wait-for-subscribers', '10', label='play'
+    )
     assert player.wait_for_exit(30) == 0
     assert [m.data for m in chatter.wait(6, timeout=5)] == [f'hello {k}' for k in range(6)]
     assert 'published 6 messages' in player.output
@@ -380,11 +423,22 @@ def test_play_exclude_regex(launcher, probe, tmp_path):
 
 def test_play_playback_duration(launcher, probe, tmp_path):
     from std_msgs.msg import String
+
     bag = tmp_path / 'strings'
     write_string_bag(bag, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
     chatter = probe.subscribe(String, 'chatter')
-    player = launcher.run('mcap_bag', 'play', str(bag), '--playback-duration', '0.45',
-                          '--start-offset', '0.1', '--wait-for-subscribers', '10', label='play')
+    player = launcher.run(
+        'mcap_bag',
+        'play',
+        str(bag),
+        '--playback-duration',
+        '0.45',
+        '--start-offset',
+        '0.1',
+        '--wait-for-subscribers',
+        '10',
+        label='play',
+    )
     assert player.wait_for_exit(30) == 0
     assert [m.data for m in chatter.wait(2, timeout=5)] == ['hello 1', 'hello 2']
     assert 'published 2 messages' in player.output
@@ -396,6 +450,7 @@ def test_play_clock_rate(launcher, probe, tmp_path):
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
+
     bag = tmp_path / 'clocked'
     writer = BagWriter(str(bag))
     chatter = writer.add_topic('/chatter', 'std_msgs/msg/String', [make_profile()])
@@ -407,8 +462,19 @@ def test_play_clock_rate(launcher, probe, tmp_path):
     writer.close()
     clock = probe.subscribe(Clock, '/clock')
     played = probe.subscribe(String, 'chatter')
-    player = launcher.run('mcap_bag', 'play', str(bag), '--clock', '100', '--topics', '/chatter',
-                          '/clock', '--wait-for-subscribers', '10', label='play')
+    player = launcher.run(
+        'mcap_bag',
+        'play',
+        str(bag),
+        '--clock',
+        '100',
+        '--topics',
+        '/chatter',
+        '/clock',
+        '--wait-for-subscribers',
+        '10',
+        label='play',
+    )
     assert player.wait_for_exit(30) == 0
     stamps = [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clock.snapshot()]
     assert stamps and min(stamps) >= t0 and stamps == sorted(stamps)
@@ -421,12 +487,12 @@ def test_play_clock_rate(launcher, probe, tmp_path):
 def test_play_clock_without_a_value_is_40_hz(launcher, probe, tmp_path):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
+
     bag = tmp_path / 'strings'
     t0 = write_string_bag(bag, [0.0, 0.5, 1.0])
     clock = probe.subscribe(Clock, '/clock')
     probe.subscribe(String, 'chatter')
-    player = launcher.run('mcap_bag', 'play', str(bag), '--clock', '--wait-for-subscribers',
-                          '10', label='play')
+    player = launcher.run('mcap_bag', 'play', str(bag), '--clock', '--wait-for-subscribers', '10', label='play')
     assert player.wait_for_exit(30) == 0
     stamps = [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clock.snapshot()]
     in_bag = [s for s in stamps if t0 <= s <= t0 + 1_000_000_000]
@@ -436,11 +502,13 @@ def test_play_clock_without_a_value_is_40_hz(launcher, probe, tmp_path):
 def test_play_start_paused_space_and_right_arrow(launcher, probe, tmp_path):
     from ros_harness import executable
     from std_msgs.msg import String
+
     bag = tmp_path / 'steps'
     write_string_bag(bag, [0.0, 0.3, 30.0, 30.3])
     chatter = probe.subscribe(String, 'chatter')
-    terminal = PtyProcess(launcher, [executable('mcap_bag', 'play'), str(bag), '-p',
-                                     '--wait-for-subscribers', '10'], 'play')
+    terminal = PtyProcess(
+        launcher, [executable('mcap_bag', 'play'), str(bag), '-p', '--wait-for-subscribers', '10'], 'play'
+    )
     player = terminal.process
     player.wait_for_output('Press SPACE for Pause/Resume, CURSOR_RIGHT for Play Next', 20)
     player.wait_for_output('4 messages on 1 topics, rate 1.0, paused; ready', 20)
@@ -462,6 +530,7 @@ def test_play_start_paused_space_and_right_arrow(launcher, probe, tmp_path):
 def test_keyboard_is_not_read_without_a_terminal(launcher, probe, tmp_path):
     """Under the harness stdin is /dev/null: -p stays paused, nothing blocks, SIGINT exits 0."""
     from std_msgs.msg import String
+
     bag = tmp_path / 'strings'
     write_string_bag(bag, [0.0])
     chatter = probe.subscribe(String, 'chatter')
@@ -480,20 +549,31 @@ def test_record_topic_types_use_sim_time_and_qos_overrides(launcher, probe, tmp_
     from rclpy.qos import ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64, String
+
     overrides = tmp_path / 'qos.yaml'
     overrides.write_text('/rec/a:\n  reliability: best_effort\n  depth: 7\n')
     bag = tmp_path / 'typed'
     clock = probe.publisher(Clock, '/clock', 10)
     strings = probe.publisher(String, '/rec/a', 10)
     numbers = probe.publisher(Float64, '/rec/n', 10)
-    recorder = launcher.run('mcap_bag', 'record', '-o', str(bag), '--topic-types',
-                            'std_msgs/msg/String', '--use-sim-time',
-                            '--qos-profile-overrides-path', str(overrides), label='record')
+    recorder = launcher.run(
+        'mcap_bag',
+        'record',
+        '-o',
+        str(bag),
+        '--topic-types',
+        'std_msgs/msg/String',
+        '--use-sim-time',
+        '--qos-profile-overrides-path',
+        str(overrides),
+        label='record',
+    )
     recorder.wait_for_output(r'subscribed to /rec/a \[std_msgs/msg/String\] \(best_effort', 20)
     recorder.wait_for_output('not recording /rec/n ', 20)
     probe.wait_for_subscriber_node('/rec/a', 'mcap_bag_recorder')
-    subscription = [i for i in probe.node.get_subscriptions_info_by_topic('/rec/a')
-                    if i.node_name == 'mcap_bag_recorder']
+    subscription = [
+        i for i in probe.node.get_subscriptions_info_by_topic('/rec/a') if i.node_name == 'mcap_bag_recorder'
+    ]
     assert subscription[0].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
     probe.wait_for_subscribers(clock)
     probe.wait_for_subscribers(strings)

@@ -47,6 +47,7 @@ def bench_update(config, n=2000):
         for t, pose, reading in zip(times, poses, readings):
             navigator.update(t, pose, reading)
         return (time.perf_counter() - t0) / n
+
     return best_of(run), result
 
 
@@ -67,6 +68,7 @@ def bench_scenarios(config, names, repeat=3):
 
 def bench_sim_only(config, scenario, commands, period=0.05, step=0.01):
     """The simulator stepped and read exactly as run_scenario does, with canned commands."""
+
     def run():
         sim = GroundRobotSim(scenario.world, config, start=scenario.start, step=step, sensor_noise=False)
         t0 = time.perf_counter()
@@ -77,17 +79,22 @@ def bench_sim_only(config, scenario, commands, period=0.05, step=0.01):
             sim.advance(period)
             _ = sim.clearance
         return time.perf_counter() - t0
+
     return best_of(run, 3)
 
 
 def main():
     config = load_robot_config()
     update, recorded = bench_update(config)
-    print(f'navigator update (10 sensors, 1 s obstacle memory): {update * 1e6:8.1f} µs '
-          f'= {update / 1e-3:.3f} × the 1 ms budget, {update / 0.05:.4f} × the 50 ms control period')
+    print(
+        f'navigator update (10 sensors, 1 s obstacle memory): {update * 1e6:8.1f} µs '
+        f'= {update / 1e-3:.3f} × the 1 ms budget, {update / 0.05:.4f} × the 50 ms control period'
+    )
 
-    rows = bench_scenarios(config, ['dissertation_sim', 'office', 'wall_cw', 'corridor', 'cluttered']
-                           + [random_scenario(s) for s in range(3)])
+    rows = bench_scenarios(
+        config,
+        ['dissertation_sim', 'office', 'wall_cw', 'corridor', 'cluttered'] + [random_scenario(s) for s in range(3)],
+    )
     total_sim = sum(r[1] for r in rows)
     total_wall = sum(r[2] for r in rows)
     print(f'{"scenario":18s} {"sim s":>8s} {"wall s":>8s} {"× real time":>12s} reached')
@@ -101,9 +108,11 @@ def main():
     commands = [(0.2, 0.3 * math.sin(k / 20.0)) for k in range(steps)]
     sim_only = bench_sim_only(config, scenario, commands)
     cluttered = next(r for r in rows if r[0] == 'cluttered')
-    print(f'simulator alone ({steps * 0.05:.1f} s simulated): {sim_only:.3f} s wall = '
-          f'{steps * 0.05 / sim_only:.1f} × real time; the navigator adds '
-          f'{max(cluttered[2] - sim_only, 0.0) / cluttered[2]:.0%} to the cluttered run')
+    print(
+        f'simulator alone ({steps * 0.05:.1f} s simulated): {sim_only:.3f} s wall = '
+        f'{steps * 0.05 / sim_only:.1f} × real time; the navigator adds '
+        f'{max(cluttered[2] - sim_only, 0.0) / cluttered[2]:.0%} to the cluttered run'
+    )
 
 
 if __name__ == '__main__':

@@ -10,9 +10,9 @@ from quad_sim.unicycle import integrate_unicycle
 
 @dataclass
 class Trajectory:
-    time: np.ndarray       # (N,)
-    pose: np.ndarray       # (N, 3) x, y, phi
-    command: np.ndarray    # (N, 2) v, omega applied over [t_k, t_k+1) (last row repeats)
+    time: np.ndarray  # (N,)
+    pose: np.ndarray  # (N, 3) x, y, phi
+    command: np.ndarray  # (N, 2) v, omega applied over [t_k, t_k+1) (last row repeats)
 
     @property
     def final_pose(self):

@@ -19,8 +19,14 @@ class MoveToPoint:
     """Drive to (x_g, y_g): ω = K_h e' (3.5)–(3.8) with the wrapped heading error (3.7), and
     v = K_v ‖x_g − x‖ (3.9)."""
 
-    def __init__(self, goal, k_v: float = 0.5, k_h: float = 4.0,
-                 max_linear_speed: float = math.inf, max_angular_speed: float = math.inf):
+    def __init__(
+        self,
+        goal,
+        k_v: float = 0.5,
+        k_h: float = 4.0,
+        max_linear_speed: float = math.inf,
+        max_angular_speed: float = math.inf,
+    ):
         if not (k_v > 0 and k_h > 0):
             raise ValueError(f'move to point needs K_v > 0 and K_h > 0, got K_v={k_v}, K_h={k_h}')
         self.goal = (float(goal[0]), float(goal[1]))
@@ -29,10 +35,10 @@ class MoveToPoint:
 
     def command(self, pose, t: float = 0.0, dt: float = 0.0):
         dx, dy = self.goal[0] - pose[0], self.goal[1] - pose[1]
-        heading_goal = math.atan2(dy, dx)                       # (3.5)
-        error = wrap_angle(heading_goal - pose[2])              # (3.6), (3.7)
-        omega = self.k_h * error                                # (3.8)
-        v = self.k_v * math.hypot(dx, dy)                       # (3.9)
+        heading_goal = math.atan2(dy, dx)  # (3.5)
+        error = wrap_angle(heading_goal - pose[2])  # (3.6), (3.7)
+        omega = self.k_h * error  # (3.8)
+        v = self.k_v * math.hypot(dx, dy)  # (3.9)
         return saturate(v, self.max_linear_speed), saturate(omega, self.max_angular_speed)
 
 
@@ -46,8 +52,7 @@ def check_pose_gains(k_rho: float, k_alpha: float, k_beta: float):
     if not k_alpha - k_rho > 0:
         problems.append(f'K_alpha - K_rho = {k_alpha - k_rho} must be > 0')
     if problems:
-        raise ValueError('move to pose gains violate the stability conditions of (3.14): '
-                         + '; '.join(problems))
+        raise ValueError('move to pose gains violate the stability conditions of (3.14): ' + '; '.join(problems))
 
 
 def polar_coordinates(pose, goal):
@@ -75,9 +80,16 @@ class MoveToPose:
     by the initial α and kept until :meth:`reset`. Within ``rho_min`` of the goal the robot stops.
     """
 
-    def __init__(self, goal, k_rho: float = 3.0, k_alpha: float = 8.0, k_beta: float = -3.0,
-                 max_linear_speed: float = math.inf, max_angular_speed: float = math.inf,
-                 rho_min: float = 1e-6):
+    def __init__(
+        self,
+        goal,
+        k_rho: float = 3.0,
+        k_alpha: float = 8.0,
+        k_beta: float = -3.0,
+        max_linear_speed: float = math.inf,
+        max_angular_speed: float = math.inf,
+        rho_min: float = 1e-6,
+    ):
         check_pose_gains(k_rho, k_alpha, k_beta)
         self.rho_min = float(rho_min)
         self.goal = (float(goal[0]), float(goal[1]), float(goal[2]))
@@ -102,7 +114,7 @@ class MoveToPose:
         if rho < self.rho_min:
             # at the goal α = atan2(0, 0) is undefined: rounding noise would steer the robot
             return 0.0, 0.0
-        v = self.direction * self.k_rho * rho                        # (3.13)
+        v = self.direction * self.k_rho * rho  # (3.13)
         omega = self.k_alpha * alpha + self.k_beta * beta
         return saturate(v, self.max_linear_speed), saturate(omega, self.max_angular_speed)
 
@@ -115,8 +127,9 @@ class FollowLine:
     ω = −K_d d + K_h (φ_g − φ) (3.19), the heading error wrapped as in (3.7).
     """
 
-    def __init__(self, line, speed: float = 1.0, k_d: float = 0.5, k_h: float = 1.0,
-                 max_angular_speed: float = math.inf):
+    def __init__(
+        self, line, speed: float = 1.0, k_d: float = 0.5, k_h: float = 1.0, max_angular_speed: float = math.inf
+    ):
         a, b, c = (float(v) for v in line)
         norm = math.hypot(a, b)
         if norm == 0:
@@ -125,16 +138,16 @@ class FollowLine:
             raise ValueError(f'follow line needs K_d > 0 and K_h > 0 (3.16), (3.18), got {k_d}, {k_h}')
         self.line = (a / norm, b / norm, c / norm)
         self.speed, self.k_d, self.k_h = float(speed), float(k_d), float(k_h)
-        self.heading = math.atan2(-a, b)                             # (3.17)
+        self.heading = math.atan2(-a, b)  # (3.17)
         self.max_angular_speed = max_angular_speed
 
     def distance(self, pose) -> float:
         a, b, c = self.line
-        return a * pose[0] + b * pose[1] + c                          # (3.15)
+        return a * pose[0] + b * pose[1] + c  # (3.15)
 
     def command(self, pose, t: float = 0.0, dt: float = 0.0):
-        alpha_d = -self.k_d * self.distance(pose)                     # (3.16)
-        alpha_h = self.k_h * wrap_angle(self.heading - pose[2])       # (3.18)
+        alpha_d = -self.k_d * self.distance(pose)  # (3.16)
+        alpha_h = self.k_h * wrap_angle(self.heading - pose[2])  # (3.18)
         return self.speed, saturate(alpha_d + alpha_h, self.max_angular_speed)  # (3.19)
 
 
@@ -144,6 +157,7 @@ def circle_trajectory(radius: float = 1.0, frequency: float = 0.2, center=(0.0, 
 
     def point(t: float):
         return (center[0] + radius * math.cos(w * t + phase), center[1] + radius * math.sin(w * t + phase))
+
     return point
 
 
@@ -151,9 +165,16 @@ class PursuePoint:
     """Follow a moving pursuit point at the distance d_l behind it (3.20)–(3.21): the speed from the
     PI loop v = K_P e + K_I ∫e on e = ‖x_g − x‖ − d_l, the heading from (3.5) with (3.18)."""
 
-    def __init__(self, target: Callable[[float], tuple], distance: float = 0.0, k_h: float = 5.0,
-                 k_p: float = 1.0, k_i: float = 0.5, max_linear_speed: float = math.inf,
-                 max_angular_speed: float = math.inf):
+    def __init__(
+        self,
+        target: Callable[[float], tuple],
+        distance: float = 0.0,
+        k_h: float = 5.0,
+        k_p: float = 1.0,
+        k_i: float = 0.5,
+        max_linear_speed: float = math.inf,
+        max_angular_speed: float = math.inf,
+    ):
         if not k_h > 0:
             raise ValueError(f'pursuit needs K_h > 0, got {k_h}')
         if not distance >= 0:
@@ -164,12 +185,12 @@ class PursuePoint:
 
     def following_error(self, pose, t: float) -> float:
         gx, gy = self.target(t)
-        return math.hypot(gx - pose[0], gy - pose[1]) - self.distance   # (3.20)
+        return math.hypot(gx - pose[0], gy - pose[1]) - self.distance  # (3.20)
 
     def command(self, pose, t: float = 0.0, dt: float = 0.0):
         gx, gy = self.target(t)
         error = math.hypot(gx - pose[0], gy - pose[1]) - self.distance
-        v = self.speed_loop(error, dt)                                  # (3.21)
+        v = self.speed_loop(error, dt)  # (3.21)
         omega = self.k_h * wrap_angle(math.atan2(gy - pose[1], gx - pose[0]) - pose[2])
         return saturate(v, self.max_linear_speed), saturate(omega, self.max_angular_speed)
 
@@ -177,7 +198,6 @@ class PursuePoint:
 class FollowCircle(PursuePoint):
     """Follow a circle by pursuing a point that moves around it (§3.1.2.1.5, Figure 6.4)."""
 
-    def __init__(self, radius: float = 1.0, frequency: float = 0.2, center=(0.0, 0.0),
-                 distance: float = 0.0, **kwargs):
+    def __init__(self, radius: float = 1.0, frequency: float = 0.2, center=(0.0, 0.0), distance: float = 0.0, **kwargs):
         super().__init__(circle_trajectory(radius, frequency, center), distance, **kwargs)
         self.radius, self.frequency, self.center = float(radius), float(frequency), tuple(center)

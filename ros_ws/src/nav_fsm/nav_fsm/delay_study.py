@@ -27,8 +27,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 DELAY_PATHS = ('both', 'cmd_vel', 'sensors')
-RECORD_COLUMNS = ('sample', 'task', 'world', 'delay', 'noise_std', 'reached', 'time_to_goal', 'min_clearance',
-                  'collisions', 'path_length', 'position_error')
+RECORD_COLUMNS = (
+    'sample',
+    'task',
+    'world',
+    'delay',
+    'noise_std',
+    'reached',
+    'time_to_goal',
+    'min_clearance',
+    'collisions',
+    'path_length',
+    'position_error',
+)
 
 
 @dataclass
@@ -47,7 +58,7 @@ class NavDelayStudy:
     def __post_init__(self):
         self.delays = [float(d) for d in self.delays]
         self.noises = [float(n) for n in self.noises]
-        if not 1 <= self.worlds <= 10 ** 7:
+        if not 1 <= self.worlds <= 10**7:
             raise ValueError('--worlds must be positive')
         if not self.delays or any(not (math.isfinite(d) and 0 <= d <= 5) for d in self.delays):
             raise ValueError('--delays must be a list of delays in [0, 5] s')
@@ -99,6 +110,7 @@ def evaluate_nav_task(spec_dict: dict, task: int) -> dict:
 
     from .random_worlds import random_scenario
     from .scenario import run_scenario
+
     t0 = time.perf_counter()
     spec = NavDelayStudy(**spec_dict)
     config = load_robot_config()
@@ -107,15 +119,38 @@ def evaluate_nav_task(spec_dict: dict, task: int) -> dict:
     for k in range(*spec.task_range(task)):
         world, delay, noise = spec.sample(k)
         if world not in scenarios:
-            scenarios[world] = random_scenario(spec.seed * 1000003 + world, obstacles=spec.obstacles,
-                                               footprint_radius=config.footprint_radius, time_limit=spec.time_limit)
+            scenarios[world] = random_scenario(
+                spec.seed * 1000003 + world,
+                obstacles=spec.obstacles,
+                footprint_radius=config.footprint_radius,
+                time_limit=spec.time_limit,
+            )
         act = delay if spec.delay_on in ('both', 'cmd_vel') else 0.0
         sen = delay if spec.delay_on in ('both', 'sensors') else 0.0
-        r = run_scenario(scenarios[world], config, control_period=spec.control_period, actuator_delay=act,
-                         sensor_delay=sen, noise_std=noise, sensor_noise=noise > 0, seed=spec.seed * 7919 + k,
-                         record=False)
-        row = (k, task, world, delay, noise, r.reached, math.nan if r.time_to_goal is None else r.time_to_goal,
-               r.min_clearance, r.collisions, r.path_length, r.position_error)
+        r = run_scenario(
+            scenarios[world],
+            config,
+            control_period=spec.control_period,
+            actuator_delay=act,
+            sensor_delay=sen,
+            noise_std=noise,
+            sensor_noise=noise > 0,
+            seed=spec.seed * 7919 + k,
+            record=False,
+        )
+        row = (
+            k,
+            task,
+            world,
+            delay,
+            noise,
+            r.reached,
+            math.nan if r.time_to_goal is None else r.time_to_goal,
+            r.min_clearance,
+            r.collisions,
+            r.path_length,
+            r.position_error,
+        )
         for name, value in zip(RECORD_COLUMNS, row):
             cols[name].append(value)
     return {'columns': cols, 'compute_s': time.perf_counter() - t0}
@@ -134,18 +169,26 @@ def delay_curve(table, spec: NavDelayStudy) -> list[dict]:
     for d in spec.delays:
         for n in spec.noises:
             m = (delay == d) & (noise == n)
-            out.append({'delay': d, 'noise_std': n, 'runs': int(m.sum()),
-                        'success_rate': float(reached[m].mean()) if m.any() else math.nan,
-                        'mean_time_to_goal': float(np.nanmean(ttg[m & reached])) if (m & reached).any() else math.nan,
-                        'mean_min_clearance': float(clearance[m].mean()) if m.any() else math.nan,
-                        'collision_rate': float(collided[m].mean()) if m.any() else math.nan})
+            out.append(
+                {
+                    'delay': d,
+                    'noise_std': n,
+                    'runs': int(m.sum()),
+                    'success_rate': float(reached[m].mean()) if m.any() else math.nan,
+                    'mean_time_to_goal': float(np.nanmean(ttg[m & reached])) if (m & reached).any() else math.nan,
+                    'mean_min_clearance': float(clearance[m].mean()) if m.any() else math.nan,
+                    'collision_rate': float(collided[m].mean()) if m.any() else math.nan,
+                }
+            )
     return out
 
 
 def plot_curve(curve: list[dict], path) -> None:
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     for n in sorted({c['noise_std'] for c in curve}):
         rows = [c for c in curve if c['noise_std'] == n]
@@ -190,9 +233,17 @@ def _floats(text, what):
 def run_batch(args) -> dict:
     """Run the study the options describe; returns the summary (per-delay curve, run figures)."""
     from altitude_control.robustness import engine, results
-    spec = NavDelayStudy(worlds=args.worlds, seed=args.seed, delays=_floats(args.delays, '--delays'),
-                         noises=_floats(args.noise, '--noise'), delay_on=args.delay_on, obstacles=args.obstacles,
-                         control_period=args.control_period, task_size=args.task_size)
+
+    spec = NavDelayStudy(
+        worlds=args.worlds,
+        seed=args.seed,
+        delays=_floats(args.delays, '--delays'),
+        noises=_floats(args.noise, '--noise'),
+        delay_on=args.delay_on,
+        obstacles=args.obstacles,
+        control_period=args.control_period,
+        task_size=args.task_size,
+    )
     if args.resume and not args.out:
         raise ValueError('--resume needs --out')
     store: Any
@@ -202,12 +253,16 @@ def run_batch(args) -> dict:
     else:
         store = engine.MemoryStore()
     # NavDelayStudy offers the StudySpec interface the engine uses (tasks, fingerprint, to_dict)
-    figures = engine.run_study(spec, store, scheduler=args.scheduler, workers=args.workers,  # type: ignore[arg-type]
-                               task_function=evaluate_nav_task)
+    figures = engine.run_study(
+        spec,  # type: ignore[arg-type]
+        store,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        task_function=evaluate_nav_task,
+    )
     table = results.read_records(args.out) if args.out else store.table()
     curve = delay_curve(table, spec)
-    summary = {'samples': table.num_rows, 'worlds': spec.worlds, 'delay_on': spec.delay_on, 'curve': curve,
-               **figures}
+    summary = {'samples': table.num_rows, 'worlds': spec.worlds, 'delay_on': spec.delay_on, 'curve': curve, **figures}
     if args.plot:
         plot_curve(curve, args.plot)
         summary['plot'] = args.plot
@@ -229,6 +284,7 @@ def main(argv=None) -> int:
     """``nav_scenario --batch [options]`` (scenario_cli hands every --batch invocation here)."""
     import argparse
     import sys
+
     parser = argparse.ArgumentParser(prog='nav_scenario --batch', description=__doc__.split('\n\n')[0])
     add_batch_arguments(parser)
     parser.add_argument('--control-period', type=float, default=0.05, help='navigator period [s]')
@@ -243,10 +299,14 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(_finite_or_none(summary), allow_nan=False))
     else:
-        print(f'{summary["samples"]} runs in {summary["worlds"]} worlds on {summary["workers"]} workers '
-              f'({summary["samples_per_s"]:.2f} runs/s), delay on {summary["delay_on"]}')
+        print(
+            f'{summary["samples"]} runs in {summary["worlds"]} worlds on {summary["workers"]} workers '
+            f'({summary["samples_per_s"]:.2f} runs/s), delay on {summary["delay_on"]}'
+        )
         for c in summary['curve']:
-            print(f'delay {c["delay"]:5.2f} s noise {c["noise_std"]:4.2f}: success {100 * c["success_rate"]:5.1f} %, '
-                  f'time to goal {c["mean_time_to_goal"]:6.1f} s, min clearance {c["mean_min_clearance"]:.3f} m, '
-                  f'collisions in {100 * c["collision_rate"]:5.1f} % of runs')
+            print(
+                f'delay {c["delay"]:5.2f} s noise {c["noise_std"]:4.2f}: success {100 * c["success_rate"]:5.1f} %, '
+                f'time to goal {c["mean_time_to_goal"]:6.1f} s, min clearance {c["mean_min_clearance"]:.3f} m, '
+                f'collisions in {100 * c["collision_rate"]:5.1f} % of runs'
+            )
     return 0

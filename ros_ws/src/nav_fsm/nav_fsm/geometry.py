@@ -8,7 +8,6 @@ import numpy as np
 from robot_common.angles import wrap_angle  # noqa: F401 (re-exported)
 
 
-
 def rotation(phi: float) -> np.ndarray:
     """The rotation matrix R(phi) (3.25)."""
     c, s = math.cos(phi), math.sin(phi)

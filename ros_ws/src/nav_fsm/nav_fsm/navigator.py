@@ -41,9 +41,19 @@ from .automaton import FOLLOW_WALL, Events, Mode, NavigationAutomaton
 from .geometry import rotate, saturate, wrap_angle
 from .obstacles import ObstacleMemory, RangeGeometry, ReadingCounts
 from .params import NavParams
-from .planning import (CLOCKWISE, COUNTER_CLOCKWISE, avoid_obstacles, blend, clear_shot, path_clear,
-                       enough_progress, follow_wall_direction, go_to_goal, nearest_boundary,
-                       wall_following_vector)
+from .planning import (
+    CLOCKWISE,
+    COUNTER_CLOCKWISE,
+    avoid_obstacles,
+    blend,
+    clear_shot,
+    path_clear,
+    enough_progress,
+    follow_wall_direction,
+    go_to_goal,
+    nearest_boundary,
+    wall_following_vector,
+)
 from .tracking import approach_speed_limit, limit_twist, make_tracker
 
 UNREACHABLE_AFTER_LOOPS = 2
@@ -55,10 +65,10 @@ class NavOutput:
     omega: float
     mode: Mode
     switched: bool
-    u: np.ndarray            # the planning input u_m of the active mode (zeros when not moving)
-    clearance: float         # smallest footprint clearance to a known obstacle point [m]
-    points: np.ndarray       # obstacle points used (world frame)
-    counts: ReadingCounts    # kinds of readings in this update
+    u: np.ndarray  # the planning input u_m of the active mode (zeros when not moving)
+    clearance: float  # smallest footprint clearance to a known obstacle point [m]
+    points: np.ndarray  # obstacle points used (world frame)
+    counts: ReadingCounts  # kinds of readings in this update
 
 
 class Navigator:
@@ -70,9 +80,15 @@ class Navigator:
         p = self.params
         self.geometry = RangeGeometry(config.sensors, p.sonar_trust_range or math.inf)
         self.memory = ObstacleMemory(self.geometry, p.obstacle_memory)
-        self.tracker = make_tracker(p.tracking, kp=p.heading_kp, ki=p.heading_ki, kd=p.heading_kd,
-                                    integral_limit=p.heading_integral_limit,
-                                    slow_when_turning=p.slow_when_turning, look_ahead=p.look_ahead)
+        self.tracker = make_tracker(
+            p.tracking,
+            kp=p.heading_kp,
+            ki=p.heading_ki,
+            kd=p.heading_kd,
+            integral_limit=p.heading_integral_limit,
+            slow_when_turning=p.slow_when_turning,
+            look_ahead=p.look_ahead,
+        )
         self.automaton = NavigationAutomaton(p.min_dwell)
         self.max_linear_speed = min(p.max_linear_speed or math.inf, config.max_linear_speed)
         self.max_angular_speed = min(p.max_angular_speed or math.inf, config.max_angular_speed)
@@ -131,9 +147,12 @@ class Navigator:
             self.loops_without_progress += 1
             self._hit_excursion = 0.0
             if self.loops_without_progress >= UNREACHABLE_AFTER_LOOPS:
-                self.declare_unreachable(t, f'goal unreachable: {self.loops_without_progress} circuits of the '
-                                            f'blocking boundary without getting closer than '
-                                            f'{self._best_distance:.2f} m')
+                self.declare_unreachable(
+                    t,
+                    f'goal unreachable: {self.loops_without_progress} circuits of the '
+                    f'blocking boundary without getting closer than '
+                    f'{self._best_distance:.2f} m',
+                )
                 return True
         return False
 
@@ -189,13 +208,14 @@ class Navigator:
         distance = math.hypot(goal_xy[0] - point[0], goal_xy[1] - point[1])
         self._best_distance = min(self._best_distance, distance)
         u_gtg = go_to_goal(point, goal_xy, p.cruise_speed, p.gtg_shape)
-        u_ao, clearance = avoid_obstacles(centre, points, p.ao_gain, p.ao_epsilon,
-                                          self.config.footprint_radius, p.ao_influence)
+        u_ao, clearance = avoid_obstacles(
+            centre, points, p.ao_gain, p.ao_epsilon, self.config.footprint_radius, p.ao_influence
+        )
         sees_obstacle = bool(np.any(u_ao))
         if clearance <= p.wall_influence or self._last_seen is None:
             self._last_seen = t
         heading_error = wrap_angle(self.goal[2] - pose[2])
-        prefer_ccw = follow_wall_direction(u_gtg, u_ao) == COUNTER_CLOCKWISE       # (3.28)–(3.29)
+        prefer_ccw = follow_wall_direction(u_gtg, u_ao) == COUNTER_CLOCKWISE  # (3.28)–(3.29)
         if self._last_direction is not None and t - self._left_wall_time < p.direction_memory:
             # back at a boundary soon after leaving one: keep sliding the same way, or the robot
             # turns back at the end of a wall where (3.28) and (3.29) change sign
@@ -207,13 +227,15 @@ class Navigator:
             unsafe=clearance < p.unsafe_distance,
             safe=clearance > p.unsafe_distance + p.safe_hysteresis,
             at_obstacle=clearance < p.wall_distance,
-            clear_shot=((not sees_obstacle) or clear_shot(u_ao, u_gtg)) and path_clear(
-                centre, goal_xy, points, self.config.footprint_radius + p.unsafe_distance, p.clear_shot_look),
+            clear_shot=((not sees_obstacle) or clear_shot(u_ao, u_gtg))
+            and path_clear(
+                centre, goal_xy, points, self.config.footprint_radius + p.unsafe_distance, p.clear_shot_look
+            ),
             progress=enough_progress(point, goal_xy, self.distance_at_switch, p.progress_margin),
             prefer_ccw=prefer_ccw,
             wall_lost=t - self._last_seen > p.wall_lost_time,
-            loop_closed=self._excursion > p.loop_excursion and math.hypot(
-                centre[0] - self._switch_position[0], centre[1] - self._switch_position[1]) < p.loop_radius,
+            loop_closed=self._excursion > p.loop_excursion
+            and math.hypot(centre[0] - self._switch_position[0], centre[1] - self._switch_position[1]) < p.loop_radius,
         )
         previous = self.mode
         switched = self.automaton.step(t, events)
@@ -226,12 +248,13 @@ class Navigator:
                 self._left_wall_time = t
                 self._last_direction = COUNTER_CLOCKWISE if previous == Mode.FOLLOW_WALL_CCW else CLOCKWISE
             if mode in FOLLOW_WALL:
-                self.distance_at_switch = distance          # d_τs (3.31)
-                self._switch_position = centre              # x(τ_s)
+                self.distance_at_switch = distance  # d_τs (3.31)
+                self._switch_position = centre  # x(τ_s)
                 self._excursion = 0.0
         elif mode in FOLLOW_WALL:
-            self._excursion = max(self._excursion, math.hypot(centre[0] - self._switch_position[0],
-                                                              centre[1] - self._switch_position[1]))
+            self._excursion = max(
+                self._excursion, math.hypot(centre[0] - self._switch_position[0], centre[1] - self._switch_position[1])
+            )
 
         if mode == Mode.ALIGN_HEADING:
             omega = saturate(p.align_gain * heading_error, self.max_angular_speed)
@@ -251,18 +274,31 @@ class Navigator:
             u = blend(u_gtg - towards * away, u_ao, clearance, p.blend_beta)
         else:
             direction = COUNTER_CLOCKWISE if mode == Mode.FOLLOW_WALL_CCW else CLOCKWISE
-            near = points[np.hypot(points[:, 0] - centre[0], points[:, 1] - centre[1])
-                          <= self.config.footprint_radius + p.wall_influence] if len(points) else points
+            near = (
+                points[
+                    np.hypot(points[:, 0] - centre[0], points[:, 1] - centre[1])
+                    <= self.config.footprint_radius + p.wall_influence
+                ]
+                if len(points)
+                else points
+            )
             if len(near):
                 normal, nearest = nearest_boundary(centre, near, self.config.footprint_radius, p.wall_band)
-                u = wall_following_vector(normal, nearest, direction, p.wall_speed, p.wall_distance,
-                                          p.wall_distance_gain)
+                u = wall_following_vector(
+                    normal, nearest, direction, p.wall_speed, p.wall_distance, p.wall_distance_gain
+                )
             else:
                 # the boundary went out of sight (past a corner): arc towards the side it was on
                 turn = math.pi / 3 if direction == COUNTER_CLOCKWISE else -math.pi / 3
                 u = rotate((p.wall_speed * math.cos(pose[2]), p.wall_speed * math.sin(pose[2])), turn)
         v, omega = self.tracker.track(u, pose, dt)
         v = approach_speed_limit(pose, v, points, self.config.footprint_radius, p.stop_clearance, p.approach_gain)
-        v, omega = limit_twist(v, omega, self.max_linear_speed, self.max_angular_speed,
-                               self.config.max_wheel_speed, self.config.wheel_separation)
+        v, omega = limit_twist(
+            v,
+            omega,
+            self.max_linear_speed,
+            self.max_angular_speed,
+            self.config.max_wheel_speed,
+            self.config.wheel_separation,
+        )
         return NavOutput(v, omega, mode, switched, np.asarray(u, dtype=float), clearance, points, counts)

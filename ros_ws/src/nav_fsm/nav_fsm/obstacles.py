@@ -53,8 +53,9 @@ class RangeGeometry:
         self.max_range = np.array([s.max_range for s in self.specs], dtype=float)
         # a wide cone's echo can come from anywhere across it: at range r the point on the axis
         # may be r·tan(fov/2) off, so far sonar echoes are not turned into points
-        self.trust_range = np.array([sonar_trust_range if s.radiation_type == 'ultrasound' else math.inf
-                                     for s in self.specs], dtype=float)
+        self.trust_range = np.array(
+            [sonar_trust_range if s.radiation_type == 'ultrasound' else math.inf for s in self.specs], dtype=float
+        )
         # plain-float copies for the per-reading loop
         self._x, self._y = self.x.tolist(), self.y.tolist()
         self._cos, self._sin = self.cos.tolist(), self.sin.tolist()
@@ -83,7 +84,7 @@ class RangeGeometry:
             elif r == -math.inf:
                 counts.too_close += 1
                 used.append((i, self._min[i]))
-            elif self._min[i] <= r <= self._max[i]:      # False for NaN
+            elif self._min[i] <= r <= self._max[i]:  # False for NaN
                 counts.returns += 1
                 if r <= self._trust[i]:
                     used.append((i, r))
@@ -94,8 +95,9 @@ class RangeGeometry:
     def body_points(self, readings):
         """Obstacle points in ``base_link`` (M, 2), the sensor index of each, and the counts."""
         used, counts = self._classify(readings)
-        points = np.array([(self._x[i] + d * self._cos[i], self._y[i] + d * self._sin[i]) for i, d in used],
-                          dtype=float).reshape(-1, 2)
+        points = np.array(
+            [(self._x[i] + d * self._cos[i], self._y[i] + d * self._sin[i]) for i, d in used], dtype=float
+        ).reshape(-1, 2)
         return points, np.array([i for i, _ in used], dtype=int), counts
 
     def world_points(self, pose, readings):
@@ -134,6 +136,6 @@ class ObstacleMemory:
             self.points, self.stamps = new, np.full(len(new), float(t))
             return counts
         first = int(np.searchsorted(self.stamps, t - self.memory_time, side='right'))  # stamps ascend
-        self.points = np.concatenate((self.points[first:], new))[-self.capacity:]
-        self.stamps = np.concatenate((self.stamps[first:], np.full(len(new), float(t))))[-self.capacity:]
+        self.points = np.concatenate((self.points[first:], new))[-self.capacity :]
+        self.stamps = np.concatenate((self.stamps[first:], np.full(len(new), float(t))))[-self.capacity :]
         return counts

@@ -105,13 +105,14 @@ class NavParams:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f'{f.name} must be a finite number, got {value!r}')
-            assert low is not None and high is not None   # every numeric parameter has a range
+            assert low is not None and high is not None  # every numeric parameter has a range
             if not low <= value <= high:
                 raise ValueError(f'{f.name} = {value} is outside [{low}, {high}]')
             setattr(self, f.name, float(value))
         if self.wall_distance <= self.unsafe_distance:
-            raise ValueError(f'wall_distance ({self.wall_distance}) must exceed unsafe_distance '
-                             f'({self.unsafe_distance})')
+            raise ValueError(
+                f'wall_distance ({self.wall_distance}) must exceed unsafe_distance ({self.unsafe_distance})'
+            )
 
     @classmethod
     def from_dict(cls, overrides: dict | None, source: str = 'gains') -> 'NavParams':

@@ -29,8 +29,7 @@ class PID:
     def __call__(self, error: float, dt: float) -> float:
         derivative = 0.0
         if dt > 0:
-            self.integral = max(-self.integral_limit,
-                                min(self.integral_limit, self.integral + error * dt))
+            self.integral = max(-self.integral_limit, min(self.integral_limit, self.integral + error * dt))
             if self._previous_error is not None:
                 derivative = (error - self._previous_error) / dt
         self._previous_error = error

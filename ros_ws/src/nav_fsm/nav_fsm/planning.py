@@ -47,8 +47,7 @@ def avoid_obstacle_gain(distance, c: float, epsilon: float):
     return gain if gain.ndim else float(gain)
 
 
-def avoid_obstacles(position, points, c: float, epsilon: float, body_radius: float = 0.0,
-                    influence: float = math.inf):
+def avoid_obstacles(position, points, c: float, epsilon: float, body_radius: float = 0.0, influence: float = math.inf):
     """u_AO = −K(‖e‖) e, e = x_o − x (§3.1.2.2.2), averaged over the obstacle points.
 
     ‖e‖ is taken from the robot's footprint (distance to the centre minus ``body_radius``); only
@@ -92,7 +91,7 @@ def nearest_boundary(position, points, body_radius: float = 0.0, band: float = 0
     near = clearance <= closest + band
     normal = -(e[near] / centre_distance[near, None]).mean(axis=0)
     norm = math.hypot(normal[0], normal[1])
-    if norm < 1e-9:   # points all round cancel: fall back to away from the nearest one
+    if norm < 1e-9:  # points all round cancel: fall back to away from the nearest one
         k = int(np.argmin(clearance))
         normal, norm = -e[k] / centre_distance[k], 1.0
     return normal / norm, closest
@@ -134,8 +133,9 @@ def follow_wall_direction(u_gtg, u_ao) -> str:
     return COUNTER_CLOCKWISE if float(np.dot(u_gtg, follow_wall(u_ao, COUNTER_CLOCKWISE))) > 0 else CLOCKWISE
 
 
-def wall_following_vector(u_ao, clearance: float, direction: str, speed: float, distance: float,
-                          k_distance: float) -> np.ndarray:
+def wall_following_vector(
+    u_ao, clearance: float, direction: str, speed: float, distance: float, k_distance: float
+) -> np.ndarray:
     """The sliding-mode input: the tangent of (3.26)/(3.27), scaled (δ) to ``speed``, plus a term
     that holds the clearance Δ = ``distance`` to the boundary (§3.1.2.2.4: "the FW mode maintains
     Δ"): k_distance·(clearance − Δ) along −û_AO, i.e. towards the wall when too far, away when too

@@ -34,8 +34,9 @@ def plot_run(scenario, result, path, footprint_radius: float = 0.19):
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     verdict = 'reached' if result.reached else 'NOT reached'
-    ax.set_title(f'{scenario.name}: {verdict}, {result.mode_switches} switches,\n'
-                 f'min clearance {result.min_clearance:.3f} m')
+    ax.set_title(
+        f'{scenario.name}: {verdict}, {result.mode_switches} switches,\nmin clearance {result.min_clearance:.3f} m'
+    )
     ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.savefig(path, dpi=110, bbox_inches='tight')

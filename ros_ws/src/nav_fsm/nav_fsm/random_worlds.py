@@ -19,7 +19,7 @@ def random_convex_polygon(rng: np.random.Generator, center, radius_range=(0.15, 
     radius = float(rng.uniform(*radius_range))
     angles = np.sort(rng.uniform(0.0, 2 * math.pi, sides))
     # keep the polygon fat: no gap between neighbouring vertices above 150°
-    angles = np.sort(np.concatenate([angles, np.arange(0.0, 2 * math.pi, math.radians(150))]))[:max(sides, 3)]
+    angles = np.sort(np.concatenate([angles, np.arange(0.0, 2 * math.pi, math.radians(150))]))[: max(sides, 3)]
     angles = np.unique(np.round(angles, 6))
     return np.column_stack((center[0] + radius * np.cos(angles), center[1] + radius * np.sin(angles)))
 
@@ -44,8 +44,11 @@ def free_path_exists(world: World, start, goal, clearance: float, cell: float = 
     free = ((distance >= clearance) & ~inside).reshape(gx.shape)
 
     def cell_of(p):
-        return (min(max(int((p[0] - xmin) / cell), 0), len(xs) - 1),
-                min(max(int((p[1] - ymin) / cell), 0), len(ys) - 1))
+        return (
+            min(max(int((p[0] - xmin) / cell), 0), len(xs) - 1),
+            min(max(int((p[1] - ymin) / cell), 0), len(ys) - 1),
+        )
+
     s0, g0 = cell_of(start), cell_of(goal)
     if not (free[s0] and free[g0]):
         return False
@@ -64,8 +67,14 @@ def free_path_exists(world: World, start, goal, clearance: float, cell: float = 
     return False
 
 
-def random_scenario(seed: int, obstacles: int = 6, size=(5.0, 4.0), footprint_radius: float = 0.19,
-                    passage_margin: float = 0.25, time_limit: float = 150.0) -> Scenario:
+def random_scenario(
+    seed: int,
+    obstacles: int = 6,
+    size=(5.0, 4.0),
+    footprint_radius: float = 0.19,
+    passage_margin: float = 0.25,
+    time_limit: float = 150.0,
+) -> Scenario:
     """Start near the left wall, goal near the right wall, ``obstacles`` random convex polygons in
     between, none within 0.6 m of start or goal; redrawn until a path with ``passage_margin`` of
     clearance around the footprint exists (so every passage is at least 2(r + margin) wide)."""

@@ -47,10 +47,13 @@ class Scenario:
         gains = data.get('gains') or {}
         if not isinstance(gains, dict):
             raise ValueError(f'{source}: gains must be a mapping, got {gains!r}')
-        NavParams.from_dict(gains, source=f'{source}: gains')   # validate now, not mid-run
+        NavParams.from_dict(gains, source=f'{source}: gains')  # validate now, not mid-run
         time_limit = data.get('time_limit', DEFAULT_TIME_LIMIT)
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) \
-                or not (math.isfinite(time_limit) and time_limit > 0):
+        if (
+            isinstance(time_limit, bool)
+            or not isinstance(time_limit, (int, float))
+            or not (math.isfinite(time_limit) and time_limit > 0)
+        ):
             raise ValueError(f'{source}: time_limit must be a positive number of seconds, got {time_limit!r}')
         return cls(world, start, goal, dict(gains), float(time_limit), Path(source).stem)
 
@@ -109,15 +112,28 @@ class RunResult:
         }
 
 
-def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, sim_step: float = 0.01,
-                 actuator_delay: float = 0.0, sensor_delay: float = 0.0, noise_std: float = 0.0,
-                 sensor_noise: bool = False, seed: int = 0, record: bool = True,
-                 settle_time: float = 0.0) -> RunResult:
+def run_scenario(
+    scenario: Scenario,
+    config=None,
+    control_period: float = 0.05,
+    sim_step: float = 0.01,
+    actuator_delay: float = 0.0,
+    sensor_delay: float = 0.0,
+    noise_std: float = 0.0,
+    sensor_noise: bool = False,
+    seed: int = 0,
+    record: bool = True,
+    settle_time: float = 0.0,
+) -> RunResult:
     """Run the navigator at ``control_period`` on the simulated robot until the goal is reached (mode
     at_goal, plus ``settle_time``) or ``time_limit`` passes. Odometry is the simulator's sensed pose."""
-    for name, value, low, high in (('control_period', control_period, 1e-3, 1.0), ('sim_step', sim_step, 1e-4, 0.1),
-                                   ('actuator_delay', actuator_delay, 0.0, 10.0),
-                                   ('sensor_delay', sensor_delay, 0.0, 10.0), ('settle_time', settle_time, 0.0, 600.0)):
+    for name, value, low, high in (
+        ('control_period', control_period, 1e-3, 1.0),
+        ('sim_step', sim_step, 1e-4, 0.1),
+        ('actuator_delay', actuator_delay, 0.0, 10.0),
+        ('sensor_delay', sensor_delay, 0.0, 10.0),
+        ('settle_time', settle_time, 0.0, 600.0),
+    ):
         if not (math.isfinite(value) and low <= value <= high):
             raise ValueError(f'{name} must be a finite number of seconds in [{low:g}, {high:g}], got {value}')
     config = config if config is not None else load_robot_config()
@@ -125,9 +141,17 @@ def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, 
     refusal = infeasibility(scenario, config.footprint_radius)
     if refusal:
         return _refused(scenario, refusal)
-    sim = GroundRobotSim(scenario.world, config, start=scenario.start, actuator_delay=actuator_delay,
-                         sensor_delay=sensor_delay, noise_std=noise_std, seed=seed, step=sim_step,
-                         sensor_noise=sensor_noise)
+    sim = GroundRobotSim(
+        scenario.world,
+        config,
+        start=scenario.start,
+        actuator_delay=actuator_delay,
+        sensor_delay=sensor_delay,
+        noise_std=noise_std,
+        seed=seed,
+        step=sim_step,
+        sensor_noise=sensor_noise,
+    )
     navigator = Navigator(config, params)
     navigator.set_goal(scenario.goal, sim.time)
     times, poses, modes, hits = [], [], [], []
@@ -174,10 +198,13 @@ def run_scenario(scenario: Scenario, config=None, control_period: float = 0.05, 
         path_length=path_length,
         min_clearance=float(min_clearance),
         collisions=sim.collision_count,
-        mode_switches=navigator.automaton.switches - 1,   # the first entry into go_to_goal is not a switch
+        mode_switches=navigator.automaton.switches - 1,  # the first entry into go_to_goal is not a switch
         time_in_mode=dict(navigator.time_in_mode),
-        times=np.asarray(times) if record else None, poses=np.asarray(poses) if record else None,
-        modes=modes if record else None, hits=np.concatenate(hits) if record and hits else np.zeros((0, 2)))
+        times=np.asarray(times) if record else None,
+        poses=np.asarray(poses) if record else None,
+        modes=modes if record else None,
+        hits=np.concatenate(hits) if record and hits else np.zeros((0, 2)),
+    )
 
 
 def infeasibility(scenario: Scenario, footprint_radius: float) -> str:
@@ -193,8 +220,10 @@ def infeasibility(scenario: Scenario, footprint_radius: float) -> str:
         if not world.inside_bounds(x, y):
             return f'{what} outside the bounds: ({x:g}, {y:g})'
         if world.collides(x, y, footprint_radius):
-            return (f'{label}: the footprint (radius {footprint_radius:g} m) at ({x:g}, {y:g}) overlaps a '
-                    f'wall or obstacle {world.clearance(x, y):.3f} m away')
+            return (
+                f'{label}: the footprint (radius {footprint_radius:g} m) at ({x:g}, {y:g}) overlaps a '
+                f'wall or obstacle {world.clearance(x, y):.3f} m away'
+            )
     return ''
 
 
@@ -202,8 +231,19 @@ def _refused(scenario: Scenario, reason: str) -> RunResult:
     """The result of a scenario that is not run: not reached, with the reason."""
     x, y, yaw = scenario.start
     return RunResult(
-        reached=False, final_pose=(float(x), float(y), float(yaw)),
+        reached=False,
+        final_pose=(float(x), float(y), float(yaw)),
         position_error=math.hypot(x - scenario.goal[0], y - scenario.goal[1]),
-        heading_error=abs(wrap_angle(yaw - scenario.goal[2])), time_to_goal=None, path_length=0.0,
-        min_clearance=float(scenario.world.signed_clearance(x, y)), collisions=0, mode_switches=0,
-        time_in_mode={}, reason=reason, times=np.zeros(0), poses=np.zeros((0, 3)), modes=[], hits=np.zeros((0, 2)))
+        heading_error=abs(wrap_angle(yaw - scenario.goal[2])),
+        time_to_goal=None,
+        path_length=0.0,
+        min_clearance=float(scenario.world.signed_clearance(x, y)),
+        collisions=0,
+        mode_switches=0,
+        time_in_mode={},
+        reason=reason,
+        times=np.zeros(0),
+        poses=np.zeros((0, 3)),
+        modes=[],
+        hits=np.zeros((0, 2)),
+    )

@@ -22,8 +22,14 @@ LOOK_AHEAD = 'look_ahead'
 TRACKING_METHODS = (HEADING_PID, LOOK_AHEAD)
 
 
-def limit_twist(v: float, omega: float, max_linear_speed: float, max_angular_speed: float,
-                max_wheel_speed: float = math.inf, wheel_separation: float = 0.0):
+def limit_twist(
+    v: float,
+    omega: float,
+    max_linear_speed: float,
+    max_angular_speed: float,
+    max_wheel_speed: float = math.inf,
+    wheel_separation: float = 0.0,
+):
     """Clip ω and v to their limits, then lower |v| until neither tyre exceeds ``max_wheel_speed``
     (|v| + |ω|L/2 ≤ v_wheel, from (3.3)): the turn is kept, the forward speed gives way."""
     omega = saturate(omega, max_angular_speed)
@@ -42,8 +48,14 @@ class HeadingPidTracker:
 
     method = HEADING_PID
 
-    def __init__(self, kp: float = 5.0, ki: float = 0.01, kd: float = 0.1, integral_limit: float = 1.0,
-                 slow_when_turning: bool = True):
+    def __init__(
+        self,
+        kp: float = 5.0,
+        ki: float = 0.01,
+        kd: float = 0.1,
+        integral_limit: float = 1.0,
+        slow_when_turning: bool = True,
+    ):
         self.pid = PID(kp, ki, kd, integral_limit)
         self.slow_when_turning = slow_when_turning
 
@@ -55,11 +67,11 @@ class HeadingPidTracker:
         return (float(pose[0]), float(pose[1]))
 
     def track(self, u, pose, dt: float):
-        speed = math.hypot(u[0], u[1])                                # (3.35)
+        speed = math.hypot(u[0], u[1])  # (3.35)
         if speed < 1e-12:
             return 0.0, 0.0
-        error = wrap_angle(math.atan2(u[1], u[0]) - pose[2])           # (3.33), wrapped as (3.7)
-        omega = self.pid(error, dt)                                    # (3.34)
+        error = wrap_angle(math.atan2(u[1], u[0]) - pose[2])  # (3.33), wrapped as (3.7)
+        omega = self.pid(error, dt)  # (3.34)
         v = speed * max(math.cos(error), 0.0) if self.slow_when_turning else speed
         return v, omega
 
@@ -90,15 +102,19 @@ class LookAheadTracker:
 
 def make_tracker(method: str, **gains):
     if method == HEADING_PID:
-        return HeadingPidTracker(gains.get('kp', 5.0), gains.get('ki', 0.01), gains.get('kd', 0.1),
-                                 gains.get('integral_limit', 1.0), gains.get('slow_when_turning', True))
+        return HeadingPidTracker(
+            gains.get('kp', 5.0),
+            gains.get('ki', 0.01),
+            gains.get('kd', 0.1),
+            gains.get('integral_limit', 1.0),
+            gains.get('slow_when_turning', True),
+        )
     if method == LOOK_AHEAD:
         return LookAheadTracker(gains.get('look_ahead', 0.1))
     raise ValueError(f'tracking method must be one of {TRACKING_METHODS}, got {method!r}')
 
 
-def approach_speed_limit(pose, v: float, points, body_radius: float, stop_clearance: float,
-                         gain: float) -> float:
+def approach_speed_limit(pose, v: float, points, body_radius: float, stop_clearance: float, gain: float) -> float:
     """A safety layer under the behaviours (not in the dissertation): limit the speed at which the
     footprint closes on any obstacle point to ``gain``·(clearance − ``stop_clearance``), so that no
     blend of vectors or tracking transient can drive the robot into an obstacle it has seen.
@@ -110,7 +126,7 @@ def approach_speed_limit(pose, v: float, points, body_radius: float, stop_cleara
         heading = (-heading[0], -heading[1])
     ex, ey = points[:, 0] - pose[0], points[:, 1] - pose[1]
     distance = np.maximum(np.hypot(ex, ey), 1e-9)
-    closing = (ex * heading[0] + ey * heading[1]) / distance         # cos of bearing to the point
+    closing = (ex * heading[0] + ey * heading[1]) / distance  # cos of bearing to the point
     approaching = closing > 1e-6
     if not np.any(approaching):
         return v

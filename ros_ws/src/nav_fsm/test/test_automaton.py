@@ -25,8 +25,11 @@ def test_go_to_goal_to_follow_wall_picks_the_direction_3_28_3_29():
 
 
 def test_follow_wall_ends_only_with_progress_and_clear_shot_3_30_3_32():
-    for progress, clear, expected in ((True, True, Mode.GO_TO_GOAL), (True, False, Mode.FOLLOW_WALL_CW),
-                                      (False, True, Mode.FOLLOW_WALL_CW)):
+    for progress, clear, expected in (
+        (True, True, Mode.GO_TO_GOAL),
+        (True, False, Mode.FOLLOW_WALL_CW),
+        (False, True, Mode.FOLLOW_WALL_CW),
+    ):
         automaton = at(Mode.FOLLOW_WALL_CW)
         automaton.step(1.0, Events(at_obstacle=True, progress=progress, clear_shot=clear))
         assert automaton.mode == expected
@@ -36,13 +39,13 @@ def test_safety_and_arrival_switches_ignore_the_dwell_time():
     automaton = at(Mode.GO_TO_GOAL, t=0.0, min_dwell=1.0)
     assert automaton.step(0.01, Events(unsafe=True, safe=False))
     assert automaton.mode == Mode.AVOID_OBSTACLE
-    assert not automaton.step(0.5, Events(safe=True, clear_shot=True))          # dwell not over
+    assert not automaton.step(0.5, Events(safe=True, clear_shot=True))  # dwell not over
     assert automaton.step(1.01, Events(safe=True, clear_shot=True))
     assert automaton.mode == Mode.GO_TO_GOAL
     assert automaton.step(1.02, Events(at_goal_position=True))
     assert automaton.step(1.03, Events(at_goal_position=True, heading_aligned=True))
     assert automaton.mode == Mode.AT_GOAL
-    assert not automaton.step(1.5, Events(left_goal=True))                      # guarded by dwell
+    assert not automaton.step(1.5, Events(left_goal=True))  # guarded by dwell
     assert automaton.step(2.1, Events(left_goal=True)) and automaton.mode == Mode.GO_TO_GOAL
 
 
@@ -58,7 +61,7 @@ def test_no_zeno_switching_under_chattering_guards():
     times = np.arange(1, 10001) * 1e-3
     for t in times:
         automaton.step(t, Events(**{n: bool(rng.integers(2)) for n in names}))
-    assert automaton.switches > 10                                          # it does switch
+    assert automaton.switches > 10  # it does switch
     assert automaton.switches <= len(Mode) * (10.0 / 0.3 + 1)
     # the undwelled transitions form no cycle
     edges = {(s, row.target) for row in TRANSITIONS if not row.dwell for s in row.sources}

@@ -12,8 +12,15 @@ import numpy as np
 import pytest
 
 from nav_fsm.behaviour_sim import simulate_behaviour
-from nav_fsm.behaviours import (FollowCircle, FollowLine, MoveToPoint, MoveToPose, PursuePoint,
-                                check_pose_gains, polar_coordinates)
+from nav_fsm.behaviours import (
+    FollowCircle,
+    FollowLine,
+    MoveToPoint,
+    MoveToPose,
+    PursuePoint,
+    check_pose_gains,
+    polar_coordinates,
+)
 from nav_fsm.geometry import wrap_angle
 
 
@@ -39,7 +46,7 @@ def test_move_to_point_dissertation_case():
     assert y == pytest.approx(5.0282, abs=1e-3)
     rho = math.hypot(x - 5.0, y - 5.0)
     assert 4.0 * math.exp(-5.0) < rho < 4.0 * math.exp(-5.0 * 0.95)
-    assert wrap_angle(phi + math.pi / 2) == pytest.approx(0.0, abs=0.2)   # arrived heading "down"
+    assert wrap_angle(phi + math.pi / 2) == pytest.approx(0.0, abs=0.2)  # arrived heading "down"
     # the dissertation's point lies within 3 cm of ours: same law, different plant
     assert math.hypot(x - 4.9920, y - 5.0036) < 0.03
     # the distance never grows: v ≥ 0 and the heading loop turns it round first
@@ -66,7 +73,7 @@ def test_move_to_pose_dissertation_case():
     x, y, phi = trajectory.final_pose
     assert (x, y) == pytest.approx((5.0, 5.0), abs=1e-5)
     assert wrap_angle(phi - math.pi) == pytest.approx(0.0, abs=1e-4)
-    assert trajectory.command[0, 0] > 0          # drove forwards: goal abeam counts as in front
+    assert trajectory.command[0, 0] > 0  # drove forwards: goal abeam counts as in front
     rho, alpha, beta = polar_coordinates(trajectory.pose[100], (5.0, 5.0, math.pi))
     assert rho < 0.4 and abs(beta) < 1.0
 
@@ -93,9 +100,9 @@ def test_follow_line_dissertation_gains():
     d0 = abs(line.distance(start))
     d = np.abs([line.distance(p) for p in trajectory.pose])
     assert d0 == pytest.approx(2.0 / math.sqrt(5.0))
-    assert d[-1] < 0.02 * d0 + 0.01                          # on the line after 10 s
+    assert d[-1] < 0.02 * d0 + 0.01  # on the line after 10 s
     assert wrap_angle(trajectory.final_pose[2] - line.heading) == pytest.approx(0.0, abs=0.02)
-    assert np.all(trajectory.command[:, 0] == 1.0)           # constant speed
+    assert np.all(trajectory.command[:, 0] == 1.0)  # constant speed
     # a lightly damped approach: it crosses the line once (overshoot 0.55 m at 2.5 s), then settles
     assert d[200:300].max() == pytest.approx(0.549, abs=0.01)
     assert d[800:].max() < 0.025
@@ -113,10 +120,10 @@ def test_follow_circle_pursuit_with_pi_speed_loop():
     last_cycle = trajectory.time >= 15.0
     assert np.abs(errors[last_cycle]).max() < 0.01
     radius = np.hypot(trajectory.pose[last_cycle, 0], trajectory.pose[last_cycle, 1])
-    assert radius.mean() == pytest.approx(1.0, abs=0.01)     # robot ends up on the circle itself
+    assert radius.mean() == pytest.approx(1.0, abs=0.01)  # robot ends up on the circle itself
     speed = trajectory.command[last_cycle, 0]
     assert speed.mean() == pytest.approx(2 * math.pi * 0.2 * radius.mean(), rel=0.02)
-    assert behaviour.speed_loop.integral > 0                 # the I term carries the speed
+    assert behaviour.speed_loop.integral > 0  # the I term carries the speed
 
 
 def test_pursuit_of_a_fixed_point_stops_at_the_distance():

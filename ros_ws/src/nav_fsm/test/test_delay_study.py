@@ -22,7 +22,7 @@ def test_task_records_are_reproducible_and_the_curve_counts_them():
     spec = NavDelayStudy(worlds=1, seed=0, delays=[0.0, 0.3], time_limit=40.0)
     a = evaluate_nav_task(spec.to_dict(), 0)
     b = evaluate_nav_task(spec.to_dict(), 0)
-    assert repr(a['columns']) == repr(b['columns'])        # NaN-safe, bit-exact floats
+    assert repr(a['columns']) == repr(b['columns'])  # NaN-safe, bit-exact floats
     cols = a['columns']
     assert cols['sample'] == [0, 1] and cols['delay'] == [0.0, 0.3]
     assert cols['reached'][0], 'the delay-free run must reach the goal in a solvable world'

@@ -17,8 +17,7 @@ from robot_common.robot_config import default_config_path
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 # the office case of §6.2.2: a box on the way from (0, 0) to (2, 0)
-WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5],
-         'obstacles': [[[0.85, -0.10], [1.20, -0.10], [1.20, 0.35], [0.85, 0.35]]]}
+WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5], 'obstacles': [[[0.85, -0.10], [1.20, -0.10], [1.20, 0.35], [0.85, 0.35]]]}
 GOAL = (2.0, 0.0, 0.0)
 LATCHED = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -30,8 +29,11 @@ def nav_status(array, name='/nav_fsm: navigation'):
 
 def navigation(array, message_start=None, level=None):
     status = nav_status(array)
-    return status is not None and (message_start is None or status.message.startswith(message_start)) and (
-        level is None or status.level == level)
+    return (
+        status is not None
+        and (message_start is None or status.message.startswith(message_start))
+        and (level is None or status.level == level)
+    )
 
 
 def goal_message(x, y, yaw):
@@ -46,11 +48,20 @@ def start_graph(launcher, tmp_path, actuator_delay=0.0):
     world = tmp_path / 'office.yaml'
     world.write_text(yaml.safe_dump(WORLD))
     robot = ['--params-file', str(default_config_path())]
-    sim = launcher.run('quad_sim', 'unicycle_sim_node', ros_args=robot, params={
-        'world': str(world), 'real_time_factor': 2.5, 'sensor_rate': 20.0, 'sensor_noise': False,
-        'actuator_delay': actuator_delay, 'use_sim_time': True})
-    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={
-        'use_sim_time': True})
+    sim = launcher.run(
+        'quad_sim',
+        'unicycle_sim_node',
+        ros_args=robot,
+        params={
+            'world': str(world),
+            'real_time_factor': 2.5,
+            'sensor_rate': 20.0,
+            'sensor_noise': False,
+            'actuator_delay': actuator_delay,
+            'use_sim_time': True,
+        },
+    )
+    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True})
     sim.wait_for_output('ready', timeout=20)
     nav.wait_for_output('ready', timeout=20)
     return sim, nav
@@ -65,7 +76,7 @@ def drive_to_goal(probe, modes, odom, timeout):
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
     probe.wait_for_subscribers(goal_pub)
     odom.wait(1, timeout=20)
-    modes.wait(1, timeout=20, predicate=lambda m: m.label == 'idle')   # latched: the mode before the goal
+    modes.wait(1, timeout=20, predicate=lambda m: m.label == 'idle')  # latched: the mode before the goal
     goal_pub.publish(goal_message(*GOAL))
     modes.wait(1, timeout=timeout, predicate=lambda m: m.label == 'at_goal')
     return goal_pub
@@ -84,13 +95,15 @@ def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, ac
     sequence = [m for i, m in enumerate(seen) if i == 0 or m != seen[i - 1]]
     assert sequence[0] == 'idle'
     assert 'go_to_goal' in sequence
-    assert {'follow_wall_cw', 'follow_wall_ccw', 'avoid_obstacle'} & set(sequence)   # the box was avoided
+    assert {'follow_wall_cw', 'follow_wall_ccw', 'avoid_obstacle'} & set(sequence)  # the box was avoided
     assert sequence[-2:] == ['align_heading', 'at_goal']
+
     # at_goal has stopped the robot; the probe may still be working through older odometry
     def settled_at_goal(m):
         pose = m.pose.pose
         yaw = 2 * math.atan2(pose.orientation.z, pose.orientation.w)
         return math.hypot(pose.position.x - GOAL[0], pose.position.y - GOAL[1]) < 0.07 and abs(yaw) < 0.07
+
     odom.wait(1, timeout=10, predicate=settled_at_goal)
     report = nav_status(status.wait(1, timeout=5, predicate=lambda a: navigation(a, 'at_goal'))[-1])
     values = {kv.key: kv.value for kv in report.values}
@@ -107,25 +120,25 @@ def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher,
     cmd = probe.subscribe(Twist, 'cmd_vel')
     status = probe.subscribe(DiagnosticArray, '/diagnostics')
     # gains are parameters with descriptors: out of range is refused, a valid change is applied
-    refused, = set_parameters(probe, 'nav_fsm', cruise_speed=-1.0)
+    (refused,) = set_parameters(probe, 'nav_fsm', cruise_speed=-1.0)
     assert not refused.successful
     accepted = set_parameters(probe, 'nav_fsm', tracking='look_ahead', look_ahead=0.08)
     assert [r.successful for r in accepted] == [True, True]
     nav.wait_for_output('navigator parameters updated', timeout=5)
-    wrong, = set_parameters(probe, 'nav_fsm', tracking='teleport')
+    (wrong,) = set_parameters(probe, 'nav_fsm', tracking='teleport')
     assert not wrong.successful and 'tracking' in wrong.reason
 
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
     probe.wait_for_subscribers(goal_pub)
     odom.wait(1, timeout=20)
-    goal_pub.publish(goal_message(-0.5, 1.0, 0.0))                 # far and to the left
+    goal_pub.publish(goal_message(-0.5, 1.0, 0.0))  # far and to the left
     cmd.wait(5, timeout=10, predicate=lambda m: m.angular.z > 0.1)
-    goal_pub.publish(goal_message(0.0, -1.0, 0.0))                 # pre-empted: now turn right
+    goal_pub.publish(goal_message(0.0, -1.0, 0.0))  # pre-empted: now turn right
     nav.wait_for_output('pre-empts', timeout=5)
     cmd.clear()
     cmd.wait(3, timeout=10, predicate=lambda m: m.angular.z < -0.1)
 
-    sim.send_signal(signal.SIGINT)                                 # the robot goes silent
+    sim.send_signal(signal.SIGINT)  # the robot goes silent
     assert sim.wait_for_exit(10) == 0
     modes.wait(1, timeout=10, predicate=lambda m: m.label == 'stopped')
     stopped = status.wait(1, timeout=5, predicate=lambda a: navigation(a, level=DiagnosticStatus.ERROR))
@@ -136,7 +149,7 @@ def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher,
     nav.send_signal(signal.SIGINT)
     assert nav.wait_for_exit(10) == 0
     assert 'zero velocity sent' in nav.output
-    last = cmd.wait(1, timeout=5)[-1]                               # the on_shutdown hook's message
+    last = cmd.wait(1, timeout=5)[-1]  # the on_shutdown hook's message
     assert (last.linear.x, last.angular.z) == (0.0, 0.0)
 
 
@@ -144,8 +157,13 @@ def test_range_data_timeout_and_goal_frame_check(launcher, probe):
     """Odometry alone (no range topics): a goal is accepted but the navigator stops with
     'no range data'; a goal in another frame than odom is rejected (no TF in this node)."""
     from sensor_msgs.msg import Range
-    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=['--params-file', str(default_config_path())],
-                       params={'sensor_timeout': 0.5})
+
+    nav = launcher.run(
+        'nav_fsm',
+        'nav_fsm_node',
+        ros_args=['--params-file', str(default_config_path())],
+        params={'sensor_timeout': 0.5},
+    )
     nav.wait_for_output('ready', timeout=20)
     modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
     status = probe.subscribe(DiagnosticArray, '/diagnostics')
@@ -175,15 +193,15 @@ def test_range_data_timeout_and_goal_frame_check(launcher, probe):
     feed(0.5, with_ranges=True)
     goal_pub.publish(goal_message(1.0, 0.0, 0.0))
     feed(0.5, with_ranges=True)
-    assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x > 0.0)          # driving
-    feed(1.5, with_ranges=False)                                                 # the rangers go silent
+    assert cmd.wait(1, timeout=5, predicate=lambda m: m.linear.x > 0.0)  # driving
+    feed(1.5, with_ranges=False)  # the rangers go silent
     modes.wait(1, timeout=5, predicate=lambda m: m.label == 'stopped')
     report = status.wait(1, timeout=5, predicate=lambda a: navigation(a, level=DiagnosticStatus.ERROR))
     assert 'no range data' in nav_status(report[-1]).message
     assert {kv.key: kv.value for kv in nav_status(report[-1]).values}['goals_rejected'] == '1'
     assert cmd.snapshot()[-1].linear.x == 0.0
-    feed(0.5, with_ranges=True)                                                  # data back: resumes
-    modes.wait(2, timeout=5, predicate=lambda m: m.label == 'go_to_goal')       # the second entry
+    feed(0.5, with_ranges=True)  # data back: resumes
+    modes.wait(2, timeout=5, predicate=lambda m: m.label == 'go_to_goal')  # the second entry
     nav.wait_for_output('data back: resuming', timeout=5)
 
 
@@ -191,12 +209,27 @@ def test_a_goal_inside_an_obstacle_ends_in_unreachable_with_the_reason(launcher,
     """Issue 16 item 11: before, the node circled the box for ever. The node has no map, so the
     navigator's loop diagnosis (a loop each way round the box without progress) must find it."""
     world = tmp_path / 'box.yaml'
-    world.write_text(yaml.safe_dump({'bounds': [-1.0, -1.5, 3.5, 1.5],
-                                     'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]]}))
+    world.write_text(
+        yaml.safe_dump(
+            {
+                'bounds': [-1.0, -1.5, 3.5, 1.5],
+                'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]],
+            }
+        )
+    )
     robot = ['--params-file', str(default_config_path())]
-    sim = launcher.run('quad_sim', 'unicycle_sim_node', ros_args=robot, params={
-        'world': str(world), 'real_time_factor': 2.5, 'sensor_rate': 20.0, 'sensor_noise': False,
-        'use_sim_time': True})
+    sim = launcher.run(
+        'quad_sim',
+        'unicycle_sim_node',
+        ros_args=robot,
+        params={
+            'world': str(world),
+            'real_time_factor': 2.5,
+            'sensor_rate': 20.0,
+            'sensor_noise': False,
+            'use_sim_time': True,
+        },
+    )
     nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True})
     sim.wait_for_output('ready', timeout=20)
     nav.wait_for_output('ready', timeout=20)

@@ -21,7 +21,7 @@ def test_idle_without_a_goal_and_a_new_goal_pre_empts():
     navigator.set_goal((2.0, 0.0, 0.0), 0.0)
     out = navigator.update(0.05, (0, 0, 0), NO_RETURN)
     assert out.mode == Mode.GO_TO_GOAL and out.v > 0 and out.omega == pytest.approx(0.0, abs=1e-9)
-    navigator.set_goal((0.0, 2.0, 0.0), 0.1)          # pre-empts: now turn left
+    navigator.set_goal((0.0, 2.0, 0.0), 0.1)  # pre-empts: now turn left
     out = navigator.update(0.15, (0, 0, 0), NO_RETURN)
     assert out.mode == Mode.GO_TO_GOAL and out.omega > 0
     navigator.cancel(0.2)
@@ -46,7 +46,7 @@ def test_speed_limits_come_from_the_robot_configuration():
 def test_final_turn_to_the_goal_heading_then_at_goal():
     navigator = Navigator(CONFIG, NavParams(min_dwell=0.0))
     navigator.set_goal((1.0, 0.0, math.pi / 2), 0.0)
-    out = navigator.update(0.0, (0.98, 0.0, 0.0), NO_RETURN)      # within 0.05 m, heading 90° off
+    out = navigator.update(0.0, (0.98, 0.0, 0.0), NO_RETURN)  # within 0.05 m, heading 90° off
     assert out.mode == Mode.ALIGN_HEADING and out.v == 0.0 and out.omega > 0
     out = navigator.update(0.1, (0.98, 0.0, math.pi / 2 - 0.01), NO_RETURN)
     assert out.mode == Mode.AT_GOAL and (out.v, out.omega) == (0.0, 0.0)
@@ -68,7 +68,7 @@ def test_an_obstacle_ahead_starts_follow_wall():
     navigator.set_goal((3.0, 0.3, 0.0), 0.0)
     readings = dict(NO_RETURN, ir_1_link=0.15, ir_2_link=0.15, sonar_1_link=0.15)
     out = navigator.update(0.0, (0.0, 0.0, 0.0), readings)
-    assert out.mode == Mode.FOLLOW_WALL_CW          # goal to the left of the obstacle: (3.29)
+    assert out.mode == Mode.FOLLOW_WALL_CW  # goal to the left of the obstacle: (3.29)
     assert out.clearance == pytest.approx(0.15 + 0.1863 - 0.19, abs=0.01)
     assert np.dot(out.u, [0.0, 1.0]) > 0.9 * np.linalg.norm(out.u)
 
@@ -90,6 +90,7 @@ def test_parameters_are_validated():
 def test_the_shipped_parameter_file_matches_the_defaults():
     import yaml
     from pathlib import Path
+
     path = Path(__file__).resolve().parent.parent / 'config' / 'nav_fsm.yaml'
     values = yaml.safe_load(path.read_text())['nav_fsm']['ros__parameters']
     node_only = {'control_rate': 20.0, 'odom_timeout': 0.5, 'sensor_timeout': 1.0}

@@ -23,24 +23,25 @@ def test_a_reading_becomes_a_point_from_the_sensor_pose_and_odometry():
     assert list(index) == [i]
     bx = spec.x + 0.5 * math.cos(spec.yaw)
     by = spec.y + 0.5 * math.sin(spec.yaw)
-    assert points[0] == pytest.approx(np.array([1.0 - by, 2.0 + bx]))   # rotated by +90°
-    assert counts.returns == 1 and counts.invalid == len(CONFIG.sensors) - 1   # the others are missing
+    assert points[0] == pytest.approx(np.array([1.0 - by, 2.0 + bx]))  # rotated by +90°
+    assert counts.returns == 1 and counts.invalid == len(CONFIG.sensors) - 1  # the others are missing
 
 
 def test_rep117_values():
     geometry = RangeGeometry(CONFIG.sensors)
     n = len(CONFIG.sensors)
     readings = np.full(n, math.inf)
-    readings[0] = -math.inf          # too close: a point at min_range
-    readings[1] = math.nan           # invalid: dropped, counted
-    readings[2] = 0.05               # finite below min_range (0.10): invalid
-    readings[3] = 0.95               # finite beyond max_range (0.80): invalid
+    readings[0] = -math.inf  # too close: a point at min_range
+    readings[1] = math.nan  # invalid: dropped, counted
+    readings[2] = 0.05  # finite below min_range (0.10): invalid
+    readings[3] = 0.95  # finite beyond max_range (0.80): invalid
     readings[4] = 0.40
     points, index, counts = geometry.body_points(readings)
     assert list(index) == [0, 4]
     spec = CONFIG.sensors[0]
-    assert points[0] == pytest.approx(np.array([spec.x + spec.min_range * math.cos(spec.yaw),
-                                                spec.y + spec.min_range * math.sin(spec.yaw)]))
+    assert points[0] == pytest.approx(
+        np.array([spec.x + spec.min_range * math.cos(spec.yaw), spec.y + spec.min_range * math.sin(spec.yaw)])
+    )
     assert (counts.returns, counts.no_return, counts.too_close, counts.invalid) == (1, n - 5, 1, 3)
     with pytest.raises(ValueError):
         geometry.body_points(np.zeros(3))
@@ -56,7 +57,7 @@ def test_points_lie_on_the_obstacles_of_a_simulated_world():
         points, index, _ = geometry.world_points(pose, array.read(pose))
         assert len(points) >= 2
         for p in points:
-            assert world.clearance(*p) < 0.02     # on an edge (narrow beam: within its width)
+            assert world.clearance(*p) < 0.02  # on an edge (narrow beam: within its width)
 
 
 def test_sonar_echoes_beyond_the_trust_range_are_not_used():

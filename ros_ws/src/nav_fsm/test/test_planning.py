@@ -6,12 +6,23 @@ import numpy as np
 import pytest
 
 from nav_fsm.geometry import rotation, wrap_angle
-from nav_fsm.planning import (avoid_obstacle_gain, avoid_obstacles, blend, blending_weight, clear_shot,
-                              enough_progress, follow_wall, follow_wall_direction, go_to_goal,
-                              go_to_goal_gain, integrate_point_mass, nearest_boundary, path_clear,
-                              wall_following_vector)
-from nav_fsm.tracking import (HeadingPidTracker, LookAheadTracker, approach_speed_limit, limit_twist,
-                              make_tracker)
+from nav_fsm.planning import (
+    avoid_obstacle_gain,
+    avoid_obstacles,
+    blend,
+    blending_weight,
+    clear_shot,
+    enough_progress,
+    follow_wall,
+    follow_wall_direction,
+    go_to_goal,
+    go_to_goal_gain,
+    integrate_point_mass,
+    nearest_boundary,
+    path_clear,
+    wall_following_vector,
+)
+from nav_fsm.tracking import HeadingPidTracker, LookAheadTracker, approach_speed_limit, limit_twist, make_tracker
 
 
 def test_go_to_goal_gain_never_faster_far_from_the_goal():
@@ -30,7 +41,7 @@ def test_go_to_goal_gain_never_faster_far_from_the_goal():
     # ė = −K(‖e‖)e is asymptotically stable: the error of the point mass (3.22) decays
     x = np.zeros(2)
     for _ in range(2000):
-        x = integrate_point_mass(x, go_to_goal(x, (2.0, -1.0), a, b), 0.01)      # (3.22)
+        x = integrate_point_mass(x, go_to_goal(x, (2.0, -1.0), a, b), 0.01)  # (3.22)
     assert x == pytest.approx(np.array([2.0, -1.0]), abs=1e-6)
 
 
@@ -40,7 +51,7 @@ def test_avoid_obstacle_gain_and_vector():
     assert avoid_obstacle_gain(0.5, c, eps) * 0.5 == pytest.approx(c / (0.25 + eps))
     u, clearance = avoid_obstacles((0.0, 0.0), [[1.0, 0.0]], c, eps, body_radius=0.19)
     assert clearance == pytest.approx(0.81)
-    assert u == pytest.approx(np.array([-c / (0.81 ** 2 + eps), 0.0]))
+    assert u == pytest.approx(np.array([-c / (0.81**2 + eps), 0.0]))
     # the nearest of several points dominates; far points outside the influence do not count
     u, clearance = avoid_obstacles((0.0, 0.0), [[0.3, 0.0], [0.0, 0.9], [-5.0, 0.0]], c, eps, 0.19, 0.6)
     assert clearance == pytest.approx(0.11)
@@ -83,17 +94,17 @@ def test_leaving_follow_wall_3_30_to_3_32():
     # the line of sight to the goal, footprint-wide: a point 0.2 m off the line blocks a 0.27 m strip
     assert not path_clear((0, 0), (3, 0), [[0.4, 0.2]], half_width=0.27, look=0.6)
     assert path_clear((0, 0), (3, 0), [[0.4, 0.3]], half_width=0.27, look=0.6)
-    assert path_clear((0, 0), (3, 0), [[0.8, 0.0]], half_width=0.27, look=0.6)     # beyond the look
-    assert path_clear((0, 0), (3, 0), [[-0.3, 0.0]], half_width=0.27, look=0.6)    # behind
+    assert path_clear((0, 0), (3, 0), [[0.8, 0.0]], half_width=0.27, look=0.6)  # beyond the look
+    assert path_clear((0, 0), (3, 0), [[-0.3, 0.0]], half_width=0.27, look=0.6)  # behind
 
 
 def test_wall_following_vector_holds_the_distance():
-    normal = np.array([0.0, 1.0])            # wall below the robot, u_AO points up
+    normal = np.array([0.0, 1.0])  # wall below the robot, u_AO points up
     tangent = wall_following_vector(normal, 0.2, 'ccw', 0.2, 0.2, 5.0)
-    assert tangent == pytest.approx(np.array([-0.2, 0.0]))      # R(π/2)(0, 1) = (−1, 0)
+    assert tangent == pytest.approx(np.array([-0.2, 0.0]))  # R(π/2)(0, 1) = (−1, 0)
     too_far = wall_following_vector(normal, 0.4, 'ccw', 0.2, 0.2, 5.0)
     too_near = wall_following_vector(normal, 0.05, 'ccw', 0.2, 0.2, 5.0)
-    assert too_far[1] < 0 < too_near[1]                          # towards / away from the wall
+    assert too_far[1] < 0 < too_near[1]  # towards / away from the wall
     assert np.linalg.norm(too_far) == pytest.approx(0.2)
 
 
@@ -105,17 +116,17 @@ def test_nearest_boundary_ignores_a_second_boundary():
     assert clearance == pytest.approx(0.3)
     assert normal == pytest.approx(np.array([0.0, 1.0]), abs=1e-9)
     u_all, _ = avoid_obstacles((0.0, 0.0), np.vstack((wall, other)), 0.02, 0.05, 0.19)
-    assert abs(math.atan2(u_all[1], u_all[0]) - math.pi / 2) > 0.05   # the all-points mean is tilted
+    assert abs(math.atan2(u_all[1], u_all[0]) - math.pi / 2) > 0.05  # the all-points mean is tilted
 
 
 def test_heading_pid_tracking_3_33_to_3_35():
     tracker = HeadingPidTracker(kp=5.0, ki=0.0, kd=0.0, slow_when_turning=False)
     v, omega = tracker.track((0.0, 0.1), (0.0, 0.0, 0.0), 0.05)
-    assert v == pytest.approx(0.1)                                 # (3.35)
-    assert omega == pytest.approx(5.0 * math.pi / 2)               # (3.33)–(3.34)
+    assert v == pytest.approx(0.1)  # (3.35)
+    assert omega == pytest.approx(5.0 * math.pi / 2)  # (3.33)–(3.34)
     tracker = HeadingPidTracker(kp=5.0, ki=0.01, kd=0.1)
     v, omega = tracker.track((-0.1, 0.0), (0.0, 0.0, 0.1), 0.05)
-    assert v == 0.0                                                # more than 90° off: turn first
+    assert v == 0.0  # more than 90° off: turn first
     assert omega == pytest.approx(5.0 * wrap_angle(math.pi - 0.1) + 0.01 * wrap_angle(math.pi - 0.1) * 0.05)
 
 
@@ -125,8 +136,10 @@ def test_look_ahead_point_moves_exactly_with_u_3_36_to_3_38():
     u = np.array([0.05, 0.12])
     v, omega = tracker.track(u, pose, 0.0)
     phi = pose[2]
-    assert np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ [v, 0.1 * omega] \
-        == pytest.approx(u)
+    assert np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ [
+        v,
+        0.1 * omega,
+    ] == pytest.approx(u)
     # (3.37): ẋ_n = ẋ − kφ̇ sin φ, ẏ_n = ẏ + kφ̇ cos φ, checked by a finite difference
     h = 1e-6
     moved = (pose[0] + v * math.cos(phi) * h, pose[1] + v * math.sin(phi) * h, phi + omega * h)

@@ -53,12 +53,12 @@ def test_dissertation_simulation_case():
     x, y, yaw = result.final_pose
     assert (x, y) == pytest.approx((0.955, 1.010), abs=0.02)
     assert yaw == pytest.approx(1.5235, abs=0.02)
-    assert math.hypot(x - 1.0077, y - 0.9677) < 0.08          # near the dissertation's end point
+    assert math.hypot(x - 1.0077, y - 0.9677) < 0.08  # near the dissertation's end point
     assert 15.0 < result.time_to_goal < 35.0
     assert 'follow_wall_cw' in result.modes
-    assert max(result.poses[:, 0].max(), result.poses[:, 1].max()) < 1.2   # no wandering
+    assert max(result.poses[:, 0].max(), result.poses[:, 1].max()) < 1.2  # no wandering
     speeds = result.path_length / result.time_to_goal
-    assert speeds < 0.1                                       # v = 0.1 m/s is the cruise limit
+    assert speeds < 0.1  # v = 0.1 m/s is the cruise limit
 
 
 def test_office_case():
@@ -110,9 +110,10 @@ def test_randomised_worlds_success_rate():
 def test_random_world_generator_guarantees_a_free_path():
     scenario = random_scenario(3)
     assert free_path_exists(scenario.world, scenario.start, scenario.goal, 0.19 + 0.25)
-    assert random_scenario(3).world.to_dict() == scenario.world.to_dict()      # seeded
+    assert random_scenario(3).world.to_dict() == scenario.world.to_dict()  # seeded
     # a wall with no gap: no path
     from quad_sim.world import World
+
     blocked = World(bounds=[0, 0, 4, 2], obstacles=[[[1.9, -0.1], [2.1, -0.1], [2.1, 2.1], [1.9, 2.1]]])
     assert not free_path_exists(blocked, (0.5, 1.0), (3.5, 1.0), 0.3)
 
@@ -139,9 +140,19 @@ def test_cli_json_and_plot(tmp_path, capsys):
     plot = tmp_path / 'office.png'
     assert scenario_main([str(SCENARIOS / 'office.yaml'), '--json', '--plot', str(plot)]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert set(summary) == {'reached', 'final_pose', 'position_error', 'heading_error', 'time_to_goal',
-                            'path_length', 'min_clearance', 'collisions', 'mode_switches', 'time_in_mode',
-                            'reason'}
+    assert set(summary) == {
+        'reached',
+        'final_pose',
+        'position_error',
+        'heading_error',
+        'time_to_goal',
+        'path_length',
+        'min_clearance',
+        'collisions',
+        'mode_switches',
+        'time_in_mode',
+        'reason',
+    }
     assert summary['reached'] is True and summary['collisions'] == 0 and summary['reason'] == 'reached'
     assert plot.stat().st_size > 10_000 and plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     assert scenario_main([str(tmp_path / 'nope.yaml'), '--json']) == 2
@@ -149,12 +160,20 @@ def test_cli_json_and_plot(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- issue 16, items 10 and 11
-BOX_WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5],
-             'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]]}
+BOX_WORLD = {
+    'bounds': [-1.0, -1.5, 3.5, 1.5],
+    'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]],
+}
 # the goal is free (the footprint fits) but fenced in: four bars with gaps narrower than the robot
-FENCE_WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5], 'obstacles': [
-    [[0.9, -0.6], [2.0, -0.6], [2.0, -0.5], [0.9, -0.5]], [[0.9, 0.5], [2.0, 0.5], [2.0, 0.6], [0.9, 0.6]],
-    [[0.9, -0.4], [1.0, -0.4], [1.0, 0.4], [0.9, 0.4]], [[1.9, -0.4], [2.0, -0.4], [2.0, 0.4], [1.9, 0.4]]]}
+FENCE_WORLD = {
+    'bounds': [-1.0, -1.5, 3.5, 1.5],
+    'obstacles': [
+        [[0.9, -0.6], [2.0, -0.6], [2.0, -0.5], [0.9, -0.5]],
+        [[0.9, 0.5], [2.0, 0.5], [2.0, 0.6], [0.9, 0.6]],
+        [[0.9, -0.4], [1.0, -0.4], [1.0, 0.4], [0.9, 0.4]],
+        [[1.9, -0.4], [2.0, -0.4], [2.0, 0.4], [1.9, 0.4]],
+    ],
+}
 
 
 def test_a_goal_inside_an_obstacle_is_refused_up_front(capsys, tmp_path):
@@ -170,8 +189,10 @@ def test_a_goal_inside_an_obstacle_is_refused_up_front(capsys, tmp_path):
     assert summary['reached'] is False and summary['reason'].startswith('goal inside an obstacle')
 
 
-@pytest.mark.parametrize('start, why', [([1.175, 0, 0], 'inside an obstacle'), ([0.9, 0, 0], 'overlaps'),
-                                        ([-1.1, 0, 0], 'outside the bounds')])
+@pytest.mark.parametrize(
+    'start, why',
+    [([1.175, 0, 0], 'inside an obstacle'), ([0.9, 0, 0], 'overlaps'), ([-1.1, 0, 0], 'outside the bounds')],
+)
 def test_a_scenario_starting_in_collision_is_not_reached(start, why):
     """Before: a start inside the box reported reached: true."""
     result = run_scenario(Scenario.from_dict(dict(BOX_WORLD, start=start, goal=[2.5, 0, 0]), 'bad_start'))
@@ -183,7 +204,7 @@ def test_a_fenced_in_goal_is_diagnosed_after_a_loop_each_way():
     result = run_scenario(scenario)
     assert not result.reached and result.reason.startswith('goal unreachable: 2 circuits')
     assert result.collisions == 0
-    assert result.modes[-1] == 'unreachable' and result.times[-1] < 150     # not the whole time limit
+    assert result.modes[-1] == 'unreachable' and result.times[-1] < 150  # not the whole time limit
     assert result.time_in_mode['follow_wall_cw'] > 20 and result.time_in_mode['follow_wall_ccw'] > 20
 
 
@@ -192,9 +213,16 @@ def test_a_reachable_goal_behind_the_box_still_reaches():
     assert result.reached and result.reason == 'reached'
 
 
-@pytest.mark.parametrize('option', [['--control-period', '1e6'], ['--control-period', '0'],
-                                    ['--control-period', 'nan'], ['--sensor-delay', '-1'],
-                                    ['--actuator-delay', '1e9']])
+@pytest.mark.parametrize(
+    'option',
+    [
+        ['--control-period', '1e6'],
+        ['--control-period', '0'],
+        ['--control-period', 'nan'],
+        ['--sensor-delay', '-1'],
+        ['--actuator-delay', '1e9'],
+    ],
+)
 def test_cli_timing_options_are_bounded(option, capsys):
     """Before: --control-period 1e6 hung in one 10⁸-step simulator call."""
     with pytest.raises(SystemExit) as exit_:

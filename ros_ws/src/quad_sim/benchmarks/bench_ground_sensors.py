@@ -38,8 +38,10 @@ def scalar_read(sensors: RangeSensorArray, segments, pose):
     x, y, yaw = pose
     c, s = math.cos(yaw), math.sin(yaw)
     rays = zip(sensors._ray_x, sensors._ray_y, sensors._ray_yaw, sensors._ray_max)
-    hits = [scalar_ray_cast(segments, x + c * rx - s * ry, y + s * rx + c * ry, yaw + ryaw, rmax)
-            for rx, ry, ryaw, rmax in rays]
+    hits = [
+        scalar_ray_cast(segments, x + c * rx - s * ry, y + s * rx + c * ry, yaw + ryaw, rmax)
+        for rx, ry, ryaw, rmax in rays
+    ]
     bounds = list(sensors._starts) + [len(hits)]
     return [min(hits[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
 
@@ -59,17 +61,23 @@ def main():
         sensors = RangeSensorArray(config.sensors, world)
         segments = [tuple(map(tuple, seg)) for seg in world.segments.tolist()]
         pose = (0.1, 0.05, 0.3)
-        assert all(a == b or abs(a - b) < 1e-9 for a, b in
-                   zip(sensors.true_distances(pose), scalar_read(sensors, segments, pose)))
+        assert all(
+            a == b or abs(a - b) < 1e-9
+            for a, b in zip(sensors.true_distances(pose), scalar_read(sensors, segments, pose))
+        )
         fast = timed(lambda sensors=sensors, pose=pose: sensors.read(pose), 2000)
         slow = timed(lambda sensors=sensors, segments=segments, pose=pose: scalar_read(sensors, segments, pose), 200)
-        print(f'{name:<14}{len(segments):>9}{sensors.ray_count:>6}{fast * 1e6:>17.1f}{slow * 1e6:>13.1f}'
-              f'{slow / fast:>9.1f}x')
+        print(
+            f'{name:<14}{len(segments):>9}{sensors.ray_count:>6}{fast * 1e6:>17.1f}{slow * 1e6:>13.1f}'
+            f'{slow / fast:>9.1f}x'
+        )
     sim = GroundRobotSim(World.load(world_file('cluttered')), config, noise_std=0.02)
     sim.set_command(0.3, 0.4)
     wall = timed(lambda: sim.advance(1.0), 5)
-    print(f'GroundRobotSim: {wall / 1000 * 1e6:.1f} us per 1 ms step, real-time factor {1.0 / wall:.0f}x '
-          f'(cluttered world, noise on, circling)')
+    print(
+        f'GroundRobotSim: {wall / 1000 * 1e6:.1f} us per 1 ms step, real-time factor {1.0 / wall:.0f}x '
+        f'(cluttered world, noise on, circling)'
+    )
 
 
 if __name__ == '__main__':

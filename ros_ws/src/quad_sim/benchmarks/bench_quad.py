@@ -20,8 +20,7 @@ import numpy as np
 
 from quad_sim.batch import simulate_altitude_batch
 from quad_sim.drone_sim import DroneSimulator
-from quad_sim.quadrotor import PRESETS, QuadrotorModel, hover_state, rotation_matrix, \
-    euler_rate_matrix
+from quad_sim.quadrotor import PRESETS, QuadrotorModel, hover_state, rotation_matrix, euler_rate_matrix
 
 
 class Timer:
@@ -53,6 +52,7 @@ def numpy_derivative(params):
         acc = -np.cross(w, v) + R.T @ np.array([0.0, 0.0, -g]) + np.array([0.0, 0.0, thrust / m])
         wdot = Jinv @ (np.asarray(torque) - np.cross(w, J @ w))
         return np.concatenate([R @ v, euler_rate_matrix(s[3], s[4]) @ w, acc, wdot])
+
     return f
 
 
@@ -104,22 +104,34 @@ def bench_batch():
 
     def ctrl(t, y, r):
         return kp * (r - y)
+
     results = {}
     for plant in ('reduced2', 'nonlinear'):
         with Timer() as timer:
-            simulate_altitude_batch(ctrl, 1.0, duration, plant=plant, actuator_delay=delays, payload=payloads,
-                                    payload_time=5.0)
+            simulate_altitude_batch(
+                ctrl, 1.0, duration, plant=plant, actuator_delay=delays, payload=payloads, payload_time=5.0
+            )
         results[plant] = timer
 
     # baseline: the same loop (Kg/(τs²+s), P control with saturation, no delay) as one
     # python-control interconnection, evaluated on the same 1 ms grid
-    plant = control.nlsys(lambda t, x, u, params: [x[1], (0.9451 * u[0] - x[1]) / 0.1304],
-                          lambda t, x, u, params: [x[0]], inputs=1, outputs=1, states=2, name='plant')
-    controller = control.nlsys(None, lambda t, x, u, params: [np.clip(kp * (1.0 - u[0]), -1, 1)],
-                               inputs=1, outputs=1, name='controller')
-    loop = control.interconnect([plant, controller], connections=[['plant.u[0]', 'controller.y[0]'],
-                                                                  ['controller.u[0]', 'plant.y[0]']],
-                                inplist=[], outlist=['plant.y[0]'])
+    plant = control.nlsys(
+        lambda t, x, u, params: [x[1], (0.9451 * u[0] - x[1]) / 0.1304],
+        lambda t, x, u, params: [x[0]],
+        inputs=1,
+        outputs=1,
+        states=2,
+        name='plant',
+    )
+    controller = control.nlsys(
+        None, lambda t, x, u, params: [np.clip(kp * (1.0 - u[0]), -1, 1)], inputs=1, outputs=1, name='controller'
+    )
+    loop = control.interconnect(
+        [plant, controller],
+        connections=[['plant.u[0]', 'controller.y[0]'], ['controller.u[0]', 'plant.y[0]']],
+        inplist=[],
+        outlist=['plant.y[0]'],
+    )
     t = np.arange(0.0, duration, 0.001)
     with Timer() as baseline:
         control.input_output_response(loop, t, 0.0, [0.0, 0.0])

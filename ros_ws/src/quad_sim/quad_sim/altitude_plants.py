@@ -18,10 +18,10 @@ import numpy as np
 
 from .quadrotor import PRESETS, QuadrotorParams, hover_rotor_speed
 
-NOMINAL_KG = 0.9451     # (3.117), rad s⁻¹ V⁻¹ in the dissertation; vz-command → vz gain here
-NOMINAL_TAU = 0.1304    # (3.118), s
+NOMINAL_KG = 0.9451  # (3.117), rad s⁻¹ V⁻¹ in the dissertation; vz-command → vz gain here
+NOMINAL_TAU = 0.1304  # (3.118), s
 ARDRONE_SAMPLE_TIME = 0.065  # s, flight management system sampling time T_s
-ARDRONE_LOOP_DELAY = 0.37    # s, overall loop delay Td estimated in §3.2.4 / Table 7.9
+ARDRONE_LOOP_DELAY = 0.37  # s, overall loop delay Td estimated in §3.2.4 / Table 7.9
 ROTOR_SPEED_CHANGE_LIMIT = 50.0  # rad/s, the Δω saturation of §3.2.3.5.4
 
 # (3.112): Z(s)/Ż_ref(s) = (1.091 s + 4.536) / (s² + 5.809 s + 0.01345)
@@ -37,8 +37,15 @@ def double_integrator_gain(params: QuadrotorParams) -> float:
 def double_integrator(params: QuadrotorParams = PRESETS['ardrone2']) -> control.StateSpace:
     """(3.89): x = (Δz, Δż), u = Δω [rad/s], y = Δz [m]; G_p(s) = B / s² (3.90)."""
     b = double_integrator_gain(params)
-    return control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [b]], [[1.0, 0.0]], [[0.0]],
-                      inputs='delta_omega', outputs='altitude', name='double_integrator')
+    return control.ss(
+        [[0.0, 1.0], [0.0, 0.0]],
+        [[0.0], [b]],
+        [[1.0, 0.0]],
+        [[0.0]],
+        inputs='delta_omega',
+        outputs='altitude',
+        name='double_integrator',
+    )
 
 
 def hover_linearisation_point(params: QuadrotorParams = PRESETS['ardrone2']) -> float:
@@ -59,8 +66,7 @@ def arx2(dt: float = ARDRONE_SAMPLE_TIME) -> control.TransferFunction:
     equivalent at that sample time is returned, i.e. the discrete ARX model the data was fitted
     with; ``dt=0`` returns the continuous (3.112) as printed.
     """
-    continuous = control.tf(list(ARX2_NUMERATOR), list(ARX2_DENOMINATOR),
-                            inputs='vz_ref', outputs='altitude')
+    continuous = control.tf(list(ARX2_NUMERATOR), list(ARX2_DENOMINATOR), inputs='vz_ref', outputs='altitude')
     if dt == 0:
         return continuous
     if not dt > 0:
@@ -86,5 +92,4 @@ def zoh_discretise(system, dt: float):
     """(Ad, Bd, C, D) numpy matrices of the zero-order-hold equivalent of an LTI system."""
     ss = control.ss(system)
     d = control.c2d(ss, dt, method='zoh')
-    return (np.asarray(d.A, float), np.asarray(d.B, float), np.asarray(d.C, float),
-            np.asarray(d.D, float))
+    return (np.asarray(d.A, float), np.asarray(d.B, float), np.asarray(d.C, float), np.asarray(d.D, float))

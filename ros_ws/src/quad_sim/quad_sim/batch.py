@@ -48,12 +48,12 @@ PLANTS = ('reduced2', 'first_order', 'double_integrator', 'nonlinear', 'black_bo
 
 @dataclass
 class BatchResult:
-    time: np.ndarray           # [K] controller instants [s]
-    altitude: np.ndarray       # [N, K] true altitude at those instants [m]
+    time: np.ndarray  # [K] controller instants [s]
+    altitude: np.ndarray  # [N, K] true altitude at those instants [m]
     vertical_speed: np.ndarray  # [N, K] [m/s]
-    measured: np.ndarray       # [N, K] altitude the controller saw (delayed, noisy) [m]
-    setpoint: np.ndarray       # [N, K]
-    command: np.ndarray        # [N, K] controller output (after u_limit)
+    measured: np.ndarray  # [N, K] altitude the controller saw (delayed, noisy) [m]
+    setpoint: np.ndarray  # [N, K]
+    command: np.ndarray  # [N, K] controller output (after u_limit)
 
     @property
     def n(self) -> int:
@@ -76,11 +76,27 @@ def _run_count(*values):
     return sizes.pop() if sizes else 1
 
 
-def simulate_altitude_batch(controller: Callable, setpoint, duration: float, *, plant: str = 'reduced2',
-                            n: int | None = None, Kg=NOMINAL_KG, tau=NOMINAL_TAU, payload=0.0,
-                            payload_time=0.0, actuator_delay=0.0, sensor_delay=0.0, z0=0.0, noise_std=0.0,
-                            seed: int = 0, control_period: float = ARDRONE_SAMPLE_TIME, step: float = 0.001,
-                            u_limit=(-1.0, 1.0), preset='ardrone2') -> BatchResult:
+def simulate_altitude_batch(
+    controller: Callable,
+    setpoint,
+    duration: float,
+    *,
+    plant: str = 'reduced2',
+    n: int | None = None,
+    Kg=NOMINAL_KG,
+    tau=NOMINAL_TAU,
+    payload=0.0,
+    payload_time=0.0,
+    actuator_delay=0.0,
+    sensor_delay=0.0,
+    z0=0.0,
+    noise_std=0.0,
+    seed: int = 0,
+    control_period: float = ARDRONE_SAMPLE_TIME,
+    step: float = 0.001,
+    u_limit=(-1.0, 1.0),
+    preset='ardrone2',
+) -> BatchResult:
     """Simulate N closed altitude loops for ``duration`` s; see the module docstring."""
     if plant not in PLANTS:
         raise ValueError(f'unknown plant {plant!r}; choose one of {PLANTS}')
@@ -88,12 +104,21 @@ def simulate_altitude_batch(controller: Callable, setpoint, duration: float, *, 
         raise ValueError('need duration > 0 and control_period >= step > 0')
     sp_const = None if callable(setpoint) else setpoint
     if n is None:
-        n = _run_count(Kg, tau, payload, payload_time, actuator_delay, sensor_delay, z0,
-                       *(() if sp_const is None else (sp_const,)))
+        n = _run_count(
+            Kg, tau, payload, payload_time, actuator_delay, sensor_delay, z0, *(() if sp_const is None else (sp_const,))
+        )
     Kg, tau, payload, payload_time, actuator_delay, sensor_delay, z = (
-        _per_run(v, n, name) for v, name in (
-            (Kg, 'Kg'), (tau, 'tau'), (payload, 'payload'), (payload_time, 'payload_time'),
-            (actuator_delay, 'actuator_delay'), (sensor_delay, 'sensor_delay'), (z0, 'z0')))
+        _per_run(v, n, name)
+        for v, name in (
+            (Kg, 'Kg'),
+            (tau, 'tau'),
+            (payload, 'payload'),
+            (payload_time, 'payload_time'),
+            (actuator_delay, 'actuator_delay'),
+            (sensor_delay, 'sensor_delay'),
+            (z0, 'z0'),
+        )
+    )
     if np.any(Kg <= 0) or np.any(tau <= 0) or np.any(payload < 0):
         raise ValueError('Kg and tau must be positive and payload >= 0')
     if np.any(actuator_delay < 0) or np.any(sensor_delay < 0):

@@ -37,14 +37,20 @@ import scipy.linalg
 from . import altitude_plants as plants
 from .flight_controller import Command, OnboardFlightController, wrap_angle
 from .payload import HangingPayload, PayloadSchedule
-from .quadrotor import (QuadrotorModel, hover_rotor_speed, hover_state, resolve_params,
-                        rotor_speeds_for_wrench, wrench_from_rotor_speeds)
+from .quadrotor import (
+    QuadrotorModel,
+    hover_rotor_speed,
+    hover_state,
+    resolve_params,
+    rotor_speeds_for_wrench,
+    wrench_from_rotor_speeds,
+)
 from .transport_delay import TransportDelay
 from robot_common.ardrone_interface import FlightState as FS
 
 MODELS = ('nonlinear', 'double_integrator', 'first_order', 'arx2', 'reduced2')
 FLIGHT_STATES = (FS.LANDED, FS.TAKING_OFF, FS.HOVERING, FS.FLYING, FS.LANDING, FS.EMERGENCY)  # the ones simulated
-BATTERY_FLIGHT_TIME = 900.0   # s of flight on a full battery ("about fifteen minutes", §5.2.2)
+BATTERY_FLIGHT_TIME = 900.0  # s of flight on a full battery ("about fifteen minutes", §5.2.2)
 BATTERY_IDLE_TIME = 3 * 3600.0
 _OBS_SIZE = 20  # pos3 vel3 bodyvel3 euler3 rates3 acc3 sonar1 thrust1
 
@@ -52,15 +58,15 @@ _OBS_SIZE = 20  # pos3 vel3 bodyvel3 euler3 rates3 acc3 sonar1 thrust1
 @dataclass
 class DroneObservation:
     time: float
-    position: tuple            # x, y, z [m]; z = altitude above ground
-    velocity: tuple            # world frame [m/s]
-    body_velocity: tuple       # body FLU [m/s]
-    euler: tuple               # roll, pitch, yaw [rad]
-    angular_velocity: tuple    # body FLU [rad/s]
+    position: tuple  # x, y, z [m]; z = altitude above ground
+    velocity: tuple  # world frame [m/s]
+    body_velocity: tuple  # body FLU [m/s]
+    euler: tuple  # roll, pitch, yaw [rad]
+    angular_velocity: tuple  # body FLU [rad/s]
     linear_acceleration: tuple  # body specific force [m/s²] (+g on z at rest)
-    sonar_altitude: float      # [m], through the sensor delay, with noise
+    sonar_altitude: float  # [m], through the sensor delay, with noise
     battery_percent: float
-    rotor_speeds: tuple        # [rad/s]
+    rotor_speeds: tuple  # [rad/s]
     flight_state: FS = FS.LANDED
     payload_mass: float = 0.0
 
@@ -70,18 +76,34 @@ def world_velocity(s):
     roll, pitch, yaw, u, v, w = s[3], s[4], s[5], s[6], s[7], s[8]
     sf, cf, st, ct = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
     sp, cp = math.sin(yaw), math.cos(yaw)
-    return (ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w,
-            ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w,
-            -st * u + sf * ct * v + cf * ct * w)
+    return (
+        ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w,
+        ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w,
+        -st * u + sf * ct * v + cf * ct * w,
+    )
 
 
 class DroneSimulator:
-    _x: np.ndarray   # state of the linear plant models, made by _setup_linear
+    _x: np.ndarray  # state of the linear plant models, made by _setup_linear
 
-    def __init__(self, preset='ardrone2', model='nonlinear', actuator_delay=0.0, sensor_delay=0.0,
-                 noise_std=0.0, seed=0, step=0.001, control_vz_max=1.0, euler_angle_max=0.21,
-                 control_yaw=1.75, control_period=0.005, takeoff_altitude=1.0, landing_speed=0.5,
-                 max_delay=10.0, gains=None):
+    def __init__(
+        self,
+        preset='ardrone2',
+        model='nonlinear',
+        actuator_delay=0.0,
+        sensor_delay=0.0,
+        noise_std=0.0,
+        seed=0,
+        step=0.001,
+        control_vz_max=1.0,
+        euler_angle_max=0.21,
+        control_yaw=1.75,
+        control_period=0.005,
+        takeoff_altitude=1.0,
+        landing_speed=0.5,
+        max_delay=10.0,
+        gains=None,
+    ):
         if model not in MODELS:
             raise ValueError(f'unknown model {model!r}; choose one of {MODELS}')
         if not (step > 0 and math.isfinite(step)):
@@ -99,8 +121,9 @@ class DroneSimulator:
         self.landing_speed = float(landing_speed)
         self.noise_std = float(noise_std)
         self.rng = np.random.default_rng(seed)
-        self.controller = OnboardFlightController(self.nominal, gains, euler_angle_max=euler_angle_max,
-                                                  control_vz_max=control_vz_max, control_yaw=control_yaw)
+        self.controller = OnboardFlightController(
+            self.nominal, gains, euler_angle_max=euler_angle_max, control_vz_max=control_vz_max, control_yaw=control_yaw
+        )
         self.body = QuadrotorModel(self.nominal)
         self.payload_mass = 0.0
         self.pendulum: HangingPayload | None = None
@@ -223,8 +246,11 @@ class DroneSimulator:
                 self.set_payload(kg)
             self._control(t)
             flying = self.flight_state not in (FS.LANDED, FS.EMERGENCY)
-            self.battery_percent = max(0.0, self.battery_percent - 100.0 * self.control_period / (
-                BATTERY_FLIGHT_TIME if flying else BATTERY_IDLE_TIME))
+            self.battery_percent = max(
+                0.0,
+                self.battery_percent
+                - 100.0 * self.control_period / (BATTERY_FLIGHT_TIME if flying else BATTERY_IDLE_TIME),
+            )
         if self.model == 'nonlinear':
             self._step_nonlinear()
         else:
@@ -331,7 +357,7 @@ class DroneSimulator:
         g = p.gravity
         if self.model == 'double_integrator':
             total = p.mass + dm
-            b = 8.0 * p.thrust_coefficient * hover_rotor_speed(p) / total   # (3.86) with m + Δm
+            b = 8.0 * p.thrust_coefficient * hover_rotor_speed(p) / total  # (3.86) with m + Δm
             A = np.array([[0.0, 1.0], [0.0, 0.0]])
             Bu = np.array([[0.0], [b]])
             Bd = np.array([[0.0], [-g * dm / total]])
@@ -355,7 +381,7 @@ class DroneSimulator:
             Dv = float((C @ Bu)[0, 0])
         n = A.shape[0]
         M = np.zeros((n + 2, n + 2))
-        M[:n, :n], M[:n, n:n + 1], M[:n, n + 1:n + 2] = A, Bu, Bd
+        M[:n, :n], M[:n, n : n + 1], M[:n, n + 1 : n + 2] = A, Bu, Bd
         E = scipy.linalg.expm(M * self.step)
         self._lin = dict(Ad=E[:n, :n], Bu=E[:n, n], Bd=E[:n, n + 1], C=C[0], Cv=Cv[0], Dv=Dv)
         self._lin_dv_d = float((C @ Bd)[0, 0]) if self.model != 'double_integrator' else 0.0
@@ -441,9 +467,11 @@ class DroneSimulator:
                 f = self._force
                 sf, cf, st, ct = math.sin(s[3]), math.cos(s[3]), math.sin(s[4]), math.cos(s[4])
                 sp, cp = math.sin(s[5]), math.cos(s[5])
-                fb = (ct * cp * f[0] + ct * sp * f[1] - st * f[2],
-                      (sf * st * cp - cf * sp) * f[0] + (sf * st * sp + cf * cp) * f[1] + sf * ct * f[2],
-                      (cf * st * cp + sf * sp) * f[0] + (cf * st * sp - sf * cp) * f[1] + cf * ct * f[2])
+                fb = (
+                    ct * cp * f[0] + ct * sp * f[1] - st * f[2],
+                    (sf * st * cp - cf * sp) * f[0] + (sf * st * sp + cf * cp) * f[1] + sf * ct * f[2],
+                    (cf * st * cp + sf * sp) * f[0] + (cf * st * sp - sf * cp) * f[1] + cf * ct * f[2],
+                )
                 acc = (fb[0] / m, fb[1] / m, (self._thrust + fb[2]) / m)
             vec = [s[0], s[1], s[2], *vel, s[6], s[7], s[8], s[3], s[4], s[5], s[9], s[10], s[11], *acc]
         else:
@@ -484,8 +512,16 @@ class DroneSimulator:
         if v is None:
             v = self._true_vector()
         return DroneObservation(
-            time=self.time, position=tuple(v[0:3]), velocity=tuple(v[3:6]), body_velocity=tuple(v[6:9]),
-            euler=tuple(v[9:12]), angular_velocity=tuple(v[12:15]), linear_acceleration=tuple(v[15:18]),
-            sonar_altitude=float(v[18]), battery_percent=self.battery_percent,
-            rotor_speeds=tuple(self.rotor_speeds), flight_state=self.flight_state,
-            payload_mass=self.payload_mass + (self.pendulum.mass if self.pendulum else 0.0))
+            time=self.time,
+            position=tuple(v[0:3]),
+            velocity=tuple(v[3:6]),
+            body_velocity=tuple(v[6:9]),
+            euler=tuple(v[9:12]),
+            angular_velocity=tuple(v[12:15]),
+            linear_acceleration=tuple(v[15:18]),
+            sonar_altitude=float(v[18]),
+            battery_percent=self.battery_percent,
+            rotor_speeds=tuple(self.rotor_speeds),
+            flight_state=self.flight_state,
+            payload_mass=self.payload_mass + (self.pendulum.mass if self.pendulum else 0.0),
+        )

@@ -28,15 +28,16 @@ from robot_common.angles import wrap_angle
 YAW_LEAD = 0.03  # rad, largest yaw reference lead over the actual yaw (anti-windup)
 
 
-
-def attitude_pd_torque(kp: float, kd: float, angle_ref: float, angle: float, rate: float,
-                       rate_ref: float = 0.0) -> float:
+def attitude_pd_torque(
+    kp: float, kd: float, angle_ref: float, angle: float, rate: float, rate_ref: float = 0.0
+) -> float:
     """(3.60)-(3.62): τ = K_P (angle* - angle) + K_D (rate* - rate)."""
     return kp * (angle_ref - angle) + kd * (rate_ref - rate)
 
 
-def altitude_pd_thrust(kp: float, kd: float, z_ref: float, z: float, vz: float, mass: float,
-                       gravity: float = 9.81) -> float:
+def altitude_pd_thrust(
+    kp: float, kd: float, z_ref: float, z: float, vz: float, mass: float, gravity: float = 9.81
+) -> float:
     """(3.63) with the feed-forward T_o = m g (3.64), z up: T = K_P (z* - z) - K_D ż + m g.
 
     The dissertation's z-down Simulink model uses negative gains (Tables 7.1/7.2: K_P = -100);
@@ -47,17 +48,23 @@ def altitude_pd_thrust(kp: float, kd: float, z_ref: float, z: float, vz: float, 
 
 @dataclass(frozen=True)
 class FlightControllerGains:
-    attitude_kp: tuple          # (roll, pitch, yaw) N m / rad
-    attitude_kd: tuple          # N m s / rad
-    position_kp: float = 0.1    # rad per m of position error, (3.73)
-    position_kd: float = 2.0    # s, K_Dxy of (3.73)
-    altitude_hold_gain: float = 1.5   # 1/s, vz_ref = k (z_hold - z) in hover / take-off
-    vz_gain: float = NOMINAL_KG       # Kg of (3.116)
+    attitude_kp: tuple  # (roll, pitch, yaw) N m / rad
+    attitude_kd: tuple  # N m s / rad
+    position_kp: float = 0.1  # rad per m of position error, (3.73)
+    position_kd: float = 2.0  # s, K_Dxy of (3.73)
+    altitude_hold_gain: float = 1.5  # 1/s, vz_ref = k (z_hold - z) in hover / take-off
+    vz_gain: float = NOMINAL_KG  # Kg of (3.116)
     vz_time_constant: float = NOMINAL_TAU  # τ of (3.116)
 
     @classmethod
-    def for_params(cls, params: QuadrotorParams, attitude_bandwidth: float = 25.0,
-                   yaw_bandwidth: float = 6.0, damping: float = 0.8, **kw) -> 'FlightControllerGains':
+    def for_params(
+        cls,
+        params: QuadrotorParams,
+        attitude_bandwidth: float = 25.0,
+        yaw_bandwidth: float = 6.0,
+        damping: float = 0.8,
+        **kw,
+    ) -> 'FlightControllerGains':
         """PD gains placing each attitude axis J s² + K_D s + K_P at ω_n, ζ."""
         jx, jy, jz = params.inertia
         wn = (attitude_bandwidth, attitude_bandwidth, yaw_bandwidth)
@@ -69,6 +76,7 @@ class FlightControllerGains:
 @dataclass
 class Command:
     """An AR.Drone-style command (see module docstring)."""
+
     tilt_forward: float = 0.0
     tilt_left: float = 0.0
     vertical_speed: float = 0.0
@@ -83,8 +91,14 @@ class OnboardFlightController:
     simulated vehicle but not these, so it acts as a disturbance, as on the real drone.
     """
 
-    def __init__(self, params: QuadrotorParams, gains: FlightControllerGains | None = None,
-                 euler_angle_max: float = 0.21, control_vz_max: float = 1.0, control_yaw: float = 1.75):
+    def __init__(
+        self,
+        params: QuadrotorParams,
+        gains: FlightControllerGains | None = None,
+        euler_angle_max: float = 0.21,
+        control_vz_max: float = 1.0,
+        control_yaw: float = 1.75,
+    ):
         self.params = params
         self.gains = gains or FlightControllerGains.for_params(params)
         self.euler_angle_max = euler_angle_max
@@ -163,8 +177,7 @@ class OnboardFlightController:
         return self.vertical_thrust(state, vz_ref), (tx, ty, tz)
 
 
-def altitude_pd_rotor_speed(kp: float, kd: float, z_ref: float, z: float, vz: float,
-                            hover_speed: float) -> float:
+def altitude_pd_rotor_speed(kp: float, kd: float, z_ref: float, z: float, vz: float, hover_speed: float) -> float:
     """(3.63) in the rotor-speed domain of the linearised model (3.85)-(3.87), z up.
 
     The feed-forward T_o = 4 a ω_o² (3.64) becomes the hover speed ω_o and the PD acts on the
@@ -182,15 +195,20 @@ def altitude_pd_rotor_speed(kp: float, kd: float, z_ref: float, z: float, vz: fl
 # built its Simulink blocks on these models (§5.1, §7.1.2), and sl_quadrotor's InitFcn reloads
 # this parameter set on every run. Thrust constant b = C_T ρ π r⁴ (T = b ω²), drag k = C_Q ρ π r⁵
 # with C_Q = C_T sqrt(C_T / 2).
-RVC_ROTOR_RADIUS = 0.165      # m
-RVC_AIR_DENSITY = 1.184       # kg/m³
+RVC_ROTOR_RADIUS = 0.165  # m
+RVC_AIR_DENSITY = 1.184  # kg/m³
 RVC_THRUST_COEFF_CT = 0.0048  # non-dimensional
 RVC_QUADROTOR = QuadrotorParams(
-    mass=4.0, inertia=(0.082, 0.082, 0.149), arm_length=0.315,
-    thrust_coefficient=RVC_THRUST_COEFF_CT * RVC_AIR_DENSITY * math.pi * RVC_ROTOR_RADIUS ** 4,
-    drag_coefficient=(RVC_THRUST_COEFF_CT * math.sqrt(RVC_THRUST_COEFF_CT / 2.0)
-                      * RVC_AIR_DENSITY * math.pi * RVC_ROTOR_RADIUS ** 5),
-    rotor_speed_min=0.0, rotor_speed_max=1000.0)
+    mass=4.0,
+    inertia=(0.082, 0.082, 0.149),
+    arm_length=0.315,
+    thrust_coefficient=RVC_THRUST_COEFF_CT * RVC_AIR_DENSITY * math.pi * RVC_ROTOR_RADIUS**4,
+    drag_coefficient=(
+        RVC_THRUST_COEFF_CT * math.sqrt(RVC_THRUST_COEFF_CT / 2.0) * RVC_AIR_DENSITY * math.pi * RVC_ROTOR_RADIUS**5
+    ),
+    rotor_speed_min=0.0,
+    rotor_speed_max=1000.0,
+)
 # Saturation blocks of that toolbox's "Control Mixer": every rotor speed in [700, 1000] rad/s
 # (ω_o = 861 rad/s for RVC_QUADROTOR).
 RVC_MIXER_LIMITS = (700.0, 1000.0)
@@ -201,10 +219,18 @@ TABLE_7_DURATION = 8.0
 TABLE_7_OUTPUT_PERIOD = 0.05
 
 
-def altitude_pd_step_response(params: QuadrotorParams, kp: float, kd_over_kp: float,
-                              z_ref: float = 4.0, duration: float = 8.0, step: float = 0.001,
-                              control_period: float = 0.001, domain: str = 'rotor_speed',
-                              mixer_limits: tuple | None = None, output_period: float | None = None):
+def altitude_pd_step_response(
+    params: QuadrotorParams,
+    kp: float,
+    kd_over_kp: float,
+    z_ref: float = 4.0,
+    duration: float = 8.0,
+    step: float = 0.001,
+    control_period: float = 0.001,
+    domain: str = 'rotor_speed',
+    mixer_limits: tuple | None = None,
+    output_period: float | None = None,
+):
     """Altitude step from the ground under the PD law (3.63), torques zero (Fig. 5.2 setup).
 
     Nonlinear 12-state model, RK4 at ``step``, per-rotor saturation of ``params``. The controller
@@ -219,8 +245,14 @@ def altitude_pd_step_response(params: QuadrotorParams, kp: float, kd_over_kp: fl
     ``output_period``, every ``output_period`` from t = 0 (initial sample included).
     """
     import numpy as np
-    from .quadrotor import (QuadrotorModel, hover_rotor_speed, hover_state, rotor_speeds_for_wrench,
-                            wrench_from_rotor_speeds)
+    from .quadrotor import (
+        QuadrotorModel,
+        hover_rotor_speed,
+        hover_state,
+        rotor_speeds_for_wrench,
+        wrench_from_rotor_speeds,
+    )
+
     if domain not in ('rotor_speed', 'thrust'):
         raise ValueError(f"domain must be 'rotor_speed' or 'thrust', got {domain!r}")
     if not (step > 0.0 and duration > 0.0 and control_period >= 0.0):
@@ -253,6 +285,7 @@ def altitude_pd_step_response(params: QuadrotorParams, kp: float, kd_over_kp: fl
     def continuous_rk4(s, dt):
         def f(x):
             return model.derivatives_wrench(x, *wrench(x))
+
         k1 = f(s)
         k2 = f([x + 0.5 * dt * k for x, k in zip(s, k1)])
         k3 = f([x + 0.5 * dt * k for x, k in zip(s, k2)])
@@ -295,6 +328,14 @@ def table_7_altitude_response(kp_dissertation: float, kd_over_kp: float):
     Returns (t, z) numpy arrays, z up, t = 0, 0.05, ..., 8 s.
     """
     return altitude_pd_step_response(
-        RVC_QUADROTOR, -kp_dissertation, kd_over_kp, z_ref=TABLE_7_SETPOINT,
-        duration=TABLE_7_DURATION, step=0.001, control_period=0.0, domain='rotor_speed',
-        mixer_limits=RVC_MIXER_LIMITS, output_period=TABLE_7_OUTPUT_PERIOD)
+        RVC_QUADROTOR,
+        -kp_dissertation,
+        kd_over_kp,
+        z_ref=TABLE_7_SETPOINT,
+        duration=TABLE_7_DURATION,
+        step=0.001,
+        control_period=0.0,
+        domain='rotor_speed',
+        mixer_limits=RVC_MIXER_LIMITS,
+        output_period=TABLE_7_OUTPUT_PERIOD,
+    )

@@ -27,8 +27,15 @@ import numpy as np
 from .range_sensors import RangeSensorArray
 from robot_common.robot_config import RobotConfig, load_robot_config
 from .transport_delay import TransportDelay
-from .unicycle import (encoder_count, integrate_unicycle, saturate_wheel_speeds, twist_from_wheel_speeds,
-                       wheel_speeds_from_twist, wrap_angle, wrap_encoder)
+from .unicycle import (
+    encoder_count,
+    integrate_unicycle,
+    saturate_wheel_speeds,
+    twist_from_wheel_speeds,
+    wheel_speeds_from_twist,
+    wrap_angle,
+    wrap_encoder,
+)
 from .world import World
 
 
@@ -36,12 +43,12 @@ from .world import World
 class GroundObservation:
     """What the robot's own sensors report, ``sensor_delay`` late."""
 
-    time: float                 # the time the observation refers to (t − sensor_delay)
-    pose: tuple                 # x, y [m], yaw [rad, wrapped to [-π, π)]
-    velocity: tuple             # v [m/s], ω [rad/s]
-    wheel_angles: tuple         # left, right [rad]
-    wheel_speeds: tuple         # left, right [rad/s]
-    encoder_counts: tuple       # left, right, unwrapped counts
+    time: float  # the time the observation refers to (t − sensor_delay)
+    pose: tuple  # x, y [m], yaw [rad, wrapped to [-π, π)]
+    velocity: tuple  # v [m/s], ω [rad/s]
+    wheel_angles: tuple  # left, right [rad]
+    wheel_speeds: tuple  # left, right [rad/s]
+    encoder_counts: tuple  # left, right, unwrapped counts
 
 
 _CONTACT_TOLERANCE = 1e-6  # m: a footprint this close to an edge counts as touching
@@ -50,10 +57,23 @@ _CONTACT_TOLERANCE = 1e-6  # m: a footprint this close to an edge counts as touc
 class GroundRobotSim:
     """The ground robot: kinematics, limits, encoders, collisions and range sensors."""
 
-    def __init__(self, world: World | None = None, config: RobotConfig | None = None, start=(0.0, 0.0, 0.0),
-                 actuator_delay: float = 0.0, sensor_delay: float = 0.0, noise_std: float = 0.0,
-                 seed: int = 0, step: float = 0.001, *, slip: float = 0.0, noise_period: float = 0.1,
-                 sensor_noise: bool = True, max_delay: float = 10.0, start_time: float = 0.0):
+    def __init__(
+        self,
+        world: World | None = None,
+        config: RobotConfig | None = None,
+        start=(0.0, 0.0, 0.0),
+        actuator_delay: float = 0.0,
+        sensor_delay: float = 0.0,
+        noise_std: float = 0.0,
+        seed: int = 0,
+        step: float = 0.001,
+        *,
+        slip: float = 0.0,
+        noise_period: float = 0.1,
+        sensor_noise: bool = True,
+        max_delay: float = 10.0,
+        start_time: float = 0.0,
+    ):
         """``noise_std``: standard deviation of the relative wheel ground-speed error (slip
         variation), redrawn every ``noise_period`` s; ``slip``: constant fraction of wheel speed
         lost at the ground; ``sensor_noise``: add each range sensor's configured noise."""
@@ -61,8 +81,12 @@ class GroundRobotSim:
         self.config = config if config is not None else load_robot_config()
         if not (math.isfinite(step) and step > 0):
             raise ValueError(f'step must be positive, got {step}')
-        for name, value in (('actuator_delay', actuator_delay), ('sensor_delay', sensor_delay),
-                            ('noise_std', noise_std), ('noise_period', noise_period)):
+        for name, value in (
+            ('actuator_delay', actuator_delay),
+            ('sensor_delay', sensor_delay),
+            ('noise_std', noise_std),
+            ('noise_period', noise_period),
+        ):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be finite and >= 0, got {value}')
         if not (math.isfinite(slip) and 0.0 <= slip < 1.0):
@@ -75,8 +99,9 @@ class GroundRobotSim:
         self.noise_period = float(noise_period)
         motion_seed, sensor_seed = np.random.SeedSequence(seed).spawn(2)
         self._motion_rng = np.random.default_rng(motion_seed)
-        self.sensors = RangeSensorArray(self.config.sensors, self.world,
-                                        rng=np.random.default_rng(sensor_seed) if sensor_noise else None)
+        self.sensors = RangeSensorArray(
+            self.config.sensors, self.world, rng=np.random.default_rng(sensor_seed) if sensor_noise else None
+        )
 
         self._time = float(start_time)
         self._x, self._y, self._yaw = (float(v) for v in start)  # yaw kept unwrapped
@@ -170,8 +195,9 @@ class GroundRobotSim:
             noise = self._motion_rng.standard_normal(2) * self.noise_std
             self._ground_factor = (1.0 - self.slip + float(noise[0]), 1.0 - self.slip + float(noise[1]))
             self._next_noise = t + self.noise_period
-        v, omega = twist_from_wheel_speeds(speeds[0] * self._ground_factor[0], speeds[1] * self._ground_factor[1],
-                                           self._r, self._L)
+        v, omega = twist_from_wheel_speeds(
+            speeds[0] * self._ground_factor[0], speeds[1] * self._ground_factor[1], self._r, self._L
+        )
         x, y, yaw = integrate_unicycle((self._x, self._y, self._yaw), v, omega, h)
         fraction = self._admit(x, y)
         if fraction == 1.0:
@@ -221,8 +247,19 @@ class GroundRobotSim:
         return fraction
 
     def _state_vector(self) -> np.ndarray:
-        return np.array([self._x, self._y, self._yaw, self._v, self._omega,
-                         self._angle[0], self._angle[1], self._speed[0], self._speed[1]])
+        return np.array(
+            [
+                self._x,
+                self._y,
+                self._yaw,
+                self._v,
+                self._omega,
+                self._angle[0],
+                self._angle[1],
+                self._speed[0],
+                self._speed[1],
+            ]
+        )
 
     # ------------------------------------------------------------------ true state (now)
     @property
@@ -287,7 +324,8 @@ class GroundRobotSim:
             velocity=(float(s[3]), float(s[4])),
             wheel_angles=(float(s[5]), float(s[6])),
             wheel_speeds=(float(s[7]), float(s[8])),
-            encoder_counts=(encoder_count(float(s[5]), n), encoder_count(float(s[6]), n)))
+            encoder_counts=(encoder_count(float(s[5]), n), encoder_count(float(s[6]), n)),
+        )
 
     def range_readings(self) -> dict:
         """frame_id → range [m] at the pose of ``t − sensor_delay`` (REP 117 special values)."""

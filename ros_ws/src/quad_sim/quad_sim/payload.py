@@ -46,15 +46,15 @@ class PayloadSchedule:
 
 @dataclass
 class HangingPayload:
-    mass: float = 0.1      # kg (Case 2: 100 g)
-    length: float = 0.45   # m  (Case 2: about 45 cm of rope)
-    damping: float = 0.0   # 1/s, relative velocity damping of the swing (air drag), optional
+    mass: float = 0.1  # kg (Case 2: 100 g)
+    length: float = 0.45  # m  (Case 2: about 45 cm of rope)
+    damping: float = 0.0  # 1/s, relative velocity damping of the swing (air drag), optional
     baumgarte: float = 20.0  # 1/s, constraint stabilisation
 
     def __post_init__(self):
         if not (self.mass > 0 and self.length > 0):
             raise ValueError('hanging payload needs mass > 0 and length > 0')
-        self.r = [0.0, 0.0, -self.length]   # hanging straight down
+        self.r = [0.0, 0.0, -self.length]  # hanging straight down
         self.rdot = [0.0, 0.0, 0.0]
 
     def deflect(self, angle_x: float = 0.0, angle_y: float = 0.0):

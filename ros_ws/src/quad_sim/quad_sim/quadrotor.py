@@ -53,8 +53,14 @@ class QuadrotorParams:
     gravity: float = 9.81
 
     def __post_init__(self):
-        values = (self.mass, *self.inertia, self.arm_length, self.thrust_coefficient,
-                  self.drag_coefficient, self.gravity)
+        values = (
+            self.mass,
+            *self.inertia,
+            self.arm_length,
+            self.thrust_coefficient,
+            self.drag_coefficient,
+            self.gravity,
+        )
         if len(self.inertia) != 3 or not all(math.isfinite(v) and v > 0 for v in values):
             raise ValueError(f'quadrotor parameters must be finite and positive: {self}')
         if not (0.0 <= self.rotor_speed_min < self.rotor_speed_max):
@@ -66,7 +72,7 @@ class QuadrotorParams:
 
     @property
     def max_thrust(self) -> float:
-        return 4.0 * self.thrust_coefficient * self.rotor_speed_max ** 2
+        return 4.0 * self.thrust_coefficient * self.rotor_speed_max**2
 
     def with_payload(self, added_mass: float) -> 'QuadrotorParams':
         """Parameters with a rigidly attached payload (Case 1/3 of §5.6.2).
@@ -96,15 +102,25 @@ PRESETS = {
     # The dissertation's simulation quadrotor ("Physical Constants"): m_q, J, d_q, a, b.
     # Rotor limit: not stated; 450 rad/s gives T_max = 2.38·m g, a common quadrotor margin.
     'dissertation_sim': QuadrotorParams(
-        mass=1.5, inertia=(0.0125, 0.0125, 0.0287), arm_length=0.2319,
-        thrust_coefficient=4.3248e-5, drag_coefficient=5.9693e-8,
-        rotor_speed_min=0.0, rotor_speed_max=450.0),
+        mass=1.5,
+        inertia=(0.0125, 0.0125, 0.0287),
+        arm_length=0.2319,
+        thrust_coefficient=4.3248e-5,
+        drag_coefficient=5.9693e-8,
+        rotor_speed_min=0.0,
+        rotor_speed_max=450.0,
+    ),
     # AR.Drone 2.0 with indoor hull: m_ar = 0.453 kg, rotor speed up to 250 rad/s (§3.2.3.5.4),
     # the same thrust constant a (it reproduces B = 4 sqrt(g a / m) = 0.1224 behind Table 7.3).
     'ardrone2': QuadrotorParams(
-        mass=0.453, inertia=_ardrone2_inertia(), arm_length=ARDRONE2_ARM_LENGTH,
-        thrust_coefficient=4.3248e-5, drag_coefficient=5.9693e-8,
-        rotor_speed_min=0.0, rotor_speed_max=250.0),
+        mass=0.453,
+        inertia=_ardrone2_inertia(),
+        arm_length=ARDRONE2_ARM_LENGTH,
+        thrust_coefficient=4.3248e-5,
+        drag_coefficient=5.9693e-8,
+        rotor_speed_min=0.0,
+        rotor_speed_max=250.0,
+    ),
 }
 
 
@@ -126,20 +142,14 @@ def hover_rotor_speed(params: QuadrotorParams) -> float:
 def mixer_matrix(params: QuadrotorParams) -> np.ndarray:
     """C of (3.55): (T, τx, τy, τz)_FRD = C (ω1², ω2², ω3², ω4²)."""
     a, b, d = params.thrust_coefficient, params.drag_coefficient, params.arm_length
-    return np.array([[a, a, a, a],
-                     [0.0, -a * d, 0.0, a * d],
-                     [a * d, 0.0, -a * d, 0.0],
-                     [-b, b, -b, b]])
+    return np.array([[a, a, a, a], [0.0, -a * d, 0.0, a * d], [a * d, 0.0, -a * d, 0.0], [-b, b, -b, b]])
 
 
 def inverse_mixer_matrix(params: QuadrotorParams) -> np.ndarray:
     """C⁻¹ of (3.54), in closed form: ω² = C⁻¹ (T, τx, τy, τz)_FRD."""
     a, b, d = params.thrust_coefficient, params.drag_coefficient, params.arm_length
     t, r, y = 1.0 / (4.0 * a), 1.0 / (2.0 * a * d), 1.0 / (4.0 * b)
-    return np.array([[t, 0.0, r, -y],
-                     [t, -r, 0.0, y],
-                     [t, 0.0, -r, -y],
-                     [t, r, 0.0, y]])
+    return np.array([[t, 0.0, r, -y], [t, -r, 0.0, y], [t, 0.0, -r, -y], [t, r, 0.0, y]])
 
 
 def frd_to_flu_torque(tx: float, ty: float, tz: float) -> tuple:
@@ -205,9 +215,13 @@ def rotation_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     sf, cf = math.sin(roll), math.cos(roll)
     st, ct = math.sin(pitch), math.cos(pitch)
     sp, cp = math.sin(yaw), math.cos(yaw)
-    return np.array([[ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
-                     [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
-                     [-st, sf * ct, cf * ct]])
+    return np.array(
+        [
+            [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
+            [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
+            [-st, sf * ct, cf * ct],
+        ]
+    )
 
 
 def euler_rate_matrix(roll: float, pitch: float) -> np.ndarray:
@@ -238,8 +252,7 @@ class QuadrotorModel:
     def derivatives(self, state, rotor_speeds, external_force_world=(0.0, 0.0, 0.0)):
         """ẋ for rotor speeds ω1..ω4 [rad/s] (saturated) and an optional world-frame force [N]."""
         thrust, tx, ty, tz = wrench_from_rotor_speeds(self._params, rotor_speeds)
-        return self.derivatives_wrench([float(s) for s in state], thrust, (tx, ty, tz),
-                                       external_force_world)
+        return self.derivatives_wrench([float(s) for s in state], thrust, (tx, ty, tz), external_force_world)
 
     def derivatives_wrench(self, s, thrust, torque, force=(0.0, 0.0, 0.0)):
         """ẋ for a body thrust [N], FLU body torque [N m] and a world-frame external force [N]."""
@@ -265,16 +278,16 @@ class QuadrotorModel:
         tt = st / ct
         tx, ty, tz = torque
         return [
-            r00 * u + r01 * v + r02 * w,                      # (3.56)/(3.57)
+            r00 * u + r01 * v + r02 * w,  # (3.56)/(3.57)
             r10 * u + r11 * v + r12 * w,
             r20 * u + r21 * v + r22 * w,
-            p + (sf * q + cf * r) * tt,                        # (3.58)
+            p + (sf * q + cf * r) * tt,  # (3.58)
             cf * q - sf * r,
             (sf * q + cf * r) / ct,
-            r * v - q * w + fbx,                               # (3.44): -ω×v + forces/m
+            r * v - q * w + fbx,  # (3.44): -ω×v + forces/m
             p * w - r * u + fby,
             q * u - p * v + fbz,
-            (tx - (jz - jy) * q * r) / jx,                     # J ω̇ = τ - ω×Jω
+            (tx - (jz - jy) * q * r) / jx,  # J ω̇ = τ - ω×Jω
             (ty - (jx - jz) * p * r) / jy,
             (tz - (jy - jx) * p * q) / jz,
         ]

@@ -35,8 +35,7 @@ def rays_for(field_of_view: float, spacing: float = RAY_SPACING) -> int:
 class RangeSensorArray:
     """All range sensors of a robot against one world."""
 
-    def __init__(self, specs, world: World, rng: np.random.Generator | None = None,
-                 ray_spacing: float = RAY_SPACING):
+    def __init__(self, specs, world: World, rng: np.random.Generator | None = None, ray_spacing: float = RAY_SPACING):
         self.specs: tuple[RangeSensorSpec, ...] = tuple(specs)
         self.world = world
         self.rng = rng

@@ -42,12 +42,12 @@ def integrate_unicycle(pose, v: float, omega: float, dt: float):
     return x + chord * math.cos(heading), y + chord * math.sin(heading), yaw + dyaw
 
 
-def integrate_differential_drive(pose, left: float, right: float, wheel_radius: float,
-                                 wheel_separation: float, dt: float):
+def integrate_differential_drive(
+    pose, left: float, right: float, wheel_radius: float, wheel_separation: float, dt: float
+):
     """(3.1) for constant wheel speeds over ``dt`` (exact arc, via the mapping (3.3))."""
     v, omega = twist_from_wheel_speeds(left, right, wheel_radius, wheel_separation)
     return integrate_unicycle(pose, v, omega, dt)
-
 
 
 def saturate_wheel_speeds(left: float, right: float, max_speed: float):

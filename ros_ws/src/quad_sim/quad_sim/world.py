@@ -72,8 +72,11 @@ class World:
         with np.errstate(divide='ignore', invalid='ignore'):
             # x per unit y along each edge; horizontal edges never straddle a point, so 0 is safe
             self._slope = np.where(rise != 0, (self._poly_b[:, 0] - self._poly_a[:, 0]) / rise, 0.0)
-        self._poly_starts = np.concatenate([[0], np.cumsum([len(p) for p in self.obstacles])[:-1]]).astype(int) \
-            if self.obstacles else np.zeros(0, dtype=int)
+        self._poly_starts = (
+            np.concatenate([[0], np.cumsum([len(p) for p in self.obstacles])[:-1]]).astype(int)
+            if self.obstacles
+            else np.zeros(0, dtype=int)
+        )
 
     # ------------------------------------------------------------------ construction from files
     @classmethod
@@ -113,8 +116,7 @@ class World:
     def ray_cast_many(self, x, y, angle, max_range) -> np.ndarray:
         """Distances along many rays (arrays broadcast together); ``inf`` where nothing is hit
         within ``max_range``."""
-        x, y, angle, max_range = np.broadcast_arrays(*(np.asarray(v, dtype=float)
-                                                       for v in (x, y, angle, max_range)))
+        x, y, angle, max_range = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, angle, max_range)))
         shape = x.shape
         px, py = x.reshape(-1, 1), y.reshape(-1, 1)
         ux, uy = np.cos(angle).reshape(-1, 1), np.sin(angle).reshape(-1, 1)
@@ -219,8 +221,10 @@ def _polygon(vertices, index) -> np.ndarray:
     crossing = self_intersection(poly)
     if crossing is not None:
         i, j = crossing
-        raise ValueError(f'obstacle {index}: polygon is self-intersecting (edge {i} from vertex {i} '
-                         f'meets edge {j} from vertex {j}); list the vertices in order around the boundary')
+        raise ValueError(
+            f'obstacle {index}: polygon is self-intersecting (edge {i} from vertex {i} '
+            f'meets edge {j} from vertex {j}); list the vertices in order around the boundary'
+        )
     return poly
 
 
@@ -266,6 +270,7 @@ def self_intersection(poly: np.ndarray) -> tuple[int, int] | None:
     def orient(origin, direction, point):
         value = _cross(direction[:, 0], direction[:, 1], point[:, 0] - origin[:, 0], point[:, 1] - origin[:, 1])
         return np.where(np.abs(value) <= eps, 0.0, np.sign(value))
+
     o1, o2 = orient(q1, s, p1), orient(q1, s, p1 + r)
     o3, o4 = orient(p1, r, q1), orient(p1, r, q1 + s)
     meet = (o1 * o2 <= 0) & (o3 * o4 <= 0)
@@ -287,6 +292,7 @@ def worlds_directory() -> Path:
     """The directory of the world files shipped with quad_sim (installed share dir, else source)."""
     try:
         from ament_index_python.packages import get_package_share_directory
+
         path = Path(get_package_share_directory('quad_sim')) / 'worlds'
         if path.is_dir():
             return path

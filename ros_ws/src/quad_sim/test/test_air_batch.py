@@ -17,18 +17,24 @@ def test_table_7_9_delay_sweep_first_order_p_control():
     """Table 7.9: first-order plant (K = 1), P control K_p = 1.31 with the ±1 m/s vertical-speed
     saturation, 1 m step, T_d = K·T_s swept. Dissertation: M_o / t_p per row below."""
     rows = [  # (Td, Mo %, tp s) from Table 7.9
-        (0.325, 0.419, 2.340), (0.364, 2.067, 2.080), (0.368, 2.298, 2.080), (0.371, 2.429, 2.080)]
+        (0.325, 0.419, 2.340),
+        (0.364, 2.067, 2.080),
+        (0.368, 2.298, 2.080),
+        (0.371, 2.429, 2.080),
+    ]
     td = np.array([r[0] for r in rows])
-    res = simulate_altitude_batch(p_controller(1.31), 1.0, 6.0, plant='first_order', Kg=1.0,
-                                  actuator_delay=td, control_period=0.001)
+    res = simulate_altitude_batch(
+        p_controller(1.31), 1.0, 6.0, plant='first_order', Kg=1.0, actuator_delay=td, control_period=0.001
+    )
     assert res.altitude.shape == (4, 6000)
     for i, (_, mo, tp) in enumerate(rows):
         info = control.step_info(res.altitude[i], T=res.time, yfinal=1.0)
         assert info['Overshoot'] == pytest.approx(mo, abs=0.05)
         assert info['PeakTime'] == pytest.approx(tp, abs=0.03)
     # and Td = 4 Ts = 0.26 s gives no overshoot (Table 7.9, first row)
-    res = simulate_altitude_batch(p_controller(1.31), 1.0, 6.0, plant='first_order', Kg=1.0,
-                                  actuator_delay=0.26, control_period=0.001)
+    res = simulate_altitude_batch(
+        p_controller(1.31), 1.0, 6.0, plant='first_order', Kg=1.0, actuator_delay=0.26, control_period=0.001
+    )
     assert control.step_info(res.altitude[0], T=res.time, yfinal=1.0)['Overshoot'] < 0.01
 
 
@@ -59,7 +65,7 @@ def test_nonlinear_vertical_batch_agrees_with_the_drone_simulator():
         sim.set_command(0, 0, max(-1.0, min(1.0, kp * (2.0 - z))), 0)
         sim.advance(0.065)
     res = simulate_altitude_batch(p_controller(kp), 2.0, 6.0, plant='nonlinear', z0=zs[0])
-    assert np.max(np.abs(res.altitude[0, :len(zs)] - np.array(zs))) < 0.01
+    assert np.max(np.abs(res.altitude[0, : len(zs)] - np.array(zs))) < 0.01
     assert res.altitude[0, -1] == pytest.approx(2.0, abs=0.01)
 
 
@@ -68,24 +74,25 @@ def test_payload_gives_the_predicted_steady_state_error():
     e = τ g Δm / (m Kg K_p)."""
     kp = 1.31
     payload = np.array([0.0, 0.05, 0.1, 0.2])
-    res = simulate_altitude_batch(p_controller(kp), 1.0, 8.0, plant='reduced2', payload=payload,
-                                  payload_time=0.0)
+    res = simulate_altitude_batch(p_controller(kp), 1.0, 8.0, plant='reduced2', payload=payload, payload_time=0.0)
     expected = NOMINAL_TAU * 9.81 * payload / (0.453 * NOMINAL_KG * kp)
     assert np.allclose(1.0 - res.altitude[:, -1], expected, atol=1e-3)
     nonlinear = simulate_altitude_batch(p_controller(kp), 1.0, 8.0, plant='nonlinear', payload=payload)
-    assert np.all(np.diff(1.0 - nonlinear.altitude[:, -1]) > 0)   # heavier → larger sag
+    assert np.all(np.diff(1.0 - nonlinear.altitude[:, -1]) > 0)  # heavier → larger sag
 
 
 def test_sensor_delay_shifts_the_measurement_exactly():
-    res = simulate_altitude_batch(proportional_velocity_controller(2.0, 0.3), 1.0, 5.0, plant='reduced2',
-                                  sensor_delay=np.array([0.0, 0.13]))
+    res = simulate_altitude_batch(
+        proportional_velocity_controller(2.0, 0.3), 1.0, 5.0, plant='reduced2', sensor_delay=np.array([0.0, 0.13])
+    )
     assert np.allclose(res.measured[0], res.altitude[0])
-    assert np.allclose(res.measured[1, 2:], res.altitude[1, :-2], atol=1e-12)   # 0.13 s = 2 T_s
+    assert np.allclose(res.measured[1, 2:], res.altitude[1, :-2], atol=1e-12)  # 0.13 s = 2 T_s
 
 
 def test_setpoint_callable_noise_and_determinism():
     def setpoint(t):
         return np.full(5, 1.0 if t < 2.0 else 2.0)
+
     a = simulate_altitude_batch(p_controller(1.0), setpoint, 3.0, n=5, noise_std=0.01, seed=4)
     b = simulate_altitude_batch(p_controller(1.0), setpoint, 3.0, n=5, noise_std=0.01, seed=4)
     c = simulate_altitude_batch(p_controller(1.0), setpoint, 3.0, n=5, noise_std=0.01, seed=5)

@@ -24,7 +24,7 @@ def _hovering(model='nonlinear', **kw):
 def test_takeoff_climbs_to_one_metre_and_land_lands(model):
     sim = DroneSimulator(model=model)
     assert sim.flight_state == FlightState.LANDED
-    sim.set_command(0, 0, 1.0, 0)   # ignored on the ground
+    sim.set_command(0, 0, 1.0, 0)  # ignored on the ground
     sim.advance(1.0)
     assert sim.observation().position[2] == 0.0
     sim.takeoff()
@@ -70,7 +70,7 @@ def test_vertical_speed_command_to_altitude_fits_kg_over_tau_s2_plus_s(model):
     kg, tau = fit.x
     assert kg == pytest.approx(NOMINAL_KG, rel=0.02)
     assert tau == pytest.approx(NOMINAL_TAU, rel=0.04)
-    assert np.sqrt(np.mean(fit.fun ** 2)) < 0.005
+    assert np.sqrt(np.mean(fit.fun**2)) < 0.005
 
 
 def _vz_step_onset(actuator_delay=0.0, sensor_delay=0.0, field='position'):
@@ -117,26 +117,28 @@ def test_delays_change_at_run_time():
 def test_tilt_fractions_yaw_rate_and_hover_hold_rep103():
     sim = _hovering()
     x0, y0, _ = sim.observation().position
-    sim.set_command(0.5, 0.0, 0.0, 0.0)       # half of euler_angle_max, nose down → +x
+    sim.set_command(0.5, 0.0, 0.0, 0.0)  # half of euler_angle_max, nose down → +x
     sim.advance(1.0)
     obs = sim.observation()
     assert obs.euler[1] == pytest.approx(0.5 * 0.21, abs=0.01)
     assert obs.velocity[0] > 0.5 and obs.position[0] > x0 + 0.2
     assert obs.position[2] == pytest.approx(1.0, abs=0.05)
-    sim.set_command(0.0, 0.5, 0.0, 0.0)       # tilt left → +y, roll right-side-up (negative)
+    sim.set_command(0.0, 0.5, 0.0, 0.0)  # tilt left → +y, roll right-side-up (negative)
     sim.advance(1.0)
     obs = sim.observation()
     assert obs.euler[0] == pytest.approx(-0.5 * 0.21, abs=0.01) and obs.velocity[1] > 0.5
-    sim.hover()                               # all-zero: stop and hold position
+    sim.hover()  # all-zero: stop and hold position
     sim.advance(6.0)
     held = sim.observation()
     assert sim.flight_state == FlightState.HOVERING
     assert np.hypot(*held.velocity[:2]) < 0.05
     sim.advance(2.0)
-    assert np.hypot(held.position[0] - sim.observation().position[0],
-                    held.position[1] - sim.observation().position[1]) < 0.05
+    assert (
+        np.hypot(held.position[0] - sim.observation().position[0], held.position[1] - sim.observation().position[1])
+        < 0.05
+    )
     yaw0 = sim.observation().euler[2]
-    sim.set_command(0, 0, 0, 0.5)             # counter-clockwise yaw rate (torque-limited build-up)
+    sim.set_command(0, 0, 0, 0.5)  # counter-clockwise yaw rate (torque-limited build-up)
     sim.advance(2.0)
     obs = sim.observation()
     assert sim.flight_state == FlightState.FLYING
@@ -146,7 +148,7 @@ def test_tilt_fractions_yaw_rate_and_hover_hold_rep103():
 
 def test_commands_are_clamped_and_nan_rejected():
     sim = _hovering()
-    sim.set_command(0, 0, 5.0, 0)             # beyond control_vz_max = 1 m/s
+    sim.set_command(0, 0, 5.0, 0)  # beyond control_vz_max = 1 m/s
     sim.advance(1.5)
     assert sim.observation().velocity[2] == pytest.approx(NOMINAL_KG * 1.0, abs=0.02)
     with pytest.raises(ValueError):
@@ -231,6 +233,7 @@ def test_noise_is_seeded_and_deterministic():
             sim.advance(0.01)
             out.append(sim.observation().sonar_altitude)
         return np.array(out)
+
     a, b, c = run(1), run(1), run(2)
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
@@ -255,7 +258,7 @@ def test_emergency_in_the_air_falls_ballistically_for_linear_models(model):
     sim.toggle_emergency()
     sim.advance(0.3)
     obs = sim.observation()
-    assert obs.position[2] == pytest.approx(1.0 - 0.5 * 9.81 * 0.3 ** 2, abs=0.03)
+    assert obs.position[2] == pytest.approx(1.0 - 0.5 * 9.81 * 0.3**2, abs=0.03)
     assert obs.velocity[2] == pytest.approx(-9.81 * 0.3, abs=0.1)
     sim.advance(1.0)
     assert sim.observation().position[2] == 0.0 and sim.observation().velocity[2] == 0.0

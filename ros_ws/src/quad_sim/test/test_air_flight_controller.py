@@ -25,16 +25,17 @@ def _fly(controller, state, command, seconds, params=PRESETS['ardrone2'], period
 def test_pd_laws_and_feed_forward():
     assert attitude_pd_torque(2.0, 0.5, 0.1, 0.0, 0.2) == pytest.approx(2.0 * 0.1 - 0.5 * 0.2)
     p = PRESETS['dissertation_sim']
-    assert altitude_pd_thrust(10.0, 5.0, 1.0, 1.0, 0.0, p.mass) == pytest.approx(4 * p.thrust_coefficient * (
-        math.sqrt(p.mass * 9.81 / (4 * p.thrust_coefficient))) ** 2)   # (3.64) at the set point
+    assert altitude_pd_thrust(10.0, 5.0, 1.0, 1.0, 0.0, p.mass) == pytest.approx(
+        4 * p.thrust_coefficient * (math.sqrt(p.mass * 9.81 / (4 * p.thrust_coefficient))) ** 2
+    )  # (3.64) at the set point
 
 
 def test_attitude_pd_tracks_a_tilt_reference():
     c = OnboardFlightController(PRESETS['ardrone2'])
     s = _fly(c, hover_state(2.0), Command(tilt_forward=1.0, hover=False), 0.4)
-    assert s[4] == pytest.approx(0.21, abs=0.01) and abs(s[3]) < 1e-6   # pitch at euler_angle_max
+    assert s[4] == pytest.approx(0.21, abs=0.01) and abs(s[3]) < 1e-6  # pitch at euler_angle_max
     s = _fly(c, hover_state(2.0), Command(tilt_left=-0.5, hover=False), 0.4)
-    assert s[3] == pytest.approx(0.105, abs=0.01)                      # tilt right → +roll
+    assert s[3] == pytest.approx(0.105, abs=0.01)  # tilt right → +roll
 
 
 def test_position_pd_brings_the_vehicle_to_the_hold_point():

@@ -47,7 +47,7 @@ def test_interface_takeoff_hover_land(launcher, probe):
     o = odom.wait(1)[-1]
     assert (o.header.frame_id, o.child_frame_id) == ('odom', 'base_link')
     assert imu.header.frame_id == 'base_link'
-    assert imu.linear_acceleration.z == pytest.approx(9.81, abs=0.01)   # specific force at rest
+    assert imu.linear_acceleration.z == pytest.approx(9.81, abs=0.01)  # specific force at rest
     assert imu.orientation.w == pytest.approx(1.0)
     assert 0.99 < battery.percentage <= 1.0 and battery.present
 
@@ -61,12 +61,12 @@ def test_interface_takeoff_hover_land(launcher, probe):
 
     cmd = probe.publisher(Twist, 'cmd_vel')
     probe.wait_for_subscribers(cmd)
-    for _ in range(10):                       # climb at 0.5 · control_vz_max = 0.35 m/s for ~1 s
+    for _ in range(10):  # climb at 0.5 · control_vz_max = 0.35 m/s for ~1 s
         cmd.publish(_twist(z=0.5))
         time.sleep(0.1)
     states.wait(1, 5.0, lambda m: m.label == 'flying')
     assert odom.snapshot()[-1].pose.pose.position.z > 1.2
-    cmd.publish(_twist())                     # all-zero → hover
+    cmd.publish(_twist())  # all-zero → hover
     states.wait(2, 5.0, lambda m: m.label == 'hovering')
 
     payload = probe.publisher(Float64, 'payload')
@@ -80,7 +80,7 @@ def test_interface_takeoff_hover_land(launcher, probe):
     states.wait(1, 10.0, lambda m: m.label == 'landed')
     probe.wait_until(lambda: sonar.snapshot()[-1].range == 0.0, 3.0, 'sonar on the ground')
 
-    reset = probe.publisher(Empty, 'reset')          # reset toggles the emergency state
+    reset = probe.publisher(Empty, 'reset')  # reset toggles the emergency state
     probe.wait_for_subscribers(reset)
     reset.publish(Empty())
     states.wait(1, 5.0, lambda m: m.label == 'emergency')
@@ -125,7 +125,7 @@ def _onset_after_command(probe, cmd, sonar, settle=1.5):
 def test_actuator_delay_is_measurable_through_ros(launcher, probe):
     """Same node, two vz steps: without delay, then with actuator_delay = 0.4 s set at run time.
     The response onset moves by Td within one sample period (1/rate = 65 ms)."""
-    proc = launcher.run('quad_sim', 'quad_sim_node')   # default rate: 1/0.065 s
+    proc = launcher.run('quad_sim', 'quad_sim_node')  # default rate: 1/0.065 s
     proc.wait_for_output('ready', timeout=20)
     states = probe.subscribe(FlightState, 'state')
     sonar = probe.subscribe(Range, 'sonar_height')
@@ -133,7 +133,7 @@ def test_actuator_delay_is_measurable_through_ros(launcher, probe):
     _takeoff_and_hover(probe, states)
     probe.wait_for_subscribers(cmd)
     base = _onset_after_command(probe, cmd, sonar)
-    cmd.publish(_twist())          # hover (holds the new altitude)
+    cmd.publish(_twist())  # hover (holds the new altitude)
     _set_parameter(probe, 'actuator_delay', 0.4)
     proc.wait_for_output('actuator_delay set to 0.4', timeout=5)
     delayed = _onset_after_command(probe, cmd, sonar, settle=2.0)
@@ -149,9 +149,17 @@ def test_sim_time_mode_drives_a_use_sim_time_node(launcher, ros_domain):
     sim_probe = Probe(ros_domain, name='sim_time_probe', use_sim_time=True)
     try:
         config = Path(__file__).resolve().parents[1] / 'config' / 'quad_sim.yaml'
-        proc = launcher.run('quad_sim', 'quad_sim_node', ros_args=['--params-file', str(config)],
-                            params={'real_time_factor': 3.0, 'use_sim_time': True,
-                                    'payload_schedule': [1.0, 0.05], 'hanging_payload': [0.1, 0.45]})
+        proc = launcher.run(
+            'quad_sim',
+            'quad_sim_node',
+            ros_args=['--params-file', str(config)],
+            params={
+                'real_time_factor': 3.0,
+                'use_sim_time': True,
+                'payload_schedule': [1.0, 0.05],
+                'hanging_payload': [0.1, 0.45],
+            },
+        )
         proc.wait_for_output('ready', timeout=20)
         diagnostics = sim_probe.subscribe(DiagnosticArray, '/diagnostics')
         clock = sim_probe.subscribe(Clock, '/clock', qos=10)
@@ -166,12 +174,17 @@ def test_sim_time_mode_drives_a_use_sim_time_node(launcher, ros_domain):
         ratio = (stamp(last) - stamp(first)) / wall
         assert 2.0 < ratio < 3.5
         now = sim_probe.node.get_clock().now().nanoseconds * 1e-9
-        assert abs(now - stamp(sonar.snapshot()[-1])) < 0.5   # the use_sim_time node sees /clock time
-        assert now - time.time() > 2.0   # sim time runs ahead of the wall clock at 3x
-        values = {kv.key: kv.value for kv in diagnostics.wait(
-            1, 5.0, lambda m: any(kv.key == 'payload_kg' and kv.value == '0.05' for kv in m.status[0].values)
-        )[-1].status[0].values}
-        assert float(values['sim_time']) > 1.0   # the scheduled payload step happened at t = 1 s
+        assert abs(now - stamp(sonar.snapshot()[-1])) < 0.5  # the use_sim_time node sees /clock time
+        assert now - time.time() > 2.0  # sim time runs ahead of the wall clock at 3x
+        values = {
+            kv.key: kv.value
+            for kv in diagnostics.wait(
+                1, 5.0, lambda m: any(kv.key == 'payload_kg' and kv.value == '0.05' for kv in m.status[0].values)
+            )[-1]
+            .status[0]
+            .values
+        }
+        assert float(values['sim_time']) > 1.0  # the scheduled payload step happened at t = 1 s
     finally:
         sim_probe.close()
 
@@ -188,14 +201,19 @@ def test_two_drones_broadcast_distinct_prefixed_frame_trees(launcher, probe):
     odom_b = probe.subscribe(Odometry, '/b/odom')
     sonar_b = probe.subscribe(Range, '/b/sonar_height')
     launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/a']).wait_for_output('ready', timeout=20)
-    launcher.run('quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/b'],
-                 params={'frame_prefix': 'ardrone_b/'}).wait_for_output('ready', timeout=20)
+    launcher.run(
+        'quad_sim', 'quad_sim_node', ros_args=['-r', '__ns:=/b'], params={'frame_prefix': 'ardrone_b/'}
+    ).wait_for_output('ready', timeout=20)
     frames.wait_dynamic('odom', 'base_link')
     frames.wait_dynamic('ardrone_b/odom', 'ardrone_b/base_link', count=2)
     odom = odom_b.wait(2, timeout=20)
     frames.tf.wait(1, 10, lambda m: any(t.header.stamp == odom[-1].header.stamp for t in m.transforms))
-    sent = {(t.header.stamp.sec, t.header.stamp.nanosec) for m in frames.tf.snapshot() for t in m.transforms
-            if t.child_frame_id == 'ardrone_b/base_link'}
+    sent = {
+        (t.header.stamp.sec, t.header.stamp.nanosec)
+        for m in frames.tf.snapshot()
+        for t in m.transforms
+        if t.child_frame_id == 'ardrone_b/base_link'
+    }
     assert all((m.header.stamp.sec, m.header.stamp.nanosec) in sent for m in odom)
     assert odom[-1].child_frame_id == 'ardrone_b/base_link'
     assert sonar_b.wait(1, timeout=20)[-1].header.frame_id == 'ardrone_b/sonar_link'

@@ -18,8 +18,8 @@ def test_double_integrator_default_is_ardrone2():
     assert isinstance(sys, control.StateSpace)
     assert float(sys.B[1, 0]) == pytest.approx(0.1224, abs=5e-5)
     assert np.allclose(control.poles(sys), 0.0)
-    assert np.linalg.matrix_rank(control.ctrb(sys.A, sys.B)) == 2      # (3.92)
-    assert np.allclose(control.obsv(sys.A, sys.C), np.eye(2))          # (3.93)
+    assert np.linalg.matrix_rank(control.ctrb(sys.A, sys.B)) == 2  # (3.92)
+    assert np.allclose(control.obsv(sys.A, sys.C), np.eye(2))  # (3.93)
     heavy = plants.double_integrator(PRESETS['dissertation_sim'])
     assert float(heavy.B[1, 0]) < float(sys.B[1, 0])
 

@@ -39,9 +39,9 @@ def test_linear_interpolation_and_initial_value():
     d = TransportDelay(0.25, initial_value=-1.0)
     d.push(0.0, 0.0)
     d.push(1.0, 10.0)
-    assert d.sample(0.1) == -1.0          # before the first sample + delay
+    assert d.sample(0.1) == -1.0  # before the first sample + delay
     assert d.sample(0.75) == pytest.approx(5.0)
-    assert d.sample(2.0) == 10.0          # past the last sample: hold
+    assert d.sample(2.0) == 10.0  # past the last sample: hold
 
 
 def test_delay_changes_at_run_time_and_arrays():

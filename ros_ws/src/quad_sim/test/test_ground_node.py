@@ -1,4 +1,5 @@
 """unicycle_sim_node over ROS: topics, frames, units, motion, watchdog, sim time, actuator delay."""
+
 import math
 import time
 from pathlib import Path
@@ -36,8 +37,9 @@ def sim_time_at(collector, t_mono, window=1.0):
     envelope of receipt − stamp), so one late delivery on a loaded machine does not shift it. A
     loaded simulator's clock may lag the wall clock; measuring against its own stamps cancels that."""
     with collector._cond:
-        received = [(m, t) for m, t in zip(collector.messages, collector.times, strict=True)
-                    if t_mono - window <= t <= t_mono]
+        received = [
+            (m, t) for m, t in zip(collector.messages, collector.times, strict=True) if t_mono - window <= t <= t_mono
+        ]
     assert received, f'no {collector.topic} received in the {window} s before the instant asked for'
     offset = min(t - from_time_msg(m.header.stamp) for m, t in received)
     return t_mono - offset
@@ -82,7 +84,7 @@ def test_sensor_topics_frames_units_and_collision(launcher, probe, tmp_path):
     # the robot at the centre of a 2 m x 1.6 m box: known ranges, REP 117 +inf beyond max_range
     assert ranges['sonar_1'].snapshot()[-1].range == pytest.approx(1.0 - 0.1915, abs=1e-5)
     assert ranges['ir_6'].snapshot()[-1].range == pytest.approx(0.8 - 0.15, abs=1e-5)
-    assert ranges['ir_5'].snapshot()[-1].range == math.inf                     # 0.83 m > 0.80 m
+    assert ranges['ir_5'].snapshot()[-1].range == math.inf  # 0.83 m > 0.80 m
     j = joints.snapshot()[-1]
     assert list(j.name) == ['left_wheel_joint', 'right_wheel_joint']
     assert list(j.position) == [0.0, 0.0] and list(j.velocity) == [0.0, 0.0]
@@ -138,9 +140,9 @@ def test_cmd_vel_moves_the_robot_and_the_watchdog_stops_it(launcher, probe, tmp_
     assert speed == pytest.approx(0.2, rel=0.02)
     assert abs(b.pose.pose.position.y) < 1e-6
     wheel = joints.snapshot()[-1]
-    assert wheel.velocity[0] == pytest.approx(0.2 / 0.1, rel=1e-3)            # v / R, rad/s
+    assert wheel.velocity[0] == pytest.approx(0.2 / 0.1, rel=1e-3)  # v / R, rad/s
 
-    drive(0.0, 0.5, 0.8)                                                        # turn left (CCW)
+    drive(0.0, 0.5, 0.8)  # turn left (CCW)
     odom.clear()
     last = drive(0.0, 0.5, 0.6)
     turning = [m for m in odom.snapshot() if m.twist.twist.angular.z == pytest.approx(0.5)]
@@ -153,14 +155,16 @@ def test_cmd_vel_moves_the_robot_and_the_watchdog_stops_it(launcher, probe, tmp_
 
     # silence: the watchdog stops the robot cmd_vel_timeout after the last command
     last = sim_time_at(odom, last)
-    stopped = odom.wait(1, timeout=5, predicate=lambda m: from_time_msg(m.header.stamp) > last
-                        and m.twist.twist.angular.z == 0.0)[0]
+    stopped = odom.wait(
+        1, timeout=5, predicate=lambda m: from_time_msg(m.header.stamp) > last and m.twist.twist.angular.z == 0.0
+    )[0]
     # timeout, then the 0.07 s deceleration ramp; slack for delivery and the 10 ms tick
     assert 0.5 <= from_time_msg(stopped.header.stamp) - last <= 0.5 + 0.07 + 0.1
 
 
 def test_sim_time_real_time_factor_2_publishes_clock(launcher, probe, tmp_path, ros_domain):
     from ros_harness import Probe
+
     # the shipped node parameter file (node-specific entries beat -p), with three values changed
     shipped = Path(__file__).resolve().parent.parent / 'config' / 'unicycle_sim.yaml'
     tree = yaml.safe_load(shipped.read_text())
@@ -201,9 +205,13 @@ def test_actuator_delay_over_ros(launcher, probe, tmp_path):
     The delayed simulator starts with 0.1 s and is set to Td at run time (ros2 param set)."""
     delay, odom_rate = 0.3, 50.0
     for ns, td in (('direct', 0.0), ('delayed', 0.1)):
-        proc = launcher.run('quad_sim', 'unicycle_sim_node', params={
-            'actuator_delay': td, 'odom_rate': odom_rate, 'sim_tick': 0.002},
-            ros_args=['-r', f'__ns:=/{ns}'], label=ns)
+        proc = launcher.run(
+            'quad_sim',
+            'unicycle_sim_node',
+            params={'actuator_delay': td, 'odom_rate': odom_rate, 'sim_tick': 0.002},
+            ros_args=['-r', f'__ns:=/{ns}'],
+            label=ns,
+        )
     for proc in launcher.processes:
         proc.wait_for_output('ready', timeout=20)
     pubs = {ns: probe.publisher(Twist, f'/{ns}/cmd_vel') for ns in ('direct', 'delayed')}
@@ -279,7 +287,7 @@ def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_cova
     from robot_common.qos import STATE
     from robot_common.x80sv_interface import ODOM_POSE_VARIANCES, ODOM_TWIST_VARIANCES
 
-    concave = [[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.5, 1.2], [1.0, 2.0]]   # a "V" notch: one reflex corner
+    concave = [[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.5, 1.2], [1.0, 2.0]]  # a "V" notch: one reflex corner
     world = {'bounds': [-1.0, -0.8, 3.0, 2.5], 'obstacles': [concave, [[-0.5, 1.5], [0.0, 1.5], [0.0, 2.0]]]}
     start_sim(launcher, tmp_path, world, frame_prefix='x80sv/')
     odom = probe.subscribe(Odometry, 'odom').wait(1)[-1]
@@ -289,8 +297,13 @@ def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_cova
 
     array = probe.wait_for_topic(MarkerArray, 'world_markers', qos=STATE, timeout=20)[-1]  # joined late
     by_key = {(m.ns, m.id): m for m in array.markers}
-    assert set(by_key) == {('bounds', 0), ('obstacles', 0), ('obstacles', 1), ('obstacle_fill', 0),
-                           ('obstacle_fill', 1)}
+    assert set(by_key) == {
+        ('bounds', 0),
+        ('obstacles', 0),
+        ('obstacles', 1),
+        ('obstacle_fill', 0),
+        ('obstacle_fill', 1),
+    }
     assert {m.header.frame_id for m in array.markers} == {'x80sv/odom'}
     bounds = by_key['bounds', 0]
     assert bounds.type == Marker.LINE_STRIP and bounds.scale.x > 0 and bounds.color.a > 0
@@ -300,7 +313,7 @@ def test_world_markers_reach_a_late_subscriber_and_odometry_has_the_drivers_cova
     assert [[p.x, p.y] for p in outline.points] == concave + concave[:1]
     fill = by_key['obstacle_fill', 0]
     assert fill.type == Marker.TRIANGLE_LIST and len(fill.points) == 3 * (len(concave) - 2)
-    triangles = [fill.points[i:i + 3] for i in range(0, len(fill.points), 3)]
+    triangles = [fill.points[i : i + 3] for i in range(0, len(fill.points), 3)]
     area = sum(abs((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)) / 2 for a, b, c in triangles)
     assert area == pytest.approx(1.0 - 0.5 * 1.0 * 0.8)  # unit square less the notch triangle
     assert len(by_key['obstacle_fill', 1].points) == 3
@@ -318,7 +331,7 @@ def test_run_time_parameter_changes_apply_or_are_refused_with_a_reason(launcher,
     refused = set_parameter('sensor_rate', 20.0)
     assert not refused.successful and 'read-only' in refused.reason
     refused = set_parameter('cmd_vel_timeout', 0.0)
-    assert not refused.successful and '0.05' in refused.reason   # the range is named
+    assert not refused.successful and '0.05' in refused.reason  # the range is named
     pub = probe.publisher(Twist, 'cmd_vel')
     probe.wait_for_subscribers(pub)
     pub.publish(twist(0.1, 0.0))

@@ -1,4 +1,5 @@
 """range_sensors: ray-cast IR/sonar readings with REP 117 special values."""
+
 import math
 
 import numpy as np
@@ -29,7 +30,7 @@ def test_sensor_pose_offsets_in_base_link():
 
 
 def test_oblique_wall_and_fov_minimum():
-    world = World(bounds=[-1.0, -10.0, 1.0, 10.0])      # walls at x = ±1
+    world = World(bounds=[-1.0, -10.0, 1.0, 10.0])  # walls at x = ±1
     narrow = RangeSensorArray([spec(hi=5.0)], world)
     angle = math.radians(60)
     assert narrow.read((0.0, 0.0, angle))[0] == pytest.approx(1 / math.cos(angle), abs=1e-12)
@@ -40,7 +41,7 @@ def test_oblique_wall_and_fov_minimum():
 
 
 def test_polygon_target():
-    world = World(obstacles=[[[0.5, 0.5], [1.0, 0.0], [0.5, -0.5], [1.5, 0.0]]])   # concave dart
+    world = World(obstacles=[[[0.5, 0.5], [1.0, 0.0], [0.5, -0.5], [1.5, 0.0]]])  # concave dart
     sensors = RangeSensorArray([spec()], world)
     assert sensors.read((0.0, 0.0, 0.0))[0] == pytest.approx(1.0)
     assert sensors.read((0.0, 0.0, math.pi))[0] == math.inf
@@ -50,9 +51,9 @@ def test_rep117_no_return_and_too_close():
     world = World(bounds=[-1.0, -1.0, 1.0, 1.0])
     sensors = RangeSensorArray([spec(hi=0.8), spec('near', hi=2.0, lo=0.1)], world)
     readings = sensors.read((0.95, 0.0, 0.0))
-    assert readings[0] == -math.inf          # 0.05 m < min_range
+    assert readings[0] == -math.inf  # 0.05 m < min_range
     assert readings[1] == -math.inf
-    far = sensors.read((-0.5, 0.0, 0.0))     # wall 1.5 m away: beyond 0.8, within 2.0
+    far = sensors.read((-0.5, 0.0, 0.0))  # wall 1.5 m away: beyond 0.8, within 2.0
     assert far[0] == math.inf and far[1] == pytest.approx(1.5)
     assert all(math.isnan(r) for r in sensors.read((math.nan, 0.0, 0.0)))
     inside = RangeSensorArray([spec()], World(obstacles=[[[-1, -1], [1, -1], [1, 1], [-1, 1]]]))
@@ -64,6 +65,7 @@ def test_rep117_no_return_and_too_close():
 
 def test_noise_is_seeded_and_sized():
     world = World(bounds=[-1.0, -1.0, 1.0, 1.0])
+
     def make():
         return RangeSensorArray([spec(noise=0.01)], world, rng=np.random.default_rng(7))
 
@@ -81,8 +83,8 @@ def test_x80sv_sensors_in_a_box():
     readings = sensors.read_dict((0.0, 0.0, 0.0))
     assert list(readings) == [s.frame_id for s in config.sensors]
     assert readings['sonar_1_link'] == pytest.approx(0.5 - 0.1915, abs=1e-9)
-    assert readings['ir_5_link'] == pytest.approx(0.5 - 0.17, abs=1e-6)     # looking back
-    assert readings['ir_6_link'] == pytest.approx(0.35, abs=1e-6)           # looking left
+    assert readings['ir_5_link'] == pytest.approx(0.5 - 0.17, abs=1e-6)  # looking back
+    assert readings['ir_6_link'] == pytest.approx(0.35, abs=1e-6)  # looking left
     # sonar_0 at 45°: the cone's nearest ray is the 30° one towards the x = 0.5 wall
     expected = (0.5 - 0.1372) / math.cos(math.radians(30))
     assert readings['sonar_0_link'] == pytest.approx(expected, abs=1e-3)

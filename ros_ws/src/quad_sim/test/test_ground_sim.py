@@ -1,4 +1,5 @@
 """ground_sim: fixed-step robot simulation — arcs, limits, encoders, delays, collisions, seeds."""
+
 import dataclasses
 import math
 
@@ -11,7 +12,7 @@ from quad_sim.unicycle import integrate_unicycle, wrap_angle
 from quad_sim.world import World
 
 CONFIG = load_robot_config()
-STIFF = dataclasses.replace(CONFIG, max_wheel_acceleration=1e9)   # no acceleration limit
+STIFF = dataclasses.replace(CONFIG, max_wheel_acceleration=1e9)  # no acceleration limit
 
 
 def test_constant_command_traces_the_exact_arc():
@@ -29,21 +30,21 @@ def test_constant_command_traces_the_exact_arc():
 
 def test_acceleration_and_speed_limits():
     sim = GroundRobotSim(World(), CONFIG)
-    sim.set_command(5.0, 0.0)                                 # clipped to max_linear_speed 0.5
+    sim.set_command(5.0, 0.0)  # clipped to max_linear_speed 0.5
     speeds, h = [], sim.step
     for _ in range(600):
         sim.advance(h)
         speeds.append(sim.wheel_speeds[0])
     rate = np.diff(np.r_[0.0, speeds]) / h * CONFIG.wheel_radius
     assert rate.max() <= CONFIG.max_wheel_acceleration + 1e-9
-    assert speeds[99] * CONFIG.wheel_radius == pytest.approx(0.2, abs=1e-9)   # 2 m/s² × 0.1 s
+    assert speeds[99] * CONFIG.wheel_radius == pytest.approx(0.2, abs=1e-9)  # 2 m/s² × 0.1 s
     assert sim.velocity[0] == pytest.approx(CONFIG.max_linear_speed)
     # ramp 0.25 s (0.0625 m) then 0.35 s at 0.5 m/s
     assert sim.pose[0] == pytest.approx(0.0625 + 0.35 * 0.5, abs=1e-3)
     sim.set_command(0.0, 10.0)
     sim.advance(2.0)
     assert sim.velocity[1] == pytest.approx(CONFIG.max_angular_speed)
-    sim.set_wheel_speed_targets(40.0, 20.0)                   # over the 11.76 rad/s wheel limit
+    sim.set_wheel_speed_targets(40.0, 20.0)  # over the 11.76 rad/s wheel limit
     sim.advance(2.0)
     limit = CONFIG.max_wheel_speed / CONFIG.wheel_radius
     assert sim.wheel_speeds == pytest.approx((limit, limit / 2))
@@ -85,7 +86,7 @@ def test_sensor_delay_reports_the_past():
     sim = GroundRobotSim(World(), STIFF, sensor_delay=delay)
     sim.set_command(0.5, 0.0)
     sim.advance(0.05)
-    assert sim.sensed_state().pose == (0.0, 0.0, 0.0)          # nothing happened 0.1 s ago
+    assert sim.sensed_state().pose == (0.0, 0.0, 0.0)  # nothing happened 0.1 s ago
     sim.advance(0.95)
     seen = sim.sensed_state()
     assert seen.time == pytest.approx(0.9)
@@ -100,9 +101,9 @@ def test_range_readings_frames_and_delay():
     readings = sim.range_readings()
     assert list(readings) == [s.frame_id for s in CONFIG.sensors]
     assert readings['sonar_1_link'] == pytest.approx(1.0 - 0.1915, abs=1e-9)
-    assert readings['ir_5_link'] == math.inf                 # 0.83 m behind, beyond 0.80 m
+    assert readings['ir_5_link'] == math.inf  # 0.83 m behind, beyond 0.80 m
     sim.set_command(0.4, 0.0)
-    sim.advance(1.0)                                         # now at x = 0.4; 0.2 s ago at 0.32
+    sim.advance(1.0)  # now at x = 0.4; 0.2 s ago at 0.32
     assert sim.range_readings()['sonar_1_link'] == pytest.approx(1.0 - 0.32 - 0.1915, abs=1e-9)
     sim.set_delays(sensor=0.0)
     # ir_1 looks 11.25° left; its 5° beam's nearest ray is the one 2.5° closer to the wall normal
@@ -119,14 +120,14 @@ def test_collision_stops_at_contact_and_is_counted():
     assert sim.pose[0] == pytest.approx(2.0 - CONFIG.footprint_radius, abs=1e-6)
     assert sim.velocity == (0.0, 0.0)
     assert sim.clearance == pytest.approx(0.0, abs=1e-6)
-    sim.set_command(-0.3, 0.0)                                # backing off leaves the contact
+    sim.set_command(-0.3, 0.0)  # backing off leaves the contact
     sim.advance(1.0)
     assert not sim.collided and sim.collision_count == 1
     assert sim.pose[0] < 2.0 - CONFIG.footprint_radius - 0.2
-    sim.set_command(0.5, 0.0)                                 # a second impact is a second collision
+    sim.set_command(0.5, 0.0)  # a second impact is a second collision
     sim.advance(2.0)
     assert sim.collided and sim.collision_count == 2
-    sim.set_command(0.0, 2.0)                                 # turning in place at the wall is possible
+    sim.set_command(0.0, 2.0)  # turning in place at the wall is possible
     sim.advance(0.5)
     # after a 0.14 s ramp
     assert sim.velocity[1] == pytest.approx(2.0) and sim.pose[2] == pytest.approx(1.0 - 0.1415, abs=0.005)
@@ -140,7 +141,7 @@ def test_collision_with_polygon_and_start_inside():
     assert sim.collided and sim.pose[0] == pytest.approx(1.0 - CONFIG.footprint_radius, abs=1e-6)
     stuck = GroundRobotSim(World(obstacles=[box]), CONFIG, start=(1.2, 0.0, math.pi))
     assert stuck.collided and stuck.collision_count == 1
-    stuck.set_command(0.5, 0.0)                               # driving out is allowed
+    stuck.set_command(0.5, 0.0)  # driving out is allowed
     stuck.advance(2.0)
     assert not stuck.collided and stuck.pose[0] < 1.0 - CONFIG.footprint_radius
 
@@ -149,14 +150,15 @@ def test_slip_and_seeded_noise_are_deterministic():
     slipping = GroundRobotSim(World(), STIFF, slip=0.1)
     slipping.set_command(0.2, 0.0)
     slipping.advance(1.0)
-    assert slipping.pose[0] == pytest.approx(0.18)           # the ground sees 90 %
-    assert slipping.wheel_angles[0] == pytest.approx(0.2 / CONFIG.wheel_radius)   # encoders see 100 %
+    assert slipping.pose[0] == pytest.approx(0.18)  # the ground sees 90 %
+    assert slipping.wheel_angles[0] == pytest.approx(0.2 / CONFIG.wheel_radius)  # encoders see 100 %
 
     def run(seed):
         sim = GroundRobotSim(World(bounds=[-5, -5, 5, 5]), CONFIG, noise_std=0.05, seed=seed)
         sim.set_command(0.3, 0.4)
         sim.advance(5.0)
         return sim.pose, sim.range_readings()
+
     assert run(3) == run(3)
     assert run(3)[0] != run(4)[0]
     ideal = GroundRobotSim(World(), CONFIG)

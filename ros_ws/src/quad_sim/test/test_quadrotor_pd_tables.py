@@ -36,8 +36,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from quad_sim.flight_controller import (RVC_MIXER_LIMITS, RVC_QUADROTOR, altitude_pd_step_response,
-                                        table_7_altitude_response)
+from quad_sim.flight_controller import (
+    RVC_MIXER_LIMITS,
+    RVC_QUADROTOR,
+    altitude_pd_step_response,
+    table_7_altitude_response,
+)
 from quad_sim.quadrotor import PRESETS, hover_rotor_speed
 
 # (K_p, K_d/K_p): overshoot %, settling s, rise s, peak m, peak time s, |steady-state error| m
@@ -59,10 +63,14 @@ TABLES = {**TABLE_7_1, **TABLE_7_2}
 # a = 4.3248e-5, rotors in [0, 450] rad/s), everything else as above: the best the text's own
 # numbers give. (overshoot %, rise s)
 PRINTED_CONSTANTS = {
-    (-200.0, 1.0): (0.0000, 2.0290), (-150.0, 1.0): (0.0000, 1.9712),
-    (-100.0, 1.0): (0.0000, 1.8542), (-80.0, 1.0): (0.0000, 1.7682),
-    (-100.0, 0.9): (0.0000, 1.5944), (-100.0, 0.8): (0.0000, 1.3317),
-    (-100.0, 0.6): (3.3947, 0.8962), (-100.0, 0.5): (9.9827, 0.7554),
+    (-200.0, 1.0): (0.0000, 2.0290),
+    (-150.0, 1.0): (0.0000, 1.9712),
+    (-100.0, 1.0): (0.0000, 1.8542),
+    (-80.0, 1.0): (0.0000, 1.7682),
+    (-100.0, 0.9): (0.0000, 1.5944),
+    (-100.0, 0.8): (0.0000, 1.3317),
+    (-100.0, 0.6): (3.3947, 0.8962),
+    (-100.0, 0.5): (9.9827, 0.7554),
 }
 
 HALF_DIGIT = 6e-5  # half a unit of the tables' fourth decimal, plus rounding slack
@@ -83,8 +91,14 @@ def stepinfo(t, z, final=4.0, settle=0.02):
     err, band = np.abs(z - final), settle * abs(final)
     k = int(np.nonzero(err > band)[0][-1])
     settling = t[k] + (err[k] - band) * (t[k + 1] - t[k]) / (err[k] - err[k + 1])
-    return (max(0.0, (z[i] - final) / final * 100.0), settling,
-            crossing(0.9 * final) - crossing(0.1 * final), z[i], t[i], abs(z[-1] - final))
+    return (
+        max(0.0, (z[i] - final) / final * 100.0),
+        settling,
+        crossing(0.9 * final) - crossing(0.1 * final),
+        z[i],
+        t[i],
+        abs(z[-1] - final),
+    )
 
 
 @pytest.fixture(scope='module')
@@ -122,9 +136,11 @@ def test_independent_integration_of_the_vertical_axis(responses):
         assert np.max(np.abs(ref.y[0] - z)) < 2e-5
 
 
-@pytest.mark.parametrize('params, limits',
-                         [(RVC_QUADROTOR, RVC_MIXER_LIMITS), (PRESETS['dissertation_sim'], None)],
-                         ids=['rvc_4kg', 'printed_1.5kg'])
+@pytest.mark.parametrize(
+    'params, limits',
+    [(RVC_QUADROTOR, RVC_MIXER_LIMITS), (PRESETS['dissertation_sim'], None)],
+    ids=['rvc_4kg', 'printed_1.5kg'],
+)
 def test_small_step_overshoot_matches_linearised_damping(params, limits):
     """Unsaturated 1 cm step: overshoot = exp(-πζ/√(1-ζ²)) with the linearised (3.87)-(3.90) loop.
 
@@ -133,9 +149,10 @@ def test_small_step_overshoot_matches_linearised_damping(params, limits):
     b = 4.0 * math.sqrt(params.gravity * params.thrust_coefficient / params.mass)
     for kp, ratio in ((100.0, 0.5), (100.0, 0.6), (80.0, 1.0)):
         zeta = ratio * math.sqrt(b * kp) / 2.0
-        expected = 100.0 * math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta ** 2)) if zeta < 1.0 else 0.0
-        t, z = altitude_pd_step_response(params, kp, ratio, z_ref=0.01, duration=6.0, control_period=0.0,
-                                         mixer_limits=limits)
+        expected = 100.0 * math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta**2)) if zeta < 1.0 else 0.0
+        t, z = altitude_pd_step_response(
+            params, kp, ratio, z_ref=0.01, duration=6.0, control_period=0.0, mixer_limits=limits
+        )
         assert max(0.0, (z.max() - 0.01) / 0.01 * 100.0) == pytest.approx(expected, abs=0.02)
 
 
@@ -143,8 +160,9 @@ def test_printed_constants_do_not_reproduce_the_tables():
     """The dissertation's 1.5 kg constants: ζ is 1.72 times too high, Table 7.1 never overshoots."""
     for row, (mo, tr) in PRINTED_CONSTANTS.items():
         kp_d, ratio = row
-        t, z = altitude_pd_step_response(PRESETS['dissertation_sim'], -kp_d, ratio, control_period=0.0,
-                                         output_period=0.05)
+        t, z = altitude_pd_step_response(
+            PRESETS['dissertation_sim'], -kp_d, ratio, control_period=0.0, output_period=0.05
+        )
         overshoot, _, rise, *_ = stepinfo(t, z)
         assert overshoot == pytest.approx(mo, abs=2e-3)
         assert rise == pytest.approx(tr, abs=2e-3)

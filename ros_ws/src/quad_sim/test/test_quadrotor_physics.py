@@ -7,16 +7,26 @@ import numpy as np
 import pytest
 
 from quad_sim.altitude_plants import double_integrator, double_integrator_gain
-from quad_sim.quadrotor import (PRESETS, QuadrotorModel, QuadrotorParams, euler_rate_matrix, hover_rotor_speed,
-                                hover_state, inverse_mixer_matrix, mixer_matrix, rotation_matrix,
-                                rotor_speeds_for_wrench, wrench_from_rotor_speeds)
+from quad_sim.quadrotor import (
+    PRESETS,
+    QuadrotorModel,
+    QuadrotorParams,
+    euler_rate_matrix,
+    hover_rotor_speed,
+    hover_state,
+    inverse_mixer_matrix,
+    mixer_matrix,
+    rotation_matrix,
+    rotor_speeds_for_wrench,
+    wrench_from_rotor_speeds,
+)
 
 
 @pytest.mark.parametrize('name', sorted(PRESETS))
 def test_hover_equilibrium_4a_w0_squared_equals_mg(name):
     p = PRESETS[name]
     w0 = hover_rotor_speed(p)
-    assert 4 * p.thrust_coefficient * w0 ** 2 == pytest.approx(p.mass * p.gravity, rel=1e-12)  # (3.64)
+    assert 4 * p.thrust_coefficient * w0**2 == pytest.approx(p.mass * p.gravity, rel=1e-12)  # (3.64)
     d = QuadrotorModel(p).derivatives(hover_state(2.0, yaw=0.7), [w0] * 4)
     assert np.allclose(d, 0.0, atol=1e-12)
 
@@ -61,10 +71,10 @@ def test_torque_signs_of_each_rotor_pair():
     dw = 10.0
     # (3.49)/(3.50): roll torque d(T4 - T2); (3.51): pitch d(T1 - T3); (3.53): b(w2²+w4²-w1²-w3²)
     cases = {
-        (0, 0, 0, 1): (d * a * ((w0 + dw) ** 2 - w0 ** 2), 0.0, b * ((w0 + dw) ** 2 - w0 ** 2)),
-        (0, 1, 0, 0): (-d * a * ((w0 + dw) ** 2 - w0 ** 2), 0.0, b * ((w0 + dw) ** 2 - w0 ** 2)),
-        (1, 0, 0, 0): (0.0, d * a * ((w0 + dw) ** 2 - w0 ** 2), -b * ((w0 + dw) ** 2 - w0 ** 2)),
-        (0, 0, 1, 0): (0.0, -d * a * ((w0 + dw) ** 2 - w0 ** 2), -b * ((w0 + dw) ** 2 - w0 ** 2)),
+        (0, 0, 0, 1): (d * a * ((w0 + dw) ** 2 - w0**2), 0.0, b * ((w0 + dw) ** 2 - w0**2)),
+        (0, 1, 0, 0): (-d * a * ((w0 + dw) ** 2 - w0**2), 0.0, b * ((w0 + dw) ** 2 - w0**2)),
+        (1, 0, 0, 0): (0.0, d * a * ((w0 + dw) ** 2 - w0**2), -b * ((w0 + dw) ** 2 - w0**2)),
+        (0, 0, 1, 0): (0.0, -d * a * ((w0 + dw) ** 2 - w0**2), -b * ((w0 + dw) ** 2 - w0**2)),
     }
     for bump, (tx, ty, tz) in cases.items():
         speeds = [w0 + dw * k for k in bump]
@@ -93,16 +103,24 @@ def test_rotor_speeds_for_wrench_inverts_and_saturates():
     speeds = rotor_speeds_for_wrench(p, 100.0, (0, 0, 0))
     assert speeds == (250.0,) * 4
     assert wrench_from_rotor_speeds(p, (400.0, -5.0, 250.0, 250.0))[0] == pytest.approx(
-        3 * p.thrust_coefficient * 250.0 ** 2)
+        3 * p.thrust_coefficient * 250.0**2
+    )
 
 
 def test_rotation_and_euler_rate_matrices():
     R = rotation_matrix(0.1, -0.2, 0.3)
     assert np.allclose(R @ R.T, np.eye(3)) and np.linalg.det(R) == pytest.approx(1.0)
+
     # ZYX: R = Rz(yaw) Ry(pitch) Rx(roll)
-    def rx(a): return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
-    def ry(a): return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
-    def rz(a): return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+    def rx(a):
+        return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+
+    def ry(a):
+        return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+
+    def rz(a):
+        return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+
     assert np.allclose(R, rz(0.3) @ ry(-0.2) @ rx(0.1))
     assert np.allclose(euler_rate_matrix(0.0, 0.0), np.eye(3))
     # the model's kinematics use exactly (3.57)/(3.58)
@@ -135,9 +153,12 @@ def test_linearisation_about_hover_matches_3_87_to_3_90(name, expected_b):
     p = PRESETS[name]
     h = 1e-4
     x0 = (1.0, 0.0, 0.0)
-    A = np.column_stack([
-        (_altitude_dynamics(p, 1.0 + h, 0.0, 0.0) - _altitude_dynamics(p, 1.0 - h, 0.0, 0.0)) / (2 * h),
-        (_altitude_dynamics(p, 1.0, h, 0.0) - _altitude_dynamics(p, 1.0, -h, 0.0)) / (2 * h)])
+    A = np.column_stack(
+        [
+            (_altitude_dynamics(p, 1.0 + h, 0.0, 0.0) - _altitude_dynamics(p, 1.0 - h, 0.0, 0.0)) / (2 * h),
+            (_altitude_dynamics(p, 1.0, h, 0.0) - _altitude_dynamics(p, 1.0, -h, 0.0)) / (2 * h),
+        ]
+    )
     B = (_altitude_dynamics(p, *x0[:2], h) - _altitude_dynamics(p, *x0[:2], -h)) / (2 * h)
     lin = double_integrator(p)
     assert np.allclose(A, lin.A, atol=1e-8)
@@ -176,11 +197,11 @@ def test_payload_updates_mass_and_inertia_consistently():
 def test_mixer_desaturation_keeps_thrust_over_yaw():
     p = PRESETS['dissertation_sim']
     T = p.weight * 1.6
-    speeds = rotor_speeds_for_wrench(p, T, (0.0, 0.0, 0.5))        # far beyond the yaw authority
+    speeds = rotor_speeds_for_wrench(p, T, (0.0, 0.0, 0.5))  # far beyond the yaw authority
     thrust, tx, ty, tz = wrench_from_rotor_speeds(p, speeds)
     assert thrust == pytest.approx(T, rel=1e-9) and tz > 0 and abs(tx) < 1e-12 and abs(ty) < 1e-12
     clipped = wrench_from_rotor_speeds(p, rotor_speeds_for_wrench(p, T, (0.0, 0.0, 0.5), desaturate=False))
-    assert clipped[0] != pytest.approx(T, rel=0.05)                # plain clipping loses the thrust
+    assert clipped[0] != pytest.approx(T, rel=0.05)  # plain clipping loses the thrust
     # within the limits desaturation changes nothing
     small = rotor_speeds_for_wrench(p, T, (0.01, -0.02, 0.001))
     assert small == pytest.approx(rotor_speeds_for_wrench(p, T, (0.01, -0.02, 0.001), desaturate=False))

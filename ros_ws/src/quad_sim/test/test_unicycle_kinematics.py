@@ -1,4 +1,5 @@
 """unicycle: (3.1)-(3.3), exact arcs, limits, encoder quantisation."""
+
 import math
 
 import numpy as np
@@ -6,9 +7,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quad_sim.unicycle import (encoder_count, integrate_differential_drive, integrate_unicycle,
-                               saturate_wheel_speeds, slew_limit, twist_from_wheel_speeds,
-                               wheel_speeds_from_twist, wrap_angle, wrap_encoder)
+from quad_sim.unicycle import (
+    encoder_count,
+    integrate_differential_drive,
+    integrate_unicycle,
+    saturate_wheel_speeds,
+    slew_limit,
+    twist_from_wheel_speeds,
+    wheel_speeds_from_twist,
+    wrap_angle,
+    wrap_encoder,
+)
 
 R, L = 0.085, 0.283
 
@@ -54,12 +63,13 @@ def test_straight_line_and_tiny_turn_limits():
 def test_differential_drive_3_1_matches_unicycle():
     left, right = 3.0, 5.0
     v, omega = R * (right + left) / 2, R * (right - left) / L
-    assert integrate_differential_drive((0, 0, 0), left, right, R, L, 1.3) == \
-        pytest.approx(integrate_unicycle((0, 0, 0), v, omega, 1.3))
+    assert integrate_differential_drive((0, 0, 0), left, right, R, L, 1.3) == pytest.approx(
+        integrate_unicycle((0, 0, 0), v, omega, 1.3)
+    )
 
 
 def test_limits():
-    assert saturate_wheel_speeds(20.0, 10.0, 10.0) == (10.0, 5.0)   # curvature kept
+    assert saturate_wheel_speeds(20.0, 10.0, 10.0) == (10.0, 5.0)  # curvature kept
     assert saturate_wheel_speeds(-3.0, 2.0, 10.0) == (-3.0, 2.0)
     assert slew_limit(0.0, 5.0, 2.0, 0.5) == 1.0
     assert slew_limit(0.0, -5.0, 2.0, 0.5) == -1.0
@@ -69,8 +79,8 @@ def test_limits():
 def test_encoder_quantisation():
     n = 756
     assert encoder_count(2 * math.pi, n) == 756
-    assert encoder_count(2 * math.pi * 10 / n, n) == 10       # exactly on an edge
-    assert encoder_count(2 * math.pi * 10.6 / n, n) == 10     # floor between edges
+    assert encoder_count(2 * math.pi * 10 / n, n) == 10  # exactly on an edge
+    assert encoder_count(2 * math.pi * 10.6 / n, n) == 10  # floor between edges
     assert encoder_count(-2 * math.pi * 0.5 / n, n) == -1
     angles = np.linspace(-20, 20, 101)
     counts = np.array([encoder_count(a, n) for a in angles])

@@ -1,4 +1,5 @@
 """The shipped world files load, and their documented free space is really free."""
+
 import itertools
 import math
 
@@ -22,12 +23,15 @@ def test_every_shipped_world_loads():
         assert world.bounds is not None
 
 
-@pytest.mark.parametrize('name, free_points, min_gap', [
-    ('empty_arena', [(0.0, 0.0), (4.5, -4.5)], None),
-    ('office_room', [(0.0, 0.0), (1.0, 1.0)], 0.55),        # §6.2 start and goal
-    ('corridor', [(0.6, 0.6), (8.0, 0.6), (8.0, 5.5), (4.0, 0.8)], None),
-    ('cluttered', [(0.0, 0.0), (5.0, 5.0)], 0.6),
-])
+@pytest.mark.parametrize(
+    'name, free_points, min_gap',
+    [
+        ('empty_arena', [(0.0, 0.0), (4.5, -4.5)], None),
+        ('office_room', [(0.0, 0.0), (1.0, 1.0)], 0.55),  # §6.2 start and goal
+        ('corridor', [(0.6, 0.6), (8.0, 0.6), (8.0, 5.5), (4.0, 0.8)], None),
+        ('cluttered', [(0.0, 0.0), (5.0, 5.0)], 0.6),
+    ],
+)
 def test_documented_points_are_free_and_passages_wide(name, free_points, min_gap):
     world = World.load(world_file(name))
     for x, y in free_points:
@@ -38,7 +42,7 @@ def test_documented_points_are_free_and_passages_wide(name, free_points, min_gap
             assert polygon_gap(p, q) >= min_gap - 1e-9
         for p in world.obstacles:
             d = min(walls.clearance(*v) for v in p)
-            assert d < 1e-9 or d >= min_gap - 1e-9      # touching the wall, or passable
+            assert d < 1e-9 or d >= min_gap - 1e-9  # touching the wall, or passable
 
 
 def test_office_box_blocks_the_straight_path():
@@ -60,31 +64,39 @@ def test_world_file_lookup_errors():
 
 
 # ---------------------------------------------------------------- issue 16, items 9 and 10
-@pytest.mark.parametrize('vertices, edges', [
-    ([[0, 0], [2, 0], [0, 2], [2, 2]], (1, 3)),                 # symmetric bow-tie (zero area: was rejected)
-    ([[0, 0], [2, 0], [2, 2], [1, -1], [0, 2]], (0, 2)),        # asymmetric: non-zero area, was accepted
-    ([[0, 0], [3, 0], [3, 3], [1, 3], [1, -1], [0, -1]], (0, 3)),
-    ([[0, 0], [4, 0], [4, 4], [2, 0], [0, 4]], (0, 2)),         # a vertex touching another edge
-    ([[0, 0], [4, 0], [4, 4], [0, 4], [2, 0]], (0, 4)),         # an edge folding back over its neighbour
-    ([[0, 0], [1, 0], [1, 0], [0, 1]], (1, 2)),                 # a repeated vertex
-])
+@pytest.mark.parametrize(
+    'vertices, edges',
+    [
+        ([[0, 0], [2, 0], [0, 2], [2, 2]], (1, 3)),  # symmetric bow-tie (zero area: was rejected)
+        ([[0, 0], [2, 0], [2, 2], [1, -1], [0, 2]], (0, 2)),  # asymmetric: non-zero area, was accepted
+        ([[0, 0], [3, 0], [3, 3], [1, 3], [1, -1], [0, -1]], (0, 3)),
+        ([[0, 0], [4, 0], [4, 4], [2, 0], [0, 4]], (0, 2)),  # a vertex touching another edge
+        ([[0, 0], [4, 0], [4, 4], [0, 4], [2, 0]], (0, 4)),  # an edge folding back over its neighbour
+        ([[0, 0], [1, 0], [1, 0], [0, 1]], (1, 2)),  # a repeated vertex
+    ],
+)
 def test_self_intersecting_polygons_are_rejected(vertices, edges):
     from quad_sim.world import self_intersection
     import numpy as np
+
     assert self_intersection(np.array(vertices, dtype=float)) == edges
     with pytest.raises(ValueError, match=r'obstacle 0: polygon (is self-intersecting|has zero area)'):
         World(obstacles=[vertices])
 
 
-@pytest.mark.parametrize('vertices', [
-    [[0, 0], [1, 0], [0, 1]],
-    [[0, 0], [4, 0], [4, 4], [2, 1], [0, 4]],                  # concave
-    [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [2, 2], [2, 3], [0, 3]],   # C shape
-    [[0, 0], [1, 0], [2, 0], [2, 2], [0, 2]],                   # collinear neighbours, same direction
-])
+@pytest.mark.parametrize(
+    'vertices',
+    [
+        [[0, 0], [1, 0], [0, 1]],
+        [[0, 0], [4, 0], [4, 4], [2, 1], [0, 4]],  # concave
+        [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [2, 2], [2, 3], [0, 3]],  # C shape
+        [[0, 0], [1, 0], [2, 0], [2, 2], [0, 2]],  # collinear neighbours, same direction
+    ],
+)
 def test_simple_polygons_are_accepted(vertices):
     from quad_sim.world import self_intersection
     import numpy as np
+
     assert self_intersection(np.array(vertices, dtype=float)) is None
     assert len(World(obstacles=[vertices]).obstacles) == 1
 

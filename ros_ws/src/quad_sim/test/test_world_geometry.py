@@ -1,4 +1,5 @@
 """world: loading, validation, ray casting, clearance and collisions against known geometry."""
+
 import math
 
 import numpy as np
@@ -15,8 +16,8 @@ def test_wall_one_metre_ahead():
     world = World(bounds=[-1.0, -1.0, 1.0, 1.0])
     assert world.ray_cast(0.0, 0.0, 0.0, 5.0) == pytest.approx(1.0, abs=1e-12)
     assert world.ray_cast(0.0, 0.0, math.pi / 2, 5.0) == pytest.approx(1.0, abs=1e-12)
-    assert world.ray_cast(0.0, 0.0, 0.0, 0.9) == math.inf            # beyond max_range
-    assert World().ray_cast(0.0, 0.0, 0.0, 10.0) == math.inf         # empty world
+    assert world.ray_cast(0.0, 0.0, 0.0, 0.9) == math.inf  # beyond max_range
+    assert World().ray_cast(0.0, 0.0, 0.0, 10.0) == math.inf  # empty world
 
 
 def test_oblique_wall():
@@ -33,26 +34,26 @@ def test_polygon_obstacle_and_vectorised_rays():
     world = World(obstacles=[SQUARE])
     assert world.ray_cast(0.0, 0.0, 0.0, 5.0) == pytest.approx(1.0)
     assert world.ray_cast(3.0, 0.0, math.pi, 5.0) == pytest.approx(1.0)
-    assert world.ray_cast(0.0, 0.0, math.pi, 5.0) == math.inf          # behind the ray origin
-    assert world.ray_cast(0.0, 1.0, 0.0, 5.0) == math.inf              # passes above
+    assert world.ray_cast(0.0, 0.0, math.pi, 5.0) == math.inf  # behind the ray origin
+    assert world.ray_cast(0.0, 1.0, 0.0, 5.0) == math.inf  # passes above
     xs = np.array([0.0, 0.0, 3.0])
     angles = np.array([0.0, math.pi, math.pi])
     out = world.ray_cast_many(xs, 0.0, angles, 5.0)
     assert out == pytest.approx([1.0, math.inf, 1.0])
-    assert world.ray_cast(1.5, 0.0, 0.0, 5.0) == pytest.approx(0.5)    # from inside: the far edge
+    assert world.ray_cast(1.5, 0.0, 0.0, 5.0) == pytest.approx(0.5)  # from inside: the far edge
 
 
 def test_clearance_inside_and_collisions():
     world = World(bounds=[-2.0, -2.0, 4.0, 2.0], obstacles=[SQUARE])
     assert world.clearance(0.0, 0.0) == pytest.approx(1.0)
-    assert world.clearance(0.0, 1.5) == pytest.approx(0.5)            # top wall
+    assert world.clearance(0.0, 1.5) == pytest.approx(0.5)  # top wall
     assert world.clearance(2.5, 1.0) == pytest.approx(math.hypot(0.5, 0.5))  # square's corner
     assert world.inside_obstacle(1.5, 0.0) and not world.inside_obstacle(0.5, 0.0)
     assert world.signed_clearance(1.5, 0.0) == pytest.approx(-0.5)
-    assert world.signed_clearance(5.0, 0.0) == pytest.approx(-1.0)    # outside the walls
+    assert world.signed_clearance(5.0, 0.0) == pytest.approx(-1.0)  # outside the walls
     assert not world.collides(0.0, 0.0, 0.19)
     assert world.collides(0.85, 0.0, 0.19)
-    assert world.collides(1.5, 0.0, 0.19)                             # fully inside
+    assert world.collides(1.5, 0.0, 0.19)  # fully inside
     assert world.collides(0.0, 1.9, 0.19)
     assert world.collides(10.0, 0.0, 0.19)
     # non-convex polygon (L shape): the notch is free space
@@ -68,23 +69,32 @@ def test_from_dict_and_unknown_keys():
     with pytest.raises(ValueError, match=r"unknown key\(s\) \['obstacle'\]"):
         World.from_dict({'obstacle': [SQUARE]})
     # a scenario file passes its own keys
-    World.from_dict({'bounds': [0, 0, 5, 4], 'start': [1, 1, 0], 'goal': [4, 3, 0]},
-                    extra_keys=('start', 'goal', 'time_limit', 'gains'))
+    World.from_dict(
+        {'bounds': [0, 0, 5, 4], 'start': [1, 1, 0], 'goal': [4, 3, 0]},
+        extra_keys=('start', 'goal', 'time_limit', 'gains'),
+    )
     with pytest.raises(ValueError, match='start'):
         World.from_dict({'bounds': [0, 0, 5, 4], 'start': [1, 1, 0]})
-    assert World.from_dict(World.from_dict({'bounds': [0, 0, 5, 4], 'obstacles': [SQUARE]}).to_dict()).bounds \
-        == (0.0, 0.0, 5.0, 4.0)
+    assert World.from_dict(World.from_dict({'bounds': [0, 0, 5, 4], 'obstacles': [SQUARE]}).to_dict()).bounds == (
+        0.0,
+        0.0,
+        5.0,
+        4.0,
+    )
 
 
-@pytest.mark.parametrize('data, message', [
-    ({'bounds': [0, 0, 5]}, 'bounds'),
-    ({'bounds': [5, 0, 0, 4]}, 'xmin < xmax'),
-    ({'obstacles': [[[0, 0], [1, 0]]]}, 'at least 3 vertices'),
-    ({'obstacles': [[[0, 0], [1, 0], [2, 0]]]}, 'zero area'),
-    ({'obstacles': [[[0, 0], ['a', 0], [1, 1]]]}, 'numbers'),
-    ({'obstacles': 'box'}, 'must be a list'),
-    ([1, 2], 'mapping'),
-])
+@pytest.mark.parametrize(
+    'data, message',
+    [
+        ({'bounds': [0, 0, 5]}, 'bounds'),
+        ({'bounds': [5, 0, 0, 4]}, 'xmin < xmax'),
+        ({'obstacles': [[[0, 0], [1, 0]]]}, 'at least 3 vertices'),
+        ({'obstacles': [[[0, 0], [1, 0], [2, 0]]]}, 'zero area'),
+        ({'obstacles': [[[0, 0], ['a', 0], [1, 1]]]}, 'numbers'),
+        ({'obstacles': 'box'}, 'must be a list'),
+        ([1, 2], 'mapping'),
+    ],
+)
 def test_malformed_worlds_are_clear_errors(data, message):
     with pytest.raises(ValueError, match=message):
         World.from_dict(data)

@@ -94,8 +94,16 @@ class FlightState(enum.IntEnum):
         return int(FlightState.LANDED if self is FlightState.EMERGENCY else self)
 
 
-AIRBORNE = frozenset({FlightState.FLYING, FlightState.HOVERING, FlightState.TAKING_OFF,
-                      FlightState.GOTO_FIX_POINT, FlightState.LANDING, FlightState.LOOPING})
+AIRBORNE = frozenset(
+    {
+        FlightState.FLYING,
+        FlightState.HOVERING,
+        FlightState.TAKING_OFF,
+        FlightState.GOTO_FIX_POINT,
+        FlightState.LANDING,
+        FlightState.LOOPING,
+    }
+)
 
 
 class FlightCommand(enum.Enum):
@@ -116,9 +124,9 @@ HOVER_EPSILON = 1e-6
 class DroneLimits:
     """The drone's command limits in SI units (the SDK's ``control:`` keys)."""
 
-    euler_angle_max: float = 0.21   # rad
-    control_vz_max: float = 0.7     # m/s
-    control_yaw: float = 1.75       # rad/s
+    euler_angle_max: float = 0.21  # rad
+    control_vz_max: float = 0.7  # m/s
+    control_yaw: float = 1.75  # rad/s
 
 
 @dataclass(frozen=True)
@@ -138,8 +146,12 @@ class MotionCommand:
 
     def physical(self, limits: DroneLimits) -> tuple[float, float, float, float]:
         """(forward tilt rad, left tilt rad, climb m/s, CCW yaw rate rad/s) under ``limits``."""
-        return (self.forward * limits.euler_angle_max, self.left * limits.euler_angle_max,
-                self.up * limits.control_vz_max, self.yaw * limits.control_yaw)
+        return (
+            self.forward * limits.euler_angle_max,
+            self.left * limits.euler_angle_max,
+            self.up * limits.control_vz_max,
+            self.yaw * limits.control_yaw,
+        )
 
 
 def command_from_twist(linear: Any, angular: Any, units: str, limits: DroneLimits) -> MotionCommand:
@@ -173,11 +185,12 @@ def command_from_twist(linear: Any, angular: Any, units: str, limits: DroneLimit
 
 # ------------------------------------------------------------------ limits in ardrone_autonomy units
 
+
 class LimitUnit(NamedTuple):
     si_unit: str
     si_range: tuple[float, float]
     sdk_unit: str
-    sdk_scale: float            # SDK value = SI value * sdk_scale
+    sdk_scale: float  # SDK value = SI value * sdk_scale
 
 
 ARDRONE_UNIT_LIMITS: dict[str, LimitUnit] = {
@@ -202,9 +215,11 @@ def limit_in_si(name: str, value: float) -> tuple[float, str]:
     if math.isfinite(value) and low * spec.sdk_scale <= value <= high * spec.sdk_scale:
         si = value / spec.sdk_scale
         return si, f'{name} {value:g} read as ardrone_autonomy\'s {spec.sdk_unit} = {si:g} {spec.si_unit}'
-    raise ValueError(f'{name} {value:g} is out of range: give {spec.si_unit} in [{low:g}, {high:g}] or, as '
-                     f'ardrone_autonomy does, {spec.sdk_unit} in [{low * spec.sdk_scale:g}, '
-                     f'{high * spec.sdk_scale:g}]')
+    raise ValueError(
+        f'{name} {value:g} is out of range: give {spec.si_unit} in [{low:g}, {high:g}] or, as '
+        f'ardrone_autonomy does, {spec.sdk_unit} in [{low * spec.sdk_scale:g}, '
+        f'{high * spec.sdk_scale:g}]'
+    )
 
 
 def accept_bool_navdata_demo(node: Any) -> None:
@@ -212,6 +227,7 @@ def accept_bool_navdata_demo(node: Any) -> None:
     ardrone_autonomy's integer 1/0 before the node's spec declares the integer parameter (rclpy
     would refuse the type). The spec's own integer-for-double conversion works the same way."""
     from rclpy.parameter import Parameter
+
     overrides = getattr(node, '_parameter_overrides', {})
     override = overrides.get('navdata_demo')
     if override is not None and isinstance(override.value, bool):
@@ -227,8 +243,10 @@ def navdata_demo_flag(value: Any) -> bool:
         return bool(value)
     if isinstance(value, str) and value.strip().lower() in ('0', '1', 'true', 'false'):
         return value.strip().lower() in ('1', 'true')
-    raise ValueError(f'navdata_demo must be 1 (demo navdata, 15 Hz) or 0 (full navdata, 200 Hz) '
-                     f'as in ardrone_autonomy, or true/false; got {value!r}')
+    raise ValueError(
+        f'navdata_demo must be 1 (demo navdata, 15 Hz) or 0 (full navdata, 200 Hz) '
+        f'as in ardrone_autonomy, or true/false; got {value!r}'
+    )
 
 
 # ---------------------------------------------------------------------------------------- the table
@@ -238,65 +256,129 @@ ODOM_FRAME = 'odom'
 SONAR_FRAME = 'sonar_link'
 
 TOPICS: tuple[TopicSpec, ...] = (
-    TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'command',
-              'motion command, ardrone_autonomy semantics (cmd_vel_units)'),
+    TopicSpec(
+        'cmd_vel',
+        'geometry_msgs/msg/Twist',
+        'sub',
+        'command',
+        'motion command, ardrone_autonomy semantics (cmd_vel_units)',
+    ),
     TopicSpec('takeoff', 'std_msgs/msg/Empty', 'sub', 'reliable', 'take off (hover at about 1 m)'),
     TopicSpec('land', 'std_msgs/msg/Empty', 'sub', 'reliable', 'land'),
     TopicSpec('reset', 'std_msgs/msg/Empty', 'sub', 'reliable', 'toggle the emergency state'),
     TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'pub', 'reliable', 'ultrasound altitude [m] (REP 117)'),
-    TopicSpec('odom', 'nav_msgs/msg/Odometry', 'pub', 'reliable',
-              'pose (z = altitude) and body twist; child frame base_link'),
+    TopicSpec(
+        'odom', 'nav_msgs/msg/Odometry', 'pub', 'reliable', 'pose (z = altitude) and body twist; child frame base_link'
+    ),
     TopicSpec('imu', 'sensor_msgs/msg/Imu', 'pub', 'reliable', 'attitude, body rates, specific force'),
     TopicSpec('battery', 'sensor_msgs/msg/BatteryState', 'pub', 'reliable', '3-cell LiPo'),
-    TopicSpec('navdata', 'adaptive_nav_interfaces/msg/Navdata', 'pub', 'reliable',
-              "ardrone_autonomy's Navdata fields and units"),
-    TopicSpec('state', 'adaptive_nav_interfaces/msg/FlightState', 'pub', 'state',
-              'flight state, on change and on every take-off/land/reset received (latched)'),
-    TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable',
-              'link/simulator status, cmd_vel clipping, animations, camera'),
+    TopicSpec(
+        'navdata',
+        'adaptive_nav_interfaces/msg/Navdata',
+        'pub',
+        'reliable',
+        "ardrone_autonomy's Navdata fields and units",
+    ),
+    TopicSpec(
+        'state',
+        'adaptive_nav_interfaces/msg/FlightState',
+        'pub',
+        'state',
+        'flight state, on change and on every take-off/land/reset received (latched)',
+    ),
+    TopicSpec(
+        '/diagnostics',
+        'diagnostic_msgs/msg/DiagnosticArray',
+        'pub',
+        'reliable',
+        'link/simulator status, cmd_vel clipping, animations, camera',
+    ),
 )
 # The frame id each topic's messages carry (before frame_prefix); odom's child is BASE_FRAME.
-FRAMES: dict[str, str] = {'sonar_height': SONAR_FRAME, 'odom': ODOM_FRAME, 'imu': BASE_FRAME,
-                          'battery': BASE_FRAME, 'navdata': BASE_FRAME, 'state': BASE_FRAME}
+FRAMES: dict[str, str] = {
+    'sonar_height': SONAR_FRAME,
+    'odom': ODOM_FRAME,
+    'imu': BASE_FRAME,
+    'battery': BASE_FRAME,
+    'navdata': BASE_FRAME,
+    'state': BASE_FRAME,
+}
 
 SERVICES: tuple[TopicSpec, ...] = (
     TopicSpec('flattrim', 'std_srvs/srv/Empty', 'service', '', 'flat trim (AT*FTRIM); refused while flying (logged)'),
     TopicSpec('flattrim_trigger', 'std_srvs/srv/Trigger', 'service', '', 'flat trim with a success flag and reason'),
-    TopicSpec('setledanimation', 'adaptive_nav_interfaces/srv/LedAnim', 'service', '',
-              'LED animation (leds:leds_anim)'),
-    TopicSpec('setflightanimation', 'adaptive_nav_interfaces/srv/FlightAnim', 'service', '',
-              'flight animation (control:flight_anim); refused on the ground'),
+    TopicSpec(
+        'setledanimation', 'adaptive_nav_interfaces/srv/LedAnim', 'service', '', 'LED animation (leds:leds_anim)'
+    ),
+    TopicSpec(
+        'setflightanimation',
+        'adaptive_nav_interfaces/srv/FlightAnim',
+        'service',
+        '',
+        'flight animation (control:flight_anim); refused on the ground',
+    ),
     TopicSpec('togglecam', 'std_srvs/srv/Empty', 'service', '', 'switch front/bottom camera (video:video_channel)'),
-    TopicSpec('setcamchannel', 'adaptive_nav_interfaces/srv/CamSelect', 'service', '',
-              'select the camera (video:video_channel)'),
-    TopicSpec('setrecord', 'adaptive_nav_interfaces/srv/RecordEnable', 'service', '',
-              'USB video recording (video:video_codec + userbox:userbox_cmd)'),
-    TopicSpec('calibrate_magnetometer', 'std_srvs/srv/Trigger', 'service', '',
-              'magnetometer calibration (AT*CALIB), only while flying'),
+    TopicSpec(
+        'setcamchannel',
+        'adaptive_nav_interfaces/srv/CamSelect',
+        'service',
+        '',
+        'select the camera (video:video_channel)',
+    ),
+    TopicSpec(
+        'setrecord',
+        'adaptive_nav_interfaces/srv/RecordEnable',
+        'service',
+        '',
+        'USB video recording (video:video_codec + userbox:userbox_cmd)',
+    ),
+    TopicSpec(
+        'calibrate_magnetometer',
+        'std_srvs/srv/Trigger',
+        'service',
+        '',
+        'magnetometer calibration (AT*CALIB), only while flying',
+    ),
     TopicSpec('emergency', 'std_srvs/srv/Trigger', 'service', '', 'cut the motors (emergency)'),
 )
 
 SHARED_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec('cmd_vel_units', 'normalized',
-              'normalized: cmd_vel components are fractions of the limits (ardrone_autonomy); '
-              'si: linear.x/y tilt [rad], linear.z [m/s], angular.z [rad/s]', choices=CMD_VEL_UNITS),
+    ParamSpec(
+        'cmd_vel_units',
+        'normalized',
+        'normalized: cmd_vel components are fractions of the limits (ardrone_autonomy); '
+        'si: linear.x/y tilt [rad], linear.z [m/s], angular.z [rad/s]',
+        choices=CMD_VEL_UNITS,
+    ),
     ParamSpec('euler_angle_max', 0.21, 'maximum tilt (control:euler_angle_max)', 0.01, 0.52, unit='rad'),
-    ParamSpec('control_vz_max', 0.7, "maximum vertical speed [m/s]; ardrone_autonomy's mm/s (200-2000) "
-              'accepted', 0.2, 2000.0),
+    ParamSpec(
+        'control_vz_max', 0.7, "maximum vertical speed [m/s]; ardrone_autonomy's mm/s (200-2000) accepted", 0.2, 2000.0
+    ),
     ParamSpec('control_yaw', 1.75, 'maximum yaw rate (control:control_yaw)', 0.7, 6.11, unit='rad/s'),
-    ParamSpec('altitude_max', 3.0, "altitude ceiling [m]; ardrone_autonomy's mm (500-100000) accepted",
-              0.5, 100000.0),
-    ParamSpec('altitude_min', 0.05, "minimum altitude [m]; ardrone_autonomy's mm (50-10000) accepted",
-              0.05, 10000.0),
+    ParamSpec('altitude_max', 3.0, "altitude ceiling [m]; ardrone_autonomy's mm (500-100000) accepted", 0.5, 100000.0),
+    ParamSpec('altitude_min', 0.05, "minimum altitude [m]; ardrone_autonomy's mm (50-10000) accepted", 0.05, 10000.0),
     ParamSpec('cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this', 0.05, 10.0, unit='s'),
-    ParamSpec('navdata_demo', 1, "ardrone_autonomy's navdata_demo: 1 (or true) demo navdata at 15 Hz, "
-              '0 (or false) full navdata at 200 Hz', choices=(0, 1), read_only=True),
+    ParamSpec(
+        'navdata_demo',
+        1,
+        "ardrone_autonomy's navdata_demo: 1 (or true) demo navdata at 15 Hz, 0 (or false) full navdata at 200 Hz",
+        choices=(0, 1),
+        read_only=True,
+    ),
     ParamSpec('sonar_max_range', 6.0, 'sonar maximum range', 0.5, 20.0, unit='m', read_only=True),
     ParamSpec('sonar_field_of_view', 0.7, 'sonar cone', 0.01, 3.0, unit='rad', read_only=True),
-    ParamSpec('publish_tf', True, 'broadcast odom -> base_link on /tf at the odometry rate (false when a '
-              'localisation node owns that transform)', read_only=True),
-    ParamSpec('frame_prefix', '', 'prepended verbatim to every frame id (robot_state_publisher rule), '
-              'e.g. "ardrone_a/"', read_only=True),
+    ParamSpec(
+        'publish_tf',
+        True,
+        'broadcast odom -> base_link on /tf at the odometry rate (false when a localisation node owns that transform)',
+        read_only=True,
+    ),
+    ParamSpec(
+        'frame_prefix',
+        '',
+        'prepended verbatim to every frame id (robot_state_publisher rule), e.g. "ardrone_a/"',
+        read_only=True,
+    ),
 )
 
 SHARED_PARAMETER_NAMES = tuple(p.name for p in SHARED_PARAMETERS)
@@ -323,8 +405,9 @@ def limits_from_parameters(values: dict[str, Any]) -> tuple[DroneLimits, list[st
     unit notes to log. Raises ValueError (one line) for a value in neither unit's range."""
     vz, note = limit_in_si('control_vz_max', values['control_vz_max'])
     notes = [note] if note else []
-    return DroneLimits(euler_angle_max=float(values['euler_angle_max']), control_vz_max=vz,
-                       control_yaw=float(values['control_yaw'])), notes
+    return DroneLimits(
+        euler_angle_max=float(values['euler_angle_max']), control_vz_max=vz, control_yaw=float(values['control_yaw'])
+    ), notes
 
 
 def altitude_limits(values: dict[str, Any]) -> tuple[float, float, list[str]]:
@@ -340,11 +423,20 @@ def altitude_limits(values: dict[str, Any]) -> tuple[float, float, list[str]]:
 # ---------------------------------------------------------------------------------------- navdata
 
 G = 9.80665
-MOTOR_PWM_FULL_SPEED = 1100.0   # rad/s of a rotor at PWM 255 (the emulator's scale)
+MOTOR_PWM_FULL_SPEED = 1100.0  # rad/s of a rotor at PWM 255 (the emulator's scale)
 
 
-def navdata_fields(battery_percent: float, state: FlightState, euler: Any, altitude: float, body_velocity: Any,
-                   climb_rate: float, specific_force: Any, rotor_speeds: Any, time_s: float) -> dict:
+def navdata_fields(
+    battery_percent: float,
+    state: FlightState,
+    euler: Any,
+    altitude: float,
+    body_velocity: Any,
+    climb_rate: float,
+    specific_force: Any,
+    rotor_speeds: Any,
+    time_s: float,
+) -> dict:
     """``adaptive_nav_interfaces/msg/Navdata`` fields from SI quantities (REP 103), in
     ardrone_autonomy's units: battery [%], state (0-9), rot_x/y/z = roll, pitch (nose down +),
     yaw (CCW +) [deg], altd [mm], vx/vy [mm/s] body (forward, left), vz [mm/s] climb rate,
@@ -354,6 +446,7 @@ def navdata_fields(battery_percent: float, state: FlightState, euler: Any, altit
     so ``navdata`` of quad_sim_node and of the driver agree. Returns a dict; never raises for finite
     inputs (non-finite values become NaN / 0).
     """
+
     def finite(value: float, default: float = math.nan) -> float:
         value = float(value)
         return value if math.isfinite(value) else default
@@ -361,12 +454,18 @@ def navdata_fields(battery_percent: float, state: FlightState, euler: Any, altit
     roll, pitch, yaw = (finite(a) for a in euler)
     yaw = math.atan2(math.sin(yaw), math.cos(yaw)) if math.isfinite(yaw) else yaw
     fields: dict = {
-        'battery_percent': finite(battery_percent, 0.0), 'state': state.navdata_code(),
-        'rot_x': math.degrees(roll), 'rot_y': math.degrees(pitch), 'rot_z': math.degrees(yaw),
+        'battery_percent': finite(battery_percent, 0.0),
+        'state': state.navdata_code(),
+        'rot_x': math.degrees(roll),
+        'rot_y': math.degrees(pitch),
+        'rot_z': math.degrees(yaw),
         'altd': int(round(max(0.0, finite(altitude, 0.0)) * 1000.0)),
-        'vx': finite(body_velocity[0]) * 1000.0, 'vy': finite(body_velocity[1]) * 1000.0,
+        'vx': finite(body_velocity[0]) * 1000.0,
+        'vy': finite(body_velocity[1]) * 1000.0,
         'vz': finite(climb_rate) * 1000.0,
-        'ax': finite(specific_force[0]) / G, 'ay': finite(specific_force[1]) / G, 'az': finite(specific_force[2]) / G,
+        'ax': finite(specific_force[0]) / G,
+        'ay': finite(specific_force[1]) / G,
+        'az': finite(specific_force[2]) / G,
         'tm': float(int(max(0.0, finite(time_s, 0.0)) * 1e6)),
     }
     for i, omega in enumerate(rotor_speeds):

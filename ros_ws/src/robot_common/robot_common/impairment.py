@@ -32,8 +32,8 @@ import random
 from dataclasses import dataclass, fields
 from typing import Any, NamedTuple
 
-MAX_DELAY = 10.0          # s, one-way delay and jitter: beyond it the link is effectively lost
-MAX_REORDER_DELAY = 5.0   # s
+MAX_DELAY = 10.0  # s, one-way delay and jitter: beyond it the link is effectively lost
+MAX_REORDER_DELAY = 5.0  # s
 PROBABILITIES = ('loss', 'corrupt', 'duplicate', 'reorder')
 DURATIONS = {'delay': MAX_DELAY, 'jitter': MAX_DELAY, 'reorder_delay': MAX_REORDER_DELAY}
 
@@ -64,13 +64,13 @@ class Impairment:
     """What happens to the datagrams of one direction (module docstring). Every field is checked
     when set, also after construction (tests change a running emulator's impairment)."""
 
-    delay: float = 0.0          # s, constant one-way delay
-    jitter: float = 0.0         # s, extra uniform delay in [0, jitter]
-    loss: float = 0.0           # probability a datagram is dropped
-    duplicate: float = 0.0      # probability it is released twice
-    reorder: float = 0.0        # probability it is held back reorder_delay longer
+    delay: float = 0.0  # s, constant one-way delay
+    jitter: float = 0.0  # s, extra uniform delay in [0, jitter]
+    loss: float = 0.0  # probability a datagram is dropped
+    duplicate: float = 0.0  # probability it is released twice
+    reorder: float = 0.0  # probability it is held back reorder_delay longer
     reorder_delay: float = 0.05  # s, the hold of a reordered datagram
-    corrupt: float = 0.0        # probability 1-3 of its bytes are replaced
+    corrupt: float = 0.0  # probability 1-3 of its bytes are replaced
 
     def __setattr__(self, name: str, value: Any) -> None:
         super().__setattr__(name, check_impairment_value(name, value))
@@ -82,8 +82,11 @@ class Impairment:
 
     def describe(self) -> str:
         """The impairments switched on, ``name=value`` separated by spaces (``none`` if none)."""
-        parts = [f'{f.name}={getattr(self, f.name):g}' for f in fields(self)
-                 if f.name != 'reorder_delay' and getattr(self, f.name)]
+        parts = [
+            f'{f.name}={getattr(self, f.name):g}'
+            for f in fields(self)
+            if f.name != 'reorder_delay' and getattr(self, f.name)
+        ]
         if self.reorder:
             parts.append(f'reorder_delay={self.reorder_delay:g}')
         return ' '.join(parts) or 'none'
@@ -93,12 +96,12 @@ class Impairment:
 class ImpairmentStats:
     """Counts of an :class:`ImpairmentQueue`, by what happened to the datagrams."""
 
-    submitted: int = 0      # datagrams pushed
-    lost: int = 0           # ... dropped (never released)
-    corrupted: int = 0      # ... with replaced bytes
-    duplicated: int = 0     # ... released twice
-    reordered: int = 0      # ... held back reorder_delay
-    released: int = 0       # copies popped (submitted - lost + duplicated once all are due)
+    submitted: int = 0  # datagrams pushed
+    lost: int = 0  # ... dropped (never released)
+    corrupted: int = 0  # ... with replaced bytes
+    duplicated: int = 0  # ... released twice
+    reordered: int = 0  # ... held back reorder_delay
+    released: int = 0  # copies popped (submitted - lost + duplicated once all are due)
 
 
 class Release(NamedTuple):
@@ -206,12 +209,14 @@ _OPTIONS = (
 )
 COMMAND_PREFIX = 'command_'
 OPTION_NAMES = tuple(f'--{prefix}{name}' for prefix in ('', 'command-') for name, _kind, _text in _OPTIONS) + (
-    '--reorder-delay',)
+    '--reorder-delay',
+)
 """Every option :func:`add_impairment_arguments` adds (both emulators offer exactly these)."""
 
 
-def add_impairment_arguments(parser: argparse.ArgumentParser, stream: str,
-                             aliases: dict[str, str] | None = None) -> None:
+def add_impairment_arguments(
+    parser: argparse.ArgumentParser, stream: str, aliases: dict[str, str] | None = None
+) -> None:
     """Add the impairment options, the same in both emulators, in their own argument group.
 
     ``--delay --jitter --loss --duplicate --reorder --corrupt`` apply to the robot → host
@@ -229,8 +234,12 @@ def add_impairment_arguments(parser: argparse.ArgumentParser, stream: str,
         for dest, direction in ((name, f'{stream}, robot→host'), (COMMAND_PREFIX + name, 'commands, host→robot')):
             flags = ['--' + dest.replace('_', '-'), *extra.get(dest, [])]
             group.add_argument(*flags, dest=dest, type=kind, default=default, help=f'{direction}: {text}')
-    group.add_argument('--reorder-delay', type=_reorder_delay, default=0.05,
-                       help='hold of a reordered datagram, both directions [s] (default 0.05)')
+    group.add_argument(
+        '--reorder-delay',
+        type=_reorder_delay,
+        default=0.05,
+        help='hold of a reordered datagram, both directions [s] (default 0.05)',
+    )
 
 
 def _reorder_delay(text: str) -> float:
@@ -240,10 +249,12 @@ def _reorder_delay(text: str) -> float:
         raise argparse.ArgumentTypeError(f'{text} is not a hold in [0, {MAX_REORDER_DELAY:g}] s') from None
 
 
-def impairments_from_args(args: argparse.Namespace, command_delay: float = 0.0,
-                          delay: float = 0.0) -> tuple[Impairment, Impairment]:
+def impairments_from_args(
+    args: argparse.Namespace, command_delay: float = 0.0, delay: float = 0.0
+) -> tuple[Impairment, Impairment]:
     """``(commands, stream)`` impairments from parsed :func:`add_impairment_arguments` options;
     ``command_delay`` / ``delay`` are the delays used where the option was not given (a preset)."""
+
     def build(prefix: str, default_delay: float) -> Impairment:
         values = {name: getattr(args, prefix + name) for name, _kind, _text in _OPTIONS}
         if values['delay'] is None:

@@ -55,26 +55,44 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from robot_common.parameters import NodeSpec, wants_help
 
 
-def declare(node: Node, name: str, default: Any, description: str, *, low: float | None = None,
-            high: float | None = None, read_only: bool = False, additional_constraints: str = '') -> Any:
+def declare(
+    node: Node,
+    name: str,
+    default: Any,
+    description: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    read_only: bool = False,
+    additional_constraints: str = '',
+) -> Any:
     """Declare a parameter with a descriptor and return its value.
 
     ``low``/``high`` give an inclusive floating-point or integer range, by the default's type.
     Returns the value given on the command line or in a params file, else ``default``.
     """
-    descriptor = ParameterDescriptor(description=description, read_only=read_only,
-                                     additional_constraints=additional_constraints)
+    descriptor = ParameterDescriptor(
+        description=description, read_only=read_only, additional_constraints=additional_constraints
+    )
     if low is not None or high is not None:
         if isinstance(default, bool):
             raise TypeError(f'{name}: a boolean parameter has no range')
         if isinstance(default, int):
-            descriptor.integer_range = [IntegerRange(
-                from_value=int(low if low is not None else -2**63),
-                to_value=int(high if high is not None else 2**63 - 1), step=0)]
+            descriptor.integer_range = [
+                IntegerRange(
+                    from_value=int(low if low is not None else -(2**63)),
+                    to_value=int(high if high is not None else 2**63 - 1),
+                    step=0,
+                )
+            ]
         else:
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=float(low if low is not None else -math.inf),
-                to_value=float(high if high is not None else math.inf), step=0.0)]
+            descriptor.floating_point_range = [
+                FloatingPointRange(
+                    from_value=float(low if low is not None else -math.inf),
+                    to_value=float(high if high is not None else math.inf),
+                    step=0.0,
+                )
+            ]
     return node.declare_parameter(name, default, descriptor).value
 
 
@@ -168,19 +186,18 @@ def _load_params_file(path: str) -> dict[str, dict]:
         return {}
     shape = 'node_name: {ros__parameters: {name: value}}'
     if not isinstance(document, dict):
-        raise ParamsFileError(f'--params-file {path}: expected a map of {shape}, '
-                              f'got a {type(document).__name__}')
+        raise ParamsFileError(f'--params-file {path}: expected a map of {shape}, got a {type(document).__name__}')
     sections: dict[str, dict] = {}
 
     def walk(node_path: str, value):
         if not isinstance(value, dict):
-            raise ParamsFileError(f'--params-file {path}: {node_path or "top level"} must be a map '
-                                  f'({shape})')
+            raise ParamsFileError(f'--params-file {path}: {node_path or "top level"} must be a map ({shape})')
         if 'ros__parameters' in value:
             params = value['ros__parameters']
             if not isinstance(params, dict):
-                raise ParamsFileError(f'--params-file {path}: {node_path}.ros__parameters must be '
-                                      f'a map of parameter names to values')
+                raise ParamsFileError(
+                    f'--params-file {path}: {node_path}.ros__parameters must be a map of parameter names to values'
+                )
             flat: dict[str, object] = {}
             _flatten(path, node_path, '', params, flat)
             sections[node_path] = flat
@@ -207,12 +224,15 @@ def _flatten(path: str, node_path: str, prefix: str, params: dict, out: dict):
         if isinstance(value, list):
             kinds = {bool if isinstance(v, bool) else type(v) for v in value}
             if not value or len(kinds) != 1 or not kinds <= {bool, int, float, str}:
-                raise ParamsFileError(f'--params-file {path}: {node_path}: parameter {name} must '
-                                      'be a non-empty list of values of one type (bool, int, '
-                                      f'float or string), got {value!r}'[:300])
+                raise ParamsFileError(
+                    f'--params-file {path}: {node_path}: parameter {name} must '
+                    'be a non-empty list of values of one type (bool, int, '
+                    f'float or string), got {value!r}'[:300]
+                )
         elif not isinstance(value, (bool, int, float, str)):
-            raise ParamsFileError(f'--params-file {path}: {node_path}: parameter {name} has an '
-                                  f'unsupported value {value!r}'[:300])
+            raise ParamsFileError(
+                f'--params-file {path}: {node_path}: parameter {name} has an unsupported value {value!r}'[:300]
+            )
         out[name] = value
 
 
@@ -243,8 +263,7 @@ def undeclared_overrides(node: Node, sources: ParameterSources) -> list[str]:
             continue
         close = difflib.get_close_matches(name, declared, n=1, cutoff=0.75)
         hint = f" (did you mean '{close[0]}'?)" if close else ''
-        warnings.append(f"parameter '{name}' from {source} is not a parameter of this node; "
-                        f'ignored{hint}')
+        warnings.append(f"parameter '{name}' from {source} is not a parameter of this node; ignored{hint}")
     return warnings
 
 
@@ -279,12 +298,12 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None, spe
         rclpy.init(args=None if args is None else list(args), signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl refuses the ROS arguments
         lines = [line for line in str(exc).splitlines() if line.strip()]
-        print(f'{prog}: error: invalid ROS arguments: {lines[0] if lines else exc!r}',
-              file=sys.stderr)
+        print(f'{prog}: error: invalid ROS arguments: {lines[0] if lines else exc!r}', file=sys.stderr)
         return EXIT_USAGE
     stop = []
-    previous = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum))
-                for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {
+        sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in (signal.SIGINT, signal.SIGTERM)
+    }
     node = None
     code = 0
     try:
@@ -333,8 +352,15 @@ class SimClock:
     time), ``/clock`` is published after every tick so that nodes on ``use_sim_time`` follow.
     """
 
-    def __init__(self, node: Node, tick: float, real_time_factor: float, on_tick: Callable[[float], None],
-                 publish_clock: bool | None = None, start_time: float | None = None):
+    def __init__(
+        self,
+        node: Node,
+        tick: float,
+        real_time_factor: float,
+        on_tick: Callable[[float], None],
+        publish_clock: bool | None = None,
+        start_time: float | None = None,
+    ):
         if tick <= 0 or not math.isfinite(tick):
             raise ValueError(f'simulation tick must be positive, got {tick}')
         if real_time_factor <= 0 or not math.isfinite(real_time_factor):
@@ -350,7 +376,8 @@ class SimClock:
         self._clock_pub = None
         if self.publish_clock:
             self._clock_pub = node.create_publisher(
-                ClockMsg, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+                ClockMsg, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            )
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._wall_start = time.monotonic()
         self._sim_start = self.time
@@ -382,6 +409,7 @@ class SimClock:
 def to_time_msg(seconds: float) -> Any:
     """A builtin_interfaces/Time for ``seconds`` (nanoseconds rounded, carried into sec at 1e9)."""
     from builtin_interfaces.msg import Time
+
     sec = int(math.floor(seconds))
     nanosec = int(round((seconds - sec) * 1e9))
     if nanosec >= 1_000_000_000:

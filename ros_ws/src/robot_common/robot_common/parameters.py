@@ -115,17 +115,26 @@ class ParamSpec:
         """The ``ParameterDescriptor`` ROS tools show (``ros2 param describe``)."""
         with_unit = self.unit and f'[{self.unit}]' not in self.description
         description = self.description + (f' [{self.unit}]' if with_unit else '')
-        descriptor = ParameterDescriptor(description=description, read_only=self.read_only,
-                                         additional_constraints=self.constraints())
+        descriptor = ParameterDescriptor(
+            description=description, read_only=self.read_only, additional_constraints=self.constraints()
+        )
         if self.low is not None or self.high is not None:
             if self.type_name == 'int':
-                descriptor.integer_range = [IntegerRange(
-                    from_value=int(self.low if self.low is not None else -2**63),
-                    to_value=int(self.high if self.high is not None else 2**63 - 1), step=0)]
+                descriptor.integer_range = [
+                    IntegerRange(
+                        from_value=int(self.low if self.low is not None else -(2**63)),
+                        to_value=int(self.high if self.high is not None else 2**63 - 1),
+                        step=0,
+                    )
+                ]
             elif self.type_name == 'double':
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=float(self.low if self.low is not None else -math.inf),
-                    to_value=float(self.high if self.high is not None else math.inf), step=0.0)]
+                descriptor.floating_point_range = [
+                    FloatingPointRange(
+                        from_value=float(self.low if self.low is not None else -math.inf),
+                        to_value=float(self.high if self.high is not None else math.inf),
+                        step=0.0,
+                    )
+                ]
         return descriptor
 
     def coerce(self, value: Any) -> Any:
@@ -177,6 +186,7 @@ class TopicSpec:
             raise ValueError(f'{self.name}: direction must be one of {", ".join(DIRECTIONS)}')
         if self.direction in ('pub', 'sub'):
             from robot_common.qos import profile
+
             profile(self.qos or 'reliable')  # raises KeyError for an unknown profile name
 
     @property
@@ -231,11 +241,13 @@ class NodeSpec:
                 return topic
         raise KeyError(f'{self.executable} has no endpoint {name!r}')
 
-    def extended(self, parameters: Iterable[ParamSpec] = (), topics: Iterable[TopicSpec] = (),
-                 **changes: Any) -> NodeSpec:
+    def extended(
+        self, parameters: Iterable[ParamSpec] = (), topics: Iterable[TopicSpec] = (), **changes: Any
+    ) -> NodeSpec:
         """A copy with more parameters/endpoints (and other fields changed)."""
-        return replace(self, parameters=self.parameters + tuple(parameters),
-                       topics=self.topics + tuple(topics), **changes)
+        return replace(
+            self, parameters=self.parameters + tuple(parameters), topics=self.topics + tuple(topics), **changes
+        )
 
     # ------------------------------------------------------------------ checks
     def check(self, parameters: Sequence[Any]) -> SetParametersResult:
@@ -245,8 +257,7 @@ class NodeSpec:
             if spec is None:
                 continue
             if spec.read_only:
-                return SetParametersResult(successful=False,
-                                           reason=f'{param.name} is read-only (fixed at start-up)')
+                return SetParametersResult(successful=False, reason=f'{param.name} is read-only (fixed at start-up)')
             problem = spec.problem(param.value)
             if problem:
                 return SetParametersResult(successful=False, reason=f'{param.name}: {problem}')
@@ -272,6 +283,7 @@ class NodeSpec:
         # rclpy keeps the overrides (-p, --params-file) in a private dict and rejects an int for a
         # double at declaration; convert them there, before declaring.
         from rclpy.parameter import Parameter
+
         overrides = getattr(node, '_parameter_overrides', {})
         for spec in self.parameters:
             override = overrides.get(spec.name)
@@ -318,10 +330,15 @@ class NodeSpec:
     def help_text(self, prog: str | None = None) -> str:
         """The ``--help`` page: usage, description, parameters and endpoints."""
         prog = prog or self.executable
-        lines = [f'usage: {prog} [-h] [--ros-args [-r FROM:=TO] [-p NAME:=VALUE] [--params-file FILE] ...]',
-                 '', f'{self.description}', '',
-                 f'ROS 2 node "{self.node_name}". Without --help it starts the node; stop it with Ctrl-C.', '',
-                 'parameters (-p NAME:=VALUE, --params-file FILE; ros2 param set at run time unless read-only):']
+        lines = [
+            f'usage: {prog} [-h] [--ros-args [-r FROM:=TO] [-p NAME:=VALUE] [--params-file FILE] ...]',
+            '',
+            f'{self.description}',
+            '',
+            f'ROS 2 node "{self.node_name}". Without --help it starts the node; stop it with Ctrl-C.',
+            '',
+            'parameters (-p NAME:=VALUE, --params-file FILE; ros2 param set at run time unless read-only):',
+        ]
         for spec in self.parameters:
             default = _format_value(spec.default)
             flags = [spec.type_name, f'default {default}']
@@ -335,8 +352,15 @@ class NodeSpec:
             lines.append(f'      {spec.description}')
         if self.topics:
             from robot_common.qos import describe
-            titles = {'pub': 'publishes', 'sub': 'subscribes', 'service': 'services offered',
-                      'client': 'services called', 'action': 'actions offered', 'action_client': 'actions called'}
+
+            titles = {
+                'pub': 'publishes',
+                'sub': 'subscribes',
+                'service': 'services offered',
+                'client': 'services called',
+                'action': 'actions offered',
+                'action_client': 'actions called',
+            }
             for direction, title in titles.items():
                 endpoints = [t for t in self.topics if t.direction == direction]
                 if not endpoints:
@@ -381,6 +405,7 @@ def wants_help(args: Sequence[str]) -> bool:
 def interface_class(type_name: str) -> Any:
     """The Python class of an interface type name (``sensor_msgs/msg/Range``); raises ValueError."""
     import importlib
+
     parts = type_name.split('/')
     if len(parts) != 3 or parts[1] not in ('msg', 'srv', 'action'):
         raise ValueError(f'interface type {type_name!r} is not package/(msg|srv|action)/Name')
@@ -390,8 +415,9 @@ def interface_class(type_name: str) -> Any:
         raise ValueError(f'unknown interface type {type_name!r}') from None
 
 
-def create_endpoints(node: Any, endpoints: Iterable[TopicSpec],
-                     handlers: dict[str, Callable] | None = None) -> dict[str, Any]:
+def create_endpoints(
+    node: Any, endpoints: Iterable[TopicSpec], handlers: dict[str, Callable] | None = None
+) -> dict[str, Any]:
     """Create ``endpoints`` (an interface table) on ``node``: publishers, subscriptions, services.
 
     The callback of a subscription ``name`` is ``handlers[name]``, else the node's method
@@ -410,14 +436,17 @@ def create_endpoints(node: Any, endpoints: Iterable[TopicSpec],
         return getattr(node, method)
 
     from robot_common.qos import profile
+
     publishers: dict[str, Any] = {}
     for endpoint in endpoints:
         if endpoint.direction == 'pub':
             publishers[endpoint.name] = node.create_publisher(
-                interface_class(endpoint.type), endpoint.name, profile(endpoint.qos_name))
+                interface_class(endpoint.type), endpoint.name, profile(endpoint.qos_name)
+            )
         elif endpoint.direction == 'sub':
-            node.create_subscription(interface_class(endpoint.type), endpoint.name, callback(endpoint, '_on_'),
-                                     profile(endpoint.qos_name))
+            node.create_subscription(
+                interface_class(endpoint.type), endpoint.name, callback(endpoint, '_on_'), profile(endpoint.qos_name)
+            )
         elif endpoint.direction == 'service':
             node.create_service(interface_class(endpoint.type), endpoint.name, callback(endpoint, '_srv_'))
     return publishers

@@ -41,9 +41,17 @@ SENSOR_KEYS = {
     'noise_std': float,
     'radiation_type': str,
 }
-_POSITIVE = ('wheel_radius', 'wheel_separation', 'encoder_counts_per_rev', 'encoder_wrap',
-             'footprint_radius', 'max_wheel_speed', 'max_wheel_acceleration', 'max_linear_speed',
-             'max_angular_speed')
+_POSITIVE = (
+    'wheel_radius',
+    'wheel_separation',
+    'encoder_counts_per_rev',
+    'encoder_wrap',
+    'footprint_radius',
+    'max_wheel_speed',
+    'max_wheel_acceleration',
+    'max_linear_speed',
+    'max_angular_speed',
+)
 
 
 @dataclass(frozen=True)
@@ -65,13 +73,15 @@ class RangeSensorSpec:
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f'sensor {self.frame_id}: {name} must be finite')
         if self.radiation_type not in RADIATION_TYPES:
-            raise ValueError(f'sensor {self.frame_id}: radiation_type must be one of {RADIATION_TYPES}, '
-                             f'got {self.radiation_type!r}')
+            raise ValueError(
+                f'sensor {self.frame_id}: radiation_type must be one of {RADIATION_TYPES}, got {self.radiation_type!r}'
+            )
         if not 0.0 <= self.field_of_view < math.pi:
             raise ValueError(f'sensor {self.frame_id}: field_of_view must be in [0, pi), got {self.field_of_view}')
         if not 0.0 <= self.min_range <= self.max_range:
-            raise ValueError(f'sensor {self.frame_id}: need 0 <= min_range <= max_range, '
-                             f'got {self.min_range}, {self.max_range}')
+            raise ValueError(
+                f'sensor {self.frame_id}: need 0 <= min_range <= max_range, got {self.min_range}, {self.max_range}'
+            )
         if self.noise_std < 0.0:
             raise ValueError(f'sensor {self.frame_id}: noise_std must be >= 0')
 
@@ -80,15 +90,15 @@ class RangeSensorSpec:
 class RobotConfig:
     """Wheel geometry, limits and sensors of a differential-drive robot (SI units)."""
 
-    wheel_radius: float             # R in (3.1), (3.3) [m]
-    wheel_separation: float         # L in (3.1), (3.3) [m]
+    wheel_radius: float  # R in (3.1), (3.3) [m]
+    wheel_separation: float  # L in (3.1), (3.3) [m]
     encoder_counts_per_rev: int
-    encoder_wrap: int               # the encoder position counter counts modulo this
-    footprint_radius: float         # collision circle about base_link [m]
-    max_wheel_speed: float          # at the tyre [m/s]
-    max_wheel_acceleration: float   # at the tyre [m/s^2]
-    max_linear_speed: float         # commanded linear.x limit [m/s]
-    max_angular_speed: float        # commanded angular.z limit [rad/s]
+    encoder_wrap: int  # the encoder position counter counts modulo this
+    footprint_radius: float  # collision circle about base_link [m]
+    max_wheel_speed: float  # at the tyre [m/s]
+    max_wheel_acceleration: float  # at the tyre [m/s^2]
+    max_linear_speed: float  # commanded linear.x limit [m/s]
+    max_angular_speed: float  # commanded angular.z limit [rad/s]
     left_motor_channel: int
     right_motor_channel: int
     left_motor_sign: int
@@ -139,6 +149,7 @@ def default_config_path() -> Path:
     """``x80sv.yaml`` from this package's installed share directory, else from the source tree."""
     try:
         from ament_index_python.packages import get_package_share_directory
+
         path = Path(get_package_share_directory('robot_common')) / 'config' / 'x80sv.yaml'
         if path.is_file():
             return path
@@ -227,10 +238,19 @@ def robot_config_from_parameters(flat: dict) -> RobotConfig:
         pose = _get(flat, f'sensors.{frame}.pose', list)
         if len(pose) != 3:
             raise ValueError(f'parameter sensors.{frame}.pose must be [x, y, yaw], got {pose!r}')
-        sensors.append(RangeSensorSpec(
-            frame_id=frame, x=float(pose[0]), y=float(pose[1]), yaw=float(pose[2]),
-            **{key: _get(flat, f'sensors.{frame}.{key}', kind)
-               for key, kind in SENSOR_KEYS.items() if key != 'pose'}))
+        sensors.append(
+            RangeSensorSpec(
+                frame_id=frame,
+                x=float(pose[0]),
+                y=float(pose[1]),
+                yaw=float(pose[2]),
+                **{
+                    key: _get(flat, f'sensors.{frame}.{key}', kind)
+                    for key, kind in SENSOR_KEYS.items()
+                    if key != 'pose'
+                },
+            )
+        )
     return RobotConfig(sensors=tuple(sensors), **robot)
 
 

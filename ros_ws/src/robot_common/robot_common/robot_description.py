@@ -25,7 +25,7 @@ from robot_common.angles import quaternion_from_euler as quaternion_from_rpy
 
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
-LEFT_WHEEL_JOINT = 'left_wheel_joint'    # the names x80sv_driver / unicycle_sim put in joint_states
+LEFT_WHEEL_JOINT = 'left_wheel_joint'  # the names x80sv_driver / unicycle_sim put in joint_states
 RIGHT_WHEEL_JOINT = 'right_wheel_joint'
 
 # X80SV overall height: 28 cm (dissertation §4.2.2, "38 cm x 35 cm x 28 cm"). Ground clearance
@@ -85,8 +85,13 @@ def _fmt(values) -> str:
     return ' '.join(f'{v:.9g}' for v in values)
 
 
-def _link(robot: ET.Element, name: str, geometry: tuple[str, dict] | None = None,
-          origin: tuple | None = None, colour: str | None = None) -> ET.Element:
+def _link(
+    robot: ET.Element,
+    name: str,
+    geometry: tuple[str, dict] | None = None,
+    origin: tuple | None = None,
+    colour: str | None = None,
+) -> ET.Element:
     link = ET.SubElement(robot, 'link', name=name)
     if geometry is not None:
         visual = ET.SubElement(link, 'visual')
@@ -116,7 +121,7 @@ def _materials(robot: ET.Element, colours: dict[str, tuple]):
 def _sensor_links(robot: ET.Element, transforms: list[FixedTransform]):
     for t in transforms:
         _link(robot, t.child)
-        joint = t.child[:-len('_link')] if t.child.endswith('_link') else t.child
+        joint = t.child[: -len('_link')] if t.child.endswith('_link') else t.child
         _joint(robot, f'{joint}_joint', 'fixed', t.parent, t.child, t.translation, t.rpy)
 
 
@@ -134,15 +139,31 @@ def x80sv_urdf(config: RobotConfig) -> str:
     r, half = config.wheel_radius, config.wheel_separation / 2
     robot = ET.Element('robot', name='x80sv')
     _materials(robot, {'body': (0.15, 0.15, 0.15, 1.0), 'tyre': (0.05, 0.05, 0.05, 1.0)})
-    _link(robot, BASE_FRAME,
-          ('cylinder', {'radius': f'{config.footprint_radius:.6g}', 'length': f'{X80SV_HEIGHT:.6g}'}),
-          origin=((0.0, 0.0, X80SV_HEIGHT / 2 - r), (0.0, 0.0, 0.0)), colour='body')
+    _link(
+        robot,
+        BASE_FRAME,
+        ('cylinder', {'radius': f'{config.footprint_radius:.6g}', 'length': f'{X80SV_HEIGHT:.6g}'}),
+        origin=((0.0, 0.0, X80SV_HEIGHT / 2 - r), (0.0, 0.0, 0.0)),
+        colour='body',
+    )
     for side, joint, y in (('left', LEFT_WHEEL_JOINT, half), ('right', RIGHT_WHEEL_JOINT, -half)):
-        _link(robot, f'{side}_wheel_link',
-              ('cylinder', {'radius': f'{r:.6g}', 'length': f'{X80SV_DISPLAY_TYRE_WIDTH:.6g}'}),
-              origin=((0.0, 0.0, 0.0), (math.pi / 2, 0.0, 0.0)), colour='tyre')
-        _joint(robot, joint, 'continuous', BASE_FRAME, f'{side}_wheel_link', (0.0, y, 0.0), (0.0, 0.0, 0.0),
-               axis=(0.0, 1.0, 0.0))
+        _link(
+            robot,
+            f'{side}_wheel_link',
+            ('cylinder', {'radius': f'{r:.6g}', 'length': f'{X80SV_DISPLAY_TYRE_WIDTH:.6g}'}),
+            origin=((0.0, 0.0, 0.0), (math.pi / 2, 0.0, 0.0)),
+            colour='tyre',
+        )
+        _joint(
+            robot,
+            joint,
+            'continuous',
+            BASE_FRAME,
+            f'{side}_wheel_link',
+            (0.0, y, 0.0),
+            (0.0, 0.0, 0.0),
+            axis=(0.0, 1.0, 0.0),
+        )
     _sensor_links(robot, x80sv_static_transforms(config))
     return _serialise(robot)
 

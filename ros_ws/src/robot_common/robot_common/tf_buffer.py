@@ -158,22 +158,25 @@ class TransformBuffer:
             if problem:
                 raise TransformError(problem)
             if frame not in self.frames:
-                raise TransformError(f'frame {frame!r} does not exist (known frames: '
-                                     f'{", ".join(sorted(self.frames)) or "none"})')
+                raise TransformError(
+                    f'frame {frame!r} does not exist (known frames: {", ".join(sorted(self.frames)) or "none"})'
+                )
         if target == source:
             return Transform()
         source_chain = self._chain(source)
         target_chain = self._chain(target)
         common = next((f for f in source_chain if f in set(target_chain)), None)
         if common is None:
-            raise TransformError(f'frames {target!r} and {source!r} are not part of the same tree '
-                                 f'(roots {target_chain[-1]!r} and {source_chain[-1]!r})')
-        up = source_chain[:source_chain.index(common)]
-        down = target_chain[:target_chain.index(common)]
+            raise TransformError(
+                f'frames {target!r} and {source!r} are not part of the same tree '
+                f'(roots {target_chain[-1]!r} and {source_chain[-1]!r})'
+            )
+        up = source_chain[: source_chain.index(common)]
+        down = target_chain[: target_chain.index(common)]
         if time is None:
             time = self._latest_common_time(up + down)
         to_common_from_source = Transform()
-        for frame in reversed(up):     # common ... parent(source) · source
+        for frame in reversed(up):  # common ... parent(source) · source
             to_common_from_source = to_common_from_source * self._edge_at(frame, time)
         to_common_from_target = Transform()
         for frame in reversed(down):
@@ -184,7 +187,7 @@ class TransformBuffer:
         chain = [frame]
         while frame in self._edges:
             frame = self._edges[frame].parent
-            if frame in chain:         # a loop (a → b, b → a): tf2 reports it too
+            if frame in chain:  # a loop (a → b, b → a): tf2 reports it too
                 raise TransformError(f'the transform tree has a loop through {frame!r}')
             chain.append(frame)
         return chain
@@ -201,8 +204,10 @@ class TransformBuffer:
             return edge.transforms[0]
         stamps = edge.stamps
         if not stamps[0] - 1e-9 <= time <= stamps[-1] + 1e-9:
-            raise TransformError(f'no {edge.parent!r} -> {child!r} transform at t = {time:.3f} s (data from '
-                                 f'{stamps[0]:.3f} to {stamps[-1]:.3f} s; extrapolation is not done)')
+            raise TransformError(
+                f'no {edge.parent!r} -> {child!r} transform at t = {time:.3f} s (data from '
+                f'{stamps[0]:.3f} to {stamps[-1]:.3f} s; extrapolation is not done)'
+            )
         index = bisect.bisect_left(stamps, time)
         if index < len(stamps) and abs(stamps[index] - time) <= 1e-9 or index == 0:
             return edge.transforms[min(index, len(stamps) - 1)]
@@ -219,7 +224,7 @@ def _interpolate(a: Transform, b: Transform, s: float) -> Transform:
 
 def _slerp(q0: Quaternion, q1: Quaternion, s: float) -> Quaternion:
     dot = sum(a * b for a, b in zip(q0, q1))
-    if dot < 0.0:                      # the shorter way round
+    if dot < 0.0:  # the shorter way round
         q1, dot = (-q1[0], -q1[1], -q1[2], -q1[3]), -dot
     if dot > 0.9995:
         return _normalise(tuple(a + s * (b - a) for a, b in zip(q0, q1)))  # type: ignore[arg-type]
@@ -231,10 +236,12 @@ def _slerp(q0: Quaternion, q1: Quaternion, s: float) -> Quaternion:
 def _qmul(a: Quaternion, b: Quaternion) -> Quaternion:
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
 
 
 def _conjugate(q: Quaternion) -> Quaternion:
@@ -257,14 +264,16 @@ def _add(a: Vector, b: Vector) -> Vector:
 
 # ----------------------------------------------------------------------------- ROS helper
 
+
 def add_message(buffer: TransformBuffer, message: Any, static: bool) -> int:
     """Store every TransformStamped of a tf2_msgs/TFMessage; returns how many were accepted."""
     accepted = 0
     for ts in message.transforms:
         t, r = ts.transform.translation, ts.transform.rotation
         stamp = ts.header.stamp.sec + ts.header.stamp.nanosec * 1e-9
-        accepted += buffer.set_transform(ts.header.frame_id, ts.child_frame_id,
-                                         Transform((t.x, t.y, t.z), (r.x, r.y, r.z, r.w)), stamp, static)
+        accepted += buffer.set_transform(
+            ts.header.frame_id, ts.child_frame_id, Transform((t.x, t.y, t.z), (r.x, r.y, r.z, r.w)), stamp, static
+        )
     return accepted
 
 
@@ -275,7 +284,13 @@ def listen(node: Any, buffer: TransformBuffer) -> tuple[Any, Any]:
     from tf2_msgs.msg import TFMessage
 
     dynamic_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    static_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    return (node.create_subscription(TFMessage, '/tf', lambda m: add_message(buffer, m, False), dynamic_qos),
-            node.create_subscription(TFMessage, '/tf_static', lambda m: add_message(buffer, m, True), static_qos))
+    static_qos = QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=100,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+    return (
+        node.create_subscription(TFMessage, '/tf', lambda m: add_message(buffer, m, False), dynamic_qos),
+        node.create_subscription(TFMessage, '/tf_static', lambda m: add_message(buffer, m, True), static_qos),
+    )

@@ -31,18 +31,27 @@ from tf2_msgs.msg import TFMessage
 from robot_common.node_runtime import declare
 from robot_common.robot_description import BASE_FRAME, ODOM_FRAME, FixedTransform
 
-TF_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
-TF_STATIC_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+TF_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+TF_STATIC_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 DESCRIPTION_QOS = TF_STATIC_QOS
 
 
 def check_frame_prefix(prefix: str) -> str:
     """Return ``prefix`` if it makes valid tf2 frame ids; raises ValueError otherwise."""
     if prefix.startswith('/'):
-        raise ValueError(f"frame_prefix {prefix!r} must not start with '/' (tf2 rejects such frame ids); "
-                         f'use {prefix.lstrip("/")!r}')
+        raise ValueError(
+            f"frame_prefix {prefix!r} must not start with '/' (tf2 rejects such frame ids); use {prefix.lstrip('/')!r}"
+        )
     if any(c.isspace() for c in prefix):
         raise ValueError(f'frame_prefix {prefix!r} must not contain white space')
     return prefix
@@ -60,12 +69,23 @@ class FramePublisher:
 
     def __init__(self, node: Node, static_transforms: Sequence[FixedTransform], urdf: str):
         self.node = node
-        self.publish_tf = bool(_declared_or(
-            node, 'publish_tf', True, 'broadcast odom -> base_link on /tf at the odometry rate (false when '
-            'a localisation node owns that transform)'))
-        self.prefix = check_frame_prefix(_declared_or(
-            node, 'frame_prefix', '', 'prepended verbatim to every frame id (robot_state_publisher rule), '
-            'e.g. "ardrone_a/"'))
+        self.publish_tf = bool(
+            _declared_or(
+                node,
+                'publish_tf',
+                True,
+                'broadcast odom -> base_link on /tf at the odometry rate (false when '
+                'a localisation node owns that transform)',
+            )
+        )
+        self.prefix = check_frame_prefix(
+            _declared_or(
+                node,
+                'frame_prefix',
+                '',
+                'prepended verbatim to every frame id (robot_state_publisher rule), e.g. "ardrone_a/"',
+            )
+        )
         self.odom_frame = self.frame(ODOM_FRAME)
         self.base_frame = self.frame(BASE_FRAME)
         self.static_transforms = list(static_transforms)
@@ -82,11 +102,15 @@ class FramePublisher:
 
     def static_message(self, stamp: Any) -> TFMessage:
         """Every fixed transform of the robot in one TFMessage (frame ids prefixed)."""
-        return TFMessage(transforms=[self._stamped(stamp, t.parent, t.child, t.translation, t.rotation)
-                                     for t in self.static_transforms])
+        return TFMessage(
+            transforms=[
+                self._stamped(stamp, t.parent, t.child, t.translation, t.rotation) for t in self.static_transforms
+            ]
+        )
 
-    def _stamped(self, stamp, parent: str, child: str, translation: Iterable[float],
-                 rotation: Iterable[float]) -> TransformStamped:
+    def _stamped(
+        self, stamp, parent: str, child: str, translation: Iterable[float], rotation: Iterable[float]
+    ) -> TransformStamped:
         msg = TransformStamped()
         msg.header.stamp = stamp
         msg.header.frame_id = self.frame(parent)

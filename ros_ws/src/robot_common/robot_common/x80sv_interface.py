@@ -30,8 +30,13 @@ from typing import Any, Iterable, Sequence
 
 from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
 from robot_common.qos import profile
-from robot_common.robot_config import (RangeSensorSpec, RobotConfig, load_robot_config, robot_config_from_parameters,
-                                       robot_parameters)
+from robot_common.robot_config import (
+    RangeSensorSpec,
+    RobotConfig,
+    load_robot_config,
+    robot_config_from_parameters,
+    robot_parameters,
+)
 from robot_common.robot_description import BASE_FRAME, LEFT_WHEEL_JOINT, ODOM_FRAME, RIGHT_WHEEL_JOINT
 
 # Odometry covariance (row-major 6×6 diagonals: x, y, z, roll, pitch, yaw). Planar wheel odometry
@@ -45,15 +50,30 @@ WHEEL_JOINTS = (LEFT_WHEEL_JOINT, RIGHT_WHEEL_JOINT)
 _HARDWARE = 'hardware constant (robot_common config/x80sv.yaml)'
 
 SHARED_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec('cmd_vel_timeout', 0.5, 'stop the wheels when the last cmd_vel is older than this (watchdog)',
-              low=0.05, high=10.0, unit='s'),
+    ParamSpec(
+        'cmd_vel_timeout',
+        0.5,
+        'stop the wheels when the last cmd_vel is older than this (watchdog)',
+        low=0.05,
+        high=10.0,
+        unit='s',
+    ),
     ParamSpec('stamped', False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist', read_only=True),
-    ParamSpec('publish_tf', True, 'broadcast odom -> base_link on /tf with every odom (false when a '
-              'localisation node owns that transform)', read_only=True),
-    ParamSpec('frame_prefix', '', 'prepended verbatim to every frame id (robot_state_publisher rule), '
-              'e.g. "robot_a/"', read_only=True),
-    ParamSpec('diagnostics_period', 1.0, '/diagnostics publishing period', low=0.1, high=60.0, unit='s',
-              read_only=True),
+    ParamSpec(
+        'publish_tf',
+        True,
+        'broadcast odom -> base_link on /tf with every odom (false when a localisation node owns that transform)',
+        read_only=True,
+    ),
+    ParamSpec(
+        'frame_prefix',
+        '',
+        'prepended verbatim to every frame id (robot_state_publisher rule), e.g. "robot_a/"',
+        read_only=True,
+    ),
+    ParamSpec(
+        'diagnostics_period', 1.0, '/diagnostics publishing period', low=0.1, high=60.0, unit='s', read_only=True
+    ),
 )
 """Parameters both nodes declare, with the same name, default, range and description."""
 
@@ -69,30 +89,57 @@ def robot_parameter_specs(config: RobotConfig | None = None) -> tuple[ParamSpec,
 
 def range_topic(frame_id: str) -> str:
     """The topic of the sensor with frame ``frame_id``: ``ir_0_link`` → ``ir_0``."""
-    return frame_id[:-len('_link')] if frame_id.endswith('_link') else frame_id
+    return frame_id[: -len('_link')] if frame_id.endswith('_link') else frame_id
 
 
 def _range_topics(config: RobotConfig) -> tuple[TopicSpec, ...]:
-    return tuple(TopicSpec(range_topic(s.frame_id), 'sensor_msgs/msg/Range', 'pub', 'reliable',
-                           f'{s.radiation_type} range, frame {s.frame_id}, REP 117 (+inf: no return)')
-                 for s in config.sensors)
+    return tuple(
+        TopicSpec(
+            range_topic(s.frame_id),
+            'sensor_msgs/msg/Range',
+            'pub',
+            'reliable',
+            f'{s.radiation_type} range, frame {s.frame_id}, REP 117 (+inf: no return)',
+        )
+        for s in config.sensors
+    )
 
 
 def shared_topics(config: RobotConfig | None = None) -> tuple[TopicSpec, ...]:
     """Every endpoint of the driver, which the simulator offers identically."""
     config = config if config is not None else load_robot_config()
     return (
-        TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'command',
-                  'linear.x [m/s], angular.z [rad/s] (TwistStamped with stamped:=true); best effort: '
-                  'matches reliable and best-effort publishers'),
-        TopicSpec('odom', 'nav_msgs/msg/Odometry', 'pub', 'reliable',
-                  f'{ODOM_FRAME} -> {BASE_FRAME}, pose and twist with covariance'),
-        TopicSpec('joint_states', 'sensor_msgs/msg/JointState', 'pub', 'reliable',
-                  f'{", ".join(WHEEL_JOINTS)}: angle [rad], speed [rad/s]'),
+        TopicSpec(
+            'cmd_vel',
+            'geometry_msgs/msg/Twist',
+            'sub',
+            'command',
+            'linear.x [m/s], angular.z [rad/s] (TwistStamped with stamped:=true); best effort: '
+            'matches reliable and best-effort publishers',
+        ),
+        TopicSpec(
+            'odom',
+            'nav_msgs/msg/Odometry',
+            'pub',
+            'reliable',
+            f'{ODOM_FRAME} -> {BASE_FRAME}, pose and twist with covariance',
+        ),
+        TopicSpec(
+            'joint_states',
+            'sensor_msgs/msg/JointState',
+            'pub',
+            'reliable',
+            f'{", ".join(WHEEL_JOINTS)}: angle [rad], speed [rad/s]',
+        ),
         *_range_topics(config),
         TopicSpec('battery', 'sensor_msgs/msg/BatteryState', 'pub', 'reliable', 'motor supply (REP 145 signs)'),
-        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable',
-                  'link or simulation status, counters, watchdog trips'),
+        TopicSpec(
+            '/diagnostics',
+            'diagnostic_msgs/msg/DiagnosticArray',
+            'pub',
+            'reliable',
+            'link or simulation status, counters, watchdog trips',
+        ),
         TopicSpec('/tf', 'tf2_msgs/msg/TFMessage', 'pub', 'tf', f'{ODOM_FRAME} -> {BASE_FRAME} (publish_tf)'),
         TopicSpec('/tf_static', 'tf2_msgs/msg/TFMessage', 'pub', 'tf_static', f'{BASE_FRAME} -> every range sensor'),
         TopicSpec('robot_description', 'std_msgs/msg/String', 'pub', 'state', 'the URDF'),
@@ -100,25 +147,43 @@ def shared_topics(config: RobotConfig | None = None) -> tuple[TopicSpec, ...]:
 
 
 SIMULATOR_TOPICS: tuple[TopicSpec, ...] = (
-    TopicSpec('collision', 'std_msgs/msg/Bool', 'pub', 'reliable',
-              'true while the footprint touches a wall or obstacle (on every change and at sensor_rate)'),
-    TopicSpec('world_markers', 'visualization_msgs/msg/MarkerArray', 'pub', 'state',
-              f'the world: bounds (LINE_STRIP) and obstacles (outline LINE_STRIP, fill TRIANGLE_LIST) in {ODOM_FRAME}'),
+    TopicSpec(
+        'collision',
+        'std_msgs/msg/Bool',
+        'pub',
+        'reliable',
+        'true while the footprint touches a wall or obstacle (on every change and at sensor_rate)',
+    ),
+    TopicSpec(
+        'world_markers',
+        'visualization_msgs/msg/MarkerArray',
+        'pub',
+        'state',
+        f'the world: bounds (LINE_STRIP) and obstacles (outline LINE_STRIP, fill TRIANGLE_LIST) in {ODOM_FRAME}',
+    ),
     TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'pub', 'clock', 'when real_time_factor != 1 or use_sim_time'),
 )
 """What only the simulator publishes."""
 
 
-def node_spec(executable: str, node_name: str, description: str, parameters: Iterable[ParamSpec],
-              extra_topics: Iterable[TopicSpec] = ()) -> NodeSpec:
+def node_spec(
+    executable: str,
+    node_name: str,
+    description: str,
+    parameters: Iterable[ParamSpec],
+    extra_topics: Iterable[TopicSpec] = (),
+) -> NodeSpec:
     """The NodeSpec of one node of the pair: its own ``parameters``, then :data:`SHARED_PARAMETERS`
     and the hardware constants; the shared endpoints, then ``extra_topics``."""
     return NodeSpec(
-        executable=executable, node_name=node_name, description=description,
+        executable=executable,
+        node_name=node_name,
+        description=description,
         parameters=(*parameters, *SHARED_PARAMETERS, *robot_parameter_specs()),
         topics=shared_topics() + tuple(extra_topics),
         notes='Load the robot description with --params-file <robot_common share>/config/x80sv.yaml; '
-              'the defaults above are its values.')
+        'the defaults above are its values.',
+    )
 
 
 def robot_config_of(values: dict[str, Any]) -> RobotConfig:
@@ -131,7 +196,7 @@ def robot_config_of(values: dict[str, Any]) -> RobotConfig:
 
 def topic_qos(name: str, topics: Iterable[TopicSpec] | None = None):
     """The QoSProfile of the table's topic ``name``; raises KeyError for a topic not in the table."""
-    for topic in (tuple(topics) if topics is not None else shared_topics() + SIMULATOR_TOPICS):
+    for topic in tuple(topics) if topics is not None else shared_topics() + SIMULATOR_TOPICS:
         if topic.name == name:
             return profile(topic.qos_name)
     raise KeyError(f'{name!r} is not a topic of the X80SV interface table')
@@ -145,6 +210,7 @@ def message_type(type_name: str) -> Any:
 
 # ---------------------------------------------------------------------------- message contents
 
+
 def _diagonal(values: Sequence[float]) -> list[float]:
     cov = [0.0] * 36
     for i, v in enumerate(values):
@@ -152,14 +218,16 @@ def _diagonal(values: Sequence[float]) -> list[float]:
     return cov
 
 
-def odometry_message(stamp: Any, odom_frame: str, base_frame: str, x: float, y: float, yaw: float,
-                     v: float, omega: float) -> Any:
+def odometry_message(
+    stamp: Any, odom_frame: str, base_frame: str, x: float, y: float, yaw: float, v: float, omega: float
+) -> Any:
     """nav_msgs/Odometry of a planar pose (x, y, yaw) and unicycle twist (v, ω), eq. (3.1)–(3.2).
 
     Returns the message with the interface's covariances (:data:`ODOM_POSE_VARIANCES`,
     :data:`ODOM_TWIST_VARIANCES`); the quaternion is the pure yaw rotation (0, 0, sin ψ/2, cos ψ/2).
     """
     from nav_msgs.msg import Odometry
+
     msg = Odometry()
     msg.header.stamp = stamp
     msg.header.frame_id = odom_frame
@@ -178,6 +246,7 @@ def odometry_message(stamp: Any, odom_frame: str, base_frame: str, x: float, y: 
 def joint_state_message(stamp: Any, angles: Sequence[float], speeds: Sequence[float]) -> Any:
     """sensor_msgs/JointState of the two wheels (angle [rad], speed [rad/s]), URDF joint names."""
     from sensor_msgs.msg import JointState
+
     msg = JointState()
     msg.header.stamp = stamp
     msg.name = list(WHEEL_JOINTS)
@@ -193,6 +262,7 @@ def range_message(stamp: Any, frame_id: str, spec: RangeSensorSpec, distance: fl
     view and limits come from the description. ``variance`` 0 means unknown (the driver's case).
     """
     from sensor_msgs.msg import Range
+
     msg = Range()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -205,14 +275,24 @@ def range_message(stamp: Any, frame_id: str, spec: RangeSensorSpec, distance: fl
     return msg
 
 
-def battery_message(stamp: Any, voltage: float, current: float, *, temperature: float = math.nan,
-                    capacity: float = math.nan, charge: float = math.nan, percentage: float = math.nan,
-                    health_good: bool = False, location: str = 'motor supply') -> Any:
+def battery_message(
+    stamp: Any,
+    voltage: float,
+    current: float,
+    *,
+    temperature: float = math.nan,
+    capacity: float = math.nan,
+    charge: float = math.nan,
+    percentage: float = math.nan,
+    health_good: bool = False,
+    location: str = 'motor supply',
+) -> Any:
     """sensor_msgs/BatteryState, discharging; ``current`` negative while discharging (REP 145).
 
     Unknown quantities are NaN, as the message definition asks.
     """
     from sensor_msgs.msg import BatteryState
+
     msg = BatteryState()
     msg.header.stamp = stamp
     msg.voltage = float(voltage)
@@ -222,18 +302,21 @@ def battery_message(stamp: Any, voltage: float, current: float, *, temperature: 
     msg.charge = float(charge)
     msg.percentage = float(percentage)
     msg.power_supply_status = BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
-    msg.power_supply_health = (BatteryState.POWER_SUPPLY_HEALTH_GOOD if health_good
-                               else BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN)
+    msg.power_supply_health = (
+        BatteryState.POWER_SUPPLY_HEALTH_GOOD if health_good else BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN
+    )
     msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN
     msg.present = True
     msg.location = location
     return msg
 
 
-def diagnostics_message(stamp: Any, level: int, name: str, message: str, hardware_id: str,
-                        values: dict[str, Any]) -> Any:
+def diagnostics_message(
+    stamp: Any, level: int, name: str, message: str, hardware_id: str, values: dict[str, Any]
+) -> Any:
     """A diagnostic_msgs/DiagnosticArray holding one status; values are stringified."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
     status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)
     status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
     array = DiagnosticArray(status=[status])
@@ -242,6 +325,7 @@ def diagnostics_message(stamp: Any, level: int, name: str, message: str, hardwar
 
 
 # ---------------------------------------------------------------------------- the world, drawn
+
 
 def triangulate(polygon: Sequence[Sequence[float]]) -> list[tuple[int, int, int]]:
     """Ear-clipping triangulation of a simple polygon (either orientation, no self-intersection).
@@ -270,8 +354,11 @@ def triangulate(polygon: Sequence[Sequence[float]]) -> list[tuple[int, int, int]
             if cross(prev, cur, nxt) <= 0:  # reflex or collinear corner: not an ear
                 continue
             corners = (points[prev], points[cur], points[nxt])
-            if any(cross(prev, cur, p) >= 0 and cross(cur, nxt, p) >= 0 and cross(nxt, prev, p) >= 0
-                   for p in order if points[p] not in corners):  # another vertex inside: not an ear
+            if any(
+                cross(prev, cur, p) >= 0 and cross(cur, nxt, p) >= 0 and cross(nxt, prev, p) >= 0
+                for p in order
+                if points[p] not in corners
+            ):  # another vertex inside: not an ear
                 continue
             triangles.append((prev, cur, nxt))
             del order[k]
@@ -282,8 +369,7 @@ def triangulate(polygon: Sequence[Sequence[float]]) -> list[tuple[int, int, int]
     return triangles
 
 
-def world_markers(frame_id: str, bounds: Sequence[float] | None,
-                  obstacles: Iterable[Any], stamp: Any = None) -> Any:
+def world_markers(frame_id: str, bounds: Sequence[float] | None, obstacles: Iterable[Any], stamp: Any = None) -> Any:
     """visualization_msgs/MarkerArray of a 2-D world, for rviz and Foxglove.
 
     ``bounds`` ([xmin, ymin, xmax, ymax] or None) becomes a closed LINE_STRIP (namespace
@@ -315,12 +401,20 @@ def world_markers(frame_id: str, bounds: Sequence[float] | None,
         array.markers.append(marker('bounds', 0, Marker.LINE_STRIP, corners, (0.2, 0.2, 0.2, 1.0)))
     for index, polygon in enumerate(obstacles):
         vertices = [(float(p[0]), float(p[1])) for p in polygon]
-        array.markers.append(marker('obstacles', index, Marker.LINE_STRIP, vertices + vertices[:1],
-                                    (0.6, 0.1, 0.1, 1.0)))
+        array.markers.append(
+            marker('obstacles', index, Marker.LINE_STRIP, vertices + vertices[:1], (0.6, 0.1, 0.1, 1.0))
+        )
         try:
             triangles = triangulate(vertices)
         except ValueError:
             continue
-        array.markers.append(marker('obstacle_fill', index, Marker.TRIANGLE_LIST,
-                                    [vertices[i] for tri in triangles for i in tri], (0.8, 0.3, 0.3, 0.6)))
+        array.markers.append(
+            marker(
+                'obstacle_fill',
+                index,
+                Marker.TRIANGLE_LIST,
+                [vertices[i] for tri in triangles for i in tri],
+                (0.8, 0.3, 0.3, 0.6),
+            )
+        )
     return array

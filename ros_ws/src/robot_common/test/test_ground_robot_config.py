@@ -1,11 +1,19 @@
 """robot_config: the X80SV parameter file → RobotConfig, dotted ROS names both ways."""
+
 import math
 
 import pytest
 import yaml
 
-from robot_common.robot_config import (RangeSensorSpec, RobotConfig, default_config_path, load_robot_config,
-                                   load_robot_parameters, robot_config_from_parameters, robot_parameters)
+from robot_common.robot_config import (
+    RangeSensorSpec,
+    RobotConfig,
+    default_config_path,
+    load_robot_config,
+    load_robot_parameters,
+    robot_config_from_parameters,
+    robot_parameters,
+)
 
 
 def test_default_file_is_the_x80sv_config():

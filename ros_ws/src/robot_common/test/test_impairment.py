@@ -5,8 +5,7 @@ import random
 
 import pytest
 
-from robot_common.impairment import (Impairment, ImpairmentQueue, add_impairment_arguments,
-                                     impairments_from_args)
+from robot_common.impairment import Impairment, ImpairmentQueue, add_impairment_arguments, impairments_from_args
 
 
 def datagrams(n):
@@ -35,7 +34,7 @@ def test_a_fixed_delay_holds_every_datagram_exactly_that_long():
 def test_a_reordered_datagram_is_overtaken_by_the_ones_within_its_hold():
     imp = Impairment(reorder=1.0, reorder_delay=0.05)
     q = ImpairmentQueue(imp)
-    q.push(0.00, b'A')              # held until 0.05
+    q.push(0.00, b'A')  # held until 0.05
     imp.reorder = 0.0
     q.push(0.01, b'B')
     q.push(0.06, b'C')
@@ -70,7 +69,7 @@ def test_corruption_replaces_one_to_three_bytes_and_keeps_the_length():
     original = bytes(range(64))
     for _ in range(50):
         q.push(0.0, original)
-    q.push(0.0, b'')                # nothing to corrupt
+    q.push(0.0, b'')  # nothing to corrupt
     out = [r.datagram for r in q.pop_due(0.0)]
     changed = [sum(a != b for a, b in zip(d, original, strict=True)) for d in out[:-1]]
     assert all(len(d) == 64 for d in out[:-1]) and out[-1] == b''
@@ -80,8 +79,9 @@ def test_corruption_replaces_one_to_three_bytes_and_keeps_the_length():
 
 def test_jitter_stays_within_its_bound_and_the_same_seed_repeats_the_run():
     def run(seed):
-        q = ImpairmentQueue(Impairment(delay=0.02, jitter=0.01, loss=0.1, duplicate=0.1, reorder=0.1,
-                                       corrupt=0.1), seed=seed)
+        q = ImpairmentQueue(
+            Impairment(delay=0.02, jitter=0.01, loss=0.1, duplicate=0.1, reorder=0.1, corrupt=0.1), seed=seed
+        )
         released = []
         for i, d in enumerate(datagrams(100)):
             q.push(i * 0.005, d)
@@ -99,24 +99,52 @@ def test_jitter_stays_within_its_bound_and_the_same_seed_repeats_the_run():
     assert q.pop_due(0.0199) == [] and len(q.pop_due(0.03)) == 100
 
 
-@pytest.mark.parametrize('field,value', [('loss', 1.5), ('reorder', -0.1), ('duplicate', float('nan')),
-                                         ('delay', -1.0), ('jitter', float('inf')), ('delay', 11.0),
-                                         ('reorder_delay', 6.0), ('corrupt', 'x')])
+@pytest.mark.parametrize(
+    'field,value',
+    [
+        ('loss', 1.5),
+        ('reorder', -0.1),
+        ('duplicate', float('nan')),
+        ('delay', -1.0),
+        ('jitter', float('inf')),
+        ('delay', 11.0),
+        ('reorder_delay', 6.0),
+        ('corrupt', 'x'),
+    ],
+)
 def test_bad_values_are_refused_with_one_line(field, value):
     with pytest.raises(ValueError, match=field):
         Impairment(**{field: value})
     imp = Impairment()
     with pytest.raises(ValueError, match=field):
-        setattr(imp, field, value)      # also on a running emulator's impairment
+        setattr(imp, field, value)  # also on a running emulator's impairment
     assert not imp.active
 
 
 def test_the_command_line_options_of_both_directions():
     parser = argparse.ArgumentParser(prog='emu')
     add_impairment_arguments(parser, 'navdata', aliases={'--navdata-delay': 'delay'})
-    commands, stream = impairments_from_args(parser.parse_args(
-        ['--command-loss', '0.1', '--command-jitter', '0.02', '--navdata-delay', '0.3', '--reorder', '0.2',
-         '--reorder-delay', '0.01', '--corrupt', '0.05', '--command-duplicate', '0.4']), command_delay=0.185)
+    commands, stream = impairments_from_args(
+        parser.parse_args(
+            [
+                '--command-loss',
+                '0.1',
+                '--command-jitter',
+                '0.02',
+                '--navdata-delay',
+                '0.3',
+                '--reorder',
+                '0.2',
+                '--reorder-delay',
+                '0.01',
+                '--corrupt',
+                '0.05',
+                '--command-duplicate',
+                '0.4',
+            ]
+        ),
+        command_delay=0.185,
+    )
     assert commands == Impairment(delay=0.185, jitter=0.02, loss=0.1, duplicate=0.4, reorder_delay=0.01)
     assert stream == Impairment(delay=0.3, reorder=0.2, reorder_delay=0.01, corrupt=0.05)
     assert stream.describe() == 'delay=0.3 reorder=0.2 corrupt=0.05 reorder_delay=0.01'

@@ -1,5 +1,6 @@
 """robot_common.node_runtime: parameter descriptors, the simulator-owned clock, and run_node's
 errors, exit codes and undeclared-parameter warnings."""
+
 import math
 import subprocess
 import time
@@ -10,9 +11,16 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from robot_common.node_runtime import (ParamsFileError, SimClock, declare, from_time_msg,
-                                   read_parameter_sources, run_node, to_time_msg,
-                                   undeclared_overrides)
+from robot_common.node_runtime import (
+    ParamsFileError,
+    SimClock,
+    declare,
+    from_time_msg,
+    read_parameter_sources,
+    run_node,
+    to_time_msg,
+    undeclared_overrides,
+)
 
 
 @pytest.fixture
@@ -65,7 +73,7 @@ def test_sim_clock_runs_faster_than_real_time(node):
     wall = time.monotonic()
     while time.monotonic() - wall < 0.5:
         executor.spin_once(timeout_sec=0.01)
-    elapsed = time.monotonic() - wall          # a loaded machine may overrun the 0.5 s
+    elapsed = time.monotonic() - wall  # a loaded machine may overrun the 0.5 s
     executor.shutdown()
     simulated = clock.time - 100.0
     # Never ahead of wall time x 4 (one tick of rounding), and not far behind it.
@@ -99,17 +107,19 @@ def test_params_files_are_checked_before_rclpy_sees_them(tmp_path):
         (write(tmp_path / 'text.yaml', 'just some text\n'), 'expected a map'),
         (write(tmp_path / 'flat.yaml', 'node:\n  ros__parameters: 5\n'), 'must be a map'),
         (write(tmp_path / 'noparams.yaml', 'node: {}\n'), 'no ros__parameters'),
-        (write(tmp_path / 'mixed.yaml', 'node:\n  ros__parameters:\n    a: [1, x]\n'),
-         'one type'),
+        (write(tmp_path / 'mixed.yaml', 'node:\n  ros__parameters:\n    a: [1, x]\n'), 'one type'),
         (write(tmp_path / 'null.yaml', 'node:\n  ros__parameters:\n    a:\n'), 'has no value'),
     ]
     for path, needle in cases:
         with pytest.raises(ParamsFileError, match=needle):
             read_parameter_sources(['prog', '--ros-args', '--params-file', path])
-    good = write(tmp_path / 'good.yaml', '/**:\n  ros__parameters:\n    robot: {r: 0.1}\n'
-                 'ns:\n  node:\n    ros__parameters:\n      gains: [1.0, 2.0]\n')
-    sources = read_parameter_sources(['prog', '--ros-args', '--params-file', good,
-                                      '-p', 'gain:=1', '-p', 'other:x:=2', '--', 'ours'])
+    good = write(
+        tmp_path / 'good.yaml',
+        '/**:\n  ros__parameters:\n    robot: {r: 0.1}\nns:\n  node:\n    ros__parameters:\n      gains: [1.0, 2.0]\n',
+    )
+    sources = read_parameter_sources(
+        ['prog', '--ros-args', '--params-file', good, '-p', 'gain:=1', '-p', 'other:x:=2', '--', 'ours']
+    )
     assert sources.files == [(good, {'/**': {'robot.r': 0.1}, 'ns/node': {'gains': [1.0, 2.0]}})]
     assert sources.cli == {'gain': '', 'x': 'other'}
 
@@ -127,6 +137,7 @@ def isolated(ros_domain, monkeypatch):
 
 def test_run_node_exit_codes_and_error_lines(isolated, tmp_path, capsys):
     """Configuration errors: one line, exit 2; unexpected exceptions keep their traceback."""
+
     def bad_parameter():
         node = Node('runtime_bad_parameter')
         declare(node, 'gain', 20.0, 'a gain', low=0.0, high=10.0)  # default out of range
@@ -144,13 +155,13 @@ def test_run_node_exit_codes_and_error_lines(isolated, tmp_path, capsys):
     assert code == 2 and err == "my_node: error: world file /x/w.yaml: unknown key(s) ['walls']\n"
     code, err = run_in_process(bug, ['my_node'], capsys)
     assert code == 1 and 'Traceback (most recent call last)' in err and "KeyError: 'missing'" in err
-    code, err = run_in_process(bug, ['my_node', '--ros-args', '--params-file',
-                                     str(tmp_path / 'none.yaml')], capsys)
+    code, err = run_in_process(bug, ['my_node', '--ros-args', '--params-file', str(tmp_path / 'none.yaml')], capsys)
     assert code == 2 and err == f'my_node: error: --params-file {tmp_path}/none.yaml: no such file\n'
 
 
 def test_an_exception_in_a_callback_keeps_its_traceback(isolated, capsys):
     """Issue 11 §6: every exception in a callback used to become one '[node] error:' line."""
+
     def node_with_a_bug():
         node = Node('runtime_callback_bug')
         node.create_timer(0.01, lambda: [][1])
@@ -164,6 +175,7 @@ def test_an_exception_in_a_callback_keeps_its_traceback(isolated, capsys):
 def test_a_configuration_kind_of_error_in_a_callback_is_still_a_bug_with_its_traceback(isolated, capsys, error):
     """ValueError and OSError are one line only while the node is constructed (bad parameters, a
     port in use); raised later, from a callback, they are bugs and keep the whole traceback."""
+
     def fail():
         raise error
 
@@ -179,11 +191,13 @@ def test_a_configuration_kind_of_error_in_a_callback_is_still_a_bug_with_its_tra
 
 def test_undeclared_overrides_are_named_with_the_close_match(isolated, tmp_path):
     context = rclpy.Context()
-    params = write(tmp_path / 'p.yaml', 'sim_node:\n  ros__parameters:\n    cmd_vel_timout: 0.5\n'
-                   '    rate: 5.0\n/**:\n  ros__parameters:\n    robot: {wheel_radius: 0.1}\n'
-                   'other_node:\n  ros__parameters:\n    whatever: 1\n')
-    argv = ['prog', '--ros-args', '--params-file', params, '-p', 'rat:=2.0', '-p', 'zzz:=1',
-            '-p', 'other_node:qqq:=1']
+    params = write(
+        tmp_path / 'p.yaml',
+        'sim_node:\n  ros__parameters:\n    cmd_vel_timout: 0.5\n'
+        '    rate: 5.0\n/**:\n  ros__parameters:\n    robot: {wheel_radius: 0.1}\n'
+        'other_node:\n  ros__parameters:\n    whatever: 1\n',
+    )
+    argv = ['prog', '--ros-args', '--params-file', params, '-p', 'rat:=2.0', '-p', 'zzz:=1', '-p', 'other_node:qqq:=1']
     rclpy.init(args=argv, context=context)
     try:
         node = rclpy.create_node('sim_node', context=context)
@@ -204,15 +218,16 @@ def test_undeclared_overrides_are_named_with_the_close_match(isolated, tmp_path)
 @pytest.mark.ros
 def test_a_real_node_refuses_bad_params_files_and_warns_on_misspelt_keys(launcher, ros_env, tmp_path):
     from ros_harness import executable
+
     node = executable('quad_sim', 'unicycle_sim_node')
     for path in (str(tmp_path / 'missing.yaml'), write(tmp_path / 'bad.yaml', 'x: [\n')):
-        result = subprocess.run([node, '--ros-args', '--params-file', path], env=ros_env,
-                                capture_output=True, text=True, timeout=60)
+        result = subprocess.run(
+            [node, '--ros-args', '--params-file', path], env=ros_env, capture_output=True, text=True, timeout=60
+        )
         assert result.returncode == 2, result.stderr
         assert result.stderr.startswith('unicycle_sim_node: error: --params-file ')
         assert len(result.stderr.splitlines()) == 1 and 'Traceback' not in result.stderr
-    params = write(tmp_path / 'typo.yaml', 'unicycle_sim:\n  ros__parameters:\n'
-                   '    cmd_vel_timout: 0.5\n')
+    params = write(tmp_path / 'typo.yaml', 'unicycle_sim:\n  ros__parameters:\n    cmd_vel_timout: 0.5\n')
     sim = launcher.run('quad_sim', 'unicycle_sim_node', ros_args=['--params-file', params])
     sim.wait_for_output("'cmd_vel_timout'.*did you mean 'cmd_vel_timeout'", timeout=30)
     assert [line for line in sim.output.splitlines() if 'cmd_vel_timout' in line][0].startswith('[WARN]')

@@ -12,7 +12,9 @@ from robot_common.node_runtime import run_node
 from robot_common.parameters import NodeSpec, ParameterSpecError, ParamSpec, TopicSpec, type_of, wants_help
 
 SPEC = NodeSpec(
-    executable='demo_node', node_name='demo', description='A node for the tests of the mechanism.',
+    executable='demo_node',
+    node_name='demo',
+    description='A node for the tests of the mechanism.',
     parameters=(
         ParamSpec('actuator_delay', 0.0, 'added transport delay', low=0.0, high=2.0, unit='s'),
         ParamSpec('controller', 'pv', 'control law', choices=('pv', 'pv_mrac')),
@@ -20,8 +22,11 @@ SPEC = NodeSpec(
         ParamSpec('gains', [1.0, 0.5], 'controller gains', low=0.0),
         ParamSpec('enabled', True, 'switch'),
     ),
-    topics=(TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'command', 'velocity command'),
-            TopicSpec('state', 'adaptive_nav_interfaces/msg/FlightState', 'pub', 'state', 'flight state')))
+    topics=(
+        TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'command', 'velocity command'),
+        TopicSpec('state', 'adaptive_nav_interfaces/msg/FlightState', 'pub', 'state', 'flight state'),
+    ),
+)
 
 
 def test_types_come_from_the_defaults():
@@ -53,11 +58,19 @@ def test_problems_are_named():
 
 def test_help_lists_every_parameter_and_endpoint():
     text = SPEC.help_text('demo_node')
-    for needle in ('usage: demo_node', 'actuator_delay  (double, default 0, [0, 2], s)', 'one of pv, pv_mrac',
-                   "default 'pv'", 'robot_port  (int, default 10001, [1, 65535], read-only)', 'default [1, 0.5]',
-                   'default true', 'subscribes:', 'cmd_vel  geometry_msgs/msg/Twist  [best effort, volatile, depth 10]',
-                   'state  adaptive_nav_interfaces/msg/FlightState  [reliable, transient local, depth 1]',
-                   'exit status'):
+    for needle in (
+        'usage: demo_node',
+        'actuator_delay  (double, default 0, [0, 2], s)',
+        'one of pv, pv_mrac',
+        "default 'pv'",
+        'robot_port  (int, default 10001, [1, 65535], read-only)',
+        'default [1, 0.5]',
+        'default true',
+        'subscribes:',
+        'cmd_vel  geometry_msgs/msg/Twist  [best effort, volatile, depth 10]',
+        'state  adaptive_nav_interfaces/msg/FlightState  [reliable, transient local, depth 1]',
+        'exit status',
+    ):
         assert needle in text, needle
     assert wants_help(['prog', '--help']) and wants_help(['prog', '-h', '--ros-args', '-p', 'a:=1'])
     assert not wants_help(['prog', '--ros-args', '-p', 'a:=1']) and not wants_help(['prog'])
@@ -89,8 +102,13 @@ def make_node(ros_domain):
 
 def test_declare_gives_descriptors_and_accepts_integer_literals_for_doubles(make_node):
     node, values = make_node([Parameter('actuator_delay', value=1), Parameter('gains', value=[2, 3])])
-    assert values == {'actuator_delay': 1.0, 'controller': 'pv', 'robot_port': 10001, 'gains': [2.0, 3.0],
-                      'enabled': True}
+    assert values == {
+        'actuator_delay': 1.0,
+        'controller': 'pv',
+        'robot_port': 10001,
+        'gains': [2.0, 3.0],
+        'enabled': True,
+    }
     assert type(values['actuator_delay']) is float
     descriptor = node.describe_parameter('actuator_delay')
     assert descriptor.description == 'added transport delay [s]'

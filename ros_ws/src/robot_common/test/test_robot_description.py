@@ -1,4 +1,5 @@
 """robot_common.robot_description: the frame trees and URDFs agree with the robots' description data."""
+
 import math
 import xml.etree.ElementTree as ET
 
@@ -7,15 +8,27 @@ import pytest
 
 from robot_common.robot_config import load_robot_config
 from robot_common.robot_description import (
-    ARDRONE_HULL, BASE_FRAME, LEFT_WHEEL_JOINT, RIGHT_WHEEL_JOINT, ardrone_static_transforms, ardrone_urdf,
-    quaternion_from_rpy, x80sv_static_transforms, x80sv_urdf)
+    ARDRONE_HULL,
+    BASE_FRAME,
+    LEFT_WHEEL_JOINT,
+    RIGHT_WHEEL_JOINT,
+    ardrone_static_transforms,
+    ardrone_urdf,
+    quaternion_from_rpy,
+    x80sv_static_transforms,
+    x80sv_urdf,
+)
 
 
 def rotation_matrix(q):
     x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def numbers(text):
@@ -43,8 +56,11 @@ def test_every_x80sv_range_sensor_has_its_frame_at_its_pose(config):
 
 def test_ardrone_frames_are_ardrone_autonomys_camera_transforms():
     transforms = {t.child: t for t in ardrone_static_transforms()}
-    front, bottom, sonar = (transforms['front_camera_optical_frame'], transforms['bottom_camera_optical_frame'],
-                            transforms['sonar_link'])
+    front, bottom, sonar = (
+        transforms['front_camera_optical_frame'],
+        transforms['bottom_camera_optical_frame'],
+        transforms['sonar_link'],
+    )
     assert front.translation == (0.21, 0.0, 0.0) and bottom.translation == (0.0, -0.02, 0.0)
     # ardrone_autonomy's RPY (-90, 0, -90) deg: an optical frame, z forward, x right, y down
     r = rotation_matrix(front.rotation)
@@ -61,9 +77,16 @@ def test_ardrone_frames_are_ardrone_autonomys_camera_transforms():
 
 def test_quaternion_from_rpy_is_the_urdf_fixed_axis_convention():
     roll, pitch, yaw = 0.3, -0.7, 1.9
-    def rx(a): return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
-    def ry(a): return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
-    def rz(a): return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+
+    def rx(a):
+        return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+
+    def ry(a):
+        return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+
+    def rz(a):
+        return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+
     assert rotation_matrix(quaternion_from_rpy(roll, pitch, yaw)) == pytest.approx(rz(yaw) @ ry(pitch) @ rx(roll))
 
 
@@ -98,6 +121,7 @@ def test_x80sv_urdf_parses_with_the_wheel_joints_and_every_sensor(config):
 
 def test_x80sv_urdf_follows_the_parameters_not_constants(config):
     from dataclasses import replace
+
     wider = replace(config, wheel_separation=0.4, wheel_radius=0.1)
     root = ET.fromstring(x80sv_urdf(wider))
     assert numbers(joints_by_name(root)[LEFT_WHEEL_JOINT].find('origin').get('xyz'))[1] == pytest.approx(0.2)
@@ -119,5 +143,6 @@ def test_ardrone_urdf_parses_with_the_hull_and_every_frame():
 
 def test_a_non_finite_sensor_pose_is_refused_with_its_frame_name():
     from robot_common.robot_description import _fixed
+
     with pytest.raises(ValueError, match='base_link -> ir_9_link'):
         _fixed('base_link', 'ir_9_link', (0.0, math.nan, 0.0), (0.0, 0.0, 0.0))

@@ -47,7 +47,7 @@ def test_latest_common_time_interpolates_and_never_extrapolates():
     assert abs(yaw_from_quaternion(*half.rotation) - math.pi / 4) < 1e-9
     assert close(tf.lookup('map', 'base_link').apply((0.0, 0.0, 0.0)), half.apply((0.0, 1.0, 0.0)))
     with pytest.raises(TransformError, match='extrapolation'):
-        tf.lookup('map', 'base_link', 2.5)            # base_link has no data after 2.0
+        tf.lookup('map', 'base_link', 2.5)  # base_link has no data after 2.0
     with pytest.raises(TransformError, match='extrapolation'):
         tf.lookup('map', 'odom', 0.5)
     # the cache drops samples older than cache_time behind the newest
@@ -66,11 +66,14 @@ def test_static_transforms_hold_for_all_time_and_are_replaced_whole():
     assert close(tf.lookup('base_link', 'sonar_0').translation, (0.3, 0.0, 0.0))
 
 
-@pytest.mark.parametrize('parent, child, reason', [
-    ('/odom', 'base_link', "starts with '/'"),
-    ('odom', '', 'empty frame id'),
-    ('odom', 'odom', 'to itself'),
-])
+@pytest.mark.parametrize(
+    'parent, child, reason',
+    [
+        ('/odom', 'base_link', "starts with '/'"),
+        ('odom', '', 'empty frame id'),
+        ('odom', 'odom', 'to itself'),
+    ],
+)
 def test_bad_frame_ids_are_refused_and_counted(parent, child, reason):
     tf = TransformBuffer()
     assert not tf.set_transform(parent, child, Transform(), 0.0, static=True)

@@ -1,4 +1,5 @@
 """robot_common.tf_publishing: tf2's QoS and the frame_prefix rule (no ROS graph needed)."""
+
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
@@ -7,9 +8,15 @@ from robot_common.tf_publishing import TF_QOS, TF_STATIC_QOS, check_frame_prefix
 
 def test_the_profiles_are_tf2_ros_broadcasters():
     assert (TF_QOS.depth, TF_QOS.reliability, TF_QOS.durability) == (
-        100, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE)
+        100,
+        ReliabilityPolicy.RELIABLE,
+        DurabilityPolicy.VOLATILE,
+    )
     assert (TF_STATIC_QOS.depth, TF_STATIC_QOS.reliability, TF_STATIC_QOS.durability) == (
-        1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
+        1,
+        ReliabilityPolicy.RELIABLE,
+        DurabilityPolicy.TRANSIENT_LOCAL,
+    )
 
 
 @pytest.mark.parametrize('prefix', ['', 'ardrone_a/', 'x80sv_'])

@@ -30,8 +30,7 @@ from x80sv_driver import protocol as p
 from x80sv_driver.driver import X80Driver
 from x80sv_driver.framing import StreamDecoder
 from x80sv_driver.link import RobotLink
-from x80sv_driver.sensor_packets import (CustomSensorData, MotorSensorData, StandardSensorData,
-                                         parse_robot_packet)
+from x80sv_driver.sensor_packets import CustomSensorData, MotorSensorData, StandardSensorData, parse_robot_packet
 
 ROOT = Path(__file__).resolve().parents[4]
 
@@ -39,10 +38,16 @@ ROOT = Path(__file__).resolve().parents[4]
 def robot_stream(n: int) -> list[bytes]:
     out = []
     for i in range(n // 3):
-        out.append(MotorSensorData(encoder_position=(i % 32768, (3 * i) % 32768), encoder_speed=(283, 283),
-                                   direction=1).encode())
-        out.append(StandardSensorData(sonar=(45, 120, 255, 0, 0, 0), ir_range=1200 + i % 100,
-                                      board_battery=3640, motor_battery=3412).encode())
+        out.append(
+            MotorSensorData(
+                encoder_position=(i % 32768, (3 * i) % 32768), encoder_speed=(283, 283), direction=1
+            ).encode()
+        )
+        out.append(
+            StandardSensorData(
+                sonar=(45, 120, 255, 0, 0, 0), ir_range=1200 + i % 100, board_battery=3640, motor_battery=3412
+            ).encode()
+        )
         out.append(CustomSensorData(ad=(3640, 3412, 1200, 900, 800, 700, 600, 500), digital_inputs=0xFF).encode())
     return out
 
@@ -64,7 +69,7 @@ class BitwiseCrcDecoder(StreamDecoder):
             if len(buf) - start < total:
                 pos = start
                 break
-            frame = bytes(buf[start:start + total])
+            frame = bytes(buf[start : start + total])
             if frame[-2:] == p.ETX and p.crc8_bitwise(frame[2:-3]) == frame[-3]:
                 out.append(p.Packet(frame[2], frame[4], frame[6:-3], frame[3]))
                 pos = start + total
@@ -93,7 +98,7 @@ def throughput(decoder_cls, chunks, typed: bool, repeat: int = 5) -> float:
 def bench_decoding(n: int):
     frames = robot_stream(n)
     stream = b''.join(frames)
-    chunked = [stream[i:i + 100] for i in range(0, len(stream), 100)]
+    chunked = [stream[i : i + 100] for i in range(0, len(stream), 100)]
     base = throughput(BitwiseCrcDecoder, frames, typed=False)
     print(f'decoding, {len(frames)} robot packets ({len(stream)} bytes), best of 5:')
     results = {}
@@ -103,8 +108,10 @@ def bench_decoding(n: int):
         results[label] = (framing, typed)
         print(f'  {label:24s} framing {framing:12,.0f} packets/s   framing+typed {typed:12,.0f} packets/s')
     framing, typed = results['one packet per datagram']
-    print(f'  baseline (bit-wise CRC, one per datagram) {base:12,.0f} packets/s   '
-          f'table CRC speed-up x{framing / base:.2f}')
+    print(
+        f'  baseline (bit-wise CRC, one per datagram) {base:12,.0f} packets/s   '
+        f'table CRC speed-up x{framing / base:.2f}'
+    )
     # the robot sends 3 packets at 20 Hz = 60 packets/s
     print(f'  headroom of framing+typed over the robot stream (60 packets/s): x{typed / 60:,.0f}')
 
@@ -113,8 +120,14 @@ def crafted_datagram(size: int = 65507, length: int = 255) -> bytes:
     """The most candidate frames with a matching ETX (wrong CRC) that fit in ``size`` bytes."""
     buf, fixed = bytearray(size), bytearray(size)
     for i in range(size - length - 9):
-        need = ((i, 0x5E), (i + 1, 0x02), (i + 2, 0x01), (i + 5, length), (i + 7 + length, 0x5E),
-                (i + 8 + length, 0x0D))
+        need = (
+            (i, 0x5E),
+            (i + 1, 0x02),
+            (i + 2, 0x01),
+            (i + 5, length),
+            (i + 7 + length, 0x5E),
+            (i + 8 + length, 0x0D),
+        )
         if all(not fixed[k] or buf[k] == v for k, v in need):
             for k, v in need:
                 buf[k], fixed[k] = v, 1
@@ -131,7 +144,7 @@ def per_candidate_crc_feed(data: bytes) -> int:
         pos = start
         length = buf[pos + 5]
         crc_at = pos + 6 + length
-        if end - pos < length + 9 or buf[crc_at + 1:crc_at + 3] != p.ETX:
+        if end - pos < length + 9 or buf[crc_at + 1 : crc_at + 3] != p.ETX:
             pos += 1
             continue
         crc = 0
@@ -146,6 +159,7 @@ def per_candidate_crc_feed(data: bytes) -> int:
 
 def bench_crafted():
     data = crafted_datagram()
+
     def best(fn):
         times = []
         for _ in range(3):
@@ -153,13 +167,16 @@ def bench_crafted():
             fn()
             times.append(time.perf_counter() - t0)
         return min(times)
+
     decoder = StreamDecoder(accept_rids={p.RID_PMS5005})
     new = best(lambda: StreamDecoder(accept_rids={p.RID_PMS5005}).feed(data))
     decoder.feed(data)
     old = best(lambda: per_candidate_crc_feed(data))
     print(f'crafted {len(data)}-byte datagram ({decoder.counters["bad_crc"]} false candidates with a matching ETX):')
-    print(f'  framer {new * 1e3:7.1f} ms   baseline (CRC per candidate) {old * 1e3:7.1f} ms   x{old / new:.1f} faster; '
-          f'CRC steps {decoder.crc_steps} for {len(data)} bytes')
+    print(
+        f'  framer {new * 1e3:7.1f} ms   baseline (CRC per candidate) {old * 1e3:7.1f} ms   x{old / new:.1f} faster; '
+        f'CRC steps {decoder.crc_steps} for {len(data)} bytes'
+    )
 
 
 def percentile(values, q):
@@ -169,8 +186,7 @@ def percentile(values, q):
 
 def report(label, samples_s):
     us = [s * 1e6 for s in samples_s]
-    print(f'  {label:44s} median {statistics.median(us):8.1f} us   p99 {percentile(us, 0.99):8.1f} us   '
-          f'(n={len(us)})')
+    print(f'  {label:44s} median {statistics.median(us):8.1f} us   p99 {percentile(us, 0.99):8.1f} us   (n={len(us)})')
 
 
 def wait_velocity(sock, expected: bytes, timeout=1.0):
@@ -227,16 +243,34 @@ def bench_latency_ros(samples: int, raw_median: float):
     import rclpy
     from geometry_msgs.msg import Twist
 
-    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 70), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1')
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(150 + os.getpid() % 70),
+        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+        PYTHONUNBUFFERED='1',
+    )
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     robot = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     robot.bind(('127.0.0.1', 0))
     port = robot.getsockname()[1]
     exe = ROOT / 'ros_ws' / 'install' / 'lib' / 'x80sv_driver' / 'x80sv_driver_node'
-    proc = subprocess.Popen([str(ROOT / 'tools' / 'with_env'), str(exe), '--ros-args', '-p', 'robot_ip:=127.0.0.1',
-                             '-p', f'robot_port:={port}', '-p', 'send_setup:=false'],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [
+            str(ROOT / 'tools' / 'with_env'),
+            str(exe),
+            '--ros-args',
+            '-p',
+            'robot_ip:=127.0.0.1',
+            '-p',
+            f'robot_port:={port}',
+            '-p',
+            'send_setup:=false',
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     rclpy.init()
     node = rclpy.create_node('bench_cmd_vel')
     pub = node.create_publisher(Twist, 'cmd_vel', 10)
@@ -262,8 +296,10 @@ def bench_latency_ros(samples: int, raw_median: float):
                 latencies.append(t1 - t0)
             time.sleep(0.005)
         report('ROS: publish Twist -> node -> DID 27 on UDP', latencies)
-        print(f'  lost or late (> 1 s): {samples - len(latencies)};  vs bare UDP '
-              f'x{statistics.median(latencies) / raw_median:.0f}')
+        print(
+            f'  lost or late (> 1 s): {samples - len(latencies)};  vs bare UDP '
+            f'x{statistics.median(latencies) / raw_median:.0f}'
+        )
     finally:
         proc.send_signal(2)
         try:

@@ -20,23 +20,49 @@ import time
 
 from x80sv_driver import protocol as p
 from x80sv_driver.framing import StreamDecoder
-from x80sv_driver.sensor_packets import (CustomSensorData, MotorSensorData, RobotSystemPacket,
-                                         StandardSensorData, parse_robot_packet)
+from x80sv_driver.sensor_packets import (
+    CustomSensorData,
+    MotorSensorData,
+    RobotSystemPacket,
+    StandardSensorData,
+    parse_robot_packet,
+)
 
 
 def corpus() -> list[bytes]:
-    frames = [p.ack(), p.ping(), p.ack(rid=0), p.stream_request(123), p.stream_request(125, 0),
-              p.stream_request(124, 10), p.stream_request(127, 255), p.enable_channel(0), p.enable_servo(3, False),
-              p.set_polarity(1, -1), p.set_pid('velocity', 0, 15, 0, 0), p.set_pid_term('position', 1, 3, 10000),
-              p.set_sensor_usage(0, 2), p.set_control_mode(1, 2), p.set_bumper_protection(True),
-              p.custom_io(0x5A), p.friction_compensation([1, 2, 3, 4, 5, 6]), p.lcd_frame(3, bytes(range(64)))]
+    frames = [
+        p.ack(),
+        p.ping(),
+        p.ack(rid=0),
+        p.stream_request(123),
+        p.stream_request(125, 0),
+        p.stream_request(124, 10),
+        p.stream_request(127, 255),
+        p.enable_channel(0),
+        p.enable_servo(3, False),
+        p.set_polarity(1, -1),
+        p.set_pid('velocity', 0, 15, 0, 0),
+        p.set_pid_term('position', 1, 3, 10000),
+        p.set_sensor_usage(0, 2),
+        p.set_control_mode(1, 2),
+        p.set_bumper_protection(True),
+        p.custom_io(0x5A),
+        p.friction_compensation([1, 2, 3, 4, 5, 6]),
+        p.lcd_frame(3, bytes(range(64))),
+    ]
     for kind in ('position', 'pwm', 'velocity', 'servo'):
-        frames += [p.motor_command(kind, 1, 3422), p.motor_command(kind, 0, -100, 1000),
-                   p.motor_command_all(kind, [-283, 283]), p.motor_command_all(kind, [1, 2, 3, 4, 5, 6], 500)]
-    frames += [MotorSensorData(encoder_position=(3422, 31000), encoder_speed=(0x0D5E, 50), direction=2).encode(),
-               StandardSensorData(sonar=(45, 120, 255, 0, 94, 2), ir_range=1200, board_battery=3640).encode(),
-               CustomSensorData(ad=(3640, 3412, 0x5E02, 900, 800, 700, 600, 500), digital_inputs=0x0D).encode(),
-               RobotSystemPacket(2).encode()]
+        frames += [
+            p.motor_command(kind, 1, 3422),
+            p.motor_command(kind, 0, -100, 1000),
+            p.motor_command_all(kind, [-283, 283]),
+            p.motor_command_all(kind, [1, 2, 3, 4, 5, 6], 500),
+        ]
+    frames += [
+        MotorSensorData(encoder_position=(3422, 31000), encoder_speed=(0x0D5E, 50), direction=2).encode(),
+        StandardSensorData(sonar=(45, 120, 255, 0, 94, 2), ir_range=1200, board_battery=3640).encode(),
+        CustomSensorData(ad=(3640, 3412, 0x5E02, 900, 800, 700, 600, 500), digital_inputs=0x0D).encode(),
+        RobotSystemPacket(2).encode(),
+    ]
     return frames
 
 
@@ -52,16 +78,16 @@ def mutate(rng: random.Random, data: bytearray) -> bytearray:
         elif op == 2:
             data[at:at] = bytes(rng.randrange(256) for _ in range(rng.randint(1, 6)))
         elif op == 3 and n:
-            del data[at:at + rng.randint(1, 6)]
+            del data[at : at + rng.randint(1, 6)]
         elif op == 4 and n:
             j = rng.randrange(n)
-            data[at:at] = data[j:j + rng.randint(1, 12)]
+            data[at:at] = data[j : j + rng.randint(1, 12)]
         elif op == 5:
             del data[at:]
         elif op == 6:
             data[at:at] = rng.choice((b'\x5e\x02', b'\x5e\x0d', b'\x5e', b'\x00' * 8))
         elif op == 7 and n > 5:
-            data[5] = rng.randrange(256)            # LENGTH of the first frame
+            data[5] = rng.randrange(256)  # LENGTH of the first frame
     return data
 
 
@@ -120,7 +146,7 @@ def main(argv=None) -> int:
         try:
             while pos < len(data):
                 n = rng.choice((len(data), 1, 7, 64))
-                for pk in decoder.feed(data[pos:pos + n]):
+                for pk in decoder.feed(data[pos : pos + n]):
                     stats['packets'] += 1
                     problem = check(pk, stats)
                     if problem:
@@ -128,17 +154,21 @@ def main(argv=None) -> int:
                 pos += n
             if decoder.rejected_bytes + decoder.bytes_delivered + decoder.pending != decoder.bytes_in:
                 raise AssertionError('byte accounting')
-        except Exception as exc:          # a finding: report it and go on
+        except Exception as exc:  # a finding: report it and go on
             stats['findings'] += 1
             if stats['findings'] <= 10:
                 print(f'FINDING input {i}: {type(exc).__name__}: {exc}\n  {data.hex(" ")}')
         for reason, count in decoder.counters.items():
             reasons[reason] = reasons.get(reason, 0) + count
     elapsed = time.perf_counter() - start
-    print(f'fuzz_codec: {args.inputs} inputs ({stats["bytes"]} bytes) in {elapsed:.1f} s = '
-          f'{args.inputs / elapsed:,.0f} inputs/s')
-    print(f'  packets delivered {stats["packets"]} (typed {stats["typed"]}, refused by typed decoders '
-          f'{stats["refused"]}); rejections {reasons}')
+    print(
+        f'fuzz_codec: {args.inputs} inputs ({stats["bytes"]} bytes) in {elapsed:.1f} s = '
+        f'{args.inputs / elapsed:,.0f} inputs/s'
+    )
+    print(
+        f'  packets delivered {stats["packets"]} (typed {stats["typed"]}, refused by typed decoders '
+        f'{stats["refused"]}); rejections {reasons}'
+    )
     print(f'  findings: {stats["findings"]}')
     return 1 if stats['findings'] else 0
 

@@ -58,13 +58,17 @@ def main():
             if gains is None:
                 print(f'{"":<34} rise time ratio vs baseline {info["RiseTime"] / base[0]["RiseTime"]:.2f}')
     saturated = velocity_step(3000, duration=1.0)
-    print(f'3000 p/s (above no-load): final {saturated.speed[-1]:.1f} p/s, '
-          f'max PWM {saturated.pwm.max():.0f}, max following error {saturated.following_error.max():.1f} pulses')
+    print(
+        f'3000 p/s (above no-load): final {saturated.speed[-1]:.1f} p/s, '
+        f'max PWM {saturated.pwm.max():.0f}, max following error {saturated.following_error.max():.1f} pulses'
+    )
 
     whole = velocity_step(378, duration=1.5, robot=make_robot(interpolate_encoder=False))
     tail = whole.speed[whole.time > 1.0]
-    print(f'whole-count encoder at 378 p/s: mean {tail.mean():.2f}, ripple p-p {tail.max() - tail.min():.2f} p/s '
-          f'({100 * (tail.max() - tail.min()) / 378:.2f} %)')
+    print(
+        f'whole-count encoder at 378 p/s: mean {tail.mean():.2f}, ripple p-p {tail.max() - tail.min():.2f} p/s '
+        f'({100 * (tail.max() - tail.min()) / 378:.2f} %)'
+    )
 
     duration = 20.0
     sim = GroundRobotSim(config=CONFIG, sensor_noise=False, step=0.002)
@@ -79,8 +83,10 @@ def main():
     for _ in range(int(duration / 0.01)):
         robot.step(0.01)
     emulated = (time.perf_counter() - t0) / duration
-    print(f'cost per simulated second: bare simulator {1e3 * bare:.1f} ms, emulator with wheel loops '
-          f'{1e3 * emulated:.1f} ms (ratio {emulated / bare:.2f})')
+    print(
+        f'cost per simulated second: bare simulator {1e3 * bare:.1f} ms, emulator with wheel loops '
+        f'{1e3 * emulated:.1f} ms (ratio {emulated / bare:.2f})'
+    )
 
 
 if __name__ == '__main__':

@@ -11,9 +11,9 @@ from x80sv_driver import conversions as c
 
 def test_ir_curve_and_rep117_clamping():
     assert c.ir_ad_to_range(1200) == pytest.approx(0.216 / (1200 * 3 / 4096 - 0.17), rel=1e-12)
-    assert c.ir_ad_to_range(200) == math.inf            # 0.146 V < offset: no return
-    assert c.ir_ad_to_range(500) == math.inf            # 1.3 m > 0.8 m: beyond range, not 0.81 m
-    assert c.ir_ad_to_range(3600) == -math.inf          # 8.2 cm < 10 cm: too close, not 0.09 m
+    assert c.ir_ad_to_range(200) == math.inf  # 0.146 V < offset: no return
+    assert c.ir_ad_to_range(500) == math.inf  # 1.3 m > 0.8 m: beyond range, not 0.81 m
+    assert c.ir_ad_to_range(3600) == -math.inf  # 8.2 cm < 10 cm: too close, not 0.09 m
     assert math.isnan(c.ir_ad_to_range(0)) and math.isnan(c.ir_ad_to_range(4096))
     assert math.isnan(c.ir_ad_to_range(float('nan')))
     # the manual's thresholds (§6.2): 585 ≈ 80 cm, 3446 ≈ 8–9 cm
@@ -58,7 +58,7 @@ def test_electrical_and_thermal():
     assert c.overheat_ad_to_celsius(c.celsius_to_overheat_ad(35.0)) == pytest.approx(35.0, abs=0.1)
     assert c.ambient_ad_to_celsius(c.celsius_to_ambient_ad(22.0)) == pytest.approx(22.0, abs=0.03)
     assert c.tilt_ad_to_angle(2048) == 0.0 and c.tilt_ad_to_angle(2048 + 1250) == pytest.approx(math.pi / 2)
-    assert c.tilt_ad_to_angle(4095) == pytest.approx(math.pi / 2)          # clamped, no ValueError
+    assert c.tilt_ad_to_angle(4095) == pytest.approx(math.pi / 2)  # clamped, no ValueError
     assert c.pot_ad_to_degrees(2048) == pytest.approx(180.0)
     assert c.pot_ad_to_degrees(2214, dual=True) == pytest.approx(180.0)
 
@@ -73,7 +73,7 @@ def test_encoder_wraparound():
 
 
 @settings(database=None, derandomize=True)
-@given(st.integers(-10**6, 10**6), st.lists(st.integers(-16000, 16000), max_size=40))
+@given(st.integers(-(10**6), 10**6), st.lists(st.integers(-16000, 16000), max_size=40))
 def test_unwrapper_recovers_true_count_for_steps_below_half_range(origin, steps):
     unwrap = c.EncoderUnwrapper()
     true = origin

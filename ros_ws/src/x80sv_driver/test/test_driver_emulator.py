@@ -21,6 +21,7 @@ def rig_factory():
         rig = LockstepRig(emulator_args, **kwargs)
         rigs.append(rig)
         return rig
+
     yield make
     for rig in rigs:
         rig.close()
@@ -66,7 +67,7 @@ def test_straight_drive_matches_commanded_speed_and_odometry(rig_factory):
     updates = drive(rig, 0.2, 0.0, 3.0)
     odom = last_odometry(updates)
     x, y, yaw = rig.robot.sim.pose
-    assert x == pytest.approx(0.2 * 3.0 - 0.2 ** 2 / (2 * rig.config.max_wheel_acceleration), abs=0.03)
+    assert x == pytest.approx(0.2 * 3.0 - 0.2**2 / (2 * rig.config.max_wheel_acceleration), abs=0.03)
     assert (odom.x, odom.y, odom.yaw) == pytest.approx((x, y, yaw), abs=0.01)
     assert odom.v == pytest.approx(0.2, abs=0.01) and odom.omega == pytest.approx(0.0, abs=0.02)
     assert odom.wheel_speeds[0] == pytest.approx(0.2 / rig.config.wheel_radius, rel=0.03)
@@ -91,9 +92,9 @@ def test_arc_follows_the_unicycle_model(rig_factory):
 def test_limits_clamp_commands(rig_factory):
     rig = rig_factory()
     drv = rig.driver
-    assert drv.wheel_pulses(10.0, 0.0) == drv.wheel_pulses(0.5, 0.0) == (708, -708)   # max_linear_speed
-    assert drv.wheel_pulses(0.0, -9.0) == drv.wheel_pulses(0.0, -2.5)                  # max_angular_speed
-    left, right = drv.wheel_pulses(0.0, 1.0)     # turning left in place: both motors reverse
+    assert drv.wheel_pulses(10.0, 0.0) == drv.wheel_pulses(0.5, 0.0) == (708, -708)  # max_linear_speed
+    assert drv.wheel_pulses(0.0, -9.0) == drv.wheel_pulses(0.0, -2.5)  # max_angular_speed
+    left, right = drv.wheel_pulses(0.0, 1.0)  # turning left in place: both motors reverse
     assert left == right < 0
     assert not drv.handle_twist(math.nan, 0.0, 0.0) and drv.stats['invalid_commands'] == 1
 
@@ -119,8 +120,8 @@ def test_ranges_reflect_the_world(rig_factory):
             assert reading.range == pytest.approx(truth[frame], abs=tol), frame
     sonar_1 = rig.config.sensor('sonar_1_link')
     assert ranges['sonar_1_link'].range == pytest.approx(1.0 - 0.3 - sonar_1.x, abs=0.006)
-    assert 0.5 < ranges['ir_1_link'].range < 0.55          # front IR sees the obstacle
-    assert ranges['ir_5_link'].range == math.inf           # rear IR: wall 2.1 m away > 0.8 m
+    assert 0.5 < ranges['ir_1_link'].range < 0.55  # front IR sees the obstacle
+    assert ranges['ir_5_link'].range == math.inf  # rear IR: wall 2.1 m away > 0.8 m
     assert ranges['ir_1_link'].radiation_type == 'infrared'
 
 
@@ -133,7 +134,7 @@ def test_battery_and_temperatures(rig_factory):
     assert power.driver_temperatures[0] == pytest.approx(55.0, abs=0.1)
     diag = rig.driver.diagnostics()[2]
     assert diag['board_voltage_v'] == 8.0 and diag['driver_temperature_c'] == '55.0,55.0'
-    assert diag['motor_current_a'] == '0.10,0.10'                  # the emulator's idle current
+    assert diag['motor_current_a'] == '0.10,0.10'  # the emulator's idle current
 
 
 def test_watchdog_stops_the_wheels_when_commands_go_stale(rig_factory):
@@ -159,11 +160,11 @@ def test_link_loss_is_detected_and_the_driver_reconnects(rig_factory):
     for t, u in rig.run(3.0):
         if 'down' in u.events:
             downs.append(t)
-    assert downs and downs[0] - t_kill <= 2.0 + 0.1            # 2 s link timeout
+    assert downs and downs[0] - t_kill <= 2.0 + 0.1  # 2 s link timeout
     assert rig.driver.diagnostics()[0] == 'ERROR'
     handshakes = rig.link.stats['handshakes']
     rig.run(2.0)
-    assert rig.link.stats['handshakes'] > handshakes              # reconnection attempts with back-off
+    assert rig.link.stats['handshakes'] > handshakes  # reconnection attempts with back-off
     rig.restart_emulator()
     t_back = rig.t
     ups = [t for t, u in rig.run(1.0) if 'up' in u.events]
@@ -186,7 +187,7 @@ def test_reconnection_backs_off_exponentially(rig_factory):
         if rig.link.stats['handshakes'] != last:
             attempts.append(rig.t)
             last = rig.link.stats['handshakes']
-    assert attempts[0] == pytest.approx(0.3 + 2.0, abs=0.02)       # first attempt at link loss
+    assert attempts[0] == pytest.approx(0.3 + 2.0, abs=0.02)  # first attempt at link loss
     gaps = [b - a for a, b in zip(attempts, attempts[1:])]
     assert gaps[:4] == pytest.approx([0.5, 1.0, 2.0, 4.0], abs=0.011)
     assert all(g == pytest.approx(4.0, abs=0.011) for g in gaps[4:])
@@ -207,13 +208,13 @@ def test_twenty_percent_loss_keeps_odometry_consistent(rig_factory):
     # no jumps: between received motor packets the pose moves at most v_max · Δt (+ quantisation)
     for (t0, a), (t1, b) in zip(poses, poses[1:]):
         assert math.hypot(b.x - a.x, b.y - a.y) <= 0.5 * (t1 - t0) + 0.005
-    assert rig.robot.encoder_registers()[1] > 16384            # the right register wrapped below 0
+    assert rig.robot.encoder_registers()[1] > 16384  # the right register wrapped below 0
     # and the pose agrees with the robot's true pose at every received packet
     for t, odom in poses:
         x, y, yaw = true_at[t]
         assert math.hypot(odom.x - x, odom.y - y) < 0.01, t
         assert abs(math.remainder(odom.yaw - yaw, 2 * math.pi)) < 0.02, t
-    assert len(poses) < 0.85 * 6.0 * 20                        # packets really were lost
+    assert len(poses) < 0.85 * 6.0 * 20  # packets really were lost
 
 
 def test_corrupted_datagrams_are_counted_not_fatal(rig_factory):
@@ -235,6 +236,7 @@ def test_duplicates_and_reordering_do_not_break_the_link(rig_factory):
 def test_emulator_answers_ping_and_ignores_ack():
     from quad_sim.ground_sim import GroundRobotSim
     from x80sv_driver.robot_emulator import EmulatedPMS5005
+
     robot = EmulatedPMS5005(GroundRobotSim())
     assert robot.receive(p.ping()) == [p.ack(rid=p.RID_HOST)]
     assert robot.receive(p.ack()) == []
@@ -271,13 +273,18 @@ def _motor_frame_like(rig, jump=(0, 0), speeds=None):
     """The robot's current motor packet with ``jump`` counts added to the left/right registers."""
     from x80sv_driver.sensor_packets import MotorSensorData
     from x80sv_driver.framing import StreamDecoder
+
     packet = MotorSensorData.parse(StreamDecoder().feed(rig.robot.motor_packet())[0].data)
     registers = list(packet.encoder_position)
     for channel, d in zip((rig.config.left_motor_channel, rig.config.right_motor_channel), jump):
         registers[channel] = (registers[channel] + d) % rig.config.encoder_wrap
-    fields = dict(potentiometer=packet.potentiometer, current=packet.current,
-                  encoder_position=tuple(registers), encoder_speed=speeds or packet.encoder_speed,
-                  direction=packet.direction)
+    fields = dict(
+        potentiometer=packet.potentiometer,
+        current=packet.current,
+        encoder_position=tuple(registers),
+        encoder_speed=speeds or packet.encoder_speed,
+        direction=packet.direction,
+    )
     return MotorSensorData(**fields).encode()
 
 
@@ -287,13 +294,13 @@ def test_a_crc_valid_encoder_jump_is_rejected_and_odometry_resynchronises(rig_fa
     rig.run(0.3)
     drive(rig, 0.3, 0.0, 1.0)
     _inject(rig, _motor_frame_like(rig, jump=(16000, -16000)))
-    _inject(rig, _motor_frame_like(rig, speeds=(60000, 60000)))   # impossible speed
+    _inject(rig, _motor_frame_like(rig, speeds=(60000, 60000)))  # impossible speed
     updates = drive(rig, 0.3, 0.0, 1.0)
     poses = [u.odometry for _, u in updates if u.odometry is not None]
     for a, b in zip(poses, poses[1:]):
         assert math.hypot(b.x - a.x, b.y - a.y) < 0.05 and abs(b.v) < 1.0
     x, y, yaw = rig.robot.sim.pose
-    assert (poses[-1].x, poses[-1].y) == pytest.approx((x, y), abs=0.02)     # < one stream period of travel
+    assert (poses[-1].x, poses[-1].y) == pytest.approx((x, y), abs=0.02)  # < one stream period of travel
     diag = rig.driver.diagnostics()[2]
     assert diag['encoder_jumps_rejected'] == 2 and diag['odometry_resyncs'] == 0
 
@@ -302,16 +309,18 @@ def test_registers_that_really_moved_are_re_anchored_without_moving_the_pose():
     from robot_common.robot_config import load_robot_config
     from x80sv_driver.odometry import WheelOdometry
     from x80sv_driver.sensor_packets import MotorSensorData
+
     config = load_robot_config()
     odom = WheelOdometry(config)
 
     def at(left, right):
         return MotorSensorData(encoder_position=(left % 32768, right % 32768))
+
     assert odom.update(at(0, 0), 0.0) is not None
-    assert odom.update(at(50, -50), 0.05).x > 0                    # 50 counts in 50 ms: plausible
+    assert odom.update(at(50, -50), 0.05).x > 0  # 50 counts in 50 ms: plausible
     x = odom.pose[0]
-    assert odom.update(at(9000, -9000), 0.10) is None              # the board reset to another count
-    state = odom.update(at(9040, -9040), 0.15)                     # consistent with the new count
+    assert odom.update(at(9000, -9000), 0.10) is None  # the board reset to another count
+    state = odom.update(at(9040, -9040), 0.15)  # consistent with the new count
     assert state is not None and odom.resyncs == 1 and odom.rejected == 1
     assert state.x == pytest.approx(x + 40 * 2 * math.pi / config.encoder_counts_per_rev * config.wheel_radius)
     # a long gap allows proportionally more travel: 1400 counts in 1 s at 1415 counts/s top speed
@@ -329,7 +338,7 @@ def test_crc_valid_undecodable_packets_have_their_own_counter(rig_factory):
     rig.run(0.01)
     after = rig.driver.diagnostics()[2]
     assert after['undecodable_packets'] - before['undecodable_packets'] == 10
-    assert after['motor_packets'] - before['motor_packets'] <= 1      # only the robot's own, if one was due
+    assert after['motor_packets'] - before['motor_packets'] <= 1  # only the robot's own, if one was due
     assert rig.link.up
 
 
@@ -340,10 +349,10 @@ def test_a_driver_reconnecting_from_a_new_port_is_served_once_the_old_session_is
     rig.run(0.5)
     old = rig.link.sock.getsockname()
     rig.link.state = rig.link.state.__class__.DOWN
-    rig.link.open(rig.t)                                   # what the link does after a link loss
+    rig.link.open(rig.t)  # what the link does after a link loss
     assert rig.link.sock.getsockname() != old
     rig.run(0.8)
-    assert rig.server.peer == old                          # still the old session
+    assert rig.server.peer == old  # still the old session
     rig.run(2.0)
     assert rig.server.peer == rig.link.sock.getsockname() and rig.link.up
     assert rig.link.stats['link_up'] >= 2

@@ -29,8 +29,9 @@ CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 
 
 def start_driver(launcher, port, **params):
-    proc = launcher.run('x80sv_driver', 'x80sv_driver_node',
-                        params={'robot_ip': '127.0.0.1', 'robot_port': port, **params})
+    proc = launcher.run(
+        'x80sv_driver', 'x80sv_driver_node', params={'robot_ip': '127.0.0.1', 'robot_port': port, **params}
+    )
     proc.wait_for_output('ready', timeout=20)
     return proc
 
@@ -54,8 +55,9 @@ def publish_for(pub, msg, duration, period=0.1):
 @pytest.mark.ros
 def test_twist_drives_the_emulated_robot_with_20_percent_loss(launcher, probe):
     # start at (0.3, 0) facing the obstacle face at x = 1.0; 20 % of robot→host datagrams lost
-    emulator, port = start_emulator(launcher, '--world', WORLD, '--start', '0.3,0,0', '--loss', '0.2',
-                                    '--seed', '3', '--no-sensor-noise')
+    emulator, port = start_emulator(
+        launcher, '--world', WORLD, '--start', '0.3,0,0', '--loss', '0.2', '--seed', '3', '--no-sensor-noise'
+    )
     driver = start_driver(launcher, port)
     odom = probe.subscribe(Odometry, 'odom')
     joints = probe.subscribe(JointState, 'joint_states')
@@ -70,7 +72,7 @@ def test_twist_drives_the_emulated_robot_with_20_percent_loss(launcher, probe):
     assert sonar_msg.radiation_type == Range.ULTRASOUND and sonar_msg.header.frame_id == 'sonar_1_link'
     assert sonar_msg.range == pytest.approx(1.0 - 0.3 - 0.1915, abs=0.006)
     assert 0.5 < ir_front.wait(1, timeout=5)[-1].range < 0.55
-    assert ir_rear.wait(1, timeout=5)[-1].range == math.inf          # REP 117: nothing within 0.8 m
+    assert ir_rear.wait(1, timeout=5)[-1].range == math.inf  # REP 117: nothing within 0.8 m
     assert battery.wait(1, timeout=5)[-1].voltage == pytest.approx(20.0, abs=0.01)
 
     pub = probe.publisher(Twist, 'cmd_vel')
@@ -83,19 +85,21 @@ def test_twist_drives_the_emulated_robot_with_20_percent_loss(launcher, probe):
     # cmd_vel stops: the watchdog stops the wheels cmd_vel_timeout after the last command
     odom.wait(1, timeout=3, predicate=lambda m: time.monotonic() - last > 0.9)
     msgs = odom.snapshot()
-    times = odom.times[:len(msgs)]
+    times = odom.times[: len(msgs)]
     moving = [m for m, t in zip(msgs, times, strict=True) if first + 0.4 < t < last]
-    assert moving and all(m.twist.twist.linear.x == pytest.approx(v, abs=0.01) for m in moving), \
-        [m.twist.twist.linear.x for m in moving]
+    assert moving and all(m.twist.twist.linear.x == pytest.approx(v, abs=0.01) for m in moving), [
+        m.twist.twist.linear.x for m in moving
+    ]
     assert all(m.twist.twist.angular.z == pytest.approx(omega, abs=0.03) for m in moving)
     stopped = [t for m, t in zip(msgs, times, strict=True) if t > last and abs(m.twist.twist.linear.x) < 1e-6]
-    assert stopped and stopped[0] - last < 0.5 + 0.15 + 0.3, stopped[:1]     # timeout + braking + scheduling
+    assert stopped and stopped[0] - last < 0.5 + 0.15 + 0.3, stopped[:1]  # timeout + braking + scheduling
     # no jumps under packet loss: each step at most v_max·Δt, Δt between the driver's stamps
     # (receipt times in this process can bunch up on a loaded machine)
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in msgs]
     for a, b, ta, tb in zip(msgs, msgs[1:], stamps, stamps[1:], strict=False):
-        step = math.hypot(b.pose.pose.position.x - a.pose.pose.position.x,
-                          b.pose.pose.position.y - a.pose.pose.position.y)
+        step = math.hypot(
+            b.pose.pose.position.x - a.pose.pose.position.x, b.pose.pose.position.y - a.pose.pose.position.y
+        )
         assert step <= 0.5 * (tb - ta) + 0.01, (step, tb - ta)
     # odometry starts at the origin of odom (not at the emulator's world pose): a sample before the
     # first command (the first one after clear() may already be under way on a loaded machine)
@@ -128,8 +132,8 @@ def _values(status):
 
 def _link_status(probe, level, timeout, condition=lambda values: True):
     def match(msg):
-        return any(s.name == 'x80sv_driver: link' and s.level == level and condition(_values(s))
-                   for s in msg.status)
+        return any(s.name == 'x80sv_driver: link' and s.level == level and condition(_values(s)) for s in msg.status)
+
     msgs = probe.wait_for_topic(DiagnosticArray, '/diagnostics', timeout=timeout, predicate=match)
     return _values(msgs[-1].status[0])
 
@@ -141,11 +145,15 @@ def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_pa
     # address and options go into a copy of x80sv_driver.yaml
     driver_params = yaml.safe_load((CONFIG_DIR / 'x80sv_driver.yaml').read_text())
     driver_params['x80sv_driver']['ros__parameters'].update(
-        robot_ip='127.0.0.1', robot_port=port, stamped=True, diagnostics_period=0.2)
+        robot_ip='127.0.0.1', robot_port=port, stamped=True, diagnostics_period=0.2
+    )
     params_file = tmp_path / 'x80sv_driver.yaml'
     params_file.write_text(yaml.safe_dump(driver_params))
-    proc = launcher.run('x80sv_driver', 'x80sv_driver_node', ros_args=[
-        '--params-file', str(default_config_path()), '--params-file', str(params_file)])
+    proc = launcher.run(
+        'x80sv_driver',
+        'x80sv_driver_node',
+        ros_args=['--params-file', str(default_config_path()), '--params-file', str(params_file)],
+    )
     proc.wait_for_output(f'ready: robot 127.0.0.1:{port}, cmd_vel TwistStamped', timeout=20)
     driver = proc
     # hardware constants are read-only; protocol settings are not
@@ -156,7 +164,7 @@ def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_pa
     # the robot's 20 Hz; the emulator sends missed periods after a stall, so a short window can read high
     assert ok['link_state'] == 'up' and 15 < float(ok['motor_rate_hz']) < 30
     assert ok['crc_errors'] == '0' and ok['watchdog_trips'] == '0'
-    assert ok['cmd_vel_timeout_s'] == '0.6'                      # applied at run time
+    assert ok['cmd_vel_timeout_s'] == '0.6'  # applied at run time
 
     # TwistStamped input (stamped:=true) reaches the wheels
     odom = probe.subscribe(Odometry, 'odom')
@@ -178,7 +186,7 @@ def test_link_loss_is_reported_and_the_driver_reconnects(launcher, probe, tmp_pa
     start_emulator(launcher, port=port)
     back = _link_status(probe, DiagnosticStatus.OK, timeout=5)
     assert back['link_state'] == 'up' and int(back['watchdog_trips']) == 1
-    assert int(back['handshakes']) >= 2                          # reconnection attempts were made
+    assert int(back['handshakes']) >= 2  # reconnection attempts were made
     assert re.search(r'link to the robot is up', driver.output)
 
 
@@ -198,13 +206,14 @@ def test_driver_broadcasts_odom_tf_every_sensor_frame_and_the_urdf(launcher, pro
     frames.wait_dynamic('x80sv/odom', 'x80sv/base_link', count=3)
     received = odom.wait(3, timeout=10)
     frames.tf.wait(1, 10, lambda m: any(t.header.stamp == received[-1].header.stamp for t in m.transforms))
-    by_stamp = {(t.header.stamp.sec, t.header.stamp.nanosec): t
-                for m in frames.tf.snapshot() for t in m.transforms}
+    by_stamp = {(t.header.stamp.sec, t.header.stamp.nanosec): t for m in frames.tf.snapshot() for t in m.transforms}
     for msg in received:
         assert (msg.header.frame_id, msg.child_frame_id) == ('x80sv/odom', 'x80sv/base_link')
         t = by_stamp[(msg.header.stamp.sec, msg.header.stamp.nanosec)]
-        assert (t.transform.translation.x, t.transform.rotation.z) == (msg.pose.pose.position.x,
-                                                                      msg.pose.pose.orientation.z)
+        assert (t.transform.translation.x, t.transform.rotation.z) == (
+            msg.pose.pose.position.x,
+            msg.pose.pose.orientation.z,
+        )
     assert ranges.wait(1, timeout=10)[-1].header.frame_id == 'x80sv/ir_4_link'
     static = frames.wait_static({f'x80sv/{s.frame_id}' for s in CONFIG.sensors})
     assert len(static) == 10

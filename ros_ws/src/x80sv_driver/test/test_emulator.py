@@ -34,7 +34,7 @@ def motor(robot) -> MotorSensorData:
 
 def test_velocity_command_turns_wheels_in_encoder_pulses_per_second():
     robot = make()
-    robot.receive(p.motor_command_all('velocity', [378, -378]))      # half a revolution per second
+    robot.receive(p.motor_command_all('velocity', [378, -378]))  # half a revolution per second
     robot.step(1.0)
     left, right = robot.sim.wheel_speeds
     assert left == pytest.approx(math.pi, rel=1e-3) and right == pytest.approx(math.pi, rel=1e-3)
@@ -77,7 +77,7 @@ def test_pwm_mode_is_open_loop_around_neutral():
 
 def test_strict_modes_refuse_commands_that_do_not_match_the_mode():
     robot = make(strict_modes=True)
-    robot.receive(p.motor_command_all('velocity', [300, -300]))      # boot default: PWM, single pot
+    robot.receive(p.motor_command_all('velocity', [300, -300]))  # boot default: PWM, single pot
     robot.step(0.3)
     assert robot.sim.wheel_speeds == (0.0, 0.0)
     assert robot.protocol_errors['velocity_command_in_pwm_mode'] == 2
@@ -116,8 +116,12 @@ def read_until(lines: queue.Queue, text, timeout=5.0):
 
 
 def test_cli_serves_udp_and_exits_0_on_sigterm():
-    proc = subprocess.Popen([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--rate', '50'],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--rate', '50'],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         lines = queue.Queue()
         threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
@@ -130,7 +134,7 @@ def test_cli_serves_udp_and_exits_0_on_sigterm():
         while not {p.DID.SYSTEM, p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR, p.DID.CUSTOM_SENSOR} <= seen:
             data, addr = host.recvfrom(4096)
             packets = decoder.feed(data)
-            assert len(packets) == 1                     # one whole packet per datagram
+            assert len(packets) == 1  # one whole packet per datagram
             seen.add(packets[0].did)
         # protocol errors it receives are logged
         host.sendto(b'junk' + p.encode_frame(p.DID.MOTOR_VELOCITY_ALL, bytes(5)), ('127.0.0.1', port))
@@ -145,16 +149,25 @@ def test_cli_serves_udp_and_exits_0_on_sigterm():
 
 
 def test_cli_rejects_bad_arguments(tmp_path):
-    bad = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--loss', '1.5'],
-                         capture_output=True, text=True, timeout=30)
+    bad = subprocess.run(
+        [sys.executable, '-m', 'x80sv_driver.emulator', '--loss', '1.5'], capture_output=True, text=True, timeout=30
+    )
     assert bad.returncode == 2 and 'probability' in bad.stderr
-    missing = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--world',
-                              '/nonexistent.yaml'], capture_output=True, text=True, timeout=30)
+    missing = subprocess.run(
+        [sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--world', '/nonexistent.yaml'],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert missing.returncode == 2 and 'world file not found' in missing.stderr  # a usage error, as run_node's
     corrupt = tmp_path / 'corrupt.yaml'
     corrupt.write_text('robot: [\n')
-    broken = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--config', str(corrupt)],
-                            capture_output=True, text=True, timeout=30)
+    broken = subprocess.run(
+        [sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--config', str(corrupt)],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert broken.returncode == 2 and broken.stderr.startswith('x80sv_emulator: error:')
     assert 'not valid YAML' in broken.stderr
     assert 'Traceback' not in broken.stderr
@@ -163,6 +176,7 @@ def test_cli_rejects_bad_arguments(tmp_path):
 # ---------------------------------------------------------------- one session (issue 16, item 3)
 def _server(*argv):
     from x80sv_driver.emulator import EmulatorServer, build_parser
+
     return EmulatorServer(build_parser().parse_args(['--port', '0', '--rate', '50', *argv]))
 
 
@@ -199,7 +213,7 @@ def test_a_stranger_can_neither_drive_the_robot_nor_steal_its_stream():
         host.sendto(p.motor_command_all('velocity', [0, 0]), server.address)
         t = _run(server, 0.0, 0.2)
         assert server.peer == host.getsockname() and _drain(host) > 0
-        for _ in range(50):        # a stranger commands full speed and pings, interleaved with the host
+        for _ in range(50):  # a stranger commands full speed and pings, interleaved with the host
             stranger.sendto(p.motor_command_all('velocity', [300, -300]), server.address)
             stranger.sendto(p.ping(), server.address)
             host.sendto(p.ack(), server.address)
@@ -226,7 +240,7 @@ def test_with_peer_only_that_host_is_served_and_other_senders_are_counted():
         host.sendto(p.ping(), server.address)
         _run(server, t, 0.3)
         assert server.peer == host.getsockname() and _drain(host) > 0
-        assert server.sock.getpeername() == host.getsockname()       # the kernel filters from now on
+        assert server.sock.getpeername() == host.getsockname()  # the kernel filters from now on
     finally:
         host.close(), stranger.close(), server.sock.close()
 
@@ -239,9 +253,9 @@ def test_a_silent_session_times_out_and_the_next_host_takes_over():
         first.sendto(p.ack(), server.address)
         t = _run(server, 0.0, 0.1)
         second.sendto(p.motor_command_all('velocity', [300, -300]), server.address)
-        t = _run(server, t, 0.5)                         # within the timeout: ignored
+        t = _run(server, t, 0.5)  # within the timeout: ignored
         assert server.peer == first.getsockname() and server.robot.commands['MotionCommandAll'] == 0
-        t = _run(server, t, 0.6)                         # first silent for 1.1 s: session over
+        t = _run(server, t, 0.6)  # first silent for 1.1 s: session over
         second.sendto(p.ping(), server.address)
         _run(server, t, 0.2)
         assert server.peer == second.getsockname() and _drain(second) > 0
@@ -249,17 +263,20 @@ def test_a_silent_session_times_out_and_the_next_host_takes_over():
         first.close(), second.close(), server.sock.close()
 
 
-@pytest.mark.parametrize('argv, code, text', [
-    (['--port', '70000'], 2, 'outside 0…65535'),
-    (['--command-timeout', '-1'], 2, 'positive, finite'),
-    (['--command-timeout', 'nan'], 2, 'positive, finite'),
-    (['--peer', 'nohostport'], 2, 'HOST:PORT'),
-    (['--config', '/nonexistent/x80sv.yaml'], 2, 'not found'),
-    (['--config', 'NOT_YAML'], 2, 'not valid YAML'),
-    (['--config', 'LIST'], 2, 'not a robot parameter file'),
-    (['--config', 'SHAPE'], 2, 'not a robot parameter file'),
-    (['--config', 'BINARY'], 2, 'not a text'),
-])
+@pytest.mark.parametrize(
+    'argv, code, text',
+    [
+        (['--port', '70000'], 2, 'outside 0…65535'),
+        (['--command-timeout', '-1'], 2, 'positive, finite'),
+        (['--command-timeout', 'nan'], 2, 'positive, finite'),
+        (['--peer', 'nohostport'], 2, 'HOST:PORT'),
+        (['--config', '/nonexistent/x80sv.yaml'], 2, 'not found'),
+        (['--config', 'NOT_YAML'], 2, 'not valid YAML'),
+        (['--config', 'LIST'], 2, 'not a robot parameter file'),
+        (['--config', 'SHAPE'], 2, 'not a robot parameter file'),
+        (['--config', 'BINARY'], 2, 'not a text'),
+    ],
+)
 def test_cli_bad_arguments_and_config_files_give_one_line(tmp_path, argv, code, text):
     files = {'NOT_YAML': 'robot: [1,\n', 'LIST': '- 1\n- 2\n', 'SHAPE': 'x:\n  ros__parameters: [1]\n'}
     argv = list(argv)
@@ -267,8 +284,12 @@ def test_cli_bad_arguments_and_config_files_give_one_line(tmp_path, argv, code, 
         path = tmp_path / 'config.yaml'
         path.write_bytes(b'\xff\xfe\x00robot' if argv[-1] == 'BINARY' else files[argv[-1]].encode())
         argv[-1] = str(path)
-    run = subprocess.run([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', *argv],
-                         capture_output=True, text=True, timeout=30)
+    run = subprocess.run(
+        [sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', *argv],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert run.returncode == code, run.stderr
     errors = [line for line in run.stderr.splitlines() if 'error' in line]
     assert len(errors) == 1 and text in errors[0] and 'Traceback' not in run.stderr
@@ -278,9 +299,11 @@ def test_impairment_options_are_the_shared_ones():
     """The same option names and meanings as ardrone_emulator (robot_common.impairment)."""
     from robot_common.impairment import OPTION_NAMES, Impairment, impairments_from_args
     from x80sv_driver.emulator import build_parser
+
     parser = build_parser()
     for option in OPTION_NAMES:
         parser.parse_args([option, '0.01' if 'delay' in option or 'jitter' in option else '0.5'])
-    commands, stream = impairments_from_args(parser.parse_args(
-        ['--loss', '0.2', '--delay', '0.02', '--rx-loss', '0.1', '--command-delay', '0.05']))
+    commands, stream = impairments_from_args(
+        parser.parse_args(['--loss', '0.2', '--delay', '0.02', '--rx-loss', '0.1', '--command-delay', '0.05'])
+    )
     assert stream == Impairment(loss=0.2, delay=0.02) and commands == Impairment(loss=0.1, delay=0.05)

@@ -26,7 +26,7 @@ def test_several_packets_per_datagram_and_split_packets():
         dec = StreamDecoder()
         out = []
         for i in range(0, len(stream), chunk):
-            out += dec.feed(stream[i:i + chunk])
+            out += dec.feed(stream[i : i + chunk])
         assert [pk.encode() for pk in out] == [ACK, TRICKY, ACK] * 5
         assert dec.rejected_bytes == 0 and dec.pending == 0
 
@@ -36,7 +36,7 @@ def test_garbage_between_packets_is_counted():
     out = dec.feed(b'\x00' * 65 + ACK + b'junk\x5e' + TRICKY + b'\x5e\x02\x00')
     assert [pk.encode() for pk in out] == [ACK, TRICKY]
     assert dec.counters['garbage_bytes'] == 65 + 5
-    assert dec.pending == 3                      # a possible header start is kept
+    assert dec.pending == 3  # a possible header start is kept
     assert dec.rejected_bytes == 70
 
 
@@ -44,7 +44,7 @@ def test_bad_crc_and_bad_etx_are_counted_and_resynchronised():
     bad_crc = bytearray(ACK)
     bad_crc[7] ^= 0xFF
     bad_etx = bytearray(ACK)
-    bad_etx[-1] = 0x13                           # IUS's ETX1 mistake (§2.2)
+    bad_etx[-1] = 0x13  # IUS's ETX1 mistake (§2.2)
     dec = StreamDecoder()
     out = dec.feed(bytes(bad_crc) + bytes(bad_etx) + TRICKY)
     assert [pk.encode() for pk in out] == [TRICKY]
@@ -70,7 +70,7 @@ def test_genuinely_split_packet_waits_for_its_tail():
 
 def test_rid_filter():
     dec = StreamDecoder(accept_rids={p.RID_HOST})
-    out = dec.feed(p.ack() + ACK)                # rid 1 (host-bound to robot) + rid 0
+    out = dec.feed(p.ack() + ACK)  # rid 1 (host-bound to robot) + rid 0
     assert [pk.rid for pk in out] == [0]
     assert dec.counters['bad_rid'] == 1
 
@@ -100,8 +100,9 @@ def _valid(pk) -> bool:
     return pk.encode()[-3] == p.crc8_bitwise(body) and len(pk.data) <= 255
 
 
-@settings(max_examples=300, deadline=None, database=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=300, deadline=None, database=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(st.lists(st.binary(max_size=80), max_size=8))
 def test_random_bytes_never_raise_and_never_yield_bad_packets(chunks):
     dec = StreamDecoder()
@@ -111,12 +112,21 @@ def test_random_bytes_never_raise_and_never_yield_bad_packets(chunks):
     assert dec.rejected_bytes + dec.bytes_delivered + dec.pending == dec.bytes_in
 
 
-frames = st.sampled_from([ACK, TRICKY, p.ack(), p.motor_command_all('velocity', [-100, 100], 1000),
-                          p.set_pid('velocity', 0, 15, 0, 0), p.stream_request(124, 10)])
+frames = st.sampled_from(
+    [
+        ACK,
+        TRICKY,
+        p.ack(),
+        p.motor_command_all('velocity', [-100, 100], 1000),
+        p.set_pid('velocity', 0, 15, 0, 0),
+        p.stream_request(124, 10),
+    ]
+)
 
 
-@settings(max_examples=300, deadline=None, database=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=300, deadline=None, database=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(st.lists(frames, min_size=1, max_size=6), st.data())
 def test_mutated_streams_never_yield_bad_packets(packet_list, data):
     stream = bytearray(b''.join(packet_list))
@@ -128,7 +138,7 @@ def test_mutated_streams_never_yield_bad_packets(packet_list, data):
         elif op == 'insert':
             stream[at:at] = data.draw(st.binary(min_size=1, max_size=5))
         elif op == 'delete':
-            del stream[at:at + data.draw(st.integers(1, 5))]
+            del stream[at : at + data.draw(st.integers(1, 5))]
     cuts = sorted(data.draw(st.lists(st.integers(0, len(stream)), max_size=4)))
     dec = StreamDecoder()
     prev = 0
@@ -136,7 +146,7 @@ def test_mutated_streams_never_yield_bad_packets(packet_list, data):
         for pk in dec.feed(bytes(stream[prev:cut])):
             assert _valid(pk)
             try:
-                p.parse_command(pk)                 # typed decoding may refuse, never crash otherwise
+                p.parse_command(pk)  # typed decoding may refuse, never crash otherwise
             except p.ProtocolError:
                 pass
         prev = cut
@@ -150,7 +160,7 @@ def test_unmutated_streams_decode_exactly_whatever_the_split(packet_list, sizes)
     out, pos, i = [], 0, 0
     while pos < len(stream):
         n = sizes[i % len(sizes)]
-        out += dec.feed(stream[pos:pos + n])
+        out += dec.feed(stream[pos : pos + n])
         pos += n
         i += 1
     assert [pk.encode() for pk in out] == packet_list
@@ -163,8 +173,14 @@ def crafted_datagram(size=65507, length=255) -> bytes:
     fixed = bytearray(size)
     HEADER = 6
     for i in range(0, size - length - 9):
-        need = ((i, 0x5E), (i + 1, 0x02), (i + 2, 0x01), (i + 5, length),
-                (i + HEADER + length + 1, 0x5E), (i + HEADER + length + 2, 0x0D))
+        need = (
+            (i, 0x5E),
+            (i + 1, 0x02),
+            (i + 2, 0x01),
+            (i + 5, length),
+            (i + HEADER + length + 1, 0x5E),
+            (i + HEADER + length + 2, 0x0D),
+        )
         if all(not fixed[k] or buf[k] == v for k, v in need):
             for k, v in need:
                 buf[k], fixed[k] = v, 1
@@ -177,6 +193,6 @@ def test_crafted_datagram_costs_linear_work():
     dec = StreamDecoder(accept_rids={p.RID_PMS5005})
     out = dec.feed(data)
     assert dec.counters['bad_crc'] > 10_000
-    assert dec.crc_steps <= len(data)                 # each byte stepped through the CRC at most once
+    assert dec.crc_steps <= len(data)  # each byte stepped through the CRC at most once
     assert all(pk.encode() in data for pk in out)
-    assert dec.pending < 264 and [pk.encode() for pk in dec.feed(p.ack())] == [p.ack()]   # and resynchronises
+    assert dec.pending < 264 and [pk.encode() for pk in dec.feed(p.ack())] == [p.ack()]  # and resynchronises

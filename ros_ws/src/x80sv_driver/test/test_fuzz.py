@@ -48,7 +48,7 @@ class FeedLink(RobotLink):
         self.inbox = []
 
     def open(self, now=None):
-        self.sock = object()          # never used: _read and send are replaced
+        self.sock = object()  # never used: _read and send are replaced
         self.decoder.reset()
         self.stats['handshakes'] += 1
 
@@ -75,7 +75,7 @@ def _mutated(rng: random.Random, frame: bytes) -> bytes:
         if data:
             data[rng.randrange(len(data))] = rng.randrange(256)
     if rng.random() < 0.2:
-        data = data[:rng.randrange(len(data) + 1)]
+        data = data[: rng.randrange(len(data) + 1)]
     did = frame[4] if rng.random() < 0.8 else rng.choice((123, 124, 125, 255, rng.randrange(256)))
     return p.encode_frame(did, bytes(data), rid=p.RID_HOST)
 
@@ -87,6 +87,7 @@ def test_driver_pipeline_fuzz_gives_only_finite_plausible_values():
     link = FeedLink(lambda: clock[0])
     driver = X80Driver(config, link, DriverSettings(send_setup=False))
     from quad_sim.ground_sim import GroundRobotSim
+
     robot = EmulatedPMS5005(GroundRobotSim(config=config, sensor_noise=True, seed=3, step=0.002))
     robot.receive(p.motor_command_all('velocity', [400, -300]))
     max_counts = config.max_wheel_angular_speed * config.encoder_counts_per_rev / (2 * math.pi)
@@ -97,16 +98,20 @@ def test_driver_pipeline_fuzz_gives_only_finite_plausible_values():
     start = time.perf_counter()
     while time.perf_counter() - start < BUDGET_S or inputs < 500:
         inputs += 1
-        dt = rng.choice((0.05, 0.05, 0.05, 0.0, 0.001, 0.3))          # bunched and late datagrams too
+        dt = rng.choice((0.05, 0.05, 0.05, 0.0, 0.001, 0.3))  # bunched and late datagrams too
         robot.step(dt)
         clock[0] += dt
         frames = robot.stream_packets()
         roll = rng.random()
-        if roll < 0.15:                      # a counter jump, CRC-valid
-            frames.append(MotorSensorData(encoder_position=(rng.randrange(32768), rng.randrange(32768)),
-                                          encoder_speed=(rng.randrange(65536), rng.randrange(65536)),
-                                          direction=rng.randrange(256)).encode())
-        elif roll < 0.35:                    # mutated DATA / DID, CRC-valid
+        if roll < 0.15:  # a counter jump, CRC-valid
+            frames.append(
+                MotorSensorData(
+                    encoder_position=(rng.randrange(32768), rng.randrange(32768)),
+                    encoder_speed=(rng.randrange(65536), rng.randrange(65536)),
+                    direction=rng.randrange(256),
+                ).encode()
+            )
+        elif roll < 0.35:  # mutated DATA / DID, CRC-valid
             frames = [_mutated(rng, f) for f in frames]
         elif roll < 0.40:
             frames.append(bytes(rng.randrange(256) for _ in range(rng.randint(1, 80))))
@@ -121,8 +126,10 @@ def test_driver_pipeline_fuzz_gives_only_finite_plausible_values():
             assert abs(odom.v) <= max_v and -math.pi <= odom.yaw < math.pi + 1e-12
             if last is not None:
                 t0, previous = last
-                travel = config.max_wheel_speed * (clock[0] - t0 + JUMP_GRACE) \
+                travel = (
+                    config.max_wheel_speed * (clock[0] - t0 + JUMP_GRACE)
                     + QUANTISATION * 2 * math.pi * config.wheel_radius / config.encoder_counts_per_rev
+                )
                 assert math.hypot(odom.x - previous.x, odom.y - previous.y) <= travel + 1e-9
             last = (clock[0], odom)
         for reading in update.ranges:
@@ -132,9 +139,17 @@ def test_driver_pipeline_fuzz_gives_only_finite_plausible_values():
             assert math.isinf(r) or math.isnan(r) or spec.min_range <= r <= spec.max_range, reading
         if update.power is not None:
             pw = update.power
-            assert all(math.isfinite(v) for v in (pw.motor_voltage, pw.board_voltage, pw.servo_voltage,
-                                                   pw.ambient_temperature, *pw.motor_currents,
-                                                   *pw.driver_temperatures))
+            assert all(
+                math.isfinite(v)
+                for v in (
+                    pw.motor_voltage,
+                    pw.board_voltage,
+                    pw.servo_voltage,
+                    pw.ambient_temperature,
+                    *pw.motor_currents,
+                    *pw.driver_temperatures,
+                )
+            )
     diag = driver.diagnostics(clock[0])[2]
     assert diag['encoder_jumps_rejected'] > 0 and diag['undecodable_packets'] > 0
     assert odometry_out > inputs / 3 and max_counts > 0

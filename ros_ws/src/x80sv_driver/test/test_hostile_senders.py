@@ -27,7 +27,7 @@ pytestmark = pytest.mark.slow
 
 STRANGER = '127.0.0.9'
 FLOOD_SECONDS = 5.0
-FLOOD_RATE = 100_000           # datagrams/s at most
+FLOOD_RATE = 100_000  # datagrams/s at most
 BASELINE_SECONDS = 3.0
 
 # the flooder: a bounded loop, paced to FLOOD_RATE, reports how many datagrams it sent and how
@@ -64,8 +64,12 @@ FLOODER = textwrap.dedent('''
 
 @pytest.fixture
 def robot_and_driver():
-    emulator = subprocess.Popen([sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--rate', '20',
-                                 '--no-sensor-noise'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    emulator = subprocess.Popen(
+        [sys.executable, '-m', 'x80sv_driver.emulator', '--port', '0', '--rate', '20', '--no-sensor-noise'],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         line = emulator.stdout.readline()
         port = int(re.search(r'ready on 127\.0\.0\.1:(\d+)', line).group(1))
@@ -98,9 +102,21 @@ def flood_and_measure(driver, target_port: int, payloads, poses) -> tuple:
         pump(driver, 0.1, poses)
     pump(driver, 0.5, poses)
     baseline = pump(driver, BASELINE_SECONDS, poses) / BASELINE_SECONDS
-    flooder = subprocess.Popen([sys.executable, '-c', FLOODER, '127.0.0.1', str(target_port), str(FLOOD_SECONDS),
-                                str(FLOOD_RATE), *[x.hex() for x in payloads]],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    flooder = subprocess.Popen(
+        [
+            sys.executable,
+            '-c',
+            FLOODER,
+            '127.0.0.1',
+            str(target_port),
+            str(FLOOD_SECONDS),
+            str(FLOOD_RATE),
+            *[x.hex() for x in payloads],
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     assert flooder.stdout.readline().strip() == 'flooding'
     started = time.monotonic()
     count = pump(driver, FLOOD_SECONDS, poses)
@@ -109,8 +125,10 @@ def flood_and_measure(driver, target_port: int, payloads, poses) -> tuple:
     match = re.search(r'sent (\d+) in ([\d.]+) s received (\d+)', report)
     assert match, report
     sent, elapsed, received = int(match.group(1)), float(match.group(2)), int(match.group(3))
-    print(f'motor packets: undisturbed {baseline:.1f}/s, during a flood of {sent / elapsed:.0f} datagrams/s '
-          f'{during:.1f}/s ({during / baseline:.1%})')
+    print(
+        f'motor packets: undisturbed {baseline:.1f}/s, during a flood of {sent / elapsed:.0f} datagrams/s '
+        f'{during:.1f}/s ({during / baseline:.1%})'
+    )
     # meaningful only if the flood dwarfs the robot's 60 datagrams/s; the floor is far below what
     # even a loaded machine sends (37,000-65,000/s measured on 2 busy cores), not a speed test
     assert sent >= 50_000, f'the flood sent only {sent} datagrams'
@@ -126,36 +144,45 @@ def assert_never_moved(poses):
 
 def fake_robot_packets() -> list:
     """CRC-valid robot packets a stranger could forge: wild encoder jumps, an ACK request."""
-    return [MotorSensorData(encoder_position=(16000, 9000), encoder_speed=(900, 900)).encode(),
-            MotorSensorData(encoder_position=(123, 32000), encoder_speed=(65535, 1)).encode(),
-            p.system_packet(p.SystemCode.PING, rid=p.RID_HOST), b'\x5e\x02' * 200]
+    return [
+        MotorSensorData(encoder_position=(16000, 9000), encoder_speed=(900, 900)).encode(),
+        MotorSensorData(encoder_position=(123, 32000), encoder_speed=(65535, 1)).encode(),
+        p.system_packet(p.SystemCode.PING, rid=p.RID_HOST),
+        b'\x5e\x02' * 200,
+    ]
 
 
 def test_a_flood_at_the_driver_neither_starves_nor_moves_it(robot_and_driver):
     emulator, port, driver = robot_and_driver
     poses = []
-    driver.link.poll(time.monotonic())                 # open the link socket: its port is the target
+    driver.link.poll(time.monotonic())  # open the link socket: its port is the target
     target = driver.link.sock.getsockname()[1]
     baseline, during, rate, _ = flood_and_measure(driver, target, fake_robot_packets(), poses)
     assert baseline > 10
     assert during >= 0.9 * baseline
     assert_never_moved(poses)
     stats, decoder = driver.link.stats, driver.link.decoder
-    assert driver.link.sock.getsockname()[1] == target              # no reconnection happened
+    assert driver.link.sock.getsockname()[1] == target  # no reconnection happened
     assert stats['link_lost'] == 0 and stats['foreign_datagrams'] == 0
     assert decoder.counters['garbage_bytes'] == 0 and driver.odometry.rejected == 0
-    assert 'robot_system_0' not in driver.stats                     # the forged pings never arrived
+    assert 'robot_system_0' not in driver.stats  # the forged pings never arrived
 
 
 def test_a_flood_at_the_emulator_neither_drives_it_nor_steals_its_stream(robot_and_driver):
     emulator, port, driver = robot_and_driver
     poses = []
-    hostile = [p.motor_command_all('velocity', [300, -300]), p.ping(), p.stream_request(127, 0),
-               p.enable_channel(0, True), p.motor_command_all('pwm', [32767, 0]), b'\x5e\x02\x01' * 300]
+    hostile = [
+        p.motor_command_all('velocity', [300, -300]),
+        p.ping(),
+        p.stream_request(127, 0),
+        p.enable_channel(0, True),
+        p.motor_command_all('pwm', [32767, 0]),
+        b'\x5e\x02\x01' * 300,
+    ]
     baseline, during, rate, received = flood_and_measure(driver, port, hostile, poses)
     assert during >= 0.9 * baseline
-    assert received == 0                                            # no stream went to the stranger
-    assert_never_moved(poses)                                       # the wheels never turned
+    assert received == 0  # no stream went to the stranger
+    assert_never_moved(poses)  # the wheels never turned
     assert driver.link.stats['link_lost'] == 0
     emulator.terminate()
     output = emulator.communicate(timeout=10)[0]

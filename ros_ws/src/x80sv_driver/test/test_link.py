@@ -59,9 +59,9 @@ def test_handshake_ack_policy_and_address_filter(robot):
         stranger.sendto(p.system_packet(p.SystemCode.PING, rid=p.RID_HOST), host)
         stranger.close()
     robot.sendto(p.system_packet(p.SystemCode.ACK, rid=p.RID_HOST), host)
-    assert [pk.data for pk in link.poll(0.02)] == [b'\x01']       # only the robot's packet arrives
+    assert [pk.data for pk in link.poll(0.02)] == [b'\x01']  # only the robot's packet arrives
     assert link.stats['foreign_datagrams'] == 0 and link.stats['datagrams_in'] == 3
-    assert received(robot) == []                                   # no ACK for the stranger's ping
+    assert received(robot) == []  # no ACK for the stranger's ping
     link.close([p.stream_request(123, 0)])
     assert robot.recvfrom(4096)[0] == p.stream_request(123, 0)
 

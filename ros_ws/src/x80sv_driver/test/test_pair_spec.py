@@ -5,6 +5,7 @@ same declaration (name, default, range, description, read-only), every endpoint 
 the simulator's with the same type and QoS profile, and each shipped params file names only
 declared parameters with their default values (and every declared one, the robot constants aside,
 which live in robot_common's x80sv.yaml)."""
+
 import subprocess
 from pathlib import Path
 
@@ -37,10 +38,14 @@ def test_every_driver_endpoint_is_the_simulators():
     assert set(sim) - {t.name for t in DRIVER.topics} == {'collision', 'world_markers', '/clock'}
 
 
-@pytest.mark.parametrize('path, spec, section', [
-    (SRC / 'x80sv_driver' / 'config' / 'x80sv_driver.yaml', DRIVER, 'x80sv_driver'),
-    (SRC / 'quad_sim' / 'config' / 'unicycle_sim.yaml', SIM, 'unicycle_sim'),
-], ids=['x80sv_driver.yaml', 'unicycle_sim.yaml'])
+@pytest.mark.parametrize(
+    'path, spec, section',
+    [
+        (SRC / 'x80sv_driver' / 'config' / 'x80sv_driver.yaml', DRIVER, 'x80sv_driver'),
+        (SRC / 'quad_sim' / 'config' / 'unicycle_sim.yaml', SIM, 'unicycle_sim'),
+    ],
+    ids=['x80sv_driver.yaml', 'unicycle_sim.yaml'],
+)
 def test_shipped_params_file_matches_the_spec(path, spec, section):
     values = yaml.safe_load(path.read_text(encoding='utf-8'))[section]['ros__parameters']
     for name, value in values.items():
@@ -55,10 +60,12 @@ def test_the_robot_description_file_gives_the_defaults_of_both_nodes():
         assert DRIVER[name].coerce(value) == DRIVER[name].default == SIM[name].default, name
 
 
-@pytest.mark.parametrize('package, executable', [('x80sv_driver', 'x80sv_driver_node'),
-                                                 ('quad_sim', 'unicycle_sim_node')])
+@pytest.mark.parametrize(
+    'package, executable', [('x80sv_driver', 'x80sv_driver_node'), ('quad_sim', 'unicycle_sim_node')]
+)
 def test_help_lists_parameters_and_topics_without_starting_a_node(package, executable):
     from ros_harness import executable as installed
+
     result = subprocess.run([installed(package, executable), '--help'], capture_output=True, text=True, timeout=30)
     assert result.returncode == 0, result.stderr
     assert 'cmd_vel_timeout  (double, default 0.5, [0.05, 10], s)' in result.stdout

@@ -20,7 +20,7 @@ from x80sv_driver.servo_response import make_robot, record, velocity_step
 
 CONFIG = load_robot_config()
 N = CONFIG.encoder_counts_per_rev
-NO_LOAD_PULSES = CONFIG.max_wheel_angular_speed * N / (2 * math.pi)      # 1415 pulses/s
+NO_LOAD_PULSES = CONFIG.max_wheel_angular_speed * N / (2 * math.pi)  # 1415 pulses/s
 PULSES = N / (2 * math.pi)
 
 
@@ -39,8 +39,9 @@ def test_motor_is_first_order_with_no_load_speed_from_the_robot_config():
 
 
 def test_current_limit_bounds_the_acceleration_and_stiction_holds_a_wheel_at_rest():
-    motor = ws.MotorModel(no_load_speed=CONFIG.max_wheel_angular_speed,
-                          max_acceleration=CONFIG.max_wheel_angular_acceleration)
+    motor = ws.MotorModel(
+        no_load_speed=CONFIG.max_wheel_angular_speed, max_acceleration=CONFIG.max_wheel_angular_acceleration
+    )
     h = 0.002
     assert motor.next_speed(0.0, 1.0, h) <= CONFIG.max_wheel_angular_acceleration * h + 1e-12
     assert motor.next_speed(0.0, 0.9 * ws.BREAKAWAY_DUTY, h) == 0.0
@@ -56,11 +57,11 @@ def test_boot_velocity_gains_are_what_the_driver_sends():
     assert tuple(sent) == DriverSettings().velocity_pid == ws.DEFAULT_VELOCITY_PID
     robot = make_robot()
     assert robot.channels[0].pid['velocity'] == {1: 15, 2: 0, 3: 0}
-    assert robot.channels[0].pid['position'] == {1: 50, 2: 5, 3: 0}       # the manual's factory gains
+    assert robot.channels[0].pid['position'] == {1: 50, 2: 5, 3: 0}  # the manual's factory gains
 
 
 def test_step_response_with_default_gains_settles_on_the_commanded_pulses_per_second():
-    step = velocity_step(378, duration=1.0)                  # 0.5 rev/s; 0.2 m/s at the tyre is 283
+    step = velocity_step(378, duration=1.0)  # 0.5 rev/s; 0.2 m/s at the tyre is 283
     info = step.info()
     # the acceleration (current) limit alone needs 378 / 2828 pulses/s² = 0.13 s from 0 to 378
     assert 0.08 < info['RiseTime'] < 0.15
@@ -76,7 +77,7 @@ def test_step_response_with_default_gains_settles_on_the_commanded_pulses_per_se
 
 
 def test_large_step_reaches_speed_at_the_acceleration_limit_without_windup_overshoot():
-    step = velocity_step(1000, duration=1.0)                 # 0.71 m/s: 0.35 s at 2 m/s²
+    step = velocity_step(1000, duration=1.0)  # 0.71 m/s: 0.35 s at 2 m/s²
     info = step.info()
     accel_time = 1000 / (CONFIG.max_wheel_angular_acceleration * PULSES)
     assert accel_time * 0.8 < info['RiseTime'] < accel_time
@@ -96,7 +97,7 @@ def test_lower_kp_gives_a_slower_rise_and_kd_damps_the_overshoot():
 
 def test_single_term_pid_frames_change_the_loop_too():
     robot = make_robot()
-    for term, value in ((1, 5), (2, 0), (3, 0)):                 # DrRobotSDK: one pair per packet
+    for term, value in ((1, 5), (2, 0), (3, 0)):  # DrRobotSDK: one pair per packet
         robot.receive(p.set_pid_term('velocity', 0, term, value))
     robot.receive(p.motor_command_all('velocity', [378, -378]))
     robot.step(0.15)
@@ -129,7 +130,7 @@ def test_command_above_the_no_load_speed_saturates_the_pwm_without_winding_up():
     robot = step.robot
     robot.receive(p.motor_command_all('velocity', [300, -300]))
     after = record(robot, 1.0, 300)
-    assert after.settled_within(0.02) < 0.65                  # (1415 − 300) / 2828 = 0.39 s deceleration
+    assert after.settled_within(0.02) < 0.65  # (1415 − 300) / 2828 = 0.39 s deceleration
     assert after.speed.min() > 300 * 0.95
 
 
@@ -149,29 +150,29 @@ def test_integral_does_not_wind_up_while_saturated():
 def test_wheels_stalled_at_a_wall_do_not_store_a_catch_up():
     world = World.load(Path(__file__).resolve().parents[1] / 'worlds' / 'box_arena.yaml')
     robot = EmulatedPMS5005(GroundRobotSim(world, CONFIG, start=(0.3, 0.0, 0.0), sensor_noise=False, step=0.002))
-    robot.receive(p.motor_command_all('velocity', [378, -378]))       # 0.27 m/s towards the obstacle face
-    robot.step(3.0)                                                    # contact after ~1.9 s
+    robot.receive(p.motor_command_all('velocity', [378, -378]))  # 0.27 m/s towards the obstacle face
+    robot.step(3.0)  # contact after ~1.9 s
     assert robot.sim.collided and robot.sim.wheel_speeds == (0.0, 0.0)
     # the loop output is clipped at the current limit; E stays at the running lag it had at the
     # contact, 378 / (S·Kp·ω₀/16384) pulses, instead of growing by 378 pulses/s · 1.1 s = 416
     assert robot.wheel_loops[0].saturated
     running_lag = 378 / (ws.PWM_PER_COUNT * 15 * NO_LOAD_PULSES / 16384)
     assert robot.wheel_loops[0].following_error == pytest.approx(running_lag, abs=1.0)
-    robot.receive(p.motor_command_all('velocity', [-378, 378]))       # back off
+    robot.receive(p.motor_command_all('velocity', [-378, 378]))  # back off
     back = record(robot, 1.0, -378)
-    assert back.speed.max() <= 0.0                                     # no forward lurch
+    assert back.speed.max() <= 0.0  # no forward lurch
     assert back.settled_within(0.02) < 0.3 and back.speed.min() > -378 * 1.05
 
 
 def test_resume_at_boot_and_watchdog_in_pwm_mode_mean_neutral():
     robot = make_robot(command_timeout=0.3)
-    robot.receive(p.enable_channel(0, True))                          # boot: PWM mode, no command yet
+    robot.receive(p.enable_channel(0, True))  # boot: PWM mode, no command yet
     robot.step(0.5)
     assert robot.pwm_outputs()[0] == ws.PWM_NEUTRAL and robot.sim.wheel_speeds[0] == 0.0
     robot.receive(p.motor_command_all('pwm', [ws.PWM_NEUTRAL + 8192, None]))
     robot.step(0.2)
     assert robot.sim.wheel_speeds[0] > 0
-    robot.step(1.0)                                                    # stale: the watchdog stops it
+    robot.step(1.0)  # stale: the watchdog stops it
     assert robot.watchdog_stops == 1 and robot.pwm_outputs()[0] == ws.PWM_NEUTRAL
     assert robot.sim.wheel_speeds[0] == 0.0
 
@@ -199,7 +200,7 @@ def test_suspend_drives_zero_and_the_wheel_comes_to_rest_resume_keeps_it_there()
     robot.step(0.5)
     assert robot.pwm_outputs()[0] == ws.PWM_NEUTRAL and robot.sim.wheel_speeds[0] == 0.0
     assert abs(robot.sim.wheel_speeds[1]) > 0
-    robot.receive(p.enable_channel(0, True))                     # resume: target dropped at suspend
+    robot.receive(p.enable_channel(0, True))  # resume: target dropped at suspend
     robot.step(0.5)
     assert robot.sim.wheel_speeds[0] == 0.0
     robot.receive(p.motor_command('velocity', 0, 300))
@@ -214,7 +215,7 @@ def test_untimed_position_step_reaches_the_count_with_the_position_gains():
     run = record(robot, 1.5, 300)
     position = robot.encoder_registers()[0]
     assert position == pytest.approx(300, abs=1)
-    assert robot.sim.wheel_speeds[0] == 0.0                      # held by stiction, not creeping
+    assert robot.sim.wheel_speeds[0] == 0.0  # held by stiction, not creeping
     assert max(abs(run.speed)) <= NO_LOAD_PULSES * 1.001
     soft = make_robot()
     soft.receive(p.set_pid('position', 0, 5, 0, 0))
@@ -258,7 +259,7 @@ def test_driver_velocity_pid_setting_reaches_the_emulated_loop():
         try:
             rig.run(0.3)
             assert rig.robot.channels[0].pid['velocity'] == {1: gains[0], 2: gains[1], 3: gains[2]}
-            for k in range(10):                       # cmd_vel at 10 Hz for 1 s
+            for k in range(10):  # cmd_vel at 10 Hz for 1 s
                 rig.driver.handle_twist(0.2, 0.0, rig.t)
                 rig.run(0.1)
                 if k == 0:

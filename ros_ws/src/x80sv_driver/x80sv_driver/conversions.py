@@ -24,10 +24,10 @@ IR_FULL_SCALE = 4096.0
 IR_OFFSET_V = 0.17
 
 # §5.2 / §6.1 sonar
-SONAR_NO_ECHO = 255           # ≥ 255 cm or no echo
-SONAR_TOO_CLOSE = 4           # "0–4 cm"
+SONAR_NO_ECHO = 255  # ≥ 255 cm or no echo
+SONAR_TOO_CLOSE = 4  # "0–4 cm"
 
-CURRENT_AD_PER_AMP = 728.0    # §5.1: I = ad / 728
+CURRENT_AD_PER_AMP = 728.0  # §5.1: I = ad / 728
 
 BOARD_VOLTAGE_SCALE = 9.0
 MOTOR_VOLTAGE_SCALE = 24.0
@@ -39,9 +39,17 @@ CUSTOM_AD_VREF = 3.0
 
 # ----------------------------------------------------------------------------- range sensors
 
-def ir_ad_to_range(ad: float, min_range: float = 0.10, max_range: float = 0.80, *,
-                   numerator_cm: float = IR_NUMERATOR_CM, vref: float = IR_VREF,
-                   full_scale: float = IR_FULL_SCALE, offset_v: float = IR_OFFSET_V) -> float:
+
+def ir_ad_to_range(
+    ad: float,
+    min_range: float = 0.10,
+    max_range: float = 0.80,
+    *,
+    numerator_cm: float = IR_NUMERATOR_CM,
+    vref: float = IR_VREF,
+    full_scale: float = IR_FULL_SCALE,
+    offset_v: float = IR_OFFSET_V,
+) -> float:
     """IR A/D → metres (§6.2), clamped to REP 117 values instead of Dr Robot's fake 0.09/0.81 m.
 
     A/D outside 1…4095 is invalid (nan). Below the curve's offset voltage or beyond
@@ -51,7 +59,7 @@ def ir_ad_to_range(ad: float, min_range: float = 0.10, max_range: float = 0.80, 
         ad = float(ad)
     except (TypeError, ValueError):
         return math.nan
-    if not 0 < ad <= ADC_MAX:        # also false for nan
+    if not 0 < ad <= ADC_MAX:  # also false for nan
         return math.nan
     volts = ad * vref / full_scale - offset_v
     if volts <= 0.0:
@@ -64,9 +72,16 @@ def ir_ad_to_range(ad: float, min_range: float = 0.10, max_range: float = 0.80, 
     return distance
 
 
-def ir_range_to_ad(distance: float, *, numerator_cm: float = IR_NUMERATOR_CM, vref: float = IR_VREF,
-                   full_scale: float = IR_FULL_SCALE, offset_v: float = IR_OFFSET_V,
-                   no_return_ad: int = 400, too_close_ad: int = 3500) -> int:
+def ir_range_to_ad(
+    distance: float,
+    *,
+    numerator_cm: float = IR_NUMERATOR_CM,
+    vref: float = IR_VREF,
+    full_scale: float = IR_FULL_SCALE,
+    offset_v: float = IR_OFFSET_V,
+    no_return_ad: int = 400,
+    too_close_ad: int = 3500,
+) -> int:
     """Inverse of :func:`ir_ad_to_range` (emulator side).
 
     +inf → the sensor's far-field floor ``no_return_ad`` (≈ 0.3 V); -inf → ``too_close_ad``
@@ -112,6 +127,7 @@ def sonar_range_to_cm(distance: float) -> int:
 
 
 # ----------------------------------------------------------------------------- electrical
+
 
 def ad_to_voltage(ad: int, scale: float) -> float:
     """Battery and supply monitors: V = ad / 4095 · scale (§5.2)."""
@@ -163,6 +179,7 @@ def pot_ad_to_degrees(ad: int, dual: bool = False) -> float:
 
 # ----------------------------------------------------------------------------- encoders and wheels
 
+
 def encoder_delta(new: int, old: int, wrap: int = 32768) -> int:
     """Shortest signed difference of two wrapped counts: ((new − old + wrap/2) mod wrap) − wrap/2."""
     half = wrap // 2
@@ -200,8 +217,7 @@ class EncoderUnwrapper:
         self.count = 0
 
 
-def signed_encoder_speed(speed: int, direction_bits: int, encoder: int,
-                         set_bit_is_positive: bool = True) -> int:
+def signed_encoder_speed(speed: int, direction_bits: int, encoder: int, set_bit_is_positive: bool = True) -> int:
     """|pulses/s| plus the direction bit of encoder 0 or 1 (§5.1) → signed pulses/s."""
     bit = (direction_bits >> encoder) & 1
     positive = bool(bit) == set_bit_is_positive

@@ -25,15 +25,14 @@ from . import protocol as p
 from .link import LinkState, RobotLink
 from .odometry import OdometryState, WheelOdometry
 from .sensor_layout import ir_ad_values, sonar_cm_values
-from .sensor_packets import (CustomSensorData, MotorSensorData, RobotSystemPacket, StandardSensorData,
-                             parse_robot_packet)
+from .sensor_packets import CustomSensorData, MotorSensorData, RobotSystemPacket, StandardSensorData, parse_robot_packet
 
 
 @dataclass(frozen=True)
 class RangeReading:
     frame_id: str
-    radiation_type: str        # 'infrared' | 'ultrasound'
-    range: float               # m, REP 117 special values
+    radiation_type: str  # 'infrared' | 'ultrasound'
+    range: float  # m, REP 117 special values
     min_range: float
     max_range: float
     field_of_view: float
@@ -41,10 +40,10 @@ class RangeReading:
 
 @dataclass(frozen=True)
 class PowerReading:
-    motor_voltage: float       # V, DC-motor supply (the battery the robot drives from)
+    motor_voltage: float  # V, DC-motor supply (the battery the robot drives from)
     board_voltage: float
     servo_voltage: float
-    motor_currents: tuple      # A, left, right
+    motor_currents: tuple  # A, left, right
     ambient_temperature: float  # °C
     driver_temperatures: tuple  # °C, over-heat sensors 1 and 2
 
@@ -61,9 +60,9 @@ class DriverUpdate:
 class DriverSettings:
     cmd_vel_timeout: float = 0.5
     command_period: float = 0.1
-    velocity_pid: tuple = (15, 0, 0)          # Kp, Kd, Ki_x100 — SaxionLED's X80SV values (§4.4)
-    send_setup: bool = True                   # sensor usage / control mode / PID / resume (§8)
-    set_bit_is_positive: bool = True          # encoder direction bit reading (§5.1)
+    velocity_pid: tuple = (15, 0, 0)  # Kp, Kd, Ki_x100 — SaxionLED's X80SV values (§4.4)
+    send_setup: bool = True  # sensor usage / control mode / PID / resume (§8)
+    set_bit_is_positive: bool = True  # encoder direction bit reading (§5.1)
     motor_voltage_scale: float = conv.MOTOR_VOLTAGE_SCALE
     ir_full_scale: float = conv.IR_FULL_SCALE
 
@@ -72,10 +71,12 @@ def setup_frames(config, settings: DriverSettings) -> list[bytes]:
     """§8 step 3 for both wheel channels."""
     frames = []
     for ch in (config.left_motor_channel, config.right_motor_channel):
-        frames += [p.set_sensor_usage(ch, p.SensorUsage.ENCODER),
-                   p.set_control_mode(ch, p.ControlMode.VELOCITY),
-                   p.set_pid('velocity', ch, *settings.velocity_pid),
-                   p.enable_channel(ch, True)]
+        frames += [
+            p.set_sensor_usage(ch, p.SensorUsage.ENCODER),
+            p.set_control_mode(ch, p.ControlMode.VELOCITY),
+            p.set_pid('velocity', ch, *settings.velocity_pid),
+            p.enable_channel(ch, True),
+        ]
     return frames
 
 
@@ -90,9 +91,9 @@ class X80Driver:
             link.setup_frames = setup_frames(config, settings)
         self.odometry = WheelOdometry(config, settings.set_bit_is_positive)
         self.stats: Counter = Counter()
-        self.target = (0, 0)                 # pulses/s on the left and right channels
+        self.target = (0, 0)  # pulses/s on the left and right channels
         self.last_command_time: float | None = None
-        self.watchdog_active = True          # no fresh command: wheels held at zero
+        self.watchdog_active = True  # no fresh command: wheels held at zero
         self._last_sent = -math.inf
         self._standard: StandardSensorData | None = None
         self._custom: CustomSensorData | None = None
@@ -110,8 +111,10 @@ class X80Driver:
         left, right = wheel_speeds_from_twist(v, omega, c.wheel_radius, c.wheel_separation)
         left, right = saturate_wheel_speeds(left, right, c.max_wheel_angular_speed)
         n = c.encoder_counts_per_rev
-        return tuple(max(-32767, min(32767, int(round(sign * conv.radians_to_counts(w, n)))))
-                     for sign, w in ((c.left_motor_sign, left), (c.right_motor_sign, right)))
+        return tuple(
+            max(-32767, min(32767, int(round(sign * conv.radians_to_counts(w, n)))))
+            for sign, w in ((c.left_motor_sign, left), (c.right_motor_sign, right))
+        )
 
     def velocity_frame(self, target) -> bytes:
         values = [None] * p.CHANNELS
@@ -137,8 +140,11 @@ class X80Driver:
         self.stats['velocity_frames'] += 1
 
     def _run_watchdog(self, now: float):
-        if (not self.watchdog_active and self.last_command_time is not None
-                and now - self.last_command_time > self.settings.cmd_vel_timeout):
+        if (
+            not self.watchdog_active
+            and self.last_command_time is not None
+            and now - self.last_command_time > self.settings.cmd_vel_timeout
+        ):
             self.watchdog_active = True
             self.stats['watchdog_trips'] += 1
             self.target = (0, 0)
@@ -149,8 +155,9 @@ class X80Driver:
     def farewell_frames(self) -> list[bytes]:
         """§8 step 6: zero velocity, suspend both wheels, stop the streams."""
         frames = [self.velocity_frame((0, 0))]
-        frames += [p.enable_channel(ch, False) for ch in (self.config.left_motor_channel,
-                                                          self.config.right_motor_channel)]
+        frames += [
+            p.enable_channel(ch, False) for ch in (self.config.left_motor_channel, self.config.right_motor_channel)
+        ]
         frames += [p.stream_request(did, 0) for did in self.link.streams]
         return frames
 
@@ -189,7 +196,7 @@ class X80Driver:
         for _t, event in self.link.pop_events():
             out.events.append(event)
             if event == 'down':
-                self.odometry.reset_encoders()   # the robot may come back with fresh registers
+                self.odometry.reset_encoders()  # the robot may come back with fresh registers
         self._run_watchdog(now)
         return out
 
@@ -199,13 +206,15 @@ class X80Driver:
         return [r for r in old if r.frame_id not in frames] + new
 
     def _reading(self, spec, distance: float) -> RangeReading:
-        return RangeReading(spec.frame_id, spec.radiation_type, distance, spec.min_range, spec.max_range,
-                            spec.field_of_view)
+        return RangeReading(
+            spec.frame_id, spec.radiation_type, distance, spec.min_range, spec.max_range, spec.field_of_view
+        )
 
     def _ir(self, index: int, ad) -> RangeReading:
         spec = self._ir_specs[index]
-        return self._reading(spec, conv.ir_ad_to_range(ad, spec.min_range, spec.max_range,
-                                                       full_scale=self.settings.ir_full_scale))
+        return self._reading(
+            spec, conv.ir_ad_to_range(ad, spec.min_range, spec.max_range, full_scale=self.settings.ir_full_scale)
+        )
 
     def _standard_ranges(self, std: StandardSensorData) -> list:
         out = []
@@ -222,15 +231,18 @@ class X80Driver:
     def _power(self, std: StandardSensorData) -> PowerReading:
         currents: tuple[float, ...] = (0.0, 0.0)
         if self._latest_motor is not None:
-            currents = tuple(conv.current_ad_to_amps(self._latest_motor.current[ch])
-                             for ch in (self.config.left_motor_channel, self.config.right_motor_channel))
+            currents = tuple(
+                conv.current_ad_to_amps(self._latest_motor.current[ch])
+                for ch in (self.config.left_motor_channel, self.config.right_motor_channel)
+            )
         return PowerReading(
             motor_voltage=conv.ad_to_voltage(std.motor_battery, self.settings.motor_voltage_scale),
             board_voltage=conv.ad_to_voltage(std.board_battery, conv.BOARD_VOLTAGE_SCALE),
             servo_voltage=conv.ad_to_voltage(std.servo_battery, conv.SERVO_VOLTAGE_SCALE),
             motor_currents=currents,
             ambient_temperature=conv.ambient_ad_to_celsius(std.temperature),
-            driver_temperatures=tuple(conv.overheat_ad_to_celsius(a) for a in std.overheat))
+            driver_temperatures=tuple(conv.overheat_ad_to_celsius(a) for a in std.overheat),
+        )
 
     # ------------------------------------------------------------------ diagnostics
     def packet_rates(self, now: float) -> dict:
@@ -273,11 +285,16 @@ class X80Driver:
         }
         if self.power is not None:
             pw = self.power
-            values.update({'motor_voltage_v': round(pw.motor_voltage, 2), 'board_voltage_v': round(pw.board_voltage, 2),
-                           'servo_voltage_v': round(pw.servo_voltage, 2),
-                           'motor_current_a': ','.join(f'{a:.2f}' for a in pw.motor_currents),
-                           'ambient_temperature_c': round(pw.ambient_temperature, 1),
-                           'driver_temperature_c': ','.join(f'{c:.1f}' for c in pw.driver_temperatures)})
+            values.update(
+                {
+                    'motor_voltage_v': round(pw.motor_voltage, 2),
+                    'board_voltage_v': round(pw.board_voltage, 2),
+                    'servo_voltage_v': round(pw.servo_voltage, 2),
+                    'motor_current_a': ','.join(f'{a:.2f}' for a in pw.motor_currents),
+                    'ambient_temperature_c': round(pw.ambient_temperature, 1),
+                    'driver_temperature_c': ','.join(f'{c:.1f}' for c in pw.driver_temperatures),
+                }
+            )
         if now is not None:
             values.update({f'{name}_rate_hz': round(rate, 2) for name, rate in self.packet_rates(now).items()})
         if link.state != LinkState.UP:

@@ -115,21 +115,37 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--config', help='robot parameter file (default: robot_common config/x80sv.yaml)')
     ap.add_argument('--rate', type=stream_rate, default=20.0, help='sensor streaming rate [Hz] (default 20)')
     ap.add_argument('--seed', type=int, default=0, help='seed of sensor noise and impairments')
-    ap.add_argument('--strict-modes', action='store_true',
-                    help='ignore motion commands that do not match the channel control mode (manual boot default PWM)')
-    ap.add_argument('--command-timeout', type=positive_seconds, default=None,
-                    help='stop the wheels after this many seconds without host traffic (default: never)')
-    ap.add_argument('--peer', type=peer_address, default=None, metavar='HOST:PORT',
-                    help='serve only this host address (default: the first host to send)')
-    ap.add_argument('--session-timeout', type=positive_seconds, default=2.0,
-                    help='without --peer: a session ends after this many seconds without a datagram '
-                         'from its host, and the next sender becomes the peer (default 2, COMM_LOST_TH)')
+    ap.add_argument(
+        '--strict-modes',
+        action='store_true',
+        help='ignore motion commands that do not match the channel control mode (manual boot default PWM)',
+    )
+    ap.add_argument(
+        '--command-timeout',
+        type=positive_seconds,
+        default=None,
+        help='stop the wheels after this many seconds without host traffic (default: never)',
+    )
+    ap.add_argument(
+        '--peer',
+        type=peer_address,
+        default=None,
+        metavar='HOST:PORT',
+        help='serve only this host address (default: the first host to send)',
+    )
+    ap.add_argument(
+        '--session-timeout',
+        type=positive_seconds,
+        default=2.0,
+        help='without --peer: a session ends after this many seconds without a datagram '
+        'from its host, and the next sender becomes the peer (default 2, COMM_LOST_TH)',
+    )
     ap.add_argument('--no-sensor-noise', action='store_true', help='noise-free range readings')
     add_impairment_arguments(ap, 'sensor packets', aliases={'--rx-loss': 'command_loss'})
     return ap
 
 
-CATCH_UP = 0.5      # s: stream periods missed by less than this are made up
+CATCH_UP = 0.5  # s: stream periods missed by less than this are made up
 
 
 class EmulatorServer:
@@ -140,21 +156,22 @@ class EmulatorServer:
             raise ValueError(f'--rate must be in (0, 200] Hz, got {args.rate}')
         config = load_config(args.config)
         world = World.load(args.world) if args.world else World()
-        sim = GroundRobotSim(world, config, start=args.start, seed=args.seed, step=0.002,
-                             sensor_noise=not args.no_sensor_noise)
+        sim = GroundRobotSim(
+            world, config, start=args.start, seed=args.seed, step=0.002, sensor_noise=not args.no_sensor_noise
+        )
         self.robot = EmulatedPMS5005(sim, strict_modes=args.strict_modes, command_timeout=args.command_timeout)
         commands, stream = impairments_from_args(args)
-        self.inbound = ImpairmentQueue(commands, seed=f'{args.seed}:commands')   # host → robot
-        self.out = ImpairmentQueue(stream, seed=f'{args.seed}:sensors')          # robot → host
+        self.inbound = ImpairmentQueue(commands, seed=f'{args.seed}:commands')  # host → robot
+        self.out = ImpairmentQueue(stream, seed=f'{args.seed}:sensors')  # robot → host
         self.period = 1.0 / args.rate
         self.fixed_peer = getattr(args, 'peer', None)
         self.session_timeout = getattr(args, 'session_timeout', 2.0)
         self.sock = self._open_socket((args.host, args.port))
         self.address = self.sock.getsockname()
-        self.peer: tuple | None = None   # the session's host: streams go there
-        self.peer_last_rx = -math.inf    # emulator time of its last datagram
-        self.connected = False           # socket connect()-ed to the peer
-        self.foreign_datagrams = 0       # datagrams from other senders, ignored
+        self.peer: tuple | None = None  # the session's host: streams go there
+        self.peer_last_rx = -math.inf  # emulator time of its last datagram
+        self.connected = False  # socket connect()-ed to the peer
+        self.foreign_datagrams = 0  # datagrams from other senders, ignored
         self.last_foreign: tuple | None = None
         self.socket_errors = 0
         self.stop = False
@@ -185,15 +202,22 @@ class EmulatorServer:
     def _expire_session(self, now: float):
         """Without --peer: a silent peer's session ends; listen for any host again (re-bind
         unconnected). Streams keep going to the old peer until another host takes over."""
-        if (self.fixed_peer is not None or not self.connected or self.peer is None
-                or now - self.peer_last_rx <= self.session_timeout):
+        if (
+            self.fixed_peer is not None
+            or not self.connected
+            or self.peer is None
+            or now - self.peer_last_rx <= self.session_timeout
+        ):
             return
-        self.sock.close()       # a connected UDP socket cannot be disconnected portably: re-bind
+        self.sock.close()  # a connected UDP socket cannot be disconnected portably: re-bind
         self.sock = self._open_socket(self.address)
         self.connected = False
-        assert self.peer is not None   # connected implies a peer
-        print(f'x80sv_emulator: session of {self.peer[0]}:{self.peer[1]} timed out after '
-              f'{self.session_timeout} s of silence; waiting for a host', flush=True)
+        assert self.peer is not None  # connected implies a peer
+        print(
+            f'x80sv_emulator: session of {self.peer[0]}:{self.peer[1]} timed out after '
+            f'{self.session_timeout} s of silence; waiting for a host',
+            flush=True,
+        )
 
     def run(self):
         """Serve in real time until :attr:`stop` is set (by SIGINT/SIGTERM in :func:`main`)."""
@@ -241,14 +265,14 @@ class EmulatorServer:
                 data, addr = self.sock.recvfrom(65536)
             except (BlockingIOError, InterruptedError):
                 return
-            except OSError as exc:         # e.g. ICMP port unreachable from a closed host socket
+            except OSError as exc:  # e.g. ICMP port unreachable from a closed host socket
                 self._io_error(f'receive error: {exc}')
                 return
             if not self._accept(addr, now):
                 self.foreign_datagrams += 1
                 self.last_foreign = addr
                 continue
-            self.inbound.push(now, data)   # the session's commands cross the impaired radio
+            self.inbound.push(now, data)  # the session's commands cross the impaired radio
 
     def _accept(self, addr, now: float) -> bool:
         """Whether a datagram from ``addr`` belongs to the session (starting one if none is open)."""
@@ -294,14 +318,18 @@ class EmulatorServer:
             return
         if self.foreign_datagrams != self._logged_foreign:
             host, port = self.last_foreign or ('?', 0)
-            print(f'x80sv_emulator: ignored {self.foreign_datagrams - self._logged_foreign} datagram(s) from '
-                  f'other senders (last {host}:{port}; total {self.foreign_datagrams})', flush=True)
+            print(
+                f'x80sv_emulator: ignored {self.foreign_datagrams - self._logged_foreign} datagram(s) from '
+                f'other senders (last {host}:{port}; total {self.foreign_datagrams})',
+                flush=True,
+            )
             self._logged_foreign = self.foreign_datagrams
             self._next_log = now + 1.0
         errors = self.robot.protocol_errors
         if errors != self._logged_errors:
-            new = {k: v - self._logged_errors.get(k, 0) for k, v in errors.items()
-                   if v != self._logged_errors.get(k, 0)}
+            new = {
+                k: v - self._logged_errors.get(k, 0) for k, v in errors.items() if v != self._logged_errors.get(k, 0)
+            }
             detail = f'; last: {self.robot.last_error}' if self.robot.last_error else ''
             print(f'x80sv_emulator: protocol errors received: {new} (totals {errors}){detail}', flush=True)
             self._logged_errors = dict(errors)
@@ -346,11 +374,14 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
     host, port = server.address
-    print(f'x80sv_emulator ready on {host}:{port} (world {args.world or "empty"}, start {args.start}, '
-          f'rate {args.rate} Hz, loss {args.loss})', flush=True)
+    print(
+        f'x80sv_emulator ready on {host}:{port} (world {args.world or "empty"}, start {args.start}, '
+        f'rate {args.rate} Hz, loss {args.loss})',
+        flush=True,
+    )
     try:
         server.run()
-    except OSError as exc:             # e.g. the port was taken while re-binding after a session
+    except OSError as exc:  # e.g. the port was taken while re-binding after a session
         print(f'x80sv_emulator: error: {exc}', file=sys.stderr, flush=True)
         return 1
     print('x80sv_emulator: stopped', flush=True)

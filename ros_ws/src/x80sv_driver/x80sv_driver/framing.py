@@ -27,7 +27,7 @@ from collections import Counter
 from .protocol import CRC_TABLE, ETX, HEADER_SIZE, OVERHEAD, STX, Packet
 
 REASONS = ('garbage_bytes', 'bad_crc', 'bad_etx', 'bad_rid', 'bad_length')
-MAX_CRC_SPAN = HEADER_SIZE - 2 + 255     # RID … last DATA byte of the longest frame
+MAX_CRC_SPAN = HEADER_SIZE - 2 + 255  # RID … last DATA byte of the longest frame
 
 
 def _zero_maps() -> list[bytes]:
@@ -79,7 +79,7 @@ class StreamDecoder:
         self.packets = 0
         self.bytes_in = 0
         self.bytes_delivered = 0
-        self.crc_steps = 0           # bytes stepped through the CRC table (work done, for tests)
+        self.crc_steps = 0  # bytes stepped through the CRC table (work done, for tests)
         self._lookahead = None
 
     @property
@@ -127,7 +127,7 @@ class StreamDecoder:
                     continue
                 break
             crc_at = pos + HEADER_SIZE + length
-            if buf[crc_at + 1:crc_at + 3] != ETX:
+            if buf[crc_at + 1 : crc_at + 3] != ETX:
                 counters['bad_etx'] += 1
                 pos += 1
                 continue
@@ -139,8 +139,11 @@ class StreamDecoder:
             if self.accept_rids is not None and rid not in self.accept_rids:
                 counters['bad_rid'] += 1
             else:
-                out.append(Packet(rid=rid, did=buf[pos + 4], data=bytes(buf[pos + HEADER_SIZE:crc_at]),
-                                  reserved=buf[pos + 3]))
+                out.append(
+                    Packet(
+                        rid=rid, did=buf[pos + 4], data=bytes(buf[pos + HEADER_SIZE : crc_at]), reserved=buf[pos + 3]
+                    )
+                )
                 self.packets += 1
                 self.bytes_delivered += total
             pos += total
@@ -168,7 +171,7 @@ class StreamDecoder:
                 self._lookahead = (first, None)
                 return False
             crc_at = pos + HEADER_SIZE + buf[pos + 5]
-            if crc_at + 3 <= end and buf[crc_at + 1:crc_at + 3] == ETX and prefix.crc(pos + 2, crc_at) == buf[crc_at]:
+            if crc_at + 3 <= end and buf[crc_at + 1 : crc_at + 3] == ETX and prefix.crc(pos + 2, crc_at) == buf[crc_at]:
                 self._lookahead = (first, pos)
                 return True
             pos += 1

@@ -39,15 +39,28 @@ class LinkState(str, Enum):
 
 
 class RobotLink:
-    def __init__(self, robot_ip: str = '192.168.0.201', robot_port: int = 10001, *,
-                 link_timeout: float = 2.0, keepalive_period: float = 0.1, backoff_initial: float = 0.5,
-                 backoff_max: float = 5.0, setup_frames=(), streams=DEFAULT_STREAMS,
-                 ack_codes=(p.SystemCode.PING, p.SystemCode.URGENT_DATA, p.SystemCode.SKIP_PACKET),
-                 clock=time.monotonic):
+    def __init__(
+        self,
+        robot_ip: str = '192.168.0.201',
+        robot_port: int = 10001,
+        *,
+        link_timeout: float = 2.0,
+        keepalive_period: float = 0.1,
+        backoff_initial: float = 0.5,
+        backoff_max: float = 5.0,
+        setup_frames=(),
+        streams=DEFAULT_STREAMS,
+        ack_codes=(p.SystemCode.PING, p.SystemCode.URGENT_DATA, p.SystemCode.SKIP_PACKET),
+        clock=time.monotonic,
+    ):
         if not 0 < int(robot_port) < 65536:
             raise ValueError(f'robot_port {robot_port} outside 1…65535')
-        for name, value in (('link_timeout', link_timeout), ('keepalive_period', keepalive_period),
-                            ('backoff_initial', backoff_initial), ('backoff_max', backoff_max)):
+        for name, value in (
+            ('link_timeout', link_timeout),
+            ('keepalive_period', keepalive_period),
+            ('backoff_initial', backoff_initial),
+            ('backoff_max', backoff_max),
+        ):
             if not value > 0:
                 raise ValueError(f'{name} must be positive, got {value}')
         self.robot_ip = socket.gethostbyname(robot_ip)
@@ -80,11 +93,11 @@ class RobotLink:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
         try:
-            self.sock.connect(self.address)      # UDP: no packet sent, only the kernel's filter set
+            self.sock.connect(self.address)  # UDP: no packet sent, only the kernel's filter set
             self._connected = True
         except OSError:
             self._connected = False
-            self.stats['connect_errors'] += 1    # e.g. no route yet: sendto/recvfrom still work
+            self.stats['connect_errors'] += 1  # e.g. no route yet: sendto/recvfrom still work
         self.decoder.reset()
         self.stats['handshakes'] += 1
         for frame in self.handshake_frames():
@@ -162,14 +175,14 @@ class RobotLink:
 
     def _read(self, now: float) -> list[p.Packet]:
         packets: list[p.Packet] = []
-        if self.sock is None:   # closed
+        if self.sock is None:  # closed
             return packets
         for _ in range(MAX_DATAGRAMS_PER_POLL):
             try:
                 data, addr = self.sock.recvfrom(65536)
             except (BlockingIOError, InterruptedError):
                 break
-            except OSError:                  # ICMP port unreachable etc.: the robot is not there
+            except OSError:  # ICMP port unreachable etc.: the robot is not there
                 self.stats['receive_errors'] += 1
                 break
             if addr[:2] != self.address:

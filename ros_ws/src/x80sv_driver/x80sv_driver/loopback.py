@@ -16,8 +16,13 @@ from .link import RobotLink
 
 
 class LockstepRig:
-    def __init__(self, emulator_args=(), settings: DriverSettings = DriverSettings(), config=None,  # noqa: B008 (frozen)
-                 link_kwargs=None):
+    def __init__(
+        self,
+        emulator_args=(),
+        settings: DriverSettings = DriverSettings(),  # noqa: B008 (frozen dataclass, never mutated)
+        config=None,
+        link_kwargs=None,
+    ):
         self.config = config or load_robot_config()
         self.emulator_argv = ['--port', '0', *emulator_args]
         self.t = 0.0

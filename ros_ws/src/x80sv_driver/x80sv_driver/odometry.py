@@ -23,16 +23,16 @@ from robot_common.angles import yaw_to_quaternion  # noqa: F401 (re-exported)
 class OdometryState:
     x: float
     y: float
-    yaw: float                 # wrapped to [-π, π)
-    v: float                   # m/s
-    omega: float               # rad/s
-    wheel_angles: tuple        # left, right [rad], forward positive
-    wheel_speeds: tuple        # left, right [rad/s]
+    yaw: float  # wrapped to [-π, π)
+    v: float  # m/s
+    omega: float  # rad/s
+    wheel_angles: tuple  # left, right [rad], forward positive
+    wheel_speeds: tuple  # left, right [rad/s]
 
 
-JUMP_GRACE = 0.2          # s of full-speed travel allowed on top of the elapsed time
-SPEED_MARGIN = 1.5        # reported |encoder speed| may exceed the wheels' maximum by this factor
-QUANTISATION = 2          # counts: encoder edges and register sampling
+JUMP_GRACE = 0.2  # s of full-speed travel allowed on top of the elapsed time
+SPEED_MARGIN = 1.5  # reported |encoder speed| may exceed the wheels' maximum by this factor
+QUANTISATION = 2  # counts: encoder edges and register sampling
 
 
 class WheelOdometry:
@@ -62,8 +62,8 @@ class WheelOdometry:
         n = config.encoder_counts_per_rev
         self.max_counts_per_second = config.max_wheel_angular_speed * n / (2 * math.pi)
         self.pose = tuple(float(v) for v in start)
-        self.wheel_angles = [0.0, 0.0]       # accumulated since start, across re-anchoring
-        self._anchor: tuple[tuple, float] | None = None   # (registers, time) of the last accepted packet
+        self.wheel_angles = [0.0, 0.0]  # accumulated since start, across re-anchoring
+        self._anchor: tuple[tuple, float] | None = None  # (registers, time) of the last accepted packet
         self._suspect: tuple[tuple, float] | None = None  # (registers, time) of the last rejected one
         self.samples = 0
         self.resets = 0
@@ -76,8 +76,7 @@ class WheelOdometry:
         self.resets += 1
 
     def _increments(self, registers, since) -> tuple:
-        return tuple(sign * encoder_delta(r, old, self.wrap)
-                     for sign, r, old in zip(self.signs, registers, since))
+        return tuple(sign * encoder_delta(r, old, self.wrap) for sign, r, old in zip(self.signs, registers, since))
 
     def plausible(self, increments, elapsed: float) -> bool:
         """Whether wheel increments [counts] fit in ``elapsed`` s at the wheels' top speed."""
@@ -89,9 +88,10 @@ class WheelOdometry:
         into the pose; returns the new state, or None when the packet is rejected as implausible."""
         n = self.config.encoder_counts_per_rev
         registers = tuple(int(motor.encoder_position[ch]) % self.wrap for ch in self.channels)
-        counts_per_second = [sign * signed_encoder_speed(motor.encoder_speed[ch], motor.direction, ch,
-                                                         self.set_bit_is_positive)
-                             for ch, sign in zip(self.channels, self.signs)]
+        counts_per_second = [
+            sign * signed_encoder_speed(motor.encoder_speed[ch], motor.direction, ch, self.set_bit_is_positive)
+            for ch, sign in zip(self.channels, self.signs)
+        ]
         if any(abs(c) > SPEED_MARGIN * self.max_counts_per_second + QUANTISATION for c in counts_per_second):
             self.rejected += 1
             return None
@@ -103,18 +103,18 @@ class WheelOdometry:
                     self.rejected += 1
                     self._suspect = (registers, now)
                     return None
-                self.resyncs += 1                    # the registers did move: re-anchor at the suspect
+                self.resyncs += 1  # the registers did move: re-anchor at the suspect
                 increments = self._increments(registers, suspect[0])
             d_left, d_right = (counts_to_radians(d, n) for d in increments)
             self.wheel_angles[0] += d_left
             self.wheel_angles[1] += d_right
-            self.pose = integrate_differential_drive(self.pose, d_left, d_right, self.config.wheel_radius,
-                                                     self.config.wheel_separation, 1.0)
+            self.pose = integrate_differential_drive(
+                self.pose, d_left, d_right, self.config.wheel_radius, self.config.wheel_separation, 1.0
+            )
         self._anchor = (registers, now)
         self._suspect = None
         self.samples += 1
         speeds = tuple(counts_to_radians(c, n) for c in counts_per_second)
-        v, omega = twist_from_wheel_speeds(speeds[0], speeds[1], self.config.wheel_radius,
-                                           self.config.wheel_separation)
+        v, omega = twist_from_wheel_speeds(speeds[0], speeds[1], self.config.wheel_radius, self.config.wheel_separation)
         x, y, yaw = self.pose
         return OdometryState(x, y, wrap_angle(yaw), v, omega, tuple(self.wheel_angles), speeds)

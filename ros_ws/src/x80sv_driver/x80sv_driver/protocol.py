@@ -15,18 +15,18 @@ from enum import IntEnum
 
 STX = b'\x5e\x02'
 ETX = b'\x5e\x0d'
-HEADER_SIZE = 6            # STX0 STX1 RID reserved DID LEN
-OVERHEAD = 9               # header + CRC + ETX0 ETX1
+HEADER_SIZE = 6  # STX0 STX1 RID reserved DID LEN
+OVERHEAD = 9  # header + CRC + ETX0 ETX1
 MAX_DATA = 255
 
-RID_HOST = 0x00            # robot → host
-RID_PMS5005 = 0x01         # host → motion/sensing board
-RID_PMB5010 = 0x08         # host → multimedia board
+RID_HOST = 0x00  # robot → host
+RID_PMS5005 = 0x01  # host → motion/sensing board
+RID_PMB5010 = 0x08  # host → multimedia board
 
-NO_CONTROL = -32768        # "leave this channel alone" in all-channel commands (§4)
-TIME_FLAG = 0x1C           # constant between value and time in timed single-channel commands (§4.5)
-CHANNELS = 6               # DC motor channels and servo channels
-SERVO_ENABLE_OFFSET = 6    # DID 30 channel 6…11 = servo 0…5 (§4.3)
+NO_CONTROL = -32768  # "leave this channel alone" in all-channel commands (§4)
+TIME_FLAG = 0x1C  # constant between value and time in timed single-channel commands (§4.5)
+CHANNELS = 6  # DC motor channels and servo channels
+SERVO_ENABLE_OFFSET = 6  # DID 30 channel 6…11 = servo 0…5 (§4.3)
 
 
 class DID(IntEnum):
@@ -52,6 +52,7 @@ class DID(IntEnum):
 
 class SystemCode(IntEnum):
     """DATA byte of a DID 255 system packet (§4.1, §5.4)."""
+
     PING = 0
     ACK = 1
     URGENT_DATA = 2
@@ -60,6 +61,7 @@ class SystemCode(IntEnum):
 
 class ParameterSub(IntEnum):
     """DATA[0] of a DID 7 parameter-set packet (§4.4)."""
+
     POLARITY = 0x06
     POSITION_PID = 0x07
     VELOCITY_PID = 0x08
@@ -87,10 +89,18 @@ class PidTerm(IntEnum):
 
 
 STREAM_DIDS = (DID.MOTOR_SENSOR, DID.CUSTOM_SENSOR, DID.STANDARD_SENSOR, DID.ALL_SENSOR)
-SINGLE_MOTION: dict[int, str] = {DID.MOTOR_POSITION: 'position', DID.MOTOR_PWM: 'pwm',
-                 DID.MOTOR_VELOCITY: 'velocity', DID.SERVO: 'servo'}
-ALL_MOTION: dict[int, str] = {DID.MOTOR_POSITION_ALL: 'position', DID.MOTOR_PWM_ALL: 'pwm',
-              DID.MOTOR_VELOCITY_ALL: 'velocity', DID.SERVO_ALL: 'servo'}
+SINGLE_MOTION: dict[int, str] = {
+    DID.MOTOR_POSITION: 'position',
+    DID.MOTOR_PWM: 'pwm',
+    DID.MOTOR_VELOCITY: 'velocity',
+    DID.SERVO: 'servo',
+}
+ALL_MOTION: dict[int, str] = {
+    DID.MOTOR_POSITION_ALL: 'position',
+    DID.MOTOR_PWM_ALL: 'pwm',
+    DID.MOTOR_VELOCITY_ALL: 'velocity',
+    DID.SERVO_ALL: 'servo',
+}
 _SINGLE_DID = {kind: did for did, kind in SINGLE_MOTION.items()}
 _ALL_DID = {kind: did for did, kind in ALL_MOTION.items()}
 
@@ -137,6 +147,7 @@ def crc8_bitwise(data: bytes) -> int:
 @dataclass(frozen=True)
 class Packet:
     """One verified frame: destination RID, DID and the DATA bytes."""
+
     rid: int
     did: int
     data: bytes
@@ -158,6 +169,7 @@ def encode_frame(did: int, data: bytes = b'', rid: int = RID_PMS5005, reserved: 
 
 
 # ----------------------------------------------------------------------------- value checks
+
 
 def _s16(value: int, name: str, allow_no_control: bool = False) -> int:
     value = int(value)
@@ -182,6 +194,7 @@ def _channel(channel: int, count: int = CHANNELS) -> int:
 
 
 # ----------------------------------------------------------------------------- command builders
+
 
 def system_packet(code: int, rid: int = RID_PMS5005) -> bytes:
     """DID 255 with one data byte: host ACK/PING (rid 1) or robot system packet (rid 0), §4.1/§5.4."""
@@ -222,24 +235,37 @@ def enable_servo(servo: int, enable: bool = True) -> bytes:
 def set_polarity(channel: int, polarity: int) -> bytes:
     if polarity not in (1, -1):
         raise ProtocolError(f'polarity must be +1 or -1, got {polarity}')
-    return encode_frame(DID.PARAMETER_SET,
-                        bytes((ParameterSub.POLARITY, _channel(channel), 0x01 if polarity > 0 else 0xFF)))
+    return encode_frame(
+        DID.PARAMETER_SET, bytes((ParameterSub.POLARITY, _channel(channel), 0x01 if polarity > 0 else 0xFF))
+    )
 
 
 def set_pid(loop: str, channel: int, kp: int, kd: int, ki: int) -> bytes:
     """Position or velocity PID, 3-pair form (LEN 11, vector J). ``ki`` is the firmware's Ki_x100."""
     sub = _pid_sub(loop)
-    return encode_frame(DID.PARAMETER_SET, struct.pack(
-        '<BBBHBHBH', sub, _channel(channel), PidTerm.KP, _u16(kp, 'Kp'), PidTerm.KD, _u16(kd, 'Kd'),
-        PidTerm.KI, _u16(ki, 'Ki')))
+    return encode_frame(
+        DID.PARAMETER_SET,
+        struct.pack(
+            '<BBBHBHBH',
+            sub,
+            _channel(channel),
+            PidTerm.KP,
+            _u16(kp, 'Kp'),
+            PidTerm.KD,
+            _u16(kd, 'Kd'),
+            PidTerm.KI,
+            _u16(ki, 'Ki'),
+        ),
+    )
 
 
 def set_pid_term(loop: str, channel: int, term: int, value: int) -> bytes:
     """One PID term per packet (LEN 5), the DrRobotSDK form (§4.4)."""
     if term not in tuple(PidTerm):
         raise ProtocolError(f'PID term id {term} is not 1 (Kp), 2 (Kd) or 3 (Ki)')
-    return encode_frame(DID.PARAMETER_SET, struct.pack('<BBBH', _pid_sub(loop), _channel(channel),
-                                                       term, _u16(value, 'gain')))
+    return encode_frame(
+        DID.PARAMETER_SET, struct.pack('<BBBH', _pid_sub(loop), _channel(channel), term, _u16(value, 'gain'))
+    )
 
 
 def _pid_sub(loop: str) -> int:
@@ -300,8 +326,9 @@ def friction_compensation(values: Iterable[int]) -> bytes:
     values = list(values)
     if len(values) != CHANNELS:
         raise ProtocolError(f'friction compensation needs {CHANNELS} values, got {len(values)}')
-    return encode_frame(DID.FRICTION_COMPENSATION,
-                        struct.pack('<6h', *(_s16(v, 'friction', allow_no_control=True) for v in values)))
+    return encode_frame(
+        DID.FRICTION_COMPENSATION, struct.pack('<6h', *(_s16(v, 'friction', allow_no_control=True) for v in values))
+    )
 
 
 def lcd_frame(frame: int, columns: bytes) -> bytes:
@@ -314,6 +341,7 @@ def lcd_frame(frame: int, columns: bytes) -> bytes:
 
 # ----------------------------------------------------------------------------- parsed commands
 
+
 @dataclass(frozen=True)
 class SystemCommand:
     code: int
@@ -322,12 +350,12 @@ class SystemCommand:
 @dataclass(frozen=True)
 class StreamRequest:
     did: int
-    count: int | None          # None = continuous (LEN 0); 0 = stop
+    count: int | None  # None = continuous (LEN 0); 0 = stop
 
 
 @dataclass(frozen=True)
 class EnableCommand:
-    channel: int               # 0…5 DC motor, 6…11 servo 0…5
+    channel: int  # 0…5 DC motor, 6…11 servo 0…5
     enable: bool
 
     @property
@@ -343,9 +371,9 @@ class PolarityCommand:
 
 @dataclass(frozen=True)
 class PidCommand:
-    loop: str                  # 'position' | 'velocity'
+    loop: str  # 'position' | 'velocity'
     channel: int
-    gains: tuple               # ((term id, value), ...) in wire order; 1 or 3 pairs
+    gains: tuple  # ((term id, value), ...) in wire order; 1 or 3 pairs
 
 
 @dataclass(frozen=True)
@@ -367,7 +395,7 @@ class BumperProtectionCommand:
 
 @dataclass(frozen=True)
 class MotionCommand:
-    kind: str                  # 'position' | 'pwm' | 'velocity' | 'servo'
+    kind: str  # 'position' | 'pwm' | 'velocity' | 'servo'
     channel: int
     value: int
     time_ms: int | None
@@ -376,7 +404,7 @@ class MotionCommand:
 @dataclass(frozen=True)
 class MotionCommandAll:
     kind: str
-    values: tuple              # six ints, None = NO_CONTROL
+    values: tuple  # six ints, None = NO_CONTROL
     time_ms: int | None
 
 
@@ -507,7 +535,8 @@ def encode_command(cmd: object) -> bytes:
         if len(cmd.gains) == 1:
             return set_pid_term(cmd.loop, cmd.channel, *cmd.gains[0])
         data = bytes((_pid_sub(cmd.loop), cmd.channel)) + b''.join(
-            struct.pack('<BH', term, value) for term, value in cmd.gains)
+            struct.pack('<BH', term, value) for term, value in cmd.gains
+        )
         return encode_frame(DID.PARAMETER_SET, data)
     if isinstance(cmd, SensorUsageCommand):
         return set_sensor_usage(cmd.channel, cmd.usage)

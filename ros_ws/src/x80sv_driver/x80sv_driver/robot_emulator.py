@@ -46,8 +46,16 @@ from . import protocol as p
 from .framing import StreamDecoder
 from .sensor_layout import IR_CUSTOM_CHANNELS, split_ir_ad
 from .sensor_packets import CustomSensorData, MotorSensorData, RobotSystemPacket, StandardSensorData
-from .wheel_servo import (BOARD_PERIOD, DEFAULT_POSITION_PID, DEFAULT_VELOCITY_PID, PWM_NEUTRAL, Gains,
-                          MotorModel, WheelServo, duty_from_pwm)
+from .wheel_servo import (
+    BOARD_PERIOD,
+    DEFAULT_POSITION_PID,
+    DEFAULT_VELOCITY_PID,
+    PWM_NEUTRAL,
+    Gains,
+    MotorModel,
+    WheelServo,
+    duty_from_pwm,
+)
 
 CONTINUOUS = None
 
@@ -62,16 +70,17 @@ class Channel:
     mode: p.ControlMode = p.ControlMode.PWM
     usage: p.SensorUsage = p.SensorUsage.SINGLE_POT
     polarity: int = 1
-    pid: dict = field(default_factory=lambda: {'position': _terms(DEFAULT_POSITION_PID),
-                                               'velocity': _terms(DEFAULT_VELOCITY_PID)})
-    target: int = PWM_NEUTRAL            # pulses/s (velocity), count (position) or PWM value (boot: PWM stop)
-    ramp_from: float = 0.0               # timed velocity: linear ramp from here …
+    pid: dict = field(
+        default_factory=lambda: {'position': _terms(DEFAULT_POSITION_PID), 'velocity': _terms(DEFAULT_VELOCITY_PID)}
+    )
+    target: int = PWM_NEUTRAL  # pulses/s (velocity), count (position) or PWM value (boot: PWM stop)
+    ramp_from: float = 0.0  # timed velocity: linear ramp from here …
     ramp_start: float = 0.0
-    ramp_time: float = 0.0               # … over this many seconds (0: step)
+    ramp_time: float = 0.0  # … over this many seconds (0: step)
     position_deadline: float | None = None
-    position_start: float = 0.0          # time the position command arrived …
-    position_start_count: int = 0        # … and the unwrapped count (motor sense) then
-    position_travel: int = 0             # signed pulses from there to the target (shortest way)
+    position_start: float = 0.0  # time the position command arrived …
+    position_start_count: int = 0  # … and the unwrapped count (motor sense) then
+    position_travel: int = 0  # signed pulses from there to the target (shortest way)
 
     def gains(self, loop: str) -> Gains:
         return Gains.from_terms(self.pid[loop])
@@ -83,12 +92,13 @@ class Channel:
 
 @dataclass
 class Stream:
-    remaining: int | None = CONTINUOUS   # None = continuous, 0 = stopped
+    remaining: int | None = CONTINUOUS  # None = continuous, 0 = stopped
 
 
 @dataclass
 class SupplyState:
     """Fixed readings of the supply monitors and thermometers (spec vector N)."""
+
     board_volts: float = 8.0
     motor_volts: float = 20.0
     servo_volts: float = 7.9
@@ -101,9 +111,15 @@ class SupplyState:
 class EmulatedPMS5005:
     """Robot-side protocol state machine driving a :class:`quad_sim.ground_sim.GroundRobotSim`."""
 
-    def __init__(self, sim, strict_modes: bool = False, command_timeout: float | None = None,
-                 set_bit_is_positive: bool = True, supplies: SupplyState | None = None,
-                 interpolate_encoder: bool = True):
+    def __init__(
+        self,
+        sim,
+        strict_modes: bool = False,
+        command_timeout: float | None = None,
+        set_bit_is_positive: bool = True,
+        supplies: SupplyState | None = None,
+        interpolate_encoder: bool = True,
+    ):
         """``interpolate_encoder``: the wheel loops see the edge-timed (sub-count) encoder position;
         False: whole counts (see :mod:`x80sv_driver.wheel_servo`)."""
         self.sim = sim
@@ -117,25 +133,28 @@ class EmulatedPMS5005:
         self.servos = [0] * p.CHANNELS
         self.servo_enabled = [False] * p.CHANNELS
         self.digital_outputs = 0
-        self.streams: dict[int, Stream] = {did: Stream() for did in (p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR,
-                                                  p.DID.CUSTOM_SENSOR)}
+        self.streams: dict[int, Stream] = {
+            did: Stream() for did in (p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR, p.DID.CUSTOM_SENSOR)
+        }
         self.decoder = StreamDecoder(accept_rids={p.RID_PMS5005})
         self.errors: Counter = Counter()
         self.commands: Counter = Counter()
         self.last_host_time: float | None = None
         self.watchdog_stops = 0
-        self.events: list[str] = []      # human-readable state changes, for the emulator's log
-        self.last_error = ''             # text of the latest malformed command
+        self.events: list[str] = []  # human-readable state changes, for the emulator's log
+        self.last_error = ''  # text of the latest malformed command
         self._now = sim.time
         self._counts_per_rev = self.config.encoder_counts_per_rev
         self._wrap = self.config.encoder_wrap
         self._wheel_channels = (self.config.left_motor_channel, self.config.right_motor_channel)
         self._wheel_signs = (self.config.left_motor_sign, self.config.right_motor_sign)
         self._max_pulses = self.config.max_wheel_angular_speed * self._counts_per_rev / (2 * math.pi)
-        self.motor = MotorModel(no_load_speed=self.config.max_wheel_angular_speed,
-                                max_acceleration=self.config.max_wheel_angular_acceleration)
+        self.motor = MotorModel(
+            no_load_speed=self.config.max_wheel_angular_speed,
+            max_acceleration=self.config.max_wheel_angular_acceleration,
+        )
         self.wheel_loops = [WheelServo(BOARD_PERIOD) for _ in self._wheel_channels]
-        self._gains: list[tuple | None] = [None, None]   # cached (velocity, position) Gains per wheel
+        self._gains: list[tuple | None] = [None, None]  # cached (velocity, position) Gains per wheel
         self._next_tick = self._now
 
     # ------------------------------------------------------------------ host → robot
@@ -220,8 +239,7 @@ class EmulatedPMS5005:
             self.servos[channel] = value
             return
         ch = self.channels[channel]
-        mode = {'pwm': p.ControlMode.PWM, 'position': p.ControlMode.POSITION,
-                'velocity': p.ControlMode.VELOCITY}[kind]
+        mode = {'pwm': p.ControlMode.PWM, 'position': p.ControlMode.POSITION, 'velocity': p.ControlMode.VELOCITY}[kind]
         if ch.mode != mode:
             if self.strict_modes:
                 self.errors[f'{kind}_command_in_{ch.mode.name.lower()}_mode'] += 1
@@ -255,7 +273,7 @@ class EmulatedPMS5005:
         ch = self.channels[channel]
         ch.target, ch.ramp_time = ch.stop_value(), 0.0
         if ch.mode == p.ControlMode.POSITION and channel in self._wheel_channels:
-            index = self._wheel_channels.index(channel)     # hold where the wheel is
+            index = self._wheel_channels.index(channel)  # hold where the wheel is
             ch.target = self.encoder_registers()[index]
             ch.position_start_count, ch.position_travel, ch.position_deadline = self._motor_counts()[index], 0, None
         if channel in self._wheel_channels:
@@ -299,10 +317,17 @@ class EmulatedPMS5005:
         return tuple(sign * count for sign, count in zip(self._wheel_signs, self.sim.encoder_counts))
 
     def _watchdog(self, now: float):
-        stale = (self.command_timeout is not None and self.last_host_time is not None
-                 and now - self.last_host_time > self.command_timeout)
-        if stale and any(self.channels[c].enabled and self.channels[c].target != self.channels[c].stop_value()
-                         and self.channels[c].mode != p.ControlMode.POSITION for c in self._wheel_channels):
+        stale = (
+            self.command_timeout is not None
+            and self.last_host_time is not None
+            and now - self.last_host_time > self.command_timeout
+        )
+        if stale and any(
+            self.channels[c].enabled
+            and self.channels[c].target != self.channels[c].stop_value()
+            and self.channels[c].mode != p.ControlMode.POSITION
+            for c in self._wheel_channels
+        ):
             self.watchdog_stops += 1
             for c in self._wheel_channels:
                 self._hold(c)
@@ -340,8 +365,10 @@ class EmulatedPMS5005:
     def _drive_motors(self, h: float):
         """The motors under the held PWM outputs for ``h`` s → the simulator's wheel-speed targets."""
         speeds = self.sim.wheel_speeds
-        target = [sign * self.motor.next_speed(sign * speed, duty_from_pwm(loop.output), h)
-                  for sign, speed, loop in zip(self._wheel_signs, speeds, self.wheel_loops)]
+        target = [
+            sign * self.motor.next_speed(sign * speed, duty_from_pwm(loop.output), h)
+            for sign, speed, loop in zip(self._wheel_signs, speeds, self.wheel_loops)
+        ]
         self.sim.set_wheel_speed_targets(target[0], target[1])
 
     def step(self, dt: float):
@@ -386,9 +413,12 @@ class EmulatedPMS5005:
             # emulator approximation: 0.1 A idle plus 0.25 A per rad/s of wheel speed
             currents[channel] = conv.amps_to_current_ad(0.1 + 0.25 * abs(self.sim.wheel_speeds[index]))
         return MotorSensorData(
-            potentiometer=(2048,) * 6, current=tuple(currents), encoder_position=tuple(registers),
+            potentiometer=(2048,) * 6,
+            current=tuple(currents),
+            encoder_position=tuple(registers),
             encoder_speed=tuple(min(0xFFFF, int(round(abs(s)))) for s in speeds),
-            direction=conv.direction_bits(speeds, self.set_bit_is_positive)).encode()
+            direction=conv.direction_bits(speeds, self.set_bit_is_positive),
+        ).encode()
 
     def _ranges(self):
         readings = self.sim.range_readings()
@@ -402,17 +432,23 @@ class EmulatedPMS5005:
             ir, sonar = self._ranges()
         std_ir, custom_ir = split_ir_ad([conv.ir_range_to_ad(d) for d in ir])
         sonar_cm = [conv.sonar_range_to_cm(d) for d in sonar][:6]
-        sonar_cm += [0] * (6 - len(sonar_cm))            # channels without a sonar read 0
+        sonar_cm += [0] * (6 - len(sonar_cm))  # channels without a sonar read 0
         s = self.supplies
         standard = StandardSensorData(
-            sonar=tuple(sonar_cm), human=(2047, 2047, 2047, 2047), tilt=(2048, 2048),
+            sonar=tuple(sonar_cm),
+            human=(2047, 2047, 2047, 2047),
+            tilt=(2048, 2048),
             overheat=(conv.celsius_to_overheat_ad(s.driver_celsius),) * 2,
-            temperature=conv.celsius_to_ambient_ad(s.ambient_celsius), ir_range=std_ir,
-            ir_code=(0, 0, 0, 0), board_battery=conv.voltage_to_ad(s.board_volts, conv.BOARD_VOLTAGE_SCALE),
+            temperature=conv.celsius_to_ambient_ad(s.ambient_celsius),
+            ir_range=std_ir,
+            ir_code=(0, 0, 0, 0),
+            board_battery=conv.voltage_to_ad(s.board_volts, conv.BOARD_VOLTAGE_SCALE),
             motor_battery=conv.voltage_to_ad(s.motor_volts, conv.MOTOR_VOLTAGE_SCALE),
             servo_battery=conv.voltage_to_ad(s.servo_volts, conv.SERVO_VOLTAGE_SCALE),
-            reference_voltage=s.reference_ad, potentiometer_voltage=s.pot_supply_ad)
-        ad = [3640, 3412] + [0] * 6                      # AD1/AD2 battery monitors (vector O)
+            reference_voltage=s.reference_ad,
+            potentiometer_voltage=s.pot_supply_ad,
+        )
+        ad = [3640, 3412] + [0] * 6  # AD1/AD2 battery monitors (vector O)
         for channel in IR_CUSTOM_CHANNELS:
             ad[channel] = custom_ir.get(channel, 0)
         custom = CustomSensorData(ad=tuple(ad), digital_inputs=0xFF)

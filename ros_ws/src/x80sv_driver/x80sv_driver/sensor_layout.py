@@ -7,7 +7,7 @@ standard packet's sonar bytes 0…. The n-th infrared / ultrasound sensor of the
 
 from __future__ import annotations
 
-IR_CUSTOM_CHANNELS = (2, 3, 4, 5, 6, 7)   # IR #2…#7
+IR_CUSTOM_CHANNELS = (2, 3, 4, 5, 6, 7)  # IR #2…#7
 MAX_IR = 1 + len(IR_CUSTOM_CHANNELS)
 MAX_SONAR = 6
 

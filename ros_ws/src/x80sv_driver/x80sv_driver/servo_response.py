@@ -24,19 +24,24 @@ from .robot_emulator import EmulatedPMS5005
 
 @dataclass
 class StepResponse:
-    time: np.ndarray          # s since the step
-    speed: np.ndarray         # left wheel, pulses/s (motor sense)
-    pwm: np.ndarray           # left PWM output, 0…32767
-    following_error: np.ndarray   # left loop's E [pulses]
-    target: float             # pulses/s
+    time: np.ndarray  # s since the step
+    speed: np.ndarray  # left wheel, pulses/s (motor sense)
+    pwm: np.ndarray  # left PWM output, 0…32767
+    following_error: np.ndarray  # left loop's E [pulses]
+    target: float  # pulses/s
     robot: EmulatedPMS5005
 
     def info(self, settling: float = 0.02) -> dict:
         """``control.step_info`` of the speed (RiseTime 10–90 %, SettlingTime, Overshoot [%], …);
         RiseTime and SettlingTime are nan when the response never gets there."""
         if np.max(self.speed) < 0.9 * self.target:
-            return {'RiseTime': math.nan, 'SettlingTime': math.nan, 'Overshoot': 0.0,
-                    'Peak': float(np.max(self.speed)), 'SteadyStateValue': float(self.speed[-1])}
+            return {
+                'RiseTime': math.nan,
+                'SettlingTime': math.nan,
+                'Overshoot': 0.0,
+                'Peak': float(np.max(self.speed)),
+                'SteadyStateValue': float(self.speed[-1]),
+            }
         return control.step_info(self.speed, self.time, yfinal=self.target, SettlingTimeThreshold=settling)
 
     def settled_within(self, band: float) -> float:

@@ -69,21 +69,21 @@ from dataclasses import dataclass
 
 PWM_NEUTRAL = 16383
 PWM_MAX = 32767
-OUTPUT_LIMIT = PWM_NEUTRAL          # |u − neutral| ≤ 16383 (PWM 0 … 32766)
+OUTPUT_LIMIT = PWM_NEUTRAL  # |u − neutral| ≤ 16383 (PWM 0 … 32766)
 FULL_RANGE = (-OUTPUT_LIMIT, OUTPUT_LIMIT)
 
-BOARD_PERIOD = 0.002                # s, PID update period (500 Hz; the PMS5005's rate is not published)
-SPEED_WINDOW = 0.02                 # s, the D term acts on the change of E over this window
-PWM_PER_COUNT = 20.0                # S: PWM units per pulse of error per unit gain (velocity loop)
-POSITION_PWM_PER_COUNT = 2.5        # S of the position loop
-KI_DIVISOR = 100.0                  # Ki = Ki_x100 / 100 (API manual, spec §4.4)
-MAX_FOLLOWING_ERROR = 16384.0       # pulses, half the 15-bit register range
-MOTOR_TIME_CONSTANT = 0.02          # s
-BREAKAWAY_DUTY = 0.01               # |d| below this does not start a wheel at rest
-STICK_SPEED = 0.02                  # rad/s, below this a wheel counts as at rest
+BOARD_PERIOD = 0.002  # s, PID update period (500 Hz; the PMS5005's rate is not published)
+SPEED_WINDOW = 0.02  # s, the D term acts on the change of E over this window
+PWM_PER_COUNT = 20.0  # S: PWM units per pulse of error per unit gain (velocity loop)
+POSITION_PWM_PER_COUNT = 2.5  # S of the position loop
+KI_DIVISOR = 100.0  # Ki = Ki_x100 / 100 (API manual, spec §4.4)
+MAX_FOLLOWING_ERROR = 16384.0  # pulses, half the 15-bit register range
+MOTOR_TIME_CONSTANT = 0.02  # s
+BREAKAWAY_DUTY = 0.01  # |d| below this does not start a wheel at rest
+STICK_SPEED = 0.02  # rad/s, below this a wheel counts as at rest
 
-DEFAULT_VELOCITY_PID = (15, 0, 0)   # Kp, Kd, Ki_x100: what x80sv_driver sends at connect (SaxionLED X80SV)
-DEFAULT_POSITION_PID = (50, 5, 0)   # the manual's factory position gains (spec §4.4)
+DEFAULT_VELOCITY_PID = (15, 0, 0)  # Kp, Kd, Ki_x100: what x80sv_driver sends at connect (SaxionLED X80SV)
+DEFAULT_POSITION_PID = (50, 5, 0)  # the manual's factory position gains (spec §4.4)
 
 
 def duty_from_pwm(value: float) -> float:
@@ -95,11 +95,11 @@ def duty_from_pwm(value: float) -> float:
 class MotorModel:
     """Geared DC motor of one wheel: first-order speed response to the duty, plus stiction."""
 
-    no_load_speed: float                          # rad/s at the wheel, duty 1
-    max_acceleration: float = math.inf            # rad/s², the drive's current (torque) limit
-    time_constant: float = MOTOR_TIME_CONSTANT    # s
+    no_load_speed: float  # rad/s at the wheel, duty 1
+    max_acceleration: float = math.inf  # rad/s², the drive's current (torque) limit
+    time_constant: float = MOTOR_TIME_CONSTANT  # s
     breakaway_duty: float = BREAKAWAY_DUTY
-    stick_speed: float = STICK_SPEED              # rad/s
+    stick_speed: float = STICK_SPEED  # rad/s
 
     def __post_init__(self):
         for name in ('no_load_speed', 'time_constant', 'max_acceleration'):
@@ -149,17 +149,22 @@ class WheelServo:
     are called once per :attr:`period` with the channel's encoder count; each returns the PWM
     output (0…32767) and leaves it in :attr:`output`."""
 
-    def __init__(self, period: float = BOARD_PERIOD, speed_window: float = SPEED_WINDOW,
-                 velocity_scale: float = PWM_PER_COUNT, position_scale: float = POSITION_PWM_PER_COUNT):
+    def __init__(
+        self,
+        period: float = BOARD_PERIOD,
+        speed_window: float = SPEED_WINDOW,
+        velocity_scale: float = PWM_PER_COUNT,
+        position_scale: float = POSITION_PWM_PER_COUNT,
+    ):
         if not (math.isfinite(period) and period > 0):
             raise ValueError(f'period must be positive, got {period}')
         self.period = float(period)
-        self.velocity_scale = float(velocity_scale)      # S of velocity mode [PWM per pulse]
-        self.position_scale = float(position_scale)      # S of position mode
+        self.velocity_scale = float(velocity_scale)  # S of velocity mode [PWM per pulse]
+        self.position_scale = float(position_scale)  # S of position mode
         self._window = max(1, int(round(speed_window / period)))
         self.output = float(PWM_NEUTRAL)
-        self.following_error = 0.0      # E [pulses]
-        self.integral = 0.0             # ∫E dt [pulse·s]
+        self.following_error = 0.0  # E [pulses]
+        self.integral = 0.0  # ∫E dt [pulse·s]
         self.saturated = False
         self._last_count: float | None = None
         self._errors: deque = deque(maxlen=self._window + 1)
@@ -197,7 +202,7 @@ class WheelServo:
         direction = 1 if raw > high else -1 if raw < low else 0
         if direction and error * direction > 0:
             integral = self.integral
-        stiffness = gains.kp + gains.kd * sensitivity          # ∂(u/S)/∂E
+        stiffness = gains.kp + gains.kd * sensitivity  # ∂(u/S)/∂E
         if direction and hold_error is not None and hold_error * direction > 0 and stiffness > 0:
             # the E' in [E − increment, E] whose output just reaches the limit
             limit = high if direction > 0 else low
@@ -218,8 +223,9 @@ class WheelServo:
         ``limits``: the output range the drive passes now (PWM offsets, see :meth:`_pid`)."""
         moved = self._sample(count)
         before = self.following_error
-        self.following_error = max(-MAX_FOLLOWING_ERROR,
-                                   min(MAX_FOLLOWING_ERROR, before + reference_speed * self.period - moved))
+        self.following_error = max(
+            -MAX_FOLLOWING_ERROR, min(MAX_FOLLOWING_ERROR, before + reference_speed * self.period - moved)
+        )
         self._errors.append(self.following_error)
         return self._pid(self.velocity_scale, gains, limits, hold_error=self.following_error - before)
 

@@ -5,6 +5,7 @@ Topics are matched by suffix so namespaced recordings work (``/ardrone/sonar_hei
 ``cmd_vel`` (geometry_msgs/Twist, linear.z = vertical-speed command). Timestamps are the
 receive (log) times in seconds from the first message of the bag.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -19,8 +20,8 @@ SUFFIXES = {'setpoint': 'altitude_setpoint', 'altitude': 'sonar_height', 'comman
 @dataclass
 class AltitudeRecord:
     path: str
-    series: dict = field(default_factory=dict)   # name -> (t [s], values)
-    topics: dict = field(default_factory=dict)   # name -> full topic name
+    series: dict = field(default_factory=dict)  # name -> (t [s], values)
+    topics: dict = field(default_factory=dict)  # name -> full topic name
     dropped: dict = field(default_factory=dict)  # name -> count of invalid samples (NaN/±inf range)
 
     def has(self, name: str) -> bool:
@@ -29,8 +30,9 @@ class AltitudeRecord:
     def require(self, *names):
         missing = [n for n in names if not self.has(n)]
         if missing:
-            raise ValueError(f'{self.path}: no messages on topic(s) ending in '
-                             + ', '.join(SUFFIXES[n] for n in missing))
+            raise ValueError(
+                f'{self.path}: no messages on topic(s) ending in ' + ', '.join(SUFFIXES[n] for n in missing)
+            )
 
 
 def _match(topic: str, suffix: str) -> bool:
@@ -39,7 +41,7 @@ def _match(topic: str, suffix: str) -> bool:
 
 def namespace_of(topic: str, suffix: str) -> str:
     """The namespace of ``topic`` (``/pv`` for ``/pv/sonar_height``; ``/`` at the root)."""
-    head = topic[:-len(suffix)].rstrip('/')
+    head = topic[: -len(suffix)].rstrip('/')
     return head if head.startswith('/') else '/' + head
 
 
@@ -63,12 +65,15 @@ def choose_namespace(topics, namespace: str | None = None, needed=('altitude', '
     if namespace is not None:
         ns = _normalise_namespace(namespace)
         if ns not in holding:
-            raise ValueError(f'no {"/".join(SUFFIXES[n] for n in needed)} topics under namespace {ns}; '
-                             f'the bag has them under {", ".join(complete) or "no namespace"}')
+            raise ValueError(
+                f'no {"/".join(SUFFIXES[n] for n in needed)} topics under namespace {ns}; '
+                f'the bag has them under {", ".join(complete) or "no namespace"}'
+            )
         return ns
     if len(complete) > 1:
-        raise ValueError(f'the bag holds {len(complete)} drones (namespaces {", ".join(complete)}); '
-                         f'choose one with --namespace')
+        raise ValueError(
+            f'the bag holds {len(complete)} drones (namespaces {", ".join(complete)}); choose one with --namespace'
+        )
     return complete[0] if complete else '/'
 
 
@@ -85,7 +90,7 @@ def read_altitude_bag(path, namespace: str | None = None) -> AltitudeRecord:
         return _read(p, namespace)
     except (ValueError, FileNotFoundError):
         raise
-    except Exception as exc:   # rosbags reader errors (AnyReaderError, corrupt MCAP, ...)
+    except Exception as exc:  # rosbags reader errors (AnyReaderError, corrupt MCAP, ...)
         raise ValueError(f'{p}: cannot read bag: {exc}') from exc
 
 
@@ -117,7 +122,7 @@ def _read(p: Path, namespace: str | None = None) -> AltitudeRecord:
             elif name == 'altitude':
                 v = float(msg.range)
             else:
-                tw = msg.twist if hasattr(msg, 'twist') else msg   # TwistStamped or Twist
+                tw = msg.twist if hasattr(msg, 'twist') else msg  # TwistStamped or Twist
                 v = float(tw.linear.z)
             raw[name][0].append(stamp * 1e-9)
             raw[name][1].append(v)
@@ -159,8 +164,17 @@ def write_altitude_bag(path, t, setpoint=None, altitude=None, command=None, name
                 for tk, v in zip(t, altitude):
                     sec = int(tk)
                     hdr = Header(stamp=Time(sec=sec, nanosec=int((tk - sec) * 1e9)), frame_id='sonar_link')
-                    msgs.append(Range(header=hdr, radiation_type=0, field_of_view=0.7, min_range=0.0,
-                                      max_range=6.0, range=float(v), variance=0.0))
+                    msgs.append(
+                        Range(
+                            header=hdr,
+                            radiation_type=0,
+                            field_of_view=0.7,
+                            min_range=0.0,
+                            max_range=6.0,
+                            range=float(v),
+                            variance=0.0,
+                        )
+                    )
                 c = w.add_connection(prefix + 'sonar_height', Range.__msgtype__, typestore=ts)
                 streams.append((c, Range.__msgtype__, msgs))
             if command is not None:

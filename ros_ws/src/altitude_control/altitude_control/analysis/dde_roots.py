@@ -21,6 +21,7 @@ eigenvalue μ of C (for the PV loop μ = -K_v, so Re s → ln(K_v)/T_d, approach
 so an argument-principle count over that bounded rectangle proves which root is rightmost
 (``prove_rightmost``); ``root_origins`` says whether it belongs to a chain.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -34,7 +35,7 @@ import scipy.linalg
 class DelaySystem:
     """x' - C x'(t-T) = A0 x + A1 x(t-T); matrices n×n (scalars accepted)."""
 
-    A0: Any               # array_like; stored as an n×n float array
+    A0: Any  # array_like; stored as an n×n float array
     A1: Any
     T: float
     C: Any = None
@@ -116,14 +117,14 @@ def spectral_eigenvalues(sys: DelaySystem, N: int = 40) -> np.ndarray:
     """Eigenvalues of the Chebyshev collocation of the infinitesimal generator (N+1 nodes)."""
     n = sys.n
     _, D = _cheb(N)
-    D = D * (2.0 / sys.T)          # θ = T (x - 1)/2 maps [-1, 1] onto [-T, 0]; θ_0 = 0, θ_N = -T
+    D = D * (2.0 / sys.T)  # θ = T (x - 1)/2 maps [-1, 1] onto [-T, 0]; θ_0 = 0, θ_N = -T
     size = (N + 1) * n
     L = np.kron(D, np.eye(n))
     M = np.eye(size)
     L[:n, :] = 0.0
     L[:n, :n] = sys.A0
     L[:n, -n:] = sys.A1
-    M[:n, -n:] = -sys.C               # λ(φ(0) - C φ(-T)) = A0 φ(0) + A1 φ(-T)
+    M[:n, -n:] = -sys.C  # λ(φ(0) - C φ(-T)) = A0 φ(0) + A1 φ(-T)
     w = scipy.linalg.eigvals(L, M)
     return w[np.isfinite(w)]
 
@@ -151,8 +152,9 @@ def _newton(sys, s, tol, maxiter):
     return s, True, float(abs(np.linalg.det(sys.characteristic_matrix(s))))
 
 
-def argument_principle_count(sys: DelaySystem, re_min: float, re_max: float, im_max: float,
-                             points_per_side: int = 4000) -> int:
+def argument_principle_count(
+    sys: DelaySystem, re_min: float, re_max: float, im_max: float, points_per_side: int = 4000
+) -> int:
     """Number of zeros of det Δ inside the rectangle [re_min, re_max] × [-im_max, im_max].
 
     The phase of det Δ is unwrapped along the boundary; the sampling is refined until the
@@ -177,14 +179,14 @@ def argument_principle_count(sys: DelaySystem, re_min: float, re_max: float, im_
 
 @dataclass
 class RootsResult:
-    roots: np.ndarray                 # refined roots, decreasing real part (conjugates: +imag first)
-    spectral_estimates: np.ndarray    # the collocation estimates they were refined from
-    residuals: np.ndarray             # |det Δ(root)|
+    roots: np.ndarray  # refined roots, decreasing real part (conjugates: +imag first)
+    spectral_estimates: np.ndarray  # the collocation estimates they were refined from
+    residuals: np.ndarray  # |det Δ(root)|
     neutral: bool
     chain_asymptotes: list = field(default_factory=list)
     verification: dict | None = None  # argument-principle proof that roots[0] is rightmost
-    origins: list | None = None       # scalar systems: where each root comes from at K→0
-    warning: str = ''                 # e.g. a neutral chain at or right of the imaginary axis
+    origins: list | None = None  # scalar systems: where each root comes from at K→0
+    warning: str = ''  # e.g. a neutral chain at or right of the imaginary axis
 
     @property
     def verified(self) -> bool:
@@ -219,8 +221,13 @@ def prove_rightmost(sys: DelaySystem, roots: np.ndarray, omega_cap: float = 2000
     lower = re[re < re[0] - 1e-6]
     x_cut = float(0.5 * (re[0] + lower[0])) if len(lower) else float(re[0] - 0.5)
     omega = modulus_bound(sys, x_cut)
-    out: dict[str, Any] = {'x_cut': x_cut, 'omega': omega if np.isfinite(omega) else None,
-           'expected': int(np.sum(roots.real > x_cut)), 'counted': None, 'proved': False}
+    out: dict[str, Any] = {
+        'x_cut': x_cut,
+        'omega': omega if np.isfinite(omega) else None,
+        'expected': int(np.sum(roots.real > x_cut)),
+        'counted': None,
+        'proved': False,
+    }
     if not np.isfinite(omega) or omega > omega_cap:
         out['reason'] = 'modulus bound too large to close the contour'
         return out
@@ -240,7 +247,7 @@ def root_origins(sys: DelaySystem, roots: np.ndarray, steps: int = 60) -> list[s
     """
     a0, a1, c = _scalar_coefficients(sys)
     if c == 0:
-        return ['retarded root' for _ in roots]   # all but one come from Re s = -inf at zero gain
+        return ['retarded root' for _ in roots]  # all but one come from Re s = -inf at zero gain
     T = sys.T
     labels = []
     for r in roots:
@@ -274,8 +281,14 @@ def _scalar_coefficients(sys: DelaySystem):
     return float(sys.A0[0, 0]), float(sys.A1[0, 0]), float(sys.C[0, 0])
 
 
-def rightmost_roots(sys: DelaySystem, count: int = 6, N: int = 40, im_max: float | None = None,
-                    verify: bool = True, origins: bool = True) -> RootsResult:
+def rightmost_roots(
+    sys: DelaySystem,
+    count: int = 6,
+    N: int = 40,
+    im_max: float | None = None,
+    verify: bool = True,
+    origins: bool = True,
+) -> RootsResult:
     """The rightmost characteristic roots of ``sys``, ordered by decreasing real part.
 
     ``im_max`` bounds the strip kept from the collocation (default ~N/(2T), where it is accurate);
@@ -302,14 +315,19 @@ def rightmost_roots(sys: DelaySystem, count: int = 6, N: int = 40, im_max: float
             kept.append(r)
             starts.append(e)
     roots = np.array(kept, dtype=complex)
-    result = RootsResult(roots=roots[:count], spectral_estimates=np.array(starts[:count]),
-                         residuals=np.array([abs(np.linalg.det(sys.characteristic_matrix(r)))
-                                             for r in roots[:count]]),
-                         neutral=sys.neutral, chain_asymptotes=sys.chain_asymptotes())
+    result = RootsResult(
+        roots=roots[:count],
+        spectral_estimates=np.array(starts[:count]),
+        residuals=np.array([abs(np.linalg.det(sys.characteristic_matrix(r))) for r in roots[:count]]),
+        neutral=sys.neutral,
+        chain_asymptotes=sys.chain_asymptotes(),
+    )
     if result.chain_asymptotes and result.chain_asymptotes[0] >= 0:
-        result.warning = (f'a neutral root chain approaches Re s = {result.chain_asymptotes[0]:.4g} ≥ 0 '
-                          '(spectral radius of C ≥ 1): infinitely many roots lie at or right of the '
-                          'imaginary axis, the system is not stable for any delayed-state gain')
+        result.warning = (
+            f'a neutral root chain approaches Re s = {result.chain_asymptotes[0]:.4g} ≥ 0 '
+            '(spectral radius of C ≥ 1): infinitely many roots lie at or right of the '
+            'imaginary axis, the system is not stable for any delayed-state gain'
+        )
     if verify:
         result.verification = prove_rightmost(sys, roots)
     if origins and sys.n == 1:

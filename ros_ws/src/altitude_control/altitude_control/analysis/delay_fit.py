@@ -7,6 +7,7 @@ The continuous-time loop is integrated with a fixed fine step (trapezoidal); the
 is a smooth function of (T_d, K_g) and a Gauss–Newton fit (scipy.optimize.least_squares) gives
 the estimate and, from the Jacobian at the optimum, standard errors and 95 % intervals.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,9 +17,16 @@ from scipy import stats
 from scipy.optimize import least_squares
 
 
-def simulate_p_loop(t, setpoint, kp: float, delay: float, gain: float = 1.0,
-                    saturation: float | None = 1.0, z0: float | None = None,
-                    step: float = 0.002) -> np.ndarray:
+def simulate_p_loop(
+    t,
+    setpoint,
+    kp: float,
+    delay: float,
+    gain: float = 1.0,
+    saturation: float | None = 1.0,
+    z0: float | None = None,
+    step: float = 0.002,
+) -> np.ndarray:
     """Altitude of the P loop (3.106) on the sample times ``t`` for the setpoint samples given
     (held between samples). ``z0``: initial altitude (default: 0)."""
     t = np.asarray(t, dtype=float)
@@ -38,8 +46,8 @@ def simulate_p_loop(t, setpoint, kp: float, delay: float, gain: float = 1.0,
     frac = max(d - d0, 0.0)
     lim = np.inf if saturation is None else float(saturation)
     z = np.empty(n)
-    u_right = np.zeros(n)      # u on [t_k, t_k+1) starts at sat(K_P (r_k - z_k))
-    u_left = np.zeros(n)       # left limit at t_k: sat(K_P (r_{k-1} - z_k)) (setpoint steps jump)
+    u_right = np.zeros(n)  # u on [t_k, t_k+1) starts at sat(K_P (r_k - z_k))
+    u_left = np.zeros(n)  # left limit at t_k: sat(K_P (r_{k-1} - z_k)) (setpoint steps jump)
     zk = 0.0 if z0 is None else float(z0)
 
     def sat(v):
@@ -71,6 +79,7 @@ def p_loop_step_exact(t, loop_gain: float, delay: float) -> np.ndarray:
     z(t) = Σ_{n=1}^{⌊t/T⌋} (-1)^{n+1} (K (t - nT))^n / n!, an independent check of the simulation.
     """
     from scipy.special import gammaln
+
     t = np.asarray(t, dtype=float)
     if not delay > 0:
         raise ValueError('delay must be positive')
@@ -100,8 +109,17 @@ class DelayFit:
     message: str
 
 
-def fit_delay(t, setpoint, altitude, kp: float, fit_gain: bool = True, saturation: float | None = 1.0,
-              delay0: float = 0.3, gain0: float = 1.0, step: float = 0.002) -> DelayFit:
+def fit_delay(
+    t,
+    setpoint,
+    altitude,
+    kp: float,
+    fit_gain: bool = True,
+    saturation: float | None = 1.0,
+    delay0: float = 0.3,
+    gain0: float = 1.0,
+    step: float = 0.002,
+) -> DelayFit:
     """Least-squares (T_d[, K_g]) of the loop (3.106) to the recorded altitude."""
     t = np.asarray(t, float)
     y = np.asarray(altitude, float)
@@ -141,10 +159,21 @@ def fit_delay(t, setpoint, altitude, kp: float, fit_gain: bool = True, saturatio
     g = float(sol.x[1]) if fit_gain else gain0
     sg = float(std[1]) if fit_gain else 0.0
     fit = 100.0 * (1.0 - np.linalg.norm(res) / max(float(np.linalg.norm(y - y.mean())), 1e-12))
-    return DelayFit(delay=d, gain=g, delay_std=sd, gain_std=sg,
-                    delay_ci95=(d - tq * sd, d + tq * sd), gain_ci95=(g - tq * sg, g + tq * sg),
-                    rmse=float(np.sqrt(np.mean(res ** 2))), fit_percent=float(fit), n_samples=N,
-                    kp=kp, fit_gain=fit_gain, success=bool(sol.success), message=str(sol.message))
+    return DelayFit(
+        delay=d,
+        gain=g,
+        delay_std=sd,
+        gain_std=sg,
+        delay_ci95=(d - tq * sd, d + tq * sd),
+        gain_ci95=(g - tq * sg, g + tq * sg),
+        rmse=float(np.sqrt(np.mean(res**2))),
+        fit_percent=float(fit),
+        n_samples=N,
+        kp=kp,
+        fit_gain=fit_gain,
+        success=bool(sol.success),
+        message=str(sol.message),
+    )
 
 
 def step_segment(t, setpoint, altitude, min_step: float = 0.05):
@@ -158,7 +187,7 @@ def step_segment(t, setpoint, altitude, min_step: float = 0.05):
     i = int(np.argmax(lengths))
     a, b = edges[i], edges[i + 1]
     a0 = max(a - 1, 0)
-    rr = r[a0:b].copy()   # starts with the old setpoint; the step is held from t[a]
+    rr = r[a0:b].copy()  # starts with the old setpoint; the step is held from t[a]
     return t[a0:b] - t[a0], rr, z[a0:b]
 
 
@@ -182,22 +211,29 @@ class TransientMatch:
     kp: float
     overshoot_percent: float
     peak_time: float
-    delay_from_overshoot: float       # §7.3.1: gain fixed, T_d matching M_o alone
+    delay_from_overshoot: float  # §7.3.1: gain fixed, T_d matching M_o alone
     peak_time_at_that_delay: float
-    joint_delay: float | None         # T_d and loop gain matching M_o and t_p together
+    joint_delay: float | None  # T_d and loop gain matching M_o and t_p together
     joint_gain: float | None
     joint_overshoot: float | None
     joint_peak_time: float | None
     joint_success: bool
 
 
-def match_transient(overshoot_percent: float, peak_time: float, kp: float = 1.31,
-                    gain: float = 1.0, saturation: float | None = 1.0, step: float = 0.002,
-                    duration: float = 10.0) -> TransientMatch:
+def match_transient(
+    overshoot_percent: float,
+    peak_time: float,
+    kp: float = 1.31,
+    gain: float = 1.0,
+    saturation: float | None = 1.0,
+    step: float = 0.002,
+    duration: float = 10.0,
+) -> TransientMatch:
     """The experimental method of §3.2.4.2 / §7.3.1 by simulation of (3.106): the delay whose
     simulated overshoot equals the measured one (Table 7.9), and the (T_d, K_g) pair that matches
     both M_o and t_p (a simulation check of the joint Lambert estimate)."""
     from scipy.optimize import brentq
+
     if not (0 < overshoot_percent < 100 and peak_time > 0):
         raise ValueError('need 0 < overshoot < 100 % and a positive peak time')
 
@@ -221,8 +257,15 @@ def match_transient(overshoot_percent: float, peak_time: float, kp: float = 1.31
     sol = least_squares(res, [d_mo, gain], bounds=([0.0, 0.05], [3.0, 10.0]), diff_step=1e-3)
     m, tp = _overshoot_and_peak(kp, sol.x[0], sol.x[1], saturation, duration, step)
     ok = bool(abs(m - overshoot_percent) < 0.01 * overshoot_percent and abs(tp - peak_time) < 0.01 * peak_time)
-    return TransientMatch(kp=kp, overshoot_percent=overshoot_percent, peak_time=peak_time,
-                          delay_from_overshoot=d_mo, peak_time_at_that_delay=tp_at,
-                          joint_delay=float(sol.x[0]) if ok else None,
-                          joint_gain=float(sol.x[1]) if ok else None,
-                          joint_overshoot=m, joint_peak_time=tp, joint_success=ok)
+    return TransientMatch(
+        kp=kp,
+        overshoot_percent=overshoot_percent,
+        peak_time=peak_time,
+        delay_from_overshoot=d_mo,
+        peak_time_at_that_delay=tp_at,
+        joint_delay=float(sol.x[0]) if ok else None,
+        joint_gain=float(sol.x[1]) if ok else None,
+        joint_overshoot=m,
+        joint_peak_time=tp,
+        joint_success=ok,
+    )

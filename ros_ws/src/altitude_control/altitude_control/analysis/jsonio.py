@@ -1,4 +1,5 @@
 """JSON encoding for the analysis results: complex numbers as [re, im] pairs, arrays as lists."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -30,7 +31,7 @@ def to_jsonable(obj):
 
 def _num(x):
     x = float(x)
-    return x if math.isfinite(x) else None     # JSON has no NaN/inf
+    return x if math.isfinite(x) else None  # JSON has no NaN/inf
 
 
 def dumps(obj) -> str:

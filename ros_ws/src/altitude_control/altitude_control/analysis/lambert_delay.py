@@ -10,6 +10,7 @@ measured root lies on the curve T ↦ s(T); otherwise no real delay matches both
 imaginary part, and this module reports what each partial match gives, the least-squares delay,
 and the exact joint solution for delay and loop gain K (s e^{sT}... = -K, see ``joint_estimate``).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,14 +29,14 @@ def damping_from_transient(overshoot_percent: float, peak_time: float) -> tuple[
     if not (peak_time > 0 and np.isfinite(peak_time)):
         raise ValueError(f'peak time must be positive, got {peak_time}')
     ln_mo = np.log(overshoot_percent / 100.0)
-    zeta = -ln_mo / np.sqrt(np.pi ** 2 + ln_mo ** 2)
-    omega_n = np.pi / (peak_time * np.sqrt(1.0 - zeta ** 2))
+    zeta = -ln_mo / np.sqrt(np.pi**2 + ln_mo**2)
+    omega_n = np.pi / (peak_time * np.sqrt(1.0 - zeta**2))
     return float(zeta), float(omega_n)
 
 
 def dominant_roots(zeta: float, omega_n: float) -> tuple[complex, complex]:
     """s = -ζω_n ± jω_n√(1-ζ²) (3.110), upper root first."""
-    s = complex(-zeta * omega_n, omega_n * np.sqrt(1.0 - zeta ** 2))
+    s = complex(-zeta * omega_n, omega_n * np.sqrt(1.0 - zeta**2))
     return s, s.conjugate()
 
 
@@ -56,16 +57,16 @@ class LambertDelayEstimate:
     omega_n: float
     dominant_roots: tuple
     kp: float
-    delay: float                # exact delay if one exists, otherwise the least-squares delay
+    delay: float  # exact delay if one exists, otherwise the least-squares delay
     exact: bool
-    residual: float             # |s(delay) - s_measured|
+    residual: float  # |s(delay) - s_measured|
     branch: dict
-    partial_matches: dict       # delay from matching Re, Im, |s| (ω_n) or ζ alone (None: no match)
+    partial_matches: dict  # delay from matching Re, Im, |s| (ω_n) or ζ alone (None: no match)
     joint_delay: float
-    joint_gain: float           # loop gain K = K_P K_g that makes the joint solution exact
-    joint_plant_gain: float     # K / K_P
+    joint_gain: float  # loop gain K = K_P K_g that makes the joint solution exact
+    joint_plant_gain: float  # K / K_P
     joint_residual: float
-    checked_delays: dict        # e.g. the dissertation's 0.374 s: root and residual there
+    checked_delays: dict  # e.g. the dissertation's 0.374 s: root and residual there
     explanation: str
 
 
@@ -90,8 +91,9 @@ def joint_estimate(s: complex, b0: float = 0.0) -> tuple[float, float]:
     return float(T), float(K)
 
 
-def estimate_delay(overshoot_percent: float, peak_time: float, kp: float, b0: float = 0.0,
-                   t_max: float = 5.0, check: tuple = (0.374,)) -> LambertDelayEstimate:
+def estimate_delay(
+    overshoot_percent: float, peak_time: float, kp: float, b0: float = 0.0, t_max: float = 5.0, check: tuple = (0.374,)
+) -> LambertDelayEstimate:
     """Three-step Lambert-W delay estimate of §3.2.4.1 for the P loop (b1 = -K_P)."""
     if not (kp > 0 and np.isfinite(kp)):
         raise ValueError(f'kp must be positive, got {kp}')
@@ -106,6 +108,7 @@ def estimate_delay(overshoot_percent: float, peak_time: float, kp: float, b0: fl
     if b0 == 0.0:
         t_lo = 1.0 / (np.e * kp)
     else:
+
         def arg_f(T):
             return T * b1 * np.exp(-b0 * T) + INV_E
 
@@ -113,12 +116,11 @@ def estimate_delay(overshoot_percent: float, peak_time: float, kp: float, b0: fl
         t_lo = _first_crossing(arg_f, grid, arg_f(grid)) or 1e-6
     t_lo = min(t_lo * (1 + 1e-9), t_max)
     ts = np.linspace(t_lo, t_max, 250)
-    sv = lambertw(ts * b1 * np.exp(-b0 * ts)) / ts + b0      # vectorised s(T)
+    sv = lambertw(ts * b1 * np.exp(-b0 * ts)) / ts + b0  # vectorised s(T)
     dist = np.abs(sv - s_d)
     k = int(np.argmin(dist))
     lo, hi = ts[max(k - 1, 0)], ts[min(k + 1, len(ts) - 1)]
-    res = minimize_scalar(lambda T: abs(root(T) - s_d), bounds=(lo, hi), method='bounded',
-                          options={'xatol': 1e-10})
+    res = minimize_scalar(lambda T: abs(root(T) - s_d), bounds=(lo, hi), method='bounded', options={'xatol': 1e-10})
     t_ls = float(res.x) if res.fun <= dist[k] else float(ts[k])
     resid = float(abs(root(t_ls) - s_d))
     exact = resid < 1e-6 * abs(s_d)
@@ -127,8 +129,7 @@ def estimate_delay(overshoot_percent: float, peak_time: float, kp: float, b0: fl
         'real_part': _first_crossing(lambda T: root(T).real - s_d.real, ts, sv.real - s_d.real),
         'imag_part': _first_crossing(lambda T: root(T).imag - s_d.imag, ts, sv.imag - s_d.imag),
         'modulus_omega_n': _first_crossing(lambda T: abs(root(T)) - wn, ts, mod - wn),
-        'damping_zeta': _first_crossing(lambda T: -root(T).real / abs(root(T)) - zeta, ts,
-                                        -sv.real / mod - zeta),
+        'damping_zeta': _first_crossing(lambda T: -root(T).real / abs(root(T)) - zeta, ts, -sv.real / mod - zeta),
     }
     # the imaginary-part match is only physically meaningful while the loop is still stable
     if partial['imag_part'] is not None and root(partial['imag_part']).real >= 0:
@@ -142,24 +143,41 @@ def estimate_delay(overshoot_percent: float, peak_time: float, kp: float, b0: fl
         checked[f'{T:g}'] = {'root': r, 'residual': float(abs(r - s_d))}
     sx = s_d
     if exact:
-        expl = (f'A real delay T_d = {t_ls:.4f} s reproduces the dominant root {sx:.4f} exactly '
-                f'with K_P = {kp}.')
+        expl = f'A real delay T_d = {t_ls:.4f} s reproduces the dominant root {sx:.4f} exactly with K_P = {kp}.'
     else:
-        parts = ', '.join(f'{k.replace("_", " ")} -> {"none" if v is None else f"{v:.4f} s"}'
-                          for k, v in partial.items())
-        expl = (f'No real delay satisfies (3.109) exactly with K_P = {kp}: the principal-branch '
-                f'root s(T) never passes through {sx:.4f} (closest at T = {t_ls:.4f} s, '
-                f'|s(T) - s| = {resid:.4f}). Matching one part at a time gives: {parts}. '
-                f'Estimating delay and loop gain together gives T_d = {tj:.4f} s with loop gain '
-                f'K = {kj:.4f} (K/K_P = {kj / kp:.4f}), exact to {joint_res:.1e}.')
+        parts = ', '.join(
+            f'{k.replace("_", " ")} -> {"none" if v is None else f"{v:.4f} s"}' for k, v in partial.items()
+        )
+        expl = (
+            f'No real delay satisfies (3.109) exactly with K_P = {kp}: the principal-branch '
+            f'root s(T) never passes through {sx:.4f} (closest at T = {t_ls:.4f} s, '
+            f'|s(T) - s| = {resid:.4f}). Matching one part at a time gives: {parts}. '
+            f'Estimating delay and loop gain together gives T_d = {tj:.4f} s with loop gain '
+            f'K = {kj:.4f} (K/K_P = {kj / kp:.4f}), exact to {joint_res:.1e}.'
+        )
     return LambertDelayEstimate(
-        zeta=zeta, omega_n=wn, dominant_roots=dominant_roots(zeta, wn), kp=kp, delay=t_ls,
-        exact=bool(exact), residual=resid,
-        branch={'k': 0, 'case': branch_case(b0, b1, t_ls),
-                'argument_at_delay': float(t_ls * b1 * np.exp(-b0 * t_ls)), 'threshold': -INV_E,
-                'min_delay_for_complex_pair': float(t_lo)},
-        partial_matches=partial, joint_delay=tj, joint_gain=kj, joint_plant_gain=kj / kp,
-        joint_residual=joint_res, checked_delays=checked, explanation=expl)
+        zeta=zeta,
+        omega_n=wn,
+        dominant_roots=dominant_roots(zeta, wn),
+        kp=kp,
+        delay=t_ls,
+        exact=bool(exact),
+        residual=resid,
+        branch={
+            'k': 0,
+            'case': branch_case(b0, b1, t_ls),
+            'argument_at_delay': float(t_ls * b1 * np.exp(-b0 * t_ls)),
+            'threshold': -INV_E,
+            'min_delay_for_complex_pair': float(t_lo),
+        },
+        partial_matches=partial,
+        joint_delay=tj,
+        joint_gain=kj,
+        joint_plant_gain=kj / kp,
+        joint_residual=joint_res,
+        checked_delays=checked,
+        explanation=expl,
+    )
 
 
 def delay_from_real_root(s: float, kp: float) -> float:

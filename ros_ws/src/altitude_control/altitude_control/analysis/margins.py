@@ -58,13 +58,13 @@ class Margins:
 
     controller: str
     plant: str
-    delay_margin: float          # largest actuator delay T_d (sampling's T_s/2 removed)
-    dde_delay_margin: float      # the same as a DDE delay T = T_d + T_s/2
-    crossing_frequency: float    # ω [rad/s] of the roots crossing the imaginary axis there
-    gain_margin_low: float       # smallest stable K_g factor at ``at_delay`` (0 = down to 0)
-    gain_margin_high: float      # largest stable K_g factor at ``at_delay`` (inf = unbounded)
-    at_delay: float              # T_d of the gain margins
-    spectral_abscissa: float     # rightmost Re s at ``at_delay`` with g = 1
+    delay_margin: float  # largest actuator delay T_d (sampling's T_s/2 removed)
+    dde_delay_margin: float  # the same as a DDE delay T = T_d + T_s/2
+    crossing_frequency: float  # ω [rad/s] of the roots crossing the imaginary axis there
+    gain_margin_low: float  # smallest stable K_g factor at ``at_delay`` (0 = down to 0)
+    gain_margin_high: float  # largest stable K_g factor at ``at_delay`` (inf = unbounded)
+    at_delay: float  # T_d of the gain margins
+    spectral_abscissa: float  # rightmost Re s at ``at_delay`` with g = 1
 
 
 def linear_controller(ctl: ctl_mod.AltitudeController) -> LinearController:
@@ -73,7 +73,7 @@ def linear_controller(ctl: ctl_mod.AltitudeController) -> LinearController:
     Raises ValueError for a controller type without a linear form here.
     """
     kind = ctl.kind
-    gains: Any = ctl   # the gain attributes depend on the kind
+    gains: Any = ctl  # the gain attributes depend on the kind
     z = np.zeros
     if kind == 'p':
         return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-gains.kp, 0.0]]))
@@ -88,8 +88,9 @@ def linear_controller(ctl: ctl_mod.AltitudeController) -> LinearController:
         return LinearController(z((0, 0)), z((0, 2)), z((1, 0)), np.array([[-kp - theta2, -kv]]))
     if kind == 'piv':
         # ι' = e = −y;  u = K_i ι − K_p y − K_v v
-        return LinearController(z((1, 1)), np.array([[-1.0, 0.0]]), np.array([[gains.ki]]),
-                                np.array([[-gains.kp, -gains.kv]]))
+        return LinearController(
+            z((1, 1)), np.array([[-1.0, 0.0]]), np.array([[gains.ki]]), np.array([[-gains.kp, -gains.kv]])
+        )
     if kind == 'l1':
         return _l1_linear(ctl)
     raise ValueError(f'no linear model for controller {kind!r}')
@@ -146,7 +147,7 @@ def with_velocity_filter(lin: LinearController, natural_frequency: float, dampin
     wf, xi = natural_frequency, damping
     ah = np.array([[0.0, 1.0], [-wf * wf, -2.0 * xi * wf]])
     bh = np.array([[0.0], [1.0]])
-    ch = np.array([[0.0, wf * wf]])          # v = ω_f² h2
+    ch = np.array([[0.0, wf * wf]])  # v = ω_f² h2
     n = lin.A.shape[0]
     by, bv = lin.B[:, :1], lin.B[:, 1:]
     dy, dv = lin.D[:, :1], lin.D[:, 1:]
@@ -167,8 +168,7 @@ def _plant_matrices(plant: str):
     return A, B, C
 
 
-def loop_delay_system(ctl: ctl_mod.AltitudeController, plant: str, delay: float,
-                      gain: float = 1.0) -> DelaySystem:
+def loop_delay_system(ctl: ctl_mod.AltitudeController, plant: str, delay: float, gain: float = 1.0) -> DelaySystem:
     """The closed loop of ``ctl`` (linearised, HPF velocity) around ``plant`` as a DDE with delay
     ``delay`` [s] on the plant input and the plant gain scaled by ``gain``."""
     ap, bp, cp = _plant_matrices(plant)
@@ -184,8 +184,9 @@ def loop_delay_system(ctl: ctl_mod.AltitudeController, plant: str, delay: float,
     return DelaySystem(A0=a0, A1=a1, T=delay, name=f'{ctl.kind} on {plant}, T={delay:.4g} s, g={gain:.4g}')
 
 
-def spectral_abscissa(ctl, plant: str, delay: float, gain: float = 1.0, N: int = 24,
-                      candidates: int = 8) -> tuple[float, float]:
+def spectral_abscissa(
+    ctl, plant: str, delay: float, gain: float = 1.0, N: int = 24, candidates: int = 8
+) -> tuple[float, float]:
     """(rightmost Re s, its |Im s|) of the loop's DDE (delay > 0) or of A0 + A1 (delay 0)."""
     if delay <= 0.0:
         sys = loop_delay_system(ctl, plant, 1.0, gain)
@@ -208,8 +209,9 @@ def spectral_abscissa(ctl, plant: str, delay: float, gain: float = 1.0, N: int =
     return float(best.real), float(abs(best.imag))
 
 
-def dde_delay_margin(ctl, plant: str, gain: float = 1.0, t_max: float = 3.0, step: float = 0.05,
-                     tol: float = 5e-4) -> tuple[float, float]:
+def dde_delay_margin(
+    ctl, plant: str, gain: float = 1.0, t_max: float = 3.0, step: float = 0.05, tol: float = 5e-4
+) -> tuple[float, float]:
     """(largest DDE delay T with every root in the LHP on [0, T], crossing frequency ω).
 
     Returns (0, nan) if the delay-free loop is unstable and (inf, nan) if none of the scanned
@@ -238,6 +240,7 @@ def gain_margins(ctl, plant: str, delay: float, g_max: float = 20.0, tol: float 
     """(smallest, largest) stable K_g factor around 1 at DDE delay ``delay`` (0 / inf: no limit found).
 
     Raises ValueError if the loop is unstable at the nominal gain."""
+
     def stable(g):
         return spectral_abscissa(ctl, plant, delay, g)[0] < 0.0
 
@@ -280,13 +283,20 @@ def controller_margins(ctl, plant: str, loop_delay: float = 0.37) -> Margins:
     t_dde, w = dde_delay_margin(ctl, plant)
     low, high = gain_margins(ctl, plant, loop_delay + half) if t_dde > loop_delay + half else (math.nan, math.nan)
     sa = spectral_abscissa(ctl, plant, loop_delay + half)[0]
-    return Margins(controller=ctl.kind, plant=plant, delay_margin=max(0.0, t_dde - half), dde_delay_margin=t_dde,
-                   crossing_frequency=w, gain_margin_low=low, gain_margin_high=high, at_delay=loop_delay,
-                   spectral_abscissa=sa)
+    return Margins(
+        controller=ctl.kind,
+        plant=plant,
+        delay_margin=max(0.0, t_dde - half),
+        dde_delay_margin=t_dde,
+        crossing_frequency=w,
+        gain_margin_low=low,
+        gain_margin_high=high,
+        at_delay=loop_delay,
+        spectral_abscissa=sa,
+    )
 
 
-def simulated_growth(params: dict, plant: str, delay: float, duration: float = 60.0,
-                     step: float = 1e-3) -> float:
+def simulated_growth(params: dict, plant: str, delay: float, duration: float = 60.0, step: float = 1e-3) -> float:
     """Amplitude ratio of the sampled loop's altitude error, last 10 s over the 10 s before the
     middle of a ``duration`` s run after a ``step`` m setpoint step (controller from the node's
     ``params``, HPF velocity, no saturation: the small-signal loop the DDE describes).
@@ -296,8 +306,9 @@ def simulated_growth(params: dict, plant: str, delay: float, duration: float = 6
 
     ctl = controller_from_parameters(params)
     ctl.output_limit = None
-    res = closed_loop.simulate(ctl, design.plant_model(plant), duration=duration, setpoint=step, delay=delay,
-                               velocity_feedback=False)
+    res = closed_loop.simulate(
+        ctl, design.plant_model(plant), duration=duration, setpoint=step, delay=delay, velocity_feedback=False
+    )
     e = np.abs(res.y - step)
     t = res.t
     if not np.all(np.isfinite(e)):
@@ -309,5 +320,7 @@ def simulated_growth(params: dict, plant: str, delay: float, duration: float = 6
 
 def confirm_delay_margin(params: dict, plant: str, margin: float, factor: float = 0.1) -> tuple[float, float]:
     """(growth at (1 − factor)·margin, growth at (1 + factor)·margin) by :func:`simulated_growth`."""
-    return (simulated_growth(params, plant, (1.0 - factor) * margin),
-            simulated_growth(params, plant, (1.0 + factor) * margin))
+    return (
+        simulated_growth(params, plant, (1.0 - factor) * margin),
+        simulated_growth(params, plant, (1.0 + factor) * margin),
+    )

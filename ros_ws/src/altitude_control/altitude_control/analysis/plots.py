@@ -1,4 +1,5 @@
 """Figures for the analysis CLI (matplotlib, Agg backend, written to PNG files)."""
+
 from __future__ import annotations
 
 import textwrap

@@ -59,8 +59,12 @@ def emit(args: argparse.Namespace, obj: Any, text_lines: Sequence[str]) -> None:
         print('\n'.join(text_lines))
 
 
-def run_main(parser: argparse.ArgumentParser, prog: str, argv: Sequence[str] | None,
-             errors: tuple = (ValueError, FileNotFoundError, RuntimeError)) -> int:
+def run_main(
+    parser: argparse.ArgumentParser,
+    prog: str,
+    argv: Sequence[str] | None,
+    errors: tuple = (ValueError, FileNotFoundError, RuntimeError),
+) -> int:
     """Parse ``argv`` and run the chosen subcommand (``args.func``); returns the exit code: 0, or 2
     with one line ``<prog>: error: ...`` on stderr (and ``{"error": ...}`` with ``--json``) for one
     of ``errors``. Usage errors exit 2 through argparse."""

@@ -65,68 +65,157 @@ from robot_common.node_runtime import run_node
 from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
 
 from altitude_control import output_units
-from altitude_control.missions import (DISSERTATION_MISSION, FAILED, LANDING, TIMEOUT, MissionRunner,
-                                       flatten_mission, mission_from_goal, parse_mission)
+from altitude_control.missions import (
+    DISSERTATION_MISSION,
+    FAILED,
+    LANDING,
+    TIMEOUT,
+    MissionRunner,
+    flatten_mission,
+    mission_from_goal,
+    parse_mission,
+)
 from altitude_control.node_defaults import CONTROLLER_TYPES, LQR_DESIGN_MODELS, PARAMETERS, controller_from_parameters
 
 RELIABLE = qos.RELIABLE
 Result = AltitudeMission.Result
 #: The column layout of ``altitude_controller/state`` before it became ControllerState (a
 #: std_msgs/Float64MultiArray; labels in ``layout.dim[0].label``), for readers of older bags.
-STATE_FIELDS = ('time', 'setpoint', 'altitude', 'error', 'model_output', 'theta1', 'theta2', 'control',
-                'control_unsaturated', 'velocity', 'saturated', 'stale', 'integrator', 'sigma_hat',
-                'omega_hat', 'prediction_error')
+STATE_FIELDS = (
+    'time',
+    'setpoint',
+    'altitude',
+    'error',
+    'model_output',
+    'theta1',
+    'theta2',
+    'control',
+    'control_unsaturated',
+    'velocity',
+    'saturated',
+    'stale',
+    'integrator',
+    'sigma_hat',
+    'omega_hat',
+    'prediction_error',
+)
 CHOICES = {'controller': CONTROLLER_TYPES, 'lqr.design_model': LQR_DESIGN_MODELS}
 #: The control laws' parameters (:data:`altitude_control.node_defaults.PARAMETERS`, one table).
-CONTROLLER_PARAMETERS = tuple(ParamSpec(name, default, description, low=low, high=high, choices=CHOICES.get(name, ()))
-                              for name, (default, description, low, high) in PARAMETERS.items())
+CONTROLLER_PARAMETERS = tuple(
+    ParamSpec(name, default, description, low=low, high=high, choices=CHOICES.get(name, ()))
+    for name, (default, description, low, high) in PARAMETERS.items()
+)
 NODE_PARAMETERS = (
-    ParamSpec('stale_timeout', 0.5, 'no altitude for this long → zero vertical speed, diagnostics WARN',
-              low=0.05, high=10.0, unit='s'),
-    ParamSpec('non_hover_flag', 0.01, 'angular.x sent with every command so that it is never the auto-hover',
-              low=1e-5, high=0.1),
-    ParamSpec('mission_tolerance', 0.1, 'a waypoint is reached within this altitude error', low=0.01, high=1.0,
-              unit='m'),
-    ParamSpec('mission_approach_timeout', 30.0, 'a waypoint not reached within this time fails the mission',
-              low=1.0, high=600.0, unit='s'),
+    ParamSpec(
+        'stale_timeout',
+        0.5,
+        'no altitude for this long → zero vertical speed, diagnostics WARN',
+        low=0.05,
+        high=10.0,
+        unit='s',
+    ),
+    ParamSpec(
+        'non_hover_flag',
+        0.01,
+        'angular.x sent with every command so that it is never the auto-hover',
+        low=1e-5,
+        high=0.1,
+    ),
+    ParamSpec(
+        'mission_tolerance', 0.1, 'a waypoint is reached within this altitude error', low=0.01, high=1.0, unit='m'
+    ),
+    ParamSpec(
+        'mission_approach_timeout',
+        30.0,
+        'a waypoint not reached within this time fails the mission',
+        low=1.0,
+        high=600.0,
+        unit='s',
+    ),
     ParamSpec('diagnostics_period', 1.0, 'period of /diagnostics', low=0.1, high=10.0, unit='s'),
-    ParamSpec('control_vz_max', 0.7, "the drone's control_vz_max (set both alike): the unit of the normalized "
-              'output and a bound on the saturation', low=0.2, high=2.0, unit='m/s'),
-    ParamSpec('output_units', 'normalized', 'what cmd_vel.linear.z carries: normalized (fraction of '
-              "control_vz_max, ardrone_autonomy's cmd_vel) or si (m/s); match the drone's cmd_vel_units",
-              choices=output_units.OUTPUT_UNITS),
-    ParamSpec('altitude_source', 'sonar_height', 'altitude input: sonar_height (Range) or odom (Odometry pose z)',
-              choices=('sonar_height', 'odom'), read_only=True),
-    ParamSpec('velocity_source', 'hpf', 'velocity feedback: hpf (estimated from the altitude) or odom '
-              '(twist.linear.z; needs altitude_source odom)', choices=('hpf', 'odom'), read_only=True),
+    ParamSpec(
+        'control_vz_max',
+        0.7,
+        "the drone's control_vz_max (set both alike): the unit of the normalized output and a bound on the saturation",
+        low=0.2,
+        high=2.0,
+        unit='m/s',
+    ),
+    ParamSpec(
+        'output_units',
+        'normalized',
+        'what cmd_vel.linear.z carries: normalized (fraction of '
+        "control_vz_max, ardrone_autonomy's cmd_vel) or si (m/s); match the drone's cmd_vel_units",
+        choices=output_units.OUTPUT_UNITS,
+    ),
+    ParamSpec(
+        'altitude_source',
+        'sonar_height',
+        'altitude input: sonar_height (Range) or odom (Odometry pose z)',
+        choices=('sonar_height', 'odom'),
+        read_only=True,
+    ),
+    ParamSpec(
+        'velocity_source',
+        'hpf',
+        'velocity feedback: hpf (estimated from the altitude) or odom (twist.linear.z; needs altitude_source odom)',
+        choices=('hpf', 'odom'),
+        read_only=True,
+    ),
     ParamSpec('frame_id', 'base_link', 'frame_id of the state messages', read_only=True),
-    ParamSpec('mission', flatten_mission(parse_mission(DISSERTATION_MISSION)),
-              'waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)', low=0.0),
+    ParamSpec(
+        'mission',
+        flatten_mission(parse_mission(DISSERTATION_MISSION)),
+        'waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)',
+        low=0.0,
+    ),
     ParamSpec('land_at_end', True, 'send land at the end of a mission'),
 )
 SPEC = NodeSpec(
-    executable='altitude_controller', node_name='altitude_controller',
+    executable='altitude_controller',
+    node_name='altitude_controller',
     description="the dissertation's altitude controllers (P, PD, PV, LQR, MRAC, PD-MRAC, PV-MRAC, PIV, L1) "
-                'for the AR.Drone 2.0, with waypoint missions (topic and action)',
+    'for the AR.Drone 2.0, with waypoint missions (topic and action)',
     parameters=CONTROLLER_PARAMETERS + NODE_PARAMETERS,
     topics=(
         TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'sub', 'sensor', 'altitude (altitude_source sonar_height)'),
         TopicSpec('odom', 'nav_msgs/msg/Odometry', 'sub', 'sensor', 'altitude and climb rate (altitude_source odom)'),
-        TopicSpec('altitude_setpoint', 'std_msgs/msg/Float64', 'sub', 'reliable',
-                  'fly to this altitude [m] (aborts a running mission)'),
+        TopicSpec(
+            'altitude_setpoint',
+            'std_msgs/msg/Float64',
+            'sub',
+            'reliable',
+            'fly to this altitude [m] (aborts a running mission)',
+        ),
         TopicSpec('start_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'fly the mission parameter'),
         TopicSpec('stop_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'abort the running mission'),
-        TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'pub', 'reliable',
-                  'linear.z in output_units, angular.x = non_hover_flag'),
-        TopicSpec('altitude_controller/state', 'adaptive_nav_interfaces/msg/ControllerState', 'pub', 'reliable',
-                  'one sample of the controller per control period'),
-        TopicSpec('altitude_controller/mission', 'std_msgs/msg/String', 'pub', 'reliable',
-                  'mission progress on every change'),
+        TopicSpec(
+            'cmd_vel',
+            'geometry_msgs/msg/Twist',
+            'pub',
+            'reliable',
+            'linear.z in output_units, angular.x = non_hover_flag',
+        ),
+        TopicSpec(
+            'altitude_controller/state',
+            'adaptive_nav_interfaces/msg/ControllerState',
+            'pub',
+            'reliable',
+            'one sample of the controller per control period',
+        ),
+        TopicSpec(
+            'altitude_controller/mission', 'std_msgs/msg/String', 'pub', 'reliable', 'mission progress on every change'
+        ),
         TopicSpec('land', 'std_msgs/msg/Empty', 'pub', 'reliable', 'sent at the end of a mission with land_at_end'),
         TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'altitude loop status'),
-        TopicSpec('altitude_mission', 'adaptive_nav_interfaces/action/AltitudeMission', 'action',
-                  description='fly waypoints with feedback, a result and cancel'),
-    ))
+        TopicSpec(
+            'altitude_mission',
+            'adaptive_nav_interfaces/action/AltitudeMission',
+            'action',
+            description='fly waypoints with feedback, a result and cancel',
+        ),
+    ),
+)
 MAX_MISSION_ALTITUDE = 10.0  # m
 
 
@@ -134,10 +223,21 @@ class AltitudeControllerNode(Node):
     def __init__(self):
         super().__init__('altitude_controller')
         values = SPEC.declare(self, on_change=self._validate_parameters)
-        self.params = {name: values[name] for name in
-                       list(PARAMETERS) + ['stale_timeout', 'non_hover_flag', 'mission_tolerance',
-                                           'mission_approach_timeout', 'diagnostics_period', 'control_vz_max',
-                                           'output_units', 'mission', 'land_at_end']}
+        self.params = {
+            name: values[name]
+            for name in list(PARAMETERS)
+            + [
+                'stale_timeout',
+                'non_hover_flag',
+                'mission_tolerance',
+                'mission_approach_timeout',
+                'diagnostics_period',
+                'control_vz_max',
+                'output_units',
+                'mission',
+                'land_at_end',
+            ]
+        }
         self.altitude_source = values['altitude_source']
         self.velocity_source = values['velocity_source']
         self.frame_id = values['frame_id']
@@ -146,7 +246,7 @@ class AltitudeControllerNode(Node):
         self.waypoints = parse_mission(self.params['mission'])
         self.controller = controller_from_parameters(self._controller_parameters(self.params))
         self.mission: MissionRunner | None = None
-        self.goal_handle = None        # the action goal the running mission belongs to
+        self.goal_handle = None  # the action goal the running mission belongs to
         self.goal_future: Future | None = None
         self.mission_start = 0.0
 
@@ -172,9 +272,14 @@ class AltitudeControllerNode(Node):
         self.create_subscription(Float64, 'altitude_setpoint', self._on_setpoint, RELIABLE)
         self.create_subscription(Empty, 'start_mission', self._on_start_mission, RELIABLE)
         self.create_subscription(Empty, 'stop_mission', self._on_stop_mission, RELIABLE)
-        self.action_server = ActionServer(self, AltitudeMission, 'altitude_mission', self._execute_goal,
-                                          goal_callback=lambda _goal: GoalResponse.ACCEPT,
-                                          cancel_callback=lambda _handle: CancelResponse.ACCEPT)
+        self.action_server = ActionServer(
+            self,
+            AltitudeMission,
+            'altitude_mission',
+            self._execute_goal,
+            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+        )
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.timer = self.create_timer(self.params['sample_time'], self._on_sample)
         self.diag_timer = self.create_timer(self.params['diagnostics_period'], self._publish_diagnostics)
@@ -182,20 +287,23 @@ class AltitudeControllerNode(Node):
         self.get_logger().info(
             f'altitude controller ready: {self.controller.kind} gains {self.controller.gains}, '
             f'Ts {self.controller.sample_time} s, limit ±{self.controller.output_limit:g} m/s, '
-            f'cmd_vel in {self.params["output_units"]}, altitude from {self.altitude_source}')
+            f'cmd_vel in {self.params["output_units"]}, altitude from {self.altitude_source}'
+        )
 
     @staticmethod
     def _controller_parameters(params: dict) -> dict:
         """The controller's parameters with the saturation bounded by the drone's control_vz_max."""
-        return dict(params, output_limit=output_units.saturation_limit(params['output_limit'],
-                                                                       params['control_vz_max']))
+        return dict(
+            params, output_limit=output_units.saturation_limit(params['output_limit'], params['control_vz_max'])
+        )
 
     def _log_limit(self):
         if self.params['output_limit'] > self.params['control_vz_max']:
             self.get_logger().info(
                 f'output_limit {self.params["output_limit"]:g} m/s is above the drone\'s control_vz_max '
                 f'{self.params["control_vz_max"]:g} m/s: the controller saturates at '
-                f'±{self.params["control_vz_max"]:g} m/s (reported in altitude_controller/state.saturated)')
+                f'±{self.params["control_vz_max"]:g} m/s (reported in altitude_controller/state.saturated)'
+            )
 
     # -- inputs -------------------------------------------------------------------------------
     def _now(self) -> float:
@@ -233,9 +341,12 @@ class AltitudeControllerNode(Node):
         self._start_mission(self.waypoints, self.params['land_at_end'])
 
     def _start_mission(self, waypoints, land_at_end: bool):
-        self.mission = MissionRunner(waypoints, tolerance=self.params['mission_tolerance'],
-                                     approach_timeout=self.params['mission_approach_timeout'],
-                                     land_at_end=land_at_end)
+        self.mission = MissionRunner(
+            waypoints,
+            tolerance=self.params['mission_tolerance'],
+            approach_timeout=self.params['mission_approach_timeout'],
+            land_at_end=land_at_end,
+        )
         self.mission_start = self._now()
         self.mission.start(self.mission_start)
         self._set_setpoint(self.mission.setpoint)
@@ -305,8 +416,7 @@ class AltitudeControllerNode(Node):
             self._publish_mission()
             if mission.state == FAILED and mission.failure == TIMEOUT:
                 stale = self.altitude_time is None or now - self.altitude_time > self.params['stale_timeout']
-                self.get_logger().warn(f'mission failed: {mission.message}'
-                                       + (' (altitude stale)' if stale else ''))
+                self.get_logger().warn(f'mission failed: {mission.message}' + (' (altitude stale)' if stale else ''))
                 self._finish_goal(Result.ALTITUDE_STALE if stale else Result.WAYPOINT_TIMEOUT, mission.message)
             elif mission.finished and mission.state != FAILED:
                 self._finish_goal(Result.NONE, mission.message)
@@ -314,10 +424,16 @@ class AltitudeControllerNode(Node):
             wp = mission.waypoints[mission.index]
             error = wp.altitude - self.altitude if math.isfinite(self.altitude) else math.nan
             elapsed = max(0.0, now - self.mission_start)
-            self.goal_handle.publish_feedback(AltitudeMission.Feedback(
-                current_waypoint=mission.index + 1, waypoint_count=len(mission.waypoints),
-                setpoint=wp.altitude, altitude=self.altitude, error=error,
-                mission_time=Duration(sec=int(elapsed), nanosec=int((elapsed % 1.0) * 1e9))))
+            self.goal_handle.publish_feedback(
+                AltitudeMission.Feedback(
+                    current_waypoint=mission.index + 1,
+                    waypoint_count=len(mission.waypoints),
+                    setpoint=wp.altitude,
+                    altitude=self.altitude,
+                    error=error,
+                    mission_time=Duration(sec=int(elapsed), nanosec=int((elapsed % 1.0) * 1e9)),
+                )
+            )
 
     # -- parameters ---------------------------------------------------------------------------
     def _merged(self, parameters):
@@ -394,14 +510,25 @@ class AltitudeControllerNode(Node):
         assert self.setpoint is not None  # the state is published only while a setpoint is set
         units, vz_max = self.params['output_units'], self.params['control_vz_max']
         msg = ControllerState(
-            controller_name=self.controller.kind, setpoint=float(self.setpoint), altitude=float(self.altitude),
-            error=float(s.error), reference_model_output=float(s.model_output), theta1=float(s.theta1),
-            theta2=float(s.theta2), control=output_units.command_value(u, units, vz_max),
+            controller_name=self.controller.kind,
+            setpoint=float(self.setpoint),
+            altitude=float(self.altitude),
+            error=float(s.error),
+            reference_model_output=float(s.model_output),
+            theta1=float(s.theta1),
+            theta2=float(s.theta2),
+            control=output_units.command_value(u, units, vz_max),
             control_unsaturated=output_units.command_value(s.unsaturated if not self.stale else 0.0, units, vz_max),
-            output_units=output_units.UNIT_LABELS[units], velocity=float(s.velocity),
-            saturated=bool(s.saturated and not self.stale), stale=bool(self.stale), integrator=float(s.integrator),
-            sigma_hat=float(s.sigma_hat), omega_hat=float(s.omega_hat), prediction_error=float(s.prediction_error),
-            waypoint_altitude=math.nan)
+            output_units=output_units.UNIT_LABELS[units],
+            velocity=float(s.velocity),
+            saturated=bool(s.saturated and not self.stale),
+            stale=bool(self.stale),
+            integrator=float(s.integrator),
+            sigma_hat=float(s.sigma_hat),
+            omega_hat=float(s.omega_hat),
+            prediction_error=float(s.prediction_error),
+            waypoint_altitude=math.nan,
+        )
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = self.frame_id
         if self.mission is not None and self.mission.active:
@@ -415,8 +542,9 @@ class AltitudeControllerNode(Node):
             return
         p = self.mission.progress()
         sp = 'none' if p['setpoint'] is None else f'{p["setpoint"]:.2f}'
-        self.mission_pub.publish(String(data=f'{p["state"]} {p["waypoint"]}/{p["waypoints"]} setpoint {sp}: '
-                                             f'{p["message"]}'))
+        self.mission_pub.publish(
+            String(data=f'{p["state"]} {p["waypoint"]}/{p["waypoints"]} setpoint {sp}: {p["message"]}')
+        )
 
     def _publish_diagnostics(self):
         now = self._now()
@@ -428,13 +556,20 @@ class AltitudeControllerNode(Node):
             status.level, status.message = DiagnosticStatus.OK, 'idle (no setpoint)'
         else:
             status.level, status.message = DiagnosticStatus.OK, 'controlling'
-        values = {'controller': self.controller.kind, 'gains': str(self.controller.gains),
-                  'setpoint': str(self.setpoint), 'altitude': f'{self.altitude:.3f}',
-                  'altitude_age': f'{age:.3f}', 'stale': str(self.stale), 'stale_events': str(self.stale_events),
-                  'dropped': str(self.dropped), 'samples': str(self.samples),
-                  'output_units': self.params['output_units'],
-                  'saturation': f'{self.controller.output_limit:g} m/s',
-                  'mission': self.mission.state if self.mission is not None else 'none'}
+        values = {
+            'controller': self.controller.kind,
+            'gains': str(self.controller.gains),
+            'setpoint': str(self.setpoint),
+            'altitude': f'{self.altitude:.3f}',
+            'altitude_age': f'{age:.3f}',
+            'stale': str(self.stale),
+            'stale_events': str(self.stale_events),
+            'dropped': str(self.dropped),
+            'samples': str(self.samples),
+            'output_units': self.params['output_units'],
+            'saturation': f'{self.controller.output_limit:g} m/s',
+            'mission': self.mission.state if self.mission is not None else 'none',
+        }
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()

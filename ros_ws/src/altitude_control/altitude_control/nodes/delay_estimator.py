@@ -52,33 +52,65 @@ RELIABLE = qos.RELIABLE
 STAMP_SOURCES = ('header', 'receipt')
 
 #: The estimator's parameters (:data:`altitude_control.online_delay.PARAMETERS`, one table) and the node's.
-ESTIMATOR_PARAMETERS = tuple(ParamSpec(name, default, description, low=low, high=high)
-                             for name, (default, description, low, high) in PARAMETERS.items())
+ESTIMATOR_PARAMETERS = tuple(
+    ParamSpec(name, default, description, low=low, high=high)
+    for name, (default, description, low, high) in PARAMETERS.items()
+)
 NODE_PARAMETERS = (
-    ParamSpec('stamp_source', 'header', 'altitude time: header (Range stamp) or receipt (node clock)',
-              choices=STAMP_SOURCES, read_only=True),
-    ParamSpec('max_stamp_skew', 1.0, 'a stamp further than this from the node clock is not used', low=0.01,
-              high=1.0e6, unit='s'),
+    ParamSpec(
+        'stamp_source',
+        'header',
+        'altitude time: header (Range stamp) or receipt (node clock)',
+        choices=STAMP_SOURCES,
+        read_only=True,
+    ),
+    ParamSpec(
+        'max_stamp_skew',
+        1.0,
+        'a stamp further than this from the node clock is not used',
+        low=0.01,
+        high=1.0e6,
+        unit='s',
+    ),
     ParamSpec('diagnostics_period', 1.0, '/diagnostics period', low=0.1, high=60.0, unit='s'),
-    ParamSpec('command_units', 'normalized', "what the observed cmd_vel.linear.z carries (the controller's "
-              'output_units): normalized (fraction of control_vz_max) or si (m/s)', choices=output_units.OUTPUT_UNITS),
-    ParamSpec('control_vz_max', 0.7, "the drone's control_vz_max, the unit of a normalized command", low=0.2,
-              high=2.0, unit='m/s'),
+    ParamSpec(
+        'command_units',
+        'normalized',
+        "what the observed cmd_vel.linear.z carries (the controller's "
+        'output_units): normalized (fraction of control_vz_max) or si (m/s)',
+        choices=output_units.OUTPUT_UNITS,
+    ),
+    ParamSpec(
+        'control_vz_max',
+        0.7,
+        "the drone's control_vz_max, the unit of a normalized command",
+        low=0.2,
+        high=2.0,
+        unit='m/s',
+    ),
 )
 SPEC = NodeSpec(
-    executable='delay_estimator', node_name='delay_estimator',
+    executable='delay_estimator',
+    node_name='delay_estimator',
     description='online estimate of the altitude P loop\'s delay from its setpoint steps (fits of (3.106))',
     parameters=ESTIMATOR_PARAMETERS + NODE_PARAMETERS,
     topics=(
         TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'sub', 'sensor', 'the altitude'),
         TopicSpec('altitude_setpoint', 'std_msgs/msg/Float64', 'sub', 'reliable', 'setpoint of the observed loop'),
-        TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'sensor',
-                  "the loop's vertical-speed command (command_units)"),
+        TopicSpec(
+            'cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'sensor', "the loop's vertical-speed command (command_units)"
+        ),
         TopicSpec('delay_estimator/delay', 'std_msgs/msg/Float64', 'pub', 'state', 'combined loop delay [s]'),
-        TopicSpec('delay_estimator/estimate', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'state',
-                  'the estimate with its intervals, on every fitted window'),
+        TopicSpec(
+            'delay_estimator/estimate',
+            'diagnostic_msgs/msg/DiagnosticArray',
+            'pub',
+            'state',
+            'the estimate with its intervals, on every fitted window',
+        ),
         TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'the same, periodically'),
-    ))
+    ),
+)
 
 
 class DelayEstimatorNode(Node):
@@ -87,7 +119,7 @@ class DelayEstimatorNode(Node):
         self.params = SPEC.declare(self, on_change=self._on_set_parameters)
         self.estimator = OnlineDelayEstimator(config_from_parameters(self.params))
         self.stamp_fallbacks = 0
-        self.latencies: deque[float] = deque(maxlen=50)   # receipt time - stamp of the altitude [s]
+        self.latencies: deque[float] = deque(maxlen=50)  # receipt time - stamp of the altitude [s]
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='delay_fit')
         self.pending = []
 
@@ -103,7 +135,8 @@ class DelayEstimatorNode(Node):
         self.get_logger().info(
             f'delay_estimator ready: K_P {cfg.kp}, T_s {cfg.sample_time} s, saturation {cfg.saturation}, '
             f'window {cfg.window_length} s, min step {cfg.min_step} m, altitude time from '
-            f'{self.params["stamp_source"]}')
+            f'{self.params["stamp_source"]}'
+        )
 
     # -- inputs -------------------------------------------------------------------------------
     def _now(self) -> float:
@@ -123,8 +156,10 @@ class DelayEstimatorNode(Node):
 
     def _submit(self, windows):
         for w in windows:
-            self.get_logger().info(f'step {w.index}: {w.setpoint_before:.3f} → {w.setpoint_after:.3f} m, '
-                                   f'{len(w.t)} samples over {w.duration:.2f} s: fitting')
+            self.get_logger().info(
+                f'step {w.index}: {w.setpoint_before:.3f} → {w.setpoint_after:.3f} m, '
+                f'{len(w.t)} samples over {w.duration:.2f} s: fitting'
+            )
             self.pending.append(self.pool.submit(self.estimator.fit, w))
 
     def _on_range(self, msg: Range):
@@ -141,8 +176,9 @@ class DelayEstimatorNode(Node):
         before = self.estimator.dropped['altitude']
         self._submit(self.estimator.add_altitude(t, msg.range))
         if self.estimator.dropped['altitude'] != before:
-            self.get_logger().warn(f'dropped altitude {msg.range} ({self.estimator.dropped["altitude"]} so far)',
-                                   throttle_duration_sec=5.0)
+            self.get_logger().warn(
+                f'dropped altitude {msg.range} ({self.estimator.dropped["altitude"]} so far)', throttle_duration_sec=5.0
+            )
 
     def _on_setpoint(self, msg: Float64):
         est = self.estimator
@@ -152,12 +188,13 @@ class DelayEstimatorNode(Node):
         if est.dropped['setpoint'] != dropped:
             self.get_logger().warn(f'dropped altitude setpoint {msg.data}')
         if est.rejected['unsettled'] != unsettled:
-            assert old is not None   # a setpoint step is only judged unsettled against a previous setpoint
+            assert old is not None  # a setpoint step is only judged unsettled against a previous setpoint
             error, age = est.settling(old, t)
             self.get_logger().warn(
                 f'step {est.steps_detected} to {msg.data:.3f} m ignored: the loop had not settled within '
                 f'{est.config.settle_tolerance} m of {old:.3f} m (max error {error:.3f} m over '
-                f'{est.config.settle_time} s, latest altitude {age:.3f} s old)')
+                f'{est.config.settle_time} s, latest altitude {age:.3f} s old)'
+            )
 
     def _on_command(self, msg: Twist):
         values = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
@@ -201,14 +238,19 @@ class DelayEstimatorNode(Node):
             result = future.result()
             estimate = self.estimator.incorporate(result)
             fit = result.fit
-            detail = (f'T_d {fit.delay:.4f} s, K_g {fit.gain:.3f}, fit {fit.fit_percent:.1f} %'
-                      if fit is not None and math.isfinite(fit.delay) else 'no fit')
+            detail = (
+                f'T_d {fit.delay:.4f} s, K_g {fit.gain:.3f}, fit {fit.fit_percent:.1f} %'
+                if fit is not None and math.isfinite(fit.delay)
+                else 'no fit'
+            )
             self.get_logger().info(f'step {result.index}: {result.reason} ({detail})')
             if result.accepted and estimate is not None:
                 self.delay_pub.publish(Float64(data=float(estimate.delay)))
                 lo, hi = estimate.delay_ci95
-                self.get_logger().info(f'estimate: T_d = {estimate.delay:.4f} s (95 % [{lo:.4f}, {hi:.4f}]), '
-                                       f'K_g = {estimate.gain:.3f}, {estimate.windows_used} window(s)')
+                self.get_logger().info(
+                    f'estimate: T_d = {estimate.delay:.4f} s (95 % [{lo:.4f}, {hi:.4f}]), '
+                    f'K_g = {estimate.gain:.3f}, {estimate.windows_used} window(s)'
+                )
             self.estimate_pub.publish(self._array())
 
     def _status(self) -> DiagnosticStatus:
@@ -225,12 +267,16 @@ class DelayEstimatorNode(Node):
                 message = 'collecting a step response'
         else:
             level = DiagnosticStatus.OK
-            message = (f'T_d = {e.delay:.3f} s (95 % [{e.delay_ci95[0]:.3f}, {e.delay_ci95[1]:.3f}]), '
-                       f'{e.windows_used} window(s)')
-        status = DiagnosticStatus(level=level, name=f'{self.get_name()}: loop delay estimate',
-                                  hardware_id='altitude_loop', message=message)
-        status.values = [KeyValue(key=k, value=(f'{v:.9g}' if isinstance(v, float) else str(v)))
-                         for k, v in summary.items()]
+            message = (
+                f'T_d = {e.delay:.3f} s (95 % [{e.delay_ci95[0]:.3f}, {e.delay_ci95[1]:.3f}]), '
+                f'{e.windows_used} window(s)'
+            )
+        status = DiagnosticStatus(
+            level=level, name=f'{self.get_name()}: loop delay estimate', hardware_id='altitude_loop', message=message
+        )
+        status.values = [
+            KeyValue(key=k, value=(f'{v:.9g}' if isinstance(v, float) else str(v))) for k, v in summary.items()
+        ]
         return status
 
     def _array(self) -> DiagnosticArray:
@@ -244,8 +290,10 @@ class DelayEstimatorNode(Node):
     def on_shutdown(self):
         self.pool.shutdown(wait=False, cancel_futures=True)
         e = self.estimator.estimate
-        self.get_logger().info('delay_estimator stopped: ' + (
-            f'T_d = {e.delay:.4f} s over {e.windows_used} window(s)' if e is not None else 'no estimate'))
+        self.get_logger().info(
+            'delay_estimator stopped: '
+            + (f'T_d = {e.delay:.4f} s over {e.windows_used} window(s)' if e is not None else 'no estimate')
+        )
 
 
 def main(args=None):

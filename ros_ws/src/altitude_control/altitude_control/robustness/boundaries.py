@@ -29,7 +29,7 @@ from ..analysis import dde_roots, stability_radius
 from ..node_defaults import controller_from_parameters
 from .study import StudySpec
 
-MIN_DDE_DELAY = 1e-3   # s: a delay-free point is evaluated as the DDE with 1 ms of delay
+MIN_DDE_DELAY = 1e-3  # s: a delay-free point is evaluated as the DDE with 1 ms of delay
 
 
 def feedback_gains(spec: StudySpec):
@@ -53,12 +53,16 @@ def _feedback_gains(spec_json: str):
 def _point(spec: StudySpec, values: dict, i=None):
     """(delay, Kg, tau, kp, kv) of one sample (``values`` arrays, index i) or of a plot point."""
     gains = feedback_gains(spec)
-    get = lambda name, default: float(values[name] if i is None else values[name][i]) \
-        if name in values else default  # noqa: E731
+    get = lambda name, default: float(values[name] if i is None else values[name][i]) if name in values else default  # noqa: E731
     kp0, kv0 = gains if gains else (math.nan, math.nan)
     kv_name = 'kd' if spec.controller in ('pd', 'pd_mrac') else 'kv'
-    return (get('delay', spec.nominal_value('delay')), get('plant_gain', spec.nominal_value('plant_gain')),
-            get('time_constant', spec.nominal_value('time_constant')), get('kp', kp0), get(kv_name, kv0))
+    return (
+        get('delay', spec.nominal_value('delay')),
+        get('plant_gain', spec.nominal_value('plant_gain')),
+        get('time_constant', spec.nominal_value('time_constant')),
+        get('kp', kp0),
+        get(kv_name, kv0),
+    )
 
 
 def is_first_order_p(spec: StudySpec) -> bool:
@@ -121,11 +125,15 @@ def boundary_text(spec: StudySpec) -> str:
     if is_first_order_p(spec):
         if spec.sampling == 'continuous':
             return 'continuous P loop (3.106): stable iff K_p K_g T_d < pi/2'
-        return (f'sampled P loop (T_s = {spec.control_period:g} s, ZOH, T_d = (d + f) T_s): stable iff every root of '
-                f'l^(d+2) - l^(d+1) + K T_s (1-f) l + K T_s f lies inside the unit circle, K = K_p K_g')
+        return (
+            f'sampled P loop (T_s = {spec.control_period:g} s, ZOH, T_d = (d + f) T_s): stable iff every root of '
+            f'l^(d+2) - l^(d+1) + K T_s (1-f) l + K T_s f lies inside the unit circle, K = K_p K_g'
+        )
     if dde_system(spec, {}) is not None:
-        return ('continuous DDE of the fixed-gain loop (ideal velocity, no saturation, theta = 0): stable iff its '
-                'rightmost root has Re s < 0')
+        return (
+            'continuous DDE of the fixed-gain loop (ideal velocity, no saturation, theta = 0): stable iff its '
+            'rightmost root has Re s < 0'
+        )
     return ''
 
 
@@ -137,8 +145,9 @@ def dde_system(spec: StudySpec, values: dict, i=None):
     delay = max(delay, MIN_DDE_DELAY)
     if spec.plant == 'first_order':
         return dde_roots.pv_loop(kg * kp, kg * kv, delay)
-    return dde_roots.DelaySystem(A0=[[0.0, 1.0], [0.0, -1.0 / tau]],
-                                 A1=[[0.0, 0.0], [-kg * kp / tau, -kg * kv / tau]], T=delay)
+    return dde_roots.DelaySystem(
+        A0=[[0.0, 1.0], [0.0, -1.0 / tau]], A1=[[0.0, 0.0], [-kg * kp / tau, -kg * kv / tau]], T=delay
+    )
 
 
 def spectral_abscissa(system, N: int = 24) -> float:
@@ -170,8 +179,7 @@ def dde_predicted_stable(spec: StudySpec, values: dict):
 def _matrices(spec, delay, kg, tau, kp, kv):
     if spec.plant == 'first_order':
         return np.zeros((1, 1)), np.array([[-kp * kg]])
-    return (np.array([[0.0, 1.0], [0.0, -1.0 / tau]]),
-            np.array([[0.0, 0.0], [-kg * kp / tau, -kg * kv / tau]]))
+    return (np.array([[0.0, 1.0], [0.0, -1.0 / tau]]), np.array([[0.0, 0.0], [-kg * kp / tau, -kg * kv / tau]]))
 
 
 def radius_ball(spec: StudySpec):
@@ -181,15 +189,16 @@ def radius_ball(spec: StudySpec):
     nominal = _point(spec, {})
     td0 = nominal[0]
     if td0 <= 0:
-        return None   # the radius (2.29) is defined for a delay system
+        return None  # the radius (2.29) is defined for a delay system
     A0, B0 = _matrices(spec, *nominal)
     n = A0.shape[0]
-    system = stability_radius.PerturbedDelaySystem(A=A0, B=B0, E=np.eye(n), FA=None if n == 1 else np.eye(n),
-                                                   FB=np.eye(n), T=td0)
+    system = stability_radius.PerturbedDelaySystem(
+        A=A0, B=B0, E=np.eye(n), FA=None if n == 1 else np.eye(n), FB=np.eye(n), T=td0
+    )
     try:
         r = stability_radius.real_stability_radius(system, verify=False).radius
     except ValueError:
-        return None   # the nominal point is unstable: no ball
+        return None  # the nominal point is unstable: no ball
 
     def norm(values, i=None):
         p = _point(spec, values, i)
@@ -213,6 +222,10 @@ def radius_check(spec: StudySpec, values: dict, stable) -> dict | None:
         flags.append(dn < r and abs(td - td0) <= 1e-9)
     inside = np.array(flags, bool)
     stable = np.asarray(stable, bool)
-    return {'radius': r, 'nominal_delay': td0, 'samples_inside': int(inside.sum()),
-            'stable_inside': int((inside & stable).sum()),
-            'note': 'the ball lives at the nominal delay; with the delay varied it is the segment drawn on the map'}
+    return {
+        'radius': r,
+        'nominal_delay': td0,
+        'samples_inside': int(inside.sum()),
+        'stable_inside': int((inside & stable).sum()),
+        'note': 'the ball lives at the nominal delay; with the delay varied it is the segment drawn on the map',
+    }

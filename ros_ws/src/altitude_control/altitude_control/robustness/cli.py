@@ -20,8 +20,12 @@ from .study import DESIGNS, PLANTS, SAMPLINGS, StudySpec, parse_axis, parse_spec
 
 #: simulate-style gain options → node parameter suffix (``<controller>.<suffix>``) or full name
 GAIN_OPTIONS = {'kp': 'kp', 'kv': 'kv', 'kd': 'kd', 'ki': 'ki', 'gamma': 'gamma'}
-FILTER_OPTIONS = {'wn': 'reference_model.natural_frequency', 'zeta': 'reference_model.damping',
-                  'wf': 'filter.natural_frequency', 'xi_f': 'filter.damping'}
+FILTER_OPTIONS = {
+    'wn': 'reference_model.natural_frequency',
+    'zeta': 'reference_model.damping',
+    'wf': 'filter.natural_frequency',
+    'xi_f': 'filter.damping',
+}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,23 +40,36 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--xi-f', dest='xi_f', type=float, help='HPF ξ_f')
     p.add_argument('--ts', type=float, default=controllers.DEFAULT_SAMPLE_TIME, help='controller sample time [s]')
     p.add_argument('--plant', choices=tuple(PLANTS), default='reduced')
-    p.add_argument('--vary', action='append', default=[], metavar='NAME=LO:HI',
-                   help='varied axis (repeatable): delay, plant_gain, time_constant, payload, noise_std, ki, '
-                        'kp, kv, kd, gamma')
+    p.add_argument(
+        '--vary',
+        action='append',
+        default=[],
+        metavar='NAME=LO:HI',
+        help='varied axis (repeatable): delay, plant_gain, time_constant, payload, noise_std, ki, kp, kv, kd, gamma',
+    )
     how = p.add_mutually_exclusive_group(required=True)
     how.add_argument('--grid', type=int, help='N points per varied axis')
     how.add_argument('--samples', type=int, help='N Monte-Carlo samples')
     p.add_argument('--sampling-design', choices=DESIGNS, default='lhs', help='Latin hypercube or uniform')
     p.add_argument('--seed', type=int, default=0)
-    p.add_argument('--sampling', choices=SAMPLINGS, default='sampled',
-                   help='controller sampled every --ts, or continuous (every integration step)')
+    p.add_argument(
+        '--sampling',
+        choices=SAMPLINGS,
+        default='sampled',
+        help='controller sampled every --ts, or continuous (every integration step)',
+    )
     p.add_argument('--step', type=float, help='integration step [s] (default 1 ms continuous, T_s/13 sampled)')
     p.add_argument('--saturation', type=float, default=1.0, help='±command limit, 0 = none')
     p.add_argument('--duration', type=float, default=20.0, help='simulated time per sample [s]')
     p.add_argument('--setpoint', type=float, default=1.0, help='step height [m]')
     p.add_argument('--spec', default='overshoot=5,settling=4', help='overshoot=PERCENT,settling=SECONDS')
-    for name, default in (('delay', None), ('plant-gain', None), ('time-constant', None), ('payload', None),
-                          ('noise-std', None)):
+    for name, default in (
+        ('delay', None),
+        ('plant-gain', None),
+        ('time-constant', None),
+        ('payload', None),
+        ('noise-std', None),
+    ):
         p.add_argument(f'--{name}', type=float, default=default, help=f'nominal {name} when not varied')
     p.add_argument('--out', metavar='FILE.parquet|FILE.csv', help="every sample's record, written as tasks finish")
     p.add_argument('--resume', action='store_true', help='complete the partial --out of the same command')
@@ -66,6 +83,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def spec_from_args(args) -> StudySpec:
     """The StudySpec the options describe (ValueError on bad input)."""
     from ..node_defaults import PARAMETERS
+
     kind = args.controller
     parameters = {}
     for opt, suffix in GAIN_OPTIONS.items():
@@ -86,16 +104,38 @@ def spec_from_args(args) -> StudySpec:
         except ValueError:
             raise ValueError('--theta0 expects θ1,θ2') from None
         parameters['mrac.theta1_initial'], parameters['mrac.theta2_initial'] = t1, t2
-    nominal = {k: v for k, v in (('delay', args.delay), ('plant_gain', args.plant_gain),
-                                 ('time_constant', args.time_constant), ('payload', args.payload),
-                                 ('noise_std', args.noise_std)) if v is not None}
+    nominal = {
+        k: v
+        for k, v in (
+            ('delay', args.delay),
+            ('plant_gain', args.plant_gain),
+            ('time_constant', args.time_constant),
+            ('payload', args.payload),
+            ('noise_std', args.noise_std),
+        )
+        if v is not None
+    }
     spec_limits = parse_spec_text(args.spec)
-    return StudySpec(controller=kind, plant=args.plant, axes=[parse_axis(v) for v in args.vary], grid=args.grid,
-                     samples=args.samples, design=args.sampling_design, seed=args.seed, sampling=args.sampling,
-                     sample_time=args.ts, step=args.step, saturation=args.saturation, duration=args.duration,
-                     setpoint=args.setpoint, spec_overshoot=spec_limits.get('overshoot', 5.0),
-                     spec_settling=spec_limits.get('settling', 4.0), nominal=nominal, parameters=parameters,
-                     task_size=args.task_size)
+    return StudySpec(
+        controller=kind,
+        plant=args.plant,
+        axes=[parse_axis(v) for v in args.vary],
+        grid=args.grid,
+        samples=args.samples,
+        design=args.sampling_design,
+        seed=args.seed,
+        sampling=args.sampling,
+        sample_time=args.ts,
+        step=args.step,
+        saturation=args.saturation,
+        duration=args.duration,
+        setpoint=args.setpoint,
+        spec_overshoot=spec_limits.get('overshoot', 5.0),
+        spec_settling=spec_limits.get('settling', 4.0),
+        nominal=nominal,
+        parameters=parameters,
+        task_size=args.task_size,
+    )
 
 
 def analytic_summary(spec: StudySpec, table) -> dict | None:
@@ -106,22 +146,29 @@ def analytic_summary(spec: StudySpec, table) -> dict | None:
         margin = boundaries.p_loop_margin(spec, values)
         outside = np.abs(margin - 1.0) > 0.02
         agree = stable[outside] == (margin[outside] < 1.0)
-        return {'boundary': boundaries.boundary_text(spec), 'band': '±2 % of the critical gain',
-                'samples_outside_band': int(outside.sum()),
-                'agreement_outside_band': float(agree.mean()) if outside.any() else math.nan,
-                'disagreeing_samples': [int(s) for s in
-                                        np.asarray(table.column('sample').to_pylist())[outside][~agree]][:20]}
+        return {
+            'boundary': boundaries.boundary_text(spec),
+            'band': '±2 % of the critical gain',
+            'samples_outside_band': int(outside.sum()),
+            'agreement_outside_band': float(agree.mean()) if outside.any() else math.nan,
+            'disagreeing_samples': [int(s) for s in np.asarray(table.column('sample').to_pylist())[outside][~agree]][
+                :20
+            ],
+        }
     if boundaries.dde_system(spec, {}) is not None:
         # at most 2000 samples, evenly spaced (a root computation each)
         pick = np.unique(np.linspace(0, len(stable) - 1, min(len(stable), 2000)).astype(int))
         values = {k: v[pick] for k, v in values.items()}
         stable = stable[pick]
         predicted = boundaries.dde_predicted_stable(spec, values)
-        return {'boundary': boundaries.boundary_text(spec), 'checked_samples': int(len(pick)),
-                'dde_stable': int(predicted.sum()),
-                'agreement_with_dde': float((predicted == stable).mean()),
-                'empirically_stable_where_dde_unstable': int((stable & ~predicted).sum()),
-                'empirically_unstable_where_dde_stable': int((~stable & predicted).sum())}
+        return {
+            'boundary': boundaries.boundary_text(spec),
+            'checked_samples': int(len(pick)),
+            'dde_stable': int(predicted.sum()),
+            'agreement_with_dde': float((predicted == stable).mean()),
+            'empirically_stable_where_dde_unstable': int((stable & ~predicted).sum()),
+            'empirically_unstable_where_dde_stable': int((~stable & predicted).sum()),
+        }
     return None
 
 
@@ -129,6 +176,7 @@ def run(args) -> dict:
     """Run the study the options describe; returns the summary object."""
     from . import engine, plotting, results
     from .evaluate import criterion_text
+
     spec = spec_from_args(args)
     if args.resume and not args.out:
         raise ValueError('--resume needs --out (the partial file to complete)')
@@ -142,10 +190,17 @@ def run(args) -> dict:
         store = engine.MemoryStore()
     figures = engine.run_study(spec, store, scheduler=args.scheduler, workers=args.workers)
     table = results.read_records(args.out) if args.out else store.table()
-    summary = {'controller': spec.controller, 'plant': spec.plant, 'sampling': spec.sampling,
-               'axes': [[a.name, a.low, a.high] for a in spec.axes], 'seed': spec.seed,
-               **plotting.region_fractions(table), 'criterion': criterion_text(spec), **figures,
-               'fingerprint': spec.fingerprint()}
+    summary = {
+        'controller': spec.controller,
+        'plant': spec.plant,
+        'sampling': spec.sampling,
+        'axes': [[a.name, a.low, a.high] for a in spec.axes],
+        'seed': spec.seed,
+        **plotting.region_fractions(table),
+        'criterion': criterion_text(spec),
+        **figures,
+        'fingerprint': spec.fingerprint(),
+    }
     summary['analytic'] = analytic_summary(spec, table)
     values = {a.name: np.asarray(table.column(a.name).to_numpy(), float) for a in spec.axes}
     summary['stability_radius'] = boundaries.radius_check(spec, values, table.column('stable').to_pylist())
@@ -157,19 +212,25 @@ def run(args) -> dict:
 
 
 def text_lines(summary: dict) -> list[str]:
-    lines = [f'{summary["controller"]} on {summary["plant"]} ({summary["sampling"]}): {summary["samples"]} samples, '
-             f'{summary["stable_fraction"] * 100:.2f} % stable, {summary["spec_fraction"] * 100:.2f} % meet the spec',
-             f'{summary["tasks"]} tasks ({summary["tasks_computed"]} computed, {summary["tasks_resumed"]} resumed) on '
-             f'{summary["workers"]} workers: {summary["samples_per_s"]:.1f} samples/s',
-             summary['criterion']]
+    lines = [
+        f'{summary["controller"]} on {summary["plant"]} ({summary["sampling"]}): {summary["samples"]} samples, '
+        f'{summary["stable_fraction"] * 100:.2f} % stable, {summary["spec_fraction"] * 100:.2f} % meet the spec',
+        f'{summary["tasks"]} tasks ({summary["tasks_computed"]} computed, {summary["tasks_resumed"]} resumed) on '
+        f'{summary["workers"]} workers: {summary["samples_per_s"]:.1f} samples/s',
+        summary['criterion'],
+    ]
     a = summary.get('analytic')
     if a and 'agreement_outside_band' in a:
-        lines.append(f'{a["boundary"]}: {100 * a["agreement_outside_band"]:.2f} % of the {a["samples_outside_band"]} '
-                     f'samples outside {a["band"]} classified as the bound says')
+        lines.append(
+            f'{a["boundary"]}: {100 * a["agreement_outside_band"]:.2f} % of the {a["samples_outside_band"]} '
+            f'samples outside {a["band"]} classified as the bound says'
+        )
     elif a:
         lines.append(f'{a["boundary"]}: agreement {100 * a["agreement_with_dde"]:.2f} %')
     r = summary.get('stability_radius')
     if r:
-        lines.append(f'stability radius {r["radius"]:.4g}: {r["stable_inside"]}/{r["samples_inside"]} samples inside '
-                     f'the ball are stable')
+        lines.append(
+            f'stability radius {r["radius"]:.4g}: {r["stable_inside"]}/{r["samples_inside"]} samples inside '
+            f'the ball are stable'
+        )
     return lines

@@ -31,6 +31,7 @@ from .study import StudySpec
 def code_fingerprint() -> str:
     """SHA-256 over the Python sources of altitude_control, quad_sim and nav_fsm (what a task runs)."""
     import importlib
+
     h = hashlib.sha256()
     for name in ('altitude_control', 'quad_sim', 'nav_fsm'):
         try:
@@ -49,6 +50,7 @@ def code_fingerprint() -> str:
 def dask_client(scheduler: str | None = None, workers: int | None = None):
     """A connected ``distributed.Client``: to ``scheduler`` or to a LocalCluster it starts and stops."""
     from distributed import Client, LocalCluster
+
     if scheduler:
         client = Client(scheduler, timeout='30s')
         try:
@@ -59,8 +61,14 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     n = workers or os.cpu_count() or 1
     if n < 1:
         raise ValueError('--workers must be positive')
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host='127.0.0.1',
-                           dashboard_address='127.0.0.1:0', silence_logs=logging.CRITICAL)
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        host='127.0.0.1',
+        dashboard_address='127.0.0.1:0',
+        silence_logs=logging.CRITICAL,
+    )
     client = Client(cluster)
     try:
         yield client
@@ -75,9 +83,11 @@ def check_worker_code(client) -> None:
     theirs = client.run(code_fingerprint)
     other = sorted(w for w, fp in theirs.items() if fp != ours)
     if other:
-        raise RuntimeError(f'workers {other} run other altitude_control/quad_sim sources than this client: '
-                           f'start them from a checkout of the same commit (make build, then ./tools/with_env '
-                           f'dask worker ...)')
+        raise RuntimeError(
+            f'workers {other} run other altitude_control/quad_sim sources than this client: '
+            f'start them from a checkout of the same commit (make build, then ./tools/with_env '
+            f'dask worker ...)'
+        )
 
 
 class MemoryStore:
@@ -98,11 +108,20 @@ class MemoryStore:
 
     def table(self):
         import pyarrow as pa
+
         return pa.table(self.columns).sort_by('sample') if self.columns else None
 
 
-def run_study(spec: StudySpec, store=None, client=None, scheduler: str | None = None, workers: int | None = None,
-              progress: bool | None = None, on_task=None, task_function=evaluate_task) -> dict:
+def run_study(
+    spec: StudySpec,
+    store=None,
+    client=None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    on_task=None,
+    task_function=evaluate_task,
+) -> dict:
     """Run every task of ``spec`` not yet in ``store`` (a :class:`ResultStore` or MemoryStore).
 
     ``spec``: anything with ``n_tasks``, ``task_range(task)``, ``fingerprint()`` and ``to_dict()``
@@ -118,25 +137,29 @@ def run_study(spec: StudySpec, store=None, client=None, scheduler: str | None = 
     resumed = set(store.done)
     todo = [t for t in range(spec.n_tasks) if t not in resumed]
     t0 = time.perf_counter()
-    with (contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers)) as c:
+    with contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers) as c:
         started = time.perf_counter()
         if scheduler:
             check_worker_code(c)
-        n_workers = len(c.scheduler_info(n_workers=-1)['workers']) if _has_n_workers(c) else \
-            len(c.scheduler_info()['workers'])
+        n_workers = (
+            len(c.scheduler_info(n_workers=-1)['workers']) if _has_n_workers(c) else len(c.scheduler_info()['workers'])
+        )
         compute, vectorised = 0.0, set()
         computed = 0
         bar = None
         if progress if progress is not None else sys.stderr.isatty():
             from tqdm import tqdm
+
             bar = tqdm(total=spec.n_tasks, initial=len(resumed), unit='task', desc='robustness', file=sys.stderr)
         t_submit = time.perf_counter()
         if todo:
             from distributed import as_completed
+
             prefix = f'{getattr(spec, "key_prefix", "robustness")}-{spec.fingerprint()[:16]}'
             spec_dict = spec.to_dict()
-            futures = c.map(task_function, [spec_dict] * len(todo), todo, key=[f'{prefix}-{t}' for t in todo],
-                            retries=3, pure=False)
+            futures = c.map(
+                task_function, [spec_dict] * len(todo), todo, key=[f'{prefix}-{t}' for t in todo], retries=3, pure=False
+            )
             task_of = {f.key: t for f, t in zip(futures, todo)}
             for future in as_completed(futures):
                 out = future.result()
@@ -157,9 +180,14 @@ def run_study(spec: StudySpec, store=None, client=None, scheduler: str | None = 
     run_wall = t_end - t_submit
     computed_samples = sum(spec.task_range(t)[1] - spec.task_range(t)[0] for t in todo)
     return {
-        'tasks': spec.n_tasks, 'tasks_computed': computed, 'tasks_resumed': len(resumed),
-        'samples_per_task': spec.samples_per_task, 'workers': n_workers,
-        'wall_time_s': time.perf_counter() - t0, 'cluster_start_s': started - t0, 'run_time_s': run_wall,
+        'tasks': spec.n_tasks,
+        'tasks_computed': computed,
+        'tasks_resumed': len(resumed),
+        'samples_per_task': spec.samples_per_task,
+        'workers': n_workers,
+        'wall_time_s': time.perf_counter() - t0,
+        'cluster_start_s': started - t0,
+        'run_time_s': run_wall,
         'compute_time_s': compute,
         'samples_per_s': computed_samples / run_wall if run_wall > 0 and computed_samples else 0.0,
         'task_overhead': (1.0 - compute / (n_workers * run_wall)) if run_wall > 0 and computed and n_workers else None,
@@ -169,4 +197,5 @@ def run_study(spec: StudySpec, store=None, client=None, scheduler: str | None = 
 
 def _has_n_workers(client) -> bool:
     import inspect
+
     return 'n_workers' in inspect.signature(client.scheduler_info).parameters

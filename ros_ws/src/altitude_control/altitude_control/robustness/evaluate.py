@@ -41,13 +41,25 @@ from ..metrics import step_metrics
 from ..node_defaults import controller_from_parameters
 from .study import GAIN_AXES, PLANTS, StudySpec
 
-DIVERGED = 1e6          # |e| / |r| beyond which a sample counts as diverged (and is frozen)
-DECAY = 0.98            # E₃ ≤ DECAY · E₂: the envelope still decays
-BAND = 0.02             # the settling band (fraction of the step)
-GROUND = 0.01           # z <= 1 % of the setpoint over the last quarter: on the ground
+DIVERGED = 1e6  # |e| / |r| beyond which a sample counts as diverged (and is frozen)
+DECAY = 0.98  # E₃ ≤ DECAY · E₂: the envelope still decays
+BAND = 0.02  # the settling band (fraction of the step)
+GROUND = 0.01  # z <= 1 % of the setpoint over the last quarter: on the ground
 
-RECORD_COLUMNS = ('sample', 'task', 'stable', 'meets_spec', 'overshoot', 'rise_time', 'settling_time',
-                  'peak_time', 'rms_error', 'rms_control', 'peak_control', 'saturation_fraction')
+RECORD_COLUMNS = (
+    'sample',
+    'task',
+    'stable',
+    'meets_spec',
+    'overshoot',
+    'rise_time',
+    'settling_time',
+    'peak_time',
+    'rms_error',
+    'rms_control',
+    'peak_control',
+    'saturation_fraction',
+)
 
 
 class NotVectorisable(Exception):
@@ -58,8 +70,7 @@ def _stack_into(target, objects) -> None:
     for name, value in list(vars(target).items()):
         values = [vars(o)[name] for o in objects]
         if isinstance(value, bool) or value is None or isinstance(value, (str, tuple, list, np.ndarray)):
-            if any(not np.array_equal(np.asarray(v, dtype=object), np.asarray(value, dtype=object))
-                   for v in values):
+            if any(not np.array_equal(np.asarray(v, dtype=object), np.asarray(value, dtype=object)) for v in values):
                 raise NotVectorisable(name)
         elif isinstance(value, (int, float)):
             if any(v != value for v in values):
@@ -202,10 +213,10 @@ def is_stable(error: np.ndarray, setpoint: float, noise_std: float, diverged: bo
     if diverged or not np.all(np.isfinite(error)):
         return False
     n = error.size
-    last = error[(3 * n) // 4:]
+    last = error[(3 * n) // 4 :]
     if setpoint > 0 and np.all(last + setpoint <= GROUND * setpoint):
-        return False   # on the ground: the altitude was lost
-    p2 = np.ptp(error[n // 2:(3 * n) // 4])
+        return False  # on the ground: the altitude was lost
+    p2 = np.ptp(error[n // 2 : (3 * n) // 4])
     p3 = np.ptp(last)
     return bool(p3 <= max(DECAY * p2, BAND * abs(setpoint) + 6.0 * noise_std))
 
@@ -217,15 +228,21 @@ def _step_metrics(t, z, setpoint) -> dict:
         return step_metrics(t, z, setpoint, initial_value=0.0)
     except IndexError:
         sign = math.copysign(1.0, setpoint)
-        return {'overshoot_percent': 0.0, 'rise_time': math.nan, 'settling_time': math.nan,
-                'peak_time': float(t[int(np.argmax(sign * z))] - t[0])}
+        return {
+            'overshoot_percent': 0.0,
+            'rise_time': math.nan,
+            'settling_time': math.nan,
+            'peak_time': float(t[int(np.argmax(sign * z))] - t[0]),
+        }
 
 
 def criterion_text(spec: StudySpec) -> str:
-    return (f'stable = finite, off the ground at the end, and P3 <= max({DECAY} P2, {BAND:g}|r| + 6 noise_std), '
-            f'P2/P3 = peak-to-peak of z - r over the 3rd/4th quarter of the {spec.duration:g} s run; '
-            f'meets_spec = stable, overshoot <= '
-            f'{spec.spec_overshoot:g} % and 2 % settling <= {spec.spec_settling:g} s')
+    return (
+        f'stable = finite, off the ground at the end, and P3 <= max({DECAY} P2, {BAND:g}|r| + 6 noise_std), '
+        f'P2/P3 = peak-to-peak of z - r over the 3rd/4th quarter of the {spec.duration:g} s run; '
+        f'meets_spec = stable, overshoot <= '
+        f'{spec.spec_overshoot:g} % and 2 % settling <= {spec.spec_settling:g} s'
+    )
 
 
 def evaluate_task(spec_dict: dict, task: int) -> dict:
@@ -236,17 +253,30 @@ def evaluate_task(spec_dict: dict, task: int) -> dict:
     k0, k1 = spec.task_range(task)
     n = k1 - k0
     values = spec.sample_values(k0, k1)
-    par = {name: np.asarray(values.get(name, np.full(n, spec.nominal_value(name))), float)
-           for name in ('delay', 'plant_gain', 'time_constant', 'payload', 'noise_std')}
+    par = {
+        name: np.asarray(values.get(name, np.full(n, spec.nominal_value(name))), float)
+        for name in ('delay', 'plant_gain', 'time_constant', 'payload', 'noise_std')
+    }
     noise = np.array([spec.noise(k, s) for k, s in zip(range(k0, k1), par['noise_std'])]).reshape(n, -1)
     bank, vectorised = make_bank(spec, values, n)
     loop = StudyLoop(bank, noise, spec.setpoint)
     limit = spec.saturation if spec.saturation > 0 else math.inf
     with np.errstate(over='ignore', invalid='ignore'):
-        res = simulate_altitude_batch(loop, spec.setpoint, spec.duration, plant=PLANTS[spec.plant], n=n,
-                                      Kg=par['plant_gain'], tau=par['time_constant'], payload=par['payload'],
-                                      actuator_delay=par['delay'], z0=0.0, control_period=spec.control_period,
-                                      step=spec.integration_step, u_limit=(-limit, limit))
+        res = simulate_altitude_batch(
+            loop,
+            spec.setpoint,
+            spec.duration,
+            plant=PLANTS[spec.plant],
+            n=n,
+            Kg=par['plant_gain'],
+            tau=par['time_constant'],
+            payload=par['payload'],
+            actuator_delay=par['delay'],
+            z0=0.0,
+            control_period=spec.control_period,
+            step=spec.integration_step,
+            u_limit=(-limit, limit),
+        )
     cols: dict[str, list] = {name: [] for name in RECORD_COLUMNS}
     cols.update({a.name: values[a.name].tolist() for a in spec.axes})
     stride = max(1, int(round(ARDRONE_SAMPLE_TIME / spec.control_period)))
@@ -261,10 +291,20 @@ def evaluate_task(spec_dict: dict, task: int) -> dict:
         settling = m.get('settling_time', math.nan)
         meets = bool(stable and overshoot <= spec.spec_overshoot and settling <= spec.spec_settling)
         with np.errstate(over='ignore', invalid='ignore'):
-            row = (k0 + i, task, stable, meets, overshoot, m.get('rise_time', math.nan), settling,
-                   m.get('peak_time', math.nan), float(np.sqrt(np.mean(e * e))), float(np.sqrt(np.mean(u * u))),
-                   float(np.max(np.abs(u))),
-                   float(np.mean(np.abs(u) >= limit * (1 - 1e-9))) if math.isfinite(limit) else 0.0)
+            row = (
+                k0 + i,
+                task,
+                stable,
+                meets,
+                overshoot,
+                m.get('rise_time', math.nan),
+                settling,
+                m.get('peak_time', math.nan),
+                float(np.sqrt(np.mean(e * e))),
+                float(np.sqrt(np.mean(u * u))),
+                float(np.max(np.abs(u))),
+                float(np.mean(np.abs(u) >= limit * (1 - 1e-9))) if math.isfinite(limit) else 0.0,
+            )
         for name, value in zip(RECORD_COLUMNS, row):
             cols[name].append(value)
     return {'columns': cols, 'compute_s': time.perf_counter() - t_start, 'vectorised': vectorised}

@@ -26,25 +26,50 @@ from .study import StudySpec, parse_axis
 def studies(grid: int, samples: int) -> dict:
     ax = parse_axis
     out = {
-        'p_first_order_continuous': StudySpec(controller='p', plant='first_order', sampling='continuous', step=0.002,
-                                              saturation=0.0, axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
-                                              samples=samples, seed=1),
-        'p_first_order_sampled': StudySpec(controller='p', plant='first_order', sampling='sampled', step=0.001,
-                                           saturation=0.0, axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
-                                           samples=samples, seed=2),
-        'p_reduced_radius': StudySpec(controller='p', plant='reduced', axes=[ax('plant_gain=0.2:3.0'),
-                                      ax('time_constant=0.02:0.6')], grid=grid, nominal={'delay': 0.37}),
+        'p_first_order_continuous': StudySpec(
+            controller='p',
+            plant='first_order',
+            sampling='continuous',
+            step=0.002,
+            saturation=0.0,
+            axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
+            samples=samples,
+            seed=1,
+        ),
+        'p_first_order_sampled': StudySpec(
+            controller='p',
+            plant='first_order',
+            sampling='sampled',
+            step=0.001,
+            saturation=0.0,
+            axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
+            samples=samples,
+            seed=2,
+        ),
+        'p_reduced_radius': StudySpec(
+            controller='p',
+            plant='reduced',
+            axes=[ax('plant_gain=0.2:3.0'), ax('time_constant=0.02:0.6')],
+            grid=grid,
+            nominal={'delay': 0.37},
+        ),
         # a close-up of the nominal point, so that many samples lie inside the radius ball
-        'p_reduced_ball': StudySpec(controller='p', plant='reduced', axes=[ax('plant_gain=0.85:1.05'),
-                                    ax('time_constant=0.118:0.143')], grid=grid, nominal={'delay': 0.37}),
+        'p_reduced_ball': StudySpec(
+            controller='p',
+            plant='reduced',
+            axes=[ax('plant_gain=0.85:1.05'), ax('time_constant=0.118:0.143')],
+            grid=grid,
+            nominal={'delay': 0.37},
+        ),
     }
     for plant in ('reduced', 'black_box'):
         for name, second in (('gain', 'plant_gain=0.3:3.0'), ('payload', 'payload=0:0.4')):
             # The payload maps also show the two controllers that reject a payload (PIV, L1).
             kinds = ('pv', 'pv_mrac', 'piv', 'l1') if name == 'payload' else ('pv', 'pv_mrac')
             for kind in kinds:
-                out[f'{kind}_{plant}_delay_{name}'] = StudySpec(controller=kind, plant=plant,
-                                                                axes=[ax('delay=0:1.0'), ax(second)], grid=grid)
+                out[f'{kind}_{plant}_delay_{name}'] = StudySpec(
+                    controller=kind, plant=plant, axes=[ax('delay=0:1.0'), ax(second)], grid=grid
+                )
     return out
 
 
@@ -57,12 +82,19 @@ def compare(a, b) -> dict:
     def verdict(x, y):
         return 'equal' if x == y else ('PV-MRAC larger' if y > x else 'PV-MRAC smaller')
 
-    return {'samples': n, 'pv_stable': int(sa.sum()), 'pv_mrac_stable': int(sb.sum()),
-            'stable_only_pv': int((sa & ~sb).sum()), 'stable_only_pv_mrac': int((sb & ~sa).sum()),
-            'stable_region': verdict(sa.sum(), sb.sum()),
-            'pv_meets_spec': int(ma.sum()), 'pv_mrac_meets_spec': int(mb.sum()),
-            'spec_only_pv': int((ma & ~mb).sum()), 'spec_only_pv_mrac': int((mb & ~ma).sum()),
-            'spec_region': verdict(ma.sum(), mb.sum())}
+    return {
+        'samples': n,
+        'pv_stable': int(sa.sum()),
+        'pv_mrac_stable': int(sb.sum()),
+        'stable_only_pv': int((sa & ~sb).sum()),
+        'stable_only_pv_mrac': int((sb & ~sa).sum()),
+        'stable_region': verdict(sa.sum(), sb.sum()),
+        'pv_meets_spec': int(ma.sum()),
+        'pv_mrac_meets_spec': int(mb.sum()),
+        'spec_only_pv': int((ma & ~mb).sum()),
+        'spec_only_pv_mrac': int((mb & ~ma).sum()),
+        'spec_region': verdict(ma.sum(), mb.sum()),
+    }
 
 
 def main(argv=None) -> int:
@@ -87,15 +119,33 @@ def main(argv=None) -> int:
             fig = engine.run_study(spec, store, client=client, progress=False)
             table = tables[name] = store.table()
             values = {a.name: np.asarray(table.column(a.name).to_numpy(), float) for a in spec.axes}
-            s = {**plotting.region_fractions(table), 'samples_per_s': fig['samples_per_s'], 'workers': fig['workers'],
-                 'wall_s': time.perf_counter() - t0, 'analytic': analytic_summary(spec, table),
-                 'stability_radius': boundaries.radius_check(spec, values, table.column('stable').to_pylist())}
+            s = {
+                **plotting.region_fractions(table),
+                'samples_per_s': fig['samples_per_s'],
+                'workers': fig['workers'],
+                'wall_s': time.perf_counter() - t0,
+                'analytic': analytic_summary(spec, table),
+                'stability_radius': boundaries.radius_check(spec, values, table.column('stable').to_pylist()),
+            }
             s.update(plotting.plot_map(spec, table, out_dir / f'{name}.png', title=name.replace('_', ' ')))
             summary[name] = s
-            print(name, json.dumps(jsonio.to_jsonable({k: s[k] for k in ('samples', 'stable_fraction', 'spec_fraction',
-                                                                         'analytic', 'stability_radius')})), flush=True)
-    pairs = {f'{plant}_delay_{axis}': (f'pv_{plant}_delay_{axis}', f'pv_mrac_{plant}_delay_{axis}')
-             for plant in ('reduced', 'black_box') for axis in ('gain', 'payload')}
+            print(
+                name,
+                json.dumps(
+                    jsonio.to_jsonable(
+                        {
+                            k: s[k]
+                            for k in ('samples', 'stable_fraction', 'spec_fraction', 'analytic', 'stability_radius')
+                        }
+                    )
+                ),
+                flush=True,
+            )
+    pairs = {
+        f'{plant}_delay_{axis}': (f'pv_{plant}_delay_{axis}', f'pv_mrac_{plant}_delay_{axis}')
+        for plant in ('reduced', 'black_box')
+        for axis in ('gain', 'payload')
+    }
     comparison = summary.setdefault('pv_vs_pv_mrac', {})
     comparison.update({k: compare(tables[a], tables[b]) for k, (a, b) in pairs.items() if a in tables and b in tables})
     print(json.dumps(comparison, indent=1))

@@ -9,9 +9,17 @@ import numpy as np
 from . import boundaries
 from .study import StudySpec
 
-LABELS = {'delay': 'delay T_d [s]', 'plant_gain': 'plant gain K_g', 'time_constant': 'time constant τ [s]',
-          'payload': 'payload [kg]', 'noise_std': 'noise σ [m]', 'kp': 'K_p', 'kv': 'K_v', 'kd': 'K_d',
-          'gamma': 'γ'}
+LABELS = {
+    'delay': 'delay T_d [s]',
+    'plant_gain': 'plant gain K_g',
+    'time_constant': 'time constant τ [s]',
+    'payload': 'payload [kg]',
+    'noise_std': 'noise σ [m]',
+    'kp': 'K_p',
+    'kv': 'K_v',
+    'kd': 'K_d',
+    'gamma': 'γ',
+}
 
 
 def _plane(spec: StudySpec, n: int):
@@ -23,6 +31,7 @@ def _plane(spec: StudySpec, n: int):
 def plot_map(spec: StudySpec, table, path, title: str = '') -> dict:
     """Draw the map to ``path`` (PNG); returns what was overlaid."""
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
@@ -35,10 +44,14 @@ def plot_map(spec: StudySpec, table, path, title: str = '') -> dict:
     meets = np.asarray(table.column('meets_spec').to_pylist(), bool)
     fig, ax = plt.subplots(figsize=(6.4, 5.0))
     size = max(2.0, min(30.0, 12000.0 / max(1, len(x))))
-    for mask, colour, label in ((~stable, '#d62728', 'unstable'), (stable & ~meets, '#ff7f0e', 'stable, misses spec'),
-                                (meets, '#2ca02c', 'meets spec')):
-        ax.scatter(x[mask], y[mask], s=size, c=colour, marker='s', linewidths=0,
-                   label=f'{label} ({100 * mask.mean():.1f} %)')
+    for mask, colour, label in (
+        (~stable, '#d62728', 'unstable'),
+        (stable & ~meets, '#ff7f0e', 'stable, misses spec'),
+        (meets, '#2ca02c', 'meets spec'),
+    ):
+        ax.scatter(
+            x[mask], y[mask], s=size, c=colour, marker='s', linewidths=0, label=f'{label} ({100 * mask.mean():.1f} %)'
+        )
     overlaid = []
     _, _, xs, ys = _plane(spec, 48)
     X, Y = np.meshgrid(xs, ys)
@@ -52,8 +65,9 @@ def plot_map(spec: StudySpec, table, path, title: str = '') -> dict:
         _, _, xc, yc = _plane(spec, 22)
         Xc, Yc = np.meshgrid(xc, yc)
         cpts = {ax_x.name: Xc.ravel(), ax_y.name: Yc.ravel()}
-        alpha = np.array([boundaries.spectral_abscissa(boundaries.dde_system(spec, cpts, i))
-                          for i in range(Xc.size)]).reshape(Xc.shape)
+        alpha = np.array(
+            [boundaries.spectral_abscissa(boundaries.dde_system(spec, cpts, i)) for i in range(Xc.size)]
+        ).reshape(Xc.shape)
         alpha = np.where(np.isfinite(alpha), alpha, 10.0)
         if np.nanmin(alpha) < 0 < np.nanmax(alpha):
             ax.contour(Xc, Yc, alpha, levels=[0.0], colors='k', linewidths=1.5, linestyles='--')
@@ -97,6 +111,10 @@ def region_fractions(table, mask=None) -> dict:
     if mask is not None:
         stable, meets = stable[mask], meets[mask]
     n = len(stable)
-    return {'samples': n, 'stable': int(stable.sum()), 'meets_spec': int(meets.sum()),
-            'stable_fraction': float(stable.mean()) if n else math.nan,
-            'spec_fraction': float(meets.mean()) if n else math.nan}
+    return {
+        'samples': n,
+        'stable': int(stable.sum()),
+        'meets_spec': int(meets.sum()),
+        'stable_fraction': float(stable.mean()) if n else math.nan,
+        'spec_fraction': float(meets.mean()) if n else math.nan,
+    }

@@ -47,17 +47,21 @@ class ResultStore:
         self.path = Path(path)
         self.format = _format(self.path)
         self.study = {'fingerprint': fingerprint, 'spec': study}
-        self.task_sizes = task_sizes          # task id → number of samples
+        self.task_sizes = task_sizes  # task id → number of samples
         self.done: set[int] = set()
         self.parts = self.path.with_name(self.path.name + '.parts')
-        self.meta = (self.parts / 'study.json' if self.format == 'parquet'
-                     else self.path.with_name(self.path.name + '.study.json'))
+        self.meta = (
+            self.parts / 'study.json'
+            if self.format == 'parquet'
+            else self.path.with_name(self.path.name + '.study.json')
+        )
         if resume:
             self._reopen()
         else:
             if self.path.exists() or self.parts.exists():
-                raise ValueError(f'{self.path} (or its partial state) exists: pass --resume to complete it, '
-                                 f'or remove it')
+                raise ValueError(
+                    f'{self.path} (or its partial state) exists: pass --resume to complete it, or remove it'
+                )
             self._start()
 
     # -- state -----------------------------------------------------------------------------------
@@ -75,8 +79,10 @@ class ResultStore:
 
     def _check_meta(self, found: dict, where):
         if found.get('fingerprint') != self.study['fingerprint']:
-            raise ValueError(f'{where} belongs to a different study (other arguments or seed); '
-                             f'remove it or rerun the original command')
+            raise ValueError(
+                f'{where} belongs to a different study (other arguments or seed); '
+                f'remove it or rerun the original command'
+            )
 
     def _reopen(self):
         if self.format == 'parquet' and self.path.exists() and not self.parts.exists():
@@ -156,7 +162,7 @@ def _read_csv(path: Path):
     data = path.read_bytes()
     if b'\n' not in data:
         return None
-    data = data[:data.rfind(b'\n') + 1]
+    data = data[: data.rfind(b'\n') + 1]
     try:
         return pacsv.read_csv(pa.BufferReader(data))
     except pa.ArrowInvalid:

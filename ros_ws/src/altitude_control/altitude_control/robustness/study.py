@@ -30,11 +30,21 @@ from quad_sim.altitude_plants import ARDRONE_LOOP_DELAY, ARDRONE_SAMPLE_TIME, NO
 from .. import controllers
 
 #: Plants of the study (the names of ``altitude_design``) → the batch engine's plant.
-PLANTS = {'first_order': 'first_order', 'reduced': 'reduced2', 'black_box': 'black_box',
-          'white_box': 'double_integrator', 'nonlinear': 'nonlinear'}
+PLANTS = {
+    'first_order': 'first_order',
+    'reduced': 'reduced2',
+    'black_box': 'black_box',
+    'white_box': 'double_integrator',
+    'nonlinear': 'nonlinear',
+}
 #: Plant parameters that can be varied, with their nominal values.
-PLANT_AXES = {'delay': ARDRONE_LOOP_DELAY, 'plant_gain': NOMINAL_KG, 'time_constant': NOMINAL_TAU,
-              'payload': 0.0, 'noise_std': 0.0}
+PLANT_AXES = {
+    'delay': ARDRONE_LOOP_DELAY,
+    'plant_gain': NOMINAL_KG,
+    'time_constant': NOMINAL_TAU,
+    'payload': 0.0,
+    'noise_std': 0.0,
+}
 #: Controller gains that can be varied (each maps to the node parameter ``<controller>.<name>``).
 GAIN_AXES = ('kp', 'kv', 'kd', 'ki', 'gamma')
 SAMPLINGS = ('continuous', 'sampled')
@@ -85,23 +95,24 @@ def parse_spec_text(text: str) -> dict:
 @dataclass
 class StudySpec:
     """One study (see the module docstring); every field is plain data."""
+
     controller: str = 'pv'
     plant: str = 'reduced'
-    axes: list = field(default_factory=list)            # [Axis]
+    axes: list = field(default_factory=list)  # [Axis]
     grid: int | None = None
     samples: int | None = None
     design: str = 'lhs'
     seed: int = 0
     sampling: str = 'sampled'
     sample_time: float = ARDRONE_SAMPLE_TIME
-    step: float | None = None                            # integration step [s]; None: by sampling
-    saturation: float = 1.0                              # ±limit of the command; 0 = none
+    step: float | None = None  # integration step [s]; None: by sampling
+    saturation: float = 1.0  # ±limit of the command; 0 = none
     duration: float = 20.0
     setpoint: float = 1.0
-    spec_overshoot: float = 5.0                          # percent
-    spec_settling: float = 4.0                           # s
-    nominal: dict = field(default_factory=dict)          # fixed plant values (PLANT_AXES names)
-    parameters: dict = field(default_factory=dict)       # node parameters (node_defaults names)
+    spec_overshoot: float = 5.0  # percent
+    spec_settling: float = 4.0  # s
+    nominal: dict = field(default_factory=dict)  # fixed plant values (PLANT_AXES names)
+    parameters: dict = field(default_factory=dict)  # node parameters (node_defaults names)
     task_size: int | None = None
 
     def __post_init__(self):
@@ -112,9 +123,11 @@ class StudySpec:
     def validate(self) -> None:
         """Raise ValueError (one line) on anything a worker could not run."""
         from ..node_defaults import PARAMETERS
+
         if self.controller not in controllers.CONTROLLER_TYPES:
-            raise ValueError(f'unknown controller {self.controller!r}; choose one of '
-                             f'{", ".join(controllers.CONTROLLER_TYPES)}')
+            raise ValueError(
+                f'unknown controller {self.controller!r}; choose one of {", ".join(controllers.CONTROLLER_TYPES)}'
+            )
         if self.plant not in PLANTS:
             raise ValueError(f'unknown plant {self.plant!r}; choose one of {", ".join(PLANTS)}')
         if self.sampling not in SAMPLINGS or self.design not in DESIGNS:
@@ -140,7 +153,7 @@ class StudySpec:
             raise ValueError('give exactly one of --grid N and --samples N')
         if self.grid is not None and not 1 <= self.grid <= 100000:
             raise ValueError('--grid must be a positive number of points per axis')
-        if self.samples is not None and not 1 <= self.samples <= 10 ** 9:
+        if self.samples is not None and not 1 <= self.samples <= 10**9:
             raise ValueError('--samples must be positive')
         for name in ('duration', 'sample_time'):
             if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
@@ -180,7 +193,7 @@ class StudySpec:
     def n_samples(self) -> int:
         if self.grid is not None:
             return self.grid ** len(self.axes)
-        assert self.samples is not None   # a study has a grid or a sample count
+        assert self.samples is not None  # a study has a grid or a sample count
         return self.samples
 
     @property
@@ -217,6 +230,7 @@ class StudySpec:
         """Node parameters of the controller (node_defaults names): defaults, the study's gains,
         the sample time of the sampling mode and the saturation."""
         from ..node_defaults import DEFAULTS
+
         p = dict(DEFAULTS, **self.parameters)
         p['controller'] = self.controller
         p['sample_time'] = self.control_period

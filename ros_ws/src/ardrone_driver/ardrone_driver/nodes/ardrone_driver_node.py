@@ -52,41 +52,81 @@ LIMITS = {
     'altitude_min': ('control:altitude_min', 1000.0, int),
 }
 FLOAT32_MAX = 3.4e38
-RECORD_DATE_FORMAT = '%Y%m%d_%H%M%S'   # the SDK's ARDRONE_FILE_DATE_FORMAT
+RECORD_DATE_FORMAT = '%Y%m%d_%H%M%S'  # the SDK's ARDRONE_FILE_DATE_FORMAT
 
 SPEC = NodeSpec(
-    executable='ardrone_driver_node', node_name='ardrone_driver',
+    executable='ardrone_driver_node',
+    node_name='ardrone_driver',
     description='The Parrot AR.Drone 2.0 over AT commands and navdata (UDP), with ardrone_autonomy\'s topics, '
-                'services and parameters; quad_sim_node is its drop-in (robot_common.ardrone_interface).',
-    parameters=iface.SHARED_PARAMETERS + (
+    'services and parameters; quad_sim_node is its drop-in (robot_common.ardrone_interface).',
+    parameters=iface.SHARED_PARAMETERS
+    + (
         ParamSpec('drone_ip', '192.168.1.1', 'IPv4 address of the drone', read_only=True),
         ParamSpec('at_port', 5556, 'drone UDP port for AT commands', low=1, high=65535, read_only=True),
         ParamSpec('navdata_port', 5554, 'drone UDP port for navdata', low=1, high=65535, read_only=True),
-        ParamSpec('navdata_options', 0, 'full-mode option mask (bit n = tag n); 0 = keep the drone default',
-                  low=0, high=2**28 - 1, read_only=True),
-        ParamSpec('realtime_navdata', True, 'publish each navdata packet on receipt (false: at looprate)',
-                  read_only=True),
-        ParamSpec('looprate', 50.0, "publication rate when realtime_navdata is false (ardrone_autonomy's)",
-                  low=1.0, high=500.0, unit='Hz', read_only=True),
+        ParamSpec(
+            'navdata_options',
+            0,
+            'full-mode option mask (bit n = tag n); 0 = keep the drone default',
+            low=0,
+            high=2**28 - 1,
+            read_only=True,
+        ),
+        ParamSpec(
+            'realtime_navdata', True, 'publish each navdata packet on receipt (false: at looprate)', read_only=True
+        ),
+        ParamSpec(
+            'looprate',
+            50.0,
+            "publication rate when realtime_navdata is false (ardrone_autonomy's)",
+            low=1.0,
+            high=500.0,
+            unit='Hz',
+            read_only=True,
+        ),
         ParamSpec('command_period', 0.03, 'AT command period', low=0.005, high=1.0, unit='s', read_only=True),
-        ParamSpec('navdata_timeout', 0.5, 'no navdata for this long = link lost: hover, re-trigger', low=0.05,
-                  high=10.0, unit='s', read_only=True),
-        ParamSpec('takeoff_timeout', 5.0, 'a take-off the drone does not report airborne within this is withdrawn',
-                  low=0.5, high=60.0, unit='s', read_only=True),
+        ParamSpec(
+            'navdata_timeout',
+            0.5,
+            'no navdata for this long = link lost: hover, re-trigger',
+            low=0.05,
+            high=10.0,
+            unit='s',
+            read_only=True,
+        ),
+        ParamSpec(
+            'takeoff_timeout',
+            5.0,
+            'a take-off the drone does not report airborne within this is withdrawn',
+            low=0.5,
+            high=60.0,
+            unit='s',
+            read_only=True,
+        ),
         ParamSpec('outdoor', False, 'outdoor flight (hull and limits)', read_only=True),
-        ParamSpec('config_ids', '', 'session,profile,application ids (8 hex digits each) sent before each '
-                  'CONFIG; empty = none', read_only=True),
-        ParamSpec('diagnostics_period', 1.0, '/diagnostics publication period', low=0.05, high=60.0, unit='s',
-                  read_only=True),
+        ParamSpec(
+            'config_ids',
+            '',
+            'session,profile,application ids (8 hex digits each) sent before each CONFIG; empty = none',
+            read_only=True,
+        ),
+        ParamSpec(
+            'diagnostics_period', 1.0, '/diagnostics publication period', low=0.05, high=60.0, unit='s', read_only=True
+        ),
         ParamSpec('land_on_shutdown', True, 'send land at shutdown when flying'),
     ),
-    topics=iface.TOPICS + iface.SERVICES)
+    topics=iface.TOPICS + iface.SERVICES,
+)
 
 
 def state_message(state, commands_received: int, last_command, stamp, frame_id: str) -> FlightStateMsg:
     """The ``state`` message: the FlightState enum value is the message constant (one mapping)."""
-    msg = FlightStateMsg(state=int(state), label=state.label, commands_received=int(commands_received),
-                         last_command=last_command.value if last_command is not None else '')
+    msg = FlightStateMsg(
+        state=int(state),
+        label=state.label,
+        commands_received=int(commands_received),
+        last_command=last_command.value if last_command is not None else '',
+    )
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     return msg
 
@@ -104,6 +144,7 @@ def navdata_message(fields: dict, stamp, frame_id: str) -> NavdataMsg:
 
 def guarded(method):
     """Run a callback so that an exception is logged and counted instead of ending the node."""
+
     @functools.wraps(method)
     def wrapper(self, *args, **kwargs):
         try:
@@ -112,9 +153,11 @@ def guarded(method):
             self.callback_errors += 1
             where = traceback.extract_tb(exc.__traceback__)[-1]
             self.get_logger().error(
-                f'{method.__name__}: {type(exc).__name__}: {exc} ({where.filename}:{where.lineno}); '
-                'callback skipped', throttle_duration_sec=1.0)
+                f'{method.__name__}: {type(exc).__name__}: {exc} ({where.filename}:{where.lineno}); callback skipped',
+                throttle_duration_sec=1.0,
+            )
             return None
+
     return wrapper
 
 
@@ -143,17 +186,29 @@ class ArdroneDriverNode(Node):
         self.sonar_fov = shared['sonar_field_of_view']
         config_ids = tuple(i.strip() for i in ids.split(',')) if ids.strip() else ()
         self.link_config = LinkConfig(
-            drone_ip=p['drone_ip'], at_port=p['at_port'], navdata_port=p['navdata_port'],
-            navdata_demo=p['navdata_demo'], navdata_options=p['navdata_options'],
-            command_period=p['command_period'], navdata_timeout=p['navdata_timeout'],
-            control_vz_max=limits.control_vz_max, euler_angle_max=limits.euler_angle_max,
-            control_yaw=limits.control_yaw, altitude_max=altitude_max, altitude_min=altitude_min,
-            outdoor=p['outdoor'], config_ids=config_ids)
+            drone_ip=p['drone_ip'],
+            at_port=p['at_port'],
+            navdata_port=p['navdata_port'],
+            navdata_demo=p['navdata_demo'],
+            navdata_options=p['navdata_options'],
+            command_period=p['command_period'],
+            navdata_timeout=p['navdata_timeout'],
+            control_vz_max=limits.control_vz_max,
+            euler_angle_max=limits.euler_angle_max,
+            control_yaw=limits.control_yaw,
+            altitude_max=altitude_max,
+            altitude_min=altitude_min,
+            outdoor=p['outdoor'],
+            config_ids=config_ids,
+        )
         self.link = ArdroneLink(self.link_config)  # validates (one-line ValueError)
         self.driver = ArdroneDriver(
-            self.link, DriverSettings(cmd_vel_timeout=cmd_vel_timeout, takeoff_timeout=takeoff_timeout,
-                                      cmd_vel_units=shared['cmd_vel_units']),
-            self._limits())
+            self.link,
+            DriverSettings(
+                cmd_vel_timeout=cmd_vel_timeout, takeoff_timeout=takeoff_timeout, cmd_vel_units=shared['cmd_vel_units']
+            ),
+            self._limits(),
+        )
 
         # every topic and service of the pair's one table (robot_common.ardrone_interface)
         pubs = create_endpoints(self, iface.TOPICS + iface.SERVICES)  # _on_<topic>, _srv_<service>
@@ -177,7 +232,8 @@ class ArdroneDriverNode(Node):
         self._publish_state(iface.FlightState.UNKNOWN)  # latched: a subscriber learns there is no drone yet
         self.get_logger().info(
             f'ardrone_driver ready: drone {p["drone_ip"]} at={p["at_port"]} navdata={p["navdata_port"]} '
-            f'({"demo" if p["navdata_demo"] else "full"} navdata)')
+            f'({"demo" if p["navdata_demo"] else "full"} navdata)'
+        )
 
     def _limits(self) -> TelemetryLimits:
         return TelemetryLimits(max_altitude=max(float(self.sonar_max), self.link_config.altitude_max + 1.0))
@@ -227,14 +283,14 @@ class ArdroneDriverNode(Node):
 
     @guarded
     def _srv_setledanimation(self, req, resp):
-        resp.result = self._refusal('setledanimation',
-                                    self.driver.request_led_animation(req.type, req.freq, req.duration))
+        resp.result = self._refusal(
+            'setledanimation', self.driver.request_led_animation(req.type, req.freq, req.duration)
+        )
         return resp
 
     @guarded
     def _srv_setflightanimation(self, req, resp):
-        resp.result = self._refusal('setflightanimation',
-                                    self.driver.request_flight_animation(req.type, req.duration))
+        resp.result = self._refusal('setflightanimation', self.driver.request_flight_animation(req.type, req.duration))
         return resp
 
     @guarded
@@ -299,8 +355,9 @@ class ArdroneDriverNode(Node):
                 self.driver.settings = replace(self.driver.settings, cmd_vel_timeout=float(param.value))
             elif param.name == 'cmd_vel_units':
                 if param.value not in iface.CMD_VEL_UNITS:
-                    return SetParametersResult(successful=False,
-                                               reason=f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}')
+                    return SetParametersResult(
+                        successful=False, reason=f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}'
+                    )
                 self.driver.settings = replace(self.driver.settings, cmd_vel_units=param.value)
             elif param.name == 'land_on_shutdown':
                 self.land_on_shutdown = bool(param.value)
@@ -351,8 +408,15 @@ class ArdroneDriverNode(Node):
         state = self.last_state if state is None else state
         if state is None:
             state = iface.FlightState.UNKNOWN
-        self.state_pub.publish(state_message(state, self.driver.commands_received, self.driver.last_command,
-                                             self.get_clock().now().to_msg(), self.base_frame))
+        self.state_pub.publish(
+            state_message(
+                state,
+                self.driver.commands_received,
+                self.driver.last_command,
+                self.get_clock().now().to_msg(),
+                self.base_frame,
+            )
+        )
 
     def _publish(self, sample):
         tel = sample.telemetry
@@ -419,8 +483,9 @@ class ArdroneDriverNode(Node):
     def _publish_diagnostics(self):
         level, message, values = self.driver.diagnostics(time.monotonic())
         values['callback_errors'] = self.callback_errors
-        status = DiagnosticStatus(name='ardrone_driver: link', hardware_id=self.link_config.drone_ip,
-                                  level=LEVELS[level], message=message)
+        status = DiagnosticStatus(
+            name='ardrone_driver: link', hardware_id=self.link_config.drone_ip, level=LEVELS[level], message=message
+        )
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()

@@ -80,54 +80,107 @@ def _gain_spec(name: str, default: Any) -> ParamSpec:
     return ParamSpec(name, float(default), description, low=low, high=high)
 
 
-ROBOT_PARAMETERS = tuple(ParamSpec(name, value, f'robot hardware constant {name} (x80sv.yaml)', read_only=True)
-                         for name, value in robot_parameters(load_robot_config()).items())
+ROBOT_PARAMETERS = tuple(
+    ParamSpec(name, value, f'robot hardware constant {name} (x80sv.yaml)', read_only=True)
+    for name, value in robot_parameters(load_robot_config()).items()
+)
 GAIN_PARAMETERS = tuple(_gain_spec(f.name, f.default) for f in fields(NavParams))
 NODE_PARAMETERS = (
     ParamSpec('control_rate', 20.0, 'navigator update rate', low=1.0, high=200.0, unit='Hz', read_only=True),
     ParamSpec('odom_timeout', 0.5, 'stop when no odom for this long', low=0.01, high=60.0, unit='s'),
-    ParamSpec('sensor_timeout', 1.0, 'stop when no range reading for this long; a single sensor older than '
-              'this counts as invalid', low=0.01, high=60.0, unit='s'),
+    ParamSpec(
+        'sensor_timeout',
+        1.0,
+        'stop when no range reading for this long; a single sensor older than this counts as invalid',
+        low=0.01,
+        high=60.0,
+        unit='s',
+    ),
     ParamSpec('stamped', False, 'publish cmd_vel as geometry_msgs/TwistStamped', read_only=True),
-    ParamSpec('odom_frame', 'odom', 'frame of odometry, of the goals it drives to and of path/goal '
-              '(frame_prefix is prepended)', read_only=True),
-    ParamSpec('base_frame', 'base_link', 'robot body frame (TwistStamped header; frame_prefix is prepended)',
-              read_only=True),
-    ParamSpec('frame_prefix', '', 'prepended verbatim to odom_frame and base_frame, as the robot nodes do '
-              '(e.g. "x80sv/")', read_only=True),
+    ParamSpec(
+        'odom_frame',
+        'odom',
+        'frame of odometry, of the goals it drives to and of path/goal (frame_prefix is prepended)',
+        read_only=True,
+    ),
+    ParamSpec(
+        'base_frame', 'base_link', 'robot body frame (TwistStamped header; frame_prefix is prepended)', read_only=True
+    ),
+    ParamSpec(
+        'frame_prefix',
+        '',
+        'prepended verbatim to odom_frame and base_frame, as the robot nodes do (e.g. "x80sv/")',
+        read_only=True,
+    ),
     ParamSpec('feedback_rate', 4.0, 'navigate_to_pose feedback rate', low=0.1, high=50.0, unit='Hz', read_only=True),
-    ParamSpec('path_resolution', 0.05, 'nav_fsm/path keeps a pose once the robot moved this far (or turned '
-              'by 0.2 rad) since the last kept one', low=0.001, high=10.0, unit='m'),
-    ParamSpec('path_max_poses', 2000, 'nav_fsm/path holds at most this many poses (the oldest are dropped)',
-              low=2, high=100000),
-    ParamSpec('tf_cache_time', 10.0, 'seconds of /tf history kept for goal transforms', low=0.5, high=600.0,
-              unit='s', read_only=True),
+    ParamSpec(
+        'path_resolution',
+        0.05,
+        'nav_fsm/path keeps a pose once the robot moved this far (or turned by 0.2 rad) since the last kept one',
+        low=0.001,
+        high=10.0,
+        unit='m',
+    ),
+    ParamSpec(
+        'path_max_poses',
+        2000,
+        'nav_fsm/path holds at most this many poses (the oldest are dropped)',
+        low=2,
+        high=100000,
+    ),
+    ParamSpec(
+        'tf_cache_time',
+        10.0,
+        'seconds of /tf history kept for goal transforms',
+        low=0.5,
+        high=600.0,
+        unit='s',
+        read_only=True,
+    ),
 )
-PATH_TURN = 0.2    # rad: a turn on the spot this large also adds a path pose
+PATH_TURN = 0.2  # rad: a turn on the spot this large also adds a path pose
 
 SPEC = NodeSpec(
-    executable='nav_fsm_node', node_name='nav_fsm',
+    executable='nav_fsm_node',
+    node_name='nav_fsm',
     description='go-to-goal / avoid-obstacle / follow-wall navigation of the X80SV (the dissertation, '
-                'Figure 3.12), with a navigate_to_pose action',
+    'Figure 3.12), with a navigate_to_pose action',
     parameters=ROBOT_PARAMETERS + GAIN_PARAMETERS + NODE_PARAMETERS,
     topics=(
         TopicSpec('odom', 'nav_msgs/msg/Odometry', 'sub', 'sensor', 'wheel odometry'),
-        *(TopicSpec(f'{group}_{i}', 'sensor_msgs/msg/Range', 'sub', 'sensor', f'{group} range reading')
-          for group, count in (('ir', 7), ('sonar', 3)) for i in range(count)),
+        *(
+            TopicSpec(f'{group}_{i}', 'sensor_msgs/msg/Range', 'sub', 'sensor', f'{group} range reading')
+            for group, count in (('ir', 7), ('sonar', 3))
+            for i in range(count)
+        ),
         TopicSpec('goal_pose', 'geometry_msgs/msg/PoseStamped', 'sub', 'reliable', 'a goal (pre-empts the current)'),
         TopicSpec('/tf', 'tf2_msgs/msg/TFMessage', 'sub', 'tf', 'transforms for goals in other frames'),
         TopicSpec('/tf_static', 'tf2_msgs/msg/TFMessage', 'sub', 'tf_static', 'fixed transforms'),
-        TopicSpec('cmd_vel', 'geometry_msgs/msg/Twist', 'pub', 'reliable',
-                  'velocity command (TwistStamped with stamped:=true)'),
-        TopicSpec('nav_fsm/mode', 'adaptive_nav_interfaces/msg/NavMode', 'pub', 'state',
-                  'mode of the automaton, on every change'),
+        TopicSpec(
+            'cmd_vel',
+            'geometry_msgs/msg/Twist',
+            'pub',
+            'reliable',
+            'velocity command (TwistStamped with stamped:=true)',
+        ),
+        TopicSpec(
+            'nav_fsm/mode',
+            'adaptive_nav_interfaces/msg/NavMode',
+            'pub',
+            'state',
+            'mode of the automaton, on every change',
+        ),
         TopicSpec('nav_fsm/goal', 'geometry_msgs/msg/PoseStamped', 'pub', 'state', 'active goal, odometry frame'),
         TopicSpec('nav_fsm/path', 'nav_msgs/msg/Path', 'pub', 'state', 'driven path (decimated, bounded)'),
-        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable',
-                  'navigation status, 1 Hz'),
-        TopicSpec('navigate_to_pose', 'adaptive_nav_interfaces/action/NavigateToPose', 'action',
-                  description='drive to a pose with feedback, result and cancel'),
-    ))
+        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'navigation status, 1 Hz'),
+        TopicSpec(
+            'navigate_to_pose',
+            'adaptive_nav_interfaces/action/NavigateToPose',
+            'action',
+            description='drive to a pose with feedback, result and cancel',
+        ),
+    ),
+)
 
 
 def _duration(seconds: float) -> Duration:
@@ -171,7 +224,8 @@ class NavFsmNode(Node):
         self.pose = None
         self.odom_time = None
         self.ranges: dict[str, tuple[float, float | None]] = {
-            spec.frame_id: (math.nan, None) for spec in self.config.sensors}
+            spec.frame_id: (math.nan, None) for spec in self.config.sensors
+        }
         self.last_range_time = None
         self.goals_received = 0
         self.goals_rejected = 0
@@ -181,7 +235,7 @@ class NavFsmNode(Node):
         self.last_output = None
         self.action_goal: ActionGoal | None = None
         self.action_results = {'succeeded': 0, 'aborted': 0, 'canceled': 0}
-        self._pending_results: dict[bytes, tuple[str, Any]] = {}   # goal id -> (outcome, result) to execute
+        self._pending_results: dict[bytes, tuple[str, Any]] = {}  # goal id -> (outcome, result) to execute
         self.path = Path()
         self.path.header.frame_id = self.odom_frame
         self.path_changed = False
@@ -197,14 +251,22 @@ class NavFsmNode(Node):
         self.create_subscription(Odometry, 'odom', self._on_odom, profile('sensor'))
         for group, specs in (('ir', self.config.ir_sensors), ('sonar', self.config.sonar_sensors)):
             for index, spec in enumerate(specs):
-                self.create_subscription(Range, f'{group}_{index}',
-                                         lambda msg, frame=spec.frame_id: self._on_range(frame, msg),  # type: ignore[misc]
-                                         profile('sensor'))
+                self.create_subscription(
+                    Range,
+                    f'{group}_{index}',
+                    lambda msg, frame=spec.frame_id: self._on_range(frame, msg),  # type: ignore[misc]
+                    profile('sensor'),
+                )
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, profile('reliable'))
         self.action_server = ActionServer(
-            self, NavigateToPose, 'navigate_to_pose', execute_callback=self._finished_result,
-            goal_callback=lambda _goal: GoalResponse.ACCEPT, handle_accepted_callback=self._on_action_goal,
-            cancel_callback=self._on_cancel)
+            self,
+            NavigateToPose,
+            'navigate_to_pose',
+            execute_callback=self._finished_result,
+            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            handle_accepted_callback=self._on_action_goal,
+            cancel_callback=self._on_cancel,
+        )
         self.create_timer(1.0 / rate, self._on_timer)
         # The data watchdog and the status run on steady time: under use_sim_time a simulator that
         # dies also stops /clock, and ROS-time timers with it.
@@ -214,7 +276,8 @@ class NavFsmNode(Node):
         self._publish_mode(self.navigator.mode)
         self.get_logger().info(
             f'nav_fsm ready: tracking={self.params.tracking}, cruise_speed={self.params.cruise_speed} m/s, '
-            f'{len(self.config.sensors)} range sensors, control_rate={rate} Hz, frame {self.odom_frame}')
+            f'{len(self.config.sensors)} range sensors, control_rate={rate} Hz, frame {self.odom_frame}'
+        )
 
     # ------------------------------------------------------------------ helpers
     def _now(self) -> float:
@@ -244,7 +307,7 @@ class NavFsmNode(Node):
         msg.header.frame_id = self.base_frame
         self.mode_pub.publish(msg)
         text = f'mode {mode.value}' + (f' ({reason})' if reason else '')
-        if mode == Mode.UNREACHABLE:     # one call site per severity (rclpy refuses a change)
+        if mode == Mode.UNREACHABLE:  # one call site per severity (rclpy refuses a change)
             self.get_logger().error(text)
         else:
             self.get_logger().info(text)
@@ -276,8 +339,9 @@ class NavFsmNode(Node):
         p, q = msg.pose.position, msg.pose.orientation
         numbers = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
         if not all(math.isfinite(v) for v in numbers):
-            raise ValueError(f'goal is not finite: position ({p.x}, {p.y}, {p.z}), orientation '
-                             f'({q.x}, {q.y}, {q.z}, {q.w})')
+            raise ValueError(
+                f'goal is not finite: position ({p.x}, {p.y}, {p.z}), orientation ({q.x}, {q.y}, {q.z}, {q.w})'
+            )
         norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
         if norm < 1e-6:
             raise ValueError('goal orientation is a zero quaternion')
@@ -315,8 +379,10 @@ class NavFsmNode(Node):
         target.pose.orientation.z, target.pose.orientation.w = yaw_to_quaternion(goal[2])[2:]
         self.goal_pub.publish(target)
         via = '' if frame in ('', self.odom_frame) else f' (from frame {frame!r})'
-        self.get_logger().info(f'goal ({goal[0]:.3f}, {goal[1]:.3f}, {goal[2]:.3f}) from {source}{via}'
-                               + (' pre-empts the previous goal' if pre_empted else ''))
+        self.get_logger().info(
+            f'goal ({goal[0]:.3f}, {goal[1]:.3f}, {goal[2]:.3f}) from {source}{via}'
+            + (' pre-empts the previous goal' if pre_empted else '')
+        )
 
     # ------------------------------------------------------------------ the action
     def _on_action_goal(self, handle) -> None:
@@ -384,12 +450,13 @@ class NavFsmNode(Node):
             feedback.current_pose.header.stamp = self.get_clock().now().to_msg()
             feedback.current_pose.header.frame_id = self.odom_frame
             feedback.current_pose.pose.position.x, feedback.current_pose.pose.position.y = x, y
-            feedback.current_pose.pose.orientation.z, feedback.current_pose.pose.orientation.w = \
-                yaw_to_quaternion(yaw)[2:]
+            feedback.current_pose.pose.orientation.z, feedback.current_pose.pose.orientation.w = yaw_to_quaternion(yaw)[
+                2:
+            ]
             if self.navigator.goal is not None:
                 distance = math.hypot(self.navigator.goal[0] - x, self.navigator.goal[1] - y)
                 feedback.distance_remaining = distance
-                if self.params.cruise_speed > 0:   # at cruise speed on a straight line: a lower bound
+                if self.params.cruise_speed > 0:  # at cruise speed on a straight line: a lower bound
                     feedback.estimated_time_remaining = _duration(distance / self.params.cruise_speed)
         return feedback
 
@@ -397,7 +464,7 @@ class NavFsmNode(Node):
         run, self.action_goal = self.action_goal, None
         if run is not None:
             text = f'navigate_to_pose goal {outcome}: {reason or "at the goal"}'
-            if outcome == 'abort':       # one call site per severity (rclpy refuses a change)
+            if outcome == 'abort':  # one call site per severity (rclpy refuses a change)
                 self.get_logger().warning(text)
             else:
                 self.get_logger().info(text)
@@ -458,7 +525,7 @@ class NavFsmNode(Node):
         entry.pose.orientation.z, entry.pose.orientation.w = yaw_to_quaternion(pose[2])[2:]
         poses.append(entry)
         if len(poses) > self.path_max_poses:
-            del poses[:len(poses) - self.path_max_poses]
+            del poses[: len(poses) - self.path_max_poses]
         self.path.header.stamp = stamp
         self.path_changed = True
 
@@ -503,15 +570,17 @@ class NavFsmNode(Node):
             navigator.resume(now)
             self.get_logger().info('data back: resuming')
             self.stop_reason = ''
-        readings = {frame: (value if stamp is not None and steady_now - stamp <= self.sensor_timeout else math.nan)
-                    for frame, (value, stamp) in self.ranges.items()}
+        readings = {
+            frame: (value if stamp is not None and steady_now - stamp <= self.sensor_timeout else math.nan)
+            for frame, (value, stamp) in self.ranges.items()
+        }
         before = navigator.mode
         output = navigator.update(now, self.pose, readings)
         self.last_output = output
         if output.mode in MOVING_MODES:
             self._publish_cmd(output.v, output.omega)
         elif before in MOVING_MODES or output.switched:
-            self._publish_cmd(0.0, 0.0)       # once, on arrival or stop: leave the robot to others after
+            self._publish_cmd(0.0, 0.0)  # once, on arrival or stop: leave the robot to others after
         self._publish_mode(output.mode)
         self._settle_action()
 
@@ -526,20 +595,28 @@ class NavFsmNode(Node):
             level, message = DiagnosticStatus.ERROR, navigator.unreachable_reason
         elif mode == Mode.AVOID_OBSTACLE:
             level = DiagnosticStatus.WARN
-        status = DiagnosticStatus(level=level, name=f'{self.get_fully_qualified_name()}: navigation',
-                                  hardware_id=self.base_frame, message=message)
-        values = {'mode': mode.value, 'goal': '' if navigator.goal is None else
-                  ', '.join(f'{v:.3f}' for v in navigator.goal),
-                  'goal_frame': self.odom_frame,
-                  'action_goal_active': str(self.action_goal is not None).lower(),
-                  'mode_switches': navigator.automaton.switches,
-                  'last_transition': navigator.automaton.last_transition,
-                  'goals_received': self.goals_received, 'goals_rejected': self.goals_rejected,
-                  'last_goal_error': self.last_goal_error,
-                  'unreachable_reason': navigator.unreachable_reason,
-                  'loops_without_progress': navigator.loops_without_progress,
-                  'path_poses': len(self.path.poses), 'tf_frames': len(self.tf.frames),
-                  'tf_rejected': self.tf.rejected}
+        status = DiagnosticStatus(
+            level=level,
+            name=f'{self.get_fully_qualified_name()}: navigation',
+            hardware_id=self.base_frame,
+            message=message,
+        )
+        values = {
+            'mode': mode.value,
+            'goal': '' if navigator.goal is None else ', '.join(f'{v:.3f}' for v in navigator.goal),
+            'goal_frame': self.odom_frame,
+            'action_goal_active': str(self.action_goal is not None).lower(),
+            'mode_switches': navigator.automaton.switches,
+            'last_transition': navigator.automaton.last_transition,
+            'goals_received': self.goals_received,
+            'goals_rejected': self.goals_rejected,
+            'last_goal_error': self.last_goal_error,
+            'unreachable_reason': navigator.unreachable_reason,
+            'loops_without_progress': navigator.loops_without_progress,
+            'path_poses': len(self.path.poses),
+            'tf_frames': len(self.tf.frames),
+            'tf_rejected': self.tf.rejected,
+        }
         values.update({f'action_{k}': v for k, v in self.action_results.items()})
         if self.pose is not None and navigator.goal is not None:
             distance = math.hypot(navigator.goal[0] - self.pose[0], navigator.goal[1] - self.pose[1])
@@ -549,8 +626,14 @@ class NavFsmNode(Node):
             values['cmd_v'] = f'{self.last_output.v:.3f}'
             values['cmd_omega'] = f'{self.last_output.omega:.3f}'
         totals = navigator.memory.totals
-        values.update({'range_returns': totals.returns, 'range_no_return': totals.no_return,
-                       'range_too_close': totals.too_close, 'range_invalid': totals.invalid})
+        values.update(
+            {
+                'range_returns': totals.returns,
+                'range_no_return': totals.no_return,
+                'range_too_close': totals.too_close,
+                'range_invalid': totals.invalid,
+            }
+        )
         for name, seconds in sorted(navigator.time_in_mode.items()):
             values[f'time_in_{name}'] = f'{seconds:.2f}'
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]

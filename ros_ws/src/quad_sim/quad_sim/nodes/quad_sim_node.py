@@ -76,37 +76,74 @@ LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitud
 ARDRONE_SAMPLE_TIME = 0.065
 
 SPEC = NodeSpec(
-    executable='quad_sim_node', node_name='quad_sim',
+    executable='quad_sim_node',
+    node_name='quad_sim',
     description='The simulated AR.Drone 2.0 (12-state quadrotor or a linear altitude plant, onboard controller, '
-                'transport delay, payload), a drop-in for ardrone_driver_node (robot_common.ardrone_interface).',
-    parameters=iface.SHARED_PARAMETERS + (
+    'transport delay, payload), a drop-in for ardrone_driver_node (robot_common.ardrone_interface).',
+    parameters=iface.SHARED_PARAMETERS
+    + (
         ParamSpec('model', 'nonlinear', 'plant model', choices=MODELS, read_only=True),
         ParamSpec('preset', 'ardrone2', 'quadrotor parameter set', choices=tuple(sorted(PRESETS)), read_only=True),
-        ParamSpec('actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0,
-                  unit='s'),
-        ParamSpec('sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0,
-                  unit='s'),
-        ParamSpec('rate', 1.0 / ARDRONE_SAMPLE_TIME, 'sensor publication rate in simulated time', low=0.1,
-                  high=1000.0, unit='Hz', read_only=True),
-        ParamSpec('noise_std', 0.0, 'sonar altitude noise standard deviation', low=0.0, high=1.0, unit='m',
-                  read_only=True),
+        ParamSpec(
+            'actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
+        ),
+        ParamSpec(
+            'sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
+        ),
+        ParamSpec(
+            'rate',
+            1.0 / ARDRONE_SAMPLE_TIME,
+            'sensor publication rate in simulated time',
+            low=0.1,
+            high=1000.0,
+            unit='Hz',
+            read_only=True,
+        ),
+        ParamSpec(
+            'noise_std', 0.0, 'sonar altitude noise standard deviation', low=0.0, high=1.0, unit='m', read_only=True
+        ),
         ParamSpec('seed', 0, 'seed of the noise (runs are deterministic per seed)', low=0, read_only=True),
-        ParamSpec('payload_schedule', [0.0, 0.0], 'flat list [t0, kg0, t1, kg1, ...]: total payload kg at '
-                  'simulated time t s (write floats); [0, 0] = none', low=0.0, read_only=True),
-        ParamSpec('hanging_payload', [0.0, 0.0], '[kg, rope length m]: a mass hanging on a rope from take-off on '
-                  '(Case 2 of 5.6.2, nonlinear model only); kg 0 = none', low=0.0, read_only=True),
-        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0,
-                  read_only=True),
+        ParamSpec(
+            'payload_schedule',
+            [0.0, 0.0],
+            'flat list [t0, kg0, t1, kg1, ...]: total payload kg at simulated time t s (write floats); [0, 0] = none',
+            low=0.0,
+            read_only=True,
+        ),
+        ParamSpec(
+            'hanging_payload',
+            [0.0, 0.0],
+            '[kg, rope length m]: a mass hanging on a rope from take-off on '
+            '(Case 2 of 5.6.2, nonlinear model only); kg 0 = none',
+            low=0.0,
+            read_only=True,
+        ),
+        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0, read_only=True),
         ParamSpec('step', 0.001, 'RK4 integration step', low=1e-5, high=0.01, unit='s', read_only=True),
-        ParamSpec('sim_tick', 0.01, 'simulated time advanced per timer callback', low=0.001, high=0.1, unit='s',
-                  read_only=True),
-        ParamSpec('takeoff_altitude', 1.0, 'altitude reached by take-off', low=0.2, high=5.0, unit='m',
-                  read_only=True),
+        ParamSpec(
+            'sim_tick',
+            0.01,
+            'simulated time advanced per timer callback',
+            low=0.001,
+            high=0.1,
+            unit='s',
+            read_only=True,
+        ),
+        ParamSpec('takeoff_altitude', 1.0, 'altitude reached by take-off', low=0.2, high=5.0, unit='m', read_only=True),
     ),
-    topics=iface.TOPICS + iface.SERVICES + (
+    topics=iface.TOPICS
+    + iface.SERVICES
+    + (
         TopicSpec('payload', 'std_msgs/msg/Float64', 'sub', 'reliable', 'total attached payload [kg], a step'),
-        TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'pub', 'clock',
-                  'simulated time, when real_time_factor != 1 or use_sim_time')))
+        TopicSpec(
+            '/clock',
+            'rosgraph_msgs/msg/Clock',
+            'pub',
+            'clock',
+            'simulated time, when real_time_factor != 1 or use_sim_time',
+        ),
+    ),
+)
 BATTERY_VOLTAGE_FULL = 12.6
 BATTERY_VOLTAGE_EMPTY = 9.9
 
@@ -139,11 +176,19 @@ class QuadSimNode(Node):
         if preset not in PRESETS:
             raise ValueError(f'parameter preset must be one of {sorted(PRESETS)}, got {preset!r}')
 
-        self.sim = DroneSimulator(preset=preset, model=model, actuator_delay=actuator_delay,
-                                  sensor_delay=sensor_delay, noise_std=noise_std, seed=seed, step=step,
-                                  euler_angle_max=self.limits.euler_angle_max,
-                                  control_vz_max=self.limits.control_vz_max,
-                                  control_yaw=self.limits.control_yaw, takeoff_altitude=takeoff_altitude)
+        self.sim = DroneSimulator(
+            preset=preset,
+            model=model,
+            actuator_delay=actuator_delay,
+            sensor_delay=sensor_delay,
+            noise_std=noise_std,
+            seed=seed,
+            step=step,
+            euler_angle_max=self.limits.euler_angle_max,
+            control_vz_max=self.limits.control_vz_max,
+            control_yaw=self.limits.control_yaw,
+            takeoff_altitude=takeoff_altitude,
+        )
         self.sim.schedule_payload(PayloadSchedule.from_flat(schedule).events)
         if len(hanging) != 2:
             raise ValueError(f'hanging_payload must be [kg, rope length m], got {list(hanging)}')
@@ -173,14 +218,21 @@ class QuadSimNode(Node):
         self.commands_received = 0
         self.last_command: FlightCommand | None = None
         self.clipped = 0
-        self.effects: dict[str, Any] = {'camera_channel': 0, 'led_animation': '-', 'flight_animation': '-',
-                                        'recording': False, 'flat_trims': 0, 'calibrations': 0}
+        self.effects: dict[str, Any] = {
+            'camera_channel': 0,
+            'led_animation': '-',
+            'flight_animation': '-',
+            'recording': False,
+            'flat_trims': 0,
+            'calibrations': 0,
+        }
         self._animation_until: float | None = None
         self._publish_state()
         self.get_logger().info(
             f'quad_sim ready: model={model}, preset={preset}, rate={self.rate:.3f} Hz, '
             f'actuator_delay={actuator_delay} s, sensor_delay={sensor_delay} s, real_time_factor={rtf}, '
-            f'/clock {"published" if self.clock.publish_clock else "not published"}')
+            f'/clock {"published" if self.clock.publish_clock else "not published"}'
+        )
 
     # ------------------------------------------------------------------ inputs
     def _event(self, command: FlightCommand, action):
@@ -196,14 +248,15 @@ class QuadSimNode(Node):
             motion = iface.command_from_twist(msg.linear, msg.angular, self.cmd_vel_units, self.limits)
         except ValueError as exc:
             self.dropped += 1
-            self.get_logger().warn(f'dropped cmd_vel: {exc} ({self.dropped} dropped so far)',
-                                   throttle_duration_sec=5.0)
+            self.get_logger().warn(f'dropped cmd_vel: {exc} ({self.dropped} dropped so far)', throttle_duration_sec=5.0)
             return
         if motion.clipped:
             self.clipped += 1
-            self.get_logger().warn(f'cmd_vel {", ".join(motion.clipped)} beyond the limit in {self.cmd_vel_units} '
-                                   f'units: clipped ({self.clipped} so far, cmd_vel_clipped in /diagnostics)',
-                                   throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                f'cmd_vel {", ".join(motion.clipped)} beyond the limit in {self.cmd_vel_units} '
+                f'units: clipped ({self.clipped} so far, cmd_vel_clipped in /diagnostics)',
+                throttle_duration_sec=1.0,
+            )
         self.motion = motion
         self._apply_motion()
         self.last_command_time = self.sim.time
@@ -309,8 +362,10 @@ class QuadSimNode(Node):
     def reported_state(self) -> FlightState:
         """The simulator's flight state as the drone reports it (LOOPING during an animation)."""
         if self._animation_until is not None:
-            if self.sim.time < self._animation_until and self.sim.flight_state in (FlightState.HOVERING,
-                                                                                   FlightState.FLYING):
+            if self.sim.time < self._animation_until and self.sim.flight_state in (
+                FlightState.HOVERING,
+                FlightState.FLYING,
+            ):
                 return FlightState.LOOPING
             self._animation_until = None
         return self.sim.flight_state
@@ -328,8 +383,9 @@ class QuadSimNode(Node):
         pending = {p.name: p.value for p in params}
         for p in params:
             if p.name == 'cmd_vel_units' and p.value not in iface.CMD_VEL_UNITS:
-                return SetParametersResult(successful=False,
-                                           reason=f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}')
+                return SetParametersResult(
+                    successful=False, reason=f'cmd_vel_units must be one of {", ".join(iface.CMD_VEL_UNITS)}'
+                )
         if any(name in LIMIT_PARAMETERS for name in pending):
             values = {name: pending.get(name, self.get_parameter(name).value) for name in LIMIT_PARAMETERS}
             try:
@@ -374,8 +430,7 @@ class QuadSimNode(Node):
     # ------------------------------------------------------------------ simulation tick
     def _on_tick(self, _clock_time: float):
         sim = self.sim
-        if (self.timeout > 0.0 and not self.hovering_command
-                and sim.time - self.last_command_time > self.timeout):
+        if self.timeout > 0.0 and not self.hovering_command and sim.time - self.last_command_time > self.timeout:
             sim.hover()
             self.hovering_command = True
             self.watchdog_trips += 1
@@ -398,8 +453,12 @@ class QuadSimNode(Node):
 
     def _publish_state(self):
         state = self.last_state = self.reported_state()
-        msg = FlightStateMsg(state=int(state), label=state.label, commands_received=self.commands_received,
-                             last_command=self.last_command.value if self.last_command is not None else '')
+        msg = FlightStateMsg(
+            state=int(state),
+            label=state.label,
+            commands_received=self.commands_received,
+            last_command=self.last_command.value if self.last_command is not None else '',
+        )
         msg.header.stamp, msg.header.frame_id = self._stamp(), self.base_frame
         self.state_pub.publish(msg)
 
@@ -416,7 +475,7 @@ class QuadSimNode(Node):
         sonar.max_range = self.sonar_max
         altitude = max(0.0, obs.sonar_altitude)
         sonar.range = altitude if altitude <= self.sonar_max else math.inf
-        sonar.variance = self.sim.noise_std ** 2
+        sonar.variance = self.sim.noise_std**2
         self.sonar_pub.publish(sonar)
 
         q = quaternion_from_euler(*obs.euler)
@@ -461,24 +520,46 @@ class QuadSimNode(Node):
         navdata = NavdataMsg()
         navdata.header.stamp, navdata.header.frame_id = stamp, self.base_frame
         for name, value in iface.navdata_fields(
-                obs.battery_percent, self.reported_state(), obs.euler, altitude, obs.body_velocity, obs.velocity[2],
-                obs.linear_acceleration, obs.rotor_speeds, self.sim.time).items():
+            obs.battery_percent,
+            self.reported_state(),
+            obs.euler,
+            altitude,
+            obs.body_velocity,
+            obs.velocity[2],
+            obs.linear_acceleration,
+            obs.rotor_speeds,
+            self.sim.time,
+        ).items():
             setattr(navdata, name, value)
         self.navdata_pub.publish(navdata)
 
     def _publish_diagnostics(self):
         sim = self.sim
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=f'{self.get_name()}: simulated AR.Drone 2.0',
-                                  hardware_id='quad_sim', message=self.reported_state().label)
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
-            ('sim_time', f'{sim.time:.3f}'), ('model', sim.model), ('actuator_delay', sim.actuator_delay),
-            ('sensor_delay', sim.sensor_delay), ('payload_kg', sim.payload_mass),
-            ('navdata_rate_hz', f'{self.rate:.3f}'), ('watchdog_trips', self.watchdog_trips),
-            ('dropped_messages', self.dropped), ('cmd_vel_units', self.cmd_vel_units),
-            ('cmd_vel_clipped', self.clipped), ('commands_received', self.commands_received),
-            ('last_command', self.last_command.value if self.last_command else '-'),
-            ('control_vz_max', f'{self.limits.control_vz_max:g}'),
-            *((k, v) for k, v in self.effects.items()))]
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK,
+            name=f'{self.get_name()}: simulated AR.Drone 2.0',
+            hardware_id='quad_sim',
+            message=self.reported_state().label,
+        )
+        status.values = [
+            KeyValue(key=k, value=str(v))
+            for k, v in (
+                ('sim_time', f'{sim.time:.3f}'),
+                ('model', sim.model),
+                ('actuator_delay', sim.actuator_delay),
+                ('sensor_delay', sim.sensor_delay),
+                ('payload_kg', sim.payload_mass),
+                ('navdata_rate_hz', f'{self.rate:.3f}'),
+                ('watchdog_trips', self.watchdog_trips),
+                ('dropped_messages', self.dropped),
+                ('cmd_vel_units', self.cmd_vel_units),
+                ('cmd_vel_clipped', self.clipped),
+                ('commands_received', self.commands_received),
+                ('last_command', self.last_command.value if self.last_command else '-'),
+                ('control_vz_max', f'{self.limits.control_vz_max:g}'),
+                *((k, v) for k, v in self.effects.items()),
+            )
+        ]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._stamp()
         self.diag_pub.publish(array)

@@ -52,37 +52,54 @@ from robot_common.parameters import ParamSpec
 from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
 from robot_common.tf_publishing import FramePublisher
 
-BATTERY_VOLTAGE = 12.0        # V, X80SV pack (dissertation §4.2.2)
-BATTERY_CAPACITY = 3.7        # Ah
+BATTERY_VOLTAGE = 12.0  # V, X80SV pack (dissertation §4.2.2)
+BATTERY_CAPACITY = 3.7  # Ah
 BATTERY_ENDURANCE = 3 * 3600  # s of nominal operation per charge
-BATTERY_PERIOD = 1.0          # s between battery messages
+BATTERY_PERIOD = 1.0  # s between battery messages
 
 SPEC = x80sv.node_spec(
-    'unicycle_sim_node', 'unicycle_sim',
+    'unicycle_sim_node',
+    'unicycle_sim',
     'Simulated Dr Robot X80SV (unicycle kinematics, ray-cast IR/sonar in a 2-D world), a drop-in '
     'for x80sv_driver_node.',
     (
         ParamSpec('world', '', 'world file path or shipped world name; empty = no obstacles', read_only=True),
         ParamSpec('start', [0.0, 0.0, 0.0], 'initial pose [x, y, yaw] in the world/odom frame', read_only=True),
-        ParamSpec('actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0,
-                  unit='s'),
-        ParamSpec('sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0,
-                  unit='s'),
-        ParamSpec('noise_std', 0.0, 'relative wheel ground-speed noise (slip variation), std', low=0.0, high=1.0,
-                  read_only=True),
-        ParamSpec('slip', 0.0, 'constant fraction of wheel speed lost at the ground', low=0.0, high=0.9,
-                  read_only=True),
+        ParamSpec(
+            'actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
+        ),
+        ParamSpec(
+            'sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
+        ),
+        ParamSpec(
+            'noise_std',
+            0.0,
+            'relative wheel ground-speed noise (slip variation), std',
+            low=0.0,
+            high=1.0,
+            read_only=True,
+        ),
+        ParamSpec(
+            'slip', 0.0, 'constant fraction of wheel speed lost at the ground', low=0.0, high=0.9, read_only=True
+        ),
         ParamSpec('sensor_noise', True, "add each range sensor's configured noise", read_only=True),
         ParamSpec('seed', 0, 'seed of all noise (runs are deterministic per seed)', low=0, read_only=True),
-        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0,
-                  read_only=True),
+        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0, read_only=True),
         ParamSpec('step', 0.001, 'integration step', low=1e-5, high=0.01, unit='s', read_only=True),
-        ParamSpec('sim_tick', 0.01, 'simulated time advanced per timer callback', low=0.001, high=0.1, unit='s',
-                  read_only=True),
+        ParamSpec(
+            'sim_tick',
+            0.01,
+            'simulated time advanced per timer callback',
+            low=0.001,
+            high=0.1,
+            unit='s',
+            read_only=True,
+        ),
         ParamSpec('sensor_rate', 10.0, 'range sensor rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
         ParamSpec('odom_rate', 50.0, 'odom / joint_states rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
     ),
-    x80sv.SIMULATOR_TOPICS)
+    x80sv.SIMULATOR_TOPICS,
+)
 
 
 class UnicycleSimNode(Node):
@@ -105,10 +122,18 @@ class UnicycleSimNode(Node):
             raise ValueError(f'start must be [x, y, yaw], got {list(start)}')
         self.clock = SimClock(self, tick=tick, real_time_factor=rtf, on_tick=self._on_tick)
         self.time_offset = self.clock.time  # sim time 0 ↔ this absolute stamp
-        self.sim = GroundRobotSim(world, self.config, start=tuple(start), actuator_delay=values['actuator_delay'],
-                                  sensor_delay=values['sensor_delay'], noise_std=values['noise_std'],
-                                  seed=values['seed'], step=values['step'], slip=values['slip'],
-                                  sensor_noise=values['sensor_noise'])
+        self.sim = GroundRobotSim(
+            world,
+            self.config,
+            start=tuple(start),
+            actuator_delay=values['actuator_delay'],
+            sensor_delay=values['sensor_delay'],
+            noise_std=values['noise_std'],
+            seed=values['seed'],
+            step=values['step'],
+            slip=values['slip'],
+            sensor_noise=values['sensor_noise'],
+        )
         if self.sim.collided:
             self.get_logger().warn(f'start pose {list(start)} touches an obstacle')
         self.tick = tick
@@ -123,8 +148,9 @@ class UnicycleSimNode(Node):
         for sensor in self.config.sensors:
             topic = x80sv.range_topic(sensor.frame_id)
             self.range_pubs.append((sensor, self.create_publisher(Range, topic, x80sv.topic_qos(topic))))
-        self.create_subscription(TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel,
-                                 x80sv.topic_qos('cmd_vel'))
+        self.create_subscription(
+            TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel, x80sv.topic_qos('cmd_vel')
+        )
         self.markers_pub.publish(x80sv.world_markers(self.frames.odom_frame, world.bounds, world.obstacles))
 
         self.last_command_time = -math.inf
@@ -140,8 +166,8 @@ class UnicycleSimNode(Node):
             f'unicycle_sim ready: world={world_name or "(none)"} ({len(world.obstacles)} obstacles), '
             f'start={list(start)}, {len(self.range_pubs)} range sensors, real_time_factor={rtf}, '
             f'actuator_delay={self.sim.actuator_delay} s, sensor_delay={self.sim.sensor_delay} s, '
-            f'/clock {"published" if self.clock.publish_clock else "not published"}')
-
+            f'/clock {"published" if self.clock.publish_clock else "not published"}'
+        )
 
     def _on_parameters(self, parameters):
         """``actuator_delay``, ``sensor_delay`` (delay experiments) and ``cmd_vel_timeout`` apply at
@@ -149,8 +175,9 @@ class UnicycleSimNode(Node):
         changes = {p.name: p.value for p in parameters if p.name in ('actuator_delay', 'sensor_delay')}
         if changes:
             self.sim.set_delays(actuator=changes.get('actuator_delay'), sensor=changes.get('sensor_delay'))
-            self.get_logger().info(f'delays now: actuator {self.sim.actuator_delay} s, '
-                                   f'sensor {self.sim.sensor_delay} s')
+            self.get_logger().info(
+                f'delays now: actuator {self.sim.actuator_delay} s, sensor {self.sim.sensor_delay} s'
+            )
         for param in parameters:
             if param.name == 'cmd_vel_timeout':
                 self.timeout = float(param.value)
@@ -162,8 +189,9 @@ class UnicycleSimNode(Node):
         v, omega = twist.linear.x, twist.angular.z
         if not (math.isfinite(v) and math.isfinite(omega)):
             self.dropped_commands += 1
-            self.get_logger().warn(f'dropped non-finite cmd_vel ({self.dropped_commands} so far)',
-                                   throttle_duration_sec=5.0)
+            self.get_logger().warn(
+                f'dropped non-finite cmd_vel ({self.dropped_commands} so far)', throttle_duration_sec=5.0
+            )
             return
         self.sim.set_command(v, omega)
         self.last_command_time = self.sim.time
@@ -186,8 +214,7 @@ class UnicycleSimNode(Node):
             self.last_collided = sim.collided
             self.collision_pub.publish(Bool(data=sim.collided))
             if sim.collided:
-                self.get_logger().warn(f'collision at {tuple(round(v, 3) for v in sim.pose)} '
-                                       f'(#{sim.collision_count})')
+                self.get_logger().warn(f'collision at {tuple(round(v, 3) for v in sim.pose)} (#{sim.collision_count})')
         if now >= self.next_sensor - 1e-9:
             self.next_sensor = max(self.next_sensor + self.sensor_period, now)
             self._publish_ranges()
@@ -215,28 +242,55 @@ class UnicycleSimNode(Node):
         stamp = self._stamp(self.sim.time - self.sim.sensor_delay)
         noisy = self.sim.sensor_noise
         for sensor, publisher in self.range_pubs:
-            publisher.publish(x80sv.range_message(stamp, self.frames.frame(sensor.frame_id), sensor,
-                                                  readings[sensor.frame_id],
-                                                  variance=sensor.noise_std ** 2 if noisy else 0.0))
+            publisher.publish(
+                x80sv.range_message(
+                    stamp,
+                    self.frames.frame(sensor.frame_id),
+                    sensor,
+                    readings[sensor.frame_id],
+                    variance=sensor.noise_std**2 if noisy else 0.0,
+                )
+            )
 
     def _publish_diagnostics(self):
-        self.diag_pub.publish(x80sv.diagnostics_message(
-            self._stamp(self.sim.time), DiagnosticStatus.WARN if self.sim.collided else DiagnosticStatus.OK,
-            f'{self.get_name()}: simulated X80SV', 'in collision' if self.sim.collided else 'running',
-            'unicycle_sim', {'sim_time': f'{self.sim.time:.3f}', 'collisions': self.sim.collision_count,
-                             'watchdog_trips': self.watchdog_trips, 'dropped_commands': self.dropped_commands}))
+        self.diag_pub.publish(
+            x80sv.diagnostics_message(
+                self._stamp(self.sim.time),
+                DiagnosticStatus.WARN if self.sim.collided else DiagnosticStatus.OK,
+                f'{self.get_name()}: simulated X80SV',
+                'in collision' if self.sim.collided else 'running',
+                'unicycle_sim',
+                {
+                    'sim_time': f'{self.sim.time:.3f}',
+                    'collisions': self.sim.collision_count,
+                    'watchdog_trips': self.watchdog_trips,
+                    'dropped_commands': self.dropped_commands,
+                },
+            )
+        )
 
     def _publish_battery(self):
         fraction = max(0.0, 1.0 - self.sim.time / BATTERY_ENDURANCE)
         current = -BATTERY_CAPACITY * 3600 / BATTERY_ENDURANCE if fraction > 0 else 0.0  # REP 145 sign
-        self.battery_pub.publish(x80sv.battery_message(
-            self._stamp(self.sim.time), BATTERY_VOLTAGE, current, capacity=BATTERY_CAPACITY,
-            charge=BATTERY_CAPACITY * fraction, percentage=fraction, health_good=True, location='simulated'))
+        self.battery_pub.publish(
+            x80sv.battery_message(
+                self._stamp(self.sim.time),
+                BATTERY_VOLTAGE,
+                current,
+                capacity=BATTERY_CAPACITY,
+                charge=BATTERY_CAPACITY * fraction,
+                percentage=fraction,
+                health_good=True,
+                location='simulated',
+            )
+        )
 
     def on_shutdown(self):
         self.sim.set_command(0.0, 0.0)
-        self.get_logger().info(f'unicycle_sim stopped at t={self.sim.time:.3f} s, pose {self.sim.pose}, '
-                               f'{self.sim.collision_count} collision(s)')
+        self.get_logger().info(
+            f'unicycle_sim stopped at t={self.sim.time:.3f} s, pose {self.sim.pose}, '
+            f'{self.sim.collision_count} collision(s)'
+        )
 
 
 def main(args=None):

@@ -37,32 +37,71 @@ from ..link import RobotLink
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
 
 SPEC = x80sv.node_spec(
-    'x80sv_driver_node', 'x80sv_driver',
+    'x80sv_driver_node',
+    'x80sv_driver',
     'Dr Robot X80SV driver: PMS5005 over UDP <-> cmd_vel, odom, range sensors, battery, TF.',
     (
         ParamSpec('robot_ip', '192.168.0.201', 'IP address (or host name) of the robot WiFi module', read_only=True),
         ParamSpec('robot_port', 10001, 'UDP port of the PMS5005 channel', low=1, high=65535, read_only=True),
-        ParamSpec('link_timeout', 2.0, 'no robot data for this long = link lost', low=0.2, high=30.0, unit='s',
-                  read_only=True),
+        ParamSpec(
+            'link_timeout', 2.0, 'no robot data for this long = link lost', low=0.2, high=30.0, unit='s', read_only=True
+        ),
         ParamSpec('keepalive_period', 0.1, 'heartbeat period', low=0.01, high=2.0, unit='s', read_only=True),
-        ParamSpec('reconnect_backoff_initial', 0.5, 'first reconnection delay', low=0.05, high=30.0, unit='s',
-                  read_only=True),
-        ParamSpec('reconnect_backoff_max', 5.0, 'longest reconnection delay', low=0.05, high=120.0, unit='s',
-                  read_only=True),
-        ParamSpec('command_period', 0.1, 'repeat the active velocity command this often', low=0.01, high=1.0,
-                  unit='s', read_only=True),
+        ParamSpec(
+            'reconnect_backoff_initial', 0.5, 'first reconnection delay', low=0.05, high=30.0, unit='s', read_only=True
+        ),
+        ParamSpec(
+            'reconnect_backoff_max', 5.0, 'longest reconnection delay', low=0.05, high=120.0, unit='s', read_only=True
+        ),
+        ParamSpec(
+            'command_period',
+            0.1,
+            'repeat the active velocity command this often',
+            low=0.01,
+            high=1.0,
+            unit='s',
+            read_only=True,
+        ),
         ParamSpec('poll_rate', 100.0, 'socket polling rate', low=5.0, high=1000.0, unit='Hz', read_only=True),
-        ParamSpec('velocity_pid', [15, 0, 0], 'wheel velocity PID Kp, Kd, Ki_x100 sent at connect',
-                  low=0, high=65535, read_only=True),
-        ParamSpec('send_setup', True, 'send sensor usage, control mode, PID and resume for the wheel channels '
-                  'at connect', read_only=True),
-        ParamSpec('encoder_direction_set_is_positive', True,
-                  'encoder direction bit set means positive speed (Dr Robot reading)', read_only=True),
-        ParamSpec('motor_voltage_scale', 24.0, 'V at A/D 4095 of the motor supply (Jaguar 34.498)',
-                  low=1.0, high=100.0, unit='V', read_only=True),
-        ParamSpec('ir_adc_full_scale', 4096.0, 'A/D full scale in the Sharp IR formula (Dr Robot Java demo: 4028)',
-                  low=3000.0, high=5000.0, read_only=True),
-    ))
+        ParamSpec(
+            'velocity_pid',
+            [15, 0, 0],
+            'wheel velocity PID Kp, Kd, Ki_x100 sent at connect',
+            low=0,
+            high=65535,
+            read_only=True,
+        ),
+        ParamSpec(
+            'send_setup',
+            True,
+            'send sensor usage, control mode, PID and resume for the wheel channels at connect',
+            read_only=True,
+        ),
+        ParamSpec(
+            'encoder_direction_set_is_positive',
+            True,
+            'encoder direction bit set means positive speed (Dr Robot reading)',
+            read_only=True,
+        ),
+        ParamSpec(
+            'motor_voltage_scale',
+            24.0,
+            'V at A/D 4095 of the motor supply (Jaguar 34.498)',
+            low=1.0,
+            high=100.0,
+            unit='V',
+            read_only=True,
+        ),
+        ParamSpec(
+            'ir_adc_full_scale',
+            4096.0,
+            'A/D full scale in the Sharp IR formula (Dr Robot Java demo: 4028)',
+            low=3000.0,
+            high=5000.0,
+            read_only=True,
+        ),
+    ),
+)
 
 
 class X80svDriverNode(Node):
@@ -79,15 +118,23 @@ class X80svDriverNode(Node):
         # odom -> base_link on /tf, sensor frames on /tf_static, the URDF: the simulator's, from the same data
         self.frames = FramePublisher(self, x80sv_static_transforms(self.config), x80sv_urdf(self.config))
 
-        settings = DriverSettings(cmd_vel_timeout=values['cmd_vel_timeout'], command_period=values['command_period'],
-                                  velocity_pid=tuple(int(g) for g in pid), send_setup=values['send_setup'],
-                                  set_bit_is_positive=values['encoder_direction_set_is_positive'],
-                                  motor_voltage_scale=values['motor_voltage_scale'],
-                                  ir_full_scale=values['ir_adc_full_scale'])
-        link = RobotLink(values['robot_ip'], values['robot_port'], link_timeout=values['link_timeout'],
-                         keepalive_period=values['keepalive_period'],
-                         backoff_initial=values['reconnect_backoff_initial'],
-                         backoff_max=values['reconnect_backoff_max'])
+        settings = DriverSettings(
+            cmd_vel_timeout=values['cmd_vel_timeout'],
+            command_period=values['command_period'],
+            velocity_pid=tuple(int(g) for g in pid),
+            send_setup=values['send_setup'],
+            set_bit_is_positive=values['encoder_direction_set_is_positive'],
+            motor_voltage_scale=values['motor_voltage_scale'],
+            ir_full_scale=values['ir_adc_full_scale'],
+        )
+        link = RobotLink(
+            values['robot_ip'],
+            values['robot_port'],
+            link_timeout=values['link_timeout'],
+            keepalive_period=values['keepalive_period'],
+            backoff_initial=values['reconnect_backoff_initial'],
+            backoff_max=values['reconnect_backoff_max'],
+        )
         self.driver = X80Driver(self.config, link, settings)
 
         self.odom_pub = self.create_publisher(Odometry, 'odom', x80sv.topic_qos('odom'))
@@ -98,15 +145,17 @@ class X80svDriverNode(Node):
         for sensor in self.config.sensors:
             topic = x80sv.range_topic(sensor.frame_id)
             self.range_pubs[sensor.frame_id] = (sensor, self.create_publisher(Range, topic, x80sv.topic_qos(topic)))
-        self.create_subscription(TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel,
-                                 x80sv.topic_qos('cmd_vel'))
+        self.create_subscription(
+            TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel, x80sv.topic_qos('cmd_vel')
+        )
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / values['poll_rate'], self._poll, clock=steady)
         self.create_timer(values['diagnostics_period'], self._publish_diagnostics, clock=steady)
         link.open(time.monotonic())
         self.get_logger().info(
             f'x80sv_driver ready: robot {link.robot_ip}:{link.robot_port}, cmd_vel '
-            f'{"TwistStamped" if self.stamped else "Twist"}, timeout {settings.cmd_vel_timeout} s')
+            f'{"TwistStamped" if self.stamped else "Twist"}, timeout {settings.cmd_vel_timeout} s'
+        )
 
     # ------------------------------------------------------------------ callbacks
     def _on_set_parameters(self, params):
@@ -125,8 +174,10 @@ class X80svDriverNode(Node):
         update = self.driver.update(time.monotonic())
         for event in update.events:
             if event == 'down':
-                self.get_logger().error(f'link to {self.driver.link.robot_ip} lost: no data for '
-                                        f'{self.driver.link.link_timeout} s; reconnecting')
+                self.get_logger().error(
+                    f'link to {self.driver.link.robot_ip} lost: no data for '
+                    f'{self.driver.link.link_timeout} s; reconnecting'
+                )
             else:
                 self.get_logger().info('link to the robot is up')
         stamp = self.get_clock().now().to_msg()
@@ -138,8 +189,9 @@ class X80svDriverNode(Node):
             self._publish_battery(update.power, stamp)
 
     def _publish_odometry(self, state, stamp):
-        msg = x80sv.odometry_message(stamp, self.frames.odom_frame, self.frames.base_frame,
-                                     state.x, state.y, state.yaw, state.v, state.omega)
+        msg = x80sv.odometry_message(
+            stamp, self.frames.odom_frame, self.frames.base_frame, state.x, state.y, state.yaw, state.v, state.omega
+        )
         self.odom_pub.publish(msg)
         self.frames.publish_odometry(msg)
         self.joint_pub.publish(x80sv.joint_state_message(stamp, state.wheel_angles, state.wheel_speeds))
@@ -153,16 +205,28 @@ class X80svDriverNode(Node):
         pub.publish(x80sv.range_message(stamp, self.frames.frame(sensor.frame_id), sensor, reading.range))
 
     def _publish_battery(self, power, stamp):
-        self.battery_pub.publish(x80sv.battery_message(
-            stamp, power.motor_voltage, -float(sum(power.motor_currents)),  # discharging (REP 145 sign)
-            temperature=power.ambient_temperature))
+        self.battery_pub.publish(
+            x80sv.battery_message(
+                stamp,
+                power.motor_voltage,
+                -float(sum(power.motor_currents)),  # discharging (REP 145 sign)
+                temperature=power.ambient_temperature,
+            )
+        )
 
     def _publish_diagnostics(self):
         level, message, values = self.driver.diagnostics(time.monotonic())
         link = self.driver.link
-        self.diag_pub.publish(x80sv.diagnostics_message(
-            self.get_clock().now().to_msg(), LEVELS[level], 'x80sv_driver: link', message,
-            f'x80sv@{link.robot_ip}:{link.robot_port}', values))
+        self.diag_pub.publish(
+            x80sv.diagnostics_message(
+                self.get_clock().now().to_msg(),
+                LEVELS[level],
+                'x80sv_driver: link',
+                message,
+                f'x80sv@{link.robot_ip}:{link.robot_port}',
+                values,
+            )
+        )
 
     def on_shutdown(self):
         """Zero velocity, suspend the wheels, stop the streams (spec §8 step 6)."""

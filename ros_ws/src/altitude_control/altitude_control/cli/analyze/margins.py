@@ -45,13 +45,28 @@ def _override(text: str) -> tuple[str, float | str]:
 def add_parser(sub, common) -> None:
     """Register the ``margins`` subcommand on the subparsers ``sub``."""
     m = sub.add_parser('margins', help='delay margin (DDE roots) and gain margin over K_g of each controller')
-    m.add_argument('--controllers', type=lambda t: _names(t, controllers.CONTROLLER_TYPES, 'controller'),
-                   default=list(DEFAULT_CONTROLLERS), help='comma-separated (default pv,pv_mrac,piv,l1)')
-    m.add_argument('--plants', type=lambda t: _names(t, margins.MARGIN_PLANTS, 'plant'),
-                   default=list(margins.MARGIN_PLANTS), help='comma-separated: reduced, black_box')
+    m.add_argument(
+        '--controllers',
+        type=lambda t: _names(t, controllers.CONTROLLER_TYPES, 'controller'),
+        default=list(DEFAULT_CONTROLLERS),
+        help='comma-separated (default pv,pv_mrac,piv,l1)',
+    )
+    m.add_argument(
+        '--plants',
+        type=lambda t: _names(t, margins.MARGIN_PLANTS, 'plant'),
+        default=list(margins.MARGIN_PLANTS),
+        help='comma-separated: reduced, black_box',
+    )
     m.add_argument('--td', type=float, default=0.37, help='actuator delay of the gain margins [s]')
-    m.add_argument('-p', dest='overrides', action='append', type=_override, default=[], metavar='NAME=VALUE',
-                   help='override a node parameter (e.g. l1.bandwidth=1.5); repeatable')
+    m.add_argument(
+        '-p',
+        dest='overrides',
+        action='append',
+        type=_override,
+        default=[],
+        metavar='NAME=VALUE',
+        help='override a node parameter (e.g. l1.bandwidth=1.5); repeatable',
+    )
     m.add_argument('--confirm', action='store_true', help='simulate at 0.9 and 1.1 times each delay margin')
     common(m, plot=False)
     m.set_defaults(func=run)
@@ -67,9 +82,13 @@ def run(args) -> None:
     """Print the margins table (or one JSON object with ``--json``)."""
     if not (math.isfinite(args.td) and args.td >= 0):
         raise ValueError(f'--td must be a finite delay >= 0, got {args.td}')
-    rows, lines = [], [f'{"controller":>10} {"plant":>10} {"delay margin Td [s]":>20} {"ω [rad/s]":>10} '
-                       f'{"K_g factor stable at Td=" + format(args.td, "g"):>28}'
-                       + ('  sim 0.9/1.1' if args.confirm else '')]
+    rows, lines = (
+        [],
+        [
+            f'{"controller":>10} {"plant":>10} {"delay margin Td [s]":>20} {"ω [rad/s]":>10} '
+            f'{"K_g factor stable at Td=" + format(args.td, "g"):>28}' + ('  sim 0.9/1.1' if args.confirm else '')
+        ],
+    )
     for kind in args.controllers:
         params = dict(DEFAULTS, controller=kind, **dict(args.overrides))
         ctl = controller_from_parameters(params)
@@ -77,16 +96,20 @@ def run(args) -> None:
             m = margins.controller_margins(ctl, plant, loop_delay=args.td)
             row = jsonio.to_jsonable(m)
             row['gains'] = ctl.gains
-            text = (f'{kind:>10} {plant:>10} {_fmt(m.delay_margin):>20} {_fmt(m.crossing_frequency, 2):>10} '
-                    f'{"[" + _fmt(m.gain_margin_low) + ", " + _fmt(m.gain_margin_high) + "]":>28}')
+            text = (
+                f'{kind:>10} {plant:>10} {_fmt(m.delay_margin):>20} {_fmt(m.crossing_frequency, 2):>10} '
+                f'{"[" + _fmt(m.gain_margin_low) + ", " + _fmt(m.gain_margin_high) + "]":>28}'
+            )
             if args.confirm and math.isfinite(m.delay_margin) and m.delay_margin > 0:
                 below, above = margins.confirm_delay_margin(params, plant, m.delay_margin)
                 row['simulated_growth'] = {'below': below, 'above': above}
                 text += f'  {below:.3g} / {above:.3g}'
             rows.append(row)
             lines.append(text)
-    lines.append('delay margin: largest actuator delay with every DDE root in the LHP (ZOH counted as '
-                 'T_s/2); K_g factor: plant gain range around nominal that stays stable.')
+    lines.append(
+        'delay margin: largest actuator delay with every DDE root in the LHP (ZOH counted as '
+        'T_s/2); K_g factor: plant gain range around nominal that stays stable.'
+    )
     if args.json:
         print(jsonio.dumps({'td': args.td, 'margins': rows}))
     else:

@@ -8,14 +8,14 @@ from ..common import add_output_options
 
 def cmd_report(args):
     from ...analysis import report
+
     verdicts = report.run(args.out_dir, args.sections.split(',') if args.sections else report.SECTIONS)
     md = report.markdown(verdicts)
     if args.markdown:
         with open(args.markdown, 'w', encoding='utf-8') as fh:
             fh.write(md)
     if args.json:
-        print(jsonio.dumps({'verdicts': verdicts, 'markdown': args.markdown,
-                            'out_dir': args.out_dir}))
+        print(jsonio.dumps({'verdicts': verdicts, 'markdown': args.markdown, 'out_dir': args.out_dir}))
     else:
         print(md)
 

@@ -8,6 +8,7 @@ from ..common import emit
 
 def cmd_robustness(args):
     from ...robustness import cli as robustness_cli
+
     summary = robustness_cli.run(args)
     emit(args, jsonio.to_jsonable(summary), robustness_cli.text_lines(summary))
 
@@ -15,6 +16,7 @@ def cmd_robustness(args):
 def add_parser(sub) -> None:
     """Register ``robustness``."""
     from ...robustness import cli as robustness_cli
+
     rob = sub.add_parser('robustness', help='stability / specification maps over delay and model uncertainty (Dask)')
     robustness_cli.add_arguments(rob)
     rob.set_defaults(func=cmd_robustness)

@@ -20,40 +20,56 @@ def _roots_system(args):
 def cmd_roots(args):
     sys_ = _roots_system(args)
     res = dde_roots.rightmost_roots(sys_, count=args.count, N=args.N)
-    out = {'system': sys_.name, 'neutral': sys_.neutral, 'roots': res.roots,
-           'residuals': res.residuals, 'spectral_estimates': res.spectral_estimates,
-           'chain_asymptotes': res.chain_asymptotes, 'verification': res.verification,
-           'origins': res.origins, 'spectral_abscissa': res.spectral_abscissa,
-           'warning': res.warning}
+    out = {
+        'system': sys_.name,
+        'neutral': sys_.neutral,
+        'roots': res.roots,
+        'residuals': res.residuals,
+        'spectral_estimates': res.spectral_estimates,
+        'chain_asymptotes': res.chain_asymptotes,
+        'verification': res.verification,
+        'origins': res.origins,
+        'spectral_abscissa': res.spectral_abscissa,
+        'warning': res.warning,
+    }
     note = ''
     if sys_.neutral and sys_.n == 1 and res.origins:
-        note = (f'neutral equation: root chain Re s -> {res.chain_asymptotes[0]:.4f} '
-                f'(ln|Kv|/Td), approached from the right; the rightmost root is a '
-                f'{res.origins[0]} member')
+        note = (
+            f'neutral equation: root chain Re s -> {res.chain_asymptotes[0]:.4f} '
+            f'(ln|Kv|/Td), approached from the right; the rightmost root is a '
+            f'{res.origins[0]} member'
+        )
         out['rightmost_origin'] = res.origins[0]
     out['note'] = note
-    if (args.model == 'pv' and args.A0 is None and args.kp == dissertation.TABLE_7_11_KP
-            and args.td == dissertation.TABLE_7_11_TD):
+    if (
+        args.model == 'pv'
+        and args.A0 is None
+        and args.kp == dissertation.TABLE_7_11_KP
+        and args.td == dissertation.TABLE_7_11_TD
+    ):
         ref = dissertation.table_7_11_root(args.kv)
         if ref is not None:
             out['table_7_11'] = ref
             out['table_7_11_agrees'] = bool(abs(res.roots[0] - ref) < 0.006)
             if not out['table_7_11_agrees']:
                 near = min(res.roots, key=lambda r: abs(r - ref))
-                out['table_7_11_note'] = (f'Table 7.11 lists {ref:.2f}, which is the root '
-                                          f'{near:.4f}; the rightmost root is {res.roots[0]:.4f} '
-                                          '(argument principle: no other root to its right)')
+                out['table_7_11_note'] = (
+                    f'Table 7.11 lists {ref:.2f}, which is the root '
+                    f'{near:.4f}; the rightmost root is {res.roots[0]:.4f} '
+                    '(argument principle: no other root to its right)'
+                )
     if args.plot:
         from ...analysis import plots
-        allr = dde_roots.rightmost_roots(sys_, count=200, N=max(args.N, 60), verify=False,
-                                         origins=False).roots
-        out['plot'] = plots.spectrum(allr, args.plot, sys_.name, res.chain_asymptotes,
-                                     highlight=res.roots[:2])
+
+        allr = dde_roots.rightmost_roots(sys_, count=200, N=max(args.N, 60), verify=False, origins=False).roots
+        out['plot'] = plots.spectrum(allr, args.plot, sys_.name, res.chain_asymptotes, highlight=res.roots[:2])
     lines = [sys_.name] + [f'  {r.real:+.4f} {r.imag:+.4f}j' for r in res.roots]
     if res.verification:
-        lines.append(f'argument principle: {res.verification["counted"]} roots right of '
-                     f'Re s = {res.verification["x_cut"]:.4f} (found {res.verification["expected"]})'
-                     f' -> proved rightmost: {res.verification["proved"]}')
+        lines.append(
+            f'argument principle: {res.verification["counted"]} roots right of '
+            f'Re s = {res.verification["x_cut"]:.4f} (found {res.verification["expected"]})'
+            f' -> proved rightmost: {res.verification["proved"]}'
+        )
     if note:
         lines.append(note)
     if res.warning:

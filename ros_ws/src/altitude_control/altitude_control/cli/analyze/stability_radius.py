@@ -15,8 +15,9 @@ def _radius_system(args):
             raise ValueError('--A needs --B')
         n = args.A.shape[0]
         E = args.E if args.E is not None else np.eye(n)
-        return stability_radius.PerturbedDelaySystem(A=args.A, B=args.B, E=E, FA=args.FA,
-                                                     FB=args.FB, T=args.td, name='custom')
+        return stability_radius.PerturbedDelaySystem(
+            A=args.A, B=args.B, E=E, FA=args.FA, FB=args.FB, T=args.td, name='custom'
+        )
     if args.preset == 'second-order':
         return stability_radius.second_order_preset(args.perturb, args.kp, args.kg, args.tau, args.td)
     return stability_radius.first_order_preset(args.perturb, args.kp, args.kg, args.td)
@@ -27,29 +28,48 @@ DISSERTATION_RADII = dissertation.STABILITY_RADII
 
 def radius_report(sys_, preset=None, perturb=None):
     res = stability_radius.real_stability_radius(sys_)
-    out = {'system': sys_.name, 'radius': res.radius, 'critical_s': res.critical_s,
-           'omega_star': res.critical_s.imag, 'gamma': res.gamma, 'mu': res.mu,
-           'worst_perturbation': res.worst_perturbation, 'delta_A': res.delta_A,
-           'delta_B': res.delta_B, 'nominal_rightmost_real': res.nominal_abscissa,
-           'verification': res.verification}
+    out = {
+        'system': sys_.name,
+        'radius': res.radius,
+        'critical_s': res.critical_s,
+        'omega_star': res.critical_s.imag,
+        'gamma': res.gamma,
+        'mu': res.mu,
+        'worst_perturbation': res.worst_perturbation,
+        'delta_A': res.delta_A,
+        'delta_B': res.delta_B,
+        'nominal_rightmost_real': res.nominal_abscissa,
+        'verification': res.verification,
+    }
     key = (preset, (perturb or '').upper())
     if key in DISSERTATION_RADII:
         r, w, g = DISSERTATION_RADII[key]
         mu_w = stability_radius.mu_real(sys_.G(1j * w))[0]
-        out['dissertation'] = {'radius': r, 'omega_star': w, 'gamma': g,
-                               'radius_agrees': bool(abs(res.radius - r) < 6e-5),
-                               'mu_at_dissertation_omega': mu_w,
-                               'radius_at_dissertation_omega': (1 / mu_w) if mu_w > 0 else None}
+        out['dissertation'] = {
+            'radius': r,
+            'omega_star': w,
+            'gamma': g,
+            'radius_agrees': bool(abs(res.radius - r) < 6e-5),
+            'mu_at_dissertation_omega': mu_w,
+            'radius_at_dissertation_omega': (1 / mu_w) if mu_w > 0 else None,
+        }
         notes = []
         if not out['dissertation']['radius_agrees']:
-            notes.append(f'radius {res.radius:.4f} differs from the dissertation {r}'
-                         + (' — 0.8755 is the radius for perturbing A and B together (--perturb AB)'
-                            if preset == 'first-order' else ''))
+            notes.append(
+                f'radius {res.radius:.4f} differs from the dissertation {r}'
+                + (
+                    ' — 0.8755 is the radius for perturbing A and B together (--perturb AB)'
+                    if preset == 'first-order'
+                    else ''
+                )
+            )
         if abs(res.critical_s.imag - w) > 1e-3:
-            notes.append(f'the sup of μ_R is at ω* = {res.critical_s.imag:.4g} rad/s, not {w}: '
-                         f'μ_R(G(j{w})) = {mu_w:.4f} < {res.mu:.4f}; the 1.01× worst perturbation '
-                         f'puts a root at s = {res.verification["rightmost_root_at_1.01"]:.4f}, '
-                         f'crossing at s* = {res.critical_s:.4g}')
+            notes.append(
+                f'the sup of μ_R is at ω* = {res.critical_s.imag:.4g} rad/s, not {w}: '
+                f'μ_R(G(j{w})) = {mu_w:.4f} < {res.mu:.4f}; the 1.01× worst perturbation '
+                f'puts a root at s = {res.verification["rightmost_root_at_1.01"]:.4f}, '
+                f'crossing at s* = {res.critical_s:.4g}'
+            )
         out['dissertation']['notes'] = notes
     if res.critical_s.imag == 0:
         out['gamma_note'] = 'G(s*) is real at s* = 0, so σ_2(P(γ)) does not depend on γ (γ* = 1 reported)'
@@ -58,9 +78,12 @@ def radius_report(sys_, preset=None, perturb=None):
         T = sys_.T
         out['gain_margins'] = {
             'loop_gain_interval': (0.0, float(np.pi / (2 * T))),
-            'delta_Kg_interval': (-kp_kg / stability_radius.DISSERTATION_KP,
-                                  (np.pi / (2 * T) - kp_kg) / stability_radius.DISSERTATION_KP),
-            'note': 'exact: s + K e^{-sT} is stable iff 0 < K T < π/2'}
+            'delta_Kg_interval': (
+                -kp_kg / stability_radius.DISSERTATION_KP,
+                (np.pi / (2 * T) - kp_kg) / stability_radius.DISSERTATION_KP,
+            ),
+            'note': 'exact: s + K e^{-sT} is stable iff 0 < K T < π/2',
+        }
     return res, out
 
 
@@ -81,24 +104,37 @@ def cmd_stability_radius(args):
             case = {'delta_B': np.array([[-args.kp * dkg]]), 'norm': abs(args.kp * dkg)}
             loop = dde_roots.pv_loop(args.kp * (args.kg + dkg), 0.0, args.td)
         r0 = dde_roots.rightmost_roots(loop, count=2).roots[0]
-        case.update({'delta_Kg': dkg, 'delta_tau': dtau, 'guaranteed_stable': case['norm'] < res.radius,
-                     'rightmost_root': r0, 'stable': bool(r0.real < 0)})
+        case.update(
+            {
+                'delta_Kg': dkg,
+                'delta_tau': dtau,
+                'guaranteed_stable': case['norm'] < res.radius,
+                'rightmost_root': r0,
+                'stable': bool(r0.real < 0),
+            }
+        )
         out['parameter_case'] = case
     if args.plot:
         from ...analysis import plots
+
         omegas, mus = res.sweep
         out['plot'] = plots.radius_sweep(omegas, mus, res.critical_s.imag, args.plot, sys_.name)
-    lines = [sys_.name, f'r_R = {res.radius:.6f}, s* = {res.critical_s:.6g}, gamma* = {res.gamma:.4g}',
-             f'worst perturbation [Δ_A, Δ_B] = {np.array2string(res.worst_perturbation, precision=4)}',
-             f'check: 0.99x -> {res.verification["rightmost_root_at_0.99"]:.4g}, 1.01x -> '
-             f'{res.verification["rightmost_root_at_1.01"]:.4g}, passed: {res.verification["passed"]}']
+    lines = [
+        sys_.name,
+        f'r_R = {res.radius:.6f}, s* = {res.critical_s:.6g}, gamma* = {res.gamma:.4g}',
+        f'worst perturbation [Δ_A, Δ_B] = {np.array2string(res.worst_perturbation, precision=4)}',
+        f'check: 0.99x -> {res.verification["rightmost_root_at_0.99"]:.4g}, 1.01x -> '
+        f'{res.verification["rightmost_root_at_1.01"]:.4g}, passed: {res.verification["passed"]}',
+    ]
     lines += out.get('dissertation', {}).get('notes', [])
     if 'parameter_case' in out:
         c = out['parameter_case']
-        lines.append(f"(Δ_Kg, Δ_τ) = ({c['delta_Kg']}, {c['delta_tau']}): ‖Δ‖ = {c['norm']:.4f} "
-                     f"{'<' if c['guaranteed_stable'] else '>='} r_R -> stability "
-                     f"{'guaranteed' if c['guaranteed_stable'] else 'not guaranteed'}; rightmost root "
-                     f"{c['rightmost_root']:.4f} -> {'stable' if c['stable'] else 'unstable'}")
+        lines.append(
+            f"(Δ_Kg, Δ_τ) = ({c['delta_Kg']}, {c['delta_tau']}): ‖Δ‖ = {c['norm']:.4f} "
+            f"{'<' if c['guaranteed_stable'] else '>='} r_R -> stability "
+            f"{'guaranteed' if c['guaranteed_stable'] else 'not guaranteed'}; rightmost root "
+            f"{c['rightmost_root']:.4f} -> {'stable' if c['stable'] else 'unstable'}"
+        )
     emit(args, out, lines)
 
 

@@ -8,6 +8,7 @@ from ..common import add_output_options, emit
 
 def cmd_sysid(args):
     from ...analysis import bags, sysid
+
     flights = []
     models = []
     series = []
@@ -19,28 +20,47 @@ def cmd_sysid(args):
         arx = sysid.fit_arx(u, y, args.dt)
         red = sysid.fit_reduced(u, y, args.dt, input_delay_samples=args.input_delay_samples)
         models.append(red)
-        series.append((t, y, sysid.simulate_reduced(u, red.Kg, red.tau, args.dt, float(y[0]),
-                                                    args.input_delay_samples), str(path)))
-        flights.append({'bag': str(path), 'topics': rec.topics, 'dropped': rec.dropped,
-                        'samples': len(t), 'arx': jsonio.to_jsonable(arx),
-                        'reduced': jsonio.to_jsonable(red), 'record': sysid.record_diagnostics(u, y, args.dt)})
+        series.append(
+            (
+                t,
+                y,
+                sysid.simulate_reduced(u, red.Kg, red.tau, args.dt, float(y[0]), args.input_delay_samples),
+                str(path),
+            )
+        )
+        flights.append(
+            {
+                'bag': str(path),
+                'topics': rec.topics,
+                'dropped': rec.dropped,
+                'samples': len(t),
+                'arx': jsonio.to_jsonable(arx),
+                'reduced': jsonio.to_jsonable(red),
+                'record': sysid.record_diagnostics(u, y, args.dt),
+            }
+        )
     out = {'flights': flights, 'dt': args.dt}
     if len(models) >= 2:
         out['summary'] = sysid.summarize_flights(models)
     if args.plot:
         from ...analysis import plots
+
         t, y, ysim, name = series[0]
-        out['plot'] = plots.time_series(t, {'recorded altitude': y,
-                                            f'K_g/(τs²+s): K_g={models[0].Kg:.3f}, τ={models[0].tau:.3f}': ysim},
-                                        args.plot, f'reduced model (3.116), {name}')
+        out['plot'] = plots.time_series(
+            t,
+            {'recorded altitude': y, f'K_g/(τs²+s): K_g={models[0].Kg:.3f}, τ={models[0].tau:.3f}': ysim},
+            args.plot,
+            f'reduced model (3.116), {name}',
+        )
     lines = []
     for f in flights:
         lines += sysid.describe_flight(f['bag'], f['arx'], f['reduced'], f['samples'], args.dt, f['record'])
     if 'summary' in out:
         s = out['summary']
         for k in ('Kg', 'tau'):
-            lines.append(f"{k}: {s[k]['mean']:.4f} ± {s[k]['half_width']:.4f} (95 %, s = "
-                         f"{s[k]['std']:.4f}, N = {s[k]['n']})")
+            lines.append(
+                f"{k}: {s[k]['mean']:.4f} ± {s[k]['half_width']:.4f} (95 %, s = {s[k]['std']:.4f}, N = {s[k]['n']})"
+            )
     emit(args, out, lines)
 
 

@@ -20,8 +20,12 @@ def cmd_lqr(args):
     else:
         Q = design.lqr_weights(args.mu if args.mu is not None else 200.0, args.form, args.nv)
     K, _ = design.lqr_gains(plant, Q, args.r)
-    return linear_design_output(args, K, f'LQR on {args.plant}: Q = diag({np.diag(Q).tolist()}), R = {args.r}',
-                                 {'Q': np.diag(Q).tolist(), 'R': args.r})
+    return linear_design_output(
+        args,
+        K,
+        f'LQR on {args.plant}: Q = diag({np.diag(Q).tolist()}), R = {args.r}',
+        {'Q': np.diag(Q).tolist(), 'R': args.r},
+    )
 
 
 def add_parser(sub) -> None:

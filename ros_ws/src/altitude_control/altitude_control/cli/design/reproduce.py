@@ -23,10 +23,13 @@ def cmd_reproduce(args):
             plot_response(args.plot, t, y, u, v, 1.0, f'Table {keys[0]}: {first.label}', input_label('white_box'))
     if args.json:
         head = first.ours
-        out = {'K': list(first.K), 'closed_loop_poles': poles_json(first.poles),
-               **{k: head.get(k, math.nan) for k in METRIC_KEYS},
-               'first_row': f'Table {keys[0]} {first.label}',
-               'tables': {k: [reproduce.row_to_json(r) for r in rows] for k, rows in tables.items()}}
+        out = {
+            'K': list(first.K),
+            'closed_loop_poles': poles_json(first.poles),
+            **{k: head.get(k, math.nan) for k in METRIC_KEYS},
+            'first_row': f'Table {keys[0]} {first.label}',
+            'tables': {k: [reproduce.row_to_json(r) for r in rows] for k, rows in tables.items()},
+        }
         if 'rise_time' not in head and first.K:
             out['rise_time'] = design.design_step_response(design.plant_model('white_box'), first.K)[0]['rise_time']
         print(jsonio.dumps((out)))

@@ -10,8 +10,7 @@ from ... import design
 from ...analysis import jsonio
 from ...metrics import DISSERTATION_WINDOW
 
-METRIC_KEYS = ('overshoot_percent', 'peak_time', 'rise_time', 'settling_time', 'steady_state_error',
-               'control_rms')
+METRIC_KEYS = ('overshoot_percent', 'peak_time', 'rise_time', 'settling_time', 'steady_state_error', 'control_rms')
 
 
 def poles_json(poles) -> list[list[float]]:
@@ -32,6 +31,7 @@ def print_summary(title, K, poles, metrics, extra=()):
 
 def plot_response(path, t, y, u, v, setpoint, title, u_label):
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
@@ -61,9 +61,16 @@ def linear_design_output(args, K, title, extra_json):
     plant = design.plant_model(args.plant)
     poles = design.closed_loop_poles(plant, K)
     metrics, t, y, u, v = design.design_step_response(plant, K, duration=args.duration, setpoint=args.setpoint)
-    result = {'plant': args.plant, 'K': [float(k) for k in K], 'closed_loop_poles': poles_json(poles),
-              **{k: metrics[k] for k in METRIC_KEYS}, 'peak_value': metrics['peak_value'],
-              'window': args.duration, 'sample_time': 0.065, **extra_json}
+    result = {
+        'plant': args.plant,
+        'K': [float(k) for k in K],
+        'closed_loop_poles': poles_json(poles),
+        **{k: metrics[k] for k in METRIC_KEYS},
+        'peak_value': metrics['peak_value'],
+        'window': args.duration,
+        'sample_time': 0.065,
+        **extra_json,
+    }
     if args.plot:
         plot_response(args.plot, t, y, u, v, args.setpoint, title, input_label(args.plant))
         result['plot'] = args.plot

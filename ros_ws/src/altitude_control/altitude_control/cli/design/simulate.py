@@ -7,8 +7,15 @@ import numpy as np
 from ... import closed_loop, controllers, design
 from ...analysis import jsonio
 from ..common import parse_complex_list, parse_float_list
-from .shared import (METRIC_KEYS, add_design_options, feedback_gains, input_label, plot_response, poles_json,
-                     print_summary)
+from .shared import (
+    METRIC_KEYS,
+    add_design_options,
+    feedback_gains,
+    input_label,
+    plot_response,
+    poles_json,
+    print_summary,
+)
 
 
 def build_controller(args):
@@ -60,9 +67,13 @@ def build_controller(args):
         p['mrac.theta1_initial'], p['mrac.theta2_initial'] = args.theta0
     ctl = controller_from_parameters(p)
     if kind == 'lqr' and args.kp is not None:
-        ctl = controllers.LQRController(gains=(args.kp, args.kv if args.kv is not None else 0.0),
-                                        sample_time=args.ts, output_limit=ctl.output_limit,
-                                        filter_frequency=ctl.filter_frequency, filter_damping=ctl.filter_damping)
+        ctl = controllers.LQRController(
+            gains=(args.kp, args.kv if args.kv is not None else 0.0),
+            sample_time=args.ts,
+            output_limit=ctl.output_limit,
+            filter_frequency=ctl.filter_frequency,
+            filter_damping=ctl.filter_damping,
+        )
     ctl.use_measured_velocity = args.velocity == 'measured'
     return ctl
 
@@ -70,37 +81,63 @@ def build_controller(args):
 def cmd_simulate(args):
     ctl = build_controller(args)
     plant = design.plant_model(args.plant)
-    res = closed_loop.simulate(ctl, plant, duration=args.duration, setpoint=args.setpoint, delay=args.delay,
-                               velocity_feedback=args.velocity == 'measured')
+    res = closed_loop.simulate(
+        ctl,
+        plant,
+        duration=args.duration,
+        setpoint=args.setpoint,
+        delay=args.delay,
+        velocity_feedback=args.velocity == 'measured',
+    )
     window = args.window if args.window is not None else args.duration
     metrics = res.metrics(window=window)
     kp, kv = feedback_gains(ctl)
     theta = res.theta[-1] if ctl.kind.endswith('mrac') else (0.0, 0.0)
     # delay-free, unsaturated poles with the final θ: u = −(K_p + θ2) z − K_v ż + …
-    K_eff = [kp + theta[1], kv][:plant.nstates]
+    K_eff = [kp + theta[1], kv][: plant.nstates]
     poles = design.closed_loop_poles(plant, K_eff)
     if ctl.kind in ('piv', 'l1'):  # controllers with states: the whole linearised loop (HPF velocity)
         from ...analysis.margins import loop_delay_system
+
         loop = loop_delay_system(ctl, args.plant, 1.0)
         poles = np.linalg.eigvals(loop.A0 + loop.A1)
-    result = {'controller': ctl.kind, 'plant': args.plant, 'K': [float(g) for g in ctl.gains],
-              'closed_loop_poles': poles_json(poles),
-              'closed_loop_poles_note': 'delay-free, unsaturated; MRAC types with the final θ2',
-              **{k: metrics[k] for k in METRIC_KEYS}, 'peak_value': metrics['peak_value'],
-              'delay': args.delay, 'saturation': ctl.output_limit, 'sample_time': ctl.sample_time,
-              'window': window, 'duration': args.duration, 'settled': res.is_stable(),
-              'oscillation_amplitude': res.oscillation_amplitude(min(5.0, args.duration / 2))}
+    result = {
+        'controller': ctl.kind,
+        'plant': args.plant,
+        'K': [float(g) for g in ctl.gains],
+        'closed_loop_poles': poles_json(poles),
+        'closed_loop_poles_note': 'delay-free, unsaturated; MRAC types with the final θ2',
+        **{k: metrics[k] for k in METRIC_KEYS},
+        'peak_value': metrics['peak_value'],
+        'delay': args.delay,
+        'saturation': ctl.output_limit,
+        'sample_time': ctl.sample_time,
+        'window': window,
+        'duration': args.duration,
+        'settled': res.is_stable(),
+        'oscillation_amplitude': res.oscillation_amplitude(min(5.0, args.duration / 2)),
+    }
     if ctl.kind.endswith('mrac'):
         result['theta_final'] = [float(theta[0]), float(theta[1])]
     if args.plot:
-        plot_response(args.plot, res.t, res.y, res.u, res.v, args.setpoint,
-              f'{ctl.kind} on {args.plant}, Td = {args.delay} s', input_label(args.plant))
+        plot_response(
+            args.plot,
+            res.t,
+            res.y,
+            res.u,
+            res.v,
+            args.setpoint,
+            f'{ctl.kind} on {args.plant}, Td = {args.delay} s',
+            input_label(args.plant),
+        )
         result['plot'] = args.plot
     if args.json:
         print(jsonio.dumps((result)))
     else:
-        extra = [f'delay {args.delay} s, saturation ±{ctl.output_limit}, Ts {ctl.sample_time} s, '
-                 f'settled: {result["settled"]}']
+        extra = [
+            f'delay {args.delay} s, saturation ±{ctl.output_limit}, Ts {ctl.sample_time} s, '
+            f'settled: {result["settled"]}'
+        ]
         if 'theta_final' in result:
             extra.append(f'θ final = {result["theta_final"]}')
         print_summary(f'{ctl.kind} on {args.plant}', ctl.gains, poles, metrics, extra)
@@ -125,11 +162,16 @@ def add_parser(sub) -> None:
     si.add_argument('--r', type=float, default=1.0)
     si.add_argument('--design-plant', choices=design.PLANTS, help='model for --poles/--q (default --plant)')
     si.add_argument('--delay', type=float, default=0.0, help='actuator transport delay Td [s]')
-    si.add_argument('--saturation', type=float,
-                    help='output limit (default ±50 rad/s white box, ±1 m/s otherwise; 0 = none)')
+    si.add_argument(
+        '--saturation', type=float, help='output limit (default ±50 rad/s white box, ±1 m/s otherwise; 0 = none)'
+    )
     si.add_argument('--ts', type=float, default=controllers.DEFAULT_SAMPLE_TIME, help='controller sample time [s]')
-    si.add_argument('--velocity', choices=('hpf', 'measured'), default='hpf',
-                    help='velocity feedback: HPF estimate from the altitude, or the plant state')
+    si.add_argument(
+        '--velocity',
+        choices=('hpf', 'measured'),
+        default='hpf',
+        help='velocity feedback: HPF estimate from the altitude, or the plant state',
+    )
     si.add_argument('--window', type=float, help='metrics window [s] (default: --duration)')
     add_design_options(si, plant_default='first_order')
     si.set_defaults(func=cmd_simulate, duration=10.0)
