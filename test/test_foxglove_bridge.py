@@ -482,7 +482,7 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
 
         def client_status(array, address):
             for status in array.status:
-                if status.name == f'foxglove_bridge: client {address}':
+                if status.name.endswith(f'foxglove_bridge: client {address}'):
                     return status, {kv.key: kv.value for kv in status.values}
             return None, {}
 
@@ -505,7 +505,7 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
             f'\nslow client: outbox full {slow_values["outbox full (oldest dropped)"]} events; reading client: '
             f'{len(received)} of {count} messages of {size} bytes, none dropped from its outbox'
         )
-        summary = next(s for s in warned.status if s.name == 'foxglove_bridge: clients')
+        summary = next(s for s in warned.status if s.name.endswith('foxglove_bridge: clients'))
         assert int({kv.key: kv.value for kv in summary.values}['slow client outbox full (oldest dropped)']) >= 1
     finally:
         done.set()

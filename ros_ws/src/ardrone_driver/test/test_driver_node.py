@@ -208,7 +208,7 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
 
     def level(expected):
         def check(msg):
-            return any(s.name == 'ardrone_driver: link' and s.level == expected for s in msg.status)
+            return any(s.name.endswith('ardrone_driver: link') and s.level == expected for s in msg.status)
 
         return check
 
@@ -241,7 +241,7 @@ def test_navdata_loss_is_reported_and_recovered(launcher, probe):
 
 
 def values_of(msg):
-    return {kv.key: kv.value for s in msg.status if s.name == 'ardrone_driver: link' for kv in s.values}
+    return {kv.key: kv.value for s in msg.status if s.name.endswith('ardrone_driver: link') for kv in s.values}
 
 
 def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, probe):

@@ -320,7 +320,7 @@ def demo_graph(node, env, port, seconds: float):
             node.create_subscription(
                 DiagnosticArray,
                 '/diagnostics',
-                lambda m: bridge_diag.extend(s for s in m.status if s.name == 'foxglove_bridge: clients'),
+                lambda m: bridge_diag.extend(s for s in m.status if s.name.endswith('foxglove_bridge: clients')),
                 50,
             )
         )

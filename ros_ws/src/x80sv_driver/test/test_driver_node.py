@@ -132,7 +132,9 @@ def _values(status):
 
 def _link_status(probe, level, timeout, condition=lambda values: True):
     def match(msg):
-        return any(s.name == 'x80sv_driver: link' and s.level == level and condition(_values(s)) for s in msg.status)
+        return any(
+            s.name.endswith('x80sv_driver: link') and s.level == level and condition(_values(s)) for s in msg.status
+        )
 
     msgs = probe.wait_for_topic(DiagnosticArray, '/diagnostics', timeout=timeout, predicate=match)
     return _values(msgs[-1].status[0])

@@ -549,7 +549,9 @@ class AltitudeControllerNode(Node):
     def _publish_diagnostics(self):
         now = self._now()
         age = math.inf if self.altitude_time is None else now - self.altitude_time
-        status = DiagnosticStatus(name='altitude_controller: altitude loop', hardware_id='altitude_controller')
+        status = DiagnosticStatus(
+            name=f'{self.get_fully_qualified_name()}: altitude loop', hardware_id='altitude_controller'
+        )
         if self.setpoint is not None and self.stale:
             status.level, status.message = DiagnosticStatus.WARN, 'altitude stale: commanding zero vertical speed'
         elif self.setpoint is None:

@@ -272,7 +272,10 @@ class DelayEstimatorNode(Node):
                 f'{e.windows_used} window(s)'
             )
         status = DiagnosticStatus(
-            level=level, name=f'{self.get_name()}: loop delay estimate', hardware_id='altitude_loop', message=message
+            level=level,
+            name=f'{self.get_fully_qualified_name()}: loop delay estimate',
+            hardware_id='altitude_loop',
+            message=message,
         )
         status.values = [
             KeyValue(key=k, value=(f'{v:.9g}' if isinstance(v, float) else str(v))) for k, v in summary.items()

@@ -484,7 +484,10 @@ class ArdroneDriverNode(Node):
         level, message, values = self.driver.diagnostics(time.monotonic())
         values['callback_errors'] = self.callback_errors
         status = DiagnosticStatus(
-            name='ardrone_driver: link', hardware_id=self.link_config.drone_ip, level=LEVELS[level], message=message
+            name=f'{self.get_fully_qualified_name()}: link',
+            hardware_id=self.link_config.drone_ip,
+            level=LEVELS[level],
+            message=message,
         )
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])

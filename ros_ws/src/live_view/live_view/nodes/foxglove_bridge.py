@@ -648,7 +648,7 @@ class FoxgloveBridge(Node, ServerListener):
         if oversize:
             problems.append(f'{oversize} messages larger than send_buffer_limit dropped')
         status = DiagnosticStatus(
-            name='foxglove_bridge: clients',
+            name=f'{self.get_fully_qualified_name()}: clients',
             hardware_id=f'ws://{self.address}:{self.bound_port}',
             level=DiagnosticStatus.WARN if problems else DiagnosticStatus.OK,
             message='; '.join(problems) if problems else 'ok',
@@ -697,7 +697,7 @@ class FoxgloveBridge(Node, ServerListener):
             for channel, n in sorted(client.outbox_full_by_channel.items()):
                 values[f'outbox full while subscribed to {topics.get(channel, f"channel {channel}")}'] = n
             status = DiagnosticStatus(
-                name=f'foxglove_bridge: client {client.address}',
+                name=f'{self.get_fully_qualified_name()}: client {client.address}',
                 hardware_id=f'ws://{self.address}:{self.bound_port}',
                 level=level,
                 message=message,

@@ -537,8 +537,8 @@ class QuadSimNode(Node):
         sim = self.sim
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK,
-            name=f'{self.get_name()}: simulated AR.Drone 2.0',
-            hardware_id='quad_sim',
+            name=f'{self.get_fully_qualified_name()}: simulated AR.Drone 2.0',
+            hardware_id=f'simulated:{self.get_fully_qualified_name()}',
             message=self.reported_state().label,
         )
         status.values = [

@@ -257,9 +257,9 @@ class UnicycleSimNode(Node):
             x80sv.diagnostics_message(
                 self._stamp(self.sim.time),
                 DiagnosticStatus.WARN if self.sim.collided else DiagnosticStatus.OK,
-                f'{self.get_name()}: simulated X80SV',
+                f'{self.get_fully_qualified_name()}: simulated X80SV',
                 'in collision' if self.sim.collided else 'running',
-                'unicycle_sim',
+                f'simulated:{self.get_fully_qualified_name()}',
                 {
                     'sim_time': f'{self.sim.time:.3f}',
                     'collisions': self.sim.collision_count,

@@ -221,7 +221,7 @@ class X80svDriverNode(Node):
             x80sv.diagnostics_message(
                 self.get_clock().now().to_msg(),
                 LEVELS[level],
-                'x80sv_driver: link',
+                f'{self.get_fully_qualified_name()}: link',
                 message,
                 f'x80sv@{link.robot_ip}:{link.robot_port}',
                 values,
