@@ -204,7 +204,6 @@ def run_recorder(env, count, rate, size, workdir, label):
         time.sleep(0.2)
     recorder.send_signal(signal.SIGINT)
     recorder.communicate(timeout=30)
-    sys.path.insert(0, os.path.join(ROOT, 'ros_ws', 'src', 'mcap_bag'))
     from mcap_bag.bag_reader import BagReader
 
     reader = BagReader(bag)
@@ -223,7 +222,6 @@ def run_recorder(env, count, rate, size, workdir, label):
 
 def writer_only_rate(workdir, count, size):
     """The core's ceiling: BagWriter.write of ``count`` payloads, flushed every 0.5 s worth."""
-    sys.path.insert(0, os.path.join(ROOT, 'ros_ws', 'src', 'mcap_bag'))
     from mcap_bag.bag_writer import BagWriter
     from mcap_bag.qos_yaml import make_profile
 

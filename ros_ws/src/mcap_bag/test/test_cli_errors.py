@@ -4,7 +4,6 @@ nothing overwritten. Runs the installed executables (no ROS graph is needed)."""
 import os
 import resource
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -13,7 +12,6 @@ from mcap_bag.bag_writer import BagWriter
 from mcap_bag.qos_yaml import make_profile
 
 pytestmark = pytest.mark.ros
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # test_bag_integrity's bag builders
 
 
 def run(ros_env, *argv, timeout=30):

@@ -11,11 +11,9 @@ import os
 import pty
 import signal
 import subprocess
-import sys
 import termios
 import threading
 import time
-from pathlib import Path
 
 import pytest
 from rosbags.highlevel import AnyReader
@@ -27,7 +25,6 @@ from mcap_bag.playback_clock import NEXT, TIMEOUT, PlaybackClock, play_until_ns
 from mcap_bag.qos_yaml import make_profile, parse_qos_overrides
 from mcap_bag.topic_filter import TopicSelection, playback_topics
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_cli_errors import assert_one_line_error, run, small_bag  # noqa: E402
 from test_record_play_nodes import stop, wait_for_bag_count, write_string_bag  # noqa: E402
 
