@@ -11,6 +11,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Empty, Float64
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from adaptive_nav_interfaces.msg import FlightState
 
@@ -185,6 +186,12 @@ def test_sim_time_mode_drives_a_use_sim_time_node(launcher, ros_domain):
             .values
         }
         assert float(values['sim_time']) > 1.0  # the scheduled payload step happened at t = 1 s
+        # ... and was announced as an event on the latched payload_mass topic (a late subscriber sees it)
+        latched = QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+        )
+        steps = sim_probe.subscribe(Float64, 'payload_mass', qos=latched)
+        assert steps.wait(1, 10.0)[-1].data == 0.05
     finally:
         sim_probe.close()
 

@@ -136,6 +136,14 @@ SPEC = NodeSpec(
     + (
         TopicSpec('payload', 'std_msgs/msg/Float64', 'sub', 'reliable', 'total attached payload [kg], a step'),
         TopicSpec(
+            'payload_mass',
+            'std_msgs/msg/Float64',
+            'pub',
+            'state',
+            'the attached payload [kg], published at start and at every step (topic or payload_schedule): '
+            'the payload step as an event',
+        ),
+        TopicSpec(
             '/clock',
             'rosgraph_msgs/msg/Clock',
             'pub',
@@ -205,6 +213,9 @@ class QuadSimNode(Node):
         self.battery_pub, self.navdata_pub, self.state_pub = pubs['battery'], pubs['navdata'], pubs['state']
         self.diag_pub = pubs['/diagnostics']
         self.create_subscription(Float64, 'payload', self._on_payload, QOS['reliable'])
+        self.payload_pub = self.create_publisher(Float64, 'payload_mass', QOS['state'])
+        self.reported_payload = self.sim.payload_mass
+        self.payload_pub.publish(Float64(data=self.reported_payload))
 
         self.last_command_time = -math.inf
         self.hovering_command = True
@@ -439,6 +450,9 @@ class QuadSimNode(Node):
             self._apply_motion()  # re-evaluates the altitude ceiling as the drone climbs
         sim.advance(self.tick)
         now = sim.time
+        if sim.payload_mass != self.reported_payload:  # a step from the topic or the schedule
+            self.reported_payload = sim.payload_mass
+            self.payload_pub.publish(Float64(data=self.reported_payload))
         if self.reported_state() != self.last_state:
             self._publish_state()
         if now >= self.next_publish - 1e-9:
