@@ -533,8 +533,10 @@ def test_the_live_view_launch_file_serves_the_simulated_drone(launcher, tmp_path
     client = RawWsClient(port, timeout=60.0)  # the first sample waits for discovery on a loaded machine
     try:
         client.subscribe('/ardrone/sonar_height', 5)
-        seen = set()
+        seen: set[str] = set()
+        deadline = time.monotonic() + 90.0  # bounded: a missing sample fails here, it never hangs the suite
         while seen != {'message', 'time'}:  # a sonar sample, and the simulator's /clock as server time
+            assert time.monotonic() < deadline, f'within 90 s the bridge sent only {sorted(seen) or "nothing"}'
             opcode, payload = client.frame()
             if opcode == 2 and payload[0] == 0x01:
                 assert int.from_bytes(payload[1:5], 'little') == 5 and payload[13:17] == b'\x00\x01\x00\x00'
