@@ -100,6 +100,23 @@ def test_sysid_bags(capsys, tmp_path):
     assert out['flights'][0]['arx']['fit_percent'] > 90
 
 
+def test_sysid_of_a_normalized_cmd_vel_bag_scales_by_control_vz_max(capsys, tmp_path):
+    """A bag of ardrone_autonomy-style commands (fractions of control_vz_max): K_g in m/s terms only
+    with --command-units normalized; read as m/s the gain would come out K_g * 0.7."""
+    import control
+    from quad_sim.altitude_plants import reduced_second_order
+    from altitude_control.analysis.bags import write_altitude_bag
+
+    t = np.arange(0, 15, 0.065)
+    v = np.clip(0.6 * np.sin(0.8 * t), -0.7, 0.7)  # the commanded vertical speed [m/s]
+    y = control.forced_response(control.sample_system(reduced_second_order(0.9451, 0.1304), 0.065), t, v).outputs
+    bag = str(write_altitude_bag(tmp_path / 'normalized', t, altitude=1.0 + y, command=v / 0.7))
+    as_si = run_json(capsys, 'sysid', bag)['flights'][0]['reduced']['Kg']
+    scaled = run_json(capsys, 'sysid', bag, '--command-units', 'normalized', '--control-vz-max', '0.7')
+    assert abs(scaled['flights'][0]['reduced']['Kg'] - 0.9451) < 0.01
+    assert abs(as_si - 0.9451 * 0.7) < 0.01
+
+
 def test_bad_matrix_and_unstable_nominal(capsys):
     with pytest.raises(SystemExit):
         main(['roots', '--A0', 'not json', '--A1', '[[0]]'])

@@ -16,6 +16,8 @@ def cmd_sysid(args):
         rec = bags.read_altitude_bag(path, args.namespace)
         rec.require('command', 'altitude')
         (t_u, u_raw), (t_y, y_raw) = rec.series['command'], rec.series['altitude']
+        if args.command_units == 'normalized':  # ardrone_autonomy's cmd_vel: a fraction of control_vz_max
+            u_raw = u_raw * args.control_vz_max
         t, u, y = sysid.resample(t_u, u_raw, t_y, y_raw, args.dt)
         arx = sysid.fit_arx(u, y, args.dt)
         red = sysid.fit_reduced(u, y, args.dt, input_delay_samples=args.input_delay_samples)
@@ -71,5 +73,18 @@ def add_parser(sub) -> None:
     y.add_argument('--dt', type=float, default=0.065, help='resampling period [s]')
     y.add_argument('--input-delay-samples', type=int, default=0)
     y.add_argument('--namespace', help='the drone to read when a bag holds several (e.g. /pv)')
+    y.add_argument(
+        '--command-units',
+        choices=('si', 'normalized'),
+        default='si',
+        help="units of the recorded cmd_vel.linear.z: m/s (si, the drone's cmd_vel_units:=si) or "
+        "ardrone_autonomy's fraction of control_vz_max (normalized, the drivers' default) [si]",
+    )
+    y.add_argument(
+        '--control-vz-max',
+        type=float,
+        default=0.7,
+        help='the drone\'s control_vz_max [m/s] that scales a normalized command [0.7]',
+    )
     add_output_options(y)
     y.set_defaults(func=cmd_sysid)
