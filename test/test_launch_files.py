@@ -180,6 +180,7 @@ def test_show_args_lists_the_arguments_as_ros2_launch_does():
         'payload',
         'noise',
         'seed',
+        'control_vz_max',
         'frame_prefix',
         'record',
         'bag',

@@ -94,7 +94,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
         1,
         15.0,
         lambda m: any(
-            s.name.startswith('delay_estimator') and int(_status_values(s).get('received_altitude', 0)) > 5
+            'delay_estimator: ' in s.name and int(_status_values(s).get('received_altitude', 0)) > 5
             for s in m.status
         ),
     )
@@ -131,7 +131,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     assert int(v['dropped_altitude']) >= 1 and v['dropped_setpoint'] == '1'
     assert delays.wait(3, 5.0)[-1].data == pytest.approx(delay, abs=1e-6)
     diagnostics.wait(
-        1, 5.0, lambda m: any(s.name.startswith('delay_estimator') and s.level == DiagnosticStatus.OK for s in m.status)
+        1, 5.0, lambda m: any('delay_estimator: ' in s.name and s.level == DiagnosticStatus.OK for s in m.status)
     )
 
     # online: the simulated delay grows to 0.5 s; three more steps replace the three windows
@@ -153,7 +153,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
     assert not refused.successful and 'min_window_length' in refused.reason
     assert _set_double(probe, 'kp', 2.0).successful
     diagnostics.clear()
-    restarted = diagnostics.wait(1, 5.0, lambda m: any(s.name.startswith('delay_estimator') for s in m.status))[-1]
+    restarted = diagnostics.wait(1, 5.0, lambda m: any('delay_estimator: ' in s.name for s in m.status))[-1]
     values = {kv.key: kv.value for kv in restarted.status[0].values}
     assert restarted.status[0].level == DiagnosticStatus.WARN and 'delay' not in values
     assert float(values['kp']) == 2.0 and values['windows_fitted'] == '6'
