@@ -94,8 +94,7 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
         1,
         15.0,
         lambda m: any(
-            'delay_estimator: ' in s.name and int(_status_values(s).get('received_altitude', 0)) > 5
-            for s in m.status
+            'delay_estimator: ' in s.name and int(_status_values(s).get('received_altitude', 0)) > 5 for s in m.status
         ),
     )
     takeoff.publish(Empty())
