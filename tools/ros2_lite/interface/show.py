@@ -8,28 +8,10 @@ import os
 import re
 from pathlib import Path
 
+from mcap_bag.msg_definitions import PRIMITIVES  # the one list of .msg primitive type names
 from ros2_lite.api import VerbError
 
 DESCRIPTION = 'Output the interface definition'
-PRIMITIVES = {
-    'bool',
-    'byte',
-    'char',
-    'float32',
-    'float64',
-    'int8',
-    'uint8',
-    'int16',
-    'uint16',
-    'int32',
-    'uint32',
-    'int64',
-    'uint64',
-    'string',
-    'wstring',
-    'time',
-    'duration',
-}
 FIELD = re.compile(r'^\s*([A-Za-z][\w/]*)(?:<=\d+)?(\[[^\]]*\])?\s+\w+')
 
 

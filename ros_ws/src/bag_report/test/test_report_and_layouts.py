@@ -386,24 +386,7 @@ def test_report_missing_and_corrupt_bag_one_line(tmp_path):
 
 # --- layouts -----------------------------------------------------------------------------------
 
-PRIMITIVES = {
-    'bool',
-    'byte',
-    'char',
-    'float32',
-    'float64',
-    'int8',
-    'uint8',
-    'int16',
-    'uint16',
-    'int32',
-    'uint32',
-    'int64',
-    'uint64',
-    'string',
-    'wstring',
-}
-DELIMITER = '=' * 80
+from mcap_bag.msg_definitions import DELIMITER, PRIMITIVES  # noqa: E402 (the recorder's own)
 
 
 def parse_ros2msg(root: str, text: str) -> dict[str, list[tuple[str, str, bool]]]:
