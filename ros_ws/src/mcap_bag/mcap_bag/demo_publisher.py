@@ -20,42 +20,17 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.parameters import TopicSpec, load_node_spec
 
 from .demo_content import TOPICS, content
 from .ros_runtime import message_class, run
 
-SPEC = NodeSpec(
-    executable='demo_publisher',
-    node_name='demo_publisher',
-    description='Publishes the demo topics with deterministic contents (message k of each topic has '
-    'the fields of mcap_bag.demo_content.content(type, k)); exits 0 after count messages per topic.',
-    parameters=(
-        ParamSpec('rate', 20.0, 'messages per topic per second', low=0.1, high=10000.0, unit='Hz', read_only=True),
-        ParamSpec('count', 0, 'messages per topic; 0 = until stopped', low=0, high=10**9, read_only=True),
-        ParamSpec(
-            'wait_for_subscribers',
-            0,
-            'subscribers every topic needs before publishing starts',
-            low=0,
-            high=100,
-            read_only=True,
-        ),
-        ParamSpec(
-            'wait_timeout',
-            20.0,
-            'give up waiting for subscribers after this long',
-            low=0.0,
-            high=3600.0,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec('depth', 1000, 'publisher queue depth (reliable publishers)', low=1, high=100000, read_only=True),
-    ),
-    topics=tuple(
+#: Parameters: ``node_specs/demo_publisher.yaml``; one publisher per demo topic.
+SPEC = load_node_spec('mcap_bag', 'demo_publisher').extended(
+    topics=(
         TopicSpec(topic, type_name, 'pub', 'reliable', 'reliable, queue depth = the depth parameter')
         for topic, type_name in TOPICS
-    ),
+    )
 )
 
 

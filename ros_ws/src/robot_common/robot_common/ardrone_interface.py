@@ -8,7 +8,10 @@ once, without ROS imports:
   frame id each message carries is :data:`FRAMES`;
 * :data:`SHARED_PARAMETERS` (``ParamSpec``) — the parameters both nodes declare, with the same
   names, defaults, ranges and meanings (ardrone_autonomy's names); each node's ``NodeSpec`` is
-  this table plus its own parameters.
+  this table plus its own parameters (:func:`node_spec`).
+
+These tables are data: ``node_specs/ardrone_pair.yaml`` of this package (schema in the README),
+loaded once here, so the driver and the simulator are built from the same file.
 * :class:`FlightState` — the flight state, one enum whose values are the constants of
   ``adaptive_nav_interfaces/msg/FlightState`` (the AR.Drone 2.0 major control states);
 * the ``cmd_vel`` semantics (:func:`command_from_twist`): ardrone_autonomy's by default, SI on request.
@@ -56,7 +59,10 @@ import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-from robot_common.parameters import ParamSpec, TopicSpec
+from robot_common.parameters import NodeSpec, TopicSpec, load_spec_table
+
+PAIR = load_spec_table('robot_common', 'ardrone_pair')
+"""The pair's one table (``node_specs/ardrone_pair.yaml``): shared parameters, endpoints, frames."""
 
 # ---------------------------------------------------------------------------------------- states
 
@@ -116,7 +122,7 @@ class FlightCommand(enum.Enum):
 
 # ---------------------------------------------------------------------------------------- cmd_vel
 
-CMD_VEL_UNITS = ('normalized', 'si')
+CMD_VEL_UNITS: tuple[str, ...] = PAIR['cmd_vel_units'].choices
 HOVER_EPSILON = 1e-6
 
 
@@ -124,9 +130,9 @@ HOVER_EPSILON = 1e-6
 class DroneLimits:
     """The drone's command limits in SI units (the SDK's ``control:`` keys)."""
 
-    euler_angle_max: float = 0.21  # rad
-    control_vz_max: float = 0.7  # m/s
-    control_yaw: float = 1.75  # rad/s
+    euler_angle_max: float = PAIR['euler_angle_max'].default  # type: ignore[assignment]  # rad
+    control_vz_max: float = PAIR['control_vz_max'].default  # type: ignore[assignment]  # m/s
+    control_yaw: float = PAIR['control_yaw'].default  # type: ignore[assignment]  # rad/s
 
 
 @dataclass(frozen=True)
@@ -251,135 +257,21 @@ def navdata_demo_flag(value: Any) -> bool:
 
 # ---------------------------------------------------------------------------------------- the table
 
-BASE_FRAME = 'base_link'
-ODOM_FRAME = 'odom'
-SONAR_FRAME = 'sonar_link'
-
-TOPICS: tuple[TopicSpec, ...] = (
-    TopicSpec(
-        'cmd_vel',
-        'geometry_msgs/msg/Twist',
-        'sub',
-        'command',
-        'motion command, ardrone_autonomy semantics (cmd_vel_units)',
-    ),
-    TopicSpec('takeoff', 'std_msgs/msg/Empty', 'sub', 'reliable', 'take off (hover at about 1 m)'),
-    TopicSpec('land', 'std_msgs/msg/Empty', 'sub', 'reliable', 'land'),
-    TopicSpec('reset', 'std_msgs/msg/Empty', 'sub', 'reliable', 'toggle the emergency state'),
-    TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'pub', 'reliable', 'ultrasound altitude [m] (REP 117)'),
-    TopicSpec(
-        'odom', 'nav_msgs/msg/Odometry', 'pub', 'reliable', 'pose (z = altitude) and body twist; child frame base_link'
-    ),
-    TopicSpec('imu', 'sensor_msgs/msg/Imu', 'pub', 'reliable', 'attitude, body rates, specific force'),
-    TopicSpec('battery', 'sensor_msgs/msg/BatteryState', 'pub', 'reliable', '3-cell LiPo'),
-    TopicSpec(
-        'navdata',
-        'adaptive_nav_interfaces/msg/Navdata',
-        'pub',
-        'reliable',
-        "ardrone_autonomy's Navdata fields and units",
-    ),
-    TopicSpec(
-        'state',
-        'adaptive_nav_interfaces/msg/FlightState',
-        'pub',
-        'state',
-        'flight state, on change and on every take-off/land/reset received (latched)',
-    ),
-    TopicSpec(
-        '/diagnostics',
-        'diagnostic_msgs/msg/DiagnosticArray',
-        'pub',
-        'reliable',
-        'link/simulator status, cmd_vel clipping, animations, camera',
-    ),
-)
 # The frame id each topic's messages carry (before frame_prefix); odom's child is BASE_FRAME.
-FRAMES: dict[str, str] = {
-    'sonar_height': SONAR_FRAME,
-    'odom': ODOM_FRAME,
-    'imu': BASE_FRAME,
-    'battery': BASE_FRAME,
-    'navdata': BASE_FRAME,
-    'state': BASE_FRAME,
-}
+FRAMES: dict[str, str] = PAIR.frames
+BASE_FRAME = FRAMES['imu']
+ODOM_FRAME = FRAMES['odom']
+SONAR_FRAME = FRAMES['sonar_height']
+TOPICS: tuple[TopicSpec, ...] = tuple(t for t in PAIR.topics if t.direction != 'service')
+SERVICES: tuple[TopicSpec, ...] = tuple(t for t in PAIR.topics if t.direction == 'service')
+SHARED_PARAMETERS = PAIR.parameters
 
-SERVICES: tuple[TopicSpec, ...] = (
-    TopicSpec('flattrim', 'std_srvs/srv/Empty', 'service', '', 'flat trim (AT*FTRIM); refused while flying (logged)'),
-    TopicSpec('flattrim_trigger', 'std_srvs/srv/Trigger', 'service', '', 'flat trim with a success flag and reason'),
-    TopicSpec(
-        'setledanimation', 'adaptive_nav_interfaces/srv/LedAnim', 'service', '', 'LED animation (leds:leds_anim)'
-    ),
-    TopicSpec(
-        'setflightanimation',
-        'adaptive_nav_interfaces/srv/FlightAnim',
-        'service',
-        '',
-        'flight animation (control:flight_anim); refused on the ground',
-    ),
-    TopicSpec('togglecam', 'std_srvs/srv/Empty', 'service', '', 'switch front/bottom camera (video:video_channel)'),
-    TopicSpec(
-        'setcamchannel',
-        'adaptive_nav_interfaces/srv/CamSelect',
-        'service',
-        '',
-        'select the camera (video:video_channel)',
-    ),
-    TopicSpec(
-        'setrecord',
-        'adaptive_nav_interfaces/srv/RecordEnable',
-        'service',
-        '',
-        'USB video recording (video:video_codec + userbox:userbox_cmd)',
-    ),
-    TopicSpec(
-        'calibrate_magnetometer',
-        'std_srvs/srv/Trigger',
-        'service',
-        '',
-        'magnetometer calibration (AT*CALIB), only while flying',
-    ),
-    TopicSpec('emergency', 'std_srvs/srv/Trigger', 'service', '', 'cut the motors (emergency)'),
-)
 
-SHARED_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec(
-        'cmd_vel_units',
-        'normalized',
-        'normalized: cmd_vel components are fractions of the limits (ardrone_autonomy); '
-        'si: linear.x/y tilt [rad], linear.z [m/s], angular.z [rad/s]',
-        choices=CMD_VEL_UNITS,
-    ),
-    ParamSpec('euler_angle_max', 0.21, 'maximum tilt (control:euler_angle_max)', 0.01, 0.52, unit='rad'),
-    ParamSpec(
-        'control_vz_max', 0.7, "maximum vertical speed [m/s]; ardrone_autonomy's mm/s (200-2000) accepted", 0.2, 2000.0
-    ),
-    ParamSpec('control_yaw', 1.75, 'maximum yaw rate (control:control_yaw)', 0.7, 6.11, unit='rad/s'),
-    ParamSpec('altitude_max', 3.0, "altitude ceiling [m]; ardrone_autonomy's mm (500-100000) accepted", 0.5, 100000.0),
-    ParamSpec('altitude_min', 0.05, "minimum altitude [m]; ardrone_autonomy's mm (50-10000) accepted", 0.05, 10000.0),
-    ParamSpec('cmd_vel_timeout', 0.5, 'hover when cmd_vel is older than this', 0.05, 10.0, unit='s'),
-    ParamSpec(
-        'navdata_demo',
-        1,
-        "ardrone_autonomy's navdata_demo: 1 (or true) demo navdata at 15 Hz, 0 (or false) full navdata at 200 Hz",
-        choices=(0, 1),
-        read_only=True,
-    ),
-    ParamSpec('sonar_max_range', 6.0, 'sonar maximum range', 0.5, 20.0, unit='m', read_only=True),
-    ParamSpec('sonar_field_of_view', 0.7, 'sonar cone', 0.01, 3.0, unit='rad', read_only=True),
-    ParamSpec(
-        'publish_tf',
-        True,
-        'broadcast odom -> base_link on /tf at the odometry rate (false when a localisation node owns that transform)',
-        read_only=True,
-    ),
-    ParamSpec(
-        'frame_prefix',
-        '',
-        'prepended verbatim to every frame id (robot_state_publisher rule), e.g. "ardrone_a/"',
-        read_only=True,
-    ),
-)
+def node_spec(own: NodeSpec) -> NodeSpec:
+    """The NodeSpec of one node of the pair: :data:`SHARED_PARAMETERS` then ``own``'s parameters;
+    :data:`TOPICS` and :data:`SERVICES` then ``own``'s endpoints."""
+    return own.extended(before=SHARED_PARAMETERS, topics_before=TOPICS + SERVICES)
+
 
 SHARED_PARAMETER_NAMES = tuple(p.name for p in SHARED_PARAMETERS)
 

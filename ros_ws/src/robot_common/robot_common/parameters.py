@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
@@ -242,12 +243,30 @@ class NodeSpec:
         raise KeyError(f'{self.executable} has no endpoint {name!r}')
 
     def extended(
-        self, parameters: Iterable[ParamSpec] = (), topics: Iterable[TopicSpec] = (), **changes: Any
+        self,
+        parameters: Iterable[ParamSpec] = (),
+        topics: Iterable[TopicSpec] = (),
+        *,
+        before: Iterable[ParamSpec] = (),
+        topics_before: Iterable[TopicSpec] = (),
+        **changes: Any,
     ) -> NodeSpec:
-        """A copy with more parameters/endpoints (and other fields changed)."""
+        """A copy with more parameters/endpoints (and other fields changed).
+
+        ``parameters``/``topics`` come after the spec's own, ``before``/``topics_before`` ahead of
+        them (the order of ``--help``). Raises ValueError for a parameter declared twice.
+        """
         return replace(
-            self, parameters=self.parameters + tuple(parameters), topics=self.topics + tuple(topics), **changes
+            self,
+            parameters=(*before, *self.parameters, *parameters),
+            topics=(*topics_before, *self.topics, *topics),
+            **changes,
         )
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> NodeSpec:
+        """The spec declared by a YAML file (:func:`node_spec_from_yaml`); raises ParameterSpecError."""
+        return node_spec_from_yaml(path)
 
     # ------------------------------------------------------------------ checks
     def check(self, parameters: Sequence[Any]) -> SetParametersResult:
@@ -450,3 +469,238 @@ def create_endpoints(
         elif endpoint.direction == 'service':
             node.create_service(interface_class(endpoint.type), endpoint.name, callback(endpoint, '_srv_'))
     return publishers
+
+
+# ---------------------------------------------------------------------------- declarations as data
+
+TYPES = ('bool', 'int', 'double', 'string', 'bool[]', 'int[]', 'double[]', 'string[]')
+NODE_KEYS = ('executable', 'node_name', 'description', 'notes', 'parameters', 'topics')
+TABLE_KEYS = ('description', 'notes', 'parameters', 'topics', 'frames')
+PARAMETER_KEYS = ('type', 'default_value', 'description', 'read_only', 'validation', 'unit', 'finite')
+TOPIC_KEYS = ('name', 'type', 'direction', 'qos', 'description')
+# generate_parameter_library's validators that our ParamSpec expresses: (low, high) bounds of a
+# number, of every element of an array, and the allowed values of a scalar.
+SCALAR_BOUNDS = {'bounds<>': 2, 'gt_eq<>': 1, 'lt_eq<>': 1}
+ELEMENT_BOUNDS = {'element_bounds<>': 2, 'lower_element_bounds<>': 1, 'upper_element_bounds<>': 1}
+SPEC_DIRECTORY = 'node_specs'
+
+
+@dataclass(frozen=True)
+class SpecTable:
+    """Parameters, endpoints and frame ids that several nodes share (a pair's one table)."""
+
+    description: str = ''
+    parameters: tuple[ParamSpec, ...] = ()
+    topics: tuple[TopicSpec, ...] = ()
+    frames: dict[str, str] = field(default_factory=dict)
+    notes: str = ''
+
+    def __getitem__(self, name: str) -> ParamSpec:
+        for spec in self.parameters:
+            if spec.name == name:
+                return spec
+        raise KeyError(name)
+
+
+def _fail(source: str, key: str, problem: str) -> ParameterSpecError:
+    return ParameterSpecError(f'{source}: {key}: {problem}')
+
+
+def _check_keys(source: str, where: str, entry: Any, allowed: Sequence[str], required: Sequence[str] = ()) -> dict:
+    if not isinstance(entry, dict):
+        raise _fail(source, where or 'top level', f'expected a mapping, got {type(entry).__name__}')
+    for key in entry:
+        if key not in allowed:
+            raise _fail(source, f'{where}.{key}' if where else str(key), f'unknown key (allowed: {", ".join(allowed)})')
+    for key in required:
+        if key not in entry:
+            raise _fail(source, f'{where}.{key}' if where else key, 'missing')
+    return entry
+
+
+def _text(source: str, key: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise _fail(source, key, f'expected a string, got {value!r}')
+    return value
+
+
+def _flag(source: str, key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise _fail(source, key, f'expected true or false, got {value!r}')
+    return value
+
+
+def _number_list(source: str, key: str, value: Any, length: int) -> list[float]:
+    numeric = isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not numeric or len(value) != length:
+        shape = '[low, high]' if length == 2 else '[limit]'
+        raise _fail(source, key, f'expected a list {shape} of numbers, got {value!r}')
+    if length == 2 and not value[0] <= value[1]:
+        raise _fail(source, key, f'low {value[0]!r} is above high {value[1]!r}')
+    return value
+
+
+def _parameter_from_data(source: str, name: Any, entry: Any) -> ParamSpec:
+    """One ``parameters:`` entry as a :class:`ParamSpec`; raises ParameterSpecError naming the key."""
+    key = f'parameters.{name}'
+    if not isinstance(name, str) or not name:
+        raise _fail(source, key, 'a parameter name must be a non-empty string')
+    _check_keys(source, key, entry, PARAMETER_KEYS, ('type', 'default_value', 'description'))
+    kind = entry['type']
+    if kind not in TYPES:
+        raise _fail(source, f'{key}.type', f'{kind!r} is not one of {", ".join(TYPES)}')
+    default = entry['default_value']
+    if kind == 'double' and type(default) is int:
+        default = float(default)  # a YAML 1 for a double, as -p actuator_delay:=1
+    elif kind == 'double[]' and isinstance(default, list) and all(type(v) in (int, float) for v in default):
+        default = [float(v) for v in default]
+    try:
+        actual = type_of(default)
+    except TypeError as exc:
+        raise _fail(source, f'{key}.default_value', str(exc)) from None
+    if actual != kind:
+        raise _fail(source, f'{key}.default_value', f'{default!r} is a {actual}, not a {kind}')
+    low = high = None
+    choices: tuple = ()
+    validation = _check_keys(
+        source, f'{key}.validation', entry.get('validation', {}), (*SCALAR_BOUNDS, *ELEMENT_BOUNDS, 'one_of<>')
+    )
+    for rule, value in validation.items():
+        here = f'{key}.validation.{rule}'
+        if rule == 'one_of<>':
+            if not (isinstance(value, list) and len(value) == 1 and isinstance(value[0], list) and value[0]):
+                raise _fail(source, here, f'expected [[choice, ...]], got {value!r}')
+            choices = tuple(value[0])
+            continue
+        is_array = kind.endswith('[]')
+        if is_array != (rule in ELEMENT_BOUNDS):
+            wanted = ', '.join(ELEMENT_BOUNDS if is_array else SCALAR_BOUNDS)
+            raise _fail(source, here, f'a {kind} parameter takes {wanted}')
+        limits = _number_list(source, here, value, {**SCALAR_BOUNDS, **ELEMENT_BOUNDS}[rule])
+        if rule in ('bounds<>', 'element_bounds<>'):
+            low, high = limits
+        elif rule in ('gt_eq<>', 'lower_element_bounds<>'):
+            low = limits[0]
+        else:
+            high = limits[0]
+    try:
+        return ParamSpec(
+            name,
+            default,
+            _text(source, f'{key}.description', entry['description']),
+            low=low,
+            high=high,
+            choices=choices,
+            read_only=_flag(source, f'{key}.read_only', entry.get('read_only', False)),
+            unit=_text(source, f'{key}.unit', entry.get('unit', '')),
+            finite=_flag(source, f'{key}.finite', entry.get('finite', True)),
+        )
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ParameterSpecError):
+            raise
+        raise _fail(source, key, str(exc).removeprefix(f'{name}: ')) from None
+
+
+def _topic_from_data(source: str, index: int, entry: Any) -> TopicSpec:
+    key = f'topics[{index}]'
+    _check_keys(source, key, entry, TOPIC_KEYS, ('name', 'type', 'direction'))
+    fields_ = {k: _text(source, f'{key}.{k}', v) for k, v in entry.items()}
+    try:
+        return TopicSpec(**fields_)
+    except (KeyError, ValueError) as exc:
+        raise _fail(source, f'{key} ({fields_["name"]})', str(exc).strip('"\'')) from None
+
+
+def _read_yaml(path: str | Path) -> tuple[str, Any]:
+    import yaml
+
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding='utf-8')
+    except OSError as exc:
+        raise ParameterSpecError(f'{source}: cannot read the spec file: {exc.strerror or exc}') from None
+    try:
+        return source, yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParameterSpecError(f'{source}: not valid YAML: {str(exc).splitlines()[0]}') from None
+
+
+def _tables_from_data(source: str, data: dict) -> tuple[tuple[ParamSpec, ...], tuple[TopicSpec, ...]]:
+    entries = data.get('parameters') or {}
+    if not isinstance(entries, dict):
+        raise _fail(source, 'parameters', 'expected a mapping name -> {type, default_value, description, ...}')
+    topics = data.get('topics') or []
+    if not isinstance(topics, list):
+        raise _fail(source, 'topics', 'expected a list of {name, type, direction, qos, description}')
+    parameters = tuple(_parameter_from_data(source, name, entry) for name, entry in entries.items())
+    return parameters, tuple(_topic_from_data(source, i, entry) for i, entry in enumerate(topics))
+
+
+def node_spec_from_yaml(path: str | Path) -> NodeSpec:
+    """The :class:`NodeSpec` declared by the YAML file ``path`` (schema: robot_common/README.md).
+
+    Raises :class:`ParameterSpecError` (one line naming the file and the key) for an unreadable
+    file, an unknown key, a type that does not match its default, bad bounds or choices.
+    """
+    source, data = _read_yaml(path)
+    _check_keys(source, '', data, NODE_KEYS, ('executable', 'node_name', 'description'))
+    parameters, topics = _tables_from_data(source, data)
+    head = {key: _text(source, key, data.get(key, '')) for key in ('executable', 'node_name', 'description', 'notes')}
+    try:
+        return NodeSpec(**head, parameters=parameters, topics=topics)
+    except ValueError as exc:
+        raise _fail(source, 'parameters', str(exc)) from None
+
+
+def spec_table_from_yaml(path: str | Path) -> SpecTable:
+    """The :class:`SpecTable` (shared parameters, topics, ``frames:`` topic → frame id) of ``path``.
+
+    Raises :class:`ParameterSpecError` as :func:`node_spec_from_yaml` does.
+    """
+    source, data = _read_yaml(path)
+    _check_keys(source, '', data, TABLE_KEYS)
+    parameters, topics = _tables_from_data(source, data)
+    frames = _check_keys(source, 'frames', data.get('frames') or {}, tuple(t.name for t in topics))
+    return SpecTable(
+        description=_text(source, 'description', data.get('description', '')),
+        parameters=parameters,
+        topics=topics,
+        frames={name: _text(source, f'frames.{name}', frame) for name, frame in frames.items()},
+        notes=_text(source, 'notes', data.get('notes', '')),
+    )
+
+
+def spec_path(package: str, name: str) -> Path:
+    """``<share of package>/node_specs/<name>.yaml``, else the source tree's ``<package>/node_specs/``.
+
+    The share directory comes from the ament index (installed package); the source tree is found
+    from the Python package's location (a checkout without ``colcon build``).
+    """
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        installed = Path(get_package_share_directory(package)) / SPEC_DIRECTORY / f'{name}.yaml'
+        if installed.is_file():
+            return installed
+    except Exception:  # not installed / no ament index: use the source tree
+        pass
+    import importlib.util
+
+    found = importlib.util.find_spec(package)
+    origin = found.origin if found is not None else None
+    if origin is None:
+        raise ParameterSpecError(f'{package}/{SPEC_DIRECTORY}/{name}.yaml: package {package} not found')
+    return Path(origin).resolve().parents[1] / SPEC_DIRECTORY / f'{name}.yaml'
+
+
+def load_node_spec(package: str, name: str) -> NodeSpec:
+    """The NodeSpec of executable ``name`` of ``package`` (its ``node_specs/<name>.yaml``).
+
+    Raises :class:`ParameterSpecError` (one line) for a missing or invalid file.
+    """
+    return node_spec_from_yaml(spec_path(package, name))
+
+
+def load_spec_table(package: str, name: str) -> SpecTable:
+    """The shared table ``node_specs/<name>.yaml`` of ``package``; raises ParameterSpecError."""
+    return spec_table_from_yaml(spec_path(package, name))

@@ -20,6 +20,9 @@ so a late subscriber (rviz, Foxglove) still gets them.
 Frames (REP 105, each prefixed verbatim with ``frame_prefix``): ``odom`` → ``base_link`` →
 ``ir_N_link`` / ``sonar_N_link`` (the ``frame_id`` of each sensor in ``config/x80sv.yaml``). The
 ``Range`` messages carry the sensor frame, the description's field of view and range limits.
+
+The shared parameters and fixed endpoints are data, ``node_specs/x80sv_pair.yaml`` of this package
+(schema in the README); the range topics and the hardware constants follow from ``config/x80sv.yaml``.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import importlib
 import math
 from typing import Any, Iterable, Sequence
 
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec, load_spec_table
 from robot_common.qos import profile
 from robot_common.robot_config import (
     RangeSensorSpec,
@@ -49,32 +52,9 @@ WHEEL_JOINTS = (LEFT_WHEEL_JOINT, RIGHT_WHEEL_JOINT)
 
 _HARDWARE = 'hardware constant (robot_common config/x80sv.yaml)'
 
-SHARED_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec(
-        'cmd_vel_timeout',
-        0.5,
-        'stop the wheels when the last cmd_vel is older than this (watchdog)',
-        low=0.05,
-        high=10.0,
-        unit='s',
-    ),
-    ParamSpec('stamped', False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist', read_only=True),
-    ParamSpec(
-        'publish_tf',
-        True,
-        'broadcast odom -> base_link on /tf with every odom (false when a localisation node owns that transform)',
-        read_only=True,
-    ),
-    ParamSpec(
-        'frame_prefix',
-        '',
-        'prepended verbatim to every frame id (robot_state_publisher rule), e.g. "robot_a/"',
-        read_only=True,
-    ),
-    ParamSpec(
-        'diagnostics_period', 1.0, '/diagnostics publishing period', low=0.1, high=60.0, unit='s', read_only=True
-    ),
-)
+PAIR = load_spec_table('robot_common', 'x80sv_pair')
+"""The pair's one table (``node_specs/x80sv_pair.yaml``)."""
+SHARED_PARAMETERS: tuple[ParamSpec, ...] = PAIR.parameters
 """Parameters both nodes declare, with the same name, default, range and description."""
 
 
@@ -106,83 +86,19 @@ def _range_topics(config: RobotConfig) -> tuple[TopicSpec, ...]:
 
 
 def shared_topics(config: RobotConfig | None = None) -> tuple[TopicSpec, ...]:
-    """Every endpoint of the driver, which the simulator offers identically."""
+    """Every endpoint of the driver, which the simulator offers identically: the table's, with one
+    range topic per sensor of ``config`` (default: x80sv.yaml) after ``joint_states``."""
     config = config if config is not None else load_robot_config()
-    return (
-        TopicSpec(
-            'cmd_vel',
-            'geometry_msgs/msg/Twist',
-            'sub',
-            'command',
-            'linear.x [m/s], angular.z [rad/s] (TwistStamped with stamped:=true); best effort: '
-            'matches reliable and best-effort publishers',
-        ),
-        TopicSpec(
-            'odom',
-            'nav_msgs/msg/Odometry',
-            'pub',
-            'reliable',
-            f'{ODOM_FRAME} -> {BASE_FRAME}, pose and twist with covariance',
-        ),
-        TopicSpec(
-            'joint_states',
-            'sensor_msgs/msg/JointState',
-            'pub',
-            'reliable',
-            f'{", ".join(WHEEL_JOINTS)}: angle [rad], speed [rad/s]',
-        ),
-        *_range_topics(config),
-        TopicSpec('battery', 'sensor_msgs/msg/BatteryState', 'pub', 'reliable', 'motor supply (REP 145 signs)'),
-        TopicSpec(
-            '/diagnostics',
-            'diagnostic_msgs/msg/DiagnosticArray',
-            'pub',
-            'reliable',
-            'link or simulation status, counters, watchdog trips',
-        ),
-        TopicSpec('/tf', 'tf2_msgs/msg/TFMessage', 'pub', 'tf', f'{ODOM_FRAME} -> {BASE_FRAME} (publish_tf)'),
-        TopicSpec('/tf_static', 'tf2_msgs/msg/TFMessage', 'pub', 'tf_static', f'{BASE_FRAME} -> every range sensor'),
-        TopicSpec('robot_description', 'std_msgs/msg/String', 'pub', 'state', 'the URDF'),
-    )
+    fixed = PAIR.topics
+    at = [t.name for t in fixed].index('joint_states') + 1
+    return fixed[:at] + _range_topics(config) + fixed[at:]
 
 
-SIMULATOR_TOPICS: tuple[TopicSpec, ...] = (
-    TopicSpec(
-        'collision',
-        'std_msgs/msg/Bool',
-        'pub',
-        'reliable',
-        'true while the footprint touches a wall or obstacle (on every change and at sensor_rate)',
-    ),
-    TopicSpec(
-        'world_markers',
-        'visualization_msgs/msg/MarkerArray',
-        'pub',
-        'state',
-        f'the world: bounds (LINE_STRIP) and obstacles (outline LINE_STRIP, fill TRIANGLE_LIST) in {ODOM_FRAME}',
-    ),
-    TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'pub', 'clock', 'when real_time_factor != 1 or use_sim_time'),
-)
-"""What only the simulator publishes."""
-
-
-def node_spec(
-    executable: str,
-    node_name: str,
-    description: str,
-    parameters: Iterable[ParamSpec],
-    extra_topics: Iterable[TopicSpec] = (),
-) -> NodeSpec:
-    """The NodeSpec of one node of the pair: its own ``parameters``, then :data:`SHARED_PARAMETERS`
-    and the hardware constants; the shared endpoints, then ``extra_topics``."""
-    return NodeSpec(
-        executable=executable,
-        node_name=node_name,
-        description=description,
-        parameters=(*parameters, *SHARED_PARAMETERS, *robot_parameter_specs()),
-        topics=shared_topics() + tuple(extra_topics),
-        notes='Load the robot description with --params-file <robot_common share>/config/x80sv.yaml; '
-        'the defaults above are its values.',
+def node_spec(own: NodeSpec) -> NodeSpec:
+    """The NodeSpec of one node of the pair: ``own``'s parameters, then :data:`SHARED_PARAMETERS`
+    and the hardware constants; the shared endpoints, then ``own``'s."""
+    return own.extended(
+        (*SHARED_PARAMETERS, *robot_parameter_specs()), topics_before=shared_topics(), notes=PAIR.notes
     )
 
 
@@ -196,7 +112,7 @@ def robot_config_of(values: dict[str, Any]) -> RobotConfig:
 
 def topic_qos(name: str, topics: Iterable[TopicSpec] | None = None):
     """The QoSProfile of the table's topic ``name``; raises KeyError for a topic not in the table."""
-    for topic in tuple(topics) if topics is not None else shared_topics() + SIMULATOR_TOPICS:
+    for topic in tuple(topics) if topics is not None else shared_topics():
         if topic.name == name:
             return profile(topic.qos_name)
     raise KeyError(f'{name!r} is not a topic of the X80SV interface table')

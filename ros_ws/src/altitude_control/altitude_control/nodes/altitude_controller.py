@@ -62,19 +62,10 @@ from std_msgs.msg import Empty, Float64, String
 
 from robot_common import qos
 from robot_common.node_runtime import run_node
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.parameters import ParamSpec, load_node_spec
 
 from altitude_control import output_units
-from altitude_control.missions import (
-    DISSERTATION_MISSION,
-    FAILED,
-    LANDING,
-    TIMEOUT,
-    MissionRunner,
-    flatten_mission,
-    mission_from_goal,
-    parse_mission,
-)
+from altitude_control.missions import FAILED, LANDING, TIMEOUT, MissionRunner, mission_from_goal, parse_mission
 from altitude_control.node_defaults import CONTROLLER_TYPES, LQR_DESIGN_MODELS, PARAMETERS, controller_from_parameters
 
 RELIABLE = qos.RELIABLE
@@ -105,117 +96,8 @@ CONTROLLER_PARAMETERS = tuple(
     ParamSpec(name, default, description, low=low, high=high, choices=CHOICES.get(name, ()))
     for name, (default, description, low, high) in PARAMETERS.items()
 )
-NODE_PARAMETERS = (
-    ParamSpec(
-        'stale_timeout',
-        0.5,
-        'no altitude for this long → zero vertical speed, diagnostics WARN',
-        low=0.05,
-        high=10.0,
-        unit='s',
-    ),
-    ParamSpec(
-        'non_hover_flag',
-        0.01,
-        'angular.x sent with every command so that it is never the auto-hover',
-        low=1e-5,
-        high=0.1,
-    ),
-    ParamSpec(
-        'mission_tolerance', 0.1, 'a waypoint is reached within this altitude error', low=0.01, high=1.0, unit='m'
-    ),
-    ParamSpec(
-        'mission_approach_timeout',
-        30.0,
-        'a waypoint not reached within this time fails the mission',
-        low=1.0,
-        high=600.0,
-        unit='s',
-    ),
-    ParamSpec('diagnostics_period', 1.0, 'period of /diagnostics', low=0.1, high=10.0, unit='s'),
-    ParamSpec(
-        'control_vz_max',
-        0.7,
-        "the drone's control_vz_max (set both alike): the unit of the normalized output and a bound on the saturation",
-        low=0.2,
-        high=2.0,
-        unit='m/s',
-    ),
-    ParamSpec(
-        'output_units',
-        'normalized',
-        'what cmd_vel.linear.z carries: normalized (fraction of '
-        "control_vz_max, ardrone_autonomy's cmd_vel) or si (m/s); match the drone's cmd_vel_units",
-        choices=output_units.OUTPUT_UNITS,
-    ),
-    ParamSpec(
-        'altitude_source',
-        'sonar_height',
-        'altitude input: sonar_height (Range) or odom (Odometry pose z)',
-        choices=('sonar_height', 'odom'),
-        read_only=True,
-    ),
-    ParamSpec(
-        'velocity_source',
-        'hpf',
-        'velocity feedback: hpf (estimated from the altitude) or odom (twist.linear.z; needs altitude_source odom)',
-        choices=('hpf', 'odom'),
-        read_only=True,
-    ),
-    ParamSpec('frame_id', 'base_link', 'frame_id of the state messages', read_only=True),
-    ParamSpec(
-        'mission',
-        flatten_mission(parse_mission(DISSERTATION_MISSION)),
-        'waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)',
-        low=0.0,
-    ),
-    ParamSpec('land_at_end', True, 'send land at the end of a mission'),
-)
-SPEC = NodeSpec(
-    executable='altitude_controller',
-    node_name='altitude_controller',
-    description="the dissertation's altitude controllers (P, PD, PV, LQR, MRAC, PD-MRAC, PV-MRAC, PIV, L1) "
-    'for the AR.Drone 2.0, with waypoint missions (topic and action)',
-    parameters=CONTROLLER_PARAMETERS + NODE_PARAMETERS,
-    topics=(
-        TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'sub', 'sensor', 'altitude (altitude_source sonar_height)'),
-        TopicSpec('odom', 'nav_msgs/msg/Odometry', 'sub', 'sensor', 'altitude and climb rate (altitude_source odom)'),
-        TopicSpec(
-            'altitude_setpoint',
-            'std_msgs/msg/Float64',
-            'sub',
-            'reliable',
-            'fly to this altitude [m] (aborts a running mission)',
-        ),
-        TopicSpec('start_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'fly the mission parameter'),
-        TopicSpec('stop_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'abort the running mission'),
-        TopicSpec(
-            'cmd_vel',
-            'geometry_msgs/msg/Twist',
-            'pub',
-            'reliable',
-            'linear.z in output_units, angular.x = non_hover_flag',
-        ),
-        TopicSpec(
-            'altitude_controller/state',
-            'adaptive_nav_interfaces/msg/ControllerState',
-            'pub',
-            'reliable',
-            'one sample of the controller per control period',
-        ),
-        TopicSpec(
-            'altitude_controller/mission', 'std_msgs/msg/String', 'pub', 'reliable', 'mission progress on every change'
-        ),
-        TopicSpec('land', 'std_msgs/msg/Empty', 'pub', 'reliable', 'sent at the end of a mission with land_at_end'),
-        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'altitude loop status'),
-        TopicSpec(
-            'altitude_mission',
-            'adaptive_nav_interfaces/action/AltitudeMission',
-            'action',
-            description='fly waypoints with feedback, a result and cancel',
-        ),
-    ),
-)
+#: The node's own parameters and its endpoints: ``node_specs/altitude_controller.yaml``.
+SPEC = load_node_spec('altitude_control', 'altitude_controller').extended(before=CONTROLLER_PARAMETERS)
 MAX_MISSION_ALTITUDE = 10.0  # m
 
 

@@ -42,75 +42,22 @@ from std_msgs.msg import Float64
 
 from robot_common import qos
 from robot_common.node_runtime import from_time_msg, run_node
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.parameters import ParamSpec, load_node_spec
 
 from altitude_control import output_units
 from altitude_control.online_delay import PARAMETERS, OnlineDelayEstimator, config_from_parameters
 
 LATCHED = qos.STATE
 RELIABLE = qos.RELIABLE
-STAMP_SOURCES = ('header', 'receipt')
 
-#: The estimator's parameters (:data:`altitude_control.online_delay.PARAMETERS`, one table) and the node's.
+#: The estimator's parameters (:data:`altitude_control.online_delay.PARAMETERS`, one table).
 ESTIMATOR_PARAMETERS = tuple(
     ParamSpec(name, default, description, low=low, high=high)
     for name, (default, description, low, high) in PARAMETERS.items()
 )
-NODE_PARAMETERS = (
-    ParamSpec(
-        'stamp_source',
-        'header',
-        'altitude time: header (Range stamp) or receipt (node clock)',
-        choices=STAMP_SOURCES,
-        read_only=True,
-    ),
-    ParamSpec(
-        'max_stamp_skew',
-        1.0,
-        'a stamp further than this from the node clock is not used',
-        low=0.01,
-        high=1.0e6,
-        unit='s',
-    ),
-    ParamSpec('diagnostics_period', 1.0, '/diagnostics period', low=0.1, high=60.0, unit='s'),
-    ParamSpec(
-        'command_units',
-        'normalized',
-        "what the observed cmd_vel.linear.z carries (the controller's "
-        'output_units): normalized (fraction of control_vz_max) or si (m/s)',
-        choices=output_units.OUTPUT_UNITS,
-    ),
-    ParamSpec(
-        'control_vz_max',
-        0.7,
-        "the drone's control_vz_max, the unit of a normalized command",
-        low=0.2,
-        high=2.0,
-        unit='m/s',
-    ),
-)
-SPEC = NodeSpec(
-    executable='delay_estimator',
-    node_name='delay_estimator',
-    description='online estimate of the altitude P loop\'s delay from its setpoint steps (fits of (3.106))',
-    parameters=ESTIMATOR_PARAMETERS + NODE_PARAMETERS,
-    topics=(
-        TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'sub', 'sensor', 'the altitude'),
-        TopicSpec('altitude_setpoint', 'std_msgs/msg/Float64', 'sub', 'reliable', 'setpoint of the observed loop'),
-        TopicSpec(
-            'cmd_vel', 'geometry_msgs/msg/Twist', 'sub', 'sensor', "the loop's vertical-speed command (command_units)"
-        ),
-        TopicSpec('delay_estimator/delay', 'std_msgs/msg/Float64', 'pub', 'state', 'combined loop delay [s]'),
-        TopicSpec(
-            'delay_estimator/estimate',
-            'diagnostic_msgs/msg/DiagnosticArray',
-            'pub',
-            'state',
-            'the estimate with its intervals, on every fitted window',
-        ),
-        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'the same, periodically'),
-    ),
-)
+#: The node's own parameters and its endpoints: ``node_specs/delay_estimator.yaml``.
+SPEC = load_node_spec('altitude_control', 'delay_estimator').extended(before=ESTIMATOR_PARAMETERS)
+STAMP_SOURCES = SPEC['stamp_source'].choices
 
 
 class DelayEstimatorNode(Node):

@@ -32,7 +32,7 @@ from sensor_msgs.msg import BatteryState, Imu, Range
 from robot_common import ardrone_interface as iface
 from robot_common.node_runtime import run_node
 from robot_common.qos import PROFILES
-from robot_common.parameters import NodeSpec, ParamSpec, create_endpoints
+from robot_common.parameters import create_endpoints, load_node_spec
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
 from robot_common.tf_publishing import FramePublisher
 
@@ -54,69 +54,8 @@ LIMITS = {
 FLOAT32_MAX = 3.4e38
 RECORD_DATE_FORMAT = '%Y%m%d_%H%M%S'  # the SDK's ARDRONE_FILE_DATE_FORMAT
 
-SPEC = NodeSpec(
-    executable='ardrone_driver_node',
-    node_name='ardrone_driver',
-    description='The Parrot AR.Drone 2.0 over AT commands and navdata (UDP), with ardrone_autonomy\'s topics, '
-    'services and parameters; quad_sim_node is its drop-in (robot_common.ardrone_interface).',
-    parameters=iface.SHARED_PARAMETERS
-    + (
-        ParamSpec('drone_ip', '192.168.1.1', 'IPv4 address of the drone', read_only=True),
-        ParamSpec('at_port', 5556, 'drone UDP port for AT commands', low=1, high=65535, read_only=True),
-        ParamSpec('navdata_port', 5554, 'drone UDP port for navdata', low=1, high=65535, read_only=True),
-        ParamSpec(
-            'navdata_options',
-            0,
-            'full-mode option mask (bit n = tag n); 0 = keep the drone default',
-            low=0,
-            high=2**28 - 1,
-            read_only=True,
-        ),
-        ParamSpec(
-            'realtime_navdata', True, 'publish each navdata packet on receipt (false: at looprate)', read_only=True
-        ),
-        ParamSpec(
-            'looprate',
-            50.0,
-            "publication rate when realtime_navdata is false (ardrone_autonomy's)",
-            low=1.0,
-            high=500.0,
-            unit='Hz',
-            read_only=True,
-        ),
-        ParamSpec('command_period', 0.03, 'AT command period', low=0.005, high=1.0, unit='s', read_only=True),
-        ParamSpec(
-            'navdata_timeout',
-            0.5,
-            'no navdata for this long = link lost: hover, re-trigger',
-            low=0.05,
-            high=10.0,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec(
-            'takeoff_timeout',
-            5.0,
-            'a take-off the drone does not report airborne within this is withdrawn',
-            low=0.5,
-            high=60.0,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec('outdoor', False, 'outdoor flight (hull and limits)', read_only=True),
-        ParamSpec(
-            'config_ids',
-            '',
-            'session,profile,application ids (8 hex digits each) sent before each CONFIG; empty = none',
-            read_only=True,
-        ),
-        ParamSpec(
-            'diagnostics_period', 1.0, '/diagnostics publication period', low=0.05, high=60.0, unit='s', read_only=True
-        ),
-        ParamSpec('land_on_shutdown', True, 'send land at shutdown when flying'),
-    ),
-    topics=iface.TOPICS + iface.SERVICES,
-)
+# the pair's table (robot_common node_specs/ardrone_pair.yaml), then node_specs/ardrone_driver_node.yaml
+SPEC = iface.node_spec(load_node_spec('ardrone_driver', 'ardrone_driver_node'))
 
 
 def state_message(state, commands_received: int, last_command, stamp, frame_id: str) -> FlightStateMsg:

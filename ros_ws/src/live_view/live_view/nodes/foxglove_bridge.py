@@ -40,102 +40,15 @@ from mcap_bag.errors import BagError
 from mcap_bag.msg_definitions import ament_share_directory, cached_full_text
 from robot_common import qos
 from robot_common.node_runtime import run_node
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.parameters import load_node_spec
 
 from live_view import core
 
 SERVICE_TIMEOUT_S = 2.0
 
-SPEC = NodeSpec(
-    executable='foxglove_bridge',
-    node_name='foxglove_bridge',
-    description='The ROS graph over the Foxglove WebSocket protocol (foxglove-sdk): every topic as raw CDR with '
-    'its ros2msg schema, client publish, parameters, services, connection graph, time, assets.',
-    parameters=(
-        ParamSpec(
-            'port', 8765, 'TCP port of the WebSocket server (0 = any free port)', low=0, high=65535, read_only=True
-        ),
-        ParamSpec('address', '127.0.0.1', 'address to bind (0.0.0.0 = every interface)', read_only=True),
-        ParamSpec(
-            'topic_whitelist',
-            ['.*'],
-            'regular expressions; topics that match one entirely are advertised',
-            read_only=True,
-        ),
-        ParamSpec(
-            'client_topic_whitelist', ['.*'], 'regular expressions; topics clients may publish to', read_only=True
-        ),
-        ParamSpec(
-            'param_whitelist', ['.*'], 'regular expressions on <node>.<param>; parameters exposed', read_only=True
-        ),
-        ParamSpec('service_whitelist', ['.*'], 'regular expressions; services clients may call', read_only=True),
-        ParamSpec(
-            'asset_uri_allowlist',
-            list(core.DEFAULT_ASSET_URI_ALLOWLIST),
-            'regular expressions; package:// URIs clients may fetch (default: meshes, textures, URDF, xacro)',
-            read_only=True,
-        ),
-        ParamSpec(
-            'send_buffer_limit',
-            10_000_000,
-            'a message larger than a client\'s send buffer [bytes] is dropped (counted per topic on /diagnostics)',
-            low=1,
-            high=2**31 - 1,
-            unit='bytes',
-            read_only=True,
-        ),
-        ParamSpec(
-            'message_backlog_size',
-            1024,
-            'each client\'s send buffer [messages]; a slow client loses the '
-            'oldest first (counted per client on /diagnostics)',
-            low=1,
-            high=1_000_000,
-            read_only=True,
-        ),
-        ParamSpec('max_qos_depth', 25, 'largest depth of a bridge subscription', low=1, high=10_000, read_only=True),
-        # deeper than the stock bridge's 1: a Python executor starved by a loaded machine must not
-        # lose a best-effort sample to a full reader history
-        ParamSpec(
-            'min_qos_depth',
-            25,
-            'smallest depth of a bridge subscription (the depth is the sum of the publishers\' depths, clamped)',
-            low=1,
-            high=10_000,
-            read_only=True,
-        ),
-        ParamSpec(
-            'include_hidden', False, 'advertise hidden topics and services (a segment starting with _)', read_only=True
-        ),
-        ParamSpec(
-            'graph_poll_period',
-            1.0,
-            'period of the graph scan for new topics and services',
-            low=0.05,
-            high=60.0,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec(
-            'capabilities',
-            list(core.DEFAULT_CAPABILITIES),
-            f'capabilities offered to clients ({", ".join(core.CAPABILITIES)}); time is added with use_sim_time',
-            read_only=True,
-        ),
-    ),
-    topics=(
-        TopicSpec(
-            '/diagnostics',
-            'diagnostic_msgs/msg/DiagnosticArray',
-            'pub',
-            'reliable',
-            'foxglove_bridge: clients (totals) and one status per WebSocket client (slow-client drops)',
-        ),
-        TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 'sub', 'sensor', 'with use_sim_time: sent to clients as time'),
-    ),
-    notes='Every other topic of the graph is advertised to clients and, while one subscribes, forwarded as raw CDR; '
-    'topics that clients advertise are published into ROS.',
-)
+#: Parameters and endpoints: ``node_specs/foxglove_bridge.yaml`` (the whitelist and capability
+#: defaults there are core's DEFAULT_ASSET_URI_ALLOWLIST and DEFAULT_CAPABILITIES, pinned by a test).
+SPEC = load_node_spec('live_view', 'foxglove_bridge')
 
 
 def qos_for(publishers, max_depth: int, min_depth: int = 1) -> QoSProfile:

@@ -53,7 +53,7 @@ from sensor_msgs.msg import Range
 
 from robot_common.angles import yaw_from_quaternion, yaw_to_quaternion
 from robot_common.node_runtime import run_node
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.parameters import ParamSpec, load_node_spec
 from robot_common.qos import profile
 from robot_common.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
 from robot_common.tf_buffer import TransformBuffer, TransformError, frame_problem, listen
@@ -85,102 +85,11 @@ ROBOT_PARAMETERS = tuple(
     for name, value in robot_parameters(load_robot_config()).items()
 )
 GAIN_PARAMETERS = tuple(_gain_spec(f.name, f.default) for f in fields(NavParams))
-NODE_PARAMETERS = (
-    ParamSpec('control_rate', 20.0, 'navigator update rate', low=1.0, high=200.0, unit='Hz', read_only=True),
-    ParamSpec('odom_timeout', 0.5, 'stop when no odom for this long', low=0.01, high=60.0, unit='s'),
-    ParamSpec(
-        'sensor_timeout',
-        1.0,
-        'stop when no range reading for this long; a single sensor older than this counts as invalid',
-        low=0.01,
-        high=60.0,
-        unit='s',
-    ),
-    ParamSpec('stamped', False, 'publish cmd_vel as geometry_msgs/TwistStamped', read_only=True),
-    ParamSpec(
-        'odom_frame',
-        'odom',
-        'frame of odometry, of the goals it drives to and of path/goal (frame_prefix is prepended)',
-        read_only=True,
-    ),
-    ParamSpec(
-        'base_frame', 'base_link', 'robot body frame (TwistStamped header; frame_prefix is prepended)', read_only=True
-    ),
-    ParamSpec(
-        'frame_prefix',
-        '',
-        'prepended verbatim to odom_frame and base_frame, as the robot nodes do (e.g. "x80sv/")',
-        read_only=True,
-    ),
-    ParamSpec('feedback_rate', 4.0, 'navigate_to_pose feedback rate', low=0.1, high=50.0, unit='Hz', read_only=True),
-    ParamSpec(
-        'path_resolution',
-        0.05,
-        'nav_fsm/path keeps a pose once the robot moved this far (or turned by 0.2 rad) since the last kept one',
-        low=0.001,
-        high=10.0,
-        unit='m',
-    ),
-    ParamSpec(
-        'path_max_poses',
-        2000,
-        'nav_fsm/path holds at most this many poses (the oldest are dropped)',
-        low=2,
-        high=100000,
-    ),
-    ParamSpec(
-        'tf_cache_time',
-        10.0,
-        'seconds of /tf history kept for goal transforms',
-        low=0.5,
-        high=600.0,
-        unit='s',
-        read_only=True,
-    ),
-)
 PATH_TURN = 0.2  # rad: a turn on the spot this large also adds a path pose
 
-SPEC = NodeSpec(
-    executable='nav_fsm_node',
-    node_name='nav_fsm',
-    description='go-to-goal / avoid-obstacle / follow-wall navigation of the X80SV (the dissertation, '
-    'Figure 3.12), with a navigate_to_pose action',
-    parameters=ROBOT_PARAMETERS + GAIN_PARAMETERS + NODE_PARAMETERS,
-    topics=(
-        TopicSpec('odom', 'nav_msgs/msg/Odometry', 'sub', 'sensor', 'wheel odometry'),
-        *(
-            TopicSpec(f'{group}_{i}', 'sensor_msgs/msg/Range', 'sub', 'sensor', f'{group} range reading')
-            for group, count in (('ir', 7), ('sonar', 3))
-            for i in range(count)
-        ),
-        TopicSpec('goal_pose', 'geometry_msgs/msg/PoseStamped', 'sub', 'reliable', 'a goal (pre-empts the current)'),
-        TopicSpec('/tf', 'tf2_msgs/msg/TFMessage', 'sub', 'tf', 'transforms for goals in other frames'),
-        TopicSpec('/tf_static', 'tf2_msgs/msg/TFMessage', 'sub', 'tf_static', 'fixed transforms'),
-        TopicSpec(
-            'cmd_vel',
-            'geometry_msgs/msg/Twist',
-            'pub',
-            'reliable',
-            'velocity command (TwistStamped with stamped:=true)',
-        ),
-        TopicSpec(
-            'nav_fsm/mode',
-            'adaptive_nav_interfaces/msg/NavMode',
-            'pub',
-            'state',
-            'mode of the automaton, on every change',
-        ),
-        TopicSpec('nav_fsm/goal', 'geometry_msgs/msg/PoseStamped', 'pub', 'state', 'active goal, odometry frame'),
-        TopicSpec('nav_fsm/path', 'nav_msgs/msg/Path', 'pub', 'state', 'driven path (decimated, bounded)'),
-        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'navigation status, 1 Hz'),
-        TopicSpec(
-            'navigate_to_pose',
-            'adaptive_nav_interfaces/action/NavigateToPose',
-            'action',
-            description='drive to a pose with feedback, result and cancel',
-        ),
-    ),
-)
+#: The node's own parameters and its endpoints (``node_specs/nav_fsm_node.yaml``) after the
+#: hardware constants and the navigator's gains.
+SPEC = load_node_spec('nav_fsm', 'nav_fsm_node').extended(before=ROBOT_PARAMETERS + GAIN_PARAMETERS)
 
 
 def _duration(seconds: float) -> Duration:

@@ -62,7 +62,7 @@ from std_msgs.msg import Float64
 from quad_sim.drone_sim import MODELS, DroneSimulator
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
 from robot_common.qos import PROFILES
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec, create_endpoints
+from robot_common.parameters import create_endpoints, load_node_spec
 from quad_sim.payload import PayloadSchedule
 from quad_sim.quadrotor import PRESETS
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
@@ -75,83 +75,8 @@ QOS = PROFILES  # the workspace's named QoS profiles (robot_common.qos)
 LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitude_max', 'altitude_min')
 ARDRONE_SAMPLE_TIME = 0.065
 
-SPEC = NodeSpec(
-    executable='quad_sim_node',
-    node_name='quad_sim',
-    description='The simulated AR.Drone 2.0 (12-state quadrotor or a linear altitude plant, onboard controller, '
-    'transport delay, payload), a drop-in for ardrone_driver_node (robot_common.ardrone_interface).',
-    parameters=iface.SHARED_PARAMETERS
-    + (
-        ParamSpec('model', 'nonlinear', 'plant model', choices=MODELS, read_only=True),
-        ParamSpec('preset', 'ardrone2', 'quadrotor parameter set', choices=tuple(sorted(PRESETS)), read_only=True),
-        ParamSpec(
-            'actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'rate',
-            1.0 / ARDRONE_SAMPLE_TIME,
-            'sensor publication rate in simulated time',
-            low=0.1,
-            high=1000.0,
-            unit='Hz',
-            read_only=True,
-        ),
-        ParamSpec(
-            'noise_std', 0.0, 'sonar altitude noise standard deviation', low=0.0, high=1.0, unit='m', read_only=True
-        ),
-        ParamSpec('seed', 0, 'seed of the noise (runs are deterministic per seed)', low=0, read_only=True),
-        ParamSpec(
-            'payload_schedule',
-            [0.0, 0.0],
-            'flat list [t0, kg0, t1, kg1, ...]: total payload kg at simulated time t s (write floats); [0, 0] = none',
-            low=0.0,
-            read_only=True,
-        ),
-        ParamSpec(
-            'hanging_payload',
-            [0.0, 0.0],
-            '[kg, rope length m]: a mass hanging on a rope from take-off on '
-            '(Case 2 of 5.6.2, nonlinear model only); kg 0 = none',
-            low=0.0,
-            read_only=True,
-        ),
-        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0, read_only=True),
-        ParamSpec('step', 0.001, 'RK4 integration step', low=1e-5, high=0.01, unit='s', read_only=True),
-        ParamSpec(
-            'sim_tick',
-            0.01,
-            'simulated time advanced per timer callback',
-            low=0.001,
-            high=0.1,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec('takeoff_altitude', 1.0, 'altitude reached by take-off', low=0.2, high=5.0, unit='m', read_only=True),
-    ),
-    topics=iface.TOPICS
-    + iface.SERVICES
-    + (
-        TopicSpec('payload', 'std_msgs/msg/Float64', 'sub', 'reliable', 'total attached payload [kg], a step'),
-        TopicSpec(
-            'payload_mass',
-            'std_msgs/msg/Float64',
-            'pub',
-            'state',
-            'the attached payload [kg], published at start and at every step (topic or payload_schedule): '
-            'the payload step as an event',
-        ),
-        TopicSpec(
-            '/clock',
-            'rosgraph_msgs/msg/Clock',
-            'pub',
-            'clock',
-            'simulated time, when real_time_factor != 1 or use_sim_time',
-        ),
-    ),
-)
+# the pair's table (robot_common node_specs/ardrone_pair.yaml), then node_specs/quad_sim_node.yaml
+SPEC = iface.node_spec(load_node_spec('quad_sim', 'quad_sim_node'))
 BATTERY_VOLTAGE_FULL = 12.6
 BATTERY_VOLTAGE_EMPTY = 9.9
 

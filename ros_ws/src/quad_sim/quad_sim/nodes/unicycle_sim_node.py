@@ -48,7 +48,7 @@ from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.world import World, world_file
 from robot_common import x80sv_interface as x80sv
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
-from robot_common.parameters import ParamSpec
+from robot_common.parameters import load_node_spec
 from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
 from robot_common.tf_publishing import FramePublisher
 
@@ -57,49 +57,8 @@ BATTERY_CAPACITY = 3.7  # Ah
 BATTERY_ENDURANCE = 3 * 3600  # s of nominal operation per charge
 BATTERY_PERIOD = 1.0  # s between battery messages
 
-SPEC = x80sv.node_spec(
-    'unicycle_sim_node',
-    'unicycle_sim',
-    'Simulated Dr Robot X80SV (unicycle kinematics, ray-cast IR/sonar in a 2-D world), a drop-in '
-    'for x80sv_driver_node.',
-    (
-        ParamSpec('world', '', 'world file path or shipped world name; empty = no obstacles', read_only=True),
-        ParamSpec('start', [0.0, 0.0, 0.0], 'initial pose [x, y, yaw] in the world/odom frame', read_only=True),
-        ParamSpec(
-            'actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'noise_std',
-            0.0,
-            'relative wheel ground-speed noise (slip variation), std',
-            low=0.0,
-            high=1.0,
-            read_only=True,
-        ),
-        ParamSpec(
-            'slip', 0.0, 'constant fraction of wheel speed lost at the ground', low=0.0, high=0.9, read_only=True
-        ),
-        ParamSpec('sensor_noise', True, "add each range sensor's configured noise", read_only=True),
-        ParamSpec('seed', 0, 'seed of all noise (runs are deterministic per seed)', low=0, read_only=True),
-        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0, read_only=True),
-        ParamSpec('step', 0.001, 'integration step', low=1e-5, high=0.01, unit='s', read_only=True),
-        ParamSpec(
-            'sim_tick',
-            0.01,
-            'simulated time advanced per timer callback',
-            low=0.001,
-            high=0.1,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec('sensor_rate', 10.0, 'range sensor rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
-        ParamSpec('odom_rate', 50.0, 'odom / joint_states rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
-    ),
-    x80sv.SIMULATOR_TOPICS,
-)
+# node_specs/unicycle_sim_node.yaml, then the pair's table (robot_common node_specs/x80sv_pair.yaml)
+SPEC = x80sv.node_spec(load_node_spec('quad_sim', 'unicycle_sim_node'))
 
 
 class UnicycleSimNode(Node):
@@ -140,10 +99,10 @@ class UnicycleSimNode(Node):
 
         self.odom_pub = self.create_publisher(Odometry, 'odom', x80sv.topic_qos('odom'))
         self.joint_pub = self.create_publisher(JointState, 'joint_states', x80sv.topic_qos('joint_states'))
-        self.collision_pub = self.create_publisher(Bool, 'collision', x80sv.topic_qos('collision'))
+        self.collision_pub = self.create_publisher(Bool, 'collision', x80sv.topic_qos('collision', SPEC.topics))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', x80sv.topic_qos('/diagnostics'))
         self.battery_pub = self.create_publisher(BatteryState, 'battery', x80sv.topic_qos('battery'))
-        self.markers_pub = self.create_publisher(MarkerArray, 'world_markers', x80sv.topic_qos('world_markers'))
+        self.markers_pub = self.create_publisher(MarkerArray, 'world_markers', x80sv.topic_qos('world_markers', SPEC.topics))
         self.range_pubs = []
         for sensor in self.config.sensors:
             topic = x80sv.range_topic(sensor.frame_id)

@@ -27,7 +27,7 @@ from sensor_msgs.msg import BatteryState, JointState, Range
 
 from robot_common import x80sv_interface as x80sv
 from robot_common.node_runtime import run_node
-from robot_common.parameters import ParamSpec
+from robot_common.parameters import load_node_spec
 from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
 from robot_common.tf_publishing import FramePublisher
 
@@ -36,72 +36,8 @@ from ..link import RobotLink
 
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
 
-SPEC = x80sv.node_spec(
-    'x80sv_driver_node',
-    'x80sv_driver',
-    'Dr Robot X80SV driver: PMS5005 over UDP <-> cmd_vel, odom, range sensors, battery, TF.',
-    (
-        ParamSpec('robot_ip', '192.168.0.201', 'IP address (or host name) of the robot WiFi module', read_only=True),
-        ParamSpec('robot_port', 10001, 'UDP port of the PMS5005 channel', low=1, high=65535, read_only=True),
-        ParamSpec(
-            'link_timeout', 2.0, 'no robot data for this long = link lost', low=0.2, high=30.0, unit='s', read_only=True
-        ),
-        ParamSpec('keepalive_period', 0.1, 'heartbeat period', low=0.01, high=2.0, unit='s', read_only=True),
-        ParamSpec(
-            'reconnect_backoff_initial', 0.5, 'first reconnection delay', low=0.05, high=30.0, unit='s', read_only=True
-        ),
-        ParamSpec(
-            'reconnect_backoff_max', 5.0, 'longest reconnection delay', low=0.05, high=120.0, unit='s', read_only=True
-        ),
-        ParamSpec(
-            'command_period',
-            0.1,
-            'repeat the active velocity command this often',
-            low=0.01,
-            high=1.0,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec('poll_rate', 100.0, 'socket polling rate', low=5.0, high=1000.0, unit='Hz', read_only=True),
-        ParamSpec(
-            'velocity_pid',
-            [15, 0, 0],
-            'wheel velocity PID Kp, Kd, Ki_x100 sent at connect',
-            low=0,
-            high=65535,
-            read_only=True,
-        ),
-        ParamSpec(
-            'send_setup',
-            True,
-            'send sensor usage, control mode, PID and resume for the wheel channels at connect',
-            read_only=True,
-        ),
-        ParamSpec(
-            'encoder_direction_set_is_positive',
-            True,
-            'encoder direction bit set means positive speed (Dr Robot reading)',
-            read_only=True,
-        ),
-        ParamSpec(
-            'motor_voltage_scale',
-            24.0,
-            'V at A/D 4095 of the motor supply (Jaguar 34.498)',
-            low=1.0,
-            high=100.0,
-            unit='V',
-            read_only=True,
-        ),
-        ParamSpec(
-            'ir_adc_full_scale',
-            4096.0,
-            'A/D full scale in the Sharp IR formula (Dr Robot Java demo: 4028)',
-            low=3000.0,
-            high=5000.0,
-            read_only=True,
-        ),
-    ),
-)
+# node_specs/x80sv_driver_node.yaml, then the pair's table (robot_common node_specs/x80sv_pair.yaml)
+SPEC = x80sv.node_spec(load_node_spec('x80sv_driver', 'x80sv_driver_node'))
 
 
 class X80svDriverNode(Node):
