@@ -13,6 +13,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         (os.path.join('share', package_name, 'launch'), sorted(glob(os.path.join('launch', '*launch.yaml')))),
+        (os.path.join('share', package_name, 'node_specs'), sorted(glob(os.path.join('node_specs', '*.yaml')))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

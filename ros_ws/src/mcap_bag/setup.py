@@ -26,7 +26,8 @@ setup(
     + data_dir('config')
     + data_dir('worlds')
     + data_dir('scenarios')
-    + data_dir('layouts'),
+    + data_dir('layouts')
+    + data_dir('node_specs'),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='Adaptive navigation maintainers',

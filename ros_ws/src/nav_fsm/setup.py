@@ -25,7 +25,8 @@ setup(
     ]
     + data_dir('config')
     + data_dir('worlds')
-    + data_dir('scenarios'),
+    + data_dir('scenarios')
+    + data_dir('node_specs'),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='Adaptive navigation maintainers',

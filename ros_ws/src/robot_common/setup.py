@@ -13,6 +13,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', sorted(glob(os.path.join('config', '*.yaml')))),
+        ('share/' + package_name + '/node_specs', sorted(glob(os.path.join('node_specs', '*.yaml')))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -40,7 +40,7 @@ from robot_common.robot_config import (
     robot_config_from_parameters,
     robot_parameters,
 )
-from robot_common.robot_description import BASE_FRAME, LEFT_WHEEL_JOINT, ODOM_FRAME, RIGHT_WHEEL_JOINT
+from robot_common.robot_description import LEFT_WHEEL_JOINT, RIGHT_WHEEL_JOINT
 
 # Odometry covariance (row-major 6×6 diagonals: x, y, z, roll, pitch, yaw). Planar wheel odometry
 # observes x, y, yaw and v, ω; z, roll and pitch are not measured, so their variance is the
@@ -97,9 +97,7 @@ def shared_topics(config: RobotConfig | None = None) -> tuple[TopicSpec, ...]:
 def node_spec(own: NodeSpec) -> NodeSpec:
     """The NodeSpec of one node of the pair: ``own``'s parameters, then :data:`SHARED_PARAMETERS`
     and the hardware constants; the shared endpoints, then ``own``'s."""
-    return own.extended(
-        (*SHARED_PARAMETERS, *robot_parameter_specs()), topics_before=shared_topics(), notes=PAIR.notes
-    )
+    return own.extended((*SHARED_PARAMETERS, *robot_parameter_specs()), topics_before=shared_topics(), notes=PAIR.notes)
 
 
 def robot_config_of(values: dict[str, Any]) -> RobotConfig:

@@ -44,7 +44,6 @@ from robot_common import qos
 from robot_common.node_runtime import from_time_msg, run_node
 from robot_common.parameters import ParamSpec, load_node_spec
 
-from altitude_control import output_units
 from altitude_control.online_delay import PARAMETERS, OnlineDelayEstimator, config_from_parameters
 
 LATCHED = qos.STATE

@@ -61,6 +61,11 @@ BATTERY_PERIOD = 1.0  # s between battery messages
 SPEC = x80sv.node_spec(load_node_spec('quad_sim', 'unicycle_sim_node'))
 
 
+def _qos(name: str):
+    """The QoS profile of endpoint ``name``: the pair's table or the simulator's own (SPEC)."""
+    return x80sv.topic_qos(name, SPEC.topics)
+
+
 class UnicycleSimNode(Node):
     def __init__(self):
         super().__init__('unicycle_sim')
@@ -97,19 +102,17 @@ class UnicycleSimNode(Node):
             self.get_logger().warn(f'start pose {list(start)} touches an obstacle')
         self.tick = tick
 
-        self.odom_pub = self.create_publisher(Odometry, 'odom', x80sv.topic_qos('odom'))
-        self.joint_pub = self.create_publisher(JointState, 'joint_states', x80sv.topic_qos('joint_states'))
-        self.collision_pub = self.create_publisher(Bool, 'collision', x80sv.topic_qos('collision', SPEC.topics))
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', x80sv.topic_qos('/diagnostics'))
-        self.battery_pub = self.create_publisher(BatteryState, 'battery', x80sv.topic_qos('battery'))
-        self.markers_pub = self.create_publisher(MarkerArray, 'world_markers', x80sv.topic_qos('world_markers', SPEC.topics))
+        self.odom_pub = self.create_publisher(Odometry, 'odom', _qos('odom'))
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', _qos('joint_states'))
+        self.collision_pub = self.create_publisher(Bool, 'collision', _qos('collision'))
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', _qos('/diagnostics'))
+        self.battery_pub = self.create_publisher(BatteryState, 'battery', _qos('battery'))
+        self.markers_pub = self.create_publisher(MarkerArray, 'world_markers', _qos('world_markers'))
         self.range_pubs = []
         for sensor in self.config.sensors:
             topic = x80sv.range_topic(sensor.frame_id)
-            self.range_pubs.append((sensor, self.create_publisher(Range, topic, x80sv.topic_qos(topic))))
-        self.create_subscription(
-            TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel, x80sv.topic_qos('cmd_vel')
-        )
+            self.range_pubs.append((sensor, self.create_publisher(Range, topic, _qos(topic))))
+        self.create_subscription(TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel, _qos('cmd_vel'))
         self.markers_pub.publish(x80sv.world_markers(self.frames.odom_frame, world.bounds, world.obstacles))
 
         self.last_command_time = -math.inf
