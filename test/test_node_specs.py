@@ -4,6 +4,9 @@
   rclpy nor opens a socket (both are replaced by tripwires in the child process).
 * Every shipped parameter file (``ros_ws/src/*/config/*.yaml``) names only declared parameters of
   the node its section is for, with values the declarations allow.
+* Every declaration file (``ros_ws/src/*/node_specs/*.yaml``) loads; each node executable has one,
+  and the values in them that have a Python source (choices of a Python constant, a default computed
+  from the dissertation's mission) equal that source.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from robot_common.parameters import NodeSpec
+from robot_common.parameters import NodeSpec, node_spec_from_yaml, spec_path, spec_table_from_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros_ws' / 'src'
@@ -146,3 +149,62 @@ def test_shipped_parameter_files_match_the_declarations(path):
             assert name in spec, f'{path.name} [{section}]: {name} is not a parameter of {spec.executable}'
             problem = spec[name].problem(spec[name].coerce(value))
             assert problem is None, f'{path.name} [{section}]: {name}: {problem}'
+
+
+SPEC_FILES = sorted(SRC.glob('*/node_specs/*.yaml'))
+
+
+@pytest.mark.parametrize('path', SPEC_FILES, ids=lambda p: f'{p.parent.parent.name}/{p.name}')
+def test_every_declaration_file_loads_and_belongs_to_a_node_or_a_pair(path):
+    document = yaml.safe_load(path.read_text())
+    if 'executable' in document:
+        spec = node_spec_from_yaml(path)
+        assert spec.executable == path.stem and spec.executable in NODES
+        assert NODES[spec.executable][0] == path.parent.parent.name  # the executable's own package
+    else:
+        table = spec_table_from_yaml(path)
+        assert path.parent.parent.name == 'robot_common' and table.parameters and table.topics
+
+
+@pytest.mark.parametrize('executable', sorted(EXPECTED))
+def test_every_node_executable_is_declared_by_its_file(executable):
+    package, module, _function = NODES[executable]
+    path = spec_path(package, executable)
+    assert path.is_file(), path
+    own = node_spec_from_yaml(path)
+    spec = importlib.import_module(module).SPEC
+    assert (own.executable, own.node_name, own.description) == (spec.executable, spec.node_name, spec.description)
+    assert set(own.names) <= set(spec.names) and set(own.topics) <= set(spec.topics)
+
+
+def _python_sources():
+    """(executable, parameter, field, the Python value the YAML literal must equal)."""
+    from altitude_control import output_units
+    from altitude_control.missions import DISSERTATION_MISSION, flatten_mission, parse_mission
+    from live_view import core
+    from quad_sim.altitude_plants import ARDRONE_SAMPLE_TIME
+    from quad_sim.drone_sim import MODELS
+    from quad_sim.quadrotor import PRESETS
+
+    return [
+        ('altitude_controller', 'mission', 'default', flatten_mission(parse_mission(DISSERTATION_MISSION))),
+        ('altitude_controller', 'output_units', 'choices', tuple(output_units.OUTPUT_UNITS)),
+        ('delay_estimator', 'command_units', 'choices', tuple(output_units.OUTPUT_UNITS)),
+        ('quad_sim_node', 'model', 'choices', tuple(MODELS)),
+        ('quad_sim_node', 'preset', 'choices', tuple(sorted(PRESETS))),
+        ('quad_sim_node', 'rate', 'default', 1.0 / ARDRONE_SAMPLE_TIME),
+        ('foxglove_bridge', 'asset_uri_allowlist', 'default', list(core.DEFAULT_ASSET_URI_ALLOWLIST)),
+        ('foxglove_bridge', 'capabilities', 'default', list(core.DEFAULT_CAPABILITIES)),
+        ('foxglove_bridge', 'capabilities', 'description', None),
+    ]
+
+
+@pytest.mark.parametrize('executable, name, attribute, expected', _python_sources(), ids=lambda v: str(v)[:24])
+def test_declared_values_with_a_python_source_equal_it(executable, name, attribute, expected):
+    spec = importlib.import_module(NODES[executable][1]).SPEC
+    if attribute == 'description':  # the capability list named in the text is core's
+        from live_view import core
+
+        assert f'({", ".join(core.CAPABILITIES)})' in spec[name].description
+        return
+    assert getattr(spec[name], attribute) == expected

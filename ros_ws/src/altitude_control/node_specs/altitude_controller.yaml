@@ -1,4 +1,4 @@
-# altitude_controller: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# altitude_controller: its parameters and endpoints, declared once (schema: robot_common/README.md)
 executable: altitude_controller
 node_name: altitude_controller
 description: >-
@@ -47,7 +47,7 @@ parameters:
     validation:
       bounds<>: [0.2, 2.0]
     unit: m/s
-  output_units:
+  output_units:  # choices: altitude_control.output_units.OUTPUT_UNITS (equal by test/test_node_specs.py)
     type: string
     default_value: normalized
     description: >-
@@ -78,7 +78,7 @@ parameters:
     default_value: base_link
     description: frame_id of the state messages
     read_only: true
-  mission:
+  mission:  # default: altitude_control.missions.DISSERTATION_MISSION, flattened (equal by test/test_node_specs.py)
     type: double[]
     default_value: [1.0, 5.0, 2.0, 5.0, 1.0, 5.0, 1.5, 12.5]
     description: waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)

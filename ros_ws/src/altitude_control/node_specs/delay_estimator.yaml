@@ -1,4 +1,4 @@
-# delay_estimator: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# delay_estimator: its parameters and endpoints, declared once (schema: robot_common/README.md)
 executable: delay_estimator
 node_name: delay_estimator
 description: online estimate of the altitude P loop's delay from its setpoint steps (fits of (3.106))
@@ -25,7 +25,7 @@ parameters:
     validation:
       bounds<>: [0.1, 60.0]
     unit: s
-  command_units:
+  command_units:  # choices: altitude_control.output_units.OUTPUT_UNITS (equal by test/test_node_specs.py)
     type: string
     default_value: normalized
     description: >-

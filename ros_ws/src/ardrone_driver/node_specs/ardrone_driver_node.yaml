@@ -1,4 +1,4 @@
-# ardrone_driver_node: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# ardrone_driver_node: its own parameters and endpoints, after robot_common's node_specs/ardrone_pair.yaml (schema: robot_common/README.md)
 executable: ardrone_driver_node
 node_name: ardrone_driver
 description: >-

@@ -1,4 +1,4 @@
-# foxglove_bridge: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# foxglove_bridge: its parameters and endpoints, declared once (schema: robot_common/README.md)
 executable: foxglove_bridge
 node_name: foxglove_bridge
 description: >-
@@ -40,7 +40,7 @@ parameters:
     default_value: [.*]
     description: regular expressions; services clients may call
     read_only: true
-  asset_uri_allowlist:
+  asset_uri_allowlist:  # default: live_view.core.DEFAULT_ASSET_URI_ALLOWLIST (equal by test/test_node_specs.py)
     type: string[]
     default_value: ["^package://(?:[-\\w%]+/)*[-\\w%.]+\\.(?:dae|fbx|glb|gltf|jpeg|jpg|mtl|obj|png|stl|tif|tiff|urdf|webp|xacro)$"]
     description: >-
@@ -91,7 +91,7 @@ parameters:
       bounds<>: [0.05, 60.0]
     read_only: true
     unit: s
-  capabilities:
+  capabilities:  # default: live_view.core.DEFAULT_CAPABILITIES; the list in the text: core.CAPABILITIES (equal by test/test_node_specs.py)
     type: string[]
     default_value: [clientPublish, parameters, parametersSubscribe, services, connectionGraph, assets]
     description: >-

@@ -1,4 +1,4 @@
-# demo_publisher: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# demo_publisher: its parameters and endpoints, declared once (schema: robot_common/README.md)
 executable: demo_publisher
 node_name: demo_publisher
 description: >-

@@ -1,4 +1,4 @@
-# nav_fsm_node: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# nav_fsm_node: its parameters and endpoints, declared once (schema: robot_common/README.md)
 executable: nav_fsm_node
 node_name: nav_fsm
 description: >-

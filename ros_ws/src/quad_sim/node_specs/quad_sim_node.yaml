@@ -1,11 +1,11 @@
-# quad_sim_node: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# quad_sim_node: its own parameters and endpoints, after robot_common's node_specs/ardrone_pair.yaml (schema: robot_common/README.md)
 executable: quad_sim_node
 node_name: quad_sim
 description: >-
   The simulated AR.Drone 2.0 (12-state quadrotor or a linear altitude plant, onboard controller, transport delay,
   payload), a drop-in for ardrone_driver_node (robot_common.ardrone_interface).
 parameters:
-  model:
+  model:  # choices: quad_sim.drone_sim.MODELS (equal by test/test_node_specs.py)
     type: string
     default_value: nonlinear
     description: plant model
@@ -13,7 +13,7 @@ parameters:
       one_of<>:
       - [nonlinear, double_integrator, first_order, arx2, reduced2]
     read_only: true
-  preset:
+  preset:  # choices: sorted(quad_sim.quadrotor.PRESETS) (equal by test/test_node_specs.py)
     type: string
     default_value: ardrone2
     description: quadrotor parameter set
@@ -35,7 +35,7 @@ parameters:
     validation:
       bounds<>: [0.0, 10.0]
     unit: s
-  rate:
+  rate:  # default: 1 / quad_sim.altitude_plants.ARDRONE_SAMPLE_TIME (equal by test/test_node_specs.py)
     type: double
     default_value: 15.384615384615383
     description: sensor publication rate in simulated time

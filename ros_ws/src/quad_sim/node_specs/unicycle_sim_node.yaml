@@ -1,4 +1,4 @@
-# unicycle_sim_node: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# unicycle_sim_node: its own parameters and endpoints, before robot_common's node_specs/x80sv_pair.yaml (schema: robot_common/README.md)
 executable: unicycle_sim_node
 node_name: unicycle_sim
 description: >-

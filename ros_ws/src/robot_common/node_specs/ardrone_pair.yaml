@@ -1,4 +1,4 @@
-# ardrone_pair: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# The AR.Drone pair's one table: ardrone_driver_node and quad_sim_node are both built from it (schema: robot_common/README.md)
 description: the AR.Drone pair (ardrone_driver_node, quad_sim_node)
 parameters:
   cmd_vel_units:

@@ -1,4 +1,4 @@
-# x80sv_pair: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# The X80SV pair's one table: x80sv_driver_node and unicycle_sim_node are both built from it (schema: robot_common/README.md)
 description: the X80SV pair (x80sv_driver_node, unicycle_sim_node)
 notes: >-
   Load the robot description with --params-file <robot_common share>/config/x80sv.yaml; the defaults above are its

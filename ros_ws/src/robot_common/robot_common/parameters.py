@@ -608,7 +608,8 @@ def _topic_from_data(source: str, index: int, entry: Any) -> TopicSpec:
     try:
         return TopicSpec(**fields_)
     except (KeyError, ValueError) as exc:
-        raise _fail(source, f'{key} ({fields_["name"]})', str(exc).strip('"\'')) from None
+        problem = str(exc.args[0] if exc.args else exc).removeprefix(f'{fields_["name"]}: ')
+        raise _fail(source, f'{key} ({fields_["name"]})', problem) from None
 
 
 def _read_yaml(path: str | Path) -> tuple[str, Any]:

@@ -1,4 +1,4 @@
-# x80sv_driver_node: declared once; loaded by robot_common.parameters (schema: robot_common/README.md)
+# x80sv_driver_node: its own parameters and endpoints, before robot_common's node_specs/x80sv_pair.yaml (schema: robot_common/README.md)
 executable: x80sv_driver_node
 node_name: x80sv_driver
 description: 'Dr Robot X80SV driver: PMS5005 over UDP <-> cmd_vel, odom, range sensors, battery, TF.'

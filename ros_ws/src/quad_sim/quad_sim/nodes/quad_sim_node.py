@@ -73,7 +73,6 @@ from robot_common.ardrone_interface import FlightCommand, FlightState
 
 QOS = PROFILES  # the workspace's named QoS profiles (robot_common.qos)
 LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitude_max', 'altitude_min')
-ARDRONE_SAMPLE_TIME = 0.065
 
 # the pair's table (robot_common node_specs/ardrone_pair.yaml), then node_specs/quad_sim_node.yaml
 SPEC = iface.node_spec(load_node_spec('quad_sim', 'quad_sim_node'))
