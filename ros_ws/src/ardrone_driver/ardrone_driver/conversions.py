@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from .navdata import ControlState, DroneState, Navdata
 from robot_common.angles import quaternion_from_euler
-from robot_common.ardrone_interface import DroneLimits, FlightState, command_from_twist
+from robot_common.ardrone_interface import DroneLimits, FlightState, MotionCommand, command_from_twist
 
 __all__ = [
     'FLIGHT_STATES',
@@ -44,15 +44,35 @@ FLIGHT_STATES = {control: FlightState(int(control)) for control in ControlState}
 
 @dataclass(frozen=True)
 class PcmdCommand:
-    """One PCMD: ``hover`` = flag bit 0 clear; values are fractions in [-1, 1] (drone signs);
+    """One PCMD: the :class:`MotionCommand` (REP 103 fractions) in the drone's signs, roll = -left,
+    pitch = -forward, gaz = +up, yaw = -CCW, each in [-1, 1]; ``hover`` = flag bit 0 clear;
     ``clipped`` names the cmd_vel components that were beyond their limit."""
 
-    hover: bool
-    roll: float = 0.0
-    pitch: float = 0.0
-    gaz: float = 0.0
-    yaw: float = 0.0
-    clipped: tuple[str, ...] = ()
+    motion: MotionCommand
+
+    @property
+    def hover(self) -> bool:
+        return self.motion.hover
+
+    @property
+    def clipped(self) -> tuple[str, ...]:
+        return self.motion.clipped
+
+    @property
+    def roll(self) -> float:
+        return _zero(-self.motion.left)
+
+    @property
+    def pitch(self) -> float:
+        return _zero(-self.motion.forward)
+
+    @property
+    def gaz(self) -> float:
+        return self.motion.up
+
+    @property
+    def yaw(self) -> float:
+        return _zero(-self.motion.yaw)
 
 
 DEFAULT_LIMITS = DroneLimits()
@@ -63,17 +83,7 @@ def twist_to_pcmd(linear, angular, units: str = 'normalized', limits: DroneLimit
 
     Returns the :class:`PcmdCommand`; raises ValueError on NaN/Inf (or unknown units).
     """
-    motion = command_from_twist(linear, angular, units, limits)
-    if motion.hover:
-        return PcmdCommand(hover=True)
-    return PcmdCommand(
-        hover=False,
-        roll=_zero(-motion.left),
-        pitch=_zero(-motion.forward),
-        gaz=motion.up,
-        yaw=_zero(-motion.yaw),
-        clipped=motion.clipped,
-    )
+    return PcmdCommand(command_from_twist(linear, angular, units, limits))
 
 
 def _zero(value: float) -> float:
