@@ -376,3 +376,15 @@ def test_the_pair_tables_are_found_installed_or_in_the_source_tree():
     assert set(ardrone.frames) <= {t.name for t in ardrone.topics}
     with pytest.raises(ParameterSpecError, match='cannot read the spec file'):
         load_spec_table('robot_common', 'no_such_table')
+
+
+def test_without_an_installed_share_the_source_tree_is_used(monkeypatch):
+    import ament_index_python.packages as index
+
+    def not_installed(package):
+        raise index.PackageNotFoundError(package)
+
+    monkeypatch.setattr(index, 'get_package_share_directory', not_installed)
+    path = spec_path('robot_common', 'x80sv_pair')
+    assert path == Path(__file__).resolve().parents[1] / 'node_specs' / 'x80sv_pair.yaml'
+    assert spec_table_from_yaml(path)['cmd_vel_timeout'].default == 0.5
