@@ -202,8 +202,8 @@ class PVController(AltitudeController):
 
     def __init__(self, kp: float | None = None, kv: float | None = None, **kwargs):
         super().__init__(**kwargs)
-        self.kp = _finite('kp', _or_default(kp, 'pv.kp'))
-        self.kv = _finite('kv', _or_default(kv, 'pv.kv'))
+        self.kp = _finite('kp', _or_default(kp, f'{self.kind}.kp'))  # pv.kp, pv_mrac.kp
+        self.kv = _finite('kv', _or_default(kv, f'{self.kind}.kv'))
 
     @classmethod
     def from_state_feedback(cls, gains, **kwargs):
@@ -239,8 +239,8 @@ class PDController(AltitudeController):
 
     def __init__(self, kp: float | None = None, kd: float | None = None, **kwargs):
         super().__init__(**kwargs)
-        self.kp = _finite('kp', _or_default(kp, 'pd.kp'))
-        self.kd = _finite('kd', _or_default(kd, 'pd.kd'))
+        self.kp = _finite('kp', _or_default(kp, f'{self.kind}.kp'))  # pd.kp, pd_mrac.kp
+        self.kd = _finite('kd', _or_default(kd, f'{self.kind}.kd'))
         self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping, self.sample_time)
 
     def _law(self, y, r, v):
@@ -301,9 +301,16 @@ class _MITRule:
 
 
 class MRACController(AltitudeController):
-    """MIT-rule MRAC alone, u = θ1 r − θ2 y."""
+    """MIT-rule MRAC alone, u = θ1 r − θ2 y.
+
+    PV-MRAC and PD-MRAC add it to a fixed-gain law: they derive from this class and from that
+    law's class, whose ``_law`` is their ``_feedback``, whose gains (``<kind>.kp`` …) and reset
+    they inherit.
+    """
 
     kind = 'mrac'
+    #: θ(0) when the constructor gets none; None: the node's mrac.theta1_initial, mrac.theta2_initial
+    default_theta_initial: tuple[float, float] | None = None
 
     def __init__(
         self,
@@ -315,9 +322,12 @@ class MRACController(AltitudeController):
     ):
         super().__init__(**kwargs)
         if theta_initial is None:
-            theta_initial = (_node_default('mrac.theta1_initial'), _node_default('mrac.theta2_initial'))
+            theta_initial = self.default_theta_initial or (
+                _node_default('mrac.theta1_initial'),
+                _node_default('mrac.theta2_initial'),
+            )
         self.mit = _MITRule(
-            _or_default(gamma, 'mrac.gamma'),
+            _or_default(gamma, f'{self.kind}.gamma'),  # mrac.gamma, pv_mrac.gamma, pd_mrac.gamma
             _or_default(natural_frequency, 'reference_model.natural_frequency'),
             _or_default(damping, 'reference_model.damping'),
             self.sample_time,
@@ -336,6 +346,7 @@ class MRACController(AltitudeController):
         s.model_output, s.theta1, s.theta2 = self.mit.model_output, self.mit.theta1, self.mit.theta2
 
     def _reset(self, y, r):
+        super()._reset(y, r)  # the fixed-gain law's filters (PD-MRAC)
         self.mit.reset(y, r)
         s = self.signals
         s.model_output, s.theta1, s.theta2 = y, self.mit.theta1, self.mit.theta2
@@ -346,70 +357,23 @@ class MRACController(AltitudeController):
 
     @property
     def gains(self):
-        return [self.mit.gamma]
+        return super().gains + [self.mit.gamma]
 
 
-class PVMRACController(MRACController):
+class PVMRACController(MRACController, PVController):
     """u = K_p (r − y) − K_v v + θ1 r − θ2 y (§5.4, Figure 5.21)."""
 
     kind = 'pv_mrac'
-
-    def __init__(
-        self,
-        kp: float | None = None,
-        kv: float | None = None,
-        gamma: float | None = None,
-        natural_frequency: float | None = None,
-        damping: float | None = None,
-        **kwargs,
-    ):
-        kwargs.setdefault('theta_initial', (0.0, 0.0))
-        super().__init__(
-            gamma=_or_default(gamma, 'pv_mrac.gamma'), natural_frequency=natural_frequency, damping=damping, **kwargs
-        )
-        self.kp = _finite('kp', _or_default(kp, 'pv_mrac.kp'))
-        self.kv = _finite('kv', _or_default(kv, 'pv_mrac.kv'))
-
-    def _feedback(self, y, r, v):
-        return self.kp * (r - y) - self.kv * v
-
-    @property
-    def gains(self):
-        return [self.kp, self.kv, self.mit.gamma]
+    default_theta_initial = (0.0, 0.0)
+    _feedback = PVController._law
 
 
-class PDMRACController(MRACController):
+class PDMRACController(MRACController, PDController):
     """u = K_p e + K_d ė + θ1 r − θ2 y (§5.2.1.4, Figure 5.13; HPF ω_f = 100 rad/s there)."""
 
     kind = 'pd_mrac'
-
-    def __init__(
-        self,
-        kp: float | None = None,
-        kd: float | None = None,
-        gamma: float | None = None,
-        natural_frequency: float | None = None,
-        damping: float | None = None,
-        **kwargs,
-    ):
-        kwargs.setdefault('theta_initial', (0.0, 0.0))
-        super().__init__(
-            gamma=_or_default(gamma, 'pd_mrac.gamma'), natural_frequency=natural_frequency, damping=damping, **kwargs
-        )
-        self.kp = _finite('kp', _or_default(kp, 'pd_mrac.kp'))
-        self.kd = _finite('kd', _or_default(kd, 'pd_mrac.kd'))
-        self._setpoint_filter = high_pass_filter(self.filter_frequency, self.filter_damping, self.sample_time)
-
-    def _feedback(self, y, r, v):
-        return self.kp * (r - y) + self.kd * (self._setpoint_filter(r) - v)
-
-    def _reset(self, y, r):
-        super()._reset(y, r)
-        self._setpoint_filter.reset(r)
-
-    @property
-    def gains(self):
-        return [self.kp, self.kd, self.mit.gamma]
+    default_theta_initial = (0.0, 0.0)
+    _feedback = PDController._law
 
 
 class PIVController(AltitudeController):

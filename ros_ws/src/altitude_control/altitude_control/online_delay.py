@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from robot_common.keywords import keywords_from
 
 if TYPE_CHECKING:
     from altitude_control.analysis.delay_fit import DelayFit
@@ -281,11 +282,8 @@ def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
             window.setpoint,
             window.altitude,
             kp=kp,
-            fit_gain=config.fit_gain,
-            saturation=config.saturation,
-            delay0=config.delay0,
-            gain0=config.gain0,
             step=config.fit_step,
+            **keywords_from(config, 'fit_gain', 'saturation', 'delay0', 'gain0'),
         )
     except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
         return WindowResult(

@@ -178,24 +178,27 @@ def _state_feedback_row(label, K, paper_values, plant):
     return row
 
 
-def table_7_3(plant=None):
+def _pole_placement_table(table, plant=None) -> list:
+    """Rows of a pole-placement table (7.3, 7.4): the gains placing each pair of poles, re-simulated.
+
+    ``table`` holds (pole, *published values); returns one row per pole pair on ``plant`` (the
+    white-box model by default).
+    """
     plant = design.plant_model('white_box') if plant is None else plant
     return [
         _state_feedback_row(
             f'{p.real:.1f}±{p.imag:.1f}j', design.pole_placement_gains(plant, [p, p.conjugate()]), vals, plant
         )
-        for p, *vals in TABLE_7_3
+        for p, *vals in table
     ]
+
+
+def table_7_3(plant=None):
+    return _pole_placement_table(TABLE_7_3, plant)
 
 
 def table_7_4(plant=None):
-    plant = design.plant_model('white_box') if plant is None else plant
-    return [
-        _state_feedback_row(
-            f'{p.real:.1f}±{p.imag:.1f}j', design.pole_placement_gains(plant, [p, p.conjugate()]), vals, plant
-        )
-        for p, *vals in TABLE_7_4
-    ]
+    return _pole_placement_table(TABLE_7_4, plant)
 
 
 def table_7_5(plant=None):

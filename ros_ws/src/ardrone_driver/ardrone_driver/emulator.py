@@ -36,6 +36,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 
+from robot_common.keywords import dataclass_from
 from robot_common.impairment import Impairment, ImpairmentQueue, add_impairment_arguments, impairments_from_args
 
 from .drone_protocol import DroneProtocol, ProtocolTimings
@@ -474,22 +475,15 @@ def parse_args(argv=None) -> EmulatorConfig:
     a = p.parse_args(argv)
     preset = PRESETS[a.preset]
     commands, navdata = impairments_from_args(a, preset['command_delay'], preset['navdata_delay'])
-    config = EmulatorConfig(
-        host=a.host,
-        at_port=a.at_port,
-        navdata_port=a.navdata_port,
-        video_port=a.video_port,
-        control_port=a.control_port,
+    # host, peer, the ports, model, noise_std, seed and gps_block_216 are options of the field's name
+    config = dataclass_from(
+        EmulatorConfig,
+        a,
         commands=commands,
         navdata=navdata,
         payload_steps=tuple(a.payload_step),
         timings=ProtocolTimings(a.watchdog_bit, a.watchdog_hover, a.com_lost, a.demo_rate, a.full_rate),
-        model=a.model,
-        noise_std=a.noise_std,
-        seed=a.seed,
-        gps_block_216=a.gps_block_216,
         verbose=not a.quiet,
-        peer=a.peer,
     )
     try:
         config.validate()

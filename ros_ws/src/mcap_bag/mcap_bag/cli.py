@@ -472,26 +472,24 @@ def play_main(argv=None) -> int:
         planned = _planned_count(reader, topics, start_ns, until_ns)
     except BagError as exc:
         return _fail('play', exc)
+    from robot_common.keywords import keywords_from
+
     from .player import Player
     from .ros_runtime import run
 
     return run(
         lambda: Player(
             reader,
-            rate=args.rate,
             topics=topics,
             remaps=remaps,
-            start_offset=args.start_offset,
-            loop=args.loop,
             clock_hz=args.clock,
-            wait_for_subscribers=args.wait_for_subscribers,
-            delay=args.delay,
-            queue_depth=args.queue_depth,
-            start_paused=args.start_paused,
             until_ns=until_ns,
             qos_overrides=qos_overrides,
             keyboard_controls=not args.disable_keyboard_controls,
             planned_count=planned,
+            **keywords_from(
+                args, 'rate', 'start_offset', 'loop', 'wait_for_subscribers', 'delay', 'queue_depth', 'start_paused'
+            ),
         ),
         args=_with_log_level(full, args.log_level),
         name='play',

@@ -16,7 +16,6 @@ A node reports a failure of its own thread through ``node.error`` (a :class:`Bag
 
 from __future__ import annotations
 
-import signal
 import sys
 import traceback
 from typing import TYPE_CHECKING, Any, Callable
@@ -32,23 +31,32 @@ def _first_line(exc: BaseException) -> str:
     return lines[0] if lines else type(exc).__name__
 
 
-def check_params_files(args) -> None:
-    """UsageError for a ``--params-file`` that is missing or not a YAML map (rcl would raise)."""
+def _load_yaml_option(option: str, path: str) -> Any:
+    """The YAML document in the file ``path`` given to ``option``; returns what yaml.safe_load returns.
+
+    Raises UsageError (one line naming the option and the file) for a file that cannot be read or
+    is not valid YAML.
+    """
     import yaml
 
+    try:
+        with open(path, encoding='utf-8') as handle:
+            return yaml.safe_load(handle)
+    except OSError as exc:
+        raise UsageError(f'{option} {path}: {exc.strerror}') from None
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UsageError(f'{option} {path}: not valid YAML ({first})') from None
+
+
+def check_params_files(args) -> None:
+    """UsageError for a ``--params-file`` that is missing or not a YAML map (rcl would raise)."""
     tokens = list(args or ())
     for i, token in enumerate(tokens[:-1]):
         if token != '--params-file':
             continue
         path = tokens[i + 1]
-        try:
-            with open(path, encoding='utf-8') as handle:
-                document = yaml.safe_load(handle)
-        except OSError as exc:
-            raise UsageError(f'--params-file {path}: {exc.strerror}') from None
-        except (yaml.YAMLError, UnicodeDecodeError) as exc:
-            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise UsageError(f'--params-file {path}: not valid YAML ({first})') from None
+        document = _load_yaml_option('--params-file', path)
         if not isinstance(document, dict):
             raise UsageError(f'--params-file {path}: expected a map of node names to {{ros__parameters: {{...}}}}')
 
@@ -66,8 +74,9 @@ def run(factory: Callable[[], Node], args=None, name: str = 'mcap_bag', spec=Non
             sys.stdout.write(spec.help_text(name))
             return 0
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
+    from robot_common.node_runtime import shutdown_node, spin_until_stopped, stop_requests
 
     try:
         check_params_files(args if args is not None else sys.argv)
@@ -79,53 +88,38 @@ def run(factory: Callable[[], Node], args=None, name: str = 'mcap_bag', spec=Non
     except Exception as exc:  # rcl refuses the ROS arguments (params file, remap, log level)
         print(f'{name}: error: invalid ROS arguments: {_first_line(exc)}', file=sys.stderr)
         return 2
-    stop: list[int] = []
-    previous = {
-        sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in (signal.SIGINT, signal.SIGTERM)
-    }
-    node = None
-    code = 0
-    try:
-        node = factory()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop and rclpy.ok() and not getattr(node, 'done', False):
-            executor.spin_once(timeout_sec=0.05)
-        code = getattr(node, 'exit_code', 0)
-        error = getattr(node, 'error', None)
-        if error is not None:
-            print(f'{name}: error: {error}', file=sys.stderr)
-            code = code or 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except UsageError as exc:
-        print(f'{name}: error: {exc}', file=sys.stderr)
-        code = 2
-    except BagError as exc:
-        print(f'{name}: error: {exc}', file=sys.stderr)
-        code = 1
-    except OSError as exc:
-        print(f'{name}: error: {exc}', file=sys.stderr)
-        code = 1
-    except Exception:  # a bug: keep the traceback
-        traceback.print_exc()
-        code = 1
-    finally:
-        if node is not None:
-            hook = getattr(node, 'on_shutdown', None)
-            if hook is not None:
-                try:
-                    hook()
-                except BagError as exc:
-                    print(f'{name}: error while shutting down: {exc}', file=sys.stderr)
-                    code = code or 1
-                except Exception:
-                    traceback.print_exc()
-                    code = code or 1
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+
+    def hook_failed(exc: Exception) -> None:
+        if isinstance(exc, BagError):
+            print(f'{name}: error while shutting down: {exc}', file=sys.stderr)
+        else:
+            traceback.print_exc()
+
+    with stop_requests() as stop:
+        node = None
+        code = 0
+        try:
+            node = factory()
+            spin_until_stopped(node, stop, done=lambda: getattr(node, 'done', False))
+            code = getattr(node, 'exit_code', 0)
+            error = getattr(node, 'error', None)
+            if error is not None:
+                print(f'{name}: error: {error}', file=sys.stderr)
+                code = code or 1
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except UsageError as exc:
+            print(f'{name}: error: {exc}', file=sys.stderr)
+            code = 2
+        except (BagError, OSError) as exc:
+            print(f'{name}: error: {exc}', file=sys.stderr)
+            code = 1
+        except Exception:  # a bug: keep the traceback
+            traceback.print_exc()
+            code = 1
+        finally:
+            if not shutdown_node(node, hook_failed):
+                code = code or 1
     return code
 
 
@@ -182,21 +176,13 @@ def load_qos_overrides(path: str | None) -> dict:
     """
     if not path:
         return {}
-    import yaml
     from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
     from .qos_yaml import parse_qos_overrides
 
     option = '--qos-profile-overrides-path'
-    try:
-        with open(path, encoding='utf-8') as handle:
-            document = yaml.safe_load(handle)
-    except OSError as exc:
-        raise UsageError(f'{option} {path}: {exc.strerror}') from None
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise UsageError(f'{option} {path}: not valid YAML ({first})') from None
+    document = _load_yaml_option(option, path)
     try:
         overrides = parse_qos_overrides(document, f'{option} {path}')
     except BagError as exc:

@@ -233,25 +233,16 @@ def _floats(text, what):
 def run_batch(args) -> dict:
     """Run the study the options describe; returns the summary (per-delay curve, run figures)."""
     from altitude_control.robustness import engine, results
+    from altitude_control.robustness.study_store import open_store
+    from robot_common.keywords import dataclass_from
 
-    spec = NavDelayStudy(
-        worlds=args.worlds,
-        seed=args.seed,
-        delays=_floats(args.delays, '--delays'),
-        noises=_floats(args.noise, '--noise'),
-        delay_on=args.delay_on,
-        obstacles=args.obstacles,
-        control_period=args.control_period,
-        task_size=args.task_size,
+    # worlds, seed, delay_on, obstacles, control_period and task_size are options of the field's name
+    spec = dataclass_from(
+        NavDelayStudy, args, delays=_floats(args.delays, '--delays'), noises=_floats(args.noise, '--noise')
     )
     if args.resume and not args.out:
         raise ValueError('--resume needs --out')
-    store: Any
-    if args.out:
-        sizes = {t: spec.task_range(t)[1] - spec.task_range(t)[0] for t in range(spec.n_tasks)}
-        store = results.ResultStore(args.out, spec.to_dict(), spec.fingerprint(), sizes, resume=args.resume)
-    else:
-        store = engine.MemoryStore()
+    store: Any = open_store(spec, args.out, args.resume)
     # NavDelayStudy offers the StudySpec interface the engine uses (tasks, fingerprint, to_dict)
     figures = engine.run_study(
         spec,  # type: ignore[arg-type]

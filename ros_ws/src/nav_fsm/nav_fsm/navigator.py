@@ -80,14 +80,9 @@ class Navigator:
         p = self.params
         self.geometry = RangeGeometry(config.sensors, p.sonar_trust_range or math.inf)
         self.memory = ObstacleMemory(self.geometry, p.obstacle_memory)
+        heading_pid = {gain: getattr(p, f'heading_{gain}') for gain in ('kp', 'ki', 'kd', 'integral_limit')}
         self.tracker = make_tracker(
-            p.tracking,
-            kp=p.heading_kp,
-            ki=p.heading_ki,
-            kd=p.heading_kd,
-            integral_limit=p.heading_integral_limit,
-            slow_when_turning=p.slow_when_turning,
-            look_ahead=p.look_ahead,
+            p.tracking, **heading_pid, slow_when_turning=p.slow_when_turning, look_ahead=p.look_ahead
         )
         self.automaton = NavigationAutomaton(p.min_dwell)
         self.max_linear_speed = min(p.max_linear_speed or math.inf, config.max_linear_speed)

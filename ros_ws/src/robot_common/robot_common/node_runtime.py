@@ -5,6 +5,8 @@ Every node of the workspace uses it, so the Jazzy-specific conventions live here
 * :func:`run_node` — the ros2/demos shutdown idiom for Jazzy (no ``with rclpy.init()``): exit 0 on
   SIGINT/SIGTERM (``KeyboardInterrupt`` / ``ExternalShutdownException``), call the node's
   ``on_shutdown()`` first (drivers send zero / hover there), then ``rclpy.try_shutdown()``.
+  Its parts, :func:`stop_requests`, :func:`spin_until_stopped` and :func:`shutdown_node`, also
+  serve runners with their own error mapping (mcap_bag's record and play).
 * :class:`SimClock` — a simulator that owns time: steps the simulation on a steady-time timer,
   scaled by ``real_time_factor``, and publishes ``/clock`` (docs/architecture.md §3.9).
 * :func:`declare` — one parameter with a descriptor (description, range, read-only); nodes
@@ -30,6 +32,7 @@ those files are shared by several nodes on purpose.
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
 import os
@@ -38,7 +41,7 @@ import sys
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import yaml
 
@@ -300,47 +303,88 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None, spe
         lines = [line for line in str(exc).splitlines() if line.strip()]
         print(f'{prog}: error: invalid ROS arguments: {lines[0] if lines else exc!r}', file=sys.stderr)
         return EXIT_USAGE
-    stop = []
+
+    def hook_failed(_exc: Exception) -> None:  # shutdown must not turn a clean stop into a crash
+        print(f'{prog}: error: shutdown hook failed:', file=sys.stderr)
+        traceback.print_exc()
+
+    with stop_requests() as stop:
+        node = None
+        code = 0
+        try:
+            try:
+                node = factory()
+            except CONFIGURATION_ERRORS as exc:  # bad parameter values or files: one line
+                print(f'{prog}: error: {exc}', file=sys.stderr)
+                code = EXIT_USAGE
+            except OSError as exc:  # a socket, a device, a file the OS refused: one line
+                print(f'{prog}: error: {exc}', file=sys.stderr)
+                code = EXIT_RUNTIME
+            if node is not None:
+                for warning in undeclared_overrides(node, sources):
+                    node.get_logger().warning(warning)
+                spin_until_stopped(node, stop)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except Exception:  # unexpected: keep the whole traceback for the bug report
+            traceback.print_exc()
+            code = EXIT_RUNTIME
+        finally:
+            shutdown_node(node, hook_failed)
+    return code
+
+
+@contextlib.contextmanager
+def stop_requests() -> Iterator[list[int]]:
+    """Take SIGINT and SIGTERM as requests to stop, for the ``with`` block (Jazzy shutdown idiom).
+
+    rclpy's own handlers would shut the context down before a node's ``on_shutdown()`` could
+    publish, so inside the block each signal only appends its number to the yielded list, which
+    the spin loop checks between short waits. The previous handlers are restored on leaving.
+    Yields that list (empty until a signal arrives).
+    """
+    stop: list[int] = []
     previous = {
         sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in (signal.SIGINT, signal.SIGTERM)
     }
-    node = None
-    code = 0
     try:
-        try:
-            node = factory()
-        except CONFIGURATION_ERRORS as exc:  # bad parameter values or files: one line
-            print(f'{prog}: error: {exc}', file=sys.stderr)
-            code = EXIT_USAGE
-        except OSError as exc:  # a socket, a device, a file the OS refused: one line
-            print(f'{prog}: error: {exc}', file=sys.stderr)
-            code = EXIT_RUNTIME
-        if node is not None:
-            for warning in undeclared_overrides(node, sources):
-                node.get_logger().warning(warning)
-            executor = SingleThreadedExecutor()
-            executor.add_node(node)
-            while not stop and rclpy.ok():
-                executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # unexpected: keep the whole traceback for the bug report
-        traceback.print_exc()
-        code = EXIT_RUNTIME
+        yield stop
     finally:
-        if node is not None:
-            hook = getattr(node, 'on_shutdown', None)
-            if hook is not None:
-                try:
-                    hook()
-                except Exception:  # shutdown must not turn a clean stop into a crash
-                    print(f'{prog}: error: shutdown hook failed:', file=sys.stderr)
-                    traceback.print_exc()
-            node.destroy_node()
-        rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    return code
+
+
+def spin_until_stopped(node: Node, stop: list[int], done: Callable[[], bool] = lambda: False) -> None:
+    """Spin ``node`` until ``stop`` holds a signal (:func:`stop_requests`), rclpy shuts down, or ``done()``.
+
+    Returns nothing; exceptions of the node's callbacks propagate.
+    """
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while not stop and rclpy.ok() and not done():
+        executor.spin_once(timeout_sec=0.05)
+
+
+def shutdown_node(node: Node | None, hook_failed: Callable[[Exception], None]) -> bool:
+    """End a node's life: its ``on_shutdown()`` (if any) while the context is valid, then destroy it.
+
+    Then ``rclpy.try_shutdown()`` (also when ``node`` is None: the factory failed). An exception
+    of ``on_shutdown()`` is passed to ``hook_failed`` (called inside the ``except`` block, so it
+    may print the traceback) and does not stop the rest. Returns False if the hook raised, else
+    True.
+    """
+    clean = True
+    if node is not None:
+        hook = getattr(node, 'on_shutdown', None)
+        if hook is not None:
+            try:
+                hook()
+            except Exception as exc:
+                hook_failed(exc)
+                clean = False
+        node.destroy_node()
+    rclpy.try_shutdown()
+    return clean
 
 
 class SimClock:

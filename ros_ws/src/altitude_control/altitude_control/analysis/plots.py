@@ -25,6 +25,14 @@ def _finish(ax, title: str) -> None:
     ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
 
 
+def _finish_s_plane(fig, ax, title: str, path) -> str:
+    """Label the axes of a complex-plane (s-plane) plot, add the title and legend; returns the saved path."""
+    ax.set_xlabel('Re s')
+    ax.set_ylabel('Im s')
+    _finish(ax, title)
+    return _save(fig, path)
+
+
 def spectrum(roots, path, title='', asymptotes=(), highlight=()):
     """Characteristic roots in the complex plane, like Figure 7.21."""
     fig, ax = plt.subplots(figsize=(6, 5))
@@ -36,10 +44,7 @@ def spectrum(roots, path, title='', asymptotes=(), highlight=()):
     for a in asymptotes:
         ax.axvline(a, ls='--', color='gray', lw=1, label=f'neutral chain Re s → {a:.3f}')
     ax.axvline(0, color='k', lw=0.8, label='imaginary axis')
-    ax.set_xlabel('Re s')
-    ax.set_ylabel('Im s')
-    _finish(ax, title)
-    return _save(fig, path)
+    return _finish_s_plane(fig, ax, title, path)
 
 
 def lambert_curve(delays, roots, measured, path, title=''):
@@ -48,10 +53,7 @@ def lambert_curve(delays, roots, measured, path, title=''):
     sc = ax.scatter(r.real, r.imag, c=delays, s=6, cmap='viridis')
     fig.colorbar(sc, ax=ax, label='T_d [s]')
     ax.plot(measured.real, measured.imag, 'r*', ms=14, label='dominant root from M_o, t_p')
-    ax.set_xlabel('Re s')
-    ax.set_ylabel('Im s')
-    _finish(ax, title)
-    return _save(fig, path)
+    return _finish_s_plane(fig, ax, title, path)
 
 
 def radius_sweep(omegas, mus, w_star, path, title=''):

@@ -13,18 +13,22 @@ import math
 from typing import Any
 
 import numpy as np
+from robot_common.keywords import dataclass_from, keywords_from
 
 from .. import controllers
 from . import boundaries
 from .study import DESIGNS, PLANTS, SAMPLINGS, StudySpec, parse_axis, parse_spec_text
 
-#: simulate-style gain options → node parameter suffix (``<controller>.<suffix>``) or full name
-GAIN_OPTIONS = {'kp': 'kp', 'kv': 'kv', 'kd': 'kd', 'ki': 'ki', 'gamma': 'gamma'}
+#: simulate-style gain options, each setting the node parameter ``<controller>.<option>``
+GAIN_OPTIONS = ('kp', 'kv', 'kd', 'ki', 'gamma')
+#: plant values fixed by an option when not varied (StudySpec.nominal keys, options with dashes)
+NOMINAL_OPTIONS = ('delay', 'plant_gain', 'time_constant', 'payload', 'noise_std')
+#: reference model and HPF options → (node parameter, help)
 FILTER_OPTIONS = {
-    'wn': 'reference_model.natural_frequency',
-    'zeta': 'reference_model.damping',
-    'wf': 'filter.natural_frequency',
-    'xi_f': 'filter.damping',
+    'wn': ('reference_model.natural_frequency', 'reference model ω_n [rad/s]'),
+    'zeta': ('reference_model.damping', 'reference model ξ'),
+    'wf': ('filter.natural_frequency', 'HPF ω_f [rad/s]'),
+    'xi_f': ('filter.damping', 'HPF ξ_f'),
 }
 
 
@@ -34,10 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     for opt in GAIN_OPTIONS:
         p.add_argument(f'--{opt}', type=float, help=f'fixed {opt} (default: the node default)')
     p.add_argument('--theta0', help='mrac: θ1(0),θ2(0)')
-    p.add_argument('--wn', type=float, help='reference model ω_n [rad/s]')
-    p.add_argument('--zeta', type=float, help='reference model ξ')
-    p.add_argument('--wf', type=float, help='HPF ω_f [rad/s]')
-    p.add_argument('--xi-f', dest='xi_f', type=float, help='HPF ξ_f')
+    for opt, (_parameter, text) in FILTER_OPTIONS.items():
+        p.add_argument(f'--{opt.replace("_", "-")}', type=float, help=text)
     p.add_argument('--ts', type=float, default=controllers.DEFAULT_SAMPLE_TIME, help='controller sample time [s]')
     p.add_argument('--plant', choices=tuple(PLANTS), default='reduced')
     p.add_argument(
@@ -63,14 +65,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--duration', type=float, default=20.0, help='simulated time per sample [s]')
     p.add_argument('--setpoint', type=float, default=1.0, help='step height [m]')
     p.add_argument('--spec', default='overshoot=5,settling=4', help='overshoot=PERCENT,settling=SECONDS')
-    for name, default in (
-        ('delay', None),
-        ('plant-gain', None),
-        ('time-constant', None),
-        ('payload', None),
-        ('noise-std', None),
-    ):
-        p.add_argument(f'--{name}', type=float, default=default, help=f'nominal {name} when not varied')
+    for name in NOMINAL_OPTIONS:
+        option = name.replace('_', '-')
+        p.add_argument(f'--{option}', type=float, default=None, help=f'nominal {option} when not varied')
     p.add_argument('--out', metavar='FILE.parquet|FILE.csv', help="every sample's record, written as tasks finish")
     p.add_argument('--resume', action='store_true', help='complete the partial --out of the same command')
     p.add_argument('--scheduler', metavar='tcp://HOST:PORT', help='an existing Dask cluster (default: local)')
@@ -86,14 +83,14 @@ def spec_from_args(args) -> StudySpec:
 
     kind = args.controller
     parameters = {}
-    for opt, suffix in GAIN_OPTIONS.items():
+    for opt in GAIN_OPTIONS:
         value = getattr(args, opt)
         if value is not None:
-            key = f'{kind}.{suffix}'
+            key = f'{kind}.{opt}'
             if key not in PARAMETERS:
                 raise ValueError(f'--{opt} does not apply to the {kind} controller')
             parameters[key] = value
-    for opt, key in FILTER_OPTIONS.items():
+    for opt, (key, _text) in FILTER_OPTIONS.items():
         if getattr(args, opt) is not None:
             parameters[key] = getattr(args, opt)
     if args.theta0 is not None:
@@ -104,37 +101,21 @@ def spec_from_args(args) -> StudySpec:
         except ValueError:
             raise ValueError('--theta0 expects θ1,θ2') from None
         parameters['mrac.theta1_initial'], parameters['mrac.theta2_initial'] = t1, t2
-    nominal = {
-        k: v
-        for k, v in (
-            ('delay', args.delay),
-            ('plant_gain', args.plant_gain),
-            ('time_constant', args.time_constant),
-            ('payload', args.payload),
-            ('noise_std', args.noise_std),
-        )
-        if v is not None
-    }
+    nominal = {k: v for k, v in keywords_from(args, *NOMINAL_OPTIONS).items() if v is not None}
     spec_limits = parse_spec_text(args.spec)
-    return StudySpec(
+    # the options named as StudySpec's fields (plant, grid, samples, seed, sampling, step,
+    # saturation, duration, setpoint, task_size) pass on as they are
+    return dataclass_from(
+        StudySpec,
+        args,
         controller=kind,
-        plant=args.plant,
         axes=[parse_axis(v) for v in args.vary],
-        grid=args.grid,
-        samples=args.samples,
         design=args.sampling_design,
-        seed=args.seed,
-        sampling=args.sampling,
         sample_time=args.ts,
-        step=args.step,
-        saturation=args.saturation,
-        duration=args.duration,
-        setpoint=args.setpoint,
         spec_overshoot=spec_limits.get('overshoot', 5.0),
         spec_settling=spec_limits.get('settling', 4.0),
         nominal=nominal,
         parameters=parameters,
-        task_size=args.task_size,
     )
 
 
@@ -176,18 +157,14 @@ def run(args) -> dict:
     """Run the study the options describe; returns the summary object."""
     from . import engine, plotting, results
     from .evaluate import criterion_text
+    from .study_store import open_store
 
     spec = spec_from_args(args)
     if args.resume and not args.out:
         raise ValueError('--resume needs --out (the partial file to complete)')
     if args.workers is not None and args.workers < 1:
         raise ValueError('--workers must be positive')
-    store: Any
-    if args.out:
-        sizes = {t: spec.task_range(t)[1] - spec.task_range(t)[0] for t in range(spec.n_tasks)}
-        store = results.ResultStore(args.out, spec.to_dict(), spec.fingerprint(), sizes, resume=args.resume)
-    else:
-        store = engine.MemoryStore()
+    store: Any = open_store(spec, args.out, args.resume)
     figures = engine.run_study(spec, store, scheduler=args.scheduler, workers=args.workers)
     table = results.read_records(args.out) if args.out else store.table()
     summary = {

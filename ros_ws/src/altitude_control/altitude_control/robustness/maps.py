@@ -23,45 +23,35 @@ from .cli import analytic_summary
 from .study import StudySpec, parse_axis
 
 
+#: integration step [s] of the P / first-order maps, per sampling mode (in the order of their seeds)
+FIRST_ORDER_STEP = {'continuous': 0.002, 'sampled': 0.001}
+
+
 def studies(grid: int, samples: int) -> dict:
     ax = parse_axis
+    # P on the first-order plant, continuous and sampled: the analytic boundary's check
     out = {
-        'p_first_order_continuous': StudySpec(
+        f'p_first_order_{sampling}': StudySpec(
             controller='p',
             plant='first_order',
-            sampling='continuous',
-            step=0.002,
+            sampling=sampling,
+            step=FIRST_ORDER_STEP[sampling],
             saturation=0.0,
             axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
             samples=samples,
-            seed=1,
-        ),
-        'p_first_order_sampled': StudySpec(
-            controller='p',
-            plant='first_order',
-            sampling='sampled',
-            step=0.001,
-            saturation=0.0,
-            axes=[ax('delay=0.1:1.0'), ax('kp=0.5:8')],
-            samples=samples,
-            seed=2,
-        ),
-        'p_reduced_radius': StudySpec(
-            controller='p',
-            plant='reduced',
-            axes=[ax('plant_gain=0.2:3.0'), ax('time_constant=0.02:0.6')],
-            grid=grid,
-            nominal={'delay': 0.37},
-        ),
-        # a close-up of the nominal point, so that many samples lie inside the radius ball
-        'p_reduced_ball': StudySpec(
-            controller='p',
-            plant='reduced',
-            axes=[ax('plant_gain=0.85:1.05'), ax('time_constant=0.118:0.143')],
-            grid=grid,
-            nominal={'delay': 0.37},
-        ),
+            seed=seed,
+        )
+        for seed, sampling in enumerate(FIRST_ORDER_STEP, start=1)
     }
+    # P on the reduced plant around the nominal point; the ball is a close-up, so that many
+    # samples lie inside the radius ball
+    for name, gain, time_constant in (
+        ('radius', 'plant_gain=0.2:3.0', 'time_constant=0.02:0.6'),
+        ('ball', 'plant_gain=0.85:1.05', 'time_constant=0.118:0.143'),
+    ):
+        out[f'p_reduced_{name}'] = StudySpec(
+            controller='p', plant='reduced', axes=[ax(gain), ax(time_constant)], grid=grid, nominal={'delay': 0.37}
+        )
     for plant in ('reduced', 'black_box'):
         for name, second in (('gain', 'plant_gain=0.3:3.0'), ('payload', 'payload=0:0.4')):
             # The payload maps also show the two controllers that reject a payload (PIV, L1).
