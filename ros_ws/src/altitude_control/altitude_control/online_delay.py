@@ -205,6 +205,14 @@ class DelayEstimate:
         }
 
 
+def _combine_windows(values, stds, floor: float):
+    """:func:`combine_estimates` of the windows' values, each standard deviation raised to ``floor``.
+
+    A non-finite standard deviation counts as ``floor``. Returns what combine_estimates returns.
+    """
+    return combine_estimates(values, [max(s, floor) if math.isfinite(s) else floor for s in stds])
+
+
 def combine_estimates(values, stds, level: float = 0.95):
     """Inverse-variance weighted mean of independent estimates with a confidence interval.
 
@@ -486,23 +494,19 @@ class OnlineDelayEstimator:
 
     def _combine(self) -> DelayEstimate:
         fits = [r.fit for r in self.results if r.fit is not None]  # every kept result has its fit
-        d_std = [max(f.delay_std, DELAY_STD_FLOOR) if math.isfinite(f.delay_std) else DELAY_STD_FLOOR for f in fits]
-        d, ds, dci, birge = combine_estimates([f.delay for f in fits], d_std)
+        delay = _combine_windows([f.delay for f in fits], [f.delay_std for f in fits], DELAY_STD_FLOOR)
         if self.config.fit_gain:
-            g_std = [max(f.gain_std, GAIN_STD_FLOOR) if math.isfinite(f.gain_std) else GAIN_STD_FLOOR for f in fits]
-            g, gs, gci, _ = combine_estimates([f.gain for f in fits], g_std)
+            gain = _combine_windows([f.gain for f in fits], [f.gain_std for f in fits], GAIN_STD_FLOOR)
         else:
-            g, gs, gci = self.config.gain0, 0.0, (self.config.gain0, self.config.gain0)
+            g0 = self.config.gain0
+            gain = (g0, 0.0, (g0, g0))
         kps = [r.observed_kp for r in self.results if r.observed_kp is not None]
+        # DelayEstimate opens with (value, std, ci95) of the delay, then of the gain: combine_estimates' order
         return DelayEstimate(
-            delay=d,
-            delay_std=ds,
-            delay_ci95=dci,
-            gain=g,
-            gain_std=gs,
-            gain_ci95=gci,
+            *delay[:3],
+            *gain[:3],
             windows_used=len(fits),
-            birge_ratio=birge,
+            birge_ratio=delay[3],
             window_delays=tuple(f.delay for f in fits),
             observed_kp=float(np.median(kps)) if kps else None,
         )

@@ -99,6 +99,18 @@ def number(kind=float, low: float | None = None, high: float | None = None, low_
     return convert
 
 
+# The verbs' --help descriptions (argparse reflows them; {verify_limit}: the size verified up front).
+RECORD_DESCRIPTION = """Record topics to a rosbag2 MCAP bag, with ros2 bag record's command line. Without a topic
+selection every topic is recorded. On a terminal SPACE pauses/resumes. Exit codes: 0 stopped cleanly, 1 run-time
+failure (existing output, disk full), 2 usage error."""
+PLAY_DESCRIPTION = """Replay a rosbag2 MCAP bag, with ros2 bag play's command line. On a terminal: SPACE
+pauses/resumes, the right arrow plays the next message while paused, up/down change the rate by 0.1. Bags up to
+{verify_limit} are verified (every chunk's CRC and the index counts) before anything is published; larger ones chunk
+by chunk as they are played. Exit codes: 0 played, 1 unreadable or damaged bag, 2 usage error."""
+INFO_DESCRIPTION = """Print a summary of a bag, as ros2 bag info does. Bags up to {verify_limit} are verified first
+(every chunk read, CRCs and counts checked); larger ones only with --verify (their summary CRC is always checked).
+Exit codes: 0 readable, 1 unreadable or damaged, 2 usage error."""
+
 STORAGE_IDS = ('mcap',)
 LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
 
@@ -117,13 +129,7 @@ def _storage_id(text: str) -> str:
 
 def record_parser() -> argparse.ArgumentParser:
     """The options of ``ros2 bag record`` (Jazzy) that apply to MCAP, plus this tool's own."""
-    p = OneLineParser(
-        prog='record',
-        description='Record topics to a rosbag2 MCAP bag, with '
-        "ros2 bag record's command line. Without a topic selection every topic is "
-        'recorded. On a terminal SPACE pauses/resumes. Exit codes: 0 stopped '
-        'cleanly, 1 run-time failure (existing output, disk full), 2 usage error.',
-    )
+    p = OneLineParser(prog='record', description=RECORD_DESCRIPTION)
     p.add_argument('-o', '--output', help='bag directory (default rosbag2_YYYY_MM_DD-HH_MM_SS); must not exist')
     p.add_argument('-s', '--storage', type=_storage_id, default='mcap', help='storage id; only mcap (the default)')
     group = p.add_mutually_exclusive_group()
@@ -159,22 +165,13 @@ def record_parser() -> argparse.ArgumentParser:
         metavar='YAML',
         help='QoS profiles of the subscriptions, per topic (ros2 bag format)',
     )
-    p.add_argument(
-        '-b',
-        '--max-bag-size',
-        type=number(int, 0),
-        default=0,
-        metavar='BYTES',
-        help='split the bag when a file reaches this size (0: never)',
-    )
-    p.add_argument(
-        '-d',
-        '--max-bag-duration',
-        type=number(float, 0.0),
-        default=0.0,
-        metavar='S',
-        help='split the bag after this many seconds per file (0: never)',
-    )
+    for flags, kind, metavar, when in (
+        (('-b', '--max-bag-size'), int, 'BYTES', 'when a file reaches this size'),
+        (('-d', '--max-bag-duration'), float, 'S', 'after this many seconds per file'),
+    ):
+        p.add_argument(
+            *flags, type=number(kind, 0), default=kind(0), metavar=metavar, help=f'split the bag {when} (0: never)'
+        )
     p.add_argument(
         '--start-paused', action='store_true', help='start paused: nothing is written until SPACE is pressed'
     )
@@ -206,20 +203,17 @@ def record_parser() -> argparse.ArgumentParser:
         metavar='MS',
         help='how often to look for new topics, in ms (as --poll-interval)',
     )
-    p.add_argument(
-        '--flush-interval',
-        type=number(float, 0.0, 10.0, low_open=True),
-        default=0.5,
-        metavar='S',
-        help='close the open chunk this often; bounds what a SIGKILL loses (0.5)',
-    )
-    p.add_argument(
-        '--poll-interval',
-        type=number(float, 0.0, 10.0, low_open=True),
-        default=0.2,
-        metavar='S',
-        help='how often to look for new topics (0.2)',
-    )
+    for flag, default, text in (
+        ('--flush-interval', 0.5, 'close the open chunk this often; bounds what a SIGKILL loses'),
+        ('--poll-interval', 0.2, 'how often to look for new topics'),
+    ):
+        p.add_argument(
+            flag,
+            type=number(float, 0.0, 10.0, low_open=True),
+            default=default,
+            metavar='S',
+            help=f'{text} (%(default)s)',
+        )
     p.add_argument('--queue-depth', type=number(int, 1), default=10000, help='subscription queue depth')
     p.add_argument('--compression', choices=('zstd', 'none'), default='zstd', help='MCAP chunk compression (zstd)')
     p.add_argument('--chunk-size', type=number(int, 1), default=1024 * 1024, metavar='BYTES')
@@ -309,20 +303,17 @@ def _clock_rate(text: str) -> float:
     return number(float, 0.0, low_open=True)(text)
 
 
-def play_parser() -> argparse.ArgumentParser:
-    """The options of ``ros2 bag play`` (Jazzy) for topics, plus this tool's own."""
-    p = OneLineParser(
-        prog='play',
-        description="Replay a rosbag2 MCAP bag, with ros2 bag play's "
-        'command line. On a terminal: SPACE pauses/resumes, the right arrow plays '
-        'the next message while paused, up/down change the rate by 0.1. Bags up to '
-        f'{_verify_limit_text()} are verified (every chunk\'s CRC and the index '
-        'counts) before anything is published; larger ones chunk by chunk as they '
-        'are played. Exit codes: 0 played, 1 unreadable or damaged bag, 2 usage '
-        'error.',
-    )
+def _bag_reading_parser(prog: str, description: str) -> argparse.ArgumentParser:
+    """The parser of a verb that reads one bag (play, info): its ``bag`` and ``-s/--storage``."""
+    p = OneLineParser(prog=prog, description=description)
     p.add_argument('bag', help='bag directory or .mcap file')
     p.add_argument('-s', '--storage', type=_storage_id, default='mcap', help='storage id; only mcap')
+    return p
+
+
+def play_parser() -> argparse.ArgumentParser:
+    """The options of ``ros2 bag play`` (Jazzy) for topics, plus this tool's own."""
+    p = _bag_reading_parser('play', PLAY_DESCRIPTION.format(verify_limit=_verify_limit_text()))
     p.add_argument('--rate', '-r', type=number(float, 0.0, low_open=True), default=1.0, help='playback speed factor')
     p.add_argument(
         '--clock',
@@ -354,20 +345,14 @@ def play_parser() -> argparse.ArgumentParser:
         help='play S seconds of bag time (from the start offset); negative: all',
     )
     until = p.add_mutually_exclusive_group()
-    until.add_argument(
-        '--playback-until-sec',
-        type=number(float),
-        default=-1.0,
-        metavar='S',
-        help='stop at this bag time (s since the epoch); negative: no limit',
-    )
-    until.add_argument(
-        '--playback-until-nsec',
-        type=number(int),
-        default=-1,
-        metavar='NS',
-        help='stop at this bag time (ns since the epoch); negative: no limit',
-    )
+    for unit, kind, metavar in (('sec', float, 'S'), ('nsec', int, 'NS')):
+        until.add_argument(
+            f'--playback-until-{unit}',
+            type=number(kind),
+            default=kind(-1),
+            metavar=metavar,
+            help=f'stop at this bag time ({metavar.lower()} since the epoch); negative: no limit',
+        )
     p.add_argument('--log-level', choices=LOG_LEVELS, default=None, help='logging level')
     p.add_argument(
         '-p',
@@ -408,6 +393,12 @@ def _verify_limit_text() -> str:
     return f'{VERIFY_DEFAULT_MAX_BYTES // (1024 * 1024)} MiB'
 
 
+def _check_verify_flags(args) -> None:
+    """UsageError when both ``--verify`` and ``--no-verify`` are given (play, info)."""
+    if args.verify and args.no_verify:
+        raise UsageError('--verify and --no-verify exclude each other')
+
+
 def _should_verify(reader, args) -> bool:
     from .bag_reader import VERIFY_DEFAULT_MAX_BYTES
 
@@ -438,8 +429,7 @@ def play_main(argv=None) -> int:
         from .ros_runtime import load_qos_overrides
         from .topic_filter import absolute, parse_remaps, playback_topics
 
-        if args.verify and args.no_verify:
-            raise UsageError('--verify and --no-verify exclude each other')
+        _check_verify_flags(args)
         listed = None if args.topics is None else [absolute(t) for t in args.topics]
         try:
             remaps = parse_remaps(args.remap)
@@ -497,17 +487,7 @@ def play_main(argv=None) -> int:
 
 
 def info_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(
-        prog='info',
-        description="Print a summary of a bag, as ros2 bag info "
-        'does. Bags up to '
-        f'{_verify_limit_text()} are verified first (every chunk read, CRCs and '
-        'counts checked); larger ones only with --verify (their summary CRC is '
-        'always checked). Exit codes: 0 readable, 1 unreadable or damaged, '
-        '2 usage error.',
-    )
-    p.add_argument('bag', help='bag directory or .mcap file')
-    p.add_argument('-s', '--storage', type=_storage_id, default='mcap', help='storage id; only mcap')
+    p = _bag_reading_parser('info', INFO_DESCRIPTION.format(verify_limit=_verify_limit_text()))
     p.add_argument('-t', '--topic-name', action='store_true', help='only print topic names')
     p.add_argument('-v', '--verbose', action='store_true', help='print request/response counts of recorded services')
     p.add_argument('--recover', action='store_true', help='summarise a truncated file up to its last complete chunk')
@@ -523,8 +503,7 @@ def info_main(argv=None) -> int:
         from .bag_reader import BagReader
         from .info_text import format_info, topic_names
 
-        if args.verify and args.no_verify:
-            raise UsageError('--verify and --no-verify exclude each other')
+        _check_verify_flags(args)
         if not os.path.exists(args.bag):
             raise BagError(f'{args.bag}: no such bag (not a directory or file)')
         reader = BagReader(args.bag, recover=args.recover)
