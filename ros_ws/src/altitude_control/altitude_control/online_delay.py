@@ -494,22 +494,15 @@ class OnlineDelayEstimator:
 
     def _combine(self) -> DelayEstimate:
         fits = [r.fit for r in self.results if r.fit is not None]  # every kept result has its fit
-        delay = _combine_windows([f.delay for f in fits], [f.delay_std for f in fits], DELAY_STD_FLOOR)
+        d, ds, dci, birge = _combine_windows([f.delay for f in fits], [f.delay_std for f in fits], DELAY_STD_FLOOR)
         if self.config.fit_gain:
-            gain = _combine_windows([f.gain for f in fits], [f.gain_std for f in fits], GAIN_STD_FLOOR)
+            g, gs, gci, _ = _combine_windows([f.gain for f in fits], [f.gain_std for f in fits], GAIN_STD_FLOOR)
         else:
-            g0 = self.config.gain0
-            gain = (g0, 0.0, (g0, g0))
+            g, gs, gci = self.config.gain0, 0.0, (self.config.gain0, self.config.gain0)
         kps = [r.observed_kp for r in self.results if r.observed_kp is not None]
-        # DelayEstimate opens with (value, std, ci95) of the delay, then of the gain: combine_estimates' order
-        return DelayEstimate(
-            *delay[:3],
-            *gain[:3],
-            windows_used=len(fits),
-            birge_ratio=delay[3],
-            window_delays=tuple(f.delay for f in fits),
-            observed_kp=float(np.median(kps)) if kps else None,
-        )
+        median_kp = float(np.median(kps)) if kps else None
+        # in DelayEstimate's field order: (value, std, ci95) of the delay, then of the gain, as combined
+        return DelayEstimate(d, ds, dci, g, gs, gci, len(fits), birge, tuple(f.delay for f in fits), median_kp)
 
     def reset_estimate(self):
         """Forget the windows (e.g. after a known change of the loop); counters are kept."""
