@@ -322,27 +322,29 @@ def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
 
 @dataclass
 class _OpenWindow:
+    """A :class:`StepWindow` being filled, time re-based to the step: rows of (t, setpoint,
+    altitude) and of (t, command), each appended whole so that the columns stay aligned."""
+
     index: int
     step_time: float
     before: float
     after: float
-    t: list = field(default_factory=list)
-    r: list = field(default_factory=list)
-    z: list = field(default_factory=list)
-    ct: list = field(default_factory=list)
-    cu: list = field(default_factory=list)
+    rows: list[tuple[float, float, float]] = field(default_factory=list)
+    commands: list[tuple[float, float]] = field(default_factory=list)
 
     def close(self, interrupted: bool) -> StepWindow:
+        t, setpoint, altitude = np.array(self.rows, dtype=float).reshape(-1, 3).T
+        command_t, command = np.array(self.commands, dtype=float).reshape(-1, 2).T
         return StepWindow(
             index=self.index,
             step_time=self.step_time,
             setpoint_before=self.before,
             setpoint_after=self.after,
-            t=np.array(self.t),
-            setpoint=np.array(self.r),
-            altitude=np.array(self.z),
-            command_t=np.array(self.ct),
-            command=np.array(self.cu),
+            t=t.copy(),
+            setpoint=setpoint.copy(),
+            altitude=altitude.copy(),
+            command_t=command_t.copy(),
+            command=command.copy(),
             interrupted=interrupted,
         )
 
@@ -405,9 +407,7 @@ class OnlineDelayEstimator:
             return done
         _, z_last = self._recent[-1]
         self._open = _OpenWindow(index=self.steps_detected, step_time=t, before=old, after=r)
-        self._open.t.append(0.0)
-        self._open.r.append(r)
-        self._open.z.append(z_last)
+        self._open.rows.append((0.0, r, z_last))
         return done
 
     def settling(self, setpoint: float, t: float) -> tuple[float, float]:
@@ -435,11 +435,10 @@ class OnlineDelayEstimator:
         if w is None or t < w.step_time:
             return []
         rel = t - w.step_time
-        if rel <= w.t[-1]:
+        if rel <= w.rows[-1][0]:
             return []  # the same instant as the step row
-        w.t.append(rel)
-        w.r.append(self.setpoint)
-        w.z.append(z)
+        assert self.setpoint is not None  # a window opens only at a setpoint step
+        w.rows.append((rel, self.setpoint, z))
         if rel >= self.config.window_length:
             self._open = None
             return [w.close(interrupted=False)]
@@ -450,8 +449,7 @@ class OnlineDelayEstimator:
         if not self._valid('command', t, u):
             return
         if self._open is not None and t >= self._open.step_time:
-            self._open.ct.append(float(t) - self._open.step_time)
-            self._open.cu.append(float(u))
+            self._open.commands.append((float(t) - self._open.step_time, float(u)))
 
     # ------------------------------------------------------------------ fitting
     def fit(self, window: StepWindow) -> WindowResult:

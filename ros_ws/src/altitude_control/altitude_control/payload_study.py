@@ -202,24 +202,38 @@ def judge(
     return Judgement(reason == '', reason in ('', 'offset'), reason, mean_error, ptp, lowest, sat)
 
 
+@dataclass(frozen=True)
+class CaseTiming:
+    """One case's sweep: the simulated duration and the time the payload is added [s] (0: on board
+    from the start, the ``attached`` case)."""
+
+    duration: float
+    payload_time: float
+
+
 @dataclass
 class CaseSetup:
-    """Timing of the sweeps (defaults: the full study; :meth:`reduced` for CI)."""
+    """Timing of the sweeps per case, and the integration step [s] (defaults: the full study;
+    :meth:`reduced` for CI)."""
 
-    attached_duration: float = 40.0
-    instantaneous_duration: float = 50.0
-    payload_time: float = 10.0
+    attached: CaseTiming = CaseTiming(duration=40.0, payload_time=0.0)
+    instantaneous: CaseTiming = CaseTiming(duration=50.0, payload_time=10.0)
     step: float = 0.005
 
     @classmethod
     def reduced(cls) -> 'CaseSetup':
-        return cls(attached_duration=20.0, instantaneous_duration=24.0, payload_time=6.0, step=0.005)
+        return cls(attached=CaseTiming(20.0, 0.0), instantaneous=CaseTiming(24.0, 6.0))
 
-    def duration(self, case):
-        return self.attached_duration if case == 'attached' else self.instantaneous_duration
+    @property
+    def payload_time(self) -> float:
+        """When the ``instantaneous`` case adds its payload [s]."""
+        return self.instantaneous.payload_time
 
-    def start(self, case):
-        return 0.0 if case == 'attached' else self.payload_time
+    def timing(self, case: str) -> CaseTiming:
+        """The timing of ``case`` (one of :data:`CASES`); raises ValueError for another name."""
+        if case not in CASES:
+            raise ValueError(f'unknown case {case!r}; choose one of {CASES}')
+        return self.attached if case == 'attached' else self.instantaneous
 
 
 @dataclass
@@ -270,8 +284,8 @@ def simulate_case(pairs, case, config: StudyConfig, label=''):
     masses = np.array([m for _, m in pairs])
     if masses.size == 0 or np.any(masses < 0) or not np.all(np.isfinite(masses)):
         raise ValueError('masses must be a non-empty list of non-negative numbers [kg]')
-    s = config.setup
-    duration, start = s.duration(case), s.start(case)
+    timing = config.setup.timing(case)
+    duration, start = timing.duration, timing.payload_time
     if case == 'instantaneous' and not (0 < start < duration - config.criterion.window):
         raise ValueError('need 0 < payload_time < duration - window')
     if case == 'attached' and not duration > config.criterion.window:
@@ -298,7 +312,7 @@ def simulate_case(pairs, case, config: StudyConfig, label=''):
             payload_time=start,
             actuator_delay=config.delay,
             z0=0.0,
-            step=s.step,
+            step=config.setup.step,
             preset=config.params(),
             u_limit=(-config.vz_max, config.vz_max),
         )

@@ -12,7 +12,7 @@ import enum
 import math
 import struct
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 MAX_DATAGRAM = 1024
 TERMINATOR = b'\r'
@@ -150,35 +150,16 @@ def hover() -> ATCommand:
     return pcmd(progressive=False)
 
 
-def pcmd_mag(
-    roll: float = 0.0,
-    pitch: float = 0.0,
-    gaz: float = 0.0,
-    yaw: float = 0.0,
-    psi: float = 0.0,
-    psi_accuracy: float = 0.0,
-    progressive: bool = True,
-    combined_yaw: bool = False,
-    absolute: bool = False,
-) -> ATCommand:
-    """``AT*PCMD_MAG``: PCMD plus the controller's heading ``psi`` and its accuracy (both in [-1, 1])."""
-    flag = (
-        (PCMD_PROGRESSIVE if progressive else 0)
-        | (PCMD_COMBINED_YAW if combined_yaw else 0)
-        | (PCMD_ABSOLUTE if absolute else 0)
-    )
-    return ATCommand(
-        'PCMD_MAG',
-        (
-            flag,
-            _unit('roll', roll),
-            _unit('pitch', pitch),
-            _unit('gaz', gaz),
-            _unit('yaw', yaw),
-            _unit('psi', psi),
-            _unit('psi_accuracy', psi_accuracy),
-        ),
-    )
+def pcmd_mag(psi: float = 0.0, psi_accuracy: float = 0.0, absolute: bool = False, **piloting: Any) -> ATCommand:
+    """``AT*PCMD_MAG``: a :func:`pcmd` (``piloting`` are its keyword arguments) followed by the
+    controller's heading ``psi`` and its accuracy (both in [-1, 1]); ``absolute`` sets flag bit 2.
+
+    Raises :class:`ATError` for a value outside [-1, 1] or non-finite, TypeError for an unknown
+    keyword.
+    """
+    flag, *values = pcmd(**piloting).args
+    heading = (_unit('psi', psi), _unit('psi_accuracy', psi_accuracy))
+    return ATCommand('PCMD_MAG', (flag | (PCMD_ABSOLUTE if absolute else 0), *values, *heading))
 
 
 def ftrim() -> ATCommand:

@@ -73,6 +73,19 @@ def test_hover_and_flags():
     assert at.pcmd_mag(absolute=True, psi=0.5).encode(1) == b'AT*PCMD_MAG=1,5,0,0,0,0,1056964608,0\r'
 
 
+def test_pcmd_mag_is_a_pcmd_followed_by_the_heading():
+    piloting = {'roll': -0.1, 'pitch': 0.25, 'gaz': 0.5, 'yaw': -0.75, 'combined_yaw': True}
+    mag = at.pcmd_mag(psi=-0.25, psi_accuracy=0.5, absolute=True, **piloting)
+    assert mag.args[1:5] == at.pcmd(**piloting).args[1:5]
+    assert mag.encode(9) == (b'AT*PCMD_MAG=9,7,-1110651699,1048576000,1056964608,-1086324736,-1098907648,1056964608\r')
+    assert at.pcmd_mag(progressive=False).encode(2) == b'AT*PCMD_MAG=2,0,0,0,0,0,0,0\r'
+    for bad in ({'psi': 1.5}, {'psi_accuracy': math.inf}, {'roll': -2.0}):
+        with pytest.raises(at.ATError):
+            at.pcmd_mag(**bad)
+    with pytest.raises(TypeError):
+        at.pcmd_mag(throttle=0.1)
+
+
 def test_config_values_and_bad_arguments():
     assert at.config('control:control_vz_max', 700).encode(1) == b'AT*CONFIG=1,"control:control_vz_max","700"\r'
     assert at.config('control:euler_angle_max', 0.21).encode(1) == b'AT*CONFIG=1,"control:euler_angle_max","0.21"\r'

@@ -45,7 +45,7 @@ from .quadrotor import (
     rotor_speeds_for_wrench,
     wrench_from_rotor_speeds,
 )
-from .transport_delay import TransportDelay
+from .transport_delay import ActuatorSensorDelays, TransportDelay
 from robot_common.ardrone_interface import FlightState as FS
 
 MODELS = ('nonlinear', 'double_integrator', 'first_order', 'arx2', 'reduced2')
@@ -83,7 +83,7 @@ def world_velocity(s):
     )
 
 
-class DroneSimulator:
+class DroneSimulator(ActuatorSensorDelays):
     _x: np.ndarray  # state of the linear plant models, made by _setup_linear
 
     def __init__(
@@ -128,8 +128,10 @@ class DroneSimulator:
         self.payload_mass = 0.0
         self.pendulum: HangingPayload | None = None
         self.schedule = PayloadSchedule()
-        self._actuator = TransportDelay(actuator_delay, np.array([0.0, 0.0, 0.0, 0.0, 1.0]), max_delay)
-        self._sensor = TransportDelay(sensor_delay, None, max_delay)
+        self._actuator = TransportDelay(
+            actuator_delay, np.array([0.0, 0.0, 0.0, 0.0, 1.0]), max_delay, 'actuator_delay'
+        )
+        self._sensor = TransportDelay(sensor_delay, None, max_delay, 'sensor_delay')
         self._command = np.array([0.0, 0.0, 0.0, 0.0, 1.0])
         self._actuator.push(0.0, self._command)
         self._last_push = 0.0
@@ -189,20 +191,6 @@ class DroneSimulator:
         self._actuator.push(t, command)
         self._last_push = t
         self._command = command
-
-    def set_delays(self, actuator=None, sensor=None):
-        if actuator is not None:
-            self._actuator.delay = actuator
-        if sensor is not None:
-            self._sensor.delay = sensor
-
-    @property
-    def actuator_delay(self) -> float:
-        return self._actuator.delay
-
-    @property
-    def sensor_delay(self) -> float:
-        return self._sensor.delay
 
     def add_payload(self, kg: float):
         """Add (or with kg < 0 remove) rigidly attached mass as a step now."""

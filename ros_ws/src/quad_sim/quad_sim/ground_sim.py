@@ -26,7 +26,8 @@ import numpy as np
 
 from .range_sensors import RangeSensorArray
 from robot_common.robot_config import RobotConfig, load_robot_config
-from .transport_delay import TransportDelay
+from robot_common.validation import require_number, require_numbers
+from .transport_delay import ActuatorSensorDelays, TransportDelay
 from .unicycle import (
     encoder_count,
     integrate_unicycle,
@@ -54,7 +55,7 @@ class GroundObservation:
 _CONTACT_TOLERANCE = 1e-6  # m: a footprint this close to an edge counts as touching
 
 
-class GroundRobotSim:
+class GroundRobotSim(ActuatorSensorDelays):
     """The ground robot: kinematics, limits, encoders, collisions and range sensors."""
 
     def __init__(
@@ -79,24 +80,13 @@ class GroundRobotSim:
         lost at the ground; ``sensor_noise``: add each range sensor's configured noise."""
         self.world = world if world is not None else World()
         self.config = config if config is not None else load_robot_config()
-        if not (math.isfinite(step) and step > 0):
-            raise ValueError(f'step must be positive, got {step}')
-        for name, value in (
-            ('actuator_delay', actuator_delay),
-            ('sensor_delay', sensor_delay),
-            ('noise_std', noise_std),
-            ('noise_period', noise_period),
-        ):
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f'{name} must be finite and >= 0, got {value}')
+        self.step = require_number('step', step, 0.0, low_open=True, unit='seconds')
+        self.noise_std, self.noise_period = require_numbers({'noise_std': noise_std, 'noise_period': noise_period}, 0.0)
         if not (math.isfinite(slip) and 0.0 <= slip < 1.0):
             raise ValueError(f'slip must be in [0, 1), got {slip}')
         if len(start) != 3 or not all(math.isfinite(float(v)) for v in start):
             raise ValueError(f'start must be [x, y, yaw] (finite), got {start!r}')
-        self.step = float(step)
         self.slip = float(slip)
-        self.noise_std = float(noise_std)
-        self.noise_period = float(noise_period)
         motion_seed, sensor_seed = np.random.SeedSequence(seed).spawn(2)
         self._motion_rng = np.random.default_rng(motion_seed)
         self.sensors = RangeSensorArray(
@@ -125,9 +115,9 @@ class GroundRobotSim:
         self.collision_count = 1 if self._collided else 0
         self.refused_commands = 0
 
-        self._actuator = TransportDelay(actuator_delay, initial_value=np.zeros(2), max_delay=max_delay)
-        self._sensed = TransportDelay(sensor_delay, initial_value=self._state_vector(), max_delay=max_delay)
-        self._sensed.push(self._time, self._state_vector())
+        self._actuator = TransportDelay(actuator_delay, np.zeros(2), max_delay, 'actuator_delay')
+        self._sensor = TransportDelay(sensor_delay, self._state_vector(), max_delay, 'sensor_delay')
+        self._sensor.push(self._time, self._state_vector())
 
     # ------------------------------------------------------------------ inputs
     def set_command(self, v: float, omega: float):
@@ -149,21 +139,6 @@ class GroundRobotSim:
             self.refused_commands += 1
             raise ValueError(f'non-finite wheel speeds {left}, {right}')
         self._target = saturate_wheel_speeds(left, right, self._max_speed)
-
-    def set_delays(self, actuator: float | None = None, sensor: float | None = None):
-        for name, value, element in (('actuator', actuator, self._actuator), ('sensor', sensor, self._sensed)):
-            if value is not None:
-                if not (math.isfinite(value) and value >= 0):
-                    raise ValueError(f'{name} delay must be finite and >= 0, got {value}')
-                element.delay = float(value)
-
-    @property
-    def actuator_delay(self) -> float:
-        return self._actuator.delay
-
-    @property
-    def sensor_delay(self) -> float:
-        return self._sensed.delay
 
     @property
     def sensor_noise(self) -> bool:
@@ -215,7 +190,7 @@ class GroundRobotSim:
             self._speed = [0.0, 0.0]
             self._v = self._omega = 0.0
         self._time = t + h
-        self._sensed.push(self._time, self._state_vector())
+        self._sensor.push(self._time, self._state_vector())
 
     def _admit(self, x: float, y: float) -> float:
         """Collision check of the footprint moving to (x, y): the fraction of the move allowed.
@@ -316,10 +291,10 @@ class GroundRobotSim:
 
     # ------------------------------------------------------------------ sensed state (delayed)
     def sensed_state(self) -> GroundObservation:
-        s = self._sensed.sample(self._time)
+        s = self._sensor.sample(self._time)
         n = self.config.encoder_counts_per_rev
         return GroundObservation(
-            time=self._time - self._sensed.delay,
+            time=self._time - self._sensor.delay,
             pose=(float(s[0]), float(s[1]), wrap_angle(float(s[2]))),
             velocity=(float(s[3]), float(s[4])),
             wheel_angles=(float(s[5]), float(s[6])),
@@ -329,5 +304,5 @@ class GroundRobotSim:
 
     def range_readings(self) -> dict:
         """frame_id → range [m] at the pose of ``t − sensor_delay`` (REP 117 special values)."""
-        s = self._sensed.sample(self._time)
+        s = self._sensor.sample(self._time)
         return dict(zip(self.sensors.frame_ids, self.sensors.read((s[0], s[1], s[2]))))

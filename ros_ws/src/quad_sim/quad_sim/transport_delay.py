@@ -10,14 +10,15 @@ pushed value. Values may be floats or numpy arrays (interpolated element-wise).
 from __future__ import annotations
 
 import bisect
-import math
+
+from robot_common.validation import require_number
 
 
 class TransportDelay:
-    def __init__(self, delay: float = 0.0, initial_value=0.0, max_delay: float = 10.0):
-        if not (math.isfinite(max_delay) and max_delay >= 0):
-            raise ValueError(f'max_delay must be finite and >= 0, got {max_delay}')
-        self.max_delay = float(max_delay)
+    def __init__(self, delay: float = 0.0, initial_value=0.0, max_delay: float = 10.0, name: str = 'delay'):
+        """``name`` is the setting the delay comes from, for the error lines (e.g. ``sensor_delay``)."""
+        self.name = name
+        self.max_delay = require_number('max_delay', max_delay, 0.0, unit='seconds')
         self.initial_value = initial_value
         self._times: list[float] = []
         self._values: list = []
@@ -30,10 +31,12 @@ class TransportDelay:
 
     @delay.setter
     def delay(self, value: float):
-        value = float(value)
-        if not (math.isfinite(value) and 0.0 <= value <= self.max_delay):
-            raise ValueError(f'delay must be within [0, {self.max_delay}] s, got {value}')
-        self._delay = value
+        self._delay = self.checked(value)
+
+    def checked(self, delay: float) -> float:
+        """``delay`` as a float when this line can apply it (finite, within [0, max_delay] s);
+        raises ValueError naming the line otherwise."""
+        return require_number(self.name, delay, 0.0, self.max_delay, unit='seconds')
 
     def reset(self, initial_value=None):
         """Forget the history (e.g. after a simulator reset)."""
@@ -85,3 +88,30 @@ class TransportDelay:
 
     def __len__(self):
         return len(self._times) - self._start
+
+
+class ActuatorSensorDelays:
+    """The run-time delay controls of a simulator whose commands pass through ``self._actuator``
+    and whose measurements through ``self._sensor`` (both :class:`TransportDelay`)."""
+
+    _actuator: TransportDelay
+    _sensor: TransportDelay
+
+    def set_delays(self, actuator: float | None = None, sensor: float | None = None) -> None:
+        """Change the actuator and/or the sensor delay [s] (None: keep it). Raises ValueError for a
+        value the delay line cannot apply; then neither delay changes."""
+        changes = [
+            (line, line.checked(value))
+            for line, value in ((self._actuator, actuator), (self._sensor, sensor))
+            if value is not None
+        ]
+        for line, delay in changes:
+            line.delay = delay
+
+    @property
+    def actuator_delay(self) -> float:
+        return self._actuator.delay
+
+    @property
+    def sensor_delay(self) -> float:
+        return self._sensor.delay

@@ -75,3 +75,28 @@ def test_time_must_not_decrease():
     assert d.sample(1.0 + 0.1) == 2.0
     with pytest.raises(ValueError):
         d.push(0.5, 0.0)
+
+
+def test_a_refused_delay_names_its_line():
+    with pytest.raises(ValueError, match=r'^sensor_delay must be a finite number of seconds in \[0, 2\], got 3.0$'):
+        TransportDelay(3.0, max_delay=2.0, name='sensor_delay')
+    with pytest.raises(ValueError, match='max_delay'):
+        TransportDelay(0.0, max_delay=float('nan'))
+
+
+@pytest.mark.parametrize('make_sim', ['ground', 'drone'])
+def test_both_simulators_share_the_run_time_delay_controls(make_sim):
+    """GroundRobotSim and DroneSimulator change their delays the same way; a refused value
+    (negative, non-finite, beyond max_delay) changes neither delay."""
+    from quad_sim.drone_sim import DroneSimulator
+    from quad_sim.ground_sim import GroundRobotSim
+
+    sim = GroundRobotSim(max_delay=1.0) if make_sim == 'ground' else DroneSimulator(max_delay=1.0)
+    sim.set_delays(actuator=0.2, sensor=0.3)
+    assert (sim.actuator_delay, sim.sensor_delay) == (0.2, 0.3)
+    sim.set_delays(sensor=0.1)
+    assert (sim.actuator_delay, sim.sensor_delay) == (0.2, 0.1)
+    for bad in ({'actuator': 0.5, 'sensor': -1.0}, {'actuator': float('nan')}, {'sensor': 0.5, 'actuator': 2.0}):
+        with pytest.raises(ValueError, match='actuator_delay|sensor_delay'):
+            sim.set_delays(**bad)
+        assert (sim.actuator_delay, sim.sensor_delay) == (0.2, 0.1)

@@ -71,3 +71,7 @@ def test_bad_settings_are_refused():
         RobotLink('127.0.0.1', 0)
     with pytest.raises(ValueError):
         RobotLink('127.0.0.1', 10001, link_timeout=0.0)
+    for name in ('link_timeout', 'keepalive_period', 'backoff_initial', 'backoff_max'):
+        for bad in (-1.0, float('nan'), float('inf')):
+            with pytest.raises(ValueError, match=f'^{name} must be a finite number of seconds > 0'):
+                RobotLink('127.0.0.1', 10001, **{name: bad})

@@ -25,6 +25,8 @@ import time
 from collections import Counter
 from enum import Enum
 
+from robot_common.validation import require_numbers
+
 from . import protocol as p
 from .framing import StreamDecoder
 
@@ -55,14 +57,13 @@ class RobotLink:
     ):
         if not 0 < int(robot_port) < 65536:
             raise ValueError(f'robot_port {robot_port} outside 1…65535')
-        for name, value in (
-            ('link_timeout', link_timeout),
-            ('keepalive_period', keepalive_period),
-            ('backoff_initial', backoff_initial),
-            ('backoff_max', backoff_max),
-        ):
-            if not value > 0:
-                raise ValueError(f'{name} must be positive, got {value}')
+        timing = {
+            'link_timeout': link_timeout,
+            'keepalive_period': keepalive_period,
+            'backoff_initial': backoff_initial,
+            'backoff_max': backoff_max,
+        }
+        require_numbers(timing, 0.0, low_open=True, unit='seconds')
         self.robot_ip = socket.gethostbyname(robot_ip)
         self.robot_port = int(robot_port)
         self.address = (self.robot_ip, self.robot_port)
