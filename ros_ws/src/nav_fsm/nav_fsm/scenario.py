@@ -15,10 +15,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from quad_sim.ground_sim import GroundRobotSim
 from robot_common.robot_config import load_robot_config
+from robot_common.validation import require_number
 from quad_sim.world import World, read_yaml_file
 
 from .geometry import wrap_angle
@@ -112,46 +114,39 @@ class RunResult:
         }
 
 
+#: GroundRobotSim set-up of a scenario run where it differs from the simulator's own defaults: a
+#: coarser integration step (the navigator runs at 20 Hz) and noise-free range sensors.
+SCENARIO_SIM_SETUP: dict[str, Any] = {'step': 0.01, 'sensor_noise': False}
+
+
 def run_scenario(
     scenario: Scenario,
     config=None,
     control_period: float = 0.05,
-    sim_step: float = 0.01,
-    actuator_delay: float = 0.0,
-    sensor_delay: float = 0.0,
-    noise_std: float = 0.0,
-    sensor_noise: bool = False,
-    seed: int = 0,
+    *,
     record: bool = True,
     settle_time: float = 0.0,
+    **sim_setup: Any,
 ) -> RunResult:
     """Run the navigator at ``control_period`` on the simulated robot until the goal is reached (mode
-    at_goal, plus ``settle_time``) or ``time_limit`` passes. Odometry is the simulator's sensed pose."""
-    for name, value, low, high in (
-        ('control_period', control_period, 1e-3, 1.0),
-        ('sim_step', sim_step, 1e-4, 0.1),
-        ('actuator_delay', actuator_delay, 0.0, 10.0),
-        ('sensor_delay', sensor_delay, 0.0, 10.0),
-        ('settle_time', settle_time, 0.0, 600.0),
-    ):
-        if not (math.isfinite(value) and low <= value <= high):
-            raise ValueError(f'{name} must be a finite number of seconds in [{low:g}, {high:g}], got {value}')
+    at_goal, plus ``settle_time``) or ``time_limit`` passes. Odometry is the simulator's sensed pose.
+
+    ``sim_setup`` are :class:`GroundRobotSim` keywords (``actuator_delay``, ``sensor_delay``,
+    ``noise_std``, ``seed``, ``sensor_noise``, ``step``, ``slip``, ...) over
+    :data:`SCENARIO_SIM_SETUP`. Returns the :class:`RunResult` (a refused one, with its reason, when
+    the start or the goal is infeasible); raises ValueError for a period, step or delay out of range
+    and TypeError for an unknown keyword.
+    """
+    setup = {**SCENARIO_SIM_SETUP, **sim_setup}
+    require_number('control_period', control_period, 1e-3, 1.0, unit='seconds')
+    require_number('step', setup['step'], 1e-4, 0.1, unit='seconds')
+    require_number('settle_time', settle_time, 0.0, 600.0, unit='seconds')
     config = config if config is not None else load_robot_config()
     params = NavParams.from_dict(scenario.gains)
+    sim = GroundRobotSim(scenario.world, config, start=scenario.start, **setup)  # checks the delays
     refusal = infeasibility(scenario, config.footprint_radius)
     if refusal:
         return _refused(scenario, refusal)
-    sim = GroundRobotSim(
-        scenario.world,
-        config,
-        start=scenario.start,
-        actuator_delay=actuator_delay,
-        sensor_delay=sensor_delay,
-        noise_std=noise_std,
-        seed=seed,
-        step=sim_step,
-        sensor_noise=sensor_noise,
-    )
     navigator = Navigator(config, params)
     navigator.set_goal(scenario.goal, sim.time)
     times, poses, modes, hits = [], [], [], []

@@ -236,3 +236,22 @@ def test_run_scenario_bounds_its_periods():
     scenario = Scenario.load(SCENARIOS / 'office.yaml')
     with pytest.raises(ValueError, match='control_period'):
         run_scenario(scenario, control_period=1e6)
+    for bad, name in (
+        ({'step': 0.5}, 'step'),
+        ({'actuator_delay': -1.0}, 'actuator_delay'),
+        ({'settle_time': 1e4}, 'settle_time'),
+    ):
+        with pytest.raises(ValueError, match=f'^{name} must be a finite number of seconds in'):
+            run_scenario(scenario, **bad)
+    with pytest.raises(TypeError):
+        run_scenario(scenario, sim_stepp=0.01)
+
+
+def test_run_scenario_passes_the_simulator_set_up_through():
+    """The simulator options of a run are GroundRobotSim's own keywords (here its wheel slip,
+    which run_scenario does not restate): a slipping robot covers the same path more slowly."""
+    scenario = Scenario.load(SCENARIOS / 'office.yaml')
+    plain = run_scenario(scenario, record=False)
+    slipping = run_scenario(scenario, record=False, slip=0.3)
+    assert plain.reached and slipping.reached
+    assert slipping.time_to_goal > plain.time_to_goal * 1.05
