@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from robot_common.keywords import keywords_from
 
 if TYPE_CHECKING:
     from altitude_control.analysis.delay_fit import DelayFit
@@ -204,6 +205,14 @@ class DelayEstimate:
         }
 
 
+def _combine_windows(values, stds, floor: float):
+    """:func:`combine_estimates` of the windows' values, each standard deviation raised to ``floor``.
+
+    A non-finite standard deviation counts as ``floor``. Returns what combine_estimates returns.
+    """
+    return combine_estimates(values, [max(s, floor) if math.isfinite(s) else floor for s in stds])
+
+
 def combine_estimates(values, stds, level: float = 0.95):
     """Inverse-variance weighted mean of independent estimates with a confidence interval.
 
@@ -281,11 +290,8 @@ def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
             window.setpoint,
             window.altitude,
             kp=kp,
-            fit_gain=config.fit_gain,
-            saturation=config.saturation,
-            delay0=config.delay0,
-            gain0=config.gain0,
             step=config.fit_step,
+            **keywords_from(config, 'fit_gain', 'saturation', 'delay0', 'gain0'),
         )
     except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
         return WindowResult(
@@ -486,26 +492,15 @@ class OnlineDelayEstimator:
 
     def _combine(self) -> DelayEstimate:
         fits = [r.fit for r in self.results if r.fit is not None]  # every kept result has its fit
-        d_std = [max(f.delay_std, DELAY_STD_FLOOR) if math.isfinite(f.delay_std) else DELAY_STD_FLOOR for f in fits]
-        d, ds, dci, birge = combine_estimates([f.delay for f in fits], d_std)
+        d, ds, dci, birge = _combine_windows([f.delay for f in fits], [f.delay_std for f in fits], DELAY_STD_FLOOR)
         if self.config.fit_gain:
-            g_std = [max(f.gain_std, GAIN_STD_FLOOR) if math.isfinite(f.gain_std) else GAIN_STD_FLOOR for f in fits]
-            g, gs, gci, _ = combine_estimates([f.gain for f in fits], g_std)
+            g, gs, gci, _ = _combine_windows([f.gain for f in fits], [f.gain_std for f in fits], GAIN_STD_FLOOR)
         else:
             g, gs, gci = self.config.gain0, 0.0, (self.config.gain0, self.config.gain0)
         kps = [r.observed_kp for r in self.results if r.observed_kp is not None]
-        return DelayEstimate(
-            delay=d,
-            delay_std=ds,
-            delay_ci95=dci,
-            gain=g,
-            gain_std=gs,
-            gain_ci95=gci,
-            windows_used=len(fits),
-            birge_ratio=birge,
-            window_delays=tuple(f.delay for f in fits),
-            observed_kp=float(np.median(kps)) if kps else None,
-        )
+        median_kp = float(np.median(kps)) if kps else None
+        # in DelayEstimate's field order: (value, std, ci95) of the delay, then of the gain, as combined
+        return DelayEstimate(d, ds, dci, g, gs, gci, len(fits), birge, tuple(f.delay for f in fits), median_kp)
 
     def reset_estimate(self):
         """Forget the windows (e.g. after a known change of the loop); counters are kept."""
