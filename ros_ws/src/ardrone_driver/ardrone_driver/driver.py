@@ -25,14 +25,14 @@ from timers with a monotonic ``now``; both return at once.
 from __future__ import annotations
 
 import math
-from collections import Counter
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 
 from . import at_commands as at
 from .conversions import FlightState, Telemetry, navdata_message_fields, quaternion_from_euler, telemetry, twist_to_pcmd
 from .link import ArdroneLink, LinkPhase
 from .navdata import DroneState, Navdata, state_names
 from robot_common.ardrone_interface import CMD_VEL_UNITS, DroneLimits, FlightCommand
+from robot_common.counters import EventCounters
 
 # AR.Drone 2.0: top speed about 5 m/s (Parrot), a free fall from the 3 m default ceiling ends at
 # about 7.7 m/s; 10 m/s leaves room for estimator transients and is still far from float garbage.
@@ -53,6 +53,19 @@ class TelemetryLimits:
     max_angle: float = MAX_ANGLE
     max_acceleration: float = MAX_ACCELERATION
     max_angular_rate: float = MAX_ANGULAR_RATE
+
+
+# The measurement groups validate_telemetry removes, each counted as rejected_<group>.
+TELEMETRY_GROUPS = ('attitude', 'velocity', 'altitude', 'imu', 'battery', 'battery_voltage', 'time')
+
+
+class DriverCounters(EventCounters):
+    """What the driver refused, clipped, requested and reconciled (all in ``/diagnostics``)."""
+
+    NAMES = tuple(
+        'cmd_vel_timeouts invalid_cmd_vel cmd_vel_clipped takeoff_requests flat_trims led_animations '
+        'flight_animations camera_switches record_requests rejected_packets flight_reconciliations'.split()
+    ) + tuple(f'rejected_{group}' for group in TELEMETRY_GROUPS)
 
 
 def _finite_within(values, bound: float) -> bool:
@@ -175,7 +188,7 @@ class ArdroneDriver:
         self.link = link
         self.settings = settings
         self.limits = limits
-        self.stats: Counter = Counter()
+        self.stats = DriverCounters()
         self.odometry = OdometryIntegrator()
         self.last_cmd_vel: float | None = None
         self.last_state: FlightState | None = None
@@ -208,7 +221,7 @@ class ArdroneDriver:
         self._takeoff_requested_at = now
         self._airborne_since_request = self.link.flying
         self.link.takeoff()
-        self.stats['takeoff_requests'] += 1
+        self.stats.count('takeoff_requests')
         self.send_now(now)
         return None
 
@@ -235,12 +248,12 @@ class ArdroneDriver:
         try:
             cmd = twist_to_pcmd(linear, angular, self.settings.cmd_vel_units, limits)
         except ValueError as exc:
-            self.stats['invalid_cmd_vel'] += 1
+            self.stats.count('invalid_cmd_vel')
             self._event('warn', 'invalid_cmd_vel', f'{exc}; hovering')
             self.link.hover()
             return False
         if cmd.clipped:
-            self.stats['cmd_vel_clipped'] += 1
+            self.stats.count('cmd_vel_clipped')
             self._event(
                 'warn',
                 'cmd_vel_clipped',
@@ -262,7 +275,7 @@ class ArdroneDriver:
         if self.link.flying:
             return 'flat trim only on the ground (the drone is flying)'
         self.link.flat_trim()
-        self.stats['flat_trims'] += 1
+        self.stats.count('flat_trims')
         return None
 
     def _configure(self, items: list[tuple[str, str]], counter: str) -> str | None:
@@ -270,7 +283,7 @@ class ArdroneDriver:
             return 'no navdata from the drone'
         for key, value in items:
             self.link.configure(key, value)
-        self.stats[counter] += 1
+        self.stats.count(counter)
         return None
 
     def request_led_animation(self, kind: int, frequency: float, duration: int) -> str | None:
@@ -321,7 +334,7 @@ class ArdroneDriver:
             and self.link.progressive
             and now - self.last_cmd_vel > self.settings.cmd_vel_timeout
         ):
-            self.stats['cmd_vel_timeouts'] += 1
+            self.stats.count('cmd_vel_timeouts')
             self._event(
                 'warn', 'cmd_vel_timeout', f'cmd_vel older than {self.settings.cmd_vel_timeout:.2f} s: hovering'
             )
@@ -390,7 +403,7 @@ class ArdroneDriver:
         self.link.land()
         self._takeoff_requested_at = None
         self._airborne_since_request = False
-        self.stats['flight_reconciliations'] += 1
+        self.stats.count('flight_reconciliations')
         self.last_reconciliation = reason
         self._event('warn', 'reconciliation', f'{reason}: commanding landed; a new take-off request is needed')
 
@@ -402,9 +415,9 @@ class ArdroneDriver:
             self._event('info', 'state', f'drone state: {state.label}')
             self.last_state = state
         if rejected:
-            self.stats['rejected_packets'] += 1
+            self.stats.count('rejected_packets')
             for group in rejected:
-                self.stats[f'rejected_{group}'] += 1
+                self.stats.count(f'rejected_{group}')
             self._event('warn', 'rejected', f'navdata #{packet.sequence}: implausible {", ".join(rejected)} dropped')
         orientation = xy = None
         if tel.roll is not None and tel.pitch is not None and tel.yaw is not None:
@@ -423,7 +436,7 @@ class ArdroneDriver:
         since = self._rate_since if self._rate_since is not None else now
         rate = self._rate_count / (now - since) if now > since else 0.0
         self._rate_count, self._rate_since = 0, now
-        link, stats = self.link, self.link.stats
+        link = self.link
         state = link.last_navdata.state if link.last_navdata is not None else 0
         alarms = [n for n in state_names(state) if n in ('COM_WATCHDOG', 'VBAT_LOW', 'EMERGENCY')]
         if not link.link_up:
@@ -441,33 +454,15 @@ class ArdroneDriver:
             'navdata_age_s': f'{link.navdata_age(now):.3f}',
             'flight_state': (self.last_state or FlightState.UNKNOWN).label,
             'takeoff_commanded': link.fly,
-            'link_losses': stats.link_losses,
-            'retriggers': stats.retriggers,
-            'checksum_errors': stats.checksum_errors,
-            'decode_errors': stats.decode_errors,
-            'stale_dropped': stats.stale_dropped,
-            'foreign_dropped': stats.foreign_dropped,
-            'watchdog_reports': stats.watchdog_reports,
-            'comwdg_sent': stats.comwdg_sent,
-            'config_retries': stats.config_retries,
-            'bootstrap_restarts': stats.bootstrap_restarts,
-            'cmd_vel_timeouts': self.stats['cmd_vel_timeouts'],
-            'invalid_cmd_vel': self.stats['invalid_cmd_vel'],
+            **asdict(link.stats),
+            **self.stats.snapshot(),
             'cmd_vel_units': self.settings.cmd_vel_units,
-            'cmd_vel_clipped': self.stats['cmd_vel_clipped'],
             'commands_received': self.commands_received,
             'last_command': self.last_command.value if self.last_command else '-',
             'camera_channel': self.camera_channel,
-            'flat_trims': self.stats['flat_trims'],
-            'led_animations': self.stats['led_animations'],
-            'flight_animations': self.stats['flight_animations'],
-            'record_requests': self.stats['record_requests'],
-            'rejected_packets': self.stats['rejected_packets'],
-            'flight_reconciliations': self.stats['flight_reconciliations'],
             'last_reconciliation': self.last_reconciliation or '-',
             'drone_state': ' '.join(state_names(state)),
         }
-        values.update({k: v for k, v in sorted(self.stats.items()) if k.startswith('rejected_') and k not in values})
         return level, message, values
 
     # ------------------------------------------------------------------ shutdown

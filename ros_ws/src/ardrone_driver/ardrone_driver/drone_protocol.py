@@ -18,7 +18,8 @@ rising edge, PCMD_MAG's heading is ignored.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections import Counter
+from dataclasses import dataclass
 from typing import Any
 
 from . import at_commands as at
@@ -27,6 +28,7 @@ from .conversions import control_state_of, navdata_time, pcmd_to_physical
 from .navdata import ControlState, DroneState
 from .navdata_options import FULL_MODE_TAGS, LAYOUTS, default_fields
 from robot_common.ardrone_interface import FlightState as FS
+from robot_common.counters import EventCounters
 
 # The simulator is built with the widest documented limits; configured limits scale into them.
 SIM_EULER_MAX = 0.52
@@ -64,21 +66,20 @@ class ProtocolTimings:
     full_rate: float = 200.0  # Hz
 
 
-@dataclass
-class ProtocolStats:
-    commands: int = 0
-    malformed: int = 0
-    sequence_dropped: int = 0
-    navdata_sent: int = 0
-    configs: int = 0
-    ftrims: int = 0
-    calibrations: int = 0
-    takeoffs: int = 0
-    landings: int = 0
-    emergency_toggles: int = 0
-    com_lost_events: int = 0
-    bad_values: int = 0
-    by_name: dict = field(default_factory=dict)
+class ProtocolStats(EventCounters):
+    """What the emulated drone received and did: ``commands`` accepted, ``malformed`` unparsable,
+    ``sequence_dropped`` refused by the sequence-number rule (§2.2), ``bad_values`` effect CONFIGs
+    (LEDs, animations, camera, recording) with an unusable value; ``by_name`` tallies the accepted
+    commands by name."""
+
+    NAMES = (
+        'commands malformed sequence_dropped navdata_sent configs ftrims calibrations takeoffs landings '
+        'emergency_toggles com_lost_events bad_values'
+    )
+
+    def __init__(self, **initial: int) -> None:
+        super().__init__(**initial)
+        self.by_name: Counter[str] = Counter()
 
 
 @dataclass
@@ -211,20 +212,20 @@ class DroneProtocol:
 
     def handle_datagram(self, data: bytes, now: float) -> None:
         commands, malformed = at.parse_datagram(data)
-        self.stats.malformed += malformed
+        self.stats.count('malformed', malformed)
         for command in commands:
             self.handle_command(command, now)
 
     def handle_command(self, cmd: at.ParsedCommand, now: float) -> None:
         # Greater than the last, or 1 (reset); after a com loss only 1 is accepted (§2.2).
         if not (cmd.seq == 1 or (cmd.seq > self.last_seq and not self._await_seq_reset)):
-            self.stats.sequence_dropped += 1
+            self.stats.count('sequence_dropped')
             return
         self._await_seq_reset = False
         self.last_seq = cmd.seq
         self.last_command_time = now
-        self.stats.commands += 1
-        self.stats.by_name[cmd.name] = self.stats.by_name.get(cmd.name, 0) + 1
+        self.stats.count('commands')
+        self.stats.by_name[cmd.name] += 1
         if self.com_lost:
             self.com_lost = False
             self.events.append('communication restored')
@@ -241,7 +242,7 @@ class DroneProtocol:
         select = bool(value & at.REF_SELECT)
         if select and not self._select_prev:
             self.sim.toggle_emergency()
-            self.stats.emergency_toggles += 1
+            self.stats.count('emergency_toggles')
             self._start_armed = False
             self.events.append(f'emergency toggled → {self.sim.flight_state.label}')
         self._select_prev = select
@@ -250,13 +251,13 @@ class DroneProtocol:
             self._start_armed = True
             if state in (FS.TAKING_OFF, FS.HOVERING, FS.FLYING):
                 self.sim.land()
-                self.stats.landings += 1
+                self.stats.count('landings')
                 self.events.append('landing')
         elif state == FS.LANDED and self._start_armed and not select:
             self.sim.takeoff()
             self._start_armed = False
             self._pcmd = None
-            self.stats.takeoffs += 1
+            self.stats.count('takeoffs')
             if self._sim_start is None:
                 self._sim_start = self.sim.time
             self.events.append('taking off')
@@ -289,17 +290,17 @@ class DroneProtocol:
 
     def _on_ftrim(self, cmd, now):
         if self.sim.flight_state == FS.LANDED:
-            self.stats.ftrims += 1
+            self.stats.count('ftrims')
             self.events.append('flat trim')
 
     def _on_calib(self, cmd, now):
         if self.sim.flight_state in (FS.HOVERING, FS.FLYING):
-            self.stats.calibrations += 1
+            self.stats.count('calibrations')
             self.events.append('magnetometer calibration')
 
     def _on_config(self, cmd, now):
         key, value = cmd.args
-        self.stats.configs += 1
+        self.stats.count('configs')
         self.config[key] = value
         self.ack = True
         self.events.append(f'config {key} = {value}')
@@ -311,7 +312,7 @@ class DroneProtocol:
             try:
                 self._effect(key, value)
             except (ValueError, IndexError) as exc:
-                self.stats.bad_values += 1
+                self.stats.count('bad_values')
                 self.events.append(f'ignored {key} = {value!r}: {exc}')
 
     def _effect(self, key: str, value: str) -> None:
@@ -395,7 +396,7 @@ class DroneProtocol:
             self.events.append('watchdog: hovering')
         if idle > self.timings.com_lost and not self.com_lost and self.last_command_time is not None:
             self.com_lost = True
-            self.stats.com_lost_events += 1
+            self.stats.count('com_lost_events')
             self.streaming = False
             self.last_seq = 0
             self._await_seq_reset = True
@@ -407,26 +408,23 @@ class DroneProtocol:
     # --- navdata -------------------------------------------------------------------------------
 
     def state_word(self) -> int:
+        """The navdata state mask: ``BASE_STATE`` plus the bits of what the drone is doing (§3.3)."""
         fs = self.sim.flight_state
+        bits = (
+            (fs in AIRBORNE, DroneState.FLY),
+            (self.start_bit, DroneState.USER_FEEDBACK_START),
+            (self.ack, DroneState.COMMAND),
+            (self.bootstrap, DroneState.NAVDATA_BOOTSTRAP),
+            (self.demo_mode and not self.bootstrap, DroneState.NAVDATA_DEMO),
+            (self.com_lost, DroneState.COM_LOST),
+            (self.watchdog_bit, DroneState.COM_WATCHDOG),
+            (fs == FS.EMERGENCY, DroneState.EMERGENCY),
+            (self.sim.battery_percent < 20.0, DroneState.VBAT_LOW),
+        )
         state = int(BASE_STATE)
-        if fs in AIRBORNE:
-            state |= DroneState.FLY
-        if self.start_bit:
-            state |= DroneState.USER_FEEDBACK_START
-        if self.ack:
-            state |= DroneState.COMMAND
-        if self.bootstrap:
-            state |= DroneState.NAVDATA_BOOTSTRAP
-        elif self.demo_mode:
-            state |= DroneState.NAVDATA_DEMO
-        if self.com_lost:
-            state |= DroneState.COM_LOST
-        if self.watchdog_bit:
-            state |= DroneState.COM_WATCHDOG
-        if fs == FS.EMERGENCY:
-            state |= DroneState.EMERGENCY
-        if self.sim.battery_percent < 20.0:
-            state |= DroneState.VBAT_LOW
+        for on, bit in bits:
+            if on:
+                state |= bit
         return state
 
     def build_navdata(self) -> bytes:
@@ -437,7 +435,7 @@ class DroneProtocol:
         else:
             mask = DEMO_MASK if self.demo_mode else self._full_mask()
             packet = nd.encode(state, self.navdata_sequence, self._options(mask), vision_flag=1)
-        self.stats.navdata_sent += 1
+        self.stats.count('navdata_sent')
         return packet
 
     def _full_mask(self) -> int:

@@ -78,29 +78,29 @@ class ControlState(enum.IntEnum):
 
 
 class NavdataError(ValueError):
-    """A datagram that is not valid navdata; the reason is in the message and ``kind``."""
+    """A datagram that is not valid navdata; the reason is in the message, its class in ``kind``
+    (given in the subclass's header: ``class BadMagic(NavdataError, kind='bad_magic')``)."""
 
     kind = 'malformed'
 
-
-class BadMagic(NavdataError):
-    kind = 'bad_magic'
-
-
-class Truncated(NavdataError):
-    kind = 'truncated'
+    def __init_subclass__(cls, kind: str = 'malformed', **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.kind = kind
 
 
-class BadOption(NavdataError):
-    kind = 'bad_option'
+class BadMagic(NavdataError, kind='bad_magic'): ...  # the first word is not a navdata magic
 
 
-class MissingChecksum(NavdataError):
-    kind = 'missing_checksum'
+class Truncated(NavdataError, kind='truncated'): ...  # too short or long, or an option runs past the end
 
 
-class ChecksumMismatch(NavdataError):
-    kind = 'checksum'
+class BadOption(NavdataError, kind='bad_option'): ...  # an option size below 4, a checksum option not of 8
+
+
+class MissingChecksum(NavdataError, kind='missing_checksum'): ...  # no checksum option at the end
+
+
+class ChecksumMismatch(NavdataError, kind='checksum'): ...  # the byte sum differs from the checksum option
 
 
 @dataclass

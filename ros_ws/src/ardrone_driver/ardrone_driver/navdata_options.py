@@ -7,6 +7,7 @@ in decoded form). ``size`` includes the 4-byte TLV header, as on the wire.
 
 from __future__ import annotations
 
+import re
 import struct
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -42,310 +43,98 @@ class OptionLayout:
         return self.struct.size + 4
 
 
-def _f(name, code, count=1):
-    return (name, code, count)
+# One row per option, in the SDK's order: tag, name, then the fields in wire order as
+# ``name:code`` or ``name:<count><code>`` (a :mod:`struct` code; a count makes an array). A line that
+# starts with white space continues the option above. Tag 27: the SDK struct (12 bytes); firmware
+# 2.4 sends a 216-byte GPS block under the same tag, which the decoder keeps as raw bytes because its
+# layout is not part of the SDK headers.
+_TABLE = """
+0      demo            ctrl_state:I vbat_flying_percentage:I theta:f phi:f psi:f altitude:i vx:f vy:f vz:f
+                       num_frames:I detection_camera_rot:9f detection_camera_trans:3f detection_tag_index:I
+                       detection_camera_type:I drone_camera_rot:9f drone_camera_trans:3f
+1      time            time:I
+2      raw_measures    raw_accs:3H raw_gyros:3h raw_gyros_110:2h vbat_raw:I us_debut_echo:H us_fin_echo:H
+                       us_association_echo:H us_distance_echo:H us_courbe_temps:H us_courbe_valeur:H
+                       us_courbe_ref:H flag_echo_ini:H nb_echo:H sum_echo:I alt_temp_raw:i gradient:h
+3      phys_measures   accs_temp:f gyro_temp:H phys_accs:3f phys_gyros:3f alim3v3:I vref_epson:I vref_idg:I
+4      gyros_offsets   offset_g:3f
+5      euler_angles    theta_a:f phi_a:f
+6      references      ref_theta:i ref_phi:i ref_theta_i:i ref_phi_i:i ref_pitch:i ref_roll:i ref_yaw:i ref_psi:i
+                       vx_ref:f vy_ref:f theta_mod:f phi_mod:f k_v_x:f k_v_y:f k_mode:I ui_time:f ui_theta:f
+                       ui_phi:f ui_psi:f ui_psi_accuracy:f ui_seq:i
+7      trims           angular_rates_trim_r:f euler_angles_trim_theta:f euler_angles_trim_phi:f
+8      rc_references   rc_ref_pitch:i rc_ref_roll:i rc_ref_yaw:i rc_ref_gaz:i rc_ref_ag:i
+9      pwm             motor:4B sat_motor:4B gaz_feed_forward:f gaz_altitude:f altitude_integral:f vz_ref:f
+                       u_pitch:i u_roll:i u_yaw:i yaw_u_i:f u_pitch_planif:i u_roll_planif:i u_yaw_planif:i
+                       u_gaz_planif:f current_motor:4H altitude_prop:f altitude_der:f
+10     altitude        altitude_vision:i altitude_vz:f altitude_ref:i altitude_raw:i obs_acc_z:f obs_alt:f obs_x:3f
+                       obs_state:I est_vb:2f est_state:I
+11     vision_raw      vision_tx_raw:f vision_ty_raw:f vision_tz_raw:f
+12     vision_of       of_dx:5f of_dy:5f
+13     vision          vision_state:I vision_misc:i vision_phi_trim:f vision_phi_ref_prop:f vision_theta_trim:f
+                       vision_theta_ref_prop:f new_raw_picture:i theta_capture:f phi_capture:f psi_capture:f
+                       altitude_capture:i time_capture:I body_v:3f delta_phi:f delta_theta:f delta_psi:f
+                       gold_defined:I gold_reset:I gold_x:f gold_y:f
+14     vision_perf     time_szo:f time_corners:f time_compute:f time_tracking:f time_trans:f time_update:f
+                       time_custom:20f
+15     trackers_send   locked:30i point:60i
+16     vision_detect   nb_detected:I type:4I xc:4I yc:4I width:4I height:4I dist:4I orientation_angle:4f
+                       rotation:36f translation:12f camera_source:4I
+17     watchdog        watchdog:i
+18     adc_data_frame  version:I data_frame:32B
+19     video_stream    quant:B frame_size:I frame_number:I atcmd_ref_seq:I atcmd_mean_ref_gap:I atcmd_var_ref_gap:f
+                       atcmd_ref_quality:I out_bitrate:I desired_bitrate:I data:5i tcp_queue_level:I
+                       fifo_queue_level:I
+20     games           double_tap_counter:I finish_line_counter:I
+21     pressure_raw    up:i ut:h temperature_meas:i pression_meas:i
+22     magneto         mx:h my:h mz:h magneto_raw:3f magneto_rectified:3f magneto_offset:3f heading_unwrapped:f
+                       heading_gyro_unwrapped:f heading_fusion_unwrapped:f magneto_calibration_ok:B magneto_state:I
+                       magneto_radius:f error_mean:f error_var:f
+23     wind_speed      wind_speed:f wind_angle:f wind_compensation_theta:f wind_compensation_phi:f state_x:6f
+                       magneto_debug:3f
+24     kalman_pressure offset_pressure:f est_z:f est_zdot:f est_bias_pwm:f est_biais_pression:f offset_us:f
+                       prediction_us:f cov_alt:f cov_pwm:f cov_vitesse:f bool_effet_sol:I somme_inno:f
+                       flag_rejet_us:I u_multisinus:f gaz_altitude:f flag_multisinus:I flag_multisinus_debut:I
+25     hdvideo_stream  hdvideo_state:I storage_fifo_nb_packets:I storage_fifo_size:I usbkey_size:I
+                       usbkey_freespace:I frame_number:I usbkey_remaining_time:I
+26     wifi            link_quality:I
+27     zimmu_3000      vzimmu_lsb:i vzfind:f
+0xFFFF cks             cks:I
+"""
 
 
-_LAYOUTS = [
-    OptionLayout(
-        0,
-        'demo',
-        (
-            _f('ctrl_state', 'I'),
-            _f('vbat_flying_percentage', 'I'),
-            _f('theta', 'f'),
-            _f('phi', 'f'),
-            _f('psi', 'f'),
-            _f('altitude', 'i'),
-            _f('vx', 'f'),
-            _f('vy', 'f'),
-            _f('vz', 'f'),
-            _f('num_frames', 'I'),
-            _f('detection_camera_rot', 'f', 9),
-            _f('detection_camera_trans', 'f', 3),
-            _f('detection_tag_index', 'I'),
-            _f('detection_camera_type', 'I'),
-            _f('drone_camera_rot', 'f', 9),
-            _f('drone_camera_trans', 'f', 3),
-        ),
-    ),
-    OptionLayout(1, 'time', (_f('time', 'I'),)),
-    OptionLayout(
-        2,
-        'raw_measures',
-        (
-            _f('raw_accs', 'H', 3),
-            _f('raw_gyros', 'h', 3),
-            _f('raw_gyros_110', 'h', 2),
-            _f('vbat_raw', 'I'),
-            _f('us_debut_echo', 'H'),
-            _f('us_fin_echo', 'H'),
-            _f('us_association_echo', 'H'),
-            _f('us_distance_echo', 'H'),
-            _f('us_courbe_temps', 'H'),
-            _f('us_courbe_valeur', 'H'),
-            _f('us_courbe_ref', 'H'),
-            _f('flag_echo_ini', 'H'),
-            _f('nb_echo', 'H'),
-            _f('sum_echo', 'I'),
-            _f('alt_temp_raw', 'i'),
-            _f('gradient', 'h'),
-        ),
-    ),
-    OptionLayout(
-        3,
-        'phys_measures',
-        (
-            _f('accs_temp', 'f'),
-            _f('gyro_temp', 'H'),
-            _f('phys_accs', 'f', 3),
-            _f('phys_gyros', 'f', 3),
-            _f('alim3v3', 'I'),
-            _f('vref_epson', 'I'),
-            _f('vref_idg', 'I'),
-        ),
-    ),
-    OptionLayout(4, 'gyros_offsets', (_f('offset_g', 'f', 3),)),
-    OptionLayout(5, 'euler_angles', (_f('theta_a', 'f'), _f('phi_a', 'f'))),
-    OptionLayout(
-        6,
-        'references',
-        (
-            _f('ref_theta', 'i'),
-            _f('ref_phi', 'i'),
-            _f('ref_theta_i', 'i'),
-            _f('ref_phi_i', 'i'),
-            _f('ref_pitch', 'i'),
-            _f('ref_roll', 'i'),
-            _f('ref_yaw', 'i'),
-            _f('ref_psi', 'i'),
-            _f('vx_ref', 'f'),
-            _f('vy_ref', 'f'),
-            _f('theta_mod', 'f'),
-            _f('phi_mod', 'f'),
-            _f('k_v_x', 'f'),
-            _f('k_v_y', 'f'),
-            _f('k_mode', 'I'),
-            _f('ui_time', 'f'),
-            _f('ui_theta', 'f'),
-            _f('ui_phi', 'f'),
-            _f('ui_psi', 'f'),
-            _f('ui_psi_accuracy', 'f'),
-            _f('ui_seq', 'i'),
-        ),
-    ),
-    OptionLayout(
-        7,
-        'trims',
-        (_f('angular_rates_trim_r', 'f'), _f('euler_angles_trim_theta', 'f'), _f('euler_angles_trim_phi', 'f')),
-    ),
-    OptionLayout(
-        8,
-        'rc_references',
-        (
-            _f('rc_ref_pitch', 'i'),
-            _f('rc_ref_roll', 'i'),
-            _f('rc_ref_yaw', 'i'),
-            _f('rc_ref_gaz', 'i'),
-            _f('rc_ref_ag', 'i'),
-        ),
-    ),
-    OptionLayout(
-        9,
-        'pwm',
-        (
-            _f('motor', 'B', 4),
-            _f('sat_motor', 'B', 4),
-            _f('gaz_feed_forward', 'f'),
-            _f('gaz_altitude', 'f'),
-            _f('altitude_integral', 'f'),
-            _f('vz_ref', 'f'),
-            _f('u_pitch', 'i'),
-            _f('u_roll', 'i'),
-            _f('u_yaw', 'i'),
-            _f('yaw_u_i', 'f'),
-            _f('u_pitch_planif', 'i'),
-            _f('u_roll_planif', 'i'),
-            _f('u_yaw_planif', 'i'),
-            _f('u_gaz_planif', 'f'),
-            _f('current_motor', 'H', 4),
-            _f('altitude_prop', 'f'),
-            _f('altitude_der', 'f'),
-        ),
-    ),
-    OptionLayout(
-        10,
-        'altitude',
-        (
-            _f('altitude_vision', 'i'),
-            _f('altitude_vz', 'f'),
-            _f('altitude_ref', 'i'),
-            _f('altitude_raw', 'i'),
-            _f('obs_acc_z', 'f'),
-            _f('obs_alt', 'f'),
-            _f('obs_x', 'f', 3),
-            _f('obs_state', 'I'),
-            _f('est_vb', 'f', 2),
-            _f('est_state', 'I'),
-        ),
-    ),
-    OptionLayout(11, 'vision_raw', (_f('vision_tx_raw', 'f'), _f('vision_ty_raw', 'f'), _f('vision_tz_raw', 'f'))),
-    OptionLayout(12, 'vision_of', (_f('of_dx', 'f', 5), _f('of_dy', 'f', 5))),
-    OptionLayout(
-        13,
-        'vision',
-        (
-            _f('vision_state', 'I'),
-            _f('vision_misc', 'i'),
-            _f('vision_phi_trim', 'f'),
-            _f('vision_phi_ref_prop', 'f'),
-            _f('vision_theta_trim', 'f'),
-            _f('vision_theta_ref_prop', 'f'),
-            _f('new_raw_picture', 'i'),
-            _f('theta_capture', 'f'),
-            _f('phi_capture', 'f'),
-            _f('psi_capture', 'f'),
-            _f('altitude_capture', 'i'),
-            _f('time_capture', 'I'),
-            _f('body_v', 'f', 3),
-            _f('delta_phi', 'f'),
-            _f('delta_theta', 'f'),
-            _f('delta_psi', 'f'),
-            _f('gold_defined', 'I'),
-            _f('gold_reset', 'I'),
-            _f('gold_x', 'f'),
-            _f('gold_y', 'f'),
-        ),
-    ),
-    OptionLayout(
-        14,
-        'vision_perf',
-        (
-            _f('time_szo', 'f'),
-            _f('time_corners', 'f'),
-            _f('time_compute', 'f'),
-            _f('time_tracking', 'f'),
-            _f('time_trans', 'f'),
-            _f('time_update', 'f'),
-            _f('time_custom', 'f', 20),
-        ),
-    ),
-    OptionLayout(15, 'trackers_send', (_f('locked', 'i', 30), _f('point', 'i', 60))),
-    OptionLayout(
-        16,
-        'vision_detect',
-        (
-            _f('nb_detected', 'I'),
-            _f('type', 'I', 4),
-            _f('xc', 'I', 4),
-            _f('yc', 'I', 4),
-            _f('width', 'I', 4),
-            _f('height', 'I', 4),
-            _f('dist', 'I', 4),
-            _f('orientation_angle', 'f', 4),
-            _f('rotation', 'f', 36),
-            _f('translation', 'f', 12),
-            _f('camera_source', 'I', 4),
-        ),
-    ),
-    OptionLayout(17, 'watchdog', (_f('watchdog', 'i'),)),
-    OptionLayout(18, 'adc_data_frame', (_f('version', 'I'), _f('data_frame', 'B', 32))),
-    OptionLayout(
-        19,
-        'video_stream',
-        (
-            _f('quant', 'B'),
-            _f('frame_size', 'I'),
-            _f('frame_number', 'I'),
-            _f('atcmd_ref_seq', 'I'),
-            _f('atcmd_mean_ref_gap', 'I'),
-            _f('atcmd_var_ref_gap', 'f'),
-            _f('atcmd_ref_quality', 'I'),
-            _f('out_bitrate', 'I'),
-            _f('desired_bitrate', 'I'),
-            _f('data', 'i', 5),
-            _f('tcp_queue_level', 'I'),
-            _f('fifo_queue_level', 'I'),
-        ),
-    ),
-    OptionLayout(20, 'games', (_f('double_tap_counter', 'I'), _f('finish_line_counter', 'I'))),
-    OptionLayout(
-        21, 'pressure_raw', (_f('up', 'i'), _f('ut', 'h'), _f('temperature_meas', 'i'), _f('pression_meas', 'i'))
-    ),
-    OptionLayout(
-        22,
-        'magneto',
-        (
-            _f('mx', 'h'),
-            _f('my', 'h'),
-            _f('mz', 'h'),
-            _f('magneto_raw', 'f', 3),
-            _f('magneto_rectified', 'f', 3),
-            _f('magneto_offset', 'f', 3),
-            _f('heading_unwrapped', 'f'),
-            _f('heading_gyro_unwrapped', 'f'),
-            _f('heading_fusion_unwrapped', 'f'),
-            _f('magneto_calibration_ok', 'B'),
-            _f('magneto_state', 'I'),
-            _f('magneto_radius', 'f'),
-            _f('error_mean', 'f'),
-            _f('error_var', 'f'),
-        ),
-    ),
-    OptionLayout(
-        23,
-        'wind_speed',
-        (
-            _f('wind_speed', 'f'),
-            _f('wind_angle', 'f'),
-            _f('wind_compensation_theta', 'f'),
-            _f('wind_compensation_phi', 'f'),
-            _f('state_x', 'f', 6),
-            _f('magneto_debug', 'f', 3),
-        ),
-    ),
-    OptionLayout(
-        24,
-        'kalman_pressure',
-        (
-            _f('offset_pressure', 'f'),
-            _f('est_z', 'f'),
-            _f('est_zdot', 'f'),
-            _f('est_bias_pwm', 'f'),
-            _f('est_biais_pression', 'f'),
-            _f('offset_us', 'f'),
-            _f('prediction_us', 'f'),
-            _f('cov_alt', 'f'),
-            _f('cov_pwm', 'f'),
-            _f('cov_vitesse', 'f'),
-            _f('bool_effet_sol', 'I'),
-            _f('somme_inno', 'f'),
-            _f('flag_rejet_us', 'I'),
-            _f('u_multisinus', 'f'),
-            _f('gaz_altitude', 'f'),
-            _f('flag_multisinus', 'I'),
-            _f('flag_multisinus_debut', 'I'),
-        ),
-    ),
-    OptionLayout(
-        25,
-        'hdvideo_stream',
-        (
-            _f('hdvideo_state', 'I'),
-            _f('storage_fifo_nb_packets', 'I'),
-            _f('storage_fifo_size', 'I'),
-            _f('usbkey_size', 'I'),
-            _f('usbkey_freespace', 'I'),
-            _f('frame_number', 'I'),
-            _f('usbkey_remaining_time', 'I'),
-        ),
-    ),
-    OptionLayout(26, 'wifi', (_f('link_quality', 'I'),)),
-    # SDK struct (12 bytes); firmware 2.4 sends a 216-byte GPS block under the same tag, which the
-    # decoder keeps as raw bytes because its layout is not part of the SDK headers.
-    OptionLayout(27, 'zimmu_3000', (_f('vzimmu_lsb', 'i'), _f('vzfind', 'f'))),
-    OptionLayout(CHECKSUM_TAG, 'cks', (_f('cks', 'I'),)),
-]
+def parse_layouts(table: str) -> list[OptionLayout]:
+    """The :class:`OptionLayout` of each row of a layout table written as ``_TABLE`` is.
+
+    Raises ValueError for a row without fields, a continuation line before the first row or a
+    field that is not ``name:code`` / ``name:<count><code>``.
+    """
+    rows: list[list[str]] = []
+    for line in table.splitlines():
+        if not line.strip():
+            continue
+        if line[0].isspace():
+            if not rows:
+                raise ValueError(f'layout table: continuation line before the first option: {line.strip()!r}')
+            rows[-1] += line.split()
+        else:
+            rows.append(line.split())
+    layouts = []
+    for tag, name, *specs in rows:
+        if not specs:
+            raise ValueError(f'layout table: option {name} has no fields')
+        fields = []
+        for spec in specs:
+            match = re.fullmatch(r'(\w+):([1-9]\d*)?([bBhHiIqQf?])', spec)
+            if match is None:
+                raise ValueError(f'layout table: option {name}: field {spec!r} is not name:code or name:<count><code>')
+            field_name, count, code = match.groups()
+            fields.append((field_name, code, int(count) if count else 1))
+        layouts.append(OptionLayout(int(tag, 0), name, tuple(fields)))
+    return layouts
+
+
+_LAYOUTS = parse_layouts(_TABLE)
 
 LAYOUTS: dict[int, OptionLayout] = {layout.tag: layout for layout in _LAYOUTS}
 TAGS_BY_NAME: dict[str, int] = {layout.name: layout.tag for layout in _LAYOUTS}

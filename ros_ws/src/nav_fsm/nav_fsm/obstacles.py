@@ -21,21 +21,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robot_common.counters import EventCounters
 
-@dataclass
-class ReadingCounts:
+
+class ReadingCounts(EventCounters):
     """Per-update and cumulative counts of reading kinds (for nav_fsm/status)."""
 
-    returns: int = 0
-    no_return: int = 0
-    too_close: int = 0
-    invalid: int = 0
-
-    def add(self, other: 'ReadingCounts'):
-        self.returns += other.returns
-        self.no_return += other.no_return
-        self.too_close += other.too_close
-        self.invalid += other.invalid
+    NAMES = 'returns no_return too_close invalid'
 
 
 class RangeGeometry:
@@ -80,16 +72,16 @@ class RangeGeometry:
         for i, r in enumerate(sequence):
             r = float(r)
             if r == math.inf:
-                counts.no_return += 1
+                counts.count('no_return')
             elif r == -math.inf:
-                counts.too_close += 1
+                counts.count('too_close')
                 used.append((i, self._min[i]))
             elif self._min[i] <= r <= self._max[i]:  # False for NaN
-                counts.returns += 1
+                counts.count('returns')
                 if r <= self._trust[i]:
                     used.append((i, r))
             else:
-                counts.invalid += 1
+                counts.count('invalid')
         return used, counts
 
     def body_points(self, readings):

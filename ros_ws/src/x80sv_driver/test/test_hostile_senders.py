@@ -165,7 +165,7 @@ def test_a_flood_at_the_driver_neither_starves_nor_moves_it(robot_and_driver):
     assert driver.link.sock.getsockname()[1] == target  # no reconnection happened
     assert stats['link_lost'] == 0 and stats['foreign_datagrams'] == 0
     assert decoder.counters['garbage_bytes'] == 0 and driver.odometry.rejected == 0
-    assert 'robot_system_0' not in driver.stats  # the forged pings never arrived
+    assert driver.system_packets[p.SystemCode.PING] == 0  # the forged pings never arrived
 
 
 def test_a_flood_at_the_emulator_neither_drives_it_nor_steals_its_stream(robot_and_driver):

@@ -19,6 +19,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 from quad_sim.unicycle import saturate_wheel_speeds, wheel_speeds_from_twist
+from robot_common.counters import EventCounters
 
 from . import conversions as conv
 from . import protocol as p
@@ -56,6 +57,22 @@ class DriverUpdate:
     events: list = field(default_factory=list)
 
 
+class DriverCounters(EventCounters):
+    """Twists taken and refused, velocity frames sent, watchdog trips, robot packets decoded by
+    stream and CRC-valid packets that are not a packet of their DID (``undecodable_packets``)."""
+
+    NAMES = (
+        'commands invalid_commands velocity_frames watchdog_trips motor_packets standard_packets custom_packets '
+        'undecodable_packets'
+    )
+
+
+# /diagnostics key → the counter it shows, of the stream decoder and of the link
+DECODER_DIAGNOSTICS = {'crc_errors': 'bad_crc', 'etx_errors': 'bad_etx', 'length_errors': 'bad_length'}
+DECODER_DIAGNOSTICS |= {'rid_errors': 'bad_rid', 'garbage_bytes': 'garbage_bytes'}
+LINK_DIAGNOSTICS = {'foreign_datagrams': 'foreign_datagrams', 'link_losses': 'link_lost', 'handshakes': 'handshakes'}
+
+
 @dataclass(frozen=True)
 class DriverSettings:
     cmd_vel_timeout: float = 0.5
@@ -90,7 +107,9 @@ class X80Driver:
         if settings.send_setup:
             link.setup_frames = setup_frames(config, settings)
         self.odometry = WheelOdometry(config, settings.set_bit_is_positive)
-        self.stats: Counter = Counter()
+        self.stats = DriverCounters()
+        self.undecodable_dids: Counter[int] = Counter()  # undecodable packets by DID
+        self.system_packets: Counter[int] = Counter()  # robot system packets by code (§5.4)
         self.target = (0, 0)  # pulses/s on the left and right channels
         self.last_command_time: float | None = None
         self.watchdog_active = True  # no fresh command: wheels held at zero
@@ -125,9 +144,9 @@ class X80Driver:
     def handle_twist(self, v: float, omega: float, now: float) -> bool:
         """A new ``cmd_vel``; a non-finite one is refused (counted) and leaves the target unchanged."""
         if not (math.isfinite(v) and math.isfinite(omega)):
-            self.stats['invalid_commands'] += 1
+            self.stats.count('invalid_commands')
             return False
-        self.stats['commands'] += 1
+        self.stats.count('commands')
         self.target = self.wheel_pulses(v, omega)
         self.last_command_time = now
         self.watchdog_active = False
@@ -137,7 +156,7 @@ class X80Driver:
     def _send_target(self, now: float):
         self.link.send(self.velocity_frame(self.target), now)
         self._last_sent = now
-        self.stats['velocity_frames'] += 1
+        self.stats.count('velocity_frames')
 
     def _run_watchdog(self, now: float):
         if (
@@ -146,7 +165,7 @@ class X80Driver:
             and now - self.last_command_time > self.settings.cmd_vel_timeout
         ):
             self.watchdog_active = True
-            self.stats['watchdog_trips'] += 1
+            self.stats.count('watchdog_trips')
             self.target = (0, 0)
             self._send_target(now)
         elif now - self._last_sent >= self.settings.command_period and self.link.up:
@@ -173,26 +192,26 @@ class X80Driver:
                 record = parse_robot_packet(packet)
             except p.ProtocolError:
                 # CRC-valid but not a packet of its DID (wrong length, unknown DID): counted, not used
-                self.stats['undecodable_packets'] += 1
-                self.stats[f'undecodable_did_{packet.did}'] += 1
+                self.stats.count('undecodable_packets')
+                self.undecodable_dids[packet.did] += 1
                 continue
             if isinstance(record, MotorSensorData):
-                self.stats['motor_packets'] += 1
+                self.stats.count('motor_packets')
                 state = self.odometry.update(record, now)
                 if state is not None:
                     self._latest_motor = record
                     out.odometry = state
             elif isinstance(record, StandardSensorData):
-                self.stats['standard_packets'] += 1
+                self.stats.count('standard_packets')
                 self._standard = record
                 out.ranges = self._merge(out.ranges, self._standard_ranges(record))
                 out.power = self.power = self._power(record)
             elif isinstance(record, CustomSensorData):
-                self.stats['custom_packets'] += 1
+                self.stats.count('custom_packets')
                 self._custom = record
                 out.ranges = self._merge(out.ranges, self._custom_ranges(record))
             elif isinstance(record, RobotSystemPacket):
-                self.stats[f'robot_system_{record.code}'] += 1
+                self.system_packets[record.code] += 1
         for _t, event in self.link.pop_events():
             out.events.append(event)
             if event == 'down':
@@ -263,23 +282,12 @@ class X80Driver:
             'link_state': link.state.value,
             'robot': f'{link.robot_ip}:{link.robot_port}',
             'packets_ok': dec.packets,
-            'crc_errors': dec.counters['bad_crc'],
-            'etx_errors': dec.counters['bad_etx'],
-            'length_errors': dec.counters['bad_length'],
-            'rid_errors': dec.counters['bad_rid'],
-            'garbage_bytes': dec.counters['garbage_bytes'],
+            **{key: dec.counters[reason] for key, reason in DECODER_DIAGNOSTICS.items()},
             'rejected_bytes': dec.rejected_bytes,
-            'foreign_datagrams': link.stats['foreign_datagrams'],
-            'link_losses': link.stats['link_lost'],
-            'handshakes': link.stats['handshakes'],
-            'motor_packets': self.stats['motor_packets'],
-            'standard_packets': self.stats['standard_packets'],
-            'custom_packets': self.stats['custom_packets'],
-            'undecodable_packets': self.stats['undecodable_packets'],
+            **{key: link.stats[name] for key, name in LINK_DIAGNOSTICS.items()},
+            **self.stats.snapshot(),
             'encoder_jumps_rejected': self.odometry.rejected,
             'odometry_resyncs': self.odometry.resyncs,
-            'watchdog_trips': self.stats['watchdog_trips'],
-            'invalid_commands': self.stats['invalid_commands'],
             'velocity_target_pulses': f'{self.target[0]},{self.target[1]}',
             'cmd_vel_timeout_s': self.settings.cmd_vel_timeout,
         }

@@ -8,8 +8,8 @@ encoding (the emulator's side) writes exactly the documented lengths.
 from __future__ import annotations
 
 import struct
-from typing import Any
 from dataclasses import dataclass
+from typing import Any, ClassVar, Self
 
 from .protocol import DID, RID_HOST, Packet, ProtocolError, encode_frame
 
@@ -17,11 +17,56 @@ MOTOR_SENSOR_LEN = 33
 STANDARD_SENSOR_LEN = 40
 CUSTOM_SENSOR_LEN = 17
 
-_MOTOR = struct.Struct('<6H6H4HB')
-_STANDARD = struct.Struct('<6B4H2H2HHH4B3HHH')
-_CUSTOM = struct.Struct('<8HB')
-assert _MOTOR.size == MOTOR_SENSOR_LEN and _STANDARD.size == STANDARD_SENSOR_LEN
-assert _CUSTOM.size == CUSTOM_SENSOR_LEN
+_HIGH = {'B': 0xFF, 'H': 0xFFFF}
+
+
+class PacketLayout:
+    """The DATA of one sensor packet as groups of unsigned fields in wire order.
+
+    ``spec`` lists the groups as ``name:<count><code>`` (``code`` B = u8, H = u16; no count = a
+    scalar field, a count = a tuple of that many values). ``a+b:2H`` interleaves tuples on the wire:
+    a[0] b[0] a[1] b[1]; ``a+b:H`` is two scalars in a row.
+    """
+
+    def __init__(self, did: int, what: str, spec: str):
+        self.did, self.what = did, what
+        groups = []
+        for item in spec.split():
+            names, _, kind = item.partition(':')
+            count, code = int(kind[:-1] or 1), kind[-1]
+            groups.append((tuple(names.split('+')), count, code))
+        self.groups = tuple(groups)
+        self.struct = struct.Struct('<' + ''.join(f'{count * len(names)}{code}' for names, count, code in groups))
+
+    @property
+    def size(self) -> int:
+        """DATA length in bytes."""
+        return self.struct.size
+
+    def pack(self, record: object) -> bytes:
+        """The packet frame of ``record`` (its fields by name); ProtocolError for a value out of range."""
+        values: list[int] = []
+        for names, count, code in self.groups:
+            if count == 1:
+                values += _check([getattr(record, name) for name in names], len(names), _HIGH[code], '/'.join(names))
+            else:
+                columns = [_check(getattr(record, name), count, _HIGH[code], name) for name in names]
+                values += [v for row in zip(*columns) for v in row]
+        return encode_frame(self.did, self.struct.pack(*values), rid=RID_HOST)
+
+    def unpack(self, data: bytes) -> dict[str, Any]:
+        """``{field: value}`` of a packet's DATA; ProtocolError when it is shorter than :attr:`size`."""
+        if len(data) < self.size:
+            raise ProtocolError(f'{self.what} packet LEN {len(data)} < {self.size}')
+        v = self.struct.unpack_from(data)
+        out: dict[str, Any] = {}
+        i = 0
+        for names, count, _code in self.groups:
+            width = count * len(names)
+            for k, name in enumerate(names):
+                out[name] = v[i + k] if count == 1 else v[i + k : i + width : len(names)]
+            i += width
+        return out
 
 
 def _check(values, count, high, name):
@@ -34,50 +79,43 @@ def _check(values, count, high, name):
     return values
 
 
+class _SensorPacket:
+    """encode / parse through the class's :class:`PacketLayout`."""
+
+    LAYOUT: ClassVar[PacketLayout]
+
+    def encode(self) -> bytes:
+        return self.LAYOUT.pack(self)
+
+    @classmethod
+    def parse(cls, data: bytes) -> Self:
+        return cls(**cls.LAYOUT.unpack(data))
+
+
 @dataclass(frozen=True)
-class MotorSensorData:
+class MotorSensorData(_SensorPacket):
     """§5.1: pots, currents (A/D), two encoders (count 0…32767, |speed| pulses/s), direction bits."""
 
+    LAYOUT = PacketLayout(
+        DID.MOTOR_SENSOR, 'motor sensor', 'potentiometer:6H current:6H encoder_position+encoder_speed:2H direction:B'
+    )
     potentiometer: tuple = (0,) * 6
     current: tuple = (0,) * 6
     encoder_position: tuple = (0, 0)
     encoder_speed: tuple = (0, 0)
     direction: int = 0  # bit 0 = encoder 1 (ch 0), bit 1 = encoder 2 (ch 1)
 
-    def encode(self) -> bytes:
-        data = _MOTOR.pack(
-            *_check(self.potentiometer, 6, 0xFFFF, 'potentiometer'),
-            *_check(self.current, 6, 0xFFFF, 'current'),
-            *(
-                v
-                for pair in zip(
-                    _check(self.encoder_position, 2, 0xFFFF, 'encoder'),
-                    _check(self.encoder_speed, 2, 0xFFFF, 'encoder speed'),
-                )
-                for v in pair
-            ),
-            int(self.direction) & 0xFF,
-        )
-        return encode_frame(DID.MOTOR_SENSOR, data, rid=RID_HOST)
-
-    @classmethod
-    def parse(cls, data: bytes) -> 'MotorSensorData':
-        if len(data) < MOTOR_SENSOR_LEN:
-            raise ProtocolError(f'motor sensor packet LEN {len(data)} < {MOTOR_SENSOR_LEN}')
-        v = _MOTOR.unpack_from(data)
-        return cls(
-            potentiometer=v[0:6],
-            current=v[6:12],
-            encoder_position=(v[12], v[14]),
-            encoder_speed=(v[13], v[15]),
-            direction=v[16],
-        )
-
 
 @dataclass(frozen=True)
-class StandardSensorData:
+class StandardSensorData(_SensorPacket):
     """§5.2: sonar (cm), human, tilt, over-heat, ambient temperature, IR #1, IR code, voltages."""
 
+    LAYOUT = PacketLayout(
+        DID.STANDARD_SENSOR,
+        'standard sensor',
+        'sonar:6B human:4H tilt:2H overheat:2H temperature+ir_range:H ir_code:4B '
+        'board_battery+motor_battery+servo_battery+reference_voltage+potentiometer_voltage:H',
+    )
     sonar: tuple = (255,) * 6
     human: tuple = (2047, 2047, 2047, 2047)  # alarm 1, motion 1, alarm 2, motion 2
     tilt: tuple = (2048, 2048)
@@ -91,67 +129,18 @@ class StandardSensorData:
     reference_voltage: int = 0
     potentiometer_voltage: int = 0
 
-    def encode(self) -> bytes:
-        data = _STANDARD.pack(
-            *_check(self.sonar, 6, 0xFF, 'sonar'),
-            *_check(self.human, 4, 0xFFFF, 'human'),
-            *_check(self.tilt, 2, 0xFFFF, 'tilt'),
-            *_check(self.overheat, 2, 0xFFFF, 'overheat'),
-            *_check((self.temperature, self.ir_range), 2, 0xFFFF, 'temperature/IR'),
-            *_check(self.ir_code, 4, 0xFF, 'IR code'),
-            *_check(
-                (
-                    self.board_battery,
-                    self.motor_battery,
-                    self.servo_battery,
-                    self.reference_voltage,
-                    self.potentiometer_voltage,
-                ),
-                5,
-                0xFFFF,
-                'voltages',
-            ),
-        )
-        return encode_frame(DID.STANDARD_SENSOR, data, rid=RID_HOST)
-
-    @classmethod
-    def parse(cls, data: bytes) -> 'StandardSensorData':
-        if len(data) < STANDARD_SENSOR_LEN:
-            raise ProtocolError(f'standard sensor packet LEN {len(data)} < {STANDARD_SENSOR_LEN}')
-        v = _STANDARD.unpack_from(data)
-        return cls(
-            sonar=v[0:6],
-            human=v[6:10],
-            tilt=v[10:12],
-            overheat=v[12:14],
-            temperature=v[14],
-            ir_range=v[15],
-            ir_code=v[16:20],
-            board_battery=v[20],
-            motor_battery=v[21],
-            servo_battery=v[22],
-            reference_voltage=v[23],
-            potentiometer_voltage=v[24],
-        )
-
 
 @dataclass(frozen=True)
-class CustomSensorData:
+class CustomSensorData(_SensorPacket):
     """§5.3: eight custom A/D channels (IR #2…#7 on ch 2…7) and the digital inputs."""
 
+    LAYOUT = PacketLayout(DID.CUSTOM_SENSOR, 'custom sensor', 'ad:8H digital_inputs:B')
     ad: tuple = (0,) * 8
     digital_inputs: int = 0
 
-    def encode(self) -> bytes:
-        data = _CUSTOM.pack(*_check(self.ad, 8, 0xFFFF, 'custom A/D'), int(self.digital_inputs) & 0xFF)
-        return encode_frame(DID.CUSTOM_SENSOR, data, rid=RID_HOST)
 
-    @classmethod
-    def parse(cls, data: bytes) -> 'CustomSensorData':
-        if len(data) < CUSTOM_SENSOR_LEN:
-            raise ProtocolError(f'custom sensor packet LEN {len(data)} < {CUSTOM_SENSOR_LEN}')
-        v = _CUSTOM.unpack_from(data)
-        return cls(ad=v[0:8], digital_inputs=v[8])
+assert MotorSensorData.LAYOUT.size == MOTOR_SENSOR_LEN and StandardSensorData.LAYOUT.size == STANDARD_SENSOR_LEN
+assert CustomSensorData.LAYOUT.size == CUSTOM_SENSOR_LEN
 
 
 @dataclass(frozen=True)
