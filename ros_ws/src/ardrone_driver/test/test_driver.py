@@ -9,8 +9,9 @@ import pytest
 from ardrone_driver import at_commands as at
 from ardrone_driver import navdata as nd
 from ardrone_driver.conversions import telemetry
-from ardrone_driver.driver import ArdroneDriver, DriverSettings, TelemetryLimits, validate_telemetry
+from ardrone_driver.driver import TELEMETRY_GROUPS, ArdroneDriver, DriverSettings, TelemetryLimits, validate_telemetry
 from ardrone_driver.drone_protocol import DroneProtocol
+from ardrone_driver.conversions import Telemetry
 from ardrone_driver.link import ArdroneLink, LinkConfig, LinkPhase
 from robot_common.ardrone_interface import FlightState as FS
 
@@ -55,6 +56,21 @@ def test_infinite_theta_is_dropped_counted_and_never_reaches_the_quaternion():
     assert values['rejected_packets'] == 1 and values['rejected_attitude'] == 1
     good = driver.receive(demo_packet(2, psi=90000.0), DRONE, 0.1)
     assert good.orientation is not None and all(math.isfinite(q) for q in good.orientation)
+
+
+def test_every_rejectable_group_has_its_counter_and_every_counter_is_in_the_diagnostics():
+    nan = math.nan
+    broken = Telemetry(FS.FLYING, nan, nan, nan, nan, nan, (nan,) * 3, nan, nan, (nan,) * 3, (nan,) * 3, nan)
+    _, rejected = validate_telemetry(broken, TelemetryLimits())
+    assert sorted(rejected) == sorted(TELEMETRY_GROUPS)  # each one is declared as rejected_<group>
+    driver = offline_driver()
+    for group in rejected:
+        driver.stats.count(f'rejected_{group}')
+    driver.link.stats.decode_errors += 2
+    _, _, values = driver.diagnostics(1.0)
+    assert values['rejected_time'] == 1 and values['decode_errors'] == 2
+    assert values['takeoff_requests'] == 0 and values['camera_switches'] == 0  # zeros are shown too
+    assert set(driver.stats.snapshot()) <= set(values) and set(vars(driver.link.stats)) <= set(values)
 
 
 def test_one_nan_velocity_does_not_poison_the_odometry():

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from ardrone_driver import navdata as nd
-from ardrone_driver.navdata_options import CHECKSUM_TAG, LAYOUTS, default_fields
+from ardrone_driver.navdata_options import CHECKSUM_TAG, LAYOUTS, default_fields, parse_layouts
 
 VECTORS = Path(__file__).parent / 'vectors'
 
@@ -222,3 +222,36 @@ def test_sequence_filter():
     f.reset()
     assert f.accept(1)  # after a re-trigger any value starts the new session
     assert f.accept(500) and f.accept(2)  # a jump back beyond restart_gap is a drone restart
+
+
+def test_error_kinds_are_declared_in_the_class_headers():
+    errors = (nd.BadMagic, nd.Truncated, nd.BadOption, nd.MissingChecksum, nd.ChecksumMismatch)
+    assert [e.kind for e in errors] == ['bad_magic', 'truncated', 'bad_option', 'missing_checksum', 'checksum']
+    assert nd.NavdataError.kind == 'malformed' and all(issubclass(e, nd.NavdataError) for e in errors)
+    assert issubclass(nd.NavdataError, ValueError)
+
+
+def test_layout_table_rows():
+    (a, b) = parse_layouts("""
+7   trims  r:f theta:f
+           phi:f
+0xFFFF cks cks:I
+""")
+    assert (a.tag, a.name, a.fields, a.size) == (7, 'trims', (('r', 'f', 1), ('theta', 'f', 1), ('phi', 'f', 1)), 16)
+    assert (b.tag, b.fields) == (CHECKSUM_TAG, (('cks', 'I', 1),))
+    assert parse_layouts('2 raw raw_accs:3H gradient:h')[0].fields == (('raw_accs', 'H', 3), ('gradient', 'h', 1))
+
+
+@pytest.mark.parametrize(
+    'table, message',
+    [
+        ('   x:f', 'continuation line before the first option'),
+        ('5 euler', 'option euler has no fields'),
+        ('5 euler theta', "field 'theta' is not name:code"),
+        ('5 euler theta:0f', "field 'theta:0f'"),
+        ('5 euler theta:d', "field 'theta:d'"),
+    ],
+)
+def test_layout_table_errors_name_the_row(table, message):
+    with pytest.raises(ValueError, match=message):
+        parse_layouts(table)

@@ -339,7 +339,21 @@ def test_crc_valid_undecodable_packets_have_their_own_counter(rig_factory):
     after = rig.driver.diagnostics()[2]
     assert after['undecodable_packets'] - before['undecodable_packets'] == 10
     assert after['motor_packets'] - before['motor_packets'] <= 1  # only the robot's own, if one was due
+    assert rig.driver.undecodable_dids == {p.DID.MOTOR_SENSOR: 5, 0x99: 5}  # tallied by DID
     assert rig.link.up
+
+
+def test_diagnostics_show_every_driver_decoder_and_link_counter(rig_factory):
+    from x80sv_driver.driver import DECODER_DIAGNOSTICS, LINK_DIAGNOSTICS
+
+    rig = rig_factory()
+    rig.run(0.3)
+    diag = rig.driver.diagnostics()[2]
+    assert diag | rig.driver.stats.snapshot() == diag  # every counter, with its value
+    assert all(diag[key] == rig.link.decoder.counters[reason] for key, reason in DECODER_DIAGNOSTICS.items())
+    assert all(diag[key] == rig.link.stats[name] for key, name in LINK_DIAGNOSTICS.items())
+    assert diag['handshakes'] >= 1 and diag['motor_packets'] > 0 and diag['crc_errors'] == 0
+    assert set(DECODER_DIAGNOSTICS) == {'crc_errors', 'etx_errors', 'length_errors', 'rid_errors', 'garbage_bytes'}
 
 
 def test_a_driver_reconnecting_from_a_new_port_is_served_once_the_old_session_is_silent(rig_factory):

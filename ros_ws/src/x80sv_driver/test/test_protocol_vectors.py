@@ -196,6 +196,21 @@ def test_longer_robot_packets_are_accepted():
     assert parse_robot_packet(pk).encoder_position == (5, 6)
 
 
+def test_sensor_layouts_interleave_the_encoders_and_name_bad_fields():
+    data = MotorSensorData(encoder_position=(0x0102, 0x0304), encoder_speed=(0x0A0B, 0x0C0D)).encode()[6:-3]
+    assert data[24:32] == bytes.fromhex('02010b0a04030d0c')  # position 1, speed 1, position 2, speed 2
+    assert MotorSensorData.LAYOUT.size == 33 and StandardSensorData.LAYOUT.size == 40
+    assert CustomSensorData.LAYOUT.size == 17
+    with pytest.raises(p.ProtocolError, match='encoder_speed: 70000 outside 0…65535'):
+        MotorSensorData(encoder_speed=(70000, 0)).encode()
+    with pytest.raises(p.ProtocolError, match='direction: 256 outside 0…255'):  # was masked to 0
+        MotorSensorData(direction=256).encode()
+    with pytest.raises(p.ProtocolError, match='sonar: 5 values, expected 6'):
+        StandardSensorData(sonar=(1, 2, 3, 4, 5)).encode()
+    with pytest.raises(p.ProtocolError, match='custom sensor packet LEN 16 < 17'):
+        CustomSensorData.parse(bytes(16))
+
+
 @pytest.mark.parametrize(
     'raw',
     [
