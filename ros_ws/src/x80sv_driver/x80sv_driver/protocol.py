@@ -12,6 +12,7 @@ import struct
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import Any
 
 STX = b'\x5e\x02'
 ETX = b'\x5e\x0d'
@@ -424,6 +425,13 @@ class LcdCommand:
     columns: bytes
 
 
+# DID 7 sub-commands that set one enumerated value of a channel: name, values, parsed record
+_CHANNEL_SETTINGS: dict[int, tuple[str, type[IntEnum], Any]] = {
+    ParameterSub.SENSOR_USAGE: ('sensor usage', SensorUsage, SensorUsageCommand),
+    ParameterSub.CONTROL_MODE: ('control mode', ControlMode, ControlModeCommand),
+}
+
+
 def _need(data: bytes, lengths, what: str):
     if len(data) not in lengths:
         raise ProtocolError(f'{what}: LEN {len(data)}, expected {" or ".join(map(str, lengths))}')
@@ -504,18 +512,13 @@ def _parse_parameter(data: bytes):
             pairs.append((term, value))
         loop = 'position' if sub == ParameterSub.POSITION_PID else 'velocity'
         return PidCommand(loop, channel, tuple(pairs))
-    if sub == ParameterSub.SENSOR_USAGE:
-        _need(data, (3,), 'sensor usage')
+    if sub in _CHANNEL_SETTINGS:
+        what, values, record = _CHANNEL_SETTINGS[sub]
+        _need(data, (3,), what)
         try:
-            return SensorUsageCommand(channel, SensorUsage(data[2]))
+            return record(channel, values(data[2]))
         except ValueError as exc:
-            raise ProtocolError(f'sensor usage {data[2]}') from exc
-    if sub == ParameterSub.CONTROL_MODE:
-        _need(data, (3,), 'control mode')
-        try:
-            return ControlModeCommand(channel, ControlMode(data[2]))
-        except ValueError as exc:
-            raise ProtocolError(f'control mode {data[2]}') from exc
+            raise ProtocolError(f'{what} {data[2]}') from exc
     raise ProtocolError(f'unknown parameter sub-command 0x{sub:02X}')
 
 
