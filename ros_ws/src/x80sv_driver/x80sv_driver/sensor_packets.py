@@ -37,6 +37,14 @@ class PacketLayout:
             groups.append((tuple(names.split('+')), count, code))
         self.groups = tuple(groups)
         self.struct = struct.Struct('<' + ''.join(f'{count * len(names)}{code}' for names, count, code in groups))
+        plan: list[tuple[str, int | slice]] = []  # field → its index or slice of the unpacked values
+        i = 0
+        for names, count, _code in groups:
+            width = count * len(names)
+            for k, name in enumerate(names):
+                plan.append((name, i + k if count == 1 else slice(i + k, i + width, len(names))))
+            i += width
+        self._plan = tuple(plan)
 
     @property
     def size(self) -> int:
@@ -59,14 +67,7 @@ class PacketLayout:
         if len(data) < self.size:
             raise ProtocolError(f'{self.what} packet LEN {len(data)} < {self.size}')
         v = self.struct.unpack_from(data)
-        out: dict[str, Any] = {}
-        i = 0
-        for names, count, _code in self.groups:
-            width = count * len(names)
-            for k, name in enumerate(names):
-                out[name] = v[i + k] if count == 1 else v[i + k : i + width : len(names)]
-            i += width
-        return out
+        return {name: v[at] for name, at in self._plan}
 
 
 def _check(values, count, high, name):
