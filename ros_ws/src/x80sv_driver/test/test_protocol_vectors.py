@@ -2,6 +2,7 @@
 
 import math
 import random
+import re
 
 import pytest
 
@@ -18,6 +19,7 @@ from x80sv_driver.framing import StreamDecoder
 from x80sv_driver.sensor_packets import (
     CustomSensorData,
     MotorSensorData,
+    PacketLayout,
     RobotSystemPacket,
     StandardSensorData,
     parse_robot_packet,
@@ -209,6 +211,9 @@ def test_sensor_layouts_interleave_the_encoders_and_name_bad_fields():
         StandardSensorData(sonar=(1, 2, 3, 4, 5)).encode()
     with pytest.raises(p.ProtocolError, match='custom sensor packet LEN 16 < 17'):
         CustomSensorData.parse(bytes(16))
+    for bad in ('ad:8h', 'ad:0H', 'ad', 'a+:H'):
+        with pytest.raises(ValueError, match=re.escape(f"{bad!r} is not name:<count><B|H>")):
+            PacketLayout(p.DID.CUSTOM_SENSOR, 'custom', bad)
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ encoding (the emulator's side) writes exactly the documented lengths.
 
 from __future__ import annotations
 
+import re
 import struct
 from dataclasses import dataclass
 from typing import Any, ClassVar, Self
@@ -25,16 +26,18 @@ class PacketLayout:
 
     ``spec`` lists the groups as ``name:<count><code>`` (``code`` B = u8, H = u16; no count = a
     scalar field, a count = a tuple of that many values). ``a+b:2H`` interleaves tuples on the wire:
-    a[0] b[0] a[1] b[1]; ``a+b:H`` is two scalars in a row.
+    a[0] b[0] a[1] b[1]; ``a+b:H`` is two scalars in a row. ValueError for another code.
     """
 
     def __init__(self, did: int, what: str, spec: str):
         self.did, self.what = did, what
-        groups = []
+        groups: list[tuple[tuple[str, ...], int, str]] = []
         for item in spec.split():
-            names, _, kind = item.partition(':')
-            count, code = int(kind[:-1] or 1), kind[-1]
-            groups.append((tuple(names.split('+')), count, code))
+            match = re.fullmatch(r'(\w+(?:\+\w+)*):([1-9]\d*)?([BH])', item)
+            if match is None:
+                raise ValueError(f'{what} layout: {item!r} is not name:<count><B|H>')
+            joined, count, code = match.groups()
+            groups.append((tuple(joined.split('+')), int(count or 1), code))
         self.groups = tuple(groups)
         self.struct = struct.Struct('<' + ''.join(f'{count * len(names)}{code}' for names, count, code in groups))
         plan: list[tuple[str, int | slice]] = []  # field → its index or slice of the unpacked values
