@@ -68,21 +68,21 @@ class RangeGeometry:
         else:
             sequence = [values.get(frame, math.nan) for frame in self.frame_ids]
         used = []
-        counts = ReadingCounts()
+        returns = no_return = too_close = invalid = 0  # plain ints in the loop, one ReadingCounts at the end
         for i, r in enumerate(sequence):
             r = float(r)
             if r == math.inf:
-                counts.count('no_return')
+                no_return += 1
             elif r == -math.inf:
-                counts.count('too_close')
+                too_close += 1
                 used.append((i, self._min[i]))
             elif self._min[i] <= r <= self._max[i]:  # False for NaN
-                counts.count('returns')
+                returns += 1
                 if r <= self._trust[i]:
                     used.append((i, r))
             else:
-                counts.count('invalid')
-        return used, counts
+                invalid += 1
+        return used, ReadingCounts(returns=returns, no_return=no_return, too_close=too_close, invalid=invalid)
 
     def body_points(self, readings):
         """Obstacle points in ``base_link`` (M, 2), the sensor index of each, and the counts."""

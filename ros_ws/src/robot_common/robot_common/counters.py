@@ -41,8 +41,9 @@ class EventCounters:
     def __init__(self, **initial: int) -> None:
         """All counters at zero, or at the counts given by name (KeyError for an undeclared name)."""
         object.__setattr__(self, '_counts', dict.fromkeys(self.names, 0))
-        for name, n in initial.items():
-            self.count(name, n)
+        if initial:
+            for name, n in initial.items():
+                self.count(name, n)
 
     def _unknown(self, name: str) -> str:
         return f'{type(self).__name__} has no counter {name!r} (declared: {", ".join(self.names)})'
@@ -52,12 +53,13 @@ class EventCounters:
 
         Raises KeyError for an undeclared name and ValueError for a negative or non-integer ``n``.
         """
-        if name not in self._counts:
+        counts = self._counts
+        if name not in counts:
             raise KeyError(self._unknown(name))
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        if type(n) is not int or n < 0:  # not a bool, a float or an int subclass either
             raise ValueError(f'{type(self).__name__}.{name}: a count grows by a whole number >= 0, got {n!r}')
-        self._counts[name] += n
-        return self._counts[name]
+        counts[name] += n
+        return counts[name]
 
     def add(self, other: EventCounters) -> None:
         """Add every count of ``other`` (KeyError when it has a counter this one does not declare)."""
