@@ -21,21 +21,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robot_common.counters import EventCounters
 
-@dataclass
-class ReadingCounts:
+
+class ReadingCounts(EventCounters):
     """Per-update and cumulative counts of reading kinds (for nav_fsm/status)."""
 
-    returns: int = 0
-    no_return: int = 0
-    too_close: int = 0
-    invalid: int = 0
-
-    def add(self, other: 'ReadingCounts'):
-        self.returns += other.returns
-        self.no_return += other.no_return
-        self.too_close += other.too_close
-        self.invalid += other.invalid
+    NAMES = 'returns no_return too_close invalid'
 
 
 class RangeGeometry:
@@ -76,21 +68,21 @@ class RangeGeometry:
         else:
             sequence = [values.get(frame, math.nan) for frame in self.frame_ids]
         used = []
-        counts = ReadingCounts()
+        returns = no_return = too_close = invalid = 0  # plain ints in the loop, one ReadingCounts at the end
         for i, r in enumerate(sequence):
             r = float(r)
             if r == math.inf:
-                counts.no_return += 1
+                no_return += 1
             elif r == -math.inf:
-                counts.too_close += 1
+                too_close += 1
                 used.append((i, self._min[i]))
             elif self._min[i] <= r <= self._max[i]:  # False for NaN
-                counts.returns += 1
+                returns += 1
                 if r <= self._trust[i]:
                     used.append((i, r))
             else:
-                counts.invalid += 1
-        return used, counts
+                invalid += 1
+        return used, ReadingCounts(returns=returns, no_return=no_return, too_close=too_close, invalid=invalid)
 
     def body_points(self, readings):
         """Obstacle points in ``base_link`` (M, 2), the sensor index of each, and the counts."""
