@@ -285,6 +285,13 @@ class Launcher:
         return '\n'.join(parts)
 
 
+def wait_ready(*processes: Process, pattern: str = 'ready', timeout: float = 30.0) -> None:
+    """Readiness gate of several processes: each prints a line matching ``pattern`` within
+    ``timeout`` s (:meth:`Process.wait_for_output`); raises AssertionError naming the first that did not."""
+    for proc in processes:
+        proc.wait_for_output(pattern, timeout)
+
+
 def free_port() -> int:
     """A port free for both UDP and TCP on 127.0.0.1 (for an emulator started by a launch file)."""
     import socket
@@ -396,6 +403,31 @@ class Probe:
 
     def topic_names(self) -> dict[str, list[str]]:
         return dict(self.node.get_topic_names_and_types())
+
+    # ------------------------------------------------------------------ topics from interface tables
+
+    def collectors(
+        self, table: Iterable, *topics: str, namespace: str = '', qos: dict | None = None
+    ) -> tuple['Collector', ...]:
+        """One :class:`Collector` per name in ``topics``, in that order, the message type of each
+        taken from ``table`` (``robot_common.parameters.TopicSpec`` entries: a pair table such as
+        ``robot_common.ardrone_interface.TOPICS`` and/or a node's ``SPEC.topics``), so a test names
+        only the topics it listens to. ``namespace`` is prefixed to relative names; ``qos``
+        ({topic: profile}) overrides the collector's default (reliable, depth 1000) per topic.
+        Raises KeyError for a topic not in the table, ValueError where the table disagrees on its type."""
+        types = _topic_types(table, topics)
+        qos = qos or {}
+        return tuple(self.subscribe(types[t], _in_namespace(namespace, t), qos.get(t)) for t in topics)
+
+    def publishers(self, table: Iterable, *topics: str, namespace: str = '', matched: int = 0) -> tuple:
+        """One publisher (depth 10) per name in ``topics``, in that order, typed from ``table`` as in
+        :meth:`collectors`; with ``matched`` > 0 each is returned once it has that many subscribers
+        (:meth:`wait_for_subscribers`). Raises KeyError / ValueError as :meth:`collectors`."""
+        types = _topic_types(table, topics)
+        pubs = tuple(self.publisher(types[t], _in_namespace(namespace, t)) for t in topics)
+        for pub in pubs if matched > 0 else ():
+            self.wait_for_subscribers(pub, matched)
+        return pubs
 
     # ------------------------------------------------------------------ parameters
 
@@ -513,6 +545,30 @@ class Probe:
         self.executor.shutdown()
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
+
+
+def _in_namespace(namespace: str, topic: str) -> str:
+    """``topic`` under ``namespace`` unless it is absolute (``/diagnostics``)."""
+    if not namespace or topic.startswith('/'):
+        return topic
+    return f'{namespace.rstrip("/")}/{topic}'
+
+
+def _topic_types(table: Iterable, topics: Iterable[str]) -> dict:
+    """{topic: message class} for ``topics`` from the ``TopicSpec`` rows of ``table``; raises
+    KeyError for a topic the table lacks, ValueError where two rows give it different types."""
+    from robot_common.parameters import interface_class
+
+    rows = list(table)
+    types = {}
+    for name in topics:
+        names = {row.type for row in rows if row.name == name and row.direction in ('pub', 'sub')}
+        if not names:
+            raise KeyError(f'topic {name!r} is in none of the interface tables given')
+        if len(names) > 1:
+            raise ValueError(f'topic {name!r} has different types in the tables given: {sorted(names)}')
+        types[name] = interface_class(names.pop())
+    return types
 
 
 class SimDeadline:

@@ -5,13 +5,19 @@ import math
 import time
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import Twist
+from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import Range
-from adaptive_nav_interfaces.msg import ControllerState, FlightState
-from std_msgs.msg import Empty, Float64, String
+from adaptive_nav_interfaces.msg import ControllerState
+from std_msgs.msg import Empty, Float64
+
+from altitude_control.nodes.altitude_controller import SPEC
+from robot_common.ardrone_interface import TOPICS as DRONE_TOPICS
+from ros_harness import wait_ready
 
 pytestmark = [pytest.mark.ros]
+
+#: The topics of the drone (driver or simulator) and of the controller, with their types.
+GRAPH = DRONE_TOPICS + SPEC.topics
 
 #: Shortened §5.6.1 mission: 1.5 m then 0.8 m, 1.5 s dwell each (3 s on the nonlinear model,
 #: which settles more slowly, see OVERSHOOT), then land.
@@ -66,14 +72,11 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
             **SI_CONTROLLER,
         },
     )
-    sim.wait_for_output('ready', timeout=20)
-    ctl.wait_for_output('ready', timeout=20)
-    states = probe.subscribe(FlightState, 'state')
-    signals = probe.subscribe(ControllerState, 'altitude_controller/state')
-    progress = probe.subscribe(String, 'altitude_controller/mission')
-    commands = probe.subscribe(Twist, 'cmd_vel')
-    takeoff = probe.publisher(Empty, 'takeoff')
-    probe.wait_for_subscribers(takeoff)
+    wait_ready(sim, ctl)
+    states, signals, progress, commands = probe.collectors(
+        GRAPH, 'state', 'altitude_controller/state', 'altitude_controller/mission', 'cmd_vel'
+    )
+    (takeoff,) = probe.publishers(GRAPH, 'takeoff', matched=1)
     takeoff.publish(Empty())
     # deadlines in simulated time (/clock): the simulator runs at 4x only if the machine keeps up
     states.wait(1, predicate=lambda m: m.label == 'hovering', sim_timeout=30.0)
@@ -116,13 +119,8 @@ def _set_parameter(probe, node, name, value: str):
 def test_stale_altitude_commands_zero_vertical_speed_and_switching_is_bumpless(launcher, probe):
     ctl = launcher.run('altitude_control', 'altitude_controller', params={'controller': 'pv', 'stale_timeout': 0.3})
     ctl.wait_for_output('ready', timeout=20)
-    sonar = probe.publisher(Range, 'sonar_height')
-    setpoint = probe.publisher(Float64, 'altitude_setpoint')
-    commands = probe.subscribe(Twist, 'cmd_vel')
-    signals = probe.subscribe(ControllerState, 'altitude_controller/state')
-    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
-    probe.wait_for_subscribers(sonar)
-    probe.wait_for_subscribers(setpoint)
+    commands, signals, diagnostics = probe.collectors(GRAPH, 'cmd_vel', 'altitude_controller/state', '/diagnostics')
+    sonar, setpoint = probe.publishers(GRAPH, 'sonar_height', 'altitude_setpoint', matched=1)
 
     def send(z, n=10):
         for _ in range(n):

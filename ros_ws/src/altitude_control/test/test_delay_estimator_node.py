@@ -11,9 +11,15 @@ from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64
 
 from robot_common.node_runtime import from_time_msg
-from adaptive_nav_interfaces.msg import FlightState
+from altitude_control.nodes.altitude_controller import SPEC as CONTROLLER_SPEC
+from altitude_control.nodes.delay_estimator import SPEC as ESTIMATOR_SPEC
+from robot_common.ardrone_interface import TOPICS as DRONE_TOPICS
+from ros_harness import wait_ready
 
 pytestmark = [pytest.mark.ros]
+
+#: The topics of the drone, the controller and the estimator, with their types.
+GRAPH = DRONE_TOPICS + CONTROLLER_SPEC.topics + ESTIMATOR_SPEC.topics
 
 ACTUATOR_DELAY = 0.3
 TS = 0.065
@@ -67,19 +73,13 @@ def test_published_estimate_matches_the_injected_delay(launcher, probe):
             'control_vz_max': 1.0,
         },
     )
-    for proc in (sim, ctl, est):
-        proc.wait_for_output('ready', timeout=20)
-    sonar = probe.subscribe(Range, 'sonar_height')
-    states = probe.subscribe(FlightState, 'state')
-    estimates = probe.subscribe(DiagnosticArray, 'delay_estimator/estimate')
-    delays = probe.subscribe(Float64, 'delay_estimator/delay')
-    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
-    takeoff = probe.publisher(Empty, 'takeoff')
-    setpoint = probe.publisher(Float64, 'altitude_setpoint')
-    bad_range = probe.publisher(Range, 'sonar_height')
-    probe.wait_for_subscribers(takeoff)
-    probe.wait_for_subscribers(setpoint, count=2)
-    probe.wait_for_subscribers(bad_range, count=2)
+    wait_ready(sim, ctl, est)
+    sonar, states, estimates, delays, diagnostics = probe.collectors(
+        GRAPH, 'sonar_height', 'state', 'delay_estimator/estimate', 'delay_estimator/delay', '/diagnostics'
+    )
+    (takeoff,) = probe.publishers(GRAPH, 'takeoff', matched=1)
+    # the controller and the estimator both listen
+    setpoint, bad_range = probe.publishers(GRAPH, 'altitude_setpoint', 'sonar_height', matched=2)
 
     def sim_time():
         msgs = sonar.snapshot()

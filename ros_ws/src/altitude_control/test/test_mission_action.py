@@ -19,7 +19,14 @@ from adaptive_nav_interfaces.msg import ControllerState
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
+from altitude_control.nodes.altitude_controller import SPEC
+from robot_common.ardrone_interface import TOPICS as DRONE_TOPICS
+from ros_harness import wait_ready
+
 pytestmark = [pytest.mark.ros]
+
+#: The topics of the drone (driver or simulator) and of the controller, with their types.
+GRAPH = DRONE_TOPICS + SPEC.topics
 
 Result = AltitudeMission.Result
 ROS2 = str(Path(__file__).resolve().parents[4] / 'ros2')
@@ -66,12 +73,9 @@ def test_an_action_client_flies_the_mission_on_the_simulated_drone(launcher, pro
         'altitude_controller',
         params={'use_sim_time': True, 'controller': 'pv', 'mission_tolerance': 0.05, **VZ_MAX},
     )
-    sim.wait_for_output('ready', timeout=30)
-    ctl.wait_for_output('ready', timeout=30)
-    sonar = probe.subscribe(Range, 'sonar_height')
-    states = probe.subscribe(ControllerState, 'altitude_controller/state')
-    lands = probe.subscribe(Empty, 'land')
-    takeoff = probe.publisher(Empty, 'takeoff')
+    wait_ready(sim, ctl)
+    sonar, states, lands = probe.collectors(GRAPH, 'sonar_height', 'altitude_controller/state', 'land')
+    (takeoff,) = probe.publishers(GRAPH, 'takeoff')
     probe.wait_for_subscriber_node('takeoff', 'quad_sim')
     takeoff.publish(Empty())
     sonar.wait(1, WALL_TIMEOUT, lambda m: m.range > 0.9)  # take-off hovers at about 1 m

@@ -66,19 +66,8 @@ def fly_like_ardrone_autonomy(probe, node_name):
     return normalized, si
 
 
-def test_an_ardrone_autonomy_client_drives_the_emulated_drone(launcher, probe):
-    emulator = launcher.run(
-        'ardrone_driver',
-        'ardrone_emulator',
-        '--at-port',
-        '0',
-        '--navdata-port',
-        '0',
-        '--video-port',
-        '0',
-        '--control-port',
-        '0',
-    )
+def test_an_ardrone_autonomy_client_drives_the_emulated_drone(launcher, probe, emulator_port_args):
+    emulator = launcher.run('ardrone_driver', 'ardrone_emulator', *emulator_port_args((0, 0, 0, 0)))  # any free ports
     ports = emulator.wait_for_output(r'at=(\d+) navdata=(\d+)', timeout=30)
     driver = launcher.run(
         'ardrone_driver',

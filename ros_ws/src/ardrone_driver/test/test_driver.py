@@ -18,22 +18,6 @@ DRONE = ('192.168.1.1', 5554)
 FLYING_STATE = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
 
 
-def demo_packet(sequence, state=FLYING_STATE, **fields):
-    values = dict(
-        ctrl_state=int(nd.ControlState.FLYING) << 16,
-        vbat_flying_percentage=80,
-        theta=0.0,
-        phi=0.0,
-        psi=0.0,
-        altitude=1000,
-        vx=0.0,
-        vy=0.0,
-        vz=0.0,
-    )
-    values.update(fields)
-    return nd.encode(state, sequence, [(0, values)])
-
-
 def offline_driver(**settings):
     link = ArdroneLink(LinkConfig(), transport=lambda port, data: None)
     link.open()
@@ -43,7 +27,7 @@ def offline_driver(**settings):
 # --- safety item 1: non-finite / impossible telemetry ------------------------------------------
 
 
-def test_infinite_theta_is_dropped_counted_and_never_reaches_the_quaternion():
+def test_infinite_theta_is_dropped_counted_and_never_reaches_the_quaternion(demo_packet):
     packet = demo_packet(1, theta=math.inf)
     raw = telemetry(nd.decode(packet))
     assert raw.pitch == -math.inf  # the checksum passes: this is what used to reach quaternion_from_euler
@@ -57,7 +41,7 @@ def test_infinite_theta_is_dropped_counted_and_never_reaches_the_quaternion():
     assert good.orientation is not None and all(math.isfinite(q) for q in good.orientation)
 
 
-def test_one_nan_velocity_does_not_poison_the_odometry():
+def test_one_nan_velocity_does_not_poison_the_odometry(demo_packet):
     driver = offline_driver()
     xs = []
     for i in range(1, 41):
@@ -87,7 +71,7 @@ def test_one_nan_velocity_does_not_poison_the_odometry():
         (dict(vbat_flying_percentage=2**32 - 1), 'battery'),
     ],
 )
-def test_each_implausible_value_removes_its_group(fields, group):
+def test_each_implausible_value_removes_its_group(demo_packet, fields, group):
     tel, rejected = validate_telemetry(telemetry(nd.decode(demo_packet(1, **fields))), TelemetryLimits())
     assert rejected == [group]
     kept = [
@@ -108,7 +92,7 @@ def test_full_mode_imu_limits():
 # --- cmd_vel watchdog ---------------------------------------------------------------------------
 
 
-def test_stale_cmd_vel_becomes_hover_and_nan_cmd_vel_hovers():
+def test_stale_cmd_vel_becomes_hover_and_nan_cmd_vel_hovers(demo_packet):
     driver = offline_driver(cmd_vel_timeout=0.4)
     driver.receive(demo_packet(1), DRONE, 0.0)
     v = SimpleNamespace(x=0.5, y=0.0, z=0.0)

@@ -244,10 +244,9 @@ def values_of(msg):
     return {kv.key: kv.value for s in msg.status if s.name.endswith('ardrone_driver: link') for kv in s.values}
 
 
-def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, probe):
+def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, probe, demo_packet):
     """Issue 16 §1: a θ = +Inf demo packet ended the node (math domain error in the poll timer); one
     vx = NaN made every later odometry x, y NaN. A scripted drone sends both between good packets."""
-    from ardrone_driver import navdata as nd
 
     ports = free_ports(2)
     nav = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -260,22 +259,9 @@ def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, p
     try:
         nav.settimeout(10.0)
         _, client = nav.recvfrom(64)  # the driver's wake-up
-        state = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
 
-        def packet(seq, **fields):
-            values = dict(
-                ctrl_state=int(nd.ControlState.FLYING) << 16,
-                vbat_flying_percentage=80,
-                theta=0.0,
-                phi=0.0,
-                psi=0.0,
-                altitude=1000,
-                vx=1000.0,
-                vy=0.0,
-                vz=0.0,
-            )
-            values.update(fields)
-            return nd.encode(state, seq, [(0, values)])
+        def packet(seq, **fields):  # a drone flying forward at 1 m/s
+            return demo_packet(seq, **{'vx': 1000.0, **fields})
 
         seq = 0
         deadline = time.monotonic() + 20

@@ -29,31 +29,22 @@ def test_presets_and_argument_validation():
         parse_args(['--navdata-loss', '1.5'])
 
 
-def spawn(*args):
+ANY_PORTS = (0, 0, 0, 0)
+
+
+def spawn(port_args, *args):
+    """The emulator program with ``port_args`` (conftest's ``emulator_port_args``) and ``args``."""
     return subprocess.Popen(
-        [
-            sys.executable,
-            '-m',
-            'ardrone_driver.emulator',
-            '--at-port',
-            '0',
-            '--navdata-port',
-            '0',
-            '--video-port',
-            '0',
-            '--control-port',
-            '0',
-            *args,
-        ],
+        [sys.executable, '-m', 'ardrone_driver.emulator', *port_args, *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
     )
 
 
-def test_ready_line_streams_navdata_and_exits_zero_on_sigterm():
+def test_ready_line_streams_navdata_and_exits_zero_on_sigterm(emulator_port_args):
     sig = signal.SIGTERM  # SIGINT: the launch-harness teardown of the node tests
-    proc = spawn('--preset', 'dissertation')
+    proc = spawn(emulator_port_args(ANY_PORTS), '--preset', 'dissertation')
     try:
         line = proc.stdout.readline()
         match = re.search(

@@ -175,27 +175,14 @@ def test_structural_errors():
     assert nd.decode(nd.encode(0, 1, magic=nd.NAVDATA_MAGIC_ALT)).magic == nd.NAVDATA_MAGIC_ALT
 
 
-def _random_fields(tag, rng):
-    layout = LAYOUTS[tag]
-    out = {}
-    for name, code, count in layout.fields:
-
-        def one(code=code):
-            if code == 'f':
-                return struct.unpack('<f', struct.pack('<f', rng.uniform(-1e6, 1e6)))[0]
-            bits = struct.calcsize(code) * 8
-            if code.isupper():
-                return rng.randrange(0, 2**bits)
-            return rng.randrange(-(2 ** (bits - 1)), 2 ** (bits - 1))
-
-        out[name] = tuple(one() for _ in range(count)) if count > 1 else one()
-    return out
+#: Floats of the random option fields: within ±1e6 (and rounded to float32).
+FLOAT_BOUND = 1e6
 
 
 @pytest.mark.parametrize('tag', sorted(t for t in LAYOUTS if t != CHECKSUM_TAG))
-def test_every_option_block_round_trips(tag):
+def test_every_option_block_round_trips(random_option_fields, tag):
     rng = random.Random(tag)
-    fields = _random_fields(tag, rng)
+    fields = random_option_fields(tag, rng, FLOAT_BOUND)
     packet = nd.encode(0x400, 1234, [(tag, fields)])
     assert len(packet) == 16 + LAYOUTS[tag].size + 8
     nav = nd.decode(packet)
@@ -205,9 +192,9 @@ def test_every_option_block_round_trips(tag):
     assert nd.reencode(nav) == packet
 
 
-def test_all_options_in_one_full_mode_packet():
+def test_all_options_in_one_full_mode_packet(random_option_fields):
     rng = random.Random(7)
-    specs = [(tag, _random_fields(tag, rng)) for tag in range(28)]
+    specs = [(tag, random_option_fields(tag, rng, FLOAT_BOUND)) for tag in range(28)]
     packet = nd.encode(0x0F800000, 9, specs)
     nav = nd.decode(packet)
     assert [o.tag for o in nav.options.values()] == list(range(28))

@@ -2,7 +2,6 @@
 decoded navdata on the same datagrams (including every option block of a full-mode packet)."""
 
 import random
-import struct
 from pathlib import Path
 
 import pytest
@@ -14,7 +13,6 @@ from pyardrone.navdata import IncorrectChecksum, InvalidSize  # noqa: E402
 from ardrone_driver import at_commands as at  # noqa: E402
 from ardrone_driver import navdata as nd  # noqa: E402
 from ardrone_driver.crosscheck import ours_options, pyardrone_at, pyardrone_options  # noqa: E402
-from ardrone_driver.navdata_options import LAYOUTS  # noqa: E402
 from robot_common.ardrone_interface import FlightState as FS
 
 VECTORS = Path(__file__).parent / 'vectors'
@@ -51,19 +49,8 @@ def test_same_pcmd_bytes_for_random_values():
         assert at.pcmd(*values).encode(seq) == pyardrone_at('PCMD', (1, *values), seq)
 
 
-def _random_option(tag, rng):
-    layout = LAYOUTS[tag]
-    fields = {}
-    for name, code, count in layout.fields:
-
-        def one(code=code):
-            if code == 'f':
-                return struct.unpack('<f', struct.pack('<f', rng.uniform(-1e5, 1e5)))[0]
-            bits = struct.calcsize(code) * 8
-            return rng.randrange(0, 2**bits) if code.isupper() else rng.randrange(-(2 ** (bits - 1)), 2 ** (bits - 1))
-
-        fields[name] = tuple(one() for _ in range(count)) if count > 1 else one()
-    return fields
+#: Floats of the random option fields: within ±1e5 (and rounded to float32).
+FLOAT_BOUND = 1e5
 
 
 def test_same_decoding_of_spec_vectors():
@@ -72,12 +59,12 @@ def test_same_decoding_of_spec_vectors():
         assert ours_options(data) == pyardrone_options(data)
 
 
-def test_same_decoding_of_random_full_mode_packets():
+def test_same_decoding_of_random_full_mode_packets(random_option_fields):
     rng = random.Random(11)
     for seq in range(1, 40):
         tags = list(range(28))
         rng.shuffle(tags)
-        specs = [(t, _random_option(t, rng)) for t in tags[: rng.randint(1, 28)]]
+        specs = [(t, random_option_fields(t, rng, FLOAT_BOUND)) for t in tags[: rng.randint(1, 28)]]
         packet = nd.encode(rng.randrange(2**32), seq, specs, vision_flag=rng.randint(0, 1))
         theirs = pyardrone_options(packet)
         ours = ours_options(packet)

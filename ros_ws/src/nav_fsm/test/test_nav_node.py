@@ -5,14 +5,14 @@ import signal
 import time
 
 import pytest
-import yaml
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseStamped, Twist
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from adaptive_nav_interfaces.msg import NavMode
 
+from nav_fsm.nodes.nav_fsm_node import SPEC
 from robot_common.robot_config import default_config_path
+from robot_common.x80sv_interface import shared_topics
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -20,6 +20,11 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 WORLD = {'bounds': [-1.0, -1.5, 3.5, 1.5], 'obstacles': [[[0.85, -0.10], [1.20, -0.10], [1.20, 0.35], [0.85, 0.35]]]}
 GOAL = (2.0, 0.0, 0.0)
 LATCHED = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: The simulated robot's and the navigator's topics, with their types.
+GRAPH = shared_topics() + SPEC.topics
+#: What the graph tests watch; the mode is latched (every mode since the start).
+OBSERVED = ('nav_fsm/mode', 'odom', '/diagnostics', 'cmd_vel')
+MODE_QOS = {'nav_fsm/mode': LATCHED}
 
 
 def nav_status(array, name='/nav_fsm: navigation'):
@@ -44,29 +49,6 @@ def goal_message(x, y, yaw):
     return msg
 
 
-def start_graph(launcher, tmp_path, actuator_delay=0.0):
-    world = tmp_path / 'office.yaml'
-    world.write_text(yaml.safe_dump(WORLD))
-    robot = ['--params-file', str(default_config_path())]
-    sim = launcher.run(
-        'quad_sim',
-        'unicycle_sim_node',
-        ros_args=robot,
-        params={
-            'world': str(world),
-            'real_time_factor': 2.5,
-            'sensor_rate': 20.0,
-            'sensor_noise': False,
-            'actuator_delay': actuator_delay,
-            'use_sim_time': True,
-        },
-    )
-    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True})
-    sim.wait_for_output('ready', timeout=20)
-    nav.wait_for_output('ready', timeout=20)
-    return sim, nav
-
-
 def set_parameters(probe, node_name, **values):
     """Call the node's set_parameters service; returns the list of SetParametersResult."""
     return probe.set_parameters(node_name, values)
@@ -83,12 +65,9 @@ def drive_to_goal(probe, modes, odom, timeout):
 
 
 @pytest.mark.parametrize('actuator_delay', [0.0, 0.2])
-def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, actuator_delay):
-    sim, nav = start_graph(launcher, tmp_path, actuator_delay)
-    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
-    odom = probe.subscribe(Odometry, 'odom')
-    status = probe.subscribe(DiagnosticArray, '/diagnostics')
-    cmd = probe.subscribe(Twist, 'cmd_vel')
+def test_navigates_the_simulated_robot_to_the_goal(nav_graph, probe, actuator_delay):
+    sim, nav = nav_graph(WORLD, actuator_delay=actuator_delay)
+    modes, odom, status, cmd = probe.collectors(GRAPH, *OBSERVED, qos=MODE_QOS)
     drive_to_goal(probe, modes, odom, timeout=40)
 
     seen = [m.label for m in modes.snapshot()]
@@ -113,12 +92,9 @@ def test_navigates_the_simulated_robot_to_the_goal(launcher, probe, tmp_path, ac
     assert 'collision at' not in sim.output
 
 
-def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(launcher, probe, tmp_path):
-    sim, nav = start_graph(launcher, tmp_path)
-    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
-    odom = probe.subscribe(Odometry, 'odom')
-    cmd = probe.subscribe(Twist, 'cmd_vel')
-    status = probe.subscribe(DiagnosticArray, '/diagnostics')
+def test_new_goal_pre_empts_data_timeout_stops_and_shutdown_sends_zero(nav_graph, probe):
+    sim, nav = nav_graph(WORLD)
+    modes, odom, status, cmd = probe.collectors(GRAPH, *OBSERVED, qos=MODE_QOS)
     # gains are parameters with descriptors: out of range is refused, a valid change is applied
     (refused,) = set_parameters(probe, 'nav_fsm', cruise_speed=-1.0)
     assert not refused.successful
@@ -165,15 +141,8 @@ def test_range_data_timeout_and_goal_frame_check(launcher, probe):
         params={'sensor_timeout': 0.5},
     )
     nav.wait_for_output('ready', timeout=20)
-    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
-    status = probe.subscribe(DiagnosticArray, '/diagnostics')
-    cmd = probe.subscribe(Twist, 'cmd_vel')
-    odom_pub = probe.publisher(Odometry, 'odom')
-    range_pub = probe.publisher(Range, 'ir_1')
-    goal_pub = probe.publisher(PoseStamped, 'goal_pose')
-    probe.wait_for_subscribers(goal_pub)
-    probe.wait_for_subscribers(odom_pub)
-    probe.wait_for_subscribers(range_pub)
+    modes, status, cmd = probe.collectors(GRAPH, 'nav_fsm/mode', '/diagnostics', 'cmd_vel', qos=MODE_QOS)
+    goal_pub, odom_pub, range_pub = probe.publishers(GRAPH, 'goal_pose', 'odom', 'ir_1', matched=1)
 
     def feed(seconds, with_ranges):
         end = time.monotonic() + seconds
@@ -205,38 +174,15 @@ def test_range_data_timeout_and_goal_frame_check(launcher, probe):
     nav.wait_for_output('data back: resuming', timeout=5)
 
 
-def test_a_goal_inside_an_obstacle_ends_in_unreachable_with_the_reason(launcher, probe, tmp_path):
+def test_a_goal_inside_an_obstacle_ends_in_unreachable_with_the_reason(nav_graph, probe):
     """Issue 16 item 11: before, the node circled the box for ever. The node has no map, so the
     navigator's loop diagnosis (a loop each way round the box without progress) must find it."""
-    world = tmp_path / 'box.yaml'
-    world.write_text(
-        yaml.safe_dump(
-            {
-                'bounds': [-1.0, -1.5, 3.5, 1.5],
-                'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]],
-            }
-        )
-    )
-    robot = ['--params-file', str(default_config_path())]
-    sim = launcher.run(
-        'quad_sim',
-        'unicycle_sim_node',
-        ros_args=robot,
-        params={
-            'world': str(world),
-            'real_time_factor': 2.5,
-            'sensor_rate': 20.0,
-            'sensor_noise': False,
-            'use_sim_time': True,
-        },
-    )
-    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True})
-    sim.wait_for_output('ready', timeout=20)
-    nav.wait_for_output('ready', timeout=20)
-    modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
-    status = probe.subscribe(DiagnosticArray, '/diagnostics')
-    cmd = probe.subscribe(Twist, 'cmd_vel')
-    odom = probe.subscribe(Odometry, 'odom')
+    box = {
+        'bounds': [-1.0, -1.5, 3.5, 1.5],
+        'obstacles': [[[1.0, -0.175], [1.35, -0.175], [1.35, 0.175], [1.0, 0.175]]],
+    }
+    sim, nav = nav_graph(box)
+    modes, odom, status, cmd = probe.collectors(GRAPH, *OBSERVED, qos=MODE_QOS)
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
     probe.wait_for_subscribers(goal_pub)
     odom.wait(1, timeout=20)

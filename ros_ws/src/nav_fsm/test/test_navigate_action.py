@@ -38,28 +38,6 @@ def pose_stamped(x: float, y: float, yaw: float = 0.0, frame: str = 'odom') -> P
     return msg
 
 
-def start_graph(launcher, tmp_path, real_time_factor=2.5, nav_params=None):
-    world = tmp_path / 'world.yaml'
-    world.write_text(yaml.safe_dump(WORLD))
-    robot = ['--params-file', str(default_config_path())]
-    sim = launcher.run(
-        'quad_sim',
-        'unicycle_sim_node',
-        ros_args=robot,
-        params={
-            'world': str(world),
-            'real_time_factor': real_time_factor,
-            'sensor_rate': 20.0,
-            'sensor_noise': False,
-            'use_sim_time': True,
-        },
-    )
-    nav = launcher.run('nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True, **(nav_params or {})})
-    sim.wait_for_output('ready', timeout=30)
-    nav.wait_for_output('ready', timeout=30)
-    return sim, nav
-
-
 class GoalClient:
     """An rclpy ActionClient on the probe's node, with its feedback collected."""
 
@@ -113,8 +91,8 @@ def test_shipped_yaml_matches_the_parameter_declarations():
         assert SPEC[name].default == value, name
 
 
-def test_action_drives_to_the_goal_with_feedback_and_publishes_goal_and_path(launcher, probe, tmp_path):
-    start_graph(launcher, tmp_path, nav_params={'path_max_poses': 10})
+def test_action_drives_to_the_goal_with_feedback_and_publishes_goal_and_path(nav_graph, probe):
+    nav_graph(WORLD, nav_params={'path_max_poses': 10})
     odom = probe.subscribe(Odometry, 'odom')
     modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
     goals = probe.subscribe(PoseStamped, 'nav_fsm/goal', qos=LATCHED)
@@ -174,10 +152,10 @@ def test_action_drives_to_the_goal_with_feedback_and_publishes_goal_and_path(lau
         assert step >= 0.05 - 1e-9 or abs(math.remainder(yaw(b) - yaw(a), math.tau)) >= 0.2 - 1e-9
 
 
-def test_a_goal_is_pre_empted_then_cancelled_and_the_robot_stops_within_the_cmd_vel_timeout(launcher, probe, tmp_path):
+def test_a_goal_is_pre_empted_then_cancelled_and_the_robot_stops_within_the_cmd_vel_timeout(nav_graph, probe):
     # real time: the stop is timed against the simulator's cmd_vel_timeout (0.5 s simulated); generous
     # data timeouts, so that a stall of the loaded machine does not end the goal (NO_VALID_CONTROL)
-    start_graph(launcher, tmp_path, real_time_factor=1.0, nav_params={'odom_timeout': 2.0, 'sensor_timeout': 2.0})
+    nav_graph(WORLD, real_time_factor=1.0, nav_params={'odom_timeout': 2.0, 'sensor_timeout': 2.0})
     odom = probe.subscribe(Odometry, 'odom')
     modes = probe.subscribe(NavMode, 'nav_fsm/mode', qos=LATCHED)
     odom.wait(1, timeout=30)
@@ -279,8 +257,8 @@ def test_goal_frames_unknown_is_tf_error_known_is_transformed(launcher, probe):
     assert "cannot transform the goal from 'map'" in nav.output
 
 
-def test_ros2_action_list_and_send_goal_with_feedback(launcher, probe, tmp_path, ros_env):
-    start_graph(launcher, tmp_path)
+def test_ros2_action_list_and_send_goal_with_feedback(nav_graph, probe, ros_env):
+    nav_graph(WORLD)
     probe.wait_for_topic(Odometry, 'odom', timeout=30)
     ros2 = str(ROOT / 'ros2')
     listed = None
