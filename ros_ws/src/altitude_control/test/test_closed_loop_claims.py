@@ -14,6 +14,19 @@ WB_ZETA = 1.5 / WB_WN
 WB_PD = dict(kp=30.14, kd=24.51)
 
 
+def white_box_pd_mrac(gamma: float) -> c.PDMRACController:
+    """The white-box PD (HPF ω_f = 100 rad/s on the measured altitude) + MRAC of Figures 7.11–7.13."""
+    return c.PDMRACController(
+        **WB_PD,
+        gamma=gamma,
+        natural_frequency=WB_WN,
+        damping=WB_ZETA,
+        output_limit=WHITE_BOX_LIMIT,
+        filter_frequency=100.0,
+        use_measured_velocity=False,
+    )
+
+
 @pytest.mark.parametrize('gamma', [100, 1250, 4210, 15000])
 def test_mrac_alone_does_not_stabilise_the_double_integrator(gamma):
     """Figure 7.10: u = θ1 r − θ2 y has no damping term, whatever θ does."""
@@ -25,15 +38,7 @@ def test_mrac_alone_does_not_stabilise_the_double_integrator(gamma):
 
 def test_pd_mrac_stabilises_the_double_integrator():
     """Figures 7.11–7.13: the PD (HPF ω_f = 100 rad/s) + MRAC settles, with the MRAC adapting."""
-    ctl = c.PDMRACController(
-        **WB_PD,
-        gamma=10.0,
-        natural_frequency=WB_WN,
-        damping=WB_ZETA,
-        output_limit=WHITE_BOX_LIMIT,
-        filter_frequency=100.0,
-        use_measured_velocity=False,
-    )
+    ctl = white_box_pd_mrac(gamma=10.0)
     res = closed_loop.simulate(ctl, design.plant_model('white_box'), duration=10.0)
     assert res.is_stable(tolerance=0.01)
     m = res.metrics(window=4.94)
@@ -45,15 +50,7 @@ def test_pd_mrac_at_the_gammas_of_table_7_7_diverges_here():
     """Contradiction pinned: Table 7.7 reports a settled PD-MRAC for 1250 ≲ γ ≲ 4210. With the
     MIT rule (3.105) as printed, the additive PD-MRAC is stable here only for γ ≲ 30 (at
     Ts = 0.065 s); at γ = 1250 θ grows to a few hundred and the loop oscillates."""
-    ctl = c.PDMRACController(
-        **WB_PD,
-        gamma=1250.0,
-        natural_frequency=WB_WN,
-        damping=WB_ZETA,
-        output_limit=WHITE_BOX_LIMIT,
-        filter_frequency=100.0,
-        use_measured_velocity=False,
-    )
+    ctl = white_box_pd_mrac(gamma=1250.0)
     res = closed_loop.simulate(ctl, design.plant_model('white_box'), duration=10.0)
     assert not res.is_stable()
     assert np.nanmax(np.abs(res.theta)) > 100

@@ -94,13 +94,13 @@ def test_recorded_demo_graph_decodes_with_rosbags(launcher, tmp_path):
     assert 'float32 variance' in reader.topics['/range'].schema_text
 
 
-def test_record_play_record_is_identical(launcher, tmp_path):
+def test_record_play_record_is_identical(launcher, tmp_path, play_bag):
     first, second = tmp_path / 'first', tmp_path / 'second'
     demo = record_demo(launcher, first, 10)
     assert demo.wait_for_exit(20) == 0  # its publishers must be gone before the replay
     recorder = launcher.run('mcap_bag', 'record', '-o', str(second), '--exclude', NOT_GRAPH, label='record2')
     recorder.wait_for_output('ready', timeout=20)
-    player = launcher.run('mcap_bag', 'play', str(first), '--rate', '4', '--wait-for-subscribers', '10', label='play')
+    player = play_bag(first, '--rate 4 --wait-for-subscribers 10')
     wait_for_bag_count(second, 10 * len(DEMO_TOPICS))
     stop(recorder)
     assert player.wait_for_exit(20) == 0
@@ -172,7 +172,7 @@ def write_string_bag(path, stamps_s, topic='/chatter', profile=None):
     return t0
 
 
-def test_play_remap_rate_offset_clock(launcher, probe, tmp_path):
+def test_play_remap_rate_offset_clock(probe, tmp_path, play_bag):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
 
@@ -180,21 +180,7 @@ def test_play_remap_rate_offset_clock(launcher, probe, tmp_path):
     t0 = write_string_bag(bag, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
     talk = probe.subscribe(String, 'talk')
     clock = probe.subscribe(Clock, '/clock')
-    player = launcher.run(
-        'mcap_bag',
-        'play',
-        str(bag),
-        '--remap',
-        '/chatter:=/talk',
-        '--rate',
-        '2',
-        '--start-offset',
-        '0.3',
-        '--clock',
-        '--wait-for-subscribers',
-        '10',
-        label='play',
-    )
+    player = play_bag(bag, '--remap /chatter:=/talk --rate 2 --start-offset 0.3 --clock --wait-for-subscribers 10')
     assert player.wait_for_exit(30) == 0
     messages = talk.wait(4, timeout=5)
     assert [m.data for m in messages] == [f'hello {k}' for k in (2, 3, 4, 5)]
@@ -205,7 +191,7 @@ def test_play_remap_rate_offset_clock(launcher, probe, tmp_path):
     assert t0 + 0.25e9 <= stamps[0] and stamps[-1] <= t0 + 1.1e9
 
 
-def test_play_loop_repeats_until_stopped(launcher, probe, tmp_path):
+def test_play_loop_repeats_until_stopped(probe, tmp_path, play_bag):
     from std_msgs.msg import String
 
     bag = tmp_path / 'loop'
@@ -215,17 +201,7 @@ def test_play_loop_repeats_until_stopped(launcher, probe, tmp_path):
 
     write_string_bag(bag, [0.0, 0.05, 0.1], profile=make_profile(durability='transient_local'))
     chatter = probe.subscribe(String, 'chatter')
-    player = launcher.run(
-        'mcap_bag',
-        'play',
-        str(bag / 'loop_0.mcap'),
-        '--loop',
-        '--rate',
-        '2',
-        '--wait-for-subscribers',
-        '10',
-        label='play',
-    )
+    player = play_bag(bag / 'loop_0.mcap', '--loop --rate 2 --wait-for-subscribers 10')
     messages = chatter.wait(9, timeout=20)
     assert [m.data for m in messages[:9]] == ['hello 0', 'hello 1', 'hello 2'] * 3
     offered = probe.node.get_publishers_info_by_topic('/chatter')[0].qos_profile
@@ -234,7 +210,7 @@ def test_play_loop_repeats_until_stopped(launcher, probe, tmp_path):
     assert player.returncode is None  # still looping; teardown's SIGINT must give exit 0
 
 
-def test_recorder_adapts_qos_filters_topics_and_finalises_on_sigterm(launcher, probe, tmp_path):
+def test_recorder_adapts_qos_filters_topics_and_finalises_on_sigterm(probe, tmp_path, record_bag):
     """A transient_local message published before the recorder starts is still recorded, a
     best-effort publisher is matched, --regex/--exclude select topics, --ros-args are honoured,
     and SIGTERM leaves a complete bag that rosbags reads."""
@@ -250,18 +226,9 @@ def test_recorder_adapts_qos_filters_topics_and_finalises_on_sigterm(launcher, p
     lossy = probe.publisher(Float64, 'lossy', QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
     skipped = probe.publisher(String, 'skipped_topic', 10)
     bag = tmp_path / 'qos'
-    recorder = launcher.run(
-        'mcap_bag',
-        'record',
-        '-o',
-        str(bag),
-        '--regex',
-        '^/(latched|lossy|skipped)',
-        '--exclude',
-        'skipped',
-        '--max-bag-duration',
-        '0.1',
-        label='record',
+    recorder = record_bag(
+        bag,
+        "--regex '^/(latched|lossy|skipped)' --exclude skipped --max-bag-duration 0.1",
         ros_args=['-r', '__node:=custom_recorder'],
     )
     recorder.wait_for_output(r'\[custom_recorder\].*ready', timeout=20)

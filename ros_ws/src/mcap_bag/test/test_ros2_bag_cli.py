@@ -212,9 +212,10 @@ def test_bad_values_of_the_ros2_bag_options_are_one_line(ros_env, tmp_path, caps
 TOPICS = ('/rec/a', '/rec/b', '/rec/c', '/rec/_hidden')
 
 
-def record_with(launcher, probe, bag, *options, expect, count=3, process=None):
-    """Publish ``count`` strings on each of TOPICS while recording with ``options``; returns
-    {topic: [data]} read back with rosbags. ``expect`` are the topics that must be recorded."""
+def record_with(record_bag, probe, bag, options, expect, count=3):
+    """Publish ``count`` strings on each of TOPICS while recording with ``options`` (a command
+    line's options, conftest's ``record_bag``); returns {topic: [data]} read back with rosbags.
+    ``expect`` are the topics that must be recorded."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
 
@@ -225,7 +226,7 @@ def record_with(launcher, probe, bag, *options, expect, count=3, process=None):
     for topic, publisher in publishers.items():
         for k in range(count):
             publisher.publish(String(data=f'{topic} {k}'))
-    recorder = process or launcher.run('mcap_bag', 'record', '-o', str(bag), *options, label='record')
+    recorder = record_bag(bag, options)
     recorder.wait_for_output('ready', timeout=20)
     for topic in TOPICS:  # every topic is decided on before the recording stops
         recorder.wait_for_output(f'(subscribed to|not recording) {topic} ', timeout=20)
@@ -246,44 +247,28 @@ def only_rec(recorded):
     return {t: v for t, v in recorded.items() if t.startswith('/rec/')}
 
 
-def test_record_positional_topics_with_storage_mcap(launcher, probe, tmp_path):
+def test_record_positional_topics_with_storage_mcap(record_bag, probe, tmp_path):
     bag = tmp_path / 'positional'
-    recorded = record_with(launcher, probe, bag, '-s', 'mcap', '/rec/a', 'rec/c', expect=('/rec/a', '/rec/c'))
+    recorded = record_with(record_bag, probe, bag, '-s mcap /rec/a rec/c', expect=('/rec/a', '/rec/c'))
     assert recorded == {'/rec/a': ['/rec/a 0', '/rec/a 1', '/rec/a 2'], '/rec/c': ['/rec/c 0', '/rec/c 1', '/rec/c 2']}
     assert sorted(p.name for p in bag.iterdir()) == ['metadata.yaml', 'positional_0.mcap']
 
 
-def test_record_all_topics_with_exclude_regex(launcher, probe, tmp_path):
-    bag = tmp_path / 'all'
-    recorded = record_with(
-        launcher,
-        probe,
-        bag,
-        '--all-topics',
-        '--exclude-regex',
-        '^/rec/b$|^/(rosout|parameter_events)$',
-        expect=('/rec/a', '/rec/c'),
-    )
-    assert set(recorded) == {'/rec/a', '/rec/c'}  # hidden and excluded topics are not
-
-
-def test_record_all_with_exclude_topics_and_storage_mcap(launcher, probe, tmp_path):
-    bag = tmp_path / 'exclude'
-    recorded = record_with(
-        launcher,
-        probe,
-        bag,
-        '-a',
-        '--storage',
-        'mcap',
-        '--exclude-topics',
-        '/rec/a',
-        'rosout',
-        '/parameter_events',
-        '--include-hidden-topics',
-        expect=('/rec/b', '/rec/c', '/rec/_hidden'),
-    )
-    assert set(recorded) == {'/rec/b', '/rec/c', '/rec/_hidden'}
+@pytest.mark.parametrize(
+    'options, expect',
+    [
+        # hidden and excluded topics are not recorded
+        ("--all-topics --exclude-regex '^/rec/b$|^/(rosout|parameter_events)$'", {'/rec/a', '/rec/c'}),
+        (
+            '-a --storage mcap --exclude-topics /rec/a rosout /parameter_events --include-hidden-topics',
+            {'/rec/b', '/rec/c', '/rec/_hidden'},
+        ),
+    ],
+    ids=['all_topics_with_exclude_regex', 'all_with_exclude_topics_and_storage_mcap'],
+)
+def test_record_all_topics_but_the_excluded(record_bag, probe, tmp_path, options, expect):
+    recorded = record_with(record_bag, probe, tmp_path / 'all', options, expect=tuple(sorted(expect)))
+    assert set(recorded) == expect
 
 
 class PtyProcess:
@@ -403,45 +388,32 @@ def test_play_banner_counts_what_it_plays(ros_env, tmp_path):
     assert quiet.returncode == 0 and 'published' not in quiet.stdout + quiet.stderr
 
 
-def test_play_exclude_regex(launcher, probe, tmp_path):
+def test_play_exclude_regex(probe, tmp_path, play_bag):
     from std_msgs.msg import String
 
     bag = tmp_path / 'two'
     two_topic_bag(bag)
     chatter = probe.subscribe(String, 'chatter')
-    player = launcher.run(
-        'mcap_bag', 'play', str(bag), '-x', 'oth', '--rate', '4', '--wait-for-subscribers', '10', label='play'
-    )
+    player = play_bag(bag, '-x oth --rate 4 --wait-for-subscribers 10')
     assert player.wait_for_exit(30) == 0
     assert [m.data for m in chatter.wait(6, timeout=5)] == [f'hello {k}' for k in range(6)]
     assert 'published 6 messages' in player.output
     assert ': 6 messages on 1 topics' in player.output
 
 
-def test_play_playback_duration(launcher, probe, tmp_path):
+def test_play_playback_duration(probe, tmp_path, play_bag):
     from std_msgs.msg import String
 
     bag = tmp_path / 'strings'
     write_string_bag(bag, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
     chatter = probe.subscribe(String, 'chatter')
-    player = launcher.run(
-        'mcap_bag',
-        'play',
-        str(bag),
-        '--playback-duration',
-        '0.45',
-        '--start-offset',
-        '0.1',
-        '--wait-for-subscribers',
-        '10',
-        label='play',
-    )
+    player = play_bag(bag, '--playback-duration 0.45 --start-offset 0.1 --wait-for-subscribers 10')
     assert player.wait_for_exit(30) == 0
     assert [m.data for m in chatter.wait(2, timeout=5)] == ['hello 1', 'hello 2']
     assert 'published 2 messages' in player.output
 
 
-def test_play_clock_rate(launcher, probe, tmp_path):
+def test_play_clock_rate(probe, tmp_path, play_bag):
     """``--clock 100`` publishes /clock at 100 Hz over the bag's second: more stamps than 40 Hz
     (the rate of a bare ``--clock``) could give; the bag's own /clock is not replayed."""
     from rclpy.serialization import serialize_message
@@ -459,19 +431,7 @@ def test_play_clock_rate(launcher, probe, tmp_path):
     writer.close()
     clock = probe.subscribe(Clock, '/clock')
     played = probe.subscribe(String, 'chatter')
-    player = launcher.run(
-        'mcap_bag',
-        'play',
-        str(bag),
-        '--clock',
-        '100',
-        '--topics',
-        '/chatter',
-        '/clock',
-        '--wait-for-subscribers',
-        '10',
-        label='play',
-    )
+    player = play_bag(bag, '--clock 100 --topics /chatter /clock --wait-for-subscribers 10')
     assert player.wait_for_exit(30) == 0
     stamps = [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clock.snapshot()]
     assert stamps and min(stamps) >= t0 and stamps == sorted(stamps)
@@ -481,7 +441,7 @@ def test_play_clock_rate(launcher, probe, tmp_path):
     assert 'published 6 messages' in player.output
 
 
-def test_play_clock_without_a_value_is_40_hz(launcher, probe, tmp_path):
+def test_play_clock_without_a_value_is_40_hz(probe, tmp_path, play_bag):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
 
@@ -489,7 +449,7 @@ def test_play_clock_without_a_value_is_40_hz(launcher, probe, tmp_path):
     t0 = write_string_bag(bag, [0.0, 0.5, 1.0])
     clock = probe.subscribe(Clock, '/clock')
     probe.subscribe(String, 'chatter')
-    player = launcher.run('mcap_bag', 'play', str(bag), '--clock', '--wait-for-subscribers', '10', label='play')
+    player = play_bag(bag, '--clock --wait-for-subscribers 10')
     assert player.wait_for_exit(30) == 0
     stamps = [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clock.snapshot()]
     in_bag = [s for s in stamps if t0 <= s <= t0 + 1_000_000_000]
@@ -524,14 +484,14 @@ def test_play_start_paused_space_and_right_arrow(launcher, probe, tmp_path):
     assert 'published 4 messages' in player.output
 
 
-def test_keyboard_is_not_read_without_a_terminal(launcher, probe, tmp_path):
+def test_keyboard_is_not_read_without_a_terminal(probe, tmp_path, play_bag):
     """Under the harness stdin is /dev/null: -p stays paused, nothing blocks, SIGINT exits 0."""
     from std_msgs.msg import String
 
     bag = tmp_path / 'strings'
     write_string_bag(bag, [0.0])
     chatter = probe.subscribe(String, 'chatter')
-    player = launcher.run('mcap_bag', 'play', str(bag), '--start-paused', label='play')
+    player = play_bag(bag, '--start-paused')
     player.wait_for_output('paused; ready', 20)
     probe.wait_until(lambda: probe.node.count_publishers('/chatter') == 1, 20, 'the player')
     time.sleep(0.5)
@@ -540,7 +500,7 @@ def test_keyboard_is_not_read_without_a_terminal(launcher, probe, tmp_path):
     assert player.wait_for_exit(10) == 0
 
 
-def test_record_topic_types_use_sim_time_and_qos_overrides(launcher, probe, tmp_path):
+def test_record_topic_types_use_sim_time_and_qos_overrides(probe, tmp_path, record_bag):
     """--topic-types picks topics by type, --use-sim-time stamps with /clock, and
     --qos-profile-overrides-path sets the recorder's subscription QoS."""
     from rclpy.qos import ReliabilityPolicy
@@ -553,17 +513,8 @@ def test_record_topic_types_use_sim_time_and_qos_overrides(launcher, probe, tmp_
     clock = probe.publisher(Clock, '/clock', 10)
     strings = probe.publisher(String, '/rec/a', 10)
     numbers = probe.publisher(Float64, '/rec/n', 10)
-    recorder = launcher.run(
-        'mcap_bag',
-        'record',
-        '-o',
-        str(bag),
-        '--topic-types',
-        'std_msgs/msg/String',
-        '--use-sim-time',
-        '--qos-profile-overrides-path',
-        str(overrides),
-        label='record',
+    recorder = record_bag(
+        bag, '--topic-types std_msgs/msg/String --use-sim-time --qos-profile-overrides-path', str(overrides)
     )
     recorder.wait_for_output(r'subscribed to /rec/a \[std_msgs/msg/String\] \(best_effort', 20)
     recorder.wait_for_output('not recording /rec/n ', 20)

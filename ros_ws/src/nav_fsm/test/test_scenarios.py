@@ -118,20 +118,24 @@ def test_random_world_generator_guarantees_a_free_path():
     assert not free_path_exists(blocked, (0.5, 1.0), (3.5, 1.0), 0.3)
 
 
-def test_scenario_file_errors(tmp_path):
+@pytest.mark.parametrize(
+    'text, error',
+    [
+        ('start: [0, 0, 0]\ngoal: [1, 0, 0]\ncolour: red\n', 'unknown'),
+        ('start: [0, 0]\ngoal: [1, 0, 0]\n', 'start'),
+        ('start: [0, 0, 0]\ngoal: [1, 0, 0]\ngains: {kp: 1}\n', 'unknown navigator parameter'),
+        ('start: [0, 0, 0]\ngoal: [1, 0, 0]\ntime_limit: -3\n', 'time_limit'),
+    ],
+    ids=['unknown_key', 'short_start', 'unknown_gain', 'negative_time_limit'],
+)
+def test_scenario_file_errors(tmp_path, text, error):
     bad = tmp_path / 'bad.yaml'
-    bad.write_text('start: [0, 0, 0]\ngoal: [1, 0, 0]\ncolour: red\n')
-    with pytest.raises(ValueError, match='unknown'):
+    bad.write_text(text)
+    with pytest.raises(ValueError, match=error):
         Scenario.load(bad)
-    bad.write_text('start: [0, 0]\ngoal: [1, 0, 0]\n')
-    with pytest.raises(ValueError, match='start'):
-        Scenario.load(bad)
-    bad.write_text('start: [0, 0, 0]\ngoal: [1, 0, 0]\ngains: {kp: 1}\n')
-    with pytest.raises(ValueError, match='unknown navigator parameter'):
-        Scenario.load(bad)
-    bad.write_text('start: [0, 0, 0]\ngoal: [1, 0, 0]\ntime_limit: -3\n')
-    with pytest.raises(ValueError, match='time_limit'):
-        Scenario.load(bad)
+
+
+def test_missing_scenario_file(tmp_path):
     with pytest.raises(FileNotFoundError):
         Scenario.load(tmp_path / 'missing.yaml')
 

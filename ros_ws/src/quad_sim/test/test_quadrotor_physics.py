@@ -5,6 +5,7 @@ import math
 import control
 import numpy as np
 import pytest
+from elementary_rotations import rx, ry, rz
 
 from quad_sim.altitude_plants import double_integrator, double_integrator_gain
 from quad_sim.quadrotor import (
@@ -112,15 +113,6 @@ def test_rotation_and_euler_rate_matrices():
     assert np.allclose(R @ R.T, np.eye(3)) and np.linalg.det(R) == pytest.approx(1.0)
 
     # ZYX: R = Rz(yaw) Ry(pitch) Rx(roll)
-    def rx(a):
-        return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
-
-    def ry(a):
-        return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
-
-    def rz(a):
-        return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
-
     assert np.allclose(R, rz(0.3) @ ry(-0.2) @ rx(0.1))
     assert np.allclose(euler_rate_matrix(0.0, 0.0), np.eye(3))
     # the model's kinematics use exactly (3.57)/(3.58)

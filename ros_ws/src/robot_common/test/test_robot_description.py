@@ -5,6 +5,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from elementary_rotations import rx, ry, rz
 
 from robot_common.robot_config import load_robot_config
 from robot_common.robot_description import (
@@ -77,16 +78,6 @@ def test_ardrone_frames_are_ardrone_autonomys_camera_transforms():
 
 def test_quaternion_from_rpy_is_the_urdf_fixed_axis_convention():
     roll, pitch, yaw = 0.3, -0.7, 1.9
-
-    def rx(a):
-        return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
-
-    def ry(a):
-        return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
-
-    def rz(a):
-        return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
-
     assert rotation_matrix(quaternion_from_rpy(roll, pitch, yaw)) == pytest.approx(rz(yaw) @ ry(pitch) @ rx(roll))
 
 
