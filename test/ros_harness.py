@@ -571,6 +571,24 @@ def _topic_types(table: Iterable, topics: Iterable[str]) -> dict:
     return types
 
 
+def stamp_key(stamp) -> tuple[int, int]:
+    """A ``builtin_interfaces/Time`` as a hashable (sec, nanosec)."""
+    return (stamp.sec, stamp.nanosec)
+
+
+def transforms_by_stamp(tf: 'Collector', parent: str, child: str, last_stamp, timeout: float = 10.0) -> dict:
+    """{(sec, nanosec): TransformStamped} of every ``parent`` → ``child`` transform received on the
+    /tf collector ``tf``, once one stamped ``last_stamp`` arrived (the odometry an odom → base_link
+    broadcaster stamps its transforms with). Raises AssertionError at the deadline (wall ``timeout``)."""
+    wanted = stamp_key(last_stamp)
+
+    def edges(msg) -> list:
+        return [t for t in msg.transforms if (t.header.frame_id, t.child_frame_id) == (parent, child)]
+
+    tf.wait(1, timeout, lambda m: any(stamp_key(t.header.stamp) == wanted for t in edges(m)))
+    return {stamp_key(t.header.stamp): t for msg in tf.snapshot() for t in edges(msg)}
+
+
 class SimDeadline:
     """A deadline on ``/clock``: :meth:`expired` once the simulated time passed ``at``; a wall-time
     guard (60 s + 20 × the simulated span) fails only when the clock stops advancing."""

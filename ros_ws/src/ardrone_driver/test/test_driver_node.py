@@ -16,6 +16,7 @@ from std_srvs.srv import Trigger
 
 from adaptive_nav_interfaces.msg import FlightState
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from ros_harness import stamp_key, transforms_by_stamp
 
 # state is latched: a subscriber that joins late still receives the current state
 LATCHED = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -114,11 +115,10 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
     dynamic = frames.wait_dynamic('ardrone_a/odom', 'ardrone_a/base_link', count=3)
     o = odom.wait(3, timeout=10)
     # stamped with the odometry's stamp: every odom stamp has its transform, same pose
-    frames.tf.wait(1, 10, lambda m: any(t.header.stamp == o[-1].header.stamp for t in m.transforms))
-    stamps = {(t.header.stamp.sec, t.header.stamp.nanosec): t for t in frames.tf.snapshot() for t in t.transforms}
+    stamps = transforms_by_stamp(frames.tf, 'ardrone_a/odom', 'ardrone_a/base_link', o[-1].header.stamp)
     for msg in o:
         assert (msg.header.frame_id, msg.child_frame_id) == ('ardrone_a/odom', 'ardrone_a/base_link')
-        t = stamps[(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+        t = stamps[stamp_key(msg.header.stamp)]
         assert t.transform.translation.z == msg.pose.pose.position.z
         assert t.transform.rotation.w == msg.pose.pose.orientation.w
     assert all(is_unit(t) for t in dynamic)

@@ -26,11 +26,13 @@ def _twist(x=0.0, y=0.0, z=0.0, yaw=0.0):
     return t
 
 
-def _takeoff_and_hover(probe, states, timeout=15.0):
+def _takeoff_and_hover(probe, states, timeout=15.0, sim_timeout=None):
+    """Take off and wait for hovering: within ``timeout`` s of wall time, or ``sim_timeout`` s of
+    simulated time (``/clock``) when given."""
     takeoff = probe.publisher(Empty, 'takeoff')
     probe.wait_for_subscribers(takeoff)
     takeoff.publish(Empty())
-    states.wait(1, timeout, lambda m: m.label == 'hovering')
+    states.wait(1, timeout, lambda m: m.label == 'hovering', sim_timeout=sim_timeout)
 
 
 @pytest.mark.slow
@@ -98,16 +100,19 @@ def _onset_after_command(probe, cmd, sonar, settle=1.5):
 
     Measured on the simulator's stamps (the crossing interpolated between two samples), with the
     command instant mapped onto them by the median receipt latency, so the sample-period grid
-    and the transport latency drop out of the comparison.
+    and the transport latency drop out of the comparison. The settling time before the step and
+    the 5 s deadline are simulated time (the simulator's ``/clock``): a loaded machine that slows
+    the simulator makes the wait longer, never failing it.
     """
-    time.sleep(settle)
+    probe.wait_sim_time(probe.sim_time() + settle)
     level = sonar.snapshot()[-1].range
     sonar.clear()
+    deadline = probe.sim_deadline(5.0)
     start = time.monotonic()
     cmd.publish(_twist(z=0.5))
     stamp = lambda m: m.header.stamp.sec + m.header.stamp.nanosec * 1e-9  # noqa: E731
-    deadline = start + 5.0
-    while time.monotonic() < deadline:
+    while True:
+        deadline.check('no altitude response')
         with sonar._cond:
             msgs, times = list(sonar.messages), list(sonar.times)
         above = [i for i, m in enumerate(msgs) if m.range > level + 0.005]
@@ -119,24 +124,24 @@ def _onset_after_command(probe, cmd, sonar, settle=1.5):
             crossing = s0 + (level + 0.005 - r0) / (r1 - r0) * (s1 - s0)
             return crossing - (start - offset)
         time.sleep(0.05)
-    raise AssertionError('no altitude response')
 
 
 @pytest.mark.slow
 def test_actuator_delay_is_measurable_through_ros(launcher, probe):
     """Same node, two vz steps: without delay, then with actuator_delay = 0.4 s set at run time.
-    The response onset moves by Td within one sample period (1/rate = 65 ms)."""
-    proc = launcher.run('quad_sim', 'quad_sim_node')  # default rate: 1/0.065 s
+    The response onset moves by Td within one sample period (1/rate = 65 ms). Real time, with
+    ``/clock`` published (use_sim_time), so that every wait is on simulated time."""
+    proc = launcher.run('quad_sim', 'quad_sim_node', params={'use_sim_time': True})  # default rate: 1/0.065 s
     proc.wait_for_output('ready', timeout=20)
     states = probe.subscribe(FlightState, 'state')
     sonar = probe.subscribe(Range, 'sonar_height')
     cmd = probe.publisher(Twist, 'cmd_vel')
-    _takeoff_and_hover(probe, states)
+    _takeoff_and_hover(probe, states, sim_timeout=15.0)
     probe.wait_for_subscribers(cmd)
     base = _onset_after_command(probe, cmd, sonar)
     cmd.publish(_twist())  # hover (holds the new altitude)
     _set_parameter(probe, 'actuator_delay', 0.4)
-    proc.wait_for_output('actuator_delay set to 0.4', timeout=5)
+    proc.wait_for_output('actuator_delay set to 0.4', timeout=20)
     delayed = _onset_after_command(probe, cmd, sonar, settle=2.0)
     cmd.publish(_twist())
     print(f'response onset: {base:.3f} s without delay, {delayed:.3f} s with actuator_delay 0.4 s')

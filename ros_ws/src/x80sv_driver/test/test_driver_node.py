@@ -14,6 +14,7 @@ from sensor_msgs.msg import BatteryState, JointState, Range
 
 from robot_common.robot_config import default_config_path, load_robot_config
 from quad_sim.unicycle import integrate_unicycle
+from ros_harness import stamp_key, transforms_by_stamp
 
 WORLD = str(Path(__file__).resolve().parents[1] / 'worlds' / 'box_arena.yaml')
 CONFIG = load_robot_config()
@@ -207,11 +208,10 @@ def test_driver_broadcasts_odom_tf_every_sensor_frame_and_the_urdf(launcher, pro
     start_driver(launcher, port, frame_prefix='x80sv/')
     frames.wait_dynamic('x80sv/odom', 'x80sv/base_link', count=3)
     received = odom.wait(3, timeout=10)
-    frames.tf.wait(1, 10, lambda m: any(t.header.stamp == received[-1].header.stamp for t in m.transforms))
-    by_stamp = {(t.header.stamp.sec, t.header.stamp.nanosec): t for m in frames.tf.snapshot() for t in m.transforms}
+    by_stamp = transforms_by_stamp(frames.tf, 'x80sv/odom', 'x80sv/base_link', received[-1].header.stamp)
     for msg in received:
         assert (msg.header.frame_id, msg.child_frame_id) == ('x80sv/odom', 'x80sv/base_link')
-        t = by_stamp[(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+        t = by_stamp[stamp_key(msg.header.stamp)]
         assert (t.transform.translation.x, t.transform.rotation.z) == (
             msg.pose.pose.position.x,
             msg.pose.pose.orientation.z,
