@@ -13,6 +13,10 @@ It does what ``launch_testing`` does without the launch packages, which are not 
   ``wait_for_topic`` / ``collect`` helpers (like ``launch_testing_ros.WaitForTopics``), parameter
   calls (``set_parameter``, ``get_parameters``, ``describe_parameters``) and deadlines in simulated
   time (``wait_sim_time``, ``Collector.wait(..., sim_timeout=)``), read from ``/clock``;
+* :meth:`Probe.collectors` / :meth:`Probe.publishers` open the topics a test names, typed from the
+  interface tables (``robot_common``'s pair tables, a node's ``SPEC.topics``); :func:`wait_ready`
+  gates on several processes; :func:`transforms_by_stamp` pairs /tf transforms with the stamps of
+  the messages they were broadcast for;
 * :meth:`Launcher.launch` starts a shipped launch file with ``./launch`` (tools/yaml_launch);
 * teardown sends SIGINT, then SIGTERM, then SIGKILL, 5 s apart (launch's policy), and the
   post-shutdown check asserts that every process exited 0 (``assertExitCodes``); the captured
