@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from robot_common.keywords import keywords_from
 
 if TYPE_CHECKING:
     from altitude_control.analysis.delay_fit import DelayFit
@@ -204,6 +205,14 @@ class DelayEstimate:
         }
 
 
+def _combine_windows(values, stds, floor: float):
+    """:func:`combine_estimates` of the windows' values, each standard deviation raised to ``floor``.
+
+    A non-finite standard deviation counts as ``floor``. Returns what combine_estimates returns.
+    """
+    return combine_estimates(values, [max(s, floor) if math.isfinite(s) else floor for s in stds])
+
+
 def combine_estimates(values, stds, level: float = 0.95):
     """Inverse-variance weighted mean of independent estimates with a confidence interval.
 
@@ -281,11 +290,8 @@ def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
             window.setpoint,
             window.altitude,
             kp=kp,
-            fit_gain=config.fit_gain,
-            saturation=config.saturation,
-            delay0=config.delay0,
-            gain0=config.gain0,
             step=config.fit_step,
+            **keywords_from(config, 'fit_gain', 'saturation', 'delay0', 'gain0'),
         )
     except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
         return WindowResult(
@@ -322,27 +328,29 @@ def fit_window(window: StepWindow, config: EstimatorConfig) -> WindowResult:
 
 @dataclass
 class _OpenWindow:
+    """A :class:`StepWindow` being filled, time re-based to the step: rows of (t, setpoint,
+    altitude) and of (t, command), each appended whole so that the columns stay aligned."""
+
     index: int
     step_time: float
     before: float
     after: float
-    t: list = field(default_factory=list)
-    r: list = field(default_factory=list)
-    z: list = field(default_factory=list)
-    ct: list = field(default_factory=list)
-    cu: list = field(default_factory=list)
+    rows: list[tuple[float, float, float]] = field(default_factory=list)
+    commands: list[tuple[float, float]] = field(default_factory=list)
 
     def close(self, interrupted: bool) -> StepWindow:
+        t, setpoint, altitude = np.array(self.rows, dtype=float).reshape(-1, 3).T
+        command_t, command = np.array(self.commands, dtype=float).reshape(-1, 2).T
         return StepWindow(
             index=self.index,
             step_time=self.step_time,
             setpoint_before=self.before,
             setpoint_after=self.after,
-            t=np.array(self.t),
-            setpoint=np.array(self.r),
-            altitude=np.array(self.z),
-            command_t=np.array(self.ct),
-            command=np.array(self.cu),
+            t=t.copy(),
+            setpoint=setpoint.copy(),
+            altitude=altitude.copy(),
+            command_t=command_t.copy(),
+            command=command.copy(),
             interrupted=interrupted,
         )
 
@@ -405,9 +413,7 @@ class OnlineDelayEstimator:
             return done
         _, z_last = self._recent[-1]
         self._open = _OpenWindow(index=self.steps_detected, step_time=t, before=old, after=r)
-        self._open.t.append(0.0)
-        self._open.r.append(r)
-        self._open.z.append(z_last)
+        self._open.rows.append((0.0, r, z_last))
         return done
 
     def settling(self, setpoint: float, t: float) -> tuple[float, float]:
@@ -435,11 +441,10 @@ class OnlineDelayEstimator:
         if w is None or t < w.step_time:
             return []
         rel = t - w.step_time
-        if rel <= w.t[-1]:
+        if rel <= w.rows[-1][0]:
             return []  # the same instant as the step row
-        w.t.append(rel)
-        w.r.append(self.setpoint)
-        w.z.append(z)
+        assert self.setpoint is not None  # a window opens only at a setpoint step
+        w.rows.append((rel, self.setpoint, z))
         if rel >= self.config.window_length:
             self._open = None
             return [w.close(interrupted=False)]
@@ -450,8 +455,7 @@ class OnlineDelayEstimator:
         if not self._valid('command', t, u):
             return
         if self._open is not None and t >= self._open.step_time:
-            self._open.ct.append(float(t) - self._open.step_time)
-            self._open.cu.append(float(u))
+            self._open.commands.append((float(t) - self._open.step_time, float(u)))
 
     # ------------------------------------------------------------------ fitting
     def fit(self, window: StepWindow) -> WindowResult:
@@ -488,26 +492,15 @@ class OnlineDelayEstimator:
 
     def _combine(self) -> DelayEstimate:
         fits = [r.fit for r in self.results if r.fit is not None]  # every kept result has its fit
-        d_std = [max(f.delay_std, DELAY_STD_FLOOR) if math.isfinite(f.delay_std) else DELAY_STD_FLOOR for f in fits]
-        d, ds, dci, birge = combine_estimates([f.delay for f in fits], d_std)
+        d, ds, dci, birge = _combine_windows([f.delay for f in fits], [f.delay_std for f in fits], DELAY_STD_FLOOR)
         if self.config.fit_gain:
-            g_std = [max(f.gain_std, GAIN_STD_FLOOR) if math.isfinite(f.gain_std) else GAIN_STD_FLOOR for f in fits]
-            g, gs, gci, _ = combine_estimates([f.gain for f in fits], g_std)
+            g, gs, gci, _ = _combine_windows([f.gain for f in fits], [f.gain_std for f in fits], GAIN_STD_FLOOR)
         else:
             g, gs, gci = self.config.gain0, 0.0, (self.config.gain0, self.config.gain0)
         kps = [r.observed_kp for r in self.results if r.observed_kp is not None]
-        return DelayEstimate(
-            delay=d,
-            delay_std=ds,
-            delay_ci95=dci,
-            gain=g,
-            gain_std=gs,
-            gain_ci95=gci,
-            windows_used=len(fits),
-            birge_ratio=birge,
-            window_delays=tuple(f.delay for f in fits),
-            observed_kp=float(np.median(kps)) if kps else None,
-        )
+        median_kp = float(np.median(kps)) if kps else None
+        # in DelayEstimate's field order: (value, std, ci95) of the delay, then of the gain, as combined
+        return DelayEstimate(d, ds, dci, g, gs, gci, len(fits), birge, tuple(f.delay for f in fits), median_kp)
 
     def reset_estimate(self):
         """Forget the windows (e.g. after a known change of the loop); counters are kept."""
