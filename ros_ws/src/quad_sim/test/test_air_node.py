@@ -95,35 +95,57 @@ def _set_parameter(probe, name, value):
     assert probe.set_parameter('quad_sim', name, float(value)).successful
 
 
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def _steady_sample(probe, sonar, settle, span=0.5, tolerance=0.002) -> int:
+    """Index (in ``sonar.messages``) of the newest sample once the altitude holds: after ``settle`` s
+    of simulated time, the first moment the readings of the last ``span`` s (by stamp) vary by less
+    than ``tolerance`` m. 'hovering' is declared within 5 cm of 1 m, so the drone may still be
+    converging; a level read then would be crossed before any step."""
+    probe.wait_sim_time(probe.sim_time() + settle)
+    deadline = probe.sim_deadline(20.0)
+    while True:
+        deadline.check('the altitude did not settle before the step')
+        msgs = sonar.snapshot()
+        recent = [m.range for m in msgs if _stamp(m) >= _stamp(msgs[-1]) - span]
+        if len(recent) >= 3 and max(recent) - min(recent) < tolerance:
+            return len(msgs) - 1
+        time.sleep(0.02)
+
+
 def _onset_after_command(probe, cmd, sonar, settle=1.5):
-    """Time from publishing a vz step to the altitude rising 5 mm above its level.
+    """Time from publishing a vz step to the altitude rising 5 mm above its steady level.
 
     Measured on the simulator's stamps (the crossing interpolated between two samples), with the
     command instant mapped onto them by the median receipt latency, so the sample-period grid
-    and the transport latency drop out of the comparison. The settling time before the step and
-    the 5 s deadline are simulated time (the simulator's ``/clock``): a loaded machine that slows
-    the simulator makes the wait longer, never failing it.
+    and the transport latency drop out of the comparison. The step is streamed, as a client
+    sends cmd_vel (one lost best-effort sample delays the onset by one 20 ms period instead of
+    losing the step). Every wait is simulated time (the simulator's ``/clock``): a loaded
+    machine that slows the simulator makes the wait longer, never failing it.
     """
-    probe.wait_sim_time(probe.sim_time() + settle)
-    level = sonar.snapshot()[-1].range
-    sonar.clear()
+    first = _steady_sample(probe, sonar, settle)
+    with sonar._cond:
+        level = sonar.messages[first].range
     deadline = probe.sim_deadline(5.0)
+    step = _twist(z=0.5)
     start = time.monotonic()
-    cmd.publish(_twist(z=0.5))
-    stamp = lambda m: m.header.stamp.sec + m.header.stamp.nanosec * 1e-9  # noqa: E731
+    cmd.publish(step)
     while True:
         deadline.check('no altitude response')
         with sonar._cond:
-            msgs, times = list(sonar.messages), list(sonar.times)
+            msgs, times = list(sonar.messages[first:]), list(sonar.times[first:])
         above = [i for i, m in enumerate(msgs) if m.range > level + 0.005]
-        if above and above[0] > 0:
+        if above:  # msgs[0] is the level sample itself: above[0] > 0
             i = above[0]
-            offset = sorted(t - stamp(m) for t, m in zip(times, msgs))[len(msgs) // 2]
+            offset = sorted(t - _stamp(m) for t, m in zip(times, msgs))[len(msgs) // 2]
             r0, r1 = msgs[i - 1].range, msgs[i].range
-            s0, s1 = stamp(msgs[i - 1]), stamp(msgs[i])
+            s0, s1 = _stamp(msgs[i - 1]), _stamp(msgs[i])
             crossing = s0 + (level + 0.005 - r0) / (r1 - r0) * (s1 - s0)
             return crossing - (start - offset)
-        time.sleep(0.05)
+        time.sleep(0.02)
+        cmd.publish(step)
 
 
 @pytest.mark.slow
