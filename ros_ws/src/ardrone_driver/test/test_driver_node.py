@@ -16,6 +16,7 @@ from std_srvs.srv import Trigger
 
 from adaptive_nav_interfaces.msg import FlightState
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from ros_harness import stamp_key, transforms_by_stamp
 
 # state is latched: a subscriber that joins late still receives the current state
 LATCHED = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -114,11 +115,10 @@ def test_driver_broadcasts_tf_static_frames_and_robot_description_with_a_frame_p
     dynamic = frames.wait_dynamic('ardrone_a/odom', 'ardrone_a/base_link', count=3)
     o = odom.wait(3, timeout=10)
     # stamped with the odometry's stamp: every odom stamp has its transform, same pose
-    frames.tf.wait(1, 10, lambda m: any(t.header.stamp == o[-1].header.stamp for t in m.transforms))
-    stamps = {(t.header.stamp.sec, t.header.stamp.nanosec): t for t in frames.tf.snapshot() for t in t.transforms}
+    stamps = transforms_by_stamp(frames.tf, 'ardrone_a/odom', 'ardrone_a/base_link', o[-1].header.stamp)
     for msg in o:
         assert (msg.header.frame_id, msg.child_frame_id) == ('ardrone_a/odom', 'ardrone_a/base_link')
-        t = stamps[(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+        t = stamps[stamp_key(msg.header.stamp)]
         assert t.transform.translation.z == msg.pose.pose.position.z
         assert t.transform.rotation.w == msg.pose.pose.orientation.w
     assert all(is_unit(t) for t in dynamic)
@@ -244,10 +244,9 @@ def values_of(msg):
     return {kv.key: kv.value for s in msg.status if s.name.endswith('ardrone_driver: link') for kv in s.values}
 
 
-def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, probe):
+def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, probe, demo_packet):
     """Issue 16 §1: a θ = +Inf demo packet ended the node (math domain error in the poll timer); one
     vx = NaN made every later odometry x, y NaN. A scripted drone sends both between good packets."""
-    from ardrone_driver import navdata as nd
 
     ports = free_ports(2)
     nav = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -260,22 +259,9 @@ def test_non_finite_navdata_is_dropped_counted_and_the_node_survives(launcher, p
     try:
         nav.settimeout(10.0)
         _, client = nav.recvfrom(64)  # the driver's wake-up
-        state = int(nd.DroneState.FLY | nd.DroneState.NAVDATA_DEMO)
 
-        def packet(seq, **fields):
-            values = dict(
-                ctrl_state=int(nd.ControlState.FLYING) << 16,
-                vbat_flying_percentage=80,
-                theta=0.0,
-                phi=0.0,
-                psi=0.0,
-                altitude=1000,
-                vx=1000.0,
-                vy=0.0,
-                vz=0.0,
-            )
-            values.update(fields)
-            return nd.encode(state, seq, [(0, values)])
+        def packet(seq, **fields):  # a drone flying forward at 1 m/s
+            return demo_packet(seq, **{'vx': 1000.0, **fields})
 
         seq = 0
         deadline = time.monotonic() + 20
