@@ -13,6 +13,10 @@ It does what ``launch_testing`` does without the launch packages, which are not 
   ``wait_for_topic`` / ``collect`` helpers (like ``launch_testing_ros.WaitForTopics``), parameter
   calls (``set_parameter``, ``get_parameters``, ``describe_parameters``) and deadlines in simulated
   time (``wait_sim_time``, ``Collector.wait(..., sim_timeout=)``), read from ``/clock``;
+* :meth:`Probe.collectors` / :meth:`Probe.publishers` open the topics a test names, typed from the
+  interface tables (``robot_common``'s pair tables, a node's ``SPEC.topics``); :func:`wait_ready`
+  gates on several processes; :func:`transforms_by_stamp` pairs /tf transforms with the stamps of
+  the messages they were broadcast for;
 * :meth:`Launcher.launch` starts a shipped launch file with ``./launch`` (tools/yaml_launch);
 * teardown sends SIGINT, then SIGTERM, then SIGKILL, 5 s apart (launch's policy), and the
   post-shutdown check asserts that every process exited 0 (``assertExitCodes``); the captured
@@ -285,6 +289,13 @@ class Launcher:
         return '\n'.join(parts)
 
 
+def wait_ready(*processes: Process, pattern: str = 'ready', timeout: float = 30.0) -> None:
+    """Readiness gate of several processes: each prints a line matching ``pattern`` within
+    ``timeout`` s (:meth:`Process.wait_for_output`); raises AssertionError naming the first that did not."""
+    for proc in processes:
+        proc.wait_for_output(pattern, timeout)
+
+
 def free_port() -> int:
     """A port free for both UDP and TCP on 127.0.0.1 (for an emulator started by a launch file)."""
     import socket
@@ -396,6 +407,31 @@ class Probe:
 
     def topic_names(self) -> dict[str, list[str]]:
         return dict(self.node.get_topic_names_and_types())
+
+    # ------------------------------------------------------------------ topics from interface tables
+
+    def collectors(
+        self, table: Iterable, *topics: str, namespace: str = '', qos: dict | None = None
+    ) -> tuple['Collector', ...]:
+        """One :class:`Collector` per name in ``topics``, in that order, the message type of each
+        taken from ``table`` (``robot_common.parameters.TopicSpec`` entries: a pair table such as
+        ``robot_common.ardrone_interface.TOPICS`` and/or a node's ``SPEC.topics``), so a test names
+        only the topics it listens to. ``namespace`` is prefixed to relative names; ``qos``
+        ({topic: profile}) overrides the collector's default (reliable, depth 1000) per topic.
+        Raises KeyError for a topic not in the table, ValueError where the table disagrees on its type."""
+        types = _topic_types(table, topics)
+        qos = qos or {}
+        return tuple(self.subscribe(types[t], _in_namespace(namespace, t), qos.get(t)) for t in topics)
+
+    def publishers(self, table: Iterable, *topics: str, namespace: str = '', matched: int = 0) -> tuple:
+        """One publisher (depth 10) per name in ``topics``, in that order, typed from ``table`` as in
+        :meth:`collectors`; with ``matched`` > 0 each is returned once it has that many subscribers
+        (:meth:`wait_for_subscribers`). Raises KeyError / ValueError as :meth:`collectors`."""
+        types = _topic_types(table, topics)
+        pubs = tuple(self.publisher(types[t], _in_namespace(namespace, t)) for t in topics)
+        for pub in pubs if matched > 0 else ():
+            self.wait_for_subscribers(pub, matched)
+        return pubs
 
     # ------------------------------------------------------------------ parameters
 
@@ -513,6 +549,48 @@ class Probe:
         self.executor.shutdown()
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
+
+
+def _in_namespace(namespace: str, topic: str) -> str:
+    """``topic`` under ``namespace`` unless it is absolute (``/diagnostics``)."""
+    if not namespace or topic.startswith('/'):
+        return topic
+    return f'{namespace.rstrip("/")}/{topic}'
+
+
+def _topic_types(table: Iterable, topics: Iterable[str]) -> dict:
+    """{topic: message class} for ``topics`` from the ``TopicSpec`` rows of ``table``; raises
+    KeyError for a topic the table lacks, ValueError where two rows give it different types."""
+    from robot_common.parameters import interface_class
+
+    rows = list(table)
+    types = {}
+    for name in topics:
+        names = {row.type for row in rows if row.name == name and row.direction in ('pub', 'sub')}
+        if not names:
+            raise KeyError(f'topic {name!r} is in none of the interface tables given')
+        if len(names) > 1:
+            raise ValueError(f'topic {name!r} has different types in the tables given: {sorted(names)}')
+        types[name] = interface_class(names.pop())
+    return types
+
+
+def stamp_key(stamp) -> tuple[int, int]:
+    """A ``builtin_interfaces/Time`` as a hashable (sec, nanosec)."""
+    return (stamp.sec, stamp.nanosec)
+
+
+def transforms_by_stamp(tf: 'Collector', parent: str, child: str, last_stamp, timeout: float = 10.0) -> dict:
+    """{(sec, nanosec): TransformStamped} of every ``parent`` → ``child`` transform received on the
+    /tf collector ``tf``, once one stamped ``last_stamp`` arrived (the odometry an odom → base_link
+    broadcaster stamps its transforms with). Raises AssertionError at the deadline (wall ``timeout``)."""
+    wanted = stamp_key(last_stamp)
+
+    def edges(msg) -> list:
+        return [t for t in msg.transforms if (t.header.frame_id, t.child_frame_id) == (parent, child)]
+
+    tf.wait(1, timeout, lambda m: any(stamp_key(t.header.stamp) == wanted for t in edges(m)))
+    return {stamp_key(t.header.stamp): t for msg in tf.snapshot() for t in edges(msg)}
 
 
 class SimDeadline:
