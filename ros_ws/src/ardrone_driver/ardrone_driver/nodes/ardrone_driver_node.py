@@ -14,7 +14,7 @@ over one bad packet.
 from __future__ import annotations
 
 import functools
-from dataclasses import replace
+from dataclasses import asdict, replace
 import math
 import sys
 import time
@@ -51,6 +51,17 @@ LIMITS = {
     'altitude_max': ('control:altitude_max', 1000.0, int),
     'altitude_min': ('control:altitude_min', 1000.0, int),
 }
+#: Parameters that are LinkConfig fields of the same name and meaning, passed on as they are.
+LINK_PARAMETERS = (
+    'drone_ip',
+    'at_port',
+    'navdata_port',
+    'navdata_demo',
+    'navdata_options',
+    'command_period',
+    'navdata_timeout',
+    'outdoor',
+)
 FLOAT32_MAX = 3.4e38
 RECORD_DATE_FORMAT = '%Y%m%d_%H%M%S'  # the SDK's ARDRONE_FILE_DATE_FORMAT
 
@@ -125,19 +136,10 @@ class ArdroneDriverNode(Node):
         self.sonar_fov = shared['sonar_field_of_view']
         config_ids = tuple(i.strip() for i in ids.split(',')) if ids.strip() else ()
         self.link_config = LinkConfig(
-            drone_ip=p['drone_ip'],
-            at_port=p['at_port'],
-            navdata_port=p['navdata_port'],
-            navdata_demo=p['navdata_demo'],
-            navdata_options=p['navdata_options'],
-            command_period=p['command_period'],
-            navdata_timeout=p['navdata_timeout'],
-            control_vz_max=limits.control_vz_max,
-            euler_angle_max=limits.euler_angle_max,
-            control_yaw=limits.control_yaw,
+            **{name: p[name] for name in LINK_PARAMETERS},
+            **asdict(limits),  # euler_angle_max, control_vz_max, control_yaw in SI
             altitude_max=altitude_max,
             altitude_min=altitude_min,
-            outdoor=p['outdoor'],
             config_ids=config_ids,
         )
         self.link = ArdroneLink(self.link_config)  # validates (one-line ValueError)

@@ -56,6 +56,8 @@ BATTERY_VOLTAGE = 12.0  # V, X80SV pack (dissertation §4.2.2)
 BATTERY_CAPACITY = 3.7  # Ah
 BATTERY_ENDURANCE = 3 * 3600  # s of nominal operation per charge
 BATTERY_PERIOD = 1.0  # s between battery messages
+#: Parameters that are GroundRobotSim keywords of the same name and meaning, passed on as they are.
+SIM_PARAMETERS = ('actuator_delay', 'sensor_delay', 'noise_std', 'seed', 'step', 'slip', 'sensor_noise')
 
 # node_specs/unicycle_sim_node.yaml, then the pair's table (robot_common node_specs/x80sv_pair.yaml)
 SPEC = x80sv.node_spec(load_node_spec('quad_sim', 'unicycle_sim_node'))
@@ -90,13 +92,7 @@ class UnicycleSimNode(Node):
             world,
             self.config,
             start=tuple(start),
-            actuator_delay=values['actuator_delay'],
-            sensor_delay=values['sensor_delay'],
-            noise_std=values['noise_std'],
-            seed=values['seed'],
-            step=values['step'],
-            slip=values['slip'],
-            sensor_noise=values['sensor_noise'],
+            **{name: values[name] for name in SIM_PARAMETERS},
         )
         if self.sim.collided:
             self.get_logger().warn(f'start pose {list(start)} touches an obstacle')
