@@ -61,6 +61,7 @@ from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
 from robot_common import qos
+from robot_common.counters import EventCounters
 from robot_common.node_runtime import run_node
 from robot_common.parameters import ParamSpec, load_node_spec
 
@@ -90,6 +91,14 @@ STATE_FIELDS = (
     'omega_hat',
     'prediction_error',
 )
+
+
+class LoopCounts(EventCounters):
+    """The altitude loop's event counts (in /diagnostics: stale_events, dropped, samples)."""
+
+    NAMES = 'stale_events dropped samples'
+
+
 CHOICES = {'controller': CONTROLLER_TYPES, 'lqr.design_model': LQR_DESIGN_MODELS}
 #: The control laws' parameters (:data:`altitude_control.node_defaults.PARAMETERS`, one table).
 CONTROLLER_PARAMETERS = tuple(
@@ -137,10 +146,8 @@ class AltitudeControllerNode(Node):
         self.altitude_time = None
         self.setpoint = None
         self.stale = False
-        self.stale_events = 0
-        self.dropped = 0
+        self.counts = LoopCounts()
         self.last_u = 0.0
-        self.samples = 0
 
         self.cmd_pub = self.create_publisher(Twist, 'cmd_vel', RELIABLE)
         self.state_pub = self.create_publisher(ControllerState, 'altitude_controller/state', RELIABLE)
@@ -193,8 +200,8 @@ class AltitudeControllerNode(Node):
 
     def _measurement(self, z, v=None):
         if not math.isfinite(z) or (v is not None and not math.isfinite(v)):
-            self.dropped += 1
-            self.get_logger().warn(f'dropped invalid altitude {z} ({self.dropped} so far)', throttle_duration_sec=5.0)
+            dropped = self.counts.count('dropped')
+            self.get_logger().warn(f'dropped invalid altitude {z} ({dropped} so far)', throttle_duration_sec=5.0)
             return
         self.altitude, self.velocity, self.altitude_time = float(z), v, self._now()
 
@@ -207,7 +214,7 @@ class AltitudeControllerNode(Node):
 
     def _on_setpoint(self, msg: Float64):
         if not math.isfinite(msg.data) or msg.data < 0.0:
-            self.dropped += 1
+            self.counts.count('dropped')
             self.get_logger().warn(f'dropped invalid altitude setpoint {msg.data}')
             return
         self._abort_mission('aborted by an altitude_setpoint')
@@ -369,7 +376,7 @@ class AltitudeControllerNode(Node):
             return
         stale = self.altitude_time is None or now - self.altitude_time > self.params['stale_timeout']
         if stale and not self.stale:
-            self.stale_events += 1
+            self.counts.count('stale_events')
             self.get_logger().warn(f'altitude stale for > {self.params["stale_timeout"]} s: zero vertical speed')
         if not stale and self.stale:
             self._reset_controller()  # measurements are back: restart from the current altitude
@@ -380,7 +387,7 @@ class AltitudeControllerNode(Node):
         else:
             u = self.controller.update(self.altitude, self.setpoint, self.velocity)
         self.last_u = u
-        self.samples += 1
+        self.counts.count('samples')
         cmd = Twist()
         cmd.linear.z = output_units.command_value(u, self.params['output_units'], self.params['control_vz_max'])
         cmd.angular.x = float(self.params['non_hover_flag'])
@@ -447,9 +454,7 @@ class AltitudeControllerNode(Node):
             'altitude': f'{self.altitude:.3f}',
             'altitude_age': f'{age:.3f}',
             'stale': str(self.stale),
-            'stale_events': str(self.stale_events),
-            'dropped': str(self.dropped),
-            'samples': str(self.samples),
+            **{name: str(n) for name, n in self.counts.snapshot().items()},
             'output_units': self.params['output_units'],
             'saturation': f'{self.controller.output_limit:g} m/s',
             'mission': self.mission.state if self.mission is not None else 'none',

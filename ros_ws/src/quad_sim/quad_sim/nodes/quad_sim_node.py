@@ -60,6 +60,7 @@ from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Float64
 
 from quad_sim.drone_sim import MODELS, DroneSimulator
+from robot_common.counters import EventCounters
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
 from robot_common.qos import PROFILES
 from robot_common.parameters import create_endpoints, load_node_spec
@@ -77,6 +78,14 @@ LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitud
 # the pair's table (robot_common node_specs/ardrone_pair.yaml), then node_specs/quad_sim_node.yaml
 SPEC = iface.node_spec(load_node_spec('quad_sim', 'quad_sim_node'))
 BATTERY_VOLTAGE_FULL = 12.6
+
+
+class SimCounts(EventCounters):
+    """What quad_sim_node counts, by its /diagnostics names."""
+
+    NAMES = 'watchdog_trips dropped_messages cmd_vel_clipped commands_received'
+
+
 BATTERY_VOLTAGE_EMPTY = 9.9
 
 
@@ -145,14 +154,11 @@ class QuadSimNode(Node):
         self.hovering_command = True
         self.motion = None
         self.altitude = 0.0
-        self.watchdog_trips = 0
-        self.dropped = 0
+        self.counts = SimCounts()
         self.next_publish = 0.0
         self.next_diagnostics = 0.0
         self.last_state = None
-        self.commands_received = 0
         self.last_command: FlightCommand | None = None
-        self.clipped = 0
         self.effects: dict[str, Any] = {
             'camera_channel': 0,
             'led_animation': '-',
@@ -173,7 +179,7 @@ class QuadSimNode(Node):
     def _event(self, command: FlightCommand, action):
         before = self.sim.flight_state
         action()
-        self.commands_received += 1
+        self.counts.count('commands_received')
         self.last_command = command
         self.get_logger().info(f'{command.value}: {before.label} → {self.sim.flight_state.label}')
         self._publish_state()  # command receipt, even when the state did not change
@@ -182,14 +188,14 @@ class QuadSimNode(Node):
         try:
             motion = iface.command_from_twist(msg.linear, msg.angular, self.cmd_vel_units, self.limits)
         except ValueError as exc:
-            self.dropped += 1
-            self.get_logger().warn(f'dropped cmd_vel: {exc} ({self.dropped} dropped so far)', throttle_duration_sec=5.0)
+            dropped = self.counts.count('dropped_messages')
+            self.get_logger().warn(f'dropped cmd_vel: {exc} ({dropped} dropped so far)', throttle_duration_sec=5.0)
             return
         if motion.clipped:
-            self.clipped += 1
+            clipped = self.counts.count('cmd_vel_clipped')
             self.get_logger().warn(
                 f'cmd_vel {", ".join(motion.clipped)} beyond the limit in {self.cmd_vel_units} '
-                f'units: clipped ({self.clipped} so far, cmd_vel_clipped in /diagnostics)',
+                f'units: clipped ({clipped} so far, cmd_vel_clipped in /diagnostics)',
                 throttle_duration_sec=1.0,
             )
         self.motion = motion
@@ -309,7 +315,7 @@ class QuadSimNode(Node):
         try:
             self.sim.set_payload(msg.data)
         except ValueError as exc:
-            self.dropped += 1
+            self.counts.count('dropped_messages')
             self.get_logger().warn(f'dropped payload message: {exc}')
             return
         self.get_logger().info(f'payload now {msg.data:.3f} kg at t={self.sim.time:.3f} s')
@@ -368,8 +374,8 @@ class QuadSimNode(Node):
         if self.timeout > 0.0 and not self.hovering_command and sim.time - self.last_command_time > self.timeout:
             sim.hover()
             self.hovering_command = True
-            self.watchdog_trips += 1
-            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: hovering (trip {self.watchdog_trips})')
+            trips = self.counts.count('watchdog_trips')
+            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: hovering (trip {trips})')
         if not self.hovering_command:
             self._apply_motion()  # re-evaluates the altitude ceiling as the drone climbs
         sim.advance(self.tick)
@@ -394,7 +400,7 @@ class QuadSimNode(Node):
         msg = FlightStateMsg(
             state=int(state),
             label=state.label,
-            commands_received=self.commands_received,
+            commands_received=self.counts.commands_received,
             last_command=self.last_command.value if self.last_command is not None else '',
         )
         msg.header.stamp, msg.header.frame_id = self._stamp(), self.base_frame
@@ -488,11 +494,11 @@ class QuadSimNode(Node):
                 ('sensor_delay', sim.sensor_delay),
                 ('payload_kg', sim.payload_mass),
                 ('navdata_rate_hz', f'{self.rate:.3f}'),
-                ('watchdog_trips', self.watchdog_trips),
-                ('dropped_messages', self.dropped),
+                ('watchdog_trips', self.counts.watchdog_trips),
+                ('dropped_messages', self.counts.dropped_messages),
                 ('cmd_vel_units', self.cmd_vel_units),
-                ('cmd_vel_clipped', self.clipped),
-                ('commands_received', self.commands_received),
+                ('cmd_vel_clipped', self.counts.cmd_vel_clipped),
+                ('commands_received', self.counts.commands_received),
                 ('last_command', self.last_command.value if self.last_command else '-'),
                 ('control_vz_max', f'{self.limits.control_vz_max:g}'),
                 *((k, v) for k, v in self.effects.items()),

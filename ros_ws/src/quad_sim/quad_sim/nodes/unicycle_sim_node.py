@@ -47,6 +47,7 @@ from visualization_msgs.msg import MarkerArray
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.world import World, world_file
 from robot_common import x80sv_interface as x80sv
+from robot_common.counters import EventCounters
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
 from robot_common.parameters import load_node_spec
 from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
@@ -66,6 +67,12 @@ SPEC = x80sv.node_spec(load_node_spec('quad_sim', 'unicycle_sim_node'))
 def _qos(name: str):
     """The QoS profile of endpoint ``name``: the pair's table or the simulator's own (SPEC)."""
     return x80sv.topic_qos(name, SPEC.topics)
+
+
+class SimCounts(EventCounters):
+    """What unicycle_sim_node counts, by its /diagnostics names."""
+
+    NAMES = 'watchdog_trips dropped_commands'
 
 
 class UnicycleSimNode(Node):
@@ -113,8 +120,7 @@ class UnicycleSimNode(Node):
 
         self.last_command_time = -math.inf
         self.moving_command = False
-        self.watchdog_trips = 0
-        self.dropped_commands = 0
+        self.counts = SimCounts()
         self.next_odom = 0.0
         self.next_sensor = 0.0
         self.next_diagnostics = 0.0
@@ -146,10 +152,8 @@ class UnicycleSimNode(Node):
         twist = msg.twist if self.stamped else msg
         v, omega = twist.linear.x, twist.angular.z
         if not (math.isfinite(v) and math.isfinite(omega)):
-            self.dropped_commands += 1
-            self.get_logger().warn(
-                f'dropped non-finite cmd_vel ({self.dropped_commands} so far)', throttle_duration_sec=5.0
-            )
+            dropped = self.counts.count('dropped_commands')
+            self.get_logger().warn(f'dropped non-finite cmd_vel ({dropped} so far)', throttle_duration_sec=5.0)
             return
         self.sim.set_command(v, omega)
         self.last_command_time = self.sim.time
@@ -161,8 +165,8 @@ class UnicycleSimNode(Node):
         if self.moving_command and sim.time - self.last_command_time > self.timeout:
             sim.set_command(0.0, 0.0)
             self.moving_command = False
-            self.watchdog_trips += 1
-            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: stopping (trip {self.watchdog_trips})')
+            trips = self.counts.count('watchdog_trips')
+            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: stopping (trip {trips})')
         sim.advance(self.tick)
         now = sim.time
         if now >= self.next_odom - 1e-9:
@@ -221,8 +225,7 @@ class UnicycleSimNode(Node):
                 {
                     'sim_time': f'{self.sim.time:.3f}',
                     'collisions': self.sim.collision_count,
-                    'watchdog_trips': self.watchdog_trips,
-                    'dropped_commands': self.dropped_commands,
+                    **self.counts.snapshot(),
                 },
             )
         )
