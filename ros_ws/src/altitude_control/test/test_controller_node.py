@@ -27,7 +27,9 @@ MISSION = {'arx2': [1.5, 1.5, 0.8, 1.5], 'nonlinear': [1.5, 3.0, 0.8, 3.0]}
 #: delay, where K_p = 2, K_v = 0.3 (designed on K/s) overshoot a 0.5 m step by 25–40 %.
 DWELL_TOLERANCE = 0.08
 OVERSHOOT = {'arx2': 0.15, 'nonlinear': 0.25}
-REAL_TIME_FACTOR = 4.0
+#: Real time: DDS latency (wall clock) adds real_time_factor × latency of simulated loop delay;
+#: at 4x on a loaded machine that pushed the delayed loops past their overshoot bounds.
+REAL_TIME_FACTOR = 1.0
 #: The dissertation's ±1 m/s in SI on both ends (controller output_units = simulator cmd_vel_units).
 SI_DRONE = {'cmd_vel_units': 'si', 'control_vz_max': 1.0}
 SI_CONTROLLER = {'output_units': 'si', 'control_vz_max': 1.0}
@@ -56,7 +58,13 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
     sim = launcher.run(
         'quad_sim',
         'quad_sim_node',
-        params={'model': model, 'actuator_delay': delay, 'real_time_factor': REAL_TIME_FACTOR, **SI_DRONE},
+        params={
+            'use_sim_time': True,  # publishes /clock at real time too: the deadlines below are in simulated time
+            'model': model,
+            'actuator_delay': delay,
+            'real_time_factor': REAL_TIME_FACTOR,
+            **SI_DRONE,
+        },
     )
     ctl = launcher.run(
         'altitude_control',
@@ -78,7 +86,7 @@ def test_waypoint_mission_on_the_simulated_drone(launcher, probe, controller, de
     )
     (takeoff,) = probe.publishers(GRAPH, 'takeoff', matched=1)
     takeoff.publish(Empty())
-    # deadlines in simulated time (/clock): the simulator runs at 4x only if the machine keeps up
+    # deadlines in simulated time (/clock), whatever the machine's load
     states.wait(1, predicate=lambda m: m.label == 'hovering', sim_timeout=30.0)
 
     start = probe.publisher(Empty, 'start_mission')
