@@ -25,7 +25,7 @@ from timers with a monotonic ``now``; both return at once.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 
 from . import at_commands as at
 from .conversions import FlightState, Telemetry, navdata_message_fields, quaternion_from_euler, telemetry, twist_to_pcmd
@@ -454,7 +454,7 @@ class ArdroneDriver:
             'navdata_age_s': f'{link.navdata_age(now):.3f}',
             'flight_state': (self.last_state or FlightState.UNKNOWN).label,
             'takeoff_commanded': link.fly,
-            **asdict(link.stats),
+            **link.stats.snapshot(),
             **self.stats.snapshot(),
             'cmd_vel_units': self.settings.cmd_vel_units,
             'commands_received': self.commands_received,

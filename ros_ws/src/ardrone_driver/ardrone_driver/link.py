@@ -133,7 +133,7 @@ class ArdroneLink(ArdroneSession):
         except OSError as exc:
             if exc.errno not in TRANSIENT_SEND_ERRORS:
                 raise
-            self.stats.send_errors += 1
+            self.stats.count('send_errors')
             return False
 
     # --- timers ----------------------------------------------------------------------------------
@@ -174,5 +174,5 @@ class ArdroneLink(ArdroneSession):
             if datagram.port == LinkPort.AT:
                 commands.append(datagram.data)
                 if sent:
-                    self.stats.datagrams_sent += 1
+                    self.stats.count('datagrams_sent')
         return b''.join(commands) if commands else None

@@ -26,6 +26,8 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
+from robot_common.counters import EventCounters
+
 from . import at_commands as at
 from . import navdata as nd
 from .navdata import DroneState
@@ -121,23 +123,24 @@ class LinkConfig:
         return items
 
 
-@dataclass
-class LinkStats:
-    """Counters of a session and its socket shell (published in /diagnostics)."""
+class LinkStats(EventCounters):
+    """Counters of a session and its socket shell (published in /diagnostics, these names)."""
 
-    navdata_received: int = 0  # navdata packets accepted
-    stale_dropped: int = 0  # ... dropped by the sequence filter (late, duplicated)
-    checksum_errors: int = 0  # ... dropped: bad checksum
-    decode_errors: int = 0  # ... dropped: malformed
-    foreign_dropped: int = 0  # datagrams from an address other than the drone's
-    retriggers: int = 0  # wake-ups re-sent after a navdata timeout
-    link_losses: int = 0  # up → lost transitions
-    watchdog_reports: int = 0  # navdata packets with COM_WATCHDOG set
-    comwdg_sent: int = 0  # AT*COMWDG answers
-    datagrams_sent: int = 0  # command datagrams the socket took (shell)
-    send_errors: int = 0  # ... it refused: no route, buffer full (shell)
-    config_retries: int = 0  # CONFIGs re-sent after ack_timeout
-    bootstrap_restarts: int = 0  # a running drone went back to bootstrap (rebooted)
+    NAMES = (
+        'navdata_received',  # navdata packets accepted
+        'stale_dropped',  # ... dropped by the sequence filter (late, duplicated)
+        'checksum_errors',  # ... dropped: bad checksum
+        'decode_errors',  # ... dropped: malformed
+        'foreign_dropped',  # datagrams from an address other than the drone's
+        'retriggers',  # wake-ups re-sent after a navdata timeout
+        'link_losses',  # up → lost transitions
+        'watchdog_reports',  # navdata packets with COM_WATCHDOG set
+        'comwdg_sent',  # AT*COMWDG answers
+        'datagrams_sent',  # command datagrams the socket took (shell)
+        'send_errors',  # ... it refused: no route, buffer full (shell)
+        'config_retries',  # CONFIGs re-sent after ack_timeout
+        'bootstrap_restarts',  # a running drone went back to bootstrap (rebooted)
+    )
 
 
 @dataclass
@@ -311,9 +314,9 @@ class ArdroneSession:
         if reference is not None and now - reference > self.config.navdata_timeout:
             if self.link_up:
                 self.link_up = False
-                self.stats.link_losses += 1
+                self.stats.count('link_losses')
             if self._last_trigger is None or now - self._last_trigger >= self.config.navdata_timeout:
-                self.stats.retriggers += 1
+                self.stats.count('retriggers')
                 out.append(self.start(now))
         if force or self.command_due(now):
             out.extend(Datagram(LinkPort.AT, data) for data in self.encoder.datagrams(self.next_commands(now)))
@@ -326,20 +329,20 @@ class ArdroneSession:
         """One navdata datagram from ``addr`` received at ``now``: the accepted packet, or None
         when it is dropped (foreign source, bad checksum, malformed, stale; each counted)."""
         if (addr[0], addr[1]) != self.drone_navdata_address:
-            self.stats.foreign_dropped += 1
+            self.stats.count('foreign_dropped')
             return None
         try:
             packet = nd.decode(data)
         except nd.ChecksumMismatch:
-            self.stats.checksum_errors += 1
+            self.stats.count('checksum_errors')
             return None
         except nd.NavdataError:
-            self.stats.decode_errors += 1
+            self.stats.count('decode_errors')
             return None
         if not self.sequence.accept(packet.sequence):
-            self.stats.stale_dropped += 1
+            self.stats.count('stale_dropped')
             return None
-        self.stats.navdata_received += 1
+        self.stats.count('navdata_received')
         self.last_navdata = packet
         self.last_navdata_time = now
         self.drone_state = packet.state
@@ -352,13 +355,13 @@ class ArdroneSession:
     def _on_state(self, packet: nd.Navdata) -> None:
         state = packet.state
         if state & DroneState.COM_WATCHDOG:
-            self.stats.watchdog_reports += 1
+            self.stats.count('watchdog_reports')
             if not state & DroneState.NAVDATA_BOOTSTRAP:
                 self._comwdg_due = True
         if state & DroneState.NAVDATA_BOOTSTRAP:
             if self.phase in (LinkPhase.WAITING, LinkPhase.RUNNING):
                 if self.phase == LinkPhase.RUNNING:
-                    self.stats.bootstrap_restarts += 1
+                    self.stats.count('bootstrap_restarts')
                 self.phase = LinkPhase.BOOTSTRAP
                 self._queue_bringup()
         elif self.phase == LinkPhase.WAITING:
@@ -427,7 +430,7 @@ class ArdroneSession:
             cmds.append(at.hover())  # navdata lost or no motion → hold position
         if self._comwdg_due:
             cmds.append(at.comwdg())
-            self.stats.comwdg_sent += 1
+            self.stats.count('comwdg_sent')
             self._comwdg_due = False
         while self._oneshots:
             cmds.append(self._oneshots.popleft())
@@ -446,7 +449,7 @@ class ArdroneSession:
             return [at.ctrl(at.CtrlMode.ACK)]
         if step.sent_at is None or (not step.acked and now - step.sent_at > self.config.ack_timeout):
             if step.sent_at is not None:
-                self.stats.config_retries += 1
+                self.stats.count('config_retries')
             step.sent_at = now
             out = []
             if self.config.config_ids:

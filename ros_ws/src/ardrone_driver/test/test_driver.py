@@ -66,11 +66,11 @@ def test_every_rejectable_group_has_its_counter_and_every_counter_is_in_the_diag
     driver = offline_driver()
     for group in rejected:
         driver.stats.count(f'rejected_{group}')
-    driver.link.stats.decode_errors += 2
+    driver.link.stats.count('decode_errors', 2)
     _, _, values = driver.diagnostics(1.0)
     assert values['rejected_time'] == 1 and values['decode_errors'] == 2
     assert values['takeoff_requests'] == 0 and values['camera_switches'] == 0  # zeros are shown too
-    assert set(driver.stats.snapshot()) <= set(values) and set(vars(driver.link.stats)) <= set(values)
+    assert set(driver.stats.snapshot()) <= set(values) and set(driver.link.stats.snapshot()) <= set(values)
 
 
 def test_one_nan_velocity_does_not_poison_the_odometry():

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
 from mcap_bag.msg_definitions import DELIMITER, dependencies, msg_path, split_type
+from robot_common.counters import EventCounters
 
 #: Capability strings of the Foxglove WebSocket protocol that this bridge implements.
 CAPABILITIES = ('clientPublish', 'parameters', 'parametersSubscribe', 'services', 'connectionGraph', 'assets', 'time')
@@ -331,13 +332,12 @@ def _concatenated(root: str, package: str, share_dir) -> str:
     return append(root, package)
 
 
-@dataclass
-class DropCounts:
-    """What the bridge could not deliver, by cause."""
+class DropCounts(EventCounters):
+    """What the bridge could not deliver, by cause: ``slow_client`` (SDK notices of a full client
+    outbox, each one or more oldest messages dropped), ``oversize`` (messages larger than
+    send_buffer_limit, never queued), ``rejected`` (client messages not valid for their channel)."""
 
-    slow_client: int = 0  # SDK notices of a full client outbox (each: one or more oldest messages dropped)
-    oversize: int = 0  # messages larger than send_buffer_limit (never queued)
-    rejected: int = 0  # client messages that were not valid for their channel
+    NAMES = 'slow_client oversize rejected'
 
 
 @dataclass
@@ -383,13 +383,13 @@ class DropCounter:
 
     def add(self, cause: str, n: int = 1, topic: str | None = None):
         with self._lock:
-            setattr(self.counts, cause, getattr(self.counts, cause) + n)
+            self.counts.count(cause, n)
             if cause == 'oversize' and topic is not None:
                 self.oversize_by_topic[topic] = self.oversize_by_topic.get(topic, 0) + n
 
     def snapshot(self) -> DropCounts:
         with self._lock:
-            return DropCounts(**vars(self.counts))
+            return DropCounts(**self.counts.snapshot())
 
     def oversize_topics(self) -> dict[str, int]:
         """Messages dropped as larger than send_buffer_limit, per topic."""
@@ -421,7 +421,7 @@ class DropCounter:
         match = _OUTBOX_FULL_RE.search(message)
         if match:
             with self._lock:
-                self.counts.slow_client += 1
+                self.counts.count('slow_client')
                 client = self._client(match.group(1))
                 client.outbox_full += 1
                 client.dropped += int(match.group(2) or 0)

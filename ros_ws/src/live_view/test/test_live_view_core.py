@@ -179,6 +179,11 @@ def test_drop_counter_counts_sdk_reports():
     snap = counter.snapshot()
     assert (snap.slow_client, snap.oversize, snap.rejected) == (2, 1, 0)
     assert counter.slow_clients == {'127.0.0.1:5000': 2}
+    counter.add('rejected', 2)
+    assert snap.rejected == 0 and counter.snapshot().rejected == 2  # a snapshot is a copy
+    with pytest.raises(KeyError, match='overisze'):  # a misspelt cause is refused, not counted anew
+        counter.add('overisze')
+    assert counter.snapshot() == core.DropCounts(slow_client=2, oversize=1, rejected=2)
 
 
 def test_drop_counter_per_client_and_per_channel():

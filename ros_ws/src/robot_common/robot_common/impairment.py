@@ -32,6 +32,8 @@ import random
 from dataclasses import dataclass, fields
 from typing import Any, NamedTuple
 
+from .counters import EventCounters
+
 MAX_DELAY = 10.0  # s, one-way delay and jitter: beyond it the link is effectively lost
 MAX_REORDER_DELAY = 5.0  # s
 PROBABILITIES = ('loss', 'corrupt', 'duplicate', 'reorder')
@@ -92,16 +94,13 @@ class Impairment:
         return ' '.join(parts) or 'none'
 
 
-@dataclass
-class ImpairmentStats:
-    """Counts of an :class:`ImpairmentQueue`, by what happened to the datagrams."""
+class ImpairmentStats(EventCounters):
+    """Counts of an :class:`ImpairmentQueue`, by what happened to the datagrams: ``submitted``
+    (pushed), ``lost`` (dropped, never released), ``corrupted`` (bytes replaced), ``duplicated``
+    (released twice), ``reordered`` (held back reorder_delay), ``released`` (copies popped:
+    submitted - lost + duplicated once all are due)."""
 
-    submitted: int = 0  # datagrams pushed
-    lost: int = 0  # ... dropped (never released)
-    corrupted: int = 0  # ... with replaced bytes
-    duplicated: int = 0  # ... released twice
-    reordered: int = 0  # ... held back reorder_delay
-    released: int = 0  # copies popped (submitted - lost + duplicated once all are due)
+    NAMES = 'submitted lost corrupted duplicated reordered released'
 
 
 class Release(NamedTuple):
@@ -129,24 +128,24 @@ class ImpairmentQueue:
     def push(self, now: float, datagram: bytes, meta: Any = None) -> int:
         """Submit ``datagram`` at ``now``; returns how many copies were queued (0 when lost)."""
         imp, rng, stats = self.impairment, self.rng, self.stats
-        stats.submitted += 1
+        stats.count('submitted')
         if self._happens(imp.loss):
-            stats.lost += 1
+            stats.count('lost')
             return 0
         if datagram and self._happens(imp.corrupt):
             data = bytearray(datagram)
             for _ in range(rng.randint(1, 3)):
                 data[rng.randrange(len(data))] = rng.randrange(256)
             datagram = bytes(data)
-            stats.corrupted += 1
+            stats.count('corrupted')
         copies = 1
         if self._happens(imp.duplicate):
             copies = 2
-            stats.duplicated += 1
+            stats.count('duplicated')
         hold = 0.0
         if self._happens(imp.reorder):
             hold = imp.reorder_delay
-            stats.reordered += 1
+            stats.count('reordered')
         for _ in range(copies):
             release = now + imp.delay + hold + (rng.uniform(0.0, imp.jitter) if imp.jitter > 0.0 else 0.0)
             heapq.heappush(self._heap, (release, next(self._order), datagram, meta))
@@ -158,7 +157,7 @@ class ImpairmentQueue:
         while self._heap and self._heap[0][0] <= now:
             _release, _order, datagram, meta = heapq.heappop(self._heap)
             out.append(Release(datagram, meta))
-        self.stats.released += len(out)
+        self.stats.count('released', len(out))
         return out
 
     def next_release(self) -> float | None:

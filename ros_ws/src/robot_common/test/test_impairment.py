@@ -20,6 +20,7 @@ def test_no_impairment_releases_everything_at_once_in_order():
     out = q.pop_due(1.0)
     assert [r.datagram for r in out] == datagrams(5) and [r.meta[1] for r in out] == [0, 1, 2, 3, 4]
     assert len(q) == 0 and q.next_release() is None and q.stats.released == 5
+    assert q.stats.snapshot() == dict(submitted=5, lost=0, corrupted=0, duplicated=0, reordered=0, released=5)
 
 
 def test_a_fixed_delay_holds_every_datagram_exactly_that_long():
@@ -89,9 +90,9 @@ def test_jitter_stays_within_its_bound_and_the_same_seed_repeats_the_run():
         return released + [(None, r.datagram) for r in q.pop_due(10.0)], q.stats
 
     first, stats = run('5:sensors')
-    again, _ = run('5:sensors')
+    again, stats_again = run('5:sensors')
     other, _ = run('6:sensors')
-    assert first == again and first != other
+    assert first == again and first != other and stats == stats_again  # the same counts, too
     assert stats.released == stats.submitted - stats.lost + stats.duplicated
     q = ImpairmentQueue(Impairment(delay=0.02, jitter=0.01), seed=1)
     for _ in range(100):

@@ -50,20 +50,20 @@ class FeedLink(RobotLink):
     def open(self, now=None):
         self.sock = object()  # never used: _read and send are replaced
         self.decoder.reset()
-        self.stats['handshakes'] += 1
+        self.stats.count('handshakes')
 
     def _close_socket(self):
         self.sock = None
 
     def send(self, frame, now=None):
-        self.stats['datagrams_out'] += 1
+        self.stats.count('datagrams_out')
         self.last_tx = self.clock() if now is None else now
         return True
 
     def _read(self, now):
         packets = []
         for datagram in self.inbox:
-            self.stats['datagrams_in'] += 1
+            self.stats.count('datagrams_in')
             packets += self.decoder.feed(datagram)
         self.inbox.clear()
         return packets

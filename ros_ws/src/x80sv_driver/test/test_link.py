@@ -61,6 +61,8 @@ def test_handshake_ack_policy_and_address_filter(robot):
     robot.sendto(p.system_packet(p.SystemCode.ACK, rid=p.RID_HOST), host)
     assert [pk.data for pk in link.poll(0.02)] == [b'\x01']  # only the robot's packet arrives
     assert link.stats['foreign_datagrams'] == 0 and link.stats['datagrams_in'] == 3
+    assert (link.stats.handshakes, link.stats.link_up, link.stats.link_lost) == (1, 1, 0)
+    assert link.received_by_did == {p.DID.SYSTEM: 3}  # the robot's three system packets, by DID
     assert received(robot) == []  # no ACK for the stranger's ping
     link.close([p.stream_request(123, 0)])
     assert robot.recvfrom(4096)[0] == p.stream_request(123, 0)

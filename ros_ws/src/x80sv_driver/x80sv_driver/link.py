@@ -25,6 +25,7 @@ import time
 from collections import Counter
 from enum import Enum
 
+from robot_common.counters import EventCounters
 from robot_common.validation import require_numbers
 
 from . import protocol as p
@@ -32,6 +33,20 @@ from .framing import StreamDecoder
 
 MAX_DATAGRAMS_PER_POLL = 256
 DEFAULT_STREAMS = (p.DID.MOTOR_SENSOR, p.DID.STANDARD_SENSOR, p.DID.CUSTOM_SENSOR)
+
+
+class LinkCounters(EventCounters):
+    """Events of a :class:`RobotLink` (the driver publishes some of them in /diagnostics):
+    ``connect_errors`` (``connect()`` refused, e.g. no route yet: sendto/recvfrom still work),
+    ``handshakes`` (opening handshakes sent, first and reconnections), ``send_skipped`` (no socket),
+    ``send_errors`` (the socket refused a datagram), ``datagrams_out``, ``link_up`` and ``link_lost``
+    (transitions), ``keepalives`` (heartbeats sent), ``receive_errors`` (e.g. ICMP port
+    unreachable), ``foreign_datagrams`` (from another address, dropped), ``datagrams_in``."""
+
+    NAMES = (
+        'connect_errors handshakes send_skipped send_errors datagrams_out link_up link_lost keepalives '
+        'receive_errors foreign_datagrams datagrams_in'
+    )
 
 
 class LinkState(str, Enum):
@@ -77,7 +92,8 @@ class RobotLink:
         self.clock = clock
         self.decoder = StreamDecoder(accept_rids={p.RID_HOST})
         self.state = LinkState.CONNECTING
-        self.stats: Counter = Counter()
+        self.stats = LinkCounters()
+        self.received_by_did: Counter[int] = Counter()  # verified packets, by their DID on the wire
         self.events: list[tuple[float, str]] = []
         self.sock: socket.socket | None = None
         self._connected = False
@@ -98,9 +114,9 @@ class RobotLink:
             self._connected = True
         except OSError:
             self._connected = False
-            self.stats['connect_errors'] += 1  # e.g. no route yet: sendto/recvfrom still work
+            self.stats.count('connect_errors')  # e.g. no route yet: sendto/recvfrom still work
         self.decoder.reset()
-        self.stats['handshakes'] += 1
+        self.stats.count('handshakes')
         for frame in self.handshake_frames():
             self.send(frame, now)
         self._next_attempt = now + self._backoff
@@ -127,7 +143,7 @@ class RobotLink:
     # ------------------------------------------------------------------ I/O
     def send(self, frame: bytes, now: float | None = None) -> bool:
         if self.sock is None:
-            self.stats['send_skipped'] += 1
+            self.stats.count('send_skipped')
             return False
         try:
             if self._connected:
@@ -135,9 +151,9 @@ class RobotLink:
             else:
                 self.sock.sendto(frame, self.address)
         except OSError:
-            self.stats['send_errors'] += 1
+            self.stats.count('send_errors')
             return False
-        self.stats['datagrams_out'] += 1
+        self.stats.count('datagrams_out')
         self.last_tx = self.clock() if now is None else now
         return True
 
@@ -153,25 +169,25 @@ class RobotLink:
                 self.state = LinkState.UP
                 self._backoff = self.backoff_initial
                 self.events.append((now, 'up'))
-                self.stats['link_up'] += 1
+                self.stats.count('link_up')
                 # the robot may have rebooted while the link was down: repeat the (idempotent) setup
                 for frame in self.handshake_frames()[1:]:
                     self.send(frame, now)
             for pk in packets:
-                self.stats[f'rx_did_{pk.did}'] += 1
+                self.received_by_did[pk.did] += 1
                 if pk.did == p.DID.SYSTEM and pk.data and pk.data[0] in self.ack_codes:
                     self.send(p.ack(), now)
         elif self.state == LinkState.UP and self.last_rx is not None and now - self.last_rx > self.link_timeout:
             self.state = LinkState.DOWN
             self.events.append((now, 'down'))
-            self.stats['link_lost'] += 1
+            self.stats.count('link_lost')
             self._backoff = self.backoff_initial
             self._next_attempt = now
         if self.state != LinkState.UP and now >= self._next_attempt:
             self.open(now)
         elif now - self.last_tx >= self.keepalive_period:
             self.send(p.ack(), now)
-            self.stats['keepalives'] += 1
+            self.stats.count('keepalives')
         return packets
 
     def _read(self, now: float) -> list[p.Packet]:
@@ -184,12 +200,12 @@ class RobotLink:
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:  # ICMP port unreachable etc.: the robot is not there
-                self.stats['receive_errors'] += 1
+                self.stats.count('receive_errors')
                 break
             if addr[:2] != self.address:
-                self.stats['foreign_datagrams'] += 1
+                self.stats.count('foreign_datagrams')
                 continue
-            self.stats['datagrams_in'] += 1
+            self.stats.count('datagrams_in')
             packets += self.decoder.feed(data)
         return packets
 
