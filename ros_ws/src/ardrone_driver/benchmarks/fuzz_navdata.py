@@ -179,7 +179,9 @@ def fuzz_pipeline(rng: random.Random, count: int) -> int:
     elapsed = max(1e-9, time.perf_counter() - start)
     stats = driver.stats
     groups = ", ".join(
-        f"{k[9:]} {v}" for k, v in sorted(stats.items()) if k.startswith("rejected_") and k != "rejected_packets"
+        f"{k[9:]} {v}"
+        for k, v in sorted(stats.snapshot().items())
+        if k.startswith("rejected_") and k != "rejected_packets"
     )
     print(
         f'driver pipeline: {count} structured inputs in {elapsed:.1f} s ({count / elapsed:,.0f}/s), '

@@ -6,6 +6,7 @@ and must produce only finite, plausible values (issue 16, defences that stay).""
 
 import math
 import random
+import re
 import time
 
 from ardrone_driver import navdata as nd
@@ -73,3 +74,10 @@ def test_driver_pipeline_publishes_only_finite_plausible_values():
     assert values['rejected_packets'] == driver.stats['rejected_packets'] > 0
     # Both outcomes were exercised: plausible samples and rejected groups.
     assert samples > 500 and 0 < rejected < samples
+
+
+def test_the_benchmark_pipeline_run_reports_its_rejections_by_group(capsys):
+    """The benchmark's short run ends with its summary line (each rejected group and its count)."""
+    assert _mutations().fuzz_pipeline(random.Random(2015), 300) == 0
+    summary = capsys.readouterr().out
+    assert re.search(r'300 structured inputs .* \d+ with rejected groups \((\w+ \d+, )+\w+ \d+\), 0 failures', summary)
