@@ -61,20 +61,12 @@ from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
 from robot_common import qos
+from robot_common.counters import EventCounters
 from robot_common.node_runtime import run_node
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec
+from robot_common.parameters import ParamSpec, load_node_spec
 
 from altitude_control import output_units
-from altitude_control.missions import (
-    DISSERTATION_MISSION,
-    FAILED,
-    LANDING,
-    TIMEOUT,
-    MissionRunner,
-    flatten_mission,
-    mission_from_goal,
-    parse_mission,
-)
+from altitude_control.missions import FAILED, LANDING, TIMEOUT, MissionRunner, mission_from_goal, parse_mission
 from altitude_control.node_defaults import CONTROLLER_TYPES, LQR_DESIGN_MODELS, PARAMETERS, controller_from_parameters
 
 RELIABLE = qos.RELIABLE
@@ -99,123 +91,22 @@ STATE_FIELDS = (
     'omega_hat',
     'prediction_error',
 )
+
+
+class LoopCounts(EventCounters):
+    """The altitude loop's event counts (in /diagnostics: stale_events, dropped, samples)."""
+
+    NAMES = 'stale_events dropped samples'
+
+
 CHOICES = {'controller': CONTROLLER_TYPES, 'lqr.design_model': LQR_DESIGN_MODELS}
 #: The control laws' parameters (:data:`altitude_control.node_defaults.PARAMETERS`, one table).
 CONTROLLER_PARAMETERS = tuple(
     ParamSpec(name, default, description, low=low, high=high, choices=CHOICES.get(name, ()))
     for name, (default, description, low, high) in PARAMETERS.items()
 )
-NODE_PARAMETERS = (
-    ParamSpec(
-        'stale_timeout',
-        0.5,
-        'no altitude for this long → zero vertical speed, diagnostics WARN',
-        low=0.05,
-        high=10.0,
-        unit='s',
-    ),
-    ParamSpec(
-        'non_hover_flag',
-        0.01,
-        'angular.x sent with every command so that it is never the auto-hover',
-        low=1e-5,
-        high=0.1,
-    ),
-    ParamSpec(
-        'mission_tolerance', 0.1, 'a waypoint is reached within this altitude error', low=0.01, high=1.0, unit='m'
-    ),
-    ParamSpec(
-        'mission_approach_timeout',
-        30.0,
-        'a waypoint not reached within this time fails the mission',
-        low=1.0,
-        high=600.0,
-        unit='s',
-    ),
-    ParamSpec('diagnostics_period', 1.0, 'period of /diagnostics', low=0.1, high=10.0, unit='s'),
-    ParamSpec(
-        'control_vz_max',
-        0.7,
-        "the drone's control_vz_max (set both alike): the unit of the normalized output and a bound on the saturation",
-        low=0.2,
-        high=2.0,
-        unit='m/s',
-    ),
-    ParamSpec(
-        'output_units',
-        'normalized',
-        'what cmd_vel.linear.z carries: normalized (fraction of '
-        "control_vz_max, ardrone_autonomy's cmd_vel) or si (m/s); match the drone's cmd_vel_units",
-        choices=output_units.OUTPUT_UNITS,
-    ),
-    ParamSpec(
-        'altitude_source',
-        'sonar_height',
-        'altitude input: sonar_height (Range) or odom (Odometry pose z)',
-        choices=('sonar_height', 'odom'),
-        read_only=True,
-    ),
-    ParamSpec(
-        'velocity_source',
-        'hpf',
-        'velocity feedback: hpf (estimated from the altitude) or odom (twist.linear.z; needs altitude_source odom)',
-        choices=('hpf', 'odom'),
-        read_only=True,
-    ),
-    ParamSpec('frame_id', 'base_link', 'frame_id of the state messages', read_only=True),
-    ParamSpec(
-        'mission',
-        flatten_mission(parse_mission(DISSERTATION_MISSION)),
-        'waypoints as a flat list [altitude0, dwell0, altitude1, dwell1, ...] (m, s)',
-        low=0.0,
-    ),
-    ParamSpec('land_at_end', True, 'send land at the end of a mission'),
-)
-SPEC = NodeSpec(
-    executable='altitude_controller',
-    node_name='altitude_controller',
-    description="the dissertation's altitude controllers (P, PD, PV, LQR, MRAC, PD-MRAC, PV-MRAC, PIV, L1) "
-    'for the AR.Drone 2.0, with waypoint missions (topic and action)',
-    parameters=CONTROLLER_PARAMETERS + NODE_PARAMETERS,
-    topics=(
-        TopicSpec('sonar_height', 'sensor_msgs/msg/Range', 'sub', 'sensor', 'altitude (altitude_source sonar_height)'),
-        TopicSpec('odom', 'nav_msgs/msg/Odometry', 'sub', 'sensor', 'altitude and climb rate (altitude_source odom)'),
-        TopicSpec(
-            'altitude_setpoint',
-            'std_msgs/msg/Float64',
-            'sub',
-            'reliable',
-            'fly to this altitude [m] (aborts a running mission)',
-        ),
-        TopicSpec('start_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'fly the mission parameter'),
-        TopicSpec('stop_mission', 'std_msgs/msg/Empty', 'sub', 'reliable', 'abort the running mission'),
-        TopicSpec(
-            'cmd_vel',
-            'geometry_msgs/msg/Twist',
-            'pub',
-            'reliable',
-            'linear.z in output_units, angular.x = non_hover_flag',
-        ),
-        TopicSpec(
-            'altitude_controller/state',
-            'adaptive_nav_interfaces/msg/ControllerState',
-            'pub',
-            'reliable',
-            'one sample of the controller per control period',
-        ),
-        TopicSpec(
-            'altitude_controller/mission', 'std_msgs/msg/String', 'pub', 'reliable', 'mission progress on every change'
-        ),
-        TopicSpec('land', 'std_msgs/msg/Empty', 'pub', 'reliable', 'sent at the end of a mission with land_at_end'),
-        TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'pub', 'reliable', 'altitude loop status'),
-        TopicSpec(
-            'altitude_mission',
-            'adaptive_nav_interfaces/action/AltitudeMission',
-            'action',
-            description='fly waypoints with feedback, a result and cancel',
-        ),
-    ),
-)
+#: The node's own parameters and its endpoints: ``node_specs/altitude_controller.yaml``.
+SPEC = load_node_spec('altitude_control', 'altitude_controller').extended(before=CONTROLLER_PARAMETERS)
 MAX_MISSION_ALTITUDE = 10.0  # m
 
 
@@ -255,10 +146,8 @@ class AltitudeControllerNode(Node):
         self.altitude_time = None
         self.setpoint = None
         self.stale = False
-        self.stale_events = 0
-        self.dropped = 0
+        self.counts = LoopCounts()
         self.last_u = 0.0
-        self.samples = 0
 
         self.cmd_pub = self.create_publisher(Twist, 'cmd_vel', RELIABLE)
         self.state_pub = self.create_publisher(ControllerState, 'altitude_controller/state', RELIABLE)
@@ -311,8 +200,8 @@ class AltitudeControllerNode(Node):
 
     def _measurement(self, z, v=None):
         if not math.isfinite(z) or (v is not None and not math.isfinite(v)):
-            self.dropped += 1
-            self.get_logger().warn(f'dropped invalid altitude {z} ({self.dropped} so far)', throttle_duration_sec=5.0)
+            dropped = self.counts.count('dropped')
+            self.get_logger().warn(f'dropped invalid altitude {z} ({dropped} so far)', throttle_duration_sec=5.0)
             return
         self.altitude, self.velocity, self.altitude_time = float(z), v, self._now()
 
@@ -325,7 +214,7 @@ class AltitudeControllerNode(Node):
 
     def _on_setpoint(self, msg: Float64):
         if not math.isfinite(msg.data) or msg.data < 0.0:
-            self.dropped += 1
+            self.counts.count('dropped')
             self.get_logger().warn(f'dropped invalid altitude setpoint {msg.data}')
             return
         self._abort_mission('aborted by an altitude_setpoint')
@@ -487,7 +376,7 @@ class AltitudeControllerNode(Node):
             return
         stale = self.altitude_time is None or now - self.altitude_time > self.params['stale_timeout']
         if stale and not self.stale:
-            self.stale_events += 1
+            self.counts.count('stale_events')
             self.get_logger().warn(f'altitude stale for > {self.params["stale_timeout"]} s: zero vertical speed')
         if not stale and self.stale:
             self._reset_controller()  # measurements are back: restart from the current altitude
@@ -498,7 +387,7 @@ class AltitudeControllerNode(Node):
         else:
             u = self.controller.update(self.altitude, self.setpoint, self.velocity)
         self.last_u = u
-        self.samples += 1
+        self.counts.count('samples')
         cmd = Twist()
         cmd.linear.z = output_units.command_value(u, self.params['output_units'], self.params['control_vz_max'])
         cmd.angular.x = float(self.params['non_hover_flag'])
@@ -565,9 +454,7 @@ class AltitudeControllerNode(Node):
             'altitude': f'{self.altitude:.3f}',
             'altitude_age': f'{age:.3f}',
             'stale': str(self.stale),
-            'stale_events': str(self.stale_events),
-            'dropped': str(self.dropped),
-            'samples': str(self.samples),
+            **{name: str(n) for name, n in self.counts.snapshot().items()},
             'output_units': self.params['output_units'],
             'saturation': f'{self.controller.output_limit:g} m/s',
             'mission': self.mission.state if self.mission is not None else 'none',

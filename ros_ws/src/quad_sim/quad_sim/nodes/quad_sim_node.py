@@ -60,9 +60,10 @@ from sensor_msgs.msg import BatteryState, Imu, Range
 from std_msgs.msg import Float64
 
 from quad_sim.drone_sim import MODELS, DroneSimulator
+from robot_common.counters import EventCounters
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
 from robot_common.qos import PROFILES
-from robot_common.parameters import NodeSpec, ParamSpec, TopicSpec, create_endpoints
+from robot_common.parameters import create_endpoints, load_node_spec
 from quad_sim.payload import PayloadSchedule
 from quad_sim.quadrotor import PRESETS
 from robot_common.robot_description import ARDRONE_SONAR_FRAME, ardrone_static_transforms, ardrone_urdf
@@ -73,86 +74,18 @@ from robot_common.ardrone_interface import FlightCommand, FlightState
 
 QOS = PROFILES  # the workspace's named QoS profiles (robot_common.qos)
 LIMIT_PARAMETERS = ('euler_angle_max', 'control_vz_max', 'control_yaw', 'altitude_max', 'altitude_min')
-ARDRONE_SAMPLE_TIME = 0.065
 
-SPEC = NodeSpec(
-    executable='quad_sim_node',
-    node_name='quad_sim',
-    description='The simulated AR.Drone 2.0 (12-state quadrotor or a linear altitude plant, onboard controller, '
-    'transport delay, payload), a drop-in for ardrone_driver_node (robot_common.ardrone_interface).',
-    parameters=iface.SHARED_PARAMETERS
-    + (
-        ParamSpec('model', 'nonlinear', 'plant model', choices=MODELS, read_only=True),
-        ParamSpec('preset', 'ardrone2', 'quadrotor parameter set', choices=tuple(sorted(PRESETS)), read_only=True),
-        ParamSpec(
-            'actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'rate',
-            1.0 / ARDRONE_SAMPLE_TIME,
-            'sensor publication rate in simulated time',
-            low=0.1,
-            high=1000.0,
-            unit='Hz',
-            read_only=True,
-        ),
-        ParamSpec(
-            'noise_std', 0.0, 'sonar altitude noise standard deviation', low=0.0, high=1.0, unit='m', read_only=True
-        ),
-        ParamSpec('seed', 0, 'seed of the noise (runs are deterministic per seed)', low=0, read_only=True),
-        ParamSpec(
-            'payload_schedule',
-            [0.0, 0.0],
-            'flat list [t0, kg0, t1, kg1, ...]: total payload kg at simulated time t s (write floats); [0, 0] = none',
-            low=0.0,
-            read_only=True,
-        ),
-        ParamSpec(
-            'hanging_payload',
-            [0.0, 0.0],
-            '[kg, rope length m]: a mass hanging on a rope from take-off on '
-            '(Case 2 of 5.6.2, nonlinear model only); kg 0 = none',
-            low=0.0,
-            read_only=True,
-        ),
-        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0, read_only=True),
-        ParamSpec('step', 0.001, 'RK4 integration step', low=1e-5, high=0.01, unit='s', read_only=True),
-        ParamSpec(
-            'sim_tick',
-            0.01,
-            'simulated time advanced per timer callback',
-            low=0.001,
-            high=0.1,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec('takeoff_altitude', 1.0, 'altitude reached by take-off', low=0.2, high=5.0, unit='m', read_only=True),
-    ),
-    topics=iface.TOPICS
-    + iface.SERVICES
-    + (
-        TopicSpec('payload', 'std_msgs/msg/Float64', 'sub', 'reliable', 'total attached payload [kg], a step'),
-        TopicSpec(
-            'payload_mass',
-            'std_msgs/msg/Float64',
-            'pub',
-            'state',
-            'the attached payload [kg], published at start and at every step (topic or payload_schedule): '
-            'the payload step as an event',
-        ),
-        TopicSpec(
-            '/clock',
-            'rosgraph_msgs/msg/Clock',
-            'pub',
-            'clock',
-            'simulated time, when real_time_factor != 1 or use_sim_time',
-        ),
-    ),
-)
+# the pair's table (robot_common node_specs/ardrone_pair.yaml), then node_specs/quad_sim_node.yaml
+SPEC = iface.node_spec(load_node_spec('quad_sim', 'quad_sim_node'))
 BATTERY_VOLTAGE_FULL = 12.6
+
+
+class SimCounts(EventCounters):
+    """What quad_sim_node counts, by its /diagnostics names."""
+
+    NAMES = 'watchdog_trips dropped_messages cmd_vel_clipped commands_received'
+
+
 BATTERY_VOLTAGE_EMPTY = 9.9
 
 
@@ -221,14 +154,11 @@ class QuadSimNode(Node):
         self.hovering_command = True
         self.motion = None
         self.altitude = 0.0
-        self.watchdog_trips = 0
-        self.dropped = 0
+        self.counts = SimCounts()
         self.next_publish = 0.0
         self.next_diagnostics = 0.0
         self.last_state = None
-        self.commands_received = 0
         self.last_command: FlightCommand | None = None
-        self.clipped = 0
         self.effects: dict[str, Any] = {
             'camera_channel': 0,
             'led_animation': '-',
@@ -249,7 +179,7 @@ class QuadSimNode(Node):
     def _event(self, command: FlightCommand, action):
         before = self.sim.flight_state
         action()
-        self.commands_received += 1
+        self.counts.count('commands_received')
         self.last_command = command
         self.get_logger().info(f'{command.value}: {before.label} → {self.sim.flight_state.label}')
         self._publish_state()  # command receipt, even when the state did not change
@@ -258,14 +188,14 @@ class QuadSimNode(Node):
         try:
             motion = iface.command_from_twist(msg.linear, msg.angular, self.cmd_vel_units, self.limits)
         except ValueError as exc:
-            self.dropped += 1
-            self.get_logger().warn(f'dropped cmd_vel: {exc} ({self.dropped} dropped so far)', throttle_duration_sec=5.0)
+            dropped = self.counts.count('dropped_messages')
+            self.get_logger().warn(f'dropped cmd_vel: {exc} ({dropped} dropped so far)', throttle_duration_sec=5.0)
             return
         if motion.clipped:
-            self.clipped += 1
+            clipped = self.counts.count('cmd_vel_clipped')
             self.get_logger().warn(
                 f'cmd_vel {", ".join(motion.clipped)} beyond the limit in {self.cmd_vel_units} '
-                f'units: clipped ({self.clipped} so far, cmd_vel_clipped in /diagnostics)',
+                f'units: clipped ({clipped} so far, cmd_vel_clipped in /diagnostics)',
                 throttle_duration_sec=1.0,
             )
         self.motion = motion
@@ -385,7 +315,7 @@ class QuadSimNode(Node):
         try:
             self.sim.set_payload(msg.data)
         except ValueError as exc:
-            self.dropped += 1
+            self.counts.count('dropped_messages')
             self.get_logger().warn(f'dropped payload message: {exc}')
             return
         self.get_logger().info(f'payload now {msg.data:.3f} kg at t={self.sim.time:.3f} s')
@@ -444,8 +374,8 @@ class QuadSimNode(Node):
         if self.timeout > 0.0 and not self.hovering_command and sim.time - self.last_command_time > self.timeout:
             sim.hover()
             self.hovering_command = True
-            self.watchdog_trips += 1
-            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: hovering (trip {self.watchdog_trips})')
+            trips = self.counts.count('watchdog_trips')
+            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: hovering (trip {trips})')
         if not self.hovering_command:
             self._apply_motion()  # re-evaluates the altitude ceiling as the drone climbs
         sim.advance(self.tick)
@@ -470,7 +400,7 @@ class QuadSimNode(Node):
         msg = FlightStateMsg(
             state=int(state),
             label=state.label,
-            commands_received=self.commands_received,
+            commands_received=self.counts.commands_received,
             last_command=self.last_command.value if self.last_command is not None else '',
         )
         msg.header.stamp, msg.header.frame_id = self._stamp(), self.base_frame
@@ -564,11 +494,11 @@ class QuadSimNode(Node):
                 ('sensor_delay', sim.sensor_delay),
                 ('payload_kg', sim.payload_mass),
                 ('navdata_rate_hz', f'{self.rate:.3f}'),
-                ('watchdog_trips', self.watchdog_trips),
-                ('dropped_messages', self.dropped),
+                ('watchdog_trips', self.counts.watchdog_trips),
+                ('dropped_messages', self.counts.dropped_messages),
                 ('cmd_vel_units', self.cmd_vel_units),
-                ('cmd_vel_clipped', self.clipped),
-                ('commands_received', self.commands_received),
+                ('cmd_vel_clipped', self.counts.cmd_vel_clipped),
+                ('commands_received', self.counts.commands_received),
                 ('last_command', self.last_command.value if self.last_command else '-'),
                 ('control_vz_max', f'{self.limits.control_vz_max:g}'),
                 *((k, v) for k, v in self.effects.items()),

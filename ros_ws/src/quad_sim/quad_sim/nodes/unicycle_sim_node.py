@@ -47,8 +47,9 @@ from visualization_msgs.msg import MarkerArray
 from quad_sim.ground_sim import GroundRobotSim
 from quad_sim.world import World, world_file
 from robot_common import x80sv_interface as x80sv
+from robot_common.counters import EventCounters
 from robot_common.node_runtime import SimClock, run_node, to_time_msg
-from robot_common.parameters import ParamSpec
+from robot_common.parameters import load_node_spec
 from robot_common.robot_description import x80sv_static_transforms, x80sv_urdf
 from robot_common.tf_publishing import FramePublisher
 
@@ -56,50 +57,22 @@ BATTERY_VOLTAGE = 12.0  # V, X80SV pack (dissertation §4.2.2)
 BATTERY_CAPACITY = 3.7  # Ah
 BATTERY_ENDURANCE = 3 * 3600  # s of nominal operation per charge
 BATTERY_PERIOD = 1.0  # s between battery messages
+#: Parameters that are GroundRobotSim keywords of the same name and meaning, passed on as they are.
+SIM_PARAMETERS = ('actuator_delay', 'sensor_delay', 'noise_std', 'seed', 'step', 'slip', 'sensor_noise')
 
-SPEC = x80sv.node_spec(
-    'unicycle_sim_node',
-    'unicycle_sim',
-    'Simulated Dr Robot X80SV (unicycle kinematics, ray-cast IR/sonar in a 2-D world), a drop-in '
-    'for x80sv_driver_node.',
-    (
-        ParamSpec('world', '', 'world file path or shipped world name; empty = no obstacles', read_only=True),
-        ParamSpec('start', [0.0, 0.0, 0.0], 'initial pose [x, y, yaw] in the world/odom frame', read_only=True),
-        ParamSpec(
-            'actuator_delay', 0.0, 'command transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'sensor_delay', 0.0, 'measurement transport delay (changeable at run time)', low=0.0, high=10.0, unit='s'
-        ),
-        ParamSpec(
-            'noise_std',
-            0.0,
-            'relative wheel ground-speed noise (slip variation), std',
-            low=0.0,
-            high=1.0,
-            read_only=True,
-        ),
-        ParamSpec(
-            'slip', 0.0, 'constant fraction of wheel speed lost at the ground', low=0.0, high=0.9, read_only=True
-        ),
-        ParamSpec('sensor_noise', True, "add each range sensor's configured noise", read_only=True),
-        ParamSpec('seed', 0, 'seed of all noise (runs are deterministic per seed)', low=0, read_only=True),
-        ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second', low=0.01, high=100.0, read_only=True),
-        ParamSpec('step', 0.001, 'integration step', low=1e-5, high=0.01, unit='s', read_only=True),
-        ParamSpec(
-            'sim_tick',
-            0.01,
-            'simulated time advanced per timer callback',
-            low=0.001,
-            high=0.1,
-            unit='s',
-            read_only=True,
-        ),
-        ParamSpec('sensor_rate', 10.0, 'range sensor rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
-        ParamSpec('odom_rate', 50.0, 'odom / joint_states rate', low=0.1, high=1000.0, unit='Hz', read_only=True),
-    ),
-    x80sv.SIMULATOR_TOPICS,
-)
+# node_specs/unicycle_sim_node.yaml, then the pair's table (robot_common node_specs/x80sv_pair.yaml)
+SPEC = x80sv.node_spec(load_node_spec('quad_sim', 'unicycle_sim_node'))
+
+
+def _qos(name: str):
+    """The QoS profile of endpoint ``name``: the pair's table or the simulator's own (SPEC)."""
+    return x80sv.topic_qos(name, SPEC.topics)
+
+
+class SimCounts(EventCounters):
+    """What unicycle_sim_node counts, by its /diagnostics names."""
+
+    NAMES = 'watchdog_trips dropped_commands'
 
 
 class UnicycleSimNode(Node):
@@ -126,37 +99,28 @@ class UnicycleSimNode(Node):
             world,
             self.config,
             start=tuple(start),
-            actuator_delay=values['actuator_delay'],
-            sensor_delay=values['sensor_delay'],
-            noise_std=values['noise_std'],
-            seed=values['seed'],
-            step=values['step'],
-            slip=values['slip'],
-            sensor_noise=values['sensor_noise'],
+            **{name: values[name] for name in SIM_PARAMETERS},
         )
         if self.sim.collided:
             self.get_logger().warn(f'start pose {list(start)} touches an obstacle')
         self.tick = tick
 
-        self.odom_pub = self.create_publisher(Odometry, 'odom', x80sv.topic_qos('odom'))
-        self.joint_pub = self.create_publisher(JointState, 'joint_states', x80sv.topic_qos('joint_states'))
-        self.collision_pub = self.create_publisher(Bool, 'collision', x80sv.topic_qos('collision'))
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', x80sv.topic_qos('/diagnostics'))
-        self.battery_pub = self.create_publisher(BatteryState, 'battery', x80sv.topic_qos('battery'))
-        self.markers_pub = self.create_publisher(MarkerArray, 'world_markers', x80sv.topic_qos('world_markers'))
+        self.odom_pub = self.create_publisher(Odometry, 'odom', _qos('odom'))
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', _qos('joint_states'))
+        self.collision_pub = self.create_publisher(Bool, 'collision', _qos('collision'))
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', _qos('/diagnostics'))
+        self.battery_pub = self.create_publisher(BatteryState, 'battery', _qos('battery'))
+        self.markers_pub = self.create_publisher(MarkerArray, 'world_markers', _qos('world_markers'))
         self.range_pubs = []
         for sensor in self.config.sensors:
             topic = x80sv.range_topic(sensor.frame_id)
-            self.range_pubs.append((sensor, self.create_publisher(Range, topic, x80sv.topic_qos(topic))))
-        self.create_subscription(
-            TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel, x80sv.topic_qos('cmd_vel')
-        )
+            self.range_pubs.append((sensor, self.create_publisher(Range, topic, _qos(topic))))
+        self.create_subscription(TwistStamped if self.stamped else Twist, 'cmd_vel', self._on_cmd_vel, _qos('cmd_vel'))
         self.markers_pub.publish(x80sv.world_markers(self.frames.odom_frame, world.bounds, world.obstacles))
 
         self.last_command_time = -math.inf
         self.moving_command = False
-        self.watchdog_trips = 0
-        self.dropped_commands = 0
+        self.counts = SimCounts()
         self.next_odom = 0.0
         self.next_sensor = 0.0
         self.next_diagnostics = 0.0
@@ -188,10 +152,8 @@ class UnicycleSimNode(Node):
         twist = msg.twist if self.stamped else msg
         v, omega = twist.linear.x, twist.angular.z
         if not (math.isfinite(v) and math.isfinite(omega)):
-            self.dropped_commands += 1
-            self.get_logger().warn(
-                f'dropped non-finite cmd_vel ({self.dropped_commands} so far)', throttle_duration_sec=5.0
-            )
+            dropped = self.counts.count('dropped_commands')
+            self.get_logger().warn(f'dropped non-finite cmd_vel ({dropped} so far)', throttle_duration_sec=5.0)
             return
         self.sim.set_command(v, omega)
         self.last_command_time = self.sim.time
@@ -203,8 +165,8 @@ class UnicycleSimNode(Node):
         if self.moving_command and sim.time - self.last_command_time > self.timeout:
             sim.set_command(0.0, 0.0)
             self.moving_command = False
-            self.watchdog_trips += 1
-            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: stopping (trip {self.watchdog_trips})')
+            trips = self.counts.count('watchdog_trips')
+            self.get_logger().warn(f'no cmd_vel for {self.timeout} s: stopping (trip {trips})')
         sim.advance(self.tick)
         now = sim.time
         if now >= self.next_odom - 1e-9:
@@ -263,8 +225,7 @@ class UnicycleSimNode(Node):
                 {
                     'sim_time': f'{self.sim.time:.3f}',
                     'collisions': self.sim.collision_count,
-                    'watchdog_trips': self.watchdog_trips,
-                    'dropped_commands': self.dropped_commands,
+                    **self.counts.snapshot(),
                 },
             )
         )
