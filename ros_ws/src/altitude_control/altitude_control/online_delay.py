@@ -499,8 +499,18 @@ class OnlineDelayEstimator:
             g, gs, gci = self.config.gain0, 0.0, (self.config.gain0, self.config.gain0)
         kps = [r.observed_kp for r in self.results if r.observed_kp is not None]
         median_kp = float(np.median(kps)) if kps else None
-        # in DelayEstimate's field order: (value, std, ci95) of the delay, then of the gain, as combined
-        return DelayEstimate(d, ds, dci, g, gs, gci, len(fits), birge, tuple(f.delay for f in fits), median_kp)
+        return DelayEstimate(
+            delay=d,
+            delay_std=ds,
+            delay_ci95=dci,
+            gain=g,
+            gain_std=gs,
+            gain_ci95=gci,
+            windows_used=len(fits),
+            birge_ratio=birge,
+            window_delays=tuple(f.delay for f in fits),
+            observed_kp=median_kp,
+        )
 
     def reset_estimate(self):
         """Forget the windows (e.g. after a known change of the loop); counters are kept."""
