@@ -8,14 +8,17 @@ import pytest
 import yaml
 
 from robot_common.robot_config import default_config_path
-from ros_harness import Launcher, Process, wait_ready
+from diagnostic_msgs.msg import DiagnosticArray
+
+from ros_harness import Launcher, Probe, Process, wait_ready
 
 
 @pytest.fixture
-def nav_graph(launcher: Launcher, tmp_path) -> Callable[..., tuple[Process, Process]]:
+def nav_graph(launcher: Launcher, probe: Probe, tmp_path) -> Callable[..., tuple[Process, Process]]:
     """A function that starts ``unicycle_sim_node`` in ``world`` (a world dict, written to a YAML
     file) and ``nav_fsm_node`` on it, both with the shipped robot config and on the simulator's
-    ``/clock``; returns (sim, nav) once both printed ``ready``.
+    ``/clock``; returns (sim, nav) once both printed ``ready`` and the navigator's status says it
+    has the simulator's time (before that it rejects action goals, see ``clock_started``).
 
     Simulator defaults: ``real_time_factor`` 2.5, 20 Hz noise-free sensors; ``sim_params`` and
     ``nav_params`` add or override parameters of the two nodes."""
@@ -37,6 +40,16 @@ def nav_graph(launcher: Launcher, tmp_path) -> Callable[..., tuple[Process, Proc
             'nav_fsm', 'nav_fsm_node', ros_args=robot, params={'use_sim_time': True, **(nav_params or {})}
         )
         wait_ready(sim, nav)
+        diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+        diagnostics.wait(1, timeout=30, predicate=_navigator_has_the_clock)
         return sim, nav
 
     return start
+
+
+def _navigator_has_the_clock(array: DiagnosticArray) -> bool:
+    return any(
+        status.name.endswith(': navigation')
+        and {kv.key: kv.value for kv in status.values}.get('clock_started') == 'true'
+        for status in array.status
+    )

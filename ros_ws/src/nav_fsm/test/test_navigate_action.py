@@ -207,6 +207,48 @@ def test_a_goal_is_pre_empted_then_cancelled_and_the_robot_stops_within_the_cmd_
     assert 'goal_pose' in replaced.result.error_msg
 
 
+def test_under_sim_time_goals_wait_for_the_first_clock_and_data_for_its_timeout(launcher, probe):
+    """use_sim_time and no /clock yet: a goal is rejected with a reason (accepted, it would be
+    stamped 0 and its result dropped at the first /clock). With time and no odometry ever, an
+    accepted goal is stopped only once it has waited odom_timeout for its first odometry."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    nav = launcher.run(
+        'nav_fsm',
+        'nav_fsm_node',
+        ros_args=['--params-file', str(default_config_path())],
+        params={'use_sim_time': True, 'odom_timeout': 1.5},
+    )
+    nav.wait_for_output('ready', timeout=30)
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+    client = GoalClient(probe)
+    future = client.client.send_goal_async(NavigateToPose.Goal(pose=pose_stamped(1.0, 0.0)))
+    probe.wait_until(future.done, 20, 'the goal response')
+    assert not future.result().accepted
+    nav.wait_for_output('navigate_to_pose goal rejected: no time yet', timeout=10)
+
+    def status(array: DiagnosticArray) -> dict:
+        return next(
+            ({kv.key: kv.value for kv in s.values} for s in array.status if s.name == '/nav_fsm: navigation'), {}
+        )
+
+    diagnostics.wait(1, timeout=20, predicate=lambda a: status(a).get('goals_rejected') == '1')
+    assert status(diagnostics.snapshot()[-1]).get('clock_started') == 'false'
+
+    clock = probe.publisher(Clock, '/clock')
+    probe.wait_for_subscribers(clock)
+    clock.publish(Clock(clock=Time(sec=1_800_000_000)))  # a simulator's time starts at the wall time
+    diagnostics.wait(1, timeout=20, predicate=lambda a: status(a).get('clock_started') == 'true')
+    sent = client.send(pose_stamped(1.0, 0.0))
+    waited = probe.node.get_clock().now()
+    answer = client.result(sent, timeout=20)
+    waited = (probe.node.get_clock().now() - waited).nanoseconds * 1e-9
+    assert answer.status == GoalStatus.STATUS_ABORTED  # its result kept, not STATUS_UNKNOWN
+    assert answer.result.error_code == Result.NO_VALID_CONTROL and 'no odometry' in answer.result.error_msg
+    assert waited >= 1.5 - 0.1, f'stopped {waited:.2f} s after the goal, before odom_timeout'
+
+
 def test_goal_frames_unknown_is_tf_error_known_is_transformed(launcher, probe):
     """nav_fsm_node alone (no odometry): goal frames are resolved on acceptance; the goal that is
     accepted then ends with NO_VALID_CONTROL, since no odometry arrives."""

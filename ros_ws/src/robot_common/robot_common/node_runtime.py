@@ -387,6 +387,18 @@ def shutdown_node(node: Node | None, hook_failed: Callable[[Exception], None]) -
     return clean
 
 
+def clock_started(node: Node) -> bool:
+    """Whether the node's clock gives time yet: False under ``use_sim_time`` until the first
+    ``/clock`` message (ROS time reads 0 until then), True otherwise.
+
+    An action server must not accept a goal before: the goal would be stamped 0, and at the first
+    ``/clock`` (a simulator's time starts at the wall time of its start-up) rclpy's action server
+    would find the finished goal some 1.8e9 s old and drop its result, so a client asking for it
+    gets STATUS_UNKNOWN.
+    """
+    return node.get_clock().now().nanoseconds > 0
+
+
 class SimClock:
     """Simulation time owned by a simulator node.
 

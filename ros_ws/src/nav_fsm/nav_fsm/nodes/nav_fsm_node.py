@@ -52,7 +52,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Range
 
 from robot_common.angles import yaw_from_quaternion, yaw_to_quaternion
-from robot_common.node_runtime import run_node
+from robot_common.node_runtime import clock_started, run_node
 from robot_common.parameters import ParamSpec, load_node_spec
 from robot_common.qos import profile
 from robot_common.robot_config import load_robot_config, robot_config_from_parameters, robot_parameters
@@ -138,6 +138,7 @@ class NavFsmNode(Node):
         self.last_range_time = None
         self.goals_received = 0
         self.goals_rejected = 0
+        self.goal_steady_start = time.monotonic()  # data never received is waited for from here
         self.last_goal_error = ''
         self.last_mode = None
         self.stop_reason = ''
@@ -172,7 +173,7 @@ class NavFsmNode(Node):
             NavigateToPose,
             'navigate_to_pose',
             execute_callback=self._finished_result,
-            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            goal_callback=self._on_goal_request,
             handle_accepted_callback=self._on_action_goal,
             cancel_callback=self._on_cancel,
         )
@@ -277,6 +278,7 @@ class NavFsmNode(Node):
     def _start_goal(self, goal: tuple[float, float, float], frame: str, source: str) -> None:
         """Drive to ``goal`` (odometry frame), pre-empting a running goal."""
         self.goals_received += 1
+        self.goal_steady_start = time.monotonic()
         if self.action_goal is not None:
             self._finish('abort', Result.PREEMPTED, f'pre-empted by a new goal on {source}')
         pre_empted = self.navigator.goal is not None and self.navigator.mode not in (Mode.AT_GOAL, Mode.IDLE)
@@ -294,6 +296,14 @@ class NavFsmNode(Node):
         )
 
     # ------------------------------------------------------------------ the action
+    def _on_goal_request(self, _goal) -> GoalResponse:
+        if clock_started(self):
+            return GoalResponse.ACCEPT
+        self.goals_rejected += 1
+        self.last_goal_error = 'no time yet: use_sim_time and no /clock received'
+        self.get_logger().warning(f'navigate_to_pose goal rejected: {self.last_goal_error}')
+        return GoalResponse.REJECT
+
     def _on_action_goal(self, handle) -> None:
         # EXECUTING now; the execute callback is scheduled by _finish (see the module docstring)
         handle._update_state(_rclpy.GoalEvent.EXECUTE)
@@ -454,10 +464,25 @@ class NavFsmNode(Node):
             return 'no range data'
         return ''
 
+    def _fault_lasted(self, reason: str, now: float) -> bool:
+        """Whether a data fault has lasted its timeout: stale data has (that is the fault); data
+        never received has once the goal has waited that long for it (a goal sent to a node that
+        has just started is not stopped before its first odometry could arrive)."""
+        odometry = reason == 'no odometry'
+        if (self.odom_time if odometry else self.last_range_time) is not None:
+            return True
+        return now - self.goal_steady_start > (self.odom_timeout if odometry else self.sensor_timeout)
+
     def _watchdog(self) -> None:
-        reason = self._data_fault(time.monotonic())
+        now = time.monotonic()
+        reason = self._data_fault(now)
         navigator = self.navigator
-        if reason and navigator.goal is not None and navigator.mode not in (Mode.STOPPED, Mode.UNREACHABLE):
+        if (
+            reason
+            and self._fault_lasted(reason, now)
+            and navigator.goal is not None
+            and navigator.mode not in (Mode.STOPPED, Mode.UNREACHABLE)
+        ):
             navigator.stop(self._now(), reason)
             self.stop_reason = reason
             self._publish_cmd(0.0, 0.0)
@@ -519,6 +544,7 @@ class NavFsmNode(Node):
             'last_transition': navigator.automaton.last_transition,
             'goals_received': self.goals_received,
             'goals_rejected': self.goals_rejected,
+            'clock_started': str(clock_started(self)).lower(),
             'last_goal_error': self.last_goal_error,
             'unreachable_reason': navigator.unreachable_reason,
             'loops_without_progress': navigator.loops_without_progress,
