@@ -16,6 +16,7 @@ import pytest
 from action_msgs.msg import GoalStatus
 from adaptive_nav_interfaces.action import AltitudeMission
 from adaptive_nav_interfaces.msg import ControllerState
+from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Range
 from std_msgs.msg import Empty, Float64, String
 
@@ -99,6 +100,34 @@ def test_an_action_client_flies_the_mission_on_the_simulated_drone(launcher, pro
     assert {m.waypoint_index for m in during} == {1, 2} and {m.waypoint_count for m in during} == {2}
     assert {m.waypoint_altitude for m in during} == {1.5, 0.8}
     assert all(m.output_units == ControllerState.UNITS_NORMALIZED and abs(m.control) <= 1.0 for m in states.snapshot())
+
+
+def test_under_sim_time_a_goal_before_the_first_clock_is_rejected_then_one_after_runs(launcher, probe):
+    """Accepted before the first /clock, a goal would be stamped 0 and rclpy would drop its result at
+    the first /clock (STATUS_UNKNOWN to a client asking for it); so it is rejected with a reason."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    ctl = launcher.run('altitude_control', 'altitude_controller', params={'use_sim_time': True, 'controller': 'pv'})
+    ctl.wait_for_output('ready', timeout=30)
+    client = MissionClient(probe)
+    future = client.client.send_goal_async(AltitudeMission.Goal(altitudes=[0.5], dwell_times=[1.0]))
+    probe.wait_until(future.done, 20, 'the goal response')
+    assert not future.result().accepted
+    ctl.wait_for_output('altitude_mission goal rejected: no time yet', timeout=10)
+
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+    clock = probe.publisher(Clock, '/clock')
+    probe.wait_for_subscribers(clock)
+    clock.publish(Clock(clock=Time(sec=1_800_000_000)))  # a simulator's time starts at the wall time
+    diagnostics.wait(1, WALL_TIMEOUT)  # its ROS-time diagnostics timer ran: the node has the time
+    handle = client.send([0.5], [1.0])
+    stop = probe.publisher(Empty, 'stop_mission')
+    probe.wait_for_subscribers(stop)
+    stop.publish(Empty())
+    outcome = client.result(handle)
+    assert outcome.status == GoalStatus.STATUS_ABORTED  # its result kept, not STATUS_UNKNOWN
+    assert outcome.result.error_code == Result.ABORTED
 
 
 def _controller_with_constant_altitude(launcher, probe, altitude: float, **params):

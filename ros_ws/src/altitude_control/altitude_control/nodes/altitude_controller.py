@@ -62,7 +62,7 @@ from std_msgs.msg import Empty, Float64, String
 
 from robot_common import qos
 from robot_common.counters import EventCounters
-from robot_common.node_runtime import run_node
+from robot_common.node_runtime import clock_started, run_node
 from robot_common.parameters import ParamSpec, load_node_spec
 
 from altitude_control import output_units
@@ -166,7 +166,7 @@ class AltitudeControllerNode(Node):
             AltitudeMission,
             'altitude_mission',
             self._execute_goal,
-            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            goal_callback=self._on_goal_request,
             cancel_callback=lambda _handle: CancelResponse.ACCEPT,
         )
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -254,6 +254,12 @@ class AltitudeControllerNode(Node):
             self._finish_goal(code, reason)
 
     # -- the mission action -------------------------------------------------------------------
+    def _on_goal_request(self, _goal) -> GoalResponse:
+        if clock_started(self):
+            return GoalResponse.ACCEPT
+        self.get_logger().warning('altitude_mission goal rejected: no time yet (use_sim_time and no /clock received)')
+        return GoalResponse.REJECT
+
     async def _execute_goal(self, goal_handle):
         """Start the goal's mission and await its end; the control timer completes the future."""
         goal = goal_handle.request
