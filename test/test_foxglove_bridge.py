@@ -513,6 +513,45 @@ def test_a_client_that_stops_reading_loses_its_oldest_messages_and_blocks_nobody
         healthy.close()
 
 
+def test_a_topic_seen_first_through_a_subscriber_is_resubscribed_for_its_best_effort_publisher(launcher, probe):
+    """The launch file's race, made certain: the bridge meets /late/sonar_height when only a
+    reliable subscriber exists, so its first subscription is reliable; when the best-effort
+    publisher (a simulator's sensor QoS) appears, the bridge re-subscribes and the client gets data."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import Range
+
+    topic = '/late/sonar_height'
+    probe.subscribe(Range, topic)  # reliable: the topic is in the graph, with no publisher
+    bridge = launcher.run(
+        'live_view', 'foxglove_bridge', params={'port': 0, 'address': '127.0.0.1', 'graph_poll_period': 0.2}
+    )
+    port = int(bridge.wait_for_output(r'ready on ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+    client = RawWsClient(port, timeout=30.0)
+    try:
+        client.subscribe(topic, 7)
+
+        def bridge_subscribed(array) -> bool:
+            return any(
+                {kv.key: kv.value for kv in status.values}.get('subscribed topics') == '1' for status in array.status
+            )
+
+        diagnostics.wait(1, timeout=30, predicate=bridge_subscribed)  # reliable, before any publisher
+        publisher = probe.publisher(Range, topic, qos_profile_sensor_data)
+        with probe._lock:
+            probe.node.create_timer(0.05, lambda: publisher.publish(Range(range=1.25)))
+        deadline = time.monotonic() + 30.0
+        while True:
+            assert time.monotonic() < deadline, 'no sample from the best-effort publisher within 30 s'
+            opcode, payload = client.frame()
+            if opcode == 2 and payload[0] == 0x01 and int.from_bytes(payload[1:5], 'little') == 7:
+                break
+    finally:
+        client.close()
+    bridge.wait_for_output(f'{topic}: re-subscribed best_effort', timeout=10)
+
+
 def test_the_live_view_launch_file_serves_the_simulated_drone(launcher, tmp_path):
     """``./launch live_view live_view.launch.yaml drone:=true use_sim_time:=true``: one command
     starts the bridge and the simulated drone on sim time; a client receives /ardrone/sonar_height

@@ -65,6 +65,11 @@ def qos_for(publishers, max_depth: int, min_depth: int = 1) -> QoSProfile:
     )
 
 
+def _qos_key(qos: QoSProfile) -> tuple:
+    """What decides whether a publisher can serve the subscription: reliability and durability."""
+    return qos.reliability, qos.durability
+
+
 class _SdkLog(logging.Handler):
     """The SDK's log records: full client outboxes are counted; warnings go to the ROS log."""
 
@@ -122,6 +127,7 @@ class FoxgloveBridge(Node, ServerListener):
         self.topic_of_channel: dict[int, str] = {}
         self.subscribers: dict[str, set[int]] = {}  # topic -> client ids
         self.ros_subs: dict[str, Subscription] = {}
+        self.sub_qos: dict[str, QoSProfile] = {}  # the QoS each of ros_subs was created with
         self.client_channels: dict[tuple[int, int], dict] = {}  # (client, channel id) -> info
         self.client_publishers: dict[tuple[str, str], object] = {}
         self.offered_services: dict[str, str] = {}  # name -> type
@@ -198,6 +204,8 @@ class FoxgloveBridge(Node, ServerListener):
             self._advertise(topic, types[0])
         for topic in [t for t in self.channels if t not in names_types]:
             self._unadvertise(topic)
+        for topic in list(self.ros_subs):
+            self._match_publishers(topic)
         if 'services' in self.capabilities:
             self._scan_services()
         if self.graph_subscribed:
@@ -221,6 +229,7 @@ class FoxgloveBridge(Node, ServerListener):
         sub = self.ros_subs.pop(topic, None)
         if sub is not None:
             self.destroy_subscription(sub)
+        self.sub_qos.pop(topic, None)
         channel.close()
 
     def on_subscribe(self, client, channel):
@@ -233,10 +242,29 @@ class FoxgloveBridge(Node, ServerListener):
         self.subscribers.setdefault(topic, set()).add(client_id)
         if topic in self.ros_subs or topic not in self.channels:
             return
+        self._open_ros_subscription(topic)
+
+    def _publishers_qos(self, topic: str) -> tuple[QoSProfile, bool]:
+        """The subscription QoS for the publishers of ``topic`` now, and whether there are any."""
+        publishers = self.get_publishers_info_by_topic(topic)
+        return qos_for(publishers, self.max_qos_depth, min(self.min_qos_depth, self.max_qos_depth)), bool(publishers)
+
+    def _match_publishers(self, topic: str):
+        """Re-subscribe when the publishers need another reliability or durability than the
+        subscription has: a topic seen first through a subscriber (the altitude controller's
+        sonar_height before the simulator's publisher is discovered) was subscribed reliable, which
+        a best-effort publisher can never serve."""
+        qos, published = self._publishers_qos(topic)
+        held = self.sub_qos.get(topic)
+        if not published or held is None or _qos_key(qos) == _qos_key(held):
+            return
+        self.destroy_subscription(self.ros_subs.pop(topic))
+        self._open_ros_subscription(topic)
+        self.get_logger().info(f'{topic}: re-subscribed {qos.reliability.name.lower()}, as its publishers need')
+
+    def _open_ros_subscription(self, topic: str):
         type_name, channel = self.channels[topic]
-        qos = qos_for(
-            self.get_publishers_info_by_topic(topic), self.max_qos_depth, min(self.min_qos_depth, self.max_qos_depth)
-        )
+        qos, _published = self._publishers_qos(topic)
         limit = self.send_buffer_limit
 
         def forward(data: bytes, channel=channel, topic=topic):
@@ -247,12 +275,14 @@ class FoxgloveBridge(Node, ServerListener):
             self.forwarded += 1
 
         self.ros_subs[topic] = self.create_subscription(core.message_class(type_name), topic, forward, qos, raw=True)
+        self.sub_qos[topic] = qos
 
     def _unsubscribe(self, client_id: int, topic: str):
         clients = self.subscribers.get(topic, set())
         clients.discard(client_id)
         if not clients and topic in self.ros_subs:
             self.destroy_subscription(self.ros_subs.pop(topic))
+            self.sub_qos.pop(topic, None)
 
     # ---- client publish -------------------------------------------------------------------
 
